@@ -1,0 +1,40 @@
+# Set-up and main jobs. Everything runs in .venv, created on first use.
+PYTHON ?= python3.11
+VENV := .venv
+PY := $(VENV)/bin/python
+PROFILE ?= reduced
+WORKERS ?= $(shell nproc)
+EXPERIMENTS ?=
+PYTEST_ARGS ?=
+
+.PHONY: venv test test-all figures sweep lab benchmark clean-build
+
+$(VENV)/.installed: pyproject.toml constraints.txt
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -c constraints.txt -e ".[test,lab,ray]"
+	$(PY) -m ipykernel install --sys-prefix --name shadowrl --display-name "Python (shadowrl)" > /dev/null
+	touch $@
+
+venv: $(VENV)/.installed
+
+test: venv
+	$(PY) -m pytest -m "not expensive" $(PYTEST_ARGS)
+
+test-all: venv
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+figures: venv
+	$(PY) -m shadowrl figures --profile $(PROFILE) --workers $(WORKERS)
+
+sweep: venv
+	$(PY) -m shadowrl sweep --profile $(PROFILE) --workers $(WORKERS) $(if $(EXPERIMENTS),--experiments $(EXPERIMENTS))
+
+lab: venv
+	$(VENV)/bin/jupyter lab notebooks/
+
+benchmark: venv
+	$(PY) benchmarks/bench_throughput.py
+
+clean-build:
+	rm -rf build/

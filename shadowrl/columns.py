@@ -1,0 +1,60 @@
+"""The stable column names of the result CSVs, in one place.
+
+``eval.csv`` (one row per evaluation and policy, long format):
+
+- ``timesteps``: learner steps (SB3 ``num_timesteps``) when the evaluation ran; prefix steps excluded
+- ``policy``: ``agent`` (pi^a), ``baseline`` (pi^b) or ``combined`` (pi^c)
+- ``return_mean``, ``return_std``: mean and std of the episode return over the test set
+- ``goal_rate``: share of test episodes that reach the goal
+- ``collision_rate``: share of test episodes with at least one collision
+- ``agent_share``: share of all test steps in which the agent's action ran (1 for pi^a, 0 for pi^b)
+- ``episodes``: number of test episodes
+
+``train.csv`` (one row per training episode, in order):
+
+- ``episode``: 1-based episode index (episodes that ended inside the prefix are not rows; their
+  regret is 0 by construction, and ``prefix_only_episodes`` counts them)
+- ``timesteps``: learner steps at the end of the episode
+- ``env_steps``: system steps so far, prefix steps included
+- ``return``: episode return on the system, prefix included, without the lambda penalty
+- ``length``: episode length, prefix included
+- ``goal_reached``: 1 if the episode reached the goal
+- ``collisions``: collisions in the episode
+- ``agent_steps``, ``agent_share``: steps in which the agent's action ran, and that over ``length``
+- ``t_train``: drawn prefix length; ``prefix_length``: prefix steps actually run
+- ``baseline_return``: return of the baseline alone from the same start scenario (counterfactual)
+- ``regret``: ``baseline_return - return`` (positive = reward lost against the baseline)
+- ``cumulative_regret``: running sum of ``regret``
+- ``prefix_only_episodes``: episodes so far that ended during the prefix
+"""
+
+EVAL_COLUMNS = (
+    "timesteps",
+    "policy",
+    "return_mean",
+    "return_std",
+    "goal_rate",
+    "collision_rate",
+    "agent_share",
+    "episodes",
+)
+
+TRAIN_COLUMNS = (
+    "episode",
+    "timesteps",
+    "env_steps",
+    "return",
+    "length",
+    "goal_reached",
+    "collisions",
+    "agent_steps",
+    "agent_share",
+    "t_train",
+    "prefix_length",
+    "baseline_return",
+    "regret",
+    "cumulative_regret",
+    "prefix_only_episodes",
+)
+
+POLICIES = ("agent", "baseline", "combined")

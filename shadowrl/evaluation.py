@@ -1,0 +1,104 @@
+"""Evaluation protocol: a fixed, seeded test set and lock-step rollouts of pi^a, pi^b and pi^c.
+
+Any env works whose ``unwrapped`` has ``get_scenario()`` returning ``reset`` options that replay
+the episode start (``ReachAvoidEnv`` does). Policies have the interface
+``policy(obs_batch) -> (actions, agent_acted)`` of :class:`shadowrl.CombinedPolicy`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Optional, Sequence
+
+import gymnasium as gym
+import numpy as np
+
+from shadowrl.shadow.combined import PolicyFn
+
+EnvFactory = Callable[[], gym.Env]
+TEST_SEED_OFFSET = 1_000_000
+"""Test scenario ``i`` is drawn by ``reset(seed=TEST_SEED_OFFSET + i)``; training seeds stay far below."""
+
+
+def make_test_set(env_fn: EnvFactory, n: int = 100, seed_offset: int = TEST_SEED_OFFSET) -> list[dict[str, Any]]:
+    """The fixed test scenarios: the same for every run, drawn from seeds no training run uses."""
+    if n < 1:
+        raise ValueError(f"test-set size n must be >= 1, got {n}")
+    env = env_fn()
+    if not hasattr(env.unwrapped, "get_scenario"):
+        raise ValueError(f"{type(env.unwrapped).__name__} has no get_scenario(); the test set needs it")
+    scenarios = []
+    for i in range(n):
+        env.reset(seed=seed_offset + i)
+        scenarios.append(env.unwrapped.get_scenario())
+    env.close()
+    return scenarios
+
+
+@dataclass
+class EpisodeResults:
+    """Per-scenario results of one policy on a list of scenarios."""
+
+    returns: np.ndarray
+    lengths: np.ndarray
+    goal_reached: np.ndarray
+    collisions: np.ndarray
+    agent_steps: np.ndarray
+
+    def summary(self) -> dict[str, float]:
+        """The numbers written to ``eval.csv`` (see :mod:`shadowrl.columns`)."""
+        return {
+            "return_mean": float(np.mean(self.returns)),
+            "return_std": float(np.std(self.returns)),
+            "goal_rate": float(np.mean(self.goal_reached)),
+            "collision_rate": float(np.mean(self.collisions > 0)),
+            "agent_share": float(np.sum(self.agent_steps) / max(1, np.sum(self.lengths))),
+            "episodes": float(len(self.returns)),
+        }
+
+
+class ScenarioEvaluator:
+    """Runs policies on a fixed list of scenarios, all episodes in lock-step with batched policy calls."""
+
+    def __init__(self, env_fn: EnvFactory, scenarios: Sequence[dict[str, Any]]) -> None:
+        if len(scenarios) == 0:
+            raise ValueError("scenarios must not be empty")
+        self.scenarios = list(scenarios)
+        self.envs = [env_fn() for _ in self.scenarios]
+
+    def run(self, policy: PolicyFn) -> EpisodeResults:
+        n = len(self.envs)
+        obs = np.stack([env.reset(options=s)[0] for env, s in zip(self.envs, self.scenarios)])
+        returns, lengths = np.zeros(n), np.zeros(n, dtype=int)
+        goal, collisions, agent_steps = np.zeros(n, dtype=bool), np.zeros(n, dtype=int), np.zeros(n, dtype=int)
+        active = np.ones(n, dtype=bool)
+        while active.any():
+            idx = np.flatnonzero(active)
+            actions, acted = policy(obs[idx])
+            for j, i in enumerate(idx):
+                o, r, terminated, truncated, info = self.envs[i].step(actions[j])
+                obs[i] = o
+                returns[i] += r
+                lengths[i] += 1
+                agent_steps[i] += int(bool(acted[j]))
+                collisions[i] += int(bool(info.get("collision", False)))
+                if terminated or truncated:
+                    goal[i] = bool(info.get("is_success", info.get("is_goal_reached", terminated)))
+                    active[i] = False
+        return EpisodeResults(returns, lengths, goal, collisions, agent_steps)
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+def episode_return(env: gym.Env, policy: PolicyFn, options: Optional[dict[str, Any]] = None) -> float:
+    """Return of one episode of ``policy`` from the scenario ``options`` (e.g. the baseline's counterfactual)."""
+    obs, _ = env.reset(options=options)
+    total, done = 0.0, False
+    while not done:
+        action, _ = policy(obs[None])
+        obs, r, terminated, truncated, _ = env.step(action[0])
+        total += float(r)
+        done = terminated or truncated
+    return total

@@ -1,0 +1,203 @@
+"""``ExperimentConfig``: one validated description of a training run (any seed)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+from shadowrl.envs.reach_avoid import REWARD_TYPES
+from shadowrl.shadow.prefix import TTrain
+from shadowrl.shadow.q_switch import BOOTSTRAPS, DECISION_CRITICS, QSwitchRule, REDUCTIONS
+from shadowrl.shadow.wrap import SWITCH_TYPES
+
+ALGOS = ("ddpg", "td3", "sac", "ppo")
+OFF_POLICY = ("ddpg", "td3", "sac")
+
+
+def _fail(name: str, allowed: str, value: Any) -> None:
+    raise ValueError(f"ExperimentConfig.{name} must be {allowed}, got {value!r}")
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and v == v and abs(v) != float("inf")
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """A training run of the reach-avoid demo, minus the seed. Validated on construction."""
+
+    name: str
+    """Experiment name; also the results directory name."""
+    switch: str = "q"
+    """Who decides who acts: ``none`` (plain RL), ``agent`` (extra action) or ``q`` (critic)."""
+    algo: str = "ddpg"
+    """SB3 algorithm: ``ddpg``, ``td3``, ``sac`` (any switch) or ``ppo`` (``none``/``agent`` only)."""
+    reward: str = "sparse"
+    """Reward type of the env: ``sparse`` or ``dense``."""
+    epsilon: float = 0.02
+    """Goal radius, > 0 (the paper uses 0.02 and 0.2)."""
+    lam: float = 0.0
+    """Regularisation strength lambda >= 0 of ``-lam * ||a^a - a^b||`` (agent switch only)."""
+    eta: float = 0.5
+    """Threshold in [0, 1] on ``a_decision`` (agent switch only)."""
+    t_train: dict = field(default_factory=lambda: {"dist": "uniform", "low": 0, "high": 20})
+    """Prefix length distribution, keys of :class:`shadowrl.TTrain` (dist, low, high, p)."""
+    net_arch: tuple = (256, 256)
+    """Hidden layer sizes of actor and critic, each >= 1."""
+    total_steps: int = 50_000
+    """Learner steps per run, >= 1 (prefix steps are not counted)."""
+    eval_every: int = 5_000
+    """Learner steps between test-set evaluations, >= 1."""
+    test_episodes: int = 100
+    """Size of the fixed test set, >= 1."""
+    seeds: tuple = (0, 1, 2, 3, 4)
+    """Training seeds, distinct integers in [0, 999999]."""
+    q_margin: float = 0.0
+    """Q switch: the agent acts if ``Q(s,a^a) > Q(s,a^b) + q_margin``; >= 0."""
+    q_bootstrap: str = "actor"
+    """Q switch critic target: ``actor`` (SB3/paper) or ``switch`` (combined policy)."""
+    q_reduction: str = "q1"
+    """Q switch with twin critics: ``q1``, ``min`` or ``mean``."""
+    q_critic: str = "online"
+    """Q switch: ``online`` or ``target`` critic decides."""
+    learning_rate: float = 1e-3
+    """Adam learning rate, > 0."""
+    batch_size: int = 256
+    """Minibatch size, >= 1."""
+    buffer_size: int = 1_000_000
+    """Replay buffer size, >= 1."""
+    learning_starts: int = 1_000
+    """Random-action warm-up steps before learning, >= 0."""
+    gamma: float = 0.99
+    """Discount factor in (0, 1]."""
+    tau: float = 0.005
+    """Polyak coefficient in (0, 1]."""
+    action_noise: float = 0.1
+    """Std of Gaussian exploration noise on scaled actions (DDPG/TD3), >= 0."""
+    env_kwargs: dict = field(default_factory=dict)
+    """Extra ``ReachAvoidEnv`` arguments (obstacle placement), passed through and validated by the env."""
+    save_model: bool = False
+    """Keep the final model in the results directory (only where a notebook needs it)."""
+    description: str = ""
+    """One line for tables and figure legends."""
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.name, str) and self.name and all(c.isalnum() or c in "-_" for c in self.name)):
+            _fail("name", "a non-empty string of letters, digits, '-' and '_'", self.name)
+        if self.switch not in SWITCH_TYPES:
+            _fail("switch", f"one of {SWITCH_TYPES}", self.switch)
+        if self.algo not in ALGOS:
+            _fail("algo", f"one of {ALGOS}", self.algo)
+        if self.switch == "q" and self.algo not in OFF_POLICY:
+            _fail("algo", f"one of {OFF_POLICY} for switch='q'", self.algo)
+        if self.reward not in REWARD_TYPES:
+            _fail("reward", f"one of {REWARD_TYPES}", self.reward)
+        if not (_is_num(self.epsilon) and self.epsilon > 0):
+            _fail("epsilon", "a number > 0", self.epsilon)
+        if not (_is_num(self.lam) and self.lam >= 0):
+            _fail("lam", "a number >= 0", self.lam)
+        if not (_is_num(self.eta) and 0 <= self.eta <= 1):
+            _fail("eta", "a number in [0, 1]", self.eta)
+        if not isinstance(self.t_train, dict):
+            _fail("t_train", "a mapping with keys dist, low, high, p", self.t_train)
+        unknown = set(self.t_train) - {f.name for f in dataclasses.fields(TTrain)}
+        if unknown:
+            _fail("t_train", f"a mapping with keys among dist, low, high, p (unknown: {sorted(unknown)})", self.t_train)
+        try:
+            TTrain(**self.t_train)
+        except ValueError as exc:
+            raise ValueError(f"ExperimentConfig.{exc}") from None
+        object.__setattr__(self, "net_arch", tuple(self.net_arch) if isinstance(self.net_arch, (list, tuple)) else self.net_arch)
+        if not (isinstance(self.net_arch, tuple) and self.net_arch and all(_is_int(n) and n >= 1 for n in self.net_arch)):
+            _fail("net_arch", "a non-empty list of integers >= 1", self.net_arch)
+        for name in ("total_steps", "eval_every", "test_episodes", "batch_size", "buffer_size"):
+            value = getattr(self, name)
+            if not (_is_int(value) and value >= 1):
+                _fail(name, "an integer >= 1", value)
+        if not (_is_int(self.learning_starts) and self.learning_starts >= 0):
+            _fail("learning_starts", "an integer >= 0", self.learning_starts)
+        object.__setattr__(self, "seeds", tuple(self.seeds) if isinstance(self.seeds, (list, tuple)) else self.seeds)
+        if not (
+            isinstance(self.seeds, tuple)
+            and self.seeds
+            and all(_is_int(s) and 0 <= s < 1_000_000 for s in self.seeds)
+            and len(set(self.seeds)) == len(self.seeds)
+        ):
+            _fail("seeds", "a non-empty list of distinct integers in [0, 999999]", self.seeds)
+        if not (_is_num(self.q_margin) and self.q_margin >= 0):
+            _fail("q_margin", "a number >= 0", self.q_margin)
+        if self.q_bootstrap not in BOOTSTRAPS:
+            _fail("q_bootstrap", f"one of {BOOTSTRAPS}", self.q_bootstrap)
+        if self.q_reduction not in REDUCTIONS:
+            _fail("q_reduction", f"one of {REDUCTIONS}", self.q_reduction)
+        if self.q_critic not in DECISION_CRITICS:
+            _fail("q_critic", f"one of {DECISION_CRITICS}", self.q_critic)
+        if not (_is_num(self.learning_rate) and self.learning_rate > 0):
+            _fail("learning_rate", "a number > 0", self.learning_rate)
+        if not (_is_num(self.gamma) and 0 < self.gamma <= 1):
+            _fail("gamma", "a number in (0, 1]", self.gamma)
+        if not (_is_num(self.tau) and 0 < self.tau <= 1):
+            _fail("tau", "a number in (0, 1]", self.tau)
+        if not (_is_num(self.action_noise) and self.action_noise >= 0):
+            _fail("action_noise", "a number >= 0", self.action_noise)
+        if not isinstance(self.env_kwargs, dict):
+            _fail("env_kwargs", "a mapping", self.env_kwargs)
+        if not isinstance(self.save_model, bool):
+            _fail("save_model", "true or false", self.save_model)
+
+    # ------------------------------------------------------------------ helpers
+    @property
+    def t_train_dist(self) -> TTrain:
+        return TTrain(**self.t_train)
+
+    @property
+    def q_rule(self) -> QSwitchRule:
+        return QSwitchRule(margin=float(self.q_margin), bootstrap=self.q_bootstrap, reduction=self.q_reduction, critic=self.q_critic)
+
+    def env_kwargs_full(self) -> dict[str, Any]:
+        return {"epsilon": self.epsilon, "reward": self.reward, **self.env_kwargs}
+
+    def replace(self, **changes: Any) -> "ExperimentConfig":
+        """A copy with some fields changed (validated again). Unknown fields raise ``ValueError``."""
+        known = {f.name for f in dataclasses.fields(self)}
+        unknown = set(changes) - known
+        if unknown:
+            raise ValueError(f"unknown ExperimentConfig field(s) {sorted(unknown)}")
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["net_arch"] = list(self.net_arch)
+        d["seeds"] = list(self.seeds)
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "ExperimentConfig":
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"unknown ExperimentConfig field(s) {sorted(unknown)}; known: {sorted(known)}")
+        return cls(**data)
+
+
+def field_docs() -> dict[str, str]:
+    """Field name -> docstring, read from this module's source (for ``--help`` and the docs)."""
+    import ast
+    import inspect
+
+    tree = ast.parse(inspect.getsource(ExperimentConfig))
+    docs: dict[str, str] = {}
+    body = tree.body[0].body  # type: ignore[attr-defined]
+    for node, nxt in zip(body, body[1:]):
+        if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(getattr(nxt, "value", None), ast.Constant):
+            docs[node.target.id] = str(nxt.value.value)  # type: ignore[attr-defined]
+    return docs
+
+
+def optional(value: Optional[Any], default: Any) -> Any:
+    return default if value is None else value

@@ -1,0 +1,92 @@
+"""Train one (experiment, seed) and write its CSVs: the unit of work the runner schedules."""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import Any, Callable, Optional
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3 import DDPG, PPO, SAC, TD3
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from shadowrl.callbacks import ShadowEvalCallback, TrainingEpisodeLogger
+from shadowrl.controllers import ControllerLike, go_to_goal
+from shadowrl.evaluation import make_test_set
+from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.shadow.q_switch import SHADOW_ALGOS
+from shadowrl.shadow.wrap import make_shadow_env
+
+PLAIN_ALGOS = {"ddpg": DDPG, "td3": TD3, "sac": SAC, "ppo": PPO}
+EVAL_CSV, TRAIN_CSV, MODEL_FILE = "eval.csv", "train.csv", "model.zip"
+
+
+def env_factory(config: ExperimentConfig) -> Callable[[], gym.Env]:
+    """Plain reach-avoid envs with the config's reward, epsilon and obstacle placement (time limit 100)."""
+    import shadowrl  # noqa: F401  (registers the env id)
+
+    kwargs = config.env_kwargs_full()
+    return lambda: gym.make("shadowrl/ReachAvoid-v0", **kwargs)
+
+
+def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: ControllerLike = go_to_goal, verbose: int = 0) -> BaseAlgorithm:
+    """The SB3 model a config describes, on an already wrapped training env."""
+    kwargs: dict[str, Any] = {"seed": seed, "verbose": verbose, "device": "cpu", "learning_rate": config.learning_rate, "gamma": config.gamma}
+    if config.algo == "ppo":
+        kwargs["policy_kwargs"] = {"net_arch": {"pi": list(config.net_arch), "vf": list(config.net_arch)}}
+        kwargs["batch_size"] = min(config.batch_size, 2048)
+    else:
+        kwargs.update(
+            policy_kwargs={"net_arch": list(config.net_arch)},
+            batch_size=config.batch_size,
+            buffer_size=min(config.buffer_size, config.total_steps),
+            learning_starts=config.learning_starts,
+            tau=config.tau,
+        )
+        if config.algo in ("ddpg", "td3") and config.action_noise > 0:
+            n = env.action_space.shape[0]
+            kwargs["action_noise"] = NormalActionNoise(np.zeros(n), config.action_noise * np.ones(n))
+    if config.switch == "q":
+        rule = config.q_rule
+        return SHADOW_ALGOS[config.algo](
+            "MlpPolicy", env, baseline=baseline, switch="q", q_margin=rule.margin, q_bootstrap=rule.bootstrap,
+            q_reduction=rule.reduction, q_critic=rule.critic, **kwargs,
+        )
+    return PLAIN_ALGOS[config.algo]("MlpPolicy", env, **kwargs)
+
+
+def train_run(
+    config: ExperimentConfig,
+    seed: int,
+    out_dir: str,
+    baseline: ControllerLike = go_to_goal,
+    progress_bar: bool = False,
+    callback: Optional[BaseCallback] = None,
+    verbose: int = 0,
+) -> dict[str, Any]:
+    """Train ``config`` with ``seed``, writing ``eval.csv``, ``train.csv`` (and ``model.zip``) to ``out_dir``.
+
+    Returns timing facts for ``meta.json``. The caller owns atomicity (see :mod:`shadowrl.experiments.cache`).
+    """
+    os.makedirs(out_dir, exist_ok=True)
+    make_env = env_factory(config)
+    train_env = DummyVecEnv([lambda: make_shadow_env(make_env(), baseline, config.switch, config.t_train_dist, config.eta, config.lam)])
+    model = build_model(config, seed, train_env, baseline=baseline, verbose=verbose)
+    scenarios = make_test_set(make_env, config.test_episodes)
+    callbacks: list[BaseCallback] = [
+        TrainingEpisodeLogger(make_env, baseline, os.path.join(out_dir, TRAIN_CSV)),
+        ShadowEvalCallback(make_env, scenarios, baseline, config.switch, config.eval_every, os.path.join(out_dir, EVAL_CSV), eta=config.eta),
+    ]
+    if callback is not None:
+        callbacks.append(callback)
+    start = time.time()
+    model.learn(total_timesteps=config.total_steps, callback=CallbackList(callbacks), progress_bar=progress_bar)
+    wall = time.time() - start
+    if config.save_model:
+        model.save(os.path.join(out_dir, MODEL_FILE))
+    train_env.close()
+    return {"wall_time_s": wall, "steps": int(model.num_timesteps), "steps_per_s": model.num_timesteps / max(wall, 1e-9)}

@@ -1,0 +1,105 @@
+"""Control authority by agent (paper Sec. 4.1.1): the agent learns an extra action that picks who acts.
+
+A plain Gymnasium wrapper, so it works with any SB3 algorithm (DDPG, TD3, SAC, PPO) unchanged.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from shadowrl.controllers import ControllerLike, act
+
+
+def check_eta(eta: float) -> float:
+    if not (isinstance(eta, (int, float, np.floating)) and 0.0 <= float(eta) <= 1.0):
+        raise ValueError(f"eta must lie in [0, 1], got {eta!r}")
+    return float(eta)
+
+
+def check_lam(lam: float) -> float:
+    if not (isinstance(lam, (int, float, np.floating)) and np.isfinite(lam) and float(lam) >= 0.0):
+        raise ValueError(f"lam (regularisation strength lambda) must be a finite number >= 0, got {lam!r}")
+    return float(lam)
+
+
+def decision_probability(raw: np.ndarray) -> np.ndarray:
+    """Map the raw decision action in [-1, 1] to the paper's ``a_decision`` in [0, 1]."""
+    return (np.clip(raw, -1.0, 1.0) + 1.0) / 2.0
+
+
+class AgentDecisionWrapper(gym.Wrapper):
+    """Add one action dimension, ``a_decision``, that hands control to the agent or the baseline.
+
+    The wrapped action space is the env's Box plus one entry in ``[-1, 1]``, mapped linearly to
+    ``a_decision in [0, 1]``. The agent's action ``a^a`` runs if ``a_decision > eta``, otherwise the
+    baseline's ``a^b``. The reward gains ``r_reg = -lam * ||a^a - a^b||_2`` on every step, whoever
+    acted (paper Eq. 5), which pulls the agent towards the baseline.
+
+    ``info`` gains ``agent_acted`` (bool), ``agent_action``, ``baseline_action``,
+    ``executed_action``, ``a_decision`` and ``reward_reg``.
+
+    :param env: environment with a Box action space
+    :param controller: batched baseline ``obs -> action``
+    :param eta: threshold on ``a_decision``, in [0, 1]
+    :param lam: regularisation strength ``lambda >= 0``
+    """
+
+    def __init__(self, env: gym.Env, controller: ControllerLike, eta: float = 0.5, lam: float = 0.0) -> None:
+        super().__init__(env)
+        if not isinstance(env.action_space, spaces.Box) or len(env.action_space.shape) != 1:
+            raise ValueError(f"AgentDecisionWrapper needs a 1-D Box action space, got {env.action_space}")
+        self.controller = controller
+        self.eta = check_eta(eta)
+        self.lam = check_lam(lam)
+        inner = env.action_space
+        self.action_space = spaces.Box(
+            low=np.append(inner.low, -1.0).astype(inner.dtype),
+            high=np.append(inner.high, 1.0).astype(inner.dtype),
+            dtype=inner.dtype,
+        )
+        self._inner_low, self._inner_high = inner.low.astype(np.float64), inner.high.astype(np.float64)
+        self._last_obs: Optional[np.ndarray] = None
+
+    def split(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Split (batched) augmented actions into the agent's action and ``a_decision`` in [0, 1]."""
+        action = np.asarray(action, dtype=np.float64)
+        return action[..., :-1], decision_probability(action[..., -1])
+
+    def baseline_action(self, obs: np.ndarray) -> np.ndarray:
+        return np.clip(act(self.controller, obs), self._inner_low, self._inner_high)
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._last_obs = obs
+        return obs, info
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {action.shape}")
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action must be finite, got {action.tolist()}")
+        if self._last_obs is None:
+            raise RuntimeError("call reset() before step()")
+        agent_action, a_decision = self.split(action)
+        agent_action = np.clip(agent_action, self._inner_low, self._inner_high)
+        baseline_action = self.baseline_action(self._last_obs)
+        agent_acted = bool(a_decision > self.eta)
+        executed = agent_action if agent_acted else baseline_action
+        obs, reward, terminated, truncated, info = self.env.step(executed.astype(self.env.action_space.dtype))
+        reward_reg = -self.lam * float(np.linalg.norm(agent_action - baseline_action))
+        self._last_obs = obs
+        info = dict(info)
+        info.update(
+            agent_acted=agent_acted,
+            agent_action=agent_action,
+            baseline_action=baseline_action,
+            executed_action=executed,
+            a_decision=float(a_decision),
+            reward_reg=reward_reg,
+        )
+        return obs, float(reward) + reward_reg, terminated, truncated, info

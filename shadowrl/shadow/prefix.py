@@ -1,0 +1,120 @@
+"""Baseline prefix (paper Sec. 4.2): each training episode starts with ``t_train`` baseline steps.
+
+The prefix hands the agent states the baseline reaches ("jump-start"), e.g. the spot where the
+go-to-goal controller is stuck behind an obstacle. It runs inside ``reset``, so the learner only
+sees the state after the prefix, and the prefix transitions do not enter the replay buffer
+(see ``docs/decisions.md`` for the comparison behind that choice).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any, Optional
+
+import gymnasium as gym
+import numpy as np
+
+from shadowrl.controllers import ControllerLike, act
+
+T_TRAIN_DISTRIBUTIONS = ("none", "uniform", "geometric")
+
+
+@dataclass(frozen=True)
+class TTrain:
+    """Distribution of the prefix length ``t_train``.
+
+    - ``"none"``: no prefix (``t_train = 0``).
+    - ``"uniform"``: ``t_train ~ U{low, ..., high}``.
+    - ``"geometric"``: ``t_train = min(high, low + G)`` with ``G ~ Geometric(p) - 1``, mean ``low + (1-p)/p``.
+    """
+
+    dist: str = "uniform"
+    low: int = 0
+    high: int = 20
+    p: float = 0.2
+
+    def __post_init__(self) -> None:
+        if self.dist not in T_TRAIN_DISTRIBUTIONS:
+            raise ValueError(f"t_train.dist must be one of {T_TRAIN_DISTRIBUTIONS}, got {self.dist!r}")
+        if not (isinstance(self.low, (int, np.integer)) and isinstance(self.high, (int, np.integer))):
+            raise ValueError(f"t_train.low and t_train.high must be integers, got {self.low!r}, {self.high!r}")
+        if not (0 <= self.low <= self.high):
+            raise ValueError(f"t_train must satisfy 0 <= low <= high, got low={self.low}, high={self.high}")
+        if not (0.0 < self.p <= 1.0):
+            raise ValueError(f"t_train.p must lie in (0, 1], got {self.p!r}")
+
+    def sample(self, rng: np.random.Generator) -> int:
+        if self.dist == "none":
+            return 0
+        if self.dist == "uniform":
+            return int(rng.integers(self.low, self.high + 1))
+        return int(min(self.high, self.low + rng.geometric(self.p) - 1))
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+class BaselinePrefix(gym.Wrapper):
+    """Run the baseline for a random ``t_train`` steps at the start of every episode.
+
+    Put it *outside* the time limit, so prefix steps count towards the horizon. If the episode
+    ends during the prefix (the baseline reached the goal), that episode is counted in
+    ``prefix_only_episodes`` and a new one is started; it cost the system nothing against the
+    baseline (regret 0), and the learner has nothing to learn from it. With fixed ``options`` the
+    retry uses the same scenario without a prefix, so a fixed scenario is never replaced.
+
+    ``reset`` info gains ``t_train`` (drawn), ``prefix_length`` (steps actually run),
+    ``prefix_return``, ``scenario`` (the start scenario, if the env has ``get_scenario``) and
+    ``prefix_only_episodes``. The step that ends the episode carries the same data under
+    ``info["shadow_episode"]``, which the training logger uses for returns and regret.
+
+    :param env: environment, usually already wrapped in a ``TimeLimit``
+    :param controller: batched baseline ``obs -> action``
+    :param t_train: prefix length distribution
+    """
+
+    def __init__(self, env: gym.Env, controller: ControllerLike, t_train: TTrain = TTrain()) -> None:
+        super().__init__(env)
+        self.controller = controller
+        self.t_train = t_train
+        self.prefix_only_episodes = 0
+        self.prefix_steps_total = 0
+        self._episode: dict[str, Any] = {}
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None):
+        allow_prefix = True
+        while True:
+            obs, info = self.env.reset(seed=seed, options=options)
+            seed = None
+            scenario = self.env.unwrapped.get_scenario() if hasattr(self.env.unwrapped, "get_scenario") else None
+            t_train = self.t_train.sample(self.np_random) if allow_prefix else 0
+            prefix_return, length, ended = 0.0, 0, False
+            for _ in range(t_train):
+                obs, reward, terminated, truncated, info = self.env.step(act(self.controller, obs))
+                prefix_return += float(reward)
+                length += 1
+                if terminated or truncated:
+                    ended = True
+                    break
+            self.prefix_steps_total += length
+            if not ended:
+                break
+            self.prefix_only_episodes += 1
+            allow_prefix = options is None
+        self._episode = {
+            "t_train": t_train,
+            "prefix_length": length,
+            "prefix_return": prefix_return,
+            "scenario": scenario,
+            "prefix_only_episodes": self.prefix_only_episodes,
+        }
+        info = dict(info)
+        info.update(self._episode)
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if terminated or truncated:
+            info = dict(info)
+            info["shadow_episode"] = dict(self._episode)
+        return obs, reward, terminated, truncated, info

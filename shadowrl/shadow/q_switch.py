@@ -1,0 +1,223 @@
+"""Control authority by Q-value (paper Sec. 4.1.2) for SB3's off-policy actor-critic algorithms.
+
+At every step the agent's action ``a^a`` runs only if ``Q(s, a^a) > Q(s, a^b) + margin``, where
+``a^b`` is the baseline's action; both Q-values come from the critic on *scaled* actions, under
+``no_grad``. The replay buffer stores the action that actually ran.
+
+The paper's plain rule is ``margin=0``, ``bootstrap="actor"`` (the critic's target is SB3's
+usual ``Q'(s', mu'(s'))``). That rule lets the agent take over almost everywhere in our tests (see
+``docs/q_switch.md``), so the classes also offer:
+
+- ``bootstrap="switch"``: the critic's target evaluates the *combined* policy at ``s'``:
+  ``y = r + gamma * Q'(s', c(s'))`` with ``c(s')`` chosen between ``mu'(s')`` and ``a^b(s')`` by
+  the same rule on the target critic. Then Q estimates the value of what actually runs.
+- ``margin > 0``: the agent must beat the baseline by ``margin`` (in return units); ties, where
+  the critic cannot tell ``a^a`` from ``a^b``, go to the baseline.
+- ``reduction``: how twin critics (TD3, SAC) are combined in the decision: ``"q1"`` (SB3's actor
+  loss uses Q1 for TD3) or ``"min"`` (pessimistic, as in the TD3 target).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any, Optional
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import DDPG, SAC, TD3
+
+from shadowrl.controllers import ControllerLike, act
+
+BOOTSTRAPS = ("actor", "switch")
+REDUCTIONS = ("q1", "min", "mean")
+DECISION_CRITICS = ("online", "target")
+SWITCHES = ("q",)
+
+
+@dataclass(frozen=True)
+class QSwitchRule:
+    """How the Q switch decides; ``QSwitchRule()`` is the paper's plain rule."""
+
+    margin: float = 0.0
+    """The agent acts only if ``Q(s, a^a) > Q(s, a^b) + margin``; >= 0, in return units."""
+    bootstrap: str = "actor"
+    """Critic target: ``"actor"`` (SB3 default, the paper) or ``"switch"`` (the combined policy)."""
+    reduction: str = "q1"
+    """Twin critics in the decision: ``"q1"``, ``"min"`` or ``"mean"``."""
+    critic: str = "online"
+    """Which critic decides during rollouts and evaluation: ``"online"`` or ``"target"``."""
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.margin, (int, float)) and np.isfinite(self.margin) and self.margin >= 0):
+            raise ValueError(f"q_margin must be a finite number >= 0, got {self.margin!r}")
+        if self.bootstrap not in BOOTSTRAPS:
+            raise ValueError(f"q_bootstrap must be one of {BOOTSTRAPS}, got {self.bootstrap!r}")
+        if self.reduction not in REDUCTIONS:
+            raise ValueError(f"q_reduction must be one of {REDUCTIONS}, got {self.reduction!r}")
+        if self.critic not in DECISION_CRITICS:
+            raise ValueError(f"q_critic must be one of {DECISION_CRITICS}, got {self.critic!r}")
+
+    def reduce(self, q_values: tuple[th.Tensor, ...]) -> th.Tensor:
+        stacked = th.cat(q_values, dim=1)
+        if self.reduction == "q1":
+            return stacked[:, :1]
+        if self.reduction == "min":
+            return stacked.min(dim=1, keepdim=True).values
+        return stacked.mean(dim=1, keepdim=True)
+
+    def agent_acts(self, q_agent: th.Tensor, q_baseline: th.Tensor) -> th.Tensor:
+        return q_agent > q_baseline + self.margin
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+class _CombinedPolicyTarget:
+    """Stands in for ``critic_target`` inside ``train()`` so the TD target values the combined policy.
+
+    SB3 computes ``critic_target(s', mu'(s') [+ noise])``; this returns, per critic, the target
+    value of whichever of ``mu'(s')`` and ``a^b(s')`` the switch would run at ``s'``. Everything
+    else (parameters, Polyak updates) goes to the real module.
+    """
+
+    def __init__(self, algo: "QSwitchMixin", critic_target: th.nn.Module) -> None:
+        self._algo = algo
+        self._critic_target = critic_target
+
+    def __call__(self, next_obs: th.Tensor, next_actions: th.Tensor) -> tuple[th.Tensor, ...]:
+        rule = self._algo.q_rule
+        q_agent = self._critic_target(next_obs, next_actions)
+        baseline = self._algo._baseline_scaled_tensor(next_obs)
+        q_baseline = self._critic_target(next_obs, baseline)
+        agent = rule.agent_acts(rule.reduce(q_agent), rule.reduce(q_baseline))
+        self._algo._target_agent_share.append(float(agent.float().mean()))
+        return tuple(th.where(agent, qa, qb) for qa, qb in zip(q_agent, q_baseline))
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._critic_target, name)
+
+
+class QSwitchMixin:
+    """Adds the Q switch to an SB3 off-policy algorithm with a continuous critic (DDPG, TD3, SAC)."""
+
+    q_rule: QSwitchRule
+    baseline: Optional[ControllerLike]
+
+    def __init__(
+        self,
+        policy: Any,
+        env: Any,
+        baseline: Optional[ControllerLike] = None,
+        switch: str = "q",
+        q_margin: float = 0.0,
+        q_bootstrap: str = "actor",
+        q_reduction: str = "q1",
+        q_critic: str = "online",
+        _init_setup_model: bool = True,
+        **kwargs: Any,
+    ) -> None:
+        if switch not in SWITCHES:
+            raise ValueError(
+                f"switch must be one of {SWITCHES} for {type(self).__name__}, got {switch!r}; for control "
+                "authority by agent wrap the env in shadowrl.AgentDecisionWrapper and use plain SB3"
+            )
+        if _init_setup_model and baseline is None:
+            raise ValueError("baseline (a batched controller obs -> action) is required")
+        self.baseline = baseline
+        self.switch = switch
+        self.q_rule = QSwitchRule(margin=float(q_margin), bootstrap=q_bootstrap, reduction=q_reduction, critic=q_critic)
+        self.last_agent_acted: Optional[np.ndarray] = None
+        self._target_agent_share: list[float] = []
+        super().__init__(policy, env, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
+        if not isinstance(self.action_space, spaces.Box):
+            raise ValueError(f"the Q switch needs a Box action space, got {self.action_space}")
+
+    # -------------------------------------------------------------- helpers
+    def _raw_obs(self, obs: np.ndarray) -> np.ndarray:
+        """Undo VecNormalize, since the baseline works on the system's own observation."""
+        if self._vec_normalize_env is not None:  # type: ignore[attr-defined]
+            return self._vec_normalize_env.unnormalize_obs(obs)  # type: ignore[attr-defined]
+        return obs
+
+    def baseline_action(self, raw_obs: np.ndarray) -> np.ndarray:
+        """The baseline's action for raw (batched) observations, clipped to the action bounds."""
+        assert self.baseline is not None, "no baseline controller set"
+        space = self.action_space  # type: ignore[attr-defined]
+        return np.clip(act(self.baseline, raw_obs), space.low, space.high)
+
+    def _baseline_scaled_tensor(self, obs: th.Tensor) -> th.Tensor:
+        raw = self._raw_obs(obs.detach().cpu().numpy())
+        scaled = self.policy.scale_action(self.baseline_action(raw))  # type: ignore[attr-defined]
+        return th.as_tensor(scaled, dtype=obs.dtype, device=obs.device)
+
+    def _decision_critic(self) -> th.nn.Module:
+        return self.critic if self.q_rule.critic == "online" else self.critic_target  # type: ignore[attr-defined]
+
+    def q_values(self, obs: np.ndarray, scaled_actions: np.ndarray, which: str = "decision") -> np.ndarray:
+        """Reduced Q-values (per ``q_reduction``) of (batched) observations and scaled actions."""
+        critic = self._decision_critic() if which == "decision" else getattr(self, which)
+        with th.no_grad():
+            obs_t, _ = self.policy.obs_to_tensor(obs)  # type: ignore[attr-defined]
+            act_t = th.as_tensor(np.asarray(scaled_actions), dtype=th.float32, device=self.device)  # type: ignore[attr-defined]
+            return self.q_rule.reduce(critic(obs_t, act_t)).cpu().numpy()[:, 0]
+
+    def decide(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> np.ndarray:
+        """Boolean per row: does the agent's action run? ``obs`` as the policy sees it."""
+        obs_b = obs if np.asarray(obs).ndim > 1 else np.asarray(obs)[None]
+        q_a = self.q_values(obs_b, np.atleast_2d(agent_scaled))
+        q_b = self.q_values(obs_b, np.atleast_2d(baseline_scaled))
+        return q_a > q_b + self.q_rule.margin
+
+    # -------------------------------------------------------------- SB3 hooks
+    def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)  # type: ignore[misc]
+        raw_obs = self._raw_obs(self._last_obs)  # type: ignore[attr-defined]
+        baseline = self.baseline_action(raw_obs)
+        baseline_scaled = self.policy.scale_action(baseline)  # type: ignore[attr-defined]
+        acted = self.decide(self._last_obs, buffer_action, baseline_scaled)  # type: ignore[attr-defined]
+        self.last_agent_acted = acted
+        executed = np.where(acted[:, None], action, baseline).astype(action.dtype)
+        executed_buffer = np.where(acted[:, None], buffer_action, baseline_scaled).astype(buffer_action.dtype)
+        return executed, executed_buffer
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        if self.q_rule.bootstrap == "actor":
+            super().train(gradient_steps, batch_size)  # type: ignore[misc]
+            return
+        real_target = self.critic_target  # type: ignore[has-type]
+        self.critic_target = _CombinedPolicyTarget(self, real_target)
+        self._target_agent_share = []
+        try:
+            super().train(gradient_steps, batch_size)  # type: ignore[misc]
+        finally:
+            self.critic_target = real_target
+        if self._target_agent_share:
+            self.logger.record("train/target_agent_share", float(np.mean(self._target_agent_share)))  # type: ignore[attr-defined]
+
+    def _excluded_save_params(self) -> list[str]:
+        return super()._excluded_save_params() + ["last_agent_acted", "_target_agent_share"]  # type: ignore[misc]
+
+
+class ShadowDDPG(QSwitchMixin, DDPG):
+    """DDPG in shadow mode with control authority by Q-value.
+
+    ``ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, switch="q", q_margin=..., q_bootstrap=...)``;
+    all other arguments are DDPG's.
+    """
+
+
+class ShadowTD3(QSwitchMixin, TD3):
+    """TD3 in shadow mode with control authority by Q-value. ``q_reduction`` picks Q1 or the twin min."""
+
+
+class ShadowSAC(QSwitchMixin, SAC):
+    """SAC in shadow mode with control authority by Q-value.
+
+    The agent's action is SAC's sample during training and its mean (``deterministic=True``) in
+    evaluation. With ``q_bootstrap="switch"`` SAC's entropy bonus still uses the actor's
+    log-probability, also where the baseline's action is chosen: an approximation.
+    """
+
+
+SHADOW_ALGOS = {"ddpg": ShadowDDPG, "td3": ShadowTD3, "sac": ShadowSAC}

@@ -1,0 +1,34 @@
+"""Assemble a training env for shadow mode from any Gymnasium env and controller."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+from stable_baselines3.common.monitor import Monitor
+
+from shadowrl.controllers import ControllerLike
+from shadowrl.shadow.agent_switch import AgentDecisionWrapper
+from shadowrl.shadow.prefix import BaselinePrefix, TTrain
+
+SWITCH_TYPES = ("none", "agent", "q")
+
+
+def make_shadow_env(
+    env: gym.Env,
+    controller: ControllerLike,
+    switch: str = "q",
+    t_train: TTrain = TTrain(),
+    eta: float = 0.5,
+    lam: float = 0.0,
+) -> gym.Env:
+    """``env`` -> baseline prefix -> (agent-decision wrapper for ``switch="agent"``) -> SB3 ``Monitor``.
+
+    ``switch="none"`` (plain RL) and ``"q"`` (the switch lives in the algorithm) leave the action
+    space as it is. The prefix is applied for every switch type, ``"none"`` included, unless
+    ``t_train.dist == "none"``.
+    """
+    if switch not in SWITCH_TYPES:
+        raise ValueError(f"switch must be one of {SWITCH_TYPES}, got {switch!r}")
+    wrapped: gym.Env = BaselinePrefix(env, controller, t_train)
+    if switch == "agent":
+        wrapped = AgentDecisionWrapper(wrapped, controller, eta=eta, lam=lam)
+    return Monitor(wrapped)
