@@ -1,0 +1,5 @@
+import sys
+
+from shadowrl.cli import main
+
+sys.exit(main())

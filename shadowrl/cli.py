@@ -1,0 +1,125 @@
+"""Command line: ``python -m shadowrl {list,status,config,sweep,figures} --help``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from typing import Optional
+
+from rich.console import Console
+from rich.table import Table
+
+from shadowrl.experiments import cache, profiles, registry, sweep
+
+
+def _experiments(value: str) -> str:
+    if value not in registry.EXPERIMENTS:
+        raise argparse.ArgumentTypeError(f"unknown experiment {value!r}; known: {', '.join(registry.EXPERIMENTS)}")
+    return value
+
+
+def _profile(value: str) -> str:
+    try:
+        profiles.load(value)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return value
+
+
+def _positive_int(value: str) -> int:
+    try:
+        n = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {n}")
+    return n
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m shadowrl", description="Reinforcement learning in shadow mode: experiments and figures.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def common(p: argparse.ArgumentParser, profile_default: Optional[str] = "reduced") -> None:
+        p.add_argument("--profile", type=_profile, default=profile_default, help=f"budget profile: {', '.join(profiles.available())} or a YAML path (default: %(default)s)")
+        p.add_argument("--experiments", nargs="+", type=_experiments, metavar="NAME", help="experiments to include (default: all; see `list`)")
+        p.add_argument("--data-dir", default="data", help="results cache directory (default: %(default)s)")
+
+    sub.add_parser("list", help="list named experiments and profiles", description="List named experiments and profiles.")
+
+    p = sub.add_parser("status", help="show which runs of a profile are done", description="Show the cache status of every run.")
+    common(p)
+
+    p = sub.add_parser("config", help="print an experiment's config at a profile", description="Print the resolved config.")
+    p.add_argument("experiment", type=_experiments)
+    p.add_argument("--profile", type=_profile, default="reduced", help="budget profile (default: %(default)s)")
+
+    p = sub.add_parser("sweep", help="train every missing run (resumable)", description="Train every missing run of a profile; finished runs are skipped.")
+    common(p)
+    p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="parallel runs, one torch thread each (default: cores = %(default)s)")
+    p.add_argument("--backend", choices=sweep.BACKENDS, default="local", help="local processes or Ray tasks (default: %(default)s)")
+    p.add_argument("--ray-address", default=None, help="Ray cluster address, e.g. 'auto'; default starts a local Ray")
+
+    p = sub.add_parser("figures", help="regenerate figures and tables with papermill", description="Execute every notebook with papermill and write figures/ and figures/tables/.")
+    common(p, profile_default="reduced")
+    p.add_argument("--notebooks", nargs="+", metavar="NAME", help="notebook files or name prefixes (default: all in notebooks/)")
+    p.add_argument("--no-train", action="store_true", help="fail, naming the missing runs, instead of training them")
+    p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="parallel runs if training is needed")
+    p.add_argument("--build-dir", default="build/notebooks", help="where executed notebooks go (default: %(default)s)")
+    p.add_argument("--figures-dir", default="figures", help="where figures and tables go (default: %(default)s)")
+    p.add_argument("--timeout", type=_positive_int, default=1800, help="per-cell execution timeout in seconds (default: %(default)s)")
+    return parser
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    args = build_parser().parse_args(argv)
+    console = Console()
+    if args.command == "list":
+        table = Table(title="experiments")
+        table.add_column("experiment", no_wrap=True)
+        for col in ("switch", "reward", "eps", "extra"):
+            table.add_column(col)
+        for c in registry.EXPERIMENTS.values():
+            extra = {"agent": f"lambda={c.lam:g}", "q": f"{c.q_bootstrap} target, margin {c.q_margin:g}", "none": ""}[c.switch]
+            table.add_row(c.name, c.switch, c.reward, f"{c.epsilon:g}", extra)
+        console.print(table)
+        table = Table("profile", "steps/run", "seeds", "total steps", "description", title="profiles")
+        table.columns[0].no_wrap = True
+        for name in profiles.available():
+            prof = profiles.load(name)
+            cfg = prof.configs()[0]
+            table.add_row(name, f"{cfg.total_steps:,}", str(len(cfg.seeds)), f"{prof.total_steps():,}", prof.description)
+        console.print(table)
+        return 0
+    if args.command == "config":
+        import yaml
+
+        console.print(yaml.safe_dump(profiles.load(args.profile).config(args.experiment).to_dict(), sort_keys=False))
+        return 0
+    if args.command == "status":
+        prof = profiles.load(args.profile)
+        table = Table("run", "status", title=f"profile {prof.name} in {args.data_dir}")
+        table.columns[0].no_wrap = True
+        counts: dict[str, int] = {}
+        for run, state in sweep.plan(prof, args.experiments, args.data_dir):
+            table.add_row(str(run.key), state)
+            counts[state] = counts.get(state, 0) + 1
+        console.print(table)
+        console.print(", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
+        return 0
+    if args.command == "sweep":
+        result = sweep.sweep(args.profile, args.experiments, args.workers, args.backend, args.data_dir, args.ray_address)
+        return 0 if result.ok else 1
+    if args.command == "figures":
+        from shadowrl.notebooks import regenerate
+
+        return regenerate(
+            profile=args.profile, notebooks=args.notebooks, data_dir=args.data_dir, build_dir=args.build_dir,
+            figures_dir=args.figures_dir, train_missing=not args.no_train, workers=args.workers, timeout=args.timeout,
+        )
+    return 2  # pragma: no cover
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,68 @@
+"""The named experiments: one per curve of the paper's figures and tables, and a few more.
+
+Budgets (steps, seeds, evaluation cadence) come from a profile (``profiles/*.yaml``), never from here.
+"""
+
+from __future__ import annotations
+
+from shadowrl.experiments.config import ExperimentConfig
+
+# The Q switch we make the default (see docs/q_switch.md for the comparison behind it).
+DEFAULT_Q_SWITCH = {"q_bootstrap": "switch", "q_margin": 10.0}
+PAPER_Q_SWITCH = {"q_bootstrap": "actor", "q_margin": 0.0}
+LAMBDA_SWEEP = (0.0, 0.5, 1.0, 2.0, 4.0)
+HEATMAP_EXPERIMENT = "q_switch_sparse_eps002"
+"""The run whose saved models feed the decision heatmap (Fig. 5)."""
+
+
+def _lam_name(lam: float) -> str:
+    return "agent_decision_sparse_eps002" + ("" if lam == 0 else f"_lam{lam:g}".replace(".", "p"))
+
+
+def _build() -> dict[str, ExperimentConfig]:
+    exps: list[ExperimentConfig] = []
+    # Fig. 2: plain DDPG (with the same baseline prefix, as the paper's "_jsrl" data files suggest).
+    for reward in ("sparse", "dense"):
+        for eps, tag in ((0.02, "eps002"), (0.2, "eps02")):
+            exps.append(ExperimentConfig(
+                name=f"agent_only_{reward}_{tag}", switch="none", reward=reward, epsilon=eps,
+                description=f"pi^a only, {reward}, eps={eps:g}"))
+    # Fig. 3 and the lambda sweep: control authority by agent.
+    exps.append(ExperimentConfig(
+        name="agent_decision_dense_eps02", switch="agent", reward="dense", epsilon=0.2,
+        description="agent decision, dense, eps=0.2"))
+    for lam in LAMBDA_SWEEP:
+        exps.append(ExperimentConfig(
+            name=_lam_name(lam), switch="agent", reward="sparse", epsilon=0.02, lam=lam,
+            description=f"agent decision, sparse, eps=0.02, lambda={lam:g}"))
+    # Fig. 4 and 5: control authority by Q-value, our default rule and the paper's plain rule.
+    exps.append(ExperimentConfig(
+        name="q_switch_sparse_eps002", switch="q", reward="sparse", epsilon=0.02, save_model=True,
+        description="Q switch (switch target, margin 10), sparse, eps=0.02", **DEFAULT_Q_SWITCH))
+    exps.append(ExperimentConfig(
+        name="q_switch_plain_sparse_eps002", switch="q", reward="sparse", epsilon=0.02,
+        description="Q switch, paper's plain rule, sparse, eps=0.02", **PAPER_Q_SWITCH))
+    return {e.name: e for e in exps}
+
+
+EXPERIMENTS: dict[str, ExperimentConfig] = _build()
+
+FIGURES: dict[str, tuple[str, ...]] = {
+    "fig2_agent_only": tuple(n for n in EXPERIMENTS if n.startswith("agent_only_")),
+    "fig3_agent_decision": ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2", "agent_only_dense_eps02", "agent_decision_sparse_eps002"),
+    "lambda_sweep": tuple(_lam_name(l) for l in LAMBDA_SWEEP),
+    "fig4_q_switch": ("q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_only_sparse_eps002", "agent_decision_sparse_eps002_lam2"),
+    "fig5_heatmap": (HEATMAP_EXPERIMENT,),
+}
+"""Which experiments each figure needs."""
+
+
+def lambda_experiment(lam: float) -> str:
+    return _lam_name(lam)
+
+
+def get(name: str) -> ExperimentConfig:
+    try:
+        return EXPERIMENTS[name]
+    except KeyError:
+        raise ValueError(f"unknown experiment {name!r}; known: {', '.join(EXPERIMENTS)}") from None

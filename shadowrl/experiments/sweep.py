@@ -1,0 +1,275 @@
+"""Parallel sweeps over (experiment, seed): local worker processes or Ray tasks, resumable.
+
+Each run is one process with one torch thread (throughput scales with cores, not threads). Runs
+that are done are skipped; missing, stale and corrupt ones are (re)trained, with a log line each.
+A failed run is reported with its traceback and the others go on; the sweep then reports failure.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import time
+import traceback
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from typing import Any, Callable, Optional
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from stable_baselines3.common.callbacks import BaseCallback
+
+from shadowrl.experiments import cache, profiles
+from shadowrl.experiments.cache import RunKey
+from shadowrl.experiments.config import ExperimentConfig
+
+BACKENDS = ("local", "ray")
+REPORT_EVERY = 250
+
+
+@dataclass
+class SweepResult:
+    finished: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    failed: dict[str, str] = field(default_factory=dict)
+    steps: int = 0
+    wall_time_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return not self.failed
+
+
+@dataclass(frozen=True)
+class Run:
+    key: RunKey
+    config: ExperimentConfig
+
+
+def plan(profile: profiles.Profile, experiments: Optional[list[str]], data_dir: str) -> list[tuple[Run, str]]:
+    """Every run of the selection with its cache status (done, missing, stale, corrupt)."""
+    runs = []
+    for config in profile.configs(experiments):
+        for seed in config.seeds:
+            key = RunKey(profile.name, config.name, seed)
+            runs.append((Run(key, config), cache.status(data_dir, key, config)))
+    return runs
+
+
+class _Reporter(BaseCallback):
+    """Sends ``(run, steps done)`` to the sweep's progress display every ``REPORT_EVERY`` steps."""
+
+    def __init__(self, run: str, put: Callable[[tuple[str, int]], None]) -> None:
+        super().__init__()
+        self.run, self.put = run, put
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps % REPORT_EVERY == 0:
+            try:
+                self.put((self.run, self.num_timesteps))
+            except Exception:  # progress is best effort; never fail a run for it
+                pass
+        return True
+
+
+def _execute(data_dir: str, key: RunKey, config_dict: dict[str, Any], put: Optional[Callable[[Any], None]]) -> dict[str, Any]:
+    import torch
+
+    torch.set_num_threads(1)
+    config = ExperimentConfig.from_dict(config_dict)
+    reporter = _Reporter(str(key), put) if put is not None else None
+    return cache.execute(data_dir, key, config, progress=reporter)
+
+
+def _local_worker(data_dir: str, key: RunKey, config_dict: dict[str, Any], queue: Any) -> dict[str, Any]:
+    return _execute(data_dir, key, config_dict, queue.put_nowait if queue is not None else None)
+
+
+def _ray_worker(data_dir: str, key: RunKey, config_dict: dict[str, Any], queue: Any) -> dict[str, Any]:
+    return _execute(data_dir, key, config_dict, queue.put_nowait if queue is not None else None)
+
+
+class _Display:
+    """One rich live display: overall bar with counts, steps/s and ETA, plus one bar per running run."""
+
+    def __init__(self, console: Console, runs: list[Run]) -> None:
+        self.console = console
+        self.total_steps = sum(r.config.total_steps for r in runs)
+        self.steps_of = {str(r.key): r.config.total_steps for r in runs}
+        self.progress = Progress(
+            TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), console=console, transient=False
+        )
+        self.overall = self.progress.add_task("sweep", total=self.total_steps)
+        self.tasks: dict[str, Any] = {}
+        self.done_steps: dict[str, int] = {}
+        self.finished_runs: set[str] = set()
+        self.start = time.time()
+        self.counts = {"done": 0, "running": 0, "failed": 0, "left": len(runs)}
+
+    def __enter__(self) -> "_Display":
+        self.progress.__enter__()
+        self._refresh()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.progress.__exit__(*exc)
+
+    def started(self, run: str) -> None:
+        self.counts["running"] += 1
+        self.counts["left"] -= 1
+        self.tasks[run] = self.progress.add_task(f"  {run}", total=self.steps_of[run])
+        self._refresh()
+
+    def update(self, run: str, steps: int) -> None:
+        if run not in self.tasks and run not in self.finished_runs:
+            self.started(run)  # Ray: a run counts as running from its first report
+        if run in self.tasks:
+            self.progress.update(self.tasks[run], completed=steps)
+            self.done_steps[run] = steps
+            self._refresh()
+
+    def finished(self, run: str, ok: bool) -> None:
+        self.finished_runs.add(run)
+        if run in self.tasks:
+            self.counts["running"] -= 1
+        else:
+            self.counts["left"] -= 1
+        self.counts["done" if ok else "failed"] += 1
+        self.done_steps[run] = self.steps_of[run] if ok else self.done_steps.get(run, 0)
+        if run in self.tasks:
+            self.progress.remove_task(self.tasks.pop(run))
+        self._refresh()
+
+    def _refresh(self) -> None:
+        steps = sum(self.done_steps.values())
+        elapsed = max(time.time() - self.start, 1e-9)
+        rate = steps / elapsed
+        eta = (self.total_steps - steps) / rate if rate > 0 else float("nan")
+        eta_txt = time.strftime("%H:%M:%S", time.gmtime(eta)) if eta == eta else "--:--:--"
+        c = self.counts
+        self.progress.update(
+            self.overall,
+            completed=steps,
+            description=f"done {c['done']} · running {c['running']} · failed {c['failed']} · left {c['left']} · {rate:,.0f} steps/s · ETA {eta_txt}",
+        )
+
+
+def sweep(
+    profile: str,
+    experiments: Optional[list[str]] = None,
+    workers: Optional[int] = None,
+    backend: str = "local",
+    data_dir: str = "data",
+    ray_address: Optional[str] = None,
+    console: Optional[Console] = None,
+) -> SweepResult:
+    """Train every missing run of ``experiments`` (default: all) at ``profile``; see the module docstring."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    console = console or Console(stderr=True)
+    prof = profiles.load(profile)
+    for tmp in cache.clean_temporaries(data_dir):
+        console.log(f"removed temporary directory of a killed run: {tmp}")
+    result = SweepResult()
+    todo: list[Run] = []
+    for run, state in plan(prof, experiments, data_dir):
+        if state == "done":
+            result.skipped.append(str(run.key))
+            console.log(f"skip {run.key} (done)")
+        else:
+            console.log(f"run  {run.key} ({state})")
+            todo.append(run)
+    start = time.time()
+    if todo:
+        runner = _run_local if backend == "local" else _run_ray
+        runner(todo, workers, data_dir, ray_address, console, result)
+    result.wall_time_s = time.time() - start
+    console.log(
+        f"sweep {prof.name}: {len(result.finished)} trained, {len(result.skipped)} skipped, {len(result.failed)} failed "
+        f"in {result.wall_time_s:.0f} s"
+    )
+    for run, tb in result.failed.items():
+        console.log(f"[red]FAILED {run}[/red]\n{tb}")
+    return result
+
+
+def _record(result: SweepResult, display: _Display, console: Console, run: Run, meta: Optional[dict], error: Optional[BaseException]) -> None:
+    name = str(run.key)
+    if error is None:
+        assert meta is not None
+        result.finished.append(name)
+        result.steps += int(meta["steps"])
+        console.log(f"done {name}: {meta['steps_per_s']:.0f} steps/s, {meta['wall_time_s']:.0f} s")
+    else:
+        cause = getattr(error, "__cause__", None)
+        tb = str(cause) if cause is not None and "Traceback" in str(cause) else "".join(traceback.format_exception(error))
+        result.failed[name] = tb
+        console.log(f"[red]fail {name}: {type(error).__name__}: {error}[/red]")
+    display.finished(name, error is None)
+
+
+def _run_local(todo: list[Run], workers: int, data_dir: str, _address: Optional[str], console: Console, result: SweepResult) -> None:
+    ctx = mp.get_context("spawn")
+    with ctx.Manager() as manager, _Display(console, todo) as display:
+        queue = manager.Queue()
+        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
+            pending: dict[Future, Run] = {}
+            queue_iter = iter(todo)
+
+            def submit_next() -> None:
+                run = next(queue_iter, None)
+                if run is not None:
+                    pending[pool.submit(_local_worker, data_dir, run.key, run.config.to_dict(), queue)] = run
+                    display.started(str(run.key))
+
+            for _ in range(min(workers, len(todo))):
+                submit_next()
+            while pending:
+                done, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+                while not queue.empty():
+                    display.update(*queue.get_nowait())
+                for fut in done:
+                    run = pending.pop(fut)
+                    error = fut.exception()
+                    _record(result, display, console, run, None if error else fut.result(), error)
+                    submit_next()
+
+
+def _run_ray(todo: list[Run], workers: int, data_dir: str, address: Optional[str], console: Console, result: SweepResult) -> None:
+    try:
+        import ray
+        from ray.util.queue import Queue
+    except ImportError:
+        raise RuntimeError("the Ray backend needs the optional extra: pip install '.[ray]'") from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        kwargs: dict[str, Any] = {"address": address, "include_dashboard": False, "log_to_driver": False}
+        if address is None:
+            kwargs["num_cpus"] = workers
+        ray.init(**kwargs)
+    try:
+        data_dir = os.path.abspath(data_dir)
+        queue = Queue()
+        remote = ray.remote(num_cpus=1, max_retries=2)(_ray_worker)
+        with _Display(console, todo) as display:
+            refs = {}
+            for run in todo:
+                refs[remote.remote(data_dir, run.key, run.config.to_dict(), queue)] = run
+            pending = list(refs)
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1, timeout=0.5)
+                while not queue.empty():
+                    display.update(*queue.get_nowait())
+                for ref in done:
+                    run = refs[ref]
+                    try:
+                        meta, error = ray.get(ref), None
+                    except Exception as exc:  # RayTaskError carries the remote traceback
+                        meta, error = None, exc
+                    _record(result, display, console, run, meta, error)
+    finally:
+        if started_here:
+            ray.shutdown()
