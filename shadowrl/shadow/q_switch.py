@@ -130,7 +130,7 @@ class QSwitchMixin:
         self.last_agent_acted: Optional[np.ndarray] = None
         self._target_agent_share: list[float] = []
         super().__init__(policy, env, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
-        if not isinstance(self.action_space, spaces.Box):
+        if _init_setup_model and not isinstance(self.action_space, spaces.Box):
             raise ValueError(f"the Q switch needs a Box action space, got {self.action_space}")
 
     # -------------------------------------------------------------- helpers

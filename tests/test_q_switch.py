@@ -1,0 +1,131 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3 import DDPG
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+import shadowrl
+from shadowrl import CombinedPolicy, ShadowDDPG, ShadowSAC, ShadowTD3, TTrain, go_to_goal, make_shadow_env
+from shadowrl.shadow.q_switch import _CombinedPolicyTarget
+
+def small(**overrides):
+    """Fresh tiny-model kwargs each time (SB3's SAC writes into policy_kwargs)."""
+    return {"policy_kwargs": {"net_arch": [16, 16]}, "learning_starts": 20, "batch_size": 16, "buffer_size": 2000, "seed": 0, "device": "cpu", **overrides}
+
+
+def vec_env(switch="q", t_train=TTrain("none")):
+    return DummyVecEnv([lambda: make_shadow_env(gym.make(shadowrl.ENV_ID), go_to_goal, switch, t_train)])
+
+
+class HandSetCritic(th.nn.Module):
+    """Q(s, a) = w . a: prefers actions along ``w``, whatever the state."""
+
+    def __init__(self, w, n_critics=1):
+        super().__init__()
+        self.w = th.tensor(w, dtype=th.float32)
+        self.n_critics = n_critics
+
+    def forward(self, obs, actions):
+        q = (actions * self.w).sum(dim=1, keepdim=True)
+        return tuple(q for _ in range(self.n_critics))
+
+
+@pytest.mark.parametrize("w, agent_should_act", [([0.0, 1.0], True), ([1.0, 0.0], False)])
+def test_buffer_stores_the_executed_action(w, agent_should_act):
+    env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
+    model = ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, **small(learning_starts=0))
+    model._setup_learn(total_timesteps=10)
+    model.critic = HandSetCritic(w)  # the agent's action is forced to (0, 1): straight up
+    model.actor.forward = lambda obs: th.tensor([[0.0, 1.0]]).repeat(obs.shape[0], 1)
+    obs = np.array([[1, 1, 8, 1, 0, 0, 0, 0, 0]], dtype=np.float32)  # baseline says (1, 0): right
+    model._last_obs = obs
+    executed, buffer_action = model._sample_action(learning_starts=0, action_noise=None, n_envs=1)
+    assert model.last_agent_acted.tolist() == [agent_should_act]
+    expected = [0.0, 1.0] if agent_should_act else [1.0, 0.0]
+    np.testing.assert_allclose(executed[0], expected, atol=1e-6)
+    np.testing.assert_allclose(buffer_action[0], expected, atol=1e-6)
+    # And through the real rollout path: what the env ran is what the buffer holds.
+    new_obs, reward, dones, infos = env.step(executed)
+    model._store_transition(model.replay_buffer, buffer_action, new_obs, reward, dones, infos)
+    np.testing.assert_allclose(model.replay_buffer.actions[model.replay_buffer.pos - 1, 0], expected, atol=1e-6)
+
+
+def test_margin_gives_ties_to_the_baseline():
+    env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
+    model = ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, q_margin=0.5, **small())
+    model.critic = HandSetCritic([0.0, 1.0])
+    obs = np.array([[1, 1, 8, 1, 0, 0, 0, 0, 0]], dtype=np.float32)
+    # Q(agent (0, 1)) = 1 vs Q(baseline (1, 0)) = 0: better, but not by more than 0.5 + 0.6 ...
+    assert model.decide(obs, np.array([[0.0, 1.0]]), np.array([[1.0, 0.0]])).tolist() == [True]
+    assert model.decide(obs, np.array([[0.0, 0.4]]), np.array([[1.0, 0.0]])).tolist() == [False]
+
+
+def test_twin_critic_reduction():
+    env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
+    model = ShadowTD3("MlpPolicy", env, baseline=go_to_goal, q_reduction="min", **small())
+
+    class Twin(th.nn.Module):
+        def forward(self, obs, actions):
+            return actions[:, :1] * 1.0, actions[:, :1] * -1.0
+
+    model.critic = Twin()
+    obs = np.zeros((1, 9), dtype=np.float32)
+    assert model.q_values(obs, np.array([[0.5, 0.0]])).tolist() == [-0.5]
+
+
+def test_switch_target_values_the_combined_policy():
+    env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
+    model = ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, q_bootstrap="switch", **small())
+    proxy = _CombinedPolicyTarget(model, HandSetCritic([1.0, 0.0]))
+    next_obs = th.tensor([[1, 1, 8, 1, 0, 0, 0, 0, 0], [5, 5, 1, 5, 0, 0, 0, 0, 0]], dtype=th.float32)
+    next_actions = th.tensor([[0.5, 0.0], [0.5, 0.0]])
+    (q,) = proxy(next_obs, next_actions)
+    # Row 0: baseline (1, 0) has Q 1 > 0.5: the target uses it. Row 1: baseline (-1, 0) has Q -1: the actor's.
+    assert q[:, 0].tolist() == [1.0, 0.5]
+    assert list(proxy.parameters()) == list(HandSetCritic([1.0, 0.0]).parameters())  # delegates the rest
+
+
+@pytest.mark.parametrize("cls", [ShadowDDPG, ShadowTD3, ShadowSAC])
+@pytest.mark.parametrize("bootstrap", ["actor", "switch"])
+def test_tiny_learn_each_algorithm(cls, bootstrap):
+    model = cls("MlpPolicy", vec_env(t_train=TTrain("uniform", 0, 5)), baseline=go_to_goal, q_bootstrap=bootstrap, **small())
+    model.learn(total_timesteps=120)
+    assert model.num_timesteps == 120 and model.last_agent_acted is not None
+    pi_c = CombinedPolicy(model)
+    action, acted = pi_c.predict(np.zeros((4, 9), dtype=np.float32) + 3)
+    assert action.shape == (4, 2) and acted.shape == (4,)
+
+
+def test_save_and_load_keep_the_switch(tmp_path):
+    model = ShadowDDPG("MlpPolicy", vec_env(), baseline=go_to_goal, q_margin=3.0, q_bootstrap="switch", **small())
+    model.learn(total_timesteps=60)
+    model.save(tmp_path / "m.zip")
+    loaded = ShadowDDPG.load(tmp_path / "m.zip", device="cpu")
+    assert loaded.q_rule == model.q_rule and loaded.baseline is not None
+    obs = np.random.default_rng(0).uniform(0, 10, (8, 9)).astype(np.float32)
+    np.testing.assert_array_equal(CombinedPolicy(loaded).predict(obs)[0], CombinedPolicy(model).predict(obs)[0])
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [({"switch": "agent"}, "switch"), ({"q_margin": -1.0}, "q_margin"), ({"q_bootstrap": "mean"}, "q_bootstrap"),
+     ({"q_reduction": "max"}, "q_reduction"), ({"q_critic": "old"}, "q_critic"), ({"baseline": None}, "baseline")],
+)
+def test_bad_arguments(kwargs, field):
+    args = {"baseline": go_to_goal, **kwargs}
+    with pytest.raises(ValueError, match=field):
+        ShadowDDPG("MlpPolicy", vec_env(), **args, **small())
+
+
+def test_agent_switch_with_plain_sb3_and_combined_policy():
+    env = vec_env(switch="agent")
+    model = DDPG("MlpPolicy", env, **small())
+    model.learn(total_timesteps=60)
+    pi_c = CombinedPolicy(model, baseline=go_to_goal, switch="agent", eta=0.5)
+    d = pi_c.decision(np.full(9, 2.0, dtype=np.float32))
+    assert d["agent_action"].shape == (2,) and 0 <= d["a_decision"] <= 1
+    action, acted = pi_c.predict(np.full(9, 2.0, dtype=np.float32))
+    np.testing.assert_allclose(action, d["agent_action"] if acted else d["baseline_action"])
+    with pytest.raises(ValueError, match="switch='q'"):
+        CombinedPolicy(model, baseline=go_to_goal, switch="q")
