@@ -160,7 +160,8 @@ class TrainingEpisodeLogger(BaseCallback):
             acted = info.get("agent_acted")
             if acted is None:
                 acted = True if model_acted is None else bool(model_acted[i])
-            self._ret[i] += float(rewards[i]) - float(info.get("reward_reg", 0.0))
+            # The system's own reward: without the lambda penalty, and in float64 where the wrapper gives it.
+            self._ret[i] += float(info["env_reward"]) if "env_reward" in info else float(rewards[i])
             self._len[i] += 1
             self._agent[i] += int(acted)
             self._coll[i] += int(bool(info.get("collision", False)))

@@ -176,10 +176,15 @@ def clean_temporaries(data_dir: str) -> list[str]:
 
 
 def _alive(pid: int) -> bool:
+    """Is process ``pid`` running? A zombie (killed, not yet reaped) is not."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:
         return True
-    return True
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return True

@@ -40,7 +40,7 @@ class AgentDecisionWrapper(gym.Wrapper):
     acted (paper Eq. 5), which pulls the agent towards the baseline.
 
     ``info`` gains ``agent_acted`` (bool), ``agent_action``, ``baseline_action``,
-    ``executed_action``, ``a_decision`` and ``reward_reg``.
+    ``executed_action``, ``a_decision``, ``reward_reg`` and ``env_reward`` (the reward before the penalty).
 
     :param env: environment with a Box action space
     :param controller: batched baseline ``obs -> action``
@@ -101,5 +101,6 @@ class AgentDecisionWrapper(gym.Wrapper):
             executed_action=executed,
             a_decision=float(a_decision),
             reward_reg=reward_reg,
+            env_reward=float(reward),
         )
         return obs, float(reward) + reward_reg, terminated, truncated, info

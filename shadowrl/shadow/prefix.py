@@ -66,7 +66,8 @@ class BaselinePrefix(gym.Wrapper):
     ``reset`` info gains ``t_train`` (drawn), ``prefix_length`` (steps actually run),
     ``prefix_return``, ``scenario`` (the start scenario, if the env has ``get_scenario``) and
     ``prefix_only_episodes``. The step that ends the episode carries the same data under
-    ``info["shadow_episode"]``, which the training logger uses for returns and regret.
+    ``info["shadow_episode"]``, which the training logger uses for returns and regret. Every
+    step's info carries ``env_reward``, the system's reward as a Python float.
 
     :param env: environment, usually already wrapped in a ``TimeLimit``
     :param controller: batched baseline ``obs -> action``
@@ -114,7 +115,8 @@ class BaselinePrefix(gym.Wrapper):
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
+        info = dict(info)
+        info["env_reward"] = float(reward)  # float64, before any wrapper's penalty or VecEnv's float32
         if terminated or truncated:
-            info = dict(info)
             info["shadow_episode"] = dict(self._episode)
         return obs, reward, terminated, truncated, info

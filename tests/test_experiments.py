@@ -1,0 +1,190 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+import yaml
+
+from shadowrl.cli import main as cli_main
+from shadowrl.experiments import cache, profiles, registry
+from shadowrl.experiments.config import ExperimentConfig, field_docs
+from shadowrl.experiments.sweep import plan, sweep
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TWO = ["agent_only_sparse_eps002", "q_switch_sparse_eps002"]
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("switch", "both"), ("algo", "a2c"), ("reward", "shaped"), ("epsilon", 0), ("lam", -1), ("eta", 2), ("net_arch", [0]),
+     ("total_steps", 0), ("eval_every", 1.5), ("test_episodes", -3), ("seeds", [1, 1]), ("seeds", []), ("q_margin", -1),
+     ("q_bootstrap", "x"), ("gamma", 0), ("tau", 2), ("learning_rate", 0), ("action_noise", -0.1), ("name", "a b"),
+     ("t_train", {"dist": "weird"}), ("t_train", {"lo": 1}), ("save_model", "yes")],
+)
+def test_config_errors_name_the_field(field, value):
+    with pytest.raises(ValueError, match=f"ExperimentConfig.{field}"):
+        ExperimentConfig(**{"name": "x", field: value})
+
+
+def test_ppo_is_not_allowed_with_q_switch():
+    with pytest.raises(ValueError, match="algo"):
+        ExperimentConfig(name="x", switch="q", algo="ppo")
+
+
+def test_every_field_is_documented():
+    import dataclasses
+
+    assert set(field_docs()) == {f.name for f in dataclasses.fields(ExperimentConfig)}
+
+
+def test_config_roundtrip_and_replace():
+    cfg = registry.get("q_switch_sparse_eps002")
+    assert ExperimentConfig.from_dict(cfg.to_dict()) == cfg
+    with pytest.raises(ValueError, match="unknown ExperimentConfig field"):
+        cfg.replace(steps=10)
+
+
+def test_registry_covers_the_paper():
+    names = set(registry.EXPERIMENTS)
+    for fig, needed in registry.FIGURES.items():
+        assert set(needed) <= names, fig
+    assert registry.get(registry.HEATMAP_EXPERIMENT).save_model
+    with pytest.raises(ValueError, match="unknown experiment"):
+        registry.get("nope")
+
+
+@pytest.mark.parametrize("name", ["smoke", "quick", "reduced", "paper"])
+def test_profiles_load(name):
+    prof = profiles.load(name)
+    assert len(prof.configs()) == len(registry.EXPERIMENTS)
+    if name == "paper":
+        assert prof.config("q_switch_sparse_eps002").total_steps == 800_000 and len(prof.config("q_switch_sparse_eps002").seeds) == 5
+    if name == "reduced":
+        assert prof.config("q_switch_sparse_eps002").total_steps >= 100_000 and len(prof.config("q_switch_sparse_eps002").seeds) == 5
+
+
+@pytest.mark.parametrize(
+    "content, message",
+    [("name: x\ndefaults: {total_steps: -5}\n", "total_steps"), ("name: x\ndefault: {}\n", "unknown key"),
+     ("defaults: {}\n", "missing key 'name'"), ("name: x\ndefaults: {}\noverrides: {nope: {}}\n", "unknown experiment"),
+     ("name: x\ndefaults: {stepz: 1}\n", "stepz"), ("name: [x\n", "invalid YAML")],
+)
+def test_bad_profile_yaml(tmp_path, content, message):
+    path = tmp_path / "p.yaml"
+    path.write_text(content)
+    with pytest.raises(ValueError, match=message):
+        profiles.load(str(path))
+
+
+def test_smoke_sweep_then_resume_skips_done_runs(tmp_path, capsys):
+    data = str(tmp_path / "data")
+    result = sweep("smoke", TWO, workers=2, data_dir=data)
+    assert result.ok and len(result.finished) == 2
+    prof = profiles.load("smoke")
+    assert [s for _, s in plan(prof, TWO, data)] == ["done", "done"]
+    run = os.path.join(data, "smoke", "q_switch_sparse_eps002", "seed_0")
+    meta = json.load(open(os.path.join(run, "meta.json")))
+    assert meta["config"]["name"] == "q_switch_sparse_eps002" and meta["steps"] == 300 and meta["torch_threads"] == 1
+    assert {"git_commit", "versions", "host", "wall_time_s", "steps_per_s"} <= set(meta)
+    assert os.path.exists(os.path.join(run, "model.zip"))  # save_model experiment
+    assert not os.path.exists(os.path.join(data, "smoke", "agent_only_sparse_eps002", "seed_0", "model.zip"))
+    # Corrupt one run: the rerun trains only that one.
+    os.remove(os.path.join(run, "eval.csv"))
+    assert cache.status(data, cache.RunKey("smoke", "q_switch_sparse_eps002", 0), prof.config("q_switch_sparse_eps002")) == "corrupt"
+    result = sweep("smoke", TWO, workers=1, data_dir=data)
+    assert result.finished == ["smoke/q_switch_sparse_eps002/seed_0"] and result.skipped == ["smoke/agent_only_sparse_eps002/seed_0"]
+    err = capsys.readouterr().err
+    assert "skip smoke/agent_only_sparse_eps002/seed_0 (done)" in err and "run  smoke/q_switch_sparse_eps002/seed_0 (corrupt)" in err
+
+
+def test_changed_config_marks_run_stale(tmp_path):
+    data = str(tmp_path / "data")
+    sweep("smoke", TWO[:1], workers=1, data_dir=data)
+    path = tmp_path / "smoke2.yaml"
+    cfg = yaml.safe_load(open(profiles.load("smoke").path))
+    cfg["defaults"]["learning_rate"] = 5e-4
+    path.write_text(yaml.safe_dump(cfg))
+    assert [s for _, s in plan(profiles.load(str(path)), TWO[:1], data)] == ["stale"]
+
+
+def test_failed_run_is_reported_and_others_finish(tmp_path, monkeypatch):
+    data = str(tmp_path / "data")
+    bad = tmp_path / "bad.yaml"
+    # An obstacle option the env rejects only when the run starts: a failure inside the worker.
+    bad.write_text(yaml.safe_dump({"name": "smoke", "defaults": yaml.safe_load(open(profiles.load("smoke").path))["defaults"],
+                                   "overrides": {"q_switch_sparse_eps002": {"env_kwargs": {"obstacle_prob": 7}}}}))
+    result = sweep(str(bad), TWO, workers=2, data_dir=data)
+    assert not result.ok and list(result.failed) == ["smoke/q_switch_sparse_eps002/seed_0"]
+    assert "obstacle_prob" in result.failed["smoke/q_switch_sparse_eps002/seed_0"]
+    assert result.finished == ["smoke/agent_only_sparse_eps002/seed_0"]
+    assert cli_main(["sweep", "--profile", str(bad), "--experiments", *TWO, "--data-dir", data, "--workers", "1"]) == 1
+
+
+def _wait_for(predicate, timeout):
+    end = time.time() + timeout
+    while time.time() < end:
+        if predicate():
+            return True
+        time.sleep(0.2)
+    return False
+
+
+def test_kill_9_never_leaves_a_done_but_incomplete_run(tmp_path):
+    """SIGKILL the whole sweep (workers too) mid-run; the cache stays consistent and resumes."""
+    data = str(tmp_path / "data")
+    prof = tmp_path / "slow.yaml"
+    prof.write_text(yaml.safe_dump({"name": "killtest", "defaults": {"total_steps": 1500, "eval_every": 500, "test_episodes": 3,
+                                                                     "seeds": [0, 1], "learning_starts": 50, "batch_size": 16, "net_arch": [16, 16]}}))
+    exps = ["agent_only_sparse_eps002"]
+    cmd = [sys.executable, "-m", "shadowrl", "sweep", "--profile", str(prof), "--experiments", *exps, "--data-dir", data, "--workers", "1"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    first = os.path.join(data, "killtest", exps[0], "seed_0")
+    try:
+        assert _wait_for(lambda: os.path.isdir(first), 240), "first run never finished"
+        # Kill while the second run is in its temporary directory.
+        tmp_parent = os.path.dirname(first)
+        _wait_for(lambda: any(d.startswith(".seed_1.tmp-") for d in os.listdir(tmp_parent)), 60)
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    config = profiles.load(str(prof)).config(exps[0])
+    states = {seed: cache.status(data, cache.RunKey("killtest", exps[0], seed), config) for seed in (0, 1)}
+    assert states[0] == "done" and states[1] in ("missing", "done")
+    for seed, state in states.items():
+        if state == "done":
+            path = cache.run_dir(data, cache.RunKey("killtest", exps[0], seed))
+            assert len(pd.read_csv(os.path.join(path, "eval.csv"))) > 0
+    result = sweep(str(prof), exps, workers=1, data_dir=data)
+    assert result.ok and "killtest/agent_only_sparse_eps002/seed_0" in result.skipped
+    assert all(cache.status(data, cache.RunKey("killtest", exps[0], s), config) == "done" for s in (0, 1))
+    assert not any(".tmp-" in d for d in os.listdir(os.path.dirname(first)))
+
+
+def test_ray_backend_smoke(tmp_path):
+    pytest.importorskip("ray")
+    data = str(tmp_path / "data")
+    result = sweep("smoke", TWO, workers=2, backend="ray", data_dir=data)
+    assert result.ok and sorted(result.finished) == sorted(f"smoke/{e}/seed_0" for e in TWO)
+
+
+def test_cli_help_and_bad_flags(capsys):
+    for args in (["--help"], ["sweep", "--help"], ["figures", "--help"], ["status", "--help"]):
+        with pytest.raises(SystemExit) as exc:
+            cli_main(args)
+        assert exc.value.code == 0
+    for args, word in ((["sweep", "--profile", "huge"], "unknown profile"), (["sweep", "--workers", "0"], "--workers"),
+                       (["sweep", "--experiments", "fig9"], "unknown experiment"), (["sweep", "--backend", "slurm"], "--backend")):
+        with pytest.raises(SystemExit) as exc:
+            cli_main(args)
+        assert exc.value.code == 2 and word in capsys.readouterr().err
+
+
+def test_cli_list_and_status(tmp_path, capsys):
+    assert cli_main(["list"]) == 0
+    assert "q_switch_sparse_eps002" in capsys.readouterr().out
+    assert cli_main(["status", "--profile", "smoke", "--data-dir", str(tmp_path)]) == 0
+    assert "missing" in capsys.readouterr().out

@@ -1,0 +1,96 @@
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+import pytest
+
+import shadowrl
+from shadowrl.callbacks import ShadowEvalCallback, TrainingEpisodeLogger
+from shadowrl.columns import EVAL_COLUMNS, TRAIN_COLUMNS
+from shadowrl.evaluation import ScenarioEvaluator, make_test_set
+from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.experiments.train import train_run
+from shadowrl.shadow.combined import baseline_policy
+
+
+def env_fn():
+    return gym.make(shadowrl.ENV_ID, epsilon=0.02)
+
+
+def tiny(switch, **kw):
+    return ExperimentConfig(
+        name=f"t_{switch}", switch=switch, total_steps=400, eval_every=200, test_episodes=6, learning_starts=50,
+        batch_size=16, net_arch=(16, 16), **kw,
+    )
+
+
+def test_test_set_is_fixed_and_disjoint_from_training_seeds():
+    a, b = make_test_set(env_fn, 10), make_test_set(env_fn, 10)
+    assert a == b
+    train = gym.make(shadowrl.ENV_ID)
+    train.reset(seed=0)
+    assert train.unwrapped.get_scenario() not in a
+
+
+def test_evaluator_matches_single_rollouts():
+    scenarios = make_test_set(env_fn, 20)
+    res = ScenarioEvaluator(env_fn, scenarios).run(baseline_policy(shadowrl.go_to_goal, -np.ones(2), np.ones(2)))
+    assert res.returns.shape == (20,) and res.summary()["agent_share"] == 0.0
+    # Rerun scenario 3 by hand.
+    env = env_fn()
+    obs, _ = env.reset(options=scenarios[3])
+    total, done = 0.0, False
+    while not done:
+        obs, r, term, trunc, _ = env.step(np.clip(obs[2:4] - obs[0:2], -1, 1))
+        total += r
+        done = term or trunc
+    assert res.returns[3] == total
+
+
+@pytest.mark.parametrize("switch, extra", [("none", {}), ("agent", {"lam": 1.0}), ("q", {"q_bootstrap": "switch", "q_margin": 5.0})])
+def test_train_run_writes_documented_columns(tmp_path, switch, extra):
+    meta = train_run(tiny(switch, **extra), seed=0, out_dir=str(tmp_path))
+    assert meta["steps"] == 400
+    ev = pd.read_csv(tmp_path / "eval.csv")
+    tr = pd.read_csv(tmp_path / "train.csv")
+    assert set(ev.columns) == set(EVAL_COLUMNS) and set(tr.columns) == set(TRAIN_COLUMNS)
+    policies = {"none": {"agent", "baseline"}}.get(switch, {"agent", "baseline", "combined"})
+    assert set(ev.policy) == policies
+    assert sorted(ev.timesteps.unique()) == [0, 200, 400]
+    assert (ev[ev.policy == "baseline"].agent_share == 0).all() and (ev[ev.policy == "agent"].agent_share == 1).all()
+    # Regret bookkeeping is consistent row by row.
+    np.testing.assert_allclose(tr.regret, tr.baseline_return - tr["return"])
+    np.testing.assert_allclose(tr.cumulative_regret, np.cumsum(tr.regret))
+    assert (tr.agent_share <= 1).all() and (tr.length <= 100).all()
+    assert (tr.prefix_length <= tr.t_train).all()
+
+
+def test_regret_is_zero_when_the_baseline_always_acts(tmp_path):
+    # A huge margin means the Q switch never hands over: every episode is the baseline's own.
+    meta = train_run(tiny("q", q_margin=1e9), seed=1, out_dir=str(tmp_path))
+    tr = pd.read_csv(tmp_path / "train.csv")
+    assert len(tr) > 3
+    assert (tr.agent_steps == 0).all()
+    np.testing.assert_array_equal(tr.regret, 0.0)
+
+
+def test_lambda_penalty_is_not_counted_as_regret(tmp_path):
+    # eta = 1 means a_decision > 1 never holds: the baseline always acts, but lambda still penalises.
+    train_run(tiny("agent", lam=4.0, eta=1.0), seed=0, out_dir=str(tmp_path))
+    tr = pd.read_csv(tmp_path / "train.csv")
+    assert (tr.agent_steps == 0).all()
+    np.testing.assert_array_equal(tr.regret, 0.0)
+
+
+def test_same_seed_same_numbers(tmp_path):
+    cfg = tiny("q", q_bootstrap="switch")
+    for name in ("a", "b"):
+        train_run(cfg, seed=3, out_dir=str(tmp_path / name))
+    for f in ("eval.csv", "train.csv"):
+        pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "a" / f), pd.read_csv(tmp_path / "b" / f))
+    train_run(cfg, seed=4, out_dir=str(tmp_path / "c"))
+    assert not pd.read_csv(tmp_path / "a" / "train.csv").equals(pd.read_csv(tmp_path / "c" / "train.csv"))
+
+
+def test_eval_every_must_be_positive():
+    with pytest.raises(ValueError, match="eval_every"):
+        ShadowEvalCallback(env_fn, make_test_set(env_fn, 2), shadowrl.go_to_goal, "q", 0, "x.csv")
