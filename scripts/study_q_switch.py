@@ -20,6 +20,9 @@ VARIANTS = {
     "switch_target": {"q_bootstrap": "switch", "q_margin": 0.0},
     "switch_target_margin10": {"q_bootstrap": "switch", "q_margin": 10.0},
     "margin10": {"q_bootstrap": "actor", "q_margin": 10.0},
+    # Pessimism over twin critics: the actor climbs Q1 only, the decision takes min(Q1, Q2).
+    "twin_min": {"q_bootstrap": "actor", "q_reduction": "min", "n_critics": 2},
+    "switch_target_twin_min": {"q_bootstrap": "switch", "q_reduction": "min", "n_critics": 2},
 }
 
 

@@ -8,6 +8,8 @@
 - ``goal_rate``: share of test episodes that reach the goal
 - ``collision_rate``: share of test episodes with at least one collision
 - ``agent_share``: share of all test steps in which the agent's action ran (1 for pi^a, 0 for pi^b)
+- ``start_distance``, ``final_distance``: mean distance to the goal at the start and at the end
+  of the test episodes (from ``info["distance"]``; NaN for envs without it)
 - ``episodes``: number of test episodes
 
 ``train.csv`` (one row per training episode, in order):
@@ -36,6 +38,8 @@ EVAL_COLUMNS = (
     "goal_rate",
     "collision_rate",
     "agent_share",
+    "start_distance",
+    "final_distance",
     "episodes",
 )
 

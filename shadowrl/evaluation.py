@@ -44,6 +44,8 @@ class EpisodeResults:
     goal_reached: np.ndarray
     collisions: np.ndarray
     agent_steps: np.ndarray
+    start_distance: np.ndarray
+    final_distance: np.ndarray
 
     def summary(self) -> dict[str, float]:
         """The numbers written to ``eval.csv`` (see :mod:`shadowrl.columns`)."""
@@ -53,6 +55,8 @@ class EpisodeResults:
             "goal_rate": float(np.mean(self.goal_reached)),
             "collision_rate": float(np.mean(self.collisions > 0)),
             "agent_share": float(np.sum(self.agent_steps) / max(1, np.sum(self.lengths))),
+            "start_distance": float(np.mean(self.start_distance)),
+            "final_distance": float(np.mean(self.final_distance)),
             "episodes": float(len(self.returns)),
         }
 
@@ -68,7 +72,10 @@ class ScenarioEvaluator:
 
     def run(self, policy: PolicyFn) -> EpisodeResults:
         n = len(self.envs)
-        obs = np.stack([env.reset(options=s)[0] for env, s in zip(self.envs, self.scenarios)])
+        resets = [env.reset(options=s) for env, s in zip(self.envs, self.scenarios)]
+        obs = np.stack([o for o, _ in resets])
+        start_distance = np.array([float(info.get("distance", np.nan)) for _, info in resets])
+        final_distance = start_distance.copy()
         returns, lengths = np.zeros(n), np.zeros(n, dtype=int)
         goal, collisions, agent_steps = np.zeros(n, dtype=bool), np.zeros(n, dtype=int), np.zeros(n, dtype=int)
         active = np.ones(n, dtype=bool)
@@ -82,10 +89,11 @@ class ScenarioEvaluator:
                 lengths[i] += 1
                 agent_steps[i] += int(bool(acted[j]))
                 collisions[i] += int(bool(info.get("collision", False)))
+                final_distance[i] = float(info.get("distance", np.nan))
                 if terminated or truncated:
                     goal[i] = bool(info.get("is_success", info.get("is_goal_reached", terminated)))
                     active[i] = False
-        return EpisodeResults(returns, lengths, goal, collisions, agent_steps)
+        return EpisodeResults(returns, lengths, goal, collisions, agent_steps, start_distance, final_distance)
 
     def close(self) -> None:
         for env in self.envs:

@@ -57,6 +57,8 @@ class ExperimentConfig:
     """Size of the fixed test set, >= 1."""
     seeds: tuple = (0, 1, 2, 3, 4)
     """Training seeds, distinct integers in [0, 999999]."""
+    n_critics: Optional[int] = None
+    """Critics of DDPG/TD3/SAC (>= 1); ``None`` keeps SB3's default (DDPG 1, TD3 and SAC 2)."""
     q_margin: float = 0.0
     """Q switch: the agent acts if ``Q(s,a^a) > Q(s,a^b) + q_margin``; >= 0."""
     q_bootstrap: str = "actor"
@@ -129,6 +131,8 @@ class ExperimentConfig:
             and len(set(self.seeds)) == len(self.seeds)
         ):
             _fail("seeds", "a non-empty list of distinct integers in [0, 999999]", self.seeds)
+        if self.n_critics is not None and not (_is_int(self.n_critics) and self.n_critics >= 1 and self.algo in OFF_POLICY):
+            _fail("n_critics", f"None or an integer >= 1 (with algo in {OFF_POLICY})", self.n_critics)
         if not (_is_num(self.q_margin) and self.q_margin >= 0):
             _fail("q_margin", "a number >= 0", self.q_margin)
         if self.q_bootstrap not in BOOTSTRAPS:
@@ -198,6 +202,3 @@ def field_docs() -> dict[str, str]:
             docs[node.target.id] = str(nxt.value.value)  # type: ignore[attr-defined]
     return docs
 
-
-def optional(value: Optional[Any], default: Any) -> Any:
-    return default if value is None else value

@@ -41,7 +41,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Control
         kwargs["batch_size"] = min(config.batch_size, 2048)
     else:
         kwargs.update(
-            policy_kwargs={"net_arch": list(config.net_arch)},
+            policy_kwargs={"net_arch": list(config.net_arch), **({} if config.n_critics is None else {"n_critics": config.n_critics})},
             batch_size=config.batch_size,
             buffer_size=min(config.buffer_size, config.total_steps),
             learning_starts=config.learning_starts,

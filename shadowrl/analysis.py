@@ -1,0 +1,197 @@
+"""Load results from ``data/`` and turn them into the numbers of figures and tables.
+
+Everything a notebook shows is computed here, so the tests cover it; notebooks only call and plot.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Iterable, Optional, Sequence
+
+import numpy as np
+import pandas as pd
+
+from shadowrl.experiments import cache, profiles, registry
+from shadowrl.experiments.sweep import plan, sweep
+
+
+class MissingResultsError(RuntimeError):
+    """Raised when runs a notebook needs are not in the cache and training was not allowed."""
+
+
+def check_results(profile: str, experiments: Sequence[str], data_dir: str, train_missing: bool = True, workers: int = 1) -> None:
+    """Make sure every run of ``experiments`` at ``profile`` is done: train the missing ones, or raise.
+
+    The error names each missing run and the command that makes them.
+    """
+    prof = profiles.load(profile)
+    missing = [str(run.key) for run, state in plan(prof, list(experiments), data_dir) if state != "done"]
+    if not missing:
+        return
+    if not train_missing:
+        cmd = f"python -m shadowrl sweep --profile {profile} --data-dir {data_dir} --experiments {' '.join(experiments)}"
+        raise MissingResultsError(f"{len(missing)} run(s) missing for profile {profile!r}: {', '.join(missing)}. Make them with:\n  {cmd}")
+    result = sweep(profile, list(experiments), workers=workers, data_dir=data_dir)
+    if not result.ok:
+        raise RuntimeError(f"training failed for: {', '.join(result.failed)}")
+
+
+def _runs(profile: str, experiments: Iterable[str], data_dir: str) -> Iterable[tuple[str, int, str]]:
+    prof = profiles.load(profile)
+    for name in experiments:
+        config = prof.config(name)
+        for seed in config.seeds:
+            path = cache.run_dir(data_dir, cache.RunKey(prof.name, name, seed))
+            if cache.status(data_dir, cache.RunKey(prof.name, name, seed), config) != "done":
+                raise MissingResultsError(f"run {prof.name}/{name}/seed_{seed} is not done; run check_results first")
+            yield name, seed, path
+
+
+def load_eval(profile: str, experiments: Iterable[str], data_dir: str = "data") -> pd.DataFrame:
+    """All ``eval.csv`` rows of the runs, with ``experiment`` and ``seed`` columns added."""
+    frames = [pd.read_csv(os.path.join(p, "eval.csv")).assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir)]
+    return pd.concat(frames, ignore_index=True)
+
+
+def load_train(profile: str, experiments: Iterable[str], data_dir: str = "data") -> pd.DataFrame:
+    """All ``train.csv`` rows of the runs, with ``experiment`` and ``seed`` columns added."""
+    frames = [pd.read_csv(os.path.join(p, "train.csv")).assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir)]
+    return pd.concat(frames, ignore_index=True)
+
+
+def load_meta(profile: str, experiments: Iterable[str], data_dir: str = "data") -> pd.DataFrame:
+    """One row per run from ``meta.json``: wall time, steps/s, commit, host."""
+    rows = []
+    for name, seed, path in _runs(profile, experiments, data_dir):
+        with open(os.path.join(path, "meta.json")) as f:
+            m = json.load(f)
+        rows.append({"experiment": name, "seed": seed, "wall_time_s": m["wall_time_s"], "steps": m["steps"],
+                     "steps_per_s": m["steps_per_s"], "git_commit": m.get("git_commit"), "host": m.get("host")})
+    return pd.DataFrame(rows)
+
+
+def final_evals(eval_df: pd.DataFrame) -> pd.DataFrame:
+    """The last evaluation of every run (experiment, seed, policy)."""
+    last = eval_df.groupby(["experiment", "seed"])["timesteps"].transform("max")
+    return eval_df[eval_df.timesteps == last].reset_index(drop=True)
+
+
+METRICS = ("return_mean", "goal_rate", "agent_share", "collision_rate", "final_distance")
+
+
+def summary_table(eval_df: pd.DataFrame, metrics: Sequence[str] = METRICS) -> pd.DataFrame:
+    """Final performance per experiment and policy: mean and std over seeds of each metric."""
+    final = final_evals(eval_df)
+    agg = final.groupby(["experiment", "policy"])[list(metrics)].agg(["mean", "std"])
+    agg.columns = [f"{m}_{s}" for m, s in agg.columns]
+    agg["seeds"] = final.groupby(["experiment", "policy"]).seed.nunique()
+    agg["timesteps"] = final.groupby(["experiment", "policy"]).timesteps.max()
+    return agg.reset_index()
+
+
+def iqm_table(eval_df: pd.DataFrame, metric: str = "goal_rate", reps: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """Interquartile mean of a final metric over seeds, with a 95 % stratified bootstrap CI (rliable)."""
+    from rliable import library as rly
+    from rliable import metrics as rlm
+
+    final = final_evals(eval_df)
+    scores = {f"{e}|{p}": g.sort_values("seed")[metric].to_numpy()[:, None] for (e, p), g in final.groupby(["experiment", "policy"])}
+    np.random.seed(seed)  # rliable's bootstrap draws from NumPy's global generator
+    point, ci = rly.get_interval_estimates(scores, lambda x: np.array([rlm.aggregate_iqm(x)]), reps=reps)
+    rows = [{"experiment": k.split("|")[0], "policy": k.split("|")[1], f"{metric}_iqm": float(point[k][0]),
+             f"{metric}_ci_low": float(ci[k][0, 0]), f"{metric}_ci_high": float(ci[k][1, 0])} for k in scores]
+    return pd.DataFrame(rows)
+
+
+def curve(eval_df: pd.DataFrame, experiment: str, policy: str, metric: str) -> pd.DataFrame:
+    """Mean and std over seeds of ``metric`` at each evaluation step."""
+    d = eval_df[(eval_df.experiment == experiment) & (eval_df.policy == policy)]
+    g = d.groupby("timesteps")[metric]
+    return pd.DataFrame({"timesteps": g.mean().index, "mean": g.mean().values, "std": g.std(ddof=0).values, "seeds": g.count().values})
+
+
+def training_curve(train_df: pd.DataFrame, experiment: str, column: str, grid: Optional[np.ndarray] = None, points: int = 50) -> pd.DataFrame:
+    """A per-episode training column on a common step grid: mean and std over seeds.
+
+    Each seed's series is held constant between episodes (step interpolation), since e.g. the
+    cumulative regret only changes when an episode ends.
+    """
+    d = train_df[train_df.experiment == experiment]
+    if grid is None:
+        grid = np.linspace(0, d.timesteps.max(), points)
+    series = []
+    for _, g in d.groupby("seed"):
+        g = g.sort_values("timesteps")
+        idx = np.searchsorted(g.timesteps.to_numpy(), grid, side="right") - 1
+        vals = np.where(idx >= 0, g[column].to_numpy()[np.clip(idx, 0, None)], np.nan if column != "cumulative_regret" else 0.0)
+        series.append(vals)
+    arr = np.array(series, dtype=float)
+    return pd.DataFrame({"timesteps": grid, "mean": np.nanmean(arr, axis=0), "std": np.nanstd(arr, axis=0), "seeds": len(series)})
+
+
+def rolling_share(train_df: pd.DataFrame, experiment: str, window: int = 2000, points: int = 50) -> pd.DataFrame:
+    """Agent share of training steps in windows of ``window`` learner steps, mean and std over seeds."""
+    d = train_df[train_df.experiment == experiment]
+    edges = np.linspace(0, d.timesteps.max(), points + 1)
+    out = []
+    for _, g in d.groupby("seed"):
+        bins = np.digitize(g.timesteps, edges[1:-1])
+        agent = np.bincount(bins, weights=g.agent_steps, minlength=points)
+        steps = np.bincount(bins, weights=g.length, minlength=points)
+        out.append(np.where(steps > 0, agent / np.maximum(steps, 1), np.nan))
+    arr = np.array(out)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    return pd.DataFrame({"timesteps": mid, "mean": np.nanmean(arr, axis=0), "std": np.nanstd(arr, axis=0), "seeds": len(out)})
+
+
+def early_agent_share(train_df: pd.DataFrame, experiment: str, fraction: float = 0.2) -> tuple[float, float]:
+    """Agent share of training steps in the first ``fraction`` of training: mean and std over seeds."""
+    d = train_df[train_df.experiment == experiment]
+    shares = []
+    for _, g in d.groupby("seed"):
+        early = g[g.timesteps <= fraction * g.timesteps.max()]
+        shares.append(early.agent_steps.sum() / max(1, early.length.sum()))
+    return float(np.mean(shares)), float(np.std(shares))
+
+
+def lambda_sweep_table(eval_df: pd.DataFrame) -> pd.DataFrame:
+    """Final pi^c metrics per lambda (mean, std over seeds), for the regularisation sweep."""
+    rows = []
+    final = final_evals(eval_df)
+    for lam in registry.LAMBDA_SWEEP:
+        name = registry.lambda_experiment(lam)
+        f = final[(final.experiment == name) & (final.policy == "combined")]
+        if f.empty:
+            continue
+        rows.append({"lambda": lam, "experiment": name, "seeds": f.seed.nunique(),
+                     **{f"{m}_{s}": getattr(f[m], s)() for m in ("return_mean", "goal_rate", "agent_share") for s in ("mean", "std")}})
+    return pd.DataFrame(rows)
+
+
+def format_mean_std(mean: float, std: float, digits: int = 2) -> str:
+    return f"{mean:.{digits}f} ± {std:.{digits}f}"
+
+
+def write_table(df: pd.DataFrame, name: str, tables_dir: str, caption: str = "") -> list[str]:
+    """Write ``df`` as CSV, Markdown and LaTeX (``name.csv``, ``.md``, ``.tex``); returns the paths."""
+    os.makedirs(tables_dir, exist_ok=True)
+    paths = [os.path.join(tables_dir, f"{name}.{ext}") for ext in ("csv", "md", "tex")]
+    df.to_csv(paths[0], index=False)
+    with open(paths[1], "w") as f:
+        if caption:
+            f.write(f"{caption}\n\n")
+        f.write(df.to_markdown(index=False) + "\n")
+    with open(paths[2], "w") as f:
+        f.write(df.to_latex(index=False, caption=caption or None, label=f"tab:{name}", escape=True))
+    return paths
+
+
+def run_facts(profile: str, experiments: Sequence[str], data_dir: str) -> str:
+    """"profile P, N seeds, S steps" for figure titles, read from the profile."""
+    prof = profiles.load(profile)
+    cfgs = [prof.config(e) for e in experiments]
+    seeds = sorted({len(c.seeds) for c in cfgs})
+    steps = sorted({c.total_steps for c in cfgs})
+    return f"profile {prof.name}, {'/'.join(map(str, seeds))} seeds, {'/'.join(f'{s:,}' for s in steps)} steps"
+
