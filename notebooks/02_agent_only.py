@@ -1,0 +1,43 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags,-all
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python (shadowrl)
+#     language: python
+#     name: shadowrl
+# ---
+
+# %% [markdown]
+# # 2. Agent only: DDPG without shadow mode (Fig. 2)
+#
+# Test return, goal-reaching rate and final distance to the goal of $\pi^a$ during training, for sparse and
+# dense rewards and $\epsilon \in \{0.02, 0.2\}$; mean ± std over seeds. The paper reports that the sparse
+# agent learns nothing, and the dense one moves toward the goal but misses it, more so at $\epsilon=0.02$.
+# Our agent-only runs use the same baseline prefix as shadow mode (the paper's data files are named `_jsrl`),
+# but the agent alone acts after it.
+
+# %% tags=["parameters"]
+profile = "reduced"
+data_dir = "../data"
+figures_dir = "../figures"
+train_missing = True
+workers = 2
+
+# %%
+from shadowrl import figures
+from shadowrl.analysis import check_results
+from shadowrl.experiments.registry import FIGURES
+from shadowrl.notebooks import validate_parameters
+
+validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
+check_results(profile, FIGURES["fig2_agent_only"], data_dir, train_missing, workers)
+
+# %%
+figures.fig2_agent_only(profile, data_dir, figures_dir)

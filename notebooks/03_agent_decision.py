@@ -1,0 +1,42 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags,-all
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python (shadowrl)
+#     language: python
+#     name: shadowrl
+# ---
+
+# %% [markdown]
+# # 3. Control authority by agent (Fig. 3)
+#
+# The agent outputs an extra action $a^{decision}\in[0,1]$; its own action runs if $a^{decision} > \eta = 0.5$.
+# Curves: $\pi^c$ with a dense reward ($\epsilon=0.2$), $\pi^c_{reg}$ with a sparse reward, $\epsilon=0.02$ and the
+# penalty $\lambda=2$, the same without the penalty (which the paper says collapses to $\pi^b$), and $\pi^a$ trained
+# without shadow mode. The dashed line is $\pi^b$ on the same test set.
+
+# %% tags=["parameters"]
+profile = "reduced"
+data_dir = "../data"
+figures_dir = "../figures"
+train_missing = True
+workers = 2
+
+# %%
+from shadowrl import figures
+from shadowrl.analysis import check_results
+from shadowrl.experiments.registry import FIGURES
+from shadowrl.notebooks import validate_parameters
+
+validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
+check_results(profile, FIGURES["fig3_agent_decision"], data_dir, train_missing, workers)
+
+# %%
+figures.fig3_agent_decision(profile, data_dir, figures_dir)

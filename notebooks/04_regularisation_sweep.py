@@ -1,0 +1,42 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags,-all
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python (shadowrl)
+#     language: python
+#     name: shadowrl
+# ---
+
+# %% [markdown]
+# # 4. Regularisation sweep
+#
+# Agent decision, sparse reward, $\epsilon=0.02$, with the penalty $r^{reg} = -\lambda\lVert a^a - a^b\rVert$ for
+# $\lambda \in \{0, 0.5, 1, 2, 4\}$: final return, goal rate and agent share of $\pi^c$, mean ± std over seeds
+# (the error bars show the variance across seeds the paper says $\lambda$ reduces).
+
+# %% tags=["parameters"]
+profile = "reduced"
+data_dir = "../data"
+figures_dir = "../figures"
+train_missing = True
+workers = 2
+
+# %%
+from shadowrl import figures
+from shadowrl.analysis import check_results
+from shadowrl.experiments.registry import FIGURES
+from shadowrl.notebooks import validate_parameters
+
+validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
+check_results(profile, FIGURES["lambda_sweep"], data_dir, train_missing, workers)
+
+# %%
+fig, table = figures.lambda_sweep(profile, data_dir, figures_dir)
+table

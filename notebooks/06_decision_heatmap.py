@@ -1,0 +1,57 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags,-all
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python (shadowrl)
+#     language: python
+#     name: shadowrl
+# ---
+
+# %% [markdown]
+# # 6. Decision heatmap (Fig. 5)
+#
+# For a fixed goal ($\epsilon=0.02$) and obstacle, the trained Q-switch critic is queried at every agent position.
+#
+# **Why three panels.** The paper plots the ratio $Q(s,a^a)/Q(s,a^b)$ and reads "the agent acts where it is above 1".
+# That reading holds only where $Q(s,a^b) > 0$. With a reward of $-1$ per step, Q is negative wherever the goal is
+# out of reach (e.g. behind the obstacle, where the baseline is stuck): there a ratio above 1 means the agent's action
+# looks *worse*. So we show the ratio as the paper does, the difference $Q(s,a^a) - Q(s,a^b)$ that the switch really
+# compares (against its margin), and the binary map of who acts. The dashed contour encloses the positions from which
+# the baseline alone gets stuck.
+
+# %% tags=["parameters"]
+profile = "reduced"
+data_dir = "../data"
+figures_dir = "../figures"
+train_missing = True
+workers = 2
+seed = 0
+grid_size = 81
+scenario = {"agent": (2.0, 5.0), "goal": (7.5, 5.0), "obstacle": ((5.5, 3.5), (5.5, 6.5))}
+
+# %%
+from shadowrl import figures
+from shadowrl.analysis import check_results
+from shadowrl.experiments.registry import HEATMAP_EXPERIMENT
+from shadowrl.notebooks import validate_parameters
+
+validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
+check_results(profile, [HEATMAP_EXPERIMENT], data_dir, train_missing, workers)
+
+# %%
+fig, stats = figures.fig5_heatmap(profile, data_dir, figures_dir, seed=seed, scenario=scenario, grid_size=grid_size)
+fig
+
+# %% [markdown]
+# Per seed: the agent's share of positions where the baseline is stuck vs elsewhere, how often the ratio reading
+# agrees with the real decision, and the share of positions with $Q(s,a^b) < 0$.
+
+# %%
+stats

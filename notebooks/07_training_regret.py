@@ -1,0 +1,45 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags,-all
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python (shadowrl)
+#     language: python
+#     name: shadowrl
+# ---
+
+# %% [markdown]
+# # 7. Training-time regret
+#
+# Shadow mode's selling point is that the system keeps working well *while* the agent trains. For every training
+# episode we replay its start scenario with the baseline alone (exact in simulation) and record
+# regret = baseline return − episode return. Curves show the cumulative sum (mean ± std over seeds); below zero
+# means training in shadow mode already earned more than the baseline would have. The paper argues this but never
+# plots it.
+
+# %% tags=["parameters"]
+profile = "reduced"
+data_dir = "../data"
+figures_dir = "../figures"
+train_missing = True
+workers = 2
+
+# %%
+from shadowrl import figures
+from shadowrl.analysis import check_results
+from shadowrl.notebooks import validate_parameters
+
+EXPERIMENTS = ["q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_decision_sparse_eps002_lam2",
+               "agent_decision_sparse_eps002", "agent_decision_dense_eps02", "agent_only_sparse_eps002", "agent_only_dense_eps02"]
+validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
+check_results(profile, EXPERIMENTS, data_dir, train_missing, workers)
+
+# %%
+fig, table = figures.regret(profile, data_dir, figures_dir)
+table

@@ -1,0 +1,57 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags,-all
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python (shadowrl)
+#     language: python
+#     name: shadowrl
+# ---
+
+# %% [markdown]
+# # 8. Summary tables and the reproduction table
+#
+# Final test-set performance of every experiment ($\pi^a$, $\pi^b$, $\pi^c$; mean ± std over seeds, and the IQM of
+# the goal rate with a 95 % bootstrap CI from `rliable`). Then **the reproduction table**: each claim of the paper's
+# results section, our measured value at this profile's budget, and a verdict by the fixed rules in
+# `shadowrl/reproduction.py`. Tables are written to `figures/tables/` as CSV, Markdown and LaTeX.
+
+# %% tags=["parameters"]
+profile = "reduced"
+data_dir = "../data"
+figures_dir = "../figures"
+train_missing = True
+workers = 2
+heatmap_grid_size = 41
+
+# %%
+from shadowrl import figures
+from shadowrl.analysis import check_results
+from shadowrl.experiments.registry import EXPERIMENTS
+from shadowrl.notebooks import validate_parameters
+
+validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
+check_results(profile, list(EXPERIMENTS), data_dir, train_missing, workers)
+
+# %%
+final, iqm = figures.summary_tables(profile, data_dir, figures_dir)
+final
+
+# %%
+iqm
+
+# %%
+_, heatmap_stats = figures.fig5_heatmap(profile, data_dir, figures_dir, grid_size=heatmap_grid_size)
+figures.reproduction(profile, data_dir, figures_dir, heatmap_stats)
+
+# %% [markdown]
+# Compute used, from every run's `meta.json` (one core per run):
+
+# %%
+figures.compute_table(profile, data_dir, figures_dir)

@@ -1,0 +1,263 @@
+"""One function per figure or table of the notebooks: load results, compute, plot, save.
+
+Each returns what it drew (a figure, a table) so a notebook shows it, and writes files to
+``figures_dir`` (PDF and PNG) or ``figures_dir/tables`` (CSV, Markdown, LaTeX).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Optional, Sequence
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+
+import shadowrl
+from shadowrl import analysis, plots
+from shadowrl.controllers import go_to_goal
+from shadowrl.evaluation import ScenarioEvaluator, make_test_set
+from shadowrl.experiments import profiles, registry
+from shadowrl.experiments.cache import RunKey, run_dir
+from shadowrl.heatmap import decision_grid
+from shadowrl.reproduction import CLAIM_EXPERIMENTS, reproduction_table
+from shadowrl.shadow.combined import CombinedPolicy, baseline_policy
+
+DEFAULT_HEATMAP_SCENARIO = {"agent": (2.0, 5.0), "goal": (7.5, 5.0), "obstacle": ((5.5, 3.5), (5.5, 6.5))}
+
+
+def _tables(figures_dir: str) -> str:
+    return os.path.join(figures_dir, "tables")
+
+
+def _env_fn(epsilon: float, reward: str = "sparse"):
+    return lambda: gym.make(shadowrl.ENV_ID, epsilon=epsilon, reward=reward)
+
+
+def _unit_policy():
+    return baseline_policy(go_to_goal, -np.ones(2), np.ones(2))
+
+
+# ---------------------------------------------------------------- notebook 1: environment
+def baseline_goal_rates(figures_dir: str, test_episodes: int = 100, epsilons: Sequence[float] = (0.02, 0.2)) -> pd.DataFrame:
+    """pi^b on the default test set for each epsilon (sparse reward), as a table."""
+    rows = []
+    for eps in epsilons:
+        res = ScenarioEvaluator(_env_fn(eps), make_test_set(_env_fn(eps), test_episodes)).run(_unit_policy())
+        s = res.summary()
+        rows.append({"epsilon": eps, "test_episodes": test_episodes, "goal_rate": s["goal_rate"], "return_mean": s["return_mean"],
+                     "return_std": s["return_std"], "collision_rate": s["collision_rate"],
+                     "obstacle_scenarios": sum(sc["obstacle"] is not None for sc in make_test_set(_env_fn(eps), test_episodes))})
+    df = pd.DataFrame(rows)
+    analysis.write_table(df, "baseline_goal_rates", _tables(figures_dir), caption="Go-to-goal baseline on the fixed test set (sparse reward).")
+    return df
+
+
+def scenario_gallery(figures_dir: str, n: int = 8, epsilon: float = 0.02, seed_offset: int = 1_000_000):
+    """The first ``n`` test scenarios with the baseline's path: where it gets stuck and why."""
+    env = _env_fn(epsilon)()
+    scenarios, paths, outcomes = [], [], []
+    for i in range(n):
+        obs, _ = env.reset(seed=seed_offset + i)
+        done, info = False, {}
+        while not done:
+            obs, r, term, trunc, info = env.step(go_to_goal(obs[None])[0].astype(np.float32))
+            done = term or trunc
+        scenarios.append(env.unwrapped.get_scenario())
+        paths.append(np.array(env.unwrapped._path))
+        outcomes.append("baseline reaches goal" if info.get("is_goal_reached") else "baseline stuck at obstacle" if scenarios[-1]["obstacle"] else "no obstacle")
+    fig = plots.scenarios_grid(scenarios, paths, outcomes, epsilon, f"Test scenarios 0-{n - 1} with the go-to-goal baseline's path (ε={epsilon:g})")
+    plots.save_figure(fig, "env_scenarios", figures_dir)
+    return fig
+
+
+def reward_examples(figures_dir: str) -> pd.DataFrame:
+    """Both rewards on four hand-picked transitions, computed by the env itself."""
+    cases = [
+        ("step towards the goal", {"agent": (1.0, 1.0), "goal": (4.0, 5.0), "obstacle": None}, (1.0, 1.0)),
+        ("step away from the goal", {"agent": (3.0, 3.0), "goal": (6.0, 3.0), "obstacle": None}, (-1.0, 0.0)),
+        ("collision with the obstacle", {"agent": (4.0, 5.0), "goal": (8.0, 5.0), "obstacle": ((5.0, 3.0), (5.0, 7.0))}, (1.0, 0.0)),
+        ("step onto the goal", {"agent": (3.5, 5.0), "goal": (4.0, 5.0), "obstacle": None}, (0.5, 0.0)),
+    ]
+    rows = []
+    for name, scenario, action in cases:
+        row: dict[str, Any] = {"transition": name, "action": action}
+        for reward in ("sparse", "dense"):
+            env = shadowrl.ReachAvoidEnv(epsilon=0.2, reward=reward)
+            env.reset(options=scenario)
+            _, r, term, _, info = env.step(np.array(action, dtype=np.float32))
+            row[f"{reward} reward"] = round(r, 3)
+        row["collision"] = info["collision"]
+        row["terminates"] = term
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    analysis.write_table(df, "reward_examples", _tables(figures_dir), caption="Sparse and dense rewards (ε=0.2) for example steps.")
+    return df
+
+
+def load_model(profile: str, experiment: str, seed: int, data_dir: str):
+    """The saved model of a finished run (experiments with ``save_model``)."""
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    from shadowrl.experiments.train import PLAIN_ALGOS
+    from shadowrl.shadow.q_switch import SHADOW_ALGOS
+
+    config = profiles.load(profile).config(experiment)
+    if not config.save_model:
+        raise ValueError(f"experiment {experiment!r} does not keep its model (save_model is false)")
+    path = os.path.join(run_dir(data_dir, RunKey(profiles.load(profile).name, experiment, seed)), "model.zip")
+    cls: type[BaseAlgorithm] = SHADOW_ALGOS[config.algo] if config.switch == "q" else PLAIN_ALGOS[config.algo]
+    return cls.load(path, device="cpu"), config
+
+
+def combined_episode(profile: str, data_dir: str, figures_dir: str, seed: int = 0, scenario: Optional[dict] = None, experiment: str = registry.HEATMAP_EXPERIMENT):
+    """Paper Fig. 1b: one episode of the trained combined agent, chosen and alternative actions."""
+    model, config = load_model(profile, experiment, seed, data_dir)
+    policy = CombinedPolicy(model)
+    scenario = scenario or DEFAULT_HEATMAP_SCENARIO
+    env = _env_fn(config.epsilon)()
+    obs, _ = env.reset(options=scenario)
+    steps, done, info = [], False, {}
+    while not done:
+        d = policy.decision(obs)
+        action = d["agent_action"] if d["agent_acted"] else d["baseline_action"]
+        pos = obs[:2].copy()
+        obs, r, term, trunc, info = env.step(np.asarray(action, dtype=np.float32))
+        steps.append({**{k: d[k] for k in ("agent_action", "baseline_action", "agent_acted")}, "position": pos, "next_position": obs[:2].copy()})
+        done = term or trunc
+    outcome = "reaches the goal" if info.get("is_goal_reached") else "does not reach the goal"
+    share = np.mean([s["agent_acted"] for s in steps])
+    title = (f"One episode of $\\pi^c$ ({experiment}, seed {seed}): {outcome} in {len(steps)} steps, agent acts in {share:.0%}\n"
+             f"{analysis.run_facts(profile, [experiment], data_dir)}")
+    fig = plots.episode_arrows(scenario, steps, config.epsilon, title)
+    plots.save_figure(fig, "fig1b_combined_episode", figures_dir)
+    return fig
+
+
+# ---------------------------------------------------------------- notebooks 2-7: results
+def fig2_agent_only(profile: str, data_dir: str, figures_dir: str):
+    exps = list(registry.FIGURES["fig2_agent_only"])
+    df = analysis.load_eval(profile, exps, data_dir)
+    curves = [(e, "agent", e.replace("agent_only_", "").replace("_eps002", ", ε=0.02").replace("_eps02", ", ε=0.2")) for e in exps]
+    fig = plots.learning_curves(df, curves, f"Fig. 2: DDPG without shadow mode ($\\pi^a$), mean ± std; {analysis.run_facts(profile, exps, data_dir)}",
+                                metrics=("return_mean", "goal_rate", "final_distance"))
+    plots.save_figure(fig, "fig2_agent_only", figures_dir)
+    return fig
+
+
+def fig3_agent_decision(profile: str, data_dir: str, figures_dir: str):
+    exps = list(registry.FIGURES["fig3_agent_decision"])
+    df = analysis.load_eval(profile, exps, data_dir)
+    curves = [
+        ("agent_decision_dense_eps02", "combined", r"$\pi^c$, dense, ε=0.2"),
+        ("agent_decision_sparse_eps002_lam2", "combined", r"$\pi^c_{reg}$, sparse, ε=0.02, λ=2"),
+        ("agent_decision_sparse_eps002", "combined", r"$\pi^c$, sparse, ε=0.02, λ=0"),
+        ("agent_only_dense_eps02", "agent", r"$\pi^a$ (no shadow mode), dense, ε=0.2"),
+    ]
+    fig = plots.learning_curves(df, curves, f"Fig. 3: control authority by agent; {analysis.run_facts(profile, exps, data_dir)}",
+                                metrics=("return_mean", "goal_rate", "agent_share"), baseline_from="agent_decision_sparse_eps002")
+    plots.save_figure(fig, "fig3_agent_decision", figures_dir)
+    return fig
+
+
+def lambda_sweep(profile: str, data_dir: str, figures_dir: str):
+    exps = list(registry.FIGURES["lambda_sweep"])
+    table = analysis.lambda_sweep_table(analysis.load_eval(profile, exps, data_dir))
+    fig = plots.lambda_sweep(table, f"Regularisation sweep, agent decision, sparse ε=0.02 (final, mean ± std); {analysis.run_facts(profile, exps, data_dir)}")
+    plots.save_figure(fig, "lambda_sweep", figures_dir)
+    analysis.write_table(table.round(3), "lambda_sweep", _tables(figures_dir), caption=f"Final pi^c against lambda; {analysis.run_facts(profile, exps, data_dir)}.")
+    return fig, table
+
+
+def fig4_q_switch(profile: str, data_dir: str, figures_dir: str):
+    exps = list(registry.FIGURES["fig4_q_switch"])
+    df = analysis.load_eval(profile, exps, data_dir)
+    curves = [
+        ("q_switch_sparse_eps002", "combined", r"$\pi^c$ Q switch (our default rule)"),
+        ("q_switch_plain_sparse_eps002", "combined", r"$\pi^c$ Q switch (paper's plain rule)"),
+        ("agent_only_sparse_eps002", "agent", r"$\pi^a$ (no shadow mode)"),
+    ]
+    fig = plots.learning_curves(df, curves, f"Fig. 4: control authority by Q-value, sparse ε=0.02; {analysis.run_facts(profile, exps, data_dir)}",
+                                metrics=("return_mean", "goal_rate", "agent_share"), baseline_from="q_switch_sparse_eps002")
+    plots.save_figure(fig, "fig4_q_switch", figures_dir)
+    tr = analysis.load_train(profile, exps, data_dir)
+    share = plots.training_curves(
+        tr, [("q_switch_sparse_eps002", "Q switch (default rule)"), ("q_switch_plain_sparse_eps002", "Q switch (plain rule)"),
+             ("agent_decision_sparse_eps002_lam2", "agent decision, λ=2")],
+        "agent_share", f"Agent share of training steps, sparse ε=0.02; {analysis.run_facts(profile, exps, data_dir)}", share_window=True)
+    plots.save_figure(share, "fig4_agent_share_training", figures_dir)
+    return fig, share
+
+
+def fig5_heatmap(profile: str, data_dir: str, figures_dir: str, seed: int = 0, scenario: Optional[dict] = None, grid_size: int = 81):
+    """Decision heatmap of the Q-switch model of ``seed``; also returns stats over all seeds."""
+    scenario = scenario or DEFAULT_HEATMAP_SCENARIO
+    exp = registry.HEATMAP_EXPERIMENT
+    config = profiles.load(profile).config(exp)
+    grids = {}
+    for s in config.seeds:
+        model, _ = load_model(profile, exp, s, data_dir)
+        grids[s] = decision_grid(CombinedPolicy(model), scenario, config.epsilon, n=grid_size)
+    if seed not in grids:
+        raise ValueError(f"notebook parameter 'seed' must be one of {list(grids)}, got {seed!r}")
+    stats = pd.DataFrame([{"seed": s, **g.stats()} for s, g in grids.items()])
+    fig = plots.decision_heatmap(grids[seed], config.epsilon, f"Fig. 5: Q-switch decision over agent positions ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
+    plots.save_figure(fig, "fig5_decision_heatmap", figures_dir)
+    analysis.write_table(stats.round(3), "heatmap_stats", _tables(figures_dir), caption="Decision map statistics per seed.")
+    return fig, stats
+
+
+def regret(profile: str, data_dir: str, figures_dir: str):
+    exps = ["q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_decision_sparse_eps002_lam2", "agent_decision_sparse_eps002",
+            "agent_decision_dense_eps02", "agent_only_sparse_eps002", "agent_only_dense_eps02"]
+    tr = analysis.load_train(profile, exps, data_dir)
+    fig = plots.training_curves(tr, [(e, e) for e in exps], "cumulative_regret",
+                                f"Training-time regret against the baseline on the same scenarios; {analysis.run_facts(profile, exps, data_dir)}")
+    plots.save_figure(fig, "regret", figures_dir)
+    final = tr.sort_values("episode").groupby(["experiment", "seed"]).tail(1)
+    table = final.groupby("experiment").agg(cumulative_regret_mean=("cumulative_regret", "mean"), cumulative_regret_std=("cumulative_regret", "std"),
+                                            episodes_mean=("episode", "mean"), seeds=("seed", "nunique")).reset_index().round(1)
+    analysis.write_table(table, "regret", _tables(figures_dir), caption="Cumulative regret at the end of training (reward lost vs. baseline).")
+    return fig, table
+
+
+# ---------------------------------------------------------------- notebook 8: tables
+def summary_tables(profile: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame]:
+    exps = list(registry.EXPERIMENTS)
+    ev = analysis.load_eval(profile, exps, data_dir)
+    summary = analysis.summary_table(ev)
+    pretty = pd.DataFrame({
+        "experiment": summary.experiment, "policy": summary.policy, "seeds": summary.seeds, "steps": summary.timesteps,
+        "return": [analysis.format_mean_std(m, s, 1) for m, s in zip(summary.return_mean_mean, summary.return_mean_std.fillna(0))],
+        "goal rate": [analysis.format_mean_std(m, s) for m, s in zip(summary.goal_rate_mean, summary.goal_rate_std.fillna(0))],
+        "agent share": [analysis.format_mean_std(m, s) for m, s in zip(summary.agent_share_mean, summary.agent_share_std.fillna(0))],
+    })
+    analysis.write_table(pretty, "final_performance", _tables(figures_dir), caption=f"Final test-set performance, mean ± std over seeds; {analysis.run_facts(profile, exps, data_dir)}.")
+    iqm = analysis.iqm_table(ev, "goal_rate").round(3)
+    analysis.write_table(iqm, "final_goal_rate_iqm", _tables(figures_dir), caption="Final goal rate: IQM over seeds with 95 % stratified bootstrap CI (rliable).")
+    fig = plots.bar_summary(summary, "goal_rate", f"Final goal rate per experiment; {analysis.run_facts(profile, exps, data_dir)}")
+    plots.save_figure(fig, "final_goal_rates", figures_dir)
+    return pretty, iqm
+
+
+def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_stats: Optional[pd.DataFrame] = None) -> pd.DataFrame:
+    exps = list(CLAIM_EXPERIMENTS)
+    ev = analysis.load_eval(profile, exps, data_dir)
+    tr = analysis.load_train(profile, exps, data_dir)
+    stats = None if heatmap_seed_stats is None else heatmap_seed_stats[["agent_share_blocked", "agent_share_free"]].mean().to_dict()
+    table = reproduction_table(ev, tr, stats)
+    facts = analysis.run_facts(profile, exps, data_dir)
+    analysis.write_table(table, "reproduction", _tables(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
+    return table
+
+
+def compute_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:
+    """Core-hours and wall time per experiment, read from every run's meta.json."""
+    meta = analysis.load_meta(profile, list(registry.EXPERIMENTS), data_dir)
+    table = meta.groupby("experiment").agg(runs=("seed", "count"), steps_per_run=("steps", "mean"), wall_time_s_mean=("wall_time_s", "mean"),
+                                           core_hours=("wall_time_s", lambda s: s.sum() / 3600), steps_per_s_mean=("steps_per_s", "mean")).reset_index()
+    total = pd.DataFrame([{"experiment": "TOTAL", "runs": table.runs.sum(), "steps_per_run": np.nan, "wall_time_s_mean": np.nan,
+                           "core_hours": table.core_hours.sum(), "steps_per_s_mean": meta.steps_per_s.mean()}])
+    table = pd.concat([table, total], ignore_index=True).round(2)
+    analysis.write_table(table, "compute", _tables(figures_dir), caption="Compute per experiment (one core per run), from meta.json.")
+    return table

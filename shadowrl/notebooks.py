@@ -1,0 +1,110 @@
+"""Regenerate every figure and table: execute the notebooks with papermill's Python API.
+
+Each notebook gets its parameters (profile, data and output folders, whether it may train) from
+here, runs with the project's kernel in its own folder, and is written to a build folder; the
+source notebooks are never overwritten. A failed notebook is kept for inspection, named with
+its failing cell, and makes the whole job fail.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import time
+from typing import Any, Optional, Sequence
+
+from rich.console import Console
+
+from shadowrl.experiments import profiles
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+NOTEBOOK_DIR = os.path.join(ROOT, "notebooks")
+KERNEL = "shadowrl"
+PARAMETERS = ("profile", "data_dir", "figures_dir", "train_missing", "workers")
+
+
+def validate_parameters(profile: Any, data_dir: Any, figures_dir: Any, train_missing: Any, workers: Any) -> None:
+    """Check the common notebook parameters; a bad one raises ``ValueError`` naming it."""
+    if not isinstance(profile, str):
+        raise ValueError(f"notebook parameter 'profile' must be a profile name or YAML path, got {profile!r}")
+    try:
+        profiles.load(profile)
+    except ValueError as exc:
+        raise ValueError(f"notebook parameter 'profile': {exc}") from None
+    for name, value in (("data_dir", data_dir), ("figures_dir", figures_dir)):
+        if not (isinstance(value, str) and value):
+            raise ValueError(f"notebook parameter {name!r} must be a non-empty path string, got {value!r}")
+    if not isinstance(train_missing, bool):
+        raise ValueError(f"notebook parameter 'train_missing' must be True or False, got {train_missing!r}")
+    if not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
+        raise ValueError(f"notebook parameter 'workers' must be an integer >= 1, got {workers!r}")
+
+
+def discover(selection: Optional[Sequence[str]] = None) -> list[str]:
+    """Source notebooks in reading order, optionally filtered by file name or name prefix."""
+    found = sorted(glob.glob(os.path.join(NOTEBOOK_DIR, "[0-9][0-9]_*.ipynb")))
+    if not selection:
+        return found
+    chosen = []
+    for sel in selection:
+        matches = [p for p in found if os.path.basename(p) == sel or os.path.basename(p).startswith(sel) or os.path.abspath(sel) == p]
+        if not matches:
+            raise ValueError(f"--notebooks: no notebook matches {sel!r}; available: {', '.join(os.path.basename(p) for p in found)}")
+        chosen.extend(m for m in matches if m not in chosen)
+    return chosen
+
+
+def kernel_name() -> str:
+    """The project's kernel if it is registered (``make venv`` does), else this interpreter's python3."""
+    from jupyter_client.kernelspec import find_kernel_specs
+
+    return KERNEL if KERNEL in find_kernel_specs() else "python3"
+
+
+def regenerate(
+    profile: str = "reduced",
+    notebooks: Optional[Sequence[str]] = None,
+    data_dir: str = "data",
+    build_dir: str = "build/notebooks",
+    figures_dir: str = "figures",
+    train_missing: bool = True,
+    workers: int = 1,
+    timeout: int = 1800,
+    console: Optional[Console] = None,
+) -> int:
+    """Execute the notebooks; returns a process exit code (0 when all succeeded)."""
+    import papermill as pm
+
+    console = console or Console(stderr=True)
+    paths = discover(notebooks)
+    params = {
+        "profile": profile if not profile.endswith((".yaml", ".yml")) else os.path.abspath(profile),
+        "data_dir": os.path.abspath(data_dir),
+        "figures_dir": os.path.abspath(figures_dir),
+        "train_missing": bool(train_missing),
+        "workers": int(workers),
+    }
+    validate_parameters(**params)
+    out_dir = os.path.abspath(os.path.join(build_dir, profiles.load(profile).name))
+    os.makedirs(out_dir, exist_ok=True)
+    kernel = kernel_name()
+    failures = []
+    for src in paths:
+        out = os.path.join(out_dir, os.path.basename(src))
+        start = time.time()
+        console.log(f"executing {os.path.relpath(src, ROOT)} (profile {params['profile']}, kernel {kernel})")
+        try:
+            pm.execute_notebook(
+                src, out, parameters=params, cwd=os.path.dirname(src), kernel_name=kernel,
+                execution_timeout=timeout, progress_bar=False, log_output=False, report_mode=False,
+            )
+        except pm.PapermillExecutionError as exc:
+            failures.append(os.path.basename(src))
+            console.log(f"[red]FAILED {os.path.basename(src)} in cell {exc.exec_count} ({exc.ename}: {exc.evalue}); executed notebook kept at {out}[/red]")
+            continue
+        console.log(f"done {os.path.basename(src)} in {time.time() - start:.0f} s -> {os.path.relpath(out, os.getcwd())}")
+    if failures:
+        console.log(f"[red]{len(failures)} notebook(s) failed: {', '.join(failures)}[/red]")
+        return 1
+    console.log(f"all {len(paths)} notebooks done; figures in {params['figures_dir']}")
+    return 0

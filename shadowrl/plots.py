@@ -1,0 +1,230 @@
+"""Figures: seaborn-styled, every figure titled with its profile and seeds, saved as PDF and PNG."""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Optional, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+import seaborn as sns  # noqa: E402
+from matplotlib.colors import ListedColormap, TwoSlopeNorm  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+
+from shadowrl import analysis  # noqa: E402
+from shadowrl.envs.reach_avoid import draw_scenario  # noqa: E402
+from shadowrl.heatmap import DecisionGrid  # noqa: E402
+
+POLICY_LABEL = {"agent": r"$\pi^a$", "baseline": r"$\pi^b$", "combined": r"$\pi^c$"}
+METRIC_LABEL = {
+    "return_mean": "test return",
+    "goal_rate": "goal-reaching rate",
+    "agent_share": "agent share of steps",
+    "cumulative_regret": "cumulative regret vs. baseline",
+    "final_distance": "final distance to goal",
+}
+
+
+def style() -> None:
+    sns.set_theme(context="notebook", style="whitegrid", palette="colorblind")
+
+
+def save_figure(fig: plt.Figure, name: str, figures_dir: str) -> list[str]:
+    """Save ``fig`` as ``figures_dir/name.pdf`` and ``.png``; returns the paths."""
+    os.makedirs(figures_dir, exist_ok=True)
+    paths = [os.path.join(figures_dir, f"{name}.{ext}") for ext in ("pdf", "png")]
+    for path in paths:
+        fig.savefig(path, bbox_inches="tight", dpi=150)
+    return paths
+
+
+def learning_curves(
+    eval_df: pd.DataFrame,
+    curves: Sequence[tuple[str, str, str]],
+    title: str,
+    metrics: Sequence[str] = ("return_mean", "goal_rate"),
+    baseline_from: Optional[str] = None,
+) -> plt.Figure:
+    """One panel per metric; each curve is ``(experiment, policy, label)``, mean ± std over seeds.
+
+    ``baseline_from`` adds pi^b of that experiment as a dashed reference line.
+    """
+    style()
+    fig, axes = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 3.8), squeeze=False)
+    colors = sns.color_palette("colorblind", len(curves))
+    for ax, metric in zip(axes[0], metrics):
+        for (exp, pol, label), color in zip(curves, colors):
+            c = analysis.curve(eval_df, exp, pol, metric)
+            ax.plot(c.timesteps, c["mean"], marker="o", markersize=3, color=color, label=label)
+            ax.fill_between(c.timesteps, c["mean"] - c["std"], c["mean"] + c["std"], color=color, alpha=0.2)
+        if baseline_from is not None:
+            c = analysis.curve(eval_df, baseline_from, "baseline", metric)
+            ax.plot(c.timesteps, c["mean"], "--", color="black", linewidth=1.2, label=r"$\pi^b$ (baseline)")
+        ax.set_xlabel("training steps")
+        ax.set_ylabel(METRIC_LABEL.get(metric, metric))
+        if metric in ("goal_rate", "agent_share"):
+            ax.set_ylim(-0.05, 1.05)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), bbox_to_anchor=(0.5, -0.02), frameon=False)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    return fig
+
+
+def training_curves(
+    train_df: pd.DataFrame, experiments: Sequence[tuple[str, str]], column: str, title: str, share_window: bool = False
+) -> plt.Figure:
+    """A training-time quantity (e.g. cumulative regret, agent share) per experiment, mean ± std."""
+    style()
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for (exp, label), color in zip(experiments, sns.color_palette("colorblind", len(experiments))):
+        c = analysis.rolling_share(train_df, exp) if share_window else analysis.training_curve(train_df, exp, column)
+        ax.plot(c.timesteps, c["mean"], color=color, label=label)
+        ax.fill_between(c.timesteps, c["mean"] - c["std"], c["mean"] + c["std"], color=color, alpha=0.2)
+    ax.set_xlabel("training steps")
+    ax.set_ylabel(METRIC_LABEL.get(column, column) + (" (training, windowed)" if share_window else ""))
+    if column == "cumulative_regret":
+        ax.axhline(0.0, color="black", linewidth=0.8)
+    if share_window:
+        ax.set_ylim(-0.05, 1.05)
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def lambda_sweep(table: pd.DataFrame, title: str) -> plt.Figure:
+    """Final return, goal rate and agent share of pi^c against lambda, error bars = std over seeds."""
+    style()
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    for ax, metric in zip(axes, ("return_mean", "goal_rate", "agent_share")):
+        ax.errorbar(table["lambda"], table[f"{metric}_mean"], yerr=table[f"{metric}_std"], marker="o", capsize=4)
+        ax.set_xlabel(r"regularisation strength $\lambda$")
+        ax.set_ylabel(METRIC_LABEL[metric] + r" of $\pi^c$")
+        if metric != "return_mean":
+            ax.set_ylim(-0.05, 1.05)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+def _decorate_scenario(ax: plt.Axes, scenario: dict[str, Any], epsilon: float) -> None:
+    if scenario.get("obstacle") is not None:
+        (x1, y1), (x2, y2) = scenario["obstacle"]
+        ax.plot([x1, x2], [y1, y2], color="red", linewidth=4, solid_capstyle="round", label="obstacle")
+    gx, gy = scenario["goal"]
+    ax.add_patch(Circle((gx, gy), 0.3, fill=False, color="green", linewidth=2))
+    ax.add_patch(Circle((gx, gy), epsilon, fill=True, color="green"))
+    ax.plot([gx], [gy], "o", color="green", markersize=6, label=rf"goal ($\epsilon$={epsilon:g}; circle for visibility)")
+
+
+def decision_heatmap(grid: DecisionGrid, epsilon: float, title: str) -> plt.Figure:
+    """Three panels: the paper's ratio, the difference the switch compares, and who acts."""
+    style()
+    sns.set_style("white")
+    fig, axes = plt.subplots(1, 3, figsize=(16, 5.0))
+    extent = (grid.xs[0], grid.xs[-1], grid.ys[0], grid.ys[-1])
+    ratio = np.clip(grid.ratio, 0.0, 2.0)
+    im = axes[0].imshow(ratio, origin="lower", extent=extent, cmap="RdBu_r", norm=TwoSlopeNorm(vcenter=1.0, vmin=0.0, vmax=2.0))
+    fig.colorbar(im, ax=axes[0], fraction=0.046, label=r"$Q(s,a^a)/Q(s,a^b)$ (clipped to [0, 2])")
+    axes[0].set_title("paper's criterion: ratio")
+    diff = grid.difference
+    lim = float(np.nanpercentile(np.abs(diff), 98)) or 1.0
+    im = axes[1].imshow(diff, origin="lower", extent=extent, cmap="RdBu_r", norm=TwoSlopeNorm(vcenter=0.0, vmin=-lim, vmax=lim))
+    fig.colorbar(im, ax=axes[1], fraction=0.046, label=r"$Q(s,a^a)-Q(s,a^b)$")
+    axes[1].set_title(f"difference (switch: agent if > margin {grid.margin:g})")
+    im = axes[2].imshow(grid.agent_acts.astype(float), origin="lower", extent=extent, cmap=ListedColormap(["#d9d9d9", "#e66101"]), vmin=0, vmax=1)
+    cbar = fig.colorbar(im, ax=axes[2], fraction=0.046, ticks=[0.25, 0.75])
+    cbar.ax.set_yticklabels(["baseline", "agent"])
+    axes[2].contour(grid.xs, grid.ys, grid.baseline_blocked.astype(float), levels=[0.5], colors="black", linestyles="--", linewidths=1.2)
+    axes[2].set_title("who acts (dashed: baseline gets stuck inside)")
+    for ax in axes:
+        _decorate_scenario(ax, grid.scenario, epsilon)
+        ax.set_xlabel("agent x")
+        ax.set_ylabel("agent y")
+        ax.set_xlim(0, 10)
+        ax.set_ylim(0, 10)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=2, frameon=False)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    return fig
+
+
+def scenarios_grid(scenarios: Sequence[dict[str, Any]], paths: Sequence[np.ndarray], outcomes: Sequence[str], epsilon: float, title: str) -> plt.Figure:
+    """Small multiples of scenarios with the baseline's path and its outcome."""
+    style()
+    sns.set_style("white")
+    n = len(scenarios)
+    cols = min(4, n)
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 3.3 * rows), squeeze=False)
+    for ax, sc, path, outcome in zip(axes.ravel(), scenarios, paths, outcomes):
+        draw_scenario(ax, sc, epsilon=epsilon, path=path)
+        ax.set_title(outcome, fontsize=9)
+    for ax in axes.ravel()[n:]:
+        ax.axis("off")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, frameon=False)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def episode_arrows(scenario: dict[str, Any], steps: Sequence[dict[str, Any]], epsilon: float, title: str) -> plt.Figure:
+    """Paper Fig. 1b: one episode of pi^c; executed actions solid, the alternatives dashed, colour = who acted."""
+    style()
+    sns.set_style("white")
+    fig, ax = plt.subplots(figsize=(6, 6))
+    _decorate_scenario(ax, scenario, epsilon)
+    colors = {"agent": "#e66101", "baseline": "#5e3c99"}
+    for st in steps:
+        x, y = st["position"]
+        who = "agent" if st["agent_acted"] else "baseline"
+        chosen = st["agent_action"] if st["agent_acted"] else st["baseline_action"]
+        other = st["baseline_action"] if st["agent_acted"] else st["agent_action"]
+        other_who = "baseline" if st["agent_acted"] else "agent"
+        ax.annotate("", xy=(x + other[0], y + other[1]), xytext=(x, y),
+                    arrowprops={"arrowstyle": "->", "linestyle": "--", "color": colors[other_who], "alpha": 0.6, "linewidth": 1.0})
+        ax.annotate("", xy=(x + chosen[0], y + chosen[1]), xytext=(x, y),
+                    arrowprops={"arrowstyle": "-|>", "color": colors[who], "linewidth": 1.8})
+    pos = np.array([s["position"] for s in steps] + [steps[-1]["next_position"]]) if steps else np.empty((0, 2))
+    if len(pos):
+        ax.plot(pos[:, 0], pos[:, 1], "o", color="black", markersize=3)
+        ax.plot([pos[0, 0]], [pos[0, 1]], "s", color="black", markersize=7, label="start")
+    for who, color in colors.items():
+        ax.plot([], [], "-", color=color, linewidth=2, label=f"{who} acted (solid)")
+        ax.plot([], [], "--", color=color, linewidth=1, label=f"{who}'s alternative (dashed)")
+    ax.set_xlim(0, 10)
+    ax.set_ylim(0, 10)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.legend(fontsize=8, loc="upper left")
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def bar_summary(summary: pd.DataFrame, metric: str, title: str) -> plt.Figure:
+    """Final ``metric`` per experiment and policy, mean ± std over seeds."""
+    style()
+    fig, ax = plt.subplots(figsize=(10, 0.45 * summary.experiment.nunique() + 1.5))
+    exps = list(dict.fromkeys(summary.experiment))
+    pols = [p for p in ("agent", "baseline", "combined") if p in set(summary.policy)]
+    h = 0.8 / len(pols)
+    for k, (pol, color) in enumerate(zip(pols, sns.color_palette("colorblind", len(pols)))):
+        d = summary[summary.policy == pol].set_index("experiment").reindex(exps)
+        ax.barh(np.arange(len(exps)) + k * h, d[f"{metric}_mean"], height=h, xerr=d[f"{metric}_std"], color=color, label=POLICY_LABEL[pol], capsize=2)
+    ax.set_yticks(np.arange(len(exps)) + 0.4 - h / 2)
+    ax.set_yticklabels(exps, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlabel(METRIC_LABEL.get(metric, metric) + " (final)")
+    ax.legend(loc="lower right")
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig
