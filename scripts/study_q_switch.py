@@ -23,6 +23,8 @@ VARIANTS = {
     # Pessimism over twin critics: the actor climbs Q1 only, the decision takes min(Q1, Q2).
     "twin_min": {"q_bootstrap": "actor", "q_reduction": "min", "n_critics": 2},
     "switch_target_twin_min": {"q_bootstrap": "switch", "q_reduction": "min", "n_critics": 2},
+    # Does storing the baseline-prefix transitions help? (same rule as switch_target_margin10)
+    "switch_target_margin10_store_prefix": {"q_bootstrap": "switch", "q_margin": 10.0, "store_prefix": True},
 }
 
 

@@ -129,3 +129,21 @@ def test_agent_switch_with_plain_sb3_and_combined_policy():
     np.testing.assert_allclose(action, d["agent_action"] if acted else d["baseline_action"])
     with pytest.raises(ValueError, match="switch='q'"):
         CombinedPolicy(model, baseline=go_to_goal, switch="q")
+
+
+def test_store_prefix_puts_baseline_transitions_in_the_buffer():
+    def run(store):
+        env = DummyVecEnv([lambda: make_shadow_env(gym.make(shadowrl.ENV_ID), go_to_goal, "q", TTrain("uniform", 5, 5), record_prefix=store)])
+        model = ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, store_prefix=store, **small(learning_starts=500))
+        model.learn(total_timesteps=300)
+        return model
+
+    plain, stored = run(False), run(True)
+    assert plain.replay_buffer.size() == 300
+    assert stored.replay_buffer.size() > 300  # every episode after the first adds up to 5 prefix steps
+    # Every extra transition is a baseline step: its stored action is go_to_goal(obs).
+    extra = stored.replay_buffer.size() - 300
+    n = stored.replay_buffer.size()
+    obs, actions = stored.replay_buffer.observations[:n, 0], stored.replay_buffer.actions[:n, 0]
+    is_baseline = np.all(np.abs(actions - go_to_goal(obs)) < 1e-5, axis=1)
+    assert is_baseline.sum() >= extra > 0

@@ -47,6 +47,8 @@ class ExperimentConfig:
     """Threshold in [0, 1] on ``a_decision`` (agent switch only)."""
     t_train: dict = field(default_factory=lambda: {"dist": "uniform", "low": 0, "high": 20})
     """Prefix length distribution, keys of :class:`shadowrl.TTrain` (dist, low, high, p)."""
+    store_prefix: bool = False
+    """Q switch: also put the baseline-prefix transitions into the replay buffer."""
     net_arch: tuple = (256, 256)
     """Hidden layer sizes of actor and critic, each >= 1."""
     total_steps: int = 50_000
@@ -151,6 +153,8 @@ class ExperimentConfig:
             _fail("action_noise", "a number >= 0", self.action_noise)
         if not isinstance(self.env_kwargs, dict):
             _fail("env_kwargs", "a mapping", self.env_kwargs)
+        if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch != "q"):
+            _fail("store_prefix", "true or false (true only with switch='q')", self.store_prefix)
         if not isinstance(self.save_model, bool):
             _fail("save_model", "true or false", self.save_model)
 

@@ -54,7 +54,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Control
         rule = config.q_rule
         return SHADOW_ALGOS[config.algo](
             "MlpPolicy", env, baseline=baseline, switch="q", q_margin=rule.margin, q_bootstrap=rule.bootstrap,
-            q_reduction=rule.reduction, q_critic=rule.critic, **kwargs,
+            q_reduction=rule.reduction, q_critic=rule.critic, store_prefix=config.store_prefix, **kwargs,
         )
     return PLAIN_ALGOS[config.algo]("MlpPolicy", env, **kwargs)
 
@@ -74,7 +74,7 @@ def train_run(
     """
     os.makedirs(out_dir, exist_ok=True)
     make_env = env_factory(config)
-    train_env = DummyVecEnv([lambda: make_shadow_env(make_env(), baseline, config.switch, config.t_train_dist, config.eta, config.lam)])
+    train_env = DummyVecEnv([lambda: make_shadow_env(make_env(), baseline, config.switch, config.t_train_dist, config.eta, config.lam, record_prefix=config.store_prefix)])
     model = build_model(config, seed, train_env, baseline=baseline, verbose=verbose)
     scenarios = make_test_set(make_env, config.test_episodes)
     callbacks: list[BaseCallback] = [

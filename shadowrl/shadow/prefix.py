@@ -72,12 +72,16 @@ class BaselinePrefix(gym.Wrapper):
     :param env: environment, usually already wrapped in a ``TimeLimit``
     :param controller: batched baseline ``obs -> action``
     :param t_train: prefix length distribution
+    :param record: also put the prefix transitions into the reset info, as
+        ``info["prefix_transitions"]`` (a list of ``(obs, action, reward, next_obs, terminated)``),
+        for learners that store them (``ShadowDDPG(..., store_prefix=True)``)
     """
 
-    def __init__(self, env: gym.Env, controller: ControllerLike, t_train: TTrain = TTrain()) -> None:
+    def __init__(self, env: gym.Env, controller: ControllerLike, t_train: TTrain = TTrain(), record: bool = False) -> None:
         super().__init__(env)
         self.controller = controller
         self.t_train = t_train
+        self.record = record
         self.prefix_only_episodes = 0
         self.prefix_steps_total = 0
         self._episode: dict[str, Any] = {}
@@ -90,8 +94,13 @@ class BaselinePrefix(gym.Wrapper):
             scenario = self.env.unwrapped.get_scenario() if hasattr(self.env.unwrapped, "get_scenario") else None
             t_train = self.t_train.sample(self.np_random) if allow_prefix else 0
             prefix_return, length, ended = 0.0, 0, False
+            transitions = []
             for _ in range(t_train):
-                obs, reward, terminated, truncated, info = self.env.step(act(self.controller, obs))
+                action = act(self.controller, obs).astype(self.env.action_space.dtype)
+                next_obs, reward, terminated, truncated, info = self.env.step(action)
+                if self.record:
+                    transitions.append((obs, action, float(reward), next_obs, bool(terminated)))
+                obs = next_obs
                 prefix_return += float(reward)
                 length += 1
                 if terminated or truncated:
@@ -111,6 +120,8 @@ class BaselinePrefix(gym.Wrapper):
         }
         info = dict(info)
         info.update(self._episode)
+        if self.record:
+            info["prefix_transitions"] = transitions
         return obs, info
 
     def step(self, action):

@@ -13,6 +13,8 @@ usual ``Q'(s', mu'(s'))``). That rule lets the agent take over almost everywhere
   the same rule on the target critic. Then Q estimates the value of what actually runs.
 - ``margin > 0``: the agent must beat the baseline by ``margin`` (in return units); ties, where
   the critic cannot tell ``a^a`` from ``a^b``, go to the baseline.
+- ``store_prefix=True``: also store the baseline-prefix transitions of every episode (the env
+  must be wrapped in ``BaselinePrefix(..., record=True)``); by default the learner never sees them.
 - ``reduction``: how twin critics (TD3, SAC) are combined in the decision: ``"q1"`` (SB3's actor
   loss uses Q1 for TD3) or ``"min"`` (pessimistic, as in the TD3 target).
 """
@@ -114,6 +116,7 @@ class QSwitchMixin:
         q_bootstrap: str = "actor",
         q_reduction: str = "q1",
         q_critic: str = "online",
+        store_prefix: bool = False,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
@@ -127,6 +130,7 @@ class QSwitchMixin:
         self.baseline = baseline
         self.switch = switch
         self.q_rule = QSwitchRule(margin=float(q_margin), bootstrap=q_bootstrap, reduction=q_reduction, critic=q_critic)
+        self.store_prefix = bool(store_prefix)
         self.last_agent_acted: Optional[np.ndarray] = None
         self._target_agent_share: list[float] = []
         super().__init__(policy, env, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
@@ -180,6 +184,19 @@ class QSwitchMixin:
         executed = np.where(acted[:, None], action, baseline).astype(action.dtype)
         executed_buffer = np.where(acted[:, None], buffer_action, baseline_scaled).astype(buffer_action.dtype)
         return executed, executed_buffer
+
+    def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list) -> None:
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[misc]
+        if not self.store_prefix:
+            return
+        # The env reset itself after `dones`; the baseline prefix of the new episode is in its reset info.
+        reset_infos = getattr(self.env, "reset_infos", None)  # type: ignore[attr-defined]
+        for i, done in enumerate(dones):
+            if not done or reset_infos is None:
+                continue
+            for obs, action, rew, next_obs, terminated in reset_infos[i].get("prefix_transitions", ()):
+                scaled = self.policy.scale_action(np.clip(action, self.action_space.low, self.action_space.high))  # type: ignore[attr-defined]
+                replay_buffer.add(obs[None], next_obs[None], scaled[None], np.array([rew]), np.array([terminated]), [{}])
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         if self.q_rule.bootstrap == "actor":

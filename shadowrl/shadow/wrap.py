@@ -19,6 +19,7 @@ def make_shadow_env(
     t_train: TTrain = TTrain(),
     eta: float = 0.5,
     lam: float = 0.0,
+    record_prefix: bool = False,
 ) -> gym.Env:
     """``env`` -> baseline prefix -> (agent-decision wrapper for ``switch="agent"``) -> SB3 ``Monitor``.
 
@@ -28,7 +29,7 @@ def make_shadow_env(
     """
     if switch not in SWITCH_TYPES:
         raise ValueError(f"switch must be one of {SWITCH_TYPES}, got {switch!r}")
-    wrapped: gym.Env = BaselinePrefix(env, controller, t_train)
+    wrapped: gym.Env = BaselinePrefix(env, controller, t_train, record=record_prefix)
     if switch == "agent":
         wrapped = AgentDecisionWrapper(wrapped, controller, eta=eta, lam=lam)
     return Monitor(wrapped)
