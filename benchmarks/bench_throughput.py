@@ -1,0 +1,108 @@
+"""Throughput benchmark, measured side by side in one run (not a timed test: machines are noisy).
+
+1. Shadow-mode overhead: learner steps/s of each switch ÷ plain SB3 DDPG on the same config
+   (network, batch, steps), all with one torch thread, repeats interleaved. Target >= 0.97.
+2. Sweep scaling: aggregate steps/s of a 2-worker local sweep ÷ (2 × a 1-worker sweep). Target >= 0.9.
+
+    python benchmarks/bench_throughput.py [--steps 3000] [--repeats 3] [--net 256 256]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shutil
+import tempfile
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch
+import yaml
+from stable_baselines3 import DDPG
+from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+import shadowrl
+from shadowrl import ShadowDDPG, TTrain, go_to_goal, make_shadow_env
+
+
+def _kwargs(net: list[int], n_actions: int) -> dict:
+    return {"policy_kwargs": {"net_arch": net}, "learning_starts": 500, "batch_size": 256, "seed": 0, "device": "cpu",
+            "action_noise": NormalActionNoise(np.zeros(n_actions), 0.1 * np.ones(n_actions))}
+
+
+def _steps_per_s(make_model, steps: int) -> float:
+    model = make_model()
+    model.learn(total_timesteps=500)  # warm-up phase (no gradient steps) excluded from the timing
+    start = time.perf_counter()
+    model.learn(total_timesteps=steps, reset_num_timesteps=False)
+    return steps / (time.perf_counter() - start)
+
+
+def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, float]:
+    env_id = shadowrl.ENV_ID
+    variants = {
+        "plain DDPG": lambda: DDPG("MlpPolicy", DummyVecEnv([lambda: gym.make(env_id, epsilon=0.02)]), **_kwargs(net, 2)),
+        "agent switch (wrapper + DDPG)": lambda: DDPG(
+            "MlpPolicy", DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "agent", TTrain("none"))]), **_kwargs(net, 3)),
+        "Q switch, plain rule": lambda: ShadowDDPG(
+            "MlpPolicy", DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
+            baseline=go_to_goal, **_kwargs(net, 2)),
+        "Q switch, switch target + margin": lambda: ShadowDDPG(
+            "MlpPolicy", DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
+            baseline=go_to_goal, q_bootstrap="switch", q_margin=10.0, **_kwargs(net, 2)),
+    }
+    rates: dict[str, list[float]] = {k: [] for k in variants}
+    for _ in range(repeats):
+        for name, make in variants.items():  # interleaved, so drift hits every variant alike
+            rates[name].append(_steps_per_s(make, steps))
+    return {k: float(np.median(v)) for k, v in rates.items()}
+
+
+def sweep_scaling(steps: int) -> tuple[float, float]:
+    from shadowrl.experiments.sweep import sweep
+
+    tmp = tempfile.mkdtemp()
+    try:
+        prof = os.path.join(tmp, "bench.yaml")
+        with open(prof, "w") as f:
+            yaml.safe_dump({"name": "bench", "defaults": {"total_steps": steps, "eval_every": steps, "test_episodes": 20, "seeds": [0, 1]}}, f)
+        exp = ["q_switch_sparse_eps002"]
+        one = os.path.join(tmp, "one")
+        with open(os.path.join(tmp, "bench1.yaml"), "w") as f:
+            yaml.safe_dump({"name": "bench", "defaults": {"total_steps": steps, "eval_every": steps, "test_episodes": 20, "seeds": [0]}}, f)
+        start = time.perf_counter()
+        assert sweep(os.path.join(tmp, "bench1.yaml"), exp, workers=1, data_dir=one).ok
+        single = steps / (time.perf_counter() - start)
+        start = time.perf_counter()
+        assert sweep(prof, exp, workers=2, data_dir=os.path.join(tmp, "two")).ok
+        double = 2 * steps / (time.perf_counter() - start)
+        return single, double
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--steps", type=int, default=3000, help="timed learner steps per measurement")
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--net", type=int, nargs="+", default=[256, 256])
+    p.add_argument("--sweep-steps", type=int, default=6000)
+    p.add_argument("--skip-sweep", action="store_true")
+    a = p.parse_args()
+    torch.set_num_threads(1)
+    print(f"host: {platform.node()} {platform.machine()} {os.cpu_count()} cores, torch {torch.__version__}, 1 thread, net {a.net}")
+    rates = overhead(a.steps, a.repeats, a.net)
+    base = rates["plain DDPG"]
+    for name, r in rates.items():
+        print(f"{name:36s} {r:7.1f} steps/s   ratio to plain DDPG {r / base:.3f}")
+    if not a.skip_sweep:
+        single, double = sweep_scaling(a.sweep_steps)
+        print(f"sweep, 1 worker: {single:.1f} steps/s (wall, incl. start-up and evaluation); 2 workers: {double:.1f} steps/s")
+        print(f"sweep scaling ratio (2 workers / 2 x 1 worker): {double / (2 * single):.3f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,85 @@
+"""Notebooks: clean sources, literal parameters, jupytext pairing, and a smoke regeneration."""
+
+import ast
+import glob
+import json
+import os
+
+import jupytext
+import pytest
+
+from shadowrl.notebooks import NOTEBOOK_DIR, discover, regenerate, validate_parameters
+
+NOTEBOOKS = sorted(glob.glob(os.path.join(NOTEBOOK_DIR, "[0-9][0-9]_*.ipynb")))
+EXPECTED_FIGURES = [
+    "env_scenarios", "fig1b_combined_episode", "fig2_agent_only", "fig3_agent_decision", "lambda_sweep", "fig4_q_switch",
+    "fig4_agent_share_training", "fig5_decision_heatmap", "regret", "final_goal_rates",
+]
+EXPECTED_TABLES = ["baseline_goal_rates", "reward_examples", "lambda_sweep", "heatmap_stats", "regret", "final_performance",
+                   "final_goal_rate_iqm", "reproduction", "compute"]
+
+
+def test_there_are_eight_notebooks():
+    assert len(NOTEBOOKS) == 8
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=os.path.basename)
+def test_source_notebook_is_clean_and_parameterised(path):
+    nb = json.load(open(path))
+    code = [c for c in nb["cells"] if c["cell_type"] == "code"]
+    assert all(not c.get("outputs") and c.get("execution_count") is None for c in code), "committed with outputs"
+    params = [c for c in nb["cells"] if "parameters" in c.get("metadata", {}).get("tags", [])]
+    assert len(params) == 1, "exactly one cell tagged 'parameters'"
+    tree = ast.parse("".join(params[0]["source"]))
+    for node in tree.body:
+        assert isinstance(node, ast.Assign), "the parameters cell holds assignments only"
+        ast.literal_eval(node.value)  # literals only; derived values go in the next cell
+    names = {t.id for node in tree.body for t in node.targets}
+    assert {"profile", "data_dir", "figures_dir", "train_missing", "workers"} <= names
+    assert nb["metadata"]["kernelspec"]["name"] == "shadowrl"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=os.path.basename)
+def test_paired_py_percent_file_is_in_sync(path):
+    py = path[:-6] + ".py"
+    assert os.path.exists(py), "each notebook is paired with a jupytext py:percent file"
+    a = [(c.cell_type, c.source) for c in jupytext.read(path).cells]
+    b = [(c.cell_type, c.source) for c in jupytext.read(py).cells]
+    assert a == b, "run `jupytext --sync notebooks/*.ipynb`"
+
+
+def test_bad_parameters_name_the_parameter():
+    for kwargs, name in [({"profile": "huge"}, "profile"), ({"workers": 0}, "workers"), ({"train_missing": "yes"}, "train_missing"),
+                         ({"data_dir": ""}, "data_dir")]:
+        args = {"profile": "smoke", "data_dir": "d", "figures_dir": "f", "train_missing": True, "workers": 1, **kwargs}
+        with pytest.raises(ValueError, match=name):
+            validate_parameters(**args)
+    with pytest.raises(ValueError, match="--notebooks"):
+        discover(["99_nothing"])
+
+
+def test_missing_runs_fail_with_the_command_that_makes_them(tmp_path, capsys):
+    code = regenerate(profile="smoke", notebooks=["02"], data_dir=str(tmp_path / "empty"), build_dir=str(tmp_path / "build"),
+                      figures_dir=str(tmp_path / "fig"), train_missing=False, workers=1, timeout=300)
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "FAILED 02_agent_only.ipynb in cell" in err and "MissingResultsError" in err
+    executed = json.load(open(tmp_path / "build" / "smoke" / "02_agent_only.ipynb"))
+    text = json.dumps(executed)
+    assert "python -m shadowrl sweep --profile smoke" in text  # the message names the command
+
+
+def test_smoke_regeneration_writes_every_figure_and_table(tmp_path):
+    figs = tmp_path / "figures"
+    code = regenerate(profile="smoke", data_dir=str(tmp_path / "data"), build_dir=str(tmp_path / "build"),
+                      figures_dir=str(figs), train_missing=True, workers=2, timeout=600)
+    assert code == 0
+    for name in EXPECTED_FIGURES:
+        for ext in ("pdf", "png"):
+            assert (figs / f"{name}.{ext}").stat().st_size > 1000, name
+    for name in EXPECTED_TABLES:
+        for ext in ("csv", "md", "tex"):
+            assert (figs / "tables" / f"{name}.{ext}").stat().st_size > 0, name
+    repro = (figs / "tables" / "reproduction.csv").read_text()
+    assert repro.count("\n") >= 11  # header + 10 rows (nine claims, the Q switch with both rules)
+    assert len(os.listdir(tmp_path / "build" / "smoke")) == 8
