@@ -25,6 +25,9 @@ VARIANTS = {
     "switch_target_twin_min": {"q_bootstrap": "switch", "q_reduction": "min", "n_critics": 2},
     # Does storing the baseline-prefix transitions help? (same rule as switch_target_margin10)
     "switch_target_margin10_store_prefix": {"q_bootstrap": "switch", "q_margin": 10.0, "store_prefix": True},
+    # The prefix length distribution (default: uniform 0..20).
+    "switch_target_margin10_no_prefix": {"q_bootstrap": "switch", "q_margin": 10.0, "t_train": {"dist": "none"}},
+    "switch_target_margin10_prefix50": {"q_bootstrap": "switch", "q_margin": 10.0, "t_train": {"dist": "uniform", "low": 0, "high": 50}},
 }
 
 
