@@ -2,7 +2,8 @@
 PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
-PROFILE ?= reduced
+# The shipped results: `quick` until the `reduced` sweep (issue 5) is complete in data/.
+PROFILE ?= quick
 WORKERS ?= $(shell nproc)
 EXPERIMENTS ?=
 PYTEST_ARGS ?=
