@@ -24,7 +24,7 @@
 # but the agent alone acts after it.
 
 # %% tags=["parameters"]
-profile = "reduced"
+profile = "quick"
 data_dir = "../data"
 figures_dir = "../figures"
 train_missing = True

@@ -27,7 +27,7 @@
 # the baseline alone gets stuck.
 
 # %% tags=["parameters"]
-profile = "reduced"
+profile = "quick"
 data_dir = "../data"
 figures_dir = "../figures"
 train_missing = True

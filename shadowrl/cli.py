@@ -62,7 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ray-address", default=None, help="Ray cluster address, e.g. 'auto'; default starts a local Ray")
 
     p = sub.add_parser("figures", help="regenerate figures and tables with papermill", description="Execute every notebook with papermill and write figures/ and figures/tables/.")
-    common(p, profile_default="reduced")
+    common(p, profile_default=profiles.SHIPPED_PROFILE)
     p.add_argument("--notebooks", nargs="+", metavar="NAME", help="notebook files or name prefixes (default: all in notebooks/)")
     p.add_argument("--no-train", action="store_true", help="fail, naming the missing runs, instead of training them")
     p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="parallel runs if training is needed")
