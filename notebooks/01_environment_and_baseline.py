@@ -36,11 +36,10 @@ seed = 0
 
 # %%
 from shadowrl import figures
-from shadowrl.analysis import check_results
 from shadowrl.experiments.registry import HEATMAP_EXPERIMENT
-from shadowrl.notebooks import validate_parameters
+from shadowrl.notebooks import prepare
 
-validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
+prepare(profile, data_dir, figures_dir, train_missing, workers)
 
 # %% [markdown]
 # ## Scenarios, and why the baseline gets stuck
@@ -71,5 +70,5 @@ figures.baseline_goal_rates(figures_dir, test_episodes=test_episodes)
 # The trained model is the Q-switch run that also feeds the heatmap (notebook 6).
 
 # %%
-check_results(profile, [HEATMAP_EXPERIMENT], data_dir, train_missing, workers)
+prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=[HEATMAP_EXPERIMENT])
 figures.combined_episode(profile, data_dir, figures_dir, seed=seed)

@@ -32,12 +32,10 @@ workers = 2
 
 # %%
 from shadowrl import figures
-from shadowrl.analysis import check_results
 from shadowrl.experiments.registry import FIGURES
-from shadowrl.notebooks import validate_parameters
+from shadowrl.notebooks import prepare
 
-validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
-check_results(profile, FIGURES["fig2_agent_only"], data_dir, train_missing, workers)
+prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig2_agent_only"])
 
 # %%
 figures.fig2_agent_only(profile, data_dir, figures_dir)

@@ -31,12 +31,10 @@ workers = 2
 
 # %%
 from shadowrl import figures
-from shadowrl.analysis import check_results
 from shadowrl.experiments.registry import FIGURES
-from shadowrl.notebooks import validate_parameters
+from shadowrl.notebooks import prepare
 
-validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
-check_results(profile, FIGURES["fig3_agent_decision"], data_dir, train_missing, workers)
+prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig3_agent_decision"])
 
 # %%
 figures.fig3_agent_decision(profile, data_dir, figures_dir)

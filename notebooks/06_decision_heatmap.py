@@ -38,12 +38,10 @@ scenario = {"agent": (2.0, 5.0), "goal": (7.5, 5.0), "obstacle": ((5.5, 3.5), (5
 
 # %%
 from shadowrl import figures
-from shadowrl.analysis import check_results
 from shadowrl.experiments.registry import HEATMAP_EXPERIMENT
-from shadowrl.notebooks import validate_parameters
+from shadowrl.notebooks import prepare
 
-validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
-check_results(profile, [HEATMAP_EXPERIMENT], data_dir, train_missing, workers)
+prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=[HEATMAP_EXPERIMENT])
 
 # %%
 fig, stats = figures.fig5_heatmap(profile, data_dir, figures_dir, seed=seed, scenario=scenario, grid_size=grid_size)

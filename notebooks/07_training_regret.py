@@ -32,13 +32,11 @@ workers = 2
 
 # %%
 from shadowrl import figures
-from shadowrl.analysis import check_results
-from shadowrl.notebooks import validate_parameters
+from shadowrl.notebooks import prepare
 
 EXPERIMENTS = ["q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_decision_sparse_eps002_lam2",
                "agent_decision_sparse_eps002", "agent_decision_dense_eps02", "agent_only_sparse_eps002", "agent_only_dense_eps02"]
-validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
-check_results(profile, EXPERIMENTS, data_dir, train_missing, workers)
+prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=EXPERIMENTS)
 
 # %%
 fig, table = figures.regret(profile, data_dir, figures_dir)

@@ -32,12 +32,10 @@ heatmap_grid_size = 41
 
 # %%
 from shadowrl import figures
-from shadowrl.analysis import check_results
 from shadowrl.experiments.registry import EXPERIMENTS
-from shadowrl.notebooks import validate_parameters
+from shadowrl.notebooks import prepare
 
-validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
-check_results(profile, list(EXPERIMENTS), data_dir, train_missing, workers)
+prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=list(EXPERIMENTS))
 
 # %%
 final, iqm = figures.summary_tables(profile, data_dir, figures_dir)

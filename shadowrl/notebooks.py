@@ -40,6 +40,15 @@ def validate_parameters(profile: Any, data_dir: Any, figures_dir: Any, train_mis
         raise ValueError(f"notebook parameter 'workers' must be an integer >= 1, got {workers!r}")
 
 
+def prepare(profile: Any, data_dir: Any, figures_dir: Any, train_missing: Any, workers: Any, experiments: Optional[Sequence[str]] = None) -> None:
+    """A notebook's first call: check its parameters, then make sure the runs it needs are done."""
+    from shadowrl.analysis import check_results
+
+    validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
+    if experiments:
+        check_results(profile, list(experiments), data_dir, train_missing, workers)
+
+
 def discover(selection: Optional[Sequence[str]] = None) -> list[str]:
     """Source notebooks in reading order, optionally filtered by file name or name prefix."""
     found = sorted(glob.glob(os.path.join(NOTEBOOK_DIR, "[0-9][0-9]_*.ipynb")))
