@@ -147,3 +147,23 @@ def test_store_prefix_puts_baseline_transitions_in_the_buffer():
     obs, actions = stored.replay_buffer.observations[:n, 0], stored.replay_buffer.actions[:n, 0]
     is_baseline = np.all(np.abs(actions - go_to_goal(obs)) < 1e-5, axis=1)
     assert is_baseline.sum() >= extra > 0
+
+
+@pytest.mark.parametrize("algo", ["ppo", "td3", "sac"])
+def test_agent_switch_wrapper_works_with_plain_sb3(algo):
+    from stable_baselines3 import PPO, SAC, TD3
+
+    env = vec_env(switch="agent", t_train=TTrain("uniform", 0, 3))
+    if algo == "ppo":
+        model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, policy_kwargs={"net_arch": [16]}, seed=0, device="cpu")
+    else:
+        model = {"td3": TD3, "sac": SAC}[algo]("MlpPolicy", env, **small())
+    model.learn(total_timesteps=128)
+    action, acted = CombinedPolicy(model, baseline=go_to_goal, switch="agent").predict(np.full((3, 9), 4.0, dtype=np.float32))
+    assert action.shape == (3, 2) and acted.shape == (3,)
+
+
+def test_learn_with_progress_bar():
+    model = ShadowDDPG("MlpPolicy", vec_env(), baseline=go_to_goal, **small())
+    model.learn(total_timesteps=40, progress_bar=True)
+    assert model.num_timesteps == 40
