@@ -43,8 +43,10 @@ def _run(variant: str, seed: int, steps: int, out: str) -> str:
     tmp = final + ".tmp"
     shutil.rmtree(tmp, ignore_errors=True)
     meta = train_run(cfg, seed, tmp)
+    from shadowrl.experiments.cache import _git_commit, _versions
+
     with open(os.path.join(tmp, "meta.json"), "w") as f:
-        json.dump({"config": cfg.to_dict(), "seed": seed, **meta}, f, indent=1)
+        json.dump({"config": cfg.to_dict(), "seed": seed, "git_commit": _git_commit(), "versions": _versions(), **meta}, f, indent=1)
     shutil.rmtree(final, ignore_errors=True)
     os.replace(tmp, final)
     open(os.path.join(final, "DONE"), "w").close()

@@ -83,8 +83,9 @@ class CombinedPolicy:
         else:
             agent = raw
             norm_obs = self.model._vec_normalize_env.normalize_obs(batched) if self.model._vec_normalize_env is not None else batched
-            q_a = self.model.q_values(norm_obs, self.model.policy.scale_action(agent))
-            q_b = self.model.q_values(norm_obs, self.model.policy.scale_action(baseline))
+            n = len(batched)
+            q = self.model.q_values(np.concatenate([norm_obs, norm_obs]), self.model.policy.scale_action(np.concatenate([agent, baseline])))
+            q_a, q_b = q[:n], q[n:]
             out.update(agent_action=agent, q_agent=q_a, q_baseline=q_b, agent_acted=q_a > q_b + self.model.q_rule.margin)
         if obs.ndim == 1:
             out = {k: v[0] for k, v in out.items()}

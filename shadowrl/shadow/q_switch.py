@@ -89,9 +89,11 @@ class _CombinedPolicyTarget:
 
     def __call__(self, next_obs: th.Tensor, next_actions: th.Tensor) -> tuple[th.Tensor, ...]:
         rule = self._algo.q_rule
-        q_agent = self._critic_target(next_obs, next_actions)
         baseline = self._algo._baseline_scaled_tensor(next_obs)
-        q_baseline = self._critic_target(next_obs, baseline)
+        n = next_obs.shape[0]
+        # One forward pass over both candidate actions (same FLOPs, half the call overhead).
+        both = self._critic_target(th.cat([next_obs, next_obs]), th.cat([next_actions, baseline]))
+        q_agent, q_baseline = tuple(q[:n] for q in both), tuple(q[n:] for q in both)
         agent = rule.agent_acts(rule.reduce(q_agent), rule.reduce(q_baseline))
         self._algo._target_agent_share.append(float(agent.float().mean()))
         return tuple(th.where(agent, qa, qb) for qa, qb in zip(q_agent, q_baseline))
@@ -169,9 +171,10 @@ class QSwitchMixin:
     def decide(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> np.ndarray:
         """Boolean per row: does the agent's action run? ``obs`` as the policy sees it."""
         obs_b = obs if np.asarray(obs).ndim > 1 else np.asarray(obs)[None]
-        q_a = self.q_values(obs_b, np.atleast_2d(agent_scaled))
-        q_b = self.q_values(obs_b, np.atleast_2d(baseline_scaled))
-        return q_a > q_b + self.q_rule.margin
+        n = len(obs_b)
+        # Both Q-values in one critic call on the stacked batch.
+        q = self.q_values(np.concatenate([obs_b, obs_b]), np.concatenate([np.atleast_2d(agent_scaled), np.atleast_2d(baseline_scaled)]))
+        return q[:n] > q[n:] + self.q_rule.margin
 
     # -------------------------------------------------------------- SB3 hooks
     def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
