@@ -37,4 +37,4 @@ prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGU
 
 # %%
 fig, table = figures.lambda_sweep(profile, data_dir, figures_dir)
-table
+display(fig, table)

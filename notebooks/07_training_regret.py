@@ -40,4 +40,4 @@ prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=EXPE
 
 # %%
 fig, table = figures.regret(profile, data_dir, figures_dir)
-table
+display(fig, table)

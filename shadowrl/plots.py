@@ -39,6 +39,8 @@ def save_figure(fig: plt.Figure, name: str, figures_dir: str) -> list[str]:
     paths = [os.path.join(figures_dir, f"{name}.{ext}") for ext in ("pdf", "png")]
     for path in paths:
         fig.savefig(path, bbox_inches="tight", dpi=150)
+    # Closed, so a notebook shows it once (as the returned object), not again from the inline backend.
+    plt.close(fig)
     return paths
 
 
