@@ -1,0 +1,75 @@
+"""The numbers behind figures and the reproduction table, on synthetic results with known answers."""
+
+import numpy as np
+import pandas as pd
+
+from shadowrl import analysis
+from shadowrl.reproduction import reproduction_table
+
+
+def eval_rows(exp, seed, policy, goal, ret, share, steps=(0, 100), start=7.0, final=1.0):
+    return [{"experiment": exp, "seed": seed, "policy": policy, "timesteps": t, "goal_rate": goal if t == steps[-1] else 0.0,
+             "return_mean": ret if t == steps[-1] else -100.0, "agent_share": share, "collision_rate": 0.0,
+             "start_distance": start, "final_distance": final if t == steps[-1] else start, "return_std": 1.0, "episodes": 10}
+            for t in steps]
+
+
+def test_final_evals_and_summary():
+    rows = eval_rows("a", 0, "combined", 0.6, 200, 0.05) + eval_rows("a", 1, "combined", 0.8, 300, 0.07)
+    df = pd.DataFrame(rows)
+    final = analysis.final_evals(df)
+    assert set(final.timesteps) == {100}
+    s = analysis.summary_table(df)
+    assert s.goal_rate_mean.iloc[0] == 0.7 and s.seeds.iloc[0] == 2
+    assert np.isclose(s.goal_rate_std.iloc[0], np.std([0.6, 0.8], ddof=1))
+
+
+def test_training_curve_holds_values_between_episodes():
+    tr = pd.DataFrame({"experiment": "a", "seed": [0, 0, 1, 1], "timesteps": [10, 30, 20, 40], "cumulative_regret": [1.0, 3.0, 2.0, 6.0]})
+    c = analysis.training_curve(tr, "a", "cumulative_regret", grid=np.array([0, 10, 25, 40]))
+    np.testing.assert_allclose(c["mean"], [0.0, 0.5, 1.5, 4.5])  # seed 1 is 0 before its first episode
+
+
+def synthetic(claims_hold: bool):
+    good = claims_hold
+    rows = []
+    base_goal, base_ret = 0.5, 200.0
+    for seed in range(3):
+        jitter = 0.01 * seed
+        for exp in ("agent_only_sparse_eps002", "agent_only_sparse_eps02", "agent_only_dense_eps002", "agent_only_dense_eps02"):
+            goal = 0.0 if "sparse" in exp else (0.1 if exp.endswith("002") else 0.3)
+            if not good:
+                goal = 0.9
+            rows += eval_rows(exp, seed, "agent", goal, 0.0, 1.0, final=2.0 if exp.endswith("002") else 1.0)
+            rows += eval_rows(exp, seed, "baseline", base_goal, base_ret, 0.0)
+        for exp, goal, ret, share in [
+            ("agent_decision_sparse_eps002", base_goal, base_ret, 0.0),
+            ("agent_decision_dense_eps02", 0.7, 300.0, 0.05),
+            ("agent_decision_sparse_eps002_lam2", 0.8 + jitter, 350.0 + 10 * seed, 0.05),
+            ("q_switch_sparse_eps002", 0.7, 300.0, 0.05),
+            ("q_switch_plain_sparse_eps002", 0.7, 300.0, 0.05),
+        ]:
+            if exp == "agent_decision_sparse_eps002":
+                ret = base_ret + (100 * seed if good else 0)  # larger spread than lambda=2 when the claim holds
+            rows += eval_rows(exp, seed, "combined", goal, ret, share)
+            rows += eval_rows(exp, seed, "baseline", base_goal, base_ret, 0.0)
+    ev = pd.DataFrame(rows)
+    tr_rows = []
+    for seed in range(3):
+        for exp, share in (("q_switch_sparse_eps002", 0.5 if good else 0.0), ("agent_decision_sparse_eps002_lam2", 0.1)):
+            for t in (10, 20, 90, 100):
+                tr_rows.append({"experiment": exp, "seed": seed, "timesteps": t, "agent_steps": int(100 * share), "length": 100})
+    return ev, pd.DataFrame(tr_rows)
+
+
+def test_reproduction_table_verdicts_follow_the_rules():
+    ev, tr = synthetic(True)
+    table = reproduction_table(ev, tr, {"agent_share_blocked": 0.8, "agent_share_free": 0.1})
+    assert len(table) == 10
+    assert (table.verdict == "reproduced").all(), table[table.verdict != "reproduced"][["claim", "measured"]].to_string()
+    ev, tr = synthetic(False)
+    table = reproduction_table(ev, tr, {"agent_share_blocked": 0.1, "agent_share_free": 0.1})
+    by_claim = dict(zip(table.claim.str[:30], table.verdict))
+    assert by_claim["Agent-only (no shadow mode) wi"] == "not reproduced"
+    assert table.verdict.iloc[-1] == "partly"  # only "free < 0.5" holds
+    assert "not reproduced" in set(table.verdict)
