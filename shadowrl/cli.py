@@ -81,7 +81,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         for col in ("switch", "reward", "eps", "extra"):
             table.add_column(col)
         for c in registry.EXPERIMENTS.values():
-            extra = {"agent": f"lambda={c.lam:g}", "q": f"{c.q_bootstrap} target, margin {c.q_margin:g}", "none": ""}[c.switch]
+            extra = {"agent": f"lambda={c.lam:g}", "q": f"{c.q_bootstrap} target, {c.q_reduction}, margin {c.q_margin:g}", "none": ""}[c.switch]
             table.add_row(c.name, c.switch, c.reward, f"{c.epsilon:g}", extra)
         console.print(table)
         table = Table("profile", "steps/run", "seeds", "total steps", "description", title="profiles")

@@ -8,7 +8,7 @@ from __future__ import annotations
 from shadowrl.experiments.config import ExperimentConfig
 
 # The Q switch we make the default (see docs/q_switch.md for the comparison behind it).
-DEFAULT_Q_SWITCH = {"q_bootstrap": "switch", "q_margin": 10.0, "store_prefix": True}
+DEFAULT_Q_SWITCH = {"q_bootstrap": "switch", "q_reduction": "min", "n_critics": 2}
 PAPER_Q_SWITCH = {"q_bootstrap": "actor", "q_margin": 0.0}
 LAMBDA_SWEEP = (0.0, 0.5, 1.0, 2.0, 4.0)
 HEATMAP_EXPERIMENT = "q_switch_sparse_eps002"
@@ -38,7 +38,7 @@ def _build() -> dict[str, ExperimentConfig]:
     # Fig. 4 and 5: control authority by Q-value, our default rule and the paper's plain rule.
     exps.append(ExperimentConfig(
         name="q_switch_sparse_eps002", switch="q", reward="sparse", epsilon=0.02, save_model=True,
-        description="Q switch (switch target, margin 10, prefix stored), sparse, eps=0.02", **DEFAULT_Q_SWITCH))
+        description="Q switch (switch target, twin-critic min), sparse, eps=0.02", **DEFAULT_Q_SWITCH))
     exps.append(ExperimentConfig(
         name="q_switch_plain_sparse_eps002", switch="q", reward="sparse", epsilon=0.02,
         description="Q switch, paper's plain rule, sparse, eps=0.02", **PAPER_Q_SWITCH))
