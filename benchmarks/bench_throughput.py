@@ -53,6 +53,11 @@ def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, float]:
         "Q switch, switch target + margin": lambda: ShadowDDPG(
             "MlpPolicy", DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
             baseline=go_to_goal, q_bootstrap="switch", q_margin=10.0, **_kwargs(net, 2)),
+        # The default rule: one more critic, so not the same config as plain DDPG (reported for its cost).
+        "Q switch, default (twin min, 2 critics)": lambda: ShadowDDPG(
+            "MlpPolicy", DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
+            baseline=go_to_goal, q_bootstrap="switch", q_reduction="min",
+            **{**_kwargs(net, 2), "policy_kwargs": {"net_arch": net, "n_critics": 2}}),
     }
     rates: dict[str, list[float]] = {k: [] for k in variants}
     for _ in range(repeats):
@@ -97,7 +102,7 @@ def main() -> None:
     rates = overhead(a.steps, a.repeats, a.net)
     base = rates["plain DDPG"]
     for name, r in rates.items():
-        print(f"{name:36s} {r:7.1f} steps/s   ratio to plain DDPG {r / base:.3f}")
+        print(f"{name:40s} {r:7.1f} steps/s   ratio to plain DDPG {r / base:.3f}")
     if not a.skip_sweep:
         single, double = sweep_scaling(a.sweep_steps)
         print(f"sweep, 1 worker: {single:.1f} steps/s (wall, incl. start-up and evaluation); 2 workers: {double:.1f} steps/s")
