@@ -14,6 +14,7 @@ import pandas as pd  # noqa: E402
 import seaborn as sns  # noqa: E402
 from matplotlib.colors import ListedColormap, TwoSlopeNorm  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
+from matplotlib.ticker import FuncFormatter  # noqa: E402
 
 from shadowrl import analysis  # noqa: E402
 from shadowrl.envs.reach_avoid import draw_scenario  # noqa: E402
@@ -31,6 +32,12 @@ METRIC_LABEL = {
 
 def style() -> None:
     sns.set_theme(context="notebook", style="whitegrid", palette="colorblind")
+
+
+def _steps_axis(ax: plt.Axes) -> None:
+    """Training steps in thousands, so tick labels never run into each other."""
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k" if x else "0"))
+    ax.set_xlabel("training steps")
 
 
 def save_figure(fig: plt.Figure, name: str, figures_dir: str) -> list[str]:
@@ -66,7 +73,7 @@ def learning_curves(
         if baseline_from is not None:
             c = analysis.curve(eval_df, baseline_from, "baseline", metric)
             ax.plot(c.timesteps, c["mean"], "--", color="black", linewidth=1.2, label=r"$\pi^b$ (baseline)")
-        ax.set_xlabel("training steps")
+        _steps_axis(ax)
         ax.set_ylabel(METRIC_LABEL.get(metric, metric))
         if metric in ("goal_rate", "agent_share"):
             ax.set_ylim(-0.05, 1.05)
@@ -82,18 +89,18 @@ def training_curves(
 ) -> plt.Figure:
     """A training-time quantity (e.g. cumulative regret, agent share) per experiment, mean ± std."""
     style()
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    fig, ax = plt.subplots(figsize=(9.0, 4.2))
     for (exp, label), color in zip(experiments, sns.color_palette("colorblind", len(experiments))):
         c = analysis.rolling_share(train_df, exp) if share_window else analysis.training_curve(train_df, exp, column)
         ax.plot(c.timesteps, c["mean"], color=color, label=label)
         ax.fill_between(c.timesteps, c["mean"] - c["std"], c["mean"] + c["std"], color=color, alpha=0.2)
-    ax.set_xlabel("training steps")
+    _steps_axis(ax)
     ax.set_ylabel(METRIC_LABEL.get(column, column) + (" (training, windowed)" if share_window else ""))
     if column == "cumulative_regret":
         ax.axhline(0.0, color="black", linewidth=0.8)
     if share_window:
         ax.set_ylim(-0.05, 1.05)
-    ax.legend(fontsize=8, loc="best")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return fig
@@ -199,8 +206,8 @@ def episode_arrows(scenario: dict[str, Any], steps: Sequence[dict[str, Any]], ep
         ax.plot(pos[:, 0], pos[:, 1], "o", color="black", markersize=3)
         ax.plot([pos[0, 0]], [pos[0, 1]], "s", color="black", markersize=7, label="start")
     for who, color in colors.items():
-        ax.plot([], [], "-", color=color, linewidth=2, label=f"{who} acted (solid)")
-        ax.plot([], [], "--", color=color, linewidth=1, label=f"{who}'s alternative (dashed)")
+        ax.plot([], [], "-", color=color, linewidth=2, label=f"{who}'s action, ran")
+        ax.plot([], [], "--", color=color, linewidth=1, label=f"{who}'s proposal, not run")
     ax.set_xlim(0, 10)
     ax.set_ylim(0, 10)
     ax.set_aspect("equal")
