@@ -70,7 +70,7 @@ def reproduction_table(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_st
     rows.append(("Agent decision with a sparse reward (λ=0) collapses to π^b.",
                  f"{fmt('agent_decision_sparse_eps002', 'combined', 'goal_rate', 'π^c goal rate')} vs π^b {base:.2f}; "
                  f"{fmt('agent_decision_sparse_eps002', 'combined', 'agent_share', 'agent share')}",
-                 [abs(gc - base) <= MATCH, share < 1 - BASELINE_STEPS], f"|goal rate - pi^b| <= {MATCH}; agent share < {1 - BASELINE_STEPS:.1f}"))
+                 [abs(gc - base) <= MATCH, share < 1 - BASELINE_STEPS], f"abs(goal rate - pi^b) <= {MATCH}; agent share < {1 - BASELINE_STEPS:.1f}"))
 
     # 4. agent decision, dense, eps 0.2: beats pi^b with > 90 % baseline steps.
     gb02 = stat("agent_decision_dense_eps02", "baseline", "goal_rate")[0]
