@@ -121,6 +121,7 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
     tmp = os.path.join(parent, f".{os.path.basename(final)}.tmp-{socket.gethostname()}-{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     started = time.time()
+    commit = _git_commit()  # the code that runs is the code at the start
     timing = train_run(config, key.seed, tmp, callback=progress)
     meta = {
         "run": str(key),
@@ -130,7 +131,7 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
         "config": config.to_dict(),
         "config_hash": config_hash(config),
         "versions": _versions(),
-        "git_commit": _git_commit(),
+        "git_commit": commit,
         "host": socket.gethostname(),
         "platform": platform.platform(),
         "cpu": platform.processor() or platform.machine(),
