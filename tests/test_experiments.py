@@ -188,3 +188,19 @@ def test_cli_list_and_status(tmp_path, capsys):
     assert "q_switch_sparse_eps002" in capsys.readouterr().out
     assert cli_main(["status", "--profile", "smoke", "--data-dir", str(tmp_path)]) == 0
     assert "missing" in capsys.readouterr().out
+
+
+def test_workers_die_with_a_killed_sweep(tmp_path):
+    """SIGKILL only the sweep's main process: its workers must not train on as orphans."""
+    data = str(tmp_path / "data")
+    prof = tmp_path / "slow.yaml"
+    prof.write_text(yaml.safe_dump({"name": "orphan", "defaults": {"total_steps": 5000, "eval_every": 5000, "test_episodes": 3, "seeds": [0],
+                                                                   "learning_starts": 50, "batch_size": 16, "net_arch": [16, 16]}}))
+    cmd = [sys.executable, "-m", "shadowrl", "sweep", "--profile", str(prof), "--experiments", "agent_only_sparse_eps002", "--data-dir", data, "--workers", "1"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    parent = os.path.join(data, "orphan", "agent_only_sparse_eps002")
+    assert _wait_for(lambda: os.path.isdir(parent) and any(d.startswith(".seed_0.tmp-") for d in os.listdir(parent)), 120)
+    worker_pid = int([d for d in os.listdir(parent) if d.startswith(".seed_0.tmp-")][0].rsplit("-", 1)[1])
+    proc.kill()
+    proc.wait(timeout=30)
+    assert _wait_for(lambda: not cache._alive(worker_pid), 30), "worker outlived the sweep"

@@ -81,6 +81,22 @@ def _execute(data_dir: str, key: RunKey, config_dict: dict[str, Any], put: Optio
     return cache.execute(data_dir, key, config, progress=reporter)
 
 
+def _worker_init() -> None:
+    """Worker processes die with the sweep: on Linux ask the kernel to SIGKILL us when the parent dies.
+
+    Without this, killing the sweep (``kill PID``, ``kill -9``) leaves workers training on as orphans.
+    """
+    import ctypes
+    import signal
+    import sys
+
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
+        except OSError:  # pragma: no cover - no libc: fall back to the default behaviour
+            pass
+
+
 def _local_worker(data_dir: str, key: RunKey, config_dict: dict[str, Any], queue: Any) -> dict[str, Any]:
     return _execute(data_dir, key, config_dict, queue.put_nowait if queue is not None else None)
 
@@ -215,7 +231,7 @@ def _run_local(todo: list[Run], workers: int, data_dir: str, _address: Optional[
     ctx = mp.get_context("spawn")
     with ctx.Manager() as manager, _Display(console, todo) as display:
         queue = manager.Queue()
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
+        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx, initializer=_worker_init) as pool:
             pending: dict[Future, Run] = {}
             queue_iter = iter(todo)
 
