@@ -111,8 +111,12 @@ def _atomic_write_json(path: str, data: Any) -> None:
     os.replace(tmp, path)
 
 
-def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any = None) -> dict[str, Any]:
-    """Train one run into a temporary directory, then move it into place atomically. Returns meta."""
+def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any = None, commit: Optional[str] = None) -> dict[str, Any]:
+    """Train one run into a temporary directory, then move it into place atomically. Returns meta.
+
+    ``commit`` is the git commit of the code that runs; a sweep passes the one it started from, since
+    its workers keep the code they imported even if the checkout moves on.
+    """
     from shadowrl.experiments.train import train_run
 
     final = run_dir(data_dir, key)
@@ -121,7 +125,7 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
     tmp = os.path.join(parent, f".{os.path.basename(final)}.tmp-{socket.gethostname()}-{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     started = time.time()
-    commit = _git_commit()  # the code that runs is the code at the start
+    commit = commit or _git_commit()
     timing = train_run(config, key.seed, tmp, callback=progress)
     meta = {
         "run": str(key),

@@ -72,13 +72,13 @@ class _Reporter(BaseCallback):
         return True
 
 
-def _execute(data_dir: str, key: RunKey, config_dict: dict[str, Any], put: Optional[Callable[[Any], None]]) -> dict[str, Any]:
+def _execute(data_dir: str, key: RunKey, config_dict: dict[str, Any], put: Optional[Callable[[Any], None]], commit: Optional[str]) -> dict[str, Any]:
     import torch
 
     torch.set_num_threads(1)
     config = ExperimentConfig.from_dict(config_dict)
     reporter = _Reporter(str(key), put) if put is not None else None
-    return cache.execute(data_dir, key, config, progress=reporter)
+    return cache.execute(data_dir, key, config, progress=reporter, commit=commit)
 
 
 def _worker_init() -> None:
@@ -97,12 +97,9 @@ def _worker_init() -> None:
             pass
 
 
-def _local_worker(data_dir: str, key: RunKey, config_dict: dict[str, Any], queue: Any) -> dict[str, Any]:
-    return _execute(data_dir, key, config_dict, queue.put_nowait if queue is not None else None)
-
-
-def _ray_worker(data_dir: str, key: RunKey, config_dict: dict[str, Any], queue: Any) -> dict[str, Any]:
-    return _execute(data_dir, key, config_dict, queue.put_nowait if queue is not None else None)
+def _worker(data_dir: str, key: RunKey, config_dict: dict[str, Any], queue: Any, commit: Optional[str]) -> dict[str, Any]:
+    """One run in a worker process (local) or Ray task; ``queue`` receives progress reports."""
+    return _execute(data_dir, key, config_dict, queue.put_nowait if queue is not None else None, commit)
 
 
 class _Display:
@@ -228,6 +225,7 @@ def _record(result: SweepResult, display: _Display, console: Console, run: Run, 
 
 
 def _run_local(todo: list[Run], workers: int, data_dir: str, _address: Optional[str], console: Console, result: SweepResult) -> None:
+    commit = cache._git_commit()
     ctx = mp.get_context("spawn")
     with ctx.Manager() as manager, _Display(console, todo) as display:
         queue = manager.Queue()
@@ -238,7 +236,7 @@ def _run_local(todo: list[Run], workers: int, data_dir: str, _address: Optional[
             def submit_next() -> None:
                 run = next(queue_iter, None)
                 if run is not None:
-                    pending[pool.submit(_local_worker, data_dir, run.key, run.config.to_dict(), queue)] = run
+                    pending[pool.submit(_worker, data_dir, run.key, run.config.to_dict(), queue, commit)] = run
                     display.started(str(run.key))
 
             for _ in range(min(workers, len(todo))):
@@ -268,12 +266,13 @@ def _run_ray(todo: list[Run], workers: int, data_dir: str, address: Optional[str
         ray.init(**kwargs)
     try:
         data_dir = os.path.abspath(data_dir)
+        commit = cache._git_commit()
         queue = Queue()
-        remote = ray.remote(num_cpus=1, max_retries=2)(_ray_worker)
+        remote = ray.remote(num_cpus=1, max_retries=2)(_worker)
         with _Display(console, todo) as display:
             refs = {}
             for run in todo:
-                refs[remote.remote(data_dir, run.key, run.config.to_dict(), queue)] = run
+                refs[remote.remote(data_dir, run.key, run.config.to_dict(), queue, commit)] = run
             pending = list(refs)
             while pending:
                 done, pending = ray.wait(pending, num_returns=1, timeout=0.5)
