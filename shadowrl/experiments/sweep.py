@@ -25,6 +25,7 @@ from shadowrl.experiments.config import ExperimentConfig
 
 BACKENDS = ("local", "ray")
 REPORT_EVERY = 250
+LOG_EVERY_S = 60.0
 
 
 @dataclass
@@ -117,6 +118,7 @@ class _Display:
         self.done_steps: dict[str, int] = {}
         self.finished_runs: set[str] = set()
         self.start = time.time()
+        self._last_log = self.start
         self.counts = {"done": 0, "running": 0, "failed": 0, "left": len(runs)}
 
     def __enter__(self) -> "_Display":
@@ -160,11 +162,12 @@ class _Display:
         eta = (self.total_steps - steps) / rate if rate > 0 else float("nan")
         eta_txt = time.strftime("%H:%M:%S", time.gmtime(eta)) if eta == eta else "--:--:--"
         c = self.counts
-        self.progress.update(
-            self.overall,
-            completed=steps,
-            description=f"done {c['done']} · running {c['running']} · failed {c['failed']} · left {c['left']} · {rate:,.0f} steps/s · ETA {eta_txt}",
-        )
+        text = f"done {c['done']} · running {c['running']} · failed {c['failed']} · left {c['left']} · {rate:,.0f} steps/s · ETA {eta_txt}"
+        self.progress.update(self.overall, completed=steps, description=text)
+        # Not a terminal (a log file, CI, a cluster job): no live bars, so a status line every minute.
+        if not self.console.is_terminal and time.time() - self._last_log >= LOG_EVERY_S:
+            self._last_log = time.time()
+            self.console.log(text)
 
 
 def sweep(
