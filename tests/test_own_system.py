@@ -18,7 +18,9 @@ def small():  # fresh dicts: SB3's SAC writes into policy_kwargs
 
 def test_q_switch_on_pendulum():
     env = make_shadow_env(gym.make("Pendulum-v1"), controller, switch="q", t_train=TTrain("uniform", 0, 20))
-    model = ShadowDDPG("MlpPolicy", env, baseline=controller, q_bootstrap="switch", q_margin=10.0, **small())
+    kwargs = small()
+    kwargs["policy_kwargs"]["n_critics"] = 2
+    model = ShadowDDPG("MlpPolicy", env, baseline=controller, q_bootstrap="switch", q_reduction="min", **kwargs)
     model.learn(300)
     obs = np.stack([env.observation_space.sample() for _ in range(5)])
     action, agent_acted = CombinedPolicy(model).predict(obs)
