@@ -223,7 +223,9 @@ class ShadowDDPG(QSwitchMixin, DDPG):
     """DDPG in shadow mode with control authority by Q-value.
 
     ``ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, switch="q", q_margin=..., q_bootstrap=...)``;
-    all other arguments are DDPG's.
+    all other arguments are DDPG's. The defaults are the paper's plain rule. The rule this package
+    recommends and uses in its experiments is ``q_bootstrap="switch", q_reduction="min"`` with
+    ``policy_kwargs={"n_critics": 2}`` (see ``docs/q_switch.md``).
     """
 
 
