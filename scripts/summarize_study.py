@@ -7,7 +7,6 @@ import glob
 import os
 import sys
 
-import numpy as np
 import pandas as pd
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from typing import Any, Callable, Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
@@ -211,4 +211,3 @@ class TrainingEpisodeLogger(BaseCallback):
         self.env.close()
 
 
-ProgressFn = Callable[[int], None]

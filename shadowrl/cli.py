@@ -10,7 +10,7 @@ from typing import Optional
 from rich.console import Console
 from rich.table import Table
 
-from shadowrl.experiments import cache, profiles, registry, sweep
+from shadowrl.experiments import profiles, registry, sweep
 
 
 def _experiments(value: str) -> str:

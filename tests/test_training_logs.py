@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 import shadowrl
-from shadowrl.callbacks import ShadowEvalCallback, TrainingEpisodeLogger
+from shadowrl.callbacks import ShadowEvalCallback
 from shadowrl.columns import EVAL_COLUMNS, TRAIN_COLUMNS
 from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments.config import ExperimentConfig
@@ -66,7 +66,7 @@ def test_train_run_writes_documented_columns(tmp_path, switch, extra):
 
 def test_regret_is_zero_when_the_baseline_always_acts(tmp_path):
     # A huge margin means the Q switch never hands over: every episode is the baseline's own.
-    meta = train_run(tiny("q", q_margin=1e9), seed=1, out_dir=str(tmp_path))
+    train_run(tiny("q", q_margin=1e9), seed=1, out_dir=str(tmp_path))
     tr = pd.read_csv(tmp_path / "train.csv")
     assert len(tr) > 3
     assert (tr.agent_steps == 0).all()

@@ -69,9 +69,7 @@ def status(data_dir: str, key: RunKey, config: ExperimentConfig) -> str:
             json.load(f)
     except (OSError, ValueError):
         return "corrupt"
-    if any(not os.path.getsize(os.path.join(path, name)) for name in REQUIRED if os.path.exists(os.path.join(path, name))):
-        return "corrupt"
-    if any(not os.path.exists(os.path.join(path, name)) for name in REQUIRED):
+    if any(not os.path.exists(os.path.join(path, name)) or not os.path.getsize(os.path.join(path, name)) for name in REQUIRED):
         return "corrupt"
     if config.save_model and not os.path.exists(os.path.join(path, "model.zip")):
         return "corrupt"
