@@ -73,3 +73,17 @@ def test_reproduction_table_verdicts_follow_the_rules():
     assert by_claim["Agent-only (no shadow mode) wi"] == "not reproduced"
     assert table.verdict.iloc[-1] == "partly"  # only "free < 0.5" holds
     assert "not reproduced" in set(table.verdict)
+
+
+def test_vectorised_intersection_matches_the_env_rule():
+    """The heatmap's batched collision test must agree with the env's scalar one, touching included."""
+    from shadowrl.envs.reach_avoid import segments_intersect
+    from shadowrl.heatmap import _hits
+
+    rng = np.random.default_rng(0)
+    # Random segments on a coarse grid, so touching and collinear cases occur often.
+    p1, p2 = rng.integers(0, 5, (2000, 2)).astype(float), rng.integers(0, 5, (2000, 2)).astype(float)
+    q1, q2 = np.array([2.0, 1.0]), np.array([2.0, 3.0])
+    expected = np.array([segments_intersect(a, b, q1, q2) for a, b in zip(p1, p2)])
+    np.testing.assert_array_equal(_hits(p1, p2, q1, q2), expected)
+    assert 0.1 < expected.mean() < 0.9
