@@ -137,9 +137,11 @@ def decision_heatmap(grid: DecisionGrid, epsilon: float, title: str) -> plt.Figu
     sns.set_style("white")
     fig, axes = plt.subplots(1, 3, figsize=(16, 5.0))
     extent = (grid.xs[0], grid.xs[-1], grid.ys[0], grid.ys[-1])
-    ratio = np.clip(grid.ratio, 0.0, 2.0)
-    im = axes[0].imshow(ratio, origin="lower", extent=extent, cmap="RdBu_r", norm=TwoSlopeNorm(vcenter=1.0, vmin=0.0, vmax=2.0))
-    fig.colorbar(im, ax=axes[0], fraction=0.046, label=r"$Q(s,a^a)/Q(s,a^b)$ (clipped to [0, 2])")
+    # Colour range around 1 from the data (98th percentile of |ratio - 1|, at most 1), so small ratios show.
+    spread = float(np.clip(np.nanpercentile(np.abs(grid.ratio - 1.0), 98), 1e-3, 1.0))
+    ratio = np.clip(grid.ratio, 1.0 - spread, 1.0 + spread)
+    im = axes[0].imshow(ratio, origin="lower", extent=extent, cmap="RdBu_r", norm=TwoSlopeNorm(vcenter=1.0, vmin=1.0 - spread, vmax=1.0 + spread))
+    fig.colorbar(im, ax=axes[0], fraction=0.046, label=rf"$Q(s,a^a)/Q(s,a^b)$ (clipped to 1 ± {spread:.2g})")
     axes[0].set_title("paper's criterion: ratio")
     diff = grid.difference
     lim = float(np.nanpercentile(np.abs(diff), 98)) or 1.0
