@@ -43,11 +43,11 @@ def baseline_goal_rates(figures_dir: str, test_episodes: int = 100, epsilons: Se
     """pi^b on the default test set for each epsilon (sparse reward), as a table."""
     rows = []
     for eps in epsilons:
-        res = ScenarioEvaluator(_env_fn(eps), make_test_set(_env_fn(eps), test_episodes)).run(_unit_policy())
-        s = res.summary()
+        scenarios = make_test_set(_env_fn(eps), test_episodes)
+        s = ScenarioEvaluator(_env_fn(eps), scenarios).run(_unit_policy()).summary()
         rows.append({"epsilon": eps, "test_episodes": test_episodes, "goal_rate": s["goal_rate"], "return_mean": s["return_mean"],
                      "return_std": s["return_std"], "collision_rate": s["collision_rate"],
-                     "obstacle_scenarios": sum(sc["obstacle"] is not None for sc in make_test_set(_env_fn(eps), test_episodes))})
+                     "obstacle_scenarios": sum(sc["obstacle"] is not None for sc in scenarios)})
     df = pd.DataFrame(rows)
     analysis.write_table(df, "baseline_goal_rates", _tables(figures_dir), caption="Go-to-goal baseline on the fixed test set (sparse reward).")
     return df
@@ -279,9 +279,10 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     analysis.write_table(table, "reproduction", _tables(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
     if os.path.abspath(figures_dir) == REPO_FIGURES:
         compute = compute_table(profile, data_dir, figures_dir)
+        prof = profiles.load(profile)
         with open(os.path.join(os.path.dirname(REPO_FIGURES), "REPRODUCTION.md"), "w") as f:
-            f.write(REPORT_TEMPLATE.format(profile=profiles.load(profile).name, facts=facts, table=table.to_markdown(index=False),
-                                           test_episodes=profiles.load(profile).config(exps[0]).test_episodes,
+            f.write(REPORT_TEMPLATE.format(profile=prof.name, facts=facts, table=table.to_markdown(index=False),
+                                           test_episodes=prof.config(exps[0]).test_episodes,
                                            compute=compute.to_markdown(index=False)))
     return table
 

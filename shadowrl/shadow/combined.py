@@ -83,10 +83,9 @@ class CombinedPolicy:
         else:
             agent = raw
             norm_obs = self.model._vec_normalize_env.normalize_obs(batched) if self.model._vec_normalize_env is not None else batched
-            n = len(batched)
-            q = self.model.q_values(np.concatenate([norm_obs, norm_obs]), self.model.policy.scale_action(np.concatenate([agent, baseline])))
-            q_a, q_b = q[:n], q[n:]
-            out.update(agent_action=agent, q_agent=q_a, q_baseline=q_b, agent_acted=q_a > q_b + self.model.q_rule.margin)
+            scale = self.model.policy.scale_action
+            q_a, q_b = self.model.q_pair(norm_obs, scale(agent), scale(baseline))
+            out.update(agent_action=agent, q_agent=q_a, q_baseline=q_b, agent_acted=self.model.q_rule.agent_acts(q_a, q_b))
         if obs.ndim == 1:
             out = {k: v[0] for k, v in out.items()}
         return out

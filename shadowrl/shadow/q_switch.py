@@ -168,13 +168,16 @@ class QSwitchMixin:
             act_t = th.as_tensor(np.asarray(scaled_actions), dtype=th.float32, device=self.device)  # type: ignore[attr-defined]
             return self.q_rule.reduce(critic(obs_t, act_t)).cpu().numpy()[:, 0]
 
-    def decide(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> np.ndarray:
-        """Boolean per row: does the agent's action run? ``obs`` as the policy sees it."""
+    def q_pair(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(Q(s, a^a), Q(s, a^b))`` per row, from one critic call on the stacked batch."""
         obs_b = obs if np.asarray(obs).ndim > 1 else np.asarray(obs)[None]
         n = len(obs_b)
-        # Both Q-values in one critic call on the stacked batch.
         q = self.q_values(np.concatenate([obs_b, obs_b]), np.concatenate([np.atleast_2d(agent_scaled), np.atleast_2d(baseline_scaled)]))
-        return q[:n] > q[n:] + self.q_rule.margin
+        return q[:n], q[n:]
+
+    def decide(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> np.ndarray:
+        """Boolean per row: does the agent's action run? ``obs`` as the policy sees it."""
+        return self.q_rule.agent_acts(*self.q_pair(obs, agent_scaled, baseline_scaled))
 
     # -------------------------------------------------------------- SB3 hooks
     def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
