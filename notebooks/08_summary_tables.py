@@ -49,6 +49,13 @@ _, heatmap_stats = figures.fig5_heatmap(profile, data_dir, figures_dir, grid_siz
 figures.reproduction(profile, data_dir, figures_dir, heatmap_stats)
 
 # %% [markdown]
+# Is each claim's curve still moving at the end of the budget? Goal rate and return averaged over the
+# last 20 % of training and the 20 % before (π^a for agent-only runs, π^c otherwise):
+
+# %%
+figures.learning_trend(profile, data_dir, figures_dir)
+
+# %% [markdown]
 # Compute used, from every run's `meta.json` (one core per run):
 
 # %%

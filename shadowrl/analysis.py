@@ -155,6 +155,35 @@ def early_agent_share(train_df: pd.DataFrame, experiment: str, fraction: float =
     return float(np.mean(shares)), float(np.std(shares))
 
 
+RISING = 0.05
+"""A goal-rate change between the last two windows above this counts as "rising" (below minus it, "falling")."""
+
+
+def learning_trend(eval_df: pd.DataFrame, experiment: str, policy: str, window: float = 0.2) -> dict[str, float | str]:
+    """Is a learning curve still moving at the end of the budget?
+
+    Compares the mean over seeds of the evaluations in the last ``window`` of training with those in
+    the window before it, for the goal rate and the return. Averaging over several evaluations per
+    window keeps one noisy evaluation from deciding the label.
+    """
+    d = eval_df[(eval_df.experiment == experiment) & (eval_df.policy == policy)]
+    if d.empty:
+        return {"experiment": experiment, "policy": policy, "seeds": 0}
+    end = d.timesteps.max()
+    last = d[d.timesteps > (1 - window) * end]
+    before = d[(d.timesteps > (1 - 2 * window) * end) & (d.timesteps <= (1 - window) * end)]
+    out: dict[str, float | str] = {"experiment": experiment, "policy": policy, "seeds": int(d.seed.nunique()),
+                                   "window_steps": f"{int((1 - 2 * window) * end):,}-{int((1 - window) * end):,} -> {int((1 - window) * end):,}-{int(end):,}"}
+    for metric in ("goal_rate", "return_mean"):
+        # per-seed window means first, so a seed with more evaluations in a window does not weigh more
+        b = before.groupby("seed")[metric].mean().mean()
+        a = last.groupby("seed")[metric].mean().mean()
+        out[f"{metric}_before"], out[f"{metric}_last"], out[f"{metric}_change"] = float(b), float(a), float(a - b)
+    change = out["goal_rate_change"]
+    out["trend"] = "rising" if change > RISING else ("falling" if change < -RISING else "flat")
+    return out
+
+
 def lambda_sweep_table(eval_df: pd.DataFrame) -> pd.DataFrame:
     """Final pi^c metrics per lambda (mean, std over seeds), for the regularisation sweep."""
     rows = []

@@ -20,7 +20,7 @@ from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles, registry
 from shadowrl.experiments.cache import RunKey, run_dir
 from shadowrl.heatmap import decision_grid
-from shadowrl.reproduction import CLAIM_EXPERIMENTS, reproduction_table
+from shadowrl.reproduction import CLAIM_EXPERIMENTS, reproduction_table, trend_table
 from shadowrl.shadow.combined import CombinedPolicy, baseline_policy
 
 DEFAULT_HEATMAP_SCENARIO = {"agent": (2.0, 5.0), "goal": (7.5, 5.0), "obstacle": ((5.5, 3.5), (5.5, 6.5))}
@@ -240,6 +240,7 @@ def summary_tables(profile: str, data_dir: str, figures_dir: str) -> tuple[pd.Da
     return pretty, iqm
 
 
+TREND_WINDOW = 0.2
 REPO_FIGURES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "figures")
 REPORT_TEMPLATE = """# Reproduction report
 
@@ -260,6 +261,17 @@ still rising.
 The Q switch appears twice: with the paper's plain rule and with the default rule of this package
 (critic target values the combined policy; twin-critic minimum), see `docs/q_switch.md`.
 
+## Still learning at this budget?
+
+For the policy each claim is about (π^a for agent-only runs, π^c otherwise): the goal rate and the
+return averaged over the evaluations in the last {window_pct} of training and in the {window_pct} before,
+mean over seeds. "rising" means the goal rate gained more than {rising} between the two windows,
+"falling" that it lost more, "flat" otherwise (rule in `shadowrl/analysis.py`, `learning_trend`).
+A claim that fails on a rising curve may hold with more steps; one that fails on a flat curve is
+less likely to.
+
+{trend}
+
 ## Compute
 
 One core per run, from every run's `meta.json`:
@@ -277,14 +289,25 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     table = reproduction_table(ev, tr, stats)
     facts = analysis.run_facts(profile, exps, data_dir)
     analysis.write_table(table, "reproduction", _tables(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
+    trend = learning_trend(profile, data_dir, figures_dir)
     if os.path.abspath(figures_dir) == REPO_FIGURES:
         compute = compute_table(profile, data_dir, figures_dir)
         prof = profiles.load(profile)
         with open(os.path.join(os.path.dirname(REPO_FIGURES), "REPRODUCTION.md"), "w") as f:
             f.write(REPORT_TEMPLATE.format(profile=prof.name, facts=facts, table=table.to_markdown(index=False),
                                            test_episodes=prof.config(exps[0]).test_episodes,
-                                           compute=compute.to_markdown(index=False)))
+                                           compute=compute.to_markdown(index=False), trend=trend.to_markdown(index=False),
+                                           window_pct=f"{TREND_WINDOW:.0%}", rising=analysis.RISING))
     return table
+
+
+def learning_trend(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:
+    """Whether each claim's learning curve is still rising at the end of the budget (see ``trend_table``)."""
+    exps = list(CLAIM_EXPERIMENTS)
+    trend = trend_table(analysis.load_eval(profile, exps, data_dir), window=TREND_WINDOW)
+    analysis.write_table(trend, "learning_trend", _tables(figures_dir),
+                         caption=f"Goal rate and return in the last two {TREND_WINDOW:.0%} windows of training; {analysis.run_facts(profile, exps, data_dir)}.")
+    return trend
 
 
 def compute_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:

@@ -27,6 +27,22 @@ MATCH = 0.05
 """Goal rates within this of each other "match" (collapse to pi^b)."""
 
 
+TREND_POLICY = {e: ("agent" if e.startswith("agent_only") else "combined") for e in CLAIM_EXPERIMENTS}
+"""The policy each claim is about: pi^a for agent-only runs, pi^c for the shadow-mode runs."""
+
+
+def trend_table(eval_df: pd.DataFrame, window: float = 0.2) -> pd.DataFrame:
+    """For each claim's experiment: is its headline policy's goal rate still rising at the end of training?"""
+    rows = [analysis.learning_trend(eval_df, e, TREND_POLICY[e], window) for e in CLAIM_EXPERIMENTS]
+    df = pd.DataFrame([r for r in rows if r.get("seeds")])
+    if df.empty:
+        return df
+    for c in df.columns:
+        if c.endswith(("_before", "_last", "_change")):
+            df[c] = df[c].round(1 if c.startswith("return") else 3)
+    return df
+
+
 def _verdict(conditions: list[bool]) -> str:
     if all(conditions):
         return "reproduced"

@@ -87,3 +87,21 @@ def test_vectorised_intersection_matches_the_env_rule():
     expected = np.array([segments_intersect(a, b, q1, q2) for a, b in zip(p1, p2)])
     np.testing.assert_array_equal(_hits(p1, p2, q1, q2), expected)
     assert 0.1 < expected.mean() < 0.9
+
+
+def test_learning_trend_labels_rising_flat_and_falling_curves():
+    steps = np.arange(0, 101, 10)
+    rows = []
+    for exp, slope in (("up", 0.01), ("flat", 0.0), ("down", -0.01)):
+        for seed in range(2):
+            for t in steps:
+                rows.append({"experiment": exp, "seed": seed, "policy": "combined", "timesteps": t,
+                             "goal_rate": 0.5 + slope * t, "return_mean": 100 + slope * 100 * t})
+    df = pd.DataFrame(rows)
+    up = analysis.learning_trend(df, "up", "combined")
+    # windows (60, 80] and (80, 100]: means of t = 70, 80 and t = 90, 100
+    assert np.isclose(up["goal_rate_before"], 0.5 + 0.01 * 75) and np.isclose(up["goal_rate_last"], 0.5 + 0.01 * 95)
+    assert np.isclose(up["goal_rate_change"], 0.2) and up["trend"] == "rising"
+    assert analysis.learning_trend(df, "flat", "combined")["trend"] == "flat"
+    assert analysis.learning_trend(df, "down", "combined")["trend"] == "falling"
+    assert analysis.learning_trend(df, "missing", "combined")["seeds"] == 0
