@@ -15,10 +15,19 @@ from shadowrl.evaluation import EnvFactory, ScenarioEvaluator, episode_return
 from shadowrl.shadow.combined import CombinedPolicy, PolicyFn, agent_only_policy, baseline_policy
 
 
-def csv_logger(path: str) -> Logger:
-    """An SB3 ``Logger`` that writes only the CSV file ``path``."""
+def csv_logger(path: str, columns: Sequence[str]) -> Logger:
+    """An SB3 ``Logger`` that writes only the CSV file ``path``, with ``columns`` in this order.
+
+    SB3's ``CSVOutputFormat`` adds new keys through a set difference, so on its own the column order
+    would follow Python's per-process string hashing; the header is written up front instead, so the
+    same seed gives byte-identical files.
+    """
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    return Logger(folder=os.path.dirname(os.path.abspath(path)), output_formats=[CSVOutputFormat(path)])
+    fmt = CSVOutputFormat(path)
+    fmt.keys = list(columns)
+    fmt.file.write(fmt.separator.join(columns) + "\n")
+    fmt.file.flush()
+    return Logger(folder=os.path.dirname(os.path.abspath(path)), output_formats=[fmt])
 
 
 def _write_row(logger: Logger, row: dict[str, Any], columns: Sequence[str], step: int) -> None:
@@ -71,7 +80,7 @@ class ShadowEvalCallback(BaseCallback):
         self.last_results: dict[str, dict[str, float]] = {}
 
     def _on_training_start(self) -> None:
-        self._csv = csv_logger(self.csv_path)
+        self._csv = csv_logger(self.csv_path, EVAL_COLUMNS)
         self.evaluate()
 
     def evaluate(self) -> dict[str, dict[str, float]]:
@@ -131,7 +140,7 @@ class TrainingEpisodeLogger(BaseCallback):
         self.env_steps = 0
 
     def _on_training_start(self) -> None:
-        self._csv = csv_logger(self.csv_path)
+        self._csv = csv_logger(self.csv_path, TRAIN_COLUMNS)
         n = self.training_env.num_envs
         self._ret = np.zeros(n)
         self._len = np.zeros(n, dtype=int)

@@ -1,3 +1,8 @@
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pandas as pd
@@ -10,6 +15,8 @@ from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments.config import ExperimentConfig
 from shadowrl.experiments.train import train_run
 from shadowrl.shadow.combined import baseline_policy
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def env_fn():
@@ -52,7 +59,7 @@ def test_train_run_writes_documented_columns(tmp_path, switch, extra):
     assert meta["steps"] == 400
     ev = pd.read_csv(tmp_path / "eval.csv")
     tr = pd.read_csv(tmp_path / "train.csv")
-    assert set(ev.columns) == set(EVAL_COLUMNS) and set(tr.columns) == set(TRAIN_COLUMNS)
+    assert list(ev.columns) == list(EVAL_COLUMNS) and list(tr.columns) == list(TRAIN_COLUMNS)
     policies = {"none": {"agent", "baseline"}}.get(switch, {"agent", "baseline", "combined"})
     assert set(ev.policy) == policies
     assert sorted(ev.timesteps.unique()) == [0, 200, 400]
@@ -89,6 +96,17 @@ def test_same_seed_same_numbers(tmp_path):
         pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "a" / f), pd.read_csv(tmp_path / "b" / f))
     train_run(cfg, seed=4, out_dir=str(tmp_path / "c"))
     assert not pd.read_csv(tmp_path / "a" / "train.csv").equals(pd.read_csv(tmp_path / "c" / "train.csv"))
+
+
+def test_same_seed_gives_byte_identical_files_across_processes(tmp_path):
+    # Separate processes with different string hashing: nothing (numbers, column order) may depend on it.
+    code = ("import sys; sys.path.insert(0, 'tests'); from test_training_logs import tiny; "
+            "from shadowrl.experiments.train import train_run; train_run(tiny('agent', lam=1.0), seed=2, out_dir=sys.argv[1])")
+    for name, hash_seed in (("a", "1"), ("b", "2")):
+        env = {**os.environ, "PYTHONHASHSEED": hash_seed, "OMP_NUM_THREADS": "1"}
+        subprocess.run([sys.executable, "-c", code, str(tmp_path / name)], cwd=ROOT, env=env, check=True)
+    for f in ("eval.csv", "train.csv"):
+        assert (tmp_path / "a" / f).read_bytes() == (tmp_path / "b" / f).read_bytes(), f
 
 
 def test_eval_every_must_be_positive():
