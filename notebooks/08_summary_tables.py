@@ -28,7 +28,7 @@ data_dir = "../data"
 figures_dir = "../figures"
 train_missing = True
 workers = 2
-heatmap_grid_size = 41
+heatmap_grid_size = 81
 
 # %%
 from shadowrl import figures
@@ -45,7 +45,7 @@ final
 iqm
 
 # %%
-_, heatmap_stats = figures.fig5_heatmap(profile, data_dir, figures_dir, grid_size=heatmap_grid_size)
+heatmap_stats = figures.heatmap_stats(profile, data_dir, grid_size=heatmap_grid_size)
 figures.reproduction(profile, data_dir, figures_dir, heatmap_stats)
 
 # %% [markdown]

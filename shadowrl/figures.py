@@ -189,21 +189,37 @@ def fig4_q_switch(profile: str, data_dir: str, figures_dir: str):
     return fig, share
 
 
-def fig5_heatmap(profile: str, data_dir: str, figures_dir: str, seed: int = 0, scenario: Optional[dict] = None, grid_size: int = 81):
-    """Decision heatmap of the Q-switch model of ``seed``; also returns stats over all seeds."""
-    scenario = scenario or DEFAULT_HEATMAP_SCENARIO
+HEATMAP_GRID = 81
+"""Grid points per axis of the decision map; notebooks 06 and 08 share it so their numbers agree."""
+
+
+def _decision_grids(profile: str, data_dir: str, scenario: Optional[dict], grid_size: int) -> dict[int, Any]:
     exp = registry.HEATMAP_EXPERIMENT
     config = profiles.load(profile).config(exp)
-    grids = {}
-    for s in config.seeds:
-        model, _ = load_model(profile, exp, s, data_dir)
-        grids[s] = decision_grid(CombinedPolicy(model), scenario, config.epsilon, n=grid_size)
-    if seed not in grids:
-        raise ValueError(f"notebook parameter 'seed' must be one of {list(grids)}, got {seed!r}")
-    stats = pd.DataFrame([{"seed": s, **g.stats()} for s, g in grids.items()])
+    return {s: decision_grid(CombinedPolicy(load_model(profile, exp, s, data_dir)[0]), scenario or DEFAULT_HEATMAP_SCENARIO,
+                             config.epsilon, n=grid_size) for s in config.seeds}
+
+
+def _grid_stats(grids: dict[int, Any]) -> pd.DataFrame:
+    return pd.DataFrame([{"seed": s, **g.stats()} for s, g in grids.items()])
+
+
+def heatmap_stats(profile: str, data_dir: str, scenario: Optional[dict] = None, grid_size: int = HEATMAP_GRID) -> pd.DataFrame:
+    """Decision-map statistics per seed (as in ``fig5_heatmap``), without writing anything."""
+    return _grid_stats(_decision_grids(profile, data_dir, scenario, grid_size))
+
+
+def fig5_heatmap(profile: str, data_dir: str, figures_dir: str, seed: int = 0, scenario: Optional[dict] = None, grid_size: int = HEATMAP_GRID):
+    """Decision heatmap of the Q-switch model of ``seed``; also returns stats over all seeds."""
+    exp = registry.HEATMAP_EXPERIMENT
+    config = profiles.load(profile).config(exp)
+    if seed not in config.seeds:
+        raise ValueError(f"notebook parameter 'seed' must be one of {list(config.seeds)}, got {seed!r}")
+    grids = _decision_grids(profile, data_dir, scenario, grid_size)
+    stats = _grid_stats(grids)
     fig = plots.decision_heatmap(grids[seed], config.epsilon, f"Fig. 5: Q-switch decision over agent positions ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
     plots.save_figure(fig, "fig5_decision_heatmap", figures_dir)
-    analysis.write_table(stats.round(3), "heatmap_stats", _tables(figures_dir), caption="Decision map statistics per seed.")
+    analysis.write_table(stats.round(3), "heatmap_stats", _tables(figures_dir), caption=f"Decision map statistics per seed ({grid_size}×{grid_size} grid).")
     return fig, stats
 
 

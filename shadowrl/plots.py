@@ -45,7 +45,9 @@ def save_figure(fig: plt.Figure, name: str, figures_dir: str) -> list[str]:
     os.makedirs(figures_dir, exist_ok=True)
     paths = [os.path.join(figures_dir, f"{name}.{ext}") for ext in ("pdf", "png")]
     for path in paths:
-        fig.savefig(path, bbox_inches="tight", dpi=150)
+        # No creation date in the PDF, so regenerating an unchanged figure leaves the file unchanged.
+        metadata = {"CreationDate": None} if path.endswith(".pdf") else None
+        fig.savefig(path, bbox_inches="tight", dpi=150, metadata=metadata)
     # Closed, so a notebook shows it once (as the returned object), not again from the inline backend.
     plt.close(fig)
     return paths

@@ -16,7 +16,7 @@ EXPECTED_FIGURES = [
     "fig4_agent_share_training", "fig5_decision_heatmap", "regret", "final_goal_rates",
 ]
 EXPECTED_TABLES = ["baseline_goal_rates", "reward_examples", "lambda_sweep", "heatmap_stats", "regret", "final_performance",
-                   "final_goal_rate_iqm", "reproduction", "compute"]
+                   "final_goal_rate_iqm", "reproduction", "learning_trend", "compute"]
 
 
 def test_there_are_eight_notebooks():
