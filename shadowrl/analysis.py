@@ -81,10 +81,13 @@ METRICS = ("return_mean", "goal_rate", "agent_share", "collision_rate", "final_d
 
 
 def summary_table(eval_df: pd.DataFrame, metrics: Sequence[str] = METRICS) -> pd.DataFrame:
-    """Final performance per experiment and policy: mean and std over seeds of each metric."""
+    """Final performance per experiment and policy: mean and std over seeds of each metric.
+
+    The std is the population std over seeds (ddof=0), as everywhere in this package's tables.
+    """
     final = final_evals(eval_df)
-    agg = final.groupby(["experiment", "policy"])[list(metrics)].agg(["mean", "std"])
-    agg.columns = [f"{m}_{s}" for m, s in agg.columns]
+    agg = final.groupby(["experiment", "policy"])[list(metrics)].agg(["mean", lambda v: v.std(ddof=0)])
+    agg.columns = [f"{m}_{'mean' if s == 'mean' else 'std'}" for m, s in agg.columns]
     agg["seeds"] = final.groupby(["experiment", "policy"]).seed.nunique()
     agg["timesteps"] = final.groupby(["experiment", "policy"]).timesteps.max()
     return agg.reset_index()
@@ -194,7 +197,7 @@ def lambda_sweep_table(eval_df: pd.DataFrame) -> pd.DataFrame:
         if f.empty:
             continue
         rows.append({"lambda": lam, "experiment": name, "seeds": f.seed.nunique(),
-                     **{f"{m}_{s}": getattr(f[m], s)() for m in ("return_mean", "goal_rate", "agent_share") for s in ("mean", "std")}})
+                     **{f"{m}_{s}": (f[m].mean() if s == "mean" else f[m].std(ddof=0)) for m in ("return_mean", "goal_rate", "agent_share") for s in ("mean", "std")}})
     return pd.DataFrame(rows)
 
 

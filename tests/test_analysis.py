@@ -21,7 +21,7 @@ def test_final_evals_and_summary():
     assert set(final.timesteps) == {100}
     s = analysis.summary_table(df)
     assert s.goal_rate_mean.iloc[0] == 0.7 and s.seeds.iloc[0] == 2
-    assert np.isclose(s.goal_rate_std.iloc[0], np.std([0.6, 0.8], ddof=1))
+    assert np.isclose(s.goal_rate_std.iloc[0], np.std([0.6, 0.8]))
 
 
 def test_training_curve_holds_values_between_episodes():
