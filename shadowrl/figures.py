@@ -305,9 +305,9 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     table = reproduction_table(ev, tr, stats)
     facts = analysis.run_facts(profile, exps, data_dir)
     analysis.write_table(table, "reproduction", _tables(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
-    trend = learning_trend(profile, data_dir, figures_dir)
     if os.path.abspath(figures_dir) == REPO_FIGURES:
         compute = compute_table(profile, data_dir, figures_dir)
+        trend = trend_table(ev, window=TREND_WINDOW)  # the notebook's learning_trend() writes it as a table
         prof = profiles.load(profile)
         with open(os.path.join(os.path.dirname(REPO_FIGURES), "REPRODUCTION.md"), "w") as f:
             f.write(REPORT_TEMPLATE.format(profile=prof.name, facts=facts, table=table.to_markdown(index=False),
