@@ -86,8 +86,8 @@ def summary_table(eval_df: pd.DataFrame, metrics: Sequence[str] = METRICS) -> pd
     The std is the population std over seeds (ddof=0), as everywhere in this package's tables.
     """
     final = final_evals(eval_df)
-    agg = final.groupby(["experiment", "policy"])[list(metrics)].agg(["mean", lambda v: v.std(ddof=0)])
-    agg.columns = [f"{m}_{'mean' if s == 'mean' else 'std'}" for m, s in agg.columns]
+    by_run = final.groupby(["experiment", "policy"])[list(metrics)]
+    agg = pd.concat([by_run.mean().add_suffix("_mean"), by_run.std(ddof=0).add_suffix("_std")], axis=1)
     agg["seeds"] = final.groupby(["experiment", "policy"]).seed.nunique()
     agg["timesteps"] = final.groupby(["experiment", "policy"]).timesteps.max()
     return agg.reset_index()

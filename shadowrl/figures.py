@@ -20,7 +20,7 @@ from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles, registry
 from shadowrl.experiments.cache import RunKey, run_dir
 from shadowrl.heatmap import decision_grid
-from shadowrl.reproduction import CLAIM_EXPERIMENTS, reproduction_table, trend_table
+from shadowrl.reproduction import CLAIM_EXPERIMENTS, TREND_WINDOW, reproduction_table, trend_table
 from shadowrl.shadow.combined import CombinedPolicy, baseline_policy
 
 DEFAULT_HEATMAP_SCENARIO = {"agent": (2.0, 5.0), "goal": (7.5, 5.0), "obstacle": ((5.5, 3.5), (5.5, 6.5))}
@@ -256,7 +256,6 @@ def summary_tables(profile: str, data_dir: str, figures_dir: str) -> tuple[pd.Da
     return pretty, iqm
 
 
-TREND_WINDOW = 0.2
 REPO_FIGURES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "figures")
 REPORT_TEMPLATE = """# Reproduction report
 
@@ -307,7 +306,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     analysis.write_table(table, "reproduction", _tables(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
     if os.path.abspath(figures_dir) == REPO_FIGURES:
         compute = compute_table(profile, data_dir, figures_dir)
-        trend = trend_table(ev, window=TREND_WINDOW)  # the notebook's learning_trend() writes it as a table
+        trend = trend_table(ev)  # the notebook's learning_trend() writes it as a table
         prof = profiles.load(profile)
         with open(os.path.join(os.path.dirname(REPO_FIGURES), "REPRODUCTION.md"), "w") as f:
             f.write(REPORT_TEMPLATE.format(profile=prof.name, facts=facts, table=table.to_markdown(index=False),
@@ -320,7 +319,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
 def learning_trend(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:
     """Whether each claim's learning curve is still rising at the end of the budget (see ``trend_table``)."""
     exps = list(CLAIM_EXPERIMENTS)
-    trend = trend_table(analysis.load_eval(profile, exps, data_dir), window=TREND_WINDOW)
+    trend = trend_table(analysis.load_eval(profile, exps, data_dir))
     analysis.write_table(trend, "learning_trend", _tables(figures_dir),
                          caption=f"Goal rate and return in the last two {TREND_WINDOW:.0%} windows of training; {analysis.run_facts(profile, exps, data_dir)}.")
     return trend

@@ -29,18 +29,15 @@ MATCH = 0.05
 
 TREND_POLICY = {e: ("agent" if e.startswith("agent_only") else "combined") for e in CLAIM_EXPERIMENTS}
 """The policy each claim is about: pi^a for agent-only runs, pi^c for the shadow-mode runs."""
+TREND_WINDOW = 0.2
+"""Fraction of training in each of the two windows the learning trend compares."""
 
 
-def trend_table(eval_df: pd.DataFrame, window: float = 0.2) -> pd.DataFrame:
+def trend_table(eval_df: pd.DataFrame, window: float = TREND_WINDOW) -> pd.DataFrame:
     """For each claim's experiment: is its headline policy's goal rate still rising at the end of training?"""
     rows = [analysis.learning_trend(eval_df, e, TREND_POLICY[e], window) for e in CLAIM_EXPERIMENTS]
     df = pd.DataFrame([r for r in rows if r.get("seeds")])
-    if df.empty:
-        return df
-    for c in df.columns:
-        if c.endswith(("_before", "_last", "_change")):
-            df[c] = df[c].round(1 if c.startswith("return") else 3)
-    return df
+    return df.round({f"{m}_{k}": d for m, d in (("goal_rate", 3), ("return_mean", 1)) for k in ("before", "last", "change")})
 
 
 def _verdict(conditions: list[bool]) -> str:
