@@ -80,6 +80,17 @@ def final_evals(eval_df: pd.DataFrame) -> pd.DataFrame:
 METRICS = ("return_mean", "goal_rate", "agent_share", "collision_rate", "final_distance")
 
 
+def per_seed_values(eval_df: pd.DataFrame, experiment: str, policy: str, metric: str, digits: int = 2) -> str:
+    """A run's final ``metric`` for each seed, in seed order ("0.90, 0.89, ..."), to show spread a mean hides.
+
+    Five seeds that split into "works" and "collapses" have the same mean and std as five mediocre
+    ones; the list tells them apart.
+    """
+    final = final_evals(eval_df)
+    f = final[(final.experiment == experiment) & (final.policy == policy)].sort_values("seed")
+    return ", ".join(f"{v:.{digits}f}" for v in f[metric])
+
+
 def summary_table(eval_df: pd.DataFrame, metrics: Sequence[str] = METRICS) -> pd.DataFrame:
     """Final performance per experiment and policy: mean and std over seeds of each metric.
 

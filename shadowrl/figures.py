@@ -20,7 +20,7 @@ from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles, registry
 from shadowrl.experiments.cache import RunKey, run_dir
 from shadowrl.heatmap import decision_grid
-from shadowrl.reproduction import CLAIM_EXPERIMENTS, TREND_WINDOW, reproduction_table, trend_table
+from shadowrl.reproduction import CLAIM_EXPERIMENTS, TREND_WINDOW, per_seed_table, reproduction_table, trend_table
 from shadowrl.shadow.combined import CombinedPolicy, baseline_policy
 
 DEFAULT_HEATMAP_SCENARIO = {"agent": (2.0, 5.0), "goal": (7.5, 5.0), "obstacle": ((5.5, 3.5), (5.5, 6.5))}
@@ -287,6 +287,15 @@ less likely to.
 
 {trend}
 
+## Seed by seed
+
+Final test-set evaluation of each claim's policy for every seed, in seed order. A mean over five
+seeds can hide a split: some seeds that work and some that collapse. One collapse is a policy
+that drives into the same corner from every start, whatever it observes: its final distance is
+then the mean goal-to-corner distance of that corner, which on this test set is {corners}.
+
+{per_seed}
+
 ## Compute
 
 One core per run, from every run's `meta.json`:
@@ -304,16 +313,30 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     table = reproduction_table(ev, tr, stats)
     facts = analysis.run_facts(profile, exps, data_dir)
     analysis.write_table(table, "reproduction", _tables(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
+    per_seed = per_seed_table(ev)
+    analysis.write_table(per_seed, "per_seed_final", _tables(figures_dir), caption=f"Final evaluation of each claim's policy, seed by seed, at {facts}.")
     if os.path.abspath(figures_dir) == REPO_FIGURES:
         compute = compute_table(profile, data_dir, figures_dir)
         trend = trend_table(ev)  # the notebook's learning_trend() writes it as a table
         prof = profiles.load(profile)
+        test_episodes = prof.config(exps[0]).test_episodes
+        report = REPORT_TEMPLATE.format(profile=prof.name, facts=facts, table=table.to_markdown(index=False), test_episodes=test_episodes,
+                                        compute=compute.to_markdown(index=False), trend=trend.to_markdown(index=False),
+                                        per_seed=per_seed.to_markdown(index=False), corners=_corner_distances(test_episodes),
+                                        window_pct=f"{TREND_WINDOW:.0%}", rising=analysis.RISING)
+        # the whole text first, then one write: a failure above leaves the old report in place
         with open(os.path.join(os.path.dirname(REPO_FIGURES), "REPRODUCTION.md"), "w") as f:
-            f.write(REPORT_TEMPLATE.format(profile=prof.name, facts=facts, table=table.to_markdown(index=False),
-                                           test_episodes=prof.config(exps[0]).test_episodes,
-                                           compute=compute.to_markdown(index=False), trend=trend.to_markdown(index=False),
-                                           window_pct=f"{TREND_WINDOW:.0%}", rising=analysis.RISING))
+            f.write(report)
     return table
+
+
+def _corner_distances(test_episodes: int) -> str:
+    """Mean goal-to-corner distance over the test scenarios, per corner: the signature of a corner-seeking policy."""
+    from shadowrl.envs.reach_avoid import SIZE
+
+    goals = np.array([sc["goal"] for sc in make_test_set(_env_fn(0.02), test_episodes)])
+    corners = [(0.0, SIZE), (0.0, 0.0), (SIZE, SIZE), (SIZE, 0.0)]
+    return ", ".join(f"({x:g}, {y:g}): {np.linalg.norm(goals - (x, y), axis=1).mean():.2f}" for x, y in corners)
 
 
 def learning_trend(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:
@@ -329,9 +352,11 @@ def compute_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame
     """Core-hours and wall time per experiment, read from every run's meta.json."""
     meta = analysis.load_meta(profile, list(registry.EXPERIMENTS), data_dir)
     table = meta.groupby("experiment").agg(runs=("seed", "count"), steps_per_run=("steps", "mean"), wall_time_s_mean=("wall_time_s", "mean"),
-                                           core_hours=("wall_time_s", lambda s: s.sum() / 3600), steps_per_s_mean=("steps_per_s", "mean")).reset_index()
+                                           core_hours=("wall_time_s", lambda s: s.sum() / 3600), steps_per_s_mean=("steps_per_s", "mean"),
+                                           commits=("git_commit", lambda c: ", ".join(sorted({str(x)[:7] for x in c})))).reset_index()
     total = pd.DataFrame([{"experiment": "TOTAL", "runs": table.runs.sum(), "steps_per_run": np.nan, "wall_time_s_mean": np.nan,
-                           "core_hours": table.core_hours.sum(), "steps_per_s_mean": meta.steps_per_s.mean()}])
+                           "core_hours": table.core_hours.sum(), "steps_per_s_mean": meta.steps_per_s.mean(),
+                           "commits": ", ".join(sorted({str(x)[:7] for x in meta.git_commit}))}])
     table = pd.concat([table, total], ignore_index=True).round(2)
     analysis.write_table(table, "compute", _tables(figures_dir), caption="Compute per experiment (one core per run), from meta.json.")
     return table

@@ -40,6 +40,22 @@ def trend_table(eval_df: pd.DataFrame, window: float = TREND_WINDOW) -> pd.DataF
     return df.round({f"{m}_{k}": d for m, d in (("goal_rate", 3), ("return_mean", 1)) for k in ("before", "last", "change")})
 
 
+PER_SEED_METRICS = ("goal_rate", "return_mean", "final_distance", "agent_share")
+"""The final metrics listed seed by seed in the report."""
+
+
+def per_seed_table(eval_df: pd.DataFrame) -> pd.DataFrame:
+    """For each claim's experiment and headline policy: every seed's final goal rate, return, distance, agent share."""
+    rows = []
+    for exp in CLAIM_EXPERIMENTS:
+        pol = TREND_POLICY[exp]
+        if eval_df[(eval_df.experiment == exp) & (eval_df.policy == pol)].empty:
+            continue
+        rows.append({"experiment": exp, "policy": pol,
+                     **{m: analysis.per_seed_values(eval_df, exp, pol, m, 1 if m == "return_mean" else 2) for m in PER_SEED_METRICS}})
+    return pd.DataFrame(rows)
+
+
 def _verdict(conditions: list[bool]) -> str:
     if all(conditions):
         return "reproduced"

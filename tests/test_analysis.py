@@ -105,3 +105,20 @@ def test_learning_trend_labels_rising_flat_and_falling_curves():
     assert analysis.learning_trend(df, "flat", "combined")["trend"] == "flat"
     assert analysis.learning_trend(df, "down", "combined")["trend"] == "falling"
     assert analysis.learning_trend(df, "missing", "combined")["seeds"] == 0
+
+
+def test_per_seed_table_lists_each_seed_in_order():
+    """A split between seeds (two work, one collapses) must show seed by seed, in seed order."""
+    from shadowrl.reproduction import per_seed_table
+
+    rows = []
+    for seed, goal in ((2, 0.0), (0, 0.9), (1, 0.8)):  # rows out of seed order on purpose
+        rows += eval_rows("q_switch_sparse_eps002", seed, "combined", goal, 100.0 * seed, 0.5, final=0.1 + seed)
+        rows += eval_rows("q_switch_sparse_eps002", seed, "baseline", 0.5, 10.0, 0.0)
+    table = per_seed_table(pd.DataFrame(rows))
+    assert list(table.experiment) == ["q_switch_sparse_eps002"]  # claims without results are left out
+    row = table.iloc[0]
+    assert row.policy == "combined"
+    assert row.goal_rate == "0.90, 0.80, 0.00"
+    assert row.return_mean == "0.0, 100.0, 200.0"
+    assert row.final_distance == "0.10, 1.10, 2.10"
