@@ -20,7 +20,7 @@ from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles, registry
 from shadowrl.experiments.cache import RunKey, run_dir
 from shadowrl.heatmap import decision_grid
-from shadowrl.reproduction import CLAIM_EXPERIMENTS, TREND_WINDOW, per_seed_table, reproduction_table, trend_table
+from shadowrl.reproduction import CLAIM_EXPERIMENTS, SIGNATURE_TOLERANCE, TREND_WINDOW, per_seed_table, reproduction_table, trend_table
 from shadowrl.shadow.combined import CombinedPolicy, baseline_policy
 
 DEFAULT_HEATMAP_SCENARIO = {"agent": (2.0, 5.0), "goal": (7.5, 5.0), "obstacle": ((5.5, 3.5), (5.5, 6.5))}
@@ -290,9 +290,13 @@ less likely to.
 ## Seed by seed
 
 Final test-set evaluation of each claim's policy for every seed, in seed order. A mean over five
-seeds can hide a split: some seeds that work and some that collapse. One collapse is a policy
-that drives into the same corner from every start, whatever it observes: its final distance is
-then the mean goal-to-corner distance of that corner, which on this test set is {corners}.
+seeds can hide a split: some seeds that work and some that collapse. One collapse is an actor that
+outputs the same saturated action whatever it observes. The last column checks π^a's final
+evaluation for it: the four corner actions (±1, ±1), run on the same test scenarios, leave a
+signature of mean final distance and collision rate (below); a seed whose π^a matches one within
+{tolerance} on both is named with that action, "-" otherwise.
+
+{signatures}
 
 {per_seed}
 
@@ -311,18 +315,22 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     tr = analysis.load_train(profile, exps, data_dir)
     stats = None if heatmap_seed_stats is None else heatmap_seed_stats[["agent_share_blocked", "agent_share_free"]].mean().to_dict()
     table = reproduction_table(ev, tr, stats)
+    prof = profiles.load(profile)
     facts = analysis.run_facts(profile, exps, data_dir)
     analysis.write_table(table, "reproduction", _tables(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
-    per_seed = per_seed_table(ev)
+    test_episodes = prof.config(exps[0]).test_episodes
+    signature_table = constant_action_signatures(test_episodes, sorted({prof.config(e).epsilon for e in exps}))
+    # the signatures are of the default env; an experiment with its own env_kwargs gets no match column
+    signatures = {e: signature_table[signature_table.epsilon == prof.config(e).epsilon] for e in exps if not prof.config(e).env_kwargs}
+    per_seed = per_seed_table(ev, signatures)
     analysis.write_table(per_seed, "per_seed_final", _tables(figures_dir), caption=f"Final evaluation of each claim's policy, seed by seed, at {facts}.")
     if os.path.abspath(figures_dir) == REPO_FIGURES:
         compute = compute_table(profile, data_dir, figures_dir)
         trend = trend_table(ev)  # the notebook's learning_trend() writes it as a table
-        prof = profiles.load(profile)
-        test_episodes = prof.config(exps[0]).test_episodes
         report = REPORT_TEMPLATE.format(profile=prof.name, facts=facts, table=table.to_markdown(index=False), test_episodes=test_episodes,
                                         compute=compute.to_markdown(index=False), trend=trend.to_markdown(index=False),
-                                        per_seed=per_seed.to_markdown(index=False), corners=_corner_distances(test_episodes),
+                                        per_seed=per_seed.to_markdown(index=False), tolerance=SIGNATURE_TOLERANCE,
+                                        signatures=signature_table.round(3).to_markdown(index=False),
                                         window_pct=f"{TREND_WINDOW:.0%}", rising=analysis.RISING)
         # the whole text first, then one write: a failure above leaves the old report in place
         with open(os.path.join(os.path.dirname(REPO_FIGURES), "REPRODUCTION.md"), "w") as f:
@@ -330,13 +338,23 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     return table
 
 
-def _corner_distances(test_episodes: int) -> str:
-    """Mean goal-to-corner distance over the test scenarios, per corner: the signature of a corner-seeking policy."""
-    from shadowrl.envs.reach_avoid import SIZE
+SATURATED_ACTIONS = ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0))
 
-    goals = np.array([sc["goal"] for sc in make_test_set(_env_fn(0.02), test_episodes)])
-    corners = [(0.0, SIZE), (0.0, 0.0), (SIZE, SIZE), (SIZE, 0.0)]
-    return ", ".join(f"({x:g}, {y:g}): {np.linalg.norm(goals - (x, y), axis=1).mean():.2f}" for x, y in corners)
+
+def constant_action_signatures(test_episodes: int, epsilons: Sequence[float]) -> pd.DataFrame:
+    """Mean final distance and collision rate of each constant corner action on the test set, per ε.
+
+    A trained pi^a that ends with the same two numbers has, in effect, stopped looking at its input.
+    """
+    rows = []
+    for eps in epsilons:
+        evaluator = ScenarioEvaluator(_env_fn(eps), make_test_set(_env_fn(eps), test_episodes))
+        for a in SATURATED_ACTIONS:
+            action = np.asarray(a)
+            s = evaluator.run(lambda obs, action=action: (np.tile(action, (len(obs), 1)), np.ones(len(obs), dtype=bool))).summary()
+            rows.append({"epsilon": eps, "action": f"({a[0]:+g}, {a[1]:+g})", "final_distance": s["final_distance"],
+                         "collision_rate": s["collision_rate"], "goal_rate": s["goal_rate"]})
+    return pd.DataFrame(rows)
 
 
 def learning_trend(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:

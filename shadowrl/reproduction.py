@@ -44,15 +44,44 @@ PER_SEED_METRICS = ("goal_rate", "return_mean", "final_distance", "agent_share")
 """The final metrics listed seed by seed in the report."""
 
 
-def per_seed_table(eval_df: pd.DataFrame) -> pd.DataFrame:
-    """For each claim's experiment and headline policy: every seed's final goal rate, return, distance, agent share."""
+SIGNATURE_TOLERANCE = 0.01
+"""A policy "matches" a constant action when its final distance and collision rate are both this close."""
+
+
+def constant_action_matches(eval_df: pd.DataFrame, experiment: str, signatures: pd.DataFrame) -> str:
+    """Per seed, the constant action whose test-set signature pi^a's final evaluation matches, or "-".
+
+    ``signatures`` has one row per constant action (columns ``action``, ``final_distance``,
+    ``collision_rate``), measured on the same test scenarios. A match on both the mean final distance
+    and the collision rate over the whole test set is what a policy that ignores its observation
+    and outputs that action looks like; it is evidence of a saturated actor, not proof.
+    """
+    final = analysis.final_evals(eval_df)
+    agent = final[(final.experiment == experiment) & (final.policy == "agent")].sort_values("seed")
+    out = []
+    for _, row in agent.iterrows():
+        hit = signatures[((signatures.final_distance - row.final_distance).abs() <= SIGNATURE_TOLERANCE)
+                         & ((signatures.collision_rate - row.collision_rate).abs() <= SIGNATURE_TOLERANCE)]
+        out.append(str(hit.action.iloc[0]) if len(hit) else "-")
+    return ", ".join(out)
+
+
+def per_seed_table(eval_df: pd.DataFrame, signatures: Optional[dict[str, pd.DataFrame]] = None) -> pd.DataFrame:
+    """For each claim's experiment and headline policy: every seed's final goal rate, return, distance, agent share.
+
+    With ``signatures`` (experiment -> constant-action signatures on its test set), a last column
+    names, per seed, the constant action pi^a's final evaluation matches (see ``constant_action_matches``).
+    """
     rows = []
     for exp in CLAIM_EXPERIMENTS:
         pol = TREND_POLICY[exp]
         if eval_df[(eval_df.experiment == exp) & (eval_df.policy == pol)].empty:
             continue
-        rows.append({"experiment": exp, "policy": pol,
-                     **{m: analysis.per_seed_values(eval_df, exp, pol, m, 1 if m == "return_mean" else 2) for m in PER_SEED_METRICS}})
+        row = {"experiment": exp, "policy": pol,
+               **{m: analysis.per_seed_values(eval_df, exp, pol, m, 1 if m == "return_mean" else 2) for m in PER_SEED_METRICS}}
+        if signatures is not None and exp in signatures:
+            row["pi^a constant action"] = constant_action_matches(eval_df, exp, signatures[exp])
+        rows.append(row)
     return pd.DataFrame(rows)
 
 
