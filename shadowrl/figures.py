@@ -366,15 +366,19 @@ def learning_trend(profile: str, data_dir: str, figures_dir: str) -> pd.DataFram
     return trend
 
 
+def _short_commits(commits: pd.Series) -> str:
+    return ", ".join(sorted({str(c)[:7] for c in commits}))
+
+
 def compute_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:
     """Core-hours and wall time per experiment, read from every run's meta.json."""
     meta = analysis.load_meta(profile, list(registry.EXPERIMENTS), data_dir)
     table = meta.groupby("experiment").agg(runs=("seed", "count"), steps_per_run=("steps", "mean"), wall_time_s_mean=("wall_time_s", "mean"),
                                            core_hours=("wall_time_s", lambda s: s.sum() / 3600), steps_per_s_mean=("steps_per_s", "mean"),
-                                           commits=("git_commit", lambda c: ", ".join(sorted({str(x)[:7] for x in c})))).reset_index()
+                                           commits=("git_commit", _short_commits)).reset_index()
     total = pd.DataFrame([{"experiment": "TOTAL", "runs": table.runs.sum(), "steps_per_run": np.nan, "wall_time_s_mean": np.nan,
                            "core_hours": table.core_hours.sum(), "steps_per_s_mean": meta.steps_per_s.mean(),
-                           "commits": ", ".join(sorted({str(x)[:7] for x in meta.git_commit}))}])
+                           "commits": _short_commits(meta.git_commit)}])
     table = pd.concat([table, total], ignore_index=True).round(2)
     analysis.write_table(table, "compute", _tables(figures_dir), caption="Compute per experiment (one core per run), from meta.json.")
     return table

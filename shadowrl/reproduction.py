@@ -72,15 +72,16 @@ def per_seed_table(eval_df: pd.DataFrame, signatures: Optional[dict[str, pd.Data
     With ``signatures`` (experiment -> constant-action signatures on its test set), a last column
     names, per seed, the constant action pi^a's final evaluation matches (see ``constant_action_matches``).
     """
+    final = analysis.final_evals(eval_df)  # once here; the helpers' own final_evals keeps these rows as they are
     rows = []
     for exp in CLAIM_EXPERIMENTS:
         pol = TREND_POLICY[exp]
-        if eval_df[(eval_df.experiment == exp) & (eval_df.policy == pol)].empty:
+        if final[(final.experiment == exp) & (final.policy == pol)].empty:
             continue
         row = {"experiment": exp, "policy": pol,
-               **{m: analysis.per_seed_values(eval_df, exp, pol, m, 1 if m == "return_mean" else 2) for m in PER_SEED_METRICS}}
+               **{m: analysis.per_seed_values(final, exp, pol, m, 1 if m == "return_mean" else 2) for m in PER_SEED_METRICS}}
         if signatures is not None and exp in signatures:
-            row["pi^a constant action"] = constant_action_matches(eval_df, exp, signatures[exp])
+            row["pi^a constant action"] = constant_action_matches(final, exp, signatures[exp])
         rows.append(row)
     return pd.DataFrame(rows)
 
