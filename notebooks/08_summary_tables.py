@@ -56,6 +56,17 @@ figures.reproduction(profile, data_dir, figures_dir, heatmap_stats)
 figures.learning_trend(profile, data_dir, figures_dir)
 
 # %% [markdown]
+# Seed by seed: each claim's final numbers for every seed, and the constant corner action whose test-set
+# signature (mean final distance and collision rate, second table) π^a matches, if any: a saturated actor.
+
+# %%
+per_seed, constant_action_signatures = figures.per_seed_final(profile, data_dir, figures_dir)
+per_seed
+
+# %%
+constant_action_signatures
+
+# %% [markdown]
 # Compute used, from every run's `meta.json` (one core per run):
 
 # %%

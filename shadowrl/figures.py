@@ -319,11 +319,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     facts = analysis.run_facts(profile, exps, data_dir)
     analysis.write_table(table, "reproduction", _tables(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
     test_episodes = prof.config(exps[0]).test_episodes
-    signature_table = constant_action_signatures(test_episodes, sorted({prof.config(e).epsilon for e in exps}))
-    # the signatures are of the default env; an experiment with its own env_kwargs gets no match column
-    signatures = {e: signature_table[signature_table.epsilon == prof.config(e).epsilon] for e in exps if not prof.config(e).env_kwargs}
-    per_seed = per_seed_table(ev, signatures)
-    analysis.write_table(per_seed, "per_seed_final", _tables(figures_dir), caption=f"Final evaluation of each claim's policy, seed by seed, at {facts}.")
+    per_seed, signature_table = per_seed_final(profile, data_dir, figures_dir, ev)
     if os.path.abspath(figures_dir) == REPO_FIGURES:
         compute = compute_table(profile, data_dir, figures_dir)
         trend = trend_table(ev)  # the notebook's learning_trend() writes it as a table
@@ -336,6 +332,20 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         with open(os.path.join(os.path.dirname(REPO_FIGURES), "REPRODUCTION.md"), "w") as f:
             f.write(report)
     return table
+
+
+def per_seed_final(profile: str, data_dir: str, figures_dir: str, eval_df: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Each claim's final numbers seed by seed, with the constant action pi^a matches (and the signatures used)."""
+    exps = list(CLAIM_EXPERIMENTS)
+    ev = analysis.load_eval(profile, exps, data_dir) if eval_df is None else eval_df
+    prof = profiles.load(profile)
+    signature_table = constant_action_signatures(prof.config(exps[0]).test_episodes, sorted({prof.config(e).epsilon for e in exps}))
+    # the signatures are of the default env; an experiment with its own env_kwargs gets no match column
+    signatures = {e: signature_table[signature_table.epsilon == prof.config(e).epsilon] for e in exps if not prof.config(e).env_kwargs}
+    per_seed = per_seed_table(ev, signatures)
+    analysis.write_table(per_seed, "per_seed_final", _tables(figures_dir),
+                         caption=f"Final evaluation of each claim's policy, seed by seed, at {analysis.run_facts(profile, exps, data_dir)}.")
+    return per_seed, signature_table
 
 
 SATURATED_ACTIONS = ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0))
