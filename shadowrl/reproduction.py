@@ -49,6 +49,14 @@ SIGNATURE_TOLERANCE = 0.01
 
 
 def constant_action_matches(eval_df: pd.DataFrame, experiment: str, signatures: pd.DataFrame) -> str:
+    """Per seed, the constant action pi^a's final evaluation matches, or "-", as one string in seed order.
+
+    See :func:`constant_action_per_seed`.
+    """
+    return ", ".join(constant_action_per_seed(eval_df, experiment, signatures))
+
+
+def constant_action_per_seed(eval_df: pd.DataFrame, experiment: str, signatures: pd.DataFrame) -> list[str]:
     """Per seed, the constant action whose test-set signature pi^a's final evaluation matches, or "-".
 
     ``signatures`` has one row per constant action (columns ``action``, ``final_distance``,
@@ -63,7 +71,7 @@ def constant_action_matches(eval_df: pd.DataFrame, experiment: str, signatures: 
         hit = signatures[((signatures.final_distance - row.final_distance).abs() <= SIGNATURE_TOLERANCE)
                          & ((signatures.collision_rate - row.collision_rate).abs() <= SIGNATURE_TOLERANCE)]
         out.append(str(hit.action.iloc[0]) if len(hit) else "-")
-    return ", ".join(out)
+    return out
 
 
 def per_seed_table(eval_df: pd.DataFrame, signatures: Optional[dict[str, pd.DataFrame]] = None) -> pd.DataFrame:

@@ -125,11 +125,12 @@ def test_per_seed_table_lists_each_seed_in_order():
 
 
 def test_constant_action_matches_need_distance_and_collisions_to_agree():
-    from shadowrl.reproduction import constant_action_matches
+    from shadowrl.reproduction import constant_action_matches, constant_action_per_seed
 
     signatures = pd.DataFrame({"action": ["(+1, +1)", "(-1, +1)"], "final_distance": [5.80, 9.34], "collision_rate": [0.24, 0.0]})
     rows = []
     for seed, final, coll in ((0, 9.343, 0.0), (1, 5.80, 0.10), (2, 5.795, 0.24), (3, 4.0, 0.0)):
         rows += [{**r, "collision_rate": coll} for r in eval_rows("x", seed, "agent", 0.0, -100.0, 1.0, final=final)]
     # seed 1 matches the distance of (+1, +1) but not its collisions; seed 3 matches nothing
+    assert constant_action_per_seed(pd.DataFrame(rows), "x", signatures) == ["(-1, +1)", "-", "(+1, +1)", "-"]
     assert constant_action_matches(pd.DataFrame(rows), "x", signatures) == "(-1, +1), -, (+1, +1), -"

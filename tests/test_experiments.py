@@ -23,7 +23,7 @@ TWO = ["agent_only_sparse_eps002", "q_switch_sparse_eps002"]
     [("switch", "both"), ("algo", "a2c"), ("reward", "shaped"), ("epsilon", 0), ("lam", -1), ("eta", 2), ("net_arch", [0]),
      ("total_steps", 0), ("eval_every", 1.5), ("test_episodes", -3), ("seeds", [1, 1]), ("seeds", []), ("q_margin", -1),
      ("q_bootstrap", "x"), ("gamma", 0), ("tau", 2), ("learning_rate", 0), ("action_noise", -0.1), ("name", "a b"),
-     ("t_train", {"dist": "weird"}), ("t_train", {"lo": 1}), ("save_model", "yes")],
+     ("t_train", {"dist": "weird"}), ("t_train", {"lo": 1}), ("save_model", "yes"), ("obs_rescale", 1)],
 )
 def test_config_errors_name_the_field(field, value):
     with pytest.raises(ValueError, match=f"ExperimentConfig.{field}"):

@@ -32,11 +32,19 @@ REQUIRED = ("eval.csv", "train.csv", META)
 PACKAGES = ("shadowrl", "stable-baselines3", "gymnasium", "torch", "numpy", "pandas")
 
 
+HASH_OMITTED_AT_DEFAULT = {"obs_rescale": False}
+"""Fields added after runs were shipped, left out of the hash at their default: a run made before the
+field existed behaves exactly as one with the default, so its cache entry stays valid."""
+
+
 def config_hash(config: ExperimentConfig) -> str:
     """Hash of everything that affects a run (its config without the seed list and description)."""
     d = config.to_dict()
     d.pop("seeds")
     d.pop("description")
+    for name, default in HASH_OMITTED_AT_DEFAULT.items():
+        if d.get(name) == default:
+            d.pop(name)
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 

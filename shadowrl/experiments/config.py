@@ -51,6 +51,8 @@ class ExperimentConfig:
     """Q switch: also put the baseline-prefix transitions into the replay buffer."""
     net_arch: tuple = (256, 256)
     """Hidden layer sizes of actor and critic, each >= 1."""
+    obs_rescale: bool = False
+    """Networks see the observation mapped from its Box bounds to [-1, 1]; controller and switch keep the raw one."""
     total_steps: int = 50_000
     """Learner steps per run, >= 1 (prefix steps are not counted)."""
     eval_every: int = 5_000
@@ -155,6 +157,8 @@ class ExperimentConfig:
             _fail("env_kwargs", "a mapping", self.env_kwargs)
         if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch != "q"):
             _fail("store_prefix", "true or false (true only with switch='q')", self.store_prefix)
+        if not isinstance(self.obs_rescale, bool):
+            _fail("obs_rescale", "true or false", self.obs_rescale)
         if not isinstance(self.save_model, bool):
             _fail("save_model", "true or false", self.save_model)
 

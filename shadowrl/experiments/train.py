@@ -18,6 +18,7 @@ from shadowrl.callbacks import ShadowEvalCallback, TrainingEpisodeLogger
 from shadowrl.controllers import ControllerLike, go_to_goal
 from shadowrl.evaluation import make_test_set
 from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.networks import BoxRescaleExtractor
 from shadowrl.shadow.q_switch import SHADOW_ALGOS
 from shadowrl.shadow.wrap import make_shadow_env
 
@@ -36,12 +37,13 @@ def env_factory(config: ExperimentConfig) -> Callable[[], gym.Env]:
 def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: ControllerLike = go_to_goal, verbose: int = 0) -> BaseAlgorithm:
     """The SB3 model a config describes, on an already wrapped training env."""
     kwargs: dict[str, Any] = {"seed": seed, "verbose": verbose, "device": "cpu", "learning_rate": config.learning_rate, "gamma": config.gamma}
+    extractor = {"features_extractor_class": BoxRescaleExtractor} if config.obs_rescale else {}
     if config.algo == "ppo":
-        kwargs["policy_kwargs"] = {"net_arch": {"pi": list(config.net_arch), "vf": list(config.net_arch)}}
+        kwargs["policy_kwargs"] = {"net_arch": {"pi": list(config.net_arch), "vf": list(config.net_arch)}, **extractor}
         kwargs["batch_size"] = min(config.batch_size, 2048)
     else:
         kwargs.update(
-            policy_kwargs={"net_arch": list(config.net_arch), **({} if config.n_critics is None else {"n_critics": config.n_critics})},
+            policy_kwargs={"net_arch": list(config.net_arch), **({} if config.n_critics is None else {"n_critics": config.n_critics}), **extractor},
             batch_size=config.batch_size,
             buffer_size=min(config.buffer_size, config.total_steps),
             learning_starts=config.learning_starts,

@@ -1,0 +1,11 @@
+name: obs_rescale
+description: >-
+  Study, not shipped figures: the reduced budget with the networks' input rescaled to [-1, 1]
+  (obs_rescale), stopped at 5e4 steps; compared with the reduced runs' evaluation at 5e4 steps
+  (docs/decisions.md, "Observations are not rescaled").
+defaults:
+  total_steps: 50000
+  eval_every: 5000
+  test_episodes: 100
+  seeds: [0, 1, 2, 3, 4]
+  obs_rescale: true

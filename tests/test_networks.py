@@ -1,0 +1,60 @@
+import hashlib
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+
+from shadowrl.controllers import go_to_goal
+from shadowrl.experiments import cache
+from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.experiments.train import build_model, env_factory
+from shadowrl.networks import BoxRescaleExtractor
+from shadowrl.shadow.wrap import make_shadow_env
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+
+def test_extractor_maps_the_bounds_to_plus_minus_one():
+    space = gym.spaces.Box(low=np.array([0.0, -2.0, 3.0], dtype=np.float32), high=np.array([10.0, 2.0, 3.0], dtype=np.float32))
+    ext = BoxRescaleExtractor(space)
+    obs = th.tensor([[0.0, -2.0, 3.0], [10.0, 2.0, 3.0], [5.0, 0.0, 3.0]])
+    np.testing.assert_allclose(ext(obs).numpy(), [[-1, -1, 0], [1, 1, 0], [0, 0, 0]], atol=1e-6)
+    assert ext.features_dim == 3
+
+
+def test_extractor_refuses_unbounded_spaces():
+    with pytest.raises(ValueError, match="finite observation_space bounds"):
+        BoxRescaleExtractor(gym.spaces.Box(low=-np.inf, high=np.inf, shape=(2,)))
+
+
+def test_default_is_left_out_of_the_hash():
+    # Runs shipped before obs_rescale existed must stay valid: their hash is that of the dict without it.
+    cfg = ExperimentConfig(name="x")
+    d = cfg.to_dict()
+    for key in ("seeds", "description", "obs_rescale"):
+        d.pop(key)
+    assert cache.config_hash(cfg) == hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+    assert cache.config_hash(cfg.replace(obs_rescale=True)) != cache.config_hash(cfg)
+
+
+@pytest.mark.parametrize("switch", ["none", "agent", "q"])
+def test_networks_see_rescaled_input_and_the_baseline_the_raw_one(switch):
+    seen = []
+
+    def recording_baseline(obs):
+        seen.append(np.array(obs, copy=True))
+        return go_to_goal(obs)
+
+    cfg = ExperimentConfig(name="x", switch=switch, obs_rescale=True, total_steps=200, learning_starts=50, batch_size=32, net_arch=(16,))
+    make_env = env_factory(cfg)
+    env = DummyVecEnv([lambda: make_shadow_env(make_env(), recording_baseline, cfg.switch, cfg.t_train_dist, cfg.eta, cfg.lam)])
+    model = build_model(cfg, 0, env, baseline=recording_baseline)
+    assert isinstance(model.actor.features_extractor, BoxRescaleExtractor)
+    model.learn(200)
+    obs = env.reset()
+    features = model.actor.features_extractor(th.as_tensor(obs))
+    assert float(features.abs().max()) <= 1.0 + 1e-6
+    if switch != "none":
+        raw = np.concatenate([np.atleast_2d(o) for o in seen])
+        assert raw.max() > 1.5  # coordinates in [0, 10], not in [-1, 1]
