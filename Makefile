@@ -2,8 +2,8 @@
 PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
-# The shipped results: `quick` until the `reduced` sweep (issue 5) is complete in data/.
-PROFILE ?= quick
+# The shipped results: the `reduced` profile (5 seeds x 100k steps), complete in data/reduced/.
+PROFILE ?= reduced
 WORKERS ?= $(shell nproc)
 EXPERIMENTS ?=
 PYTEST_ARGS ?=

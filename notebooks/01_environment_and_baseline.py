@@ -25,7 +25,7 @@
 # that is optimal. With one, it walks into it and stays stuck, which is where an RL agent can help.
 
 # %% tags=["parameters"]
-profile = "quick"
+profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
 train_missing = True

@@ -24,7 +24,7 @@
 # but the agent alone acts after it.
 
 # %% tags=["parameters"]
-profile = "quick"
+profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
 train_missing = True

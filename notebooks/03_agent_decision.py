@@ -23,7 +23,7 @@
 # without shadow mode. The dashed line is $\pi^b$ on the same test set.
 
 # %% tags=["parameters"]
-profile = "quick"
+profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
 train_missing = True

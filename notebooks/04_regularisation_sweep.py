@@ -22,7 +22,7 @@
 # (the error bars show the variance across seeds the paper says $\lambda$ reduces).
 
 # %% tags=["parameters"]
-profile = "quick"
+profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
 train_missing = True

@@ -24,7 +24,7 @@
 # switch types: the paper says the Q switch hands more steps to the agent early on.
 
 # %% tags=["parameters"]
-profile = "quick"
+profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
 train_missing = True

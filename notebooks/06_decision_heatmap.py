@@ -27,7 +27,7 @@
 # the baseline alone gets stuck.
 
 # %% tags=["parameters"]
-profile = "quick"
+profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
 train_missing = True

@@ -23,7 +23,7 @@
 # `shadowrl/reproduction.py`. Tables are written to `figures/tables/` as CSV, Markdown and LaTeX.
 
 # %% tags=["parameters"]
-profile = "quick"
+profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
 train_missing = True

@@ -17,8 +17,8 @@ from shadowrl.experiments.config import ExperimentConfig
 
 PROFILE_DIR = os.path.join(os.path.dirname(__file__), "profiles")
 PROFILE_KEYS = {"name", "description", "defaults", "overrides"}
-SHIPPED_PROFILE = "quick"
-"""The profile whose results ship in data/ (``make figures`` default); ``reduced`` once issue 5's sweep is complete."""
+SHIPPED_PROFILE = "reduced"
+"""The profile whose results ship complete in data/ (``make figures`` default): 5 seeds x 100k steps."""
 
 
 @dataclass(frozen=True)
