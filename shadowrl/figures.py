@@ -386,9 +386,11 @@ def compute_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame
     table = meta.groupby("experiment").agg(runs=("seed", "count"), steps_per_run=("steps", "mean"), wall_time_s_mean=("wall_time_s", "mean"),
                                            core_hours=("wall_time_s", lambda s: s.sum() / 3600), steps_per_s_mean=("steps_per_s", "mean"),
                                            commits=("git_commit", _short_commits)).reset_index()
-    total = pd.DataFrame([{"experiment": "TOTAL", "runs": table.runs.sum(), "steps_per_run": np.nan, "wall_time_s_mean": np.nan,
-                           "core_hours": table.core_hours.sum(), "steps_per_s_mean": meta.steps_per_s.mean(),
-                           "commits": _short_commits(meta.git_commit)}])
+    table.insert(3, "steps_total", meta.groupby("experiment").steps.sum().loc[table.experiment].to_numpy())
+    # The TOTAL row averages over all runs where the column is per run, and sums where it is a total.
+    total = pd.DataFrame([{"experiment": "TOTAL", "runs": table.runs.sum(), "steps_per_run": meta.steps.mean(), "steps_total": meta.steps.sum(),
+                           "wall_time_s_mean": meta.wall_time_s.mean(), "core_hours": table.core_hours.sum(),
+                           "steps_per_s_mean": meta.steps_per_s.mean(), "commits": _short_commits(meta.git_commit)}])
     table = pd.concat([table, total], ignore_index=True).round(2)
     analysis.write_table(table, "compute", _tables(figures_dir), caption="Compute per experiment (one core per run), from meta.json.")
     return table

@@ -80,9 +80,11 @@ def learning_curves(
         if metric in ("goal_rate", "agent_share"):
             ax.set_ylim(-0.05, 1.05)
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), bbox_to_anchor=(0.5, -0.02), frameon=False)
+    ncol = min(4, len(labels))
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, bbox_to_anchor=(0.5, -0.02), frameon=False)
     fig.suptitle(title, fontsize=11)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    legend_rows = -(-len(labels) // ncol)
+    fig.tight_layout(rect=(0, 0.04 + 0.07 * legend_rows, 1, 1))  # room for the legend below the x labels
     return fig
 
 
@@ -237,7 +239,7 @@ def bar_summary(summary: pd.DataFrame, metric: str, title: str) -> plt.Figure:
     ax.set_yticklabels(exps, fontsize=8)
     ax.invert_yaxis()
     ax.set_xlabel(METRIC_LABEL.get(metric, metric) + " (final)")
-    ax.legend(loc="lower right")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)  # outside: bars can reach 1.0
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return fig
