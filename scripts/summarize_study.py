@@ -16,6 +16,9 @@ def main(root: str) -> None:
         runs = [d for d in sorted(glob.glob(os.path.join(vdir, "seed_*"))) if os.path.exists(os.path.join(d, "DONE"))]
         if not runs:
             continue
+        if "combined" not in set(pd.read_csv(os.path.join(runs[0], "eval.csv")).policy):
+            print(f"skip {os.path.basename(vdir)}: no combined policy (no shadow mode)", file=sys.stderr)
+            continue
         stats = []
         for d in runs:
             ev, tr = pd.read_csv(os.path.join(d, "eval.csv")), pd.read_csv(os.path.join(d, "train.csv"))
