@@ -49,7 +49,8 @@ def compare(profiles: list[str], experiments: list[str], step: int, data_dir: st
     summary = (per_seed.assign(corner=per_seed["π^a constant action"] != "-", decision_saturated=saturated)
                .groupby(["experiment", "profile"], sort=False)
                .agg(seeds=("seed", "size"), corner_seeds=("corner", "sum"), decision_saturated_seeds=("decision_saturated", "sum"),
-                    agent_goal_rate=("π^a goal rate", "mean"), combined_goal_rate=("π^c goal rate", "mean"))
+                    agent_goal_rate=("π^a goal rate", "mean"), agent_final_distance=("π^a final distance", "mean"),
+                    combined_goal_rate=("π^c goal rate", "mean"))
                .round(2).reset_index())
     return per_seed, summary
 
