@@ -57,12 +57,14 @@ def test_registry_covers_the_paper():
         registry.get("nope")
 
 
-@pytest.mark.parametrize("name", ["smoke", "quick", "reduced", "paper"])
+@pytest.mark.parametrize("name", ["smoke", "quick", "reduced", "paper", "obs_rescale"])
 def test_profiles_load(name):
     prof = profiles.load(name)
     assert len(prof.configs()) == len(registry.EXPERIMENTS)
     if name == "paper":
         assert prof.config("q_switch_sparse_eps002").total_steps == 800_000 and len(prof.config("q_switch_sparse_eps002").seeds) == 5
+    if name == "obs_rescale":
+        assert all(c.obs_rescale for c in prof.configs())
     if name == "reduced":
         assert prof.config("q_switch_sparse_eps002").total_steps >= 100_000 and len(prof.config("q_switch_sparse_eps002").seeds) == 5
 
