@@ -24,22 +24,24 @@ from shadowrl.experiments import profiles as profile_configs
 def compare(profiles: list[str], experiments: list[str], step: int, data_dir: str) -> tuple[pd.DataFrame, pd.DataFrame]:
     rows = []
     for prof in profiles:
-        ev = analysis.load_eval(prof, experiments, data_dir)
-        missing = set(experiments) - set(ev.experiment)
-        if missing:
-            raise SystemExit(f"--profiles: no finished {prof!r} runs of {sorted(missing)} in {data_dir}")
+        try:
+            ev = analysis.load_eval(prof, experiments, data_dir)
+        except analysis.MissingResultsError as exc:
+            raise SystemExit(f"--profiles {prof}: {exc}") from None
+        profile = profile_configs.load(prof)
         ev = ev[ev.timesteps <= step]
         short = ev.groupby(["experiment", "seed"]).timesteps.max()
         if (short < step).any():
             raise SystemExit(f"--step {step}: some {prof!r} runs have no evaluation there (last: {short.min()})")
         for exp in experiments:
             sub = ev[ev.experiment == exp]
-            config = profile_configs.load(prof).config(exp)
+            config = profile.config(exp)
             signatures = figures.constant_action_signatures(config.test_episodes, [config.epsilon])
             matches = reproduction.constant_action_per_seed(sub, exp, signatures)
             final = analysis.final_evals(sub).set_index(["seed", "policy"])
             for seed, match in zip(sorted(sub.seed.unique()), matches):
-                agent, combined = final.loc[(seed, "agent")], final.loc[(seed, "combined")] if (seed, "combined") in final.index else None
+                agent = final.loc[(seed, "agent")]
+                combined = final.loc[(seed, "combined")] if (seed, "combined") in final.index else None  # none without shadow mode
                 rows.append({"experiment": exp, "profile": prof, "seed": seed, "π^a goal rate": agent.goal_rate,
                              "π^a final distance": round(agent.final_distance, 2), "π^a constant action": match,
                              "π^c goal rate": None if combined is None else combined.goal_rate,

@@ -383,10 +383,9 @@ def _short_commits(commits: pd.Series) -> str:
 def compute_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:
     """Core-hours and wall time per experiment, read from every run's meta.json."""
     meta = analysis.load_meta(profile, list(registry.EXPERIMENTS), data_dir)
-    table = meta.groupby("experiment").agg(runs=("seed", "count"), steps_per_run=("steps", "mean"), wall_time_s_mean=("wall_time_s", "mean"),
+    table = meta.groupby("experiment").agg(runs=("seed", "count"), steps_per_run=("steps", "mean"), steps_total=("steps", "sum"), wall_time_s_mean=("wall_time_s", "mean"),
                                            core_hours=("wall_time_s", lambda s: s.sum() / 3600), steps_per_s_mean=("steps_per_s", "mean"),
                                            commits=("git_commit", _short_commits)).reset_index()
-    table.insert(3, "steps_total", meta.groupby("experiment").steps.sum().loc[table.experiment].to_numpy())
     # The TOTAL row averages over all runs where the column is per run, and sums where it is a total.
     total = pd.DataFrame([{"experiment": "TOTAL", "runs": table.runs.sum(), "steps_per_run": meta.steps.mean(), "steps_total": meta.steps.sum(),
                            "wall_time_s_mean": meta.wall_time_s.mean(), "core_hours": table.core_hours.sum(),
