@@ -9,10 +9,8 @@ import torch as th
 from shadowrl.controllers import go_to_goal
 from shadowrl.experiments import cache
 from shadowrl.experiments.config import ExperimentConfig
-from shadowrl.experiments.train import build_model, env_factory
+from shadowrl.experiments.train import build_model, training_env
 from shadowrl.networks import BoxRescaleExtractor
-from shadowrl.shadow.wrap import make_shadow_env
-from stable_baselines3.common.vec_env import DummyVecEnv
 
 
 def test_extractor_maps_the_bounds_to_plus_minus_one():
@@ -47,8 +45,7 @@ def test_networks_see_rescaled_input_and_the_baseline_the_raw_one(switch):
         return go_to_goal(obs)
 
     cfg = ExperimentConfig(name="x", switch=switch, obs_rescale=True, total_steps=200, learning_starts=50, batch_size=32, net_arch=(16,))
-    make_env = env_factory(cfg)
-    env = DummyVecEnv([lambda: make_shadow_env(make_env(), recording_baseline, cfg.switch, cfg.t_train_dist, cfg.eta, cfg.lam)])
+    env = training_env(cfg, recording_baseline)
     model = build_model(cfg, 0, env, baseline=recording_baseline)
     assert isinstance(model.actor.features_extractor, BoxRescaleExtractor)
     model.learn(200)

@@ -34,6 +34,12 @@ def env_factory(config: ExperimentConfig) -> Callable[[], gym.Env]:
     return lambda: gym.make("shadowrl/ReachAvoid-v0", **kwargs)
 
 
+def training_env(config: ExperimentConfig, baseline: ControllerLike = go_to_goal) -> DummyVecEnv:
+    """The config's env wrapped for training: baseline prefix and switch (one env, as the runs use)."""
+    make_env = env_factory(config)
+    return DummyVecEnv([lambda: make_shadow_env(make_env(), baseline, config.switch, config.t_train_dist, config.eta, config.lam, record_prefix=config.store_prefix)])
+
+
 def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: ControllerLike = go_to_goal, verbose: int = 0) -> BaseAlgorithm:
     """The SB3 model a config describes, on an already wrapped training env."""
     kwargs: dict[str, Any] = {"seed": seed, "verbose": verbose, "device": "cpu", "learning_rate": config.learning_rate, "gamma": config.gamma}
@@ -76,7 +82,7 @@ def train_run(
     """
     os.makedirs(out_dir, exist_ok=True)
     make_env = env_factory(config)
-    train_env = DummyVecEnv([lambda: make_shadow_env(make_env(), baseline, config.switch, config.t_train_dist, config.eta, config.lam, record_prefix=config.store_prefix)])
+    train_env = training_env(config, baseline)
     model = build_model(config, seed, train_env, baseline=baseline, verbose=verbose)
     scenarios = make_test_set(make_env, config.test_episodes)
     callbacks: list[BaseCallback] = [
