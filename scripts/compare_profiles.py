@@ -23,6 +23,7 @@ from shadowrl.experiments import profiles as profile_configs
 
 def compare(profiles: list[str], experiments: list[str], step: int, data_dir: str) -> tuple[pd.DataFrame, pd.DataFrame]:
     rows = []
+    signatures: dict[tuple[int, float], pd.DataFrame] = {}  # the same test set is measured once
     for prof in profiles:
         try:
             ev = analysis.load_eval(prof, experiments, data_dir)
@@ -36,8 +37,10 @@ def compare(profiles: list[str], experiments: list[str], step: int, data_dir: st
         for exp in experiments:
             sub = ev[ev.experiment == exp]
             config = profile.config(exp)
-            signatures = figures.constant_action_signatures(config.test_episodes, [config.epsilon])
-            matches = reproduction.constant_action_per_seed(sub, exp, signatures)
+            key = (config.test_episodes, config.epsilon)
+            if key not in signatures:
+                signatures[key] = figures.constant_action_signatures(config.test_episodes, [config.epsilon])
+            matches = reproduction.constant_action_per_seed(sub, exp, signatures[key])
             final = analysis.final_evals(sub).set_index(["seed", "policy"])
             for seed, match in zip(sorted(sub.seed.unique()), matches):
                 agent = final.loc[(seed, "agent")]
