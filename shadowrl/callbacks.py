@@ -36,7 +36,7 @@ def _write_row(logger: Logger, row: dict[str, Any], columns: Sequence[str], step
     logger.dump(step)
 
 
-def policies_for(model: Any, switch: str, baseline: ControllerLike, eta: float = 0.5) -> dict[str, PolicyFn]:
+def policies_for(model: Any, switch: str, baseline: ControllerLike, eta: float = 0.5, decision_map: str = "linear") -> dict[str, PolicyFn]:
     """pi^a, pi^b and (for shadow mode) pi^c of a model, all deterministic."""
     if switch == "none":
         space = model.action_space
@@ -44,7 +44,7 @@ def policies_for(model: Any, switch: str, baseline: ControllerLike, eta: float =
             "agent": agent_only_policy(model),
             "baseline": baseline_policy(baseline, space.low.astype(np.float64), space.high.astype(np.float64)),
         }
-    combined = CombinedPolicy(model, baseline=baseline, switch=switch, eta=eta, deterministic=True)
+    combined = CombinedPolicy(model, baseline=baseline, switch=switch, eta=eta, deterministic=True, decision_map=decision_map)
     return {"agent": combined.agent_policy(), "baseline": combined.baseline_policy(), "combined": combined.predict}
 
 
@@ -64,6 +64,7 @@ class ShadowEvalCallback(BaseCallback):
         csv_path: str,
         eta: float = 0.5,
         verbose: int = 0,
+        decision_map: str = "linear",
     ) -> None:
         super().__init__(verbose)
         if eval_every < 1:
@@ -72,6 +73,7 @@ class ShadowEvalCallback(BaseCallback):
         self.baseline = baseline
         self.switch = switch
         self.eta = eta
+        self.decision_map = decision_map
         self.eval_every = int(eval_every)
         self.csv_path = csv_path
         self._csv: Optional[Logger] = None
@@ -90,7 +92,7 @@ class ShadowEvalCallback(BaseCallback):
             return self.last_results
         self._last_eval = step
         results = {}
-        for name, policy in policies_for(self.model, self.switch, self.baseline, self.eta).items():
+        for name, policy in policies_for(self.model, self.switch, self.baseline, self.eta, self.decision_map).items():
             if name == "baseline" and self._baseline_row is not None:
                 summary = self._baseline_row
             else:

@@ -14,7 +14,9 @@ from shadowrl.experiments import profiles, registry, sweep
 
 
 def _experiments(value: str) -> str:
-    if value not in registry.EXPERIMENTS:
+    """An experiment name; ``EXPERIMENT-VARIANT`` names of a study profile are checked against the profile later."""
+    exp = value.partition(profiles.VARIANT_SEP)[0]
+    if exp not in registry.EXPERIMENTS:
         raise argparse.ArgumentTypeError(f"unknown experiment {value!r}; known: {', '.join(registry.EXPERIMENTS)}")
     return value
 

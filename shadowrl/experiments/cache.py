@@ -32,7 +32,16 @@ REQUIRED = ("eval.csv", "train.csv", META)
 PACKAGES = ("shadowrl", "stable-baselines3", "gymnasium", "torch", "numpy", "pandas")
 
 
-HASH_OMITTED_AT_DEFAULT = {"obs_rescale": False}
+HASH_OMITTED_AT_DEFAULT = {
+    "obs_rescale": False,
+    "decision_rule": "threshold",
+    "decision_map": "linear",
+    "decision_noise": None,
+    "train_freq": 1,
+    "train_freq_unit": "step",
+    "gradient_steps": 1,
+    "test_seed_offset": 1_000_000,
+}
 """Fields added after runs were shipped, left out of the hash at their default: a run made before the
 field existed behaves exactly as one with the default, so its cache entry stays valid."""
 

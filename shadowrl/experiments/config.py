@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from shadowrl.envs.reach_avoid import REWARD_TYPES
+from shadowrl.shadow.agent_switch import DECISION_MAPS, DECISION_RULES
 from shadowrl.shadow.prefix import TTrain
 from shadowrl.shadow.q_switch import BOOTSTRAPS, DECISION_CRITICS, QSwitchRule, REDUCTIONS
 from shadowrl.shadow.wrap import SWITCH_TYPES
@@ -45,6 +46,12 @@ class ExperimentConfig:
     """Regularisation strength lambda >= 0 of ``-lam * ||a^a - a^b||`` (agent switch only)."""
     eta: float = 0.5
     """Threshold in [0, 1] on ``a_decision`` (agent switch only)."""
+    decision_rule: str = "threshold"
+    """Agent switch in training: ``threshold`` (a^a runs if a_decision > eta) or ``bernoulli`` (with probability a_decision); evaluation always thresholds."""
+    decision_map: str = "linear"
+    """Agent switch: raw decision output in [-1, 1] to a_decision by ``linear`` ((raw+1)/2) or ``clip`` (clip(raw, 0, 1))."""
+    decision_noise: Optional[float] = None
+    """Agent switch: std of the exploration noise on the decision entry (DDPG/TD3); ``None`` uses ``action_noise``."""
     t_train: dict = field(default_factory=lambda: {"dist": "uniform", "low": 0, "high": 20})
     """Prefix length distribution, keys of :class:`shadowrl.TTrain` (dist, low, high, p)."""
     store_prefix: bool = False
@@ -59,6 +66,8 @@ class ExperimentConfig:
     """Learner steps between test-set evaluations, >= 1."""
     test_episodes: int = 100
     """Size of the fixed test set, >= 1."""
+    test_seed_offset: int = 1_000_000
+    """Test scenario i is ``reset(seed=test_seed_offset + i)``; another value gives a test set a choice never saw."""
     seeds: tuple = (0, 1, 2, 3, 4)
     """Training seeds, distinct integers in [0, 999999]."""
     n_critics: Optional[int] = None
@@ -79,6 +88,12 @@ class ExperimentConfig:
     """Replay buffer size, >= 1."""
     learning_starts: int = 1_000
     """Random-action warm-up steps before learning, >= 0."""
+    train_freq: int = 1
+    """Update the model every ``train_freq`` units of ``train_freq_unit`` (off-policy), >= 1."""
+    train_freq_unit: str = "step"
+    """``step`` or ``episode`` (SB3 before 2.3 defaulted DDPG/TD3 to one episode)."""
+    gradient_steps: int = 1
+    """Gradient steps per update, >= 1, or -1 for as many as environment steps collected."""
     gamma: float = 0.99
     """Discount factor in (0, 1]."""
     tau: float = 0.005
@@ -109,6 +124,18 @@ class ExperimentConfig:
             _fail("lam", "a number >= 0", self.lam)
         if not (_is_num(self.eta) and 0 <= self.eta <= 1):
             _fail("eta", "a number in [0, 1]", self.eta)
+        if self.decision_rule not in DECISION_RULES:
+            _fail("decision_rule", f"one of {DECISION_RULES}", self.decision_rule)
+        if self.decision_map not in DECISION_MAPS:
+            _fail("decision_map", f"one of {DECISION_MAPS}", self.decision_map)
+        if self.decision_noise is not None and not (_is_num(self.decision_noise) and self.decision_noise >= 0):
+            _fail("decision_noise", "None or a number >= 0", self.decision_noise)
+        agent_only_fields = {"decision_rule": "threshold", "decision_map": "linear", "decision_noise": None}
+        for name, default in agent_only_fields.items():
+            if self.switch != "agent" and getattr(self, name) != default:
+                _fail(name, f"{default!r} unless switch='agent'", getattr(self, name))
+        if self.decision_noise is not None and self.algo not in ("ddpg", "td3"):
+            _fail("decision_noise", "None unless algo is ddpg or td3 (the algorithms with action noise)", self.decision_noise)
         if not isinstance(self.t_train, dict):
             _fail("t_train", "a mapping with keys dist, low, high, p", self.t_train)
         unknown = set(self.t_train) - {f.name for f in dataclasses.fields(TTrain)}
@@ -127,6 +154,14 @@ class ExperimentConfig:
                 _fail(name, "an integer >= 1", value)
         if not (_is_int(self.learning_starts) and self.learning_starts >= 0):
             _fail("learning_starts", "an integer >= 0", self.learning_starts)
+        if not (_is_int(self.train_freq) and self.train_freq >= 1):
+            _fail("train_freq", "an integer >= 1", self.train_freq)
+        if self.train_freq_unit not in ("step", "episode"):
+            _fail("train_freq_unit", "'step' or 'episode'", self.train_freq_unit)
+        if not (_is_int(self.gradient_steps) and (self.gradient_steps >= 1 or self.gradient_steps == -1)):
+            _fail("gradient_steps", "an integer >= 1, or -1", self.gradient_steps)
+        if not (_is_int(self.test_seed_offset) and self.test_seed_offset >= 1_000_000):
+            _fail("test_seed_offset", "an integer >= 1000000 (training seeds stay below)", self.test_seed_offset)
         object.__setattr__(self, "seeds", tuple(self.seeds) if isinstance(self.seeds, (list, tuple)) else self.seeds)
         if not (
             isinstance(self.seeds, tuple)

@@ -1,7 +1,13 @@
 """Profiles: YAML files that scale budgets (steps, seeds, evaluation) without touching experiments.
 
 A profile file holds ``name``, ``description``, ``defaults`` (config fields applied to every
-experiment) and optionally ``overrides`` (``{experiment: {field: value}}``).
+experiment) and optionally ``overrides`` (``{experiment: {field: value}}``), ``experiments`` (the
+registry experiments it covers; default: all) and ``variants`` (``{variant: {field: value}}``).
+
+With variants, a profile is a controlled comparison: each covered experiment runs once per variant,
+under the name ``EXPERIMENT-VARIANT`` (results in ``data/PROFILE/EXPERIMENT-VARIANT/``). A study
+profile names no budget of its own beyond its ``defaults``, so its control is the shipped run of the
+same experiment and seed, read at the same step.
 """
 
 from __future__ import annotations
@@ -16,7 +22,9 @@ from shadowrl.experiments import registry
 from shadowrl.experiments.config import ExperimentConfig
 
 PROFILE_DIR = os.path.join(os.path.dirname(__file__), "profiles")
-PROFILE_KEYS = {"name", "description", "defaults", "overrides"}
+PROFILE_KEYS = {"name", "description", "defaults", "overrides", "experiments", "variants"}
+VARIANT_SEP = "-"
+"""Between experiment and variant in a run-group name; registry names use only letters, digits and '_'."""
 SHIPPED_PROFILE = "reduced"
 """The profile whose results ship complete in data/ (``make figures`` default): 5 seeds x 100k steps."""
 
@@ -28,18 +36,40 @@ class Profile:
     defaults: dict[str, Any]
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
     path: str = ""
+    experiments: tuple[str, ...] = ()
+    """Registry experiments covered; empty means all."""
+    variants: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def names(self) -> list[str]:
+        """Every run-group name of the profile, variant-major (a sweep finishes one variant first)."""
+        base = list(self.experiments or registry.EXPERIMENTS)
+        if not self.variants:
+            return base
+        return [f"{exp}{VARIANT_SEP}{variant}" for variant in self.variants for exp in base]
+
+    def split(self, name: str) -> tuple[str, Optional[str]]:
+        """``EXPERIMENT-VARIANT`` -> (experiment, variant); a plain experiment name -> (name, None)."""
+        if name not in self.names():
+            raise ValueError(f"profile {self.name!r} has no experiment {name!r}; it has: {', '.join(self.names())}")
+        exp, _, variant = name.partition(VARIANT_SEP)
+        return exp, (variant or None)
 
     def config(self, experiment: str) -> ExperimentConfig:
-        """The experiment's config at this profile's budget."""
-        base = registry.get(experiment)
-        changes = {**self.defaults, **self.overrides.get(experiment, {})}
+        """The experiment's (or ``EXPERIMENT-VARIANT``'s) config at this profile's budget."""
+        exp, variant = self.split(experiment)
+        base = registry.get(exp)
+        changes = {**self.defaults, **self.overrides.get(exp, {})}
+        if variant is not None:
+            changes.update(self.variants[variant], name=experiment)
+            changes["description"] = f"{base.description} [{variant}]"
         try:
             return base.replace(**changes)
         except ValueError as exc:
-            raise ValueError(f"profile {self.name!r} ({self.path}): {exc}") from None
+            where = f"variant {variant!r} of " if variant else ""
+            raise ValueError(f"profile {self.name!r} ({self.path}), {where}experiment {exp!r}: {exc}") from None
 
     def configs(self, experiments: Optional[list[str]] = None) -> list[ExperimentConfig]:
-        return [self.config(name) for name in (experiments or list(registry.EXPERIMENTS))]
+        return [self.config(name) for name in (experiments or self.names())]
 
     def total_steps(self, experiments: Optional[list[str]] = None) -> int:
         return sum(c.total_steps * len(c.seeds) for c in self.configs(experiments))
@@ -76,6 +106,23 @@ def load(name_or_path: str) -> Profile:
     for exp in overrides:
         if exp not in registry.EXPERIMENTS:
             raise ValueError(f"profile {path}: overrides names unknown experiment {exp!r}")
-    profile = Profile(name=str(data["name"]), description=str(data.get("description", "")), defaults=defaults, overrides=overrides, path=path)
+    experiments = data.get("experiments") or []
+    if not (isinstance(experiments, list) and all(isinstance(e, str) for e in experiments)):
+        raise ValueError(f"profile {path}: 'experiments' must be a list of experiment names")
+    for exp in experiments:
+        if exp not in registry.EXPERIMENTS:
+            raise ValueError(f"profile {path}: experiments names unknown experiment {exp!r}; known: {', '.join(registry.EXPERIMENTS)}")
+    variants = data.get("variants") or {}
+    if not isinstance(variants, dict) or not all(isinstance(v, dict) for v in variants.values()):
+        raise ValueError(f"profile {path}: 'variants' must map variant names to mappings of ExperimentConfig fields")
+    for variant, fields in variants.items():
+        if not (isinstance(variant, str) and variant and all(c.isalnum() or c == "_" for c in variant)):
+            raise ValueError(f"profile {path}: variant name {variant!r} must be letters, digits and '_'")
+        if "name" in fields:
+            raise ValueError(f"profile {path}: variant {variant!r} may not set 'name' (it is EXPERIMENT{VARIANT_SEP}{variant})")
+    profile = Profile(
+        name=str(data["name"]), description=str(data.get("description", "")), defaults=defaults, overrides=overrides,
+        path=path, experiments=tuple(experiments), variants=variants,
+    )
     profile.configs()  # validate every experiment at this budget now, with the field named
     return profile

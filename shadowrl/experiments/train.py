@@ -37,7 +37,18 @@ def env_factory(config: ExperimentConfig) -> Callable[[], gym.Env]:
 def training_env(config: ExperimentConfig, baseline: ControllerLike = go_to_goal) -> DummyVecEnv:
     """The config's env wrapped for training: baseline prefix and switch (one env, as the runs use)."""
     make_env = env_factory(config)
-    return DummyVecEnv([lambda: make_shadow_env(make_env(), baseline, config.switch, config.t_train_dist, config.eta, config.lam, record_prefix=config.store_prefix)])
+    return DummyVecEnv([lambda: make_shadow_env(
+        make_env(), baseline, config.switch, config.t_train_dist, config.eta, config.lam, record_prefix=config.store_prefix,
+        decision_rule=config.decision_rule, decision_map=config.decision_map,
+    )])
+
+
+def exploration_sigma(config: ExperimentConfig, n_actions: int) -> np.ndarray:
+    """Per-entry std of the Gaussian exploration noise; the agent switch's decision entry may have its own."""
+    sigma = np.full(n_actions, float(config.action_noise))
+    if config.switch == "agent" and config.decision_noise is not None:
+        sigma[-1] = float(config.decision_noise)
+    return sigma
 
 
 def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: ControllerLike = go_to_goal, verbose: int = 0) -> BaseAlgorithm:
@@ -54,10 +65,13 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Control
             buffer_size=min(config.buffer_size, config.total_steps),
             learning_starts=config.learning_starts,
             tau=config.tau,
+            train_freq=(config.train_freq, config.train_freq_unit),
+            gradient_steps=config.gradient_steps,
         )
-        if config.algo in ("ddpg", "td3") and config.action_noise > 0:
-            n = env.action_space.shape[0]
-            kwargs["action_noise"] = NormalActionNoise(np.zeros(n), config.action_noise * np.ones(n))
+        if config.algo in ("ddpg", "td3"):
+            sigma = exploration_sigma(config, env.action_space.shape[0])
+            if np.any(sigma > 0):
+                kwargs["action_noise"] = NormalActionNoise(np.zeros_like(sigma), sigma)
     if config.switch == "q":
         rule = config.q_rule
         return SHADOW_ALGOS[config.algo](
@@ -84,10 +98,11 @@ def train_run(
     make_env = env_factory(config)
     train_env = training_env(config, baseline)
     model = build_model(config, seed, train_env, baseline=baseline, verbose=verbose)
-    scenarios = make_test_set(make_env, config.test_episodes)
+    scenarios = make_test_set(make_env, config.test_episodes, seed_offset=config.test_seed_offset)
     callbacks: list[BaseCallback] = [
         TrainingEpisodeLogger(make_env, baseline, os.path.join(out_dir, TRAIN_CSV)),
-        ShadowEvalCallback(make_env, scenarios, baseline, config.switch, config.eval_every, os.path.join(out_dir, EVAL_CSV), eta=config.eta),
+        ShadowEvalCallback(make_env, scenarios, baseline, config.switch, config.eval_every, os.path.join(out_dir, EVAL_CSV),
+                           eta=config.eta, decision_map=config.decision_map),
     ]
     if callback is not None:
         callbacks.append(callback)

@@ -26,9 +26,28 @@ def check_lam(lam: float) -> float:
     return float(lam)
 
 
-def decision_probability(raw: np.ndarray) -> np.ndarray:
-    """Map the raw decision action in [-1, 1] to the paper's ``a_decision`` in [0, 1]."""
-    return (np.clip(raw, -1.0, 1.0) + 1.0) / 2.0
+DECISION_RULES = ("threshold", "bernoulli")
+"""How the agent switch picks who acts in training: ``a_decision > eta``, or a coin with P(agent) = ``a_decision``."""
+DECISION_MAPS = ("linear", "clip")
+"""Raw decision output in [-1, 1] to ``a_decision``: ``(raw + 1) / 2`` or ``clip(raw, 0, 1)`` (the paper's "truncation")."""
+
+
+def check_choice(name: str, value: str, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
+    return value
+
+
+def decision_probability(raw: np.ndarray, mapping: str = "linear") -> np.ndarray:
+    """Map the raw decision action in [-1, 1] to the paper's ``a_decision`` in [0, 1].
+
+    ``linear`` uses the whole output range; ``clip`` reads Sec. 5.1's "truncation of a_decision"
+    literally, so every raw value <= 0 means "baseline" and the baseline side is a flat plateau.
+    """
+    raw = np.clip(raw, -1.0, 1.0)
+    if check_choice("decision_map", mapping, DECISION_MAPS) == "linear":
+        return (raw + 1.0) / 2.0
+    return np.clip(raw, 0.0, 1.0)
 
 
 class AgentDecisionWrapper(gym.Wrapper):
@@ -42,14 +61,28 @@ class AgentDecisionWrapper(gym.Wrapper):
     ``info`` gains ``agent_acted`` (bool), ``agent_action``, ``baseline_action``,
     ``executed_action``, ``a_decision``, ``reward_reg`` and ``env_reward`` (the reward before the penalty).
 
+    With ``rule="bernoulli"`` (the paper calls ``a_decision`` "the probability of executing the
+    agent action") a^a runs with probability ``a_decision`` during training, so the expected return
+    is linear in ``a_decision`` instead of a step at ``eta``. The coin comes from the wrapper's own
+    generator, seeded from ``reset(seed=...)``, so the env's scenario stream is the same under either
+    rule. Deployment (:class:`shadowrl.CombinedPolicy`) always thresholds at ``eta``.
+
     :param env: environment with a Box action space
     :param controller: batched baseline ``obs -> action``
     :param eta: threshold on ``a_decision``, in [0, 1]
     :param lam: regularisation strength ``lambda >= 0``
+    :param rule: ``"threshold"`` or ``"bernoulli"`` (see above)
+    :param mapping: ``"linear"`` or ``"clip"``, see :func:`decision_probability`
     """
 
-    def __init__(self, env: gym.Env, controller: ControllerLike, eta: float = 0.5, lam: float = 0.0) -> None:
+    def __init__(
+        self, env: gym.Env, controller: ControllerLike, eta: float = 0.5, lam: float = 0.0,
+        rule: str = "threshold", mapping: str = "linear",
+    ) -> None:
         super().__init__(env)
+        self.rule = check_choice("decision_rule", rule, DECISION_RULES)
+        self.mapping = check_choice("decision_map", mapping, DECISION_MAPS)
+        self._coin = np.random.default_rng()
         if not isinstance(env.action_space, spaces.Box) or len(env.action_space.shape) != 1:
             raise ValueError(f"AgentDecisionWrapper needs a 1-D Box action space, got {env.action_space}")
         self.controller = controller
@@ -67,13 +100,15 @@ class AgentDecisionWrapper(gym.Wrapper):
     def split(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Split (batched) augmented actions into the agent's action and ``a_decision`` in [0, 1]."""
         action = np.asarray(action, dtype=np.float64)
-        return action[..., :-1], decision_probability(action[..., -1])
+        return action[..., :-1], decision_probability(action[..., -1], self.mapping)
 
     def baseline_action(self, obs: np.ndarray) -> np.ndarray:
         return np.clip(act(self.controller, obs), self._inner_low, self._inner_high)
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None):
         obs, info = self.env.reset(seed=seed, options=options)
+        if seed is not None:
+            self._coin = np.random.default_rng([int(seed), 0x5EED])
         self._last_obs = obs
         return obs, info
 
@@ -88,7 +123,10 @@ class AgentDecisionWrapper(gym.Wrapper):
         agent_action, a_decision = self.split(action)
         agent_action = np.clip(agent_action, self._inner_low, self._inner_high)
         baseline_action = self.baseline_action(self._last_obs)
-        agent_acted = bool(a_decision > self.eta)
+        if self.rule == "bernoulli":
+            agent_acted = bool(self._coin.random() < a_decision)
+        else:
+            agent_acted = bool(a_decision > self.eta)
         executed = agent_action if agent_acted else baseline_action
         obs, reward, terminated, truncated, info = self.env.step(executed.astype(self.env.action_space.dtype))
         reward_reg = -self.lam * float(np.linalg.norm(agent_action - baseline_action))

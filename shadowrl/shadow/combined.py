@@ -12,7 +12,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from shadowrl.controllers import ControllerLike, act
-from shadowrl.shadow.agent_switch import check_eta, decision_probability
+from shadowrl.shadow.agent_switch import DECISION_MAPS, check_choice, check_eta, decision_probability
 from shadowrl.shadow.q_switch import QSwitchMixin
 
 PolicyFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -26,6 +26,8 @@ class CombinedPolicy:
     :param baseline: batched baseline controller; defaults to ``model.baseline`` for the Q switch
     :param switch: ``"q"`` or ``"agent"``; inferred from the model if left out
     :param eta: threshold for ``switch="agent"``
+    :param decision_map: ``switch="agent"``: how the raw decision output maps to ``a_decision``
+        (the wrapper's ``mapping``; see :func:`shadowrl.shadow.agent_switch.decision_probability`)
     :param deterministic: use the deterministic agent action (evaluation) or the exploring one
     """
 
@@ -36,6 +38,7 @@ class CombinedPolicy:
         switch: Optional[str] = None,
         eta: float = 0.5,
         deterministic: bool = True,
+        decision_map: str = "linear",
     ) -> None:
         if switch is None:
             switch = "q" if isinstance(model, QSwitchMixin) else "agent"
@@ -51,6 +54,7 @@ class CombinedPolicy:
         self.baseline = baseline
         self.switch = switch
         self.eta = check_eta(eta)
+        self.decision_map = check_choice("decision_map", decision_map, DECISION_MAPS)
         self.deterministic = deterministic
         space = model.action_space
         n = space.shape[0] - (1 if switch == "agent" else 0)
@@ -78,7 +82,7 @@ class CombinedPolicy:
         out: dict[str, np.ndarray] = {"baseline_action": baseline}
         if self.switch == "agent":
             agent = np.clip(raw[:, :-1], self._low, self._high)
-            a_dec = decision_probability(raw[:, -1])
+            a_dec = decision_probability(raw[:, -1], self.decision_map)
             out.update(agent_action=agent, a_decision=a_dec, agent_acted=a_dec > self.eta)
         else:
             agent = raw

@@ -20,16 +20,19 @@ def make_shadow_env(
     eta: float = 0.5,
     lam: float = 0.0,
     record_prefix: bool = False,
+    decision_rule: str = "threshold",
+    decision_map: str = "linear",
 ) -> gym.Env:
     """``env`` -> baseline prefix -> (agent-decision wrapper for ``switch="agent"``) -> SB3 ``Monitor``.
 
     ``switch="none"`` (plain RL) and ``"q"`` (the switch lives in the algorithm) leave the action
-    space as it is. The prefix is applied for every switch type, ``"none"`` included, unless
+    space as it is. ``decision_rule`` and ``decision_map`` configure the agent switch
+    (:class:`AgentDecisionWrapper`'s ``rule`` and ``mapping``). The prefix is applied for every switch type, ``"none"`` included, unless
     ``t_train.dist == "none"``.
     """
     if switch not in SWITCH_TYPES:
         raise ValueError(f"switch must be one of {SWITCH_TYPES}, got {switch!r}")
     wrapped: gym.Env = BaselinePrefix(env, controller, t_train, record=record_prefix)
     if switch == "agent":
-        wrapped = AgentDecisionWrapper(wrapped, controller, eta=eta, lam=lam)
+        wrapped = AgentDecisionWrapper(wrapped, controller, eta=eta, lam=lam, rule=decision_rule, mapping=decision_map)
     return Monitor(wrapped)

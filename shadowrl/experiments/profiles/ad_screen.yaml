@@ -1,0 +1,31 @@
+name: ad_screen
+description: >-
+  Screening of agent-decision readings (issue 12, docs/decisions.md "Agent decision: screening"):
+  3 experiments x seeds 0-2 x 5e4 steps per variant. The control is the reduced profile's run of the
+  same experiment and seed read at 5e4 steps (deterministic, so exact). Variants run in this order.
+experiments: [agent_decision_dense_eps02, agent_decision_sparse_eps002, agent_decision_sparse_eps002_lam2]
+defaults:
+  total_steps: 50000
+  eval_every: 5000
+  test_episodes: 100
+  seeds: [0, 1, 2]
+variants:
+  # 7: clipped double Q alone (DDPG, two critics, min in the target; no smoothing, no delay)
+  twin_min: {n_critics: 2}
+  # 7: SB3 TD3 (twin min + target-policy smoothing + delayed actor)
+  td3: {algo: td3}
+  # 7 + 1: TD3 with the probability reading in training
+  td3_bernoulli: {algo: td3, decision_rule: bernoulli}
+  # 7 + 8: TD3 with the observation rescaled for the networks
+  td3_rescale: {algo: td3, obs_rescale: true}
+  # 1 alone
+  bernoulli: {decision_rule: bernoulli}
+  # 3 alone, and with 7
+  dnoise04: {decision_noise: 0.4}
+  td3_dnoise04: {algo: td3, decision_noise: 0.4}
+  # 4: the literal "truncation" mapping, and eta
+  clip: {decision_map: clip}
+  eta025: {eta: 0.25}
+  eta075: {eta: 0.75}
+  # 5: SB3 2.0-2.2 defaults (train every episode, as many gradient steps, batch 100, [400, 300], no noise)
+  sb3_2_0: {train_freq: 1, train_freq_unit: episode, gradient_steps: -1, batch_size: 100, learning_starts: 100, net_arch: [400, 300], action_noise: 0.0}
