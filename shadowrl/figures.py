@@ -20,7 +20,11 @@ from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles, registry
 from shadowrl.experiments.cache import RunKey, run_dir
 from shadowrl.heatmap import decision_grid
-from shadowrl.reproduction import CLAIM_EXPERIMENTS, SIGNATURE_TOLERANCE, TREND_WINDOW, per_seed_table, reproduction_table, trend_table
+from shadowrl import paper as paper_curves
+from shadowrl.reproduction import (
+    CLAIM_EXPERIMENTS, HEATMAP_MARGIN, SEED_QUORUM, SIGNATURE_TOLERANCE, TREND_WINDOW, agent_share_definitions, per_seed_table,
+    reproduction_table, trend_table,
+)
 from shadowrl.shadow.combined import CombinedPolicy, baseline_policy
 
 DEFAULT_HEATMAP_SCENARIO = {"agent": (2.0, 5.0), "goal": (7.5, 5.0), "obstacle": ((5.5, 3.5), (5.5, 6.5))}
@@ -135,12 +139,21 @@ def combined_episode(profile: str, data_dir: str, figures_dir: str, seed: int = 
 
 
 # ---------------------------------------------------------------- notebooks 2-7: results
+def paper_curves_or_none(data_dir: str) -> Optional[pd.DataFrame]:
+    """The paper's extracted curves (``data/paper/curves.csv``), or None where the file is absent."""
+    try:
+        return paper_curves.load_curves(data_dir)
+    except FileNotFoundError:
+        return None
+
+
 def fig2_agent_only(profile: str, data_dir: str, figures_dir: str):
     exps = list(registry.FIGURES["fig2_agent_only"])
     df = analysis.load_eval(profile, exps, data_dir)
     curves = [(e, "agent", e.replace("agent_only_", "").replace("_eps002", ", ε=0.02").replace("_eps02", ", ε=0.2")) for e in exps]
-    fig = plots.learning_curves(df, curves, f"Fig. 2: DDPG without shadow mode ($\\pi^a$), mean ± std; {analysis.run_facts(profile, exps, data_dir)}",
-                                metrics=("return_mean", "goal_rate", "final_distance"))
+    fig = plots.learning_curves(df, curves, f"Fig. 2: DDPG without shadow mode ($\\pi^a$): mean (bold), seeds (thin); {analysis.run_facts(profile, exps, data_dir)}",
+                                metrics=("return_mean", "goal_rate", "final_distance"), paper=paper_curves_or_none(data_dir),
+                                baseline_from=[("agent_only_sparse_eps002", r"$\pi^b$, sparse reward"), ("agent_only_dense_eps002", r"$\pi^b$, dense reward")])
     plots.save_figure(fig, "fig2_agent_only", figures_dir)
     return fig
 
@@ -154,8 +167,10 @@ def fig3_agent_decision(profile: str, data_dir: str, figures_dir: str):
         ("agent_decision_sparse_eps002", "combined", r"$\pi^c$, sparse, ε=0.02, λ=0"),
         ("agent_only_dense_eps02", "agent", r"$\pi^a$ (no shadow mode), dense, ε=0.2"),
     ]
-    fig = plots.learning_curves(df, curves, f"Fig. 3: control authority by agent; {analysis.run_facts(profile, exps, data_dir)}",
-                                metrics=("return_mean", "goal_rate", "agent_share"), baseline_from="agent_decision_sparse_eps002")
+    fig = plots.learning_curves(df, curves, f"Fig. 3: control authority by agent: mean (bold), seeds (thin); {analysis.run_facts(profile, exps, data_dir)}",
+                                metrics=("return_mean", "goal_rate", "agent_share"), paper=paper_curves_or_none(data_dir),
+                                baseline_from=[("agent_decision_dense_eps02", r"$\pi^b$, dense reward (ε=0.2)"),
+                                               ("agent_decision_sparse_eps002", r"$\pi^b$, sparse reward (ε=0.02)")])
     plots.save_figure(fig, "fig3_agent_decision", figures_dir)
     return fig
 
@@ -177,8 +192,9 @@ def fig4_q_switch(profile: str, data_dir: str, figures_dir: str):
         ("q_switch_plain_sparse_eps002", "combined", r"$\pi^c$ Q switch (paper's plain rule)"),
         ("agent_only_sparse_eps002", "agent", r"$\pi^a$ (no shadow mode)"),
     ]
-    fig = plots.learning_curves(df, curves, f"Fig. 4: control authority by Q-value, sparse ε=0.02; {analysis.run_facts(profile, exps, data_dir)}",
-                                metrics=("return_mean", "goal_rate", "agent_share"), baseline_from="q_switch_sparse_eps002")
+    fig = plots.learning_curves(df, curves, f"Fig. 4: control authority by Q-value, sparse ε=0.02: mean (bold), seeds (thin); {analysis.run_facts(profile, exps, data_dir)}",
+                                metrics=("return_mean", "goal_rate", "agent_share"), baseline_from="q_switch_sparse_eps002",
+                                paper=paper_curves_or_none(data_dir))
     plots.save_figure(fig, "fig4_q_switch", figures_dir)
     tr = analysis.load_train(profile, exps, data_dir)
     share = plots.training_curves(
@@ -207,6 +223,41 @@ def _grid_stats(grids: dict[int, Any]) -> pd.DataFrame:
 def heatmap_stats(profile: str, data_dir: str, scenario: Optional[dict] = None, grid_size: int = HEATMAP_GRID) -> pd.DataFrame:
     """Decision-map statistics per seed (as in ``fig5_heatmap``), without writing anything."""
     return _grid_stats(_decision_grids(profile, data_dir, scenario, grid_size))
+
+
+HEATMAP_SCENARIOS = 5
+"""Scenarios the heatmap claim is judged over: the first test scenarios in which the baseline gets stuck."""
+
+
+def blocked_test_scenarios(epsilon: float, n: int = HEATMAP_SCENARIOS, seed_offset: int = 1_000_000, search: int = 100) -> list[dict]:
+    """The first ``n`` test scenarios whose obstacle stops the baseline from its start position."""
+    from shadowrl.heatmap import baseline_blocked, scenario_observations
+
+    out = []
+    for sc in make_test_set(_env_fn(epsilon), search, seed_offset=seed_offset):
+        if sc["obstacle"] is None:
+            continue
+        obs = scenario_observations(sc, np.array([sc["agent"][0]]), np.array([sc["agent"][1]]))
+        if baseline_blocked(obs, go_to_goal, epsilon)[0]:
+            out.append(sc)
+        if len(out) == n:
+            break
+    return out
+
+
+def heatmap_seed_stats(profile: str, data_dir: str, n_scenarios: int = HEATMAP_SCENARIOS, grid_size: int = 41,
+                       experiment: str = registry.HEATMAP_EXPERIMENT) -> pd.DataFrame:
+    """Per seed, the decision map's agent share where the baseline is stuck and elsewhere, averaged over
+    ``n_scenarios`` test scenarios in which the baseline gets stuck (not one picked scenario)."""
+    config = profiles.load(profile).config(experiment)
+    scenarios = blocked_test_scenarios(config.epsilon, n_scenarios, seed_offset=config.test_seed_offset)
+    rows = []
+    for seed in config.seeds:
+        policy = CombinedPolicy(load_model(profile, experiment, seed, data_dir)[0])
+        st = pd.DataFrame([decision_grid(policy, sc, config.epsilon, n=grid_size).stats() for sc in scenarios])
+        rows.append({"seed": seed, "agent_share_blocked": st.agent_share_blocked.mean(), "agent_share_free": st.agent_share_free.mean(),
+                     "margin": st.agent_share_blocked.mean() - st.agent_share_free.mean(), "scenarios": len(scenarios)})
+    return pd.DataFrame(rows)
 
 
 def fig5_heatmap(profile: str, data_dir: str, figures_dir: str, seed: int = 0, scenario: Optional[dict] = None, grid_size: int = HEATMAP_GRID):

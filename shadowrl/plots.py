@@ -53,38 +53,84 @@ def save_figure(fig: plt.Figure, name: str, figures_dir: str) -> list[str]:
     return paths
 
 
+PAPER_PANEL = {"return_mean": "return", "goal_rate": "goal_rate"}
+"""Our metric -> the panel of the paper's figures that plots it."""
+
+
 def learning_curves(
     eval_df: pd.DataFrame,
     curves: Sequence[tuple[str, str, str]],
     title: str,
     metrics: Sequence[str] = ("return_mean", "goal_rate"),
-    baseline_from: Optional[str] = None,
+    baseline_from: Optional[str | Sequence[tuple[str, str]]] = None,
+    per_seed: bool = True,
+    paper: Optional[pd.DataFrame] = None,
 ) -> plt.Figure:
-    """One panel per metric; each curve is ``(experiment, policy, label)``, mean ± std over seeds.
+    """One panel per metric; each curve is ``(experiment, policy, label)``: the mean over seeds (bold),
+    every seed as a thin line (``per_seed``; a split between seeds shows instead of hiding in a band),
+    and a faint ± std band.
 
-    ``baseline_from`` adds pi^b of that experiment as a dashed reference line.
+    ``baseline_from`` adds pi^b as dashed reference lines: an experiment name, or ``(experiment,
+    label)`` pairs, one per reward the curves use, so each curve has pi^b under its own reward.
+    ``paper`` (:func:`shadowrl.paper.load_curves`) adds the paper's curve for each (experiment,
+    policy) it plots, dotted with crosses and labelled "paper", up to a little past our budget; a
+    diamond at the right edge marks where the paper's curve ends (its last evaluation, 7.8·10⁵ steps).
     """
     style()
-    fig, axes = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 3.8), squeeze=False)
+    fig, axes = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 3.9), squeeze=False)
     colors = sns.color_palette("colorblind", len(curves))
+    if isinstance(baseline_from, str):
+        baseline_from = [(baseline_from, r"$\pi^b$ (baseline)")]
+    our_end = float(eval_df.timesteps.max()) if len(eval_df) else 1.0
+    paper_edge = 1.4 * our_end  # where the paper's last evaluation is marked, past a separator
     for ax, metric in zip(axes[0], metrics):
         for (exp, pol, label), color in zip(curves, colors):
             c = analysis.curve(eval_df, exp, pol, metric)
-            ax.plot(c.timesteps, c["mean"], marker="o", markersize=3, color=color, label=label)
-            ax.fill_between(c.timesteps, c["mean"] - c["std"], c["mean"] + c["std"], color=color, alpha=0.2)
-        if baseline_from is not None:
-            c = analysis.curve(eval_df, baseline_from, "baseline", metric)
-            ax.plot(c.timesteps, c["mean"], "--", color="black", linewidth=1.2, label=r"$\pi^b$ (baseline)")
+            if per_seed:
+                d = eval_df[(eval_df.experiment == exp) & (eval_df.policy == pol)]
+                for _, g in d.groupby("seed"):
+                    g = g.sort_values("timesteps")
+                    ax.plot(g.timesteps, g[metric], color=color, linewidth=0.7, alpha=0.45)
+            ax.plot(c.timesteps, c["mean"], marker="o", markersize=3, color=color, linewidth=2.0, label=label)
+            ax.fill_between(c.timesteps, c["mean"] - c["std"], c["mean"] + c["std"], color=color, alpha=0.08)
+            if paper is not None and metric in PAPER_PANEL:
+                pc = paper[(paper.experiment == exp) & (paper.policy == pol) & (paper.panel == PAPER_PANEL[metric])]
+                if not pc.empty:
+                    pc = pc[pc.figure == sorted(pc.figure)[0]].sort_values("step")
+                    near = pc[pc.step <= 1.25 * our_end]
+                    ax.errorbar(near.step, near["mean"], yerr=near["error"], color=color, linestyle=":", marker="x", markersize=5,
+                                capsize=2, linewidth=1.2, label=f"{label} (paper)")
+                    last = pc.iloc[-1]
+                    ax.errorbar([paper_edge], [last["mean"]], yerr=[last["error"]], color=color, marker="D", markersize=5, capsize=2)
+        if baseline_from:
+            for (exp, label), dash in zip(baseline_from, ("--", "-.", ":")):
+                c = analysis.curve(eval_df, exp, "baseline", metric)
+                ax.plot(c.timesteps, c["mean"], dash, color="black", linewidth=1.2, label=label)
+        if paper is not None and metric in PAPER_PANEL:
+            ax.axvline(our_end * 1.31, color="grey", linewidth=0.6)
+            ax.text(paper_edge, 1.0, "paper\nend", transform=ax.get_xaxis_transform(), ha="center", va="top", fontsize=7, color="grey")
         _steps_axis(ax)
+        if paper is not None and metric in PAPER_PANEL:
+            # our steps up to the separator, then one tick for the paper's last evaluation
+            last_step = int(paper.step.max())
+            ticks = [t for t in ax.get_xticks() if 0 <= t <= 1.15 * our_end]
+            ax.set_xticks(ticks + [paper_edge])
+            ax.set_xticklabels([f"{t / 1000:g}k" if t else "0" for t in ticks] + [f"{last_step / 1000:g}k"])
+            ax.set_xlim(-0.04 * paper_edge, 1.05 * paper_edge)
         ax.set_ylabel(METRIC_LABEL.get(metric, metric))
         if metric in ("goal_rate", "agent_share"):
             ax.set_ylim(-0.05, 1.05)
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    ncol = min(4, len(labels))
-    fig.legend(handles, labels, loc="lower center", ncol=ncol, bbox_to_anchor=(0.5, -0.02), frameon=False)
+    if paper is not None:
+        from matplotlib.lines import Line2D
+
+        handles.append(Line2D([], [], color="grey", marker="D", linestyle="none"))
+        labels.append("paper's last evaluation (7.8·10⁵ steps)")
+    ncol = min(3, len(labels))
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, bbox_to_anchor=(0.5, -0.02), frameon=False, fontsize=9)
     fig.suptitle(title, fontsize=11)
     legend_rows = -(-len(labels) // ncol)
-    fig.tight_layout(rect=(0, 0.04 + 0.07 * legend_rows, 1, 1))  # room for the legend below the x labels
+    fig.tight_layout(rect=(0, 0.03 + 0.06 * legend_rows, 1, 1))  # room for the legend below the x labels
     return fig
 
 

@@ -1,18 +1,30 @@
 """The reproduction table: each claim of the paper's results section, our number, and a verdict.
 
 Verdict rules are fixed here, before looking at results, so the table cannot be argued into
-shape. "reproduced" means every condition of the claim holds on the mean over seeds; "partly"
-means some do; "not reproduced" means none do. Numbers are final test-set evaluations,
-mean ± std over seeds.
+shape. Every claim's conditions are judged **per seed** (seeds pair across experiments by their
+number), and so is its *opposite*, the statement our data would make if it said the reverse:
+
+- *reproduced*: every condition holds in at least ``SEED_QUORUM`` of the seeds (4 of 5), and the
+  claim's across-seed condition, if it has one (a variance), holds too;
+- *contradicted*: the opposite holds in at least ``SEED_QUORUM`` of the seeds;
+- *partly*: the whole claim holds in at least one seed, or one of its conditions in a quorum;
+- *not reproduced*: none of these.
+
+A mean over seeds that split into two groups says little, so the table reports "k of n seeds"
+beside each mean. Numbers are final test-set evaluations, mean ± std over seeds.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass, field
 from typing import Optional
 
+import numpy as np
 import pandas as pd
 
 from shadowrl import analysis
+from shadowrl import paper as paper_curves
 
 CLAIM_EXPERIMENTS = (
     "agent_only_sparse_eps002", "agent_only_sparse_eps02", "agent_only_dense_eps002", "agent_only_dense_eps02",
@@ -25,6 +37,12 @@ BASELINE_STEPS = 0.9
 """The paper's "over 90 % baseline steps": agent share below 0.1."""
 MATCH = 0.05
 """Goal rates within this of each other "match" (collapse to pi^b)."""
+SEED_QUORUM = 0.8
+"""Fraction of seeds in which a claim (or its opposite) must hold: 4 of 5."""
+HEATMAP_MARGIN = 0.1
+"""Heatmap claim, per seed: agent share where the baseline is stuck minus elsewhere must exceed this."""
+EARLY_FRACTION = 0.2
+""""Early in training": the first 20 % of learner steps."""
 
 
 TREND_POLICY = {e: ("agent" if e.startswith("agent_only") else "combined") for e in CLAIM_EXPERIMENTS}
@@ -94,99 +112,263 @@ def per_seed_table(eval_df: pd.DataFrame, signatures: Optional[dict[str, pd.Data
     return pd.DataFrame(rows)
 
 
-def _verdict(conditions: list[bool]) -> str:
-    if all(conditions):
-        return "reproduced"
-    return "partly" if any(conditions) else "not reproduced"
+@dataclass
+class Claim:
+    """One claim with its per-seed evidence; ``verdict`` applies the module's rules."""
+
+    claim: str
+    measured: str
+    rule: str
+    conditions: list[np.ndarray]
+    """One boolean array per condition, one entry per seed."""
+    opposite: np.ndarray
+    opposite_rule: str
+    across_seeds: Optional[bool] = None
+    """A condition on all seeds together (a variance), or None."""
+    paper_budget: str = "not plotted"
+    paper_final: str = "not plotted"
+    seeds: list[int] = field(default_factory=list)
+
+    @property
+    def n(self) -> int:
+        return len(self.seeds)
+
+    @property
+    def holds(self) -> np.ndarray:
+        return np.logical_and.reduce(self.conditions) if self.conditions else np.zeros(0, dtype=bool)
+
+    def verdict(self) -> str:
+        if self.n == 0:
+            return "no data"
+        quorum = math.ceil(SEED_QUORUM * self.n)
+        if self.holds.sum() >= quorum and self.across_seeds is not False:
+            return "reproduced"
+        if self.opposite.sum() >= quorum:
+            return "contradicted"
+        if self.holds.sum() >= 1 or any(c.sum() >= quorum for c in self.conditions) or self.across_seeds:
+            return "partly"
+        return "not reproduced"
+
+    def row(self) -> dict[str, str]:
+        seeds_txt = f"{int(self.holds.sum())} of {self.n}" + (f" (opposite: {int(self.opposite.sum())})" if self.opposite.any() else "")
+        return {"claim": self.claim, "measured": self.measured, "seeds where it holds": seeds_txt,
+                "paper at our budget": self.paper_budget, "paper final": self.paper_final,
+                "verdict": self.verdict(), "rule": f"{self.rule}; opposite: {self.opposite_rule}"}
 
 
-def reproduction_table(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_stats: Optional[dict[str, float]] = None) -> pd.DataFrame:
-    final = analysis.final_evals(eval_df)
+class _Finals:
+    """Final evaluations as per-seed vectors on the seeds common to the experiments a claim uses."""
 
-    def stat(exp: str, pol: str, metric: str) -> tuple[float, float]:
-        v = final[(final.experiment == exp) & (final.policy == pol)][metric]
-        return (float(v.mean()), float(v.std(ddof=0))) if len(v) else (float("nan"), float("nan"))
+    def __init__(self, eval_df: pd.DataFrame) -> None:
+        self.final = analysis.final_evals(eval_df)
+        self.steps = self.final.groupby("experiment").timesteps.max().to_dict()
 
-    def fmt(exp: str, pol: str, metric: str, label: str) -> str:
-        m, s = stat(exp, pol, metric)
-        return f"{label} {analysis.format_mean_std(m, s)}"
+    def has(self, *exps: str) -> bool:
+        return all(e in self.steps for e in exps)
 
-    base = stat("agent_only_sparse_eps002", "baseline", "goal_rate")[0]
-    rows = []
+    def seeds(self, *exps: str) -> list[int]:
+        sets = [set(self.final[self.final.experiment == e].seed) for e in exps]
+        return sorted(set.intersection(*sets)) if sets else []
+
+    def vec(self, exp: str, pol: str, metric: str, seeds: list[int]) -> np.ndarray:
+        f = self.final[(self.final.experiment == exp) & (self.final.policy == pol)].set_index("seed")[metric]
+        return f.reindex(seeds).to_numpy(dtype=float)
+
+    def fmt(self, exp: str, pol: str, metric: str, digits: int = 2) -> str:
+        v = self.final[(self.final.experiment == exp) & (self.final.policy == pol)][metric]
+        return analysis.format_mean_std(float(v.mean()), float(v.std(ddof=0)), digits) if len(v) else "n/a"
+
+
+def _early_share_per_seed(train_df: pd.DataFrame, experiment: str, seeds: list[int], fraction: float = EARLY_FRACTION) -> np.ndarray:
+    out = []
+    for seed in seeds:
+        g = train_df[(train_df.experiment == experiment) & (train_df.seed == seed)]
+        early = g[g.timesteps <= fraction * g.timesteps.max()]
+        out.append(early.agent_steps.sum() / max(1, early.length.sum()) if len(g) else np.nan)
+    return np.array(out, dtype=float)
+
+
+def _paper_text(curves: Optional[pd.DataFrame], parts: list[tuple[str, str, str, str]], step: Optional[int]) -> str:
+    """The paper's value(s) at ``step`` (nearest evaluation) or its last evaluation, ``label mean ± error (at step)``."""
+    if curves is None:
+        return "not extracted"
+    out = []
+    for label, exp, pol, metric in parts:
+        mean, err, at = paper_curves.paper_value(curves, exp, pol, metric, step)
+        if at < 0:
+            out.append(f"{label} not plotted".strip())
+        else:
+            digits = 1 if metric == "return" else 2
+            out.append(f"{label} {mean:.{digits}f} ± {err:.{digits}f} ({at / 1e5:g}·10⁵)".strip())
+    return "; ".join(out)
+
+
+def claims(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Optional[pd.DataFrame] = None,
+           curves: Optional[pd.DataFrame] = None) -> list[Claim]:
+    """Every claim of the results section, judged per seed (see the module docstring).
+
+    ``heatmap_seed_stats`` has one row per seed with ``agent_share_blocked`` and ``agent_share_free``
+    (averaged over the heatmap scenarios); ``curves`` are the paper's extracted curves
+    (:func:`shadowrl.paper.load_curves`) for the two paper columns.
+    """
+    F = _Finals(eval_df)
+    out: list[Claim] = []
+    quorum_txt = f">= {SEED_QUORUM:.0%} of seeds"
+
+    def paper(parts: list[tuple[str, str, str, str]], exp_for_step: str) -> tuple[str, str]:
+        return _paper_text(curves, parts, F.steps.get(exp_for_step)), _paper_text(curves, parts, None)
 
     # 1. agent-only sparse fails at both epsilon.
-    g002, g02 = stat("agent_only_sparse_eps002", "agent", "goal_rate")[0], stat("agent_only_sparse_eps02", "agent", "goal_rate")[0]
-    rows.append(("Agent-only (no shadow mode) with a sparse reward fails at both ε.",
-                 f"{fmt('agent_only_sparse_eps002', 'agent', 'goal_rate', 'goal rate ε=0.02:')}; {fmt('agent_only_sparse_eps02', 'agent', 'goal_rate', 'ε=0.2:')}",
-                 [g002 <= FAIL_GOAL_RATE, g02 <= FAIL_GOAL_RATE], f"goal rate of pi^a <= {FAIL_GOAL_RATE} at each ε"))
+    e1, e2 = "agent_only_sparse_eps002", "agent_only_sparse_eps02"
+    if F.has(e1, e2):
+        sd = F.seeds(e1, e2)
+        g1, g2 = F.vec(e1, "agent", "goal_rate", sd), F.vec(e2, "agent", "goal_rate", sd)
+        b1, b2 = F.vec(e1, "baseline", "goal_rate", sd), F.vec(e2, "baseline", "goal_rate", sd)
+        pb, pf = paper([("ε=0.02:", e1, "agent", "goal_rate"), ("ε=0.2:", e2, "agent", "goal_rate")], e1)
+        out.append(Claim("Agent-only (no shadow mode) with a sparse reward fails at both ε.",
+                         f"π^a goal rate ε=0.02: {F.fmt(e1, 'agent', 'goal_rate')}; ε=0.2: {F.fmt(e2, 'agent', 'goal_rate')}",
+                         f"per seed: goal rate of pi^a <= {FAIL_GOAL_RATE} at each ε", [g1 <= FAIL_GOAL_RATE, g2 <= FAIL_GOAL_RATE],
+                         (g1 >= b1) | (g2 >= b2), "pi^a reaches pi^b's goal rate at some ε", paper_budget=pb, paper_final=pf, seeds=sd))
 
     # 2. agent-only dense moves toward the goal but misses it, worse at 0.02.
-    d_start, _ = stat("agent_only_dense_eps002", "agent", "start_distance")
-    d002, _ = stat("agent_only_dense_eps002", "agent", "final_distance")
-    d02, _ = stat("agent_only_dense_eps02", "agent", "final_distance")
-    gd002, gd02 = stat("agent_only_dense_eps002", "agent", "goal_rate")[0], stat("agent_only_dense_eps02", "agent", "goal_rate")[0]
-    rows.append(("Agent-only with a dense reward moves toward the goal but misses it, worse at ε=0.02.",
-                 f"final distance ε=0.02: {d002:.2f}, ε=0.2: {d02:.2f} (start {d_start:.2f}); "
-                 f"{fmt('agent_only_dense_eps002', 'agent', 'goal_rate', 'goal rate ε=0.02:')}, {fmt('agent_only_dense_eps02', 'agent', 'goal_rate', 'ε=0.2:')}",
-                 [d002 < d_start and d02 < d_start, gd002 < base and gd02 < base, gd002 < gd02],
-                 "final < start distance at both ε; goal rate below pi^b at both; ε=0.02 below ε=0.2"))
+    e1, e2 = "agent_only_dense_eps002", "agent_only_dense_eps02"
+    if F.has(e1, e2):
+        sd = F.seeds(e1, e2)
+        start = F.vec(e1, "agent", "start_distance", sd)
+        d1, d2 = F.vec(e1, "agent", "final_distance", sd), F.vec(e2, "agent", "final_distance", sd)
+        g1, g2 = F.vec(e1, "agent", "goal_rate", sd), F.vec(e2, "agent", "goal_rate", sd)
+        b = F.vec(e1, "baseline", "goal_rate", sd)
+        pb, pf = paper([("goal rate ε=0.02:", e1, "agent", "goal_rate"), ("ε=0.2:", e2, "agent", "goal_rate")], e1)
+        out.append(Claim("Agent-only with a dense reward moves toward the goal but misses it, worse at ε=0.02.",
+                         f"final distance ε=0.02: {F.fmt(e1, 'agent', 'final_distance')}, ε=0.2: {F.fmt(e2, 'agent', 'final_distance')} "
+                         f"(start {np.nanmean(start):.2f}); goal rate ε=0.02: {F.fmt(e1, 'agent', 'goal_rate')}, ε=0.2: {F.fmt(e2, 'agent', 'goal_rate')}",
+                         "per seed: final < start distance at both ε; goal rate below pi^b at both; ε=0.02 below ε=0.2",
+                         [(d1 < start) & (d2 < start), (g1 < b) & (g2 < b), g1 < g2],
+                         (d1 >= start) & (d2 >= start), "pi^a ends no nearer the goal than it starts, at both ε", paper_budget=pb, paper_final=pf, seeds=sd))
 
-    # 3. agent decision, sparse: collapses to pi^b.
-    gc, share = stat("agent_decision_sparse_eps002", "combined", "goal_rate")[0], stat("agent_decision_sparse_eps002", "combined", "agent_share")[0]
-    rows.append(("Agent decision with a sparse reward (λ=0) collapses to π^b.",
-                 f"{fmt('agent_decision_sparse_eps002', 'combined', 'goal_rate', 'π^c goal rate')} vs π^b {base:.2f}; "
-                 f"{fmt('agent_decision_sparse_eps002', 'combined', 'agent_share', 'agent share')}",
-                 [abs(gc - base) <= MATCH, share < 1 - BASELINE_STEPS], f"abs(goal rate - pi^b) <= {MATCH}; agent share < {1 - BASELINE_STEPS:.1f}"))
+    # 3. agent decision, sparse, lambda 0: collapses to pi^b.
+    e = "agent_decision_sparse_eps002"
+    if F.has(e):
+        sd = F.seeds(e)
+        g, b, share = F.vec(e, "combined", "goal_rate", sd), F.vec(e, "baseline", "goal_rate", sd), F.vec(e, "combined", "agent_share", sd)
+        out.append(Claim("Agent decision with a sparse reward (λ=0) collapses to π^b.",
+                         f"π^c goal rate {F.fmt(e, 'combined', 'goal_rate')} vs π^b {np.nanmean(b):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
+                         f"per seed: abs(goal rate - pi^b) <= {MATCH}; agent share < {1 - BASELINE_STEPS:.1f}",
+                         [np.abs(g - b) <= MATCH, share < 1 - BASELINE_STEPS], g > b + MATCH, f"pi^c beats pi^b by more than {MATCH}", seeds=sd))
 
     # 4. agent decision, dense, eps 0.2: beats pi^b with > 90 % baseline steps.
-    gb02 = stat("agent_decision_dense_eps02", "baseline", "goal_rate")[0]
-    rb02 = stat("agent_decision_dense_eps02", "baseline", "return_mean")[0]
-    gc, rc = stat("agent_decision_dense_eps02", "combined", "goal_rate")[0], stat("agent_decision_dense_eps02", "combined", "return_mean")[0]
-    share = stat("agent_decision_dense_eps02", "combined", "agent_share")[0]
-    rows.append(("Agent decision, dense reward, ε=0.2: π^c beats π^b with over 90 % baseline steps.",
-                 f"{fmt('agent_decision_dense_eps02', 'combined', 'return_mean', 'π^c return')} vs π^b {rb02:.1f}; goal rate {gc:.2f} vs {gb02:.2f}; "
-                 f"{fmt('agent_decision_dense_eps02', 'combined', 'agent_share', 'agent share')}",
-                 [rc > rb02, share < 1 - BASELINE_STEPS], "pi^c return > pi^b return; agent share < 0.1"))
+    e = "agent_decision_dense_eps02"
+    if F.has(e):
+        sd = F.seeds(e)
+        r, rb = F.vec(e, "combined", "return_mean", sd), F.vec(e, "baseline", "return_mean", sd)
+        share = F.vec(e, "combined", "agent_share", sd)
+        pb, pf = paper([("return", e, "combined", "return"), ("goal rate", e, "combined", "goal_rate")], e)
+        out.append(Claim("Agent decision, dense reward, ε=0.2: π^c beats π^b with over 90 % baseline steps.",
+                         f"π^c return {F.fmt(e, 'combined', 'return_mean', 1)} vs π^b {np.nanmean(rb):.1f} (dense reward); goal rate "
+                         f"{F.fmt(e, 'combined', 'goal_rate')} vs {np.nanmean(F.vec(e, 'baseline', 'goal_rate', sd)):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
+                         f"per seed: pi^c return > pi^b return; agent share < {1 - BASELINE_STEPS:.1f}", [r > rb, share < 1 - BASELINE_STEPS],
+                         r < rb, "pi^c return below pi^b's", paper_budget=pb, paper_final=pf, seeds=sd))
 
     # 5. lambda = 2 makes sparse eps 0.02 trainable and lowers the variance.
-    g2, s2 = stat("agent_decision_sparse_eps002_lam2", "combined", "goal_rate")
-    g0, s0 = stat("agent_decision_sparse_eps002", "combined", "goal_rate")
-    r2s = stat("agent_decision_sparse_eps002_lam2", "combined", "return_mean")[1]
-    r0s = stat("agent_decision_sparse_eps002", "combined", "return_mean")[1]
-    rows.append(("λ=2 makes sparse ε=0.02 trainable (π^c above π^b) and lowers the variance.",
-                 f"π^c goal rate λ=2: {analysis.format_mean_std(g2, s2)}, λ=0: {analysis.format_mean_std(g0, s0)}, π^b {base:.2f}; "
-                 f"return std over seeds λ=2: {r2s:.1f}, λ=0: {r0s:.1f}",
-                 [g2 > base, g2 > g0, r2s < r0s], "goal rate > pi^b and > lambda=0; return std over seeds below lambda=0's"))
+    e2, e0 = "agent_decision_sparse_eps002_lam2", "agent_decision_sparse_eps002"
+    if F.has(e2, e0):
+        sd = F.seeds(e2, e0)
+        g2, g0, b = F.vec(e2, "combined", "goal_rate", sd), F.vec(e0, "combined", "goal_rate", sd), F.vec(e2, "baseline", "goal_rate", sd)
+        s2, s0 = float(np.nanstd(F.vec(e2, "combined", "return_mean", sd))), float(np.nanstd(F.vec(e0, "combined", "return_mean", sd)))
+        pb, pf = paper([("goal rate", e2, "combined", "goal_rate")], e2)
+        out.append(Claim("λ=2 makes sparse ε=0.02 trainable (π^c above π^b) and lowers the variance.",
+                         f"π^c goal rate λ=2: {F.fmt(e2, 'combined', 'goal_rate')}, λ=0: {F.fmt(e0, 'combined', 'goal_rate')}, π^b {np.nanmean(b):.2f}; "
+                         f"return std over seeds λ=2: {s2:.1f}, λ=0: {s0:.1f}",
+                         "per seed: goal rate > pi^b and > the same seed's lambda=0; across seeds: return std below lambda=0's",
+                         [g2 > b, g2 > g0], g2 < b, "pi^c_reg below pi^b", across_seeds=s2 < s0, paper_budget=pb, paper_final=pf, seeds=sd))
 
-    # 6. Q switch, sparse: beats pi^b with > 90 % baseline steps (our default rule and the plain rule).
-    for exp, label in (("q_switch_sparse_eps002", "our default rule"), ("q_switch_plain_sparse_eps002", "the paper's plain rule")):
-        gq, share = stat(exp, "combined", "goal_rate")[0], stat(exp, "combined", "agent_share")[0]
-        rows.append((f"Q switch, sparse ε=0.02 ({label}): π^c beats π^b with over 90 % baseline steps.",
-                     f"{fmt(exp, 'combined', 'goal_rate', 'π^c goal rate')} vs π^b {base:.2f}; {fmt(exp, 'combined', 'agent_share', 'agent share')}",
-                     [gq > base, share < 1 - BASELINE_STEPS], "goal rate > pi^b; agent share < 0.1"))
+    # 6-8. Q switch: the paper's plain rule first, then this package's default rule as its own rows.
+    q_rules = (("q_switch_plain_sparse_eps002", "the paper's plain rule"),
+               ("q_switch_sparse_eps002", "this package's default rule: DDPG with two critics, twin-minimum, critic target on the combined policy"))
+    for e, label in q_rules:
+        if not F.has(e):
+            continue
+        sd = F.seeds(e)
+        g, b, share = F.vec(e, "combined", "goal_rate", sd), F.vec(e, "baseline", "goal_rate", sd), F.vec(e, "combined", "agent_share", sd)
+        pb, pf = paper([("goal rate (plain rule)", "q_switch_plain_sparse_eps002", "combined", "goal_rate")], e)
+        out.append(Claim(f"Q switch, sparse ε=0.02 ({label}): π^c beats π^b with over 90 % baseline steps.",
+                         f"π^c goal rate {F.fmt(e, 'combined', 'goal_rate')} vs π^b {np.nanmean(b):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
+                         f"per seed: goal rate > pi^b; agent share < {1 - BASELINE_STEPS:.1f}", [g > b, share < 1 - BASELINE_STEPS],
+                         g < b, "pi^c goal rate below pi^b's", paper_budget=pb, paper_final=pf, seeds=sd))
+    ad = "agent_decision_sparse_eps002_lam2"
+    for e, label in q_rules:
+        if not F.has(e, ad) or train_df[train_df.experiment.isin([e, ad])].empty:
+            continue
+        sd = F.seeds(e, ad)
+        eq, ea = _early_share_per_seed(train_df, e, sd), _early_share_per_seed(train_df, ad, sd)
+        out.append(Claim(f"The Q switch ({label.split(':')[0]}) uses more agent actions early in training than agent decision.",
+                         f"agent share of the first {EARLY_FRACTION:.0%} of training steps: Q switch {analysis.format_mean_std(np.nanmean(eq), np.nanstd(eq))}, "
+                         f"agent decision (λ=2) {analysis.format_mean_std(np.nanmean(ea), np.nanstd(ea))}",
+                         "per seed: early training agent share, Q switch > agent decision (sparse, eps=0.02, lambda=2)", [eq > ea],
+                         eq < ea, "Q switch's early share below agent decision's", seeds=sd))
+    for e, label in q_rules:
+        if not F.has(e, ad):
+            continue
+        sd = F.seeds(e, ad)
+        rq, ra, rb = F.vec(e, "combined", "return_mean", sd), F.vec(ad, "combined", "return_mean", sd), F.vec(e, "baseline", "return_mean", sd)
+        pb, pf = paper([("return Q switch", "q_switch_plain_sparse_eps002", "combined", "return"), ("agent decision", ad, "combined", "return")], e)
+        out.append(Claim(f"The Q switch ({label.split(':')[0]}) does not quite reach agent decision.",
+                         f"π^c return Q switch {F.fmt(e, 'combined', 'return_mean', 1)}; agent decision λ=2 {F.fmt(ad, 'combined', 'return_mean', 1)}",
+                         "per seed: Q-switch return < agent decision's, and above pi^b's (a viable option)", [rq < ra, rq > rb],
+                         rq > ra, "Q-switch return above agent decision's", paper_budget=pb, paper_final=pf, seeds=sd))
 
-    # 7. Q switch uses more agent actions early than the agent decision.
-    eq, eqs = analysis.early_agent_share(train_df, "q_switch_sparse_eps002")
-    ea, eas = analysis.early_agent_share(train_df, "agent_decision_sparse_eps002_lam2")
-    rows.append(("The Q switch uses more agent actions early in training than agent decision.",
-                 f"agent share of the first 20 % of training steps: Q switch {analysis.format_mean_std(eq, eqs)}, agent decision (λ=2) {analysis.format_mean_std(ea, eas)}",
-                 [eq > ea], "early training agent share, Q switch > agent decision (sparse, eps=0.02)"))
+    # 9. Heatmap: the agent acts behind the obstacle, the baseline elsewhere.
+    if heatmap_seed_stats is not None and len(heatmap_seed_stats):
+        hs = heatmap_seed_stats.sort_values("seed")
+        margin = (hs.agent_share_blocked - hs.agent_share_free).to_numpy(dtype=float)
+        scen = int(hs["scenarios"].iloc[0]) if "scenarios" in hs else 1
+        out.append(Claim("In the decision heatmap the agent acts behind the obstacle, the baseline elsewhere.",
+                         f"agent acts on {hs.agent_share_blocked.mean():.0%} of positions where the baseline gets stuck, {hs.agent_share_free.mean():.0%} "
+                         f"elsewhere (mean over {scen} scenario(s)); margin per seed {', '.join(f'{m:+.2f}' for m in margin)}",
+                         f"per seed: agent share where the baseline is stuck minus elsewhere > {HEATMAP_MARGIN}", [margin > HEATMAP_MARGIN],
+                         margin < -HEATMAP_MARGIN, f"margin below -{HEATMAP_MARGIN}", paper_budget="image only (Fig. 5)",
+                         paper_final="image only (Fig. 5)", seeds=[int(s) for s in hs.seed]))
+    return out
 
-    # 8. Q switch does not quite reach agent decision.
-    rq = stat("q_switch_sparse_eps002", "combined", "return_mean")[0]
-    ra = stat("agent_decision_sparse_eps002_lam2", "combined", "return_mean")[0]
-    rows.append(("The Q switch does not quite reach agent decision.",
-                 f"{fmt('q_switch_sparse_eps002', 'combined', 'return_mean', 'π^c return Q switch')}; {fmt('agent_decision_sparse_eps002_lam2', 'combined', 'return_mean', 'agent decision λ=2')}",
-                 [rq < ra, rq > stat("q_switch_sparse_eps002", "baseline", "return_mean")[0]],
-                 "Q-switch return < agent decision's; and still above pi^b's (a viable option)"))
 
-    # 9. Heatmap: the agent acts behind the obstacle.
-    if heatmap_stats is not None:
-        b, f = heatmap_stats["agent_share_blocked"], heatmap_stats["agent_share_free"]
-        rows.append(("In the decision heatmap the agent acts behind the obstacle, the baseline elsewhere.",
-                     f"agent acts on {b:.0%} of positions where the baseline gets stuck, {f:.0%} elsewhere",
-                     [b > 0.5, f < 0.5], "agent share > 0.5 where the baseline is stuck and < 0.5 elsewhere"))
+def reproduction_table(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Optional[pd.DataFrame] = None,
+                       curves: Optional[pd.DataFrame] = None) -> pd.DataFrame:
+    """One row per claim: measured, k of n seeds, the paper at our budget and at its end, verdict, rule."""
+    return pd.DataFrame([c.row() for c in claims(eval_df, train_df, heatmap_seed_stats, curves)])
 
-    return pd.DataFrame(
-        [{"claim": c, "measured": m, "verdict": _verdict(conds), "rule": rule} for c, m, conds, rule in rows]
-    )
+
+SHARE_CLAIMS = ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2", "q_switch_plain_sparse_eps002", "q_switch_sparse_eps002")
+"""The experiments behind "over 90 % baseline steps"."""
+
+
+def agent_share_definitions(eval_df: pd.DataFrame, train_df: pd.DataFrame, last_fraction: float = 0.2) -> pd.DataFrame:
+    """The agent share behind "over 90 % baseline steps" under every definition the paper's words admit.
+
+    - ``test``: steps of pi^c on the test set at the final evaluation (deployment);
+    - ``training, with prefix``: all training steps, baseline-prefix steps included;
+    - ``training, without prefix``: learner steps only (where the switch decides);
+    each over the whole run and over its last ``last_fraction``. Each cell: mean ± std, and
+    k of n seeds below 0.1 (the claim holds under that definition in k seeds).
+    """
+    final = analysis.final_evals(eval_df)
+    rows = []
+    for exp in SHARE_CLAIMS:
+        f = final[(final.experiment == exp) & (final.policy == "combined")].sort_values("seed")
+        tr = train_df[train_df.experiment == exp]
+        if f.empty or tr.empty:
+            continue
+        row: dict[str, str] = {"experiment": exp}
+        vals: dict[str, list[float]] = {"test (pi^c, final)": list(f.agent_share)}
+        for window, label in ((0.0, "whole run"), (1 - last_fraction, f"last {last_fraction:.0%}")):
+            with_p, without_p = [], []
+            for _, g in tr.groupby("seed"):
+                g = g[g.timesteps > window * g.timesteps.max()]
+                with_p.append(g.agent_steps.sum() / max(1, g.length.sum()))
+                without_p.append(g.agent_steps.sum() / max(1, (g.length - g.prefix_length).sum()))
+            vals[f"training with prefix, {label}"] = with_p
+            vals[f"training without prefix, {label}"] = without_p
+        for name, v in vals.items():
+            arr = np.asarray(v, dtype=float)
+            row[name] = f"{analysis.format_mean_std(arr.mean(), arr.std())} ({int((arr < 1 - BASELINE_STEPS).sum())} of {len(arr)} < 0.1)"
+        rows.append(row)
+    return pd.DataFrame(rows)

@@ -75,12 +75,19 @@ class QSwitchRule:
         return asdict(self)
 
 
+def _target_min(q_values: tuple[th.Tensor, ...]) -> th.Tensor:
+    """The reduction SB3's TD3/SAC/DDPG ``train()`` applies to the target critics: the minimum."""
+    return th.cat(q_values, dim=1).min(dim=1, keepdim=True).values
+
+
 class _CombinedPolicyTarget:
     """Stands in for ``critic_target`` inside ``train()`` so the TD target values the combined policy.
 
     SB3 computes ``critic_target(s', mu'(s') [+ noise])``; this returns, per critic, the target
-    value of whichever of ``mu'(s')`` and ``a^b(s')`` the switch would run at ``s'``. Everything
-    else (parameters, Polyak updates) goes to the real module.
+    value of whichever of ``mu'(s')`` and ``a^b(s')`` the switch would run at ``s'``, chosen with
+    the twin minimum that SB3 applies next (whatever ``q_reduction`` the rollout decision uses; for
+    the package's default rule, ``q_reduction="min"``, the two agree). Everything else
+    (parameters, Polyak updates) goes to the real module.
     """
 
     def __init__(self, algo: "QSwitchMixin", critic_target: th.nn.Module) -> None:
@@ -94,7 +101,9 @@ class _CombinedPolicyTarget:
         # One forward pass over both candidate actions (same FLOPs, half the call overhead).
         both = self._critic_target(th.cat([next_obs, next_obs]), th.cat([next_actions, baseline]))
         q_agent, q_baseline = tuple(q[:n] for q in both), tuple(q[n:] for q in both)
-        agent = rule.agent_acts(rule.reduce(q_agent), rule.reduce(q_baseline))
+        # SB3 reduces the returned per-critic values with a min (TD3, SAC, DDPG with n_critics > 1), so the
+        # branch is chosen on that same min: the target then is min_i Q'_i(s', c(s')) for one consistent c(s').
+        agent = rule.agent_acts(_target_min(q_agent), _target_min(q_baseline))
         self._algo._target_agent_share.append(float(agent.float().mean()))
         return tuple(th.where(agent, qa, qb) for qa, qb in zip(q_agent, q_baseline))
 
