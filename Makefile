@@ -7,6 +7,8 @@ PROFILE ?= reduced
 WORKERS ?= $(shell nproc)
 EXPERIMENTS ?=
 PYTEST_ARGS ?=
+# make figures never trains unless asked: TRAIN=1 trains missing or stale runs first.
+TRAIN ?=
 
 .PHONY: venv test test-all figures sweep lab benchmark clean-build
 
@@ -26,7 +28,7 @@ test-all: venv
 	$(PY) -m pytest $(PYTEST_ARGS)
 
 figures: venv
-	$(PY) -m shadowrl figures --profile $(PROFILE) --workers $(WORKERS)
+	$(PY) -m shadowrl figures --profile $(PROFILE) --workers $(WORKERS) $(if $(TRAIN),--train)
 
 sweep: venv
 	$(PY) -m shadowrl sweep --profile $(PROFILE) --workers $(WORKERS) $(if $(EXPERIMENTS),--experiments $(EXPERIMENTS))

@@ -28,7 +28,7 @@
 profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
-train_missing = True
+train_missing = False
 workers = 2
 test_episodes = 100
 n_scenarios = 8

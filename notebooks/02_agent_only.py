@@ -27,7 +27,7 @@
 profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
-train_missing = True
+train_missing = False
 workers = 2
 
 # %%

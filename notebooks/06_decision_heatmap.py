@@ -20,17 +20,21 @@
 # For a fixed goal ($\epsilon=0.02$) and obstacle, the trained Q-switch critic is queried at every agent position.
 #
 # **Why three panels.** The paper plots the ratio $Q(s,a^a)/Q(s,a^b)$ and reads "the agent acts where it is above 1".
-# That reading holds only where $Q(s,a^b) > 0$. With a reward of $-1$ per step, Q is negative wherever the goal is
-# out of reach (e.g. behind the obstacle, where the baseline is stuck): there a ratio above 1 means the agent's action
-# looks *worse*. So we show the ratio as the paper does, the difference $Q(s,a^a) - Q(s,a^b)$ that the switch really
-# compares (against its margin), and the binary map of who acts. The dashed contour encloses the positions from which
-# the baseline alone gets stuck.
+# That reading equals the switch's rule $Q(s,a^a) > Q(s,a^b)$ only where $Q(s,a^b) > 0$; where $Q(s,a^b) < 0$ a
+# ratio above 1 means the agent's action looks *worse*. How often that happens is measured below (column
+# `q_baseline_negative`), not assumed. So we show the ratio as the paper does, the difference
+# $Q(s,a^a) - Q(s,a^b)$ that the switch compares, and the binary map of who acts. The dashed contour encloses the
+# positions from which the baseline alone gets stuck.
+#
+# **What to look for:** whether the agent's region (yellow in the right panel) lies behind the obstacle, inside the
+# dashed contour, and the baseline's elsewhere, as in the paper's Fig. 5 (shown at the end); and whether that
+# holds for every seed and over several scenarios, not only the one drawn.
 
 # %% tags=["parameters"]
 profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
-train_missing = True
+train_missing = False
 workers = 2
 seed = 0
 grid_size = 81
@@ -53,3 +57,23 @@ fig
 
 # %%
 stats
+
+# %% [markdown]
+# The ratio reading against the real rule, from the numbers above:
+
+# %%
+print(figures.ratio_reading_sentence(stats))
+
+# %% [markdown]
+# **Over several scenarios.** The same statistics per seed, averaged over the first test scenarios in which the
+# baseline gets stuck (this is what the reproduction table judges, with a margin: blocked share minus free share).
+
+# %%
+figures.heatmap_seed_stats(profile, data_dir)
+
+# %% [markdown]
+# **The paper's Fig. 5**, rendered from its PDF by `scripts/extract_paper_curves.py`. Its colour is the ratio
+# $Q(s,a^a)/Q(s,a^b)$ (yellow: the agent's action rated higher); compare with the left panel above.
+
+# %%
+figures.paper_figure("fig5_heatmap")

@@ -26,9 +26,9 @@
 profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
-train_missing = True
+train_missing = False
 workers = 2
-heatmap_grid_size = 81
+heatmap_grid_size = 41
 
 # %%
 from shadowrl import figures
@@ -45,8 +45,15 @@ final
 iqm
 
 # %%
-heatmap_stats = figures.heatmap_stats(profile, data_dir, grid_size=heatmap_grid_size)
+heatmap_stats = figures.heatmap_seed_stats(profile, data_dir, grid_size=heatmap_grid_size)
 figures.reproduction(profile, data_dir, figures_dir, heatmap_stats)
+
+# %% [markdown]
+# The agent share behind "over 90 % baseline steps", under each reading of the paper's words (test-time steps of
+# $\pi^c$; training steps with and without the baseline prefix), with the seeds in which it is below 0.1:
+
+# %%
+figures.agent_share_table(profile, data_dir, figures_dir)
 
 # %% [markdown]
 # Is each claim's curve still moving at the end of the budget? Goal rate and return averaged over the

@@ -66,10 +66,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("figures", help="regenerate figures and tables with papermill", description="Execute every notebook with papermill and write figures/ and figures/tables/.")
     common(p, profile_default=profiles.SHIPPED_PROFILE)
     p.add_argument("--notebooks", nargs="+", metavar="NAME", help="notebook files or name prefixes (default: all in notebooks/)")
-    p.add_argument("--no-train", action="store_true", help="fail, naming the missing runs, instead of training them")
-    p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="parallel runs if training is needed")
+    p.add_argument("--train", action="store_true",
+                   help="train missing or stale runs first (default: never train; fail naming the runs and the command that makes them)")
+    p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="parallel runs if --train needs to train")
     p.add_argument("--build-dir", default="build/notebooks", help="where executed notebooks go (default: %(default)s)")
-    p.add_argument("--figures-dir", default="figures", help="where figures and tables go (default: %(default)s)")
+    p.add_argument("--figures-dir", default=None,
+                   help=f"where figures and tables go (default: figures/ for the shipped profile {profiles.SHIPPED_PROFILE!r}, figures/PROFILE/ for any other)")
     p.add_argument("--timeout", type=_positive_int, default=1800, help="per-cell execution timeout in seconds (default: %(default)s)")
     return parser
 
@@ -118,7 +120,7 @@ def main(argv: Optional[list[str]] = None) -> int:
 
         return regenerate(
             profile=args.profile, notebooks=args.notebooks, data_dir=args.data_dir, build_dir=args.build_dir,
-            figures_dir=args.figures_dir, train_missing=not args.no_train, workers=args.workers, timeout=args.timeout,
+            figures_dir=args.figures_dir, train_missing=args.train, workers=args.workers, timeout=args.timeout,
         )
     return 2  # pragma: no cover
 

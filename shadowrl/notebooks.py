@@ -70,22 +70,50 @@ def kernel_name() -> str:
     return KERNEL if KERNEL in find_kernel_specs() else "python3"
 
 
+def default_figures_dir(profile: str) -> str:
+    """``figures/`` for the shipped profile; ``figures/PROFILE/`` for any other, so it never overwrites the shipped outputs."""
+    name = profiles.load(profile).name
+    return os.path.join("figures") if name == profiles.SHIPPED_PROFILE else os.path.join("figures", name)
+
+
+def preflight(profile: str, data_dir: str) -> list[str]:
+    """Every run the notebooks need that is not done, as ``"PROFILE/EXPERIMENT/seed_N (state)"``."""
+    from shadowrl.experiments.sweep import plan
+
+    prof = profiles.load(profile)
+    return [f"{run.key} ({state})" for run, state in plan(prof, None, data_dir) if state != "done"]
+
+
 def regenerate(
     profile: str = "reduced",
     notebooks: Optional[Sequence[str]] = None,
     data_dir: str = "data",
     build_dir: str = "build/notebooks",
-    figures_dir: str = "figures",
-    train_missing: bool = True,
+    figures_dir: Optional[str] = None,
+    train_missing: bool = False,
     workers: int = 1,
     timeout: int = 1800,
     console: Optional[Console] = None,
 ) -> int:
-    """Execute the notebooks; returns a process exit code (0 when all succeeded)."""
+    """Execute the notebooks; returns a process exit code (0 when all succeeded).
+
+    Never trains unless ``train_missing``: without it, missing or stale runs stop the job before any
+    notebook runs, with the runs named and the command that makes them.
+    """
     import papermill as pm
 
     console = console or Console(stderr=True)
     paths = discover(notebooks)
+    figures_dir = figures_dir or default_figures_dir(profile)
+    if not train_missing and not notebooks:
+        todo = preflight(profile, data_dir)
+        if todo:
+            shown = ", ".join(todo[:12]) + (f" and {len(todo) - 12} more" if len(todo) > 12 else "")
+            console.log(f"[red]{len(todo)} run(s) of profile {profile!r} are not done: {shown}.[/red]\n"
+                        f"Nothing was trained. Make them with `make sweep PROFILE={profiles.load(profile).name}` "
+                        f"(python -m shadowrl sweep --profile {profile} --data-dir {data_dir}), or train while regenerating "
+                        f"with `make figures PROFILE={profiles.load(profile).name} TRAIN=1`.")
+            return 1
     params = {
         "profile": profile if not profile.endswith((".yaml", ".yml")) else os.path.abspath(profile),
         "data_dir": os.path.abspath(data_dir),

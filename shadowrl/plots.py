@@ -289,3 +289,30 @@ def bar_summary(summary: pd.DataFrame, metric: str, title: str) -> plt.Figure:
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def margin_tradeoff(tradeoff: pd.DataFrame, title: str, share_target: float = 0.1) -> plt.Figure:
+    """pi^c goal rate against agent share as the decision margin grows: one thin line per seed, the mean bold.
+
+    Margins are labelled on the mean line; pi^b's goal rate is the dashed line, the paper's
+    "over 90 % baseline steps" the shaded strip left of ``share_target``.
+    """
+    style()
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    ax.axvspan(0, share_target, color="grey", alpha=0.12, label=f"agent share < {share_target:.0%} (paper: over 90 % baseline steps)")
+    for seed, g in tradeoff.groupby("seed"):
+        g = g.sort_values("margin")
+        ax.plot(g.agent_share, g.goal_rate, marker=".", linewidth=0.8, alpha=0.5, label=f"seed {seed}")
+    mean = tradeoff.groupby("margin")[["agent_share", "goal_rate", "baseline_goal_rate"]].mean().reset_index()
+    ax.plot(mean.agent_share, mean.goal_rate, marker="o", color="black", linewidth=2, label="mean over seeds")
+    for _, r in mean.iterrows():
+        ax.annotate(f"{r.margin:g}", (r.agent_share, r.goal_rate), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    ax.axhline(mean.baseline_goal_rate.iloc[0], color="black", linestyle="--", linewidth=1, label=r"$\pi^b$")
+    ax.set_xlabel(r"agent share of test steps of $\pi^c$")
+    ax.set_ylabel(r"goal-reaching rate of $\pi^c$")
+    ax.set_xlim(-0.02, max(0.8, float(tradeoff.agent_share.max()) + 0.05))
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig

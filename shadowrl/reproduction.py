@@ -297,7 +297,7 @@ def claims(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Op
                          g < b, "pi^c goal rate below pi^b's", paper_budget=pb, paper_final=pf, seeds=sd))
     ad = "agent_decision_sparse_eps002_lam2"
     for e, label in q_rules:
-        if not F.has(e, ad) or train_df[train_df.experiment.isin([e, ad])].empty:
+        if not F.has(e, ad) or not {e, ad} <= set(train_df.experiment):
             continue
         sd = F.seeds(e, ad)
         eq, ea = _early_share_per_seed(train_df, e, sd), _early_share_per_seed(train_df, ad, sd)

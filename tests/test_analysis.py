@@ -56,23 +56,43 @@ def synthetic(claims_hold: bool):
     ev = pd.DataFrame(rows)
     tr_rows = []
     for seed in range(3):
-        for exp, share in (("q_switch_sparse_eps002", 0.5 if good else 0.0), ("agent_decision_sparse_eps002_lam2", 0.1)):
+        for exp, share in (("q_switch_sparse_eps002", 0.5 if good else 0.0), ("q_switch_plain_sparse_eps002", 0.5 if good else 0.0),
+                           ("agent_decision_sparse_eps002_lam2", 0.1)):
             for t in (10, 20, 90, 100):
                 tr_rows.append({"experiment": exp, "seed": seed, "timesteps": t, "agent_steps": int(100 * share), "length": 100})
     return ev, pd.DataFrame(tr_rows)
 
 
+def _heatmap(blocked, free):
+    return pd.DataFrame({"seed": range(len(blocked)), "agent_share_blocked": blocked, "agent_share_free": free, "scenarios": 5})
+
+
 def test_reproduction_table_verdicts_follow_the_rules():
     ev, tr = synthetic(True)
-    table = reproduction_table(ev, tr, {"agent_share_blocked": 0.8, "agent_share_free": 0.1})
-    assert len(table) == 10
+    table = reproduction_table(ev, tr, _heatmap([0.8] * 3, [0.1] * 3))
+    assert len(table) == 12  # nine claims; the three Q-switch claims with both rules
     assert (table.verdict == "reproduced").all(), table[table.verdict != "reproduced"][["claim", "measured"]].to_string()
+    assert (table["seeds where it holds"].str.startswith("3 of 3")).all()
     ev, tr = synthetic(False)
-    table = reproduction_table(ev, tr, {"agent_share_blocked": 0.1, "agent_share_free": 0.1})
+    table = reproduction_table(ev, tr, _heatmap([0.1, 0.1, 0.5], [0.6, 0.6, 0.1]))
     by_claim = dict(zip(table.claim.str[:30], table.verdict))
-    assert by_claim["Agent-only (no shadow mode) wi"] == "not reproduced"
-    assert table.verdict.iloc[-1] == "partly"  # only "free < 0.5" holds
-    assert "not reproduced" in set(table.verdict)
+    # pi^a reaches pi^b's goal rate in every seed: the data say the opposite of "fails"
+    assert by_claim["Agent-only (no shadow mode) wi"] == "contradicted"
+    # heatmap: the margin holds in one seed of three, its opposite in two (below the 80 % quorum)
+    assert table.verdict.iloc[-1] == "partly" and table["seeds where it holds"].iloc[-1] == "1 of 3 (opposite: 2)"
+
+
+def test_verdicts_count_seeds_not_means():
+    """Two seeds far above pi^b and three at zero: a mean can look fine; the seed count says partly."""
+    from shadowrl.reproduction import Claim
+
+    yes = np.array([True, True, False, False, False])
+    c = Claim("c", "m", "r", [yes], ~yes, "o", seeds=list(range(5)))
+    assert c.verdict() == "partly" and c.row()["seeds where it holds"] == "2 of 5 (opposite: 3)"
+    assert Claim("c", "m", "r", [np.array([True] * 4 + [False])], np.zeros(5, bool), "o", seeds=list(range(5))).verdict() == "reproduced"
+    assert Claim("c", "m", "r", [np.ones(5, bool)], np.zeros(5, bool), "o", across_seeds=False, seeds=list(range(5))).verdict() == "partly"
+    assert Claim("c", "m", "r", [np.zeros(5, bool)], np.array([True] * 4 + [False]), "o", seeds=list(range(5))).verdict() == "contradicted"
+    assert Claim("c", "m", "r", [np.zeros(5, bool)], np.zeros(5, bool), "o", seeds=list(range(5))).verdict() == "not reproduced"
 
 
 def test_vectorised_intersection_matches_the_env_rule():

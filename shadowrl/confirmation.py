@@ -1,0 +1,149 @@
+"""Choose on one set of seeds, show on another: the held-out check of the default Q rule.
+
+The default Q rule was chosen on seeds 0 and 1 (docs/q_switch.md), which are two of the five seeds
+of the ``reduced`` profile. The ``q_heldout`` profile trains it again on seeds 5-9 and evaluates it
+on a test set that no choice saw (scenario seeds from 2,000,000). This module reads both, evaluates
+the saved models crosswise on the other test set, and sweeps the decision margin at evaluation time
+only (no retraining). It reads files and evaluates saved models; it never trains.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Optional, Sequence
+
+import numpy as np
+import pandas as pd
+
+from shadowrl import analysis
+from shadowrl.evaluation import TEST_SEED_OFFSET, ScenarioEvaluator, make_test_set
+from shadowrl.experiments import profiles
+from shadowrl.experiments.sweep import plan
+from shadowrl.shadow.combined import CombinedPolicy
+
+EXPERIMENT = "q_switch_sparse_eps002"
+SELECTION_PROFILE = "reduced"
+"""Seeds 0-4; the rule was chosen on seeds 0-1 of these."""
+HELDOUT_PROFILE = "q_heldout"
+"""Seeds 5-9, held-out test set."""
+CONFIRM_QUORUM = 0.8
+"""Confirmed if pi^c beats pi^b on the held-out test set in at least this fraction of held-out seeds (4 of 5)..."""
+MARGINS = (0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0, 20.0)
+"""Decision margins (return units) for the evaluation-time trade-off."""
+
+
+def heldout_status(data_dir: str, profile: str = HELDOUT_PROFILE, experiment: str = EXPERIMENT) -> tuple[int, int]:
+    """(done, total) runs of the held-out profile."""
+    states = [state for _, state in plan(profiles.load(profile), [experiment], data_dir)]
+    return sum(s == "done" for s in states), len(states)
+
+
+def evaluate_models(profile: str, seeds: Sequence[int], data_dir: str, test_seed_offset: int,
+                    margin: Optional[float] = None, experiment: str = EXPERIMENT) -> pd.DataFrame:
+    """pi^c and pi^b of saved Q-switch models on the test set drawn from ``test_seed_offset``.
+
+    ``margin`` replaces the rule's decision margin for this evaluation only.
+    """
+    from shadowrl.experiments.train import env_factory
+    from shadowrl.figures import load_model
+
+    config = profiles.load(profile).config(experiment)
+    env_fn = env_factory(config)
+    evaluator = ScenarioEvaluator(env_fn, make_test_set(env_fn, config.test_episodes, seed_offset=test_seed_offset))
+    rows = []
+    try:
+        for seed in seeds:
+            model, _ = load_model(profile, experiment, seed, data_dir)
+            if margin is not None:
+                model.q_rule = dataclasses.replace(model.q_rule, margin=float(margin))
+            policy = CombinedPolicy(model)
+            c = evaluator.run(policy.predict).summary()
+            b = evaluator.run(policy.baseline_policy()).summary()
+            rows.append({"seed": seed, "margin": float(model.q_rule.margin), "goal_rate": c["goal_rate"], "return_mean": c["return_mean"],
+                         "agent_share": c["agent_share"], "baseline_goal_rate": b["goal_rate"], "baseline_return": b["return_mean"]})
+    finally:
+        evaluator.close()
+    return pd.DataFrame(rows)
+
+
+def _row(seeds_label: str, chosen: str, test_set: str, df: pd.DataFrame) -> dict[str, Any]:
+    above = df.goal_rate > df.baseline_goal_rate
+    return {"seeds": seeds_label, "rule chosen on them": chosen, "test set": test_set,
+            "π^c goal rate": analysis.format_mean_std(df.goal_rate.mean(), df.goal_rate.std(ddof=0)),
+            "per seed": ", ".join(f"{v:.2f}" for v in df.sort_values("seed").goal_rate),
+            "seeds above π^b": f"{int(above.sum())} of {len(df)}", "π^b goal rate": f"{df.baseline_goal_rate.mean():.2f}",
+            "agent share": analysis.format_mean_std(df.agent_share.mean(), df.agent_share.std(ddof=0))}
+
+
+def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
+    """The two seed sets side by side, each on both test sets; and the verdict of the pre-declared criterion.
+
+    Every cell evaluates the saved final models. (The last row of ``eval.csv`` is written at the
+    final step's callback, one gradient step before the model is saved, so it can differ a little.)
+    """
+    done, total = heldout_status(data_dir)
+    if done < total:
+        return pd.DataFrame(), (f"not yet run: {done} of {total} held-out runs are done; make them with "
+                                f"`python -m shadowrl sweep --profile {HELDOUT_PROFILE}`")
+    sel_cfg = profiles.load(SELECTION_PROFILE).config(EXPERIMENT)
+    held_cfg = profiles.load(HELDOUT_PROFILE).config(EXPERIMENT)
+    default_ts, held_ts = f"default (seeds {TEST_SEED_OFFSET:,}+)", f"held out (seeds {held_cfg.test_seed_offset:,}+)"
+    sel_default = evaluate_models(SELECTION_PROFILE, sel_cfg.seeds, data_dir, TEST_SEED_OFFSET)
+    sel_held = evaluate_models(SELECTION_PROFILE, sel_cfg.seeds, data_dir, held_cfg.test_seed_offset)
+    held_held = evaluate_models(HELDOUT_PROFILE, held_cfg.seeds, data_dir, held_cfg.test_seed_offset)
+    held_default = evaluate_models(HELDOUT_PROFILE, held_cfg.seeds, data_dir, TEST_SEED_OFFSET)
+    sel_seeds = f"{min(sel_cfg.seeds)}-{max(sel_cfg.seeds)}"
+    held_seeds = f"{min(held_cfg.seeds)}-{max(held_cfg.seeds)}"
+    table = pd.DataFrame([
+        _row(sel_seeds, "yes (seeds 0-1)", default_ts, sel_default),
+        _row(sel_seeds, "yes (seeds 0-1)", held_ts, sel_held),
+        _row(held_seeds, "no", held_ts, held_held),
+        _row(held_seeds, "no", default_ts, held_default),
+    ])
+    k = int((held_held.goal_rate > held_held.baseline_goal_rate).sum())
+    need = math.ceil(CONFIRM_QUORUM * len(held_held))
+    lo, hi = sel_default.goal_rate.min(), sel_default.goal_rate.max()
+    in_range = lo <= held_held.goal_rate.mean() <= hi
+    ok = k >= need and in_range
+    verdict = (f"**{'confirmed' if ok else 'not confirmed'}**: π^c beats π^b on the held-out test set in {k} of {len(held_held)} held-out seeds "
+               f"(criterion: at least {need}); held-out mean goal rate {held_held.goal_rate.mean():.2f}, "
+               f"{'inside' if in_range else 'outside'} the range of seeds {sel_seeds} on the default test set ({lo:.2f}-{hi:.2f}).")
+    return table, verdict
+
+
+def margin_tradeoff(data_dir: str, margins: Sequence[float] = MARGINS) -> pd.DataFrame:
+    """Held-out models on the held-out test set with the decision margin raised at evaluation time only."""
+    done, total = heldout_status(data_dir)
+    if done < total:
+        return pd.DataFrame()
+    cfg = profiles.load(HELDOUT_PROFILE).config(EXPERIMENT)
+    return pd.concat([evaluate_models(HELDOUT_PROFILE, cfg.seeds, data_dir, cfg.test_seed_offset, margin=m) for m in margins], ignore_index=True)
+
+
+def tradeoff_summary(tradeoff: pd.DataFrame, share_target: float = 0.1) -> str:
+    """One generated sentence: the best mean goal rate among margins whose mean agent share is below the target."""
+    if tradeoff.empty:
+        return "The margin trade-off needs the held-out runs."
+    g = tradeoff.groupby("margin")[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().reset_index()
+    base = float(g.baseline_goal_rate.iloc[0])
+    zero = g.iloc[0]
+    under = g[g.agent_share < share_target]
+    if under.empty:
+        return (f"At margin {zero.margin:g} π^c reaches {zero.goal_rate:.2f} with agent share {zero.agent_share:.2f}; no margin up to "
+                f"{g.margin.max():g} brings the mean agent share under {share_target:.0%} (π^b: {base:.2f}).")
+    best = under.loc[under.goal_rate.idxmax()]
+    return (f"At margin {zero.margin:g} π^c reaches {zero.goal_rate:.2f} with agent share {zero.agent_share:.2f}. The best margin with a mean "
+            f"agent share under {share_target:.0%} is {best.margin:g}: goal rate {best.goal_rate:.2f}, agent share {best.agent_share:.2f} "
+            f"(π^b: {base:.2f}), so the paper's \"over 90 % baseline steps\" {'comes' if best.goal_rate > base else 'does not come'} "
+            f"with a goal rate above π^b's.")
+
+
+def load_seed_curves(data_dir: str) -> dict[str, pd.DataFrame]:
+    """The eval.csv curves of both seed sets, for a side-by-side plot (held-out only once complete)."""
+    out = {f"seeds 0-4 ({SELECTION_PROFILE})": analysis.load_eval(SELECTION_PROFILE, [EXPERIMENT], data_dir)}
+    done, total = heldout_status(data_dir)
+    if done == total:
+        out[f"seeds 5-9 ({HELDOUT_PROFILE}, held-out test set)"] = analysis.load_eval(HELDOUT_PROFILE, [EXPERIMENT], data_dir)
+    return out
+
