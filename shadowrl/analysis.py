@@ -26,12 +26,13 @@ def check_results(profile: str, experiments: Sequence[str], data_dir: str, train
     The error names each missing run and the command that makes them.
     """
     prof = profiles.load(profile)
-    missing = [str(run.key) for run, state in plan(prof, list(experiments), data_dir) if state != "done"]
+    missing = [f"{run.key} ({state})" for run, state in plan(prof, list(experiments), data_dir) if state != "done"]
     if not missing:
         return
     if not train_missing:
         cmd = f"python -m shadowrl sweep --profile {profile} --data-dir {data_dir} --experiments {' '.join(experiments)}"
-        raise MissingResultsError(f"{len(missing)} run(s) missing for profile {profile!r}: {', '.join(missing)}. Make them with:\n  {cmd}")
+        raise MissingResultsError(f"{len(missing)} run(s) not done for profile {profile!r}: {', '.join(missing)}. Nothing was trained. "
+                                  f"Make them with:\n  {cmd}\nor regenerate with training: make figures PROFILE={prof.name} TRAIN=1")
     result = sweep(profile, list(experiments), workers=workers, data_dir=data_dir)
     if not result.ok:
         raise RuntimeError(f"training failed for: {', '.join(result.failed)}")

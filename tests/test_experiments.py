@@ -203,6 +203,36 @@ def test_workers_die_with_a_killed_sweep(tmp_path):
     parent = os.path.join(data, "orphan", "agent_only_sparse_eps002")
     assert _wait_for(lambda: os.path.isdir(parent) and any(d.startswith(".seed_0.tmp-") for d in os.listdir(parent)), 120)
     worker_pid = int([d for d in os.listdir(parent) if d.startswith(".seed_0.tmp-")][0].rsplit("-", 1)[1])
+    children = _descendants(proc.pid)
+    assert worker_pid in children, (worker_pid, children)
     proc.kill()
     proc.wait(timeout=30)
     assert _wait_for(lambda: not cache._alive(worker_pid), 30), "worker outlived the sweep"
+    # every process the sweep started (workers, the resource tracker, any server) dies with it
+    assert _wait_for(lambda: not [p for p in children if cache._alive(p)], 30), \
+        {p: _cmdline(p) for p in children if cache._alive(p)}
+
+
+def _descendants(pid: int) -> set[int]:
+    """Every live descendant of ``pid``, from /proc."""
+    parents = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    parents[int(entry)] = int(f.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                continue
+    out, frontier = set(), {pid}
+    while frontier:
+        frontier = {p for p, pp in parents.items() if pp in frontier} - out
+        out |= frontier
+    return out
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        with open(f"/proc/{pid}/cmdline") as f:
+            return f.read().replace("\0", " ")
+    except OSError:
+        return "?"

@@ -16,7 +16,7 @@ EXPECTED_FIGURES = [
     "fig4_agent_share_training", "fig5_decision_heatmap", "regret", "final_goal_rates",
 ]
 EXPECTED_TABLES = ["baseline_goal_rates", "reward_examples", "lambda_sweep", "heatmap_stats", "regret", "final_performance",
-                   "final_goal_rate_iqm", "reproduction", "learning_trend", "compute"]
+                   "final_goal_rate_iqm", "reproduction", "learning_trend", "compute", "agent_share_definitions", "per_seed_final"]
 
 
 def test_there_are_eight_notebooks():
@@ -81,5 +81,28 @@ def test_smoke_regeneration_writes_every_figure_and_table(tmp_path):
         for ext in ("csv", "md", "tex"):
             assert (figs / "tables" / f"{name}.{ext}").stat().st_size > 0, name
     repro = (figs / "tables" / "reproduction.csv").read_text()
-    assert repro.count("\n") >= 11  # header + 10 rows (nine claims, the Q switch with both rules)
+    assert repro.count("\n") >= 13  # header + 12 rows (nine claims; the three Q-switch claims with both rules)
     assert len(os.listdir(tmp_path / "build" / "smoke")) == 8
+
+
+def test_main_job_never_trains_by_surprise(tmp_path, capsys):
+    """Without train_missing (make figures without TRAIN=1) missing runs stop the job before any notebook runs."""
+    data = tmp_path / "empty"
+    code = regenerate(profile="smoke", data_dir=str(data), build_dir=str(tmp_path / "build"), figures_dir=str(tmp_path / "fig"), workers=1)
+    assert code == 1
+    err = " ".join(capsys.readouterr().err.split())
+    assert "smoke/agent_only_sparse_eps002/seed_0 (missing)" in err and "Nothing was trained" in err and "TRAIN=1" in err
+    assert not data.exists() or not any(data.rglob("DONE"))  # nothing trained
+    assert not (tmp_path / "build").exists() or not any((tmp_path / "build").rglob("*.ipynb"))  # no notebook ran
+
+
+def test_other_profiles_never_write_the_shipped_outputs():
+    from shadowrl.figures import report_path, writes_readme
+    from shadowrl.notebooks import default_figures_dir
+
+    assert default_figures_dir("reduced") == "figures"
+    assert default_figures_dir("quick") == os.path.join("figures", "quick")
+    root = os.path.dirname(NOTEBOOK_DIR)
+    assert report_path("reduced", os.path.join(root, "figures")) == os.path.join(root, "REPRODUCTION.md")
+    assert report_path("quick", os.path.join(root, "figures", "quick")) == os.path.join(root, "figures", "quick", "REPRODUCTION.md")
+    assert writes_readme("reduced", os.path.join(root, "figures")) and not writes_readme("quick", os.path.join(root, "figures", "quick"))

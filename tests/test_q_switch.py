@@ -167,3 +167,50 @@ def test_learn_with_progress_bar():
     model = ShadowDDPG("MlpPolicy", vec_env(), baseline=go_to_goal, **small())
     model.learn(total_timesteps=40, progress_bar=True)
     assert model.num_timesteps == 40
+
+
+@pytest.mark.parametrize("cls", [ShadowDDPG, ShadowTD3, ShadowSAC])
+def test_sb3_train_goes_through_the_combined_policy_target(cls, monkeypatch):
+    """SB3's own train() must call critic_target through the proxy, and get the real module back afterwards.
+
+    Without this, a change inside SB3 (another name for the target critic, a cached reference) would
+    silently turn the default rule into the plain one.
+    """
+    model = cls("MlpPolicy", vec_env(), baseline=go_to_goal, q_bootstrap="switch", **small(policy_kwargs={"net_arch": [16, 16], "n_critics": 2}))
+    real = model.critic_target
+    calls = []
+    original = _CombinedPolicyTarget.__call__
+
+    def counting(self, next_obs, next_actions):
+        calls.append(next_obs.shape[0])
+        return original(self, next_obs, next_actions)
+
+    monkeypatch.setattr(_CombinedPolicyTarget, "__call__", counting)
+    model.learn(total_timesteps=60)
+    assert calls and all(n == 16 for n in calls), calls  # one proxy call per gradient step, on the minibatch
+    assert model.critic_target is real and isinstance(model.critic_target, th.nn.Module)
+    # the plain rule never goes through it
+    calls.clear()
+    plain = cls("MlpPolicy", vec_env(), baseline=go_to_goal, q_bootstrap="actor", **small())
+    plain.learn(total_timesteps=60)
+    assert calls == []
+
+
+def test_target_branch_uses_the_twin_minimum_sb3_applies():
+    """With twin critics that disagree, the branch follows min(Q1, Q2), whatever reduction the rollout decision uses."""
+
+    class Twin(th.nn.Module):
+        def forward(self, obs, actions):
+            # critic 1 prefers the actor's action (+x), critic 2 strongly the baseline's
+            q1 = actions[:, :1] * 1.0
+            q2 = -actions[:, :1] * 3.0
+            return q1, q2
+
+    env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
+    model = ShadowTD3("MlpPolicy", env, baseline=go_to_goal, q_bootstrap="switch", q_reduction="q1", **small())
+    proxy = _CombinedPolicyTarget(model, Twin())
+    next_obs = th.tensor([[5, 5, 1, 5, 0, 0, 0, 0, 0]], dtype=th.float32)  # baseline goes (-1, 0)
+    next_actions = th.tensor([[1.0, 0.0]])
+    q1, q2 = proxy(next_obs, next_actions)
+    # actor: (q1, q2) = (1, -3), min -3; baseline: (-1, 3), min -1 -> the baseline's branch, though Q1 prefers the actor
+    assert (q1.item(), q2.item()) == (-1.0, 3.0)

@@ -82,15 +82,25 @@ def _execute(data_dir: str, key: RunKey, config_dict: dict[str, Any], put: Optio
     return cache.execute(data_dir, key, config, progress=reporter, commit=commit)
 
 
-def _worker_init() -> None:
+_PROGRESS: Any = None
+"""The progress queue of a local worker process, set by :func:`_worker_init`."""
+
+
+def _worker_init(queue: Any = None) -> None:
     """Worker processes die with the sweep: on Linux ask the kernel to SIGKILL us when the parent dies.
 
     Without this, killing the sweep (``kill PID``, ``kill -9``) leaves workers training on as orphans.
+    The progress queue comes in here, at process start, so the sweep needs no ``multiprocessing.Manager``
+    (a server process of its own that outlived a killed sweep, and kept its resource tracker alive).
     """
     import ctypes
     import signal
     import sys
 
+    global _PROGRESS
+    _PROGRESS = queue
+    if queue is not None:
+        queue.cancel_join_thread()  # progress is best effort: never block a worker's exit on unread reports
     if sys.platform.startswith("linux"):
         try:
             ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG = 1
@@ -99,7 +109,8 @@ def _worker_init() -> None:
 
 
 def _worker(data_dir: str, key: RunKey, config_dict: dict[str, Any], queue: Any, commit: Optional[str]) -> dict[str, Any]:
-    """One run in a worker process (local) or Ray task; ``queue`` receives progress reports."""
+    """One run in a worker process (local) or Ray task; ``queue`` (or the worker's own) receives progress reports."""
+    queue = queue if queue is not None else _PROGRESS
     return _execute(data_dir, key, config_dict, queue.put_nowait if queue is not None else None, commit)
 
 
@@ -230,29 +241,39 @@ def _record(result: SweepResult, display: _Display, console: Console, run: Run, 
 def _run_local(todo: list[Run], workers: int, data_dir: str, _address: Optional[str], console: Console, result: SweepResult) -> None:
     commit = cache._git_commit()
     ctx = mp.get_context("spawn")
-    with ctx.Manager() as manager, _Display(console, todo) as display:
-        queue = manager.Queue()
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx, initializer=_worker_init) as pool:
+    queue = ctx.Queue()
+    with _Display(console, todo) as display:
+        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx, initializer=_worker_init, initargs=(queue,)) as pool:
             pending: dict[Future, Run] = {}
             queue_iter = iter(todo)
 
             def submit_next() -> None:
                 run = next(queue_iter, None)
                 if run is not None:
-                    pending[pool.submit(_worker, data_dir, run.key, run.config.to_dict(), queue, commit)] = run
+                    pending[pool.submit(_worker, data_dir, run.key, run.config.to_dict(), None, commit)] = run
                     display.started(str(run.key))
 
             for _ in range(min(workers, len(todo))):
                 submit_next()
             while pending:
                 done, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
-                while not queue.empty():
-                    display.update(*queue.get_nowait())
+                _drain(queue, display)
                 for fut in done:
                     run = pending.pop(fut)
                     error = fut.exception()
                     _record(result, display, console, run, None if error else fut.result(), error)
                     submit_next()
+
+
+def _drain(queue: Any, display: "_Display") -> None:
+    """Show every progress report waiting in ``queue`` (a ``multiprocessing.Queue``: ``empty()`` may lag, so get until Empty)."""
+    import queue as queue_module
+
+    while True:
+        try:
+            display.update(*queue.get_nowait())
+        except queue_module.Empty:
+            return
 
 
 def _run_ray(todo: list[Run], workers: int, data_dir: str, address: Optional[str], console: Console, result: SweepResult) -> None:

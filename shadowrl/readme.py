@@ -1,0 +1,77 @@
+"""The README's numbers, generated from the tables so they cannot go stale.
+
+The README holds blocks between ``<!-- BEGIN generated: NAME -->`` and ``<!-- END generated: NAME -->``;
+:func:`update` rewrites each block from the shipped tables in ``figures/tables/`` (notebook 08 calls
+it for the shipped profile), and ``tests/test_regeneration.py`` checks that the committed README
+equals what the tables give. Text outside the blocks is hand-written and carries no numbers.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+
+import pandas as pd
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+README = os.path.join(ROOT, "README.md")
+
+
+def _read(tables_dir: str, name: str) -> pd.DataFrame:
+    return pd.read_csv(os.path.join(tables_dir, f"{name}.csv"))
+
+
+def status_block(tables_dir: str, profile: str) -> str:
+    """The status paragraph: budget, compute, the Q switch's headline numbers, the verdict counts."""
+    compute = _read(tables_dir, "compute")
+    total = compute[compute.experiment == "TOTAL"].iloc[0]
+    repro = _read(tables_dir, "reproduction")
+    counts = repro.verdict.value_counts()
+    verdicts = ", ".join(f"{counts.get(v, 0)} {v}" for v in ("reproduced", "partly", "not reproduced", "contradicted"))
+    perf = _read(tables_dir, "final_performance").set_index(["experiment", "policy"])
+    q = perf.loc[("q_switch_sparse_eps002", "combined")]
+    plain = perf.loc[("q_switch_plain_sparse_eps002", "combined")]
+    base = perf.loc[("q_switch_sparse_eps002", "baseline")]
+    steps = int(total.steps_per_run)
+    return (
+        f"**Status:** the results shipped in `data/` and plotted by `make figures` are at the `{profile}` profile: "
+        f"{int(total.runs)} runs of {steps:,} steps ({total.core_hours:.1f} core-hours measured from their `meta.json`; "
+        f"the paper trains 8·10⁵ steps). Of the {len(repro)} rows of the reproduction table: {verdicts}. "
+        f"The Q switch with this package's default rule reaches a goal rate of {q['goal rate']} against π^b's "
+        f"{base['goal rate'].split(' ')[0]}, with an agent share of {q['agent share']} of the test steps (the paper: under 0.1); "
+        f"with the paper's plain rule, {plain['goal rate']}. Agent decision is where the package and the paper part most: "
+        f"see REPRODUCTION.md, seed by seed."
+    )
+
+
+def baseline_block(tables_dir: str) -> str:
+    """The table of the baseline's goal rate per epsilon."""
+    df = _read(tables_dir, "baseline_goal_rates")
+    rows = "\n".join(f"| {r.epsilon:g} | {r.goal_rate:.2f} | {r.return_mean:.1f} |" for r in df.itertuples())
+    blocked = 1 - float(df.goal_rate.iloc[0])
+    return (f"| ε | goal rate of the go-to-goal baseline | mean return |\n|---|---|---|\n{rows}\n\n"
+            f"The baseline lands exactly on the goal whenever nothing blocks it, so ε does not change its goal rate;\n"
+            f"it fails in the {blocked:.0%} of scenarios where the obstacle is in its way.")
+
+
+def blocks(tables_dir: str, profile: str) -> dict[str, str]:
+    return {"status": status_block(tables_dir, profile), "baseline": baseline_block(tables_dir)}
+
+
+def render(text: str, generated: dict[str, str]) -> str:
+    """``text`` with every generated block replaced; a block named in ``generated`` but absent is an error."""
+    for name, body in generated.items():
+        pattern = re.compile(rf"(<!-- BEGIN generated: {name} -->\n).*?(\n<!-- END generated: {name} -->)", re.S)
+        if not pattern.search(text):
+            raise ValueError(f"README has no generated block {name!r}")
+        text = pattern.sub(lambda m: m.group(1) + body + m.group(2), text)
+    return text
+
+
+def update(tables_dir: str, profile: str, path: str = README) -> str:
+    """Rewrite the README's generated blocks from ``tables_dir``; returns the new text."""
+    with open(path) as f:
+        text = render(f.read(), blocks(tables_dir, profile))
+    with open(path, "w") as f:
+        f.write(text)
+    return text
