@@ -23,6 +23,8 @@
 #
 # The **baseline** steps straight at the goal, $a^b = \mathrm{clip}(g - p, -1, 1)$. Without an obstacle
 # that is optimal. With one, it walks into it and stays stuck, which is where an RL agent can help.
+#
+# **What to look for:** how often the obstacle stops the baseline (its goal rate is the bar every combined policy must clear), and in Fig. 1b where the trained switch hands control to the agent: around the obstacle, or everywhere.
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -72,3 +74,11 @@ figures.baseline_goal_rates(figures_dir, test_episodes=test_episodes)
 # %%
 prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=[HEATMAP_EXPERIMENT])
 figures.combined_episode(profile, data_dir, figures_dir, seed=seed)
+
+# %% [markdown]
+# **What we found**, generated from the results:
+
+# %%
+from shadowrl import findings
+
+findings.baseline_findings(figures.baseline_goal_rates(figures_dir, test_episodes=test_episodes))

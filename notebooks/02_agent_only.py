@@ -22,6 +22,8 @@
 # agent learns nothing, and the dense one moves toward the goal but misses it, more so at $\epsilon=0.02$.
 # Our agent-only runs use the same baseline prefix as shadow mode (the paper's data files are named `_jsrl`),
 # but the agent alone acts after it.
+#
+# **What to look for:** whether $\pi^a$'s goal rate leaves zero at all, seed by seed (thin lines); whether the dense-reward agents end nearer the goal than they start (final distance below its value at step 0); and how far our curves are from the paper's (dotted) at the same step.
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -39,3 +41,11 @@ prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGU
 
 # %%
 figures.fig2_agent_only(profile, data_dir, figures_dir)
+
+# %% [markdown]
+# **What we found**, generated from the results:
+
+# %%
+from shadowrl import findings
+
+findings.final_results(profile, data_dir, FIGURES["fig2_agent_only"])

@@ -21,6 +21,8 @@
 # Curves: $\pi^c$ with a dense reward ($\epsilon=0.2$), $\pi^c_{reg}$ with a sparse reward, $\epsilon=0.02$ and the
 # penalty $\lambda=2$, the same without the penalty (which the paper says collapses to $\pi^b$), and $\pi^a$ trained
 # without shadow mode. The dashed line is $\pi^b$ on the same test set.
+#
+# **What to look for:** seeds that end *exactly* on the $\pi^b$ line with agent share 0 (the decision collapsed onto the baseline) against seeds whose agent share stays high; whether any $\pi^c$ climbs above $\pi^b$ the way the paper's dotted curves do.
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -38,3 +40,11 @@ prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGU
 
 # %%
 figures.fig3_agent_decision(profile, data_dir, figures_dir)
+
+# %% [markdown]
+# **What we found**, generated from the results:
+
+# %%
+from shadowrl import findings
+
+findings.final_results(profile, data_dir, FIGURES["fig3_agent_decision"])

@@ -20,6 +20,8 @@
 # Agent decision, sparse reward, $\epsilon=0.02$, with the penalty $r^{reg} = -\lambda\lVert a^a - a^b\rVert$ for
 # $\lambda \in \{0, 0.5, 1, 2, 4\}$: final return, goal rate and agent share of $\pi^c$, mean ± std over seeds
 # (the error bars show the variance across seeds the paper says $\lambda$ reduces).
+#
+# **What to look for:** whether the goal rate rises with $\lambda$ and the error bars shrink, as the paper says, or whether the seeds simply split between $\pi^b$ and failure at every $\lambda$ (then the means barely move).
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -38,3 +40,11 @@ prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGU
 # %%
 fig, table = figures.lambda_sweep(profile, data_dir, figures_dir)
 display(fig, table)
+
+# %% [markdown]
+# **What we found**, generated from the results:
+
+# %%
+from shadowrl import findings
+
+findings.final_results(profile, data_dir, FIGURES["lambda_sweep"])

@@ -66,3 +66,11 @@ heldout
 # %%
 print(tradeoff_sentence)
 tradeoff.groupby("margin")[["goal_rate", "agent_share"]].mean() if len(tradeoff) else tradeoff
+
+# %% [markdown]
+# **What we found**, generated from the results:
+
+# %%
+from shadowrl import findings  # noqa: E402
+
+findings.final_results(profile, data_dir, ["q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_only_sparse_eps002"])

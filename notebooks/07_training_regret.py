@@ -22,6 +22,8 @@
 # regret = baseline return − episode return. Curves show the cumulative sum (mean ± std over seeds); below zero
 # means training in shadow mode already earned more than the baseline would have. The paper argues this but never
 # plots it.
+#
+# **What to look for:** curves that fall below zero (training in shadow mode already earned more than the baseline alone) and how soon; the agent-only runs show what training without a baseline costs the system.
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -41,3 +43,11 @@ prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=EXPE
 # %%
 fig, table = figures.regret(profile, data_dir, figures_dir)
 display(fig, table)
+
+# %% [markdown]
+# **What we found**, generated from the results:
+
+# %%
+from shadowrl import analysis, findings
+
+findings.regret_findings(table, analysis.load_train(profile, EXPERIMENTS, data_dir))

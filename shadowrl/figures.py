@@ -567,3 +567,8 @@ def paper_figure(name: str):
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path} is missing; run: python scripts/extract_paper_curves.py")
     return Image(filename=path)
+
+
+def reproduction_table_from_file(figures_dir: str) -> pd.DataFrame:
+    """The reproduction table that :func:`reproduction` wrote into ``figures_dir/tables``."""
+    return pd.read_csv(os.path.join(_tables(figures_dir), "reproduction.csv"))

@@ -316,3 +316,35 @@ def margin_tradeoff(tradeoff: pd.DataFrame, title: str, share_target: float = 0.
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str) -> plt.Figure:
+    """Per-seed learning curves of pi^c for every variant of a study: rows = experiments, columns = goal rate
+    and agent share; each seed a thin line in its variant's colour, the control dashed, pi^b dotted."""
+    style()
+    variants = list(dict.fromkeys(study_df.variant))
+    colors = dict(zip(variants, sns.color_palette("colorblind", len(variants))))
+    fig, axes = plt.subplots(len(experiments), 2, figsize=(11, 2.8 * len(experiments)), squeeze=False, sharex=True)
+    for row, exp in zip(axes, experiments):
+        d = study_df[(study_df.experiment == exp)]
+        for ax, metric in zip(row, ("goal_rate", "agent_share")):
+            for variant in variants:
+                v = d[(d.variant == variant) & (d.policy == "combined")]
+                for i, (_, g) in enumerate(v.groupby("seed")):
+                    g = g.sort_values("timesteps")
+                    ax.plot(g.timesteps, g[metric], color=colors[variant], linewidth=1.0 if variant != control else 1.4,
+                            linestyle="--" if variant == control else "-", alpha=0.8, label=variant if i == 0 else None)
+            if metric == "goal_rate":
+                b = d[d.policy == "baseline"].groupby("timesteps").goal_rate.mean()
+                ax.plot(b.index, b.values, ":", color="black", linewidth=1.2, label=r"$\pi^b$")
+            ax.set_ylim(-0.05, 1.05)
+            ax.set_ylabel(("goal rate" if metric == "goal_rate" else "agent share") + r" of $\pi^c$")
+            ax.set_title(exp, fontsize=9)
+            _steps_axis(ax)
+    for ax in axes[:-1].ravel():
+        ax.set_xlabel("")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), bbox_to_anchor=(0.5, -0.01), frameon=False, fontsize=8)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout(rect=(0, 0.03 + 0.03 * -(-len(labels) // 4), 1, 1))
+    return fig

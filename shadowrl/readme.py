@@ -61,10 +61,10 @@ def blocks(tables_dir: str, profile: str) -> dict[str, str]:
 def render(text: str, generated: dict[str, str]) -> str:
     """``text`` with every generated block replaced; a block named in ``generated`` but absent is an error."""
     for name, body in generated.items():
-        pattern = re.compile(rf"(<!-- BEGIN generated: {name} -->\n).*?(\n<!-- END generated: {name} -->)", re.S)
+        pattern = re.compile(rf"(<!-- BEGIN generated: {name} -->).*?(<!-- END generated: {name} -->)", re.S)
         if not pattern.search(text):
             raise ValueError(f"README has no generated block {name!r}")
-        text = pattern.sub(lambda m: m.group(1) + body + m.group(2), text)
+        text = pattern.sub(lambda m: f"{m.group(1)}\n{body}\n{m.group(2)}", text)
     return text
 
 

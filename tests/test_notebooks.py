@@ -19,8 +19,8 @@ EXPECTED_TABLES = ["baseline_goal_rates", "reward_examples", "lambda_sweep", "he
                    "final_goal_rate_iqm", "reproduction", "learning_trend", "compute", "agent_share_definitions", "per_seed_final"]
 
 
-def test_there_are_eight_notebooks():
-    assert len(NOTEBOOKS) == 8
+def test_there_are_nine_notebooks():
+    assert len(NOTEBOOKS) == 9
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=os.path.basename)
@@ -82,7 +82,7 @@ def test_smoke_regeneration_writes_every_figure_and_table(tmp_path):
             assert (figs / "tables" / f"{name}.{ext}").stat().st_size > 0, name
     repro = (figs / "tables" / "reproduction.csv").read_text()
     assert repro.count("\n") >= 13  # header + 12 rows (nine claims; the three Q-switch claims with both rules)
-    assert len(os.listdir(tmp_path / "build" / "smoke")) == 8
+    assert len(os.listdir(tmp_path / "build" / "smoke")) == 9
 
 
 def test_main_job_never_trains_by_surprise(tmp_path, capsys):

@@ -1,0 +1,66 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags,-all
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python (shadowrl)
+#     language: python
+#     name: shadowrl
+# ---
+
+# %% [markdown]
+# # 9. Agent decision: screening the readings of the paper
+#
+# With the shipped settings every agent-decision seed ends either as $\pi^c = \pi^b$ exactly or with the agent
+# running most steps and reaching no goal. The paper's text admits several implementations; the study profile
+# `ad_screen` trains each one (a *variant*) on three experiments and seeds 0-2 for $5\cdot10^4$ steps. The control
+# is the shipped `reduced` run of the same experiment and seed read at the same step (exact, since the runs are
+# deterministic). The criterion was written into `docs/decisions.md` before the runs.
+#
+# **What to look for:** variants whose $\pi^c$ ends above $\pi^b$ (positive $\Delta$) in the dense and the $\lambda=2$
+# experiments, without *frozen* runs (agent share stuck at exactly 0 or 1); and, in the curves, seeds that still
+# move at $5\cdot10^4$ steps. The study is resumable and may be incomplete: the note says how many runs are done.
+
+# %% tags=["parameters"]
+profile = "reduced"
+data_dir = "../data"
+figures_dir = "../figures"
+train_missing = False
+workers = 2
+study = "ad_screen"
+
+# %%
+from shadowrl import screening
+from shadowrl.notebooks import prepare
+
+prepare(profile, data_dir, figures_dir, train_missing, workers)
+table, verdicts, note = screening.report(study, data_dir, figures_dir)
+print(note)
+
+# %% [markdown]
+# One row per variant, ranked by the criterion: $k$ = runs of the two ranked experiments with $\pi^c$ above $\pi^b$,
+# then fewer frozen runs, then the mean $\Delta$. "qualifies" needs a complete variant, $k \ge 3$ of 6 and more than
+# the control.
+
+# %%
+table
+
+# %% [markdown]
+# The three agent-decision claims of the paper, judged per seed at the screening budget for each variant:
+
+# %%
+verdicts
+
+# %% [markdown]
+# Per-seed curves (thin lines; the control dashed):
+
+# %%
+from IPython.display import Image  # noqa: E402
+
+Image(filename=f"{figures_dir}/screening_{study}.png") if len(table) else note

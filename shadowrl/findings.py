@@ -1,0 +1,86 @@
+"""The "what we found" cells of the notebooks: sentences generated from the results, never typed.
+
+Each function returns Markdown (an ``IPython.display.Markdown`` when IPython is there), so a
+notebook ends with what its data say at whatever profile it ran, and a number never goes stale.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+import pandas as pd
+
+from shadowrl import analysis
+from shadowrl.experiments import profiles
+
+POLICY_NAME = {"agent": "π^a", "combined": "π^c", "baseline": "π^b"}
+
+
+def _md(text: str) -> Any:
+    try:
+        from IPython.display import Markdown
+
+        return Markdown(text)
+    except ImportError:  # pragma: no cover - IPython ships with the notebooks' kernel
+        return text
+
+
+def _policy(exp: str) -> str:
+    return "agent" if exp.startswith("agent_only") else "combined"
+
+
+def experiment_sentence(final: pd.DataFrame, exp: str) -> str:
+    """One experiment: the headline policy's final goal rate, seeds above pi^b, agent share, frozen seeds."""
+    pol = _policy(exp)
+    f = final[(final.experiment == exp) & (final.policy == pol)].sort_values("seed")
+    b = final[(final.experiment == exp) & (final.policy == "baseline")].set_index("seed").goal_rate.reindex(f.seed)
+    if f.empty:
+        return f"- `{exp}`: no results."
+    above = int((f.goal_rate.to_numpy() > b.to_numpy()).sum())
+    text = (f"- `{exp}`: {POLICY_NAME[pol]} goal rate {analysis.format_mean_std(f.goal_rate.mean(), f.goal_rate.std(ddof=0))} "
+            f"(seeds: {', '.join(f'{v:.2f}' for v in f.goal_rate)}) against π^b {b.mean():.2f}; above π^b in {above} of {len(f)} seeds")
+    if pol == "combined":
+        exact = int(((f.agent_share == 0) & np.isclose(f.goal_rate.to_numpy(), b.to_numpy())).sum())
+        text += f"; agent share {analysis.format_mean_std(f.agent_share.mean(), f.agent_share.std(ddof=0))}"
+        if exact:
+            text += f"; {exact} seed(s) end as π^b exactly (agent share 0)"
+    return text + "."
+
+
+def final_results(profile: str, data_dir: str, experiments: Sequence[str]) -> Any:
+    """Bullet list: per experiment, what its final test-set evaluation says, seed by seed."""
+    final = analysis.final_evals(analysis.load_eval(profile, list(experiments), data_dir))
+    steps = int(final.timesteps.max())
+    lines = [f"**What we found** (profile `{profiles.load(profile).name}`, final evaluation at {steps:,} steps, generated from `data/`):", ""]
+    lines += [experiment_sentence(final, e) for e in experiments]
+    return _md("\n".join(lines))
+
+
+def baseline_findings(table: pd.DataFrame) -> Any:
+    """Notebook 1: the baseline's goal rate per epsilon and the share of scenarios that block it."""
+    rows = [f"- ε = {r.epsilon:g}: π^b reaches the goal in {r.goal_rate:.0%} of the {int(r.test_episodes)} test scenarios "
+            f"(mean return {r.return_mean:.1f}); {int(r.obstacle_scenarios)} scenarios have an obstacle." for r in table.itertuples()]
+    return _md("\n".join(["**What we found** (generated):", ""] + rows))
+
+
+def regret_findings(table: pd.DataFrame, train_df: pd.DataFrame) -> Any:
+    """Notebook 7: per experiment, the sign of the final cumulative regret, seed by seed."""
+    final = train_df.sort_values("episode").groupby(["experiment", "seed"]).tail(1)
+    lines = ["**What we found** (generated): cumulative regret at the end of training; negative means the system earned "
+             "*more* than the baseline would have on the same scenarios.", ""]
+    for exp, g in final.groupby("experiment", sort=False):
+        neg = int((g.cumulative_regret < 0).sum())
+        lines.append(f"- `{exp}`: {g.cumulative_regret.mean():,.0f} on average; below zero in {neg} of {len(g)} seeds.")
+    return _md("\n".join(lines))
+
+
+def verdict_findings(table: pd.DataFrame) -> Any:
+    """Notebook 8: how many claims got each verdict, and which reproduced or were contradicted."""
+    counts = table.verdict.value_counts()
+    lines = ["**What we found** (generated): " + ", ".join(f"{counts.get(v, 0)} {v}" for v in ("reproduced", "partly", "not reproduced", "contradicted"))
+             + f" of {len(table)} rows.", ""]
+    for v in ("reproduced", "contradicted"):
+        for claim in table[table.verdict == v].claim:
+            lines.append(f"- *{v}*: {claim}")
+    return _md("\n".join(lines))

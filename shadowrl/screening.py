@@ -1,0 +1,164 @@
+"""The agent-decision screening (issue 12): each variant against the shipped runs read at the same step.
+
+A study profile with ``variants`` (``ad_screen``) trains each covered experiment once per variant,
+named ``EXPERIMENT-VARIANT``. The control of a run is the shipped ``reduced`` run of the same
+experiment and seed, truncated at the study's budget: DDPG on CPU is deterministic, so that is
+exactly the run the study would have made without the variant. The criterion is fixed in
+``docs/decisions.md`` ("Agent decision: screening the readings") and implemented here; the analysis
+reads files and never trains.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+import pandas as pd
+
+from shadowrl import analysis
+from shadowrl.experiments import cache, profiles
+from shadowrl.experiments.cache import RunKey
+from shadowrl.reproduction import claims
+
+CONTROL = "control (reduced, same seeds and step)"
+RANKED = ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2")
+"""The experiments in which the paper's pi^c learns; the criterion's k counts runs of these."""
+FROZEN_EVALS = 3
+"""A run is frozen if its test-set agent share is exactly 0 or 1 at each of its last three evaluations."""
+QUALIFY_K = 3
+"""A variant qualifies for confirmation with k >= 3 of the 6 ranked runs (and k above the control's)."""
+AD_CLAIMS = ("collapses to π^b", "π^c beats π^b with over 90 %", "λ=2 makes sparse")
+"""Start of the claim texts of the three agent-decision claims (see :mod:`shadowrl.reproduction`)."""
+
+
+def _done_runs(profile: profiles.Profile, data_dir: str) -> list[tuple[str, int, str]]:
+    out = []
+    for name in profile.names():
+        config = profile.config(name)
+        for seed in config.seeds:
+            key = RunKey(profile.name, name, seed)
+            if cache.status(data_dir, key, config) == "done":
+                out.append((name, seed, cache.run_dir(data_dir, key)))
+    return out
+
+
+def load_study(study: str = "ad_screen", data_dir: str = "data", control: str = "reduced") -> pd.DataFrame:
+    """Eval rows of every finished study run and of its control, columns ``variant``, ``experiment``, ``seed``.
+
+    The control rows are the ``control`` profile's runs of the same experiments and seeds, up to the
+    study's step budget.
+    """
+    import os
+
+    prof = profiles.load(study)
+    frames = []
+    for name, seed, path in _done_runs(prof, data_dir):
+        exp, variant = prof.split(name)
+        frames.append(pd.read_csv(os.path.join(path, "eval.csv")).assign(variant=variant, experiment=exp, seed=seed))
+    budget = max(prof.config(n).total_steps for n in prof.names())
+    base = [e for e in (prof.experiments or ()) if e]
+    seeds = sorted({s for n in prof.names() for s in prof.config(n).seeds})
+    ctrl = analysis.load_eval(control, base, data_dir)
+    ctrl = ctrl[ctrl.seed.isin(seeds) & (ctrl.timesteps <= budget)].assign(variant=CONTROL)
+    return pd.concat([ctrl] + frames, ignore_index=True)
+
+
+def per_run(study_df: pd.DataFrame) -> pd.DataFrame:
+    """One row per (variant, experiment, seed): final step, delta = pi^c - pi^b goal rate, agent share, frozen."""
+    rows = []
+    for (variant, exp, seed), g in study_df.groupby(["variant", "experiment", "seed"], sort=False):
+        c = g[g.policy == "combined"].sort_values("timesteps")
+        b = g[g.policy == "baseline"].sort_values("timesteps")
+        if c.empty:
+            continue
+        last = c.iloc[-1]
+        tail = c.agent_share.iloc[-FROZEN_EVALS:]
+        frozen = bool(len(tail) == FROZEN_EVALS and (((tail == 0).all()) or ((tail == 1).all())))
+        rows.append({"variant": variant, "experiment": exp, "seed": int(seed), "step": int(last.timesteps),
+                     "goal_rate": float(last.goal_rate), "baseline_goal_rate": float(b.goal_rate.iloc[-1]),
+                     "delta": float(last.goal_rate - b.goal_rate.iloc[-1]), "agent_share": float(last.agent_share), "frozen": frozen})
+    return pd.DataFrame(rows)
+
+
+def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None) -> pd.DataFrame:
+    """One row per variant: runs done, k (ranked runs with delta > 0), frozen runs, mean delta, qualifies.
+
+    Ranked by the pre-declared criterion: k, then fewer frozen runs, then mean delta over the ranked runs.
+    """
+    runs = per_run(study_df)
+    rows = []
+    for variant, g in runs.groupby("variant", sort=False):
+        ranked = g[g.experiment.isin(RANKED)]
+        k = int((ranked.delta > 0).sum())
+        rows.append({"variant": variant, "runs": len(g), "k (ranked runs above π^b)": f"{k} of {len(ranked)}", "_k": k,
+                     "frozen runs": f"{int(g.frozen.sum())} of {len(g)}", "_frozen": int(g.frozen.sum()),
+                     "mean Δ goal rate (ranked)": round(float(ranked.delta.mean()), 3) if len(ranked) else float("nan"),
+                     "agent share (all runs)": analysis.format_mean_std(g.agent_share.mean(), g.agent_share.std(ddof=0)),
+                     "per run Δ (dense | sparse λ=0 | sparse λ=2)": " | ".join(
+                         ", ".join(f"{d:+.2f}" for d in g[g.experiment == e].sort_values("seed").delta)
+                         for e in ("agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2"))})
+    df = pd.DataFrame(rows)
+    if df.empty:
+        return df
+    control_k = int(df.loc[df.variant == CONTROL, "_k"].iloc[0]) if (df.variant == CONTROL).any() else 0
+    complete = df.runs == (expected_runs or df.runs.max())
+    df["qualifies"] = [bool(c and k >= QUALIFY_K and k > control_k and v != CONTROL) for c, k, v in zip(complete, df._k, df.variant)]
+    df = df.sort_values(["_k", "_frozen", "mean Δ goal rate (ranked)"], ascending=[False, True, False], kind="stable")
+    return df.drop(columns=["_k", "_frozen"]).reset_index(drop=True)
+
+
+def claim_verdicts(study_df: pd.DataFrame) -> pd.DataFrame:
+    """Per variant, the three agent-decision claims judged per seed at the study's budget (k of n seeds)."""
+    rows = []
+    for variant, g in study_df.groupby("variant", sort=False):
+        table = pd.DataFrame([c.row() for c in claims(g.drop(columns="variant"), pd.DataFrame(columns=["experiment"]))])
+        if table.empty:
+            continue
+        row = {"variant": variant}
+        for start in AD_CLAIMS:
+            hit = table[table.claim.str.contains(start, regex=False)]
+            if len(hit):
+                row[hit.claim.iloc[0]] = f"{hit.verdict.iloc[0]} ({hit['seeds where it holds'].iloc[0]})"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def frozen_fraction(study_df: pd.DataFrame) -> float:
+    runs = per_run(study_df)
+    return float(np.mean(runs.frozen)) if len(runs) else float("nan")
+
+
+def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame, str]:
+    """The screening's summary and claim verdicts, written as tables, and a figure of per-seed curves.
+
+    Returns ``(summary, verdicts, note)``; with no finished study run (or no control) both tables are
+    empty and ``note`` says what is missing.
+    """
+    from shadowrl import plots
+    from shadowrl.analysis import MissingResultsError, write_table
+
+    try:
+        prof = profiles.load(study)
+    except ValueError as exc:
+        raise ValueError(f"notebook parameter 'study': {exc}") from None
+    if not prof.variants:
+        raise ValueError(f"notebook parameter 'study': profile {prof.name!r} has no variants (a study profile has)")
+    try:
+        df = load_study(study, data_dir)
+    except MissingResultsError as exc:
+        return pd.DataFrame(), pd.DataFrame(), f"no control runs: {exc}"
+    done = len(_done_runs(prof, data_dir))
+    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    note = f"{done} of {total} runs of study {prof.name!r} are done" + ("" if done == total else
+                                                                      f"; resume with `python -m shadowrl sweep --profile {prof.name}`")
+    if done == 0:
+        return pd.DataFrame(), pd.DataFrame(), note
+    table = summary(df, expected_runs=len(prof.experiments) * len(prof.config(prof.names()[0]).seeds))
+    verdicts = claim_verdicts(df)
+    tables = f"{figures_dir}/tables"
+    write_table(table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.")
+    write_table(verdicts, f"screening_{prof.name}_claims", tables, caption=f"Agent-decision claims per variant, judged per seed ({note}).")
+    budget = max(prof.config(n).total_steps for n in prof.names())
+    fig = plots.variant_curves(df, list(prof.experiments), f"Screening {prof.name} ({budget:,} steps): π^c per seed\n{note}", CONTROL)
+    plots.save_figure(fig, f"screening_{prof.name}", figures_dir)
+    return table, verdicts, note
