@@ -10,7 +10,7 @@ PYTEST_ARGS ?=
 # make figures never trains unless asked: TRAIN=1 trains missing or stale runs first.
 TRAIN ?=
 
-.PHONY: venv test test-all figures sweep lab benchmark clean-build
+.PHONY: venv test test-all figures tutorial sweep lab benchmark clean-build
 
 $(VENV)/.installed: pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -30,11 +30,15 @@ test-all: venv
 figures: venv
 	$(PY) -m shadowrl figures --profile $(PROFILE) --workers $(WORKERS) $(if $(TRAIN),--train)
 
+# The tutorial trains live (its teaching budget, about a minute on 2 cores); executed copy in build/notebooks/.
+tutorial: venv
+	$(PY) -m shadowrl figures --profile $(PROFILE) --notebooks 00_tutorial --build-dir build/notebooks
+
 sweep: venv
 	$(PY) -m shadowrl sweep --profile $(PROFILE) --workers $(WORKERS) $(if $(EXPERIMENTS),--experiments $(EXPERIMENTS))
 
 lab: venv
-	$(VENV)/bin/jupyter lab notebooks/
+	$(VENV)/bin/jupyter lab notebooks/00_tutorial.ipynb
 
 benchmark: venv
 	$(PY) benchmarks/bench_throughput.py

@@ -49,11 +49,18 @@ def prepare(profile: Any, data_dir: Any, figures_dir: Any, train_missing: Any, w
         check_results(profile, list(experiments), data_dir, train_missing, workers)
 
 
+TUTORIAL = "00_tutorial.ipynb"
+"""Trains live, so ``make figures`` leaves it out; ``make tutorial`` (``--notebooks 00``) runs it."""
+
+
 def discover(selection: Optional[Sequence[str]] = None) -> list[str]:
-    """Source notebooks in reading order, optionally filtered by file name or name prefix."""
+    """Source notebooks in reading order, optionally filtered by file name or name prefix.
+
+    Without a selection: every figure notebook, not the tutorial (it trains; the main job never does).
+    """
     found = sorted(glob.glob(os.path.join(NOTEBOOK_DIR, "[0-9][0-9]_*.ipynb")))
     if not selection:
-        return found
+        return [p for p in found if os.path.basename(p) != TUTORIAL]
     chosen = []
     for sel in selection:
         matches = [p for p in found if os.path.basename(p) == sel or os.path.basename(p).startswith(sel) or os.path.abspath(sel) == p]
@@ -145,3 +152,29 @@ def regenerate(
         return 1
     console.log(f"all {len(paths)} notebooks done; figures in {params['figures_dir']}")
     return 0
+
+
+def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_margin: Any, eta: Any, lam: Any, prefix_high: Any, seed: Any) -> None:
+    """The tutorial's parameters, each checked with an error that names it."""
+    def _int(v: Any) -> bool:
+        return isinstance(v, int) and not isinstance(v, bool)
+
+    def _num(v: Any) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and v == v and abs(v) != float("inf")
+
+    if switch not in ("q", "agent"):
+        raise ValueError(f"tutorial parameter 'switch' must be 'q' or 'agent', got {switch!r}")
+    if not (_int(train_steps) and train_steps >= 1):
+        raise ValueError(f"tutorial parameter 'train_steps' must be an integer >= 1, got {train_steps!r}")
+    if not (isinstance(net_arch, (list, tuple)) and net_arch and all(_int(n) and n >= 1 for n in net_arch)):
+        raise ValueError(f"tutorial parameter 'net_arch' must be a non-empty list of integers >= 1, got {net_arch!r}")
+    if not (_num(q_margin) and q_margin >= 0):
+        raise ValueError(f"tutorial parameter 'q_margin' must be a number >= 0, got {q_margin!r}")
+    if not (_num(eta) and 0 <= eta <= 1):
+        raise ValueError(f"tutorial parameter 'eta' must be a number in [0, 1], got {eta!r}")
+    if not (_num(lam) and lam >= 0):
+        raise ValueError(f"tutorial parameter 'lam' must be a number >= 0, got {lam!r}")
+    if not (_int(prefix_high) and prefix_high >= 0):
+        raise ValueError(f"tutorial parameter 'prefix_high' must be an integer >= 0 (0: no prefix), got {prefix_high!r}")
+    if not (_int(seed) and seed >= 0):
+        raise ValueError(f"tutorial parameter 'seed' must be an integer >= 0, got {seed!r}")

@@ -236,3 +236,15 @@ def _cmdline(pid: int) -> str:
             return f.read().replace("\0", " ")
     except OSError:
         return "?"
+
+
+def test_shipped_runs_stay_done_under_the_current_code():
+    """A changed default would mark shipped runs stale (and, with TRAIN=1, retrain them): every one must be done."""
+    from shadowrl.experiments.sweep import plan
+
+    data = os.path.join(ROOT, "data")
+    for name in ("reduced", "quick"):
+        states = {}
+        for run, state in plan(profiles.load(name), None, data):
+            states.setdefault(state, []).append(str(run.key))
+        assert set(states) == {"done"}, {k: v[:5] for k, v in states.items() if k != "done"}

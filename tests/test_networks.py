@@ -30,10 +30,15 @@ def test_default_is_left_out_of_the_hash():
     # Runs shipped before obs_rescale existed must stay valid: their hash is that of the dict without it.
     cfg = ExperimentConfig(name="x")
     d = cfg.to_dict()
-    for key in ("seeds", "description", "obs_rescale"):
+    for key in ("seeds", "description", *cache.HASH_OMITTED_AT_DEFAULT):
         d.pop(key)
     assert cache.config_hash(cfg) == hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert cache.config_hash(cfg.replace(obs_rescale=True)) != cache.config_hash(cfg)
+    # every field added after the shipped runs changes the hash when it leaves its default
+    for name, other in (("decision_rule", "bernoulli"), ("decision_map", "clip"), ("decision_noise", 0.3), ("train_freq", 2),
+                        ("train_freq_unit", "episode"), ("gradient_steps", -1), ("test_seed_offset", 2_000_000)):
+        base = cfg.replace(switch="agent") if name.startswith("decision") else cfg
+        assert cache.config_hash(base.replace(**{name: other})) != cache.config_hash(base), name
 
 
 @pytest.mark.parametrize("switch", ["none", "agent", "q"])

@@ -19,8 +19,10 @@ EXPECTED_TABLES = ["baseline_goal_rates", "reward_examples", "lambda_sweep", "he
                    "final_goal_rate_iqm", "reproduction", "learning_trend", "compute", "agent_share_definitions", "per_seed_final"]
 
 
-def test_there_are_nine_notebooks():
-    assert len(NOTEBOOKS) == 9
+def test_there_are_nine_figure_notebooks_and_a_tutorial():
+    assert len(NOTEBOOKS) == 10 and os.path.basename(NOTEBOOKS[0]) == "00_tutorial.ipynb"
+    assert os.path.basename(NOTEBOOKS[0]) not in map(os.path.basename, discover())  # make figures never trains
+    assert discover(["00"]) == [NOTEBOOKS[0]]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=os.path.basename)
@@ -106,3 +108,27 @@ def test_other_profiles_never_write_the_shipped_outputs():
     assert report_path("reduced", os.path.join(root, "figures")) == os.path.join(root, "REPRODUCTION.md")
     assert report_path("quick", os.path.join(root, "figures", "quick")) == os.path.join(root, "figures", "quick", "REPRODUCTION.md")
     assert writes_readme("reduced", os.path.join(root, "figures")) and not writes_readme("quick", os.path.join(root, "figures", "quick"))
+
+
+def test_tutorial_runs_top_to_bottom_at_a_tiny_budget(tmp_path):
+    """The tutorial trains live; at a tiny budget it must run every cell, and its exercises' parameters work."""
+    import papermill as pm
+
+    from shadowrl.notebooks import kernel_name
+
+    for params in ({"train_steps": 300}, {"train_steps": 300, "switch": "agent", "lam": 2.0, "eta": 0.9, "prefix_high": 0}):
+        out = tmp_path / "tutorial.ipynb"
+        pm.execute_notebook(NOTEBOOKS[0], str(out), parameters=params, cwd=NOTEBOOK_DIR, kernel_name=kernel_name(), progress_bar=False)
+        text = json.dumps(json.load(open(out)))
+        assert "pi^c: goal reached" in text and "agent share" in text
+
+
+def test_tutorial_parameters_are_checked():
+    from shadowrl.notebooks import check_tutorial_parameters
+
+    good = {"switch": "q", "train_steps": 10, "net_arch": [8], "q_margin": 0.0, "eta": 0.5, "lam": 0.0, "prefix_high": 0, "seed": 0}
+    check_tutorial_parameters(**good)
+    for name, bad in (("switch", "both"), ("train_steps", 0), ("net_arch", []), ("q_margin", -1), ("eta", 2), ("lam", -0.5),
+                      ("prefix_high", -1), ("seed", 1.5)):
+        with pytest.raises(ValueError, match=name):
+            check_tutorial_parameters(**{**good, name: bad})

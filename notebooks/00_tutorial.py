@@ -1,0 +1,212 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags,-all
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python (shadowrl)
+#     language: python
+#     name: shadowrl
+# ---
+
+# %% [markdown]
+# # 0. Tutorial: reinforcement learning in shadow mode, by hand
+#
+# An RL agent learns on a running system *beside* the controller that already runs it, the **baseline**. At every
+# step a **switch** decides whose action runs, so the system keeps working while the agent is still bad. This
+# notebook builds the pieces one at a time, trains an agent live (about a minute on 2 cores), and deploys the
+# result. Change the parameters in the next cell and run everything again (*Run > Run All Cells*); the exercises
+# at the end say what to try and what to look at.
+
+# %% tags=["parameters"]
+profile = "reduced"
+data_dir = "../data"
+figures_dir = "../figures"
+train_missing = False
+workers = 2
+switch = "q"
+train_steps = 10_000
+net_arch = [64, 64]
+q_margin = 0.0
+eta = 0.5
+lam = 0.0
+prefix_high = 20
+seed = 0
+
+# %%
+import gymnasium as gym
+import matplotlib.pyplot as plt
+import numpy as np
+import torch as th
+
+import shadowrl
+from shadowrl import CombinedPolicy, ShadowDDPG, TTrain, go_to_goal, make_shadow_env
+from shadowrl.notebooks import check_tutorial_parameters
+
+check_tutorial_parameters(switch=switch, train_steps=train_steps, net_arch=net_arch, q_margin=q_margin, eta=eta, lam=lam,
+                          prefix_high=prefix_high, seed=seed)
+th.set_num_threads(1)
+
+# %% [markdown]
+# ## 1. The system and its baseline
+# A point in $[0, 10]^2$ must reach a goal; a line-segment obstacle may lie in the way. The baseline steps straight
+# at the goal. Here is a scenario where that fails: the baseline walks into the wall and stays there.
+
+# %%
+env = gym.make(shadowrl.ENV_ID, epsilon=0.2, reward="sparse")
+stuck = {"agent": (2.0, 5.0), "goal": (8.0, 5.0), "obstacle": ((5.0, 3.0), (5.0, 7.0))}
+obs, info = env.reset(options=stuck)
+path = [obs[:2].copy()]
+for t in range(100):
+    action = go_to_goal(obs[None])[0]           # the baseline: a batched controller, (n, 9) -> (n, 2)
+    obs, reward, terminated, truncated, info = env.step(action.astype(np.float32))
+    path.append(obs[:2].copy())
+    if terminated or truncated:
+        break
+print(f"baseline: goal reached = {info['is_goal_reached']}, final distance {info['distance']:.2f}, steps {t + 1}")
+
+
+# %%
+def draw(scenario, path, acted=None, title=""):
+    fig, ax = plt.subplots(figsize=(4.2, 4.2))
+    (x1, y1), (x2, y2) = scenario["obstacle"]
+    ax.plot([x1, x2], [y1, y2], color="red", linewidth=3, label="obstacle")
+    ax.add_patch(plt.Circle(scenario["goal"], 0.3, color="green", fill=False, linewidth=2))
+    path = np.asarray(path)
+    ax.plot(path[:, 0], path[:, 1], color="grey", linewidth=0.8)
+    if acted is None:
+        ax.scatter(path[:, 0], path[:, 1], s=12, color="black", label="baseline")
+    else:
+        acted = np.asarray(acted, dtype=bool)
+        ax.scatter(path[:-1][~acted, 0], path[:-1][~acted, 1], s=14, color="tab:blue", label="baseline acted")
+        ax.scatter(path[:-1][acted, 0], path[:-1][acted, 1], s=14, color="tab:orange", label="agent acted")
+    ax.set(xlim=(0, 10), ylim=(0, 10), aspect="equal", title=title)
+    ax.legend(fontsize=7, loc="upper left")
+    return fig
+
+
+draw(stuck, path, title="the baseline alone");
+
+# %% [markdown]
+# ## 2. The two switches, by hand, on one state
+# **Control authority by Q-value** (paper Sec. 4.1.2): the agent's action runs if the critic rates it higher,
+# $Q(s, a^a) > Q(s, a^b) + m$. **Control authority by agent** (Sec. 4.1.1): the agent outputs one more number,
+# $a_{decision} \in [0, 1]$, and its action runs if $a_{decision} > \eta$.
+#
+# Both are computed here from a fresh, untrained model, so the numbers are arbitrary; the point is what is compared.
+
+# %%
+state = env.reset(options=stuck)[0]
+a_b = go_to_goal(state[None])[0]
+
+q_model = ShadowDDPG("MlpPolicy", gym.make(shadowrl.ENV_ID), baseline=go_to_goal, q_margin=q_margin, seed=seed, device="cpu",
+                     policy_kwargs={"net_arch": net_arch, "n_critics": 2}, q_bootstrap="switch", q_reduction="min")
+a_a = q_model.predict(state, deterministic=True)[0]
+with th.no_grad():
+    s = th.as_tensor(state[None])
+    # the critic takes scaled actions in [-1, 1] and returns one value per twin critic; the rule takes their minimum
+    q_agent = min(q.item() for q in q_model.critic(s, th.as_tensor(q_model.policy.scale_action(a_a[None]), dtype=th.float32)))
+    q_base = min(q.item() for q in q_model.critic(s, th.as_tensor(q_model.policy.scale_action(a_b[None]), dtype=th.float32)))
+print(f"a^a = {a_a.round(2)}, a^b = {a_b.round(2)}")
+print(f"Q switch: Q(s,a^a) = {q_agent:.3f}, Q(s,a^b) = {q_base:.3f}, margin {q_margin} -> "
+      f"{'agent' if q_agent > q_base + q_margin else 'baseline'} acts")
+
+# %%
+from stable_baselines3 import DDPG  # noqa: E402
+
+agent_env = make_shadow_env(gym.make(shadowrl.ENV_ID), go_to_goal, switch="agent", eta=eta, lam=lam)
+print("action space of the agent-decision env:", agent_env.action_space, "(the last entry is the decision)")
+a_model = DDPG("MlpPolicy", agent_env, seed=seed, device="cpu", policy_kwargs={"net_arch": net_arch})
+raw = a_model.predict(state, deterministic=True)[0]
+a_decision = (raw[-1] + 1) / 2                 # the raw output in [-1, 1] mapped to [0, 1]
+print(f"agent switch: a^a = {raw[:-1].round(2)}, a_decision = {a_decision:.3f}, eta = {eta} -> "
+      f"{'agent' if a_decision > eta else 'baseline'} acts; penalty -lambda*|a^a - a^b| = {-lam * np.linalg.norm(raw[:-1] - a_b):.3f}")
+
+# %% [markdown]
+# ## 3. The training env
+# `make_shadow_env` wraps any Gymnasium env: a **baseline prefix** of random length $t_{train} \sim U\{0..h\}$ runs
+# the baseline first (so episodes start where the baseline takes the system), then the switch. For the Q switch
+# the decision lives in the algorithm (`ShadowDDPG`); for the agent switch a wrapper adds the decision action.
+
+# %%
+t_train = TTrain("uniform", 0, prefix_high) if prefix_high > 0 else TTrain("none")
+train_env = make_shadow_env(gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, switch=switch, t_train=t_train, eta=eta, lam=lam)
+print(train_env)
+
+# %% [markdown]
+# ## 4. Train live
+# Every 1,000 steps the log prints the agent's share of the last 1,000 steps and the cumulative **regret**: what the
+# system lost against the baseline alone on the same scenarios (negative: the agent already earns more).
+
+# %%
+from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
+
+from shadowrl.callbacks import TrainingEpisodeLogger  # noqa: E402
+
+
+class Watch(BaseCallback):
+    """Prints who acted recently and the regret so far, every ``every`` steps."""
+
+    def __init__(self, regret_logger, every=1000):
+        super().__init__()
+        self.regret_logger, self.every, self.agent_steps = regret_logger, every, 0
+
+    def _on_step(self):
+        acted = self.locals["infos"][0].get("agent_acted")
+        if acted is None:
+            acted = bool(self.model.last_agent_acted[0])
+        self.agent_steps += int(acted)
+        if self.num_timesteps % self.every == 0:
+            print(f"step {self.num_timesteps:6d}: agent share {self.agent_steps / self.every:.2f}, "
+                  f"cumulative regret {self.regret_logger.cumulative_regret:9.1f} after {self.regret_logger.episodes} episodes")
+            self.agent_steps = 0
+        return True
+
+
+common = {"seed": seed, "device": "cpu", "learning_starts": 500, "batch_size": 128, "buffer_size": max(train_steps, 1000)}
+if switch == "q":
+    model = ShadowDDPG("MlpPolicy", train_env, baseline=go_to_goal, q_margin=q_margin, q_bootstrap="switch", q_reduction="min",
+                       policy_kwargs={"net_arch": net_arch, "n_critics": 2}, **common)
+else:
+    model = DDPG("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch}, **common)
+regret = TrainingEpisodeLogger(lambda: gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, "../build/tutorial_train.csv")
+model.learn(train_steps, callback=[regret, Watch(regret, every=min(1000, train_steps))], progress_bar=True);
+
+# %% [markdown]
+# ## 5. Deploy: the combined policy on the scenario where the baseline got stuck
+# `CombinedPolicy` is $\pi^c$: the trained agent, the baseline and the switch, deterministic.
+
+# %%
+pi_c = CombinedPolicy(model, baseline=go_to_goal, switch=switch, eta=eta)
+obs, _ = env.reset(options=stuck)
+path, acted = [obs[:2].copy()], []
+for t in range(100):
+    action, agent_acted = pi_c.predict(obs[None])
+    obs, reward, terminated, truncated, info = env.step(action[0].astype(np.float32))
+    path.append(obs[:2].copy())
+    acted.append(bool(agent_acted[0]))
+    if terminated or truncated:
+        break
+print(f"pi^c: goal reached = {info['is_goal_reached']}, agent acted in {np.mean(acted):.0%} of {len(acted)} steps")
+draw(stuck, path, acted, title=f"pi^c after {train_steps:,} steps ({switch} switch)");
+
+# %% [markdown]
+# ## Exercises
+# Predict first, then change the parameter cell, run all cells, and check.
+#
+# 1. **A margin for the Q switch.** Set `q_margin = 20`. *Predict:* who acts more often? *Look at:* the agent share
+#    in the training log, and the colours of the deployed path. (The margin gives ties to the baseline.)
+# 2. **Switch off the prefix.** Set `prefix_high = 0`. *Predict:* does the regret grow faster or slower early on?
+#    *Look at:* the cumulative regret in the log over the first few thousand steps.
+# 3. **Control authority by agent.** Set `switch = "agent"`. *Predict:* does $a_{decision}$ leave its starting side
+#    of $\eta$? *Look at:* the agent share in the log: a share stuck at 0.00 or 1.00 is the frozen decision the
+#    shipped results show (`notebooks/09_agent_decision_screening`).
+# 4. **The pull towards the baseline.** With `switch = "agent"`, set `lam = 2`. *Predict:* the agent's action moves
+#    towards $a^b$. *Look at:* the penalty in section 2 and the deployed path.
+# 5. **The threshold.** With `switch = "agent"`, set `eta = 0.9`. *Predict:* the baseline acts more. *Look at:* the
+#    agent share, and which side of $\eta$ the untrained $a_{decision}$ starts on in section 2.
