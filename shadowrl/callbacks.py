@@ -36,10 +36,19 @@ def _write_row(logger: Logger, row: dict[str, Any], columns: Sequence[str], step
     logger.dump(step)
 
 
-def policies_for(model: Any, switch: str, baseline: ControllerLike, eta: float = 0.5, decision_map: str = "linear") -> dict[str, PolicyFn]:
-    """pi^a, pi^b and (for shadow mode) pi^c of a model, all deterministic."""
+def policies_for(model: Any, switch: str, baseline: ControllerLike, eta: float = 0.5, decision_map: str = "linear",
+                 residual_scale: Optional[float] = None) -> dict[str, PolicyFn]:
+    """pi^a, pi^b and (for shadow mode) pi^c of a model, all deterministic.
+
+    With ``residual_scale`` (residual RL) "agent" is the deployed sum ``clip(a^b + scale * a^r)``.
+    """
     if switch == "none":
         space = model.action_space
+        low, high = space.low.astype(np.float64), space.high.astype(np.float64)
+        if residual_scale is not None:
+            from shadowrl.peers.residual import residual_policy
+
+            return {"agent": residual_policy(model, baseline, low, high, residual_scale), "baseline": baseline_policy(baseline, low, high)}
         return {
             "agent": agent_only_policy(model),
             "baseline": baseline_policy(baseline, space.low.astype(np.float64), space.high.astype(np.float64)),
@@ -65,6 +74,7 @@ class ShadowEvalCallback(BaseCallback):
         eta: float = 0.5,
         verbose: int = 0,
         decision_map: str = "linear",
+        residual_scale: Optional[float] = None,
     ) -> None:
         super().__init__(verbose)
         if eval_every < 1:
@@ -74,6 +84,7 @@ class ShadowEvalCallback(BaseCallback):
         self.switch = switch
         self.eta = eta
         self.decision_map = decision_map
+        self.residual_scale = residual_scale
         self.eval_every = int(eval_every)
         self.csv_path = csv_path
         self._csv: Optional[Logger] = None
@@ -92,7 +103,7 @@ class ShadowEvalCallback(BaseCallback):
             return self.last_results
         self._last_eval = step
         results = {}
-        for name, policy in policies_for(self.model, self.switch, self.baseline, self.eta, self.decision_map).items():
+        for name, policy in policies_for(self.model, self.switch, self.baseline, self.eta, self.decision_map, self.residual_scale).items():
             if name == "baseline" and self._baseline_row is not None:
                 summary = self._baseline_row
             else:

@@ -16,8 +16,8 @@ from shadowrl.experiments import profiles, registry, sweep
 def _experiments(value: str) -> str:
     """An experiment name; ``EXPERIMENT-VARIANT`` names of a study profile are checked against the profile later."""
     exp = value.partition(profiles.VARIANT_SEP)[0]
-    if exp not in registry.EXPERIMENTS:
-        raise argparse.ArgumentTypeError(f"unknown experiment {value!r}; known: {', '.join(registry.EXPERIMENTS)}")
+    if exp not in registry.ALL_EXPERIMENTS:
+        raise argparse.ArgumentTypeError(f"unknown experiment {value!r}; known: {', '.join(registry.ALL_EXPERIMENTS)}")
     return value
 
 

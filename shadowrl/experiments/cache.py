@@ -41,6 +41,11 @@ HASH_OMITTED_AT_DEFAULT = {
     "train_freq_unit": "step",
     "gradient_steps": 1,
     "test_seed_offset": 1_000_000,
+    "peer": None,
+    "jsrl_max_horizon": 50,
+    "jsrl_stages": 10,
+    "jsrl_tolerance": 0.05,
+    "residual_scale": 1.0,
 }
 """Fields added after runs were shipped, left out of the hash at their default: a run made before the
 field existed behaves exactly as one with the default, so its cache entry stays valid."""

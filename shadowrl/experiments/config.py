@@ -13,6 +13,7 @@ from shadowrl.shadow.q_switch import BOOTSTRAPS, DECISION_CRITICS, QSwitchRule, 
 from shadowrl.shadow.wrap import SWITCH_TYPES
 
 ALGOS = ("ddpg", "td3", "sac", "ppo")
+PEERS = ("jsrl_curriculum", "jsrl_random", "residual")
 OFF_POLICY = ("ddpg", "td3", "sac")
 
 
@@ -54,6 +55,16 @@ class ExperimentConfig:
     """Agent switch: std of the exploration noise on the decision entry (DDPG/TD3); ``None`` uses ``action_noise``."""
     t_train: dict = field(default_factory=lambda: {"dist": "uniform", "low": 0, "high": 20})
     """Prefix length distribution, keys of :class:`shadowrl.TTrain` (dist, low, high, p)."""
+    peer: Optional[str] = None
+    """A peer of shadow mode instead (switch ``none``): ``jsrl_curriculum``, ``jsrl_random`` (jump-start RL) or ``residual``."""
+    jsrl_max_horizon: int = 50
+    """Jump-start RL: the guide's longest horizon H (steps), >= 1."""
+    jsrl_stages: int = 10
+    """Jump-start RL, curriculum: stages from H down to 0, >= 1."""
+    jsrl_tolerance: float = 0.05
+    """Jump-start RL, curriculum: move a stage down when the evaluation return is within this (relative) of the best, in [0, 1]."""
+    residual_scale: float = 1.0
+    """Residual RL: the executed action is clip(a^b + residual_scale * a^r), > 0."""
     store_prefix: bool = False
     """Q switch: also put the baseline-prefix transitions into the replay buffer."""
     net_arch: tuple = (256, 256)
@@ -190,6 +201,21 @@ class ExperimentConfig:
             _fail("action_noise", "a number >= 0", self.action_noise)
         if not isinstance(self.env_kwargs, dict):
             _fail("env_kwargs", "a mapping", self.env_kwargs)
+        if self.peer is not None:
+            if self.peer not in PEERS:
+                _fail("peer", f"None or one of {PEERS}", self.peer)
+            if self.switch != "none":
+                _fail("peer", "None unless switch='none' (a peer replaces the switch)", self.peer)
+            if self.peer.startswith("jsrl") and self.algo != "ddpg":
+                _fail("algo", "'ddpg' for the jump-start peers (JumpStartDDPG)", self.algo)
+        if not (_is_int(self.jsrl_max_horizon) and self.jsrl_max_horizon >= 1):
+            _fail("jsrl_max_horizon", "an integer >= 1", self.jsrl_max_horizon)
+        if not (_is_int(self.jsrl_stages) and self.jsrl_stages >= 1):
+            _fail("jsrl_stages", "an integer >= 1", self.jsrl_stages)
+        if not (_is_num(self.jsrl_tolerance) and 0 <= self.jsrl_tolerance <= 1):
+            _fail("jsrl_tolerance", "a number in [0, 1]", self.jsrl_tolerance)
+        if not (_is_num(self.residual_scale) and self.residual_scale > 0):
+            _fail("residual_scale", "a number > 0", self.residual_scale)
         if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch != "q"):
             _fail("store_prefix", "true or false (true only with switch='q')", self.store_prefix)
         if not isinstance(self.obs_rescale, bool):
@@ -200,6 +226,12 @@ class ExperimentConfig:
     # ------------------------------------------------------------------ helpers
     @property
     def t_train_dist(self) -> TTrain:
+        """The prefix: the config's ``t_train``, or the jump-start guide's horizon for the JSRL peers
+        (random: U{0..H}; curriculum: H, then shortened by its callback)."""
+        if self.peer == "jsrl_random":
+            return TTrain("uniform", 0, self.jsrl_max_horizon)
+        if self.peer == "jsrl_curriculum":
+            return TTrain("uniform", self.jsrl_max_horizon, self.jsrl_max_horizon)
         return TTrain(**self.t_train)
 
     @property

@@ -104,14 +104,14 @@ def load(name_or_path: str) -> Profile:
     if not isinstance(overrides, dict) or not all(isinstance(v, dict) for v in overrides.values()):
         raise ValueError(f"profile {path}: 'overrides' must map experiment names to mappings of fields")
     for exp in overrides:
-        if exp not in registry.EXPERIMENTS:
+        if exp not in registry.ALL_EXPERIMENTS:
             raise ValueError(f"profile {path}: overrides names unknown experiment {exp!r}")
     experiments = data.get("experiments") or []
     if not (isinstance(experiments, list) and all(isinstance(e, str) for e in experiments)):
         raise ValueError(f"profile {path}: 'experiments' must be a list of experiment names")
     for exp in experiments:
-        if exp not in registry.EXPERIMENTS:
-            raise ValueError(f"profile {path}: experiments names unknown experiment {exp!r}; known: {', '.join(registry.EXPERIMENTS)}")
+        if exp not in registry.ALL_EXPERIMENTS:
+            raise ValueError(f"profile {path}: experiments names unknown experiment {exp!r}; known: {', '.join(registry.ALL_EXPERIMENTS)}")
     variants = data.get("variants") or {}
     if not isinstance(variants, dict) or not all(isinstance(v, dict) for v in variants.values()):
         raise ValueError(f"profile {path}: 'variants' must map variant names to mappings of ExperimentConfig fields")

@@ -46,6 +46,29 @@ def _build() -> dict[str, ExperimentConfig]:
 
 
 EXPERIMENTS: dict[str, ExperimentConfig] = _build()
+"""The paper's experiments: a profile without an ``experiments`` list covers exactly these."""
+
+PEER_SETTINGS = (("sparse", 0.02, "sparse_eps002"), ("dense", 0.2, "dense_eps02"))
+
+
+def _build_peers() -> dict[str, ExperimentConfig]:
+    """Shadow mode's peers (issue 14) in the two settings, and the shadow-mode arms the paper set lacks there."""
+    exps: list[ExperimentConfig] = []
+    for reward, eps, tag in PEER_SETTINGS:
+        for peer, label in (("jsrl_curriculum", "jump-start RL, curriculum"), ("jsrl_random", "jump-start RL, random horizon"),
+                            ("residual", "residual RL")):
+            exps.append(ExperimentConfig(name=f"peer_{peer}_{tag}", switch="none", peer=peer, reward=reward, epsilon=eps,
+                                         description=f"{label}, {reward}, eps={eps:g}"))
+    exps.append(ExperimentConfig(name="q_switch_dense_eps02", switch="q", reward="dense", epsilon=0.2,
+                                 description="Q switch (switch target, twin-critic min), dense, eps=0.2", **DEFAULT_Q_SWITCH))
+    exps.append(ExperimentConfig(name="q_switch_plain_dense_eps02", switch="q", reward="dense", epsilon=0.2,
+                                 description="Q switch, paper's plain rule, dense, eps=0.2", **PAPER_Q_SWITCH))
+    return {e.name: e for e in exps}
+
+
+PEER_EXPERIMENTS: dict[str, ExperimentConfig] = _build_peers()
+"""The peers' experiments; the ``peers`` profile covers them (the shipped arms they are compared with are in ``reduced``)."""
+ALL_EXPERIMENTS: dict[str, ExperimentConfig] = {**EXPERIMENTS, **PEER_EXPERIMENTS}
 
 FIGURES: dict[str, tuple[str, ...]] = {
     "fig2_agent_only": tuple(n for n in EXPERIMENTS if n.startswith("agent_only_")),
@@ -63,6 +86,6 @@ def lambda_experiment(lam: float) -> str:
 
 def get(name: str) -> ExperimentConfig:
     try:
-        return EXPERIMENTS[name]
+        return ALL_EXPERIMENTS[name]
     except KeyError:
-        raise ValueError(f"unknown experiment {name!r}; known: {', '.join(EXPERIMENTS)}") from None
+        raise ValueError(f"unknown experiment {name!r}; known: {', '.join(ALL_EXPERIMENTS)}") from None

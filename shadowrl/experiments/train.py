@@ -23,7 +23,9 @@ from shadowrl.shadow.q_switch import SHADOW_ALGOS
 from shadowrl.shadow.wrap import make_shadow_env
 
 PLAIN_ALGOS = {"ddpg": DDPG, "td3": TD3, "sac": SAC, "ppo": PPO}
-EVAL_CSV, TRAIN_CSV, MODEL_FILE = "eval.csv", "train.csv", "model.zip"
+EVAL_CSV, TRAIN_CSV, MODEL_FILE, JSRL_CSV = "eval.csv", "train.csv", "model.zip", "jsrl.csv"
+JSRL_EVAL_EPISODES, JSRL_EVAL_SEED_OFFSET = 20, 3_000_000
+"""The jump-start curriculum's own evaluation episodes (the JSRL package's default count), disjoint from the test set."""
 
 
 def env_factory(config: ExperimentConfig) -> Callable[[], gym.Env]:
@@ -35,10 +37,23 @@ def env_factory(config: ExperimentConfig) -> Callable[[], gym.Env]:
 
 
 def training_env(config: ExperimentConfig, baseline: ControllerLike = go_to_goal) -> DummyVecEnv:
-    """The config's env wrapped for training: baseline prefix and switch (one env, as the runs use)."""
+    """The config's env wrapped for training: baseline prefix and switch (one env, as the runs use).
+
+    Peers: residual RL wraps the prefixed env in :class:`ResidualWrapper` (the prefix runs the baseline
+    itself, the agent's steps add a residual); jump-start RL records the prefix (the guide's steps) so
+    :class:`JumpStartDDPG` stores it.
+    """
+    from stable_baselines3.common.monitor import Monitor
+
+    from shadowrl.peers.residual import ResidualWrapper
+    from shadowrl.shadow.prefix import BaselinePrefix
+
     make_env = env_factory(config)
+    if config.peer == "residual":
+        return DummyVecEnv([lambda: Monitor(ResidualWrapper(BaselinePrefix(make_env(), baseline, config.t_train_dist), baseline, config.residual_scale))])
+    record = config.store_prefix or (config.peer or "").startswith("jsrl")
     return DummyVecEnv([lambda: make_shadow_env(
-        make_env(), baseline, config.switch, config.t_train_dist, config.eta, config.lam, record_prefix=config.store_prefix,
+        make_env(), baseline, config.switch, config.t_train_dist, config.eta, config.lam, record_prefix=record,
         decision_rule=config.decision_rule, decision_map=config.decision_map,
     )])
 
@@ -78,6 +93,10 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Control
             "MlpPolicy", env, baseline=baseline, switch="q", q_margin=rule.margin, q_bootstrap=rule.bootstrap,
             q_reduction=rule.reduction, q_critic=rule.critic, store_prefix=config.store_prefix, **kwargs,
         )
+    if (config.peer or "").startswith("jsrl"):
+        from shadowrl.peers.jump_start import JumpStartDDPG
+
+        return JumpStartDDPG("MlpPolicy", env, **kwargs)
     return PLAIN_ALGOS[config.algo]("MlpPolicy", env, **kwargs)
 
 
@@ -102,8 +121,16 @@ def train_run(
     callbacks: list[BaseCallback] = [
         TrainingEpisodeLogger(make_env, baseline, os.path.join(out_dir, TRAIN_CSV)),
         ShadowEvalCallback(make_env, scenarios, baseline, config.switch, config.eval_every, os.path.join(out_dir, EVAL_CSV),
-                           eta=config.eta, decision_map=config.decision_map),
+                           eta=config.eta, decision_map=config.decision_map,
+                           residual_scale=config.residual_scale if config.peer == "residual" else None),
     ]
+    if config.peer == "jsrl_curriculum":
+        from shadowrl.peers.jump_start import JumpStartCurriculum
+
+        # the curriculum decides on its own scenarios, never on the test set
+        curriculum_set = make_test_set(make_env, JSRL_EVAL_EPISODES, seed_offset=JSRL_EVAL_SEED_OFFSET)
+        callbacks.append(JumpStartCurriculum(make_env, curriculum_set, baseline, config.jsrl_max_horizon, config.jsrl_stages,
+                                             config.jsrl_tolerance, config.eval_every, os.path.join(out_dir, JSRL_CSV)))
     if callback is not None:
         callbacks.append(callback)
     start = time.time()

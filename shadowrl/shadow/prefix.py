@@ -86,6 +86,12 @@ class BaselinePrefix(gym.Wrapper):
         self.prefix_steps_total = 0
         self._episode: dict[str, Any] = {}
 
+    def set_t_train(self, t_train: TTrain) -> None:
+        """Change the prefix distribution from the next episode on (a jump-start curriculum shortens it)."""
+        if not isinstance(t_train, TTrain):
+            raise ValueError(f"t_train must be a TTrain, got {t_train!r}")
+        self.t_train = t_train
+
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None):
         allow_prefix = True
         while True:
@@ -131,3 +137,25 @@ class BaselinePrefix(gym.Wrapper):
         if terminated or truncated:
             info["shadow_episode"] = dict(self._episode)
         return obs, reward, terminated, truncated, info
+
+
+def store_prefix_transitions(algo: Any, replay_buffer: Any, dones: np.ndarray) -> int:
+    """Add the baseline-prefix transitions of every episode that just restarted to ``replay_buffer``.
+
+    The env reset itself after ``dones``; the prefix of the new episode is in its reset info (the env
+    must be wrapped in ``BaselinePrefix(..., record=True)``). Actions are stored scaled, as SB3's
+    off-policy algorithms store their own. Returns the number of transitions added.
+    """
+    reset_infos = getattr(algo.env, "reset_infos", None)
+    added = 0
+    if reset_infos is None:
+        return added
+    space = algo.action_space
+    for i, done in enumerate(dones):
+        if not done:
+            continue
+        for obs, action, rew, next_obs, terminated in reset_infos[i].get("prefix_transitions", ()):
+            scaled = algo.policy.scale_action(np.clip(action, space.low, space.high))
+            replay_buffer.add(obs[None], next_obs[None], scaled[None], np.array([rew]), np.array([terminated]), [{}])
+            added += 1
+    return added

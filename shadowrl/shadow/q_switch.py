@@ -30,6 +30,7 @@ from gymnasium import spaces
 from stable_baselines3 import DDPG, SAC, TD3
 
 from shadowrl.controllers import ControllerLike, act
+from shadowrl.shadow.prefix import store_prefix_transitions
 
 BOOTSTRAPS = ("actor", "switch")
 REDUCTIONS = ("q1", "min", "mean")
@@ -202,16 +203,8 @@ class QSwitchMixin:
 
     def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list) -> None:
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[misc]
-        if not self.store_prefix:
-            return
-        # The env reset itself after `dones`; the baseline prefix of the new episode is in its reset info.
-        reset_infos = getattr(self.env, "reset_infos", None)  # type: ignore[attr-defined]
-        for i, done in enumerate(dones):
-            if not done or reset_infos is None:
-                continue
-            for obs, action, rew, next_obs, terminated in reset_infos[i].get("prefix_transitions", ()):
-                scaled = self.policy.scale_action(np.clip(action, self.action_space.low, self.action_space.high))  # type: ignore[attr-defined]
-                replay_buffer.add(obs[None], next_obs[None], scaled[None], np.array([rew]), np.array([terminated]), [{}])
+        if self.store_prefix:
+            store_prefix_transitions(self, replay_buffer, dones)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         if self.q_rule.bootstrap == "actor":

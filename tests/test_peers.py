@@ -1,0 +1,132 @@
+"""Shadow mode's peers: who acts when (env semantics), and that each deploys the policy its paper describes."""
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+import pytest
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+import shadowrl
+from shadowrl import TTrain, go_to_goal
+from shadowrl.callbacks import policies_for
+from shadowrl.experiments import profiles, registry
+from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.experiments.train import build_model, train_run, training_env
+from shadowrl.peers import JumpStartCurriculum, JumpStartDDPG, ResidualWrapper, residual_policy
+from shadowrl.peers.jump_start import horizons
+from shadowrl.shadow.prefix import BaselinePrefix
+
+TINY = {"total_steps": 300, "eval_every": 150, "test_episodes": 4, "seeds": (0,), "learning_starts": 50, "batch_size": 16, "net_arch": (16, 16)}
+
+
+def test_residual_zero_is_the_baseline(blocked_scenario):
+    env = ResidualWrapper(gym.make(shadowrl.ENV_ID), go_to_goal)
+    ref = gym.make(shadowrl.ENV_ID)
+    obs, _ = env.reset(options=blocked_scenario)
+    ref_obs, _ = ref.reset(options=blocked_scenario)
+    for _ in range(5):
+        obs, _, _, _, info = env.step(np.zeros(2, dtype=np.float32))
+        ref_obs, *_ = ref.step(go_to_goal(ref_obs[None])[0].astype(np.float32))
+        np.testing.assert_allclose(obs, ref_obs)
+        assert info["agent_acted"] and np.allclose(info["executed_action"], info["baseline_action"])
+
+
+def test_residual_adds_and_clips(open_scenario):
+    env = ResidualWrapper(gym.make(shadowrl.ENV_ID), go_to_goal, scale=0.5)
+    env.reset(options=open_scenario)  # agent (1, 1), goal (8, 2): baseline (1, 1)
+    _, _, _, _, info = env.step(np.array([1.0, -1.0], dtype=np.float32))
+    np.testing.assert_allclose(info["baseline_action"], [1.0, 1.0])
+    np.testing.assert_allclose(info["executed_action"], [1.0, 0.5])  # clip(1 + 0.5) = 1; 1 - 0.5 = 0.5
+    with pytest.raises(ValueError, match="scale"):
+        ResidualWrapper(gym.make(shadowrl.ENV_ID), go_to_goal, scale=0)
+
+
+def test_residual_deploys_baseline_plus_residual():
+    class Constant:
+        def predict(self, obs, deterministic=True):
+            return np.tile([0.5, -2.0], (len(obs), 1)), None
+
+    obs = np.array([[1, 1, 8, 2, 0, 0, 0, 0, 0], [5, 5, 5.2, 5, 0, 0, 0, 0, 0]], dtype=np.float32)
+    action, acted = residual_policy(Constant(), go_to_goal, -np.ones(2), np.ones(2))(obs)
+    np.testing.assert_allclose(action, [[1.0, 0.0], [0.7, -1.0]], atol=1e-6)
+    assert acted.all()
+
+
+def test_jump_start_stores_the_guides_steps():
+    """The guide's first h steps of every episode go into the buffer, beside the agent's own."""
+    config = registry.get("peer_jsrl_random_sparse_eps002").replace(**TINY, jsrl_max_horizon=5)
+    env = training_env(config)
+    model = build_model(config, 0, env)
+    assert isinstance(model, JumpStartDDPG)
+    model.learn(200)
+    prefix = env.envs[0].get_wrapper_attr("t_train")
+    assert prefix == TTrain("uniform", 0, 5)
+    assert model.replay_buffer.size() > 200  # the agent's 200 steps and the guide's
+
+
+def test_curriculum_shortens_the_horizon_to_zero(monkeypatch):
+    """With evaluations that never get worse, every evaluation after the first moves one stage down."""
+    import shadowrl.peers.jump_start as js
+
+    monkeypatch.setattr(js, "jump_start_return", lambda *a, **k: 1.0)
+    env = DummyVecEnv([lambda: BaselinePrefix(gym.make(shadowrl.ENV_ID), go_to_goal, TTrain("none"), record=True)])
+    model = JumpStartDDPG("MlpPolicy", env, learning_starts=10, batch_size=8, policy_kwargs={"net_arch": [8]}, seed=0, device="cpu")
+    cb = JumpStartCurriculum(lambda: gym.make(shadowrl.ENV_ID), [{}], go_to_goal, max_horizon=4, n_stages=2, tolerance=0.1, eval_every=20)
+    model.learn(100, callback=cb)
+    assert cb.horizons == [4, 2, 0] and cb.h == 0
+    assert [r["h"] for r in cb.history] == [4, 4, 2]
+    assert env.envs[0].get_wrapper_attr("t_train") == TTrain("uniform", 0, 0)
+
+
+def test_curriculum_waits_while_the_return_drops(monkeypatch):
+    import shadowrl.peers.jump_start as js
+
+    returns = iter([100.0, 50.0, 40.0, 99.0, 99.0])
+    monkeypatch.setattr(js, "jump_start_return", lambda *a, **k: next(returns))
+    env = DummyVecEnv([lambda: BaselinePrefix(gym.make(shadowrl.ENV_ID), go_to_goal, TTrain("none"), record=True)])
+    model = JumpStartDDPG("MlpPolicy", env, learning_starts=10, batch_size=8, policy_kwargs={"net_arch": [8]}, seed=0, device="cpu")
+    cb = JumpStartCurriculum(lambda: gym.make(shadowrl.ENV_ID), [{}], go_to_goal, max_horizon=4, n_stages=4, tolerance=0.05, eval_every=20)
+    model.learn(100, callback=cb)
+    # 100 sets the best; 50 and 40 are not within 5 % of it; 99 is: one stage down
+    assert [r["h"] for r in cb.history] == [4, 4, 4, 4, 3]
+
+
+def test_horizons_and_bad_settings():
+    assert horizons(50, 10) == [50, 45, 40, 35, 30, 25, 20, 15, 10, 5, 0]
+    with pytest.raises(ValueError, match="max_horizon"):
+        horizons(0, 3)
+    with pytest.raises(ValueError, match="peer"):
+        ExperimentConfig(name="x", switch="q", peer="residual")
+    with pytest.raises(ValueError, match="peer"):
+        ExperimentConfig(name="x", switch="none", peer="imitation")
+    with pytest.raises(ValueError, match="jsrl_tolerance"):
+        ExperimentConfig(name="x", switch="none", peer="jsrl_curriculum", jsrl_tolerance=2)
+
+
+@pytest.mark.parametrize("peer", ["jsrl_curriculum", "jsrl_random", "residual"])
+def test_each_peer_trains_and_deploys_its_policy(peer, tmp_path):
+    config = registry.get(f"peer_{peer}_sparse_eps002").replace(**TINY, jsrl_max_horizon=3, jsrl_stages=1)
+    train_run(config, 0, str(tmp_path))
+    ev = pd.read_csv(tmp_path / "eval.csv")
+    assert set(ev.policy) == {"agent", "baseline"}  # the deployed policy and pi^b
+    train = pd.read_csv(tmp_path / "train.csv")
+    assert len(train) and (train.agent_share <= 1).all()
+    if peer.startswith("jsrl"):
+        assert (train.prefix_length <= 3).all()  # the guide acts for at most H steps
+    if peer == "jsrl_curriculum":
+        assert (tmp_path / "jsrl.csv").exists()
+    # what is deployed: the agent alone for jump-start RL, baseline + residual for residual RL
+    env = training_env(config)
+    model = build_model(config, 0, env)
+    obs = np.array([[1, 1, 8, 2, 0, 0, 0, 0, 0]], dtype=np.float32)
+    pols = policies_for(model, "none", go_to_goal, residual_scale=1.0 if peer == "residual" else None)
+    a_agent = np.clip(model.predict(obs, deterministic=True)[0], -1, 1)
+    expected = np.clip(a_agent + go_to_goal(obs), -1, 1) if peer == "residual" else a_agent
+    np.testing.assert_allclose(pols["agent"](obs)[0], expected, atol=1e-6)
+
+
+def test_peers_profile_covers_the_peer_set():
+    prof = profiles.load("peers")
+    assert set(prof.names()) == set(registry.PEER_EXPERIMENTS)
+    assert all(c.total_steps == 100_000 and len(c.seeds) == 5 for c in prof.configs())
+    assert set(profiles.load("reduced").names()) == set(registry.EXPERIMENTS)  # the shipped profile is unchanged
