@@ -38,7 +38,7 @@ sweep: venv
 	$(PY) -m shadowrl sweep --profile $(PROFILE) --workers $(WORKERS) $(if $(EXPERIMENTS),--experiments $(EXPERIMENTS))
 
 lab: venv
-	$(VENV)/bin/jupyter lab notebooks/00_tutorial.ipynb
+	$(VENV)/bin/jupyter lab notebooks/00_tutorial.ipynb $(if $(filter 0,$(shell id -u)),--allow-root)
 
 benchmark: venv
 	$(PY) benchmarks/bench_throughput.py

@@ -40,7 +40,7 @@ class Server:
         self.log = open(tmp_path / "server.log", "w")
         self.proc = subprocess.Popen(
             [JUPYTER, "lab", "--no-browser", "--ServerApp.ip=127.0.0.1", f"--ServerApp.port={self.port}", "--ServerApp.port_retries=0",
-             f"--IdentityProvider.token={self.token}", f"--ServerApp.root_dir={ROOT}"],
+             f"--IdentityProvider.token={self.token}", f"--ServerApp.root_dir={ROOT}", *(["--allow-root"] if os.geteuid() == 0 else [])],
             stdout=self.log, stderr=subprocess.STDOUT, env=env, cwd=ROOT)
 
     def request(self, method: str, path: str, body=None):
