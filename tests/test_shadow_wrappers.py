@@ -78,3 +78,22 @@ def test_agent_decision_env_passes_check_env():
     from stable_baselines3.common.env_checker import check_env
 
     check_env(AgentDecisionWrapper(ReachAvoidEnv(), go_to_goal), warn=True)
+
+
+def test_labelled_baseline_transitions_enter_the_buffer_as_the_baselines_decision():
+    """Reading 2 of issue 12: prefix steps stored as (a^b, a_decision = 0), beside the agent's own steps."""
+    from shadowrl.experiments import registry
+    from shadowrl.experiments.train import build_model, training_env
+
+    config = registry.get("agent_decision_dense_eps02").replace(store_prefix=True, total_steps=200, learning_starts=50, batch_size=16,
+                                                                net_arch=(16, 16), t_train={"dist": "uniform", "low": 5, "high": 5})
+    env = training_env(config)
+    model = build_model(config, 0, env)
+    model.learn(200)
+    size = model.replay_buffer.size()
+    assert size > 200  # every episode added its 5 prefix steps
+    actions = model.replay_buffer.actions[:size, 0]
+    labelled = actions[np.isclose(actions[:, 2], -1.0)]
+    assert len(labelled) >= size - 200
+    # the agent part of a labelled transition is the baseline's action (go-to-goal steps are in [-1, 1], mostly saturated)
+    assert np.all(np.abs(labelled[:, :2]) <= 1.0 + 1e-6)

@@ -66,7 +66,7 @@ class ExperimentConfig:
     residual_scale: float = 1.0
     """Residual RL: the executed action is clip(a^b + residual_scale * a^r), > 0."""
     store_prefix: bool = False
-    """Q switch: also put the baseline-prefix transitions into the replay buffer."""
+    """Also put the baseline-prefix transitions into the replay buffer (Q switch; agent switch: labelled as the baseline's decision)."""
     net_arch: tuple = (256, 256)
     """Hidden layer sizes of actor and critic, each >= 1."""
     obs_rescale: bool = False
@@ -216,8 +216,10 @@ class ExperimentConfig:
             _fail("jsrl_tolerance", "a number in [0, 1]", self.jsrl_tolerance)
         if not (_is_num(self.residual_scale) and self.residual_scale > 0):
             _fail("residual_scale", "a number > 0", self.residual_scale)
-        if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch != "q"):
-            _fail("store_prefix", "true or false (true only with switch='q')", self.store_prefix)
+        if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch not in ("q", "agent")):
+            _fail("store_prefix", "true or false (true only with switch='q' or 'agent')", self.store_prefix)
+        if self.store_prefix and self.switch == "agent" and self.algo not in OFF_POLICY:
+            _fail("store_prefix", f"false unless algo is one of {OFF_POLICY} (a replay buffer)", self.store_prefix)
         if not isinstance(self.obs_rescale, bool):
             _fail("obs_rescale", "true or false", self.obs_rescale)
         if not isinstance(self.save_model, bool):

@@ -51,7 +51,7 @@ def training_env(config: ExperimentConfig, baseline: ControllerLike = go_to_goal
     make_env = env_factory(config)
     if config.peer == "residual":
         return DummyVecEnv([lambda: Monitor(ResidualWrapper(BaselinePrefix(make_env(), baseline, config.t_train_dist), baseline, config.residual_scale))])
-    record = config.store_prefix or (config.peer or "").startswith("jsrl")
+    record = stores_prefix(config)
     return DummyVecEnv([lambda: make_shadow_env(
         make_env(), baseline, config.switch, config.t_train_dist, config.eta, config.lam, record_prefix=record,
         decision_rule=config.decision_rule, decision_map=config.decision_map,
@@ -66,6 +66,11 @@ def exploration_sigma(config: ExperimentConfig, n_actions: int) -> np.ndarray:
     return sigma
 
 
+def stores_prefix(config: ExperimentConfig) -> bool:
+    """Does the learner put the baseline-prefix (guide) transitions into its replay buffer?"""
+    return config.store_prefix or (config.peer or "").startswith("jsrl")
+
+
 def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: ControllerLike = go_to_goal, verbose: int = 0) -> BaseAlgorithm:
     """The SB3 model a config describes, on an already wrapped training env."""
     kwargs: dict[str, Any] = {"seed": seed, "verbose": verbose, "device": "cpu", "learning_rate": config.learning_rate, "gamma": config.gamma}
@@ -77,7 +82,9 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Control
         kwargs.update(
             policy_kwargs={"net_arch": list(config.net_arch), **({} if config.n_critics is None else {"n_critics": config.n_critics}), **extractor},
             batch_size=config.batch_size,
-            buffer_size=min(config.buffer_size, config.total_steps),
+            # room for every learner step, and for the prefix transitions where they are stored too (at most one
+            # per learner step while the prefix is at most half the horizon)
+            buffer_size=min(config.buffer_size, config.total_steps * (2 if stores_prefix(config) else 1)),
             learning_starts=config.learning_starts,
             tau=config.tau,
             train_freq=(config.train_freq, config.train_freq_unit),
@@ -93,6 +100,10 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Control
             "MlpPolicy", env, baseline=baseline, switch="q", q_margin=rule.margin, q_bootstrap=rule.bootstrap,
             q_reduction=rule.reduction, q_critic=rule.critic, store_prefix=config.store_prefix, **kwargs,
         )
+    if config.switch == "agent" and config.store_prefix:
+        from shadowrl.shadow.agent_switch import labelled_baseline_learner
+
+        return labelled_baseline_learner(PLAIN_ALGOS[config.algo])("MlpPolicy", env, **kwargs)
     if (config.peer or "").startswith("jsrl"):
         from shadowrl.peers.jump_start import JumpStartDDPG
 

@@ -142,3 +142,24 @@ class AgentDecisionWrapper(gym.Wrapper):
             env_reward=float(reward),
         )
         return obs, float(reward) + reward_reg, terminated, truncated, info
+
+
+BASELINE_DECISION = -1.0
+"""The raw decision output that means "the baseline acts" under either mapping (a_decision = 0)."""
+
+
+def labelled_baseline_learner(base: type) -> type:
+    """An SB3 off-policy class that also learns from the baseline prefix, labelled as the baseline's decision.
+
+    Jump-start implementations send the guide's actions through the replay buffer; for control authority
+    by agent this stores every prefix transition as ``(a^b, a_decision = 0)``. The training env must be
+    ``AgentDecisionWrapper(BaselinePrefix(..., record=True))``. The regularisation penalty of such a
+    transition is 0 (its a^a is a^b), so its reward is the system's own.
+    """
+    from shadowrl.shadow.prefix import store_prefix_transitions
+
+    def _store_transition(self, replay_buffer, buffer_action, new_obs, reward, dones, infos):  # type: ignore[no-untyped-def]
+        base._store_transition(self, replay_buffer, buffer_action, new_obs, reward, dones, infos)
+        store_prefix_transitions(self, replay_buffer, dones, decision=BASELINE_DECISION)
+
+    return type(f"Labelled{base.__name__}", (base,), {"_store_transition": _store_transition, "__doc__": labelled_baseline_learner.__doc__})

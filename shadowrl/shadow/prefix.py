@@ -139,12 +139,14 @@ class BaselinePrefix(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
-def store_prefix_transitions(algo: Any, replay_buffer: Any, dones: np.ndarray) -> int:
+def store_prefix_transitions(algo: Any, replay_buffer: Any, dones: np.ndarray, decision: Optional[float] = None) -> int:
     """Add the baseline-prefix transitions of every episode that just restarted to ``replay_buffer``.
 
     The env reset itself after ``dones``; the prefix of the new episode is in its reset info (the env
     must be wrapped in ``BaselinePrefix(..., record=True)``). Actions are stored scaled, as SB3's
-    off-policy algorithms store their own. Returns the number of transitions added.
+    off-policy algorithms store their own. With ``decision`` (the agent switch), the stored action is
+    the augmented one, ``(a^b, decision)``: a transition labelled "the baseline acted". Returns the
+    number of transitions added.
     """
     reset_infos = getattr(algo.env, "reset_infos", None)
     added = 0
@@ -155,6 +157,8 @@ def store_prefix_transitions(algo: Any, replay_buffer: Any, dones: np.ndarray) -
         if not done:
             continue
         for obs, action, rew, next_obs, terminated in reset_infos[i].get("prefix_transitions", ()):
+            if decision is not None:
+                action = np.append(np.asarray(action, dtype=np.float64), decision)
             scaled = algo.policy.scale_action(np.clip(action, space.low, space.high))
             replay_buffer.add(obs[None], next_obs[None], scaled[None], np.array([rew]), np.array([terminated]), [{}])
             added += 1

@@ -18,6 +18,10 @@ variants:
   td3_bernoulli: {algo: td3, decision_rule: bernoulli}
   # 7 + 8: TD3 with the observation rescaled for the networks
   td3_rescale: {algo: td3, obs_rescale: true}
+  # 2: labelled baseline transitions in the buffer (a^b, a_decision = 0), with the shipped and a longer prefix; and with 7
+  labelled: {store_prefix: true}
+  labelled_long: {store_prefix: true, t_train: {dist: uniform, low: 0, high: 50}}
+  td3_labelled: {algo: td3, store_prefix: true}
   # 1 alone
   bernoulli: {decision_rule: bernoulli}
   # 3 alone, and with 7
