@@ -1,0 +1,76 @@
+"""The numbers in docs/ are the scripts' output on the shipped data: every pasted table row is checked.
+
+The README's numbers are generated (``tests/test_regeneration.py``); the design documents paste the
+output of the study scripts. Here each script runs again on ``data/`` and every docs table row whose
+key cells match one of its rows must equal it cell for cell, so a rerun study or a changed analysis
+that is not pasted back fails. Each check must match a minimum number of rows, so it cannot pass on
+an empty document.
+"""
+
+import contextlib
+import io
+import os
+import runpy
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def _rows(markdown: str) -> list[list[str]]:
+    return [_cells(line) for line in markdown.splitlines() if line.startswith("|") and not set(line) <= set("|:- ")]
+
+
+def _run_script(name: str, *args: str) -> str:
+    out = io.StringIO()
+    argv = sys.argv
+    sys.argv = [name, *args]
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+            runpy.run_path(os.path.join(ROOT, "scripts", name), run_name="__main__")
+    finally:
+        sys.argv = argv
+    return out.getvalue()
+
+
+def _check(doc: str, script_output: str, key_cells: int, minimum: int) -> None:
+    with open(os.path.join(ROOT, doc)) as f:
+        doc_rows = _rows(f.read())
+    tables = [t for t in script_output.split("\n\n") if t.strip().startswith("|") or "\n|" in t]
+    produced = {tuple(r[:key_cells]): r for t in tables for r in _rows(t)[1:]}  # each table without its header
+    matched = [r for r in doc_rows if tuple(r[:key_cells]) in produced and len(r) == len(produced[tuple(r[:key_cells])])]
+    assert len(matched) >= minimum, f"{doc}: only {len(matched)} rows found for the script's keys {sorted(produced)}"
+    for row in matched:
+        want = produced[tuple(row[:key_cells])]
+        assert all(_same(d, w) for d, w in zip(row, want)), f"{doc} is stale for {row[:key_cells]}:\n  doc:    {row}\n  script: {want}"
+
+
+def _same(doc_cell: str, script_cell: str) -> bool:
+    """Equal text, or the same number at the doc's precision (a table printer writes 0.00 as 0)."""
+    if doc_cell == script_cell:
+        return True
+    try:
+        d, w = float(doc_cell), float(script_cell)
+    except ValueError:
+        return doc_cell in ("–", "-") and script_cell in ("–", "-", "nan", "")
+    decimals = len(doc_cell.split(".")[1]) if "." in doc_cell else 0
+    return round(w, decimals) == d
+
+
+def test_q_switch_doc_tables_are_the_study_output():
+    os.chdir(ROOT)
+    _check("docs/q_switch.md", _run_script("summarize_study.py", "data/reduced"), key_cells=1, minimum=2)
+    _check("docs/q_switch.md", _run_script("summarize_study.py", "data/studies/q_switch"), key_cells=1, minimum=3)
+
+
+@pytest.mark.timeout(300)
+def test_obs_rescale_doc_table_is_the_comparison_output():
+    os.chdir(ROOT)
+    out = _run_script("compare_profiles.py", "--profiles", "reduced", "obs_rescale", "--step", "50000",
+                      "--experiments", "agent_decision_dense_eps02", "agent_only_dense_eps002")
+    _check("docs/decisions.md", out, key_cells=2, minimum=4)
