@@ -348,3 +348,56 @@ def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: st
     fig.suptitle(title, fontsize=11)
     fig.tight_layout(rect=(0, 0.03 + 0.03 * -(-len(labels) // 4), 1, 1))
     return fig
+
+
+def peer_regret(regret: pd.DataFrame, title: str) -> plt.Figure:
+    """Cumulative regret over training per arm, one panel per setting: the mean bold, each seed thin."""
+    style()
+    settings = list(dict.fromkeys(regret.setting))
+    arms = list(dict.fromkeys(regret.arm))
+    colors = dict(zip(arms, sns.color_palette("colorblind", len(arms))))
+    fig, axes = plt.subplots(1, len(settings), figsize=(6.2 * len(settings), 4.2), squeeze=False)
+    for ax, setting in zip(axes[0], settings):
+        d = regret[regret.setting == setting]
+        for arm, g in d.groupby("arm", sort=False):
+            grid = np.linspace(0, g.timesteps.max(), 60)
+            series = []
+            for _, s in g.groupby("seed"):
+                s = s.sort_values("timesteps")
+                idx = np.searchsorted(s.timesteps.to_numpy(), grid, side="right") - 1
+                vals = np.where(idx >= 0, s.cumulative_regret.to_numpy()[np.clip(idx, 0, None)], 0.0)
+                ax.plot(grid, vals, color=colors[arm], linewidth=0.6, alpha=0.4)
+                series.append(vals)
+            ax.plot(grid, np.mean(series, axis=0), color=colors[arm], linewidth=2, label=arm)
+        ax.axhline(0, color="black", linewidth=0.8)
+        ax.set_title(setting, fontsize=10)
+        ax.set_ylabel("cumulative regret vs. baseline")
+        _steps_axis(ax)
+    axes[0, -1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str) -> plt.Figure:
+    """Final deployed goal rate against cumulative regret, one point per seed, one marker colour per arm."""
+    style()
+    settings = list(dict.fromkeys(k.split("|", 1)[0] for k in seeds))
+    arms = list(dict.fromkeys(k.split("|", 1)[1] for k in seeds))
+    colors = dict(zip(arms, sns.color_palette("colorblind", len(arms))))
+    fig, axes = plt.subplots(1, max(1, len(settings)), figsize=(6.2 * max(1, len(settings)), 4.2), squeeze=False)
+    for ax, setting in zip(axes[0], settings):
+        for key, s in seeds.items():
+            st, arm = key.split("|", 1)
+            if st != setting:
+                continue
+            ax.scatter(s.cumulative_regret, s.goal_rate, color=colors[arm], label=arm, s=28)
+            ax.scatter([s.cumulative_regret.mean()], [s.goal_rate.mean()], color=colors[arm], marker="X", s=90, edgecolor="black")
+        base = next(iter(v.baseline_goal_rate.mean() for k, v in seeds.items() if k.startswith(setting + "|")))
+        ax.axhline(base, color="black", linestyle="--", linewidth=1, label=r"$\pi^b$")
+        ax.axvline(0, color="grey", linewidth=0.8)
+        ax.set(xlabel="cumulative regret while learning (lower is better)", ylabel="deployed goal rate", ylim=(-0.03, 1.03), title=setting)
+    axes[0, -1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return fig

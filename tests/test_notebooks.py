@@ -19,8 +19,8 @@ EXPECTED_TABLES = ["baseline_goal_rates", "reward_examples", "lambda_sweep", "he
                    "final_goal_rate_iqm", "reproduction", "learning_trend", "compute", "agent_share_definitions", "per_seed_final"]
 
 
-def test_there_are_nine_figure_notebooks_and_a_tutorial():
-    assert len(NOTEBOOKS) == 10 and os.path.basename(NOTEBOOKS[0]) == "00_tutorial.ipynb"
+def test_there_are_ten_figure_notebooks_and_a_tutorial():
+    assert len(NOTEBOOKS) == 11 and os.path.basename(NOTEBOOKS[0]) == "00_tutorial.ipynb"
     assert os.path.basename(NOTEBOOKS[0]) not in map(os.path.basename, discover())  # make figures never trains
     assert discover(["00"]) == [NOTEBOOKS[0]]
 
@@ -84,7 +84,7 @@ def test_smoke_regeneration_writes_every_figure_and_table(tmp_path):
             assert (figs / "tables" / f"{name}.{ext}").stat().st_size > 0, name
     repro = (figs / "tables" / "reproduction.csv").read_text()
     assert repro.count("\n") >= 13  # header + 12 rows (nine claims; the three Q-switch claims with both rules)
-    assert len(os.listdir(tmp_path / "build" / "smoke")) == 9
+    assert len(os.listdir(tmp_path / "build" / "smoke")) == 10
 
 
 def test_main_job_never_trains_by_surprise(tmp_path, capsys):

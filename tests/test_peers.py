@@ -130,3 +130,27 @@ def test_peers_profile_covers_the_peer_set():
     assert set(prof.names()) == set(registry.PEER_EXPERIMENTS)
     assert all(c.total_steps == 100_000 and len(c.seeds) == 5 for c in prof.configs())
     assert set(profiles.load("reduced").names()) == set(registry.EXPERIMENTS)  # the shipped profile is unchanged
+
+
+def test_peer_table_lists_missing_arms_with_their_command(tmp_path):
+    """The peers notebook never trains: an arm without runs is a row naming the command that makes it."""
+    from shadowrl import comparison
+
+    table, seeds = comparison.table(str(tmp_path))
+    assert len(table) == len(comparison.ARMS) and not seeds
+    assert table.note.str.contains("python -m shadowrl sweep --profile").all()
+    assert "no arm is complete" in comparison.winners(seeds)
+
+
+def test_peer_table_numbers_on_the_shipped_arms():
+    """The complete shipped arms: costs while learning read from train.csv, deployed numbers from eval.csv."""
+    import os
+
+    from shadowrl import comparison
+
+    data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+    arm = next(a for a in comparison.ARMS if a.experiment == "q_switch_sparse_eps002")
+    s = comparison.per_seed(arm, data)
+    assert len(s) == 5 and s.seed.tolist() == [0, 1, 2, 3, 4]
+    assert ((0 <= s.worse_than_baseline) & (s.worse_than_baseline <= 1)).all() and (s.training_collisions >= 0).all()
+    assert (s.goal_rate > s.baseline_goal_rate).all()  # as the reproduction table says: 5 of 5

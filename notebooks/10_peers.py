@@ -1,0 +1,61 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags,-all
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python (shadowrl)
+#     language: python
+#     name: shadowrl
+# ---
+
+# %% [markdown]
+# # 10. Shadow mode against its peers
+#
+# Shadow mode exists so that a system keeps running well while an agent learns on it. Its peers on the same task,
+# test set and budget: plain RL (the agent-only runs, with the same baseline prefix), **jump-start RL** (the guide,
+# our baseline, acts for the first $h$ steps; curriculum and random horizon; the agent alone is deployed) and
+# **residual RL** (the agent learns a correction $a^r$, the system runs $\mathrm{clip}(a^b + a^r)$). For each: the
+# deployed policy on the test set, and what the system suffered while it learned, against the baseline's
+# counterfactual on the same scenarios.
+#
+# **What to look for:** arms that end above $\pi^b$ (k of n seeds) *and* kept the cumulative regret low while
+# learning; the fraction of training episodes that went worse than the baseline would have. Arms whose runs are
+# missing are listed with the command that makes them; this notebook never trains.
+
+# %% tags=["parameters"]
+profile = "reduced"
+data_dir = "../data"
+figures_dir = "../figures"
+train_missing = False
+workers = 2
+
+# %%
+from IPython.display import Image, Markdown
+
+from shadowrl import comparison
+from shadowrl.notebooks import prepare
+
+prepare(profile, data_dir, figures_dir, train_missing, workers)
+table, winners = comparison.report(data_dir, figures_dir)
+table
+
+# %% [markdown]
+# Regret over training (thin: seeds) and the final deployed goal rate against the cost of learning:
+
+# %%
+import os  # noqa: E402
+
+[Image(filename=os.path.join(figures_dir, f"{name}.png")) for name in ("peers_regret", "peers_tradeoff")
+ if os.path.exists(os.path.join(figures_dir, f"{name}.png"))]
+
+# %% [markdown]
+# **What we found**, generated from the table:
+
+# %%
+Markdown(winners)

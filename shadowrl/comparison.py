@@ -1,0 +1,148 @@
+"""Shadow mode against its peers on the same task, judged by what the system suffers while the agent learns.
+
+Every arm is one (profile, experiment) with the policy it deploys: the agent alone for plain RL and
+jump-start RL, ``clip(a^b + a^r)`` for residual RL (written to ``eval.csv`` as the "agent" policy),
+pi^c for shadow mode. Costs while learning come from ``train.csv``, against the baseline's
+counterfactual on the same scenario. Arms whose runs are not all done are listed as such: this
+module reads files and never trains.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Optional
+
+import pandas as pd
+
+from shadowrl import analysis
+from shadowrl.experiments import cache, profiles
+from shadowrl.experiments.cache import RunKey
+
+
+@dataclass(frozen=True)
+class Arm:
+    label: str
+    method: str
+    setting: str
+    profile: str
+    experiment: str
+    policy: str
+    """The deployed policy's name in eval.csv."""
+    deploys: str
+
+
+def _arms() -> list[Arm]:
+    arms = []
+    for setting, tag, ad in (("sparse ε=0.02", "sparse_eps002", "agent_decision_sparse_eps002_lam2"), ("dense ε=0.2", "dense_eps02", "agent_decision_dense_eps02")):
+        q_profile = "reduced" if tag == "sparse_eps002" else "peers"
+        arms += [
+            Arm("plain RL (same prefix)", "plain RL", setting, "reduced", f"agent_only_{tag}", "agent", "π^a"),
+            Arm("jump-start RL, curriculum", "jump-start RL", setting, "peers", f"peer_jsrl_curriculum_{tag}", "agent", "π^a (guide horizon 0)"),
+            Arm("jump-start RL, random", "jump-start RL", setting, "peers", f"peer_jsrl_random_{tag}", "agent", "π^a (guide horizon 0)"),
+            Arm("residual RL", "residual RL", setting, "peers", f"peer_residual_{tag}", "agent", "clip(a^b + a^r)"),
+            Arm("shadow mode, Q switch (plain rule)", "shadow mode", setting, q_profile, f"q_switch_plain_{tag}", "combined", "π^c"),
+            Arm("shadow mode, Q switch (default rule)", "shadow mode", setting, q_profile, f"q_switch_{tag}", "combined", "π^c"),
+            Arm("shadow mode, agent decision" + (" (λ=2)" if "lam2" in ad else ""), "shadow mode", setting, "reduced", ad, "combined", "π^c"),
+        ]
+    return arms
+
+
+ARMS: tuple[Arm, ...] = tuple(_arms())
+
+
+def arm_status(arm: Arm, data_dir: str) -> tuple[int, int]:
+    prof = profiles.load(arm.profile)
+    config = prof.config(arm.experiment)
+    done = sum(cache.status(data_dir, RunKey(prof.name, arm.experiment, s), config) == "done" for s in config.seeds)
+    return done, len(config.seeds)
+
+
+def per_seed(arm: Arm, data_dir: str) -> pd.DataFrame:
+    """One row per seed of a complete arm: the deployed policy's final numbers and the costs while learning."""
+    ev = analysis.final_evals(analysis.load_eval(arm.profile, [arm.experiment], data_dir))
+    tr = analysis.load_train(arm.profile, [arm.experiment], data_dir)
+    rows = []
+    for seed, g in tr.groupby("seed"):
+        d = ev[(ev.seed == seed) & (ev.policy == arm.policy)].iloc[0]
+        b = ev[(ev.seed == seed) & (ev.policy == "baseline")].iloc[0]
+        rows.append({
+            "seed": int(seed), "goal_rate": d.goal_rate, "return": d.return_mean, "collision_rate": d.collision_rate,
+            "baseline_goal_rate": b.goal_rate, "deployed_agent_share": d.agent_share,
+            "cumulative_regret": float(g.sort_values("episode").cumulative_regret.iloc[-1]),
+            "worse_than_baseline": float((g.regret > 0).mean()), "training_collisions": int(g.collisions.sum()),
+            "training_agent_share": float(g.agent_steps.sum() / max(1, g.length.sum())),
+        })
+    return pd.DataFrame(rows)
+
+
+def _fmt(v: pd.Series, digits: int = 2) -> str:
+    return analysis.format_mean_std(float(v.mean()), float(v.std(ddof=0)), digits)
+
+
+def table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
+    """The peers table (one row per arm and setting) and the per-seed frames of the complete arms."""
+    rows, seeds = [], {}
+    for arm in ARMS:
+        done, total = arm_status(arm, data_dir)
+        base = {"setting": arm.setting, "arm": arm.label, "deploys": arm.deploys}
+        if done < total:
+            rows.append({**base, "seeds": f"{done} of {total} done",
+                         "note": f"python -m shadowrl sweep --profile {arm.profile} --experiments {arm.experiment}"})
+            continue
+        s = per_seed(arm, data_dir)
+        seeds[f"{arm.setting}|{arm.label}"] = s
+        rows.append({**base, "seeds": str(len(s)), "goal rate": _fmt(s.goal_rate),
+                     "seeds above π^b": f"{int((s.goal_rate > s.baseline_goal_rate).sum())} of {len(s)}",
+                     "return": _fmt(s["return"], 1), "collision rate": _fmt(s.collision_rate),
+                     "cumulative regret": _fmt(s.cumulative_regret, 0), "training episodes worse than π^b": _fmt(s.worse_than_baseline),
+                     "training collisions": _fmt(s.training_collisions, 0), "agent share, training": _fmt(s.training_agent_share),
+                     "agent share, deployed": _fmt(s.deployed_agent_share), "note": ""})
+    return pd.DataFrame(rows), seeds
+
+
+def winners(seeds: dict[str, pd.DataFrame]) -> str:
+    """Generated sentences: per setting, the arm with the best deployed goal rate and the one with the lowest regret."""
+    out = []
+    for setting in dict.fromkeys(a.setting for a in ARMS):
+        here = {k.split("|", 1)[1]: v for k, v in seeds.items() if k.startswith(setting + "|")}
+        missing = [a.label for a in ARMS if a.setting == setting and a.label not in here]
+        if not here:
+            out.append(f"- {setting}: no arm is complete yet.")
+            continue
+        best = max(here, key=lambda k: here[k].goal_rate.mean())
+        cheap = min(here, key=lambda k: here[k].cumulative_regret.mean())
+        text = (f"- {setting}: best deployed goal rate: {best} ({here[best].goal_rate.mean():.2f}); lowest cumulative regret while "
+                f"learning: {cheap} ({here[cheap].cumulative_regret.mean():,.0f})")
+        out.append(text + (f"; not yet run: {', '.join(missing)}." if missing else "."))
+    return "\n".join(out)
+
+
+def training_regret(data_dir: str, arms: Optional[list[Arm]] = None) -> pd.DataFrame:
+    """Cumulative regret over training steps for every complete arm: columns arm, setting, seed, timesteps, cumulative_regret."""
+    frames = []
+    for arm in arms or ARMS:
+        done, total = arm_status(arm, data_dir)
+        if done < total:
+            continue
+        tr = analysis.load_train(arm.profile, [arm.experiment], data_dir)
+        frames.append(tr[["seed", "timesteps", "cumulative_regret"]].assign(arm=arm.label, setting=arm.setting))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["arm", "setting", "seed", "timesteps", "cumulative_regret"])
+
+
+def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
+    """Write the peers table and its two figures (regret over training; final goal rate against regret)."""
+    from shadowrl import plots
+
+    tab, seeds = table(data_dir)
+    analysis.write_table(tab, "peers", os.path.join(figures_dir, "tables"),
+                         caption="Shadow mode and its peers: deployed policy and the cost while learning, mean ± std over seeds.")
+    regret = training_regret(data_dir)
+    if len(regret):
+        plots.save_figure(plots.peer_regret(regret, "Cumulative regret against the baseline while learning (thin: seeds)"), "peers_regret", figures_dir)
+        plots.save_figure(plots.peer_tradeoff(seeds, "Deployed goal rate against the regret while learning (one point per seed)"),
+                          "peers_tradeoff", figures_dir)
+    return tab, winners(seeds)
+
+
+__all__ = ["ARMS", "Arm", "arm_status", "per_seed", "report", "table", "training_regret", "winners"]
