@@ -137,12 +137,15 @@ def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
     tab, seeds = table(data_dir)
     analysis.write_table(tab, "peers", os.path.join(figures_dir, "tables"),
                          caption="Shadow mode and its peers: deployed policy and the cost while learning, mean ± std over seeds.")
+    text = winners(seeds)
+    with open(os.path.join(figures_dir, "tables", "peers_summary.md"), "w") as f:
+        f.write(text + "\n")
     regret = training_regret(data_dir)
     if len(regret):
         plots.save_figure(plots.peer_regret(regret, "Cumulative regret against the baseline while learning (thin: seeds)"), "peers_regret", figures_dir)
         plots.save_figure(plots.peer_tradeoff(seeds, "Deployed goal rate against the regret while learning (one point per seed)"),
                           "peers_tradeoff", figures_dir)
-    return tab, winners(seeds)
+    return tab, text
 
 
 __all__ = ["ARMS", "Arm", "arm_status", "per_seed", "report", "table", "training_regret", "winners"]

@@ -448,7 +448,7 @@ def writes_readme(profile: str, figures_dir: str) -> bool:
 
 def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_stats: Optional[pd.DataFrame] = None) -> pd.DataFrame:
     """The reproduction table, and the report at :func:`report_path` (the root ``REPRODUCTION.md`` for the shipped
-    profile); for the shipped profile in the repository's ``figures/`` also the README's generated numbers.
+    profile). The README's generated numbers follow once every notebook has run (``notebooks.regenerate``).
 
     ``heatmap_seed_stats``: :func:`heatmap_seed_stats` (one row per seed, over several scenarios).
     """
@@ -483,10 +483,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     # the whole text first, then one write: a failure above leaves the old report in place
     with open(report_path(profile, figures_dir), "w") as f:
         f.write(report)
-    if writes_readme(profile, figures_dir):
-        from shadowrl import readme
-
-        readme.update(_tables(figures_dir), prof.name)
     return table
 
 

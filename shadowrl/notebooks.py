@@ -150,6 +150,13 @@ def regenerate(
     if failures:
         console.log(f"[red]{len(failures)} notebook(s) failed: {', '.join(failures)}[/red]")
         return 1
+    from shadowrl.figures import writes_readme
+
+    if not notebooks and writes_readme(profile, params["figures_dir"]):
+        from shadowrl import readme
+
+        readme.update(os.path.join(params["figures_dir"], "tables"), profiles.load(profile).name)
+        console.log("README.md: generated numbers rewritten from figures/tables/")
     console.log(f"all {len(paths)} notebooks done; figures in {params['figures_dir']}")
     return 0
 

@@ -54,8 +54,16 @@ def baseline_block(tables_dir: str) -> str:
             f"it fails in the {blocked:.0%} of scenarios where the obstacle is in its way.")
 
 
+def peers_block(tables_dir: str) -> str:
+    """Which method wins on what, from the peers notebook's generated summary."""
+    with open(os.path.join(tables_dir, "peers_summary.md")) as f:
+        summary = f.read().strip()
+    return ("Shadow mode against jump-start RL, residual RL and plain RL on the same task and budget "
+            "(`notebooks/10_peers.ipynb`, table `figures/tables/peers.md`):\n\n" + summary)
+
+
 def blocks(tables_dir: str, profile: str) -> dict[str, str]:
-    return {"status": status_block(tables_dir, profile), "baseline": baseline_block(tables_dir)}
+    return {"status": status_block(tables_dir, profile), "baseline": baseline_block(tables_dir), "peers": peers_block(tables_dir)}
 
 
 def render(text: str, generated: dict[str, str]) -> str:
