@@ -372,8 +372,9 @@ def peer_regret(regret: pd.DataFrame, title: str) -> plt.Figure:
         ax.axhline(0, color="black", linewidth=0.8)
         ax.set_title(setting, fontsize=10)
         ax.set_ylabel("cumulative regret vs. baseline")
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y / 1000:,.0f}k" if y else "0"))
         _steps_axis(ax)
-    axes[0, -1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    _shared_legend(fig, axes[0])
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     return fig
@@ -397,7 +398,17 @@ def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str) -> plt.Figure:
         ax.axhline(base, color="black", linestyle="--", linewidth=1, label=r"$\pi^b$")
         ax.axvline(0, color="grey", linewidth=0.8)
         ax.set(xlabel="cumulative regret while learning (lower is better)", ylabel="deployed goal rate", ylim=(-0.03, 1.03), title=setting)
-    axes[0, -1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:,.0f}k" if x else "0"))
+    _shared_legend(fig, axes[0])
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     return fig
+
+
+def _shared_legend(fig: plt.Figure, axes: Sequence[plt.Axes]) -> None:
+    """One legend right of the panels, with every label of every panel once."""
+    seen: dict[str, Any] = {}
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            seen.setdefault(lab, h)
+    axes[-1].legend(list(seen.values()), list(seen), fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
