@@ -77,15 +77,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Optional[list[str]] = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return _run(args)
+    except ValueError as exc:  # a bad name or value that only the profile can judge (e.g. EXPERIMENT-VARIANT)
+        parser.exit(2, f"{parser.prog}: error: {exc}\n")
+
+
+def _run(args: argparse.Namespace) -> int:
     console = Console()
     if args.command == "list":
         table = Table(title="experiments")
         table.add_column("experiment", no_wrap=True)
         for col in ("switch", "reward", "eps", "extra"):
             table.add_column(col)
-        for c in registry.EXPERIMENTS.values():
-            extra = {"agent": f"lambda={c.lam:g}", "q": f"{c.q_bootstrap} target, {c.q_reduction}, margin {c.q_margin:g}", "none": ""}[c.switch]
+        for c in registry.ALL_EXPERIMENTS.values():
+            extra = {"agent": f"lambda={c.lam:g}", "q": f"{c.q_bootstrap} target, {c.q_reduction}, margin {c.q_margin:g}",
+                     "none": f"peer: {c.peer}" if c.peer else ""}[c.switch]
             table.add_row(c.name, c.switch, c.reward, f"{c.epsilon:g}", extra)
         console.print(table)
         table = Table("profile", "steps/run", "seeds", "total steps", "description", title="profiles")
