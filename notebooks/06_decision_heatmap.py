@@ -69,7 +69,8 @@ print(figures.ratio_reading_sentence(stats))
 # baseline gets stuck (this is what the reproduction table judges, with a margin: blocked share minus free share).
 
 # %%
-figures.heatmap_seed_stats(profile, data_dir)
+seed_stats = figures.heatmap_seed_stats(profile, data_dir)
+seed_stats
 
 # %% [markdown]
 # **The paper's Fig. 5**, rendered from its PDF by `scripts/extract_paper_curves.py`. Its colour is the ratio
@@ -77,3 +78,12 @@ figures.heatmap_seed_stats(profile, data_dir)
 
 # %%
 figures.paper_figure("fig5_heatmap")
+
+# %% [markdown]
+# **What we found**, generated from the results:
+
+# %%
+from shadowrl import findings  # noqa: E402
+from shadowrl.reproduction import HEATMAP_MARGIN  # noqa: E402
+
+findings.heatmap_findings(seed_stats, HEATMAP_MARGIN)

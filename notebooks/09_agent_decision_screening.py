@@ -64,3 +64,11 @@ verdicts
 from IPython.display import Image  # noqa: E402
 
 Image(filename=f"{figures_dir}/screening_{study}.png") if len(table) else note
+
+# %% [markdown]
+# **What we found**, generated from the screening table:
+
+# %%
+from shadowrl import findings  # noqa: E402
+
+findings.screening_findings(table, note)

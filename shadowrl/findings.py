@@ -84,3 +84,25 @@ def verdict_findings(table: pd.DataFrame) -> Any:
         for claim in table[table.verdict == v].claim:
             lines.append(f"- *{v}*: {claim}")
     return _md("\n".join(lines))
+
+
+def heatmap_findings(seed_stats: pd.DataFrame, margin: float) -> Any:
+    """Notebook 6: per seed, the agent's share where the baseline is stuck against elsewhere, over several scenarios."""
+    m = (seed_stats.agent_share_blocked - seed_stats.agent_share_free).to_numpy()
+    lines = [f"**What we found** (generated, over {int(seed_stats.scenarios.iloc[0])} test scenarios in which the baseline gets stuck): "
+             f"the agent acts on {seed_stats.agent_share_blocked.mean():.0%} of the positions where the baseline is stuck and "
+             f"{seed_stats.agent_share_free.mean():.0%} elsewhere; the margin exceeds {margin:g} in {int((m > margin).sum())} of {len(m)} seeds "
+             f"({', '.join(f'{v:+.2f}' for v in m)})."]
+    return _md("\n".join(lines))
+
+
+def screening_findings(table: pd.DataFrame, note: str) -> Any:
+    """Notebook 9: the leading variant by the pre-declared criterion, and whether any qualifies yet."""
+    if table.empty:
+        return _md(f"**What we found**: nothing yet ({note}).")
+    lead = table.iloc[0]
+    qualified = list(table[table.qualifies].variant)
+    return _md(f"**What we found** (generated; {note}): leading by the criterion: `{lead.variant}` with {lead['k (ranked runs above π^b)']} "
+               f"ranked runs above π^b and {lead['frozen runs']} frozen runs over {int(lead.runs)} runs. "
+               + (f"Qualified for confirmation: {', '.join(f'`{v}`' for v in qualified)}." if qualified else
+                  "No variant qualifies yet (a complete variant with k >= 3 of 6, above the control's)."))
