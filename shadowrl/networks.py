@@ -1,4 +1,5 @@
-"""Network input rescaling: the policy networks see the observation mapped to [-1, 1].
+"""Network pieces: input rescaling (the policy networks see the observation mapped to [-1, 1]), and
+inverted gradients for a bounded output (the agent switch's decision entry).
 
 Why inside the network and not a wrapper: in shadow mode the baseline and the Q switch must keep
 working on the system's own observation. A feature extractor changes only what the actor and the
@@ -6,6 +7,8 @@ critics see, so every switch, the replay buffer and saved models stay in the sys
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -38,3 +41,43 @@ class BoxRescaleExtractor(BaseFeaturesExtractor):
     def forward(self, observations: th.Tensor) -> th.Tensor:
         flat = th.flatten(observations, start_dim=1)
         return (flat - self.centre) * self.scale
+
+
+class InvertingTanh(th.nn.Module):
+    """``tanh`` whose backward pass inverts gradients on chosen outputs (Hausknecht & Stone, ICLR 2016).
+
+    A gradient that would push an output ``p`` in [-1, 1] further up is scaled by ``(1 - p) / 2``, one
+    that pushes it down by ``(p + 1) / 2``: it fades as the output nears its bound instead of driving
+    the pre-activation into saturation, where the deterministic policy gradient vanishes. Only the
+    entries in ``indices`` are treated (the agent switch's decision entry); the others pass unchanged.
+    The forward pass is exactly ``tanh``.
+    """
+
+    def __init__(self, indices: tuple[int, ...]) -> None:
+        super().__init__()
+        self.indices = tuple(indices)
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        out = th.tanh(x)
+        if out.requires_grad:
+            p = out.detach()
+
+            def invert(grad: th.Tensor) -> th.Tensor:
+                grad = grad.clone()
+                for i in self.indices:
+                    g, q = grad[..., i], p[..., i]
+                    # the loss is minimised: a negative gradient pushes the output up
+                    grad[..., i] = th.where(g < 0, g * (1 - q) / 2, g * (q + 1) / 2)
+                return grad
+
+            out.register_hook(invert)
+        return out
+
+
+def invert_decision_gradients(model: Any) -> None:
+    """Replace the final ``tanh`` of the actor (and its target) so the last action entry, the agent switch's
+    decision, gets inverted gradients. For DDPG and TD3 (deterministic actors ending in ``nn.Tanh``)."""
+    for actor in (model.actor, model.actor_target):
+        if not isinstance(actor.mu[-1], th.nn.Tanh):
+            raise ValueError(f"invert_decision_gradients needs an actor ending in Tanh, got {actor.mu[-1]!r}")
+        actor.mu[-1] = InvertingTanh((actor.action_space.shape[0] - 1,))

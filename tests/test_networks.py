@@ -60,3 +60,33 @@ def test_networks_see_rescaled_input_and_the_baseline_the_raw_one(switch):
     if switch != "none":
         raw = np.concatenate([np.atleast_2d(o) for o in seen])
         assert raw.max() > 1.5  # coordinates in [0, 10], not in [-1, 1]
+
+
+def test_inverting_tanh_fades_gradients_at_the_bound_and_keeps_the_forward_pass():
+    from shadowrl.networks import InvertingTanh
+
+    x = th.tensor([[0.0, 3.0], [0.0, -3.0]], requires_grad=True)
+    out = InvertingTanh((1,))(x)
+    np.testing.assert_allclose(out.detach().numpy(), th.tanh(x).detach().numpy())
+    p = out.detach()[:, 1]
+    # loss -out pushes every output up: entry 1 is scaled by (1 - p) / 2, entry 0 untouched
+    (-out).sum().backward()
+    dtanh = 1 - th.tanh(x.detach()) ** 2
+    np.testing.assert_allclose(x.grad[:, 0].numpy(), -dtanh[:, 0].numpy(), rtol=1e-6)
+    np.testing.assert_allclose(x.grad[:, 1].numpy(), (-dtanh[:, 1] * (1 - p) / 2).numpy(), rtol=1e-5)
+    # near the upper bound (p ~ 1) the upward push all but vanishes; near the lower bound it is nearly whole
+    assert abs(x.grad[0, 1]) < abs(x.grad[1, 1]) * 0.01
+
+
+def test_agent_decision_with_inverting_gradients_trains():
+    from shadowrl.experiments import registry
+    from shadowrl.experiments.train import build_model, training_env
+    from shadowrl.networks import InvertingTanh
+
+    config = registry.get("agent_decision_dense_eps02").replace(decision_gradient="inverting", total_steps=150, learning_starts=50,
+                                                                batch_size=16, net_arch=(16, 16))
+    model = build_model(config, 0, training_env(config))
+    assert isinstance(model.actor.mu[-1], InvertingTanh) and model.actor.mu[-1].indices == (2,)
+    model.learn(150)
+    with pytest.raises(ValueError, match="decision_gradient"):
+        config.replace(algo="sac")

@@ -37,6 +37,7 @@ HASH_OMITTED_AT_DEFAULT = {
     "decision_rule": "threshold",
     "decision_map": "linear",
     "decision_noise": None,
+    "decision_gradient": "plain",
     "train_freq": 1,
     "train_freq_unit": "step",
     "gradient_steps": 1,

@@ -100,10 +100,15 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Control
             "MlpPolicy", env, baseline=baseline, switch="q", q_margin=rule.margin, q_bootstrap=rule.bootstrap,
             q_reduction=rule.reduction, q_critic=rule.critic, store_prefix=config.store_prefix, **kwargs,
         )
-    if config.switch == "agent" and config.store_prefix:
+    if config.switch == "agent":
+        from shadowrl.networks import invert_decision_gradients
         from shadowrl.shadow.agent_switch import labelled_baseline_learner
 
-        return labelled_baseline_learner(PLAIN_ALGOS[config.algo])("MlpPolicy", env, **kwargs)
+        cls = labelled_baseline_learner(PLAIN_ALGOS[config.algo]) if config.store_prefix else PLAIN_ALGOS[config.algo]
+        model = cls("MlpPolicy", env, **kwargs)
+        if config.decision_gradient == "inverting":
+            invert_decision_gradients(model)
+        return model
     if (config.peer or "").startswith("jsrl"):
         from shadowrl.peers.jump_start import JumpStartDDPG
 

@@ -22,6 +22,9 @@ variants:
   labelled: {store_prefix: true}
   labelled_long: {store_prefix: true, t_train: {dist: uniform, low: 0, high: 50}}
   td3_labelled: {algo: td3, store_prefix: true}
+  # 6: inverted gradients on the decision entry, alone and with 7
+  invert: {decision_gradient: inverting}
+  td3_invert: {algo: td3, decision_gradient: inverting}
   # 1 alone
   bernoulli: {decision_rule: bernoulli}
   # 3 alone, and with 7
