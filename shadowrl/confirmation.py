@@ -96,8 +96,8 @@ def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
     sel_seeds = f"{min(sel_cfg.seeds)}-{max(sel_cfg.seeds)}"
     held_seeds = f"{min(held_cfg.seeds)}-{max(held_cfg.seeds)}"
     table = pd.DataFrame([
-        _row(sel_seeds, "yes (seeds 0-1)", default_ts, sel_default),
-        _row(sel_seeds, "yes (seeds 0-1)", held_ts, sel_held),
+        _row(sel_seeds, "on seeds 0-1 of these", default_ts, sel_default),
+        _row(sel_seeds, "on seeds 0-1 of these", held_ts, sel_held),
         _row(held_seeds, "no", held_ts, held_held),
         _row(held_seeds, "no", default_ts, held_default),
     ])
