@@ -73,11 +73,12 @@ seed_stats = figures.heatmap_seed_stats(profile, data_dir)
 seed_stats
 
 # %% [markdown]
-# **The paper's Fig. 5**, rendered from its PDF by `scripts/extract_paper_curves.py`. Its colour is the ratio
-# $Q(s,a^a)/Q(s,a^b)$ (yellow: the agent's action rated higher); compare with the left panel above.
+# **The paper's Fig. 5**, rendered from its PDF by `scripts/extract_paper_curves.py`, beside our ratio map on the same
+# layout (obstacle at $x=5$ up from the floor, goal bottom right, as read off the paper's image). Both colour the ratio
+# $Q(s,a^a)/Q(s,a^b)$ (yellow: the agent's action rated higher).
 
 # %%
-figures.paper_figure("fig5_heatmap")
+figures.fig5_beside_paper(profile, data_dir, figures_dir, seed=seed, grid_size=grid_size)
 
 # %% [markdown]
 # **What we found**, generated from the results:

@@ -29,6 +29,9 @@ from shadowrl.reproduction import (
 from shadowrl.shadow.combined import CombinedPolicy, baseline_policy
 
 DEFAULT_HEATMAP_SCENARIO = {"agent": (2.0, 5.0), "goal": (7.5, 5.0), "obstacle": ((5.5, 3.5), (5.5, 6.5))}
+PAPER_FIG5_SCENARIO = {"agent": (2.0, 2.0), "goal": (9.75, 0.4), "obstacle": ((5.0, 0.0), (5.0, 5.1))}
+"""The layout of the paper's Fig. 5 as read off its rendered image (red bar at x=5 from y=0 to about 5.1; goal
+circle near (9.75, 0.4)); the agent position is irrelevant to a map over all positions."""
 
 
 def _tables(figures_dir: str) -> str:
@@ -568,3 +571,14 @@ def paper_figure(name: str):
 def reproduction_table_from_file(figures_dir: str) -> pd.DataFrame:
     """The reproduction table that :func:`reproduction` wrote into ``figures_dir/tables``."""
     return pd.read_csv(os.path.join(_tables(figures_dir), "reproduction.csv"))
+
+
+def fig5_beside_paper(profile: str, data_dir: str, figures_dir: str, seed: int = 0, grid_size: int = HEATMAP_GRID):
+    """The paper's Fig. 5 beside our Q-switch ratio map of ``seed`` on the paper's layout (``PAPER_FIG5_SCENARIO``)."""
+    exp = registry.HEATMAP_EXPERIMENT
+    config = profiles.load(profile).config(exp)
+    grid = decision_grid(CombinedPolicy(load_model(profile, exp, seed, data_dir)[0]), PAPER_FIG5_SCENARIO, config.epsilon, n=grid_size)
+    paper_png = os.path.join(REPO_FIGURES, "paper", "fig5_heatmap.png")
+    fig = plots.beside_paper(grid, config.epsilon, paper_png, f"Fig. 5 beside ours ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
+    plots.save_figure(fig, "fig5_beside_paper", figures_dir)
+    return fig

@@ -412,3 +412,22 @@ def _shared_legend(fig: plt.Figure, axes: Sequence[plt.Axes]) -> None:
         for h, lab in zip(*ax.get_legend_handles_labels()):
             seen.setdefault(lab, h)
     axes[-1].legend(list(seen.values()), list(seen), fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+
+
+def beside_paper(grid: DecisionGrid, epsilon: float, paper_png: str, title: str) -> plt.Figure:
+    """The paper's Fig. 5 (left, as rendered from its PDF) beside our ratio map on the same layout (right), both viridis."""
+    style()
+    sns.set_style("white")
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.0), gridspec_kw={"width_ratios": [1.15, 1]})
+    axes[0].imshow(plt.imread(paper_png))
+    axes[0].axis("off")
+    axes[0].set_title("paper, Fig. 5 (rendered from its PDF)")
+    extent = (grid.xs[0], grid.xs[-1], grid.ys[0], grid.ys[-1])
+    im = axes[1].imshow(grid.ratio, origin="lower", extent=extent, cmap="viridis")
+    fig.colorbar(im, ax=axes[1], fraction=0.046, label=r"$Q(s,a^a)/Q(s,a^b)$")
+    axes[1].contour(grid.xs, grid.ys, grid.agent_acts.astype(float), levels=[0.5], colors="white", linewidths=1.0)
+    _decorate_scenario(axes[1], grid.scenario, epsilon)
+    axes[1].set(xlim=(0, 10), ylim=(0, 10), xlabel="X", ylabel="Y", title="ours (white line: where the switch changes hands)")
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return fig

@@ -13,7 +13,7 @@ from shadowrl.notebooks import NOTEBOOK_DIR, discover, regenerate, validate_para
 NOTEBOOKS = sorted(glob.glob(os.path.join(NOTEBOOK_DIR, "[0-9][0-9]_*.ipynb")))
 EXPECTED_FIGURES = [
     "env_scenarios", "fig1b_combined_episode", "fig2_agent_only", "fig3_agent_decision", "lambda_sweep", "fig4_q_switch",
-    "fig4_agent_share_training", "fig5_decision_heatmap", "regret", "final_goal_rates",
+    "fig4_agent_share_training", "fig5_decision_heatmap", "fig5_beside_paper", "regret", "final_goal_rates",
 ]
 EXPECTED_TABLES = ["baseline_goal_rates", "reward_examples", "lambda_sweep", "heatmap_stats", "regret", "final_performance",
                    "final_goal_rate_iqm", "reproduction", "learning_trend", "compute", "agent_share_definitions", "per_seed_final"]
