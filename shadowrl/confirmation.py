@@ -29,7 +29,7 @@ HELDOUT_PROFILE = "q_heldout"
 """Seeds 5-9, held-out test set."""
 CONFIRM_QUORUM = 0.8
 """Confirmed if pi^c beats pi^b on the held-out test set in at least this fraction of held-out seeds (4 of 5)..."""
-MARGINS = (0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 10.0, 20.0)
+MARGINS = (0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0)
 """Decision margins (return units) for the evaluation-time trade-off."""
 
 

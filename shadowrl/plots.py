@@ -298,8 +298,8 @@ def margin_tradeoff(tradeoff: pd.DataFrame, title: str, share_target: float = 0.
     "over 90 % baseline steps" the shaded strip left of ``share_target``.
     """
     style()
-    fig, ax = plt.subplots(figsize=(7.0, 4.6))
-    ax.axvspan(0, share_target, color="grey", alpha=0.12, label=f"agent share < {share_target:.0%} (paper: over 90 % baseline steps)")
+    fig, ax = plt.subplots(figsize=(8.0, 5.2))
+    ax.axvspan(0, share_target, color="grey", alpha=0.12, label=f"agent share < {share_target:.0%}\n(paper: over 90 % baseline steps)")
     for seed, g in tradeoff.groupby("seed"):
         g = g.sort_values("margin")
         ax.plot(g.agent_share, g.goal_rate, marker=".", linewidth=0.8, alpha=0.5, label=f"seed {seed}")
@@ -312,7 +312,7 @@ def margin_tradeoff(tradeoff: pd.DataFrame, title: str, share_target: float = 0.
     ax.set_ylabel(r"goal-reaching rate of $\pi^c$")
     ax.set_xlim(-0.02, max(0.8, float(tradeoff.agent_share.max()) + 0.05))
     ax.set_ylim(-0.02, 1.02)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    ax.legend(fontsize=8, loc="lower right", frameon=True, ncol=2)
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return fig
