@@ -120,7 +120,7 @@ def claim_verdicts(study_df: pd.DataFrame) -> pd.DataFrame:
             if len(hit):
                 row[hit.claim.iloc[0]] = f"{hit.verdict.iloc[0]} ({hit['seeds where it holds'].iloc[0]})"
         rows.append(row)
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows).fillna("no runs yet")
 
 
 def frozen_fraction(study_df: pd.DataFrame) -> float:
