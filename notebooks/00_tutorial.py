@@ -179,7 +179,8 @@ model.learn(train_steps, callback=[regret, Watch(regret, every=min(1000, train_s
 
 # %% [markdown]
 # ## 5. Deploy: the combined policy on the scenario where the baseline got stuck
-# `CombinedPolicy` is $\pi^c$: the trained agent, the baseline and the switch, deterministic.
+# `CombinedPolicy` is $\pi^c$: the trained agent, the baseline and the switch, deterministic. After the default
+# 10,000 steps the agent may not have learned this scenario yet; exercise 6 trains longer.
 
 # %%
 pi_c = CombinedPolicy(model, baseline=go_to_goal, switch=switch, eta=eta)
@@ -210,3 +211,6 @@ draw(stuck, path, acted, title=f"pi^c after {train_steps:,} steps ({switch} swit
 #    towards $a^b$. *Look at:* the penalty in section 2 and the deployed path.
 # 5. **The threshold.** With `switch = "agent"`, set `eta = 0.9`. *Predict:* the baseline acts more. *Look at:* the
 #    agent share, and which side of $\eta$ the untrained $a_{decision}$ starts on in section 2.
+# 6. **Train longer.** Set `train_steps = 30_000` (about three times as long). *Predict:* does the deployed $\pi^c$
+#    now get around the wall? *Look at:* the regret in the log (negative: the system already earns more than with
+#    the baseline alone) and the colours of the deployed path.
