@@ -160,14 +160,14 @@ def rolling_share(train_df: pd.DataFrame, experiment: str, window: int = 2000, p
     return pd.DataFrame({"timesteps": mid, "mean": np.nanmean(arr, axis=0), "std": np.nanstd(arr, axis=0), "seeds": len(out)})
 
 
-def early_agent_share(train_df: pd.DataFrame, experiment: str, fraction: float = 0.2) -> tuple[float, float]:
-    """Agent share of training steps in the first ``fraction`` of training: mean and std over seeds."""
-    d = train_df[train_df.experiment == experiment]
-    shares = []
-    for _, g in d.groupby("seed"):
+def early_agent_share(train_df: pd.DataFrame, experiment: str, seeds: Sequence[int], fraction: float = 0.2) -> np.ndarray:
+    """Agent share of training steps in the first ``fraction`` of training, one value per seed in ``seeds`` (NaN without rows)."""
+    out = []
+    for seed in seeds:
+        g = train_df[(train_df.experiment == experiment) & (train_df.seed == seed)]
         early = g[g.timesteps <= fraction * g.timesteps.max()]
-        shares.append(early.agent_steps.sum() / max(1, early.length.sum()))
-    return float(np.mean(shares)), float(np.std(shares))
+        out.append(early.agent_steps.sum() / max(1, early.length.sum()) if len(g) else np.nan)
+    return np.array(out, dtype=float)
 
 
 RISING = 0.05

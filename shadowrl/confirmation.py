@@ -13,7 +13,6 @@ import dataclasses
 import math
 from typing import Any, Optional, Sequence
 
-import numpy as np
 import pandas as pd
 
 from shadowrl import analysis
@@ -137,13 +136,3 @@ def tradeoff_summary(tradeoff: pd.DataFrame, share_target: float = 0.1) -> str:
             f"agent share under {share_target:.0%} is {best.margin:g}: goal rate {best.goal_rate:.2f}, agent share {best.agent_share:.2f} "
             f"(π^b: {base:.2f}), so the paper's \"over 90 % baseline steps\" {'comes' if best.goal_rate > base else 'does not come'} "
             f"with a goal rate above π^b's.")
-
-
-def load_seed_curves(data_dir: str) -> dict[str, pd.DataFrame]:
-    """The eval.csv curves of both seed sets, for a side-by-side plot (held-out only once complete)."""
-    out = {f"seeds 0-4 ({SELECTION_PROFILE})": analysis.load_eval(SELECTION_PROFILE, [EXPERIMENT], data_dir)}
-    done, total = heldout_status(data_dir)
-    if done == total:
-        out[f"seeds 5-9 ({HELDOUT_PROFILE}, held-out test set)"] = analysis.load_eval(HELDOUT_PROFILE, [EXPERIMENT], data_dir)
-    return out
-

@@ -23,7 +23,7 @@ from shadowrl.experiments.cache import RunKey, run_dir
 from shadowrl.heatmap import decision_grid
 from shadowrl import paper as paper_curves
 from shadowrl.reproduction import (
-    CLAIM_EXPERIMENTS, HEATMAP_MARGIN, SEED_QUORUM, SIGNATURE_TOLERANCE, TREND_WINDOW, agent_share_definitions, per_seed_table,
+    CLAIM_EXPERIMENTS, SEED_QUORUM, SIGNATURE_TOLERANCE, TREND_WINDOW, agent_share_definitions, per_seed_table,
     reproduction_table, trend_table,
 )
 from shadowrl.shadow.combined import CombinedPolicy, baseline_policy
@@ -556,16 +556,6 @@ def ratio_reading_sentence(stats: pd.DataFrame) -> str:
     neg = ", ".join(f"{v:.0%}" for v in stats.q_baseline_negative)
     return (f"Q(s,a^b) < 0 at {neg} of the grid positions (seeds {', '.join(map(str, stats.seed))}); the ratio reading "
             f"'agent acts where Q(s,a^a)/Q(s,a^b) > 1' agrees with the switch's decision at {agree} of them.")
-
-
-def paper_figure(name: str):
-    """An image the extraction script rendered from the paper's PDF (``figures/paper/NAME.png``), for display."""
-    from IPython.display import Image
-
-    path = os.path.join(REPO_FIGURES, "paper", f"{name}.png")
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"{path} is missing; run: python scripts/extract_paper_curves.py")
-    return Image(filename=path)
 
 
 def reproduction_table_from_file(figures_dir: str) -> pd.DataFrame:

@@ -163,11 +163,7 @@ def regenerate(
 
 def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_margin: Any, eta: Any, lam: Any, prefix_high: Any, seed: Any) -> None:
     """The tutorial's parameters, each checked with an error that names it."""
-    def _int(v: Any) -> bool:
-        return isinstance(v, int) and not isinstance(v, bool)
-
-    def _num(v: Any) -> bool:
-        return isinstance(v, (int, float)) and not isinstance(v, bool) and v == v and abs(v) != float("inf")
+    from shadowrl.experiments.config import _is_int as _int, _is_num as _num
 
     if switch not in ("q", "agent"):
         raise ValueError(f"tutorial parameter 'switch' must be 'q' or 'agent', got {switch!r}")

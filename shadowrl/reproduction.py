@@ -179,15 +179,6 @@ class _Finals:
         return analysis.format_mean_std(float(v.mean()), float(v.std(ddof=0)), digits) if len(v) else "n/a"
 
 
-def _early_share_per_seed(train_df: pd.DataFrame, experiment: str, seeds: list[int], fraction: float = EARLY_FRACTION) -> np.ndarray:
-    out = []
-    for seed in seeds:
-        g = train_df[(train_df.experiment == experiment) & (train_df.seed == seed)]
-        early = g[g.timesteps <= fraction * g.timesteps.max()]
-        out.append(early.agent_steps.sum() / max(1, early.length.sum()) if len(g) else np.nan)
-    return np.array(out, dtype=float)
-
-
 def _paper_text(curves: Optional[pd.DataFrame], parts: list[tuple[str, str, str, str]], step: Optional[int]) -> str:
     """The paper's value(s) at ``step`` (nearest evaluation) or its last evaluation, ``label mean ± error (at step)``."""
     if curves is None:
@@ -213,7 +204,6 @@ def claims(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Op
     """
     F = _Finals(eval_df)
     out: list[Claim] = []
-    quorum_txt = f">= {SEED_QUORUM:.0%} of seeds"
 
     def paper(parts: list[tuple[str, str, str, str]], exp_for_step: str) -> tuple[str, str]:
         return _paper_text(curves, parts, F.steps.get(exp_for_step)), _paper_text(curves, parts, None)
@@ -300,7 +290,7 @@ def claims(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Op
         if not F.has(e, ad) or not {e, ad} <= set(train_df.experiment):
             continue
         sd = F.seeds(e, ad)
-        eq, ea = _early_share_per_seed(train_df, e, sd), _early_share_per_seed(train_df, ad, sd)
+        eq, ea = analysis.early_agent_share(train_df, e, sd, EARLY_FRACTION), analysis.early_agent_share(train_df, ad, sd, EARLY_FRACTION)
         out.append(Claim(f"The Q switch ({label.split(':')[0]}) uses more agent actions early in training than agent decision.",
                          f"agent share of the first {EARLY_FRACTION:.0%} of training steps: Q switch {analysis.format_mean_std(np.nanmean(eq), np.nanstd(eq))}, "
                          f"agent decision (λ=2) {analysis.format_mean_std(np.nanmean(ea), np.nanstd(ea))}",

@@ -10,9 +10,9 @@ reads files and never trains.
 
 from __future__ import annotations
 
+import os
 from typing import Optional
 
-import numpy as np
 import pandas as pd
 
 from shadowrl import analysis
@@ -48,15 +48,13 @@ def load_study(study: str = "ad_screen", data_dir: str = "data", control: str = 
     The control rows are the ``control`` profile's runs of the same experiments and seeds, up to the
     study's step budget.
     """
-    import os
-
     prof = profiles.load(study)
     frames = []
     for name, seed, path in _done_runs(prof, data_dir):
         exp, variant = prof.split(name)
         frames.append(pd.read_csv(os.path.join(path, "eval.csv")).assign(variant=variant, experiment=exp, seed=seed))
     budget = max(prof.config(n).total_steps for n in prof.names())
-    base = [e for e in (prof.experiments or ()) if e]
+    base = list(prof.experiments)
     seeds = sorted({s for n in prof.names() for s in prof.config(n).seeds})
     ctrl = analysis.load_eval(control, base, data_dir)
     ctrl = ctrl[ctrl.seed.isin(seeds) & (ctrl.timesteps <= budget)].assign(variant=CONTROL)
@@ -121,11 +119,6 @@ def claim_verdicts(study_df: pd.DataFrame) -> pd.DataFrame:
                 row[hit.claim.iloc[0]] = f"{hit.verdict.iloc[0]} ({hit['seeds where it holds'].iloc[0]})"
         rows.append(row)
     return pd.DataFrame(rows).fillna("no runs yet")
-
-
-def frozen_fraction(study_df: pd.DataFrame) -> float:
-    runs = per_run(study_df)
-    return float(np.mean(runs.frozen)) if len(runs) else float("nan")
 
 
 def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame, str]:
