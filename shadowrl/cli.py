@@ -39,6 +39,16 @@ def _positive_int(value: str) -> int:
     return n
 
 
+def _seed(value: str) -> int:
+    try:
+        n = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {n}")
+    return n
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m shadowrl", description="Reinforcement learning in shadow mode: experiments and figures.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -48,10 +58,14 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--experiments", nargs="+", type=_experiments, metavar="NAME", help="experiments to include (default: all; see `list`)")
         p.add_argument("--data-dir", default="data", help="results cache directory (default: %(default)s)")
 
+    def seeds(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--seeds", nargs="+", type=_seed, metavar="N", help="only these of the profile's seeds (default: all)")
+
     sub.add_parser("list", help="list named experiments and profiles", description="List named experiments and profiles.")
 
     p = sub.add_parser("status", help="show which runs of a profile are done", description="Show the cache status of every run.")
     common(p)
+    seeds(p)
 
     p = sub.add_parser("config", help="print an experiment's config at a profile", description="Print the resolved config.")
     p.add_argument("experiment", type=_experiments)
@@ -59,6 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("sweep", help="train every missing run (resumable)", description="Train every missing run of a profile; finished runs are skipped.")
     common(p)
+    seeds(p)
     p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="parallel runs, one torch thread each (default: cores = %(default)s)")
     p.add_argument("--backend", choices=sweep.BACKENDS, default="local", help="local processes or Ray tasks (default: %(default)s)")
     p.add_argument("--ray-address", default=None, help="Ray cluster address, e.g. 'auto'; default starts a local Ray")
@@ -115,14 +130,17 @@ def _run(args: argparse.Namespace) -> int:
         table = Table("run", "status", title=f"profile {prof.name} in {args.data_dir}")
         table.columns[0].no_wrap = True
         counts: dict[str, int] = {}
-        for run, state in sweep.plan(prof, args.experiments, args.data_dir):
+        for run, state in sweep.plan(prof, args.experiments, args.data_dir, args.seeds):
             table.add_row(str(run.key), state)
             counts[state] = counts.get(state, 0) + 1
         console.print(table)
         console.print(", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
         return 0
     if args.command == "sweep":
-        result = sweep.sweep(args.profile, args.experiments, args.workers, args.backend, args.data_dir, args.ray_address)
+        try:
+            result = sweep.sweep(args.profile, args.experiments, args.workers, args.backend, args.data_dir, args.ray_address, seeds=args.seeds)
+        except ValueError as exc:
+            parser.error(str(exc))
         return 0 if result.ok else 1
     if args.command == "figures":
         from shadowrl.notebooks import regenerate

@@ -47,11 +47,23 @@ class Run:
     config: ExperimentConfig
 
 
-def plan(profile: profiles.Profile, experiments: Optional[list[str]], data_dir: str) -> list[tuple[Run, str]]:
-    """Every run of the selection with its cache status (done, missing, stale, corrupt)."""
+def plan(
+    profile: profiles.Profile, experiments: Optional[list[str]], data_dir: str, seeds: Optional[list[int]] = None
+) -> list[tuple[Run, str]]:
+    """Every run of the selection with its cache status (done, missing, stale, corrupt).
+
+    ``seeds`` narrows each experiment to those of its profile seeds (a staged screen runs one seed first);
+    a seed the profile does not have is an error, so a typo cannot silently select nothing.
+    """
     runs = []
     for config in profile.configs(experiments):
+        if seeds is not None:
+            unknown = sorted(set(seeds) - set(config.seeds))
+            if unknown:
+                raise ValueError(f"seeds: {unknown} not in profile {profile.name!r} seeds {list(config.seeds)} of {config.name}")
         for seed in config.seeds:
+            if seeds is not None and seed not in seeds:
+                continue
             key = RunKey(profile.name, config.name, seed)
             runs.append((Run(key, config), cache.status(data_dir, key, config)))
     return runs
@@ -189,8 +201,9 @@ def sweep(
     data_dir: str = "data",
     ray_address: Optional[str] = None,
     console: Optional[Console] = None,
+    seeds: Optional[list[int]] = None,
 ) -> SweepResult:
-    """Train every missing run of ``experiments`` (default: all) at ``profile``; see the module docstring."""
+    """Train every missing run of ``experiments`` (default: all) and ``seeds`` (default: the profile's) at ``profile``."""
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     workers = (os.cpu_count() or 1) if workers is None else workers
@@ -202,7 +215,7 @@ def sweep(
         console.log(f"removed temporary directory of a killed run: {tmp}")
     result = SweepResult()
     todo: list[Run] = []
-    for run, state in plan(prof, experiments, data_dir):
+    for run, state in plan(prof, experiments, data_dir, seeds):
         if state == "done":
             result.skipped.append(str(run.key))
             console.log(f"skip {run.key} (done)")
