@@ -137,10 +137,7 @@ def _run(args: argparse.Namespace) -> int:
         console.print(", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
         return 0
     if args.command == "sweep":
-        try:
-            result = sweep.sweep(args.profile, args.experiments, args.workers, args.backend, args.data_dir, args.ray_address, seeds=args.seeds)
-        except ValueError as exc:
-            parser.error(str(exc))
+        result = sweep.sweep(args.profile, args.experiments, args.workers, args.backend, args.data_dir, args.ray_address, seeds=args.seeds)
         return 0 if result.ok else 1
     if args.command == "figures":
         from shadowrl.notebooks import regenerate

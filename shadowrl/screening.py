@@ -27,6 +27,8 @@ FROZEN_EVALS = 3
 """A run is frozen if its test-set agent share is exactly 0 or 1 at each of its last three evaluations."""
 QUALIFY_K = 3
 """A variant qualifies for confirmation with k >= 3 of the 6 ranked runs (and k above the control's)."""
+PROBE_SEED = 0
+"""Stage 1 of the staged screen: each variant's ranked runs of seed 0 (docs/decisions.md, "Staged screening")."""
 AD_CLAIMS = ("collapses to π^b", "π^c beats π^b with over 90 %", "λ=2 makes sparse")
 """Start of the claim texts of the three agent-decision claims (see :mod:`shadowrl.reproduction`)."""
 
@@ -78,31 +80,56 @@ def per_run(study_df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None) -> pd.DataFrame:
-    """One row per variant: runs done, k (ranked runs with delta > 0), frozen runs, mean delta, qualifies.
+def stage(runs: pd.DataFrame, expected_runs: int) -> str:
+    """Where a variant stands in the staged screen, from its per-run rows (:func:`per_run`)."""
+    if len(runs) >= expected_runs:
+        return "complete"
+    probe = runs[runs.experiment.isin(RANKED) & (runs.seed == PROBE_SEED)]
+    if len(probe) < len(RANKED):
+        return f"probe running ({len(probe)} of {len(RANKED)})"
+    passed = int((probe.delta > 0).sum())
+    if passed == 0:
+        return f"dropped at the probe (0 of {len(RANKED)} above π^b)"
+    return f"passed the probe ({passed} of {len(RANKED)}); stage 2: {len(runs)} of {expected_runs} runs"
 
-    Ranked by the pre-declared criterion: k, then fewer frozen runs, then mean delta over the ranked runs.
+
+def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variants: Optional[list[str]] = None) -> pd.DataFrame:
+    """One row per variant: stage, runs done, k (ranked runs with delta > 0), frozen runs, mean delta, qualifies.
+
+    Ranked by the pre-declared criterion: k, then fewer frozen runs, then mean delta over the ranked runs;
+    only a complete variant can qualify. ``variants`` (the profile's) adds a "not started" row for each
+    variant without a finished run, so the table shows what is missing.
     """
     runs = per_run(study_df)
+    expected = expected_runs or (int(runs.groupby("variant").size().max()) if len(runs) else 0)
     rows = []
     for variant, g in runs.groupby("variant", sort=False):
         ranked = g[g.experiment.isin(RANKED)]
         k = int((ranked.delta > 0).sum())
-        rows.append({"variant": variant, "runs": len(g), "k (ranked runs above π^b)": f"{k} of {len(ranked)}", "_k": k,
+        rows.append({"variant": variant, "stage": "control" if variant == CONTROL else stage(g, expected),
+                     "runs": len(g), "k (ranked runs above π^b)": f"{k} of {len(ranked)}", "_k": k,
                      "frozen runs": f"{int(g.frozen.sum())} of {len(g)}", "_frozen": int(g.frozen.sum()),
                      "mean Δ goal rate (ranked)": round(float(ranked.delta.mean()), 3) if len(ranked) else float("nan"),
                      "agent share (all runs)": analysis.format_mean_std(g.agent_share.mean(), g.agent_share.std(ddof=0)),
                      "per run Δ (dense | sparse λ=0 | sparse λ=2)": " | ".join(
                          ", ".join(f"{d:+.2f}" for d in g[g.experiment == e].sort_values("seed").delta)
                          for e in ("agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2"))})
+    seen = {r["variant"] for r in rows}
+    for variant in variants or []:
+        if variant not in seen:
+            rows.append({"variant": variant, "stage": "not started", "runs": 0, "k (ranked runs above π^b)": "–", "_k": -1,
+                         "frozen runs": "–", "_frozen": 0, "mean Δ goal rate (ranked)": float("nan"),
+                         "agent share (all runs)": "–", "per run Δ (dense | sparse λ=0 | sparse λ=2)": ""})
     df = pd.DataFrame(rows)
     if df.empty:
         return df
     control_k = int(df.loc[df.variant == CONTROL, "_k"].iloc[0]) if (df.variant == CONTROL).any() else 0
-    complete = df.runs == (expected_runs or df.runs.max())
+    complete = df.runs == expected
     df["qualifies"] = [bool(c and k >= QUALIFY_K and k > control_k and v != CONTROL) for c, k, v in zip(complete, df._k, df.variant)]
-    df = df.sort_values(["_k", "_frozen", "mean Δ goal rate (ranked)"], ascending=[False, True, False], kind="stable")
-    return df.drop(columns=["_k", "_frozen"]).reset_index(drop=True)
+    # Complete variants first (only they are ranked by the criterion), then the control, then the rest.
+    df["_group"] = [0 if c and v != CONTROL else 1 if v == CONTROL else 2 for c, v in zip(complete, df.variant)]
+    df = df.sort_values(["_group", "_k", "_frozen", "mean Δ goal rate (ranked)"], ascending=[True, False, True, False], kind="stable")
+    return df.drop(columns=["_k", "_frozen", "_group"]).reset_index(drop=True)
 
 
 def claim_verdicts(study_df: pd.DataFrame) -> pd.DataFrame:
@@ -146,7 +173,7 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
                                                                       f"; resume with `python -m shadowrl sweep --profile {prof.name}`")
     if done == 0:
         return pd.DataFrame(), pd.DataFrame(), note
-    table = summary(df, expected_runs=len(prof.experiments) * len(prof.config(prof.names()[0]).seeds))
+    table = summary(df, expected_runs=len(prof.experiments) * len(prof.config(prof.names()[0]).seeds), variants=list(prof.variants))
     verdicts = claim_verdicts(df)
     tables = f"{figures_dir}/tables"
     write_table(table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.")

@@ -248,3 +248,19 @@ def test_shipped_runs_stay_done_under_the_current_code():
         for run, state in plan(profiles.load(name), None, data):
             states.setdefault(state, []).append(str(run.key))
         assert set(states) == {"done"}, {k: v[:5] for k, v in states.items() if k != "done"}
+
+
+def test_seeds_narrow_a_plan_and_unknown_seeds_are_an_error(tmp_path, capsys):
+    prof = profiles.load("ad_screen")
+    names = ["agent_decision_dense_eps02-td3", "agent_decision_sparse_eps002_lam2-clip"]
+    keys = [str(run.key) for run, _ in plan(prof, names, str(tmp_path), seeds=[0])]
+    assert keys == [f"ad_screen/{n}/seed_0" for n in names]
+    assert len(plan(prof, names, str(tmp_path))) == 6
+    with pytest.raises(ValueError, match=r"seeds: \[7\] not in profile 'ad_screen'"):
+        plan(prof, names, str(tmp_path), seeds=[0, 7])
+    with pytest.raises(SystemExit):
+        cli_main(["sweep", "--profile", "ad_screen", "--seeds", "-1", "--data-dir", str(tmp_path)])
+    assert "--seeds: must be an integer >= 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli_main(["sweep", "--profile", "ad_screen", "--seeds", "9", "--data-dir", str(tmp_path), "--experiments", names[0]])
+    assert "seeds: [9] not in profile" in capsys.readouterr().err
