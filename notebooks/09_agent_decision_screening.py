@@ -26,6 +26,10 @@
 # **What to look for:** variants whose $\pi^c$ ends above $\pi^b$ (positive $\Delta$) in the dense and the $\lambda=2$
 # experiments, without *frozen* runs (agent share stuck at exactly 0 or 1); and, in the curves, seeds that still
 # move at $5\cdot10^4$ steps. The study is resumable and may be incomplete: the note says how many runs are done.
+# The screen is staged (docs/decisions.md, "Staged screening"): each variant first runs two *probe* runs (dense and
+# $\lambda=2$, seed 0); a variant below $\pi^b$ in both stops there, the others run all nine. The "stage" column
+# says where each variant stands. The variant(s) it chooses are then confirmed on seeds 5-9 and a held-out test
+# set (last part).
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -44,9 +48,9 @@ table, verdicts, note = screening.report(study, data_dir, figures_dir)
 print(note)
 
 # %% [markdown]
-# One row per variant, ranked by the criterion: $k$ = runs of the two ranked experiments with $\pi^c$ above $\pi^b$,
-# then fewer frozen runs, then the mean $\Delta$. "qualifies" needs a complete variant, $k \ge 3$ of 6 and more than
-# the control.
+# One row per variant: complete variants first, ranked by the criterion ($k$ = runs of the two ranked experiments
+# with $\pi^c$ above $\pi^b$, then fewer frozen runs, then the mean $\Delta$); then the control and the variants still
+# in the staged screen. "qualifies" needs a complete variant, $k \ge 3$ of 6 and more than the control.
 
 # %%
 table
@@ -72,3 +76,26 @@ Image(filename=f"{figures_dir}/screening_{study}.png") if len(table) else note
 from shadowrl import findings  # noqa: E402
 
 findings.screening_findings(table, note)
+
+# %% [markdown]
+# ## Confirmation on held-out seeds
+#
+# The chosen variant(s) on fresh seeds 5-9, a test set the screen never saw (scenario seeds 2,000,000+), $10^5$
+# steps, every agent-decision experiment (dense and the $\lambda$ sweep). Confirmed if $\pi^c$ beats $\pi^b$ in at
+# least 4 of 5 seeds in both the dense and the $\lambda=2$ experiment (criterion written before the runs).
+
+# %%
+confirm_table, confirm_verdicts, confirm_note = screening.confirmation_report(data_dir, figures_dir)
+findings.confirmation_findings(confirm_table, confirm_note)
+
+# %% [markdown]
+# Per experiment, the seed counts behind the criterion; the three claims judged per seed; per-seed curves (each
+# shown once the runs exist; the note above says what is missing):
+
+# %%
+from IPython.display import display  # noqa: E402
+
+for shown in (confirm_table, confirm_verdicts):
+    if len(shown):
+        display(shown)
+Image(filename=f"{figures_dir}/confirmation_{screening.CONFIRM_PROFILE}.png") if len(confirm_table) else None

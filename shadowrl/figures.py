@@ -357,6 +357,10 @@ which the share is below 0.1.
 
 {heldout}
 
+## Agent decision: the screen of readings, and the variant confirmed on held-out seeds
+
+{agent_decision}
+
 ## Still learning at this budget?
 
 For the policy each claim is about (π^a for agent-only runs, π^c otherwise): the goal rate and the
@@ -475,6 +479,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         tsum = tradeoff.groupby("margin")[["goal_rate", "agent_share"]].mean().round(3).reset_index()
         heldout = HELDOUT_TEMPLATE.format(quorum=math.ceil(SEED_QUORUM * 5), table=held.to_markdown(index=False), verdict=verdict,
                                           tradeoff=sentence, tradeoff_table=tsum.to_markdown(index=False))
+    agent_decision = agent_decision_section(data_dir)
     final = analysis.final_evals(ev)
     baseline_goal = float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean())
     report = REPORT_TEMPLATE.format(profile=prof.name, facts=facts, table=table.to_markdown(index=False), test_episodes=test_episodes,
@@ -482,11 +487,47 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
                                     per_seed=per_seed.to_markdown(index=False), tolerance=SIGNATURE_TOLERANCE,
                                     signatures=signature_table.round(3).to_markdown(index=False), quorum_pct=f"{SEED_QUORUM:.0%}",
                                     window_pct=f"{TREND_WINDOW:.0%}", rising=analysis.RISING, share_table=share.to_markdown(index=False),
-                                    heldout=heldout, baseline_goal=baseline_goal)
+                                    heldout=heldout, baseline_goal=baseline_goal,
+                                    agent_decision=agent_decision)
     # the whole text first, then one write: a failure above leaves the old report in place
     with open(report_path(profile, figures_dir), "w") as f:
         f.write(report)
     return table
+
+
+AGENT_DECISION_TEMPLATE = """The claims above use the shipped agent-decision runs, in which every seed freezes. The paper's text
+admits several implementations (issue 12); each is a variant of the study profile `{study}`, screened on
+seeds 0-2 at {screen_steps:,} steps against the `{shipped}` run of the same seed read at the same step, by a
+criterion written before the runs (docs/decisions.md, "Agent decision: screening the readings"; details and
+per-seed curves in notebook 09). {screen_note}.
+
+{screen_table}
+
+**Confirmation** (`{confirm}`: the chosen variant(s) on seeds 5-9, the held-out test set, every
+agent-decision experiment; criterion in docs/decisions.md). {confirm_note}
+
+{confirm_tables}"""
+
+
+def agent_decision_section(data_dir: str) -> str:
+    """The REPRODUCTION.md section on the agent-decision screen and confirmation, generated from the study runs."""
+    from shadowrl import screening
+
+    prof = profiles.load(screening.SCREEN_PROFILE)
+    try:
+        df = screening.load_study(prof.name, data_dir)
+    except analysis.MissingResultsError as exc:
+        return f"The screen needs the `{profiles.SHIPPED_PROFILE}` runs as its control: {exc}"
+    done = len(screening._done_runs(prof, data_dir))
+    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    table = screening.summary(df, expected_runs=len(prof.experiments) * len(prof.config(prof.names()[0]).seeds), variants=list(prof.variants))
+    keep = ["variant", "stage", "runs", "k (ranked runs above π^b)", "frozen runs", "mean Δ goal rate (ranked)", "qualifies"]
+    confirm_table, verdicts, _, confirm_note = screening.confirmation(data_dir)
+    confirm_tables = "" if confirm_table.empty else confirm_table.to_markdown(index=False) + "\n\n" + verdicts.to_markdown(index=False)
+    return AGENT_DECISION_TEMPLATE.format(
+        study=prof.name, screen_steps=max(prof.config(n).total_steps for n in prof.names()), shipped=profiles.SHIPPED_PROFILE,
+        screen_note=f"{done} of {total} screening runs are done", screen_table=table[keep].to_markdown(index=False),
+        confirm=screening.CONFIRM_PROFILE, confirm_note=confirm_note, confirm_tables=confirm_tables).rstrip() + "\n"
 
 
 def per_seed_final(profile: str, data_dir: str, figures_dir: str, eval_df: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, pd.DataFrame]:

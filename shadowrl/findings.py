@@ -97,12 +97,28 @@ def heatmap_findings(seed_stats: pd.DataFrame, margin: float) -> Any:
 
 
 def screening_findings(table: pd.DataFrame, note: str) -> Any:
-    """Notebook 9: the leading variant by the pre-declared criterion, and whether any qualifies yet."""
+    """Notebook 9: the leading variant by the pre-declared criterion, whether any qualifies yet, and the staged screen."""
     if table.empty:
         return _md(f"**What we found**: nothing yet ({note}).")
-    lead = table.iloc[0]
+    complete = table[table.stage == "complete"] if "stage" in table else table
     qualified = list(table[table.qualifies].variant)
-    return _md(f"**What we found** (generated; {note}): leading by the criterion: `{lead.variant}` with {lead['k (ranked runs above π^b)']} "
-               f"ranked runs above π^b and {lead['frozen runs']} frozen runs over {int(lead.runs)} runs. "
-               + (f"Qualified for confirmation: {', '.join(f'`{v}`' for v in qualified)}." if qualified else
-                  "No variant qualifies yet (a complete variant with k >= 3 of 6, above the control's)."))
+    parts = [f"**What we found** (generated; {note}):"]
+    if len(complete):
+        lead = complete.iloc[0]
+        parts.append(f"leading complete variant by the criterion: `{lead.variant}` with {lead['k (ranked runs above π^b)']} ranked runs "
+                     f"above π^b and {lead['frozen runs']} frozen runs over {int(lead.runs)} runs.")
+    parts.append(f"Qualified for confirmation: {', '.join(f'`{v}`' for v in qualified)}." if qualified else
+                 "No variant qualifies yet (a complete variant with k >= 3 of 6, above the control's).")
+    if "stage" in table:
+        for label, start in (("Passed the probe, stage 2 to run", "passed the probe"), ("Dropped at the probe (Δ ≤ 0 in both probe runs; "
+                             "not screened further, which is not the same as 'does not work')", "dropped at the probe"),
+                             ("Probe not finished", "probe running"), ("Not started", "not started")):
+            names = list(table[table.stage.str.startswith(start)].variant)
+            if names:
+                parts.append(f"{label}: {', '.join(f'`{v}`' for v in names)}.")
+    return _md(" ".join(parts))
+
+
+def confirmation_findings(table: pd.DataFrame, note: str) -> Any:
+    """Notebook 9: the confirmation's verdict per variant (the note carries it)."""
+    return _md(f"**Confirmation** (generated): {note}")

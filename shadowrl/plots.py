@@ -350,6 +350,48 @@ def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: st
     return fig
 
 
+def variant_grid(study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str, ncols: int = 4) -> plt.Figure:
+    """One panel per variant of a screen: pi^c goal rate of each run (colour = experiment, one thin line per
+    seed), the control's runs of the same seeds dashed and faint, pi^b dotted. A panel per variant stays
+    readable with many variants, where one panel with every variant does not."""
+    style()
+    variants = [v for v in dict.fromkeys(study_df.variant) if v != control]
+    colors = dict(zip(experiments, sns.color_palette("colorblind", len(experiments))))
+    ncols = max(1, min(ncols, len(variants)))
+    nrows = max(1, -(-len(variants) // ncols))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.3 * ncols, 2.5 * nrows + 0.8), squeeze=False, sharex=True, sharey=True)
+    ctrl = study_df[(study_df.variant == control) & (study_df.policy == "combined")]
+    base = study_df[study_df.policy == "baseline"].groupby("timesteps").goal_rate.mean()
+    for ax, variant in zip(axes.ravel(), variants):
+        d = study_df[(study_df.variant == variant) & (study_df.policy == "combined")]
+        for exp in experiments:
+            for i, (_, g) in enumerate(ctrl[ctrl.experiment == exp].groupby("seed")):
+                g = g.sort_values("timesteps")
+                ax.plot(g.timesteps, g.goal_rate, "--", color=colors[exp], linewidth=0.8, alpha=0.35)
+            for i, (_, g) in enumerate(d[d.experiment == exp].groupby("seed")):
+                g = g.sort_values("timesteps")
+                ax.plot(g.timesteps, g.goal_rate, color=colors[exp], linewidth=1.2, alpha=0.9)
+        ax.plot(base.index, base.values, ":", color="black", linewidth=1.0)
+        n = d.groupby(["experiment", "seed"]).ngroups
+        ax.set_title(f"{variant} ({n} run{'s' if n != 1 else ''})", fontsize=9)
+        ax.set_ylim(-0.05, 1.05)
+        _steps_axis(ax)
+    for ax in axes.ravel()[len(variants):]:
+        ax.set_visible(False)
+    for i, ax in enumerate(axes.ravel()):
+        # the x label under the lowest visible panel of each column
+        ax.set_xlabel("training steps" if i + ncols >= len(variants) else "")
+        ax.set_ylabel(r"goal rate of $\pi^c$" if i % ncols == 0 else "")
+        ax.xaxis.set_tick_params(labelbottom=i + ncols >= len(variants))
+    handles = [plt.Line2D([], [], color=colors[e], linewidth=1.5, label=e) for e in experiments]
+    handles += [plt.Line2D([], [], color="grey", linestyle="--", alpha=0.6, label=control),
+                plt.Line2D([], [], color="black", linestyle=":", label=r"$\pi^b$")]
+    fig.legend(handles=handles, loc="lower center", ncol=3, bbox_to_anchor=(0.5, 0.0), frameon=False, fontsize=8)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout(rect=(0, 0.07 if nrows > 1 else 0.14, 1, 1))
+    return fig
+
+
 def peer_regret(regret: pd.DataFrame, title: str) -> plt.Figure:
     """Cumulative regret over training per arm, one panel per setting: the mean bold, each seed thin."""
     style()

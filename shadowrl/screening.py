@@ -1,4 +1,5 @@
-"""The agent-decision screening (issue 12): each variant against the shipped runs read at the same step.
+"""The agent-decision screening (issue 12): each variant against the shipped runs read at the same step;
+then the confirmation of the chosen variant on fresh seeds and a held-out test set.
 
 A study profile with ``variants`` (``ad_screen``) trains each covered experiment once per variant,
 named ``EXPERIMENT-VARIANT``. The control of a run is the shipped ``reduced`` run of the same
@@ -20,6 +21,7 @@ from shadowrl.experiments import cache, profiles
 from shadowrl.experiments.cache import RunKey
 from shadowrl.reproduction import claims
 
+SCREEN_PROFILE = "ad_screen"
 CONTROL = "control (reduced, same seeds and step)"
 RANKED = ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2")
 """The experiments in which the paper's pi^c learns; the criterion's k counts runs of these."""
@@ -44,6 +46,15 @@ def _done_runs(profile: profiles.Profile, data_dir: str) -> list[tuple[str, int,
     return out
 
 
+def load_variants(prof: profiles.Profile, data_dir: str) -> pd.DataFrame:
+    """Eval rows of every finished run of a study profile, columns ``variant``, ``experiment``, ``seed`` added."""
+    frames = []
+    for name, seed, path in _done_runs(prof, data_dir):
+        exp, variant = prof.split(name)
+        frames.append(pd.read_csv(os.path.join(path, "eval.csv")).assign(variant=variant, experiment=exp, seed=seed))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
 def load_study(study: str = "ad_screen", data_dir: str = "data", control: str = "reduced") -> pd.DataFrame:
     """Eval rows of every finished study run and of its control, columns ``variant``, ``experiment``, ``seed``.
 
@@ -51,10 +62,7 @@ def load_study(study: str = "ad_screen", data_dir: str = "data", control: str = 
     study's step budget.
     """
     prof = profiles.load(study)
-    frames = []
-    for name, seed, path in _done_runs(prof, data_dir):
-        exp, variant = prof.split(name)
-        frames.append(pd.read_csv(os.path.join(path, "eval.csv")).assign(variant=variant, experiment=exp, seed=seed))
+    frames = [load_variants(prof, data_dir)]
     budget = max(prof.config(n).total_steps for n in prof.names())
     base = list(prof.experiments)
     seeds = sorted({s for n in prof.names() for s in prof.config(n).seeds})
@@ -179,6 +187,76 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     write_table(table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.")
     write_table(verdicts, f"screening_{prof.name}_claims", tables, caption=f"Agent-decision claims per variant, judged per seed ({note}).")
     budget = max(prof.config(n).total_steps for n in prof.names())
-    fig = plots.variant_curves(df, list(prof.experiments), f"Screening {prof.name} ({budget:,} steps): π^c per seed\n{note}", CONTROL)
+    fig = plots.variant_grid(df, list(prof.experiments), f"Screening {prof.name} ({budget:,} steps): π^c per run\n{note}", CONTROL)
     plots.save_figure(fig, f"screening_{prof.name}", figures_dir)
+    return table, verdicts, note
+
+
+CONFIRM_PROFILE = "ad_confirm"
+"""The chosen variant(s) on seeds 5-9, the held-out test set, every agent-decision experiment (docs/decisions.md)."""
+CONFIRM_QUORUM = 4
+"""Confirmed with pi^c above pi^b in at least 4 of 5 seeds in both ranked experiments."""
+
+
+def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
+    """The confirmation of the screen's choice: ``(per_experiment, verdicts, eval_rows, note)``.
+
+    ``per_experiment``: one row per (variant, experiment) with the seed counts behind the criterion;
+    ``verdicts``: the three agent-decision claims per variant, judged per seed; ``note``: the verdict of
+    the criterion per variant, or what is missing (no profile yet: the screen has not chosen; or runs to make).
+    """
+    empty = pd.DataFrame()
+    if not profile.endswith((".yaml", ".yml")) and profile not in profiles.available():
+        return empty, empty, empty, ("No variant is being confirmed yet: the screen (above) has not finished choosing; the chosen "
+                                     f"variant(s) go into the study profile `{profile}` (docs/decisions.md).")
+    prof = profiles.load(profile)
+    done = len(_done_runs(prof, data_dir))
+    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    status = f"{done} of {total} runs of `{prof.name}` are done" + ("" if done == total else
+                                                                  f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`")
+    df = load_variants(prof, data_dir)
+    if df.empty:
+        return empty, empty, empty, status
+    runs = per_run(df)
+    rows = []
+    for (variant, exp), g in runs.groupby(["variant", "experiment"], sort=False):
+        above = g.delta > 0
+        rows.append({"variant": variant, "experiment": exp, "seeds": len(g),
+                     "π^c goal rate": analysis.format_mean_std(g.goal_rate.mean(), g.goal_rate.std(ddof=0)),
+                     "per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed").goal_rate),
+                     "π^b goal rate": f"{g.baseline_goal_rate.mean():.2f}", "seeds above π^b": f"{int(above.sum())} of {len(g)}",
+                     "frozen seeds": f"{int(g.frozen.sum())} of {len(g)}",
+                     "agent share": analysis.format_mean_std(g.agent_share.mean(), g.agent_share.std(ddof=0))})
+    table = pd.DataFrame(rows)
+    lines = [status + "."]
+    for variant in prof.variants:
+        r = runs[(runs.variant == variant) & runs.experiment.isin(RANKED)]
+        counts = {e: int((r[r.experiment == e].delta > 0).sum()) for e in RANKED}
+        n = {e: int((r.experiment == e).sum()) for e in RANKED}
+        n_expected = {e: len(prof.config(f"{e}{profiles.VARIANT_SEP}{variant}").seeds) for e in RANKED}
+        if n != n_expected:
+            lines.append(f"`{variant}`: not judged yet ({sum(n.values())} of {sum(n_expected.values())} runs of the two ranked experiments).")
+            continue
+        ok = all(counts[e] >= CONFIRM_QUORUM for e in RANKED)
+        lines.append(f"`{variant}`: **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in " + " and ".join(
+            f"{counts[e]} of {n[e]} seeds ({e})" for e in RANKED) + f" (criterion: at least {CONFIRM_QUORUM} of 5 in both).")
+    return table, claim_verdicts(df), df, " ".join(lines)
+
+
+def confirmation_report(data_dir: str, figures_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.DataFrame, pd.DataFrame, str]:
+    """:func:`confirmation`, written as tables and a per-seed curve figure once there are runs."""
+    from shadowrl import plots
+    from shadowrl.analysis import write_table
+
+    table, verdicts, df, note = confirmation(data_dir, profile)
+    if table.empty:
+        return table, verdicts, note
+    prof = profiles.load(profile)
+    tables = f"{figures_dir}/tables"
+    write_table(table, f"confirmation_{prof.name}", tables, caption=f"Agent decision, chosen variant(s) on held-out seeds: {note}")
+    write_table(verdicts, f"confirmation_{prof.name}_claims", tables, caption="Agent-decision claims of the confirmed variant(s), judged per seed.")
+    budget = max(prof.config(n).total_steps for n in prof.names())
+    fig = plots.variant_curves(df, [e for e in prof.experiments if (df.experiment == e).any()],
+                               f"Confirmation {prof.name} ({budget:,} steps, held-out seeds and test set): π^c per seed", control="")
+    plots.save_figure(fig, f"confirmation_{prof.name}", figures_dir)
     return table, verdicts, note

@@ -58,3 +58,36 @@ def test_stage_of_the_staged_screen():
     assert stage({(DENSE, 0): 0.5, (LAM2, 0): 0.7}).startswith("passed the probe (1 of 2); stage 2: 2 of 9")
     assert stage({(DENSE, 1): 0.9, (LAM2, 1): 0.9}) == "probe running (0 of 2)"  # the probe is seed 0's runs
     assert stage({(e, s): 0.5 for e in (DENSE, SPARSE, LAM2) for s in (0, 1, 2)}) == "complete"
+
+
+def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path):
+    import yaml
+
+    path = tmp_path / "confirm.yaml"
+    path.write_text(yaml.safe_dump({
+        "name": "confirm", "experiments": [DENSE, LAM2], "variants": {"twin_min": {"n_critics": 2}},
+        "defaults": {"total_steps": 200, "eval_every": 100, "test_episodes": 2, "seeds": [5], "learning_starts": 50,
+                     "batch_size": 16, "net_arch": [16, 16], "test_seed_offset": 2_000_000}}))
+    data, figures_dir = str(tmp_path / "data"), str(tmp_path / "figures")
+    table, verdicts, note = screening.confirmation_report(data, figures_dir, str(path))
+    assert table.empty and note.startswith("0 of 2 runs of `confirm` are done; make the rest with")
+    from shadowrl.experiments.sweep import sweep
+
+    assert sweep(str(path), [f"{DENSE}-twin_min"], workers=1, data_dir=data).ok
+    table, verdicts, note = screening.confirmation_report(data, figures_dir, str(path))
+    assert list(table.experiment) == [DENSE] and table.seeds.iloc[0] == 1
+    assert "`twin_min`: not judged yet (1 of 2 runs" in note  # one ranked experiment is missing
+    assert sweep(str(path), None, workers=1, data_dir=data).ok
+    table, verdicts, note = screening.confirmation_report(data, figures_dir, str(path))
+    assert set(table.experiment) == {DENSE, LAM2} and "twin_min" in set(verdicts.variant)
+    runs = screening.per_run(screening.load_variants(screening.profiles.load(str(path)), data))
+    k = {e: int((runs[runs.experiment == e].delta > 0).sum()) for e in (DENSE, LAM2)}
+    # 1 seed can never reach the 4-of-5 quorum, so the verdict must say "not confirmed" with the counts
+    assert f"**not confirmed**: π^c above π^b in {k[DENSE]} of 1 seeds ({DENSE}) and {k[LAM2]} of 1 seeds ({LAM2})" in note
+    assert (tmp_path / "figures" / "confirmation_confirm.png").exists()
+    assert (tmp_path / "figures" / "tables" / "confirmation_confirm.md").exists()
+
+
+def test_confirmation_says_when_no_variant_is_chosen(tmp_path):
+    table, verdicts, df, note = screening.confirmation(str(tmp_path), profile="no_such_confirm_profile")
+    assert table.empty and "has not finished choosing" in note
