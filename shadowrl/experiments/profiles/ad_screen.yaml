@@ -30,6 +30,11 @@ variants:
   # 3 alone, and with 7
   dnoise04: {decision_noise: 0.4}
   td3_dnoise04: {algo: td3, decision_noise: 0.4}
+  # 7 alone (twin_min) with 8, 3 and 6: added 2026-12-16 before their runs, since twin_min rather than
+  # full TD3 is the part of reading 7 that qualified (docs/decisions.md, "Staged screening")
+  twin_min_rescale: {n_critics: 2, obs_rescale: true}
+  twin_min_dnoise04: {n_critics: 2, decision_noise: 0.4}
+  twin_min_invert: {n_critics: 2, decision_gradient: inverting}
   # 4: the literal "truncation" mapping, and eta
   clip: {decision_map: clip}
   eta025: {eta: 0.25}
