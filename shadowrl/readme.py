@@ -40,8 +40,25 @@ def status_block(tables_dir: str, profile: str) -> str:
         f"The Q switch with this package's default rule reaches a goal rate of {q['goal rate']} against π^b's "
         f"{base['goal rate'].split(' ')[0]}, with an agent share of {q['agent share']} of the test steps (the paper: under 0.1); "
         f"with the paper's plain rule, {plain['goal rate']}. Agent decision is where the package and the paper part most: "
-        f"see REPRODUCTION.md, seed by seed."
+        f"see REPRODUCTION.md, seed by seed." + screening_sentence(tables_dir)
     )
+
+
+def screening_sentence(tables_dir: str) -> str:
+    """Where the agent-decision screen stands (notebook 09's table), or nothing if it has no table."""
+    path = os.path.join(tables_dir, "screening_ad_screen.csv")
+    if not os.path.exists(path):
+        return ""
+    df = pd.read_csv(path)
+    if "stage" not in df:
+        return ""
+    variants = df[df.stage != "control"]
+    qualified = list(variants[variants.qualifies].variant)
+    complete = int((variants.stage == "complete").sum())
+    dropped = int(variants.stage.str.startswith("dropped").sum())
+    return (f" A screen of {len(variants)} variants (readings of the paper's agent decision ; issue 12, notebook 09) has {int(variants.runs.sum())} runs: "
+            f"{complete} variant{'s' if complete != 1 else ''} complete, {dropped} dropped at the probe; qualified for confirmation on held-out seeds: "
+            + (", ".join(f"`{v}`" for v in qualified) if qualified else "none yet") + ".")
 
 
 def baseline_block(tables_dir: str) -> str:
