@@ -192,6 +192,44 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     return table, verdicts, note
 
 
+def screen_finished(table: pd.DataFrame) -> bool:
+    """Every variant of the staged screen is complete or dropped at the probe (the table of :func:`summary`)."""
+    variants = table[table.stage != "control"]
+    return bool(len(variants)) and bool(variants.stage.map(lambda s: s == "complete" or s.startswith("dropped")).all())
+
+
+def choose(table: pd.DataFrame) -> list[str]:
+    """The variant(s) to confirm, by the rule in docs/decisions.md: the best qualifying variant by the ranking,
+    and the second as well only if it qualifies with the same k (a tie on the primary metric)."""
+    if not screen_finished(table):
+        raise ValueError("the screen is not finished: every variant must be complete or dropped at the probe "
+                         f"(still open: {', '.join(table[~table.stage.isin(['control', 'complete']) & ~table.stage.str.startswith('dropped')].variant)})")
+    qualified = table[table.qualifies]
+    if qualified.empty:
+        return []
+    k = qualified["k (ranked runs above π^b)"]
+    return list(qualified.variant.iloc[:2]) if len(qualified) > 1 and k.iloc[0] == k.iloc[1] else [qualified.variant.iloc[0]]
+
+
+def confirm_profile(study: str, variants: list[str], seeds: tuple[int, ...] = (5, 6, 7, 8, 9), total_steps: int = 100_000,
+                    test_seed_offset: int = 2_000_000) -> dict:
+    """The ``ad_confirm`` profile for ``variants`` of ``study``: every agent-decision experiment, fresh seeds, held-out test set."""
+    from shadowrl.experiments import registry
+
+    prof = profiles.load(study)
+    unknown = [v for v in variants if v not in prof.variants]
+    if unknown:
+        raise ValueError(f"variants: {unknown} not in study {prof.name!r} (known: {', '.join(prof.variants)})")
+    experiments = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
+    return {"name": CONFIRM_PROFILE,
+            "description": (f"Confirmation of the agent-decision variant(s) {', '.join(variants)} chosen by the {prof.name} screen "
+                            "(docs/decisions.md): every agent-decision experiment, fresh seeds, a test set the screen never saw."),
+            "experiments": experiments,
+            "defaults": {"total_steps": total_steps, "eval_every": 5000, "test_episodes": 100, "seeds": list(seeds),
+                         "test_seed_offset": test_seed_offset},
+            "variants": {v: dict(prof.variants[v]) for v in variants}}
+
+
 CONFIRM_PROFILE = "ad_confirm"
 """The chosen variant(s) on seeds 5-9, the held-out test set, every agent-decision experiment (docs/decisions.md)."""
 CONFIRM_QUORUM = 4

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
 from shadowrl import screening
 from shadowrl.screening import CONTROL
@@ -91,3 +92,36 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path):
 def test_confirmation_says_when_no_variant_is_chosen(tmp_path):
     table, verdicts, df, note = screening.confirmation(str(tmp_path), profile="no_such_confirm_profile")
     assert table.empty and "has not finished choosing" in note
+
+
+def _table(stages_k_q: list[tuple[str, str, str, bool]]) -> pd.DataFrame:
+    return pd.DataFrame([{"variant": v, "stage": st, "k (ranked runs above π^b)": k, "qualifies": q} for v, st, k, q in stages_k_q])
+
+
+def test_choose_applies_the_declared_rule():
+    ctrl = (CONTROL, "control", "0 of 6", False)
+    with pytest.raises(ValueError, match="not finished.*still open: b"):
+        screening.choose(_table([("a", "complete", "3 of 6", True), ctrl, ("b", "passed the probe (1 of 2); stage 2: 2 of 9 runs", "1 of 2", False)]))
+    finished = [("a", "complete", "4 of 6", True), ("b", "complete", "3 of 6", True), ctrl, ("c", "dropped at the probe (0 of 2 above π^b)", "0 of 2", False)]
+    assert screening.choose(_table(finished)) == ["a"]  # the second has a lower k
+    tie = [("a", "complete", "4 of 6", True), ("b", "complete", "4 of 6", True), ctrl]
+    assert screening.choose(_table(tie)) == ["a", "b"]
+    assert screening.choose(_table([("a", "complete", "2 of 6", False), ctrl])) == []
+
+
+def test_confirm_profile_is_a_valid_profile_over_every_agent_decision_experiment(tmp_path):
+    import yaml
+
+    from shadowrl.experiments import profiles, registry
+
+    spec = screening.confirm_profile("ad_screen", ["twin_min"])
+    path = tmp_path / "ad_confirm.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    prof = profiles.load(str(path))
+    agent = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
+    assert len(agent) == 6 and prof.names() == [f"{e}-twin_min" for e in agent]
+    cfg = prof.config(f"{DENSE}-twin_min")
+    assert cfg.n_critics == 2 and list(cfg.seeds) == [5, 6, 7, 8, 9]
+    assert cfg.total_steps == 100_000 and cfg.test_seed_offset == 2_000_000
+    with pytest.raises(ValueError, match=r"variants: \['nope'\] not in study"):
+        screening.confirm_profile("ad_screen", ["nope"])
