@@ -521,7 +521,7 @@ def agent_decision_section(data_dir: str) -> str:
     done = len(screening._done_runs(prof, data_dir))
     total = sum(len(prof.config(n).seeds) for n in prof.names())
     table = screening.summary(df, expected_runs=len(prof.experiments) * len(prof.config(prof.names()[0]).seeds), variants=list(prof.variants))
-    keep = ["variant", "stage", "runs", "k (ranked runs above π^b)", "frozen runs", "mean Δ goal rate (ranked)", "qualifies"]
+    keep = ["variant", "stage", "runs", "k (ranked runs above π^b)", "frozen runs", "frozen at π^b / agent", "mean Δ goal rate (ranked)", "qualifies"]
     confirm_table, verdicts, _, confirm_note = screening.confirmation(data_dir)
     confirm_tables = "" if confirm_table.empty else confirm_table.to_markdown(index=False) + "\n\n" + verdicts.to_markdown(index=False)
     return AGENT_DECISION_TEMPLATE.format(

@@ -81,10 +81,12 @@ def per_run(study_df: pd.DataFrame) -> pd.DataFrame:
             continue
         last = c.iloc[-1]
         tail = c.agent_share.iloc[-FROZEN_EVALS:]
-        frozen = bool(len(tail) == FROZEN_EVALS and (((tail == 0).all()) or ((tail == 1).all())))
+        at_baseline = bool(len(tail) == FROZEN_EVALS and (tail == 0).all())
+        taken_over = bool(len(tail) == FROZEN_EVALS and (tail == 1).all())
         rows.append({"variant": variant, "experiment": exp, "seed": int(seed), "step": int(last.timesteps),
                      "goal_rate": float(last.goal_rate), "baseline_goal_rate": float(b.goal_rate.iloc[-1]),
-                     "delta": float(last.goal_rate - b.goal_rate.iloc[-1]), "agent_share": float(last.agent_share), "frozen": frozen})
+                     "delta": float(last.goal_rate - b.goal_rate.iloc[-1]), "agent_share": float(last.agent_share),
+                     "frozen": at_baseline or taken_over, "frozen_at": "π^b" if at_baseline else "agent" if taken_over else ""})
     return pd.DataFrame(rows)
 
 
@@ -117,6 +119,8 @@ def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variant
         rows.append({"variant": variant, "stage": "control" if variant == CONTROL else stage(g, expected),
                      "runs": len(g), "k (ranked runs above π^b)": f"{k} of {len(ranked)}", "_k": k,
                      "frozen runs": f"{int(g.frozen.sum())} of {len(g)}", "_frozen": int(g.frozen.sum()),
+                     # the two failure modes apart: deferring for good (share 0) and taking over for good (share 1)
+                     "frozen at π^b / agent": f"{int((g.frozen_at == 'π^b').sum())} / {int((g.frozen_at == 'agent').sum())}",
                      "mean Δ goal rate (ranked)": round(float(ranked.delta.mean()), 3) if len(ranked) else float("nan"),
                      "agent share (all runs)": analysis.format_mean_std(g.agent_share.mean(), g.agent_share.std(ddof=0)),
                      "per run Δ (dense | sparse λ=0 | sparse λ=2)": " | ".join(
@@ -126,7 +130,7 @@ def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variant
     for variant in variants or []:
         if variant not in seen:
             rows.append({"variant": variant, "stage": "not started", "runs": 0, "k (ranked runs above π^b)": "–", "_k": -1,
-                         "frozen runs": "–", "_frozen": 0, "mean Δ goal rate (ranked)": float("nan"),
+                         "frozen runs": "–", "_frozen": 0, "frozen at π^b / agent": "–", "mean Δ goal rate (ranked)": float("nan"),
                          "agent share (all runs)": "–", "per run Δ (dense | sparse λ=0 | sparse λ=2)": ""})
     df = pd.DataFrame(rows)
     if df.empty:

@@ -34,6 +34,7 @@ def test_per_run_delta_and_frozen():
     runs = screening.per_run(df).set_index(["experiment", "seed"])
     assert runs.loc[(DENSE, 0), "delta"] == 0.8 - 0.5
     assert list(runs.frozen) == [False, True, True, False]  # frozen only when all of the last three are 0, or all 1
+    assert list(runs.frozen_at) == ["", "π^b", "agent", ""]
 
 
 def test_summary_qualification_needs_complete_k3_and_beating_the_control():
@@ -45,7 +46,7 @@ def test_summary_qualification_needs_complete_k3_and_beating_the_control():
     assert not table.loc["two", "qualifies"]  # k = 2 < 3
     assert not table.loc["partial", "qualifies"]  # 3 of 3 ranked runs above, but not complete
     assert not table.loc[CONTROL, "qualifies"]
-    assert table.loc[CONTROL, "frozen runs"] == "9 of 9"
+    assert table.loc[CONTROL, "frozen runs"] == "9 of 9" and table.loc[CONTROL, "frozen at π^b / agent"] == "9 / 0"
     assert table.loc["unstarted", "stage"] == "not started" and table.loc["unstarted", "runs"] == 0
     assert list(table.index[:2]) == ["winner", "two"]  # complete variants first, by k
 
