@@ -202,6 +202,18 @@ def screen_finished(table: pd.DataFrame) -> bool:
     return bool(len(variants)) and bool(variants.stage.map(lambda s: s == "complete" or s.startswith("dropped")).all())
 
 
+def stage2_order(study_df: pd.DataFrame, expected_runs: int) -> list[str]:
+    """The variants that passed the probe and still miss runs, in the declared order of stage 2 (probe mean delta,
+    best first; ties in the profile's order)."""
+    runs = per_run(study_df)
+    out = []
+    for variant, g in runs[runs.variant != CONTROL].groupby("variant", sort=False):
+        if stage(g, expected_runs).startswith("passed the probe"):
+            probe = g[g.experiment.isin(RANKED) & (g.seed == PROBE_SEED)]
+            out.append((float(probe.delta.mean()), variant))
+    return [v for _, v in sorted(out, key=lambda t: -t[0])]
+
+
 def choose(table: pd.DataFrame) -> list[str]:
     """The variant(s) to confirm, by the rule in docs/decisions.md: the best qualifying variant by the ranking,
     and the second as well only if it qualifies with the same k (a tie on the primary metric)."""

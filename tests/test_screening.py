@@ -126,3 +126,10 @@ def test_confirm_profile_is_a_valid_profile_over_every_agent_decision_experiment
     assert cfg.total_steps == 100_000 and cfg.test_seed_offset == 2_000_000
     with pytest.raises(ValueError, match=r"variants: \['nope'\] not in study"):
         screening.confirm_profile("ad_screen", ["nope"])
+
+
+def test_stage2_runs_the_variants_that_passed_the_probe_best_first():
+    rows = (_variant("weak", {(DENSE, 0): 0.6, (LAM2, 0): 0.5}) + _variant("strong", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
+            + _variant("dropped", {(DENSE, 0): 0.5, (LAM2, 0): 0.0}) + _variant("running", {(DENSE, 0): 0.9})
+            + _full("complete", {(DENSE, 0)}) + _full(CONTROL, set()))
+    assert screening.stage2_order(pd.DataFrame(rows), expected_runs=9) == ["strong", "weak"]
