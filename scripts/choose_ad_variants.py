@@ -24,20 +24,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--write", action="store_true", help="write the ad_confirm profile")
     args = parser.parse_args(argv)
     prof = profiles.load(args.study)
-    expected = len(prof.experiments) * len(prof.config(prof.names()[0]).seeds)
-    study_df = screening.load_study(prof.name, args.data_dir)
-    table = screening.summary(study_df, expected_runs=expected, variants=list(prof.variants))
+    table, note, study_df = screening.study_summary(prof, args.data_dir)
+    print(note)
     print(table[["variant", "stage", "runs", "k (ranked runs above π^b)", "frozen runs", "frozen at π^b / agent",
                  "mean Δ goal rate (ranked)", "qualifies"]].to_markdown(index=False))
     try:
         chosen = screening.choose(table)
     except ValueError as exc:
         print(f"\nno choice yet: {exc}", file=sys.stderr)
-        order = screening.stage2_order(study_df, expected)
-        if order:
-            names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in order for e in prof.experiments)
-            print(f"stage 2, in the declared order ({', '.join(order)}):\n  python -m shadowrl sweep --profile {prof.name} --workers 2 "
-                  f"--experiments {names}", file=sys.stderr)
+        command = screening.next_command(prof, table, study_df)
+        if command:
+            print(f"next runs of the staged screen:\n  {command} --workers 2", file=sys.stderr)
         return 1
     if not chosen:
         print("\nno variant qualifies: that is the screen's result (docs/decisions.md); nothing to confirm.")

@@ -515,18 +515,15 @@ def agent_decision_section(data_dir: str) -> str:
 
     prof = profiles.load(screening.SCREEN_PROFILE)
     try:
-        df = screening.load_study(prof.name, data_dir)
+        table, note, _ = screening.study_summary(prof, data_dir)
     except analysis.MissingResultsError as exc:
         return f"The screen needs the `{profiles.SHIPPED_PROFILE}` runs as its control: {exc}"
-    done = len(screening._done_runs(prof, data_dir))
-    total = sum(len(prof.config(n).seeds) for n in prof.names())
-    table = screening.summary(df, expected_runs=len(prof.experiments) * len(prof.config(prof.names()[0]).seeds), variants=list(prof.variants))
     keep = ["variant", "stage", "runs", "k (ranked runs above π^b)", "frozen runs", "frozen at π^b / agent", "mean Δ goal rate (ranked)", "qualifies"]
     confirm_table, verdicts, _, confirm_note = screening.confirmation(data_dir)
     confirm_tables = "" if confirm_table.empty else confirm_table.to_markdown(index=False) + "\n\n" + verdicts.to_markdown(index=False)
     return AGENT_DECISION_TEMPLATE.format(
         study=prof.name, screen_steps=max(prof.config(n).total_steps for n in prof.names()), shipped=profiles.SHIPPED_PROFILE,
-        screen_note=f"{done} of {total} screening runs are done", screen_table=table[keep].to_markdown(index=False),
+        screen_note=note[0].upper() + note[1:], screen_table=table[keep].to_markdown(index=False) if len(table) else "",
         confirm=screening.CONFIRM_PROFILE, confirm_note=confirm_note, confirm_tables=confirm_tables).rstrip() + "\n"
 
 

@@ -160,6 +160,26 @@ def claim_verdicts(study_df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).fillna("no runs yet")
 
 
+def expected_runs(prof: profiles.Profile) -> int:
+    """Runs per complete variant: every covered experiment at every seed."""
+    return len(prof.experiments) * len(prof.config(prof.names()[0]).seeds)
+
+
+def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, str, pd.DataFrame]:
+    """``(summary, note, study rows)`` of a study profile; the summary is empty while no study run is done.
+
+    Raises :class:`shadowrl.analysis.MissingResultsError` if the control runs are missing.
+    """
+    df = load_study(prof.path, data_dir)
+    done = len(_done_runs(prof, data_dir))
+    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    note = f"{done} of {total} runs of study {prof.name!r} are done" + ("" if done == total else
+                                                                      "; `python scripts/choose_ad_variants.py` prints the staged screen's next runs")
+    if done == 0:
+        return pd.DataFrame(), note, df
+    return summary(df, expected_runs=expected_runs(prof), variants=list(prof.variants)), note, df
+
+
 def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame, str]:
     """The screening's summary and claim verdicts, written as tables, and a figure of per-seed curves.
 
@@ -176,16 +196,11 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     if not prof.variants:
         raise ValueError(f"notebook parameter 'study': profile {prof.name!r} has no variants (a study profile has)")
     try:
-        df = load_study(study, data_dir)
+        table, note, df = study_summary(prof, data_dir)
     except MissingResultsError as exc:
         return pd.DataFrame(), pd.DataFrame(), f"no control runs: {exc}"
-    done = len(_done_runs(prof, data_dir))
-    total = sum(len(prof.config(n).seeds) for n in prof.names())
-    note = f"{done} of {total} runs of study {prof.name!r} are done" + ("" if done == total else
-                                                                      f"; resume with `python -m shadowrl sweep --profile {prof.name}`")
-    if done == 0:
+    if table.empty:
         return pd.DataFrame(), pd.DataFrame(), note
-    table = summary(df, expected_runs=len(prof.experiments) * len(prof.config(prof.names()[0]).seeds), variants=list(prof.variants))
     verdicts = claim_verdicts(df)
     tables = f"{figures_dir}/tables"
     write_table(table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.")
@@ -212,6 +227,21 @@ def stage2_order(study_df: pd.DataFrame, expected_runs: int) -> list[str]:
             probe = g[g.experiment.isin(RANKED) & (g.seed == PROBE_SEED)]
             out.append((float(probe.delta.mean()), variant))
     return [v for _, v in sorted(out, key=lambda t: -t[0])]
+
+
+def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataFrame) -> Optional[str]:
+    """The sweep command for the staged screen's next runs: the unfinished probes (seed 0 of the ranked
+    experiments, in the profile's order), else stage 2 (:func:`stage2_order`); None once the screen is finished."""
+    stages = dict(zip(table.variant, table.stage)) if len(table) else {}
+    open_probes = [v for v in prof.variants if stages.get(v, "not started") == "not started" or stages[v].startswith("probe running")]
+    if open_probes:
+        names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in open_probes for e in RANKED)
+        return f"python -m shadowrl sweep --profile {prof.name} --seeds {PROBE_SEED} --experiments {names}"
+    order = stage2_order(study_df, expected_runs(prof))
+    if order:
+        names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in order for e in prof.experiments)
+        return f"python -m shadowrl sweep --profile {prof.name} --experiments {names}"
+    return None
 
 
 def choose(table: pd.DataFrame) -> list[str]:

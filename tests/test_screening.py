@@ -133,3 +133,23 @@ def test_stage2_runs_the_variants_that_passed_the_probe_best_first():
             + _variant("dropped", {(DENSE, 0): 0.5, (LAM2, 0): 0.0}) + _variant("running", {(DENSE, 0): 0.9})
             + _full("complete", {(DENSE, 0)}) + _full(CONTROL, set()))
     assert screening.stage2_order(pd.DataFrame(rows), expected_runs=9) == ["strong", "weak"]
+
+
+def test_next_command_probes_first_then_stage2(tmp_path):
+    import yaml
+
+    from shadowrl.experiments import profiles
+
+    path = tmp_path / "screen.yaml"
+    path.write_text(yaml.safe_dump({"name": "screen", "experiments": [DENSE, SPARSE, LAM2], "defaults": {"seeds": [0, 1, 2]},
+                                    "variants": {"strong": {"n_critics": 2}, "weak": {"algo": "td3"}, "fresh": {"eta": 0.25}}}))
+    prof = profiles.load(str(path))
+    rows = _variant("strong", {(DENSE, 0): 0.9, (LAM2, 0): 0.9}) + _variant("weak", {(DENSE, 0): 0.6, (LAM2, 0): 0.5})
+    df = pd.DataFrame(rows)
+    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
+    assert screening.next_command(prof, table, df) == (
+        f"python -m shadowrl sweep --profile screen --seeds 0 --experiments {DENSE}-fresh {LAM2}-fresh")
+    df = pd.DataFrame(rows + _variant("fresh", {(DENSE, 0): 0.5, (LAM2, 0): 0.5}))
+    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
+    assert screening.next_command(prof, table, df) == ("python -m shadowrl sweep --profile screen --experiments "
+                                                       + " ".join(f"{e}-{v}" for v in ("strong", "weak") for e in (DENSE, SPARSE, LAM2)))

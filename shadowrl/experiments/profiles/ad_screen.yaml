@@ -2,7 +2,8 @@ name: ad_screen
 description: >-
   Screening of agent-decision readings (issue 12, docs/decisions.md "Agent decision: screening"):
   3 experiments x seeds 0-2 x 5e4 steps per variant. The control is the reduced profile's run of the
-  same experiment and seed read at 5e4 steps (deterministic, so exact). Variants run in this order.
+  same experiment and seed read at 5e4 steps (deterministic, so exact). The screen is staged (a probe of
+  seed 0 first) and runs in the order below: python scripts/choose_ad_variants.py prints the next command.
 experiments: [agent_decision_dense_eps02, agent_decision_sparse_eps002, agent_decision_sparse_eps002_lam2]
 defaults:
   total_steps: 50000
@@ -14,21 +15,12 @@ variants:
   twin_min: {n_critics: 2}
   # 7: SB3 TD3 (twin min + target-policy smoothing + delayed actor)
   td3: {algo: td3}
-  # 7 + 1: TD3 with the probability reading in training
+  # 7 with 1, 8, 2, 6, 3: TD3 with the probability reading in training, the observation rescaled for the
+  # networks, labelled baseline transitions, inverted gradients, its own noise on the decision entry
   td3_bernoulli: {algo: td3, decision_rule: bernoulli}
-  # 7 + 8: TD3 with the observation rescaled for the networks
   td3_rescale: {algo: td3, obs_rescale: true}
-  # 2: labelled baseline transitions in the buffer (a^b, a_decision = 0), with the shipped and a longer prefix; and with 7
-  labelled: {store_prefix: true}
-  labelled_long: {store_prefix: true, t_train: {dist: uniform, low: 0, high: 50}}
   td3_labelled: {algo: td3, store_prefix: true}
-  # 6: inverted gradients on the decision entry, alone and with 7
-  invert: {decision_gradient: inverting}
   td3_invert: {algo: td3, decision_gradient: inverting}
-  # 1 alone
-  bernoulli: {decision_rule: bernoulli}
-  # 3 alone, and with 7
-  dnoise04: {decision_noise: 0.4}
   td3_dnoise04: {algo: td3, decision_noise: 0.4}
   # 7 alone (twin_min) with 8, 3 and 6: added 2026-12-16 before their runs, since twin_min rather than
   # full TD3 is the part of reading 7 that qualified (docs/decisions.md, "Staged screening")
@@ -41,3 +33,10 @@ variants:
   eta075: {eta: 0.75}
   # 5: SB3 2.0-2.2 defaults (train every episode, as many gradient steps, batch 100, [400, 300], no noise)
   sb3_2_0: {train_freq: 1, train_freq_unit: episode, gradient_steps: -1, batch_size: 100, learning_starts: 100, net_arch: [400, 300], action_noise: 0.0}
+  # 2: labelled baseline transitions in the buffer (a^b, a_decision = 0), with the shipped and a longer prefix
+  labelled: {store_prefix: true}
+  labelled_long: {store_prefix: true, t_train: {dist: uniform, low: 0, high: 50}}
+  # 6, 1, 3 alone (single critic)
+  invert: {decision_gradient: inverting}
+  bernoulli: {decision_rule: bernoulli}
+  dnoise04: {decision_noise: 0.4}
