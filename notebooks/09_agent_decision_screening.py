@@ -62,6 +62,13 @@ table
 verdicts
 
 # %% [markdown]
+# Run by run: the final goal rate, $\Delta$, the agent share, whether the share froze at 0 ($\pi^b$) or 1 (agent),
+# and the evaluation from which it never moved again:
+
+# %%
+screening.run_table(screening.load_study(study, data_dir)) if len(table) else note
+
+# %% [markdown]
 # Per-seed curves (thin lines; the control dashed):
 
 # %%

@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 from typing import Optional
 
+import numpy as np
 import pandas as pd
 
 from shadowrl import analysis
@@ -83,10 +84,15 @@ def per_run(study_df: pd.DataFrame) -> pd.DataFrame:
         tail = c.agent_share.iloc[-FROZEN_EVALS:]
         at_baseline = bool(len(tail) == FROZEN_EVALS and (tail == 0).all())
         taken_over = bool(len(tail) == FROZEN_EVALS and (tail == 1).all())
+        since = None
+        if at_baseline or taken_over:  # the first evaluation from which the share never left its frozen value
+            moved = (c.agent_share != c.agent_share.iloc[-1]).to_numpy()
+            since = int(c.timesteps.iloc[int(np.flatnonzero(moved)[-1]) + 1]) if moved.any() else int(c.timesteps.iloc[0])
         rows.append({"variant": variant, "experiment": exp, "seed": int(seed), "step": int(last.timesteps),
                      "goal_rate": float(last.goal_rate), "baseline_goal_rate": float(b.goal_rate.iloc[-1]),
                      "delta": float(last.goal_rate - b.goal_rate.iloc[-1]), "agent_share": float(last.agent_share),
-                     "frozen": at_baseline or taken_over, "frozen_at": "π^b" if at_baseline else "agent" if taken_over else ""})
+                     "frozen": at_baseline or taken_over, "frozen_at": "π^b" if at_baseline else "agent" if taken_over else "",
+                     "frozen_since": since})
     return pd.DataFrame(rows)
 
 
@@ -142,6 +148,14 @@ def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variant
     df["_group"] = [0 if c and v != CONTROL else 1 if v == CONTROL else 2 for c, v in zip(complete, df.variant)]
     df = df.sort_values(["_group", "_k", "_frozen", "mean Δ goal rate (ranked)"], ascending=[True, False, True, False], kind="stable")
     return df.drop(columns=["_k", "_frozen", "_group"]).reset_index(drop=True)
+
+
+def run_table(study_df: pd.DataFrame) -> pd.DataFrame:
+    """Every run of the screen and its control at the study's budget: the numbers behind the summary."""
+    runs = per_run(study_df)
+    runs = runs.assign(frozen_since=[f"{int(v):,}" if pd.notna(v) else "" for v in runs.frozen_since],
+                       agent_share=runs.agent_share.round(2), delta=runs.delta.round(2))
+    return runs[["variant", "experiment", "seed", "step", "goal_rate", "delta", "agent_share", "frozen_at", "frozen_since"]]
 
 
 def claim_verdicts(study_df: pd.DataFrame) -> pd.DataFrame:
@@ -203,6 +217,7 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
         return pd.DataFrame(), pd.DataFrame(), note
     verdicts = claim_verdicts(df)
     tables = f"{figures_dir}/tables"
+    write_table(run_table(df), f"screening_{prof.name}_runs", tables, caption=f"Screening {prof.name}, run by run ({note}).")
     write_table(table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.")
     write_table(verdicts, f"screening_{prof.name}_claims", tables, caption=f"Agent-decision claims per variant, judged per seed ({note}).")
     budget = max(prof.config(n).total_steps for n in prof.names())

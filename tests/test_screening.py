@@ -35,6 +35,7 @@ def test_per_run_delta_and_frozen():
     assert runs.loc[(DENSE, 0), "delta"] == 0.8 - 0.5
     assert list(runs.frozen) == [False, True, True, False]  # frozen only when all of the last three are 0, or all 1
     assert list(runs.frozen_at) == ["", "π^b", "agent", ""]
+    assert runs.frozen_since.tolist()[1:3] == [40_000, 40_000] and pd.isna(runs.frozen_since.iloc[0])
 
 
 def test_summary_qualification_needs_complete_k3_and_beating_the_control():
