@@ -42,6 +42,18 @@ fig, table = figures.lambda_sweep(profile, data_dir, figures_dir)
 display(fig, table)
 
 # %% [markdown]
+# The same figure for each agent-decision variant confirmed on held-out seeds (profile `ad_confirm`, seeds 5-9, a
+# test set the variant's screen never saw; notebook 09 and docs/decisions.md), once its runs exist:
+
+# %%
+from shadowrl import screening  # noqa: E402
+
+confirmed = screening.confirmed_variants(data_dir)
+for variant in confirmed:
+    display(*figures.lambda_sweep(profile, data_dir, figures_dir, variant=variant))
+"confirmed variants: " + (", ".join(confirmed) or "none yet (see notebook 09)")
+
+# %% [markdown]
 # **What we found**, generated from the results:
 
 # %%

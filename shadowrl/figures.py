@@ -162,29 +162,45 @@ def fig2_agent_only(profile: str, data_dir: str, figures_dir: str):
     return fig
 
 
-def fig3_agent_decision(profile: str, data_dir: str, figures_dir: str):
+def fig3_agent_decision(profile: str, data_dir: str, figures_dir: str, variant: Optional[str] = None):
+    """Fig. 3 from ``profile``; with ``variant``, from that confirmed agent-decision variant (the ``ad_confirm``
+    profile: no agent-only curve there, since its runs are the agent-decision experiments only)."""
     exps = list(registry.FIGURES["fig3_agent_decision"])
-    df = analysis.load_eval(profile, exps, data_dir)
     curves = [
         ("agent_decision_dense_eps02", "combined", r"$\pi^c$, dense, ε=0.2"),
         ("agent_decision_sparse_eps002_lam2", "combined", r"$\pi^c_{reg}$, sparse, ε=0.02, λ=2"),
         ("agent_decision_sparse_eps002", "combined", r"$\pi^c$, sparse, ε=0.02, λ=0"),
         ("agent_only_dense_eps02", "agent", r"$\pi^a$ (no shadow mode), dense, ε=0.2"),
     ]
-    fig = plots.learning_curves(df, curves, f"Fig. 3: control authority by agent: mean (bold), seeds (thin); {analysis.run_facts(profile, exps, data_dir)}",
+    if variant is None:
+        df, facts, name = analysis.load_eval(profile, exps, data_dir), analysis.run_facts(profile, exps, data_dir), "fig3_agent_decision"
+    else:
+        from shadowrl import screening
+
+        df, facts = screening.variant_eval(data_dir, variant)
+        curves, name = [c for c in curves if c[0] in set(df.experiment)], f"fig3_agent_decision_{variant}"
+    fig = plots.learning_curves(df, curves, f"Fig. 3: control authority by agent: mean (bold), seeds (thin); {facts}",
                                 metrics=("return_mean", "goal_rate", "agent_share"), paper=paper_curves_or_none(data_dir),
                                 baseline_from=[("agent_decision_dense_eps02", r"$\pi^b$, dense reward (ε=0.2)"),
                                                ("agent_decision_sparse_eps002", r"$\pi^b$, sparse reward (ε=0.02)")])
-    plots.save_figure(fig, "fig3_agent_decision", figures_dir)
+    plots.save_figure(fig, name, figures_dir)
     return fig
 
 
-def lambda_sweep(profile: str, data_dir: str, figures_dir: str):
+def lambda_sweep(profile: str, data_dir: str, figures_dir: str, variant: Optional[str] = None):
+    """The λ sweep from ``profile``; with ``variant``, from that confirmed agent-decision variant (``ad_confirm``)."""
     exps = list(registry.FIGURES["lambda_sweep"])
-    table = analysis.lambda_sweep_table(analysis.load_eval(profile, exps, data_dir))
-    fig = plots.lambda_sweep(table, f"Regularisation sweep, agent decision, sparse ε=0.02 (final, mean ± std); {analysis.run_facts(profile, exps, data_dir)}")
-    plots.save_figure(fig, "lambda_sweep", figures_dir)
-    analysis.write_table(table.round(3), "lambda_sweep", _tables(figures_dir), caption=f"Final pi^c against lambda; {analysis.run_facts(profile, exps, data_dir)}.")
+    if variant is None:
+        df, facts, name = analysis.load_eval(profile, exps, data_dir), analysis.run_facts(profile, exps, data_dir), "lambda_sweep"
+    else:
+        from shadowrl import screening
+
+        df, facts = screening.variant_eval(data_dir, variant)
+        df, name = df[df.experiment.isin(exps)], f"lambda_sweep_{variant}"
+    table = analysis.lambda_sweep_table(df)
+    fig = plots.lambda_sweep(table, f"Regularisation sweep, agent decision, sparse ε=0.02 (final, mean ± std); {facts}")
+    plots.save_figure(fig, name, figures_dir)
+    analysis.write_table(table.round(3), name, _tables(figures_dir), caption=f"Final pi^c against lambda; {facts}.")
     return fig, table
 
 

@@ -342,6 +342,28 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.Data
     return table, claim_verdicts(df), df, " ".join(lines)
 
 
+def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[str]:
+    """The variants of the confirmation profile whose runs are all done (none while the profile does not exist)."""
+    if not profile.endswith((".yaml", ".yml")) and profile not in profiles.available():
+        return []
+    prof = profiles.load(profile)
+    done = {(n, s) for n, s, _ in _done_runs(prof, data_dir)}
+    return [v for v in prof.variants
+            if all((f"{e}{profiles.VARIANT_SEP}{v}", s) in done for e in prof.experiments for s in prof.config(f"{e}{profiles.VARIANT_SEP}{v}").seeds)]
+
+
+def variant_eval(data_dir: str, variant: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.DataFrame, str]:
+    """A confirmed variant's eval rows under the registry's experiment names (so the paper-set figures draw
+    them), and the facts for a title."""
+    prof = profiles.load(profile)
+    df = load_variants(prof, data_dir)
+    df = df[df.variant == variant].drop(columns="variant")
+    cfg = prof.config(f"{prof.experiments[0]}{profiles.VARIANT_SEP}{variant}")
+    facts = (f"profile {prof.name}, variant {variant}: seeds {min(cfg.seeds)}-{max(cfg.seeds)}, held-out test set, "
+             f"{cfg.total_steps:,} steps")
+    return df, facts
+
+
 def confirmation_report(data_dir: str, figures_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.DataFrame, pd.DataFrame, str]:
     """:func:`confirmation`, written as tables and a per-seed curve figure once there are runs."""
     from shadowrl import plots

@@ -63,32 +63,52 @@ def test_stage_of_the_staged_screen():
     assert stage({(e, s): 0.5 for e in (DENSE, SPARSE, LAM2) for s in (0, 1, 2)}) == "complete"
 
 
-def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path):
+def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
+    """A tiny ad_confirm profile (in a temporary profile folder): status, the verdict, tables, and the
+    confirmed variant's Fig. 3 and lambda sweep drawn by the paper-set figure code."""
+    import shutil
+
     import yaml
 
-    path = tmp_path / "confirm.yaml"
-    path.write_text(yaml.safe_dump({
-        "name": "confirm", "experiments": [DENSE, LAM2], "variants": {"twin_min": {"n_critics": 2}},
-        "defaults": {"total_steps": 200, "eval_every": 100, "test_episodes": 2, "seeds": [5], "learning_starts": 50,
-                     "batch_size": 16, "net_arch": [16, 16], "test_seed_offset": 2_000_000}}))
-    data, figures_dir = str(tmp_path / "data"), str(tmp_path / "figures")
-    table, verdicts, note = screening.confirmation_report(data, figures_dir, str(path))
-    assert table.empty and note.startswith("0 of 2 runs of `confirm` are done; make the rest with")
+    from shadowrl import figures
+    from shadowrl.experiments import profiles
     from shadowrl.experiments.sweep import sweep
 
-    assert sweep(str(path), [f"{DENSE}-twin_min"], workers=1, data_dir=data).ok
-    table, verdicts, note = screening.confirmation_report(data, figures_dir, str(path))
+    profile_dir = tmp_path / "profiles"
+    shutil.copytree(profiles.PROFILE_DIR, profile_dir)
+    (profile_dir / "ad_confirm.yaml").write_text(yaml.safe_dump({
+        "name": "ad_confirm", "experiments": [DENSE, LAM2], "variants": {"twin_min": {"n_critics": 2}},
+        "defaults": {"total_steps": 200, "eval_every": 100, "test_episodes": 2, "seeds": [5], "learning_starts": 50,
+                     "batch_size": 16, "net_arch": [16, 16], "test_seed_offset": 2_000_000}}))
+    monkeypatch.setattr(profiles, "PROFILE_DIR", str(profile_dir))
+    data, figures_dir = str(tmp_path / "data"), str(tmp_path / "figures")
+    table, verdicts, note = screening.confirmation_report(data, figures_dir)
+    assert table.empty and note.startswith("0 of 2 runs of `ad_confirm` are done; make the rest with")
+    assert screening.confirmed_variants(data) == []
+
+    assert sweep("ad_confirm", [f"{DENSE}-twin_min"], workers=1, data_dir=data).ok
+    table, verdicts, note = screening.confirmation_report(data, figures_dir)
     assert list(table.experiment) == [DENSE] and table.seeds.iloc[0] == 1
     assert "`twin_min`: not judged yet (1 of 2 runs" in note  # one ranked experiment is missing
-    assert sweep(str(path), None, workers=1, data_dir=data).ok
-    table, verdicts, note = screening.confirmation_report(data, figures_dir, str(path))
+    assert screening.confirmed_variants(data) == []
+
+    assert sweep("ad_confirm", None, workers=1, data_dir=data).ok
+    table, verdicts, note = screening.confirmation_report(data, figures_dir)
     assert set(table.experiment) == {DENSE, LAM2} and "twin_min" in set(verdicts.variant)
-    runs = screening.per_run(screening.load_variants(screening.profiles.load(str(path)), data))
+    runs = screening.per_run(screening.load_variants(profiles.load("ad_confirm"), data))
     k = {e: int((runs[runs.experiment == e].delta > 0).sum()) for e in (DENSE, LAM2)}
     # 1 seed can never reach the 4-of-5 quorum, so the verdict must say "not confirmed" with the counts
     assert f"**not confirmed**: π^c above π^b in {k[DENSE]} of 1 seeds ({DENSE}) and {k[LAM2]} of 1 seeds ({LAM2})" in note
-    assert (tmp_path / "figures" / "confirmation_confirm.png").exists()
-    assert (tmp_path / "figures" / "tables" / "confirmation_confirm.md").exists()
+    assert (tmp_path / "figures" / "confirmation_ad_confirm.png").exists()
+    assert (tmp_path / "figures" / "tables" / "confirmation_ad_confirm.md").exists()
+
+    assert screening.confirmed_variants(data) == ["twin_min"]
+    df, facts = screening.variant_eval(data, "twin_min")
+    assert set(df.experiment) == {DENSE, LAM2} and "variant twin_min: seeds 5-5, held-out test set, 200 steps" in facts
+    figures.fig3_agent_decision("reduced", data, figures_dir, variant="twin_min")
+    _, sweep_table = figures.lambda_sweep("reduced", data, figures_dir, variant="twin_min")
+    assert (tmp_path / "figures" / "fig3_agent_decision_twin_min.png").exists()
+    assert list(sweep_table["lambda"]) == [2.0]
 
 
 def test_confirmation_says_when_no_variant_is_chosen(tmp_path):
