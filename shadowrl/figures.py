@@ -511,7 +511,8 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     return table
 
 
-AGENT_DECISION_TEMPLATE = """The claims above use the shipped agent-decision runs, in which every seed freezes. The paper's text
+AGENT_DECISION_TEMPLATE = """The claims above use the shipped agent-decision runs: {frozen} of their {runs} runs end frozen (test-set
+agent share exactly 0 or exactly 1 at each of the last three evaluations: {at_baseline} at π^b, {taken_over} with the agent). The paper's text
 admits several implementations (issue 12); each is a variant of the study profile `{study}`, screened on
 seeds 0-2 at {screen_steps:,} steps against the `{shipped}` run of the same seed read at the same step, by a
 criterion written before the runs (docs/decisions.md, "Agent decision: screening the readings"; details and
@@ -534,10 +535,14 @@ def agent_decision_section(data_dir: str) -> str:
         table, note, _ = screening.study_summary(prof, data_dir)
     except analysis.MissingResultsError as exc:
         return f"The screen needs the `{profiles.SHIPPED_PROFILE}` runs as its control: {exc}"
+    shipped = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
+    shipped_runs = screening.per_run(analysis.load_eval(profiles.SHIPPED_PROFILE, shipped, data_dir).assign(variant="shipped"))
     keep = ["variant", "stage", "runs", "k (ranked runs above π^b)", "frozen runs", "frozen at π^b / agent", "mean Δ goal rate (ranked)", "qualifies"]
     confirm_table, verdicts, _, confirm_note = screening.confirmation(data_dir)
     confirm_tables = "" if confirm_table.empty else confirm_table.to_markdown(index=False) + "\n\n" + verdicts.to_markdown(index=False)
     return AGENT_DECISION_TEMPLATE.format(
+        frozen=int(shipped_runs.frozen.sum()), runs=len(shipped_runs), at_baseline=int((shipped_runs.frozen_at == "π^b").sum()),
+        taken_over=int((shipped_runs.frozen_at == "agent").sum()),
         study=prof.name, screen_steps=max(prof.config(n).total_steps for n in prof.names()), shipped=profiles.SHIPPED_PROFILE,
         screen_note=note[0].upper() + note[1:], screen_table=table[keep].to_markdown(index=False) if len(table) else "",
         confirm=screening.CONFIRM_PROFILE, confirm_note=confirm_note, confirm_tables=confirm_tables).rstrip() + "\n"
