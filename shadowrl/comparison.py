@@ -43,7 +43,8 @@ def _arms() -> list[Arm]:
             Arm("residual RL", "residual RL", setting, "peers", f"peer_residual_{tag}", "agent", "clip(a^b + a^r)"),
             Arm("shadow mode, Q switch (plain rule)", "shadow mode", setting, q_profile, f"q_switch_plain_{tag}", "combined", "π^c"),
             Arm("shadow mode, Q switch (default rule)", "shadow mode", setting, q_profile, f"q_switch_{tag}", "combined", "π^c"),
-            Arm("shadow mode, agent decision" + (" (λ=2)" if "lam2" in ad else ""), "shadow mode", setting, "reduced", ad, "combined", "π^c"),
+            # the shipped reading until a screened variant is confirmed (issue 12): its arm then needs runs of seeds 0-4 here
+            Arm("shadow mode, agent decision (shipped reading" + (", λ=2)" if "lam2" in ad else ")"), "shadow mode", setting, "reduced", ad, "combined", "π^c"),
         ]
     return arms
 
