@@ -37,6 +37,7 @@ eta = 0.5
 lam = 0.0
 prefix_high = 20
 seed = 0
+agent_critics = 1
 
 # %%
 import gymnasium as gym
@@ -49,7 +50,7 @@ from shadowrl import CombinedPolicy, ShadowDDPG, TTrain, go_to_goal, make_shadow
 from shadowrl.notebooks import check_tutorial_parameters
 
 check_tutorial_parameters(switch=switch, train_steps=train_steps, net_arch=net_arch, q_margin=q_margin, eta=eta, lam=lam,
-                          prefix_high=prefix_high, seed=seed)
+                          prefix_high=prefix_high, seed=seed, agent_critics=agent_critics)
 th.set_num_threads(1)
 
 # %% [markdown]
@@ -173,7 +174,8 @@ if switch == "q":
     model = ShadowDDPG("MlpPolicy", train_env, baseline=go_to_goal, q_margin=q_margin, q_bootstrap="switch", q_reduction="min",
                        policy_kwargs={"net_arch": net_arch, "n_critics": 2}, **common)
 else:
-    model = DDPG("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch}, **common)
+    # agent_critics = 2: DDPG with two critics and the minimum in the target (exercise 7)
+    model = DDPG("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch, "n_critics": agent_critics}, **common)
 regret = TrainingEpisodeLogger(lambda: gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, "../build/tutorial_train.csv")
 model.learn(train_steps, callback=[regret, Watch(regret, every=min(1000, train_steps))], progress_bar=True);
 
@@ -214,3 +216,8 @@ draw(stuck, path, acted, title=f"pi^c after {train_steps:,} steps ({switch} swit
 # 6. **Train longer.** Set `train_steps = 30_000` (about three times as long). *Predict:* does the deployed $\pi^c$
 #    now get around the wall? *Look at:* the regret in the log (negative: the system already earns more than with
 #    the baseline alone) and the colours of the deployed path.
+# 7. **Two critics for the agent switch.** With `switch = "agent"`, set `agent_critics = 2`: DDPG with two critics
+#    and the smaller of their two values in the target. *Predict:* the decision entry is chosen by maximising the
+#    same critic that values it, so a single critic overrates the agent's own action; does the agent take over
+#    less often now? *Look at:* the agent share in the log, and compare with exercise 3. (In the screen of
+#    `notebooks/09_agent_decision_screening`, this change alone was the first variant to qualify.)

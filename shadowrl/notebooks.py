@@ -161,7 +161,8 @@ def regenerate(
     return 0
 
 
-def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_margin: Any, eta: Any, lam: Any, prefix_high: Any, seed: Any) -> None:
+def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_margin: Any, eta: Any, lam: Any, prefix_high: Any, seed: Any,
+                              agent_critics: Any = 1) -> None:
     """The tutorial's parameters, each checked with an error that names it."""
     from shadowrl.experiments.config import _is_int as _int, _is_num as _num
 
@@ -181,3 +182,5 @@ def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_ma
         raise ValueError(f"tutorial parameter 'prefix_high' must be an integer >= 0 (0: no prefix), got {prefix_high!r}")
     if not (_int(seed) and seed >= 0):
         raise ValueError(f"tutorial parameter 'seed' must be an integer >= 0, got {seed!r}")
+    if agent_critics not in (1, 2) or isinstance(agent_critics, bool):
+        raise ValueError(f"tutorial parameter 'agent_critics' must be 1 (DDPG's single critic) or 2 (twin minimum), got {agent_critics!r}")
