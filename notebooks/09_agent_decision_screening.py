@@ -77,6 +77,24 @@ from IPython.display import Image  # noqa: E402
 Image(filename=f"{figures_dir}/screening_{study}.png") if len(table) else note
 
 # %% [markdown]
+# ## Why the decision freezes: the decision entry while it trains
+#
+# `scripts/diagnose_decision.py` reruns a few runs for their first $10^4$ steps with a probe attached (it only
+# reads, so each is the same run as the cached one; the table says whether the evaluations matched). On 512 states
+# of the baseline's own trajectories it records the decision's value *before* the tanh, the share of states where
+# the agent would act, and which side the critic prefers, $Q(s,[a^a,+1])$ or $Q(s,[a^a,-1])$. Past $|{\rm pre}| = 3$
+# the tanh passes under 1 % of the critic's gradient: the decision cannot move, whatever the critic prefers.
+
+# %%
+from shadowrl import diagnostics  # noqa: E402
+
+probe_table, probe_note = diagnostics.probe_report(data_dir, figures_dir)
+probe_table if len(probe_table) else probe_note
+
+# %%
+Image(filename=f"{figures_dir}/decision_probe.png") if len(probe_table) else probe_note
+
+# %% [markdown]
 # **What we found**, generated from the screening table:
 
 # %%

@@ -392,6 +392,35 @@ def variant_grid(study_df: pd.DataFrame, experiments: Sequence[str], title: str,
     return fig
 
 
+def decision_probe(probes: pd.DataFrame, title: str, saturated: float) -> plt.Figure:
+    """The decision entry while it trains, per run and seed: its pre-tanh value (dotted lines: the saturation
+    bounds), the share of probe states where the agent would act, and which side the critic prefers."""
+    style()
+    runs = list(dict.fromkeys(probes.run))
+    colors = dict(zip(runs, sns.color_palette("colorblind", len(runs))))
+    styles = ("-", "--", ":", "-.")
+    panels = (("pre_tanh_mean", "decision before tanh (mean)"), ("agent_share", "states where the agent acts"),
+              ("q_act_preferred_share", "states where the critic\nprefers acting (Q(+1) > Q(-1))"))
+    fig, axes = plt.subplots(1, len(panels), figsize=(15, 4.4), squeeze=False)
+    for ax, (col, label) in zip(axes[0], panels):
+        for run in runs:
+            for i, (seed, g) in enumerate(probes[probes.run == run].groupby("seed")):
+                ax.plot(g.timesteps, g[col], styles[i % len(styles)], color=colors[run], linewidth=1.3, label=f"{run}, seed {seed}")
+        if col == "pre_tanh_mean":
+            for y in (-saturated, saturated):
+                ax.axhline(y, color="grey", linestyle=":", linewidth=1)
+            ax.set_yscale("symlog", linthresh=1.0)
+        else:
+            ax.set_ylim(-0.05, 1.05)
+        ax.set_ylabel(label)
+        _steps_axis(ax)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(3, len(labels)), bbox_to_anchor=(0.5, -0.02), frameon=False, fontsize=8)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout(rect=(0, 0.04 + 0.045 * -(-len(labels) // 3), 1, 1))
+    return fig
+
+
 def peer_regret(regret: pd.DataFrame, title: str) -> plt.Figure:
     """Cumulative regret over training per arm, one panel per setting: the mean bold, each seed thin."""
     style()

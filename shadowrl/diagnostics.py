@@ -1,0 +1,157 @@
+"""Diagnostics of the agent switch's decision entry while it trains (issue 12: why does it freeze?).
+
+:class:`DecisionProbe` watches an off-policy actor-critic (DDPG, TD3) trained on an agent-switch env,
+whose last action entry is the raw decision in [-1, 1]. Every ``every`` steps it records, on a fixed
+batch of observations:
+
+- the decision's *pre-tanh* value (saturation: tanh's gradient is ``1 - tanh^2``, so at |pre| = 3 it
+  passes 1 % of the critic's gradient) and the share of states where the agent would act;
+- the critic's slope along the decision entry at the actor's action, ``dQ/d(raw decision)``: what the
+  deterministic policy gradient feeds the decision entry;
+- the critic's step between acting and deferring, ``Q(s, [a^a, +1]) - Q(s, [a^a, -1])``, with the
+  actor's own ``a^a``: which side the critic prefers.
+
+The callback only reads (no gradient steps, no random numbers), so a probed run is the same run as
+an unprobed one with the same seed; ``scripts/diagnose_decision.py`` checks that against the shipped
+runs' ``eval.csv``.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from typing import Optional
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+
+from shadowrl.shadow.agent_switch import decision_probability
+
+PROBE_COLUMNS = ("timesteps", "pre_tanh_mean", "pre_tanh_abs_mean", "saturated_share", "agent_share", "dq_ddecision_mean",
+                 "dq_ddecision_abs_mean", "q_act_minus_defer_mean", "q_act_preferred_share")
+SATURATED = 3.0
+"""|pre-tanh| above which tanh passes under 1 % of the gradient (1 - tanh(3)^2 = 0.0099)."""
+
+
+def _pre_tanh(actor: th.nn.Module, obs: th.Tensor) -> th.Tensor:
+    """The actor's output before its final squashing layer (SB3's ``mu`` ends with the tanh)."""
+    features = actor.extract_features(obs, actor.features_extractor)
+    return actor.mu[:-1](features)
+
+
+class DecisionProbe(BaseCallback):
+    """Records the decision entry's saturation and the critic's view of it (see the module docstring)."""
+
+    def __init__(self, observations: np.ndarray, path: str, every: int = 250, eta: float = 0.5, decision_map: str = "linear") -> None:
+        super().__init__()
+        self.observations = np.asarray(observations, dtype=np.float32)
+        self.path, self.every, self.eta, self.decision_map = path, int(every), float(eta), decision_map
+        self._file: Optional[object] = None
+
+    def _on_training_start(self) -> None:
+        os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
+        self._file = open(self.path, "w", newline="")
+        self._writer = csv.writer(self._file)
+        self._writer.writerow(PROBE_COLUMNS)
+        self._probe()
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps % self.every == 0:
+            self._probe()
+        return True
+
+    def _on_training_end(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+    def _probe(self) -> None:
+        policy = self.model.policy
+        obs = th.as_tensor(self.observations, device=policy.device)
+        with th.no_grad():
+            pre = _pre_tanh(policy.actor, obs)
+            action = th.tanh(pre)
+        raw = action[:, -1].cpu().numpy()
+        agent = decision_probability(raw, self.decision_map) > self.eta
+        a = action.clone().requires_grad_(True)
+        q = policy.critic(obs, a)[0]  # the first critic: the one the actor's gradient follows in SB3
+        (grad,) = th.autograd.grad(q.sum(), a)
+        with th.no_grad():
+            act, defer = action.clone(), action.clone()
+            act[:, -1], defer[:, -1] = 1.0, -1.0
+            step = (policy.critic(obs, act)[0] - policy.critic(obs, defer)[0]).squeeze(-1).cpu().numpy()
+        d = pre[:, -1].cpu().numpy()
+        g = grad[:, -1].cpu().numpy()
+        self._writer.writerow([self.num_timesteps, float(d.mean()), float(np.abs(d).mean()), float((np.abs(d) > SATURATED).mean()),
+                               float(agent.mean()), float(g.mean()), float(np.abs(g).mean()), float(step.mean()), float((step > 0).mean())])
+        self._file.flush()
+
+
+PROBE_DIR = os.path.join("diagnostics", "decision_probe")
+"""Where scripts/diagnose_decision.py writes, below the data directory: PROFILE/NAME/seed_N/probe.csv."""
+
+
+def load_probes(data_dir: str):
+    """Every finished probe run (its meta.json written last), as one DataFrame with ``run``, ``seed`` and
+    ``same_as_cached_run`` columns; empty if there is none."""
+    import glob
+    import json
+
+    import pandas as pd
+
+    frames = []
+    for meta_path in sorted(glob.glob(os.path.join(data_dir, PROBE_DIR, "*", "*", "seed_*", "meta.json"))):
+        run_dir = os.path.dirname(meta_path)
+        with open(meta_path) as f:
+            meta = json.load(f)
+        frames.append(pd.read_csv(os.path.join(run_dir, "probe.csv")).assign(
+            run=f"{meta['profile']}/{meta['experiment']}", seed=meta["seed"], same_as_cached_run=meta["same_as_cached_run"]))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def _same(value) -> str:
+    import pandas as pd
+
+    return "no cached run" if value is None or pd.isna(value) else "yes" if bool(value) else "no"
+
+
+def probe_summary(probes):
+    """One row per probed run and seed: when the decision saturated, what the actor then does, and what
+    the critic prefers at the end; the evidence for (or against) 'frozen by saturation'."""
+    import pandas as pd
+
+    rows = []
+    for (run, seed), g in probes.groupby(["run", "seed"], sort=False):
+        g = g.sort_values("timesteps")
+        sat = g[g.saturated_share >= 0.9]
+        last = g.iloc[-1]
+        rows.append({"run": run, "seed": int(seed), "steps": int(last.timesteps),
+                     "saturated from step": f"{int(sat.timesteps.iloc[0]):,}" if len(sat) else "never",
+                     "saturated at the end": f"{last.saturated_share:.0%}", "pre-tanh at the end": round(float(last.pre_tanh_mean), 1),
+                     "agent acts (probe states)": f"{last.agent_share:.0%}",
+                     "critic prefers acting": f"{last.q_act_preferred_share:.0%}",
+                     "same run as the cached one": _same(g.same_as_cached_run.iloc[0])})
+    return pd.DataFrame(rows)
+
+
+def probe_report(data_dir: str, figures_dir: str):
+    """The probe's table and figure (``decision_probe``), or ``(empty, note)`` when no probe has run."""
+    import pandas as pd
+
+    from shadowrl import plots
+    from shadowrl.analysis import write_table
+
+    probes = load_probes(data_dir)
+    if probes.empty:
+        return pd.DataFrame(), ("no probe runs yet: `python scripts/diagnose_decision.py --profile reduced --experiments "
+                                "agent_decision_dense_eps02 --seeds 0 1 --steps 10000`")
+    table = probe_summary(probes)
+    write_table(table, "decision_probe", os.path.join(figures_dir, "tables"),
+                caption=f"The decision entry while it trains (scripts/diagnose_decision.py; saturated: |pre-tanh| > {SATURATED:g}).")
+    fig = plots.decision_probe(probes, f"Agent decision while it trains: the decision entry on {PROBE_STATES_NOTE}", SATURATED)
+    plots.save_figure(fig, "decision_probe", figures_dir)
+    return table, ""
+
+
+PROBE_STATES_NOTE = "512 states of the baseline's own trajectories"

@@ -1,0 +1,42 @@
+"""The decision probe reads and never changes the run it watches."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+
+from shadowrl import diagnostics
+from shadowrl.experiments import profiles
+from shadowrl.experiments.train import train_run
+
+
+def _tiny():
+    config = profiles.load("smoke").config("agent_decision_dense_eps02")
+    return dataclasses.replace(config, total_steps=400, eval_every=200, test_episodes=3, learning_starts=100)
+
+
+def test_probe_records_the_decision_and_leaves_the_run_unchanged(tmp_path):
+    config = _tiny()
+    states = np.random.default_rng(0).uniform(0, 10, size=(16, 9)).astype(np.float32)
+    probe = diagnostics.DecisionProbe(states, str(tmp_path / "probed" / "probe.csv"), every=100, eta=config.eta)
+    train_run(config, 0, str(tmp_path / "probed"), callback=probe)
+    train_run(config, 0, str(tmp_path / "plain"))
+    probed, plain = (pd.read_csv(tmp_path / d / "eval.csv") for d in ("probed", "plain"))
+    pd.testing.assert_frame_equal(probed, plain)
+    rows = pd.read_csv(tmp_path / "probed" / "probe.csv")
+    assert tuple(rows.columns) == diagnostics.PROBE_COLUMNS
+    assert list(rows.timesteps) == [0, 100, 200, 300, 400]
+    assert rows.agent_share.between(0, 1).all() and rows.saturated_share.between(0, 1).all()
+    # before learning starts nothing changes; the share where the agent acts follows the pre-tanh sign (eta 0.5, linear map)
+    assert rows.pre_tanh_mean.iloc[0] == rows.pre_tanh_mean.iloc[1]
+
+
+def test_probe_summary_names_when_the_decision_saturated():
+    probes = pd.DataFrame({"run": "r", "seed": 0, "same_as_cached_run": True, "timesteps": [0, 250, 500],
+                           "saturated_share": [0.0, 0.95, 1.0], "pre_tanh_mean": [0.1, -8.0, -15.0], "agent_share": [0.8, 0.0, 0.0],
+                           "q_act_preferred_share": [1.0, 0.2, 0.9]})
+    row = diagnostics.probe_summary(probes).iloc[0]
+    assert row["saturated from step"] == "250" and row["agent acts (probe states)"] == "0%" and row["critic prefers acting"] == "90%"
+    assert row["same run as the cached one"] == "yes"
