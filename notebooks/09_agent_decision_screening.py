@@ -94,12 +94,15 @@ probe_table if len(probe_table) else probe_note
 # %%
 Image(filename=f"{figures_dir}/decision_probe.png") if len(probe_table) else probe_note
 
+# %%
+from shadowrl import findings  # noqa: E402
+
+findings.probe_findings(probe_table)
+
 # %% [markdown]
 # **What we found**, generated from the screening table:
 
 # %%
-from shadowrl import findings  # noqa: E402
-
 findings.screening_findings(table, note)
 
 # %% [markdown]

@@ -122,3 +122,23 @@ def screening_findings(table: pd.DataFrame, note: str) -> Any:
 def confirmation_findings(table: pd.DataFrame, note: str) -> Any:
     """Notebook 9: the confirmation's verdict per variant (the note carries it)."""
     return _md(f"**Confirmation** (generated): {note}")
+
+
+def probe_findings(table: pd.DataFrame) -> Any:
+    """Notebook 9: what the decision probe shows, run by run (generated from its table)."""
+    if table.empty:
+        return _md("**Decision probe**: no probe runs yet.")
+    frozen = table[table["saturated at the end"] == "100%"]
+    against = frozen[[(a == "0%" and int(c.rstrip("%")) >= 50) or (a == "100%" and int(c.rstrip("%")) < 50)
+                      for a, c in zip(frozen["agent acts (probe states)"], frozen["critic prefers acting"])]]
+    cases = [f"{r.run} seed {r.seed}: agent acts in {r['agent acts (probe states)']} of the states, critic prefers acting in "
+             f"{r['critic prefers acting']}" for _, r in against.iterrows()]
+    since = ", ".join(sorted(set(frozen["saturated from step"])))
+    lines = [f"**Decision probe** (generated): in {len(frozen)} of {len(table)} probed runs the decision entry is saturated "
+             f"(|pre-tanh| > 3) on every probe state at the end" + (f" (from step {since} on)" if len(frozen) else "") + "; "
+             f"in {len(against)} of those the critic prefers the side the saturated decision cannot reach"
+             + (f" ({'; '.join(cases)})" if cases else "") + "."]
+    same = table["same run as the cached one"].value_counts()
+    lines.append(f"Probed runs equal to their cached runs at every compared evaluation: {same.get('yes', 0)} of {len(table)}"
+                 + (f" ({same.get('no cached run', 0)} without a cached run to compare)." if same.get("no cached run", 0) else "."))
+    return _md(" ".join(lines))

@@ -40,3 +40,19 @@ def test_probe_summary_names_when_the_decision_saturated():
     row = diagnostics.probe_summary(probes).iloc[0]
     assert row["saturated from step"] == "250" and row["agent acts (probe states)"] == "0%" and row["critic prefers acting"] == "90%"
     assert row["same run as the cached one"] == "yes"
+
+
+def test_probe_findings_count_the_runs_held_against_the_critic():
+    from shadowrl import findings
+
+    base = {"steps": 10_000, "saturated from step": "1,250", "pre-tanh at the end": -20.0, "same run as the cached one": "yes"}
+    table = pd.DataFrame([
+        {**base, "run": "a", "seed": 0, "saturated at the end": "100%", "agent acts (probe states)": "0%", "critic prefers acting": "97%"},
+        {**base, "run": "a", "seed": 1, "saturated at the end": "100%", "agent acts (probe states)": "0%", "critic prefers acting": "10%"},
+        {**base, "run": "b", "seed": 0, "saturated at the end": "20%", "agent acts (probe states)": "40%", "critic prefers acting": "50%",
+         "same run as the cached one": "no cached run"},
+    ])
+    text = findings.probe_findings(table).data
+    assert "in 2 of 3 probed runs the decision entry is saturated" in text
+    assert "in 1 of those the critic prefers the side" in text and "a seed 0: agent acts in 0%" in text
+    assert "2 of 3 (1 without a cached run to compare)" in text
