@@ -117,17 +117,21 @@ def _same(value) -> str:
 
 
 def probe_summary(probes):
-    """One row per probed run and seed: when the decision saturated, what the actor then does, and what
-    the critic prefers at the end; the evidence for (or against) 'frozen by saturation'."""
+    """One row per probed run and seed: when the decision first saturated (>= 90 % of the states past
+    |pre-tanh| = 3), whether it left saturation again (< 10 %), and at the end what the actor does and
+    what the critic prefers: the evidence for (or against) 'frozen by saturation'."""
     import pandas as pd
 
     rows = []
     for (run, seed), g in probes.groupby(["run", "seed"], sort=False):
-        g = g.sort_values("timesteps")
-        sat = g[g.saturated_share >= 0.9]
+        g = g.sort_values("timesteps").reset_index(drop=True)
+        sat = g.index[g.saturated_share >= 0.9]
+        left = g.index[(g.index > sat[0]) & (g.saturated_share < 0.1)] if len(sat) else []
         last = g.iloc[-1]
         rows.append({"run": run, "seed": int(seed), "steps": int(last.timesteps),
-                     "saturated from step": f"{int(sat.timesteps.iloc[0]):,}" if len(sat) else "never",
+                     "first saturated at step": f"{int(g.timesteps[sat[0]]):,}" if len(sat) else "never",
+                     "max |pre-tanh|": round(float(g.pre_tanh_abs_mean.max()), 1),
+                     "left saturation at step": f"{int(g.timesteps[left[0]]):,}" if len(left) else "never",
                      "saturated at the end": f"{last.saturated_share:.0%}", "pre-tanh at the end": round(float(last.pre_tanh_mean), 1),
                      "agent acts (probe states)": f"{last.agent_share:.0%}",
                      "critic prefers acting": f"{last.q_act_preferred_share:.0%}",

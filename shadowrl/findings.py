@@ -128,15 +128,18 @@ def probe_findings(table: pd.DataFrame) -> Any:
     """Notebook 9: what the decision probe shows, run by run (generated from its table)."""
     if table.empty:
         return _md("**Decision probe**: no probe runs yet.")
+    first = table[table["first saturated at step"] != "never"]
+    left = first[first["left saturation at step"] != "never"]
     frozen = table[table["saturated at the end"] == "100%"]
     against = frozen[[(a == "0%" and int(c.rstrip("%")) >= 50) or (a == "100%" and int(c.rstrip("%")) < 50)
                       for a, c in zip(frozen["agent acts (probe states)"], frozen["critic prefers acting"])]]
     cases = [f"{r.run} seed {r.seed}: agent acts in {r['agent acts (probe states)']} of the states, critic prefers acting in "
              f"{r['critic prefers acting']}" for _, r in against.iterrows()]
-    since = ", ".join(sorted(set(frozen["saturated from step"])))
-    lines = [f"**Decision probe** (generated): in {len(frozen)} of {len(table)} probed runs the decision entry is saturated "
-             f"(|pre-tanh| > 3) on every probe state at the end" + (f" (from step {since} on)" if len(frozen) else "") + "; "
-             f"in {len(against)} of those the critic prefers the side the saturated decision cannot reach"
+    steps = ", ".join(sorted(set(first["first saturated at step"])))
+    lines = [f"**Decision probe** (generated): the decision entry saturates (|pre-tanh| > 3 on at least 90 % of the states) in "
+             f"{len(first)} of {len(table)} probed runs" + (f", first at step {steps}" if len(first) else "") + "; "
+             f"{len(left)} of those leave saturation again within the probe. At the end {len(frozen)} are saturated on every "
+             f"state, and in {len(against)} of those the critic prefers the side the saturated decision cannot reach"
              + (f" ({'; '.join(cases)})" if cases else "") + "."]
     same = table["same run as the cached one"].value_counts()
     lines.append(f"Probed runs equal to their cached runs at every compared evaluation: {same.get('yes', 0)} of {len(table)}"
