@@ -71,7 +71,7 @@ class DecisionProbe(BaseCallback):
         obs = th.as_tensor(self.observations, device=policy.device)
         with th.no_grad():
             pre = _pre_tanh(policy.actor, obs)
-            action = th.tanh(pre)
+            action = policy.actor.mu[-1](pre)  # tanh, or the decision's own final layer (shadowrl.networks)
         raw = action[:, -1].cpu().numpy()
         agent = decision_probability(raw, self.decision_map) > self.eta
         a = action.clone().requires_grad_(True)

@@ -74,10 +74,53 @@ class InvertingTanh(th.nn.Module):
         return out
 
 
-def invert_decision_gradients(model: Any) -> None:
+class _BoundedLinear(th.autograd.Function):
+    """Forward ``clamp(x, -1, 1)``; backward the inverted gradient of Hausknecht & Stone on the unclamped ``x``."""
+
+    @staticmethod
+    def forward(ctx: Any, x: th.Tensor) -> th.Tensor:
+        ctx.save_for_backward(x)
+        return x.clamp(-1.0, 1.0)
+
+    @staticmethod
+    def backward(ctx: Any, grad: th.Tensor) -> th.Tensor:
+        (x,) = ctx.saved_tensors
+        # the loss is minimised: a negative gradient pushes x up. Past a bound the factor changes sign,
+        # so the step points back inside: nothing saturates, however far x went.
+        return th.where(grad < 0, grad * (1 - x) / 2, grad * (x + 1) / 2)
+
+
+class InvertingLinear(th.nn.Module):
+    """The final layer of Hausknecht & Stone (ICLR 2016) for chosen outputs: linear, bounded by inverted
+    gradients instead of a squashing function; the other outputs keep ``tanh``.
+
+    :class:`InvertingTanh` inverts gradients *after* the tanh, so tanh's own derivative still vanishes at
+    saturation; here the decision entry has no tanh at all, as in the paper, and its forward pass clamps
+    to [-1, 1] (so every action the env sees is in bounds).
+    """
+
+    def __init__(self, indices: tuple[int, ...]) -> None:
+        super().__init__()
+        self.indices = tuple(indices)
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        out = th.tanh(x)
+        cols = list(self.indices)
+        return out.index_copy(-1, th.as_tensor(cols, device=x.device), _BoundedLinear.apply(x[..., cols]))
+
+
+DECISION_GRADIENTS = ("plain", "inverting", "inverting_linear")
+"""``inverting``: :class:`InvertingTanh`; ``inverting_linear``: :class:`InvertingLinear` (the paper's form)."""
+
+
+def invert_decision_gradients(model: Any, form: str = "inverting") -> None:
     """Replace the final ``tanh`` of the actor (and its target) so the last action entry, the agent switch's
-    decision, gets inverted gradients. For DDPG and TD3 (deterministic actors ending in ``nn.Tanh``)."""
+    decision, gets inverted gradients (``form``: see :data:`DECISION_GRADIENTS`). For DDPG and TD3
+    (deterministic actors ending in ``nn.Tanh``)."""
+    layer = {"inverting": InvertingTanh, "inverting_linear": InvertingLinear}.get(form)
+    if layer is None:
+        raise ValueError(f"decision_gradient form must be 'inverting' or 'inverting_linear', got {form!r}")
     for actor in (model.actor, model.actor_target):
         if not isinstance(actor.mu[-1], th.nn.Tanh):
             raise ValueError(f"invert_decision_gradients needs an actor ending in Tanh, got {actor.mu[-1]!r}")
-        actor.mu[-1] = InvertingTanh((actor.action_space.shape[0] - 1,))
+        actor.mu[-1] = layer((actor.action_space.shape[0] - 1,))

@@ -90,3 +90,33 @@ def test_agent_decision_with_inverting_gradients_trains():
     model.learn(150)
     with pytest.raises(ValueError, match="decision_gradient"):
         config.replace(algo="sac")
+
+
+def test_inverting_linear_bounds_the_decision_without_saturating():
+    from shadowrl.networks import InvertingLinear
+
+    x = th.tensor([[0.5, 3.0], [0.5, -0.5], [0.5, 0.2]], requires_grad=True)
+    out = InvertingLinear((1,))(x)
+    np.testing.assert_allclose(out.detach().numpy()[:, 0], th.tanh(x[:, 0]).detach().numpy(), rtol=1e-6)
+    np.testing.assert_allclose(out.detach().numpy()[:, 1], [1.0, -0.5, 0.2])  # clamped, not squashed
+    (-out).sum().backward()  # pushes every output up
+    dtanh0 = 1 - th.tanh(x.detach()[:, 0]) ** 2
+    np.testing.assert_allclose(x.grad[:, 0].numpy(), -dtanh0.numpy(), rtol=1e-6)
+    # decision entry: -1 * (1 - x) / 2: inside the bounds a push up that fades towards +1 ...
+    np.testing.assert_allclose(x.grad[1:, 1].numpy(), [-(1 + 0.5) / 2, -(1 - 0.2) / 2], rtol=1e-6)
+    # ... and past the bound (x = 3) the step points back inside instead of vanishing as tanh's would
+    assert x.grad[0, 1].item() == pytest.approx((3.0 - 1) / 2)
+
+
+def test_agent_decision_with_the_papers_inverting_gradients_trains():
+    from shadowrl.experiments import registry
+    from shadowrl.experiments.train import build_model, training_env
+    from shadowrl.networks import InvertingLinear
+
+    config = registry.get("agent_decision_dense_eps02").replace(decision_gradient="inverting_linear", algo="td3", total_steps=150,
+                                                                learning_starts=50, batch_size=16, net_arch=(16, 16))
+    model = build_model(config, 0, training_env(config))
+    assert isinstance(model.actor.mu[-1], InvertingLinear) and isinstance(model.actor_target.mu[-1], InvertingLinear)
+    model.learn(150)
+    action, _ = model.predict(np.zeros(9, dtype=np.float32) + 5, deterministic=True)
+    assert np.all(np.abs(action[-1]) <= 1.0)

@@ -52,7 +52,8 @@ class ExperimentConfig:
     decision_map: str = "linear"
     """Agent switch: raw decision output in [-1, 1] to a_decision by ``linear`` ((raw+1)/2) or ``clip`` (clip(raw, 0, 1))."""
     decision_gradient: str = "plain"
-    """Agent switch (DDPG/TD3): ``plain``, or ``inverting`` gradients on the decision entry (Hausknecht & Stone 2016)."""
+    """Agent switch (DDPG/TD3): ``plain``; ``inverting`` gradients after the decision's tanh; or ``inverting_linear``,
+    Hausknecht & Stone's (2016) form: no tanh on the decision entry, inverted gradients bound it (``shadowrl.networks``)."""
     decision_noise: Optional[float] = None
     """Agent switch: std of the exploration noise on the decision entry (DDPG/TD3); ``None`` uses ``action_noise``."""
     t_train: dict = field(default_factory=lambda: {"dist": "uniform", "low": 0, "high": 20})
@@ -143,9 +144,9 @@ class ExperimentConfig:
             _fail("decision_map", f"one of {DECISION_MAPS}", self.decision_map)
         if self.decision_noise is not None and not (_is_num(self.decision_noise) and self.decision_noise >= 0):
             _fail("decision_noise", "None or a number >= 0", self.decision_noise)
-        if self.decision_gradient not in ("plain", "inverting"):
-            _fail("decision_gradient", "'plain' or 'inverting'", self.decision_gradient)
-        if self.decision_gradient == "inverting" and self.algo not in ("ddpg", "td3"):
+        if self.decision_gradient not in ("plain", "inverting", "inverting_linear"):
+            _fail("decision_gradient", "'plain', 'inverting' or 'inverting_linear'", self.decision_gradient)
+        if self.decision_gradient != "plain" and self.algo not in ("ddpg", "td3"):
             _fail("decision_gradient", "'plain' unless algo is ddpg or td3 (a deterministic tanh actor)", self.decision_gradient)
         agent_only_fields = {"decision_rule": "threshold", "decision_map": "linear", "decision_noise": None, "decision_gradient": "plain"}
         for name, default in agent_only_fields.items():

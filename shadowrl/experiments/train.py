@@ -106,8 +106,8 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Control
 
         cls = labelled_baseline_learner(PLAIN_ALGOS[config.algo]) if config.store_prefix else PLAIN_ALGOS[config.algo]
         model = cls("MlpPolicy", env, **kwargs)
-        if config.decision_gradient == "inverting":
-            invert_decision_gradients(model)
+        if config.decision_gradient != "plain":
+            invert_decision_gradients(model, config.decision_gradient)
         return model
     if (config.peer or "").startswith("jsrl"):
         from shadowrl.peers.jump_start import JumpStartDDPG

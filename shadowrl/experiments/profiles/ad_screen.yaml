@@ -27,6 +27,10 @@ variants:
   twin_min_rescale: {n_critics: 2, obs_rescale: true}
   twin_min_dnoise04: {n_critics: 2, decision_noise: 0.4}
   twin_min_invert: {n_critics: 2, decision_gradient: inverting}
+  # 6 in Hausknecht & Stone's own form (no tanh on the decision entry; inverted gradients bound it), with 7:
+  # added 2026-12-16 before their runs, after the probe showed tanh saturation (docs/decisions.md)
+  td3_invert_linear: {algo: td3, decision_gradient: inverting_linear}
+  twin_min_invert_linear: {n_critics: 2, decision_gradient: inverting_linear}
   # 4: the literal "truncation" mapping, and eta
   clip: {decision_map: clip}
   eta025: {eta: 0.25}
