@@ -103,6 +103,8 @@ def load_probes(data_dir: str):
     frames = []
     for meta_path in sorted(glob.glob(os.path.join(data_dir, PROBE_DIR, "*", "*", "seed_*", "meta.json"))):
         run_dir = os.path.dirname(meta_path)
+        if run_dir.endswith(".tmp"):  # a probe still being written (scripts/diagnose_decision.py moves it into place)
+            continue
         with open(meta_path) as f:
             meta = json.load(f)
         frames.append(pd.read_csv(os.path.join(run_dir, "probe.csv")).assign(
