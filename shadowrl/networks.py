@@ -109,17 +109,17 @@ class InvertingLinear(th.nn.Module):
         return out.index_copy(-1, th.as_tensor(cols, device=x.device), _BoundedLinear.apply(x[..., cols]))
 
 
-DECISION_GRADIENTS = ("plain", "inverting", "inverting_linear")
-"""``inverting``: :class:`InvertingTanh`; ``inverting_linear``: :class:`InvertingLinear` (the paper's form)."""
+FINAL_LAYERS = {"inverting": InvertingTanh, "inverting_linear": InvertingLinear}
+"""The non-plain forms of :data:`shadowrl.shadow.agent_switch.DECISION_GRADIENTS` and their final layers."""
 
 
 def invert_decision_gradients(model: Any, form: str = "inverting") -> None:
     """Replace the final ``tanh`` of the actor (and its target) so the last action entry, the agent switch's
-    decision, gets inverted gradients (``form``: see :data:`DECISION_GRADIENTS`). For DDPG and TD3
+    decision, gets inverted gradients (``form``: a key of :data:`FINAL_LAYERS`). For DDPG and TD3
     (deterministic actors ending in ``nn.Tanh``)."""
-    layer = {"inverting": InvertingTanh, "inverting_linear": InvertingLinear}.get(form)
+    layer = FINAL_LAYERS.get(form)
     if layer is None:
-        raise ValueError(f"decision_gradient form must be 'inverting' or 'inverting_linear', got {form!r}")
+        raise ValueError(f"decision_gradient form must be one of {tuple(FINAL_LAYERS)}, got {form!r}")
     for actor in (model.actor, model.actor_target):
         if not isinstance(actor.mu[-1], th.nn.Tanh):
             raise ValueError(f"invert_decision_gradients needs an actor ending in Tanh, got {actor.mu[-1]!r}")

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from shadowrl.envs.reach_avoid import REWARD_TYPES
-from shadowrl.shadow.agent_switch import DECISION_MAPS, DECISION_RULES
+from shadowrl.shadow.agent_switch import DECISION_GRADIENTS, DECISION_MAPS, DECISION_RULES
 from shadowrl.shadow.prefix import TTrain
 from shadowrl.shadow.q_switch import BOOTSTRAPS, DECISION_CRITICS, QSwitchRule, REDUCTIONS
 from shadowrl.shadow.wrap import SWITCH_TYPES
@@ -144,8 +144,8 @@ class ExperimentConfig:
             _fail("decision_map", f"one of {DECISION_MAPS}", self.decision_map)
         if self.decision_noise is not None and not (_is_num(self.decision_noise) and self.decision_noise >= 0):
             _fail("decision_noise", "None or a number >= 0", self.decision_noise)
-        if self.decision_gradient not in ("plain", "inverting", "inverting_linear"):
-            _fail("decision_gradient", "'plain', 'inverting' or 'inverting_linear'", self.decision_gradient)
+        if self.decision_gradient not in DECISION_GRADIENTS:
+            _fail("decision_gradient", f"one of {DECISION_GRADIENTS}", self.decision_gradient)
         if self.decision_gradient != "plain" and self.algo not in ("ddpg", "td3"):
             _fail("decision_gradient", "'plain' unless algo is ddpg or td3 (a deterministic tanh actor)", self.decision_gradient)
         agent_only_fields = {"decision_rule": "threshold", "decision_map": "linear", "decision_noise": None, "decision_gradient": "plain"}

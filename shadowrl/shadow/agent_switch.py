@@ -30,6 +30,9 @@ DECISION_RULES = ("threshold", "bernoulli")
 """How the agent switch picks who acts in training: ``a_decision > eta``, or a coin with P(agent) = ``a_decision``."""
 DECISION_MAPS = ("linear", "clip")
 """Raw decision output in [-1, 1] to ``a_decision``: ``(raw + 1) / 2`` or ``clip(raw, 0, 1)`` (the paper's "truncation")."""
+DECISION_GRADIENTS = ("plain", "inverting", "inverting_linear")
+"""The decision entry's final layer (DDPG/TD3): tanh; tanh with inverted gradients after it
+(``shadowrl.networks.InvertingTanh``); or no tanh, bounded by inverted gradients (``InvertingLinear``, the paper's form)."""
 
 
 def check_choice(name: str, value: str, allowed: tuple[str, ...]) -> str:
