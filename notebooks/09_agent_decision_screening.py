@@ -44,7 +44,7 @@ from shadowrl import screening
 from shadowrl.notebooks import prepare
 
 prepare(profile, data_dir, figures_dir, train_missing, workers)
-table, verdicts, note = screening.report(study, data_dir, figures_dir)
+table, verdicts, runs, note = screening.report(study, data_dir, figures_dir)
 print(note)
 
 # %% [markdown]
@@ -66,7 +66,7 @@ verdicts
 # and the evaluation from which it never moved again:
 
 # %%
-screening.run_table(screening.load_study(study, data_dir)) if len(table) else note
+runs if len(runs) else note
 
 # %% [markdown]
 # Per-seed curves (thin lines; the control dashed):

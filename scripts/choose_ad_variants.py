@@ -26,8 +26,7 @@ def main(argv: list[str] | None = None) -> int:
     prof = profiles.load(args.study)
     table, note, study_df = screening.study_summary(prof, args.data_dir)
     print(note)
-    print(table[["variant", "stage", "runs", "k (ranked runs above π^b)", "frozen runs", "frozen at π^b / agent",
-                 "mean Δ goal rate (ranked)", "qualifies"]].to_markdown(index=False))
+    print(table[screening.SUMMARY_COLUMNS].to_markdown(index=False))
     try:
         chosen = screening.choose(table)
     except ValueError as exc:

@@ -69,12 +69,13 @@ def main(argv: list[str] | None = None) -> int:
         if config.switch != "agent":
             parser.error(f"--experiments: {name} is not an agent-decision experiment")
         short = dataclasses.replace(config, total_steps=args.steps)
+        states = probe_states(config)  # the same states for every seed of this experiment
         for seed in args.seeds:
             final = os.path.join(OUT, prof.name, name, f"seed_{seed}")
             out = final + ".tmp"  # moved into place when complete: an interrupted probe leaves no half run
             shutil.rmtree(out, ignore_errors=True)
             start = time.time()
-            facts = train_run(short, seed, out, callback=DecisionProbe(probe_states(config), os.path.join(out, "probe.csv"),
+            facts = train_run(short, seed, out, callback=DecisionProbe(states, os.path.join(out, "probe.csv"),
                                                                          every=args.every, eta=config.eta, decision_map=config.decision_map))
             same = None
             key = RunKey(prof.name, name, seed)

@@ -537,14 +537,13 @@ def agent_decision_section(data_dir: str) -> str:
         return f"The screen needs the `{profiles.SHIPPED_PROFILE}` runs as its control: {exc}"
     shipped = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
     shipped_runs = screening.per_run(analysis.load_eval(profiles.SHIPPED_PROFILE, shipped, data_dir).assign(variant="shipped"))
-    keep = ["variant", "stage", "runs", "k (ranked runs above π^b)", "frozen runs", "frozen at π^b / agent", "mean Δ goal rate (ranked)", "qualifies"]
     confirm_table, verdicts, _, confirm_note = screening.confirmation(data_dir)
     confirm_tables = "" if confirm_table.empty else confirm_table.to_markdown(index=False) + "\n\n" + verdicts.to_markdown(index=False)
     return AGENT_DECISION_TEMPLATE.format(
         frozen=int(shipped_runs.frozen.sum()), runs=len(shipped_runs), at_baseline=int((shipped_runs.frozen_at == "π^b").sum()),
         taken_over=int((shipped_runs.frozen_at == "agent").sum()),
         study=prof.name, screen_steps=max(prof.config(n).total_steps for n in prof.names()), shipped=profiles.SHIPPED_PROFILE,
-        screen_note=note[0].upper() + note[1:], screen_table=table[keep].to_markdown(index=False) if len(table) else "",
+        screen_note=note[0].upper() + note[1:], screen_table=table[screening.SUMMARY_COLUMNS].to_markdown(index=False) if len(table) else "",
         confirm=screening.CONFIRM_PROFILE, confirm_note=confirm_note, confirm_tables=confirm_tables).rstrip() + "\n"
 
 

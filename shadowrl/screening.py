@@ -96,6 +96,11 @@ def per_run(study_df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+SUMMARY_COLUMNS = ["variant", "stage", "runs", "k (ranked runs above π^b)", "frozen runs", "frozen at π^b / agent",
+                   "mean Δ goal rate (ranked)", "qualifies"]
+"""The summary's columns that REPRODUCTION.md and scripts/choose_ad_variants.py show (the notebook shows all)."""
+
+
 def stage(runs: pd.DataFrame, expected_runs: int) -> str:
     """Where a variant stands in the staged screen, from its per-run rows (:func:`per_run`)."""
     if len(runs) >= expected_runs:
@@ -194,10 +199,10 @@ def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, 
     return summary(df, expected_runs=expected_runs(prof), variants=list(prof.variants)), note, df
 
 
-def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame, str]:
-    """The screening's summary and claim verdicts, written as tables, and a figure of per-seed curves.
+def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
+    """The screening's summary, claim verdicts and run-by-run table, written as tables, and a figure of per-seed curves.
 
-    Returns ``(summary, verdicts, note)``; with no finished study run (or no control) both tables are
+    Returns ``(summary, verdicts, runs, note)``; with no finished study run (or no control) the tables are
     empty and ``note`` says what is missing.
     """
     from shadowrl import plots
@@ -212,18 +217,18 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     try:
         table, note, df = study_summary(prof, data_dir)
     except MissingResultsError as exc:
-        return pd.DataFrame(), pd.DataFrame(), f"no control runs: {exc}"
+        return pd.DataFrame(), pd.DataFrame(), pd.DataFrame(), f"no control runs: {exc}"
     if table.empty:
-        return pd.DataFrame(), pd.DataFrame(), note
-    verdicts = claim_verdicts(df)
+        return pd.DataFrame(), pd.DataFrame(), pd.DataFrame(), note
+    verdicts, runs = claim_verdicts(df), run_table(df)
     tables = f"{figures_dir}/tables"
-    write_table(run_table(df), f"screening_{prof.name}_runs", tables, caption=f"Screening {prof.name}, run by run ({note}).")
+    write_table(runs, f"screening_{prof.name}_runs", tables, caption=f"Screening {prof.name}, run by run ({note}).")
     write_table(table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.")
     write_table(verdicts, f"screening_{prof.name}_claims", tables, caption=f"Agent-decision claims per variant, judged per seed ({note}).")
     budget = max(prof.config(n).total_steps for n in prof.names())
     fig = plots.variant_grid(df, list(prof.experiments), f"Screening {prof.name} ({budget:,} steps): π^c per run\n{note}", CONTROL)
     plots.save_figure(fig, f"screening_{prof.name}", figures_dir)
-    return table, verdicts, note
+    return table, verdicts, runs, note
 
 
 def screen_finished(table: pd.DataFrame) -> bool:
@@ -297,6 +302,11 @@ CONFIRM_QUORUM = 4
 """Confirmed with pi^c above pi^b in at least 4 of 5 seeds in both ranked experiments."""
 
 
+def _profile_exists(profile: str) -> bool:
+    """A YAML path, or a named profile that has been written (``ad_confirm`` exists only once the screen has chosen)."""
+    return profile.endswith((".yaml", ".yml")) or profile in profiles.available()
+
+
 def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
     """The confirmation of the screen's choice: ``(per_experiment, verdicts, eval_rows, note)``.
 
@@ -305,7 +315,7 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.Data
     the criterion per variant, or what is missing (no profile yet: the screen has not chosen; or runs to make).
     """
     empty = pd.DataFrame()
-    if not profile.endswith((".yaml", ".yml")) and profile not in profiles.available():
+    if not _profile_exists(profile):
         return empty, empty, empty, ("No variant is being confirmed yet: the screen (above) has not finished choosing; the chosen "
                                      f"variant(s) go into the study profile `{profile}` (docs/decisions.md).")
     prof = profiles.load(profile)
@@ -344,7 +354,7 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.Data
 
 def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[str]:
     """The variants of the confirmation profile whose runs are all done (none while the profile does not exist)."""
-    if not profile.endswith((".yaml", ".yml")) and profile not in profiles.available():
+    if not _profile_exists(profile):
         return []
     prof = profiles.load(profile)
     done = {(n, s) for n, s, _ in _done_runs(prof, data_dir)}
