@@ -14,7 +14,7 @@ import pandas as pd  # noqa: E402
 import seaborn as sns  # noqa: E402
 from matplotlib.colors import ListedColormap, TwoSlopeNorm  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
-from matplotlib.ticker import FuncFormatter  # noqa: E402
+from matplotlib.ticker import FuncFormatter, MaxNLocator  # noqa: E402
 
 from shadowrl import analysis  # noqa: E402
 from shadowrl.envs.reach_avoid import draw_scenario  # noqa: E402
@@ -470,6 +470,7 @@ def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str) -> plt.Figure:
         ax.axvline(0, color="grey", linewidth=0.8)
         ax.set(xlabel="cumulative regret while learning (lower is better)", ylabel="deployed goal rate", ylim=(-0.03, 1.03), title=setting)
         ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:,.0f}k" if x else "0"))
+        ax.xaxis.set_major_locator(MaxNLocator(5))  # wide regret ranges: fewer ticks, so labels never touch
     _shared_legend(fig, axes[0])
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
