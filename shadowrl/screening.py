@@ -250,14 +250,21 @@ def stage2_order(study_df: pd.DataFrame, expected_runs: int) -> list[str]:
 
 
 def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataFrame) -> Optional[str]:
-    """The sweep command for the staged screen's next runs: the unfinished probes (seed 0 of the ranked
-    experiments, in the profile's order), else stage 2 (:func:`stage2_order`); None once the screen is finished."""
+    """The sweep command for the staged screen's next runs, in the declared order (docs/decisions.md, "Order
+    amended"): stage 2 of the variants that passed *both* probes, then the unfinished probes (seed 0 of the
+    ranked experiments, in the profile's order), then the rest of stage 2 (:func:`stage2_order`); None once
+    the screen is finished."""
     stages = dict(zip(table.variant, table.stage)) if len(table) else {}
+    order = stage2_order(study_df, expected_runs(prof))
+    passed_all = f"passed the probe ({len(RANKED)} of {len(RANKED)})"
+    both = [v for v in order if stages.get(v, "").startswith(passed_all)]
+    if both:
+        names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in both for e in prof.experiments)
+        return f"python -m shadowrl sweep --profile {prof.name} --experiments {names}"
     open_probes = [v for v in prof.variants if stages.get(v, "not started") == "not started" or stages[v].startswith("probe running")]
     if open_probes:
         names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in open_probes for e in RANKED)
         return f"python -m shadowrl sweep --profile {prof.name} --seeds {PROBE_SEED} --experiments {names}"
-    order = stage2_order(study_df, expected_runs(prof))
     if order:
         names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in order for e in prof.experiments)
         return f"python -m shadowrl sweep --profile {prof.name} --experiments {names}"

@@ -156,7 +156,8 @@ def test_stage2_runs_the_variants_that_passed_the_probe_best_first():
     assert screening.stage2_order(pd.DataFrame(rows), expected_runs=9) == ["strong", "weak"]
 
 
-def test_next_command_probes_first_then_stage2(tmp_path):
+def test_next_command_follows_the_declared_order(tmp_path):
+    """Stage 2 of the variants that passed both probes, then the open probes, then the rest of stage 2."""
     import yaml
 
     from shadowrl.experiments import profiles
@@ -165,12 +166,16 @@ def test_next_command_probes_first_then_stage2(tmp_path):
     path.write_text(yaml.safe_dump({"name": "screen", "experiments": [DENSE, SPARSE, LAM2], "defaults": {"seeds": [0, 1, 2]},
                                     "variants": {"strong": {"n_critics": 2}, "weak": {"algo": "td3"}, "fresh": {"eta": 0.25}}}))
     prof = profiles.load(str(path))
-    rows = _variant("strong", {(DENSE, 0): 0.9, (LAM2, 0): 0.9}) + _variant("weak", {(DENSE, 0): 0.6, (LAM2, 0): 0.5})
+    stage2 = "python -m shadowrl sweep --profile screen --experiments "
+    weak = _variant("weak", {(DENSE, 0): 0.6, (LAM2, 0): 0.5})  # passes one probe of two
+    rows = _variant("strong", {(DENSE, 0): 0.9, (LAM2, 0): 0.9}) + weak
     df = pd.DataFrame(rows)
+    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
+    assert screening.next_command(prof, table, df) == stage2 + " ".join(f"{e}-strong" for e in (DENSE, SPARSE, LAM2))
+    df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}))
     table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
     assert screening.next_command(prof, table, df) == (
         f"python -m shadowrl sweep --profile screen --seeds 0 --experiments {DENSE}-fresh {LAM2}-fresh")
-    df = pd.DataFrame(rows + _variant("fresh", {(DENSE, 0): 0.5, (LAM2, 0): 0.5}))
+    df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}) + _variant("fresh", {(DENSE, 0): 0.5, (LAM2, 0): 0.5}))
     table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
-    assert screening.next_command(prof, table, df) == ("python -m shadowrl sweep --profile screen --experiments "
-                                                       + " ".join(f"{e}-{v}" for v in ("strong", "weak") for e in (DENSE, SPARSE, LAM2)))
+    assert screening.next_command(prof, table, df) == stage2 + " ".join(f"{e}-weak" for e in (DENSE, SPARSE, LAM2))
