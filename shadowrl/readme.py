@@ -56,8 +56,10 @@ def screening_sentence(tables_dir: str) -> str:
     qualified = list(variants[variants.qualifies].variant)
     complete = int((variants.stage == "complete").sum())
     dropped = int(variants.stage.str.startswith("dropped").sum())
+    reach = int(variants.stage.str.startswith("out of reach").sum())
     return (f" A screen of {len(variants)} variants (readings of the paper's agent decision; issue 12, notebook 09) has {int(variants.runs.sum())} runs: "
-            f"{complete} variant{'s' if complete != 1 else ''} complete, {dropped} dropped at the probe; qualified for confirmation on held-out seeds: "
+            f"{complete} variant{'s' if complete != 1 else ''} complete, {dropped} dropped at the probe"
+            + (f", {reach} out of reach of the complete leader" if reach else "") + "; qualified for confirmation on held-out seeds: "
             + (", ".join(f"`{v}`" for v in qualified) if qualified else "none yet") + ".")
 
 

@@ -149,10 +149,38 @@ def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variant
     control_k = int(df.loc[df.variant == CONTROL, "_k"].iloc[0]) if (df.variant == CONTROL).any() else 0
     complete = df.runs == expected
     df["qualifies"] = [bool(c and k >= QUALIFY_K and k > control_k and v != CONTROL) for c, k, v in zip(complete, df._k, df.variant)]
+    df["stage"] = _out_of_reach(df, runs, expected, study_df.experiment.nunique())
     # Complete variants first (only they are ranked by the criterion), then the control, then the rest.
     df["_group"] = [0 if c and v != CONTROL else 1 if v == CONTROL else 2 for c, v in zip(complete, df.variant)]
     df = df.sort_values(["_group", "_k", "_frozen", "mean Δ goal rate (ranked)"], ascending=[True, False, True, False], kind="stable")
     return df.drop(columns=["_k", "_frozen", "_group"]).reset_index(drop=True)
+
+
+def _max_k(variant_runs: pd.DataFrame, ranked_expected: int) -> int:
+    """The highest k a variant can still reach: its ranked runs above pi^b plus its ranked runs still missing."""
+    ranked = variant_runs[variant_runs.experiment.isin(RANKED)]
+    return int((ranked.delta > 0).sum()) + ranked_expected - len(ranked)
+
+
+def _out_of_reach(df: pd.DataFrame, runs: pd.DataFrame, expected: int, n_experiments: int) -> list[str]:
+    """The stage column with the exact skip applied (docs/decisions.md, "Runs that cannot change the choice").
+
+    Once a complete variant qualifies with k = L, an open variant that can at most reach k < L can be neither
+    the choice nor a tied second, so its missing runs are skipped; its stage names the bound.
+    """
+    if not df.qualifies.any():
+        return list(df.stage)
+    leader_k = int(df.loc[df.qualifies, "_k"].max())
+    ranked_expected = expected * len(RANKED) // max(n_experiments, 1)
+    out = []
+    for variant, stage_now in zip(df.variant, df.stage):
+        open_ = stage_now.startswith(("passed the probe", "probe running", "not started"))
+        bound = _max_k(runs[runs.variant == variant], ranked_expected) if open_ else None
+        if bound is not None and bound < leader_k:
+            stage_now = (f"out of reach (at most k = {bound} of {ranked_expected}, below the complete leader's "
+                         f"{leader_k}); not run further")
+        out.append(stage_now)
+    return out
 
 
 def run_table(study_df: pd.DataFrame) -> pd.DataFrame:
@@ -231,10 +259,14 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     return table, verdicts, runs, note
 
 
+FINISHED_STAGES = ("dropped", "out of reach")
+"""Stages, besides "complete", in which a variant needs no more runs."""
+
+
 def screen_finished(table: pd.DataFrame) -> bool:
-    """Every variant of the staged screen is complete or dropped at the probe (the table of :func:`summary`)."""
+    """Every variant of the staged screen is complete, dropped at the probe or out of reach (the table of :func:`summary`)."""
     variants = table[table.stage != "control"]
-    return bool(len(variants)) and bool(variants.stage.map(lambda s: s == "complete" or s.startswith("dropped")).all())
+    return bool(len(variants)) and bool(variants.stage.map(lambda s: s == "complete" or s.startswith(FINISHED_STAGES)).all())
 
 
 def stage2_order(study_df: pd.DataFrame, expected_runs: int) -> list[str]:
@@ -255,7 +287,7 @@ def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataF
     ranked experiments, in the profile's order), then the rest of stage 2 (:func:`stage2_order`); None once
     the screen is finished."""
     stages = dict(zip(table.variant, table.stage)) if len(table) else {}
-    order = stage2_order(study_df, expected_runs(prof))
+    order = [v for v in stage2_order(study_df, expected_runs(prof)) if not stages.get(v, "").startswith("out of reach")]
     passed_all = f"passed the probe ({len(RANKED)} of {len(RANKED)})"
     both = [v for v in order if stages.get(v, "").startswith(passed_all)]
     if both:
@@ -275,8 +307,8 @@ def choose(table: pd.DataFrame) -> list[str]:
     """The variant(s) to confirm, by the rule in docs/decisions.md: the best qualifying variant by the ranking,
     and the second as well only if it qualifies with the same k (a tie on the primary metric)."""
     if not screen_finished(table):
-        raise ValueError("the screen is not finished: every variant must be complete or dropped at the probe "
-                         f"(still open: {', '.join(table[~table.stage.isin(['control', 'complete']) & ~table.stage.str.startswith('dropped')].variant)})")
+        raise ValueError("the screen is not finished: every variant must be complete, dropped at the probe or out of reach "
+                         f"(still open: {', '.join(table[~table.stage.isin(['control', 'complete']) & ~table.stage.str.startswith(FINISHED_STAGES)].variant)})")
     qualified = table[table.qualifies]
     if qualified.empty:
         return []

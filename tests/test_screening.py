@@ -179,3 +179,40 @@ def test_next_command_follows_the_declared_order(tmp_path):
     df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}) + _variant("fresh", {(DENSE, 0): 0.5, (LAM2, 0): 0.5}))
     table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
     assert screening.next_command(prof, table, df) == stage2 + " ".join(f"{e}-weak" for e in (DENSE, SPARSE, LAM2))
+
+
+def test_a_variant_that_cannot_reach_the_complete_leaders_k_is_out_of_reach():
+    """The exact skip: at most k = 5 of 6 left cannot tie a complete leader at 6, whatever its missing runs show."""
+    ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
+    one_of_two = _variant("one_of_two", {(DENSE, 0): 0.9, (LAM2, 0): 0.5})
+    two_of_two = _variant("two_of_two", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
+    rows = _full("leader", ranked) + one_of_two + two_of_two + _full(CONTROL, set())
+    table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "one_of_two", "two_of_two", "fresh"]).set_index("variant")
+    assert table.loc["one_of_two", "stage"].startswith("out of reach (at most k = 5 of 6, below the complete leader's 6)")
+    assert table.loc["two_of_two", "stage"].startswith("passed the probe (2 of 2)")  # can still tie at 6
+    assert table.loc["fresh", "stage"] == "not started"
+    with pytest.raises(ValueError, match="still open: two_of_two, fresh"):
+        screening.choose(table.reset_index())
+    # A leader at k = 5 leaves the one-of-two variant in reach (it can tie), and a tie is the second choice.
+    weaker = _full("leader", ranked - {(LAM2, 2)}) + one_of_two + _full(CONTROL, set())
+    table = screening.summary(pd.DataFrame(weaker), expected_runs=9).set_index("variant")
+    assert table.loc["one_of_two", "stage"].startswith("passed the probe (1 of 2)")
+    # Once every open variant is out of reach, the screen is finished and the leader is chosen.
+    finished = _full("leader", ranked) + one_of_two + _full(CONTROL, set())
+    table = screening.summary(pd.DataFrame(finished), expected_runs=9)
+    assert screening.screen_finished(table) and screening.choose(table) == ["leader"]
+
+
+def test_findings_and_readme_name_the_stages(tmp_path):
+    from shadowrl import findings, readme
+
+    ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
+    rows = _full("leader", ranked) + _variant("one_of_two", {(DENSE, 0): 0.9, (LAM2, 0): 0.5}) + _full(CONTROL, set())
+    table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "one_of_two", "fresh"])
+    text = findings.screening_findings(table, "note").data
+    assert "Qualified for confirmation: `leader`." in text
+    assert "Out of reach" in text and "`one_of_two`" in text and "Not started: `fresh`." in text
+    (tmp_path / "screening_ad_screen.csv").write_text(table.to_csv(index=False))
+    sentence = readme.screening_sentence(str(tmp_path))
+    assert "3 variants" in sentence and "1 variant complete, 0 dropped at the probe, 1 out of reach" in sentence
+    assert sentence.endswith("qualified for confirmation on held-out seeds: `leader`.")
