@@ -399,13 +399,13 @@ def decision_probe(probes: pd.DataFrame, title: str, saturated: float) -> plt.Fi
     runs = list(dict.fromkeys(probes.run))
     colors = dict(zip(runs, sns.color_palette("colorblind", len(runs))))
     styles = ("-", "--", ":", "-.")
-    panels = (("pre_tanh_mean", "decision before tanh (mean)"), ("agent_share", "states where the agent acts"),
+    panels = (("pre_tanh_mean", "decision before tanh or clamp (mean)"), ("agent_share", "states where the agent acts"),
               ("q_act_preferred_share", "states where the critic\nprefers acting (Q(+1) > Q(-1))"))
     fig, axes = plt.subplots(1, len(panels), figsize=(15, 4.4), squeeze=False)
     for ax, (col, label) in zip(axes[0], panels):
         for run in runs:
             for i, (seed, g) in enumerate(probes[probes.run == run].groupby("seed")):
-                ax.plot(g.timesteps, g[col], styles[i % len(styles)], color=colors[run], linewidth=1.3, label=f"{run}, seed {seed}")
+                ax.plot(g.timesteps, g[col], styles[i % len(styles)], color=colors[run], linewidth=1.3, label=f"{_run_label(run)}, seed {seed}")
         if col == "pre_tanh_mean":
             for y in (-saturated, saturated):
                 ax.axhline(y, color="grey", linestyle=":", linewidth=1)
@@ -415,10 +415,18 @@ def decision_probe(probes: pd.DataFrame, title: str, saturated: float) -> plt.Fi
         ax.set_ylabel(label)
         _steps_axis(ax)
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(3, len(labels)), bbox_to_anchor=(0.5, -0.02), frameon=False, fontsize=8)
+    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), bbox_to_anchor=(0.5, -0.02), frameon=False, fontsize=8)
     fig.suptitle(title, fontsize=11)
-    fig.tight_layout(rect=(0, 0.04 + 0.045 * -(-len(labels) // 3), 1, 1))
+    fig.tight_layout(rect=(0, 0.04 + 0.045 * -(-len(labels) // 4), 1, 1))
     return fig
+
+
+def _run_label(run: str) -> str:
+    """``PROFILE/EXPERIMENT-VARIANT`` as ``VARIANT: EXPERIMENT`` (the profile stands in for a run without a variant),
+    with the ``agent_decision_`` every probed run shares left out, so the legend stays short."""
+    profile, _, name = run.rpartition("/")
+    experiment, _, variant = name.partition("-")
+    return f"{variant or profile or experiment}: {experiment.removeprefix('agent_decision_')}"
 
 
 def peer_regret(regret: pd.DataFrame, title: str) -> plt.Figure:

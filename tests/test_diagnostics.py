@@ -60,3 +60,10 @@ def test_probe_findings_count_the_runs_held_against_the_critic():
     assert "1 of those leave saturation again" in text and "At the end 2 are saturated on every state" in text
     assert "in 1 of those the critic prefers the side" in text and "a seed 0: agent acts in 0%" in text
     assert "2 of 3 (1 without a cached run to compare)" in text
+
+
+def test_probe_legend_names_variant_and_experiment_not_the_whole_path():
+    from shadowrl.plots import _run_label
+
+    assert _run_label("ad_screen/agent_decision_dense_eps02-td3_invert") == "td3_invert: dense_eps02"
+    assert _run_label("reduced/agent_decision_sparse_eps002_lam2") == "reduced: sparse_eps002_lam2"
