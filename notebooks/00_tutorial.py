@@ -38,6 +38,7 @@ lam = 0.0
 prefix_high = 20
 seed = 0
 agent_critics = 1
+decision_gradient = "plain"
 
 # %%
 import gymnasium as gym
@@ -50,7 +51,7 @@ from shadowrl import CombinedPolicy, ShadowDDPG, TTrain, go_to_goal, make_shadow
 from shadowrl.notebooks import check_tutorial_parameters
 
 check_tutorial_parameters(switch=switch, train_steps=train_steps, net_arch=net_arch, q_margin=q_margin, eta=eta, lam=lam,
-                          prefix_high=prefix_high, seed=seed, agent_critics=agent_critics)
+                          prefix_high=prefix_high, seed=seed, agent_critics=agent_critics, decision_gradient=decision_gradient)
 th.set_num_threads(1)
 
 # %% [markdown]
@@ -129,6 +130,22 @@ print(f"agent switch: a^a = {raw[:-1].round(2)}, a_decision = {a_decision:.3f}, 
       f"{'agent' if a_decision > eta else 'baseline'} acts; penalty -lambda*|a^a - a^b| = {-lam * np.linalg.norm(raw[:-1] - a_b):.3f}")
 
 # %% [markdown]
+# The decision entry is the actor's last output, squashed by tanh like the others. Far from 0, tanh passes almost
+# none of the critic's gradient back, so a decision that drifted far to one side cannot come back however much the
+# critic prefers the other side. Here is the gradient on the pre-activation for a loss that wants the decision
+# higher, at 0.5 and at 12: with tanh, and with the final layer of exercise 8 (no tanh on the decision, a clamp in
+# the forward pass, and Hausknecht & Stone's inverted gradient, which past a bound points back inside). A gradient
+# step subtracts the gradient: a negative value raises the pre-activation, a positive one lowers it, and 0 leaves it.
+
+# %%
+from shadowrl.networks import InvertingLinear  # noqa: E402
+
+for name, layer in (("tanh", th.tanh), ("inverting_linear", InvertingLinear((2,)))):
+    x = th.tensor([[0.0, 0.0, 0.5], [0.0, 0.0, 12.0]], requires_grad=True)
+    (-layer(x)[:, 2].sum()).backward()           # minimising -decision: the gradient says which way it moves
+    print(f"{name:17s} d loss / d pre-activation at 0.5 and 12: {x.grad[:, 2].numpy().round(4)}")
+
+# %% [markdown]
 # ## 3. The training env
 # `make_shadow_env` wraps any Gymnasium env: a **baseline prefix** of random length $t_{train} \sim U\{0..h\}$ runs
 # the baseline first (so episodes start where the baseline takes the system), then the switch. For the Q switch
@@ -176,6 +193,10 @@ if switch == "q":
 else:
     # agent_critics = 2: DDPG with two critics and the minimum in the target (exercise 7)
     model = DDPG("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch, "n_critics": agent_critics}, **common)
+    if decision_gradient != "plain":  # exercise 8: the decision entry's final layer without tanh
+        from shadowrl.networks import invert_decision_gradients
+
+        invert_decision_gradients(model, decision_gradient)
 regret = TrainingEpisodeLogger(lambda: gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, "../build/tutorial_train.csv")
 model.learn(train_steps, callback=[regret, Watch(regret, every=min(1000, train_steps))], progress_bar=True);
 
@@ -221,3 +242,7 @@ draw(stuck, path, acted, title=f"pi^c after {train_steps:,} steps ({switch} swit
 #    same critic that values it, so a single critic overrates the agent's own action; does the agent take over
 #    less often now? *Look at:* the agent share in the log, and compare with exercise 3. (In the screen of
 #    `notebooks/09_agent_decision_screening`, this change alone was the first variant to qualify.)
+# 8. **A decision that cannot saturate.** With `switch = "agent"`, set `decision_gradient = "inverting_linear"`.
+#    *Predict:* from the gradient printed in section 2, can the decision still freeze at one side? *Look at:* the
+#    agent share in the log: does it stay between 0 and 1, and move? Compare with exercise 3. (The decision probe
+#    in notebook 09 shows the same thing over training, run by run.)

@@ -162,7 +162,7 @@ def regenerate(
 
 
 def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_margin: Any, eta: Any, lam: Any, prefix_high: Any, seed: Any,
-                              agent_critics: Any = 1) -> None:
+                              agent_critics: Any = 1, decision_gradient: Any = "plain") -> None:
     """The tutorial's parameters, each checked with an error that names it."""
     from shadowrl.experiments.config import _is_int as _int, _is_num as _num
 
@@ -184,3 +184,7 @@ def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_ma
         raise ValueError(f"tutorial parameter 'seed' must be an integer >= 0, got {seed!r}")
     if agent_critics not in (1, 2) or isinstance(agent_critics, bool):
         raise ValueError(f"tutorial parameter 'agent_critics' must be 1 (DDPG's single critic) or 2 (twin minimum), got {agent_critics!r}")
+    from shadowrl.shadow.agent_switch import DECISION_GRADIENTS
+
+    if decision_gradient not in DECISION_GRADIENTS:
+        raise ValueError(f"tutorial parameter 'decision_gradient' must be one of {DECISION_GRADIENTS}, got {decision_gradient!r}")

@@ -117,7 +117,7 @@ def test_tutorial_runs_top_to_bottom_at_a_tiny_budget(tmp_path):
     from shadowrl.notebooks import kernel_name
 
     for params in ({"train_steps": 300}, {"train_steps": 300, "switch": "agent", "lam": 2.0, "eta": 0.9, "prefix_high": 0,
-                                                   "agent_critics": 2}):
+                                                   "agent_critics": 2, "decision_gradient": "inverting_linear"}):
         out = tmp_path / "tutorial.ipynb"
         pm.execute_notebook(NOTEBOOKS[0], str(out), parameters=params, cwd=NOTEBOOK_DIR, kernel_name=kernel_name(), progress_bar=False)
         text = json.dumps(json.load(open(out)))
@@ -130,6 +130,7 @@ def test_tutorial_parameters_are_checked():
     good = {"switch": "q", "train_steps": 10, "net_arch": [8], "q_margin": 0.0, "eta": 0.5, "lam": 0.0, "prefix_high": 0, "seed": 0}
     check_tutorial_parameters(**good)
     for name, bad in (("switch", "both"), ("train_steps", 0), ("net_arch", []), ("q_margin", -1), ("eta", 2), ("lam", -0.5),
-                      ("prefix_high", -1), ("seed", 1.5), ("agent_critics", 3)):
+                      ("prefix_high", -1), ("seed", 1.5), ("agent_critics", 3),
+                      ("decision_gradient", "linear")):
         with pytest.raises(ValueError, match=name):
             check_tutorial_parameters(**{**good, name: bad})
