@@ -140,7 +140,7 @@ def regenerate(
         try:
             pm.execute_notebook(
                 src, out, parameters=params, cwd=os.path.dirname(src), kernel_name=kernel,
-                execution_timeout=timeout, progress_bar=False, log_output=False, report_mode=False,
+                execution_timeout=timeout, progress_bar=False, log_output=False, report_mode=False, config=_kernel_config(),
             )
         except pm.PapermillExecutionError as exc:
             failures.append(os.path.basename(src))
@@ -159,6 +159,15 @@ def regenerate(
         console.log("README.md: generated numbers rewritten from figures/tables/")
     console.log(f"all {len(paths)} notebooks done; figures in {params['figures_dir']}")
     return 0
+
+
+def _kernel_config() -> Any:
+    """Encrypt the kernel's local connection where pyzmq can (CurveZMQ, offered by the kernelspec): ipykernel 7.3+
+    otherwise prints a warning about unencrypted TCP for every notebook ``make figures`` runs."""
+    import zmq
+    from traitlets.config import Config
+
+    return Config({"KernelManager": {"transport_encryption": "auto"}}) if zmq.has("curve") else Config()
 
 
 def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_margin: Any, eta: Any, lam: Any, prefix_high: Any, seed: Any,

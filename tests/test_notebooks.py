@@ -60,12 +60,16 @@ def test_bad_parameters_name_the_parameter():
         discover(["99_nothing"])
 
 
-def test_missing_runs_fail_with_the_command_that_makes_them(tmp_path, capsys):
+def test_missing_runs_fail_with_the_command_that_makes_them(tmp_path, capfd):
+    import zmq
+
     code = regenerate(profile="smoke", notebooks=["02"], data_dir=str(tmp_path / "empty"), build_dir=str(tmp_path / "build"),
                       figures_dir=str(tmp_path / "fig"), train_missing=False, workers=1, timeout=300)
     assert code == 1
-    err = capsys.readouterr().err
+    err = capfd.readouterr().err  # capfd: the kernel is a subprocess writing to the same stderr
     assert "FAILED 02_agent_only.ipynb in cell" in err and "MissingResultsError" in err
+    if zmq.has("curve"):  # the kernel's connection is encrypted, so ipykernel has nothing to warn about
+        assert "without encryption" not in err
     executed = json.load(open(tmp_path / "build" / "smoke" / "02_agent_only.ipynb"))
     text = json.dumps(executed)
     assert "python -m shadowrl sweep --profile smoke" in text  # the message names the command
