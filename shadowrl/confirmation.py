@@ -10,7 +10,10 @@ only (no retraining). It reads files and evaluates saved models; it never trains
 from __future__ import annotations
 
 import dataclasses
+import glob
+import hashlib
 import math
+import os
 from typing import Any, Optional, Sequence
 
 import pandas as pd
@@ -38,12 +41,53 @@ def heldout_status(data_dir: str, profile: str = HELDOUT_PROFILE, experiment: st
     return sum(s == "done" for s in states), len(states)
 
 
+CACHE_ENV = "SHADOWRL_CACHE_DIR"
+"""Where evaluations of saved models are kept (default ``~/.cache/shadowrl``; an empty value turns the cache off)."""
+
+
+def _cache_path(profile: str, experiment: str, seeds: Sequence[int], data_dir: str, test_seed_offset: int,
+                margin: Optional[float]) -> Optional[str]:
+    """The cache file of one evaluation, keyed on everything its numbers depend on: the saved models' bytes,
+    the run config, the test set and margin, and the package's source (so any code change re-evaluates)."""
+    from shadowrl.experiments.cache import RunKey, run_dir
+
+    root = os.environ.get(CACHE_ENV, os.path.join(os.path.expanduser("~"), ".cache", "shadowrl"))
+    if not root:
+        return None
+    prof = profiles.load(profile)
+    h = hashlib.sha256(repr((experiment, tuple(seeds), int(test_seed_offset), margin, sorted(prof.config(experiment).to_dict().items()))).encode())
+    for seed in seeds:
+        with open(os.path.join(run_dir(data_dir, RunKey(prof.name, experiment, seed)), "model.zip"), "rb") as f:
+            h.update(f.read())
+    package = os.path.dirname(os.path.abspath(__file__))
+    for src in sorted(glob.glob(os.path.join(package, "**", "*.py"), recursive=True)):
+        with open(src, "rb") as f:
+            h.update(os.path.relpath(src, package).encode() + f.read())
+    return os.path.join(root, "evaluate_models", f"{h.hexdigest()[:24]}.csv")
+
+
 def evaluate_models(profile: str, seeds: Sequence[int], data_dir: str, test_seed_offset: int,
                     margin: Optional[float] = None, experiment: str = EXPERIMENT) -> pd.DataFrame:
     """pi^c and pi^b of saved Q-switch models on the test set drawn from ``test_seed_offset``.
 
-    ``margin`` replaces the rule's decision margin for this evaluation only.
+    ``margin`` replaces the rule's decision margin for this evaluation only. Results are cached by content
+    (:data:`CACHE_ENV`): notebooks 05 and 08 both need them, and each runs in its own kernel.
     """
+    path = _cache_path(profile, experiment, seeds, data_dir, test_seed_offset, margin)
+    if path and os.path.exists(path):
+        return pd.read_csv(path)
+    table = _evaluate_models(profile, seeds, data_dir, test_seed_offset, margin, experiment)
+    if path:
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        tmp = f"{path}.{os.getpid()}.part"
+        table.to_csv(tmp, index=False)
+        os.replace(tmp, path)  # atomic: an interrupted write never leaves a half file to be read
+        return pd.read_csv(path)  # the same numbers, to the digit, as every later (cached) call returns
+    return table
+
+
+def _evaluate_models(profile: str, seeds: Sequence[int], data_dir: str, test_seed_offset: int,
+                     margin: Optional[float], experiment: str) -> pd.DataFrame:
     from shadowrl.experiments.train import env_factory
     from shadowrl.figures import load_model
 

@@ -7,6 +7,12 @@ torch.set_num_threads(1)
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _evaluation_cache_in_a_temporary_folder(tmp_path_factory):
+    """The suite never writes into the user's cache (shadowrl.confirmation.CACHE_ENV); notebooks it runs inherit this."""
+    os.environ["SHADOWRL_CACHE_DIR"] = str(tmp_path_factory.mktemp("shadowrl_cache"))
+
+
 @pytest.fixture
 def open_scenario():
     """No obstacle, agent far from the goal."""
