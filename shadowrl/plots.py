@@ -350,16 +350,18 @@ def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: st
     return fig
 
 
-def variant_grid(study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str, ncols: int = 4) -> plt.Figure:
+def variant_grid(study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str, ncols: int = 4,
+                 stages: Optional[dict[str, str]] = None) -> plt.Figure:
     """One panel per variant of a screen: pi^c goal rate of each run (colour = experiment, one thin line per
     seed), the control's runs of the same seeds dashed and faint, pi^b dotted. A panel per variant stays
-    readable with many variants, where one panel with every variant does not."""
+    readable with many variants, where one panel with every variant does not. ``stages`` (variant -> a few
+    words) goes under each panel's name, so the figure says where each variant stands."""
     style()
     variants = [v for v in dict.fromkeys(study_df.variant) if v != control]
     colors = dict(zip(experiments, sns.color_palette("colorblind", len(experiments))))
     ncols = max(1, min(ncols, len(variants)))
     nrows = max(1, -(-len(variants) // ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.3 * ncols, 2.5 * nrows + 0.8), squeeze=False, sharex=True, sharey=True)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.3 * ncols, (2.75 if stages else 2.5) * nrows + 0.8), squeeze=False, sharex=True, sharey=True)
     ctrl = study_df[(study_df.variant == control) & (study_df.policy == "combined")]
     base = study_df[study_df.policy == "baseline"].groupby("timesteps").goal_rate.mean()
     for ax, variant in zip(axes.ravel(), variants):
@@ -373,7 +375,8 @@ def variant_grid(study_df: pd.DataFrame, experiments: Sequence[str], title: str,
                 ax.plot(g.timesteps, g.goal_rate, color=colors[exp], linewidth=1.2, alpha=0.9)
         ax.plot(base.index, base.values, ":", color="black", linewidth=1.0)
         n = d.groupby(["experiment", "seed"]).ngroups
-        ax.set_title(f"{variant} ({n} run{'s' if n != 1 else ''})", fontsize=9)
+        runs = f"{n} run{'s' if n != 1 else ''}"
+        ax.set_title(f"{variant}\n{runs} · {stages[variant]}" if stages and variant in stages else f"{variant} ({runs})", fontsize=9)
         ax.set_ylim(-0.05, 1.05)
         _steps_axis(ax)
     for ax in axes.ravel()[len(variants):]:

@@ -254,13 +254,25 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     write_table(table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.")
     write_table(verdicts, f"screening_{prof.name}_claims", tables, caption=f"Agent-decision claims per variant, judged per seed ({note}).")
     budget = max(prof.config(n).total_steps for n in prof.names())
-    fig = plots.variant_grid(df, list(prof.experiments), f"Screening {prof.name} ({budget:,} steps): π^c per run\n{note}", CONTROL)
+    fig = plots.variant_grid(df, list(prof.experiments), f"Screening {prof.name} ({budget:,} steps): π^c per run\n{note}", CONTROL,
+                             stages={v: short_stage(st, k) for v, st, k in zip(table.variant, table.stage, table["k (ranked runs above π^b)"])})
     plots.save_figure(fig, f"screening_{prof.name}", figures_dir)
     return table, verdicts, runs, note
 
 
 FINISHED_STAGES = ("dropped", "out of reach")
 """Stages, besides "complete", in which a variant needs no more runs."""
+
+
+def short_stage(stage: str, k: str) -> str:
+    """A few words for a figure: where a variant stands in the staged screen (``stage`` and ``k`` from :func:`summary`)."""
+    if stage == "complete":
+        return f"complete, k = {k}"
+    for start, words in (("dropped", "dropped at the probe"), ("out of reach", "out of reach"),
+                         ("passed the probe", f"stage 2, k = {k} so far"), ("probe running", "probe running")):
+        if stage.startswith(start):
+            return words
+    return stage
 
 
 def screen_finished(table: pd.DataFrame) -> bool:

@@ -216,3 +216,10 @@ def test_findings_and_readme_name_the_stages(tmp_path):
     sentence = readme.screening_sentence(str(tmp_path))
     assert "3 variants" in sentence and "1 variant complete, 0 dropped at the probe, 1 out of reach" in sentence
     assert sentence.endswith("qualified for confirmation on held-out seeds: `leader`.")
+
+
+def test_short_stage_words_for_the_figure():
+    assert screening.short_stage("complete", "6 of 6") == "complete, k = 6 of 6"
+    assert screening.short_stage("dropped at the probe (0 of 2 above π^b)", "0 of 2") == "dropped at the probe"
+    assert screening.short_stage("passed the probe (2 of 2); stage 2: 4 of 9 runs", "4 of 4") == "stage 2, k = 4 of 4 so far"
+    assert screening.short_stage("out of reach (at most k = 5 of 6, below the complete leader's 6); not run further", "1 of 2") == "out of reach"
