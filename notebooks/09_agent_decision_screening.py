@@ -27,9 +27,11 @@
 # experiments, without *frozen* runs (agent share stuck at exactly 0 or 1); and, in the curves, seeds that still
 # move at $5\cdot10^4$ steps. The study is resumable and may be incomplete: the note says how many runs are done.
 # The screen is staged (docs/decisions.md, "Staged screening"): each variant first runs two *probe* runs (dense and
-# $\lambda=2$, seed 0); a variant below $\pi^b$ in both stops there, the others run all nine. The "stage" column
-# says where each variant stands. The variant(s) it chooses are then confirmed on seeds 5-9 and a held-out test
-# set (last part).
+# $\lambda=2$, seed 0); a variant below $\pi^b$ in both stops there, the others run all nine. Once a complete
+# variant qualifies with some $k$, a variant that can no longer reach that $k$ (its $k$ so far plus its missing
+# ranked runs) is *out of reach*: no result of its missing runs could change the choice, so they are skipped.
+# The "stage" column says where each variant stands. The variant(s) it chooses are then confirmed on seeds 5-9
+# and a held-out test set (last part).
 
 # %% tags=["parameters"]
 profile = "reduced"
