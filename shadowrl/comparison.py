@@ -32,6 +32,10 @@ class Arm:
     deploys: str
 
 
+AD_VARIANT_PROFILE = "peers_ad"
+"""The agent-decision arm with the best screened variant known when the peers ran (``peers_ad.yaml``)."""
+
+
 def _arms() -> list[Arm]:
     arms = []
     for setting, tag, ad in (("sparse ε=0.02", "sparse_eps002", "agent_decision_sparse_eps002_lam2"), ("dense ε=0.2", "dense_eps02", "agent_decision_dense_eps02")):
@@ -43,9 +47,12 @@ def _arms() -> list[Arm]:
             Arm("residual RL", "residual RL", setting, "peers", f"peer_residual_{tag}", "agent", "clip(a^b + a^r)"),
             Arm("shadow mode, Q switch (plain rule)", "shadow mode", setting, q_profile, f"q_switch_plain_{tag}", "combined", "π^c"),
             Arm("shadow mode, Q switch (default rule)", "shadow mode", setting, q_profile, f"q_switch_{tag}", "combined", "π^c"),
-            # the shipped reading until a screened variant is confirmed (issue 12): its arm then needs runs of seeds 0-4 here
+            # the shipped reading, and beside it the best screened variant known (issue 12) in its own profile
             Arm("shadow mode, agent decision (shipped reading" + (", λ=2)" if "lam2" in ad else ")"), "shadow mode", setting, "reduced", ad, "combined", "π^c"),
         ]
+        variant_profile = profiles.load(AD_VARIANT_PROFILE)
+        arms += [Arm(f"shadow mode, agent decision ({variant}" + (", λ=2)" if "lam2" in ad else ")"), "shadow mode", setting,
+                     variant_profile.name, f"{ad}{profiles.VARIANT_SEP}{variant}", "combined", "π^c") for variant in variant_profile.variants]
     return arms
 
 

@@ -154,3 +154,17 @@ def test_peer_table_numbers_on_the_shipped_arms():
     assert len(s) == 5 and s.seed.tolist() == [0, 1, 2, 3, 4]
     assert ((0 <= s.worse_than_baseline) & (s.worse_than_baseline <= 1)).all() and (s.training_collisions >= 0).all()
     assert (s.goal_rate > s.baseline_goal_rate).all()  # as the reproduction table says: 5 of 5
+
+
+def test_the_agent_decision_variant_arm_has_its_own_runs_at_the_peers_budget():
+    from shadowrl import comparison
+
+    prof = profiles.load(comparison.AD_VARIANT_PROFILE)
+    arms = [a for a in comparison.ARMS if a.profile == prof.name]
+    assert {a.setting for a in arms} == {"sparse ε=0.02", "dense ε=0.2"} and len(arms) == 2 * len(prof.variants)
+    for arm in arms:
+        config = prof.config(arm.experiment)
+        assert config.switch == "agent" and config.total_steps == 100_000 and list(config.seeds) == [0, 1, 2, 3, 4]
+        assert config.test_seed_offset == profiles.load("peers").config("peer_residual_dense_eps02").test_seed_offset  # the same test set
+        screened = profiles.load("ad_screen").config(arm.experiment)  # the variant is the one the screen ran
+        assert (config.algo, config.decision_gradient) == (screened.algo, screened.decision_gradient)
