@@ -31,6 +31,9 @@ variants:
   # added 2026-12-16 before their runs, after the probe showed tanh saturation (docs/decisions.md)
   td3_invert_linear: {algo: td3, decision_gradient: inverting_linear}
   twin_min_invert_linear: {n_critics: 2, decision_gradient: inverting_linear}
+  # 8 as the issue words it, "obs_rescale combined with the best of the above": the leader td3_invert_linear
+  # with the observation rescaled; added 2026-12-16 (second session) before its runs
+  td3_invert_linear_rescale: {algo: td3, decision_gradient: inverting_linear, obs_rescale: true}
   # 4: the literal "truncation" mapping, and eta
   clip: {decision_map: clip}
   eta025: {eta: 0.25}
