@@ -11,6 +11,7 @@ reads files and never trains.
 
 from __future__ import annotations
 
+import json
 import os
 from typing import Optional
 
@@ -273,6 +274,33 @@ def short_stage(stage: str, k: str) -> str:
         if stage.startswith(start):
             return words
     return stage
+
+
+def remaining_runs(table: pd.DataFrame, expected: int) -> tuple[int, int]:
+    """``(at least, at most)`` runs the staged screen still needs: a variant in stage 2 needs all its missing runs;
+    one whose probe is open needs its probe runs, and its other runs too if it passes."""
+    low = high = 0
+    for stage_now, runs in zip(table.stage, table.runs):
+        if stage_now.startswith("passed the probe"):
+            low, high = low + expected - runs, high + expected - runs
+        elif stage_now.startswith(("probe running", "not started")):
+            low, high = low + len(RANKED) - runs, high + expected - runs
+    return low, high
+
+
+def core_hours_note(prof: profiles.Profile, data_dir: str, table: pd.DataFrame) -> str:
+    """How much of the screen is left, in runs and in core-hours at the measured mean wall time of its runs."""
+    done = _done_runs(prof, data_dir)
+    low, high = remaining_runs(table, expected_runs(prof))
+    if not done or not high:
+        return f"the screen needs {low}-{high} more runs"
+    walls = []
+    for _, _, path in done:
+        with open(os.path.join(path, "meta.json")) as f:
+            walls.append(float(json.load(f)["wall_time_s"]))
+    per_run = float(np.mean(walls)) / 3600
+    return (f"the screen needs {low}-{high} more runs, {low * per_run:.1f}-{high * per_run:.1f} core-hours at the measured "
+            f"{per_run * 60:.0f} min per run (mean over its {len(walls)} done runs, one core each)")
 
 
 def screen_finished(table: pd.DataFrame) -> bool:

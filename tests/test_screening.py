@@ -223,3 +223,12 @@ def test_short_stage_words_for_the_figure():
     assert screening.short_stage("dropped at the probe (0 of 2 above π^b)", "0 of 2") == "dropped at the probe"
     assert screening.short_stage("passed the probe (2 of 2); stage 2: 4 of 9 runs", "4 of 4") == "stage 2, k = 4 of 4 so far"
     assert screening.short_stage("out of reach (at most k = 5 of 6, below the complete leader's 6); not run further", "1 of 2") == "out of reach"
+
+
+def test_remaining_runs_bounds_what_the_screen_still_needs():
+    ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
+    rows = (_full("leader", ranked) + _variant("stage2", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
+            + _variant("half_probe", {(DENSE, 0): 0.9}) + _variant("reach", {(DENSE, 0): 0.9, (LAM2, 0): 0.5}) + _full(CONTROL, set()))
+    table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "stage2", "half_probe", "reach", "fresh"])
+    # stage2: 7 runs; half_probe: 1 probe run, or 8 if it passes; reach: out of reach, none; fresh: 2, or 9
+    assert screening.remaining_runs(table, 9) == (7 + 1 + 2, 7 + 8 + 9)
