@@ -1,8 +1,9 @@
 """Apply the screen's pre-declared rule and write the confirmation profile (issue 12; docs/decisions.md).
 
-Usage: python scripts/choose_ad_variants.py [--data-dir data] [--write]
+Usage: python scripts/choose_ad_variants.py [--data-dir data] [--write | --write-leader]
 Prints the screen's ranking and the chosen variant(s); with --write, writes
-shadowrl/experiments/profiles/ad_confirm.yaml (refuses to overwrite one that exists). Reads files; never trains.
+shadowrl/experiments/profiles/ad_confirm.yaml with the choice (keeping a leader confirmed early); with
+--write-leader, writes it with the current leader before the screen ends. Reads files; never trains.
 """
 
 from __future__ import annotations
@@ -21,12 +22,27 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data-dir", default="data")
     parser.add_argument("--study", default=screening.SCREEN_PROFILE)
-    parser.add_argument("--write", action="store_true", help="write the ad_confirm profile")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--write", action="store_true", help="write the ad_confirm profile with the screen's choice")
+    mode.add_argument("--write-leader", action="store_true",
+                      help="write the ad_confirm profile with the current leader before the screen ends (docs/decisions.md)")
     args = parser.parse_args(argv)
     prof = profiles.load(args.study)
     table, note, study_df = screening.study_summary(prof, args.data_dir)
     print(note)
     print(table[screening.SUMMARY_COLUMNS].to_markdown(index=False))
+    path = os.path.join(profiles.PROFILE_DIR, f"{screening.CONFIRM_PROFILE}.yaml")
+    existing = list(profiles.load(path).variants) if os.path.exists(path) else []
+    if args.write_leader:
+        lead = screening.leader(table)
+        if lead is None:
+            print("\nno complete variant qualifies yet: no leader to confirm", file=sys.stderr)
+            return 1
+        if existing:
+            print(f"{path} exists (variants: {', '.join(existing)}); not overwritten", file=sys.stderr)
+            return 1
+        _write(path, prof, [lead], "the screen's leader, confirmed before the screen ends")
+        return 0
     try:
         chosen = screening.choose(table)
     except ValueError as exc:
@@ -41,15 +57,21 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     print(f"\nchosen for confirmation: {', '.join(chosen)}")
     if args.write:
-        path = os.path.join(profiles.PROFILE_DIR, f"{screening.CONFIRM_PROFILE}.yaml")
-        if os.path.exists(path):
-            print(f"{path} exists; not overwritten", file=sys.stderr)
-            return 1
-        with open(path, "w") as f:
-            f.write("# Written by scripts/choose_ad_variants.py from the ad_screen results; the rule is in docs/decisions.md.\n")
-            yaml.safe_dump(screening.confirm_profile(prof.name, chosen), f, sort_keys=False, width=120)
-        print(f"wrote {path}; train it with: python -m shadowrl sweep --profile {screening.CONFIRM_PROFILE}")
+        variants = screening.confirm_variants(table, existing)
+        if variants == existing:
+            print(f"{path} already holds {', '.join(existing)}; nothing to write")
+            return 0
+        _write(path, prof, variants, "the screen's choice" + (f", then {', '.join(v for v in variants if v not in chosen)} "
+                                                                  "(confirmed early as the leader)" if len(variants) > len(chosen) else ""))
     return 0
+
+
+def _write(path: str, study: profiles.Profile, variants: list[str], what: str) -> None:
+    spec = screening.confirm_profile(study.path, variants)  # checked before the file is touched
+    with open(path, "w") as f:
+        f.write(f"# Written by scripts/choose_ad_variants.py from the {study.name} results: {what}. The rules are in docs/decisions.md.\n")
+        yaml.safe_dump(spec, f, sort_keys=False, width=120)
+    print(f"wrote {path} ({', '.join(variants)}); train it with: python -m shadowrl sweep --profile {screening.CONFIRM_PROFILE} --workers 2")
 
 
 if __name__ == "__main__":

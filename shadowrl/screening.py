@@ -356,6 +356,34 @@ def choose(table: pd.DataFrame) -> list[str]:
     return list(qualified.variant.iloc[:2]) if len(qualified) > 1 and k.iloc[0] == k.iloc[1] else [qualified.variant.iloc[0]]
 
 
+def leader(table: pd.DataFrame) -> Optional[str]:
+    """The complete qualifying variant ranked first by the criterion (the summary is ranked), or None."""
+    qualified = table[table.qualifies] if len(table) else table
+    return None if qualified.empty else str(qualified.variant.iloc[0])
+
+
+def confirm_variants(table: pd.DataFrame, existing: list[str]) -> list[str]:
+    """The variants the confirmation profile should hold once the screen has chosen: the choice first, then any
+    variant already there (confirmed early as the leader), so its runs stay listed."""
+    chosen = choose(table)
+    return chosen + [v for v in existing if v not in chosen]
+
+
+def confirmation_role(variant: str, table: pd.DataFrame) -> str:
+    """What a variant of the confirmation profile stands for, against the screen (docs/decisions.md, "The
+    leader's confirmation may start early"); empty without screen runs to judge it by."""
+    if table.empty:
+        return ""
+    if screen_finished(table):
+        return "the screen's choice" if variant in choose(table) else "confirmed early as the leader; not the screen's final choice"
+    return "the screen's leader so far, confirmed early; the screen is still open"
+
+
+def _role(variant: str, screen: pd.DataFrame) -> str:
+    role = confirmation_role(variant, screen)
+    return f" ({role})" if role else ""
+
+
 def confirm_profile(study: str, variants: list[str], seeds: tuple[int, ...] = (5, 6, 7, 8, 9), total_steps: int = 100_000,
                     test_seed_offset: int = 2_000_000) -> dict:
     """The ``ad_confirm`` profile for ``variants`` of ``study``: every agent-decision experiment, fresh seeds, held-out test set."""
@@ -417,16 +445,21 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.Data
                      "agent share": analysis.format_mean_std(g.agent_share.mean(), g.agent_share.std(ddof=0))})
     table = pd.DataFrame(rows)
     lines = [status + "."]
+    try:
+        screen, _, _ = study_summary(profiles.load(SCREEN_PROFILE), data_dir)
+    except analysis.MissingResultsError:
+        screen = pd.DataFrame()
     for variant in prof.variants:
         r = runs[(runs.variant == variant) & runs.experiment.isin(RANKED)]
         counts = {e: int((r[r.experiment == e].delta > 0).sum()) for e in RANKED}
         n = {e: int((r.experiment == e).sum()) for e in RANKED}
         n_expected = {e: len(prof.config(f"{e}{profiles.VARIANT_SEP}{variant}").seeds) for e in RANKED}
         if n != n_expected:
-            lines.append(f"`{variant}`: not judged yet ({sum(n.values())} of {sum(n_expected.values())} runs of the two ranked experiments).")
+            lines.append(f"`{variant}`{_role(variant, screen)}: not judged yet ({sum(n.values())} of "
+                         f"{sum(n_expected.values())} runs of the two ranked experiments).")
             continue
         ok = all(counts[e] >= CONFIRM_QUORUM for e in RANKED)
-        lines.append(f"`{variant}`: **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in " + " and ".join(
+        lines.append(f"`{variant}`{_role(variant, screen)}: **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in " + " and ".join(
             f"{counts[e]} of {n[e]} seeds ({e})" for e in RANKED) + f" (criterion: at least {CONFIRM_QUORUM} of 5 in both).")
     return table, claim_verdicts(df), df, " ".join(lines)
 

@@ -232,3 +232,52 @@ def test_remaining_runs_bounds_what_the_screen_still_needs():
     table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "stage2", "half_probe", "reach", "fresh"])
     # stage2: 7 runs; half_probe: 1 probe run, or 8 if it passes; reach: out of reach, none; fresh: 2, or 9
     assert screening.remaining_runs(table, 9) == (7 + 1 + 2, 7 + 8 + 9)
+
+
+def _screen(finished: bool) -> pd.DataFrame:
+    ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
+    rows = _full("leader", ranked) + _full("runner_up", ranked - {(LAM2, 2)}) + _full(CONTROL, set())
+    if not finished:
+        rows += _variant("open", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
+    return screening.summary(pd.DataFrame(rows), expected_runs=9)
+
+
+def test_leader_role_and_the_variants_the_confirmation_holds():
+    open_screen, finished = _screen(False), _screen(True)
+    assert screening.leader(open_screen) == "leader" and screening.leader(pd.DataFrame()) is None
+    assert screening.confirmation_role("leader", pd.DataFrame()) == ""  # no screen runs: nothing to say
+    assert screening.confirmation_role("leader", open_screen).startswith("the screen's leader so far, confirmed early")
+    assert screening.confirmation_role("leader", finished) == "the screen's choice"
+    assert screening.confirm_variants(finished, []) == ["leader"]  # the runner-up's k (5) is below the leader's (6)
+    assert screening.confirm_variants(finished, ["leader"]) == ["leader"]
+    assert screening.confirm_variants(finished, ["early"]) == ["leader", "early"]  # a leader confirmed early stays listed
+    assert screening.confirmation_role("early", finished).startswith("confirmed early as the leader; not the screen's final choice")
+
+
+def test_chooser_writes_the_leader_early_and_then_the_choice(tmp_path, monkeypatch, capsys):
+    import importlib.util
+    import os
+
+    import yaml
+
+    from shadowrl.experiments import profiles
+
+    spec = importlib.util.spec_from_file_location("choose", os.path.join(os.path.dirname(__file__), "..", "scripts", "choose_ad_variants.py"))
+    choose = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(choose)
+    screen_path = os.path.join(profiles.PROFILE_DIR, "ad_screen.yaml")
+    tables = iter([_screen(False), _screen(False), _screen(True)])
+    monkeypatch.setattr(screening, "study_summary", lambda prof, data_dir: (next(tables), "note", pd.DataFrame()))
+    monkeypatch.setattr(screening, "next_command", lambda *a: None)
+    monkeypatch.setattr(screening, "core_hours_note", lambda *a: "")
+    monkeypatch.setattr(screening, "choose", lambda table: ["td3_invert_linear"] if screening.screen_finished(table) else
+                        (_ for _ in ()).throw(ValueError("the screen is not finished")))
+    monkeypatch.setattr(screening, "leader", lambda table: "td3_invert_linear")
+    monkeypatch.setattr(profiles, "PROFILE_DIR", str(tmp_path))
+    assert choose.main(["--study", screen_path, "--write"]) == 1  # nothing is chosen while the screen is open
+    assert not (tmp_path / "ad_confirm.yaml").exists()
+    assert choose.main(["--study", screen_path, "--write-leader"]) == 0
+    written = yaml.safe_load((tmp_path / "ad_confirm.yaml").read_text())
+    assert list(written["variants"]) == ["td3_invert_linear"] and written["defaults"]["seeds"] == [5, 6, 7, 8, 9]
+    assert choose.main(["--study", screen_path, "--write"]) == 0
+    assert "already holds td3_invert_linear; nothing to write" in capsys.readouterr().out
