@@ -395,8 +395,9 @@ def confirm_profile(study: str, variants: list[str], seeds: tuple[int, ...] = (5
         raise ValueError(f"variants: {unknown} not in study {prof.name!r} (known: {', '.join(prof.variants)})")
     experiments = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
     return {"name": CONFIRM_PROFILE,
-            "description": (f"Confirmation of the agent-decision variant(s) {', '.join(variants)} chosen by the {prof.name} screen "
-                            "(docs/decisions.md): every agent-decision experiment, fresh seeds, a test set the screen never saw."),
+            "description": (f"Confirmation of the agent-decision variant(s) {', '.join(variants)} from the {prof.name} screen (its "
+                            "choice, or its leader confirmed early; the header says which, the rules are in docs/decisions.md): every "
+                            "agent-decision experiment, fresh seeds, a test set the screen never saw."),
             "experiments": experiments,
             "defaults": {"total_steps": total_steps, "eval_every": 5000, "test_episodes": 100, "seeds": list(seeds),
                          "test_seed_offset": test_seed_offset},

@@ -1,0 +1,27 @@
+# Written by scripts/choose_ad_variants.py from the ad_screen results: the screen's leader, confirmed before the screen ends. The rules are in docs/decisions.md.
+name: ad_confirm
+description: 'Confirmation of the agent-decision variant(s) td3_invert_linear from the ad_screen screen (its choice, or its
+  leader confirmed early; the header says which, the rules are in docs/decisions.md): every agent-decision experiment, fresh
+  seeds, a test set the screen never saw.'
+experiments:
+- agent_decision_dense_eps02
+- agent_decision_sparse_eps002
+- agent_decision_sparse_eps002_lam0p5
+- agent_decision_sparse_eps002_lam1
+- agent_decision_sparse_eps002_lam2
+- agent_decision_sparse_eps002_lam4
+defaults:
+  total_steps: 100000
+  eval_every: 5000
+  test_episodes: 100
+  seeds:
+  - 5
+  - 6
+  - 7
+  - 8
+  - 9
+  test_seed_offset: 2000000
+variants:
+  td3_invert_linear:
+    algo: td3
+    decision_gradient: inverting_linear
