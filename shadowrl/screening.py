@@ -431,9 +431,13 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.Data
     total = sum(len(prof.config(n).seeds) for n in prof.names())
     status = f"{done} of {total} runs of `{prof.name}` are done" + ("" if done == total else
                                                                   f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`")
+    try:
+        screen, _, _ = study_summary(profiles.load(SCREEN_PROFILE), data_dir)
+    except analysis.MissingResultsError:
+        screen = pd.DataFrame()
     df = load_variants(prof, data_dir)
     if df.empty:
-        return empty, empty, empty, status
+        return empty, empty, empty, status + ". " + " ".join(f"`{v}`{_role(v, screen)}: no runs yet." for v in prof.variants)
     runs = per_run(df)
     rows = []
     for (variant, exp), g in runs.groupby(["variant", "experiment"], sort=False):
@@ -446,10 +450,6 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.Data
                      "agent share": analysis.format_mean_std(g.agent_share.mean(), g.agent_share.std(ddof=0))})
     table = pd.DataFrame(rows)
     lines = [status + "."]
-    try:
-        screen, _, _ = study_summary(profiles.load(SCREEN_PROFILE), data_dir)
-    except analysis.MissingResultsError:
-        screen = pd.DataFrame()
     for variant in prof.variants:
         r = runs[(runs.variant == variant) & runs.experiment.isin(RANKED)]
         counts = {e: int((r[r.experiment == e].delta > 0).sum()) for e in RANKED}
