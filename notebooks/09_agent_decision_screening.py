@@ -113,6 +113,8 @@ findings.screening_findings(table, note)
 # The chosen variant(s) on fresh seeds 5-9, a test set the screen never saw (scenario seeds 2,000,000+), $10^5$
 # steps, every agent-decision experiment (dense and the $\lambda$ sweep). Confirmed if $\pi^c$ beats $\pi^b$ in at
 # least 4 of 5 seeds in both the dense and the $\lambda=2$ experiment (criterion written before the runs).
+# The screen's leader may be confirmed before the screen ends; the note says, for each variant, whether it
+# is the screen's choice or its leader confirmed early.
 
 # %%
 confirm_table, confirm_verdicts, confirm_note = screening.confirmation_report(data_dir, figures_dir)

@@ -520,8 +520,8 @@ per-seed curves in notebook 09). {screen_note}.
 
 {screen_table}
 
-**Confirmation** (`{confirm}`: the chosen variant(s) on seeds 5-9, the held-out test set, every
-agent-decision experiment; criterion in docs/decisions.md). {confirm_note}
+**Confirmation** (`{confirm}`: the screen's choice, or its leader confirmed early, on seeds 5-9, the held-out
+test set, every agent-decision experiment; criterion in docs/decisions.md). {confirm_note}
 
 {confirm_tables}"""
 
