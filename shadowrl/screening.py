@@ -497,7 +497,7 @@ def confirmation_report(data_dir: str, figures_dir: str, profile: str = CONFIRM_
         return table, verdicts, note
     prof = profiles.load(profile)
     tables = f"{figures_dir}/tables"
-    write_table(table, f"confirmation_{prof.name}", tables, caption=f"Agent decision, chosen variant(s) on held-out seeds: {note}")
+    write_table(table, f"confirmation_{prof.name}", tables, caption=f"Agent decision on held-out seeds (the screen's choice, or its leader confirmed early): {note}")
     write_table(verdicts, f"confirmation_{prof.name}_claims", tables, caption="Agent-decision claims of the confirmed variant(s), judged per seed.")
     budget = max(prof.config(n).total_steps for n in prof.names())
     fig = plots.variant_curves(df, [e for e in prof.experiments if (df.experiment == e).any()],
