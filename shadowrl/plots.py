@@ -427,8 +427,10 @@ def decision_probe(probes: pd.DataFrame, title: str, saturated: float) -> plt.Fi
 def _run_label(run: str) -> str:
     """``PROFILE/EXPERIMENT-VARIANT`` as ``VARIANT: EXPERIMENT`` (the profile stands in for a run without a variant),
     with the ``agent_decision_`` every probed run shares left out, so the legend stays short."""
+    from shadowrl.experiments.profiles import VARIANT_SEP
+
     profile, _, name = run.rpartition("/")
-    experiment, _, variant = name.partition("-")
+    experiment, _, variant = name.partition(VARIANT_SEP)
     return f"{variant or profile or experiment}: {experiment.removeprefix('agent_decision_')}"
 
 
