@@ -61,12 +61,17 @@ def load_train(profile: str, experiments: Iterable[str], data_dir: str = "data")
     return pd.concat(frames, ignore_index=True)
 
 
+def run_meta(run_dir: str) -> dict:
+    """A finished run's ``meta.json``; callers that already know the run is done (a study's done runs) read it here."""
+    with open(os.path.join(run_dir, "meta.json")) as f:
+        return json.load(f)
+
+
 def load_meta(profile: str, experiments: Iterable[str], data_dir: str = "data") -> pd.DataFrame:
     """One row per run from ``meta.json``: wall time, steps/s, commit, host."""
     rows = []
     for name, seed, path in _runs(profile, experiments, data_dir):
-        with open(os.path.join(path, "meta.json")) as f:
-            m = json.load(f)
+        m = run_meta(path)
         rows.append({"experiment": name, "seed": seed, "wall_time_s": m["wall_time_s"], "steps": m["steps"],
                      "steps_per_s": m["steps_per_s"], "git_commit": m.get("git_commit"), "host": m.get("host")})
     return pd.DataFrame(rows)

@@ -537,7 +537,7 @@ def agent_decision_section(data_dir: str) -> str:
         return f"The screen needs the `{profiles.SHIPPED_PROFILE}` runs as its control: {exc}"
     shipped = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
     shipped_runs = screening.per_run(analysis.load_eval(profiles.SHIPPED_PROFILE, shipped, data_dir).assign(variant="shipped"))
-    confirm_table, verdicts, _, confirm_note = screening.confirmation(data_dir)
+    confirm_table, verdicts, _, confirm_note = screening.confirmation(data_dir, screen=table)
     confirm_tables = "" if confirm_table.empty else confirm_table.to_markdown(index=False) + "\n\n" + verdicts.to_markdown(index=False)
     return AGENT_DECISION_TEMPLATE.format(
         frozen=int(shipped_runs.frozen.sum()), runs=len(shipped_runs), at_baseline=int((shipped_runs.frozen_at == "π^b").sum()),

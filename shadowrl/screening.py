@@ -11,7 +11,6 @@ reads files and never trains.
 
 from __future__ import annotations
 
-import json
 import os
 from typing import Optional
 
@@ -294,10 +293,7 @@ def core_hours_note(prof: profiles.Profile, data_dir: str, table: pd.DataFrame) 
     low, high = remaining_runs(table, expected_runs(prof))
     if not done or not high:
         return f"the screen needs {low}-{high} more runs"
-    walls = []
-    for _, _, path in done:
-        with open(os.path.join(path, "meta.json")) as f:
-            walls.append(float(json.load(f)["wall_time_s"]))
+    walls = [float(analysis.run_meta(path)["wall_time_s"]) for _, _, path in done]
     per_run = float(np.mean(walls)) / 3600
     return (f"the screen needs {low}-{high} more runs, {low * per_run:.1f}-{high * per_run:.1f} core-hours at the measured "
             f"{per_run * 60:.0f} min per run (mean over its {len(walls)} done runs, one core each)")
@@ -415,8 +411,12 @@ def _profile_exists(profile: str) -> bool:
     return profile.endswith((".yaml", ".yml")) or profile in profiles.available()
 
 
-def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
+def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
+                 screen: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
     """The confirmation of the screen's choice: ``(per_experiment, verdicts, eval_rows, note)``.
+
+    ``screen`` is the screen's summary (:func:`study_summary`), which names each variant's role; a caller
+    that already holds it passes it, and it is loaded otherwise.
 
     ``per_experiment``: one row per (variant, experiment) with the seed counts behind the criterion;
     ``verdicts``: the three agent-decision claims per variant, judged per seed; ``note``: the verdict of
@@ -431,10 +431,11 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.Data
     total = sum(len(prof.config(n).seeds) for n in prof.names())
     status = f"{done} of {total} runs of `{prof.name}` are done" + ("" if done == total else
                                                                   f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`")
-    try:
-        screen, _, _ = study_summary(profiles.load(SCREEN_PROFILE), data_dir)
-    except analysis.MissingResultsError:
-        screen = pd.DataFrame()
+    if screen is None:
+        try:
+            screen, _, _ = study_summary(profiles.load(SCREEN_PROFILE), data_dir)
+        except analysis.MissingResultsError:
+            screen = pd.DataFrame()
     df = load_variants(prof, data_dir)
     if df.empty:
         return empty, empty, empty, status + ". " + " ".join(f"`{v}`{_role(v, screen)}: no runs yet." for v in prof.variants)
@@ -487,12 +488,13 @@ def variant_eval(data_dir: str, variant: str, profile: str = CONFIRM_PROFILE) ->
     return df, facts
 
 
-def confirmation_report(data_dir: str, figures_dir: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.DataFrame, pd.DataFrame, str]:
-    """:func:`confirmation`, written as tables and a per-seed curve figure once there are runs."""
+def confirmation_report(data_dir: str, figures_dir: str, profile: str = CONFIRM_PROFILE,
+                        screen: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, pd.DataFrame, str]:
+    """:func:`confirmation` (``screen`` as there), written as tables and a per-seed curve figure once there are runs."""
     from shadowrl import plots
     from shadowrl.analysis import write_table
 
-    table, verdicts, df, note = confirmation(data_dir, profile)
+    table, verdicts, df, note = confirmation(data_dir, profile, screen)
     if table.empty:
         return table, verdicts, note
     prof = profiles.load(profile)

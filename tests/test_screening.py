@@ -102,6 +102,12 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     assert (tmp_path / "figures" / "confirmation_ad_confirm.png").exists()
     assert (tmp_path / "figures" / "tables" / "confirmation_ad_confirm.md").exists()
 
+    # a caller that holds the screen's summary passes it, and the note names the variant's role from it
+    ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
+    held = screening.summary(pd.DataFrame(_full("twin_min", ranked) + _full(CONTROL, set())), expected_runs=9)
+    assert "`twin_min` (the screen's choice): **not confirmed**" in screening.confirmation(data, screen=held)[3]
+    assert "`twin_min` (the screen's choice)" not in note  # without it, the (absent) ad_screen runs are read
+
     assert screening.confirmed_variants(data) == ["twin_min"]
     df, facts = screening.variant_eval(data, "twin_min")
     assert set(df.experiment) == {DENSE, LAM2} and "variant twin_min: seeds 5-5, held-out test set, 200 steps" in facts
