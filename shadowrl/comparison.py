@@ -120,9 +120,12 @@ def winners(seeds: dict[str, pd.DataFrame]) -> str:
             continue
         best = max(here, key=lambda k: here[k].goal_rate.mean())
         cheap = min(here, key=lambda k: here[k].cumulative_regret.mean())
-        text = (f"- {setting}: best deployed goal rate: {best} ({here[best].goal_rate.mean():.2f}); lowest cumulative regret while "
+        b = here[best]
+        text = (f"- {setting}: best deployed goal rate: {best} ({b.goal_rate.mean():.2f}, above π^b in "
+                f"{int((b.goal_rate > b.baseline_goal_rate).sum())} of {len(b)} seeds); lowest cumulative regret while "
                 f"learning: {cheap} ({here[cheap].cumulative_regret.mean():,.0f})")
-        out.append(text + (f"; not yet run: {', '.join(missing)}." if missing else "."))
+        # arm labels hold commas, so the list is split by semicolons
+        out.append(text + (f"; not yet run ({len(missing)} arms): {'; '.join(missing)}." if missing else "."))
     return "\n".join(out)
 
 

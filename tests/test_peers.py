@@ -142,6 +142,22 @@ def test_peer_table_lists_missing_arms_with_their_command(tmp_path):
     assert "no arm is complete" in comparison.winners(seeds)
 
 
+def test_winners_sentence_counts_seeds_and_lists_missing_arms():
+    """The README sentence: the best arm with its seed count against pi^b, and the missing arms split by ';' (labels hold commas)."""
+    from shadowrl import comparison
+
+    setting = comparison.ARMS[0].setting
+    labels = [a.label for a in comparison.ARMS if a.setting == setting]
+    seeds = {f"{setting}|{labels[0]}": pd.DataFrame({"goal_rate": [0.9, 0.1, 0.8], "baseline_goal_rate": [0.5] * 3,
+                                                    "cumulative_regret": [1.0, 2.0, 3.0]}),
+             f"{setting}|{labels[1]}": pd.DataFrame({"goal_rate": [0.2, 0.2, 0.2], "baseline_goal_rate": [0.5] * 3,
+                                                    "cumulative_regret": [-5.0, -5.0, -5.0]})}
+    line = comparison.winners(seeds).splitlines()[0]
+    assert f"best deployed goal rate: {labels[0]} (0.60, above π^b in 2 of 3 seeds)" in line
+    assert f"lowest cumulative regret while learning: {labels[1]} (-5)" in line
+    assert line.endswith(f"not yet run ({len(labels) - 2} arms): {'; '.join(labels[2:])}.")
+
+
 def test_peer_table_numbers_on_the_shipped_arms():
     """The complete shipped arms: costs while learning read from train.csv, deployed numbers from eval.csv."""
     import os
