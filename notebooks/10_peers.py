@@ -47,12 +47,14 @@ table, winners = comparison.report(data_dir, figures_dir)
 table
 
 # %% [markdown]
-# Regret over training (thin: seeds) and the final deployed goal rate against the cost of learning:
+# Regret over training (thin: seeds) and the final deployed goal rate against the cost of learning; then the
+# jump-start curriculum's guide horizon over training. JSRL deploys the agent alone, which is what the
+# curriculum trains towards only where $h$ reached 0; the table's note counts those seeds.
 
 # %%
 import os  # noqa: E402
 
-[Image(filename=os.path.join(figures_dir, f"{name}.png")) for name in ("peers_regret", "peers_tradeoff")
+[Image(filename=os.path.join(figures_dir, f"{name}.png")) for name in ("peers_regret", "peers_tradeoff", "peers_jsrl_horizon")
  if os.path.exists(os.path.join(figures_dir, f"{name}.png"))]
 
 # %% [markdown]

@@ -84,6 +84,52 @@ def per_seed(arm: Arm, data_dir: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+CURRICULUM = "jsrl_curriculum"
+"""The ``peer`` value of the jump-start arms whose guide horizon follows the curriculum."""
+
+
+HORIZON_COLUMNS = ("arm", "setting", "seed", "timesteps", "h", "next_h", "total_steps")
+
+
+def _is_curriculum(arm: Arm) -> bool:
+    return profiles.load(arm.profile).config(arm.experiment).peer == CURRICULUM
+
+
+def curriculum_horizons(data_dir: str, arms: Optional[list[Arm]] = None) -> pd.DataFrame:
+    """The guide horizon over training of every complete curriculum arm, from each run's ``jsrl.csv``:
+    :data:`HORIZON_COLUMNS`, with h the horizon evaluated and next_h the one used from then on."""
+    from shadowrl.experiments.train import JSRL_CSV
+
+    frames = []
+    for arm in arms or ARMS:
+        if not _is_curriculum(arm):
+            continue
+        done, total = arm_status(arm, data_dir)
+        if done < total:
+            continue
+        prof = profiles.load(arm.profile)
+        config = prof.config(arm.experiment)
+        for seed in config.seeds:
+            path = os.path.join(cache.run_dir(data_dir, RunKey(prof.name, arm.experiment, seed)), JSRL_CSV)
+            frames.append(pd.read_csv(path)[["timesteps", "h", "next_h"]].assign(arm=arm.label, setting=arm.setting, seed=seed,
+                                                                                  total_steps=config.total_steps))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(HORIZON_COLUMNS))
+
+
+def curriculum_note(horizons: pd.DataFrame) -> str:
+    """Whether the curriculum ended, per seed: JSRL deploys the agent alone, which is what it trained
+    towards only where the guide horizon reached 0."""
+    ended = {int(seed): g.timesteps[g.next_h == 0].min() for seed, g in horizons.groupby("seed")}
+    done = {s: t for s, t in ended.items() if pd.notna(t)}
+    text = f"guide horizon reached 0 in {len(done)} of {len(ended)} seeds"
+    if done:
+        text += f" (at {', '.join(f'{int(t):,}' for t in done.values())} steps)"
+    last = {int(seed): int(g.sort_values("timesteps").next_h.iloc[-1]) for seed, g in horizons.groupby("seed") if int(seed) not in done}
+    if last:
+        text += "; still guided at the end: " + ", ".join(f"seed {s} h = {h}" for s, h in last.items())
+    return text
+
+
 def _fmt(v: pd.Series, digits: int = 2) -> str:
     return analysis.format_mean_std(float(v.mean()), float(v.std(ddof=0)), digits)
 
@@ -100,12 +146,13 @@ def table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.DataFrame]
             continue
         s = per_seed(arm, data_dir)
         seeds[f"{arm.setting}|{arm.label}"] = s
+        note = curriculum_note(curriculum_horizons(data_dir, [arm])) if _is_curriculum(arm) else ""
         rows.append({**base, "seeds": str(len(s)), "goal rate": _fmt(s.goal_rate),
                      "seeds above π^b": f"{int((s.goal_rate > s.baseline_goal_rate).sum())} of {len(s)}",
                      "return": _fmt(s["return"], 1), "collision rate": _fmt(s.collision_rate),
                      "cumulative regret": _fmt(s.cumulative_regret, 0), "training episodes worse than π^b": _fmt(s.worse_than_baseline),
                      "training collisions": _fmt(s.training_collisions, 0), "agent share, training": _fmt(s.training_agent_share),
-                     "agent share, deployed": _fmt(s.deployed_agent_share), "note": ""})
+                     "agent share, deployed": _fmt(s.deployed_agent_share), "note": note})
     return pd.DataFrame(rows), seeds
 
 
@@ -156,7 +203,11 @@ def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
         plots.save_figure(plots.peer_regret(regret, "Cumulative regret against the baseline while learning (thin: seeds)"), "peers_regret", figures_dir)
         plots.save_figure(plots.peer_tradeoff(seeds, "Deployed goal rate against the regret while learning (one point per seed)"),
                           "peers_tradeoff", figures_dir)
+    horizons = curriculum_horizons(data_dir)
+    if len(horizons):
+        plots.save_figure(plots.jsrl_horizons(horizons, "Jump-start RL curriculum: the guide horizon over training, per seed"),
+                          "peers_jsrl_horizon", figures_dir)
     return tab, text
 
 
-__all__ = ["ARMS", "Arm", "arm_status", "per_seed", "report", "table", "training_regret", "winners"]
+__all__ = ["ARMS", "Arm", "arm_status", "curriculum_horizons", "curriculum_note", "per_seed", "report", "table", "training_regret", "winners"]

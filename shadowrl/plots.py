@@ -490,6 +490,30 @@ def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str) -> plt.Figure:
     return fig
 
 
+def jsrl_horizons(horizons: pd.DataFrame, title: str) -> plt.Figure:
+    """The jump-start curriculum's guide horizon over training, one step line per seed, one panel per setting:
+    whether and when it reached 0 (the agent alone, which JSRL deploys)."""
+    style()
+    settings = list(dict.fromkeys(horizons.setting))
+    fig, axes = plt.subplots(1, len(settings), figsize=(6.2 * len(settings), 3.6), squeeze=False)
+    for ax, setting in zip(axes[0], settings):
+        d = horizons[horizons.setting == setting]
+        seeds = sorted(d.seed.unique())
+        colors = dict(zip(seeds, sns.color_palette("colorblind", len(seeds))))
+        for seed in seeds:
+            g = d[d.seed == seed].sort_values("timesteps")
+            # the horizon is h until the first evaluation, next_h after each one, to the end of training
+            xs = np.concatenate([[0], g.timesteps.to_numpy(), [g.total_steps.iloc[0]]])
+            ys = np.concatenate([[g.h.iloc[0]], g.next_h.to_numpy(), [g.next_h.iloc[-1]]])
+            ax.step(xs, ys, where="post", color=colors[seed], linewidth=1.4, alpha=0.85, label=f"seed {seed}")
+        ax.set(ylabel="guide horizon h (steps)", title=setting, ylim=(-1, None))
+        _steps_axis(ax)
+    _shared_legend(fig, axes[0])
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
 def _shared_legend(fig: plt.Figure, axes: Sequence[plt.Axes]) -> None:
     """One legend right of the panels, with every label of every panel once."""
     seen: dict[str, Any] = {}

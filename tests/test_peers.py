@@ -75,6 +75,7 @@ def test_curriculum_shortens_the_horizon_to_zero(monkeypatch):
     model.learn(100, callback=cb)
     assert cb.horizons == [4, 2, 0] and cb.h == 0
     assert [r["h"] for r in cb.history] == [4, 4, 2]
+    assert [r["next_h"] for r in cb.history] == [4, 2, 0]  # the horizon used after each evaluation
     assert env.envs[0].get_wrapper_attr("t_train") == TTrain("uniform", 0, 0)
 
 
@@ -114,7 +115,8 @@ def test_each_peer_trains_and_deploys_its_policy(peer, tmp_path):
     if peer.startswith("jsrl"):
         assert (train.prefix_length <= 3).all()  # the guide acts for at most H steps
     if peer == "jsrl_curriculum":
-        assert (tmp_path / "jsrl.csv").exists()
+        schedule = pd.read_csv(tmp_path / "jsrl.csv")
+        assert list(schedule.columns) == ["timesteps", "h", "return", "best", "next_h"] and set(schedule.h) <= {3, 0}
     # what is deployed: the agent alone for jump-start RL, baseline + residual for residual RL
     env = training_env(config)
     model = build_model(config, 0, env)
@@ -156,6 +158,19 @@ def test_winners_sentence_counts_seeds_and_lists_missing_arms():
     assert f"best deployed goal rate: {labels[0]} (0.60, above π^b in 2 of 3 seeds)" in line
     assert f"lowest cumulative regret while learning: {labels[1]} (-5)" in line
     assert line.endswith(f"not yet run ({len(labels) - 2} arms): {'; '.join(labels[2:])}.")
+
+
+def test_curriculum_note_and_figure_say_whether_the_guide_horizon_reached_zero(tmp_path):
+    from shadowrl import comparison, plots
+
+    rows = [(0, 5000, 4, 4), (0, 10000, 4, 2), (0, 15000, 2, 0), (1, 5000, 4, 4), (1, 10000, 4, 2), (1, 15000, 2, 2)]
+    horizons = pd.DataFrame([{"arm": "jump-start RL, curriculum", "setting": "dense ε=0.2", "seed": s, "timesteps": t, "h": h,
+                              "next_h": n, "total_steps": 20000} for s, t, h, n in rows])
+    assert list(horizons.columns) == list(comparison.HORIZON_COLUMNS)
+    assert comparison.curriculum_note(horizons) == "guide horizon reached 0 in 1 of 2 seeds (at 15,000 steps); still guided at the end: seed 1 h = 2"
+    fig = plots.jsrl_horizons(horizons, "t")
+    (line,) = [ln for ln in fig.axes[0].get_lines() if ln.get_label() == "seed 1"]
+    assert list(line.get_xdata()) == [0, 5000, 10000, 15000, 20000] and list(line.get_ydata()) == [4, 4, 2, 2, 2]
 
 
 def test_peer_table_numbers_on_the_shipped_arms():

@@ -74,7 +74,9 @@ def jump_start_return(model: Any, guide: ControllerLike, env_fn: Callable, scena
 class JumpStartCurriculum(BaseCallback):
     """The JSRL curriculum: every ``eval_every`` steps, evaluate the jump-start policy at the current ``h``
     on ``scenarios`` (not the test set), and move ``h`` one stage down when the return is within
-    ``tolerance`` (relative) of the best so far. Writes ``step, h, return, best`` to ``csv_path``.
+    ``tolerance`` (relative) of the best so far. Writes ``timesteps, h, return, best, next_h`` to ``csv_path``:
+    ``h`` is the horizon evaluated, ``next_h`` the one used from then on (the schedule, read back by
+    :func:`shadowrl.comparison.curriculum_horizons`). Evaluations stop once ``h`` is 0.
     """
 
     def __init__(self, env_fn: Callable, scenarios: Sequence[dict], guide: ControllerLike, max_horizon: int, n_stages: int,
@@ -102,7 +104,7 @@ class JumpStartCurriculum(BaseCallback):
         if self.csv_path:
             os.makedirs(os.path.dirname(os.path.abspath(self.csv_path)), exist_ok=True)
             with open(self.csv_path, "w") as f:
-                f.write("timesteps,h,return,best\n")
+                f.write("timesteps,h,return,best,next_h\n")
 
     def _on_step(self) -> bool:
         if self.num_timesteps % self.eval_every == 0 and self.stage < len(self.horizons) - 1:
@@ -113,9 +115,10 @@ class JumpStartCurriculum(BaseCallback):
                     self.stage += 1
                     self._set_h()
             self.best = max(self.best, ret)
+            row["next_h"] = self.h
             self.history.append(row)
             self.logger.record("jsrl/horizon", self.h)
             if self.csv_path:
                 with open(self.csv_path, "a") as f:
-                    f.write(f"{row['timesteps']},{row['h']},{row['return']:.6g},{row['best']:.6g}\n")
+                    f.write(f"{row['timesteps']},{row['h']},{row['return']:.6g},{row['best']:.6g},{row['next_h']}\n")
         return True
