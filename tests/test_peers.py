@@ -173,6 +173,33 @@ def test_curriculum_note_and_figure_say_whether_the_guide_horizon_reached_zero(t
     assert list(line.get_xdata()) == [0, 5000, 10000, 15000, 20000] and list(line.get_ydata()) == [4, 4, 2, 2, 2]
 
 
+def test_the_curriculum_arm_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
+    """A tiny peers profile: a swept curriculum arm's schedule is read back from its run folders into the table and figure."""
+    import shutil
+
+    import yaml
+
+    from shadowrl import comparison
+    from shadowrl.experiments.sweep import sweep
+
+    profile_dir = tmp_path / "profiles"
+    shutil.copytree(profiles.PROFILE_DIR, profile_dir)
+    spec = yaml.safe_load((profile_dir / "peers.yaml").read_text())
+    spec["defaults"] = {**{k: list(v) if isinstance(v, tuple) else v for k, v in TINY.items()}, "jsrl_max_horizon": 3, "jsrl_stages": 1}
+    (profile_dir / "peers.yaml").write_text(yaml.safe_dump(spec))
+    monkeypatch.setattr(profiles, "PROFILE_DIR", str(profile_dir))
+    data, figures_dir = str(tmp_path / "data"), str(tmp_path / "figures")
+    assert sweep("peers", ["peer_jsrl_curriculum_dense_eps02"], workers=1, data_dir=data).ok
+
+    horizons = comparison.curriculum_horizons(data)
+    assert set(horizons.arm) == {"jump-start RL, curriculum"} and set(horizons.setting) == {"dense ε=0.2"} and set(horizons.seed) == {0}
+    assert (horizons.total_steps == TINY["total_steps"]).all() and set(horizons.h) <= {3, 0}
+    table, _ = comparison.report(data, figures_dir)
+    row = table[(table.arm == "jump-start RL, curriculum") & (table.setting == "dense ε=0.2")].iloc[0]
+    assert row.seeds == "1" and row.note == comparison.curriculum_note(horizons) and " of 1 seeds" in row.note
+    assert (tmp_path / "figures" / "peers_jsrl_horizon.png").exists()
+
+
 def test_peer_table_numbers_on_the_shipped_arms():
     """The complete shipped arms: costs while learning read from train.csv, deployed numbers from eval.csv."""
     import os
