@@ -275,22 +275,44 @@ def short_stage(stage: str, k: str) -> str:
     return stage
 
 
-def remaining_runs(table: pd.DataFrame, expected: int) -> tuple[int, int]:
-    """``(at least, at most)`` runs the staged screen still needs: a variant in stage 2 needs all its missing runs;
-    one whose probe is open needs its probe runs, and its other runs too if it passes."""
+def _k_counts(k: str) -> tuple[int, int]:
+    """``(ranked runs above pi^b, ranked runs done)`` from the summary's "a of b" (``–`` before any run)."""
+    if not isinstance(k, str) or " of " not in k:
+        return 0, 0
+    above, done = k.split(" of ")
+    return int(above), int(done)
+
+
+def remaining_runs(table: pd.DataFrame, expected: int, ranked_expected: int) -> tuple[int, int]:
+    """``(at least, at most)`` runs the staged screen still needs (``expected``/``ranked_expected``: runs, and
+    ranked runs, of a complete variant).
+
+    At most: every missing run of a variant in stage 2; an open probe's probe runs, and its other runs if it
+    passes. At least: with ranked runs first (docs/decisions.md), once a complete variant qualifies with k = L,
+    an open variant with k < L is out of reach after its next ``bound - L + 1`` ranked runs at or below pi^b;
+    otherwise a stage-2 variant needs all its missing runs and an open probe its probe runs.
+    """
+    complete = table[(table.stage == "complete") & table.qualifies.astype(bool)]
+    leader_k = max((_k_counts(k)[0] for k in complete["k (ranked runs above π^b)"]), default=None)
     low = high = 0
-    for stage_now, runs in zip(table.stage, table.runs):
+    for stage_now, runs, k in zip(table.stage, table.runs, table["k (ranked runs above π^b)"]):
+        above, done = _k_counts(k)
+        bound = above + ranked_expected - done
+        to_out_of_reach = bound - leader_k + 1 if leader_k is not None and above < leader_k else None
         if stage_now.startswith("passed the probe"):
-            low, high = low + expected - runs, high + expected - runs
+            low += to_out_of_reach if to_out_of_reach is not None else expected - runs
+            high += expected - runs
         elif stage_now.startswith(("probe running", "not started")):
-            low, high = low + len(RANKED) - runs, high + expected - runs
+            probe = len(RANKED) - runs
+            low += min(probe, to_out_of_reach) if to_out_of_reach is not None else probe
+            high += expected - runs
     return low, high
 
 
 def core_hours_note(prof: profiles.Profile, data_dir: str, table: pd.DataFrame) -> str:
     """How much of the screen is left, in runs and in core-hours at the measured mean wall time of its runs."""
     done = _done_runs(prof, data_dir)
-    low, high = remaining_runs(table, expected_runs(prof))
+    low, high = remaining_runs(table, expected_runs(prof), len(RANKED) * len(prof.config(prof.names()[0]).seeds))
     if not done or not high:
         return f"the screen needs {low}-{high} more runs"
     walls = [float(analysis.run_meta(path)["wall_time_s"]) for _, _, path in done]
@@ -317,25 +339,34 @@ def stage2_order(study_df: pd.DataFrame, expected_runs: int) -> list[str]:
     return [v for _, v in sorted(out, key=lambda t: -t[0])]
 
 
+def _stage2_names(prof: profiles.Profile, variants: list[str], study_df: pd.DataFrame) -> str:
+    """The run names of stage 2 for ``variants``, ranked runs first (docs/decisions.md, "Ranked runs first"):
+    while any of them misses a ranked run, only the ranked experiments are listed, so that a ranked run at or
+    below pi^b can put its variant out of reach before its unranked runs are made."""
+    runs = per_run(study_df)
+    n_ranked = len(RANKED) * len(prof.config(prof.names()[0]).seeds)
+    missing = any(int(((runs.variant == v) & runs.experiment.isin(RANKED)).sum()) < n_ranked for v in variants)
+    experiments = [e for e in prof.experiments if e in RANKED] if missing else list(prof.experiments)
+    return " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in variants for e in experiments)
+
+
 def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataFrame) -> Optional[str]:
     """The sweep command for the staged screen's next runs, in the declared order (docs/decisions.md, "Order
     amended"): stage 2 of the variants that passed *both* probes, then the unfinished probes (seed 0 of the
-    ranked experiments, in the profile's order), then the rest of stage 2 (:func:`stage2_order`); None once
-    the screen is finished."""
+    ranked experiments, in the profile's order), then the rest of stage 2 (:func:`stage2_order`); within
+    stage 2 the ranked runs first (:func:`_stage2_names`). None once the screen is finished."""
     stages = dict(zip(table.variant, table.stage)) if len(table) else {}
     order = [v for v in stage2_order(study_df, expected_runs(prof)) if not stages.get(v, "").startswith("out of reach")]
     passed_all = f"passed the probe ({len(RANKED)} of {len(RANKED)})"
     both = [v for v in order if stages.get(v, "").startswith(passed_all)]
     if both:
-        names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in both for e in prof.experiments)
-        return f"python -m shadowrl sweep --profile {prof.name} --experiments {names}"
+        return f"python -m shadowrl sweep --profile {prof.name} --experiments {_stage2_names(prof, both, study_df)}"
     open_probes = [v for v in prof.variants if stages.get(v, "not started") == "not started" or stages[v].startswith("probe running")]
     if open_probes:
         names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in open_probes for e in RANKED)
         return f"python -m shadowrl sweep --profile {prof.name} --seeds {PROBE_SEED} --experiments {names}"
     if order:
-        names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in order for e in prof.experiments)
-        return f"python -m shadowrl sweep --profile {prof.name} --experiments {names}"
+        return f"python -m shadowrl sweep --profile {prof.name} --experiments {_stage2_names(prof, order, study_df)}"
     return None
 
 

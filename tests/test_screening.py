@@ -163,7 +163,7 @@ def test_stage2_runs_the_variants_that_passed_the_probe_best_first():
 
 
 def test_next_command_follows_the_declared_order(tmp_path):
-    """Stage 2 of the variants that passed both probes, then the open probes, then the rest of stage 2."""
+    """Stage 2 of the variants that passed both probes, then the open probes, then the rest of stage 2; ranked runs first."""
     import yaml
 
     from shadowrl.experiments import profiles
@@ -177,6 +177,11 @@ def test_next_command_follows_the_declared_order(tmp_path):
     rows = _variant("strong", {(DENSE, 0): 0.9, (LAM2, 0): 0.9}) + weak
     df = pd.DataFrame(rows)
     table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
+    # ranked runs first: the unranked (lambda=0 sparse) runs wait until no listed variant misses a ranked run
+    assert screening.next_command(prof, table, df) == stage2 + f"{DENSE}-strong {LAM2}-strong"
+    ranked_done = _variant("strong", {(e, s): 0.9 for e in (DENSE, LAM2) for s in (0, 1, 2)}) + weak
+    df = pd.DataFrame(ranked_done)
+    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
     assert screening.next_command(prof, table, df) == stage2 + " ".join(f"{e}-strong" for e in (DENSE, SPARSE, LAM2))
     df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}))
     table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
@@ -184,7 +189,7 @@ def test_next_command_follows_the_declared_order(tmp_path):
         f"python -m shadowrl sweep --profile screen --seeds 0 --experiments {DENSE}-fresh {LAM2}-fresh")
     df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}) + _variant("fresh", {(DENSE, 0): 0.5, (LAM2, 0): 0.5}))
     table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
-    assert screening.next_command(prof, table, df) == stage2 + " ".join(f"{e}-weak" for e in (DENSE, SPARSE, LAM2))
+    assert screening.next_command(prof, table, df) == stage2 + f"{DENSE}-weak {LAM2}-weak"
 
 
 def test_a_variant_that_cannot_reach_the_complete_leaders_k_is_out_of_reach():
@@ -236,8 +241,12 @@ def test_remaining_runs_bounds_what_the_screen_still_needs():
     rows = (_full("leader", ranked) + _variant("stage2", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
             + _variant("half_probe", {(DENSE, 0): 0.9}) + _variant("reach", {(DENSE, 0): 0.9, (LAM2, 0): 0.5}) + _full(CONTROL, set()))
     table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "stage2", "half_probe", "reach", "fresh"])
-    # stage2: 7 runs; half_probe: 1 probe run, or 8 if it passes; reach: out of reach, none; fresh: 2, or 9
-    assert screening.remaining_runs(table, 9) == (7 + 1 + 2, 7 + 8 + 9)
+    # at most: stage2 7 runs; half_probe its other 8; reach: out of reach, none; fresh: 9.
+    # At least: against the leader's k = 6, one ranked run at or below pi^b puts stage2, half_probe or fresh out of reach.
+    assert screening.remaining_runs(table, 9, 6) == (1 + 1 + 1, 7 + 8 + 9)
+    # without a qualifying complete leader: stage2 needs all 7, an open probe its probe runs (half_probe 1, fresh 2)
+    table = table[table.variant != "leader"].assign(stage=lambda t: t.stage.str.replace(r"^out of reach.*", "passed the probe (1 of 2)", regex=True))
+    assert screening.remaining_runs(table, 9, 6) == (7 + 1 + 7 + 2, 7 + 8 + 7 + 9)
 
 
 def _screen(finished: bool) -> pd.DataFrame:
