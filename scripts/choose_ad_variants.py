@@ -1,7 +1,8 @@
 """Apply the screen's pre-declared rule and write the confirmation profile (issue 12; docs/decisions.md).
 
-Usage: python scripts/choose_ad_variants.py [--data-dir data] [--write | --write-leader]
-Prints the screen's ranking and the chosen variant(s); with --write, writes
+Usage: python scripts/choose_ad_variants.py [--data-dir data] [--write | --write-leader | --next]
+Prints the screen's ranking and the chosen variant(s); with --next, only the sweep command of the staged
+screen's next runs (nothing once the screen is finished; scripts/run_staged_screen.sh loops on it); with --write, writes
 shadowrl/experiments/profiles/ad_confirm.yaml with the choice (keeping a leader confirmed early); with
 --write-leader, writes it with the current leader before the screen ends. Reads files; never trains.
 """
@@ -26,9 +27,15 @@ def main(argv: list[str] | None = None) -> int:
     mode.add_argument("--write", action="store_true", help="write the ad_confirm profile with the screen's choice")
     mode.add_argument("--write-leader", action="store_true",
                       help="write the ad_confirm profile with the current leader before the screen ends (docs/decisions.md)")
+    mode.add_argument("--next", action="store_true", help="print only the sweep command of the staged screen's next runs")
     args = parser.parse_args(argv)
     prof = profiles.load(args.study)
     table, note, study_df = screening.study_summary(prof, args.data_dir)
+    if args.next:
+        command = screening.next_command(prof, table, study_df)
+        if command:
+            print(command)
+        return 0
     print(note)
     print(table[screening.SUMMARY_COLUMNS].to_markdown(index=False))
     path = os.path.join(profiles.PROFILE_DIR, f"{screening.CONFIRM_PROFILE}.yaml")

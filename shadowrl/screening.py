@@ -339,34 +339,37 @@ def stage2_order(study_df: pd.DataFrame, expected_runs: int) -> list[str]:
     return [v for _, v in sorted(out, key=lambda t: -t[0])]
 
 
-def _stage2_names(prof: profiles.Profile, variants: list[str], study_df: pd.DataFrame) -> str:
-    """The run names of stage 2 for ``variants``, ranked runs first (docs/decisions.md, "Ranked runs first"):
-    while any of them misses a ranked run, only the ranked experiments are listed, so that a ranked run at or
-    below pi^b can put its variant out of reach before its unranked runs are made."""
+def _stage2_command(prof: profiles.Profile, variants: list[str], study_df: pd.DataFrame) -> str:
+    """The sweep command of stage 2 for ``variants``, ranked runs first (docs/decisions.md, "Ranked runs first"):
+    while any of them misses a ranked run, only the ranked runs of the first seed with one missing are listed,
+    so that a ranked run at or below pi^b can put its variant out of reach before its other runs are made."""
     runs = per_run(study_df)
-    n_ranked = len(RANKED) * len(prof.config(prof.names()[0]).seeds)
-    missing = any(int(((runs.variant == v) & runs.experiment.isin(RANKED)).sum()) < n_ranked for v in variants)
-    experiments = [e for e in prof.experiments if e in RANKED] if missing else list(prof.experiments)
-    return " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in variants for e in experiments)
+    seeds = list(prof.config(prof.names()[0]).seeds)
+    ranked = [e for e in prof.experiments if e in RANKED]
+    done = {(v, e, int(s)) for v, e, s in zip(runs.variant, runs.experiment, runs.seed)}
+    missing = [s for s in seeds if any((v, e, s) not in done for v in variants for e in ranked)]
+    experiments = ranked if missing else list(prof.experiments)
+    names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in variants for e in experiments)
+    return f"python -m shadowrl sweep --profile {prof.name}" + (f" --seeds {missing[0]}" if missing else "") + f" --experiments {names}"
 
 
 def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataFrame) -> Optional[str]:
     """The sweep command for the staged screen's next runs, in the declared order (docs/decisions.md, "Order
     amended"): stage 2 of the variants that passed *both* probes, then the unfinished probes (seed 0 of the
     ranked experiments, in the profile's order), then the rest of stage 2 (:func:`stage2_order`); within
-    stage 2 the ranked runs first (:func:`_stage2_names`). None once the screen is finished."""
+    stage 2 the ranked runs first, a seed at a time (:func:`_stage2_command`). None once the screen is finished."""
     stages = dict(zip(table.variant, table.stage)) if len(table) else {}
     order = [v for v in stage2_order(study_df, expected_runs(prof)) if not stages.get(v, "").startswith("out of reach")]
     passed_all = f"passed the probe ({len(RANKED)} of {len(RANKED)})"
     both = [v for v in order if stages.get(v, "").startswith(passed_all)]
     if both:
-        return f"python -m shadowrl sweep --profile {prof.name} --experiments {_stage2_names(prof, both, study_df)}"
+        return _stage2_command(prof, both, study_df)
     open_probes = [v for v in prof.variants if stages.get(v, "not started") == "not started" or stages[v].startswith("probe running")]
     if open_probes:
         names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in open_probes for e in RANKED)
         return f"python -m shadowrl sweep --profile {prof.name} --seeds {PROBE_SEED} --experiments {names}"
     if order:
-        return f"python -m shadowrl sweep --profile {prof.name} --experiments {_stage2_names(prof, order, study_df)}"
+        return _stage2_command(prof, order, study_df)
     return None
 
 

@@ -178,7 +178,12 @@ def test_next_command_follows_the_declared_order(tmp_path):
     df = pd.DataFrame(rows)
     table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
     # ranked runs first: the unranked (lambda=0 sparse) runs wait until no listed variant misses a ranked run
-    assert screening.next_command(prof, table, df) == stage2 + f"{DENSE}-strong {LAM2}-strong"
+    ranked_seed = "python -m shadowrl sweep --profile screen --seeds {} --experiments "
+    assert screening.next_command(prof, table, df) == ranked_seed.format(1) + f"{DENSE}-strong {LAM2}-strong"
+    seed1 = _variant("strong", {(e, s): 0.9 for e in (DENSE, LAM2) for s in (0, 1)}) + weak
+    df = pd.DataFrame(seed1)
+    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
+    assert screening.next_command(prof, table, df) == ranked_seed.format(2) + f"{DENSE}-strong {LAM2}-strong"
     ranked_done = _variant("strong", {(e, s): 0.9 for e in (DENSE, LAM2) for s in (0, 1, 2)}) + weak
     df = pd.DataFrame(ranked_done)
     table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
@@ -189,7 +194,7 @@ def test_next_command_follows_the_declared_order(tmp_path):
         f"python -m shadowrl sweep --profile screen --seeds 0 --experiments {DENSE}-fresh {LAM2}-fresh")
     df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}) + _variant("fresh", {(DENSE, 0): 0.5, (LAM2, 0): 0.5}))
     table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
-    assert screening.next_command(prof, table, df) == stage2 + f"{DENSE}-weak {LAM2}-weak"
+    assert screening.next_command(prof, table, df) == ranked_seed.format(1) + f"{DENSE}-weak {LAM2}-weak"
 
 
 def test_a_variant_that_cannot_reach_the_complete_leaders_k_is_out_of_reach():
@@ -296,3 +301,8 @@ def test_chooser_writes_the_leader_early_and_then_the_choice(tmp_path, monkeypat
     assert list(written["variants"]) == ["td3_invert_linear"] and written["defaults"]["seeds"] == [5, 6, 7, 8, 9]
     assert choose.main(["--study", screen_path, "--write"]) == 0
     assert "already holds td3_invert_linear; nothing to write" in capsys.readouterr().out
+    # --next prints the next command alone (what scripts/run_staged_screen.sh runs), and nothing once finished
+    tables = iter([_screen(False), _screen(True)])
+    monkeypatch.setattr(screening, "next_command", lambda prof, table, df: None if screening.screen_finished(table) else "python -m shadowrl sweep X")
+    assert choose.main(["--study", screen_path, "--next"]) == 0 and capsys.readouterr().out == "python -m shadowrl sweep X\n"
+    assert choose.main(["--study", screen_path, "--next"]) == 0 and capsys.readouterr().out == ""
