@@ -492,7 +492,8 @@ def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str) -> plt.Figure:
 
 def jsrl_horizons(horizons: pd.DataFrame, title: str) -> plt.Figure:
     """The jump-start curriculum's guide horizon over training, one step line per seed, one panel per setting:
-    whether and when it reached 0 (the agent alone, which JSRL deploys)."""
+    whether and when it reached 0 (the agent alone, which JSRL deploys). Seeds often share a schedule, so each
+    line is offset by a fraction of a step (at most ±0.8), which keeps every seed visible."""
     style()
     settings = list(dict.fromkeys(horizons.setting))
     fig, axes = plt.subplots(1, len(settings), figsize=(6.2 * len(settings), 3.6), squeeze=False)
@@ -500,12 +501,13 @@ def jsrl_horizons(horizons: pd.DataFrame, title: str) -> plt.Figure:
         d = horizons[horizons.setting == setting]
         seeds = sorted(d.seed.unique())
         colors = dict(zip(seeds, sns.color_palette("colorblind", len(seeds))))
-        for seed in seeds:
+        offsets = np.linspace(-0.8, 0.8, len(seeds)) if len(seeds) > 1 else [0.0]
+        for seed, offset in zip(seeds, offsets):
             g = d[d.seed == seed].sort_values("timesteps")
             # the horizon is h until the first evaluation, next_h after each one, to the end of training
             xs = np.concatenate([[0], g.timesteps.to_numpy(), [g.total_steps.iloc[0]]])
             ys = np.concatenate([[g.h.iloc[0]], g.next_h.to_numpy(), [g.next_h.iloc[-1]]])
-            ax.step(xs, ys, where="post", color=colors[seed], linewidth=1.4, alpha=0.85, label=f"seed {seed}")
+            ax.step(xs, ys + offset, where="post", color=colors[seed], linewidth=1.4, alpha=0.85, label=f"seed {seed}")
         ax.set(ylabel="guide horizon h (steps)", title=setting, ylim=(-1, None))
         _steps_axis(ax)
     _shared_legend(fig, axes[0])

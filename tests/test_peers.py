@@ -170,7 +170,7 @@ def test_curriculum_note_and_figure_say_whether_the_guide_horizon_reached_zero(t
     assert comparison.curriculum_note(horizons) == "guide horizon reached 0 in 1 of 2 seeds (at 15,000 steps); still guided at the end: seed 1 h = 2"
     fig = plots.jsrl_horizons(horizons, "t")
     (line,) = [ln for ln in fig.axes[0].get_lines() if ln.get_label() == "seed 1"]
-    assert list(line.get_xdata()) == [0, 5000, 10000, 15000, 20000] and list(line.get_ydata()) == [4, 4, 2, 2, 2]
+    assert list(line.get_xdata()) == [0, 5000, 10000, 15000, 20000] and np.allclose(line.get_ydata(), [4.8, 4.8, 2.8, 2.8, 2.8])  # offset +0.8
 
 
 def test_the_curriculum_arm_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
