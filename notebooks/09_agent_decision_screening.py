@@ -30,6 +30,7 @@
 # $\lambda=2$, seed 0); a variant below $\pi^b$ in both stops there, the others run all nine. Once a complete
 # variant qualifies with some $k$, a variant that can no longer reach that $k$ (its $k$ so far plus its missing
 # ranked runs) is *out of reach*: no result of its missing runs could change the choice, so they are skipped.
+# So stage 2 makes the ranked runs first, a seed at a time, and a variant's $\lambda=0$ runs only while it is in reach.
 # The "stage" column says where each variant stands. The variant(s) it chooses are then confirmed on seeds 5-9
 # and a held-out test set (last part).
 
