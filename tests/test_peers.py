@@ -52,6 +52,32 @@ def test_residual_deploys_baseline_plus_residual():
     assert acted.all()
 
 
+def test_the_untrained_residual_agent_runs_the_baseline():
+    """residual_init 'zero' (Silver et al. 2018): before any update the deployed policy is pi^b exactly; SB3's own
+    initialisation ('default') is not; and after updates the zeroed layer learns."""
+    config = registry.get("peer_residual_sparse_eps002").replace(**TINY)
+    obs = np.array([[1, 1, 8, 2, 0, 0, 0, 0, 0], [5, 5, 5.2, 5, 0, 0, 0, 0, 0], [3, 7, 9, 1, 1, 0, 0, 1, 0]], dtype=np.float32)
+    model = build_model(config, 0, training_env(config))
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], 0.0)
+    np.testing.assert_array_equal(model.actor_target(model.actor.obs_to_tensor(obs)[0]).detach().numpy(), 0.0)
+    pols = policies_for(model, "none", go_to_goal, residual_scale=1.0)
+    np.testing.assert_allclose(pols["agent"](obs)[0], np.clip(go_to_goal(obs), -1, 1), atol=1e-7)
+    default = build_model(config.replace(residual_init="default"), 0, training_env(config))
+    assert np.abs(default.predict(obs, deterministic=True)[0]).max() > 1e-3
+    model.learn(200)
+    assert np.abs(model.predict(obs, deterministic=True)[0]).max() > 0  # the residual moved off zero
+
+
+def test_residual_init_is_checked():
+    with pytest.raises(ValueError, match="residual_init"):
+        ExperimentConfig(name="x", switch="none", peer="residual", residual_init="ones")
+    with pytest.raises(ValueError, match="residual_init"):
+        ExperimentConfig(name="x", switch="agent", residual_init="default")  # only the residual peer has one
+    with pytest.raises(ValueError, match="residual_init"):
+        ExperimentConfig(name="x", switch="none", peer="residual", algo="sac")  # zero needs a deterministic actor
+    ExperimentConfig(name="x", switch="none", peer="residual", algo="sac", residual_init="default")
+
+
 def test_jump_start_stores_the_guides_steps():
     """The guide's first h steps of every episode go into the buffer, beside the agent's own."""
     config = registry.get("peer_jsrl_random_sparse_eps002").replace(**TINY, jsrl_max_horizon=5)

@@ -14,6 +14,7 @@ from shadowrl.shadow.wrap import SWITCH_TYPES
 
 ALGOS = ("ddpg", "td3", "sac", "ppo")
 PEERS = ("jsrl_curriculum", "jsrl_random", "residual")
+RESIDUAL_INITS = ("zero", "default")
 OFF_POLICY = ("ddpg", "td3", "sac")
 
 
@@ -68,6 +69,9 @@ class ExperimentConfig:
     """Jump-start RL, curriculum: move a stage down when the evaluation return is within this (relative) of the best, in [0, 1]."""
     residual_scale: float = 1.0
     """Residual RL: the executed action is clip(a^b + residual_scale * a^r), > 0."""
+    residual_init: str = "zero"
+    """Residual RL: ``zero`` starts the residual at 0 (Silver et al. 2018; the first policy is the baseline),
+    ``default`` keeps SB3's initialisation of the actor's last layer."""
     store_prefix: bool = False
     """Also put the baseline-prefix transitions into the replay buffer (Q switch; agent switch: labelled as the baseline's decision)."""
     net_arch: tuple = (256, 256)
@@ -223,6 +227,12 @@ class ExperimentConfig:
             _fail("jsrl_tolerance", "a number in [0, 1]", self.jsrl_tolerance)
         if not (_is_num(self.residual_scale) and self.residual_scale > 0):
             _fail("residual_scale", "a number > 0", self.residual_scale)
+        if self.residual_init not in RESIDUAL_INITS:
+            _fail("residual_init", f"one of {RESIDUAL_INITS}", self.residual_init)
+        if self.residual_init != "zero" and self.peer != "residual":
+            _fail("residual_init", "'zero' (its default) unless peer='residual'", self.residual_init)
+        if self.peer == "residual" and self.residual_init == "zero" and self.algo not in ("ddpg", "td3"):
+            _fail("residual_init", "'default' unless algo is 'ddpg' or 'td3' (zero starts a deterministic actor)", self.residual_init)
         if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch not in ("q", "agent")):
             _fail("store_prefix", "true or false (true only with switch='q' or 'agent')", self.store_prefix)
         if self.store_prefix and self.switch == "agent" and self.algo not in OFF_POLICY:

@@ -113,7 +113,12 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Control
         from shadowrl.peers.jump_start import JumpStartDDPG
 
         return JumpStartDDPG("MlpPolicy", env, **kwargs)
-    return PLAIN_ALGOS[config.algo]("MlpPolicy", env, **kwargs)
+    model = PLAIN_ALGOS[config.algo]("MlpPolicy", env, **kwargs)
+    if config.peer == "residual" and config.residual_init == "zero":
+        from shadowrl.peers.residual import zero_residual
+
+        zero_residual(model)
+    return model
 
 
 def train_run(

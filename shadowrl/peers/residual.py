@@ -2,7 +2,8 @@
 
 Johannink et al. (2019) and Silver et al. (2018): ``a = clip(a^b + a^r)``. A plain Gymnasium wrapper,
 so any SB3 algorithm learns the residual unchanged; the deployed policy is the sum, see
-:func:`residual_policy`.
+:func:`residual_policy`. As in Silver et al., the residual starts at zero (:func:`zero_residual`), so the
+first policy the system runs is the baseline itself.
 """
 
 from __future__ import annotations
@@ -69,3 +70,20 @@ def residual_policy(model: Any, controller: ControllerLike, low: np.ndarray, hig
         return action, np.ones(action.shape[:-1], dtype=bool)
 
     return policy
+
+
+def zero_residual(model: Any) -> None:
+    """Start the residual at zero (Silver et al. 2018, "Residual Policy Learning"), so that the untrained
+    agent runs the baseline unchanged: the last linear layer of a DDPG/TD3 actor, and of its target, gets
+    zero weights and bias. Its gradient is not zero (it is the hidden activations times the critic's), so
+    the residual still learns."""
+    import torch
+
+    actors = [getattr(model, "actor", None), getattr(model, "actor_target", None)]
+    if not all(hasattr(a, "mu") for a in actors):
+        raise ValueError(f"residual_init 'zero' needs a DDPG or TD3 actor (with .mu and a target), got {type(model).__name__}")
+    for actor in actors:
+        last = [m for m in actor.mu.modules() if isinstance(m, torch.nn.Linear)][-1]
+        with torch.no_grad():
+            last.weight.zero_()
+            last.bias.zero_()
