@@ -356,8 +356,9 @@ def _stage2_command(prof: profiles.Profile, variants: list[str], study_df: pd.Da
 def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataFrame) -> Optional[str]:
     """The sweep command for the staged screen's next runs, in the declared order (docs/decisions.md, "Order
     amended"): stage 2 of the variants that passed *both* probes, then the unfinished probes (seed 0 of the
-    ranked experiments, in the profile's order), then the rest of stage 2 (:func:`stage2_order`); within
-    stage 2 the ranked runs first, a seed at a time (:func:`_stage2_command`). None once the screen is finished."""
+    ranked experiments, one experiment at a time, variants in the profile's order), then the rest of stage 2
+    (:func:`stage2_order`); within stage 2 the ranked runs first, a seed at a time (:func:`_stage2_command`).
+    None once the screen is finished."""
     stages = dict(zip(table.variant, table.stage)) if len(table) else {}
     order = [v for v in stage2_order(study_df, expected_runs(prof)) if not stages.get(v, "").startswith("out of reach")]
     passed_all = f"passed the probe ({len(RANKED)} of {len(RANKED)})"
@@ -366,8 +367,15 @@ def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataF
         return _stage2_command(prof, both, study_df)
     open_probes = [v for v in prof.variants if stages.get(v, "not started") == "not started" or stages[v].startswith("probe running")]
     if open_probes:
-        names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in open_probes for e in RANKED)
-        return f"python -m shadowrl sweep --profile {prof.name} --seeds {PROBE_SEED} --experiments {names}"
+        # one ranked experiment at a time, so a probe run at or below pi^b can put its variant out of reach
+        # (or, with the other one, drop it) before the second probe run is made
+        runs = per_run(study_df)
+        done = {(v, e, int(s)) for v, e, s in zip(runs.variant, runs.experiment, runs.seed)}
+        for experiment in RANKED:
+            missing = [v for v in open_probes if (v, experiment, PROBE_SEED) not in done]
+            if missing:
+                names = " ".join(f"{experiment}{profiles.VARIANT_SEP}{v}" for v in missing)
+                return f"python -m shadowrl sweep --profile {prof.name} --seeds {PROBE_SEED} --experiments {names}"
     if order:
         return _stage2_command(prof, order, study_df)
     return None

@@ -190,8 +190,10 @@ def test_next_command_follows_the_declared_order(tmp_path):
     assert screening.next_command(prof, table, df) == stage2 + " ".join(f"{e}-strong" for e in (DENSE, SPARSE, LAM2))
     df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}))
     table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
-    assert screening.next_command(prof, table, df) == (
-        f"python -m shadowrl sweep --profile screen --seeds 0 --experiments {DENSE}-fresh {LAM2}-fresh")
+    assert screening.next_command(prof, table, df) == f"python -m shadowrl sweep --profile screen --seeds 0 --experiments {DENSE}-fresh"
+    df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}) + _variant("fresh", {(DENSE, 0): 0.9}))  # the probe's second run next
+    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
+    assert screening.next_command(prof, table, df) == f"python -m shadowrl sweep --profile screen --seeds 0 --experiments {LAM2}-fresh"
     df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}) + _variant("fresh", {(DENSE, 0): 0.5, (LAM2, 0): 0.5}))
     table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
     assert screening.next_command(prof, table, df) == ranked_seed.format(1) + f"{DENSE}-weak {LAM2}-weak"
