@@ -59,8 +59,23 @@ def screening_sentence(tables_dir: str) -> str:
     reach = int(variants.stage.str.startswith("out of reach").sum())
     return (f" A screen of {len(variants)} variants (readings of the paper's agent decision; issue 12, notebook 09) has {int(variants.runs.sum())} runs: "
             f"{complete} variant{'s' if complete != 1 else ''} complete, {dropped} dropped at the probe"
-            + (f", {reach} out of reach of the complete leader" if reach else "") + "; qualified for confirmation on held-out seeds: "
-            + (", ".join(f"`{v}`" for v in qualified) if qualified else "none yet") + ".")
+            + (f", {reach} out of reach of the complete leader" if reach else "") + "; qualified (k ≥ 3 of 6, above the control): "
+            + (", ".join(f"`{v}`" for v in qualified) if qualified else "none yet") + "." + confirmation_sentence(tables_dir))
+
+
+def confirmation_sentence(tables_dir: str) -> str:
+    """Where the held-out confirmation stands (notebook 09's ``confirmation_ad_confirm`` table), or nothing."""
+    path = os.path.join(tables_dir, "confirmation_ad_confirm.csv")
+    if not os.path.exists(path):
+        return ""
+    df = pd.read_csv(path)
+    parts = []
+    for variant, g in df.groupby("variant", sort=False):
+        counts = "; ".join(f"{e}: {k} seeds (goal rate {c} against {b:.2f})"
+                           for e, k, c, b in zip(g.experiment, g["seeds above π^b"], g["π^c goal rate"], g["π^b goal rate"]))
+        parts.append(f"`{variant}`, π^c above π^b in {counts}")
+    return (f" On held-out seeds 5-9 and a held-out test set (profile `ad_confirm`, {int(df.seeds.sum())} runs so far; "
+            "criterion and verdict in notebook 09): " + " · ".join(parts) + ".")
 
 
 def baseline_block(tables_dir: str) -> str:

@@ -233,7 +233,11 @@ def test_findings_and_readme_name_the_stages(tmp_path):
     (tmp_path / "screening_ad_screen.csv").write_text(table.to_csv(index=False))
     sentence = readme.screening_sentence(str(tmp_path))
     assert "3 variants" in sentence and "1 variant complete, 0 dropped at the probe, 1 out of reach" in sentence
-    assert sentence.endswith("qualified for confirmation on held-out seeds: `leader`.")
+    assert sentence.endswith("qualified (k ≥ 3 of 6, above the control): `leader`.")  # no confirmation table yet
+    pd.DataFrame([{"variant": "leader", "experiment": DENSE, "seeds": 5, "π^c goal rate": "0.90 ± 0.05", "π^b goal rate": 0.47,
+                   "seeds above π^b": "4 of 5"}]).to_csv(tmp_path / "confirmation_ad_confirm.csv", index=False)
+    sentence = readme.screening_sentence(str(tmp_path))
+    assert "5 runs so far" in sentence and f"`leader`, π^c above π^b in {DENSE}: 4 of 5 seeds (goal rate 0.90 ± 0.05 against 0.47)" in sentence
 
 
 def test_short_stage_words_for_the_figure():
