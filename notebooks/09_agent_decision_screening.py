@@ -59,6 +59,13 @@ print(note)
 table
 
 # %% [markdown]
+# The eight readings, each with the variants that carry it (a variant may carry several) and whether
+# it is finished: measured (a variant complete or dropped at the probe) or excluded (out of reach, with its bound).
+
+# %%
+screening.readings_table(study, table)
+
+# %% [markdown]
 # The three agent-decision claims of the paper, judged per seed at the screening budget for each variant:
 
 # %%

@@ -12,7 +12,7 @@ reads files and never trains.
 from __future__ import annotations
 
 import os
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 import pandas as pd
@@ -253,11 +253,44 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     write_table(runs, f"screening_{prof.name}_runs", tables, caption=f"Screening {prof.name}, run by run ({note}).")
     write_table(table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.")
     write_table(verdicts, f"screening_{prof.name}_claims", tables, caption=f"Agent-decision claims per variant, judged per seed ({note}).")
+    write_table(readings_table(prof, table), f"screening_{prof.name}_readings", tables,
+                caption=f"The issue's readings: the variants that carry each, and whether it is measured ({note}).")
     budget = max(prof.config(n).total_steps for n in prof.names())
     fig = plots.variant_grid(df, list(prof.experiments), f"Screening {prof.name} ({budget:,} steps): π^c per run\n{note}", CONTROL,
                              stages={v: short_stage(st, k) for v, st, k in zip(table.variant, table.stage, table["k (ranked runs above π^b)"])})
     plots.save_figure(fig, f"screening_{prof.name}", figures_dir)
     return table, verdicts, runs, note
+
+
+READINGS: tuple[tuple[str, Callable[[dict], bool]], ...] = (
+    ("1 probability reading (Bernoulli execution in training)", lambda f: f.get("decision_rule") == "bernoulli"),
+    ("2 labelled baseline transitions (and a longer prefix)", lambda f: bool(f.get("store_prefix")) or "t_train" in f),
+    ("3 exploration noise of its own on the decision entry", lambda f: f.get("decision_noise") is not None),
+    ("4 mapping (truncation) and η", lambda f: f.get("decision_map") == "clip" or "eta" in f),
+    ("5 the SB3 2.0-2.2 defaults", lambda f: f.get("train_freq_unit") == "episode"),
+    ("6 a gradient fix for bounded outputs (inverted gradients)", lambda f: f.get("decision_gradient", "plain") != "plain"),
+    ("7 clipped double Q (TD3, or two critics with the min)", lambda f: f.get("algo") == "td3" or f.get("n_critics") == 2),
+    ("8 obs_rescale", lambda f: bool(f.get("obs_rescale"))),
+)
+"""The issue's eight readings, each recognised from a variant's fields (a variant may carry several)."""
+
+
+def readings_table(study: "str | profiles.Profile", table: pd.DataFrame) -> pd.DataFrame:
+    """One row per reading of the issue: the variants that carry it, where each stands in the staged screen,
+    and whether the reading is finished: some variant carrying it is complete or dropped at the probe
+    (measured), or out of reach (excluded, its bound the reason). ``study``: the study profile or its name."""
+    prof = study if isinstance(study, profiles.Profile) else profiles.load(study)
+    stages = dict(zip(table.variant, table.stage)) if len(table) else {}
+    ks = dict(zip(table.variant, table["k (ranked runs above π^b)"])) if len(table) else {}
+    rows = []
+    for reading, carries in READINGS:
+        variants = [v for v, fields in prof.variants.items() if carries(fields)]
+        finished = [v for v in variants if stages.get(v, "") == "complete" or stages.get(v, "").startswith(FINISHED_STAGES)]
+        rows.append({"reading": reading,
+                     "variants (stage)": "; ".join(f"{v} ({short_stage(stages.get(v, 'not started'), ks.get(v, '–'))})" for v in variants),
+                     "finished (measured, or excluded with its reason)": f"yes: {len(finished)} of {len(variants)} variants" if finished
+                     else f"not yet: 0 of {len(variants)} variants"})
+    return pd.DataFrame(rows)
 
 
 FINISHED_STAGES = ("dropped", "out of reach")

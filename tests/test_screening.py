@@ -240,6 +240,28 @@ def test_findings_and_readme_name_the_stages(tmp_path):
     assert "5 runs so far" in sentence and f"`leader`, π^c above π^b in {DENSE}: 4 of 5 seeds (goal rate 0.90 ± 0.05 against 0.47)" in sentence
 
 
+def test_readings_table_names_each_reading_and_whether_it_is_finished(tmp_path):
+    import yaml
+
+    from shadowrl.experiments import profiles
+
+    path = tmp_path / "screen.yaml"
+    path.write_text(yaml.safe_dump({"name": "screen", "experiments": [DENSE, SPARSE, LAM2], "defaults": {"seeds": [0, 1, 2]},
+                                    "variants": {"leader": {"algo": "td3", "decision_gradient": "inverting_linear"},
+                                                 "bern": {"decision_rule": "bernoulli"}, "eta": {"eta": 0.25}}}))
+    ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
+    rows = _full("leader", ranked) + _variant("bern", {(DENSE, 0): 0.5, (LAM2, 0): 0.5}) + _full(CONTROL, set())
+    table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "bern", "eta"])
+    readings = screening.readings_table(str(path), table).set_index("reading")
+    assert len(readings) == 8
+    done = "finished (measured, or excluded with its reason)"
+    row = lambda n: readings.loc[next(r for r in readings.index if r.startswith(f"{n} "))]  # noqa: E731
+    assert row(1)["variants (stage)"] == "bern (dropped at the probe)" and row(1)[done] == "yes: 1 of 1 variants"
+    assert row(4)["variants (stage)"] == "eta (not started)" and row(4)[done] == "not yet: 0 of 1 variants"
+    assert row(6)["variants (stage)"] == row(7)["variants (stage)"] == "leader (complete, k = 6 of 6)"
+    assert row(5)["variants (stage)"] == "" and row(5)[done] == "not yet: 0 of 0 variants"
+
+
 def test_short_stage_words_for_the_figure():
     assert screening.short_stage("complete", "6 of 6") == "complete, k = 6 of 6"
     assert screening.short_stage("dropped at the probe (0 of 2 above π^b)", "0 of 2") == "dropped at the probe"
