@@ -254,7 +254,7 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     write_table(table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.")
     write_table(verdicts, f"screening_{prof.name}_claims", tables, caption=f"Agent-decision claims per variant, judged per seed ({note}).")
     write_table(readings_table(prof, table), f"screening_{prof.name}_readings", tables,
-                caption=f"The issue's readings: the variants that carry each, and whether it is measured ({note}).")
+                caption=f"The issue's readings: the variants that carry each, and whether it is finished ({note}).")
     budget = max(prof.config(n).total_steps for n in prof.names())
     fig = plots.variant_grid(df, list(prof.experiments), f"Screening {prof.name} ({budget:,} steps): π^c per run\n{note}", CONTROL,
                              stages={v: short_stage(st, k) for v, st, k in zip(table.variant, table.stage, table["k (ranked runs above π^b)"])})
