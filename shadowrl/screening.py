@@ -166,19 +166,31 @@ def _out_of_reach(df: pd.DataFrame, runs: pd.DataFrame, expected: int, n_experim
     """The stage column with the exact skip applied (docs/decisions.md, "Runs that cannot change the choice").
 
     Once a complete variant qualifies with k = L, an open variant that can at most reach k < L can be neither
-    the choice nor a tied second, so its missing runs are skipped; its stage names the bound.
+    the choice nor a tied second, so its missing runs are skipped; its stage names the bound. And once two
+    complete variants qualify with k = L, an open variant whose ranked runs are all done (so its mean delta is
+    final) and which ranks below the second of them on the tie-breaks (frozen runs, which can only grow, then
+    mean delta) can no longer enter the choice either ("Tie-breaks that are already decided").
     """
     if not df.qualifies.any():
         return list(df.stage)
     leader_k = int(df.loc[df.qualifies, "_k"].max())
     ranked_expected = expected * len(RANKED) // max(n_experiments, 1)
+    mean_delta = "mean Δ goal rate (ranked)"
+    tied = df[df.qualifies & (df._k == leader_k)].sort_values(["_frozen", mean_delta], ascending=[True, False], kind="stable")
+    second = tied.iloc[1] if len(tied) >= 2 else None
     out = []
-    for variant, stage_now in zip(df.variant, df.stage):
+    for variant, stage_now, frozen, delta in zip(df.variant, df.stage, df._frozen, df[mean_delta]):
         open_ = stage_now.startswith(("passed the probe", "probe running", "not started"))
-        bound = _max_k(runs[runs.variant == variant], ranked_expected) if open_ else None
+        variant_runs = runs[runs.variant == variant]
+        bound = _max_k(variant_runs, ranked_expected) if open_ else None
         if bound is not None and bound < leader_k:
             stage_now = (f"out of reach (at most k = {bound} of {ranked_expected}, below the complete leader's "
                          f"{leader_k}); not run further")
+        elif (bound is not None and second is not None and int(variant_runs.experiment.isin(RANKED).sum()) == ranked_expected
+              and (frozen, -delta) > (second._frozen, -second[mean_delta])):
+            stage_now = (f"out of reach (k = {bound} of {ranked_expected} and a final mean Δ of {delta:.3f}, below "
+                         f"`{second.variant}`, the second complete variant at that k: {second[mean_delta]:.3f} with "
+                         f"{second._frozen} frozen runs); not run further")
         out.append(stage_now)
     return out
 

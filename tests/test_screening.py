@@ -221,6 +221,23 @@ def test_a_variant_that_cannot_reach_the_complete_leaders_k_is_out_of_reach():
     assert screening.screen_finished(table) and screening.choose(table) == ["leader"]
 
 
+def test_a_variant_ranked_below_two_complete_ties_is_out_of_reach():
+    """With two complete variants at k = 6, a variant whose six ranked runs are done and whose (final) mean delta
+    is below the second's cannot enter the choice: its unranked runs are skipped. One above it stays in reach."""
+    ranked = [(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)]
+    full = lambda name, goal: _variant(name, {**{r: goal for r in ranked}, **{(SPARSE, s): 0.5 for s in (0, 1, 2)}})  # noqa: E731
+    rows = (full("first", 0.95) + full("second", 0.9) + _variant("below", {r: 0.85 for r in ranked})
+            + _variant("above", {r: 0.92 for r in ranked}) + _variant("open", {r: 0.99 for r in ranked[:4]}) + _full(CONTROL, set()))
+    table = screening.summary(pd.DataFrame(rows), expected_runs=9).set_index("variant")
+    assert table.loc["below", "stage"].startswith("out of reach (k = 6 of 6 and a final mean Δ of 0.350, below `second`")
+    assert table.loc["above", "stage"].startswith("passed the probe")  # 0.42 > 0.40: it could displace the second
+    assert table.loc["open", "stage"].startswith("passed the probe")  # ranked runs missing: its mean delta is not final
+    # with only one complete variant at k = 6 there is no second to compare with
+    table = screening.summary(pd.DataFrame(full("first", 0.95) + _variant("below", {r: 0.85 for r in ranked}) + _full(CONTROL, set())),
+                              expected_runs=9).set_index("variant")
+    assert table.loc["below", "stage"].startswith("passed the probe")
+
+
 def test_findings_and_readme_name_the_stages(tmp_path):
     from shadowrl import findings, readme
 
