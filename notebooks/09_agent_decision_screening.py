@@ -31,6 +31,8 @@
 # variant qualifies with some $k$, a variant that can no longer reach that $k$ (its $k$ so far plus its missing
 # ranked runs) is *out of reach*: no result of its missing runs could change the choice, so they are skipped.
 # So stage 2 makes the ranked runs first, a seed at a time, and a variant's $\lambda=0$ runs only while it is in reach.
+# A variant whose ranked runs are all done is out of reach too once it ranks below the second of two complete
+# variants tied at the leader's $k$ (its mean $\Delta$ is final, and its frozen count can only grow).
 # The "stage" column says where each variant stands. The variant(s) it chooses are then confirmed on seeds 5-9
 # and a held-out test set (last part).
 
