@@ -384,14 +384,18 @@ def stage2_order(study_df: pd.DataFrame, expected_runs: int) -> list[str]:
     return [v for _, v in sorted(out, key=lambda t: -t[0])]
 
 
-def _stage2_command(prof: profiles.Profile, variants: list[str], study_df: pd.DataFrame) -> str:
+def _run_keys(runs: pd.DataFrame) -> set[tuple[str, str, int]]:
+    """``(variant, experiment, seed)`` of every finished run in :func:`per_run` rows."""
+    return {(v, e, int(s)) for v, e, s in zip(runs.variant, runs.experiment, runs.seed)}
+
+
+def _stage2_command(prof: profiles.Profile, variants: list[str], done: set[tuple[str, str, int]]) -> str:
     """The sweep command of stage 2 for ``variants``, ranked runs first (docs/decisions.md, "Ranked runs first"):
     while any of them misses a ranked run, only the ranked runs of the first seed with one missing are listed,
-    so that a ranked run at or below pi^b can put its variant out of reach before its other runs are made."""
-    runs = per_run(study_df)
+    so that a ranked run at or below pi^b can put its variant out of reach before its other runs are made.
+    ``done``: the finished runs (:func:`_run_keys`)."""
     seeds = list(prof.config(prof.names()[0]).seeds)
     ranked = [e for e in prof.experiments if e in RANKED]
-    done = {(v, e, int(s)) for v, e, s in zip(runs.variant, runs.experiment, runs.seed)}
     missing = [s for s in seeds if any((v, e, s) not in done for v in variants for e in ranked)]
     experiments = ranked if missing else list(prof.experiments)
     names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in variants for e in experiments)
@@ -405,24 +409,23 @@ def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataF
     (:func:`stage2_order`); within stage 2 the ranked runs first, a seed at a time (:func:`_stage2_command`).
     None once the screen is finished."""
     stages = dict(zip(table.variant, table.stage)) if len(table) else {}
+    done = _run_keys(per_run(study_df))
     order = [v for v in stage2_order(study_df, expected_runs(prof)) if not stages.get(v, "").startswith("out of reach")]
     passed_all = f"passed the probe ({len(RANKED)} of {len(RANKED)})"
     both = [v for v in order if stages.get(v, "").startswith(passed_all)]
     if both:
-        return _stage2_command(prof, both, study_df)
+        return _stage2_command(prof, both, done)
     open_probes = [v for v in prof.variants if stages.get(v, "not started") == "not started" or stages[v].startswith("probe running")]
     if open_probes:
         # one ranked experiment at a time, so a probe run at or below pi^b can put its variant out of reach
         # (or, with the other one, drop it) before the second probe run is made
-        runs = per_run(study_df)
-        done = {(v, e, int(s)) for v, e, s in zip(runs.variant, runs.experiment, runs.seed)}
         for experiment in RANKED:
             missing = [v for v in open_probes if (v, experiment, PROBE_SEED) not in done]
             if missing:
                 names = " ".join(f"{experiment}{profiles.VARIANT_SEP}{v}" for v in missing)
                 return f"python -m shadowrl sweep --profile {prof.name} --seeds {PROBE_SEED} --experiments {names}"
     if order:
-        return _stage2_command(prof, order, study_df)
+        return _stage2_command(prof, order, done)
     return None
 
 
