@@ -66,6 +66,11 @@ def arm_status(arm: Arm, data_dir: str) -> tuple[int, int]:
     return done, len(config.seeds)
 
 
+def _is_complete(arm: Arm, data_dir: str) -> bool:
+    done, total = arm_status(arm, data_dir)
+    return done == total
+
+
 def per_seed(arm: Arm, data_dir: str) -> pd.DataFrame:
     """One row per seed of a complete arm: the deployed policy's final numbers and the costs while learning."""
     ev = analysis.final_evals(analysis.load_eval(arm.profile, [arm.experiment], data_dir))
@@ -98,22 +103,19 @@ def _is_curriculum(arm: Arm) -> bool:
 def curriculum_horizons(data_dir: str, arms: Optional[list[Arm]] = None) -> pd.DataFrame:
     """The guide horizon over training of every complete curriculum arm, from each run's ``jsrl.csv``:
     :data:`HORIZON_COLUMNS`, with h the horizon evaluated and next_h the one used from then on."""
+    frames = [_arm_horizons(arm, data_dir) for arm in arms or ARMS if _is_curriculum(arm) and _is_complete(arm, data_dir)]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(HORIZON_COLUMNS))
+
+
+def _arm_horizons(arm: Arm, data_dir: str) -> pd.DataFrame:
+    """The ``jsrl.csv`` rows of every seed of a complete curriculum arm (the caller has checked it is complete)."""
     from shadowrl.experiments.train import JSRL_CSV
 
-    frames = []
-    for arm in arms or ARMS:
-        if not _is_curriculum(arm):
-            continue
-        done, total = arm_status(arm, data_dir)
-        if done < total:
-            continue
-        prof = profiles.load(arm.profile)
-        config = prof.config(arm.experiment)
-        for seed in config.seeds:
-            path = os.path.join(cache.run_dir(data_dir, RunKey(prof.name, arm.experiment, seed)), JSRL_CSV)
-            frames.append(pd.read_csv(path)[["timesteps", "h", "next_h"]].assign(arm=arm.label, setting=arm.setting, seed=seed,
-                                                                                  total_steps=config.total_steps))
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(HORIZON_COLUMNS))
+    prof = profiles.load(arm.profile)
+    config = prof.config(arm.experiment)
+    return pd.concat([pd.read_csv(os.path.join(cache.run_dir(data_dir, RunKey(prof.name, arm.experiment, seed)), JSRL_CSV))
+                      [["timesteps", "h", "next_h"]].assign(arm=arm.label, setting=arm.setting, seed=seed, total_steps=config.total_steps)
+                      for seed in config.seeds], ignore_index=True)
 
 
 def curriculum_note(horizons: pd.DataFrame) -> str:
@@ -146,7 +148,7 @@ def table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.DataFrame]
             continue
         s = per_seed(arm, data_dir)
         seeds[f"{arm.setting}|{arm.label}"] = s
-        note = curriculum_note(curriculum_horizons(data_dir, [arm])) if _is_curriculum(arm) else ""
+        note = curriculum_note(_arm_horizons(arm, data_dir)) if _is_curriculum(arm) else ""  # complete: checked above
         rows.append({**base, "seeds": str(len(s)), "goal rate": _fmt(s.goal_rate),
                      "seeds above π^b": f"{int((s.goal_rate > s.baseline_goal_rate).sum())} of {len(s)}",
                      "return": _fmt(s["return"], 1), "collision rate": _fmt(s.collision_rate),
