@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
         chosen = screening.choose(table)
     except ValueError as exc:
         print(f"\nno choice yet: {exc}", file=sys.stderr)
-        print(f"{screening.core_hours_note(prof, args.data_dir, table)}", file=sys.stderr)
+        print(f"{screening.core_hours_note(prof, args.data_dir, table, study_df)}", file=sys.stderr)
         command = screening.next_command(prof, table, study_df)
         if command:
             print(f"next runs of the staged screen:\n  {command} --workers 2", file=sys.stderr)

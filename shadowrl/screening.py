@@ -126,7 +126,7 @@ def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variant
     rows = []
     for variant, g in runs.groupby("variant", sort=False):
         ranked = g[g.experiment.isin(RANKED)]
-        k = int((ranked.delta > 0).sum())
+        k = _ranked_above(g)
         rows.append({"variant": variant, "stage": "control" if variant == CONTROL else stage(g, expected),
                      "runs": len(g), "k (ranked runs above π^b)": f"{k} of {len(ranked)}", "_k": k,
                      "frozen runs": f"{int(g.frozen.sum())} of {len(g)}", "_frozen": int(g.frozen.sum()),
@@ -156,10 +156,17 @@ def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variant
     return df.drop(columns=["_k", "_frozen", "_group"]).reset_index(drop=True)
 
 
+def _ranked_above(variant_runs: pd.DataFrame) -> int:
+    """A variant's k: its ranked runs above pi^b (``variant_runs``: its :func:`per_run` rows)."""
+    if variant_runs.empty:
+        return 0
+    return int((variant_runs[variant_runs.experiment.isin(RANKED)].delta > 0).sum())
+
+
 def _max_k(variant_runs: pd.DataFrame, ranked_expected: int) -> int:
     """The highest k a variant can still reach: its ranked runs above pi^b plus its ranked runs still missing."""
-    ranked = variant_runs[variant_runs.experiment.isin(RANKED)]
-    return int((ranked.delta > 0).sum()) + ranked_expected - len(ranked)
+    done = int(variant_runs.experiment.isin(RANKED).sum()) if len(variant_runs) else 0
+    return _ranked_above(variant_runs) + ranked_expected - done
 
 
 def _out_of_reach(df: pd.DataFrame, runs: pd.DataFrame, expected: int, n_experiments: int) -> list[str]:
@@ -320,17 +327,9 @@ def short_stage(stage: str, k: str) -> str:
     return stage
 
 
-def _k_counts(k: str) -> tuple[int, int]:
-    """``(ranked runs above pi^b, ranked runs done)`` from the summary's "a of b" (``–`` before any run)."""
-    if not isinstance(k, str) or " of " not in k:
-        return 0, 0
-    above, done = k.split(" of ")
-    return int(above), int(done)
-
-
-def remaining_runs(table: pd.DataFrame, expected: int, ranked_expected: int) -> tuple[int, int]:
-    """``(at least, at most)`` runs the staged screen still needs (``expected``/``ranked_expected``: runs, and
-    ranked runs, of a complete variant).
+def remaining_runs(table: pd.DataFrame, runs: pd.DataFrame, expected: int, ranked_expected: int) -> tuple[int, int]:
+    """``(at least, at most)`` runs the staged screen still needs (``table``: :func:`summary`; ``runs``: its
+    :func:`per_run` rows; ``expected``/``ranked_expected``: runs, and ranked runs, of a complete variant).
 
     At most: every missing run of a variant in stage 2; an open probe's probe runs, and its other runs if it
     passes. At least: with ranked runs first (docs/decisions.md), once a complete variant qualifies with k = L,
@@ -338,32 +337,35 @@ def remaining_runs(table: pd.DataFrame, expected: int, ranked_expected: int) -> 
     otherwise a stage-2 variant needs all its missing runs and an open probe its probe runs.
     """
     complete = table[(table.stage == "complete") & table.qualifies.astype(bool)]
-    leader_k = max((_k_counts(k)[0] for k in complete["k (ranked runs above π^b)"]), default=None)
+    leader_k = max((_ranked_above(runs[runs.variant == v]) for v in complete.variant), default=None)
     low = high = 0
-    for stage_now, runs, k in zip(table.stage, table.runs, table["k (ranked runs above π^b)"]):
-        above, done = _k_counts(k)
-        bound = above + ranked_expected - done
+    for variant, stage_now, n_runs in zip(table.variant, table.stage, table.runs):
+        variant_runs = runs[runs.variant == variant] if len(runs) else runs
+        bound = _max_k(variant_runs, ranked_expected)
+        above = _ranked_above(variant_runs)
         to_out_of_reach = bound - leader_k + 1 if leader_k is not None and above < leader_k else None
         if stage_now.startswith("passed the probe"):
-            low += to_out_of_reach if to_out_of_reach is not None else expected - runs
-            high += expected - runs
+            low += to_out_of_reach if to_out_of_reach is not None else expected - n_runs
+            high += expected - n_runs
         elif stage_now.startswith(("probe running", "not started")):
-            probe = len(RANKED) - runs
+            probe = len(RANKED) - n_runs
             low += min(probe, to_out_of_reach) if to_out_of_reach is not None else probe
-            high += expected - runs
+            high += expected - n_runs
     return low, high
 
 
-def core_hours_note(prof: profiles.Profile, data_dir: str, table: pd.DataFrame) -> str:
-    """How much of the screen is left, in runs and in core-hours at the measured mean wall time of its runs."""
+def core_hours_note(prof: profiles.Profile, data_dir: str, table: pd.DataFrame, study_df: pd.DataFrame) -> str:
+    """How much of the screen is left, in runs and in core-hours at the measured mean wall time of its runs
+    (``table``, ``study_df``: the summary and the rows of :func:`study_summary`)."""
     done = _done_runs(prof, data_dir)
-    low, high = remaining_runs(table, expected_runs(prof), len(RANKED) * len(prof.config(prof.names()[0]).seeds))
+    runs = per_run(study_df)
+    low, high = remaining_runs(table, runs, expected_runs(prof), len(RANKED) * len(prof.config(prof.names()[0]).seeds))
     if not done or not high:
         return f"the screen needs {low}-{high} more runs"
     walls = [float(analysis.run_meta(path)["wall_time_s"]) for _, _, path in done]
-    per_run = float(np.mean(walls)) / 3600
-    return (f"the screen needs {low}-{high} more runs, {low * per_run:.1f}-{high * per_run:.1f} core-hours at the measured "
-            f"{per_run * 60:.0f} min per run (mean over its {len(walls)} done runs, one core each)")
+    hours = float(np.mean(walls)) / 3600
+    return (f"the screen needs {low}-{high} more runs, {low * hours:.1f}-{high * hours:.1f} core-hours at the measured "
+            f"{hours * 60:.0f} min per run (mean over its {len(walls)} done runs, one core each)")
 
 
 def screen_finished(table: pd.DataFrame) -> bool:
@@ -372,10 +374,9 @@ def screen_finished(table: pd.DataFrame) -> bool:
     return bool(len(variants)) and bool(variants.stage.map(lambda s: s == "complete" or s.startswith(FINISHED_STAGES)).all())
 
 
-def stage2_order(study_df: pd.DataFrame, expected_runs: int) -> list[str]:
+def stage2_order(runs: pd.DataFrame, expected_runs: int) -> list[str]:
     """The variants that passed the probe and still miss runs, in the declared order of stage 2 (probe mean delta,
-    best first; ties in the profile's order)."""
-    runs = per_run(study_df)
+    best first; ties in the profile's order). ``runs``: the :func:`per_run` rows of the study."""
     out = []
     for variant, g in runs[runs.variant != CONTROL].groupby("variant", sort=False):
         if stage(g, expected_runs).startswith("passed the probe"):
@@ -409,8 +410,9 @@ def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataF
     (:func:`stage2_order`); within stage 2 the ranked runs first, a seed at a time (:func:`_stage2_command`).
     None once the screen is finished."""
     stages = dict(zip(table.variant, table.stage)) if len(table) else {}
-    done = _run_keys(per_run(study_df))
-    order = [v for v in stage2_order(study_df, expected_runs(prof)) if not stages.get(v, "").startswith("out of reach")]
+    runs = per_run(study_df)
+    done = _run_keys(runs)
+    order = [v for v in stage2_order(runs, expected_runs(prof)) if not stages.get(v, "").startswith("out of reach")]
     passed_all = f"passed the probe ({len(RANKED)} of {len(RANKED)})"
     both = [v for v in order if stages.get(v, "").startswith(passed_all)]
     if both:

@@ -159,7 +159,7 @@ def test_stage2_runs_the_variants_that_passed_the_probe_best_first():
     rows = (_variant("weak", {(DENSE, 0): 0.6, (LAM2, 0): 0.5}) + _variant("strong", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
             + _variant("dropped", {(DENSE, 0): 0.5, (LAM2, 0): 0.0}) + _variant("running", {(DENSE, 0): 0.9})
             + _full("complete", {(DENSE, 0)}) + _full(CONTROL, set()))
-    assert screening.stage2_order(pd.DataFrame(rows), expected_runs=9) == ["strong", "weak"]
+    assert screening.stage2_order(screening.per_run(pd.DataFrame(rows)), expected_runs=9) == ["strong", "weak"]
 
 
 def test_next_command_follows_the_declared_order(tmp_path):
@@ -293,10 +293,21 @@ def test_remaining_runs_bounds_what_the_screen_still_needs():
     table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "stage2", "half_probe", "reach", "fresh"])
     # at most: stage2 7 runs; half_probe its other 8; reach: out of reach, none; fresh: 9.
     # At least: against the leader's k = 6, one ranked run at or below pi^b puts stage2, half_probe or fresh out of reach.
-    assert screening.remaining_runs(table, 9, 6) == (1 + 1 + 1, 7 + 8 + 9)
+    assert screening.remaining_runs(table, screening.per_run(pd.DataFrame(rows)), 9, 6) == (1 + 1 + 1, 7 + 8 + 9)
     # without a qualifying complete leader: stage2 needs all 7, an open probe its probe runs (half_probe 1, fresh 2)
     table = table[table.variant != "leader"].assign(stage=lambda t: t.stage.str.replace(r"^out of reach.*", "passed the probe (1 of 2)", regex=True))
-    assert screening.remaining_runs(table, 9, 6) == (7 + 1 + 7 + 2, 7 + 8 + 7 + 9)
+    assert screening.remaining_runs(table, screening.per_run(pd.DataFrame(rows)), 9, 6) == (7 + 1 + 7 + 2, 7 + 8 + 7 + 9)
+
+
+def test_core_hours_note_counts_the_runs_left_from_the_study_rows(tmp_path):
+    from shadowrl.experiments import profiles
+
+    ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
+    rows = pd.DataFrame(_full("leader", ranked) + _variant("stage2", {(DENSE, 0): 0.9, (LAM2, 0): 0.9}) + _full(CONTROL, set()))
+    table = screening.summary(rows, expected_runs=9, variants=["leader", "stage2"])
+    prof = profiles.load("ad_screen")
+    # no finished run under tmp_path, so no wall times: the note gives the run bounds alone (stage2: 1 at least, 7 at most)
+    assert screening.core_hours_note(prof, str(tmp_path), table, rows) == "the screen needs 1-7 more runs"
 
 
 def _screen(finished: bool) -> pd.DataFrame:
