@@ -136,8 +136,11 @@ def _fmt(v: pd.Series, digits: int = 2) -> str:
     return analysis.format_mean_std(float(v.mean()), float(v.std(ddof=0)), digits)
 
 
-def table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
-    """The peers table (one row per arm and setting) and the per-seed frames of the complete arms."""
+def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
+    """The peers table (one row per arm and setting) and the per-seed frames of the complete arms.
+
+    ``horizons``: :func:`curriculum_horizons` of ``data_dir``, when the caller has read it already."""
+    horizons = curriculum_horizons(data_dir) if horizons is None else horizons
     rows, seeds = [], {}
     for arm in ARMS:
         done, total = arm_status(arm, data_dir)
@@ -148,7 +151,8 @@ def table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.DataFrame]
             continue
         s = per_seed(arm, data_dir)
         seeds[f"{arm.setting}|{arm.label}"] = s
-        note = curriculum_note(_arm_horizons(arm, data_dir)) if _is_curriculum(arm) else ""  # complete: checked above
+        own = horizons[(horizons.arm == arm.label) & (horizons.setting == arm.setting)]
+        note = curriculum_note(own) if _is_curriculum(arm) else ""  # complete, so its schedule is in horizons
         rows.append({**base, "seeds": str(len(s)), "goal rate": _fmt(s.goal_rate),
                      "seeds above π^b": f"{int((s.goal_rate > s.baseline_goal_rate).sum())} of {len(s)}",
                      "return": _fmt(s["return"], 1), "collision rate": _fmt(s.collision_rate),
@@ -194,7 +198,8 @@ def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
     """Write the peers table and its two figures (regret over training; final goal rate against regret)."""
     from shadowrl import plots
 
-    tab, seeds = table(data_dir)
+    horizons = curriculum_horizons(data_dir)
+    tab, seeds = table(data_dir, horizons)
     analysis.write_table(tab, "peers", os.path.join(figures_dir, "tables"),
                          caption="Shadow mode and its peers: deployed policy and the cost while learning, mean ± std over seeds.")
     text = winners(seeds)
@@ -205,7 +210,6 @@ def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
         plots.save_figure(plots.peer_regret(regret, "Cumulative regret against the baseline while learning (thin: seeds)"), "peers_regret", figures_dir)
         plots.save_figure(plots.peer_tradeoff(seeds, "Deployed goal rate against the regret while learning (one point per seed)"),
                           "peers_tradeoff", figures_dir)
-    horizons = curriculum_horizons(data_dir)
     if len(horizons):
         plots.save_figure(plots.jsrl_horizons(horizons, "Jump-start RL curriculum: the guide horizon over training, per seed"),
                           "peers_jsrl_horizon", figures_dir)
