@@ -243,7 +243,10 @@ def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, 
                                                                       "; `python scripts/choose_ad_variants.py` prints the staged screen's next runs")
     if done == 0:
         return pd.DataFrame(), note, df
-    return summary(df, expected_runs=expected_runs(prof), variants=list(prof.variants)), note, df
+    table = summary(df, expected_runs=expected_runs(prof), variants=list(prof.variants))
+    if done < total and screen_finished(table):  # the missing runs are the ones that cannot change the choice
+        note = f"{done} of {total} runs of study {prof.name!r} are done; the staged screen is finished (the rest are skipped)"
+    return table, note, df
 
 
 def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:

@@ -1,8 +1,8 @@
-# Written by scripts/choose_ad_variants.py from the ad_screen results: the screen's leader, confirmed before the screen ends. The rules are in docs/decisions.md.
+# Written by scripts/choose_ad_variants.py from the ad_screen results: the screen's choice. The rules are in docs/decisions.md.
 name: ad_confirm
-description: 'Confirmation of the agent-decision variant(s) td3_invert_linear from the ad_screen screen (its choice, or its
-  leader confirmed early; the header says which, the rules are in docs/decisions.md): every agent-decision experiment, fresh
-  seeds, a test set the screen never saw.'
+description: 'Confirmation of the agent-decision variant(s) td3_invert_linear, twin_min_invert_linear from the ad_screen screen
+  (its choice, or its leader confirmed early; the header says which, the rules are in docs/decisions.md): every agent-decision
+  experiment, fresh seeds, a test set the screen never saw.'
 experiments:
 - agent_decision_dense_eps02
 - agent_decision_sparse_eps002
@@ -24,4 +24,7 @@ defaults:
 variants:
   td3_invert_linear:
     algo: td3
+    decision_gradient: inverting_linear
+  twin_min_invert_linear:
+    n_critics: 2
     decision_gradient: inverting_linear
