@@ -127,7 +127,9 @@ findings.screening_findings(table, note)
 # is the screen's choice or its leader confirmed early.
 
 # %%
-confirm_table, confirm_verdicts, confirm_note = screening.confirmation_report(data_dir, figures_dir)
+# the screen's summary above names each confirmed variant's role (its choice, or its leader confirmed early)
+screen = table if study == screening.SCREEN_PROFILE else None
+confirm_table, confirm_verdicts, confirm_note = screening.confirmation_report(data_dir, figures_dir, screen=screen)
 findings.confirmation_findings(confirm_table, confirm_note)
 
 # %% [markdown]
