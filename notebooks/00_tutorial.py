@@ -39,6 +39,7 @@ prefix_high = 20
 seed = 0
 agent_critics = 1
 decision_gradient = "plain"
+agent_algo = "ddpg"
 
 # %%
 import gymnasium as gym
@@ -51,7 +52,8 @@ from shadowrl import CombinedPolicy, ShadowDDPG, TTrain, go_to_goal, make_shadow
 from shadowrl.notebooks import check_tutorial_parameters
 
 check_tutorial_parameters(switch=switch, train_steps=train_steps, net_arch=net_arch, q_margin=q_margin, eta=eta, lam=lam,
-                          prefix_high=prefix_high, seed=seed, agent_critics=agent_critics, decision_gradient=decision_gradient)
+                          prefix_high=prefix_high, seed=seed, agent_critics=agent_critics, decision_gradient=decision_gradient,
+                          agent_algo=agent_algo)
 th.set_num_threads(1)
 
 # %% [markdown]
@@ -186,13 +188,22 @@ class Watch(BaseCallback):
         return True
 
 
-common = {"seed": seed, "device": "cpu", "learning_starts": 500, "batch_size": 128, "buffer_size": max(train_steps, 1000)}
+from stable_baselines3.common.noise import NormalActionNoise  # noqa: E402
+
+# SB3's DDPG and TD3 explore only if given noise: Gaussian noise of std 0.1 on every action entry (the decision too),
+# as in the shipped runs
+n_actions = train_env.action_space.shape[0]
+common = {"seed": seed, "device": "cpu", "learning_starts": 500, "batch_size": 128, "buffer_size": max(train_steps, 1000),
+          "action_noise": NormalActionNoise(np.zeros(n_actions), np.full(n_actions, 0.1))}
 if switch == "q":
     model = ShadowDDPG("MlpPolicy", train_env, baseline=go_to_goal, q_margin=q_margin, q_bootstrap="switch", q_reduction="min",
                        policy_kwargs={"net_arch": net_arch, "n_critics": 2}, **common)
 else:
-    # agent_critics = 2: DDPG with two critics and the minimum in the target (exercise 7)
-    model = DDPG("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch, "n_critics": agent_critics}, **common)
+    # agent_critics = 2: two critics and the minimum in the target (exercise 7); agent_algo = "td3" (exercise 10)
+    from stable_baselines3 import TD3
+
+    algo = {"ddpg": DDPG, "td3": TD3}[agent_algo]
+    model = algo("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch, "n_critics": agent_critics}, **common)
     if decision_gradient != "plain":  # exercise 8: the decision entry's final layer without tanh
         from shadowrl.networks import invert_decision_gradients
 
@@ -246,3 +257,12 @@ draw(stuck, path, acted, title=f"pi^c after {train_steps:,} steps ({switch} swit
 #    *Predict:* from the gradient printed in section 2, can the decision still freeze at one side? *Look at:* the
 #    agent share in the log: does it stay between 0 and 1, and move? Compare with exercise 3. (The decision probe
 #    in notebook 09 shows the same thing over training, run by run.)
+# 9. **Both fixes together.** With `switch = "agent"`, set `agent_critics = 2` and
+#    `decision_gradient = "inverting_linear"`. *Predict:* exercise 7 attacks the critic's bias towards the agent's
+#    own action, exercise 8 the saturated decision; which failure of exercise 3 does each remove? *Look at:* the
+#    agent share in the log, and the deployed path. (This is the variant `twin_min_invert_linear`, one of the two the
+#    screen in notebook 09 chose for confirmation on held-out seeds.)
+# 10. **The rest of TD3.** Set `agent_algo = "td3"` with `agent_critics = 2` and `decision_gradient = "inverting_linear"`.
+#    TD3 adds two things to exercise 9: noise on the target action and an actor updated every second step.
+#    *Predict:* does the agent share settle sooner, or later? *Look at:* the agent share in the log against exercise 9.
+#    (This is `td3_invert_linear`, the screen's first choice; notebook 09 shows it on held-out seeds.)

@@ -141,6 +141,7 @@ def regenerate(
             pm.execute_notebook(
                 src, out, parameters=params, cwd=os.path.dirname(src), kernel_name=kernel,
                 execution_timeout=timeout, progress_bar=False, log_output=False, report_mode=False, config=_kernel_config(),
+                iopub_timeout=IOPUB_TIMEOUT_S,
             )
         except pm.PapermillExecutionError as exc:
             failures.append(os.path.basename(src))
@@ -161,6 +162,12 @@ def regenerate(
     return 0
 
 
+IOPUB_TIMEOUT_S = 60
+"""How long a finished cell may take to deliver its output. papermill raises after nbclient's default of 4 s
+(nteract/papermill#426), which a figure cell can exceed on a machine busy with a sweep: measured here, the
+tutorial's deploy cell failed that way under ``nice -n 19`` beside two sweep workers."""
+
+
 def _kernel_config() -> Any:
     """Encrypt the kernel's local connection where pyzmq can (CurveZMQ, offered by the kernelspec): ipykernel 7.3+
     otherwise prints a warning about unencrypted TCP for every notebook ``make figures`` runs."""
@@ -171,7 +178,7 @@ def _kernel_config() -> Any:
 
 
 def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_margin: Any, eta: Any, lam: Any, prefix_high: Any, seed: Any,
-                              agent_critics: Any = 1, decision_gradient: Any = "plain") -> None:
+                              agent_critics: Any = 1, decision_gradient: Any = "plain", agent_algo: Any = "ddpg") -> None:
     """The tutorial's parameters, each checked with an error that names it."""
     from shadowrl.experiments.config import _is_int as _int, _is_num as _num
 
@@ -197,3 +204,9 @@ def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_ma
 
     if decision_gradient not in DECISION_GRADIENTS:
         raise ValueError(f"tutorial parameter 'decision_gradient' must be one of {DECISION_GRADIENTS}, got {decision_gradient!r}")
+    if agent_algo not in TUTORIAL_AGENT_ALGOS:
+        raise ValueError(f"tutorial parameter 'agent_algo' must be one of {TUTORIAL_AGENT_ALGOS}, got {agent_algo!r}")
+
+
+TUTORIAL_AGENT_ALGOS = ("ddpg", "td3")
+"""The SB3 algorithms the tutorial's agent switch can train (TD3: target smoothing and delayed actor updates)."""

@@ -121,7 +121,8 @@ def test_tutorial_runs_top_to_bottom_at_a_tiny_budget(tmp_path):
     from shadowrl.notebooks import kernel_name
 
     for params in ({"train_steps": 300}, {"train_steps": 300, "switch": "agent", "lam": 2.0, "eta": 0.9, "prefix_high": 0,
-                                                   "agent_critics": 2, "decision_gradient": "inverting_linear"}):
+                                                   "agent_critics": 2, "decision_gradient": "inverting_linear"},
+                   {"train_steps": 300, "switch": "agent", "agent_algo": "td3", "agent_critics": 2, "decision_gradient": "inverting_linear"}):
         out = tmp_path / "tutorial.ipynb"
         pm.execute_notebook(NOTEBOOKS[0], str(out), parameters=params, cwd=NOTEBOOK_DIR, kernel_name=kernel_name(), progress_bar=False)
         text = json.dumps(json.load(open(out)))
@@ -135,6 +136,18 @@ def test_tutorial_parameters_are_checked():
     check_tutorial_parameters(**good)
     for name, bad in (("switch", "both"), ("train_steps", 0), ("net_arch", []), ("q_margin", -1), ("eta", 2), ("lam", -0.5),
                       ("prefix_high", -1), ("seed", 1.5), ("agent_critics", 3),
-                      ("decision_gradient", "linear")):
+                      ("decision_gradient", "linear"), ("agent_algo", "sac")):
         with pytest.raises(ValueError, match=name):
             check_tutorial_parameters(**{**good, name: bad})
+
+
+def test_regeneration_waits_for_a_slow_cells_output(tmp_path, monkeypatch):
+    """papermill fails a cell whose output arrives more than 4 s after it finished; a busy machine gets longer."""
+    import papermill as pm
+
+    from shadowrl import notebooks
+
+    seen = {}
+    monkeypatch.setattr(pm, "execute_notebook", lambda src, out, **kw: seen.update(kw))
+    code = notebooks.regenerate(notebooks=["01"], data_dir=str(tmp_path), build_dir=str(tmp_path / "build"), figures_dir=str(tmp_path / "fig"))
+    assert code == 0 and seen["iopub_timeout"] == notebooks.IOPUB_TIMEOUT_S >= 60
