@@ -11,7 +11,7 @@ from typing import Any, Sequence
 import numpy as np
 import pandas as pd
 
-from shadowrl import analysis
+from shadowrl import analysis, screening
 from shadowrl.experiments import profiles
 
 POLICY_NAME = {"agent": "π^a", "combined": "π^c", "baseline": "π^b"}
@@ -109,6 +109,11 @@ def screening_findings(table: pd.DataFrame, note: str) -> Any:
                      f"above π^b and {lead['frozen runs']} frozen runs over {int(lead.runs)} runs.")
     parts.append(f"Qualified for confirmation: {', '.join(f'`{v}`' for v in qualified)}." if qualified else
                  "No variant qualifies yet (a complete variant with k >= 3 of 6, above the control's).")
+    if "stage" in table and screening.screen_finished(table):
+        chosen = screening.choose(table)
+        parts.append(f"The screen is finished; its rule chose {' and '.join(f'`{v}`' for v in chosen)} for confirmation "
+                     "(the best qualifying variant, and the second only at the same k)." if chosen else
+                     "The screen is finished and no variant qualifies: nothing to confirm.")
     if "stage" in table:
         for label, start in (("Passed the probe, stage 2 to run", "passed the probe"), ("Dropped at the probe (Δ ≤ 0 in both probe runs; "
                              "not screened further, which is not the same as 'does not work')", "dropped at the probe"),

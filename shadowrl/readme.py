@@ -60,7 +60,18 @@ def screening_sentence(tables_dir: str) -> str:
     return (f" A screen of {len(variants)} variants (readings of the paper's agent decision; issue 12, notebook 09) has {int(variants.runs.sum())} runs: "
             f"{complete} variant{'s' if complete != 1 else ''} complete, {dropped} dropped at the probe"
             + (f", {reach} out of reach of the complete leader" if reach else "") + "; qualified (k ≥ 3 of 6, above the control): "
-            + (", ".join(f"`{v}`" for v in qualified) if qualified else "none yet") + "." + confirmation_sentence(tables_dir))
+            + (", ".join(f"`{v}`" for v in qualified) if qualified else "none yet") + "." + _choice(df) + confirmation_sentence(tables_dir))
+
+
+def _choice(table: pd.DataFrame) -> str:
+    """Once the screen is finished: the variant(s) its rule chose (``table``: the screen's summary, as written)."""
+    from shadowrl import screening
+
+    if not screening.screen_finished(table):
+        return ""
+    chosen = screening.choose(table)
+    return (f" The screen is finished; its rule chose {' and '.join(f'`{v}`' for v in chosen)}." if chosen
+            else " The screen is finished and no variant qualifies.")
 
 
 def confirmation_sentence(tables_dir: str) -> str:

@@ -247,10 +247,16 @@ def test_findings_and_readme_name_the_stages(tmp_path):
     text = findings.screening_findings(table, "note").data
     assert "Qualified for confirmation: `leader`." in text
     assert "Out of reach" in text and "`one_of_two`" in text and "Not started: `fresh`." in text
+    assert "The screen is finished" not in text  # `fresh` is still open
+    finished = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "one_of_two"])
+    assert "The screen is finished; its rule chose `leader` for confirmation" in findings.screening_findings(finished, "note").data
     (tmp_path / "screening_ad_screen.csv").write_text(table.to_csv(index=False))
     sentence = readme.screening_sentence(str(tmp_path))
     assert "3 variants" in sentence and "1 variant complete, 0 dropped at the probe, 1 out of reach" in sentence
     assert sentence.endswith("qualified (k ≥ 3 of 6, above the control): `leader`.")  # no confirmation table yet
+    (tmp_path / "screening_ad_screen.csv").write_text(finished.to_csv(index=False))
+    assert readme.screening_sentence(str(tmp_path)).endswith("`leader`. The screen is finished; its rule chose `leader`.")
+    (tmp_path / "screening_ad_screen.csv").write_text(table.to_csv(index=False))
     pd.DataFrame([{"variant": "leader", "experiment": DENSE, "seeds": 5, "π^c goal rate": "0.90 ± 0.05", "π^b goal rate": 0.47,
                    "seeds above π^b": "4 of 5"}]).to_csv(tmp_path / "confirmation_ad_confirm.csv", index=False)
     sentence = readme.screening_sentence(str(tmp_path))
