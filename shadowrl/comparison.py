@@ -151,8 +151,8 @@ def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tu
             continue
         s = per_seed(arm, data_dir)
         seeds[f"{arm.setting}|{arm.label}"] = s
-        own = horizons[(horizons.arm == arm.label) & (horizons.setting == arm.setting)]
-        note = curriculum_note(own) if _is_curriculum(arm) else ""  # complete, so its schedule is in horizons
+        # complete, so a curriculum arm's schedule is in horizons
+        note = curriculum_note(horizons[(horizons.arm == arm.label) & (horizons.setting == arm.setting)]) if _is_curriculum(arm) else ""
         rows.append({**base, "seeds": str(len(s)), "goal rate": _fmt(s.goal_rate),
                      "seeds above π^b": f"{int((s.goal_rate > s.baseline_goal_rate).sum())} of {len(s)}",
                      "return": _fmt(s["return"], 1), "collision rate": _fmt(s.collision_rate),

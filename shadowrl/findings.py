@@ -109,8 +109,8 @@ def screening_findings(table: pd.DataFrame, note: str) -> Any:
                      f"above π^b and {lead['frozen runs']} frozen runs over {int(lead.runs)} runs.")
     parts.append(f"Qualified for confirmation: {', '.join(f'`{v}`' for v in qualified)}." if qualified else
                  "No variant qualifies yet (a complete variant with k >= 3 of 6, above the control's).")
-    if "stage" in table and screening.screen_finished(table):
-        chosen = screening.choose(table)
+    chosen = screening.final_choice(table) if "stage" in table else None
+    if chosen is not None:
         parts.append(f"The screen is finished; its rule chose {' and '.join(f'`{v}`' for v in chosen)} for confirmation "
                      "(the best qualifying variant, and the second only at the same k)." if chosen else
                      "The screen is finished and no variant qualifies: nothing to confirm.")

@@ -67,9 +67,9 @@ def _choice(table: pd.DataFrame) -> str:
     """Once the screen is finished: the variant(s) its rule chose (``table``: the screen's summary, as written)."""
     from shadowrl import screening
 
-    if not screening.screen_finished(table):
+    chosen = screening.final_choice(table)
+    if chosen is None:
         return ""
-    chosen = screening.choose(table)
     return (f" The screen is finished; its rule chose {' and '.join(f'`{v}`' for v in chosen)}." if chosen
             else " The screen is finished and no variant qualifies.")
 

@@ -447,6 +447,11 @@ def choose(table: pd.DataFrame) -> list[str]:
     return list(qualified.variant.iloc[:2]) if len(qualified) > 1 and k.iloc[0] == k.iloc[1] else [qualified.variant.iloc[0]]
 
 
+def final_choice(table: pd.DataFrame) -> Optional[list[str]]:
+    """:func:`choose` once the screen is finished (``[]``: nothing qualifies); None while it is still open."""
+    return choose(table) if screen_finished(table) else None
+
+
 def leader(table: pd.DataFrame) -> Optional[str]:
     """The complete qualifying variant ranked first by the criterion (the summary is ranked), or None."""
     qualified = table[table.qualifies] if len(table) else table
