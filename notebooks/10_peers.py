@@ -47,6 +47,13 @@ table, winners = comparison.report(data_dir, figures_dir)
 table
 
 # %% [markdown]
+# **Interim**, while the peers' runs land seed by seed: every arm of a setting on the seeds that all of its arms have
+# done, one value per seed (no mean over one or two seeds). Empty once every arm is complete.
+
+# %%
+comparison.interim_table(data_dir)[0]
+
+# %% [markdown]
 # Regret over training (thin: seeds) and the final deployed goal rate against the cost of learning; then the
 # jump-start curriculum's guide horizon over training. JSRL deploys the agent alone, which is what the
 # curriculum trains towards only where $h$ reached 0; the table's note counts those seeds.

@@ -38,26 +38,29 @@ def check_results(profile: str, experiments: Sequence[str], data_dir: str, train
         raise RuntimeError(f"training failed for: {', '.join(result.failed)}")
 
 
-def _runs(profile: str, experiments: Iterable[str], data_dir: str) -> Iterable[tuple[str, int, str]]:
+def _runs(profile: str, experiments: Iterable[str], data_dir: str, seeds: Optional[Iterable[int]] = None) -> Iterable[tuple[str, int, str]]:
+    """Every run of the experiments (or only ``seeds`` of each); each must be done."""
     prof = profiles.load(profile)
     for name in experiments:
         config = prof.config(name)
-        for seed in config.seeds:
+        for seed in config.seeds if seeds is None else seeds:
             path = cache.run_dir(data_dir, cache.RunKey(prof.name, name, seed))
             if cache.status(data_dir, cache.RunKey(prof.name, name, seed), config) != "done":
                 raise MissingResultsError(f"run {prof.name}/{name}/seed_{seed} is not done; run check_results first")
             yield name, seed, path
 
 
-def load_eval(profile: str, experiments: Iterable[str], data_dir: str = "data") -> pd.DataFrame:
-    """All ``eval.csv`` rows of the runs, with ``experiment`` and ``seed`` columns added."""
-    frames = [pd.read_csv(os.path.join(p, "eval.csv")).assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir)]
+def load_eval(profile: str, experiments: Iterable[str], data_dir: str = "data", seeds: Optional[Iterable[int]] = None) -> pd.DataFrame:
+    """All ``eval.csv`` rows of the runs (or of ``seeds`` only), with ``experiment`` and ``seed`` columns added."""
+    seeds = None if seeds is None else list(seeds)
+    frames = [pd.read_csv(os.path.join(p, "eval.csv")).assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir, seeds)]
     return pd.concat(frames, ignore_index=True)
 
 
-def load_train(profile: str, experiments: Iterable[str], data_dir: str = "data") -> pd.DataFrame:
-    """All ``train.csv`` rows of the runs, with ``experiment`` and ``seed`` columns added."""
-    frames = [pd.read_csv(os.path.join(p, "train.csv")).assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir)]
+def load_train(profile: str, experiments: Iterable[str], data_dir: str = "data", seeds: Optional[Iterable[int]] = None) -> pd.DataFrame:
+    """All ``train.csv`` rows of the runs (or of ``seeds`` only), with ``experiment`` and ``seed`` columns added."""
+    seeds = None if seeds is None else list(seeds)
+    frames = [pd.read_csv(os.path.join(p, "train.csv")).assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir, seeds)]
     return pd.concat(frames, ignore_index=True)
 
 

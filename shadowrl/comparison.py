@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Sequence
 
+import numpy as np
 import pandas as pd
 
 from shadowrl import analysis
@@ -59,11 +60,15 @@ def _arms() -> list[Arm]:
 ARMS: tuple[Arm, ...] = tuple(_arms())
 
 
-def arm_status(arm: Arm, data_dir: str) -> tuple[int, int]:
+def done_seeds(arm: Arm, data_dir: str) -> list[int]:
+    """The seeds of the arm whose runs are done, in the profile's order."""
     prof = profiles.load(arm.profile)
     config = prof.config(arm.experiment)
-    done = sum(cache.status(data_dir, RunKey(prof.name, arm.experiment, s), config) == "done" for s in config.seeds)
-    return done, len(config.seeds)
+    return [s for s in config.seeds if cache.status(data_dir, RunKey(prof.name, arm.experiment, s), config) == "done"]
+
+
+def arm_status(arm: Arm, data_dir: str) -> tuple[int, int]:
+    return len(done_seeds(arm, data_dir)), len(profiles.load(arm.profile).config(arm.experiment).seeds)
 
 
 def _is_complete(arm: Arm, data_dir: str) -> bool:
@@ -71,10 +76,11 @@ def _is_complete(arm: Arm, data_dir: str) -> bool:
     return done == total
 
 
-def per_seed(arm: Arm, data_dir: str) -> pd.DataFrame:
-    """One row per seed of a complete arm: the deployed policy's final numbers and the costs while learning."""
-    ev = analysis.final_evals(analysis.load_eval(arm.profile, [arm.experiment], data_dir))
-    tr = analysis.load_train(arm.profile, [arm.experiment], data_dir)
+def per_seed(arm: Arm, data_dir: str, seeds: Optional[Sequence[int]] = None) -> pd.DataFrame:
+    """One row per seed of a complete arm (or per seed of ``seeds``, each done): the deployed policy's final
+    numbers and the costs while learning."""
+    ev = analysis.final_evals(analysis.load_eval(arm.profile, [arm.experiment], data_dir, seeds))
+    tr = analysis.load_train(arm.profile, [arm.experiment], data_dir, seeds)
     rows = []
     for seed, g in tr.groupby("seed"):
         d = ev[(ev.seed == seed) & (ev.policy == arm.policy)].iloc[0]
@@ -107,15 +113,15 @@ def curriculum_horizons(data_dir: str, arms: Optional[list[Arm]] = None) -> pd.D
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(HORIZON_COLUMNS))
 
 
-def _arm_horizons(arm: Arm, data_dir: str) -> pd.DataFrame:
-    """The ``jsrl.csv`` rows of every seed of a complete curriculum arm (the caller has checked it is complete)."""
+def _arm_horizons(arm: Arm, data_dir: str, seeds: Optional[Sequence[int]] = None) -> pd.DataFrame:
+    """The ``jsrl.csv`` rows of every seed (or of ``seeds``) of a curriculum arm; the caller has checked they are done."""
     from shadowrl.experiments.train import JSRL_CSV
 
     prof = profiles.load(arm.profile)
     config = prof.config(arm.experiment)
     return pd.concat([pd.read_csv(os.path.join(cache.run_dir(data_dir, RunKey(prof.name, arm.experiment, seed)), JSRL_CSV))
                       [["timesteps", "h", "next_h"]].assign(arm=arm.label, setting=arm.setting, seed=seed, total_steps=config.total_steps)
-                      for seed in config.seeds], ignore_index=True)
+                      for seed in (config.seeds if seeds is None else seeds)], ignore_index=True)
 
 
 def curriculum_note(horizons: pd.DataFrame) -> str:
@@ -182,6 +188,70 @@ def winners(seeds: dict[str, pd.DataFrame]) -> str:
     return "\n".join(out)
 
 
+def _settings() -> list[str]:
+    return list(dict.fromkeys(a.setting for a in ARMS))
+
+
+def _per_seed_values(v: pd.Series, digits: int = 2) -> str:
+    return ", ".join(f"{x:,.{digits}f}" for x in v)
+
+
+def interim_table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
+    """While a setting's arms are not all complete: every arm of it on the seeds that *all* of them have done.
+
+    A resumable sweep runs the peers seed by seed, so at any stop every arm can be compared on the same
+    seeds. The complete-arms table would compare 5 seeds of one arm with none of another; this one
+    holds the seed set fixed and shows each seed's value, not a mean over one or two seeds. Returns the
+    table and the per-seed frames (keyed ``"setting|arm"``, as :func:`table`).
+    """
+    rows, frames = [], {}
+    for setting in _settings():
+        arms = [a for a in ARMS if a.setting == setting]
+        status = {a.label: arm_status(a, data_dir) for a in arms}
+        if all(done == total for done, total in status.values()):
+            continue  # the complete-arms table covers it
+        common = sorted(set.intersection(*(set(done_seeds(a, data_dir)) for a in arms)))
+        if not common:
+            continue
+        for arm in arms:
+            s = frames[f"{setting}|{arm.label}"] = per_seed(arm, data_dir, common)
+            note = curriculum_note(_arm_horizons(arm, data_dir, common)) if _is_curriculum(arm) else ""
+            rows.append({"setting": setting, "arm": arm.label, "deploys": arm.deploys, "seeds": ", ".join(map(str, common)),
+                         "arm's runs done": f"{status[arm.label][0]} of {status[arm.label][1]}",
+                         "goal rate": _per_seed_values(s.goal_rate),
+                         "seeds above π^b": f"{int((s.goal_rate > s.baseline_goal_rate).sum())} of {len(s)}",
+                         "π^b goal rate": _per_seed_values(s.baseline_goal_rate),
+                         "return": _per_seed_values(s["return"], 1), "collision rate": _per_seed_values(s.collision_rate),
+                         "cumulative regret": _per_seed_values(s.cumulative_regret, 0),
+                         "training episodes worse than π^b": _per_seed_values(s.worse_than_baseline),
+                         "training collisions": _per_seed_values(s.training_collisions, 0),
+                         "agent share, training": _per_seed_values(s.training_agent_share),
+                         "agent share, deployed": _per_seed_values(s.deployed_agent_share), "note": note})
+    return pd.DataFrame(rows), frames
+
+
+def _best(values: dict[str, float], lowest: bool = False) -> str:
+    """The arm(s) with the best value; ties are all named (several arms can reach goal rate 1.00)."""
+    target = min(values.values()) if lowest else max(values.values())
+    return "; ".join(k for k, v in values.items() if v == target)
+
+
+def interim_winners(frames: dict[str, pd.DataFrame]) -> str:
+    """Generated sentences for the interim table: per setting, on its common seeds only, and said to be interim."""
+    out = []
+    for setting in _settings():
+        here = {k.split("|", 1)[1]: v for k, v in frames.items() if k.startswith(setting + "|")}
+        if not here:
+            continue
+        goal = {k: round(float(v.goal_rate.mean()), 2) for k, v in here.items()}
+        regret = {k: float(v.cumulative_regret.mean()) for k, v in here.items()}
+        common = sorted(next(iter(here.values())).seed)
+        out.append(f"- {setting}, interim on seed{'s' if len(common) > 1 else ''} {', '.join(map(str, common))} only (the seeds every "
+                   f"arm has done; table `peers_interim`): highest deployed goal rate: {_best(goal)} ({max(goal.values()):.2f}); "
+                   f"lowest cumulative regret while learning: {_best(regret, lowest=True)} ({min(regret.values()):,.0f}).")
+    return "\n".join(out)
+
+
 def training_regret(data_dir: str, arms: Optional[list[Arm]] = None) -> pd.DataFrame:
     """Cumulative regret over training steps for every complete arm: columns arm, setting, seed, timesteps, cumulative_regret."""
     frames = []
@@ -203,6 +273,16 @@ def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
     analysis.write_table(tab, "peers", os.path.join(figures_dir, "tables"),
                          caption="Shadow mode and its peers: deployed policy and the cost while learning, mean ± std over seeds.")
     text = winners(seeds)
+    interim, interim_seeds = interim_table(data_dir)
+    interim_path = os.path.join(figures_dir, "tables", "peers_interim")
+    if len(interim):
+        analysis.write_table(interim, "peers_interim", os.path.join(figures_dir, "tables"),
+                             caption="Interim, while the peers' runs land: every arm of a setting on the seeds all of its arms have done; one value per seed.")
+        text += "\n" + interim_winners(interim_seeds)
+    else:  # every setting complete (or no common seed yet): no interim table, and none left over from an earlier state
+        for ext in (".csv", ".md", ".tex"):
+            if os.path.exists(interim_path + ext):
+                os.remove(interim_path + ext)
     with open(os.path.join(figures_dir, "tables", "peers_summary.md"), "w") as f:
         f.write(text + "\n")
     regret = training_regret(data_dir)
@@ -216,4 +296,5 @@ def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
     return tab, text
 
 
-__all__ = ["ARMS", "Arm", "arm_status", "curriculum_horizons", "curriculum_note", "per_seed", "report", "table", "training_regret", "winners"]
+__all__ = ["ARMS", "Arm", "arm_status", "curriculum_horizons", "curriculum_note", "done_seeds", "interim_table", "interim_winners", "per_seed",
+           "report", "table", "training_regret", "winners"]

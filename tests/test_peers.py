@@ -252,3 +252,40 @@ def test_the_agent_decision_variant_arm_has_its_own_runs_at_the_peers_budget():
         assert config.test_seed_offset == profiles.load("peers").config("peer_residual_dense_eps02").test_seed_offset  # the same test set
         screened = profiles.load("ad_screen").config(arm.experiment)  # the variant is the one the screen ran
         assert (config.algo, config.decision_gradient) == (screened.algo, screened.decision_gradient)
+
+
+def test_interim_table_holds_the_seed_set_fixed_across_arms(monkeypatch):
+    """While the peers land seed by seed: each arm is read on the seeds every arm of its setting has done,
+    one value per seed; a setting whose arms are all complete, or that has no common seed, is left out."""
+    from shadowrl import comparison
+
+    sparse, dense = comparison._settings()
+    first = {a.label: a for a in comparison.ARMS if a.setting == sparse}
+    odd = next(a.label for a in first.values() if a.profile != "reduced")
+    done = {(a.setting, a.label): [0, 1, 2, 3, 4] if a.profile == "reduced" else ([1, 2] if a.label == odd else [0, 1]) for a in comparison.ARMS}
+    done.update({(a.setting, a.label): [0, 1, 2, 3, 4] if a.profile == "reduced" else [3] for a in comparison.ARMS if a.setting == dense})
+    done[(dense, next(a.label for a in comparison.ARMS if a.setting == dense and a.profile != "reduced"))] = []  # no common seed
+    goal = {label: 0.5 + 0.05 * i for i, label in enumerate(first)}
+    goal[list(first)[1]] = goal[list(first)[-1]]  # a tie for the best goal rate
+
+    def fake_per_seed(arm, data_dir, seeds=None):
+        assert seeds is not None
+        return pd.DataFrame({"seed": list(seeds), "goal_rate": [goal[arm.label]] * len(seeds), "baseline_goal_rate": [0.55] * len(seeds),
+                             "return": 1.0, "collision_rate": 0.0, "cumulative_regret": [-float(s) for s in seeds], "worse_than_baseline": 0.1,
+                             "training_collisions": 3, "training_agent_share": 0.5, "deployed_agent_share": 0.4})
+
+    monkeypatch.setattr(comparison, "done_seeds", lambda arm, data_dir: done[(arm.setting, arm.label)])
+    monkeypatch.setattr(comparison, "per_seed", fake_per_seed)
+    monkeypatch.setattr(comparison, "_arm_horizons", lambda arm, data_dir, seeds=None: pd.DataFrame(
+        {"seed": list(seeds), "timesteps": 5000, "h": 5, "next_h": 0}))
+    table, frames = comparison.interim_table("unused")
+    assert set(table.setting) == {sparse} and len(table) == len(first)
+    assert (table.seeds == "1").all() and set(len(f) for f in frames.values()) == {1}  # only seed 1 is done by every arm
+    row = table[table.arm == list(first)[2]].iloc[0]
+    assert row["goal rate"] == "0.60" and row["seeds above π^b"] == "1 of 1" and row["arm's runs done"] == "2 of 5"
+    assert table[table.arm == "plain RL (same prefix)"].iloc[0]["arm's runs done"] == "5 of 5"
+    assert table[table.arm == "jump-start RL, curriculum"].iloc[0].note == "guide horizon reached 0 in 1 of 1 seeds (at 5,000 steps)"
+    line = comparison.interim_winners(frames)
+    best = [label for label in first if round(goal[label], 2) == round(max(goal.values()), 2)]
+    assert len(best) == 2 and f"highest deployed goal rate: {'; '.join(best)} ({max(goal.values()):.2f})" in line
+    assert line.startswith(f"- {sparse}, interim on seed 1 only") and "\n" not in line
