@@ -239,29 +239,41 @@ def _best(values: dict[str, float], lowest: bool = False) -> str:
 def interim_winners(frames: dict[str, pd.DataFrame]) -> str:
     """Generated sentences for the interim table: per setting, on its common seeds only, and said to be interim."""
     out = []
-    for setting in _settings():
+    for setting, common in common_seeds(frames).items():
         here = {k.split("|", 1)[1]: v for k, v in frames.items() if k.startswith(setting + "|")}
-        if not here:
-            continue
         goal = {k: round(float(v.goal_rate.mean()), 2) for k, v in here.items()}
         regret = {k: float(v.cumulative_regret.mean()) for k, v in here.items()}
-        common = sorted(next(iter(here.values())).seed)
         out.append(f"- {setting}, interim on seed{'s' if len(common) > 1 else ''} {', '.join(map(str, common))} only (the seeds every "
                    f"arm has done; table `peers_interim`): highest deployed goal rate: {_best(goal)} ({max(goal.values()):.2f}); "
                    f"lowest cumulative regret while learning: {_best(regret, lowest=True)} ({min(regret.values()):,.0f}).")
     return "\n".join(out)
 
 
-def training_regret(data_dir: str, arms: Optional[list[Arm]] = None) -> pd.DataFrame:
-    """Cumulative regret over training steps for every complete arm: columns arm, setting, seed, timesteps, cumulative_regret."""
+def training_regret(data_dir: str, arms: Optional[list[Arm]] = None, seeds: Optional[dict[str, Sequence[int]]] = None) -> pd.DataFrame:
+    """Cumulative regret over training steps for every complete arm: columns arm, setting, seed, timesteps, cumulative_regret.
+
+    ``seeds``: per ``"setting|arm"`` key, the seeds to read instead (each done), as for the interim table;
+    an arm with a key is read on those seeds whether or not it is complete."""
     frames = []
     for arm in arms or ARMS:
-        done, total = arm_status(arm, data_dir)
-        if done < total:
+        only = (seeds or {}).get(f"{arm.setting}|{arm.label}")
+        if only is None and not _is_complete(arm, data_dir):
             continue
-        tr = analysis.load_train(arm.profile, [arm.experiment], data_dir)
+        tr = analysis.load_train(arm.profile, [arm.experiment], data_dir, only)
         frames.append(tr[["seed", "timesteps", "cumulative_regret"]].assign(arm=arm.label, setting=arm.setting))
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["arm", "setting", "seed", "timesteps", "cumulative_regret"])
+
+
+def common_seeds(interim: dict[str, pd.DataFrame]) -> dict[str, list[int]]:
+    """Per setting of the interim frames, the seeds its arms are read on (the same for every arm)."""
+    return {key.split("|", 1)[0]: sorted(int(x) for x in frame.seed) for key, frame in interim.items()}
+
+
+def figure_frames(complete: dict[str, pd.DataFrame], interim: dict[str, pd.DataFrame]) -> dict[str, pd.DataFrame]:
+    """The per-seed frames the figures draw: a setting with an interim table is drawn from it alone (every
+    arm on the same seeds), the other settings from their complete arms."""
+    interim_settings = {k.split("|", 1)[0] for k in interim}
+    return {**{k: v for k, v in complete.items() if k.split("|", 1)[0] not in interim_settings}, **interim}
 
 
 def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
@@ -285,16 +297,23 @@ def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
                 os.remove(interim_path + ext)
     with open(os.path.join(figures_dir, "tables", "peers_summary.md"), "w") as f:
         f.write(text + "\n")
-    regret = training_regret(data_dir)
+    shown = figure_frames(seeds, interim_seeds)
+    regret = training_regret(data_dir, seeds={k: sorted(v.seed) for k, v in interim_seeds.items()})
+    regret = regret[(regret.setting + "|" + regret.arm).isin(shown)]
+    common = common_seeds(interim_seeds)
+    interim_note = ("; interim: " + ", ".join(f"{st} on seed {', '.join(map(str, v))}" for st, v in common.items())) if common else ""
     if len(regret):
-        plots.save_figure(plots.peer_regret(regret, "Cumulative regret against the baseline while learning (thin: seeds)"), "peers_regret", figures_dir)
-        plots.save_figure(plots.peer_tradeoff(seeds, "Deployed goal rate against the regret while learning (one point per seed)"),
+        plots.save_figure(plots.peer_regret(regret, f"Cumulative regret against the baseline while learning (thin: seeds){interim_note}"), "peers_regret", figures_dir)
+        plots.save_figure(plots.peer_tradeoff(shown, f"Deployed goal rate against the regret while learning (one point per seed){interim_note}"),
                           "peers_tradeoff", figures_dir)
+    interim_horizons = [_arm_horizons(a, data_dir, sorted(interim_seeds[f"{a.setting}|{a.label}"].seed)) for a in ARMS
+                        if _is_curriculum(a) and f"{a.setting}|{a.label}" in interim_seeds]
+    horizons = pd.concat([horizons[~horizons.setting.isin(common)], *interim_horizons], ignore_index=True)
     if len(horizons):
-        plots.save_figure(plots.jsrl_horizons(horizons, "Jump-start RL curriculum: the guide horizon over training, per seed"),
+        plots.save_figure(plots.jsrl_horizons(horizons, f"Jump-start RL curriculum: the guide horizon over training, per seed{interim_note}"),
                           "peers_jsrl_horizon", figures_dir)
     return tab, text
 
 
-__all__ = ["ARMS", "Arm", "arm_status", "curriculum_horizons", "curriculum_note", "done_seeds", "interim_table", "interim_winners", "per_seed",
+__all__ = ["ARMS", "Arm", "arm_status", "curriculum_horizons", "curriculum_note", "common_seeds", "done_seeds", "figure_frames", "interim_table", "interim_winners", "per_seed",
            "report", "table", "training_regret", "winners"]

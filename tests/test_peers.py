@@ -289,3 +289,8 @@ def test_interim_table_holds_the_seed_set_fixed_across_arms(monkeypatch):
     best = [label for label in first if round(goal[label], 2) == round(max(goal.values()), 2)]
     assert len(best) == 2 and f"highest deployed goal rate: {'; '.join(best)} ({max(goal.values()):.2f})" in line
     assert line.startswith(f"- {sparse}, interim on seed 1 only") and "\n" not in line
+    complete = {f"{a.setting}|{a.label}": pd.DataFrame({"seed": [0, 1, 2, 3, 4]}) for a in comparison.ARMS if a.profile == "reduced"}
+    shown = comparison.figure_frames(complete, frames)  # the interim setting is drawn from its common seeds alone
+    assert {k for k in shown if k.startswith(sparse)} == set(frames) and all(len(shown[k]) == 1 for k in frames)
+    assert {k for k in shown if k.startswith(dense)} == {k for k in complete if k.startswith(dense)}
+    assert comparison.common_seeds(frames) == {sparse: [1]}
