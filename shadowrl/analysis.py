@@ -225,6 +225,14 @@ def format_mean_std(mean: float, std: float, digits: int = 2) -> str:
     return f"{mean:.{digits}f} ± {std:.{digits}f}"
 
 
+def format_spread(values: pd.Series, digits: int = 2) -> str:
+    """Mean ± population std over seeds; a single seed is its value alone (a "± 0.00" would claim a spread
+    that was never measured)."""
+    if len(values) == 1:
+        return f"{float(values.iloc[0]):.{digits}f}"
+    return format_mean_std(float(values.mean()), float(values.std(ddof=0)), digits)
+
+
 def write_table(df: pd.DataFrame, name: str, tables_dir: str, caption: str = "") -> list[str]:
     """Write ``df`` as CSV, Markdown and LaTeX (``name.csv``, ``.md``, ``.tex``); returns the paths."""
     os.makedirs(tables_dir, exist_ok=True)

@@ -139,7 +139,7 @@ def curriculum_note(horizons: pd.DataFrame) -> str:
 
 
 def _fmt(v: pd.Series, digits: int = 2) -> str:
-    return analysis.format_mean_std(float(v.mean()), float(v.std(ddof=0)), digits)
+    return analysis.format_spread(v, digits)
 
 
 def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:

@@ -113,10 +113,10 @@ def _evaluate_models(profile: str, seeds: Sequence[int], data_dir: str, test_see
 def _row(seeds_label: str, chosen: str, test_set: str, df: pd.DataFrame) -> dict[str, Any]:
     above = df.goal_rate > df.baseline_goal_rate
     return {"seeds": seeds_label, "rule chosen on them": chosen, "test set": test_set,
-            "π^c goal rate": analysis.format_mean_std(df.goal_rate.mean(), df.goal_rate.std(ddof=0)),
+            "π^c goal rate": analysis.format_spread(df.goal_rate),
             "per seed": ", ".join(f"{v:.2f}" for v in df.sort_values("seed").goal_rate),
             "seeds above π^b": f"{int(above.sum())} of {len(df)}", "π^b goal rate": f"{df.baseline_goal_rate.mean():.2f}",
-            "agent share": analysis.format_mean_std(df.agent_share.mean(), df.agent_share.std(ddof=0))}
+            "agent share": analysis.format_spread(df.agent_share)}
 
 
 def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:

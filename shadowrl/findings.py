@@ -38,11 +38,11 @@ def experiment_sentence(final: pd.DataFrame, exp: str) -> str:
     if f.empty:
         return f"- `{exp}`: no results."
     above = int((f.goal_rate.to_numpy() > b.to_numpy()).sum())
-    text = (f"- `{exp}`: {POLICY_NAME[pol]} goal rate {analysis.format_mean_std(f.goal_rate.mean(), f.goal_rate.std(ddof=0))} "
+    text = (f"- `{exp}`: {POLICY_NAME[pol]} goal rate {analysis.format_spread(f.goal_rate)} "
             f"(seeds: {', '.join(f'{v:.2f}' for v in f.goal_rate)}) against π^b {b.mean():.2f}; above π^b in {above} of {len(f)} seeds")
     if pol == "combined":
         exact = int(((f.agent_share == 0) & np.isclose(f.goal_rate.to_numpy(), b.to_numpy())).sum())
-        text += f"; agent share {analysis.format_mean_std(f.agent_share.mean(), f.agent_share.std(ddof=0))}"
+        text += f"; agent share {analysis.format_spread(f.agent_share)}"
         if exact:
             text += f"; {exact} seed(s) end as π^b exactly (agent share 0)"
     return text + "."

@@ -176,7 +176,7 @@ class _Finals:
 
     def fmt(self, exp: str, pol: str, metric: str, digits: int = 2) -> str:
         v = self.final[(self.final.experiment == exp) & (self.final.policy == pol)][metric]
-        return analysis.format_mean_std(float(v.mean()), float(v.std(ddof=0)), digits) if len(v) else "n/a"
+        return analysis.format_spread(v, digits) if len(v) else "n/a"
 
 
 def _paper_text(curves: Optional[pd.DataFrame], parts: list[tuple[str, str, str, str]], step: Optional[int]) -> str:

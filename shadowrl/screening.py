@@ -133,7 +133,7 @@ def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variant
                      # the two failure modes apart: deferring for good (share 0) and taking over for good (share 1)
                      "frozen at π^b / agent": f"{int((g.frozen_at == 'π^b').sum())} / {int((g.frozen_at == 'agent').sum())}",
                      "mean Δ goal rate (ranked)": round(float(ranked.delta.mean()), 3) if len(ranked) else float("nan"),
-                     "agent share (all runs)": analysis.format_mean_std(g.agent_share.mean(), g.agent_share.std(ddof=0)),
+                     "agent share (all runs)": analysis.format_spread(g.agent_share),
                      "per run Δ (dense | sparse λ=0 | sparse λ=2)": " | ".join(
                          ", ".join(f"{d:+.2f}" for d in g[g.experiment == e].sort_values("seed").delta)
                          for e in ("agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2"))})
@@ -544,11 +544,11 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
     for (variant, exp), g in runs.groupby(["variant", "experiment"], sort=False):
         above = g.delta > 0
         rows.append({"variant": variant, "experiment": exp, "seeds": len(g),
-                     "π^c goal rate": analysis.format_mean_std(g.goal_rate.mean(), g.goal_rate.std(ddof=0)),
+                     "π^c goal rate": analysis.format_spread(g.goal_rate),
                      "per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed").goal_rate),
                      "π^b goal rate": f"{g.baseline_goal_rate.mean():.2f}", "seeds above π^b": f"{int(above.sum())} of {len(g)}",
                      "frozen seeds": f"{int(g.frozen.sum())} of {len(g)}",
-                     "agent share": analysis.format_mean_std(g.agent_share.mean(), g.agent_share.std(ddof=0))})
+                     "agent share": analysis.format_spread(g.agent_share)})
     table = pd.DataFrame(rows)
     lines = [status + "."]
     for variant in prof.variants:

@@ -154,3 +154,13 @@ def test_constant_action_matches_need_distance_and_collisions_to_agree():
     # seed 1 matches the distance of (+1, +1) but not its collisions; seed 3 matches nothing
     assert constant_action_per_seed(pd.DataFrame(rows), "x", signatures) == ["(-1, +1)", "-", "(+1, +1)", "-"]
     assert constant_action_matches(pd.DataFrame(rows), "x", signatures) == "(-1, +1), -, (+1, +1), -"
+
+
+def test_format_spread_shows_no_spread_for_one_seed():
+    import pandas as pd
+
+    from shadowrl import analysis
+
+    assert analysis.format_spread(pd.Series([0.95])) == "0.95"
+    assert analysis.format_spread(pd.Series([0.9, 1.0])) == "0.95 ± 0.05"
+    assert analysis.format_spread(pd.Series([1234.0, 1236.0]), 0) == "1235 ± 1"
