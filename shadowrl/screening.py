@@ -239,14 +239,14 @@ def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, 
     df = load_study(prof.path, data_dir)
     done = len(_done_runs(prof, data_dir))
     total = sum(len(prof.config(n).seeds) for n in prof.names())
-    note = f"{done} of {total} runs of study {prof.name!r} are done" + ("" if done == total else
-                                                                      "; `python scripts/choose_ad_variants.py` prints the staged screen's next runs")
-    if done == 0:
-        return pd.DataFrame(), note, df
-    table = summary(df, expected_runs=expected_runs(prof), variants=list(prof.variants))
-    if done < total and screen_finished(table):  # the missing runs are the ones that cannot change the choice
-        note = f"{done} of {total} runs of study {prof.name!r} are done; the staged screen is finished (the rest are skipped)"
-    return table, note, df
+    table = summary(df, expected_runs=expected_runs(prof), variants=list(prof.variants)) if done else pd.DataFrame()
+    if done == total:
+        rest = ""
+    elif done and screen_finished(table):  # the missing runs are the ones that cannot change the choice
+        rest = "; the staged screen is finished (the rest are skipped)"
+    else:
+        rest = "; `python scripts/choose_ad_variants.py` prints the staged screen's next runs"
+    return table, f"{done} of {total} runs of study {prof.name!r} are done{rest}", df
 
 
 def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
@@ -339,13 +339,14 @@ def remaining_runs(table: pd.DataFrame, runs: pd.DataFrame, expected: int, ranke
     an open variant with k < L is out of reach after its next ``bound - L + 1`` ranked runs at or below pi^b;
     otherwise a stage-2 variant needs all its missing runs and an open probe its probe runs.
     """
+    of_variant = {v: runs[runs.variant == v] if len(runs) else runs for v in table.variant}
+    above_of = {v: _ranked_above(r) for v, r in of_variant.items()}
     complete = table[(table.stage == "complete") & table.qualifies.astype(bool)]
-    leader_k = max((_ranked_above(runs[runs.variant == v]) for v in complete.variant), default=None)
+    leader_k = max((above_of[v] for v in complete.variant), default=None)
     low = high = 0
     for variant, stage_now, n_runs in zip(table.variant, table.stage, table.runs):
-        variant_runs = runs[runs.variant == variant] if len(runs) else runs
-        bound = _max_k(variant_runs, ranked_expected)
-        above = _ranked_above(variant_runs)
+        bound = _max_k(of_variant[variant], ranked_expected)
+        above = above_of[variant]
         to_out_of_reach = bound - leader_k + 1 if leader_k is not None and above < leader_k else None
         if stage_now.startswith("passed the probe"):
             low += to_out_of_reach if to_out_of_reach is not None else expected - n_runs

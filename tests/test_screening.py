@@ -368,3 +368,18 @@ def test_chooser_writes_the_leader_early_and_then_the_choice(tmp_path, monkeypat
     monkeypatch.setattr(screening, "next_command", lambda prof, table, df: None if screening.screen_finished(table) else "python -m shadowrl sweep X")
     assert choose.main(["--study", screen_path, "--next"]) == 0 and capsys.readouterr().out == "python -m shadowrl sweep X\n"
     assert choose.main(["--study", screen_path, "--next"]) == 0 and capsys.readouterr().out == ""
+
+
+def test_study_summary_note_says_the_shipped_screen_is_finished():
+    """The shipped screen: 73 runs done, the rest skipped because they cannot change the choice."""
+    import os
+
+    from shadowrl.experiments import profiles
+
+    data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+    prof = profiles.load("ad_screen")
+    table, note, _ = screening.study_summary(prof, data)
+    done = len(screening._done_runs(prof, data))
+    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    assert screening.screen_finished(table) and 0 < done < total
+    assert note == f"{done} of {total} runs of study 'ad_screen' are done; the staged screen is finished (the rest are skipped)"
