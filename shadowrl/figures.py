@@ -526,6 +526,16 @@ test set, every agent-decision experiment; criterion in docs/decisions.md). {con
 {confirm_tables}"""
 
 
+def _screen_table(table: pd.DataFrame) -> str:
+    """The screen's summary for the report: short stages, and the reasons below the table."""
+    from shadowrl import screening
+
+    if not len(table):
+        return ""
+    compact, reasons = screening.compact_stages(table[screening.SUMMARY_COLUMNS])
+    return compact.to_markdown(index=False) + ("\n\nWhy each stage:\n\n" + reasons if reasons else "")
+
+
 def agent_decision_section(data_dir: str) -> str:
     """The REPRODUCTION.md section on the agent-decision screen and confirmation, generated from the study runs."""
     from shadowrl import screening
@@ -543,7 +553,7 @@ def agent_decision_section(data_dir: str) -> str:
         frozen=int(shipped_runs.frozen.sum()), runs=len(shipped_runs), at_baseline=int((shipped_runs.frozen_at == "π^b").sum()),
         taken_over=int((shipped_runs.frozen_at == "agent").sum()),
         study=prof.name, screen_steps=max(prof.config(n).total_steps for n in prof.names()), shipped=profiles.SHIPPED_PROFILE,
-        screen_note=note[0].upper() + note[1:], screen_table=table[screening.SUMMARY_COLUMNS].to_markdown(index=False) if len(table) else "",
+        screen_note=note[0].upper() + note[1:], screen_table=_screen_table(table),
         confirm=screening.CONFIRM_PROFILE, confirm_note=confirm_note, confirm_tables=confirm_tables).rstrip() + "\n"
 
 

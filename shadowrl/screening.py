@@ -101,6 +101,19 @@ SUMMARY_COLUMNS = ["variant", "stage", "runs", "k (ranked runs above π^b)", "fr
 """The summary's columns that REPRODUCTION.md and scripts/choose_ad_variants.py show (the notebook shows all)."""
 
 
+def compact_stages(table: pd.DataFrame) -> tuple[pd.DataFrame, str]:
+    """The summary with each stage cut to its name ("out of reach", ...), and the reasons it held in
+    brackets as a list, one line per distinct reason with the variants it applies to: the full stage
+    text makes a table too wide to read in a report."""
+    short = table.stage.str.split(" (", n=1, regex=False)
+    reasons: dict[str, list[str]] = {}
+    for variant, parts in zip(table.variant, short):
+        if len(parts) == 2:
+            reasons.setdefault(f"{parts[0]}: {parts[1].removesuffix('; not run further').removesuffix(')')}", []).append(variant)
+    lines = "\n".join(f"- {reason}: {', '.join(f'`{v}`' for v in variants)}." for reason, variants in reasons.items())
+    return table.assign(stage=short.str[0]), lines
+
+
 def stage(runs: pd.DataFrame, expected_runs: int) -> str:
     """Where a variant stands in the staged screen, from its per-run rows (:func:`per_run`)."""
     if len(runs) >= expected_runs:

@@ -383,3 +383,14 @@ def test_study_summary_note_says_the_shipped_screen_is_finished():
     total = sum(len(prof.config(n).seeds) for n in prof.names())
     assert screening.screen_finished(table) and 0 < done < total
     assert note == f"{done} of {total} runs of study 'ad_screen' are done; the staged screen is finished (the rest are skipped)"
+
+
+def test_compact_stages_moves_each_reason_below_the_table_once():
+    table = pd.DataFrame({"variant": ["a", "b", "c", "d"], "stage": [
+        "complete", "out of reach (at most k = 5 of 6, below the complete leader's 6); not run further",
+        "out of reach (at most k = 5 of 6, below the complete leader's 6); not run further", "dropped at the probe (0 of 2 above π^b)"]})
+    compact, reasons = screening.compact_stages(table)
+    assert list(compact.stage) == ["complete", "out of reach", "out of reach", "dropped at the probe"]
+    assert reasons.splitlines() == ["- out of reach: at most k = 5 of 6, below the complete leader's 6: `b`, `c`.",
+                                    "- dropped at the probe: 0 of 2 above π^b: `d`."]
+    assert list(table.stage)[1].startswith("out of reach (")  # the summary itself keeps the full text
