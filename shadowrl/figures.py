@@ -18,7 +18,7 @@ import shadowrl
 from shadowrl import analysis, plots
 from shadowrl.controllers import go_to_goal
 from shadowrl.evaluation import ScenarioEvaluator, make_test_set
-from shadowrl.experiments import profiles, registry
+from shadowrl.experiments import cache, profiles, registry
 from shadowrl.experiments.cache import RunKey, run_dir
 from shadowrl.heatmap import decision_grid
 from shadowrl import paper as paper_curves
@@ -406,6 +406,10 @@ signature of mean final distance and collision rate (below); a seed whose π^a m
 One core per run, from every run's `meta.json`:
 
 {compute}
+
+Every profile with runs in `data/` (the studies, confirmations and peers besides the shipped one):
+
+{compute_profiles}
 """
 
 HELDOUT_TEMPLATE = """The default rule was chosen on seeds 0 and 1 of `reduced` (docs/q_switch.md). Profile `q_heldout`
@@ -499,7 +503,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     final = analysis.final_evals(ev)
     baseline_goal = float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean())
     report = REPORT_TEMPLATE.format(profile=prof.name, facts=facts, table=table.to_markdown(index=False), test_episodes=test_episodes,
-                                    compute=compute.to_markdown(index=False), trend=trend.to_markdown(index=False),
+                                    compute=compute.to_markdown(index=False), compute_profiles=compute_by_profile(data_dir, figures_dir).to_markdown(index=False), trend=trend.to_markdown(index=False),
                                     per_seed=per_seed.to_markdown(index=False), tolerance=SIGNATURE_TOLERANCE,
                                     signatures=signature_table.round(3).to_markdown(index=False), quorum_pct=f"{SEED_QUORUM:.0%}",
                                     window_pct=f"{TREND_WINDOW:.0%}", rising=analysis.RISING, share_table=share.to_markdown(index=False),
@@ -615,6 +619,27 @@ def compute_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame
                            "steps_per_s_mean": meta.steps_per_s.mean(), "commits": _short_commits(meta.git_commit)}])
     table = pd.concat([table, total], ignore_index=True).round(2)
     analysis.write_table(table, "compute", _tables(figures_dir), caption="Compute per experiment (one core per run), from meta.json.")
+    return table
+
+
+def compute_by_profile(data_dir: str, figures_dir: str) -> pd.DataFrame:
+    """Core-hours of every profile with finished runs in ``data_dir`` (the shipped one, the studies, the
+    confirmations, the peers), read from each done run's meta.json; a TOTAL row sums them."""
+    rows = []
+    for name in profiles.available():
+        prof = profiles.load(name)
+        keys = [(n, s, prof.config(n)) for n in prof.names() for s in prof.config(n).seeds]
+        done = [run_dir(data_dir, RunKey(prof.name, n, s)) for n, s, c in keys if cache.status(data_dir, RunKey(prof.name, n, s), c) == "done"]
+        if not done:
+            continue
+        metas = [analysis.run_meta(path) for path in done]
+        rows.append({"profile": prof.name, "runs done": len(done), "runs in profile": len(keys),
+                     "steps_total": int(sum(m["steps"] for m in metas)), "core_hours": sum(m["wall_time_s"] for m in metas) / 3600})
+    table = pd.DataFrame(rows)
+    if len(table):
+        table = pd.concat([table, pd.DataFrame([{"profile": "TOTAL", "runs done": table["runs done"].sum(), "runs in profile": table["runs in profile"].sum(),
+                                                 "steps_total": table.steps_total.sum(), "core_hours": table.core_hours.sum()}])], ignore_index=True).round(2)
+    analysis.write_table(table, "compute_by_profile", _tables(figures_dir), caption="Compute per profile (one core per run), from the meta.json of every done run.")
     return table
 
 

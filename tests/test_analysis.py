@@ -164,3 +164,20 @@ def test_format_spread_shows_no_spread_for_one_seed():
     assert analysis.format_spread(pd.Series([0.95])) == "0.95"
     assert analysis.format_spread(pd.Series([0.9, 1.0])) == "0.95 ± 0.05"
     assert analysis.format_spread(pd.Series([1234.0, 1236.0]), 0) == "1235 ± 1"
+
+
+def test_compute_by_profile_agrees_with_the_per_experiment_table(tmp_path):
+    """The shipped profile's row is the per-experiment table's TOTAL; every row counts only done runs."""
+    import os
+
+    from shadowrl import figures
+
+    data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+    by_profile = figures.compute_by_profile(data, str(tmp_path)).set_index("profile")
+    per_experiment = figures.compute_table("reduced", data, str(tmp_path)).set_index("experiment")
+    assert by_profile.loc["reduced", "core_hours"] == per_experiment.loc["TOTAL", "core_hours"]
+    assert by_profile.loc["reduced", "runs done"] == per_experiment.loc["TOTAL", "runs"] == 60
+    assert (by_profile["runs done"] <= by_profile["runs in profile"]).all()
+    rows = by_profile.drop("TOTAL")
+    assert abs(by_profile.loc["TOTAL", "core_hours"] - rows.core_hours.sum()) <= 0.005 * len(rows)  # rounded to 0.01 per row
+    assert (tmp_path / "tables" / "compute_by_profile.md").exists()
