@@ -23,10 +23,12 @@
 # That reading equals the switch's rule $Q(s,a^a) > Q(s,a^b)$ only where $Q(s,a^b) > 0$; where $Q(s,a^b) < 0$ a
 # ratio above 1 means the agent's action looks *worse*. How often that happens is measured below (column
 # `q_baseline_negative`), not assumed. So we show the ratio as the paper does, the difference
-# $Q(s,a^a) - Q(s,a^b)$ that the switch compares, and the binary map of who acts. The dashed contour encloses the
-# positions from which the baseline alone gets stuck.
+# $Q(s,a^a) - Q(s,a^b)$ that the switch compares, and the map of who acts. The dashed contour encloses the
+# positions from which the baseline alone gets stuck. Where the two actions agree (white; both often saturate at
+# the same corner), who acts changes nothing and the two Q values differ only by rounding, so those positions
+# count as neither (column `same_action_fraction`; docs/decisions.md).
 #
-# **What to look for:** whether the agent's region (yellow in the right panel) lies behind the obstacle, inside the
+# **What to look for:** whether the agent's region (orange in the right panel) lies behind the obstacle, inside the
 # dashed contour, and the baseline's elsewhere, as in the paper's Fig. 5 (shown at the end); and whether that
 # holds for every seed and over several scenarios, not only the one drawn.
 

@@ -20,7 +20,7 @@ from shadowrl.controllers import go_to_goal
 from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments import cache, profiles, registry
 from shadowrl.experiments.cache import RunKey, run_dir
-from shadowrl.heatmap import decision_grid
+from shadowrl.heatmap import SAME_ACTION_TOL, decision_grid
 from shadowrl import paper as paper_curves
 from shadowrl.reproduction import (
     CLAIM_EXPERIMENTS, SEED_QUORUM, SIGNATURE_TOLERANCE, TREND_WINDOW, agent_share_definitions, per_seed_table,
@@ -290,7 +290,7 @@ def fig5_heatmap(profile: str, data_dir: str, figures_dir: str, seed: int = 0, s
     stats = _grid_stats(grids)
     fig = plots.decision_heatmap(grids[seed], config.epsilon, f"Fig. 5: Q-switch decision over agent positions ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
     plots.save_figure(fig, "fig5_decision_heatmap", figures_dir)
-    analysis.write_table(stats.round(3), "heatmap_stats", _tables(figures_dir), caption=f"Decision map statistics per seed ({grid_size}×{grid_size} grid).")
+    analysis.write_table(stats.round(3), "heatmap_stats", _tables(figures_dir), caption=f"Decision map statistics per seed ({grid_size}×{grid_size} grid); the agent shares leave out the positions where both actions agree within {SAME_ACTION_TOL:g} (same_action_fraction).")
     return fig, stats
 
 

@@ -91,7 +91,8 @@ def heatmap_findings(seed_stats: pd.DataFrame, margin: float) -> Any:
     m = (seed_stats.agent_share_blocked - seed_stats.agent_share_free).to_numpy()
     lines = [f"**What we found** (generated, over {int(seed_stats.scenarios.iloc[0])} test scenarios in which the baseline gets stuck): "
              f"the agent acts on {seed_stats.agent_share_blocked.mean():.0%} of the positions where the baseline is stuck and "
-             f"{seed_stats.agent_share_free.mean():.0%} elsewhere; the margin exceeds {margin:g} in {int((m > margin).sum())} of {len(m)} seeds "
+             f"{seed_stats.agent_share_free.mean():.0%} elsewhere (of the positions where its action and the baseline's differ; "
+             f"where they agree, who acts changes nothing); the margin exceeds {margin:g} in {int((m > margin).sum())} of {len(m)} seeds "
              f"({', '.join(f'{v:+.2f}' for v in m)})."]
     return _md("\n".join(lines))
 

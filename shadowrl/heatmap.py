@@ -18,6 +18,14 @@ from shadowrl.shadow.combined import CombinedPolicy
 
 SIZE = 10.0
 
+SAME_ACTION_TOL = 1e-3
+"""Positions where the agent's and the baseline's actions differ by at most this (max norm, actions in
+[-1, 1]) run the same action whoever acts, and are counted as neither. There ``Q(s,a^a)`` and
+``Q(s,a^b)`` differ only by float32 rounding (|ΔQ| <= 0.015 on the shipped Q-switch models, where
+the colour scale of ΔQ spans about ±15), so the switch's choice is noise: one `make figures` whose
+matmuls rounded differently moved about 100 of seed 0's 6,561 positions (docs/decisions.md,
+"Decision map: positions with the same action")."""
+
 
 @dataclass
 class DecisionGrid:
@@ -29,6 +37,8 @@ class DecisionGrid:
     baseline_blocked: np.ndarray
     scenario: dict[str, Any]
     margin: float
+    same_action: np.ndarray
+    """Where both actions agree within :data:`SAME_ACTION_TOL`: who acts changes nothing there."""
 
     @property
     def ratio(self) -> np.ndarray:
@@ -39,13 +49,17 @@ class DecisionGrid:
         return self.q_agent - self.q_baseline
 
     def stats(self) -> dict[str, float]:
-        """Agent share of positions where the baseline is blocked vs where it reaches the goal."""
-        blocked, free = self.baseline_blocked, ~self.baseline_blocked
+        """Agent share of positions where the baseline is blocked vs where it reaches the goal, over the
+        positions where the two actions differ (elsewhere who acts changes nothing, and is rounding noise)."""
+        differ = ~self.same_action
+        blocked, free = self.baseline_blocked & differ, ~self.baseline_blocked & differ
         return {
             "agent_share_blocked": float(self.agent_acts[blocked].mean()) if blocked.any() else float("nan"),
             "agent_share_free": float(self.agent_acts[free].mean()) if free.any() else float("nan"),
-            "blocked_fraction": float(blocked.mean()),
-            "ratio_reading_agrees": float(((self.ratio > 1) == self.agent_acts).mean()),
+            "blocked_fraction": float(self.baseline_blocked.mean()),
+            "same_action_fraction": float(self.same_action.mean()),
+            "same_action_max_abs_dq": float(np.abs(self.difference[self.same_action]).max()) if self.same_action.any() else float("nan"),
+            "ratio_reading_agrees": float(((self.ratio > 1) == self.agent_acts)[differ].mean()) if differ.any() else float("nan"),
             "q_baseline_negative": float((self.q_baseline < 0).mean()),
         }
 
@@ -117,4 +131,5 @@ def decision_grid(policy: CombinedPolicy, scenario: dict[str, Any], epsilon: flo
         agent_acts=np.asarray(d["agent_acted"]).reshape(shape),
         baseline_blocked=baseline_blocked(obs, policy.baseline, epsilon).reshape(shape),
         scenario=scenario, margin=float(policy.model.q_rule.margin),
+        same_action=(np.abs(np.asarray(d["agent_action"]) - np.asarray(d["baseline_action"])).max(axis=1) <= SAME_ACTION_TOL).reshape(shape),
     )

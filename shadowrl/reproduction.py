@@ -314,7 +314,7 @@ def claims(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Op
         scen = int(hs["scenarios"].iloc[0]) if "scenarios" in hs else 1
         out.append(Claim("In the decision heatmap the agent acts behind the obstacle, the baseline elsewhere.",
                          f"agent acts on {hs.agent_share_blocked.mean():.0%} of positions where the baseline gets stuck, {hs.agent_share_free.mean():.0%} "
-                         f"elsewhere (mean over {scen} scenario(s)); margin per seed {', '.join(f'{m:+.2f}' for m in margin)}",
+                         f"elsewhere, of the positions where the two actions differ (mean over {scen} scenario(s)); margin per seed {', '.join(f'{m:+.2f}' for m in margin)}",
                          f"per seed: agent share where the baseline is stuck minus elsewhere > {HEATMAP_MARGIN}", [margin > HEATMAP_MARGIN],
                          margin < -HEATMAP_MARGIN, f"margin below -{HEATMAP_MARGIN}", paper_budget="image only (Fig. 5)",
                          paper_final="image only (Fig. 5)", seeds=[int(s) for s in hs.seed]))

@@ -181,3 +181,39 @@ def test_compute_by_profile_agrees_with_the_per_experiment_table(tmp_path):
     rows = by_profile.drop("TOTAL")
     assert abs(by_profile.loc["TOTAL", "core_hours"] - rows.core_hours.sum()) <= 0.005 * len(rows)  # rounded to 0.01 per row
     assert (tmp_path / "tables" / "compute_by_profile.md").exists()
+
+
+def test_decision_map_counts_positions_with_the_same_action_as_neither():
+    """Where both actions agree (within SAME_ACTION_TOL) who acts changes nothing and is rounding noise:
+    the shares are taken over the other positions, and the fraction of such positions is reported."""
+    import numpy as np
+
+    from shadowrl.heatmap import DecisionGrid
+
+    acts = np.array([[True, False], [True, True]])
+    grid = DecisionGrid(xs=np.arange(2.0), ys=np.arange(2.0), q_agent=np.array([[2.0, 1.0], [3.0, 3.0]]), q_baseline=np.ones((2, 2)),
+                        agent_acts=acts, baseline_blocked=np.array([[True, True], [False, False]]), scenario={}, margin=0.0,
+                        same_action=np.array([[False, False], [True, False]]))
+    st = grid.stats()
+    assert st["agent_share_blocked"] == 0.5 and st["agent_share_free"] == 1.0  # the free same-action position is not counted
+    assert st["same_action_fraction"] == 0.25 and st["blocked_fraction"] == 0.5
+
+
+def test_decision_map_of_a_shipped_model_marks_exactly_the_agreeing_actions():
+    import os
+
+    import numpy as np
+
+    from shadowrl.figures import DEFAULT_HEATMAP_SCENARIO, load_model
+    from shadowrl.heatmap import SAME_ACTION_TOL, decision_grid, scenario_observations
+    from shadowrl.shadow.combined import CombinedPolicy
+
+    data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+    model, config = load_model("reduced", "q_switch_sparse_eps002", 0, data)
+    policy = CombinedPolicy(model)
+    grid = decision_grid(policy, DEFAULT_HEATMAP_SCENARIO, config.epsilon, n=21)
+    d = policy.decision(scenario_observations(DEFAULT_HEATMAP_SCENARIO, grid.xs, grid.ys))
+    gap = np.abs(d["agent_action"] - d["baseline_action"]).max(axis=1).reshape(grid.same_action.shape)
+    assert grid.same_action.any() and (~grid.same_action).any()
+    assert (grid.same_action == (gap <= SAME_ACTION_TOL)).all()
+    assert np.abs(grid.difference[grid.same_action]).max() < 0.1  # where the actions agree, so do their Q values
