@@ -163,7 +163,7 @@ def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tu
                      "seeds above π^b": f"{int((s.goal_rate > s.baseline_goal_rate).sum())} of {len(s)}",
                      "return": _fmt(s["return"], 1), "collision rate": _fmt(s.collision_rate),
                      "cumulative regret": _fmt(s.cumulative_regret, 0), "training episodes worse than π^b": _fmt(s.worse_than_baseline),
-                     "training collisions": _fmt(s.training_collisions, 0), "agent share, training": _fmt(s.training_agent_share),
+                     "training collision steps (moves blocked by the obstacle)": _fmt(s.training_collisions, 0), "agent share, training": _fmt(s.training_agent_share),
                      "agent share, deployed": _fmt(s.deployed_agent_share), "note": note})
     return pd.DataFrame(rows), seeds
 
@@ -224,7 +224,7 @@ def interim_table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.Da
                          "return": _per_seed_values(s["return"], 1), "collision rate": _per_seed_values(s.collision_rate),
                          "cumulative regret": _per_seed_values(s.cumulative_regret, 0),
                          "training episodes worse than π^b": _per_seed_values(s.worse_than_baseline),
-                         "training collisions": _per_seed_values(s.training_collisions, 0),
+                         "training collision steps (moves blocked by the obstacle)": _per_seed_values(s.training_collisions, 0),
                          "agent share, training": _per_seed_values(s.training_agent_share),
                          "agent share, deployed": _per_seed_values(s.deployed_agent_share), "note": note})
     return pd.DataFrame(rows), frames
