@@ -40,6 +40,7 @@ def check_results(profile: str, experiments: Sequence[str], data_dir: str, train
 
 def _runs(profile: str, experiments: Iterable[str], data_dir: str, seeds: Optional[Iterable[int]] = None) -> Iterable[tuple[str, int, str]]:
     """Every run of the experiments (or only ``seeds`` of each); each must be done."""
+    seeds = None if seeds is None else list(seeds)  # read once per experiment
     prof = profiles.load(profile)
     for name in experiments:
         config = prof.config(name)
@@ -50,16 +51,26 @@ def _runs(profile: str, experiments: Iterable[str], data_dir: str, seeds: Option
             yield name, seed, path
 
 
+def done_runs(profile: profiles.Profile, data_dir: str) -> list[tuple[str, int, str]]:
+    """``(experiment, seed, run folder)`` of every done run of a profile, in the profile's order."""
+    out = []
+    for name in profile.names():
+        config = profile.config(name)
+        for seed in config.seeds:
+            key = cache.RunKey(profile.name, name, seed)
+            if cache.status(data_dir, key, config) == "done":
+                out.append((name, seed, cache.run_dir(data_dir, key)))
+    return out
+
+
 def load_eval(profile: str, experiments: Iterable[str], data_dir: str = "data", seeds: Optional[Iterable[int]] = None) -> pd.DataFrame:
     """All ``eval.csv`` rows of the runs (or of ``seeds`` only), with ``experiment`` and ``seed`` columns added."""
-    seeds = None if seeds is None else list(seeds)
     frames = [pd.read_csv(os.path.join(p, "eval.csv")).assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir, seeds)]
     return pd.concat(frames, ignore_index=True)
 
 
 def load_train(profile: str, experiments: Iterable[str], data_dir: str = "data", seeds: Optional[Iterable[int]] = None) -> pd.DataFrame:
     """All ``train.csv`` rows of the runs (or of ``seeds`` only), with ``experiment`` and ``seed`` columns added."""
-    seeds = None if seeds is None else list(seeds)
     frames = [pd.read_csv(os.path.join(p, "train.csv")).assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir, seeds)]
     return pd.concat(frames, ignore_index=True)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Optional, Sequence
+from typing import Callable, Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -159,12 +159,7 @@ def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tu
         seeds[f"{arm.setting}|{arm.label}"] = s
         # complete, so a curriculum arm's schedule is in horizons
         note = curriculum_note(horizons[(horizons.arm == arm.label) & (horizons.setting == arm.setting)]) if _is_curriculum(arm) else ""
-        rows.append({**base, "seeds": str(len(s)), "goal rate": _fmt(s.goal_rate),
-                     "seeds above π^b": f"{int((s.goal_rate > s.baseline_goal_rate).sum())} of {len(s)}",
-                     "return": _fmt(s["return"], 1), "collision rate": _fmt(s.collision_rate),
-                     "cumulative regret": _fmt(s.cumulative_regret, 0), "training episodes worse than π^b": _fmt(s.worse_than_baseline),
-                     "training collision steps (moves blocked by the obstacle)": _fmt(s.training_collisions, 0), "agent share, training": _fmt(s.training_agent_share),
-                     "agent share, deployed": _fmt(s.deployed_agent_share), "note": note})
+        rows.append({**base, "seeds": str(len(s)), **_metric_cells(s, _fmt), "note": note})
     return pd.DataFrame(rows), seeds
 
 
@@ -188,6 +183,18 @@ def winners(seeds: dict[str, pd.DataFrame]) -> str:
     return "\n".join(out)
 
 
+def _metric_cells(s: pd.DataFrame, fmt: Callable[[pd.Series, int], str], baseline: bool = False) -> dict[str, str]:
+    """The metric columns of a peers table from :func:`per_seed` rows, each written by ``fmt(values, digits)``
+    (mean ± std in the complete-arms table, one value per seed in the interim one)."""
+    cells = {"goal rate": fmt(s.goal_rate, 2), "seeds above π^b": f"{int((s.goal_rate > s.baseline_goal_rate).sum())} of {len(s)}"}
+    if baseline:
+        cells["π^b goal rate"] = fmt(s.baseline_goal_rate, 2)
+    return {**cells, "return": fmt(s["return"], 1), "collision rate": fmt(s.collision_rate, 2),
+            "cumulative regret": fmt(s.cumulative_regret, 0), "training episodes worse than π^b": fmt(s.worse_than_baseline, 2),
+            "training collision steps (moves blocked by the obstacle)": fmt(s.training_collisions, 0),
+            "agent share, training": fmt(s.training_agent_share, 2), "agent share, deployed": fmt(s.deployed_agent_share, 2)}
+
+
 def _settings() -> list[str]:
     return list(dict.fromkeys(a.setting for a in ARMS))
 
@@ -207,26 +214,19 @@ def interim_table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.Da
     rows, frames = [], {}
     for setting in _settings():
         arms = [a for a in ARMS if a.setting == setting]
-        status = {a.label: arm_status(a, data_dir) for a in arms}
-        if all(done == total for done, total in status.values()):
+        done = {a.label: done_seeds(a, data_dir) for a in arms}
+        total = {a.label: len(profiles.load(a.profile).config(a.experiment).seeds) for a in arms}
+        if all(len(done[label]) == total[label] for label in done):
             continue  # the complete-arms table covers it
-        common = sorted(set.intersection(*(set(done_seeds(a, data_dir)) for a in arms)))
+        common = sorted(set.intersection(*(set(d) for d in done.values())))
         if not common:
             continue
         for arm in arms:
             s = frames[f"{setting}|{arm.label}"] = per_seed(arm, data_dir, common)
             note = curriculum_note(_arm_horizons(arm, data_dir, common)) if _is_curriculum(arm) else ""
             rows.append({"setting": setting, "arm": arm.label, "deploys": arm.deploys, "seeds": ", ".join(map(str, common)),
-                         "arm's runs done": f"{status[arm.label][0]} of {status[arm.label][1]}",
-                         "goal rate": _per_seed_values(s.goal_rate),
-                         "seeds above π^b": f"{int((s.goal_rate > s.baseline_goal_rate).sum())} of {len(s)}",
-                         "π^b goal rate": _per_seed_values(s.baseline_goal_rate),
-                         "return": _per_seed_values(s["return"], 1), "collision rate": _per_seed_values(s.collision_rate),
-                         "cumulative regret": _per_seed_values(s.cumulative_regret, 0),
-                         "training episodes worse than π^b": _per_seed_values(s.worse_than_baseline),
-                         "training collision steps (moves blocked by the obstacle)": _per_seed_values(s.training_collisions, 0),
-                         "agent share, training": _per_seed_values(s.training_agent_share),
-                         "agent share, deployed": _per_seed_values(s.deployed_agent_share), "note": note})
+                         "arm's runs done": f"{len(done[arm.label])} of {total[arm.label]}",
+                         **_metric_cells(s, _per_seed_values, baseline=True), "note": note})
     return pd.DataFrame(rows), frames
 
 
@@ -255,7 +255,7 @@ def training_regret(data_dir: str, arms: Optional[list[Arm]] = None, seeds: Opti
     ``seeds``: per ``"setting|arm"`` key, the seeds to read instead (each done), as for the interim table;
     an arm with a key is read on those seeds whether or not it is complete."""
     frames = []
-    for arm in arms or ARMS:
+    for arm in ARMS if arms is None else arms:
         only = (seeds or {}).get(f"{arm.setting}|{arm.label}")
         if only is None and not _is_complete(arm, data_dir):
             continue
@@ -298,8 +298,8 @@ def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
     with open(os.path.join(figures_dir, "tables", "peers_summary.md"), "w") as f:
         f.write(text + "\n")
     shown = figure_frames(seeds, interim_seeds)
-    regret = training_regret(data_dir, seeds={k: sorted(v.seed) for k, v in interim_seeds.items()})
-    regret = regret[(regret.setting + "|" + regret.arm).isin(shown)]
+    regret = training_regret(data_dir, [a for a in ARMS if f"{a.setting}|{a.label}" in shown],
+                             seeds={k: sorted(v.seed) for k, v in interim_seeds.items()})
     common = common_seeds(interim_seeds)
     interim_note = ("; interim: " + ", ".join(f"{st} on seed {', '.join(map(str, v))}" for st, v in common.items())) if common else ""
     if len(regret):

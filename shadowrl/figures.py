@@ -18,7 +18,7 @@ import shadowrl
 from shadowrl import analysis, plots
 from shadowrl.controllers import go_to_goal
 from shadowrl.evaluation import ScenarioEvaluator, make_test_set
-from shadowrl.experiments import cache, profiles, registry
+from shadowrl.experiments import profiles, registry
 from shadowrl.experiments.cache import RunKey, run_dir
 from shadowrl.heatmap import SAME_ACTION_TOL, decision_grid
 from shadowrl import paper as paper_curves
@@ -628,12 +628,11 @@ def compute_by_profile(data_dir: str, figures_dir: str) -> pd.DataFrame:
     rows = []
     for name in profiles.available():
         prof = profiles.load(name)
-        keys = [(n, s, prof.config(n)) for n in prof.names() for s in prof.config(n).seeds]
-        done = [run_dir(data_dir, RunKey(prof.name, n, s)) for n, s, c in keys if cache.status(data_dir, RunKey(prof.name, n, s), c) == "done"]
+        done = analysis.done_runs(prof, data_dir)
         if not done:
             continue
-        metas = [analysis.run_meta(path) for path in done]
-        rows.append({"profile": prof.name, "runs done": len(done), "runs in profile": len(keys),
+        metas = [analysis.run_meta(path) for _, _, path in done]
+        rows.append({"profile": prof.name, "runs done": len(done), "runs in profile": sum(len(prof.config(n).seeds) for n in prof.names()),
                      "steps_total": int(sum(m["steps"] for m in metas)), "core_hours": sum(m["wall_time_s"] for m in metas) / 3600})
     table = pd.DataFrame(rows)
     if len(table):

@@ -18,8 +18,7 @@ import numpy as np
 import pandas as pd
 
 from shadowrl import analysis
-from shadowrl.experiments import cache, profiles
-from shadowrl.experiments.cache import RunKey
+from shadowrl.experiments import profiles
 from shadowrl.reproduction import claims
 
 SCREEN_PROFILE = "ad_screen"
@@ -36,15 +35,7 @@ AD_CLAIMS = ("collapses to π^b", "π^c beats π^b with over 90 %", "λ=2 makes 
 """Start of the claim texts of the three agent-decision claims (see :mod:`shadowrl.reproduction`)."""
 
 
-def _done_runs(profile: profiles.Profile, data_dir: str) -> list[tuple[str, int, str]]:
-    out = []
-    for name in profile.names():
-        config = profile.config(name)
-        for seed in config.seeds:
-            key = RunKey(profile.name, name, seed)
-            if cache.status(data_dir, key, config) == "done":
-                out.append((name, seed, cache.run_dir(data_dir, key)))
-    return out
+_done_runs = analysis.done_runs
 
 
 def load_variants(prof: profiles.Profile, data_dir: str) -> pd.DataFrame:
