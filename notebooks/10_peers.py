@@ -43,15 +43,15 @@ from shadowrl import comparison
 from shadowrl.notebooks import prepare
 
 prepare(profile, data_dir, figures_dir, train_missing, workers)
-table, winners = comparison.report(data_dir, figures_dir)
-table
+peer_report = comparison.report(data_dir, figures_dir)
+peer_report.table
 
 # %% [markdown]
 # **Interim**, while the peers' runs land seed by seed: every arm of a setting on the seeds that all of its arms have
 # done, one value per seed (no mean over one or two seeds). Empty once every arm is complete.
 
 # %%
-comparison.interim_table(data_dir)[0]
+peer_report.interim
 
 # %% [markdown]
 # Regret over training (thin: seeds) and the final deployed goal rate against the cost of learning; then the
@@ -68,4 +68,4 @@ import os  # noqa: E402
 # **What we found**, generated from the table:
 
 # %%
-Markdown(winners)
+Markdown(peer_report.summary)

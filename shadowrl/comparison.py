@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Callable, Optional, Sequence
+from typing import Callable, NamedTuple, Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -276,8 +276,16 @@ def figure_frames(complete: dict[str, pd.DataFrame], interim: dict[str, pd.DataF
     return {**{k: v for k, v in complete.items() if k.split("|", 1)[0] not in interim_settings}, **interim}
 
 
-def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
-    """Write the peers table and its two figures (regret over training; final goal rate against regret)."""
+class PeerReport(NamedTuple):
+    """What :func:`report` wrote, for the notebook to show without reading the runs again."""
+
+    table: pd.DataFrame  #: complete arms, mean ± std
+    interim: pd.DataFrame  #: every arm of an unfinished setting on its common seeds (empty once all are complete)
+    summary: str  #: the generated sentences (``peers_summary.md``)
+
+
+def report(data_dir: str, figures_dir: str) -> PeerReport:
+    """Write the peers tables and figures (regret over training; final goal rate against regret; the JSRL horizon)."""
     from shadowrl import plots
 
     horizons = curriculum_horizons(data_dir)
@@ -312,8 +320,8 @@ def report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
     if len(horizons):
         plots.save_figure(plots.jsrl_horizons(horizons, f"Jump-start RL curriculum: the guide horizon over training, per seed{interim_note}"),
                           "peers_jsrl_horizon", figures_dir)
-    return tab, text
+    return PeerReport(tab, interim, text)
 
 
-__all__ = ["ARMS", "Arm", "arm_status", "curriculum_horizons", "curriculum_note", "common_seeds", "done_seeds", "figure_frames", "interim_table", "interim_winners", "per_seed",
+__all__ = ["ARMS", "Arm", "PeerReport", "arm_status", "curriculum_horizons", "curriculum_note", "common_seeds", "done_seeds", "figure_frames", "interim_table", "interim_winners", "per_seed",
            "report", "table", "training_regret", "winners"]

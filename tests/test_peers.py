@@ -220,7 +220,9 @@ def test_the_curriculum_arm_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     horizons = comparison.curriculum_horizons(data)
     assert set(horizons.arm) == {"jump-start RL, curriculum"} and set(horizons.setting) == {"dense ε=0.2"} and set(horizons.seed) == {0}
     assert (horizons.total_steps == TINY["total_steps"]).all() and set(horizons.h) <= {3, 0}
-    table, _ = comparison.report(data, figures_dir)
+    peer_report = comparison.report(data, figures_dir)
+    assert peer_report.interim.empty  # the setting's other arms have no runs here: no common seed, so no interim table
+    table = peer_report.table
     row = table[(table.arm == "jump-start RL, curriculum") & (table.setting == "dense ε=0.2")].iloc[0]
     assert row.seeds == "1" and row.note == comparison.curriculum_note(horizons) and " of 1 seeds" in row.note
     assert (tmp_path / "figures" / "peers_jsrl_horizon.png").exists()
