@@ -175,11 +175,13 @@ def winners(seeds: dict[str, pd.DataFrame]) -> str:
         best = max(here, key=lambda k: here[k].goal_rate.mean())
         cheap = min(here, key=lambda k: here[k].cumulative_regret.mean())
         b = here[best]
-        text = (f"- {setting}: best deployed goal rate: {best} ({b.goal_rate.mean():.2f}, above π^b in "
+        # while arms are missing, "best" is only among the complete ones, and the sentence says so
+        scope = f", among the {len(here)} of {len(here) + len(missing)} arms complete so far" if missing else ""
+        text = (f"- {setting}{scope}: best deployed goal rate: {best} ({b.goal_rate.mean():.2f}, above π^b in "
                 f"{int((b.goal_rate > b.baseline_goal_rate).sum())} of {len(b)} seeds); lowest cumulative regret while "
                 f"learning: {cheap} ({here[cheap].cumulative_regret.mean():,.0f})")
         # arm labels hold commas, so the list is split by semicolons
-        out.append(text + (f"; not yet run ({len(missing)} arms): {'; '.join(missing)}." if missing else "."))
+        out.append(text + (f"; not complete yet ({len(missing)} arms): {'; '.join(missing)}." if missing else "."))
     return "\n".join(out)
 
 

@@ -183,7 +183,8 @@ def test_winners_sentence_counts_seeds_and_lists_missing_arms():
     line = comparison.winners(seeds).splitlines()[0]
     assert f"best deployed goal rate: {labels[0]} (0.60, above π^b in 2 of 3 seeds)" in line
     assert f"lowest cumulative regret while learning: {labels[1]} (-5)" in line
-    assert line.endswith(f"not yet run ({len(labels) - 2} arms): {'; '.join(labels[2:])}.")
+    assert line.startswith(f"- {setting}, among the 2 of {len(labels)} arms complete so far: ")
+    assert line.endswith(f"not complete yet ({len(labels) - 2} arms): {'; '.join(labels[2:])}.")
 
 
 def test_curriculum_note_and_figure_say_whether_the_guide_horizon_reached_zero(tmp_path):
