@@ -163,8 +163,40 @@ def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tu
     return pd.DataFrame(rows), seeds
 
 
+LEADER_METRICS = (  # (per-seed column, what wins, lowest wins, digits): what the README says each arm wins on
+    ("goal_rate", "highest deployed goal rate", False, 2),
+    ("cumulative_regret", "lowest cumulative regret while learning", True, 0),
+    ("worse_than_baseline", "fewest training episodes worse than π^b", True, 2),
+    ("training_collisions", "fewest training collision steps", True, 0),
+)
+
+
+def _best(values: dict[str, float], lowest: bool = False) -> list[str]:
+    """The arm(s) with the best value; ties are all kept (several arms can reach goal rate 1.00)."""
+    target = min(values.values()) if lowest else max(values.values())
+    return [k for k, v in values.items() if v == target]
+
+
+def _leaders(here: dict[str, pd.DataFrame], seed_counts: bool) -> str:
+    """'; '-joined clauses, one per :data:`LEADER_METRICS` entry: the arm(s) with the best mean over seeds.
+
+    Means are rounded as printed before they are compared, so arms that print the same value are all named
+    (joined by "and": arm labels hold commas). ``seed_counts``: add to a single goal-rate leader in how many
+    seeds it beat π^b (k of n)."""
+    clauses = []
+    for column, what, lowest, digits in LEADER_METRICS:
+        means = {k: round(float(v[column].mean()), digits) for k, v in here.items()}
+        lead = _best(means, lowest)
+        value = f"{means[lead[0]]:,.{digits}f}"
+        if column == "goal_rate" and seed_counts and len(lead) == 1:
+            b = here[lead[0]]
+            value += f", above π^b in {int((b.goal_rate > b.baseline_goal_rate).sum())} of {len(b)} seeds"
+        clauses.append(f"{what}: {' and '.join(lead)} ({value})")
+    return "; ".join(clauses)
+
+
 def winners(seeds: dict[str, pd.DataFrame]) -> str:
-    """Generated sentences: per setting, the arm with the best deployed goal rate and the one with the lowest regret."""
+    """Generated sentences: per setting, which complete arm wins on each of :data:`LEADER_METRICS`."""
     out = []
     for setting in dict.fromkeys(a.setting for a in ARMS):
         here = {k.split("|", 1)[1]: v for k, v in seeds.items() if k.startswith(setting + "|")}
@@ -172,16 +204,11 @@ def winners(seeds: dict[str, pd.DataFrame]) -> str:
         if not here:
             out.append(f"- {setting}: no arm is complete yet.")
             continue
-        best = max(here, key=lambda k: here[k].goal_rate.mean())
-        cheap = min(here, key=lambda k: here[k].cumulative_regret.mean())
-        b = here[best]
-        # while arms are missing, "best" is only among the complete ones, and the sentence says so
+        # while arms are missing, the leaders are only among the complete ones, and the sentence says so
         scope = f", among the {len(here)} of {len(here) + len(missing)} arms complete so far" if missing else ""
-        text = (f"- {setting}{scope}: best deployed goal rate: {best} ({b.goal_rate.mean():.2f}, above π^b in "
-                f"{int((b.goal_rate > b.baseline_goal_rate).sum())} of {len(b)} seeds); lowest cumulative regret while "
-                f"learning: {cheap} ({here[cheap].cumulative_regret.mean():,.0f})")
-        # arm labels hold commas, so the list is split by semicolons
-        out.append(text + (f"; not complete yet ({len(missing)} arms): {'; '.join(missing)}." if missing else "."))
+        # arm labels hold commas, so the lists are split by semicolons
+        out.append(f"- {setting}{scope}: {_leaders(here, seed_counts=True)}"
+                   + (f"; not complete yet ({len(missing)} arms): {'; '.join(missing)}." if missing else "."))
     return "\n".join(out)
 
 
@@ -232,22 +259,13 @@ def interim_table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.Da
     return pd.DataFrame(rows), frames
 
 
-def _best(values: dict[str, float], lowest: bool = False) -> str:
-    """The arm(s) with the best value; ties are all named (several arms can reach goal rate 1.00)."""
-    target = min(values.values()) if lowest else max(values.values())
-    return "; ".join(k for k, v in values.items() if v == target)
-
-
 def interim_winners(frames: dict[str, pd.DataFrame]) -> str:
     """Generated sentences for the interim table: per setting, on its common seeds only, and said to be interim."""
     out = []
     for setting, common in common_seeds(frames).items():
         here = {k.split("|", 1)[1]: v for k, v in frames.items() if k.startswith(setting + "|")}
-        goal = {k: round(float(v.goal_rate.mean()), 2) for k, v in here.items()}
-        regret = {k: float(v.cumulative_regret.mean()) for k, v in here.items()}
         out.append(f"- {setting}, interim on seed{'s' if len(common) > 1 else ''} {', '.join(map(str, common))} only (the seeds every "
-                   f"arm has done; table `peers_interim`): highest deployed goal rate: {_best(goal)} ({max(goal.values()):.2f}); "
-                   f"lowest cumulative regret while learning: {_best(regret, lowest=True)} ({min(regret.values()):,.0f}).")
+                   f"arm has done; table `peers_interim`): {_leaders(here, seed_counts=len(common) > 1)}.")
     return "\n".join(out)
 
 

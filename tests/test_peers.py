@@ -177,12 +177,16 @@ def test_winners_sentence_counts_seeds_and_lists_missing_arms():
     setting = comparison.ARMS[0].setting
     labels = [a.label for a in comparison.ARMS if a.setting == setting]
     seeds = {f"{setting}|{labels[0]}": pd.DataFrame({"goal_rate": [0.9, 0.1, 0.8], "baseline_goal_rate": [0.5] * 3,
-                                                    "cumulative_regret": [1.0, 2.0, 3.0]}),
+                                                    "cumulative_regret": [1.0, 2.0, 3.0], "worse_than_baseline": [0.1, 0.2, 0.3],
+                                                    "training_collisions": [10, 20, 30]}),
              f"{setting}|{labels[1]}": pd.DataFrame({"goal_rate": [0.2, 0.2, 0.2], "baseline_goal_rate": [0.5] * 3,
-                                                    "cumulative_regret": [-5.0, -5.0, -5.0]})}
+                                                    "cumulative_regret": [-5.0, -5.0, -5.0], "worse_than_baseline": [0.3, 0.3, 0.3],
+                                                    "training_collisions": [20, 20, 20]})}
     line = comparison.winners(seeds).splitlines()[0]
-    assert f"best deployed goal rate: {labels[0]} (0.60, above π^b in 2 of 3 seeds)" in line
+    assert f"highest deployed goal rate: {labels[0]} (0.60, above π^b in 2 of 3 seeds)" in line
     assert f"lowest cumulative regret while learning: {labels[1]} (-5)" in line
+    assert f"fewest training episodes worse than π^b: {labels[0]} (0.20)" in line
+    assert f"fewest training collision steps: {labels[0]} and {labels[1]} (20)" in line  # a tie names both
     assert line.startswith(f"- {setting}, among the 2 of {len(labels)} arms complete so far: ")
     assert line.endswith(f"not complete yet ({len(labels) - 2} arms): {'; '.join(labels[2:])}.")
 
@@ -290,7 +294,7 @@ def test_interim_table_holds_the_seed_set_fixed_across_arms(monkeypatch):
     assert table[table.arm == "jump-start RL, curriculum"].iloc[0].note == "guide horizon reached 0 in 1 of 1 seeds (at 5,000 steps)"
     line = comparison.interim_winners(frames)
     best = [label for label in first if round(goal[label], 2) == round(max(goal.values()), 2)]
-    assert len(best) == 2 and f"highest deployed goal rate: {'; '.join(best)} ({max(goal.values()):.2f})" in line
+    assert len(best) == 2 and f"highest deployed goal rate: {' and '.join(best)} ({max(goal.values()):.2f})" in line
     assert line.startswith(f"- {sparse}, interim on seed 1 only") and "\n" not in line
     complete = {f"{a.setting}|{a.label}": pd.DataFrame({"seed": [0, 1, 2, 3, 4]}) for a in comparison.ARMS if a.profile == "reduced"}
     shown = comparison.figure_frames(complete, frames)  # the interim setting is drawn from its common seeds alone
