@@ -23,7 +23,8 @@
 # **residual RL** (the agent learns a correction $a^r$, the system runs $\mathrm{clip}(a^b + a^r)$). For each: the
 # deployed policy on the test set, and what the system suffered while it learned, against the baseline's
 # counterfactual on the same scenarios. Shadow mode appears with the Q switch (both rules), with the shipped
-# agent decision, and with the best screened agent-decision variant (profile `peers_ad`, notebook 09).
+# agent decision, and with the best screened agent-decision variant (profile `peers_ad`, notebook 09); in the sparse
+# setting both agent-decision arms run at the paper's λ=2 (the table's note), so each method keeps one colour in both panels.
 #
 # **What to look for:** arms that end above $\pi^b$ (k of n seeds) *and* kept the cumulative regret low while
 # learning; the fraction of training episodes that went worse than the baseline would have. Arms whose runs are

@@ -31,10 +31,19 @@ class Arm:
     policy: str
     """The deployed policy's name in eval.csv."""
     deploys: str
+    detail: str = ""
+    """A setting of this arm that the others of its setting lack (the sparse agent decision's λ), shown in the
+    table's note; the label stays the same across settings, so a method keeps one colour in every figure."""
 
 
 AD_VARIANT_PROFILE = "peers_ad"
 """The agent-decision arm with the best screened variant known when the peers ran (``peers_ad.yaml``)."""
+
+
+def _ad_detail(experiment: str) -> str:
+    """The agent decision's λ where it is not 0 (the paper's sparse setting runs at λ=2), as the shipped profile runs it."""
+    lam = profiles.load("reduced").config(experiment).lam
+    return f"λ={lam:g}" if lam else ""
 
 
 def _arms() -> list[Arm]:
@@ -49,11 +58,11 @@ def _arms() -> list[Arm]:
             Arm("shadow mode, Q switch (plain rule)", "shadow mode", setting, q_profile, f"q_switch_plain_{tag}", "combined", "π^c"),
             Arm("shadow mode, Q switch (default rule)", "shadow mode", setting, q_profile, f"q_switch_{tag}", "combined", "π^c"),
             # the shipped reading, and beside it the best screened variant known (issue 12) in its own profile
-            Arm("shadow mode, agent decision (shipped reading" + (", λ=2)" if "lam2" in ad else ")"), "shadow mode", setting, "reduced", ad, "combined", "π^c"),
+            Arm("shadow mode, agent decision (shipped reading)", "shadow mode", setting, "reduced", ad, "combined", "π^c", _ad_detail(ad)),
         ]
         variant_profile = profiles.load(AD_VARIANT_PROFILE)
-        arms += [Arm(f"shadow mode, agent decision ({variant}" + (", λ=2)" if "lam2" in ad else ")"), "shadow mode", setting,
-                     variant_profile.name, f"{ad}{profiles.VARIANT_SEP}{variant}", "combined", "π^c") for variant in variant_profile.variants]
+        arms += [Arm(f"shadow mode, agent decision ({variant})", "shadow mode", setting, variant_profile.name,
+                     f"{ad}{profiles.VARIANT_SEP}{variant}", "combined", "π^c", _ad_detail(ad)) for variant in variant_profile.variants]
     return arms
 
 
@@ -138,6 +147,10 @@ def curriculum_note(horizons: pd.DataFrame) -> str:
     return text
 
 
+def _join_notes(*notes: str) -> str:
+    return "; ".join(n for n in notes if n)
+
+
 def _fmt(v: pd.Series, digits: int = 2) -> str:
     return analysis.format_spread(v, digits)
 
@@ -159,7 +172,7 @@ def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tu
         seeds[f"{arm.setting}|{arm.label}"] = s
         # complete, so a curriculum arm's schedule is in horizons
         note = curriculum_note(horizons[(horizons.arm == arm.label) & (horizons.setting == arm.setting)]) if _is_curriculum(arm) else ""
-        rows.append({**base, "seeds": str(len(s)), **_metric_cells(s, _fmt), "note": note})
+        rows.append({**base, "seeds": str(len(s)), **_metric_cells(s, _fmt), "note": _join_notes(arm.detail, note)})
     return pd.DataFrame(rows), seeds
 
 
@@ -255,7 +268,7 @@ def interim_table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.Da
             note = curriculum_note(_arm_horizons(arm, data_dir, common)) if _is_curriculum(arm) else ""
             rows.append({"setting": setting, "arm": arm.label, "deploys": arm.deploys, "seeds": ", ".join(map(str, common)),
                          "arm's runs done": f"{len(done[arm.label])} of {total[arm.label]}",
-                         **_metric_cells(s, _per_seed_values, baseline=True), "note": note})
+                         **_metric_cells(s, _per_seed_values, baseline=True), "note": _join_notes(arm.detail, note)})
     return pd.DataFrame(rows), frames
 
 
