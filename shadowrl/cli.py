@@ -42,6 +42,16 @@ def _int_at_least(minimum: int) -> Callable[[str], int]:
     return parse
 
 
+def _positive_minutes(value: str) -> float:
+    try:
+        minutes = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of minutes > 0, got {value!r}") from None
+    if not minutes > 0 or minutes == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a number of minutes > 0, got {value!r}")
+    return minutes
+
+
 _positive_int = _int_at_least(1)
 _seed = _int_at_least(0)
 
@@ -74,6 +84,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="parallel runs, one torch thread each (default: cores = %(default)s)")
     p.add_argument("--backend", choices=sweep.BACKENDS, default="local", help="local processes or Ray tasks (default: %(default)s)")
     p.add_argument("--ray-address", default=None, help="Ray cluster address, e.g. 'auto'; default starts a local Ray")
+    p.add_argument("--time-limit", type=_positive_minutes, default=None, metavar="MINUTES",
+                   help="start only runs expected to finish within MINUTES of the sweep's start (from the profile's done runs); "
+                        "runs in flight always finish, the rest are left for the next sweep (local backend)")
 
     p = sub.add_parser("figures", help="regenerate figures and tables with papermill", description="Execute every notebook with papermill and write figures/ and figures/tables/.")
     common(p, profile_default=profiles.SHIPPED_PROFILE)
@@ -134,7 +147,8 @@ def _run(args: argparse.Namespace) -> int:
         console.print(", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
         return 0
     if args.command == "sweep":
-        result = sweep.sweep(args.profile, args.experiments, args.workers, args.backend, args.data_dir, args.ray_address, seeds=args.seeds)
+        result = sweep.sweep(args.profile, args.experiments, args.workers, args.backend, args.data_dir, args.ray_address, seeds=args.seeds,
+                             time_limit_s=None if args.time_limit is None else 60 * args.time_limit)
         return 0 if result.ok else 1
     if args.command == "figures":
         from shadowrl.notebooks import regenerate

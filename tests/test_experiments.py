@@ -8,6 +8,7 @@ import time
 import pandas as pd
 import pytest
 import yaml
+from rich.console import Console
 
 from shadowrl.cli import main as cli_main
 from shadowrl.experiments import cache, profiles, registry
@@ -101,6 +102,42 @@ def test_smoke_sweep_then_resume_skips_done_runs(tmp_path, capsys):
     assert result.finished == ["smoke/q_switch_sparse_eps002/seed_0"] and result.skipped == ["smoke/agent_only_sparse_eps002/seed_0"]
     err = capsys.readouterr().err
     assert "skip smoke/agent_only_sparse_eps002/seed_0 (done)" in err and "run  smoke/q_switch_sparse_eps002/seed_0 (corrupt)" in err
+
+
+def test_time_limit_defers_the_runs_expected_to_end_past_it(tmp_path, capsys):
+    """A sweep that must end in time starts only the runs its done runs say will fit; the next sweep resumes the rest."""
+    from shadowrl.experiments.sweep import expected_wall_times
+
+    data = str(tmp_path / "data")
+    prof = tmp_path / "two_seeds.yaml"
+    prof.write_text(yaml.safe_dump({"name": "budget", "defaults": {**yaml.safe_load(open(profiles.load("smoke").path))["defaults"], "seeds": [0, 1]}}))
+    assert expected_wall_times(profiles.load(str(prof)), data) == {}
+    assert sweep(str(prof), TWO, workers=1, data_dir=data, seeds=[0]).ok
+    slow = os.path.join(data, "budget", TWO[0], "seed_0", "meta.json")
+    meta = json.load(open(slow))
+    json.dump({**meta, "wall_time_s": 10_000.0}, open(slow, "w"))  # as if the first experiment's runs took hours
+    expected = expected_wall_times(profiles.load(str(prof)), data)
+    assert expected[TWO[0]] == 10_000.0 and expected[TWO[1]] < 600
+    capsys.readouterr()
+    wide = Console(stderr=True, width=400)  # one log line per message, unwrapped
+    result = sweep(str(prof), TWO, workers=1, data_dir=data, time_limit_s=600, console=wide)
+    assert result.ok and result.deferred == [f"budget/{TWO[0]}/seed_1"] and result.finished == [f"budget/{TWO[1]}/seed_1"]
+    err = capsys.readouterr().err
+    assert f"defer budget/{TWO[0]}/seed_1: expected 167 min" in err and "1 deferred past the time limit" in err
+    result = sweep(str(prof), TWO, workers=1, data_dir=data)  # no limit: the deferred run trains
+    assert result.finished == [f"budget/{TWO[0]}/seed_1"] and not result.deferred
+
+
+def test_time_limit_is_checked(capsys):
+    for bad in (0, -5, "10", True):
+        with pytest.raises(ValueError, match="time_limit_s"):
+            sweep("smoke", TWO, workers=1, time_limit_s=bad)
+    with pytest.raises(ValueError, match="time_limit_s: only the local backend"):
+        sweep("smoke", TWO, workers=1, backend="ray", time_limit_s=60)
+    for value in ("0", "soon", "inf"):
+        with pytest.raises(SystemExit) as exc:
+            cli_main(["sweep", "--profile", "smoke", "--time-limit", value])
+        assert exc.value.code == 2 and "--time-limit" in capsys.readouterr().err
 
 
 def test_changed_config_marks_run_stale(tmp_path):

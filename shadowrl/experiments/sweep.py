@@ -7,6 +7,7 @@ A failed run is reported with its traceback and the others go on; the sweep then
 
 from __future__ import annotations
 
+import json
 import multiprocessing as mp
 import os
 import time
@@ -33,6 +34,8 @@ class SweepResult:
     finished: list[str] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)
     failed: dict[str, str] = field(default_factory=dict)
+    deferred: list[str] = field(default_factory=list)
+    """Runs not started because they were expected to end past the time limit; the same command resumes them."""
     steps: int = 0
     wall_time_s: float = 0.0
 
@@ -67,6 +70,24 @@ def plan(
             key = RunKey(profile.name, config.name, seed)
             runs.append((Run(key, config), cache.status(data_dir, key, config)))
     return runs
+
+
+def expected_wall_times(profile: profiles.Profile, data_dir: str) -> dict[str, float]:
+    """Per experiment of ``profile``, the mean wall time (s) of its done runs in ``data_dir``, from their ``meta.json``.
+
+    An experiment with no done run gets the mean over every done run of the profile; with none at all the
+    dict is empty. Wall time is measured under whatever else ran beside the run, so this is an estimate for
+    a sweep at the same number of workers on the same machine."""
+    times: dict[str, list[float]] = {}
+    for run, state in plan(profile, None, data_dir):
+        if state == "done":
+            with open(os.path.join(cache.run_dir(data_dir, run.key), cache.META)) as f:
+                times.setdefault(run.key.experiment, []).append(float(json.load(f)["wall_time_s"]))
+    if not times:
+        return {}
+    every = [t for ts in times.values() for t in ts]
+    fallback = sum(every) / len(every)
+    return {name: (sum(times[name]) / len(times[name]) if name in times else fallback) for name in profile.names()}
 
 
 class _Reporter(BaseCallback):
@@ -142,7 +163,7 @@ class _Display:
         self.finished_runs: set[str] = set()
         self.start = time.time()
         self._last_log = self.start
-        self.counts = {"done": 0, "running": 0, "failed": 0, "left": len(runs)}
+        self.counts = {"done": 0, "running": 0, "failed": 0, "deferred": 0, "left": len(runs)}
 
     def __enter__(self) -> "_Display":
         self.progress.__enter__()
@@ -166,12 +187,19 @@ class _Display:
             self.done_steps[run] = steps
             self._refresh()
 
-    def finished(self, run: str, ok: bool) -> None:
+    def finished(self, run: str, ok: Optional[bool]) -> None:
+        """``ok`` None: deferred by the time limit, never started (its steps leave the total)."""
         self.finished_runs.add(run)
         if run in self.tasks:
             self.counts["running"] -= 1
         else:
             self.counts["left"] -= 1
+        if ok is None:
+            self.counts["deferred"] += 1
+            self.total_steps -= self.steps_of[run]
+            self.progress.update(self.overall, total=self.total_steps)
+            self._refresh()
+            return
         self.counts["done" if ok else "failed"] += 1
         self.done_steps[run] = self.steps_of[run] if ok else self.done_steps.get(run, 0)
         if run in self.tasks:
@@ -185,7 +213,8 @@ class _Display:
         eta = (self.total_steps - steps) / rate if rate > 0 else float("nan")
         eta_txt = time.strftime("%H:%M:%S", time.gmtime(eta)) if eta == eta else "--:--:--"
         c = self.counts
-        text = f"done {c['done']} · running {c['running']} · failed {c['failed']} · left {c['left']} · {rate:,.0f} steps/s · ETA {eta_txt}"
+        deferred = f" · deferred {c['deferred']}" if c["deferred"] else ""
+        text = f"done {c['done']} · running {c['running']} · failed {c['failed']}{deferred} · left {c['left']} · {rate:,.0f} steps/s · ETA {eta_txt}"
         self.progress.update(self.overall, completed=steps, description=text)
         # Not a terminal (a log file, CI, a cluster job): no live bars, so a status line every minute.
         if not self.console.is_terminal and time.time() - self._last_log >= LOG_EVERY_S:
@@ -202,10 +231,21 @@ def sweep(
     ray_address: Optional[str] = None,
     console: Optional[Console] = None,
     seeds: Optional[list[int]] = None,
+    time_limit_s: Optional[float] = None,
 ) -> SweepResult:
-    """Train every missing run of ``experiments`` (default: all) and ``seeds`` (default: the profile's) at ``profile``."""
+    """Train every missing run of ``experiments`` (default: all) and ``seeds`` (default: the profile's) at ``profile``.
+
+    ``time_limit_s``: start a run only if it is expected to end within this many seconds of the sweep's start
+    (:func:`expected_wall_times`; a run with no estimate starts). Runs in flight always finish, so a session
+    that must end by a given time loses no half-trained run; the runs left over are ``result.deferred``.
+    """
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if time_limit_s is not None:
+        if isinstance(time_limit_s, bool) or not isinstance(time_limit_s, (int, float)) or not time_limit_s > 0:
+            raise ValueError(f"time_limit_s must be a number of seconds > 0, got {time_limit_s!r}")
+        if backend != "local":
+            raise ValueError("time_limit_s: only the local backend starts runs one by one (Ray gets every run at once)")
     workers = (os.cpu_count() or 1) if workers is None else workers
     if not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
@@ -224,12 +264,16 @@ def sweep(
             todo.append(run)
     start = time.time()
     if todo:
-        runner = _run_local if backend == "local" else _run_ray
-        runner(todo, workers, data_dir, ray_address, console, result)
+        if backend == "local":
+            budget = None if time_limit_s is None else _Budget(start + time_limit_s, expected_wall_times(prof, data_dir))
+            _run_local(todo, workers, data_dir, console, result, budget)
+        else:
+            _run_ray(todo, workers, data_dir, ray_address, console, result)
     result.wall_time_s = time.time() - start
     console.log(
         f"sweep {prof.name}: {len(result.finished)} trained, {len(result.skipped)} skipped, {len(result.failed)} failed "
-        f"in {result.wall_time_s:.0f} s"
+        + (f", {len(result.deferred)} deferred past the time limit (rerun the same command to resume) " if result.deferred else "")
+        + f"in {result.wall_time_s:.0f} s"
     )
     for run, tb in result.failed.items():
         console.log(f"[red]FAILED {run}[/red]\n{tb}")
@@ -251,7 +295,19 @@ def _record(result: SweepResult, display: _Display, console: Console, run: Run, 
     display.finished(name, error is None)
 
 
-def _run_local(todo: list[Run], workers: int, data_dir: str, _address: Optional[str], console: Console, result: SweepResult) -> None:
+@dataclass(frozen=True)
+class _Budget:
+    """When the sweep must be done (``deadline``, epoch seconds) and how long each experiment's run is expected to take."""
+
+    deadline: float
+    expected_s: dict[str, float]
+
+    def fits(self, run: Run, now: float) -> bool:
+        expected = self.expected_s.get(run.key.experiment)
+        return expected is None or now + expected <= self.deadline
+
+
+def _run_local(todo: list[Run], workers: int, data_dir: str, console: Console, result: SweepResult, budget: Optional[_Budget] = None) -> None:
     commit = cache._git_commit()
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
@@ -261,10 +317,17 @@ def _run_local(todo: list[Run], workers: int, data_dir: str, _address: Optional[
             queue_iter = iter(todo)
 
             def submit_next() -> None:
-                run = next(queue_iter, None)
-                if run is not None:
+                for run in queue_iter:  # the first run that fits the time budget; a longer one left over may not
+                    if budget is not None and not budget.fits(run, time.time()):
+                        result.deferred.append(str(run.key))
+                        left = max(0.0, budget.deadline - time.time())
+                        console.log(f"defer {run.key}: expected {budget.expected_s[run.key.experiment] / 60:.0f} min, "
+                                    f"{left / 60:.0f} min left of the time limit")
+                        display.finished(str(run.key), None)
+                        continue
                     pending[pool.submit(_worker, data_dir, run.key, run.config.to_dict(), None, commit)] = run
                     display.started(str(run.key))
+                    return
 
             for _ in range(min(workers, len(todo))):
                 submit_next()
