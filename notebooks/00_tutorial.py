@@ -155,7 +155,13 @@ for name, layer in (("tanh", th.tanh), ("inverting_linear", InvertingLinear((2,)
 
 # %%
 t_train = TTrain("uniform", 0, prefix_high) if prefix_high > 0 else TTrain("none")
-train_env = make_shadow_env(gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, switch=switch, t_train=t_train, eta=eta, lam=lam)
+if switch == "residual":  # exercise 11: a peer, not shadow mode; the agent's action is a correction added to a^b
+    from shadowrl import BaselinePrefix
+    from shadowrl.peers import ResidualWrapper, residual_policy, zero_residual
+
+    train_env = ResidualWrapper(BaselinePrefix(gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, t_train), go_to_goal)
+else:
+    train_env = make_shadow_env(gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, switch=switch, t_train=t_train, eta=eta, lam=lam)
 print(train_env)
 
 # %% [markdown]
@@ -198,6 +204,9 @@ common = {"seed": seed, "device": "cpu", "learning_starts": 500, "batch_size": 1
 if switch == "q":
     model = ShadowDDPG("MlpPolicy", train_env, baseline=go_to_goal, q_margin=q_margin, q_bootstrap="switch", q_reduction="min",
                        policy_kwargs={"net_arch": net_arch, "n_critics": 2}, **common)
+elif switch == "residual":
+    model = DDPG("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch}, **common)
+    zero_residual(model)  # the last actor layer at zero: before any update the system runs the baseline exactly
 else:
     # agent_critics = 2: two critics and the minimum in the target (exercise 7); agent_algo = "td3" (exercise 10)
     from stable_baselines3 import TD3
@@ -217,18 +226,21 @@ model.learn(train_steps, callback=[regret, Watch(regret, every=min(1000, train_s
 # 10,000 steps the agent may not have learned this scenario yet; exercise 6 trains longer.
 
 # %%
-pi_c = CombinedPolicy(model, baseline=go_to_goal, switch=switch, eta=eta)
+if switch == "residual":  # what residual RL deploys: clip(a^b + a^r) at every step, no switch
+    deployed, name = residual_policy(model, go_to_goal, env.action_space.low, env.action_space.high), "residual RL"
+else:
+    deployed, name = CombinedPolicy(model, baseline=go_to_goal, switch=switch, eta=eta).predict, "pi^c"
 obs, _ = env.reset(options=stuck)
 path, acted = [obs[:2].copy()], []
 for t in range(100):
-    action, agent_acted = pi_c.predict(obs[None])
+    action, agent_acted = deployed(obs[None])
     obs, reward, terminated, truncated, info = env.step(action[0].astype(np.float32))
     path.append(obs[:2].copy())
     acted.append(bool(agent_acted[0]))
     if terminated or truncated:
         break
-print(f"pi^c: goal reached = {info['is_goal_reached']}, agent acted in {np.mean(acted):.0%} of {len(acted)} steps")
-draw(stuck, path, acted, title=f"pi^c after {train_steps:,} steps ({switch} switch)");
+print(f"{name}: goal reached = {info['is_goal_reached']}, agent acted in {np.mean(acted):.0%} of {len(acted)} steps")
+draw(stuck, path, acted, title=f"{name} after {train_steps:,} steps ({switch} switch)" if switch != "residual" else f"{name} after {train_steps:,} steps");
 
 # %% [markdown]
 # ## Exercises
@@ -266,3 +278,9 @@ draw(stuck, path, acted, title=f"pi^c after {train_steps:,} steps ({switch} swit
 #    TD3 adds two things to exercise 9: noise on the target action and an actor updated every second step.
 #    *Predict:* does the agent share settle sooner, or later? *Look at:* the agent share in the log against exercise 9.
 #    (This is `td3_invert_linear`, the screen's first choice; notebook 09 shows it on held-out seeds.)
+# 11. **A peer: residual RL.** Set `switch = "residual"`. This is not shadow mode: there is no switch, the agent
+#    learns a correction $a^r$ and the system runs $\mathrm{clip}(a^b + a^r)$ at every step (Johannink et al.
+#    2019). The correction starts at zero, so the untrained agent runs the baseline exactly. *Predict:* does the
+#    regret early in training stay near 0, as with the Q switch? On the stuck scenario, $a^b$ points straight into
+#    the wall: can a learned correction get around it in this budget? *Look at:* the regret in the log and the
+#    deployed path, against the Q switch's. (Notebook 10 sets the shipped residual runs beside shadow mode.)

@@ -182,8 +182,8 @@ def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_ma
     """The tutorial's parameters, each checked with an error that names it."""
     from shadowrl.experiments.config import _is_int as _int, _is_num as _num
 
-    if switch not in ("q", "agent"):
-        raise ValueError(f"tutorial parameter 'switch' must be 'q' or 'agent', got {switch!r}")
+    if switch not in TUTORIAL_SWITCHES:
+        raise ValueError(f"tutorial parameter 'switch' must be one of {TUTORIAL_SWITCHES}, got {switch!r}")
     if not (_int(train_steps) and train_steps >= 1):
         raise ValueError(f"tutorial parameter 'train_steps' must be an integer >= 1, got {train_steps!r}")
     if not (isinstance(net_arch, (list, tuple)) and net_arch and all(_int(n) and n >= 1 for n in net_arch)):
@@ -207,6 +207,9 @@ def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_ma
     if agent_algo not in TUTORIAL_AGENT_ALGOS:
         raise ValueError(f"tutorial parameter 'agent_algo' must be one of {TUTORIAL_AGENT_ALGOS}, got {agent_algo!r}")
 
+
+TUTORIAL_SWITCHES = ("q", "agent", "residual")
+"""The tutorial's two switches, and residual RL (a peer with no switch: exercise 11)."""
 
 TUTORIAL_AGENT_ALGOS = ("ddpg", "td3")
 """The SB3 algorithms the tutorial's agent switch can train (TD3: target smoothing and delayed actor updates)."""
