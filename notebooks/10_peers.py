@@ -58,7 +58,7 @@ peer_report.interim
 # Regret over training (thin: seeds) and the final deployed goal rate against the cost of learning; then the
 # jump-start curriculum's guide horizon over training. JSRL deploys the agent alone, which is what the
 # curriculum trains towards only where $h$ reached 0; the table's note counts those seeds. The guide's successful
-# episodes here are short, so the early stages pass whatever the agent does (docs/decisions.md, "What H = 50 means
+# episodes here are short, so even an agent that stands still passes the early stages (docs/decisions.md, "What H = 50 means
 # on this task").
 
 # %%
