@@ -137,14 +137,21 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     if args.command == "status":
         prof = profiles.load(args.profile)
-        table = Table("run", "status", title=f"profile {prof.name} in {args.data_dir}")
+        expected = sweep.expected_wall_times(prof, args.data_dir)
+        table = Table("run", "status", "expected min", title=f"profile {prof.name} in {args.data_dir}")
         table.columns[0].no_wrap = True
         counts: dict[str, int] = {}
+        todo_s = 0.0
         for run, state in sweep.plan(prof, args.experiments, args.data_dir, args.seeds):
-            table.add_row(str(run.key), state)
+            est = expected.get(run.key.experiment) if state != "done" else None
+            table.add_row(str(run.key), state, "" if est is None else f"{est / 60:.0f}")
+            todo_s += est or 0.0
             counts[state] = counts.get(state, 0) + 1
         console.print(table)
         console.print(", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
+        if todo_s:
+            console.print(f"expected for the runs left: {todo_s / 3600:.1f} core-hours (mean wall time of the profile's done runs; "
+                          "an experiment without one counts the profile's mean)")
         return 0
     if args.command == "sweep":
         result = sweep.sweep(args.profile, args.experiments, args.workers, args.backend, args.data_dir, args.ray_address, seeds=args.seeds,

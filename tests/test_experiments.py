@@ -119,6 +119,9 @@ def test_time_limit_defers_the_runs_expected_to_end_past_it(tmp_path, capsys):
     expected = expected_wall_times(profiles.load(str(prof)), data)
     assert expected[TWO[0]] == 10_000.0 and expected[TWO[1]] < 600
     capsys.readouterr()
+    assert cli_main(["status", "--profile", str(prof), "--data-dir", data, "--seeds", "1", "--experiments", *TWO]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "expected min" in out and " 167 " in out and "expected for the runs left: 2.8 core-hours" in out
     wide = Console(stderr=True, width=400)  # one log line per message, unwrapped
     result = sweep(str(prof), TWO, workers=1, data_dir=data, time_limit_s=600, console=wide)
     assert result.ok and result.deferred == [f"budget/{TWO[0]}/seed_1"] and result.finished == [f"budget/{TWO[1]}/seed_1"]
