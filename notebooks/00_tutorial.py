@@ -160,6 +160,11 @@ if switch == "residual":  # exercise 11: a peer, not shadow mode; the agent's ac
     from shadowrl.peers import ResidualWrapper, residual_policy, zero_residual
 
     train_env = ResidualWrapper(BaselinePrefix(gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, t_train), go_to_goal)
+elif switch == "jsrl":  # exercise 12: a peer; the same prefix, but its steps are stored, and the agent alone is deployed
+    from shadowrl import BaselinePrefix
+    from shadowrl.peers import JumpStartDDPG
+
+    train_env = BaselinePrefix(gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, t_train, record=True)
 else:
     train_env = make_shadow_env(gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, switch=switch, t_train=t_train, eta=eta, lam=lam)
 print(train_env)
@@ -184,8 +189,8 @@ class Watch(BaseCallback):
 
     def _on_step(self):
         acted = self.locals["infos"][0].get("agent_acted")
-        if acted is None:
-            acted = bool(self.model.last_agent_acted[0])
+        if acted is None:  # the Q switch decides inside the algorithm; jump-start RL has no switch: the agent acts
+            acted = bool(self.model.last_agent_acted[0]) if hasattr(self.model, "last_agent_acted") else True
         self.agent_steps += int(acted)
         if self.num_timesteps % self.every == 0:
             print(f"step {self.num_timesteps:6d}: agent share {self.agent_steps / self.every:.2f}, "
@@ -207,6 +212,8 @@ if switch == "q":
 elif switch == "residual":
     model = DDPG("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch}, **common)
     zero_residual(model)  # the last actor layer at zero: before any update the system runs the baseline exactly
+elif switch == "jsrl":  # JumpStartDDPG adds the guide's (the baseline's) prefix steps to the replay buffer
+    model = JumpStartDDPG("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch}, **common)
 else:
     # agent_critics = 2: two critics and the minimum in the target (exercise 7); agent_algo = "td3" (exercise 10)
     from stable_baselines3 import TD3
@@ -228,6 +235,11 @@ model.learn(train_steps, callback=[regret, Watch(regret, every=min(1000, train_s
 # %%
 if switch == "residual":  # what residual RL deploys: clip(a^b + a^r) at every step, no switch
     deployed, name = residual_policy(model, go_to_goal, env.action_space.low, env.action_space.high), "residual RL"
+elif switch == "jsrl":  # what jump-start RL deploys: the agent alone, from the first step (guide horizon 0)
+    def deployed(obs):
+        return np.clip(model.predict(obs, deterministic=True)[0], -1, 1), np.ones(len(obs), dtype=bool)
+
+    name = "jump-start RL"
 else:
     deployed, name = CombinedPolicy(model, baseline=go_to_goal, switch=switch, eta=eta).predict, "pi^c"
 obs, _ = env.reset(options=stuck)
@@ -240,7 +252,7 @@ for t in range(100):
     if terminated or truncated:
         break
 print(f"{name}: goal reached = {info['is_goal_reached']}, agent acted in {np.mean(acted):.0%} of {len(acted)} steps")
-draw(stuck, path, acted, title=f"{name} after {train_steps:,} steps ({switch} switch)" if switch != "residual" else f"{name} after {train_steps:,} steps");
+draw(stuck, path, acted, title=f"{name} after {train_steps:,} steps" + (f" ({switch} switch)" if switch in ("q", "agent") else ""));
 
 # %% [markdown]
 # ## Exercises
@@ -284,3 +296,9 @@ draw(stuck, path, acted, title=f"{name} after {train_steps:,} steps ({switch} sw
 #    regret early in training stay near 0, as with the Q switch? On the stuck scenario, $a^b$ points straight into
 #    the wall: can a learned correction get around it in this budget? *Look at:* the regret in the log and the
 #    deployed path, against the Q switch's. (Notebook 10 sets the shipped residual runs beside shadow mode.)
+# 12. **A peer: jump-start RL.** Set `switch = "jsrl"` (Uchendu et al. 2023, with the random horizon). The same
+#    baseline prefix as shadow mode, $h \sim U\{0..\text{prefix\_high}\}$, but two things differ: the baseline's
+#    prefix steps go into the replay buffer, and what is deployed is the agent alone, with no baseline and no
+#    switch. *Predict:* during training the agent acts after the prefix in every episode; is the regret in the log
+#    closer to exercise 11's or to the Q switch's? Does the agent alone get around the wall? *Look at:* the regret
+#    and the deployed path (all orange: the agent acts at every step).

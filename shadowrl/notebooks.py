@@ -208,8 +208,8 @@ def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_ma
         raise ValueError(f"tutorial parameter 'agent_algo' must be one of {TUTORIAL_AGENT_ALGOS}, got {agent_algo!r}")
 
 
-TUTORIAL_SWITCHES = ("q", "agent", "residual")
-"""The tutorial's two switches, and residual RL (a peer with no switch: exercise 11)."""
+TUTORIAL_SWITCHES = ("q", "agent", "residual", "jsrl")
+"""The tutorial's two switches, and two peers with no switch: residual RL (exercise 11) and jump-start RL (12)."""
 
 TUTORIAL_AGENT_ALGOS = ("ddpg", "td3")
 """The SB3 algorithms the tutorial's agent switch can train (TD3: target smoothing and delayed actor updates)."""

@@ -123,11 +123,11 @@ def test_tutorial_runs_top_to_bottom_at_a_tiny_budget(tmp_path):
     for params in ({"train_steps": 300}, {"train_steps": 300, "switch": "agent", "lam": 2.0, "eta": 0.9, "prefix_high": 0,
                                                    "agent_critics": 2, "decision_gradient": "inverting_linear"},
                    {"train_steps": 300, "switch": "agent", "agent_algo": "td3", "agent_critics": 2, "decision_gradient": "inverting_linear"},
-                   {"train_steps": 300, "switch": "residual"}):
+                   {"train_steps": 300, "switch": "residual"}, {"train_steps": 300, "switch": "jsrl"}):
         out = tmp_path / "tutorial.ipynb"
         pm.execute_notebook(NOTEBOOKS[0], str(out), parameters=params, cwd=NOTEBOOK_DIR, kernel_name=kernel_name(), progress_bar=False)
         text = json.dumps(json.load(open(out)))
-        deployed = "residual RL" if params.get("switch") == "residual" else "pi^c"
+        deployed = {"residual": "residual RL", "jsrl": "jump-start RL"}.get(params.get("switch"), "pi^c")
         assert f"{deployed}: goal reached" in text and "agent share" in text
 
 
