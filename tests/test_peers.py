@@ -153,6 +153,19 @@ def test_each_peer_trains_and_deploys_its_policy(peer, tmp_path):
     np.testing.assert_allclose(pols["agent"](obs)[0], expected, atol=1e-6)
 
 
+@pytest.mark.parametrize("peer", ["jsrl_curriculum", "jsrl_random", "residual"])
+def test_each_peer_gives_the_same_numbers_for_the_same_seed(peer, tmp_path):
+    """The random horizon, the curriculum's schedule and the residual's exploration all come from the seed."""
+    config = registry.get(f"peer_{peer}_dense_eps02").replace(**TINY, jsrl_max_horizon=3, jsrl_stages=1)
+    for name in ("a", "b"):
+        train_run(config, 0, str(tmp_path / name))
+    files = ["eval.csv", "train.csv"] + (["jsrl.csv"] if peer == "jsrl_curriculum" else [])
+    for f in files:
+        pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "a" / f), pd.read_csv(tmp_path / "b" / f))
+    if peer == "jsrl_random":  # the horizon really is drawn: not every episode has the same prefix
+        assert pd.read_csv(tmp_path / "a" / "train.csv").prefix_length.nunique() > 1
+
+
 def test_peers_profile_covers_the_peer_set():
     prof = profiles.load("peers")
     assert set(prof.names()) == set(registry.PEER_EXPERIMENTS)
