@@ -38,7 +38,7 @@ train_missing = False
 workers = 2
 
 # %%
-from IPython.display import Image, Markdown
+from IPython.display import Image, Markdown, display
 
 from shadowrl import comparison
 from shadowrl.notebooks import prepare
@@ -72,3 +72,13 @@ import os  # noqa: E402
 
 # %%
 Markdown(peer_report.summary)
+
+# %% [markdown]
+# **Follow-up: the curriculum's $H$** (profile `peers_jsrl_h10`; the reason and the rule, written before its runs, are in
+# docs/decisions.md, "What H = 50 means on this task"). The same curriculum with $H = 10$, the baseline's longest
+# successful episode here, against the shipped $H = 50$, seed by seed.
+
+# %%
+if len(peer_report.followup):
+    display(peer_report.followup)
+Markdown(peer_report.followup_summary)

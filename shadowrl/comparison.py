@@ -309,12 +309,69 @@ def figure_frames(complete: dict[str, pd.DataFrame], interim: dict[str, pd.DataF
     return {**{k: v for k, v in complete.items() if k.split("|", 1)[0] not in interim_settings}, **interim}
 
 
+HORIZON_FOLLOWUP_PROFILE = "peers_jsrl_h10"
+"""The jump-start curriculum at H = 10 against the peers' H = 50 (docs/decisions.md, "What H = 50 means on this task")."""
+
+FOLLOWUP_MAJORITY = 4
+"""The follow-up's rule, written before its runs: H = 10 is called better in a setting where its deployed goal rate
+is higher in at least this many of the 5 seeds, worse where it is lower in as many; otherwise neither is shown."""
+
+
+def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
+    """The curriculum at H = 10 against the shipped H = 50 arm, seed by seed, on the seeds both have done.
+
+    Returns one row per setting and seed (goal rate, cumulative regret and the final guide horizon of each)
+    and generated sentences: k of n seeds per metric and the verdict of :data:`FOLLOWUP_MAJORITY`, or, for a
+    setting with no common seed, how many runs exist and the command that makes them."""
+    import dataclasses
+
+    prof = profiles.load(HORIZON_FOLLOWUP_PROFILE)
+    rows, lines = [], []
+    for name in prof.names():
+        base = next(a for a in ARMS if a.experiment == prof.split(name)[0])
+        horizon = prof.config(name).jsrl_max_horizon
+        follow = dataclasses.replace(base, label=f"{base.label}, H = {horizon}", profile=prof.name, experiment=name)
+        done, total = done_seeds(follow, data_dir), len(prof.config(name).seeds)
+        common = sorted(set(done) & set(done_seeds(base, data_dir)))
+        if not common:
+            lines.append(f"- {base.setting}: not run yet ({len(done)} of {total} runs): "
+                         f"`python -m shadowrl sweep --profile {prof.name} --experiments {name}`.")
+            continue
+        old, new = per_seed(base, data_dir, common), per_seed(follow, data_dir, common)
+        final_h = {label: _arm_horizons(arm, data_dir, common).groupby("seed").next_h.last()
+                   for label, arm in (("old", base), ("new", follow))}
+        base_h = profiles.load(base.profile).config(base.experiment).jsrl_max_horizon
+        for i, seed in enumerate(common):
+            rows.append({"setting": base.setting, "seed": seed,
+                         f"goal rate, H = {base_h}": old.goal_rate.iloc[i], f"goal rate, H = {horizon}": new.goal_rate.iloc[i],
+                         f"cumulative regret, H = {base_h}": old.cumulative_regret.iloc[i],
+                         f"cumulative regret, H = {horizon}": new.cumulative_regret.iloc[i],
+                         f"final guide horizon, H = {base_h}": int(final_h["old"][seed]),
+                         f"final guide horizon, H = {horizon}": int(final_h["new"][seed])})
+        n = len(common)
+        higher = int((new.goal_rate.to_numpy() > old.goal_rate.to_numpy()).sum())
+        lower = int((new.goal_rate.to_numpy() < old.goal_rate.to_numpy()).sum())
+        cheaper = int((new.cumulative_regret.to_numpy() < old.cumulative_regret.to_numpy()).sum())
+        if n < total:
+            verdict = f"interim ({n} of {total} seeds; judged at {total})"
+        else:
+            verdict = (f"H = {horizon} better" if higher >= FOLLOWUP_MAJORITY else f"H = {horizon} worse" if lower >= FOLLOWUP_MAJORITY
+                       else "no difference shown")
+        lines.append(f"- {base.setting}, seed{'s' if n > 1 else ''} {', '.join(map(str, common))}: H = {horizon} deploys a higher goal "
+                     f"rate in {higher} of {n} (lower in {lower}), a lower cumulative regret in {cheaper} of {n}; the guide horizon "
+                     f"reached 0 in {int((final_h['new'] == 0).sum())} of {n} (H = {base_h}: {int((final_h['old'] == 0).sum())} of {n}). "
+                     f"Verdict: {verdict}.")
+    return pd.DataFrame(rows), "\n".join(lines)
+
+
 class PeerReport(NamedTuple):
     """What :func:`report` wrote, for the notebook to show without reading the runs again."""
 
     table: pd.DataFrame  #: complete arms, mean ± std
     interim: pd.DataFrame  #: every arm of an unfinished setting on its common seeds (empty once all are complete)
     summary: str  #: the generated sentences (``peers_summary.md``)
+    followup: pd.DataFrame  #: :func:`horizon_followup`, per setting and seed (empty before its runs)
+    followup_summary: str  #: its sentences: k of n seeds and the verdict, or the command that makes the runs
 
 
 def report(data_dir: str, figures_dir: str) -> PeerReport:
@@ -327,15 +384,13 @@ def report(data_dir: str, figures_dir: str) -> PeerReport:
                          caption="Shadow mode and its peers: deployed policy and the cost while learning, mean ± std over seeds.")
     text = winners(seeds)
     interim, interim_seeds = interim_table(data_dir)
-    interim_path = os.path.join(figures_dir, "tables", "peers_interim")
+    _write_or_remove(interim, "peers_interim", figures_dir,
+                     "Interim, while the peers' runs land: every arm of a setting on the seeds all of its arms have done; one value per seed.")
     if len(interim):
-        analysis.write_table(interim, "peers_interim", os.path.join(figures_dir, "tables"),
-                             caption="Interim, while the peers' runs land: every arm of a setting on the seeds all of its arms have done; one value per seed.")
         text += "\n" + interim_winners(interim_seeds)
-    else:  # every setting complete (or no common seed yet): no interim table, and none left over from an earlier state
-        for ext in (".csv", ".md", ".tex"):
-            if os.path.exists(interim_path + ext):
-                os.remove(interim_path + ext)
+    followup, followup_text = horizon_followup(data_dir)
+    _write_or_remove(followup, HORIZON_FOLLOWUP_PROFILE, figures_dir,
+                     "Follow-up: the jump-start curriculum at H = 10 against H = 50, seed by seed (docs/decisions.md).")
     with open(os.path.join(figures_dir, "tables", "peers_summary.md"), "w") as f:
         f.write(text + "\n")
     shown = figure_frames(seeds, interim_seeds)
@@ -353,8 +408,19 @@ def report(data_dir: str, figures_dir: str) -> PeerReport:
     if len(horizons):
         plots.save_figure(plots.jsrl_horizons(horizons, f"Jump-start RL curriculum: the guide horizon over training, per seed{interim_note}"),
                           "peers_jsrl_horizon", figures_dir)
-    return PeerReport(tab, interim, text)
+    return PeerReport(tab, interim, text, followup, followup_text)
 
 
-__all__ = ["ARMS", "Arm", "PeerReport", "arm_status", "curriculum_horizons", "curriculum_note", "common_seeds", "done_seeds", "figure_frames", "interim_table", "interim_winners", "per_seed",
+def _write_or_remove(table: pd.DataFrame, name: str, figures_dir: str, caption: str) -> None:
+    """Write a table that has rows; remove one that has none now, so no file is left over from an earlier state."""
+    tables = os.path.join(figures_dir, "tables")
+    if len(table):
+        analysis.write_table(table, name, tables, caption=caption)
+        return
+    for ext in (".csv", ".md", ".tex"):
+        if os.path.exists(os.path.join(tables, name + ext)):
+            os.remove(os.path.join(tables, name + ext))
+
+
+__all__ = ["ARMS", "Arm", "FOLLOWUP_MAJORITY", "HORIZON_FOLLOWUP_PROFILE", "PeerReport", "horizon_followup", "arm_status", "curriculum_horizons", "curriculum_note", "common_seeds", "done_seeds", "figure_frames", "interim_table", "interim_winners", "per_seed",
            "report", "table", "training_regret", "winners"]

@@ -314,3 +314,42 @@ def test_interim_table_holds_the_seed_set_fixed_across_arms(monkeypatch):
     assert {k for k in shown if k.startswith(sparse)} == set(frames) and all(len(shown[k]) == 1 for k in frames)
     assert {k for k in shown if k.startswith(dense)} == {k for k in complete if k.startswith(dense)}
     assert comparison.common_seeds(frames) == {sparse: [1]}
+
+
+def test_horizon_followup_is_judged_seed_by_seed_against_the_shipped_curriculum(monkeypatch):
+    """The pre-registered follow-up (H = 10 against H = 50): paired per seed on the seeds both arms have done,
+    interim until all 5 are in, then the majority rule; a setting with no common seed names its command."""
+    from shadowrl import comparison
+
+    sparse, dense = comparison._settings()
+    goal = {("peers", 0): 0.0, ("peers", 1): 0.1, ("peers", 2): 0.2, ("peers", 3): 0.3, ("peers", 4): 0.4}
+    goal.update({("peers_jsrl_h10", s): g + (0.5 if s != 2 else -0.1) for (_, s), g in list(goal.items())})
+    followup_done = {sparse: [0, 1, 2, 3, 4], dense: []}
+
+    def fake_done(arm, data_dir):
+        return followup_done[arm.setting] if arm.profile == comparison.HORIZON_FOLLOWUP_PROFILE else [0, 1, 2, 3, 4]
+
+    def fake_per_seed(arm, data_dir, seeds=None):
+        return pd.DataFrame({"seed": list(seeds), "goal_rate": [goal[(arm.profile, s)] for s in seeds],
+                             "cumulative_regret": [-goal[(arm.profile, s)] for s in seeds]})
+
+    def fake_horizons(arm, data_dir, seeds=None):
+        end = 0 if arm.profile == comparison.HORIZON_FOLLOWUP_PROFILE else 5
+        return pd.DataFrame({"seed": list(seeds), "timesteps": 5000, "h": 10, "next_h": end})
+
+    monkeypatch.setattr(comparison, "done_seeds", fake_done)
+    monkeypatch.setattr(comparison, "per_seed", fake_per_seed)
+    monkeypatch.setattr(comparison, "_arm_horizons", fake_horizons)
+    table, text = comparison.horizon_followup("unused")
+    assert list(table.setting) == [sparse] * 5 and list(table.seed) == [0, 1, 2, 3, 4]
+    assert table["goal rate, H = 10"].tolist() == pytest.approx([0.5, 0.6, 0.1, 0.8, 0.9])
+    assert (table["final guide horizon, H = 10"] == 0).all() and (table["final guide horizon, H = 50"] == 5).all()
+    first, second = text.splitlines()
+    assert "higher goal rate in 4 of 5 (lower in 1), a lower cumulative regret in 4 of 5" in first
+    assert "reached 0 in 5 of 5 (H = 50: 0 of 5). Verdict: H = 10 better." in first
+    assert second.startswith(f"- {dense}: not run yet (0 of 5 runs): `python -m shadowrl sweep --profile peers_jsrl_h10")
+    followup_done[sparse] = [0, 1, 2]  # three seeds in: never judged early
+    assert "Verdict: interim (3 of 5 seeds; judged at 5)." in comparison.horizon_followup("unused")[1]
+    goal.update({("peers_jsrl_h10", s): goal[("peers", s)] + (0.5 if s < 2 else -0.1) for s in range(5)})
+    followup_done[sparse] = [0, 1, 2, 3, 4]  # higher in 2, lower in 3: neither reaches 4 of 5
+    assert "Verdict: no difference shown." in comparison.horizon_followup("unused")[1]
