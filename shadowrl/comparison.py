@@ -399,8 +399,11 @@ def report(data_dir: str, figures_dir: str) -> PeerReport:
     common = common_seeds(interim_seeds)
     interim_note = ("; interim: " + ", ".join(f"{st} on seed {', '.join(map(str, v))}" for st, v in common.items())) if common else ""
     if len(regret):
-        plots.save_figure(plots.peer_regret(regret, f"Cumulative regret against the baseline while learning (thin: seeds){interim_note}"), "peers_regret", figures_dir)
-        plots.save_figure(plots.peer_tradeoff(shown, f"Deployed goal rate against the regret while learning (one point per seed){interim_note}"),
+        shadow = {a.label for a in ARMS if a.method == "shadow mode"}
+        plots.save_figure(plots.peer_regret(regret, f"Cumulative regret against the baseline while learning (thin: seeds; dashed: peers){interim_note}",
+                                            shadow), "peers_regret", figures_dir)
+        plots.save_figure(plots.peer_tradeoff(shown, f"Deployed goal rate against the regret while learning (one point per seed; squares: peers){interim_note}",
+                                              shadow),
                           "peers_tradeoff", figures_dir)
     interim_horizons = [_arm_horizons(a, data_dir, sorted(interim_seeds[f"{a.setting}|{a.label}"].seed)) for a in ARMS
                         if _is_curriculum(a) and f"{a.setting}|{a.label}" in interim_seeds]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import os
-from typing import Any, Optional, Sequence
+from typing import Any, Collection, Optional, Sequence
 
 import matplotlib
 
@@ -436,12 +436,35 @@ def _run_label(run: str) -> str:
     return f"{variant or profile or experiment}: {experiment.removeprefix('agent_decision_')}"
 
 
-def peer_regret(regret: pd.DataFrame, title: str) -> plt.Figure:
-    """Cumulative regret over training per arm, one panel per setting: the mean bold, each seed thin."""
+_FAMILY_COLOURS = ((0, 1, 2, 4), (6, 3, 9, 7))
+"""Indices into seaborn's 10-colour "colorblind" palette: the peers (blue, orange, green, purple), then shadow mode
+(pink, vermilion, sky blue, grey). Its tan and yellow come last: tan sits between orange and vermilion, yellow is
+pale on white."""
+
+
+def arm_styles(arms: Sequence[str], shadow: Collection[str] = ()) -> dict[str, dict[str, Any]]:
+    """Per arm label: ``color``, ``linestyle`` and ``marker``. Arms in ``shadow`` (shadow mode) get solid lines and
+    circles, the others (its peers) dashed lines and squares, each family its own colours, so the three orange-ish
+    colours of the palette never meet within a family and two arms are told apart by style where colours are close."""
+    palette = sns.color_palette("colorblind", 10)
+    spare = [i for i in range(10) if i not in sum(_FAMILY_COLOURS, ())]
+    out, used = {}, [0, 0]
+    for arm in arms:
+        family = int(arm in shadow)
+        order = list(_FAMILY_COLOURS[family]) + spare + list(_FAMILY_COLOURS[1 - family])
+        out[arm] = {"color": palette[order[used[family] % len(order)]], "linestyle": "-" if family else "--",
+                    "marker": "o" if family else "s"}
+        used[family] += 1
+    return out
+
+
+def peer_regret(regret: pd.DataFrame, title: str, shadow: Collection[str] = ()) -> plt.Figure:
+    """Cumulative regret over training per arm, one panel per setting: the mean bold, each seed thin
+    (:func:`arm_styles`: shadow-mode arms solid, the peers dashed)."""
     style()
     settings = list(dict.fromkeys(regret.setting))
     arms = list(dict.fromkeys(regret.arm))
-    colors = dict(zip(arms, sns.color_palette("colorblind", len(arms))))
+    styles = arm_styles(arms, shadow)
     fig, axes = plt.subplots(1, len(settings), figsize=(6.2 * len(settings), 4.2), squeeze=False)
     for ax, setting in zip(axes[0], settings):
         d = regret[regret.setting == setting]
@@ -452,9 +475,9 @@ def peer_regret(regret: pd.DataFrame, title: str) -> plt.Figure:
                 s = s.sort_values("timesteps")
                 idx = np.searchsorted(s.timesteps.to_numpy(), grid, side="right") - 1
                 vals = np.where(idx >= 0, s.cumulative_regret.to_numpy()[np.clip(idx, 0, None)], 0.0)
-                ax.plot(grid, vals, color=colors[arm], linewidth=0.6, alpha=0.4)
+                ax.plot(grid, vals, color=styles[arm]["color"], linestyle=styles[arm]["linestyle"], linewidth=0.6, alpha=0.4)
                 series.append(vals)
-            ax.plot(grid, np.mean(series, axis=0), color=colors[arm], linewidth=2, label=arm)
+            ax.plot(grid, np.mean(series, axis=0), color=styles[arm]["color"], linestyle=styles[arm]["linestyle"], linewidth=2, label=arm)
         ax.axhline(0, color="black", linewidth=0.8)
         ax.set_title(setting, fontsize=10)
         ax.set_ylabel("cumulative regret vs. baseline")
@@ -466,20 +489,21 @@ def peer_regret(regret: pd.DataFrame, title: str) -> plt.Figure:
     return fig
 
 
-def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str) -> plt.Figure:
-    """Final deployed goal rate against cumulative regret, one point per seed, one marker colour per arm."""
+def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str, shadow: Collection[str] = ()) -> plt.Figure:
+    """Final deployed goal rate against cumulative regret, one point per seed (:func:`arm_styles`: circles for
+    shadow mode, squares for its peers), the mean of each arm a black-edged X."""
     style()
     settings = list(dict.fromkeys(k.split("|", 1)[0] for k in seeds))
     arms = list(dict.fromkeys(k.split("|", 1)[1] for k in seeds))
-    colors = dict(zip(arms, sns.color_palette("colorblind", len(arms))))
+    styles = arm_styles(arms, shadow)
     fig, axes = plt.subplots(1, max(1, len(settings)), figsize=(6.2 * max(1, len(settings)), 4.2), squeeze=False)
     for ax, setting in zip(axes[0], settings):
         for key, s in seeds.items():
             st, arm = key.split("|", 1)
             if st != setting:
                 continue
-            ax.scatter(s.cumulative_regret, s.goal_rate, color=colors[arm], label=arm, s=28)
-            ax.scatter([s.cumulative_regret.mean()], [s.goal_rate.mean()], color=colors[arm], marker="X", s=90, edgecolor="black")
+            ax.scatter(s.cumulative_regret, s.goal_rate, color=styles[arm]["color"], marker=styles[arm]["marker"], label=arm, s=28)
+            ax.scatter([s.cumulative_regret.mean()], [s.goal_rate.mean()], color=styles[arm]["color"], marker="X", s=90, edgecolor="black")
         base = next(iter(v.baseline_goal_rate.mean() for k, v in seeds.items() if k.startswith(setting + "|")))
         ax.axhline(base, color="black", linestyle="--", linewidth=1, label=r"$\pi^b$")
         ax.axvline(0, color="grey", linewidth=0.8)

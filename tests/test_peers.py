@@ -353,3 +353,15 @@ def test_horizon_followup_is_judged_seed_by_seed_against_the_shipped_curriculum(
     goal.update({("peers_jsrl_h10", s): goal[("peers", s)] + (0.5 if s < 2 else -0.1) for s in range(5)})
     followup_done[sparse] = [0, 1, 2, 3, 4]  # higher in 2, lower in 3: neither reaches 4 of 5
     assert "Verdict: no difference shown." in comparison.horizon_followup("unused")[1]
+
+
+def test_arm_styles_tell_every_arm_apart_and_shadow_mode_from_its_peers():
+    from shadowrl import comparison, plots
+
+    labels = list(dict.fromkeys(a.label for a in comparison.ARMS))
+    shadow = {a.label for a in comparison.ARMS if a.method == "shadow mode"}
+    styles = plots.arm_styles(labels, shadow)
+    assert len({tuple(s["color"]) for s in styles.values()}) == len(labels)  # one colour per arm
+    assert {styles[a]["linestyle"] for a in shadow} == {"-"} and {styles[a]["linestyle"] for a in set(labels) - shadow} == {"--"}
+    assert {styles[a]["marker"] for a in shadow} == {"o"} and {styles[a]["marker"] for a in set(labels) - shadow} == {"s"}
+    assert len(plots.arm_styles([f"arm {i}" for i in range(12)])) == 12  # more arms than colours: still one style each
