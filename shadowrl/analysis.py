@@ -5,7 +5,6 @@ Everything a notebook shows is computed here, so the tests cover it; notebooks o
 
 from __future__ import annotations
 
-import json
 import os
 from typing import Iterable, Optional, Sequence
 
@@ -53,14 +52,7 @@ def _runs(profile: str, experiments: Iterable[str], data_dir: str, seeds: Option
 
 def done_runs(profile: profiles.Profile, data_dir: str) -> list[tuple[str, int, str]]:
     """``(experiment, seed, run folder)`` of every done run of a profile, in the profile's order."""
-    out = []
-    for name in profile.names():
-        config = profile.config(name)
-        for seed in config.seeds:
-            key = cache.RunKey(profile.name, name, seed)
-            if cache.status(data_dir, key, config) == "done":
-                out.append((name, seed, cache.run_dir(data_dir, key)))
-    return out
+    return [(run.key.experiment, run.key.seed, cache.run_dir(data_dir, run.key)) for run, state in plan(profile, None, data_dir) if state == "done"]
 
 
 def load_eval(profile: str, experiments: Iterable[str], data_dir: str = "data", seeds: Optional[Iterable[int]] = None) -> pd.DataFrame:
@@ -77,8 +69,7 @@ def load_train(profile: str, experiments: Iterable[str], data_dir: str = "data",
 
 def run_meta(run_dir: str) -> dict:
     """A finished run's ``meta.json``; callers that already know the run is done (a study's done runs) read it here."""
-    with open(os.path.join(run_dir, "meta.json")) as f:
-        return json.load(f)
+    return cache.read_meta(run_dir)
 
 
 def load_meta(profile: str, experiments: Iterable[str], data_dir: str = "data") -> pd.DataFrame:

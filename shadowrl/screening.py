@@ -35,13 +35,10 @@ AD_CLAIMS = ("collapses to π^b", "π^c beats π^b with over 90 %", "λ=2 makes 
 """Start of the claim texts of the three agent-decision claims (see :mod:`shadowrl.reproduction`)."""
 
 
-_done_runs = analysis.done_runs
-
-
 def load_variants(prof: profiles.Profile, data_dir: str) -> pd.DataFrame:
     """Eval rows of every finished run of a study profile, columns ``variant``, ``experiment``, ``seed`` added."""
     frames = []
-    for name, seed, path in _done_runs(prof, data_dir):
+    for name, seed, path in analysis.done_runs(prof, data_dir):
         exp, variant = prof.split(name)
         frames.append(pd.read_csv(os.path.join(path, "eval.csv")).assign(variant=variant, experiment=exp, seed=seed))
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
@@ -241,7 +238,7 @@ def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, 
     Raises :class:`shadowrl.analysis.MissingResultsError` if the control runs are missing.
     """
     df = load_study(prof.path, data_dir)
-    done = len(_done_runs(prof, data_dir))
+    done = len(analysis.done_runs(prof, data_dir))
     total = sum(len(prof.config(n).seeds) for n in prof.names())
     table = summary(df, expected_runs=expected_runs(prof), variants=list(prof.variants)) if done else pd.DataFrame()
     if done == total:
@@ -365,7 +362,7 @@ def remaining_runs(table: pd.DataFrame, runs: pd.DataFrame, expected: int, ranke
 def core_hours_note(prof: profiles.Profile, data_dir: str, table: pd.DataFrame, study_df: pd.DataFrame) -> str:
     """How much of the screen is left, in runs and in core-hours at the measured mean wall time of its runs
     (``table``, ``study_df``: the summary and the rows of :func:`study_summary`)."""
-    done = _done_runs(prof, data_dir)
+    done = analysis.done_runs(prof, data_dir)
     runs = per_run(study_df)
     low, high = remaining_runs(table, runs, expected_runs(prof), len(RANKED) * len(prof.config(prof.names()[0]).seeds))
     if not done or not high:
@@ -532,7 +529,7 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
         return empty, empty, empty, ("No variant is being confirmed yet: the screen (above) has not finished choosing; the chosen "
                                      f"variant(s) go into the study profile `{profile}` (docs/decisions.md).")
     prof = profiles.load(profile)
-    done = len(_done_runs(prof, data_dir))
+    done = len(analysis.done_runs(prof, data_dir))
     total = sum(len(prof.config(n).seeds) for n in prof.names())
     status = f"{done} of {total} runs of `{prof.name}` are done" + ("" if done == total else
                                                                   f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`")
@@ -576,7 +573,7 @@ def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[st
     if not _profile_exists(profile):
         return []
     prof = profiles.load(profile)
-    done = {(n, s) for n, s, _ in _done_runs(prof, data_dir)}
+    done = {(n, s) for n, s, _ in analysis.done_runs(prof, data_dir)}
     return [v for v in prof.variants
             if all((f"{e}{profiles.VARIANT_SEP}{v}", s) in done for e in prof.experiments for s in prof.config(f"{e}{profiles.VARIANT_SEP}{v}").seeds)]
 

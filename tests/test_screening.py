@@ -5,7 +5,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from shadowrl import screening
+from shadowrl import analysis, screening
 from shadowrl.screening import CONTROL
 
 DENSE, SPARSE, LAM2 = "agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2"
@@ -379,7 +379,7 @@ def test_study_summary_note_says_the_shipped_screen_is_finished():
     data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
     prof = profiles.load("ad_screen")
     table, note, _ = screening.study_summary(prof, data)
-    done = len(screening._done_runs(prof, data))
+    done = len(analysis.done_runs(prof, data))
     total = sum(len(prof.config(n).seeds) for n in prof.names())
     assert screening.screen_finished(table) and 0 < done < total
     assert note == f"{done} of {total} runs of study 'ad_screen' are done; the staged screen is finished (the rest are skipped)"

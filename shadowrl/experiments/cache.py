@@ -124,6 +124,12 @@ def _versions() -> dict[str, str]:
     return versions
 
 
+def read_meta(path: str) -> dict[str, Any]:
+    """The ``meta.json`` of the run folder ``path`` (a finished run: the caller has its status)."""
+    with open(os.path.join(path, META)) as f:
+        return json.load(f)
+
+
 def _atomic_write_json(path: str, data: Any) -> None:
     tmp = f"{path}.{os.getpid()}.part"
     with open(tmp, "w") as f:

@@ -7,7 +7,6 @@ A failed run is reported with its traceback and the others go on; the sweep then
 
 from __future__ import annotations
 
-import json
 import multiprocessing as mp
 import os
 import time
@@ -81,8 +80,7 @@ def expected_wall_times(profile: profiles.Profile, data_dir: str) -> dict[str, f
     times: dict[str, list[float]] = {}
     for run, state in plan(profile, None, data_dir):
         if state == "done":
-            with open(os.path.join(cache.run_dir(data_dir, run.key), cache.META)) as f:
-                times.setdefault(run.key.experiment, []).append(float(json.load(f)["wall_time_s"]))
+            times.setdefault(run.key.experiment, []).append(float(cache.read_meta(cache.run_dir(data_dir, run.key))["wall_time_s"]))
     if not times:
         return {}
     every = [t for ts in times.values() for t in ts]
