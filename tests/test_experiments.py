@@ -131,6 +131,19 @@ def test_time_limit_defers_the_runs_expected_to_end_past_it(tmp_path, capsys):
     assert result.finished == [f"budget/{TWO[0]}/seed_1"] and not result.deferred
 
 
+def test_runs_start_longest_expected_first(tmp_path):
+    """With done runs to estimate from, the longest expected run starts first; with none, the plan's order holds."""
+    data = str(tmp_path / "data")
+    prof = tmp_path / "two_seeds.yaml"
+    prof.write_text(yaml.safe_dump({"name": "order", "defaults": {**yaml.safe_load(open(profiles.load("smoke").path))["defaults"], "seeds": [0, 1]}}))
+    result = sweep(str(prof), TWO, workers=1, data_dir=data, seeds=[0])
+    assert result.finished == [f"order/{name}/seed_0" for name in TWO]  # no estimate yet: plan order
+    slow = os.path.join(data, "order", TWO[1], "seed_0", "meta.json")
+    json.dump({**json.load(open(slow)), "wall_time_s": 10_000.0}, open(slow, "w"))
+    result = sweep(str(prof), TWO, workers=1, data_dir=data, seeds=[1])
+    assert result.finished == [f"order/{name}/seed_1" for name in reversed(TWO)]
+
+
 def test_time_limit_is_checked(capsys):
     for bad in (0, -5, "10", True):
         with pytest.raises(ValueError, match="time_limit_s"):

@@ -3,6 +3,7 @@
 Each run is one process with one torch thread (throughput scales with cores, not threads). Runs
 that are done are skipped; missing, stale and corrupt ones are (re)trained, with a log line each.
 A failed run is reported with its traceback and the others go on; the sweep then reports failure.
+Runs start longest expected first, so the last ones in flight are short and no worker idles long.
 """
 
 from __future__ import annotations
@@ -86,6 +87,16 @@ def expected_wall_times(profile: profiles.Profile, data_dir: str) -> dict[str, f
     every = [t for ts in times.values() for t in ts]
     fallback = sum(every) / len(every)
     return {name: (sum(times[name]) / len(times[name]) if name in times else fallback) for name in profile.names()}
+
+
+def longest_first(runs: list[Run], expected_s: dict[str, float]) -> list[Run]:
+    """``runs`` by expected wall time (:func:`expected_wall_times`), longest first; ties, and every run when
+    there is no estimate yet, keep the plan's order.
+
+    Each worker takes the next run when its last one ends, so a long run started last keeps one worker busy
+    while the others idle; longest first (LPT scheduling) leaves the short runs for the end. Each run's
+    numbers depend only on its config and seed, so the order changes when runs land, never what they give."""
+    return sorted(runs, key=lambda run: -expected_s.get(run.key.experiment, 0.0))
 
 
 class _Reporter(BaseCallback):
@@ -260,10 +271,12 @@ def sweep(
         else:
             console.log(f"run  {run.key} ({state})")
             todo.append(run)
+    expected = expected_wall_times(prof, data_dir) if todo else {}
+    todo = longest_first(todo, expected)
     start = time.time()
     if todo:
         if backend == "local":
-            budget = None if time_limit_s is None else _Budget(start + time_limit_s, expected_wall_times(prof, data_dir))
+            budget = None if time_limit_s is None else _Budget(start + time_limit_s, expected)
             _run_local(todo, workers, data_dir, console, result, budget)
         else:
             _run_ray(todo, workers, data_dir, ray_address, console, result)
