@@ -131,7 +131,7 @@ def test_time_limit_defers_the_runs_expected_to_end_past_it(tmp_path, capsys):
     assert result.finished == [f"budget/{TWO[0]}/seed_1"] and not result.deferred
 
 
-def test_runs_start_longest_expected_first(tmp_path):
+def test_runs_start_longest_expected_first(tmp_path, capsys):
     """With done runs to estimate from, the longest expected run starts first; with none, the plan's order holds."""
     data = str(tmp_path / "data")
     prof = tmp_path / "two_seeds.yaml"
@@ -140,8 +140,11 @@ def test_runs_start_longest_expected_first(tmp_path):
     assert result.finished == [f"order/{name}/seed_0" for name in TWO]  # no estimate yet: plan order
     slow = os.path.join(data, "order", TWO[1], "seed_0", "meta.json")
     json.dump({**json.load(open(slow)), "wall_time_s": 10_000.0}, open(slow, "w"))
-    result = sweep(str(prof), TWO, workers=1, data_dir=data, seeds=[1])
+    wide = Console(stderr=True, width=400)
+    capsys.readouterr()
+    result = sweep(str(prof), TWO, workers=1, data_dir=data, seeds=[1], console=wide)
     assert result.finished == [f"order/{name}/seed_1" for name in reversed(TWO)]
+    assert f"start order/{TWO[1]}/seed_1 (expected 167 min)" in capsys.readouterr().err
 
 
 def test_time_limit_is_checked(capsys):

@@ -277,7 +277,7 @@ def sweep(
     if todo:
         if backend == "local":
             budget = None if time_limit_s is None else _Budget(start + time_limit_s, expected)
-            _run_local(todo, workers, data_dir, console, result, budget)
+            _run_local(todo, workers, data_dir, console, result, budget, expected)
         else:
             _run_ray(todo, workers, data_dir, ray_address, console, result)
     result.wall_time_s = time.time() - start
@@ -318,7 +318,11 @@ class _Budget:
         return expected is None or now + expected <= self.deadline
 
 
-def _run_local(todo: list[Run], workers: int, data_dir: str, console: Console, result: SweepResult, budget: Optional[_Budget] = None) -> None:
+def _run_local(
+    todo: list[Run], workers: int, data_dir: str, console: Console, result: SweepResult,
+    budget: Optional[_Budget] = None, expected_s: Optional[dict[str, float]] = None,
+) -> None:
+    expected_s = expected_s or {}
     commit = cache._git_commit()
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
@@ -337,6 +341,8 @@ def _run_local(todo: list[Run], workers: int, data_dir: str, console: Console, r
                         display.finished(str(run.key), None)
                         continue
                     pending[pool.submit(_worker, data_dir, run.key, run.config.to_dict(), None, commit)] = run
+                    expected = expected_s.get(run.key.experiment)
+                    console.log(f"start {run.key}" + (f" (expected {expected / 60:.0f} min)" if expected is not None else ""))
                     display.started(str(run.key))
                     return
 
