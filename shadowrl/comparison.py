@@ -194,16 +194,20 @@ def _leaders(here: dict[str, pd.DataFrame], seed_counts: bool) -> str:
     """'; '-joined clauses, one per :data:`LEADER_METRICS` entry: the arm(s) with the best mean over seeds.
 
     Means are rounded as printed before they are compared, so arms that print the same value are all named
-    (joined by "and": arm labels hold commas). ``seed_counts``: add to a single goal-rate leader in how many
-    seeds it beat π^b (k of n)."""
+    (joined by "and": arm labels hold commas). ``seed_counts``: add in how many seeds each goal-rate leader
+    beat π^b (k of n); tied leaders get one count each, in the order they are named, since the same mean
+    can come from different splits of the seeds."""
     clauses = []
     for column, what, lowest, digits in LEADER_METRICS:
         means = {k: round(float(v[column].mean()), digits) for k, v in here.items()}
         lead = _best(means, lowest)
         value = f"{means[lead[0]]:,.{digits}f}"
-        if column == "goal_rate" and seed_counts and len(lead) == 1:
-            b = here[lead[0]]
-            value += f", above π^b in {int((b.goal_rate > b.baseline_goal_rate).sum())} of {len(b)} seeds"
+        if column == "goal_rate" and seed_counts:
+            counts = [f"{int((b.goal_rate > b.baseline_goal_rate).sum())} of {len(b)}" for b in (here[k] for k in lead)]
+            if len(set(counts)) == 1:
+                value += f", above π^b in {counts[0]} seeds" + (" each" if len(lead) > 1 else "")
+            else:
+                value += f", above π^b in {' and '.join(counts)} seeds, in that order"
         clauses.append(f"{what}: {' and '.join(lead)} ({value})")
     return "; ".join(clauses)
 

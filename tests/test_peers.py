@@ -202,6 +202,12 @@ def test_winners_sentence_counts_seeds_and_lists_missing_arms():
     assert f"fewest training collision steps: {labels[0]} and {labels[1]} (20)" in line  # a tie names both
     assert line.startswith(f"- {setting}, among the 2 of {len(labels)} arms complete so far: ")
     assert line.endswith(f"not complete yet ({len(labels) - 2} arms): {'; '.join(labels[2:])}.")
+    # A tie on goal rate gives each leader its own count of seeds above pi^b, in the order they are named.
+    seeds[f"{setting}|{labels[1]}"] = seeds[f"{setting}|{labels[1]}"].assign(goal_rate=[0.6, 0.6, 0.6])
+    assert (f"highest deployed goal rate: {labels[0]} and {labels[1]} (0.60, above π^b in 2 of 3 and 3 of 3 seeds, in that order)"
+            in comparison.winners(seeds))
+    seeds[f"{setting}|{labels[1]}"] = seeds[f"{setting}|{labels[1]}"].assign(goal_rate=[0.9, 0.1, 0.8])
+    assert f"{labels[0]} and {labels[1]} (0.60, above π^b in 2 of 3 seeds each)" in comparison.winners(seeds)
 
 
 def test_curriculum_note_and_figure_say_whether_the_guide_horizon_reached_zero(tmp_path):
