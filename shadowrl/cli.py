@@ -151,7 +151,8 @@ def _run(args: argparse.Namespace) -> int:
         console.print(", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
         if todo_s:
             console.print(f"expected for the runs left: {todo_s / 3600:.1f} core-hours (mean wall time of the profile's done runs; "
-                          "an experiment without one counts the profile's mean)")
+                          "an experiment without one counts the profile's mean; a profile with none, its steps at the mean steps/s of "
+                          "every finished run in the data folder)")
         return 0
     if args.command == "sweep":
         result = sweep.sweep(args.profile, args.experiments, args.workers, args.backend, args.data_dir, args.ray_address, seeds=args.seeds,

@@ -145,6 +145,17 @@ def test_runs_start_longest_expected_first(tmp_path, capsys):
     result = sweep(str(prof), TWO, workers=1, data_dir=data, seeds=[1], console=wide)
     assert result.finished == [f"order/{name}/seed_1" for name in reversed(TWO)]
     assert f"start order/{TWO[1]}/seed_1 (expected 167 min)" in capsys.readouterr().err
+    # A profile with no done run of its own (a follow-up's first sweep) is estimated from every finished run's throughput,
+    # so a time limit holds for it too.
+    from shadowrl.experiments.sweep import expected_wall_times
+
+    fresh = tmp_path / "fresh.yaml"
+    fresh.write_text(prof.read_text().replace("name: order", "name: fresh"))
+    rates = [json.load(open(os.path.join(data, "order", name, f"seed_{seed}", "meta.json")))["steps_per_s"] for name in TWO for seed in (0, 1)]
+    expected = expected_wall_times(profiles.load(str(fresh)), data)
+    assert expected and all(v == pytest.approx(300 / (sum(rates) / len(rates))) for v in expected.values())
+    result = sweep(str(fresh), TWO, workers=1, data_dir=data, seeds=[0], time_limit_s=1e-3)
+    assert not result.finished and len(result.deferred) == 2
 
 
 def test_time_limit_is_checked(capsys):

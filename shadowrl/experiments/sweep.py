@@ -8,6 +8,7 @@ Runs start longest expected first, so the last ones in flight are short and no w
 
 from __future__ import annotations
 
+import glob
 import multiprocessing as mp
 import os
 import time
@@ -75,15 +76,22 @@ def plan(
 def expected_wall_times(profile: profiles.Profile, data_dir: str) -> dict[str, float]:
     """Per experiment of ``profile``, the mean wall time (s) of its done runs in ``data_dir``, from their ``meta.json``.
 
-    An experiment with no done run gets the mean over every done run of the profile; with none at all the
-    dict is empty. Wall time is measured under whatever else ran beside the run, so this is an estimate for
-    a sweep at the same number of workers on the same machine."""
+    An experiment with no done run gets the mean over every done run of the profile. A profile with no done
+    run at all (a follow-up's first sweep) gets its steps over the mean throughput (``steps_per_s``) of every
+    finished run of any profile in ``data_dir``; with none anywhere the dict is empty. Wall time is measured
+    under whatever else ran beside the run, so this is an estimate for a sweep at the same number of workers
+    on the same machine."""
     times: dict[str, list[float]] = {}
     for run, state in plan(profile, None, data_dir):
         if state == "done":
             times.setdefault(run.key.experiment, []).append(float(cache.read_meta(cache.run_dir(data_dir, run.key))["wall_time_s"]))
     if not times:
-        return {}
+        rates = [float(cache.read_meta(os.path.dirname(done))["steps_per_s"])
+                 for done in glob.glob(os.path.join(data_dir, "*", "*", "seed_*", cache.DONE))]
+        if not rates:
+            return {}
+        rate = sum(rates) / len(rates)
+        return {config.name: config.total_steps / rate for config in profile.configs()}
     every = [t for ts in times.values() for t in ts]
     fallback = sum(every) / len(every)
     return {name: (sum(times[name]) / len(times[name]) if name in times else fallback) for name in profile.names()}
@@ -245,7 +253,8 @@ def sweep(
     """Train every missing run of ``experiments`` (default: all) and ``seeds`` (default: the profile's) at ``profile``.
 
     ``time_limit_s``: start a run only if it is expected to end within this many seconds of the sweep's start
-    (:func:`expected_wall_times`; a run with no estimate starts). Runs in flight always finish, so a session
+    (:func:`expected_wall_times`; a run with no estimate, which only happens when ``data_dir`` has no finished
+    run at all, starts). Runs in flight always finish, so a session
     that must end by a given time loses no half-trained run; the runs left over are ``result.deferred``.
     """
     if backend not in BACKENDS:
