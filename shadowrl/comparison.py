@@ -225,7 +225,7 @@ def winners(seeds: dict[str, pd.DataFrame]) -> str:
         scope = f", among the {len(here)} of {len(here) + len(missing)} arms complete so far" if missing else ""
         # arm labels hold commas, so the lists are split by semicolons
         out.append(f"- {setting}{scope}: {_leaders(here, seed_counts=True)}"
-                   + (f"; not complete yet ({len(missing)} arms): {'; '.join(missing)}." if missing else "."))
+                   + (f"; not complete yet ({len(missing)} arm{'s' if len(missing) != 1 else ''}): {'; '.join(missing)}." if missing else "."))
     return "\n".join(out)
 
 
