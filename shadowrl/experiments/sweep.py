@@ -285,8 +285,8 @@ def sweep(
     start = time.time()
     if todo:
         if backend == "local":
-            budget = None if time_limit_s is None else _Budget(start + time_limit_s, expected)
-            _run_local(todo, workers, data_dir, console, result, budget, expected)
+            deadline = None if time_limit_s is None else start + time_limit_s
+            _run_local(todo, workers, data_dir, console, result, expected, deadline)
         else:
             _run_ray(todo, workers, data_dir, ray_address, console, result)
     result.wall_time_s = time.time() - start
@@ -315,23 +315,17 @@ def _record(result: SweepResult, display: _Display, console: Console, run: Run, 
     display.finished(name, error is None)
 
 
-@dataclass(frozen=True)
-class _Budget:
-    """When the sweep must be done (``deadline``, epoch seconds) and how long each experiment's run is expected to take."""
-
-    deadline: float
-    expected_s: dict[str, float]
-
-    def fits(self, run: Run, now: float) -> bool:
-        expected = self.expected_s.get(run.key.experiment)
-        return expected is None or now + expected <= self.deadline
-
-
 def _run_local(
     todo: list[Run], workers: int, data_dir: str, console: Console, result: SweepResult,
-    budget: Optional[_Budget] = None, expected_s: Optional[dict[str, float]] = None,
+    expected_s: dict[str, float], deadline: Optional[float] = None,
 ) -> None:
-    expected_s = expected_s or {}
+    """Run ``todo`` in order on ``workers`` processes; with a ``deadline`` (epoch seconds), start only the runs
+    that ``expected_s`` says end by it (a run with no estimate starts)."""
+
+    def fits(run: Run) -> bool:
+        expected = expected_s.get(run.key.experiment)
+        return deadline is None or expected is None or time.time() + expected <= deadline
+
     commit = cache._git_commit()
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
@@ -342,10 +336,11 @@ def _run_local(
 
             def submit_next() -> None:
                 for run in queue_iter:  # the first run that fits the time budget; a longer one left over may not
-                    if budget is not None and not budget.fits(run, time.time()):
+                    if not fits(run):
+                        assert deadline is not None
                         result.deferred.append(str(run.key))
-                        left = max(0.0, budget.deadline - time.time())
-                        console.log(f"defer {run.key}: expected {budget.expected_s[run.key.experiment] / 60:.0f} min, "
+                        left = max(0.0, deadline - time.time())
+                        console.log(f"defer {run.key}: expected {expected_s[run.key.experiment] / 60:.0f} min, "
                                     f"{left / 60:.0f} min left of the time limit")
                         display.finished(str(run.key), None)
                         continue
