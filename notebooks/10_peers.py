@@ -38,6 +38,8 @@ train_missing = False
 workers = 2
 
 # %%
+import os
+
 from IPython.display import Image, Markdown, display
 
 from shadowrl import comparison
@@ -62,8 +64,6 @@ peer_report.interim
 # on this task").
 
 # %%
-import os  # noqa: E402
-
 [Image(filename=os.path.join(figures_dir, f"{name}.png")) for name in ("peers_regret", "peers_tradeoff", "peers_jsrl_horizon")
  if os.path.exists(os.path.join(figures_dir, f"{name}.png"))]
 
