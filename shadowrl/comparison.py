@@ -226,7 +226,31 @@ def winners(seeds: dict[str, pd.DataFrame]) -> str:
         # arm labels hold commas, so the lists are split by semicolons
         out.append(f"- {setting}{scope}: {_leaders(here, seed_counts=True)}"
                    + (f"; not complete yet ({len(missing)} arm{'s' if len(missing) != 1 else ''}): {'; '.join(missing)}." if missing else "."))
+        out += _seed_count_lines(here)
     return "\n".join(out)
+
+
+def _seed_count_lines(here: dict[str, pd.DataFrame]) -> list[str]:
+    """Sub-bullets under a setting's line: every arm by its count of seeds above π^b (most first), then the best peer.
+
+    The leaders alone hide the runner-up: two shadow-mode arms can both beat π^b in every seed while only one
+    is named, and a reader asks first whether shadow mode beats its *peers*, so the best of those is named too."""
+    counts = {label: (int((s.goal_rate > s.baseline_goal_rate).sum()), len(s)) for label, s in here.items()}
+    groups: dict[tuple[int, int], list[str]] = {}
+    for label, count in sorted(counts.items(), key=lambda kv: (-kv[1][0] / kv[1][1], -here[kv[0]].goal_rate.mean())):
+        groups.setdefault(count, []).append(label)
+    lines = [f"  - above π^b in {k} of {n} seeds: {'; '.join(labels)}." for (k, n), labels in groups.items()]
+    method = {a.label: a.method for a in ARMS}
+    peers = {label: round(float(s.goal_rate.mean()), 2) for label, s in here.items() if method[label] != "shadow mode"}
+    if peers:
+        best = _best(peers)
+        seeds = list(dict.fromkeys(f"{counts[b][0]} of {counts[b][1]}" for b in best))
+        where = f"above π^b in {seeds[0]} seeds" + (" each" if len(best) > 1 else "") if len(seeds) == 1 else \
+            f"above π^b in {' and '.join(f'{counts[b][0]} of {counts[b][1]}' for b in best)} seeds, in that order"
+        # "in that order" needs the names; a tie of every peer on one count needs none
+        who = f"all {len(best)} peers tie" if len(best) == len(peers) > 1 and len(seeds) == 1 else ' and '.join(best)
+        lines.append(f"  - best peer (not shadow mode) by deployed goal rate: {who} ({peers[best[0]]:.2f}, {where}).")
+    return lines
 
 
 def _metric_cells(s: pd.DataFrame, fmt: Callable[[pd.Series, int], str], baseline: bool = False) -> dict[str, str]:

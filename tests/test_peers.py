@@ -210,6 +210,38 @@ def test_winners_sentence_counts_seeds_and_lists_missing_arms():
     assert f"{labels[0]} and {labels[1]} (0.60, above π^b in 2 of 3 seeds each)" in comparison.winners(seeds)
 
 
+def test_winners_lists_every_arm_by_seeds_above_the_baseline_and_names_the_best_peer():
+    """Under each setting: arms grouped by k of n seeds above pi^b (most first), and the best arm that is not shadow mode."""
+    from shadowrl import comparison
+
+    setting = comparison.ARMS[0].setting
+    arms = [a for a in comparison.ARMS if a.setting == setting]
+    peers = [a.label for a in arms if a.method != "shadow mode"]
+    shadow = [a.label for a in arms if a.method == "shadow mode"]
+
+    def frame(goal_rates):
+        n = len(goal_rates)
+        return pd.DataFrame({"goal_rate": goal_rates, "baseline_goal_rate": [0.5] * n, "cumulative_regret": [0.0] * n,
+                             "worse_than_baseline": [0.1] * n, "training_collisions": [1] * n})
+
+    seeds = {f"{setting}|{shadow[0]}": frame([0.9, 0.9, 0.9]), f"{setting}|{peers[0]}": frame([0.6, 0.7, 0.1]),
+             f"{setting}|{peers[1]}": frame([0.6, 0.4, 0.3])}
+    lines = comparison.winners(seeds).splitlines()
+    assert lines[1:4] == [f"  - above π^b in 3 of 3 seeds: {shadow[0]}.", f"  - above π^b in 2 of 3 seeds: {peers[0]}.",
+                          f"  - above π^b in 1 of 3 seeds: {peers[1]}."]
+    # the shadow-mode arm has the highest goal rate, but the best peer is the best arm of the other methods
+    assert lines[4] == f"  - best peer (not shadow mode) by deployed goal rate: {peers[0]} (0.47, above π^b in 2 of 3 seeds)."
+    seeds[f"{setting}|{peers[1]}"] = frame([0.0, 0.0, 0.0])
+    seeds[f"{setting}|{peers[0]}"] = frame([0.0, 0.0, 0.0])
+    lines = comparison.winners(seeds).splitlines()
+    assert lines[2] == f"  - above π^b in 0 of 3 seeds: {peers[0]}; {peers[1]}."
+    assert lines[3] == "  - best peer (not shadow mode) by deployed goal rate: all 2 peers tie (0.00, above π^b in 0 of 3 seeds each)."
+    seeds[f"{setting}|{peers[1]}"] = frame([0.6, 0.0, 0.0])  # tied on the mean, split differently: named, in order
+    seeds[f"{setting}|{peers[0]}"] = frame([0.2, 0.2, 0.2])
+    assert (f"by deployed goal rate: {peers[0]} and {peers[1]} (0.20, above π^b in 0 of 3 and 1 of 3 seeds, in that order)."
+            in comparison.winners(seeds))
+
+
 def test_curriculum_note_and_figure_say_whether_the_guide_horizon_reached_zero(tmp_path):
     from shadowrl import comparison, plots
 
