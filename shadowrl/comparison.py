@@ -399,7 +399,7 @@ class PeerReport(NamedTuple):
     interim: pd.DataFrame  #: every arm of an unfinished setting on its common seeds (empty once all are complete)
     summary: str  #: the generated sentences (``peers_summary.md``)
     followup: pd.DataFrame  #: :func:`horizon_followup`, per setting and seed (empty before its runs)
-    followup_summary: str  #: its sentences: k of n seeds and the verdict, or the command that makes the runs
+    followup_summary: str  #: its sentences (``peers_jsrl_h10_summary.md``): k of n seeds and the verdict, or the command that makes the runs
 
 
 def report(data_dir: str, figures_dir: str) -> PeerReport:
@@ -421,6 +421,8 @@ def report(data_dir: str, figures_dir: str) -> PeerReport:
                      "Follow-up: the jump-start curriculum at H = 10 against H = 50, seed by seed (docs/decisions.md).")
     with open(os.path.join(figures_dir, "tables", "peers_summary.md"), "w") as f:
         f.write(text + "\n")
+    with open(os.path.join(figures_dir, "tables", f"{HORIZON_FOLLOWUP_PROFILE}_summary.md"), "w") as f:
+        f.write(followup_text + "\n")
     shown = figure_frames(seeds, interim_seeds)
     regret = training_regret(data_dir, [a for a in ARMS if f"{a.setting}|{a.label}" in shown],
                              seeds={k: sorted(v.seed) for k, v in interim_seeds.items()})

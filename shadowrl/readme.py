@@ -103,8 +103,15 @@ def peers_block(tables_dir: str) -> str:
     """Which method wins on what, from the peers notebook's generated summary."""
     with open(os.path.join(tables_dir, "peers_summary.md")) as f:
         summary = f.read().strip()
+    from shadowrl.comparison import HORIZON_FOLLOWUP_PROFILE
+
+    with open(os.path.join(tables_dir, f"{HORIZON_FOLLOWUP_PROFILE}_summary.md")) as f:
+        followup = f.read().strip()
     return ("Shadow mode against jump-start RL, residual RL and plain RL on the same task and budget "
-            "(`notebooks/10_peers.ipynb`, table `figures/tables/peers.md`):\n\n" + summary)
+            "(`notebooks/10_peers.ipynb`, table `figures/tables/peers.md`):\n\n" + summary
+            + "\n\nFollow-up: the jump-start curriculum with a guide horizon of at most H = 10, the baseline's longest "
+            "successful episode here, against the shipped H = 50 (rule written before its runs: docs/decisions.md, "
+            f"\"What H = 50 means on this task\"; table `figures/tables/{HORIZON_FOLLOWUP_PROFILE}.md`):\n\n" + followup)
 
 
 def blocks(tables_dir: str, profile: str) -> dict[str, str]:

@@ -403,3 +403,14 @@ def test_arm_styles_tell_every_arm_apart_and_shadow_mode_from_its_peers():
     assert {styles[a]["linestyle"] for a in shadow} == {"-"} and {styles[a]["linestyle"] for a in set(labels) - shadow} == {"--"}
     assert {styles[a]["marker"] for a in shadow} == {"o"} and {styles[a]["marker"] for a in set(labels) - shadow} == {"s"}
     assert len(plots.arm_styles([f"arm {i}" for i in range(12)])) == 12  # more arms than colours: still one style each
+
+
+def test_readme_peers_block_carries_the_horizon_followup(tmp_path):
+    """The README's peers section ends with the follow-up's generated sentences, read from its summary file."""
+    from shadowrl import comparison, readme
+
+    (tmp_path / "peers_summary.md").write_text("- the peers line\n")
+    (tmp_path / f"{comparison.HORIZON_FOLLOWUP_PROFILE}_summary.md").write_text("- the follow-up line. Verdict: x.\n")
+    block = readme.peers_block(str(tmp_path))
+    assert block.index("- the peers line") < block.index("Follow-up:") < block.index("- the follow-up line. Verdict: x.")
+    assert block.endswith("- the follow-up line. Verdict: x.")
