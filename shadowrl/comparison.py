@@ -372,8 +372,9 @@ def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
         for i, seed in enumerate(common):
             rows.append({"setting": base.setting, "seed": seed,
                          f"goal rate, H = {base_h}": old.goal_rate.iloc[i], f"goal rate, H = {horizon}": new.goal_rate.iloc[i],
-                         f"cumulative regret, H = {base_h}": old.cumulative_regret.iloc[i],
-                         f"cumulative regret, H = {horizon}": new.cumulative_regret.iloc[i],
+                         # whole units, as in the peers table (a float column would print -67390.5 beside -149193)
+                         f"cumulative regret, H = {base_h}": round(float(old.cumulative_regret.iloc[i])),
+                         f"cumulative regret, H = {horizon}": round(float(new.cumulative_regret.iloc[i])),
                          f"final guide horizon, H = {base_h}": int(final_h["old"][seed]),
                          f"final guide horizon, H = {horizon}": int(final_h["new"][seed])})
         n = len(common)
