@@ -190,24 +190,33 @@ def _best(values: dict[str, float], lowest: bool = False) -> list[str]:
     return [k for k, v in values.items() if v == target]
 
 
+def _seeds_above(s: pd.DataFrame) -> tuple[int, int]:
+    """(k, n): in how many of its n seeds an arm's deployed goal rate beat π^b's."""
+    return int((s.goal_rate > s.baseline_goal_rate).sum()), len(s)
+
+
+def _above_baseline(frames: list[pd.DataFrame]) -> str:
+    """'above π^b in k of n seeds' for one arm, or for arms tied on their mean: one count with 'each' where they
+    agree, else one count per arm 'in that order', since the same mean can come from different splits of the seeds."""
+    counts = [f"{k} of {n}" for k, n in map(_seeds_above, frames)]
+    if len(set(counts)) == 1:
+        return f"above π^b in {counts[0]} seeds" + (" each" if len(counts) > 1 else "")
+    return f"above π^b in {' and '.join(counts)} seeds, in that order"
+
+
 def _leaders(here: dict[str, pd.DataFrame], seed_counts: bool) -> str:
     """'; '-joined clauses, one per :data:`LEADER_METRICS` entry: the arm(s) with the best mean over seeds.
 
     Means are rounded as printed before they are compared, so arms that print the same value are all named
     (joined by "and": arm labels hold commas). ``seed_counts``: add in how many seeds each goal-rate leader
-    beat π^b (k of n); tied leaders get one count each, in the order they are named, since the same mean
-    can come from different splits of the seeds."""
+    beat π^b (k of n, :func:`_above_baseline`)."""
     clauses = []
     for column, what, lowest, digits in LEADER_METRICS:
         means = {k: round(float(v[column].mean()), digits) for k, v in here.items()}
         lead = _best(means, lowest)
         value = f"{means[lead[0]]:,.{digits}f}"
         if column == "goal_rate" and seed_counts:
-            counts = [f"{int((b.goal_rate > b.baseline_goal_rate).sum())} of {len(b)}" for b in (here[k] for k in lead)]
-            if len(set(counts)) == 1:
-                value += f", above π^b in {counts[0]} seeds" + (" each" if len(lead) > 1 else "")
-            else:
-                value += f", above π^b in {' and '.join(counts)} seeds, in that order"
+            value += ", " + _above_baseline([here[k] for k in lead])
         clauses.append(f"{what}: {' and '.join(lead)} ({value})")
     return "; ".join(clauses)
 
@@ -235,7 +244,7 @@ def _seed_count_lines(here: dict[str, pd.DataFrame]) -> list[str]:
 
     The leaders alone hide the runner-up: two shadow-mode arms can both beat π^b in every seed while only one
     is named, and a reader asks first whether shadow mode beats its *peers*, so the best of those is named too."""
-    counts = {label: (int((s.goal_rate > s.baseline_goal_rate).sum()), len(s)) for label, s in here.items()}
+    counts = {label: _seeds_above(s) for label, s in here.items()}
     groups: dict[tuple[int, int], list[str]] = {}
     for label, count in sorted(counts.items(), key=lambda kv: (-kv[1][0] / kv[1][1], -here[kv[0]].goal_rate.mean())):
         groups.setdefault(count, []).append(label)
@@ -244,11 +253,10 @@ def _seed_count_lines(here: dict[str, pd.DataFrame]) -> list[str]:
     peers = {label: round(float(s.goal_rate.mean()), 2) for label, s in here.items() if method[label] != "shadow mode"}
     if peers:
         best = _best(peers)
-        seeds = list(dict.fromkeys(f"{counts[b][0]} of {counts[b][1]}" for b in best))
-        where = f"above π^b in {seeds[0]} seeds" + (" each" if len(best) > 1 else "") if len(seeds) == 1 else \
-            f"above π^b in {' and '.join(f'{counts[b][0]} of {counts[b][1]}' for b in best)} seeds, in that order"
+        where = _above_baseline([here[b] for b in best])
         # "in that order" needs the names; a tie of every peer on one count needs none
-        who = f"all {len(best)} peers tie" if len(best) == len(peers) > 1 and len(seeds) == 1 else ' and '.join(best)
+        one_count = len({counts[b] for b in best}) == 1
+        who = f"all {len(best)} peers tie" if len(best) == len(peers) > 1 and one_count else ' and '.join(best)
         lines.append(f"  - best peer (not shadow mode) by deployed goal rate: {who} ({peers[best[0]]:.2f}, {where}).")
     return lines
 
@@ -256,7 +264,8 @@ def _seed_count_lines(here: dict[str, pd.DataFrame]) -> list[str]:
 def _metric_cells(s: pd.DataFrame, fmt: Callable[[pd.Series, int], str], baseline: bool = False) -> dict[str, str]:
     """The metric columns of a peers table from :func:`per_seed` rows, each written by ``fmt(values, digits)``
     (mean ± std in the complete-arms table, one value per seed in the interim one)."""
-    cells = {"goal rate": fmt(s.goal_rate, 2), "seeds above π^b": f"{int((s.goal_rate > s.baseline_goal_rate).sum())} of {len(s)}"}
+    above, n = _seeds_above(s)
+    cells = {"goal rate": fmt(s.goal_rate, 2), "seeds above π^b": f"{above} of {n}"}
     if baseline:
         cells["π^b goal rate"] = fmt(s.baseline_goal_rate, 2)
     return {**cells, "return": fmt(s["return"], 1), "collision rate": fmt(s.collision_rate, 2),
