@@ -37,7 +37,7 @@ n_scenarios = 8
 seed = 0
 
 # %%
-from shadowrl import figures
+from shadowrl.report import figures
 from shadowrl.experiments.registry import HEATMAP_EXPERIMENT
 from shadowrl.notebooks import prepare
 
@@ -79,6 +79,6 @@ figures.combined_episode(profile, data_dir, figures_dir, seed=seed)
 # **What we found**, generated from the results:
 
 # %%
-from shadowrl import findings
+from shadowrl.report import findings
 
 findings.baseline_findings(figures.baseline_goal_rates(figures_dir, test_episodes=test_episodes))

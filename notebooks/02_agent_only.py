@@ -33,7 +33,7 @@ train_missing = False
 workers = 2
 
 # %%
-from shadowrl import figures
+from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
 
@@ -46,6 +46,6 @@ figures.fig2_agent_only(profile, data_dir, figures_dir)
 # **What we found**, generated from the results:
 
 # %%
-from shadowrl import findings
+from shadowrl.report import findings
 
 findings.final_results(profile, data_dir, FIGURES["fig2_agent_only"])

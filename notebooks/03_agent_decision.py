@@ -32,7 +32,7 @@ train_missing = False
 workers = 2
 
 # %%
-from shadowrl import figures
+from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
 
@@ -48,7 +48,7 @@ figures.fig3_agent_decision(profile, data_dir, figures_dir)
 # %%
 from IPython.display import display  # noqa: E402
 
-from shadowrl import screening  # noqa: E402
+from shadowrl.report import screening  # noqa: E402
 
 confirmed = screening.confirmed_variants(data_dir)
 for variant in confirmed:
@@ -59,6 +59,6 @@ for variant in confirmed:
 # **What we found**, generated from the results:
 
 # %%
-from shadowrl import findings
+from shadowrl.report import findings
 
 findings.final_results(profile, data_dir, FIGURES["fig3_agent_decision"])

@@ -31,7 +31,7 @@ train_missing = False
 workers = 2
 
 # %%
-from shadowrl import figures
+from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
 
@@ -46,7 +46,7 @@ display(fig, table)
 # test set the variant's screen never saw; notebook 09 and docs/decisions.md), once its runs exist:
 
 # %%
-from shadowrl import screening  # noqa: E402
+from shadowrl.report import screening  # noqa: E402
 
 confirmed = screening.confirmed_variants(data_dir)
 for variant in confirmed:
@@ -57,6 +57,6 @@ for variant in confirmed:
 # **What we found**, generated from the results:
 
 # %%
-from shadowrl import findings
+from shadowrl.report import findings
 
 findings.final_results(profile, data_dir, FIGURES["lambda_sweep"])

@@ -37,7 +37,7 @@ train_missing = False
 workers = 2
 
 # %%
-from shadowrl import figures
+from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
 
@@ -71,6 +71,6 @@ tradeoff.groupby("margin")[["goal_rate", "agent_share"]].mean() if len(tradeoff)
 # **What we found**, generated from the results:
 
 # %%
-from shadowrl import findings  # noqa: E402
+from shadowrl.report import findings  # noqa: E402
 
 findings.final_results(profile, data_dir, ["q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_only_sparse_eps002"])

@@ -43,7 +43,7 @@ grid_size = 81
 scenario = {"agent": (2.0, 5.0), "goal": (7.5, 5.0), "obstacle": ((5.5, 3.5), (5.5, 6.5))}
 
 # %%
-from shadowrl import figures
+from shadowrl.report import figures
 from shadowrl.experiments.registry import HEATMAP_EXPERIMENT
 from shadowrl.notebooks import prepare
 
@@ -86,7 +86,7 @@ figures.fig5_beside_paper(profile, data_dir, figures_dir, seed=seed, grid_size=g
 # **What we found**, generated from the results:
 
 # %%
-from shadowrl import findings  # noqa: E402
-from shadowrl.reproduction import HEATMAP_MARGIN  # noqa: E402
+from shadowrl.report import findings  # noqa: E402
+from shadowrl.report.reproduction import HEATMAP_MARGIN  # noqa: E402
 
 findings.heatmap_findings(seed_stats, HEATMAP_MARGIN)

@@ -33,7 +33,7 @@ train_missing = False
 workers = 2
 
 # %%
-from shadowrl import figures
+from shadowrl.report import figures
 from shadowrl.notebooks import prepare
 
 EXPERIMENTS = ["q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_decision_sparse_eps002_lam2",
@@ -48,6 +48,6 @@ display(fig, table)
 # **What we found**, generated from the results:
 
 # %%
-from shadowrl import analysis, findings
+from shadowrl.report import analysis, findings
 
 findings.regret_findings(table, analysis.load_train(profile, EXPERIMENTS, data_dir))

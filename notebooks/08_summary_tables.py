@@ -33,7 +33,7 @@ workers = 2
 heatmap_grid_size = 41
 
 # %%
-from shadowrl import figures
+from shadowrl.report import figures
 from shadowrl.experiments.registry import EXPERIMENTS
 from shadowrl.notebooks import prepare
 
@@ -85,6 +85,6 @@ figures.compute_table(profile, data_dir, figures_dir)
 # **What we found**, generated from the results:
 
 # %%
-from shadowrl import findings
+from shadowrl.report import findings
 
 findings.verdict_findings(figures.reproduction_table_from_file(figures_dir))

@@ -45,7 +45,7 @@ workers = 2
 study = "ad_screen"
 
 # %%
-from shadowrl import screening
+from shadowrl.report import screening
 from shadowrl.notebooks import prepare
 
 prepare(profile, data_dir, figures_dir, train_missing, workers)
@@ -98,7 +98,7 @@ Image(filename=f"{figures_dir}/screening_{study}.png") if len(table) else note
 # the tanh passes under 1 % of the critic's gradient: the decision cannot move, whatever the critic prefers.
 
 # %%
-from shadowrl import diagnostics  # noqa: E402
+from shadowrl.report import diagnostics  # noqa: E402
 
 probe_table, probe_note = diagnostics.probe_report(data_dir, figures_dir)
 probe_table if len(probe_table) else probe_note
@@ -107,7 +107,7 @@ probe_table if len(probe_table) else probe_note
 Image(filename=f"{figures_dir}/decision_probe.png") if len(probe_table) else probe_note
 
 # %%
-from shadowrl import findings  # noqa: E402
+from shadowrl.report import findings  # noqa: E402
 
 findings.probe_findings(probe_table)
 

@@ -42,7 +42,7 @@ import os
 
 from IPython.display import Image, Markdown, display
 
-from shadowrl import comparison
+from shadowrl.report import comparison
 from shadowrl.notebooks import prepare
 
 prepare(profile, data_dir, figures_dir, train_missing, workers)

@@ -15,7 +15,7 @@ import sys
 
 import yaml
 
-from shadowrl import screening
+from shadowrl.report import screening
 from shadowrl.experiments import profiles
 
 

@@ -17,7 +17,7 @@ import argparse
 
 import pandas as pd
 
-from shadowrl import analysis, figures, reproduction
+from shadowrl.report import analysis, figures, reproduction
 from shadowrl.experiments import profiles as profile_configs
 
 
@@ -37,9 +37,9 @@ def compare(profiles: list[str], experiments: list[str], step: int, data_dir: st
         for exp in experiments:
             sub = ev[ev.experiment == exp]
             config = profile.config(exp)
-            key = (config.test_episodes, config.epsilon)
+            key = (config.test_episodes, config.option("epsilon"))
             if key not in signatures:
-                signatures[key] = figures.constant_action_signatures(config.test_episodes, [config.epsilon])
+                signatures[key] = figures.constant_action_signatures(config.test_episodes, [config.option("epsilon")])
             matches = reproduction.constant_action_per_seed(sub, exp, signatures[key])
             final = analysis.final_evals(sub).set_index(["seed", "policy"])
             for seed, match in zip(sorted(sub.seed.unique()), matches):

@@ -24,8 +24,8 @@ import numpy as np
 import pandas as pd
 import torch as th
 
-from shadowrl.controllers import go_to_goal
-from shadowrl.diagnostics import DecisionProbe
+from shadowrl.tasks.reach_avoid.baseline import go_to_goal
+from shadowrl.report.diagnostics import DecisionProbe
 from shadowrl.experiments import cache, profiles
 from shadowrl.experiments.cache import RunKey
 from shadowrl.experiments.train import EVAL_CSV, env_factory, train_run

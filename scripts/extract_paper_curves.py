@@ -5,7 +5,7 @@
 Writes ``data/paper/curves.csv`` (figure, panel, curve, step, mean, error; curve = the legend
 label), ``data/paper/axes.json`` (every axis map with its tick pairs and residual, and the PDF's
 SHA-256) and ``figures/paper/fig5_heatmap.png``. Needs PyMuPDF (in the ``test`` extra). The
-method is in :mod:`shadowrl.paper`; ``tests/test_paper.py`` checks it against the rendered page.
+method is in :mod:`shadowrl.report.paper`; ``tests/test_paper.py`` checks it against the rendered page.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from shadowrl import paper  # noqa: E402
+from shadowrl.report import paper  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -17,7 +17,7 @@ import argparse
 
 import numpy as np
 
-from shadowrl.controllers import go_to_goal
+from shadowrl.tasks.reach_avoid.baseline import go_to_goal
 from shadowrl.experiments import profiles
 from shadowrl.experiments.train import JSRL_EVAL_EPISODES, JSRL_EVAL_SEED_OFFSET, env_factory, make_test_set
 from shadowrl.peers.jump_start import horizons, jump_start_return

@@ -10,7 +10,7 @@ from typing import Callable, Optional
 from rich.console import Console
 from rich.table import Table
 
-from shadowrl.experiments import profiles, registry, sweep
+from shadowrl.experiments import plan, profiles, registry, sweep
 
 
 def _experiments(value: str) -> str:
@@ -113,14 +113,22 @@ def main(argv: Optional[list[str]] = None) -> int:
 def _run(args: argparse.Namespace) -> int:
     console = Console()
     if args.command == "list":
+        from shadowrl import tasks
+
+        table = Table("task", "options (defaults)", "description", title="tasks")
+        for task in tasks.TASKS.values():
+            table.add_row(task.name, ", ".join(f"{k}={v}" for k, v in task.defaults.items()), task.description)
+        console.print(table)
         table = Table(title="experiments")
         table.add_column("experiment", no_wrap=True)
-        for col in ("switch", "reward", "eps", "extra"):
+        for col in ("task", "switch", "options", "extra"):
             table.add_column(col)
         for c in registry.ALL_EXPERIMENTS.values():
             extra = {"agent": f"lambda={c.lam:g}", "q": f"{c.q_bootstrap} target, {c.q_reduction}, margin {c.q_margin:g}",
                      "none": f"peer: {c.peer}" if c.peer else ""}[c.switch]
-            table.add_row(c.name, c.switch, c.reward, f"{c.epsilon:g}", extra)
+            defaults = c.task_spec.defaults
+            changed = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in c.task_options.items() if v != defaults[k] or k in ("reward", "epsilon"))
+            table.add_row(c.name, c.task, c.switch, changed, extra)
         console.print(table)
         table = Table("profile", "steps/run", "seeds", "total steps", "description", title="profiles")
         table.columns[0].no_wrap = True
@@ -137,12 +145,12 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     if args.command == "status":
         prof = profiles.load(args.profile)
-        expected = sweep.expected_wall_times(prof, args.data_dir)
+        expected = plan.expected_wall_times(prof, args.data_dir)
         table = Table("run", "status", "expected min", title=f"profile {prof.name} in {args.data_dir}")
         table.columns[0].no_wrap = True
         counts: dict[str, int] = {}
         todo_s = 0.0
-        for run, state in sweep.plan(prof, args.experiments, args.data_dir, args.seeds):
+        for run, state in plan.plan(prof, args.experiments, args.data_dir, args.seeds):
             est = expected.get(run.key.experiment) if state != "done" else None
             table.add_row(str(run.key), state, "" if est is None else f"{est / 60:.0f}")
             todo_s += est or 0.0

@@ -1,8 +1,9 @@
-"""Baseline controllers: the conventional policy that shadow mode trains beside.
+"""The controller protocol: the conventional policy that shadow mode trains beside.
 
 A controller is any callable ``obs -> action`` that is *batched over a leading axis*:
 ``(n, obs_dim) -> (n, act_dim)``. It sees the environment's raw observation (never a normalised
 one). Users plug in their own controller; the shadow-mode parts know nothing else about it.
+Each task brings its own (``shadowrl.tasks``: the reach-avoid go-to-goal baseline, Gymnasium's lunar-lander pilot).
 """
 
 from __future__ import annotations
@@ -39,32 +40,3 @@ def act(controller: ControllerLike, obs: np.ndarray) -> np.ndarray:
     if not np.all(np.isfinite(actions)):
         raise ValueError("controller returned a non-finite action")
     return actions[0] if single else actions
-
-
-class GoToGoal:
-    """Step straight at the goal with the largest step per coordinate that does not overshoot.
-
-    ``a_b = clip(goal - pos, -max_step, max_step)``. Optimal without an obstacle; it gets stuck
-    behind one, because it never steps sideways. Works from the observation alone.
-
-    :param agent_slice: where the agent position stands in the observation
-    :param goal_slice: where the goal position stands in the observation
-    :param max_step: largest step per coordinate (the action bound)
-    """
-
-    def __init__(self, agent_slice: slice = slice(0, 2), goal_slice: slice = slice(2, 4), max_step: float = 1.0) -> None:
-        if not max_step > 0:
-            raise ValueError(f"max_step must be > 0, got {max_step!r}")
-        self.agent_slice = agent_slice
-        self.goal_slice = goal_slice
-        self.max_step = float(max_step)
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        obs = np.asarray(obs, dtype=np.float64)
-        return np.clip(obs[:, self.goal_slice] - obs[:, self.agent_slice], -self.max_step, self.max_step)
-
-    def __repr__(self) -> str:
-        return f"GoToGoal(max_step={self.max_step})"
-
-
-go_to_goal = GoToGoal()

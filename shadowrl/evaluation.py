@@ -1,7 +1,8 @@
 """Evaluation protocol: a fixed, seeded test set and lock-step rollouts of pi^a, pi^b and pi^c.
 
 Any env works whose ``unwrapped`` has ``get_scenario()`` returning ``reset`` options that replay
-the episode start (``ReachAvoidEnv`` does). Policies have the interface
+the episode start (``ReachAvoidEnv`` does), or that is wrapped in :class:`shadowrl.scenarios.SeededReset`
+(any Gymnasium env). Policies have the interface
 ``policy(obs_batch) -> (actions, agent_acted)`` of :class:`shadowrl.CombinedPolicy`.
 """
 
@@ -13,6 +14,7 @@ from typing import Any, Callable, Optional, Sequence
 import gymnasium as gym
 import numpy as np
 
+from shadowrl.scenarios import has_scenarios, scenario_of
 from shadowrl.shadow.combined import PolicyFn
 
 EnvFactory = Callable[[], gym.Env]
@@ -25,12 +27,13 @@ def make_test_set(env_fn: EnvFactory, n: int = 100, seed_offset: int = TEST_SEED
     if n < 1:
         raise ValueError(f"test-set size n must be >= 1, got {n}")
     env = env_fn()
-    if not hasattr(env.unwrapped, "get_scenario"):
-        raise ValueError(f"{type(env.unwrapped).__name__} has no get_scenario(); the test set needs it")
+    if not has_scenarios(env):
+        raise ValueError(f"{type(env.unwrapped).__name__} has no get_scenario(); the test set needs it "
+                         "(wrap a Gymnasium env in shadowrl.scenarios.SeededReset)")
     scenarios = []
     for i in range(n):
         env.reset(seed=seed_offset + i)
-        scenarios.append(env.unwrapped.get_scenario())
+        scenarios.append(scenario_of(env))
     env.close()
     return scenarios
 

@@ -42,11 +42,17 @@ def validate_parameters(profile: Any, data_dir: Any, figures_dir: Any, train_mis
 
 def prepare(profile: Any, data_dir: Any, figures_dir: Any, train_missing: Any, workers: Any, experiments: Optional[Sequence[str]] = None) -> None:
     """A notebook's first call: check its parameters, then make sure the runs it needs are done."""
-    from shadowrl.analysis import check_results
+    from shadowrl.report.analysis import check_results
 
     validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
     if experiments:
-        check_results(profile, list(experiments), data_dir, train_missing, workers)
+        if train_missing:  # the runner trains when asked; the report below only reads
+            from shadowrl.experiments.sweep import sweep
+
+            result = sweep(profile, list(experiments), workers=workers, data_dir=data_dir)
+            if not result.ok:
+                raise RuntimeError(f"training failed for: {', '.join(result.failed)}")
+        check_results(profile, list(experiments), data_dir)
 
 
 TUTORIAL = "00_tutorial.ipynb"
@@ -85,7 +91,7 @@ def default_figures_dir(profile: str) -> str:
 
 def preflight(profile: str, data_dir: str) -> list[str]:
     """Every run the notebooks need that is not done, as ``"PROFILE/EXPERIMENT/seed_N (state)"``."""
-    from shadowrl.experiments.sweep import plan
+    from shadowrl.experiments.plan import plan
 
     prof = profiles.load(profile)
     return [f"{run.key} ({state})" for run, state in plan(prof, None, data_dir) if state != "done"]
@@ -151,10 +157,10 @@ def regenerate(
     if failures:
         console.log(f"[red]{len(failures)} notebook(s) failed: {', '.join(failures)}[/red]")
         return 1
-    from shadowrl.figures import writes_readme
+    from shadowrl.report.figures import writes_readme
 
     if not notebooks and writes_readme(profile, params["figures_dir"]):
-        from shadowrl import readme
+        from shadowrl.report import readme
 
         readme.update(os.path.join(params["figures_dir"], "tables"), profiles.load(profile).name)
         console.log("README.md: generated numbers rewritten from figures/tables/")

@@ -9,7 +9,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 @pytest.fixture(autouse=True, scope="session")
 def _evaluation_cache_in_a_temporary_folder(tmp_path_factory):
-    """The suite never writes into the user's cache (shadowrl.confirmation.CACHE_ENV); notebooks it runs inherit this."""
+    """The suite never writes into the user's cache (shadowrl.report.confirmation.CACHE_ENV); notebooks it runs inherit this."""
     os.environ["SHADOWRL_CACHE_DIR"] = str(tmp_path_factory.mktemp("shadowrl_cache"))
 
 

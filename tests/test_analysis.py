@@ -3,8 +3,8 @@
 import numpy as np
 import pandas as pd
 
-from shadowrl import analysis
-from shadowrl.reproduction import reproduction_table
+from shadowrl.report import analysis
+from shadowrl.report.reproduction import reproduction_table
 
 
 def eval_rows(exp, seed, policy, goal, ret, share, steps=(0, 100), start=7.0, final=1.0):
@@ -84,7 +84,7 @@ def test_reproduction_table_verdicts_follow_the_rules():
 
 def test_verdicts_count_seeds_not_means():
     """Two seeds far above pi^b and three at zero: a mean can look fine; the seed count says partly."""
-    from shadowrl.reproduction import Claim
+    from shadowrl.report.reproduction import Claim
 
     yes = np.array([True, True, False, False, False])
     c = Claim("c", "m", "r", [yes], ~yes, "o", seeds=list(range(5)))
@@ -97,8 +97,8 @@ def test_verdicts_count_seeds_not_means():
 
 def test_vectorised_intersection_matches_the_env_rule():
     """The heatmap's batched collision test must agree with the env's scalar one, touching included."""
-    from shadowrl.envs.reach_avoid import segments_intersect
-    from shadowrl.heatmap import _hits
+    from shadowrl.tasks.reach_avoid.env import segments_intersect
+    from shadowrl.tasks.reach_avoid.decision_map import _hits
 
     rng = np.random.default_rng(0)
     # Random segments on a coarse grid, so touching and collinear cases occur often.
@@ -129,7 +129,7 @@ def test_learning_trend_labels_rising_flat_and_falling_curves():
 
 def test_per_seed_table_lists_each_seed_in_order():
     """A split between seeds (two work, one collapses) must show seed by seed, in seed order."""
-    from shadowrl.reproduction import per_seed_table
+    from shadowrl.report.reproduction import per_seed_table
 
     rows = []
     for seed, goal in ((2, 0.0), (0, 0.9), (1, 0.8)):  # rows out of seed order on purpose
@@ -145,7 +145,7 @@ def test_per_seed_table_lists_each_seed_in_order():
 
 
 def test_constant_action_matches_need_distance_and_collisions_to_agree():
-    from shadowrl.reproduction import constant_action_matches, constant_action_per_seed
+    from shadowrl.report.reproduction import constant_action_matches, constant_action_per_seed
 
     signatures = pd.DataFrame({"action": ["(+1, +1)", "(-1, +1)"], "final_distance": [5.80, 9.34], "collision_rate": [0.24, 0.0]})
     rows = []
@@ -159,7 +159,7 @@ def test_constant_action_matches_need_distance_and_collisions_to_agree():
 def test_format_spread_shows_no_spread_for_one_seed():
     import pandas as pd
 
-    from shadowrl import analysis
+    from shadowrl.report import analysis
 
     assert analysis.format_spread(pd.Series([0.95])) == "0.95"
     assert analysis.format_spread(pd.Series([0.9, 1.0])) == "0.95 ± 0.05"
@@ -170,7 +170,7 @@ def test_compute_by_profile_agrees_with_the_per_experiment_table(tmp_path):
     """The shipped profile's row is the per-experiment table's TOTAL; every row counts only done runs."""
     import os
 
-    from shadowrl import figures
+    from shadowrl.report import figures
 
     data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
     by_profile = figures.compute_by_profile(data, str(tmp_path)).set_index("profile")
@@ -188,7 +188,7 @@ def test_decision_map_counts_positions_with_the_same_action_as_neither():
     the shares are taken over the other positions, and the fraction of such positions is reported."""
     import numpy as np
 
-    from shadowrl.heatmap import DecisionGrid
+    from shadowrl.tasks.reach_avoid.decision_map import DecisionGrid
 
     acts = np.array([[True, False], [True, True]])
     grid = DecisionGrid(xs=np.arange(2.0), ys=np.arange(2.0), q_agent=np.array([[2.0, 1.0], [3.0, 3.0]]), q_baseline=np.ones((2, 2)),
@@ -204,14 +204,14 @@ def test_decision_map_of_a_shipped_model_marks_exactly_the_agreeing_actions():
 
     import numpy as np
 
-    from shadowrl.figures import DEFAULT_HEATMAP_SCENARIO, load_model
-    from shadowrl.heatmap import SAME_ACTION_TOL, decision_grid, scenario_observations
+    from shadowrl.report.figures import DEFAULT_HEATMAP_SCENARIO, load_model
+    from shadowrl.tasks.reach_avoid.decision_map import SAME_ACTION_TOL, decision_grid, scenario_observations
     from shadowrl.shadow.combined import CombinedPolicy
 
     data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
     model, config = load_model("reduced", "q_switch_sparse_eps002", 0, data)
     policy = CombinedPolicy(model)
-    grid = decision_grid(policy, DEFAULT_HEATMAP_SCENARIO, config.epsilon, n=21)
+    grid = decision_grid(policy, DEFAULT_HEATMAP_SCENARIO, config.option("epsilon"), n=21)
     d = policy.decision(scenario_observations(DEFAULT_HEATMAP_SCENARIO, grid.xs, grid.ys))
     gap = np.abs(d["agent_action"] - d["baseline_action"]).max(axis=1).reshape(grid.same_action.shape)
     assert grid.same_action.any() and (~grid.same_action).any()

@@ -1,11 +1,11 @@
-"""The held-out check's model evaluation (shadowrl.confirmation), at the smoke budget."""
+"""The held-out check's model evaluation (shadowrl.report.confirmation), at the smoke budget."""
 
 from __future__ import annotations
 
 import pandas as pd
 import pytest
 
-from shadowrl import confirmation
+from shadowrl.report import confirmation
 from shadowrl.experiments.sweep import sweep
 
 

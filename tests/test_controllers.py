@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
-from shadowrl.controllers import GoToGoal, act, go_to_goal
-from shadowrl.envs.reach_avoid import ReachAvoidEnv
+from shadowrl.controllers import act
+from shadowrl.tasks.reach_avoid.baseline import GoToGoal, go_to_goal
+from shadowrl.tasks.reach_avoid.env import ReachAvoidEnv
 
 
 def test_go_to_goal_batched_and_clipped():

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
-from shadowrl import diagnostics
+from shadowrl.report import diagnostics
 from shadowrl.experiments import profiles
 from shadowrl.experiments.train import train_run
 
@@ -45,7 +45,7 @@ def test_probe_summary_names_when_the_decision_saturated():
 
 
 def test_probe_findings_count_the_runs_held_against_the_critic():
-    from shadowrl import findings
+    from shadowrl.report import findings
 
     base = {"steps": 10_000, "first saturated at step": "1,250", "left saturation at step": "never", "pre-tanh at the end": -20.0,
             "same run as the cached one": "yes"}
@@ -63,7 +63,7 @@ def test_probe_findings_count_the_runs_held_against_the_critic():
 
 
 def test_probe_legend_names_variant_and_experiment_not_the_whole_path():
-    from shadowrl.plots import _run_label
+    from shadowrl.report.plots import _run_label
 
     assert _run_label("ad_screen/agent_decision_dense_eps02-td3_invert") == "td3_invert: dense_eps02"
     assert _run_label("reduced/agent_decision_sparse_eps002_lam2") == "reduced: sparse_eps002_lam2"

@@ -7,7 +7,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import shadowrl
-from shadowrl.envs.reach_avoid import ReachAvoidEnv, segments_intersect
+from shadowrl.tasks.reach_avoid.env import ReachAvoidEnv, segments_intersect
 
 
 def make(**kw):

@@ -13,7 +13,8 @@ from rich.console import Console
 from shadowrl.cli import main as cli_main
 from shadowrl.experiments import cache, profiles, registry
 from shadowrl.experiments.config import ExperimentConfig, field_docs
-from shadowrl.experiments.sweep import plan, sweep
+from shadowrl.experiments.plan import plan
+from shadowrl.experiments.sweep import sweep
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TWO = ["agent_only_sparse_eps002", "q_switch_sparse_eps002"]
@@ -21,7 +22,8 @@ TWO = ["agent_only_sparse_eps002", "q_switch_sparse_eps002"]
 
 @pytest.mark.parametrize(
     "field, value",
-    [("switch", "both"), ("algo", "a2c"), ("reward", "shaped"), ("epsilon", 0), ("lam", -1), ("eta", 2), ("net_arch", [0]),
+    [("switch", "both"), ("algo", "a2c"), ("task", "cartpole"), ("task_options", {"reward": "shaped"}),
+     ("task_options", {"epsilon": 0}), ("task_options", {"goal_radius": 0.1}), ("lam", -1), ("eta", 2), ("net_arch", [0]),
      ("total_steps", 0), ("eval_every", 1.5), ("test_episodes", -3), ("seeds", [1, 1]), ("seeds", []), ("q_margin", -1),
      ("q_bootstrap", "x"), ("gamma", 0), ("tau", 2), ("learning_rate", 0), ("action_noise", -0.1), ("name", "a b"),
      ("t_train", {"dist": "weird"}), ("t_train", {"lo": 1}), ("save_model", "yes"), ("obs_rescale", 1)],
@@ -29,6 +31,29 @@ TWO = ["agent_only_sparse_eps002", "q_switch_sparse_eps002"]
 def test_config_errors_name_the_field(field, value):
     with pytest.raises(ValueError, match=f"ExperimentConfig.{field}"):
         ExperimentConfig(**{"name": "x", field: value})
+
+
+def test_task_errors_name_the_task_the_option_and_the_known_values():
+    with pytest.raises(ValueError, match=r"ExperimentConfig.task must be one of \['pendulum', 'reach_avoid'\], got 'cartpole'"):
+        ExperimentConfig(name="x", task="cartpole")
+    with pytest.raises(ValueError, match=r"task 'reach_avoid' has no option\(s\) \['goal_radius'\]; known: \[.*'epsilon'"):
+        ExperimentConfig(name="x", task_options={"goal_radius": 0.1})
+    with pytest.raises(ValueError, match="task_options of task 'reach_avoid': epsilon must be a finite number > 0"):
+        ExperimentConfig(name="x", task_options={"epsilon": -1})
+    with pytest.raises(ValueError, match="task 'pendulum' has no option"):
+        ExperimentConfig(name="x", task="pendulum", task_options={"epsilon": 0.2})
+
+
+def test_task_options_merge_on_replace_and_legacy_configs_still_load():
+    cfg = registry.get("agent_decision_dense_eps02")
+    assert cfg.task == "reach_avoid" and cfg.option("epsilon") == 0.2 and cfg.option("reward") == "dense"
+    moved = cfg.replace(task_options={"obstacle_prob": 0.5})
+    assert moved.option("epsilon") == 0.2 and moved.option("obstacle_prob") == 0.5
+    assert cfg.replace(task="pendulum").task_options == {"g": 10.0, "k_p": 2.0, "k_d": 0.5}
+    # the meta.json of a run made before tasks existed
+    legacy = {k: v for k, v in cfg.to_dict().items() if k not in ("task", "task_options")}
+    legacy.update(reward="dense", epsilon=0.2, env_kwargs={})
+    assert ExperimentConfig.from_dict(legacy) == cfg
 
 
 def test_ppo_is_not_allowed_with_q_switch():
@@ -106,7 +131,7 @@ def test_smoke_sweep_then_resume_skips_done_runs(tmp_path, capsys):
 
 def test_time_limit_defers_the_runs_expected_to_end_past_it(tmp_path, capsys):
     """A sweep that must end in time starts only the runs its done runs say will fit; the next sweep resumes the rest."""
-    from shadowrl.experiments.sweep import expected_wall_times
+    from shadowrl.experiments.plan import expected_wall_times
 
     data = str(tmp_path / "data")
     prof = tmp_path / "two_seeds.yaml"
@@ -147,7 +172,7 @@ def test_runs_start_longest_expected_first(tmp_path, capsys):
     assert f"start order/{TWO[1]}/seed_1 (expected 167 min)" in capsys.readouterr().err
     # A profile with no done run of its own (a follow-up's first sweep) is estimated from every finished run's throughput,
     # so a time limit holds for it too.
-    from shadowrl.experiments.sweep import expected_wall_times
+    from shadowrl.experiments.plan import expected_wall_times
 
     fresh = tmp_path / "fresh.yaml"
     fresh.write_text(prof.read_text().replace("name: order", "name: fresh"))
@@ -182,15 +207,23 @@ def test_changed_config_marks_run_stale(tmp_path):
 
 def test_failed_run_is_reported_and_others_finish(tmp_path, monkeypatch):
     data = str(tmp_path / "data")
-    bad = tmp_path / "bad.yaml"
-    # An obstacle option the env rejects only when the run starts: a failure inside the worker.
-    bad.write_text(yaml.safe_dump({"name": "smoke", "defaults": yaml.safe_load(open(profiles.load("smoke").path))["defaults"],
-                                   "overrides": {"q_switch_sparse_eps002": {"env_kwargs": {"obstacle_prob": 7}}}}))
-    result = sweep(str(bad), TWO, workers=2, data_dir=data)
+    # A file where one run's experiment folder must go: that run fails inside its worker, when it writes.
+    os.makedirs(os.path.join(data, "smoke"))
+    with open(os.path.join(data, "smoke", "q_switch_sparse_eps002"), "w") as f:
+        f.write("in the way")
+    result = sweep("smoke", TWO, workers=2, data_dir=data)
     assert not result.ok and list(result.failed) == ["smoke/q_switch_sparse_eps002/seed_0"]
-    assert "obstacle_prob" in result.failed["smoke/q_switch_sparse_eps002/seed_0"]
+    assert "q_switch_sparse_eps002" in result.failed["smoke/q_switch_sparse_eps002/seed_0"]
     assert result.finished == ["smoke/agent_only_sparse_eps002/seed_0"]
-    assert cli_main(["sweep", "--profile", str(bad), "--experiments", *TWO, "--data-dir", data, "--workers", "1"]) == 1
+    assert cli_main(["sweep", "--profile", "smoke", "--experiments", *TWO, "--data-dir", data, "--workers", "1"]) == 1
+
+
+def test_a_task_option_a_profile_gets_wrong_is_an_error_at_load_naming_it(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({"name": "smoke", "defaults": yaml.safe_load(open(profiles.load("smoke").path))["defaults"],
+                                   "overrides": {"q_switch_sparse_eps002": {"task_options": {"obstacle_prob": 7}}}}))
+    with pytest.raises(ValueError, match=r"experiment 'q_switch_sparse_eps002'.*obstacle_prob must lie in \[0, 1\]"):
+        profiles.load(str(bad))
 
 
 def _wait_for(predicate, timeout):
@@ -307,7 +340,7 @@ def _cmdline(pid: int) -> str:
 
 def test_shipped_runs_stay_done_under_the_current_code():
     """A changed default would mark shipped runs stale (and, with TRAIN=1, retrain them): every one must be done."""
-    from shadowrl.experiments.sweep import plan
+    from shadowrl.experiments.plan import plan
 
     data = os.path.join(ROOT, "data")
     for name in ("reduced", "quick"):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch as th
 
-from shadowrl.controllers import go_to_goal
+from shadowrl.tasks.reach_avoid.baseline import go_to_goal
 from shadowrl.experiments import cache
 from shadowrl.experiments.config import ExperimentConfig
 from shadowrl.experiments.train import build_model, training_env
@@ -32,6 +32,10 @@ def test_default_is_left_out_of_the_hash():
     d = cfg.to_dict()
     for key in ("seeds", "description", *cache.HASH_OMITTED_AT_DEFAULT):
         d.pop(key)
+    # ... and a reach-avoid config hashes as before tasks existed: reward and epsilon as fields, no task
+    options = d.pop("task_options")
+    assert d.pop("task") == "reach_avoid"
+    d.update(reward=options["reward"], epsilon=options["epsilon"], env_kwargs={})
     assert cache.config_hash(cfg) == hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert cache.config_hash(cfg.replace(obs_rescale=True)) != cache.config_hash(cfg)
     # every field added after the shipped runs changes the hash when it leaves its default

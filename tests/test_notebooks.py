@@ -103,7 +103,7 @@ def test_main_job_never_trains_by_surprise(tmp_path, capsys):
 
 
 def test_other_profiles_never_write_the_shipped_outputs():
-    from shadowrl.figures import report_path, writes_readme
+    from shadowrl.report.figures import report_path, writes_readme
     from shadowrl.notebooks import default_figures_dir
 
     assert default_figures_dir("reduced") == "figures"

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from shadowrl import paper
+from shadowrl.report import paper
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "data")

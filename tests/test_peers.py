@@ -175,7 +175,7 @@ def test_peers_profile_covers_the_peer_set():
 
 def test_peer_table_lists_missing_arms_with_their_command(tmp_path):
     """The peers notebook never trains: an arm without runs is a row naming the command that makes it."""
-    from shadowrl import comparison
+    from shadowrl.report import comparison
 
     table, seeds = comparison.table(str(tmp_path))
     assert len(table) == len(comparison.ARMS) and not seeds
@@ -185,7 +185,7 @@ def test_peer_table_lists_missing_arms_with_their_command(tmp_path):
 
 def test_winners_sentence_counts_seeds_and_lists_missing_arms():
     """The README sentence: the best arm with its seed count against pi^b, and the missing arms split by ';' (labels hold commas)."""
-    from shadowrl import comparison
+    from shadowrl.report import comparison
 
     setting = comparison.ARMS[0].setting
     labels = [a.label for a in comparison.ARMS if a.setting == setting]
@@ -212,7 +212,7 @@ def test_winners_sentence_counts_seeds_and_lists_missing_arms():
 
 def test_winners_lists_every_arm_by_seeds_above_the_baseline_and_names_the_best_peer():
     """Under each setting: arms grouped by k of n seeds above pi^b (most first), and the best arm that is not shadow mode."""
-    from shadowrl import comparison
+    from shadowrl.report import comparison
 
     setting = comparison.ARMS[0].setting
     arms = [a for a in comparison.ARMS if a.setting == setting]
@@ -243,7 +243,7 @@ def test_winners_lists_every_arm_by_seeds_above_the_baseline_and_names_the_best_
 
 
 def test_curriculum_note_and_figure_say_whether_the_guide_horizon_reached_zero(tmp_path):
-    from shadowrl import comparison, plots
+    from shadowrl.report import comparison, plots
 
     rows = [(0, 5000, 4, 4), (0, 10000, 4, 2), (0, 15000, 2, 0), (1, 5000, 4, 4), (1, 10000, 4, 2), (1, 15000, 2, 2)]
     horizons = pd.DataFrame([{"arm": "jump-start RL, curriculum", "setting": "dense ε=0.2", "seed": s, "timesteps": t, "h": h,
@@ -261,7 +261,7 @@ def test_the_curriculum_arm_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
 
     import yaml
 
-    from shadowrl import comparison
+    from shadowrl.report import comparison
     from shadowrl.experiments.sweep import sweep
 
     profile_dir = tmp_path / "profiles"
@@ -288,7 +288,7 @@ def test_peer_table_numbers_on_the_shipped_arms():
     """The complete shipped arms: costs while learning read from train.csv, deployed numbers from eval.csv."""
     import os
 
-    from shadowrl import comparison
+    from shadowrl.report import comparison
 
     data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
     arm = next(a for a in comparison.ARMS if a.experiment == "q_switch_sparse_eps002")
@@ -299,7 +299,7 @@ def test_peer_table_numbers_on_the_shipped_arms():
 
 
 def test_the_agent_decision_variant_arm_has_its_own_runs_at_the_peers_budget():
-    from shadowrl import comparison
+    from shadowrl.report import comparison
 
     prof = profiles.load(comparison.AD_VARIANT_PROFILE)
     arms = [a for a in comparison.ARMS if a.profile == prof.name]
@@ -315,7 +315,7 @@ def test_the_agent_decision_variant_arm_has_its_own_runs_at_the_peers_budget():
 def test_interim_table_holds_the_seed_set_fixed_across_arms(monkeypatch):
     """While the peers land seed by seed: each arm is read on the seeds every arm of its setting has done,
     one value per seed; a setting whose arms are all complete, or that has no common seed, is left out."""
-    from shadowrl import comparison
+    from shadowrl.report import comparison
 
     sparse, dense = comparison._settings()
     first = {a.label: a for a in comparison.ARMS if a.setting == sparse}
@@ -357,7 +357,7 @@ def test_interim_table_holds_the_seed_set_fixed_across_arms(monkeypatch):
 def test_horizon_followup_is_judged_seed_by_seed_against_the_shipped_curriculum(monkeypatch):
     """The pre-registered follow-up (H = 10 against H = 50): paired per seed on the seeds both arms have done,
     interim until all 5 are in, then the majority rule; a setting with no common seed names its command."""
-    from shadowrl import comparison
+    from shadowrl.report import comparison
 
     sparse, dense = comparison._settings()
     goal = {("peers", 0): 0.0, ("peers", 1): 0.1, ("peers", 2): 0.2, ("peers", 3): 0.3, ("peers", 4): 0.4}
@@ -394,7 +394,7 @@ def test_horizon_followup_is_judged_seed_by_seed_against_the_shipped_curriculum(
 
 
 def test_arm_styles_tell_every_arm_apart_and_shadow_mode_from_its_peers():
-    from shadowrl import comparison, plots
+    from shadowrl.report import comparison, plots
 
     labels = list(dict.fromkeys(a.label for a in comparison.ARMS))
     shadow = {a.label for a in comparison.ARMS if a.method == "shadow mode"}
@@ -407,7 +407,7 @@ def test_arm_styles_tell_every_arm_apart_and_shadow_mode_from_its_peers():
 
 def test_readme_peers_block_carries_the_horizon_followup(tmp_path):
     """The README's peers section ends with the follow-up's generated sentences, read from its summary file."""
-    from shadowrl import comparison, readme
+    from shadowrl.report import comparison, readme
 
     (tmp_path / "peers_summary.md").write_text("- the peers line\n")
     (tmp_path / f"{comparison.HORIZON_FOLLOWUP_PROFILE}_summary.md").write_text("- the follow-up line. Verdict: x.\n")

@@ -11,7 +11,7 @@ import os
 
 import pytest
 
-from shadowrl import readme
+from shadowrl.report import readme
 from shadowrl.experiments import profiles
 from shadowrl.notebooks import ROOT, regenerate
 

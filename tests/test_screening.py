@@ -5,8 +5,8 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from shadowrl import analysis, screening
-from shadowrl.screening import CONTROL
+from shadowrl.report import analysis, screening
+from shadowrl.report.screening import CONTROL
 
 DENSE, SPARSE, LAM2 = "agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2"
 STEPS = (40_000, 45_000, 50_000)
@@ -70,7 +70,7 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
 
     import yaml
 
-    from shadowrl import figures
+    from shadowrl.report import figures
     from shadowrl.experiments import profiles
     from shadowrl.experiments.sweep import sweep
 
@@ -239,7 +239,7 @@ def test_a_variant_ranked_below_two_complete_ties_is_out_of_reach():
 
 
 def test_findings_and_readme_name_the_stages(tmp_path):
-    from shadowrl import findings, readme
+    from shadowrl.report import findings, readme
 
     ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
     rows = _full("leader", ranked) + _variant("one_of_two", {(DENSE, 0): 0.9, (LAM2, 0): 0.5}) + _full(CONTROL, set())

@@ -4,7 +4,7 @@ import pytest
 
 import shadowrl
 from shadowrl import AgentDecisionWrapper, BaselinePrefix, TTrain, go_to_goal
-from shadowrl.envs.reach_avoid import ReachAvoidEnv
+from shadowrl.tasks.reach_avoid.env import ReachAvoidEnv
 
 
 def test_t_train_distributions():

@@ -4,7 +4,7 @@ Layout: ``DATA/PROFILE/EXPERIMENT/seed_N/`` with ``eval.csv``, ``train.csv``, ``
 ``model.zip`` (only for experiments with ``save_model``) and the final marker ``DONE``.
 
 A run trains into a sibling temporary directory, writes ``meta.json`` and ``DONE`` there, and is
-then renamed into place in one ``os.replace``. So at any moment, ``kill -9`` included, a
+then renamed into place in one ``os.replace`` (:func:`shadowrl.experiments.execute.execute`; this module only reads). So at any moment, ``kill -9`` included, a
 directory under its final name is complete, and a temporary one never counts. A run counts as
 done only if ``DONE`` holds the hash of the config it was trained with and its files parse.
 """
@@ -14,14 +14,9 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import platform
 import shutil
 import socket
-import subprocess
-import sys
-import time
 from dataclasses import dataclass
-from importlib import metadata
 from typing import Any, Optional
 
 from shadowrl.experiments.config import ExperimentConfig
@@ -29,7 +24,6 @@ from shadowrl.experiments.config import ExperimentConfig
 DONE = "DONE"
 META = "meta.json"
 REQUIRED = ("eval.csv", "train.csv", META)
-PACKAGES = ("shadowrl", "stable-baselines3", "gymnasium", "torch", "numpy", "pandas")
 
 
 HASH_OMITTED_AT_DEFAULT = {
@@ -53,15 +47,35 @@ HASH_OMITTED_AT_DEFAULT = {
 field existed behaves exactly as one with the default, so its cache entry stays valid."""
 
 
-def config_hash(config: ExperimentConfig) -> str:
-    """Hash of everything that affects a run (its config without the seed list and description)."""
+def _same(a: Any, b: Any) -> bool:
+    """Option values equal after JSON (a tuple default and the list a YAML file gives are the same)."""
+    return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+def hashed_fields(config: ExperimentConfig) -> dict[str, Any]:
+    """What the hash covers: the config without the seed list and description, in the form the shipped runs
+    were hashed in. A reach-avoid config hashes as before tasks existed: ``reward`` and ``epsilon`` as fields,
+    its other options as ``env_kwargs`` where they differ from the task's defaults, and no ``task`` field."""
     d = config.to_dict()
     d.pop("seeds")
     d.pop("description")
     for name, default in HASH_OMITTED_AT_DEFAULT.items():
         if d.get(name) == default:
             d.pop(name)
-    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+    if d["task"] == "reach_avoid":
+        from shadowrl.tasks import reach_avoid
+
+        options = d.pop("task_options")
+        d.pop("task")
+        for key in reach_avoid.LEGACY_FIELDS:
+            d[key] = options.pop(key)
+        d["env_kwargs"] = {k: v for k, v in options.items() if not _same(v, reach_avoid.OPTIONS[k])}
+    return d
+
+
+def config_hash(config: ExperimentConfig) -> str:
+    """Hash of everything that affects a run (:func:`hashed_fields`)."""
+    return hashlib.sha256(json.dumps(hashed_fields(config), sort_keys=True).encode()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -102,87 +116,20 @@ def status(data_dir: str, key: RunKey, config: ExperimentConfig) -> str:
     return "done"
 
 
-def _git_commit() -> Optional[str]:
-    try:
-        root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root, capture_output=True, text=True, timeout=10)
-        if out.returncode != 0:
-            return None
-        return out.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
-    except (OSError, subprocess.SubprocessError):
-        return None
-
-
-def _versions() -> dict[str, str]:
-    versions = {"python": sys.version.split()[0]}
-    for name in PACKAGES:
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            versions[name] = "not installed"
-    return versions
-
-
 def read_meta(path: str) -> dict[str, Any]:
     """The ``meta.json`` of the run folder ``path`` (a finished run: the caller has its status)."""
     with open(os.path.join(path, META)) as f:
         return json.load(f)
 
 
-def _atomic_write_json(path: str, data: Any) -> None:
+def atomic_write_json(path: str, data: Any) -> None:
+    """Write JSON so that a reader sees the old file or the whole new one, never a part (``kill -9`` included)."""
     tmp = f"{path}.{os.getpid()}.part"
     with open(tmp, "w") as f:
         json.dump(data, f, indent=1, sort_keys=True)
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
-
-
-def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any = None, commit: Optional[str] = None) -> dict[str, Any]:
-    """Train one run into a temporary directory, then move it into place atomically. Returns meta.
-
-    ``commit`` is the git commit of the code that runs; a sweep passes the one it started from, since
-    its workers keep the code they imported even if the checkout moves on.
-    """
-    from shadowrl.experiments.train import train_run
-
-    final = run_dir(data_dir, key)
-    parent = os.path.dirname(final)
-    os.makedirs(parent, exist_ok=True)
-    tmp = os.path.join(parent, f".{os.path.basename(final)}.tmp-{socket.gethostname()}-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    started = time.time()
-    commit = commit or _git_commit()
-    timing = train_run(config, key.seed, tmp, callback=progress)
-    meta = {
-        "run": str(key),
-        "profile": key.profile,
-        "experiment": key.experiment,
-        "seed": key.seed,
-        "config": config.to_dict(),
-        "config_hash": config_hash(config),
-        "versions": _versions(),
-        "git_commit": commit,
-        "host": socket.gethostname(),
-        "platform": platform.platform(),
-        "cpu": platform.processor() or platform.machine(),
-        "torch_threads": _torch_threads(),
-        "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
-        **timing,
-    }
-    _atomic_write_json(os.path.join(tmp, META), meta)
-    _atomic_write_json(os.path.join(tmp, DONE), {"config_hash": meta["config_hash"], "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
-    if os.path.exists(final):
-        shutil.rmtree(final)
-    os.replace(tmp, final)
-    return meta
-
-
-def _torch_threads() -> int:
-    import torch
-
-    return int(torch.get_num_threads())
 
 
 def clean_temporaries(data_dir: str) -> list[str]:

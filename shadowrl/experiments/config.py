@@ -6,7 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
-from shadowrl.envs.reach_avoid import REWARD_TYPES
+from shadowrl import tasks
 from shadowrl.shadow.agent_switch import DECISION_GRADIENTS, DECISION_MAPS, DECISION_RULES
 from shadowrl.shadow.prefix import TTrain
 from shadowrl.shadow.q_switch import BOOTSTRAPS, DECISION_CRITICS, QSwitchRule, REDUCTIONS
@@ -32,18 +32,19 @@ def _is_num(v: Any) -> bool:
 
 @dataclass(frozen=True)
 class ExperimentConfig:
-    """A training run of the reach-avoid demo, minus the seed. Validated on construction."""
+    """A training run on one task, minus the seed. Validated on construction."""
 
     name: str
     """Experiment name; also the results directory name."""
+    task: str = tasks.DEFAULT_TASK
+    """The system and its baseline: a key of ``shadowrl.tasks.TASKS`` (``reach_avoid``, ``pendulum``, ...)."""
+    task_options: dict = field(default_factory=dict)
+    """The task's options (reach-avoid: ``reward``, ``epsilon``, the obstacle placement), filled from the task's
+    defaults and validated by it; an option the task lacks is an error that names it."""
     switch: str = "q"
     """Who decides who acts: ``none`` (plain RL), ``agent`` (extra action) or ``q`` (critic)."""
     algo: str = "ddpg"
     """SB3 algorithm: ``ddpg``, ``td3``, ``sac`` (any switch) or ``ppo`` (``none``/``agent`` only)."""
-    reward: str = "sparse"
-    """Reward type of the env: ``sparse`` or ``dense``."""
-    epsilon: float = 0.02
-    """Goal radius, > 0 (the paper uses 0.02 and 0.2)."""
     lam: float = 0.0
     """Regularisation strength lambda >= 0 of ``-lam * ||a^a - a^b||`` (agent switch only)."""
     eta: float = 0.5
@@ -118,8 +119,6 @@ class ExperimentConfig:
     """Polyak coefficient in (0, 1]."""
     action_noise: float = 0.1
     """Std of Gaussian exploration noise on scaled actions (DDPG/TD3), >= 0."""
-    env_kwargs: dict = field(default_factory=dict)
-    """Extra ``ReachAvoidEnv`` arguments (obstacle placement), passed through and validated by the env."""
     save_model: bool = False
     """Keep the final model in the results directory (only where a notebook needs it)."""
     description: str = ""
@@ -134,10 +133,8 @@ class ExperimentConfig:
             _fail("algo", f"one of {ALGOS}", self.algo)
         if self.switch == "q" and self.algo not in OFF_POLICY:
             _fail("algo", f"one of {OFF_POLICY} for switch='q'", self.algo)
-        if self.reward not in REWARD_TYPES:
-            _fail("reward", f"one of {REWARD_TYPES}", self.reward)
-        if not (_is_num(self.epsilon) and self.epsilon > 0):
-            _fail("epsilon", "a number > 0", self.epsilon)
+        task = tasks.get(self.task)
+        object.__setattr__(self, "task_options", task.options(self.task_options, where="ExperimentConfig.task_options"))
         if not (_is_num(self.lam) and self.lam >= 0):
             _fail("lam", "a number >= 0", self.lam)
         if not (_is_num(self.eta) and 0 <= self.eta <= 1):
@@ -210,8 +207,6 @@ class ExperimentConfig:
             _fail("tau", "a number in (0, 1]", self.tau)
         if not (_is_num(self.action_noise) and self.action_noise >= 0):
             _fail("action_noise", "a number >= 0", self.action_noise)
-        if not isinstance(self.env_kwargs, dict):
-            _fail("env_kwargs", "a mapping", self.env_kwargs)
         if self.peer is not None:
             if self.peer not in PEERS:
                 _fail("peer", f"None or one of {PEERS}", self.peer)
@@ -257,15 +252,30 @@ class ExperimentConfig:
     def q_rule(self) -> QSwitchRule:
         return QSwitchRule(margin=float(self.q_margin), bootstrap=self.q_bootstrap, reduction=self.q_reduction, critic=self.q_critic)
 
-    def env_kwargs_full(self) -> dict[str, Any]:
-        return {"epsilon": self.epsilon, "reward": self.reward, **self.env_kwargs}
+    @property
+    def task_spec(self) -> "tasks.Task":
+        return tasks.get(self.task)
+
+    def option(self, name: str) -> Any:
+        """One task option (``config.option("epsilon")``), with an error naming the task's options."""
+        if name not in self.task_options:
+            raise KeyError(f"task {self.task!r} has no option {name!r}; known: {sorted(self.task_options)}")
+        return self.task_options[name]
 
     def replace(self, **changes: Any) -> "ExperimentConfig":
-        """A copy with some fields changed (validated again). Unknown fields raise ``ValueError``."""
+        """A copy with some fields changed (validated again). Unknown fields raise ``ValueError``.
+
+        ``task_options`` are merged into the current ones, so ``replace(task_options={"epsilon": 0.2})`` keeps
+        the other options; a change of ``task`` starts from the new task's defaults."""
+        changes = _legacy_to_task_options(changes, self.task_options if changes.get("task", self.task) == self.task else {})
         known = {f.name for f in dataclasses.fields(self)}
         unknown = set(changes) - known
         if unknown:
-            raise ValueError(f"unknown ExperimentConfig field(s) {sorted(unknown)}")
+            raise ValueError(f"unknown ExperimentConfig field(s) {sorted(unknown)}; known: {sorted(known)}")
+        if changes.get("task", self.task) != self.task:
+            changes.setdefault("task_options", {})
+        elif "task_options" in changes and isinstance(changes["task_options"], dict):
+            changes["task_options"] = {**self.task_options, **changes["task_options"]}
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
@@ -276,11 +286,39 @@ class ExperimentConfig:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "ExperimentConfig":
+        """From :meth:`to_dict`, or from the ``meta.json`` of a run made before tasks existed (``reward``,
+        ``epsilon`` and ``env_kwargs`` fields: the reach-avoid task's options)."""
+        data = _legacy_to_task_options(dict(data), {})
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = set(data) - known
         if unknown:
             raise ValueError(f"unknown ExperimentConfig field(s) {sorted(unknown)}; known: {sorted(known)}")
         return cls(**data)
+
+
+LEGACY_REACH_AVOID_FIELDS = ("reward", "epsilon", "env_kwargs")
+"""Fields of configs made before tasks existed: reach-avoid options now (``env_kwargs`` held the rest)."""
+
+
+def _legacy_to_task_options(data: dict[str, Any], base: dict[str, Any]) -> dict[str, Any]:
+    """``reward=``, ``epsilon=`` and ``env_kwargs=`` of the reach-avoid configs made before tasks existed, as
+    ``task_options`` over ``base``; anything else passes through."""
+    legacy = [k for k in LEGACY_REACH_AVOID_FIELDS if k in data]
+    if not legacy:
+        return data
+    if data.get("task", tasks.DEFAULT_TASK) != "reach_avoid":
+        raise ValueError(f"ExperimentConfig: {legacy} are reach-avoid options; pass them in task_options for task {data.get('task')!r}")
+    data = dict(data)
+    options = {**base, **dict(data.get("task_options") or {})}
+    extra = data.pop("env_kwargs", None) or {}
+    if not isinstance(extra, dict):
+        _fail("env_kwargs", "a mapping", extra)
+    options.update(extra)
+    for key in ("reward", "epsilon"):
+        if key in data:
+            options[key] = data.pop(key)
+    data["task_options"] = options
+    return data
 
 
 def field_docs() -> dict[str, str]:

@@ -25,22 +25,22 @@ def _build() -> dict[str, ExperimentConfig]:
     for reward in ("sparse", "dense"):
         for eps, tag in ((0.02, "eps002"), (0.2, "eps02")):
             exps.append(ExperimentConfig(
-                name=f"agent_only_{reward}_{tag}", switch="none", reward=reward, epsilon=eps,
+                name=f"agent_only_{reward}_{tag}", switch="none", task_options={"reward": reward, "epsilon": eps},
                 description=f"pi^a only, {reward}, eps={eps:g}"))
     # Fig. 3 and the lambda sweep: control authority by agent.
     exps.append(ExperimentConfig(
-        name="agent_decision_dense_eps02", switch="agent", reward="dense", epsilon=0.2,
+        name="agent_decision_dense_eps02", switch="agent", task_options={"reward": "dense", "epsilon": 0.2},
         description="agent decision, dense, eps=0.2"))
     for lam in LAMBDA_SWEEP:
         exps.append(ExperimentConfig(
-            name=_lam_name(lam), switch="agent", reward="sparse", epsilon=0.02, lam=lam,
+            name=_lam_name(lam), switch="agent", task_options={"reward": "sparse", "epsilon": 0.02}, lam=lam,
             description=f"agent decision, sparse, eps=0.02, lambda={lam:g}"))
     # Fig. 4 and 5: control authority by Q-value, our default rule and the paper's plain rule.
     exps.append(ExperimentConfig(
-        name="q_switch_sparse_eps002", switch="q", reward="sparse", epsilon=0.02, save_model=True,
+        name="q_switch_sparse_eps002", switch="q", task_options={"reward": "sparse", "epsilon": 0.02}, save_model=True,
         description="Q switch (switch target, twin-critic min), sparse, eps=0.02", **DEFAULT_Q_SWITCH))
     exps.append(ExperimentConfig(
-        name="q_switch_plain_sparse_eps002", switch="q", reward="sparse", epsilon=0.02,
+        name="q_switch_plain_sparse_eps002", switch="q", task_options={"reward": "sparse", "epsilon": 0.02},
         description="Q switch, paper's plain rule, sparse, eps=0.02", **PAPER_Q_SWITCH))
     return {e.name: e for e in exps}
 
@@ -57,11 +57,11 @@ def _build_peers() -> dict[str, ExperimentConfig]:
     for reward, eps, tag in PEER_SETTINGS:
         for peer, label in (("jsrl_curriculum", "jump-start RL, curriculum"), ("jsrl_random", "jump-start RL, random horizon"),
                             ("residual", "residual RL")):
-            exps.append(ExperimentConfig(name=f"peer_{peer}_{tag}", switch="none", peer=peer, reward=reward, epsilon=eps,
+            exps.append(ExperimentConfig(name=f"peer_{peer}_{tag}", switch="none", peer=peer, task_options={"reward": reward, "epsilon": eps},
                                          description=f"{label}, {reward}, eps={eps:g}"))
-    exps.append(ExperimentConfig(name="q_switch_dense_eps02", switch="q", reward="dense", epsilon=0.2,
+    exps.append(ExperimentConfig(name="q_switch_dense_eps02", switch="q", task_options={"reward": "dense", "epsilon": 0.2},
                                  description="Q switch (switch target, twin-critic min), dense, eps=0.2", **DEFAULT_Q_SWITCH))
-    exps.append(ExperimentConfig(name="q_switch_plain_dense_eps02", switch="q", reward="dense", epsilon=0.2,
+    exps.append(ExperimentConfig(name="q_switch_plain_dense_eps02", switch="q", task_options={"reward": "dense", "epsilon": 0.2},
                                  description="Q switch, paper's plain rule, dense, eps=0.2", **PAPER_Q_SWITCH))
     return {e.name: e for e in exps}
 

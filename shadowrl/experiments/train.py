@@ -4,39 +4,38 @@ from __future__ import annotations
 
 import os
 import time
-from typing import Any, Callable, Optional
+from typing import Any, Optional
 
-import gymnasium as gym
 import numpy as np
-from stable_baselines3 import DDPG, PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from shadowrl.callbacks import ShadowEvalCallback, TrainingEpisodeLogger
-from shadowrl.controllers import ControllerLike, go_to_goal
+from shadowrl.controllers import ControllerLike
 from shadowrl.evaluation import make_test_set
 from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.experiments.runfiles import (
+    EVAL_CSV,
+    JSRL_CSV,
+    JSRL_EVAL_EPISODES,
+    JSRL_EVAL_SEED_OFFSET,
+    MODEL_FILE,
+    PLAIN_ALGOS,
+    TRAIN_CSV,
+    env_factory,
+    task_baseline,
+)
 from shadowrl.networks import BoxRescaleExtractor
 from shadowrl.shadow.q_switch import SHADOW_ALGOS
 from shadowrl.shadow.wrap import make_shadow_env
 
-PLAIN_ALGOS = {"ddpg": DDPG, "td3": TD3, "sac": SAC, "ppo": PPO}
-EVAL_CSV, TRAIN_CSV, MODEL_FILE, JSRL_CSV = "eval.csv", "train.csv", "model.zip", "jsrl.csv"
-JSRL_EVAL_EPISODES, JSRL_EVAL_SEED_OFFSET = 20, 3_000_000
-"""The jump-start curriculum's own evaluation episodes (the JSRL package's default count), disjoint from the test set."""
+__all__ = ["EVAL_CSV", "JSRL_CSV", "JSRL_EVAL_EPISODES", "JSRL_EVAL_SEED_OFFSET", "MODEL_FILE", "TRAIN_CSV", "build_model", "env_factory",
+           "task_baseline", "train_run", "training_env"]
 
 
-def env_factory(config: ExperimentConfig) -> Callable[[], gym.Env]:
-    """Plain reach-avoid envs with the config's reward, epsilon and obstacle placement (time limit 100)."""
-    import shadowrl  # noqa: F401  (registers the env id)
-
-    kwargs = config.env_kwargs_full()
-    return lambda: gym.make("shadowrl/ReachAvoid-v0", **kwargs)
-
-
-def training_env(config: ExperimentConfig, baseline: ControllerLike = go_to_goal) -> DummyVecEnv:
+def training_env(config: ExperimentConfig, baseline: Optional[ControllerLike] = None) -> DummyVecEnv:
     """The config's env wrapped for training: baseline prefix and switch (one env, as the runs use).
 
     Peers: residual RL wraps the prefixed env in :class:`ResidualWrapper` (the prefix runs the baseline
@@ -49,6 +48,7 @@ def training_env(config: ExperimentConfig, baseline: ControllerLike = go_to_goal
     from shadowrl.shadow.prefix import BaselinePrefix
 
     make_env = env_factory(config)
+    baseline = baseline if baseline is not None else task_baseline(config)
     if config.peer == "residual":
         return DummyVecEnv([lambda: Monitor(ResidualWrapper(BaselinePrefix(make_env(), baseline, config.t_train_dist), baseline, config.residual_scale))])
     record = stores_prefix(config)
@@ -71,8 +71,17 @@ def stores_prefix(config: ExperimentConfig) -> bool:
     return config.store_prefix or (config.peer or "").startswith("jsrl")
 
 
-def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: ControllerLike = go_to_goal, verbose: int = 0) -> BaseAlgorithm:
+def resolved_critics(config: ExperimentConfig) -> int:
+    """The config's critics for DDPG/TD3, with SB3's defaults (DDPG 1, TD3 2) spelled out: the package's
+    learners default to twin critics, and a config that names none ran with SB3's."""
+    if config.n_critics is not None:
+        return int(config.n_critics)
+    return 1 if config.algo == "ddpg" else 2
+
+
+def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optional[ControllerLike] = None, verbose: int = 0) -> BaseAlgorithm:
     """The SB3 model a config describes, on an already wrapped training env."""
+    baseline = baseline if baseline is not None else task_baseline(config)
     kwargs: dict[str, Any] = {"seed": seed, "verbose": verbose, "device": "cpu", "learning_rate": config.learning_rate, "gamma": config.gamma}
     extractor = {"features_extractor_class": BoxRescaleExtractor} if config.obs_rescale else {}
     if config.algo == "ppo":
@@ -80,7 +89,8 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Control
         kwargs["batch_size"] = min(config.batch_size, 2048)
     else:
         kwargs.update(
-            policy_kwargs={"net_arch": list(config.net_arch), **({} if config.n_critics is None else {"n_critics": config.n_critics}), **extractor},
+            policy_kwargs={"net_arch": list(config.net_arch), **({"n_critics": resolved_critics(config)} if config.algo in ("ddpg", "td3") else
+                                                                   {} if config.n_critics is None else {"n_critics": config.n_critics}), **extractor},
             batch_size=config.batch_size,
             # room for every learner step, and for the prefix transitions where they are stored too (at most one
             # per learner step while the prefix is at most half the horizon)
@@ -101,14 +111,16 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Control
             q_reduction=rule.reduction, q_critic=rule.critic, store_prefix=config.store_prefix, **kwargs,
         )
     if config.switch == "agent":
-        from shadowrl.networks import invert_decision_gradients
+        from shadowrl.shadow.agent_decision import AGENT_DECISION_ALGOS
         from shadowrl.shadow.agent_switch import labelled_baseline_learner
 
-        cls = labelled_baseline_learner(PLAIN_ALGOS[config.algo]) if config.store_prefix else PLAIN_ALGOS[config.algo]
-        model = cls("MlpPolicy", env, **kwargs)
-        if config.decision_gradient != "plain":
-            invert_decision_gradients(model, config.decision_gradient)
-        return model
+        if config.algo in AGENT_DECISION_ALGOS:
+            kwargs["decision_gradient"] = config.decision_gradient
+            base = AGENT_DECISION_ALGOS[config.algo]
+        else:
+            base = PLAIN_ALGOS[config.algo]
+        cls = labelled_baseline_learner(base) if config.store_prefix else base
+        return cls("MlpPolicy", env, **kwargs)
     if (config.peer or "").startswith("jsrl"):
         from shadowrl.peers.jump_start import JumpStartDDPG
 
@@ -125,7 +137,7 @@ def train_run(
     config: ExperimentConfig,
     seed: int,
     out_dir: str,
-    baseline: ControllerLike = go_to_goal,
+    baseline: Optional[ControllerLike] = None,
     progress_bar: bool = False,
     callback: Optional[BaseCallback] = None,
     verbose: int = 0,
@@ -135,6 +147,7 @@ def train_run(
     Returns timing facts for ``meta.json``. The caller owns atomicity (see :mod:`shadowrl.experiments.cache`).
     """
     os.makedirs(out_dir, exist_ok=True)
+    baseline = baseline if baseline is not None else task_baseline(config)
     make_env = env_factory(config)
     train_env = training_env(config, baseline)
     model = build_model(config, seed, train_env, baseline=baseline, verbose=verbose)

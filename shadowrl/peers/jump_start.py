@@ -76,7 +76,7 @@ class JumpStartCurriculum(BaseCallback):
     on ``scenarios`` (not the test set), and move ``h`` one stage down when the return is within
     ``tolerance`` (relative) of the best so far. Writes ``timesteps, h, return, best, next_h`` to ``csv_path``:
     ``h`` is the horizon evaluated, ``next_h`` the one used from then on (the schedule, read back by
-    :func:`shadowrl.comparison.curriculum_horizons`). Evaluations stop once ``h`` is 0.
+    :func:`shadowrl.report.comparison.curriculum_horizons`). Evaluations stop once ``h`` is 0.
     """
 
     def __init__(self, env_fn: Callable, scenarios: Sequence[dict], guide: ControllerLike, max_horizon: int, n_stages: int,

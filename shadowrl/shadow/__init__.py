@@ -1,5 +1,6 @@
 """The shadow-mode parts. They know no specific env: any Gymnasium env, any batched controller."""
 
+from shadowrl.shadow.agent_decision import AgentDecisionDDPG, AgentDecisionTD3
 from shadowrl.shadow.agent_switch import AgentDecisionWrapper
 from shadowrl.shadow.combined import CombinedPolicy
 from shadowrl.shadow.prefix import BaselinePrefix, TTrain
@@ -7,6 +8,8 @@ from shadowrl.shadow.q_switch import QSwitchRule, ShadowDDPG, ShadowSAC, ShadowT
 from shadowrl.shadow.wrap import make_shadow_env
 
 __all__ = [
+    "AgentDecisionDDPG",
+    "AgentDecisionTD3",
     "AgentDecisionWrapper",
     "BaselinePrefix",
     "CombinedPolicy",

@@ -25,9 +25,10 @@ class CombinedPolicy:
         model trained on an :class:`AgentDecisionWrapper` env (``switch="agent"``)
     :param baseline: batched baseline controller; defaults to ``model.baseline`` for the Q switch
     :param switch: ``"q"`` or ``"agent"``; inferred from the model if left out
-    :param eta: threshold for ``switch="agent"``
+    :param eta: threshold for ``switch="agent"``; default: the model's own (an :class:`AgentDecisionDDPG`/``TD3``
+        keeps the wrapper's), else 0.5. Raising it at deployment trades agent share for the baseline's steps.
     :param decision_map: ``switch="agent"``: how the raw decision output maps to ``a_decision``
-        (the wrapper's ``mapping``; see :func:`shadowrl.shadow.agent_switch.decision_probability`)
+        (the wrapper's ``mapping``; see :func:`shadowrl.shadow.agent_switch.decision_probability`); default: the model's own, else ``"linear"``
     :param deterministic: use the deterministic agent action (evaluation) or the exploring one
     """
 
@@ -36,9 +37,9 @@ class CombinedPolicy:
         model: Any,
         baseline: Optional[ControllerLike] = None,
         switch: Optional[str] = None,
-        eta: float = 0.5,
+        eta: Optional[float] = None,
         deterministic: bool = True,
-        decision_map: str = "linear",
+        decision_map: Optional[str] = None,
     ) -> None:
         if switch is None:
             switch = "q" if isinstance(model, QSwitchMixin) else "agent"
@@ -53,8 +54,8 @@ class CombinedPolicy:
         self.model = model
         self.baseline = baseline
         self.switch = switch
-        self.eta = check_eta(eta)
-        self.decision_map = check_choice("decision_map", decision_map, DECISION_MAPS)
+        self.eta = check_eta(eta if eta is not None else getattr(model, "eta", 0.5))
+        self.decision_map = check_choice("decision_map", decision_map or getattr(model, "decision_map", "linear"), DECISION_MAPS)
         self.deterministic = deterministic
         space = model.action_space
         n = space.shape[0] - (1 if switch == "agent" else 0)

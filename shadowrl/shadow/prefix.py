@@ -15,6 +15,7 @@ import gymnasium as gym
 import numpy as np
 
 from shadowrl.controllers import ControllerLike, act
+from shadowrl.scenarios import has_scenarios, scenario_of
 
 T_TRAIN_DISTRIBUTIONS = ("none", "uniform", "geometric")
 
@@ -97,7 +98,7 @@ class BaselinePrefix(gym.Wrapper):
         while True:
             obs, info = self.env.reset(seed=seed, options=options)
             seed = None
-            scenario = self.env.unwrapped.get_scenario() if hasattr(self.env.unwrapped, "get_scenario") else None
+            scenario = scenario_of(self.env) if has_scenarios(self.env) else None
             t_train = self.t_train.sample(self.np_random) if allow_prefix else 0
             prefix_return, length, ended = 0.0, 0, False
             transitions = []

@@ -5,8 +5,8 @@ At every step the agent's action ``a^a`` runs only if ``Q(s, a^a) > Q(s, a^b) + 
 ``no_grad``. The replay buffer stores the action that actually ran.
 
 The paper's plain rule is ``margin=0``, ``bootstrap="actor"`` (the critic's target is SB3's
-usual ``Q'(s', mu'(s'))``). That rule lets the agent take over almost everywhere in our tests (see
-``docs/q_switch.md``), so the classes also offer:
+usual ``Q'(s', mu'(s'))``), ``preset="paper"``. That rule lets the agent take over almost everywhere in our
+tests (see ``docs/q_switch.md``), so the classes default to ``preset="default"`` and also offer:
 
 - ``bootstrap="switch"``: the critic's target evaluates the *combined* policy at ``s'``:
   ``y = r + gamma * Q'(s', c(s'))`` with ``c(s')`` chosen between ``mu'(s')`` and ``a^b(s')`` by
@@ -112,8 +112,21 @@ class _CombinedPolicyTarget:
         return getattr(self._critic_target, name)
 
 
+Q_SWITCH_PRESETS: dict[str, dict[str, Any]] = {
+    "default": {"q_margin": 0.0, "q_bootstrap": "switch", "q_reduction": "min", "q_critic": "online", "n_critics": 2},
+    "paper": {"q_margin": 0.0, "q_bootstrap": "actor", "q_reduction": "q1", "q_critic": "online", "n_critics": None},
+}
+"""The rule each preset names. ``default``: the critic values the combined policy and twin critics decide by
+their minimum (docs/q_switch.md: chosen on seeds 0-1, confirmed on held-out seeds 5-9); ``paper``: the
+paper's plain rule with the algorithm's own critics (``None``: SB3's default, one for DDPG)."""
+
+
 class QSwitchMixin:
-    """Adds the Q switch to an SB3 off-policy algorithm with a continuous critic (DDPG, TD3, SAC)."""
+    """Adds the Q switch to an SB3 off-policy algorithm with a continuous critic (DDPG, TD3, SAC).
+
+    ``preset`` fills every rule argument left as ``None`` (and ``n_critics`` where ``policy_kwargs`` lacks it):
+    ``"default"`` is the rule confirmed to learn here, ``"paper"`` the paper's plain rule.
+    """
 
     q_rule: QSwitchRule
     baseline: Optional[ControllerLike]
@@ -124,14 +137,28 @@ class QSwitchMixin:
         env: Any,
         baseline: Optional[ControllerLike] = None,
         switch: str = "q",
-        q_margin: float = 0.0,
-        q_bootstrap: str = "actor",
-        q_reduction: str = "q1",
-        q_critic: str = "online",
+        q_margin: Optional[float] = None,
+        q_bootstrap: Optional[str] = None,
+        q_reduction: Optional[str] = None,
+        q_critic: Optional[str] = None,
         store_prefix: bool = False,
+        preset: str = "default",
+        policy_kwargs: Optional[dict[str, Any]] = None,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
+        if preset not in Q_SWITCH_PRESETS:
+            raise ValueError(f"preset must be one of {tuple(Q_SWITCH_PRESETS)}, got {preset!r}")
+        settings = Q_SWITCH_PRESETS[preset]
+        self.preset = preset
+        q_margin = settings["q_margin"] if q_margin is None else q_margin
+        q_bootstrap = q_bootstrap or settings["q_bootstrap"]
+        q_reduction = q_reduction or settings["q_reduction"]
+        q_critic = q_critic or settings["q_critic"]
+        policy_kwargs = dict(policy_kwargs or {})
+        if settings["n_critics"] is not None:
+            policy_kwargs.setdefault("n_critics", settings["n_critics"])
+        kwargs["policy_kwargs"] = policy_kwargs
         if switch not in SWITCHES:
             raise ValueError(
                 f"switch must be one of {SWITCHES} for {type(self).__name__}, got {switch!r}; for control "
@@ -227,10 +254,9 @@ class QSwitchMixin:
 class ShadowDDPG(QSwitchMixin, DDPG):
     """DDPG in shadow mode with control authority by Q-value.
 
-    ``ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, switch="q", q_margin=..., q_bootstrap=...)``;
-    all other arguments are DDPG's. The defaults are the paper's plain rule. The rule this package
-    recommends and uses in its experiments is ``q_bootstrap="switch", q_reduction="min"`` with
-    ``policy_kwargs={"n_critics": 2}`` (see ``docs/q_switch.md``).
+    ``ShadowDDPG("MlpPolicy", env, baseline=controller)`` uses the package's default rule: the critic's
+    target values the combined policy, and two critics decide by their minimum (``docs/q_switch.md``).
+    ``preset="paper"`` is the paper's plain rule (one critic, SB3's actor target). All other arguments are DDPG's.
     """
 
 

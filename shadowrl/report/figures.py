@@ -15,14 +15,14 @@ import numpy as np
 import pandas as pd
 
 import shadowrl
-from shadowrl import analysis, plots
-from shadowrl.controllers import go_to_goal
+from shadowrl.report import analysis, plots
+from shadowrl.tasks.reach_avoid.baseline import go_to_goal
 from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles, registry
 from shadowrl.experiments.cache import RunKey, run_dir
-from shadowrl.heatmap import SAME_ACTION_TOL, decision_grid
-from shadowrl import paper as paper_curves
-from shadowrl.reproduction import (
+from shadowrl.tasks.reach_avoid.decision_map import SAME_ACTION_TOL, decision_grid
+from shadowrl.report import paper as paper_curves
+from shadowrl.report.reproduction import (
     CLAIM_EXPERIMENTS, SEED_QUORUM, SIGNATURE_TOLERANCE, TREND_WINDOW, agent_share_definitions, per_seed_table,
     reproduction_table, trend_table,
 )
@@ -105,17 +105,13 @@ def reward_examples(figures_dir: str) -> pd.DataFrame:
 
 def load_model(profile: str, experiment: str, seed: int, data_dir: str):
     """The saved model of a finished run (experiments with ``save_model``)."""
-    from stable_baselines3.common.base_class import BaseAlgorithm
-
-    from shadowrl.experiments.train import PLAIN_ALGOS
-    from shadowrl.shadow.q_switch import SHADOW_ALGOS
+    from shadowrl.experiments.runfiles import MODEL_FILE, model_class
 
     config = profiles.load(profile).config(experiment)
     if not config.save_model:
         raise ValueError(f"experiment {experiment!r} does not keep its model (save_model is false)")
-    path = os.path.join(run_dir(data_dir, RunKey(profiles.load(profile).name, experiment, seed)), "model.zip")
-    cls: type[BaseAlgorithm] = SHADOW_ALGOS[config.algo] if config.switch == "q" else PLAIN_ALGOS[config.algo]
-    return cls.load(path, device="cpu"), config
+    path = os.path.join(run_dir(data_dir, RunKey(profiles.load(profile).name, experiment, seed)), MODEL_FILE)
+    return model_class(config).load(path, device="cpu"), config
 
 
 def combined_episode(profile: str, data_dir: str, figures_dir: str, seed: int = 0, scenario: Optional[dict] = None, experiment: str = registry.HEATMAP_EXPERIMENT):
@@ -123,7 +119,7 @@ def combined_episode(profile: str, data_dir: str, figures_dir: str, seed: int = 
     model, config = load_model(profile, experiment, seed, data_dir)
     policy = CombinedPolicy(model)
     scenario = scenario or DEFAULT_HEATMAP_SCENARIO
-    env = _env_fn(config.epsilon)()
+    env = _env_fn(config.option("epsilon"))()
     obs, _ = env.reset(options=scenario)
     steps, done, info = [], False, {}
     while not done:
@@ -137,7 +133,7 @@ def combined_episode(profile: str, data_dir: str, figures_dir: str, seed: int = 
     share = np.mean([s["agent_acted"] for s in steps])
     title = (f"One episode of $\\pi^c$ ({experiment}, seed {seed}): {outcome} in {len(steps)} steps, agent acts in {share:.0%}\n"
              f"{analysis.run_facts(profile, [experiment], data_dir)}")
-    fig = plots.episode_arrows(scenario, steps, config.epsilon, title)
+    fig = plots.episode_arrows(scenario, steps, config.option("epsilon"), title)
     plots.save_figure(fig, "fig1b_combined_episode", figures_dir)
     return fig
 
@@ -175,7 +171,7 @@ def fig3_agent_decision(profile: str, data_dir: str, figures_dir: str, variant: 
     if variant is None:
         df, facts, name = analysis.load_eval(profile, exps, data_dir), analysis.run_facts(profile, exps, data_dir), "fig3_agent_decision"
     else:
-        from shadowrl import screening
+        from shadowrl.report import screening
 
         df, facts = screening.variant_eval(data_dir, variant)
         curves, name = [c for c in curves if c[0] in set(df.experiment)], f"fig3_agent_decision_{variant}"
@@ -193,7 +189,7 @@ def lambda_sweep(profile: str, data_dir: str, figures_dir: str, variant: Optiona
     if variant is None:
         df, facts, name = analysis.load_eval(profile, exps, data_dir), analysis.run_facts(profile, exps, data_dir), "lambda_sweep"
     else:
-        from shadowrl import screening
+        from shadowrl.report import screening
 
         df, facts = screening.variant_eval(data_dir, variant)
         df, name = df[df.experiment.isin(exps)], f"lambda_sweep_{variant}"
@@ -233,7 +229,7 @@ def _decision_grids(profile: str, data_dir: str, scenario: Optional[dict], grid_
     exp = registry.HEATMAP_EXPERIMENT
     config = profiles.load(profile).config(exp)
     return {s: decision_grid(CombinedPolicy(load_model(profile, exp, s, data_dir)[0]), scenario or DEFAULT_HEATMAP_SCENARIO,
-                             config.epsilon, n=grid_size) for s in config.seeds}
+                             config.option("epsilon"), n=grid_size) for s in config.seeds}
 
 
 def _grid_stats(grids: dict[int, Any]) -> pd.DataFrame:
@@ -251,7 +247,7 @@ HEATMAP_SCENARIOS = 5
 
 def blocked_test_scenarios(epsilon: float, n: int = HEATMAP_SCENARIOS, seed_offset: int = 1_000_000, search: int = 100) -> list[dict]:
     """The first ``n`` test scenarios whose obstacle stops the baseline from its start position."""
-    from shadowrl.heatmap import baseline_blocked, scenario_observations
+    from shadowrl.tasks.reach_avoid.decision_map import baseline_blocked, scenario_observations
 
     out = []
     for sc in make_test_set(_env_fn(epsilon), search, seed_offset=seed_offset):
@@ -270,11 +266,11 @@ def heatmap_seed_stats(profile: str, data_dir: str, n_scenarios: int = HEATMAP_S
     """Per seed, the decision map's agent share where the baseline is stuck and elsewhere, averaged over
     ``n_scenarios`` test scenarios in which the baseline gets stuck (not one picked scenario)."""
     config = profiles.load(profile).config(experiment)
-    scenarios = blocked_test_scenarios(config.epsilon, n_scenarios, seed_offset=config.test_seed_offset)
+    scenarios = blocked_test_scenarios(config.option("epsilon"), n_scenarios, seed_offset=config.test_seed_offset)
     rows = []
     for seed in config.seeds:
         policy = CombinedPolicy(load_model(profile, experiment, seed, data_dir)[0])
-        st = pd.DataFrame([decision_grid(policy, sc, config.epsilon, n=grid_size).stats() for sc in scenarios])
+        st = pd.DataFrame([decision_grid(policy, sc, config.option("epsilon"), n=grid_size).stats() for sc in scenarios])
         rows.append({"seed": seed, "agent_share_blocked": st.agent_share_blocked.mean(), "agent_share_free": st.agent_share_free.mean(),
                      "margin": st.agent_share_blocked.mean() - st.agent_share_free.mean(), "scenarios": len(scenarios)})
     return pd.DataFrame(rows)
@@ -288,7 +284,7 @@ def fig5_heatmap(profile: str, data_dir: str, figures_dir: str, seed: int = 0, s
         raise ValueError(f"notebook parameter 'seed' must be one of {list(config.seeds)}, got {seed!r}")
     grids = _decision_grids(profile, data_dir, scenario, grid_size)
     stats = _grid_stats(grids)
-    fig = plots.decision_heatmap(grids[seed], config.epsilon, f"Fig. 5: Q-switch decision over agent positions ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
+    fig = plots.decision_heatmap(grids[seed], config.option("epsilon"), f"Fig. 5: Q-switch decision over agent positions ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
     plots.save_figure(fig, "fig5_decision_heatmap", figures_dir)
     analysis.write_table(stats.round(3), "heatmap_stats", _tables(figures_dir), caption=f"Decision map statistics per seed ({grid_size}×{grid_size} grid); the agent shares leave out the positions where both actions agree within {SAME_ACTION_TOL:g} (same_action_fraction).")
     return fig, stats
@@ -330,7 +326,7 @@ def summary_tables(profile: str, data_dir: str, figures_dir: str) -> tuple[pd.Da
 REPO_FIGURES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "figures")
 REPORT_TEMPLATE = """# Reproduction report
 
-Generated by `notebooks/08_summary_tables.ipynb` (`shadowrl.figures.reproduction`) from the results in
+Generated by `notebooks/08_summary_tables.ipynb` (`shadowrl.report.figures.reproduction`) from the results in
 `data/{profile}/` and the paper's curves in `data/paper/`; do not edit by hand, rerun `make figures PROFILE={profile}`.
 
 **Budget: {facts}.** The paper trains for 8·10⁵ steps per run. Numbers are final test-set evaluations
@@ -433,7 +429,7 @@ def heldout_confirmation(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame,
 
     Writes ``tables/heldout_q_switch`` and, once the held-out runs exist, ``margin_tradeoff`` (figure and table).
     """
-    from shadowrl import confirmation
+    from shadowrl.report import confirmation
 
     table, verdict = confirmation.heldout_table(data_dir)
     tradeoff = confirmation.margin_tradeoff(data_dir)
@@ -451,7 +447,7 @@ def heldout_confirmation(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame,
 
 def agent_share_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:
     """The agent share under each reading of "over 90 % baseline steps" (see ``agent_share_definitions``)."""
-    from shadowrl.reproduction import SHARE_CLAIMS
+    from shadowrl.report.reproduction import SHARE_CLAIMS
 
     exps = list(SHARE_CLAIMS)
     table = agent_share_definitions(analysis.load_eval(profile, exps, data_dir), analysis.load_train(profile, exps, data_dir))
@@ -532,7 +528,7 @@ test set, every agent-decision experiment; criterion in docs/decisions.md). {con
 
 def _screen_table(table: pd.DataFrame) -> str:
     """The screen's summary for the report: short stages, and the reasons below the table."""
-    from shadowrl import screening
+    from shadowrl.report import screening
 
     if not len(table):
         return ""
@@ -542,7 +538,7 @@ def _screen_table(table: pd.DataFrame) -> str:
 
 def agent_decision_section(data_dir: str) -> str:
     """The REPRODUCTION.md section on the agent-decision screen and confirmation, generated from the study runs."""
-    from shadowrl import screening
+    from shadowrl.report import screening
 
     prof = profiles.load(screening.SCREEN_PROFILE)
     try:
@@ -561,14 +557,21 @@ def agent_decision_section(data_dir: str) -> str:
         confirm=screening.CONFIRM_PROFILE, confirm_note=confirm_note, confirm_tables=confirm_tables).rstrip() + "\n"
 
 
+def _default_placement(config) -> bool:
+    """Is the config's reach-avoid env the default one but for its reward and ε?"""
+    from shadowrl.tasks import reach_avoid
+
+    return all(config.task_options[k] == v for k, v in reach_avoid.OPTIONS.items() if k not in reach_avoid.LEGACY_FIELDS)
+
+
 def per_seed_final(profile: str, data_dir: str, figures_dir: str, eval_df: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Each claim's final numbers seed by seed, with the constant action pi^a matches (and the signatures used)."""
     exps = list(CLAIM_EXPERIMENTS)
     ev = analysis.load_eval(profile, exps, data_dir) if eval_df is None else eval_df
     prof = profiles.load(profile)
-    signature_table = constant_action_signatures(prof.config(exps[0]).test_episodes, sorted({prof.config(e).epsilon for e in exps}))
-    # the signatures are of the default env; an experiment with its own env_kwargs gets no match column
-    signatures = {e: signature_table[signature_table.epsilon == prof.config(e).epsilon] for e in exps if not prof.config(e).env_kwargs}
+    signature_table = constant_action_signatures(prof.config(exps[0]).test_episodes, sorted({prof.config(e).option("epsilon") for e in exps}))
+    # the signatures are of the default obstacle placement; an experiment with its own gets no match column
+    signatures = {e: signature_table[signature_table.epsilon == prof.config(e).option("epsilon")] for e in exps if _default_placement(prof.config(e))}
     per_seed = per_seed_table(ev, signatures)
     analysis.write_table(per_seed, "per_seed_final", _tables(figures_dir),
                          caption=f"Final evaluation of each claim's policy, seed by seed, at {analysis.run_facts(profile, exps, data_dir)}.")
@@ -659,8 +662,8 @@ def fig5_beside_paper(profile: str, data_dir: str, figures_dir: str, seed: int =
     """The paper's Fig. 5 beside our Q-switch ratio map of ``seed`` on the paper's layout (``PAPER_FIG5_SCENARIO``)."""
     exp = registry.HEATMAP_EXPERIMENT
     config = profiles.load(profile).config(exp)
-    grid = decision_grid(CombinedPolicy(load_model(profile, exp, seed, data_dir)[0]), PAPER_FIG5_SCENARIO, config.epsilon, n=grid_size)
+    grid = decision_grid(CombinedPolicy(load_model(profile, exp, seed, data_dir)[0]), PAPER_FIG5_SCENARIO, config.option("epsilon"), n=grid_size)
     paper_png = os.path.join(REPO_FIGURES, "paper", "fig5_heatmap.png")
-    fig = plots.beside_paper(grid, config.epsilon, paper_png, f"Fig. 5 beside ours ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
+    fig = plots.beside_paper(grid, config.option("epsilon"), paper_png, f"Fig. 5 beside ours ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
     plots.save_figure(fig, "fig5_beside_paper", figures_dir)
     return fig

@@ -65,7 +65,7 @@ def screening_sentence(tables_dir: str) -> str:
 
 def _choice(table: pd.DataFrame) -> str:
     """Once the screen is finished: the variant(s) its rule chose (``table``: the screen's summary, as written)."""
-    from shadowrl import screening
+    from shadowrl.report import screening
 
     chosen = screening.final_choice(table)
     if chosen is None:
@@ -103,7 +103,7 @@ def peers_block(tables_dir: str) -> str:
     """Which method wins on what, from the peers notebook's generated summary."""
     with open(os.path.join(tables_dir, "peers_summary.md")) as f:
         summary = f.read().strip()
-    from shadowrl.comparison import HORIZON_FOLLOWUP_PROFILE
+    from shadowrl.report.comparison import HORIZON_FOLLOWUP_PROFILE
 
     with open(os.path.join(tables_dir, f"{HORIZON_FOLLOWUP_PROFILE}_summary.md")) as f:
         followup = f.read().strip()

@@ -11,7 +11,7 @@ from typing import Any, Sequence
 import numpy as np
 import pandas as pd
 
-from shadowrl import analysis, screening
+from shadowrl.report import analysis, screening
 from shadowrl.experiments import profiles
 
 POLICY_NAME = {"agent": "π^a", "combined": "π^c", "baseline": "π^b"}

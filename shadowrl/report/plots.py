@@ -16,9 +16,9 @@ from matplotlib.colors import ListedColormap, TwoSlopeNorm  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 from matplotlib.ticker import FuncFormatter, MaxNLocator  # noqa: E402
 
-from shadowrl import analysis  # noqa: E402
-from shadowrl.envs.reach_avoid import draw_scenario  # noqa: E402
-from shadowrl.heatmap import DecisionGrid  # noqa: E402
+from shadowrl.report import analysis  # noqa: E402
+from shadowrl.tasks.reach_avoid.env import draw_scenario  # noqa: E402
+from shadowrl.tasks.reach_avoid.decision_map import DecisionGrid  # noqa: E402
 
 POLICY_LABEL = {"agent": r"$\pi^a$", "baseline": r"$\pi^b$", "combined": r"$\pi^c$"}
 METRIC_LABEL = {
@@ -72,7 +72,7 @@ def learning_curves(
 
     ``baseline_from`` adds pi^b as dashed reference lines: an experiment name, or ``(experiment,
     label)`` pairs, one per reward the curves use, so each curve has pi^b under its own reward.
-    ``paper`` (:func:`shadowrl.paper.load_curves`) adds the paper's curve for each (experiment,
+    ``paper`` (:func:`shadowrl.report.paper.load_curves`) adds the paper's curve for each (experiment,
     policy) it plots, dotted with crosses and labelled "paper", up to a little past our budget; a
     diamond at the right edge marks where the paper's curve ends (its last evaluation, 7.8·10⁵ steps).
     """

@@ -17,9 +17,9 @@ from typing import Callable, Optional
 import numpy as np
 import pandas as pd
 
-from shadowrl import analysis
+from shadowrl.report import analysis
 from shadowrl.experiments import profiles
-from shadowrl.reproduction import claims
+from shadowrl.report.reproduction import claims
 
 SCREEN_PROFILE = "ad_screen"
 CONTROL = "control (reduced, same seeds and step)"
@@ -32,7 +32,7 @@ QUALIFY_K = 3
 PROBE_SEED = 0
 """Stage 1 of the staged screen: each variant's ranked runs of seed 0 (docs/decisions.md, "Staged screening")."""
 AD_CLAIMS = ("collapses to π^b", "π^c beats π^b with over 90 %", "λ=2 makes sparse")
-"""Start of the claim texts of the three agent-decision claims (see :mod:`shadowrl.reproduction`)."""
+"""Start of the claim texts of the three agent-decision claims (see :mod:`shadowrl.report.reproduction`)."""
 
 
 def load_variants(prof: profiles.Profile, data_dir: str) -> pd.DataFrame:
@@ -235,7 +235,7 @@ def expected_runs(prof: profiles.Profile) -> int:
 def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, str, pd.DataFrame]:
     """``(summary, note, study rows)`` of a study profile; the summary is empty while no study run is done.
 
-    Raises :class:`shadowrl.analysis.MissingResultsError` if the control runs are missing.
+    Raises :class:`shadowrl.report.analysis.MissingResultsError` if the control runs are missing.
     """
     df = load_study(prof.path, data_dir)
     done = len(analysis.done_runs(prof, data_dir))
@@ -256,8 +256,8 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     Returns ``(summary, verdicts, runs, note)``; with no finished study run (or no control) the tables are
     empty and ``note`` says what is missing.
     """
-    from shadowrl import plots
-    from shadowrl.analysis import MissingResultsError, write_table
+    from shadowrl.report import plots
+    from shadowrl.report.analysis import MissingResultsError, write_table
 
     try:
         prof = profiles.load(study)
@@ -593,8 +593,8 @@ def variant_eval(data_dir: str, variant: str, profile: str = CONFIRM_PROFILE) ->
 def confirmation_report(data_dir: str, figures_dir: str, profile: str = CONFIRM_PROFILE,
                         screen: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, pd.DataFrame, str]:
     """:func:`confirmation` (``screen`` as there), written as tables and a per-seed curve figure once there are runs."""
-    from shadowrl import plots
-    from shadowrl.analysis import write_table
+    from shadowrl.report import plots
+    from shadowrl.report.analysis import write_table
 
     table, verdicts, df, note = confirmation(data_dir, profile, screen)
     if table.empty:

@@ -16,7 +16,7 @@ from typing import Callable, NamedTuple, Optional, Sequence
 import numpy as np
 import pandas as pd
 
-from shadowrl import analysis
+from shadowrl.report import analysis
 from shadowrl.experiments import cache, profiles
 from shadowrl.experiments.cache import RunKey
 
@@ -124,7 +124,7 @@ def curriculum_horizons(data_dir: str, arms: Optional[list[Arm]] = None) -> pd.D
 
 def _arm_horizons(arm: Arm, data_dir: str, seeds: Optional[Sequence[int]] = None) -> pd.DataFrame:
     """The ``jsrl.csv`` rows of every seed (or of ``seeds``) of a curriculum arm; the caller has checked they are done."""
-    from shadowrl.experiments.train import JSRL_CSV
+    from shadowrl.experiments.runfiles import JSRL_CSV
 
     prof = profiles.load(arm.profile)
     config = prof.config(arm.experiment)
@@ -414,7 +414,7 @@ class PeerReport(NamedTuple):
 
 def report(data_dir: str, figures_dir: str) -> PeerReport:
     """Write the peers tables and figures (regret over training; final goal rate against regret; the JSRL horizon)."""
-    from shadowrl import plots
+    from shadowrl.report import plots
 
     horizons = curriculum_horizons(data_dir)
     tab, seeds = table(data_dir, horizons)

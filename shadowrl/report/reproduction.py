@@ -23,8 +23,8 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-from shadowrl import analysis
-from shadowrl import paper as paper_curves
+from shadowrl.report import analysis
+from shadowrl.report import paper as paper_curves
 
 CLAIM_EXPERIMENTS = (
     "agent_only_sparse_eps002", "agent_only_sparse_eps02", "agent_only_dense_eps002", "agent_only_dense_eps02",
@@ -200,7 +200,7 @@ def claims(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Op
 
     ``heatmap_seed_stats`` has one row per seed with ``agent_share_blocked`` and ``agent_share_free``
     (averaged over the heatmap scenarios); ``curves`` are the paper's extracted curves
-    (:func:`shadowrl.paper.load_curves`) for the two paper columns.
+    (:func:`shadowrl.report.paper.load_curves`) for the two paper columns.
     """
     F = _Finals(eval_df)
     out: list[Claim] = []

@@ -12,29 +12,25 @@ import numpy as np
 import pandas as pd
 
 from shadowrl.experiments import cache, profiles, registry
-from shadowrl.experiments.sweep import plan, sweep
+from shadowrl.experiments.plan import plan
 
 
 class MissingResultsError(RuntimeError):
     """Raised when runs a notebook needs are not in the cache and training was not allowed."""
 
 
-def check_results(profile: str, experiments: Sequence[str], data_dir: str, train_missing: bool = True, workers: int = 1) -> None:
-    """Make sure every run of ``experiments`` at ``profile`` is done: train the missing ones, or raise.
+def check_results(profile: str, experiments: Sequence[str], data_dir: str) -> None:
+    """Raise :class:`MissingResultsError` unless every run of ``experiments`` at ``profile`` is done.
 
-    The error names each missing run and the command that makes them.
+    The report reads files and never trains: the error names each missing run and the commands that make
+    them (training when asked is the runner's job: ``make sweep``, or ``make figures TRAIN=1``).
     """
     prof = profiles.load(profile)
     missing = [f"{run.key} ({state})" for run, state in plan(prof, list(experiments), data_dir) if state != "done"]
-    if not missing:
-        return
-    if not train_missing:
+    if missing:
         cmd = f"python -m shadowrl sweep --profile {profile} --data-dir {data_dir} --experiments {' '.join(experiments)}"
         raise MissingResultsError(f"{len(missing)} run(s) not done for profile {profile!r}: {', '.join(missing)}. Nothing was trained. "
                                   f"Make them with:\n  {cmd}\nor regenerate with training: make figures PROFILE={prof.name} TRAIN=1")
-    result = sweep(profile, list(experiments), workers=workers, data_dir=data_dir)
-    if not result.ok:
-        raise RuntimeError(f"training failed for: {', '.join(result.failed)}")
 
 
 def _runs(profile: str, experiments: Iterable[str], data_dir: str, seeds: Optional[Iterable[int]] = None) -> Iterable[tuple[str, int, str]]:

@@ -145,8 +145,8 @@ def probe_report(data_dir: str, figures_dir: str):
     """The probe's table and figure (``decision_probe``), or ``(empty, note)`` when no probe has run."""
     import pandas as pd
 
-    from shadowrl import plots
-    from shadowrl.analysis import write_table
+    from shadowrl.report import plots
+    from shadowrl.report.analysis import write_table
 
     probes = load_probes(data_dir)
     if probes.empty:

@@ -18,10 +18,10 @@ from typing import Any, Optional, Sequence
 
 import pandas as pd
 
-from shadowrl import analysis
+from shadowrl.report import analysis
 from shadowrl.evaluation import TEST_SEED_OFFSET, ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles
-from shadowrl.experiments.sweep import plan
+from shadowrl.experiments.plan import plan
 from shadowrl.shadow.combined import CombinedPolicy
 
 EXPERIMENT = "q_switch_sparse_eps002"
@@ -88,8 +88,8 @@ def evaluate_models(profile: str, seeds: Sequence[int], data_dir: str, test_seed
 
 def _evaluate_models(profile: str, seeds: Sequence[int], data_dir: str, test_seed_offset: int,
                      margin: Optional[float], experiment: str) -> pd.DataFrame:
-    from shadowrl.experiments.train import env_factory
-    from shadowrl.figures import load_model
+    from shadowrl.experiments.runfiles import env_factory
+    from shadowrl.report.figures import load_model
 
     config = profiles.load(profile).config(experiment)
     env_fn = env_factory(config)

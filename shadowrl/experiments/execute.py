@@ -1,0 +1,90 @@
+"""Train one run into the results cache, atomically, with its provenance (``meta.json``): the runner's unit of work.
+
+A run trains into a sibling temporary directory, writes ``meta.json`` and ``DONE`` there, and is then renamed
+into place in one ``os.replace``; so a directory under its final name is complete (:mod:`shadowrl.experiments.cache`).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from importlib import metadata
+from typing import Any, Optional
+
+from shadowrl.experiments.cache import DONE, META, RunKey, atomic_write_json, config_hash, run_dir
+from shadowrl.experiments.config import ExperimentConfig
+
+PACKAGES = ("shadowrl", "stable-baselines3", "gymnasium", "torch", "numpy", "pandas")
+
+
+def _git_commit() -> Optional[str]:
+    try:
+        root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root, capture_output=True, text=True, timeout=10)
+        if out.returncode != 0:
+            return None
+        return out.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def _versions() -> dict[str, str]:
+    versions = {"python": sys.version.split()[0]}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any = None, commit: Optional[str] = None) -> dict[str, Any]:
+    """Train one run into a temporary directory, then move it into place atomically. Returns meta.
+
+    ``commit`` is the git commit of the code that runs; a sweep passes the one it started from, since
+    its workers keep the code they imported even if the checkout moves on.
+    """
+    from shadowrl.experiments.train import train_run
+
+    final = run_dir(data_dir, key)
+    parent = os.path.dirname(final)
+    os.makedirs(parent, exist_ok=True)
+    tmp = os.path.join(parent, f".{os.path.basename(final)}.tmp-{socket.gethostname()}-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    started = time.time()
+    commit = commit or _git_commit()
+    timing = train_run(config, key.seed, tmp, callback=progress)
+    meta = {
+        "run": str(key),
+        "profile": key.profile,
+        "experiment": key.experiment,
+        "seed": key.seed,
+        "config": config.to_dict(),
+        "config_hash": config_hash(config),
+        "versions": _versions(),
+        "git_commit": commit,
+        "host": socket.gethostname(),
+        "platform": platform.platform(),
+        "cpu": platform.processor() or platform.machine(),
+        "torch_threads": _torch_threads(),
+        "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
+        **timing,
+    }
+    atomic_write_json(os.path.join(tmp, META), meta)
+    atomic_write_json(os.path.join(tmp, DONE), {"config_hash": meta["config_hash"], "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
+    if os.path.exists(final):
+        shutil.rmtree(final)
+    os.replace(tmp, final)
+    return meta
+
+
+def _torch_threads() -> int:
+    import torch
+
+    return int(torch.get_num_threads())

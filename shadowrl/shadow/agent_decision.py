@@ -1,0 +1,137 @@
+"""Control authority by agent, as a learner: DDPG and TD3 whose decision output is bounded by inverted gradients.
+
+The agent switch itself is an env wrapper (:class:`~shadowrl.shadow.agent_switch.AgentDecisionWrapper`), so
+any SB3 algorithm can train on it. With plain DDPG the decision entry ends in ``tanh``; the critic pushes it
+to a bound, tanh saturates, its gradient vanishes and the decision freezes (21 of the 30 shipped reach-avoid
+runs; docs/decisions.md, "Why the decision freezes"). These classes build the actor with the decision entry
+linear and bounded by Hausknecht & Stone's inverted gradients instead (:class:`shadowrl.networks.InvertingLinear`),
+as a policy class, so ``save``/``load`` keep the layer and training resumes with it.
+
+``preset="default"`` is the form confirmed here to learn; ``preset="paper"`` is the paper's literal reading
+(a tanh decision, DDPG's single critic). An explicit argument always wins over the preset.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+import torch as th
+from stable_baselines3 import DDPG, TD3
+from stable_baselines3.common.env_util import unwrap_wrapper
+from stable_baselines3.td3.policies import Actor, TD3Policy
+
+from shadowrl.controllers import ControllerLike
+from shadowrl.networks import FINAL_LAYERS
+from shadowrl.shadow.agent_switch import DECISION_GRADIENTS, AgentDecisionWrapper, check_choice
+
+PRESETS = ("default", "paper")
+"""Named settings of the shadow-mode learners: the package's confirmed default, and the paper's literal reading."""
+
+AGENT_DECISION_PRESETS: dict[str, dict[str, Any]] = {
+    "default": {"decision_gradient": "inverting_linear", "n_critics": 2},
+    "paper": {"decision_gradient": "plain", "n_critics": 1},
+}
+"""Per preset, the decision entry's final layer and the critics (TD3 always keeps its two)."""
+
+
+def check_preset(preset: str) -> str:
+    return check_choice("preset", preset, PRESETS)
+
+
+class AgentDecisionPolicy(TD3Policy):
+    """SB3's ``TD3Policy`` (also DDPG's) with the last action entry, the decision, given its own final layer.
+
+    :param decision_gradient: ``"inverting_linear"`` (no tanh, bounded by inverted gradients),
+        ``"inverting"`` (tanh, inverted gradients after it) or ``"plain"`` (tanh, SB3's actor unchanged)
+    """
+
+    def __init__(self, *args: Any, decision_gradient: str = "inverting_linear", **kwargs: Any) -> None:
+        self.decision_gradient = check_choice("decision_gradient", decision_gradient, DECISION_GRADIENTS)
+        super().__init__(*args, **kwargs)
+
+    def make_actor(self, features_extractor: Any = None) -> Actor:
+        actor = super().make_actor(features_extractor)
+        if self.decision_gradient != "plain":
+            if not isinstance(actor.mu[-1], th.nn.Tanh):
+                raise ValueError(f"decision_gradient={self.decision_gradient!r} needs an actor ending in Tanh, got {actor.mu[-1]!r}")
+            actor.mu[-1] = FINAL_LAYERS[self.decision_gradient]((actor.action_space.shape[0] - 1,))
+        return actor
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        return {**super()._get_constructor_parameters(), "decision_gradient": self.decision_gradient}
+
+
+def decision_wrapper(env: Any) -> Optional[AgentDecisionWrapper]:
+    """The :class:`AgentDecisionWrapper` inside a (vectorised) training env, or None where it cannot be reached."""
+    inner = getattr(env, "envs", [env])[0] if env is not None else None
+    return unwrap_wrapper(inner, AgentDecisionWrapper) if inner is not None else None  # type: ignore[arg-type]
+
+
+class AgentDecisionMixin:
+    """Shared by :class:`AgentDecisionDDPG` and :class:`AgentDecisionTD3`: preset, policy and switch settings.
+
+    ``baseline``, ``eta`` and ``decision_map`` are read from the env's :class:`AgentDecisionWrapper` when
+    not given, and kept with the model, so ``CombinedPolicy(model)`` deploys it as it was trained.
+    """
+
+    policy_aliases = {"MlpPolicy": AgentDecisionPolicy}
+    _preset_critics: bool = True
+
+    def __init__(
+        self,
+        policy: Any,
+        env: Any,
+        preset: str = "default",
+        decision_gradient: Optional[str] = None,
+        baseline: Optional[ControllerLike] = None,
+        eta: Optional[float] = None,
+        decision_map: Optional[str] = None,
+        policy_kwargs: Optional[dict[str, Any]] = None,
+        _init_setup_model: bool = True,
+        **kwargs: Any,
+    ) -> None:
+        self.preset = check_preset(preset)
+        settings = AGENT_DECISION_PRESETS[self.preset]
+        policy_kwargs = dict(policy_kwargs or {})
+        policy_kwargs.setdefault("decision_gradient", decision_gradient or settings["decision_gradient"])
+        if decision_gradient is not None and policy_kwargs["decision_gradient"] != decision_gradient:
+            raise ValueError(f"decision_gradient={decision_gradient!r} disagrees with policy_kwargs['decision_gradient']={policy_kwargs['decision_gradient']!r}")
+        if self._preset_critics:
+            policy_kwargs.setdefault("n_critics", settings["n_critics"])
+        if _init_setup_model:
+            wrapper = decision_wrapper(env)
+            if wrapper is None and (baseline is None or eta is None):
+                raise ValueError(
+                    f"{type(self).__name__} trains on an env wrapped for the agent switch: "
+                    "make_shadow_env(env, controller, switch='agent') (or pass baseline= and eta= for a vectorised env it cannot look into)")
+            self.baseline = baseline if baseline is not None else wrapper.controller  # type: ignore[union-attr]
+            self.eta = float(eta if eta is not None else wrapper.eta)  # type: ignore[union-attr]
+            self.decision_map = decision_map or (wrapper.mapping if wrapper is not None else "linear")
+        super().__init__(policy, env, policy_kwargs=policy_kwargs, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
+
+    @property
+    def decision_gradient(self) -> str:
+        return str(self.policy_kwargs["decision_gradient"])  # type: ignore[attr-defined]
+
+
+class AgentDecisionDDPG(AgentDecisionMixin, DDPG):
+    """DDPG for the agent switch. ``preset="default"``: the decision bounded by inverted gradients and twin
+    critics with SB3's min target (the DDPG form of the fix); ``preset="paper"``: tanh and one critic."""
+
+
+class AgentDecisionTD3(AgentDecisionMixin, TD3):
+    """TD3 for the agent switch (target smoothing, delayed actor updates, twin critics), with the decision
+    bounded by inverted gradients (``preset="default"``) or tanh (``preset="paper"``)."""
+
+    _preset_critics = False
+
+
+AGENT_DECISION_ALGOS = {"ddpg": AgentDecisionDDPG, "td3": AgentDecisionTD3}
+
+
+def decision_entry_bounded(model: Any) -> bool:
+    """Does the actor's decision entry use a bounded form (not SB3's plain tanh)? For tests and diagnostics."""
+    return not isinstance(model.actor.mu[-1], th.nn.Tanh)
+
+
+__all__ = ["AGENT_DECISION_ALGOS", "AgentDecisionDDPG", "AgentDecisionPolicy", "AgentDecisionTD3", "PRESETS", "decision_entry_bounded"]

@@ -1,0 +1,39 @@
+"""No shipped run goes stale: every run in data/ is still done under today's code and configs."""
+
+import json
+import os
+
+import pytest
+
+from shadowrl.experiments import cache, profiles
+from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.experiments.plan import plan
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DATA = os.path.join(ROOT, "data")
+COMPLETE = ("reduced", "quick", "q_heldout", "peers", "peers_ad", "peers_jsrl_h10")
+"""Profiles that ship every run; the others (studies, follow-ups in progress) ship the runs that landed."""
+
+
+@pytest.mark.parametrize("name", profiles.available())
+def test_every_shipped_run_of_the_profile_is_still_done(name):
+    states = [(str(run.key), state) for run, state in plan(profiles.load(name), None, DATA)]
+    present = [(key, state) for key, state in states if state != "missing"]
+    assert all(state == "done" for _, state in present), f"stale or corrupt: {[kv for kv in present if kv[1] != 'done']}"
+    if name in COMPLETE:
+        assert states and all(state == "done" for _, state in states), f"{name} is shipped complete but misses runs"
+
+
+def test_every_shipped_meta_rebuilds_the_config_it_was_hashed_with():
+    """The hash recorded at training time, recomputed from the config in meta.json through today's code
+    (runs made before tasks existed carry reward/epsilon/env_kwargs fields, read as reach-avoid options)."""
+    checked = 0
+    walks = [os.walk(os.path.join(DATA, name)) for name in profiles.available()]
+    for root, _, files in (entry for walk in walks for entry in walk):
+        if cache.DONE not in files:
+            continue
+        meta = json.load(open(os.path.join(root, cache.META)))
+        config = ExperimentConfig.from_dict(meta["config"])
+        assert cache.config_hash(config) == json.load(open(os.path.join(root, cache.DONE)))["config_hash"], root
+        checked += 1
+    assert checked >= 250  # 264 when this test was written
