@@ -4,7 +4,7 @@
 
 Writes ``data/paper/curves.csv`` (figure, panel, curve, step, mean, error; curve = the legend
 label), ``data/paper/axes.json`` (every axis map with its tick pairs and residual, and the PDF's
-SHA-256) and ``figures/paper/fig5_heatmap.png``. Needs PyMuPDF (in the ``test`` extra). The
+SHA-256) and ``data/paper/fig5_heatmap.png`` (inputs, apart from the generated ``figures/``). Needs PyMuPDF (in the ``test`` extra). The
 method is in :mod:`shadowrl.report.paper`; ``tests/test_paper.py`` checks it against the rendered page.
 """
 
@@ -26,7 +26,6 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pdf", default=None, help=f"the paper's PDF (default: ${paper.PAPER_PDF_ENV} or {paper.DEFAULT_PDF} beside the repo)")
     parser.add_argument("--data-dir", default=os.path.join(ROOT, "data"))
-    parser.add_argument("--figures-dir", default=os.path.join(ROOT, "figures"))
     args = parser.parse_args(argv)
     pdf = paper.pdf_path(args.pdf)
     if not os.path.exists(pdf):
@@ -42,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     with open(os.path.join(os.path.dirname(out), "axes.json"), "w") as f:
         json.dump(axes, f, indent=1)
         f.write("\n")
-    image = paper.extract_heatmap_image(os.path.join(args.figures_dir, "paper", "fig5_heatmap.png"), pdf)
+    image = paper.extract_heatmap_image(os.path.join(args.data_dir, paper.FIG5_PNG), pdf)
     print(f"{len(curves)} points in {curves.groupby(['figure', 'panel', 'curve']).ngroups} curves -> {out}; Fig. 5 -> {image}")
     return 0
 

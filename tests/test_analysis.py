@@ -204,7 +204,8 @@ def test_decision_map_of_a_shipped_model_marks_exactly_the_agreeing_actions():
 
     import numpy as np
 
-    from shadowrl.report.figures import DEFAULT_HEATMAP_SCENARIO, load_model
+    from shadowrl.report.figures import DEFAULT_HEATMAP_SCENARIO
+    from shadowrl.report.models import load_model
     from shadowrl.tasks.reach_avoid.decision_map import SAME_ACTION_TOL, decision_grid, scenario_observations
     from shadowrl.shadow.combined import CombinedPolicy
 

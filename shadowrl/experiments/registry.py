@@ -68,7 +68,27 @@ def _build_peers() -> dict[str, ExperimentConfig]:
 
 PEER_EXPERIMENTS: dict[str, ExperimentConfig] = _build_peers()
 """The peers' experiments; the ``peers`` profile covers them (the shipped arms they are compared with are in ``reduced``)."""
-ALL_EXPERIMENTS: dict[str, ExperimentConfig] = {**EXPERIMENTS, **PEER_EXPERIMENTS}
+
+
+def _build_own_system() -> dict[str, ExperimentConfig]:
+    """The library's defaults against the paper's readings on a system this package did not design: Gymnasium's
+    Pendulum-v1 with a torque-limited PD controller (``shadowrl.tasks.pendulum``; the ``own_system`` profile)."""
+    arms = (
+        ("q_switch", "q", {**DEFAULT_Q_SWITCH}, "Q switch, the package's default rule"),
+        ("q_switch_plain", "q", {**PAPER_Q_SWITCH}, "Q switch, the paper's plain rule"),
+        ("agent_decision_td3", "agent", {"algo": "td3", "decision_gradient": "inverting_linear"}, "agent decision, TD3, bounded decision"),
+        ("agent_decision_ddpg_twin", "agent", {"n_critics": 2, "decision_gradient": "inverting_linear"},
+         "agent decision, DDPG with twin critics, bounded decision"),
+        ("agent_decision_paper", "agent", {}, "agent decision, the paper's reading (DDPG, tanh decision)"),
+        ("agent_only", "none", {}, "pi^a only (same prefix)"),
+    )
+    return {f"pendulum_{tag}": ExperimentConfig(name=f"pendulum_{tag}", task="pendulum", switch=switch, description=f"{label}, Pendulum + PD", **fields)
+            for tag, switch, fields, label in arms}
+
+
+OWN_SYSTEM_EXPERIMENTS: dict[str, ExperimentConfig] = _build_own_system()
+"""Pendulum with a PD controller: the ``own_system`` profile judges the library's defaults there (docs/decisions.md)."""
+ALL_EXPERIMENTS: dict[str, ExperimentConfig] = {**EXPERIMENTS, **PEER_EXPERIMENTS, **OWN_SYSTEM_EXPERIMENTS}
 
 FIGURES: dict[str, tuple[str, ...]] = {
     "fig2_agent_only": tuple(n for n in EXPERIMENTS if n.startswith("agent_only_")),

@@ -10,10 +10,7 @@ only (no retraining). It reads files and evaluates saved models; it never trains
 from __future__ import annotations
 
 import dataclasses
-import glob
-import hashlib
 import math
-import os
 from typing import Any, Optional, Sequence
 
 import pandas as pd
@@ -22,6 +19,8 @@ from shadowrl.report import analysis
 from shadowrl.evaluation import TEST_SEED_OFFSET, ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles
 from shadowrl.experiments.plan import plan
+from shadowrl.experiments.runfiles import env_factory
+from shadowrl.report.models import load_model, stored_evaluation
 from shadowrl.shadow.combined import CombinedPolicy
 
 EXPERIMENT = "q_switch_sparse_eps002"
@@ -41,73 +40,40 @@ def heldout_status(data_dir: str, profile: str = HELDOUT_PROFILE, experiment: st
     return sum(s == "done" for s in states), len(states)
 
 
-CACHE_ENV = "SHADOWRL_CACHE_DIR"
-"""Where evaluations of saved models are kept (default ``~/.cache/shadowrl``; an empty value turns the cache off)."""
-
-
-def _cache_path(profile: str, experiment: str, seeds: Sequence[int], data_dir: str, test_seed_offset: int,
-                margin: Optional[float]) -> Optional[str]:
-    """The cache file of one evaluation, keyed on everything its numbers depend on: the saved models' bytes,
-    the run config, the test set and margin, and the package's source (so any code change re-evaluates)."""
-    from shadowrl.experiments.cache import RunKey, run_dir
-
-    root = os.environ.get(CACHE_ENV, os.path.join(os.path.expanduser("~"), ".cache", "shadowrl"))
-    if not root:
-        return None
-    prof = profiles.load(profile)
-    h = hashlib.sha256(repr((experiment, tuple(seeds), int(test_seed_offset), margin, sorted(prof.config(experiment).to_dict().items()))).encode())
-    for seed in seeds:
-        with open(os.path.join(run_dir(data_dir, RunKey(prof.name, experiment, seed)), "model.zip"), "rb") as f:
-            h.update(f.read())
-    package = os.path.dirname(os.path.abspath(__file__))
-    for src in sorted(glob.glob(os.path.join(package, "**", "*.py"), recursive=True)):
-        with open(src, "rb") as f:
-            h.update(os.path.relpath(src, package).encode() + f.read())
-    return os.path.join(root, "evaluate_models", f"{h.hexdigest()[:24]}.csv")
-
-
 def evaluate_models(profile: str, seeds: Sequence[int], data_dir: str, test_seed_offset: int,
                     margin: Optional[float] = None, experiment: str = EXPERIMENT) -> pd.DataFrame:
-    """pi^c and pi^b of saved Q-switch models on the test set drawn from ``test_seed_offset``.
+    """pi^c and pi^b of saved Q-switch models on the test set drawn from ``test_seed_offset``, one row per seed.
 
-    ``margin`` replaces the rule's decision margin for this evaluation only. Results are cached by content
-    (:data:`CACHE_ENV`): notebooks 05 and 08 both need them, and each runs in its own kernel.
+    ``margin`` replaces the rule's decision margin for this evaluation only. Each row is a stored evaluation
+    (:func:`shadowrl.report.models.stored_evaluation`), shipped in the run's folder.
     """
-    path = _cache_path(profile, experiment, seeds, data_dir, test_seed_offset, margin)
-    if path and os.path.exists(path):
-        return pd.read_csv(path)
-    table = _evaluate_models(profile, seeds, data_dir, test_seed_offset, margin, experiment)
-    if path:
-        os.makedirs(os.path.dirname(path), exist_ok=True)
-        tmp = f"{path}.{os.getpid()}.part"
-        table.to_csv(tmp, index=False)
-        os.replace(tmp, path)  # atomic: an interrupted write never leaves a half file to be read
-        return pd.read_csv(path)  # the same numbers, to the digit, as every later (cached) call returns
-    return table
+    rows = []
+    for seed in seeds:
+        arguments = {"test_seed_offset": int(test_seed_offset), "margin": None if margin is None else float(margin)}
+        row = stored_evaluation(profile, experiment, seed, data_dir, "combined_policy", arguments,
+                                lambda seed=seed: _evaluate_model(profile, experiment, seed, data_dir, test_seed_offset, margin))
+        rows.append({"seed": seed, "margin": float(row["margin_used"]), **{k: float(row[k]) for k in EVALUATION_COLUMNS[1:]}})
+    return pd.DataFrame(rows)
 
 
-def _evaluate_models(profile: str, seeds: Sequence[int], data_dir: str, test_seed_offset: int,
-                     margin: Optional[float], experiment: str) -> pd.DataFrame:
-    from shadowrl.experiments.runfiles import env_factory
-    from shadowrl.report.figures import load_model
+EVALUATION_COLUMNS = ("margin_used", "goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return")
 
+
+def _evaluate_model(profile: str, experiment: str, seed: int, data_dir: str, test_seed_offset: int, margin: Optional[float]) -> dict[str, Any]:
     config = profiles.load(profile).config(experiment)
     env_fn = env_factory(config)
     evaluator = ScenarioEvaluator(env_fn, make_test_set(env_fn, config.test_episodes, seed_offset=test_seed_offset))
-    rows = []
     try:
-        for seed in seeds:
-            model, _ = load_model(profile, experiment, seed, data_dir)
-            if margin is not None:
-                model.q_rule = dataclasses.replace(model.q_rule, margin=float(margin))
-            policy = CombinedPolicy(model)
-            c = evaluator.run(policy.predict).summary()
-            b = evaluator.run(policy.baseline_policy()).summary()
-            rows.append({"seed": seed, "margin": float(model.q_rule.margin), "goal_rate": c["goal_rate"], "return_mean": c["return_mean"],
-                         "agent_share": c["agent_share"], "baseline_goal_rate": b["goal_rate"], "baseline_return": b["return_mean"]})
+        model, _ = load_model(profile, experiment, seed, data_dir)
+        if margin is not None:
+            model.q_rule = dataclasses.replace(model.q_rule, margin=float(margin))
+        policy = CombinedPolicy(model)
+        c = evaluator.run(policy.predict).summary()
+        b = evaluator.run(policy.baseline_policy()).summary()
     finally:
         evaluator.close()
-    return pd.DataFrame(rows)
+    return {"margin_used": float(model.q_rule.margin), "goal_rate": c["goal_rate"], "return_mean": c["return_mean"],
+            "agent_share": c["agent_share"], "baseline_goal_rate": b["goal_rate"], "baseline_return": b["return_mean"]}
 
 
 def _row(seeds_label: str, chosen: str, test_set: str, df: pd.DataFrame) -> dict[str, Any]:

@@ -49,8 +49,9 @@ def pdf_path(path: Optional[str] = None) -> str:
         return path
     if os.environ.get(PAPER_PDF_ENV):
         return os.environ[PAPER_PDF_ENV]
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    return os.path.normpath(os.path.join(root, DEFAULT_PDF))
+    from shadowrl.report.paths import REPO_ROOT
+
+    return os.path.normpath(os.path.join(REPO_ROOT, DEFAULT_PDF))
 
 
 # ---------------------------------------------------------------------------- extraction
@@ -249,6 +250,23 @@ def extract_heatmap_image(out_path: str, path: Optional[str] = None, caption: st
 
 
 # ---------------------------------------------------------------------------- reading
+FIG5_PNG = os.path.join("paper", "fig5_heatmap.png")
+"""The paper's Fig. 5, an input: relative to the data directory, beside the curves read off the same PDF."""
+
+
+def fig5_image(data_dir: str = "data") -> str:
+    """The paper's Fig. 5 as a PNG: ``data/paper/fig5_heatmap.png``, rendered from the PDF first if only the PDF is
+    there (PyMuPDF); with neither, ``FileNotFoundError`` says what to put where."""
+    path = os.path.join(data_dir, FIG5_PNG)
+    if os.path.exists(path):
+        return path
+    pdf = pdf_path()
+    if not os.path.exists(pdf):
+        raise FileNotFoundError(f"the paper's Fig. 5 is an input: neither {path} (shipped in the repository) nor the PDF to render it from "
+                                f"({pdf}; set ${PAPER_PDF_ENV}) is there. Restore it with `git checkout -- {os.path.join('data', FIG5_PNG)}`.")
+    return extract_heatmap_image(path, pdf)
+
+
 def load_curves(data_dir: str = "data") -> pd.DataFrame:
     """The extracted curves (``data/paper/curves.csv``) with our ``experiment`` and ``policy`` added."""
     path = os.path.join(data_dir, CURVES_CSV)

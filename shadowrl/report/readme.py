@@ -13,7 +13,8 @@ import re
 
 import pandas as pd
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from shadowrl.report.paths import REPO_ROOT as ROOT
+
 README = os.path.join(ROOT, "README.md")
 
 

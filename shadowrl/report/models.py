@@ -1,0 +1,86 @@
+"""Saved models, and their evaluations shipped as data next to them.
+
+Evaluating a saved model runs its networks on a test set. Where the critic's two Q-values nearly tie, a
+different CPU, thread count or batch shape can round the comparison the other way, so the same model gave
+0.545 on one machine and 0.546 on another (docs/decisions.md, "Evaluations of saved models are data").
+So each evaluation is computed once, with one torch thread, and kept in the run's folder
+(``data/PROFILE/EXPERIMENT/seed_N/evaluations/KIND.csv``), one row per key. The key is everything its
+numbers depend on: the model file's bytes, the run's config hash, the evaluation's own arguments, and
+:data:`EVALUATION_VERSION`. A committed number therefore comes from a committed file, on any machine; an
+evaluation that is not there yet is computed and added (a new row; no row is ever changed).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from typing import Any, Callable
+
+import pandas as pd
+
+from shadowrl.experiments import profiles
+from shadowrl.experiments.cache import RunKey, config_hash, run_dir
+from shadowrl.experiments.runfiles import MODEL_FILE, model_class, task_baseline
+
+EVALUATIONS_DIR = "evaluations"
+EVALUATION_VERSION = 1
+"""Part of every key: raise it when a change to the evaluation code changes what an evaluation computes,
+so that every stored evaluation is computed again."""
+
+
+def load_model(profile: str, experiment: str, seed: int, data_dir: str):
+    """The saved model of a finished run (experiments with ``save_model``) and the run's config."""
+    prof = profiles.load(profile)
+    config = prof.config(experiment)
+    if not config.save_model:
+        raise ValueError(f"experiment {experiment!r} does not keep its model (save_model is false)")
+    path = os.path.join(run_dir(data_dir, RunKey(prof.name, experiment, seed)), MODEL_FILE)
+    # The saved baseline is a pickle by module path, which moves with the code (the go-to-goal baseline left
+    # shadowrl.controllers for the reach-avoid task): the task's own baseline stands in for it.
+    return model_class(config).load(path, device="cpu", custom_objects={"baseline": task_baseline(config)}), config
+
+
+def _sha256(path: str) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def stored_evaluation(profile: str, experiment: str, seed: int, data_dir: str, kind: str, arguments: dict[str, Any],
+                      compute: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+    """One evaluation of the run's saved model: the stored row if its key is there, else ``compute()``'s, stored.
+
+    ``arguments`` are the evaluation's own inputs (test set, margin, grid...), JSON values; with the model's
+    bytes, the config hash and :data:`EVALUATION_VERSION` they make the key. ``compute`` runs with one torch
+    thread, as the sweeps train, and returns the row's numbers.
+    """
+    import torch
+
+    prof = profiles.load(profile)
+    config = prof.config(experiment)
+    folder = run_dir(data_dir, RunKey(prof.name, experiment, seed))
+    key_fields = {"kind": kind, "version": EVALUATION_VERSION, "model_sha256": _sha256(os.path.join(folder, MODEL_FILE)),
+                  "config_hash": config_hash(config), **arguments}
+    key = hashlib.sha256(json.dumps(key_fields, sort_keys=True).encode()).hexdigest()[:16]
+    path = os.path.join(folder, EVALUATIONS_DIR, f"{kind}.csv")
+    stored = pd.read_csv(path, dtype={"key": str}) if os.path.exists(path) else pd.DataFrame()
+    if len(stored) and (stored.key == key).any():
+        return stored[stored.key == key].iloc[0].to_dict()
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        numbers = compute()
+    finally:
+        torch.set_num_threads(threads)
+    row = {"key": key, **{k: json.dumps(v) if isinstance(v, (list, dict, tuple)) else v for k, v in arguments.items()},
+           "model_sha256": key_fields["model_sha256"], "config_hash": key_fields["config_hash"], "version": EVALUATION_VERSION, **numbers}
+    table = pd.concat([stored, pd.DataFrame([row])], ignore_index=True)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    tmp = f"{path}.{os.getpid()}.part"
+    table.to_csv(tmp, index=False)
+    os.replace(tmp, path)  # atomic: a reader sees the old file or the new one, never a part
+    fresh = pd.read_csv(path, dtype={"key": str})
+    return fresh[fresh.key == key].iloc[0].to_dict()  # the numbers as every later call reads them, to the digit
