@@ -7,10 +7,10 @@ torch.set_num_threads(1)
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 
-@pytest.fixture(autouse=True, scope="session")
-def _evaluation_cache_in_a_temporary_folder(tmp_path_factory):
-    """The suite never writes into the user's cache (shadowrl.report.confirmation.CACHE_ENV); notebooks it runs inherit this."""
-    os.environ["SHADOWRL_CACHE_DIR"] = str(tmp_path_factory.mktemp("shadowrl_cache"))
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# The suite reads the shipped evaluations of saved models and never adds to them (shadowrl.report.models);
+# notebooks it runs inherit this.
+os.environ["SHADOWRL_READONLY_DATA"] = os.path.join(ROOT, "data")
 
 
 @pytest.fixture

@@ -95,18 +95,18 @@ def test_verdicts_count_seeds_not_means():
     assert Claim("c", "m", "r", [np.zeros(5, bool)], np.zeros(5, bool), "o", seeds=list(range(5))).verdict() == "not reproduced"
 
 
-def test_vectorised_intersection_matches_the_env_rule():
-    """The heatmap's batched collision test must agree with the env's scalar one, touching included."""
-    from shadowrl.tasks.reach_avoid.env import segments_intersect
-    from shadowrl.tasks.reach_avoid.decision_map import _hits
+def test_decision_map_reads_the_env_for_observations_and_the_baseline(blocked_scenario):
+    """The decision map repeats neither the observation layout nor the dynamics: both come from the env."""
+    from shadowrl.tasks.reach_avoid import ReachAvoidEnv, go_to_goal
+    from shadowrl.tasks.reach_avoid.decision_map import baseline_blocked, scenario_observations
 
-    rng = np.random.default_rng(0)
-    # Random segments on a coarse grid, so touching and collinear cases occur often.
-    p1, p2 = rng.integers(0, 5, (2000, 2)).astype(float), rng.integers(0, 5, (2000, 2)).astype(float)
-    q1, q2 = np.array([2.0, 1.0]), np.array([2.0, 3.0])
-    expected = np.array([segments_intersect(a, b, q1, q2) for a, b in zip(p1, p2)])
-    np.testing.assert_array_equal(_hits(p1, p2, q1, q2), expected)
-    assert 0.1 < expected.mean() < 0.9
+    xs = ys = np.linspace(0.0, 10.0, 5)
+    obs = scenario_observations(blocked_scenario, xs, ys, epsilon=0.2)
+    env = ReachAvoidEnv(epsilon=0.2)
+    first = env.reset(options={**blocked_scenario, "agent": (0.0, 0.0)})[0]
+    np.testing.assert_array_equal(obs[0], first)
+    starts = np.array([[2.0, 5.0], [7.0, 5.0], [2.0, 9.5]])  # behind the wall; past it; above it, yet its diagonal meets the wall
+    np.testing.assert_array_equal(baseline_blocked(blocked_scenario, starts, go_to_goal, 0.2), [True, False, True])
 
 
 def test_learning_trend_labels_rising_flat_and_falling_curves():
@@ -213,7 +213,7 @@ def test_decision_map_of_a_shipped_model_marks_exactly_the_agreeing_actions():
     model, config = load_model("reduced", "q_switch_sparse_eps002", 0, data)
     policy = CombinedPolicy(model)
     grid = decision_grid(policy, DEFAULT_HEATMAP_SCENARIO, config.option("epsilon"), n=21)
-    d = policy.decision(scenario_observations(DEFAULT_HEATMAP_SCENARIO, grid.xs, grid.ys))
+    d = policy.decision(scenario_observations(DEFAULT_HEATMAP_SCENARIO, grid.xs, grid.ys, config.option("epsilon")))
     gap = np.abs(d["agent_action"] - d["baseline_action"]).max(axis=1).reshape(grid.same_action.shape)
     assert grid.same_action.any() and (~grid.same_action).any()
     assert (grid.same_action == (gap <= SAME_ACTION_TOL)).all()

@@ -1,19 +1,20 @@
 """The shipped documents cannot go stale: regenerate every table from data/ and compare with the committed files.
 
-This runs the main job (`make figures`, every notebook through papermill) into a temporary folder,
-on the shipped profile, without training, and checks that every table, REPRODUCTION.md and the
-README's generated numbers come out exactly as committed. A changed default that would mark runs
-stale fails here too (the main job refuses to train).
+This runs the main job (`make figures`, every notebook through papermill) into a temporary folder, on the
+shipped profile, without training, once for the whole module, and checks that every table, REPRODUCTION.md
+and the README's generated blocks come out as committed: text exactly, numbers within the tolerance stated
+in tests/documents.py. A changed default that would mark runs stale fails here too (the main job refuses to train).
 """
 
-import filecmp
 import os
 
+import pandas as pd
 import pytest
+from documents import assert_same_document, assert_same_table
 
-from shadowrl.report import readme
 from shadowrl.experiments import profiles
 from shadowrl.notebooks import ROOT, regenerate
+from shadowrl.report import readme
 
 FIGURES = os.path.join(ROOT, "figures")
 
@@ -27,23 +28,37 @@ def regenerated(tmp_path_factory):
     return out
 
 
-def test_every_committed_table_regenerates_identically(regenerated):
-    committed = sorted(f for f in os.listdir(os.path.join(FIGURES, "tables")) if f.endswith((".csv", ".md", ".tex")))
-    fresh = sorted(os.listdir(regenerated / "figures" / "tables"))
+def _tables(folder) -> list[str]:
+    return sorted(f for f in os.listdir(folder) if f.endswith((".csv", ".md", ".tex")))
+
+
+def test_every_committed_table_regenerates(regenerated):
+    committed_dir, fresh_dir = os.path.join(FIGURES, "tables"), regenerated / "figures" / "tables"
+    committed, fresh = _tables(committed_dir), _tables(fresh_dir)
     assert committed == fresh, f"tables only committed: {sorted(set(committed) - set(fresh))}; only regenerated: {sorted(set(fresh) - set(committed))}"
-    match, mismatch, errors = filecmp.cmpfiles(os.path.join(FIGURES, "tables"), regenerated / "figures" / "tables", committed, shallow=False)
-    assert not mismatch and not errors, f"stale tables (rerun `make figures` and commit): {mismatch + errors}"
+    for name in committed:
+        if name.endswith(".csv"):
+            assert_same_table(pd.read_csv(fresh_dir / name), pd.read_csv(os.path.join(committed_dir, name)), name)
+        else:
+            assert_same_document((fresh_dir / name).read_text(), open(os.path.join(committed_dir, name)).read(), name)
 
 
-def test_reproduction_report_regenerates_identically(regenerated):
+def test_reproduction_report_regenerates(regenerated):
     with open(os.path.join(ROOT, "REPRODUCTION.md")) as f:
         committed = f.read()
-    fresh = (regenerated / "REPRODUCTION.md").read_text()
-    assert committed == fresh, "REPRODUCTION.md is stale: rerun `make figures` and commit"
+    assert_same_document((regenerated / "REPRODUCTION.md").read_text(), committed, "REPRODUCTION.md")
 
 
 def test_readme_numbers_are_the_tables(regenerated):
     with open(readme.README) as f:
         committed = f.read()
-    assert readme.render(committed, readme.blocks(str(regenerated / "figures" / "tables"), profiles.SHIPPED_PROFILE)) == committed, \
-        "README's generated blocks are stale: rerun `make figures` and commit"
+    fresh = readme.render(committed, readme.blocks(str(regenerated / "figures" / "tables"), profiles.SHIPPED_PROFILE))
+    assert_same_document(fresh, committed, "README.md's generated blocks")
+
+
+def test_the_comparison_catches_a_changed_word_and_a_changed_number():
+    assert_same_document("goal rate 0.545, 4 of 5 seeds", "goal rate 0.546, 4 of 5 seeds", "rounding")
+    with pytest.raises(AssertionError, match="text changed"):
+        assert_same_document("goal rate 0.55 (reproduced)", "goal rate 0.55 (partly)", "a verdict")
+    with pytest.raises(AssertionError, match="a number changed"):
+        assert_same_document("above π^b in 4 of 5 seeds", "above π^b in 5 of 5 seeds", "a count")

@@ -215,20 +215,27 @@ HEATMAP_GRID = 81
 """Grid points per axis of the decision map; notebooks 06 and 08 share it so their numbers agree."""
 
 
-def _decision_grids(profile: str, data_dir: str, scenario: Optional[dict], grid_size: int) -> dict[int, Any]:
-    exp = registry.HEATMAP_EXPERIMENT
-    config = profiles.load(profile).config(exp)
-    return {s: decision_grid(CombinedPolicy(load_model(profile, exp, s, data_dir)[0]), scenario or DEFAULT_HEATMAP_SCENARIO,
-                             config.option("epsilon"), n=grid_size) for s in config.seeds}
-
-
-def _grid_stats(grids: dict[int, Any]) -> pd.DataFrame:
-    return pd.DataFrame([{"seed": s, **g.stats()} for s, g in grids.items()])
+def _decision_grid(profile: str, data_dir: str, seed: int, scenario: Optional[dict], grid_size: int):
+    config = profiles.load(profile).config(registry.HEATMAP_EXPERIMENT)
+    model = load_model(profile, registry.HEATMAP_EXPERIMENT, seed, data_dir)[0]
+    return decision_grid(CombinedPolicy(model), scenario or DEFAULT_HEATMAP_SCENARIO, config.option("epsilon"), n=grid_size)
 
 
 def heatmap_stats(profile: str, data_dir: str, scenario: Optional[dict] = None, grid_size: int = HEATMAP_GRID) -> pd.DataFrame:
-    """Decision-map statistics per seed (as in ``fig5_heatmap``), without writing anything."""
-    return _grid_stats(_decision_grids(profile, data_dir, scenario, grid_size))
+    """Decision-map statistics per seed on one scenario (as in ``fig5_heatmap``), each a stored evaluation."""
+    exp = registry.HEATMAP_EXPERIMENT
+    rows = []
+    for seed in profiles.load(profile).config(exp).seeds:
+        arguments = {"scenario": scenario or DEFAULT_HEATMAP_SCENARIO, "grid_size": int(grid_size), "same_action_tol": SAME_ACTION_TOL}
+        row = stored_evaluation(profile, exp, seed, data_dir, "decision_map_scenario", arguments,
+                                lambda seed=seed: _decision_grid(profile, data_dir, seed, scenario, grid_size).stats())
+        rows.append({"seed": seed, **{k: float(row[k]) for k in GRID_STATS}})
+    return pd.DataFrame(rows)
+
+
+GRID_STATS = ("agent_share_blocked", "agent_share_free", "blocked_fraction", "same_action_fraction", "same_action_max_abs_dq",
+              "ratio_reading_agrees", "q_baseline_negative")
+"""The columns of :meth:`DecisionGrid.stats`, in the table's order."""
 
 
 HEATMAP_SCENARIOS = 5
@@ -237,14 +244,13 @@ HEATMAP_SCENARIOS = 5
 
 def blocked_test_scenarios(epsilon: float, n: int = HEATMAP_SCENARIOS, seed_offset: int = 1_000_000, search: int = 100) -> list[dict]:
     """The first ``n`` test scenarios whose obstacle stops the baseline from its start position."""
-    from shadowrl.tasks.reach_avoid.decision_map import baseline_blocked, scenario_observations
+    from shadowrl.tasks.reach_avoid.decision_map import baseline_blocked
 
     out = []
     for sc in make_test_set(_env_fn(epsilon), search, seed_offset=seed_offset):
         if sc["obstacle"] is None:
             continue
-        obs = scenario_observations(sc, np.array([sc["agent"][0]]), np.array([sc["agent"][1]]))
-        if baseline_blocked(obs, go_to_goal, epsilon)[0]:
+        if baseline_blocked(sc, np.array([sc["agent"]]), go_to_goal, epsilon)[0]:
             out.append(sc)
         if len(out) == n:
             break
@@ -280,9 +286,8 @@ def fig5_heatmap(profile: str, data_dir: str, figures_dir: str, seed: int = 0, s
     config = profiles.load(profile).config(exp)
     if seed not in config.seeds:
         raise ValueError(f"notebook parameter 'seed' must be one of {list(config.seeds)}, got {seed!r}")
-    grids = _decision_grids(profile, data_dir, scenario, grid_size)
-    stats = _grid_stats(grids)
-    fig = plots.decision_heatmap(grids[seed], config.option("epsilon"), f"Fig. 5: Q-switch decision over agent positions ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
+    stats = heatmap_stats(profile, data_dir, scenario, grid_size)
+    fig = plots.decision_heatmap(_decision_grid(profile, data_dir, seed, scenario, grid_size), config.option("epsilon"), f"Fig. 5: Q-switch decision over agent positions ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
     plots.save_figure(fig, "fig5_decision_heatmap", figures_dir)
     analysis.write_table(stats.round(3), "heatmap_stats", _tables(figures_dir), caption=f"Decision map statistics per seed ({grid_size}×{grid_size} grid); the agent shares leave out the positions where both actions agree within {SAME_ACTION_TOL:g} (same_action_fraction).")
     return fig, stats

@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import warnings
 from typing import Any, Callable
 
 import pandas as pd
@@ -24,9 +25,9 @@ from shadowrl.experiments.cache import RunKey, config_hash, run_dir
 from shadowrl.experiments.runfiles import MODEL_FILE, model_class, task_baseline
 
 EVALUATIONS_DIR = "evaluations"
-EVALUATION_VERSION = 1
+EVALUATION_VERSION = 2
 """Part of every key: raise it when a change to the evaluation code changes what an evaluation computes,
-so that every stored evaluation is computed again."""
+so that every stored evaluation is computed again. 2: the decision map's baseline runs in the env itself."""
 
 
 def load_model(profile: str, experiment: str, seed: int, data_dir: str):
@@ -49,6 +50,28 @@ def _sha256(path: str) -> str:
     return h.hexdigest()
 
 
+READ_ONLY_ENV = "SHADOWRL_READONLY_DATA"
+"""A folder (``os.pathsep``-separated list) whose stored evaluations are read but never added to: the test
+suite sets it to the repository's ``data/``, so a test never changes a shipped file."""
+
+
+def _read_only(folder: str) -> bool:
+    roots = [os.path.abspath(p) for p in os.environ.get(READ_ONLY_ENV, "").split(os.pathsep) if p]
+    return any(os.path.commonpath([os.path.abspath(folder), root]) == root for root in roots)
+
+
+def _one_thread(compute: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+    """``compute()`` with one torch thread, as the sweeps train (and its rounding on this machine is the stored one)."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        return compute()
+    finally:
+        torch.set_num_threads(threads)
+
+
 def stored_evaluation(profile: str, experiment: str, seed: int, data_dir: str, kind: str, arguments: dict[str, Any],
                       compute: Callable[[], dict[str, Any]]) -> dict[str, Any]:
     """One evaluation of the run's saved model: the stored row if its key is there, else ``compute()``'s, stored.
@@ -57,8 +80,6 @@ def stored_evaluation(profile: str, experiment: str, seed: int, data_dir: str, k
     bytes, the config hash and :data:`EVALUATION_VERSION` they make the key. ``compute`` runs with one torch
     thread, as the sweeps train, and returns the row's numbers.
     """
-    import torch
-
     prof = profiles.load(profile)
     config = prof.config(experiment)
     folder = run_dir(data_dir, RunKey(prof.name, experiment, seed))
@@ -69,12 +90,10 @@ def stored_evaluation(profile: str, experiment: str, seed: int, data_dir: str, k
     stored = pd.read_csv(path, dtype={"key": str}) if os.path.exists(path) else pd.DataFrame()
     if len(stored) and (stored.key == key).any():
         return stored[stored.key == key].iloc[0].to_dict()
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        numbers = compute()
-    finally:
-        torch.set_num_threads(threads)
+    if _read_only(folder):
+        warnings.warn(f"{path}: no stored evaluation {kind} {arguments}; computed here and not stored ({READ_ONLY_ENV} covers {folder})")
+        return {"key": key, **arguments, **_one_thread(compute)}
+    numbers = _one_thread(compute)
     row = {"key": key, **{k: json.dumps(v) if isinstance(v, (list, dict, tuple)) else v for k, v in arguments.items()},
            "model_sha256": key_fields["model_sha256"], "config_hash": key_fields["config_hash"], "version": EVALUATION_VERSION, **numbers}
     table = pd.concat([stored, pd.DataFrame([row])], ignore_index=True)

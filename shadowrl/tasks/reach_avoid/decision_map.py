@@ -15,8 +15,8 @@ import numpy as np
 
 from shadowrl.controllers import ControllerLike, act
 from shadowrl.shadow.combined import CombinedPolicy
+from shadowrl.tasks.reach_avoid.env import SIZE, ReachAvoidEnv
 
-SIZE = 10.0
 
 SAME_ACTION_TOL = 1e-3
 """Positions where the agent's and the baseline's actions differ by at most this (max norm, actions in
@@ -64,56 +64,42 @@ class DecisionGrid:
         }
 
 
-def scenario_observations(scenario: dict[str, Any], xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
-    """Reach-avoid observations for every grid position with the scenario's goal and obstacle."""
+def _env(epsilon: float) -> ReachAvoidEnv:
+    return ReachAvoidEnv(epsilon=epsilon)
+
+
+def scenario_observations(scenario: dict[str, Any], xs: np.ndarray, ys: np.ndarray, epsilon: float = 0.02) -> np.ndarray:
+    """The env's observation at every grid position, with the scenario's goal and obstacle: each one is what
+    ``reset(options=...)`` returns with the agent placed there, so the layout is the env's own."""
+    env = _env(epsilon)
     X, Y = np.meshgrid(xs, ys)
-    obs = np.zeros((X.size, 9), dtype=np.float32)
-    obs[:, 0], obs[:, 1] = X.ravel(), Y.ravel()
-    obs[:, 2:4] = scenario["goal"]
-    if scenario.get("obstacle") is not None:
-        obs[:, 4:8] = np.asarray(scenario["obstacle"], dtype=np.float32).reshape(-1)
-        obs[:, 8] = 1.0
-    return obs
+    fixed = {"goal": scenario["goal"], "obstacle": scenario.get("obstacle")}
+    return np.stack([env.reset(options={**fixed, "agent": (float(x), float(y))})[0] for x, y in zip(X.ravel(), Y.ravel())])
 
 
-def _cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return (a[..., 0] - o[..., 0]) * (b[..., 1] - o[..., 1]) - (a[..., 1] - o[..., 1]) * (b[..., 0] - o[..., 0])
+def baseline_blocked(scenario: dict[str, Any], starts: np.ndarray, controller: ControllerLike, epsilon: float, steps: int = 30) -> np.ndarray:
+    """True where the baseline, started at each of ``starts`` (rows ``(x, y)``) in the scenario, does not reach the goal.
 
-
-def _hits(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """Vectorised closed-segment intersection of rows p1-p2 with the segment q1-q2 (touching counts)."""
-    d1, d2 = _cross(p1, p2, np.broadcast_to(q1, p1.shape)), _cross(p1, p2, np.broadcast_to(q2, p1.shape))
-    d3, d4 = _cross(np.broadcast_to(q1, p1.shape), np.broadcast_to(q2, p1.shape), p1), _cross(np.broadcast_to(q1, p1.shape), np.broadcast_to(q2, p1.shape), p2)
-    proper = (d1 * d2 < 0) & (d3 * d4 < 0)
-
-    def on(a, b, c):  # c on segment a-b given collinear
-        return (np.minimum(a[..., 0], b[..., 0]) <= c[..., 0]) & (c[..., 0] <= np.maximum(a[..., 0], b[..., 0])) & (
-            np.minimum(a[..., 1], b[..., 1]) <= c[..., 1]) & (c[..., 1] <= np.maximum(a[..., 1], b[..., 1]))
-
-    Q1, Q2 = np.broadcast_to(q1, p1.shape), np.broadcast_to(q2, p1.shape)
-    touch = ((d1 == 0) & on(p1, p2, Q1)) | ((d2 == 0) & on(p1, p2, Q2)) | ((d3 == 0) & on(Q1, Q2, p1)) | ((d4 == 0) & on(Q1, Q2, p2))
-    return proper | touch
-
-
-def baseline_blocked(obs: np.ndarray, controller: ControllerLike, epsilon: float, steps: int = 30) -> np.ndarray:
-    """True where the baseline, started at each observation's position, does not reach the goal.
-
-    Simulates the reach-avoid dynamics vectorised (the go-to-goal baseline needs at most 10 free
-    steps; a stuck one never moves again), so 30 steps decide every position.
+    Each start is an episode of the env itself (its dynamics, its collision rule). A deterministic controller
+    that did not move in one step never moves again, so such an episode stops there; ``steps`` bounds the rest.
     """
-    pos = obs[:, 0:2].astype(np.float64).copy()
-    goal = obs[:, 2:4].astype(np.float64)
-    has = obs[:, 8] > 0.5
-    q1, q2 = obs[:, 4:6].astype(np.float64), obs[:, 6:8].astype(np.float64)
-    reached = np.linalg.norm(pos - goal, axis=1) <= epsilon
-    for _ in range(steps):
-        cur = obs.copy()
-        cur[:, 0:2] = pos
-        new = np.clip(pos + np.clip(act(controller, cur), -1, 1), 0.0, SIZE)
-        blocked_move = has & _hits(pos, new, q1, q2)
-        pos = np.where((blocked_move | reached)[:, None], pos, new)
-        reached |= np.linalg.norm(pos - goal, axis=1) <= epsilon
-    return ~reached
+    env = _env(epsilon)
+    fixed = {"goal": scenario["goal"], "obstacle": scenario.get("obstacle")}
+    blocked = np.ones(len(starts), dtype=bool)
+    for i, (x, y) in enumerate(np.asarray(starts, dtype=np.float64)):
+        obs, info = env.reset(options={**fixed, "agent": (float(x), float(y))})
+        if info["is_goal_reached"]:
+            blocked[i] = False
+            continue
+        for _ in range(steps):
+            before = obs[:2].copy()
+            obs, _, terminated, _, info = env.step(np.clip(act(controller, obs), -1.0, 1.0).astype(np.float32))
+            if terminated:
+                blocked[i] = False
+                break
+            if np.array_equal(obs[:2], before):
+                break
+    return blocked
 
 
 def decision_grid(policy: CombinedPolicy, scenario: dict[str, Any], epsilon: float, n: int = 81) -> DecisionGrid:
@@ -123,13 +109,13 @@ def decision_grid(policy: CombinedPolicy, scenario: dict[str, Any], epsilon: flo
     if n < 2:
         raise ValueError(f"grid size n must be >= 2, got {n}")
     xs = ys = np.linspace(0.0, SIZE, n)
-    obs = scenario_observations(scenario, xs, ys)
+    obs = scenario_observations(scenario, xs, ys, epsilon)
     d = policy.decision(obs)
     shape = (n, n)
     return DecisionGrid(
         xs=xs, ys=ys, q_agent=d["q_agent"].reshape(shape), q_baseline=d["q_baseline"].reshape(shape),
         agent_acts=np.asarray(d["agent_acted"]).reshape(shape),
-        baseline_blocked=baseline_blocked(obs, policy.baseline, epsilon).reshape(shape),
+        baseline_blocked=baseline_blocked(scenario, obs[:, :2], policy.baseline, epsilon).reshape(shape),
         scenario=scenario, margin=float(policy.model.q_rule.margin),
         same_action=(np.abs(np.asarray(d["agent_action"]) - np.asarray(d["baseline_action"])).max(axis=1) <= SAME_ACTION_TOL).reshape(shape),
     )
