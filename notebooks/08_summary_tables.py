@@ -20,7 +20,7 @@
 # Final test-set performance of every experiment ($\pi^a$, $\pi^b$, $\pi^c$; mean ± std over seeds, and the IQM of
 # the goal rate with a 95 % bootstrap CI from `rliable`). Then **the reproduction table**: each claim of the paper's
 # results section, our measured value at this profile's budget, and a verdict by the fixed rules in
-# `shadowrl/reproduction.py`. Tables are written to `figures/tables/` as CSV, Markdown and LaTeX.
+# `shadowrl/report/reproduction.py`. Tables are written to `figures/tables/` as CSV, Markdown and LaTeX.
 #
 # **What to look for:** the verdict column and, beside it, the seed counts: a claim that holds in 2 of 5 seeds is a split, not a weak success; the two paper columns say whether the paper's own curve was already where ours is at this budget.
 

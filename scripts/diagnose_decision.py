@@ -25,7 +25,7 @@ import pandas as pd
 import torch as th
 
 from shadowrl.tasks.reach_avoid.baseline import go_to_goal
-from shadowrl.report.diagnostics import DecisionProbe
+from shadowrl.probes import DecisionProbe
 from shadowrl.experiments import cache, profiles
 from shadowrl.experiments.cache import RunKey
 from shadowrl.experiments.train import EVAL_CSV, env_factory, train_run

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
+from shadowrl import probes
 from shadowrl.report import diagnostics
 from shadowrl.experiments import profiles
 from shadowrl.experiments.train import train_run
@@ -20,13 +21,13 @@ def _tiny():
 def test_probe_records_the_decision_and_leaves_the_run_unchanged(tmp_path):
     config = _tiny()
     states = np.random.default_rng(0).uniform(0, 10, size=(16, 9)).astype(np.float32)
-    probe = diagnostics.DecisionProbe(states, str(tmp_path / "probed" / "probe.csv"), every=100, eta=config.eta)
+    probe = probes.DecisionProbe(states, str(tmp_path / "probed" / "probe.csv"), every=100, eta=config.eta)
     train_run(config, 0, str(tmp_path / "probed"), callback=probe)
     train_run(config, 0, str(tmp_path / "plain"))
     probed, plain = (pd.read_csv(tmp_path / d / "eval.csv") for d in ("probed", "plain"))
     pd.testing.assert_frame_equal(probed, plain)
     rows = pd.read_csv(tmp_path / "probed" / "probe.csv")
-    assert tuple(rows.columns) == diagnostics.PROBE_COLUMNS
+    assert tuple(rows.columns) == probes.PROBE_COLUMNS
     assert list(rows.timesteps) == [0, 100, 200, 300, 400]
     assert rows.agent_share.between(0, 1).all() and rows.saturated_share.between(0, 1).all()
     # before learning starts nothing changes; the share where the agent acts follows the pre-tanh sign (eta 0.5, linear map)

@@ -124,3 +124,31 @@ def test_agent_decision_with_the_papers_inverting_gradients_trains():
     model.learn(150)
     action, _ = model.predict(np.zeros(9, dtype=np.float32) + 5, deterministic=True)
     assert np.all(np.abs(action[-1]) <= 1.0)
+
+
+@pytest.mark.parametrize("algo, critics", [("td3", None), ("ddpg", 2)])
+def test_the_learner_classes_train_exactly_as_the_shipped_runs_were_built(algo, critics):
+    """Shipped agent-decision runs were built as plain SB3 models whose final tanh was then swapped for the bounded
+    layer (``invert_decision_gradients``). The runner now builds AgentDecisionTD3/DDPG, which put the layer in at
+    construction: after the same training, every parameter agrees, so a rerun of a shipped run gives its numbers."""
+    import torch as th
+    from stable_baselines3 import DDPG, TD3
+
+    from shadowrl.experiments import registry
+    from shadowrl.experiments.train import build_model, training_env
+    from shadowrl.networks import invert_decision_gradients
+
+    config = registry.get("agent_decision_dense_eps02").replace(decision_gradient="inverting_linear", algo=algo, n_critics=critics,
+                                                                total_steps=300, learning_starts=50, batch_size=16, net_arch=(16, 16))
+    new = build_model(config, 3, training_env(config)).learn(300)
+    old_kwargs = {"seed": 3, "device": "cpu", "learning_rate": config.learning_rate, "gamma": config.gamma, "batch_size": 16, "buffer_size": 300,
+                  "learning_starts": 50, "tau": config.tau, "train_freq": (1, "step"), "gradient_steps": 1,
+                  "policy_kwargs": {"net_arch": [16, 16], **({"n_critics": critics} if critics else {})},
+                  "action_noise": new.action_noise.__class__(np.zeros(3), np.full(3, config.action_noise))}
+    old = {"td3": TD3, "ddpg": DDPG}[algo]("MlpPolicy", training_env(config), **old_kwargs)
+    invert_decision_gradients(old, "inverting_linear")
+    old.learn(300)
+    new_state, old_state = new.policy.state_dict(), old.policy.state_dict()
+    assert list(new_state) == list(old_state)
+    for name in new_state:
+        assert th.equal(new_state[name], old_state[name]), name

@@ -1,10 +1,36 @@
-"""The README's bring-your-own-system example: shadow mode on an env and controller it has never seen."""
+"""The README's own-system example, run as it stands on a system that is not reach-avoid (Pendulum + PD)."""
+
+import os
+import re
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3 import DDPG, SAC
+import pytest
 
-from shadowrl import CombinedPolicy, ShadowDDPG, TTrain, make_shadow_env
+from shadowrl import AgentDecisionDDPG, AgentDecisionTD3, CombinedPolicy, ShadowDDPG, make_shadow_env
+from shadowrl.networks import InvertingLinear
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TEST_STEPS = 5_000
+"""The example's budget here: enough for pi^c to pass pi^b with both switches (own_system: from about 4,000 steps)."""
+
+
+def _example() -> str:
+    text = open(os.path.join(ROOT, "README.md")).read()
+    block = re.search(r"<!-- BEGIN example: own-system -->\n```python\n(.*?)```\n<!-- END example: own-system -->", text, re.S)
+    assert block, "README.md lost its own-system example"
+    return block.group(1)
+
+
+def test_readme_example_ends_with_pi_c_at_or_above_pi_b_for_both_switches():
+    code = _example()
+    assert re.search(r"^STEPS = 10_000$", code, re.M)
+    namespace: dict = {}
+    exec(compile(code.replace("STEPS = 10_000", f"STEPS = {TEST_STEPS}"), "README.md", "exec"), namespace)
+    returns = namespace["returns"]
+    assert returns["Q switch"] >= returns["baseline"], returns
+    assert returns["agent decision"] >= returns["baseline"], returns
+    assert namespace["q_model"].q_rule.bootstrap == "switch" and isinstance(namespace["agent_model"].actor.mu[-1], InvertingLinear)
 
 
 def controller(obs):
@@ -12,30 +38,52 @@ def controller(obs):
     return np.clip(-2.0 * np.arctan2(sin, cos) - 0.5 * speed, -2.0, 2.0)[:, None]
 
 
-def small():  # fresh dicts: SB3's SAC writes into policy_kwargs
-    return {"learning_starts": 50, "batch_size": 32, "policy_kwargs": {"net_arch": [16, 16]}, "seed": 0}
+SMALL = {"learning_starts": 50, "batch_size": 32, "policy_kwargs": {"net_arch": [16, 16]}, "seed": 0}
 
 
-def test_q_switch_on_pendulum():
-    env = make_shadow_env(gym.make("Pendulum-v1"), controller, switch="q", t_train=TTrain("uniform", 0, 20))
-    kwargs = small()
-    kwargs["policy_kwargs"]["n_critics"] = 2
-    model = ShadowDDPG("MlpPolicy", env, baseline=controller, q_bootstrap="switch", q_reduction="min", **kwargs)
-    model.learn(300)
-    obs = np.stack([env.observation_space.sample() for _ in range(5)])
-    action, agent_acted = CombinedPolicy(model).predict(obs)
-    assert action.shape == (5, 1) and agent_acted.dtype == bool
-    assert np.all(np.abs(action) <= 2.0)  # Pendulum's bounds, not [-1, 1]: scaling is respected
-    base = obs[~agent_acted]
-    np.testing.assert_allclose(action[~agent_acted], controller(base), atol=1e-6)
-
-
-def test_agent_switch_on_pendulum_with_sac():
-    env = make_shadow_env(gym.make("Pendulum-v1"), controller, switch="agent", eta=0.5, lam=2.0)
-    assert env.action_space.shape == (2,)
-    model = SAC("MlpPolicy", env, **small()).learn(200)
+@pytest.mark.parametrize("cls", [AgentDecisionTD3, AgentDecisionDDPG])
+def test_save_load_keeps_the_bounded_decision_and_training_resumes_with_it(cls, tmp_path):
+    env = make_shadow_env(gym.make("Pendulum-v1"), controller, switch="agent", eta=0.6)
+    model = cls("MlpPolicy", env, **{**SMALL, "policy_kwargs": dict(SMALL["policy_kwargs"])}).learn(150)
+    model.save(tmp_path / "model")
+    loaded = cls.load(tmp_path / "model", env=env)
+    for actor in (loaded.actor, loaded.actor_target):
+        assert isinstance(actor.mu[-1], InvertingLinear)
+    assert loaded.eta == 0.6 and len(loaded.critic.q_networks) == 2
     obs = np.stack([env.observation_space.sample() for _ in range(4)])
-    action, agent_acted = CombinedPolicy(model, baseline=controller, switch="agent", eta=0.5).predict(obs)
-    assert action.shape == (4, 1) and agent_acted.shape == (4,)
-    model = DDPG("MlpPolicy", env, **small()).learn(100)
-    assert CombinedPolicy(model, baseline=controller, switch="agent").predict(obs)[0].shape == (4, 1)
+    np.testing.assert_array_equal(CombinedPolicy(loaded).predict(obs)[0], CombinedPolicy(model).predict(obs)[0])
+    loaded.learn(100, reset_num_timesteps=False)
+    assert loaded.num_timesteps == 250 and isinstance(loaded.actor.mu[-1], InvertingLinear)
+
+
+def test_presets_name_the_paper_reading_and_the_default():
+    q_env = make_shadow_env(gym.make("Pendulum-v1"), controller, switch="q")
+    default, paper = ShadowDDPG("MlpPolicy", q_env, baseline=controller), ShadowDDPG("MlpPolicy", q_env, baseline=controller, preset="paper")
+    assert (default.q_rule.bootstrap, default.q_rule.reduction, len(default.critic.q_networks)) == ("switch", "min", 2)
+    assert (paper.q_rule.bootstrap, paper.q_rule.reduction, len(paper.critic.q_networks)) == ("actor", "q1", 1)
+    agent_env = make_shadow_env(gym.make("Pendulum-v1"), controller, switch="agent")
+    literal = AgentDecisionDDPG("MlpPolicy", agent_env, preset="paper")
+    assert isinstance(literal.actor.mu[-1], __import__("torch").nn.Tanh) and len(literal.critic.q_networks) == 1
+    with pytest.raises(ValueError, match="preset must be one of"):
+        AgentDecisionTD3("MlpPolicy", agent_env, preset="tuned")
+    with pytest.raises(ValueError, match="switch='agent'"):
+        AgentDecisionTD3("MlpPolicy", gym.make("Pendulum-v1"))
+
+
+def test_the_runner_builds_what_the_classes_build():
+    """A shipped config's model is the library class with the config's settings: the runner's agent-decision runs
+    and a user's AgentDecisionTD3 are one thing, parameter for parameter."""
+    import torch
+
+    from shadowrl.experiments import profiles
+    from shadowrl.experiments.train import build_model, training_env
+
+    config = profiles.load("ad_confirm").config("agent_decision_dense_eps02-td3_invert_linear").replace(total_steps=200, learning_starts=50)
+    model = build_model(config, 5, training_env(config))
+    assert type(model) is AgentDecisionTD3 and isinstance(model.actor.mu[-1], InvertingLinear)
+    env = training_env(config)
+    by_hand = AgentDecisionTD3("MlpPolicy", env, seed=5, device="cpu", learning_rate=config.learning_rate, gamma=config.gamma,
+                               policy_kwargs={"net_arch": list(config.net_arch), "n_critics": 2}, batch_size=config.batch_size,
+                               buffer_size=200, learning_starts=50, tau=config.tau, train_freq=(1, "step"), gradient_steps=1)
+    for a, b in zip(model.policy.parameters(), by_hand.policy.parameters()):
+        assert torch.equal(a, b)

@@ -251,16 +251,17 @@ def test_findings_and_readme_name_the_stages(tmp_path):
     finished = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "one_of_two"])
     assert "The screen is finished; its rule chose `leader` for confirmation" in findings.screening_findings(finished, "note").data
     (tmp_path / "screening_ad_screen.csv").write_text(table.to_csv(index=False))
-    sentence = readme.screening_sentence(str(tmp_path))
-    assert "3 variants" in sentence and "1 variant complete, 0 dropped at the probe, 1 out of reach" in sentence
-    assert sentence.endswith("qualified (k ≥ 3 of 6, above the control): `leader`.")  # no confirmation table yet
+    rows = dict(readme.screening_rows(str(tmp_path)))
+    screen = rows["agent-decision screen (seeds 0-2)"]
+    assert "3 readings" in screen and "1 complete, 0 dropped at the probe, 1 out of reach" in screen
+    assert screen.endswith("qualified: `leader`.") and len(rows) == 1  # no confirmation table yet
     (tmp_path / "screening_ad_screen.csv").write_text(finished.to_csv(index=False))
-    assert readme.screening_sentence(str(tmp_path)).endswith("`leader`. The screen is finished; its rule chose `leader`.")
+    assert dict(readme.screening_rows(str(tmp_path)))["agent-decision screen (seeds 0-2)"].endswith("`leader`. Its rule chose `leader`.")
     (tmp_path / "screening_ad_screen.csv").write_text(table.to_csv(index=False))
     pd.DataFrame([{"variant": "leader", "experiment": DENSE, "seeds": 5, "π^c goal rate": "0.90 ± 0.05", "π^b goal rate": 0.47,
                    "seeds above π^b": "4 of 5"}]).to_csv(tmp_path / "confirmation_ad_confirm.csv", index=False)
-    sentence = readme.screening_sentence(str(tmp_path))
-    assert "5 runs so far" in sentence and f"`leader`, π^c above π^b in {DENSE}: 4 of 5 seeds (goal rate 0.90 ± 0.05 against 0.47)" in sentence
+    rows = dict(readme.screening_rows(str(tmp_path)))
+    assert rows["agent decision `leader`, held-out seeds 5-9"] == f"π^c above π^b in {DENSE}: 4 of 5 seeds (0.90 ± 0.05 against 0.47); 5 runs"
 
 
 def test_readings_table_names_each_reading_and_whether_it_is_finished(tmp_path):

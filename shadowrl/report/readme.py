@@ -22,46 +22,57 @@ def _read(tables_dir: str, name: str) -> pd.DataFrame:
     return pd.read_csv(os.path.join(tables_dir, f"{name}.csv"))
 
 
+VERDICTS = ("reproduced", "partly", "not reproduced", "contradicted")
+
+
+def _verdict_counts(column: pd.Series) -> str:
+    words = column[column != "—"].str.split(":").str[0]
+    counts = words.value_counts()
+    return ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICTS) + f" (of {len(words)})"
+
+
 def status_block(tables_dir: str, profile: str) -> str:
-    """The status paragraph: budget, compute, the Q switch's headline numbers, the verdict counts."""
+    """The status table: what ships, the verdicts under each reading, and the headline numbers of each switch."""
     compute = _read(tables_dir, "compute")
     total = compute[compute.experiment == "TOTAL"].iloc[0]
-    repro = _read(tables_dir, "reproduction")
-    counts = repro.verdict.value_counts()
-    verdicts = ", ".join(f"{counts.get(v, 0)} {v}" for v in ("reproduced", "partly", "not reproduced", "contradicted"))
+    summary = _read(tables_dir, "reproduction_summary")
     perf = _read(tables_dir, "final_performance").set_index(["experiment", "policy"])
     q = perf.loc[("q_switch_sparse_eps002", "combined")]
     plain = perf.loc[("q_switch_plain_sparse_eps002", "combined")]
     base = perf.loc[("q_switch_sparse_eps002", "baseline")]
-    steps = int(total.steps_per_run)
-    return (
-        f"**Status:** the results shipped in `data/` and plotted by `make figures` are at the `{profile}` profile: "
-        f"{int(total.runs)} runs of {steps:,} steps ({total.core_hours:.1f} core-hours measured from their `meta.json`; "
-        f"the paper trains 8·10⁵ steps). Of the {len(repro)} rows of the reproduction table: {verdicts}. "
-        f"The Q switch with this package's default rule reaches a goal rate of {q['goal rate']} against π^b's "
-        f"{base['goal rate'].split(' ')[0]}, with an agent share of {q['agent share']} of the test steps (the paper: under 0.1); "
-        f"with the paper's plain rule, {plain['goal rate']}. Agent decision is where the package and the paper part most: "
-        f"see REPRODUCTION.md, seed by seed." + screening_sentence(tables_dir)
-    )
+    ad = perf.loc[("agent_decision_sparse_eps002_lam2", "combined")]
+    rows = [
+        ("shipped results", f"profile `{profile}`: {int(total.runs)} runs of {int(total.steps_per_run):,} steps, {total.core_hours:.1f} core-hours "
+                            "from their `meta.json` (the paper trains 8·10⁵ steps)"),
+        ("the paper's claims, its literal reading", _verdict_counts(summary["verdict, the paper's reading"])),
+        ("the paper's claims, the package's default", _verdict_counts(summary["verdict, the package's default"])),
+        ("Q switch, default rule (sparse ε=0.02)", f"π^c goal rate {q['goal rate']} against π^b's {base['goal rate'].split(' ')[0]}; agent share "
+                                                   f"{q['agent share']} of the test steps (the paper: under 0.1)"),
+        ("Q switch, the paper's plain rule", f"π^c goal rate {plain['goal rate']}"),
+        ("agent decision, the paper's reading (λ=2)", f"π^c goal rate {ad['goal rate']} (the decision freezes: REPRODUCTION.md, seed by seed)"),
+    ]
+    rows += screening_rows(tables_dir)
+    body = "\n".join(f"| {what} | {value} |" for what, value in rows)
+    return "| | |\n|:--|:--|\n" + body + "\n\nThe claims one by one: REPRODUCTION.md, \"In short\"."
 
 
-def screening_sentence(tables_dir: str) -> str:
-    """Where the agent-decision screen stands (notebook 09's table), or nothing if it has no table."""
+def screening_rows(tables_dir: str) -> list[tuple[str, str]]:
+    """Where the agent-decision screen and its held-out confirmation stand (notebook 09's tables), or nothing."""
     path = os.path.join(tables_dir, "screening_ad_screen.csv")
     if not os.path.exists(path):
-        return ""
+        return []
     df = pd.read_csv(path)
     if "stage" not in df:
-        return ""
+        return []
     variants = df[df.stage != "control"]
     qualified = list(variants[variants.qualifies].variant)
     complete = int((variants.stage == "complete").sum())
     dropped = int(variants.stage.str.startswith("dropped").sum())
     reach = int(variants.stage.str.startswith("out of reach").sum())
-    return (f" A screen of {len(variants)} variants (readings of the paper's agent decision; issue 12, notebook 09) has {int(variants.runs.sum())} runs: "
-            f"{complete} variant{'s' if complete != 1 else ''} complete, {dropped} dropped at the probe"
-            + (f", {reach} out of reach of the complete leader" if reach else "") + "; qualified (k ≥ 3 of 6, above the control): "
-            + (", ".join(f"`{v}`" for v in qualified) if qualified else "none yet") + "." + _choice(df) + confirmation_sentence(tables_dir))
+    screen = (f"{len(variants)} readings, {int(variants.runs.sum())} runs (notebook 09): {complete} complete, {dropped} dropped at the probe"
+              + (f", {reach} out of reach of the complete leader" if reach else "") + "; qualified: "
+              + (", ".join(f"`{v}`" for v in qualified) if qualified else "none yet") + "." + _choice(df))
+    return [("agent-decision screen (seeds 0-2)", screen.strip())] + confirmation_rows(tables_dir)
 
 
 def _choice(table: pd.DataFrame) -> str:
@@ -71,23 +82,21 @@ def _choice(table: pd.DataFrame) -> str:
     chosen = screening.final_choice(table)
     if chosen is None:
         return ""
-    return (f" The screen is finished; its rule chose {' and '.join(f'`{v}`' for v in chosen)}." if chosen
-            else " The screen is finished and no variant qualifies.")
+    return (f" Its rule chose {' and '.join(f'`{v}`' for v in chosen)}." if chosen else " No variant qualifies.")
 
 
-def confirmation_sentence(tables_dir: str) -> str:
-    """Where the held-out confirmation stands (notebook 09's ``confirmation_ad_confirm`` table), or nothing."""
+def confirmation_rows(tables_dir: str) -> list[tuple[str, str]]:
+    """One row per variant of the held-out confirmation (notebook 09's ``confirmation_ad_confirm`` table)."""
     path = os.path.join(tables_dir, "confirmation_ad_confirm.csv")
     if not os.path.exists(path):
-        return ""
+        return []
     df = pd.read_csv(path)
-    parts = []
+    rows = []
     for variant, g in df.groupby("variant", sort=False):
-        counts = "; ".join(f"{e}: {k} seeds (goal rate {c} against {b:.2f})"
+        counts = "; ".join(f"{e}: {k} seeds ({c} against {b:.2f})"
                            for e, k, c, b in zip(g.experiment, g["seeds above π^b"], g["π^c goal rate"], g["π^b goal rate"]))
-        parts.append(f"`{variant}`, π^c above π^b in {counts}")
-    return (f" On held-out seeds 5-9 and a held-out test set (profile `ad_confirm`, {int(df.seeds.sum())} runs so far; "
-            "criterion and verdict in notebook 09): " + " · ".join(parts) + ".")
+        rows.append((f"agent decision `{variant}`, held-out seeds 5-9", f"π^c above π^b in {counts}; {int(g.seeds.sum())} runs"))
+    return rows
 
 
 def baseline_block(tables_dir: str) -> str:

@@ -362,3 +362,60 @@ def agent_share_definitions(eval_df: pd.DataFrame, train_df: pd.DataFrame, last_
             row[name] = f"{analysis.format_mean_std(arr.mean(), arr.std())} ({int((arr < 1 - BASELINE_STEPS).sum())} of {len(arr)} < 0.1)"
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+PAPER_RULE = " (the paper's plain rule)"
+DEFAULT_RULE_PREFIX = " (this package's default rule"
+DEFAULT_MODEL_CLAIMS = ("In the decision heatmap",)
+"""Claims judged on the default rule's saved models only (the plain-rule runs keep none)."""
+AD_CLAIM_EXPERIMENT = {
+    "Agent decision with a sparse reward (λ=0) collapses to π^b.": "agent_decision_sparse_eps002",
+    "Agent decision, dense reward, ε=0.2: π^c beats π^b with over 90 % baseline steps.": "agent_decision_dense_eps02",
+    "λ=2 makes sparse ε=0.02 trainable (π^c above π^b) and lowers the variance.": "agent_decision_sparse_eps002_lam2",
+}
+"""The agent-decision claims, each with the confirmation experiment whose π^c it reads."""
+
+
+def _base_claim(claim: str) -> tuple[str, str]:
+    """(the claim without its reading, ``paper`` or ``default``)."""
+    if PAPER_RULE in claim:
+        return claim.replace(PAPER_RULE, ""), "paper"
+    if DEFAULT_RULE_PREFIX in claim:
+        start = claim.index(DEFAULT_RULE_PREFIX)
+        return claim[:start] + claim[claim.index(")", start) + 1:], "default"
+    return claim, ("default" if claim.startswith(DEFAULT_MODEL_CLAIMS) else "paper")
+
+
+def summary_table(claims: pd.DataFrame, confirm: pd.DataFrame, confirm_verdicts: pd.DataFrame, default_variant: str) -> pd.DataFrame:
+    """One row per claim: the paper's number, ours with the paper's reading and with the package's default, a verdict each.
+
+    ``claims``: the reproduction table (seeds 0-4 at the shipped budget; a Q-switch claim appears once per rule).
+    ``confirm`` and ``confirm_verdicts``: the agent-decision confirmation (held-out seeds 5-9), whose
+    ``default_variant`` is the learner the library defaults to. A claim with no switch to choose (agent only)
+    has the same run under both headings.
+    """
+    rows: dict[str, dict[str, str]] = {}
+    for r in claims.itertuples(index=False):
+        base, reading = _base_claim(r.claim)
+        row = rows.setdefault(base, {"claim": base, "paper (final, 7.8·10⁵ steps)": r._4})
+        row[f"ours, {reading}"] = r.measured
+        row[f"verdict, {reading}"] = f"{r.verdict}: {r._2}"
+    variant_rows = confirm[confirm.variant == default_variant] if len(confirm) else confirm
+    verdicts = confirm_verdicts[confirm_verdicts.variant == default_variant] if len(confirm_verdicts) else confirm_verdicts
+    for base, experiment in AD_CLAIM_EXPERIMENT.items():
+        if base not in rows or variant_rows.empty:
+            continue
+        got = variant_rows[variant_rows.experiment == experiment]
+        if len(got):
+            g = got.iloc[0]
+            rows[base]["ours, default"] = f"π^c goal rate {g['π^c goal rate']} vs π^b {g['π^b goal rate']} (held-out seeds; {default_variant})"
+        if base in verdicts.columns and "(" in str(verdicts[base].iloc[0]):
+            word, counts = str(verdicts[base].iloc[0]).split(" (", 1)
+            rows[base]["verdict, default"] = f"{word}: {counts[:-1]}, held-out seeds"
+    for row in rows.values():
+        if row["claim"].startswith("Agent-only"):
+            row["ours, default"], row["verdict, default"] = "the same runs (no switch)", row["verdict, paper"]
+    columns = ["claim", "paper (final, 7.8·10⁵ steps)", "ours, paper", "verdict, paper", "ours, default", "verdict, default"]
+    out = pd.DataFrame(list(rows.values())).reindex(columns=columns).fillna("—")
+    return out.rename(columns={"ours, paper": "ours, the paper's reading", "verdict, paper": "verdict, the paper's reading",
+                               "ours, default": "ours, the package's default", "verdict, default": "verdict, the package's default"})
