@@ -41,7 +41,7 @@ from shadowrl.report import figures
 from shadowrl.experiments.registry import HEATMAP_EXPERIMENT
 from shadowrl.notebooks import prepare
 
-prepare(profile, data_dir, figures_dir, train_missing, workers)
+prof = prepare(profile, data_dir, figures_dir, train_missing, workers)
 
 # %% [markdown]
 # ## Scenarios, and why the baseline gets stuck
@@ -72,8 +72,8 @@ figures.baseline_goal_rates(figures_dir, test_episodes=test_episodes)
 # The trained model is the Q-switch run that also feeds the heatmap (notebook 6).
 
 # %%
-prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=[HEATMAP_EXPERIMENT])
-figures.combined_episode(profile, data_dir, figures_dir, seed=seed)
+prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=[HEATMAP_EXPERIMENT])
+figures.combined_episode(prof, data_dir, figures_dir, seed=seed)
 
 # %% [markdown]
 # **What we found**, generated from the results:

@@ -37,10 +37,10 @@ from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
 
-prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig2_agent_only"])
+prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig2_agent_only"])
 
 # %%
-figures.fig2_agent_only(profile, data_dir, figures_dir)
+figures.fig2_agent_only(prof, data_dir, figures_dir)
 
 # %% [markdown]
 # **What we found**, generated from the results:
@@ -48,4 +48,4 @@ figures.fig2_agent_only(profile, data_dir, figures_dir)
 # %%
 from shadowrl.report import findings
 
-findings.final_results(profile, data_dir, FIGURES["fig2_agent_only"])
+findings.final_results(prof, data_dir, FIGURES["fig2_agent_only"])

@@ -36,10 +36,10 @@ from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
 
-prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig3_agent_decision"])
+prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig3_agent_decision"])
 
 # %%
-figures.fig3_agent_decision(profile, data_dir, figures_dir)
+figures.fig3_agent_decision(prof, data_dir, figures_dir)
 
 # %% [markdown]
 # The same figure for each agent-decision variant confirmed on held-out seeds (profile `ad_confirm`, seeds 5-9, a
@@ -52,7 +52,7 @@ from shadowrl.report import screening  # noqa: E402
 
 confirmed = screening.confirmed_variants(data_dir)
 for variant in confirmed:
-    display(figures.fig3_agent_decision(profile, data_dir, figures_dir, variant=variant))
+    display(figures.fig3_agent_decision(prof, data_dir, figures_dir, variant=variant))
 "confirmed variants: " + (", ".join(confirmed) or "none yet (see notebook 09)")
 
 # %% [markdown]
@@ -61,4 +61,4 @@ for variant in confirmed:
 # %%
 from shadowrl.report import findings
 
-findings.final_results(profile, data_dir, FIGURES["fig3_agent_decision"])
+findings.final_results(prof, data_dir, FIGURES["fig3_agent_decision"])

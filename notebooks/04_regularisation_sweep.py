@@ -35,10 +35,10 @@ from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
 
-prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["lambda_sweep"])
+prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["lambda_sweep"])
 
 # %%
-fig, table = figures.lambda_sweep(profile, data_dir, figures_dir)
+fig, table = figures.lambda_sweep(prof, data_dir, figures_dir)
 display(fig, table)
 
 # %% [markdown]
@@ -50,7 +50,7 @@ from shadowrl.report import screening  # noqa: E402
 
 confirmed = screening.confirmed_variants(data_dir)
 for variant in confirmed:
-    display(*figures.lambda_sweep(profile, data_dir, figures_dir, variant=variant))
+    display(*figures.lambda_sweep(prof, data_dir, figures_dir, variant=variant))
 "confirmed variants: " + (", ".join(confirmed) or "none yet (see notebook 09)")
 
 # %% [markdown]
@@ -59,4 +59,4 @@ for variant in confirmed:
 # %%
 from shadowrl.report import findings
 
-findings.final_results(profile, data_dir, FIGURES["lambda_sweep"])
+findings.final_results(prof, data_dir, FIGURES["lambda_sweep"])

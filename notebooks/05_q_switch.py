@@ -41,10 +41,10 @@ from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
 
-prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig4_q_switch"])
+prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig4_q_switch"])
 
 # %%
-curves, share = figures.fig4_q_switch(profile, data_dir, figures_dir)
+curves, share = figures.fig4_q_switch(prof, data_dir, figures_dir)
 curves
 
 # %%
@@ -73,4 +73,4 @@ tradeoff.groupby("margin")[["goal_rate", "agent_share"]].mean() if len(tradeoff)
 # %%
 from shadowrl.report import findings  # noqa: E402
 
-findings.final_results(profile, data_dir, ["q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_only_sparse_eps002"])
+findings.final_results(prof, data_dir, ["q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_only_sparse_eps002"])

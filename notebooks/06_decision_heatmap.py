@@ -47,10 +47,10 @@ from shadowrl.report import figures
 from shadowrl.experiments.registry import HEATMAP_EXPERIMENT
 from shadowrl.notebooks import prepare
 
-prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=[HEATMAP_EXPERIMENT])
+prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=[HEATMAP_EXPERIMENT])
 
 # %%
-fig, stats = figures.fig5_heatmap(profile, data_dir, figures_dir, seed=seed, scenario=scenario, grid_size=grid_size)
+fig, stats = figures.fig5_heatmap(prof, data_dir, figures_dir, seed=seed, scenario=scenario, grid_size=grid_size)
 fig
 
 # %% [markdown]
@@ -71,7 +71,7 @@ print(figures.ratio_reading_sentence(stats))
 # baseline gets stuck (this is what the reproduction table judges, with a margin: blocked share minus free share).
 
 # %%
-seed_stats = figures.heatmap_seed_stats(profile, data_dir)
+seed_stats = figures.heatmap_seed_stats(prof, data_dir)
 seed_stats
 
 # %% [markdown]
@@ -80,7 +80,7 @@ seed_stats
 # $Q(s,a^a)/Q(s,a^b)$ (yellow: the agent's action rated higher).
 
 # %%
-figures.fig5_beside_paper(profile, data_dir, figures_dir, seed=seed, grid_size=grid_size)
+figures.fig5_beside_paper(prof, data_dir, figures_dir, seed=seed, grid_size=grid_size)
 
 # %% [markdown]
 # **What we found**, generated from the results:

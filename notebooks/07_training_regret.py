@@ -38,10 +38,10 @@ from shadowrl.notebooks import prepare
 
 EXPERIMENTS = ["q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_decision_sparse_eps002_lam2",
                "agent_decision_sparse_eps002", "agent_decision_dense_eps02", "agent_only_sparse_eps002", "agent_only_dense_eps02"]
-prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=EXPERIMENTS)
+prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=EXPERIMENTS)
 
 # %%
-fig, table = figures.regret(profile, data_dir, figures_dir)
+fig, table = figures.regret(prof, data_dir, figures_dir)
 display(fig, table)
 
 # %% [markdown]
@@ -50,4 +50,4 @@ display(fig, table)
 # %%
 from shadowrl.report import analysis, findings
 
-findings.regret_findings(table, analysis.load_train(profile, EXPERIMENTS, data_dir))
+findings.regret_findings(table, analysis.load_train(prof, EXPERIMENTS, data_dir))

@@ -48,7 +48,7 @@ study = "ad_screen"
 from shadowrl.report import screening
 from shadowrl.notebooks import prepare
 
-prepare(profile, data_dir, figures_dir, train_missing, workers)
+prof = prepare(profile, data_dir, figures_dir, train_missing, workers)
 table, verdicts, runs, note = screening.report(study, data_dir, figures_dir)
 print(note)
 

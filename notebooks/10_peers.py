@@ -45,7 +45,7 @@ from IPython.display import Image, Markdown, display
 from shadowrl.report import comparison
 from shadowrl.notebooks import prepare
 
-prepare(profile, data_dir, figures_dir, train_missing, workers)
+prof = prepare(profile, data_dir, figures_dir, train_missing, workers)
 peer_report = comparison.report(data_dir, figures_dir)
 peer_report.table
 

@@ -21,12 +21,12 @@ def _experiments(value: str) -> str:
     return value
 
 
-def _profile(value: str) -> str:
+def _profile(value: str) -> profiles.Profile:
+    """A profile name or YAML path, loaded here once (and passed on loaded), with the loader's error message."""
     try:
-        profiles.load(value)
+        return profiles.load(value)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
-    return value
 
 
 def _int_at_least(minimum: int) -> Callable[[str], int]:

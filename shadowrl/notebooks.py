@@ -40,8 +40,10 @@ def validate_parameters(profile: Any, data_dir: Any, figures_dir: Any, train_mis
         raise ValueError(f"notebook parameter 'workers' must be an integer >= 1, got {workers!r}")
 
 
-def prepare(profile: Any, data_dir: Any, figures_dir: Any, train_missing: Any, workers: Any, experiments: Optional[Sequence[str]] = None) -> None:
-    """A notebook's first call: check its parameters, then make sure the runs it needs are done."""
+def prepare(profile: Any, data_dir: Any, figures_dir: Any, train_missing: Any, workers: Any,
+            experiments: Optional[Sequence[str]] = None) -> profiles.Profile:
+    """A notebook's first call: check its parameters, make sure the runs it needs are done, and return the
+    profile, loaded once, for the notebook to pass on."""
     from shadowrl.report.analysis import check_results
 
     validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
@@ -53,6 +55,7 @@ def prepare(profile: Any, data_dir: Any, figures_dir: Any, train_missing: Any, w
             if not result.ok:
                 raise RuntimeError(f"training failed for: {', '.join(result.failed)}")
         check_results(profile, list(experiments), data_dir)
+    return profiles.load(profile)
 
 
 TUTORIAL = "00_tutorial.ipynb"
@@ -98,7 +101,7 @@ def preflight(profile: str, data_dir: str) -> list[str]:
 
 
 def regenerate(
-    profile: str = "reduced",
+    profile: "str | profiles.Profile" = "reduced",
     notebooks: Optional[Sequence[str]] = None,
     data_dir: str = "data",
     build_dir: str = "build/notebooks",
@@ -116,26 +119,27 @@ def regenerate(
     import papermill as pm
 
     console = console or Console(stderr=True)
+    profile = profiles.load(profile)  # loaded once; the notebooks get its name (or path) as their parameter
     paths = discover(notebooks)
     figures_dir = figures_dir or default_figures_dir(profile)
     if not train_missing and not notebooks:
         todo = preflight(profile, data_dir)
         if todo:
             shown = ", ".join(todo[:12]) + (f" and {len(todo) - 12} more" if len(todo) > 12 else "")
-            console.log(f"[red]{len(todo)} run(s) of profile {profile!r} are not done: {shown}.[/red]\n"
-                        f"Nothing was trained. Make them with `make sweep PROFILE={profiles.load(profile).name}` "
-                        f"(python -m shadowrl sweep --profile {profile} --data-dir {data_dir}), or train while regenerating "
-                        f"with `make figures PROFILE={profiles.load(profile).name} TRAIN=1`.")
+            console.log(f"[red]{len(todo)} run(s) of profile {profile.name!r} are not done: {shown}.[/red]\n"
+                        f"Nothing was trained. Make them with `make sweep PROFILE={profile.name}` "
+                        f"(python -m shadowrl sweep --profile {profile.reference} --data-dir {data_dir}), or train while regenerating "
+                        f"with `make figures PROFILE={profile.name} TRAIN=1`.")
             return 1
     params = {
-        "profile": profile if not profile.endswith((".yaml", ".yml")) else os.path.abspath(profile),
+        "profile": profile.reference,
         "data_dir": os.path.abspath(data_dir),
         "figures_dir": os.path.abspath(figures_dir),
         "train_missing": bool(train_missing),
         "workers": int(workers),
     }
     validate_parameters(**params)
-    out_dir = os.path.abspath(os.path.join(build_dir, profiles.load(profile).name))
+    out_dir = os.path.abspath(os.path.join(build_dir, profile.name))
     os.makedirs(out_dir, exist_ok=True)
     kernel = kernel_name()
     failures = []
@@ -162,7 +166,7 @@ def regenerate(
     if not notebooks and writes_readme(profile, params["figures_dir"]):
         from shadowrl.report import readme
 
-        readme.update(os.path.join(params["figures_dir"], "tables"), profiles.load(profile).name)
+        readme.update(os.path.join(params["figures_dir"], "tables"), profile.name)
         console.log("README.md: generated numbers rewritten from figures/tables/")
     console.log(f"all {len(paths)} notebooks done; figures in {params['figures_dir']}")
     return 0

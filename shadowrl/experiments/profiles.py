@@ -40,6 +40,15 @@ class Profile:
     """Registry experiments covered; empty means all."""
     variants: dict[str, dict[str, Any]] = field(default_factory=dict)
 
+    def __str__(self) -> str:
+        return self.name
+
+    @property
+    def reference(self) -> str:
+        """How a notebook parameter or a command line names this profile: its name if it is one of the package's
+        files, else its YAML path."""
+        return self.name if os.path.dirname(os.path.abspath(self.path)) == os.path.abspath(PROFILE_DIR) else os.path.abspath(self.path)
+
     def names(self) -> list[str]:
         """Every run-group name of the profile, variant-major (a sweep finishes one variant first)."""
         base = list(self.experiments or registry.EXPERIMENTS)
@@ -79,8 +88,11 @@ def available() -> list[str]:
     return sorted(f[:-5] for f in os.listdir(PROFILE_DIR) if f.endswith(".yaml"))
 
 
-def load(name_or_path: str) -> Profile:
-    """Load a profile by name (``smoke``, ``quick``, ``reduced``, ``paper``) or by YAML path."""
+def load(name_or_path: "str | Profile") -> Profile:
+    """Load a profile by name (``smoke``, ``quick``, ``reduced``, ``paper``) or by YAML path; a loaded
+    :class:`Profile` is returned as it is, so callers pass the loaded object down instead of its name."""
+    if isinstance(name_or_path, Profile):
+        return name_or_path
     path = name_or_path if name_or_path.endswith((".yaml", ".yml")) else os.path.join(PROFILE_DIR, f"{name_or_path}.yaml")
     if not os.path.exists(path):
         raise ValueError(f"unknown profile {name_or_path!r}; available: {', '.join(available())} (or a path to a .yaml file)")

@@ -410,6 +410,7 @@ signature of mean final distance and collision rate (below); a seed whose π^a m
 
 {per_seed}
 
+{calibration}
 ## Compute
 
 One core per run, from every run's `meta.json`:
@@ -521,6 +522,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     analysis.write_table(summary, "reproduction_summary", _tables(figures_dir),
                          caption="The paper's claims: the paper's number, ours with its literal reading and with the package's default.")
     agent_decision = agent_decision_section(data_dir)
+    calibration_text = calibration_section(data_dir, figures_dir, curves)
     final = analysis.final_evals(ev)
     baseline_goal = float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean())
     report = REPORT_TEMPLATE.format(profile=prof.name, facts=facts, table=table.to_markdown(index=False), test_episodes=test_episodes,
@@ -529,7 +531,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
                                     signatures=signature_table.round(3).to_markdown(index=False), quorum_pct=f"{SEED_QUORUM:.0%}",
                                     window_pct=f"{TREND_WINDOW:.0%}", rising=analysis.RISING, share_table=share.to_markdown(index=False),
                                     heldout=heldout, baseline_goal=baseline_goal, summary=summary.to_markdown(index=False),
-                                    default_variant=DEFAULT_AGENT_DECISION_VARIANT,
+                                    default_variant=DEFAULT_AGENT_DECISION_VARIANT, calibration=calibration_text,
                                     agent_decision=agent_decision)
     # the whole text first, then one write: a failure above leaves the old report in place
     with open(report_path(profile, figures_dir), "w") as f:
@@ -581,6 +583,43 @@ def agent_decision_section(data_dir: str) -> str:
         study=prof.name, screen_steps=max(prof.config(n).total_steps for n in prof.names()), shipped=profiles.SHIPPED_PROFILE,
         screen_note=note[0].upper() + note[1:], screen_table=_screen_table(table),
         confirm=screening.CONFIRM_PROFILE, confirm_note=confirm_note, confirm_tables=confirm_tables).rstrip() + "\n"
+
+
+CALIBRATION_TEMPLATE = """## Calibration past 10⁵ steps
+
+Our agent-only DDPG (dense, ε = 0.2) and plain Q switch (sparse, ε = 0.02) run to 3·10⁵ steps on held-out seeds
+5-7 and the held-out test set (profile `calibration`), beside the paper's Fig. 2 and Fig. 4 curves on its grid.
+The criterion was written before the runs (docs/decisions.md, "Calibration past 10⁵ steps"): at each judged step
+(1.8·10⁵, 2.4·10⁵, 3·10⁵) a seed is in, below or above the paper's mean ± 2 std (clipped to [0, 1]); *tracks the
+paper* if at least 2 of 3 seeds are in the band at every judged step, *below* (*above*) if at least 2 of 3 are
+below (above) at two or more judged steps, *partly* otherwise. {status}
+
+{verdicts}
+{table}
+"""
+
+
+def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.DataFrame]) -> str:
+    """REPRODUCTION.md's calibration section (issue 25): table, figure and the pre-declared verdict, from the runs there are."""
+    from shadowrl.report import calibration
+
+    if curves is None:
+        return "## Calibration past 10⁵ steps\n\nThe paper's curves (`data/paper/curves.csv`) are missing, so there is nothing to calibrate against.\n"
+    prof = profiles.load(calibration.PROFILE)
+    done, total = len(analysis.done_runs(prof, data_dir)), sum(len(prof.config(n).seeds) for n in prof.names())
+    status = (f"{done} of {total} runs are done" + ("." if done == total else
+              f"; make the rest with `python -m shadowrl sweep --profile {prof.name}` (about 1 core-hour each here)."))
+    table = calibration.calibration_table(data_dir, curves)
+    if table.empty:
+        return CALIBRATION_TEMPLATE.format(status=status, verdicts="No run has landed yet.", table="")
+    summary = calibration.summary(table)
+    analysis.write_table(summary, "calibration", _tables(figures_dir), caption="Our seeds against the paper's mean ± 2 std on its grid (issue 25).")
+    fig = plots.calibration(calibration.per_seed_curves(data_dir), table, curves, calibration.POLICY,
+                            f"Calibration: {analysis.run_facts(calibration.PROFILE, list(calibration.POLICY), data_dir)}")
+    plots.save_figure(fig, "calibration", figures_dir)
+    return CALIBRATION_TEMPLATE.format(status=status, verdicts="\n".join(f"- {line}" for line in calibration.verdict_lines(table)),
+                                       table="\n" + summary.to_markdown(index=False) + "\n\nFigure `figures/calibration.png`: every seed's "
+                                             "curve beside the paper's mean, its ± 1 std and the ± 2 std band.\n")
 
 
 def _default_placement(config) -> bool:

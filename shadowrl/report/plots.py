@@ -568,3 +568,35 @@ def beside_paper(grid: DecisionGrid, epsilon: float, paper_png: str, title: str)
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     return fig
+
+
+def calibration(per_seed: pd.DataFrame, table: pd.DataFrame, curves: pd.DataFrame, policies: dict[str, str], title: str) -> plt.Figure:
+    """Our seeds (thin lines, every evaluation) beside the paper's curve (mean, ± 1 std shaded, the ± 2 std band of the
+    criterion dashed) on its grid, one panel per calibration experiment; the judged grid steps marked."""
+    style()
+    experiments = list(policies)
+    fig, axes = plt.subplots(1, len(experiments), figsize=(5.5 * len(experiments), 3.6), squeeze=False)
+    for ax, exp in zip(axes[0], experiments):
+        ours = per_seed[per_seed.experiment == exp] if len(per_seed) else per_seed
+        for seed, g in (ours.groupby("seed") if len(ours) else []):
+            g = g.sort_values("timesteps")
+            ax.plot(g.timesteps, g.goal_rate, linewidth=1.0, alpha=0.85, label=f"ours, seed {seed}")
+        paper = curves[(curves.experiment == exp) & (curves.policy == policies[exp]) & (curves.panel == "goal_rate")]
+        paper = paper[paper.figure == sorted(paper.figure)[0]].sort_values("step") if len(paper) else paper
+        paper = paper[paper.step <= 300_000]
+        ax.plot(paper.step, paper["mean"], "o-", color="black", linewidth=1.6, label="paper (mean)")
+        ax.fill_between(paper.step, (paper["mean"] - paper.error).clip(0), (paper["mean"] + paper.error).clip(upper=1), color="black", alpha=0.12,
+                        label="paper ± 1 std")
+        ax.plot(paper.step, (paper["mean"] - 2 * paper.error).clip(0), "--", color="black", linewidth=0.8, label="band: ± 2 std")
+        ax.plot(paper.step, (paper["mean"] + 2 * paper.error).clip(upper=1), "--", color="black", linewidth=0.8)
+        judged = table[(table.experiment == exp) & table.judged].step.unique() if len(table) else []
+        for step in judged:
+            ax.axvline(step, color="grey", linewidth=0.5, linestyle=":")
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_ylabel("goal rate")
+        ax.set_title(f"{exp} ({'π^a' if policies[exp] == 'agent' else 'π^c'})", fontsize=9)
+        _steps_axis(ax)
+        ax.legend(fontsize=7, loc="upper left")
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig

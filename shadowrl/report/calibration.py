@@ -1,0 +1,106 @@
+"""Calibration against the paper past 10⁵ steps (issue 25): our seeds beside the paper's curve on its grid.
+
+The criterion was written before the runs (docs/decisions.md, "Calibration past 10⁵ steps"): at each judged
+grid step, one of our seeds is *in*, *below* or *above* the band of the paper's mean ± 2 standard deviations
+(its error bars are the std over its 5 seeds), read from that seed's ``eval.csv`` row at exactly that step.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import pandas as pd
+
+from shadowrl.experiments import profiles
+from shadowrl.report import analysis
+from shadowrl.report import paper as paper_curves
+
+PROFILE = "calibration"
+GRID = (60_000, 120_000, 180_000, 240_000, 300_000)
+"""The paper's evaluation grid up to our budget."""
+JUDGED = (180_000, 240_000, 300_000)
+"""Where the paper's agent-only curve has left zero (mean >= 0.09); the earlier steps are shown, not judged."""
+BAND_WIDTH = 2.0
+"""The band is the paper's mean ± this many of its standard deviations, clipped to [0, 1]."""
+QUORUM = 2
+"""Seeds (of 3) that must lie in (below, above) the band at a judged step."""
+POLICY = {"agent_only_dense_eps02": "agent", "q_switch_plain_sparse_eps002": "combined"}
+"""Which of our policies each calibration experiment sets against the paper's curve (its Fig. 2 π^a, its Fig. 4 π^c)."""
+
+
+def _position(value: float, low: float, high: float) -> str:
+    return "below" if value < low else "above" if value > high else "in"
+
+
+def calibration_table(data_dir: str, curves: Optional[pd.DataFrame] = None) -> pd.DataFrame:
+    """One row per (experiment, grid step, seed that has reached it): our goal rate, the paper's mean and std,
+    the band, and where the seed lies. Empty while no calibration run is done."""
+    prof = profiles.load(PROFILE)
+    done = analysis.done_runs(prof, data_dir)
+    if not done:
+        return pd.DataFrame()
+    curves = paper_curves.load_curves(data_dir) if curves is None else curves
+    rows = []
+    for experiment, seed, path in done:
+        ev = pd.read_csv(f"{path}/eval.csv")
+        ours = ev[ev.policy == POLICY[experiment]].set_index("timesteps").goal_rate
+        for step in GRID:
+            mean, std, paper_step = paper_curves.paper_value(curves, experiment, POLICY[experiment], "goal_rate", step)
+            if paper_step != step or step not in ours.index:
+                continue
+            low, high = max(0.0, mean - BAND_WIDTH * std), min(1.0, mean + BAND_WIDTH * std)
+            value = float(ours.loc[step])
+            rows.append({"experiment": experiment, "step": step, "seed": seed, "goal rate": value, "paper mean": mean, "paper std": std,
+                         "band low": low, "band high": high, "position": _position(value, low, high), "judged": step in JUDGED})
+    return pd.DataFrame(rows)
+
+
+def verdict(table: pd.DataFrame, experiment: str, seeds_expected: int = 3) -> str:
+    """The pre-declared verdict for one experiment: tracks / below / above the paper / partly (or interim)."""
+    g = table[(table.experiment == experiment) & table.judged] if len(table) else table
+    seeds = sorted(set(g.seed)) if len(g) else []
+    complete = len(seeds) == seeds_expected and all((g.step == s).sum() == seeds_expected for s in JUDGED)
+    if not complete:
+        return (f"interim: {len(seeds)} of {seeds_expected} seeds have reached the judged steps"
+                + (f" ({', '.join(f'{int((g.step == s).sum())} at {s:,}' for s in JUDGED)})" if len(g) else ""))
+    counts = {s: g[g.step == s].position.value_counts() for s in JUDGED}
+    if all(counts[s].get("in", 0) >= QUORUM for s in JUDGED):
+        return "tracks the paper"
+    for side in ("below", "above"):
+        if sum(counts[s].get(side, 0) >= QUORUM for s in JUDGED) >= 2:
+            return f"{side} the paper"
+    return "partly"
+
+
+def summary(table: pd.DataFrame) -> pd.DataFrame:
+    """Per experiment and grid step: the paper's mean ± std, its band, our seeds' values, and how many lie in it."""
+    if table.empty:
+        return table
+    rows = []
+    for (experiment, step), g in table.groupby(["experiment", "step"], sort=True):
+        r = g.iloc[0]
+        rows.append({"experiment": experiment, "step": f"{step:,}", "judged": "yes" if r.judged else "no",
+                     "paper": f"{r['paper mean']:.2f} ± {r['paper std']:.2f}", "band": f"{r['band low']:.2f}-{r['band high']:.2f}",
+                     "ours per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed")["goal rate"]),
+                     "seeds in / below / above": f"{int((g.position == 'in').sum())} / {int((g.position == 'below').sum())} / "
+                                                 f"{int((g.position == 'above').sum())} of {len(g)}"})
+    return pd.DataFrame(rows)
+
+
+def verdict_lines(table: pd.DataFrame) -> list[str]:
+    return [f"`{experiment}` (the paper's {'Fig. 2 π^a, dense ε = 0.2' if POLICY[experiment] == 'agent' else 'Fig. 4 π^c, plain Q rule'}): "
+            f"**{verdict(table, experiment)}**" for experiment in POLICY]
+
+
+def per_seed_curves(data_dir: str) -> pd.DataFrame:
+    """Every evaluation row of the done calibration runs (for the figure), with ``experiment`` and ``seed``."""
+    prof = profiles.load(PROFILE)
+    done = analysis.done_runs(prof, data_dir)
+    if not done:
+        return pd.DataFrame()
+    frames = [pd.read_csv(f"{p}/eval.csv").assign(experiment=e, seed=s) for e, s, p in done]
+    df = pd.concat(frames, ignore_index=True)
+    return df[[POLICY[e] == p for e, p in zip(df.experiment, df.policy)]]
+
+
+__all__ = ["GRID", "JUDGED", "calibration_table", "per_seed_curves", "summary", "verdict", "verdict_lines"]

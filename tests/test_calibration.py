@@ -1,0 +1,39 @@
+"""The calibration verdict (issue 25) follows the rule written before its runs (docs/decisions.md)."""
+
+import pandas as pd
+import pytest
+
+from shadowrl.report import calibration
+from shadowrl.report.calibration import JUDGED
+
+
+def _table(values_by_step, experiment="agent_only_dense_eps02", mean=0.3, std=0.1):
+    rows = []
+    for step, values in values_by_step.items():
+        for seed, v in zip((5, 6, 7), values):
+            low, high = max(0.0, mean - 2 * std), min(1.0, mean + 2 * std)
+            rows.append({"experiment": experiment, "step": step, "seed": seed, "goal rate": v, "paper mean": mean, "paper std": std,
+                         "band low": low, "band high": high, "position": calibration._position(v, low, high), "judged": step in JUDGED})
+    return pd.DataFrame(rows)
+
+
+@pytest.mark.parametrize("values, expected", [
+    ({s: (0.3, 0.25, 0.05) for s in JUDGED}, "tracks the paper"),          # 2 of 3 in the band [0.1, 0.5] at every judged step
+    ({s: (0.0, 0.05, 0.3) for s in JUDGED}, "below the paper"),
+    ({JUDGED[0]: (0.9, 0.8, 0.3), JUDGED[1]: (0.9, 0.8, 0.3), JUDGED[2]: (0.3, 0.3, 0.3)}, "above the paper"),
+    ({JUDGED[0]: (0.0, 0.0, 0.3), JUDGED[1]: (0.3, 0.3, 0.0), JUDGED[2]: (0.9, 0.9, 0.3)}, "partly"),
+])
+def test_verdict_follows_the_declared_rule(values, expected):
+    assert calibration.verdict(_table(values), "agent_only_dense_eps02") == expected
+
+
+def test_an_incomplete_calibration_says_interim_and_counts_what_it_has():
+    table = _table({JUDGED[0]: (0.3, 0.3, 0.3)})
+    table = table[table.seed != 7]
+    assert calibration.verdict(table, "agent_only_dense_eps02") == f"interim: 2 of 3 seeds have reached the judged steps (2 at {JUDGED[0]:,}, 0 at {JUDGED[1]:,}, 0 at {JUDGED[2]:,})"
+    assert calibration.verdict(pd.DataFrame(), "q_switch_plain_sparse_eps002").startswith("interim: 0 of 3")
+
+
+def test_summary_lists_every_seed_and_the_band():
+    row = calibration.summary(_table({JUDGED[0]: (0.3, 0.0, 0.9)})).iloc[0]
+    assert (row["band"], row["ours per seed"], row["seeds in / below / above"]) == ("0.10-0.50", "0.30, 0.00, 0.90", "1 / 1 / 1 of 3")
