@@ -37,3 +37,17 @@ def test_every_shipped_meta_rebuilds_the_config_it_was_hashed_with():
         assert cache.config_hash(config) == json.load(open(os.path.join(root, cache.DONE)))["config_hash"], root
         checked += 1
     assert checked >= 250  # 264 when this test was written
+
+
+def test_a_shipped_evaluation_of_a_saved_model_is_what_the_code_computes_today():
+    """The stored evaluations are keyed on EVALUATION_VERSION, which a change to the evaluation must raise; this
+    recomputes one of them and compares (tolerance of tests/documents.py: another CPU may round a near-tie)."""
+    import numpy as np
+    from documents import ATOL, RTOL
+
+    from shadowrl.report import confirmation, models
+
+    stored = confirmation.evaluate_models("q_heldout", [5], DATA, 2_000_000).iloc[0]
+    fresh = models._one_thread(lambda: confirmation._evaluate_model("q_heldout", confirmation.EXPERIMENT, 5, DATA, 2_000_000, None))
+    for column in ("goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return"):
+        np.testing.assert_allclose(fresh[column], stored[column], rtol=RTOL, atol=ATOL, err_msg=column)

@@ -1,0 +1,82 @@
+"""Gymnasium's lunar lander, unchanged, as a task: its options, its pilot, its outcomes, and a tiny run."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from shadowrl.evaluation import ScenarioEvaluator, make_test_set
+from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.shadow.combined import baseline_policy
+from shadowrl.tasks import lunar_lander
+
+pytest.importorskip("Box2D")
+
+
+def test_options_outside_gymnasiums_documented_ranges_name_the_field():
+    with pytest.raises(ValueError, match=r"task_options of task 'lunar_lander': option 'wind_power' must be a number in \[0, 20\]"):
+        ExperimentConfig(name="x", task="lunar_lander", task_options={"wind_power": 25.0})
+    with pytest.raises(ValueError, match="option 'gravity'"):
+        ExperimentConfig(name="x", task="lunar_lander", task_options={"gravity": 0.0})
+    with pytest.raises(ValueError, match="has no option"):
+        ExperimentConfig(name="x", task="lunar_lander", task_options={"wind": 1.0})
+    calm = ExperimentConfig(name="x", task="lunar_lander", task_options={"enable_wind": False})
+    assert calm.task_options == {**lunar_lander.OPTIONS, "enable_wind": False}
+
+
+def test_the_pilot_is_gymnasiums_heuristic_unchanged():
+    from gymnasium.envs.box2d.lunar_lander import heuristic
+
+    env = gym.make(lunar_lander.ENV_ID, enable_wind=True, wind_power=20.0, turbulence_power=2.0)
+    pilot = lunar_lander.HeuristicPilot()
+    obs, _ = env.reset(seed=10_000)
+    for _ in range(50):
+        ours = pilot(obs[None])[0]
+        np.testing.assert_array_equal(ours, heuristic(env.unwrapped, obs))
+        obs, *_ = env.step(ours.astype(np.float32))
+
+
+def test_outcomes_come_from_the_envs_own_terminal_signals():
+    options = lunar_lander.TASK.options({})
+    make_env = lunar_lander.TASK.env_factory(options)
+    pilot = lunar_lander.TASK.baseline(options)
+    seen = set()
+    for seed in range(10_000, 10_008):
+        env = make_env()
+        obs, _ = env.reset(seed=seed)
+        done, reward, info = False, 0.0, {}
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(pilot(obs[None])[0].astype(np.float32))
+            done = terminated or truncated
+        seen.add(info["outcome"])
+        if info["outcome"] == "crashed":
+            assert reward == -100 and info["collision"] and not info["is_success"]
+        elif info["outcome"] == "landed":
+            assert reward >= 100 - 1e-6 - 50 and info["is_success"]  # +100 on top of the step's shaping
+        else:
+            assert truncated
+    assert {"crashed", "landed"} <= seen  # in wind the pilot does both within these 8 episodes
+
+
+def test_the_test_set_replays_each_start_exactly():
+    make_env = lunar_lander.TASK.env_factory({})
+    scenarios = make_test_set(make_env, 3, seed_offset=10_000)
+    assert scenarios == [{"seed": 10_000}, {"seed": 10_001}, {"seed": 10_002}]
+    evaluator = ScenarioEvaluator(make_env, scenarios)
+    pi_b = baseline_policy(lunar_lander.HeuristicPilot(), np.full(2, -1.0), np.ones(2))
+    first, again = evaluator.run(pi_b).summary(), evaluator.run(pi_b).summary()
+    evaluator.close()
+    assert first["episodes"] == 3
+    assert {k: v for k, v in first.items() if v == v} == {k: v for k, v in again.items() if v == v}  # NaN: no distance on this task
+
+
+def test_a_tiny_shadow_run_on_the_lander_writes_its_logs(tmp_path):
+    import pandas as pd
+
+    from shadowrl.experiments.train import train_run
+
+    config = ExperimentConfig(name="lander_q", task="lunar_lander", switch="q", q_bootstrap="switch", q_reduction="min", n_critics=2,
+                              total_steps=300, eval_every=300, test_episodes=2, learning_starts=100, batch_size=32, net_arch=(16, 16))
+    train_run(config, 0, str(tmp_path))
+    ev = pd.read_csv(tmp_path / "eval.csv")
+    assert set(ev.policy) == {"agent", "baseline", "combined"} and ev.timesteps.max() == 300
+    assert pd.read_csv(tmp_path / "train.csv").shape[0] >= 0
