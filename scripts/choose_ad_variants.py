@@ -1,5 +1,7 @@
 """Apply the screen's pre-declared rule and write the confirmation profile (issue 12; docs/decisions.md).
 
+Feeds docs/decisions.md ("Agent decision: screening the readings") and writes the `ad_confirm` profile.
+
 Usage: python scripts/choose_ad_variants.py [--data-dir data] [--write | --write-leader | --next]
 Prints the screen's ranking and the chosen variant(s); with --next, only the sweep command of the staged
 screen's next runs (nothing once the screen is finished; scripts/run_staged_screen.sh loops on it); with --write, writes

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# A tool of the sweeps (no document): the runs it commits feed whatever their profile feeds.
 # Commit each finished run of the given profiles as it lands (a run directory holds DONE only when complete).
 # Usage: scripts/commit_runs.sh PROFILE [PROFILE ...]   (loops until killed; one commit per run)
 set -u

@@ -1,5 +1,7 @@
 """Why does the agent-decision entry freeze? Train runs with a DecisionProbe attached (issue 12).
 
+Feeds docs/decisions.md ("Why the decision freezes") and notebook 09's probe table (data/diagnostics/).
+
     python scripts/diagnose_decision.py --profile reduced --experiments agent_decision_dense_eps02 \
         --seeds 0 1 --steps 10000
     python scripts/diagnose_decision.py --profile ad_screen --experiments agent_decision_dense_eps02-twin_min --seeds 0 1 --steps 10000

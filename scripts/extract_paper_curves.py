@@ -1,5 +1,7 @@
 """Extract the paper's curves (Figs. 2-4) and the Fig. 5 heatmap image from its PDF.
 
+Feeds data/paper/, the input of every paper column in REPRODUCTION.md and the figures.
+
     python scripts/extract_paper_curves.py [--pdf ../shared/paper/shadow-mode-paper.pdf]
 
 Writes ``data/paper/curves.csv`` (figure, panel, curve, step, mean, error; curve = the legend

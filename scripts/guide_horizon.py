@@ -1,5 +1,7 @@
 """How long the guide's episodes are, and which jump-start horizons the agent can matter at (issue 14).
 
+Feeds docs/decisions.md ("What H = 50 means on this task").
+
     python scripts/guide_horizon.py [--experiment peer_jsrl_curriculum_sparse_eps002] [--episodes 500]
 
 Prints, for the experiment's env:

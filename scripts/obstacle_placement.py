@@ -1,5 +1,7 @@
 """How often the go-to-goal baseline reaches the goal under different obstacle placements.
 
+Feeds docs/decisions.md ("Obstacle placement").
+
     python scripts/obstacle_placement.py [--scenarios 300]
 
 Used to choose ReachAvoidEnv's default placement (docs/decisions.md): the obstacle should block

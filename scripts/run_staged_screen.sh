@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# Feeds docs/decisions.md ("Staged screening") through the ad_screen runs it makes.
 # Drive the staged agent-decision screen (docs/decisions.md): run the chooser's next command, re-read the
 # results, repeat until the screen is finished. Each step is a resumable sweep, so killing this loses at most
 # the runs in flight. Usage: scripts/run_staged_screen.sh [WORKERS]   (default 2)

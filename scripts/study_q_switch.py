@@ -1,5 +1,7 @@
 """Controlled comparison of Q-switch variants (sparse reward, epsilon=0.02), several seeds each.
 
+Feeds docs/q_switch.md (the comparison behind the default Q rule; data/studies/q_switch).
+
     python scripts/study_q_switch.py --steps 50000 --seeds 0 1 2 --out data/studies/q_switch
 
 Each (variant, seed) trains with :func:`shadowrl.experiments.train.train_run` in its own process
@@ -38,7 +40,7 @@ def _run(variant: str, seed: int, steps: int, out: str) -> str:
     from shadowrl.experiments.config import ExperimentConfig
     from shadowrl.experiments.train import train_run
 
-    cfg = ExperimentConfig(name=f"qstudy_{variant}", switch="q", reward="sparse", epsilon=0.02, total_steps=steps, eval_every=5000, **VARIANTS[variant])
+    cfg = ExperimentConfig(name=f"qstudy_{variant}", switch="q", task_options={"reward": "sparse", "epsilon": 0.02}, total_steps=steps, eval_every=5000, **VARIANTS[variant])
     final = os.path.join(out, variant, f"seed_{seed}")
     tmp = final + ".tmp"
     shutil.rmtree(tmp, ignore_errors=True)

@@ -1,5 +1,7 @@
 """Summarise a study written by study_q_switch.py: one Markdown row per variant, mean ± std over seeds.
 
+Feeds docs/q_switch.md (its tables).
+
     python scripts/summarize_study.py data/studies/q_switch
 """
 

@@ -12,7 +12,8 @@ from shadowrl.networks import InvertingLinear
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TEST_STEPS = 5_000
-"""The example's budget here: enough for pi^c to pass pi^b with both switches (own_system: from about 4,000 steps)."""
+"""The example's budget here. Measured with this seed (/tmp/readme_budget.py, 2026-12-17): at 3,000 steps agent decision is still
+below pi^b (-1,259 against -1,134); at 5,000, pi^b -1,134, Q switch -546, agent decision -960."""
 
 
 def _example() -> str:

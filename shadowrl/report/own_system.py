@@ -1,0 +1,120 @@
+"""The library's defaults on a system this package did not design: profile ``own_system`` (Pendulum + a PD controller).
+
+Reads the runs and applies the rule written before them (docs/decisions.md, "The library's defaults"): a form
+*serves* a system when its π^c ends at or above π^b in at least 4 of 5 seeds (here: mean test return, the last
+``eval.csv`` row). Also says, per arm, whether its decision froze (test-set agent share 0 or 1 at each of the
+last three evaluations), the failure the paper's reading shows on reach-avoid.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from shadowrl.experiments import profiles
+from shadowrl.report import analysis
+
+PROFILE = "own_system"
+QUORUM = 4
+"""Seeds of 5 in which π^c must end at or above π^b for a form to serve the system."""
+FROZEN_WINDOW = 3
+ARMS = {
+    "pendulum_agent_decision_ddpg_twin": ("agent decision", "AgentDecisionDDPG (default preset)"),
+    "pendulum_agent_decision_td3": ("agent decision", "AgentDecisionTD3 (default preset)"),
+    "pendulum_agent_decision_paper": ("agent decision", "the paper's reading (preset=\"paper\")"),
+    "pendulum_q_switch": ("Q switch", "ShadowDDPG (default preset)"),
+    "pendulum_q_switch_plain": ("Q switch", "the paper's plain rule (preset=\"paper\")"),
+    "pendulum_agent_only": ("none", "π^a alone (same prefix)"),
+}
+
+
+def per_seed(data_dir: str) -> pd.DataFrame:
+    """One row per done run: the deployed policy's final return, π^b's, the agent share and whether it froze."""
+    prof = profiles.load(PROFILE)
+    rows = []
+    for experiment, seed, path in analysis.done_runs(prof, data_dir):
+        ev = pd.read_csv(f"{path}/eval.csv")
+        deployed = "agent" if experiment == "pendulum_agent_only" else "combined"
+        mine = ev[ev.policy == deployed].sort_values("timesteps")
+        base = ev[ev.policy == "baseline"].sort_values("timesteps")
+        last = mine.iloc[-1]
+        tail = mine.agent_share.iloc[-FROZEN_WINDOW:]
+        frozen = deployed == "combined" and len(tail) == FROZEN_WINDOW and (bool((tail == 0).all()) or bool((tail == 1).all()))
+        rows.append({"experiment": experiment, "seed": seed, "return": float(last.return_mean), "baseline return": float(base.iloc[-1].return_mean),
+                     "agent share": float(last.agent_share), "frozen": frozen})
+    return pd.DataFrame(rows)
+
+
+def table(data_dir: str) -> pd.DataFrame:
+    """Per arm: seeds, deployed return (mean ± std and per seed), π^b, seeds at or above π^b, frozen seeds."""
+    runs = per_seed(data_dir)
+    if runs.empty:
+        return runs
+    prof = profiles.load(PROFILE)
+    rows = []
+    for experiment, (switch, label) in ARMS.items():
+        g = runs[runs.experiment == experiment].sort_values("seed")
+        if g.empty:
+            continue
+        expected = len(prof.config(experiment).seeds)
+        at_or_above = int((g["return"] >= g["baseline return"]).sum())
+        rows.append({"switch": switch, "arm": label, "seeds": f"{len(g)} of {expected}", "deployed return": analysis.format_spread(g["return"], 0),
+                     "per seed": ", ".join(f"{v:.0f}" for v in g["return"]), "π^b return": f"{g['baseline return'].mean():.0f}",
+                     "seeds at or above π^b": f"{at_or_above} of {len(g)}", "frozen seeds": f"{int(g.frozen.sum())} of {len(g)}",
+                     "agent share": analysis.format_spread(g["agent share"])})
+    return pd.DataFrame(rows)
+
+
+def serves(data_dir: str, experiment: str) -> str:
+    """``serves``, ``does not serve`` or ``not judged yet (k of n runs)`` for one arm, by the pre-declared rule."""
+    runs = per_seed(data_dir)
+    g = runs[runs.experiment == experiment] if len(runs) else runs
+    expected = len(profiles.load(PROFILE).config(experiment).seeds)
+    if len(g) < expected:
+        return f"not judged yet ({len(g)} of {expected} runs)"
+    k = int((g["return"] >= g["baseline return"]).sum())
+    return f"{'serves' if k >= QUORUM else 'does not serve'} ({k} of {expected} seeds at or above π^b)"
+
+
+def verdict_lines(data_dir: str) -> list[str]:
+    return [f"{ARMS[e][1]}: {serves(data_dir, e)}" for e in ARMS if e != "pendulum_agent_only"]
+
+
+CANDIDATES = {"AgentDecisionDDPG": ("twin_min_invert_linear", "pendulum_agent_decision_ddpg_twin"),
+              "AgentDecisionTD3": ("td3_invert_linear", "pendulum_agent_decision_td3")}
+"""The two candidate defaults: their ``ad_confirm`` variant (reach-avoid) and their ``own_system`` experiment."""
+FIG3 = ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2")
+"""The reach-avoid experiments the paper plots in Fig. 3: a form serves reach-avoid if it serves both."""
+
+
+def _reach_avoid(confirm: pd.DataFrame, variant: str) -> str:
+    rows = confirm[confirm.variant == variant] if len(confirm) else confirm
+    parts, ok, complete = [], True, True
+    for experiment in FIG3:
+        g = rows[rows.experiment == experiment] if len(rows) else rows
+        if g.empty or int(g.seeds.iloc[0]) < 5:
+            complete = False
+            parts.append(f"{experiment}: {0 if g.empty else int(g.seeds.iloc[0])} of 5 runs")
+            continue
+        k = int(str(g["seeds above π^b"].iloc[0]).split(" of ")[0])
+        ok &= k >= QUORUM
+        parts.append(f"{experiment}: {k} of 5")
+    state = "serves" if complete and ok else "does not serve" if complete else "not judged yet"
+    return f"{state} ({'; '.join(parts)})"
+
+
+def default_rule(data_dir: str, confirm: pd.DataFrame) -> tuple[list[str], str]:
+    """Per candidate, whether it serves each system judged so far; and the rule's choice, or why it cannot choose yet."""
+    lines, served, judged = [], {}, True
+    for name, (variant, experiment) in CANDIDATES.items():
+        ra, pend = _reach_avoid(confirm, variant), serves(data_dir, experiment)
+        lines.append(f"`{name}`: reach-avoid (held-out, Fig. 3 experiments) {ra}; Pendulum + PD {pend}")
+        judged &= not (ra.startswith("not judged") or pend.startswith("not judged"))
+        served[name] = ra.startswith("serves") and pend.startswith("serves")
+    if not judged:
+        return lines, ("The rule cannot choose yet; until it can, the README shows `AgentDecisionTD3`, the form confirmed in 30 of 30 "
+                       "held-out reach-avoid runs (the lunar lander, the third system, comes with issue 27).")
+    if served["AgentDecisionDDPG"]:
+        return lines, "By the rule, the default is the simpler form, `AgentDecisionDDPG` (it serves every system judged)."
+    if served["AgentDecisionTD3"]:
+        return lines, "By the rule, the default is `AgentDecisionTD3` (it serves every system judged; `AgentDecisionDDPG` does not)."
+    return lines, "Neither form serves every system judged; the rule keeps `AgentDecisionTD3`."
