@@ -37,9 +37,9 @@ n_scenarios = 8
 seed = 0
 
 # %%
-from shadowrl.report import figures
 from shadowrl.experiments.registry import HEATMAP_EXPERIMENT
 from shadowrl.notebooks import prepare
+from shadowrl.report import environment
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers)
 
@@ -49,14 +49,14 @@ prof = prepare(profile, data_dir, figures_dir, train_missing, workers)
 # $\epsilon$-ball; the circle only marks it).
 
 # %%
-figures.scenario_gallery(figures_dir, n=n_scenarios, epsilon=0.02)
+environment.scenario_gallery(figures_dir, n=n_scenarios, epsilon=0.02)
 
 # %% [markdown]
 # ## The two rewards
 # Sparse: $+500$ on reaching the goal, $-1$ otherwise. Dense adds $2(d_{t-1}-d_t)$ and $-2$ per collision.
 
 # %%
-figures.reward_examples(figures_dir)
+environment.reward_examples(figures_dir)
 
 # %% [markdown]
 # ## The baseline's goal rate on the fixed test set
@@ -64,7 +64,7 @@ figures.reward_examples(figures_dir)
 # its goal rate: it fails exactly in the scenarios where the obstacle blocks it.
 
 # %%
-figures.baseline_goal_rates(figures_dir, test_episodes=test_episodes)
+environment.baseline_goal_rates(figures_dir, test_episodes=test_episodes)
 
 # %% [markdown]
 # ## Fig. 1b: one episode of the combined agent
@@ -73,7 +73,7 @@ figures.baseline_goal_rates(figures_dir, test_episodes=test_episodes)
 
 # %%
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=[HEATMAP_EXPERIMENT])
-figures.combined_episode(prof, data_dir, figures_dir, seed=seed)
+environment.combined_episode(prof, data_dir, figures_dir, seed=seed)
 
 # %% [markdown]
 # **What we found**, generated from the results:
@@ -81,4 +81,4 @@ figures.combined_episode(prof, data_dir, figures_dir, seed=seed)
 # %%
 from shadowrl.report import findings
 
-findings.baseline_findings(figures.baseline_goal_rates(figures_dir, test_episodes=test_episodes))
+findings.baseline_findings(environment.baseline_goal_rates(figures_dir, test_episodes=test_episodes))

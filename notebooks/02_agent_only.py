@@ -33,14 +33,14 @@ train_missing = False
 workers = 2
 
 # %%
-from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
+from shadowrl.report import curves
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig2_agent_only"])
 
 # %%
-figures.fig2_agent_only(prof, data_dir, figures_dir)
+curves.fig2_agent_only(prof, data_dir, figures_dir)
 
 # %% [markdown]
 # **What we found**, generated from the results:

@@ -32,14 +32,14 @@ train_missing = False
 workers = 2
 
 # %%
-from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
+from shadowrl.report import curves
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig3_agent_decision"])
 
 # %%
-figures.fig3_agent_decision(prof, data_dir, figures_dir)
+curves.fig3_agent_decision(prof, data_dir, figures_dir)
 
 # %% [markdown]
 # The same figure for each agent-decision variant confirmed on held-out seeds (profile `ad_confirm`, seeds 5-9, a
@@ -48,11 +48,11 @@ figures.fig3_agent_decision(prof, data_dir, figures_dir)
 # %%
 from IPython.display import display  # noqa: E402
 
-from shadowrl.report import screening  # noqa: E402
+from shadowrl.report import variant_confirmation  # noqa: E402
 
-confirmed = screening.confirmed_variants(data_dir)
+confirmed = variant_confirmation.confirmed_variants(data_dir)
 for variant in confirmed:
-    display(figures.fig3_agent_decision(prof, data_dir, figures_dir, variant=variant))
+    display(curves.fig3_agent_decision(prof, data_dir, figures_dir, variant=variant))
 "confirmed variants: " + (", ".join(confirmed) or "none yet (see notebook 09)")
 
 # %% [markdown]

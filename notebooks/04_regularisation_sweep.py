@@ -31,14 +31,14 @@ train_missing = False
 workers = 2
 
 # %%
-from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
+from shadowrl.report import curves
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["lambda_sweep"])
 
 # %%
-fig, table = figures.lambda_sweep(prof, data_dir, figures_dir)
+fig, table = curves.lambda_sweep(prof, data_dir, figures_dir)
 display(fig, table)
 
 # %% [markdown]
@@ -46,11 +46,11 @@ display(fig, table)
 # test set the variant's screen never saw; notebook 09 and docs/decisions.md), once its runs exist:
 
 # %%
-from shadowrl.report import screening  # noqa: E402
+from shadowrl.report import variant_confirmation  # noqa: E402
 
-confirmed = screening.confirmed_variants(data_dir)
+confirmed = variant_confirmation.confirmed_variants(data_dir)
 for variant in confirmed:
-    display(*figures.lambda_sweep(prof, data_dir, figures_dir, variant=variant))
+    display(*curves.lambda_sweep(prof, data_dir, figures_dir, variant=variant))
 "confirmed variants: " + (", ".join(confirmed) or "none yet (see notebook 09)")
 
 # %% [markdown]

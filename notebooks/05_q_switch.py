@@ -37,15 +37,15 @@ train_missing = False
 workers = 2
 
 # %%
-from shadowrl.report import figures
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
+from shadowrl.report import curves, document
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig4_q_switch"])
 
 # %%
-curves, share = figures.fig4_q_switch(prof, data_dir, figures_dir)
-curves
+fig, share = curves.fig4_q_switch(prof, data_dir, figures_dir)
+fig
 
 # %%
 share
@@ -55,7 +55,7 @@ share
 # the default and the held-out test set; the criterion was written down before the held-out runs.
 
 # %%
-heldout, verdict, tradeoff, tradeoff_sentence = figures.heldout_confirmation(data_dir, figures_dir)
+heldout, verdict, tradeoff, tradeoff_sentence = document.heldout_confirmation(data_dir, figures_dir)
 print(verdict)
 heldout
 

@@ -43,14 +43,14 @@ grid_size = 81
 scenario = {"agent": (2.0, 5.0), "goal": (7.5, 5.0), "obstacle": ((5.5, 3.5), (5.5, 6.5))}
 
 # %%
-from shadowrl.report import figures
 from shadowrl.experiments.registry import HEATMAP_EXPERIMENT
 from shadowrl.notebooks import prepare
+from shadowrl.report import heatmap
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=[HEATMAP_EXPERIMENT])
 
 # %%
-fig, stats = figures.fig5_heatmap(prof, data_dir, figures_dir, seed=seed, scenario=scenario, grid_size=grid_size)
+fig, stats = heatmap.fig5_heatmap(prof, data_dir, figures_dir, seed=seed, scenario=scenario, grid_size=grid_size)
 fig
 
 # %% [markdown]
@@ -64,14 +64,14 @@ stats
 # The ratio reading against the real rule, from the numbers above:
 
 # %%
-print(figures.ratio_reading_sentence(stats))
+print(heatmap.ratio_reading_sentence(stats))
 
 # %% [markdown]
 # **Over several scenarios.** The same statistics per seed, averaged over the first test scenarios in which the
 # baseline gets stuck (this is what the reproduction table judges, with a margin: blocked share minus free share).
 
 # %%
-seed_stats = figures.heatmap_seed_stats(prof, data_dir)
+seed_stats = heatmap.heatmap_seed_stats(prof, data_dir)
 seed_stats
 
 # %% [markdown]
@@ -80,7 +80,7 @@ seed_stats
 # $Q(s,a^a)/Q(s,a^b)$ (yellow: the agent's action rated higher).
 
 # %%
-figures.fig5_beside_paper(prof, data_dir, figures_dir, seed=seed, grid_size=grid_size)
+heatmap.fig5_beside_paper(prof, data_dir, figures_dir, seed=seed, grid_size=grid_size)
 
 # %% [markdown]
 # **What we found**, generated from the results:

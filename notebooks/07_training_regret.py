@@ -33,15 +33,15 @@ train_missing = False
 workers = 2
 
 # %%
-from shadowrl.report import figures
 from shadowrl.notebooks import prepare
+from shadowrl.report import curves
 
 EXPERIMENTS = ["q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_decision_sparse_eps002_lam2",
                "agent_decision_sparse_eps002", "agent_decision_dense_eps02", "agent_only_sparse_eps002", "agent_only_dense_eps02"]
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=EXPERIMENTS)
 
 # %%
-fig, table = figures.regret(prof, data_dir, figures_dir)
+fig, table = curves.regret(prof, data_dir, figures_dir)
 display(fig, table)
 
 # %% [markdown]

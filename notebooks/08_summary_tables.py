@@ -33,43 +33,43 @@ workers = 2
 heatmap_grid_size = 41
 
 # %%
-from shadowrl.report import figures
 from shadowrl.experiments.registry import EXPERIMENTS
 from shadowrl.notebooks import prepare
+from shadowrl.report import document, heatmap, tables
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=list(EXPERIMENTS))
 
 # %%
-final, iqm = figures.summary_tables(prof, data_dir, figures_dir)
+final, iqm = tables.summary_tables(prof, data_dir, figures_dir)
 final
 
 # %%
 iqm
 
 # %%
-heatmap_stats = figures.heatmap_seed_stats(prof, data_dir, grid_size=heatmap_grid_size)
-figures.reproduction(prof, data_dir, figures_dir, heatmap_stats)
+heatmap_stats = heatmap.heatmap_seed_stats(prof, data_dir, grid_size=heatmap_grid_size)
+document.reproduction(prof, data_dir, figures_dir, heatmap_stats)
 
 # %% [markdown]
 # The agent share behind "over 90 % baseline steps", under each reading of the paper's words (test-time steps of
 # $\pi^c$; training steps with and without the baseline prefix), with the seeds in which it is below 0.1:
 
 # %%
-figures.agent_share_table(prof, data_dir, figures_dir)
+tables.agent_share_table(prof, data_dir, figures_dir)
 
 # %% [markdown]
 # Is each claim's curve still moving at the end of the budget? Goal rate and return averaged over the
 # last 20 % of training and the 20 % before (π^a for agent-only runs, π^c otherwise):
 
 # %%
-figures.learning_trend(prof, data_dir, figures_dir)
+tables.learning_trend(prof, data_dir, figures_dir)
 
 # %% [markdown]
 # Seed by seed: each claim's final numbers for every seed, and the constant corner action whose test-set
 # signature (mean final distance and collision rate, second table) π^a matches, if any: a saturated actor.
 
 # %%
-per_seed, constant_action_signatures = figures.per_seed_final(prof, data_dir, figures_dir)
+per_seed, constant_action_signatures = tables.per_seed_final(prof, data_dir, figures_dir)
 per_seed
 
 # %%
@@ -79,7 +79,7 @@ constant_action_signatures
 # Compute used, from every run's `meta.json` (one core per run):
 
 # %%
-figures.compute_table(prof, data_dir, figures_dir)
+tables.compute_table(prof, data_dir, figures_dir)
 
 # %% [markdown]
 # **What we found**, generated from the results:
@@ -87,4 +87,4 @@ figures.compute_table(prof, data_dir, figures_dir)
 # %%
 from shadowrl.report import findings
 
-findings.verdict_findings(figures.reproduction_table_from_file(figures_dir))
+findings.verdict_findings(tables.reproduction_table_from_file(figures_dir))

@@ -45,8 +45,8 @@ workers = 2
 study = "ad_screen"
 
 # %%
-from shadowrl.report import screening
 from shadowrl.notebooks import prepare
+from shadowrl.report import screening, variant_confirmation
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers)
 table, verdicts, runs, note = screening.report(study, data_dir, figures_dir)
@@ -129,7 +129,7 @@ findings.screening_findings(table, note)
 # %%
 # the screen's summary above names each confirmed variant's role (its choice, or its leader confirmed early)
 screen = table if study == screening.SCREEN_PROFILE else None
-confirm_table, confirm_verdicts, confirm_note = screening.confirmation_report(data_dir, figures_dir, screen=screen)
+confirm_table, confirm_verdicts, confirm_note = variant_confirmation.confirmation_report(data_dir, figures_dir, screen=screen)
 findings.confirmation_findings(confirm_table, confirm_note)
 
 # %% [markdown]
@@ -142,4 +142,4 @@ from IPython.display import display  # noqa: E402
 for shown in (confirm_table, confirm_verdicts):
     if len(shown):
         display(shown)
-Image(filename=f"{figures_dir}/confirmation_{screening.CONFIRM_PROFILE}.png") if len(confirm_table) else None
+Image(filename=f"{figures_dir}/confirmation_{variant_confirmation.CONFIRM_PROFILE}.png") if len(confirm_table) else None

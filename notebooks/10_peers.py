@@ -42,8 +42,8 @@ import os
 
 from IPython.display import Image, Markdown, display
 
-from shadowrl.report import comparison
 from shadowrl.notebooks import prepare
+from shadowrl.report import comparison
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers)
 peer_report = comparison.report(data_dir, figures_dir)

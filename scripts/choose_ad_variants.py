@@ -17,8 +17,8 @@ import sys
 
 import yaml
 
-from shadowrl.report import screening
 from shadowrl.experiments import profiles
+from shadowrl.report import screening, variant_confirmation
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     print(note)
     print(table[screening.SUMMARY_COLUMNS].to_markdown(index=False))
-    path = os.path.join(profiles.PROFILE_DIR, f"{screening.CONFIRM_PROFILE}.yaml")
+    path = os.path.join(profiles.PROFILE_DIR, f"{variant_confirmation.CONFIRM_PROFILE}.yaml")
     existing = list(profiles.load(path).variants) if os.path.exists(path) else []
     if args.write_leader:
         lead = screening.leader(table)
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     print(f"\nchosen for confirmation: {', '.join(chosen)}")
     if args.write:
-        variants = screening.confirm_variants(table, existing)
+        variants = variant_confirmation.confirm_variants(table, existing)
         if variants == existing:
             print(f"{path} already holds {', '.join(existing)}; nothing to write")
             return 0
@@ -76,11 +76,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _write(path: str, study: profiles.Profile, variants: list[str], what: str) -> None:
-    spec = screening.confirm_profile(study.path, variants)  # checked before the file is touched
+    spec = variant_confirmation.confirm_profile(study.path, variants)  # checked before the file is touched
     with open(path, "w") as f:
         f.write(f"# Written by scripts/choose_ad_variants.py from the {study.name} results: {what}. The rules are in docs/decisions.md.\n")
         yaml.safe_dump(spec, f, sort_keys=False, width=120)
-    print(f"wrote {path} ({', '.join(variants)}); train it with: python -m shadowrl sweep --profile {screening.CONFIRM_PROFILE} --workers 2")
+    print(f"wrote {path} ({', '.join(variants)}); train it with: python -m shadowrl sweep --profile {variant_confirmation.CONFIRM_PROFILE} --workers 2")
 
 
 if __name__ == "__main__":

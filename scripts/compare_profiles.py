@@ -19,8 +19,8 @@ import argparse
 
 import pandas as pd
 
-from shadowrl.report import analysis, figures, reproduction
 from shadowrl.experiments import profiles as profile_configs
+from shadowrl.report import analysis, reproduction, tables
 
 
 def compare(profiles: list[str], experiments: list[str], step: int, data_dir: str) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -41,7 +41,7 @@ def compare(profiles: list[str], experiments: list[str], step: int, data_dir: st
             config = profile.config(exp)
             key = (config.test_episodes, config.option("epsilon"))
             if key not in signatures:
-                signatures[key] = figures.constant_action_signatures(config.test_episodes, [config.option("epsilon")])
+                signatures[key] = tables.constant_action_signatures(config.test_episodes, [config.option("epsilon")])
             matches = reproduction.constant_action_per_seed(sub, exp, signatures[key])
             final = analysis.final_evals(sub).set_index(["seed", "policy"])
             for seed, match in zip(sorted(sub.seed.unique()), matches):

@@ -26,11 +26,11 @@ import numpy as np
 import pandas as pd
 import torch as th
 
-from shadowrl.tasks.reach_avoid.baseline import go_to_goal
-from shadowrl.probes import DecisionProbe
 from shadowrl.experiments import cache, profiles
 from shadowrl.experiments.cache import RunKey
 from shadowrl.experiments.train import EVAL_CSV, env_factory, train_run
+from shadowrl.probes import DecisionProbe
+from shadowrl.tasks.reach_avoid.baseline import go_to_goal
 
 OUT = os.path.join("data", "diagnostics", "decision_probe")
 PROBE_SEED_OFFSET, PROBE_SCENARIOS, PROBE_STATES = 4_000_000, 50, 512

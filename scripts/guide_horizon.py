@@ -19,10 +19,15 @@ import argparse
 
 import numpy as np
 
-from shadowrl.tasks.reach_avoid.baseline import go_to_goal
 from shadowrl.experiments import profiles
-from shadowrl.experiments.train import JSRL_EVAL_EPISODES, JSRL_EVAL_SEED_OFFSET, env_factory, make_test_set
+from shadowrl.experiments.train import (
+    JSRL_EVAL_EPISODES,
+    JSRL_EVAL_SEED_OFFSET,
+    env_factory,
+    make_test_set,
+)
 from shadowrl.peers.jump_start import horizons, jump_start_return
+from shadowrl.tasks.reach_avoid.baseline import go_to_goal
 
 
 class StandStill:

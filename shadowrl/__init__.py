@@ -26,7 +26,13 @@ from shadowrl.shadow import (
     TTrain,
     make_shadow_env,
 )
-from shadowrl.tasks.reach_avoid import ENV_ID, GoToGoal, ReachAvoidEnv, go_to_goal, register
+from shadowrl.tasks.reach_avoid import (
+    ENV_ID,
+    GoToGoal,
+    ReachAvoidEnv,
+    go_to_goal,
+    register,
+)
 
 __version__ = "0.1.0"
 

@@ -12,7 +12,12 @@ from stable_baselines3.common.logger import CSVOutputFormat, Logger
 from shadowrl.columns import EVAL_COLUMNS, TRAIN_COLUMNS
 from shadowrl.controllers import ControllerLike
 from shadowrl.evaluation import EnvFactory, ScenarioEvaluator, episode_return
-from shadowrl.shadow.combined import CombinedPolicy, PolicyFn, agent_only_policy, baseline_policy
+from shadowrl.shadow.combined import (
+    CombinedPolicy,
+    PolicyFn,
+    agent_only_policy,
+    baseline_policy,
+)
 
 
 def csv_logger(path: str, columns: Sequence[str]) -> Logger:

@@ -161,7 +161,7 @@ def regenerate(
     if failures:
         console.log(f"[red]{len(failures)} notebook(s) failed: {', '.join(failures)}[/red]")
         return 1
-    from shadowrl.report.figures import writes_readme
+    from shadowrl.report.document import writes_readme
 
     if not notebooks and writes_readme(profile, params["figures_dir"]):
         from shadowrl.report import readme
@@ -190,7 +190,8 @@ def _kernel_config() -> Any:
 def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_margin: Any, eta: Any, lam: Any, prefix_high: Any, seed: Any,
                               agent_critics: Any = 1, decision_gradient: Any = "plain", agent_algo: Any = "ddpg") -> None:
     """The tutorial's parameters, each checked with an error that names it."""
-    from shadowrl.experiments.config import _is_int as _int, _is_num as _num
+    from shadowrl.experiments.config import _is_int as _int
+    from shadowrl.experiments.config import _is_num as _num
 
     if switch not in TUTORIAL_SWITCHES:
         raise ValueError(f"tutorial parameter 'switch' must be one of {TUTORIAL_SWITCHES}, got {switch!r}")

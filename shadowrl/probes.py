@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import os
+from typing import Optional
 
 import numpy as np
 import torch as th

@@ -98,7 +98,10 @@ def test_verdicts_count_seeds_not_means():
 def test_decision_map_reads_the_env_for_observations_and_the_baseline(blocked_scenario):
     """The decision map repeats neither the observation layout nor the dynamics: both come from the env."""
     from shadowrl.tasks.reach_avoid import ReachAvoidEnv, go_to_goal
-    from shadowrl.tasks.reach_avoid.decision_map import baseline_blocked, scenario_observations
+    from shadowrl.tasks.reach_avoid.decision_map import (
+        baseline_blocked,
+        scenario_observations,
+    )
 
     xs = ys = np.linspace(0.0, 10.0, 5)
     obs = scenario_observations(blocked_scenario, xs, ys, epsilon=0.2)
@@ -145,7 +148,10 @@ def test_per_seed_table_lists_each_seed_in_order():
 
 
 def test_constant_action_matches_need_distance_and_collisions_to_agree():
-    from shadowrl.report.reproduction import constant_action_matches, constant_action_per_seed
+    from shadowrl.report.reproduction import (
+        constant_action_matches,
+        constant_action_per_seed,
+    )
 
     signatures = pd.DataFrame({"action": ["(+1, +1)", "(-1, +1)"], "final_distance": [5.80, 9.34], "collision_rate": [0.24, 0.0]})
     rows = []
@@ -170,11 +176,11 @@ def test_compute_by_profile_agrees_with_the_per_experiment_table(tmp_path):
     """The shipped profile's row is the per-experiment table's TOTAL; every row counts only done runs."""
     import os
 
-    from shadowrl.report import figures
+    from shadowrl.report import tables
 
     data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
-    by_profile = figures.compute_by_profile(data, str(tmp_path)).set_index("profile")
-    per_experiment = figures.compute_table("reduced", data, str(tmp_path)).set_index("experiment")
+    by_profile = tables.compute_by_profile(data, str(tmp_path)).set_index("profile")
+    per_experiment = tables.compute_table("reduced", data, str(tmp_path)).set_index("experiment")
     assert by_profile.loc["reduced", "core_hours"] == per_experiment.loc["TOTAL", "core_hours"]
     assert by_profile.loc["reduced", "runs done"] == per_experiment.loc["TOTAL", "runs"] == 60
     assert (by_profile["runs done"] <= by_profile["runs in profile"]).all()
@@ -204,10 +210,14 @@ def test_decision_map_of_a_shipped_model_marks_exactly_the_agreeing_actions():
 
     import numpy as np
 
-    from shadowrl.report.figures import DEFAULT_HEATMAP_SCENARIO
+    from shadowrl.report.common import DEFAULT_HEATMAP_SCENARIO
     from shadowrl.report.models import load_model
-    from shadowrl.tasks.reach_avoid.decision_map import SAME_ACTION_TOL, decision_grid, scenario_observations
     from shadowrl.shadow.combined import CombinedPolicy
+    from shadowrl.tasks.reach_avoid.decision_map import (
+        SAME_ACTION_TOL,
+        decision_grid,
+        scenario_observations,
+    )
 
     data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
     model, config = load_model("reduced", "q_switch_sparse_eps002", 0, data)

@@ -8,9 +8,9 @@ import numpy as np
 import pandas as pd
 
 from shadowrl import probes
-from shadowrl.report import diagnostics
 from shadowrl.experiments import profiles
 from shadowrl.experiments.train import train_run
+from shadowrl.report import diagnostics
 
 
 def _tiny():

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import torch as th
 
-from shadowrl.tasks.reach_avoid.baseline import go_to_goal
 from shadowrl.experiments import cache
 from shadowrl.experiments.config import ExperimentConfig
 from shadowrl.experiments.train import build_model, training_env
 from shadowrl.networks import BoxRescaleExtractor
+from shadowrl.tasks.reach_avoid.baseline import go_to_goal
 
 
 def test_extractor_maps_the_bounds_to_plus_minus_one():

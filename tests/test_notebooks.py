@@ -103,8 +103,8 @@ def test_main_job_never_trains_by_surprise(tmp_path, capsys):
 
 
 def test_other_profiles_never_write_the_shipped_outputs():
-    from shadowrl.report.figures import report_path, writes_readme
     from shadowrl.notebooks import default_figures_dir
+    from shadowrl.report.document import report_path, writes_readme
 
     assert default_figures_dir("reduced") == "figures"
     assert default_figures_dir("quick") == os.path.join("figures", "quick")

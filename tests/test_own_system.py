@@ -7,7 +7,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from shadowrl import AgentDecisionDDPG, AgentDecisionTD3, CombinedPolicy, ShadowDDPG, make_shadow_env
+from shadowrl import (
+    AgentDecisionDDPG,
+    AgentDecisionTD3,
+    CombinedPolicy,
+    ShadowDDPG,
+    make_shadow_env,
+)
 from shadowrl.networks import InvertingLinear
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

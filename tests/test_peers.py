@@ -12,7 +12,12 @@ from shadowrl.callbacks import policies_for
 from shadowrl.experiments import profiles, registry
 from shadowrl.experiments.config import ExperimentConfig
 from shadowrl.experiments.train import build_model, train_run, training_env
-from shadowrl.peers import JumpStartCurriculum, JumpStartDDPG, ResidualWrapper, residual_policy
+from shadowrl.peers import (
+    JumpStartCurriculum,
+    JumpStartDDPG,
+    ResidualWrapper,
+    residual_policy,
+)
 from shadowrl.peers.jump_start import horizons
 from shadowrl.shadow.prefix import BaselinePrefix
 
@@ -261,8 +266,8 @@ def test_the_curriculum_arm_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
 
     import yaml
 
-    from shadowrl.report import comparison
     from shadowrl.experiments.sweep import sweep
+    from shadowrl.report import comparison
 
     profile_dir = tmp_path / "profiles"
     shutil.copytree(profiles.PROFILE_DIR, profile_dir)

@@ -6,8 +6,17 @@ from stable_baselines3 import DDPG
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import shadowrl
-from shadowrl import CombinedPolicy, ShadowDDPG, ShadowSAC, ShadowTD3, TTrain, go_to_goal, make_shadow_env
+from shadowrl import (
+    CombinedPolicy,
+    ShadowDDPG,
+    ShadowSAC,
+    ShadowTD3,
+    TTrain,
+    go_to_goal,
+    make_shadow_env,
+)
 from shadowrl.shadow.q_switch import _CombinedPolicyTarget
+
 
 def small(**overrides):
     """Fresh tiny-model kwargs each time (SB3's SAC writes into policy_kwargs)."""

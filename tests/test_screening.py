@@ -5,7 +5,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from shadowrl.report import analysis, screening
+from shadowrl.report import analysis, screening, variant_confirmation
 from shadowrl.report.screening import CONTROL
 
 DENSE, SPARSE, LAM2 = "agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2"
@@ -70,9 +70,9 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
 
     import yaml
 
-    from shadowrl.report import figures
     from shadowrl.experiments import profiles
     from shadowrl.experiments.sweep import sweep
+    from shadowrl.report import curves
 
     profile_dir = tmp_path / "profiles"
     shutil.copytree(profiles.PROFILE_DIR, profile_dir)
@@ -82,18 +82,18 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
                      "batch_size": 16, "net_arch": [16, 16], "test_seed_offset": 2_000_000}}))
     monkeypatch.setattr(profiles, "PROFILE_DIR", str(profile_dir))
     data, figures_dir = str(tmp_path / "data"), str(tmp_path / "figures")
-    table, verdicts, note = screening.confirmation_report(data, figures_dir)
+    table, verdicts, note = variant_confirmation.confirmation_report(data, figures_dir)
     assert table.empty and note.startswith("0 of 2 runs of `ad_confirm` are done; make the rest with")
-    assert screening.confirmed_variants(data) == []
+    assert variant_confirmation.confirmed_variants(data) == []
 
     assert sweep("ad_confirm", [f"{DENSE}-twin_min"], workers=1, data_dir=data).ok
-    table, verdicts, note = screening.confirmation_report(data, figures_dir)
+    table, verdicts, note = variant_confirmation.confirmation_report(data, figures_dir)
     assert list(table.experiment) == [DENSE] and table.seeds.iloc[0] == 1
     assert "`twin_min`: not judged yet (1 of 2 runs" in note  # one ranked experiment is missing
-    assert screening.confirmed_variants(data) == []
+    assert variant_confirmation.confirmed_variants(data) == []
 
     assert sweep("ad_confirm", None, workers=1, data_dir=data).ok
-    table, verdicts, note = screening.confirmation_report(data, figures_dir)
+    table, verdicts, note = variant_confirmation.confirmation_report(data, figures_dir)
     assert set(table.experiment) == {DENSE, LAM2} and "twin_min" in set(verdicts.variant)
     runs = screening.per_run(screening.load_variants(profiles.load("ad_confirm"), data))
     k = {e: int((runs[runs.experiment == e].delta > 0).sum()) for e in (DENSE, LAM2)}
@@ -105,20 +105,20 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     # a caller that holds the screen's summary passes it, and the note names the variant's role from it
     ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
     held = screening.summary(pd.DataFrame(_full("twin_min", ranked) + _full(CONTROL, set())), expected_runs=9)
-    assert "`twin_min` (the screen's choice): **not confirmed**" in screening.confirmation(data, screen=held)[3]
+    assert "`twin_min` (the screen's choice): **not confirmed**" in variant_confirmation.confirmation(data, screen=held)[3]
     assert "`twin_min` (the screen's choice)" not in note  # without it, the (absent) ad_screen runs are read
 
-    assert screening.confirmed_variants(data) == ["twin_min"]
-    df, facts = screening.variant_eval(data, "twin_min")
+    assert variant_confirmation.confirmed_variants(data) == ["twin_min"]
+    df, facts = variant_confirmation.variant_eval(data, "twin_min")
     assert set(df.experiment) == {DENSE, LAM2} and "variant twin_min: seeds 5-5, held-out test set, 200 steps" in facts
-    figures.fig3_agent_decision("reduced", data, figures_dir, variant="twin_min")
-    _, sweep_table = figures.lambda_sweep("reduced", data, figures_dir, variant="twin_min")
+    curves.fig3_agent_decision("reduced", data, figures_dir, variant="twin_min")
+    _, sweep_table = curves.lambda_sweep("reduced", data, figures_dir, variant="twin_min")
     assert (tmp_path / "figures" / "fig3_agent_decision_twin_min.png").exists()
     assert list(sweep_table["lambda"]) == [2.0]
 
 
 def test_confirmation_says_when_no_variant_is_chosen(tmp_path):
-    table, verdicts, df, note = screening.confirmation(str(tmp_path), profile="no_such_confirm_profile")
+    table, verdicts, df, note = variant_confirmation.confirmation(str(tmp_path), profile="no_such_confirm_profile")
     assert table.empty and "has not finished choosing" in note
 
 
@@ -142,7 +142,7 @@ def test_confirm_profile_is_a_valid_profile_over_every_agent_decision_experiment
 
     from shadowrl.experiments import profiles, registry
 
-    spec = screening.confirm_profile("ad_screen", ["twin_min"])
+    spec = variant_confirmation.confirm_profile("ad_screen", ["twin_min"])
     path = tmp_path / "ad_confirm.yaml"
     path.write_text(yaml.safe_dump(spec))
     prof = profiles.load(str(path))
@@ -152,7 +152,7 @@ def test_confirm_profile_is_a_valid_profile_over_every_agent_decision_experiment
     assert cfg.n_critics == 2 and list(cfg.seeds) == [5, 6, 7, 8, 9]
     assert cfg.total_steps == 100_000 and cfg.test_seed_offset == 2_000_000
     with pytest.raises(ValueError, match=r"variants: \['nope'\] not in study"):
-        screening.confirm_profile("ad_screen", ["nope"])
+        variant_confirmation.confirm_profile("ad_screen", ["nope"])
 
 
 def test_stage2_runs_the_variants_that_passed_the_probe_best_first():
@@ -267,7 +267,6 @@ def test_findings_and_readme_name_the_stages(tmp_path):
 def test_readings_table_names_each_reading_and_whether_it_is_finished(tmp_path):
     import yaml
 
-    from shadowrl.experiments import profiles
 
     path = tmp_path / "screen.yaml"
     path.write_text(yaml.safe_dump({"name": "screen", "experiments": [DENSE, SPARSE, LAM2], "defaults": {"seeds": [0, 1, 2]},
@@ -328,13 +327,13 @@ def _screen(finished: bool) -> pd.DataFrame:
 def test_leader_role_and_the_variants_the_confirmation_holds():
     open_screen, finished = _screen(False), _screen(True)
     assert screening.leader(open_screen) == "leader" and screening.leader(pd.DataFrame()) is None
-    assert screening.confirmation_role("leader", pd.DataFrame()) == ""  # no screen runs: nothing to say
-    assert screening.confirmation_role("leader", open_screen).startswith("the screen's leader so far, confirmed early")
-    assert screening.confirmation_role("leader", finished) == "the screen's choice"
-    assert screening.confirm_variants(finished, []) == ["leader"]  # the runner-up's k (5) is below the leader's (6)
-    assert screening.confirm_variants(finished, ["leader"]) == ["leader"]
-    assert screening.confirm_variants(finished, ["early"]) == ["leader", "early"]  # a leader confirmed early stays listed
-    assert screening.confirmation_role("early", finished).startswith("confirmed early as the leader; not the screen's final choice")
+    assert variant_confirmation.confirmation_role("leader", pd.DataFrame()) == ""  # no screen runs: nothing to say
+    assert variant_confirmation.confirmation_role("leader", open_screen).startswith("the screen's leader so far, confirmed early")
+    assert variant_confirmation.confirmation_role("leader", finished) == "the screen's choice"
+    assert variant_confirmation.confirm_variants(finished, []) == ["leader"]  # the runner-up's k (5) is below the leader's (6)
+    assert variant_confirmation.confirm_variants(finished, ["leader"]) == ["leader"]
+    assert variant_confirmation.confirm_variants(finished, ["early"]) == ["leader", "early"]  # a leader confirmed early stays listed
+    assert variant_confirmation.confirmation_role("early", finished).startswith("confirmed early as the leader; not the screen's final choice")
 
 
 def test_chooser_writes_the_leader_early_and_then_the_choice(tmp_path, monkeypatch, capsys):

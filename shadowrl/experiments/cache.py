@@ -17,7 +17,7 @@ import os
 import shutil
 import socket
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any
 
 from shadowrl.experiments.config import ExperimentConfig
 

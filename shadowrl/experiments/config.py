@@ -7,9 +7,18 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from shadowrl import tasks
-from shadowrl.shadow.agent_switch import DECISION_GRADIENTS, DECISION_MAPS, DECISION_RULES
+from shadowrl.shadow.agent_switch import (
+    DECISION_GRADIENTS,
+    DECISION_MAPS,
+    DECISION_RULES,
+)
 from shadowrl.shadow.prefix import TTrain
-from shadowrl.shadow.q_switch import BOOTSTRAPS, DECISION_CRITICS, QSwitchRule, REDUCTIONS
+from shadowrl.shadow.q_switch import (
+    BOOTSTRAPS,
+    DECISION_CRITICS,
+    REDUCTIONS,
+    QSwitchRule,
+)
 from shadowrl.shadow.wrap import SWITCH_TYPES
 
 ALGOS = ("ddpg", "td3", "sac", "ppo")

@@ -16,7 +16,14 @@ import time
 from importlib import metadata
 from typing import Any, Optional
 
-from shadowrl.experiments.cache import DONE, META, RunKey, atomic_write_json, config_hash, run_dir
+from shadowrl.experiments.cache import (
+    DONE,
+    META,
+    RunKey,
+    atomic_write_json,
+    config_hash,
+    run_dir,
+)
 from shadowrl.experiments.config import ExperimentConfig
 
 PACKAGES = ("shadowrl", "stable-baselines3", "gymnasium", "torch", "numpy", "pandas")

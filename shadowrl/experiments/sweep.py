@@ -8,7 +8,6 @@ Runs start longest expected first, so the last ones in flight are short and no w
 
 from __future__ import annotations
 
-import glob
 import multiprocessing as mp
 import os
 import time
@@ -18,7 +17,13 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+)
 from stable_baselines3.common.callbacks import BaseCallback
 
 from shadowrl.experiments import cache, profiles

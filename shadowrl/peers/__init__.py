@@ -11,7 +11,11 @@ any batched controller.
   best so far) or is drawn at random per episode. The deployed policy is the agent alone.
 """
 
-from shadowrl.peers.jump_start import JumpStartCurriculum, JumpStartDDPG, jump_start_return
+from shadowrl.peers.jump_start import (
+    JumpStartCurriculum,
+    JumpStartDDPG,
+    jump_start_return,
+)
 from shadowrl.peers.residual import ResidualWrapper, residual_policy, zero_residual
 
 __all__ = ["JumpStartCurriculum", "JumpStartDDPG", "ResidualWrapper", "jump_start_return", "residual_policy", "zero_residual"]

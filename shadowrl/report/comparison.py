@@ -13,12 +13,11 @@ import os
 from dataclasses import dataclass
 from typing import Callable, NamedTuple, Optional, Sequence
 
-import numpy as np
 import pandas as pd
 
-from shadowrl.report import analysis
 from shadowrl.experiments import cache, profiles
 from shadowrl.experiments.cache import RunKey
+from shadowrl.report import analysis
 
 
 @dataclass(frozen=True)

@@ -15,11 +15,11 @@ from typing import Any, Optional, Sequence
 
 import pandas as pd
 
-from shadowrl.report import analysis
 from shadowrl.evaluation import TEST_SEED_OFFSET, ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles
 from shadowrl.experiments.plan import plan
 from shadowrl.experiments.runfiles import env_factory
+from shadowrl.report import analysis
 from shadowrl.report.models import load_model, stored_evaluation
 from shadowrl.shadow.combined import CombinedPolicy
 

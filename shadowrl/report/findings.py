@@ -11,8 +11,8 @@ from typing import Any, Sequence
 import numpy as np
 import pandas as pd
 
-from shadowrl.report import analysis, screening
 from shadowrl.experiments import profiles
+from shadowrl.report import analysis, screening
 
 POLICY_NAME = {"agent": "π^a", "combined": "π^c", "baseline": "π^b"}
 

@@ -17,8 +17,8 @@ from matplotlib.patches import Circle  # noqa: E402
 from matplotlib.ticker import FuncFormatter, MaxNLocator  # noqa: E402
 
 from shadowrl.report import analysis  # noqa: E402
-from shadowrl.tasks.reach_avoid.env import draw_scenario  # noqa: E402
 from shadowrl.tasks.reach_avoid.decision_map import DecisionGrid  # noqa: E402
+from shadowrl.tasks.reach_avoid.env import draw_scenario  # noqa: E402
 
 POLICY_LABEL = {"agent": r"$\pi^a$", "baseline": r"$\pi^b$", "combined": r"$\pi^c$"}
 METRIC_LABEL = {

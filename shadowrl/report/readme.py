@@ -124,8 +124,18 @@ def peers_block(tables_dir: str) -> str:
             f"\"What H = 50 means on this task\"; table `figures/tables/{HORIZON_FOLLOWUP_PROFILE}.md`):\n\n" + followup)
 
 
+def own_system_block(tables_dir: str) -> str:
+    """The library's defaults against the paper's readings on Pendulum + PD (notebook 08's ``own_system_summary``)."""
+    path = os.path.join(tables_dir, "own_system_summary.md")
+    if not os.path.exists(path):
+        return "No `own_system` run has landed yet (`make sweep PROFILE=own_system`)."
+    with open(path) as f:
+        return f.read().strip()
+
+
 def blocks(tables_dir: str, profile: str) -> dict[str, str]:
-    return {"status": status_block(tables_dir, profile), "baseline": baseline_block(tables_dir), "peers": peers_block(tables_dir)}
+    return {"status": status_block(tables_dir, profile), "baseline": baseline_block(tables_dir), "peers": peers_block(tables_dir),
+            "own-system": own_system_block(tables_dir)}
 
 
 def render(text: str, generated: dict[str, str]) -> str:

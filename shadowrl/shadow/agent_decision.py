@@ -22,7 +22,11 @@ from stable_baselines3.td3.policies import Actor, TD3Policy
 
 from shadowrl.controllers import ControllerLike
 from shadowrl.networks import FINAL_LAYERS
-from shadowrl.shadow.agent_switch import DECISION_GRADIENTS, AgentDecisionWrapper, check_choice
+from shadowrl.shadow.agent_switch import (
+    DECISION_GRADIENTS,
+    AgentDecisionWrapper,
+    check_choice,
+)
 
 PRESETS = ("default", "paper")
 """Named settings of the shadow-mode learners: the package's confirmed default, and the paper's literal reading."""

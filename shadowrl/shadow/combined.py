@@ -12,7 +12,12 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from shadowrl.controllers import ControllerLike, act
-from shadowrl.shadow.agent_switch import DECISION_MAPS, check_choice, check_eta, decision_probability
+from shadowrl.shadow.agent_switch import (
+    DECISION_MAPS,
+    check_choice,
+    check_eta,
+    decision_probability,
+)
 from shadowrl.shadow.q_switch import QSwitchMixin
 
 PolicyFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]

@@ -13,7 +13,12 @@ import numpy as np
 
 from shadowrl.tasks.base import Task
 from shadowrl.tasks.reach_avoid.baseline import GoToGoal, go_to_goal
-from shadowrl.tasks.reach_avoid.env import REWARD_TYPES, ReachAvoidEnv, draw_scenario, segments_intersect
+from shadowrl.tasks.reach_avoid.env import (
+    REWARD_TYPES,
+    ReachAvoidEnv,
+    draw_scenario,
+    segments_intersect,
+)
 
 ENV_ID = "shadowrl/ReachAvoid-v0"
 """Registered by ``import shadowrl`` with its time limit of 100 steps."""
@@ -35,7 +40,8 @@ LEGACY_FIELDS = ("reward", "epsilon")
 
 
 def register() -> None:
-    from gymnasium.envs.registration import register as gym_register, registry
+    from gymnasium.envs.registration import register as gym_register
+    from gymnasium.envs.registration import registry
 
     if ENV_ID not in registry:
         gym_register(id=ENV_ID, entry_point="shadowrl.tasks.reach_avoid.env:ReachAvoidEnv", max_episode_steps=MAX_EPISODE_STEPS)

@@ -17,7 +17,6 @@ from shadowrl.controllers import ControllerLike, act
 from shadowrl.shadow.combined import CombinedPolicy
 from shadowrl.tasks.reach_avoid.env import SIZE, ReachAvoidEnv
 
-
 SAME_ACTION_TOL = 1e-3
 """Positions where the agent's and the baseline's actions differ by at most this (max norm, actions in
 [-1, 1]) run the same action whoever acts, and are counted as neither. There ``Q(s,a^a)`` and

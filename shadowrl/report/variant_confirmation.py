@@ -1,0 +1,165 @@
+"""Confirming the screen's choice on held-out seeds (issue 12): the ``ad_confirm`` profile, its criterion, its tables.
+
+The screen (:mod:`shadowrl.report.screening`) ranks the readings of agent decision on seeds 0-2; this module
+writes the confirmation profile for its choice and judges the chosen variant(s) on seeds 5-9 and a held-out
+test set, by the criterion in docs/decisions.md ("Confirming the chosen variant").
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import pandas as pd
+
+from shadowrl.experiments import profiles
+from shadowrl.report import analysis, screening
+
+
+def confirm_variants(table: pd.DataFrame, existing: list[str]) -> list[str]:
+    """The variants the confirmation profile should hold once the screen has chosen: the choice first, then any
+    variant already there (confirmed early as the leader), so its runs stay listed."""
+    chosen = screening.choose(table)
+    return chosen + [v for v in existing if v not in chosen]
+
+
+def confirmation_role(variant: str, table: pd.DataFrame) -> str:
+    """What a variant of the confirmation profile stands for, against the screen (docs/decisions.md, "The
+    leader's confirmation may start early"); empty without screen runs to judge it by."""
+    if table.empty:
+        return ""
+    if screening.screen_finished(table):
+        return "the screen's choice" if variant in screening.choose(table) else "confirmed early as the leader; not the screen's final choice"
+    return "the screen's leader so far, confirmed early; the screen is still open"
+
+
+def _role(variant: str, screen: pd.DataFrame) -> str:
+    role = confirmation_role(variant, screen)
+    return f" ({role})" if role else ""
+
+
+def confirm_profile(study: str, variants: list[str], seeds: tuple[int, ...] = (5, 6, 7, 8, 9), total_steps: int = 100_000,
+                    test_seed_offset: int = 2_000_000) -> dict:
+    """The ``ad_confirm`` profile for ``variants`` of ``study``: every agent-decision experiment, fresh seeds, held-out test set."""
+    from shadowrl.experiments import registry
+
+    prof = profiles.load(study)
+    unknown = [v for v in variants if v not in prof.variants]
+    if unknown:
+        raise ValueError(f"variants: {unknown} not in study {prof.name!r} (known: {', '.join(prof.variants)})")
+    experiments = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
+    return {"name": CONFIRM_PROFILE,
+            "description": (f"Confirmation of the agent-decision variant(s) {', '.join(variants)} from the {prof.name} screen (its "
+                            "choice, or its leader confirmed early; the header says which, the rules are in docs/decisions.md): every "
+                            "agent-decision experiment, fresh seeds, a test set the screen never saw."),
+            "experiments": experiments,
+            "defaults": {"total_steps": total_steps, "eval_every": 5000, "test_episodes": 100, "seeds": list(seeds),
+                         "test_seed_offset": test_seed_offset},
+            "variants": {v: dict(prof.variants[v]) for v in variants}}
+
+
+CONFIRM_PROFILE = "ad_confirm"
+"""The chosen variant(s) on seeds 5-9, the held-out test set, every agent-decision experiment (docs/decisions.md)."""
+CONFIRM_QUORUM = 4
+"""Confirmed with pi^c above pi^b in at least 4 of 5 seeds in both ranked experiments."""
+
+
+def _profile_exists(profile: str) -> bool:
+    """A YAML path, or a named profile that has been written (``ad_confirm`` exists only once the screen has chosen)."""
+    return profile.endswith((".yaml", ".yml")) or profile in profiles.available()
+
+
+def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
+                 screen: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
+    """The confirmation of the screen's choice: ``(per_experiment, verdicts, eval_rows, note)``.
+
+    ``screen`` is the screen's summary (:func:`screening.study_summary`), which names each variant's role; a caller
+    that already holds it passes it, and it is loaded otherwise.
+
+    ``per_experiment``: one row per (variant, experiment) with the seed counts behind the criterion;
+    ``verdicts``: the three agent-decision claims per variant, judged per seed; ``note``: the verdict of
+    the criterion per variant, or what is missing (no profile yet: the screen has not chosen; or runs to make).
+    """
+    empty = pd.DataFrame()
+    if not _profile_exists(profile):
+        return empty, empty, empty, ("No variant is being confirmed yet: the screen (above) has not finished choosing; the chosen "
+                                     f"variant(s) go into the study profile `{profile}` (docs/decisions.md).")
+    prof = profiles.load(profile)
+    done = len(analysis.done_runs(prof, data_dir))
+    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    status = f"{done} of {total} runs of `{prof.name}` are done" + ("" if done == total else
+                                                                  f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`")
+    if screen is None:
+        try:
+            screen, _, _ = screening.study_summary(profiles.load(screening.SCREEN_PROFILE), data_dir)
+        except analysis.MissingResultsError:
+            screen = pd.DataFrame()
+    df = screening.load_variants(prof, data_dir)
+    if df.empty:
+        return empty, empty, empty, status + ". " + " ".join(f"`{v}`{_role(v, screen)}: no runs yet." for v in prof.variants)
+    runs = screening.per_run(df)
+    rows = []
+    for (variant, exp), g in runs.groupby(["variant", "experiment"], sort=False):
+        above = g.delta > 0
+        rows.append({"variant": variant, "experiment": exp, "seeds": len(g),
+                     "π^c goal rate": analysis.format_spread(g.goal_rate),
+                     "per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed").goal_rate),
+                     "π^b goal rate": f"{g.baseline_goal_rate.mean():.2f}", "seeds above π^b": f"{int(above.sum())} of {len(g)}",
+                     "frozen seeds": f"{int(g.frozen.sum())} of {len(g)}",
+                     "agent share": analysis.format_spread(g.agent_share)})
+    table = pd.DataFrame(rows)
+    lines = [status + "."]
+    for variant in prof.variants:
+        r = runs[(runs.variant == variant) & runs.experiment.isin(screening.RANKED)]
+        counts = {e: int((r[r.experiment == e].delta > 0).sum()) for e in screening.RANKED}
+        n = {e: int((r.experiment == e).sum()) for e in screening.RANKED}
+        n_expected = {e: len(prof.config(f"{e}{profiles.VARIANT_SEP}{variant}").seeds) for e in screening.RANKED}
+        if n != n_expected:
+            lines.append(f"`{variant}`{_role(variant, screen)}: not judged yet ({sum(n.values())} of "
+                         f"{sum(n_expected.values())} runs of the two ranked experiments).")
+            continue
+        ok = all(counts[e] >= CONFIRM_QUORUM for e in screening.RANKED)
+        lines.append(f"`{variant}`{_role(variant, screen)}: **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in " + " and ".join(
+            f"{counts[e]} of {n[e]} seeds ({e})" for e in screening.RANKED) + f" (criterion: at least {CONFIRM_QUORUM} of 5 in both).")
+    return table, screening.claim_verdicts(df), df, " ".join(lines)
+
+
+def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[str]:
+    """The variants of the confirmation profile whose runs are all done (none while the profile does not exist)."""
+    if not _profile_exists(profile):
+        return []
+    prof = profiles.load(profile)
+    done = {(n, s) for n, s, _ in analysis.done_runs(prof, data_dir)}
+    return [v for v in prof.variants
+            if all((f"{e}{profiles.VARIANT_SEP}{v}", s) in done for e in prof.experiments for s in prof.config(f"{e}{profiles.VARIANT_SEP}{v}").seeds)]
+
+
+def variant_eval(data_dir: str, variant: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.DataFrame, str]:
+    """A confirmed variant's eval rows under the registry's experiment names (so the paper-set figures draw
+    them), and the facts for a title."""
+    prof = profiles.load(profile)
+    df = screening.load_variants(prof, data_dir)
+    df = df[df.variant == variant].drop(columns="variant")
+    cfg = prof.config(f"{prof.experiments[0]}{profiles.VARIANT_SEP}{variant}")
+    facts = (f"profile {prof.name}, variant {variant}: seeds {min(cfg.seeds)}-{max(cfg.seeds)}, held-out test set, "
+             f"{cfg.total_steps:,} steps")
+    return df, facts
+
+
+def confirmation_report(data_dir: str, figures_dir: str, profile: str = CONFIRM_PROFILE,
+                        screen: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, pd.DataFrame, str]:
+    """:func:`confirmation` (``screen`` as there), written as tables and a per-seed curve figure once there are runs."""
+    from shadowrl.report import plots
+    from shadowrl.report.analysis import write_table
+
+    table, verdicts, df, note = confirmation(data_dir, profile, screen)
+    if table.empty:
+        return table, verdicts, note
+    prof = profiles.load(profile)
+    tables = f"{figures_dir}/tables"
+    write_table(table, f"confirmation_{prof.name}", tables, caption=f"Agent decision on held-out seeds (the screen's choice, or its leader confirmed early): {note}")
+    write_table(verdicts, f"confirmation_{prof.name}_claims", tables, caption="Agent-decision claims of the confirmed variant(s), judged per seed.")
+    budget = max(prof.config(n).total_steps for n in prof.names())
+    fig = plots.variant_curves(df, [e for e in prof.experiments if (df.experiment == e).any()],
+                               f"Confirmation {prof.name} ({budget:,} steps, held-out seeds and test set): π^c per seed", control="")
+    plots.save_figure(fig, f"confirmation_{prof.name}", figures_dir)
+    return table, verdicts, note
