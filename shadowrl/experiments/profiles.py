@@ -2,7 +2,8 @@
 
 A profile file holds ``name``, ``description``, ``defaults`` (config fields applied to every
 experiment) and optionally ``overrides`` (``{experiment: {field: value}}``), ``experiments`` (the
-registry experiments it covers; default: all) and ``variants`` (``{variant: {field: value}}``).
+registry experiments it covers; default: all), ``variants`` (``{variant: {field: value}}``) and
+``variant_experiments`` (``{variant: [experiment, ...]}``: a variant that covers only some of them).
 
 With variants, a profile is a controlled comparison: each covered experiment runs once per variant,
 under the name ``EXPERIMENT-VARIANT`` (results in ``data/PROFILE/EXPERIMENT-VARIANT/``). A study
@@ -22,7 +23,7 @@ from shadowrl.experiments import registry
 from shadowrl.experiments.config import ExperimentConfig
 
 PROFILE_DIR = os.path.join(os.path.dirname(__file__), "profiles")
-PROFILE_KEYS = {"name", "description", "defaults", "overrides", "experiments", "variants"}
+PROFILE_KEYS = {"name", "description", "defaults", "overrides", "experiments", "variants", "variant_experiments"}
 VARIANT_SEP = "-"
 """Between experiment and variant in a run-group name; registry names use only letters, digits and '_'."""
 SHIPPED_PROFILE = "reduced"
@@ -39,6 +40,8 @@ class Profile:
     experiments: tuple[str, ...] = ()
     """Registry experiments covered; empty means all."""
     variants: dict[str, dict[str, Any]] = field(default_factory=dict)
+    variant_experiments: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    """Variants that cover only some of the profile's experiments (a confirmation narrowed before its runs)."""
 
     def __str__(self) -> str:
         return self.name
@@ -54,7 +57,8 @@ class Profile:
         base = list(self.experiments or registry.EXPERIMENTS)
         if not self.variants:
             return base
-        return [f"{exp}{VARIANT_SEP}{variant}" for variant in self.variants for exp in base]
+        return [f"{exp}{VARIANT_SEP}{variant}" for variant in self.variants for exp in base
+                if exp in self.variant_experiments.get(variant, base)]
 
     def split(self, name: str) -> tuple[str, Optional[str]]:
         """``EXPERIMENT-VARIANT`` -> (experiment, variant); a plain experiment name -> (name, None)."""
@@ -132,9 +136,19 @@ def load(name_or_path: "str | Profile") -> Profile:
             raise ValueError(f"profile {path}: variant name {variant!r} must be letters, digits and '_'")
         if "name" in fields:
             raise ValueError(f"profile {path}: variant {variant!r} may not set 'name' (it is EXPERIMENT{VARIANT_SEP}{variant})")
+    narrowed = data.get("variant_experiments") or {}
+    if not isinstance(narrowed, dict) or not all(isinstance(v, list) for v in narrowed.values()):
+        raise ValueError(f"profile {path}: 'variant_experiments' must map variant names to lists of the profile's experiments")
+    for variant, exps in narrowed.items():
+        if variant not in variants:
+            raise ValueError(f"profile {path}: variant_experiments names unknown variant {variant!r}; known: {', '.join(variants)}")
+        outside = sorted(set(exps) - set(experiments or registry.EXPERIMENTS))
+        if outside:
+            raise ValueError(f"profile {path}: variant_experiments of {variant!r} names {outside}, not among the profile's experiments")
     profile = Profile(
         name=str(data["name"]), description=str(data.get("description", "")), defaults=defaults, overrides=overrides,
         path=path, experiments=tuple(experiments), variants=variants,
+        variant_experiments={v: tuple(e) for v, e in narrowed.items()},
     )
     profile.configs()  # validate every experiment at this budget now, with the field named
     return profile

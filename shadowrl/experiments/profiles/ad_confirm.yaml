@@ -28,3 +28,7 @@ variants:
   twin_min_invert_linear:
     n_critics: 2
     decision_gradient: inverting_linear
+variant_experiments:
+  # Narrowed 2026-12-17, before its remaining runs (docs/decisions.md, "Confirming the chosen variant"): the DDPG form
+  # is judged on the two experiments the paper plots in Fig. 3 (issue 25).
+  twin_min_invert_linear: [agent_decision_dense_eps02, agent_decision_sparse_eps002_lam2]
