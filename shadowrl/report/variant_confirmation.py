@@ -124,7 +124,8 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
 
 
 def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[str]:
-    """The variants of the confirmation profile whose runs are all done (none while the profile does not exist)."""
+    """The variants of the confirmation profile with every experiment's runs done, the ones whose figures (Fig. 3, the λ sweep) can
+    be drawn in full; a variant narrowed by ``variant_experiments`` is not among them (none while the profile does not exist)."""
     if not _profile_exists(profile):
         return []
     prof = profiles.load(profile)
