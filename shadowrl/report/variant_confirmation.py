@@ -130,8 +130,8 @@ def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[st
         return []
     prof = profiles.load(profile)
     done = {(n, s) for n, s, _ in analysis.done_runs(prof, data_dir)}
-    return [v for v in prof.variants
-            if all((f"{e}{profiles.VARIANT_SEP}{v}", s) in done for e in prof.experiments for s in prof.config(f"{e}{profiles.VARIANT_SEP}{v}").seeds)]
+    return [v for v in prof.variants if v not in prof.variant_experiments
+            and all((f"{e}{profiles.VARIANT_SEP}{v}", s) in done for e in prof.experiments for s in prof.config(f"{e}{profiles.VARIANT_SEP}{v}").seeds)]
 
 
 def variant_eval(data_dir: str, variant: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.DataFrame, str]:
