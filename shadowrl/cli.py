@@ -72,6 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("status", help="show which runs of a profile are done", description="Show the cache status of every run.")
     common(p)
+    p.add_argument("--all", action="store_true", help="one row per profile with runs in the data folder: done, missing, stale, corrupt")
     seeds(p)
 
     p = sub.add_parser("config", help="print an experiment's config at a profile", description="Print the resolved config.")
@@ -143,6 +144,21 @@ def _run(args: argparse.Namespace) -> int:
 
         console.print(yaml.safe_dump(profiles.load(args.profile).config(args.experiment).to_dict(), sort_keys=False))
         return 0
+    if args.command == "status" and args.all:
+        table = Table("profile", "runs", "done", "missing", "stale", "corrupt", "state", title=f"every profile with runs in {args.data_dir}")
+        stale_anywhere = 0
+        for name in profiles.available():
+            prof = profiles.load(name)
+            states = [state for _, state in plan.plan(prof, None, args.data_dir)]
+            if not any(state != "missing" for state in states):
+                continue
+            n = {k: states.count(k) for k in ("done", "missing", "stale", "corrupt")}
+            stale_anywhere += n["stale"] + n["corrupt"]
+            table.add_row(name, str(len(states)), *(str(n[k]) for k in ("done", "missing", "stale", "corrupt")),
+                          "complete" if n["done"] == len(states) else f"closed: {prof.closed}" if prof.closed else "in progress")
+        console.print(table)
+        console.print("nothing stale or corrupt" if not stale_anywhere else f"[red]{stale_anywhere} stale or corrupt run(s)[/red]")
+        return 1 if stale_anywhere else 0
     if args.command == "status":
         prof = profiles.load(args.profile)
         expected = plan.expected_wall_times(prof, args.data_dir)

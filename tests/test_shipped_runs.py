@@ -13,6 +13,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "data")
 COMPLETE = ("reduced", "quick", "q_heldout", "peers", "peers_ad", "peers_jsrl_h10")
 """Profiles that ship every run; the others (studies, follow-ups in progress) ship the runs that landed."""
+IN_PROGRESS = ("ad_confirm", "calibration", "own_system")
+"""Studies whose remaining runs are planned (each says so in REPRODUCTION.md, with the command that makes them)."""
 
 
 @pytest.mark.parametrize("name", profiles.available())
@@ -22,6 +24,8 @@ def test_every_shipped_run_of_the_profile_is_still_done(name):
     assert all(state == "done" for _, state in present), f"stale or corrupt: {[kv for kv in present if kv[1] != 'done']}"
     if name in COMPLETE:
         assert states and all(state == "done" for _, state in states), f"{name} is shipped complete but misses runs"
+    if name not in COMPLETE and present and not profiles.load(name).closed:
+        assert name in IN_PROGRESS, f"{name} has runs but is neither complete, closed, nor a study in progress"
 
 
 def test_every_shipped_meta_rebuilds_the_config_it_was_hashed_with():
@@ -51,3 +55,11 @@ def test_a_shipped_evaluation_of_a_saved_model_is_what_the_code_computes_today()
     fresh = models._one_thread(lambda: confirmation._evaluate_model("q_heldout", confirmation.EXPERIMENT, 5, DATA, 2_000_000, None))
     for column in ("goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return"):
         np.testing.assert_allclose(fresh[column], stored[column], rtol=RTOL, atol=ATOL, err_msg=column)
+
+
+def test_status_all_lists_every_profile_with_runs_and_finds_nothing_stale(capsys):
+    from shadowrl.cli import main
+
+    assert main(["status", "--all", "--data-dir", DATA]) == 0
+    out = capsys.readouterr().out
+    assert "nothing stale or corrupt" in out and "reduced" in out and "complete" in out

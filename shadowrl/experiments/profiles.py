@@ -3,7 +3,8 @@
 A profile file holds ``name``, ``description``, ``defaults`` (config fields applied to every
 experiment) and optionally ``overrides`` (``{experiment: {field: value}}``), ``experiments`` (the
 registry experiments it covers; default: all), ``variants`` (``{variant: {field: value}}``) and
-``variant_experiments`` (``{variant: [experiment, ...]}``: a variant that covers only some of them).
+``variant_experiments`` (``{variant: [experiment, ...]}``: a variant that covers only some of them) and
+``closed`` (why a study's remaining runs will not be made).
 
 With variants, a profile is a controlled comparison: each covered experiment runs once per variant,
 under the name ``EXPERIMENT-VARIANT`` (results in ``data/PROFILE/EXPERIMENT-VARIANT/``). A study
@@ -23,7 +24,7 @@ from shadowrl.experiments import registry
 from shadowrl.experiments.config import ExperimentConfig
 
 PROFILE_DIR = os.path.join(os.path.dirname(__file__), "profiles")
-PROFILE_KEYS = {"name", "description", "defaults", "overrides", "experiments", "variants", "variant_experiments"}
+PROFILE_KEYS = {"name", "description", "defaults", "overrides", "experiments", "variants", "variant_experiments", "closed"}
 VARIANT_SEP = "-"
 """Between experiment and variant in a run-group name; registry names use only letters, digits and '_'."""
 SHIPPED_PROFILE = "reduced"
@@ -42,6 +43,8 @@ class Profile:
     variants: dict[str, dict[str, Any]] = field(default_factory=dict)
     variant_experiments: dict[str, tuple[str, ...]] = field(default_factory=dict)
     """Variants that cover only some of the profile's experiments (a confirmation narrowed before its runs)."""
+    closed: str = ""
+    """Why a study's remaining runs will not be made (a staged screen that finished, a study stopped by its rule); empty: open."""
 
     def __str__(self) -> str:
         return self.name
@@ -148,7 +151,7 @@ def load(name_or_path: "str | Profile") -> Profile:
     profile = Profile(
         name=str(data["name"]), description=str(data.get("description", "")), defaults=defaults, overrides=overrides,
         path=path, experiments=tuple(experiments), variants=variants,
-        variant_experiments={v: tuple(e) for v, e in narrowed.items()},
+        variant_experiments={v: tuple(e) for v, e in narrowed.items()}, closed=str(data.get("closed") or ""),
     )
     profile.configs()  # validate every experiment at this budget now, with the field named
     return profile

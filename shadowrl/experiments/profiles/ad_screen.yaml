@@ -47,3 +47,4 @@ variants:
   invert: {decision_gradient: inverting}
   bernoulli: {decision_rule: bernoulli}
   dnoise04: {decision_noise: 0.4}
+closed: 'the staged screen finished; the runs left cannot change its choice (docs/decisions.md, "Staged screening")'

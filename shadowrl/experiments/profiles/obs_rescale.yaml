@@ -9,3 +9,4 @@ defaults:
   test_episodes: 100
   seeds: [0, 1, 2, 3, 4]
   obs_rescale: true
+closed: 'a study of two experiments at 5e4 steps, stopped there; the others were never planned (docs/decisions.md, "Observations are not rescaled")'
