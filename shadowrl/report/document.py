@@ -342,7 +342,7 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
     prof = profiles.load(calibration.PROFILE)
     done, total = len(analysis.done_runs(prof, data_dir)), sum(len(prof.config(n).seeds) for n in prof.names())
     status = (f"{done} of {total} runs are done" + ("." if done == total else
-              f"; make the rest with `python -m shadowrl sweep --profile {prof.name}` (about 1 core-hour each here)."))
+              f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`."))
     table = calibration.calibration_table(data_dir, curves)
     if table.empty:
         return CALIBRATION_TEMPLATE.format(status=status, verdicts="No run has landed yet.", table="")
