@@ -257,9 +257,12 @@ FIG5_PNG = os.path.join("paper", "fig5_heatmap.png")
 def fig5_image(data_dir: str = "data") -> str:
     """The paper's Fig. 5 as a PNG: ``data/paper/fig5_heatmap.png``, rendered from the PDF first if only the PDF is
     there (PyMuPDF); with neither, ``FileNotFoundError`` says what to put where."""
+    from shadowrl.report.paths import PAPER_INPUTS
+
     path = os.path.join(data_dir, FIG5_PNG)
-    if os.path.exists(path):
-        return path
+    for candidate in (path, os.path.join(os.path.dirname(PAPER_INPUTS), FIG5_PNG)):  # a results folder of its own reads the repository's input
+        if os.path.exists(candidate):
+            return candidate
     pdf = pdf_path()
     if not os.path.exists(pdf):
         raise FileNotFoundError(f"the paper's Fig. 5 is an input: neither {path} (shipped in the repository) nor the PDF to render it from "
