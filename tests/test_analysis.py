@@ -2,6 +2,7 @@
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from shadowrl.report import analysis
 from shadowrl.report.reproduction import reproduction_table
@@ -228,3 +229,13 @@ def test_decision_map_of_a_shipped_model_marks_exactly_the_agreeing_actions():
     assert grid.same_action.any() and (~grid.same_action).any()
     assert (grid.same_action == (gap <= SAME_ACTION_TOL)).all()
     assert np.abs(grid.difference[grid.same_action]).max() < 0.1  # where the actions agree, so do their Q values
+
+
+def test_interquartile_mean_is_rliables():
+    from rliable import metrics
+
+    rng = np.random.default_rng(0)
+    for scores in (rng.random((5, 1)), rng.integers(0, 3, (7, 1)).astype(float), rng.random((4, 3)), np.array([[0.5]]),
+                   np.array([[0.0], [1.0], [1.0], [1.0], [0.2], [0.9]])):
+        assert analysis.interquartile_mean(scores) == pytest.approx(float(metrics.aggregate_iqm(scores)), rel=1e-12, abs=1e-15)
+    assert analysis.interquartile_mean(np.array([1.0, 2.0, 3.0, 100.0])) == 2.5  # the two middle values of four

@@ -111,15 +111,26 @@ def summary_table(eval_df: pd.DataFrame, metrics: Sequence[str] = METRICS) -> pd
     return agg.reset_index()
 
 
+def interquartile_mean(scores: np.ndarray) -> float:
+    """rliable's ``aggregate_iqm`` (SciPy's 25 % ``trim_mean`` over all scores), computed the same way in NumPy.
+
+    The bootstrap calls it once per resample; SciPy's argument checking made it 40 % of ``make figures``
+    (measured with cProfile on notebook 08). ``tests/test_analysis.py`` checks it against rliable's.
+    """
+    flat = np.asarray(scores, dtype=float).ravel()
+    low = int(0.25 * flat.size)
+    high = flat.size - low
+    return float(np.mean(np.partition(flat, (low, high - 1))[low:high]))
+
+
 def iqm_table(eval_df: pd.DataFrame, metric: str = "goal_rate", reps: int = 2000, seed: int = 0) -> pd.DataFrame:
     """Interquartile mean of a final metric over seeds, with a 95 % stratified bootstrap CI (rliable)."""
     from rliable import library as rly
-    from rliable import metrics as rlm
 
     final = final_evals(eval_df)
     scores = {f"{e}|{p}": g.sort_values("seed")[metric].to_numpy()[:, None] for (e, p), g in final.groupby(["experiment", "policy"])}
     np.random.seed(seed)  # rliable's bootstrap draws from NumPy's global generator
-    point, ci = rly.get_interval_estimates(scores, lambda x: np.array([rlm.aggregate_iqm(x)]), reps=reps)
+    point, ci = rly.get_interval_estimates(scores, lambda x: np.array([interquartile_mean(x)]), reps=reps)
     rows = [{"experiment": k.split("|")[0], "policy": k.split("|")[1], f"{metric}_iqm": float(point[k][0]),
              f"{metric}_ci_low": float(ci[k][0, 0]), f"{metric}_ci_high": float(ci[k][1, 0])} for k in scores]
     return pd.DataFrame(rows)

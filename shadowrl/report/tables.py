@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 from typing import Optional, Sequence
 
@@ -78,6 +79,12 @@ def constant_action_signatures(test_episodes: int, epsilons: Sequence[float]) ->
 
     A trained pi^a that ends with the same two numbers has, in effect, stopped looking at its input.
     """
+    return _signatures(int(test_episodes), tuple(float(e) for e in epsilons)).copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _signatures(test_episodes: int, epsilons: tuple[float, ...]) -> pd.DataFrame:
+    """Memoised: the report asks for the same signatures twice per kernel, and each costs 160,000 env steps."""
     rows = []
     for eps in epsilons:
         evaluator = ScenarioEvaluator(reach_avoid_env(eps), make_test_set(reach_avoid_env(eps), test_episodes))
