@@ -7,6 +7,8 @@ PROFILE ?= reduced
 WORKERS ?= $(shell nproc)
 EXPERIMENTS ?=
 PYTEST_ARGS ?=
+# The suite runs on every core (pytest-xdist); a module stays on one worker, so its module fixtures run once.
+TEST_WORKERS ?= auto
 # make figures never trains unless asked: TRAIN=1 trains missing or stale runs first.
 TRAIN ?=
 
@@ -22,10 +24,10 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 venv: $(VENV)/.installed
 
 test: venv
-	$(PY) -m pytest -m "not expensive" $(PYTEST_ARGS)
+	$(PY) -m pytest -m "not expensive" -n $(TEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
 
 test-all: venv
-	$(PY) -m pytest $(PYTEST_ARGS)
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
 
 figures: venv
 	$(PY) -m shadowrl figures --profile $(PROFILE) --workers $(WORKERS) $(if $(TRAIN),--train)

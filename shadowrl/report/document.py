@@ -319,12 +319,13 @@ def own_system_section(data_dir: str, figures_dir: str, confirm: pd.DataFrame) -
     prof = profiles.load(own_system.PROFILE)
     done, total = len(analysis.done_runs(prof, data_dir)), sum(len(prof.config(n).seeds) for n in prof.names())
     status = f"{done} of {total} runs are done" + ("." if done == total else f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`.")
-    table = own_system.table(data_dir)
+    runs = own_system.per_seed(data_dir)
+    table = own_system.table(runs)
     if table.empty:
         return OWN_SYSTEM_TEMPLATE.format(status=status, table="No run has landed yet.", verdicts="", rule="", choice="")
     analysis.write_table(table, "own_system", tables_dir(figures_dir), caption="The library's defaults and the paper's readings on Pendulum + PD.")
-    rule, choice = own_system.default_rule(data_dir, confirm)
-    verdicts = "\n".join(f"- {line}" for line in own_system.verdict_lines(data_dir))
+    rule, choice = own_system.default_rule(runs, confirm)
+    verdicts = "\n".join(f"- {line}" for line in own_system.verdict_lines(runs))
     rule_lines = "\n".join(f"- {line}" for line in rule)
     summary = (f"On Pendulum with the PD controller (profile `own_system`, {status.split(';')[0].rstrip('.')}; table "
                f"`figures/tables/own_system.md`):\n\n{table.to_markdown(index=False)}\n\n{verdicts}\n\n{choice}")

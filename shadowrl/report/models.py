@@ -12,6 +12,7 @@ evaluation that is not there yet is computed and added (a new row; no row is eve
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -43,6 +44,13 @@ def load_model(profile: str, experiment: str, seed: int, data_dir: str):
 
 
 def _sha256(path: str) -> str:
+    """The file's SHA-256, hashed once per version of the file (path, size and mtime) in a process."""
+    stat = os.stat(path)
+    return _sha256_of(os.path.abspath(path), stat.st_size, stat.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=1024)
+def _sha256_of(path: str, size: int, mtime_ns: int) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):

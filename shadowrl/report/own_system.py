@@ -11,7 +11,7 @@ from __future__ import annotations
 import pandas as pd
 
 from shadowrl.experiments import profiles
-from shadowrl.report import analysis
+from shadowrl.report import analysis, screening
 
 PROFILE = "own_system"
 QUORUM = 4
@@ -44,9 +44,8 @@ def per_seed(data_dir: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def table(data_dir: str) -> pd.DataFrame:
-    """Per arm: seeds, deployed return (mean ± std and per seed), π^b, seeds at or above π^b, frozen seeds."""
-    runs = per_seed(data_dir)
+def table(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per arm of :func:`per_seed`'s runs: seeds, deployed return (mean ± std and per seed), π^b, seeds at or above π^b, frozen seeds."""
     if runs.empty:
         return runs
     prof = profiles.load(PROFILE)
@@ -64,9 +63,8 @@ def table(data_dir: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def serves(data_dir: str, experiment: str) -> str:
-    """``serves``, ``does not serve`` or ``not judged yet (k of n runs)`` for one arm, by the pre-declared rule."""
-    runs = per_seed(data_dir)
+def serves(runs: pd.DataFrame, experiment: str) -> str:
+    """``serves``, ``does not serve`` or ``not judged yet (k of n runs)`` for one arm of :func:`per_seed`'s runs, by the pre-declared rule."""
     g = runs[runs.experiment == experiment] if len(runs) else runs
     expected = len(profiles.load(PROFILE).config(experiment).seeds)
     if len(g) < expected:
@@ -75,15 +73,15 @@ def serves(data_dir: str, experiment: str) -> str:
     return f"{'serves' if k >= QUORUM else 'does not serve'} ({k} of {expected} seeds at or above π^b)"
 
 
-def verdict_lines(data_dir: str) -> list[str]:
-    return [f"{ARMS[e][1]}: {serves(data_dir, e)}" for e in ARMS if e != "pendulum_agent_only"]
+def verdict_lines(runs: pd.DataFrame) -> list[str]:
+    return [f"{ARMS[e][1]}: {serves(runs, e)}" for e in ARMS if e != "pendulum_agent_only"]
 
 
 CANDIDATES = {"AgentDecisionDDPG": ("twin_min_invert_linear", "pendulum_agent_decision_ddpg_twin"),
               "AgentDecisionTD3": ("td3_invert_linear", "pendulum_agent_decision_td3")}
 """The two candidate defaults: their ``ad_confirm`` variant (reach-avoid) and their ``own_system`` experiment."""
-FIG3 = ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2")
-"""The reach-avoid experiments the paper plots in Fig. 3: a form serves reach-avoid if it serves both."""
+FIG3 = screening.RANKED
+"""The reach-avoid experiments the paper plots in Fig. 3 (those the screening ranks): a form serves reach-avoid if it serves both."""
 
 
 def _reach_avoid(confirm: pd.DataFrame, variant: str) -> str:
@@ -102,11 +100,12 @@ def _reach_avoid(confirm: pd.DataFrame, variant: str) -> str:
     return f"{state} ({'; '.join(parts)})"
 
 
-def default_rule(data_dir: str, confirm: pd.DataFrame) -> tuple[list[str], str]:
-    """Per candidate, whether it serves each system judged so far; and the rule's choice, or why it cannot choose yet."""
+def default_rule(runs: pd.DataFrame, confirm: pd.DataFrame) -> tuple[list[str], str]:
+    """Per candidate, whether it serves each system judged so far (``runs``: :func:`per_seed`; ``confirm``: the
+    ``ad_confirm`` table); and the rule's choice, or why it cannot choose yet."""
     lines, served, judged = [], {}, True
     for name, (variant, experiment) in CANDIDATES.items():
-        ra, pend = _reach_avoid(confirm, variant), serves(data_dir, experiment)
+        ra, pend = _reach_avoid(confirm, variant), serves(runs, experiment)
         lines.append(f"`{name}`: reach-avoid (held-out, Fig. 3 experiments) {ra}; Pendulum + PD {pend}")
         judged &= not (ra.startswith("not judged") or pend.startswith("not judged"))
         served[name] = ra.startswith("serves") and pend.startswith("serves")
