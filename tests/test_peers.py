@@ -15,6 +15,7 @@ from shadowrl.experiments.train import build_model, train_run, training_env
 from shadowrl.peers import (
     JumpStartCurriculum,
     JumpStartDDPG,
+    JumpStartTD3,
     ResidualWrapper,
     residual_policy,
 )
@@ -83,12 +84,13 @@ def test_residual_init_is_checked():
     ExperimentConfig(name="x", switch="none", peer="residual", algo="sac", residual_init="default")
 
 
-def test_jump_start_stores_the_guides_steps():
+@pytest.mark.parametrize("algo, cls", [("ddpg", JumpStartDDPG), ("td3", JumpStartTD3)])
+def test_jump_start_stores_the_guides_steps(algo, cls):
     """The guide's first h steps of every episode go into the buffer, beside the agent's own."""
-    config = registry.get("peer_jsrl_random_sparse_eps002").replace(**TINY, jsrl_max_horizon=5)
+    config = registry.get("peer_jsrl_random_sparse_eps002").replace(**TINY, jsrl_max_horizon=5, algo=algo)
     env = training_env(config)
     model = build_model(config, 0, env)
-    assert isinstance(model, JumpStartDDPG)
+    assert type(model) is cls
     model.learn(200)
     prefix = env.envs[0].get_wrapper_attr("t_train")
     assert prefix == TTrain("uniform", 0, 5)

@@ -221,8 +221,8 @@ class ExperimentConfig:
                 _fail("peer", f"None or one of {PEERS}", self.peer)
             if self.switch != "none":
                 _fail("peer", "None unless switch='none' (a peer replaces the switch)", self.peer)
-            if self.peer.startswith("jsrl") and self.algo != "ddpg":
-                _fail("algo", "'ddpg' for the jump-start peers (JumpStartDDPG)", self.algo)
+            if self.peer.startswith("jsrl") and self.algo not in ("ddpg", "td3"):
+                _fail("algo", "'ddpg' or 'td3' for the jump-start peers (JumpStartDDPG, JumpStartTD3)", self.algo)
         if not (_is_int(self.jsrl_max_horizon) and self.jsrl_max_horizon >= 1):
             _fail("jsrl_max_horizon", "an integer >= 1", self.jsrl_max_horizon)
         if not (_is_int(self.jsrl_stages) and self.jsrl_stages >= 1):

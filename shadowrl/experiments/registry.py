@@ -88,7 +88,43 @@ def _build_own_system() -> dict[str, ExperimentConfig]:
 
 OWN_SYSTEM_EXPERIMENTS: dict[str, ExperimentConfig] = _build_own_system()
 """Pendulum with a PD controller: the ``own_system`` profile judges the library's defaults there (docs/decisions.md)."""
-ALL_EXPERIMENTS: dict[str, ExperimentConfig] = {**EXPERIMENTS, **PEER_EXPERIMENTS, **OWN_SYSTEM_EXPERIMENTS}
+LUNAR_TD3 = {"algo": "td3", "gamma": 0.98, "buffer_size": 200_000, "learning_starts": 10_000, "action_noise": 0.1,
+             "train_freq": 1, "train_freq_unit": "episode", "gradient_steps": -1, "learning_rate": 1e-3}
+"""TD3 as rl-baselines3-zoo tunes it for LunarLanderContinuous (hyperparams/td3.yml): settings chosen outside this
+package, so none is picked on the seeds that are shown. The networks and the budget come from the profile
+(docs/decisions.md, "The lunar lander")."""
+LUNAR_CALM = {"enable_wind": False}
+
+
+def _build_lunar_lander() -> dict[str, ExperimentConfig]:
+    """Gymnasium's lunar lander in wind, flown by Gymnasium's heuristic pilot (issue 27): every arm on TD3, and the
+    calm-air setting for plain RL and the two shadow arms. The shadow arms keep their final model."""
+    arms = (
+        ("agent_only", {"switch": "none"}, "pi^a only (same prefix)"),
+        ("q_switch", {"switch": "q", "save_model": True, **DEFAULT_Q_SWITCH}, "Q switch, the package's default rule"),
+        ("agent_decision", {"switch": "agent", "decision_gradient": "inverting_linear", "save_model": True},
+         "agent decision, TD3, bounded decision (AgentDecisionTD3)"),
+        ("residual", {"switch": "none", "peer": "residual"}, "residual RL"),
+        # H = 100: the guide hands over before the end in 90 % of its episodes in wind (on training resets 0-99
+        # its 10th-percentile episode is 181 steps, its shortest 77); docs/decisions.md, "The lunar lander"
+        ("jsrl_curriculum", {"switch": "none", "peer": "jsrl_curriculum", "jsrl_max_horizon": 100},
+         "jump-start RL, curriculum (H = 100)"),
+    )
+    exps = {}
+    for tag, fields, label in arms:
+        name = f"lunar_{tag}"
+        exps[name] = ExperimentConfig(name=name, task="lunar_lander", description=f"{label}, lunar lander in wind",
+                                      **LUNAR_TD3, **fields)
+        if tag in ("agent_only", "q_switch", "agent_decision"):
+            calm = f"lunar_calm_{tag}"
+            exps[calm] = ExperimentConfig(name=calm, task="lunar_lander", task_options=LUNAR_CALM,
+                                          description=f"{label}, lunar lander in calm air", **LUNAR_TD3, **fields)
+    return exps
+
+
+LUNAR_LANDER_EXPERIMENTS: dict[str, ExperimentConfig] = _build_lunar_lander()
+"""The lunar lander in wind (five arms) and in calm air (three): the ``lunar_*`` profiles."""
+ALL_EXPERIMENTS: dict[str, ExperimentConfig] = {**EXPERIMENTS, **PEER_EXPERIMENTS, **OWN_SYSTEM_EXPERIMENTS, **LUNAR_LANDER_EXPERIMENTS}
 
 FIGURES: dict[str, tuple[str, ...]] = {
     "fig2_agent_only": tuple(n for n in EXPERIMENTS if n.startswith("agent_only_")),

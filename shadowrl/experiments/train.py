@@ -122,9 +122,9 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
         cls = labelled_baseline_learner(base) if config.store_prefix else base
         return cls("MlpPolicy", env, **kwargs)
     if (config.peer or "").startswith("jsrl"):
-        from shadowrl.peers.jump_start import JumpStartDDPG
+        from shadowrl.peers.jump_start import JUMP_START_ALGOS
 
-        return JumpStartDDPG("MlpPolicy", env, **kwargs)
+        return JUMP_START_ALGOS[config.algo]("MlpPolicy", env, **kwargs)
     model = PLAIN_ALGOS[config.algo]("MlpPolicy", env, **kwargs)
     if config.peer == "residual" and config.residual_init == "zero":
         from shadowrl.peers.residual import zero_residual

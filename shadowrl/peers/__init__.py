@@ -14,8 +14,9 @@ any batched controller.
 from shadowrl.peers.jump_start import (
     JumpStartCurriculum,
     JumpStartDDPG,
+    JumpStartTD3,
     jump_start_return,
 )
 from shadowrl.peers.residual import ResidualWrapper, residual_policy, zero_residual
 
-__all__ = ["JumpStartCurriculum", "JumpStartDDPG", "ResidualWrapper", "jump_start_return", "residual_policy", "zero_residual"]
+__all__ = ["JumpStartCurriculum", "JumpStartDDPG", "JumpStartTD3", "ResidualWrapper", "jump_start_return", "residual_policy", "zero_residual"]

@@ -22,22 +22,34 @@ import os
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
-from stable_baselines3 import DDPG
+from stable_baselines3 import DDPG, TD3
 from stable_baselines3.common.callbacks import BaseCallback
 
 from shadowrl.controllers import ControllerLike, act
 from shadowrl.shadow.prefix import TTrain, store_prefix_transitions
 
 
-class JumpStartDDPG(DDPG):
+class _LearnsFromTheGuide:
+    """Puts the prefix transitions of every episode into the buffer too (the training env must be wrapped in
+    ``BaselinePrefix(..., record=True)``). Mixed into an SB3 off-policy algorithm."""
+
+    def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list) -> None:
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[misc]
+        store_prefix_transitions(self, replay_buffer, dones)
+
+
+class JumpStartDDPG(_LearnsFromTheGuide, DDPG):
     """DDPG that also learns from the guide's steps: the prefix transitions of every episode go into its buffer.
 
     The training env must be wrapped in ``BaselinePrefix(..., record=True)``.
     """
 
-    def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list) -> None:
-        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
-        store_prefix_transitions(self, replay_buffer, dones)
+
+class JumpStartTD3(_LearnsFromTheGuide, TD3):
+    """TD3 that also learns from the guide's steps, as :class:`JumpStartDDPG` (the lunar-lander study's family)."""
+
+
+JUMP_START_ALGOS = {"ddpg": JumpStartDDPG, "td3": JumpStartTD3}
 
 
 def horizons(max_horizon: int, n_stages: int) -> list[int]:
