@@ -79,4 +79,25 @@ def test_a_tiny_shadow_run_on_the_lander_writes_its_logs(tmp_path):
     train_run(config, 0, str(tmp_path))
     ev = pd.read_csv(tmp_path / "eval.csv")
     assert set(ev.policy) == {"agent", "baseline", "combined"} and ev.timesteps.max() == 300
-    assert pd.read_csv(tmp_path / "train.csv").shape[0] >= 0
+    train = pd.read_csv(tmp_path / "train.csv")
+    assert {"return", "baseline_return", "regret", "collisions", "goal_reached"} <= set(train.columns)
+
+
+@pytest.mark.parametrize("name", ["lunar_agent_only", "lunar_q_switch", "lunar_agent_decision", "lunar_residual", "lunar_jsrl_curriculum",
+                                  "lunar_calm_q_switch"])
+def test_every_arm_of_the_study_trains_with_its_own_settings(tmp_path, name):
+    """The study's arms as the registry has them (TD3, rl-zoo's settings, updates at episode ends), at a tiny budget."""
+    import pandas as pd
+
+    from shadowrl.experiments import registry
+    from shadowrl.experiments.runfiles import MODEL_FILE
+    from shadowrl.experiments.train import train_run
+
+    config = registry.get(name).replace(total_steps=400, eval_every=400, test_episodes=1, learning_starts=100, batch_size=32,
+                                        net_arch=(16, 16), jsrl_max_horizon=20, jsrl_stages=2)
+    assert config.algo == "td3" and config.train_freq_unit == "episode" and config.gradient_steps == -1
+    train_run(config, 0, str(tmp_path))
+    ev = pd.read_csv(tmp_path / "eval.csv")
+    assert ev.timesteps.max() >= 400 and "baseline" in set(ev.policy)
+    assert (tmp_path / MODEL_FILE).exists() == (config.switch in ("q", "agent"))  # the shadow arms keep their model
+    assert config.task_options["enable_wind"] == ("calm" not in name)
