@@ -11,7 +11,7 @@ from stable_baselines3.common.logger import CSVOutputFormat, Logger
 
 from shadowrl.columns import EVAL_COLUMNS, TRAIN_COLUMNS
 from shadowrl.controllers import ControllerLike
-from shadowrl.evaluation import EnvFactory, ScenarioEvaluator, episode_return
+from shadowrl.evaluation import EnvFactory, ScenarioEvaluator, episode_outcome
 from shadowrl.shadow.combined import (
     CombinedPolicy,
     PolicyFn,
@@ -167,14 +167,15 @@ class TrainingEpisodeLogger(BaseCallback):
         space = self.model.action_space
         n_act = self.env.action_space.shape[0]
         self._baseline_policy = baseline_policy(self.baseline, space.low[:n_act].astype(np.float64), space.high[:n_act].astype(np.float64))
-        self._counterfactual_cache: dict[str, float] = {}
+        self._counterfactual_cache: dict[str, dict[str, float]] = {}
 
-    def _counterfactual(self, scenario: Optional[dict[str, Any]]) -> float:
+    def _counterfactual(self, scenario: Optional[dict[str, Any]]) -> dict[str, float]:
+        """The baseline alone from the episode's start: return, goal and collisions (NaN without a scenario)."""
         if scenario is None:
-            return float("nan")
+            return {"return": float("nan"), "goal_reached": float("nan"), "collisions": float("nan")}
         key = repr(scenario)
         if key not in self._counterfactual_cache:
-            self._counterfactual_cache[key] = episode_return(self.env, self._baseline_policy, options=scenario)
+            self._counterfactual_cache[key] = episode_outcome(self.env, self._baseline_policy, options=scenario)
         return self._counterfactual_cache[key]
 
     def _on_step(self) -> bool:
@@ -204,7 +205,8 @@ class TrainingEpisodeLogger(BaseCallback):
         ret = float(ep.get("prefix_return", 0.0)) + self._ret[i]
         length = prefix_len + int(self._len[i])
         self.env_steps += prefix_len
-        base = self._counterfactual(ep.get("scenario"))
+        counterfactual = self._counterfactual(ep.get("scenario"))
+        base = counterfactual["return"]
         regret = base - ret
         if np.isfinite(regret):
             self.cumulative_regret += regret
@@ -225,6 +227,8 @@ class TrainingEpisodeLogger(BaseCallback):
             "regret": regret,
             "cumulative_regret": self.cumulative_regret,
             "prefix_only_episodes": int(ep.get("prefix_only_episodes", 0)),
+            "baseline_goal_reached": counterfactual["goal_reached"],
+            "baseline_collisions": counterfactual["collisions"],
         }
         _write_row(self._csv, row, TRAIN_COLUMNS, self.num_timesteps)
         self.logger.record_mean("rollout/agent_share", row["agent_share"])

@@ -28,6 +28,8 @@
 - ``regret``: ``baseline_return - return`` (positive = reward lost against the baseline)
 - ``cumulative_regret``: running sum of ``regret``
 - ``prefix_only_episodes``: episodes so far that ended during the prefix
+- ``baseline_goal_reached``, ``baseline_collisions``: the counterfactual's goal and collisions, as ``goal_reached``
+  and ``collisions`` of the episode (runs made before 2026-12-17 lack these two columns)
 """
 
 EVAL_COLUMNS = (
@@ -59,6 +61,8 @@ TRAIN_COLUMNS = (
     "regret",
     "cumulative_regret",
     "prefix_only_episodes",
+    "baseline_goal_reached",
+    "baseline_collisions",
 )
 
 POLICIES = ("agent", "baseline", "combined")

@@ -103,13 +103,20 @@ class ScenarioEvaluator:
             env.close()
 
 
-def episode_return(env: gym.Env, policy: PolicyFn, options: Optional[dict[str, Any]] = None) -> float:
-    """Return of one episode of ``policy`` from the scenario ``options`` (e.g. the baseline's counterfactual)."""
+def episode_outcome(env: gym.Env, policy: PolicyFn, options: Optional[dict[str, Any]] = None) -> dict[str, float]:
+    """One episode of ``policy`` from the scenario ``options`` (e.g. the baseline's counterfactual): its
+    ``return``, ``goal_reached`` (the last step's ``is_success``) and ``collisions`` (steps whose ``info`` says so)."""
     obs, _ = env.reset(options=options)
-    total, done = 0.0, False
+    total, collisions, done, info = 0.0, 0, False, {}
     while not done:
         action, _ = policy(obs[None])
-        obs, r, terminated, truncated, _ = env.step(action[0])
+        obs, r, terminated, truncated, info = env.step(action[0])
         total += float(r)
+        collisions += int(bool(info.get("collision", False)))
         done = terminated or truncated
-    return total
+    return {"return": total, "goal_reached": int(bool(info.get("is_success", info.get("is_goal_reached", False)))), "collisions": collisions}
+
+
+def episode_return(env: gym.Env, policy: PolicyFn, options: Optional[dict[str, Any]] = None) -> float:
+    """Return of one episode of ``policy`` from the scenario ``options``."""
+    return episode_outcome(env, policy, options)["return"]
