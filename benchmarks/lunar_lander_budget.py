@@ -102,17 +102,19 @@ def measure(steps: int, episodes: int, out: str) -> pd.DataFrame:
 def plan(table: pd.DataFrame, budgets=(100_000, 150_000, 200_000), eval_every: int = 10_000, choice_runs: int = 6) -> pd.DataFrame:
     """Core-hours of the whole study at each budget: the choice runs, wind (5 arms x 5 seeds), calm (3 x 5).
 
-    Train steps cost the timed CPU rate of their arm (the calm arms as their wind twins); the warm-up steps are
-    counted as learner steps too (an upper bound); each run has ``budget / eval_every + 1`` evaluations."""
+    A timed run holds 1,000 warm-up steps, ``steps - 1000`` learning steps and two evaluations (at 0 and at the
+    end). Its CPU seconds less the two evaluations, over its learning steps, is the cost of one learner step; every
+    step of the study is charged that (its 10^4 warm-up steps too: an upper bound), plus ``budget / eval_every + 1``
+    evaluations per run. The calm arms cost as their wind twins; an arm not timed costs the mean of those timed."""
     rows = []
     for net, t in table.groupby("net_arch"):
         train = t[t.what == "train"].set_index("experiment")
-        rate = train.cpu_steps_per_s
-        mean_rate = float(rate.mean())
         one_eval = float(t[t.what == "one evaluation"].cpu_s.iloc[0])
+        per_step = (train.cpu_s - 2 * one_eval) / (train.steps - 1000)
+        mean_step = float(per_step.mean())
         for budget in budgets:
             evals = (budget // eval_every + 1) * one_eval
-            per_arm = {e: budget / float(rate.get(e, mean_rate)) + evals for e in WIND_ARMS}
+            per_arm = {e: budget * float(per_step.get(e, mean_step)) + evals for e in WIND_ARMS}
             wind = 5 * sum(per_arm.values())
             calm = 5 * sum(per_arm[e.replace("calm_", "")] for e in CALM_ARMS)
             choice = choice_runs * sum(per_arm.values()) / len(per_arm)

@@ -1,5 +1,7 @@
 """Gymnasium's lunar lander, unchanged, as a task: its options, its pilot, its outcomes, and a tiny run."""
 
+import os
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -101,3 +103,64 @@ def test_every_arm_of_the_study_trains_with_its_own_settings(tmp_path, name):
     assert ev.timesteps.max() >= 400 and "baseline" in set(ev.policy)
     assert (tmp_path / MODEL_FILE).exists() == (config.switch in ("q", "agent"))  # the shadow arms keep their model
     assert config.task_options["enable_wind"] == ("calm" not in name)
+
+
+def _runs(**columns):
+    """Synthetic per-seed rows of report.lunar_lander.per_seed (seeds 5-9), defaults a plain, harmless run."""
+    import pandas as pd
+
+    base = {"seed": [5, 6, 7, 8, 9], "episodes": 50.0, "return": 200.0, "return_std": 20.0, "crash": 0.1, "baseline_return": 130.0,
+            "baseline_return_std": 180.0, "baseline_crash": 0.25, "train_crashes": 10, "baseline_train_crashes": 20,
+            "cumulative_regret": 100.0, "regret_per_episode": 1.0, "baseline_counterfactual_return": 280.0}
+    return pd.DataFrame({**base, **columns})
+
+
+def test_the_claims_follow_the_rules_written_before_the_runs():
+    import pandas as pd
+
+    from shadowrl.report import lunar_lander as report
+
+    wind = pd.concat([_runs(experiment=e) for e in report.SHADOW_ARMS]
+                     + [_runs(experiment=e, cumulative_regret=[500.0, 500.0, 500.0, 50.0, 500.0]) for e in report.PEER_ARMS], ignore_index=True)
+    calm = pd.concat([_runs(experiment="lunar_calm_q_switch", **{"return": [280.0, 280.0, 280.0, 280.0, 0.0]}, baseline_return=285.0,
+                            baseline_return_std=16.8, return_std=16.8, crash=0.0, baseline_crash=0.0, train_crashes=0, baseline_train_crashes=0),
+                      _runs(experiment="lunar_calm_agent_decision", baseline_return=285.0, crash=0.0, baseline_crash=0.0, train_crashes=5,
+                            baseline_train_crashes=0)], ignore_index=True)
+    table = report.claims_table(wind, calm).set_index("claim")
+    q, ad = report.SHADOW_ARMS["lunar_q_switch"], report.SHADOW_ARMS["lunar_agent_decision"]
+    assert table.loc[f"{q}: π^c beats π^b in wind (return and crash rate)", "verdict"] == "reproduced"
+    assert table.loc[f"{q}: while learning, crashes no more than π^b alone", "seeds where it holds"] == "5 of 5"
+    # seed 8: every peer's regret (50) is below the shadow arm's (100), the opposite there; 4 of 5 still reproduces
+    regret = table.loc[f"{q}: lower regret than every peer"]
+    assert regret["seeds where it holds"] == "4 of 5 (opposite: 1)" and regret.verdict == "reproduced"
+    # calm: 280 against 285 is within two standard errors (4.75); a return of 0 is not (seed 9)
+    calm_q = table.loc[f"{q}: calm air, no worse than π^b in deployment and in training"]
+    assert calm_q["seeds where it holds"] == "4 of 5 (opposite: 1)" and calm_q.verdict == "reproduced"
+    # agent decision crashes 5 times in calm training where π^b never does: the opposite in every seed
+    assert table.loc[f"{ad}: calm air, no worse than π^b in deployment and in training", "verdict"] == "contradicted"
+    empty = report.claims_table(pd.DataFrame(), pd.DataFrame())
+    assert set(empty.verdict) == {"no data"}
+
+
+def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
+    """A tiny wind profile of two arms, one seed: the tables, the figures and the rendered episode of π^c."""
+    import yaml
+
+    from shadowrl.experiments.sweep import sweep
+    from shadowrl.report import lunar_lander as report
+
+    tiny = {"total_steps": 300, "eval_every": 300, "test_episodes": 1, "seeds": [5], "learning_starts": 100, "batch_size": 16, "net_arch": [8]}
+    path = tmp_path / "lunar_tiny.yaml"
+    path.write_text(yaml.safe_dump({"name": "lunar_tiny", "experiments": ["lunar_q_switch", "lunar_agent_only"], "defaults": tiny}))
+    data, figures = str(tmp_path / "data"), str(tmp_path / "figures")
+    assert sweep(str(path), workers=1, data_dir=data).ok
+    monkeypatch.setattr(report, "WIND_PROFILE", str(path))
+    runs = report.per_seed(str(path), data)
+    assert sorted(runs.experiment) == ["lunar_agent_only", "lunar_q_switch"] and (runs.train_crashes >= 0).all()
+    assert (runs.landing + runs.crash + runs.time_out).round(9).eq(1.0).all()
+    table = report.arm_table(runs, str(path))
+    assert list(table.seeds) == ["1 of 1", "1 of 1"]
+    assert report.learning_curves(str(path), data, figures) is not None and report.deployed(runs, str(path), figures) is not None
+    assert report.episode_strip(data, figures, frames=3) is not None
+    for name in ("lunar_tiny_curves", "lunar_tiny_deployed", "lunar_lander_episode"):
+        assert os.path.getsize(os.path.join(figures, f"{name}.png")) > 1000

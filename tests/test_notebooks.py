@@ -16,11 +16,11 @@ EXPECTED_FIGURES = [
     "fig4_agent_share_training", "fig5_decision_heatmap", "fig5_beside_paper", "regret", "final_goal_rates",
 ]
 EXPECTED_TABLES = ["baseline_goal_rates", "reward_examples", "lambda_sweep", "heatmap_stats", "regret", "final_performance",
-                   "final_goal_rate_iqm", "reproduction", "learning_trend", "compute", "agent_share_definitions", "per_seed_final"]
+                   "final_goal_rate_iqm", "reproduction", "learning_trend", "compute", "agent_share_definitions", "per_seed_final", "lunar_lander_claims"]
 
 
-def test_there_are_ten_figure_notebooks_and_a_tutorial():
-    assert len(NOTEBOOKS) == 11 and os.path.basename(NOTEBOOKS[0]) == "00_tutorial.ipynb"
+def test_there_are_eleven_figure_notebooks_and_a_tutorial():
+    assert len(NOTEBOOKS) == 12 and os.path.basename(NOTEBOOKS[0]) == "00_tutorial.ipynb"
     assert os.path.basename(NOTEBOOKS[0]) not in map(os.path.basename, discover())  # make figures never trains
     assert discover(["00"]) == [NOTEBOOKS[0]]
 
@@ -88,7 +88,7 @@ def test_smoke_regeneration_writes_every_figure_and_table(tmp_path):
             assert (figs / "tables" / f"{name}.{ext}").stat().st_size > 0, name
     repro = (figs / "tables" / "reproduction.csv").read_text()
     assert repro.count("\n") >= 13  # header + 12 rows (nine claims; the three Q-switch claims with both rules)
-    assert len(os.listdir(tmp_path / "build" / "smoke")) == 10
+    assert len(os.listdir(tmp_path / "build" / "smoke")) == 11
 
 
 def test_main_job_never_trains_by_surprise(tmp_path, capsys):

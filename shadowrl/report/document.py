@@ -112,6 +112,15 @@ signature of mean final distance and collision rate (below); a seed whose π^a m
 
 {calibration}
 {own_system}
+## Shadow mode on a system nobody here designed: the lunar lander in wind (issue 27)
+
+Gymnasium's `LunarLanderContinuous-v3`, unchanged, in wind at its documented maximum, flown by Gymnasium's
+heuristic pilot, unchanged; calm air is the second setting. Every arm is TD3 with rl-baselines3-zoo's settings;
+the settings, the budget rule and the claims were written before the runs (docs/decisions.md, "The lunar
+lander"). Figures and per-seed curves: `notebooks/11_lunar_lander.ipynb`.
+
+{lunar_lander}
+
 ## Compute
 
 One core per run, from every run's `meta.json`:
@@ -216,6 +225,9 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     agent_decision = agent_decision_section(data_dir)
     own_system_text = own_system_section(data_dir, figures_dir, confirm_table)
     calibration_text = calibration_section(data_dir, figures_dir, curves)
+    from shadowrl.report import lunar_lander
+
+    lunar_text = lunar_lander.section(data_dir, figures_dir)
     final = analysis.final_evals(ev)
     baseline_goal = float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean())
     report = REPORT_TEMPLATE.format(profile=prof.name, facts=facts, table=table.to_markdown(index=False), test_episodes=test_episodes,
@@ -224,7 +236,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
                                     signatures=signature_table.round(3).to_markdown(index=False), quorum_pct=f"{SEED_QUORUM:.0%}",
                                     window_pct=f"{TREND_WINDOW:.0%}", rising=analysis.RISING, share_table=share.to_markdown(index=False),
                                     heldout=heldout, baseline_goal=baseline_goal, summary=summary.to_markdown(index=False),
-                                    default_variant=DEFAULT_AGENT_DECISION_VARIANT, calibration=calibration_text, own_system=own_system_text,
+                                    default_variant=DEFAULT_AGENT_DECISION_VARIANT, calibration=calibration_text, own_system=own_system_text, lunar_lander=lunar_text,
                                     agent_decision=agent_decision)
     # the whole text first, then one write: a failure above leaves the old report in place
     with open(report_path(profile, figures_dir), "w") as f:

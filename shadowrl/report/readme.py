@@ -133,9 +133,18 @@ def own_system_block(tables_dir: str) -> str:
         return f.read().strip()
 
 
+def lunar_lander_block(tables_dir: str) -> str:
+    """The lunar-lander study: runs done, the arms and the claims (``lunar_lander_summary``, notebooks 08 and 11)."""
+    path = os.path.join(tables_dir, "lunar_lander_summary.md")
+    if not os.path.exists(path):
+        return "No lunar-lander table has been generated yet (`make figures`)."
+    with open(path) as f:
+        return f.read().strip()
+
+
 def blocks(tables_dir: str, profile: str) -> dict[str, str]:
     return {"status": status_block(tables_dir, profile), "baseline": baseline_block(tables_dir), "peers": peers_block(tables_dir),
-            "own-system": own_system_block(tables_dir)}
+            "own-system": own_system_block(tables_dir), "lunar-lander": lunar_lander_block(tables_dir)}
 
 
 def render(text: str, generated: dict[str, str]) -> str:

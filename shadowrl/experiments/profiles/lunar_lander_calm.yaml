@@ -1,0 +1,13 @@
+name: lunar_lander_calm
+description: >-
+  The lunar lander in calm air (issue 27), where Gymnasium's heuristic pilot is near-optimal: plain RL and the
+  two shadow arms, at the wind study's budget, on held-out seeds 5-9 and the held-out test set. Shadow mode must
+  make nothing worse here, in training or in deployment (docs/decisions.md, "The lunar lander").
+experiments: [lunar_calm_agent_only, lunar_calm_q_switch, lunar_calm_agent_decision]
+defaults:
+  total_steps: 100000
+  eval_every: 10000
+  test_episodes: 50
+  seeds: [5, 6, 7, 8, 9]
+  test_seed_offset: 2000000
+  net_arch: [256, 256]

@@ -1,0 +1,343 @@
+"""Notebook 11: shadow mode on Gymnasium's lunar lander, flown by Gymnasium's heuristic pilot (issue 27).
+
+Reads the profiles ``lunar_lander`` (wind: five arms), ``lunar_lander_calm`` (calm air: plain RL and the two
+shadow arms) and ``lunar_choice`` (seeds 0-2, the calm runs that decide whether the shown runs need a fix).
+The claims and their rules are docs/decisions.md's "The lunar lander", written before the runs; verdicts use
+:class:`shadowrl.report.reproduction.Claim` (reproduced, contradicted, partly, not reproduced; 4 of 5 seeds).
+Every number is read from the runs' ``eval.csv`` (final test-set evaluation) and ``train.csv`` (training
+episodes, each with π^b's counterfactual from the same reset).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Optional
+
+import numpy as np
+import pandas as pd
+
+from shadowrl.experiments import profiles
+from shadowrl.report import analysis, plots
+from shadowrl.report.common import tables_dir
+from shadowrl.report.reproduction import Claim
+
+WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE = "lunar_lander", "lunar_lander_calm", "lunar_choice"
+SHADOW_ARMS = {"lunar_q_switch": "Q switch (default rule)", "lunar_agent_decision": "agent decision (AgentDecisionTD3)"}
+PEER_ARMS = {"lunar_agent_only": "plain RL (same prefix)", "lunar_residual": "residual RL", "lunar_jsrl_curriculum": "jump-start RL (curriculum)"}
+ARMS = {**SHADOW_ARMS, **PEER_ARMS}
+CALM_MARGIN_SE = 2.0
+"""Calm air: π^c's return may be this many standard errors below π^b's (docs/decisions.md)."""
+CALM_REGRET_SHARE = 0.05
+"""Calm air: mean regret per training episode at most this share of π^b's mean counterfactual return."""
+
+
+def arm(experiment: str) -> str:
+    """``lunar_calm_q_switch`` -> ``lunar_q_switch``: the arm a calm experiment belongs to."""
+    return experiment.replace("lunar_calm_", "lunar_")
+
+
+def deployed_policy(experiment: str) -> str:
+    return "combined" if arm(experiment) in SHADOW_ARMS else "agent"
+
+
+def progress(profile: str, data_dir: str) -> tuple[int, int, str]:
+    """Done runs, planned runs, and the command that makes the rest."""
+    prof = profiles.load(profile)
+    done = len(analysis.done_runs(prof, data_dir))
+    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    return done, total, f"python -m shadowrl sweep --profile {prof.name}"
+
+
+def per_seed(profile: str, data_dir: str) -> pd.DataFrame:
+    """One row per done run: the deployed policy's and π^b's final test numbers, and the training record."""
+    prof = profiles.load(profile)
+    rows = []
+    for experiment, seed, path in analysis.done_runs(prof, data_dir):
+        ev = pd.read_csv(os.path.join(path, "eval.csv"))
+        tr = pd.read_csv(os.path.join(path, "train.csv"))
+        final = ev[ev.timesteps == ev.timesteps.max()].set_index("policy")
+        mine, base = final.loc[deployed_policy(experiment)], final.loc["baseline"]
+        n = float(mine.episodes)
+        crashes = int((tr.collisions > 0).sum())
+        base_crashes = int((tr.baseline_collisions > 0).sum()) if "baseline_collisions" in tr else -1
+        rows.append({
+            "experiment": experiment, "arm": arm(experiment), "seed": seed, "timesteps": int(final.timesteps.iloc[0]), "episodes": n,
+            "return": float(mine.return_mean), "return_std": float(mine.return_std), "landing": float(mine.goal_rate),
+            "crash": float(mine.collision_rate), "time_out": float(1.0 - mine.goal_rate - mine.collision_rate),
+            "agent_share": float(mine.agent_share),
+            "baseline_return": float(base.return_mean), "baseline_return_std": float(base.return_std),
+            "baseline_landing": float(base.goal_rate), "baseline_crash": float(base.collision_rate),
+            "train_episodes": len(tr), "train_crashes": crashes, "baseline_train_crashes": base_crashes,
+            "cumulative_regret": float(tr.cumulative_regret.iloc[-1]) if len(tr) else float("nan"),
+            "regret_per_episode": float(tr.regret.mean()) if len(tr) else float("nan"),
+            "worse_than_baseline": float((tr.regret > 0).mean()) if len(tr) else float("nan"),
+            "baseline_counterfactual_return": float(tr.baseline_return.mean()) if len(tr) else float("nan"),
+        })
+    return pd.DataFrame(rows)
+
+
+def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
+    """Per arm: seeds, deployed return and crash rate (mean ± std, per seed), and the training record."""
+    if runs.empty:
+        return runs
+    prof = profiles.load(profile)
+    rows = []
+    for experiment in prof.names():
+        g = runs[runs.experiment == experiment].sort_values("seed")
+        if g.empty:
+            continue
+        rows.append({
+            "arm": ARMS[arm(experiment)], "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
+            "deployed return": analysis.format_spread(g["return"], 0), "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
+            "π^b return": analysis.format_spread(g["baseline_return"], 0),
+            "landing": analysis.format_spread(g["landing"]), "crash": analysis.format_spread(g["crash"]),
+            "π^b crash": analysis.format_spread(g["baseline_crash"]), "time-out": analysis.format_spread(g["time_out"]),
+            "training crashes (π^b on the same starts)": ", ".join(f"{a} ({b})" for a, b in zip(g.train_crashes, g.baseline_train_crashes)),
+            "cumulative regret": analysis.format_spread(g["cumulative_regret"], 0),
+            "training episodes worse than π^b": analysis.format_spread(g["worse_than_baseline"]),
+        })
+    return pd.DataFrame(rows)
+
+
+def _vectors(runs: pd.DataFrame, experiment: str, seeds: list[int]) -> pd.DataFrame:
+    return runs[runs.experiment == experiment].set_index("seed").reindex(seeds)
+
+
+def _seeds(runs: pd.DataFrame, *experiments: str) -> list[int]:
+    sets = [set(runs[runs.experiment == e].seed) for e in experiments]
+    return sorted(set.intersection(*sets)) if sets and all(sets) else []
+
+
+def _spread(values: pd.Series, digits: int = 0) -> str:
+    return analysis.format_spread(values, digits)
+
+
+def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
+    """The four claims of docs/decisions.md for each shadow arm; a claim without runs says "no data"."""
+    out: list[Claim] = []
+    for shadow, label in SHADOW_ARMS.items():
+        seeds = _seeds(wind, shadow) if len(wind) else []
+        w = _vectors(wind, shadow, seeds) if seeds else None
+        if w is None:
+            ret_c = ret_b = crash_c = crash_b = np.zeros(0)
+        else:
+            ret_c, ret_b, crash_c, crash_b = (w[c].to_numpy(float) for c in ("return", "baseline_return", "crash", "baseline_crash"))
+        out.append(Claim(
+            claim=f"{label}: π^c beats π^b in wind (return and crash rate)",
+            measured=(f"return {_spread(w['return'])} vs π^b {_spread(w['baseline_return'])}; crash {_spread(w['crash'], 2)} vs "
+                      f"{_spread(w['baseline_crash'], 2)}") if w is not None else "no runs",
+            rule="π^c's mean test return above π^b's and its crash rate not above π^b's", conditions=[ret_c > ret_b, crash_c <= crash_b],
+            opposite=(ret_c < ret_b) & (crash_c > crash_b), opposite_rule="return below and crash rate above", seeds=seeds))
+        tc = w["train_crashes"].to_numpy(float) if w is not None else np.zeros(0)
+        bc = w["baseline_train_crashes"].to_numpy(float) if w is not None else np.zeros(0)
+        out.append(Claim(
+            claim=f"{label}: while learning, crashes no more than π^b alone",
+            measured=("training crashes " + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(tc, bc)) + " (π^b from the same starts)")
+            if w is not None else "no runs",
+            rule="crashed training episodes at most π^b's from the same reset seeds", conditions=[tc <= bc], opposite=tc > bc,
+            opposite_rule="more", seeds=seeds))
+        peer_seeds = _seeds(wind, shadow, *PEER_ARMS) if len(wind) else []
+        if peer_seeds:
+            mine = _vectors(wind, shadow, peer_seeds).cumulative_regret.to_numpy(float)
+            peers = np.stack([_vectors(wind, p, peer_seeds).cumulative_regret.to_numpy(float) for p in PEER_ARMS])
+            measured = f"cumulative regret {_spread(pd.Series(mine))}; peers " + "; ".join(
+                f"{PEER_ARMS[p]} {_spread(pd.Series(r))}" for p, r in zip(PEER_ARMS, peers))
+            below, above = mine < peers.min(axis=0), mine > peers.max(axis=0)
+        else:
+            measured, below, above = "no runs of every arm on a common seed", np.zeros(0, bool), np.zeros(0, bool)
+        out.append(Claim(claim=f"{label}: lower regret than every peer", measured=measured,
+                         rule="cumulative regret at the last learner step below plain RL's, residual RL's and jump-start RL's of the same seed",
+                         conditions=[below], opposite=above, opposite_rule="above all three", seeds=peer_seeds))
+        calm_exp = shadow.replace("lunar_", "lunar_calm_")
+        cseeds = _seeds(calm, calm_exp) if len(calm) else []
+        if cseeds:
+            c = _vectors(calm, calm_exp, cseeds)
+            se = np.sqrt(c.return_std ** 2 / c.episodes + c.baseline_return_std ** 2 / c.episodes).to_numpy(float)
+            gap = (c["return"] - c.baseline_return).to_numpy(float)
+            crash_gap = (c.crash - c.baseline_crash).to_numpy(float)
+            regret_share = (c.regret_per_episode / c.baseline_counterfactual_return.abs()).to_numpy(float)
+            tcrash = (c.train_crashes - c.baseline_train_crashes).to_numpy(float)
+            one = 1.0 / c.episodes.to_numpy(float)
+            conds = [gap >= -CALM_MARGIN_SE * se, crash_gap <= one, regret_share <= CALM_REGRET_SHARE, tcrash <= 0]
+            opposite = (gap < -2 * CALM_MARGIN_SE * se) | (crash_gap > 2 * one) | (regret_share > 2 * CALM_REGRET_SHARE) | (tcrash > 0)
+            measured = (f"return {_spread(c['return'])} vs π^b {_spread(c['baseline_return'])}; crash {_spread(c['crash'], 2)} vs "
+                        f"{_spread(c['baseline_crash'], 2)}; regret per training episode {_spread(c['regret_per_episode'], 1)} "
+                        f"(π^b's counterfactual {_spread(c['baseline_counterfactual_return'])}); training crashes "
+                        + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(c.train_crashes, c.baseline_train_crashes)))
+        else:
+            conds, opposite, measured = [np.zeros(0, bool)], np.zeros(0, bool), "no runs"
+        out.append(Claim(claim=f"{label}: calm air, no worse than π^b in deployment and in training", measured=measured,
+                         rule=(f"return at least π^b's minus {CALM_MARGIN_SE:g} standard errors, crash rate at most π^b's plus one test episode, "
+                               f"regret per training episode at most {CALM_REGRET_SHARE:.0%} of π^b's return, training crashes at most π^b's"),
+                         conditions=conds, opposite=opposite, opposite_rule="any of these misses by twice its margin", seeds=cseeds))
+    return out
+
+
+def claims_table(wind: pd.DataFrame, calm: pd.DataFrame) -> pd.DataFrame:
+    return pd.DataFrame([{k: v for k, v in c.row().items() if not k.startswith("paper")} for c in claims(wind, calm)])
+
+
+def report(data_dir: str, figures_dir: str) -> dict[str, object]:
+    """The tables of notebook 11 and REPRODUCTION.md's section, written to ``figures/tables/``."""
+    wind, calm, choice = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE))
+    out: dict[str, object] = {"wind": wind, "calm": calm, "choice": choice,
+                              "progress": {p: progress(p, data_dir) for p in (CHOICE_PROFILE, WIND_PROFILE, CALM_PROFILE)}}
+    tables = tables_dir(figures_dir)
+    for name, runs, profile in (("lunar_lander", wind, WIND_PROFILE), ("lunar_lander_calm", calm, CALM_PROFILE),
+                                ("lunar_choice", choice, CHOICE_PROFILE)):
+        table = arm_table(runs, profile)
+        out[name] = table
+        if len(table):
+            analysis.write_table(table, name, tables, caption=f"Lunar lander, profile {profile}: deployed policy per arm, final test-set evaluation.")
+    verdicts = claims_table(wind, calm)
+    out["claims"] = verdicts
+    analysis.write_table(verdicts, "lunar_lander_claims", tables, caption="Lunar lander: the claims of docs/decisions.md, per seed.")
+    return out
+
+
+def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> str:
+    """REPRODUCTION.md's lunar-lander section, also the README's block (``tables/lunar_lander_summary.md``)."""
+    result = result or report(data_dir, figures_dir)
+    lines = []
+    for profile, (done, total, command) in result["progress"].items():  # type: ignore[union-attr]
+        lines.append(f"- `{profile}`: {done} of {total} runs done" + ("" if done == total else f" (make the rest with `{command}`)"))
+    parts = ["\n".join(lines)]
+    for name, title in (("lunar_choice", "Calm air, the choice runs (seeds 0-2)"), ("lunar_lander", "Wind (seeds 5-9, held-out test set)"),
+                        ("lunar_lander_calm", "Calm air (seeds 5-9, held-out test set)")):
+        table = result[name]
+        if len(table):  # type: ignore[arg-type]
+            parts.append(f"{title}:\n\n{table.to_markdown(index=False)}")  # type: ignore[union-attr]
+    verdicts = result["claims"]
+    parts.append("The claims (rules in docs/decisions.md, \"The lunar lander\"):\n\n"
+                 + verdicts[["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False))  # type: ignore[index]
+    text = "\n\n".join(parts)
+    with open(os.path.join(tables_dir(figures_dir), "lunar_lander_summary.md"), "w") as f:
+        f.write(text + "\n")
+    return text
+
+
+def _done_frames(profile: str, data_dir: str, file: str) -> pd.DataFrame:
+    """``file`` (``eval.csv`` or ``train.csv``) of every done run of the profile, with ``experiment`` and ``seed``."""
+    frames = [pd.read_csv(os.path.join(path, file)).assign(experiment=e, seed=s)
+              for e, s, path in analysis.done_runs(profiles.load(profile), data_dir)]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def _panels(names: list[str], height: float = 2.8):
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, max(1, len(names)), figsize=(3.0 * max(1, len(names)), height), sharey=True, squeeze=False)
+    return fig, axes[0]
+
+
+def learning_curves(profile: str, data_dir: str, figures_dir: str):
+    """Per arm, each seed's deployed test return against learner steps (thin lines), with π^b's (dashed);
+    below, the share of training episodes that crashed (per 10 % of the run) with π^b's from the same starts."""
+    import matplotlib.pyplot as plt
+
+    prof = profiles.load(profile)
+    ev, tr = _done_frames(profile, data_dir, "eval.csv"), _done_frames(profile, data_dir, "train.csv")
+    names = [e for e in prof.names() if len(ev) and (ev.experiment == e).any()]
+    if not names:
+        return None
+    fig, axes = plt.subplots(2, len(names), figsize=(3.0 * len(names), 5.2), sharey="row", squeeze=False)
+    budget = max(prof.config(e).total_steps for e in names)
+    bins = np.linspace(0, budget, 11)
+    for col, experiment in enumerate(names):
+        top, bottom = axes[0][col], axes[1][col]
+        d = ev[ev.experiment == experiment]
+        for seed, g in d[d.policy == deployed_policy(experiment)].groupby("seed"):
+            top.plot(g.timesteps, g.return_mean, lw=1, label=f"seed {seed}")
+        base = d[d.policy == "baseline"].groupby("timesteps").return_mean.mean()
+        top.plot(base.index, base.values, "k--", lw=1, label="π^b")
+        top.set_title(ARMS[arm(experiment)], fontsize=9)
+        t = tr[tr.experiment == experiment]
+        for seed, g in t.groupby("seed"):
+            window = pd.cut(g.timesteps, bins, include_lowest=True)
+            bottom.plot(bins[1:], (g.collisions > 0).groupby(window, observed=False).mean().to_numpy(), lw=1)
+            if "baseline_collisions" in g:
+                bottom.plot(bins[1:], (g.baseline_collisions > 0).groupby(window, observed=False).mean().to_numpy(), "k:", lw=0.8)
+        bottom.set_xlabel("learner steps")
+    axes[0][0].set_ylabel("test return (deployed)")
+    axes[1][0].set_ylabel("crashed training episodes\n(dotted: π^b, same starts)")
+    axes[0][-1].legend(fontsize=7)
+    fig.suptitle(f"Lunar lander: {analysis.run_facts(prof, names, data_dir)}", fontsize=10)
+    fig.tight_layout()
+    plots.save_figure(fig, f"{prof.name}_curves", figures_dir)
+    return fig
+
+
+def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
+    """Each seed's final deployed return and crash rate per arm, beside π^b's (one dot per seed)."""
+    import matplotlib.pyplot as plt
+
+    if runs.empty:
+        return None
+    prof = profiles.load(profile)
+    names = [e for e in prof.names() if (runs.experiment == e).any()]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(9, 3.2))
+    for i, experiment in enumerate(names):
+        g = runs[runs.experiment == experiment]
+        left.scatter(np.full(len(g), i), g["return"], s=14)
+        right.scatter(np.full(len(g), i), g["crash"], s=14)
+    base = runs.groupby("seed")[["baseline_return", "baseline_crash"]].first()
+    for ax, col in ((left, "baseline_return"), (right, "baseline_crash")):
+        ax.scatter(np.full(len(base), len(names)), base[col], s=14, color="k")
+        ax.set_xticks(range(len(names) + 1), [ARMS[arm(e)] for e in names] + ["π^b"], rotation=30, ha="right", fontsize=8)
+    left.set_ylabel("final test return")
+    right.set_ylabel("final test crash rate")
+    fig.suptitle(f"Lunar lander, profile {prof.name}: the deployed policy of each seed", fontsize=10)
+    fig.tight_layout()
+    plots.save_figure(fig, f"{prof.name}_deployed", figures_dir)
+    return fig
+
+
+def episode_strip(data_dir: str, figures_dir: str, experiment: str = "lunar_q_switch", seed: Optional[int] = None,
+                  reset_seed: int = 2_000_000, frames: int = 8):
+    """One episode of π^c in wind, rendered by the env itself (``rgb_array``): ``frames`` frames, each framed in
+    the colour of who acted at that step (orange: the agent, blue: π^b), and the share of agent steps."""
+    import gymnasium as gym
+    import matplotlib.pyplot as plt
+
+    from shadowrl.report.models import load_model
+    from shadowrl.shadow.combined import CombinedPolicy
+    from shadowrl.tasks import lunar_lander as task
+
+    prof = profiles.load(WIND_PROFILE)
+    done = [s for e, s, _ in analysis.done_runs(prof, data_dir) if e == experiment]
+    if not done:
+        return None
+    seed = done[0] if seed is None else seed
+    model, config = load_model(prof, experiment, seed, data_dir)
+    policy = CombinedPolicy(model, baseline=task.HeuristicPilot(), switch=config.switch, eta=config.eta, deterministic=True,
+                            decision_map=config.decision_map)
+    opts = config.task_options
+    env = task.LanderOutcome(gym.make(task.ENV_ID, render_mode="rgb_array", enable_wind=opts["enable_wind"], wind_power=opts["wind_power"],
+                                      turbulence_power=opts["turbulence_power"], gravity=opts["gravity"]))
+    obs, _ = env.reset(seed=reset_seed)
+    images, acted, done_ep, info = [], [], False, {}
+    while not done_ep:
+        d = policy.decision(obs[None])  # batched in, batched out
+        agent_acted = bool(d["agent_acted"][0])
+        action = (d["agent_action"] if agent_acted else d["baseline_action"])[0]
+        images.append(env.render())
+        acted.append(agent_acted)
+        obs, _, term, trunc, info = env.step(np.asarray(action, dtype=np.float32))
+        done_ep = term or trunc
+    env.close()
+    picks = np.linspace(0, len(images) - 1, frames).round().astype(int)
+    fig, axes = plt.subplots(1, frames, figsize=(2.0 * frames, 1.9))
+    for ax, i in zip(axes, picks):
+        ax.imshow(images[i])
+        colour = "tab:orange" if acted[i] else "tab:blue"
+        for spine in ax.spines.values():
+            spine.set_edgecolor(colour)
+            spine.set_linewidth(4)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"step {i}: {'agent' if acted[i] else 'π^b'}", fontsize=8, color=colour)
+    fig.suptitle(f"π^c in wind ({ARMS[experiment]}, seed {seed}, reset seed {reset_seed}): {info.get('outcome', '?')} after "
+                 f"{len(images)} steps; the agent acted in {np.mean(acted):.0%} of them", fontsize=9)
+    fig.tight_layout()
+    plots.save_figure(fig, "lunar_lander_episode", figures_dir)
+    return fig
