@@ -37,6 +37,30 @@ def test_the_pilot_is_gymnasiums_heuristic_unchanged():
         obs, *_ = env.step(ours.astype(np.float32))
 
 
+def test_the_batched_pilot_is_gymnasiums_heuristic_row_for_row():
+    """On observations of wind episodes (flown by the pilot with random actions mixed in, so legs touch and lift
+    off) and on random ones, the batched pilot and Gymnasium's heuristic give the same actions, bit for bit."""
+    from gymnasium.envs.box2d.lunar_lander import heuristic
+
+    env = gym.make(lunar_lander.ENV_ID, enable_wind=True, wind_power=20.0, turbulence_power=2.0)
+    rng, seen = np.random.default_rng(0), []
+    for seed in range(6):
+        obs, _ = env.reset(seed=seed)
+        done = False
+        while not done:
+            seen.append(obs)
+            action = heuristic(env.unwrapped, obs) if rng.random() < 0.7 else env.action_space.sample()
+            obs, _, terminated, truncated, _ = env.step(np.asarray(action, dtype=np.float32))
+            done = terminated or truncated
+    random = rng.normal(size=(2000, 8)).astype(np.float32)
+    random[:, 6:] = rng.integers(0, 2, (2000, 2))
+    obs = np.concatenate([np.array(seen), random])
+    assert ((obs[:, 6] != 0) | (obs[:, 7] != 0)).sum() > 100 and (np.abs(obs[:, 0] * 0.5 + obs[:, 2]) > 0.4).sum() > 100
+    one_by_one = lunar_lander.HeuristicPilot(batched=False)(obs)
+    np.testing.assert_array_equal(lunar_lander.HeuristicPilot()(obs), one_by_one)
+    np.testing.assert_array_equal(one_by_one, np.stack([heuristic(env.unwrapped, row) for row in obs]))
+
+
 def test_outcomes_come_from_the_envs_own_terminal_signals():
     options = lunar_lander.TASK.options({})
     make_env = lunar_lander.TASK.env_factory(options)

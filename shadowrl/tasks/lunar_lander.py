@@ -37,18 +37,40 @@ GRAVITY_RANGE = (-12.0, 0.0)
 
 
 class HeuristicPilot:
-    """Gymnasium's heuristic lander pilot, unchanged, as a batched controller ``(n, 8) -> (n, 2)``."""
+    """Gymnasium's heuristic lander pilot as a batched controller ``(n, 8) -> (n, 2)``.
+
+    ``batched=True`` (the default) runs the heuristic's own arithmetic on all rows at once, in float32 as
+    Gymnasium does on one observation; ``tests/test_lunar_lander.py`` checks it against
+    ``gymnasium.envs.box2d.lunar_lander.heuristic`` row by row, on observations of wind episodes with legs in
+    contact and without. ``batched=False`` calls Gymnasium's function on each row. The Q switch's default rule
+    asks the pilot for a whole minibatch at every gradient step, where the row loop cost 8 ms a call (256 rows).
+    """
 
     _CONTINUOUS = SimpleNamespace(unwrapped=SimpleNamespace(continuous=True))
 
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        from gymnasium.envs.box2d.lunar_lander import heuristic
+    def __init__(self, batched: bool = True) -> None:
+        self.batched = bool(batched)
 
-        # each row as the env gave it (float32): the pilot computes exactly as in Gymnasium
-        return np.stack([np.asarray(heuristic(self._CONTINUOUS, row), dtype=np.float64) for row in np.asarray(obs)])
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs)
+        if not self.batched:
+            from gymnasium.envs.box2d.lunar_lander import heuristic
+
+            # each row as the env gave it (float32): the pilot computes exactly as in Gymnasium
+            return np.stack([np.asarray(heuristic(self._CONTINUOUS, row), dtype=np.float64) for row in obs])
+        s = np.asarray(obs, dtype=np.float32).reshape(-1, 8)
+        angle_targ = np.clip(s[:, 0] * 0.5 + s[:, 2] * 1.0, -0.4, 0.4)  # more than 0.4 radians is bad
+        hover_targ = 0.55 * np.abs(s[:, 0])  # target height proportional to the horizontal offset
+        angle_todo = (angle_targ - s[:, 4]) * 0.5 - s[:, 5] * 1.0
+        hover_todo = (hover_targ - s[:, 1]) * 0.5 - s[:, 3] * 0.5
+        contact = (s[:, 6] != 0) | (s[:, 7] != 0)  # legs touch: only slow the fall
+        hover_todo = np.where(contact, -s[:, 3] * 0.5, hover_todo)
+        main = np.clip(hover_todo * 20 - 1, -1, 1)
+        lateral = np.where(contact, 0.0, np.clip(-angle_todo * 20, -1, 1))
+        return np.stack([main.astype(np.float64), lateral.astype(np.float64)], axis=1)
 
     def __repr__(self) -> str:
-        return "HeuristicPilot()"
+        return "HeuristicPilot()" if self.batched else "HeuristicPilot(batched=False)"
 
 
 class LanderOutcome(gym.Wrapper):
