@@ -177,12 +177,42 @@ def claims_table(wind: pd.DataFrame, calm: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame([{k: v for k, v in c.row().items() if not k.startswith("paper")} for c in claims(wind, calm)])
 
 
+def baseline_table() -> pd.DataFrame:
+    """π^b alone on the test sets of the study (wind and calm, shown and choice), from the env's own signals.
+
+    Evaluation only: Gymnasium's heuristic pilot on the profiles' test sets (reset seeds ``test_seed_offset + i``)."""
+    from shadowrl.evaluation import ScenarioEvaluator, make_test_set
+    from shadowrl.experiments.runfiles import env_factory, task_baseline
+    from shadowrl.shadow.combined import baseline_policy
+
+    rows = []
+    for profile in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE):
+        prof = profiles.load(profile)
+        config = prof.config(prof.names()[0])
+        make_env = env_factory(config)
+        probe = make_env()
+        low, high = probe.action_space.low.astype(np.float64), probe.action_space.high.astype(np.float64)
+        probe.close()
+        evaluator = ScenarioEvaluator(make_env, make_test_set(make_env, config.test_episodes, seed_offset=config.test_seed_offset))
+        summary = evaluator.run(baseline_policy(task_baseline(config), low, high)).summary()
+        evaluator.close()
+        rows.append({"profile": prof.name, "air": "wind" if config.task_options["enable_wind"] else "calm",
+                     "test set": f"reset seeds {config.test_seed_offset:,} + 0..{config.test_episodes - 1}",
+                     "return": round(float(summary["return_mean"]), 1), "return std": round(float(summary["return_std"]), 1),
+                     "landing": float(summary["goal_rate"]), "crash": float(summary["collision_rate"]),
+                     "time-out": round(1.0 - float(summary["goal_rate"]) - float(summary["collision_rate"]), 4)})
+    return pd.DataFrame(rows)
+
+
 def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     """The tables of notebook 11 and REPRODUCTION.md's section, written to ``figures/tables/``."""
     wind, calm, choice = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE))
     out: dict[str, object] = {"wind": wind, "calm": calm, "choice": choice,
                               "progress": {p: progress(p, data_dir) for p in (CHOICE_PROFILE, WIND_PROFILE, CALM_PROFILE)}}
     tables = tables_dir(figures_dir)
+    baseline = baseline_table()
+    out["baseline"] = baseline
+    analysis.write_table(baseline, "lunar_lander_baseline", tables, caption="Gymnasium's heuristic pilot alone on the lunar-lander test sets.")
     for name, runs, profile in (("lunar_lander", wind, WIND_PROFILE), ("lunar_lander_calm", calm, CALM_PROFILE),
                                 ("lunar_choice", choice, CHOICE_PROFILE)):
         table = arm_table(runs, profile)
@@ -201,7 +231,8 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
     lines = []
     for profile, (done, total, command) in result["progress"].items():  # type: ignore[union-attr]
         lines.append(f"- `{profile}`: {done} of {total} runs done" + ("" if done == total else f" (make the rest with `{command}`)"))
-    parts = ["\n".join(lines)]
+    parts = ["Gymnasium's heuristic pilot alone (π^b) on the study's test sets:\n\n"
+             + result["baseline"].to_markdown(index=False), "Runs:\n\n" + "\n".join(lines)]  # type: ignore[union-attr]
     for name, title in (("lunar_choice", "Calm air, the choice runs (seeds 0-2)"), ("lunar_lander", "Wind (seeds 5-9, held-out test set)"),
                         ("lunar_lander_calm", "Calm air (seeds 5-9, held-out test set)")):
         table = result[name]
