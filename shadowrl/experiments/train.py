@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import os
+import sys
 import time
 from typing import Any, Optional
 
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.logger import HumanOutputFormat, Logger
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -167,6 +169,9 @@ def train_run(
                                              config.jsrl_tolerance, config.eval_every, os.path.join(out_dir, JSRL_CSV)))
     if callback is not None:
         callbacks.append(callback)
+    # SB3's own logger would make an empty tempdir/SB3-<date> folder per run (logger.configure); this one writes nothing
+    # but the console at verbose >= 1, and the run's own files are its CSVs
+    model.set_logger(Logger(folder=None, output_formats=[HumanOutputFormat(sys.stdout)] if verbose else []))
     start = time.time()
     model.learn(total_timesteps=config.total_steps, callback=CallbackList(callbacks), progress_bar=progress_bar)
     wall = time.time() - start

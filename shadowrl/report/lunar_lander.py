@@ -285,9 +285,12 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
         t = tr[tr.experiment == experiment]
         for seed, g in t.groupby("seed"):
             window = pd.cut(g.timesteps, bins, include_lowest=True)
-            bottom.plot(bins[1:], (g.collisions > 0).groupby(window, observed=False).mean().to_numpy(), lw=1)
+            line, = bottom.plot(bins[1:], (g.collisions > 0).groupby(window, observed=False).mean().to_numpy(), lw=1, marker=".", ms=3)
             if "baseline_collisions" in g:
-                bottom.plot(bins[1:], (g.baseline_collisions > 0).groupby(window, observed=False).mean().to_numpy(), "k:", lw=0.8)
+                bottom.plot(bins[1:], (g.baseline_collisions > 0).groupby(window, observed=False).mean().to_numpy(), ":", lw=0.8,
+                            color=line.get_color())
+        bottom.set_xlim(0, budget)
+        bottom.set_ylim(-0.02, 1.02)
         bottom.set_xlabel("learner steps")
     axes[0][0].set_ylabel("test return (deployed)")
     axes[1][0].set_ylabel("crashed training episodes\n(dotted: π^b, same starts)")
