@@ -6,6 +6,7 @@ import re
 import gymnasium as gym
 import numpy as np
 import pytest
+from stable_baselines3.common.callbacks import BaseCallback
 
 from shadowrl import (
     AgentDecisionDDPG,
@@ -94,3 +95,34 @@ def test_the_runner_builds_what_the_classes_build():
                                buffer_size=200, learning_starts=50, tau=config.tau, train_freq=(1, "step"), gradient_steps=1)
     for a, b in zip(model.policy.parameters(), by_hand.policy.parameters()):
         assert torch.equal(a, b)
+
+
+class _WhoActed(BaseCallback):
+    """Records, per step, whether the agent's action ran (the Q switch's ``last_agent_acted``, the wrapper's info)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.acted: list[bool] = []
+
+    def _on_step(self) -> bool:
+        acted = getattr(self.model, "last_agent_acted", None)
+        self.acted.append(bool(acted[0]) if acted is not None else bool(self.locals["infos"][0]["agent_acted"]))
+        return True
+
+
+@pytest.mark.parametrize("switch", ["q", "agent"])
+def test_warmup_baseline_keeps_the_random_warm_up_actions_off_the_system(switch):
+    """With warmup="baseline", π^b acts in every one of SB3's random warm-up steps; afterwards the switch decides.
+    With the default warmup="switch", the untrained switch hands some random actions to the system."""
+    counts = {}
+    for warmup in ("baseline", "switch"):
+        env = make_shadow_env(gym.make("Pendulum-v1"), controller, switch=switch)
+        cls = ShadowDDPG if switch == "q" else AgentDecisionDDPG
+        extra = {"baseline": controller} if switch == "q" else {}
+        model = cls("MlpPolicy", env, learning_starts=300, warmup=warmup, seed=0, device="cpu", policy_kwargs={"net_arch": [16]}, **extra)
+        who = _WhoActed()
+        model.learn(400, callback=who)
+        counts[warmup] = (sum(who.acted[:300]), sum(who.acted[300:]))
+    assert counts["baseline"][0] == 0 and counts["switch"][0] > 30
+    with pytest.raises(ValueError, match="warmup"):
+        ShadowDDPG("MlpPolicy", make_shadow_env(gym.make("Pendulum-v1"), controller, switch="q"), baseline=controller, warmup="never")

@@ -42,6 +42,7 @@ HASH_OMITTED_AT_DEFAULT = {
     "jsrl_tolerance": 0.05,
     "residual_scale": 1.0,
     "residual_init": "zero",
+    "warmup": "switch",
 }
 """Fields added after runs were shipped, left out of the hash at their default: a run made before the
 field existed behaves exactly as one with the default, so its cache entry stays valid."""

@@ -82,6 +82,9 @@ class ExperimentConfig:
     residual_init: str = "zero"
     """Residual RL: ``zero`` starts the residual at 0 (Silver et al. 2018; the first policy is the baseline),
     ``default`` keeps SB3's initialisation of the actor's last layer."""
+    warmup: str = "switch"
+    """Shadow arms (DDPG/TD3): who acts during the ``learning_starts`` random warm-up: ``switch`` (the switch decides,
+    as on any step, and an untrained one hands the system random actions) or ``baseline`` (π^b acts)."""
     store_prefix: bool = False
     """Also put the baseline-prefix transitions into the replay buffer (Q switch; agent switch: labelled as the baseline's decision)."""
     net_arch: tuple = (256, 256)
@@ -237,6 +240,10 @@ class ExperimentConfig:
             _fail("residual_init", "'zero' (its default) unless peer='residual'", self.residual_init)
         if self.peer == "residual" and self.residual_init == "zero" and self.algo not in ("ddpg", "td3"):
             _fail("residual_init", "'default' unless algo is 'ddpg' or 'td3' (zero starts a deterministic actor)", self.residual_init)
+        if self.warmup not in ("switch", "baseline"):
+            _fail("warmup", "'switch' or 'baseline'", self.warmup)
+        if self.warmup == "baseline" and not (self.switch in ("q", "agent") and self.algo in ("ddpg", "td3")):
+            _fail("warmup", "'switch' unless switch is 'q' or 'agent' with algo 'ddpg' or 'td3'", self.warmup)
         if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch not in ("q", "agent")):
             _fail("store_prefix", "true or false (true only with switch='q' or 'agent')", self.store_prefix)
         if self.store_prefix and self.switch == "agent" and self.algo not in OFF_POLICY:

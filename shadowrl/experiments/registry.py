@@ -101,8 +101,10 @@ def _build_lunar_lander() -> dict[str, ExperimentConfig]:
     calm-air setting for plain RL and the two shadow arms. The shadow arms keep their final model."""
     arms = (
         ("agent_only", {"switch": "none"}, "pi^a only (same prefix)"),
-        ("q_switch", {"switch": "q", "save_model": True, **DEFAULT_Q_SWITCH}, "Q switch, the package's default rule"),
-        ("agent_decision", {"switch": "agent", "decision_gradient": "inverting_linear", "save_model": True},
+        # warmup="baseline": π^b acts during TD3's 10^4 random warm-up steps, or the untrained switch hands the system
+        # random actions (seed 0, calm air: 146 of 146 warm-up episodes crashed, π^b from the same starts 1; docs/decisions.md)
+        ("q_switch", {"switch": "q", "save_model": True, "warmup": "baseline", **DEFAULT_Q_SWITCH}, "Q switch, the package's default rule"),
+        ("agent_decision", {"switch": "agent", "decision_gradient": "inverting_linear", "save_model": True, "warmup": "baseline"},
          "agent decision, TD3, bounded decision (AgentDecisionTD3)"),
         ("residual", {"switch": "none", "peer": "residual"}, "residual RL"),
         # H = 100: the guide hands over before the end in 90 % of its episodes in wind (on training resets 0-99

@@ -110,7 +110,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
         rule = config.q_rule
         return SHADOW_ALGOS[config.algo](
             "MlpPolicy", env, baseline=baseline, switch="q", q_margin=rule.margin, q_bootstrap=rule.bootstrap,
-            q_reduction=rule.reduction, q_critic=rule.critic, store_prefix=config.store_prefix, **kwargs,
+            q_reduction=rule.reduction, q_critic=rule.critic, store_prefix=config.store_prefix, warmup=config.warmup, **kwargs,
         )
     if config.switch == "agent":
         from shadowrl.shadow.agent_decision import AGENT_DECISION_ALGOS
@@ -118,6 +118,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
 
         if config.algo in AGENT_DECISION_ALGOS:
             kwargs["decision_gradient"] = config.decision_gradient
+            kwargs["warmup"] = config.warmup
             base = AGENT_DECISION_ALGOS[config.algo]
         else:
             base = PLAIN_ALGOS[config.algo]

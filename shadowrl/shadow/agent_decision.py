@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from typing import Any, Optional
 
+import numpy as np
 import torch as th
 from stable_baselines3 import DDPG, TD3
 from stable_baselines3.common.env_util import unwrap_wrapper
@@ -27,6 +28,7 @@ from shadowrl.shadow.agent_switch import (
     AgentDecisionWrapper,
     check_choice,
 )
+from shadowrl.shadow.q_switch import check_warmup
 
 PRESETS = ("default", "paper")
 """Named settings of the shadow-mode learners: the package's confirmed default, and the paper's literal reading."""
@@ -90,11 +92,13 @@ class AgentDecisionMixin:
         baseline: Optional[ControllerLike] = None,
         eta: Optional[float] = None,
         decision_map: Optional[str] = None,
+        warmup: str = "switch",
         policy_kwargs: Optional[dict[str, Any]] = None,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
         self.preset = check_preset(preset)
+        self.warmup = check_warmup(warmup)
         settings = AGENT_DECISION_PRESETS[self.preset]
         policy_kwargs = dict(policy_kwargs or {})
         policy_kwargs.setdefault("decision_gradient", decision_gradient or settings["decision_gradient"])
@@ -116,6 +120,16 @@ class AgentDecisionMixin:
     @property
     def decision_gradient(self) -> str:
         return str(self.policy_kwargs["decision_gradient"])  # type: ignore[attr-defined]
+
+    def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """With ``warmup="baseline"``, the random warm-up actions carry the decision "baseline" (raw -1, a_decision 0),
+        so π^b acts until learning starts and the buffer holds what ran."""
+        action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)  # type: ignore[misc]
+        if self.warmup == "baseline" and self.num_timesteps < learning_starts:  # type: ignore[attr-defined]
+            action, buffer_action = action.copy(), buffer_action.copy()
+            action[:, -1] = -1.0
+            buffer_action[:, -1] = -1.0
+        return action, buffer_action
 
 
 class AgentDecisionDDPG(AgentDecisionMixin, DDPG):

@@ -36,6 +36,15 @@ BOOTSTRAPS = ("actor", "switch")
 REDUCTIONS = ("q1", "min", "mean")
 DECISION_CRITICS = ("online", "target")
 SWITCHES = ("q",)
+WARMUPS = ("switch", "baseline")
+"""Who acts during SB3's random warm-up (``learning_starts``): ``switch``, the switch decides as on any step (an
+untrained switch hands the system random actions); ``baseline``, π^b acts until learning starts."""
+
+
+def check_warmup(warmup: str) -> str:
+    if warmup not in WARMUPS:
+        raise ValueError(f"warmup must be one of {WARMUPS}, got {warmup!r}")
+    return warmup
 
 
 @dataclass(frozen=True)
@@ -143,10 +152,12 @@ class QSwitchMixin:
         q_critic: Optional[str] = None,
         store_prefix: bool = False,
         preset: str = "default",
+        warmup: str = "switch",
         policy_kwargs: Optional[dict[str, Any]] = None,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
+        self.warmup = check_warmup(warmup)
         if preset not in Q_SWITCH_PRESETS:
             raise ValueError(f"preset must be one of {tuple(Q_SWITCH_PRESETS)}, got {preset!r}")
         settings = Q_SWITCH_PRESETS[preset]
@@ -222,7 +233,10 @@ class QSwitchMixin:
         raw_obs = self._raw_obs(self._last_obs)  # type: ignore[attr-defined]
         baseline = self.baseline_action(raw_obs)
         baseline_scaled = self.policy.scale_action(baseline)  # type: ignore[attr-defined]
-        acted = self.decide(self._last_obs, buffer_action, baseline_scaled)  # type: ignore[attr-defined]
+        if self.warmup == "baseline" and self.num_timesteps < learning_starts:  # type: ignore[attr-defined]
+            acted = np.zeros(len(baseline), dtype=bool)  # the random warm-up actions never reach the system
+        else:
+            acted = self.decide(self._last_obs, buffer_action, baseline_scaled)  # type: ignore[attr-defined]
         self.last_agent_acted = acted
         executed = np.where(acted[:, None], action, baseline).astype(action.dtype)
         executed_buffer = np.where(acted[:, None], buffer_action, baseline_scaled).astype(buffer_action.dtype)
