@@ -1,0 +1,133 @@
+"""How far agent decision goes towards "over 90 % baseline steps": π^c against the deployment threshold η (issue 25).
+
+The paper says π^c beats π^b while using the baseline in over 90 % of steps. For agent decision, the share of
+agent steps at deployment is set by the threshold η on ``a_decision``: raising η after training hands fewer
+steps to the agent. This evaluates saved models of the library's agent-decision form on the two experiments
+the paper plots in Fig. 3 (profile ``ad_confirm``, held-out seeds 5-9 and test set) at a grid of η, evaluation
+only, no retraining, and says at which η the mean agent share falls under 10 % and what goal rate π^c keeps
+there. Each number is a stored evaluation beside the model (:func:`shadowrl.report.models.stored_evaluation`).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import pandas as pd
+
+from shadowrl.evaluation import ScenarioEvaluator, make_test_set
+from shadowrl.experiments import profiles
+from shadowrl.experiments.runfiles import MODEL_FILE, env_factory
+from shadowrl.report import analysis
+from shadowrl.report.models import load_model, stored_evaluation
+from shadowrl.report.screening import RANKED
+from shadowrl.shadow.combined import CombinedPolicy
+
+PROFILE = "ad_confirm"
+VARIANT = "twin_min_invert_linear"
+"""AgentDecisionDDPG's form in ``ad_confirm``; the trade-off is drawn for the form the library makes its default."""
+ETAS = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99)
+SHARE_TARGET = 0.1
+"""The paper's "over 90 % baseline steps": a mean agent share under this."""
+
+
+def _experiment(experiment: str, variant: str) -> str:
+    return f"{experiment}{profiles.VARIANT_SEP}{variant}"
+
+
+def models_present(data_dir: str, variant: str = VARIANT) -> tuple[int, int]:
+    """(runs of the Fig. 3 experiments with a saved model, runs planned)."""
+    import os
+
+    prof = profiles.load(PROFILE)
+    have, total = 0, 0
+    done = {(e, s): path for e, s, path in analysis.done_runs(prof, data_dir)}
+    for experiment in RANKED:
+        name = _experiment(experiment, variant)
+        for seed in prof.config(name).seeds:
+            total += 1
+            have += int((name, seed) in done and os.path.exists(os.path.join(done[(name, seed)], MODEL_FILE)))
+    return have, total
+
+
+def _evaluate(name: str, seed: int, data_dir: str, eta: float) -> dict[str, Any]:
+    prof = profiles.load(PROFILE)
+    config = prof.config(name)
+    env_fn = env_factory(config)
+    evaluator = ScenarioEvaluator(env_fn, make_test_set(env_fn, config.test_episodes, seed_offset=config.test_seed_offset))
+    try:
+        model, _ = load_model(prof, name, seed, data_dir)
+        policy = CombinedPolicy(model, eta=float(eta))
+        c = evaluator.run(policy.predict).summary()
+        b = evaluator.run(policy.baseline_policy()).summary()
+    finally:
+        evaluator.close()
+    return {"goal_rate": c["goal_rate"], "return_mean": c["return_mean"], "agent_share": c["agent_share"],
+            "baseline_goal_rate": b["goal_rate"], "baseline_return": b["return_mean"]}
+
+
+def tradeoff(data_dir: str, etas: Sequence[float] = ETAS, variant: str = VARIANT) -> pd.DataFrame:
+    """One row per (experiment, seed, η) once every model is there; empty before."""
+    have, total = models_present(data_dir, variant)
+    if have < total:
+        return pd.DataFrame()
+    prof = profiles.load(PROFILE)
+    rows = []
+    for experiment in RANKED:
+        name = _experiment(experiment, variant)
+        for seed in prof.config(name).seeds:
+            for eta in etas:
+                row = stored_evaluation(prof, name, seed, data_dir, "eta_tradeoff", {"eta": float(eta)},
+                                        lambda name=name, seed=seed, eta=eta: _evaluate(name, seed, data_dir, eta))
+                rows.append({"experiment": experiment, "seed": seed, "eta": float(eta),
+                             **{k: float(row[k]) for k in ("goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return")}})
+    return pd.DataFrame(rows)
+
+
+def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
+    """Per experiment: the lowest η whose mean agent share is under 10 %, the goal rate π^c keeps there, and π^b's."""
+    if table.empty:
+        have, total = models_present(data_dir, variant)
+        return (f"The η trade-off needs the saved models of `{variant}` on the two Fig. 3 experiments: {have} of {total} are there "
+                f"(make them with `python -m shadowrl sweep --profile {PROFILE}`).")
+    parts = []
+    for experiment, g in table.groupby("experiment", sort=False):
+        mean = g.groupby("eta")[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().reset_index()
+        base = float(mean.baseline_goal_rate.iloc[0])
+        under = mean[mean.agent_share < SHARE_TARGET]
+        at_half = mean.iloc[0]
+        if under.empty:
+            parts.append(f"{experiment}: at η = {at_half.eta:g} π^c reaches {at_half.goal_rate:.2f} with agent share {at_half.agent_share:.2f}; "
+                         f"no η up to {mean.eta.max():g} brings the mean agent share under {SHARE_TARGET:.0%} (π^b: {base:.2f})")
+            continue
+        first = under.iloc[0]
+        per_seed = g[g.eta == first.eta]
+        above = int((per_seed.goal_rate > per_seed.baseline_goal_rate).sum())
+        parts.append(f"{experiment}: from η = {first.eta:g} the mean agent share is {first.agent_share:.2f}, and π^c keeps a goal rate of "
+                     f"{first.goal_rate:.2f} (π^b: {base:.2f}; above π^b in {above} of {len(per_seed)} seeds)")
+    return "; ".join(parts) + "."
+
+
+def figure(table: pd.DataFrame, figures_dir: str):
+    """π^c's goal rate against its agent share as η rises, one line per seed, per experiment."""
+    import matplotlib.pyplot as plt
+
+    from shadowrl.report import plots
+
+    if table.empty:
+        return None
+    experiments = list(dict.fromkeys(table.experiment))
+    fig, axes = plt.subplots(1, len(experiments), figsize=(4.5 * len(experiments), 3.4), squeeze=False)
+    for ax, experiment in zip(axes[0], experiments):
+        g = table[table.experiment == experiment]
+        for seed, s in g.groupby("seed"):
+            ax.plot(s.agent_share, s.goal_rate, marker=".", lw=1, label=f"seed {seed}")
+        ax.axhline(float(g.baseline_goal_rate.mean()), color="k", ls="--", lw=1, label="π^b")
+        ax.axvline(SHARE_TARGET, color="grey", ls=":", lw=1)
+        ax.set_xlabel("agent share (test set)")
+        ax.set_title(experiment, fontsize=9)
+    axes[0][0].set_ylabel("π^c goal rate")
+    axes[0][-1].legend(fontsize=7)
+    fig.suptitle(f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment, no retraining", fontsize=10)
+    fig.tight_layout()
+    plots.save_figure(fig, "eta_tradeoff", figures_dir)
+    return fig

@@ -1,0 +1,42 @@
+"""The η trade-off of agent decision (issue 25): saved models evaluated at raised thresholds, no retraining."""
+
+import os
+
+import yaml
+
+from shadowrl.report import eta_tradeoff
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def test_without_the_saved_models_it_says_how_many_are_there():
+    table = eta_tradeoff.tradeoff(os.path.join(ROOT, "data"))
+    have, total = eta_tradeoff.models_present(os.path.join(ROOT, "data"))
+    assert total == 10 and (table.empty or have == total)
+    if table.empty:
+        assert f"{have} of 10 are there" in eta_tradeoff.summary(table, os.path.join(ROOT, "data"))
+
+
+def test_a_raised_threshold_never_hands_the_agent_more_steps(tmp_path, monkeypatch):
+    from shadowrl.experiments.sweep import sweep
+
+    path = tmp_path / "ad_tiny.yaml"
+    path.write_text(yaml.safe_dump({
+        "name": "ad_tiny", "experiments": list(eta_tradeoff.RANKED),
+        "defaults": {"total_steps": 400, "eval_every": 400, "test_episodes": 6, "seeds": [5], "learning_starts": 100, "batch_size": 16,
+                     "net_arch": [8], "test_seed_offset": 2000000},
+        "variants": {"twin_min_invert_linear": {"n_critics": 2, "decision_gradient": "inverting_linear", "save_model": True}}}))
+    data = str(tmp_path / "data")
+    monkeypatch.setattr(eta_tradeoff, "PROFILE", str(path))
+    assert sweep(str(path), workers=1, data_dir=data).ok
+    assert eta_tradeoff.models_present(data) == (2, 2)
+    table = eta_tradeoff.tradeoff(data, etas=(0.0, 0.5, 0.9, 1.0))
+    assert len(table) == 8
+    for _, g in table.groupby("experiment"):
+        shares = g.sort_values("eta").agent_share.to_numpy()
+        assert (shares[1:] <= shares[:-1] + 1e-12).all() and shares[-1] == 0.0  # at η = 1 the agent never acts
+    assert "π^b" in eta_tradeoff.summary(table, data)
+    assert eta_tradeoff.figure(table, str(tmp_path / "fig")) is not None
+    assert os.path.getsize(tmp_path / "fig" / "eta_tradeoff.png") > 1000
+    again = eta_tradeoff.tradeoff(data, etas=(0.0, 0.5, 0.9, 1.0))  # read back from the stored evaluations
+    assert again.equals(table)
