@@ -124,22 +124,23 @@ def peers_block(tables_dir: str) -> str:
             f"\"What H = 50 means on this task\"; table `figures/tables/{HORIZON_FOLLOWUP_PROFILE}.md`):\n\n" + followup)
 
 
-def own_system_block(tables_dir: str) -> str:
-    """The library's defaults against the paper's readings on Pendulum + PD (notebook 08's ``own_system_summary``)."""
-    path = os.path.join(tables_dir, "own_system_summary.md")
+def _summary_block(tables_dir: str, name: str, missing: str) -> str:
+    """A generated summary of ``tables_dir`` (``NAME_summary.md``), or ``missing`` before it exists."""
+    path = os.path.join(tables_dir, f"{name}_summary.md")
     if not os.path.exists(path):
-        return "No `own_system` run has landed yet (`make sweep PROFILE=own_system`)."
+        return missing
     with open(path) as f:
         return f.read().strip()
+
+
+def own_system_block(tables_dir: str) -> str:
+    """The library's defaults against the paper's readings on Pendulum + PD (notebook 08's ``own_system_summary``)."""
+    return _summary_block(tables_dir, "own_system", "No `own_system` run has landed yet (`make sweep PROFILE=own_system`).")
 
 
 def lunar_lander_block(tables_dir: str) -> str:
-    """The lunar-lander study: runs done, the arms and the claims (``lunar_lander_summary``, notebooks 08 and 11)."""
-    path = os.path.join(tables_dir, "lunar_lander_summary.md")
-    if not os.path.exists(path):
-        return "No lunar-lander table has been generated yet (`make figures`)."
-    with open(path) as f:
-        return f.read().strip()
+    """The lunar-lander study: π^b, runs done, the arms and the claims (``lunar_lander_summary``, notebooks 08 and 11)."""
+    return _summary_block(tables_dir, "lunar_lander", "No lunar-lander table has been generated yet (`make figures`).")
 
 
 def blocks(tables_dir: str, profile: str) -> dict[str, str]:
