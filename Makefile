@@ -8,6 +8,7 @@ WORKERS ?= $(shell nproc)
 EXPERIMENTS ?=
 PYTEST_ARGS ?=
 # The suite runs on every core (pytest-xdist); a module stays on one worker, so its module fixtures run once.
+# Ray's tests run after it, alone: a Ray node gives up when it cannot start within 30 s, which a loaded machine exceeds.
 TEST_WORKERS ?= auto
 # make figures never trains unless asked: TRAIN=1 trains missing or stale runs first.
 TRAIN ?=
@@ -24,10 +25,12 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 venv: $(VENV)/.installed
 
 test: venv
-	$(PY) -m pytest -m "not expensive" -n $(TEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
+	$(PY) -m pytest -m "not expensive and not ray" -n $(TEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
+	$(PY) -m pytest -m "ray and not expensive" $(PYTEST_ARGS)
 
 test-all: venv
-	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
+	$(PY) -m pytest -m "not ray" -n $(TEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
+	$(PY) -m pytest -m ray $(PYTEST_ARGS)
 
 figures: venv
 	$(PY) -m shadowrl figures --profile $(PROFILE) --workers $(WORKERS) $(if $(TRAIN),--train)

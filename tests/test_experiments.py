@@ -266,6 +266,7 @@ def test_kill_9_never_leaves_a_done_but_incomplete_run(tmp_path):
     assert not any(".tmp-" in d for d in os.listdir(os.path.dirname(first)))
 
 
+@pytest.mark.ray
 def test_ray_backend_smoke(tmp_path):
     pytest.importorskip("ray")
     data = str(tmp_path / "data")

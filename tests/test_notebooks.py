@@ -114,21 +114,29 @@ def test_other_profiles_never_write_the_shipped_outputs():
     assert writes_readme("reduced", os.path.join(root, "figures")) and not writes_readme("quick", os.path.join(root, "figures", "quick"))
 
 
-def test_tutorial_runs_top_to_bottom_at_a_tiny_budget(tmp_path):
+TUTORIAL_EXERCISES = {
+    "q switch": {"train_steps": 300},
+    "agent decision, DDPG": {"train_steps": 300, "switch": "agent", "lam": 2.0, "eta": 0.9, "prefix_high": 0, "agent_critics": 2,
+                             "decision_gradient": "inverting_linear"},
+    "agent decision, TD3": {"train_steps": 300, "switch": "agent", "agent_algo": "td3", "agent_critics": 2, "decision_gradient": "inverting_linear"},
+    "residual": {"train_steps": 300, "switch": "residual"},
+    "jump-start": {"train_steps": 300, "switch": "jsrl"},
+}
+
+
+@pytest.mark.parametrize("exercise", TUTORIAL_EXERCISES)
+def test_tutorial_runs_top_to_bottom_at_a_tiny_budget(tmp_path, exercise):
     """The tutorial trains live; at a tiny budget it must run every cell, and its exercises' parameters work."""
     import papermill as pm
 
     from shadowrl.notebooks import kernel_name
 
-    for params in ({"train_steps": 300}, {"train_steps": 300, "switch": "agent", "lam": 2.0, "eta": 0.9, "prefix_high": 0,
-                                                   "agent_critics": 2, "decision_gradient": "inverting_linear"},
-                   {"train_steps": 300, "switch": "agent", "agent_algo": "td3", "agent_critics": 2, "decision_gradient": "inverting_linear"},
-                   {"train_steps": 300, "switch": "residual"}, {"train_steps": 300, "switch": "jsrl"}):
-        out = tmp_path / "tutorial.ipynb"
-        pm.execute_notebook(NOTEBOOKS[0], str(out), parameters=params, cwd=NOTEBOOK_DIR, kernel_name=kernel_name(), progress_bar=False)
-        text = json.dumps(json.load(open(out)))
-        deployed = {"residual": "residual RL", "jsrl": "jump-start RL"}.get(params.get("switch"), "pi^c")
-        assert f"{deployed}: goal reached" in text and "agent share" in text
+    params = TUTORIAL_EXERCISES[exercise]
+    out = tmp_path / "tutorial.ipynb"
+    pm.execute_notebook(NOTEBOOKS[0], str(out), parameters=params, cwd=NOTEBOOK_DIR, kernel_name=kernel_name(), progress_bar=False)
+    text = json.dumps(json.load(open(out)))
+    deployed = {"residual": "residual RL", "jsrl": "jump-start RL"}.get(params.get("switch"), "pi^c")
+    assert f"{deployed}: goal reached" in text and "agent share" in text
 
 
 def test_tutorial_parameters_are_checked():
