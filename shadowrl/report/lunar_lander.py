@@ -239,8 +239,12 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
         if len(table):  # type: ignore[arg-type]
             parts.append(f"{title}:\n\n{table.to_markdown(index=False)}")  # type: ignore[union-attr]
     verdicts = result["claims"]
-    parts.append("The claims (rules in docs/decisions.md, \"The lunar lander\"):\n\n"
-                 + verdicts[["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False))  # type: ignore[index]
+    if (verdicts.verdict == "no data").all():  # type: ignore[union-attr]
+        parts.append(f"The {len(verdicts)} claims (four per shadow arm; rules in docs/decisions.md, \"The lunar lander\") are judged as "  # type: ignore[arg-type]
+                     "the runs land (table `figures/tables/lunar_lander_claims.md`).")
+    else:
+        parts.append("The claims (rules in docs/decisions.md, \"The lunar lander\"):\n\n"
+                     + verdicts[["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False))  # type: ignore[index]
     text = "\n\n".join(parts)
     with open(os.path.join(tables_dir(figures_dir), "lunar_lander_summary.md"), "w") as f:
         f.write(text + "\n")
