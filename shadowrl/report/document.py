@@ -222,7 +222,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     summary = summary_table(table, confirm_table, confirm_verdicts, DEFAULT_AGENT_DECISION_VARIANT)
     analysis.write_table(summary, "reproduction_summary", tables_dir(figures_dir),
                          caption="The paper's claims: the paper's number, ours with its literal reading and with the package's default.")
-    agent_decision = agent_decision_section(data_dir)
+    agent_decision = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n"
     own_system_text = own_system_section(data_dir, figures_dir, confirm_table)
     calibration_text = calibration_section(data_dir, figures_dir, curves)
     from shadowrl.report import lunar_lander
@@ -267,6 +267,21 @@ def _screen_table(table: pd.DataFrame) -> str:
         return ""
     compact, reasons = screening.compact_stages(table[screening.SUMMARY_COLUMNS])
     return compact.to_markdown(index=False) + ("\n\nWhy each stage:\n\n" + reasons if reasons else "")
+
+
+def eta_section(data_dir: str, figures_dir: str) -> str:
+    """How far agent decision goes towards "over 90 % baseline steps": the η trade-off of saved models (issue 25)."""
+    from shadowrl.report import eta_tradeoff
+
+    table = eta_tradeoff.tradeoff(data_dir)
+    text = ("**How far agent decision goes towards \"over 90 % baseline steps\"** (issue 25; evaluation of saved models at "
+            f"raised η, no retraining, `shadowrl/report/eta_tradeoff.py`): {eta_tradeoff.summary(table, data_dir)}")
+    if table.empty:
+        return text
+    mean = table.groupby(["experiment", "eta"])[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().round(3).reset_index()
+    analysis.write_table(mean, "eta_tradeoff", tables_dir(figures_dir), caption="π^c against the deployment threshold η (mean over seeds 5-9).")
+    eta_tradeoff.figure(table, figures_dir)
+    return text + "\n\n" + mean.to_markdown(index=False) + "\n\nPer seed: `figures/eta_tradeoff.png`."
 
 
 def agent_decision_section(data_dir: str) -> str:
