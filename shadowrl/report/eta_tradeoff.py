@@ -87,8 +87,11 @@ def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
     """Per experiment: the lowest η whose mean agent share is under 10 %, the goal rate π^c keeps there, and π^b's."""
     if table.empty:
         have, total = models_present(data_dir, variant)
-        return (f"The η trade-off needs the saved models of `{variant}` on the two Fig. 3 experiments: {have} of {total} are there "
-                f"(make them with `python -m shadowrl sweep --profile {PROFILE}`).")
+        prof = profiles.load(PROFILE)
+        keeps = all(prof.config(_experiment(e, variant)).save_model for e in RANKED)
+        how = (f"make them with `python -m shadowrl sweep --profile {prof.name}`" if keeps else
+               f"the profile `{prof.name}` does not keep this variant's models yet: its `save_model` is false")
+        return f"The η trade-off needs the saved models of `{variant}` on the two Fig. 3 experiments: {have} of {total} are there ({how})."
     parts = []
     for experiment, g in table.groupby("experiment", sort=False):
         mean = g.groupby("eta")[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().reset_index()
