@@ -113,8 +113,8 @@ def regenerate(
 ) -> int:
     """Execute the notebooks; returns a process exit code (0 when all succeeded).
 
-    Never trains unless ``train_missing``: without it, missing or stale runs stop the job before any
-    notebook runs, with the runs named and the command that makes them.
+    Never trains unless ``train_missing``: without it, missing or stale runs stop the job before any notebook
+    runs, with the runs named and the command that makes them, and ``workers`` notebooks run side by side.
     """
     import papermill as pm
 
@@ -142,8 +142,9 @@ def regenerate(
     out_dir = os.path.abspath(os.path.join(build_dir, profile.name))
     os.makedirs(out_dir, exist_ok=True)
     kernel = kernel_name()
-    failures = []
-    for src in paths:
+
+    def execute(src: str) -> Optional[str]:
+        """Run one notebook; its name when it failed, else None."""
         out = os.path.join(out_dir, os.path.basename(src))
         start = time.time()
         console.log(f"executing {os.path.relpath(src, ROOT)} (profile {params['profile']}, kernel {kernel})")
@@ -154,10 +155,21 @@ def regenerate(
                 iopub_timeout=IOPUB_TIMEOUT_S,
             )
         except pm.PapermillExecutionError as exc:
-            failures.append(os.path.basename(src))
             console.log(f"[red]FAILED {os.path.basename(src)} in cell {exc.exec_count} ({exc.ename}: {exc.evalue}); executed notebook kept at {out}[/red]")
-            continue
+            return os.path.basename(src)
         console.log(f"done {os.path.basename(src)} in {time.time() - start:.0f} s -> {os.path.relpath(out, os.getcwd())}")
+        return None
+
+    # Notebooks that only read run side by side, one kernel per worker: each writes its own figures and tables (where two
+    # write the same table, they write the same bytes). Notebooks that may train run one at a time, so no run is made twice.
+    side_by_side = min(int(workers), len(paths)) if not train_missing else 1
+    if side_by_side > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=side_by_side) as pool:
+            failures = [name for name in pool.map(execute, paths) if name]
+    else:
+        failures = [name for name in map(execute, paths) if name]
     if failures:
         console.log(f"[red]{len(failures)} notebook(s) failed: {', '.join(failures)}[/red]")
         return 1

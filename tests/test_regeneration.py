@@ -1,7 +1,7 @@
 """The shipped documents cannot go stale: regenerate every table from data/ and compare with the committed files.
 
-This runs the main job (`make figures`, every notebook through papermill) into a temporary folder, on the
-shipped profile, without training, once for the whole module, and checks that every table, REPRODUCTION.md
+This runs the main job as `make figures` does (every notebook through papermill, two side by side) into a
+temporary folder, on the shipped profile, without training, once for the whole module, and checks that every table, REPRODUCTION.md
 and the README's generated blocks come out as committed: text exactly, numbers within the tolerance stated
 in tests/documents.py. A changed default that would mark runs stale fails here too (the main job refuses to train).
 """
@@ -23,7 +23,7 @@ FIGURES = os.path.join(ROOT, "figures")
 def regenerated(tmp_path_factory):
     out = tmp_path_factory.mktemp("regen")
     code = regenerate(profile=profiles.SHIPPED_PROFILE, data_dir=os.path.join(ROOT, "data"), build_dir=str(out / "build"),
-                      figures_dir=str(out / "figures"), train_missing=False, workers=1, timeout=900)
+                      figures_dir=str(out / "figures"), train_missing=False, workers=2, timeout=900)
     assert code == 0, "the main job failed on the shipped results (see the log above)"
     return out
 
