@@ -114,7 +114,8 @@ def regenerate(
     """Execute the notebooks; returns a process exit code (0 when all succeeded).
 
     Never trains unless ``train_missing``: without it, missing or stale runs stop the job before any notebook
-    runs, with the runs named and the command that makes them, and ``workers`` notebooks run side by side.
+    runs, with the runs named and the command that makes them. With it, the whole job first trains what is missing
+    (a selection of ``notebooks`` trains inside them instead). Notebooks that only read run ``workers`` side by side.
     """
     import papermill as pm
 
@@ -131,6 +132,15 @@ def regenerate(
                         f"(python -m shadowrl sweep --profile {profile.reference} --data-dir {data_dir}), or train while regenerating "
                         f"with `make figures PROFILE={profile.name} TRAIN=1`.")
             return 1
+    if train_missing and not notebooks:
+        # The whole job with TRAIN=1: what is missing trains once, up front, with `workers` processes; then every
+        # notebook only reads, side by side (a notebook that trained would have to run alone).
+        from shadowrl.experiments.sweep import sweep
+
+        if not sweep(profile, workers=int(workers), data_dir=data_dir, console=console).ok:
+            console.log(f"[red]training the missing runs of profile {profile.name!r} failed (see above); no notebook ran[/red]")
+            return 1
+        train_missing = False
     params = {
         "profile": profile.reference,
         "data_dir": os.path.abspath(data_dir),
