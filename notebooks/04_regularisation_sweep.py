@@ -31,6 +31,8 @@ train_missing = False
 workers = 2
 
 # %%
+from IPython.display import display
+
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
 from shadowrl.report import curves

@@ -33,6 +33,8 @@ train_missing = False
 workers = 2
 
 # %%
+from IPython.display import display
+
 from shadowrl.notebooks import prepare
 from shadowrl.report import curves
 
