@@ -17,6 +17,7 @@ from shadowrl.shadow.q_switch import (
     BOOTSTRAPS,
     DECISION_CRITICS,
     REDUCTIONS,
+    WARMUPS,
     QSwitchRule,
 )
 from shadowrl.shadow.wrap import SWITCH_TYPES
@@ -240,8 +241,8 @@ class ExperimentConfig:
             _fail("residual_init", "'zero' (its default) unless peer='residual'", self.residual_init)
         if self.peer == "residual" and self.residual_init == "zero" and self.algo not in ("ddpg", "td3"):
             _fail("residual_init", "'default' unless algo is 'ddpg' or 'td3' (zero starts a deterministic actor)", self.residual_init)
-        if self.warmup not in ("switch", "baseline"):
-            _fail("warmup", "'switch' or 'baseline'", self.warmup)
+        if self.warmup not in WARMUPS:
+            _fail("warmup", f"one of {WARMUPS}", self.warmup)
         if self.warmup == "baseline" and not (self.switch in ("q", "agent") and self.algo in ("ddpg", "td3")):
             _fail("warmup", "'switch' unless switch is 'q' or 'agent' with algo 'ddpg' or 'td3'", self.warmup)
         if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch not in ("q", "agent")):

@@ -15,12 +15,11 @@ from typing import Any, Optional, Sequence
 
 import pandas as pd
 
-from shadowrl.evaluation import TEST_SEED_OFFSET, ScenarioEvaluator, make_test_set
+from shadowrl.evaluation import TEST_SEED_OFFSET
 from shadowrl.experiments import profiles
 from shadowrl.experiments.plan import plan
-from shadowrl.experiments.runfiles import env_factory
 from shadowrl.report import analysis
-from shadowrl.report.models import load_model, stored_evaluation
+from shadowrl.report.models import evaluate_combined, stored_evaluation
 from shadowrl.shadow.combined import CombinedPolicy
 
 EXPERIMENT = "q_switch_sparse_eps002"
@@ -60,18 +59,12 @@ EVALUATION_COLUMNS = ("margin_used", "goal_rate", "return_mean", "agent_share", 
 
 
 def _evaluate_model(profile: str, experiment: str, seed: int, data_dir: str, test_seed_offset: int, margin: Optional[float]) -> dict[str, Any]:
-    config = profiles.load(profile).config(experiment)
-    env_fn = env_factory(config)
-    evaluator = ScenarioEvaluator(env_fn, make_test_set(env_fn, config.test_episodes, seed_offset=test_seed_offset))
-    try:
-        model, _ = load_model(profile, experiment, seed, data_dir)
+    def with_margin(model: Any) -> CombinedPolicy:
         if margin is not None:
             model.q_rule = dataclasses.replace(model.q_rule, margin=float(margin))
-        policy = CombinedPolicy(model)
-        c = evaluator.run(policy.predict).summary()
-        b = evaluator.run(policy.baseline_policy()).summary()
-    finally:
-        evaluator.close()
+        return CombinedPolicy(model)
+
+    model, c, b = evaluate_combined(profile, experiment, seed, data_dir, test_seed_offset, with_margin)
     return {"margin_used": float(model.q_rule.margin), "goal_rate": c["goal_rate"], "return_mean": c["return_mean"],
             "agent_share": c["agent_share"], "baseline_goal_rate": b["goal_rate"], "baseline_return": b["return_mean"]}
 

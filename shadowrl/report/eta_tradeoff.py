@@ -10,15 +10,15 @@ there. Each number is a stored evaluation beside the model (:func:`shadowrl.repo
 
 from __future__ import annotations
 
+import os
 from typing import Any, Sequence
 
 import pandas as pd
 
-from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles
-from shadowrl.experiments.runfiles import MODEL_FILE, env_factory
+from shadowrl.experiments.runfiles import MODEL_FILE
 from shadowrl.report import analysis
-from shadowrl.report.models import load_model, stored_evaluation
+from shadowrl.report.models import evaluate_combined, stored_evaluation
 from shadowrl.report.screening import RANKED
 from shadowrl.shadow.combined import CombinedPolicy
 
@@ -36,8 +36,6 @@ def _experiment(experiment: str, variant: str) -> str:
 
 def models_present(data_dir: str, variant: str = VARIANT) -> tuple[int, int]:
     """(runs of the Fig. 3 experiments with a saved model, runs planned)."""
-    import os
-
     prof = profiles.load(PROFILE)
     have, total = 0, 0
     done = {(e, s): path for e, s, path in analysis.done_runs(prof, data_dir)}
@@ -50,17 +48,8 @@ def models_present(data_dir: str, variant: str = VARIANT) -> tuple[int, int]:
 
 
 def _evaluate(name: str, seed: int, data_dir: str, eta: float) -> dict[str, Any]:
-    prof = profiles.load(PROFILE)
-    config = prof.config(name)
-    env_fn = env_factory(config)
-    evaluator = ScenarioEvaluator(env_fn, make_test_set(env_fn, config.test_episodes, seed_offset=config.test_seed_offset))
-    try:
-        model, _ = load_model(prof, name, seed, data_dir)
-        policy = CombinedPolicy(model, eta=float(eta))
-        c = evaluator.run(policy.predict).summary()
-        b = evaluator.run(policy.baseline_policy()).summary()
-    finally:
-        evaluator.close()
+    config = profiles.load(PROFILE).config(name)
+    _, c, b = evaluate_combined(PROFILE, name, seed, data_dir, config.test_seed_offset, lambda model: CombinedPolicy(model, eta=float(eta)))
     return {"goal_rate": c["goal_rate"], "return_mean": c["return_mean"], "agent_share": c["agent_share"],
             "baseline_goal_rate": b["goal_rate"], "baseline_return": b["return_mean"]}
 

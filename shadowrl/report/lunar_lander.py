@@ -334,7 +334,6 @@ def episode_strip(data_dir: str, figures_dir: str, experiment: str = "lunar_q_sw
                   reset_seed: int = 2_000_000, frames: int = 8):
     """One episode of π^c in wind, rendered by the env itself (``rgb_array``): ``frames`` frames, each framed in
     the colour of who acted at that step (orange: the agent, blue: π^b), and the share of agent steps."""
-    import gymnasium as gym
     import matplotlib.pyplot as plt
 
     from shadowrl.report.models import load_model
@@ -349,9 +348,7 @@ def episode_strip(data_dir: str, figures_dir: str, experiment: str = "lunar_q_sw
     model, config = load_model(prof, experiment, seed, data_dir)
     policy = CombinedPolicy(model, baseline=task.HeuristicPilot(), switch=config.switch, eta=config.eta, deterministic=True,
                             decision_map=config.decision_map)
-    opts = config.task_options
-    env = task.LanderOutcome(gym.make(task.ENV_ID, render_mode="rgb_array", enable_wind=opts["enable_wind"], wind_power=opts["wind_power"],
-                                      turbulence_power=opts["turbulence_power"], gravity=opts["gravity"]))
+    env = task.make_env(config.task_options, render_mode="rgb_array")
     obs, _ = env.reset(seed=reset_seed)
     images, acted, done_ep, info = [], [], False, {}
     while not done_ep:

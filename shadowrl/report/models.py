@@ -21,9 +21,11 @@ from typing import Any, Callable
 
 import pandas as pd
 
+from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles
 from shadowrl.experiments.cache import RunKey, config_hash, run_dir
-from shadowrl.experiments.runfiles import MODEL_FILE, model_class, task_baseline
+from shadowrl.experiments.runfiles import MODEL_FILE, env_factory, model_class, task_baseline
+from shadowrl.shadow.combined import CombinedPolicy
 
 EVALUATIONS_DIR = "evaluations"
 EVALUATION_VERSION = 2
@@ -41,6 +43,22 @@ def load_model(profile: str, experiment: str, seed: int, data_dir: str):
     # The saved baseline is a pickle by module path, which moves with the code (the go-to-goal baseline left
     # shadowrl.controllers for the reach-avoid task): the task's own baseline stands in for it.
     return model_class(config).load(path, device="cpu", custom_objects={"baseline": task_baseline(config)}), config
+
+
+def evaluate_combined(profile: str, experiment: str, seed: int, data_dir: str, test_seed_offset: int,
+                      policy_of: Callable[[Any], CombinedPolicy] = CombinedPolicy) -> tuple[Any, dict[str, float], dict[str, float]]:
+    """π^c and π^b of a run's saved model on the test set drawn from ``test_seed_offset``: ``(model, π^c summary, π^b summary)``.
+
+    ``policy_of(model)`` builds the deployed policy, where an evaluation-time change (a margin, a threshold η) goes."""
+    config = profiles.load(profile).config(experiment)
+    env_fn = env_factory(config)
+    evaluator = ScenarioEvaluator(env_fn, make_test_set(env_fn, config.test_episodes, seed_offset=test_seed_offset))
+    try:
+        model, _ = load_model(profile, experiment, seed, data_dir)
+        policy = policy_of(model)
+        return model, evaluator.run(policy.predict).summary(), evaluator.run(policy.baseline_policy()).summary()
+    finally:
+        evaluator.close()
 
 
 def _sha256(path: str) -> str:

@@ -28,7 +28,7 @@ from shadowrl.shadow.agent_switch import (
     AgentDecisionWrapper,
     check_choice,
 )
-from shadowrl.shadow.q_switch import check_warmup
+from shadowrl.shadow.q_switch import WARMUPS
 
 PRESETS = ("default", "paper")
 """Named settings of the shadow-mode learners: the package's confirmed default, and the paper's literal reading."""
@@ -98,7 +98,7 @@ class AgentDecisionMixin:
         **kwargs: Any,
     ) -> None:
         self.preset = check_preset(preset)
-        self.warmup = check_warmup(warmup)
+        self.warmup = check_choice("warmup", warmup, WARMUPS)
         settings = AGENT_DECISION_PRESETS[self.preset]
         policy_kwargs = dict(policy_kwargs or {})
         policy_kwargs.setdefault("decision_gradient", decision_gradient or settings["decision_gradient"])

@@ -30,6 +30,7 @@ from gymnasium import spaces
 from stable_baselines3 import DDPG, SAC, TD3
 
 from shadowrl.controllers import ControllerLike, act
+from shadowrl.shadow.agent_switch import check_choice
 from shadowrl.shadow.prefix import store_prefix_transitions
 
 BOOTSTRAPS = ("actor", "switch")
@@ -39,12 +40,6 @@ SWITCHES = ("q",)
 WARMUPS = ("switch", "baseline")
 """Who acts during SB3's random warm-up (``learning_starts``): ``switch``, the switch decides as on any step (an
 untrained switch hands the system random actions); ``baseline``, π^b acts until learning starts."""
-
-
-def check_warmup(warmup: str) -> str:
-    if warmup not in WARMUPS:
-        raise ValueError(f"warmup must be one of {WARMUPS}, got {warmup!r}")
-    return warmup
 
 
 @dataclass(frozen=True)
@@ -157,7 +152,7 @@ class QSwitchMixin:
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
-        self.warmup = check_warmup(warmup)
+        self.warmup = check_choice("warmup", warmup, WARMUPS)
         if preset not in Q_SWITCH_PRESETS:
             raise ValueError(f"preset must be one of {tuple(Q_SWITCH_PRESETS)}, got {preset!r}")
         settings = Q_SWITCH_PRESETS[preset]

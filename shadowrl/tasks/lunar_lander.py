@@ -19,7 +19,7 @@ here), and Gymnasium's box2d module imports ``pygame``; both are in the ``lunar`
 from __future__ import annotations
 
 from types import SimpleNamespace
-from typing import Any, Mapping
+from typing import Any, Mapping, Optional
 
 import gymnasium as gym
 import numpy as np
@@ -98,8 +98,10 @@ def _check(options: Mapping[str, Any]) -> None:
         raise ValueError(f"option 'gravity' must be a number in ({GRAVITY_RANGE[0]:g}, {GRAVITY_RANGE[1]:g}), got {g!r}")
 
 
-def make_env(options: Mapping[str, Any]) -> gym.Env:
-    env = gym.make(ENV_ID, enable_wind=bool(options["enable_wind"]), wind_power=float(options["wind_power"]),
+def make_env(options: Mapping[str, Any], render_mode: Optional[str] = None) -> gym.Env:
+    """The lander with the task's options, its outcomes in ``info`` and a replayable reset (``render_mode="rgb_array"``
+    for frames)."""
+    env = gym.make(ENV_ID, render_mode=render_mode, enable_wind=bool(options["enable_wind"]), wind_power=float(options["wind_power"]),
                    turbulence_power=float(options["turbulence_power"]), gravity=float(options["gravity"]))
     return SeededReset(LanderOutcome(env))
 
