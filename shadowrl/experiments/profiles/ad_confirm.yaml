@@ -28,6 +28,9 @@ variants:
   twin_min_invert_linear:
     n_critics: 2
     decision_gradient: inverting_linear
+    # Added 2026-12-18 (issue 25, section 3): the eta trade-off needs these models. The two runs done before this
+    # line were rerun with it; their eval.csv came out identical (docs/decisions.md, "Confirming the chosen variant").
+    save_model: true
 variant_experiments:
   # Narrowed 2026-12-17, before its remaining runs (docs/decisions.md, "Confirming the chosen variant"): the DDPG form
   # is judged on the two experiments the paper plots in Fig. 3 (issue 25).
