@@ -203,6 +203,11 @@ def test_changed_config_marks_run_stale(tmp_path):
     cfg["defaults"]["learning_rate"] = 5e-4
     path.write_text(yaml.safe_dump(cfg))
     assert [s for _, s in plan(profiles.load(str(path)), TWO[:1], data)] == ["stale"]
+    # Turning on save_model changes the config too: the run is stale (retrained), not "corrupt".
+    cfg = yaml.safe_load(open(profiles.load("smoke").path))
+    cfg.setdefault("overrides", {}).setdefault(TWO[0], {})["save_model"] = not profiles.load("smoke").config(TWO[0]).save_model
+    path.write_text(yaml.safe_dump(cfg))
+    assert [s for _, s in plan(profiles.load(str(path)), TWO[:1], data)] == ["stale"]
 
 
 def test_failed_run_is_reported_and_others_finish(tmp_path, monkeypatch):

@@ -110,10 +110,10 @@ def status(data_dir: str, key: RunKey, config: ExperimentConfig) -> str:
         return "corrupt"
     if any(not os.path.exists(os.path.join(path, name)) or not os.path.getsize(os.path.join(path, name)) for name in REQUIRED):
         return "corrupt"
-    if config.save_model and not os.path.exists(os.path.join(path, "model.zip")):
-        return "corrupt"
     if done.get("config_hash") != config_hash(config):
         return "stale"
+    if config.save_model and not os.path.exists(os.path.join(path, "model.zip")):
+        return "corrupt"
     return "done"
 
 
