@@ -40,6 +40,7 @@ seed = 0
 agent_critics = 1
 decision_gradient = "plain"
 agent_algo = "ddpg"
+train_log = "../build/tutorial_train.csv"  # one row per training episode: return, regret against the baseline
 
 # %%
 import gymnasium as gym
@@ -53,7 +54,7 @@ from shadowrl.notebooks import check_tutorial_parameters
 
 check_tutorial_parameters(switch=switch, train_steps=train_steps, net_arch=net_arch, q_margin=q_margin, eta=eta, lam=lam,
                           prefix_high=prefix_high, seed=seed, agent_critics=agent_critics, decision_gradient=decision_gradient,
-                          agent_algo=agent_algo)
+                          agent_algo=agent_algo, train_log=train_log)
 th.set_num_threads(1)
 
 # %% [markdown]
@@ -224,7 +225,7 @@ else:
         from shadowrl.networks import invert_decision_gradients
 
         invert_decision_gradients(model, decision_gradient)
-regret = TrainingEpisodeLogger(lambda: gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, "../build/tutorial_train.csv")
+regret = TrainingEpisodeLogger(lambda: gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, train_log)
 model.learn(train_steps, callback=[regret, Watch(regret, every=min(1000, train_steps))], progress_bar=True);
 
 # %% [markdown]

@@ -210,7 +210,8 @@ def _kernel_config() -> Any:
 
 
 def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_margin: Any, eta: Any, lam: Any, prefix_high: Any, seed: Any,
-                              agent_critics: Any = 1, decision_gradient: Any = "plain", agent_algo: Any = "ddpg") -> None:
+                              agent_critics: Any = 1, decision_gradient: Any = "plain", agent_algo: Any = "ddpg",
+                              train_log: Any = "train.csv") -> None:
     """The tutorial's parameters, each checked with an error that names it."""
     from shadowrl.experiments.config import _is_int as _int
     from shadowrl.experiments.config import _is_num as _num
@@ -239,6 +240,8 @@ def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_ma
         raise ValueError(f"tutorial parameter 'decision_gradient' must be one of {DECISION_GRADIENTS}, got {decision_gradient!r}")
     if agent_algo not in TUTORIAL_AGENT_ALGOS:
         raise ValueError(f"tutorial parameter 'agent_algo' must be one of {TUTORIAL_AGENT_ALGOS}, got {agent_algo!r}")
+    if not (isinstance(train_log, str) and train_log.endswith(".csv")):
+        raise ValueError(f"tutorial parameter 'train_log' must be a path ending in .csv, got {train_log!r}")
 
 
 TUTORIAL_SWITCHES = ("q", "agent", "residual", "jsrl")

@@ -6,6 +6,7 @@ import json
 import os
 
 import jupytext
+import pandas as pd
 import pytest
 
 from shadowrl.notebooks import NOTEBOOK_DIR, discover, regenerate, validate_parameters
@@ -131,12 +132,13 @@ def test_tutorial_runs_top_to_bottom_at_a_tiny_budget(tmp_path, exercise):
 
     from shadowrl.notebooks import kernel_name
 
-    params = TUTORIAL_EXERCISES[exercise]
+    params = {**TUTORIAL_EXERCISES[exercise], "train_log": str(tmp_path / "train.csv")}  # not into the repository's build/
     out = tmp_path / "tutorial.ipynb"
     pm.execute_notebook(NOTEBOOKS[0], str(out), parameters=params, cwd=NOTEBOOK_DIR, kernel_name=kernel_name(), progress_bar=False)
     text = json.dumps(json.load(open(out)))
     deployed = {"residual": "residual RL", "jsrl": "jump-start RL"}.get(params.get("switch"), "pi^c")
     assert f"{deployed}: goal reached" in text and "agent share" in text
+    assert len(pd.read_csv(params["train_log"])) >= 1
 
 
 def test_tutorial_parameters_are_checked():
@@ -146,7 +148,7 @@ def test_tutorial_parameters_are_checked():
     check_tutorial_parameters(**good)
     for name, bad in (("switch", "both"), ("train_steps", 0), ("net_arch", []), ("q_margin", -1), ("eta", 2), ("lam", -0.5),
                       ("prefix_high", -1), ("seed", 1.5), ("agent_critics", 3),
-                      ("decision_gradient", "linear"), ("agent_algo", "sac")):
+                      ("decision_gradient", "linear"), ("agent_algo", "sac"), ("train_log", "log.txt")):
         with pytest.raises(ValueError, match=name):
             check_tutorial_parameters(**{**good, name: bad})
 
