@@ -126,3 +126,41 @@ def test_warmup_baseline_keeps_the_random_warm_up_actions_off_the_system(switch)
     assert counts["baseline"][0] == 0 and counts["switch"][0] > 30
     with pytest.raises(ValueError, match="warmup"):
         ShadowDDPG("MlpPolicy", make_shadow_env(gym.make("Pendulum-v1"), controller, switch="q"), baseline=controller, warmup="never")
+
+
+def _rule_inputs(ddpg_reach_avoid: list[int], ddpg_seeds: int = 5):
+    """Synthetic ``per_seed`` runs (every form above π^b on Pendulum in 5 of 5) and an ``ad_confirm`` table in which
+    the TD3 form is above π^b in 5 of 5 seeds and the DDPG form in the given counts, per Fig. 3 experiment."""
+    import pandas as pd
+
+    from shadowrl.report import own_system
+
+    runs = pd.DataFrame([{"experiment": e, "seed": s, "return": -100.0, "baseline return": -1000.0}
+                         for e in own_system.ARMS for s in range(5, 10)])
+    rows = []
+    for variant, counts, seeds in (("td3_invert_linear", [5, 5], 5), ("twin_min_invert_linear", ddpg_reach_avoid, ddpg_seeds)):
+        for experiment, k in zip(own_system.FIG3, counts):
+            rows.append({"variant": variant, "experiment": experiment, "seeds": seeds, "seeds above π^b": f"{k} of {seeds}"})
+    return runs, pd.DataFrame(rows)
+
+
+def test_the_default_rule_says_whether_the_fix_needs_td3():
+    from shadowrl.report import own_system
+
+    _, sentence, cls = own_system.default_rule(*_rule_inputs([5, 4]))
+    assert cls == "AgentDecisionDDPG" and "does not need TD3" in sentence
+    _, sentence, cls = own_system.default_rule(*_rule_inputs([5, 3]))
+    assert cls == "AgentDecisionTD3" and "needs TD3" in sentence and "reach-avoid" in sentence and "does not need" not in sentence
+    _, sentence, cls = own_system.default_rule(*_rule_inputs([2, 1], ddpg_seeds=2))
+    assert cls == own_system.INTERIM_DEFAULT and "cannot choose yet" in sentence
+
+
+def test_readme_example_uses_the_form_the_rule_chose():
+    """The README's own-system example shows the agent-decision class that the shipped runs make the default."""
+    from shadowrl.report import own_system, variant_confirmation
+
+    data_dir = os.path.join(ROOT, "data")
+    confirm, _, _, _ = variant_confirmation.confirmation(data_dir)
+    _, _, cls = own_system.default_rule(own_system.per_seed(data_dir), confirm)
+    shown = re.search(r"^agent_model = (\w+)\(", _example(), re.M)
+    assert shown and shown.group(1) == cls, (shown and shown.group(1), cls)

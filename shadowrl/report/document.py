@@ -351,7 +351,7 @@ def own_system_section(data_dir: str, figures_dir: str, confirm: pd.DataFrame) -
     if table.empty:
         return OWN_SYSTEM_TEMPLATE.format(status=status, table="No run has landed yet.", verdicts="", rule="", choice="")
     analysis.write_table(table, "own_system", tables_dir(figures_dir), caption="The library's defaults and the paper's readings on Pendulum + PD.")
-    rule, choice = own_system.default_rule(runs, confirm)
+    rule, choice, _ = own_system.default_rule(runs, confirm)
     verdicts = "\n".join(f"- {line}" for line in own_system.verdict_lines(runs))
     rule_lines = "\n".join(f"- {line}" for line in rule)
     summary = (f"On Pendulum with the PD controller (profile `own_system`, {status.split(';')[0].rstrip('.')}; table "

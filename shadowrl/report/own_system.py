@@ -100,20 +100,29 @@ def _reach_avoid(confirm: pd.DataFrame, variant: str) -> str:
     return f"{state} ({'; '.join(parts)})"
 
 
-def default_rule(runs: pd.DataFrame, confirm: pd.DataFrame) -> tuple[list[str], str]:
+INTERIM_DEFAULT = "AgentDecisionTD3"
+"""What the README shows while the rule cannot choose: the form confirmed in 30 of 30 held-out reach-avoid runs."""
+
+
+def default_rule(runs: pd.DataFrame, confirm: pd.DataFrame) -> tuple[list[str], str, str]:
     """Per candidate, whether it serves each system judged so far (``runs``: :func:`per_seed`; ``confirm``: the
-    ``ad_confirm`` table); and the rule's choice, or why it cannot choose yet."""
-    lines, served, judged = [], {}, True
+    ``ad_confirm`` table); the rule's sentence (which also says whether the fix needs TD3, issue 25), and the class
+    the README's example must use."""
+    lines, served, judged, failures = [], {}, True, {}
     for name, (variant, experiment) in CANDIDATES.items():
         ra, pend = _reach_avoid(confirm, variant), serves(runs, experiment)
         lines.append(f"`{name}`: reach-avoid (held-out, Fig. 3 experiments) {ra}; Pendulum + PD {pend}")
         judged &= not (ra.startswith("not judged") or pend.startswith("not judged"))
         served[name] = ra.startswith("serves") and pend.startswith("serves")
+        failures[name] = [f"{system} ({verdict[verdict.index('(') + 1:-1]})" for system, verdict in (("reach-avoid", ra), ("Pendulum + PD", pend))
+                          if verdict.startswith("does not serve")]
     if not judged:
-        return lines, ("The rule cannot choose yet; until it can, the README shows `AgentDecisionTD3`, the form confirmed in 30 of 30 "
-                       "held-out reach-avoid runs (the lunar lander, the third system, comes with issue 27).")
+        return lines, (f"The rule cannot choose yet; until it can, the README shows `{INTERIM_DEFAULT}`, the form confirmed in 30 of 30 "
+                       "held-out reach-avoid runs (the lunar lander, the third system, comes with issue 27)."), INTERIM_DEFAULT
     if served["AgentDecisionDDPG"]:
-        return lines, "By the rule, the default is the simpler form, `AgentDecisionDDPG` (it serves every system judged)."
+        return lines, ("**The fix does not need TD3**: DDPG with two critics (their minimum in the target) and the bounded decision "
+                       "serves every system judged. By the rule, the default is the simpler form, `AgentDecisionDDPG`."), "AgentDecisionDDPG"
     if served["AgentDecisionTD3"]:
-        return lines, "By the rule, the default is `AgentDecisionTD3` (it serves every system judged; `AgentDecisionDDPG` does not)."
-    return lines, "Neither form serves every system judged; the rule keeps `AgentDecisionTD3`."
+        return lines, ("**On the systems judged, the fix needs TD3**: `AgentDecisionDDPG` does not serve "
+                       f"{' or '.join(failures['AgentDecisionDDPG'])}. By the rule, the default is `AgentDecisionTD3`."), "AgentDecisionTD3"
+    return lines, "Neither form serves every system judged; the rule keeps `AgentDecisionTD3`.", "AgentDecisionTD3"
