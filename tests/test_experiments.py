@@ -117,6 +117,7 @@ def test_smoke_sweep_then_resume_skips_done_runs(tmp_path, capsys):
     run = os.path.join(data, "smoke", "q_switch_sparse_eps002", "seed_0")
     meta = json.load(open(os.path.join(run, "meta.json")))
     assert meta["config"]["name"] == "q_switch_sparse_eps002" and meta["steps"] == 300 and meta["torch_threads"] == 1
+    assert meta["cpu_model"] and meta["cpu_capability"] == __import__("torch").backends.cpu.get_cpu_capability()
     assert {"git_commit", "versions", "host", "wall_time_s", "steps_per_s"} <= set(meta)
     assert os.path.exists(os.path.join(run, "model.zip"))  # save_model experiment
     assert not os.path.exists(os.path.join(data, "smoke", "agent_only_sparse_eps002", "seed_0", "model.zip"))

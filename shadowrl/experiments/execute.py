@@ -79,6 +79,7 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
         "host": socket.gethostname(),
         "platform": platform.platform(),
         "cpu": platform.processor() or platform.machine(),
+        **_cpu_kernels(),
         "torch_threads": _torch_threads(),
         "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
         **timing,
@@ -89,6 +90,21 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
         shutil.rmtree(final)
     os.replace(tmp, final)
     return meta
+
+
+def _cpu_kernels() -> dict[str, str]:
+    """The CPU model and the vector kernels torch picked on it. Float rounding follows them: the same seed and
+    code gave the same numbers on one machine, and differed from the 8th digit of the first evaluation on a
+    machine whose kernels differ (docs/decisions.md, "Confirming the chosen variant", 2026-12-18)."""
+    import torch
+
+    model = ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            model = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), "")
+    except OSError:
+        pass
+    return {"cpu_model": model or platform.processor() or platform.machine(), "cpu_capability": torch.backends.cpu.get_cpu_capability()}
 
 
 def _torch_threads() -> int:
