@@ -9,12 +9,20 @@ from shadowrl.report import eta_tradeoff
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def test_without_the_saved_models_it_says_how_many_are_there():
-    table = eta_tradeoff.tradeoff(os.path.join(ROOT, "data"))
-    have, total = eta_tradeoff.models_present(os.path.join(ROOT, "data"))
-    assert total == 10 and (table.empty or have == total)
-    if table.empty:
-        assert f"{have} of 10 are there" in eta_tradeoff.summary(table, os.path.join(ROOT, "data"))
+def test_the_shipped_tradeoff_counts_its_models():
+    """Read from the stored evaluations beside the shipped models: one row per model and η, and the text says
+    how many of the 10 planned models it rests on."""
+    data = os.path.join(ROOT, "data")
+    table = eta_tradeoff.tradeoff(data)
+    have, total = eta_tradeoff.models_present(data)
+    assert total == 10 and len(table) == have * len(eta_tradeoff.ETAS)
+    text = eta_tradeoff.summary(table, data)
+    if have == 0:
+        assert "0 of 10 are there" in text
+    elif have < total:
+        assert text.startswith(f"**Interim, {have} of 10 saved models**")
+    else:
+        assert "Interim" not in text
 
 
 def test_a_raised_threshold_never_hands_the_agent_more_steps(tmp_path, monkeypatch):
@@ -30,6 +38,12 @@ def test_a_raised_threshold_never_hands_the_agent_more_steps(tmp_path, monkeypat
     monkeypatch.setattr(eta_tradeoff, "PROFILE", str(path))
     assert sweep(str(path), workers=1, data_dir=data).ok
     assert eta_tradeoff.models_present(data) == (2, 2)
+    # one model gone: the trade-off rests on the other and says it is interim
+    os.remove(os.path.join(data, "ad_tiny", f"{eta_tradeoff.RANKED[1]}-twin_min_invert_linear", "seed_5", "model.zip"))
+    partial = eta_tradeoff.tradeoff(data, etas=(0.5,))
+    assert list(partial.experiment) == [eta_tradeoff.RANKED[0]]
+    assert eta_tradeoff.summary(partial, data).startswith("**Interim, 1 of 2 saved models**")
+    assert sweep(str(path), workers=1, data_dir=data).ok  # the run without its model is trained again
     table = eta_tradeoff.tradeoff(data, etas=(0.0, 0.5, 0.9, 1.0))
     assert len(table) == 8
     for _, g in table.groupby("experiment"):

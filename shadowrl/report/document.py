@@ -279,7 +279,8 @@ def eta_section(data_dir: str, figures_dir: str) -> str:
     if table.empty:
         return text
     mean = table.groupby(["experiment", "eta"])[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().round(3).reset_index()
-    analysis.write_table(mean, "eta_tradeoff", tables_dir(figures_dir), caption="π^c against the deployment threshold η (mean over seeds 5-9).")
+    seeds = "; ".join(f"{e}: seeds {', '.join(str(v) for v in sorted(g.seed.unique()))}" for e, g in table.groupby("experiment", sort=False))
+    analysis.write_table(mean, "eta_tradeoff", tables_dir(figures_dir), caption=f"π^c against the deployment threshold η (mean over the saved models: {seeds}).")
     eta_tradeoff.figure(table, figures_dir)
     return text + "\n\n" + mean.to_markdown(index=False) + "\n\nPer seed: `figures/eta_tradeoff.png`."
 

@@ -34,6 +34,11 @@ def _experiment(experiment: str, variant: str) -> str:
     return f"{experiment}{profiles.VARIANT_SEP}{variant}"
 
 
+def _planned(variant: str = VARIANT) -> int:
+    prof = profiles.load(PROFILE)
+    return sum(len(prof.config(_experiment(e, variant)).seeds) for e in RANKED)
+
+
 def models_present(data_dir: str, variant: str = VARIANT) -> tuple[int, int]:
     """(runs of the Fig. 3 experiments with a saved model, runs planned)."""
     prof = profiles.load(PROFILE)
@@ -55,15 +60,16 @@ def _evaluate(name: str, seed: int, data_dir: str, eta: float) -> dict[str, Any]
 
 
 def tradeoff(data_dir: str, etas: Sequence[float] = ETAS, variant: str = VARIANT) -> pd.DataFrame:
-    """One row per (experiment, seed, η) once every model is there; empty before."""
-    have, total = models_present(data_dir, variant)
-    if have < total:
-        return pd.DataFrame()
+    """One row per (experiment, seed, η) for every saved model there is (:func:`summary` says how many of the
+    planned ones); empty without any."""
     prof = profiles.load(PROFILE)
+    done = {(e, s): path for e, s, path in analysis.done_runs(prof, data_dir)}
     rows = []
     for experiment in RANKED:
         name = _experiment(experiment, variant)
         for seed in prof.config(name).seeds:
+            if (name, seed) not in done or not os.path.exists(os.path.join(done[(name, seed)], MODEL_FILE)):
+                continue
             for eta in etas:
                 row = stored_evaluation(prof, name, seed, data_dir, "eta_tradeoff", {"eta": float(eta)},
                                         lambda name=name, seed=seed, eta=eta: _evaluate(name, seed, data_dir, eta))
@@ -81,6 +87,7 @@ def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
         how = (f"make them with `python -m shadowrl sweep --profile {prof.name}`" if keeps else
                f"the profile `{prof.name}` does not keep this variant's models yet: its `save_model` is false")
         return f"The η trade-off needs the saved models of `{variant}` on the two Fig. 3 experiments: {have} of {total} are there ({how})."
+    have, total = models_present(data_dir, variant)
     parts = []
     for experiment, g in table.groupby("experiment", sort=False):
         mean = g.groupby("eta")[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().reset_index()
@@ -96,7 +103,12 @@ def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
         above = int((per_seed.goal_rate > per_seed.baseline_goal_rate).sum())
         parts.append(f"{experiment}: from η = {first.eta:g} the mean agent share is {first.agent_share:.2f}, and π^c keeps a goal rate of "
                      f"{first.goal_rate:.2f} (π^b: {base:.2f}; above π^b in {above} of {len(per_seed)} seeds)")
-    return "; ".join(parts) + "."
+    text = "; ".join(parts) + "."
+    if have < total:
+        per = ", ".join(f"{e}: {int(g.seed.nunique())} seeds" for e, g in table.groupby("experiment", sort=False))
+        text = (f"**Interim, {have} of {total} saved models** ({per}; make the rest with "
+                f"`python -m shadowrl sweep --profile {profiles.load(PROFILE).name}`). " + text)
+    return text
 
 
 def figure(table: pd.DataFrame, figures_dir: str):
@@ -119,7 +131,9 @@ def figure(table: pd.DataFrame, figures_dir: str):
         ax.set_title(experiment, fontsize=9)
     axes[0][0].set_ylabel("π^c goal rate")
     axes[0][-1].legend(fontsize=7)
-    fig.suptitle(f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment, no retraining", fontsize=10)
+    models, planned = len(table[["experiment", "seed"]].drop_duplicates()), _planned()
+    fig.suptitle(f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment, no retraining"
+                 + ("" if models == planned else f" (interim: {models} of {planned} models)"), fontsize=10)
     fig.tight_layout()
     plots.save_figure(fig, "eta_tradeoff", figures_dir)
     return fig
