@@ -46,8 +46,10 @@ def main(argv=None) -> int:
     parser.add_argument("--steps", type=int, default=2000)
     args = parser.parse_args(argv)
     path = f"data/{args.profile}/{args.experiment}/seed_{args.seed}/eval.csv"
-    shipped = pd.read_csv(io.StringIO(subprocess.run(["git", "show", f"{args.committed_at}:{path}"], cwd=ROOT, check=True,
-                                                     capture_output=True, text=True).stdout))
+    shown = subprocess.run(["git", "show", f"{args.committed_at}:{path}"], cwd=ROOT, capture_output=True, text=True)
+    if shown.returncode:
+        parser.error(f"--committed-at {args.committed_at}: no {path} there ({shown.stderr.strip()})")
+    shipped = pd.read_csv(io.StringIO(shown.stdout))
     rows = [shipped[shipped.timesteps == 0][["policy", "return_mean", "agent_share"]].assign(source=f"committed at {args.committed_at}")]
     for commit in args.commit:
         tree = tempfile.mkdtemp(prefix="probe_")
