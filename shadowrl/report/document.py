@@ -222,7 +222,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     summary = summary_table(table, confirm_table, confirm_verdicts, DEFAULT_AGENT_DECISION_VARIANT)
     analysis.write_table(summary, "reproduction_summary", tables_dir(figures_dir),
                          caption="The paper's claims: the paper's number, ours with its literal reading and with the package's default.")
-    agent_decision = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n"
+    agent_decision = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n" + machines_section(data_dir, figures_dir)
     own_system_text = own_system_section(data_dir, figures_dir, confirm_table)
     calibration_text = calibration_section(data_dir, figures_dir, curves)
     from shadowrl.report import lunar_lander
@@ -283,6 +283,19 @@ def eta_section(data_dir: str, figures_dir: str) -> str:
     analysis.write_table(mean, "eta_tradeoff", tables_dir(figures_dir), caption=f"π^c against the deployment threshold η (mean over the saved models: {seeds}).")
     eta_tradeoff.figure(table, figures_dir)
     return text + "\n\n" + mean.to_markdown(index=False) + "\n\nPer seed: `figures/eta_tradeoff.png`."
+
+
+def machines_section(data_dir: str, figures_dir: str) -> str:
+    """The same runs on two machines: shipped runs retrained in a later session against the copies kept from before."""
+    from shadowrl.report import machines
+
+    table = machines.compare(data_dir)
+    if table.empty:
+        return ""
+    analysis.write_table(table, "previous_machines", tables_dir(figures_dir),
+                         caption="Shipped runs retrained on a fresh machine, against the runs they replaced (data/previous_machines/).")
+    return ("\n**The same run on two machines** (the determinism check of issue 25; `shadowrl/report/machines.py`): "
+            f"{machines.summary(table)}\n\n{table.to_markdown(index=False)}\n")
 
 
 def agent_decision_section(data_dir: str) -> str:
