@@ -46,7 +46,7 @@ def main(argv=None) -> int:
     parser.add_argument("--steps", type=int, default=2000)
     args = parser.parse_args(argv)
     path = f"data/{args.profile}/{args.experiment}/seed_{args.seed}/eval.csv"
-    shown = subprocess.run(["git", "show", f"{args.committed_at}:{path}"], cwd=ROOT, capture_output=True, text=True)
+    shown = subprocess.run(["git", "show", f"{args.committed_at}:{path}"], cwd=ROOT, capture_output=True, text=True, check=False)
     if shown.returncode:
         parser.error(f"--committed-at {args.committed_at}: no {path} there ({shown.stderr.strip()})")
     shipped = pd.read_csv(io.StringIO(shown.stdout))
@@ -57,12 +57,12 @@ def main(argv=None) -> int:
         try:
             env = {**os.environ, "PYTHONPATH": tree, "OMP_NUM_THREADS": "1"}
             done = subprocess.run([sys.executable, "-c", _CHILD, args.profile, args.experiment, str(args.seed), str(args.steps)],
-                                  cwd=tree, env=env, capture_output=True, text=True)
+                                  cwd=tree, env=env, capture_output=True, text=True, check=False)
             if done.returncode:
                 raise RuntimeError(f"commit {commit}: {done.stderr[-2000:]}")
             rows.append(pd.read_csv(io.StringIO(done.stdout)).assign(source=f"code at {commit}, this machine"))
         finally:
-            subprocess.run(["git", "worktree", "remove", "--force", tree], cwd=ROOT, capture_output=True)
+            subprocess.run(["git", "worktree", "remove", "--force", tree], cwd=ROOT, capture_output=True, check=False)
     table = pd.concat(rows, ignore_index=True)
     with pd.option_context("display.precision", 15, "display.width", 200):
         print(table.pivot(index="source", columns="policy", values="return_mean").to_string())
