@@ -184,6 +184,21 @@ def test_runs_start_longest_expected_first(tmp_path, capsys):
     assert not result.finished and len(result.deferred) == 2
 
 
+def test_time_limit_reads_the_estimates_again_as_runs_land(tmp_path, monkeypatch):
+    """A run that lands updates the estimates (here: from "instant" to a day), so the next run is deferred."""
+    from shadowrl.experiments import sweep as sweep_module
+
+    calls = []
+
+    def estimates(prof, data_dir):
+        calls.append(1)
+        return {name: (1e-3 if len(calls) == 1 else 86_400.0) for name in prof.names()}
+
+    monkeypatch.setattr(sweep_module, "expected_wall_times", estimates)
+    result = sweep("smoke", TWO, workers=1, data_dir=str(tmp_path / "data"), seeds=[0], time_limit_s=3600)
+    assert len(result.finished) == 1 and len(result.deferred) == 1 and len(calls) == 2
+
+
 def test_time_limit_is_checked(capsys):
     for bad in (0, -5, "10", True):
         with pytest.raises(ValueError, match="time_limit_s"):

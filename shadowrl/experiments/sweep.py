@@ -241,7 +241,7 @@ def sweep(
     if todo:
         if backend == "local":
             deadline = None if time_limit_s is None else start + time_limit_s
-            _run_local(todo, workers, data_dir, console, result, expected, deadline)
+            _run_local(todo, workers, data_dir, console, result, expected, deadline, refresh=lambda: expected_wall_times(prof, data_dir))
         else:
             _run_ray(todo, workers, data_dir, ray_address, console, result)
     result.wall_time_s = time.time() - start
@@ -272,10 +272,12 @@ def _record(result: SweepResult, display: _Display, console: Console, run: Run, 
 
 def _run_local(
     todo: list[Run], workers: int, data_dir: str, console: Console, result: SweepResult,
-    expected_s: dict[str, float], deadline: Optional[float] = None,
+    expected_s: dict[str, float], deadline: Optional[float] = None, refresh: Optional[Callable[[], dict[str, float]]] = None,
 ) -> None:
     """Run ``todo`` in order on ``workers`` processes; with a ``deadline`` (epoch seconds), start only the runs
-    that ``expected_s`` says end by it (a run with no estimate starts)."""
+    that ``expected_s`` says end by it (a run with no estimate starts). ``refresh()`` gives the estimates again
+    after each run that lands: the sweep's own runs are the best measure of this machine (an experiment with no
+    done run at the start borrows the profile's mean, which may come from a faster machine)."""
 
     def fits(run: Run) -> bool:
         expected = expected_s.get(run.key.experiment)
@@ -314,6 +316,8 @@ def _run_local(
                     run = pending.pop(fut)
                     error = fut.exception()
                     _record(result, display, console, run, None if error else fut.result(), error)
+                    if refresh is not None and deadline is not None and error is None:
+                        expected_s.update(refresh())
                     submit_next()
 
 
