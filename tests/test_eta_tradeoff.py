@@ -25,7 +25,7 @@ def test_the_shipped_tradeoff_counts_its_models():
         assert "Interim" not in text
 
 
-def test_a_raised_threshold_never_hands_the_agent_more_steps(tmp_path, monkeypatch):
+def test_a_raised_threshold_hands_the_agent_a_subset_of_any_states(tmp_path, monkeypatch):
     from shadowrl.experiments.sweep import sweep
 
     path = tmp_path / "ad_tiny.yaml"
@@ -47,8 +47,20 @@ def test_a_raised_threshold_never_hands_the_agent_more_steps(tmp_path, monkeypat
     table = eta_tradeoff.tradeoff(data, etas=(0.0, 0.5, 0.9, 1.0))
     assert len(table) == 8
     for _, g in table.groupby("experiment"):
-        shares = g.sort_values("eta").agent_share.to_numpy()
-        assert (shares[1:] <= shares[:-1] + 1e-12).all() and shares[-1] == 0.0  # at η = 1 the agent never acts
+        # At η = 1 the agent never acts. Between, the test-set share need not fall: a raised η changes where the
+        # closed loop goes (a saved reach-avoid model gave 0.089 at η = 0.7 and 0.104 at η = 0.8).
+        assert g.sort_values("eta").agent_share.iloc[-1] == 0.0
+    # What does hold: on any fixed set of states, a raised η hands the agent a subset of them.
+    import numpy as np
+
+    from shadowrl.report.models import load_model
+    from shadowrl.shadow.combined import CombinedPolicy
+
+    model, _ = load_model(str(path), f"{eta_tradeoff.RANKED[0]}-twin_min_invert_linear", 5, data)
+    states = np.random.default_rng(0).uniform(0, 10, size=(500, model.observation_space.shape[0])).astype(np.float32)
+    acted = [CombinedPolicy(model, eta=eta).predict(states)[1] for eta in (0.0, 0.3, 0.5, 0.7, 0.9, 1.0)]
+    assert acted[0].any() and not acted[-1].any()
+    assert all((later <= earlier).all() for earlier, later in zip(acted, acted[1:]))
     assert "π^b" in eta_tradeoff.summary(table, data)
     assert eta_tradeoff.figure(table, str(tmp_path / "fig")) is not None
     assert os.path.getsize(tmp_path / "fig" / "eta_tradeoff.png") > 1000

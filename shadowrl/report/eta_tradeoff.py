@@ -6,6 +6,9 @@ steps to the agent. This evaluates saved models of the library's agent-decision 
 the paper plots in Fig. 3 (profile ``ad_confirm``, held-out seeds 5-9 and test set) at a grid of η, evaluation
 only, no retraining, and says at which η the mean agent share falls under 10 % and what goal rate π^c keeps
 there. Each number is a stored evaluation beside the model (:func:`shadowrl.report.models.stored_evaluation`).
+
+On a fixed set of states a raised η hands the agent a subset of them; the test-set agent share need not fall
+with every step of η, because a changed decision changes where the closed loop goes next.
 """
 
 from __future__ import annotations
