@@ -162,8 +162,11 @@ def _run(args: argparse.Namespace) -> int:
     if args.command == "status":
         prof = profiles.load(args.profile)
         expected = plan.expected_wall_times(prof, args.data_dir)
-        table = Table("run", "status", "expected min", title=f"profile {prof.name} in {args.data_dir}")
-        table.columns[0].no_wrap = True
+        table = Table(title=f"profile {prof.name} in {args.data_dir}")
+        # The run's name folds where the console is narrow (a log, a pipe: 80 columns); its state never drops out.
+        table.add_column("run", overflow="fold")
+        table.add_column("status", no_wrap=True, min_width=7)
+        table.add_column("expected min", no_wrap=True, justify="right")
         counts: dict[str, int] = {}
         todo_s = 0.0
         for run, state in plan.plan(prof, args.experiments, args.data_dir, args.seeds):

@@ -312,6 +312,11 @@ def test_cli_list_and_status(tmp_path, capsys):
     assert "q_switch_sparse_eps002" in capsys.readouterr().out
     assert cli_main(["status", "--profile", "smoke", "--data-dir", str(tmp_path)]) == 0
     assert "missing" in capsys.readouterr().out
+    # Long run names on an 80-column console (a pipe): each run's state is still printed.
+    prof = profiles.load("ad_confirm")
+    assert cli_main(["status", "--profile", "ad_confirm", "--data-dir", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("│ missing") == sum(len(prof.config(n).seeds) for n in prof.names())
 
 
 def test_workers_die_with_a_killed_sweep(tmp_path):
