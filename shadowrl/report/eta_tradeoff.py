@@ -127,15 +127,19 @@ def figure(table: pd.DataFrame, figures_dir: str):
     for ax, experiment in zip(axes[0], experiments):
         g = table[table.experiment == experiment]
         for seed, s in g.groupby("seed"):
-            ax.plot(s.agent_share, s.goal_rate, marker=".", lw=1, label=f"seed {seed}")
+            s = s.sort_values("eta")
+            line, = ax.plot(s.agent_share, s.goal_rate, marker=".", lw=1, label=f"seed {seed}")
+            for end in (s.iloc[0], s.iloc[-1]):  # which way η rises along the line
+                ax.annotate(f"η={end.eta:g}", (end.agent_share, end.goal_rate), fontsize=6, color=line.get_color(),
+                            xytext=(3, 3), textcoords="offset points")
         ax.axhline(float(g.baseline_goal_rate.mean()), color="k", ls="--", lw=1, label="π^b")
         ax.axvline(SHARE_TARGET, color="grey", ls=":", lw=1)
-        ax.set_xlabel("agent share (test set)")
+        ax.set_xlabel(f"agent share (test set; dotted: {SHARE_TARGET:.0%})")
         ax.set_title(experiment, fontsize=9)
     axes[0][0].set_ylabel("π^c goal rate")
     axes[0][-1].legend(fontsize=7)
     models, planned = len(table[["experiment", "seed"]].drop_duplicates()), _planned()
-    fig.suptitle(f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment, no retraining"
+    fig.suptitle(f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment,\nno retraining"
                  + ("" if models == planned else f" (interim: {models} of {planned} models)"), fontsize=10)
     fig.tight_layout()
     plots.save_figure(fig, "eta_tradeoff", figures_dir)
