@@ -143,3 +143,18 @@ for shown in (confirm_table, confirm_verdicts):
     if len(shown):
         display(shown)
 Image(filename=f"{figures_dir}/confirmation_{variant_confirmation.CONFIRM_PROFILE}.png") if len(confirm_table) else None
+
+# %% [markdown]
+# ## How far agent decision goes towards "over 90 % baseline steps"
+#
+# The paper says $\pi^c$ beats $\pi^b$ while the baseline acts in over 90 % of steps. For agent decision the share
+# of agent steps at deployment is set by the threshold $\eta$ on $a_{decision}$: here the saved models of the DDPG
+# form (`twin_min_invert_linear`, seeds 5-9, held-out test set) are evaluated at raised $\eta$, with no retraining.
+# Each number is a stored evaluation beside its model, so this cell reads, and computes only what is missing.
+
+# %%
+from shadowrl.report import eta_tradeoff  # noqa: E402
+
+eta_table = eta_tradeoff.tradeoff(data_dir)
+print(eta_tradeoff.summary(eta_table, data_dir))
+eta_tradeoff.figure(eta_table, None) if len(eta_table) else None

@@ -47,6 +47,7 @@ def prepare(profile: Any, data_dir: Any, figures_dir: Any, train_missing: Any, w
     from shadowrl.report.analysis import check_results
 
     validate_parameters(profile, data_dir, figures_dir, train_missing, workers)
+    _inline_figures()
     if experiments:
         if train_missing:  # the runner trains when asked; the report below only reads
             from shadowrl.experiments.sweep import sweep
@@ -56,6 +57,18 @@ def prepare(profile: Any, data_dir: Any, figures_dir: Any, train_missing: Any, w
                 raise RuntimeError(f"training failed for: {', '.join(result.failed)}")
         check_results(profile, list(experiments), data_dir)
     return profiles.load(profile)
+
+
+def _inline_figures() -> None:
+    """In a Jupyter kernel, figures go inline, whatever ``MPLBACKEND`` says (CI and the test suite set ``Agg``,
+    which would leave "<Figure size ...>" text where a figure belongs, in JupyterLab and in papermill's output)."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return
+    shell = get_ipython()
+    if shell is not None and getattr(shell, "kernel", None) is not None:
+        shell.run_line_magic("matplotlib", "inline")
 
 
 TUTORIAL = "00_tutorial.ipynb"

@@ -62,6 +62,7 @@ def test_a_raised_threshold_hands_the_agent_a_subset_of_any_states(tmp_path, mon
     assert acted[0].any() and not acted[-1].any()
     assert all((later <= earlier).all() for earlier, later in zip(acted, acted[1:]))
     assert "π^b" in eta_tradeoff.summary(table, data)
+    assert eta_tradeoff.figure(table, None) is not None and not (tmp_path / "fig").exists()  # notebook 09: shown, not saved
     assert eta_tradeoff.figure(table, str(tmp_path / "fig")) is not None
     assert os.path.getsize(tmp_path / "fig" / "eta_tradeoff.png") > 1000
     again = eta_tradeoff.tradeoff(data, etas=(0.0, 0.5, 0.9, 1.0))  # read back from the stored evaluations

@@ -43,6 +43,21 @@ def test_every_committed_table_regenerates(regenerated):
             assert_same_document((fresh_dir / name).read_text(), open(os.path.join(committed_dir, name)).read(), name)
 
 
+def test_executed_notebooks_show_their_figures(regenerated):
+    """A figure a notebook returns is stored as an image in the executed notebook, once: the inline backend is
+    the kernel's (a module that switched matplotlib to Agg left "<Figure size ...>" text in its place)."""
+    import nbformat
+
+    executed = regenerated / "build" / profiles.SHIPPED_PROFILE
+    for name in ("05_q_switch.ipynb", "07_training_regret.ipynb"):
+        nb = nbformat.read(executed / name, as_version=4)
+        outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+        images = [o for o in outputs if "image/png" in o.get("data", {})]
+        texts = [o for o in outputs if "Figure size" in str(o.get("data", {}).get("text/plain", ""))
+                 and "image/png" not in o.get("data", {})]
+        assert images and not texts, (name, len(images), len(texts))
+
+
 def test_reproduction_report_regenerates(regenerated):
     with open(os.path.join(ROOT, "REPRODUCTION.md")) as f:
         committed = f.read()

@@ -14,7 +14,7 @@ with every step of η, because a changed decision changes where the closed loop 
 from __future__ import annotations
 
 import os
-from typing import Any, Sequence
+from typing import Any, Optional, Sequence
 
 import pandas as pd
 
@@ -114,8 +114,10 @@ def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
     return text
 
 
-def figure(table: pd.DataFrame, figures_dir: str):
-    """π^c's goal rate against its agent share as η rises, one line per seed, per experiment."""
+def figure(table: pd.DataFrame, figures_dir: Optional[str]):
+    """π^c's goal rate against its agent share as η rises, one line per seed, per experiment; saved as
+    ``figures_dir/eta_tradeoff.*`` (REPRODUCTION.md's writer does), or only returned with ``figures_dir=None``
+    (notebook 09 shows it: two notebooks running side by side never write one file)."""
     import matplotlib.pyplot as plt
 
     from shadowrl.report import plots
@@ -142,5 +144,8 @@ def figure(table: pd.DataFrame, figures_dir: str):
     fig.suptitle(f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment,\nno retraining"
                  + ("" if models == planned else f" (interim: {models} of {planned} models)"), fontsize=10)
     fig.tight_layout()
-    plots.save_figure(fig, "eta_tradeoff", figures_dir)
+    if figures_dir is not None:
+        plots.save_figure(fig, "eta_tradeoff", figures_dir)
+    else:
+        plt.close(fig)  # shown once, as the returned object (as save_figure does)
     return fig

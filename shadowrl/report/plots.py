@@ -5,19 +5,18 @@ from __future__ import annotations
 import os
 from typing import Any, Collection, Optional, Sequence
 
-import matplotlib
+# No matplotlib.use() here: in a Jupyter kernel it would replace the inline backend, and every figure a notebook
+# returns would show as "<Figure size ...>" text. Without a display, matplotlib falls back to Agg by itself.
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import seaborn as sns
+from matplotlib.colors import ListedColormap, TwoSlopeNorm
+from matplotlib.patches import Circle
+from matplotlib.ticker import FuncFormatter, MaxNLocator
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import seaborn as sns  # noqa: E402
-from matplotlib.colors import ListedColormap, TwoSlopeNorm  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
-from matplotlib.ticker import FuncFormatter, MaxNLocator  # noqa: E402
-
-from shadowrl.report import analysis  # noqa: E402
-from shadowrl.tasks.reach_avoid.decision_map import DecisionGrid  # noqa: E402
+from shadowrl.report import analysis
+from shadowrl.tasks.reach_avoid.decision_map import DecisionGrid
 from shadowrl.tasks.reach_avoid.env import draw_scenario  # noqa: E402
 
 POLICY_LABEL = {"agent": r"$\pi^a$", "baseline": r"$\pi^b$", "combined": r"$\pi^c$"}

@@ -311,10 +311,7 @@ class ReachAvoidEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.backends.backend_agg import FigureCanvasAgg  # its own canvas: the session's backend is left alone
         from matplotlib.figure import Figure
 
         fig = Figure(figsize=(4, 4), dpi=100)
