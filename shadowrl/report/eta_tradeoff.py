@@ -104,11 +104,11 @@ def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
         first = under.iloc[0]
         per_seed = g[g.eta == first.eta]
         above = int((per_seed.goal_rate > per_seed.baseline_goal_rate).sum())
-        parts.append(f"{experiment}: from η = {first.eta:g} the mean agent share is {first.agent_share:.2f}, and π^c keeps a goal rate of "
+        parts.append(f"{experiment}: from η = {first.eta:g} the mean agent share is {first.agent_share:.1%}, and π^c keeps a goal rate of "
                      f"{first.goal_rate:.2f} (π^b: {base:.2f}; above π^b in {above} of {len(per_seed)} seeds)")
     text = "; ".join(parts) + "."
     if have < total:
-        per = ", ".join(f"{e}: {int(g.seed.nunique())} seeds" for e, g in table.groupby("experiment", sort=False))
+        per = ", ".join(f"{e}: {n} seed{'s' if n != 1 else ''}" for e, n in table.groupby("experiment", sort=False).seed.nunique().items())
         text = (f"**Interim, {have} of {total} saved models** ({per}; make the rest with "
                 f"`python -m shadowrl sweep --profile {profiles.load(PROFILE).name}`). " + text)
     return text
@@ -138,8 +138,8 @@ def figure(table: pd.DataFrame, figures_dir: Optional[str]):
         ax.axvline(SHARE_TARGET, color="grey", ls=":", lw=1)
         ax.set_xlabel(f"agent share (test set; dotted: {SHARE_TARGET:.0%})")
         ax.set_title(experiment, fontsize=9)
+        ax.legend(fontsize=7, loc="lower right")  # per panel: the panels need not hold the same seeds
     axes[0][0].set_ylabel("π^c goal rate")
-    axes[0][-1].legend(fontsize=7)
     models, planned = len(table[["experiment", "seed"]].drop_duplicates()), _planned()
     fig.suptitle(f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment,\nno retraining"
                  + ("" if models == planned else f" (interim: {models} of {planned} models)"), fontsize=10)
