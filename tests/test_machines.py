@@ -56,9 +56,9 @@ def test_the_shipped_copies_differ_only_where_a_network_runs():
     table = machines.compare(data)
     assert len(machines.previous_runs(data)) >= 2 and len(table) >= 1
     for key in machines.previous_runs(data):
-        if key.__str__() not in set(table.run):
+        if str(key) not in set(table.run):
             continue
-        before = pd.read_csv(os.path.join(data, machines.PREVIOUS_DIR, key.profile, key.experiment, f"seed_{key.seed}", "eval.csv"))
+        before = pd.read_csv(os.path.join(run_dir(os.path.join(data, machines.PREVIOUS_DIR), key), "eval.csv"))
         now = pd.read_csv(os.path.join(run_dir(data, key), "eval.csv"))
         b, n = (df[df.policy == "baseline"].reset_index(drop=True)[machines.NUMBERS] for df in (before, now))
         pd.testing.assert_frame_equal(b, n, check_exact=True)

@@ -94,7 +94,7 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
 
 def _cpu_kernels() -> dict[str, str]:
     """The CPU model and the vector kernels torch picked on it. Float rounding follows them: the same seed and
-    code gave the same numbers on one machine, and differed from the 8th digit of the first evaluation on a
+    code gave the same numbers on one machine, and differed from the 10th digit of the first evaluation on a
     machine whose kernels differ (docs/decisions.md, "Confirming the chosen variant", 2026-12-18)."""
     import torch
 

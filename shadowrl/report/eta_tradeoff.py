@@ -37,22 +37,22 @@ def _experiment(experiment: str, variant: str) -> str:
     return f"{experiment}{profiles.VARIANT_SEP}{variant}"
 
 
-def _planned(variant: str = VARIANT) -> int:
+def _planned(variant: str = VARIANT) -> list[tuple[str, str, int]]:
+    """``(experiment, variant's experiment name, seed)`` of every run the trade-off is drawn from."""
     prof = profiles.load(PROFILE)
-    return sum(len(prof.config(_experiment(e, variant)).seeds) for e in RANKED)
+    return [(e, _experiment(e, variant), seed) for e in RANKED for seed in prof.config(_experiment(e, variant)).seeds]
+
+
+def _saved(data_dir: str, variant: str = VARIANT) -> list[tuple[str, str, int]]:
+    """The planned runs that are done and kept their model."""
+    done = {(e, s): path for e, s, path in analysis.done_runs(profiles.load(PROFILE), data_dir)}
+    return [(e, name, seed) for e, name, seed in _planned(variant)
+            if (name, seed) in done and os.path.exists(os.path.join(done[(name, seed)], MODEL_FILE))]
 
 
 def models_present(data_dir: str, variant: str = VARIANT) -> tuple[int, int]:
     """(runs of the Fig. 3 experiments with a saved model, runs planned)."""
-    prof = profiles.load(PROFILE)
-    have, total = 0, 0
-    done = {(e, s): path for e, s, path in analysis.done_runs(prof, data_dir)}
-    for experiment in RANKED:
-        name = _experiment(experiment, variant)
-        for seed in prof.config(name).seeds:
-            total += 1
-            have += int((name, seed) in done and os.path.exists(os.path.join(done[(name, seed)], MODEL_FILE)))
-    return have, total
+    return len(_saved(data_dir, variant)), len(_planned(variant))
 
 
 def _evaluate(name: str, seed: int, data_dir: str, eta: float) -> dict[str, Any]:
@@ -66,31 +66,25 @@ def tradeoff(data_dir: str, etas: Sequence[float] = ETAS, variant: str = VARIANT
     """One row per (experiment, seed, η) for every saved model there is (:func:`summary` says how many of the
     planned ones); empty without any."""
     prof = profiles.load(PROFILE)
-    done = {(e, s): path for e, s, path in analysis.done_runs(prof, data_dir)}
     rows = []
-    for experiment in RANKED:
-        name = _experiment(experiment, variant)
-        for seed in prof.config(name).seeds:
-            if (name, seed) not in done or not os.path.exists(os.path.join(done[(name, seed)], MODEL_FILE)):
-                continue
-            for eta in etas:
-                row = stored_evaluation(prof, name, seed, data_dir, "eta_tradeoff", {"eta": float(eta)},
-                                        lambda name=name, seed=seed, eta=eta: _evaluate(name, seed, data_dir, eta))
-                rows.append({"experiment": experiment, "seed": seed, "eta": float(eta),
-                             **{k: float(row[k]) for k in ("goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return")}})
+    for experiment, name, seed in _saved(data_dir, variant):
+        for eta in etas:
+            row = stored_evaluation(prof, name, seed, data_dir, "eta_tradeoff", {"eta": float(eta)},
+                                    lambda name=name, seed=seed, eta=eta: _evaluate(name, seed, data_dir, eta))
+            rows.append({"experiment": experiment, "seed": seed, "eta": float(eta),
+                         **{k: float(row[k]) for k in ("goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return")}})
     return pd.DataFrame(rows)
 
 
 def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
     """Per experiment: the lowest η whose mean agent share is under 10 %, the goal rate π^c keeps there, and π^b's."""
+    have, total = models_present(data_dir, variant)
     if table.empty:
-        have, total = models_present(data_dir, variant)
         prof = profiles.load(PROFILE)
         keeps = all(prof.config(_experiment(e, variant)).save_model for e in RANKED)
         how = (f"make them with `python -m shadowrl sweep --profile {prof.name}`" if keeps else
                f"the profile `{prof.name}` does not keep this variant's models yet: its `save_model` is false")
         return f"The η trade-off needs the saved models of `{variant}` on the two Fig. 3 experiments: {have} of {total} are there ({how})."
-    have, total = models_present(data_dir, variant)
     parts = []
     for experiment, g in table.groupby("experiment", sort=False):
         mean = g.groupby("eta")[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().reset_index()
@@ -140,7 +134,7 @@ def figure(table: pd.DataFrame, figures_dir: Optional[str]):
         ax.set_title(experiment, fontsize=9)
         ax.legend(fontsize=7, loc="lower right")  # per panel: the panels need not hold the same seeds
     axes[0][0].set_ylabel("π^c goal rate")
-    models, planned = len(table[["experiment", "seed"]].drop_duplicates()), _planned()
+    models, planned = len(table[["experiment", "seed"]].drop_duplicates()), len(_planned())
     fig.suptitle(f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment,\nno retraining"
                  + ("" if models == planned else f" (interim: {models} of {planned} models)"), fontsize=10)
     fig.tight_layout()

@@ -16,7 +16,7 @@ import os
 
 import pandas as pd
 
-from shadowrl.experiments.cache import RunKey, run_dir
+from shadowrl.experiments.cache import DONE, RunKey, run_dir
 
 PREVIOUS_DIR = "previous_machines"
 NUMBERS = ["return_mean", "return_std", "goal_rate", "collision_rate", "agent_share"]
@@ -47,9 +47,8 @@ def compare(data_dir: str) -> pd.DataFrame:
     """One row per run with a previous copy: where the two first differ, and the final numbers on each machine."""
     rows = []
     for key in previous_runs(data_dir):
-        old_dir = os.path.join(data_dir, PREVIOUS_DIR, key.profile, key.experiment, f"seed_{key.seed}")
-        new_dir = run_dir(data_dir, key)
-        if not os.path.exists(os.path.join(new_dir, "DONE")):
+        old_dir, new_dir = run_dir(os.path.join(data_dir, PREVIOUS_DIR), key), run_dir(data_dir, key)
+        if not os.path.exists(os.path.join(new_dir, DONE)):
             continue
         old_ev, new_ev = (pd.read_csv(os.path.join(d, "eval.csv")) for d in (old_dir, new_dir))
         old_tr, new_tr = (pd.read_csv(os.path.join(d, "train.csv")) for d in (old_dir, new_dir))
@@ -57,10 +56,7 @@ def compare(data_dir: str) -> pd.DataFrame:
             old_meta = json.load(f)
         ev_diff = first_difference(old_ev, new_ev, ["timesteps", "policy"], NUMBERS)
         tr_diff = first_difference(old_tr, new_tr, ["episode"], ["timesteps", "return", "agent_steps"])
-        final = {}
-        for label, ev in (("before", old_ev), ("now", new_ev)):
-            last = ev[ev.timesteps == ev.timesteps.max()].set_index("policy")
-            final[label] = last
+        final = {label: ev[ev.timesteps == ev.timesteps.max()].set_index("policy") for label, ev in (("before", old_ev), ("now", new_ev))}
         rows.append({
             "run": str(key), "previous commit": str(old_meta.get("git_commit", ""))[:7],
             "eval.csv identical": ev_diff is None,

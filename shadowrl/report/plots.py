@@ -17,7 +17,7 @@ from matplotlib.ticker import FuncFormatter, MaxNLocator
 
 from shadowrl.report import analysis
 from shadowrl.tasks.reach_avoid.decision_map import DecisionGrid
-from shadowrl.tasks.reach_avoid.env import draw_scenario  # noqa: E402
+from shadowrl.tasks.reach_avoid.env import draw_scenario
 
 POLICY_LABEL = {"agent": r"$\pi^a$", "baseline": r"$\pi^b$", "combined": r"$\pi^c$"}
 METRIC_LABEL = {

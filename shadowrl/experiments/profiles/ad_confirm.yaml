@@ -29,7 +29,8 @@ variants:
     n_critics: 2
     decision_gradient: inverting_linear
     # Added 2026-12-18 (issue 25, section 3): the eta trade-off needs these models. The two runs done before this
-    # line were rerun with it; their eval.csv came out identical (docs/decisions.md, "Confirming the chosen variant").
+    # line were rerun with it; their eval.csv did not come out identical, because this machine rounds differently
+    # (docs/decisions.md, "Confirming the chosen variant"; the replaced runs are in data/previous_machines/).
     save_model: true
 variant_experiments:
   # Narrowed 2026-12-17, before its remaining runs (docs/decisions.md, "Confirming the chosen variant"): the DDPG form
