@@ -8,6 +8,8 @@ last three evaluations), the failure the paper's reading shows on reach-avoid.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import pandas as pd
 
 from shadowrl.experiments import profiles
@@ -63,14 +65,42 @@ def table(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def serves(runs: pd.DataFrame, experiment: str) -> str:
-    """``serves``, ``does not serve`` or ``not judged yet (k of n runs)`` for one arm of :func:`per_seed`'s runs, by the pre-declared rule."""
+@dataclass(frozen=True)
+class Judgement:
+    """One form on one system, by the pre-declared rule: ``state`` is ``serves``, ``does not serve`` or
+    ``not judged yet``; ``detail`` says the counts behind it. The rule reads ``state``; the documents print it whole."""
+
+    state: str
+    detail: str
+
+    @property
+    def judged(self) -> bool:
+        return self.state != NOT_JUDGED
+
+    @property
+    def served(self) -> bool:
+        return self.state == SERVES
+
+    def __str__(self) -> str:
+        return f"{self.state} ({self.detail})"
+
+
+SERVES, DOES_NOT_SERVE, NOT_JUDGED = "serves", "does not serve", "not judged yet"
+
+
+def judge(runs: pd.DataFrame, experiment: str) -> Judgement:
+    """One arm of :func:`per_seed`'s runs on Pendulum + PD, by the pre-declared rule."""
     g = runs[runs.experiment == experiment] if len(runs) else runs
     expected = len(profiles.load(PROFILE).config(experiment).seeds)
     if len(g) < expected:
-        return f"not judged yet ({len(g)} of {expected} runs)"
+        return Judgement(NOT_JUDGED, f"{len(g)} of {expected} runs")
     k = int((g["return"] >= g["baseline return"]).sum())
-    return f"{'serves' if k >= QUORUM else 'does not serve'} ({k} of {expected} seeds at or above π^b)"
+    return Judgement(SERVES if k >= QUORUM else DOES_NOT_SERVE, f"{k} of {expected} seeds at or above π^b")
+
+
+def serves(runs: pd.DataFrame, experiment: str) -> str:
+    """``serves``, ``does not serve`` or ``not judged yet (k of n runs)`` for one arm of :func:`per_seed`'s runs, by the pre-declared rule."""
+    return str(judge(runs, experiment))
 
 
 def verdict_lines(runs: pd.DataFrame) -> list[str]:
@@ -84,20 +114,23 @@ FIG3 = screening.RANKED
 """The reach-avoid experiments the paper plots in Fig. 3 (those the screening ranks): a form serves reach-avoid if it serves both."""
 
 
-def _reach_avoid(confirm: pd.DataFrame, variant: str) -> str:
+def judge_reach_avoid(confirm: pd.DataFrame, variant: str) -> Judgement:
+    """One ``ad_confirm`` variant on reach-avoid: it serves if it serves both Fig. 3 experiments (``confirm``: the
+    confirmation table, whose ``seeds above π^b`` column counts seeds as ``k of n``)."""
     rows = confirm[confirm.variant == variant] if len(confirm) else confirm
     parts, ok, complete = [], True, True
     for experiment in FIG3:
         g = rows[rows.experiment == experiment] if len(rows) else rows
-        if g.empty or int(g.seeds.iloc[0]) < 5:
+        done = 0 if g.empty else int(g.seeds.iloc[0])
+        if done < 5:
             complete = False
-            parts.append(f"{experiment}: {0 if g.empty else int(g.seeds.iloc[0])} of 5 runs")
+            parts.append(f"{experiment}: {done} of 5 runs")
             continue
         k = int(str(g["seeds above π^b"].iloc[0]).split(" of ")[0])
         ok &= k >= QUORUM
         parts.append(f"{experiment}: {k} of 5")
-    state = "serves" if complete and ok else "does not serve" if complete else "not judged yet"
-    return f"{state} ({'; '.join(parts)})"
+    state = (SERVES if ok else DOES_NOT_SERVE) if complete else NOT_JUDGED
+    return Judgement(state, "; ".join(parts))
 
 
 INTERIM_DEFAULT = "AgentDecisionTD3"
@@ -110,12 +143,12 @@ def default_rule(runs: pd.DataFrame, confirm: pd.DataFrame) -> tuple[list[str], 
     the README's example must use."""
     lines, served, judged, failures = [], {}, True, {}
     for name, (variant, experiment) in CANDIDATES.items():
-        ra, pend = _reach_avoid(confirm, variant), serves(runs, experiment)
+        ra, pend = judge_reach_avoid(confirm, variant), judge(runs, experiment)
         lines.append(f"`{name}`: reach-avoid (held-out, Fig. 3 experiments) {ra}; Pendulum + PD {pend}")
-        judged &= not (ra.startswith("not judged") or pend.startswith("not judged"))
-        served[name] = ra.startswith("serves") and pend.startswith("serves")
-        failures[name] = [f"{system} ({verdict[verdict.index('(') + 1:-1]})" for system, verdict in (("reach-avoid", ra), ("Pendulum + PD", pend))
-                          if verdict.startswith("does not serve")]
+        judged &= ra.judged and pend.judged
+        served[name] = ra.served and pend.served
+        failures[name] = [f"{system} ({verdict.detail})" for system, verdict in (("reach-avoid", ra), ("Pendulum + PD", pend))
+                          if verdict.state == DOES_NOT_SERVE]
     if not judged:
         return lines, (f"The rule cannot choose yet; until it can, the README shows `{INTERIM_DEFAULT}`, the form confirmed in 30 of 30 "
                        "held-out reach-avoid runs (the lunar lander, the third system, comes with issue 27)."), INTERIM_DEFAULT
