@@ -1,6 +1,7 @@
 """Gymnasium's lunar lander, unchanged, as a task: its options, its pilot, its outcomes, and a tiny run."""
 
 import os
+from types import SimpleNamespace
 
 import gymnasium as gym
 import numpy as np
@@ -77,10 +78,38 @@ def test_outcomes_come_from_the_envs_own_terminal_signals():
         if info["outcome"] == "crashed":
             assert reward == -100 and info["collision"] and not info["is_success"]
         elif info["outcome"] == "landed":
-            assert reward >= 100 - 1e-6 - 50 and info["is_success"]  # +100 on top of the step's shaping
+            assert reward == 100 and info["is_success"] and not info["collision"]  # the terminal reward replaces the shaping
         else:
-            assert truncated
+            assert truncated and not info["is_success"] and not info["collision"]
     assert {"crashed", "landed"} <= seen  # in wind the pilot does both within these 8 episodes
+
+
+class _EndsAtOnce(gym.Env):
+    """A lander stand-in whose first step ends the episode in a given state of Gymnasium's two terminal tests."""
+
+    observation_space = gym.spaces.Box(-np.inf, np.inf, (8,), np.float32)
+    action_space = gym.spaces.Box(-1, 1, (2,), np.float32)
+
+    def __init__(self, game_over: bool, awake: bool, x: float = 0.0) -> None:
+        self.game_over, self.lander, self.x = game_over, SimpleNamespace(awake=awake), x
+
+    def reset(self, *, seed=None, options=None):
+        return np.zeros(8, np.float32), {}
+
+    def step(self, action):
+        terminated = self.game_over or abs(self.x) >= 1.0 or not self.lander.awake
+        return np.array([self.x, 0, 0, 0, 0, 0, 0, 0], np.float32), 0.0, terminated, False, {}
+
+
+@pytest.mark.parametrize("game_over, awake, x, outcome", [
+    (True, True, 0.0, "crashed"), (False, True, 1.0, "crashed"), (False, False, 0.0, "landed"),
+    (True, False, 0.0, "landed"),  # both tests hold: Gymnasium's +100 comes last and wins, so it is a landing
+])
+def test_an_outcome_follows_gymnasiums_order_of_terminal_rewards(game_over, awake, x, outcome):
+    env = lunar_lander.LanderOutcome(_EndsAtOnce(game_over, awake, x))
+    env.reset()
+    info = env.step(np.zeros(2, np.float32))[4]
+    assert info["outcome"] == outcome and info["is_success"] == (outcome == "landed") and info["collision"] == (outcome == "crashed")
 
 
 def test_the_test_set_replays_each_start_exactly():

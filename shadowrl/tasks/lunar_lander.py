@@ -7,7 +7,8 @@ Metrics, all from the env's own signals (its ``step`` ends an episode in one of 
 
 - *landing*: the episode terminates with the lander at rest (``not lander.awake``), the +100 terminal reward;
 - *crash*: the episode terminates because the body touched the ground (``game_over``) or left the screen
-  (``|x| >= 1``), the -100 terminal reward;
+  (``|x| >= 1``), the -100 terminal reward, unless the lander is also at rest: Gymnasium then gives +100,
+  and so does this count (the terminal reward replaces the step's shaping, so it is exactly ±100);
 - *time-out*: the 1,000-step limit truncates it (neither).
 
 :class:`LanderOutcome` puts these into ``info`` as ``is_success`` (landing) and ``collision`` (crash), so the
@@ -80,8 +81,9 @@ class LanderOutcome(gym.Wrapper):
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
         lander = self.env.unwrapped
-        crashed = bool(terminated and (lander.game_over or abs(float(obs[0])) >= 1.0))
-        landed = bool(terminated and not crashed and not lander.lander.awake)
+        # Gymnasium's order: a body at rest ends the episode with +100 even where the crash test also holds
+        landed = bool(terminated and not lander.lander.awake)
+        crashed = bool(terminated and not landed and (lander.game_over or abs(float(obs[0])) >= 1.0))
         info = {**info, "is_success": landed, "collision": crashed, "outcome": "landed" if landed else "crashed" if crashed else "running"}
         return obs, reward, terminated, truncated, info
 
