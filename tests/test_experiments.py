@@ -184,6 +184,28 @@ def test_runs_start_longest_expected_first(tmp_path, capsys):
     assert not result.finished and len(result.deferred) == 2
 
 
+def test_a_first_sweep_is_estimated_from_runs_of_its_own_task_and_algorithm(tmp_path):
+    """A profile with no done run borrows the throughput of finished runs that share its task and algorithm; a
+    lunar-lander TD3 step costs several reach-avoid DDPG steps, so the mean of every run would promise too much."""
+    from shadowrl.experiments.plan import expected_wall_times
+
+    data = tmp_path / "data"
+
+    def finished(profile, experiment, task, algo, rate):
+        run = data / profile / experiment / "seed_0"
+        run.mkdir(parents=True)
+        (run / cache.DONE).write_text("{}")
+        (run / "meta.json").write_text(json.dumps({"steps_per_s": rate, "config": {"task": task, "algo": algo}}))
+
+    finished("reduced", "agent_only_dense_eps02", "reach_avoid", "ddpg", 100.0)
+    lunar = profiles.load("lunar_lander")
+    assert all(v == pytest.approx(c.total_steps / 100.0) for c, v in zip(lunar.configs(), expected_wall_times(lunar, str(data)).values()))
+    finished("lunar_choice", "lunar_calm_q_switch", "lunar_lander", "td3", 20.0)
+    finished("lunar_choice", "lunar_calm_agent_decision", "lunar_lander", "td3", 30.0)
+    expected = expected_wall_times(lunar, str(data))
+    assert set(expected) == set(lunar.names()) and all(v == pytest.approx(c.total_steps / 25.0) for c, v in zip(lunar.configs(), expected.values()))
+
+
 def test_time_limit_reads_the_estimates_again_as_runs_land(tmp_path, monkeypatch):
     """A run that lands updates the estimates (here: from "instant" to a day), so the next run is deferred."""
     from shadowrl.experiments import sweep as sweep_module
