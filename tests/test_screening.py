@@ -90,6 +90,7 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     table, verdicts, note = variant_confirmation.confirmation_report(data, figures_dir)
     assert list(table.experiment) == [DENSE] and table.seeds.iloc[0] == 1
     assert "`twin_min`: not judged yet (1 of 2 runs" in note  # one ranked experiment is missing
+    assert screening.NOT_IN_SCOPE not in set(verdicts.iloc[0].values)  # its λ=2 run is still to come
     assert variant_confirmation.confirmed_variants(data) == []
 
     assert sweep("ad_confirm", None, workers=1, data_dir=data).ok
@@ -115,6 +116,18 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     _, sweep_table = curves.lambda_sweep("reduced", data, figures_dir, variant="twin_min")
     assert (tmp_path / "figures" / "fig3_agent_decision_twin_min.png").exists()
     assert list(sweep_table["lambda"]) == [2.0]
+
+
+def test_a_claim_outside_a_complete_variants_runs_reads_as_scope_not_as_waiting():
+    """A variant confirmed on two experiments only (the DDPG form in ``ad_confirm``) has no sparse λ=0 run, ever."""
+    everywhere = {(e, s) for e in (DENSE, SPARSE, LAM2) for s in (0, 1, 2)}
+    two = _variant("two", {(e, s): 0.9 for e in (DENSE, LAM2) for s in (0, 1, 2)})
+    df = pd.DataFrame(_full("all", everywhere) + two).assign(return_mean=lambda d: 100 * d.goal_rate, final_distance=1.0, collision_rate=0.0)
+    lam0 = next(c for c in screening.claim_verdicts(df).columns if "(λ=0)" in c)
+    waiting = screening.claim_verdicts(df).set_index("variant")
+    assert waiting.loc["two", lam0] == screening.NO_RUNS_YET and waiting.loc["all", lam0] not in (screening.NO_RUNS_YET, screening.NOT_IN_SCOPE)
+    done = screening.claim_verdicts(df, complete=frozenset({"all", "two"})).set_index("variant")
+    assert done.loc["two", lam0] == screening.NOT_IN_SCOPE and done.loc["all", lam0] == waiting.loc["all", lam0]
 
 
 def test_confirmation_says_when_no_variant_is_chosen(tmp_path):

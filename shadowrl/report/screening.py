@@ -211,8 +211,15 @@ def run_table(study_df: pd.DataFrame) -> pd.DataFrame:
     return runs[["variant", "experiment", "seed", "step", "goal_rate", "delta", "agent_share", "frozen_at", "frozen_since"]]
 
 
-def claim_verdicts(study_df: pd.DataFrame) -> pd.DataFrame:
-    """Per variant, the three agent-decision claims judged per seed at the study's budget (k of n seeds)."""
+NO_RUNS_YET = "no runs yet"
+NOT_IN_SCOPE = "not in its runs (scope)"
+
+
+def claim_verdicts(study_df: pd.DataFrame, complete: frozenset = frozenset()) -> pd.DataFrame:
+    """Per variant, the three agent-decision claims judged per seed at the study's budget (k of n seeds).
+
+    A claim whose experiments a variant has no run of reads "no runs yet", or, for a variant in ``complete``
+    (every run it plans is done), "not in its runs (scope)": it was never planned for them."""
     rows = []
     for variant, g in study_df.groupby("variant", sort=False):
         table = pd.DataFrame([c.row() for c in claims(g.drop(columns="variant"), pd.DataFrame(columns=["experiment"]))])
@@ -224,7 +231,10 @@ def claim_verdicts(study_df: pd.DataFrame) -> pd.DataFrame:
             if len(hit):
                 row[hit.claim.iloc[0]] = f"{hit.verdict.iloc[0]} ({hit['seeds where it holds'].iloc[0]})"
         rows.append(row)
-    return pd.DataFrame(rows).fillna("no runs yet")
+    table = pd.DataFrame(rows)
+    for i, variant in enumerate(table.get("variant", [])):
+        table.iloc[i] = table.iloc[i].fillna(NOT_IN_SCOPE if variant in complete else NO_RUNS_YET)
+    return table
 
 
 def expected_runs(prof: profiles.Profile) -> int:

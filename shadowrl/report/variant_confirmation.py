@@ -108,6 +108,8 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
                      "agent share": analysis.format_spread(g.agent_share)})
     table = pd.DataFrame(rows)
     lines = [status + "."]
+    planned = {v: sum(len(prof.config(n).seeds) for n in prof.names() if n.endswith(f"{profiles.VARIANT_SEP}{v}")) for v in prof.variants}
+    complete = frozenset(v for v in prof.variants if int((runs.variant == v).sum()) == planned[v])
     for variant in prof.variants:
         r = runs[(runs.variant == variant) & runs.experiment.isin(screening.RANKED)]
         counts = {e: int((r[r.experiment == e].delta > 0).sum()) for e in screening.RANKED}
@@ -120,7 +122,7 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
         ok = all(counts[e] >= CONFIRM_QUORUM for e in screening.RANKED)
         lines.append(f"`{variant}`{_role(variant, screen)}: **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in " + " and ".join(
             f"{counts[e]} of {n[e]} seeds ({e})" for e in screening.RANKED) + f" (criterion: at least {CONFIRM_QUORUM} of 5 in both).")
-    return table, screening.claim_verdicts(df), df, " ".join(lines)
+    return table, screening.claim_verdicts(df, complete), df, " ".join(lines)
 
 
 def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[str]:
