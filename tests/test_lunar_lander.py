@@ -195,6 +195,27 @@ def test_the_claims_follow_the_rules_written_before_the_runs():
     assert set(empty.verdict) == {"no data"}
 
 
+def test_the_choice_rule_names_each_choice_run_where_claim_4_fails():
+    """The choice runs decide whether the shown runs need a fix: claim 4 in every seed 0-2 of both shadow arms."""
+    import pandas as pd
+
+    from shadowrl.report import lunar_lander as report
+
+    def calm(experiment, **columns):
+        harmless = dict(seed=[0, 1, 2], baseline_return=285.0, return_std=16.8, baseline_return_std=16.8, crash=0.0, baseline_crash=0.0,
+                        train_crashes=0, baseline_train_crashes=0, **{"return": 284.0})
+        return _runs(**{**harmless, **columns}).assign(experiment=experiment)
+
+    assert "0 of 6 so far" in report.choice_rule(pd.DataFrame())
+    two = calm("lunar_calm_q_switch").iloc[:2]
+    assert report.choice_rule(two) == "The choice rule (claim 4 in every choice run) holds in 2 of 2 runs so far; 4 to come."
+    every = pd.concat([calm("lunar_calm_q_switch"), calm("lunar_calm_agent_decision")], ignore_index=True)
+    assert report.choice_rule(every).startswith("The choice rule holds in all 6 choice runs")
+    crashing = pd.concat([calm("lunar_calm_q_switch", train_crashes=[0, 3, 0]), calm("lunar_calm_agent_decision")], ignore_index=True)
+    text = report.choice_rule(crashing)
+    assert text.startswith("**The choice rule fails** in 1 of 6 choice runs so far: Q switch (default rule) seed 1 (training crashes at most π^b's)")
+
+
 def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     """A tiny wind profile of two arms, one seed: the tables, the figures and the rendered episode of π^c."""
     import yaml

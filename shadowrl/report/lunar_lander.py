@@ -112,6 +112,48 @@ def _spread(values: pd.Series, digits: int = 0) -> str:
     return analysis.format_spread(values, digits)
 
 
+CALM_CONDITIONS = (f"return within {CALM_MARGIN_SE:g} standard errors of π^b's", "crash rate at most π^b's plus one test episode",
+                   f"regret per training episode at most {CALM_REGRET_SHARE:.0%} of π^b's return", "training crashes at most π^b's")
+"""Claim 4's four conditions, in the order :func:`calm_conditions` returns them."""
+
+
+def calm_conditions(c: pd.DataFrame) -> tuple[list[np.ndarray], np.ndarray]:
+    """Claim 4 (calm air, do no harm) per row of :func:`per_seed`'s runs: the four conditions of docs/decisions.md,
+    and where the opposite holds (any of them missed by twice its margin)."""
+    se = np.sqrt(c.return_std ** 2 / c.episodes + c.baseline_return_std ** 2 / c.episodes).to_numpy(float)
+    gap = (c["return"] - c.baseline_return).to_numpy(float)
+    crash_gap = (c.crash - c.baseline_crash).to_numpy(float)
+    regret_share = (c.regret_per_episode / c.baseline_counterfactual_return.abs()).to_numpy(float)
+    tcrash = (c.train_crashes - c.baseline_train_crashes).to_numpy(float)
+    one = 1.0 / c.episodes.to_numpy(float)
+    conds = [gap >= -CALM_MARGIN_SE * se, crash_gap <= one, regret_share <= CALM_REGRET_SHARE, tcrash <= 0]
+    opposite = (gap < -2 * CALM_MARGIN_SE * se) | (crash_gap > 2 * one) | (regret_share > 2 * CALM_REGRET_SHARE) | (tcrash > 0)
+    return conds, opposite
+
+
+def choice_rule(choice: pd.DataFrame) -> str:
+    """The choice runs' rule (docs/decisions.md): claim 4 must hold in every seed 0-2 of both shadow arms in calm air,
+    or the cause is diagnosed and a fix chosen on these seeds before any shown run. Says where it stands, run by run."""
+    prof = profiles.load(CHOICE_PROFILE)
+    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    if choice.empty:
+        return f"The choice rule (claim 4 in every choice run) is judged as its runs land: 0 of {total} so far."
+    failing = []
+    ordered = choice.sort_values(["experiment", "seed"]).reset_index(drop=True)
+    conds, _ = calm_conditions(ordered)
+    for i, row in ordered.iterrows():
+        missed = [name for name, held in zip(CALM_CONDITIONS, conds) if not held[i]]
+        if missed:
+            failing.append(f"{ARMS[arm(row.experiment)]} seed {row.seed} ({'; '.join(missed)})")
+    done = len(ordered)
+    if failing:
+        return (f"**The choice rule fails** in {len(failing)} of {done} choice runs so far: " + ", ".join(failing) + ". By the rule, its cause "
+                "is diagnosed and a fix chosen on seeds 0-2 before any shown run (docs/decisions.md, \"The lunar lander\").")
+    if done < total:
+        return f"The choice rule (claim 4 in every choice run) holds in {done} of {done} runs so far; {total - done} to come."
+    return f"The choice rule holds in all {total} choice runs, so the shown runs use the settings as written (docs/decisions.md)."
+
+
 def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
     """The four claims of docs/decisions.md for each shadow arm; a claim without runs says "no data"."""
     out: list[Claim] = []
@@ -152,14 +194,7 @@ def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
         cseeds = _seeds(calm, calm_exp) if len(calm) else []
         if cseeds:
             c = _vectors(calm, calm_exp, cseeds)
-            se = np.sqrt(c.return_std ** 2 / c.episodes + c.baseline_return_std ** 2 / c.episodes).to_numpy(float)
-            gap = (c["return"] - c.baseline_return).to_numpy(float)
-            crash_gap = (c.crash - c.baseline_crash).to_numpy(float)
-            regret_share = (c.regret_per_episode / c.baseline_counterfactual_return.abs()).to_numpy(float)
-            tcrash = (c.train_crashes - c.baseline_train_crashes).to_numpy(float)
-            one = 1.0 / c.episodes.to_numpy(float)
-            conds = [gap >= -CALM_MARGIN_SE * se, crash_gap <= one, regret_share <= CALM_REGRET_SHARE, tcrash <= 0]
-            opposite = (gap < -2 * CALM_MARGIN_SE * se) | (crash_gap > 2 * one) | (regret_share > 2 * CALM_REGRET_SHARE) | (tcrash > 0)
+            conds, opposite = calm_conditions(c)
             measured = (f"return {_spread(c['return'])} vs π^b {_spread(c['baseline_return'])}; crash {_spread(c['crash'], 2)} vs "
                         f"{_spread(c['baseline_crash'], 2)}; regret per training episode {_spread(c['regret_per_episode'], 1)} "
                         f"(π^b's counterfactual {_spread(c['baseline_counterfactual_return'])}); training crashes "
@@ -238,6 +273,8 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
         table = result[name]
         if len(table):  # type: ignore[arg-type]
             parts.append(f"{title}:\n\n{table.to_markdown(index=False)}")  # type: ignore[union-attr]
+        if name == "lunar_choice":
+            parts.append(choice_rule(result["choice"]))  # type: ignore[arg-type]
     verdicts = result["claims"]
     if (verdicts.verdict == "no data").all():  # type: ignore[union-attr]
         parts.append(f"The {len(verdicts)} claims (four per shadow arm; rules in docs/decisions.md, \"The lunar lander\") are judged as "  # type: ignore[arg-type]
