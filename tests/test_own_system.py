@@ -4,6 +4,7 @@ import os
 import re
 
 import gymnasium as gym
+import pandas as pd
 import numpy as np
 import pytest
 from stable_baselines3.common.callbacks import BaseCallback
@@ -164,3 +165,19 @@ def test_readme_example_uses_the_form_the_rule_chose():
     _, _, cls = own_system.default_rule(own_system.per_seed(data_dir), confirm)
     shown = re.search(r"^agent_model = (\w+)\(", _example(), re.M)
     assert shown and shown.group(1) == cls, (shown and shown.group(1), cls)
+
+
+def test_the_reproduction_summary_reads_the_default_the_rule_chose():
+    """REPRODUCTION.md's "package's default" column is the chosen form's, and a claim that form never ran says so."""
+    from shadowrl.report import own_system, variant_confirmation
+
+    data_dir = os.path.join(ROOT, "data")
+    confirm, _, _, _ = variant_confirmation.confirmation(data_dir)
+    variant = own_system.chosen_variant(data_dir, confirm)
+    _, _, cls = own_system.default_rule(own_system.per_seed(data_dir), confirm)
+    assert variant == own_system.CANDIDATES[cls][0]
+    text = open(os.path.join(ROOT, "REPRODUCTION.md")).read()
+    assert f"for\nagent decision, `{variant}` on held-out seeds 5-9" in text
+    summary = pd.read_csv(os.path.join(ROOT, "figures", "tables", "reproduction_summary.csv"))
+    ad = summary[summary.claim.str.startswith(("Agent decision", "λ=2"))]
+    assert len(ad) == 3 and all(variant in cell for cell in ad["ours, the package's default"])

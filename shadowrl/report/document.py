@@ -38,7 +38,8 @@ One row per claim of the paper's results section: the paper's final number; ours
 reading ({facts}); ours with the package's default (the Q switch's default rule on the same seeds; for
 agent decision, `{default_variant}` on held-out seeds 5-9 and the held-out test set); and the verdict of each,
 with the seeds where the claim holds (and, in brackets, where its opposite does). "—": not measured (the
-plain rule keeps no saved models for the heatmap). Table `figures/tables/reproduction_summary.md`; the detail follows.
+plain rule keeps no saved models for the heatmap; the default agent-decision form ran the two experiments of
+Fig. 3 only, so a claim that also needs λ=0 has no verdict for it). Table `figures/tables/reproduction_summary.md`; the detail follows.
 
 {summary}
 
@@ -184,11 +185,6 @@ def writes_readme(profile: str, figures_dir: str) -> bool:
     return profiles.load(profile).name == profiles.SHIPPED_PROFILE and os.path.abspath(figures_dir) == REPO_FIGURES
 
 
-DEFAULT_AGENT_DECISION_VARIANT = "td3_invert_linear"
-"""The ``ad_confirm`` variant that is the library's agent-decision default (``AgentDecisionTD3``; the rule that
-picks it is in docs/decisions.md, "The library's defaults")."""
-
-
 def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_stats: Optional[pd.DataFrame] = None) -> pd.DataFrame:
     """The reproduction table, and the report at :func:`report_path` (the root ``REPRODUCTION.md`` for the shipped
     profile). The README's generated numbers follow once every notebook has run (``notebooks.regenerate``).
@@ -218,8 +214,12 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     from shadowrl.report import variant_confirmation
     from shadowrl.report.reproduction import summary_table
 
+    from shadowrl.report import own_system
+
     confirm_table, confirm_verdicts, _, _ = variant_confirmation.confirmation(data_dir)
-    summary = summary_table(table, confirm_table, confirm_verdicts, DEFAULT_AGENT_DECISION_VARIANT)
+    # the agent-decision form the library defaults to, by the rule of docs/decisions.md ("The library's defaults")
+    default_variant = own_system.chosen_variant(data_dir, confirm_table)
+    summary = summary_table(table, confirm_table, confirm_verdicts, default_variant)
     analysis.write_table(summary, "reproduction_summary", tables_dir(figures_dir),
                          caption="The paper's claims: the paper's number, ours with its literal reading and with the package's default.")
     agent_decision = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n" + machines_section(data_dir, figures_dir)
@@ -236,7 +236,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
                                     signatures=signature_table.round(3).to_markdown(index=False), quorum_pct=f"{SEED_QUORUM:.0%}",
                                     window_pct=f"{TREND_WINDOW:.0%}", rising=analysis.RISING, share_table=share.to_markdown(index=False),
                                     heldout=heldout, baseline_goal=baseline_goal, summary=summary.to_markdown(index=False),
-                                    default_variant=DEFAULT_AGENT_DECISION_VARIANT, calibration=calibration_text, own_system=own_system_text, lunar_lander=lunar_text,
+                                    default_variant=default_variant, calibration=calibration_text, own_system=own_system_text, lunar_lander=lunar_text,
                                     agent_decision=agent_decision)
     # the whole text first, then one write: a failure above leaves the old report in place
     with open(report_path(profile, figures_dir), "w") as f:

@@ -159,3 +159,10 @@ def default_rule(runs: pd.DataFrame, confirm: pd.DataFrame) -> tuple[list[str], 
         return lines, ("**On the systems judged, the fix needs TD3**: `AgentDecisionDDPG` does not serve "
                        f"{' or '.join(failures['AgentDecisionDDPG'])}. By the rule, the default is `AgentDecisionTD3`."), "AgentDecisionTD3"
     return lines, "Neither form serves every system judged; the rule keeps `AgentDecisionTD3`.", "AgentDecisionTD3"
+
+
+def chosen_variant(data_dir: str, confirm: pd.DataFrame) -> str:
+    """The ``ad_confirm`` variant of the class :func:`default_rule` makes the default (while it cannot choose, the
+    interim default's): the form the reports call "the package's default"."""
+    _, _, cls = default_rule(per_seed(data_dir), confirm)
+    return CANDIDATES[cls][0]

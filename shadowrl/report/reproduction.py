@@ -368,6 +368,10 @@ PAPER_RULE = " (the paper's plain rule)"
 DEFAULT_RULE_PREFIX = " (this package's default rule"
 DEFAULT_MODEL_CLAIMS = ("In the decision heatmap",)
 """Claims judged on the default rule's saved models only (the plain-rule runs keep none)."""
+NO_RUNS_YET = "no runs yet"
+NOT_IN_SCOPE = "not in its runs (scope)"
+"""A claim's cell for a variant with no run of its experiments: still to come, or never planned (every run it plans is done)."""
+
 AD_CLAIM_EXPERIMENT = {
     "Agent decision with a sparse reward (λ=0) collapses to π^b.": "agent_decision_sparse_eps002",
     "Agent decision, dense reward, ε=0.2: π^c beats π^b with over 90 % baseline steps.": "agent_decision_dense_eps02",
@@ -409,7 +413,9 @@ def summary_table(claims: pd.DataFrame, confirm: pd.DataFrame, confirm_verdicts:
         if len(got):
             g = got.iloc[0]
             rows[base]["ours, default"] = f"π^c goal rate {g['π^c goal rate']} vs π^b {g['π^b goal rate']} (held-out seeds; {default_variant})"
-        if base in verdicts.columns and "(" in str(verdicts[base].iloc[0]):
+        else:
+            rows[base]["ours, default"] = f"not run with `{default_variant}` (its confirmation covers the two experiments of Fig. 3)"
+        if base in verdicts.columns and "(" in str(verdicts[base].iloc[0]) and str(verdicts[base].iloc[0]) not in (NOT_IN_SCOPE, NO_RUNS_YET):
             word, counts = str(verdicts[base].iloc[0]).split(" (", 1)
             rows[base]["verdict, default"] = f"{word}: {counts[:-1]}, held-out seeds"
     for row in rows.values():

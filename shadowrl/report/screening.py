@@ -19,7 +19,7 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis
-from shadowrl.report.reproduction import claims
+from shadowrl.report.reproduction import NO_RUNS_YET, NOT_IN_SCOPE, claims
 
 SCREEN_PROFILE = "ad_screen"
 CONTROL = "control (reduced, same seeds and step)"
@@ -209,10 +209,6 @@ def run_table(study_df: pd.DataFrame) -> pd.DataFrame:
     runs = runs.assign(frozen_since=[f"{int(v):,}" if pd.notna(v) else "" for v in runs.frozen_since],
                        agent_share=runs.agent_share.round(2), delta=runs.delta.round(2))
     return runs[["variant", "experiment", "seed", "step", "goal_rate", "delta", "agent_share", "frozen_at", "frozen_since"]]
-
-
-NO_RUNS_YET = "no runs yet"
-NOT_IN_SCOPE = "not in its runs (scope)"
 
 
 def claim_verdicts(study_df: pd.DataFrame, complete: frozenset = frozenset()) -> pd.DataFrame:
