@@ -7,6 +7,7 @@ grid step, one of our seeds is *in*, *below* or *above* the band of the paper's 
 
 from __future__ import annotations
 
+import itertools
 from typing import Optional
 
 import pandas as pd
@@ -55,21 +56,51 @@ def calibration_table(data_dir: str, curves: Optional[pd.DataFrame] = None) -> p
     return pd.DataFrame(rows)
 
 
-def verdict(table: pd.DataFrame, experiment: str, seeds_expected: int = 3) -> str:
-    """The pre-declared verdict for one experiment: tracks / below / above the paper / partly (or interim)."""
-    g = table[(table.experiment == experiment) & table.judged] if len(table) else table
-    seeds = sorted(set(g.seed)) if len(g) else []
-    complete = len(seeds) == seeds_expected and all((g.step == s).sum() == seeds_expected for s in JUDGED)
-    if not complete:
-        return (f"interim: {len(seeds)} of {seeds_expected} seeds have reached the judged steps"
-                + (f" ({', '.join(f'{int((g.step == s).sum())} at {s:,}' for s in JUDGED)})" if len(g) else ""))
-    counts = {s: g[g.step == s].position.value_counts() for s in JUDGED}
+POSITIONS = ("in", "below", "above")
+
+
+def _rule(counts: dict[int, dict[str, int]]) -> str:
+    """The pre-declared rule on complete counts: per judged step, how many seeds lie in, below and above the band."""
     if all(counts[s].get("in", 0) >= QUORUM for s in JUDGED):
         return "tracks the paper"
     for side in ("below", "above"):
         if sum(counts[s].get(side, 0) >= QUORUM for s in JUDGED) >= 2:
             return f"{side} the paper"
     return "partly"
+
+
+def _completions(missing: int) -> list[dict[str, int]]:
+    """Every way ``missing`` seeds can fall in, below or above the band at one step (as counts)."""
+    return [{"in": i, "below": b, "above": missing - i - b} for i in range(missing + 1) for b in range(missing + 1 - i)]
+
+
+def possible_verdicts(table: pd.DataFrame, experiment: str, seeds_expected: int = 3) -> set[str]:
+    """The verdicts the rule can still give, over every position the seeds not yet at a judged step may take there."""
+    g = table[(table.experiment == experiment) & table.judged] if len(table) else table
+    have = {s: (g[g.step == s].position.value_counts().to_dict() if len(g) else {}) for s in JUDGED}
+    outcomes = {s: [{p: have[s].get(p, 0) + extra[p] for p in POSITIONS}
+                    for extra in _completions(seeds_expected - sum(have[s].values()))] for s in JUDGED}
+    verdicts: set[str] = set()
+    for combo in itertools.product(*(outcomes[s] for s in JUDGED)):
+        verdicts.add(_rule(dict(zip(JUDGED, combo))))
+    return verdicts
+
+
+def verdict(table: pd.DataFrame, experiment: str, seeds_expected: int = 3) -> str:
+    """The pre-declared verdict for one experiment: tracks / below / above the paper / partly; before every seed
+    is in, the verdict if the seeds in hand already fix it (whatever the rest give), else interim with what is open."""
+    g = table[(table.experiment == experiment) & table.judged] if len(table) else table
+    seeds = sorted(set(g.seed)) if len(g) else []
+    complete = len(seeds) == seeds_expected and all((g.step == s).sum() == seeds_expected for s in JUDGED)
+    if complete:
+        return _rule({s: g[g.step == s].position.value_counts().to_dict() for s in JUDGED})
+    reached = f"{len(seeds)} of {seeds_expected} seeds have reached the judged steps" + (
+        f" ({', '.join(f'{int((g.step == s).sum())} at {s:,}' for s in JUDGED)})" if len(g) else "")
+    still = possible_verdicts(table, experiment, seeds_expected)
+    if len(still) == 1:
+        return f"{next(iter(still))}, decided early: {reached}, and no position of the rest can change the verdict"
+    order = ["tracks the paper", "below the paper", "above the paper", "partly"]
+    return f"interim: {reached}; still open: {' or '.join(v for v in order if v in still)}"
 
 
 def summary(table: pd.DataFrame) -> pd.DataFrame:
@@ -103,4 +134,4 @@ def per_seed_curves(data_dir: str) -> pd.DataFrame:
     return df[[POLICY[e] == p for e, p in zip(df.experiment, df.policy)]]
 
 
-__all__ = ["GRID", "JUDGED", "calibration_table", "per_seed_curves", "summary", "verdict", "verdict_lines"]
+__all__ = ["GRID", "JUDGED", "calibration_table", "per_seed_curves", "possible_verdicts", "summary", "verdict", "verdict_lines"]
