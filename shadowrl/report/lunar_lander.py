@@ -312,7 +312,7 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
     names = [e for e in prof.names() if len(ev) and (ev.experiment == e).any()]
     if not names:
         return None
-    fig, axes = plt.subplots(2, len(names), figsize=(3.0 * len(names), 5.2), sharey="row", squeeze=False)
+    fig, axes = plt.subplots(2, len(names), figsize=(max(4.5, 3.0 * len(names)), 5.2), sharey="row", squeeze=False)
     budget = max(prof.config(e).total_steps for e in names)
     bins = np.linspace(0, budget, 11)
     for col, experiment in enumerate(names):
@@ -332,11 +332,14 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
                             color=line.get_color())
         bottom.set_xlim(0, budget)
         bottom.set_ylim(-0.02, 1.02)
-        bottom.set_xlabel("learner steps")
+        plots.steps_axis(top, None)
+        plots.steps_axis(bottom, "learner steps")
     axes[0][0].set_ylabel("test return (deployed)")
     axes[1][0].set_ylabel("crashed training episodes\n(dotted: π^b, same starts)")
     axes[0][-1].legend(fontsize=7)
-    fig.suptitle(f"Lunar lander: {analysis.run_facts(prof, names, data_dir)}", fontsize=10)
+    done, total, _ = progress(profile, data_dir)
+    fig.suptitle(f"Lunar lander: {analysis.run_facts(prof, names, data_dir)}" + ("" if done == total else f"; {done} of {total} runs landed"),
+                 fontsize=10)
     fig.tight_layout()
     plots.save_figure(fig, f"{prof.name}_curves", figures_dir)
     return fig

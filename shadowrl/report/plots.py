@@ -33,10 +33,11 @@ def style() -> None:
     sns.set_theme(context="notebook", style="whitegrid", palette="colorblind")
 
 
-def _steps_axis(ax: plt.Axes) -> None:
-    """Training steps in thousands, so tick labels never run into each other."""
+def steps_axis(ax: plt.Axes, label: Optional[str] = "training steps") -> None:
+    """Training steps in thousands, so tick labels never run into each other (``label=None`` keeps the axis's own)."""
     ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k" if x else "0"))
-    ax.set_xlabel("training steps")
+    if label is not None:
+        ax.set_xlabel(label)
 
 
 def save_figure(fig: plt.Figure, name: str, figures_dir: str) -> list[str]:
@@ -108,7 +109,7 @@ def learning_curves(
         if paper is not None and metric in PAPER_PANEL:
             ax.axvline(our_end * 1.31, color="grey", linewidth=0.6)
             ax.text(paper_edge, 1.0, "paper\nend", transform=ax.get_xaxis_transform(), ha="center", va="top", fontsize=7, color="grey")
-        _steps_axis(ax)
+        steps_axis(ax)
         if paper is not None and metric in PAPER_PANEL:
             # our steps up to the separator, then one tick for the paper's last evaluation
             last_step = int(paper.step.max())
@@ -143,7 +144,7 @@ def training_curves(
         c = analysis.rolling_share(train_df, exp) if share_window else analysis.training_curve(train_df, exp, column)
         ax.plot(c.timesteps, c["mean"], color=color, label=label)
         ax.fill_between(c.timesteps, c["mean"] - c["std"], c["mean"] + c["std"], color=color, alpha=0.2)
-    _steps_axis(ax)
+    steps_axis(ax)
     ax.set_ylabel(METRIC_LABEL.get(column, column) + (" (training, windowed)" if share_window else ""))
     if column == "cumulative_regret":
         ax.axhline(0.0, color="black", linewidth=0.8)
@@ -341,7 +342,7 @@ def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: st
             ax.set_ylim(-0.05, 1.05)
             ax.set_ylabel(("goal rate" if metric == "goal_rate" else "agent share") + r" of $\pi^c$")
             ax.set_title(exp, fontsize=9)
-            _steps_axis(ax)
+            steps_axis(ax)
     for ax in axes[:-1].ravel():
         ax.set_xlabel("")
     handles, labels = axes[0, 0].get_legend_handles_labels()
@@ -379,7 +380,7 @@ def variant_grid(study_df: pd.DataFrame, experiments: Sequence[str], title: str,
         runs = f"{n} run{'s' if n != 1 else ''}"
         ax.set_title(f"{variant}\n{runs} · {stages[variant]}" if stages and variant in stages else f"{variant} ({runs})", fontsize=9)
         ax.set_ylim(-0.05, 1.05)
-        _steps_axis(ax)
+        steps_axis(ax)
     for ax in axes.ravel()[len(variants):]:
         ax.set_visible(False)
     for i, ax in enumerate(axes.ravel()):
@@ -417,7 +418,7 @@ def decision_probe(probes: pd.DataFrame, title: str, saturated: float) -> plt.Fi
         else:
             ax.set_ylim(-0.05, 1.05)
         ax.set_ylabel(label)
-        _steps_axis(ax)
+        steps_axis(ax)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), bbox_to_anchor=(0.5, -0.02), frameon=False, fontsize=8)
     fig.suptitle(title, fontsize=11)
@@ -481,7 +482,7 @@ def peer_regret(regret: pd.DataFrame, title: str, shadow: Collection[str] = ()) 
         ax.set_title(setting, fontsize=10)
         ax.set_ylabel("cumulative regret vs. baseline")
         ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y / 1000:,.0f}k" if y else "0"))
-        _steps_axis(ax)
+        steps_axis(ax)
     _shared_legend(fig, axes[0])
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
@@ -534,7 +535,7 @@ def jsrl_horizons(horizons: pd.DataFrame, title: str) -> plt.Figure:
             ys = np.concatenate([[g.h.iloc[0]], g.next_h.to_numpy(), [g.next_h.iloc[-1]]])
             ax.step(xs, ys + offset, where="post", color=colors[seed], linewidth=1.4, alpha=0.85, label=f"seed {seed}")
         ax.set(ylabel="guide horizon h (steps)", title=setting, ylim=(-1, None))
-        _steps_axis(ax)
+        steps_axis(ax)
     _shared_legend(fig, axes[0])
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
@@ -594,7 +595,7 @@ def calibration(per_seed: pd.DataFrame, table: pd.DataFrame, curves: pd.DataFram
         ax.set_ylim(-0.05, 1.05)
         ax.set_ylabel("goal rate")
         ax.set_title(f"{exp} ({'π^a' if policies[exp] == 'agent' else 'π^c'})", fontsize=9)
-        _steps_axis(ax)
+        steps_axis(ax)
         ax.legend(fontsize=7, loc="upper left")
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
