@@ -92,11 +92,11 @@ def verdict(table: pd.DataFrame, experiment: str, seeds_expected: int = 3) -> st
     g = table[(table.experiment == experiment) & table.judged] if len(table) else table
     seeds = sorted(set(g.seed)) if len(g) else []
     complete = len(seeds) == seeds_expected and all((g.step == s).sum() == seeds_expected for s in JUDGED)
+    still = possible_verdicts(table, experiment, seeds_expected)  # one verdict when every seed is in
     if complete:
-        return _rule({s: g[g.step == s].position.value_counts().to_dict() for s in JUDGED})
+        return next(iter(still))
     reached = f"{len(seeds)} of {seeds_expected} seeds have reached the judged steps" + (
         f" ({', '.join(f'{int((g.step == s).sum())} at {s:,}' for s in JUDGED)})" if len(g) else "")
-    still = possible_verdicts(table, experiment, seeds_expected)
     if len(still) == 1:
         return f"{next(iter(still))}, decided early: {reached}, and no position of the rest can change the verdict"
     order = ["tracks the paper", "below the paper", "above the paper", "partly"]

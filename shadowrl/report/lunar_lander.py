@@ -337,7 +337,8 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
     axes[0][0].set_ylabel("test return (deployed)")
     axes[1][0].set_ylabel("crashed training episodes\n(dotted: π^b, same starts)")
     axes[0][-1].legend(fontsize=7)
-    done, total, _ = progress(profile, data_dir)
+    done = len(ev[["experiment", "seed"]].drop_duplicates())  # the done runs, already read above
+    total = sum(len(prof.config(n).seeds) for n in prof.names())
     fig.suptitle(f"Lunar lander: {analysis.run_facts(prof, names, data_dir)}" + ("" if done == total else f"; {done} of {total} runs landed"),
                  fontsize=10)
     fig.tight_layout()

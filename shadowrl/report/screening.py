@@ -228,9 +228,11 @@ def claim_verdicts(study_df: pd.DataFrame, complete: frozenset = frozenset()) ->
                 row[hit.claim.iloc[0]] = f"{hit.verdict.iloc[0]} ({hit['seeds where it holds'].iloc[0]})"
         rows.append(row)
     table = pd.DataFrame(rows)
-    for i, variant in enumerate(table.get("variant", [])):
-        table.iloc[i] = table.iloc[i].fillna(NOT_IN_SCOPE if variant in complete else NO_RUNS_YET)
-    return table
+    if table.empty:
+        return table
+    done = table.variant.isin(complete)
+    table.loc[done] = table.loc[done].fillna(NOT_IN_SCOPE)
+    return table.fillna(NO_RUNS_YET)
 
 
 def expected_runs(prof: profiles.Profile) -> int:
