@@ -223,3 +223,51 @@ def test_target_branch_uses_the_twin_minimum_sb3_applies():
     q1, q2 = proxy(next_obs, next_actions)
     # actor: (q1, q2) = (1, -3), min -3; baseline: (-1, 3), min -1 -> the baseline's branch, though Q1 prefers the actor
     assert (q1.item(), q2.item()) == (-1.0, 3.0)
+
+
+class SplitTwin(th.nn.Module):
+    """Twin critics that value an action by one coordinate each: Q1 = a_x, Q2 = a_y."""
+
+    n_critics = 2
+
+    def forward(self, obs, actions):
+        return actions[:, :1] * 1.0, actions[:, 1:2] * 1.0
+
+
+def test_agree_needs_both_critics_to_prefer_the_agent():
+    env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
+    obs = np.zeros((3, 9), dtype=np.float32)
+    agent = np.array([[1.0, 0.2], [1.0, 0.2], [1.0, -0.2]])
+    baseline = np.array([[0.0, 0.0], [0.5, 0.1], [0.0, 0.0]])
+    # row 0: both critics prefer the agent; row 1: its lower value (0.2) beats the baseline's lower (0.1) but not
+    # its higher (0.5); row 2: critic 2 prefers the baseline
+    decisions = {}
+    for reduction in ("min", "agree"):
+        model = ShadowTD3("MlpPolicy", env, baseline=go_to_goal, q_reduction=reduction, **small())
+        model.critic = SplitTwin()
+        decisions[reduction] = model.decide(obs, agent, baseline).tolist()
+    assert decisions == {"min": [True, True, False], "agree": [True, False, False]}
+    # the pair it decides on is the agent's lower value and the baseline's higher one
+    q_agent, q_baseline = model.q_pair(obs, agent, baseline)
+    np.testing.assert_allclose(q_agent, [0.2, 0.2, -0.2], atol=1e-6)
+    np.testing.assert_allclose(q_baseline, [0.0, 0.5, 0.0], atol=1e-6)
+
+
+def test_agree_target_values_the_policy_that_runs():
+    """Under "agree" the TD target's branch follows the rollout rule, not SB3's min of both sides."""
+    env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
+    model = ShadowTD3("MlpPolicy", env, baseline=go_to_goal, q_bootstrap="switch", q_reduction="agree", **small())
+    next_obs = th.tensor([[1, 1, 8, 1, 0, 0, 0, 0, 0]], dtype=th.float32)  # baseline goes (1, 0): (Q1, Q2) = (1, 0)
+    q1, q2 = _CombinedPolicyTarget(model, SplitTwin())(next_obs, th.tensor([[0.9, 0.5]]))
+    # actor (0.9, 0.5): its min 0.5 beats the baseline's min 0 (SB3's choice: the actor), not its max 1: the baseline runs
+    assert (q1.item(), q2.item()) == (1.0, 0.0)
+    q1, q2 = _CombinedPolicyTarget(model, SplitTwin())(next_obs, th.tensor([[1.0, 1.0]]))
+    assert (q1.item(), q2.item()) == (1.0, 0.0)  # min 1 > max 1 fails too: a tie goes to the baseline
+    q1, _ = _CombinedPolicyTarget(model, SplitTwin())(next_obs, th.tensor([[1.0, 1.0]]) * 1.5)
+    assert q1.item() == 1.5
+
+
+def test_agree_with_one_critic_is_an_error_that_names_the_field():
+    with pytest.raises(ValueError, match="q_reduction='agree' needs two or more critics"):
+        ShadowDDPG("MlpPolicy", vec_env(), baseline=go_to_goal, q_reduction="agree", policy_kwargs={"net_arch": [16, 16], "n_critics": 1},
+                   learning_starts=20, batch_size=16, buffer_size=2000, seed=0, device="cpu")

@@ -121,6 +121,15 @@ def _build_lunar_lander() -> dict[str, ExperimentConfig]:
             calm = f"lunar_calm_{tag}"
             exps[calm] = ExperimentConfig(name=calm, task="lunar_lander", task_options=LUNAR_CALM,
                                           description=f"{label}, lunar lander in calm air", **LUNAR_TD3, **fields)
+    # The fix candidates for the calm choice runs (docs/decisions.md, "The choice runs so far"): the Q-switch arm with
+    # one change each, screened on seeds 0-2 by profile ``lunar_fix``
+    candidates = (
+        ("q_switch_agree", {"q_reduction": "agree"}, "Q switch, both critics must agree (min Q_i(a^a) > max Q_i(a^b))"),
+    )
+    base = exps["lunar_calm_q_switch"]
+    for tag, fields, label in candidates:
+        name = f"lunar_calm_{tag}"
+        exps[name] = base.replace(name=name, description=f"{label}, lunar lander in calm air", **fields)
     return exps
 
 

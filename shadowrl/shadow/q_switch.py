@@ -16,7 +16,10 @@ tests (see ``docs/q_switch.md``), so the classes default to ``preset="default"``
 - ``store_prefix=True``: also store the baseline-prefix transitions of every episode (the env
   must be wrapped in ``BaselinePrefix(..., record=True)``); by default the learner never sees them.
 - ``reduction``: how twin critics (TD3, SAC) are combined in the decision: ``"q1"`` (SB3's actor
-  loss uses Q1 for TD3) or ``"min"`` (pessimistic, as in the TD3 target).
+  loss uses Q1 for TD3), ``"min"`` (pessimistic, as in the TD3 target), ``"mean"``, or ``"agree"``: the agent
+  acts only where *both* critics prefer its action, ``min_i Q_i(s, a^a) > max_i Q_i(s, a^b) + margin``. Where the
+  critics disagree about an action (one they have not learned, such as an untrained actor's), the baseline keeps
+  control; the TD target then values the combined policy by the same choice.
 """
 
 from __future__ import annotations
@@ -34,7 +37,8 @@ from shadowrl.shadow.agent_switch import check_choice
 from shadowrl.shadow.prefix import store_prefix_transitions
 
 BOOTSTRAPS = ("actor", "switch")
-REDUCTIONS = ("q1", "min", "mean")
+REDUCTIONS = ("q1", "min", "mean", "agree")
+SIDES = ("agent", "baseline")
 DECISION_CRITICS = ("online", "target")
 SWITCHES = ("q",)
 WARMUPS = ("switch", "baseline")
@@ -51,7 +55,8 @@ class QSwitchRule:
     bootstrap: str = "actor"
     """Critic target: ``"actor"`` (SB3 default, the paper) or ``"switch"`` (the combined policy)."""
     reduction: str = "q1"
-    """Twin critics in the decision: ``"q1"``, ``"min"`` or ``"mean"``."""
+    """Twin critics in the decision: ``"q1"``, ``"min"``, ``"mean"`` or ``"agree"`` (the agent's action by their
+    minimum, the baseline's by their maximum)."""
     critic: str = "online"
     """Which critic decides during rollouts and evaluation: ``"online"`` or ``"target"``."""
 
@@ -65,19 +70,31 @@ class QSwitchRule:
         if self.critic not in DECISION_CRITICS:
             raise ValueError(f"q_critic must be one of {DECISION_CRITICS}, got {self.critic!r}")
 
-    def reduce(self, q_values: tuple[th.Tensor, ...]) -> th.Tensor:
+    def reduce(self, q_values: tuple[th.Tensor, ...], side: str = "agent") -> th.Tensor:
+        """One value per row from the critics' values of the ``side``'s action (``"agent"`` or ``"baseline"``)."""
         stacked = th.cat(q_values, dim=1)
         if self.reduction == "q1":
             return stacked[:, :1]
-        if self.reduction == "min":
+        if self.reduction == "min" or (self.reduction == "agree" and check_side(side) == "agent"):
             return stacked.min(dim=1, keepdim=True).values
+        if self.reduction == "agree":
+            return stacked.max(dim=1, keepdim=True).values
         return stacked.mean(dim=1, keepdim=True)
+
+    def target_reduce(self, q_values: tuple[th.Tensor, ...], side: str) -> th.Tensor:
+        """The value the TD target's branch choice reads: the minimum SB3 applies to the target critics, or, under
+        ``"agree"``, the rollout rule's own reduction, so the target values the policy that actually runs."""
+        return self.reduce(q_values, side) if self.reduction == "agree" else _target_min(q_values)
 
     def agent_acts(self, q_agent: th.Tensor, q_baseline: th.Tensor) -> th.Tensor:
         return q_agent > q_baseline + self.margin
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+
+def check_side(side: str) -> str:
+    return check_choice("side", side, SIDES)
 
 
 def _target_min(q_values: tuple[th.Tensor, ...]) -> th.Tensor:
@@ -90,8 +107,8 @@ class _CombinedPolicyTarget:
 
     SB3 computes ``critic_target(s', mu'(s') [+ noise])``; this returns, per critic, the target
     value of whichever of ``mu'(s')`` and ``a^b(s')`` the switch would run at ``s'``, chosen with
-    the twin minimum that SB3 applies next (whatever ``q_reduction`` the rollout decision uses; for
-    the package's default rule, ``q_reduction="min"``, the two agree). Everything else
+    the twin minimum that SB3 applies next (whatever ``q_reduction`` the rollout decision uses, except ``"agree"``,
+    which chooses by its own rule; for the package's default rule, ``q_reduction="min"``, the two agree). Everything else
     (parameters, Polyak updates) goes to the real module.
     """
 
@@ -108,7 +125,7 @@ class _CombinedPolicyTarget:
         q_agent, q_baseline = tuple(q[:n] for q in both), tuple(q[n:] for q in both)
         # SB3 reduces the returned per-critic values with a min (TD3, SAC, DDPG with n_critics > 1), so the
         # branch is chosen on that same min: the target then is min_i Q'_i(s', c(s')) for one consistent c(s').
-        agent = rule.agent_acts(_target_min(q_agent), _target_min(q_baseline))
+        agent = rule.agent_acts(rule.target_reduce(q_agent, "agent"), rule.target_reduce(q_baseline, "baseline"))
         self._algo._target_agent_share.append(float(agent.float().mean()))
         return tuple(th.where(agent, qa, qb) for qa, qb in zip(q_agent, q_baseline))
 
@@ -181,6 +198,9 @@ class QSwitchMixin:
         super().__init__(policy, env, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
         if _init_setup_model and not isinstance(self.action_space, spaces.Box):
             raise ValueError(f"the Q switch needs a Box action space, got {self.action_space}")
+        if _init_setup_model and self.q_rule.reduction == "agree" and getattr(self.critic, "n_critics", 1) < 2:  # type: ignore[attr-defined]
+            raise ValueError("q_reduction='agree' needs two or more critics to agree, got n_critics="
+                             f"{getattr(self.critic, 'n_critics', 1)}; set policy_kwargs={{'n_critics': 2}}")
 
     # -------------------------------------------------------------- helpers
     def _raw_obs(self, obs: np.ndarray) -> np.ndarray:
@@ -203,20 +223,25 @@ class QSwitchMixin:
     def _decision_critic(self) -> th.nn.Module:
         return self.critic if self.q_rule.critic == "online" else self.critic_target  # type: ignore[attr-defined]
 
-    def q_values(self, obs: np.ndarray, scaled_actions: np.ndarray, which: str = "decision") -> np.ndarray:
-        """Reduced Q-values (per ``q_reduction``) of (batched) observations and scaled actions."""
+    def critic_values(self, obs: np.ndarray, scaled_actions: np.ndarray, which: str = "decision") -> tuple[th.Tensor, ...]:
+        """Every critic's value of (batched) observations and scaled actions, one ``(n, 1)`` tensor per critic."""
         critic = self._decision_critic() if which == "decision" else getattr(self, which)
         with th.no_grad():
             obs_t, _ = self.policy.obs_to_tensor(obs)  # type: ignore[attr-defined]
             act_t = th.as_tensor(np.asarray(scaled_actions), dtype=th.float32, device=self.device)  # type: ignore[attr-defined]
-            return self.q_rule.reduce(critic(obs_t, act_t)).cpu().numpy()[:, 0]
+            return tuple(critic(obs_t, act_t))
+
+    def q_values(self, obs: np.ndarray, scaled_actions: np.ndarray, which: str = "decision", side: str = "agent") -> np.ndarray:
+        """Reduced Q-values (per ``q_reduction``, read as the ``side``'s action) of (batched) observations and scaled actions."""
+        return self.q_rule.reduce(self.critic_values(obs, scaled_actions, which), side).cpu().numpy()[:, 0]
 
     def q_pair(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(Q(s, a^a), Q(s, a^b))`` per row, from one critic call on the stacked batch."""
+        """``(Q(s, a^a), Q(s, a^b))`` per row, each reduced as its side's, from one critic call on the stacked batch."""
         obs_b = obs if np.asarray(obs).ndim > 1 else np.asarray(obs)[None]
         n = len(obs_b)
-        q = self.q_values(np.concatenate([obs_b, obs_b]), np.concatenate([np.atleast_2d(agent_scaled), np.atleast_2d(baseline_scaled)]))
-        return q[:n], q[n:]
+        q = self.critic_values(np.concatenate([obs_b, obs_b]), np.concatenate([np.atleast_2d(agent_scaled), np.atleast_2d(baseline_scaled)]))
+        reduce = self.q_rule.reduce
+        return reduce(tuple(v[:n] for v in q), "agent").cpu().numpy()[:, 0], reduce(tuple(v[n:] for v in q), "baseline").cpu().numpy()[:, 0]
 
     def decide(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> np.ndarray:
         """Boolean per row: does the agent's action run? ``obs`` as the policy sees it."""
