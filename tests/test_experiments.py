@@ -95,6 +95,18 @@ def test_profiles_load(name):
         assert prof.config("q_switch_sparse_eps002").total_steps >= 100_000 and len(prof.config("q_switch_sparse_eps002").seeds) == 5
 
 
+def test_planned_runs_count_every_run_group_or_one_variants(tmp_path):
+    path = tmp_path / "p.yaml"
+    path.write_text("name: p\nexperiments: [agent_decision_dense_eps02, agent_decision_sparse_eps002]\ndefaults: {seeds: [5, 6, 7]}\n"
+                    "overrides: {agent_decision_sparse_eps002: {seeds: [5]}}\n"
+                    "variants: {a: {algo: td3}, b: {n_critics: 2}}\nvariant_experiments: {b: [agent_decision_dense_eps02]}\n")
+    prof = profiles.load(str(path))
+    # a: both experiments (3 + 1 seeds); b: the dense one alone (3)
+    assert (prof.planned_runs(), prof.planned_runs("a"), prof.planned_runs("b")) == (7, 4, 3)
+    with pytest.raises(ValueError, match="no variant 'c'"):
+        prof.planned_runs("c")
+
+
 @pytest.mark.parametrize(
     "content, message",
     [("name: x\ndefaults: {total_steps: -5}\n", "total_steps"), ("name: x\ndefault: {}\n", "unknown key"),

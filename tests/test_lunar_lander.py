@@ -238,3 +238,58 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     assert report.episode_strip(data, figures, frames=3) is not None
     for name in ("lunar_tiny_curves", "lunar_tiny_deployed", "lunar_lander_episode"):
         assert os.path.getsize(os.path.join(figures, f"{name}.png")) > 1000
+
+
+def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_choice_seed(tmp_path, monkeypatch):
+    """docs/decisions.md: a candidate that fails in a seed is out; the first (in the written order) to pass in all is chosen;
+    if none does, the lowest mean regret over all seeds is reported."""
+    import pandas as pd
+    import yaml
+
+    from shadowrl.experiments import registry
+    from shadowrl.report import lunar_lander as report
+
+    def calm(experiment, seeds=(0, 1, 2), **columns):
+        harmless = dict(seed=list(seeds), baseline_return=285.0, return_std=16.8, baseline_return_std=16.8, crash=0.0, baseline_crash=0.0,
+                        train_crashes=0, baseline_train_crashes=0, agent_share=0.1, **{"return": 284.0})
+        return _runs(**{**harmless, **columns}).iloc[:len(seeds)].assign(experiment=experiment)
+
+    agree = "lunar_calm_q_switch_agree"
+    empty = report.fix_rule(pd.DataFrame())
+    assert f"- {report.label(agree)}: no run yet (0 of 3).\n" in empty and empty.endswith("\n\nNo candidate is chosen yet.")
+    assert f"{report.label(agree)}: claim 4 holds in 2 of 2 seeds so far; 1 to come." in report.fix_rule(calm(agree, seeds=(0, 1)))
+    out = report.fix_rule(calm(agree, seeds=(0, 1), train_crashes=[0, 4]))
+    assert f"{report.label(agree)}: **out**, claim 4 fails in seed 1 (training crashes at most π^b's) (2 of 3 seeds run)." in out
+    assert out.endswith("No candidate is chosen yet.")
+    # a second candidate after it (here the plain choice arm stands in for one): the first to pass in every seed is chosen
+    second = "lunar_calm_q_switch"
+    monkeypatch.setitem(registry.LUNAR_FIX_CANDIDATES, second, ("lunar_calm_q_switch", {}, "a second candidate"))
+    path = tmp_path / "fix.yaml"
+    path.write_text(yaml.safe_dump({"name": "fix", "experiments": [agree, second], "defaults": {"seeds": [0, 1, 2]}}))
+    monkeypatch.setattr(report, "FIX_PROFILE", str(path))
+    both = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second)], ignore_index=True)
+    assert report.fix_rule(both).endswith(f"**Chosen: {report.label(second)}**, the first candidate in the written order to pass; "
+                                          "it is confirmed on seeds 5-9 before it ships.")
+    none = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second, crash=[0.0, 0.0, 0.2])], ignore_index=True)
+    assert "**No candidate passes.** The lowest mean regret per training episode is " + report.label(second) + "'s (0.4% of π^b's return)" \
+        in report.fix_rule(none)
+    table = report.fix_table(none)
+    assert list(table["claim 4"]) == ["fails", "fails", "fails", "holds", "holds", "fails"]  # regret 30 of 280 misses 5 % in every seed
+    assert list(table.candidate[:3]) == [report.label(agree)] * 3
+
+
+def test_the_margin_candidate_is_five_percent_of_the_baselines_return_on_the_choice_test_set():
+    """docs/decisions.md writes candidate 2's margin as 5 % of π^b's mean return on the choice test set: the number in the
+    registry must be that share of what the shipped choice runs measured (every run evaluates π^b on the same set)."""
+    import glob
+
+    import pandas as pd
+
+    from shadowrl.experiments import registry
+
+    evals = glob.glob(os.path.join(os.path.dirname(os.path.dirname(__file__)), "data", "lunar_choice", "*", "seed_*", "eval.csv"))
+    assert evals, "no shipped choice run to read π^b's return from"
+    returns = {round(float(pd.read_csv(f).query("policy == 'baseline'").return_mean.iloc[0]), 6) for f in evals}
+    assert len(returns) == 1, f"π^b's return on the choice test set differs between runs: {returns}"
+    _, fields, _ = registry.LUNAR_FIX_CANDIDATES["lunar_calm_q_switch_margin"]
+    assert fields["q_margin"] == round(0.05 * returns.pop(), 2)

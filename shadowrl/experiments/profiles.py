@@ -90,6 +90,12 @@ class Profile:
     def total_steps(self, experiments: Optional[list[str]] = None) -> int:
         return sum(c.total_steps * len(c.seeds) for c in self.configs(experiments))
 
+    def planned_runs(self, variant: Optional[str] = None) -> int:
+        """How many runs the profile plans (each run group's seeds), or only those of one ``variant``."""
+        if variant is not None and variant not in self.variants:
+            raise ValueError(f"profile {self.name!r} has no variant {variant!r}; it has: {', '.join(self.variants) or 'none'}")
+        return sum(len(self.config(n).seeds) for n in self.names() if variant is None or self.split(n)[1] == variant)
+
 
 def available() -> list[str]:
     return sorted(f[:-5] for f in os.listdir(PROFILE_DIR) if f.endswith(".yaml"))

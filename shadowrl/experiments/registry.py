@@ -5,6 +5,8 @@ Budgets (steps, seeds, evaluation cadence) come from a profile (``profiles/*.yam
 
 from __future__ import annotations
 
+from typing import Any
+
 from shadowrl.experiments.config import ExperimentConfig
 
 # The Q switch we make the default (see docs/q_switch.md for the comparison behind it).
@@ -96,6 +98,16 @@ package, so none is picked on the seeds that are shown. The networks and the bud
 LUNAR_CALM = {"enable_wind": False}
 
 
+LUNAR_FIX_CANDIDATES: dict[str, tuple[str, dict[str, Any], str]] = {
+    "lunar_calm_q_switch_agree": ("lunar_calm_q_switch", {"q_reduction": "agree"}, "both critics must agree"),
+    "lunar_calm_q_switch_margin": ("lunar_calm_q_switch", {"q_margin": 14.16}, "margin 5 % of π^b's return"),
+}
+"""The fix candidates of the calm choice runs, in the order docs/decisions.md ("The choice runs so far") wrote them
+before their runs: per candidate, the choice experiment it changes, its one change, and what it is called. Profile
+``lunar_fix`` runs them on the choice seeds 0-2. The margin, 14.16, is 5 % of π^b's mean return on the choice test set
+(283.1, read from the choice runs' ``eval.csv``; ``tests/test_lunar_lander.py`` holds the two together)."""
+
+
 def _build_lunar_lander() -> dict[str, ExperimentConfig]:
     """Gymnasium's lunar lander in wind, flown by Gymnasium's heuristic pilot (issue 27): every arm on TD3, and the
     calm-air setting for plain RL and the two shadow arms. The shadow arms keep their final model."""
@@ -121,15 +133,8 @@ def _build_lunar_lander() -> dict[str, ExperimentConfig]:
             calm = f"lunar_calm_{tag}"
             exps[calm] = ExperimentConfig(name=calm, task="lunar_lander", task_options=LUNAR_CALM,
                                           description=f"{label}, lunar lander in calm air", **LUNAR_TD3, **fields)
-    # The fix candidates for the calm choice runs (docs/decisions.md, "The choice runs so far"): the Q-switch arm with
-    # one change each, screened on seeds 0-2 by profile ``lunar_fix``
-    candidates = (
-        ("q_switch_agree", {"q_reduction": "agree"}, "Q switch, both critics must agree (min Q_i(a^a) > max Q_i(a^b))"),
-    )
-    base = exps["lunar_calm_q_switch"]
-    for tag, fields, label in candidates:
-        name = f"lunar_calm_{tag}"
-        exps[name] = base.replace(name=name, description=f"{label}, lunar lander in calm air", **fields)
+    for name, (parent, fields, label) in LUNAR_FIX_CANDIDATES.items():
+        exps[name] = exps[parent].replace(name=name, description=f"{exps[parent].description} [candidate: {label}]", **fields)
     return exps
 
 

@@ -358,7 +358,7 @@ def own_system_section(data_dir: str, figures_dir: str, confirm: pd.DataFrame) -
     from shadowrl.report import own_system
 
     prof = profiles.load(own_system.PROFILE)
-    done, total = len(analysis.done_runs(prof, data_dir)), sum(len(prof.config(n).seeds) for n in prof.names())
+    done, total = len(analysis.done_runs(prof, data_dir)), prof.planned_runs()
     status = f"{done} of {total} runs are done" + ("." if done == total else f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`.")
     runs = own_system.per_seed(data_dir)
     table = own_system.table(runs)
@@ -382,7 +382,7 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
     if curves is None:
         return "## Calibration past 10⁵ steps\n\nThe paper's curves (`data/paper/curves.csv`) are missing, so there is nothing to calibrate against.\n"
     prof = profiles.load(calibration.PROFILE)
-    done, total = len(analysis.done_runs(prof, data_dir)), sum(len(prof.config(n).seeds) for n in prof.names())
+    done, total = len(analysis.done_runs(prof, data_dir)), prof.planned_runs()
     status = (f"{done} of {total} runs are done" + ("." if done == total else
               f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`."))
     table = calibration.calibration_table(data_dir, curves)

@@ -1,7 +1,8 @@
 """Notebook 11: shadow mode on Gymnasium's lunar lander, flown by Gymnasium's heuristic pilot (issue 27).
 
 Reads the profiles ``lunar_lander`` (wind: five arms), ``lunar_lander_calm`` (calm air: plain RL and the two
-shadow arms) and ``lunar_choice`` (seeds 0-2, the calm runs that decide whether the shown runs need a fix).
+shadow arms), ``lunar_choice`` (seeds 0-2, the calm runs that decide whether the shown runs need a fix) and
+``lunar_fix`` (the fix candidates on those seeds).
 The claims and their rules are docs/decisions.md's "The lunar lander", written before the runs; verdicts use
 :class:`shadowrl.report.reproduction.Claim` (reproduced, contradicted, partly, not reproduced; 4 of 5 seeds).
 Every number is read from the runs' ``eval.csv`` (final test-set evaluation) and ``train.csv`` (training
@@ -16,12 +17,12 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-from shadowrl.experiments import profiles
+from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis, plots
 from shadowrl.report.common import tables_dir
 from shadowrl.report.reproduction import Claim
 
-WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE = "lunar_lander", "lunar_lander_calm", "lunar_choice"
+WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE = "lunar_lander", "lunar_lander_calm", "lunar_choice", "lunar_fix"
 SHADOW_ARMS = {"lunar_q_switch": "Q switch (default rule)", "lunar_agent_decision": "agent decision (AgentDecisionTD3)"}
 PEER_ARMS = {"lunar_agent_only": "plain RL (same prefix)", "lunar_residual": "residual RL", "lunar_jsrl_curriculum": "jump-start RL (curriculum)"}
 ARMS = {**SHADOW_ARMS, **PEER_ARMS}
@@ -32,8 +33,15 @@ CALM_REGRET_SHARE = 0.05
 
 
 def arm(experiment: str) -> str:
-    """``lunar_calm_q_switch`` -> ``lunar_q_switch``: the arm a calm experiment belongs to."""
+    """``lunar_calm_q_switch`` -> ``lunar_q_switch``: the arm a calm experiment (or a fix candidate of it) belongs to."""
+    experiment = registry.LUNAR_FIX_CANDIDATES.get(experiment, (experiment,))[0]
     return experiment.replace("lunar_calm_", "lunar_")
+
+
+def label(experiment: str) -> str:
+    """What tables and figures call an experiment: its arm, and for a fix candidate the change it makes."""
+    candidate = registry.LUNAR_FIX_CANDIDATES.get(experiment)
+    return ARMS[arm(experiment)] + (f", {candidate[2]}" if candidate else "")
 
 
 def deployed_policy(experiment: str) -> str:
@@ -44,7 +52,7 @@ def progress(profile: str, data_dir: str) -> tuple[int, int, str]:
     """Done runs, planned runs, and the command that makes the rest."""
     prof = profiles.load(profile)
     done = len(analysis.done_runs(prof, data_dir))
-    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    total = prof.planned_runs()
     return done, total, f"python -m shadowrl sweep --profile {prof.name}"
 
 
@@ -87,7 +95,7 @@ def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
         if g.empty:
             continue
         rows.append({
-            "arm": ARMS[arm(experiment)], "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
+            "arm": label(experiment), "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
             "deployed return": analysis.format_spread(g["return"], 0), "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
             "π^b return": analysis.format_spread(g["baseline_return"], 0),
             "landing": analysis.format_spread(g["landing"]), "crash": analysis.format_spread(g["crash"]),
@@ -135,7 +143,7 @@ def choice_rule(choice: pd.DataFrame) -> str:
     """The choice runs' rule (docs/decisions.md): claim 4 must hold in every seed 0-2 of both shadow arms in calm air,
     or the cause is diagnosed and a fix chosen on these seeds before any shown run. Says where it stands, run by run."""
     prof = profiles.load(CHOICE_PROFILE)
-    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    total = prof.planned_runs()
     if choice.empty:
         return f"The choice rule (claim 4 in every choice run) is judged as its runs land: 0 of {total} so far."
     failing = []
@@ -144,7 +152,7 @@ def choice_rule(choice: pd.DataFrame) -> str:
     for i, row in ordered.iterrows():
         missed = [name for name, held in zip(CALM_CONDITIONS, conds) if not held[i]]
         if missed:
-            failing.append(f"{ARMS[arm(row.experiment)]} seed {row.seed} ({'; '.join(missed)})")
+            failing.append(f"{label(row.experiment)} seed {row.seed} ({'; '.join(missed)})")
     done = len(ordered)
     if failing:
         return (f"**The choice rule fails** in {len(failing)} of {done} choice runs so far: " + ", ".join(failing) + ". By the rule, its cause "
@@ -152,6 +160,62 @@ def choice_rule(choice: pd.DataFrame) -> str:
     if done < total:
         return f"The choice rule (claim 4 in every choice run) holds in {done} of {done} runs so far; {total - done} to come."
     return f"The choice rule holds in all {total} choice runs, so the shown runs use the settings as written (docs/decisions.md)."
+
+
+def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
+    """Per fix-candidate run (profile ``lunar_fix``): claim 4's four conditions as measured, and whether it holds."""
+    if fix.empty:
+        return fix
+    order = {name: i for i, name in enumerate(registry.LUNAR_FIX_CANDIDATES)}
+    runs = fix.assign(order=fix.experiment.map(order)).sort_values(["order", "seed"]).reset_index(drop=True)
+    conds, _ = calm_conditions(runs)
+    held = np.logical_and.reduce(conds)
+    return pd.DataFrame({
+        "candidate": runs.experiment.map(label), "seed": runs.seed,
+        "return (π^b)": [f"{a:.0f} ({b:.0f})" for a, b in zip(runs["return"], runs.baseline_return)],
+        "crash (π^b)": [f"{a:.2f} ({b:.2f})" for a, b in zip(runs.crash, runs.baseline_crash)],
+        "regret per training episode, share of π^b's return": (runs.regret_per_episode / runs.baseline_counterfactual_return.abs()).map("{:.1%}".format),
+        "training crashes (π^b)": [f"{a} ({b})" for a, b in zip(runs.train_crashes, runs.baseline_train_crashes)],
+        "agent share, deployed": runs.agent_share.map("{:.2f}".format),
+        "claim 4": np.where(held, "holds", "fails"),
+    })
+
+
+def fix_rule(fix: pd.DataFrame) -> str:
+    """The fix rule of docs/decisions.md, candidate by candidate in their written order: a candidate that fails claim 4 in a
+    seed is out; the first that passes it in every choice seed is chosen; if none does, the lowest mean regret per
+    training episode (over all seeds) is reported and the shown runs keep the default."""
+    prof = profiles.load(FIX_PROFILE)
+    lines, chosen, complete = [], None, True
+    for name in (n for n in registry.LUNAR_FIX_CANDIDATES if n in prof.names()):
+        runs = fix[fix.experiment == name].sort_values("seed").reset_index(drop=True) if len(fix) else fix
+        planned = len(prof.config(name).seeds)
+        if runs.empty:
+            lines.append(f"{label(name)}: no run yet (0 of {planned}).")
+            complete = False
+            continue
+        conds, _ = calm_conditions(runs)
+        failed = [f"seed {row.seed} ({'; '.join(c for c, held in zip(CALM_CONDITIONS, conds) if not held[i])})"
+                  for i, row in runs.iterrows() if not all(held[i] for held in conds)]
+        complete &= len(runs) == planned
+        if failed:
+            lines.append(f"{label(name)}: **out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run).")
+        elif len(runs) < planned:
+            lines.append(f"{label(name)}: claim 4 holds in {len(runs)} of {len(runs)} seeds so far; {planned - len(runs)} to come.")
+        else:
+            lines.append(f"{label(name)}: claim 4 holds in {planned} of {planned} seeds.")
+            chosen = chosen or name
+    if chosen is not None:
+        verdict = f"**Chosen: {label(chosen)}**, the first candidate in the written order to pass; it is confirmed on seeds 5-9 before it ships."
+    elif complete and len(fix):
+        regret = (fix.regret_per_episode / fix.baseline_counterfactual_return.abs()).groupby(fix.experiment).mean()
+        best = regret.idxmin()
+        verdict = (f"**No candidate passes.** The lowest mean regret per training episode is {label(best)}'s ({regret[best]:.1%} of π^b's "
+                   "return); by the rule the shown runs keep the default, with the failure said.")
+    else:
+        verdict = "No candidate is chosen yet."
+    return "\n".join(["The fix rule (docs/decisions.md, \"The choice runs so far\"), candidate by candidate:", ""]
+                     + [f"- {line}" for line in lines] + ["", verdict])
 
 
 def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
@@ -241,9 +305,9 @@ def baseline_table() -> pd.DataFrame:
 
 def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     """The tables of notebook 11 and REPRODUCTION.md's section, written to ``figures/tables/``."""
-    wind, calm, choice = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE))
-    out: dict[str, object] = {"wind": wind, "calm": calm, "choice": choice,
-                              "progress": {p: progress(p, data_dir) for p in (CHOICE_PROFILE, WIND_PROFILE, CALM_PROFILE)}}
+    wind, calm, choice, fix = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE))
+    out: dict[str, object] = {"wind": wind, "calm": calm, "choice": choice, "fix": fix,
+                              "progress": {p: progress(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)}}
     tables = tables_dir(figures_dir)
     baseline = baseline_table()
     out["baseline"] = baseline
@@ -254,6 +318,9 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
         out[name] = table
         if len(table):
             analysis.write_table(table, name, tables, caption=f"Lunar lander, profile {profile}: deployed policy per arm, final test-set evaluation.")
+    out["lunar_fix"] = fix_table(fix)
+    if len(fix):
+        analysis.write_table(out["lunar_fix"], "lunar_fix", tables, caption="Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run.")
     verdicts = claims_table(wind, calm)
     out["claims"] = verdicts
     analysis.write_table(verdicts, "lunar_lander_claims", tables, caption="Lunar lander: the claims of docs/decisions.md, per seed.")
@@ -275,6 +342,9 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
             parts.append(f"{title}:\n\n{table.to_markdown(index=False)}")  # type: ignore[union-attr]
         if name == "lunar_choice":
             parts.append(choice_rule(result["choice"]))  # type: ignore[arg-type]
+            if len(result["lunar_fix"]):  # type: ignore[arg-type]
+                parts.append("Calm air, the fix candidates (profile `lunar_fix`, seeds 0-2):\n\n" + result["lunar_fix"].to_markdown(index=False))  # type: ignore[union-attr]
+            parts.append(fix_rule(result["fix"]))  # type: ignore[arg-type]
     verdicts = result["claims"]
     if (verdicts.verdict == "no data").all():  # type: ignore[union-attr]
         parts.append(f"The {len(verdicts)} claims (four per shadow arm; rules in docs/decisions.md, \"The lunar lander\") are judged as "  # type: ignore[arg-type]
@@ -322,7 +392,7 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
             top.plot(g.timesteps, g.return_mean, lw=1, label=f"seed {seed}")
         base = d[d.policy == "baseline"].groupby("timesteps").return_mean.mean()
         top.plot(base.index, base.values, "k--", lw=1, label="π^b")
-        top.set_title(ARMS[arm(experiment)], fontsize=9)
+        top.set_title(label(experiment), fontsize=9)
         t = tr[tr.experiment == experiment]
         for seed, g in t.groupby("seed"):
             window = pd.cut(g.timesteps, bins, include_lowest=True)
@@ -338,7 +408,7 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
     axes[1][0].set_ylabel("crashed training episodes\n(dotted: π^b, same starts)")
     axes[0][-1].legend(fontsize=7)
     done = len(ev[["experiment", "seed"]].drop_duplicates())  # the done runs, already read above
-    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    total = prof.planned_runs()
     fig.suptitle(f"Lunar lander: {analysis.run_facts(prof, names, data_dir)}" + ("" if done == total else f"; {done} of {total} runs landed"),
                  fontsize=10)
     fig.tight_layout()
@@ -362,7 +432,7 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
     base = runs.groupby("seed")[["baseline_return", "baseline_crash"]].first()
     for ax, col in ((left, "baseline_return"), (right, "baseline_crash")):
         ax.scatter(np.full(len(base), len(names)), base[col], s=14, color="k")
-        ax.set_xticks(range(len(names) + 1), [ARMS[arm(e)] for e in names] + ["π^b"], rotation=30, ha="right", fontsize=8)
+        ax.set_xticks(range(len(names) + 1), [label(e) for e in names] + ["π^b"], rotation=30, ha="right", fontsize=8)
     left.set_ylabel("final test return")
     right.set_ylabel("final test crash rate")
     fig.suptitle(f"Lunar lander, profile {prof.name}: the deployed policy of each seed", fontsize=10)

@@ -247,7 +247,7 @@ def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, 
     """
     df = load_study(prof.path, data_dir)
     done = len(analysis.done_runs(prof, data_dir))
-    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    total = prof.planned_runs()
     table = summary(df, expected_runs=expected_runs(prof), variants=list(prof.variants)) if done else pd.DataFrame()
     if done == total:
         rest = ""

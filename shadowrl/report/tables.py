@@ -134,7 +134,7 @@ def compute_by_profile(data_dir: str, figures_dir: str) -> pd.DataFrame:
         if not done:
             continue
         metas = [analysis.run_meta(path) for _, _, path in done]
-        rows.append({"profile": prof.name, "runs done": len(done), "runs in profile": sum(len(prof.config(n).seeds) for n in prof.names()),
+        rows.append({"profile": prof.name, "runs done": len(done), "runs in profile": prof.planned_runs(),
                      "steps_total": int(sum(m["steps"] for m in metas)), "core_hours": sum(m["wall_time_s"] for m in metas) / 3600})
     table = pd.DataFrame(rows)
     if len(table):

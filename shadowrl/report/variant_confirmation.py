@@ -85,7 +85,7 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
                                      f"variant(s) go into the study profile `{profile}` (docs/decisions.md).")
     prof = profiles.load(profile)
     done = len(analysis.done_runs(prof, data_dir))
-    total = sum(len(prof.config(n).seeds) for n in prof.names())
+    total = prof.planned_runs()
     status = f"{done} of {total} runs of `{prof.name}` are done" + ("" if done == total else
                                                                   f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`")
     if screen is None:
@@ -108,7 +108,7 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
                      "agent share": analysis.format_spread(g.agent_share)})
     table = pd.DataFrame(rows)
     lines = [status + "."]
-    planned = {v: sum(len(prof.config(n).seeds) for n in prof.names() if n.endswith(f"{profiles.VARIANT_SEP}{v}")) for v in prof.variants}
+    planned = {v: prof.planned_runs(v) for v in prof.variants}
     complete = frozenset(v for v in prof.variants if int((runs.variant == v).sum()) == planned[v])
     for variant in prof.variants:
         r = runs[(runs.variant == variant) & runs.experiment.isin(screening.RANKED)]
