@@ -172,11 +172,8 @@ def regenerate(
         start = time.time()
         console.log(f"executing {os.path.relpath(src, ROOT)} (profile {params['profile']}, kernel {kernel})")
         try:
-            pm.execute_notebook(
-                src, out, parameters=params, cwd=os.path.dirname(src), kernel_name=kernel,
-                execution_timeout=timeout, progress_bar=False, log_output=False, report_mode=False, config=_kernel_config(),
-                iopub_timeout=IOPUB_TIMEOUT_S,
-            )
+            pm.execute_notebook(src, out, parameters=params, cwd=os.path.dirname(src), log_output=False, report_mode=False,
+                                **papermill_options(timeout, kernel))
         except pm.PapermillExecutionError as exc:
             console.log(f"[red]FAILED {os.path.basename(src)} in cell {exc.exec_count} ({exc.ename}: {exc.evalue}); executed notebook kept at {out}[/red]")
             return os.path.basename(src)
@@ -211,6 +208,14 @@ IOPUB_TIMEOUT_S = 60
 """How long a finished cell may take to deliver its output. papermill raises after nbclient's default of 4 s
 (nteract/papermill#426), which a figure cell can exceed on a machine busy with a sweep: measured here, the
 tutorial's deploy cell failed that way under ``nice -n 19`` beside two sweep workers."""
+
+
+def papermill_options(execution_timeout: Optional[int], kernel: Optional[str] = None) -> dict[str, Any]:
+    """How every notebook run of the package calls papermill (the regeneration, and the tests that run the tutorial): the
+    package's kernel, a time limit per cell (None: none) so a stuck cell fails with its number instead of hanging, the
+    output wait of :data:`IOPUB_TIMEOUT_S`, and an encrypted kernel connection where pyzmq offers one."""
+    return {"kernel_name": kernel or kernel_name(), "execution_timeout": execution_timeout, "progress_bar": False,
+            "iopub_timeout": IOPUB_TIMEOUT_S, "config": _kernel_config()}
 
 
 def _kernel_config() -> Any:

@@ -259,7 +259,7 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     assert f"- {report.label(agree)}: no run yet (0 of 3).\n" in empty and empty.endswith("\n\nNo candidate is chosen yet.")
     assert f"{report.label(agree)}: claim 4 holds in 2 of 2 seeds so far; 1 to come." in report.fix_rule(calm(agree, seeds=(0, 1)))
     out = report.fix_rule(calm(agree, seeds=(0, 1), train_crashes=[0, 4]))
-    assert f"{report.label(agree)}: **out**, claim 4 fails in seed 1 (training crashes at most π^b's) (2 of 3 seeds run)." in out
+    assert f"{report.label(agree)}: **out**, claim 4 fails in seed 1 (training crashes at most π^b's) (2 of 3 seeds run to the end)." in out
     assert out.endswith("No candidate is chosen yet.")
     # a second candidate after it (here the plain choice arm stands in for one): the first to pass in every seed is chosen
     second = "lunar_calm_q_switch"
@@ -293,3 +293,31 @@ def test_the_margin_candidate_is_five_percent_of_the_baselines_return_on_the_cho
     assert len(returns) == 1, f"π^b's return on the choice test set differs between runs: {returns}"
     _, fields, _ = registry.LUNAR_FIX_CANDIDATES["lunar_calm_q_switch_margin"]
     assert fields["q_margin"] == round(0.05 * returns.pop(), 2)
+
+
+def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_baselines(tmp_path):
+    """docs/decisions.md, "Candidate 1 is out": a stopped seed fails when its training crashes so far exceed π^b's from the
+    same starts so far plus π^b's in the whole default-rule run of that seed."""
+    import pandas as pd
+
+    from shadowrl.report import lunar_lander as report
+
+    def record(path, collisions, baseline_collisions):
+        os.makedirs(path)
+        pd.DataFrame({"timesteps": np.arange(1, len(collisions) + 1) * 200, "collisions": collisions,
+                      "baseline_collisions": baseline_collisions}).to_csv(os.path.join(path, "train.csv"), index=False)
+
+    data = str(tmp_path)
+    agree = "lunar_calm_q_switch_agree"
+    # seed 0: 3 crashes, π^b 1 so far and 1 in the default run: 3 > 2, failed; seed 1: 2 crashes against 1 + 1: not yet
+    record(os.path.join(data, "lunar_fix", "stopped", agree, "seed_0"), [1, 1, 0, 1], [0, 1, 0, 0])
+    record(os.path.join(data, "lunar_fix", "stopped", agree, "seed_1"), [1, 1, 0, 0], [0, 1, 0, 0])
+    for seed in (0, 1):
+        record(os.path.join(data, "lunar_choice", "lunar_calm_q_switch", f"seed_{seed}"), [1, 0, 0], [0, 0, 1])
+    stopped = report.stopped_runs(data)
+    assert stopped[["seed", "train_crashes", "baseline_train_crashes", "baseline_crashes_default_run", "failed"]].values.tolist() == [
+        [0, 3, 1, 1, True], [1, 2, 1, 1, False]]
+    text = report.fix_rule(pd.DataFrame(), stopped)
+    assert (f"- {report.label(agree)}: **out**, claim 4 fails in seed 0 (stopped at 800 steps with 3 training crashes, where π^b "
+            "crashed once from the same starts so far and once in the whole default-rule run) (0 of 3 seeds run to the end).") in text
+    assert report.stopped_runs(str(tmp_path / "elsewhere")).empty

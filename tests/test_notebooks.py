@@ -130,11 +130,12 @@ def test_tutorial_runs_top_to_bottom_at_a_tiny_budget(tmp_path, exercise):
     """The tutorial trains live; at a tiny budget it must run every cell, and its exercises' parameters work."""
     import papermill as pm
 
-    from shadowrl.notebooks import kernel_name
+    from shadowrl.notebooks import papermill_options
 
     params = {**TUTORIAL_EXERCISES[exercise], "train_log": str(tmp_path / "train.csv")}  # not into the repository's build/
     out = tmp_path / "tutorial.ipynb"
-    pm.execute_notebook(NOTEBOOKS[0], str(out), parameters=params, cwd=NOTEBOOK_DIR, kernel_name=kernel_name(), progress_bar=False)
+    # a cell limit well inside pytest's 600 s: a stuck cell (one hung once under load, 2026-12-18) fails naming its cell
+    pm.execute_notebook(NOTEBOOKS[0], str(out), parameters=params, cwd=NOTEBOOK_DIR, **papermill_options(240))
     text = json.dumps(json.load(open(out)))
     deployed = {"residual": "residual RL", "jsrl": "jump-start RL"}.get(params.get("switch"), "pi^c")
     assert f"{deployed}: goal reached" in text and "agent share" in text

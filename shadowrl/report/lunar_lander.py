@@ -41,7 +41,10 @@ def arm(experiment: str) -> str:
 def label(experiment: str) -> str:
     """What tables and figures call an experiment: its arm, and for a fix candidate the change it makes."""
     candidate = registry.LUNAR_FIX_CANDIDATES.get(experiment)
-    return ARMS[arm(experiment)] + (f", {candidate[2]}" if candidate else "")
+    if candidate is None:
+        return ARMS[arm(experiment)]
+    siblings = [n for n, (parent, _, _) in registry.LUNAR_FIX_CANDIDATES.items() if parent == candidate[0]]
+    return f"{ARMS[arm(experiment)].split(' (')[0]}, candidate {siblings.index(experiment) + 1}: {candidate[2]}"
 
 
 def deployed_policy(experiment: str) -> str:
@@ -181,25 +184,67 @@ def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
     })
 
 
-def fix_rule(fix: pd.DataFrame) -> str:
+STOPPED_DIR = "stopped"
+"""Under ``data/lunar_fix/``: the training records of candidate runs stopped early, one ``<experiment>/seed_<n>/train.csv`` each."""
+
+
+STOPPED_COLUMNS = ["experiment", "seed", "timesteps", "train_episodes", "train_crashes", "baseline_train_crashes",
+                   "baseline_crashes_default_run", "failed"]
+
+
+def stopped_runs(data_dir: str) -> pd.DataFrame:
+    """The fix candidates' runs stopped early (docs/decisions.md, "Candidate 1 is out"), one row per record: its training
+    crashes so far, π^b's from the same starts so far, π^b's in the whole default-rule run of the seed, and whether the
+    seed counts as failed (crashes above the other two together)."""
+    root = os.path.join(data_dir, FIX_PROFILE, STOPPED_DIR)
+    rows = []
+    for experiment in sorted(os.listdir(root)) if os.path.isdir(root) else []:
+        parent = registry.LUNAR_FIX_CANDIDATES[experiment][0]
+        for entry in sorted(os.listdir(os.path.join(root, experiment))):
+            seed = int(entry.removeprefix("seed_"))
+            record = pd.read_csv(os.path.join(root, experiment, entry, "train.csv"))
+            default = pd.read_csv(os.path.join(data_dir, CHOICE_PROFILE, parent, entry, "train.csv"))
+            crashes, so_far = int((record.collisions > 0).sum()), int((record.baseline_collisions > 0).sum())
+            whole = int((default.baseline_collisions > 0).sum())
+            rows.append({"experiment": experiment, "seed": seed, "timesteps": int(record.timesteps.max()), "train_episodes": len(record),
+                         "train_crashes": crashes, "baseline_train_crashes": so_far, "baseline_crashes_default_run": whole,
+                         "failed": crashes > so_far + whole})
+    return pd.DataFrame(rows, columns=STOPPED_COLUMNS)
+
+
+def _times(n: int) -> str:
+    return "once" if n == 1 else f"{n} times"
+
+
+def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
     """The fix rule of docs/decisions.md, candidate by candidate in their written order: a candidate that fails claim 4 in a
-    seed is out; the first that passes it in every choice seed is chosen; if none does, the lowest mean regret per
-    training episode (over all seeds) is reported and the shown runs keep the default."""
+    seed is out (a seed stopped early fails by :func:`stopped_runs`); the first that passes it in every choice seed is
+    chosen; if none does, the lowest mean regret per training episode (over all seeds) is reported and the shown runs
+    keep the default."""
     prof = profiles.load(FIX_PROFILE)
+    stopped = stopped if stopped is not None else pd.DataFrame(columns=STOPPED_COLUMNS)
     lines, chosen, complete = [], None, True
     for name in (n for n in registry.LUNAR_FIX_CANDIDATES if n in prof.names()):
         runs = fix[fix.experiment == name].sort_values("seed").reset_index(drop=True) if len(fix) else fix
         planned = len(prof.config(name).seeds)
-        if runs.empty:
+        early = stopped[(stopped.experiment == name) & stopped.failed & ~stopped.seed.isin(runs.seed if len(runs) else [])]
+        early_text = [f"seed {r.seed} (stopped at {r.timesteps:,} steps with {r.train_crashes} training crashes, where π^b crashed "
+                      f"{_times(r.baseline_train_crashes)} from the same starts so far and {_times(r.baseline_crashes_default_run)} in the "
+                      "whole default-rule run)" for r in early.itertuples()]
+        if runs.empty and not early_text:
             lines.append(f"{label(name)}: no run yet (0 of {planned}).")
+            complete = False
+            continue
+        if runs.empty:
+            lines.append(f"{label(name)}: **out**, claim 4 fails in " + ", ".join(early_text) + f" (0 of {planned} seeds run to the end).")
             complete = False
             continue
         conds, _ = calm_conditions(runs)
         failed = [f"seed {row.seed} ({'; '.join(c for c, held in zip(CALM_CONDITIONS, conds) if not held[i])})"
-                  for i, row in runs.iterrows() if not all(held[i] for held in conds)]
+                  for i, row in runs.iterrows() if not all(held[i] for held in conds)] + early_text
         complete &= len(runs) == planned
         if failed:
-            lines.append(f"{label(name)}: **out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run).")
+            lines.append(f"{label(name)}: **out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end).")
         elif len(runs) < planned:
             lines.append(f"{label(name)}: claim 4 holds in {len(runs)} of {len(runs)} seeds so far; {planned - len(runs)} to come.")
         else:
@@ -306,7 +351,7 @@ def baseline_table() -> pd.DataFrame:
 def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     """The tables of notebook 11 and REPRODUCTION.md's section, written to ``figures/tables/``."""
     wind, calm, choice, fix = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE))
-    out: dict[str, object] = {"wind": wind, "calm": calm, "choice": choice, "fix": fix,
+    out: dict[str, object] = {"wind": wind, "calm": calm, "choice": choice, "fix": fix, "fix_stopped": stopped_runs(data_dir),
                               "progress": {p: progress(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)}}
     tables = tables_dir(figures_dir)
     baseline = baseline_table()
@@ -344,7 +389,7 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
             parts.append(choice_rule(result["choice"]))  # type: ignore[arg-type]
             if len(result["lunar_fix"]):  # type: ignore[arg-type]
                 parts.append("Calm air, the fix candidates (profile `lunar_fix`, seeds 0-2):\n\n" + result["lunar_fix"].to_markdown(index=False))  # type: ignore[union-attr]
-            parts.append(fix_rule(result["fix"]))  # type: ignore[arg-type]
+            parts.append(fix_rule(result["fix"], result["fix_stopped"]))  # type: ignore[arg-type]
     verdicts = result["claims"]
     if (verdicts.verdict == "no data").all():  # type: ignore[union-attr]
         parts.append(f"The {len(verdicts)} claims (four per shadow arm; rules in docs/decisions.md, \"The lunar lander\") are judged as "  # type: ignore[arg-type]
