@@ -56,7 +56,7 @@ Markdown(lunar_lander.section(data_dir, figures_dir, result))
 # the share of training episodes that crashed, per tenth of the run; dotted: $\pi^b$ from the same reset seeds.
 
 # %%
-for shown in (lunar_lander.WIND_PROFILE, lunar_lander.CALM_PROFILE, lunar_lander.CHOICE_PROFILE):
+for shown in (lunar_lander.WIND_PROFILE, lunar_lander.CALM_PROFILE, lunar_lander.CHOICE_PROFILE, lunar_lander.FIX_PROFILE):
     fig = lunar_lander.learning_curves(shown, data_dir, figures_dir)
     display(fig if fig is not None else Markdown(f"`{shown}`: no run has landed yet."))
 

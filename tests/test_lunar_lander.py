@@ -256,11 +256,11 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
 
     agree = "lunar_calm_q_switch_agree"
     empty = report.fix_rule(pd.DataFrame())
-    assert f"- {report.label(agree)}: no run yet (0 of 3).\n" in empty and empty.endswith("\n\nNo candidate is chosen yet.")
+    assert f"- {report.label(agree)}: no run yet (0 of 3).\n" in empty and empty.endswith("\n\nQ switch: no candidate is chosen yet.")
     assert f"{report.label(agree)}: claim 4 holds in 2 of 2 seeds so far; 1 to come." in report.fix_rule(calm(agree, seeds=(0, 1)))
     out = report.fix_rule(calm(agree, seeds=(0, 1), train_crashes=[0, 4]))
     assert f"{report.label(agree)}: **out**, claim 4 fails in seed 1 (training crashes at most π^b's) (2 of 3 seeds run to the end)." in out
-    assert out.endswith("No candidate is chosen yet.")
+    assert out.endswith("Q switch: no candidate is chosen yet.")
     # a second candidate after it (here the plain choice arm stands in for one): the first to pass in every seed is chosen
     second = "lunar_calm_q_switch"
     monkeypatch.setitem(registry.LUNAR_FIX_CANDIDATES, second, ("lunar_calm_q_switch", {}, "a second candidate"))
@@ -268,10 +268,11 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     path.write_text(yaml.safe_dump({"name": "fix", "experiments": [agree, second], "defaults": {"seeds": [0, 1, 2]}}))
     monkeypatch.setattr(report, "FIX_PROFILE", str(path))
     both = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second)], ignore_index=True)
-    assert report.fix_rule(both).endswith(f"**Chosen: {report.label(second)}**, the first candidate in the written order to pass; "
+    assert report.fix_rule(both).endswith(f"**Q switch: chosen, {report.label(second)}**, the first candidate in the written order to pass; "
                                           "it is confirmed on seeds 5-9 before it ships.")
+    assert report.candidates_in_play(both) == []  # the arm has chosen: nothing more to run
     none = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second, crash=[0.0, 0.0, 0.2])], ignore_index=True)
-    assert "**No candidate passes.** The lowest mean regret per training episode is " + report.label(second) + "'s (0.4% of π^b's return)" \
+    assert "**Q switch: no candidate passes.** The lowest mean regret per training episode is " + report.label(second) + "'s (0.4% of π^b's return)" \
         in report.fix_rule(none)
     table = report.fix_table(none)
     assert list(table["claim 4"]) == ["fails", "fails", "fails", "holds", "holds", "fails"]  # regret 30 of 280 misses 5 % in every seed
@@ -320,4 +321,5 @@ def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_b
     text = report.fix_rule(pd.DataFrame(), stopped)
     assert (f"- {report.label(agree)}: **out**, claim 4 fails in seed 0 (stopped at 800 steps with 3 training crashes, where π^b "
             "crashed once from the same starts so far and once in the whole default-rule run) (0 of 3 seeds run to the end).") in text
+    assert report.candidates_in_play(pd.DataFrame(), stopped) == ["lunar_calm_q_switch_margin"]
     assert report.stopped_runs(str(tmp_path / "elsewhere")).empty

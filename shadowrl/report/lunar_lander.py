@@ -12,6 +12,7 @@ episodes, each with π^b's counterfactual from the same reset).
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
@@ -216,51 +217,78 @@ def _times(n: int) -> str:
     return "once" if n == 1 else f"{n} times"
 
 
-def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
-    """The fix rule of docs/decisions.md, candidate by candidate in their written order: a candidate that fails claim 4 in a
-    seed is out (a seed stopped early fails by :func:`stopped_runs`); the first that passes it in every choice seed is
-    chosen; if none does, the lowest mean regret per training episode (over all seeds) is reported and the shown runs
-    keep the default."""
+@dataclass(frozen=True)
+class CandidateStatus:
+    """Where one fix candidate stands under the fix rule: ``state`` is ``"not run"``, ``"out"``, ``"open"`` (holds so
+    far, seeds to come) or ``"passes"`` (holds in every choice seed); ``text`` says why, seed by seed."""
+
+    experiment: str
+    state: str
+    text: str
+
+
+def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> list[CandidateStatus]:
+    """Every candidate of profile ``lunar_fix``, in the written order: a candidate that fails claim 4 in a seed is out, and a
+    seed stopped early fails by :func:`stopped_runs`."""
     prof = profiles.load(FIX_PROFILE)
     stopped = stopped if stopped is not None else pd.DataFrame(columns=STOPPED_COLUMNS)
-    lines, chosen, complete = [], None, True
+    out = []
     for name in (n for n in registry.LUNAR_FIX_CANDIDATES if n in prof.names()):
         runs = fix[fix.experiment == name].sort_values("seed").reset_index(drop=True) if len(fix) else fix
         planned = len(prof.config(name).seeds)
         early = stopped[(stopped.experiment == name) & stopped.failed & ~stopped.seed.isin(runs.seed if len(runs) else [])]
-        early_text = [f"seed {r.seed} (stopped at {r.timesteps:,} steps with {r.train_crashes} training crashes, where π^b crashed "
-                      f"{_times(r.baseline_train_crashes)} from the same starts so far and {_times(r.baseline_crashes_default_run)} in the "
-                      "whole default-rule run)" for r in early.itertuples()]
-        if runs.empty and not early_text:
-            lines.append(f"{label(name)}: no run yet (0 of {planned}).")
-            complete = False
-            continue
-        if runs.empty:
-            lines.append(f"{label(name)}: **out**, claim 4 fails in " + ", ".join(early_text) + f" (0 of {planned} seeds run to the end).")
-            complete = False
-            continue
-        conds, _ = calm_conditions(runs)
-        failed = [f"seed {row.seed} ({'; '.join(c for c, held in zip(CALM_CONDITIONS, conds) if not held[i])})"
-                  for i, row in runs.iterrows() if not all(held[i] for held in conds)] + early_text
-        complete &= len(runs) == planned
+        failed = [f"seed {r.seed} (stopped at {r.timesteps:,} steps with {r.train_crashes} training crashes, where π^b crashed "
+                  f"{_times(r.baseline_train_crashes)} from the same starts so far and {_times(r.baseline_crashes_default_run)} in the "
+                  "whole default-rule run)" for r in early.itertuples()]
+        if len(runs):
+            conds, _ = calm_conditions(runs)
+            failed = [f"seed {row.seed} ({'; '.join(c for c, held in zip(CALM_CONDITIONS, conds) if not held[i])})"
+                      for i, row in runs.iterrows() if not all(held[i] for held in conds)] + failed
         if failed:
-            lines.append(f"{label(name)}: **out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end).")
+            out.append(CandidateStatus(name, "out", "**out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end)."))
+        elif runs.empty:
+            out.append(CandidateStatus(name, "not run", f"no run yet (0 of {planned})."))
         elif len(runs) < planned:
-            lines.append(f"{label(name)}: claim 4 holds in {len(runs)} of {len(runs)} seeds so far; {planned - len(runs)} to come.")
+            out.append(CandidateStatus(name, "open", f"claim 4 holds in {len(runs)} of {len(runs)} seeds so far; {planned - len(runs)} to come."))
         else:
-            lines.append(f"{label(name)}: claim 4 holds in {planned} of {planned} seeds.")
-            chosen = chosen or name
-    if chosen is not None:
-        verdict = f"**Chosen: {label(chosen)}**, the first candidate in the written order to pass; it is confirmed on seeds 5-9 before it ships."
-    elif complete and len(fix):
-        regret = (fix.regret_per_episode / fix.baseline_counterfactual_return.abs()).groupby(fix.experiment).mean()
-        best = regret.idxmin()
-        verdict = (f"**No candidate passes.** The lowest mean regret per training episode is {label(best)}'s ({regret[best]:.1%} of π^b's "
-                   "return); by the rule the shown runs keep the default, with the failure said.")
-    else:
-        verdict = "No candidate is chosen yet."
-    return "\n".join(["The fix rule (docs/decisions.md, \"The choice runs so far\"), candidate by candidate:", ""]
-                     + [f"- {line}" for line in lines] + ["", verdict])
+            out.append(CandidateStatus(name, "passes", f"claim 4 holds in {planned} of {planned} seeds."))
+    return out
+
+
+def candidates_in_play(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> list[str]:
+    """The candidates whose runs are still to be made: not out, and of an arm that has not chosen yet."""
+    statuses = fix_status(fix, stopped)
+    decided = {arm(s.experiment) for s in statuses if s.state == "passes"}
+    return [s.experiment for s in statuses if s.state in ("not run", "open") and arm(s.experiment) not in decided]
+
+
+def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
+    """The fix rule of docs/decisions.md, per shadow arm and candidate by candidate in their written order: the first
+    candidate that passes claim 4 in every choice seed is chosen; if every candidate of the arm is out with all its seeds
+    run, the lowest mean regret per training episode is reported and the shown runs keep the default."""
+    statuses = fix_status(fix, stopped)
+    parts = ["The fix rule (docs/decisions.md, \"The choice runs so far\"), candidate by candidate:"]
+    for shadow in SHADOW_ARMS:
+        mine = [s for s in statuses if arm(s.experiment) == shadow]
+        if not mine:
+            continue
+        lines = [f"- {label(s.experiment)}: {s.text}" for s in mine]
+        chosen = next((s.experiment for s in mine if s.state == "passes"), None)
+        arm_name = ARMS[shadow].split(" (")[0]
+        complete = all(s.state == "out" and (fix.experiment == s.experiment).sum() == len(profiles.load(FIX_PROFILE).config(s.experiment).seeds)
+                       for s in mine) if len(fix) else False
+        if chosen is not None:
+            verdict = f"**{arm_name}: chosen, {label(chosen)}**, the first candidate in the written order to pass; it is confirmed on seeds 5-9 before it ships."
+        elif complete:
+            r = fix[fix.experiment.isin([s.experiment for s in mine])]
+            regret = (r.regret_per_episode / r.baseline_counterfactual_return.abs()).groupby(r.experiment).mean()
+            best = regret.idxmin()
+            verdict = (f"**{arm_name}: no candidate passes.** The lowest mean regret per training episode is {label(best)}'s "
+                       f"({regret[best]:.1%} of π^b's return); by the rule the shown runs keep the default, with the failure said.")
+        else:
+            verdict = f"{arm_name}: no candidate is chosen yet."
+        parts.append("\n".join(lines + ["", verdict]))
+    return "\n\n".join(parts)
 
 
 def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
@@ -351,8 +379,13 @@ def baseline_table() -> pd.DataFrame:
 def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     """The tables of notebook 11 and REPRODUCTION.md's section, written to ``figures/tables/``."""
     wind, calm, choice, fix = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE))
-    out: dict[str, object] = {"wind": wind, "calm": calm, "choice": choice, "fix": fix, "fix_stopped": stopped_runs(data_dir),
+    stopped = stopped_runs(data_dir)
+    out: dict[str, object] = {"wind": wind, "calm": calm, "choice": choice, "fix": fix, "fix_stopped": stopped,
                               "progress": {p: progress(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)}}
+    # the fix profile's rest: only the candidates still in play (an arm that has chosen, or a candidate that is out, needs no more runs)
+    in_play = candidates_in_play(fix, stopped)
+    done, total, command = out["progress"][FIX_PROFILE]  # type: ignore[index]
+    out["progress"][FIX_PROFILE] = (done, total, f"{command} --experiments {' '.join(in_play)}" if in_play else "")  # type: ignore[index]
     tables = tables_dir(figures_dir)
     baseline = baseline_table()
     out["baseline"] = baseline
@@ -377,7 +410,8 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
     result = result or report(data_dir, figures_dir)
     lines = []
     for profile, (done, total, command) in result["progress"].items():  # type: ignore[union-attr]
-        lines.append(f"- `{profile}`: {done} of {total} runs done" + ("" if done == total else f" (make the rest with `{command}`)"))
+        rest = f" (make the rest with `{command}`)" if command else " (no candidate is in play; the rest run only if the fallback needs them)"
+        lines.append(f"- `{profile}`: {done} of {total} runs done" + ("" if done == total else rest))
     parts = ["Gymnasium's heuristic pilot alone (π^b) on the study's test sets:\n\n"
              + result["baseline"].to_markdown(index=False), "Runs:\n\n" + "\n".join(lines)]  # type: ignore[union-attr]
     for name, title in (("lunar_choice", "Calm air, the choice runs (seeds 0-2)"), ("lunar_lander", "Wind (seeds 5-9, held-out test set)"),
