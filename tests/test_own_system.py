@@ -131,7 +131,8 @@ def test_warmup_baseline_keeps_the_random_warm_up_actions_off_the_system(switch)
 
 def _rule_inputs(ddpg_reach_avoid: list[int], ddpg_seeds: int = 5):
     """Synthetic ``per_seed`` runs (every form above π^b on Pendulum in 5 of 5) and an ``ad_confirm`` table in which
-    the TD3 form is above π^b in 5 of 5 seeds and the DDPG form in the given counts, per Fig. 3 experiment."""
+    the TD3 form is above π^b in 5 of 5 seeds and the DDPG form in the given counts, per Fig. 3 experiment (as
+    ``variant_confirmation.seed_counts`` counts them)."""
     import pandas as pd
 
     from shadowrl.report import own_system
@@ -141,7 +142,7 @@ def _rule_inputs(ddpg_reach_avoid: list[int], ddpg_seeds: int = 5):
     rows = []
     for variant, counts, seeds in (("td3_invert_linear", [5, 5], 5), ("twin_min_invert_linear", ddpg_reach_avoid, ddpg_seeds)):
         for experiment, k in zip(own_system.FIG3, counts):
-            rows.append({"variant": variant, "experiment": experiment, "seeds": seeds, "seeds above π^b": f"{k} of {seeds}"})
+            rows.append({"variant": variant, "experiment": experiment, "seeds": seeds, "above": k})
     return runs, pd.DataFrame(rows)
 
 
@@ -161,8 +162,8 @@ def test_readme_example_uses_the_form_the_rule_chose():
     from shadowrl.report import own_system, variant_confirmation
 
     data_dir = os.path.join(ROOT, "data")
-    confirm, _, _, _ = variant_confirmation.confirmation(data_dir)
-    _, _, cls = own_system.default_rule(own_system.per_seed(data_dir), confirm)
+    _, _, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
+    _, _, cls = own_system.default_rule(own_system.per_seed(data_dir), variant_confirmation.seed_counts(confirm_runs))
     shown = re.search(r"^agent_model = (\w+)\(", _example(), re.M)
     assert shown and shown.group(1) == cls, (shown and shown.group(1), cls)
 
@@ -172,9 +173,12 @@ def test_the_reproduction_summary_reads_the_default_the_rule_chose():
     from shadowrl.report import own_system, variant_confirmation
 
     data_dir = os.path.join(ROOT, "data")
-    confirm, _, _, _ = variant_confirmation.confirmation(data_dir)
-    variant = own_system.chosen_variant(data_dir, confirm)
-    _, _, cls = own_system.default_rule(own_system.per_seed(data_dir), confirm)
+    confirm, _, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
+    counts = variant_confirmation.seed_counts(confirm_runs)
+    variant = own_system.chosen_variant(data_dir, counts)
+    _, _, cls = own_system.default_rule(own_system.per_seed(data_dir), counts)
+    # the numbers the rule reads are the table's "k of n"
+    assert [f"{a} of {n}" for a, n in zip(counts.above, counts.seeds)] == list(confirm["seeds above π^b"])
     assert variant == own_system.CANDIDATES[cls][0]
     text = open(os.path.join(ROOT, "REPRODUCTION.md")).read()
     assert f"for\nagent decision, `{variant}` on held-out seeds 5-9" in text

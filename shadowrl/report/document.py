@@ -216,14 +216,15 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
 
     from shadowrl.report import own_system
 
-    confirm_table, confirm_verdicts, _, _ = variant_confirmation.confirmation(data_dir)
+    confirm_table, confirm_verdicts, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
+    confirm_counts = variant_confirmation.seed_counts(confirm_runs)
     # the agent-decision form the library defaults to, by the rule of docs/decisions.md ("The library's defaults")
-    default_variant = own_system.chosen_variant(data_dir, confirm_table)
+    default_variant = own_system.chosen_variant(data_dir, confirm_counts)
     summary = summary_table(table, confirm_table, confirm_verdicts, default_variant)
     analysis.write_table(summary, "reproduction_summary", tables_dir(figures_dir),
                          caption="The paper's claims: the paper's number, ours with its literal reading and with the package's default.")
     agent_decision = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n" + machines_section(data_dir, figures_dir)
-    own_system_text = own_system_section(data_dir, figures_dir, confirm_table)
+    own_system_text = own_system_section(data_dir, figures_dir, confirm_counts)
     calibration_text = calibration_section(data_dir, figures_dir, curves)
     from shadowrl.report import lunar_lander
 
@@ -352,7 +353,7 @@ at least 4 of 5 seeds (the rule, written before the runs: docs/decisions.md, "Th
 """
 
 
-def own_system_section(data_dir: str, figures_dir: str, confirm: pd.DataFrame) -> str:
+def own_system_section(data_dir: str, figures_dir: str, confirm_counts: pd.DataFrame) -> str:
     """REPRODUCTION.md's section on the library's defaults beside the paper's readings on Pendulum + PD, and the
     README's block (``tables/own_system_summary.md``)."""
     from shadowrl.report import own_system
@@ -365,7 +366,7 @@ def own_system_section(data_dir: str, figures_dir: str, confirm: pd.DataFrame) -
     if table.empty:
         return OWN_SYSTEM_TEMPLATE.format(status=status, table="No run has landed yet.", verdicts="", rule="", choice="")
     analysis.write_table(table, "own_system", tables_dir(figures_dir), caption="The library's defaults and the paper's readings on Pendulum + PD.")
-    rule, choice, _ = own_system.default_rule(runs, confirm)
+    rule, choice, _ = own_system.default_rule(runs, confirm_counts)
     verdicts = "\n".join(f"- {line}" for line in own_system.verdict_lines(runs))
     rule_lines = "\n".join(f"- {line}" for line in rule)
     summary = (f"On Pendulum with the PD controller (profile `own_system`, {status.split(';')[0].rstrip('.')}; table "

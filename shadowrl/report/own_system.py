@@ -114,10 +114,10 @@ FIG3 = screening.RANKED
 """The reach-avoid experiments the paper plots in Fig. 3 (those the screening ranks): a form serves reach-avoid if it serves both."""
 
 
-def judge_reach_avoid(confirm: pd.DataFrame, variant: str) -> Judgement:
-    """One ``ad_confirm`` variant on reach-avoid: it serves if it serves both Fig. 3 experiments (``confirm``: the
-    confirmation table, whose ``seeds above π^b`` column counts seeds as ``k of n``)."""
-    rows = confirm[confirm.variant == variant] if len(confirm) else confirm
+def judge_reach_avoid(counts: pd.DataFrame, variant: str) -> Judgement:
+    """One ``ad_confirm`` variant on reach-avoid: it serves if it serves both Fig. 3 experiments (``counts``: per variant
+    and experiment, the seeds done and above π^b, :func:`shadowrl.report.variant_confirmation.seed_counts`)."""
+    rows = counts[counts.variant == variant] if len(counts) else counts
     parts, ok, complete = [], True, True
     for experiment in FIG3:
         g = rows[rows.experiment == experiment] if len(rows) else rows
@@ -126,7 +126,7 @@ def judge_reach_avoid(confirm: pd.DataFrame, variant: str) -> Judgement:
             complete = False
             parts.append(f"{experiment}: {done} of 5 runs")
             continue
-        k = int(str(g["seeds above π^b"].iloc[0]).split(" of ")[0])
+        k = int(g.above.iloc[0])
         ok &= k >= QUORUM
         parts.append(f"{experiment}: {k} of 5")
     state = (SERVES if ok else DOES_NOT_SERVE) if complete else NOT_JUDGED
@@ -137,13 +137,13 @@ INTERIM_DEFAULT = "AgentDecisionTD3"
 """What the README shows while the rule cannot choose: the form confirmed in 30 of 30 held-out reach-avoid runs."""
 
 
-def default_rule(runs: pd.DataFrame, confirm: pd.DataFrame) -> tuple[list[str], str, str]:
-    """Per candidate, whether it serves each system judged so far (``runs``: :func:`per_seed`; ``confirm``: the
-    ``ad_confirm`` table); the rule's sentence (which also says whether the fix needs TD3, issue 25), and the class
+def default_rule(runs: pd.DataFrame, counts: pd.DataFrame) -> tuple[list[str], str, str]:
+    """Per candidate, whether it serves each system judged so far (``runs``: :func:`per_seed`; ``counts``: the
+    ``ad_confirm`` seed counts, :func:`shadowrl.report.variant_confirmation.seed_counts`); the rule's sentence (which also says whether the fix needs TD3, issue 25), and the class
     the README's example must use."""
     lines, served, judged, failures = [], {}, True, {}
     for name, (variant, experiment) in CANDIDATES.items():
-        ra, pend = judge_reach_avoid(confirm, variant), judge(runs, experiment)
+        ra, pend = judge_reach_avoid(counts, variant), judge(runs, experiment)
         lines.append(f"`{name}`: reach-avoid (held-out, Fig. 3 experiments) {ra}; Pendulum + PD {pend}")
         judged &= ra.judged and pend.judged
         served[name] = ra.served and pend.served
@@ -161,8 +161,8 @@ def default_rule(runs: pd.DataFrame, confirm: pd.DataFrame) -> tuple[list[str], 
     return lines, "Neither form serves every system judged; the rule keeps `AgentDecisionTD3`.", "AgentDecisionTD3"
 
 
-def chosen_variant(data_dir: str, confirm: pd.DataFrame) -> str:
+def chosen_variant(data_dir: str, counts: pd.DataFrame) -> str:
     """The ``ad_confirm`` variant of the class :func:`default_rule` makes the default (while it cannot choose, the
     interim default's): the form the reports call "the package's default"."""
-    _, _, cls = default_rule(per_seed(data_dir), confirm)
+    _, _, cls = default_rule(per_seed(data_dir), counts)
     return CANDIDATES[cls][0]

@@ -99,7 +99,7 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
     runs = screening.per_run(df)
     rows = []
     for (variant, exp), g in runs.groupby(["variant", "experiment"], sort=False):
-        above = g.delta > 0
+        above = g.delta > 0  # as seed_counts counts them
         rows.append({"variant": variant, "experiment": exp, "seeds": len(g),
                      "π^c goal rate": analysis.format_spread(g.goal_rate),
                      "per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed").goal_rate),
@@ -123,6 +123,16 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
         lines.append(f"`{variant}`{_role(variant, screen)}: **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in " + " and ".join(
             f"{counts[e]} of {n[e]} seeds ({e})" for e in screening.RANKED) + f" (criterion: at least {CONFIRM_QUORUM} of 5 in both).")
     return table, screening.claim_verdicts(df, complete), df, " ".join(lines)
+
+
+def seed_counts(study_df: pd.DataFrame) -> pd.DataFrame:
+    """Per (variant, experiment) of the confirmation's runs (:func:`confirmation`'s third value): ``seeds`` done and
+    ``above``, the seeds whose π^c ends above π^b. The numbers behind the table's "k of n" column, for rules that read them."""
+    if study_df.empty:
+        return pd.DataFrame(columns=["variant", "experiment", "seeds", "above"])
+    runs = screening.per_run(study_df)
+    return (runs.assign(above=runs.delta > 0).groupby(["variant", "experiment"], sort=False)
+            .agg(seeds=("seed", "size"), above=("above", "sum")).reset_index())
 
 
 def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[str]:
