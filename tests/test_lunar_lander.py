@@ -256,11 +256,11 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
 
     agree = "lunar_calm_q_switch_agree"
     empty = report.fix_rule(pd.DataFrame())
-    assert f"- {report.label(agree)}: no run yet (0 of 3).\n" in empty and empty.endswith("\n\nQ switch: no candidate is chosen yet.")
+    assert f"- {report.label(agree)}: no run yet (0 of 3).\n" in empty and "\n\nQ switch: no candidate is chosen yet." in empty
     assert f"{report.label(agree)}: claim 4 holds in 2 of 2 seeds so far; 1 to come." in report.fix_rule(calm(agree, seeds=(0, 1)))
     out = report.fix_rule(calm(agree, seeds=(0, 1), train_crashes=[0, 4]))
     assert f"{report.label(agree)}: **out**, claim 4 fails in seed 1 (training crashes at most π^b's) (2 of 3 seeds run to the end)." in out
-    assert out.endswith("Q switch: no candidate is chosen yet.")
+    assert "Q switch: no candidate is chosen yet." in out
     # a second candidate after it (here the plain choice arm stands in for one): the first to pass in every seed is chosen
     second = "lunar_calm_q_switch"
     monkeypatch.setitem(registry.LUNAR_FIX_CANDIDATES, second, ("lunar_calm_q_switch", {}, "a second candidate"))
@@ -269,7 +269,7 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     monkeypatch.setattr(report, "FIX_PROFILE", str(path))
     both = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second)], ignore_index=True)
     assert report.fix_rule(both).endswith(f"**Q switch: chosen, {report.label(second)}**, the first candidate in the written order to pass; "
-                                          "it is confirmed on seeds 5-9 before it ships.")
+                                          "it is confirmed on seeds 5-9 before it ships.")  # the tmp profile has no agent-decision candidate
     assert report.candidates_in_play(both) == []  # the arm has chosen: nothing more to run
     none = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second, crash=[0.0, 0.0, 0.2])], ignore_index=True)
     assert "**Q switch: no candidate passes.** The lowest mean regret per training episode is " + report.label(second) + "'s (0.4% of π^b's return)" \
@@ -279,7 +279,7 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     assert list(table.candidate[:3]) == [report.label(agree)] * 3
 
 
-def test_the_margin_candidate_is_five_percent_of_the_baselines_return_on_the_choice_test_set():
+def test_the_candidates_numbers_are_the_shipped_evaluations_written_in_the_rule():
     """docs/decisions.md writes candidate 2's margin as 5 % of π^b's mean return on the choice test set: the number in the
     registry must be that share of what the shipped choice runs measured (every run evaluates π^b on the same set)."""
     import glob
@@ -292,8 +292,15 @@ def test_the_margin_candidate_is_five_percent_of_the_baselines_return_on_the_cho
     assert evals, "no shipped choice run to read π^b's return from"
     returns = {round(float(pd.read_csv(f).query("policy == 'baseline'").return_mean.iloc[0]), 6) for f in evals}
     assert len(returns) == 1, f"π^b's return on the choice test set differs between runs: {returns}"
+    lander = returns.pop()
     _, fields, _ = registry.LUNAR_FIX_CANDIDATES["lunar_calm_q_switch_margin"]
-    assert fields["q_margin"] == round(0.05 * returns.pop(), 2)
+    assert fields["q_margin"] == round(0.05 * lander, 2)
+    # agent decision's λ: reach-avoid's confirmed λ = 2 in units of π^b's return (its choice test set, sparse ε = 0.02)
+    reach_avoid = glob.glob(os.path.join(os.path.dirname(os.path.dirname(__file__)), "data", "reduced", "agent_decision_sparse_eps002_lam2",
+                                         "seed_*", "eval.csv"))
+    assert {float(pd.read_csv(f).query("policy == 'baseline'").return_mean.iloc[0]) for f in reach_avoid} == {203.3}
+    _, fields, _ = registry.LUNAR_FIX_CANDIDATES["lunar_calm_agent_decision_lam"]
+    assert fields["lam"] == round(2.0 * lander / 203.3, 2)
 
 
 def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_baselines(tmp_path):
@@ -321,5 +328,6 @@ def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_b
     text = report.fix_rule(pd.DataFrame(), stopped)
     assert (f"- {report.label(agree)}: **out**, claim 4 fails in seed 0 (stopped at 800 steps with 3 training crashes, where π^b "
             "crashed once from the same starts so far and once in the whole default-rule run) (0 of 3 seeds run to the end).") in text
-    assert report.candidates_in_play(pd.DataFrame(), stopped) == ["lunar_calm_q_switch_margin"]
+    assert report.candidates_in_play(pd.DataFrame(), stopped) == ["lunar_calm_q_switch_margin", "lunar_calm_agent_decision_lam",
+                                                              "lunar_calm_agent_decision_start_baseline"]
     assert report.stopped_runs(str(tmp_path / "elsewhere")).empty

@@ -152,3 +152,40 @@ def test_the_learner_classes_train_exactly_as_the_shipped_runs_were_built(algo, 
     assert list(new_state) == list(old_state)
     for name in new_state:
         assert th.equal(new_state[name], old_state[name]), name
+
+
+def test_a_decision_that_starts_on_the_baseline_hands_over_nothing_until_it_learns(tmp_path):
+    """decision_init='baseline': the untrained decision says "the baseline acts" (raw -1) in every state, in the actor and its
+    target, the agent's own action entries keep SB3's initialisation, and the decision row still learns."""
+    from shadowrl import CombinedPolicy
+    from shadowrl.experiments import registry
+    from shadowrl.shadow.agent_decision import AgentDecisionTD3
+
+    config = registry.get("agent_decision_dense_eps02").replace(decision_gradient="inverting_linear", algo="td3", total_steps=200,
+                                                                learning_starts=50, batch_size=16, net_arch=(16, 16))
+    random_start = build_model(config, 0, training_env(config))
+    model = build_model(config.replace(decision_init="baseline"), 0, training_env(config))
+    obs = np.random.default_rng(0).uniform(0, 10, (64, 9)).astype(np.float32)
+    for actor in (model.actor, model.actor_target):
+        with th.no_grad():
+            raw = actor(th.as_tensor(obs)).numpy()
+        np.testing.assert_array_equal(raw[:, -1], -1.0)
+    with th.no_grad():
+        np.testing.assert_array_equal(model.actor(th.as_tensor(obs))[:, :-1].numpy(), random_start.actor(th.as_tensor(obs))[:, :-1].numpy())
+    assert not CombinedPolicy(model).predict(obs)[1].any() and CombinedPolicy(random_start).predict(obs)[1].any()
+    last = [m for m in model.actor.mu.modules() if isinstance(m, th.nn.Linear)][-1]
+    model.learn(200)
+    assert th.count_nonzero(last.weight[-1]) > 0  # the decision row learns
+    model.save(tmp_path / "m.zip")
+    assert AgentDecisionTD3.load(tmp_path / "m.zip", device="cpu").decision_init == "baseline"
+
+
+def test_a_decision_with_tanh_cannot_start_on_the_baseline():
+    from shadowrl.shadow.agent_decision import AgentDecisionTD3
+    from shadowrl.shadow.wrap import make_shadow_env
+
+    env = make_shadow_env(gym.make("shadowrl/ReachAvoid-v0"), go_to_goal, "agent")
+    with pytest.raises(ValueError, match="decision_init='baseline' needs the decision entry bounded"):
+        AgentDecisionTD3("MlpPolicy", env, decision_gradient="plain", decision_init="baseline", policy_kwargs={"net_arch": [8]}, device="cpu")
+    with pytest.raises(ValueError, match="decision_init"):
+        AgentDecisionTD3("MlpPolicy", env, decision_init="zero", policy_kwargs={"net_arch": [8]}, device="cpu")

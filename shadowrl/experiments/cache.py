@@ -32,6 +32,7 @@ HASH_OMITTED_AT_DEFAULT = {
     "decision_map": "linear",
     "decision_noise": None,
     "decision_gradient": "plain",
+    "decision_init": "random",
     "train_freq": 1,
     "train_freq_unit": "step",
     "gradient_steps": 1,

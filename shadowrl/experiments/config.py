@@ -12,6 +12,7 @@ from shadowrl.shadow.agent_switch import (
     DECISION_MAPS,
     DECISION_RULES,
 )
+from shadowrl.shadow.agent_decision import DECISION_INITS
 from shadowrl.shadow.prefix import TTrain
 from shadowrl.shadow.q_switch import (
     BOOTSTRAPS,
@@ -68,6 +69,9 @@ class ExperimentConfig:
     Hausknecht & Stone's (2016) form: no tanh on the decision entry, inverted gradients bound it (``shadowrl.networks``)."""
     decision_noise: Optional[float] = None
     """Agent switch: std of the exploration noise on the decision entry (DDPG/TD3); ``None`` uses ``action_noise``."""
+    decision_init: str = "random"
+    """Agent switch (DDPG/TD3, ``decision_gradient="inverting_linear"``): ``random`` (SB3's initialisation) or ``baseline``,
+    the untrained decision says "the baseline acts" everywhere (:func:`shadowrl.shadow.agent_decision.start_on_baseline`)."""
     t_train: dict = field(default_factory=lambda: {"dist": "uniform", "low": 0, "high": 20})
     """Prefix length distribution, keys of :class:`shadowrl.TTrain` (dist, low, high, p)."""
     peer: Optional[str] = None
@@ -162,7 +166,12 @@ class ExperimentConfig:
             _fail("decision_gradient", f"one of {DECISION_GRADIENTS}", self.decision_gradient)
         if self.decision_gradient != "plain" and self.algo not in ("ddpg", "td3"):
             _fail("decision_gradient", "'plain' unless algo is ddpg or td3 (a deterministic tanh actor)", self.decision_gradient)
-        agent_only_fields = {"decision_rule": "threshold", "decision_map": "linear", "decision_noise": None, "decision_gradient": "plain"}
+        if self.decision_init not in DECISION_INITS:
+            _fail("decision_init", f"one of {DECISION_INITS}", self.decision_init)
+        if self.decision_init == "baseline" and self.decision_gradient != "inverting_linear":
+            _fail("decision_init", "'random' unless decision_gradient='inverting_linear' (the decision entry without tanh)", self.decision_init)
+        agent_only_fields = {"decision_rule": "threshold", "decision_map": "linear", "decision_noise": None, "decision_gradient": "plain",
+                             "decision_init": "random"}
         for name, default in agent_only_fields.items():
             if self.switch != "agent" and getattr(self, name) != default:
                 _fail(name, f"{default!r} unless switch='agent'", getattr(self, name))

@@ -101,11 +101,15 @@ LUNAR_CALM = {"enable_wind": False}
 LUNAR_FIX_CANDIDATES: dict[str, tuple[str, dict[str, Any], str]] = {
     "lunar_calm_q_switch_agree": ("lunar_calm_q_switch", {"q_reduction": "agree"}, "both critics must agree"),
     "lunar_calm_q_switch_margin": ("lunar_calm_q_switch", {"q_margin": 14.16}, "margin 5 % of π^b's return"),
+    "lunar_calm_agent_decision_lam": ("lunar_calm_agent_decision", {"lam": 2.79}, "λ = 2.79, reach-avoid's λ = 2 in units of π^b's return"),
+    "lunar_calm_agent_decision_start_baseline": ("lunar_calm_agent_decision", {"decision_init": "baseline"}, "the decision starts on the baseline"),
 }
 """The fix candidates of the calm choice runs, in the order docs/decisions.md ("The choice runs so far") wrote them
 before their runs: per candidate, the choice experiment it changes, its one change, and what it is called. Profile
 ``lunar_fix`` runs them on the choice seeds 0-2. The margin, 14.16, is 5 % of π^b's mean return on the choice test set
-(283.1, read from the choice runs' ``eval.csv``; ``tests/test_lunar_lander.py`` holds the two together)."""
+(283.1, read from the choice runs' ``eval.csv``); λ = 2.79 is reach-avoid's confirmed λ = 2 times 283.1 / 203.3, π^b's
+mean return on the choice test sets of the lander and of reach-avoid's sparse ε = 0.02 experiment.
+``tests/test_lunar_lander.py`` holds both numbers to the shipped evaluations."""
 
 
 def _build_lunar_lander() -> dict[str, ExperimentConfig]:

@@ -119,6 +119,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
         if config.algo in AGENT_DECISION_ALGOS:
             kwargs["decision_gradient"] = config.decision_gradient
             kwargs["warmup"] = config.warmup
+            kwargs["decision_init"] = config.decision_init
             base = AGENT_DECISION_ALGOS[config.algo]
         else:
             base = PLAIN_ALGOS[config.algo]

@@ -22,13 +22,18 @@ from stable_baselines3.common.env_util import unwrap_wrapper
 from stable_baselines3.td3.policies import Actor, TD3Policy
 
 from shadowrl.controllers import ControllerLike
-from shadowrl.networks import FINAL_LAYERS
+from shadowrl.networks import FINAL_LAYERS, InvertingLinear
 from shadowrl.shadow.agent_switch import (
+    BASELINE_DECISION,
     DECISION_GRADIENTS,
     AgentDecisionWrapper,
     check_choice,
 )
 from shadowrl.shadow.q_switch import WARMUPS
+
+DECISION_INITS = ("random", "baseline")
+"""How the actor's decision entry starts: ``random``, SB3's initialisation (the untrained decision hands some states to the
+untrained agent); ``baseline``, the untrained decision is "the baseline acts" everywhere (:func:`start_on_baseline`)."""
 
 PRESETS = ("default", "paper")
 """Named settings of the shadow-mode learners: the package's confirmed default, and the paper's literal reading."""
@@ -93,12 +98,14 @@ class AgentDecisionMixin:
         eta: Optional[float] = None,
         decision_map: Optional[str] = None,
         warmup: str = "switch",
+        decision_init: str = "random",
         policy_kwargs: Optional[dict[str, Any]] = None,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
         self.preset = check_preset(preset)
         self.warmup = check_choice("warmup", warmup, WARMUPS)
+        self.decision_init = check_choice("decision_init", decision_init, DECISION_INITS)
         settings = AGENT_DECISION_PRESETS[self.preset]
         policy_kwargs = dict(policy_kwargs or {})
         policy_kwargs.setdefault("decision_gradient", decision_gradient or settings["decision_gradient"])
@@ -116,6 +123,8 @@ class AgentDecisionMixin:
             self.eta = float(eta if eta is not None else wrapper.eta)  # type: ignore[union-attr]
             self.decision_map = decision_map or (wrapper.mapping if wrapper is not None else "linear")
         super().__init__(policy, env, policy_kwargs=policy_kwargs, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
+        if _init_setup_model and self.decision_init == "baseline":
+            start_on_baseline(self)
 
     @property
     def decision_gradient(self) -> str:
@@ -147,9 +156,30 @@ class AgentDecisionTD3(AgentDecisionMixin, TD3):
 AGENT_DECISION_ALGOS = {"ddpg": AgentDecisionDDPG, "td3": AgentDecisionTD3}
 
 
+def start_on_baseline(model: Any) -> None:
+    """Start the decision at "the baseline acts" in every state, as residual RL starts its residual at zero: the decision
+    row of the actor's last linear layer (and its target's) gets zero weights and the bias of the stored baseline decision
+    (raw -1, ``a_decision`` 0). The gradient of that row is not zero (the hidden activations times the critic's), so the
+    decision still learns, and control moves to the agent only where the critic raises it above η.
+
+    Needs a decision entry without tanh (``decision_gradient="inverting_linear"``), where the layer's output is the decision."""
+    actors = [getattr(model, "actor", None), getattr(model, "actor_target", None)]
+    if not all(hasattr(a, "mu") for a in actors):
+        raise ValueError(f"decision_init='baseline' needs a DDPG or TD3 actor (with .mu and a target), got {type(model).__name__}")
+    for actor in actors:
+        if not isinstance(actor.mu[-1], InvertingLinear):
+            raise ValueError("decision_init='baseline' needs the decision entry bounded by inverted gradients without tanh "
+                             f"(decision_gradient='inverting_linear'), got {actor.mu[-1]!r}")
+        last = [m for m in actor.mu.modules() if isinstance(m, th.nn.Linear)][-1]
+        with th.no_grad():
+            last.weight[-1].zero_()
+            last.bias[-1] = BASELINE_DECISION
+
+
 def decision_entry_bounded(model: Any) -> bool:
     """Does the actor's decision entry use a bounded form (not SB3's plain tanh)? For tests and diagnostics."""
     return not isinstance(model.actor.mu[-1], th.nn.Tanh)
 
 
-__all__ = ["AGENT_DECISION_ALGOS", "AgentDecisionDDPG", "AgentDecisionPolicy", "AgentDecisionTD3", "PRESETS", "decision_entry_bounded"]
+__all__ = ["AGENT_DECISION_ALGOS", "DECISION_INITS", "AgentDecisionDDPG", "AgentDecisionPolicy", "AgentDecisionTD3", "PRESETS",
+           "decision_entry_bounded", "start_on_baseline"]

@@ -4,7 +4,8 @@ description: >-
   lunar_choice) failed claim 4, do no harm, so each candidate changes one setting of its arm and runs on the
   same choice seeds 0-2 and choice test set. The first candidate that passes claim 4 in all three seeds is
   chosen and confirmed on seeds 5-9 (docs/decisions.md, "The choice runs so far").
-experiments: [lunar_calm_q_switch_agree, lunar_calm_q_switch_margin]
+experiments: [lunar_calm_q_switch_agree, lunar_calm_q_switch_margin, lunar_calm_agent_decision_lam,
+              lunar_calm_agent_decision_start_baseline]
 defaults:
   total_steps: 100000
   eval_every: 10000
