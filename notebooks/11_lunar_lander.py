@@ -61,6 +61,15 @@ for shown in (lunar_lander.WIND_PROFILE, lunar_lander.CALM_PROFILE, lunar_lander
     display(fig if fig is not None else Markdown(f"`{shown}`: no run has landed yet."))
 
 # %% [markdown]
+# ## Where the harm starts: training by phase of the run
+#
+# The calm choice runs and the fix candidates, pooled over their seeds: the warm-up (π^b acts), the first $10^4$
+# learner steps, the middle, and the last $3 \cdot 10^4$ steps. An episode counts in the phase in which it ends.
+
+# %%
+Markdown(result["phases"].to_markdown(index=False)) if len(result["phases"]) else Markdown("No choice or fix run has landed yet.")
+
+# %% [markdown]
 # ## The deployed policies, one dot per seed
 
 # %%

@@ -218,6 +218,7 @@ def test_the_choice_rule_names_each_choice_run_where_claim_4_fails():
 
 def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     """A tiny wind profile of two arms, one seed: the tables, the figures and the rendered episode of π^c."""
+    import pandas as pd
     import yaml
 
     from shadowrl.experiments.sweep import sweep
@@ -236,6 +237,9 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     assert list(table.seeds) == ["1 of 1", "1 of 1"]
     assert report.learning_curves(str(path), data, figures) is not None and report.deployed(runs, str(path), figures) is not None
     assert report.episode_strip(data, figures, frames=3) is not None
+    phases = report.phase_table(str(path), data)  # every training episode, each in one phase
+    assert set(phases.phase) <= set(report.PHASES) and phases.episodes.sum() == sum(len(pd.read_csv(os.path.join(data, "lunar_tiny", e, "seed_5", "train.csv")))
+                                                                                      for e in ("lunar_q_switch", "lunar_agent_only"))
     for name in ("lunar_tiny_curves", "lunar_tiny_deployed", "lunar_lander_episode"):
         assert os.path.getsize(os.path.join(figures, f"{name}.png")) > 1000
 

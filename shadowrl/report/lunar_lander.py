@@ -291,6 +291,36 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
     return "\n\n".join(parts)
 
 
+PHASES = ("warm-up", "first 10⁴ learner steps", "middle", "last 3·10⁴ steps")
+"""The phases of a run that :func:`phase_table` reads: the random warm-up (``learning_starts``), the first 10⁴ learner
+steps after it, the rest up to the last 3·10⁴ steps, and those."""
+
+
+def phase_table(profile: str, data_dir: str) -> pd.DataFrame:
+    """Per experiment of ``profile`` and phase of its runs (:data:`PHASES`, each run cut at its own config's steps): the
+    training episodes (pooled over the done seeds), the share of steps the agent ran, the share of episodes that crashed
+    beside π^b's from the same starts, and the mean return beside π^b's counterfactual. Where the harm starts.
+    An episode counts in the phase in which it ends."""
+    prof = profiles.load(profile)
+    tr = _done_frames(profile, data_dir, "train.csv")
+    rows = []
+    for experiment in prof.names():
+        t = tr[tr.experiment == experiment] if len(tr) else tr
+        if t.empty:
+            continue
+        config = prof.config(experiment)
+        first_end = min(config.learning_starts + 10_000, config.total_steps)
+        starts = np.array([config.learning_starts, first_end, max(first_end, config.total_steps - 30_000)])
+        # an episode counts in the phase where it ends; a run too short for a phase leaves it empty
+        phase = (t.timesteps.to_numpy()[:, None] > starts[None, :]).sum(axis=1)
+        for index, g in t.groupby(phase):
+            rows.append({"experiment": label(experiment), "phase": PHASES[index], "seeds": g.seed.nunique(), "episodes": len(g),
+                         "agent share of steps": round(float(g.agent_steps.sum() / g.length.sum()), 3),
+                         "crashed (π^b, same starts)": f"{(g.collisions > 0).mean():.2f} ({(g.baseline_collisions > 0).mean():.2f})",
+                         "return (π^b)": f"{g['return'].mean():.0f} ({g.baseline_return.mean():.0f})"})
+    return pd.DataFrame(rows)
+
+
 def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
     """The four claims of docs/decisions.md for each shadow arm; a claim without runs says "no data"."""
     out: list[Claim] = []
@@ -396,6 +426,9 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
         out[name] = table
         if len(table):
             analysis.write_table(table, name, tables, caption=f"Lunar lander, profile {profile}: deployed policy per arm, final test-set evaluation.")
+    out["phases"] = pd.concat([phase_table(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE)], ignore_index=True)
+    if len(out["phases"]):  # type: ignore[arg-type]
+        analysis.write_table(out["phases"], "lunar_phases", tables, caption="Lunar lander, calm choice and fix runs: training by phase of the run.")  # type: ignore[arg-type]
     out["lunar_fix"] = fix_table(fix)
     if len(fix):
         analysis.write_table(out["lunar_fix"], "lunar_fix", tables, caption="Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run.")
