@@ -332,6 +332,6 @@ def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_b
     text = report.fix_rule(pd.DataFrame(), stopped)
     assert (f"- {report.label(agree)}: **out**, claim 4 fails in seed 0 (stopped at 800 steps with 3 training crashes, where π^b "
             "crashed once from the same starts so far and once in the whole default-rule run) (0 of 3 seeds run to the end).") in text
-    assert report.candidates_in_play(pd.DataFrame(), stopped) == ["lunar_calm_q_switch_margin", "lunar_calm_agent_decision_lam",
-                                                              "lunar_calm_agent_decision_start_baseline"]
+    # per arm, the next candidate in the written order: agent decision's second waits for its first
+    assert report.candidates_in_play(pd.DataFrame(), stopped) == ["lunar_calm_q_switch_margin", "lunar_calm_agent_decision_lam"]
     assert report.stopped_runs(str(tmp_path / "elsewhere")).empty

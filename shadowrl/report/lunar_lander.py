@@ -256,10 +256,15 @@ def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> lis
 
 
 def candidates_in_play(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> list[str]:
-    """The candidates whose runs are still to be made: not out, and of an arm that has not chosen yet."""
+    """The candidates whose runs are to be made next: per arm that has not chosen yet, the first candidate in the written
+    order that is not out (the later ones run only if it fails)."""
     statuses = fix_status(fix, stopped)
     decided = {arm(s.experiment) for s in statuses if s.state == "passes"}
-    return [s.experiment for s in statuses if s.state in ("not run", "open") and arm(s.experiment) not in decided]
+    nxt: dict[str, str] = {}
+    for s in statuses:
+        if s.state in ("not run", "open") and arm(s.experiment) not in decided:
+            nxt.setdefault(arm(s.experiment), s.experiment)
+    return list(nxt.values())
 
 
 def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
