@@ -275,6 +275,7 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     assert report.fix_rule(both).endswith(f"**Q switch: chosen, {report.label(second)}**, the first candidate in the written order to pass; "
                                           "it is confirmed on seeds 5-9 before it ships.")  # the tmp profile has no agent-decision candidate
     assert report.candidates_in_play(both) == []  # the arm has chosen: nothing more to run
+    assert report.chosen_fixes(both) == {"lunar_q_switch": second}
     none = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second, crash=[0.0, 0.0, 0.2])], ignore_index=True)
     assert "**Q switch: no candidate passes.** The lowest mean regret per training episode is " + report.label(second) + "'s (0.4% of π^b's return)" \
         in report.fix_rule(none)
@@ -335,3 +336,19 @@ def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_b
     # per arm, the next candidate in the written order: agent decision's second waits for its first
     assert report.candidates_in_play(pd.DataFrame(), stopped) == ["lunar_calm_q_switch_margin", "lunar_calm_agent_decision_lam"]
     assert report.stopped_runs(str(tmp_path / "elsewhere")).empty
+
+
+def test_the_shown_profiles_run_the_fix_the_rule_chose_and_nothing_else():
+    """Whatever the fix rule chose on the calm choice seeds (shipped runs), the shown profiles run it number for number
+    in both airs; an arm without a choice runs the registry's settings unchanged (docs/decisions.md)."""
+    from shadowrl.experiments import profiles, registry
+    from shadowrl.report import lunar_lander as report
+
+    data = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data")
+    chosen = report.chosen_fixes(report.per_seed(report.FIX_PROFILE, data), report.stopped_runs(data))
+    for shadow in report.SHADOW_ARMS:
+        fields = registry.LUNAR_FIX_CANDIDATES[chosen[shadow]][1] if shadow in chosen else {}
+        for profile, experiment in ((report.WIND_PROFILE, shadow), (report.CALM_PROFILE, shadow.replace("lunar_", "lunar_calm_"))):
+            shown, plain = profiles.load(profile).config(experiment), registry.get(experiment)
+            changed = {k: v for k, v in shown.to_dict().items() if v != plain.to_dict()[k] and k not in profiles.load(profile).defaults}
+            assert changed == fields, (profile, experiment, changed, fields)

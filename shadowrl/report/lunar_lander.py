@@ -267,6 +267,16 @@ def candidates_in_play(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None
     return list(nxt.values())
 
 
+def chosen_fixes(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> dict[str, str]:
+    """Per shadow arm (``lunar_q_switch``, ``lunar_agent_decision``) that has chosen, the candidate the fix rule chose:
+    the first in the written order that passes claim 4 in every choice seed. The shown profiles must run it."""
+    chosen: dict[str, str] = {}
+    for s in fix_status(fix, stopped):
+        if s.state == "passes":
+            chosen.setdefault(arm(s.experiment), s.experiment)
+    return chosen
+
+
 def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
     """The fix rule of docs/decisions.md, per shadow arm and candidate by candidate in their written order: the first
     candidate that passes claim 4 in every choice seed is chosen; if every candidate of the arm is out with all its seeds
