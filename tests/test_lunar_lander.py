@@ -352,3 +352,18 @@ def test_the_shown_profiles_run_the_fix_the_rule_chose_and_nothing_else():
             shown, plain = profiles.load(profile).config(experiment), registry.get(experiment)
             changed = {k: v for k, v in shown.to_dict().items() if v != plain.to_dict()[k] and k not in profiles.load(profile).defaults}
             assert changed == fields, (profile, experiment, changed, fields)
+
+
+def test_a_shown_arm_that_runs_a_chosen_fix_is_named_by_it(tmp_path):
+    import yaml
+
+    from shadowrl.report import lunar_lander as report
+
+    path = tmp_path / "shown.yaml"
+    path.write_text(yaml.safe_dump({"name": "shown", "experiments": ["lunar_q_switch", "lunar_agent_decision"], "defaults": {"seeds": [5]},
+                                    "overrides": {"lunar_q_switch": {"q_margin": 14.16}, "lunar_agent_decision": {"lam": 1.0}}}))
+    assert report.applied_fix("lunar_q_switch", str(path)) == "lunar_calm_q_switch_margin"
+    assert report.label("lunar_q_switch", str(path)) == "Q switch, margin 5 % of π^b's return (the fix chosen on the choice seeds)"
+    # an override that is no candidate's change keeps the arm's own name
+    assert report.applied_fix("lunar_agent_decision", str(path)) is None
+    assert report.label("lunar_agent_decision", str(path)) == report.SHADOW_ARMS["lunar_agent_decision"]

@@ -39,9 +39,23 @@ def arm(experiment: str) -> str:
     return experiment.replace("lunar_calm_", "lunar_")
 
 
-def label(experiment: str) -> str:
-    """What tables and figures call an experiment: its arm, and for a fix candidate the change it makes."""
+def applied_fix(experiment: str, profile: str) -> Optional[str]:
+    """The fix candidate whose change ``profile`` applies to ``experiment`` as an override (the shown profiles run the fix
+    the rule chose that way), or None."""
+    overrides = profiles.load(profile).overrides.get(experiment, {})
+    for name, (parent, fields, _) in registry.LUNAR_FIX_CANDIDATES.items():
+        if arm(parent) == arm(experiment) and fields and all(k in overrides and overrides[k] == v for k, v in fields.items()):
+            return name
+    return None
+
+
+def label(experiment: str, profile: Optional[str] = None) -> str:
+    """What tables and figures call an experiment: its arm, and for a fix candidate the change it makes (also where
+    ``profile`` applies a candidate's change to a shown experiment)."""
     candidate = registry.LUNAR_FIX_CANDIDATES.get(experiment)
+    fixed = applied_fix(experiment, profile) if profile is not None and candidate is None else None
+    if fixed is not None:
+        return f"{ARMS[arm(experiment)].split(' (')[0]}, {registry.LUNAR_FIX_CANDIDATES[fixed][2]} (the fix chosen on the choice seeds)"
     if candidate is None:
         return ARMS[arm(experiment)]
     siblings = [n for n, (parent, _, _) in registry.LUNAR_FIX_CANDIDATES.items() if parent == candidate[0]]
@@ -99,7 +113,7 @@ def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
         if g.empty:
             continue
         rows.append({
-            "arm": label(experiment), "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
+            "arm": label(experiment, profile), "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
             "deployed return": analysis.format_spread(g["return"], 0), "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
             "π^b return": analysis.format_spread(g["baseline_return"], 0),
             "landing": analysis.format_spread(g["landing"]), "crash": analysis.format_spread(g["crash"]),
@@ -336,10 +350,16 @@ def phase_table(profile: str, data_dir: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _claim_label(shadow: str) -> str:
+    """A shadow arm as the claims name it: as the wind profile runs it (with the chosen fix, where it applies one)."""
+    return label(shadow, WIND_PROFILE)
+
+
 def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
     """The four claims of docs/decisions.md for each shadow arm; a claim without runs says "no data"."""
     out: list[Claim] = []
-    for shadow, label in SHADOW_ARMS.items():
+    for shadow in SHADOW_ARMS:
+        label = _claim_label(shadow)
         seeds = _seeds(wind, shadow) if len(wind) else []
         w = _vectors(wind, shadow, seeds) if seeds else None
         if w is None:
@@ -519,7 +539,7 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
             top.plot(g.timesteps, g.return_mean, lw=1, label=f"seed {seed}")
         base = d[d.policy == "baseline"].groupby("timesteps").return_mean.mean()
         top.plot(base.index, base.values, "k--", lw=1, label="π^b")
-        top.set_title(label(experiment), fontsize=9)
+        top.set_title(label(experiment, profile), fontsize=9)
         t = tr[tr.experiment == experiment]
         for seed, g in t.groupby("seed"):
             window = pd.cut(g.timesteps, bins, include_lowest=True)
@@ -559,7 +579,7 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
     base = runs.groupby("seed")[["baseline_return", "baseline_crash"]].first()
     for ax, col in ((left, "baseline_return"), (right, "baseline_crash")):
         ax.scatter(np.full(len(base), len(names)), base[col], s=14, color="k")
-        ax.set_xticks(range(len(names) + 1), [label(e) for e in names] + ["π^b"], rotation=30, ha="right", fontsize=8)
+        ax.set_xticks(range(len(names) + 1), [label(e, profile) for e in names] + ["π^b"], rotation=30, ha="right", fontsize=8)
     left.set_ylabel("final test return")
     right.set_ylabel("final test crash rate")
     fig.suptitle(f"Lunar lander, profile {prof.name}: the deployed policy of each seed", fontsize=10)
