@@ -265,6 +265,9 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     out = report.fix_rule(calm(agree, seeds=(0, 1), train_crashes=[0, 4]))
     assert f"{report.label(agree)}: **out**, claim 4 fails in seed 1 (training crashes at most π^b's) (2 of 3 seeds run to the end)." in out
     assert "Q switch: no candidate is chosen yet." in out
+    stopped_both = pd.concat([calm(agree, seeds=(0, 1), train_crashes=[0, 4]), calm("lunar_calm_q_switch_margin", seeds=(0,), crash=[0.3])])
+    assert ("**Q switch: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. The fallback"
+            in report.fix_rule(stopped_both))
     # a second candidate after it (here the plain choice arm stands in for one): the first to pass in every seed is chosen
     second = "lunar_calm_q_switch"
     monkeypatch.setitem(registry.LUNAR_FIX_CANDIDATES, second, ("lunar_calm_q_switch", {}, "a second candidate"))

@@ -314,6 +314,10 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
             best = regret.idxmin()
             verdict = (f"**{arm_name}: no candidate passes.** The lowest mean regret per training episode is {label(best)}'s "
                        f"({regret[best]:.1%} of π^b's return); by the rule the shown runs keep the default, with the failure said.")
+        elif all(s.state == "out" for s in mine):
+            verdict = (f"**{arm_name}: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. "
+                       "The fallback (the candidate with the lowest mean training regret) waits for their seeds run to the end: "
+                       f"`python -m shadowrl sweep --profile {FIX_PROFILE} --experiments {' '.join(s.experiment for s in mine)}`.")
         else:
             verdict = f"{arm_name}: no candidate is chosen yet."
         parts.append("\n".join(lines + ["", verdict]))
