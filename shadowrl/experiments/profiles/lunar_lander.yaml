@@ -1,7 +1,8 @@
 name: lunar_lander
 description: >-
   Shadow mode on a system and a controller nobody here wrote (issue 27): Gymnasium's LunarLanderContinuous-v3 in
-  wind at its documented maximum, flown by Gymnasium's heuristic pilot. Plain RL, the Q switch (default rule),
+  wind at its documented maximum, flown by Gymnasium's heuristic pilot. Plain RL, the Q switch (default rule with the
+  margin chosen on the choice seeds),
   agent decision (AgentDecisionTD3), residual RL and jump-start RL, all TD3 with rl-baselines3-zoo's settings,
   on held-out seeds 5-9 and the held-out test set (reset seeds 2,000,000+). The claims and their rules are in
   docs/decisions.md, "The lunar lander", written before the runs.
@@ -13,3 +14,8 @@ defaults:
   seeds: [5, 6, 7, 8, 9]
   test_seed_offset: 2000000
   net_arch: [256, 256]
+# The Q switch runs the fix the rule chose on the calm choice seeds 0-2 (profile lunar_fix: candidate 2, a margin of 5 % of
+# π^b's return, held claim 4 in 3 of 3), number for number in both airs (docs/decisions.md, "The choice runs so far").
+# tests/test_lunar_lander.py holds this override to the rule's choice.
+overrides:
+  lunar_q_switch: {q_margin: 14.16}

@@ -11,3 +11,8 @@ defaults:
   seeds: [5, 6, 7, 8, 9]
   test_seed_offset: 2000000
   net_arch: [256, 256]
+# The Q switch runs the fix the rule chose on the calm choice seeds 0-2 (profile lunar_fix: candidate 2, a margin of 5 % of
+# π^b's return, held claim 4 in 3 of 3), number for number in both airs (docs/decisions.md, "The choice runs so far").
+# tests/test_lunar_lander.py holds this override to the rule's choice.
+overrides:
+  lunar_calm_q_switch: {q_margin: 14.16}
