@@ -275,7 +275,7 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     path.write_text(yaml.safe_dump({"name": "fix", "experiments": [agree, second], "defaults": {"seeds": [0, 1, 2]}}))
     monkeypatch.setattr(report, "FIX_PROFILE", str(path))
     both = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second)], ignore_index=True)
-    assert report.fix_rule(both).endswith(f"**Q switch: chosen, {report.label(second)}**, the first candidate in the written order to pass; "
+    assert report.fix_rule(both).endswith("**Q switch: chosen, candidate 3: a second candidate**, the first candidate in the written order to pass; "
                                           "it is confirmed on seeds 5-9 before it ships.")  # the tmp profile has no agent-decision candidate
     assert report.candidates_in_play(both) == []  # the arm has chosen: nothing more to run
     assert report.chosen_fixes(both) == {"lunar_q_switch": second}

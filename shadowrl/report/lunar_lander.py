@@ -307,7 +307,8 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
         complete = all(s.state == "out" and (fix.experiment == s.experiment).sum() == len(profiles.load(FIX_PROFILE).config(s.experiment).seeds)
                        for s in mine) if len(fix) else False
         if chosen is not None:
-            verdict = f"**{arm_name}: chosen, {label(chosen)}**, the first candidate in the written order to pass; it is confirmed on seeds 5-9 before it ships."
+            verdict = (f"**{arm_name}: chosen, {label(chosen).split(', ', 1)[1]}**, the first candidate in the written order to pass; "
+                       "it is confirmed on seeds 5-9 before it ships.")
         elif complete:
             r = fix[fix.experiment.isin([s.experiment for s in mine])]
             regret = (r.regret_per_episode / r.baseline_counterfactual_return.abs()).groupby(r.experiment).mean()
