@@ -180,7 +180,8 @@ def test_the_claims_follow_the_rules_written_before_the_runs():
                       _runs(experiment="lunar_calm_agent_decision", baseline_return=285.0, crash=0.0, baseline_crash=0.0, train_crashes=5,
                             baseline_train_crashes=0)], ignore_index=True)
     table = report.claims_table(wind, calm).set_index("claim")
-    q, ad = report.SHADOW_ARMS["lunar_q_switch"], report.SHADOW_ARMS["lunar_agent_decision"]
+    # the claims name each arm as the wind profile runs it (with the fix the rule chose, where it applies one)
+    q, ad = report.label("lunar_q_switch", report.WIND_PROFILE), report.label("lunar_agent_decision", report.WIND_PROFILE)
     assert table.loc[f"{q}: π^c beats π^b in wind (return and crash rate)", "verdict"] == "reproduced"
     assert table.loc[f"{q}: while learning, crashes no more than π^b alone", "seeds where it holds"] == "5 of 5"
     # seed 8: every peer's regret (50) is below the shadow arm's (100), the opposite there; 4 of 5 still reproduces
