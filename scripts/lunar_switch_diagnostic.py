@@ -61,10 +61,8 @@ class DecisionRecorder(BaseCallback):
             t = model.num_timesteps
             if self.learning_starts <= t < self.learning_starts + self.steps and t not in self._seen:
                 self._seen.add(t)
-                with torch.no_grad():
-                    obs_t, _ = model.policy.obs_to_tensor(np.asarray(obs))
-                    q_a = torch.cat(model.critic(obs_t, torch.as_tensor(agent_scaled, dtype=torch.float32)), dim=1).numpy()[0]
-                    q_b = torch.cat(model.critic(obs_t, torch.as_tensor(baseline_scaled, dtype=torch.float32)), dim=1).numpy()[0]
+                q_a = torch.cat(model.critic_values(obs, agent_scaled), dim=1).numpy()[0]
+                q_b = torch.cat(model.critic_values(obs, baseline_scaled), dim=1).numpy()[0]
                 self.rows.append({"timesteps": t, "buffer_pos": int(model.replay_buffer.pos), "obs": np.asarray(obs)[0].copy(),
                                   "agent": np.asarray(agent_scaled)[0].copy(), "baseline": np.asarray(baseline_scaled)[0].copy(),
                                   "q_agent": q_a, "q_baseline": q_b, "acted": bool(acted[0])})

@@ -239,6 +239,9 @@ class CandidateStatus:
     experiment: str
     state: str
     text: str
+    finished: int = 0
+    """Seeds run to the end."""
+    planned: int = 0
 
 
 def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> list[CandidateStatus]:
@@ -259,13 +262,15 @@ def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> lis
             failed = [f"seed {row.seed} ({'; '.join(c for c, held in zip(CALM_CONDITIONS, conds) if not held[i])})"
                       for i, row in runs.iterrows() if not all(held[i] for held in conds)] + failed
         if failed:
-            out.append(CandidateStatus(name, "out", "**out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end)."))
+            out.append(CandidateStatus(name, "out", "**out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end).",
+                                       len(runs), planned))
         elif runs.empty:
-            out.append(CandidateStatus(name, "not run", f"no run yet (0 of {planned})."))
+            out.append(CandidateStatus(name, "not run", f"no run yet (0 of {planned}).", 0, planned))
         elif len(runs) < planned:
-            out.append(CandidateStatus(name, "open", f"claim 4 holds in {len(runs)} of {len(runs)} seeds so far; {planned - len(runs)} to come."))
+            out.append(CandidateStatus(name, "open", f"claim 4 holds in {len(runs)} of {len(runs)} seeds so far; {planned - len(runs)} to come.",
+                                       len(runs), planned))
         else:
-            out.append(CandidateStatus(name, "passes", f"claim 4 holds in {planned} of {planned} seeds."))
+            out.append(CandidateStatus(name, "passes", f"claim 4 holds in {planned} of {planned} seeds.", planned, planned))
     return out
 
 
@@ -304,8 +309,7 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
         lines = [f"- {label(s.experiment)}: {s.text}" for s in mine]
         chosen = next((s.experiment for s in mine if s.state == "passes"), None)
         arm_name = ARMS[shadow].split(" (")[0]
-        complete = all(s.state == "out" and (fix.experiment == s.experiment).sum() == len(profiles.load(FIX_PROFILE).config(s.experiment).seeds)
-                       for s in mine) if len(fix) else False
+        complete = all(s.state == "out" and s.finished == s.planned for s in mine)
         if chosen is not None:
             verdict = (f"**{arm_name}: chosen, {label(chosen).split(', ', 1)[1]}**, the first candidate in the written order to pass; "
                        "it is confirmed on seeds 5-9 before it ships.")
