@@ -361,6 +361,7 @@ def test_the_shown_profiles_run_the_fix_the_rule_chose_and_nothing_else():
 def test_a_shown_arm_that_runs_a_chosen_fix_is_named_by_it(tmp_path):
     import yaml
 
+    from shadowrl.experiments import profiles
     from shadowrl.report import lunar_lander as report
 
     path = tmp_path / "shown.yaml"
@@ -371,3 +372,6 @@ def test_a_shown_arm_that_runs_a_chosen_fix_is_named_by_it(tmp_path):
     # an override that is no candidate's change keeps the arm's own name
     assert report.applied_fix("lunar_agent_decision", str(path)) is None
     assert report.label("lunar_agent_decision", str(path)) == report.SHADOW_ARMS["lunar_agent_decision"]
+    # a loaded profile names each arm as its path does (the tables pass the loaded one instead of rereading the YAML)
+    loaded = profiles.load(str(path))
+    assert [report.label(e, loaded) for e in loaded.names()] == [report.label(e, str(path)) for e in loaded.names()]

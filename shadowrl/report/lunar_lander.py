@@ -39,9 +39,9 @@ def arm(experiment: str) -> str:
     return experiment.replace("lunar_calm_", "lunar_")
 
 
-def applied_fix(experiment: str, profile: str) -> Optional[str]:
+def applied_fix(experiment: str, profile: "str | profiles.Profile") -> Optional[str]:
     """The fix candidate whose change ``profile`` applies to ``experiment`` as an override (the shown profiles run the fix
-    the rule chose that way), or None."""
+    the rule chose that way), or None. Pass a loaded profile where this is asked per experiment: a name reads its YAML."""
     overrides = profiles.load(profile).overrides.get(experiment, {})
     for name, (parent, fields, _) in registry.LUNAR_FIX_CANDIDATES.items():
         if arm(parent) == arm(experiment) and fields and all(k in overrides and overrides[k] == v for k, v in fields.items()):
@@ -49,7 +49,7 @@ def applied_fix(experiment: str, profile: str) -> Optional[str]:
     return None
 
 
-def label(experiment: str, profile: Optional[str] = None) -> str:
+def label(experiment: str, profile: "str | profiles.Profile | None" = None) -> str:
     """What tables and figures call an experiment: its arm, and for a fix candidate the change it makes (also where
     ``profile`` applies a candidate's change to a shown experiment)."""
     candidate = registry.LUNAR_FIX_CANDIDATES.get(experiment)
@@ -113,7 +113,7 @@ def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
         if g.empty:
             continue
         rows.append({
-            "arm": label(experiment, profile), "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
+            "arm": label(experiment, prof), "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
             "deployed return": analysis.format_spread(g["return"], 0), "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
             "π^b return": analysis.format_spread(g["baseline_return"], 0),
             "landing": analysis.format_spread(g["landing"]), "crash": analysis.format_spread(g["crash"]),
@@ -548,7 +548,7 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
             top.plot(g.timesteps, g.return_mean, lw=1, label=f"seed {seed}")
         base = d[d.policy == "baseline"].groupby("timesteps").return_mean.mean()
         top.plot(base.index, base.values, "k--", lw=1, label="π^b")
-        top.set_title(label(experiment, profile), fontsize=9)
+        top.set_title(label(experiment, prof), fontsize=9)
         t = tr[tr.experiment == experiment]
         for seed, g in t.groupby("seed"):
             window = pd.cut(g.timesteps, bins, include_lowest=True)
@@ -588,7 +588,7 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
     base = runs.groupby("seed")[["baseline_return", "baseline_crash"]].first()
     for ax, col in ((left, "baseline_return"), (right, "baseline_crash")):
         ax.scatter(np.full(len(base), len(names)), base[col], s=14, color="k")
-        ax.set_xticks(range(len(names) + 1), [label(e, profile) for e in names] + ["π^b"], rotation=30, ha="right", fontsize=8)
+        ax.set_xticks(range(len(names) + 1), [label(e, prof) for e in names] + ["π^b"], rotation=30, ha="right", fontsize=8)
     left.set_ylabel("final test return")
     right.set_ylabel("final test crash rate")
     fig.suptitle(f"Lunar lander, profile {prof.name}: the deployed policy of each seed", fontsize=10)
