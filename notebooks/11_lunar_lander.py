@@ -36,7 +36,7 @@ data_dir = "../data"
 figures_dir = "../figures"
 train_missing = False
 workers = 2
-episode_experiment = "lunar_q_switch"
+episode_experiments = ["lunar_q_switch", "lunar_agent_decision"]
 episode_reset_seed = 2000000
 
 # %%
@@ -80,9 +80,10 @@ for shown, runs in ((lunar_lander.WIND_PROFILE, result["wind"]), (lunar_lander.C
 # %% [markdown]
 # ## One episode of $\pi^c$ in wind, coloured by who acted
 #
-# Rendered by the env itself (`render_mode="rgb_array"`) from a saved shadow-arm model, on the first reset seed of
-# the held-out test set. Orange frames: the agent's action ran; blue: the pilot's.
+# Rendered by the env itself (`render_mode="rgb_array"`) from the saved shadow-arm models of one seed, all from the
+# same start (the first reset seed of the held-out test set), with $\pi^b$ alone on top for reference. Orange frames:
+# the agent's action ran; blue: the pilot's.
 
 # %%
-fig = lunar_lander.episode_strip(data_dir, figures_dir, experiment=episode_experiment, reset_seed=episode_reset_seed)
-fig if fig is not None else Markdown(f"No saved model of `{episode_experiment}` yet.")
+fig = lunar_lander.episode_strip(data_dir, figures_dir, experiments=episode_experiments, reset_seed=episode_reset_seed)
+fig if fig is not None else Markdown(f"No saved model of {', '.join(f'`{e}`' for e in episode_experiments)} yet.")

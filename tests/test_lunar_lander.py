@@ -237,7 +237,12 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     table = report.arm_table(runs, str(path))
     assert list(table.seeds) == ["1 of 1", "1 of 1"]
     assert report.learning_curves(str(path), data, figures) is not None and report.deployed(runs, str(path), figures) is not None
-    assert report.episode_strip(data, figures, frames=3) is not None
+    strip = report.episode_strip(data, figures, frames=3)  # π^b, then the one shadow arm the tiny profile runs
+    assert [sub.get_suptitle().split(":")[0] for sub in strip.subfigs] == ["π^b alone", f"π^c, {report.label('lunar_q_switch', str(path))}"]
+    for bad, field in (({"experiments": ["lunar_agent_only"]}, "experiments"), ({"experiments": "lunar_q_switch"}, "experiments"),
+                       ({"reset_seed": -1}, "reset_seed"), ({"frames": 0}, "frames")):
+        with pytest.raises(ValueError, match=field):
+            report.episode_strip(data, figures, **bad)
     phases = report.phase_table(str(path), data)  # every training episode, each in one phase
     assert set(phases.phase) <= set(report.PHASES) and phases.episodes.sum() == sum(len(pd.read_csv(os.path.join(data, "lunar_tiny", e, "seed_5", "train.csv")))
                                                                                       for e in ("lunar_q_switch", "lunar_agent_only"))

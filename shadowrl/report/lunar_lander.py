@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -597,10 +597,30 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
     return fig
 
 
-def episode_strip(data_dir: str, figures_dir: str, experiment: str = "lunar_q_switch", seed: Optional[int] = None,
+def _fly(policy, config, reset_seed: int) -> tuple[list[np.ndarray], list[bool], str]:
+    """One episode of ``policy`` (``obs -> (action, agent_acted)``, batched) from ``reset_seed``, rendered by the env
+    (``rgb_array``): its frames, who acted at each step, and the outcome."""
+    from shadowrl.tasks import lunar_lander as task
+
+    env = task.make_env(config.task_options, render_mode="rgb_array")
+    obs, _ = env.reset(seed=reset_seed)
+    images, acted, done_ep, info = [], [], False, {}
+    while not done_ep:
+        action, agent_acted = policy(obs[None])  # batched in, batched out
+        images.append(env.render())
+        acted.append(bool(agent_acted[0]))
+        obs, _, term, trunc, info = env.step(np.asarray(action[0], dtype=np.float32))
+        done_ep = term or trunc
+    env.close()
+    return images, acted, str(info.get("outcome", "?"))
+
+
+def episode_strip(data_dir: str, figures_dir: str, experiments: Sequence[str] = tuple(SHADOW_ARMS), seed: Optional[int] = None,
                   reset_seed: int = 2_000_000, frames: int = 8):
-    """One episode of π^c in wind, rendered by the env itself (``rgb_array``): ``frames`` frames, each framed in
-    the colour of who acted at that step (orange: the agent, blue: π^b), and the share of agent steps."""
+    """One episode in wind from the same start (``reset_seed``), one row each: π^b alone, then π^c of each of
+    ``experiments`` that has a saved model. Rendered by the env itself (``rgb_array``), ``frames`` frames per row, each
+    framed in the colour of who acted at that step (orange: the agent, blue: π^b). All rows read one seed, the first
+    that every arm with a model has run (or ``seed``), so the agents compared were trained alike."""
     import matplotlib.pyplot as plt
 
     from shadowrl.report.models import load_model
@@ -608,38 +628,50 @@ def episode_strip(data_dir: str, figures_dir: str, experiment: str = "lunar_q_sw
     from shadowrl.tasks import lunar_lander as task
 
     prof = profiles.load(WIND_PROFILE)
-    done = [s for e, s, _ in analysis.done_runs(prof, data_dir) if e == experiment]
-    if not done:
+    if isinstance(experiments, str) or not experiments or any(e not in SHADOW_ARMS for e in experiments):
+        raise ValueError(f"experiments (episode_experiments in notebook 11): must be a list of shadow arms, the arms with a π^c "
+                         f"({', '.join(SHADOW_ARMS)}); got {experiments!r}")
+    if isinstance(reset_seed, bool) or not isinstance(reset_seed, (int, np.integer)) or reset_seed < 0:
+        raise ValueError(f"reset_seed (episode_reset_seed in notebook 11): must be an integer >= 0, got {reset_seed!r}")
+    if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 1:
+        raise ValueError(f"frames: must be an integer >= 1, got {frames!r}")
+    done: dict[str, list[int]] = {}
+    for e, s, _ in analysis.done_runs(prof, data_dir):
+        if e in experiments:
+            done.setdefault(e, []).append(s)
+    shown = [e for e in experiments if e in done]
+    if not shown:
         return None
-    seed = done[0] if seed is None else seed
-    model, config = load_model(prof, experiment, seed, data_dir)
-    policy = CombinedPolicy(model, baseline=task.HeuristicPilot(), switch=config.switch, eta=config.eta, deterministic=True,
-                            decision_map=config.decision_map)
-    env = task.make_env(config.task_options, render_mode="rgb_array")
-    obs, _ = env.reset(seed=reset_seed)
-    images, acted, done_ep, info = [], [], False, {}
-    while not done_ep:
-        d = policy.decision(obs[None])  # batched in, batched out
-        agent_acted = bool(d["agent_acted"][0])
-        action = (d["agent_action"] if agent_acted else d["baseline_action"])[0]
-        images.append(env.render())
-        acted.append(agent_acted)
-        obs, _, term, trunc, info = env.step(np.asarray(action, dtype=np.float32))
-        done_ep = term or trunc
-    env.close()
-    picks = np.linspace(0, len(images) - 1, frames).round().astype(int)
-    fig, axes = plt.subplots(1, frames, figsize=(2.0 * frames, 1.9))
-    for ax, i in zip(axes, picks):
-        ax.imshow(images[i])
-        colour = "tab:orange" if acted[i] else "tab:blue"
-        for spine in ax.spines.values():
-            spine.set_edgecolor(colour)
-            spine.set_linewidth(4)
-        ax.set_xticks([])
-        ax.set_yticks([])
-        ax.set_title(f"step {i}: {'agent' if acted[i] else 'π^b'}", fontsize=8, color=colour)
-    fig.suptitle(f"π^c in wind ({ARMS[experiment]}, seed {seed}, reset seed {reset_seed}): {info.get('outcome', '?')} after "
-                 f"{len(images)} steps; the agent acted in {np.mean(acted):.0%} of them", fontsize=9)
-    fig.tight_layout()
+    if seed is None:
+        common = sorted(set.intersection(*(set(done[e]) for e in shown)))
+        shown = shown if common else shown[:1]
+        seed = common[0] if common else min(done[shown[0]])
+    shown = [e for e in shown if seed in done[e]]
+    if not shown:
+        return None
+    rows = []
+    for experiment in shown:
+        model, config = load_model(prof, experiment, seed, data_dir)
+        policy = CombinedPolicy(model, baseline=task.HeuristicPilot(), switch=config.switch, eta=config.eta, deterministic=True,
+                                decision_map=config.decision_map)
+        if not rows:  # π^b from the same start, clipped to the same action bounds
+            rows.append(("π^b alone", *_fly(policy.baseline_policy(), config, reset_seed)))
+        rows.append((f"π^c, {label(experiment, prof)}", *_fly(policy, config, reset_seed)))
+    fig = plt.figure(figsize=(1.9 * frames, 1.75 * len(rows) + 0.3), layout="constrained")
+    for subfig, (name, images, acted, outcome) in zip(fig.subfigures(len(rows), 1), rows):
+        share = "" if name == "π^b alone" else f", the agent acting in {np.mean(acted):.0%} of them"
+        subfig.suptitle(f"{name}: {outcome} after {len(images)} steps{share}", fontsize=9)
+        picks = np.linspace(0, len(images) - 1, frames).round().astype(int)
+        for ax, i in zip(subfig.subplots(1, frames), picks):
+            ax.imshow(images[i])
+            colour = "tab:orange" if acted[i] else "tab:blue"
+            for spine in ax.spines.values():
+                spine.set_edgecolor(colour)
+                spine.set_linewidth(4)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_title(f"step {i}: {'agent' if acted[i] else 'π^b'}", fontsize=8, color=colour)
+    fig.suptitle(f"Lunar lander in wind, one episode from reset seed {reset_seed:,} (the first of the held-out test set), models of "
+                 f"seed {seed}. Frames: orange where the agent's action ran, blue where the pilot's did", fontsize=10)
     plots.save_figure(fig, "lunar_lander_episode", figures_dir)
     return fig
