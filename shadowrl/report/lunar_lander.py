@@ -12,6 +12,7 @@ episodes, each with π^b's counterfactual from the same reset).
 from __future__ import annotations
 
 import os
+import textwrap
 from dataclasses import dataclass
 from typing import Optional, Sequence
 
@@ -548,7 +549,7 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
             top.plot(g.timesteps, g.return_mean, lw=1, label=f"seed {seed}")
         base = d[d.policy == "baseline"].groupby("timesteps").return_mean.mean()
         top.plot(base.index, base.values, "k--", lw=1, label="π^b")
-        top.set_title(label(experiment, prof), fontsize=9)
+        top.set_title(textwrap.fill(label(experiment, prof), 34), fontsize=8)
         t = tr[tr.experiment == experiment]
         for seed, g in t.groupby("seed"):
             window = pd.cut(g.timesteps, bins, include_lowest=True)
@@ -580,17 +581,20 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
         return None
     prof = profiles.load(profile)
     names = [e for e in prof.names() if (runs.experiment == e).any()]
-    fig, (left, right) = plt.subplots(1, 2, figsize=(9, 3.2))
+    # arms down the side, so a long name (an arm with its chosen fix) stays readable
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 1.2 + 0.55 * (len(names) + 1)), sharey=True)
     for i, experiment in enumerate(names):
         g = runs[runs.experiment == experiment]
-        left.scatter(np.full(len(g), i), g["return"], s=14)
-        right.scatter(np.full(len(g), i), g["crash"], s=14)
+        left.scatter(g["return"], np.full(len(g), i), s=14)
+        right.scatter(g["crash"], np.full(len(g), i), s=14)
     base = runs.groupby("seed")[["baseline_return", "baseline_crash"]].first()
     for ax, col in ((left, "baseline_return"), (right, "baseline_crash")):
-        ax.scatter(np.full(len(base), len(names)), base[col], s=14, color="k")
-        ax.set_xticks(range(len(names) + 1), [label(e, prof) for e in names] + ["π^b"], rotation=30, ha="right", fontsize=8)
-    left.set_ylabel("final test return")
-    right.set_ylabel("final test crash rate")
+        ax.scatter(base[col], np.full(len(base), len(names)), s=14, color="k")
+        ax.grid(axis="x", alpha=0.3)
+    left.set_yticks(range(len(names) + 1), [textwrap.fill(label(e, prof), 40) for e in names] + ["π^b"], fontsize=8)
+    left.invert_yaxis()  # the axes share y: once, for both
+    left.set_xlabel("final test return")
+    right.set_xlabel("final test crash rate")
     fig.suptitle(f"Lunar lander, profile {prof.name}: the deployed policy of each seed", fontsize=10)
     fig.tight_layout()
     plots.save_figure(fig, f"{prof.name}_deployed", figures_dir)
