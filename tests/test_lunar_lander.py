@@ -194,6 +194,16 @@ def test_the_claims_follow_the_rules_written_before_the_runs():
     assert table.loc[f"{ad}: calm air, no worse than π^b in deployment and in training", "verdict"] == "contradicted"
     empty = report.claims_table(pd.DataFrame(), pd.DataFrame())
     assert set(empty.verdict) == {"no data"}
+    # before every planned seed is in, a verdict is given only where the missing seeds cannot change it
+    early = report.claims_table(wind[wind.seed < 9], calm[calm.seed < 9]).set_index("claim")
+    assert early.loc[f"{q}: π^c beats π^b in wind (return and crash rate)", "verdict"] == \
+        "reproduced, decided early (4 of 5 seeds: the rest cannot change it)"
+    # regret holds in 3 of 4 (seed 8 the opposite): seed 9 decides between reproduced and partly
+    assert early.loc[f"{q}: lower regret than every peer", "verdict"] == "interim (4 of 5 seeds); still open: reproduced or partly"
+    # agent decision's calm claim fails in seeds 5 and 6: at most 3 of 5 can hold, so it can no longer be reproduced
+    two = report.claims_table(wind[wind.seed < 7], calm[calm.seed < 7]).set_index("claim")
+    assert two.loc[f"{ad}: calm air, no worse than π^b in deployment and in training", "verdict"] == \
+        "interim (2 of 5 seeds); still open: partly or not reproduced or contradicted"
 
 
 def test_the_choice_rule_names_each_choice_run_where_claim_4_fails():

@@ -11,9 +11,10 @@ episodes, each with π^b's counterfactual from the same reset).
 
 from __future__ import annotations
 
+import itertools
 import os
 import textwrap
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional, Sequence
 
 import numpy as np
@@ -420,8 +421,51 @@ def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
     return out
 
 
+VERDICT_ORDER = ("reproduced", "partly", "not reproduced", "contradicted")
+
+
+def possible_verdicts(claim: Claim, planned: int) -> set[str]:
+    """The verdicts :meth:`Claim.verdict` can still give once all ``planned`` seeds are in, whatever the missing seeds
+    show. The verdict reads only counts over seeds (seeds that hold, that show the opposite, and that meet each
+    condition), so each missing seed is one of a few outcomes: every condition met; none met, the opposite; none met,
+    not the opposite; or exactly one condition met. Every mix of those is tried."""
+    missing = max(0, planned - claim.n)
+    if missing == 0:
+        return {claim.verdict()}
+    k = len(claim.conditions)
+    outcomes = [((True,) * k, False), ((False,) * k, True), ((False,) * k, False)]
+    outcomes += [(tuple(j == i for j in range(k)), False) for i in range(k)] if k > 1 else []
+    verdicts = set()
+    for extra in itertools.combinations_with_replacement(outcomes, missing):
+        conds = [np.concatenate([np.asarray(c, bool), np.array([o[0][i] for o in extra])]) for i, c in enumerate(claim.conditions)]
+        opposite = np.concatenate([np.asarray(claim.opposite, bool), np.array([o[1] for o in extra])])
+        verdicts.add(replace(claim, conditions=conds, opposite=opposite, seeds=list(claim.seeds) + [-1] * missing).verdict())
+    return verdicts
+
+
+def claim_verdict(claim: Claim, planned: int) -> str:
+    """The verdict on all ``planned`` seeds; before they are all in, the verdict if the seeds in hand already fix it,
+    else "interim" with the verdicts still open (a verdict on 1 of 5 seeds is not the study's)."""
+    if claim.n == 0 or claim.n >= planned:
+        return claim.verdict()
+    still = possible_verdicts(claim, planned)
+    if len(still) == 1:
+        return f"{next(iter(still))}, decided early ({claim.n} of {planned} seeds: the rest cannot change it)"
+    return f"interim ({claim.n} of {planned} seeds); still open: {' or '.join(v for v in VERDICT_ORDER if v in still)}"
+
+
 def claims_table(wind: pd.DataFrame, calm: pd.DataFrame) -> pd.DataFrame:
-    return pd.DataFrame([{k: v for k, v in c.row().items() if not k.startswith("paper")} for c in claims(wind, calm)])
+    """The claims, one row each; claims 1-3 are planned on the wind profile's seeds, claim 4 on the calm profile's."""
+    wind_prof, calm_prof = profiles.load(WIND_PROFILE), profiles.load(CALM_PROFILE)
+    planned = []  # per claim, in the order claims() gives them: three in wind, then one in calm air, per shadow arm
+    for shadow in SHADOW_ARMS:
+        planned += [len(wind_prof.config(shadow).seeds)] * 3 + [len(calm_prof.config(shadow.replace("lunar_", "lunar_calm_")).seeds)]
+    rows = []
+    for c, n in zip(claims(wind, calm), planned, strict=True):
+        row = {k: v for k, v in c.row().items() if not k.startswith("paper")}
+        row["verdict"] = claim_verdict(c, n)
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def baseline_table() -> pd.DataFrame:
