@@ -91,7 +91,7 @@ def per_seed(profile: str, data_dir: str) -> pd.DataFrame:
         rows.append({
             "experiment": experiment, "arm": arm(experiment), "seed": seed, "timesteps": int(final.timesteps.iloc[0]), "episodes": n,
             "return": float(mine.return_mean), "return_std": float(mine.return_std), "landing": float(mine.goal_rate),
-            "crash": float(mine.collision_rate), "time_out": float(1.0 - mine.goal_rate - mine.collision_rate),
+            "crash": float(mine.collision_rate), "time_out": max(0.0, round(float(1.0 - mine.goal_rate - mine.collision_rate), 12)),  # the rest, without a float's -0
             "agent_share": float(mine.agent_share),
             "baseline_return": float(base.return_mean), "baseline_return_std": float(base.return_std),
             "baseline_landing": float(base.goal_rate), "baseline_crash": float(base.collision_rate),
