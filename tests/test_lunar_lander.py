@@ -390,3 +390,22 @@ def test_a_shown_arm_that_runs_a_chosen_fix_is_named_by_it(tmp_path):
     # a loaded profile names each arm as its path does (the tables pass the loaded one instead of rereading the YAML)
     loaded = profiles.load(str(path))
     assert [report.label(e, loaded) for e in loaded.names()] == [report.label(e, str(path)) for e in loaded.names()]
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="known defect (docs/decisions.md, 'Known defect, found 2026-12-18'): BaselinePrefix draws t_train "
+                   "from the lander's own np_random, which also draws the engines' dispersion every step, so the counterfactual "
+                   "(the same reset seed, without that draw) flies in other noise")
+def test_regret_is_zero_when_the_pilot_flies_every_step(tmp_path):
+    """During the warm-up with ``warmup="baseline"`` π^b acts in every step, so each training episode is π^b's own
+    from its start, and its counterfactual (π^b alone from the same start) must repeat it exactly."""
+    import pandas as pd
+
+    from shadowrl.experiments import registry
+    from shadowrl.experiments.train import train_run
+
+    config = registry.get("lunar_q_switch").replace(total_steps=1200, eval_every=1200, test_episodes=1, learning_starts=5000,
+                                                    batch_size=16, net_arch=(8,))
+    train_run(config, 5, str(tmp_path))
+    tr = pd.read_csv(tmp_path / "train.csv")
+    assert len(tr) >= 2 and (tr.agent_steps == 0).all()
+    np.testing.assert_array_equal(tr.regret, 0.0)

@@ -527,6 +527,16 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     return out
 
 
+COUNTERFACTUAL_CAVEAT = (
+    "**Known defect, not yet mended** (docs/decisions.md, \"Known defect, found 2026-12-18\"): on the lander, π^b's "
+    "counterfactual of a training episode flies in other engine noise than the episode did, because the baseline prefix "
+    "draws its length from the env's own generator. So the training columns measured against it (regret, π^b's crashes "
+    "from the same starts) carry noise of either sign, in every lander run above; the test-set evaluations do not. "
+    "Claims 2 and 3, claim 4's training conditions and the fix rule read those columns.")
+"""Said in the lander's generated section until the counterfactual replays the prefix's draw and the shipped runs'
+counterfactual columns are measured again (tests/test_lunar_lander.py holds the defect as a strict xfail)."""
+
+
 def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> str:
     """REPRODUCTION.md's lunar-lander section, also the README's block (``tables/lunar_lander_summary.md``)."""
     result = result or report(data_dir, figures_dir)
@@ -546,6 +556,7 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
             if len(result["lunar_fix"]):  # type: ignore[arg-type]
                 parts.append("Calm air, the fix candidates (profile `lunar_fix`, seeds 0-2):\n\n" + result["lunar_fix"].to_markdown(index=False))  # type: ignore[union-attr]
             parts.append(fix_rule(result["fix"], result["fix_stopped"]))  # type: ignore[arg-type]
+    parts.append(COUNTERFACTUAL_CAVEAT)
     verdicts = result["claims"]
     if (verdicts.verdict == "no data").all():  # type: ignore[union-attr]
         parts.append(f"The {len(verdicts)} claims (four per shadow arm; rules in docs/decisions.md, \"The lunar lander\") are judged as "  # type: ignore[arg-type]
