@@ -15,7 +15,9 @@ import argparse
 import numpy as np
 import pandas as pd
 
+from shadowrl.evaluation import episode_outcome
 from shadowrl.experiments import profiles
+from shadowrl.shadow.combined import baseline_policy
 from shadowrl.shadow.prefix import BaselinePrefix
 from shadowrl.tasks import lunar_lander as task
 
@@ -37,14 +39,15 @@ def main() -> None:
     args = parser.parse_args()
     config = profiles.load("lunar_lander").config("lunar_q_switch")
     pilot = task.HeuristicPilot()
+    space = task.make_env(config.task_options).action_space
+    low, high = space.low.astype(np.float64), space.high.astype(np.float64)
     rows = []
     for seed in range(args.first_seed, args.first_seed + args.starts):
         prefixed = BaselinePrefix(task.make_env(config.task_options), pilot, config.t_train_dist)
         obs, info = prefixed.reset(seed=seed)
         trained = info["prefix_return"] + fly(prefixed, obs, pilot)
-        plain = task.make_env(config.task_options)
-        obs, _ = plain.reset(options=info["scenario"])
-        counterfactual = fly(plain, obs, pilot)
+        # the training logger's own counterfactual: the same function, env and π^b it uses
+        counterfactual = episode_outcome(task.make_env(config.task_options), baseline_policy(pilot, low, high), options=info["scenario"])["return"]
         replayed_env = task.make_env(config.task_options)
         obs, _ = replayed_env.reset(options=info["scenario"])
         config.t_train_dist.sample(replayed_env.np_random)  # the draw BaselinePrefix makes after its reset
