@@ -140,8 +140,9 @@ class ShadowEvalCallback(BaseCallback):
 class TrainingEpisodeLogger(BaseCallback):
     """One ``train.csv`` row per training episode, with the baseline's counterfactual and the regret.
 
-    The counterfactual replays the episode's start scenario (from ``info["shadow_episode"]``,
-    written by :class:`shadowrl.BaselinePrefix`) on a separate env with the baseline alone. Who
+    The counterfactual replays the episode's start scenario and its env generator's state (from
+    ``info["shadow_episode"]``, written by :class:`shadowrl.BaselinePrefix`) on a separate env with the
+    baseline alone, so it flies in the training episode's own noise. Who
     acted comes from ``info["agent_acted"]`` (agent switch), ``model.last_agent_acted`` (Q switch),
     or is the agent for plain RL. The lambda penalty is taken out of the return: regret is
     measured on the system's own reward.
@@ -169,13 +170,14 @@ class TrainingEpisodeLogger(BaseCallback):
         self._baseline_policy = baseline_policy(self.baseline, space.low[:n_act].astype(np.float64), space.high[:n_act].astype(np.float64))
         self._counterfactual_cache: dict[str, dict[str, float]] = {}
 
-    def _counterfactual(self, scenario: Optional[dict[str, Any]]) -> dict[str, float]:
-        """The baseline alone from the episode's start: return, goal and collisions (NaN without a scenario)."""
+    def _counterfactual(self, scenario: Optional[dict[str, Any]], rng_state: Optional[dict[str, Any]] = None) -> dict[str, float]:
+        """The baseline alone from the episode's start, in the episode's own noise (``rng_state``, the env
+        generator's state after the prefix's draw): return, goal and collisions (NaN without a scenario)."""
         if scenario is None:
             return {"return": float("nan"), "goal_reached": float("nan"), "collisions": float("nan")}
-        key = repr(scenario)
+        key = repr((scenario, rng_state))
         if key not in self._counterfactual_cache:
-            self._counterfactual_cache[key] = episode_outcome(self.env, self._baseline_policy, options=scenario)
+            self._counterfactual_cache[key] = episode_outcome(self.env, self._baseline_policy, options=scenario, rng_state=rng_state)
         return self._counterfactual_cache[key]
 
     def _on_step(self) -> bool:
@@ -205,7 +207,7 @@ class TrainingEpisodeLogger(BaseCallback):
         ret = float(ep.get("prefix_return", 0.0)) + self._ret[i]
         length = prefix_len + int(self._len[i])
         self.env_steps += prefix_len
-        counterfactual = self._counterfactual(ep.get("scenario"))
+        counterfactual = self._counterfactual(ep.get("scenario"), ep.get("rng_state"))
         base = counterfactual["return"]
         regret = base - ret
         if np.isfinite(regret):

@@ -24,7 +24,8 @@
 - ``collisions``: collisions in the episode
 - ``agent_steps``, ``agent_share``: steps in which the agent's action ran, and that over ``length``
 - ``t_train``: drawn prefix length; ``prefix_length``: prefix steps actually run
-- ``baseline_return``: return of the baseline alone from the same start scenario (counterfactual)
+- ``baseline_return``: return of the baseline alone from the same start scenario, in the episode's own noise
+  (counterfactual: the env generator's state after the prefix's draw is restored, see ``BaselinePrefix``)
 - ``regret``: ``baseline_return - return`` (positive = reward lost against the baseline)
 - ``cumulative_regret``: running sum of ``regret``
 - ``prefix_only_episodes``: episodes so far that ended during the prefix

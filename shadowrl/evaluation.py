@@ -9,7 +9,7 @@ the episode start (``ReachAvoidEnv`` does), or that is wrapped in :class:`shadow
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable, Optional, Sequence
+from typing import Any, Callable, Mapping, Optional, Sequence
 
 import gymnasium as gym
 import numpy as np
@@ -103,10 +103,18 @@ class ScenarioEvaluator:
             env.close()
 
 
-def episode_outcome(env: gym.Env, policy: PolicyFn, options: Optional[dict[str, Any]] = None) -> dict[str, float]:
+def episode_outcome(env: gym.Env, policy: PolicyFn, options: Optional[dict[str, Any]] = None,
+                    rng_state: Optional[Mapping[str, Any]] = None) -> dict[str, float]:
     """One episode of ``policy`` from the scenario ``options`` (e.g. the baseline's counterfactual): its
-    ``return``, ``goal_reached`` (the last step's ``is_success``) and ``collisions`` (steps whose ``info`` says so)."""
+    ``return``, ``goal_reached`` (the last step's ``is_success``) and ``collisions`` (steps whose ``info`` says so).
+
+    ``rng_state`` (a ``bit_generator.state``) is put into the env's ``np_random`` after the reset, for an env that
+    draws from it while it steps: a training episode's counterfactual then flies in that episode's noise
+    (:class:`shadowrl.shadow.prefix.BaselinePrefix` records it as ``rng_state``).
+    """
     obs, _ = env.reset(options=options)
+    if rng_state is not None:
+        env.np_random.bit_generator.state = dict(rng_state)
     total, collisions, done, info = 0.0, 0, False, {}
     while not done:
         action, _ = policy(obs[None])

@@ -38,7 +38,7 @@ class SeededReset(gym.Wrapper):
             episode_seed = int(replay)
         else:
             if seed is not None:
-                self._seeds = np.random.default_rng([int(seed), 0x5CE])
+                self._seeds = seed_stream(int(seed))
             episode_seed = int(self._seeds.integers(2**31 - 1)) if seed is None else int(seed)
         self._episode_seed = episode_seed
         return self.env.reset(seed=episode_seed, options=options or None)
@@ -48,6 +48,18 @@ class SeededReset(gym.Wrapper):
         if self._episode_seed is None:
             raise RuntimeError("call reset() before get_scenario()")
         return {SEED_KEY: self._episode_seed}
+
+
+def seed_stream(seed: int) -> np.random.Generator:
+    """The generator of episode seeds after ``reset(seed=seed)``: the first episode's seed is ``seed`` itself,
+    the n-th after it the n-th draw ``integers(2**31 - 1)`` of this stream."""
+    return np.random.default_rng([int(seed), 0x5CE])
+
+
+def episode_seeds(seed: int, n: int) -> list[int]:
+    """The seeds of the first ``n`` episodes after ``reset(seed=seed)``, as :class:`SeededReset` gives them."""
+    stream = seed_stream(seed)
+    return [int(seed)] + [int(stream.integers(2**31 - 1)) for _ in range(n - 1)]
 
 
 def scenario_of(env: gym.Env) -> dict[str, Any]:

@@ -1,5 +1,6 @@
 """Gymnasium's lunar lander, unchanged, as a task: its options, its pilot, its outcomes, and a tiny run."""
 
+import json
 import os
 from types import SimpleNamespace
 
@@ -392,9 +393,6 @@ def test_a_shown_arm_that_runs_a_chosen_fix_is_named_by_it(tmp_path):
     assert [report.label(e, loaded) for e in loaded.names()] == [report.label(e, str(path)) for e in loaded.names()]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="known defect (docs/decisions.md, 'Known defect, found 2026-12-18'): BaselinePrefix draws t_train "
-                   "from the lander's own np_random, which also draws the engines' dispersion every step, so the counterfactual "
-                   "(the same reset seed, without that draw) flies in other noise")
 def test_regret_is_zero_when_the_pilot_flies_every_step(tmp_path):
     """During the warm-up with ``warmup="baseline"`` π^b acts in every step, so each training episode is π^b's own
     from its start, and its counterfactual (π^b alone from the same start) must repeat it exactly."""
@@ -408,4 +406,38 @@ def test_regret_is_zero_when_the_pilot_flies_every_step(tmp_path):
     train_run(config, 5, str(tmp_path))
     tr = pd.read_csv(tmp_path / "train.csv")
     assert len(tr) >= 2 and (tr.agent_steps == 0).all()
-    np.testing.assert_array_equal(tr.regret, 0.0)
+    # the same steps: training sums the prefix and the rest apart, so equal up to float addition (not the ±100s of other noise)
+    np.testing.assert_allclose(tr.regret, 0.0, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(tr.baseline_collisions, tr.collisions)
+    np.testing.assert_array_equal(tr.baseline_goal_reached, tr.goal_reached)
+
+
+def test_remeasuring_an_old_counterfactual_gives_the_new_logger_s_file(tmp_path, monkeypatch):
+    """A run logged with the old counterfactual (the reset seed only), once re-measured, is byte for byte the run
+    logged with the new one; a re-measured run is left alone; a stored value that is neither is refused."""
+    from shadowrl.callbacks import TrainingEpisodeLogger
+    from shadowrl.experiments import registry
+    from shadowrl.experiments.counterfactual import remeasure
+    from shadowrl.experiments.train import train_run
+
+    config = registry.get("lunar_q_switch").replace(total_steps=1200, eval_every=1200, test_episodes=1, learning_starts=5000,
+                                                    batch_size=16, net_arch=(8,))
+    train_run(config, 5, str(tmp_path / "new"))
+    new_logger = TrainingEpisodeLogger._counterfactual
+    monkeypatch.setattr(TrainingEpisodeLogger, "_counterfactual", lambda self, scenario, rng_state=None: new_logger(self, scenario))
+    train_run(config, 5, str(tmp_path / "old"))
+    monkeypatch.undo()
+    old_file, new_file = (tmp_path / "old" / "train.csv"), (tmp_path / "new" / "train.csv")
+    assert old_file.read_bytes() != new_file.read_bytes()
+    found = remeasure(str(tmp_path / "old"), config, 5, commit="test")
+    assert found.episodes >= 2 and found.changed >= 1 and found.baseline_flew_throughout == found.episodes
+    assert old_file.read_bytes() == new_file.read_bytes()
+    assert json.loads((tmp_path / "old" / "remeasured.json").read_text())["counterfactual_remeasured"]["rows_changed"] == found.changed
+    again = remeasure(str(tmp_path / "new"), config, 5)
+    assert again.changed == 0 and not (tmp_path / "new" / "remeasured.json").exists()
+    lines = new_file.read_text().splitlines()
+    cells = lines[1].split(",")
+    cells[lines[0].split(",").index("baseline_return")] = "1.5"
+    new_file.write_text("\n".join([lines[0], ",".join(cells), *lines[2:]]) + "\n")
+    with pytest.raises(ValueError, match="episode 1: stored counterfactual 1.5 is neither"):
+        remeasure(str(tmp_path / "new"), config, 5)

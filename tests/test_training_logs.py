@@ -112,3 +112,44 @@ def test_same_seed_gives_byte_identical_files_across_processes(tmp_path):
 def test_eval_every_must_be_positive():
     with pytest.raises(ValueError, match="eval_every"):
         ShadowEvalCallback(env_fn, make_test_set(env_fn, 2), shadowrl.go_to_goal, "q", 0, "x.csv")
+
+
+class _NoisyWalk(gym.Env):
+    """A 1-D walk whose every step draws noise from ``self.np_random``, as Gymnasium's lander draws its engines'."""
+
+    observation_space = gym.spaces.Box(-np.inf, np.inf, (1,), np.float64)
+    action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.x, self.t = float(self.np_random.uniform(-1, 1)), 0
+        return np.array([self.x]), {}
+
+    def step(self, action):
+        self.x += float(np.float32(action[0])) + float(self.np_random.normal(0, 0.3))  # the action as its space holds it
+        self.t += 1
+        return np.array([self.x]), -abs(self.x), False, self.t >= 30, {}
+
+
+def test_counterfactual_flies_in_the_training_episodes_noise():
+    """π^b through the prefix and π^b's counterfactual from the recorded start and generator state are one episode;
+    without the state (the defect of 2026-12-18) the counterfactual flies in other noise."""
+    from shadowrl.evaluation import episode_outcome
+    from shadowrl.scenarios import SeededReset
+    from shadowrl.shadow.prefix import BaselinePrefix, TTrain
+
+    def pilot(obs):
+        return np.clip(-np.asarray(obs), -1, 1)
+
+    policy = baseline_policy(pilot, -np.ones(1), np.ones(1))
+    env = BaselinePrefix(SeededReset(_NoisyWalk()), pilot, TTrain("uniform", 0, 10))
+    obs, info = env.reset(seed=7)
+    trained, done = info["prefix_return"], False
+    while not done:
+        obs, r, terminated, truncated, step_info = env.step(pilot(obs[None])[0].astype(np.float32))
+        trained, done = trained + r, terminated or truncated
+    episode = step_info["shadow_episode"]
+    replay = episode_outcome(SeededReset(_NoisyWalk()), policy, options=episode["scenario"], rng_state=episode["rng_state"])
+    np.testing.assert_allclose(replay["return"], trained, rtol=0, atol=1e-9)
+    without_state = episode_outcome(SeededReset(_NoisyWalk()), policy, options=episode["scenario"])
+    assert abs(without_state["return"] - trained) > 1e-3

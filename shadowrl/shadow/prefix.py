@@ -65,8 +65,12 @@ class BaselinePrefix(gym.Wrapper):
     retry uses the same scenario without a prefix, so a fixed scenario is never replaced.
 
     ``reset`` info gains ``t_train`` (drawn), ``prefix_length`` (steps actually run),
-    ``prefix_return``, ``scenario`` (the start scenario, if the env has ``get_scenario``) and
-    ``prefix_only_episodes``. The step that ends the episode carries the same data under
+    ``prefix_return``, ``scenario`` (the start scenario, if the env has ``get_scenario``),
+    ``rng_state`` and ``prefix_only_episodes``. ``t_train`` is drawn from the env's own ``np_random``
+    (so a seeded run stays one stream), and an env may draw from that generator at every step too
+    (Gymnasium's lander: the engines' dispersion). ``rng_state`` is that generator's state right after
+    the draw, before the first step: a counterfactual that replays ``scenario`` and then restores
+    ``rng_state`` (``evaluation.episode_outcome(..., rng_state=...)``) flies in the episode's own noise. The step that ends the episode carries the same data under
     ``info["shadow_episode"]``, which the training logger uses for returns and regret. Every
     step's info carries ``env_reward``, the system's reward as a Python float.
 
@@ -100,6 +104,7 @@ class BaselinePrefix(gym.Wrapper):
             seed = None
             scenario = scenario_of(self.env) if has_scenarios(self.env) else None
             t_train = self.t_train.sample(self.np_random) if allow_prefix else 0
+            rng_state = self.np_random.bit_generator.state
             prefix_return, length, ended = 0.0, 0, False
             transitions = []
             for _ in range(t_train):
@@ -123,6 +128,7 @@ class BaselinePrefix(gym.Wrapper):
             "prefix_length": length,
             "prefix_return": prefix_return,
             "scenario": scenario,
+            "rng_state": rng_state,
             "prefix_only_episodes": self.prefix_only_episodes,
         }
         info = dict(info)
