@@ -1,9 +1,11 @@
 """Does the lander's training counterfactual repeat π^b's own episode? (issue 27; docs/decisions.md, "Known defect").
 
-For each start, π^b flies one episode three ways, with the wind profile's options and prefix distribution:
-through ``BaselinePrefix`` as in training; from the same reset seed as the training logger's counterfactual does
-(no prefix draw); and from that seed with the prefix's ``t_train`` draw replayed on the env's ``np_random``.
-Where the first two differ and the first and third agree, the prefix draw is what moves the lander's noise.
+For each start, π^b flies one episode four ways, with the wind profile's options and prefix distribution:
+through ``BaselinePrefix`` as in training; from the same reset seed as the training logger's counterfactual did
+before the mend (no prefix draw); from that seed with the prefix's ``t_train`` draw replayed on the env's
+``np_random``; and as the logger does now (the reset seed, then the generator state the prefix recorded).
+Where the first two differ and the first and third agree, the prefix draw is what moves the lander's noise; the
+fourth must repeat the first.
 
     python scripts/lunar_counterfactual_check.py [--starts 5] [--first-seed 100]
 """
@@ -46,16 +48,20 @@ def main() -> None:
         prefixed = BaselinePrefix(task.make_env(config.task_options), pilot, config.t_train_dist)
         obs, info = prefixed.reset(seed=seed)
         trained = info["prefix_return"] + fly(prefixed, obs, pilot)
-        # the training logger's own counterfactual: the same function, env and π^b it uses
-        counterfactual = episode_outcome(task.make_env(config.task_options), baseline_policy(pilot, low, high), options=info["scenario"])["return"]
+        # the training logger's counterfactual before the mend and now: the same function, env and π^b it uses
+        policy = baseline_policy(pilot, low, high)
+        counterfactual = episode_outcome(task.make_env(config.task_options), policy, options=info["scenario"])["return"]
+        logger_now = episode_outcome(task.make_env(config.task_options), policy, options=info["scenario"], rng_state=info["rng_state"])["return"]
         replayed_env = task.make_env(config.task_options)
         obs, _ = replayed_env.reset(options=info["scenario"])
         config.t_train_dist.sample(replayed_env.np_random)  # the draw BaselinePrefix makes after its reset
         replayed = fly(replayed_env, obs, pilot)  # the prefix's steps are π^b's too, so this flies them as well
         rows.append({"reset seed": seed, "t_train": info["t_train"], "as in training": round(trained, 1),
-                     "counterfactual (no draw)": round(counterfactual, 1), "draw replayed": round(replayed, 1),
+                     "counterfactual before the mend (no draw)": round(counterfactual, 1), "draw replayed": round(replayed, 1),
+                     "the logger now": round(logger_now, 1),
                      # the same steps, summed in two parts in training: equal up to float addition
-                     "replayed repeats training": bool(np.isclose(replayed, trained, rtol=0, atol=1e-9))})
+                     "replayed repeats training": bool(np.isclose(replayed, trained, rtol=0, atol=1e-9)),
+                     "the logger now repeats training": bool(np.isclose(logger_now, trained, rtol=0, atol=1e-9))})
     print(pd.DataFrame(rows).to_markdown(index=False))
 
 

@@ -131,6 +131,7 @@ def test_smoke_sweep_then_resume_skips_done_runs(tmp_path, capsys):
     assert meta["config"]["name"] == "q_switch_sparse_eps002" and meta["steps"] == 300 and meta["torch_threads"] == 1
     assert meta["cpu_model"] and meta["cpu_capability"] == __import__("torch").backends.cpu.get_cpu_capability()
     assert {"git_commit", "versions", "host", "wall_time_s", "steps_per_s"} <= set(meta)
+    assert meta["counterfactual"] == "reset seed and episode noise"  # a run of the mended logger says so (report.lunar_lander)
     assert os.path.exists(os.path.join(run, "model.zip"))  # save_model experiment
     assert not os.path.exists(os.path.join(data, "smoke", "agent_only_sparse_eps002", "seed_0", "model.zip"))
     # Corrupt one run: the rerun trains only that one.

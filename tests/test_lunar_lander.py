@@ -433,11 +433,27 @@ def test_remeasuring_an_old_counterfactual_gives_the_new_logger_s_file(tmp_path,
     assert found.episodes >= 2 and found.changed >= 1 and found.baseline_flew_throughout == found.episodes
     assert old_file.read_bytes() == new_file.read_bytes()
     assert json.loads((tmp_path / "old" / "remeasured.json").read_text())["counterfactual_remeasured"]["rows_changed"] == found.changed
+    logged = new_file.read_bytes()
     again = remeasure(str(tmp_path / "new"), config, 5)
-    assert again.changed == 0 and not (tmp_path / "new" / "remeasured.json").exists()
+    assert again.changed == 0 and new_file.read_bytes() == logged
     lines = new_file.read_text().splitlines()
     cells = lines[1].split(",")
     cells[lines[0].split(",").index("baseline_return")] = "1.5"
     new_file.write_text("\n".join([lines[0], ",".join(cells), *lines[2:]]) + "\n")
     with pytest.raises(ValueError, match="episode 1: stored counterfactual 1.5 is neither"):
         remeasure(str(tmp_path / "new"), config, 5)
+
+
+def test_the_section_says_which_records_still_carry_the_old_counterfactual(tmp_path):
+    from shadowrl.report import lunar_lander as report
+
+    record = tmp_path / "lunar_fix" / "stopped" / "lunar_calm_q_switch_agree" / "seed_0"
+    record.mkdir(parents=True)
+    (record / "train.csv").write_text("episode\n1\n")
+    status = report.counterfactual_status(str(tmp_path))
+    assert status.to_dict("records") == [{"run": "lunar_fix/stopped/lunar_calm_q_switch_agree/seed_0", "in episode noise": False,
+                                          "measured again": False, "episodes flown by π^b, checked": 0}]
+    assert report.counterfactual_note(status).startswith("**1 of 1 lander records still carry the defective training counterfactual**")
+    (record / "remeasured.json").write_text(json.dumps({"counterfactual_remeasured": {"baseline_flew_throughout": 12}}))
+    note = report.counterfactual_note(report.counterfactual_status(str(tmp_path)))
+    assert "in all 1 lander records" in note and "each of their 12 episodes flown by π^b throughout" in note

@@ -21,7 +21,7 @@ import csv
 import io
 import os
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -37,6 +37,8 @@ COLUMNS = ("baseline_return", "regret", "cumulative_regret", "baseline_goal_reac
 """The columns that read the counterfactual; every other column is left byte for byte."""
 PROVENANCE_KEY = "counterfactual_remeasured"
 """The ``meta.json`` entry that says when, with which code, and what the check found."""
+METHOD_KEY, METHOD = "counterfactual", "reset seed and episode noise"
+"""What a run trained since the mend says in its ``meta.json`` (:func:`shadowrl.experiments.execute.execute` writes it)."""
 STOPPED_PROVENANCE_FILE = "remeasured.json"
 """The provenance of a record without ``meta.json`` (a run stopped early)."""
 SAME_STEPS_ATOL = 1e-9
@@ -55,6 +57,12 @@ class Remeasured:
     """rows in which π^b acted in every step; each repeats its own return"""
     cumulative_regret_before: float
     cumulative_regret_after: float
+
+
+def in_episode_noise(meta: Mapping[str, Any]) -> bool:
+    """Whether a run's ``meta.json`` (or a stopped record's ``remeasured.json``) says its counterfactual columns
+    fly in the episode's own noise: trained since the mend, or measured again."""
+    return meta.get(METHOD_KEY) == METHOD or PROVENANCE_KEY in meta
 
 
 def _prefix_distribution(config: ExperimentConfig, episode: int, t_train: int) -> TTrain:
@@ -123,7 +131,9 @@ def remeasure(path: str, config: ExperimentConfig | None = None, seed: int | Non
                     "baseline_goal_reached": _fmt(new["goal_reached"]), "baseline_collisions": _fmt(new["collisions"])})
     env.close()
     result = Remeasured(path, len(rows), changed, flew, before, cumulative)
-    if write and changed:
+    stopped_file = os.path.join(path, STOPPED_PROVENANCE_FILE)
+    marked = in_episode_noise(meta) if meta is not None else os.path.exists(stopped_file)
+    if write and (changed or not marked):
         out = io.StringIO()
         out.write(",".join(header) + "\n")
         for row in rows:
@@ -134,7 +144,7 @@ def remeasure(path: str, config: ExperimentConfig | None = None, seed: int | Non
         if meta is not None:
             atomic_write_json(meta_path, {**meta, PROVENANCE_KEY: provenance})
         else:
-            atomic_write_json(os.path.join(path, STOPPED_PROVENANCE_FILE), {PROVENANCE_KEY: provenance, "config_name": config.name, "seed": seed})
+            atomic_write_json(stopped_file, {PROVENANCE_KEY: provenance, "config_name": config.name, "seed": seed})
     return result
 
 

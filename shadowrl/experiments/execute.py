@@ -25,6 +25,7 @@ from shadowrl.experiments.cache import (
     run_dir,
 )
 from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.experiments.counterfactual import METHOD, METHOD_KEY
 
 PACKAGES = ("shadowrl", "stable-baselines3", "gymnasium", "torch", "numpy", "pandas")
 
@@ -81,6 +82,7 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
         "cpu": platform.processor() or platform.machine(),
         **_cpu_kernels(),
         "torch_threads": _torch_threads(),
+        METHOD_KEY: METHOD,
         "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
         **timing,
     }

@@ -521,20 +521,54 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     out["lunar_fix"] = fix_table(fix)
     if len(fix):
         analysis.write_table(out["lunar_fix"], "lunar_fix", tables, caption="Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run.")
+    out["counterfactual"] = counterfactual_status(data_dir)
     verdicts = claims_table(wind, calm)
     out["claims"] = verdicts
     analysis.write_table(verdicts, "lunar_lander_claims", tables, caption="Lunar lander: the claims of docs/decisions.md, per seed.")
     return out
 
 
-COUNTERFACTUAL_CAVEAT = (
-    "**Known defect, not yet mended** (docs/decisions.md, \"Known defect, found 2026-12-18\"): on the lander, π^b's "
-    "counterfactual of a training episode flies in other engine noise than the episode did, because the baseline prefix "
-    "draws its length from the env's own generator. So the training columns measured against it (regret, π^b's crashes "
-    "from the same starts) carry noise of either sign, in every lander run above; the test-set evaluations do not. "
-    "Claims 2 and 3, claim 4's training conditions and the fix rule read those columns.")
-"""Said in the lander's generated section until the counterfactual replays the prefix's draw and the shipped runs'
-counterfactual columns are measured again (tests/test_lunar_lander.py holds the defect as a strict xfail)."""
+def counterfactual_status(data_dir: str) -> pd.DataFrame:
+    """Per lander run (and record of a candidate stopped early): whether its training counterfactual flies in the
+    episode's own noise (docs/decisions.md, "Known defect, found 2026-12-18"), and, for one measured again without
+    training, how many of its episodes π^b flew throughout (each checked to repeat its own return)."""
+    import json
+
+    from shadowrl.experiments.counterfactual import PROVENANCE_KEY, STOPPED_PROVENANCE_FILE, in_episode_noise
+
+    records = []
+    for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE):
+        for experiment, seed, path in analysis.done_runs(profiles.load(profile), data_dir):
+            with open(os.path.join(path, "meta.json")) as f:
+                records.append((f"{profile}/{experiment}/seed_{seed}", json.load(f)))
+    root = os.path.join(data_dir, FIX_PROFILE, STOPPED_DIR)
+    for experiment in sorted(os.listdir(root)) if os.path.isdir(root) else []:
+        for entry in sorted(os.listdir(os.path.join(root, experiment))):
+            marker = os.path.join(root, experiment, entry, STOPPED_PROVENANCE_FILE)
+            meta = {}
+            if os.path.exists(marker):
+                with open(marker) as f:
+                    meta = json.load(f)
+            records.append((f"{FIX_PROFILE}/{STOPPED_DIR}/{experiment}/{entry}", meta))
+    rows = [{"run": run, "in episode noise": in_episode_noise(meta), "measured again": PROVENANCE_KEY in meta,
+             "episodes flown by π^b, checked": int(meta.get(PROVENANCE_KEY, {}).get("baseline_flew_throughout", 0))}
+            for run, meta in records]
+    return pd.DataFrame(rows, columns=["run", "in episode noise", "measured again", "episodes flown by π^b, checked"])
+
+
+def counterfactual_note(status: pd.DataFrame) -> str:
+    """The section's sentence on the training counterfactual, from :func:`counterfactual_status`."""
+    defect = 'docs/decisions.md, "Known defect, found 2026-12-18"'
+    again = status[status["measured again"]]
+    if status["in episode noise"].all():
+        return (f"π^b's training counterfactual (regret, π^b's crashes from the same starts) flies in each episode's own engine "
+                f"noise in all {len(status)} lander records ({defect}, and its mend): {len(again)} made before the mend were "
+                f"measured again without training (`python scripts/remeasure_counterfactual.py`), which checked that each of their "
+                f"{int(again['episodes flown by π^b, checked'].sum()):,} episodes flown by π^b throughout repeats its own return.")
+    stale = status[~status["in episode noise"]]
+    return (f"**{len(stale)} of {len(status)} lander records still carry the defective training counterfactual** ({defect}): "
+            f"{', '.join(f'`{r}`' for r in stale.run)}. Their regret and π^b's crashes from the same starts fly in other engine "
+            "noise than the episode did; measure them again with `python scripts/remeasure_counterfactual.py` (no training).")
 
 
 def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> str:
@@ -556,7 +590,7 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
             if len(result["lunar_fix"]):  # type: ignore[arg-type]
                 parts.append("Calm air, the fix candidates (profile `lunar_fix`, seeds 0-2):\n\n" + result["lunar_fix"].to_markdown(index=False))  # type: ignore[union-attr]
             parts.append(fix_rule(result["fix"], result["fix_stopped"]))  # type: ignore[arg-type]
-    parts.append(COUNTERFACTUAL_CAVEAT)
+    parts.append(counterfactual_note(result["counterfactual"]))  # type: ignore[arg-type]
     verdicts = result["claims"]
     if (verdicts.verdict == "no data").all():  # type: ignore[union-attr]
         parts.append(f"The {len(verdicts)} claims (four per shadow arm; rules in docs/decisions.md, \"The lunar lander\") are judged as "  # type: ignore[arg-type]
