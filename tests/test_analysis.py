@@ -239,3 +239,18 @@ def test_interquartile_mean_is_rliables():
                    np.array([[0.0], [1.0], [1.0], [1.0], [0.2], [0.9]])):
         assert analysis.interquartile_mean(scores) == pytest.approx(float(metrics.aggregate_iqm(scores)), rel=1e-12, abs=1e-15)
     assert analysis.interquartile_mean(np.array([1.0, 2.0, 3.0, 100.0])) == 2.5  # the two middle values of four
+
+
+def test_a_claim_on_fewer_seeds_than_planned_waits_unless_the_rest_cannot_change_it():
+    from shadowrl.report.reproduction import Claim
+
+    def claim(holds, planned, across=None):
+        holds = np.array(holds, bool)
+        return Claim("c", "m", "r", [holds], np.zeros(len(holds), bool), "o", across_seeds=across, seeds=list(range(len(holds))), planned=planned)
+
+    assert claim([True] * 3, 5).possible_verdicts() == {"reproduced", "partly"}
+    assert claim([True] * 3, 5).status() == "interim (3 of 5 seeds); still open: reproduced or partly"
+    assert claim([True] * 4, 5).status() == "reproduced, decided early (4 of 5 seeds: the rest cannot change it)"
+    assert claim([True] * 4, 5, across=True).possible_verdicts() == {"reproduced", "partly"}  # the condition across seeds may yet fail
+    assert claim([True] * 5, 5).status() == claim([True] * 5, None).status() == "reproduced"
+    assert claim([False, False], 5).possible_verdicts() == {"partly", "not reproduced"}  # 3 seeds to come cannot make 4 of 5

@@ -11,10 +11,9 @@ episodes, each with π^b's counterfactual from the same reset).
 
 from __future__ import annotations
 
-import itertools
 import os
 import textwrap
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Optional, Sequence
 
 import numpy as np
@@ -369,8 +368,12 @@ def _claim_label(shadow: str) -> str:
 def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
     """The four claims of docs/decisions.md for each shadow arm; a claim without runs says "no data"."""
     out: list[Claim] = []
+    wind_prof, calm_prof = profiles.load(WIND_PROFILE), profiles.load(CALM_PROFILE)
     for shadow in SHADOW_ARMS:
         label = _claim_label(shadow)
+        planned_wind = len(wind_prof.config(shadow).seeds)
+        calm_exp = shadow.replace("lunar_", "lunar_calm_")
+        planned_calm = len(calm_prof.config(calm_exp).seeds)
         seeds = _seeds(wind, shadow) if len(wind) else []
         w = _vectors(wind, shadow, seeds) if seeds else None
         if w is None:
@@ -382,7 +385,8 @@ def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
             measured=(f"return {_spread(w['return'])} vs π^b {_spread(w['baseline_return'])}; crash {_spread(w['crash'], 2)} vs "
                       f"{_spread(w['baseline_crash'], 2)}") if w is not None else "no runs",
             rule="π^c's mean test return above π^b's and its crash rate not above π^b's", conditions=[ret_c > ret_b, crash_c <= crash_b],
-            opposite=(ret_c < ret_b) & (crash_c > crash_b), opposite_rule="return below and crash rate above", seeds=seeds))
+            opposite=(ret_c < ret_b) & (crash_c > crash_b), opposite_rule="return below and crash rate above", seeds=seeds,
+            planned=planned_wind))
         tc = w["train_crashes"].to_numpy(float) if w is not None else np.zeros(0)
         bc = w["baseline_train_crashes"].to_numpy(float) if w is not None else np.zeros(0)
         out.append(Claim(
@@ -390,7 +394,7 @@ def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
             measured=("training crashes " + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(tc, bc)) + " (π^b from the same starts)")
             if w is not None else "no runs",
             rule="crashed training episodes at most π^b's from the same reset seeds", conditions=[tc <= bc], opposite=tc > bc,
-            opposite_rule="more", seeds=seeds))
+            opposite_rule="more", seeds=seeds, planned=planned_wind))
         peer_seeds = _seeds(wind, shadow, *PEER_ARMS) if len(wind) else []
         if peer_seeds:
             mine = _vectors(wind, shadow, peer_seeds).cumulative_regret.to_numpy(float)
@@ -402,8 +406,8 @@ def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
             measured, below, above = "no runs of every arm on a common seed", np.zeros(0, bool), np.zeros(0, bool)
         out.append(Claim(claim=f"{label}: lower regret than every peer", measured=measured,
                          rule="cumulative regret at the last learner step below plain RL's, residual RL's and jump-start RL's of the same seed",
-                         conditions=[below], opposite=above, opposite_rule="above all three", seeds=peer_seeds))
-        calm_exp = shadow.replace("lunar_", "lunar_calm_")
+                         conditions=[below], opposite=above, opposite_rule="above all three", seeds=peer_seeds,
+                         planned=planned_wind))
         cseeds = _seeds(calm, calm_exp) if len(calm) else []
         if cseeds:
             c = _vectors(calm, calm_exp, cseeds)
@@ -417,55 +421,14 @@ def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
         out.append(Claim(claim=f"{label}: calm air, no worse than π^b in deployment and in training", measured=measured,
                          rule=(f"return at least π^b's minus {CALM_MARGIN_SE:g} standard errors, crash rate at most π^b's plus one test episode, "
                                f"regret per training episode at most {CALM_REGRET_SHARE:.0%} of π^b's return, training crashes at most π^b's"),
-                         conditions=conds, opposite=opposite, opposite_rule="any of these misses by twice its margin", seeds=cseeds))
+                         conditions=conds, opposite=opposite, opposite_rule="any of these misses by twice its margin", seeds=cseeds,
+                         planned=planned_calm))
     return out
 
 
-VERDICT_ORDER = ("reproduced", "partly", "not reproduced", "contradicted")
-
-
-def possible_verdicts(claim: Claim, planned: int) -> set[str]:
-    """The verdicts :meth:`Claim.verdict` can still give once all ``planned`` seeds are in, whatever the missing seeds
-    show. The verdict reads only counts over seeds (seeds that hold, that show the opposite, and that meet each
-    condition), so each missing seed is one of a few outcomes: every condition met; none met, the opposite; none met,
-    not the opposite; or exactly one condition met. Every mix of those is tried."""
-    missing = max(0, planned - claim.n)
-    if missing == 0:
-        return {claim.verdict()}
-    k = len(claim.conditions)
-    outcomes = [((True,) * k, False), ((False,) * k, True), ((False,) * k, False)]
-    outcomes += [(tuple(j == i for j in range(k)), False) for i in range(k)] if k > 1 else []
-    verdicts = set()
-    for extra in itertools.combinations_with_replacement(outcomes, missing):
-        conds = [np.concatenate([np.asarray(c, bool), np.array([o[0][i] for o in extra])]) for i, c in enumerate(claim.conditions)]
-        opposite = np.concatenate([np.asarray(claim.opposite, bool), np.array([o[1] for o in extra])])
-        verdicts.add(replace(claim, conditions=conds, opposite=opposite, seeds=list(claim.seeds) + [-1] * missing).verdict())
-    return verdicts
-
-
-def claim_verdict(claim: Claim, planned: int) -> str:
-    """The verdict on all ``planned`` seeds; before they are all in, the verdict if the seeds in hand already fix it,
-    else "interim" with the verdicts still open (a verdict on 1 of 5 seeds is not the study's)."""
-    if claim.n == 0 or claim.n >= planned:
-        return claim.verdict()
-    still = possible_verdicts(claim, planned)
-    if len(still) == 1:
-        return f"{next(iter(still))}, decided early ({claim.n} of {planned} seeds: the rest cannot change it)"
-    return f"interim ({claim.n} of {planned} seeds); still open: {' or '.join(v for v in VERDICT_ORDER if v in still)}"
-
-
 def claims_table(wind: pd.DataFrame, calm: pd.DataFrame) -> pd.DataFrame:
-    """The claims, one row each; claims 1-3 are planned on the wind profile's seeds, claim 4 on the calm profile's."""
-    wind_prof, calm_prof = profiles.load(WIND_PROFILE), profiles.load(CALM_PROFILE)
-    planned = []  # per claim, in the order claims() gives them: three in wind, then one in calm air, per shadow arm
-    for shadow in SHADOW_ARMS:
-        planned += [len(wind_prof.config(shadow).seeds)] * 3 + [len(calm_prof.config(shadow.replace("lunar_", "lunar_calm_")).seeds)]
-    rows = []
-    for c, n in zip(claims(wind, calm), planned, strict=True):
-        row = {k: v for k, v in c.row().items() if not k.startswith("paper")}
-        row["verdict"] = claim_verdict(c, n)
-        rows.append(row)
-    return pd.DataFrame(rows)
+    """The claims, one row each, each judged on its planned seeds (:meth:`Claim.status`)."""
+    return pd.DataFrame([{k: v for k, v in c.row().items() if not k.startswith("paper")} for c in claims(wind, calm)])
 
 
 def baseline_table() -> pd.DataFrame:
