@@ -248,6 +248,8 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     table = report.arm_table(runs, str(path))
     assert list(table.seeds) == ["1 of 1", "1 of 1"]
     assert report.learning_curves(str(path), data, figures) is not None and report.deployed(runs, str(path), figures) is not None
+    status = report.counterfactual_status(data)  # runs of the mended logger say so themselves
+    assert len(status) == 2 and status["in episode noise"].all() and not status["measured again"].any()
     strip = report.episode_strip(data, figures, frames=3)  # π^b, then the one shadow arm the tiny profile runs
     assert [sub.get_suptitle().split(":")[0] for sub in strip.subfigs] == ["π^b alone", f"π^c, {report.label('lunar_q_switch', str(path))}"]
     for bad, field in (({"experiments": ["lunar_agent_only"]}, "experiments"), ({"experiments": "lunar_q_switch"}, "experiments"),

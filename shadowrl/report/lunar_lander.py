@@ -691,18 +691,15 @@ def episode_strip(data_dir: str, figures_dir: str, experiments: Sequence[str] = 
         raise ValueError(f"reset_seed (episode_reset_seed in notebook 11): must be an integer >= 0, got {reset_seed!r}")
     if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 1:
         raise ValueError(f"frames: must be an integer >= 1, got {frames!r}")
-    done: dict[str, list[int]] = {}
-    for e, s, _ in analysis.done_runs(prof, data_dir):
-        if e in experiments:
-            done.setdefault(e, []).append(s)
-    shown = [e for e in experiments if e in done]
+    done = pd.DataFrame(analysis.done_runs(prof, data_dir), columns=["experiment", "seed", "path"])
+    shown = [e for e in experiments if (done.experiment == e).any()]
     if not shown:
         return None
     if seed is None:
-        common = sorted(set.intersection(*(set(done[e]) for e in shown)))
+        common = _seeds(done, *shown)
         shown = shown if common else shown[:1]
-        seed = common[0] if common else min(done[shown[0]])
-    shown = [e for e in shown if seed in done[e]]
+        seed = common[0] if common else _seeds(done, shown[0])[0]
+    shown = [e for e in shown if seed in _seeds(done, e)]
     if not shown:
         return None
     rows = []
