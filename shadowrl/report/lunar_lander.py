@@ -75,6 +75,19 @@ def progress(profile: str, data_dir: str) -> tuple[int, int, str]:
     return done, total, f"python -m shadowrl sweep --profile {prof.name}"
 
 
+def hours_per_run(data_dir: str) -> Optional[float]:
+    """Mean wall-clock hours of the lander's finished runs (one core each, ``meta.json``), to size what is left;
+    None before any run."""
+    import json
+
+    hours = []
+    for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE):
+        for _, _, path in analysis.done_runs(profiles.load(profile), data_dir):
+            with open(os.path.join(path, "meta.json")) as f:
+                hours.append(float(json.load(f)["wall_time_s"]) / 3600)
+    return float(np.mean(hours)) if hours else None
+
+
 def per_seed(profile: str, data_dir: str) -> pd.DataFrame:
     """One row per done run: the deployed policy's and π^b's final test numbers, and the training record."""
     prof = profiles.load(profile)
@@ -485,6 +498,7 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     if len(fix):
         analysis.write_table(out["lunar_fix"], "lunar_fix", tables, caption="Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run.")
     out["counterfactual"] = counterfactual_status(data_dir)
+    out["hours_per_run"] = hours_per_run(data_dir)
     verdicts = claims_table(wind, calm)
     out["claims"] = verdicts
     analysis.write_table(verdicts, "lunar_lander_claims", tables, caption="Lunar lander: the claims of docs/decisions.md, per seed.")
@@ -538,8 +552,10 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
     """REPRODUCTION.md's lunar-lander section, also the README's block (``tables/lunar_lander_summary.md``)."""
     result = result or report(data_dir, figures_dir)
     lines = []
+    hours = result.get("hours_per_run")
     for profile, (done, total, command) in result["progress"].items():  # type: ignore[union-attr]
-        rest = f" (make the rest with `{command}`)" if command else " (no candidate is in play; the rest run only if the fallback needs them)"
+        cost = f"; about {(total - done) * hours:.0f} core-hours at the {hours:.2f} h per run measured so far" if hours else ""
+        rest = f" (make the rest with `{command}`{cost})" if command else " (no candidate is in play; the rest run only if the fallback needs them)"
         lines.append(f"- `{profile}`: {done} of {total} runs done" + ("" if done == total else rest))
     parts = ["Gymnasium's heuristic pilot alone (π^b) on the study's test sets:\n\n"
              + result["baseline"].to_markdown(index=False), "Runs:\n\n" + "\n".join(lines)]  # type: ignore[union-attr]
