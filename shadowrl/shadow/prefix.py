@@ -70,9 +70,10 @@ class BaselinePrefix(gym.Wrapper):
     (so a seeded run stays one stream), and an env may draw from that generator at every step too
     (Gymnasium's lander: the engines' dispersion). ``rng_state`` is that generator's state right after
     the draw, before the first step: a counterfactual that replays ``scenario`` and then restores
-    ``rng_state`` (``evaluation.episode_outcome(..., rng_state=...)``) flies in the episode's own noise. The step that ends the episode carries the same data under
-    ``info["shadow_episode"]``, which the training logger uses for returns and regret. Every
-    step's info carries ``env_reward``, the system's reward as a Python float.
+    ``rng_state`` (``evaluation.episode_outcome(..., rng_state=...)``) flies in the episode's own noise.
+    The step that ends the episode carries the same data under ``info["shadow_episode"]``, which the
+    training logger uses for returns and regret. Every step's info carries ``env_reward``, the
+    system's reward as a Python float.
 
     :param env: environment, usually already wrapped in a ``TimeLimit``
     :param controller: batched baseline ``obs -> action``
