@@ -2,22 +2,24 @@
 "Known defect, found 2026-12-18"; :mod:`shadowrl.experiments.counterfactual` says how and what it checks).
 
 Every finished run of the lander's profiles, and the records of candidates stopped early (``data/lunar_fix/stopped``),
-get the counterfactual columns of ``train.csv`` measured again, with the provenance in ``meta.json``. A run whose
-columns already are the new ones is left alone, so running it again after new runs land changes only those.
+get the counterfactual columns of ``train.csv`` measured again, with the provenance in ``meta.json``. A record that
+already says it flies in the episode's noise (trained since the mend, or measured again) is skipped unless ``--all``,
+so running it again after new runs land measures only those.
 
-    python scripts/remeasure_counterfactual.py [--data-dir data] [--dry-run]
+    python scripts/remeasure_counterfactual.py [--data-dir data] [--dry-run] [--all]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 
 import pandas as pd
 
 from shadowrl.experiments import profiles
-from shadowrl.experiments.counterfactual import remeasure
+from shadowrl.experiments.counterfactual import STOPPED_PROVENANCE_FILE, in_episode_noise, remeasure
 
 LANDER_PROFILES = ("lunar_choice", "lunar_fix", "lunar_lander", "lunar_lander_calm")
 STOPPED = "stopped"
@@ -46,14 +48,26 @@ def run_folders(data_dir: str):
                     yield folder, None, None
 
 
+def _marked(folder: str) -> bool:
+    for name in ("meta.json", STOPPED_PROVENANCE_FILE):
+        if os.path.exists(os.path.join(folder, name)):
+            with open(os.path.join(folder, name)) as f:
+                if in_episode_noise(json.load(f)):
+                    return True
+    return False
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--data-dir", default="data")
     parser.add_argument("--dry-run", action="store_true", help="check and report, write nothing")
+    parser.add_argument("--all", action="store_true", help="also check the records that already fly in the episode's noise")
     args = parser.parse_args()
     commit = _commit()
     rows = []
     for folder, config, seed in run_folders(args.data_dir):
+        if not args.all and _marked(folder):
+            continue
         found = remeasure(folder, config, seed, commit=commit, write=not args.dry_run)
         rows.append({"run": os.path.relpath(folder, args.data_dir), "episodes": found.episodes, "rows changed": found.changed,
                      "π^b flew throughout (repeat exactly)": found.baseline_flew_throughout,
