@@ -610,28 +610,34 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
     fig, axes = plt.subplots(2, len(names), figsize=(max(4.5, 3.0 * len(names)), 5.2), sharey="row", squeeze=False)
     budget = max(prof.config(e).total_steps for e in names)
     bins = np.linspace(0, budget, 11)
+    # one colour per seed in every panel, so a seed reads alike across the arms
+    colour = {seed: f"C{i}" for i, seed in enumerate(sorted(set(ev.seed)))}
     for col, experiment in enumerate(names):
         top, bottom = axes[0][col], axes[1][col]
         d = ev[ev.experiment == experiment]
         for seed, g in d[d.policy == deployed_policy(experiment)].groupby("seed"):
-            top.plot(g.timesteps, g.return_mean, lw=1, label=f"seed {seed}")
+            top.plot(g.timesteps, g.return_mean, lw=1, color=colour[seed])
         base = d[d.policy == "baseline"].groupby("timesteps").return_mean.mean()
-        top.plot(base.index, base.values, "k--", lw=1, label="π^b")
+        top.plot(base.index, base.values, "k--", lw=1)
         top.set_title(textwrap.fill(label(experiment, prof), 34), fontsize=8)
         t = tr[tr.experiment == experiment]
         for seed, g in t.groupby("seed"):
             window = pd.cut(g.timesteps, bins, include_lowest=True)
-            line, = bottom.plot(bins[1:], (g.collisions > 0).groupby(window, observed=False).mean().to_numpy(), lw=1, marker=".", ms=3)
+            bottom.plot(bins[1:], (g.collisions > 0).groupby(window, observed=False).mean().to_numpy(), lw=1, marker=".", ms=3,
+                        color=colour[seed])
             if "baseline_collisions" in g:
                 bottom.plot(bins[1:], (g.baseline_collisions > 0).groupby(window, observed=False).mean().to_numpy(), ":", lw=0.8,
-                            color=line.get_color())
+                            color=colour[seed])
         bottom.set_xlim(0, budget)
         bottom.set_ylim(-0.02, 1.02)
         plots.steps_axis(top, None)
         plots.steps_axis(bottom, "learner steps")
     axes[0][0].set_ylabel("test return (deployed)")
     axes[1][0].set_ylabel("crashed training episodes\n(dotted: π^b, same starts)")
-    axes[0][-1].legend(fontsize=7)
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=c, lw=1, label=f"seed {seed}") for seed, c in colour.items()] + [Line2D([], [], color="k", ls="--", lw=1, label="π^b")]
+    axes[0][-1].legend(handles=handles, fontsize=7)
     done = len(ev[["experiment", "seed"]].drop_duplicates())  # the done runs, already read above
     total = prof.planned_runs()
     fig.suptitle(f"Lunar lander: {analysis.run_facts(prof, names, data_dir)}" + ("" if done == total else f"; {done} of {total} runs landed"),
