@@ -449,6 +449,7 @@ def test_remeasuring_an_old_counterfactual_gives_the_new_logger_s_file(tmp_path,
 def test_the_section_says_which_records_still_carry_the_old_counterfactual(tmp_path):
     from shadowrl.report import lunar_lander as report
 
+    assert report.counterfactual_note(report.counterfactual_status(str(tmp_path))).startswith("No lander run has landed yet")  # no data at all
     record = tmp_path / "lunar_fix" / "stopped" / "lunar_calm_q_switch_agree" / "seed_0"
     record.mkdir(parents=True)
     (record / "train.csv").write_text("episode\n1\n")

@@ -530,12 +530,15 @@ def counterfactual_status(data_dir: str) -> pd.DataFrame:
     rows = [{"run": run, "in episode noise": in_episode_noise(meta), "measured again": PROVENANCE_KEY in meta,
              "episodes flown by π^b, checked": int(meta.get(PROVENANCE_KEY, {}).get("baseline_flew_throughout", 0))}
             for run, meta in records]
-    return pd.DataFrame(rows, columns=["run", "in episode noise", "measured again", "episodes flown by π^b, checked"])
+    return pd.DataFrame(rows, columns=["run", "in episode noise", "measured again", "episodes flown by π^b, checked"]).astype(
+        {"in episode noise": bool, "measured again": bool, "episodes flown by π^b, checked": int})
 
 
 def counterfactual_note(status: pd.DataFrame) -> str:
     """The section's sentence on the training counterfactual, from :func:`counterfactual_status`."""
     defect = 'docs/decisions.md, "Known defect, found 2026-12-18"'
+    if status.empty:
+        return f"No lander run has landed yet; each will log π^b's training counterfactual in the episode's own engine noise ({defect}, and its mend)."
     again = status[status["measured again"]]
     if status["in episode noise"].all():
         return (f"π^b's training counterfactual (regret, π^b's crashes from the same starts) flies in each episode's own engine "
