@@ -12,14 +12,13 @@ so running it again after new runs land measures only those.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 
 import pandas as pd
 
 from shadowrl.experiments import profiles
-from shadowrl.experiments.counterfactual import STOPPED_PROVENANCE_FILE, in_episode_noise, remeasure
+from shadowrl.experiments.counterfactual import in_episode_noise, record_meta, remeasure
 
 LANDER_PROFILES = ("lunar_choice", "lunar_fix", "lunar_lander", "lunar_lander_calm")
 STOPPED = "stopped"
@@ -48,15 +47,6 @@ def run_folders(data_dir: str):
                     yield folder, None, None
 
 
-def _marked(folder: str) -> bool:
-    for name in ("meta.json", STOPPED_PROVENANCE_FILE):
-        if os.path.exists(os.path.join(folder, name)):
-            with open(os.path.join(folder, name)) as f:
-                if in_episode_noise(json.load(f)):
-                    return True
-    return False
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--data-dir", default="data")
@@ -66,7 +56,7 @@ def main() -> None:
     commit = _commit()
     rows = []
     for folder, config, seed in run_folders(args.data_dir):
-        if not args.all and _marked(folder):
+        if not args.all and in_episode_noise(record_meta(folder)):
             continue
         found = remeasure(folder, config, seed, commit=commit, write=not args.dry_run)
         rows.append({"run": os.path.relpath(folder, args.data_dir), "episodes": found.episodes, "rows changed": found.changed,

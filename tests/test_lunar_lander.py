@@ -248,7 +248,7 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     table = report.arm_table(runs, str(path))
     assert list(table.seeds) == ["1 of 1", "1 of 1"]
     assert report.learning_curves(str(path), data, figures) is not None and report.deployed(runs, str(path), figures) is not None
-    status = report.counterfactual_status(data)  # runs of the mended logger say so themselves
+    status = report.counterfactual_status(report.records(data))  # runs of the mended logger say so themselves
     assert len(status) == 2 and status["in episode noise"].all() and not status["measured again"].any()
     strip = report.episode_strip(data, figures, frames=3)  # π^b, then the one shadow arm the tiny profile runs
     assert [sub.get_suptitle().split(":")[0] for sub in strip.subfigs] == ["π^b alone", f"π^c, {report.label('lunar_q_switch', str(path))}"]
@@ -449,14 +449,14 @@ def test_remeasuring_an_old_counterfactual_gives_the_new_logger_s_file(tmp_path,
 def test_the_section_says_which_records_still_carry_the_old_counterfactual(tmp_path):
     from shadowrl.report import lunar_lander as report
 
-    assert report.counterfactual_note(report.counterfactual_status(str(tmp_path))).startswith("No lander run has landed yet")  # no data at all
+    assert report.counterfactual_note(report.counterfactual_status(report.records(str(tmp_path)))).startswith("No lander run has landed yet")  # no data at all
     record = tmp_path / "lunar_fix" / "stopped" / "lunar_calm_q_switch_agree" / "seed_0"
     record.mkdir(parents=True)
     (record / "train.csv").write_text("episode\n1\n")
-    status = report.counterfactual_status(str(tmp_path))
+    status = report.counterfactual_status(report.records(str(tmp_path)))
     assert status.to_dict("records") == [{"run": "lunar_fix/stopped/lunar_calm_q_switch_agree/seed_0", "in episode noise": False,
                                           "measured again": False, "episodes flown by π^b, checked": 0}]
     assert report.counterfactual_note(status).startswith("**1 of 1 lander records still carry the defective training counterfactual**")
     (record / "remeasured.json").write_text(json.dumps({"counterfactual_remeasured": {"baseline_flew_throughout": 12}}))
-    note = report.counterfactual_note(report.counterfactual_status(str(tmp_path)))
+    note = report.counterfactual_note(report.counterfactual_status(report.records(str(tmp_path))))
     assert "in all 1 lander records" in note and "each of their 12 episodes flown by π^b throughout" in note

@@ -124,14 +124,19 @@ def read_meta(path: str) -> dict[str, Any]:
         return json.load(f)
 
 
-def atomic_write_json(path: str, data: Any) -> None:
-    """Write JSON so that a reader sees the old file or the whole new one, never a part (``kill -9`` included)."""
+def atomic_write_text(path: str, text: str) -> None:
+    """Write ``text`` so that a reader sees the old file or the whole new one, never a part (``kill -9`` included)."""
     tmp = f"{path}.{os.getpid()}.part"
     with open(tmp, "w") as f:
-        json.dump(data, f, indent=1, sort_keys=True)
+        f.write(text)
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
+
+
+def atomic_write_json(path: str, data: Any) -> None:
+    """:func:`atomic_write_text` of ``data`` as JSON."""
+    atomic_write_text(path, json.dumps(data, indent=1, sort_keys=True))
 
 
 def clean_temporaries(data_dir: str) -> list[str]:

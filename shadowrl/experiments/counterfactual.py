@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import os
 from dataclasses import dataclass
 from typing import Any, Mapping
@@ -26,7 +27,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from shadowrl.evaluation import episode_outcome
-from shadowrl.experiments.cache import atomic_write_json, read_meta
+from shadowrl.experiments.cache import META, atomic_write_json, atomic_write_text, read_meta
 from shadowrl.experiments.config import ExperimentConfig
 from shadowrl.experiments.runfiles import TRAIN_CSV, env_factory, task_baseline
 from shadowrl.scenarios import SEED_KEY, episode_seeds
@@ -65,6 +66,16 @@ def in_episode_noise(meta: Mapping[str, Any]) -> bool:
     return meta.get(METHOD_KEY) == METHOD or PROVENANCE_KEY in meta
 
 
+def record_meta(path: str) -> dict[str, Any]:
+    """What a run folder (or a stopped record) says of itself: its ``meta.json``, else its ``remeasured.json``,
+    else nothing (``{}``); :func:`in_episode_noise` reads it."""
+    for name in (META, STOPPED_PROVENANCE_FILE):
+        if os.path.exists(os.path.join(path, name)):
+            with open(os.path.join(path, name)) as f:
+                return json.load(f)
+    return {}
+
+
 def _prefix_distribution(config: ExperimentConfig, episode: int, t_train: int) -> TTrain:
     """The prefix distribution in force at an episode's reset. Jump-start RL's curriculum sets a fixed ``h`` from
     its training start on, which comes after the first reset (SB3 resets in ``_setup_learn``)."""
@@ -84,7 +95,7 @@ def remeasure(path: str, config: ExperimentConfig | None = None, seed: int | Non
     ``write``, replace them atomically and record the provenance: in ``meta.json`` under :data:`PROVENANCE_KEY`,
     or for a record without one (a run stopped early: ``train.csv`` only, so ``config`` and ``seed`` are given)
     in ``remeasured.json`` beside it. Raises ``ValueError`` where the run's episodes cannot be reconstructed exactly."""
-    meta_path = os.path.join(path, "meta.json")
+    meta_path = os.path.join(path, META)
     meta = read_meta(path) if os.path.exists(meta_path) else None
     if meta is not None:
         config, seed = ExperimentConfig.from_dict(meta["config"]), int(meta["seed"])
@@ -132,13 +143,12 @@ def remeasure(path: str, config: ExperimentConfig | None = None, seed: int | Non
     env.close()
     result = Remeasured(path, len(rows), changed, flew, before, cumulative)
     stopped_file = os.path.join(path, STOPPED_PROVENANCE_FILE)
-    marked = in_episode_noise(meta) if meta is not None else os.path.exists(stopped_file)
-    if write and (changed or not marked):
+    if write and (changed or not in_episode_noise(record_meta(path))):
         out = io.StringIO()
         out.write(",".join(header) + "\n")
         for row in rows:
             out.write(",".join(row[c] for c in header) + "\n")
-        _atomic_write_text(train_csv, out.getvalue())
+        atomic_write_text(train_csv, out.getvalue())
         provenance = {"git_commit": commit, "columns": list(COLUMNS), "episodes": result.episodes, "rows_changed": result.changed,
                       "baseline_flew_throughout": result.baseline_flew_throughout, "cumulative_regret_before": before}
         if meta is not None:
@@ -147,11 +157,3 @@ def remeasure(path: str, config: ExperimentConfig | None = None, seed: int | Non
             atomic_write_json(stopped_file, {PROVENANCE_KEY: provenance, "config_name": config.name, "seed": seed})
     return result
 
-
-def _atomic_write_text(path: str, text: str) -> None:
-    tmp = f"{path}.{os.getpid()}.part"
-    with open(tmp, "w") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)

@@ -75,16 +75,26 @@ def progress(profile: str, data_dir: str) -> tuple[int, int, str]:
     return done, total, f"python -m shadowrl sweep --profile {prof.name}"
 
 
-def hours_per_run(data_dir: str) -> Optional[float]:
+def records(data_dir: str) -> list[tuple[str, dict]]:
+    """``(run, what it says of itself)`` for every finished lander run (its ``meta.json``) and every record of a
+    candidate stopped early (its ``remeasured.json``, or ``{}``): read once for the section's counterfactual note and
+    its cost estimate."""
+    from shadowrl.experiments.counterfactual import record_meta
+
+    out = [(f"{profile}/{experiment}/seed_{seed}", record_meta(path))
+           for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)
+           for experiment, seed, path in analysis.done_runs(profiles.load(profile), data_dir)]
+    root = os.path.join(data_dir, FIX_PROFILE, STOPPED_DIR)
+    for experiment in sorted(os.listdir(root)) if os.path.isdir(root) else []:
+        for entry in sorted(os.listdir(os.path.join(root, experiment))):
+            out.append((f"{FIX_PROFILE}/{STOPPED_DIR}/{experiment}/{entry}", record_meta(os.path.join(root, experiment, entry))))
+    return out
+
+
+def hours_per_run(lander_records: list[tuple[str, dict]]) -> Optional[float]:
     """Mean wall-clock hours of the lander's finished runs (one core each, ``meta.json``), to size what is left;
     None before any run."""
-    import json
-
-    hours = []
-    for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE):
-        for _, _, path in analysis.done_runs(profiles.load(profile), data_dir):
-            with open(os.path.join(path, "meta.json")) as f:
-                hours.append(float(json.load(f)["wall_time_s"]) / 3600)
+    hours = [float(meta["wall_time_s"]) / 3600 for _, meta in lander_records if "wall_time_s" in meta]
     return float(np.mean(hours)) if hours else None
 
 
@@ -497,39 +507,24 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     out["lunar_fix"] = fix_table(fix)
     if len(fix):
         analysis.write_table(out["lunar_fix"], "lunar_fix", tables, caption="Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run.")
-    out["counterfactual"] = counterfactual_status(data_dir)
-    out["hours_per_run"] = hours_per_run(data_dir)
+    lander_records = records(data_dir)
+    out["counterfactual"] = counterfactual_status(lander_records)
+    out["hours_per_run"] = hours_per_run(lander_records)
     verdicts = claims_table(wind, calm)
     out["claims"] = verdicts
     analysis.write_table(verdicts, "lunar_lander_claims", tables, caption="Lunar lander: the claims of docs/decisions.md, per seed.")
     return out
 
 
-def counterfactual_status(data_dir: str) -> pd.DataFrame:
-    """Per lander run (and record of a candidate stopped early): whether its training counterfactual flies in the
-    episode's own noise (docs/decisions.md, "Known defect, found 2026-12-18"), and, for one measured again without
-    training, how many of its episodes π^b flew throughout (each checked to repeat its own return)."""
-    import json
+def counterfactual_status(lander_records: list[tuple[str, dict]]) -> pd.DataFrame:
+    """Per lander run (and record of a candidate stopped early, :func:`records`): whether its training counterfactual
+    flies in the episode's own noise (docs/decisions.md, "Known defect, found 2026-12-18"), and, for one measured again
+    without training, how many of its episodes π^b flew throughout (each checked to repeat its own return)."""
+    from shadowrl.experiments.counterfactual import PROVENANCE_KEY, in_episode_noise
 
-    from shadowrl.experiments.counterfactual import PROVENANCE_KEY, STOPPED_PROVENANCE_FILE, in_episode_noise
-
-    records = []
-    for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE):
-        for experiment, seed, path in analysis.done_runs(profiles.load(profile), data_dir):
-            with open(os.path.join(path, "meta.json")) as f:
-                records.append((f"{profile}/{experiment}/seed_{seed}", json.load(f)))
-    root = os.path.join(data_dir, FIX_PROFILE, STOPPED_DIR)
-    for experiment in sorted(os.listdir(root)) if os.path.isdir(root) else []:
-        for entry in sorted(os.listdir(os.path.join(root, experiment))):
-            marker = os.path.join(root, experiment, entry, STOPPED_PROVENANCE_FILE)
-            meta = {}
-            if os.path.exists(marker):
-                with open(marker) as f:
-                    meta = json.load(f)
-            records.append((f"{FIX_PROFILE}/{STOPPED_DIR}/{experiment}/{entry}", meta))
     rows = [{"run": run, "in episode noise": in_episode_noise(meta), "measured again": PROVENANCE_KEY in meta,
              "episodes flown by π^b, checked": int(meta.get(PROVENANCE_KEY, {}).get("baseline_flew_throughout", 0))}
-            for run, meta in records]
+            for run, meta in lander_records]
     return pd.DataFrame(rows, columns=["run", "in episode noise", "measured again", "episodes flown by π^b, checked"]).astype(
         {"in episode noise": bool, "measured again": bool, "episodes flown by π^b, checked": int})
 
