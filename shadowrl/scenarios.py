@@ -62,6 +62,15 @@ def episode_seeds(seed: int, n: int) -> list[int]:
     return [int(seed)] + [int(stream.integers(2**31 - 1)) for _ in range(n - 1)]
 
 
+def seeded_reset_of(env: gym.Env) -> "SeededReset | None":
+    """The :class:`SeededReset` in ``env``'s wrapper chain, or ``None``: an env whose starts are reset seeds."""
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, SeededReset):
+            return env
+        env = env.env
+    return None
+
+
 def scenario_of(env: gym.Env) -> dict[str, Any]:
     """``get_scenario()`` of the env or of the :class:`SeededReset` inside it."""
     if hasattr(env.unwrapped, "get_scenario"):

@@ -460,3 +460,25 @@ def test_the_section_says_which_records_still_carry_the_old_counterfactual(tmp_p
     (record / "remeasured.json").write_text(json.dumps({"counterfactual_remeasured": {"baseline_flew_throughout": 12}}))
     note = report.counterfactual_note(report.counterfactual_status(report.records(str(tmp_path))))
     assert "in all 1 lander records" in note and "each of their 12 episodes flown by π^b throughout" in note
+
+
+def test_only_a_task_whose_starts_are_reset_seeds_can_be_measured_again(tmp_path):
+    """``seeded_reset_of`` walks the wrapper chain (a wrapper above ``SeededReset`` does not hide it); a reach-avoid
+    run, whose starts are scenarios rather than reset seeds, is refused with the task named."""
+    from gymnasium.wrappers import TimeLimit
+
+    from shadowrl.experiments import registry
+    from shadowrl.experiments.counterfactual import remeasure
+    from shadowrl.experiments.runfiles import env_factory
+    from shadowrl.scenarios import SeededReset, seeded_reset_of
+    from shadowrl.tasks import lunar_lander
+
+    env = TimeLimit(lunar_lander.make_env(lunar_lander.OPTIONS), max_episode_steps=10)
+    assert isinstance(seeded_reset_of(env), SeededReset)
+    env.close()
+    config = registry.get("q_switch_plain_dense_eps02")
+    env = env_factory(config)()
+    assert seeded_reset_of(env) is None
+    env.close()
+    with pytest.raises(ValueError, match=r"task 'reach_avoid' has no reset seeds to replay"):
+        remeasure(str(tmp_path), config, 5)

@@ -30,7 +30,7 @@ from shadowrl.evaluation import episode_outcome
 from shadowrl.experiments.cache import META, atomic_write_json, atomic_write_text, read_meta
 from shadowrl.experiments.config import ExperimentConfig
 from shadowrl.experiments.runfiles import TRAIN_CSV, env_factory, task_baseline
-from shadowrl.scenarios import SEED_KEY, episode_seeds
+from shadowrl.scenarios import SEED_KEY, episode_seeds, seeded_reset_of
 from shadowrl.shadow.combined import baseline_policy
 from shadowrl.shadow.prefix import TTrain
 
@@ -103,7 +103,8 @@ def remeasure(path: str, config: ExperimentConfig | None = None, seed: int | Non
         raise ValueError(f"{path} has no meta.json: give the run's config and seed")
     make_env = env_factory(config)
     env = make_env()
-    if "SeededReset" not in repr(env):
+    if seeded_reset_of(env) is None:
+        env.close()
         raise ValueError(f"{path}: task {config.task!r} has no reset seeds to replay (only SeededReset tasks can be re-measured)")
     space = env.action_space
     policy = baseline_policy(task_baseline(config), space.low.astype(np.float64), space.high.astype(np.float64))
