@@ -53,3 +53,36 @@ def test_two_seeds_can_decide_the_verdict_before_the_third_lands():
 def test_summary_lists_every_seed_and_the_band():
     row = calibration.summary(_table({JUDGED[0]: (0.3, 0.0, 0.9)})).iloc[0]
     assert (row["band"], row["ours per seed"], row["seeds in / below / above"]) == ("0.10-0.50", "0.30, 0.00, 0.90", "1 / 1 / 1 of 3")
+
+
+def _both(agent_values, q_values):
+    return pd.concat([_table(agent_values, calibration.AGENT), _table(q_values, calibration.Q_SWITCH)], ignore_index=True)
+
+
+ABOVE, BELOW, IN, PARTLY = ({s: (0.9, 0.9, 0.3) for s in JUDGED}, {s: (0.0, 0.0, 0.3) for s in JUDGED},
+                            {s: (0.3, 0.3, 0.0) for s in JUDGED},
+                            {JUDGED[0]: (0.0, 0.0, 0.3), JUDGED[1]: (0.3, 0.3, 0.0), JUDGED[2]: (0.9, 0.9, 0.3)})
+
+
+@pytest.mark.parametrize("agent, q_switch, says, not_says", [
+    (BELOW, BELOW, [calibration.READINGS["both below"]], ["only the"]),
+    (BELOW, IN, [calibration.READINGS[calibration.AGENT + " below"], f"`{calibration.Q_SWITCH}` tracks the paper"], ["both below"]),
+    (ABOVE, BELOW, [calibration.READINGS[calibration.Q_SWITCH + " below"], f"`{calibration.AGENT}` " + calibration.READINGS["above"]],
+     ["both below", "only the agent"]),
+    (ABOVE, PARTLY, [f"`{calibration.AGENT}` above", f"`{calibration.Q_SWITCH}` partly"], ["below"]),
+    (IN, IN, [f"`{calibration.AGENT}` tracks", f"`{calibration.Q_SWITCH}` tracks"], ["below", "above the paper:"]),
+])
+def test_the_reading_is_the_one_written_before_the_runs_for_those_verdicts(agent, q_switch, says, not_says):
+    text = calibration.reading(_both(agent, q_switch))
+    assert text.startswith("What the verdicts say, by the readings written before the runs")
+    for part in says:
+        assert part in text
+    for part in not_says:
+        assert part not in text
+
+
+def test_the_reading_waits_while_a_verdict_is_open():
+    table = _both(ABOVE, {JUDGED[0]: (0.0, 0.0, 0.3), JUDGED[1]: (0.3, 0.0, 0.3), JUDGED[2]: (0.3, 0.0, 0.3)})
+    open_table = table[~((table.experiment == calibration.Q_SWITCH) & (table.seed == 7))]
+    assert calibration.possible_verdicts(open_table, calibration.Q_SWITCH) == {"below the paper", "partly"}
+    assert calibration.reading(open_table).startswith("What the verdicts say is read once both are final")

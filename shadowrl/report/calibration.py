@@ -123,6 +123,44 @@ def verdict_lines(table: pd.DataFrame) -> list[str]:
             f"**{verdict(table, experiment)}**" for experiment in POLICY]
 
 
+AGENT, Q_SWITCH = "agent_only_dense_eps02", "q_switch_plain_sparse_eps002"
+READINGS = {
+    "both below": "both below the paper: a part they share, DDPG's settings (learning rate, noise, update cadence) or the "
+                  "evaluation (test-set draw, goal detection), is harder or weaker than the paper's",
+    AGENT + " below": "only the agent alone below: the dense reward's shaping or the ε = 0.2 goal, since the Q-switch run shares "
+                      "the learner and the evaluation",
+    Q_SWITCH + " below": "only the Q switch below: the plain Q rule as implemented (actor bootstrap, one critic) or the sparse "
+                         "reward, not DDPG in general",
+    "above": "above the paper: our task is easier than the paper's (obstacle placement, start distribution), or our evaluation "
+             "more lenient",
+}
+"""What a miss would say, as docs/decisions.md ("Calibration past 10⁵ steps") wrote it before the runs."""
+
+
+def reading(table: pd.DataFrame) -> str:
+    """The pre-written reading that the two verdicts select (:data:`READINGS`); says so while a verdict is still open."""
+    final = {e: possible_verdicts(table, e) for e in POLICY}
+    if any(len(v) != 1 for v in final.values()):
+        return "What the verdicts say is read once both are final (docs/decisions.md, \"Calibration past 10⁵ steps\", its bullet \"What a miss would say\")."
+    verdicts = {e: next(iter(v)) for e, v in final.items()}
+    below = [e for e in POLICY if verdicts[e] == "below the paper"]
+    lines = []
+    if len(below) == 2:
+        lines.append(READINGS["both below"])
+    elif below:
+        lines.append(READINGS[below[0] + " below"])
+    above = [e for e in POLICY if verdicts[e] == "above the paper"]
+    if above:
+        lines.append(f"{' and '.join(f'`{e}`' for e in above)} {READINGS['above']}")
+    for e in POLICY:
+        if verdicts[e] == "tracks the paper":
+            lines.append(f"`{e}` tracks the paper: no miss to read")
+        elif verdicts[e] == "partly":
+            lines.append(f"`{e}` partly: the rule finds neither a match nor a miss, and no reading was written for that")
+    return ("What the verdicts say, by the readings written before the runs (docs/decisions.md, \"Calibration past 10⁵ steps\", its bullet \"What a miss would say\"): "
+            + "; ".join(lines) + ".")
+
+
 def per_seed_curves(data_dir: str) -> pd.DataFrame:
     """Every evaluation row of the done calibration runs (for the figure), with ``experiment`` and ``seed``."""
     prof = profiles.load(PROFILE)
@@ -134,4 +172,4 @@ def per_seed_curves(data_dir: str) -> pd.DataFrame:
     return df[[POLICY[e] == p for e, p in zip(df.experiment, df.policy)]]
 
 
-__all__ = ["GRID", "JUDGED", "calibration_table", "per_seed_curves", "possible_verdicts", "summary", "verdict", "verdict_lines"]
+__all__ = ["GRID", "JUDGED", "READINGS", "calibration_table", "per_seed_curves", "possible_verdicts", "reading", "summary", "verdict", "verdict_lines"]

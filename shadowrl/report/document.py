@@ -330,6 +330,8 @@ paper* if at least 2 of 3 seeds are in the band at every judged step, *below* (*
 below (above) at two or more judged steps, *partly* otherwise. {status}
 
 {verdicts}
+
+{reading}
 {table}
 """
 
@@ -388,12 +390,13 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
               f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`."))
     table = calibration.calibration_table(data_dir, curves)
     if table.empty:
-        return CALIBRATION_TEMPLATE.format(status=status, verdicts="No run has landed yet.", table="")
+        return CALIBRATION_TEMPLATE.format(status=status, verdicts="No run has landed yet.", reading="", table="")
     summary = calibration.summary(table)
     analysis.write_table(summary, "calibration", tables_dir(figures_dir), caption="Our seeds against the paper's mean ± 2 std on its grid (issue 25).")
     fig = plots.calibration(calibration.per_seed_curves(data_dir), table, curves, calibration.POLICY,
                             f"Calibration: {analysis.run_facts(calibration.PROFILE, list(calibration.POLICY), data_dir)}")
     plots.save_figure(fig, "calibration", figures_dir)
     return CALIBRATION_TEMPLATE.format(status=status, verdicts="\n".join(f"- {line}" for line in calibration.verdict_lines(table)),
+                                       reading=calibration.reading(table),
                                        table="\n" + summary.to_markdown(index=False) + "\n\nFigure `figures/calibration.png`: every seed's "
                                              "curve beside the paper's mean, its ± 1 std and the ± 2 std band.\n")
