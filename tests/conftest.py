@@ -23,3 +23,12 @@ def open_scenario():
 def blocked_scenario():
     """A vertical wall between agent and goal: the go-to-goal baseline gets stuck."""
     return {"agent": (2.0, 5.0), "goal": (8.0, 5.0), "obstacle": ((5.0, 3.0), (5.0, 7.0))}
+
+
+@pytest.fixture(autouse=True, scope="session")
+def sb3_log_dir(tmp_path_factory):
+    """SB3 makes a new ``$TMPDIR/SB3-<date>`` folder at every ``learn()`` without a logger of its own; the suite's
+    go into one folder of pytest's temporary tree (which pytest prunes), notebooks' kernels included."""
+    if "SB3_LOGDIR" not in os.environ:
+        os.environ["SB3_LOGDIR"] = str(tmp_path_factory.mktemp("sb3_logs"))
+    yield os.environ["SB3_LOGDIR"]
