@@ -118,9 +118,17 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+CURVES = {"agent": "Fig. 2 π^a, dense ε = 0.2", "combined": "Fig. 4 π^c, plain Q rule"}
+"""The paper's curve that each of our policies is set against."""
+
+
+def verdict_table(table: pd.DataFrame) -> pd.DataFrame:
+    """Per calibration experiment: the paper's curve it is set against and its verdict (:func:`verdict`)."""
+    return pd.DataFrame([{"experiment": e, "paper curve": CURVES[POLICY[e]], "verdict": verdict(table, e)} for e in POLICY])
+
+
 def verdict_lines(table: pd.DataFrame) -> list[str]:
-    return [f"`{experiment}` (the paper's {'Fig. 2 π^a, dense ε = 0.2' if POLICY[experiment] == 'agent' else 'Fig. 4 π^c, plain Q rule'}): "
-            f"**{verdict(table, experiment)}**" for experiment in POLICY]
+    return [f"`{r.experiment}` (the paper's {r['paper curve']}): **{r.verdict}**" for _, r in verdict_table(table).iterrows()]
 
 
 AGENT, Q_SWITCH = "agent_only_dense_eps02", "q_switch_plain_sparse_eps002"
@@ -172,4 +180,4 @@ def per_seed_curves(data_dir: str) -> pd.DataFrame:
     return df[[POLICY[e] == p for e, p in zip(df.experiment, df.policy)]]
 
 
-__all__ = ["GRID", "JUDGED", "READINGS", "calibration_table", "per_seed_curves", "possible_verdicts", "reading", "summary", "verdict", "verdict_lines"]
+__all__ = ["GRID", "JUDGED", "READINGS", "calibration_table", "per_seed_curves", "possible_verdicts", "reading", "summary", "verdict", "verdict_lines", "verdict_table"]

@@ -393,6 +393,8 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
         return CALIBRATION_TEMPLATE.format(status=status, verdicts="No run has landed yet.", reading="", table="")
     summary = calibration.summary(table)
     analysis.write_table(summary, "calibration", tables_dir(figures_dir), caption="Our seeds against the paper's mean ± 2 std on its grid (issue 25).")
+    analysis.write_table(calibration.verdict_table(table), "calibration_verdicts", tables_dir(figures_dir),
+                         caption="Calibration past 10⁵ steps: the verdict per experiment, by the rule of docs/decisions.md (issue 25).")
     fig = plots.calibration(calibration.per_seed_curves(data_dir), table, curves, calibration.POLICY,
                             f"Calibration: {analysis.run_facts(calibration.PROFILE, list(calibration.POLICY), data_dir)}")
     plots.save_figure(fig, "calibration", figures_dir)

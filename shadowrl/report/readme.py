@@ -51,7 +51,7 @@ def status_block(tables_dir: str, profile: str) -> str:
         ("Q switch, the paper's plain rule", f"π^c goal rate {plain['goal rate']}"),
         ("agent decision, the paper's reading (λ=2)", f"π^c goal rate {ad['goal rate']} (the decision freezes: REPRODUCTION.md, seed by seed)"),
     ]
-    rows += screening_rows(tables_dir)
+    rows += screening_rows(tables_dir) + calibration_rows(tables_dir)
     body = "\n".join(f"| {what} | {value} |" for what, value in rows)
     return "| | |\n|:--|:--|\n" + body + "\n\nThe claims one by one: REPRODUCTION.md, \"In short\"."
 
@@ -73,6 +73,17 @@ def screening_rows(tables_dir: str) -> list[tuple[str, str]]:
               + (f", {reach} out of reach of the complete leader" if reach else "") + "; qualified: "
               + (", ".join(f"`{v}`" for v in qualified) if qualified else "none yet") + "." + _choice(df))
     return [("agent-decision screen (seeds 0-2)", screen.strip())] + confirmation_rows(tables_dir)
+
+
+def calibration_rows(tables_dir: str) -> list[tuple[str, str]]:
+    """The calibration past 10⁵ steps (issue 25): each experiment's verdict against the paper's curve, or nothing yet."""
+    path = os.path.join(tables_dir, "calibration_verdicts.csv")
+    if not os.path.exists(path):
+        return []
+    df = pd.read_csv(path)
+    return [("calibration to 3·10⁵ steps (held-out seeds 5-7)",
+             "; ".join(f"`{r.experiment}` against the paper's {r['paper curve']}: {r.verdict}" for _, r in df.iterrows())
+             + " (REPRODUCTION.md, \"Calibration past 10⁵ steps\")")]
 
 
 def _choice(table: pd.DataFrame) -> str:
