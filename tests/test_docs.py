@@ -62,15 +62,15 @@ def _same(doc_cell: str, script_cell: str) -> bool:
     return round(w, decimals) == d
 
 
-def test_q_switch_doc_tables_are_the_study_output():
-    os.chdir(ROOT)
+def test_q_switch_doc_tables_are_the_study_output(monkeypatch):
+    monkeypatch.chdir(ROOT)
     _check("docs/q_switch.md", _run_script("summarize_study.py", "data/reduced"), key_cells=1, minimum=2)
     _check("docs/q_switch.md", _run_script("summarize_study.py", "data/studies/q_switch"), key_cells=1, minimum=3)
 
 
 @pytest.mark.timeout(300)
-def test_obs_rescale_doc_table_is_the_comparison_output():
-    os.chdir(ROOT)
+def test_obs_rescale_doc_table_is_the_comparison_output(monkeypatch):
+    monkeypatch.chdir(ROOT)
     out = _run_script("compare_profiles.py", "--profiles", "reduced", "obs_rescale", "--step", "50000",
                       "--experiments", "agent_decision_dense_eps02", "agent_only_dense_eps002")
     _check("docs/decisions.md", out, key_cells=2, minimum=4)
