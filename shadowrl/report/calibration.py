@@ -25,7 +25,8 @@ BAND_WIDTH = 2.0
 """The band is the paper's mean ± this many of its standard deviations, clipped to [0, 1]."""
 QUORUM = 2
 """Seeds (of 3) that must lie in (below, above) the band at a judged step."""
-POLICY = {"agent_only_dense_eps02": "agent", "q_switch_plain_sparse_eps002": "combined"}
+AGENT, Q_SWITCH = "agent_only_dense_eps02", "q_switch_plain_sparse_eps002"
+POLICY = {AGENT: "agent", Q_SWITCH: "combined"}
 """Which of our policies each calibration experiment sets against the paper's curve (its Fig. 2 π^a, its Fig. 4 π^c)."""
 
 
@@ -131,7 +132,6 @@ def verdict_lines(table: pd.DataFrame) -> list[str]:
     return [f"`{r.experiment}` (the paper's {r['paper curve']}): **{r.verdict}**" for _, r in verdict_table(table).iterrows()]
 
 
-AGENT, Q_SWITCH = "agent_only_dense_eps02", "q_switch_plain_sparse_eps002"
 READINGS = {
     "both below": "both below the paper: a part they share, DDPG's settings (learning rate, noise, update cadence) or the "
                   "evaluation (test-set draw, goal detection), is harder or weaker than the paper's",
