@@ -219,6 +219,45 @@ def test_a_first_sweep_is_estimated_from_runs_of_its_own_task_and_algorithm(tmp_
     assert set(expected) == set(lunar.names()) and all(v == pytest.approx(c.total_steps / 25.0) for c, v in zip(lunar.configs(), expected.values()))
 
 
+def test_estimates_read_the_runs_made_on_this_machine_where_there_are_any(tmp_path):
+    """A sweep on a new machine is estimated from the runs made on its CPU model once it has one, not from the
+    mean over machines: after a machine twice as fast, that mean would defer runs that fit the time limit."""
+    from shadowrl.experiments import machine
+    from shadowrl.experiments.plan import expected_wall_times
+
+    data = tmp_path / "data"
+    lunar = profiles.load("lunar_lander")
+    first, other = lunar.names()[0], lunar.names()[1]
+
+    def done(profile, experiment, seed, cpu_model, wall_time_s, steps_per_s):
+        run = data / profile / experiment / f"seed_{seed}"
+        run.mkdir(parents=True)
+        config = profiles.load(profile).config(experiment) if profile == lunar.name else None
+        (run / cache.DONE).write_text(json.dumps({"config_hash": cache.config_hash(config) if config else ""}))
+        for name in ("eval.csv", "train.csv", "model.zip"):
+            (run / name).write_text("x")
+        task_algo = {"task": "lunar_lander", "algo": "td3"}
+        (run / "meta.json").write_text(json.dumps({"cpu_model": cpu_model, "wall_time_s": wall_time_s, "steps_per_s": steps_per_s, "config": task_algo}))
+
+    # a first sweep: the throughput of another profile's runs of the same task and algorithm
+    done("lunar_choice", "lunar_calm_q_switch", 0, "old machine", 5000.0, 20.0)
+    assert expected_wall_times(lunar, str(data), cpu_model="new machine") == {name: pytest.approx(100_000 / 20.0) for name in lunar.names()}
+    done("lunar_choice", "lunar_calm_q_switch", 1, "new machine", 2500.0, 40.0)
+    assert expected_wall_times(lunar, str(data), cpu_model="new machine") == {name: pytest.approx(100_000 / 40.0) for name in lunar.names()}
+    assert expected_wall_times(lunar, str(data), cpu_model="old machine") == {name: pytest.approx(100_000 / 20.0) for name in lunar.names()}
+    # the profile's own runs: per experiment, and the rest from the profile's runs, both read on this machine first
+    done(lunar.name, first, 5, "old machine", 3000.0, 33.0)
+    assert expected_wall_times(lunar, str(data), cpu_model="new machine") == {name: 3000.0 for name in lunar.names()}
+    done(lunar.name, first, 6, "new machine", 1200.0, 83.0)
+    done(lunar.name, other, 5, "old machine", 2800.0, 36.0)
+    expected = expected_wall_times(lunar, str(data), cpu_model="new machine")
+    assert expected[first] == 1200.0 and expected[other] == 2800.0 and expected[lunar.names()[2]] == 1200.0
+    expected = expected_wall_times(lunar, str(data), cpu_model="old machine")
+    assert expected[first] == 3000.0 and expected[other] == 2800.0 and expected[lunar.names()[2]] == 2900.0
+    done(lunar.name, other, 6, machine.cpu_model(), 600.0, 160.0)  # the default is this machine's model, as meta.json has it
+    assert expected_wall_times(lunar, str(data))[other] == 600.0
+
+
 def test_time_limit_reads_the_estimates_again_as_runs_land(tmp_path, monkeypatch):
     """A run that lands updates the estimates (here: from "instant" to a day), so the next run is deferred."""
     from shadowrl.experiments import sweep as sweep_module

@@ -26,6 +26,7 @@ from shadowrl.experiments.cache import (
 )
 from shadowrl.experiments.config import ExperimentConfig
 from shadowrl.experiments.counterfactual import METHOD, METHOD_KEY
+from shadowrl.experiments.machine import cpu_model
 
 PACKAGES = ("shadowrl", "stable-baselines3", "gymnasium", "torch", "numpy", "pandas")
 
@@ -100,13 +101,7 @@ def _cpu_kernels() -> dict[str, str]:
     machine whose kernels differ (docs/decisions.md, "Confirming the chosen variant", 2026-12-18)."""
     import torch
 
-    model = ""
-    try:
-        with open("/proc/cpuinfo") as f:
-            model = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), "")
-    except OSError:
-        pass
-    return {"cpu_model": model or platform.processor() or platform.machine(), "cpu_capability": torch.backends.cpu.get_cpu_capability()}
+    return {"cpu_model": cpu_model(), "cpu_capability": torch.backends.cpu.get_cpu_capability()}
 
 
 def _torch_threads() -> int:
