@@ -86,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=sweep.BACKENDS, default="local", help="local processes or Ray tasks (default: %(default)s)")
     p.add_argument("--ray-address", default=None, help="Ray cluster address, e.g. 'auto'; default starts a local Ray")
     p.add_argument("--time-limit", type=_positive_minutes, default=None, metavar="MINUTES",
-                   help="start only runs expected to finish within MINUTES of the sweep's start (from the profile's done runs); "
+                   help="start only runs expected to finish within MINUTES of the sweep's start (from the profile's done runs, those made on this machine's CPU model where there are any); "
                         "runs in flight always finish, the rest are left for the next sweep (local backend)")
 
     p = sub.add_parser("figures", help="regenerate figures and tables with papermill", description="Execute every notebook with papermill and write figures/ and figures/tables/.")
