@@ -228,6 +228,28 @@ def test_the_choice_rule_names_each_choice_run_where_claim_4_fails():
     assert text.startswith("**The choice rule fails** in 1 of 6 choice runs so far: Q switch (default rule) seed 1 (training crashes at most π^b's)")
 
 
+def test_the_deployed_plot_keeps_seeds_with_equal_values_apart(tmp_path):
+    """Crash rates over 50 episodes tie often: each seed gets its own colour and row offset, so no dot hides another."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import pandas as pd
+
+    from shadowrl.report import lunar_lander as report
+
+    runs = pd.concat([_runs(experiment="lunar_q_switch"), _runs(experiment="lunar_agent_only", crash=[0.2, 0.2, 0.3, 0.2, 0.4])],
+                     ignore_index=True)
+    fig = report.deployed(runs, report.WIND_PROFILE, str(tmp_path))
+    left, right = fig.axes
+    for ax, column in ((left, "return"), (right, "crash")):
+        for dots in ax.collections[:2]:  # the two arms' rows; every seed's value is equal in one of them
+            points = dots.get_offsets()
+            assert len(points) == 5 and len({tuple(p) for p in points.tolist()}) == 5, column
+            assert len({tuple(c) for c in dots.get_facecolors().tolist()}) == 5, column
+    assert [t.get_text() for t in right.get_legend().get_texts()] == [f"seed {s}" for s in (5, 6, 7, 8, 9)]
+    assert (tmp_path / "lunar_lander_deployed.png").exists()
+
+
 def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     """A tiny wind profile of two arms, one seed: the tables, the figures and the rendered episode of π^c."""
     import pandas as pd

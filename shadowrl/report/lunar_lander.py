@@ -646,7 +646,7 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
 
 
 def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
-    """Each seed's final deployed return and crash rate per arm, beside π^b's (one dot per seed)."""
+    """Each seed's final deployed return and crash rate per arm, beside π^b's (one dot per seed, coloured by seed)."""
     import matplotlib.pyplot as plt
 
     if runs.empty:
@@ -655,14 +655,25 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
     names = [e for e in prof.names() if (runs.experiment == e).any()]
     # arms down the side, so a long name (an arm with its chosen fix) stays readable
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 1.2 + 0.55 * (len(names) + 1)), sharey=True)
+    # each seed has its colour (as in the learning curves) and its own small offset within the arm's row, so seeds
+    # with equal crash rates (a rate over 50 episodes ties often) stay apart instead of hiding one another
+    seeds = sorted(set(runs.seed))
+    offset = {seed: 0.12 * (j - (len(seeds) - 1) / 2) for j, seed in enumerate(seeds)}
     for i, experiment in enumerate(names):
         g = runs[runs.experiment == experiment]
-        left.scatter(g["return"], np.full(len(g), i), s=14)
-        right.scatter(g["crash"], np.full(len(g), i), s=14)
+        y = i + g.seed.map(offset).to_numpy(float)
+        colours = [f"C{seeds.index(seed)}" for seed in g.seed]
+        left.scatter(g["return"], y, s=14, c=colours)
+        right.scatter(g["crash"], y, s=14, c=colours)
     base = runs.groupby("seed")[["baseline_return", "baseline_crash"]].first()
     for ax, col in ((left, "baseline_return"), (right, "baseline_crash")):
         ax.scatter(base[col], np.full(len(base), len(names)), s=14, color="k")
+        ax.axvline(base[col].mean(), color="k", ls=":", lw=0.8)  # π^b's level, to read every arm against
         ax.grid(axis="x", alpha=0.3)
+    from matplotlib.lines import Line2D
+
+    right.legend(handles=[Line2D([], [], ls="", marker="o", ms=4, color=f"C{j}", label=f"seed {seed}") for j, seed in enumerate(seeds)],
+                 fontsize=7, loc="best")
     left.set_yticks(range(len(names) + 1), [textwrap.fill(label(e, prof), 40) for e in names] + ["π^b"], fontsize=8)
     left.invert_yaxis()  # the axes share y: once, for both
     left.set_xlabel("final test return")
