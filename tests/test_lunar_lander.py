@@ -269,6 +269,10 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     assert (runs.landing + runs.crash + runs.time_out).round(9).eq(1.0).all()
     table = report.arm_table(runs, str(path))
     assert list(table.seeds) == ["1 of 1", "1 of 1"]
+    share = dict(zip(table.arm, table["agent's share of π^c's test steps"]))  # π^c's own number; plain RL has no π^c
+    assert share[report.label("lunar_agent_only", str(path))] == "—"
+    q_share = runs.set_index("experiment").agent_share["lunar_q_switch"]
+    assert 0.0 <= q_share <= 1.0 and share[report.label("lunar_q_switch", str(path))] == f"{q_share:.2f}"
     assert report.learning_curves(str(path), data, figures) is not None and report.deployed(runs, str(path), figures) is not None
     status = report.counterfactual_status(report.records(data))  # runs of the mended logger say so themselves
     assert len(status) == 2 and status["in episode noise"].all() and not status["measured again"].any()

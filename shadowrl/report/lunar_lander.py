@@ -127,7 +127,8 @@ def per_seed(profile: str, data_dir: str) -> pd.DataFrame:
 
 
 def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
-    """Per arm: seeds, deployed return and crash rate (mean ± std, per seed), and the training record."""
+    """Per arm: seeds, deployed return and crash rate (mean ± std, per seed), the agent's share of π^c (per seed, shadow
+    arms only), and the training record."""
     if runs.empty:
         return runs
     prof = profiles.load(profile)
@@ -142,6 +143,10 @@ def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
             "π^b return": analysis.format_spread(g["baseline_return"], 0),
             "landing": analysis.format_spread(g["landing"]), "crash": analysis.format_spread(g["crash"]),
             "π^b crash": analysis.format_spread(g["baseline_crash"]), "time-out": analysis.format_spread(g["time_out"]),
+            # how much of π^c is the agent: a shadow arm that beats π^b while the agent acts in 2 % of the steps differs
+            # from one where it acts in 40 %; the other arms deploy the agent alone
+            "agent's share of π^c's test steps": (", ".join(f"{v:.2f}" for v in g["agent_share"])
+                                                   if deployed_policy(experiment) == "combined" else "—"),
             "training crashes (π^b on the same starts)": ", ".join(f"{a} ({b})" for a, b in zip(g.train_crashes, g.baseline_train_crashes)),
             "cumulative regret": analysis.format_spread(g["cumulative_regret"], 0),
             "training episodes worse than π^b": analysis.format_spread(g["worse_than_baseline"]),
