@@ -631,7 +631,8 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
             if "baseline_collisions" in g:
                 bottom.plot(bins[1:], (g.baseline_collisions > 0).groupby(window, observed=False).mean().to_numpy(), ":", lw=0.8,
                             color=colour[seed])
-        bottom.set_xlim(0, budget)
+        for ax in (top, bottom):  # one step axis for both rows, so their ticks line up
+            ax.set_xlim(0, budget)
         bottom.set_ylim(-0.02, 1.02)
         plots.steps_axis(top, None)
         plots.steps_axis(bottom, "learner steps")
