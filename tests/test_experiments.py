@@ -197,6 +197,17 @@ def test_runs_start_longest_expected_first(tmp_path, capsys):
     assert not result.finished and len(result.deferred) == 2
 
 
+def _finished_run(data, profile, experiment, seed, hashed_config=None, **meta):
+    """A finished run's files without training: ``DONE`` (with ``hashed_config``'s hash, if given), stand-ins for its
+    results, and ``meta.json`` holding ``meta``: enough for the sweep's estimates, which read only these."""
+    run = data / profile / experiment / f"seed_{seed}"
+    run.mkdir(parents=True)
+    (run / cache.DONE).write_text(json.dumps({"config_hash": cache.config_hash(hashed_config) if hashed_config else ""}))
+    for name in ("eval.csv", "train.csv", "model.zip"):
+        (run / name).write_text("x")
+    (run / "meta.json").write_text(json.dumps(meta))
+
+
 def test_a_first_sweep_is_estimated_from_runs_of_its_own_task_and_algorithm(tmp_path):
     """A profile with no done run borrows the throughput of finished runs that share its task and algorithm; a
     lunar-lander TD3 step costs several reach-avoid DDPG steps, so the mean of every run would promise too much."""
@@ -205,10 +216,7 @@ def test_a_first_sweep_is_estimated_from_runs_of_its_own_task_and_algorithm(tmp_
     data = tmp_path / "data"
 
     def finished(profile, experiment, task, algo, rate):
-        run = data / profile / experiment / "seed_0"
-        run.mkdir(parents=True)
-        (run / cache.DONE).write_text("{}")
-        (run / "meta.json").write_text(json.dumps({"steps_per_s": rate, "config": {"task": task, "algo": algo}}))
+        _finished_run(data, profile, experiment, 0, steps_per_s=rate, config={"task": task, "algo": algo})
 
     finished("reduced", "agent_only_dense_eps02", "reach_avoid", "ddpg", 100.0)
     lunar = profiles.load("lunar_lander")
@@ -230,14 +238,9 @@ def test_estimates_read_the_runs_made_on_this_machine_where_there_are_any(tmp_pa
     first, other = lunar.names()[0], lunar.names()[1]
 
     def done(profile, experiment, seed, cpu_model, wall_time_s, steps_per_s):
-        run = data / profile / experiment / f"seed_{seed}"
-        run.mkdir(parents=True)
-        config = profiles.load(profile).config(experiment) if profile == lunar.name else None
-        (run / cache.DONE).write_text(json.dumps({"config_hash": cache.config_hash(config) if config else ""}))
-        for name in ("eval.csv", "train.csv", "model.zip"):
-            (run / name).write_text("x")
-        task_algo = {"task": "lunar_lander", "algo": "td3"}
-        (run / "meta.json").write_text(json.dumps({"cpu_model": cpu_model, "wall_time_s": wall_time_s, "steps_per_s": steps_per_s, "config": task_algo}))
+        # the profile's own runs carry its config hash, so the cache counts them done; the others are only read for throughput
+        _finished_run(data, profile, experiment, seed, profiles.load(profile).config(experiment) if profile == lunar.name else None,
+                      cpu_model=cpu_model, wall_time_s=wall_time_s, steps_per_s=steps_per_s, config={"task": "lunar_lander", "algo": "td3"})
 
     # a first sweep: the throughput of another profile's runs of the same task and algorithm
     done("lunar_choice", "lunar_calm_q_switch", 0, "old machine", 5000.0, 20.0)
