@@ -508,3 +508,27 @@ def test_only_a_task_whose_starts_are_reset_seeds_can_be_measured_again(tmp_path
     env.close()
     with pytest.raises(ValueError, match=r"task 'reach_avoid' has no reset seeds to replay"):
         remeasure(str(tmp_path), config, 5)
+
+
+def test_the_readme_evaluates_a_shipped_pi_c_again_on_a_new_test_set(capsys):
+    """The README's example, as it stands but on 2 episodes: a shipped shadow-arm model flies a test set of its
+    own choosing, and a bad test-set size names the field."""
+    import re
+
+    from shadowrl.report.models import evaluate_combined
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    text = open(os.path.join(root, "README.md")).read()
+    block = re.search(r"<!-- BEGIN example: saved-pi-c -->\n```python\n(.*?)```\n<!-- END example: saved-pi-c -->", text, re.S)
+    assert block, "README.md lost its saved-π^c example"
+    code = block.group(1)
+    assert "episodes=20)" in code and '"data"' in code
+    namespace: dict = {}
+    exec(compile(code.replace("episodes=20)", "episodes=2)").replace('"data"', repr(os.path.join(root, "data"))), "README.md", "exec"), namespace)
+    pi_c, pi_b = namespace["pi_c"], namespace["pi_b"]
+    assert pi_c["episodes"] == pi_b["episodes"] == 2 and 0.0 <= pi_c["agent_share"] <= 1.0 and pi_b["agent_share"] == 0.0
+    assert np.isfinite([pi_c["return_mean"], pi_b["return_mean"]]).all()
+    assert capsys.readouterr().out.startswith("π^c: return ")
+    for bad in (0, 2.5, True):
+        with pytest.raises(ValueError, match="episodes"):
+            evaluate_combined("lunar_lander", "lunar_q_switch", 5, os.path.join(root, "data"), test_seed_offset=3_000_000, episodes=bad)

@@ -17,7 +17,7 @@ import hashlib
 import json
 import os
 import warnings
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
 import pandas as pd
 
@@ -46,13 +46,20 @@ def load_model(profile: str, experiment: str, seed: int, data_dir: str):
 
 
 def evaluate_combined(profile: str, experiment: str, seed: int, data_dir: str, test_seed_offset: int,
-                      policy_of: Callable[[Any], CombinedPolicy] = CombinedPolicy) -> tuple[Any, dict[str, float], dict[str, float]]:
+                      policy_of: Callable[[Any], CombinedPolicy] = CombinedPolicy,
+                      episodes: Optional[int] = None) -> tuple[Any, dict[str, float], dict[str, float]]:
     """π^c and π^b of a run's saved model on the test set drawn from ``test_seed_offset``: ``(model, π^c summary, π^b summary)``.
 
-    ``policy_of(model)`` builds the deployed policy, where an evaluation-time change (a margin, a threshold η) goes."""
+    ``policy_of(model)`` builds the deployed policy, where an evaluation-time change (a margin, a threshold η) goes.
+    ``episodes``: the test set's size (default: the run's own, ``test_episodes``), so any shipped π^c can be judged
+    again on any test set without training."""
     config = profiles.load(profile).config(experiment)
+    if episodes is None:
+        episodes = config.test_episodes
+    elif isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes must be a positive integer (the test set's size), got {episodes!r}")
     env_fn = env_factory(config)
-    evaluator = ScenarioEvaluator(env_fn, make_test_set(env_fn, config.test_episodes, seed_offset=test_seed_offset))
+    evaluator = ScenarioEvaluator(env_fn, make_test_set(env_fn, episodes, seed_offset=test_seed_offset))
     try:
         model, _ = load_model(profile, experiment, seed, data_dir)
         policy = policy_of(model)
