@@ -33,6 +33,8 @@
   and ``collisions`` of the episode (runs made before 2026-12-17 lack these two columns)
 """
 
+import numpy as np
+
 EVAL_COLUMNS = (
     "timesteps",
     "policy",
@@ -67,3 +69,15 @@ TRAIN_COLUMNS = (
 )
 
 POLICIES = ("agent", "baseline", "combined")
+
+# A training episode's return adds the prefix's return to the rest of the episode, the counterfactual sums its
+# rewards in one run, so an episode identical to the baseline's can show a regret of about 1e-13 either way.
+REGRET_TIE_TOLERANCE = 1e-9
+"""Regret within this share of the baseline's return (at least this much in absolute terms) is a tie, not a loss."""
+
+
+def worse_than_baseline(regret, baseline_return):
+    """Whether each training episode lost reward against the baseline's counterfactual, by more than float
+    summation noise (``REGRET_TIE_TOLERANCE``). NaN regret (no counterfactual) is not worse. Takes arrays or Series."""
+    regret, baseline_return = np.asarray(regret, dtype=float), np.asarray(baseline_return, dtype=float)
+    return regret > REGRET_TIE_TOLERANCE * np.maximum(1.0, np.abs(baseline_return))

@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from shadowrl.columns import worse_than_baseline
 from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments.config import ExperimentConfig
 from shadowrl.shadow.combined import baseline_policy
@@ -438,6 +439,17 @@ def test_regret_is_zero_when_the_pilot_flies_every_step(tmp_path):
     np.testing.assert_allclose(tr.regret, 0.0, rtol=0, atol=1e-9)
     np.testing.assert_array_equal(tr.baseline_collisions, tr.collisions)
     np.testing.assert_array_equal(tr.baseline_goal_reached, tr.goal_reached)
+    # and the report counts none of them as worse than π^b: float addition is a tie, not a loss
+    assert not worse_than_baseline(tr.regret, tr.baseline_return).any()
+
+
+def test_an_episode_is_worse_than_the_baseline_only_beyond_float_noise():
+    """An episode π^b flew throughout repeats its counterfactual up to float addition (about 1e-13 on the shipped calm
+    Q-switch runs, where that is most episodes) and must not count as a loss; a loss of a thousandth of a point does."""
+    regret = np.array([5.7e-14, -5.7e-14, 0.0, 1e-3, 12.0, np.nan])
+    base = np.array([287.1, 287.1, 0.0, 287.1, 50.0, np.nan])
+    np.testing.assert_array_equal(worse_than_baseline(regret, base), [False, False, False, True, True, False])
+    assert worse_than_baseline([2e-9], [0.0]).all()  # near a zero return the tolerance is absolute, 1e-9
 
 
 def test_remeasuring_an_old_counterfactual_gives_the_new_logger_s_file(tmp_path, monkeypatch):

@@ -15,6 +15,7 @@ from typing import Callable, NamedTuple, Optional, Sequence
 
 import pandas as pd
 
+from shadowrl.columns import worse_than_baseline
 from shadowrl.experiments import cache, profiles
 from shadowrl.experiments.cache import RunKey
 from shadowrl.report import analysis
@@ -97,7 +98,7 @@ def per_seed(arm: Arm, data_dir: str, seeds: Optional[Sequence[int]] = None) -> 
             "seed": int(seed), "goal_rate": d.goal_rate, "return": d.return_mean, "collision_rate": d.collision_rate,
             "baseline_goal_rate": b.goal_rate, "deployed_agent_share": d.agent_share,
             "cumulative_regret": float(g.sort_values("episode").cumulative_regret.iloc[-1]),
-            "worse_than_baseline": float((g.regret > 0).mean()), "training_collisions": int(g.collisions.sum()),
+            "worse_than_baseline": float(worse_than_baseline(g.regret, g.baseline_return).mean()), "training_collisions": int(g.collisions.sum()),
             "training_agent_share": float(g.agent_steps.sum() / max(1, g.length.sum())),
         })
     return pd.DataFrame(rows)

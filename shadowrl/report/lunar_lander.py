@@ -19,6 +19,7 @@ from typing import Optional, Sequence
 import numpy as np
 import pandas as pd
 
+from shadowrl.columns import worse_than_baseline
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis, plots
 from shadowrl.report.common import tables_dir
@@ -120,7 +121,7 @@ def per_seed(profile: str, data_dir: str) -> pd.DataFrame:
             "train_episodes": len(tr), "train_crashes": crashes, "baseline_train_crashes": base_crashes,
             "cumulative_regret": float(tr.cumulative_regret.iloc[-1]) if len(tr) else float("nan"),
             "regret_per_episode": float(tr.regret.mean()) if len(tr) else float("nan"),
-            "worse_than_baseline": float((tr.regret > 0).mean()) if len(tr) else float("nan"),
+            "worse_than_baseline": float(worse_than_baseline(tr.regret, tr.baseline_return).mean()) if len(tr) else float("nan"),
             "baseline_counterfactual_return": float(tr.baseline_return.mean()) if len(tr) else float("nan"),
         })
     return pd.DataFrame(rows)
