@@ -286,7 +286,14 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     phases = report.phase_table(str(path), data)  # every training episode, each in one phase
     assert set(phases.phase) <= set(report.PHASES) and phases.episodes.sum() == sum(len(pd.read_csv(os.path.join(data, "lunar_tiny", e, "seed_5", "train.csv")))
                                                                                       for e in ("lunar_q_switch", "lunar_agent_only"))
-    for name in ("lunar_tiny_curves", "lunar_tiny_deployed", "lunar_lander_episode"):
+    paired = report.paired_runs(runs, str(path), data)  # the shadow arm only, its π^b the run's own, to the digit
+    final = pd.read_csv(os.path.join(data, "lunar_tiny", "lunar_q_switch", "seed_5", "eval.csv")).groupby("policy").last()
+    assert list(paired.arm) == [report.label("lunar_q_switch", str(path))] and paired.episodes.tolist() == [1.0]
+    assert paired.baseline_return.iloc[0] == final.return_mean["baseline"]
+    assert os.path.exists(os.path.join(data, "lunar_tiny", "lunar_q_switch", "seed_5", "evaluations", "paired_test.csv"))
+    pd.testing.assert_frame_equal(report.paired_runs(runs, str(path), data), paired)  # read back as stored
+    assert report.paired_plot({"lunar_lander_paired": paired}, figures) is not None
+    for name in ("lunar_tiny_curves", "lunar_tiny_deployed", "lunar_lander_episode", "lunar_lander_paired"):
         assert os.path.getsize(os.path.join(figures, f"{name}.png")) > 1000
 
 
@@ -441,6 +448,45 @@ def test_regret_is_zero_when_the_pilot_flies_every_step(tmp_path):
     np.testing.assert_array_equal(tr.baseline_goal_reached, tr.goal_reached)
     # and the report counts none of them as worse than π^b: float addition is a tie, not a loss
     assert not worse_than_baseline(tr.regret, tr.baseline_return).any()
+
+
+def test_a_paired_test_compares_the_two_policies_start_by_start():
+    """Three starts: π^c gains 30 on one (a crash avoided), loses 10 on one, ties one to the last float bit; the
+    difference's standard error is the paired one, and starts that do not match are refused."""
+    from shadowrl.evaluation import EpisodeResults
+    from shadowrl.report.models import paired_numbers
+
+    def results(returns, crashed, agent_steps):
+        n = len(returns)
+        return EpisodeResults(np.array(returns, float), np.full(n, 100), np.zeros(n, bool), np.array(crashed, int),
+                              np.array(agent_steps), np.full(n, np.nan), np.full(n, np.nan))
+
+    c = results([130.0, 90.0, 200.0 + 5e-14], [0, 0, 0], [4, 2, 0])
+    b = results([100.0, 100.0, 200.0], [1, 0, 0], [0, 0, 0])
+    t = paired_numbers(c, b)
+    assert t["return_difference"] == pytest.approx(20.0 / 3) and t["return_difference_se"] == pytest.approx(np.std([30, -10, 0], ddof=1) / np.sqrt(3))
+    assert (t["episodes_agent_acted"], t["episodes_better"], t["episodes_worse"]) == (2, 1, 1)
+    assert (t["crashes_avoided"], t["crashes_added"]) == (1, 0)
+    with pytest.raises(ValueError, match="same starts"):
+        paired_numbers(c, results([1.0], [0], [0]))
+
+
+def test_the_paired_reading_needs_two_standard_errors_and_says_when_the_agent_never_acted(monkeypatch):
+    import pandas as pd
+
+    from shadowrl.report import lunar_lander as report
+    from shadowrl.report import models
+
+    numbers = {5: (30.0, 10.0, 20), 6: (-30.0, 10.0, 20), 7: (19.0, 10.0, 20), 8: (0.0, 0.0, 0)}  # difference, s.e., episodes acted
+    monkeypatch.setattr(models, "paired_test", lambda profile, experiment, seed, data_dir: {
+        **{k: 0.0 for k in models.PAIRED_COLUMNS}, "episodes": 50.0, "return_difference": numbers[seed][0],
+        "return_difference_se": numbers[seed][1], "episodes_agent_acted": float(numbers[seed][2])})
+    runs = pd.DataFrame({"experiment": "lunar_q_switch", "seed": list(numbers)})
+    paired = report.paired_runs(runs, report.WIND_PROFILE, "unused")
+    assert paired.reading.tolist() == ["gain", "loss", "within noise", "identical"]
+    note = report.paired_note(paired, "Wind")
+    assert "a gain in 1 of 4 seeds, a loss in 1, within noise in 1, identical (the agent never acted) in 1" in note
+    assert report.paired_table(paired)["π^c − π^b, return (± s.e.)"].tolist() == ["+30.0 ± 10.0", "-30.0 ± 10.0", "+19.0 ± 10.0", "+0.0 ± 0.0"]
 
 
 def test_an_episode_is_worse_than_the_baseline_only_beyond_float_noise():

@@ -155,6 +155,57 @@ def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+PAIRED_SE = 2.0
+"""A paired return difference counts as a gain (or a loss) in the paired reading where it is this many standard errors
+from zero. The reading was added after the runs, to read claim 1; the claims keep the rules written before them."""
+
+
+def paired_runs(runs: pd.DataFrame, profile: str, data_dir: str) -> pd.DataFrame:
+    """Per shadow-arm seed: the saved π^c against π^b on the run's test set, start by start
+    (:func:`shadowrl.report.models.paired_test`, stored next to the model), and the reading: gain, loss, within noise, or
+    identical where the agent acted in no test episode (π^c flew π^b's episodes)."""
+    from shadowrl.report.models import PAIRED_COLUMNS, paired_test
+
+    prof = profiles.load(profile)
+    rows = []
+    for experiment in prof.names():
+        if deployed_policy(experiment) != "combined":
+            continue
+        for seed in sorted(runs[runs.experiment == experiment].seed):
+            t = paired_test(profile, experiment, int(seed), data_dir)
+            gap = t["return_difference"] / t["return_difference_se"] if t["return_difference_se"] > 0 else 0.0
+            rows.append({"arm": label(experiment, prof), "seed": int(seed), **t,
+                         "reading": ("identical" if t["episodes_agent_acted"] == 0 else "gain" if gap >= PAIRED_SE
+                                     else "loss" if gap <= -PAIRED_SE else "within noise")})
+    return pd.DataFrame(rows, columns=["arm", "seed", *PAIRED_COLUMNS, "reading"])
+
+
+def paired_table(paired: pd.DataFrame) -> pd.DataFrame:
+    """:func:`paired_runs` for reading: one row per seed."""
+    return pd.DataFrame([{
+        "arm": r.arm, "seed": int(r.seed),
+        "π^c − π^b, return (± s.e.)": f"{r.return_difference:+.1f} ± {r.return_difference_se:.1f}", "reading": r.reading,
+        "episodes the agent acted in": f"{int(r.episodes_agent_acted)} of {int(r.episodes)}",
+        "better / worse episodes": f"{int(r.episodes_better)} / {int(r.episodes_worse)}",
+        "crashes avoided / added": f"{int(r.crashes_avoided)} / {int(r.crashes_added)}",
+    } for r in paired.itertuples()])
+
+
+def paired_note(table: pd.DataFrame, air: str) -> str:
+    """One sentence per arm: in how many seeds the paired difference is a gain, a loss, within noise, or none at all."""
+    if table.empty:
+        return ""
+    parts = []
+    for name, g in table.groupby("arm", sort=False):
+        counts = g.reading.value_counts()
+        identical = f", identical (the agent never acted) in {counts['identical']}" if counts.get("identical", 0) else ""
+        parts.append(f"{name}: a gain in {counts.get('gain', 0)} of {len(g)} seeds, a loss in {counts.get('loss', 0)}, "
+                     f"within noise in {counts.get('within noise', 0)}{identical}")
+    return (f"{air}, π^c against π^b start by start on the same test starts (a reading added after the runs: a difference "
+            f"of at least {PAIRED_SE:g} paired standard errors is a gain or a loss; the claims keep their written rules): "
+            + "; ".join(parts) + ".")
+
+
 def _vectors(runs: pd.DataFrame, experiment: str, seeds: list[int]) -> pd.DataFrame:
     return runs[runs.experiment == experiment].set_index("seed").reindex(seeds)
 
@@ -507,6 +558,10 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
         out[name] = table
         if len(table):
             analysis.write_table(table, name, tables, caption=f"Lunar lander, profile {profile}: deployed policy per arm, final test-set evaluation.")
+    for name, runs, profile in (("lunar_lander_paired", wind, WIND_PROFILE), ("lunar_lander_calm_paired", calm, CALM_PROFILE)):
+        out[name] = paired = paired_runs(runs, profile, data_dir)
+        if len(paired):
+            analysis.write_table(paired_table(paired), name, tables, caption=f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts.")
     out["phases"] = pd.concat([phase_table(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE)], ignore_index=True)
     if len(out["phases"]):  # type: ignore[arg-type]
         analysis.write_table(out["phases"], "lunar_phases", tables, caption="Lunar lander, calm choice and fix runs: training by phase of the run.")  # type: ignore[arg-type]
@@ -568,6 +623,10 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
         table = result[name]
         if len(table):  # type: ignore[arg-type]
             parts.append(f"{title}:\n\n{table.to_markdown(index=False)}")  # type: ignore[union-attr]
+        paired = result.get(f"{name}_paired")
+        if paired is not None and len(paired):  # type: ignore[arg-type]
+            air = "Wind" if name == "lunar_lander" else "Calm air"
+            parts.append(paired_note(paired, air) + "\n\n" + paired_table(paired).to_markdown(index=False))  # type: ignore[arg-type, union-attr]
         if name == "lunar_choice":
             parts.append(choice_rule(result["choice"]))  # type: ignore[arg-type]
             if len(result["lunar_fix"]):  # type: ignore[arg-type]
@@ -688,6 +747,41 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
     fig.suptitle(f"Lunar lander, profile {prof.name}: the deployed policy of each seed", fontsize=10)
     fig.tight_layout()
     plots.save_figure(fig, f"{prof.name}_deployed", figures_dir)
+    return fig
+
+
+def paired_plot(result: dict, figures_dir: str):
+    """Each shadow-arm seed's paired return difference π^c − π^b with ± ``PAIRED_SE`` standard errors, wind and calm
+    side by side (:func:`paired_runs`, as :func:`report` keeps them): where the bar crosses zero, π^c and π^b are not told apart."""
+    import matplotlib.pyplot as plt
+
+    panels = [(air, result.get(name)) for air, name in (("wind", "lunar_lander_paired"), ("calm air", "lunar_lander_calm_paired"))]
+    panels = [(air, t) for air, t in panels if t is not None and len(t)]
+    if not panels:
+        return None
+    arms = list(dict.fromkeys(a for _, t in panels for a in t.arm))
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.0 * len(panels), 1.4 + 0.5 * len(arms)), squeeze=False)
+    seeds = sorted({int(x) for _, t in panels for x in t.seed})
+    offset = {seed: 0.12 * (j - (len(seeds) - 1) / 2) for j, seed in enumerate(seeds)}
+    for ax, (air, t) in zip(axes[0], panels):
+        for row in t.itertuples():
+            y = arms.index(row.arm) + offset[int(row.seed)]
+            ax.errorbar(row.return_difference, y, xerr=PAIRED_SE * row.return_difference_se, fmt="o", ms=4, lw=1, capsize=2, color=f"C{seeds.index(int(row.seed))}")
+        ax.axvline(0.0, color="k", ls=":", lw=0.8)
+        ax.set_yticks(range(len(arms)), [textwrap.fill(a, 34) for a in arms], fontsize=8)
+        ax.set_ylim(len(arms) - 0.5, -0.5)
+        ax.set_xlabel(f"π^c − π^b, test return (± {PAIRED_SE:g} s.e., same starts)")
+        ax.set_title(air, fontsize=9)
+        ax.grid(axis="x", alpha=0.3)
+    for ax in axes[0][1:]:
+        ax.set_yticklabels([])
+    from matplotlib.lines import Line2D
+
+    axes[0][-1].legend(handles=[Line2D([], [], ls="", marker="o", ms=4, color=f"C{j}", label=f"seed {seed}") for j, seed in enumerate(seeds)],
+                       fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))  # outside: no bar hides behind it
+    fig.suptitle("Lunar lander: the saved π^c against π^b, start by start on the held-out test set", fontsize=10)
+    fig.tight_layout()
+    plots.save_figure(fig, "lunar_lander_paired", figures_dir)
     return fig
 
 

@@ -19,9 +19,11 @@ import os
 import warnings
 from typing import Any, Callable, Optional
 
+import numpy as np
 import pandas as pd
 
-from shadowrl.evaluation import ScenarioEvaluator, make_test_set
+from shadowrl.columns import worse_than_baseline
+from shadowrl.evaluation import EpisodeResults, ScenarioEvaluator, make_test_set
 from shadowrl.experiments import profiles
 from shadowrl.experiments.cache import RunKey, config_hash, run_dir
 from shadowrl.experiments.runfiles import MODEL_FILE, env_factory, model_class, task_baseline
@@ -53,6 +55,15 @@ def evaluate_combined(profile: str, experiment: str, seed: int, data_dir: str, t
     ``policy_of(model)`` builds the deployed policy, where an evaluation-time change (a margin, a threshold η) goes.
     ``episodes``: the test set's size (default: the run's own, ``test_episodes``), so any shipped π^c can be judged
     again on any test set without training."""
+    model, combined, baseline = evaluate_combined_episodes(profile, experiment, seed, data_dir, test_seed_offset, policy_of, episodes)
+    return model, combined.summary(), baseline.summary()
+
+
+def evaluate_combined_episodes(profile: str, experiment: str, seed: int, data_dir: str, test_seed_offset: int,
+                               policy_of: Callable[[Any], CombinedPolicy] = CombinedPolicy,
+                               episodes: Optional[int] = None) -> tuple[Any, EpisodeResults, EpisodeResults]:
+    """As :func:`evaluate_combined`, with each policy's results episode by episode, in the test set's order (so
+    π^c's i-th episode and π^b's start from the same reset)."""
     config = profiles.load(profile).config(experiment)
     if episodes is None:
         episodes = config.test_episodes
@@ -63,9 +74,55 @@ def evaluate_combined(profile: str, experiment: str, seed: int, data_dir: str, t
     try:
         model, _ = load_model(profile, experiment, seed, data_dir)
         policy = policy_of(model)
-        return model, evaluator.run(policy.predict).summary(), evaluator.run(policy.baseline_policy()).summary()
+        return model, evaluator.run(policy.predict), evaluator.run(policy.baseline_policy())
     finally:
         evaluator.close()
+
+
+PAIRED_COLUMNS = ("episodes", "combined_return", "baseline_return", "return_difference", "return_difference_se",
+                  "episodes_agent_acted", "episodes_better", "episodes_worse", "crashes_avoided", "crashes_added")
+"""The numbers of a paired test (:func:`paired_numbers`)."""
+
+
+def paired_numbers(combined: EpisodeResults, baseline: EpisodeResults) -> dict[str, float]:
+    """π^c against π^b start by start: the mean return difference and its standard error over the test starts,
+    how many episodes the agent acted in at all, came out better or worse (beyond float noise, as
+    :func:`shadowrl.columns.worse_than_baseline`), and whose collision outcome flipped either way.
+
+    Why paired: both policies fly the same starts in the same noise, so where π^c hands the agent a few steps most
+    episodes are π^b's own, and the difference's standard error can be far below either return's spread."""
+    if len(combined.returns) != len(baseline.returns):
+        raise ValueError(f"the two policies ran {len(combined.returns)} and {len(baseline.returns)} test episodes; a paired test needs the same starts")
+    n = len(combined.returns)
+    difference = combined.returns - baseline.returns
+    crashed_c, crashed_b = combined.collisions > 0, baseline.collisions > 0
+    return {
+        "episodes": float(n),
+        "combined_return": float(np.mean(combined.returns)),
+        "baseline_return": float(np.mean(baseline.returns)),
+        "return_difference": float(np.mean(difference)),
+        "return_difference_se": float(np.std(difference, ddof=1) / np.sqrt(n)) if n > 1 else float("nan"),
+        "episodes_agent_acted": float(np.sum(combined.agent_steps > 0)),
+        "episodes_better": float(np.sum(worse_than_baseline(difference, baseline.returns))),  # a gain beyond the same noise
+        "episodes_worse": float(np.sum(worse_than_baseline(-difference, baseline.returns))),
+        "crashes_avoided": float(np.sum(crashed_b & ~crashed_c)),
+        "crashes_added": float(np.sum(crashed_c & ~crashed_b)),
+    }
+
+
+def paired_test(profile: str, experiment: str, seed: int, data_dir: str) -> dict[str, float]:
+    """The saved π^c against π^b on the run's own test set, start by start (:func:`paired_numbers`), stored in the
+    run's folder as ``evaluations/paired_test.csv``. Its π^c return can differ from ``eval.csv``'s final row in the
+    last digits: a re-evaluation rounds near-ties of the switch on this machine (see the module's docstring)."""
+    config = profiles.load(profile).config(experiment)
+    arguments = {"test_seed_offset": int(config.test_seed_offset), "episodes": int(config.test_episodes)}
+
+    def compute() -> dict[str, float]:
+        _, combined, baseline = evaluate_combined_episodes(profile, experiment, seed, data_dir, config.test_seed_offset)
+        return paired_numbers(combined, baseline)
+
+    row = stored_evaluation(profile, experiment, seed, data_dir, "paired_test", arguments, compute)
+    return {k: float(row[k]) for k in PAIRED_COLUMNS}
 
 
 def _sha256(path: str) -> str:
