@@ -78,6 +78,18 @@ for shown, runs in ((lunar_lander.WIND_PROFILE, result["wind"]), (lunar_lander.C
     display(fig if fig is not None else Markdown(f"`{shown}`: no run has landed yet."))
 
 # %% [markdown]
+# ## $\pi^c$ against $\pi^b$, start by start
+#
+# Both policies fly the same 50 held-out starts, so each seed's saved $\pi^c$ can be compared with $\pi^b$ episode by
+# episode: the mean return difference with $\pm 2$ paired standard errors. A bar that crosses zero does not tell
+# $\pi^c$ from $\pi^b$, whatever claim 1's count of seeds above $\pi^b$ says. This reading was added after the runs;
+# the claims keep the rules written before them.
+
+# %%
+fig = lunar_lander.paired_plot(result, figures_dir)
+fig if fig is not None else Markdown("No shadow-arm run has landed yet.")
+
+# %% [markdown]
 # ## One episode of $\pi^c$ in wind, coloured by who acted
 #
 # Rendered by the env itself (`render_mode="rgb_array"`) from the saved shadow-arm models of one seed, all from the

@@ -168,7 +168,7 @@ def paired_runs(runs: pd.DataFrame, profile: str, data_dir: str) -> pd.DataFrame
 
     prof = profiles.load(profile)
     rows = []
-    for experiment in prof.names():
+    for experiment in prof.names() if len(runs) else []:  # no run has landed: no row (and no column to read)
         if deployed_policy(experiment) != "combined":
             continue
         for seed in sorted(runs[runs.experiment == experiment].seed):
