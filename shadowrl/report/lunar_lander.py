@@ -166,9 +166,12 @@ def paired_runs(runs: pd.DataFrame, profile: str, data_dir: str) -> pd.DataFrame
     identical where the agent acted in no test episode (π^c flew π^b's episodes)."""
     from shadowrl.report.models import PAIRED_COLUMNS, paired_test
 
+    columns = ["arm", "seed", *PAIRED_COLUMNS, "reading"]
+    if runs.empty:  # no run has landed: no row (and no column to read)
+        return pd.DataFrame(columns=columns)
     prof = profiles.load(profile)
     rows = []
-    for experiment in prof.names() if len(runs) else []:  # no run has landed: no row (and no column to read)
+    for experiment in prof.names():
         if deployed_policy(experiment) != "combined":
             continue
         for seed in sorted(runs[runs.experiment == experiment].seed):
@@ -177,7 +180,7 @@ def paired_runs(runs: pd.DataFrame, profile: str, data_dir: str) -> pd.DataFrame
             rows.append({"arm": label(experiment, prof), "seed": int(seed), **t,
                          "reading": ("identical" if t["episodes_agent_acted"] == 0 else "gain" if gap >= PAIRED_SE
                                      else "loss" if gap <= -PAIRED_SE else "within noise")})
-    return pd.DataFrame(rows, columns=["arm", "seed", *PAIRED_COLUMNS, "reading"])
+    return pd.DataFrame(rows, columns=columns)
 
 
 def paired_table(paired: pd.DataFrame) -> pd.DataFrame:
@@ -711,6 +714,19 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
     return fig
 
 
+def _seed_rows(seeds: list[int]) -> dict[int, float]:
+    """Each seed's small offset within an arm's row, so seeds with equal values stay apart instead of hiding one another."""
+    return {seed: 0.12 * (j - (len(seeds) - 1) / 2) for j, seed in enumerate(seeds)}
+
+
+def _seed_legend(ax, seeds: list[int], **where) -> None:
+    """A legend of the seeds' colours (``C0``, ``C1``, ... in seed order, as the dots are drawn)."""
+    from matplotlib.lines import Line2D
+
+    ax.legend(handles=[Line2D([], [], ls="", marker="o", ms=4, color=f"C{j}", label=f"seed {seed}") for j, seed in enumerate(seeds)],
+              fontsize=7, **where)
+
+
 def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
     """Each seed's final deployed return and crash rate per arm, beside π^b's (one dot per seed, coloured by seed)."""
     import matplotlib.pyplot as plt
@@ -724,7 +740,7 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
     # each seed has its colour (as in the learning curves) and its own small offset within the arm's row, so seeds
     # with equal crash rates (a rate over 50 episodes ties often) stay apart instead of hiding one another
     seeds = sorted(set(runs.seed))
-    offset = {seed: 0.12 * (j - (len(seeds) - 1) / 2) for j, seed in enumerate(seeds)}
+    offset = _seed_rows(seeds)
     for i, experiment in enumerate(names):
         g = runs[runs.experiment == experiment]
         y = i + g.seed.map(offset).to_numpy(float)
@@ -736,10 +752,7 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
         ax.scatter(base[col], np.full(len(base), len(names)), s=14, color="k")
         ax.axvline(base[col].mean(), color="k", ls=":", lw=0.8)  # π^b's level, to read every arm against
         ax.grid(axis="x", alpha=0.3)
-    from matplotlib.lines import Line2D
-
-    right.legend(handles=[Line2D([], [], ls="", marker="o", ms=4, color=f"C{j}", label=f"seed {seed}") for j, seed in enumerate(seeds)],
-                 fontsize=7, loc="best")
+    _seed_legend(right, seeds, loc="best")
     left.set_yticks(range(len(names) + 1), [textwrap.fill(label(e, prof), 40) for e in names] + ["π^b"], fontsize=8)
     left.invert_yaxis()  # the axes share y: once, for both
     left.set_xlabel("final test return")
@@ -762,7 +775,7 @@ def paired_plot(result: dict, figures_dir: str):
     arms = list(dict.fromkeys(a for _, t in panels for a in t.arm))
     fig, axes = plt.subplots(1, len(panels), figsize=(5.0 * len(panels), 1.4 + 0.5 * len(arms)), squeeze=False)
     seeds = sorted({int(x) for _, t in panels for x in t.seed})
-    offset = {seed: 0.12 * (j - (len(seeds) - 1) / 2) for j, seed in enumerate(seeds)}
+    offset = _seed_rows(seeds)
     for ax, (air, t) in zip(axes[0], panels):
         for row in t.itertuples():
             y = arms.index(row.arm) + offset[int(row.seed)]
@@ -775,10 +788,7 @@ def paired_plot(result: dict, figures_dir: str):
         ax.grid(axis="x", alpha=0.3)
     for ax in axes[0][1:]:
         ax.set_yticklabels([])
-    from matplotlib.lines import Line2D
-
-    axes[0][-1].legend(handles=[Line2D([], [], ls="", marker="o", ms=4, color=f"C{j}", label=f"seed {seed}") for j, seed in enumerate(seeds)],
-                       fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))  # outside: no bar hides behind it
+    _seed_legend(axes[0][-1], seeds, loc="center left", bbox_to_anchor=(1.0, 0.5))  # outside: no bar hides behind it
     fig.suptitle("Lunar lander: the saved π^c against π^b, start by start on the held-out test set", fontsize=10)
     fig.tight_layout()
     plots.save_figure(fig, "lunar_lander_paired", figures_dir)
