@@ -44,6 +44,8 @@ HASH_OMITTED_AT_DEFAULT = {
     "residual_scale": 1.0,
     "residual_init": "zero",
     "warmup": "switch",
+    "q_k": 1.0,
+    "q_residual": None,
 }
 """Fields added after runs were shipped, left out of the hash at their default: a run made before the
 field existed behaves exactly as one with the default, so its cache entry stays valid."""

@@ -113,9 +113,13 @@ class ExperimentConfig:
     q_bootstrap: str = "actor"
     """Q switch critic target: ``actor`` (SB3/paper) or ``switch`` (combined policy)."""
     q_reduction: str = "q1"
-    """Q switch with twin critics: ``q1``, ``min`` or ``mean``."""
+    """Q switch with twin critics: ``q1``, ``min``, ``mean``, ``agree`` or ``lcb`` (ensemble mean minus ``q_k`` std)."""
     q_critic: str = "online"
     """Q switch: ``online`` or ``target`` critic decides."""
+    q_k: float = 1.0
+    """Q switch, ``q_reduction="lcb"``: the agent's ensemble mean must clear the baseline's by ``q_k`` standard deviations; >= 0."""
+    q_residual: Optional[float] = None
+    """Q switch (DDPG/TD3): the agent proposes ``clip(a^b + q_residual * mu(s))``, a residual that starts at zero; ``None``: its own action."""
     learning_rate: float = 1e-3
     """Adam learning rate, > 0."""
     batch_size: int = 256
@@ -221,6 +225,15 @@ class ExperimentConfig:
             _fail("q_reduction", f"one of {REDUCTIONS}", self.q_reduction)
         if self.q_critic not in DECISION_CRITICS:
             _fail("q_critic", f"one of {DECISION_CRITICS}", self.q_critic)
+        if not (_is_num(self.q_k) and self.q_k >= 0):
+            _fail("q_k", "a number >= 0", self.q_k)
+        if self.q_k != 1.0 and self.q_reduction != "lcb":
+            _fail("q_k", "1.0 (its default) unless q_reduction='lcb'", self.q_k)
+        if self.q_residual is not None:
+            if not (_is_num(self.q_residual) and self.q_residual > 0):
+                _fail("q_residual", "None or a number > 0", self.q_residual)
+            if self.switch != "q" or self.algo not in ("ddpg", "td3"):
+                _fail("q_residual", "None unless switch='q' with algo 'ddpg' or 'td3'", self.q_residual)
         if not (_is_num(self.learning_rate) and self.learning_rate > 0):
             _fail("learning_rate", "a number > 0", self.learning_rate)
         if not (_is_num(self.gamma) and 0 < self.gamma <= 1):
@@ -276,7 +289,8 @@ class ExperimentConfig:
 
     @property
     def q_rule(self) -> QSwitchRule:
-        return QSwitchRule(margin=float(self.q_margin), bootstrap=self.q_bootstrap, reduction=self.q_reduction, critic=self.q_critic)
+        return QSwitchRule(margin=float(self.q_margin), bootstrap=self.q_bootstrap, reduction=self.q_reduction, critic=self.q_critic,
+                           k=float(self.q_k))
 
     @property
     def task_spec(self) -> "tasks.Task":

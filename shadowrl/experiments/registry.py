@@ -112,6 +112,16 @@ mean return on the choice test sets of the lander and of reach-avoid's sparse ε
 ``tests/test_lunar_lander.py`` holds both numbers to the shipped evaluations."""
 
 
+DO_NO_HARM_CANDIDATES: dict[str, tuple[dict[str, Any], str]] = {
+    "residual": ({"q_residual": 1.0}, "the agent proposes a residual on π^b's action (scale 1, residual RL's), the default Q rule chooses"),
+    "lcb": ({"q_reduction": "lcb", "q_k": 1.0, "n_critics": 5}, "5 critics; the agent acts where its mean value minus 1 std beats π^b's mean"),
+    "residual_lcb": ({"q_residual": 1.0, "q_reduction": "lcb", "q_k": 1.0, "n_critics": 5}, "the residual proposal under the 5-critic gate"),
+}
+"""The do-no-harm candidates of issue 39, in the order docs/decisions.md ("Do no harm by design") wrote them before
+their runs: per candidate, its change to the lander's default-rule Q-switch arm (margin 0, π^b in the warm-up) and
+what it is called. Profile ``harm_choice`` runs them in both airs on the choice seeds 0-2."""
+
+
 def _build_lunar_lander() -> dict[str, ExperimentConfig]:
     """Gymnasium's lunar lander in wind, flown by Gymnasium's heuristic pilot (issue 27): every arm on TD3, and the
     calm-air setting for plain RL and the two shadow arms. The shadow arms keep their final model."""
@@ -139,6 +149,10 @@ def _build_lunar_lander() -> dict[str, ExperimentConfig]:
                                           description=f"{label}, lunar lander in calm air", **LUNAR_TD3, **fields)
     for name, (parent, fields, label) in LUNAR_FIX_CANDIDATES.items():
         exps[name] = exps[parent].replace(name=name, description=f"{exps[parent].description} [candidate: {label}]", **fields)
+    for tag, (fields, label) in DO_NO_HARM_CANDIDATES.items():
+        for air, parent in (("", "lunar_q_switch"), ("calm_", "lunar_calm_q_switch")):
+            name = f"lunar_{air}harm_{tag}"
+            exps[name] = exps[parent].replace(name=name, description=f"{exps[parent].description} [do-no-harm candidate: {label}]", **fields)
     return exps
 
 

@@ -19,7 +19,12 @@ tests (see ``docs/q_switch.md``), so the classes default to ``preset="default"``
   loss uses Q1 for TD3), ``"min"`` (pessimistic, as in the TD3 target), ``"mean"``, or ``"agree"``: the agent
   acts only where *both* critics prefer its action, ``min_i Q_i(s, a^a) > max_i Q_i(s, a^b) + margin``. Where the
   critics disagree about an action (one they have not learned, such as an untrained actor's), the baseline keeps
-  control; the TD target then values the combined policy by the same choice.
+  control; the TD target then values the combined policy by the same choice. ``"lcb"``: an uncertainty gate over an
+  ensemble of critics (TS2C, Xue et al. 2023): the agent acts only where ``mean_i Q_i(s, a^a) - k * std_i Q_i(s, a^a)
+  > mean_i Q_i(s, a^b) + margin``; ``k`` is its one setting.
+- ``residual=alpha`` (DDPG, TD3): the agent proposes ``clip(a^b(s) + alpha * mu(s))``, a bounded change of the
+  baseline's action that starts at zero, and the switch chooses between that and ``a^b``
+  (:class:`BaselineResidualActor`). The agent's proposals then start where the critic has data.
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ from shadowrl.shadow.agent_switch import check_choice
 from shadowrl.shadow.prefix import store_prefix_transitions
 
 BOOTSTRAPS = ("actor", "switch")
-REDUCTIONS = ("q1", "min", "mean", "agree")
+REDUCTIONS = ("q1", "min", "mean", "agree", "lcb")
 SIDES = ("agent", "baseline")
 DECISION_CRITICS = ("online", "target")
 SWITCHES = ("q",)
@@ -59,6 +64,8 @@ class QSwitchRule:
     minimum, the baseline's by their maximum)."""
     critic: str = "online"
     """Which critic decides during rollouts and evaluation: ``"online"`` or ``"target"``."""
+    k: float = 1.0
+    """``reduction="lcb"``: how many ensemble standard deviations the agent's value must clear; >= 0."""
 
     def __post_init__(self) -> None:
         if not (isinstance(self.margin, (int, float)) and np.isfinite(self.margin) and self.margin >= 0):
@@ -69,6 +76,8 @@ class QSwitchRule:
             raise ValueError(f"q_reduction must be one of {REDUCTIONS}, got {self.reduction!r}")
         if self.critic not in DECISION_CRITICS:
             raise ValueError(f"q_critic must be one of {DECISION_CRITICS}, got {self.critic!r}")
+        if not (isinstance(self.k, (int, float)) and not isinstance(self.k, bool) and np.isfinite(self.k) and self.k >= 0):
+            raise ValueError(f"q_k must be a finite number >= 0, got {self.k!r}")
 
     def reduce(self, q_values: tuple[th.Tensor, ...], side: str = "agent") -> th.Tensor:
         """One value per row from the critics' values of the ``side``'s action (``"agent"`` or ``"baseline"``)."""
@@ -79,12 +88,15 @@ class QSwitchRule:
             return stacked.min(dim=1, keepdim=True).values
         if self.reduction == "agree":
             return stacked.max(dim=1, keepdim=True).values
-        return stacked.mean(dim=1, keepdim=True)
+        mean = stacked.mean(dim=1, keepdim=True)
+        if self.reduction == "lcb" and check_side(side) == "agent":
+            return mean - self.k * stacked.std(dim=1, unbiased=False, keepdim=True)
+        return mean
 
     def target_reduce(self, q_values: tuple[th.Tensor, ...], side: str) -> th.Tensor:
         """The value the TD target's branch choice reads: the minimum SB3 applies to the target critics, or, under
         ``"agree"``, the rollout rule's own reduction, so the target values the policy that actually runs."""
-        return self.reduce(q_values, side) if self.reduction == "agree" else _target_min(q_values)
+        return self.reduce(q_values, side) if self.reduction in ("agree", "lcb") else _target_min(q_values)
 
     def agent_acts(self, q_agent: th.Tensor, q_baseline: th.Tensor) -> th.Tensor:
         return q_agent > q_baseline + self.margin
@@ -133,6 +145,37 @@ class _CombinedPolicyTarget:
         return getattr(self._critic_target, name)
 
 
+class BaselineResidualActor(th.nn.Module):
+    """The agent's proposal as a bounded change of the baseline's: ``clip(a^b(s) + scale * mu(s), -1, 1)`` on scaled
+    actions, with ``mu`` a DDPG/TD3 actor whose last layer starts at zero (so the first proposal is ``a^b``).
+
+    It stands where SB3 puts the actor (``policy.actor`` and ``policy.actor_target``), so SB3's own ``train()``
+    learns ``mu`` through the critic of the *executed* action, and ``predict`` gives the proposal.
+    """
+
+    def __init__(self, actor: th.nn.Module, baseline_scaled: Any, scale: float) -> None:
+        super().__init__()
+        self.actor = actor
+        self.optimizer = getattr(actor, "optimizer", None)
+        self._baseline_scaled = baseline_scaled
+        self.scale = float(scale)
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        return (self._baseline_scaled(obs) + self.scale * self.actor(obs)).clamp(-1.0, 1.0)
+
+    def set_training_mode(self, mode: bool) -> None:
+        self.actor.set_training_mode(mode)
+        self.train(mode)
+
+
+def zero_last_layer(actor: th.nn.Module) -> None:
+    """Zero the last linear layer of a DDPG/TD3 actor's ``mu``: its output starts at 0, its gradient does not."""
+    last = [m for m in actor.mu.modules() if isinstance(m, th.nn.Linear)][-1]  # type: ignore[union-attr]
+    with th.no_grad():
+        last.weight.zero_()
+        last.bias.zero_()
+
+
 Q_SWITCH_PRESETS: dict[str, dict[str, Any]] = {
     "default": {"q_margin": 0.0, "q_bootstrap": "switch", "q_reduction": "min", "q_critic": "online", "n_critics": 2},
     "paper": {"q_margin": 0.0, "q_bootstrap": "actor", "q_reduction": "q1", "q_critic": "online", "n_critics": None},
@@ -162,6 +205,8 @@ class QSwitchMixin:
         q_bootstrap: Optional[str] = None,
         q_reduction: Optional[str] = None,
         q_critic: Optional[str] = None,
+        q_k: float = 1.0,
+        residual: Optional[float] = None,
         store_prefix: bool = False,
         preset: str = "default",
         warmup: str = "switch",
@@ -191,16 +236,32 @@ class QSwitchMixin:
             raise ValueError("baseline (a batched controller obs -> action) is required")
         self.baseline = baseline
         self.switch = switch
-        self.q_rule = QSwitchRule(margin=float(q_margin), bootstrap=q_bootstrap, reduction=q_reduction, critic=q_critic)
+        self.q_rule = QSwitchRule(margin=float(q_margin), bootstrap=q_bootstrap, reduction=q_reduction, critic=q_critic, k=q_k)
+        if residual is not None and not (isinstance(residual, (int, float)) and not isinstance(residual, bool)
+                                         and np.isfinite(residual) and residual > 0):
+            raise ValueError(f"residual must be None or a finite number > 0, got {residual!r}")
+        self.residual = None if residual is None else float(residual)
         self.store_prefix = bool(store_prefix)
         self.last_agent_acted: Optional[np.ndarray] = None
         self._target_agent_share: list[float] = []
         super().__init__(policy, env, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
         if _init_setup_model and not isinstance(self.action_space, spaces.Box):
             raise ValueError(f"the Q switch needs a Box action space, got {self.action_space}")
-        if _init_setup_model and self.q_rule.reduction == "agree" and getattr(self.critic, "n_critics", 1) < 2:  # type: ignore[attr-defined]
-            raise ValueError("q_reduction='agree' needs two or more critics to agree, got n_critics="
+        if _init_setup_model and self.q_rule.reduction in ("agree", "lcb") and getattr(self.critic, "n_critics", 1) < 2:  # type: ignore[attr-defined]
+            raise ValueError(f"q_reduction={self.q_rule.reduction!r} needs two or more critics, got n_critics="
                              f"{getattr(self.critic, 'n_critics', 1)}; set policy_kwargs={{'n_critics': 2}}")
+
+    def _setup_model(self) -> None:
+        super()._setup_model()  # type: ignore[misc]
+        if getattr(self, "residual", None) is None:
+            return
+        policy = self.policy  # type: ignore[attr-defined]
+        if not hasattr(policy, "actor_target"):
+            raise ValueError(f"residual needs a DDPG or TD3 actor (with a target), got {type(self).__name__}")
+        for name in ("actor", "actor_target"):
+            zero_last_layer(getattr(policy, name))
+            setattr(policy, name, BaselineResidualActor(getattr(policy, name), self._baseline_scaled_tensor, self.residual))
+        self._create_aliases()  # type: ignore[attr-defined]
 
     # -------------------------------------------------------------- helpers
     def _raw_obs(self, obs: np.ndarray) -> np.ndarray:

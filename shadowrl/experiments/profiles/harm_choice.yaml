@@ -1,0 +1,14 @@
+name: harm_choice
+description: >-
+  The do-no-harm choice runs (issue 39): each candidate switch on the lunar lander in calm air (π^b near-optimal,
+  where shadow mode as written did harm) and in wind (π^b crashes a third of its episodes), on the choice seeds 0-2
+  and the choice test set (reset seeds 1,000,000+). The first candidate, in the order and by the rule that
+  docs/decisions.md ("Do no harm by design") wrote before these runs, that passes is confirmed on seeds 5-9.
+experiments: [lunar_calm_harm_residual, lunar_harm_residual, lunar_calm_harm_lcb, lunar_harm_lcb,
+              lunar_calm_harm_residual_lcb, lunar_harm_residual_lcb]
+defaults:
+  total_steps: 100000
+  eval_every: 10000
+  test_episodes: 50
+  seeds: [0, 1, 2]
+  net_arch: [256, 256]
