@@ -18,7 +18,7 @@ TRAIN ?=
 $(VENV)/.installed: pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -c constraints.txt -e ".[test,lab,ray,lunar]"
+	$(PY) -m pip install -q -c constraints.txt -e ".[report,test,lab,ray,lunar]"
 	$(PY) -m ipykernel install --sys-prefix --name shadowrl --display-name "Python (shadowrl)" > /dev/null
 	touch $@
 

@@ -24,11 +24,13 @@
 # at the end say what to try and what to look at.
 
 # %% tags=["parameters"]
+# The first five are set by the package's driver (`make tutorial`, papermill) and are not used here: leave them.
 profile = "reduced"
 data_dir = "../data"
 figures_dir = "../figures"
 train_missing = False
 workers = 2
+# Yours to change (the exercises at the end say what to try):
 switch = "q"
 train_steps = 10_000
 net_arch = [64, 64]
@@ -49,7 +51,7 @@ import numpy as np
 import torch as th
 
 import shadowrl
-from shadowrl import CombinedPolicy, ShadowDDPG, TTrain, go_to_goal, make_shadow_env
+from shadowrl import AgentDecisionDDPG, AgentDecisionTD3, CombinedPolicy, ShadowDDPG, TTrain, go_to_goal, make_shadow_env
 from shadowrl.notebooks import check_tutorial_parameters
 
 check_tutorial_parameters(switch=switch, train_steps=train_steps, net_arch=net_arch, q_margin=q_margin, eta=eta, lam=lam,
@@ -109,8 +111,10 @@ draw(stuck, path, title="the baseline alone");
 state = env.reset(options=stuck)[0]
 a_b = go_to_goal(state[None])[0]
 
+# the library's default rule: two critics, the combined policy in the critic's target (preset="paper": the plain rule)
 q_model = ShadowDDPG("MlpPolicy", gym.make(shadowrl.ENV_ID), baseline=go_to_goal, q_margin=q_margin, seed=seed, device="cpu",
-                     policy_kwargs={"net_arch": net_arch, "n_critics": 2}, q_bootstrap="switch", q_reduction="min")
+                     policy_kwargs={"net_arch": net_arch})
+print(q_model.q_rule, "| critics:", q_model.critic.n_critics)
 a_a = q_model.predict(state, deterministic=True)[0]
 with th.no_grad():
     s = th.as_tensor(state[None])
@@ -121,12 +125,17 @@ print(f"a^a = {a_a.round(2)}, a^b = {a_b.round(2)}")
 print(f"Q switch: Q(s,a^a) = {q_agent:.3f}, Q(s,a^b) = {q_base:.3f}, margin {q_margin} -> "
       f"{'agent' if q_agent > q_base + q_margin else 'baseline'} acts")
 
+# %% [markdown]
+# For agent decision the tutorial starts from the paper's reading, `preset="paper"` (DDPG, one critic, a tanh decision),
+# so that exercises 7-10 can add the library's fixes one at a time; `AgentDecisionDDPG("MlpPolicy", env)` with no
+# preset is the library's default, with both fixes.
+
 # %%
 from stable_baselines3 import DDPG  # noqa: E402
 
 agent_env = make_shadow_env(gym.make(shadowrl.ENV_ID), go_to_goal, switch="agent", eta=eta, lam=lam)
 print("action space of the agent-decision env:", agent_env.action_space, "(the last entry is the decision)")
-a_model = DDPG("MlpPolicy", agent_env, seed=seed, device="cpu", policy_kwargs={"net_arch": net_arch})
+a_model = AgentDecisionDDPG("MlpPolicy", agent_env, preset="paper", seed=seed, device="cpu", policy_kwargs={"net_arch": net_arch})
 raw = a_model.predict(state, deterministic=True)[0]
 a_decision = (raw[-1] + 1) / 2                 # the raw output in [-1, 1] mapped to [0, 1]
 print(f"agent switch: a^a = {raw[:-1].round(2)}, a_decision = {a_decision:.3f}, eta = {eta} -> "
@@ -167,7 +176,9 @@ elif switch == "jsrl":  # exercise 12: a peer; the same prefix, but its steps ar
 
     train_env = BaselinePrefix(gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, t_train, record=True)
 else:
-    train_env = make_shadow_env(gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, switch=switch, t_train=t_train, eta=eta, lam=lam)
+    # eta and lam configure the agent switch only; the Q switch's env is the prefix alone
+    agent_options = {"eta": eta, "lam": lam} if switch == "agent" else {}
+    train_env = make_shadow_env(gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, switch=switch, t_train=t_train, **agent_options)
 print(train_env)
 
 # %% [markdown]
@@ -207,24 +218,19 @@ from stable_baselines3.common.noise import NormalActionNoise  # noqa: E402
 n_actions = train_env.action_space.shape[0]
 common = {"seed": seed, "device": "cpu", "learning_starts": 500, "batch_size": 128, "buffer_size": max(train_steps, 1000),
           "action_noise": NormalActionNoise(np.zeros(n_actions), np.full(n_actions, 0.1))}
-if switch == "q":
-    model = ShadowDDPG("MlpPolicy", train_env, baseline=go_to_goal, q_margin=q_margin, q_bootstrap="switch", q_reduction="min",
-                       policy_kwargs={"net_arch": net_arch, "n_critics": 2}, **common)
+if switch == "q":  # the library's default rule, as in section 2
+    model = ShadowDDPG("MlpPolicy", train_env, baseline=go_to_goal, q_margin=q_margin, policy_kwargs={"net_arch": net_arch}, **common)
 elif switch == "residual":
     model = DDPG("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch}, **common)
     zero_residual(model)  # the last actor layer at zero: before any update the system runs the baseline exactly
 elif switch == "jsrl":  # JumpStartDDPG adds the guide's (the baseline's) prefix steps to the replay buffer
     model = JumpStartDDPG("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch}, **common)
 else:
-    # agent_critics = 2: two critics and the minimum in the target (exercise 7); agent_algo = "td3" (exercise 10)
-    from stable_baselines3 import TD3
-
-    algo = {"ddpg": DDPG, "td3": TD3}[agent_algo]
-    model = algo("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch, "n_critics": agent_critics}, **common)
-    if decision_gradient != "plain":  # exercise 8: the decision entry's final layer without tanh
-        from shadowrl.networks import invert_decision_gradients
-
-        invert_decision_gradients(model, decision_gradient)
+    # the paper's reading, with the fixes as arguments: agent_critics = 2, two critics and the minimum in the target
+    # (exercise 7); decision_gradient, the decision entry's final layer without tanh (exercise 8); agent_algo = "td3" (10)
+    algo = {"ddpg": AgentDecisionDDPG, "td3": AgentDecisionTD3}[agent_algo]
+    model = algo("MlpPolicy", train_env, preset="paper", decision_gradient=decision_gradient,
+                 policy_kwargs={"net_arch": net_arch, "n_critics": agent_critics}, **common)
 regret = TrainingEpisodeLogger(lambda: gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, train_log)
 model.learn(train_steps, callback=[regret, Watch(regret, every=min(1000, train_steps))], progress_bar=True);
 
@@ -261,45 +267,69 @@ draw(stuck, path, acted, title=f"{name} after {train_steps:,} steps" + (f" ({swi
 #
 # 1. **A margin for the Q switch.** Set `q_margin = 20`. *Predict:* who acts more often? *Look at:* the agent share
 #    in the training log, and the colours of the deployed path. (The margin gives ties to the baseline.)
+#
+#    <details><summary>What to expect</summary>With a margin of 20 the agent must beat π^b by 20 in return units, about a tenth of an episode's return here, so ties and small gains go to the baseline: the agent share falls, and the deployed path is mostly blue. A margin trades the agent's gains for the baseline's safety; on the lunar lander a margin of 5 % of π^b's return did no harm only because it handed over almost nothing (REPRODUCTION.md's lunar-lander study).</details>
 # 2. **Switch off the prefix.** Set `prefix_high = 0`. *Predict:* does the regret grow faster or slower early on?
 #    *Look at:* the cumulative regret in the log over the first few thousand steps.
+#
+#    <details><summary>What to expect</summary>Without a prefix every episode starts where the scenario starts, and the untrained agent acts from step 0 on the Q switch's near-ties, so the regret grows faster early on. With the prefix the baseline has already moved the point before the switch decides.</details>
 # 3. **Control authority by agent.** Set `switch = "agent"`. *Predict:* does $a_{decision}$ leave its starting side
 #    of $\eta$? *Look at:* the agent share in the log: a share stuck at 0.00 or 1.00 is the frozen decision the
 #    shipped results show (`notebooks/09_agent_decision_screening`).
+#
+#    <details><summary>What to expect</summary>At this budget the decision usually leaves its side of η only briefly or not at all: a share stuck at 0.00 (π^c is π^b) or 1.00 (the agent took over) is the frozen decision, which the shipped runs of the paper's reading show in most seeds.</details>
 # 4. **The pull towards the baseline.** With `switch = "agent"`, set `lam = 2`. *Predict:* the agent's action moves
 #    towards $a^b$. *Look at:* the penalty in section 2 and the deployed path.
+#
+#    <details><summary>What to expect</summary>The penalty pulls the agent's action towards a^b, so the printed penalty is the price of a large difference, and the deployed path moves more like the baseline's; on the shipped runs λ did not unfreeze the paper's tanh decision.</details>
 # 5. **The threshold.** With `switch = "agent"`, set `eta = 0.9`. *Predict:* the baseline acts more. *Look at:* the
 #    agent share, and which side of $\eta$ the untrained $a_{decision}$ starts on in section 2.
+#
+#    <details><summary>What to expect</summary>With η = 0.9 the decision must be near 1 for the agent to act, so the baseline acts more; whether the untrained decision starts above or below η (section 2) decides much of the early share.</details>
 # 6. **Train longer.** Set `train_steps = 30_000` (about three times as long). *Predict:* does the deployed $\pi^c$
 #    now get around the wall? *Look at:* the regret in the log (negative: the system already earns more than with
 #    the baseline alone) and the colours of the deployed path.
+#
+#    <details><summary>What to expect</summary>Once the Q switch has learned the scenario, the agent acts in the stuck part of the path (orange) and the baseline elsewhere, and the regret turns negative. Whether 30,000 steps are enough depends on the seed (the shipped runs beat π^b in every seed at 10⁵ steps), so try two seeds before you trust the difference.</details>
 # 7. **Two critics for the agent switch.** With `switch = "agent"`, set `agent_critics = 2`: DDPG with two critics
 #    and the smaller of their two values in the target. *Predict:* the decision entry is chosen by maximising the
 #    same critic that values it, so a single critic overrates the agent's own action; does the agent take over
 #    less often now? *Look at:* the agent share in the log, and compare with exercise 3. (In the screen of
 #    `notebooks/09_agent_decision_screening`, this change alone was the first variant to qualify.)
+#
+#    <details><summary>What to expect</summary>Two critics and their minimum lower the over-rating of the agent's own action, so the agent takes over less; in the shipped screen this change alone was the first to qualify.</details>
 # 8. **A decision that cannot saturate.** With `switch = "agent"`, set `decision_gradient = "inverting_linear"`.
 #    *Predict:* from the gradient printed in section 2, can the decision still freeze at one side? *Look at:* the
 #    agent share in the log: does it stay between 0 and 1, and move? Compare with exercise 3. (The decision probe
 #    in notebook 09 shows the same thing over training, run by run.)
+#
+#    <details><summary>What to expect</summary>No: the inverted gradient points back inside the bounds, so the decision cannot saturate; the share stays between 0 and 1 and moves over training.</details>
 # 9. **Both fixes together.** With `switch = "agent"`, set `agent_critics = 2` and
 #    `decision_gradient = "inverting_linear"`. *Predict:* exercise 7 attacks the critic's bias towards the agent's
 #    own action, exercise 8 the saturated decision; which failure of exercise 3 does each remove? *Look at:* the
 #    agent share in the log, and the deployed path. (This is the variant `twin_min_invert_linear`, one of the two the
 #    screen in notebook 09 chose for confirmation on held-out seeds.)
+#
+#    <details><summary>What to expect</summary>Exercise 7 removes the critic's bias towards the agent's own action, exercise 8 the saturated decision; together they are `twin_min_invert_linear`, the library's default (`AgentDecisionDDPG()` with no preset), confirmed on held-out seeds.</details>
 # 10. **The rest of TD3.** Set `agent_algo = "td3"` with `agent_critics = 2` and `decision_gradient = "inverting_linear"`.
 #    TD3 adds two things to exercise 9: noise on the target action and an actor updated every second step.
 #    *Predict:* does the agent share settle sooner, or later? *Look at:* the agent share in the log against exercise 9.
 #    (This is `td3_invert_linear`, the screen's first choice; notebook 09 shows it on held-out seeds.)
+#
+#    <details><summary>What to expect</summary>Compare the two logs; at this budget one seed shows little, so run both twice. `td3_invert_linear` was the screen's first choice and beat π^b on every held-out seed, as did exercise 9's form.</details>
 # 11. **A peer: residual RL.** Set `switch = "residual"`. This is not shadow mode: there is no switch, the agent
 #    learns a correction $a^r$ and the system runs $\mathrm{clip}(a^b + a^r)$ at every step (Johannink et al.
 #    2019). The correction starts at zero, so the untrained agent runs the baseline exactly. *Predict:* does the
 #    regret early in training stay near 0, as with the Q switch? On the stuck scenario, $a^b$ points straight into
 #    the wall: can a learned correction get around it in this budget? *Look at:* the regret in the log and the
 #    deployed path, against the Q switch's. (Notebook 10 sets the shipped residual runs beside shadow mode.)
+#
+#    <details><summary>What to expect</summary>The correction starts at zero, so early regret stays near 0 as with the Q switch; a^b points into the wall on the stuck scenario, and at this budget the correction rarely gets around it (the shipped residual runs do not on the sparse task).</details>
 # 12. **A peer: jump-start RL.** Set `switch = "jsrl"` (Uchendu et al. 2023, with the random horizon). The same
 #    baseline prefix as shadow mode, $h \sim U\{0..\text{prefix\_high}\}$, but two things differ: the baseline's
 #    prefix steps go into the replay buffer, and what is deployed is the agent alone, with no baseline and no
 #    switch. *Predict:* during training the agent acts after the prefix in every episode; is the regret in the log
 #    closer to exercise 11's or to the Q switch's? Does the agent alone get around the wall? *Look at:* the regret
 #    and the deployed path (all orange: the agent acts at every step).
+#
+#    <details><summary>What to expect</summary>The agent acts after the prefix in every episode and is deployed alone, so its regret is closer to plain RL's than to the Q switch's, and at this budget the agent alone rarely gets around the wall.</details>

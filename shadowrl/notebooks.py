@@ -193,15 +193,70 @@ def regenerate(
     if failures:
         console.log(f"[red]{len(failures)} notebook(s) failed: {', '.join(failures)}[/red]")
         return 1
-    from shadowrl.report.document import writes_readme
+    from shadowrl.report.document import report_path, writes_readme
 
+    if not notebooks:
+        from shadowrl.report import readme
+
+        readme.fill_reproduction(os.path.join(params["figures_dir"], "tables"), profile.name, report_path(profile.reference, params["figures_dir"]))
     if not notebooks and writes_readme(profile, params["figures_dir"]):
         from shadowrl.report import readme
 
         readme.update(os.path.join(params["figures_dir"], "tables"), profile.name)
-        console.log("README.md: generated numbers rewritten from figures/tables/")
+        readme.update_using(os.path.join(params["figures_dir"], "tables"))
+        console.log("README.md and docs/using.md: generated numbers rewritten from figures/tables/")
+        ship_executed(out_dir, EXECUTED_DIR, {params["data_dir"]: "../data", params["figures_dir"]: "../figures"})
+        console.log(f"executed copies with their outputs: {os.path.relpath(EXECUTED_DIR, os.getcwd())}")
     console.log(f"all {len(paths)} notebooks done; figures in {params['figures_dir']}")
     return 0
+
+
+EXECUTED_DIR = os.path.join(NOTEBOOK_DIR, "executed")
+"""Where ``make figures`` ships the executed figure notebooks, outputs and all, so a reader on a code host sees them."""
+VOLATILE_METADATA = ("papermill", "execution")
+"""Per-run metadata papermill and nbclient write (timestamps, durations): dropped, so a second run writes the same bytes."""
+
+
+def scrubbed(path: str, paths: dict[str, str]) -> Any:
+    """An executed notebook as shipped: no per-run metadata, and every absolute path in ``paths`` (data and figures
+    folders) written as the relative path a reader's checkout has. papermill's injected-parameters cell goes when it
+    only restates the parameters cell's defaults with absolute paths."""
+    import nbformat
+
+    nb = nbformat.read(path, as_version=4)
+    for key in VOLATILE_METADATA:
+        nb.metadata.pop(key, None)
+    cells = []
+    for cell in nb.cells:
+        for key in VOLATILE_METADATA:
+            cell.metadata.pop(key, None)
+        cells.append(cell)
+    nb.cells = cells
+    text = nbformat.writes(nb)
+    for absolute, relative in sorted(paths.items(), key=lambda kv: -len(kv[0])):
+        text = text.replace(absolute, relative)
+    nb = nbformat.reads(text, as_version=4)
+    defaults = next((c.source for c in nb.cells if "parameters" in c.metadata.get("tags", [])), "")
+    injected = [c for c in nb.cells if "injected-parameters" in c.metadata.get("tags", [])]
+    if injected and all(line in defaults.splitlines() for line in injected[0].source.splitlines() if line and not line.startswith("#")):
+        nb.cells = [c for c in nb.cells if c is not injected[0]]
+    return nb
+
+
+def ship_executed(build_dir: str, dest: str, paths: dict[str, str]) -> list[str]:
+    """Write each executed notebook of ``build_dir`` to ``dest``, :func:`scrubbed`; returns the written paths."""
+    import nbformat
+
+    os.makedirs(dest, exist_ok=True)
+    written = []
+    for src in sorted(glob.glob(os.path.join(build_dir, "[0-9][0-9]_*.ipynb"))):
+        out = os.path.join(dest, os.path.basename(src))
+        text = nbformat.writes(scrubbed(src, paths))
+        with open(out + ".part", "w") as f:
+            f.write(text if text.endswith("\n") else text + "\n")
+        os.replace(out + ".part", out)
+        written.append(out)
+    return written
 
 
 IOPUB_TIMEOUT_S = 60

@@ -254,3 +254,28 @@ def test_a_claim_on_fewer_seeds_than_planned_waits_unless_the_rest_cannot_change
     assert claim([True] * 4, 5, across=True).possible_verdicts() == {"reproduced", "partly"}  # the condition across seeds may yet fail
     assert claim([True] * 5, 5).status() == claim([True] * 5, None).status() == "reproduced"
     assert claim([False, False], 5).possible_verdicts() == {"partly", "not reproduced"}  # 3 seeds to come cannot make 4 of 5
+
+
+def test_a_default_column_never_reads_a_paper_reading_arm():
+    """The "does not quite reach" row compares the two defaults (issue 40): the agent-decision arm the paper reads
+    (λ = 2, a tanh decision) is refused, and the held-out defaults give the comparison on the same seeds."""
+    from shadowrl.experiments import profiles
+    from shadowrl.report import reproduction
+
+    paper_ad = profiles.load("reduced").config("agent_decision_sparse_eps002_lam2")
+    default_q = profiles.load("q_heldout").config("q_switch_sparse_eps002")
+    default_ad = profiles.load("ad_confirm").config("agent_decision_sparse_eps002_lam2-twin_min_invert_linear")
+    with pytest.raises(ValueError, match="not the package's default 'agent' learner"):
+        reproduction.check_default_arm(paper_ad)
+    with pytest.raises(ValueError, match="not the package's default 'q' learner"):
+        reproduction.check_default_arm(profiles.load("reduced").config("q_switch_plain_sparse_eps002"))
+    rows = []
+    for seed in range(5):
+        for exp, ret in ((default_q.name, 400.0 + seed), (default_ad.name, 470.0)):
+            rows += [{"experiment": exp, "seed": seed, "timesteps": 100, "policy": "combined", "return_mean": ret},
+                     {"experiment": exp, "seed": seed, "timesteps": 100, "policy": "baseline", "return_mean": 200.0}]
+    df = pd.DataFrame(rows)
+    claim = reproduction.defaults_reach_claim(df, default_q, default_ad)
+    assert claim.verdict() == "reproduced" and "agent decision 470.0" in claim.measured
+    with pytest.raises(ValueError, match="not the package's default"):
+        reproduction.defaults_reach_claim(df.replace(default_ad.name, paper_ad.name), default_q, paper_ad)

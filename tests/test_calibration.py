@@ -86,15 +86,3 @@ def test_the_reading_waits_while_a_verdict_is_open():
     open_table = table[~((table.experiment == calibration.Q_SWITCH) & (table.seed == 7))]
     assert calibration.possible_verdicts(open_table, calibration.Q_SWITCH) == {"below the paper", "partly"}
     assert calibration.reading(open_table).startswith("What the verdicts say is read once both are final")
-
-
-def test_the_readme_row_carries_each_verdict_from_the_written_table(tmp_path):
-    from shadowrl.report import analysis, readme
-
-    assert readme.calibration_rows(str(tmp_path)) == []  # nothing before the section has written its table
-    table = _both(ABOVE, BELOW)
-    analysis.write_table(calibration.verdict_table(table), "calibration_verdicts", str(tmp_path))
-    [(what, value)] = readme.calibration_rows(str(tmp_path))
-    assert what.startswith("calibration to 3·10⁵ steps")
-    assert (f"`{calibration.AGENT}` against the paper's Fig. 2 π^a, dense ε = 0.2: above the paper; "
-            f"`{calibration.Q_SWITCH}` against the paper's Fig. 4 π^c, plain Q rule: below the paper") in value

@@ -74,3 +74,58 @@ def test_obs_rescale_doc_table_is_the_comparison_output(monkeypatch):
     out = _run_script("compare_profiles.py", "--profiles", "reduced", "obs_rescale", "--step", "50000",
                       "--experiments", "agent_decision_dense_eps02", "agent_only_dense_eps002")
     _check("docs/decisions.md", out, key_cells=2, minimum=4)
+
+
+def _defaults_table() -> list[dict[str, str]]:
+    text = open(os.path.join(ROOT, "docs", "using.md")).read()
+    section = text.split("## Every default, and its evidence", 1)[1].split("\n## ", 1)[0]
+    rows = _rows(section)
+    header, body = rows[0], rows[1:]
+    return [dict(zip(header, r)) for r in body]
+
+
+def test_every_default_in_using_md_is_the_code_s():
+    """docs/using.md's defaults table against the signatures, and each preset-filled value against a learner built
+    with the default preset (issue 40): a changed default that the document does not follow fails here."""
+    import ast
+    import inspect
+    import re
+
+    import gymnasium as gym
+    import numpy as np
+
+    import shadowrl
+
+    def controller(obs):
+        return np.zeros((len(obs), 1))
+
+    rows = _defaults_table()
+    assert len(rows) >= 20, len(rows)
+    q = shadowrl.ShadowDDPG("MlpPolicy", shadowrl.make_shadow_env(gym.make("Pendulum-v1"), controller), baseline=controller)
+    ad_env = shadowrl.make_shadow_env(gym.make("Pendulum-v1"), controller, switch="agent")
+    ad = shadowrl.AgentDecisionDDPG("MlpPolicy", ad_env)
+    built = {"q": {"q_bootstrap": q.q_rule.bootstrap, "q_reduction": q.q_rule.reduction, "q_margin": q.q_rule.margin,
+                   "q_critic": q.q_rule.critic, 'policy_kwargs["n_critics"]': q.critic.n_critics},
+             "agent": {"decision_gradient": ad.decision_gradient, 'policy_kwargs["n_critics"]': ad.critic.n_critics}}
+    for row in rows:
+        names = re.findall(r"`(\w+)`", row["class or function"])
+        argument = row["argument"].strip("`")
+        literals = re.findall(r"`([^`]+)`", row["default"])
+        assert names and literals, row
+        for name in names:
+            obj = getattr(shadowrl, name)
+            params = inspect.signature(obj).parameters
+            if argument.startswith("policy_kwargs"):
+                assert params["policy_kwargs"].default is None, (name, argument)
+            else:
+                assert argument in params, f"docs/using.md names {name}({argument}), which the code lacks"
+                default = params[argument].default
+                shown = literals[0]
+                if shown.endswith("()"):
+                    assert repr(default) == repr(getattr(shadowrl, shown[:-2])()), (name, argument, default)
+                else:
+                    assert default == ast.literal_eval(shown), f"{name}({argument}) defaults to {default!r}, docs/using.md says {shown}"
+            if "(preset)" in row["default"]:
+                switch = "q" if name.startswith("Shadow") else "agent"
+                if name in ("ShadowDDPG", "AgentDecisionDDPG"):
+                    assert built[switch][argument] == ast.literal_eval(literals[1]), (name, argument, built[switch][argument])

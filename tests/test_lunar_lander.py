@@ -569,20 +569,20 @@ def test_only_a_task_whose_starts_are_reset_seeds_can_be_measured_again(tmp_path
 
 
 def test_the_readme_evaluates_a_shipped_pi_c_again_on_a_new_test_set(capsys):
-    """The README's example, as it stands but on 2 episodes: a shipped shadow-arm model flies a test set of its
+    """docs/using.md's example, as it stands but on 2 episodes: a shipped shadow-arm model flies a test set of its
     own choosing, and a bad test-set size names the field."""
     import re
 
     from shadowrl.report.models import evaluate_combined
 
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    text = open(os.path.join(root, "README.md")).read()
+    text = open(os.path.join(root, "docs", "using.md")).read()
     block = re.search(r"<!-- BEGIN example: saved-pi-c -->\n```python\n(.*?)```\n<!-- END example: saved-pi-c -->", text, re.S)
-    assert block, "README.md lost its saved-π^c example"
+    assert block, "docs/using.md lost its saved-π^c example"
     code = block.group(1)
     assert "episodes=20)" in code and '"data"' in code
     namespace: dict = {}
-    exec(compile(code.replace("episodes=20)", "episodes=2)").replace('"data"', repr(os.path.join(root, "data"))), "README.md", "exec"), namespace)
+    exec(compile(code.replace("episodes=20)", "episodes=2)").replace('"data"', repr(os.path.join(root, "data"))), "docs/using.md", "exec"), namespace)
     pi_c, pi_b = namespace["pi_c"], namespace["pi_b"]
     assert pi_c["episodes"] == pi_b["episodes"] == 2 and 0.0 <= pi_c["agent_share"] <= 1.0 and pi_b["agent_share"] == 0.0
     assert np.isfinite([pi_c["return_mean"], pi_b["return_mean"]]).all()

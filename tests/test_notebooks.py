@@ -164,3 +164,20 @@ def test_regeneration_waits_for_a_slow_cells_output(tmp_path, monkeypatch):
     monkeypatch.setattr(pm, "execute_notebook", lambda src, out, **kw: seen.update(kw))
     code = notebooks.regenerate(notebooks=["01"], data_dir=str(tmp_path), build_dir=str(tmp_path / "build"), figures_dir=str(tmp_path / "fig"))
     assert code == 0 and seen["iopub_timeout"] == notebooks.IOPUB_TIMEOUT_S >= 60
+
+
+def test_shipping_an_executed_notebook_twice_writes_the_same_bytes(tmp_path):
+    """The executed copies carry no per-run metadata, so a second `make figures` leaves git status clean (issue 40):
+    scrubbing a shipped copy again changes no byte, and no shipped copy names this checkout's absolute path."""
+    import glob
+
+    from shadowrl.notebooks import EXECUTED_DIR, ship_executed
+
+    shipped = sorted(glob.glob(os.path.join(EXECUTED_DIR, "*.ipynb")))
+    assert len(shipped) == 11
+    root = os.path.dirname(EXECUTED_DIR.rstrip(os.sep))
+    again = ship_executed(EXECUTED_DIR, str(tmp_path), {os.path.join(root, "..", "data"): "../data"})
+    for src, out in zip(shipped, again):
+        text = open(src).read()
+        assert open(out).read() == text, os.path.basename(src)
+        assert os.path.dirname(root) not in text and '"papermill"' not in text and '"execution"' not in text

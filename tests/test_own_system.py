@@ -1,4 +1,4 @@
-"""The README's own-system example, run as it stands on a system that is not reach-avoid (Pendulum + PD)."""
+"""docs/using.md's own-system example, run as it stands on a system that is not reach-avoid (Pendulum + PD)."""
 
 import os
 import re
@@ -25,9 +25,9 @@ below pi^b (-1,259 against -1,134); at 5,000, pi^b -1,134, Q switch -546, agent 
 
 
 def _example() -> str:
-    text = open(os.path.join(ROOT, "README.md")).read()
+    text = open(os.path.join(ROOT, "docs", "using.md")).read()
     block = re.search(r"<!-- BEGIN example: own-system -->\n```python\n(.*?)```\n<!-- END example: own-system -->", text, re.S)
-    assert block, "README.md lost its own-system example"
+    assert block, "docs/using.md lost its own-system example"
     return block.group(1)
 
 
@@ -35,7 +35,7 @@ def test_readme_example_ends_with_pi_c_at_or_above_pi_b_for_both_switches():
     code = _example()
     assert re.search(r"^STEPS = 10_000$", code, re.M)
     namespace: dict = {}
-    exec(compile(code.replace("STEPS = 10_000", f"STEPS = {TEST_STEPS}"), "README.md", "exec"), namespace)
+    exec(compile(code.replace("STEPS = 10_000", f"STEPS = {TEST_STEPS}"), "docs/using.md", "exec"), namespace)
     returns = namespace["returns"]
     assert returns["Q switch"] >= returns["baseline"], returns
     assert returns["agent decision"] >= returns["baseline"], returns
@@ -158,7 +158,7 @@ def test_the_default_rule_says_whether_the_fix_needs_td3():
 
 
 def test_readme_example_uses_the_form_the_rule_chose():
-    """The README's own-system example shows the agent-decision class that the shipped runs make the default."""
+    """docs/using.md's own-system example shows the agent-decision class that the shipped runs make the default."""
     from shadowrl.report import own_system, variant_confirmation
 
     data_dir = os.path.join(ROOT, "data")

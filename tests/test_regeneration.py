@@ -69,6 +69,33 @@ def test_readme_numbers_are_the_tables(regenerated):
         committed = f.read()
     fresh = readme.render(committed, readme.blocks(str(regenerated / "figures" / "tables"), profiles.SHIPPED_PROFILE))
     assert_same_document(fresh, committed, "README.md's generated blocks")
+    with open(readme.USING) as f:
+        committed = f.read()
+    fresh = readme.render(committed, {"harm": readme.harm_block(str(regenerated / "figures" / "tables"))})
+    assert_same_document(fresh, committed, "docs/using.md's generated block")
+
+
+def test_every_study_file_regenerates(regenerated):
+    """REPRODUCTION.md's studies, one generated file each under reproduction/ (issue 40)."""
+    committed_dir, fresh_dir = os.path.join(ROOT, "reproduction"), regenerated / "reproduction"
+    committed, fresh = sorted(os.listdir(committed_dir)), sorted(os.listdir(fresh_dir))
+    assert committed == fresh and len(committed) >= 7, (committed, fresh)
+    for name in committed:
+        assert_same_document((fresh_dir / name).read_text(), open(os.path.join(committed_dir, name)).read(), f"reproduction/{name}")
+
+
+def test_the_documents_put_the_findings_first():
+    """The README is read in two minutes and REPRODUCTION.md opens with its summary (issue 40): sizes and order."""
+    readme_text = open(readme.README).read()
+    assert len(readme_text.encode()) <= 8_000
+    first = "\n".join(readme_text.splitlines()[:60])
+    for needed in ("<!-- BEGIN generated: verdict -->", "<!-- BEGIN generated: findings -->", "<!-- BEGIN generated: claims -->",
+                   "make figures", "make test", "![", "REPRODUCTION.md", "docs/using.md", "00_tutorial"):
+        assert needed in first, needed
+    report = open(os.path.join(ROOT, "REPRODUCTION.md")).read()
+    assert len(report.encode()) <= 30_000
+    summary = report.split("<!-- BEGIN generated: summary -->", 1)[1].split("<!-- END generated: summary -->", 1)[0]
+    assert 500 < len(summary.encode()) <= 3_000 and report.index("## Summary") < report.index("## The claims")
 
 
 def test_the_comparison_catches_a_changed_word_and_a_changed_number():
@@ -77,3 +104,38 @@ def test_the_comparison_catches_a_changed_word_and_a_changed_number():
         assert_same_document("goal rate 0.55 (reproduced)", "goal rate 0.55 (partly)", "a verdict")
     with pytest.raises(AssertionError, match="a number changed"):
         assert_same_document("above π^b in 4 of 5 seeds", "above π^b in 5 of 5 seeds", "a count")
+
+
+def _outputs(nb) -> tuple[list[str], list[int]]:
+    """Per code cell: its text outputs joined, and how many images it shows."""
+    texts, images = [], []
+    for cell in nb.cells:
+        if cell.cell_type != "code":
+            continue
+        parts = []
+        for o in cell.get("outputs", []):
+            data = o.get("data", {})
+            parts.append(str(o.get("text", "")) + str(data.get("text/markdown", "")) + ("" if "image/png" in data else str(data.get("text/plain", ""))))
+        texts.append("".join(parts))
+        images.append(sum("image/png" in o.get("data", {}) for o in cell.get("outputs", [])))
+    return texts, images
+
+
+def test_the_shipped_executed_notebooks_are_what_the_main_job_makes(regenerated):
+    """notebooks/executed/ holds the main job's executed notebooks (issue 40): the same cells, the same text outputs
+    (numbers within the stated tolerance) and the same figures, and nothing that changes from one run to the next."""
+    from shadowrl.notebooks import EXECUTED_DIR, VOLATILE_METADATA, scrubbed
+
+    shipped = sorted(os.listdir(EXECUTED_DIR))
+    build = regenerated / "build" / profiles.SHIPPED_PROFILE
+    assert shipped == sorted(p.name for p in build.glob("[0-9][0-9]_*.ipynb")) and len(shipped) == 11
+    import nbformat
+
+    for name in shipped:
+        committed = nbformat.read(os.path.join(EXECUTED_DIR, name), as_version=4)
+        fresh = scrubbed(str(build / name), {os.path.join(ROOT, "data"): "../data", str(regenerated / "figures"): "../figures"})
+        assert [c.source for c in fresh.cells] == [c.source for c in committed.cells], name
+        (fresh_text, fresh_images), (text, images) = _outputs(fresh), _outputs(committed)
+        assert fresh_images == images and sum(images) + len("".join(text)) > 0, name
+        assert_same_document("\n".join(fresh_text), "\n".join(text), f"notebooks/executed/{name}")
+        assert not any(k in committed.metadata for k in VOLATILE_METADATA) and "/tmp" not in open(os.path.join(EXECUTED_DIR, name)).read()

@@ -251,8 +251,8 @@ def test_a_variant_ranked_below_two_complete_ties_is_out_of_reach():
     assert table.loc["below", "stage"].startswith("passed the probe")
 
 
-def test_findings_and_readme_name_the_stages(tmp_path):
-    from shadowrl.report import findings, readme
+def test_findings_name_the_stages():
+    from shadowrl.report import findings
 
     ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
     rows = _full("leader", ranked) + _variant("one_of_two", {(DENSE, 0): 0.9, (LAM2, 0): 0.5}) + _full(CONTROL, set())
@@ -263,19 +263,6 @@ def test_findings_and_readme_name_the_stages(tmp_path):
     assert "The screen is finished" not in text  # `fresh` is still open
     finished = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "one_of_two"])
     assert "The screen is finished; its rule chose `leader` for confirmation" in findings.screening_findings(finished, "note").data
-    (tmp_path / "screening_ad_screen.csv").write_text(table.to_csv(index=False))
-    rows = dict(readme.screening_rows(str(tmp_path)))
-    screen = rows["agent-decision screen (seeds 0-2)"]
-    assert "3 readings" in screen and "1 complete, 0 dropped at the probe, 1 out of reach" in screen
-    assert screen.endswith("qualified: `leader`.") and len(rows) == 1  # no confirmation table yet
-    (tmp_path / "screening_ad_screen.csv").write_text(finished.to_csv(index=False))
-    assert dict(readme.screening_rows(str(tmp_path)))["agent-decision screen (seeds 0-2)"].endswith("`leader`. Its rule chose `leader`.")
-    (tmp_path / "screening_ad_screen.csv").write_text(table.to_csv(index=False))
-    pd.DataFrame([{"variant": "leader", "experiment": DENSE, "seeds": 5, "π^c goal rate": "0.90 ± 0.05", "π^b goal rate": 0.47,
-                   "seeds above π^b": "4 of 5"}]).to_csv(tmp_path / "confirmation_ad_confirm.csv", index=False)
-    rows = dict(readme.screening_rows(str(tmp_path)))
-    assert rows["agent decision `leader`, held-out seeds 5-9"] == f"π^c above π^b in {DENSE}: 4 of 5 seeds (0.90 ± 0.05 against 0.47); 5 runs"
-
 
 def test_readings_table_names_each_reading_and_whether_it_is_finished(tmp_path):
     import yaml

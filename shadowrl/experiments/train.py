@@ -54,10 +54,9 @@ def training_env(config: ExperimentConfig, baseline: Optional[ControllerLike] = 
     if config.peer == "residual":
         return DummyVecEnv([lambda: Monitor(ResidualWrapper(BaselinePrefix(make_env(), baseline, config.t_train_dist), baseline, config.residual_scale))])
     record = stores_prefix(config)
-    return DummyVecEnv([lambda: make_shadow_env(
-        make_env(), baseline, config.switch, config.t_train_dist, config.eta, config.lam, record_prefix=record,
-        decision_rule=config.decision_rule, decision_map=config.decision_map,
-    )])
+    agent_options = ({"eta": config.eta, "lam": config.lam, "decision_rule": config.decision_rule, "decision_map": config.decision_map}
+                     if config.switch == "agent" else {})
+    return DummyVecEnv([lambda: make_shadow_env(make_env(), baseline, config.switch, config.t_train_dist, record_prefix=record, **agent_options)])
 
 
 def exploration_sigma(config: ExperimentConfig, n_actions: int) -> np.ndarray:

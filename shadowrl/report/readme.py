@@ -1,8 +1,8 @@
-"""The README's numbers, generated from the tables so they cannot go stale.
+"""The findings-first numbers: the README's verdict, findings and claims, and REPRODUCTION.md's summary.
 
 The README holds blocks between ``<!-- BEGIN generated: NAME -->`` and ``<!-- END generated: NAME -->``;
-:func:`update` rewrites each block from the shipped tables in ``figures/tables/`` (notebook 08 calls
-it for the shipped profile), and ``tests/test_regeneration.py`` checks that the committed README
+:func:`update` rewrites each block from the shipped tables in ``figures/tables/`` (the main job calls it last,
+once every notebook has written its tables), and ``tests/test_regeneration.py`` checks that the committed README
 equals what the tables give. Text outside the blocks is hand-written and carries no numbers.
 """
 
@@ -25,101 +25,6 @@ def _read(tables_dir: str, name: str) -> pd.DataFrame:
 VERDICTS = ("reproduced", "partly", "not reproduced", "contradicted")
 
 
-def _verdict_counts(column: pd.Series) -> str:
-    words = column[column != "—"].str.split(":").str[0]
-    counts = words.value_counts()
-    return ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICTS) + f" (of {len(words)})"
-
-
-def status_block(tables_dir: str, profile: str) -> str:
-    """The status table: what ships, the verdicts under each reading, and the headline numbers of each switch."""
-    compute = _read(tables_dir, "compute")
-    total = compute[compute.experiment == "TOTAL"].iloc[0]
-    summary = _read(tables_dir, "reproduction_summary")
-    perf = _read(tables_dir, "final_performance").set_index(["experiment", "policy"])
-    q = perf.loc[("q_switch_sparse_eps002", "combined")]
-    plain = perf.loc[("q_switch_plain_sparse_eps002", "combined")]
-    base = perf.loc[("q_switch_sparse_eps002", "baseline")]
-    ad = perf.loc[("agent_decision_sparse_eps002_lam2", "combined")]
-    rows = [
-        ("shipped results", f"profile `{profile}`: {int(total.runs)} runs of {int(total.steps_per_run):,} steps, {total.core_hours:.1f} core-hours "
-                            "from their `meta.json` (the paper trains 8·10⁵ steps)"),
-        ("the paper's claims, its literal reading", _verdict_counts(summary["verdict, the paper's reading"])),
-        ("the paper's claims, the package's default", _verdict_counts(summary["verdict, the package's default"])),
-        ("Q switch, default rule (sparse ε=0.02)", f"π^c goal rate {q['goal rate']} against π^b's {base['goal rate'].split(' ')[0]}; agent share "
-                                                   f"{q['agent share']} of the test steps (the paper: under 0.1)"),
-        ("Q switch, the paper's plain rule", f"π^c goal rate {plain['goal rate']}"),
-        ("agent decision, the paper's reading (λ=2)", f"π^c goal rate {ad['goal rate']} (the decision freezes: REPRODUCTION.md, seed by seed)"),
-    ]
-    rows += screening_rows(tables_dir) + calibration_rows(tables_dir)
-    body = "\n".join(f"| {what} | {value} |" for what, value in rows)
-    return "| | |\n|:--|:--|\n" + body + "\n\nThe claims one by one: REPRODUCTION.md, \"In short\"."
-
-
-def screening_rows(tables_dir: str) -> list[tuple[str, str]]:
-    """Where the agent-decision screen and its held-out confirmation stand (notebook 09's tables), or nothing."""
-    path = os.path.join(tables_dir, "screening_ad_screen.csv")
-    if not os.path.exists(path):
-        return []
-    df = pd.read_csv(path)
-    if "stage" not in df:
-        return []
-    variants = df[df.stage != "control"]
-    qualified = list(variants[variants.qualifies].variant)
-    complete = int((variants.stage == "complete").sum())
-    dropped = int(variants.stage.str.startswith("dropped").sum())
-    reach = int(variants.stage.str.startswith("out of reach").sum())
-    screen = (f"{len(variants)} readings, {int(variants.runs.sum())} runs (notebook 09): {complete} complete, {dropped} dropped at the probe"
-              + (f", {reach} out of reach of the complete leader" if reach else "") + "; qualified: "
-              + (", ".join(f"`{v}`" for v in qualified) if qualified else "none yet") + "." + _choice(df))
-    return [("agent-decision screen (seeds 0-2)", screen.strip())] + confirmation_rows(tables_dir)
-
-
-def calibration_rows(tables_dir: str) -> list[tuple[str, str]]:
-    """The calibration past 10⁵ steps (issue 25): each experiment's verdict against the paper's curve, or nothing yet."""
-    path = os.path.join(tables_dir, "calibration_verdicts.csv")
-    if not os.path.exists(path):
-        return []
-    df = pd.read_csv(path)
-    return [("calibration to 3·10⁵ steps (held-out seeds 5-7)",
-             "; ".join(f"`{r.experiment}` against the paper's {r['paper curve']}: {r.verdict}" for _, r in df.iterrows())
-             + " (REPRODUCTION.md, \"Calibration past 10⁵ steps\")")]
-
-
-def _choice(table: pd.DataFrame) -> str:
-    """Once the screen is finished: the variant(s) its rule chose (``table``: the screen's summary, as written)."""
-    from shadowrl.report import screening
-
-    chosen = screening.final_choice(table)
-    if chosen is None:
-        return ""
-    return (f" Its rule chose {' and '.join(f'`{v}`' for v in chosen)}." if chosen else " No variant qualifies.")
-
-
-def confirmation_rows(tables_dir: str) -> list[tuple[str, str]]:
-    """One row per variant of the held-out confirmation (notebook 09's ``confirmation_ad_confirm`` table)."""
-    path = os.path.join(tables_dir, "confirmation_ad_confirm.csv")
-    if not os.path.exists(path):
-        return []
-    df = pd.read_csv(path)
-    rows = []
-    for variant, g in df.groupby("variant", sort=False):
-        counts = "; ".join(f"{e}: {k} seeds ({c} against {b:.2f})"
-                           for e, k, c, b in zip(g.experiment, g["seeds above π^b"], g["π^c goal rate"], g["π^b goal rate"]))
-        rows.append((f"agent decision `{variant}`, held-out seeds 5-9", f"π^c above π^b in {counts}; {int(g.seeds.sum())} runs"))
-    return rows
-
-
-def baseline_block(tables_dir: str) -> str:
-    """The table of the baseline's goal rate per epsilon."""
-    df = _read(tables_dir, "baseline_goal_rates")
-    rows = "\n".join(f"| {r.epsilon:g} | {r.goal_rate:.2f} | {r.return_mean:.1f} |" for r in df.itertuples())
-    blocked = 1 - float(df.goal_rate.iloc[0])
-    return (f"| ε | goal rate of the go-to-goal baseline | mean return |\n|---|---|---|\n{rows}\n\n"
-            f"The baseline lands exactly on the goal whenever nothing blocks it, so ε does not change its goal rate;\n"
-            f"it fails in the {blocked:.0%} of scenarios where the obstacle is in its way.")
-
-
 def peers_block(tables_dir: str) -> str:
     """Which method wins on what, from the peers notebook's generated summary."""
     with open(os.path.join(tables_dir, "peers_summary.md")) as f:
@@ -135,28 +40,99 @@ def peers_block(tables_dir: str) -> str:
             f"\"What H = 50 means on this task\"; table `figures/tables/{HORIZON_FOLLOWUP_PROFILE}.md`):\n\n" + followup)
 
 
-def _summary_block(tables_dir: str, name: str, missing: str) -> str:
-    """A generated summary of ``tables_dir`` (``NAME_summary.md``), or ``missing`` before it exists."""
-    path = os.path.join(tables_dir, f"{name}_summary.md")
+PAPER_STEPS = 800_000
+"""The paper's budget per run (its figures' last evaluation is at 7.8·10⁵ steps)."""
+
+
+def _counts(column: pd.Series) -> dict[str, int]:
+    words = column[column != "—"].str.split(":").str[0]
+    return {v: int((words == v).sum()) for v in VERDICTS} | {"of": int(len(words))}
+
+
+def verdict_block(tables_dir: str, profile: str) -> str:
+    """The README's one-line verdict: how many claims each reading reproduces, at which fraction of the paper's budget."""
+    summary = _read(tables_dir, "reproduction_summary")
+    total = _read(tables_dir, "compute").query("experiment == 'TOTAL'").iloc[0]
+    literal, default = _counts(summary["verdict, the paper's reading"]), _counts(summary["verdict, the package's default"])
+    held = literal["reproduced"] + literal["partly"] + default["reproduced"] + default["partly"]
+    word = "Reproduced" if literal["reproduced"] == literal["of"] else "Partly reproduced" if held else "Not reproduced"
+    fraction = PAPER_STEPS // int(total.steps_per_run)
+    return (f"**{word}, at 1/{fraction} of the paper's budget.** The paper's literal reading reproduces {literal['reproduced']} of the "
+            f"{literal['of']} claims it can be judged on ({literal['partly']} partly, {literal['contradicted']} contradicted); the package's "
+            f"defaults reproduce {default['reproduced']} of {default['of']} ({default['partly']} partly, {default['contradicted']} contradicted). "
+            f"Profile `{profile}`: {int(total.runs)} runs of {int(total.steps_per_run):,} steps.")
+
+
+def findings_block(tables_dir: str) -> str:
+    """Five findings, each with its number, read from the generated tables."""
+    perf = _read(tables_dir, "final_performance").set_index(["experiment", "policy"])
+    q, base = perf.loc[("q_switch_sparse_eps002", "combined")], perf.loc[("q_switch_sparse_eps002", "baseline")]
+    plain = perf.loc[("q_switch_plain_sparse_eps002", "combined")]
+    ad_paper = perf.loc[("agent_decision_sparse_eps002_lam2", "combined")]
+    peers = _read(tables_dir, "peers").set_index(["setting", "arm"])
+    q_seeds = peers.loc[("sparse ε=0.02", "shadow mode, Q switch (default rule)"), "seeds above π^b"]
+    confirm = _read(tables_dir, "confirmation_ad_confirm")
+    variant = _read(tables_dir, "library_defaults").set_index("switch").loc["agent", "variant"]
+    ad = confirm[(confirm.variant == variant) & (confirm.experiment == "agent_decision_sparse_eps002_lam2")]
+    ad_text = (f"agent decision's default form (`{variant}`) {ad.iloc[0]['π^c goal rate']} against π^b's {ad.iloc[0]['π^b goal rate']:.2f} "
+               f"on held-out seeds ({ad.iloc[0]['seeds above π^b']} seeds above π^b)") if len(ad) else "agent decision's default: no held-out runs yet"
+    calib = _read(tables_dir, "calibration_verdicts").set_index("experiment")
+    agent_only = calib.loc["agent_only_dense_eps02", "verdict"] if "agent_only_dense_eps02" in calib.index else "not calibrated yet"
+    findings = [
+        f"**The paper's literal readings fail at our budget.** The plain Q rule's π^c reaches the goal in {plain['goal rate']} of test "
+        f"episodes and the tanh agent decision's (λ = 2) in {ad_paper['goal rate']}, against π^b's {base['goal rate'].split(' ')[0]} "
+        "(sparse reward, ε = 0.02).",
+        f"**Two fixes make both switches beat π^b.** The Q switch whose critic values the combined policy, with twin critics, "
+        f"reaches the goal in {q['goal rate']} of test episodes against π^b's {base['goal rate'].split(' ')[0]} ({q_seeds} seeds above "
+        f"π^b); {ad_text}.",
+        f"**\"Over 90 % baseline steps\" is not reached.** The default Q switch hands the agent {q['agent share']} of π^c's test steps "
+        "(the paper: under 0.1).",
+        f"**Our agent alone learns faster than the paper's** (calibration to 3·10⁵ steps: {agent_only}), so every verdict compares "
+        "against a stronger agent-only run than the paper's.",
+        lunar_finding(tables_dir),
+    ]
+    return "\n".join(f"{i}. {text}" for i, text in enumerate(findings, 1))
+
+
+HARM_TITLE = "Where π^b is already good, shadow mode as written does harm"
+
+
+def lunar_finding(tables_dir: str) -> str:
+    """Finding 5: shadow mode where π^b is already good (the lunar lander in calm air), from its tables."""
+    return f"**{HARM_TITLE}** {lunar_evidence(tables_dir)}"
+
+
+def lunar_evidence(tables_dir: str) -> str:
+    """The calm-air lander's numbers behind finding 5."""
+    path = os.path.join(tables_dir, "lunar_lander_calm.csv")
     if not os.path.exists(path):
-        return missing
-    with open(path) as f:
-        return f.read().strip()
+        return "(the lunar lander in calm air): no runs yet."
+    calm = pd.read_csv(path).set_index("arm")
+    paired = pd.read_csv(os.path.join(tables_dir, "lunar_lander_calm_paired.csv"))
+    ad_arm = next(a for a in calm.index if a.startswith("agent decision"))
+    q_arm = next(a for a in calm.index if a.startswith("Q switch"))
+    ad_paired = paired[paired.arm == ad_arm]
+    losses = int((ad_paired.reading == "loss").sum())
+    crashes = calm.loc[ad_arm, "training crashes (π^b on the same starts)"]
+    acted = paired[paired.arm == q_arm]["episodes the agent acted in"].str.split(" of ").str[0].astype(int)
+    return (f"(the lunar lander in calm air). Agent decision "
+            f"deploys {calm.loc[ad_arm, 'deployed return'].split(' ')[0]} against π^b's {calm.loc[ad_arm, 'π^b return'].split(' ')[0]}, "
+            f"a paired loss in {losses} of {len(ad_paired)} seeds, with training crashes {crashes} (π^b's from the same starts in brackets). "
+            f"The Q switch with a margin does no harm because it hands over almost nothing: the agent acted in at most "
+            f"{int(acted.max())} of 50 test episodes of any seed.")
 
 
-def own_system_block(tables_dir: str) -> str:
-    """The library's defaults against the paper's readings on Pendulum + PD (notebook 08's ``own_system_summary``)."""
-    return _summary_block(tables_dir, "own_system", "No `own_system` run has landed yet (`make sweep PROFILE=own_system`).")
+def claims_block(tables_dir: str) -> str:
+    """The narrow claims table (:func:`shadowrl.report.document.narrow_claims`)."""
+    from shadowrl.report.document import narrow_claims
 
-
-def lunar_lander_block(tables_dir: str) -> str:
-    """The lunar-lander study: π^b, runs done, the arms and the claims (``lunar_lander_summary``, notebooks 08 and 11)."""
-    return _summary_block(tables_dir, "lunar_lander", "No lunar-lander table has been generated yet (`make figures`).")
+    return (narrow_claims(_read(tables_dir, "reproduction_summary")).to_markdown(index=False)
+            + "\n\nOurs: the verdict and the seeds where the claim holds (the opposite in brackets), at 10⁵ steps; the numbers "
+            "behind each cell: [REPRODUCTION.md](REPRODUCTION.md).")
 
 
 def blocks(tables_dir: str, profile: str) -> dict[str, str]:
-    return {"status": status_block(tables_dir, profile), "baseline": baseline_block(tables_dir), "peers": peers_block(tables_dir),
-            "own-system": own_system_block(tables_dir), "lunar-lander": lunar_lander_block(tables_dir)}
+    return {"verdict": verdict_block(tables_dir, profile), "findings": findings_block(tables_dir), "claims": claims_block(tables_dir)}
 
 
 def render(text: str, generated: dict[str, str]) -> str:
@@ -176,3 +152,83 @@ def update(tables_dir: str, profile: str, path: str = README) -> str:
     with open(path, "w") as f:
         f.write(text)
     return text
+
+
+USING = os.path.join(ROOT, "docs", "using.md")
+
+
+def harm_block(tables_dir: str) -> str:
+    """docs/using.md's "what is not guaranteed": the lander in calm air, per arm, from its tables."""
+    path = os.path.join(tables_dir, "lunar_lander_calm.csv")
+    if not os.path.exists(path):
+        return "No calm-air lander run has landed yet."
+    calm = pd.read_csv(path)
+    table = calm[["arm", "deployed return", "π^b return", "training crashes (π^b on the same starts)", "agent's share of π^c's test steps"]]
+    return (lunar_finding(tables_dir) + "\n\n" + table.to_markdown(index=False)
+            + "\n\nPer seed; the detail, and the wind where π^b fails: [reproduction/lunar_lander.md](../reproduction/lunar_lander.md).")
+
+
+def update_using(tables_dir: str, path: str = USING) -> str:
+    """Rewrite docs/using.md's generated block from ``tables_dir``; returns the new text."""
+    with open(path) as f:
+        text = render(f.read(), {"harm": harm_block(tables_dir)})
+    with open(path, "w") as f:
+        f.write(text)
+    return text
+
+
+SUMMARY_TEMPLATE = """## Summary
+
+{verdict}
+
+**Scope.** The {claims} claims of the paper's results section, on its 2-D reach-avoid demo (sparse and dense reward,
+ε = 0.02 and 0.2), each judged seed by seed; then the library's defaults on Pendulum with a PD controller and shadow
+mode on Gymnasium's lunar lander, systems nobody here designed (one file each, below).
+
+**What reproduced** (with the package's defaults): {reproduced}
+
+**What did not** (with the paper's literal reading, not reproduced or contradicted): {failed}
+
+**Deviations from the paper, and why.** The budget is 1/8 of the paper's, for compute. Two fixes are the package's
+defaults, each chosen on some seeds and confirmed on others: the Q switch's critic values the combined policy and
+twin critics decide by their minimum (the plain rule lets the agent take over), and agent decision bounds its
+decision by inverted gradients (the paper's tanh decision freezes). The paper leaves out the obstacle placement,
+the prefix, the DDPG settings and η; each was filled by a controlled comparison (docs/decisions.md).
+
+**What was hard.** The paper never plots π^b, so its "beats π^b" claims can be checked only against our π^b.
+Our agent alone learns faster than the paper's, so each comparison with it is against a stronger run.
+And where π^b is already good, shadow mode as written does harm {findings}
+"""
+
+
+def _claims_with(summary: pd.DataFrame, column: str, verdicts: tuple[str, ...]) -> str:
+    words = summary[column].str.split(":").str[0]
+    chosen = summary[words.isin(verdicts)]
+    return "; ".join(f"{c.rstrip('.')} ({v.split(':')[0]})" for c, v in zip(chosen.claim, chosen[column])) + "." if len(chosen) else "none."
+
+
+def summary_block(tables_dir: str, profile: str) -> str:
+    """REPRODUCTION.md's summary, in the shape of a replication report, from the generated tables."""
+    summary = _read(tables_dir, "reproduction_summary")
+    return SUMMARY_TEMPLATE.format(
+        verdict=verdict_block(tables_dir, profile), claims=len(summary),
+        reproduced=_claims_with(summary, "verdict, the package's default", ("reproduced",)),
+        failed=_claims_with(summary, "verdict, the paper's reading", ("not reproduced", "contradicted")),
+        findings=lunar_evidence(tables_dir)).rstrip()
+
+
+def fill_reproduction(tables_dir: str, profile: str, report: str) -> None:
+    """The main job's last step for a report: its summary block, and the peers study beside it (``reproduction/peers.md``),
+    both from every notebook's tables. A profile without the shipped tables (a smoke run) gets neither."""
+    if not os.path.exists(os.path.join(tables_dir, "reproduction_summary.csv")) or not os.path.exists(report):
+        return
+    with open(report) as f:
+        text = render(f.read(), {"summary": summary_block(tables_dir, profile)})
+    peers = os.path.join(tables_dir, "peers_summary.md")
+    if os.path.exists(peers):
+        from shadowrl.report.document import STUDY_DIR, STUDY_HEADER, write_study_files
+
+        write_study_files(os.path.join(os.path.dirname(report), STUDY_DIR),
+                          {"peers": "# Shadow mode and its peers\n\n" + STUDY_HEADER.format(profile=profile) + peers_block(tables_dir)})
+    with open(report, "w") as f:
+        f.write(text)

@@ -429,13 +429,51 @@ def _base_claim(claim: str) -> tuple[str, str]:
     return claim, ("default" if claim.startswith(DEFAULT_MODEL_CLAIMS) else "paper")
 
 
-def summary_table(claims: pd.DataFrame, confirm: pd.DataFrame, confirm_verdicts: pd.DataFrame, default_variant: str) -> pd.DataFrame:
+REACH_CLAIM = "The Q switch does not quite reach agent decision."
+"""The claim whose default column compares two learners, so it reads both defaults, on the same seeds."""
+DEFAULTS_PROFILES = {"q": ("q_heldout", "q_switch_sparse_eps002"), "agent": ("ad_confirm", "agent_decision_sparse_eps002_lam2")}
+"""Where the two defaults ran side by side: held-out seeds 5-9 and the held-out test set, sparse ε = 0.02 (agent decision
+with λ = 2, the experiment of the paper's comparison; the variant is the library's default form)."""
+
+
+def check_default_arm(config: "ExperimentConfig") -> None:  # type: ignore[name-defined]  # noqa: F821
+    """Raise unless ``config`` trains the package's default learner of its switch (a "default" column must never read a
+    paper-reading arm): the Q switch with the combined-policy target and the twin minimum; agent decision with the bounded
+    decision (``decision_gradient="inverting_linear"``)."""
+    if config.switch == "q":
+        ok = config.q_bootstrap == "switch" and config.q_reduction == "min"
+    elif config.switch == "agent":
+        ok = config.decision_gradient == "inverting_linear"
+    else:
+        ok = False
+    if not ok:
+        raise ValueError(f"a default column reads {config.name!r}, which is not the package's default {config.switch!r} learner")
+
+
+def defaults_reach_claim(eval_df: pd.DataFrame, q_config: "ExperimentConfig", ad_config: "ExperimentConfig") -> Claim:  # type: ignore[name-defined]  # noqa: F821
+    """"The Q switch does not quite reach agent decision", judged between the two defaults on the seeds both ran.
+
+    ``eval_df``: the ``eval.csv`` rows of both runs, with ``experiment`` named as the configs are."""
+    for config in (q_config, ad_config):
+        check_default_arm(config)
+    F = _Finals(eval_df)
+    q, ad = q_config.name, ad_config.name
+    sd = F.seeds(q, ad)
+    rq, ra, rb = F.vec(q, "combined", "return_mean", sd), F.vec(ad, "combined", "return_mean", sd), F.vec(q, "baseline", "return_mean", sd)
+    return Claim(REACH_CLAIM, f"π^c return Q switch {F.fmt(q, 'combined', 'return_mean', 1)}; agent decision {F.fmt(ad, 'combined', 'return_mean', 1)} "
+                 "(both defaults, held-out seeds)", "per seed: Q-switch return < agent decision's, and above pi^b's (a viable option)",
+                 [rq < ra, rq > rb], rq > ra, "Q-switch return above agent decision's", seeds=sd)
+
+
+def summary_table(claims: pd.DataFrame, confirm: pd.DataFrame, confirm_verdicts: pd.DataFrame, default_variant: str,
+                  defaults_reach: Optional[Claim] = None) -> pd.DataFrame:
     """One row per claim: the paper's number, ours with the paper's reading and with the package's default, a verdict each.
 
     ``claims``: the reproduction table (seeds 0-4 at the shipped budget; a Q-switch claim appears once per rule).
     ``confirm`` and ``confirm_verdicts``: the agent-decision confirmation (held-out seeds 5-9), whose
     ``default_variant`` is the learner the library defaults to. A claim with no switch to choose (agent only)
-    has the same run under both headings.
+    has the same run under both headings. ``defaults_reach``: :func:`defaults_reach_claim`, the default column of
+    the claim that compares the two switches (without it, that cell is "—": never the paper-reading arm).
     """
     rows: dict[str, dict[str, str]] = {}
     for r in claims.itertuples(index=False):
@@ -457,6 +495,10 @@ def summary_table(claims: pd.DataFrame, confirm: pd.DataFrame, confirm_verdicts:
         if base in verdicts.columns and "(" in str(verdicts[base].iloc[0]) and str(verdicts[base].iloc[0]) not in (NOT_IN_SCOPE, NO_RUNS_YET):
             word, counts = str(verdicts[base].iloc[0]).split(" (", 1)
             rows[base]["verdict, default"] = f"{word}: {counts[:-1]}, held-out seeds"
+    if REACH_CLAIM in rows:
+        row = rows[REACH_CLAIM]
+        row["ours, default"], row["verdict, default"] = ("—", "—") if defaults_reach is None else (
+            defaults_reach.measured, f"{defaults_reach.verdict()}: {defaults_reach.row()['seeds where it holds']}, held-out seeds")
     for row in rows.values():
         if row["claim"].startswith("Agent-only"):
             row["ours, default"], row["verdict, default"] = "the same runs (no switch)", row["verdict, paper"]

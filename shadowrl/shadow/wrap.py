@@ -26,12 +26,18 @@ def make_shadow_env(
     """``env`` -> baseline prefix -> (agent-decision wrapper for ``switch="agent"``) -> SB3 ``Monitor``.
 
     ``switch="none"`` (plain RL) and ``"q"`` (the switch lives in the algorithm) leave the action
-    space as it is. ``decision_rule`` and ``decision_map`` configure the agent switch
-    (:class:`AgentDecisionWrapper`'s ``rule`` and ``mapping``). The prefix is applied for every switch type, ``"none"`` included, unless
+    space as it is. ``eta``, ``lam``, ``decision_rule`` and ``decision_map`` configure the agent switch
+    (:class:`AgentDecisionWrapper`'s ``rule`` and ``mapping``); with another switch they are an error, not ignored. The prefix is applied for every switch type, ``"none"`` included, unless
     ``t_train.dist == "none"``.
     """
     if switch not in SWITCH_TYPES:
         raise ValueError(f"switch must be one of {SWITCH_TYPES}, got {switch!r}")
+    if switch != "agent":
+        given = {"eta": (eta, 0.5), "lam": (lam, 0.0), "decision_rule": (decision_rule, "threshold"), "decision_map": (decision_map, "linear")}
+        ignored = [name for name, (value, default) in given.items() if value != default]
+        if ignored:
+            raise ValueError(f"make_shadow_env: {', '.join(ignored)} configure the agent switch and would be ignored with "
+                             f"switch={switch!r}; leave them out, or use switch='agent'")
     wrapped: gym.Env = BaselinePrefix(env, controller, t_train, record=record_prefix)
     if switch == "agent":
         wrapped = AgentDecisionWrapper(wrapped, controller, eta=eta, lam=lam, rule=decision_rule, mapping=decision_map)
