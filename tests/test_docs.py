@@ -129,3 +129,25 @@ def test_every_default_in_using_md_is_the_code_s():
                 switch = "q" if name.startswith("Shadow") else "agent"
                 if name in ("ShadowDDPG", "AgentDecisionDDPG"):
                     assert built[switch][argument] == ast.literal_eval(literals[1]), (name, argument, built[switch][argument])
+
+
+def _anchor(heading: str) -> str:
+    """GitHub's anchor for a Markdown heading: lower case, punctuation dropped, spaces as hyphens."""
+    import re
+
+    text = heading.strip().lower()
+    text = re.sub(r"[^\w\- ]", "", text)
+    return text.replace(" ", "-")
+
+
+def test_the_decisions_table_of_contents_names_every_decision():
+    """docs/decisions.md opens with one line per decision (issue 40): every section is in it, and every link lands."""
+    import re
+
+    text = open(os.path.join(ROOT, "docs", "decisions.md")).read()
+    headings = [h for h in re.findall(r"^## (.+)$", text, re.M) if h != "Where each decision stands now"]
+    anchors = {_anchor(h) for h in headings}
+    table = text.split("## Where each decision stands now", 1)[1].split("\n## ", 1)[0]
+    links = re.findall(r"\]\(#([^)]+)\)", table)
+    assert len(links) == len(headings) >= 18, (len(links), len(headings))
+    assert set(links) == anchors, sorted(set(links) ^ anchors)
