@@ -59,13 +59,14 @@ def label(experiment: str, profile: "str | profiles.Profile | None" = None) -> s
     if fixed is not None:
         return f"{ARMS[arm(experiment)].split(' (')[0]}, {registry.LUNAR_FIX_CANDIDATES[fixed][2]} (the fix chosen on the choice seeds)"
     if candidate is None:
-        return ARMS[arm(experiment)]
+        return ARMS[arm(experiment)] if arm(experiment) in ARMS else registry.get(experiment).description
     siblings = [n for n, (parent, _, _) in registry.LUNAR_FIX_CANDIDATES.items() if parent == candidate[0]]
     return f"{ARMS[arm(experiment)].split(' (')[0]}, candidate {siblings.index(experiment) + 1}: {candidate[2]}"
 
 
 def deployed_policy(experiment: str) -> str:
-    return "combined" if arm(experiment) in SHADOW_ARMS else "agent"
+    """π^c for a shadow arm (a switch), π^a for the peers and plain RL."""
+    return "combined" if registry.get(registry.LUNAR_FIX_CANDIDATES.get(experiment, (experiment,))[0]).switch in ("q", "agent") else "agent"
 
 
 def progress(profile: str, data_dir: str) -> tuple[int, int, str]:
@@ -166,7 +167,7 @@ def paired_runs(runs: pd.DataFrame, profile: str, data_dir: str) -> pd.DataFrame
     identical where the agent acted in no test episode (π^c flew π^b's episodes)."""
     from shadowrl.report.models import PAIRED_COLUMNS, paired_test
 
-    columns = ["arm", "seed", *PAIRED_COLUMNS, "reading"]
+    columns = ["experiment", "arm", "seed", *PAIRED_COLUMNS, "reading"]
     if runs.empty:  # no run has landed: no row (and no column to read)
         return pd.DataFrame(columns=columns)
     prof = profiles.load(profile)
@@ -177,7 +178,7 @@ def paired_runs(runs: pd.DataFrame, profile: str, data_dir: str) -> pd.DataFrame
         for seed in sorted(runs[runs.experiment == experiment].seed):
             t = paired_test(profile, experiment, int(seed), data_dir)
             gap = t["return_difference"] / t["return_difference_se"] if t["return_difference_se"] > 0 else 0.0
-            rows.append({"arm": label(experiment, prof), "seed": int(seed), **t,
+            rows.append({"experiment": experiment, "arm": label(experiment, prof), "seed": int(seed), **t,
                          "reading": ("identical" if t["episodes_agent_acted"] == 0 else "gain" if gap >= PAIRED_SE
                                      else "loss" if gap <= -PAIRED_SE else "within noise")})
     return pd.DataFrame(rows, columns=columns)

@@ -1,0 +1,127 @@
+"""Do no harm by design (issue 39): the candidate switches' choice runs, judged by the rule written before them.
+
+Reads profile ``harm_choice`` (each candidate on the lunar lander in calm air and in wind, choice seeds 0-2) and the
+records of its seeds stopped early (``data/harm_choice/stopped/<experiment>/seed_<n>/train.csv``). The rule is
+docs/decisions.md's "Do no harm by design": per seed, no paired loss at 2 standard errors in either air, claim 4's
+training tolerances in either air (regret per episode at most 5 % of π^b's counterfactual return, training crashes
+no more than π^b's from the same starts), and in wind a paired gain in 2 of 3 seeds with a crash rate below π^b's in
+3 of 3. A calm seed stopped early fails when its crashes so far exceed π^b's from the same starts so far.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pandas as pd
+
+from shadowrl.experiments import profiles, registry
+from shadowrl.report import analysis
+from shadowrl.report.lunar_lander import CALM_REGRET_SHARE, PAIRED_SE, STOPPED_DIR, paired_runs, per_seed
+
+PROFILE = "harm_choice"
+GAIN_SEEDS = 2
+"""Wind: seeds (of the 3 choice seeds) that must show a paired gain."""
+
+
+def candidate(experiment: str) -> tuple[str, str]:
+    """``lunar_calm_harm_lcb`` -> ``("lcb", "calm")``."""
+    air = "calm" if experiment.startswith("lunar_calm_") else "wind"
+    return experiment.split("harm_", 1)[1], air
+
+
+def runs(data_dir: str) -> pd.DataFrame:
+    """One row per done choice run: :func:`shadowrl.report.lunar_lander.per_seed` with its paired reading and the rule's
+    per-seed conditions."""
+    done = per_seed(PROFILE, data_dir)
+    if done.empty:
+        return done
+    paired = paired_runs(done, PROFILE, data_dir)[["experiment", "seed", "return_difference", "return_difference_se", "reading"]]
+    out = done.merge(paired, on=["experiment", "seed"], how="left")
+    out["candidate"], out["air"] = zip(*out.experiment.map(candidate))
+    regret_share = out.regret_per_episode / out.baseline_counterfactual_return.abs()
+    out["no_paired_loss"] = out.reading != "loss"
+    out["training_within_tolerance"] = (regret_share <= CALM_REGRET_SHARE) & (out.train_crashes <= out.baseline_train_crashes)
+    out["gain"] = out.reading == "gain"
+    out["fewer_crashes"] = out.crash < out.baseline_crash
+    return out
+
+
+def stopped(data_dir: str) -> pd.DataFrame:
+    """The choice seeds stopped early, one row per record, and whether each fails the stopping rule."""
+    root = os.path.join(data_dir, PROFILE, STOPPED_DIR)
+    rows = []
+    for experiment in sorted(os.listdir(root)) if os.path.isdir(root) else []:
+        for entry in sorted(os.listdir(os.path.join(root, experiment))):
+            record = pd.read_csv(os.path.join(root, experiment, entry, "train.csv"))
+            crashes, baseline = int((record.collisions > 0).sum()), int((record.baseline_collisions > 0).sum())
+            name, air = candidate(experiment)
+            rows.append({"candidate": name, "air": air, "seed": int(entry.removeprefix("seed_")), "timesteps": int(record.timesteps.max()),
+                         "train_crashes": crashes, "baseline_train_crashes": baseline, "failed": crashes > baseline})
+    return pd.DataFrame(rows, columns=["candidate", "air", "seed", "timesteps", "train_crashes", "baseline_train_crashes", "failed"])
+
+
+def table(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
+    """Per candidate, air and seed: what the rule reads (numbers as numbers; the Markdown renders them)."""
+    rows = []
+    for r in done.itertuples():
+        rows.append({"candidate": r.candidate, "air": r.air, "seed": int(r.seed), "state": "done", "learner steps": int(r.timesteps),
+                     "π^c − π^b": r.return_difference, "± s.e.": r.return_difference_se, "paired reading": r.reading,
+                     "deployed crash rate": r.crash, "π^b crash rate": r.baseline_crash, "agent share": r.agent_share,
+                     "training crashes": int(r.train_crashes), "π^b's": int(r.baseline_train_crashes),
+                     "regret per episode, share of π^b's return": r.regret_per_episode / abs(r.baseline_counterfactual_return)})
+    for r in halted.itertuples():
+        rows.append({"candidate": r.candidate, "air": r.air, "seed": int(r.seed), "state": "stopped early" + (", failed" if r.failed else ""),
+                     "learner steps": int(r.timesteps), "training crashes": int(r.train_crashes), "π^b's": int(r.baseline_train_crashes)})
+    order = list(registry.DO_NO_HARM_CANDIDATES)
+    out = pd.DataFrame(rows)
+    if out.empty:
+        return out
+    return out.sort_values(["candidate", "air", "seed"], key=lambda c: c.map(order.index) if c.name == "candidate" else c).reset_index(drop=True)
+
+
+def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
+    """One line per candidate, in the rule's order: out (and why), chosen, safe but without the gain, or still open."""
+    seeds = profiles.load(PROFILE).config(profiles.load(PROFILE).names()[0]).seeds
+    lines = []
+    if done.empty:
+        done = pd.DataFrame(columns=["candidate", "air", "seed", "no_paired_loss", "training_within_tolerance", "gain", "fewer_crashes"])
+    for name in registry.DO_NO_HARM_CANDIDATES:
+        failed_early = halted[(halted.candidate == name) & halted.failed]
+        mine = done[done.candidate == name]
+        harm = mine[~(mine.no_paired_loss.astype(bool) & mine.training_within_tolerance.astype(bool))]
+        if len(failed_early) or len(harm):
+            where = [f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crashes against π^b's {r.baseline_train_crashes})"
+                     for r in failed_early.itertuples()]
+            where += [f"{r.air} seed {r.seed}" for r in harm.itertuples()]
+            lines.append(f"`{name}`: out, it did harm in {', '.join(where)}.")
+            continue
+        complete = {(a, s) for a, s in zip(mine.air, mine.seed)} == {(a, s) for a in ("calm", "wind") for s in seeds}
+        if not complete:
+            lines.append(f"`{name}`: open, {len(mine)} of {2 * len(seeds)} choice runs done, no harm so far.")
+            continue
+        wind = mine[mine.air == "wind"]
+        gains = int(wind.gain.sum())
+        if gains >= GAIN_SEEDS and bool(wind.fewer_crashes.all()):
+            lines.append(f"`{name}`: passes, no harm in {len(mine)} of {len(mine)} runs, a paired gain in wind in {gains} of {len(wind)} seeds.")
+        else:
+            lines.append(f"`{name}`: safe without the gain, no harm in {len(mine)} of {len(mine)} runs; wind: a paired gain in {gains} of "
+                         f"{len(wind)} seeds, crash rate below π^b's in {int(wind.fewer_crashes.sum())}.")
+    return lines
+
+
+def section(data_dir: str, figures_dir: str) -> str:
+    """The study file's text (``reproduction/do_no_harm.md``), writing ``tables/harm_choice``."""
+    prof = profiles.load(PROFILE)
+    done, halted = runs(data_dir), stopped(data_dir)
+    shown = table(done, halted)
+    head = (f"The rule, written before the runs: docs/decisions.md, \"Do no harm by design\". Profile `{prof.name}`: "
+            f"{len(analysis.done_runs(prof, data_dir))} of {prof.planned_runs()} choice runs done, {len(halted)} stopped early "
+            f"(make the rest with `python -m shadowrl sweep --profile {prof.name}`). A paired difference of at least {PAIRED_SE:g} "
+            "standard errors reads as a gain or a loss.")
+    if shown.empty:
+        return head + "\n\nNo choice run has landed yet.\n"
+    from shadowrl.report.common import tables_dir
+
+    analysis.write_table(shown, "harm_choice", tables_dir(figures_dir), caption="Do-no-harm candidates on the lander's choice seeds (issue 39).")
+    lines = "\n".join(f"- {line}" for line in status(done, halted))
+    return f"{head}\n\n{lines}\n\n{shown.to_markdown(index=False, floatfmt='.2f')}\n"
