@@ -15,7 +15,8 @@ from shadowrl import (
     go_to_goal,
     make_shadow_env,
 )
-from shadowrl.shadow.q_switch import _CombinedPolicyTarget
+from shadowrl.shadow import q_switch
+from shadowrl.shadow.q_switch import combined_target_values
 
 
 def small(**overrides):
@@ -66,8 +67,10 @@ def test_margin_gives_ties_to_the_baseline():
     model.critic = HandSetCritic([0.0, 1.0])
     obs = np.array([[1, 1, 8, 1, 0, 0, 0, 0, 0]], dtype=np.float32)
     # Q(agent (0, 1)) = 1 vs Q(baseline (1, 0)) = 0: better, but not by more than 0.5 + 0.6 ...
-    assert model.decide(obs, np.array([[0.0, 1.0]]), np.array([[1.0, 0.0]])).tolist() == [True]
-    assert model.decide(obs, np.array([[0.0, 0.4]]), np.array([[1.0, 0.0]])).tolist() == [False]
+    assert model.decide(obs, np.array([[0.0, 1.0]]), np.array([[1.0, 0.0]]))[0].tolist() == [True]
+    acted, q_agent, q_baseline = model.decide(obs, np.array([[0.0, 0.4]]), np.array([[1.0, 0.0]]))
+    assert acted.tolist() == [False]
+    np.testing.assert_allclose([q_agent[0], q_baseline[0]], [0.4, 0.0], atol=1e-6)
 
 
 def test_twin_critic_reduction():
@@ -86,13 +89,14 @@ def test_twin_critic_reduction():
 def test_switch_target_values_the_combined_policy():
     env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
     model = ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, q_bootstrap="switch", **small())
-    proxy = _CombinedPolicyTarget(model, HandSetCritic([1.0, 0.0]))
     next_obs = th.tensor([[1, 1, 8, 1, 0, 0, 0, 0, 0], [5, 5, 1, 5, 0, 0, 0, 0, 0]], dtype=th.float32)
     next_actions = th.tensor([[0.5, 0.0], [0.5, 0.0]])
-    (q,) = proxy(next_obs, next_actions)
+    (q,) = combined_target_values(model, HandSetCritic([1.0, 0.0]), next_obs, next_actions)
     # Row 0: baseline (1, 0) has Q 1 > 0.5: the target uses it. Row 1: baseline (-1, 0) has Q -1: the actor's.
     assert q[:, 0].tolist() == [1.0, 0.5]
-    assert list(proxy.parameters()) == list(HandSetCritic([1.0, 0.0]).parameters())  # delegates the rest
+    model.critic_target = HandSetCritic([1.0, 0.0])
+    y = q_switch.td_target(model, th.tensor([[1.0], [1.0]]), th.tensor([[0.0], [1.0]]), 0.5, next_obs, next_actions)
+    assert y[:, 0].tolist() == [1.5, 1.0]  # r + (1 - d) * gamma * Q'(s', c(s')); a terminal row bootstraps nothing
 
 
 @pytest.mark.parametrize("cls", [ShadowDDPG, ShadowTD3, ShadowSAC])
@@ -180,7 +184,8 @@ def test_learn_with_progress_bar():
 
 @pytest.mark.parametrize("cls", [ShadowDDPG, ShadowTD3, ShadowSAC])
 def test_sb3_train_goes_through_the_combined_policy_target(cls, monkeypatch):
-    """SB3's own train() must call critic_target through the proxy, and get the real module back afterwards.
+    """Every gradient step's TD target goes through combined_target_values, on the minibatch (the explicit train() of
+    DDPG and TD3, and SAC's own train() through its stand-in for critic_target), and the real module is back afterwards.
 
     Without this, a change inside SB3 (another name for the target critic, a cached reference) would
     silently turn the default rule into the plain one.
@@ -188,15 +193,15 @@ def test_sb3_train_goes_through_the_combined_policy_target(cls, monkeypatch):
     model = cls("MlpPolicy", vec_env(), baseline=go_to_goal, q_bootstrap="switch", **small(policy_kwargs={"net_arch": [16, 16], "n_critics": 2}))
     real = model.critic_target
     calls = []
-    original = _CombinedPolicyTarget.__call__
+    original = q_switch.combined_target_values
 
-    def counting(self, next_obs, next_actions):
+    def counting(algo, critic_target, next_obs, next_actions):
         calls.append(next_obs.shape[0])
-        return original(self, next_obs, next_actions)
+        return original(algo, critic_target, next_obs, next_actions)
 
-    monkeypatch.setattr(_CombinedPolicyTarget, "__call__", counting)
+    monkeypatch.setattr(q_switch, "combined_target_values", counting)
     model.learn(total_timesteps=60)
-    assert calls and all(n == 16 for n in calls), calls  # one proxy call per gradient step, on the minibatch
+    assert calls and all(n == 16 for n in calls), calls  # one call per gradient step, on the minibatch
     assert model.critic_target is real and isinstance(model.critic_target, th.nn.Module)
     # the plain rule never goes through it
     calls.clear()
@@ -217,10 +222,9 @@ def test_target_branch_uses_the_twin_minimum_sb3_applies():
 
     env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
     model = ShadowTD3("MlpPolicy", env, baseline=go_to_goal, q_bootstrap="switch", q_reduction="q1", **small())
-    proxy = _CombinedPolicyTarget(model, Twin())
     next_obs = th.tensor([[5, 5, 1, 5, 0, 0, 0, 0, 0]], dtype=th.float32)  # baseline goes (-1, 0)
     next_actions = th.tensor([[1.0, 0.0]])
-    q1, q2 = proxy(next_obs, next_actions)
+    q1, q2 = combined_target_values(model, Twin(), next_obs, next_actions)
     # actor: (q1, q2) = (1, -3), min -3; baseline: (-1, 3), min -1 -> the baseline's branch, though Q1 prefers the actor
     assert (q1.item(), q2.item()) == (-1.0, 3.0)
 
@@ -245,7 +249,7 @@ def test_agree_needs_both_critics_to_prefer_the_agent():
     for reduction in ("min", "agree"):
         model = ShadowTD3("MlpPolicy", env, baseline=go_to_goal, q_reduction=reduction, **small())
         model.critic = SplitTwin()
-        decisions[reduction] = model.decide(obs, agent, baseline).tolist()
+        decisions[reduction] = model.decide(obs, agent, baseline)[0].tolist()
     assert decisions == {"min": [True, True, False], "agree": [True, False, False]}
     # the pair it decides on is the agent's lower value and the baseline's higher one
     q_agent, q_baseline = model.q_pair(obs, agent, baseline)
@@ -258,12 +262,12 @@ def test_agree_target_values_the_policy_that_runs():
     env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
     model = ShadowTD3("MlpPolicy", env, baseline=go_to_goal, q_bootstrap="switch", q_reduction="agree", **small())
     next_obs = th.tensor([[1, 1, 8, 1, 0, 0, 0, 0, 0]], dtype=th.float32)  # baseline goes (1, 0): (Q1, Q2) = (1, 0)
-    q1, q2 = _CombinedPolicyTarget(model, SplitTwin())(next_obs, th.tensor([[0.9, 0.5]]))
+    q1, q2 = combined_target_values(model, SplitTwin(), next_obs, th.tensor([[0.9, 0.5]]))
     # actor (0.9, 0.5): its min 0.5 beats the baseline's min 0 (SB3's choice: the actor), not its max 1: the baseline runs
     assert (q1.item(), q2.item()) == (1.0, 0.0)
-    q1, q2 = _CombinedPolicyTarget(model, SplitTwin())(next_obs, th.tensor([[1.0, 1.0]]))
+    q1, q2 = combined_target_values(model, SplitTwin(), next_obs, th.tensor([[1.0, 1.0]]))
     assert (q1.item(), q2.item()) == (1.0, 0.0)  # min 1 > max 1 fails too: a tie goes to the baseline
-    q1, _ = _CombinedPolicyTarget(model, SplitTwin())(next_obs, th.tensor([[1.0, 1.0]]) * 1.5)
+    q1, _ = combined_target_values(model, SplitTwin(), next_obs, th.tensor([[1.0, 1.0]]) * 1.5)
     assert q1.item() == 1.5
 
 

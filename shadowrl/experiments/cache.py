@@ -46,6 +46,7 @@ HASH_OMITTED_AT_DEFAULT = {
     "warmup": "switch",
     "q_k": 1.0,
     "q_residual": None,
+    "q_bc": None,
 }
 """Fields added after runs were shipped, left out of the hash at their default: a run made before the
 field existed behaves exactly as one with the default, so its cache entry stays valid."""

@@ -18,7 +18,7 @@ from shadowrl.shadow.q_switch import (
     BOOTSTRAPS,
     DECISION_CRITICS,
     REDUCTIONS,
-    WARMUPS,
+    Q_WARMUPS,
     QSwitchRule,
 )
 from shadowrl.shadow.wrap import SWITCH_TYPES
@@ -89,7 +89,8 @@ class ExperimentConfig:
     ``default`` keeps SB3's initialisation of the actor's last layer."""
     warmup: str = "switch"
     """Shadow arms (DDPG/TD3): who acts during the ``learning_starts`` random warm-up: ``switch`` (the switch decides,
-    as on any step, and an untrained one hands the system random actions) or ``baseline`` (π^b acts)."""
+    as on any step, and an untrained one hands the system random actions), ``baseline`` (π^b acts) or, for the Q switch,
+    ``learned`` (π^b acts until the learner's first update too)."""
     store_prefix: bool = False
     """Also put the baseline-prefix transitions into the replay buffer (Q switch; agent switch: labelled as the baseline's decision)."""
     net_arch: tuple = (256, 256)
@@ -118,6 +119,8 @@ class ExperimentConfig:
     """Q switch: ``online`` or ``target`` critic decides."""
     q_k: float = 1.0
     """Q switch, ``q_reduction="lcb"``: the agent's ensemble mean must clear the baseline's by ``q_k`` standard deviations; >= 0."""
+    q_bc: Optional[float] = None
+    """Q switch (DDPG/TD3): TD3+BC's weight alpha on the actor's pull towards π^b's action; ``None``: SB3's actor loss."""
     q_residual: Optional[float] = None
     """Q switch (DDPG/TD3): the agent proposes ``clip(a^b + q_residual * mu(s))``, a residual that starts at zero; ``None``: its own action."""
     learning_rate: float = 1e-3
@@ -229,6 +232,11 @@ class ExperimentConfig:
             _fail("q_k", "a number >= 0", self.q_k)
         if self.q_k != 1.0 and self.q_reduction != "lcb":
             _fail("q_k", "1.0 (its default) unless q_reduction='lcb'", self.q_k)
+        if self.q_bc is not None:
+            if not (_is_num(self.q_bc) and self.q_bc > 0):
+                _fail("q_bc", "None or a number > 0", self.q_bc)
+            if self.switch != "q" or self.algo not in ("ddpg", "td3"):
+                _fail("q_bc", "None unless switch='q' with algo 'ddpg' or 'td3'", self.q_bc)
         if self.q_residual is not None:
             if not (_is_num(self.q_residual) and self.q_residual > 0):
                 _fail("q_residual", "None or a number > 0", self.q_residual)
@@ -263,8 +271,10 @@ class ExperimentConfig:
             _fail("residual_init", "'zero' (its default) unless peer='residual'", self.residual_init)
         if self.peer == "residual" and self.residual_init == "zero" and self.algo not in ("ddpg", "td3"):
             _fail("residual_init", "'default' unless algo is 'ddpg' or 'td3' (zero starts a deterministic actor)", self.residual_init)
-        if self.warmup not in WARMUPS:
-            _fail("warmup", f"one of {WARMUPS}", self.warmup)
+        if self.warmup not in Q_WARMUPS:
+            _fail("warmup", f"one of {Q_WARMUPS}", self.warmup)
+        if self.warmup == "learned" and self.switch != "q":
+            _fail("warmup", "'switch' or 'baseline' unless switch='q' ('learned' waits for the Q switch's first update)", self.warmup)
         if self.warmup == "baseline" and not (self.switch in ("q", "agent") and self.algo in ("ddpg", "td3")):
             _fail("warmup", "'switch' unless switch is 'q' or 'agent' with algo 'ddpg' or 'td3'", self.warmup)
         if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch not in ("q", "agent")):

@@ -94,8 +94,8 @@ class CombinedPolicy:
             agent = raw
             norm_obs = self.model._vec_normalize_env.normalize_obs(batched) if self.model._vec_normalize_env is not None else batched
             scale = self.model.policy.scale_action
-            q_a, q_b = self.model.q_pair(norm_obs, scale(agent), scale(baseline))
-            out.update(agent_action=agent, q_agent=q_a, q_baseline=q_b, agent_acted=self.model.q_rule.agent_acts(q_a, q_b))
+            acted, q_a, q_b = self.model.decide(norm_obs, scale(agent), scale(baseline))
+            out.update(agent_action=agent, q_agent=q_a, q_baseline=q_b, agent_acted=acted)
         if obs.ndim == 1:
             out = {k: v[0] for k, v in out.items()}
         return out

@@ -36,6 +36,8 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3 import DDPG, SAC, TD3
+from stable_baselines3.common.utils import polyak_update
+from torch.nn import functional as F
 
 from shadowrl.controllers import ControllerLike, act
 from shadowrl.shadow.agent_switch import check_choice
@@ -49,6 +51,9 @@ SWITCHES = ("q",)
 WARMUPS = ("switch", "baseline")
 """Who acts during SB3's random warm-up (``learning_starts``): ``switch``, the switch decides as on any step (an
 untrained switch hands the system random actions); ``baseline``, π^b acts until learning starts."""
+Q_WARMUPS = WARMUPS + ("learned",)
+"""The Q switch also offers ``learned``: π^b acts until learning starts *and* the learner has made its first update, so
+no decision is read off a critic that has never been trained (with ``train_freq`` in episodes, one more episode)."""
 
 
 @dataclass(frozen=True)
@@ -114,32 +119,58 @@ def _target_min(q_values: tuple[th.Tensor, ...]) -> th.Tensor:
     return th.cat(q_values, dim=1).min(dim=1, keepdim=True).values
 
 
-class _CombinedPolicyTarget:
-    """Stands in for ``critic_target`` inside ``train()`` so the TD target values the combined policy.
+def combined_target_values(algo: "QSwitchMixin", critic_target: th.nn.Module, next_obs: th.Tensor,
+                           next_actions: th.Tensor) -> tuple[th.Tensor, ...]:
+    """Per target critic, its value of whichever of ``mu'(s') [+ noise]`` and ``a^b(s')`` the switch would run at ``s'``.
 
-    SB3 computes ``critic_target(s', mu'(s') [+ noise])``; this returns, per critic, the target
-    value of whichever of ``mu'(s')`` and ``a^b(s')`` the switch would run at ``s'``, chosen with
-    the twin minimum that SB3 applies next (whatever ``q_reduction`` the rollout decision uses, except ``"agree"``,
-    which chooses by its own rule; for the package's default rule, ``q_reduction="min"``, the two agree). Everything else
-    (parameters, Polyak updates) goes to the real module.
+    The branch is chosen on the twin minimum SB3 applies next (or, under ``"agree"`` and ``"lcb"``, by the rollout rule's
+    own reduction), so the minimum of these values is ``min_i Q'_i(s', c(s'))`` for one consistent ``c(s')``: the TD
+    target then values the combined policy that actually runs. One forward pass covers both candidate actions.
     """
+    rule = algo.q_rule
+    baseline = algo._baseline_scaled_tensor(next_obs)
+    n = next_obs.shape[0]
+    both = critic_target(th.cat([next_obs, next_obs]), th.cat([next_actions, baseline]))
+    q_agent, q_baseline = tuple(q[:n] for q in both), tuple(q[n:] for q in both)
+    agent = rule.agent_acts(rule.target_reduce(q_agent, "agent"), rule.target_reduce(q_baseline, "baseline"))
+    algo._target_agent_share.append(float(agent.float().mean()))
+    return tuple(th.where(agent, qa, qb) for qa, qb in zip(q_agent, q_baseline))
+
+
+def td_target(algo: "QSwitchMixin", rewards: th.Tensor, dones: th.Tensor, discounts: Any, next_obs: th.Tensor,
+              next_actions: th.Tensor) -> th.Tensor:
+    """The critic's TD target, ``y = r + (1 - d) * gamma * min_i Q'_i(s', a')``: with ``bootstrap="actor"`` ``a'`` is the
+    target actor's (SB3's, the paper's), with ``"switch"`` the combined policy's (:func:`combined_target_values`)."""
+    if algo.q_rule.bootstrap == "switch":
+        values = combined_target_values(algo, algo.critic_target, next_obs, next_actions)  # type: ignore[attr-defined]
+    else:
+        values = algo.critic_target(next_obs, next_actions)  # type: ignore[attr-defined]
+    next_q, _ = th.min(th.cat(values, dim=1), dim=1, keepdim=True)
+    return rewards + (1 - dones) * discounts * next_q
+
+
+def actor_objective(algo: "QSwitchMixin", obs: th.Tensor) -> th.Tensor:
+    """The actor's loss: SB3's ``-Q1(s, mu(s))``; with ``q_bc=alpha``, TD3+BC's (Fujimoto & Gu 2021) towards the
+    *baseline's* action, ``-alpha / mean|Q1| * Q1(s, mu(s)) + (mu(s) - a^b(s))^2``, so the agent's proposals leave
+    π^b's only as far as the critic's gain outweighs the distance."""
+    action = algo.actor(obs)  # type: ignore[attr-defined]
+    q = algo.critic.q1_forward(obs, action)  # type: ignore[attr-defined]
+    if algo.q_bc is None:
+        return -q.mean()
+    weight = algo.q_bc / q.abs().mean().detach()
+    return -weight * q.mean() + F.mse_loss(action, algo._baseline_scaled_tensor(obs))
+
+
+class _CombinedPolicyCriticTarget:
+    """ShadowSAC only: SAC's own ``train()`` calls ``critic_target(s', a')``; this stands in for it and returns
+    :func:`combined_target_values`. DDPG and TD3 call :func:`td_target` from an explicit ``train()`` instead."""
 
     def __init__(self, algo: "QSwitchMixin", critic_target: th.nn.Module) -> None:
         self._algo = algo
         self._critic_target = critic_target
 
     def __call__(self, next_obs: th.Tensor, next_actions: th.Tensor) -> tuple[th.Tensor, ...]:
-        rule = self._algo.q_rule
-        baseline = self._algo._baseline_scaled_tensor(next_obs)
-        n = next_obs.shape[0]
-        # One forward pass over both candidate actions (same FLOPs, half the call overhead).
-        both = self._critic_target(th.cat([next_obs, next_obs]), th.cat([next_actions, baseline]))
-        q_agent, q_baseline = tuple(q[:n] for q in both), tuple(q[n:] for q in both)
-        # SB3 reduces the returned per-critic values with a min (TD3, SAC, DDPG with n_critics > 1), so the
-        # branch is chosen on that same min: the target then is min_i Q'_i(s', c(s')) for one consistent c(s').
-        agent = rule.agent_acts(rule.target_reduce(q_agent, "agent"), rule.target_reduce(q_baseline, "baseline"))
-        self._algo._target_agent_share.append(float(agent.float().mean()))
-        return tuple(th.where(agent, qa, qb) for qa, qb in zip(q_agent, q_baseline))
+        return combined_target_values(self._algo, self._critic_target, next_obs, next_actions)
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._critic_target, name)
@@ -207,6 +238,7 @@ class QSwitchMixin:
         q_critic: Optional[str] = None,
         q_k: float = 1.0,
         residual: Optional[float] = None,
+        q_bc: Optional[float] = None,
         store_prefix: bool = False,
         preset: str = "default",
         warmup: str = "switch",
@@ -214,7 +246,7 @@ class QSwitchMixin:
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
-        self.warmup = check_choice("warmup", warmup, WARMUPS)
+        self.warmup = check_choice("warmup", warmup, Q_WARMUPS)
         if preset not in Q_SWITCH_PRESETS:
             raise ValueError(f"preset must be one of {tuple(Q_SWITCH_PRESETS)}, got {preset!r}")
         settings = Q_SWITCH_PRESETS[preset]
@@ -241,6 +273,9 @@ class QSwitchMixin:
                                          and np.isfinite(residual) and residual > 0):
             raise ValueError(f"residual must be None or a finite number > 0, got {residual!r}")
         self.residual = None if residual is None else float(residual)
+        if q_bc is not None and not (isinstance(q_bc, (int, float)) and not isinstance(q_bc, bool) and np.isfinite(q_bc) and q_bc > 0):
+            raise ValueError(f"q_bc must be None or a finite number > 0, got {q_bc!r}")
+        self.q_bc = None if q_bc is None else float(q_bc)
         self.store_prefix = bool(store_prefix)
         self.last_agent_acted: Optional[np.ndarray] = None
         self._target_agent_share: list[float] = []
@@ -304,9 +339,11 @@ class QSwitchMixin:
         reduce = self.q_rule.reduce
         return reduce(tuple(v[:n] for v in q), "agent").cpu().numpy()[:, 0], reduce(tuple(v[n:] for v in q), "baseline").cpu().numpy()[:, 0]
 
-    def decide(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> np.ndarray:
-        """Boolean per row: does the agent's action run? ``obs`` as the policy sees it."""
-        return self.q_rule.agent_acts(*self.q_pair(obs, agent_scaled, baseline_scaled))
+    def decide(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The switch: ``(acted, q_agent, q_baseline)`` per row, ``acted`` where ``Q(s, a^a) > Q(s, a^b) + margin``, each value
+        reduced over the critics as its side's (``q_reduction``). ``obs`` as the policy sees it, actions scaled."""
+        q_agent, q_baseline = self.q_pair(obs, agent_scaled, baseline_scaled)
+        return self.q_rule.agent_acts(q_agent, q_baseline), q_agent, q_baseline
 
     # -------------------------------------------------------------- SB3 hooks
     def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
@@ -314,10 +351,11 @@ class QSwitchMixin:
         raw_obs = self._raw_obs(self._last_obs)  # type: ignore[attr-defined]
         baseline = self.baseline_action(raw_obs)
         baseline_scaled = self.policy.scale_action(baseline)  # type: ignore[attr-defined]
-        if self.warmup == "baseline" and self.num_timesteps < learning_starts:  # type: ignore[attr-defined]
+        untrained = self.warmup == "learned" and self._n_updates == 0  # type: ignore[attr-defined]
+        if self.warmup != "switch" and (self.num_timesteps < learning_starts or untrained):  # type: ignore[attr-defined]
             acted = np.zeros(len(baseline), dtype=bool)  # the random warm-up actions never reach the system
         else:
-            acted = self.decide(self._last_obs, buffer_action, baseline_scaled)  # type: ignore[attr-defined]
+            acted, _, _ = self.decide(self._last_obs, buffer_action, baseline_scaled)  # type: ignore[attr-defined]
         self.last_agent_acted = acted
         executed = np.where(acted[:, None], action, baseline).astype(action.dtype)
         executed_buffer = np.where(acted[:, None], buffer_action, baseline_scaled).astype(buffer_action.dtype)
@@ -329,16 +367,40 @@ class QSwitchMixin:
             store_prefix_transitions(self, replay_buffer, dones)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
-        if self.q_rule.bootstrap == "actor":
-            super().train(gradient_steps, batch_size)  # type: ignore[misc]
-            return
-        real_target = self.critic_target  # type: ignore[has-type]
-        self.critic_target = _CombinedPolicyTarget(self, real_target)
+        """SB3's TD3/DDPG update, line for line, with the TD target of :func:`td_target` (DDPG is TD3 with
+        ``policy_delay=1`` and no target noise in SB3)."""
         self._target_agent_share = []
-        try:
-            super().train(gradient_steps, batch_size)  # type: ignore[misc]
-        finally:
-            self.critic_target = real_target
+        self.policy.set_training_mode(True)  # type: ignore[attr-defined]
+        self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])  # type: ignore[attr-defined]
+        actor_losses, critic_losses = [], []
+        for _ in range(gradient_steps):
+            self._n_updates += 1  # type: ignore[attr-defined]
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[attr-defined]
+            discounts = data.discounts if data.discounts is not None else self.gamma  # type: ignore[attr-defined]
+            with th.no_grad():
+                noise = data.actions.clone().data.normal_(0, self.target_policy_noise)  # type: ignore[attr-defined]
+                noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)  # type: ignore[attr-defined]
+                next_actions = (self.actor_target(data.next_observations) + noise).clamp(-1, 1)  # type: ignore[attr-defined]
+                target = td_target(self, data.rewards, data.dones, discounts, data.next_observations, next_actions)
+            critic_loss = sum(F.mse_loss(q, target) for q in self.critic(data.observations, data.actions))  # type: ignore[attr-defined]
+            critic_losses.append(critic_loss.item())  # type: ignore[union-attr]
+            self.critic.optimizer.zero_grad()  # type: ignore[attr-defined]
+            critic_loss.backward()  # type: ignore[union-attr]
+            self.critic.optimizer.step()  # type: ignore[attr-defined]
+            if self._n_updates % self.policy_delay == 0:  # type: ignore[attr-defined]
+                actor_loss = actor_objective(self, data.observations)
+                actor_losses.append(actor_loss.item())
+                self.actor.optimizer.zero_grad()  # type: ignore[attr-defined]
+                actor_loss.backward()
+                self.actor.optimizer.step()  # type: ignore[attr-defined]
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)  # type: ignore[attr-defined]
+                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)  # type: ignore[attr-defined]
+                polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)  # type: ignore[attr-defined]
+                polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)  # type: ignore[attr-defined]
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")  # type: ignore[attr-defined]
+        if actor_losses:
+            self.logger.record("train/actor_loss", np.mean(actor_losses))  # type: ignore[attr-defined]
+        self.logger.record("train/critic_loss", np.mean(critic_losses))  # type: ignore[attr-defined]
         if self._target_agent_share:
             self.logger.record("train/target_agent_share", float(np.mean(self._target_agent_share)))  # type: ignore[attr-defined]
 
@@ -366,6 +428,22 @@ class ShadowSAC(QSwitchMixin, SAC):
     evaluation. With ``q_bootstrap="switch"`` SAC's entropy bonus still uses the actor's
     log-probability, also where the baseline's action is chosen: an approximation.
     """
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        """SAC's own update; with ``bootstrap="switch"`` its target critics answer :func:`combined_target_values`."""
+        if self.q_rule.bootstrap == "actor":
+            SAC.train(self, gradient_steps, batch_size)
+            return
+        real_target = self.critic_target
+        self.critic_target = _CombinedPolicyCriticTarget(self, real_target)  # type: ignore[assignment]
+        self._target_agent_share = []
+        try:
+            SAC.train(self, gradient_steps, batch_size)
+        finally:
+            self.critic_target = real_target
+        if self._target_agent_share:
+            self.logger.record("train/target_agent_share", float(np.mean(self._target_agent_share)))
+
 
 
 SHADOW_ALGOS = {"ddpg": ShadowDDPG, "td3": ShadowTD3, "sac": ShadowSAC}
