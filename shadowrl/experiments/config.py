@@ -121,6 +121,8 @@ class ExperimentConfig:
     """Q switch, ``q_reduction="lcb"``: the agent's ensemble mean must clear the baseline's by ``q_k`` standard deviations; >= 0."""
     q_bc: Optional[float] = None
     """Q switch (DDPG/TD3): TD3+BC's weight alpha on the actor's pull towards π^b's action; ``None``: SB3's actor loss."""
+    q_calibrated: Optional[float] = None
+    """Q switch: the agent must also beat π^b by this many times the critic's error on what ran (``None``: only ``q_margin``)."""
     q_residual: Optional[float] = None
     """Q switch (DDPG/TD3): the agent proposes ``clip(a^b + q_residual * mu(s))``, a residual that starts at zero; ``None``: its own action."""
     learning_rate: float = 1e-3
@@ -237,6 +239,8 @@ class ExperimentConfig:
                 _fail("q_bc", "None or a number > 0", self.q_bc)
             if self.switch != "q" or self.algo not in ("ddpg", "td3"):
                 _fail("q_bc", "None unless switch='q' with algo 'ddpg' or 'td3'", self.q_bc)
+        if self.q_calibrated is not None and not (_is_num(self.q_calibrated) and self.q_calibrated > 0 and self.switch == "q"):
+            _fail("q_calibrated", "None or a number > 0 (with switch='q')", self.q_calibrated)
         if self.q_residual is not None:
             if not (_is_num(self.q_residual) and self.q_residual > 0):
                 _fail("q_residual", "None or a number > 0", self.q_residual)

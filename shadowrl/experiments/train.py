@@ -109,7 +109,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
         rule = config.q_rule
         return SHADOW_ALGOS[config.algo](
             "MlpPolicy", env, baseline=baseline, switch="q", q_margin=rule.margin, q_bootstrap=rule.bootstrap,
-            q_reduction=rule.reduction, q_critic=rule.critic, q_k=rule.k, residual=config.q_residual, q_bc=config.q_bc, store_prefix=config.store_prefix, warmup=config.warmup, **kwargs,
+            q_reduction=rule.reduction, q_critic=rule.critic, q_k=rule.k, residual=config.q_residual, q_bc=config.q_bc, q_calibrated=config.q_calibrated, store_prefix=config.store_prefix, warmup=config.warmup, **kwargs,
         )
     if config.switch == "agent":
         from shadowrl.shadow.agent_decision import AGENT_DECISION_ALGOS

@@ -41,6 +41,7 @@ from torch.nn import functional as F
 
 from shadowrl.controllers import ControllerLike, act
 from shadowrl.shadow.agent_switch import check_choice
+from shadowrl.shadow.calibration import CriticCalibration
 from shadowrl.shadow.prefix import store_prefix_transitions
 
 BOOTSTRAPS = ("actor", "switch")
@@ -103,8 +104,9 @@ class QSwitchRule:
         ``"agree"``, the rollout rule's own reduction, so the target values the policy that actually runs."""
         return self.reduce(q_values, side) if self.reduction in ("agree", "lcb") else _target_min(q_values)
 
-    def agent_acts(self, q_agent: th.Tensor, q_baseline: th.Tensor) -> th.Tensor:
-        return q_agent > q_baseline + self.margin
+    def agent_acts(self, q_agent: th.Tensor, q_baseline: th.Tensor, margin: Optional[float] = None) -> th.Tensor:
+        """``q_agent > q_baseline + margin``; ``margin`` defaults to the rule's (a calibrated switch passes its own)."""
+        return q_agent > q_baseline + (self.margin if margin is None else margin)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -132,7 +134,7 @@ def combined_target_values(algo: "QSwitchMixin", critic_target: th.nn.Module, ne
     n = next_obs.shape[0]
     both = critic_target(th.cat([next_obs, next_obs]), th.cat([next_actions, baseline]))
     q_agent, q_baseline = tuple(q[:n] for q in both), tuple(q[n:] for q in both)
-    agent = rule.agent_acts(rule.target_reduce(q_agent, "agent"), rule.target_reduce(q_baseline, "baseline"))
+    agent = rule.agent_acts(rule.target_reduce(q_agent, "agent"), rule.target_reduce(q_baseline, "baseline"), algo.margin())
     algo._target_agent_share.append(float(agent.float().mean()))
     return tuple(th.where(agent, qa, qb) for qa, qb in zip(q_agent, q_baseline))
 
@@ -239,6 +241,7 @@ class QSwitchMixin:
         q_k: float = 1.0,
         residual: Optional[float] = None,
         q_bc: Optional[float] = None,
+        q_calibrated: Optional[float] = None,
         store_prefix: bool = False,
         preset: str = "default",
         warmup: str = "switch",
@@ -276,10 +279,17 @@ class QSwitchMixin:
         if q_bc is not None and not (isinstance(q_bc, (int, float)) and not isinstance(q_bc, bool) and np.isfinite(q_bc) and q_bc > 0):
             raise ValueError(f"q_bc must be None or a finite number > 0, got {q_bc!r}")
         self.q_bc = None if q_bc is None else float(q_bc)
+        if q_calibrated is not None and not (isinstance(q_calibrated, (int, float)) and not isinstance(q_calibrated, bool)
+                                             and np.isfinite(q_calibrated) and q_calibrated > 0):
+            raise ValueError(f"q_calibrated must be None or a finite number > 0, got {q_calibrated!r}")
+        self.q_calibrated = None if q_calibrated is None else float(q_calibrated)
+        self.calibration: Optional[CriticCalibration] = None
         self.store_prefix = bool(store_prefix)
         self.last_agent_acted: Optional[np.ndarray] = None
         self._target_agent_share: list[float] = []
         super().__init__(policy, env, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
+        if self.q_calibrated is not None:
+            self.calibration = CriticCalibration(self.gamma, max(1_000, int(self.learning_starts)))  # type: ignore[attr-defined]
         if _init_setup_model and not isinstance(self.action_space, spaces.Box):
             raise ValueError(f"the Q switch needs a Box action space, got {self.action_space}")
         if _init_setup_model and self.q_rule.reduction in ("agree", "lcb") and getattr(self.critic, "n_critics", 1) < 2:  # type: ignore[attr-defined]
@@ -339,11 +349,18 @@ class QSwitchMixin:
         reduce = self.q_rule.reduce
         return reduce(tuple(v[:n] for v in q), "agent").cpu().numpy()[:, 0], reduce(tuple(v[n:] for v in q), "baseline").cpu().numpy()[:, 0]
 
+    def margin(self) -> float:
+        """What the agent must beat π^b by: the rule's ``q_margin``, or with ``q_calibrated=k`` at least ``k`` times the
+        critic's error on what actually ran (:class:`~shadowrl.shadow.calibration.CriticCalibration`)."""
+        if self.q_calibrated is None or self.calibration is None:
+            return self.q_rule.margin
+        return max(self.q_rule.margin, self.q_calibrated * self.calibration.value)
+
     def decide(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The switch: ``(acted, q_agent, q_baseline)`` per row, ``acted`` where ``Q(s, a^a) > Q(s, a^b) + margin``, each value
         reduced over the critics as its side's (``q_reduction``). ``obs`` as the policy sees it, actions scaled."""
         q_agent, q_baseline = self.q_pair(obs, agent_scaled, baseline_scaled)
-        return self.q_rule.agent_acts(q_agent, q_baseline), q_agent, q_baseline
+        return self.q_rule.agent_acts(q_agent, q_baseline, self.margin()), q_agent, q_baseline
 
     # -------------------------------------------------------------- SB3 hooks
     def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
@@ -362,6 +379,10 @@ class QSwitchMixin:
         return executed, executed_buffer
 
     def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list) -> None:
+        if self.calibration is not None:
+            for i, info in enumerate(infos):
+                truncated = bool(info.get("TimeLimit.truncated", False))
+                self.calibration.record(self._last_obs[i], buffer_action[i], float(reward[i]), bool(dones[i]) and not truncated, truncated)  # type: ignore[attr-defined]
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[misc]
         if self.store_prefix:
             store_prefix_transitions(self, replay_buffer, dones)
@@ -403,9 +424,13 @@ class QSwitchMixin:
         self.logger.record("train/critic_loss", np.mean(critic_losses))  # type: ignore[attr-defined]
         if self._target_agent_share:
             self.logger.record("train/target_agent_share", float(np.mean(self._target_agent_share)))  # type: ignore[attr-defined]
+        if self.calibration is not None:
+            error = self.calibration.update(lambda obs, actions: self.q_values(obs, actions, side="baseline"))
+            self.logger.record("train/critic_calibration_error", error)  # type: ignore[attr-defined]
 
     def _excluded_save_params(self) -> list[str]:
         return super()._excluded_save_params() + ["last_agent_acted", "_target_agent_share"]  # type: ignore[misc]
+
 
 
 class ShadowDDPG(QSwitchMixin, DDPG):
