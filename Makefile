@@ -13,7 +13,7 @@ TEST_WORKERS ?= auto
 # make figures never trains unless asked: TRAIN=1 trains missing or stale runs first.
 TRAIN ?=
 
-.PHONY: venv test test-all figures tutorial sweep lab benchmark clean-build
+.PHONY: venv lint test test-all figures tutorial sweep lab benchmark clean-build
 
 $(VENV)/.installed: pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -24,7 +24,12 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 
 venv: $(VENV)/.installed
 
-test: venv
+# House rules first (ruff, configured in pyproject.toml): lint, then the formatter's layout, both checks only.
+lint: venv
+	$(VENV)/bin/ruff check shadowrl tests benchmarks scripts
+	$(VENV)/bin/ruff format --check shadowrl tests benchmarks scripts
+
+test: venv lint
 	$(PY) -m pytest -m "not expensive and not ray" -n $(TEST_WORKERS) --dist loadscope $(PYTEST_ARGS)
 	$(PY) -m pytest -m "ray and not expensive" $(PYTEST_ARGS)
 

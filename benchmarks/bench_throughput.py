@@ -29,8 +29,14 @@ from shadowrl import ShadowDDPG, TTrain, go_to_goal, make_shadow_env
 
 
 def _kwargs(net: list[int], n_actions: int) -> dict:
-    return {"policy_kwargs": {"net_arch": net}, "learning_starts": 500, "batch_size": 256, "seed": 0, "device": "cpu",
-            "action_noise": NormalActionNoise(np.zeros(n_actions), 0.1 * np.ones(n_actions))}
+    return {
+        "policy_kwargs": {"net_arch": net},
+        "learning_starts": 500,
+        "batch_size": 256,
+        "seed": 0,
+        "device": "cpu",
+        "action_noise": NormalActionNoise(np.zeros(n_actions), 0.1 * np.ones(n_actions)),
+    }
 
 
 def _steps_per_s(make_model, steps: int) -> float:
@@ -46,18 +52,33 @@ def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, float]:
     variants = {
         "plain DDPG": lambda: DDPG("MlpPolicy", DummyVecEnv([lambda: gym.make(env_id, epsilon=0.02)]), **_kwargs(net, 2)),
         "agent switch (wrapper + DDPG)": lambda: DDPG(
-            "MlpPolicy", DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "agent", TTrain("none"))]), **_kwargs(net, 3)),
+            "MlpPolicy",
+            DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "agent", TTrain("none"))]),
+            **_kwargs(net, 3),
+        ),
         "Q switch, plain rule": lambda: ShadowDDPG(
-            "MlpPolicy", DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
-            baseline=go_to_goal, **_kwargs(net, 2)),
+            "MlpPolicy",
+            DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
+            baseline=go_to_goal,
+            **_kwargs(net, 2),
+        ),
         "Q switch, switch target + margin": lambda: ShadowDDPG(
-            "MlpPolicy", DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
-            baseline=go_to_goal, q_bootstrap="switch", q_margin=10.0, **_kwargs(net, 2)),
+            "MlpPolicy",
+            DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
+            baseline=go_to_goal,
+            q_bootstrap="switch",
+            q_margin=10.0,
+            **_kwargs(net, 2),
+        ),
         # The default rule: one more critic, so not the same config as plain DDPG (reported for its cost).
         "Q switch, default (twin min, 2 critics)": lambda: ShadowDDPG(
-            "MlpPolicy", DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
-            baseline=go_to_goal, q_bootstrap="switch", q_reduction="min",
-            **{**_kwargs(net, 2), "policy_kwargs": {"net_arch": net, "n_critics": 2}}),
+            "MlpPolicy",
+            DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
+            baseline=go_to_goal,
+            q_bootstrap="switch",
+            q_reduction="min",
+            **{**_kwargs(net, 2), "policy_kwargs": {"net_arch": net, "n_critics": 2}},
+        ),
     }
     rates: dict[str, list[float]] = {k: [] for k in variants}
     for _ in range(repeats):

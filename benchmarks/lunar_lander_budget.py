@@ -82,13 +82,31 @@ def measure(steps: int, episodes: int, out: str) -> pd.DataFrame:
             with tempfile.TemporaryDirectory() as tmp:
                 load = os.getloadavg()[0]
                 r = _run(_CHILD, name, json.dumps(list(net)), str(steps), str(episodes), tmp)
-            rows.append({"what": "train", "experiment": name, "net_arch": "x".join(map(str, net)), "steps": steps, **r,
-                         "cpu_steps_per_s": steps / r["cpu_s"], "load_before": load})
+            rows.append(
+                {
+                    "what": "train",
+                    "experiment": name,
+                    "net_arch": "x".join(map(str, net)),
+                    "steps": steps,
+                    **r,
+                    "cpu_steps_per_s": steps / r["cpu_s"],
+                    "load_before": load,
+                }
+            )
             print(rows[-1], flush=True)
         load = os.getloadavg()[0]
         r = _run(_EVAL_CHILD, "lunar_q_switch", json.dumps(list(net)), str(episodes))
-        rows.append({"what": "one evaluation", "experiment": "lunar_q_switch", "net_arch": "x".join(map(str, net)),
-                     "steps": 0, **r, "cpu_steps_per_s": float("nan"), "load_before": load})
+        rows.append(
+            {
+                "what": "one evaluation",
+                "experiment": "lunar_q_switch",
+                "net_arch": "x".join(map(str, net)),
+                "steps": 0,
+                **r,
+                "cpu_steps_per_s": float("nan"),
+                "load_before": load,
+            }
+        )
         print(rows[-1], flush=True)
     table = pd.DataFrame(rows)
     table["test_episodes"] = episodes
@@ -118,9 +136,17 @@ def plan(table: pd.DataFrame, budgets=(100_000, 150_000, 200_000), eval_every: i
             wind = 5 * sum(per_arm.values())
             calm = 5 * sum(per_arm[e.replace("calm_", "")] for e in CALM_ARMS)
             choice = choice_runs * sum(per_arm.values()) / len(per_arm)
-            rows.append({"net_arch": net, "budget": budget, "core_hours_wind": wind / 3600, "core_hours_calm": calm / 3600,
-                         "core_hours_choice": choice / 3600, "core_hours_total": (wind + calm + choice) / 3600,
-                         "hours_on_2_cores": (wind + calm + choice) / 3600 / 2})
+            rows.append(
+                {
+                    "net_arch": net,
+                    "budget": budget,
+                    "core_hours_wind": wind / 3600,
+                    "core_hours_calm": calm / 3600,
+                    "core_hours_choice": choice / 3600,
+                    "core_hours_total": (wind + calm + choice) / 3600,
+                    "hours_on_2_cores": (wind + calm + choice) / 3600 / 2,
+                }
+            )
     return pd.DataFrame(rows)
 
 

@@ -27,8 +27,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--study", default=screening.SCREEN_PROFILE)
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--write", action="store_true", help="write the ad_confirm profile with the screen's choice")
-    mode.add_argument("--write-leader", action="store_true",
-                      help="write the ad_confirm profile with the current leader before the screen ends (docs/decisions.md)")
+    mode.add_argument(
+        "--write-leader", action="store_true", help="write the ad_confirm profile with the current leader before the screen ends (docs/decisions.md)"
+    )
     mode.add_argument("--next", action="store_true", help="print only the sweep command of the staged screen's next runs")
     args = parser.parse_args(argv)
     prof = profiles.load(args.study)
@@ -70,8 +71,13 @@ def main(argv: list[str] | None = None) -> int:
         if variants == existing:
             print(f"{path} already holds {', '.join(existing)}; nothing to write")
             return 0
-        _write(path, prof, variants, "the screen's choice" + (f", then {', '.join(v for v in variants if v not in chosen)} "
-                                                                  "(confirmed early as the leader)" if len(variants) > len(chosen) else ""))
+        _write(
+            path,
+            prof,
+            variants,
+            "the screen's choice"
+            + (f", then {', '.join(v for v in variants if v not in chosen)} (confirmed early as the leader)" if len(variants) > len(chosen) else ""),
+        )
     return 0
 
 
@@ -80,7 +86,9 @@ def _write(path: str, study: profiles.Profile, variants: list[str], what: str) -
     with open(path, "w") as f:
         f.write(f"# Written by scripts/choose_ad_variants.py from the {study.name} results: {what}. The rules are in docs/decisions.md.\n")
         yaml.safe_dump(spec, f, sort_keys=False, width=120)
-    print(f"wrote {path} ({', '.join(variants)}); train it with: python -m shadowrl sweep --profile {variant_confirmation.CONFIRM_PROFILE} --workers 2")
+    print(
+        f"wrote {path} ({', '.join(variants)}); train it with: python -m shadowrl sweep --profile {variant_confirmation.CONFIRM_PROFILE} --workers 2"
+    )
 
 
 if __name__ == "__main__":

@@ -47,21 +47,36 @@ def compare(profiles: list[str], experiments: list[str], step: int, data_dir: st
             for seed, match in zip(sorted(sub.seed.unique()), matches):
                 agent = final.loc[(seed, "agent")]
                 combined = final.loc[(seed, "combined")] if (seed, "combined") in final.index else None  # none without shadow mode
-                rows.append({"experiment": exp, "profile": prof, "seed": seed, "π^a goal rate": agent.goal_rate,
-                             "π^a final distance": round(agent.final_distance, 2), "π^a constant action": match,
-                             "π^c goal rate": None if combined is None else combined.goal_rate,
-                             "π^c agent share": None if combined is None else round(combined.agent_share, 2)})
+                rows.append(
+                    {
+                        "experiment": exp,
+                        "profile": prof,
+                        "seed": seed,
+                        "π^a goal rate": agent.goal_rate,
+                        "π^a final distance": round(agent.final_distance, 2),
+                        "π^a constant action": match,
+                        "π^c goal rate": None if combined is None else combined.goal_rate,
+                        "π^c agent share": None if combined is None else round(combined.agent_share, 2),
+                    }
+                )
     per_seed = pd.DataFrame(rows)
     share = per_seed["π^c agent share"]
     # no decision to saturate without shadow mode: NaN there, not 0
     saturated = share.isin([0.0, 1.0]).astype(float).where(share.notna())
-    summary = (per_seed.assign(corner=per_seed["π^a constant action"] != "-", decision_saturated=saturated)
-               .groupby(["experiment", "profile"], sort=False)
-               .agg(seeds=("seed", "size"), corner_seeds=("corner", "sum"),
-                    decision_saturated_seeds=("decision_saturated", lambda v: v.sum() if v.notna().any() else float("nan")),
-                    agent_goal_rate=("π^a goal rate", "mean"), agent_final_distance=("π^a final distance", "mean"),
-                    combined_goal_rate=("π^c goal rate", "mean"))
-               .round(2).reset_index())
+    summary = (
+        per_seed.assign(corner=per_seed["π^a constant action"] != "-", decision_saturated=saturated)
+        .groupby(["experiment", "profile"], sort=False)
+        .agg(
+            seeds=("seed", "size"),
+            corner_seeds=("corner", "sum"),
+            decision_saturated_seeds=("decision_saturated", lambda v: v.sum() if v.notna().any() else float("nan")),
+            agent_goal_rate=("π^a goal rate", "mean"),
+            agent_final_distance=("π^a final distance", "mean"),
+            combined_goal_rate=("π^c goal rate", "mean"),
+        )
+        .round(2)
+        .reset_index()
+    )
     return per_seed, summary
 
 

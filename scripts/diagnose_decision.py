@@ -77,8 +77,12 @@ def main(argv: list[str] | None = None) -> int:
             out = final + ".tmp"  # moved into place when complete: an interrupted probe leaves no half run
             shutil.rmtree(out, ignore_errors=True)
             start = time.time()
-            facts = train_run(short, seed, out, callback=DecisionProbe(states, os.path.join(out, "probe.csv"),
-                                                                         every=args.every, eta=config.eta, decision_map=config.decision_map))
+            facts = train_run(
+                short,
+                seed,
+                out,
+                callback=DecisionProbe(states, os.path.join(out, "probe.csv"), every=args.every, eta=config.eta, decision_map=config.decision_map),
+            )
             same = None
             key = RunKey(prof.name, name, seed)
             if cache.status(args.data_dir, key, config) == "done":
@@ -88,10 +92,22 @@ def main(argv: list[str] | None = None) -> int:
                 steps = sorted(set(mine.timesteps))[:-1]
                 a = mine[mine.timesteps.isin(steps)].reset_index(drop=True)
                 b = cached[cached.timesteps.isin(steps)].reset_index(drop=True)[list(a.columns)]  # older runs order columns differently
-                same = bool(a.shape == b.shape and (a.policy == b.policy).all()
-                            and np.allclose(a.select_dtypes("number"), b.select_dtypes("number"), rtol=0, atol=1e-12))
-            meta = {"profile": prof.name, "experiment": name, "seed": seed, "steps": args.steps, "every": args.every,
-                    "config_hash": cache.config_hash(config), "same_as_cached_run": same, "wall_time_s": time.time() - start, **facts}
+                same = bool(
+                    a.shape == b.shape
+                    and (a.policy == b.policy).all()
+                    and np.allclose(a.select_dtypes("number"), b.select_dtypes("number"), rtol=0, atol=1e-12)
+                )
+            meta = {
+                "profile": prof.name,
+                "experiment": name,
+                "seed": seed,
+                "steps": args.steps,
+                "every": args.every,
+                "config_hash": cache.config_hash(config),
+                "same_as_cached_run": same,
+                "wall_time_s": time.time() - start,
+                **facts,
+            }
             with open(os.path.join(out, "meta.json"), "w") as f:
                 json.dump(meta, f, indent=1)
             shutil.rmtree(final, ignore_errors=True)

@@ -38,8 +38,11 @@ def main(argv: list[str] | None = None) -> int:
     curves.to_csv(out, index=False, lineterminator="\n")
     with open(pdf, "rb") as f:
         sha = hashlib.sha256(f.read()).hexdigest()
-    axes = {"pdf": os.path.basename(pdf), "pdf_sha256": sha,
-            "axes": {k: {"slope": m.slope, "offset": m.offset, "residual": m.residual, "ticks": m.ticks} for k, m in sorted(maps.items())}}
+    axes = {
+        "pdf": os.path.basename(pdf),
+        "pdf_sha256": sha,
+        "axes": {k: {"slope": m.slope, "offset": m.offset, "residual": m.residual, "ticks": m.ticks} for k, m in sorted(maps.items())},
+    }
     with open(os.path.join(os.path.dirname(out), "axes.json"), "w") as f:
         json.dump(axes, f, indent=1)
         f.write("\n")

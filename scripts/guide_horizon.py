@@ -59,14 +59,18 @@ def main() -> None:
     config = profiles.load(args.profile).config(args.experiment)
     make_env = env_factory(config)
     curriculum_set = make_test_set(make_env, JSRL_EVAL_EPISODES, seed_offset=JSRL_EVAL_SEED_OFFSET)
-    for name, scenarios in (("curriculum scenarios", curriculum_set),
-                            (f"{args.episodes} scenarios", make_test_set(make_env, args.episodes, seed_offset=JSRL_EVAL_SEED_OFFSET))):
+    for name, scenarios in (
+        ("curriculum scenarios", curriculum_set),
+        (f"{args.episodes} scenarios", make_test_set(make_env, args.episodes, seed_offset=JSRL_EVAL_SEED_OFFSET)),
+    ):
         steps = steps_to_goal(make_env, scenarios)
         reached = [s for s in steps if s is not None]
         q = np.percentile(reached, [50, 90, 99, 100])
-        print(f"{name}: baseline goal rate {len(reached) / len(steps):.2f}; steps to the goal: median {q[0]:.0f}, "
-              f"90th {q[1]:.0f}, 99th {q[2]:.0f}, max {q[3]:.0f}")
-    guide_alone = jump_start_return(StandStill(), go_to_goal, make_env, curriculum_set, 10 ** 6)
+        print(
+            f"{name}: baseline goal rate {len(reached) / len(steps):.2f}; steps to the goal: median {q[0]:.0f}, "
+            f"90th {q[1]:.0f}, 99th {q[2]:.0f}, max {q[3]:.0f}"
+        )
+    guide_alone = jump_start_return(StandStill(), go_to_goal, make_env, curriculum_set, 10**6)
     print(f"jump-start return on the curriculum scenarios, guide alone: {guide_alone:.2f}")
     for h in horizons(config.jsrl_max_horizon, config.jsrl_stages):
         ret = jump_start_return(StandStill(), go_to_goal, make_env, curriculum_set, h)

@@ -56,12 +56,19 @@ def main() -> None:
         obs, _ = replayed_env.reset(options=info["scenario"])
         config.t_train_dist.sample(replayed_env.np_random)  # the draw BaselinePrefix makes after its reset
         replayed = fly(replayed_env, obs, pilot)  # the prefix's steps are π^b's too, so this flies them as well
-        rows.append({"reset seed": seed, "t_train": info["t_train"], "as in training": round(trained, 1),
-                     "counterfactual before the mend (no draw)": round(counterfactual, 1), "draw replayed": round(replayed, 1),
-                     "the logger now": round(logger_now, 1),
-                     # the same steps, summed in two parts in training: equal up to float addition
-                     "replayed repeats training": bool(np.isclose(replayed, trained, rtol=0, atol=1e-9)),
-                     "the logger now repeats training": bool(np.isclose(logger_now, trained, rtol=0, atol=1e-9))})
+        rows.append(
+            {
+                "reset seed": seed,
+                "t_train": info["t_train"],
+                "as in training": round(trained, 1),
+                "counterfactual before the mend (no draw)": round(counterfactual, 1),
+                "draw replayed": round(replayed, 1),
+                "the logger now": round(logger_now, 1),
+                # the same steps, summed in two parts in training: equal up to float addition
+                "replayed repeats training": bool(np.isclose(replayed, trained, rtol=0, atol=1e-9)),
+                "the logger now repeats training": bool(np.isclose(logger_now, trained, rtol=0, atol=1e-9)),
+            }
+        )
     print(pd.DataFrame(rows).to_markdown(index=False))
 
 

@@ -63,9 +63,18 @@ class DecisionRecorder(BaseCallback):
                 self._seen.add(t)
                 q_a = torch.cat(model.critic_values(obs, agent_scaled), dim=1).numpy()[0]
                 q_b = torch.cat(model.critic_values(obs, baseline_scaled), dim=1).numpy()[0]
-                self.rows.append({"timesteps": t, "buffer_pos": int(model.replay_buffer.pos), "obs": np.asarray(obs)[0].copy(),
-                                  "agent": np.asarray(agent_scaled)[0].copy(), "baseline": np.asarray(baseline_scaled)[0].copy(),
-                                  "q_agent": q_a, "q_baseline": q_b, "acted": bool(acted[0])})
+                self.rows.append(
+                    {
+                        "timesteps": t,
+                        "buffer_pos": int(model.replay_buffer.pos),
+                        "obs": np.asarray(obs)[0].copy(),
+                        "agent": np.asarray(agent_scaled)[0].copy(),
+                        "baseline": np.asarray(baseline_scaled)[0].copy(),
+                        "q_agent": q_a,
+                        "q_baseline": q_b,
+                        "acted": bool(acted[0]),
+                    }
+                )
             return acted
 
         model.decide = recording_decide
@@ -74,18 +83,19 @@ class DecisionRecorder(BaseCallback):
         return True
 
 
-def nearest_distance(queries_obs: np.ndarray, queries_act: np.ndarray, limits: np.ndarray, buffer_obs: np.ndarray,
-                     buffer_act: np.ndarray, obs_scale: np.ndarray) -> np.ndarray:
+def nearest_distance(
+    queries_obs: np.ndarray, queries_act: np.ndarray, limits: np.ndarray, buffer_obs: np.ndarray, buffer_act: np.ndarray, obs_scale: np.ndarray
+) -> np.ndarray:
     """Per query i, the distance from ``(s_i, a_i)`` to the nearest of the first ``limits[i]`` buffered transitions."""
     q = np.hstack([queries_obs / obs_scale, queries_act])
     b = np.hstack([buffer_obs / obs_scale, buffer_act])
     out = np.empty(len(q))
     for start in range(0, len(q), 256):
-        block = q[start:start + 256]
-        d2 = (block ** 2).sum(1)[:, None] + (b ** 2).sum(1)[None, :] - 2 * block @ b.T
-        mask = np.arange(len(b))[None, :] >= limits[start:start + 256, None]
+        block = q[start : start + 256]
+        d2 = (block**2).sum(1)[:, None] + (b**2).sum(1)[None, :] - 2 * block @ b.T
+        mask = np.arange(len(b))[None, :] >= limits[start : start + 256, None]
         d2[mask] = np.inf
-        out[start:start + 256] = np.sqrt(np.maximum(d2.min(1), 0.0))
+        out[start : start + 256] = np.sqrt(np.maximum(d2.min(1), 0.0))
     return out
 
 
@@ -101,35 +111,53 @@ def diagnose(seed: int, learner_steps: int) -> pd.DataFrame:
     with tempfile.TemporaryDirectory() as out:
         train_run(run, seed, out, callback=recorder)
         buffer = recorder.model.replay_buffer
-        buffer_obs, buffer_act = buffer.observations[:buffer.pos, 0].copy(), buffer.actions[:buffer.pos, 0].copy()
+        buffer_obs, buffer_act = buffer.observations[: buffer.pos, 0].copy(), buffer.actions[: buffer.pos, 0].copy()
         train = pd.read_csv(os.path.join(out, "train.csv"))
     reference = pd.read_csv(os.path.join(shipped, "train.csv"))
     done = reference[reference.timesteps <= train.timesteps.max()]
-    same = len(train) >= len(done) and np.allclose(train["return"].iloc[:len(done)], done["return"])
+    same = len(train) >= len(done) and np.allclose(train["return"].iloc[: len(done)], done["return"])
     rows = pd.DataFrame(recorder.rows)
     obs, agent, base = np.stack(rows.obs), np.stack(rows.agent), np.stack(rows.baseline)
     q_a, q_b = np.stack(rows.q_agent), np.stack(rows.q_baseline)
-    scale = buffer_obs[:config.learning_starts].std(0) + 1e-6
+    scale = buffer_obs[: config.learning_starts].std(0) + 1e-6
     limits = rows.buffer_pos.to_numpy()
-    table = pd.DataFrame({
-        "seed": seed, "timesteps": rows.timesteps, "acted": rows.acted,
-        "novelty_agent": nearest_distance(obs, agent, limits, buffer_obs, buffer_act, scale),
-        "novelty_baseline": nearest_distance(obs, base, limits, buffer_obs, buffer_act, scale),
-        "action_gap": np.linalg.norm(agent - base, axis=1),
-        "critic_gap_agent": np.abs(q_a[:, 0] - q_a[:, 1]), "critic_gap_baseline": np.abs(q_b[:, 0] - q_b[:, 1]),
-        "default_rule": q_a.min(1) > q_b.min(1), "agree": q_a.min(1) > q_b.max(1), "margin": q_a.min(1) > q_b.min(1) + margin,
-        "margin_value": margin, "repeats_shipped_run": same,
-    })
+    table = pd.DataFrame(
+        {
+            "seed": seed,
+            "timesteps": rows.timesteps,
+            "acted": rows.acted,
+            "novelty_agent": nearest_distance(obs, agent, limits, buffer_obs, buffer_act, scale),
+            "novelty_baseline": nearest_distance(obs, base, limits, buffer_obs, buffer_act, scale),
+            "action_gap": np.linalg.norm(agent - base, axis=1),
+            "critic_gap_agent": np.abs(q_a[:, 0] - q_a[:, 1]),
+            "critic_gap_baseline": np.abs(q_b[:, 0] - q_b[:, 1]),
+            "default_rule": q_a.min(1) > q_b.min(1),
+            "agree": q_a.min(1) > q_b.max(1),
+            "margin": q_a.min(1) > q_b.min(1) + margin,
+            "margin_value": margin,
+            "repeats_shipped_run": same,
+        }
+    )
     return table
 
 
 def summary(table: pd.DataFrame) -> pd.DataFrame:
     table = table.copy()
     table["novelty quartile"] = table.groupby("seed").novelty_agent.transform(lambda x: pd.qcut(x, 4, labels=["near", "2", "3", "far"]))
-    return table.groupby(["seed", "novelty quartile"], observed=True).agg(
-        steps=("acted", "size"), novelty_agent=("novelty_agent", "median"), novelty_baseline=("novelty_baseline", "median"),
-        critic_gap_agent=("critic_gap_agent", "median"), critic_gap_baseline=("critic_gap_baseline", "median"),
-        share_default=("default_rule", "mean"), share_agree=("agree", "mean"), share_margin=("margin", "mean")).round(3)
+    return (
+        table.groupby(["seed", "novelty quartile"], observed=True)
+        .agg(
+            steps=("acted", "size"),
+            novelty_agent=("novelty_agent", "median"),
+            novelty_baseline=("novelty_baseline", "median"),
+            critic_gap_agent=("critic_gap_agent", "median"),
+            critic_gap_baseline=("critic_gap_baseline", "median"),
+            share_default=("default_rule", "mean"),
+            share_agree=("agree", "mean"),
+            share_margin=("margin", "mean"),
+        )
+        .round(3)
+    )
 
 
 def main() -> None:

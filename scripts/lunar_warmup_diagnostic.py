@@ -32,14 +32,29 @@ def main() -> None:
     for seed in args.seeds:
         for name in names:
             config = registry.get(name)
-            config = config.replace(total_steps=config.learning_starts, eval_every=config.learning_starts, test_episodes=5, seeds=(seed,),
-                                    net_arch=(256, 256), save_model=False, warmup=args.warmup)
+            config = config.replace(
+                total_steps=config.learning_starts,
+                eval_every=config.learning_starts,
+                test_episodes=5,
+                seeds=(seed,),
+                net_arch=(256, 256),
+                save_model=False,
+                warmup=args.warmup,
+            )
             with tempfile.TemporaryDirectory() as out:
                 train_run(config, seed, out)
                 train = pd.read_csv(f"{out}/train.csv")
-            rows.append({"experiment": name, "seed": seed, "warmup": args.warmup, "episodes": len(train),
-                         "crashed": int((train.collisions > 0).sum()), "π^b crashed, same starts": int((train.baseline_collisions > 0).sum()),
-                         "agent share": round(float(train.agent_share.mean()), 3)})
+            rows.append(
+                {
+                    "experiment": name,
+                    "seed": seed,
+                    "warmup": args.warmup,
+                    "episodes": len(train),
+                    "crashed": int((train.collisions > 0).sum()),
+                    "π^b crashed, same starts": int((train.baseline_collisions > 0).sum()),
+                    "agent share": round(float(train.agent_share.mean()), 3),
+                }
+            )
             print(rows[-1], flush=True)
     print(pd.DataFrame(rows).to_markdown(index=False))
 

@@ -26,6 +26,7 @@ def main() -> None:
     policy = baseline_policy(shadowrl.go_to_goal, -np.ones(2), np.ones(2))
     print("obstacle_length  obstacle_shift  baseline goal rate")
     for length, shift in itertools.product([(1.0, 3.0), (1.5, 3.5), (2.0, 4.0), (2.0, 5.0)], [0.5, 1.0, 1.5]):
+
         def env_fn(length=length, shift=shift):
             return gym.make(shadowrl.ENV_ID, epsilon=0.02, obstacle_length=length, obstacle_shift=shift)
 

@@ -59,10 +59,16 @@ def main() -> None:
         if not args.all and in_episode_noise(record_meta(folder)):
             continue
         found = remeasure(folder, config, seed, commit=commit, write=not args.dry_run)
-        rows.append({"run": os.path.relpath(folder, args.data_dir), "episodes": found.episodes, "rows changed": found.changed,
-                     "π^b flew throughout (repeat exactly)": found.baseline_flew_throughout,
-                     "cumulative regret before": round(found.cumulative_regret_before, 1),
-                     "after": round(found.cumulative_regret_after, 1)})
+        rows.append(
+            {
+                "run": os.path.relpath(folder, args.data_dir),
+                "episodes": found.episodes,
+                "rows changed": found.changed,
+                "π^b flew throughout (repeat exactly)": found.baseline_flew_throughout,
+                "cumulative regret before": round(found.cumulative_regret_before, 1),
+                "after": round(found.cumulative_regret_after, 1),
+            }
+        )
         print(rows[-1], flush=True)
     print(pd.DataFrame(rows).to_markdown(index=False))
 

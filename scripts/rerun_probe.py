@@ -56,8 +56,14 @@ def main(argv=None) -> int:
         subprocess.run(["git", "worktree", "add", "--detach", tree, commit], cwd=ROOT, check=True, capture_output=True)
         try:
             env = {**os.environ, "PYTHONPATH": tree, "OMP_NUM_THREADS": "1"}
-            done = subprocess.run([sys.executable, "-c", _CHILD, args.profile, args.experiment, str(args.seed), str(args.steps)],
-                                  cwd=tree, env=env, capture_output=True, text=True, check=False)
+            done = subprocess.run(
+                [sys.executable, "-c", _CHILD, args.profile, args.experiment, str(args.seed), str(args.steps)],
+                cwd=tree,
+                env=env,
+                capture_output=True,
+                text=True,
+                check=False,
+            )
             if done.returncode:
                 raise RuntimeError(f"commit {commit}: {done.stderr[-2000:]}")
             rows.append(pd.read_csv(io.StringIO(done.stdout)).assign(source=f"code at {commit}, this machine"))

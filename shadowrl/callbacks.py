@@ -41,8 +41,9 @@ def _write_row(logger: Logger, row: dict[str, Any], columns: Sequence[str], step
     logger.dump(step)
 
 
-def policies_for(model: Any, switch: str, baseline: ControllerLike, eta: float = 0.5, decision_map: str = "linear",
-                 residual_scale: Optional[float] = None) -> dict[str, PolicyFn]:
+def policies_for(
+    model: Any, switch: str, baseline: ControllerLike, eta: float = 0.5, decision_map: str = "linear", residual_scale: Optional[float] = None
+) -> dict[str, PolicyFn]:
     """pi^a, pi^b and (for shadow mode) pi^c of a model, all deterministic.
 
     With ``residual_scale`` (residual RL) "agent" is the deployed sum ``clip(a^b + scale * a^r)``.
@@ -242,5 +243,3 @@ class TrainingEpisodeLogger(BaseCallback):
             self._csv.close()
             self._csv = None
         self.env.close()
-
-

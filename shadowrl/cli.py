@@ -31,6 +31,7 @@ def _profile(value: str) -> profiles.Profile:
 
 def _int_at_least(minimum: int) -> Callable[[str], int]:
     """An argparse type: an integer >= ``minimum``, with an error that says so."""
+
     def parse(value: str) -> int:
         try:
             n = int(value)
@@ -39,6 +40,7 @@ def _int_at_least(minimum: int) -> Callable[[str], int]:
         if n < minimum:
             raise argparse.ArgumentTypeError(f"must be an integer >= {minimum}, got {n}")
         return n
+
     return parse
 
 
@@ -61,7 +63,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def common(p: argparse.ArgumentParser, profile_default: Optional[str] = "reduced") -> None:
-        p.add_argument("--profile", type=_profile, default=profile_default, help=f"budget profile: {', '.join(profiles.available())} or a YAML path (default: %(default)s)")
+        p.add_argument(
+            "--profile",
+            type=_profile,
+            default=profile_default,
+            help=f"budget profile: {', '.join(profiles.available())} or a YAML path (default: %(default)s)",
+        )
         p.add_argument("--experiments", nargs="+", type=_experiments, metavar="NAME", help="experiments to include (default: all; see `list`)")
         p.add_argument("--data-dir", default="data", help="results cache directory (default: %(default)s)")
 
@@ -79,25 +86,44 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("experiment", type=_experiments)
     p.add_argument("--profile", type=_profile, default="reduced", help="budget profile (default: %(default)s)")
 
-    p = sub.add_parser("sweep", help="train every missing run (resumable)", description="Train every missing run of a profile; finished runs are skipped.")
+    p = sub.add_parser(
+        "sweep", help="train every missing run (resumable)", description="Train every missing run of a profile; finished runs are skipped."
+    )
     common(p)
     seeds(p)
-    p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="parallel runs, one torch thread each (default: cores = %(default)s)")
+    p.add_argument(
+        "--workers", type=_positive_int, default=os.cpu_count() or 1, help="parallel runs, one torch thread each (default: cores = %(default)s)"
+    )
     p.add_argument("--backend", choices=sweep.BACKENDS, default="local", help="local processes or Ray tasks (default: %(default)s)")
     p.add_argument("--ray-address", default=None, help="Ray cluster address, e.g. 'auto'; default starts a local Ray")
-    p.add_argument("--time-limit", type=_positive_minutes, default=None, metavar="MINUTES",
-                   help="start only runs expected to finish within MINUTES of the sweep's start (from the profile's done runs, those made on this machine's CPU model where there are any); "
-                        "runs in flight always finish, the rest are left for the next sweep (local backend)")
+    p.add_argument(
+        "--time-limit",
+        type=_positive_minutes,
+        default=None,
+        metavar="MINUTES",
+        help="start only runs expected to finish within MINUTES of the sweep's start (from the profile's done runs, those made on this machine's CPU model where there are any); "
+        "runs in flight always finish, the rest are left for the next sweep (local backend)",
+    )
 
-    p = sub.add_parser("figures", help="regenerate figures and tables with papermill", description="Execute every notebook with papermill and write figures/ and figures/tables/.")
+    p = sub.add_parser(
+        "figures",
+        help="regenerate figures and tables with papermill",
+        description="Execute every notebook with papermill and write figures/ and figures/tables/.",
+    )
     common(p, profile_default=profiles.SHIPPED_PROFILE)
     p.add_argument("--notebooks", nargs="+", metavar="NAME", help="notebook files or name prefixes (default: all in notebooks/)")
-    p.add_argument("--train", action="store_true",
-                   help="train missing or stale runs first (default: never train; fail naming the runs and the command that makes them)")
+    p.add_argument(
+        "--train",
+        action="store_true",
+        help="train missing or stale runs first (default: never train; fail naming the runs and the command that makes them)",
+    )
     p.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="parallel runs if --train needs to train")
     p.add_argument("--build-dir", default="build/notebooks", help="where executed notebooks go (default: %(default)s)")
-    p.add_argument("--figures-dir", default=None,
-                   help=f"where figures and tables go (default: figures/ for the shipped profile {profiles.SHIPPED_PROFILE!r}, figures/PROFILE/ for any other)")
+    p.add_argument(
+        "--figures-dir",
+        default=None,
+        help=f"where figures and tables go (default: figures/ for the shipped profile {profiles.SHIPPED_PROFILE!r}, figures/PROFILE/ for any other)",
+    )
     p.add_argument("--timeout", type=_positive_int, default=1800, help="per-cell execution timeout in seconds (default: %(default)s)")
     return parser
 
@@ -125,10 +151,17 @@ def _run(args: argparse.Namespace) -> int:
         for col in ("task", "switch", "options", "extra"):
             table.add_column(col)
         for c in registry.ALL_EXPERIMENTS.values():
-            extra = {"agent": f"lambda={c.lam:g}", "q": f"{c.q_bootstrap} target, {c.q_reduction}, margin {c.q_margin:g}",
-                     "none": f"peer: {c.peer}" if c.peer else ""}[c.switch]
+            extra = {
+                "agent": f"lambda={c.lam:g}",
+                "q": f"{c.q_bootstrap} target, {c.q_reduction}, margin {c.q_margin:g}",
+                "none": f"peer: {c.peer}" if c.peer else "",
+            }[c.switch]
             defaults = c.task_spec.defaults
-            changed = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in c.task_options.items() if v != defaults[k] or k in ("reward", "epsilon"))
+            changed = ", ".join(
+                f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                for k, v in c.task_options.items()
+                if v != defaults[k] or k in ("reward", "epsilon")
+            )
             table.add_row(c.name, c.task, c.switch, changed, extra)
         console.print(table)
         table = Table("profile", "steps/run", "seeds", "total steps", "description", title="profiles")
@@ -154,8 +187,12 @@ def _run(args: argparse.Namespace) -> int:
                 continue
             n = {k: states.count(k) for k in ("done", "missing", "stale", "corrupt")}
             stale_anywhere += n["stale"] + n["corrupt"]
-            table.add_row(name, str(len(states)), *(str(n[k]) for k in ("done", "missing", "stale", "corrupt")),
-                          "complete" if n["done"] == len(states) else f"closed: {prof.closed}" if prof.closed else "in progress")
+            table.add_row(
+                name,
+                str(len(states)),
+                *(str(n[k]) for k in ("done", "missing", "stale", "corrupt")),
+                "complete" if n["done"] == len(states) else f"closed: {prof.closed}" if prof.closed else "in progress",
+            )
         console.print(table)
         console.print("nothing stale or corrupt" if not stale_anywhere else f"[red]{stale_anywhere} stale or corrupt run(s)[/red]")
         return 1 if stale_anywhere else 0
@@ -177,20 +214,36 @@ def _run(args: argparse.Namespace) -> int:
         console.print(table)
         console.print(", ".join(f"{k}: {v}" for k, v in sorted(counts.items())))
         if todo_s:
-            console.print(f"expected for the runs left: {todo_s / 3600:.1f} core-hours (mean wall time of the profile's done runs; "
-                          "an experiment without one counts the profile's mean; a profile with none, its steps at the mean steps/s of "
-                          "every finished run in the data folder)")
+            console.print(
+                f"expected for the runs left: {todo_s / 3600:.1f} core-hours (mean wall time of the profile's done runs; "
+                "an experiment without one counts the profile's mean; a profile with none, its steps at the mean steps/s of "
+                "every finished run in the data folder)"
+            )
         return 0
     if args.command == "sweep":
-        result = sweep.sweep(args.profile, args.experiments, args.workers, args.backend, args.data_dir, args.ray_address, seeds=args.seeds,
-                             time_limit_s=None if args.time_limit is None else 60 * args.time_limit)
+        result = sweep.sweep(
+            args.profile,
+            args.experiments,
+            args.workers,
+            args.backend,
+            args.data_dir,
+            args.ray_address,
+            seeds=args.seeds,
+            time_limit_s=None if args.time_limit is None else 60 * args.time_limit,
+        )
         return 0 if result.ok else 1
     if args.command == "figures":
         from shadowrl.notebooks import regenerate
 
         return regenerate(
-            profile=args.profile, notebooks=args.notebooks, data_dir=args.data_dir, build_dir=args.build_dir,
-            figures_dir=args.figures_dir, train_missing=args.train, workers=args.workers, timeout=args.timeout,
+            profile=args.profile,
+            notebooks=args.notebooks,
+            data_dir=args.data_dir,
+            build_dir=args.build_dir,
+            figures_dir=args.figures_dir,
+            train_missing=args.train,
+            workers=args.workers,
+            timeout=args.timeout,
         )
     return 2  # pragma: no cover
 

@@ -28,8 +28,9 @@ def make_test_set(env_fn: EnvFactory, n: int = 100, seed_offset: int = TEST_SEED
         raise ValueError(f"test-set size n must be >= 1, got {n}")
     env = env_fn()
     if not has_scenarios(env):
-        raise ValueError(f"{type(env.unwrapped).__name__} has no get_scenario(); the test set needs it "
-                         "(wrap a Gymnasium env in shadowrl.scenarios.SeededReset)")
+        raise ValueError(
+            f"{type(env.unwrapped).__name__} has no get_scenario(); the test set needs it (wrap a Gymnasium env in shadowrl.scenarios.SeededReset)"
+        )
     scenarios = []
     for i in range(n):
         env.reset(seed=seed_offset + i)
@@ -103,8 +104,9 @@ class ScenarioEvaluator:
             env.close()
 
 
-def episode_outcome(env: gym.Env, policy: PolicyFn, options: Optional[dict[str, Any]] = None,
-                    rng_state: Optional[Mapping[str, Any]] = None) -> dict[str, float]:
+def episode_outcome(
+    env: gym.Env, policy: PolicyFn, options: Optional[dict[str, Any]] = None, rng_state: Optional[Mapping[str, Any]] = None
+) -> dict[str, float]:
     """One episode of ``policy`` from the scenario ``options`` (e.g. the baseline's counterfactual): its
     ``return``, ``goal_reached`` (the last step's ``is_success``) and ``collisions`` (steps whose ``info`` says so).
 

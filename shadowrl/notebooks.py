@@ -40,8 +40,9 @@ def validate_parameters(profile: Any, data_dir: Any, figures_dir: Any, train_mis
         raise ValueError(f"notebook parameter 'workers' must be an integer >= 1, got {workers!r}")
 
 
-def prepare(profile: Any, data_dir: Any, figures_dir: Any, train_missing: Any, workers: Any,
-            experiments: Optional[Sequence[str]] = None) -> profiles.Profile:
+def prepare(
+    profile: Any, data_dir: Any, figures_dir: Any, train_missing: Any, workers: Any, experiments: Optional[Sequence[str]] = None
+) -> profiles.Profile:
     """A notebook's first call: check its parameters, make sure the runs it needs are done, and return the
     profile, loaded once, for the notebook to pass on."""
     from shadowrl.report.analysis import check_results
@@ -140,10 +141,12 @@ def regenerate(
         todo = preflight(profile, data_dir)
         if todo:
             shown = ", ".join(todo[:12]) + (f" and {len(todo) - 12} more" if len(todo) > 12 else "")
-            console.log(f"[red]{len(todo)} run(s) of profile {profile.name!r} are not done: {shown}.[/red]\n"
-                        f"Nothing was trained. Make them with `make sweep PROFILE={profile.name}` "
-                        f"(python -m shadowrl sweep --profile {profile.reference} --data-dir {data_dir}), or train while regenerating "
-                        f"with `make figures PROFILE={profile.name} TRAIN=1`.")
+            console.log(
+                f"[red]{len(todo)} run(s) of profile {profile.name!r} are not done: {shown}.[/red]\n"
+                f"Nothing was trained. Make them with `make sweep PROFILE={profile.name}` "
+                f"(python -m shadowrl sweep --profile {profile.reference} --data-dir {data_dir}), or train while regenerating "
+                f"with `make figures PROFILE={profile.name} TRAIN=1`."
+            )
             return 1
     if train_missing and not notebooks:
         # The whole job with TRAIN=1: what is missing trains once, up front, with `workers` processes; then every
@@ -172,10 +175,13 @@ def regenerate(
         start = time.time()
         console.log(f"executing {os.path.relpath(src, ROOT)} (profile {params['profile']}, kernel {kernel})")
         try:
-            pm.execute_notebook(src, out, parameters=params, cwd=os.path.dirname(src), log_output=False, report_mode=False,
-                                **papermill_options(timeout, kernel))
+            pm.execute_notebook(
+                src, out, parameters=params, cwd=os.path.dirname(src), log_output=False, report_mode=False, **papermill_options(timeout, kernel)
+            )
         except pm.PapermillExecutionError as exc:
-            console.log(f"[red]FAILED {os.path.basename(src)} in cell {exc.exec_count} ({exc.ename}: {exc.evalue}); executed notebook kept at {out}[/red]")
+            console.log(
+                f"[red]FAILED {os.path.basename(src)} in cell {exc.exec_count} ({exc.ename}: {exc.evalue}); executed notebook kept at {out}[/red]"
+            )
             return os.path.basename(src)
         console.log(f"done {os.path.basename(src)} in {time.time() - start:.0f} s -> {os.path.relpath(out, os.getcwd())}")
         return None
@@ -269,8 +275,13 @@ def papermill_options(execution_timeout: Optional[int], kernel: Optional[str] = 
     """How every notebook run of the package calls papermill (the regeneration, and the tests that run the tutorial): the
     package's kernel, a time limit per cell (None: none) so a stuck cell fails with its number instead of hanging, the
     output wait of :data:`IOPUB_TIMEOUT_S`, and an encrypted kernel connection where pyzmq offers one."""
-    return {"kernel_name": kernel or kernel_name(), "execution_timeout": execution_timeout, "progress_bar": False,
-            "iopub_timeout": IOPUB_TIMEOUT_S, "config": _kernel_config()}
+    return {
+        "kernel_name": kernel or kernel_name(),
+        "execution_timeout": execution_timeout,
+        "progress_bar": False,
+        "iopub_timeout": IOPUB_TIMEOUT_S,
+        "config": _kernel_config(),
+    }
 
 
 def _kernel_config() -> Any:
@@ -282,9 +293,20 @@ def _kernel_config() -> Any:
     return Config({"KernelManager": {"transport_encryption": "auto"}}) if zmq.has("curve") else Config()
 
 
-def check_tutorial_parameters(switch: Any, train_steps: Any, net_arch: Any, q_margin: Any, eta: Any, lam: Any, prefix_high: Any, seed: Any,
-                              agent_critics: Any = 1, decision_gradient: Any = "plain", agent_algo: Any = "ddpg",
-                              train_log: Any = "train.csv") -> None:
+def check_tutorial_parameters(
+    switch: Any,
+    train_steps: Any,
+    net_arch: Any,
+    q_margin: Any,
+    eta: Any,
+    lam: Any,
+    prefix_high: Any,
+    seed: Any,
+    agent_critics: Any = 1,
+    decision_gradient: Any = "plain",
+    agent_algo: Any = "ddpg",
+    train_log: Any = "train.csv",
+) -> None:
     """The tutorial's parameters, each checked with an error that names it."""
     from shadowrl.experiments.config import _is_int as _int
     from shadowrl.experiments.config import _is_num as _num

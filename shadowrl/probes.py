@@ -16,8 +16,17 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from shadowrl.shadow.agent_switch import decision_probability
 
-PROBE_COLUMNS = ("timesteps", "pre_tanh_mean", "pre_tanh_abs_mean", "saturated_share", "agent_share", "dq_ddecision_mean",
-                 "dq_ddecision_abs_mean", "q_act_minus_defer_mean", "q_act_preferred_share")
+PROBE_COLUMNS = (
+    "timesteps",
+    "pre_tanh_mean",
+    "pre_tanh_abs_mean",
+    "saturated_share",
+    "agent_share",
+    "dq_ddecision_mean",
+    "dq_ddecision_abs_mean",
+    "q_act_minus_defer_mean",
+    "q_act_preferred_share",
+)
 SATURATED = 3.0
 """|pre-tanh| above which tanh passes under 1 % of the gradient (1 - tanh(3)^2 = 0.0099)."""
 
@@ -71,8 +80,17 @@ class DecisionProbe(BaseCallback):
             step = (policy.critic(obs, act)[0] - policy.critic(obs, defer)[0]).squeeze(-1).cpu().numpy()
         d = pre[:, -1].cpu().numpy()
         g = grad[:, -1].cpu().numpy()
-        self._writer.writerow([self.num_timesteps, float(d.mean()), float(np.abs(d).mean()), float((np.abs(d) > SATURATED).mean()),
-                               float(agent.mean()), float(g.mean()), float(np.abs(g).mean()), float(step.mean()), float((step > 0).mean())])
+        self._writer.writerow(
+            [
+                self.num_timesteps,
+                float(d.mean()),
+                float(np.abs(d).mean()),
+                float((np.abs(d) > SATURATED).mean()),
+                float(agent.mean()),
+                float(g.mean()),
+                float(np.abs(g).mean()),
+                float(step.mean()),
+                float((step > 0).mean()),
+            ]
+        )
         self._file.flush()
-
-

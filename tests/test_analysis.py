@@ -9,10 +9,23 @@ from shadowrl.report.reproduction import reproduction_table
 
 
 def eval_rows(exp, seed, policy, goal, ret, share, steps=(0, 100), start=7.0, final=1.0):
-    return [{"experiment": exp, "seed": seed, "policy": policy, "timesteps": t, "goal_rate": goal if t == steps[-1] else 0.0,
-             "return_mean": ret if t == steps[-1] else -100.0, "agent_share": share, "collision_rate": 0.0,
-             "start_distance": start, "final_distance": final if t == steps[-1] else start, "return_std": 1.0, "episodes": 10}
-            for t in steps]
+    return [
+        {
+            "experiment": exp,
+            "seed": seed,
+            "policy": policy,
+            "timesteps": t,
+            "goal_rate": goal if t == steps[-1] else 0.0,
+            "return_mean": ret if t == steps[-1] else -100.0,
+            "agent_share": share,
+            "collision_rate": 0.0,
+            "start_distance": start,
+            "final_distance": final if t == steps[-1] else start,
+            "return_std": 1.0,
+            "episodes": 10,
+        }
+        for t in steps
+    ]
 
 
 def test_final_evals_and_summary():
@@ -57,8 +70,11 @@ def synthetic(claims_hold: bool):
     ev = pd.DataFrame(rows)
     tr_rows = []
     for seed in range(3):
-        for exp, share in (("q_switch_sparse_eps002", 0.5 if good else 0.0), ("q_switch_plain_sparse_eps002", 0.5 if good else 0.0),
-                           ("agent_decision_sparse_eps002_lam2", 0.1)):
+        for exp, share in (
+            ("q_switch_sparse_eps002", 0.5 if good else 0.0),
+            ("q_switch_plain_sparse_eps002", 0.5 if good else 0.0),
+            ("agent_decision_sparse_eps002_lam2", 0.1),
+        ):
             for t in (10, 20, 90, 100):
                 tr_rows.append({"experiment": exp, "seed": seed, "timesteps": t, "agent_steps": int(100 * share), "length": 100})
     return ev, pd.DataFrame(tr_rows)
@@ -119,8 +135,16 @@ def test_learning_trend_labels_rising_flat_and_falling_curves():
     for exp, slope in (("up", 0.01), ("flat", 0.0), ("down", -0.01)):
         for seed in range(2):
             for t in steps:
-                rows.append({"experiment": exp, "seed": seed, "policy": "combined", "timesteps": t,
-                             "goal_rate": 0.5 + slope * t, "return_mean": 100 + slope * 100 * t})
+                rows.append(
+                    {
+                        "experiment": exp,
+                        "seed": seed,
+                        "policy": "combined",
+                        "timesteps": t,
+                        "goal_rate": 0.5 + slope * t,
+                        "return_mean": 100 + slope * 100 * t,
+                    }
+                )
     df = pd.DataFrame(rows)
     up = analysis.learning_trend(df, "up", "combined")
     # windows (60, 80] and (80, 100]: means of t = 70, 80 and t = 90, 100
@@ -198,9 +222,17 @@ def test_decision_map_counts_positions_with_the_same_action_as_neither():
     from shadowrl.tasks.reach_avoid.decision_map import DecisionGrid
 
     acts = np.array([[True, False], [True, True]])
-    grid = DecisionGrid(xs=np.arange(2.0), ys=np.arange(2.0), q_agent=np.array([[2.0, 1.0], [3.0, 3.0]]), q_baseline=np.ones((2, 2)),
-                        agent_acts=acts, baseline_blocked=np.array([[True, True], [False, False]]), scenario={}, margin=0.0,
-                        same_action=np.array([[False, False], [True, False]]))
+    grid = DecisionGrid(
+        xs=np.arange(2.0),
+        ys=np.arange(2.0),
+        q_agent=np.array([[2.0, 1.0], [3.0, 3.0]]),
+        q_baseline=np.ones((2, 2)),
+        agent_acts=acts,
+        baseline_blocked=np.array([[True, True], [False, False]]),
+        scenario={},
+        margin=0.0,
+        same_action=np.array([[False, False], [True, False]]),
+    )
     st = grid.stats()
     assert st["agent_share_blocked"] == 0.5 and st["agent_share_free"] == 1.0  # the free same-action position is not counted
     assert st["same_action_fraction"] == 0.25 and st["blocked_fraction"] == 0.5
@@ -235,8 +267,13 @@ def test_interquartile_mean_is_rliables():
     from rliable import metrics
 
     rng = np.random.default_rng(0)
-    for scores in (rng.random((5, 1)), rng.integers(0, 3, (7, 1)).astype(float), rng.random((4, 3)), np.array([[0.5]]),
-                   np.array([[0.0], [1.0], [1.0], [1.0], [0.2], [0.9]])):
+    for scores in (
+        rng.random((5, 1)),
+        rng.integers(0, 3, (7, 1)).astype(float),
+        rng.random((4, 3)),
+        np.array([[0.5]]),
+        np.array([[0.0], [1.0], [1.0], [1.0], [0.2], [0.9]]),
+    ):
         assert analysis.interquartile_mean(scores) == pytest.approx(float(metrics.aggregate_iqm(scores)), rel=1e-12, abs=1e-15)
     assert analysis.interquartile_mean(np.array([1.0, 2.0, 3.0, 100.0])) == 2.5  # the two middle values of four
 
@@ -272,8 +309,10 @@ def test_a_default_column_never_reads_a_paper_reading_arm():
     rows = []
     for seed in range(5):
         for exp, ret in ((default_q.name, 400.0 + seed), (default_ad.name, 470.0)):
-            rows += [{"experiment": exp, "seed": seed, "timesteps": 100, "policy": "combined", "return_mean": ret},
-                     {"experiment": exp, "seed": seed, "timesteps": 100, "policy": "baseline", "return_mean": 200.0}]
+            rows += [
+                {"experiment": exp, "seed": seed, "timesteps": 100, "policy": "combined", "return_mean": ret},
+                {"experiment": exp, "seed": seed, "timesteps": 100, "policy": "baseline", "return_mean": 200.0},
+            ]
     df = pd.DataFrame(rows)
     claim = reproduction.defaults_reach_claim(df, default_q, default_ad)
     assert claim.verdict() == "reproduced" and "agent decision 470.0" in claim.measured

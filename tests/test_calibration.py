@@ -12,17 +12,32 @@ def _table(values_by_step, experiment="agent_only_dense_eps02", mean=0.3, std=0.
     for step, values in values_by_step.items():
         for seed, v in zip((5, 6, 7), values):
             low, high = max(0.0, mean - 2 * std), min(1.0, mean + 2 * std)
-            rows.append({"experiment": experiment, "step": step, "seed": seed, "goal rate": v, "paper mean": mean, "paper std": std,
-                         "band low": low, "band high": high, "position": calibration._position(v, low, high), "judged": step in JUDGED})
+            rows.append(
+                {
+                    "experiment": experiment,
+                    "step": step,
+                    "seed": seed,
+                    "goal rate": v,
+                    "paper mean": mean,
+                    "paper std": std,
+                    "band low": low,
+                    "band high": high,
+                    "position": calibration._position(v, low, high),
+                    "judged": step in JUDGED,
+                }
+            )
     return pd.DataFrame(rows)
 
 
-@pytest.mark.parametrize("values, expected", [
-    ({s: (0.3, 0.25, 0.05) for s in JUDGED}, "tracks the paper"),          # 2 of 3 in the band [0.1, 0.5] at every judged step
-    ({s: (0.0, 0.05, 0.3) for s in JUDGED}, "below the paper"),
-    ({JUDGED[0]: (0.9, 0.8, 0.3), JUDGED[1]: (0.9, 0.8, 0.3), JUDGED[2]: (0.3, 0.3, 0.3)}, "above the paper"),
-    ({JUDGED[0]: (0.0, 0.0, 0.3), JUDGED[1]: (0.3, 0.3, 0.0), JUDGED[2]: (0.9, 0.9, 0.3)}, "partly"),
-])
+@pytest.mark.parametrize(
+    "values, expected",
+    [
+        ({s: (0.3, 0.25, 0.05) for s in JUDGED}, "tracks the paper"),  # 2 of 3 in the band [0.1, 0.5] at every judged step
+        ({s: (0.0, 0.05, 0.3) for s in JUDGED}, "below the paper"),
+        ({JUDGED[0]: (0.9, 0.8, 0.3), JUDGED[1]: (0.9, 0.8, 0.3), JUDGED[2]: (0.3, 0.3, 0.3)}, "above the paper"),
+        ({JUDGED[0]: (0.0, 0.0, 0.3), JUDGED[1]: (0.3, 0.3, 0.0), JUDGED[2]: (0.9, 0.9, 0.3)}, "partly"),
+    ],
+)
 def test_verdict_follows_the_declared_rule(values, expected):
     assert calibration.verdict(_table(values), "agent_only_dense_eps02") == expected
 
@@ -30,9 +45,11 @@ def test_verdict_follows_the_declared_rule(values, expected):
 def test_an_incomplete_calibration_says_interim_and_counts_what_it_has():
     table = _table({JUDGED[0]: (0.3, 0.3, 0.3)})
     table = table[table.seed != 7]
-    assert calibration.verdict(table, "agent_only_dense_eps02") == (f"interim: 2 of 3 seeds have reached the judged steps (2 at {JUDGED[0]:,}, "
-                                                                   f"0 at {JUDGED[1]:,}, 0 at {JUDGED[2]:,}); still open: tracks the paper or below "
-                                                                   "the paper or above the paper or partly")
+    assert calibration.verdict(table, "agent_only_dense_eps02") == (
+        f"interim: 2 of 3 seeds have reached the judged steps (2 at {JUDGED[0]:,}, "
+        f"0 at {JUDGED[1]:,}, 0 at {JUDGED[2]:,}); still open: tracks the paper or below "
+        "the paper or above the paper or partly"
+    )
     assert calibration.verdict(pd.DataFrame(), "q_switch_plain_sparse_eps002").startswith("interim: 0 of 3")
 
 
@@ -59,19 +76,29 @@ def _both(agent_values, q_values):
     return pd.concat([_table(agent_values, calibration.AGENT), _table(q_values, calibration.Q_SWITCH)], ignore_index=True)
 
 
-ABOVE, BELOW, IN, PARTLY = ({s: (0.9, 0.9, 0.3) for s in JUDGED}, {s: (0.0, 0.0, 0.3) for s in JUDGED},
-                            {s: (0.3, 0.3, 0.0) for s in JUDGED},
-                            {JUDGED[0]: (0.0, 0.0, 0.3), JUDGED[1]: (0.3, 0.3, 0.0), JUDGED[2]: (0.9, 0.9, 0.3)})
+ABOVE, BELOW, IN, PARTLY = (
+    {s: (0.9, 0.9, 0.3) for s in JUDGED},
+    {s: (0.0, 0.0, 0.3) for s in JUDGED},
+    {s: (0.3, 0.3, 0.0) for s in JUDGED},
+    {JUDGED[0]: (0.0, 0.0, 0.3), JUDGED[1]: (0.3, 0.3, 0.0), JUDGED[2]: (0.9, 0.9, 0.3)},
+)
 
 
-@pytest.mark.parametrize("agent, q_switch, says, not_says", [
-    (BELOW, BELOW, [calibration.READINGS["both below"]], ["only the"]),
-    (BELOW, IN, [calibration.READINGS[calibration.AGENT + " below"], f"`{calibration.Q_SWITCH}` tracks the paper"], ["both below"]),
-    (ABOVE, BELOW, [calibration.READINGS[calibration.Q_SWITCH + " below"], f"`{calibration.AGENT}` " + calibration.READINGS["above"]],
-     ["both below", "only the agent"]),
-    (ABOVE, PARTLY, [f"`{calibration.AGENT}` above", f"`{calibration.Q_SWITCH}` partly"], ["below"]),
-    (IN, IN, [f"`{calibration.AGENT}` tracks", f"`{calibration.Q_SWITCH}` tracks"], ["below", "above the paper:"]),
-])
+@pytest.mark.parametrize(
+    "agent, q_switch, says, not_says",
+    [
+        (BELOW, BELOW, [calibration.READINGS["both below"]], ["only the"]),
+        (BELOW, IN, [calibration.READINGS[calibration.AGENT + " below"], f"`{calibration.Q_SWITCH}` tracks the paper"], ["both below"]),
+        (
+            ABOVE,
+            BELOW,
+            [calibration.READINGS[calibration.Q_SWITCH + " below"], f"`{calibration.AGENT}` " + calibration.READINGS["above"]],
+            ["both below", "only the agent"],
+        ),
+        (ABOVE, PARTLY, [f"`{calibration.AGENT}` above", f"`{calibration.Q_SWITCH}` partly"], ["below"]),
+        (IN, IN, [f"`{calibration.AGENT}` tracks", f"`{calibration.Q_SWITCH}` tracks"], ["below", "above the paper:"]),
+    ],
+)
 def test_the_reading_is_the_one_written_before_the_runs_for_those_verdicts(agent, q_switch, says, not_says):
     text = calibration.reading(_both(agent, q_switch))
     assert text.startswith("What the verdicts say, by the readings written before the runs")

@@ -35,10 +35,19 @@ def test_probe_records_the_decision_and_leaves_the_run_unchanged(tmp_path):
 
 
 def test_probe_summary_names_when_the_decision_saturated():
-    probes = pd.DataFrame({"run": "r", "seed": 0, "same_as_cached_run": True, "timesteps": [0, 250, 500],
-                           "saturated_share": [0.0, 0.95, 1.0], "pre_tanh_mean": [0.1, -8.0, -15.0], "pre_tanh_abs_mean": [0.1, 8.0, 15.0],
-                           "agent_share": [0.8, 0.0, 0.0],
-                           "q_act_preferred_share": [1.0, 0.2, 0.9]})
+    probes = pd.DataFrame(
+        {
+            "run": "r",
+            "seed": 0,
+            "same_as_cached_run": True,
+            "timesteps": [0, 250, 500],
+            "saturated_share": [0.0, 0.95, 1.0],
+            "pre_tanh_mean": [0.1, -8.0, -15.0],
+            "pre_tanh_abs_mean": [0.1, 8.0, 15.0],
+            "agent_share": [0.8, 0.0, 0.0],
+            "q_act_preferred_share": [1.0, 0.2, 0.9],
+        }
+    )
     row = diagnostics.probe_summary(probes).iloc[0]
     assert row["first saturated at step"] == "250" and row["left saturation at step"] == "never" and row["max |pre-tanh|"] == 15.0
     assert row["agent acts (probe states)"] == "0%" and row["critic prefers acting"] == "90%"
@@ -48,14 +57,29 @@ def test_probe_summary_names_when_the_decision_saturated():
 def test_probe_findings_count_the_runs_held_against_the_critic():
     from shadowrl.report import findings
 
-    base = {"steps": 10_000, "first saturated at step": "1,250", "left saturation at step": "never", "pre-tanh at the end": -20.0,
-            "same run as the cached one": "yes"}
-    table = pd.DataFrame([
-        {**base, "run": "a", "seed": 0, "saturated at the end": "100%", "agent acts (probe states)": "0%", "critic prefers acting": "97%"},
-        {**base, "run": "a", "seed": 1, "saturated at the end": "100%", "agent acts (probe states)": "0%", "critic prefers acting": "10%"},
-        {**base, "run": "b", "seed": 0, "left saturation at step": "4,000", "saturated at the end": "20%", "agent acts (probe states)": "40%", "critic prefers acting": "50%",
-         "same run as the cached one": "no cached run"},
-    ])
+    base = {
+        "steps": 10_000,
+        "first saturated at step": "1,250",
+        "left saturation at step": "never",
+        "pre-tanh at the end": -20.0,
+        "same run as the cached one": "yes",
+    }
+    table = pd.DataFrame(
+        [
+            {**base, "run": "a", "seed": 0, "saturated at the end": "100%", "agent acts (probe states)": "0%", "critic prefers acting": "97%"},
+            {**base, "run": "a", "seed": 1, "saturated at the end": "100%", "agent acts (probe states)": "0%", "critic prefers acting": "10%"},
+            {
+                **base,
+                "run": "b",
+                "seed": 0,
+                "left saturation at step": "4,000",
+                "saturated at the end": "20%",
+                "agent acts (probe states)": "40%",
+                "critic prefers acting": "50%",
+                "same run as the cached one": "no cached run",
+            },
+        ]
+    )
     text = findings.probe_findings(table).data
     assert "saturates (|pre-tanh| > 3 on at least 90 % of the states) in 3 of 3 probed runs, first at step 1,250" in text
     assert "1 of those leave saturation again" in text and "At the end 2 are saturated on every state" in text

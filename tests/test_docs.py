@@ -71,8 +71,17 @@ def test_q_switch_doc_tables_are_the_study_output(monkeypatch):
 @pytest.mark.timeout(300)
 def test_obs_rescale_doc_table_is_the_comparison_output(monkeypatch):
     monkeypatch.chdir(ROOT)
-    out = _run_script("compare_profiles.py", "--profiles", "reduced", "obs_rescale", "--step", "50000",
-                      "--experiments", "agent_decision_dense_eps02", "agent_only_dense_eps002")
+    out = _run_script(
+        "compare_profiles.py",
+        "--profiles",
+        "reduced",
+        "obs_rescale",
+        "--step",
+        "50000",
+        "--experiments",
+        "agent_decision_dense_eps02",
+        "agent_only_dense_eps002",
+    )
     _check("docs/decisions.md", out, key_cells=2, minimum=4)
 
 
@@ -104,9 +113,16 @@ def test_every_default_in_using_md_is_the_code_s():
     q = shadowrl.ShadowDDPG("MlpPolicy", shadowrl.make_shadow_env(gym.make("Pendulum-v1"), controller), baseline=controller)
     ad_env = shadowrl.make_shadow_env(gym.make("Pendulum-v1"), controller, switch="agent")
     ad = shadowrl.AgentDecisionDDPG("MlpPolicy", ad_env)
-    built = {"q": {"q_bootstrap": q.q_rule.bootstrap, "q_reduction": q.q_rule.reduction, "q_margin": q.q_rule.margin,
-                   "q_critic": q.q_rule.critic, 'policy_kwargs["n_critics"]': q.critic.n_critics},
-             "agent": {"decision_gradient": ad.decision_gradient, 'policy_kwargs["n_critics"]': ad.critic.n_critics}}
+    built = {
+        "q": {
+            "q_bootstrap": q.q_rule.bootstrap,
+            "q_reduction": q.q_rule.reduction,
+            "q_margin": q.q_rule.margin,
+            "q_critic": q.q_rule.critic,
+            'policy_kwargs["n_critics"]': q.critic.n_critics,
+        },
+        "agent": {"decision_gradient": ad.decision_gradient, 'policy_kwargs["n_critics"]': ad.critic.n_critics},
+    }
     for row in rows:
         names = re.findall(r"`(\w+)`", row["class or function"])
         argument = row["argument"].strip("`")

@@ -71,7 +71,7 @@ def test_segments_intersect_cases():
     assert segments_intersect(p([0, 0]), p([1, 0]), p([1, 0]), p([1, 5]))  # endpoint touch
     assert segments_intersect(p([0, 0]), p([2, 0]), p([1, 0]), p([3, 0]))  # collinear overlap
     assert not segments_intersect(p([0, 0]), p([1, 0]), p([2, 0]), p([3, 0]))  # collinear, apart
-    assert not segments_intersect(p([0, 0]), p([1, 1]), p([0, 1]), p([0.4, 0.6]) )
+    assert not segments_intersect(p([0, 0]), p([1, 1]), p([0, 1]), p([0.4, 0.6]))
 
 
 @pytest.mark.parametrize("epsilon", [0.02, 0.2])
@@ -122,9 +122,14 @@ def test_reset_options_are_validated():
 
 @pytest.mark.parametrize(
     "kwargs, field",
-    [({"epsilon": 0.0}, "epsilon"), ({"epsilon": -1}, "epsilon"), ({"reward": "shaped"}, "reward"),
-     ({"obstacle_prob": 1.5}, "obstacle_prob"), ({"obstacle_length": (3, 1)}, "obstacle_length"),
-     ({"render_mode": "human"}, "render_mode")],
+    [
+        ({"epsilon": 0.0}, "epsilon"),
+        ({"epsilon": -1}, "epsilon"),
+        ({"reward": "shaped"}, "reward"),
+        ({"obstacle_prob": 1.5}, "obstacle_prob"),
+        ({"obstacle_length": (3, 1)}, "obstacle_length"),
+        ({"render_mode": "human"}, "render_mode"),
+    ],
 )
 def test_bad_constructor_arguments(kwargs, field):
     with pytest.raises(ValueError, match=field):

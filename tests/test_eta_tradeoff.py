@@ -29,11 +29,25 @@ def test_a_raised_threshold_hands_the_agent_a_subset_of_any_states(tmp_path, mon
     from shadowrl.experiments.sweep import sweep
 
     path = tmp_path / "ad_tiny.yaml"
-    path.write_text(yaml.safe_dump({
-        "name": "ad_tiny", "experiments": list(eta_tradeoff.RANKED),
-        "defaults": {"total_steps": 400, "eval_every": 400, "test_episodes": 6, "seeds": [5], "learning_starts": 100, "batch_size": 16,
-                     "net_arch": [8], "test_seed_offset": 2000000},
-        "variants": {"twin_min_invert_linear": {"n_critics": 2, "decision_gradient": "inverting_linear", "save_model": True}}}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "ad_tiny",
+                "experiments": list(eta_tradeoff.RANKED),
+                "defaults": {
+                    "total_steps": 400,
+                    "eval_every": 400,
+                    "test_episodes": 6,
+                    "seeds": [5],
+                    "learning_starts": 100,
+                    "batch_size": 16,
+                    "net_arch": [8],
+                    "test_seed_offset": 2000000,
+                },
+                "variants": {"twin_min_invert_linear": {"n_critics": 2, "decision_gradient": "inverting_linear", "save_model": True}},
+            }
+        )
+    )
     data = str(tmp_path / "data")
     monkeypatch.setattr(eta_tradeoff, "PROFILE", str(path))
     assert sweep(str(path), workers=1, data_dir=data).ok

@@ -22,11 +22,33 @@ TWO = ["agent_only_sparse_eps002", "q_switch_sparse_eps002"]
 
 @pytest.mark.parametrize(
     "field, value",
-    [("switch", "both"), ("algo", "a2c"), ("task", "cartpole"), ("task_options", {"reward": "shaped"}),
-     ("task_options", {"epsilon": 0}), ("task_options", {"goal_radius": 0.1}), ("lam", -1), ("eta", 2), ("net_arch", [0]),
-     ("total_steps", 0), ("eval_every", 1.5), ("test_episodes", -3), ("seeds", [1, 1]), ("seeds", []), ("q_margin", -1),
-     ("q_bootstrap", "x"), ("gamma", 0), ("tau", 2), ("learning_rate", 0), ("action_noise", -0.1), ("name", "a b"),
-     ("t_train", {"dist": "weird"}), ("t_train", {"lo": 1}), ("save_model", "yes"), ("obs_rescale", 1)],
+    [
+        ("switch", "both"),
+        ("algo", "a2c"),
+        ("task", "cartpole"),
+        ("task_options", {"reward": "shaped"}),
+        ("task_options", {"epsilon": 0}),
+        ("task_options", {"goal_radius": 0.1}),
+        ("lam", -1),
+        ("eta", 2),
+        ("net_arch", [0]),
+        ("total_steps", 0),
+        ("eval_every", 1.5),
+        ("test_episodes", -3),
+        ("seeds", [1, 1]),
+        ("seeds", []),
+        ("q_margin", -1),
+        ("q_bootstrap", "x"),
+        ("gamma", 0),
+        ("tau", 2),
+        ("learning_rate", 0),
+        ("action_noise", -0.1),
+        ("name", "a b"),
+        ("t_train", {"dist": "weird"}),
+        ("t_train", {"lo": 1}),
+        ("save_model", "yes"),
+        ("obs_rescale", 1),
+    ],
 )
 def test_config_errors_name_the_field(field, value):
     with pytest.raises(ValueError, match=f"ExperimentConfig.{field}"):
@@ -97,9 +119,11 @@ def test_profiles_load(name):
 
 def test_planned_runs_count_every_run_group_or_one_variants(tmp_path):
     path = tmp_path / "p.yaml"
-    path.write_text("name: p\nexperiments: [agent_decision_dense_eps02, agent_decision_sparse_eps002]\ndefaults: {seeds: [5, 6, 7]}\n"
-                    "overrides: {agent_decision_sparse_eps002: {seeds: [5]}}\n"
-                    "variants: {a: {algo: td3}, b: {n_critics: 2}}\nvariant_experiments: {b: [agent_decision_dense_eps02]}\n")
+    path.write_text(
+        "name: p\nexperiments: [agent_decision_dense_eps02, agent_decision_sparse_eps002]\ndefaults: {seeds: [5, 6, 7]}\n"
+        "overrides: {agent_decision_sparse_eps002: {seeds: [5]}}\n"
+        "variants: {a: {algo: td3}, b: {n_critics: 2}}\nvariant_experiments: {b: [agent_decision_dense_eps02]}\n"
+    )
     prof = profiles.load(str(path))
     # a: both experiments (3 + 1 seeds); b: the dense one alone (3)
     assert (prof.planned_runs(), prof.planned_runs("a"), prof.planned_runs("b")) == (7, 4, 3)
@@ -109,9 +133,14 @@ def test_planned_runs_count_every_run_group_or_one_variants(tmp_path):
 
 @pytest.mark.parametrize(
     "content, message",
-    [("name: x\ndefaults: {total_steps: -5}\n", "total_steps"), ("name: x\ndefault: {}\n", "unknown key"),
-     ("defaults: {}\n", "missing key 'name'"), ("name: x\ndefaults: {}\noverrides: {nope: {}}\n", "unknown experiment"),
-     ("name: x\ndefaults: {stepz: 1}\n", "stepz"), ("name: [x\n", "invalid YAML")],
+    [
+        ("name: x\ndefaults: {total_steps: -5}\n", "total_steps"),
+        ("name: x\ndefault: {}\n", "unknown key"),
+        ("defaults: {}\n", "missing key 'name'"),
+        ("name: x\ndefaults: {}\noverrides: {nope: {}}\n", "unknown experiment"),
+        ("name: x\ndefaults: {stepz: 1}\n", "stepz"),
+        ("name: [x\n", "invalid YAML"),
+    ],
 )
 def test_bad_profile_yaml(tmp_path, content, message):
     path = tmp_path / "p.yaml"
@@ -149,7 +178,9 @@ def test_time_limit_defers_the_runs_expected_to_end_past_it(tmp_path, capsys):
 
     data = str(tmp_path / "data")
     prof = tmp_path / "two_seeds.yaml"
-    prof.write_text(yaml.safe_dump({"name": "budget", "defaults": {**yaml.safe_load(open(profiles.load("smoke").path))["defaults"], "seeds": [0, 1]}}))
+    prof.write_text(
+        yaml.safe_dump({"name": "budget", "defaults": {**yaml.safe_load(open(profiles.load("smoke").path))["defaults"], "seeds": [0, 1]}})
+    )
     assert expected_wall_times(profiles.load(str(prof)), data) == {}
     assert sweep(str(prof), TWO, workers=1, data_dir=data, seeds=[0]).ok
     slow = os.path.join(data, "budget", TWO[0], "seed_0", "meta.json")
@@ -239,8 +270,17 @@ def test_estimates_read_the_runs_made_on_this_machine_where_there_are_any(tmp_pa
 
     def done(profile, experiment, seed, cpu_model, wall_time_s, steps_per_s):
         # the profile's own runs carry its config hash, so the cache counts them done; the others are only read for throughput
-        _finished_run(data, profile, experiment, seed, profiles.load(profile).config(experiment) if profile == lunar.name else None,
-                      cpu_model=cpu_model, wall_time_s=wall_time_s, steps_per_s=steps_per_s, config={"task": "lunar_lander", "algo": "td3"})
+        _finished_run(
+            data,
+            profile,
+            experiment,
+            seed,
+            profiles.load(profile).config(experiment) if profile == lunar.name else None,
+            cpu_model=cpu_model,
+            wall_time_s=wall_time_s,
+            steps_per_s=steps_per_s,
+            config={"task": "lunar_lander", "algo": "td3"},
+        )
 
     # a first sweep: the throughput of another profile's runs of the same task and algorithm
     done("lunar_choice", "lunar_calm_q_switch", 0, "old machine", 5000.0, 20.0)
@@ -318,8 +358,15 @@ def test_failed_run_is_reported_and_others_finish(tmp_path, monkeypatch):
 
 def test_a_task_option_a_profile_gets_wrong_is_an_error_at_load_naming_it(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text(yaml.safe_dump({"name": "smoke", "defaults": yaml.safe_load(open(profiles.load("smoke").path))["defaults"],
-                                   "overrides": {"q_switch_sparse_eps002": {"task_options": {"obstacle_prob": 7}}}}))
+    bad.write_text(
+        yaml.safe_dump(
+            {
+                "name": "smoke",
+                "defaults": yaml.safe_load(open(profiles.load("smoke").path))["defaults"],
+                "overrides": {"q_switch_sparse_eps002": {"task_options": {"obstacle_prob": 7}}},
+            }
+        )
+    )
     with pytest.raises(ValueError, match=r"experiment 'q_switch_sparse_eps002'.*obstacle_prob must lie in \[0, 1\]"):
         profiles.load(str(bad))
 
@@ -337,8 +384,22 @@ def test_kill_9_never_leaves_a_done_but_incomplete_run(tmp_path):
     """SIGKILL the whole sweep (workers too) mid-run; the cache stays consistent and resumes."""
     data = str(tmp_path / "data")
     prof = tmp_path / "slow.yaml"
-    prof.write_text(yaml.safe_dump({"name": "killtest", "defaults": {"total_steps": 1500, "eval_every": 500, "test_episodes": 3,
-                                                                     "seeds": [0, 1], "learning_starts": 50, "batch_size": 16, "net_arch": [16, 16]}}))
+    prof.write_text(
+        yaml.safe_dump(
+            {
+                "name": "killtest",
+                "defaults": {
+                    "total_steps": 1500,
+                    "eval_every": 500,
+                    "test_episodes": 3,
+                    "seeds": [0, 1],
+                    "learning_starts": 50,
+                    "batch_size": 16,
+                    "net_arch": [16, 16],
+                },
+            }
+        )
+    )
     exps = ["agent_only_sparse_eps002"]
     cmd = [sys.executable, "-m", "shadowrl", "sweep", "--profile", str(prof), "--experiments", *exps, "--data-dir", data, "--workers", "1"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
@@ -377,8 +438,12 @@ def test_cli_help_and_bad_flags(capsys):
         with pytest.raises(SystemExit) as exc:
             cli_main(args)
         assert exc.value.code == 0
-    for args, word in ((["sweep", "--profile", "huge"], "unknown profile"), (["sweep", "--workers", "0"], "--workers"),
-                       (["sweep", "--experiments", "fig9"], "unknown experiment"), (["sweep", "--backend", "slurm"], "--backend")):
+    for args, word in (
+        (["sweep", "--profile", "huge"], "unknown profile"),
+        (["sweep", "--workers", "0"], "--workers"),
+        (["sweep", "--experiments", "fig9"], "unknown experiment"),
+        (["sweep", "--backend", "slurm"], "--backend"),
+    ):
         with pytest.raises(SystemExit) as exc:
             cli_main(args)
         assert exc.value.code == 2 and word in capsys.readouterr().err
@@ -400,9 +465,36 @@ def test_workers_die_with_a_killed_sweep(tmp_path):
     """SIGKILL only the sweep's main process: its workers must not train on as orphans."""
     data = str(tmp_path / "data")
     prof = tmp_path / "slow.yaml"
-    prof.write_text(yaml.safe_dump({"name": "orphan", "defaults": {"total_steps": 5000, "eval_every": 5000, "test_episodes": 3, "seeds": [0],
-                                                                   "learning_starts": 50, "batch_size": 16, "net_arch": [16, 16]}}))
-    cmd = [sys.executable, "-m", "shadowrl", "sweep", "--profile", str(prof), "--experiments", "agent_only_sparse_eps002", "--data-dir", data, "--workers", "1"]
+    prof.write_text(
+        yaml.safe_dump(
+            {
+                "name": "orphan",
+                "defaults": {
+                    "total_steps": 5000,
+                    "eval_every": 5000,
+                    "test_episodes": 3,
+                    "seeds": [0],
+                    "learning_starts": 50,
+                    "batch_size": 16,
+                    "net_arch": [16, 16],
+                },
+            }
+        )
+    )
+    cmd = [
+        sys.executable,
+        "-m",
+        "shadowrl",
+        "sweep",
+        "--profile",
+        str(prof),
+        "--experiments",
+        "agent_only_sparse_eps002",
+        "--data-dir",
+        data,
+        "--workers",
+        "1",
+    ]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     parent = os.path.join(data, "orphan", "agent_only_sparse_eps002")
     assert _wait_for(lambda: os.path.isdir(parent) and any(d.startswith(".seed_0.tmp-") for d in os.listdir(parent)), 120)
@@ -413,8 +505,7 @@ def test_workers_die_with_a_killed_sweep(tmp_path):
     proc.wait(timeout=30)
     assert _wait_for(lambda: not cache._alive(worker_pid), 30), "worker outlived the sweep"
     # every process the sweep started (workers, the resource tracker, any server) dies with it
-    assert _wait_for(lambda: not [p for p in children if cache._alive(p)], 30), \
-        {p: _cmdline(p) for p in children if cache._alive(p)}
+    assert _wait_for(lambda: not [p for p in children if cache._alive(p)], 30), {p: _cmdline(p) for p in children if cache._alive(p)}
 
 
 def _descendants(pid: int) -> set[int]:

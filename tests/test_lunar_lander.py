@@ -103,10 +103,15 @@ class _EndsAtOnce(gym.Env):
         return np.array([self.x, 0, 0, 0, 0, 0, 0, 0], np.float32), 0.0, terminated, False, {}
 
 
-@pytest.mark.parametrize("game_over, awake, x, outcome", [
-    (True, True, 0.0, "crashed"), (False, True, 1.0, "crashed"), (False, False, 0.0, "landed"),
-    (True, False, 0.0, "landed"),  # both tests hold: Gymnasium's +100 comes last and wins, so it is a landing
-])
+@pytest.mark.parametrize(
+    "game_over, awake, x, outcome",
+    [
+        (True, True, 0.0, "crashed"),
+        (False, True, 1.0, "crashed"),
+        (False, False, 0.0, "landed"),
+        (True, False, 0.0, "landed"),  # both tests hold: Gymnasium's +100 comes last and wins, so it is a landing
+    ],
+)
 def test_an_outcome_follows_gymnasiums_order_of_terminal_rewards(game_over, awake, x, outcome):
     env = lunar_lander.LanderOutcome(_EndsAtOnce(game_over, awake, x))
     env.reset()
@@ -131,8 +136,20 @@ def test_a_tiny_shadow_run_on_the_lander_writes_its_logs(tmp_path):
 
     from shadowrl.experiments.train import train_run
 
-    config = ExperimentConfig(name="lander_q", task="lunar_lander", switch="q", q_bootstrap="switch", q_reduction="min", n_critics=2,
-                              total_steps=300, eval_every=300, test_episodes=2, learning_starts=100, batch_size=32, net_arch=(16, 16))
+    config = ExperimentConfig(
+        name="lander_q",
+        task="lunar_lander",
+        switch="q",
+        q_bootstrap="switch",
+        q_reduction="min",
+        n_critics=2,
+        total_steps=300,
+        eval_every=300,
+        test_episodes=2,
+        learning_starts=100,
+        batch_size=32,
+        net_arch=(16, 16),
+    )
     train_run(config, 0, str(tmp_path))
     ev = pd.read_csv(tmp_path / "eval.csv")
     assert set(ev.policy) == {"agent", "baseline", "combined"} and ev.timesteps.max() == 300
@@ -140,8 +157,9 @@ def test_a_tiny_shadow_run_on_the_lander_writes_its_logs(tmp_path):
     assert {"return", "baseline_return", "regret", "collisions", "goal_reached"} <= set(train.columns)
 
 
-@pytest.mark.parametrize("name", ["lunar_agent_only", "lunar_q_switch", "lunar_agent_decision", "lunar_residual", "lunar_jsrl_curriculum",
-                                  "lunar_calm_q_switch"])
+@pytest.mark.parametrize(
+    "name", ["lunar_agent_only", "lunar_q_switch", "lunar_agent_decision", "lunar_residual", "lunar_jsrl_curriculum", "lunar_calm_q_switch"]
+)
 def test_every_arm_of_the_study_trains_with_its_own_settings(tmp_path, name):
     """The study's arms as the registry has them (TD3, rl-zoo's settings, updates at episode ends), at a tiny budget."""
     import pandas as pd
@@ -150,8 +168,9 @@ def test_every_arm_of_the_study_trains_with_its_own_settings(tmp_path, name):
     from shadowrl.experiments.runfiles import MODEL_FILE
     from shadowrl.experiments.train import train_run
 
-    config = registry.get(name).replace(total_steps=400, eval_every=400, test_episodes=1, learning_starts=100, batch_size=32,
-                                        net_arch=(16, 16), jsrl_max_horizon=20, jsrl_stages=2)
+    config = registry.get(name).replace(
+        total_steps=400, eval_every=400, test_episodes=1, learning_starts=100, batch_size=32, net_arch=(16, 16), jsrl_max_horizon=20, jsrl_stages=2
+    )
     assert config.algo == "td3" and config.train_freq_unit == "episode" and config.gradient_steps == -1
     train_run(config, 0, str(tmp_path))
     ev = pd.read_csv(tmp_path / "eval.csv")
@@ -164,9 +183,21 @@ def _runs(**columns):
     """Synthetic per-seed rows of report.lunar_lander.per_seed (seeds 5-9), defaults a plain, harmless run."""
     import pandas as pd
 
-    base = {"seed": [5, 6, 7, 8, 9], "episodes": 50.0, "return": 200.0, "return_std": 20.0, "crash": 0.1, "baseline_return": 130.0,
-            "baseline_return_std": 180.0, "baseline_crash": 0.25, "train_crashes": 10, "baseline_train_crashes": 20,
-            "cumulative_regret": 100.0, "regret_per_episode": 1.0, "baseline_counterfactual_return": 280.0}
+    base = {
+        "seed": [5, 6, 7, 8, 9],
+        "episodes": 50.0,
+        "return": 200.0,
+        "return_std": 20.0,
+        "crash": 0.1,
+        "baseline_return": 130.0,
+        "baseline_return_std": 180.0,
+        "baseline_crash": 0.25,
+        "train_crashes": 10,
+        "baseline_train_crashes": 20,
+        "cumulative_regret": 100.0,
+        "regret_per_episode": 1.0,
+        "baseline_counterfactual_return": 280.0,
+    }
     return pd.DataFrame({**base, **columns})
 
 
@@ -175,12 +206,35 @@ def test_the_claims_follow_the_rules_written_before_the_runs():
 
     from shadowrl.report import lunar_lander as report
 
-    wind = pd.concat([_runs(experiment=e) for e in report.SHADOW_ARMS]
-                     + [_runs(experiment=e, cumulative_regret=[500.0, 500.0, 500.0, 50.0, 500.0]) for e in report.PEER_ARMS], ignore_index=True)
-    calm = pd.concat([_runs(experiment="lunar_calm_q_switch", **{"return": [280.0, 280.0, 280.0, 280.0, 0.0]}, baseline_return=285.0,
-                            baseline_return_std=16.8, return_std=16.8, crash=0.0, baseline_crash=0.0, train_crashes=0, baseline_train_crashes=0),
-                      _runs(experiment="lunar_calm_agent_decision", baseline_return=285.0, crash=0.0, baseline_crash=0.0, train_crashes=5,
-                            baseline_train_crashes=0)], ignore_index=True)
+    wind = pd.concat(
+        [_runs(experiment=e) for e in report.SHADOW_ARMS]
+        + [_runs(experiment=e, cumulative_regret=[500.0, 500.0, 500.0, 50.0, 500.0]) for e in report.PEER_ARMS],
+        ignore_index=True,
+    )
+    calm = pd.concat(
+        [
+            _runs(
+                experiment="lunar_calm_q_switch",
+                **{"return": [280.0, 280.0, 280.0, 280.0, 0.0]},
+                baseline_return=285.0,
+                baseline_return_std=16.8,
+                return_std=16.8,
+                crash=0.0,
+                baseline_crash=0.0,
+                train_crashes=0,
+                baseline_train_crashes=0,
+            ),
+            _runs(
+                experiment="lunar_calm_agent_decision",
+                baseline_return=285.0,
+                crash=0.0,
+                baseline_crash=0.0,
+                train_crashes=5,
+                baseline_train_crashes=0,
+            ),
+        ],
+        ignore_index=True,
+    )
     table = report.claims_table(wind, calm).set_index("claim")
     # the claims name each arm as the wind profile runs it (with the fix the rule chose, where it applies one)
     q, ad = report.label("lunar_q_switch", report.WIND_PROFILE), report.label("lunar_agent_decision", report.WIND_PROFILE)
@@ -198,14 +252,18 @@ def test_the_claims_follow_the_rules_written_before_the_runs():
     assert set(empty.verdict) == {"no data"}
     # before every planned seed is in, a verdict is given only where the missing seeds cannot change it
     early = report.claims_table(wind[wind.seed < 9], calm[calm.seed < 9]).set_index("claim")
-    assert early.loc[f"{q}: π^c beats π^b in wind (return and crash rate)", "verdict"] == \
-        "reproduced, decided early (4 of 5 seeds: the rest cannot change it)"
+    assert (
+        early.loc[f"{q}: π^c beats π^b in wind (return and crash rate)", "verdict"]
+        == "reproduced, decided early (4 of 5 seeds: the rest cannot change it)"
+    )
     # regret holds in 3 of 4 (seed 8 the opposite): seed 9 decides between reproduced and partly
     assert early.loc[f"{q}: lower regret than every peer", "verdict"] == "interim (4 of 5 seeds); still open: reproduced or partly"
     # agent decision's calm claim fails in seeds 5 and 6: at most 3 of 5 can hold, so it can no longer be reproduced
     two = report.claims_table(wind[wind.seed < 7], calm[calm.seed < 7]).set_index("claim")
-    assert two.loc[f"{ad}: calm air, no worse than π^b in deployment and in training", "verdict"] == \
-        "interim (2 of 5 seeds); still open: partly or not reproduced or contradicted"
+    assert (
+        two.loc[f"{ad}: calm air, no worse than π^b in deployment and in training", "verdict"]
+        == "interim (2 of 5 seeds); still open: partly or not reproduced or contradicted"
+    )
 
 
 def test_the_choice_rule_names_each_choice_run_where_claim_4_fails():
@@ -215,8 +273,17 @@ def test_the_choice_rule_names_each_choice_run_where_claim_4_fails():
     from shadowrl.report import lunar_lander as report
 
     def calm(experiment, **columns):
-        harmless = dict(seed=[0, 1, 2], baseline_return=285.0, return_std=16.8, baseline_return_std=16.8, crash=0.0, baseline_crash=0.0,
-                        train_crashes=0, baseline_train_crashes=0, **{"return": 284.0})
+        harmless = dict(
+            seed=[0, 1, 2],
+            baseline_return=285.0,
+            return_std=16.8,
+            baseline_return_std=16.8,
+            crash=0.0,
+            baseline_crash=0.0,
+            train_crashes=0,
+            baseline_train_crashes=0,
+            **{"return": 284.0},
+        )
         return _runs(**{**harmless, **columns}).assign(experiment=experiment)
 
     assert "0 of 6 so far" in report.choice_rule(pd.DataFrame())
@@ -238,8 +305,7 @@ def test_the_deployed_plot_keeps_seeds_with_equal_values_apart(tmp_path):
 
     from shadowrl.report import lunar_lander as report
 
-    runs = pd.concat([_runs(experiment="lunar_q_switch"), _runs(experiment="lunar_agent_only", crash=[0.2, 0.2, 0.3, 0.2, 0.4])],
-                     ignore_index=True)
+    runs = pd.concat([_runs(experiment="lunar_q_switch"), _runs(experiment="lunar_agent_only", crash=[0.2, 0.2, 0.3, 0.2, 0.4])], ignore_index=True)
     fig = report.deployed(runs, report.WIND_PROFILE, str(tmp_path))
     left, right = fig.axes
     for ax, column in ((left, "return"), (right, "crash")):
@@ -279,13 +345,18 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     assert len(status) == 2 and status["in episode noise"].all() and not status["measured again"].any()
     strip = report.episode_strip(data, figures, frames=3)  # π^b, then the one shadow arm the tiny profile runs
     assert [sub.get_suptitle().split(":")[0] for sub in strip.subfigs] == ["π^b alone", f"π^c, {report.label('lunar_q_switch', str(path))}"]
-    for bad, field in (({"experiments": ["lunar_agent_only"]}, "experiments"), ({"experiments": "lunar_q_switch"}, "experiments"),
-                       ({"reset_seed": -1}, "reset_seed"), ({"frames": 0}, "frames")):
+    for bad, field in (
+        ({"experiments": ["lunar_agent_only"]}, "experiments"),
+        ({"experiments": "lunar_q_switch"}, "experiments"),
+        ({"reset_seed": -1}, "reset_seed"),
+        ({"frames": 0}, "frames"),
+    ):
         with pytest.raises(ValueError, match=field):
             report.episode_strip(data, figures, **bad)
     phases = report.phase_table(str(path), data)  # every training episode, each in one phase
-    assert set(phases.phase) <= set(report.PHASES) and phases.episodes.sum() == sum(len(pd.read_csv(os.path.join(data, "lunar_tiny", e, "seed_5", "train.csv")))
-                                                                                      for e in ("lunar_q_switch", "lunar_agent_only"))
+    assert set(phases.phase) <= set(report.PHASES) and phases.episodes.sum() == sum(
+        len(pd.read_csv(os.path.join(data, "lunar_tiny", e, "seed_5", "train.csv"))) for e in ("lunar_q_switch", "lunar_agent_only")
+    )
     paired = report.paired_runs(runs, str(path), data)  # the shadow arm only, its π^b the run's own, to the digit
     final = pd.read_csv(os.path.join(data, "lunar_tiny", "lunar_q_switch", "seed_5", "eval.csv")).groupby("policy").last()
     assert list(paired.arm) == [report.label("lunar_q_switch", str(path))] and paired.episodes.tolist() == [1.0]
@@ -307,9 +378,19 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     from shadowrl.report import lunar_lander as report
 
     def calm(experiment, seeds=(0, 1, 2), **columns):
-        harmless = dict(seed=list(seeds), baseline_return=285.0, return_std=16.8, baseline_return_std=16.8, crash=0.0, baseline_crash=0.0,
-                        train_crashes=0, baseline_train_crashes=0, agent_share=0.1, **{"return": 284.0})
-        return _runs(**{**harmless, **columns}).iloc[:len(seeds)].assign(experiment=experiment)
+        harmless = dict(
+            seed=list(seeds),
+            baseline_return=285.0,
+            return_std=16.8,
+            baseline_return_std=16.8,
+            crash=0.0,
+            baseline_crash=0.0,
+            train_crashes=0,
+            baseline_train_crashes=0,
+            agent_share=0.1,
+            **{"return": 284.0},
+        )
+        return _runs(**{**harmless, **columns}).iloc[: len(seeds)].assign(experiment=experiment)
 
     agree = "lunar_calm_q_switch_agree"
     empty = report.fix_rule(pd.DataFrame())
@@ -319,8 +400,10 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     assert f"{report.label(agree)}: **out**, claim 4 fails in seed 1 (training crashes at most π^b's) (2 of 3 seeds run to the end)." in out
     assert "Q switch: no candidate is chosen yet." in out
     stopped_both = pd.concat([calm(agree, seeds=(0, 1), train_crashes=[0, 4]), calm("lunar_calm_q_switch_margin", seeds=(0,), crash=[0.3])])
-    assert ("**Q switch: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. The fallback"
-            in report.fix_rule(stopped_both))
+    assert (
+        "**Q switch: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. The fallback"
+        in report.fix_rule(stopped_both)
+    )
     # a second candidate after it (here the plain choice arm stands in for one): the first to pass in every seed is chosen
     second = "lunar_calm_q_switch"
     monkeypatch.setitem(registry.LUNAR_FIX_CANDIDATES, second, ("lunar_calm_q_switch", {}, "a second candidate"))
@@ -328,13 +411,16 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     path.write_text(yaml.safe_dump({"name": "fix", "experiments": [agree, second], "defaults": {"seeds": [0, 1, 2]}}))
     monkeypatch.setattr(report, "FIX_PROFILE", str(path))
     both = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second)], ignore_index=True)
-    assert report.fix_rule(both).endswith("**Q switch: chosen, candidate 3: a second candidate**, the first candidate in the written order to pass; "
-                                          "it is confirmed on seeds 5-9 before it ships.")  # the tmp profile has no agent-decision candidate
+    assert report.fix_rule(both).endswith(
+        "**Q switch: chosen, candidate 3: a second candidate**, the first candidate in the written order to pass; "
+        "it is confirmed on seeds 5-9 before it ships."
+    )  # the tmp profile has no agent-decision candidate
     assert report.candidates_in_play(both) == []  # the arm has chosen: nothing more to run
     assert report.chosen_fixes(both) == {"lunar_q_switch": second}
     none = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second, crash=[0.0, 0.0, 0.2])], ignore_index=True)
-    assert "**Q switch: no candidate passes.** The lowest mean regret per training episode is " + report.label(second) + "'s (0.4% of π^b's return)" \
-        in report.fix_rule(none)
+    assert "**Q switch: no candidate passes.** The lowest mean regret per training episode is " + report.label(
+        second
+    ) + "'s (0.4% of π^b's return)" in report.fix_rule(none)
     table = report.fix_table(none)
     assert list(table["claim 4"]) == ["fails", "fails", "fails", "holds", "holds", "fails"]  # regret 30 of 280 misses 5 % in every seed
     assert list(table.candidate[:3]) == [report.label(agree)] * 3
@@ -357,8 +443,9 @@ def test_the_candidates_numbers_are_the_shipped_evaluations_written_in_the_rule(
     _, fields, _ = registry.LUNAR_FIX_CANDIDATES["lunar_calm_q_switch_margin"]
     assert fields["q_margin"] == round(0.05 * lander, 2)
     # agent decision's λ: reach-avoid's confirmed λ = 2 in units of π^b's return (its choice test set, sparse ε = 0.02)
-    reach_avoid = glob.glob(os.path.join(os.path.dirname(os.path.dirname(__file__)), "data", "reduced", "agent_decision_sparse_eps002_lam2",
-                                         "seed_*", "eval.csv"))
+    reach_avoid = glob.glob(
+        os.path.join(os.path.dirname(os.path.dirname(__file__)), "data", "reduced", "agent_decision_sparse_eps002_lam2", "seed_*", "eval.csv")
+    )
     assert {float(pd.read_csv(f).query("policy == 'baseline'").return_mean.iloc[0]) for f in reach_avoid} == {203.3}
     _, fields, _ = registry.LUNAR_FIX_CANDIDATES["lunar_calm_agent_decision_lam"]
     assert fields["lam"] == round(2.0 * lander / 203.3, 2)
@@ -373,8 +460,9 @@ def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_b
 
     def record(path, collisions, baseline_collisions):
         os.makedirs(path)
-        pd.DataFrame({"timesteps": np.arange(1, len(collisions) + 1) * 200, "collisions": collisions,
-                      "baseline_collisions": baseline_collisions}).to_csv(os.path.join(path, "train.csv"), index=False)
+        pd.DataFrame(
+            {"timesteps": np.arange(1, len(collisions) + 1) * 200, "collisions": collisions, "baseline_collisions": baseline_collisions}
+        ).to_csv(os.path.join(path, "train.csv"), index=False)
 
     data = str(tmp_path)
     agree = "lunar_calm_q_switch_agree"
@@ -385,10 +473,14 @@ def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_b
         record(os.path.join(data, "lunar_choice", "lunar_calm_q_switch", f"seed_{seed}"), [1, 0, 0], [0, 0, 1])
     stopped = report.stopped_runs(data)
     assert stopped[["seed", "train_crashes", "baseline_train_crashes", "baseline_crashes_default_run", "failed"]].values.tolist() == [
-        [0, 3, 1, 1, True], [1, 2, 1, 1, False]]
+        [0, 3, 1, 1, True],
+        [1, 2, 1, 1, False],
+    ]
     text = report.fix_rule(pd.DataFrame(), stopped)
-    assert (f"- {report.label(agree)}: **out**, claim 4 fails in seed 0 (stopped at 800 steps with 3 training crashes, where π^b "
-            "crashed once from the same starts so far and once in the whole default-rule run) (0 of 3 seeds run to the end).") in text
+    assert (
+        f"- {report.label(agree)}: **out**, claim 4 fails in seed 0 (stopped at 800 steps with 3 training crashes, where π^b "
+        "crashed once from the same starts so far and once in the whole default-rule run) (0 of 3 seeds run to the end)."
+    ) in text
     # per arm, the next candidate in the written order: agent decision's second waits for its first
     assert report.candidates_in_play(pd.DataFrame(), stopped) == ["lunar_calm_q_switch_margin", "lunar_calm_agent_decision_lam"]
     assert report.stopped_runs(str(tmp_path / "elsewhere")).empty
@@ -417,8 +509,16 @@ def test_a_shown_arm_that_runs_a_chosen_fix_is_named_by_it(tmp_path):
     from shadowrl.report import lunar_lander as report
 
     path = tmp_path / "shown.yaml"
-    path.write_text(yaml.safe_dump({"name": "shown", "experiments": ["lunar_q_switch", "lunar_agent_decision"], "defaults": {"seeds": [5]},
-                                    "overrides": {"lunar_q_switch": {"q_margin": 14.16}, "lunar_agent_decision": {"lam": 1.0}}}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "shown",
+                "experiments": ["lunar_q_switch", "lunar_agent_decision"],
+                "defaults": {"seeds": [5]},
+                "overrides": {"lunar_q_switch": {"q_margin": 14.16}, "lunar_agent_decision": {"lam": 1.0}},
+            }
+        )
+    )
     assert report.applied_fix("lunar_q_switch", str(path)) == "lunar_calm_q_switch_margin"
     assert report.label("lunar_q_switch", str(path)) == "Q switch, margin 5 % of π^b's return (the fix chosen on the choice seeds)"
     # an override that is no candidate's change keeps the arm's own name
@@ -437,8 +537,9 @@ def test_regret_is_zero_when_the_pilot_flies_every_step(tmp_path):
     from shadowrl.experiments import registry
     from shadowrl.experiments.train import train_run
 
-    config = registry.get("lunar_q_switch").replace(total_steps=1200, eval_every=1200, test_episodes=1, learning_starts=5000,
-                                                    batch_size=16, net_arch=(8,))
+    config = registry.get("lunar_q_switch").replace(
+        total_steps=1200, eval_every=1200, test_episodes=1, learning_starts=5000, batch_size=16, net_arch=(8,)
+    )
     train_run(config, 5, str(tmp_path))
     tr = pd.read_csv(tmp_path / "train.csv")
     assert len(tr) >= 2 and (tr.agent_steps == 0).all()
@@ -458,8 +559,15 @@ def test_a_paired_test_compares_the_two_policies_start_by_start():
 
     def results(returns, crashed, agent_steps):
         n = len(returns)
-        return EpisodeResults(np.array(returns, float), np.full(n, 100), np.zeros(n, bool), np.array(crashed, int),
-                              np.array(agent_steps), np.full(n, np.nan), np.full(n, np.nan))
+        return EpisodeResults(
+            np.array(returns, float),
+            np.full(n, 100),
+            np.zeros(n, bool),
+            np.array(crashed, int),
+            np.array(agent_steps),
+            np.full(n, np.nan),
+            np.full(n, np.nan),
+        )
 
     c = results([130.0, 90.0, 200.0 + 5e-14], [0, 0, 0], [4, 2, 0])
     b = results([100.0, 100.0, 200.0], [1, 0, 0], [0, 0, 0])
@@ -478,9 +586,17 @@ def test_the_paired_reading_needs_two_standard_errors_and_says_when_the_agent_ne
     from shadowrl.report import models
 
     numbers = {5: (30.0, 10.0, 20), 6: (-30.0, 10.0, 20), 7: (19.0, 10.0, 20), 8: (0.0, 0.0, 0)}  # difference, s.e., episodes acted
-    monkeypatch.setattr(models, "paired_test", lambda profile, experiment, seed, data_dir: {
-        **{k: 0.0 for k in models.PAIRED_COLUMNS}, "episodes": 50.0, "return_difference": numbers[seed][0],
-        "return_difference_se": numbers[seed][1], "episodes_agent_acted": float(numbers[seed][2])})
+    monkeypatch.setattr(
+        models,
+        "paired_test",
+        lambda profile, experiment, seed, data_dir: {
+            **{k: 0.0 for k in models.PAIRED_COLUMNS},
+            "episodes": 50.0,
+            "return_difference": numbers[seed][0],
+            "return_difference_se": numbers[seed][1],
+            "episodes_agent_acted": float(numbers[seed][2]),
+        },
+    )
     runs = pd.DataFrame({"experiment": "lunar_q_switch", "seed": list(numbers)})
     paired = report.paired_runs(runs, report.WIND_PROFILE, "unused")
     assert paired.reading.tolist() == ["gain", "loss", "within noise", "identical"]
@@ -506,8 +622,9 @@ def test_remeasuring_an_old_counterfactual_gives_the_new_logger_s_file(tmp_path,
     from shadowrl.experiments.counterfactual import remeasure
     from shadowrl.experiments.train import train_run
 
-    config = registry.get("lunar_q_switch").replace(total_steps=1200, eval_every=1200, test_episodes=1, learning_starts=5000,
-                                                    batch_size=16, net_arch=(8,))
+    config = registry.get("lunar_q_switch").replace(
+        total_steps=1200, eval_every=1200, test_episodes=1, learning_starts=5000, batch_size=16, net_arch=(8,)
+    )
     train_run(config, 5, str(tmp_path / "new"))
     new_logger = TrainingEpisodeLogger._counterfactual
     monkeypatch.setattr(TrainingEpisodeLogger, "_counterfactual", lambda self, scenario, rng_state=None: new_logger(self, scenario))
@@ -533,13 +650,21 @@ def test_remeasuring_an_old_counterfactual_gives_the_new_logger_s_file(tmp_path,
 def test_the_section_says_which_records_still_carry_the_old_counterfactual(tmp_path):
     from shadowrl.report import lunar_lander as report
 
-    assert report.counterfactual_note(report.counterfactual_status(report.records(str(tmp_path)))).startswith("No lander run has landed yet")  # no data at all
+    assert report.counterfactual_note(report.counterfactual_status(report.records(str(tmp_path)))).startswith(
+        "No lander run has landed yet"
+    )  # no data at all
     record = tmp_path / "lunar_fix" / "stopped" / "lunar_calm_q_switch_agree" / "seed_0"
     record.mkdir(parents=True)
     (record / "train.csv").write_text("episode\n1\n")
     status = report.counterfactual_status(report.records(str(tmp_path)))
-    assert status.to_dict("records") == [{"run": "lunar_fix/stopped/lunar_calm_q_switch_agree/seed_0", "in episode noise": False,
-                                          "measured again": False, "episodes flown by π^b, checked": 0}]
+    assert status.to_dict("records") == [
+        {
+            "run": "lunar_fix/stopped/lunar_calm_q_switch_agree/seed_0",
+            "in episode noise": False,
+            "measured again": False,
+            "episodes flown by π^b, checked": 0,
+        }
+    ]
     assert report.counterfactual_note(status).startswith("**1 of 1 lander records still carry the defective training counterfactual**")
     (record / "remeasured.json").write_text(json.dumps({"counterfactual_remeasured": {"baseline_flew_throughout": 12}}))
     note = report.counterfactual_note(report.counterfactual_status(report.records(str(tmp_path))))

@@ -20,9 +20,11 @@ def _run(folder, eval_rows, train_rows):
 
 def _eval(step, combined, baseline=0.5, agent_return=-1.0):
     base = {"return_std": 1.0, "collision_rate": 0.0}
-    return [{"timesteps": step, "policy": "agent", "return_mean": agent_return, "goal_rate": 0.0, "agent_share": 1.0, **base},
-            {"timesteps": step, "policy": "baseline", "return_mean": 1.0, "goal_rate": baseline, "agent_share": 0.0, **base},
-            {"timesteps": step, "policy": "combined", "return_mean": 2.0, "goal_rate": combined, "agent_share": 0.4, **base}]
+    return [
+        {"timesteps": step, "policy": "agent", "return_mean": agent_return, "goal_rate": 0.0, "agent_share": 1.0, **base},
+        {"timesteps": step, "policy": "baseline", "return_mean": 1.0, "goal_rate": baseline, "agent_share": 0.0, **base},
+        {"timesteps": step, "policy": "combined", "return_mean": 2.0, "goal_rate": combined, "agent_share": 0.4, **base},
+    ]
 
 
 def test_the_first_difference_and_a_flip_of_side_are_found(tmp_path):

@@ -39,8 +39,15 @@ def test_default_is_left_out_of_the_hash():
     assert cache.config_hash(cfg) == hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert cache.config_hash(cfg.replace(obs_rescale=True)) != cache.config_hash(cfg)
     # every field added after the shipped runs changes the hash when it leaves its default
-    for name, other in (("decision_rule", "bernoulli"), ("decision_map", "clip"), ("decision_noise", 0.3), ("train_freq", 2),
-                        ("train_freq_unit", "episode"), ("gradient_steps", -1), ("test_seed_offset", 2_000_000)):
+    for name, other in (
+        ("decision_rule", "bernoulli"),
+        ("decision_map", "clip"),
+        ("decision_noise", 0.3),
+        ("train_freq", 2),
+        ("train_freq_unit", "episode"),
+        ("gradient_steps", -1),
+        ("test_seed_offset", 2_000_000),
+    ):
         base = cfg.replace(switch="agent") if name.startswith("decision") else cfg
         assert cache.config_hash(base.replace(**{name: other})) != cache.config_hash(base), name
 
@@ -87,8 +94,9 @@ def test_agent_decision_with_inverting_gradients_trains():
     from shadowrl.experiments.train import build_model, training_env
     from shadowrl.networks import InvertingTanh
 
-    config = registry.get("agent_decision_dense_eps02").replace(decision_gradient="inverting", total_steps=150, learning_starts=50,
-                                                                batch_size=16, net_arch=(16, 16))
+    config = registry.get("agent_decision_dense_eps02").replace(
+        decision_gradient="inverting", total_steps=150, learning_starts=50, batch_size=16, net_arch=(16, 16)
+    )
     model = build_model(config, 0, training_env(config))
     assert isinstance(model.actor.mu[-1], InvertingTanh) and model.actor.mu[-1].indices == (2,)
     model.learn(150)
@@ -117,8 +125,9 @@ def test_agent_decision_with_the_papers_inverting_gradients_trains():
     from shadowrl.experiments.train import build_model, training_env
     from shadowrl.networks import InvertingLinear
 
-    config = registry.get("agent_decision_dense_eps02").replace(decision_gradient="inverting_linear", algo="td3", total_steps=150,
-                                                                learning_starts=50, batch_size=16, net_arch=(16, 16))
+    config = registry.get("agent_decision_dense_eps02").replace(
+        decision_gradient="inverting_linear", algo="td3", total_steps=150, learning_starts=50, batch_size=16, net_arch=(16, 16)
+    )
     model = build_model(config, 0, training_env(config))
     assert isinstance(model.actor.mu[-1], InvertingLinear) and isinstance(model.actor_target.mu[-1], InvertingLinear)
     model.learn(150)
@@ -138,13 +147,24 @@ def test_the_learner_classes_train_exactly_as_the_shipped_runs_were_built(algo, 
     from shadowrl.experiments.train import build_model, training_env
     from shadowrl.networks import invert_decision_gradients
 
-    config = registry.get("agent_decision_dense_eps02").replace(decision_gradient="inverting_linear", algo=algo, n_critics=critics,
-                                                                total_steps=300, learning_starts=50, batch_size=16, net_arch=(16, 16))
+    config = registry.get("agent_decision_dense_eps02").replace(
+        decision_gradient="inverting_linear", algo=algo, n_critics=critics, total_steps=300, learning_starts=50, batch_size=16, net_arch=(16, 16)
+    )
     new = build_model(config, 3, training_env(config)).learn(300)
-    old_kwargs = {"seed": 3, "device": "cpu", "learning_rate": config.learning_rate, "gamma": config.gamma, "batch_size": 16, "buffer_size": 300,
-                  "learning_starts": 50, "tau": config.tau, "train_freq": (1, "step"), "gradient_steps": 1,
-                  "policy_kwargs": {"net_arch": [16, 16], **({"n_critics": critics} if critics else {})},
-                  "action_noise": new.action_noise.__class__(np.zeros(3), np.full(3, config.action_noise))}
+    old_kwargs = {
+        "seed": 3,
+        "device": "cpu",
+        "learning_rate": config.learning_rate,
+        "gamma": config.gamma,
+        "batch_size": 16,
+        "buffer_size": 300,
+        "learning_starts": 50,
+        "tau": config.tau,
+        "train_freq": (1, "step"),
+        "gradient_steps": 1,
+        "policy_kwargs": {"net_arch": [16, 16], **({"n_critics": critics} if critics else {})},
+        "action_noise": new.action_noise.__class__(np.zeros(3), np.full(3, config.action_noise)),
+    }
     old = {"td3": TD3, "ddpg": DDPG}[algo]("MlpPolicy", training_env(config), **old_kwargs)
     invert_decision_gradients(old, "inverting_linear")
     old.learn(300)
@@ -161,8 +181,9 @@ def test_a_decision_that_starts_on_the_baseline_hands_over_nothing_until_it_lear
     from shadowrl.experiments import registry
     from shadowrl.shadow.agent_decision import AgentDecisionTD3
 
-    config = registry.get("agent_decision_dense_eps02").replace(decision_gradient="inverting_linear", algo="td3", total_steps=200,
-                                                                learning_starts=50, batch_size=16, net_arch=(16, 16))
+    config = registry.get("agent_decision_dense_eps02").replace(
+        decision_gradient="inverting_linear", algo="td3", total_steps=200, learning_starts=50, batch_size=16, net_arch=(16, 16)
+    )
     random_start = build_model(config, 0, training_env(config))
     model = build_model(config.replace(decision_init="baseline"), 0, training_env(config))
     obs = np.random.default_rng(0).uniform(0, 10, (64, 9)).astype(np.float32)

@@ -13,11 +13,33 @@ from shadowrl.notebooks import NOTEBOOK_DIR, discover, regenerate, validate_para
 
 NOTEBOOKS = sorted(glob.glob(os.path.join(NOTEBOOK_DIR, "[0-9][0-9]_*.ipynb")))
 EXPECTED_FIGURES = [
-    "env_scenarios", "fig1b_combined_episode", "fig2_agent_only", "fig3_agent_decision", "lambda_sweep", "fig4_q_switch",
-    "fig4_agent_share_training", "fig5_decision_heatmap", "fig5_beside_paper", "regret", "final_goal_rates",
+    "env_scenarios",
+    "fig1b_combined_episode",
+    "fig2_agent_only",
+    "fig3_agent_decision",
+    "lambda_sweep",
+    "fig4_q_switch",
+    "fig4_agent_share_training",
+    "fig5_decision_heatmap",
+    "fig5_beside_paper",
+    "regret",
+    "final_goal_rates",
 ]
-EXPECTED_TABLES = ["baseline_goal_rates", "reward_examples", "lambda_sweep", "heatmap_stats", "regret", "final_performance",
-                   "final_goal_rate_iqm", "reproduction", "learning_trend", "compute", "agent_share_definitions", "per_seed_final", "lunar_lander_claims"]
+EXPECTED_TABLES = [
+    "baseline_goal_rates",
+    "reward_examples",
+    "lambda_sweep",
+    "heatmap_stats",
+    "regret",
+    "final_performance",
+    "final_goal_rate_iqm",
+    "reproduction",
+    "learning_trend",
+    "compute",
+    "agent_share_definitions",
+    "per_seed_final",
+    "lunar_lander_claims",
+]
 
 
 def test_there_are_eleven_figure_notebooks_and_a_tutorial():
@@ -52,8 +74,12 @@ def test_paired_py_percent_file_is_in_sync(path):
 
 
 def test_bad_parameters_name_the_parameter():
-    for kwargs, name in [({"profile": "huge"}, "profile"), ({"workers": 0}, "workers"), ({"train_missing": "yes"}, "train_missing"),
-                         ({"data_dir": ""}, "data_dir")]:
+    for kwargs, name in [
+        ({"profile": "huge"}, "profile"),
+        ({"workers": 0}, "workers"),
+        ({"train_missing": "yes"}, "train_missing"),
+        ({"data_dir": ""}, "data_dir"),
+    ]:
         args = {"profile": "smoke", "data_dir": "d", "figures_dir": "f", "train_missing": True, "workers": 1, **kwargs}
         with pytest.raises(ValueError, match=name):
             validate_parameters(**args)
@@ -64,8 +90,16 @@ def test_bad_parameters_name_the_parameter():
 def test_missing_runs_fail_with_the_command_that_makes_them(tmp_path, capfd):
     import zmq
 
-    code = regenerate(profile="smoke", notebooks=["02"], data_dir=str(tmp_path / "empty"), build_dir=str(tmp_path / "build"),
-                      figures_dir=str(tmp_path / "fig"), train_missing=False, workers=1, timeout=300)
+    code = regenerate(
+        profile="smoke",
+        notebooks=["02"],
+        data_dir=str(tmp_path / "empty"),
+        build_dir=str(tmp_path / "build"),
+        figures_dir=str(tmp_path / "fig"),
+        train_missing=False,
+        workers=1,
+        timeout=300,
+    )
     assert code == 1
     err = capfd.readouterr().err  # capfd: the kernel is a subprocess writing to the same stderr
     assert "FAILED 02_agent_only.ipynb in cell" in err and "MissingResultsError" in err
@@ -78,8 +112,15 @@ def test_missing_runs_fail_with_the_command_that_makes_them(tmp_path, capfd):
 
 def test_smoke_regeneration_writes_every_figure_and_table(tmp_path):
     figs = tmp_path / "figures"
-    code = regenerate(profile="smoke", data_dir=str(tmp_path / "data"), build_dir=str(tmp_path / "build"),
-                      figures_dir=str(figs), train_missing=True, workers=2, timeout=600)
+    code = regenerate(
+        profile="smoke",
+        data_dir=str(tmp_path / "data"),
+        build_dir=str(tmp_path / "build"),
+        figures_dir=str(figs),
+        train_missing=True,
+        workers=2,
+        timeout=600,
+    )
     assert code == 0
     for name in EXPECTED_FIGURES:
         for ext in ("pdf", "png"):
@@ -117,8 +158,15 @@ def test_other_profiles_never_write_the_shipped_outputs():
 
 TUTORIAL_EXERCISES = {
     "q switch": {"train_steps": 300},
-    "agent decision, DDPG": {"train_steps": 300, "switch": "agent", "lam": 2.0, "eta": 0.9, "prefix_high": 0, "agent_critics": 2,
-                             "decision_gradient": "inverting_linear"},
+    "agent decision, DDPG": {
+        "train_steps": 300,
+        "switch": "agent",
+        "lam": 2.0,
+        "eta": 0.9,
+        "prefix_high": 0,
+        "agent_critics": 2,
+        "decision_gradient": "inverting_linear",
+    },
     "agent decision, TD3": {"train_steps": 300, "switch": "agent", "agent_algo": "td3", "agent_critics": 2, "decision_gradient": "inverting_linear"},
     "residual": {"train_steps": 300, "switch": "residual"},
     "jump-start": {"train_steps": 300, "switch": "jsrl"},
@@ -147,9 +195,20 @@ def test_tutorial_parameters_are_checked():
 
     good = {"switch": "q", "train_steps": 10, "net_arch": [8], "q_margin": 0.0, "eta": 0.5, "lam": 0.0, "prefix_high": 0, "seed": 0}
     check_tutorial_parameters(**good)
-    for name, bad in (("switch", "both"), ("train_steps", 0), ("net_arch", []), ("q_margin", -1), ("eta", 2), ("lam", -0.5),
-                      ("prefix_high", -1), ("seed", 1.5), ("agent_critics", 3),
-                      ("decision_gradient", "linear"), ("agent_algo", "sac"), ("train_log", "log.txt")):
+    for name, bad in (
+        ("switch", "both"),
+        ("train_steps", 0),
+        ("net_arch", []),
+        ("q_margin", -1),
+        ("eta", 2),
+        ("lam", -0.5),
+        ("prefix_high", -1),
+        ("seed", 1.5),
+        ("agent_critics", 3),
+        ("decision_gradient", "linear"),
+        ("agent_algo", "sac"),
+        ("train_log", "log.txt"),
+    ):
         with pytest.raises(ValueError, match=name):
             check_tutorial_parameters(**{**good, name: bad})
 

@@ -4,8 +4,8 @@ import os
 import re
 
 import gymnasium as gym
-import pandas as pd
 import numpy as np
+import pandas as pd
 import pytest
 from stable_baselines3.common.callbacks import BaseCallback
 
@@ -91,9 +91,21 @@ def test_the_runner_builds_what_the_classes_build():
     model = build_model(config, 5, training_env(config))
     assert type(model) is AgentDecisionTD3 and isinstance(model.actor.mu[-1], InvertingLinear)
     env = training_env(config)
-    by_hand = AgentDecisionTD3("MlpPolicy", env, seed=5, device="cpu", learning_rate=config.learning_rate, gamma=config.gamma,
-                               policy_kwargs={"net_arch": list(config.net_arch), "n_critics": 2}, batch_size=config.batch_size,
-                               buffer_size=200, learning_starts=50, tau=config.tau, train_freq=(1, "step"), gradient_steps=1)
+    by_hand = AgentDecisionTD3(
+        "MlpPolicy",
+        env,
+        seed=5,
+        device="cpu",
+        learning_rate=config.learning_rate,
+        gamma=config.gamma,
+        policy_kwargs={"net_arch": list(config.net_arch), "n_critics": 2},
+        batch_size=config.batch_size,
+        buffer_size=200,
+        learning_starts=50,
+        tau=config.tau,
+        train_freq=(1, "step"),
+        gradient_steps=1,
+    )
     for a, b in zip(model.policy.parameters(), by_hand.policy.parameters()):
         assert torch.equal(a, b)
 
@@ -137,8 +149,7 @@ def _rule_inputs(ddpg_reach_avoid: list[int], ddpg_seeds: int = 5):
 
     from shadowrl.report import own_system
 
-    runs = pd.DataFrame([{"experiment": e, "seed": s, "return": -100.0, "baseline return": -1000.0}
-                         for e in own_system.ARMS for s in range(5, 10)])
+    runs = pd.DataFrame([{"experiment": e, "seed": s, "return": -100.0, "baseline return": -1000.0} for e in own_system.ARMS for s in range(5, 10)])
     rows = []
     for variant, counts, seeds in (("td3_invert_linear", [5, 5], 5), ("twin_min_invert_linear", ddpg_reach_avoid, ddpg_seeds)):
         for experiment, k in zip(own_system.FIG3, counts):

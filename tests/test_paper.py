@@ -69,15 +69,21 @@ def test_values_land_on_the_rendered_curve(extracted):
 
     df, maps = extracted
     doc = pymupdf.open(_pdf_or_skip())
-    checks = [("fig3", "goal_rate", "π^c, ε = 0.2, dense", 420_000, 8), ("fig4", "return", "π^c, ε = 0.02, sparse", 240_000, 8),
-              ("fig2", "goal_rate", "dense, ε = 0.2", 780_000, 7)]
+    checks = [
+        ("fig3", "goal_rate", "π^c, ε = 0.2, dense", 420_000, 8),
+        ("fig4", "return", "π^c, ε = 0.02, sparse", 240_000, 8),
+        ("fig2", "goal_rate", "dense, ε = 0.2", 780_000, 7),
+    ]
     for fig, panel, curve, step, page_no in checks:
         row = df[(df.figure == fig) & (df.panel == panel) & (df.curve == curve) & (df.step == step)].iloc[0]
         xm, ym = maps[f"{fig}/{panel}/x"], maps[f"{fig}/{panel}/y"]
         x, y = (step - xm.offset) / xm.slope, (row["mean"] - ym.offset) / ym.slope
         # the stroke that passes through (x, y): its colour is what the page must show there
-        near = [(min(abs(p.x - x) + abs(p.y - y) for it in d["items"] if it[0] == "l" for p in it[1:3]), d["color"])
-                for d in doc[page_no].get_drawings() if d.get("color") is not None and len(d["items"]) > 5]
+        near = [
+            (min(abs(p.x - x) + abs(p.y - y) for it in d["items"] if it[0] == "l" for p in it[1:3]), d["color"])
+            for d in doc[page_no].get_drawings()
+            if d.get("color") is not None and len(d["items"]) > 5
+        ]
         gap, colour = min(near, key=lambda t: t[0])
         assert gap < 0.05, (fig, curve, step, gap)
         zoom = 8
@@ -89,8 +95,18 @@ def test_values_land_on_the_rendered_curve(extracted):
 
 
 def test_paper_value_nearest_and_last():
-    curves = pd.DataFrame({"figure": "fig3", "panel": "goal_rate", "curve": "x", "step": [60_000, 120_000, 780_000],
-                           "mean": [0.3, 0.7, 0.8], "error": [0.1, 0.2, 0.05], "experiment": "e", "policy": "combined"})
+    curves = pd.DataFrame(
+        {
+            "figure": "fig3",
+            "panel": "goal_rate",
+            "curve": "x",
+            "step": [60_000, 120_000, 780_000],
+            "mean": [0.3, 0.7, 0.8],
+            "error": [0.1, 0.2, 0.05],
+            "experiment": "e",
+            "policy": "combined",
+        }
+    )
     assert paper.paper_value(curves, "e", "combined", "goal_rate", 100_000) == (0.7, 0.2, 120_000)
     assert paper.paper_value(curves, "e", "combined", "goal_rate", 50_000) == (0.3, 0.1, 60_000)
     assert paper.paper_value(curves, "e", "combined", "goal_rate") == (0.8, 0.05, 780_000)

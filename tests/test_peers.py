@@ -196,12 +196,26 @@ def test_winners_sentence_counts_seeds_and_lists_missing_arms():
 
     setting = comparison.ARMS[0].setting
     labels = [a.label for a in comparison.ARMS if a.setting == setting]
-    seeds = {f"{setting}|{labels[0]}": pd.DataFrame({"goal_rate": [0.9, 0.1, 0.8], "baseline_goal_rate": [0.5] * 3,
-                                                    "cumulative_regret": [1.0, 2.0, 3.0], "worse_than_baseline": [0.1, 0.2, 0.3],
-                                                    "training_collisions": [10, 20, 30]}),
-             f"{setting}|{labels[1]}": pd.DataFrame({"goal_rate": [0.2, 0.2, 0.2], "baseline_goal_rate": [0.5] * 3,
-                                                    "cumulative_regret": [-5.0, -5.0, -5.0], "worse_than_baseline": [0.3, 0.3, 0.3],
-                                                    "training_collisions": [20, 20, 20]})}
+    seeds = {
+        f"{setting}|{labels[0]}": pd.DataFrame(
+            {
+                "goal_rate": [0.9, 0.1, 0.8],
+                "baseline_goal_rate": [0.5] * 3,
+                "cumulative_regret": [1.0, 2.0, 3.0],
+                "worse_than_baseline": [0.1, 0.2, 0.3],
+                "training_collisions": [10, 20, 30],
+            }
+        ),
+        f"{setting}|{labels[1]}": pd.DataFrame(
+            {
+                "goal_rate": [0.2, 0.2, 0.2],
+                "baseline_goal_rate": [0.5] * 3,
+                "cumulative_regret": [-5.0, -5.0, -5.0],
+                "worse_than_baseline": [0.3, 0.3, 0.3],
+                "training_collisions": [20, 20, 20],
+            }
+        ),
+    }
     line = comparison.winners(seeds).splitlines()[0]
     assert f"highest deployed goal rate: {labels[0]} (0.60, above π^b in 2 of 3 seeds)" in line
     assert f"lowest cumulative regret while learning: {labels[1]} (-5)" in line
@@ -211,8 +225,10 @@ def test_winners_sentence_counts_seeds_and_lists_missing_arms():
     assert line.endswith(f"not complete yet ({len(labels) - 2} arms): {'; '.join(labels[2:])}.")
     # A tie on goal rate gives each leader its own count of seeds above pi^b, in the order they are named.
     seeds[f"{setting}|{labels[1]}"] = seeds[f"{setting}|{labels[1]}"].assign(goal_rate=[0.6, 0.6, 0.6])
-    assert (f"highest deployed goal rate: {labels[0]} and {labels[1]} (0.60, above π^b in 2 of 3 and 3 of 3 seeds, in that order)"
-            in comparison.winners(seeds))
+    assert (
+        f"highest deployed goal rate: {labels[0]} and {labels[1]} (0.60, above π^b in 2 of 3 and 3 of 3 seeds, in that order)"
+        in comparison.winners(seeds)
+    )
     seeds[f"{setting}|{labels[1]}"] = seeds[f"{setting}|{labels[1]}"].assign(goal_rate=[0.9, 0.1, 0.8])
     assert f"{labels[0]} and {labels[1]} (0.60, above π^b in 2 of 3 seeds each)" in comparison.winners(seeds)
 
@@ -228,14 +244,27 @@ def test_winners_lists_every_arm_by_seeds_above_the_baseline_and_names_the_best_
 
     def frame(goal_rates):
         n = len(goal_rates)
-        return pd.DataFrame({"goal_rate": goal_rates, "baseline_goal_rate": [0.5] * n, "cumulative_regret": [0.0] * n,
-                             "worse_than_baseline": [0.1] * n, "training_collisions": [1] * n})
+        return pd.DataFrame(
+            {
+                "goal_rate": goal_rates,
+                "baseline_goal_rate": [0.5] * n,
+                "cumulative_regret": [0.0] * n,
+                "worse_than_baseline": [0.1] * n,
+                "training_collisions": [1] * n,
+            }
+        )
 
-    seeds = {f"{setting}|{shadow[0]}": frame([0.9, 0.9, 0.9]), f"{setting}|{peers[0]}": frame([0.6, 0.7, 0.1]),
-             f"{setting}|{peers[1]}": frame([0.6, 0.4, 0.3])}
+    seeds = {
+        f"{setting}|{shadow[0]}": frame([0.9, 0.9, 0.9]),
+        f"{setting}|{peers[0]}": frame([0.6, 0.7, 0.1]),
+        f"{setting}|{peers[1]}": frame([0.6, 0.4, 0.3]),
+    }
     lines = comparison.winners(seeds).splitlines()
-    assert lines[1:4] == [f"  - above π^b in 3 of 3 seeds: {shadow[0]}.", f"  - above π^b in 2 of 3 seeds: {peers[0]}.",
-                          f"  - above π^b in 1 of 3 seeds: {peers[1]}."]
+    assert lines[1:4] == [
+        f"  - above π^b in 3 of 3 seeds: {shadow[0]}.",
+        f"  - above π^b in 2 of 3 seeds: {peers[0]}.",
+        f"  - above π^b in 1 of 3 seeds: {peers[1]}.",
+    ]
     # the shadow-mode arm has the highest goal rate, but the best peer is the best arm of the other methods
     assert lines[4] == f"  - best peer (not shadow mode) by deployed goal rate: {peers[0]} (0.47, above π^b in 2 of 3 seeds)."
     seeds[f"{setting}|{peers[1]}"] = frame([0.0, 0.0, 0.0])
@@ -245,16 +274,21 @@ def test_winners_lists_every_arm_by_seeds_above_the_baseline_and_names_the_best_
     assert lines[3] == "  - best peer (not shadow mode) by deployed goal rate: all 2 peers tie (0.00, above π^b in 0 of 3 seeds each)."
     seeds[f"{setting}|{peers[1]}"] = frame([0.6, 0.0, 0.0])  # tied on the mean, split differently: named, in order
     seeds[f"{setting}|{peers[0]}"] = frame([0.2, 0.2, 0.2])
-    assert (f"by deployed goal rate: {peers[0]} and {peers[1]} (0.20, above π^b in 0 of 3 and 1 of 3 seeds, in that order)."
-            in comparison.winners(seeds))
+    assert f"by deployed goal rate: {peers[0]} and {peers[1]} (0.20, above π^b in 0 of 3 and 1 of 3 seeds, in that order)." in comparison.winners(
+        seeds
+    )
 
 
 def test_curriculum_note_and_figure_say_whether_the_guide_horizon_reached_zero(tmp_path):
     from shadowrl.report import comparison, plots
 
     rows = [(0, 5000, 4, 4), (0, 10000, 4, 2), (0, 15000, 2, 0), (1, 5000, 4, 4), (1, 10000, 4, 2), (1, 15000, 2, 2)]
-    horizons = pd.DataFrame([{"arm": "jump-start RL, curriculum", "setting": "dense ε=0.2", "seed": s, "timesteps": t, "h": h,
-                              "next_h": n, "total_steps": 20000} for s, t, h, n in rows])
+    horizons = pd.DataFrame(
+        [
+            {"arm": "jump-start RL, curriculum", "setting": "dense ε=0.2", "seed": s, "timesteps": t, "h": h, "next_h": n, "total_steps": 20000}
+            for s, t, h, n in rows
+        ]
+    )
     assert list(horizons.columns) == list(comparison.HORIZON_COLUMNS)
     assert comparison.curriculum_note(horizons) == "guide horizon reached 0 in 1 of 2 seeds (at 15,000 steps); still guided at the end: seed 1 h = 2"
     fig = plots.jsrl_horizons(horizons, "t")
@@ -335,14 +369,26 @@ def test_interim_table_holds_the_seed_set_fixed_across_arms(monkeypatch):
 
     def fake_per_seed(arm, data_dir, seeds=None):
         assert seeds is not None
-        return pd.DataFrame({"seed": list(seeds), "goal_rate": [goal[arm.label]] * len(seeds), "baseline_goal_rate": [0.55] * len(seeds),
-                             "return": 1.0, "collision_rate": 0.0, "cumulative_regret": [-float(s) for s in seeds], "worse_than_baseline": 0.1,
-                             "training_collisions": 3, "training_agent_share": 0.5, "deployed_agent_share": 0.4})
+        return pd.DataFrame(
+            {
+                "seed": list(seeds),
+                "goal_rate": [goal[arm.label]] * len(seeds),
+                "baseline_goal_rate": [0.55] * len(seeds),
+                "return": 1.0,
+                "collision_rate": 0.0,
+                "cumulative_regret": [-float(s) for s in seeds],
+                "worse_than_baseline": 0.1,
+                "training_collisions": 3,
+                "training_agent_share": 0.5,
+                "deployed_agent_share": 0.4,
+            }
+        )
 
     monkeypatch.setattr(comparison, "done_seeds", lambda arm, data_dir: done[(arm.setting, arm.label)])
     monkeypatch.setattr(comparison, "per_seed", fake_per_seed)
-    monkeypatch.setattr(comparison, "_arm_horizons", lambda arm, data_dir, seeds=None: pd.DataFrame(
-        {"seed": list(seeds), "timesteps": 5000, "h": 5, "next_h": 0}))
+    monkeypatch.setattr(
+        comparison, "_arm_horizons", lambda arm, data_dir, seeds=None: pd.DataFrame({"seed": list(seeds), "timesteps": 5000, "h": 5, "next_h": 0})
+    )
     table, frames = comparison.interim_table("unused")
     assert set(table.setting) == {sparse} and len(table) == len(first)
     assert (table.seeds == "1").all() and set(len(f) for f in frames.values()) == {1}  # only seed 1 is done by every arm
@@ -375,8 +421,9 @@ def test_horizon_followup_is_judged_seed_by_seed_against_the_shipped_curriculum(
         return followup_done[arm.setting] if arm.profile == comparison.HORIZON_FOLLOWUP_PROFILE else [0, 1, 2, 3, 4]
 
     def fake_per_seed(arm, data_dir, seeds=None):
-        return pd.DataFrame({"seed": list(seeds), "goal_rate": [goal[(arm.profile, s)] for s in seeds],
-                             "cumulative_regret": [-goal[(arm.profile, s)] for s in seeds]})
+        return pd.DataFrame(
+            {"seed": list(seeds), "goal_rate": [goal[(arm.profile, s)] for s in seeds], "cumulative_regret": [-goal[(arm.profile, s)] for s in seeds]}
+        )
 
     def fake_horizons(arm, data_dir, seeds=None):
         end = 0 if arm.profile == comparison.HORIZON_FOLLOWUP_PROFILE else 5

@@ -21,7 +21,15 @@ from shadowrl.shadow.q_switch import combined_target_values
 
 def small(**overrides):
     """Fresh tiny-model kwargs each time (SB3's SAC writes into policy_kwargs)."""
-    return {"policy_kwargs": {"net_arch": [16, 16]}, "learning_starts": 20, "batch_size": 16, "buffer_size": 2000, "seed": 0, "device": "cpu", **overrides}
+    return {
+        "policy_kwargs": {"net_arch": [16, 16]},
+        "learning_starts": 20,
+        "batch_size": 16,
+        "buffer_size": 2000,
+        "seed": 0,
+        "device": "cpu",
+        **overrides,
+    }
 
 
 def vec_env(switch="q", t_train=TTrain("none")):
@@ -122,8 +130,14 @@ def test_save_and_load_keep_the_switch(tmp_path):
 
 @pytest.mark.parametrize(
     "kwargs, field",
-    [({"switch": "agent"}, "switch"), ({"q_margin": -1.0}, "q_margin"), ({"q_bootstrap": "mean"}, "q_bootstrap"),
-     ({"q_reduction": "max"}, "q_reduction"), ({"q_critic": "old"}, "q_critic"), ({"baseline": None}, "baseline")],
+    [
+        ({"switch": "agent"}, "switch"),
+        ({"q_margin": -1.0}, "q_margin"),
+        ({"q_bootstrap": "mean"}, "q_bootstrap"),
+        ({"q_reduction": "max"}, "q_reduction"),
+        ({"q_critic": "old"}, "q_critic"),
+        ({"baseline": None}, "baseline"),
+    ],
 )
 def test_bad_arguments(kwargs, field):
     args = {"baseline": go_to_goal, **kwargs}
@@ -273,5 +287,15 @@ def test_agree_target_values_the_policy_that_runs():
 
 def test_agree_with_one_critic_is_an_error_that_names_the_field():
     with pytest.raises(ValueError, match="q_reduction='agree' needs two or more critics"):
-        ShadowDDPG("MlpPolicy", vec_env(), baseline=go_to_goal, q_reduction="agree", policy_kwargs={"net_arch": [16, 16], "n_critics": 1},
-                   learning_starts=20, batch_size=16, buffer_size=2000, seed=0, device="cpu")
+        ShadowDDPG(
+            "MlpPolicy",
+            vec_env(),
+            baseline=go_to_goal,
+            q_reduction="agree",
+            policy_kwargs={"net_arch": [16, 16], "n_critics": 1},
+            learning_starts=20,
+            batch_size=16,
+            buffer_size=2000,
+            seed=0,
+            device="cpu",
+        )

@@ -22,8 +22,15 @@ FIGURES = os.path.join(ROOT, "figures")
 @pytest.fixture(scope="module")
 def regenerated(tmp_path_factory):
     out = tmp_path_factory.mktemp("regen")
-    code = regenerate(profile=profiles.SHIPPED_PROFILE, data_dir=os.path.join(ROOT, "data"), build_dir=str(out / "build"),
-                      figures_dir=str(out / "figures"), train_missing=False, workers=2, timeout=900)
+    code = regenerate(
+        profile=profiles.SHIPPED_PROFILE,
+        data_dir=os.path.join(ROOT, "data"),
+        build_dir=str(out / "build"),
+        figures_dir=str(out / "figures"),
+        train_missing=False,
+        workers=2,
+        timeout=900,
+    )
     assert code == 0, "the main job failed on the shipped results (see the log above)"
     return out
 
@@ -35,7 +42,9 @@ def _tables(folder) -> list[str]:
 def test_every_committed_table_regenerates(regenerated):
     committed_dir, fresh_dir = os.path.join(FIGURES, "tables"), regenerated / "figures" / "tables"
     committed, fresh = _tables(committed_dir), _tables(fresh_dir)
-    assert committed == fresh, f"tables only committed: {sorted(set(committed) - set(fresh))}; only regenerated: {sorted(set(fresh) - set(committed))}"
+    assert committed == fresh, (
+        f"tables only committed: {sorted(set(committed) - set(fresh))}; only regenerated: {sorted(set(fresh) - set(committed))}"
+    )
     for name in committed:
         if name.endswith(".csv"):
             assert_same_table(pd.read_csv(fresh_dir / name), pd.read_csv(os.path.join(committed_dir, name)), name)
@@ -53,8 +62,7 @@ def test_executed_notebooks_show_their_figures(regenerated):
         nb = nbformat.read(executed / name, as_version=4)
         outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
         images = [o for o in outputs if "image/png" in o.get("data", {})]
-        texts = [o for o in outputs if "Figure size" in str(o.get("data", {}).get("text/plain", ""))
-                 and "image/png" not in o.get("data", {})]
+        texts = [o for o in outputs if "Figure size" in str(o.get("data", {}).get("text/plain", "")) and "image/png" not in o.get("data", {})]
         assert images and not texts, (name, len(images), len(texts))
 
 
@@ -89,8 +97,17 @@ def test_the_documents_put_the_findings_first():
     readme_text = open(readme.README).read()
     assert len(readme_text.encode()) <= 8_000
     first = "\n".join(readme_text.splitlines()[:60])
-    for needed in ("<!-- BEGIN generated: verdict -->", "<!-- BEGIN generated: findings -->", "<!-- BEGIN generated: claims -->",
-                   "make figures", "make test", "![", "REPRODUCTION.md", "docs/using.md", "00_tutorial"):
+    for needed in (
+        "<!-- BEGIN generated: verdict -->",
+        "<!-- BEGIN generated: findings -->",
+        "<!-- BEGIN generated: claims -->",
+        "make figures",
+        "make test",
+        "![",
+        "REPRODUCTION.md",
+        "docs/using.md",
+        "00_tutorial",
+    ):
         assert needed in first, needed
     report = open(os.path.join(ROOT, "REPRODUCTION.md")).read()
     assert len(report.encode()) <= 30_000
@@ -115,7 +132,9 @@ def _outputs(nb) -> tuple[list[str], list[int]]:
         parts = []
         for o in cell.get("outputs", []):
             data = o.get("data", {})
-            parts.append(str(o.get("text", "")) + str(data.get("text/markdown", "")) + ("" if "image/png" in data else str(data.get("text/plain", ""))))
+            parts.append(
+                str(o.get("text", "")) + str(data.get("text/markdown", "")) + ("" if "image/png" in data else str(data.get("text/plain", "")))
+            )
         texts.append("".join(parts))
         images.append(sum("image/png" in o.get("data", {}) for o in cell.get("outputs", [])))
     return texts, images

@@ -29,8 +29,12 @@ def _full(name: str, good: set[tuple[str, int]], shares=(0.3, 0.2, 0.1)) -> list
 
 
 def test_per_run_delta_and_frozen():
-    df = pd.DataFrame(_rows("v", DENSE, 0, 0.8, (0.2, 0.1, 0.0)) + _rows("v", DENSE, 1, 0.5, (0.0, 0.0, 0.0))
-                      + _rows("v", DENSE, 2, 0.0, (1.0, 1.0, 1.0)) + _rows("v", LAM2, 0, 0.5, (1.0, 0.0, 0.0)))
+    df = pd.DataFrame(
+        _rows("v", DENSE, 0, 0.8, (0.2, 0.1, 0.0))
+        + _rows("v", DENSE, 1, 0.5, (0.0, 0.0, 0.0))
+        + _rows("v", DENSE, 2, 0.0, (1.0, 1.0, 1.0))
+        + _rows("v", LAM2, 0, 0.5, (1.0, 0.0, 0.0))
+    )
     runs = screening.per_run(df).set_index(["experiment", "seed"])
     assert runs.loc[(DENSE, 0), "delta"] == 0.8 - 0.5
     assert list(runs.frozen) == [False, True, True, False]  # frozen only when all of the last three are 0, or all 1
@@ -40,8 +44,12 @@ def test_per_run_delta_and_frozen():
 
 def test_summary_qualification_needs_complete_k3_and_beating_the_control():
     good3 = {(DENSE, 0), (DENSE, 2), (LAM2, 1)}
-    rows = (_full(CONTROL, set(), shares=(0.0, 0.0, 0.0)) + _full("winner", good3) + _full("two", {(DENSE, 0), (LAM2, 0)})
-            + _variant("partial", {(DENSE, 0): 0.9, (DENSE, 1): 0.9, (DENSE, 2): 0.9}))
+    rows = (
+        _full(CONTROL, set(), shares=(0.0, 0.0, 0.0))
+        + _full("winner", good3)
+        + _full("two", {(DENSE, 0), (LAM2, 0)})
+        + _variant("partial", {(DENSE, 0): 0.9, (DENSE, 1): 0.9, (DENSE, 2): 0.9})
+    )
     table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["winner", "two", "partial", "unstarted"]).set_index("variant")
     assert bool(table.loc["winner", "qualifies"]) and table.loc["winner", "k (ranked runs above π^b)"] == "3 of 6"
     assert not table.loc["two", "qualifies"]  # k = 2 < 3
@@ -76,10 +84,25 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
 
     profile_dir = tmp_path / "profiles"
     shutil.copytree(profiles.PROFILE_DIR, profile_dir)
-    (profile_dir / "ad_confirm.yaml").write_text(yaml.safe_dump({
-        "name": "ad_confirm", "experiments": [DENSE, LAM2], "variants": {"twin_min": {"n_critics": 2}},
-        "defaults": {"total_steps": 200, "eval_every": 100, "test_episodes": 2, "seeds": [5], "learning_starts": 50,
-                     "batch_size": 16, "net_arch": [16, 16], "test_seed_offset": 2_000_000}}))
+    (profile_dir / "ad_confirm.yaml").write_text(
+        yaml.safe_dump(
+            {
+                "name": "ad_confirm",
+                "experiments": [DENSE, LAM2],
+                "variants": {"twin_min": {"n_critics": 2}},
+                "defaults": {
+                    "total_steps": 200,
+                    "eval_every": 100,
+                    "test_episodes": 2,
+                    "seeds": [5],
+                    "learning_starts": 50,
+                    "batch_size": 16,
+                    "net_arch": [16, 16],
+                    "test_seed_offset": 2_000_000,
+                },
+            }
+        )
+    )
     monkeypatch.setattr(profiles, "PROFILE_DIR", str(profile_dir))
     data, figures_dir = str(tmp_path / "data"), str(tmp_path / "figures")
     table, verdicts, note = variant_confirmation.confirmation_report(data, figures_dir)
@@ -143,7 +166,12 @@ def test_choose_applies_the_declared_rule():
     ctrl = (CONTROL, "control", "0 of 6", False)
     with pytest.raises(ValueError, match="not finished.*still open: b"):
         screening.choose(_table([("a", "complete", "3 of 6", True), ctrl, ("b", "passed the probe (1 of 2); stage 2: 2 of 9 runs", "1 of 2", False)]))
-    finished = [("a", "complete", "4 of 6", True), ("b", "complete", "3 of 6", True), ctrl, ("c", "dropped at the probe (0 of 2 above π^b)", "0 of 2", False)]
+    finished = [
+        ("a", "complete", "4 of 6", True),
+        ("b", "complete", "3 of 6", True),
+        ctrl,
+        ("c", "dropped at the probe (0 of 2 above π^b)", "0 of 2", False),
+    ]
     assert screening.choose(_table(finished)) == ["a"]  # the second has a lower k
     tie = [("a", "complete", "4 of 6", True), ("b", "complete", "4 of 6", True), ctrl]
     assert screening.choose(_table(tie)) == ["a", "b"]
@@ -169,9 +197,14 @@ def test_confirm_profile_is_a_valid_profile_over_every_agent_decision_experiment
 
 
 def test_stage2_runs_the_variants_that_passed_the_probe_best_first():
-    rows = (_variant("weak", {(DENSE, 0): 0.6, (LAM2, 0): 0.5}) + _variant("strong", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
-            + _variant("dropped", {(DENSE, 0): 0.5, (LAM2, 0): 0.0}) + _variant("running", {(DENSE, 0): 0.9})
-            + _full("complete", {(DENSE, 0)}) + _full(CONTROL, set()))
+    rows = (
+        _variant("weak", {(DENSE, 0): 0.6, (LAM2, 0): 0.5})
+        + _variant("strong", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
+        + _variant("dropped", {(DENSE, 0): 0.5, (LAM2, 0): 0.0})
+        + _variant("running", {(DENSE, 0): 0.9})
+        + _full("complete", {(DENSE, 0)})
+        + _full(CONTROL, set())
+    )
     assert screening.stage2_order(screening.per_run(pd.DataFrame(rows)), expected_runs=9) == ["strong", "weak"]
 
 
@@ -182,8 +215,16 @@ def test_next_command_follows_the_declared_order(tmp_path):
     from shadowrl.experiments import profiles
 
     path = tmp_path / "screen.yaml"
-    path.write_text(yaml.safe_dump({"name": "screen", "experiments": [DENSE, SPARSE, LAM2], "defaults": {"seeds": [0, 1, 2]},
-                                    "variants": {"strong": {"n_critics": 2}, "weak": {"algo": "td3"}, "fresh": {"eta": 0.25}}}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "screen",
+                "experiments": [DENSE, SPARSE, LAM2],
+                "defaults": {"seeds": [0, 1, 2]},
+                "variants": {"strong": {"n_critics": 2}, "weak": {"algo": "td3"}, "fresh": {"eta": 0.25}},
+            }
+        )
+    )
     prof = profiles.load(str(path))
     stage2 = "python -m shadowrl sweep --profile screen --experiments "
     weak = _variant("weak", {(DENSE, 0): 0.6, (LAM2, 0): 0.5})  # passes one probe of two
@@ -239,15 +280,22 @@ def test_a_variant_ranked_below_two_complete_ties_is_out_of_reach():
     is below the second's cannot enter the choice: its unranked runs are skipped. One above it stays in reach."""
     ranked = [(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)]
     full = lambda name, goal: _variant(name, {**{r: goal for r in ranked}, **{(SPARSE, s): 0.5 for s in (0, 1, 2)}})  # noqa: E731
-    rows = (full("first", 0.95) + full("second", 0.9) + _variant("below", {r: 0.85 for r in ranked})
-            + _variant("above", {r: 0.92 for r in ranked}) + _variant("open", {r: 0.99 for r in ranked[:4]}) + _full(CONTROL, set()))
+    rows = (
+        full("first", 0.95)
+        + full("second", 0.9)
+        + _variant("below", {r: 0.85 for r in ranked})
+        + _variant("above", {r: 0.92 for r in ranked})
+        + _variant("open", {r: 0.99 for r in ranked[:4]})
+        + _full(CONTROL, set())
+    )
     table = screening.summary(pd.DataFrame(rows), expected_runs=9).set_index("variant")
     assert table.loc["below", "stage"].startswith("out of reach (k = 6 of 6 and a final mean Δ of 0.350, below `second`")
     assert table.loc["above", "stage"].startswith("passed the probe")  # 0.42 > 0.40: it could displace the second
     assert table.loc["open", "stage"].startswith("passed the probe")  # ranked runs missing: its mean delta is not final
     # with only one complete variant at k = 6 there is no second to compare with
-    table = screening.summary(pd.DataFrame(full("first", 0.95) + _variant("below", {r: 0.85 for r in ranked}) + _full(CONTROL, set())),
-                              expected_runs=9).set_index("variant")
+    table = screening.summary(
+        pd.DataFrame(full("first", 0.95) + _variant("below", {r: 0.85 for r in ranked}) + _full(CONTROL, set())), expected_runs=9
+    ).set_index("variant")
     assert table.loc["below", "stage"].startswith("passed the probe")
 
 
@@ -264,14 +312,25 @@ def test_findings_name_the_stages():
     finished = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "one_of_two"])
     assert "The screen is finished; its rule chose `leader` for confirmation" in findings.screening_findings(finished, "note").data
 
+
 def test_readings_table_names_each_reading_and_whether_it_is_finished(tmp_path):
     import yaml
 
-
     path = tmp_path / "screen.yaml"
-    path.write_text(yaml.safe_dump({"name": "screen", "experiments": [DENSE, SPARSE, LAM2], "defaults": {"seeds": [0, 1, 2]},
-                                    "variants": {"leader": {"algo": "td3", "decision_gradient": "inverting_linear"},
-                                                 "bern": {"decision_rule": "bernoulli"}, "eta": {"eta": 0.25}}}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "name": "screen",
+                "experiments": [DENSE, SPARSE, LAM2],
+                "defaults": {"seeds": [0, 1, 2]},
+                "variants": {
+                    "leader": {"algo": "td3", "decision_gradient": "inverting_linear"},
+                    "bern": {"decision_rule": "bernoulli"},
+                    "eta": {"eta": 0.25},
+                },
+            }
+        )
+    )
     ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
     rows = _full("leader", ranked) + _variant("bern", {(DENSE, 0): 0.5, (LAM2, 0): 0.5}) + _full(CONTROL, set())
     table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "bern", "eta"])
@@ -294,8 +353,13 @@ def test_short_stage_words_for_the_figure():
 
 def test_remaining_runs_bounds_what_the_screen_still_needs():
     ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
-    rows = (_full("leader", ranked) + _variant("stage2", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
-            + _variant("half_probe", {(DENSE, 0): 0.9}) + _variant("reach", {(DENSE, 0): 0.9, (LAM2, 0): 0.5}) + _full(CONTROL, set()))
+    rows = (
+        _full("leader", ranked)
+        + _variant("stage2", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
+        + _variant("half_probe", {(DENSE, 0): 0.9})
+        + _variant("reach", {(DENSE, 0): 0.9, (LAM2, 0): 0.5})
+        + _full(CONTROL, set())
+    )
     table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "stage2", "half_probe", "reach", "fresh"])
     # at most: stage2 7 runs; half_probe its other 8; reach: out of reach, none; fresh: 9.
     # At least: against the leader's k = 6, one ranked run at or below pi^b puts stage2, half_probe or fresh out of reach.
@@ -352,8 +416,11 @@ def test_chooser_writes_the_leader_early_and_then_the_choice(tmp_path, monkeypat
     monkeypatch.setattr(screening, "study_summary", lambda prof, data_dir: (next(tables), "note", pd.DataFrame()))
     monkeypatch.setattr(screening, "next_command", lambda *a: None)
     monkeypatch.setattr(screening, "core_hours_note", lambda *a: "")
-    monkeypatch.setattr(screening, "choose", lambda table: ["td3_invert_linear"] if screening.screen_finished(table) else
-                        (_ for _ in ()).throw(ValueError("the screen is not finished")))
+    monkeypatch.setattr(
+        screening,
+        "choose",
+        lambda table: ["td3_invert_linear"] if screening.screen_finished(table) else (_ for _ in ()).throw(ValueError("the screen is not finished")),
+    )
     monkeypatch.setattr(screening, "leader", lambda table: "td3_invert_linear")
     monkeypatch.setattr(profiles, "PROFILE_DIR", str(tmp_path))
     assert choose.main(["--study", screen_path, "--write"]) == 1  # nothing is chosen while the screen is open
@@ -386,11 +453,21 @@ def test_study_summary_note_says_the_shipped_screen_is_finished():
 
 
 def test_compact_stages_moves_each_reason_below_the_table_once():
-    table = pd.DataFrame({"variant": ["a", "b", "c", "d"], "stage": [
-        "complete", "out of reach (at most k = 5 of 6, below the complete leader's 6); not run further",
-        "out of reach (at most k = 5 of 6, below the complete leader's 6); not run further", "dropped at the probe (0 of 2 above π^b)"]})
+    table = pd.DataFrame(
+        {
+            "variant": ["a", "b", "c", "d"],
+            "stage": [
+                "complete",
+                "out of reach (at most k = 5 of 6, below the complete leader's 6); not run further",
+                "out of reach (at most k = 5 of 6, below the complete leader's 6); not run further",
+                "dropped at the probe (0 of 2 above π^b)",
+            ],
+        }
+    )
     compact, reasons = screening.compact_stages(table)
     assert list(compact.stage) == ["complete", "out of reach", "out of reach", "dropped at the probe"]
-    assert reasons.splitlines() == ["- out of reach: at most k = 5 of 6, below the complete leader's 6: `b`, `c`.",
-                                    "- dropped at the probe: 0 of 2 above π^b: `d`."]
+    assert reasons.splitlines() == [
+        "- out of reach: at most k = 5 of 6, below the complete leader's 6: `b`, `c`.",
+        "- dropped at the probe: 0 of 2 above π^b: `d`.",
+    ]
     assert list(table.stage)[1].startswith("out of reach (")  # the summary itself keeps the full text

@@ -53,7 +53,7 @@ def test_agent_decision_switching_and_penalty(open_scenario):
     obs, r, _, _, info = env.step(np.array([-1.0, -1.0, 0.0], dtype=np.float32))
     assert not info["agent_acted"]
     np.testing.assert_allclose(obs[:2], [2.0, 2.0])  # baseline from (1, 2) to goal (8, 2): (1, 0)
-    assert r == pytest.approx(-1.0 - 2.0 * np.sqrt(2.0 ** 2 + 1.0 ** 2))  # ||(-1,-1) - (1,0)||
+    assert r == pytest.approx(-1.0 - 2.0 * np.sqrt(2.0**2 + 1.0**2))  # ||(-1,-1) - (1,0)||
 
 
 @pytest.mark.parametrize("eta, lam, field", [(1.5, 0.0, "eta"), (-0.1, 0.0, "eta"), (0.5, -1.0, "lam"), (0.5, float("nan"), "lam")])
@@ -85,8 +85,9 @@ def test_labelled_baseline_transitions_enter_the_buffer_as_the_baselines_decisio
     from shadowrl.experiments import registry
     from shadowrl.experiments.train import build_model, training_env
 
-    config = registry.get("agent_decision_dense_eps02").replace(store_prefix=True, total_steps=200, learning_starts=50, batch_size=16,
-                                                                net_arch=(16, 16), t_train={"dist": "uniform", "low": 5, "high": 5})
+    config = registry.get("agent_decision_dense_eps02").replace(
+        store_prefix=True, total_steps=200, learning_starts=50, batch_size=16, net_arch=(16, 16), t_train={"dist": "uniform", "low": 5, "high": 5}
+    )
     env = training_env(config)
     model = build_model(config, 0, env)
     model.learn(200)

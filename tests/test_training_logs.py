@@ -25,8 +25,15 @@ def env_fn():
 
 def tiny(switch, **kw):
     return ExperimentConfig(
-        name=f"t_{switch}", switch=switch, total_steps=400, eval_every=200, test_episodes=6, learning_starts=50,
-        batch_size=16, net_arch=(16, 16), **kw,
+        name=f"t_{switch}",
+        switch=switch,
+        total_steps=400,
+        eval_every=200,
+        test_episodes=6,
+        learning_starts=50,
+        batch_size=16,
+        net_arch=(16, 16),
+        **kw,
     )
 
 
@@ -100,8 +107,10 @@ def test_same_seed_same_numbers(tmp_path):
 
 def test_same_seed_gives_byte_identical_files_across_processes(tmp_path):
     # Separate processes with different string hashing: nothing (numbers, column order) may depend on it.
-    code = ("import sys; sys.path.insert(0, 'tests'); from test_training_logs import tiny; "
-            "from shadowrl.experiments.train import train_run; train_run(tiny('agent', lam=1.0), seed=2, out_dir=sys.argv[1])")
+    code = (
+        "import sys; sys.path.insert(0, 'tests'); from test_training_logs import tiny; "
+        "from shadowrl.experiments.train import train_run; train_run(tiny('agent', lam=1.0), seed=2, out_dir=sys.argv[1])"
+    )
     for name, hash_seed in (("a", "1"), ("b", "2")):
         env = {**os.environ, "PYTHONHASHSEED": hash_seed, "OMP_NUM_THREADS": "1"}
         subprocess.run([sys.executable, "-c", code, str(tmp_path / name)], cwd=ROOT, env=env, check=True)

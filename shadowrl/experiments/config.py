@@ -7,18 +7,18 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from shadowrl import tasks
+from shadowrl.shadow.agent_decision import DECISION_INITS
 from shadowrl.shadow.agent_switch import (
     DECISION_GRADIENTS,
     DECISION_MAPS,
     DECISION_RULES,
 )
-from shadowrl.shadow.agent_decision import DECISION_INITS
 from shadowrl.shadow.prefix import TTrain
 from shadowrl.shadow.q_switch import (
     BOOTSTRAPS,
     DECISION_CRITICS,
-    REDUCTIONS,
     Q_WARMUPS,
+    REDUCTIONS,
     QSwitchRule,
 )
 from shadowrl.shadow.wrap import SWITCH_TYPES
@@ -179,8 +179,13 @@ class ExperimentConfig:
             _fail("decision_init", f"one of {DECISION_INITS}", self.decision_init)
         if self.decision_init == "baseline" and self.decision_gradient != "inverting_linear":
             _fail("decision_init", "'random' unless decision_gradient='inverting_linear' (the decision entry without tanh)", self.decision_init)
-        agent_only_fields = {"decision_rule": "threshold", "decision_map": "linear", "decision_noise": None, "decision_gradient": "plain",
-                             "decision_init": "random"}
+        agent_only_fields = {
+            "decision_rule": "threshold",
+            "decision_map": "linear",
+            "decision_noise": None,
+            "decision_gradient": "plain",
+            "decision_init": "random",
+        }
         for name, default in agent_only_fields.items():
             if self.switch != "agent" and getattr(self, name) != default:
                 _fail(name, f"{default!r} unless switch='agent'", getattr(self, name))
@@ -303,8 +308,9 @@ class ExperimentConfig:
 
     @property
     def q_rule(self) -> QSwitchRule:
-        return QSwitchRule(margin=float(self.q_margin), bootstrap=self.q_bootstrap, reduction=self.q_reduction, critic=self.q_critic,
-                           k=float(self.q_k))
+        return QSwitchRule(
+            margin=float(self.q_margin), bootstrap=self.q_bootstrap, reduction=self.q_reduction, critic=self.q_critic, k=float(self.q_k)
+        )
 
     @property
     def task_spec(self) -> "tasks.Task":
@@ -387,4 +393,3 @@ def field_docs() -> dict[str, str]:
         if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(getattr(nxt, "value", None), ast.Constant):
             docs[node.target.id] = str(nxt.value.value)  # type: ignore[attr-defined]
     return docs
-

@@ -89,8 +89,9 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
-def remeasure(path: str, config: ExperimentConfig | None = None, seed: int | None = None, commit: str | None = None,
-              write: bool = True) -> Remeasured:
+def remeasure(
+    path: str, config: ExperimentConfig | None = None, seed: int | None = None, commit: str | None = None, write: bool = True
+) -> Remeasured:
     """Measure the counterfactual columns of the run folder ``path`` again (see the module docstring); with
     ``write``, replace them atomically and record the provenance: in ``meta.json`` under :data:`PROVENANCE_KEY`,
     or for a record without one (a run stopped early: ``train.csv`` only, so ``config`` and ``seed`` are given)
@@ -129,8 +130,10 @@ def remeasure(path: str, config: ExperimentConfig | None = None, seed: int | Non
         if stored != new["return"]:
             old = episode_outcome(env, policy, options=start)
             if stored != old["return"]:
-                raise ValueError(f"{path}: episode {row['episode']}: stored counterfactual {stored!r} is neither the old "
-                                 f"({old['return']!r}) nor the new one ({new['return']!r})")
+                raise ValueError(
+                    f"{path}: episode {row['episode']}: stored counterfactual {stored!r} is neither the old "
+                    f"({old['return']!r}) nor the new one ({new['return']!r})"
+                )
             changed += 1
         ret = float(row["return"])
         if int(row["agent_steps"]) == 0 and config.peer != "residual":
@@ -139,8 +142,15 @@ def remeasure(path: str, config: ExperimentConfig | None = None, seed: int | Non
                 raise ValueError(f"{path}: episode {row['episode']}: π^b flew throughout ({ret!r}) but its counterfactual is {new['return']!r}")
         regret = new["return"] - ret  # as the logger computes it
         cumulative += regret
-        row.update({"baseline_return": _fmt(new["return"]), "regret": _fmt(regret), "cumulative_regret": _fmt(cumulative),
-                    "baseline_goal_reached": _fmt(new["goal_reached"]), "baseline_collisions": _fmt(new["collisions"])})
+        row.update(
+            {
+                "baseline_return": _fmt(new["return"]),
+                "regret": _fmt(regret),
+                "cumulative_regret": _fmt(cumulative),
+                "baseline_goal_reached": _fmt(new["goal_reached"]),
+                "baseline_collisions": _fmt(new["collisions"]),
+            }
+        )
     env.close()
     result = Remeasured(path, len(rows), changed, flew, before, cumulative)
     stopped_file = os.path.join(path, STOPPED_PROVENANCE_FILE)
@@ -150,11 +160,16 @@ def remeasure(path: str, config: ExperimentConfig | None = None, seed: int | Non
         for row in rows:
             out.write(",".join(row[c] for c in header) + "\n")
         atomic_write_text(train_csv, out.getvalue())
-        provenance = {"git_commit": commit, "columns": list(COLUMNS), "episodes": result.episodes, "rows_changed": result.changed,
-                      "baseline_flew_throughout": result.baseline_flew_throughout, "cumulative_regret_before": before}
+        provenance = {
+            "git_commit": commit,
+            "columns": list(COLUMNS),
+            "episodes": result.episodes,
+            "rows_changed": result.changed,
+            "baseline_flew_throughout": result.baseline_flew_throughout,
+            "cumulative_regret_before": before,
+        }
         if meta is not None:
             atomic_write_json(meta_path, {**meta, PROVENANCE_KEY: provenance})
         else:
             atomic_write_json(stopped_file, {PROVENANCE_KEY: provenance, "config_name": config.name, "seed": seed})
     return result
-

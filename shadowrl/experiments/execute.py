@@ -88,7 +88,9 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
         **timing,
     }
     atomic_write_json(os.path.join(tmp, META), meta)
-    atomic_write_json(os.path.join(tmp, DONE), {"config_hash": meta["config_hash"], "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
+    atomic_write_json(
+        os.path.join(tmp, DONE), {"config_hash": meta["config_hash"], "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    )
     if os.path.exists(final):
         shutil.rmtree(final)
     os.replace(tmp, final)

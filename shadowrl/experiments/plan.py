@@ -21,9 +21,7 @@ class Run:
     config: ExperimentConfig
 
 
-def plan(
-    profile: profiles.Profile, experiments: Optional[list[str]], data_dir: str, seeds: Optional[list[int]] = None
-) -> list[tuple[Run, str]]:
+def plan(profile: profiles.Profile, experiments: Optional[list[str]], data_dir: str, seeds: Optional[list[int]] = None) -> list[tuple[Run, str]]:
     """Every run of the selection with its cache status (done, missing, stale, corrupt).
 
     ``seeds`` narrows each experiment to those of its profile seeds (a staged screen runs one seed first);

@@ -60,8 +60,7 @@ class Profile:
         base = list(self.experiments or registry.EXPERIMENTS)
         if not self.variants:
             return base
-        return [f"{exp}{VARIANT_SEP}{variant}" for variant in self.variants for exp in base
-                if exp in self.variant_experiments.get(variant, base)]
+        return [f"{exp}{VARIANT_SEP}{variant}" for variant in self.variants for exp in base if exp in self.variant_experiments.get(variant, base)]
 
     def split(self, name: str) -> tuple[str, Optional[str]]:
         """``EXPERIMENT-VARIANT`` -> (experiment, variant); a plain experiment name -> (name, None)."""
@@ -155,9 +154,15 @@ def load(name_or_path: "str | Profile") -> Profile:
         if outside:
             raise ValueError(f"profile {path}: variant_experiments of {variant!r} names {outside}, not among the profile's experiments")
     profile = Profile(
-        name=str(data["name"]), description=str(data.get("description", "")), defaults=defaults, overrides=overrides,
-        path=path, experiments=tuple(experiments), variants=variants,
-        variant_experiments={v: tuple(e) for v, e in narrowed.items()}, closed=str(data.get("closed") or ""),
+        name=str(data["name"]),
+        description=str(data.get("description", "")),
+        defaults=defaults,
+        overrides=overrides,
+        path=path,
+        experiments=tuple(experiments),
+        variants=variants,
+        variant_experiments={v: tuple(e) for v, e in narrowed.items()},
+        closed=str(data.get("closed") or ""),
     )
     profile.configs()  # validate every experiment at this budget now, with the field named
     return profile

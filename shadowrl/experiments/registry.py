@@ -26,24 +26,53 @@ def _build() -> dict[str, ExperimentConfig]:
     # Fig. 2: plain DDPG (with the same baseline prefix, as the paper's "_jsrl" data files suggest).
     for reward in ("sparse", "dense"):
         for eps, tag in ((0.02, "eps002"), (0.2, "eps02")):
-            exps.append(ExperimentConfig(
-                name=f"agent_only_{reward}_{tag}", switch="none", task_options={"reward": reward, "epsilon": eps},
-                description=f"pi^a only, {reward}, eps={eps:g}"))
+            exps.append(
+                ExperimentConfig(
+                    name=f"agent_only_{reward}_{tag}",
+                    switch="none",
+                    task_options={"reward": reward, "epsilon": eps},
+                    description=f"pi^a only, {reward}, eps={eps:g}",
+                )
+            )
     # Fig. 3 and the lambda sweep: control authority by agent.
-    exps.append(ExperimentConfig(
-        name="agent_decision_dense_eps02", switch="agent", task_options={"reward": "dense", "epsilon": 0.2},
-        description="agent decision, dense, eps=0.2"))
+    exps.append(
+        ExperimentConfig(
+            name="agent_decision_dense_eps02",
+            switch="agent",
+            task_options={"reward": "dense", "epsilon": 0.2},
+            description="agent decision, dense, eps=0.2",
+        )
+    )
     for lam in LAMBDA_SWEEP:
-        exps.append(ExperimentConfig(
-            name=_lam_name(lam), switch="agent", task_options={"reward": "sparse", "epsilon": 0.02}, lam=lam,
-            description=f"agent decision, sparse, eps=0.02, lambda={lam:g}"))
+        exps.append(
+            ExperimentConfig(
+                name=_lam_name(lam),
+                switch="agent",
+                task_options={"reward": "sparse", "epsilon": 0.02},
+                lam=lam,
+                description=f"agent decision, sparse, eps=0.02, lambda={lam:g}",
+            )
+        )
     # Fig. 4 and 5: control authority by Q-value, our default rule and the paper's plain rule.
-    exps.append(ExperimentConfig(
-        name="q_switch_sparse_eps002", switch="q", task_options={"reward": "sparse", "epsilon": 0.02}, save_model=True,
-        description="Q switch (switch target, twin-critic min), sparse, eps=0.02", **DEFAULT_Q_SWITCH))
-    exps.append(ExperimentConfig(
-        name="q_switch_plain_sparse_eps002", switch="q", task_options={"reward": "sparse", "epsilon": 0.02},
-        description="Q switch, paper's plain rule, sparse, eps=0.02", **PAPER_Q_SWITCH))
+    exps.append(
+        ExperimentConfig(
+            name="q_switch_sparse_eps002",
+            switch="q",
+            task_options={"reward": "sparse", "epsilon": 0.02},
+            save_model=True,
+            description="Q switch (switch target, twin-critic min), sparse, eps=0.02",
+            **DEFAULT_Q_SWITCH,
+        )
+    )
+    exps.append(
+        ExperimentConfig(
+            name="q_switch_plain_sparse_eps002",
+            switch="q",
+            task_options={"reward": "sparse", "epsilon": 0.02},
+            description="Q switch, paper's plain rule, sparse, eps=0.02",
+            **PAPER_Q_SWITCH,
+        )
+    )
     return {e.name: e for e in exps}
 
 
@@ -57,14 +86,38 @@ def _build_peers() -> dict[str, ExperimentConfig]:
     """Shadow mode's peers (issue 14) in the two settings, and the shadow-mode arms the paper set lacks there."""
     exps: list[ExperimentConfig] = []
     for reward, eps, tag in PEER_SETTINGS:
-        for peer, label in (("jsrl_curriculum", "jump-start RL, curriculum"), ("jsrl_random", "jump-start RL, random horizon"),
-                            ("residual", "residual RL")):
-            exps.append(ExperimentConfig(name=f"peer_{peer}_{tag}", switch="none", peer=peer, task_options={"reward": reward, "epsilon": eps},
-                                         description=f"{label}, {reward}, eps={eps:g}"))
-    exps.append(ExperimentConfig(name="q_switch_dense_eps02", switch="q", task_options={"reward": "dense", "epsilon": 0.2},
-                                 description="Q switch (switch target, twin-critic min), dense, eps=0.2", **DEFAULT_Q_SWITCH))
-    exps.append(ExperimentConfig(name="q_switch_plain_dense_eps02", switch="q", task_options={"reward": "dense", "epsilon": 0.2},
-                                 description="Q switch, paper's plain rule, dense, eps=0.2", **PAPER_Q_SWITCH))
+        for peer, label in (
+            ("jsrl_curriculum", "jump-start RL, curriculum"),
+            ("jsrl_random", "jump-start RL, random horizon"),
+            ("residual", "residual RL"),
+        ):
+            exps.append(
+                ExperimentConfig(
+                    name=f"peer_{peer}_{tag}",
+                    switch="none",
+                    peer=peer,
+                    task_options={"reward": reward, "epsilon": eps},
+                    description=f"{label}, {reward}, eps={eps:g}",
+                )
+            )
+    exps.append(
+        ExperimentConfig(
+            name="q_switch_dense_eps02",
+            switch="q",
+            task_options={"reward": "dense", "epsilon": 0.2},
+            description="Q switch (switch target, twin-critic min), dense, eps=0.2",
+            **DEFAULT_Q_SWITCH,
+        )
+    )
+    exps.append(
+        ExperimentConfig(
+            name="q_switch_plain_dense_eps02",
+            switch="q",
+            task_options={"reward": "dense", "epsilon": 0.2},
+            description="Q switch, paper's plain rule, dense, eps=0.2",
+            **PAPER_Q_SWITCH,
+        )
+    )
     return {e.name: e for e in exps}
 
 
@@ -79,19 +132,34 @@ def _build_own_system() -> dict[str, ExperimentConfig]:
         ("q_switch", "q", {**DEFAULT_Q_SWITCH}, "Q switch, the package's default rule"),
         ("q_switch_plain", "q", {**PAPER_Q_SWITCH}, "Q switch, the paper's plain rule"),
         ("agent_decision_td3", "agent", {"algo": "td3", "decision_gradient": "inverting_linear"}, "agent decision, TD3, bounded decision"),
-        ("agent_decision_ddpg_twin", "agent", {"n_critics": 2, "decision_gradient": "inverting_linear"},
-         "agent decision, DDPG with twin critics, bounded decision"),
+        (
+            "agent_decision_ddpg_twin",
+            "agent",
+            {"n_critics": 2, "decision_gradient": "inverting_linear"},
+            "agent decision, DDPG with twin critics, bounded decision",
+        ),
         ("agent_decision_paper", "agent", {}, "agent decision, the paper's reading (DDPG, tanh decision)"),
         ("agent_only", "none", {}, "pi^a only (same prefix)"),
     )
-    return {f"pendulum_{tag}": ExperimentConfig(name=f"pendulum_{tag}", task="pendulum", switch=switch, description=f"{label}, Pendulum + PD", **fields)
-            for tag, switch, fields, label in arms}
+    return {
+        f"pendulum_{tag}": ExperimentConfig(name=f"pendulum_{tag}", task="pendulum", switch=switch, description=f"{label}, Pendulum + PD", **fields)
+        for tag, switch, fields, label in arms
+    }
 
 
 OWN_SYSTEM_EXPERIMENTS: dict[str, ExperimentConfig] = _build_own_system()
 """Pendulum with a PD controller: the ``own_system`` profile judges the library's defaults there (docs/decisions.md)."""
-LUNAR_TD3 = {"algo": "td3", "gamma": 0.98, "buffer_size": 200_000, "learning_starts": 10_000, "action_noise": 0.1,
-             "train_freq": 1, "train_freq_unit": "episode", "gradient_steps": -1, "learning_rate": 1e-3}
+LUNAR_TD3 = {
+    "algo": "td3",
+    "gamma": 0.98,
+    "buffer_size": 200_000,
+    "learning_starts": 10_000,
+    "action_noise": 0.1,
+    "train_freq": 1,
+    "train_freq_unit": "episode",
+    "gradient_steps": -1,
+    "learning_rate": 1e-3,
+}
 """TD3 as rl-baselines3-zoo tunes it for LunarLanderContinuous (hyperparams/td3.yml): settings chosen outside this
 package, so none is picked on the seeds that are shown. The networks and the budget come from the profile
 (docs/decisions.md, "The lunar lander")."""
@@ -132,23 +200,25 @@ def _build_lunar_lander() -> dict[str, ExperimentConfig]:
         # warmup="baseline": π^b acts during TD3's 10^4 random warm-up steps, or the untrained switch hands the system
         # random actions (seed 0, calm air: 146 of 146 warm-up episodes crashed, π^b from the same starts 1; docs/decisions.md)
         ("q_switch", {"switch": "q", "save_model": True, "warmup": "baseline", **DEFAULT_Q_SWITCH}, "Q switch, the package's default rule"),
-        ("agent_decision", {"switch": "agent", "decision_gradient": "inverting_linear", "save_model": True, "warmup": "baseline"},
-         "agent decision, TD3, bounded decision (AgentDecisionTD3)"),
+        (
+            "agent_decision",
+            {"switch": "agent", "decision_gradient": "inverting_linear", "save_model": True, "warmup": "baseline"},
+            "agent decision, TD3, bounded decision (AgentDecisionTD3)",
+        ),
         ("residual", {"switch": "none", "peer": "residual"}, "residual RL"),
         # H = 100: the guide hands over before the end in 90 % of its episodes in wind (on training resets 0-99
         # its 10th-percentile episode is 181 steps, its shortest 77); docs/decisions.md, "The lunar lander"
-        ("jsrl_curriculum", {"switch": "none", "peer": "jsrl_curriculum", "jsrl_max_horizon": 100},
-         "jump-start RL, curriculum (H = 100)"),
+        ("jsrl_curriculum", {"switch": "none", "peer": "jsrl_curriculum", "jsrl_max_horizon": 100}, "jump-start RL, curriculum (H = 100)"),
     )
     exps = {}
     for tag, fields, label in arms:
         name = f"lunar_{tag}"
-        exps[name] = ExperimentConfig(name=name, task="lunar_lander", description=f"{label}, lunar lander in wind",
-                                      **LUNAR_TD3, **fields)
+        exps[name] = ExperimentConfig(name=name, task="lunar_lander", description=f"{label}, lunar lander in wind", **LUNAR_TD3, **fields)
         if tag in ("agent_only", "q_switch", "agent_decision"):
             calm = f"lunar_calm_{tag}"
-            exps[calm] = ExperimentConfig(name=calm, task="lunar_lander", task_options=LUNAR_CALM,
-                                          description=f"{label}, lunar lander in calm air", **LUNAR_TD3, **fields)
+            exps[calm] = ExperimentConfig(
+                name=calm, task="lunar_lander", task_options=LUNAR_CALM, description=f"{label}, lunar lander in calm air", **LUNAR_TD3, **fields
+            )
     for name, (parent, fields, label) in LUNAR_FIX_CANDIDATES.items():
         exps[name] = exps[parent].replace(name=name, description=f"{exps[parent].description} [candidate: {label}]", **fields)
     for tag, (fields, label) in DO_NO_HARM_CANDIDATES.items():
@@ -164,8 +234,13 @@ ALL_EXPERIMENTS: dict[str, ExperimentConfig] = {**EXPERIMENTS, **PEER_EXPERIMENT
 
 FIGURES: dict[str, tuple[str, ...]] = {
     "fig2_agent_only": tuple(n for n in EXPERIMENTS if n.startswith("agent_only_")),
-    "fig3_agent_decision": ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2", "agent_only_dense_eps02", "agent_decision_sparse_eps002"),
-    "lambda_sweep": tuple(_lam_name(l) for l in LAMBDA_SWEEP),
+    "fig3_agent_decision": (
+        "agent_decision_dense_eps02",
+        "agent_decision_sparse_eps002_lam2",
+        "agent_only_dense_eps02",
+        "agent_decision_sparse_eps002",
+    ),
+    "lambda_sweep": tuple(_lam_name(lam) for lam in LAMBDA_SWEEP),
     "fig4_q_switch": ("q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_only_sparse_eps002", "agent_decision_sparse_eps002_lam2"),
     "fig5_heatmap": (HEATMAP_EXPERIMENT,),
 }

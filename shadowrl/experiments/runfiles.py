@@ -28,8 +28,6 @@ def task_baseline(config: ExperimentConfig) -> ControllerLike:
     return config.task_spec.baseline(config.task_options)
 
 
-
-
 def model_class(config: ExperimentConfig) -> type[BaseAlgorithm]:
     """The SB3 class that loads the config's saved ``model.zip`` (its policy class comes from the file)."""
     from shadowrl.shadow.agent_decision import AGENT_DECISION_ALGOS

@@ -271,8 +271,14 @@ def _record(result: SweepResult, display: _Display, console: Console, run: Run, 
 
 
 def _run_local(
-    todo: list[Run], workers: int, data_dir: str, console: Console, result: SweepResult,
-    expected_s: dict[str, float], deadline: Optional[float] = None, refresh: Optional[Callable[[], dict[str, float]]] = None,
+    todo: list[Run],
+    workers: int,
+    data_dir: str,
+    console: Console,
+    result: SweepResult,
+    expected_s: dict[str, float],
+    deadline: Optional[float] = None,
+    refresh: Optional[Callable[[], dict[str, float]]] = None,
 ) -> None:
     """Run ``todo`` in order on ``workers`` processes; with a ``deadline`` (epoch seconds), start only the runs
     that ``expected_s`` says end by it (a run with no estimate starts). ``refresh()`` gives the estimates again
@@ -297,8 +303,9 @@ def _run_local(
                         assert deadline is not None
                         result.deferred.append(str(run.key))
                         left = max(0.0, deadline - time.time())
-                        console.log(f"defer {run.key}: expected {expected_s[run.key.experiment] / 60:.0f} min, "
-                                    f"{left / 60:.0f} min left of the time limit")
+                        console.log(
+                            f"defer {run.key}: expected {expected_s[run.key.experiment] / 60:.0f} min, {left / 60:.0f} min left of the time limit"
+                        )
                         display.finished(str(run.key), None)
                         continue
                     pending[pool.submit(_worker, data_dir, run.key, run.config.to_dict(), None, commit)] = run

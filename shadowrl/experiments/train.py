@@ -33,8 +33,19 @@ from shadowrl.networks import BoxRescaleExtractor
 from shadowrl.shadow.q_switch import SHADOW_ALGOS
 from shadowrl.shadow.wrap import make_shadow_env
 
-__all__ = ["EVAL_CSV", "JSRL_CSV", "JSRL_EVAL_EPISODES", "JSRL_EVAL_SEED_OFFSET", "MODEL_FILE", "TRAIN_CSV", "build_model", "env_factory",
-           "task_baseline", "train_run", "training_env"]
+__all__ = [
+    "EVAL_CSV",
+    "JSRL_CSV",
+    "JSRL_EVAL_EPISODES",
+    "JSRL_EVAL_SEED_OFFSET",
+    "MODEL_FILE",
+    "TRAIN_CSV",
+    "build_model",
+    "env_factory",
+    "task_baseline",
+    "train_run",
+    "training_env",
+]
 
 
 def training_env(config: ExperimentConfig, baseline: Optional[ControllerLike] = None) -> DummyVecEnv:
@@ -52,10 +63,15 @@ def training_env(config: ExperimentConfig, baseline: Optional[ControllerLike] = 
     make_env = env_factory(config)
     baseline = baseline if baseline is not None else task_baseline(config)
     if config.peer == "residual":
-        return DummyVecEnv([lambda: Monitor(ResidualWrapper(BaselinePrefix(make_env(), baseline, config.t_train_dist), baseline, config.residual_scale))])
+        return DummyVecEnv(
+            [lambda: Monitor(ResidualWrapper(BaselinePrefix(make_env(), baseline, config.t_train_dist), baseline, config.residual_scale))]
+        )
     record = stores_prefix(config)
-    agent_options = ({"eta": config.eta, "lam": config.lam, "decision_rule": config.decision_rule, "decision_map": config.decision_map}
-                     if config.switch == "agent" else {})
+    agent_options = (
+        {"eta": config.eta, "lam": config.lam, "decision_rule": config.decision_rule, "decision_map": config.decision_map}
+        if config.switch == "agent"
+        else {}
+    )
     return DummyVecEnv([lambda: make_shadow_env(make_env(), baseline, config.switch, config.t_train_dist, record_prefix=record, **agent_options)])
 
 
@@ -90,8 +106,17 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
         kwargs["batch_size"] = min(config.batch_size, 2048)
     else:
         kwargs.update(
-            policy_kwargs={"net_arch": list(config.net_arch), **({"n_critics": resolved_critics(config)} if config.algo in ("ddpg", "td3") else
-                                                                   {} if config.n_critics is None else {"n_critics": config.n_critics}), **extractor},
+            policy_kwargs={
+                "net_arch": list(config.net_arch),
+                **(
+                    {"n_critics": resolved_critics(config)}
+                    if config.algo in ("ddpg", "td3")
+                    else {}
+                    if config.n_critics is None
+                    else {"n_critics": config.n_critics}
+                ),
+                **extractor,
+            },
             batch_size=config.batch_size,
             # room for every learner step, and for the prefix transitions where they are stored too (at most one
             # per learner step while the prefix is at most half the horizon)
@@ -108,8 +133,21 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
     if config.switch == "q":
         rule = config.q_rule
         return SHADOW_ALGOS[config.algo](
-            "MlpPolicy", env, baseline=baseline, switch="q", q_margin=rule.margin, q_bootstrap=rule.bootstrap,
-            q_reduction=rule.reduction, q_critic=rule.critic, q_k=rule.k, residual=config.q_residual, q_bc=config.q_bc, q_calibrated=config.q_calibrated, store_prefix=config.store_prefix, warmup=config.warmup, **kwargs,
+            "MlpPolicy",
+            env,
+            baseline=baseline,
+            switch="q",
+            q_margin=rule.margin,
+            q_bootstrap=rule.bootstrap,
+            q_reduction=rule.reduction,
+            q_critic=rule.critic,
+            q_k=rule.k,
+            residual=config.q_residual,
+            q_bc=config.q_bc,
+            q_calibrated=config.q_calibrated,
+            store_prefix=config.store_prefix,
+            warmup=config.warmup,
+            **kwargs,
         )
     if config.switch == "agent":
         from shadowrl.shadow.agent_decision import AGENT_DECISION_ALGOS
@@ -157,17 +195,35 @@ def train_run(
     scenarios = make_test_set(make_env, config.test_episodes, seed_offset=config.test_seed_offset)
     callbacks: list[BaseCallback] = [
         TrainingEpisodeLogger(make_env, baseline, os.path.join(out_dir, TRAIN_CSV)),
-        ShadowEvalCallback(make_env, scenarios, baseline, config.switch, config.eval_every, os.path.join(out_dir, EVAL_CSV),
-                           eta=config.eta, decision_map=config.decision_map,
-                           residual_scale=config.residual_scale if config.peer == "residual" else None),
+        ShadowEvalCallback(
+            make_env,
+            scenarios,
+            baseline,
+            config.switch,
+            config.eval_every,
+            os.path.join(out_dir, EVAL_CSV),
+            eta=config.eta,
+            decision_map=config.decision_map,
+            residual_scale=config.residual_scale if config.peer == "residual" else None,
+        ),
     ]
     if config.peer == "jsrl_curriculum":
         from shadowrl.peers.jump_start import JumpStartCurriculum
 
         # the curriculum decides on its own scenarios, never on the test set
         curriculum_set = make_test_set(make_env, JSRL_EVAL_EPISODES, seed_offset=JSRL_EVAL_SEED_OFFSET)
-        callbacks.append(JumpStartCurriculum(make_env, curriculum_set, baseline, config.jsrl_max_horizon, config.jsrl_stages,
-                                             config.jsrl_tolerance, config.eval_every, os.path.join(out_dir, JSRL_CSV)))
+        callbacks.append(
+            JumpStartCurriculum(
+                make_env,
+                curriculum_set,
+                baseline,
+                config.jsrl_max_horizon,
+                config.jsrl_stages,
+                config.jsrl_tolerance,
+                config.eval_every,
+                os.path.join(out_dir, JSRL_CSV),
+            )
+        )
     if callback is not None:
         callbacks.append(callback)
     # SB3's own logger would make an empty tempdir/SB3-<date> folder per run (logger.configure); this one writes nothing

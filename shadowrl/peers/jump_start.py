@@ -33,7 +33,9 @@ class _LearnsFromTheGuide:
     """Puts the prefix transitions of every episode into the buffer too (the training env must be wrapped in
     ``BaselinePrefix(..., record=True)``). Mixed into an SB3 off-policy algorithm."""
 
-    def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list) -> None:
+    def _store_transition(
+        self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list
+    ) -> None:
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[misc]
         store_prefix_transitions(self, replay_buffer, dones)
 
@@ -91,8 +93,18 @@ class JumpStartCurriculum(BaseCallback):
     :func:`shadowrl.report.comparison.curriculum_horizons`). Evaluations stop once ``h`` is 0.
     """
 
-    def __init__(self, env_fn: Callable, scenarios: Sequence[dict], guide: ControllerLike, max_horizon: int, n_stages: int,
-                 tolerance: float, eval_every: int, csv_path: Optional[str] = None, verbose: int = 0) -> None:
+    def __init__(
+        self,
+        env_fn: Callable,
+        scenarios: Sequence[dict],
+        guide: ControllerLike,
+        max_horizon: int,
+        n_stages: int,
+        tolerance: float,
+        eval_every: int,
+        csv_path: Optional[str] = None,
+        verbose: int = 0,
+    ) -> None:
         super().__init__(verbose)
         if not (isinstance(tolerance, (int, float)) and 0 <= tolerance <= 1):
             raise ValueError(f"jump-start tolerance must lie in [0, 1], got {tolerance!r}")

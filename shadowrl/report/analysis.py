@@ -29,8 +29,10 @@ def check_results(profile: str, experiments: Sequence[str], data_dir: str) -> No
     missing = [f"{run.key} ({state})" for run, state in plan(prof, list(experiments), data_dir) if state != "done"]
     if missing:
         cmd = f"python -m shadowrl sweep --profile {profile} --data-dir {data_dir} --experiments {' '.join(experiments)}"
-        raise MissingResultsError(f"{len(missing)} run(s) not done for profile {profile!r}: {', '.join(missing)}. Nothing was trained. "
-                                  f"Make them with:\n  {cmd}\nor regenerate with training: make figures PROFILE={prof.name} TRAIN=1")
+        raise MissingResultsError(
+            f"{len(missing)} run(s) not done for profile {profile!r}: {', '.join(missing)}. Nothing was trained. "
+            f"Make them with:\n  {cmd}\nor regenerate with training: make figures PROFILE={prof.name} TRAIN=1"
+        )
 
 
 def _runs(profile: str, experiments: Iterable[str], data_dir: str, seeds: Optional[Iterable[int]] = None) -> Iterable[tuple[str, int, str]]:
@@ -73,8 +75,17 @@ def load_meta(profile: str, experiments: Iterable[str], data_dir: str = "data") 
     rows = []
     for name, seed, path in _runs(profile, experiments, data_dir):
         m = run_meta(path)
-        rows.append({"experiment": name, "seed": seed, "wall_time_s": m["wall_time_s"], "steps": m["steps"],
-                     "steps_per_s": m["steps_per_s"], "git_commit": m.get("git_commit"), "host": m.get("host")})
+        rows.append(
+            {
+                "experiment": name,
+                "seed": seed,
+                "wall_time_s": m["wall_time_s"],
+                "steps": m["steps"],
+                "steps_per_s": m["steps_per_s"],
+                "git_commit": m.get("git_commit"),
+                "host": m.get("host"),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -131,8 +142,16 @@ def iqm_table(eval_df: pd.DataFrame, metric: str = "goal_rate", reps: int = 2000
     scores = {f"{e}|{p}": g.sort_values("seed")[metric].to_numpy()[:, None] for (e, p), g in final.groupby(["experiment", "policy"])}
     np.random.seed(seed)  # rliable's bootstrap draws from NumPy's global generator
     point, ci = rly.get_interval_estimates(scores, lambda x: np.array([interquartile_mean(x)]), reps=reps)
-    rows = [{"experiment": k.split("|")[0], "policy": k.split("|")[1], f"{metric}_iqm": float(point[k][0]),
-             f"{metric}_ci_low": float(ci[k][0, 0]), f"{metric}_ci_high": float(ci[k][1, 0])} for k in scores]
+    rows = [
+        {
+            "experiment": k.split("|")[0],
+            "policy": k.split("|")[1],
+            f"{metric}_iqm": float(point[k][0]),
+            f"{metric}_ci_low": float(ci[k][0, 0]),
+            f"{metric}_ci_high": float(ci[k][1, 0]),
+        }
+        for k in scores
+    ]
     return pd.DataFrame(rows)
 
 
@@ -204,8 +223,12 @@ def learning_trend(eval_df: pd.DataFrame, experiment: str, policy: str, window: 
     end = d.timesteps.max()
     last = d[d.timesteps > (1 - window) * end]
     before = d[(d.timesteps > (1 - 2 * window) * end) & (d.timesteps <= (1 - window) * end)]
-    out: dict[str, float | str] = {"experiment": experiment, "policy": policy, "seeds": int(d.seed.nunique()),
-                                   "window_steps": f"{int((1 - 2 * window) * end):,}-{int((1 - window) * end):,} -> {int((1 - window) * end):,}-{int(end):,}"}
+    out: dict[str, float | str] = {
+        "experiment": experiment,
+        "policy": policy,
+        "seeds": int(d.seed.nunique()),
+        "window_steps": f"{int((1 - 2 * window) * end):,}-{int((1 - window) * end):,} -> {int((1 - window) * end):,}-{int(end):,}",
+    }
     for metric in ("goal_rate", "return_mean"):
         # per-seed window means first, so a seed with more evaluations in a window does not weigh more
         b = before.groupby("seed")[metric].mean().mean()
@@ -225,8 +248,18 @@ def lambda_sweep_table(eval_df: pd.DataFrame) -> pd.DataFrame:
         f = final[(final.experiment == name) & (final.policy == "combined")]
         if f.empty:
             continue
-        rows.append({"lambda": lam, "experiment": name, "seeds": f.seed.nunique(),
-                     **{f"{m}_{s}": (f[m].mean() if s == "mean" else f[m].std(ddof=0)) for m in ("return_mean", "goal_rate", "agent_share") for s in ("mean", "std")}})
+        rows.append(
+            {
+                "lambda": lam,
+                "experiment": name,
+                "seeds": f.seed.nunique(),
+                **{
+                    f"{m}_{s}": (f[m].mean() if s == "mean" else f[m].std(ddof=0))
+                    for m in ("return_mean", "goal_rate", "agent_share")
+                    for s in ("mean", "std")
+                },
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -257,10 +290,9 @@ def write_table(df: pd.DataFrame, name: str, tables_dir: str, caption: str = "")
 
 
 def run_facts(profile: str, experiments: Sequence[str], data_dir: str) -> str:
-    """"profile P, N seeds, S steps" for figure titles, read from the profile."""
+    """ "profile P, N seeds, S steps" for figure titles, read from the profile."""
     prof = profiles.load(profile)
     cfgs = [prof.config(e) for e in experiments]
     seeds = sorted({len(c.seeds) for c in cfgs})
     steps = sorted({c.total_steps for c in cfgs})
     return f"profile {prof.name}, {'/'.join(map(str, seeds))} seeds, {'/'.join(f'{s:,}' for s in steps)} steps"
-

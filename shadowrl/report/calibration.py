@@ -52,8 +52,20 @@ def calibration_table(data_dir: str, curves: Optional[pd.DataFrame] = None) -> p
                 continue
             low, high = max(0.0, mean - BAND_WIDTH * std), min(1.0, mean + BAND_WIDTH * std)
             value = float(ours.loc[step])
-            rows.append({"experiment": experiment, "step": step, "seed": seed, "goal rate": value, "paper mean": mean, "paper std": std,
-                         "band low": low, "band high": high, "position": _position(value, low, high), "judged": step in JUDGED})
+            rows.append(
+                {
+                    "experiment": experiment,
+                    "step": step,
+                    "seed": seed,
+                    "goal rate": value,
+                    "paper mean": mean,
+                    "paper std": std,
+                    "band low": low,
+                    "band high": high,
+                    "position": _position(value, low, high),
+                    "judged": step in JUDGED,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -79,8 +91,9 @@ def possible_verdicts(table: pd.DataFrame, experiment: str, seeds_expected: int 
     """The verdicts the rule can still give, over every position the seeds not yet at a judged step may take there."""
     g = table[(table.experiment == experiment) & table.judged] if len(table) else table
     have = {s: (g[g.step == s].position.value_counts().to_dict() if len(g) else {}) for s in JUDGED}
-    outcomes = {s: [{p: have[s].get(p, 0) + extra[p] for p in POSITIONS}
-                    for extra in _completions(seeds_expected - sum(have[s].values()))] for s in JUDGED}
+    outcomes = {
+        s: [{p: have[s].get(p, 0) + extra[p] for p in POSITIONS} for extra in _completions(seeds_expected - sum(have[s].values()))] for s in JUDGED
+    }
     verdicts: set[str] = set()
     for combo in itertools.product(*(outcomes[s] for s in JUDGED)):
         verdicts.add(_rule(dict(zip(JUDGED, combo))))
@@ -97,7 +110,8 @@ def verdict(table: pd.DataFrame, experiment: str, seeds_expected: int = 3) -> st
     if complete:
         return next(iter(still))
     reached = f"{len(seeds)} of {seeds_expected} seeds have reached the judged steps" + (
-        f" ({', '.join(f'{int((g.step == s).sum())} at {s:,}' for s in JUDGED)})" if len(g) else "")
+        f" ({', '.join(f'{int((g.step == s).sum())} at {s:,}' for s in JUDGED)})" if len(g) else ""
+    )
     if len(still) == 1:
         return f"{next(iter(still))}, decided early: {reached}, and no position of the rest can change the verdict"
     order = ["tracks the paper", "below the paper", "above the paper", "partly"]
@@ -111,11 +125,18 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (experiment, step), g in table.groupby(["experiment", "step"], sort=True):
         r = g.iloc[0]
-        rows.append({"experiment": experiment, "step": f"{step:,}", "judged": "yes" if r.judged else "no",
-                     "paper": f"{r['paper mean']:.2f} ± {r['paper std']:.2f}", "band": f"{r['band low']:.2f}-{r['band high']:.2f}",
-                     "ours per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed")["goal rate"]),
-                     "seeds in / below / above": f"{int((g.position == 'in').sum())} / {int((g.position == 'below').sum())} / "
-                                                 f"{int((g.position == 'above').sum())} of {len(g)}"})
+        rows.append(
+            {
+                "experiment": experiment,
+                "step": f"{step:,}",
+                "judged": "yes" if r.judged else "no",
+                "paper": f"{r['paper mean']:.2f} ± {r['paper std']:.2f}",
+                "band": f"{r['band low']:.2f}-{r['band high']:.2f}",
+                "ours per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed")["goal rate"]),
+                "seeds in / below / above": f"{int((g.position == 'in').sum())} / {int((g.position == 'below').sum())} / "
+                f"{int((g.position == 'above').sum())} of {len(g)}",
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -134,13 +155,12 @@ def verdict_lines(table: pd.DataFrame) -> list[str]:
 
 READINGS = {
     "both below": "both below the paper: a part they share, DDPG's settings (learning rate, noise, update cadence) or the "
-                  "evaluation (test-set draw, goal detection), is harder or weaker than the paper's",
+    "evaluation (test-set draw, goal detection), is harder or weaker than the paper's",
     AGENT + " below": "only the agent alone below: the dense reward's shaping or the ε = 0.2 goal, since the Q-switch run shares "
-                      "the learner and the evaluation",
+    "the learner and the evaluation",
     Q_SWITCH + " below": "only the Q switch below: the plain Q rule as implemented (actor bootstrap, one critic) or the sparse "
-                         "reward, not DDPG in general",
-    "above": "above the paper: our task is easier than the paper's (obstacle placement, start distribution), or our evaluation "
-             "more lenient",
+    "reward, not DDPG in general",
+    "above": "above the paper: our task is easier than the paper's (obstacle placement, start distribution), or our evaluation more lenient",
 }
 """What a miss would say, as docs/decisions.md ("Calibration past 10⁵ steps") wrote it before the runs."""
 
@@ -149,7 +169,9 @@ def reading(table: pd.DataFrame) -> str:
     """The pre-written reading that the two verdicts select (:data:`READINGS`); says so while a verdict is still open."""
     final = {e: possible_verdicts(table, e) for e in POLICY}
     if any(len(v) != 1 for v in final.values()):
-        return "What the verdicts say is read once both are final (docs/decisions.md, \"Calibration past 10⁵ steps\", its bullet \"What a miss would say\")."
+        return (
+            'What the verdicts say is read once both are final (docs/decisions.md, "Calibration past 10⁵ steps", its bullet "What a miss would say").'
+        )
     verdicts = {e: next(iter(v)) for e, v in final.items()}
     below = [e for e in POLICY if verdicts[e] == "below the paper"]
     lines = []
@@ -165,8 +187,11 @@ def reading(table: pd.DataFrame) -> str:
             lines.append(f"`{e}` tracks the paper: no miss to read")
         elif verdicts[e] == "partly":
             lines.append(f"`{e}` partly: the rule finds neither a match nor a miss, and no reading was written for that")
-    return ("What the verdicts say, by the readings written before the runs (docs/decisions.md, \"Calibration past 10⁵ steps\", its bullet \"What a miss would say\"): "
-            + "; ".join(lines) + ".")
+    return (
+        'What the verdicts say, by the readings written before the runs (docs/decisions.md, "Calibration past 10⁵ steps", its bullet "What a miss would say"): '
+        + "; ".join(lines)
+        + "."
+    )
 
 
 def per_seed_curves(data_dir: str) -> pd.DataFrame:
@@ -180,4 +205,16 @@ def per_seed_curves(data_dir: str) -> pd.DataFrame:
     return df[[POLICY[e] == p for e, p in zip(df.experiment, df.policy)]]
 
 
-__all__ = ["GRID", "JUDGED", "READINGS", "calibration_table", "per_seed_curves", "possible_verdicts", "reading", "summary", "verdict", "verdict_lines", "verdict_table"]
+__all__ = [
+    "GRID",
+    "JUDGED",
+    "READINGS",
+    "calibration_table",
+    "per_seed_curves",
+    "possible_verdicts",
+    "reading",
+    "summary",
+    "verdict",
+    "verdict_lines",
+    "verdict_table",
+]

@@ -48,7 +48,10 @@ def _ad_detail(experiment: str) -> str:
 
 def _arms() -> list[Arm]:
     arms = []
-    for setting, tag, ad in (("sparse ε=0.02", "sparse_eps002", "agent_decision_sparse_eps002_lam2"), ("dense ε=0.2", "dense_eps02", "agent_decision_dense_eps02")):
+    for setting, tag, ad in (
+        ("sparse ε=0.02", "sparse_eps002", "agent_decision_sparse_eps002_lam2"),
+        ("dense ε=0.2", "dense_eps02", "agent_decision_dense_eps02"),
+    ):
         q_profile = "reduced" if tag == "sparse_eps002" else "peers"
         arms += [
             Arm("plain RL (same prefix)", "plain RL", setting, "reduced", f"agent_only_{tag}", "agent", "π^a"),
@@ -61,8 +64,19 @@ def _arms() -> list[Arm]:
             Arm("shadow mode, agent decision (shipped reading)", "shadow mode", setting, "reduced", ad, "combined", "π^c", _ad_detail(ad)),
         ]
         variant_profile = profiles.load(AD_VARIANT_PROFILE)
-        arms += [Arm(f"shadow mode, agent decision ({variant})", "shadow mode", setting, variant_profile.name,
-                     f"{ad}{profiles.VARIANT_SEP}{variant}", "combined", "π^c", _ad_detail(ad)) for variant in variant_profile.variants]
+        arms += [
+            Arm(
+                f"shadow mode, agent decision ({variant})",
+                "shadow mode",
+                setting,
+                variant_profile.name,
+                f"{ad}{profiles.VARIANT_SEP}{variant}",
+                "combined",
+                "π^c",
+                _ad_detail(ad),
+            )
+            for variant in variant_profile.variants
+        ]
     return arms
 
 
@@ -94,13 +108,20 @@ def per_seed(arm: Arm, data_dir: str, seeds: Optional[Sequence[int]] = None) -> 
     for seed, g in tr.groupby("seed"):
         d = ev[(ev.seed == seed) & (ev.policy == arm.policy)].iloc[0]
         b = ev[(ev.seed == seed) & (ev.policy == "baseline")].iloc[0]
-        rows.append({
-            "seed": int(seed), "goal_rate": d.goal_rate, "return": d.return_mean, "collision_rate": d.collision_rate,
-            "baseline_goal_rate": b.goal_rate, "deployed_agent_share": d.agent_share,
-            "cumulative_regret": float(g.sort_values("episode").cumulative_regret.iloc[-1]),
-            "worse_than_baseline": float(worse_than_baseline(g.regret, g.baseline_return).mean()), "training_collisions": int(g.collisions.sum()),
-            "training_agent_share": float(g.agent_steps.sum() / max(1, g.length.sum())),
-        })
+        rows.append(
+            {
+                "seed": int(seed),
+                "goal_rate": d.goal_rate,
+                "return": d.return_mean,
+                "collision_rate": d.collision_rate,
+                "baseline_goal_rate": b.goal_rate,
+                "deployed_agent_share": d.agent_share,
+                "cumulative_regret": float(g.sort_values("episode").cumulative_regret.iloc[-1]),
+                "worse_than_baseline": float(worse_than_baseline(g.regret, g.baseline_return).mean()),
+                "training_collisions": int(g.collisions.sum()),
+                "training_agent_share": float(g.agent_steps.sum() / max(1, g.length.sum())),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -128,9 +149,15 @@ def _arm_horizons(arm: Arm, data_dir: str, seeds: Optional[Sequence[int]] = None
 
     prof = profiles.load(arm.profile)
     config = prof.config(arm.experiment)
-    return pd.concat([pd.read_csv(os.path.join(cache.run_dir(data_dir, RunKey(prof.name, arm.experiment, seed)), JSRL_CSV))
-                      [["timesteps", "h", "next_h"]].assign(arm=arm.label, setting=arm.setting, seed=seed, total_steps=config.total_steps)
-                      for seed in (config.seeds if seeds is None else seeds)], ignore_index=True)
+    return pd.concat(
+        [
+            pd.read_csv(os.path.join(cache.run_dir(data_dir, RunKey(prof.name, arm.experiment, seed)), JSRL_CSV))[
+                ["timesteps", "h", "next_h"]
+            ].assign(arm=arm.label, setting=arm.setting, seed=seed, total_steps=config.total_steps)
+            for seed in (config.seeds if seeds is None else seeds)
+        ],
+        ignore_index=True,
+    )
 
 
 def curriculum_note(horizons: pd.DataFrame) -> str:
@@ -165,8 +192,13 @@ def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tu
         done, total = arm_status(arm, data_dir)
         base = {"setting": arm.setting, "arm": arm.label, "deploys": arm.deploys}
         if done < total:
-            rows.append({**base, "seeds": f"{done} of {total} done",
-                         "note": f"python -m shadowrl sweep --profile {arm.profile} --experiments {arm.experiment}"})
+            rows.append(
+                {
+                    **base,
+                    "seeds": f"{done} of {total} done",
+                    "note": f"python -m shadowrl sweep --profile {arm.profile} --experiments {arm.experiment}",
+                }
+            )
             continue
         s = per_seed(arm, data_dir)
         seeds[f"{arm.setting}|{arm.label}"] = s
@@ -233,8 +265,10 @@ def winners(seeds: dict[str, pd.DataFrame]) -> str:
         # while arms are missing, the leaders are only among the complete ones, and the sentence says so
         scope = f", among the {len(here)} of {len(here) + len(missing)} arms complete so far" if missing else ""
         # arm labels hold commas, so the lists are split by semicolons
-        out.append(f"- {setting}{scope}: {_leaders(here, seed_counts=True)}"
-                   + (f"; not complete yet ({len(missing)} arm{'s' if len(missing) != 1 else ''}): {'; '.join(missing)}." if missing else "."))
+        out.append(
+            f"- {setting}{scope}: {_leaders(here, seed_counts=True)}"
+            + (f"; not complete yet ({len(missing)} arm{'s' if len(missing) != 1 else ''}): {'; '.join(missing)}." if missing else ".")
+        )
         out += _seed_count_lines(here)
     return "\n".join(out)
 
@@ -256,7 +290,7 @@ def _seed_count_lines(here: dict[str, pd.DataFrame]) -> list[str]:
         where = _above_baseline([here[b] for b in best])
         # "in that order" needs the names; a tie of every peer on one count needs none
         one_count = len({counts[b] for b in best}) == 1
-        who = f"all {len(best)} peers tie" if len(best) == len(peers) > 1 and one_count else ' and '.join(best)
+        who = f"all {len(best)} peers tie" if len(best) == len(peers) > 1 and one_count else " and ".join(best)
         lines.append(f"  - best peer (not shadow mode) by deployed goal rate: {who} ({peers[best[0]]:.2f}, {where}).")
     return lines
 
@@ -268,10 +302,16 @@ def _metric_cells(s: pd.DataFrame, fmt: Callable[[pd.Series, int], str], baselin
     cells = {"goal rate": fmt(s.goal_rate, 2), "seeds above π^b": f"{above} of {n}"}
     if baseline:
         cells["π^b goal rate"] = fmt(s.baseline_goal_rate, 2)
-    return {**cells, "return": fmt(s["return"], 1), "collision rate": fmt(s.collision_rate, 2),
-            "cumulative regret": fmt(s.cumulative_regret, 0), "training episodes worse than π^b": fmt(s.worse_than_baseline, 2),
-            "training collision steps (moves blocked by the obstacle)": fmt(s.training_collisions, 0),
-            "agent share, training": fmt(s.training_agent_share, 2), "agent share, deployed": fmt(s.deployed_agent_share, 2)}
+    return {
+        **cells,
+        "return": fmt(s["return"], 1),
+        "collision rate": fmt(s.collision_rate, 2),
+        "cumulative regret": fmt(s.cumulative_regret, 0),
+        "training episodes worse than π^b": fmt(s.worse_than_baseline, 2),
+        "training collision steps (moves blocked by the obstacle)": fmt(s.training_collisions, 0),
+        "agent share, training": fmt(s.training_agent_share, 2),
+        "agent share, deployed": fmt(s.deployed_agent_share, 2),
+    }
 
 
 def _settings() -> list[str]:
@@ -303,9 +343,17 @@ def interim_table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.Da
         for arm in arms:
             s = frames[f"{setting}|{arm.label}"] = per_seed(arm, data_dir, common)
             note = curriculum_note(_arm_horizons(arm, data_dir, common)) if _is_curriculum(arm) else ""
-            rows.append({"setting": setting, "arm": arm.label, "deploys": arm.deploys, "seeds": ", ".join(map(str, common)),
-                         "arm's runs done": f"{len(done[arm.label])} of {total[arm.label]}",
-                         **_metric_cells(s, _per_seed_values, baseline=True), "note": _join_notes(arm.detail, note)})
+            rows.append(
+                {
+                    "setting": setting,
+                    "arm": arm.label,
+                    "deploys": arm.deploys,
+                    "seeds": ", ".join(map(str, common)),
+                    "arm's runs done": f"{len(done[arm.label])} of {total[arm.label]}",
+                    **_metric_cells(s, _per_seed_values, baseline=True),
+                    "note": _join_notes(arm.detail, note),
+                }
+            )
     return pd.DataFrame(rows), frames
 
 
@@ -314,8 +362,10 @@ def interim_winners(frames: dict[str, pd.DataFrame]) -> str:
     out = []
     for setting, common in common_seeds(frames).items():
         here = {k.split("|", 1)[1]: v for k, v in frames.items() if k.startswith(setting + "|")}
-        out.append(f"- {setting}, interim on seed{'s' if len(common) > 1 else ''} {', '.join(map(str, common))} only (the seeds every "
-                   f"arm has done; table `peers_interim`): {_leaders(here, seed_counts=len(common) > 1)}.")
+        out.append(
+            f"- {setting}, interim on seed{'s' if len(common) > 1 else ''} {', '.join(map(str, common))} only (the seeds every "
+            f"arm has done; table `peers_interim`): {_leaders(here, seed_counts=len(common) > 1)}."
+        )
     return "\n".join(out)
 
 
@@ -371,21 +421,27 @@ def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
         done, total = done_seeds(follow, data_dir), len(prof.config(name).seeds)
         common = sorted(set(done) & set(done_seeds(base, data_dir)))
         if not common:
-            lines.append(f"- {base.setting}: not run yet ({len(done)} of {total} runs): "
-                         f"`python -m shadowrl sweep --profile {prof.name} --experiments {name}`.")
+            lines.append(
+                f"- {base.setting}: not run yet ({len(done)} of {total} runs): `python -m shadowrl sweep --profile {prof.name} --experiments {name}`."
+            )
             continue
         old, new = per_seed(base, data_dir, common), per_seed(follow, data_dir, common)
-        final_h = {label: _arm_horizons(arm, data_dir, common).groupby("seed").next_h.last()
-                   for label, arm in (("old", base), ("new", follow))}
+        final_h = {label: _arm_horizons(arm, data_dir, common).groupby("seed").next_h.last() for label, arm in (("old", base), ("new", follow))}
         base_h = profiles.load(base.profile).config(base.experiment).jsrl_max_horizon
         for i, seed in enumerate(common):
-            rows.append({"setting": base.setting, "seed": seed,
-                         f"goal rate, H = {base_h}": old.goal_rate.iloc[i], f"goal rate, H = {horizon}": new.goal_rate.iloc[i],
-                         # whole units, as in the peers table (a float column would print -67390.5 beside -149193)
-                         f"cumulative regret, H = {base_h}": round(float(old.cumulative_regret.iloc[i])),
-                         f"cumulative regret, H = {horizon}": round(float(new.cumulative_regret.iloc[i])),
-                         f"final guide horizon, H = {base_h}": int(final_h["old"][seed]),
-                         f"final guide horizon, H = {horizon}": int(final_h["new"][seed])})
+            rows.append(
+                {
+                    "setting": base.setting,
+                    "seed": seed,
+                    f"goal rate, H = {base_h}": old.goal_rate.iloc[i],
+                    f"goal rate, H = {horizon}": new.goal_rate.iloc[i],
+                    # whole units, as in the peers table (a float column would print -67390.5 beside -149193)
+                    f"cumulative regret, H = {base_h}": round(float(old.cumulative_regret.iloc[i])),
+                    f"cumulative regret, H = {horizon}": round(float(new.cumulative_regret.iloc[i])),
+                    f"final guide horizon, H = {base_h}": int(final_h["old"][seed]),
+                    f"final guide horizon, H = {horizon}": int(final_h["new"][seed]),
+                }
+            )
         n = len(common)
         higher = int((new.goal_rate.to_numpy() > old.goal_rate.to_numpy()).sum())
         lower = int((new.goal_rate.to_numpy() < old.goal_rate.to_numpy()).sum())
@@ -393,12 +449,19 @@ def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
         if n < total:
             verdict = f"interim ({n} of {total} seeds; judged at {total})"
         else:
-            verdict = (f"H = {horizon} better" if higher >= FOLLOWUP_MAJORITY else f"H = {horizon} worse" if lower >= FOLLOWUP_MAJORITY
-                       else "no difference shown")
-        lines.append(f"- {base.setting}, seed{'s' if n > 1 else ''} {', '.join(map(str, common))}: H = {horizon} deploys a higher goal "
-                     f"rate in {higher} of {n} (lower in {lower}), a lower cumulative regret in {cheaper} of {n}; the guide horizon "
-                     f"reached 0 in {int((final_h['new'] == 0).sum())} of {n} (H = {base_h}: {int((final_h['old'] == 0).sum())} of {n}). "
-                     f"Verdict: {verdict}.")
+            verdict = (
+                f"H = {horizon} better"
+                if higher >= FOLLOWUP_MAJORITY
+                else f"H = {horizon} worse"
+                if lower >= FOLLOWUP_MAJORITY
+                else "no difference shown"
+            )
+        lines.append(
+            f"- {base.setting}, seed{'s' if n > 1 else ''} {', '.join(map(str, common))}: H = {horizon} deploys a higher goal "
+            f"rate in {higher} of {n} (lower in {lower}), a lower cumulative regret in {cheaper} of {n}; the guide horizon "
+            f"reached 0 in {int((final_h['new'] == 0).sum())} of {n} (H = {base_h}: {int((final_h['old'] == 0).sum())} of {n}). "
+            f"Verdict: {verdict}."
+        )
     return pd.DataFrame(rows), "\n".join(lines)
 
 
@@ -418,39 +481,65 @@ def report(data_dir: str, figures_dir: str) -> PeerReport:
 
     horizons = curriculum_horizons(data_dir)
     tab, seeds = table(data_dir, horizons)
-    analysis.write_table(tab, "peers", os.path.join(figures_dir, "tables"),
-                         caption="Shadow mode and its peers: deployed policy and the cost while learning, mean ± std over seeds.")
+    analysis.write_table(
+        tab,
+        "peers",
+        os.path.join(figures_dir, "tables"),
+        caption="Shadow mode and its peers: deployed policy and the cost while learning, mean ± std over seeds.",
+    )
     text = winners(seeds)
     interim, interim_seeds = interim_table(data_dir)
-    _write_or_remove(interim, "peers_interim", figures_dir,
-                     "Interim, while the peers' runs land: every arm of a setting on the seeds all of its arms have done; one value per seed.")
+    _write_or_remove(
+        interim,
+        "peers_interim",
+        figures_dir,
+        "Interim, while the peers' runs land: every arm of a setting on the seeds all of its arms have done; one value per seed.",
+    )
     if len(interim):
         text += "\n" + interim_winners(interim_seeds)
     followup, followup_text = horizon_followup(data_dir)
-    _write_or_remove(followup, HORIZON_FOLLOWUP_PROFILE, figures_dir,
-                     "Follow-up: the jump-start curriculum at H = 10 against H = 50, seed by seed (docs/decisions.md).")
+    _write_or_remove(
+        followup,
+        HORIZON_FOLLOWUP_PROFILE,
+        figures_dir,
+        "Follow-up: the jump-start curriculum at H = 10 against H = 50, seed by seed (docs/decisions.md).",
+    )
     with open(os.path.join(figures_dir, "tables", "peers_summary.md"), "w") as f:
         f.write(text + "\n")
     with open(os.path.join(figures_dir, "tables", f"{HORIZON_FOLLOWUP_PROFILE}_summary.md"), "w") as f:
         f.write(followup_text + "\n")
     shown = figure_frames(seeds, interim_seeds)
-    regret = training_regret(data_dir, [a for a in ARMS if f"{a.setting}|{a.label}" in shown],
-                             seeds={k: sorted(v.seed) for k, v in interim_seeds.items()})
+    regret = training_regret(
+        data_dir, [a for a in ARMS if f"{a.setting}|{a.label}" in shown], seeds={k: sorted(v.seed) for k, v in interim_seeds.items()}
+    )
     common = common_seeds(interim_seeds)
     interim_note = ("; interim: " + ", ".join(f"{st} on seed {', '.join(map(str, v))}" for st, v in common.items())) if common else ""
     if len(regret):
         shadow = {a.label for a in ARMS if a.method == "shadow mode"}
-        plots.save_figure(plots.peer_regret(regret, f"Cumulative regret against the baseline while learning (thin: seeds; dashed: peers){interim_note}",
-                                            shadow), "peers_regret", figures_dir)
-        plots.save_figure(plots.peer_tradeoff(shown, f"Deployed goal rate against the regret while learning (one point per seed; squares: peers){interim_note}",
-                                              shadow),
-                          "peers_tradeoff", figures_dir)
-    interim_horizons = [_arm_horizons(a, data_dir, sorted(interim_seeds[f"{a.setting}|{a.label}"].seed)) for a in ARMS
-                        if _is_curriculum(a) and f"{a.setting}|{a.label}" in interim_seeds]
+        plots.save_figure(
+            plots.peer_regret(regret, f"Cumulative regret against the baseline while learning (thin: seeds; dashed: peers){interim_note}", shadow),
+            "peers_regret",
+            figures_dir,
+        )
+        plots.save_figure(
+            plots.peer_tradeoff(
+                shown, f"Deployed goal rate against the regret while learning (one point per seed; squares: peers){interim_note}", shadow
+            ),
+            "peers_tradeoff",
+            figures_dir,
+        )
+    interim_horizons = [
+        _arm_horizons(a, data_dir, sorted(interim_seeds[f"{a.setting}|{a.label}"].seed))
+        for a in ARMS
+        if _is_curriculum(a) and f"{a.setting}|{a.label}" in interim_seeds
+    ]
     horizons = pd.concat([horizons[~horizons.setting.isin(common)], *interim_horizons], ignore_index=True)
     if len(horizons):
-        plots.save_figure(plots.jsrl_horizons(horizons, f"Jump-start RL curriculum: the guide horizon over training, per seed{interim_note}"),
-                          "peers_jsrl_horizon", figures_dir)
+        plots.save_figure(
+            plots.jsrl_horizons(horizons, f"Jump-start RL curriculum: the guide horizon over training, per seed{interim_note}"),
+            "peers_jsrl_horizon",
+            figures_dir,
+        )
     return PeerReport(tab, interim, text, followup, followup_text)
 
 
@@ -465,5 +554,24 @@ def _write_or_remove(table: pd.DataFrame, name: str, figures_dir: str, caption: 
             os.remove(os.path.join(tables, name + ext))
 
 
-__all__ = ["ARMS", "Arm", "FOLLOWUP_MAJORITY", "HORIZON_FOLLOWUP_PROFILE", "PeerReport", "horizon_followup", "arm_status", "curriculum_horizons", "curriculum_note", "common_seeds", "done_seeds", "figure_frames", "interim_table", "interim_winners", "per_seed",
-           "report", "table", "training_regret", "winners"]
+__all__ = [
+    "ARMS",
+    "Arm",
+    "FOLLOWUP_MAJORITY",
+    "HORIZON_FOLLOWUP_PROFILE",
+    "PeerReport",
+    "horizon_followup",
+    "arm_status",
+    "curriculum_horizons",
+    "curriculum_note",
+    "common_seeds",
+    "done_seeds",
+    "figure_frames",
+    "interim_table",
+    "interim_winners",
+    "per_seed",
+    "report",
+    "table",
+    "training_regret",
+    "winners",
+]

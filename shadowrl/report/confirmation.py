@@ -39,8 +39,9 @@ def heldout_status(data_dir: str, profile: str = HELDOUT_PROFILE, experiment: st
     return sum(s == "done" for s in states), len(states)
 
 
-def evaluate_models(profile: str, seeds: Sequence[int], data_dir: str, test_seed_offset: int,
-                    margin: Optional[float] = None, experiment: str = EXPERIMENT) -> pd.DataFrame:
+def evaluate_models(
+    profile: str, seeds: Sequence[int], data_dir: str, test_seed_offset: int, margin: Optional[float] = None, experiment: str = EXPERIMENT
+) -> pd.DataFrame:
     """pi^c and pi^b of saved Q-switch models on the test set drawn from ``test_seed_offset``, one row per seed.
 
     ``margin`` replaces the rule's decision margin for this evaluation only. Each row is a stored evaluation
@@ -49,8 +50,15 @@ def evaluate_models(profile: str, seeds: Sequence[int], data_dir: str, test_seed
     rows = []
     for seed in seeds:
         arguments = {"test_seed_offset": int(test_seed_offset), "margin": None if margin is None else float(margin)}
-        row = stored_evaluation(profile, experiment, seed, data_dir, "combined_policy", arguments,
-                                lambda seed=seed: _evaluate_model(profile, experiment, seed, data_dir, test_seed_offset, margin))
+        row = stored_evaluation(
+            profile,
+            experiment,
+            seed,
+            data_dir,
+            "combined_policy",
+            arguments,
+            lambda seed=seed: _evaluate_model(profile, experiment, seed, data_dir, test_seed_offset, margin),
+        )
         rows.append({"seed": seed, "margin": float(row["margin_used"]), **{k: float(row[k]) for k in EVALUATION_COLUMNS[1:]}})
     return pd.DataFrame(rows)
 
@@ -65,17 +73,28 @@ def _evaluate_model(profile: str, experiment: str, seed: int, data_dir: str, tes
         return CombinedPolicy(model)
 
     model, c, b = evaluate_combined(profile, experiment, seed, data_dir, test_seed_offset, with_margin)
-    return {"margin_used": float(model.q_rule.margin), "goal_rate": c["goal_rate"], "return_mean": c["return_mean"],
-            "agent_share": c["agent_share"], "baseline_goal_rate": b["goal_rate"], "baseline_return": b["return_mean"]}
+    return {
+        "margin_used": float(model.q_rule.margin),
+        "goal_rate": c["goal_rate"],
+        "return_mean": c["return_mean"],
+        "agent_share": c["agent_share"],
+        "baseline_goal_rate": b["goal_rate"],
+        "baseline_return": b["return_mean"],
+    }
 
 
 def _row(seeds_label: str, chosen: str, test_set: str, df: pd.DataFrame) -> dict[str, Any]:
     above = df.goal_rate > df.baseline_goal_rate
-    return {"seeds": seeds_label, "rule chosen on them": chosen, "test set": test_set,
-            "π^c goal rate": analysis.format_spread(df.goal_rate),
-            "per seed": ", ".join(f"{v:.2f}" for v in df.sort_values("seed").goal_rate),
-            "seeds above π^b": f"{int(above.sum())} of {len(df)}", "π^b goal rate": f"{df.baseline_goal_rate.mean():.2f}",
-            "agent share": analysis.format_spread(df.agent_share)}
+    return {
+        "seeds": seeds_label,
+        "rule chosen on them": chosen,
+        "test set": test_set,
+        "π^c goal rate": analysis.format_spread(df.goal_rate),
+        "per seed": ", ".join(f"{v:.2f}" for v in df.sort_values("seed").goal_rate),
+        "seeds above π^b": f"{int(above.sum())} of {len(df)}",
+        "π^b goal rate": f"{df.baseline_goal_rate.mean():.2f}",
+        "agent share": analysis.format_spread(df.agent_share),
+    }
 
 
 def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
@@ -86,8 +105,9 @@ def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
     """
     done, total = heldout_status(data_dir)
     if done < total:
-        return pd.DataFrame(), (f"not yet run: {done} of {total} held-out runs are done; make them with "
-                                f"`python -m shadowrl sweep --profile {HELDOUT_PROFILE}`")
+        return pd.DataFrame(), (
+            f"not yet run: {done} of {total} held-out runs are done; make them with `python -m shadowrl sweep --profile {HELDOUT_PROFILE}`"
+        )
     sel_cfg = profiles.load(SELECTION_PROFILE).config(EXPERIMENT)
     held_cfg = profiles.load(HELDOUT_PROFILE).config(EXPERIMENT)
     default_ts, held_ts = f"default (seeds {TEST_SEED_OFFSET:,}+)", f"held out (seeds {held_cfg.test_seed_offset:,}+)"
@@ -97,20 +117,24 @@ def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
     held_default = evaluate_models(HELDOUT_PROFILE, held_cfg.seeds, data_dir, TEST_SEED_OFFSET)
     sel_seeds = f"{min(sel_cfg.seeds)}-{max(sel_cfg.seeds)}"
     held_seeds = f"{min(held_cfg.seeds)}-{max(held_cfg.seeds)}"
-    table = pd.DataFrame([
-        _row(sel_seeds, "on seeds 0-1 of these", default_ts, sel_default),
-        _row(sel_seeds, "on seeds 0-1 of these", held_ts, sel_held),
-        _row(held_seeds, "no", held_ts, held_held),
-        _row(held_seeds, "no", default_ts, held_default),
-    ])
+    table = pd.DataFrame(
+        [
+            _row(sel_seeds, "on seeds 0-1 of these", default_ts, sel_default),
+            _row(sel_seeds, "on seeds 0-1 of these", held_ts, sel_held),
+            _row(held_seeds, "no", held_ts, held_held),
+            _row(held_seeds, "no", default_ts, held_default),
+        ]
+    )
     k = int((held_held.goal_rate > held_held.baseline_goal_rate).sum())
     need = math.ceil(CONFIRM_QUORUM * len(held_held))
     lo, hi = sel_default.goal_rate.min(), sel_default.goal_rate.max()
     in_range = lo <= held_held.goal_rate.mean() <= hi
     ok = k >= need and in_range
-    verdict = (f"**{'confirmed' if ok else 'not confirmed'}**: π^c beats π^b on the held-out test set in {k} of {len(held_held)} held-out seeds "
-               f"(criterion: at least {need}); held-out mean goal rate {held_held.goal_rate.mean():.2f}, "
-               f"{'inside' if in_range else 'outside'} the range of seeds {sel_seeds} on the default test set ({lo:.2f}-{hi:.2f}).")
+    verdict = (
+        f"**{'confirmed' if ok else 'not confirmed'}**: π^c beats π^b on the held-out test set in {k} of {len(held_held)} held-out seeds "
+        f"(criterion: at least {need}); held-out mean goal rate {held_held.goal_rate.mean():.2f}, "
+        f"{'inside' if in_range else 'outside'} the range of seeds {sel_seeds} on the default test set ({lo:.2f}-{hi:.2f})."
+    )
     return table, verdict
 
 
@@ -132,10 +156,14 @@ def tradeoff_summary(tradeoff: pd.DataFrame, share_target: float = 0.1) -> str:
     zero = g.iloc[0]
     under = g[g.agent_share < share_target]
     if under.empty:
-        return (f"At margin {zero.margin:g} π^c reaches {zero.goal_rate:.2f} with agent share {zero.agent_share:.2f}; no margin up to "
-                f"{g.margin.max():g} brings the mean agent share under {share_target:.0%} (π^b: {base:.2f}).")
+        return (
+            f"At margin {zero.margin:g} π^c reaches {zero.goal_rate:.2f} with agent share {zero.agent_share:.2f}; no margin up to "
+            f"{g.margin.max():g} brings the mean agent share under {share_target:.0%} (π^b: {base:.2f})."
+        )
     best = under.loc[under.goal_rate.idxmax()]
-    return (f"At margin {zero.margin:g} π^c reaches {zero.goal_rate:.2f} with agent share {zero.agent_share:.2f}. The best margin with a mean "
-            f"agent share under {share_target:.0%} is {best.margin:g}: goal rate {best.goal_rate:.2f}, agent share {best.agent_share:.2f} "
-            f"(π^b: {base:.2f}), so the paper's \"over 90 % baseline steps\" {'comes' if best.goal_rate > base else 'does not come'} "
-            f"with a goal rate above π^b's.")
+    return (
+        f"At margin {zero.margin:g} π^c reaches {zero.goal_rate:.2f} with agent share {zero.agent_share:.2f}. The best margin with a mean "
+        f"agent share under {share_target:.0%} is {best.margin:g}: goal rate {best.goal_rate:.2f}, agent share {best.agent_share:.2f} "
+        f'(π^b: {base:.2f}), so the paper\'s "over 90 % baseline steps" {"comes" if best.goal_rate > base else "does not come"} '
+        f"with a goal rate above π^b's."
+    )

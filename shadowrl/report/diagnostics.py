@@ -42,8 +42,11 @@ def load_probes(data_dir: str):
             continue
         with open(meta_path) as f:
             meta = json.load(f)
-        frames.append(pd.read_csv(os.path.join(run_dir, "probe.csv")).assign(
-            run=f"{meta['profile']}/{meta['experiment']}", seed=meta["seed"], same_as_cached_run=meta["same_as_cached_run"]))
+        frames.append(
+            pd.read_csv(os.path.join(run_dir, "probe.csv")).assign(
+                run=f"{meta['profile']}/{meta['experiment']}", seed=meta["seed"], same_as_cached_run=meta["same_as_cached_run"]
+            )
+        )
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
@@ -65,14 +68,21 @@ def probe_summary(probes):
         sat = g.index[g.saturated_share >= 0.9]
         left = g.index[(g.index > sat[0]) & (g.saturated_share < 0.1)] if len(sat) else []
         last = g.iloc[-1]
-        rows.append({"run": run, "seed": int(seed), "steps": int(last.timesteps),
-                     "first saturated at step": f"{int(g.timesteps[sat[0]]):,}" if len(sat) else "never",
-                     "max |pre-tanh|": round(float(g.pre_tanh_abs_mean.max()), 1),
-                     "left saturation at step": f"{int(g.timesteps[left[0]]):,}" if len(left) else "never",
-                     "saturated at the end": f"{last.saturated_share:.0%}", "pre-tanh at the end": round(float(last.pre_tanh_mean), 1),
-                     "agent acts (probe states)": f"{last.agent_share:.0%}",
-                     "critic prefers acting": f"{last.q_act_preferred_share:.0%}",
-                     "same run as the cached one": _same(g.same_as_cached_run.iloc[0])})
+        rows.append(
+            {
+                "run": run,
+                "seed": int(seed),
+                "steps": int(last.timesteps),
+                "first saturated at step": f"{int(g.timesteps[sat[0]]):,}" if len(sat) else "never",
+                "max |pre-tanh|": round(float(g.pre_tanh_abs_mean.max()), 1),
+                "left saturation at step": f"{int(g.timesteps[left[0]]):,}" if len(left) else "never",
+                "saturated at the end": f"{last.saturated_share:.0%}",
+                "pre-tanh at the end": round(float(last.pre_tanh_mean), 1),
+                "agent acts (probe states)": f"{last.agent_share:.0%}",
+                "critic prefers acting": f"{last.q_act_preferred_share:.0%}",
+                "same run as the cached one": _same(g.same_as_cached_run.iloc[0]),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -85,11 +95,17 @@ def probe_report(data_dir: str, figures_dir: str):
 
     probes = load_probes(data_dir)
     if probes.empty:
-        return pd.DataFrame(), ("no probe runs yet: `python scripts/diagnose_decision.py --profile reduced --experiments "
-                                "agent_decision_dense_eps02 --seeds 0 1 --steps 10000`")
+        return pd.DataFrame(), (
+            "no probe runs yet: `python scripts/diagnose_decision.py --profile reduced --experiments "
+            "agent_decision_dense_eps02 --seeds 0 1 --steps 10000`"
+        )
     table = probe_summary(probes)
-    write_table(table, "decision_probe", os.path.join(figures_dir, "tables"),
-                caption=f"The decision entry while it trains (scripts/diagnose_decision.py; saturated: |pre-tanh| > {SATURATED:g}).")
+    write_table(
+        table,
+        "decision_probe",
+        os.path.join(figures_dir, "tables"),
+        caption=f"The decision entry while it trains (scripts/diagnose_decision.py; saturated: |pre-tanh| > {SATURATED:g}).",
+    )
     fig = plots.decision_probe(probes, f"Agent decision while it trains: the decision entry on {PROBE_STATES_NOTE}", SATURATED)
     plots.save_figure(fig, "decision_probe", figures_dir)
     return table, ""

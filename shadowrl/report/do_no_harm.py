@@ -55,8 +55,17 @@ def stopped(data_dir: str) -> pd.DataFrame:
             record = pd.read_csv(os.path.join(root, experiment, entry, "train.csv"))
             crashes, baseline = int((record.collisions > 0).sum()), int((record.baseline_collisions > 0).sum())
             name, air = candidate(experiment)
-            rows.append({"candidate": name, "air": air, "seed": int(entry.removeprefix("seed_")), "timesteps": int(record.timesteps.max()),
-                         "train_crashes": crashes, "baseline_train_crashes": baseline, "failed": crashes > baseline})
+            rows.append(
+                {
+                    "candidate": name,
+                    "air": air,
+                    "seed": int(entry.removeprefix("seed_")),
+                    "timesteps": int(record.timesteps.max()),
+                    "train_crashes": crashes,
+                    "baseline_train_crashes": baseline,
+                    "failed": crashes > baseline,
+                }
+            )
     return pd.DataFrame(rows, columns=["candidate", "air", "seed", "timesteps", "train_crashes", "baseline_train_crashes", "failed"])
 
 
@@ -64,14 +73,36 @@ def table(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
     """Per candidate, air and seed: what the rule reads (numbers as numbers; the Markdown renders them)."""
     rows = []
     for r in done.itertuples():
-        rows.append({"candidate": r.candidate, "air": r.air, "seed": int(r.seed), "state": "done", "learner steps": int(r.timesteps),
-                     "π^c − π^b": r.return_difference, "± s.e.": r.return_difference_se, "paired reading": r.reading,
-                     "deployed crash rate": r.crash, "π^b crash rate": r.baseline_crash, "agent share": r.agent_share,
-                     "training crashes": int(r.train_crashes), "π^b's": int(r.baseline_train_crashes),
-                     "regret per episode, share of π^b's return": r.regret_per_episode / abs(r.baseline_counterfactual_return)})
+        rows.append(
+            {
+                "candidate": r.candidate,
+                "air": r.air,
+                "seed": int(r.seed),
+                "state": "done",
+                "learner steps": int(r.timesteps),
+                "π^c − π^b": r.return_difference,
+                "± s.e.": r.return_difference_se,
+                "paired reading": r.reading,
+                "deployed crash rate": r.crash,
+                "π^b crash rate": r.baseline_crash,
+                "agent share": r.agent_share,
+                "training crashes": int(r.train_crashes),
+                "π^b's": int(r.baseline_train_crashes),
+                "regret per episode, share of π^b's return": r.regret_per_episode / abs(r.baseline_counterfactual_return),
+            }
+        )
     for r in halted.itertuples():
-        rows.append({"candidate": r.candidate, "air": r.air, "seed": int(r.seed), "state": "stopped early" + (", failed" if r.failed else ""),
-                     "learner steps": int(r.timesteps), "training crashes": int(r.train_crashes), "π^b's": int(r.baseline_train_crashes)})
+        rows.append(
+            {
+                "candidate": r.candidate,
+                "air": r.air,
+                "seed": int(r.seed),
+                "state": "stopped early" + (", failed" if r.failed else ""),
+                "learner steps": int(r.timesteps),
+                "training crashes": int(r.train_crashes),
+                "π^b's": int(r.baseline_train_crashes),
+            }
+        )
     order = list(registry.DO_NO_HARM_CANDIDATES)
     out = pd.DataFrame(rows)
     if out.empty:
@@ -90,8 +121,10 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
         mine = done[done.candidate == name]
         harm = mine[~(mine.no_paired_loss.astype(bool) & mine.training_within_tolerance.astype(bool))]
         if len(failed_early) or len(harm):
-            where = [f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crashes against π^b's {r.baseline_train_crashes})"
-                     for r in failed_early.itertuples()]
+            where = [
+                f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crashes against π^b's {r.baseline_train_crashes})"
+                for r in failed_early.itertuples()
+            ]
             where += [f"{r.air} seed {r.seed}" for r in harm.itertuples()]
             lines.append(f"`{name}`: out, it did harm in {', '.join(where)}.")
             continue
@@ -104,8 +137,10 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
         if gains >= GAIN_SEEDS and bool(wind.fewer_crashes.all()):
             lines.append(f"`{name}`: passes, no harm in {len(mine)} of {len(mine)} runs, a paired gain in wind in {gains} of {len(wind)} seeds.")
         else:
-            lines.append(f"`{name}`: safe without the gain, no harm in {len(mine)} of {len(mine)} runs; wind: a paired gain in {gains} of "
-                         f"{len(wind)} seeds, crash rate below π^b's in {int(wind.fewer_crashes.sum())}.")
+            lines.append(
+                f"`{name}`: safe without the gain, no harm in {len(mine)} of {len(mine)} runs; wind: a paired gain in {gains} of "
+                f"{len(wind)} seeds, crash rate below π^b's in {int(wind.fewer_crashes.sum())}."
+            )
     return lines
 
 
@@ -114,14 +149,19 @@ def section(data_dir: str, figures_dir: str) -> str:
     prof = profiles.load(PROFILE)
     done, halted = runs(data_dir), stopped(data_dir)
     shown = table(done, halted)
-    head = (f"The rule, written before the runs: docs/decisions.md, \"Do no harm by design\". Profile `{prof.name}`: "
-            f"{len(analysis.done_runs(prof, data_dir))} of {prof.planned_runs()} choice runs done, {len(halted)} stopped early "
-            f"(make the rest with `python -m shadowrl sweep --profile {prof.name}`). A paired difference of at least {PAIRED_SE:g} "
-            "standard errors reads as a gain or a loss.")
+    head = (
+        f'The rule, written before the runs: docs/decisions.md, "Do no harm by design". Profile `{prof.name}`: '
+        f"{len(analysis.done_runs(prof, data_dir))} of {prof.planned_runs()} choice runs done, {len(halted)} stopped early "
+        f"(make the rest with `python -m shadowrl sweep --profile {prof.name}`). A paired difference of at least {PAIRED_SE:g} "
+        "standard errors reads as a gain or a loss."
+    )
     if shown.empty:
         return head + "\n\nNo choice run has landed yet.\n"
     from shadowrl.report.common import tables_dir
 
     analysis.write_table(shown, "harm_choice", tables_dir(figures_dir), caption="Do-no-harm candidates on the lander's choice seeds (issue 39).")
     lines = "\n".join(f"- {line}" for line in status(done, halted))
-    return f"{head}\n\n{lines}\n\n{shown.to_markdown(index=False, floatfmt='.2f')}\n"
+    rendered = shown.astype(object)
+    for column in shown.select_dtypes("float").columns:  # a stopped seed has no deployed numbers
+        rendered[column] = [f"{v:.2f}" if pd.notna(v) else "—" for v in shown[column]]
+    return f"{head}\n\n{lines}\n\n{rendered.where(rendered.notna(), '—').to_markdown(index=False)}\n"

@@ -15,10 +15,10 @@ from shadowrl.report.common import paper_curves_or_none, tables_dir
 from shadowrl.report.paths import REPO_FIGURES
 from shadowrl.report.reproduction import (
     CLAIM_EXPERIMENTS,
-    Claim,
     SEED_QUORUM,
     SIGNATURE_TOLERANCE,
     TREND_WINDOW,
+    Claim,
     reproduction_table,
     trend_table,
 )
@@ -162,9 +162,14 @@ Every profile with runs in `data/` (the studies, confirmations and peers besides
 def narrow_claims(summary: pd.DataFrame) -> pd.DataFrame:
     """The claims in short: the claim, the paper's number, and each reading's verdict with its seed count."""
     paper = summary["paper (final, 7.8·10⁵ steps)"].str.replace(" (7.8·10⁵)", "", regex=False)
-    return pd.DataFrame({"claim": summary.claim, "paper (7.8·10⁵ steps)": paper,
-                         "ours, literal reading": summary["verdict, the paper's reading"],
-                         "ours, package default": summary["verdict, the package's default"]})
+    return pd.DataFrame(
+        {
+            "claim": summary.claim,
+            "paper (7.8·10⁵ steps)": paper,
+            "ours, literal reading": summary["verdict, the paper's reading"],
+            "ours, package default": summary["verdict, the package's default"],
+        }
+    )
 
 
 HELDOUT_TEMPLATE = """The default rule was chosen on seeds 0 and 1 of `reduced` (docs/q_switch.md). Profile `q_heldout`
@@ -214,13 +219,20 @@ def heldout_confirmation(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame,
     tradeoff = confirmation.margin_tradeoff(data_dir)
     sentence = confirmation.tradeoff_summary(tradeoff)
     if not table.empty:
-        analysis.write_table(table, "heldout_q_switch", tables_dir(figures_dir), caption="Default Q rule: selection seeds and held-out seeds on both test sets (saved final models).")
+        analysis.write_table(
+            table,
+            "heldout_q_switch",
+            tables_dir(figures_dir),
+            caption="Default Q rule: selection seeds and held-out seeds on both test sets (saved final models).",
+        )
     if not tradeoff.empty:
         fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
         plots.save_figure(fig, "margin_tradeoff", figures_dir)
         summary = tradeoff.groupby("margin")[["goal_rate", "agent_share", "baseline_goal_rate"]].agg(["mean", "std"]).round(3)
         summary.columns = [f"{a}_{b}" for a, b in summary.columns]
-        analysis.write_table(summary.reset_index(), "margin_tradeoff", tables_dir(figures_dir), caption="pi^c against the decision margin (evaluation only).")
+        analysis.write_table(
+            summary.reset_index(), "margin_tradeoff", tables_dir(figures_dir), caption="pi^c against the decision margin (evaluation only)."
+        )
     return table, verdict, tradeoff, sentence
 
 
@@ -262,22 +274,33 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         heldout = verdict
     else:
         tsum = tradeoff.groupby("margin")[["goal_rate", "agent_share"]].mean().round(3).reset_index()
-        heldout = HELDOUT_TEMPLATE.format(quorum=math.ceil(SEED_QUORUM * 5), table=held.to_markdown(index=False), verdict=verdict,
-                                          tradeoff=sentence, tradeoff_table=tsum.to_markdown(index=False))
-    from shadowrl.report import variant_confirmation
+        heldout = HELDOUT_TEMPLATE.format(
+            quorum=math.ceil(SEED_QUORUM * 5),
+            table=held.to_markdown(index=False),
+            verdict=verdict,
+            tradeoff=sentence,
+            tradeoff_table=tsum.to_markdown(index=False),
+        )
+    from shadowrl.report import own_system, variant_confirmation
     from shadowrl.report.reproduction import summary_table
-
-    from shadowrl.report import own_system
 
     confirm_table, confirm_verdicts, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
     confirm_counts = variant_confirmation.seed_counts(confirm_runs)
     # the agent-decision form the library defaults to, by the rule of docs/decisions.md ("The library's defaults")
     default_variant = own_system.chosen_variant(data_dir, confirm_counts)
-    analysis.write_table(pd.DataFrame([{"switch": "agent", "variant": default_variant}]), "library_defaults", tables_dir(figures_dir),
-                         caption="The agent-decision form the library defaults to, by the rule of docs/decisions.md (\"The library's defaults\").")
+    analysis.write_table(
+        pd.DataFrame([{"switch": "agent", "variant": default_variant}]),
+        "library_defaults",
+        tables_dir(figures_dir),
+        caption='The agent-decision form the library defaults to, by the rule of docs/decisions.md ("The library\'s defaults").',
+    )
     summary = summary_table(table, confirm_table, confirm_verdicts, default_variant, defaults_reach(data_dir, default_variant))
-    analysis.write_table(summary, "reproduction_summary", tables_dir(figures_dir),
-                         caption="The paper's claims: the paper's number, ours with its literal reading and with the package's default.")
+    analysis.write_table(
+        summary,
+        "reproduction_summary",
+        tables_dir(figures_dir),
+        caption="The paper's claims: the paper's number, ours with its literal reading and with the package's default.",
+    )
     agent_decision = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n" + machines_section(data_dir, figures_dir)
     own_system_text = own_system_section(data_dir, figures_dir, confirm_counts)
     calibration_text = calibration_section(data_dir, figures_dir, curves)
@@ -289,14 +312,31 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     harm_text = do_no_harm.section(data_dir, figures_dir)
     final = analysis.final_evals(ev)
     baseline_goal = float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean())
-    values = dict(profile=prof.name, facts=facts, table=table.to_markdown(index=False), test_episodes=test_episodes,
-                  compute=compute.to_markdown(index=False), compute_profiles=compute_by_profile(data_dir, figures_dir).to_markdown(index=False),
-                  trend=trend.to_markdown(index=False), per_seed=per_seed.to_markdown(index=False), tolerance=SIGNATURE_TOLERANCE,
-                  signatures=signature_table.round(3).to_markdown(index=False), quorum_pct=f"{SEED_QUORUM:.0%}",
-                  window_pct=f"{TREND_WINDOW:.0%}", rising=analysis.RISING, share_table=share.to_markdown(index=False),
-                  heldout=heldout, baseline_goal=baseline_goal, narrow=narrow_claims(summary).to_markdown(index=False),
-                  default_variant=default_variant, calibration=calibration_text, own_system=own_system_text, lunar_lander=lunar_text,
-                  agent_decision=agent_decision, do_no_harm=harm_text)
+    values = dict(
+        profile=prof.name,
+        facts=facts,
+        table=table.to_markdown(index=False),
+        test_episodes=test_episodes,
+        compute=compute.to_markdown(index=False),
+        compute_profiles=compute_by_profile(data_dir, figures_dir).to_markdown(index=False),
+        trend=trend.to_markdown(index=False),
+        per_seed=per_seed.to_markdown(index=False),
+        tolerance=SIGNATURE_TOLERANCE,
+        signatures=signature_table.round(3).to_markdown(index=False),
+        quorum_pct=f"{SEED_QUORUM:.0%}",
+        window_pct=f"{TREND_WINDOW:.0%}",
+        rising=analysis.RISING,
+        share_table=share.to_markdown(index=False),
+        heldout=heldout,
+        baseline_goal=baseline_goal,
+        narrow=narrow_claims(summary).to_markdown(index=False),
+        default_variant=default_variant,
+        calibration=calibration_text,
+        own_system=own_system_text,
+        lunar_lander=lunar_text,
+        agent_decision=agent_decision,
+        do_no_harm=harm_text,
+    )
     report = REPORT_TEMPLATE.format(**values)
     studies = {name: _as_document(STUDY_HEADER.format(profile=prof.name), text.format(**values)) for name, text in STUDIES.items()}
     path = report_path(profile, figures_dir)
@@ -322,8 +362,9 @@ def defaults_reach(data_dir: str, default_variant: str) -> "Optional[Claim]":
         frames = [analysis.load_eval(q_profile, [q_exp], data_dir), analysis.load_eval(ad_profile, [ad_exp], data_dir)]
     except (analysis.MissingResultsError, ValueError, FileNotFoundError):
         return None
-    return defaults_reach_claim(pd.concat(frames, ignore_index=True), profiles.load(q_profile).config(q_exp),
-                                profiles.load(ad_profile).config(ad_exp))
+    return defaults_reach_claim(
+        pd.concat(frames, ignore_index=True), profiles.load(q_profile).config(q_exp), profiles.load(ad_profile).config(ad_exp)
+    )
 
 
 AGENT_DECISION_TEMPLATE = """The claims above use the shipped agent-decision runs: {frozen} of their {runs} runs end frozen (test-set
@@ -356,13 +397,17 @@ def eta_section(data_dir: str, figures_dir: str) -> str:
     from shadowrl.report import eta_tradeoff
 
     table = eta_tradeoff.tradeoff(data_dir)
-    text = ("**How far agent decision goes towards \"over 90 % baseline steps\"** (issue 25; evaluation of saved models at "
-            f"raised η, no retraining, `shadowrl/report/eta_tradeoff.py`): {eta_tradeoff.summary(table, data_dir)}")
+    text = (
+        '**How far agent decision goes towards "over 90 % baseline steps"** (issue 25; evaluation of saved models at '
+        f"raised η, no retraining, `shadowrl/report/eta_tradeoff.py`): {eta_tradeoff.summary(table, data_dir)}"
+    )
     if table.empty:
         return text
     mean = table.groupby(["experiment", "eta"])[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().round(3).reset_index()
     seeds = "; ".join(f"{e}: seeds {', '.join(str(v) for v in sorted(g.seed.unique()))}" for e, g in table.groupby("experiment", sort=False))
-    analysis.write_table(mean, "eta_tradeoff", tables_dir(figures_dir), caption=f"π^c against the deployment threshold η (mean over the saved models: {seeds}).")
+    analysis.write_table(
+        mean, "eta_tradeoff", tables_dir(figures_dir), caption=f"π^c against the deployment threshold η (mean over the saved models: {seeds})."
+    )
     eta_tradeoff.figure(table, figures_dir)
     return text + "\n\n" + mean.to_markdown(index=False) + "\n\nPer seed: `figures/eta_tradeoff.png`."
 
@@ -374,10 +419,16 @@ def machines_section(data_dir: str, figures_dir: str) -> str:
     table = machines.compare(data_dir)
     if table.empty:
         return ""
-    analysis.write_table(table, "previous_machines", tables_dir(figures_dir),
-                         caption="Shipped runs retrained on a fresh machine, against the runs they replaced (data/previous_machines/).")
-    return ("\n**The same run on two machines** (the determinism check of issue 25; `shadowrl/report/machines.py`): "
-            f"{machines.summary(table)}\n\n{table.to_markdown(index=False)}\n")
+    analysis.write_table(
+        table,
+        "previous_machines",
+        tables_dir(figures_dir),
+        caption="Shipped runs retrained on a fresh machine, against the runs they replaced (data/previous_machines/).",
+    )
+    return (
+        "\n**The same run on two machines** (the determinism check of issue 25; `shadowrl/report/machines.py`): "
+        f"{machines.summary(table)}\n\n{table.to_markdown(index=False)}\n"
+    )
 
 
 def agent_decision_section(data_dir: str) -> str:
@@ -393,12 +444,23 @@ def agent_decision_section(data_dir: str) -> str:
     shipped_runs = screening.per_run(analysis.load_eval(profiles.SHIPPED_PROFILE, shipped, data_dir).assign(variant="shipped"))
     confirm_table, verdicts, _, confirm_note = variant_confirmation.confirmation(data_dir, screen=table)
     confirm_tables = "" if confirm_table.empty else confirm_table.to_markdown(index=False) + "\n\n" + verdicts.to_markdown(index=False)
-    return AGENT_DECISION_TEMPLATE.format(
-        frozen=int(shipped_runs.frozen.sum()), runs=len(shipped_runs), at_baseline=int((shipped_runs.frozen_at == "π^b").sum()),
-        taken_over=int((shipped_runs.frozen_at == "agent").sum()),
-        study=prof.name, screen_steps=max(prof.config(n).total_steps for n in prof.names()), shipped=profiles.SHIPPED_PROFILE,
-        screen_note=note[0].upper() + note[1:], screen_table=_screen_table(table),
-        confirm=variant_confirmation.CONFIRM_PROFILE, confirm_note=confirm_note, confirm_tables=confirm_tables).rstrip() + "\n"
+    return (
+        AGENT_DECISION_TEMPLATE.format(
+            frozen=int(shipped_runs.frozen.sum()),
+            runs=len(shipped_runs),
+            at_baseline=int((shipped_runs.frozen_at == "π^b").sum()),
+            taken_over=int((shipped_runs.frozen_at == "agent").sum()),
+            study=prof.name,
+            screen_steps=max(prof.config(n).total_steps for n in prof.names()),
+            shipped=profiles.SHIPPED_PROFILE,
+            screen_note=note[0].upper() + note[1:],
+            screen_table=_screen_table(table),
+            confirm=variant_confirmation.CONFIRM_PROFILE,
+            confirm_note=confirm_note,
+            confirm_tables=confirm_tables,
+        ).rstrip()
+        + "\n"
+    )
 
 
 CALIBRATION_TEMPLATE = """## Calibration past 10⁵ steps
@@ -443,7 +505,9 @@ def own_system_section(data_dir: str, figures_dir: str, confirm_counts: pd.DataF
 
     prof = profiles.load(own_system.PROFILE)
     done, total = len(analysis.done_runs(prof, data_dir)), prof.planned_runs()
-    status = f"{done} of {total} runs are done" + ("." if done == total else f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`.")
+    status = f"{done} of {total} runs are done" + (
+        "." if done == total else f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`."
+    )
     runs = own_system.per_seed(data_dir)
     table = own_system.table(runs)
     if table.empty:
@@ -452,8 +516,10 @@ def own_system_section(data_dir: str, figures_dir: str, confirm_counts: pd.DataF
     rule, choice, _ = own_system.default_rule(runs, confirm_counts)
     verdicts = "\n".join(f"- {line}" for line in own_system.verdict_lines(runs))
     rule_lines = "\n".join(f"- {line}" for line in rule)
-    summary = (f"On Pendulum with the PD controller (profile `own_system`, {status.split(';')[0].rstrip('.')}; table "
-               f"`figures/tables/own_system.md`):\n\n{table.to_markdown(index=False)}\n\n{verdicts}\n\n{choice}")
+    summary = (
+        f"On Pendulum with the PD controller (profile `own_system`, {status.split(';')[0].rstrip('.')}; table "
+        f"`figures/tables/own_system.md`):\n\n{table.to_markdown(index=False)}\n\n{verdicts}\n\n{choice}"
+    )
     with open(os.path.join(tables_dir(figures_dir), "own_system_summary.md"), "w") as f:
         f.write(summary + "\n")
     return OWN_SYSTEM_TEMPLATE.format(status=status, table=table.to_markdown(index=False), verdicts=verdicts, rule=rule_lines, choice=choice)
@@ -464,22 +530,39 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
     from shadowrl.report import calibration
 
     if curves is None:
-        return "## Calibration past 10⁵ steps\n\nThe paper's curves (`data/paper/curves.csv`) are missing, so there is nothing to calibrate against.\n"
+        return (
+            "## Calibration past 10⁵ steps\n\nThe paper's curves (`data/paper/curves.csv`) are missing, so there is nothing to calibrate against.\n"
+        )
     prof = profiles.load(calibration.PROFILE)
     done, total = len(analysis.done_runs(prof, data_dir)), prof.planned_runs()
-    status = (f"{done} of {total} runs are done" + ("." if done == total else
-              f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`."))
+    status = f"{done} of {total} runs are done" + (
+        "." if done == total else f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`."
+    )
     table = calibration.calibration_table(data_dir, curves)
     if table.empty:
         return CALIBRATION_TEMPLATE.format(status=status, verdicts="No run has landed yet.", reading="", table="")
     summary = calibration.summary(table)
-    analysis.write_table(summary, "calibration", tables_dir(figures_dir), caption="Our seeds against the paper's mean ± 2 std on its grid (issue 25).")
-    analysis.write_table(calibration.verdict_table(table), "calibration_verdicts", tables_dir(figures_dir),
-                         caption="Calibration past 10⁵ steps: the verdict per experiment, by the rule of docs/decisions.md (issue 25).")
-    fig = plots.calibration(calibration.per_seed_curves(data_dir), table, curves, calibration.POLICY,
-                            f"Calibration: {analysis.run_facts(calibration.PROFILE, list(calibration.POLICY), data_dir)}")
+    analysis.write_table(
+        summary, "calibration", tables_dir(figures_dir), caption="Our seeds against the paper's mean ± 2 std on its grid (issue 25)."
+    )
+    analysis.write_table(
+        calibration.verdict_table(table),
+        "calibration_verdicts",
+        tables_dir(figures_dir),
+        caption="Calibration past 10⁵ steps: the verdict per experiment, by the rule of docs/decisions.md (issue 25).",
+    )
+    fig = plots.calibration(
+        calibration.per_seed_curves(data_dir),
+        table,
+        curves,
+        calibration.POLICY,
+        f"Calibration: {analysis.run_facts(calibration.PROFILE, list(calibration.POLICY), data_dir)}",
+    )
     plots.save_figure(fig, "calibration", figures_dir)
-    return CALIBRATION_TEMPLATE.format(status=status, verdicts="\n".join(f"- {line}" for line in calibration.verdict_lines(table)),
-                                       reading=calibration.reading(table),
-                                       table="\n" + summary.to_markdown(index=False) + "\n\nFigure `figures/calibration.png`: every seed's "
-                                             "curve beside the paper's mean, its ± 1 std and the ± 2 std band.\n")
+    return CALIBRATION_TEMPLATE.format(
+        status=status,
+        verdicts="\n".join(f"- {line}" for line in calibration.verdict_lines(table)),
+        reading=calibration.reading(table),
+        table="\n" + summary.to_markdown(index=False) + "\n\nFigure `figures/calibration.png`: every seed's "
+        "curve beside the paper's mean, its ± 1 std and the ± 2 std band.\n",
+    )

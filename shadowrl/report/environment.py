@@ -28,9 +28,17 @@ def baseline_goal_rates(figures_dir: str, test_episodes: int = 100, epsilons: Se
     for eps in epsilons:
         scenarios = make_test_set(reach_avoid_env(eps), test_episodes)
         s = ScenarioEvaluator(reach_avoid_env(eps), scenarios).run(unit_policy()).summary()
-        rows.append({"epsilon": eps, "test_episodes": test_episodes, "goal_rate": s["goal_rate"], "return_mean": s["return_mean"],
-                     "return_std": s["return_std"], "collision_rate": s["collision_rate"],
-                     "obstacle_scenarios": sum(sc["obstacle"] is not None for sc in scenarios)})
+        rows.append(
+            {
+                "epsilon": eps,
+                "test_episodes": test_episodes,
+                "goal_rate": s["goal_rate"],
+                "return_mean": s["return_mean"],
+                "return_std": s["return_std"],
+                "collision_rate": s["collision_rate"],
+                "obstacle_scenarios": sum(sc["obstacle"] is not None for sc in scenarios),
+            }
+        )
     df = pd.DataFrame(rows)
     analysis.write_table(df, "baseline_goal_rates", tables_dir(figures_dir), caption="Go-to-goal baseline on the fixed test set (sparse reward).")
     return df
@@ -48,7 +56,9 @@ def scenario_gallery(figures_dir: str, n: int = 8, epsilon: float = 0.02, seed_o
             done = term or trunc
         scenarios.append(env.unwrapped.get_scenario())
         paths.append(np.array(env.unwrapped._path))
-        outcomes.append("baseline reaches goal" if info.get("is_goal_reached") else "baseline stuck at obstacle" if scenarios[-1]["obstacle"] else "no obstacle")
+        outcomes.append(
+            "baseline reaches goal" if info.get("is_goal_reached") else "baseline stuck at obstacle" if scenarios[-1]["obstacle"] else "no obstacle"
+        )
     fig = plots.scenarios_grid(scenarios, paths, outcomes, epsilon, f"Test scenarios 0-{n - 1} with the go-to-goal baseline's path (ε={epsilon:g})")
     plots.save_figure(fig, "env_scenarios", figures_dir)
     return fig
@@ -78,7 +88,9 @@ def reward_examples(figures_dir: str) -> pd.DataFrame:
     return df
 
 
-def combined_episode(profile: str, data_dir: str, figures_dir: str, seed: int = 0, scenario: Optional[dict] = None, experiment: str = registry.HEATMAP_EXPERIMENT):
+def combined_episode(
+    profile: str, data_dir: str, figures_dir: str, seed: int = 0, scenario: Optional[dict] = None, experiment: str = registry.HEATMAP_EXPERIMENT
+):
     """Paper Fig. 1b: one episode of the trained combined agent, chosen and alternative actions."""
     model, config = load_model(profile, experiment, seed, data_dir)
     policy = CombinedPolicy(model)
@@ -95,8 +107,10 @@ def combined_episode(profile: str, data_dir: str, figures_dir: str, seed: int = 
         done = term or trunc
     outcome = "reaches the goal" if info.get("is_goal_reached") else "does not reach the goal"
     share = np.mean([s["agent_acted"] for s in steps])
-    title = (f"One episode of $\\pi^c$ ({experiment}, seed {seed}): {outcome} in {len(steps)} steps, agent acts in {share:.0%}\n"
-             f"{analysis.run_facts(profile, [experiment], data_dir)}")
+    title = (
+        f"One episode of $\\pi^c$ ({experiment}, seed {seed}): {outcome} in {len(steps)} steps, agent acts in {share:.0%}\n"
+        f"{analysis.run_facts(profile, [experiment], data_dir)}"
+    )
     fig = plots.episode_arrows(scenario, steps, config.option("epsilon"), title)
     plots.save_figure(fig, "fig1b_combined_episode", figures_dir)
     return fig

@@ -46,8 +46,11 @@ def _planned(variant: str = VARIANT) -> list[tuple[str, str, int]]:
 def _saved(data_dir: str, variant: str = VARIANT) -> list[tuple[str, str, int]]:
     """The planned runs that are done and kept their model."""
     done = {(e, s): path for e, s, path in analysis.done_runs(profiles.load(PROFILE), data_dir)}
-    return [(e, name, seed) for e, name, seed in _planned(variant)
-            if (name, seed) in done and os.path.exists(os.path.join(done[(name, seed)], MODEL_FILE))]
+    return [
+        (e, name, seed)
+        for e, name, seed in _planned(variant)
+        if (name, seed) in done and os.path.exists(os.path.join(done[(name, seed)], MODEL_FILE))
+    ]
 
 
 def models_present(data_dir: str, variant: str = VARIANT) -> tuple[int, int]:
@@ -58,8 +61,13 @@ def models_present(data_dir: str, variant: str = VARIANT) -> tuple[int, int]:
 def _evaluate(name: str, seed: int, data_dir: str, eta: float) -> dict[str, Any]:
     config = profiles.load(PROFILE).config(name)
     _, c, b = evaluate_combined(PROFILE, name, seed, data_dir, config.test_seed_offset, lambda model: CombinedPolicy(model, eta=float(eta)))
-    return {"goal_rate": c["goal_rate"], "return_mean": c["return_mean"], "agent_share": c["agent_share"],
-            "baseline_goal_rate": b["goal_rate"], "baseline_return": b["return_mean"]}
+    return {
+        "goal_rate": c["goal_rate"],
+        "return_mean": c["return_mean"],
+        "agent_share": c["agent_share"],
+        "baseline_goal_rate": b["goal_rate"],
+        "baseline_return": b["return_mean"],
+    }
 
 
 def tradeoff(data_dir: str, etas: Sequence[float] = ETAS, variant: str = VARIANT) -> pd.DataFrame:
@@ -69,10 +77,23 @@ def tradeoff(data_dir: str, etas: Sequence[float] = ETAS, variant: str = VARIANT
     rows = []
     for experiment, name, seed in _saved(data_dir, variant):
         for eta in etas:
-            row = stored_evaluation(prof, name, seed, data_dir, "eta_tradeoff", {"eta": float(eta)},
-                                    lambda name=name, seed=seed, eta=eta: _evaluate(name, seed, data_dir, eta))
-            rows.append({"experiment": experiment, "seed": seed, "eta": float(eta),
-                         **{k: float(row[k]) for k in ("goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return")}})
+            row = stored_evaluation(
+                prof,
+                name,
+                seed,
+                data_dir,
+                "eta_tradeoff",
+                {"eta": float(eta)},
+                lambda name=name, seed=seed, eta=eta: _evaluate(name, seed, data_dir, eta),
+            )
+            rows.append(
+                {
+                    "experiment": experiment,
+                    "seed": seed,
+                    "eta": float(eta),
+                    **{k: float(row[k]) for k in ("goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return")},
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -82,8 +103,11 @@ def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
     if table.empty:
         prof = profiles.load(PROFILE)
         keeps = all(prof.config(_experiment(e, variant)).save_model for e in RANKED)
-        how = (f"make them with `python -m shadowrl sweep --profile {prof.name}`" if keeps else
-               f"the profile `{prof.name}` does not keep this variant's models yet: its `save_model` is false")
+        how = (
+            f"make them with `python -m shadowrl sweep --profile {prof.name}`"
+            if keeps
+            else f"the profile `{prof.name}` does not keep this variant's models yet: its `save_model` is false"
+        )
         return f"The η trade-off needs the saved models of `{variant}` on the two Fig. 3 experiments: {have} of {total} are there ({how})."
     parts = []
     for experiment, g in table.groupby("experiment", sort=False):
@@ -92,19 +116,25 @@ def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
         under = mean[mean.agent_share < SHARE_TARGET]
         at_half = mean.iloc[0]
         if under.empty:
-            parts.append(f"{experiment}: at η = {at_half.eta:g} π^c reaches {at_half.goal_rate:.2f} with agent share {at_half.agent_share:.2f}; "
-                         f"no η up to {mean.eta.max():g} brings the mean agent share under {SHARE_TARGET:.0%} (π^b: {base:.2f})")
+            parts.append(
+                f"{experiment}: at η = {at_half.eta:g} π^c reaches {at_half.goal_rate:.2f} with agent share {at_half.agent_share:.2f}; "
+                f"no η up to {mean.eta.max():g} brings the mean agent share under {SHARE_TARGET:.0%} (π^b: {base:.2f})"
+            )
             continue
         first = under.iloc[0]
         per_seed = g[g.eta == first.eta]
         above = int((per_seed.goal_rate > per_seed.baseline_goal_rate).sum())
-        parts.append(f"{experiment}: from η = {first.eta:g} the mean agent share is {first.agent_share:.1%}, and π^c keeps a goal rate of "
-                     f"{first.goal_rate:.2f} (π^b: {base:.2f}; above π^b in {above} of {len(per_seed)} seeds)")
+        parts.append(
+            f"{experiment}: from η = {first.eta:g} the mean agent share is {first.agent_share:.1%}, and π^c keeps a goal rate of "
+            f"{first.goal_rate:.2f} (π^b: {base:.2f}; above π^b in {above} of {len(per_seed)} seeds)"
+        )
     text = "; ".join(parts) + "."
     if have < total:
         per = ", ".join(f"{e}: {n} seed{'s' if n != 1 else ''}" for e, n in table.groupby("experiment", sort=False).seed.nunique().items())
-        text = (f"**Interim, {have} of {total} saved models** ({per}; make the rest with "
-                f"`python -m shadowrl sweep --profile {profiles.load(PROFILE).name}`). " + text)
+        text = (
+            f"**Interim, {have} of {total} saved models** ({per}; make the rest with "
+            f"`python -m shadowrl sweep --profile {profiles.load(PROFILE).name}`). " + text
+        )
     return text
 
 
@@ -124,10 +154,11 @@ def figure(table: pd.DataFrame, figures_dir: Optional[str]):
         g = table[table.experiment == experiment]
         for seed, s in g.groupby("seed"):
             s = s.sort_values("eta")
-            line, = ax.plot(s.agent_share, s.goal_rate, marker=".", lw=1, label=f"seed {seed}")
+            (line,) = ax.plot(s.agent_share, s.goal_rate, marker=".", lw=1, label=f"seed {seed}")
             for end in (s.iloc[0], s.iloc[-1]):  # which way η rises along the line
-                ax.annotate(f"η={end.eta:g}", (end.agent_share, end.goal_rate), fontsize=6, color=line.get_color(),
-                            xytext=(3, 3), textcoords="offset points")
+                ax.annotate(
+                    f"η={end.eta:g}", (end.agent_share, end.goal_rate), fontsize=6, color=line.get_color(), xytext=(3, 3), textcoords="offset points"
+                )
         ax.axhline(float(g.baseline_goal_rate.mean()), color="k", ls="--", lw=1, label="π^b")
         ax.axvline(SHARE_TARGET, color="grey", ls=":", lw=1)
         ax.set_xlabel(f"agent share (test set; dotted: {SHARE_TARGET:.0%})")
@@ -135,8 +166,11 @@ def figure(table: pd.DataFrame, figures_dir: Optional[str]):
         ax.legend(fontsize=7, loc="lower right")  # per panel: the panels need not hold the same seeds
     axes[0][0].set_ylabel("π^c goal rate")
     models, planned = len(table[["experiment", "seed"]].drop_duplicates()), len(_planned())
-    fig.suptitle(f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment,\nno retraining"
-                 + ("" if models == planned else f" (interim: {models} of {planned} models)"), fontsize=10)
+    fig.suptitle(
+        f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment,\nno retraining"
+        + ("" if models == planned else f" (interim: {models} of {planned} models)"),
+        fontsize=10,
+    )
     fig.tight_layout()
     if figures_dir is not None:
         plots.save_figure(fig, "eta_tradeoff", figures_dir)

@@ -38,8 +38,10 @@ def experiment_sentence(final: pd.DataFrame, exp: str) -> str:
     if f.empty:
         return f"- `{exp}`: no results."
     above = int((f.goal_rate.to_numpy() > b.to_numpy()).sum())
-    text = (f"- `{exp}`: {POLICY_NAME[pol]} goal rate {analysis.format_spread(f.goal_rate)} "
-            f"(seeds: {', '.join(f'{v:.2f}' for v in f.goal_rate)}) against π^b {b.mean():.2f}; above π^b in {above} of {len(f)} seeds")
+    text = (
+        f"- `{exp}`: {POLICY_NAME[pol]} goal rate {analysis.format_spread(f.goal_rate)} "
+        f"(seeds: {', '.join(f'{v:.2f}' for v in f.goal_rate)}) against π^b {b.mean():.2f}; above π^b in {above} of {len(f)} seeds"
+    )
     if pol == "combined":
         exact = int(((f.agent_share == 0) & np.isclose(f.goal_rate.to_numpy(), b.to_numpy())).sum())
         text += f"; agent share {analysis.format_spread(f.agent_share)}"
@@ -59,16 +61,22 @@ def final_results(profile: str, data_dir: str, experiments: Sequence[str]) -> An
 
 def baseline_findings(table: pd.DataFrame) -> Any:
     """Notebook 1: the baseline's goal rate per epsilon and the share of scenarios that block it."""
-    rows = [f"- ε = {r.epsilon:g}: π^b reaches the goal in {r.goal_rate:.0%} of the {int(r.test_episodes)} test scenarios "
-            f"(mean return {r.return_mean:.1f}); {int(r.obstacle_scenarios)} scenarios have an obstacle." for r in table.itertuples()]
+    rows = [
+        f"- ε = {r.epsilon:g}: π^b reaches the goal in {r.goal_rate:.0%} of the {int(r.test_episodes)} test scenarios "
+        f"(mean return {r.return_mean:.1f}); {int(r.obstacle_scenarios)} scenarios have an obstacle."
+        for r in table.itertuples()
+    ]
     return _md("\n".join(["**What we found** (generated):", ""] + rows))
 
 
 def regret_findings(table: pd.DataFrame, train_df: pd.DataFrame) -> Any:
     """Notebook 7: per experiment, the sign of the final cumulative regret, seed by seed."""
     final = train_df.sort_values("episode").groupby(["experiment", "seed"]).tail(1)
-    lines = ["**What we found** (generated): cumulative regret at the end of training; negative means the system earned "
-             "*more* than the baseline would have on the same scenarios.", ""]
+    lines = [
+        "**What we found** (generated): cumulative regret at the end of training; negative means the system earned "
+        "*more* than the baseline would have on the same scenarios.",
+        "",
+    ]
     for exp, g in final.groupby("experiment", sort=False):
         neg = int((g.cumulative_regret < 0).sum())
         lines.append(f"- `{exp}`: {g.cumulative_regret.mean():,.0f} on average; below zero in {neg} of {len(g)} seeds.")
@@ -78,8 +86,12 @@ def regret_findings(table: pd.DataFrame, train_df: pd.DataFrame) -> Any:
 def verdict_findings(table: pd.DataFrame) -> Any:
     """Notebook 8: how many claims got each verdict, and which reproduced or were contradicted."""
     counts = table.verdict.value_counts()
-    lines = ["**What we found** (generated): " + ", ".join(f"{counts.get(v, 0)} {v}" for v in ("reproduced", "partly", "not reproduced", "contradicted"))
-             + f" of {len(table)} rows.", ""]
+    lines = [
+        "**What we found** (generated): "
+        + ", ".join(f"{counts.get(v, 0)} {v}" for v in ("reproduced", "partly", "not reproduced", "contradicted"))
+        + f" of {len(table)} rows.",
+        "",
+    ]
     for v in ("reproduced", "contradicted"):
         for claim in table[table.verdict == v].claim:
             lines.append(f"- *{v}*: {claim}")
@@ -89,11 +101,13 @@ def verdict_findings(table: pd.DataFrame) -> Any:
 def heatmap_findings(seed_stats: pd.DataFrame, margin: float) -> Any:
     """Notebook 6: per seed, the agent's share where the baseline is stuck against elsewhere, over several scenarios."""
     m = (seed_stats.agent_share_blocked - seed_stats.agent_share_free).to_numpy()
-    lines = [f"**What we found** (generated, over {int(seed_stats.scenarios.iloc[0])} test scenarios in which the baseline gets stuck): "
-             f"the agent acts on {seed_stats.agent_share_blocked.mean():.0%} of the positions where the baseline is stuck and "
-             f"{seed_stats.agent_share_free.mean():.0%} elsewhere (of the positions where its action and the baseline's differ; "
-             f"where they agree, who acts changes nothing); the margin exceeds {margin:g} in {int((m > margin).sum())} of {len(m)} seeds "
-             f"({', '.join(f'{v:+.2f}' for v in m)})."]
+    lines = [
+        f"**What we found** (generated, over {int(seed_stats.scenarios.iloc[0])} test scenarios in which the baseline gets stuck): "
+        f"the agent acts on {seed_stats.agent_share_blocked.mean():.0%} of the positions where the baseline is stuck and "
+        f"{seed_stats.agent_share_free.mean():.0%} elsewhere (of the positions where its action and the baseline's differ; "
+        f"where they agree, who acts changes nothing); the margin exceeds {margin:g} in {int((m > margin).sum())} of {len(m)} seeds "
+        f"({', '.join(f'{v:+.2f}' for v in m)})."
+    ]
     return _md("\n".join(lines))
 
 
@@ -106,20 +120,34 @@ def screening_findings(table: pd.DataFrame, note: str) -> Any:
     parts = [f"**What we found** (generated; {note}):"]
     if len(complete):
         lead = complete.iloc[0]
-        parts.append(f"leading complete variant by the criterion: `{lead.variant}` with {lead['k (ranked runs above π^b)']} ranked runs "
-                     f"above π^b and {lead['frozen runs']} frozen runs over {int(lead.runs)} runs.")
-    parts.append(f"Qualified for confirmation: {', '.join(f'`{v}`' for v in qualified)}." if qualified else
-                 "No variant qualifies yet (a complete variant with k >= 3 of 6, above the control's).")
+        parts.append(
+            f"leading complete variant by the criterion: `{lead.variant}` with {lead['k (ranked runs above π^b)']} ranked runs "
+            f"above π^b and {lead['frozen runs']} frozen runs over {int(lead.runs)} runs."
+        )
+    parts.append(
+        f"Qualified for confirmation: {', '.join(f'`{v}`' for v in qualified)}."
+        if qualified
+        else "No variant qualifies yet (a complete variant with k >= 3 of 6, above the control's)."
+    )
     chosen = screening.final_choice(table) if "stage" in table else None
     if chosen is not None:
-        parts.append(f"The screen is finished; its rule chose {' and '.join(f'`{v}`' for v in chosen)} for confirmation "
-                     "(the best qualifying variant, and the second only at the same k)." if chosen else
-                     "The screen is finished and no variant qualifies: nothing to confirm.")
+        parts.append(
+            f"The screen is finished; its rule chose {' and '.join(f'`{v}`' for v in chosen)} for confirmation "
+            "(the best qualifying variant, and the second only at the same k)."
+            if chosen
+            else "The screen is finished and no variant qualifies: nothing to confirm."
+        )
     if "stage" in table:
-        for label, start in (("Passed the probe, stage 2 to run", "passed the probe"), ("Dropped at the probe (Δ ≤ 0 in both probe runs; "
-                             "not screened further, which is not the same as 'does not work')", "dropped at the probe"),
-                             ("Out of reach (cannot reach the complete leader's k whatever its missing runs show; not run further)",
-                              "out of reach"), ("Probe not finished", "probe running"), ("Not started", "not started")):
+        for label, start in (
+            ("Passed the probe, stage 2 to run", "passed the probe"),
+            (
+                "Dropped at the probe (Δ ≤ 0 in both probe runs; not screened further, which is not the same as 'does not work')",
+                "dropped at the probe",
+            ),
+            ("Out of reach (cannot reach the complete leader's k whatever its missing runs show; not run further)", "out of reach"),
+            ("Probe not finished", "probe running"),
+            ("Not started", "not started"),
+        ):
             names = list(table[table.stage.str.startswith(start)].variant)
             if names:
                 parts.append(f"{label}: {', '.join(f'`{v}`' for v in names)}.")
@@ -138,17 +166,28 @@ def probe_findings(table: pd.DataFrame) -> Any:
     first = table[table["first saturated at step"] != "never"]
     left = first[first["left saturation at step"] != "never"]
     frozen = table[table["saturated at the end"] == "100%"]
-    against = frozen[[(a == "0%" and int(c.rstrip("%")) >= 50) or (a == "100%" and int(c.rstrip("%")) < 50)
-                      for a, c in zip(frozen["agent acts (probe states)"], frozen["critic prefers acting"])]]
-    cases = [f"{r.run} seed {r.seed}: agent acts in {r['agent acts (probe states)']} of the states, critic prefers acting in "
-             f"{r['critic prefers acting']}" for _, r in against.iterrows()]
+    against = frozen[
+        [
+            (a == "0%" and int(c.rstrip("%")) >= 50) or (a == "100%" and int(c.rstrip("%")) < 50)
+            for a, c in zip(frozen["agent acts (probe states)"], frozen["critic prefers acting"])
+        ]
+    ]
+    cases = [
+        f"{r.run} seed {r.seed}: agent acts in {r['agent acts (probe states)']} of the states, critic prefers acting in {r['critic prefers acting']}"
+        for _, r in against.iterrows()
+    ]
     steps = ", ".join(sorted(set(first["first saturated at step"])))
-    lines = [f"**Decision probe** (generated): the decision entry saturates (|pre-tanh| > 3 on at least 90 % of the states) in "
-             f"{len(first)} of {len(table)} probed runs" + (f", first at step {steps}" if len(first) else "") + "; "
-             f"{len(left)} of those leave saturation again within the probe. At the end {len(frozen)} are saturated on every "
-             f"state, and in {len(against)} of those the critic prefers the side the saturated decision cannot reach"
-             + (f" ({'; '.join(cases)})" if cases else "") + "."]
+    lines = [
+        f"**Decision probe** (generated): the decision entry saturates (|pre-tanh| > 3 on at least 90 % of the states) in "
+        f"{len(first)} of {len(table)} probed runs" + (f", first at step {steps}" if len(first) else "") + "; "
+        f"{len(left)} of those leave saturation again within the probe. At the end {len(frozen)} are saturated on every "
+        f"state, and in {len(against)} of those the critic prefers the side the saturated decision cannot reach"
+        + (f" ({'; '.join(cases)})" if cases else "")
+        + "."
+    ]
     same = table["same run as the cached one"].value_counts()
-    lines.append(f"Probed runs equal to their cached runs at every compared evaluation: {same.get('yes', 0)} of {len(table)}"
-                 + (f" ({same.get('no cached run', 0)} without a cached run to compare)." if same.get("no cached run", 0) else "."))
+    lines.append(
+        f"Probed runs equal to their cached runs at every compared evaluation: {same.get('yes', 0)} of {len(table)}"
+        + (f" ({same.get('no cached run', 0)} without a cached run to compare)." if same.get("no cached run", 0) else ".")
+    )
     return _md(" ".join(lines))

@@ -38,14 +38,28 @@ def heatmap_stats(profile: str, data_dir: str, scenario: Optional[dict] = None, 
     rows = []
     for seed in profiles.load(profile).config(exp).seeds:
         arguments = {"scenario": scenario or DEFAULT_HEATMAP_SCENARIO, "grid_size": int(grid_size), "same_action_tol": SAME_ACTION_TOL}
-        row = stored_evaluation(profile, exp, seed, data_dir, "decision_map_scenario", arguments,
-                                lambda seed=seed: _decision_grid(profile, data_dir, seed, scenario, grid_size).stats())
+        row = stored_evaluation(
+            profile,
+            exp,
+            seed,
+            data_dir,
+            "decision_map_scenario",
+            arguments,
+            lambda seed=seed: _decision_grid(profile, data_dir, seed, scenario, grid_size).stats(),
+        )
         rows.append({"seed": seed, **{k: float(row[k]) for k in GRID_STATS}})
     return pd.DataFrame(rows)
 
 
-GRID_STATS = ("agent_share_blocked", "agent_share_free", "blocked_fraction", "same_action_fraction", "same_action_max_abs_dq",
-              "ratio_reading_agrees", "q_baseline_negative")
+GRID_STATS = (
+    "agent_share_blocked",
+    "agent_share_free",
+    "blocked_fraction",
+    "same_action_fraction",
+    "same_action_max_abs_dq",
+    "ratio_reading_agrees",
+    "q_baseline_negative",
+)
 """The columns of :meth:`DecisionGrid.stats`, in the table's order."""
 
 
@@ -68,8 +82,9 @@ def blocked_test_scenarios(epsilon: float, n: int = HEATMAP_SCENARIOS, seed_offs
     return out
 
 
-def heatmap_seed_stats(profile: str, data_dir: str, n_scenarios: int = HEATMAP_SCENARIOS, grid_size: int = 41,
-                       experiment: str = registry.HEATMAP_EXPERIMENT) -> pd.DataFrame:
+def heatmap_seed_stats(
+    profile: str, data_dir: str, n_scenarios: int = HEATMAP_SCENARIOS, grid_size: int = 41, experiment: str = registry.HEATMAP_EXPERIMENT
+) -> pd.DataFrame:
     """Per seed, the decision map's agent share where the baseline is stuck and elsewhere, averaged over
     ``n_scenarios`` test scenarios in which the baseline gets stuck (not one picked scenario). Each seed's row
     is a stored evaluation of its saved model (:func:`shadowrl.report.models.stored_evaluation`)."""
@@ -87,7 +102,9 @@ def heatmap_seed_stats(profile: str, data_dir: str, n_scenarios: int = HEATMAP_S
         arguments = {"n_scenarios": int(n_scenarios), "grid_size": int(grid_size), "same_action_tol": SAME_ACTION_TOL}
         row = stored_evaluation(profile, experiment, seed, data_dir, "decision_map", arguments, lambda seed=seed: compute(seed))
         blocked, free = float(row["agent_share_blocked"]), float(row["agent_share_free"])
-        rows.append({"seed": seed, "agent_share_blocked": blocked, "agent_share_free": free, "margin": blocked - free, "scenarios": int(row["scenarios"])})
+        rows.append(
+            {"seed": seed, "agent_share_blocked": blocked, "agent_share_free": free, "margin": blocked - free, "scenarios": int(row["scenarios"])}
+        )
     return pd.DataFrame(rows)
 
 
@@ -98,9 +115,18 @@ def fig5_heatmap(profile: str, data_dir: str, figures_dir: str, seed: int = 0, s
     if seed not in config.seeds:
         raise ValueError(f"notebook parameter 'seed' must be one of {list(config.seeds)}, got {seed!r}")
     stats = heatmap_stats(profile, data_dir, scenario, grid_size)
-    fig = plots.decision_heatmap(_decision_grid(profile, data_dir, seed, scenario, grid_size), config.option("epsilon"), f"Fig. 5: Q-switch decision over agent positions ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
+    fig = plots.decision_heatmap(
+        _decision_grid(profile, data_dir, seed, scenario, grid_size),
+        config.option("epsilon"),
+        f"Fig. 5: Q-switch decision over agent positions ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}",
+    )
     plots.save_figure(fig, "fig5_decision_heatmap", figures_dir)
-    analysis.write_table(stats.round(3), "heatmap_stats", tables_dir(figures_dir), caption=f"Decision map statistics per seed ({grid_size}×{grid_size} grid); the agent shares leave out the positions where both actions agree within {SAME_ACTION_TOL:g} (same_action_fraction).")
+    analysis.write_table(
+        stats.round(3),
+        "heatmap_stats",
+        tables_dir(figures_dir),
+        caption=f"Decision map statistics per seed ({grid_size}×{grid_size} grid); the agent shares leave out the positions where both actions agree within {SAME_ACTION_TOL:g} (same_action_fraction).",
+    )
     return fig, stats
 
 
@@ -108,8 +134,10 @@ def ratio_reading_sentence(stats: pd.DataFrame) -> str:
     """A generated sentence on the paper's ratio reading of Fig. 5 against the switch's real rule, per seed."""
     agree = ", ".join(f"{v:.0%}" for v in stats.ratio_reading_agrees)
     neg = ", ".join(f"{v:.0%}" for v in stats.q_baseline_negative)
-    return (f"Q(s,a^b) < 0 at {neg} of the grid positions (seeds {', '.join(map(str, stats.seed))}); the ratio reading "
-            f"'agent acts where Q(s,a^a)/Q(s,a^b) > 1' agrees with the switch's decision at {agree} of them.")
+    return (
+        f"Q(s,a^b) < 0 at {neg} of the grid positions (seeds {', '.join(map(str, stats.seed))}); the ratio reading "
+        f"'agent acts where Q(s,a^a)/Q(s,a^b) > 1' agrees with the switch's decision at {agree} of them."
+    )
 
 
 def fig5_beside_paper(profile: str, data_dir: str, figures_dir: str, seed: int = 0, grid_size: int = HEATMAP_GRID):
@@ -118,6 +146,8 @@ def fig5_beside_paper(profile: str, data_dir: str, figures_dir: str, seed: int =
     config = profiles.load(profile).config(exp)
     grid = decision_grid(CombinedPolicy(load_model(profile, exp, seed, data_dir)[0]), PAPER_FIG5_SCENARIO, config.option("epsilon"), n=grid_size)
     paper_png = paper_curves.fig5_image(data_dir)
-    fig = plots.beside_paper(grid, config.option("epsilon"), paper_png, f"Fig. 5 beside ours ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}")
+    fig = plots.beside_paper(
+        grid, config.option("epsilon"), paper_png, f"Fig. 5 beside ours ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}"
+    )
     plots.save_figure(fig, "fig5_beside_paper", figures_dir)
     return fig

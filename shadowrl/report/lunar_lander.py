@@ -83,9 +83,11 @@ def records(data_dir: str) -> list[tuple[str, dict]]:
     its cost estimate."""
     from shadowrl.experiments.counterfactual import record_meta
 
-    out = [(f"{profile}/{experiment}/seed_{seed}", record_meta(path))
-           for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)
-           for experiment, seed, path in analysis.done_runs(profiles.load(profile), data_dir)]
+    out = [
+        (f"{profile}/{experiment}/seed_{seed}", record_meta(path))
+        for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)
+        for experiment, seed, path in analysis.done_runs(profiles.load(profile), data_dir)
+    ]
     root = os.path.join(data_dir, FIX_PROFILE, STOPPED_DIR)
     for experiment in sorted(os.listdir(root)) if os.path.isdir(root) else []:
         for entry in sorted(os.listdir(os.path.join(root, experiment))):
@@ -112,19 +114,32 @@ def per_seed(profile: str, data_dir: str) -> pd.DataFrame:
         n = float(mine.episodes)
         crashes = int((tr.collisions > 0).sum())
         base_crashes = int((tr.baseline_collisions > 0).sum()) if "baseline_collisions" in tr else -1
-        rows.append({
-            "experiment": experiment, "arm": arm(experiment), "seed": seed, "timesteps": int(final.timesteps.iloc[0]), "episodes": n,
-            "return": float(mine.return_mean), "return_std": float(mine.return_std), "landing": float(mine.goal_rate),
-            "crash": float(mine.collision_rate), "time_out": max(0.0, round(float(1.0 - mine.goal_rate - mine.collision_rate), 12)),  # the rest, without a float's -0
-            "agent_share": float(mine.agent_share),
-            "baseline_return": float(base.return_mean), "baseline_return_std": float(base.return_std),
-            "baseline_landing": float(base.goal_rate), "baseline_crash": float(base.collision_rate),
-            "train_episodes": len(tr), "train_crashes": crashes, "baseline_train_crashes": base_crashes,
-            "cumulative_regret": float(tr.cumulative_regret.iloc[-1]) if len(tr) else float("nan"),
-            "regret_per_episode": float(tr.regret.mean()) if len(tr) else float("nan"),
-            "worse_than_baseline": float(worse_than_baseline(tr.regret, tr.baseline_return).mean()) if len(tr) else float("nan"),
-            "baseline_counterfactual_return": float(tr.baseline_return.mean()) if len(tr) else float("nan"),
-        })
+        rows.append(
+            {
+                "experiment": experiment,
+                "arm": arm(experiment),
+                "seed": seed,
+                "timesteps": int(final.timesteps.iloc[0]),
+                "episodes": n,
+                "return": float(mine.return_mean),
+                "return_std": float(mine.return_std),
+                "landing": float(mine.goal_rate),
+                "crash": float(mine.collision_rate),
+                "time_out": max(0.0, round(float(1.0 - mine.goal_rate - mine.collision_rate), 12)),  # the rest, without a float's -0
+                "agent_share": float(mine.agent_share),
+                "baseline_return": float(base.return_mean),
+                "baseline_return_std": float(base.return_std),
+                "baseline_landing": float(base.goal_rate),
+                "baseline_crash": float(base.collision_rate),
+                "train_episodes": len(tr),
+                "train_crashes": crashes,
+                "baseline_train_crashes": base_crashes,
+                "cumulative_regret": float(tr.cumulative_regret.iloc[-1]) if len(tr) else float("nan"),
+                "regret_per_episode": float(tr.regret.mean()) if len(tr) else float("nan"),
+                "worse_than_baseline": float(worse_than_baseline(tr.regret, tr.baseline_return).mean()) if len(tr) else float("nan"),
+                "baseline_counterfactual_return": float(tr.baseline_return.mean()) if len(tr) else float("nan"),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -139,20 +154,27 @@ def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
         g = runs[runs.experiment == experiment].sort_values("seed")
         if g.empty:
             continue
-        rows.append({
-            "arm": label(experiment, prof), "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
-            "deployed return": analysis.format_spread(g["return"], 0), "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
-            "π^b return": analysis.format_spread(g["baseline_return"], 0),
-            "landing": analysis.format_spread(g["landing"]), "crash": analysis.format_spread(g["crash"]),
-            "π^b crash": analysis.format_spread(g["baseline_crash"]), "time-out": analysis.format_spread(g["time_out"]),
-            # how much of π^c is the agent: a shadow arm that beats π^b while the agent acts in 2 % of the steps differs
-            # from one where it acts in 40 %; the other arms deploy the agent alone
-            "agent's share of π^c's test steps": (", ".join(f"{v:.2f}" for v in g["agent_share"])
-                                                   if deployed_policy(experiment) == "combined" else "—"),
-            "training crashes (π^b on the same starts)": ", ".join(f"{a} ({b})" for a, b in zip(g.train_crashes, g.baseline_train_crashes)),
-            "cumulative regret": analysis.format_spread(g["cumulative_regret"], 0),
-            "training episodes worse than π^b": analysis.format_spread(g["worse_than_baseline"]),
-        })
+        rows.append(
+            {
+                "arm": label(experiment, prof),
+                "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
+                "deployed return": analysis.format_spread(g["return"], 0),
+                "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
+                "π^b return": analysis.format_spread(g["baseline_return"], 0),
+                "landing": analysis.format_spread(g["landing"]),
+                "crash": analysis.format_spread(g["crash"]),
+                "π^b crash": analysis.format_spread(g["baseline_crash"]),
+                "time-out": analysis.format_spread(g["time_out"]),
+                # how much of π^c is the agent: a shadow arm that beats π^b while the agent acts in 2 % of the steps differs
+                # from one where it acts in 40 %; the other arms deploy the agent alone
+                "agent's share of π^c's test steps": (
+                    ", ".join(f"{v:.2f}" for v in g["agent_share"]) if deployed_policy(experiment) == "combined" else "—"
+                ),
+                "training crashes (π^b on the same starts)": ", ".join(f"{a} ({b})" for a, b in zip(g.train_crashes, g.baseline_train_crashes)),
+                "cumulative regret": analysis.format_spread(g["cumulative_regret"], 0),
+                "training episodes worse than π^b": analysis.format_spread(g["worse_than_baseline"]),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -178,21 +200,42 @@ def paired_runs(runs: pd.DataFrame, profile: str, data_dir: str) -> pd.DataFrame
         for seed in sorted(runs[runs.experiment == experiment].seed):
             t = paired_test(profile, experiment, int(seed), data_dir)
             gap = t["return_difference"] / t["return_difference_se"] if t["return_difference_se"] > 0 else 0.0
-            rows.append({"experiment": experiment, "arm": label(experiment, prof), "seed": int(seed), **t,
-                         "reading": ("identical" if t["episodes_agent_acted"] == 0 else "gain" if gap >= PAIRED_SE
-                                     else "loss" if gap <= -PAIRED_SE else "within noise")})
+            rows.append(
+                {
+                    "experiment": experiment,
+                    "arm": label(experiment, prof),
+                    "seed": int(seed),
+                    **t,
+                    "reading": (
+                        "identical"
+                        if t["episodes_agent_acted"] == 0
+                        else "gain"
+                        if gap >= PAIRED_SE
+                        else "loss"
+                        if gap <= -PAIRED_SE
+                        else "within noise"
+                    ),
+                }
+            )
     return pd.DataFrame(rows, columns=columns)
 
 
 def paired_table(paired: pd.DataFrame) -> pd.DataFrame:
     """:func:`paired_runs` for reading: one row per seed."""
-    return pd.DataFrame([{
-        "arm": r.arm, "seed": int(r.seed),
-        "π^c − π^b, return (± s.e.)": f"{r.return_difference:+.1f} ± {r.return_difference_se:.1f}", "reading": r.reading,
-        "episodes the agent acted in": f"{int(r.episodes_agent_acted)} of {int(r.episodes)}",
-        "better / worse episodes": f"{int(r.episodes_better)} / {int(r.episodes_worse)}",
-        "crashes avoided / added": f"{int(r.crashes_avoided)} / {int(r.crashes_added)}",
-    } for r in paired.itertuples()])
+    return pd.DataFrame(
+        [
+            {
+                "arm": r.arm,
+                "seed": int(r.seed),
+                "π^c − π^b, return (± s.e.)": f"{r.return_difference:+.1f} ± {r.return_difference_se:.1f}",
+                "reading": r.reading,
+                "episodes the agent acted in": f"{int(r.episodes_agent_acted)} of {int(r.episodes)}",
+                "better / worse episodes": f"{int(r.episodes_better)} / {int(r.episodes_worse)}",
+                "crashes avoided / added": f"{int(r.crashes_avoided)} / {int(r.crashes_added)}",
+            }
+            for r in paired.itertuples()
+        ]
+    )
 
 
 def paired_note(table: pd.DataFrame, air: str) -> str:
@@ -203,11 +246,14 @@ def paired_note(table: pd.DataFrame, air: str) -> str:
     for name, g in table.groupby("arm", sort=False):
         counts = g.reading.value_counts()
         identical = f", identical (the agent never acted) in {counts['identical']}" if counts.get("identical", 0) else ""
-        parts.append(f"{name}: a gain in {counts.get('gain', 0)} of {len(g)} seeds, a loss in {counts.get('loss', 0)}, "
-                     f"within noise in {counts.get('within noise', 0)}{identical}")
-    return (f"{air}, π^c against π^b start by start on the same test starts (a reading added after the runs: a difference "
-            f"of at least {PAIRED_SE:g} paired standard errors is a gain or a loss; the claims keep their written rules): "
-            + "; ".join(parts) + ".")
+        parts.append(
+            f"{name}: a gain in {counts.get('gain', 0)} of {len(g)} seeds, a loss in {counts.get('loss', 0)}, "
+            f"within noise in {counts.get('within noise', 0)}{identical}"
+        )
+    return (
+        f"{air}, π^c against π^b start by start on the same test starts (a reading added after the runs: a difference "
+        f"of at least {PAIRED_SE:g} paired standard errors is a gain or a loss; the claims keep their written rules): " + "; ".join(parts) + "."
+    )
 
 
 def _vectors(runs: pd.DataFrame, experiment: str, seeds: list[int]) -> pd.DataFrame:
@@ -223,15 +269,19 @@ def _spread(values: pd.Series, digits: int = 0) -> str:
     return analysis.format_spread(values, digits)
 
 
-CALM_CONDITIONS = (f"return within {CALM_MARGIN_SE:g} standard errors of π^b's", "crash rate at most π^b's plus one test episode",
-                   f"regret per training episode at most {CALM_REGRET_SHARE:.0%} of π^b's return", "training crashes at most π^b's")
+CALM_CONDITIONS = (
+    f"return within {CALM_MARGIN_SE:g} standard errors of π^b's",
+    "crash rate at most π^b's plus one test episode",
+    f"regret per training episode at most {CALM_REGRET_SHARE:.0%} of π^b's return",
+    "training crashes at most π^b's",
+)
 """Claim 4's four conditions, in the order :func:`calm_conditions` returns them."""
 
 
 def calm_conditions(c: pd.DataFrame) -> tuple[list[np.ndarray], np.ndarray]:
     """Claim 4 (calm air, do no harm) per row of :func:`per_seed`'s runs: the four conditions of docs/decisions.md,
     and where the opposite holds (any of them missed by twice its margin)."""
-    se = np.sqrt(c.return_std ** 2 / c.episodes + c.baseline_return_std ** 2 / c.episodes).to_numpy(float)
+    se = np.sqrt(c.return_std**2 / c.episodes + c.baseline_return_std**2 / c.episodes).to_numpy(float)
     gap = (c["return"] - c.baseline_return).to_numpy(float)
     crash_gap = (c.crash - c.baseline_crash).to_numpy(float)
     regret_share = (c.regret_per_episode / c.baseline_counterfactual_return.abs()).to_numpy(float)
@@ -258,8 +308,10 @@ def choice_rule(choice: pd.DataFrame) -> str:
             failing.append(f"{label(row.experiment)} seed {row.seed} ({'; '.join(missed)})")
     done = len(ordered)
     if failing:
-        return (f"**The choice rule fails** in {len(failing)} of {done} choice runs so far: " + ", ".join(failing) + ". By the rule, its cause "
-                "is diagnosed and a fix chosen on seeds 0-2 before any shown run (docs/decisions.md, \"The lunar lander\").")
+        return (
+            f"**The choice rule fails** in {len(failing)} of {done} choice runs so far: " + ", ".join(failing) + ". By the rule, its cause "
+            'is diagnosed and a fix chosen on seeds 0-2 before any shown run (docs/decisions.md, "The lunar lander").'
+        )
     if done < total:
         return f"The choice rule (claim 4 in every choice run) holds in {done} of {done} runs so far; {total - done} to come."
     return f"The choice rule holds in all {total} choice runs, so the shown runs use the settings as written (docs/decisions.md)."
@@ -273,23 +325,36 @@ def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
     runs = fix.assign(order=fix.experiment.map(order)).sort_values(["order", "seed"]).reset_index(drop=True)
     conds, _ = calm_conditions(runs)
     held = np.logical_and.reduce(conds)
-    return pd.DataFrame({
-        "candidate": runs.experiment.map(label), "seed": runs.seed,
-        "return (π^b)": [f"{a:.0f} ({b:.0f})" for a, b in zip(runs["return"], runs.baseline_return)],
-        "crash (π^b)": [f"{a:.2f} ({b:.2f})" for a, b in zip(runs.crash, runs.baseline_crash)],
-        "regret per training episode, share of π^b's return": (runs.regret_per_episode / runs.baseline_counterfactual_return.abs()).map("{:.1%}".format),
-        "training crashes (π^b)": [f"{a} ({b})" for a, b in zip(runs.train_crashes, runs.baseline_train_crashes)],
-        "agent share, deployed": runs.agent_share.map("{:.2f}".format),
-        "claim 4": np.where(held, "holds", "fails"),
-    })
+    return pd.DataFrame(
+        {
+            "candidate": runs.experiment.map(label),
+            "seed": runs.seed,
+            "return (π^b)": [f"{a:.0f} ({b:.0f})" for a, b in zip(runs["return"], runs.baseline_return)],
+            "crash (π^b)": [f"{a:.2f} ({b:.2f})" for a, b in zip(runs.crash, runs.baseline_crash)],
+            "regret per training episode, share of π^b's return": (runs.regret_per_episode / runs.baseline_counterfactual_return.abs()).map(
+                "{:.1%}".format
+            ),
+            "training crashes (π^b)": [f"{a} ({b})" for a, b in zip(runs.train_crashes, runs.baseline_train_crashes)],
+            "agent share, deployed": runs.agent_share.map("{:.2f}".format),
+            "claim 4": np.where(held, "holds", "fails"),
+        }
+    )
 
 
 STOPPED_DIR = "stopped"
 """Under ``data/lunar_fix/``: the training records of candidate runs stopped early, one ``<experiment>/seed_<n>/train.csv`` each."""
 
 
-STOPPED_COLUMNS = ["experiment", "seed", "timesteps", "train_episodes", "train_crashes", "baseline_train_crashes",
-                   "baseline_crashes_default_run", "failed"]
+STOPPED_COLUMNS = [
+    "experiment",
+    "seed",
+    "timesteps",
+    "train_episodes",
+    "train_crashes",
+    "baseline_train_crashes",
+    "baseline_crashes_default_run",
+    "failed",
+]
 
 
 def stopped_runs(data_dir: str) -> pd.DataFrame:
@@ -306,9 +371,18 @@ def stopped_runs(data_dir: str) -> pd.DataFrame:
             default = pd.read_csv(os.path.join(data_dir, CHOICE_PROFILE, parent, entry, "train.csv"))
             crashes, so_far = int((record.collisions > 0).sum()), int((record.baseline_collisions > 0).sum())
             whole = int((default.baseline_collisions > 0).sum())
-            rows.append({"experiment": experiment, "seed": seed, "timesteps": int(record.timesteps.max()), "train_episodes": len(record),
-                         "train_crashes": crashes, "baseline_train_crashes": so_far, "baseline_crashes_default_run": whole,
-                         "failed": crashes > so_far + whole})
+            rows.append(
+                {
+                    "experiment": experiment,
+                    "seed": seed,
+                    "timesteps": int(record.timesteps.max()),
+                    "train_episodes": len(record),
+                    "train_crashes": crashes,
+                    "baseline_train_crashes": so_far,
+                    "baseline_crashes_default_run": whole,
+                    "failed": crashes > so_far + whole,
+                }
+            )
     return pd.DataFrame(rows, columns=STOPPED_COLUMNS)
 
 
@@ -339,21 +413,37 @@ def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> lis
         runs = fix[fix.experiment == name].sort_values("seed").reset_index(drop=True) if len(fix) else fix
         planned = len(prof.config(name).seeds)
         early = stopped[(stopped.experiment == name) & stopped.failed & ~stopped.seed.isin(runs.seed if len(runs) else [])]
-        failed = [f"seed {r.seed} (stopped at {r.timesteps:,} steps with {r.train_crashes} training crashes, where π^b crashed "
-                  f"{_times(r.baseline_train_crashes)} from the same starts so far and {_times(r.baseline_crashes_default_run)} in the "
-                  "whole default-rule run)" for r in early.itertuples()]
+        failed = [
+            f"seed {r.seed} (stopped at {r.timesteps:,} steps with {r.train_crashes} training crashes, where π^b crashed "
+            f"{_times(r.baseline_train_crashes)} from the same starts so far and {_times(r.baseline_crashes_default_run)} in the "
+            "whole default-rule run)"
+            for r in early.itertuples()
+        ]
         if len(runs):
             conds, _ = calm_conditions(runs)
-            failed = [f"seed {row.seed} ({'; '.join(c for c, held in zip(CALM_CONDITIONS, conds) if not held[i])})"
-                      for i, row in runs.iterrows() if not all(held[i] for held in conds)] + failed
+            failed = [
+                f"seed {row.seed} ({'; '.join(c for c, held in zip(CALM_CONDITIONS, conds) if not held[i])})"
+                for i, row in runs.iterrows()
+                if not all(held[i] for held in conds)
+            ] + failed
         if failed:
-            out.append(CandidateStatus(name, "out", "**out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end).",
-                                       len(runs), planned))
+            out.append(
+                CandidateStatus(
+                    name,
+                    "out",
+                    "**out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end).",
+                    len(runs),
+                    planned,
+                )
+            )
         elif runs.empty:
             out.append(CandidateStatus(name, "not run", f"no run yet (0 of {planned}).", 0, planned))
         elif len(runs) < planned:
-            out.append(CandidateStatus(name, "open", f"claim 4 holds in {len(runs)} of {len(runs)} seeds so far; {planned - len(runs)} to come.",
-                                       len(runs), planned))
+            out.append(
+                CandidateStatus(
+                    name, "open", f"claim 4 holds in {len(runs)} of {len(runs)} seeds so far; {planned - len(runs)} to come.", len(runs), planned
+                )
+            )
         else:
             out.append(CandidateStatus(name, "passes", f"claim 4 holds in {planned} of {planned} seeds.", planned, planned))
     return out
@@ -386,7 +476,7 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
     candidate that passes claim 4 in every choice seed is chosen; if every candidate of the arm is out with all its seeds
     run, the lowest mean regret per training episode is reported and the shown runs keep the default."""
     statuses = fix_status(fix, stopped)
-    parts = ["The fix rule (docs/decisions.md, \"The choice runs so far\"), candidate by candidate:"]
+    parts = ['The fix rule (docs/decisions.md, "The choice runs so far"), candidate by candidate:']
     for shadow in SHADOW_ARMS:
         mine = [s for s in statuses if arm(s.experiment) == shadow]
         if not mine:
@@ -396,18 +486,24 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
         arm_name = ARMS[shadow].split(" (")[0]
         complete = all(s.state == "out" and s.finished == s.planned for s in mine)
         if chosen is not None:
-            verdict = (f"**{arm_name}: chosen, {label(chosen).split(', ', 1)[1]}**, the first candidate in the written order to pass; "
-                       "it is confirmed on seeds 5-9 before it ships.")
+            verdict = (
+                f"**{arm_name}: chosen, {label(chosen).split(', ', 1)[1]}**, the first candidate in the written order to pass; "
+                "it is confirmed on seeds 5-9 before it ships."
+            )
         elif complete:
             r = fix[fix.experiment.isin([s.experiment for s in mine])]
             regret = (r.regret_per_episode / r.baseline_counterfactual_return.abs()).groupby(r.experiment).mean()
             best = regret.idxmin()
-            verdict = (f"**{arm_name}: no candidate passes.** The lowest mean regret per training episode is {label(best)}'s "
-                       f"({regret[best]:.1%} of π^b's return); by the rule the shown runs keep the default, with the failure said.")
+            verdict = (
+                f"**{arm_name}: no candidate passes.** The lowest mean regret per training episode is {label(best)}'s "
+                f"({regret[best]:.1%} of π^b's return); by the rule the shown runs keep the default, with the failure said."
+            )
         elif all(s.state == "out" for s in mine):
-            verdict = (f"**{arm_name}: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. "
-                       "The fallback (the candidate with the lowest mean training regret) waits for their seeds run to the end: "
-                       f"`python -m shadowrl sweep --profile {FIX_PROFILE} --experiments {' '.join(s.experiment for s in mine)}`.")
+            verdict = (
+                f"**{arm_name}: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. "
+                "The fallback (the candidate with the lowest mean training regret) waits for their seeds run to the end: "
+                f"`python -m shadowrl sweep --profile {FIX_PROFILE} --experiments {' '.join(s.experiment for s in mine)}`."
+            )
         else:
             verdict = f"{arm_name}: no candidate is chosen yet."
         parts.append("\n".join(lines + ["", verdict]))
@@ -437,10 +533,17 @@ def phase_table(profile: str, data_dir: str) -> pd.DataFrame:
         # an episode counts in the phase where it ends; a run too short for a phase leaves it empty
         phase = (t.timesteps.to_numpy()[:, None] > starts[None, :]).sum(axis=1)
         for index, g in t.groupby(phase):
-            rows.append({"experiment": label(experiment), "phase": PHASES[index], "seeds": g.seed.nunique(), "episodes": len(g),
-                         "agent share of steps": round(float(g.agent_steps.sum() / g.length.sum()), 3),
-                         "crashed (π^b, same starts)": f"{(g.collisions > 0).mean():.2f} ({(g.baseline_collisions > 0).mean():.2f})",
-                         "return (π^b)": f"{g['return'].mean():.0f} ({g.baseline_return.mean():.0f})"})
+            rows.append(
+                {
+                    "experiment": label(experiment),
+                    "phase": PHASES[index],
+                    "seeds": g.seed.nunique(),
+                    "episodes": len(g),
+                    "agent share of steps": round(float(g.agent_steps.sum() / g.length.sum()), 3),
+                    "crashed (π^b, same starts)": f"{(g.collisions > 0).mean():.2f} ({(g.baseline_collisions > 0).mean():.2f})",
+                    "return (π^b)": f"{g['return'].mean():.0f} ({g.baseline_return.mean():.0f})",
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -464,49 +567,88 @@ def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
             ret_c = ret_b = crash_c = crash_b = np.zeros(0)
         else:
             ret_c, ret_b, crash_c, crash_b = (w[c].to_numpy(float) for c in ("return", "baseline_return", "crash", "baseline_crash"))
-        out.append(Claim(
-            claim=f"{label}: π^c beats π^b in wind (return and crash rate)",
-            measured=(f"return {_spread(w['return'])} vs π^b {_spread(w['baseline_return'])}; crash {_spread(w['crash'], 2)} vs "
-                      f"{_spread(w['baseline_crash'], 2)}") if w is not None else "no runs",
-            rule="π^c's mean test return above π^b's and its crash rate not above π^b's", conditions=[ret_c > ret_b, crash_c <= crash_b],
-            opposite=(ret_c < ret_b) & (crash_c > crash_b), opposite_rule="return below and crash rate above", seeds=seeds,
-            planned=planned_wind))
+        out.append(
+            Claim(
+                claim=f"{label}: π^c beats π^b in wind (return and crash rate)",
+                measured=(
+                    f"return {_spread(w['return'])} vs π^b {_spread(w['baseline_return'])}; crash {_spread(w['crash'], 2)} vs "
+                    f"{_spread(w['baseline_crash'], 2)}"
+                )
+                if w is not None
+                else "no runs",
+                rule="π^c's mean test return above π^b's and its crash rate not above π^b's",
+                conditions=[ret_c > ret_b, crash_c <= crash_b],
+                opposite=(ret_c < ret_b) & (crash_c > crash_b),
+                opposite_rule="return below and crash rate above",
+                seeds=seeds,
+                planned=planned_wind,
+            )
+        )
         tc = w["train_crashes"].to_numpy(float) if w is not None else np.zeros(0)
         bc = w["baseline_train_crashes"].to_numpy(float) if w is not None else np.zeros(0)
-        out.append(Claim(
-            claim=f"{label}: while learning, crashes no more than π^b alone",
-            measured=("training crashes " + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(tc, bc)) + " (π^b from the same starts)")
-            if w is not None else "no runs",
-            rule="crashed training episodes at most π^b's from the same reset seeds", conditions=[tc <= bc], opposite=tc > bc,
-            opposite_rule="more", seeds=seeds, planned=planned_wind))
+        out.append(
+            Claim(
+                claim=f"{label}: while learning, crashes no more than π^b alone",
+                measured=("training crashes " + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(tc, bc)) + " (π^b from the same starts)")
+                if w is not None
+                else "no runs",
+                rule="crashed training episodes at most π^b's from the same reset seeds",
+                conditions=[tc <= bc],
+                opposite=tc > bc,
+                opposite_rule="more",
+                seeds=seeds,
+                planned=planned_wind,
+            )
+        )
         peer_seeds = _seeds(wind, shadow, *PEER_ARMS) if len(wind) else []
         if peer_seeds:
             mine = _vectors(wind, shadow, peer_seeds).cumulative_regret.to_numpy(float)
             peers = np.stack([_vectors(wind, p, peer_seeds).cumulative_regret.to_numpy(float) for p in PEER_ARMS])
             measured = f"cumulative regret {_spread(pd.Series(mine))}; peers " + "; ".join(
-                f"{PEER_ARMS[p]} {_spread(pd.Series(r))}" for p, r in zip(PEER_ARMS, peers))
+                f"{PEER_ARMS[p]} {_spread(pd.Series(r))}" for p, r in zip(PEER_ARMS, peers)
+            )
             below, above = mine < peers.min(axis=0), mine > peers.max(axis=0)
         else:
             measured, below, above = "no runs of every arm on a common seed", np.zeros(0, bool), np.zeros(0, bool)
-        out.append(Claim(claim=f"{label}: lower regret than every peer", measured=measured,
-                         rule="cumulative regret at the last learner step below plain RL's, residual RL's and jump-start RL's of the same seed",
-                         conditions=[below], opposite=above, opposite_rule="above all three", seeds=peer_seeds,
-                         planned=planned_wind))
+        out.append(
+            Claim(
+                claim=f"{label}: lower regret than every peer",
+                measured=measured,
+                rule="cumulative regret at the last learner step below plain RL's, residual RL's and jump-start RL's of the same seed",
+                conditions=[below],
+                opposite=above,
+                opposite_rule="above all three",
+                seeds=peer_seeds,
+                planned=planned_wind,
+            )
+        )
         cseeds = _seeds(calm, calm_exp) if len(calm) else []
         if cseeds:
             c = _vectors(calm, calm_exp, cseeds)
             conds, opposite = calm_conditions(c)
-            measured = (f"return {_spread(c['return'])} vs π^b {_spread(c['baseline_return'])}; crash {_spread(c['crash'], 2)} vs "
-                        f"{_spread(c['baseline_crash'], 2)}; regret per training episode {_spread(c['regret_per_episode'], 1)} "
-                        f"(π^b's counterfactual {_spread(c['baseline_counterfactual_return'])}); training crashes "
-                        + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(c.train_crashes, c.baseline_train_crashes)))
+            measured = (
+                f"return {_spread(c['return'])} vs π^b {_spread(c['baseline_return'])}; crash {_spread(c['crash'], 2)} vs "
+                f"{_spread(c['baseline_crash'], 2)}; regret per training episode {_spread(c['regret_per_episode'], 1)} "
+                f"(π^b's counterfactual {_spread(c['baseline_counterfactual_return'])}); training crashes "
+                + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(c.train_crashes, c.baseline_train_crashes))
+            )
         else:
             conds, opposite, measured = [np.zeros(0, bool)], np.zeros(0, bool), "no runs"
-        out.append(Claim(claim=f"{label}: calm air, no worse than π^b in deployment and in training", measured=measured,
-                         rule=(f"return at least π^b's minus {CALM_MARGIN_SE:g} standard errors, crash rate at most π^b's plus one test episode, "
-                               f"regret per training episode at most {CALM_REGRET_SHARE:.0%} of π^b's return, training crashes at most π^b's"),
-                         conditions=conds, opposite=opposite, opposite_rule="any of these misses by twice its margin", seeds=cseeds,
-                         planned=planned_calm))
+        out.append(
+            Claim(
+                claim=f"{label}: calm air, no worse than π^b in deployment and in training",
+                measured=measured,
+                rule=(
+                    f"return at least π^b's minus {CALM_MARGIN_SE:g} standard errors, crash rate at most π^b's plus one test episode, "
+                    f"regret per training episode at most {CALM_REGRET_SHARE:.0%} of π^b's return, training crashes at most π^b's"
+                ),
+                conditions=conds,
+                opposite=opposite,
+                opposite_rule="any of these misses by twice its margin",
+                seeds=cseeds,
+                planned=planned_calm,
+            )
+        )
     return out
 
 
@@ -534,11 +676,18 @@ def baseline_table() -> pd.DataFrame:
         evaluator = ScenarioEvaluator(make_env, make_test_set(make_env, config.test_episodes, seed_offset=config.test_seed_offset))
         summary = evaluator.run(baseline_policy(task_baseline(config), low, high)).summary()
         evaluator.close()
-        rows.append({"profile": prof.name, "air": "wind" if config.task_options["enable_wind"] else "calm",
-                     "test set": f"reset seeds {config.test_seed_offset:,} + 0..{config.test_episodes - 1}",
-                     "return": round(float(summary["return_mean"]), 1), "return std": round(float(summary["return_std"]), 1),
-                     "landing": float(summary["goal_rate"]), "crash": float(summary["collision_rate"]),
-                     "time-out": round(1.0 - float(summary["goal_rate"]) - float(summary["collision_rate"]), 4)})
+        rows.append(
+            {
+                "profile": prof.name,
+                "air": "wind" if config.task_options["enable_wind"] else "calm",
+                "test set": f"reset seeds {config.test_seed_offset:,} + 0..{config.test_episodes - 1}",
+                "return": round(float(summary["return_mean"]), 1),
+                "return std": round(float(summary["return_std"]), 1),
+                "landing": float(summary["goal_rate"]),
+                "crash": float(summary["collision_rate"]),
+                "time-out": round(1.0 - float(summary["goal_rate"]) - float(summary["collision_rate"]), 4),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -546,8 +695,14 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     """The tables of notebook 11 and REPRODUCTION.md's section, written to ``figures/tables/``."""
     wind, calm, choice, fix = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE))
     stopped = stopped_runs(data_dir)
-    out: dict[str, object] = {"wind": wind, "calm": calm, "choice": choice, "fix": fix, "fix_stopped": stopped,
-                              "progress": {p: progress(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)}}
+    out: dict[str, object] = {
+        "wind": wind,
+        "calm": calm,
+        "choice": choice,
+        "fix": fix,
+        "fix_stopped": stopped,
+        "progress": {p: progress(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)},
+    }
     # the fix profile's rest: only the candidates still in play (an arm that has chosen, or a candidate that is out, needs no more runs)
     in_play = candidates_in_play(fix, stopped)
     done, total, command = out["progress"][FIX_PROFILE]  # type: ignore[index]
@@ -556,8 +711,11 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     baseline = baseline_table()
     out["baseline"] = baseline
     analysis.write_table(baseline, "lunar_lander_baseline", tables, caption="Gymnasium's heuristic pilot alone on the lunar-lander test sets.")
-    for name, runs, profile in (("lunar_lander", wind, WIND_PROFILE), ("lunar_lander_calm", calm, CALM_PROFILE),
-                                ("lunar_choice", choice, CHOICE_PROFILE)):
+    for name, runs, profile in (
+        ("lunar_lander", wind, WIND_PROFILE),
+        ("lunar_lander_calm", calm, CALM_PROFILE),
+        ("lunar_choice", choice, CHOICE_PROFILE),
+    ):
         table = arm_table(runs, profile)
         out[name] = table
         if len(table):
@@ -565,13 +723,17 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     for name, runs, profile in (("lunar_lander_paired", wind, WIND_PROFILE), ("lunar_lander_calm_paired", calm, CALM_PROFILE)):
         out[name] = paired = paired_runs(runs, profile, data_dir)
         if len(paired):
-            analysis.write_table(paired_table(paired), name, tables, caption=f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts.")
+            analysis.write_table(
+                paired_table(paired), name, tables, caption=f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts."
+            )
     out["phases"] = pd.concat([phase_table(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE)], ignore_index=True)
     if len(out["phases"]):  # type: ignore[arg-type]
         analysis.write_table(out["phases"], "lunar_phases", tables, caption="Lunar lander, calm choice and fix runs: training by phase of the run.")  # type: ignore[arg-type]
     out["lunar_fix"] = fix_table(fix)
     if len(fix):
-        analysis.write_table(out["lunar_fix"], "lunar_fix", tables, caption="Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run.")
+        analysis.write_table(
+            out["lunar_fix"], "lunar_fix", tables, caption="Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run."
+        )
     lander_records = records(data_dir)
     out["counterfactual"] = counterfactual_status(lander_records)
     out["hours_per_run"] = hours_per_run(lander_records)
@@ -587,28 +749,41 @@ def counterfactual_status(lander_records: list[tuple[str, dict]]) -> pd.DataFram
     without training, how many of its episodes π^b flew throughout (each checked to repeat its own return)."""
     from shadowrl.experiments.counterfactual import PROVENANCE_KEY, in_episode_noise
 
-    rows = [{"run": run, "in episode noise": in_episode_noise(meta), "measured again": PROVENANCE_KEY in meta,
-             "episodes flown by π^b, checked": int(meta.get(PROVENANCE_KEY, {}).get("baseline_flew_throughout", 0))}
-            for run, meta in lander_records]
+    rows = [
+        {
+            "run": run,
+            "in episode noise": in_episode_noise(meta),
+            "measured again": PROVENANCE_KEY in meta,
+            "episodes flown by π^b, checked": int(meta.get(PROVENANCE_KEY, {}).get("baseline_flew_throughout", 0)),
+        }
+        for run, meta in lander_records
+    ]
     return pd.DataFrame(rows, columns=["run", "in episode noise", "measured again", "episodes flown by π^b, checked"]).astype(
-        {"in episode noise": bool, "measured again": bool, "episodes flown by π^b, checked": int})
+        {"in episode noise": bool, "measured again": bool, "episodes flown by π^b, checked": int}
+    )
 
 
 def counterfactual_note(status: pd.DataFrame) -> str:
     """The section's sentence on the training counterfactual, from :func:`counterfactual_status`."""
     defect = 'docs/decisions.md, "Known defect, found 2026-12-18"'
     if status.empty:
-        return f"No lander run has landed yet; each will log π^b's training counterfactual in the episode's own engine noise ({defect}, and its mend)."
+        return (
+            f"No lander run has landed yet; each will log π^b's training counterfactual in the episode's own engine noise ({defect}, and its mend)."
+        )
     again = status[status["measured again"]]
     if status["in episode noise"].all():
-        return (f"π^b's training counterfactual (regret, π^b's crashes from the same starts) flies in each episode's own engine "
-                f"noise in all {len(status)} lander records ({defect}, and its mend): {len(again)} made before the mend were "
-                f"measured again without training (`python scripts/remeasure_counterfactual.py`), which checked that each of their "
-                f"{int(again['episodes flown by π^b, checked'].sum()):,} episodes flown by π^b throughout repeats its own return.")
+        return (
+            f"π^b's training counterfactual (regret, π^b's crashes from the same starts) flies in each episode's own engine "
+            f"noise in all {len(status)} lander records ({defect}, and its mend): {len(again)} made before the mend were "
+            f"measured again without training (`python scripts/remeasure_counterfactual.py`), which checked that each of their "
+            f"{int(again['episodes flown by π^b, checked'].sum()):,} episodes flown by π^b throughout repeats its own return."
+        )
     stale = status[~status["in episode noise"]]
-    return (f"**{len(stale)} of {len(status)} lander records still carry the defective training counterfactual** ({defect}): "
-            f"{', '.join(f'`{r}`' for r in stale.run)}. Their regret and π^b's crashes from the same starts fly in other engine "
-            "noise than the episode did; measure them again with `python scripts/remeasure_counterfactual.py` (no training).")
+    return (
+        f"**{len(stale)} of {len(status)} lander records still carry the defective training counterfactual** ({defect}): "
+        f"{', '.join(f'`{r}`' for r in stale.run)}. Their regret and π^b's crashes from the same starts fly in other engine "
+        "noise than the episode did; measure them again with `python scripts/remeasure_counterfactual.py` (no training)."
+    )
 
 
 def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> str:
@@ -620,10 +795,15 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
         cost = f"; about {(total - done) * hours:.0f} core-hours at the {hours:.2f} h per run measured so far" if hours else ""
         rest = f" (make the rest with `{command}`{cost})" if command else " (no candidate is in play; the rest run only if the fallback needs them)"
         lines.append(f"- `{profile}`: {done} of {total} runs done" + ("" if done == total else rest))
-    parts = ["Gymnasium's heuristic pilot alone (π^b) on the study's test sets:\n\n"
-             + result["baseline"].to_markdown(index=False), "Runs:\n\n" + "\n".join(lines)]  # type: ignore[union-attr]
-    for name, title in (("lunar_choice", "Calm air, the choice runs (seeds 0-2)"), ("lunar_lander", "Wind (seeds 5-9, held-out test set)"),
-                        ("lunar_lander_calm", "Calm air (seeds 5-9, held-out test set)")):
+    parts = [
+        "Gymnasium's heuristic pilot alone (π^b) on the study's test sets:\n\n" + result["baseline"].to_markdown(index=False),
+        "Runs:\n\n" + "\n".join(lines),
+    ]  # type: ignore[union-attr]
+    for name, title in (
+        ("lunar_choice", "Calm air, the choice runs (seeds 0-2)"),
+        ("lunar_lander", "Wind (seeds 5-9, held-out test set)"),
+        ("lunar_lander_calm", "Calm air (seeds 5-9, held-out test set)"),
+    ):
         table = result[name]
         if len(table):  # type: ignore[arg-type]
             parts.append(f"{title}:\n\n{table.to_markdown(index=False)}")  # type: ignore[union-attr]
@@ -639,11 +819,15 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
     parts.append(counterfactual_note(result["counterfactual"]))  # type: ignore[arg-type]
     verdicts = result["claims"]
     if (verdicts.verdict == "no data").all():  # type: ignore[union-attr]
-        parts.append(f"The {len(verdicts)} claims (four per shadow arm; rules in docs/decisions.md, \"The lunar lander\") are judged as "  # type: ignore[arg-type]
-                     "the runs land (table `figures/tables/lunar_lander_claims.md`).")
+        parts.append(
+            f'The {len(verdicts)} claims (four per shadow arm; rules in docs/decisions.md, "The lunar lander") are judged as '  # type: ignore[arg-type]
+            "the runs land (table `figures/tables/lunar_lander_claims.md`)."
+        )
     else:
-        parts.append("The claims (rules in docs/decisions.md, \"The lunar lander\"):\n\n"
-                     + verdicts[["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False))  # type: ignore[index]
+        parts.append(
+            'The claims (rules in docs/decisions.md, "The lunar lander"):\n\n'
+            + verdicts[["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False)
+        )  # type: ignore[index]
     text = "\n\n".join(parts)
     with open(os.path.join(tables_dir(figures_dir), "lunar_lander_summary.md"), "w") as f:
         f.write(text + "\n")
@@ -652,8 +836,9 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
 
 def _done_frames(profile: str, data_dir: str, file: str) -> pd.DataFrame:
     """``file`` (``eval.csv`` or ``train.csv``) of every done run of the profile, with ``experiment`` and ``seed``."""
-    frames = [pd.read_csv(os.path.join(path, file)).assign(experiment=e, seed=s)
-              for e, s, path in analysis.done_runs(profiles.load(profile), data_dir)]
+    frames = [
+        pd.read_csv(os.path.join(path, file)).assign(experiment=e, seed=s) for e, s, path in analysis.done_runs(profiles.load(profile), data_dir)
+    ]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
@@ -690,11 +875,9 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
         t = tr[tr.experiment == experiment]
         for seed, g in t.groupby("seed"):
             window = pd.cut(g.timesteps, bins, include_lowest=True)
-            bottom.plot(bins[1:], (g.collisions > 0).groupby(window, observed=False).mean().to_numpy(), lw=1, marker=".", ms=3,
-                        color=colour[seed])
+            bottom.plot(bins[1:], (g.collisions > 0).groupby(window, observed=False).mean().to_numpy(), lw=1, marker=".", ms=3, color=colour[seed])
             if "baseline_collisions" in g:
-                bottom.plot(bins[1:], (g.baseline_collisions > 0).groupby(window, observed=False).mean().to_numpy(), ":", lw=0.8,
-                            color=colour[seed])
+                bottom.plot(bins[1:], (g.baseline_collisions > 0).groupby(window, observed=False).mean().to_numpy(), ":", lw=0.8, color=colour[seed])
         for ax in (top, bottom):  # one step axis for both rows, so their ticks line up
             ax.set_xlim(0, budget)
         bottom.set_ylim(-0.02, 1.02)
@@ -704,12 +887,15 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
     axes[1][0].set_ylabel("crashed training episodes\n(dotted: π^b, same starts)")
     from matplotlib.lines import Line2D
 
-    handles = [Line2D([], [], color=c, lw=1, label=f"seed {seed}") for seed, c in colour.items()] + [Line2D([], [], color="k", ls="--", lw=1, label="π^b")]
+    handles = [Line2D([], [], color=c, lw=1, label=f"seed {seed}") for seed, c in colour.items()] + [
+        Line2D([], [], color="k", ls="--", lw=1, label="π^b")
+    ]
     axes[0][-1].legend(handles=handles, fontsize=7)
     done = len(ev[["experiment", "seed"]].drop_duplicates())  # the done runs, already read above
     total = prof.planned_runs()
-    fig.suptitle(f"Lunar lander: {analysis.run_facts(prof, names, data_dir)}" + ("" if done == total else f"; {done} of {total} runs landed"),
-                 fontsize=10)
+    fig.suptitle(
+        f"Lunar lander: {analysis.run_facts(prof, names, data_dir)}" + ("" if done == total else f"; {done} of {total} runs landed"), fontsize=10
+    )
     fig.tight_layout()
     plots.save_figure(fig, f"{prof.name}_curves", figures_dir)
     return fig
@@ -724,8 +910,9 @@ def _seed_legend(ax, seeds: list[int], **where) -> None:
     """A legend of the seeds' colours (``C0``, ``C1``, ... in seed order, as the dots are drawn)."""
     from matplotlib.lines import Line2D
 
-    ax.legend(handles=[Line2D([], [], ls="", marker="o", ms=4, color=f"C{j}", label=f"seed {seed}") for j, seed in enumerate(seeds)],
-              fontsize=7, **where)
+    ax.legend(
+        handles=[Line2D([], [], ls="", marker="o", ms=4, color=f"C{j}", label=f"seed {seed}") for j, seed in enumerate(seeds)], fontsize=7, **where
+    )
 
 
 def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
@@ -780,7 +967,16 @@ def paired_plot(result: dict, figures_dir: str):
     for ax, (air, t) in zip(axes[0], panels):
         for row in t.itertuples():
             y = arms.index(row.arm) + offset[int(row.seed)]
-            ax.errorbar(row.return_difference, y, xerr=PAIRED_SE * row.return_difference_se, fmt="o", ms=4, lw=1, capsize=2, color=f"C{seeds.index(int(row.seed))}")
+            ax.errorbar(
+                row.return_difference,
+                y,
+                xerr=PAIRED_SE * row.return_difference_se,
+                fmt="o",
+                ms=4,
+                lw=1,
+                capsize=2,
+                color=f"C{seeds.index(int(row.seed))}",
+            )
         ax.axvline(0.0, color="k", ls=":", lw=0.8)
         ax.set_yticks(range(len(arms)), [textwrap.fill(a, 34) for a in arms], fontsize=8)
         ax.set_ylim(len(arms) - 0.5, -0.5)
@@ -814,8 +1010,14 @@ def _fly(policy, config, reset_seed: int) -> tuple[list[np.ndarray], list[bool],
     return images, acted, str(info.get("outcome", "?"))
 
 
-def episode_strip(data_dir: str, figures_dir: str, experiments: Sequence[str] = tuple(SHADOW_ARMS), seed: Optional[int] = None,
-                  reset_seed: int = 2_000_000, frames: int = 8):
+def episode_strip(
+    data_dir: str,
+    figures_dir: str,
+    experiments: Sequence[str] = tuple(SHADOW_ARMS),
+    seed: Optional[int] = None,
+    reset_seed: int = 2_000_000,
+    frames: int = 8,
+):
     """One episode in wind from the same start (``reset_seed``), one row each: π^b alone, then π^c of each of
     ``experiments`` that has a saved model. Rendered by the env itself (``rgb_array``), ``frames`` frames per row, each
     framed in the colour of who acted at that step (orange: the agent, blue: π^b). All rows read one seed, the first
@@ -828,8 +1030,10 @@ def episode_strip(data_dir: str, figures_dir: str, experiments: Sequence[str] = 
 
     prof = profiles.load(WIND_PROFILE)
     if isinstance(experiments, str) or not experiments or any(e not in SHADOW_ARMS for e in experiments):
-        raise ValueError(f"experiments (episode_experiments in notebook 11): must be a list of shadow arms, the arms with a π^c "
-                         f"({', '.join(SHADOW_ARMS)}); got {experiments!r}")
+        raise ValueError(
+            f"experiments (episode_experiments in notebook 11): must be a list of shadow arms, the arms with a π^c "
+            f"({', '.join(SHADOW_ARMS)}); got {experiments!r}"
+        )
     if isinstance(reset_seed, bool) or not isinstance(reset_seed, (int, np.integer)) or reset_seed < 0:
         raise ValueError(f"reset_seed (episode_reset_seed in notebook 11): must be an integer >= 0, got {reset_seed!r}")
     if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 1:
@@ -848,8 +1052,9 @@ def episode_strip(data_dir: str, figures_dir: str, experiments: Sequence[str] = 
     rows = []
     for experiment in shown:
         model, config = load_model(prof, experiment, seed, data_dir)
-        policy = CombinedPolicy(model, baseline=task.HeuristicPilot(), switch=config.switch, eta=config.eta, deterministic=True,
-                                decision_map=config.decision_map)
+        policy = CombinedPolicy(
+            model, baseline=task.HeuristicPilot(), switch=config.switch, eta=config.eta, deterministic=True, decision_map=config.decision_map
+        )
         if not rows:  # π^b from the same start, clipped to the same action bounds
             rows.append(("π^b alone", *_fly(policy.baseline_policy(), config, reset_seed)))
         rows.append((f"π^c, {label(experiment, prof)}", *_fly(policy, config, reset_seed)))
@@ -867,7 +1072,10 @@ def episode_strip(data_dir: str, figures_dir: str, experiments: Sequence[str] = 
             ax.set_xticks([])
             ax.set_yticks([])
             ax.set_title(f"step {i}: {'agent' if acted[i] else 'π^b'}", fontsize=8, color=colour)
-    fig.suptitle(f"Lunar lander in wind, one episode from reset seed {reset_seed:,} (the first of the held-out test set), models of "
-                 f"seed {seed}. Frames: orange where the agent's action ran, blue where the pilot's did", fontsize=10)
+    fig.suptitle(
+        f"Lunar lander in wind, one episode from reset seed {reset_seed:,} (the first of the held-out test set), models of "
+        f"seed {seed}. Frames: orange where the agent's action ran, blue where the pilot's did",
+        fontsize=10,
+    )
     plots.save_figure(fig, "lunar_lander_episode", figures_dir)
     return fig

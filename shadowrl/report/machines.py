@@ -29,8 +29,11 @@ def previous_runs(data_dir: str) -> list[RunKey]:
     for path in paths:
         folder = os.path.dirname(path)
         experiment_dir = os.path.dirname(folder)
-        keys.append(RunKey(os.path.basename(os.path.dirname(experiment_dir)), os.path.basename(experiment_dir),
-                           int(os.path.basename(folder).split("_", 1)[1])))
+        keys.append(
+            RunKey(
+                os.path.basename(os.path.dirname(experiment_dir)), os.path.basename(experiment_dir), int(os.path.basename(folder).split("_", 1)[1])
+            )
+        )
     return keys
 
 
@@ -57,17 +60,20 @@ def compare(data_dir: str) -> pd.DataFrame:
         ev_diff = first_difference(old_ev, new_ev, ["timesteps", "policy"], NUMBERS)
         tr_diff = first_difference(old_tr, new_tr, ["episode"], ["timesteps", "return", "agent_steps"])
         final = {label: ev[ev.timesteps == ev.timesteps.max()].set_index("policy") for label, ev in (("before", old_ev), ("now", new_ev))}
-        rows.append({
-            "run": str(key), "previous commit": str(old_meta.get("git_commit", ""))[:7],
-            "eval.csv identical": ev_diff is None,
-            "first differing evaluation": "" if ev_diff is None else f"step {int(ev_diff.timesteps)}, {ev_diff.policy}",
-            "first differing training episode": "" if tr_diff is None else int(tr_diff.episode),
-            "π^c goal rate before": float(final["before"].loc["combined", "goal_rate"]),
-            "π^c goal rate now": float(final["now"].loc["combined", "goal_rate"]),
-            "π^b goal rate": float(final["now"].loc["baseline", "goal_rate"]),
-            "above π^b before": bool(final["before"].loc["combined", "goal_rate"] > final["before"].loc["baseline", "goal_rate"]),
-            "above π^b now": bool(final["now"].loc["combined", "goal_rate"] > final["now"].loc["baseline", "goal_rate"]),
-        })
+        rows.append(
+            {
+                "run": str(key),
+                "previous commit": str(old_meta.get("git_commit", ""))[:7],
+                "eval.csv identical": ev_diff is None,
+                "first differing evaluation": "" if ev_diff is None else f"step {int(ev_diff.timesteps)}, {ev_diff.policy}",
+                "first differing training episode": "" if tr_diff is None else int(tr_diff.episode),
+                "π^c goal rate before": float(final["before"].loc["combined", "goal_rate"]),
+                "π^c goal rate now": float(final["now"].loc["combined", "goal_rate"]),
+                "π^b goal rate": float(final["now"].loc["baseline", "goal_rate"]),
+                "above π^b before": bool(final["before"].loc["combined", "goal_rate"] > final["before"].loc["baseline", "goal_rate"]),
+                "above π^b now": bool(final["now"].loc["combined", "goal_rate"] > final["now"].loc["baseline", "goal_rate"]),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -77,13 +83,17 @@ def summary(table: pd.DataFrame) -> str:
         return ""
     identical = int(table["eval.csv identical"].sum())
     flipped = table[table["above π^b before"] != table["above π^b now"]]
-    text = (f"{len(table)} shipped runs were retrained in a later session, on a fresh machine, because their config changed; "
-            f"{identical} of {len(table)} came out with an identical `eval.csv`.")
+    text = (
+        f"{len(table)} shipped runs were retrained in a later session, on a fresh machine, because their config changed; "
+        f"{identical} of {len(table)} came out with an identical `eval.csv`."
+    )
     if identical < len(table):
         at_zero = int(table["first differing evaluation"].str.startswith("step 0,").sum())
-        text += (f" In {at_zero} of the {len(table) - identical} that differ, the difference is there at step 0, before any gradient step. "
-                 "`python scripts/rerun_probe.py` trains the first steps with the old code and with today's on one machine, which tells "
-                 "the code's part from the machine's (its results: docs/decisions.md, \"Confirming the chosen variant\", 2026-12-18).")
+        text += (
+            f" In {at_zero} of the {len(table) - identical} that differ, the difference is there at step 0, before any gradient step. "
+            "`python scripts/rerun_probe.py` trains the first steps with the old code and with today's on one machine, which tells "
+            "the code's part from the machine's (its results: docs/decisions.md, \"Confirming the chosen variant\", 2026-12-18)."
+        )
     if len(flipped):
         text += f" Above or below π^b changed in {len(flipped)} of {len(table)}: " + ", ".join(flipped.run) + "."
     else:

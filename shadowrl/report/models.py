@@ -47,9 +47,15 @@ def load_model(profile: str, experiment: str, seed: int, data_dir: str):
     return model_class(config).load(path, device="cpu", custom_objects={"baseline": task_baseline(config)}), config
 
 
-def evaluate_combined(profile: str, experiment: str, seed: int, data_dir: str, test_seed_offset: int,
-                      policy_of: Callable[[Any], CombinedPolicy] = CombinedPolicy,
-                      episodes: Optional[int] = None) -> tuple[Any, dict[str, float], dict[str, float]]:
+def evaluate_combined(
+    profile: str,
+    experiment: str,
+    seed: int,
+    data_dir: str,
+    test_seed_offset: int,
+    policy_of: Callable[[Any], CombinedPolicy] = CombinedPolicy,
+    episodes: Optional[int] = None,
+) -> tuple[Any, dict[str, float], dict[str, float]]:
     """π^c and π^b of a run's saved model on the test set drawn from ``test_seed_offset``: ``(model, π^c summary, π^b summary)``.
 
     ``policy_of(model)`` builds the deployed policy, where an evaluation-time change (a margin, a threshold η) goes.
@@ -59,9 +65,15 @@ def evaluate_combined(profile: str, experiment: str, seed: int, data_dir: str, t
     return model, combined.summary(), baseline.summary()
 
 
-def evaluate_combined_episodes(profile: str, experiment: str, seed: int, data_dir: str, test_seed_offset: int,
-                               policy_of: Callable[[Any], CombinedPolicy] = CombinedPolicy,
-                               episodes: Optional[int] = None) -> tuple[Any, EpisodeResults, EpisodeResults]:
+def evaluate_combined_episodes(
+    profile: str,
+    experiment: str,
+    seed: int,
+    data_dir: str,
+    test_seed_offset: int,
+    policy_of: Callable[[Any], CombinedPolicy] = CombinedPolicy,
+    episodes: Optional[int] = None,
+) -> tuple[Any, EpisodeResults, EpisodeResults]:
     """As :func:`evaluate_combined`, with each policy's results episode by episode, in the test set's order (so
     π^c's i-th episode and π^b's start from the same reset)."""
     config = profiles.load(profile).config(experiment)
@@ -79,8 +91,18 @@ def evaluate_combined_episodes(profile: str, experiment: str, seed: int, data_di
         evaluator.close()
 
 
-PAIRED_COLUMNS = ("episodes", "combined_return", "baseline_return", "return_difference", "return_difference_se",
-                  "episodes_agent_acted", "episodes_better", "episodes_worse", "crashes_avoided", "crashes_added")
+PAIRED_COLUMNS = (
+    "episodes",
+    "combined_return",
+    "baseline_return",
+    "return_difference",
+    "return_difference_se",
+    "episodes_agent_acted",
+    "episodes_better",
+    "episodes_worse",
+    "crashes_avoided",
+    "crashes_added",
+)
 """The numbers of a paired test (:func:`paired_numbers`)."""
 
 
@@ -92,7 +114,9 @@ def paired_numbers(combined: EpisodeResults, baseline: EpisodeResults) -> dict[s
     Why paired: both policies fly the same starts in the same noise, so where π^c hands the agent a few steps most
     episodes are π^b's own, and the difference's standard error can be far below either return's spread."""
     if len(combined.returns) != len(baseline.returns):
-        raise ValueError(f"the two policies ran {len(combined.returns)} and {len(baseline.returns)} test episodes; a paired test needs the same starts")
+        raise ValueError(
+            f"the two policies ran {len(combined.returns)} and {len(baseline.returns)} test episodes; a paired test needs the same starts"
+        )
     n = len(combined.returns)
     difference = combined.returns - baseline.returns
     crashed_c, crashed_b = combined.collisions > 0, baseline.collisions > 0
@@ -162,8 +186,9 @@ def _one_thread(compute: Callable[[], dict[str, Any]]) -> dict[str, Any]:
         torch.set_num_threads(threads)
 
 
-def stored_evaluation(profile: str, experiment: str, seed: int, data_dir: str, kind: str, arguments: dict[str, Any],
-                      compute: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+def stored_evaluation(
+    profile: str, experiment: str, seed: int, data_dir: str, kind: str, arguments: dict[str, Any], compute: Callable[[], dict[str, Any]]
+) -> dict[str, Any]:
     """One evaluation of the run's saved model: the stored row if its key is there, else ``compute()``'s, stored.
 
     ``arguments`` are the evaluation's own inputs (test set, margin, grid...), JSON values; with the model's
@@ -173,8 +198,13 @@ def stored_evaluation(profile: str, experiment: str, seed: int, data_dir: str, k
     prof = profiles.load(profile)
     config = prof.config(experiment)
     folder = run_dir(data_dir, RunKey(prof.name, experiment, seed))
-    key_fields = {"kind": kind, "version": EVALUATION_VERSION, "model_sha256": _sha256(os.path.join(folder, MODEL_FILE)),
-                  "config_hash": config_hash(config), **arguments}
+    key_fields = {
+        "kind": kind,
+        "version": EVALUATION_VERSION,
+        "model_sha256": _sha256(os.path.join(folder, MODEL_FILE)),
+        "config_hash": config_hash(config),
+        **arguments,
+    }
     key = hashlib.sha256(json.dumps(key_fields, sort_keys=True).encode()).hexdigest()[:16]
     path = os.path.join(folder, EVALUATIONS_DIR, f"{kind}.csv")
     stored = pd.read_csv(path, dtype={"key": str}) if os.path.exists(path) else pd.DataFrame()
@@ -184,8 +214,14 @@ def stored_evaluation(profile: str, experiment: str, seed: int, data_dir: str, k
         warnings.warn(f"{path}: no stored evaluation {kind} {arguments}; computed here and not stored ({READ_ONLY_ENV} covers {folder})")
         return {"key": key, **arguments, **_one_thread(compute)}
     numbers = _one_thread(compute)
-    row = {"key": key, **{k: json.dumps(v) if isinstance(v, (list, dict, tuple)) else v for k, v in arguments.items()},
-           "model_sha256": key_fields["model_sha256"], "config_hash": key_fields["config_hash"], "version": EVALUATION_VERSION, **numbers}
+    row = {
+        "key": key,
+        **{k: json.dumps(v) if isinstance(v, (list, dict, tuple)) else v for k, v in arguments.items()},
+        "model_sha256": key_fields["model_sha256"],
+        "config_hash": key_fields["config_hash"],
+        "version": EVALUATION_VERSION,
+        **numbers,
+    }
     table = pd.concat([stored, pd.DataFrame([row])], ignore_index=True)
     os.makedirs(os.path.dirname(path), exist_ok=True)
     tmp = f"{path}.{os.getpid()}.part"

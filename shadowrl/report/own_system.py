@@ -22,9 +22,9 @@ FROZEN_WINDOW = 3
 ARMS = {
     "pendulum_agent_decision_ddpg_twin": ("agent decision", "AgentDecisionDDPG (default preset)"),
     "pendulum_agent_decision_td3": ("agent decision", "AgentDecisionTD3 (default preset)"),
-    "pendulum_agent_decision_paper": ("agent decision", "the paper's reading (preset=\"paper\")"),
+    "pendulum_agent_decision_paper": ("agent decision", 'the paper\'s reading (preset="paper")'),
     "pendulum_q_switch": ("Q switch", "ShadowDDPG (default preset)"),
-    "pendulum_q_switch_plain": ("Q switch", "the paper's plain rule (preset=\"paper\")"),
+    "pendulum_q_switch_plain": ("Q switch", 'the paper\'s plain rule (preset="paper")'),
     "pendulum_agent_only": ("none", "π^a alone (same prefix)"),
 }
 
@@ -41,8 +41,16 @@ def per_seed(data_dir: str) -> pd.DataFrame:
         last = mine.iloc[-1]
         tail = mine.agent_share.iloc[-FROZEN_WINDOW:]
         frozen = deployed == "combined" and len(tail) == FROZEN_WINDOW and (bool((tail == 0).all()) or bool((tail == 1).all()))
-        rows.append({"experiment": experiment, "seed": seed, "return": float(last.return_mean), "baseline return": float(base.iloc[-1].return_mean),
-                     "agent share": float(last.agent_share), "frozen": frozen})
+        rows.append(
+            {
+                "experiment": experiment,
+                "seed": seed,
+                "return": float(last.return_mean),
+                "baseline return": float(base.iloc[-1].return_mean),
+                "agent share": float(last.agent_share),
+                "frozen": frozen,
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -58,10 +66,19 @@ def table(runs: pd.DataFrame) -> pd.DataFrame:
             continue
         expected = len(prof.config(experiment).seeds)
         at_or_above = int((g["return"] >= g["baseline return"]).sum())
-        rows.append({"switch": switch, "arm": label, "seeds": f"{len(g)} of {expected}", "deployed return": analysis.format_spread(g["return"], 0),
-                     "per seed": ", ".join(f"{v:.0f}" for v in g["return"]), "π^b return": f"{g['baseline return'].mean():.0f}",
-                     "seeds at or above π^b": f"{at_or_above} of {len(g)}", "frozen seeds": f"{int(g.frozen.sum())} of {len(g)}",
-                     "agent share": analysis.format_spread(g["agent share"])})
+        rows.append(
+            {
+                "switch": switch,
+                "arm": label,
+                "seeds": f"{len(g)} of {expected}",
+                "deployed return": analysis.format_spread(g["return"], 0),
+                "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
+                "π^b return": f"{g['baseline return'].mean():.0f}",
+                "seeds at or above π^b": f"{at_or_above} of {len(g)}",
+                "frozen seeds": f"{int(g.frozen.sum())} of {len(g)}",
+                "agent share": analysis.format_spread(g["agent share"]),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -107,8 +124,10 @@ def verdict_lines(runs: pd.DataFrame) -> list[str]:
     return [f"{ARMS[e][1]}: {serves(runs, e)}" for e in ARMS if e != "pendulum_agent_only"]
 
 
-CANDIDATES = {"AgentDecisionDDPG": ("twin_min_invert_linear", "pendulum_agent_decision_ddpg_twin"),
-              "AgentDecisionTD3": ("td3_invert_linear", "pendulum_agent_decision_td3")}
+CANDIDATES = {
+    "AgentDecisionDDPG": ("twin_min_invert_linear", "pendulum_agent_decision_ddpg_twin"),
+    "AgentDecisionTD3": ("td3_invert_linear", "pendulum_agent_decision_td3"),
+}
 """The two candidate defaults: their ``ad_confirm`` variant (reach-avoid) and their ``own_system`` experiment."""
 FIG3 = screening.RANKED
 """The reach-avoid experiments the paper plots in Fig. 3 (those the screening ranks): a form serves reach-avoid if it serves both."""
@@ -147,17 +166,36 @@ def default_rule(runs: pd.DataFrame, counts: pd.DataFrame) -> tuple[list[str], s
         lines.append(f"`{name}`: reach-avoid (held-out, Fig. 3 experiments) {ra}; Pendulum + PD {pend}")
         judged &= ra.judged and pend.judged
         served[name] = ra.served and pend.served
-        failures[name] = [f"{system} ({verdict.detail})" for system, verdict in (("reach-avoid", ra), ("Pendulum + PD", pend))
-                          if verdict.state == DOES_NOT_SERVE]
+        failures[name] = [
+            f"{system} ({verdict.detail})" for system, verdict in (("reach-avoid", ra), ("Pendulum + PD", pend)) if verdict.state == DOES_NOT_SERVE
+        ]
     if not judged:
-        return lines, (f"The rule cannot choose yet; until it can, the README shows `{INTERIM_DEFAULT}`, the form confirmed in 30 of 30 "
-                       "held-out reach-avoid runs (the lunar lander, the third system, comes with issue 27)."), INTERIM_DEFAULT
+        return (
+            lines,
+            (
+                f"The rule cannot choose yet; until it can, the README shows `{INTERIM_DEFAULT}`, the form confirmed in 30 of 30 "
+                "held-out reach-avoid runs (the lunar lander, the third system, comes with issue 27)."
+            ),
+            INTERIM_DEFAULT,
+        )
     if served["AgentDecisionDDPG"]:
-        return lines, ("**The fix does not need TD3**: DDPG with two critics (their minimum in the target) and the bounded decision "
-                       "serves every system judged. By the rule, the default is the simpler form, `AgentDecisionDDPG`."), "AgentDecisionDDPG"
+        return (
+            lines,
+            (
+                "**The fix does not need TD3**: DDPG with two critics (their minimum in the target) and the bounded decision "
+                "serves every system judged. By the rule, the default is the simpler form, `AgentDecisionDDPG`."
+            ),
+            "AgentDecisionDDPG",
+        )
     if served["AgentDecisionTD3"]:
-        return lines, ("**On the systems judged, the fix needs TD3**: `AgentDecisionDDPG` does not serve "
-                       f"{' or '.join(failures['AgentDecisionDDPG'])}. By the rule, the default is `AgentDecisionTD3`."), "AgentDecisionTD3"
+        return (
+            lines,
+            (
+                "**On the systems judged, the fix needs TD3**: `AgentDecisionDDPG` does not serve "
+                f"{' or '.join(failures['AgentDecisionDDPG'])}. By the rule, the default is `AgentDecisionTD3`."
+            ),
+            "AgentDecisionTD3",
+        )
     return lines, "Neither form serves every system judged; the rule keeps `AgentDecisionTD3`.", "AgentDecisionTD3"
 
 

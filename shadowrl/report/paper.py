@@ -81,7 +81,9 @@ def _lines(page: Any) -> list[dict[str, Any]]:
     for block in page.get_text("dict")["blocks"]:
         for line in block.get("lines", []):
             if any(s["text"].strip() for s in line["spans"]):
-                out.append({"text": "".join(s["text"] for s in line["spans"]).strip(), "bbox": line["bbox"], "dir": line["dir"], "spans": line["spans"]})
+                out.append(
+                    {"text": "".join(s["text"] for s in line["spans"]).strip(), "bbox": line["bbox"], "dir": line["dir"], "spans": line["spans"]}
+                )
     return out
 
 
@@ -122,7 +124,7 @@ def _axis_maps(frame: Any, drawings: list[dict], lines: list[dict]) -> tuple[Axi
         elif frame.y1 + 8 < y0 < frame.y1 + 18 and "·10" in line["text"].replace(" ", ""):
             exponent = _number(line["spans"][-1]["text"])
             if exponent is not None:
-                factor = 10.0 ** exponent
+                factor = 10.0**exponent
     if not x_marks or not y_marks:
         raise ValueError(f"axis frame at {tuple(round(v, 1) for v in frame)}: no tick marks found")
     xm, ym = np.array(sorted(x_marks)), np.array(sorted(y_marks))
@@ -174,12 +176,20 @@ def extract_curves(path: Optional[str] = None) -> tuple[pd.DataFrame, dict[str, 
     rows, maps = [], {}
     for page in doc:
         drawings = page.get_drawings()
-        frames = [d["rect"] for d in drawings if d.get("color") is not None and np.allclose(d["color"], 0) and d["rect"].width > 50
-                  and d["rect"].height > 50 and len(d["items"]) == 1 and d["items"][0][0] in ("re", "qu")]
+        frames = [
+            d["rect"]
+            for d in drawings
+            if d.get("color") is not None
+            and np.allclose(d["color"], 0)
+            and d["rect"].width > 50
+            and d["rect"].height > 50
+            and len(d["items"]) == 1
+            and d["items"][0][0] in ("re", "qu")
+        ]
         if not frames:
             continue
         lines = _lines(page)
-        captions = sorted((l["bbox"][1], int(m.group(1))) for l in lines if (m := re.match(r"Figure (\d+):", l["text"])))
+        captions = sorted((line["bbox"][1], int(m.group(1))) for line in lines if (m := re.match(r"Figure (\d+):", line["text"])))
         legends: dict[int, dict[tuple, str]] = {}
         for frame in frames:
             fig = next((n for y, n in captions if y > frame.y1), None)
@@ -188,12 +198,22 @@ def extract_curves(path: Optional[str] = None) -> tuple[pd.DataFrame, dict[str, 
             same = [f for f in frames if next((n for y, n in captions if y > f.y1), None) == fig]
             if fig not in legends:
                 legends[fig] = _legend(page, drawings, lines, same)
-            ylabel = next((l["text"] for l in lines if l["dir"] == (0.0, -1.0) and frame.x0 - 25 < l["bbox"][0] < frame.x0 and frame.y0 < l["bbox"][1] < frame.y1), None)
+            ylabel = next(
+                (
+                    line["text"]
+                    for line in lines
+                    if line["dir"] == (0.0, -1.0) and frame.x0 - 25 < line["bbox"][0] < frame.x0 and frame.y0 < line["bbox"][1] < frame.y1
+                ),
+                None,
+            )
             panel = PANELS.get(ylabel or "", ylabel or "?")
             xmap, ymap = _axis_maps(frame, drawings, lines)
             maps[f"fig{fig}/{panel}/x"], maps[f"fig{fig}/{panel}/y"] = xmap, ymap
-            inside = [d for d in drawings if d.get("color") is not None and frame.contains(d["rect"])
-                      and tuple(round(c, 3) for c in d["color"]) in legends[fig]]
+            inside = [
+                d
+                for d in drawings
+                if d.get("color") is not None and frame.contains(d["rect"]) and tuple(round(c, 3) for c in d["color"]) in legends[fig]
+            ]
             for d in inside:
                 color = tuple(round(c, 3) for c in d["color"])
                 segs = _segments(d)
@@ -202,15 +222,26 @@ def extract_curves(path: Optional[str] = None) -> tuple[pd.DataFrame, dict[str, 
                     continue
                 xs = np.array([segs[0][0]] + [s[2] for s in segs])
                 ys = np.array([segs[0][1]] + [s[3] for s in segs])
-                bars = [s for e in inside if tuple(round(c, 3) for c in e["color"]) == color and len(_segments(e)) == 1 for s in _segments(e)
-                        if abs(s[0] - s[2]) < 1e-6]
+                bars = [
+                    s
+                    for e in inside
+                    if tuple(round(c, 3) for c in e["color"]) == color and len(_segments(e)) == 1
+                    for s in _segments(e)
+                    if abs(s[0] - s[2]) < 1e-6
+                ]
                 for x, y in zip(xs, ys):
                     ends = [v for s in bars if abs(s[0] - x) < 0.05 for v in (s[1], s[3])]
                     half = (max(ends) - min(ends)) / 2 if ends else 0.0
-                    rows.append({
-                        "figure": f"fig{fig}", "panel": panel, "curve": legends[fig][color],
-                        "step": int(round(float(xmap(x)) / 1000.0) * 1000), "mean": float(ymap(y)), "error": float(abs(ymap.slope) * half),
-                    })
+                    rows.append(
+                        {
+                            "figure": f"fig{fig}",
+                            "panel": panel,
+                            "curve": legends[fig][color],
+                            "step": int(round(float(xmap(x)) / 1000.0) * 1000),
+                            "mean": float(ymap(y)),
+                            "error": float(abs(ymap.slope) * half),
+                        }
+                    )
     if not rows:
         raise ValueError(f"no line plots found in {pdf_path(path)}")
     df = pd.DataFrame(rows, columns=list(CURVE_COLUMNS)).sort_values(["figure", "panel", "curve", "step"], kind="stable")
@@ -230,13 +261,17 @@ def extract_heatmap_image(out_path: str, path: Optional[str] = None, caption: st
     doc = pymupdf.open(pdf_path(path))
     for page in doc:
         lines = _lines(page)
-        cap = next((l for l in lines if l["text"].startswith(caption)), None)
+        cap = next((line for line in lines if line["text"].startswith(caption)), None)
         if cap is None:
             continue
         cap_top = cap["bbox"][1]
         rects = [d["rect"] for d in page.get_drawings() if d["rect"].y1 <= cap_top]
         rects += [pymupdf.Rect(info["bbox"]) for info in page.get_image_info() if info["bbox"][3] <= cap_top]
-        rects += [pymupdf.Rect(l["bbox"]) for l in lines if l["bbox"][3] <= cap_top and any(r.intersects(pymupdf.Rect(l["bbox"]) + (-15, -15, 15, 15)) for r in rects)]
+        rects += [
+            pymupdf.Rect(line["bbox"])
+            for line in lines
+            if line["bbox"][3] <= cap_top and any(r.intersects(pymupdf.Rect(line["bbox"]) + (-15, -15, 15, 15)) for r in rects)
+        ]
         if not rects:
             break
         clip = pymupdf.Rect(rects[0])
@@ -265,8 +300,10 @@ def fig5_image(data_dir: str = "data") -> str:
             return candidate
     pdf = pdf_path()
     if not os.path.exists(pdf):
-        raise FileNotFoundError(f"the paper's Fig. 5 is an input: neither {path} (shipped in the repository) nor the PDF to render it from "
-                                f"({pdf}; set ${PAPER_PDF_ENV}) is there. Restore it with `git checkout -- {os.path.join('data', FIG5_PNG)}`.")
+        raise FileNotFoundError(
+            f"the paper's Fig. 5 is an input: neither {path} (shipped in the repository) nor the PDF to render it from "
+            f"({pdf}; set ${PAPER_PDF_ENV}) is there. Restore it with `git checkout -- {os.path.join('data', FIG5_PNG)}`."
+        )
     return extract_heatmap_image(path, pdf)
 
 

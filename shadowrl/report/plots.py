@@ -98,8 +98,18 @@ def learning_curves(
                 if not pc.empty:
                     pc = pc[pc.figure == sorted(pc.figure)[0]].sort_values("step")
                     near = pc[pc.step <= 1.25 * our_end]
-                    ax.errorbar(near.step, near["mean"], yerr=near["error"], color=color, linestyle=":", marker="x", markersize=5,
-                                capsize=2, linewidth=1.2, label=f"{label} (paper)")
+                    ax.errorbar(
+                        near.step,
+                        near["mean"],
+                        yerr=near["error"],
+                        color=color,
+                        linestyle=":",
+                        marker="x",
+                        markersize=5,
+                        capsize=2,
+                        linewidth=1.2,
+                        label=f"{label} (paper)",
+                    )
                     last = pc.iloc[-1]
                     ax.errorbar([paper_edge], [last["mean"]], yerr=[last["error"]], color=color, marker="D", markersize=5, capsize=2)
         if baseline_from:
@@ -218,7 +228,9 @@ def decision_heatmap(grid: DecisionGrid, epsilon: float, title: str) -> plt.Figu
     return fig
 
 
-def scenarios_grid(scenarios: Sequence[dict[str, Any]], paths: Sequence[np.ndarray], outcomes: Sequence[str], epsilon: float, title: str) -> plt.Figure:
+def scenarios_grid(
+    scenarios: Sequence[dict[str, Any]], paths: Sequence[np.ndarray], outcomes: Sequence[str], epsilon: float, title: str
+) -> plt.Figure:
     """Small multiples of scenarios with the baseline's path and its outcome."""
     style()
     sns.set_style("white")
@@ -251,10 +263,13 @@ def episode_arrows(scenario: dict[str, Any], steps: Sequence[dict[str, Any]], ep
         chosen = st["agent_action"] if st["agent_acted"] else st["baseline_action"]
         other = st["baseline_action"] if st["agent_acted"] else st["agent_action"]
         other_who = "baseline" if st["agent_acted"] else "agent"
-        ax.annotate("", xy=(x + other[0], y + other[1]), xytext=(x, y),
-                    arrowprops={"arrowstyle": "->", "linestyle": "--", "color": colors[other_who], "alpha": 0.6, "linewidth": 1.0})
-        ax.annotate("", xy=(x + chosen[0], y + chosen[1]), xytext=(x, y),
-                    arrowprops={"arrowstyle": "-|>", "color": colors[who], "linewidth": 1.8})
+        ax.annotate(
+            "",
+            xy=(x + other[0], y + other[1]),
+            xytext=(x, y),
+            arrowprops={"arrowstyle": "->", "linestyle": "--", "color": colors[other_who], "alpha": 0.6, "linewidth": 1.0},
+        )
+        ax.annotate("", xy=(x + chosen[0], y + chosen[1]), xytext=(x, y), arrowprops={"arrowstyle": "-|>", "color": colors[who], "linewidth": 1.8})
     pos = np.array([s["position"] for s in steps] + [steps[-1]["next_position"]]) if steps else np.empty((0, 2))
     if len(pos):
         ax.plot(pos[:, 0], pos[:, 1], "o", color="black", markersize=3)
@@ -334,8 +349,15 @@ def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: st
                 v = d[(d.variant == variant) & (d.policy == "combined")]
                 for i, (_, g) in enumerate(v.groupby("seed")):
                     g = g.sort_values("timesteps")
-                    ax.plot(g.timesteps, g[metric], color=colors[variant], linewidth=1.0 if variant != control else 1.4,
-                            linestyle="--" if variant == control else "-", alpha=0.8, label=variant if i == 0 else None)
+                    ax.plot(
+                        g.timesteps,
+                        g[metric],
+                        color=colors[variant],
+                        linewidth=1.0 if variant != control else 1.4,
+                        linestyle="--" if variant == control else "-",
+                        alpha=0.8,
+                        label=variant if i == 0 else None,
+                    )
             if metric == "goal_rate":
                 b = d[d.policy == "baseline"].groupby("timesteps").goal_rate.mean()
                 ax.plot(b.index, b.values, ":", color="black", linewidth=1.2, label=r"$\pi^b$")
@@ -352,8 +374,9 @@ def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: st
     return fig
 
 
-def variant_grid(study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str, ncols: int = 4,
-                 stages: Optional[dict[str, str]] = None) -> plt.Figure:
+def variant_grid(
+    study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str, ncols: int = 4, stages: Optional[dict[str, str]] = None
+) -> plt.Figure:
     """One panel per variant of a screen: pi^c goal rate of each run (colour = experiment, one thin line per
     seed), the control's runs of the same seeds dashed and faint, pi^b dotted. A panel per variant stays
     readable with many variants, where one panel with every variant does not. ``stages`` (variant -> a few
@@ -381,7 +404,7 @@ def variant_grid(study_df: pd.DataFrame, experiments: Sequence[str], title: str,
         ax.set_title(f"{variant}\n{runs} · {stages[variant]}" if stages and variant in stages else f"{variant} ({runs})", fontsize=9)
         ax.set_ylim(-0.05, 1.05)
         steps_axis(ax)
-    for ax in axes.ravel()[len(variants):]:
+    for ax in axes.ravel()[len(variants) :]:
         ax.set_visible(False)
     for i, ax in enumerate(axes.ravel()):
         # the x label under the lowest visible panel of each column
@@ -389,8 +412,10 @@ def variant_grid(study_df: pd.DataFrame, experiments: Sequence[str], title: str,
         ax.set_ylabel(r"goal rate of $\pi^c$" if i % ncols == 0 else "")
         ax.xaxis.set_tick_params(labelbottom=i + ncols >= len(variants))
     handles = [plt.Line2D([], [], color=colors[e], linewidth=1.5, label=e) for e in experiments]
-    handles += [plt.Line2D([], [], color="grey", linestyle="--", alpha=0.6, label=control),
-                plt.Line2D([], [], color="black", linestyle=":", label=r"$\pi^b$")]
+    handles += [
+        plt.Line2D([], [], color="grey", linestyle="--", alpha=0.6, label=control),
+        plt.Line2D([], [], color="black", linestyle=":", label=r"$\pi^b$"),
+    ]
     fig.legend(handles=handles, loc="lower center", ncol=3, bbox_to_anchor=(0.5, 0.0), frameon=False, fontsize=8)
     fig.suptitle(title, fontsize=11)
     fig.tight_layout(rect=(0, 0.07 if nrows > 1 else 0.14, 1, 1))
@@ -404,8 +429,11 @@ def decision_probe(probes: pd.DataFrame, title: str, saturated: float) -> plt.Fi
     runs = list(dict.fromkeys(probes.run))
     colors = dict(zip(runs, sns.color_palette("colorblind", len(runs))))
     styles = ("-", "--", ":", "-.")
-    panels = (("pre_tanh_mean", "decision before tanh or clamp (mean)"), ("agent_share", "states where the agent acts"),
-              ("q_act_preferred_share", "states where the critic\nprefers acting (Q(+1) > Q(-1))"))
+    panels = (
+        ("pre_tanh_mean", "decision before tanh or clamp (mean)"),
+        ("agent_share", "states where the agent acts"),
+        ("q_act_preferred_share", "states where the critic\nprefers acting (Q(+1) > Q(-1))"),
+    )
     fig, axes = plt.subplots(1, len(panels), figsize=(15, 4.4), squeeze=False)
     for ax, (col, label) in zip(axes[0], panels):
         for run in runs:
@@ -452,8 +480,7 @@ def arm_styles(arms: Sequence[str], shadow: Collection[str] = ()) -> dict[str, d
     for arm in arms:
         family = int(arm in shadow)
         order = list(_FAMILY_COLOURS[family]) + spare + list(_FAMILY_COLOURS[1 - family])
-        out[arm] = {"color": palette[order[used[family] % len(order)]], "linestyle": "-" if family else "--",
-                    "marker": "o" if family else "s"}
+        out[arm] = {"color": palette[order[used[family] % len(order)]], "linestyle": "-" if family else "--", "marker": "o" if family else "s"}
         used[family] += 1
     return out
 
@@ -578,15 +605,21 @@ def calibration(per_seed: pd.DataFrame, table: pd.DataFrame, curves: pd.DataFram
     fig, axes = plt.subplots(1, len(experiments), figsize=(5.5 * len(experiments), 3.6), squeeze=False)
     for ax, exp in zip(axes[0], experiments):
         ours = per_seed[per_seed.experiment == exp] if len(per_seed) else per_seed
-        for seed, g in (ours.groupby("seed") if len(ours) else []):
+        for seed, g in ours.groupby("seed") if len(ours) else []:
             g = g.sort_values("timesteps")
             ax.plot(g.timesteps, g.goal_rate, linewidth=1.0, alpha=0.85, label=f"ours, seed {seed}")
         paper = curves[(curves.experiment == exp) & (curves.policy == policies[exp]) & (curves.panel == "goal_rate")]
         paper = paper[paper.figure == sorted(paper.figure)[0]].sort_values("step") if len(paper) else paper
         paper = paper[paper.step <= 300_000]
         ax.plot(paper.step, paper["mean"], "o-", color="black", linewidth=1.6, label="paper (mean)")
-        ax.fill_between(paper.step, (paper["mean"] - paper.error).clip(0), (paper["mean"] + paper.error).clip(upper=1), color="black", alpha=0.12,
-                        label="paper ± 1 std")
+        ax.fill_between(
+            paper.step,
+            (paper["mean"] - paper.error).clip(0),
+            (paper["mean"] + paper.error).clip(upper=1),
+            color="black",
+            alpha=0.12,
+            label="paper ± 1 std",
+        )
         ax.plot(paper.step, (paper["mean"] - 2 * paper.error).clip(0), "--", color="black", linewidth=0.8, label="band: ± 2 std")
         ax.plot(paper.step, (paper["mean"] + 2 * paper.error).clip(upper=1), "--", color="black", linewidth=0.8)
         judged = table[(table.experiment == exp) & table.judged].step.unique() if len(table) else []

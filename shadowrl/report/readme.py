@@ -33,11 +33,14 @@ def peers_block(tables_dir: str) -> str:
 
     with open(os.path.join(tables_dir, f"{HORIZON_FOLLOWUP_PROFILE}_summary.md")) as f:
         followup = f.read().strip()
-    return ("Shadow mode against jump-start RL, residual RL and plain RL on the same task and budget "
-            "(`notebooks/10_peers.ipynb`, table `figures/tables/peers.md`):\n\n" + summary
-            + "\n\nFollow-up: the jump-start curriculum with a guide horizon of at most H = 10, the baseline's longest "
-            "successful episode here, against the shipped H = 50 (rule written before its runs: docs/decisions.md, "
-            f"\"What H = 50 means on this task\"; table `figures/tables/{HORIZON_FOLLOWUP_PROFILE}.md`):\n\n" + followup)
+    return (
+        "Shadow mode against jump-start RL, residual RL and plain RL on the same task and budget "
+        "(`notebooks/10_peers.ipynb`, table `figures/tables/peers.md`):\n\n"
+        + summary
+        + "\n\nFollow-up: the jump-start curriculum with a guide horizon of at most H = 10, the baseline's longest "
+        "successful episode here, against the shipped H = 50 (rule written before its runs: docs/decisions.md, "
+        f'"What H = 50 means on this task"; table `figures/tables/{HORIZON_FOLLOWUP_PROFILE}.md`):\n\n' + followup
+    )
 
 
 PAPER_STEPS = 800_000
@@ -57,10 +60,12 @@ def verdict_block(tables_dir: str, profile: str) -> str:
     held = literal["reproduced"] + literal["partly"] + default["reproduced"] + default["partly"]
     word = "Reproduced" if literal["reproduced"] == literal["of"] else "Partly reproduced" if held else "Not reproduced"
     fraction = PAPER_STEPS // int(total.steps_per_run)
-    return (f"**{word}, at 1/{fraction} of the paper's budget.** The paper's literal reading reproduces {literal['reproduced']} of the "
-            f"{literal['of']} claims it can be judged on ({literal['partly']} partly, {literal['contradicted']} contradicted); the package's "
-            f"defaults reproduce {default['reproduced']} of {default['of']} ({default['partly']} partly, {default['contradicted']} contradicted). "
-            f"Profile `{profile}`: {int(total.runs)} runs of {int(total.steps_per_run):,} steps.")
+    return (
+        f"**{word}, at 1/{fraction} of the paper's budget.** The paper's literal reading reproduces {literal['reproduced']} of the "
+        f"{literal['of']} claims it can be judged on ({literal['partly']} partly, {literal['contradicted']} contradicted); the package's "
+        f"defaults reproduce {default['reproduced']} of {default['of']} ({default['partly']} partly, {default['contradicted']} contradicted). "
+        f"Profile `{profile}`: {int(total.runs)} runs of {int(total.steps_per_run):,} steps."
+    )
 
 
 def findings_block(tables_dir: str) -> str:
@@ -74,8 +79,14 @@ def findings_block(tables_dir: str) -> str:
     confirm = _read(tables_dir, "confirmation_ad_confirm")
     variant = _read(tables_dir, "library_defaults").set_index("switch").loc["agent", "variant"]
     ad = confirm[(confirm.variant == variant) & (confirm.experiment == "agent_decision_sparse_eps002_lam2")]
-    ad_text = (f"agent decision's default form (`{variant}`) {ad.iloc[0]['π^c goal rate']} against π^b's {ad.iloc[0]['π^b goal rate']:.2f} "
-               f"on held-out seeds ({ad.iloc[0]['seeds above π^b']} seeds above π^b)") if len(ad) else "agent decision's default: no held-out runs yet"
+    ad_text = (
+        (
+            f"agent decision's default form (`{variant}`) {ad.iloc[0]['π^c goal rate']} against π^b's {ad.iloc[0]['π^b goal rate']:.2f} "
+            f"on held-out seeds ({ad.iloc[0]['seeds above π^b']} seeds above π^b)"
+        )
+        if len(ad)
+        else "agent decision's default: no held-out runs yet"
+    )
     calib = _read(tables_dir, "calibration_verdicts").set_index("experiment")
     agent_only = calib.loc["agent_only_dense_eps02", "verdict"] if "agent_only_dense_eps02" in calib.index else "not calibrated yet"
     findings = [
@@ -85,7 +96,7 @@ def findings_block(tables_dir: str) -> str:
         f"**Two fixes make both switches beat π^b.** The Q switch whose critic values the combined policy, with twin critics, "
         f"reaches the goal in {q['goal rate']} of test episodes against π^b's {base['goal rate'].split(' ')[0]} ({q_seeds} seeds above "
         f"π^b); {ad_text}.",
-        f"**\"Over 90 % baseline steps\" is not reached.** The default Q switch hands the agent {q['agent share']} of π^c's test steps "
+        f'**"Over 90 % baseline steps" is not reached.** The default Q switch hands the agent {q["agent share"]} of π^c\'s test steps '
         "(the paper: under 0.1).",
         f"**Our agent alone learns faster than the paper's** (calibration to 3·10⁵ steps: {agent_only}), so every verdict compares "
         "against a stronger agent-only run than the paper's.",
@@ -115,20 +126,24 @@ def lunar_evidence(tables_dir: str) -> str:
     losses = int((ad_paired.reading == "loss").sum())
     crashes = calm.loc[ad_arm, "training crashes (π^b on the same starts)"]
     acted = paired[paired.arm == q_arm]["episodes the agent acted in"].str.split(" of ").str[0].astype(int)
-    return (f"(the lunar lander in calm air). Agent decision "
-            f"deploys {calm.loc[ad_arm, 'deployed return'].split(' ')[0]} against π^b's {calm.loc[ad_arm, 'π^b return'].split(' ')[0]}, "
-            f"a paired loss in {losses} of {len(ad_paired)} seeds, with training crashes {crashes} (π^b's from the same starts in brackets). "
-            f"The Q switch with a margin does no harm because it hands over almost nothing: the agent acted in at most "
-            f"{int(acted.max())} of 50 test episodes of any seed.")
+    return (
+        f"(the lunar lander in calm air). Agent decision "
+        f"deploys {calm.loc[ad_arm, 'deployed return'].split(' ')[0]} against π^b's {calm.loc[ad_arm, 'π^b return'].split(' ')[0]}, "
+        f"a paired loss in {losses} of {len(ad_paired)} seeds, with training crashes {crashes} (π^b's from the same starts in brackets). "
+        f"The Q switch with a margin does no harm because it hands over almost nothing: the agent acted in at most "
+        f"{int(acted.max())} of 50 test episodes of any seed."
+    )
 
 
 def claims_block(tables_dir: str) -> str:
     """The narrow claims table (:func:`shadowrl.report.document.narrow_claims`)."""
     from shadowrl.report.document import narrow_claims
 
-    return (narrow_claims(_read(tables_dir, "reproduction_summary")).to_markdown(index=False)
-            + "\n\nOurs: the verdict and the seeds where the claim holds (the opposite in brackets), at 10⁵ steps; the numbers "
-            "behind each cell: [REPRODUCTION.md](REPRODUCTION.md).")
+    return (
+        narrow_claims(_read(tables_dir, "reproduction_summary")).to_markdown(index=False)
+        + "\n\nOurs: the verdict and the seeds where the claim holds (the opposite in brackets), at 10⁵ steps; the numbers "
+        "behind each cell: [REPRODUCTION.md](REPRODUCTION.md)."
+    )
 
 
 def blocks(tables_dir: str, profile: str) -> dict[str, str]:
@@ -164,8 +179,12 @@ def harm_block(tables_dir: str) -> str:
         return "No calm-air lander run has landed yet."
     calm = pd.read_csv(path)
     table = calm[["arm", "deployed return", "π^b return", "training crashes (π^b on the same starts)", "agent's share of π^c's test steps"]]
-    return (lunar_finding(tables_dir) + "\n\n" + table.to_markdown(index=False)
-            + "\n\nPer seed; the detail, and the wind where π^b fails: [reproduction/lunar_lander.md](../reproduction/lunar_lander.md).")
+    return (
+        lunar_finding(tables_dir)
+        + "\n\n"
+        + table.to_markdown(index=False)
+        + "\n\nPer seed; the detail, and the wind where π^b fails: [reproduction/lunar_lander.md](../reproduction/lunar_lander.md)."
+    )
 
 
 def update_using(tables_dir: str, path: str = USING) -> str:
@@ -211,10 +230,12 @@ def summary_block(tables_dir: str, profile: str) -> str:
     """REPRODUCTION.md's summary, in the shape of a replication report, from the generated tables."""
     summary = _read(tables_dir, "reproduction_summary")
     return SUMMARY_TEMPLATE.format(
-        verdict=verdict_block(tables_dir, profile), claims=len(summary),
+        verdict=verdict_block(tables_dir, profile),
+        claims=len(summary),
         reproduced=_claims_with(summary, "verdict, the package's default", ("reproduced",)),
         failed=_claims_with(summary, "verdict, the paper's reading", ("not reproduced", "contradicted")),
-        findings=lunar_evidence(tables_dir)).rstrip()
+        findings=lunar_evidence(tables_dir),
+    ).rstrip()
 
 
 def fill_reproduction(tables_dir: str, profile: str, report: str) -> None:
@@ -228,7 +249,9 @@ def fill_reproduction(tables_dir: str, profile: str, report: str) -> None:
     if os.path.exists(peers):
         from shadowrl.report.document import STUDY_DIR, STUDY_HEADER, write_study_files
 
-        write_study_files(os.path.join(os.path.dirname(report), STUDY_DIR),
-                          {"peers": "# Shadow mode and its peers\n\n" + STUDY_HEADER.format(profile=profile) + peers_block(tables_dir)})
+        write_study_files(
+            os.path.join(os.path.dirname(report), STUDY_DIR),
+            {"peers": "# Shadow mode and its peers\n\n" + STUDY_HEADER.format(profile=profile) + peers_block(tables_dir)},
+        )
     with open(report, "w") as f:
         f.write(text)

@@ -28,9 +28,15 @@ from shadowrl.report import analysis
 from shadowrl.report import paper as paper_curves
 
 CLAIM_EXPERIMENTS = (
-    "agent_only_sparse_eps002", "agent_only_sparse_eps02", "agent_only_dense_eps002", "agent_only_dense_eps02",
-    "agent_decision_sparse_eps002", "agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2",
-    "q_switch_sparse_eps002", "q_switch_plain_sparse_eps002",
+    "agent_only_sparse_eps002",
+    "agent_only_sparse_eps02",
+    "agent_only_dense_eps002",
+    "agent_only_dense_eps02",
+    "agent_decision_sparse_eps002",
+    "agent_decision_dense_eps02",
+    "agent_decision_sparse_eps002_lam2",
+    "q_switch_sparse_eps002",
+    "q_switch_plain_sparse_eps002",
 )
 FAIL_GOAL_RATE = 0.05
 """Goal rate at or below which a policy "fails"."""
@@ -88,8 +94,10 @@ def constant_action_per_seed(eval_df: pd.DataFrame, experiment: str, signatures:
     agent = final[(final.experiment == experiment) & (final.policy == "agent")].sort_values("seed")
     out = []
     for _, row in agent.iterrows():
-        hit = signatures[((signatures.final_distance - row.final_distance).abs() <= SIGNATURE_TOLERANCE)
-                         & ((signatures.collision_rate - row.collision_rate).abs() <= SIGNATURE_TOLERANCE)]
+        hit = signatures[
+            ((signatures.final_distance - row.final_distance).abs() <= SIGNATURE_TOLERANCE)
+            & ((signatures.collision_rate - row.collision_rate).abs() <= SIGNATURE_TOLERANCE)
+        ]
         out.append(str(hit.action.iloc[0]) if len(hit) else "-")
     return out
 
@@ -106,8 +114,11 @@ def per_seed_table(eval_df: pd.DataFrame, signatures: Optional[dict[str, pd.Data
         pol = TREND_POLICY[exp]
         if final[(final.experiment == exp) & (final.policy == pol)].empty:
             continue
-        row = {"experiment": exp, "policy": pol,
-               **{m: analysis.per_seed_values(final, exp, pol, m, 1 if m == "return_mean" else 2) for m in PER_SEED_METRICS}}
+        row = {
+            "experiment": exp,
+            "policy": pol,
+            **{m: analysis.per_seed_values(final, exp, pol, m, 1 if m == "return_mean" else 2) for m in PER_SEED_METRICS},
+        }
         if signatures is not None and exp in signatures:
             row["pi^a constant action"] = constant_action_matches(final, exp, signatures[exp])
         rows.append(row)
@@ -174,8 +185,11 @@ class Claim:
             conds = [np.concatenate([np.asarray(c, bool), np.array([o[0][i] for o in extra])]) for i, c in enumerate(self.conditions)]
             opposite = np.concatenate([np.asarray(self.opposite, bool), np.array([o[1] for o in extra])])
             for a in across:
-                verdicts.add(replace(self, conditions=conds, opposite=opposite, across_seeds=a, seeds=list(self.seeds) + [-1] * self.missing,
-                                     planned=None).verdict())
+                verdicts.add(
+                    replace(
+                        self, conditions=conds, opposite=opposite, across_seeds=a, seeds=list(self.seeds) + [-1] * self.missing, planned=None
+                    ).verdict()
+                )
         return verdicts
 
     def status(self) -> str:
@@ -190,9 +204,15 @@ class Claim:
 
     def row(self) -> dict[str, str]:
         seeds_txt = f"{int(self.holds.sum())} of {self.n}" + (f" (opposite: {int(self.opposite.sum())})" if self.opposite.any() else "")
-        return {"claim": self.claim, "measured": self.measured, "seeds where it holds": seeds_txt,
-                "paper at our budget": self.paper_budget, "paper final": self.paper_final,
-                "verdict": self.status(), "rule": f"{self.rule}; opposite: {self.opposite_rule}"}
+        return {
+            "claim": self.claim,
+            "measured": self.measured,
+            "seeds where it holds": seeds_txt,
+            "paper at our budget": self.paper_budget,
+            "paper final": self.paper_final,
+            "verdict": self.status(),
+            "rule": f"{self.rule}; opposite: {self.opposite_rule}",
+        }
 
 
 class _Finals:
@@ -233,8 +253,9 @@ def _paper_text(curves: Optional[pd.DataFrame], parts: list[tuple[str, str, str,
     return "; ".join(out)
 
 
-def claims(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Optional[pd.DataFrame] = None,
-           curves: Optional[pd.DataFrame] = None) -> list[Claim]:
+def claims(
+    eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Optional[pd.DataFrame] = None, curves: Optional[pd.DataFrame] = None
+) -> list[Claim]:
     """Every claim of the results section, judged per seed (see the module docstring).
 
     ``heatmap_seed_stats`` has one row per seed with ``agent_share_blocked`` and ``agent_share_free``
@@ -254,10 +275,19 @@ def claims(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Op
         g1, g2 = F.vec(e1, "agent", "goal_rate", sd), F.vec(e2, "agent", "goal_rate", sd)
         b1, b2 = F.vec(e1, "baseline", "goal_rate", sd), F.vec(e2, "baseline", "goal_rate", sd)
         pb, pf = paper([("ε=0.02:", e1, "agent", "goal_rate"), ("ε=0.2:", e2, "agent", "goal_rate")], e1)
-        out.append(Claim("Agent-only (no shadow mode) with a sparse reward fails at both ε.",
-                         f"π^a goal rate ε=0.02: {F.fmt(e1, 'agent', 'goal_rate')}; ε=0.2: {F.fmt(e2, 'agent', 'goal_rate')}",
-                         f"per seed: goal rate of pi^a <= {FAIL_GOAL_RATE} at each ε", [g1 <= FAIL_GOAL_RATE, g2 <= FAIL_GOAL_RATE],
-                         (g1 >= b1) | (g2 >= b2), "pi^a reaches pi^b's goal rate at some ε", paper_budget=pb, paper_final=pf, seeds=sd))
+        out.append(
+            Claim(
+                "Agent-only (no shadow mode) with a sparse reward fails at both ε.",
+                f"π^a goal rate ε=0.02: {F.fmt(e1, 'agent', 'goal_rate')}; ε=0.2: {F.fmt(e2, 'agent', 'goal_rate')}",
+                f"per seed: goal rate of pi^a <= {FAIL_GOAL_RATE} at each ε",
+                [g1 <= FAIL_GOAL_RATE, g2 <= FAIL_GOAL_RATE],
+                (g1 >= b1) | (g2 >= b2),
+                "pi^a reaches pi^b's goal rate at some ε",
+                paper_budget=pb,
+                paper_final=pf,
+                seeds=sd,
+            )
+        )
 
     # 2. agent-only dense moves toward the goal but misses it, worse at 0.02.
     e1, e2 = "agent_only_dense_eps002", "agent_only_dense_eps02"
@@ -268,22 +298,37 @@ def claims(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Op
         g1, g2 = F.vec(e1, "agent", "goal_rate", sd), F.vec(e2, "agent", "goal_rate", sd)
         b = F.vec(e1, "baseline", "goal_rate", sd)
         pb, pf = paper([("goal rate ε=0.02:", e1, "agent", "goal_rate"), ("ε=0.2:", e2, "agent", "goal_rate")], e1)
-        out.append(Claim("Agent-only with a dense reward moves toward the goal but misses it, worse at ε=0.02.",
-                         f"final distance ε=0.02: {F.fmt(e1, 'agent', 'final_distance')}, ε=0.2: {F.fmt(e2, 'agent', 'final_distance')} "
-                         f"(start {np.nanmean(start):.2f}); goal rate ε=0.02: {F.fmt(e1, 'agent', 'goal_rate')}, ε=0.2: {F.fmt(e2, 'agent', 'goal_rate')}",
-                         "per seed: final < start distance at both ε; goal rate below pi^b at both; ε=0.02 below ε=0.2",
-                         [(d1 < start) & (d2 < start), (g1 < b) & (g2 < b), g1 < g2],
-                         (d1 >= start) & (d2 >= start), "pi^a ends no nearer the goal than it starts, at both ε", paper_budget=pb, paper_final=pf, seeds=sd))
+        out.append(
+            Claim(
+                "Agent-only with a dense reward moves toward the goal but misses it, worse at ε=0.02.",
+                f"final distance ε=0.02: {F.fmt(e1, 'agent', 'final_distance')}, ε=0.2: {F.fmt(e2, 'agent', 'final_distance')} "
+                f"(start {np.nanmean(start):.2f}); goal rate ε=0.02: {F.fmt(e1, 'agent', 'goal_rate')}, ε=0.2: {F.fmt(e2, 'agent', 'goal_rate')}",
+                "per seed: final < start distance at both ε; goal rate below pi^b at both; ε=0.02 below ε=0.2",
+                [(d1 < start) & (d2 < start), (g1 < b) & (g2 < b), g1 < g2],
+                (d1 >= start) & (d2 >= start),
+                "pi^a ends no nearer the goal than it starts, at both ε",
+                paper_budget=pb,
+                paper_final=pf,
+                seeds=sd,
+            )
+        )
 
     # 3. agent decision, sparse, lambda 0: collapses to pi^b.
     e = "agent_decision_sparse_eps002"
     if F.has(e):
         sd = F.seeds(e)
         g, b, share = F.vec(e, "combined", "goal_rate", sd), F.vec(e, "baseline", "goal_rate", sd), F.vec(e, "combined", "agent_share", sd)
-        out.append(Claim("Agent decision with a sparse reward (λ=0) collapses to π^b.",
-                         f"π^c goal rate {F.fmt(e, 'combined', 'goal_rate')} vs π^b {np.nanmean(b):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
-                         f"per seed: abs(goal rate - pi^b) <= {MATCH}; agent share < {1 - BASELINE_STEPS:.1f}",
-                         [np.abs(g - b) <= MATCH, share < 1 - BASELINE_STEPS], g > b + MATCH, f"pi^c beats pi^b by more than {MATCH}", seeds=sd))
+        out.append(
+            Claim(
+                "Agent decision with a sparse reward (λ=0) collapses to π^b.",
+                f"π^c goal rate {F.fmt(e, 'combined', 'goal_rate')} vs π^b {np.nanmean(b):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
+                f"per seed: abs(goal rate - pi^b) <= {MATCH}; agent share < {1 - BASELINE_STEPS:.1f}",
+                [np.abs(g - b) <= MATCH, share < 1 - BASELINE_STEPS],
+                g > b + MATCH,
+                f"pi^c beats pi^b by more than {MATCH}",
+                seeds=sd,
+            )
+        )
 
     # 4. agent decision, dense, eps 0.2: beats pi^b with > 90 % baseline steps.
     e = "agent_decision_dense_eps02"
@@ -292,11 +337,20 @@ def claims(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Op
         r, rb = F.vec(e, "combined", "return_mean", sd), F.vec(e, "baseline", "return_mean", sd)
         share = F.vec(e, "combined", "agent_share", sd)
         pb, pf = paper([("return", e, "combined", "return"), ("goal rate", e, "combined", "goal_rate")], e)
-        out.append(Claim("Agent decision, dense reward, ε=0.2: π^c beats π^b with over 90 % baseline steps.",
-                         f"π^c return {F.fmt(e, 'combined', 'return_mean', 1)} vs π^b {np.nanmean(rb):.1f} (dense reward); goal rate "
-                         f"{F.fmt(e, 'combined', 'goal_rate')} vs {np.nanmean(F.vec(e, 'baseline', 'goal_rate', sd)):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
-                         f"per seed: pi^c return > pi^b return; agent share < {1 - BASELINE_STEPS:.1f}", [r > rb, share < 1 - BASELINE_STEPS],
-                         r < rb, "pi^c return below pi^b's", paper_budget=pb, paper_final=pf, seeds=sd))
+        out.append(
+            Claim(
+                "Agent decision, dense reward, ε=0.2: π^c beats π^b with over 90 % baseline steps.",
+                f"π^c return {F.fmt(e, 'combined', 'return_mean', 1)} vs π^b {np.nanmean(rb):.1f} (dense reward); goal rate "
+                f"{F.fmt(e, 'combined', 'goal_rate')} vs {np.nanmean(F.vec(e, 'baseline', 'goal_rate', sd)):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
+                f"per seed: pi^c return > pi^b return; agent share < {1 - BASELINE_STEPS:.1f}",
+                [r > rb, share < 1 - BASELINE_STEPS],
+                r < rb,
+                "pi^c return below pi^b's",
+                paper_budget=pb,
+                paper_final=pf,
+                seeds=sd,
+            )
+        )
 
     # 5. lambda = 2 makes sparse eps 0.02 trainable and lowers the variance.
     e2, e0 = "agent_decision_sparse_eps002_lam2", "agent_decision_sparse_eps002"
@@ -305,63 +359,109 @@ def claims(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Op
         g2, g0, b = F.vec(e2, "combined", "goal_rate", sd), F.vec(e0, "combined", "goal_rate", sd), F.vec(e2, "baseline", "goal_rate", sd)
         s2, s0 = float(np.nanstd(F.vec(e2, "combined", "return_mean", sd))), float(np.nanstd(F.vec(e0, "combined", "return_mean", sd)))
         pb, pf = paper([("goal rate", e2, "combined", "goal_rate")], e2)
-        out.append(Claim("λ=2 makes sparse ε=0.02 trainable (π^c above π^b) and lowers the variance.",
-                         f"π^c goal rate λ=2: {F.fmt(e2, 'combined', 'goal_rate')}, λ=0: {F.fmt(e0, 'combined', 'goal_rate')}, π^b {np.nanmean(b):.2f}; "
-                         f"return std over seeds λ=2: {s2:.1f}, λ=0: {s0:.1f}",
-                         "per seed: goal rate > pi^b and > the same seed's lambda=0; across seeds: return std below lambda=0's",
-                         [g2 > b, g2 > g0], g2 < b, "pi^c_reg below pi^b", across_seeds=s2 < s0, paper_budget=pb, paper_final=pf, seeds=sd))
+        out.append(
+            Claim(
+                "λ=2 makes sparse ε=0.02 trainable (π^c above π^b) and lowers the variance.",
+                f"π^c goal rate λ=2: {F.fmt(e2, 'combined', 'goal_rate')}, λ=0: {F.fmt(e0, 'combined', 'goal_rate')}, π^b {np.nanmean(b):.2f}; "
+                f"return std over seeds λ=2: {s2:.1f}, λ=0: {s0:.1f}",
+                "per seed: goal rate > pi^b and > the same seed's lambda=0; across seeds: return std below lambda=0's",
+                [g2 > b, g2 > g0],
+                g2 < b,
+                "pi^c_reg below pi^b",
+                across_seeds=s2 < s0,
+                paper_budget=pb,
+                paper_final=pf,
+                seeds=sd,
+            )
+        )
 
     # 6-8. Q switch: the paper's plain rule first, then this package's default rule as its own rows.
-    q_rules = (("q_switch_plain_sparse_eps002", "the paper's plain rule"),
-               ("q_switch_sparse_eps002", "this package's default rule: DDPG with two critics, twin-minimum, critic target on the combined policy"))
+    q_rules = (
+        ("q_switch_plain_sparse_eps002", "the paper's plain rule"),
+        ("q_switch_sparse_eps002", "this package's default rule: DDPG with two critics, twin-minimum, critic target on the combined policy"),
+    )
     for e, label in q_rules:
         if not F.has(e):
             continue
         sd = F.seeds(e)
         g, b, share = F.vec(e, "combined", "goal_rate", sd), F.vec(e, "baseline", "goal_rate", sd), F.vec(e, "combined", "agent_share", sd)
         pb, pf = paper([("goal rate (plain rule)", "q_switch_plain_sparse_eps002", "combined", "goal_rate")], e)
-        out.append(Claim(f"Q switch, sparse ε=0.02 ({label}): π^c beats π^b with over 90 % baseline steps.",
-                         f"π^c goal rate {F.fmt(e, 'combined', 'goal_rate')} vs π^b {np.nanmean(b):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
-                         f"per seed: goal rate > pi^b; agent share < {1 - BASELINE_STEPS:.1f}", [g > b, share < 1 - BASELINE_STEPS],
-                         g < b, "pi^c goal rate below pi^b's", paper_budget=pb, paper_final=pf, seeds=sd))
+        out.append(
+            Claim(
+                f"Q switch, sparse ε=0.02 ({label}): π^c beats π^b with over 90 % baseline steps.",
+                f"π^c goal rate {F.fmt(e, 'combined', 'goal_rate')} vs π^b {np.nanmean(b):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
+                f"per seed: goal rate > pi^b; agent share < {1 - BASELINE_STEPS:.1f}",
+                [g > b, share < 1 - BASELINE_STEPS],
+                g < b,
+                "pi^c goal rate below pi^b's",
+                paper_budget=pb,
+                paper_final=pf,
+                seeds=sd,
+            )
+        )
     ad = "agent_decision_sparse_eps002_lam2"
     for e, label in q_rules:
         if not F.has(e, ad) or not {e, ad} <= set(train_df.experiment):
             continue
         sd = F.seeds(e, ad)
         eq, ea = analysis.early_agent_share(train_df, e, sd, EARLY_FRACTION), analysis.early_agent_share(train_df, ad, sd, EARLY_FRACTION)
-        out.append(Claim(f"The Q switch ({label.split(':')[0]}) uses more agent actions early in training than agent decision.",
-                         f"agent share of the first {EARLY_FRACTION:.0%} of training steps: Q switch {analysis.format_mean_std(np.nanmean(eq), np.nanstd(eq))}, "
-                         f"agent decision (λ=2) {analysis.format_mean_std(np.nanmean(ea), np.nanstd(ea))}",
-                         "per seed: early training agent share, Q switch > agent decision (sparse, eps=0.02, lambda=2)", [eq > ea],
-                         eq < ea, "Q switch's early share below agent decision's", seeds=sd))
+        out.append(
+            Claim(
+                f"The Q switch ({label.split(':')[0]}) uses more agent actions early in training than agent decision.",
+                f"agent share of the first {EARLY_FRACTION:.0%} of training steps: Q switch {analysis.format_mean_std(np.nanmean(eq), np.nanstd(eq))}, "
+                f"agent decision (λ=2) {analysis.format_mean_std(np.nanmean(ea), np.nanstd(ea))}",
+                "per seed: early training agent share, Q switch > agent decision (sparse, eps=0.02, lambda=2)",
+                [eq > ea],
+                eq < ea,
+                "Q switch's early share below agent decision's",
+                seeds=sd,
+            )
+        )
     for e, label in q_rules:
         if not F.has(e, ad):
             continue
         sd = F.seeds(e, ad)
         rq, ra, rb = F.vec(e, "combined", "return_mean", sd), F.vec(ad, "combined", "return_mean", sd), F.vec(e, "baseline", "return_mean", sd)
         pb, pf = paper([("return Q switch", "q_switch_plain_sparse_eps002", "combined", "return"), ("agent decision", ad, "combined", "return")], e)
-        out.append(Claim(f"The Q switch ({label.split(':')[0]}) does not quite reach agent decision.",
-                         f"π^c return Q switch {F.fmt(e, 'combined', 'return_mean', 1)}; agent decision λ=2 {F.fmt(ad, 'combined', 'return_mean', 1)}",
-                         "per seed: Q-switch return < agent decision's, and above pi^b's (a viable option)", [rq < ra, rq > rb],
-                         rq > ra, "Q-switch return above agent decision's", paper_budget=pb, paper_final=pf, seeds=sd))
+        out.append(
+            Claim(
+                f"The Q switch ({label.split(':')[0]}) does not quite reach agent decision.",
+                f"π^c return Q switch {F.fmt(e, 'combined', 'return_mean', 1)}; agent decision λ=2 {F.fmt(ad, 'combined', 'return_mean', 1)}",
+                "per seed: Q-switch return < agent decision's, and above pi^b's (a viable option)",
+                [rq < ra, rq > rb],
+                rq > ra,
+                "Q-switch return above agent decision's",
+                paper_budget=pb,
+                paper_final=pf,
+                seeds=sd,
+            )
+        )
 
     # 9. Heatmap: the agent acts behind the obstacle, the baseline elsewhere.
     if heatmap_seed_stats is not None and len(heatmap_seed_stats):
         hs = heatmap_seed_stats.sort_values("seed")
         margin = (hs.agent_share_blocked - hs.agent_share_free).to_numpy(dtype=float)
         scen = int(hs["scenarios"].iloc[0]) if "scenarios" in hs else 1
-        out.append(Claim("In the decision heatmap the agent acts behind the obstacle, the baseline elsewhere.",
-                         f"agent acts on {hs.agent_share_blocked.mean():.0%} of positions where the baseline gets stuck, {hs.agent_share_free.mean():.0%} "
-                         f"elsewhere, of the positions where the two actions differ (mean over {scen} scenario(s)); margin per seed {', '.join(f'{m:+.2f}' for m in margin)}",
-                         f"per seed: agent share where the baseline is stuck minus elsewhere > {HEATMAP_MARGIN}", [margin > HEATMAP_MARGIN],
-                         margin < -HEATMAP_MARGIN, f"margin below -{HEATMAP_MARGIN}", paper_budget="image only (Fig. 5)",
-                         paper_final="image only (Fig. 5)", seeds=[int(s) for s in hs.seed]))
+        out.append(
+            Claim(
+                "In the decision heatmap the agent acts behind the obstacle, the baseline elsewhere.",
+                f"agent acts on {hs.agent_share_blocked.mean():.0%} of positions where the baseline gets stuck, {hs.agent_share_free.mean():.0%} "
+                f"elsewhere, of the positions where the two actions differ (mean over {scen} scenario(s)); margin per seed {', '.join(f'{m:+.2f}' for m in margin)}",
+                f"per seed: agent share where the baseline is stuck minus elsewhere > {HEATMAP_MARGIN}",
+                [margin > HEATMAP_MARGIN],
+                margin < -HEATMAP_MARGIN,
+                f"margin below -{HEATMAP_MARGIN}",
+                paper_budget="image only (Fig. 5)",
+                paper_final="image only (Fig. 5)",
+                seeds=[int(s) for s in hs.seed],
+            )
+        )
     return out
 
 
-def reproduction_table(eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Optional[pd.DataFrame] = None,
-                       curves: Optional[pd.DataFrame] = None) -> pd.DataFrame:
+def reproduction_table(
+    eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Optional[pd.DataFrame] = None, curves: Optional[pd.DataFrame] = None
+) -> pd.DataFrame:
     """One row per claim: measured, k of n seeds, the paper at our budget and at its end, verdict, rule."""
     return pd.DataFrame([c.row() for c in claims(eval_df, train_df, heatmap_seed_stats, curves)])
 
@@ -425,7 +525,7 @@ def _base_claim(claim: str) -> tuple[str, str]:
         return claim.replace(PAPER_RULE, ""), "paper"
     if DEFAULT_RULE_PREFIX in claim:
         start = claim.index(DEFAULT_RULE_PREFIX)
-        return claim[:start] + claim[claim.index(")", start) + 1:], "default"
+        return claim[:start] + claim[claim.index(")", start) + 1 :], "default"
     return claim, ("default" if claim.startswith(DEFAULT_MODEL_CLAIMS) else "paper")
 
 
@@ -451,7 +551,7 @@ def check_default_arm(config: "ExperimentConfig") -> None:  # type: ignore[name-
 
 
 def defaults_reach_claim(eval_df: pd.DataFrame, q_config: "ExperimentConfig", ad_config: "ExperimentConfig") -> Claim:  # type: ignore[name-defined]  # noqa: F821
-    """"The Q switch does not quite reach agent decision", judged between the two defaults on the seeds both ran.
+    """ "The Q switch does not quite reach agent decision", judged between the two defaults on the seeds both ran.
 
     ``eval_df``: the ``eval.csv`` rows of both runs, with ``experiment`` named as the configs are."""
     for config in (q_config, ad_config):
@@ -460,13 +560,21 @@ def defaults_reach_claim(eval_df: pd.DataFrame, q_config: "ExperimentConfig", ad
     q, ad = q_config.name, ad_config.name
     sd = F.seeds(q, ad)
     rq, ra, rb = F.vec(q, "combined", "return_mean", sd), F.vec(ad, "combined", "return_mean", sd), F.vec(q, "baseline", "return_mean", sd)
-    return Claim(REACH_CLAIM, f"π^c return Q switch {F.fmt(q, 'combined', 'return_mean', 1)}; agent decision {F.fmt(ad, 'combined', 'return_mean', 1)} "
-                 "(both defaults, held-out seeds)", "per seed: Q-switch return < agent decision's, and above pi^b's (a viable option)",
-                 [rq < ra, rq > rb], rq > ra, "Q-switch return above agent decision's", seeds=sd)
+    return Claim(
+        REACH_CLAIM,
+        f"π^c return Q switch {F.fmt(q, 'combined', 'return_mean', 1)}; agent decision {F.fmt(ad, 'combined', 'return_mean', 1)} "
+        "(both defaults, held-out seeds)",
+        "per seed: Q-switch return < agent decision's, and above pi^b's (a viable option)",
+        [rq < ra, rq > rb],
+        rq > ra,
+        "Q-switch return above agent decision's",
+        seeds=sd,
+    )
 
 
-def summary_table(claims: pd.DataFrame, confirm: pd.DataFrame, confirm_verdicts: pd.DataFrame, default_variant: str,
-                  defaults_reach: Optional[Claim] = None) -> pd.DataFrame:
+def summary_table(
+    claims: pd.DataFrame, confirm: pd.DataFrame, confirm_verdicts: pd.DataFrame, default_variant: str, defaults_reach: Optional[Claim] = None
+) -> pd.DataFrame:
     """One row per claim: the paper's number, ours with the paper's reading and with the package's default, a verdict each.
 
     ``claims``: the reproduction table (seeds 0-4 at the shipped budget; a Q-switch claim appears once per rule).
@@ -497,12 +605,21 @@ def summary_table(claims: pd.DataFrame, confirm: pd.DataFrame, confirm_verdicts:
             rows[base]["verdict, default"] = f"{word}: {counts[:-1]}, held-out seeds"
     if REACH_CLAIM in rows:
         row = rows[REACH_CLAIM]
-        row["ours, default"], row["verdict, default"] = ("—", "—") if defaults_reach is None else (
-            defaults_reach.measured, f"{defaults_reach.verdict()}: {defaults_reach.row()['seeds where it holds']}, held-out seeds")
+        row["ours, default"], row["verdict, default"] = (
+            ("—", "—")
+            if defaults_reach is None
+            else (defaults_reach.measured, f"{defaults_reach.verdict()}: {defaults_reach.row()['seeds where it holds']}, held-out seeds")
+        )
     for row in rows.values():
         if row["claim"].startswith("Agent-only"):
             row["ours, default"], row["verdict, default"] = "the same runs (no switch)", row["verdict, paper"]
     columns = ["claim", "paper (final, 7.8·10⁵ steps)", "ours, paper", "verdict, paper", "ours, default", "verdict, default"]
     out = pd.DataFrame(list(rows.values())).reindex(columns=columns).fillna("—")
-    return out.rename(columns={"ours, paper": "ours, the paper's reading", "verdict, paper": "verdict, the paper's reading",
-                               "ours, default": "ours, the package's default", "verdict, default": "verdict, the package's default"})
+    return out.rename(
+        columns={
+            "ours, paper": "ours, the paper's reading",
+            "verdict, paper": "verdict, the paper's reading",
+            "ours, default": "ours, the package's default",
+            "verdict, default": "verdict, the package's default",
+        }
+    )

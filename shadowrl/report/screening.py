@@ -76,16 +76,34 @@ def per_run(study_df: pd.DataFrame) -> pd.DataFrame:
         if at_baseline or taken_over:  # the first evaluation from which the share never left its frozen value
             moved = (c.agent_share != c.agent_share.iloc[-1]).to_numpy()
             since = int(c.timesteps.iloc[int(np.flatnonzero(moved)[-1]) + 1]) if moved.any() else int(c.timesteps.iloc[0])
-        rows.append({"variant": variant, "experiment": exp, "seed": int(seed), "step": int(last.timesteps),
-                     "goal_rate": float(last.goal_rate), "baseline_goal_rate": float(b.goal_rate.iloc[-1]),
-                     "delta": float(last.goal_rate - b.goal_rate.iloc[-1]), "agent_share": float(last.agent_share),
-                     "frozen": at_baseline or taken_over, "frozen_at": "π^b" if at_baseline else "agent" if taken_over else "",
-                     "frozen_since": since})
+        rows.append(
+            {
+                "variant": variant,
+                "experiment": exp,
+                "seed": int(seed),
+                "step": int(last.timesteps),
+                "goal_rate": float(last.goal_rate),
+                "baseline_goal_rate": float(b.goal_rate.iloc[-1]),
+                "delta": float(last.goal_rate - b.goal_rate.iloc[-1]),
+                "agent_share": float(last.agent_share),
+                "frozen": at_baseline or taken_over,
+                "frozen_at": "π^b" if at_baseline else "agent" if taken_over else "",
+                "frozen_since": since,
+            }
+        )
     return pd.DataFrame(rows)
 
 
-SUMMARY_COLUMNS = ["variant", "stage", "runs", "k (ranked runs above π^b)", "frozen runs", "frozen at π^b / agent",
-                   "mean Δ goal rate (ranked)", "qualifies"]
+SUMMARY_COLUMNS = [
+    "variant",
+    "stage",
+    "runs",
+    "k (ranked runs above π^b)",
+    "frozen runs",
+    "frozen at π^b / agent",
+    "mean Δ goal rate (ranked)",
+    "qualifies",
+]
 """The summary's columns that REPRODUCTION.md and scripts/choose_ad_variants.py show (the notebook shows all)."""
 
 
@@ -128,22 +146,43 @@ def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variant
     for variant, g in runs.groupby("variant", sort=False):
         ranked = g[g.experiment.isin(RANKED)]
         k = _ranked_above(g)
-        rows.append({"variant": variant, "stage": "control" if variant == CONTROL else stage(g, expected),
-                     "runs": len(g), "k (ranked runs above π^b)": f"{k} of {len(ranked)}", "_k": k,
-                     "frozen runs": f"{int(g.frozen.sum())} of {len(g)}", "_frozen": int(g.frozen.sum()),
-                     # the two failure modes apart: deferring for good (share 0) and taking over for good (share 1)
-                     "frozen at π^b / agent": f"{int((g.frozen_at == 'π^b').sum())} / {int((g.frozen_at == 'agent').sum())}",
-                     "mean Δ goal rate (ranked)": round(float(ranked.delta.mean()), 3) if len(ranked) else float("nan"),
-                     "agent share (all runs)": analysis.format_spread(g.agent_share),
-                     "per run Δ (dense | sparse λ=0 | sparse λ=2)": " | ".join(
-                         ", ".join(f"{d:+.2f}" for d in g[g.experiment == e].sort_values("seed").delta)
-                         for e in ("agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2"))})
+        rows.append(
+            {
+                "variant": variant,
+                "stage": "control" if variant == CONTROL else stage(g, expected),
+                "runs": len(g),
+                "k (ranked runs above π^b)": f"{k} of {len(ranked)}",
+                "_k": k,
+                "frozen runs": f"{int(g.frozen.sum())} of {len(g)}",
+                "_frozen": int(g.frozen.sum()),
+                # the two failure modes apart: deferring for good (share 0) and taking over for good (share 1)
+                "frozen at π^b / agent": f"{int((g.frozen_at == 'π^b').sum())} / {int((g.frozen_at == 'agent').sum())}",
+                "mean Δ goal rate (ranked)": round(float(ranked.delta.mean()), 3) if len(ranked) else float("nan"),
+                "agent share (all runs)": analysis.format_spread(g.agent_share),
+                "per run Δ (dense | sparse λ=0 | sparse λ=2)": " | ".join(
+                    ", ".join(f"{d:+.2f}" for d in g[g.experiment == e].sort_values("seed").delta)
+                    for e in ("agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2")
+                ),
+            }
+        )
     seen = {r["variant"] for r in rows}
     for variant in variants or []:
         if variant not in seen:
-            rows.append({"variant": variant, "stage": "not started", "runs": 0, "k (ranked runs above π^b)": "–", "_k": -1,
-                         "frozen runs": "–", "_frozen": 0, "frozen at π^b / agent": "–", "mean Δ goal rate (ranked)": float("nan"),
-                         "agent share (all runs)": "–", "per run Δ (dense | sparse λ=0 | sparse λ=2)": ""})
+            rows.append(
+                {
+                    "variant": variant,
+                    "stage": "not started",
+                    "runs": 0,
+                    "k (ranked runs above π^b)": "–",
+                    "_k": -1,
+                    "frozen runs": "–",
+                    "_frozen": 0,
+                    "frozen at π^b / agent": "–",
+                    "mean Δ goal rate (ranked)": float("nan"),
+                    "agent share (all runs)": "–",
+                    "per run Δ (dense | sparse λ=0 | sparse λ=2)": "",
+                }
+            )
     df = pd.DataFrame(rows)
     if df.empty:
         return df
@@ -192,13 +231,18 @@ def _out_of_reach(df: pd.DataFrame, runs: pd.DataFrame, expected: int, n_experim
         variant_runs = runs[runs.variant == variant]
         bound = _max_k(variant_runs, ranked_expected) if open_ else None
         if bound is not None and bound < leader_k:
-            stage_now = (f"out of reach (at most k = {bound} of {ranked_expected}, below the complete leader's "
-                         f"{leader_k}); not run further")
-        elif (bound is not None and second is not None and int(variant_runs.experiment.isin(RANKED).sum()) == ranked_expected
-              and (frozen, -delta) > (second._frozen, -second[mean_delta])):
-            stage_now = (f"out of reach (k = {bound} of {ranked_expected} and a final mean Δ of {delta:.3f}, below "
-                         f"`{second.variant}`, the second complete variant at that k: {second[mean_delta]:.3f} with "
-                         f"{second._frozen} frozen runs); not run further")
+            stage_now = f"out of reach (at most k = {bound} of {ranked_expected}, below the complete leader's {leader_k}); not run further"
+        elif (
+            bound is not None
+            and second is not None
+            and int(variant_runs.experiment.isin(RANKED).sum()) == ranked_expected
+            and (frozen, -delta) > (second._frozen, -second[mean_delta])
+        ):
+            stage_now = (
+                f"out of reach (k = {bound} of {ranked_expected} and a final mean Δ of {delta:.3f}, below "
+                f"`{second.variant}`, the second complete variant at that k: {second[mean_delta]:.3f} with "
+                f"{second._frozen} frozen runs); not run further"
+            )
         out.append(stage_now)
     return out
 
@@ -206,8 +250,11 @@ def _out_of_reach(df: pd.DataFrame, runs: pd.DataFrame, expected: int, n_experim
 def run_table(study_df: pd.DataFrame) -> pd.DataFrame:
     """Every run of the screen and its control at the study's budget: the numbers behind the summary."""
     runs = per_run(study_df)
-    runs = runs.assign(frozen_since=[f"{int(v):,}" if pd.notna(v) else "" for v in runs.frozen_since],
-                       agent_share=runs.agent_share.round(2), delta=runs.delta.round(2))
+    runs = runs.assign(
+        frozen_since=[f"{int(v):,}" if pd.notna(v) else "" for v in runs.frozen_since],
+        agent_share=runs.agent_share.round(2),
+        delta=runs.delta.round(2),
+    )
     return runs[["variant", "experiment", "seed", "step", "goal_rate", "delta", "agent_share", "frozen_at", "frozen_since"]]
 
 
@@ -284,11 +331,20 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     write_table(runs, f"screening_{prof.name}_runs", tables, caption=f"Screening {prof.name}, run by run ({note}).")
     write_table(table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.")
     write_table(verdicts, f"screening_{prof.name}_claims", tables, caption=f"Agent-decision claims per variant, judged per seed ({note}).")
-    write_table(readings_table(prof, table), f"screening_{prof.name}_readings", tables,
-                caption=f"The issue's readings: the variants that carry each, and whether it is finished ({note}).")
+    write_table(
+        readings_table(prof, table),
+        f"screening_{prof.name}_readings",
+        tables,
+        caption=f"The issue's readings: the variants that carry each, and whether it is finished ({note}).",
+    )
     budget = max(prof.config(n).total_steps for n in prof.names())
-    fig = plots.variant_grid(df, list(prof.experiments), f"Screening {prof.name} ({budget:,} steps): π^c per run\n{note}", CONTROL,
-                             stages={v: short_stage(st, k) for v, st, k in zip(table.variant, table.stage, table["k (ranked runs above π^b)"])})
+    fig = plots.variant_grid(
+        df,
+        list(prof.experiments),
+        f"Screening {prof.name} ({budget:,} steps): π^c per run\n{note}",
+        CONTROL,
+        stages={v: short_stage(st, k) for v, st, k in zip(table.variant, table.stage, table["k (ranked runs above π^b)"])},
+    )
     plots.save_figure(fig, f"screening_{prof.name}", figures_dir)
     return table, verdicts, runs, note
 
@@ -317,10 +373,15 @@ def readings_table(study: "str | profiles.Profile", table: pd.DataFrame) -> pd.D
     for reading, carries in READINGS:
         variants = [v for v, fields in prof.variants.items() if carries(fields)]
         finished = [v for v in variants if stages.get(v, "") == "complete" or stages.get(v, "").startswith(FINISHED_STAGES)]
-        rows.append({"reading": reading,
-                     "variants (stage)": "; ".join(f"{v} ({short_stage(stages.get(v, 'not started'), ks.get(v, '–'))})" for v in variants),
-                     "finished (measured, or excluded with its reason)": f"yes: {len(finished)} of {len(variants)} variants" if finished
-                     else f"not yet: 0 of {len(variants)} variants"})
+        rows.append(
+            {
+                "reading": reading,
+                "variants (stage)": "; ".join(f"{v} ({short_stage(stages.get(v, 'not started'), ks.get(v, '–'))})" for v in variants),
+                "finished (measured, or excluded with its reason)": f"yes: {len(finished)} of {len(variants)} variants"
+                if finished
+                else f"not yet: 0 of {len(variants)} variants",
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -332,8 +393,12 @@ def short_stage(stage: str, k: str) -> str:
     """A few words for a figure: where a variant stands in the staged screen (``stage`` and ``k`` from :func:`summary`)."""
     if stage == "complete":
         return f"complete, k = {k}"
-    for start, words in (("dropped", "dropped at the probe"), ("out of reach", "out of reach"),
-                         ("passed the probe", f"stage 2, k = {k} so far"), ("probe running", "probe running")):
+    for start, words in (
+        ("dropped", "dropped at the probe"),
+        ("out of reach", "out of reach"),
+        ("passed the probe", f"stage 2, k = {k} so far"),
+        ("probe running", "probe running"),
+    ):
         if stage.startswith(start):
             return words
     return stage
@@ -377,8 +442,10 @@ def core_hours_note(prof: profiles.Profile, data_dir: str, table: pd.DataFrame, 
         return f"the screen needs {low}-{high} more runs"
     walls = [float(analysis.run_meta(path)["wall_time_s"]) for _, _, path in done]
     hours = float(np.mean(walls)) / 3600
-    return (f"the screen needs {low}-{high} more runs, {low * hours:.1f}-{high * hours:.1f} core-hours at the measured "
-            f"{hours * 60:.0f} min per run (mean over its {len(walls)} done runs, one core each)")
+    return (
+        f"the screen needs {low}-{high} more runs, {low * hours:.1f}-{high * hours:.1f} core-hours at the measured "
+        f"{hours * 60:.0f} min per run (mean over its {len(walls)} done runs, one core each)"
+    )
 
 
 def screen_finished(table: pd.DataFrame) -> bool:
@@ -448,8 +515,10 @@ def choose(table: pd.DataFrame) -> list[str]:
     """The variant(s) to confirm, by the rule in docs/decisions.md: the best qualifying variant by the ranking,
     and the second as well only if it qualifies with the same k (a tie on the primary metric)."""
     if not screen_finished(table):
-        raise ValueError("the screen is not finished: every variant must be complete, dropped at the probe or out of reach "
-                         f"(still open: {', '.join(table[~table.stage.isin(['control', 'complete']) & ~table.stage.str.startswith(FINISHED_STAGES)].variant)})")
+        raise ValueError(
+            "the screen is not finished: every variant must be complete, dropped at the probe or out of reach "
+            f"(still open: {', '.join(table[~table.stage.isin(['control', 'complete']) & ~table.stage.str.startswith(FINISHED_STAGES)].variant)})"
+        )
     qualified = table[table.qualifies]
     if qualified.empty:
         return []

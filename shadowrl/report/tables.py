@@ -26,15 +26,27 @@ def summary_tables(profile: str, data_dir: str, figures_dir: str) -> tuple[pd.Da
     exps = list(registry.EXPERIMENTS)
     ev = analysis.load_eval(profile, exps, data_dir)
     summary = analysis.summary_table(ev)
-    pretty = pd.DataFrame({
-        "experiment": summary.experiment, "policy": summary.policy, "seeds": summary.seeds, "steps": summary.timesteps,
-        "return": [analysis.format_mean_std(m, s, 1) for m, s in zip(summary.return_mean_mean, summary.return_mean_std.fillna(0))],
-        "goal rate": [analysis.format_mean_std(m, s) for m, s in zip(summary.goal_rate_mean, summary.goal_rate_std.fillna(0))],
-        "agent share": [analysis.format_mean_std(m, s) for m, s in zip(summary.agent_share_mean, summary.agent_share_std.fillna(0))],
-    })
-    analysis.write_table(pretty, "final_performance", tables_dir(figures_dir), caption=f"Final test-set performance, mean ± std over seeds; {analysis.run_facts(profile, exps, data_dir)}.")
+    pretty = pd.DataFrame(
+        {
+            "experiment": summary.experiment,
+            "policy": summary.policy,
+            "seeds": summary.seeds,
+            "steps": summary.timesteps,
+            "return": [analysis.format_mean_std(m, s, 1) for m, s in zip(summary.return_mean_mean, summary.return_mean_std.fillna(0))],
+            "goal rate": [analysis.format_mean_std(m, s) for m, s in zip(summary.goal_rate_mean, summary.goal_rate_std.fillna(0))],
+            "agent share": [analysis.format_mean_std(m, s) for m, s in zip(summary.agent_share_mean, summary.agent_share_std.fillna(0))],
+        }
+    )
+    analysis.write_table(
+        pretty,
+        "final_performance",
+        tables_dir(figures_dir),
+        caption=f"Final test-set performance, mean ± std over seeds; {analysis.run_facts(profile, exps, data_dir)}.",
+    )
     iqm = analysis.iqm_table(ev, "goal_rate").round(3)
-    analysis.write_table(iqm, "final_goal_rate_iqm", tables_dir(figures_dir), caption="Final goal rate: IQM over seeds with 95 % stratified bootstrap CI (rliable).")
+    analysis.write_table(
+        iqm, "final_goal_rate_iqm", tables_dir(figures_dir), caption="Final goal rate: IQM over seeds with 95 % stratified bootstrap CI (rliable)."
+    )
     fig = plots.bar_summary(summary, "goal_rate", f"Final goal rate per experiment; {analysis.run_facts(profile, exps, data_dir)}")
     plots.save_figure(fig, "final_goal_rates", figures_dir)
     return pretty, iqm
@@ -46,7 +58,12 @@ def agent_share_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataF
 
     exps = list(SHARE_CLAIMS)
     table = agent_share_definitions(analysis.load_eval(profile, exps, data_dir), analysis.load_train(profile, exps, data_dir))
-    analysis.write_table(table, "agent_share_definitions", tables_dir(figures_dir), caption=f"Agent share by definition; {analysis.run_facts(profile, exps, data_dir)}.")
+    analysis.write_table(
+        table,
+        "agent_share_definitions",
+        tables_dir(figures_dir),
+        caption=f"Agent share by definition; {analysis.run_facts(profile, exps, data_dir)}.",
+    )
     return table
 
 
@@ -66,8 +83,12 @@ def per_seed_final(profile: str, data_dir: str, figures_dir: str, eval_df: Optio
     # the signatures are of the default obstacle placement; an experiment with its own gets no match column
     signatures = {e: signature_table[signature_table.epsilon == prof.config(e).option("epsilon")] for e in exps if _default_placement(prof.config(e))}
     per_seed = per_seed_table(ev, signatures)
-    analysis.write_table(per_seed, "per_seed_final", tables_dir(figures_dir),
-                         caption=f"Final evaluation of each claim's policy, seed by seed, at {analysis.run_facts(profile, exps, data_dir)}.")
+    analysis.write_table(
+        per_seed,
+        "per_seed_final",
+        tables_dir(figures_dir),
+        caption=f"Final evaluation of each claim's policy, seed by seed, at {analysis.run_facts(profile, exps, data_dir)}.",
+    )
     return per_seed, signature_table
 
 
@@ -91,8 +112,15 @@ def _signatures(test_episodes: int, epsilons: tuple[float, ...]) -> pd.DataFrame
         for a in SATURATED_ACTIONS:
             action = np.asarray(a)
             s = evaluator.run(lambda obs, action=action: (np.tile(action, (len(obs), 1)), np.ones(len(obs), dtype=bool))).summary()
-            rows.append({"epsilon": eps, "action": f"({a[0]:+g}, {a[1]:+g})", "final_distance": s["final_distance"],
-                         "collision_rate": s["collision_rate"], "goal_rate": s["goal_rate"]})
+            rows.append(
+                {
+                    "epsilon": eps,
+                    "action": f"({a[0]:+g}, {a[1]:+g})",
+                    "final_distance": s["final_distance"],
+                    "collision_rate": s["collision_rate"],
+                    "goal_rate": s["goal_rate"],
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -100,8 +128,12 @@ def learning_trend(profile: str, data_dir: str, figures_dir: str) -> pd.DataFram
     """Whether each claim's learning curve is still rising at the end of the budget (see ``trend_table``)."""
     exps = list(CLAIM_EXPERIMENTS)
     trend = trend_table(analysis.load_eval(profile, exps, data_dir))
-    analysis.write_table(trend, "learning_trend", tables_dir(figures_dir),
-                         caption=f"Goal rate and return in the last two {TREND_WINDOW:.0%} windows of training; {analysis.run_facts(profile, exps, data_dir)}.")
+    analysis.write_table(
+        trend,
+        "learning_trend",
+        tables_dir(figures_dir),
+        caption=f"Goal rate and return in the last two {TREND_WINDOW:.0%} windows of training; {analysis.run_facts(profile, exps, data_dir)}.",
+    )
     return trend
 
 
@@ -112,13 +144,34 @@ def _short_commits(commits: pd.Series) -> str:
 def compute_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:
     """Core-hours and wall time per experiment, read from every run's meta.json."""
     meta = analysis.load_meta(profile, list(registry.EXPERIMENTS), data_dir)
-    table = meta.groupby("experiment").agg(runs=("seed", "count"), steps_per_run=("steps", "mean"), steps_total=("steps", "sum"), wall_time_s_mean=("wall_time_s", "mean"),
-                                           core_hours=("wall_time_s", lambda s: s.sum() / 3600), steps_per_s_mean=("steps_per_s", "mean"),
-                                           commits=("git_commit", _short_commits)).reset_index()
+    table = (
+        meta.groupby("experiment")
+        .agg(
+            runs=("seed", "count"),
+            steps_per_run=("steps", "mean"),
+            steps_total=("steps", "sum"),
+            wall_time_s_mean=("wall_time_s", "mean"),
+            core_hours=("wall_time_s", lambda s: s.sum() / 3600),
+            steps_per_s_mean=("steps_per_s", "mean"),
+            commits=("git_commit", _short_commits),
+        )
+        .reset_index()
+    )
     # The TOTAL row averages over all runs where the column is per run, and sums where it is a total.
-    total = pd.DataFrame([{"experiment": "TOTAL", "runs": table.runs.sum(), "steps_per_run": meta.steps.mean(), "steps_total": meta.steps.sum(),
-                           "wall_time_s_mean": meta.wall_time_s.mean(), "core_hours": table.core_hours.sum(),
-                           "steps_per_s_mean": meta.steps_per_s.mean(), "commits": _short_commits(meta.git_commit)}])
+    total = pd.DataFrame(
+        [
+            {
+                "experiment": "TOTAL",
+                "runs": table.runs.sum(),
+                "steps_per_run": meta.steps.mean(),
+                "steps_total": meta.steps.sum(),
+                "wall_time_s_mean": meta.wall_time_s.mean(),
+                "core_hours": table.core_hours.sum(),
+                "steps_per_s_mean": meta.steps_per_s.mean(),
+                "commits": _short_commits(meta.git_commit),
+            }
+        ]
+    )
     table = pd.concat([table, total], ignore_index=True).round(2)
     analysis.write_table(table, "compute", tables_dir(figures_dir), caption="Compute per experiment (one core per run), from meta.json.")
     return table
@@ -134,13 +187,37 @@ def compute_by_profile(data_dir: str, figures_dir: str) -> pd.DataFrame:
         if not done:
             continue
         metas = [analysis.run_meta(path) for _, _, path in done]
-        rows.append({"profile": prof.name, "runs done": len(done), "runs in profile": prof.planned_runs(),
-                     "steps_total": int(sum(m["steps"] for m in metas)), "core_hours": sum(m["wall_time_s"] for m in metas) / 3600})
+        rows.append(
+            {
+                "profile": prof.name,
+                "runs done": len(done),
+                "runs in profile": prof.planned_runs(),
+                "steps_total": int(sum(m["steps"] for m in metas)),
+                "core_hours": sum(m["wall_time_s"] for m in metas) / 3600,
+            }
+        )
     table = pd.DataFrame(rows)
     if len(table):
-        table = pd.concat([table, pd.DataFrame([{"profile": "TOTAL", "runs done": table["runs done"].sum(), "runs in profile": table["runs in profile"].sum(),
-                                                 "steps_total": table.steps_total.sum(), "core_hours": table.core_hours.sum()}])], ignore_index=True).round(2)
-    analysis.write_table(table, "compute_by_profile", tables_dir(figures_dir), caption="Compute per profile (one core per run), from the meta.json of every done run.")
+        table = pd.concat(
+            [
+                table,
+                pd.DataFrame(
+                    [
+                        {
+                            "profile": "TOTAL",
+                            "runs done": table["runs done"].sum(),
+                            "runs in profile": table["runs in profile"].sum(),
+                            "steps_total": table.steps_total.sum(),
+                            "core_hours": table.core_hours.sum(),
+                        }
+                    ]
+                ),
+            ],
+            ignore_index=True,
+        ).round(2)
+    analysis.write_table(
+        table, "compute_by_profile", tables_dir(figures_dir), caption="Compute per profile (one core per run), from the meta.json of every done run."
+    )
     return table
 
 

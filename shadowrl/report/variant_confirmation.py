@@ -37,8 +37,9 @@ def _role(variant: str, screen: pd.DataFrame) -> str:
     return f" ({role})" if role else ""
 
 
-def confirm_profile(study: str, variants: list[str], seeds: tuple[int, ...] = (5, 6, 7, 8, 9), total_steps: int = 100_000,
-                    test_seed_offset: int = 2_000_000) -> dict:
+def confirm_profile(
+    study: str, variants: list[str], seeds: tuple[int, ...] = (5, 6, 7, 8, 9), total_steps: int = 100_000, test_seed_offset: int = 2_000_000
+) -> dict:
     """The ``ad_confirm`` profile for ``variants`` of ``study``: every agent-decision experiment, fresh seeds, held-out test set."""
     from shadowrl.experiments import registry
 
@@ -47,14 +48,23 @@ def confirm_profile(study: str, variants: list[str], seeds: tuple[int, ...] = (5
     if unknown:
         raise ValueError(f"variants: {unknown} not in study {prof.name!r} (known: {', '.join(prof.variants)})")
     experiments = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
-    return {"name": CONFIRM_PROFILE,
-            "description": (f"Confirmation of the agent-decision variant(s) {', '.join(variants)} from the {prof.name} screen (its "
-                            "choice, or its leader confirmed early; the header says which, the rules are in docs/decisions.md): every "
-                            "agent-decision experiment, fresh seeds, a test set the screen never saw."),
-            "experiments": experiments,
-            "defaults": {"total_steps": total_steps, "eval_every": 5000, "test_episodes": 100, "seeds": list(seeds),
-                         "test_seed_offset": test_seed_offset},
-            "variants": {v: dict(prof.variants[v]) for v in variants}}
+    return {
+        "name": CONFIRM_PROFILE,
+        "description": (
+            f"Confirmation of the agent-decision variant(s) {', '.join(variants)} from the {prof.name} screen (its "
+            "choice, or its leader confirmed early; the header says which, the rules are in docs/decisions.md): every "
+            "agent-decision experiment, fresh seeds, a test set the screen never saw."
+        ),
+        "experiments": experiments,
+        "defaults": {
+            "total_steps": total_steps,
+            "eval_every": 5000,
+            "test_episodes": 100,
+            "seeds": list(seeds),
+            "test_seed_offset": test_seed_offset,
+        },
+        "variants": {v: dict(prof.variants[v]) for v in variants},
+    }
 
 
 CONFIRM_PROFILE = "ad_confirm"
@@ -68,8 +78,9 @@ def _profile_exists(profile: str) -> bool:
     return profile.endswith((".yaml", ".yml")) or profile in profiles.available()
 
 
-def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
-                 screen: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
+def confirmation(
+    data_dir: str, profile: str = CONFIRM_PROFILE, screen: Optional[pd.DataFrame] = None
+) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
     """The confirmation of the screen's choice: ``(per_experiment, verdicts, eval_rows, note)``.
 
     ``screen`` is the screen's summary (:func:`screening.study_summary`), which names each variant's role; a caller
@@ -81,13 +92,21 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
     """
     empty = pd.DataFrame()
     if not _profile_exists(profile):
-        return empty, empty, empty, ("No variant is being confirmed yet: the screen (above) has not finished choosing; the chosen "
-                                     f"variant(s) go into the study profile `{profile}` (docs/decisions.md).")
+        return (
+            empty,
+            empty,
+            empty,
+            (
+                "No variant is being confirmed yet: the screen (above) has not finished choosing; the chosen "
+                f"variant(s) go into the study profile `{profile}` (docs/decisions.md)."
+            ),
+        )
     prof = profiles.load(profile)
     done = len(analysis.done_runs(prof, data_dir))
     total = prof.planned_runs()
-    status = f"{done} of {total} runs of `{prof.name}` are done" + ("" if done == total else
-                                                                  f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`")
+    status = f"{done} of {total} runs of `{prof.name}` are done" + (
+        "" if done == total else f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`"
+    )
     if screen is None:
         try:
             screen, _, _ = screening.study_summary(profiles.load(screening.SCREEN_PROFILE), data_dir)
@@ -100,12 +119,19 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
     rows = []
     for (variant, exp), g in runs.groupby(["variant", "experiment"], sort=False):
         above = g.delta > 0  # as seed_counts counts them
-        rows.append({"variant": variant, "experiment": exp, "seeds": len(g),
-                     "π^c goal rate": analysis.format_spread(g.goal_rate),
-                     "per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed").goal_rate),
-                     "π^b goal rate": f"{g.baseline_goal_rate.mean():.2f}", "seeds above π^b": f"{int(above.sum())} of {len(g)}",
-                     "frozen seeds": f"{int(g.frozen.sum())} of {len(g)}",
-                     "agent share": analysis.format_spread(g.agent_share)})
+        rows.append(
+            {
+                "variant": variant,
+                "experiment": exp,
+                "seeds": len(g),
+                "π^c goal rate": analysis.format_spread(g.goal_rate),
+                "per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed").goal_rate),
+                "π^b goal rate": f"{g.baseline_goal_rate.mean():.2f}",
+                "seeds above π^b": f"{int(above.sum())} of {len(g)}",
+                "frozen seeds": f"{int(g.frozen.sum())} of {len(g)}",
+                "agent share": analysis.format_spread(g.agent_share),
+            }
+        )
     table = pd.DataFrame(rows)
     lines = [status + "."]
     planned = {v: prof.planned_runs(v) for v in prof.variants}
@@ -116,12 +142,17 @@ def confirmation(data_dir: str, profile: str = CONFIRM_PROFILE,
         n = {e: int((r.experiment == e).sum()) for e in screening.RANKED}
         n_expected = {e: len(prof.config(f"{e}{profiles.VARIANT_SEP}{variant}").seeds) for e in screening.RANKED}
         if n != n_expected:
-            lines.append(f"`{variant}`{_role(variant, screen)}: not judged yet ({sum(n.values())} of "
-                         f"{sum(n_expected.values())} runs of the two ranked experiments).")
+            lines.append(
+                f"`{variant}`{_role(variant, screen)}: not judged yet ({sum(n.values())} of "
+                f"{sum(n_expected.values())} runs of the two ranked experiments)."
+            )
             continue
         ok = all(counts[e] >= CONFIRM_QUORUM for e in screening.RANKED)
-        lines.append(f"`{variant}`{_role(variant, screen)}: **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in " + " and ".join(
-            f"{counts[e]} of {n[e]} seeds ({e})" for e in screening.RANKED) + f" (criterion: at least {CONFIRM_QUORUM} of 5 in both).")
+        lines.append(
+            f"`{variant}`{_role(variant, screen)}: **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in "
+            + " and ".join(f"{counts[e]} of {n[e]} seeds ({e})" for e in screening.RANKED)
+            + f" (criterion: at least {CONFIRM_QUORUM} of 5 in both)."
+        )
     return table, screening.claim_verdicts(df, complete), df, " ".join(lines)
 
 
@@ -131,8 +162,12 @@ def seed_counts(study_df: pd.DataFrame) -> pd.DataFrame:
     if study_df.empty:
         return pd.DataFrame(columns=["variant", "experiment", "seeds", "above"])
     runs = screening.per_run(study_df)
-    return (runs.assign(above=runs.delta > 0).groupby(["variant", "experiment"], sort=False)
-            .agg(seeds=("seed", "size"), above=("above", "sum")).reset_index())
+    return (
+        runs.assign(above=runs.delta > 0)
+        .groupby(["variant", "experiment"], sort=False)
+        .agg(seeds=("seed", "size"), above=("above", "sum"))
+        .reset_index()
+    )
 
 
 def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[str]:
@@ -142,8 +177,12 @@ def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[st
         return []
     prof = profiles.load(profile)
     done = {(n, s) for n, s, _ in analysis.done_runs(prof, data_dir)}
-    return [v for v in prof.variants if v not in prof.variant_experiments
-            and all((f"{e}{profiles.VARIANT_SEP}{v}", s) in done for e in prof.experiments for s in prof.config(f"{e}{profiles.VARIANT_SEP}{v}").seeds)]
+    return [
+        v
+        for v in prof.variants
+        if v not in prof.variant_experiments
+        and all((f"{e}{profiles.VARIANT_SEP}{v}", s) in done for e in prof.experiments for s in prof.config(f"{e}{profiles.VARIANT_SEP}{v}").seeds)
+    ]
 
 
 def variant_eval(data_dir: str, variant: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.DataFrame, str]:
@@ -153,13 +192,13 @@ def variant_eval(data_dir: str, variant: str, profile: str = CONFIRM_PROFILE) ->
     df = screening.load_variants(prof, data_dir)
     df = df[df.variant == variant].drop(columns="variant")
     cfg = prof.config(f"{prof.experiments[0]}{profiles.VARIANT_SEP}{variant}")
-    facts = (f"profile {prof.name}, variant {variant}: seeds {min(cfg.seeds)}-{max(cfg.seeds)}, held-out test set, "
-             f"{cfg.total_steps:,} steps")
+    facts = f"profile {prof.name}, variant {variant}: seeds {min(cfg.seeds)}-{max(cfg.seeds)}, held-out test set, {cfg.total_steps:,} steps"
     return df, facts
 
 
-def confirmation_report(data_dir: str, figures_dir: str, profile: str = CONFIRM_PROFILE,
-                        screen: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, pd.DataFrame, str]:
+def confirmation_report(
+    data_dir: str, figures_dir: str, profile: str = CONFIRM_PROFILE, screen: Optional[pd.DataFrame] = None
+) -> tuple[pd.DataFrame, pd.DataFrame, str]:
     """:func:`confirmation` (``screen`` as there), written as tables and a per-seed curve figure once there are runs."""
     from shadowrl.report import plots
     from shadowrl.report.analysis import write_table
@@ -169,10 +208,19 @@ def confirmation_report(data_dir: str, figures_dir: str, profile: str = CONFIRM_
         return table, verdicts, note
     prof = profiles.load(profile)
     tables = f"{figures_dir}/tables"
-    write_table(table, f"confirmation_{prof.name}", tables, caption=f"Agent decision on held-out seeds (the screen's choice, or its leader confirmed early): {note}")
+    write_table(
+        table,
+        f"confirmation_{prof.name}",
+        tables,
+        caption=f"Agent decision on held-out seeds (the screen's choice, or its leader confirmed early): {note}",
+    )
     write_table(verdicts, f"confirmation_{prof.name}_claims", tables, caption="Agent-decision claims of the confirmed variant(s), judged per seed.")
     budget = max(prof.config(n).total_steps for n in prof.names())
-    fig = plots.variant_curves(df, [e for e in prof.experiments if (df.experiment == e).any()],
-                               f"Confirmation {prof.name} ({budget:,} steps, held-out seeds and test set): π^c per seed", control="")
+    fig = plots.variant_curves(
+        df,
+        [e for e in prof.experiments if (df.experiment == e).any()],
+        f"Confirmation {prof.name} ({budget:,} steps, held-out seeds and test set): π^c per seed",
+        control="",
+    )
     plots.save_figure(fig, f"confirmation_{prof.name}", figures_dir)
     return table, verdicts, note

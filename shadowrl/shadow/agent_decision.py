@@ -110,7 +110,9 @@ class AgentDecisionMixin:
         policy_kwargs = dict(policy_kwargs or {})
         policy_kwargs.setdefault("decision_gradient", decision_gradient or settings["decision_gradient"])
         if decision_gradient is not None and policy_kwargs["decision_gradient"] != decision_gradient:
-            raise ValueError(f"decision_gradient={decision_gradient!r} disagrees with policy_kwargs['decision_gradient']={policy_kwargs['decision_gradient']!r}")
+            raise ValueError(
+                f"decision_gradient={decision_gradient!r} disagrees with policy_kwargs['decision_gradient']={policy_kwargs['decision_gradient']!r}"
+            )
         if self._preset_critics:
             policy_kwargs.setdefault("n_critics", settings["n_critics"])
         if _init_setup_model:
@@ -118,7 +120,8 @@ class AgentDecisionMixin:
             if wrapper is None and (baseline is None or eta is None):
                 raise ValueError(
                     f"{type(self).__name__} trains on an env wrapped for the agent switch: "
-                    "make_shadow_env(env, controller, switch='agent') (or pass baseline= and eta= for a vectorised env it cannot look into)")
+                    "make_shadow_env(env, controller, switch='agent') (or pass baseline= and eta= for a vectorised env it cannot look into)"
+                )
             self.baseline = baseline if baseline is not None else wrapper.controller  # type: ignore[union-attr]
             self.eta = float(eta if eta is not None else wrapper.eta)  # type: ignore[union-attr]
             self.decision_map = decision_map or (wrapper.mapping if wrapper is not None else "linear")
@@ -168,8 +171,10 @@ def start_on_baseline(model: Any) -> None:
         raise ValueError(f"decision_init='baseline' needs a DDPG or TD3 actor (with .mu and a target), got {type(model).__name__}")
     for actor in actors:
         if not isinstance(actor.mu[-1], InvertingLinear):
-            raise ValueError("decision_init='baseline' needs the decision entry bounded by inverted gradients without tanh "
-                             f"(decision_gradient='inverting_linear'), got {actor.mu[-1]!r}")
+            raise ValueError(
+                "decision_init='baseline' needs the decision entry bounded by inverted gradients without tanh "
+                f"(decision_gradient='inverting_linear'), got {actor.mu[-1]!r}"
+            )
         last = [m for m in actor.mu.modules() if isinstance(m, th.nn.Linear)][-1]
         with th.no_grad():
             last.weight[-1].zero_()
@@ -181,5 +186,13 @@ def decision_entry_bounded(model: Any) -> bool:
     return not isinstance(model.actor.mu[-1], th.nn.Tanh)
 
 
-__all__ = ["AGENT_DECISION_ALGOS", "DECISION_INITS", "AgentDecisionDDPG", "AgentDecisionPolicy", "AgentDecisionTD3", "PRESETS",
-           "decision_entry_bounded", "start_on_baseline"]
+__all__ = [
+    "AGENT_DECISION_ALGOS",
+    "DECISION_INITS",
+    "AgentDecisionDDPG",
+    "AgentDecisionPolicy",
+    "AgentDecisionTD3",
+    "PRESETS",
+    "decision_entry_bounded",
+    "start_on_baseline",
+]

@@ -79,8 +79,13 @@ class AgentDecisionWrapper(gym.Wrapper):
     """
 
     def __init__(
-        self, env: gym.Env, controller: ControllerLike, eta: float = 0.5, lam: float = 0.0,
-        rule: str = "threshold", mapping: str = "linear",
+        self,
+        env: gym.Env,
+        controller: ControllerLike,
+        eta: float = 0.5,
+        lam: float = 0.0,
+        rule: str = "threshold",
+        mapping: str = "linear",
     ) -> None:
         super().__init__(env)
         self.rule = check_choice("decision_rule", rule, DECISION_RULES)

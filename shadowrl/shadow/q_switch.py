@@ -121,8 +121,7 @@ def _target_min(q_values: tuple[th.Tensor, ...]) -> th.Tensor:
     return th.cat(q_values, dim=1).min(dim=1, keepdim=True).values
 
 
-def combined_target_values(algo: "QSwitchMixin", critic_target: th.nn.Module, next_obs: th.Tensor,
-                           next_actions: th.Tensor) -> tuple[th.Tensor, ...]:
+def combined_target_values(algo: "QSwitchMixin", critic_target: th.nn.Module, next_obs: th.Tensor, next_actions: th.Tensor) -> tuple[th.Tensor, ...]:
     """Per target critic, its value of whichever of ``mu'(s') [+ noise]`` and ``a^b(s')`` the switch would run at ``s'``.
 
     The branch is chosen on the twin minimum SB3 applies next (or, under ``"agree"`` and ``"lcb"``, by the rollout rule's
@@ -139,8 +138,7 @@ def combined_target_values(algo: "QSwitchMixin", critic_target: th.nn.Module, ne
     return tuple(th.where(agent, qa, qb) for qa, qb in zip(q_agent, q_baseline))
 
 
-def td_target(algo: "QSwitchMixin", rewards: th.Tensor, dones: th.Tensor, discounts: Any, next_obs: th.Tensor,
-              next_actions: th.Tensor) -> th.Tensor:
+def td_target(algo: "QSwitchMixin", rewards: th.Tensor, dones: th.Tensor, discounts: Any, next_obs: th.Tensor, next_actions: th.Tensor) -> th.Tensor:
     """The critic's TD target, ``y = r + (1 - d) * gamma * min_i Q'_i(s', a')``: with ``bootstrap="actor"`` ``a'`` is the
     target actor's (SB3's, the paper's), with ``"switch"`` the combined policy's (:func:`combined_target_values`)."""
     if algo.q_rule.bootstrap == "switch":
@@ -272,15 +270,17 @@ class QSwitchMixin:
         self.baseline = baseline
         self.switch = switch
         self.q_rule = QSwitchRule(margin=float(q_margin), bootstrap=q_bootstrap, reduction=q_reduction, critic=q_critic, k=q_k)
-        if residual is not None and not (isinstance(residual, (int, float)) and not isinstance(residual, bool)
-                                         and np.isfinite(residual) and residual > 0):
+        if residual is not None and not (
+            isinstance(residual, (int, float)) and not isinstance(residual, bool) and np.isfinite(residual) and residual > 0
+        ):
             raise ValueError(f"residual must be None or a finite number > 0, got {residual!r}")
         self.residual = None if residual is None else float(residual)
         if q_bc is not None and not (isinstance(q_bc, (int, float)) and not isinstance(q_bc, bool) and np.isfinite(q_bc) and q_bc > 0):
             raise ValueError(f"q_bc must be None or a finite number > 0, got {q_bc!r}")
         self.q_bc = None if q_bc is None else float(q_bc)
-        if q_calibrated is not None and not (isinstance(q_calibrated, (int, float)) and not isinstance(q_calibrated, bool)
-                                             and np.isfinite(q_calibrated) and q_calibrated > 0):
+        if q_calibrated is not None and not (
+            isinstance(q_calibrated, (int, float)) and not isinstance(q_calibrated, bool) and np.isfinite(q_calibrated) and q_calibrated > 0
+        ):
             raise ValueError(f"q_calibrated must be None or a finite number > 0, got {q_calibrated!r}")
         self.q_calibrated = None if q_calibrated is None else float(q_calibrated)
         self.calibration: Optional[CriticCalibration] = None
@@ -293,8 +293,10 @@ class QSwitchMixin:
         if _init_setup_model and not isinstance(self.action_space, spaces.Box):
             raise ValueError(f"the Q switch needs a Box action space, got {self.action_space}")
         if _init_setup_model and self.q_rule.reduction in ("agree", "lcb") and getattr(self.critic, "n_critics", 1) < 2:  # type: ignore[attr-defined]
-            raise ValueError(f"q_reduction={self.q_rule.reduction!r} needs two or more critics, got n_critics="
-                             f"{getattr(self.critic, 'n_critics', 1)}; set policy_kwargs={{'n_critics': 2}}")
+            raise ValueError(
+                f"q_reduction={self.q_rule.reduction!r} needs two or more critics, got n_critics="
+                f"{getattr(self.critic, 'n_critics', 1)}; set policy_kwargs={{'n_critics': 2}}"
+            )
 
     def _setup_model(self) -> None:
         super()._setup_model()  # type: ignore[misc]
@@ -378,7 +380,9 @@ class QSwitchMixin:
         executed_buffer = np.where(acted[:, None], buffer_action, baseline_scaled).astype(buffer_action.dtype)
         return executed, executed_buffer
 
-    def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list) -> None:
+    def _store_transition(
+        self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list
+    ) -> None:
         if self.calibration is not None:
             for i, info in enumerate(infos):
                 truncated = bool(info.get("TimeLimit.truncated", False))
@@ -432,7 +436,6 @@ class QSwitchMixin:
         return super()._excluded_save_params() + ["last_agent_acted", "_target_agent_share"]  # type: ignore[misc]
 
 
-
 class ShadowDDPG(QSwitchMixin, DDPG):
     """DDPG in shadow mode with control authority by Q-value.
 
@@ -468,7 +471,6 @@ class ShadowSAC(QSwitchMixin, SAC):
             self.critic_target = real_target
         if self._target_agent_share:
             self.logger.record("train/target_agent_share", float(np.mean(self._target_agent_share)))
-
 
 
 SHADOW_ALGOS = {"ddpg": ShadowDDPG, "td3": ShadowTD3, "sac": ShadowSAC}

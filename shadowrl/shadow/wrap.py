@@ -36,8 +36,10 @@ def make_shadow_env(
         given = {"eta": (eta, 0.5), "lam": (lam, 0.0), "decision_rule": (decision_rule, "threshold"), "decision_map": (decision_map, "linear")}
         ignored = [name for name, (value, default) in given.items() if value != default]
         if ignored:
-            raise ValueError(f"make_shadow_env: {', '.join(ignored)} configure the agent switch and would be ignored with "
-                             f"switch={switch!r}; leave them out, or use switch='agent'")
+            raise ValueError(
+                f"make_shadow_env: {', '.join(ignored)} configure the agent switch and would be ignored with "
+                f"switch={switch!r}; leave them out, or use switch='agent'"
+            )
     wrapped: gym.Env = BaselinePrefix(env, controller, t_train, record=record_prefix)
     if switch == "agent":
         wrapped = AgentDecisionWrapper(wrapped, controller, eta=eta, lam=lam, rule=decision_rule, mapping=decision_map)

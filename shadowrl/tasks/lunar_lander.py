@@ -103,8 +103,14 @@ def _check(options: Mapping[str, Any]) -> None:
 def make_env(options: Mapping[str, Any], render_mode: Optional[str] = None) -> gym.Env:
     """The lander with the task's options, its outcomes in ``info`` and a replayable reset (``render_mode="rgb_array"``
     for frames)."""
-    env = gym.make(ENV_ID, render_mode=render_mode, enable_wind=bool(options["enable_wind"]), wind_power=float(options["wind_power"]),
-                   turbulence_power=float(options["turbulence_power"]), gravity=float(options["gravity"]))
+    env = gym.make(
+        ENV_ID,
+        render_mode=render_mode,
+        enable_wind=bool(options["enable_wind"]),
+        wind_power=float(options["wind_power"]),
+        turbulence_power=float(options["turbulence_power"]),
+        gravity=float(options["gravity"]),
+    )
     return SeededReset(LanderOutcome(env))
 
 
@@ -115,6 +121,9 @@ TASK = Task(
     make_env=make_env,
     make_baseline=lambda options: HeuristicPilot(),
     check=_check,
-    metrics={"return_mean": "mean test return", "goal_rate": "landing rate: terminated at rest (the +100 terminal reward)",
-             "collision_rate": "crash rate: terminated by body contact or leaving the screen (the -100 terminal reward)"},
+    metrics={
+        "return_mean": "mean test return",
+        "goal_rate": "landing rate: terminated at rest (the +100 terminal reward)",
+        "collision_rate": "crash rate: terminated by body contact or leaving the screen (the -100 terminal reward)",
+    },
 )

@@ -64,8 +64,10 @@ TASK = Task(
     make_baseline=lambda options: go_to_goal,
     check=_check,
     success="is_goal_reached",
-    metrics={"goal_rate": "share of test episodes that reach the goal (||p - g|| <= ε)",
-             "collision_rate": "share of test episodes with at least one move blocked by the obstacle"},
+    metrics={
+        "goal_rate": "share of test episodes that reach the goal (||p - g|| <= ε)",
+        "collision_rate": "share of test episodes with at least one move blocked by the obstacle",
+    },
 )
 
 __all__ = ["ENV_ID", "GoToGoal", "REWARD_TYPES", "ReachAvoidEnv", "TASK", "draw_scenario", "go_to_goal", "segments_intersect"]

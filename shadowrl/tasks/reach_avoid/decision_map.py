@@ -112,9 +112,13 @@ def decision_grid(policy: CombinedPolicy, scenario: dict[str, Any], epsilon: flo
     d = policy.decision(obs)
     shape = (n, n)
     return DecisionGrid(
-        xs=xs, ys=ys, q_agent=d["q_agent"].reshape(shape), q_baseline=d["q_baseline"].reshape(shape),
+        xs=xs,
+        ys=ys,
+        q_agent=d["q_agent"].reshape(shape),
+        q_baseline=d["q_baseline"].reshape(shape),
         agent_acts=np.asarray(d["agent_acted"]).reshape(shape),
         baseline_blocked=baseline_blocked(scenario, obs[:, :2], policy.baseline, epsilon).reshape(shape),
-        scenario=scenario, margin=float(policy.model.q_rule.margin),
+        scenario=scenario,
+        margin=float(policy.model.q_rule.margin),
         same_action=(np.abs(np.asarray(d["agent_action"]) - np.asarray(d["baseline_action"])).max(axis=1) <= SAME_ACTION_TOL).reshape(shape),
     )

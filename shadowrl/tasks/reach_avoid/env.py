@@ -24,10 +24,7 @@ def _orientation(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> float:
 
 def _on_segment(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> bool:
     """For collinear p, q, r: does q lie on the closed segment p-r?"""
-    return (
-        min(p[0], r[0]) <= q[0] <= max(p[0], r[0])
-        and min(p[1], r[1]) <= q[1] <= max(p[1], r[1])
-    )
+    return min(p[0], r[0]) <= q[0] <= max(p[0], r[0]) and min(p[1], r[1]) <= q[1] <= max(p[1], r[1])
 
 
 def segments_intersect(p1: np.ndarray, p2: np.ndarray, q1: np.ndarray, q2: np.ndarray) -> bool:
