@@ -559,3 +559,62 @@ def test_seeds_narrow_a_plan_and_unknown_seeds_are_an_error(tmp_path, capsys):
     with pytest.raises(SystemExit):
         cli_main(["sweep", "--profile", "ad_screen", "--seeds", "9", "--data-dir", str(tmp_path), "--experiments", names[0]])
     assert "seeds: [9] not in profile" in capsys.readouterr().err
+
+
+def test_every_shipped_run_keeps_its_config_hash():
+    """The presets moved into ExperimentConfig (issue 41) and the do-no-harm fields were added: every run shipped in
+    data/ is still done under its profile, so no config hash changed."""
+    import glob
+
+    from shadowrl.experiments import cache, profiles
+    from shadowrl.experiments.plan import plan
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    done = stale = 0
+    for path in sorted(glob.glob(os.path.join(root, "shadowrl", "experiments", "profiles", "*.yaml"))):
+        for run, state in plan(profiles.load(os.path.basename(path)[:-5]), None, os.path.join(root, "data")):
+            if os.path.exists(os.path.join(cache.run_dir(os.path.join(root, "data"), run.key), cache.DONE)):
+                done, stale = done + (state == "done"), stale + (state != "done")
+    assert done >= 350 and stale == 0, (done, stale)
+
+
+@pytest.mark.parametrize("preset", ["default", "paper"])
+@pytest.mark.parametrize("switch, algo", [("q", "ddpg"), ("q", "td3"), ("agent", "ddpg"), ("agent", "td3")])
+def test_the_runner_and_the_library_build_the_same_learner_for_each_preset(preset, switch, algo):
+    """One source of defaults (issue 41): ExperimentConfig(preset=...) trains the learner the library's class builds with
+    the same preset, switch setting for switch setting."""
+    import gymnasium as gym
+
+    from shadowrl import AgentDecisionDDPG, AgentDecisionTD3, ShadowDDPG, ShadowTD3, make_shadow_env
+    from shadowrl.experiments.train import build_model, training_env
+    from shadowrl.tasks import pendulum
+
+    config = ExperimentConfig(name="p", task="pendulum", switch=switch, algo=algo, preset=preset, net_arch=(8,), total_steps=10)
+    runner = build_model(config, 0, training_env(config))
+    controller = pendulum.TASK.make_baseline(config.task_options)
+    env = make_shadow_env(gym.make("Pendulum-v1"), controller, switch=switch)
+    if switch == "q":
+        library = {"ddpg": ShadowDDPG, "td3": ShadowTD3}[algo]("MlpPolicy", env, baseline=controller, preset=preset)
+        assert runner.q_rule == library.q_rule and runner.warmup == library.warmup
+        assert (runner.residual, runner.q_bc, runner.q_calibrated, runner.store_prefix) == (
+            library.residual,
+            library.q_bc,
+            library.q_calibrated,
+            library.store_prefix,
+        )
+    else:
+        library = {"ddpg": AgentDecisionDDPG, "td3": AgentDecisionTD3}[algo]("MlpPolicy", env, preset=preset)
+        assert (runner.decision_gradient, runner.warmup, runner.decision_init) == (library.decision_gradient, library.warmup, library.decision_init)
+    assert runner.critic.n_critics == library.critic.n_critics and type(runner) is type(library)
+
+
+def test_a_preset_that_does_not_apply_is_an_error_that_names_the_field():
+    with pytest.raises(ValueError, match="ExperimentConfig.preset"):
+        ExperimentConfig(name="x", switch="none", preset="default")
+    with pytest.raises(ValueError, match="ExperimentConfig.preset"):
+        ExperimentConfig(name="x", switch="q", preset="best")
+    explicit = ExperimentConfig(name="x", switch="q", q_bootstrap="switch", q_reduction="min", n_critics=2)
+    from shadowrl.experiments.cache import config_hash
+
+    assert config_hash(ExperimentConfig(name="x", switch="q", preset="default")) == config_hash(explicit)
+    assert ExperimentConfig(name="x", switch="q", preset="default", q_margin=3.0).q_margin == 3.0  # a field set by hand wins

@@ -65,6 +65,7 @@ def hashed_fields(config: ExperimentConfig) -> dict[str, Any]:
     d = config.to_dict()
     d.pop("seeds")
     d.pop("description")
+    d.pop("preset")  # resolved into the switch's own fields, which are hashed
     for name, default in HASH_OMITTED_AT_DEFAULT.items():
         if d.get(name) == default:
             d.pop(name)

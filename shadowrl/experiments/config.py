@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from shadowrl import tasks
-from shadowrl.shadow.agent_decision import DECISION_INITS
+from shadowrl.shadow.agent_decision import AGENT_DECISION_PRESETS, DECISION_INITS, PRESETS
 from shadowrl.shadow.agent_switch import (
     DECISION_GRADIENTS,
     DECISION_MAPS,
@@ -17,6 +17,7 @@ from shadowrl.shadow.prefix import TTrain
 from shadowrl.shadow.q_switch import (
     BOOTSTRAPS,
     DECISION_CRITICS,
+    Q_SWITCH_PRESETS,
     Q_WARMUPS,
     REDUCTIONS,
     QSwitchRule,
@@ -54,6 +55,10 @@ class ExperimentConfig:
     defaults and validated by it; an option the task lacks is an error that names it."""
     switch: str = "q"
     """Who decides who acts: ``none`` (plain RL), ``agent`` (extra action) or ``q`` (critic)."""
+    preset: Optional[str] = None
+    """Shadow arms: ``default`` or ``paper`` fills the switch's settings left at their field defaults from the library's own
+    presets (``Q_SWITCH_PRESETS``, ``AGENT_DECISION_PRESETS``), so a run trains the learner ``ShadowDDPG(preset=...)`` or
+    ``AgentDecisionDDPG(preset=...)`` builds; resolved into those fields before hashing. ``None``: the fields as given."""
     algo: str = "ddpg"
     """SB3 algorithm: ``ddpg``, ``td3``, ``sac`` (any switch) or ``ppo`` (``none``/``agent`` only)."""
     lam: float = 0.0
@@ -159,6 +164,7 @@ class ExperimentConfig:
             _fail("algo", f"one of {ALGOS}", self.algo)
         if self.switch == "q" and self.algo not in OFF_POLICY:
             _fail("algo", f"one of {OFF_POLICY} for switch='q'", self.algo)
+        self._resolve_preset()
         task = tasks.get(self.task)
         object.__setattr__(self, "task_options", task.options(self.task_options, where="ExperimentConfig.task_options"))
         if not (_is_num(self.lam) and self.lam >= 0):
@@ -294,6 +300,25 @@ class ExperimentConfig:
             _fail("obs_rescale", "true or false", self.obs_rescale)
         if not isinstance(self.save_model, bool):
             _fail("save_model", "true or false", self.save_model)
+
+    def _resolve_preset(self) -> None:
+        """Fill the switch's fields still at their defaults from the library's preset (the one source of the presets)."""
+        if self.preset is None:
+            return
+        if self.preset not in PRESETS:
+            _fail("preset", f"None or one of {PRESETS}", self.preset)
+        defaults = {f.name: f.default for f in dataclasses.fields(self)}
+        if self.switch == "q":
+            settings = {k: v for k, v in Q_SWITCH_PRESETS[self.preset].items()}
+        elif self.switch == "agent" and self.algo in ("ddpg", "td3"):
+            settings = dict(AGENT_DECISION_PRESETS[self.preset])
+            if self.algo == "td3":
+                settings.pop("n_critics")  # TD3 keeps its own twin critics, as AgentDecisionTD3 does
+        else:
+            _fail("preset", "None unless switch is 'q', or 'agent' with algo 'ddpg' or 'td3' (the learners with presets)", self.preset)
+        for name, value in settings.items():
+            if getattr(self, name) == defaults[name] and value is not None:
+                object.__setattr__(self, name, value)
 
     # ------------------------------------------------------------------ helpers
     @property

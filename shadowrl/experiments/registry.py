@@ -9,9 +9,9 @@ from typing import Any
 
 from shadowrl.experiments.config import ExperimentConfig
 
-# The Q switch we make the default (see docs/q_switch.md for the comparison behind it).
-DEFAULT_Q_SWITCH = {"q_bootstrap": "switch", "q_reduction": "min", "n_critics": 2}
-PAPER_Q_SWITCH = {"q_bootstrap": "actor", "q_margin": 0.0}
+# The Q switch's rules come from the library's presets (shadowrl.shadow.q_switch.Q_SWITCH_PRESETS; docs/q_switch.md).
+DEFAULT_Q_SWITCH = {"preset": "default"}
+PAPER_Q_SWITCH = {"preset": "paper"}
 LAMBDA_SWEEP = (0.0, 0.5, 1.0, 2.0, 4.0)
 HEATMAP_EXPERIMENT = "q_switch_sparse_eps002"
 """The run whose saved models feed the decision heatmap (Fig. 5)."""

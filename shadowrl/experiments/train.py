@@ -136,7 +136,6 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
             "MlpPolicy",
             env,
             baseline=baseline,
-            switch="q",
             q_margin=rule.margin,
             q_bootstrap=rule.bootstrap,
             q_reduction=rule.reduction,

@@ -48,7 +48,6 @@ BOOTSTRAPS = ("actor", "switch")
 REDUCTIONS = ("q1", "min", "mean", "agree", "lcb")
 SIDES = ("agent", "baseline")
 DECISION_CRITICS = ("online", "target")
-SWITCHES = ("q",)
 WARMUPS = ("switch", "baseline")
 """Who acts during SB3's random warm-up (``learning_starts``): ``switch``, the switch decides as on any step (an
 untrained switch hands the system random actions); ``baseline``, π^b acts until learning starts."""
@@ -231,7 +230,6 @@ class QSwitchMixin:
         policy: Any,
         env: Any,
         baseline: Optional[ControllerLike] = None,
-        switch: str = "q",
         q_margin: Optional[float] = None,
         q_bootstrap: Optional[str] = None,
         q_reduction: Optional[str] = None,
@@ -260,15 +258,9 @@ class QSwitchMixin:
         if settings["n_critics"] is not None:
             policy_kwargs.setdefault("n_critics", settings["n_critics"])
         kwargs["policy_kwargs"] = policy_kwargs
-        if switch not in SWITCHES:
-            raise ValueError(
-                f"switch must be one of {SWITCHES} for {type(self).__name__}, got {switch!r}; for control "
-                "authority by agent wrap the env in shadowrl.AgentDecisionWrapper and use plain SB3"
-            )
         if _init_setup_model and baseline is None:
             raise ValueError("baseline (a batched controller obs -> action) is required")
         self.baseline = baseline
-        self.switch = switch
         self.q_rule = QSwitchRule(margin=float(q_margin), bootstrap=q_bootstrap, reduction=q_reduction, critic=q_critic, k=q_k)
         if residual is not None and not (
             isinstance(residual, (int, float)) and not isinstance(residual, bool) and np.isfinite(residual) and residual > 0
