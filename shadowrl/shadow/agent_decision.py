@@ -181,11 +181,6 @@ def start_on_baseline(model: Any) -> None:
             last.bias[-1] = BASELINE_DECISION
 
 
-def decision_entry_bounded(model: Any) -> bool:
-    """Does the actor's decision entry use a bounded form (not SB3's plain tanh)? For tests and diagnostics."""
-    return not isinstance(model.actor.mu[-1], th.nn.Tanh)
-
-
 __all__ = [
     "AGENT_DECISION_ALGOS",
     "DECISION_INITS",
@@ -193,6 +188,5 @@ __all__ = [
     "AgentDecisionPolicy",
     "AgentDecisionTD3",
     "PRESETS",
-    "decision_entry_bounded",
     "start_on_baseline",
 ]
