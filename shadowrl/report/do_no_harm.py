@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
 import pandas as pd
 
+from shadowrl.columns import worse_than_baseline
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis
 from shadowrl.report.lunar_lander import CALM_REGRET_SHARE, PAIRED_SE, STOPPED_DIR, paired_runs, per_seed
@@ -145,7 +147,20 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
 
 
 def section(data_dir: str, figures_dir: str) -> str:
-    """The study file's text (``reproduction/do_no_harm.md``), writing ``tables/harm_choice``."""
+    """The study file's text (``reproduction/do_no_harm.md``), writing ``tables/do_no_harm`` and ``tables/harm_choice``."""
+    from shadowrl.report.common import tables_dir
+
+    today = defaults_table(data_dir)
+    before = ""
+    if not today.empty:
+        analysis.write_table(today, "do_no_harm", tables_dir(figures_dir), caption="Do no harm: today's shadow arms on every task (issue 39).")
+        before = (
+            "**Today's shadow arms on every task** (table `figures/tables/do_no_harm.md`). Regret is in return units "
+            "(negative: the system earned more than π^b would have from the same starts); a failure is a collision on "
+            'reach-avoid and a crash on the lander, and Pendulum has none. "—": the runs predate the column.\n\n'
+            + today.to_markdown(index=False)
+            + "\n\n**The candidates on the lander's choice seeds.** "
+        )
     prof = profiles.load(PROFILE)
     done, halted = runs(data_dir), stopped(data_dir)
     shown = table(done, halted)
@@ -155,9 +170,9 @@ def section(data_dir: str, figures_dir: str) -> str:
         f"(make the rest with `python -m shadowrl sweep --profile {prof.name}`). A paired difference of at least {PAIRED_SE:g} "
         "standard errors reads as a gain or a loss."
     )
+    head = before + head
     if shown.empty:
         return head + "\n\nNo choice run has landed yet.\n"
-    from shadowrl.report.common import tables_dir
 
     analysis.write_table(shown, "harm_choice", tables_dir(figures_dir), caption="Do-no-harm candidates on the lander's choice seeds (issue 39).")
     lines = "\n".join(f"- {line}" for line in status(done, halted))
@@ -165,3 +180,77 @@ def section(data_dir: str, figures_dir: str) -> str:
     for column in shown.select_dtypes("float").columns:  # a stopped seed has no deployed numbers
         rendered[column] = [f"{v:.2f}" if pd.notna(v) else "—" for v in shown[column]]
     return f"{head}\n\n{lines}\n\n{rendered.where(rendered.notna(), '—').to_markdown(index=False)}\n"
+
+
+TODAYS_DEFAULTS = (
+    ("reach-avoid, sparse ε=0.02", "Q switch, default rule", "q_heldout", "q_switch_sparse_eps002"),
+    ("reach-avoid, sparse ε=0.02", "agent decision, default form (λ = 2)", "ad_confirm", "agent_decision_sparse_eps002_lam2-twin_min_invert_linear"),
+    ("reach-avoid, dense ε=0.2", "Q switch, default rule", "peers", "q_switch_dense_eps02"),
+    ("reach-avoid, dense ε=0.2", "agent decision, default form", "ad_confirm", "agent_decision_dense_eps02-twin_min_invert_linear"),
+    ("Pendulum + PD", "Q switch, default rule", "own_system", "pendulum_q_switch"),
+    ("Pendulum + PD", "agent decision, default form", "own_system", "pendulum_agent_decision_ddpg_twin"),
+    ("lunar lander, calm air", "Q switch, default rule with the chosen margin", "lunar_lander_calm", "lunar_calm_q_switch"),
+    ("lunar lander, calm air", "agent decision (AgentDecisionTD3)", "lunar_lander_calm", "lunar_calm_agent_decision"),
+    ("lunar lander, wind", "Q switch, default rule with the chosen margin", "lunar_lander", "lunar_q_switch"),
+    ("lunar lander, wind", "agent decision (AgentDecisionTD3)", "lunar_lander", "lunar_agent_decision"),
+)
+"""Today's shadow arms on every task, where they ran on held-out seeds (the dense Q switch ran on seeds 0-4 only)."""
+
+
+def _seed_rows(profile: str, experiment: str, data_dir: str) -> pd.DataFrame:
+    """Per done seed: π^c and π^b at the final evaluation, and the training record against π^b's counterfactual."""
+    prof = profiles.load(profile)
+    rows = []
+    for seed in prof.config(experiment).seeds:
+        path = os.path.join(data_dir, prof.name, experiment, f"seed_{seed}")
+        if not os.path.exists(os.path.join(path, "DONE")):
+            continue
+        ev, tr = pd.read_csv(os.path.join(path, "eval.csv")), pd.read_csv(os.path.join(path, "train.csv"))
+        final = ev[ev.timesteps == ev.timesteps.max()].set_index("policy")
+        c, b = final.loc["combined"], final.loc["baseline"]
+        se = float(np.sqrt((c.return_std**2 + b.return_std**2) / c.episodes))
+        rows.append(
+            {
+                "seed": seed,
+                "gap": float(c.return_mean - b.return_mean),
+                "se": se,
+                "agent_share": float(c.agent_share),
+                "worse": float(worse_than_baseline(tr.regret, tr.baseline_return).mean()),
+                "regret": float(tr.regret.mean()),
+                "failures": int((tr.collisions > 0).sum()),
+                "baseline_failures": int((tr.baseline_collisions > 0).sum()) if "baseline_collisions" in tr else None,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def defaults_table(data_dir: str) -> pd.DataFrame:
+    """One row per task and arm of today's defaults: seeds where π^c is worse or better than π^b, and the training
+    record against π^b from the same starts. The lander reads its stored paired tests; the other tasks, which store no
+    per-episode outcomes, compare the final evaluations' means at 2 standard errors (claim 4's deployed test)."""
+    rows = []
+    for task, label, profile, experiment in TODAYS_DEFAULTS:
+        g = _seed_rows(profile, experiment, data_dir)
+        if g.empty:
+            continue
+        if profile.startswith("lunar"):
+            paired = paired_runs(per_seed(profile, data_dir), profile, data_dir)
+            paired = paired[paired.experiment == experiment]
+            worse, better, how = int((paired.reading == "loss").sum()), int((paired.reading == "gain").sum()), "paired"
+        else:
+            worse, better, how = int((g.gap < -PAIRED_SE * g.se).sum()), int((g.gap > PAIRED_SE * g.se).sum()), "means"
+        failures = "—" if g.baseline_failures.isna().any() else ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(g.failures, g.baseline_failures))
+        rows.append(
+            {
+                "task": task,
+                "arm": label,
+                "seeds": f"{profiles.load(profile).name} {', '.join(str(s) for s in g.seed)}",
+                "π^c worse than π^b": f"{worse} of {len(g)} ({how})",
+                "π^c better": f"{better} of {len(g)}",
+                "training episodes worse than π^b": analysis.format_spread(g.worse),
+                "regret per training episode": analysis.format_spread(g.regret, 1),
+                "training episodes with a failure (π^b's from the same starts)": failures,
+                "agent share, deployed": analysis.format_spread(g.agent_share),
+            }
+        )
+    return pd.DataFrame(rows)
