@@ -30,7 +30,7 @@ def test_default_is_left_out_of_the_hash():
     # Runs shipped before obs_rescale existed must stay valid: their hash is that of the dict without it.
     cfg = ExperimentConfig(name="x")
     d = cfg.to_dict()
-    for key in ("seeds", "description", *cache.HASH_OMITTED_AT_DEFAULT):
+    for key in ("seeds", "description", "preset", *cache.HASH_OMITTED_AT_DEFAULT):
         d.pop(key)
     # ... and a reach-avoid config hashes as before tasks existed: reward and epsilon as fields, no task
     options = d.pop("task_options")
@@ -47,6 +47,9 @@ def test_default_is_left_out_of_the_hash():
         ("train_freq_unit", "episode"),
         ("gradient_steps", -1),
         ("test_seed_offset", 2_000_000),
+        ("q_residual", 1.0),
+        ("q_bc", 2.5),
+        ("q_calibrated", 2.0),
     ):
         base = cfg.replace(switch="agent") if name.startswith("decision") else cfg
         assert cache.config_hash(base.replace(**{name: other})) != cache.config_hash(base), name

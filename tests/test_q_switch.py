@@ -131,8 +131,12 @@ def test_save_and_load_keep_the_switch(tmp_path):
 @pytest.mark.parametrize(
     "kwargs, field",
     [
-        ({"switch": "agent"}, "switch"),
         ({"q_margin": -1.0}, "q_margin"),
+        ({"q_k": -1.0}, "q_k"),
+        ({"residual": 0.0}, "residual"),
+        ({"q_bc": -2.5}, "q_bc"),
+        ({"q_calibrated": float("nan")}, "q_calibrated"),
+        ({"warmup": "never"}, "warmup"),
         ({"q_bootstrap": "mean"}, "q_bootstrap"),
         ({"q_reduction": "max"}, "q_reduction"),
         ({"q_critic": "old"}, "q_critic"),
@@ -143,6 +147,12 @@ def test_bad_arguments(kwargs, field):
     args = {"baseline": go_to_goal, **kwargs}
     with pytest.raises(ValueError, match=field):
         ShadowDDPG("MlpPolicy", vec_env(), **args, **small())
+
+
+def test_the_q_switch_has_no_switch_keyword():
+    """The switch is the class (issue 41): a ``switch`` argument is SB3's unknown keyword, not a one-value option."""
+    with pytest.raises(TypeError, match="switch"):
+        ShadowDDPG("MlpPolicy", vec_env(), baseline=go_to_goal, switch="q", **small())
 
 
 def test_agent_switch_with_plain_sb3_and_combined_policy():
