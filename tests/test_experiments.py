@@ -618,3 +618,18 @@ def test_a_preset_that_does_not_apply_is_an_error_that_names_the_field():
 
     assert config_hash(ExperimentConfig(name="x", switch="q", preset="default")) == config_hash(explicit)
     assert ExperimentConfig(name="x", switch="q", preset="default", q_margin=3.0).q_margin == 3.0  # a field set by hand wins
+
+
+@pytest.mark.parametrize(
+    "fields, named",
+    [
+        ({"q_bc": -1.0}, "q_bc"),
+        ({"q_residual": 1.0, "switch": "agent"}, "q_residual"),
+        ({"q_calibrated": 0.0}, "q_calibrated"),
+        ({"q_k": 2.0}, "q_k"),
+        ({"warmup": "learned", "switch": "agent"}, "warmup"),
+    ],
+)
+def test_a_do_no_harm_setting_that_does_not_apply_is_an_error_that_names_it(fields, named):
+    with pytest.raises(ValueError, match=f"ExperimentConfig.{named}"):
+        ExperimentConfig(name="x", **fields)

@@ -245,18 +245,13 @@ class ExperimentConfig:
             _fail("q_k", "a number >= 0", self.q_k)
         if self.q_k != 1.0 and self.q_reduction != "lcb":
             _fail("q_k", "1.0 (its default) unless q_reduction='lcb'", self.q_k)
-        if self.q_bc is not None:
-            if not (_is_num(self.q_bc) and self.q_bc > 0):
-                _fail("q_bc", "None or a number > 0", self.q_bc)
-            if self.switch != "q" or self.algo not in ("ddpg", "td3"):
-                _fail("q_bc", "None unless switch='q' with algo 'ddpg' or 'td3'", self.q_bc)
-        if self.q_calibrated is not None and not (_is_num(self.q_calibrated) and self.q_calibrated > 0 and self.switch == "q"):
-            _fail("q_calibrated", "None or a number > 0 (with switch='q')", self.q_calibrated)
-        if self.q_residual is not None:
-            if not (_is_num(self.q_residual) and self.q_residual > 0):
-                _fail("q_residual", "None or a number > 0", self.q_residual)
-            if self.switch != "q" or self.algo not in ("ddpg", "td3"):
-                _fail("q_residual", "None unless switch='q' with algo 'ddpg' or 'td3'", self.q_residual)
+        # the do-no-harm candidates' settings: off (None), or a positive number on the Q switch they belong to
+        for name, algos in (("q_bc", ("ddpg", "td3")), ("q_residual", ("ddpg", "td3")), ("q_calibrated", OFF_POLICY)):
+            value = getattr(self, name)
+            if value is not None and not (_is_num(value) and value > 0):
+                _fail(name, "None or a number > 0", value)
+            if value is not None and (self.switch != "q" or self.algo not in algos):
+                _fail(name, f"None unless switch='q' with algo in {algos}", value)
         if not (_is_num(self.learning_rate) and self.learning_rate > 0):
             _fail("learning_rate", "a number > 0", self.learning_rate)
         if not (_is_num(self.gamma) and 0 < self.gamma <= 1):
