@@ -229,13 +229,15 @@ def defaults_table(data_dir: str) -> pd.DataFrame:
     record against π^b from the same starts. The lander reads its stored paired tests; the other tasks, which store no
     per-episode outcomes, compare the final evaluations' means at 2 standard errors (claim 4's deployed test)."""
     rows = []
+    paired_by_profile: dict[str, pd.DataFrame] = {}  # one paired reading per lander profile, for both of its arms
     for task, label, profile, experiment in TODAYS_DEFAULTS:
         g = _seed_rows(profile, experiment, data_dir)
         if g.empty:
             continue
         if profile.startswith("lunar"):
-            paired = paired_runs(per_seed(profile, data_dir), profile, data_dir)
-            paired = paired[paired.experiment == experiment]
+            if profile not in paired_by_profile:
+                paired_by_profile[profile] = paired_runs(per_seed(profile, data_dir), profile, data_dir)
+            paired = paired_by_profile[profile][paired_by_profile[profile].experiment == experiment]
             worse, better, how = int((paired.reading == "loss").sum()), int((paired.reading == "gain").sum()), "paired"
         else:
             worse, better, how = int((g.gap < -PAIRED_SE * g.se).sum()), int((g.gap > PAIRED_SE * g.se).sum()), "means"
