@@ -6,7 +6,8 @@ description: >-
   docs/decisions.md ("Do no harm by design") wrote before these runs, that passes is confirmed on seeds 5-9.
 experiments: [lunar_calm_harm_residual, lunar_harm_residual, lunar_calm_harm_lcb, lunar_harm_lcb,
               lunar_calm_harm_residual_lcb, lunar_harm_residual_lcb, lunar_calm_harm_bc, lunar_harm_bc,
-              lunar_calm_harm_calibrated, lunar_harm_calibrated]
+              lunar_calm_harm_calibrated, lunar_harm_calibrated,
+              lunar_calm_harm_capped, lunar_harm_capped]
 defaults:
   total_steps: 100000
   eval_every: 10000

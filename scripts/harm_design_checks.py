@@ -1,0 +1,93 @@
+"""The checks docs/decisions.md ("Do no harm by design") ran before choosing candidate 6, on the choice test starts.
+
+1. ``critic``: candidate 5's saved models flown as π^b; per step the critic's preference for the agent's proposal,
+   ``Q(s, aᵃ) − Q(s, aᵇ)``, against the calibrated margin, and the error of the critic's mean on what ran.
+2. ``offsets``: π^b plus a constant offset of ±alpha on each action entry plus N(0, 0.1) noise, in calm air and wind:
+   what a bounded change to π^b's action can do, the premise of candidate 6 (``capped``).
+
+    python scripts/harm_design_checks.py critic
+    python scripts/harm_design_checks.py offsets --alpha 0.1
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+
+import numpy as np
+
+from shadowrl.experiments import profiles
+from shadowrl.experiments.runfiles import env_factory, task_baseline
+
+PROFILE, TEST_OFFSET = "harm_choice", 1_000_000
+
+
+def critic(episodes: int) -> None:
+    import torch as th
+
+    from shadowrl.report.models import load_model
+
+    th.set_num_threads(1)
+    for exp, seed in [("lunar_calm_harm_calibrated", 0), ("lunar_calm_harm_calibrated", 1), ("lunar_harm_calibrated", 0)]:
+        model, config = load_model(PROFILE, exp, seed, "data")
+        env = env_factory(config)()
+        deltas, errors, episode_means = [], [], []
+        for i in range(episodes):
+            obs, _ = env.reset(seed=TEST_OFFSET + i)
+            seen, actions, rewards, done = [], [], [], False
+            while not done:
+                ob = obs[None].astype(np.float32)
+                proposal = model.actor(model.policy.obs_to_tensor(ob)[0]).detach().numpy()
+                baseline = model.baseline_action(ob)
+                _, q_agent, q_baseline = model.decide(ob, proposal, model.policy.scale_action(baseline))
+                deltas.append(float(q_agent[0] - q_baseline[0]))
+                seen.append(ob[0])
+                actions.append(model.policy.scale_action(baseline)[0])
+                obs, reward, terminated, truncated, _ = env.step(baseline[0])
+                rewards.append(reward)
+                done = terminated or truncated
+            returns, running = np.zeros(len(rewards)), 0.0
+            for t in range(len(rewards) - 1, -1, -1):
+                running = rewards[t] + model.gamma * running
+                returns[t] = running
+            error = model.q_values(np.stack(seen), np.stack(actions), side="baseline") - returns
+            errors.append(error)
+            episode_means.append(error.mean())
+        e, d, m = np.concatenate(errors), np.array(deltas), np.array(episode_means)
+        print(
+            f"{exp} seed {seed}: calibrated margin {model.margin():.1f}; mean(Q-G) {e.mean():.1f} "
+            f"(s.e. over episodes {m.std(ddof=1) / np.sqrt(len(m)):.1f}, RMS of episode means {np.sqrt((m**2).mean()):.1f}); "
+            f"Q(s,a^a)-Q(s,a^b): median {np.median(d):.2f}, 90th pct {np.quantile(d, 0.9):.2f}, max {d.max():.2f}, "
+            f"share > 0 {(d > 0).mean():.2f}"
+        )
+
+
+def offsets(alpha: float, episodes: int) -> None:
+    for exp in ("lunar_calm_harm_calibrated", "lunar_harm_calibrated"):
+        config = profiles.load(PROFILE).config(exp)
+        env, pilot = env_factory(config)(), task_baseline(config)
+        for offset in itertools.product((-alpha, alpha), repeat=2):
+            rng, returns, crashes = np.random.default_rng(0), [], 0
+            for i in range(episodes):
+                obs, _ = env.reset(seed=TEST_OFFSET + i)
+                done, total = False, 0.0
+                while not done:
+                    action = np.clip(np.asarray(pilot(obs[None]))[0] + np.array(offset) + 0.1 * rng.standard_normal(2), -1, 1)
+                    obs, reward, terminated, truncated, _ = env.step(action)
+                    total += reward
+                    done = terminated or truncated
+                returns.append(total)
+                crashes += reward == -100
+            print(f"{exp} offset {offset}: return {np.mean(returns):.1f}, crashes {crashes}/{episodes}")
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("check", choices=("critic", "offsets"))
+    parser.add_argument("--alpha", type=float, default=0.1)
+    parser.add_argument("--episodes", type=int, default=None, help="test starts (critic: 20, offsets: 30)")
+    args = parser.parse_args()
+    if args.check == "critic":
+        critic(args.episodes or 20)
+    else:
+        offsets(args.alpha, args.episodes or 30)
