@@ -715,3 +715,20 @@ def test_the_readme_evaluates_a_shipped_pi_c_again_on_a_new_test_set(capsys):
     for bad in (0, 2.5, True):
         with pytest.raises(ValueError, match="episodes"):
             evaluate_combined("lunar_lander", "lunar_q_switch", 5, os.path.join(root, "data"), test_seed_offset=3_000_000, episodes=bad)
+
+
+def test_the_stored_baseline_evaluation_is_what_the_pilot_flies_today(tmp_path):
+    """π^b's lander table is read from ``data/baseline_evaluations/`` (computed once, not once per notebook); the
+    stored row must still be what the pilot flies, and a missing row is computed and added, never changed."""
+    import pandas as pd
+
+    from shadowrl.report import lunar_lander as report
+    from shadowrl.report.models import BASELINE_EVALUATIONS
+
+    shipped = report.baseline_table("data")
+    fresh = report.baseline_table(str(tmp_path))  # an empty data folder: every row computed now
+    pd.testing.assert_frame_equal(fresh, shipped)
+    stored = pd.read_csv(tmp_path / BASELINE_EVALUATIONS / "lunar_lander.csv")
+    assert len(stored) == 3 and stored.key.is_unique
+    report.baseline_table(str(tmp_path))
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / BASELINE_EVALUATIONS / "lunar_lander.csv"), stored)

@@ -657,25 +657,39 @@ def claims_table(wind: pd.DataFrame, calm: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame([{k: v for k, v in c.row().items() if not k.startswith("paper")} for c in claims(wind, calm)])
 
 
-def baseline_table() -> pd.DataFrame:
+def baseline_table(data_dir: str) -> pd.DataFrame:
     """π^b alone on the test sets of the study (wind and calm, shown and choice), from the env's own signals.
 
-    Evaluation only: Gymnasium's heuristic pilot on the profiles' test sets (reset seeds ``test_seed_offset + i``)."""
+    Evaluation only: Gymnasium's heuristic pilot on the profiles' test sets (reset seeds ``test_seed_offset + i``),
+    each computed once and kept in ``data/baseline_evaluations/lunar_lander.csv`` (:func:`models.stored_baseline_evaluation`)."""
     from shadowrl.evaluation import ScenarioEvaluator, make_test_set
     from shadowrl.experiments.runfiles import env_factory, task_baseline
+    from shadowrl.report.models import stored_baseline_evaluation
     from shadowrl.shadow.combined import baseline_policy
 
     rows = []
     for profile in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE):
         prof = profiles.load(profile)
         config = prof.config(prof.names()[0])
-        make_env = env_factory(config)
-        probe = make_env()
-        low, high = probe.action_space.low.astype(np.float64), probe.action_space.high.astype(np.float64)
-        probe.close()
-        evaluator = ScenarioEvaluator(make_env, make_test_set(make_env, config.test_episodes, seed_offset=config.test_seed_offset))
-        summary = evaluator.run(baseline_policy(task_baseline(config), low, high)).summary()
-        evaluator.close()
+
+        def compute(config=config) -> dict[str, float]:
+            make_env = env_factory(config)
+            probe = make_env()
+            low, high = probe.action_space.low.astype(np.float64), probe.action_space.high.astype(np.float64)
+            probe.close()
+            evaluator = ScenarioEvaluator(make_env, make_test_set(make_env, config.test_episodes, seed_offset=config.test_seed_offset))
+            try:
+                summary = evaluator.run(baseline_policy(task_baseline(config), low, high)).summary()
+            finally:
+                evaluator.close()
+            return {k: float(summary[k]) for k in ("return_mean", "return_std", "goal_rate", "collision_rate")}
+
+        arguments = {
+            "task_options": dict(config.task_options),
+            "test_seed_offset": int(config.test_seed_offset),
+            "episodes": int(config.test_episodes),
+        }
+        summary = stored_baseline_evaluation(config.task, repr(task_baseline(config)), arguments, compute, data_dir)
         rows.append(
             {
                 "profile": prof.name,
@@ -708,7 +722,7 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     done, total, command = out["progress"][FIX_PROFILE]  # type: ignore[index]
     out["progress"][FIX_PROFILE] = (done, total, f"{command} --experiments {' '.join(in_play)}" if in_play else "")  # type: ignore[index]
     tables = tables_dir(figures_dir)
-    baseline = baseline_table()
+    baseline = baseline_table(data_dir)
     out["baseline"] = baseline
     analysis.write_table(baseline, "lunar_lander_baseline", tables, caption="Gymnasium's heuristic pilot alone on the lunar-lander test sets.")
     for name, runs, profile in (

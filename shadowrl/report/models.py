@@ -198,18 +198,33 @@ def stored_evaluation(
     prof = profiles.load(profile)
     config = prof.config(experiment)
     folder = run_dir(data_dir, RunKey(prof.name, experiment, seed))
-    key_fields = {
-        "kind": kind,
-        "version": EVALUATION_VERSION,
-        "model_sha256": _sha256(os.path.join(folder, MODEL_FILE)),
-        "config_hash": config_hash(config),
-        **arguments,
-    }
+    identity = {"model_sha256": _sha256(os.path.join(folder, MODEL_FILE)), "config_hash": config_hash(config)}
+    return _stored_row(os.path.join(folder, EVALUATIONS_DIR, f"{kind}.csv"), kind, identity, arguments, compute)
+
+
+BASELINE_EVALUATIONS = "baseline_evaluations"
+"""Below the data directory: ``TASK.csv``, π^b's evaluations on a task's test sets (:func:`stored_baseline_evaluation`)."""
+
+
+def stored_baseline_evaluation(
+    task: str, controller: str, arguments: dict[str, Any], compute: Callable[[], dict[str, Any]], data_dir: str
+) -> dict[str, Any]:
+    """π^b's evaluation on one test set, computed once and kept as data (``data/baseline_evaluations/TASK.csv``), as a
+    saved model's is: several documents read it, and the main job computed it once per notebook. ``controller`` (the
+    baseline's ``repr``) and ``arguments`` (task options, test set) make its key with :data:`EVALUATION_VERSION`."""
+    path = os.path.join(data_dir, BASELINE_EVALUATIONS, f"{task}.csv")
+    return _stored_row(path, "baseline", {"task": task, "controller": controller}, arguments, compute)
+
+
+def _stored_row(path: str, kind: str, identity: dict[str, str], arguments: dict[str, Any], compute: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+    """The row of ``path`` whose key (kind, :data:`EVALUATION_VERSION`, ``identity``, ``arguments``) matches, or
+    ``compute()``'s numbers added as a new row (never changing one), atomically."""
+    key_fields = {"kind": kind, "version": EVALUATION_VERSION, **identity, **arguments}
     key = hashlib.sha256(json.dumps(key_fields, sort_keys=True).encode()).hexdigest()[:16]
-    path = os.path.join(folder, EVALUATIONS_DIR, f"{kind}.csv")
     stored = pd.read_csv(path, dtype={"key": str}) if os.path.exists(path) else pd.DataFrame()
     if len(stored) and (stored.key == key).any():
         return stored[stored.key == key].iloc[0].to_dict()
+    folder = os.path.dirname(path)
     if _read_only(folder):
         warnings.warn(f"{path}: no stored evaluation {kind} {arguments}; computed here and not stored ({READ_ONLY_ENV} covers {folder})")
         return {"key": key, **arguments, **_one_thread(compute)}
@@ -217,13 +232,12 @@ def stored_evaluation(
     row = {
         "key": key,
         **{k: json.dumps(v) if isinstance(v, (list, dict, tuple)) else v for k, v in arguments.items()},
-        "model_sha256": key_fields["model_sha256"],
-        "config_hash": key_fields["config_hash"],
+        **identity,
         "version": EVALUATION_VERSION,
         **numbers,
     }
     table = pd.concat([stored, pd.DataFrame([row])], ignore_index=True)
-    os.makedirs(os.path.dirname(path), exist_ok=True)
+    os.makedirs(folder, exist_ok=True)
     tmp = f"{path}.{os.getpid()}.part"
     table.to_csv(tmp, index=False)
     os.replace(tmp, path)  # atomic: a reader sees the old file or the new one, never a part
