@@ -13,6 +13,7 @@ import pandas as pd
 
 from shadowrl.experiments import cache, profiles, registry
 from shadowrl.experiments.plan import plan
+from shadowrl.report.study import sweep_command
 
 
 class MissingResultsError(RuntimeError):
@@ -28,7 +29,7 @@ def check_results(profile: str, experiments: Sequence[str], data_dir: str) -> No
     prof = profiles.load(profile)
     missing = [f"{run.key} ({state})" for run, state in plan(prof, list(experiments), data_dir) if state != "done"]
     if missing:
-        cmd = f"python -m shadowrl sweep --profile {profile} --data-dir {data_dir} --experiments {' '.join(experiments)}"
+        cmd = sweep_command(profile, experiments, data_dir=data_dir)
         raise MissingResultsError(
             f"{len(missing)} run(s) not done for profile {profile!r}: {', '.join(missing)}. Nothing was trained. "
             f"Make them with:\n  {cmd}\nor regenerate with training: make figures PROFILE={prof.name} TRAIN=1"

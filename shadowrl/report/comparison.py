@@ -19,6 +19,7 @@ from shadowrl.columns import worse_than_baseline
 from shadowrl.experiments import cache, profiles
 from shadowrl.experiments.cache import RunKey
 from shadowrl.report import analysis
+from shadowrl.report.study import sweep_command
 
 
 @dataclass(frozen=True)
@@ -196,7 +197,7 @@ def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tu
                 {
                     **base,
                     "seeds": f"{done} of {total} done",
-                    "note": f"python -m shadowrl sweep --profile {arm.profile} --experiments {arm.experiment}",
+                    "note": sweep_command(arm.profile, [arm.experiment]),
                 }
             )
             continue
@@ -421,9 +422,7 @@ def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
         done, total = done_seeds(follow, data_dir), len(prof.config(name).seeds)
         common = sorted(set(done) & set(done_seeds(base, data_dir)))
         if not common:
-            lines.append(
-                f"- {base.setting}: not run yet ({len(done)} of {total} runs): `python -m shadowrl sweep --profile {prof.name} --experiments {name}`."
-            )
+            lines.append(f"- {base.setting}: not run yet ({len(done)} of {total} runs): `{sweep_command(prof.name, [name])}`.")
             continue
         old, new = per_seed(base, data_dir, common), per_seed(follow, data_dir, common)
         final_h = {label: _arm_horizons(arm, data_dir, common).groupby("seed").next_h.last() for label, arm in (("old", base), ("new", follow))}

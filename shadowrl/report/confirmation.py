@@ -10,7 +10,6 @@ only (no retraining). It reads files and evaluates saved models; it never trains
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any, Optional, Sequence
 
 import pandas as pd
@@ -20,6 +19,7 @@ from shadowrl.experiments import profiles
 from shadowrl.experiments.plan import plan
 from shadowrl.report import analysis
 from shadowrl.report.models import evaluate_combined, stored_evaluation
+from shadowrl.report.study import quorum, sweep_command
 from shadowrl.shadow.combined import CombinedPolicy
 
 EXPERIMENT = "q_switch_sparse_eps002"
@@ -27,8 +27,7 @@ SELECTION_PROFILE = "reduced"
 """Seeds 0-4; the rule was chosen on seeds 0-1 of these."""
 HELDOUT_PROFILE = "q_heldout"
 """Seeds 5-9, held-out test set."""
-CONFIRM_QUORUM = 0.8
-"""Confirmed if pi^c beats pi^b on the held-out test set in at least this fraction of held-out seeds (4 of 5)..."""
+
 MARGINS = (0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0)
 """Decision margins (return units) for the evaluation-time trade-off."""
 
@@ -105,9 +104,7 @@ def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
     """
     done, total = heldout_status(data_dir)
     if done < total:
-        return pd.DataFrame(), (
-            f"not yet run: {done} of {total} held-out runs are done; make them with `python -m shadowrl sweep --profile {HELDOUT_PROFILE}`"
-        )
+        return pd.DataFrame(), (f"not yet run: {done} of {total} held-out runs are done; make them with `{sweep_command(HELDOUT_PROFILE)}`")
     sel_cfg = profiles.load(SELECTION_PROFILE).config(EXPERIMENT)
     held_cfg = profiles.load(HELDOUT_PROFILE).config(EXPERIMENT)
     default_ts, held_ts = f"default (seeds {TEST_SEED_OFFSET:,}+)", f"held out (seeds {held_cfg.test_seed_offset:,}+)"
@@ -126,7 +123,7 @@ def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
         ]
     )
     k = int((held_held.goal_rate > held_held.baseline_goal_rate).sum())
-    need = math.ceil(CONFIRM_QUORUM * len(held_held))
+    need = quorum(len(held_held))  # confirmed if pi^c beats pi^b on the held-out test set in 4 of 5 held-out seeds
     lo, hi = sel_default.goal_rate.min(), sel_default.goal_rate.max()
     in_range = lo <= held_held.goal_rate.mean() <= hi
     ok = k >= need and in_range

@@ -19,6 +19,7 @@ from shadowrl.columns import worse_than_baseline
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis
 from shadowrl.report.lunar_lander import CALM_REGRET_SHARE, PAIRED_SE, STOPPED_DIR, paired_runs, per_seed
+from shadowrl.report.study import sweep_command
 
 PROFILE = "harm_choice"
 GAIN_SEEDS = 2
@@ -167,7 +168,7 @@ def section(data_dir: str, figures_dir: str) -> str:
     head = (
         f'The rule, written before the runs: docs/decisions.md, "Do no harm by design". Profile `{prof.name}`: '
         f"{len(analysis.done_runs(prof, data_dir))} of {prof.planned_runs()} choice runs done, {len(halted)} stopped early "
-        f"(make the rest with `python -m shadowrl sweep --profile {prof.name}`). A paired difference of at least {PAIRED_SE:g} "
+        f"(make the rest with `{sweep_command(prof.name)}`). A paired difference of at least {PAIRED_SE:g} "
         "standard errors reads as a gain or a loss."
     )
     head = before + head

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 import re
 from typing import Optional
@@ -15,13 +14,13 @@ from shadowrl.report.common import paper_curves_or_none, tables_dir
 from shadowrl.report.paths import REPO_FIGURES
 from shadowrl.report.reproduction import (
     CLAIM_EXPERIMENTS,
-    SEED_QUORUM,
     SIGNATURE_TOLERANCE,
     TREND_WINDOW,
     Claim,
     reproduction_table,
     trend_table,
 )
+from shadowrl.report.study import SEED_QUORUM, make_the_rest, quorum
 from shadowrl.report.tables import (
     agent_share_table,
     compute_by_profile,
@@ -275,7 +274,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     else:
         tsum = tradeoff.groupby("margin")[["goal_rate", "agent_share"]].mean().round(3).reset_index()
         heldout = HELDOUT_TEMPLATE.format(
-            quorum=math.ceil(SEED_QUORUM * 5),
+            quorum=quorum(5),
             table=held.to_markdown(index=False),
             verdict=verdict,
             tradeoff=sentence,
@@ -505,9 +504,7 @@ def own_system_section(data_dir: str, figures_dir: str, confirm_counts: pd.DataF
 
     prof = profiles.load(own_system.PROFILE)
     done, total = len(analysis.done_runs(prof, data_dir)), prof.planned_runs()
-    status = f"{done} of {total} runs are done" + (
-        "." if done == total else f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`."
-    )
+    status = f"{done} of {total} runs are done" + (make_the_rest(prof.name, done, total) + ".")
     runs = own_system.per_seed(data_dir)
     table = own_system.table(runs)
     if table.empty:
@@ -535,9 +532,7 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
         )
     prof = profiles.load(calibration.PROFILE)
     done, total = len(analysis.done_runs(prof, data_dir)), prof.planned_runs()
-    status = f"{done} of {total} runs are done" + (
-        "." if done == total else f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`."
-    )
+    status = f"{done} of {total} runs are done" + (make_the_rest(prof.name, done, total) + ".")
     table = calibration.calibration_table(data_dir, curves)
     if table.empty:
         return CALIBRATION_TEMPLATE.format(status=status, verdicts="No run has landed yet.", reading="", table="")

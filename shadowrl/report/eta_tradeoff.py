@@ -23,6 +23,7 @@ from shadowrl.experiments.runfiles import MODEL_FILE
 from shadowrl.report import analysis
 from shadowrl.report.models import evaluate_combined, stored_evaluation
 from shadowrl.report.screening import RANKED
+from shadowrl.report.study import sweep_command
 from shadowrl.shadow.combined import CombinedPolicy
 
 PROFILE = "ad_confirm"
@@ -104,7 +105,7 @@ def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
         prof = profiles.load(PROFILE)
         keeps = all(prof.config(_experiment(e, variant)).save_model for e in RANKED)
         how = (
-            f"make them with `python -m shadowrl sweep --profile {prof.name}`"
+            f"make them with `{sweep_command(prof.name)}`"
             if keeps
             else f"the profile `{prof.name}` does not keep this variant's models yet: its `save_model` is false"
         )
@@ -131,10 +132,7 @@ def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
     text = "; ".join(parts) + "."
     if have < total:
         per = ", ".join(f"{e}: {n} seed{'s' if n != 1 else ''}" for e, n in table.groupby("experiment", sort=False).seed.nunique().items())
-        text = (
-            f"**Interim, {have} of {total} saved models** ({per}; make the rest with "
-            f"`python -m shadowrl sweep --profile {profiles.load(PROFILE).name}`). " + text
-        )
+        text = f"**Interim, {have} of {total} saved models** ({per}; make the rest with `{sweep_command(profiles.load(PROFILE).name)}`). " + text
     return text
 
 

@@ -24,6 +24,7 @@ from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis, plots
 from shadowrl.report.common import tables_dir
 from shadowrl.report.reproduction import Claim
+from shadowrl.report.study import sweep_command
 
 WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE = "lunar_lander", "lunar_lander_calm", "lunar_choice", "lunar_fix"
 SHADOW_ARMS = {"lunar_q_switch": "Q switch (default rule)", "lunar_agent_decision": "agent decision (AgentDecisionTD3)"}
@@ -74,7 +75,7 @@ def progress(profile: str, data_dir: str) -> tuple[int, int, str]:
     prof = profiles.load(profile)
     done = len(analysis.done_runs(prof, data_dir))
     total = prof.planned_runs()
-    return done, total, f"python -m shadowrl sweep --profile {prof.name}"
+    return done, total, sweep_command(prof.name)
 
 
 def records(data_dir: str) -> list[tuple[str, dict]]:
@@ -502,7 +503,7 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
             verdict = (
                 f"**{arm_name}: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. "
                 "The fallback (the candidate with the lowest mean training regret) waits for their seeds run to the end: "
-                f"`python -m shadowrl sweep --profile {FIX_PROFILE} --experiments {' '.join(s.experiment for s in mine)}`."
+                f"`{sweep_command(FIX_PROFILE, [s.experiment for s in mine])}`."
             )
         else:
             verdict = f"{arm_name}: no candidate is chosen yet."

@@ -14,11 +14,9 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
+from shadowrl.report.study import frozen_at, quorum
 
 PROFILE = "own_system"
-QUORUM = 4
-"""Seeds of 5 in which π^c must end at or above π^b for a form to serve the system."""
-FROZEN_WINDOW = 3
 ARMS = {
     "pendulum_agent_decision_ddpg_twin": ("agent decision", "AgentDecisionDDPG (default preset)"),
     "pendulum_agent_decision_td3": ("agent decision", "AgentDecisionTD3 (default preset)"),
@@ -39,8 +37,7 @@ def per_seed(data_dir: str) -> pd.DataFrame:
         mine = ev[ev.policy == deployed].sort_values("timesteps")
         base = ev[ev.policy == "baseline"].sort_values("timesteps")
         last = mine.iloc[-1]
-        tail = mine.agent_share.iloc[-FROZEN_WINDOW:]
-        frozen = deployed == "combined" and len(tail) == FROZEN_WINDOW and (bool((tail == 0).all()) or bool((tail == 1).all()))
+        frozen = deployed == "combined" and frozen_at(mine.agent_share) is not None
         rows.append(
             {
                 "experiment": experiment,
@@ -112,7 +109,7 @@ def judge(runs: pd.DataFrame, experiment: str) -> Judgement:
     if len(g) < expected:
         return Judgement(NOT_JUDGED, f"{len(g)} of {expected} runs")
     k = int((g["return"] >= g["baseline return"]).sum())
-    return Judgement(SERVES if k >= QUORUM else DOES_NOT_SERVE, f"{k} of {expected} seeds at or above π^b")
+    return Judgement(SERVES if k >= quorum(expected) else DOES_NOT_SERVE, f"{k} of {expected} seeds at or above π^b")
 
 
 def serves(runs: pd.DataFrame, experiment: str) -> str:
@@ -146,7 +143,7 @@ def judge_reach_avoid(counts: pd.DataFrame, variant: str) -> Judgement:
             parts.append(f"{experiment}: {done} of 5 runs")
             continue
         k = int(g.above.iloc[0])
-        ok &= k >= QUORUM
+        ok &= k >= quorum(5)
         parts.append(f"{experiment}: {k} of 5")
     state = (SERVES if ok else DOES_NOT_SERVE) if complete else NOT_JUDGED
     return Judgement(state, "; ".join(parts))

@@ -4,9 +4,9 @@ Verdict rules are fixed here, before looking at results, so the table cannot be 
 shape. Every claim's conditions are judged **per seed** (seeds pair across experiments by their
 number), and so is its *opposite*, the statement our data would make if it said the reverse:
 
-- *reproduced*: every condition holds in at least ``SEED_QUORUM`` of the seeds (4 of 5), and the
+- *reproduced*: every condition holds in at least ``study.SEED_QUORUM`` of the seeds (4 of 5), and the
   claim's across-seed condition, if it has one (a variance), holds too;
-- *contradicted*: the opposite holds in at least ``SEED_QUORUM`` of the seeds;
+- *contradicted*: the opposite holds in at least ``study.SEED_QUORUM`` of the seeds;
 - *partly*: the whole claim holds in at least one seed, or one of its conditions in a quorum;
 - *not reproduced*: none of these.
 
@@ -17,14 +17,13 @@ beside each mean. Numbers are final test-set evaluations, mean ± std over seeds
 from __future__ import annotations
 
 import itertools
-import math
 from dataclasses import dataclass, field, replace
 from typing import Optional
 
 import numpy as np
 import pandas as pd
 
-from shadowrl.report import analysis
+from shadowrl.report import analysis, study
 from shadowrl.report import paper as paper_curves
 
 CLAIM_EXPERIMENTS = (
@@ -44,7 +43,6 @@ BASELINE_STEPS = 0.9
 """The paper's "over 90 % baseline steps": agent share below 0.1."""
 MATCH = 0.05
 """Goal rates within this of each other "match" (collapse to pi^b)."""
-SEED_QUORUM = 0.8
 """Fraction of seeds in which a claim (or its opposite) must hold: 4 of 5."""
 VERDICT_ORDER = ("reproduced", "partly", "not reproduced", "contradicted")
 HEATMAP_MARGIN = 0.1
@@ -159,7 +157,7 @@ class Claim:
     def verdict(self) -> str:
         if self.n == 0:
             return "no data"
-        quorum = math.ceil(SEED_QUORUM * self.n)
+        quorum = study.quorum(self.n)
         if self.holds.sum() >= quorum and self.across_seeds is not False:
             return "reproduced"
         if self.opposite.sum() >= quorum:

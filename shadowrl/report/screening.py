@@ -20,12 +20,12 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis
 from shadowrl.report.reproduction import NO_RUNS_YET, NOT_IN_SCOPE, claims
+from shadowrl.report.study import frozen_at, sweep_command
 
 SCREEN_PROFILE = "ad_screen"
 CONTROL = "control (reduced, same seeds and step)"
 RANKED = ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2")
 """The experiments in which the paper's pi^c learns; the criterion's k counts runs of these."""
-FROZEN_EVALS = 3
 """A run is frozen if its test-set agent share is exactly 0 or 1 at each of its last three evaluations."""
 QUALIFY_K = 3
 """A variant qualifies for confirmation with k >= 3 of the 6 ranked runs (and k above the control's)."""
@@ -69,9 +69,8 @@ def per_run(study_df: pd.DataFrame) -> pd.DataFrame:
         if c.empty:
             continue
         last = c.iloc[-1]
-        tail = c.agent_share.iloc[-FROZEN_EVALS:]
-        at_baseline = bool(len(tail) == FROZEN_EVALS and (tail == 0).all())
-        taken_over = bool(len(tail) == FROZEN_EVALS and (tail == 1).all())
+        at = frozen_at(c.agent_share)
+        at_baseline, taken_over = at == 0.0, at == 1.0
         since = None
         if at_baseline or taken_over:  # the first evaluation from which the share never left its frozen value
             moved = (c.agent_share != c.agent_share.iloc[-1]).to_numpy()
@@ -479,8 +478,7 @@ def _stage2_command(prof: profiles.Profile, variants: list[str], done: set[tuple
     ranked = [e for e in prof.experiments if e in RANKED]
     missing = [s for s in seeds if any((v, e, s) not in done for v in variants for e in ranked)]
     experiments = ranked if missing else list(prof.experiments)
-    names = " ".join(f"{e}{profiles.VARIANT_SEP}{v}" for v in variants for e in experiments)
-    return f"python -m shadowrl sweep --profile {prof.name}" + (f" --seeds {missing[0]}" if missing else "") + f" --experiments {names}"
+    return sweep_command(prof.name, [f"{e}{profiles.VARIANT_SEP}{v}" for v in variants for e in experiments], missing[:1])
 
 
 def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataFrame) -> Optional[str]:
@@ -504,8 +502,7 @@ def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataF
         for experiment in RANKED:
             missing = [v for v in open_probes if (v, experiment, PROBE_SEED) not in done]
             if missing:
-                names = " ".join(f"{experiment}{profiles.VARIANT_SEP}{v}" for v in missing)
-                return f"python -m shadowrl sweep --profile {prof.name} --seeds {PROBE_SEED} --experiments {names}"
+                return sweep_command(prof.name, [f"{experiment}{profiles.VARIANT_SEP}{v}" for v in missing], [PROBE_SEED])
     if order:
         return _stage2_command(prof, order, done)
     return None

@@ -13,6 +13,7 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
+from shadowrl.report.study import make_the_rest, quorum
 
 
 def confirm_variants(table: pd.DataFrame, existing: list[str]) -> list[str]:
@@ -69,7 +70,7 @@ def confirm_profile(
 
 CONFIRM_PROFILE = "ad_confirm"
 """The chosen variant(s) on seeds 5-9, the held-out test set, every agent-decision experiment (docs/decisions.md)."""
-CONFIRM_QUORUM = 4
+CONFIRM_QUORUM = quorum(5)
 """Confirmed with pi^c above pi^b in at least 4 of 5 seeds in both ranked experiments."""
 
 
@@ -104,9 +105,7 @@ def confirmation(
     prof = profiles.load(profile)
     done = len(analysis.done_runs(prof, data_dir))
     total = prof.planned_runs()
-    status = f"{done} of {total} runs of `{prof.name}` are done" + (
-        "" if done == total else f"; make the rest with `python -m shadowrl sweep --profile {prof.name}`"
-    )
+    status = f"{done} of {total} runs of `{prof.name}` are done" + (make_the_rest(prof.name, done, total))
     if screen is None:
         try:
             screen, _, _ = screening.study_summary(profiles.load(screening.SCREEN_PROFILE), data_dir)
