@@ -187,6 +187,7 @@ DO_NO_HARM_CANDIDATES: dict[str, tuple[dict[str, Any], str]] = {
     "bc": ({"q_bc": 2.5, "warmup": "learned"}, "TD3+BC's pull (alpha 2.5) towards π^b's action, and π^b until the first update"),
     "calibrated": ({"q_calibrated": 2.0}, "the agent must beat π^b by twice the critic's error on what ran"),
     "capped": ({"q_residual": 0.1}, "the agent proposes π^b's action moved by at most the exploration noise (0.1), the default Q rule chooses"),
+    "capped_agree": ({"q_residual": 0.1, "q_reduction": "agree"}, "the capped proposal, handed over only where both critics prefer it"),
 }
 """The do-no-harm candidates of issue 39, in the order docs/decisions.md ("Do no harm by design") wrote them before
 their runs: per candidate, its change to the lander's default-rule Q-switch arm (margin 0, π^b in the warm-up) and
