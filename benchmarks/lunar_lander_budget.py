@@ -59,7 +59,7 @@ name, net, episodes = sys.argv[1], tuple(json.loads(sys.argv[2])), int(sys.argv[
 config = registry.get(name).replace(test_episodes=episodes, seeds=(0,), net_arch=net)
 make_env = env_factory(config)
 model = build_model(config, 0, training_env(config))
-evaluator = ScenarioEvaluator(make_env, make_test_set(make_env, episodes, seed_offset=config.test_seed_offset))
+evaluator = ScenarioEvaluator(make_env, make_test_set(make_env, episodes, seed_offset=config.test_seed_offset), config.task_spec.outcomes)
 cpu, wall = time.process_time(), time.perf_counter()
 for label, policy in policies_for(model, config.switch, task_baseline(config), eta=config.eta, decision_map=config.decision_map).items():
     evaluator.run(policy)

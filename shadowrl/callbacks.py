@@ -11,7 +11,7 @@ from stable_baselines3.common.logger import CSVOutputFormat, Logger
 
 from shadowrl.columns import EVAL_COLUMNS, TRAIN_COLUMNS
 from shadowrl.controllers import ControllerLike
-from shadowrl.evaluation import EnvFactory, ScenarioEvaluator, episode_outcome
+from shadowrl.evaluation import EnvFactory, Outcomes, ScenarioEvaluator, episode_outcome
 from shadowrl.shadow.combined import (
     CombinedPolicy,
     PolicyFn,
@@ -81,11 +81,12 @@ class ShadowEvalCallback(BaseCallback):
         verbose: int = 0,
         decision_map: str = "linear",
         residual_scale: Optional[float] = None,
+        outcomes: Outcomes = Outcomes(),
     ) -> None:
         super().__init__(verbose)
         if eval_every < 1:
             raise ValueError(f"eval_every must be >= 1, got {eval_every}")
-        self.evaluator = ScenarioEvaluator(env_fn, scenarios)
+        self.evaluator = ScenarioEvaluator(env_fn, scenarios, outcomes)
         self.baseline = baseline
         self.switch = switch
         self.eta = eta
@@ -149,8 +150,9 @@ class TrainingEpisodeLogger(BaseCallback):
     measured on the system's own reward.
     """
 
-    def __init__(self, env_fn: EnvFactory, baseline: ControllerLike, csv_path: str, verbose: int = 0) -> None:
+    def __init__(self, env_fn: EnvFactory, baseline: ControllerLike, csv_path: str, verbose: int = 0, outcomes: Outcomes = Outcomes()) -> None:
         super().__init__(verbose)
+        self.outcomes = outcomes
         self.env = env_fn()
         self.baseline = baseline
         self.csv_path = csv_path
@@ -178,7 +180,9 @@ class TrainingEpisodeLogger(BaseCallback):
             return {"return": float("nan"), "goal_reached": float("nan"), "collisions": float("nan")}
         key = repr((scenario, rng_state))
         if key not in self._counterfactual_cache:
-            self._counterfactual_cache[key] = episode_outcome(self.env, self._baseline_policy, options=scenario, rng_state=rng_state)
+            self._counterfactual_cache[key] = episode_outcome(
+                self.env, self._baseline_policy, options=scenario, rng_state=rng_state, outcomes=self.outcomes
+            )
         return self._counterfactual_cache[key]
 
     def _on_step(self) -> bool:
@@ -195,7 +199,7 @@ class TrainingEpisodeLogger(BaseCallback):
             self._ret[i] += float(info["env_reward"]) if "env_reward" in info else float(rewards[i])
             self._len[i] += 1
             self._agent[i] += int(acted)
-            self._coll[i] += int(bool(info.get("collision", False)))
+            self._coll[i] += int(bool(info.get(self.outcomes.failure, False)))
             self.env_steps += 1
             if dones[i]:
                 self._finish(i, info)
@@ -220,7 +224,7 @@ class TrainingEpisodeLogger(BaseCallback):
             "env_steps": self.env_steps,
             "return": ret,
             "length": length,
-            "goal_reached": int(bool(info.get("is_success", info.get("is_goal_reached", False)))),
+            "goal_reached": int(bool(info.get(self.outcomes.success, False))),
             "collisions": int(self._coll[i]),
             "agent_steps": int(self._agent[i]),
             "agent_share": float(self._agent[i]) / max(1, length),

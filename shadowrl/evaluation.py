@@ -39,6 +39,19 @@ def make_test_set(env_fn: EnvFactory, n: int = 100, seed_offset: int = TEST_SEED
     return scenarios
 
 
+@dataclass(frozen=True)
+class Outcomes:
+    """Which ``info`` keys say how an episode went, as the task names them (``Task.outcomes``): ``success`` on the
+    last step (reach-avoid: the goal; the lander: a landing), ``failure`` on any step (reach-avoid: a blocked move; the
+    lander: a crash) and ``distance`` to the goal where there is one. The result columns keep their generic names
+    (``goal_rate``, ``collision_rate``, :mod:`shadowrl.columns`), so every shipped CSV stays readable; what each
+    means on a task is the task's ``metrics``."""
+
+    success: str = "is_success"
+    failure: str = "collision"
+    distance: str = "distance"
+
+
 @dataclass
 class EpisodeResults:
     """Per-scenario results of one policy on a list of scenarios."""
@@ -68,17 +81,18 @@ class EpisodeResults:
 class ScenarioEvaluator:
     """Runs policies on a fixed list of scenarios, all episodes in lock-step with batched policy calls."""
 
-    def __init__(self, env_fn: EnvFactory, scenarios: Sequence[dict[str, Any]]) -> None:
+    def __init__(self, env_fn: EnvFactory, scenarios: Sequence[dict[str, Any]], outcomes: Outcomes = Outcomes()) -> None:
         if len(scenarios) == 0:
             raise ValueError("scenarios must not be empty")
+        self.outcomes = outcomes
         self.scenarios = list(scenarios)
         self.envs = [env_fn() for _ in self.scenarios]
 
     def run(self, policy: PolicyFn) -> EpisodeResults:
-        n = len(self.envs)
+        n, keys = len(self.envs), self.outcomes
         resets = [env.reset(options=s) for env, s in zip(self.envs, self.scenarios)]
         obs = np.stack([o for o, _ in resets])
-        start_distance = np.array([float(info.get("distance", np.nan)) for _, info in resets])
+        start_distance = np.array([float(info.get(keys.distance, np.nan)) for _, info in resets])
         final_distance = start_distance.copy()
         returns, lengths = np.zeros(n), np.zeros(n, dtype=int)
         goal, collisions, agent_steps = np.zeros(n, dtype=bool), np.zeros(n, dtype=int), np.zeros(n, dtype=int)
@@ -92,10 +106,10 @@ class ScenarioEvaluator:
                 returns[i] += r
                 lengths[i] += 1
                 agent_steps[i] += int(bool(acted[j]))
-                collisions[i] += int(bool(info.get("collision", False)))
-                final_distance[i] = float(info.get("distance", np.nan))
+                collisions[i] += int(bool(info.get(keys.failure, False)))
+                final_distance[i] = float(info.get(keys.distance, np.nan))
                 if terminated or truncated:
-                    goal[i] = bool(info.get("is_success", info.get("is_goal_reached", terminated)))
+                    goal[i] = bool(info.get(keys.success, terminated))
                     active[i] = False
         return EpisodeResults(returns, lengths, goal, collisions, agent_steps, start_distance, final_distance)
 
@@ -105,10 +119,14 @@ class ScenarioEvaluator:
 
 
 def episode_outcome(
-    env: gym.Env, policy: PolicyFn, options: Optional[dict[str, Any]] = None, rng_state: Optional[Mapping[str, Any]] = None
+    env: gym.Env,
+    policy: PolicyFn,
+    options: Optional[dict[str, Any]] = None,
+    rng_state: Optional[Mapping[str, Any]] = None,
+    outcomes: Outcomes = Outcomes(),
 ) -> dict[str, float]:
     """One episode of ``policy`` from the scenario ``options`` (e.g. the baseline's counterfactual): its
-    ``return``, ``goal_reached`` (the last step's ``is_success``) and ``collisions`` (steps whose ``info`` says so).
+    ``return``, ``goal_reached`` (the last step's success, :class:`Outcomes`) and ``collisions`` (steps that failed).
 
     ``rng_state`` (a ``bit_generator.state``) is put into the env's ``np_random`` after the reset, for an env that
     draws from it while it steps: a training episode's counterfactual then flies in that episode's noise
@@ -122,9 +140,9 @@ def episode_outcome(
         action, _ = policy(obs[None])
         obs, r, terminated, truncated, info = env.step(action[0])
         total += float(r)
-        collisions += int(bool(info.get("collision", False)))
+        collisions += int(bool(info.get(outcomes.failure, False)))
         done = terminated or truncated
-    return {"return": total, "goal_reached": int(bool(info.get("is_success", info.get("is_goal_reached", False)))), "collisions": collisions}
+    return {"return": total, "goal_reached": int(bool(info.get(outcomes.success, False))), "collisions": collisions}
 
 
 def episode_return(env: gym.Env, policy: PolicyFn, options: Optional[dict[str, Any]] = None) -> float:

@@ -78,11 +78,11 @@ def test_outcomes_come_from_the_envs_own_terminal_signals():
             done = terminated or truncated
         seen.add(info["outcome"])
         if info["outcome"] == "crashed":
-            assert reward == -100 and info["collision"] and not info["is_success"]
+            assert reward == -100 and info["crashed"] and not info["is_success"]
         elif info["outcome"] == "landed":
-            assert reward == 100 and info["is_success"] and not info["collision"]  # the terminal reward replaces the shaping
+            assert reward == 100 and info["is_success"] and not info["crashed"]  # the terminal reward replaces the shaping
         else:
-            assert truncated and not info["is_success"] and not info["collision"]
+            assert truncated and not info["is_success"] and not info["crashed"]
     assert {"crashed", "landed"} <= seen  # in wind the pilot does both within these 8 episodes
 
 
@@ -116,14 +116,14 @@ def test_an_outcome_follows_gymnasiums_order_of_terminal_rewards(game_over, awak
     env = lunar_lander.LanderOutcome(_EndsAtOnce(game_over, awake, x))
     env.reset()
     info = env.step(np.zeros(2, np.float32))[4]
-    assert info["outcome"] == outcome and info["is_success"] == (outcome == "landed") and info["collision"] == (outcome == "crashed")
+    assert info["outcome"] == outcome and info["is_success"] == (outcome == "landed") and info["crashed"] == (outcome == "crashed")
 
 
 def test_the_test_set_replays_each_start_exactly():
     make_env = lunar_lander.TASK.env_factory({})
     scenarios = make_test_set(make_env, 3, seed_offset=10_000)
     assert scenarios == [{"seed": 10_000}, {"seed": 10_001}, {"seed": 10_002}]
-    evaluator = ScenarioEvaluator(make_env, scenarios)
+    evaluator = ScenarioEvaluator(make_env, scenarios, lunar_lander.TASK.outcomes)
     pi_b = baseline_policy(lunar_lander.HeuristicPilot(), np.full(2, -1.0), np.ones(2))
     first, again = evaluator.run(pi_b).summary(), evaluator.run(pi_b).summary()
     evaluator.close()

@@ -162,3 +162,33 @@ def test_counterfactual_flies_in_the_training_episodes_noise():
     np.testing.assert_allclose(replay["return"], trained, rtol=0, atol=1e-9)
     without_state = episode_outcome(SeededReset(_NoisyWalk()), policy, options=episode["scenario"])
     assert abs(without_state["return"] - trained) > 1e-3
+
+
+def test_the_evaluation_counts_the_outcomes_the_task_names():
+    """The method knows no task: which ``info`` keys mark a success and a failure comes from the task (the lander's
+    crashes are ``crashed``, not reach-avoid's ``collision``), and the columns keep their generic names."""
+    from shadowrl.evaluation import Outcomes
+    from shadowrl.scenarios import SeededReset
+    from shadowrl.tasks import lunar_lander
+
+    class FallsOver(gym.Env):
+        observation_space = gym.spaces.Box(-1.0, 1.0, (1,))
+        action_space = gym.spaces.Box(-1.0, 1.0, (1,))
+
+        def reset(self, *, seed=None, options=None):
+            super().reset(seed=seed)
+            self.t = 0
+            return np.zeros(1, dtype=np.float32), {}
+
+        def step(self, action):
+            self.t += 1
+            done = self.t == 3
+            return np.zeros(1, dtype=np.float32), 1.0, done, False, {"fell": done, "stood": False, "collision": True}
+
+    env_fn = lambda: SeededReset(FallsOver())  # noqa: E731
+    pi = lambda obs: (np.zeros((len(obs), 1)), np.zeros(len(obs), dtype=bool))  # noqa: E731
+    named = ScenarioEvaluator(env_fn, make_test_set(env_fn, 2), Outcomes(success="stood", failure="fell")).run(pi)
+    assert named.summary()["collision_rate"] == 1.0 and named.collisions.tolist() == [1, 1] and named.summary()["goal_rate"] == 0.0
+    default = ScenarioEvaluator(env_fn, make_test_set(env_fn, 2)).run(pi)  # reads "collision": 3 failed steps each
+    assert default.collisions.tolist() == [3, 3]
+    assert lunar_lander.TASK.outcomes == Outcomes(success="is_success", failure="crashed")

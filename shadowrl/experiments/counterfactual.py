@@ -125,10 +125,10 @@ def remeasure(
         if drawn != int(row["t_train"]):
             raise ValueError(f"{path}: episode {row['episode']}: the replayed prefix draw is {drawn}, train.csv says {row['t_train']}")
         state = env.np_random.bit_generator.state
-        new = episode_outcome(env, policy, options=start, rng_state=state)
+        new = episode_outcome(env, policy, options=start, rng_state=state, outcomes=config.task_spec.outcomes)
         stored = float(row["baseline_return"])
         if stored != new["return"]:
-            old = episode_outcome(env, policy, options=start)
+            old = episode_outcome(env, policy, options=start, outcomes=config.task_spec.outcomes)
             if stored != old["return"]:
                 raise ValueError(
                     f"{path}: episode {row['episode']}: stored counterfactual {stored!r} is neither the old "

@@ -193,7 +193,7 @@ def train_run(
     model = build_model(config, seed, train_env, baseline=baseline, verbose=verbose)
     scenarios = make_test_set(make_env, config.test_episodes, seed_offset=config.test_seed_offset)
     callbacks: list[BaseCallback] = [
-        TrainingEpisodeLogger(make_env, baseline, os.path.join(out_dir, TRAIN_CSV)),
+        TrainingEpisodeLogger(make_env, baseline, os.path.join(out_dir, TRAIN_CSV), outcomes=config.task_spec.outcomes),
         ShadowEvalCallback(
             make_env,
             scenarios,
@@ -204,6 +204,7 @@ def train_run(
             eta=config.eta,
             decision_map=config.decision_map,
             residual_scale=config.residual_scale if config.peer == "residual" else None,
+            outcomes=config.task_spec.outcomes,
         ),
     ]
     if config.peer == "jsrl_curriculum":

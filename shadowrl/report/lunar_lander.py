@@ -678,7 +678,9 @@ def baseline_table(data_dir: str) -> pd.DataFrame:
             probe = make_env()
             low, high = probe.action_space.low.astype(np.float64), probe.action_space.high.astype(np.float64)
             probe.close()
-            evaluator = ScenarioEvaluator(make_env, make_test_set(make_env, config.test_episodes, seed_offset=config.test_seed_offset))
+            evaluator = ScenarioEvaluator(
+                make_env, make_test_set(make_env, config.test_episodes, seed_offset=config.test_seed_offset), config.task_spec.outcomes
+            )
             try:
                 summary = evaluator.run(baseline_policy(task_baseline(config), low, high)).summary()
             finally:

@@ -82,7 +82,7 @@ def evaluate_combined_episodes(
     elif isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be a positive integer (the test set's size), got {episodes!r}")
     env_fn = env_factory(config)
-    evaluator = ScenarioEvaluator(env_fn, make_test_set(env_fn, episodes, seed_offset=test_seed_offset))
+    evaluator = ScenarioEvaluator(env_fn, make_test_set(env_fn, episodes, seed_offset=test_seed_offset), config.task_spec.outcomes)
     try:
         model, _ = load_model(profile, experiment, seed, data_dir)
         policy = policy_of(model)

@@ -13,6 +13,7 @@ from typing import Any, Callable, Mapping
 import gymnasium as gym
 
 from shadowrl.controllers import ControllerLike
+from shadowrl.evaluation import Outcomes
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,7 @@ class Task:
     :param make_baseline: options -> the batched baseline controller
     :param check: options -> None, raising ``ValueError`` that names the option (cheap: no env is built)
     :param success: the ``info`` key that marks a successful end (``goal_rate`` in the logs)
+    :param failure: the ``info`` key that marks a failed step (``collisions``, ``collision_rate`` in the logs)
     :param metrics: what the task's columns mean, for tables: column -> definition
     """
 
@@ -37,7 +39,13 @@ class Task:
     make_baseline: Callable[[Mapping[str, Any]], ControllerLike]
     check: Callable[[Mapping[str, Any]], None] = lambda options: None
     success: str = "is_success"
+    failure: str = "collision"
     metrics: Mapping[str, str] = field(default_factory=dict)
+
+    @property
+    def outcomes(self) -> Outcomes:
+        """The ``info`` keys the evaluation and the training log read (:class:`shadowrl.evaluation.Outcomes`)."""
+        return Outcomes(success=self.success, failure=self.failure)
 
     def options(self, given: Mapping[str, Any], where: str = "task_options") -> dict[str, Any]:
         """``given`` over the defaults, validated; an unknown option raises ``ValueError`` naming it and the known ones."""

@@ -11,8 +11,9 @@ Metrics, all from the env's own signals (its ``step`` ends an episode in one of 
   and so does this count (the terminal reward replaces the step's shaping, so it is exactly ±100);
 - *time-out*: the 1,000-step limit truncates it (neither).
 
-:class:`LanderOutcome` puts these into ``info`` as ``is_success`` (landing) and ``collision`` (crash), so the
-package's evaluation reports them as ``goal_rate`` (landing rate) and ``collision_rate`` (crash rate).
+:class:`LanderOutcome` puts these into ``info`` as ``is_success`` (landing) and ``crashed``, and the task names
+them as its success and its failure (``TASK.outcomes``), so the package's evaluation counts landings and crashes in
+its generic columns ``goal_rate`` (here the landing rate) and ``collision_rate`` (here the crash rate).
 Needs Box2D: ``box2d==2.3.10`` has a wheel (``gymnasium[box2d]`` pulls ``box2d-py``, which does not build
 here), and Gymnasium's box2d module imports ``pygame``; both are in the ``lunar`` extra.
 """
@@ -76,7 +77,7 @@ class HeuristicPilot:
 
 class LanderOutcome(gym.Wrapper):
     """Adds the episode's outcome to ``info`` from the env's own state: ``is_success`` (landed, at rest),
-    ``collision`` (crashed: body contact or off screen) and ``outcome`` (``landed``, ``crashed`` or ``running``)."""
+    ``crashed`` (body contact or off screen) and ``outcome`` (``landed``, ``crashed`` or ``running``)."""
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
@@ -84,7 +85,7 @@ class LanderOutcome(gym.Wrapper):
         # Gymnasium's order: a body at rest ends the episode with +100 even where the crash test also holds
         landed = bool(terminated and not lander.lander.awake)
         crashed = bool(terminated and not landed and (lander.game_over or abs(float(obs[0])) >= 1.0))
-        info = {**info, "is_success": landed, "collision": crashed, "outcome": "landed" if landed else "crashed" if crashed else "running"}
+        info = {**info, "is_success": landed, "crashed": crashed, "outcome": "landed" if landed else "crashed" if crashed else "running"}
         return obs, reward, terminated, truncated, info
 
 
@@ -121,6 +122,8 @@ TASK = Task(
     make_env=make_env,
     make_baseline=lambda options: HeuristicPilot(),
     check=_check,
+    success="is_success",
+    failure="crashed",
     metrics={
         "return_mean": "mean test return",
         "goal_rate": "landing rate: terminated at rest (the +100 terminal reward)",
