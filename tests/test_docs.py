@@ -167,3 +167,21 @@ def test_the_decisions_table_of_contents_names_every_decision():
     links = re.findall(r"\]\(#([^)]+)\)", table)
     assert len(links) == len(headings) >= 18, (len(links), len(headings))
     assert set(links) == anchors, sorted(set(links) ^ anchors)
+
+
+def test_every_script_is_named_by_the_section_it_feeds():
+    """scripts/README.md lists every script with the document section it feeds; each named section is a heading of
+    that document, so a script whose section was removed or renamed shows up here."""
+    import re
+
+    root = ROOT
+    with open(os.path.join(root, "scripts", "README.md")) as f:
+        rows = dict(re.findall(r"^\| `([^`]+)` \| (.+) \|$", f.read(), flags=re.M))
+    scripts = sorted(n for n in os.listdir(os.path.join(root, "scripts")) if n.endswith((".py", ".sh")))
+    assert sorted(rows) == scripts
+    for script, feeds in rows.items():
+        for doc, section in re.findall(r"(docs/[\w.]+\.md), \"([^\"]+)\"", feeds):
+            with open(os.path.join(root, doc)) as f:
+                headings = [line.lstrip("#").strip() for line in f if line.startswith("#")]
+            assert any(h.startswith(section) for h in headings), f"{script}: {doc} has no section {section!r}"
+        assert "docs/" in feeds or "data/" in feeds or feeds.startswith("no document"), script

@@ -53,6 +53,16 @@ def decision_probability(raw: np.ndarray, mapping: str = "linear") -> np.ndarray
     return np.clip(raw, 0.0, 1.0)
 
 
+def agent_acts(a_decision: np.ndarray, eta: float) -> np.ndarray:
+    """The switch (paper Sec. 4.1.1): the agent's action runs where ``a_decision > eta``; training and deployment alike."""
+    return np.asarray(a_decision) > eta
+
+
+def regularisation_reward(agent_action: np.ndarray, baseline_action: np.ndarray, lam: float) -> float:
+    """The penalty added to every step's reward, whoever acted (paper Eq. 5): ``r_reg = -lam * ||a^a - a^b||_2``."""
+    return -lam * float(np.linalg.norm(agent_action - baseline_action))
+
+
 class AgentDecisionWrapper(gym.Wrapper):
     """Add one action dimension, ``a_decision``, that hands control to the agent or the baseline.
 
@@ -131,13 +141,11 @@ class AgentDecisionWrapper(gym.Wrapper):
         agent_action, a_decision = self.split(action)
         agent_action = np.clip(agent_action, self._inner_low, self._inner_high)
         baseline_action = self.baseline_action(self._last_obs)
-        if self.rule == "bernoulli":
-            agent_acted = bool(self._coin.random() < a_decision)
-        else:
-            agent_acted = bool(a_decision > self.eta)
+        # the switch: a threshold on a_decision, or (rule="bernoulli", training only) a coin with P(agent) = a_decision
+        agent_acted = bool(self._coin.random() < a_decision) if self.rule == "bernoulli" else bool(agent_acts(a_decision, self.eta))
         executed = agent_action if agent_acted else baseline_action
         obs, reward, terminated, truncated, info = self.env.step(executed.astype(self.env.action_space.dtype))
-        reward_reg = -self.lam * float(np.linalg.norm(agent_action - baseline_action))
+        reward_reg = regularisation_reward(agent_action, baseline_action, self.lam)
         self._last_obs = obs
         info = dict(info)
         info.update(

@@ -14,6 +14,7 @@ import numpy as np
 from shadowrl.controllers import ControllerLike, act
 from shadowrl.shadow.agent_switch import (
     DECISION_MAPS,
+    agent_acts,
     check_choice,
     check_eta,
     decision_probability,
@@ -89,7 +90,7 @@ class CombinedPolicy:
         if self.switch == "agent":
             agent = np.clip(raw[:, :-1], self._low, self._high)
             a_dec = decision_probability(raw[:, -1], self.decision_map)
-            out.update(agent_action=agent, a_decision=a_dec, agent_acted=a_dec > self.eta)
+            out.update(agent_action=agent, a_decision=a_dec, agent_acted=agent_acts(a_dec, self.eta))
         else:
             agent = raw
             norm_obs = self.model._vec_normalize_env.normalize_obs(batched) if self.model._vec_normalize_env is not None else batched
