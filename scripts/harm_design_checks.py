@@ -5,8 +5,12 @@
 2. ``offsets``: π^b plus a constant offset of ±alpha on each action entry plus N(0, 0.1) noise, in calm air and wind:
    what a bounded change to π^b's action can do, the premise of candidate 6 (``capped``).
 
+3. ``fragile``: the training start that crashed candidates 6 and 7 (calm seed 0, episode 127) and its neighbours,
+   flown by π^b with N(0, sigma) noise on every action, 20 times per sigma: does noise alone crash it?
+
     python scripts/harm_design_checks.py critic
     python scripts/harm_design_checks.py offsets --alpha 0.1
+    python scripts/harm_design_checks.py fragile
 """
 
 from __future__ import annotations
@@ -81,13 +85,39 @@ def offsets(alpha: float, episodes: int) -> None:
             print(f"{exp} offset {offset}: return {np.mean(returns):.1f}, crashes {crashes}/{episodes}")
 
 
+def fragile(episodes: int) -> None:
+    import pandas as pd
+
+    from shadowrl.scenarios import SEED_KEY, episode_seeds
+
+    config = profiles.load(PROFILE).config("lunar_calm_harm_capped")
+    train = pd.read_csv("data/harm_choice/stopped/lunar_calm_harm_capped/seed_0/train.csv")
+    resets = [int(r.episode) - 1 + int(r.prefix_only_episodes) for r in train.itertuples()]
+    seeds = episode_seeds(0, max(resets) + 1)
+    env, pilot = env_factory(config)(), task_baseline(config)
+    for episode in (126, 127, 128):
+        for sigma in (0.0, 0.1, 0.2):
+            rng, crashes = np.random.default_rng(1), 0
+            for _ in range(episodes):
+                obs, _ = env.reset(options={SEED_KEY: seeds[resets[episode - 1]]})
+                done, info = False, {}
+                while not done:
+                    action = np.clip(np.asarray(pilot(obs[None]))[0] + sigma * rng.standard_normal(2), -1, 1)
+                    obs, _, terminated, truncated, info = env.step(action)
+                    done = terminated or truncated
+                crashes += bool(info["crashed"])
+            print(f"training episode {episode}, sigma {sigma}: crashes {crashes}/{episodes}")
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("check", choices=("critic", "offsets"))
+    parser.add_argument("check", choices=("critic", "offsets", "fragile"))
     parser.add_argument("--alpha", type=float, default=0.1)
-    parser.add_argument("--episodes", type=int, default=None, help="test starts (critic: 20, offsets: 30)")
+    parser.add_argument("--episodes", type=int, default=None, help="test starts (critic: 20, offsets: 30), or flights per start (fragile: 20)")
     args = parser.parse_args()
     if args.check == "critic":
         critic(args.episodes or 20)
-    else:
+    elif args.check == "offsets":
         offsets(args.alpha, args.episodes or 30)
+    else:
+        fragile(args.episodes or 20)
