@@ -186,3 +186,24 @@ def test_render_rgb_array(blocked_scenario):
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     red = (frame[..., 0] > 200) & (frame[..., 1] < 60) & (frame[..., 2] < 60)
     assert red.sum() > 50  # the obstacle is drawn in red
+
+
+def test_the_mountain_car_task_flies_the_energy_pumping_rule_to_the_flag():
+    """Issue 39's further system: Gymnasium's MountainCarContinuous-v0, unchanged, with the literature's energy
+    pumping (push in the direction of motion), which reaches the flag from every start; bad options name the field."""
+    from shadowrl.evaluation import ScenarioEvaluator, make_test_set
+    from shadowrl.shadow.combined import baseline_policy
+    from shadowrl.tasks import get
+
+    task = get("mountain_car")
+    pilot = task.baseline({})
+    np.testing.assert_array_equal(pilot(np.array([[-0.5, 0.0], [-0.5, 0.01], [-0.5, -0.01]])), [[1.0], [1.0], [-1.0]])
+    env_fn = task.env_factory({})
+    evaluator = ScenarioEvaluator(env_fn, make_test_set(env_fn, 5, seed_offset=2_000_000), task.outcomes)
+    results = evaluator.run(baseline_policy(pilot, -np.ones(1), np.ones(1)))
+    evaluator.close()
+    assert results.goal_reached.all() and (results.lengths < 200).all()
+    np.testing.assert_allclose(results.returns, 100 - 0.1 * results.lengths, atol=1e-4)  # full force costs 0.1 a step
+    for bad in ({"force": 0.0}, {"force": 1.5}, {"force": True}, {"gravity": 1.0}):
+        with pytest.raises(ValueError, match="force|gravity"):
+            task.options(bad)

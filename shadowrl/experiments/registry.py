@@ -148,6 +148,30 @@ def _build_own_system() -> dict[str, ExperimentConfig]:
 
 
 OWN_SYSTEM_EXPERIMENTS: dict[str, ExperimentConfig] = _build_own_system()
+
+
+def _build_mountain_car() -> dict[str, ExperimentConfig]:
+    """Today's defaults on the further system of issue 39, picked here and tuned by nobody here: Gymnasium's
+    MountainCarContinuous-v0 with the energy-pumping controller (``shadowrl.tasks.mountain_car``; profile ``mountain_car``)."""
+    arms = (
+        ("q_switch", "q", {**DEFAULT_Q_SWITCH}, "Q switch, the package's default rule"),
+        (
+            "agent_decision",
+            "agent",
+            {"n_critics": 2, "decision_gradient": "inverting_linear"},
+            "agent decision, the default form (AgentDecisionDDPG)",
+        ),
+        ("agent_only", "none", {}, "pi^a only (same prefix)"),
+    )
+    return {
+        f"mountain_car_{tag}": ExperimentConfig(
+            name=f"mountain_car_{tag}", task="mountain_car", switch=switch, description=f"{label}, Mountain Car + energy pumping", **fields
+        )
+        for tag, switch, fields, label in arms
+    }
+
+
+MOUNTAIN_CAR_EXPERIMENTS: dict[str, ExperimentConfig] = _build_mountain_car()
 """Pendulum with a PD controller: the ``own_system`` profile judges the library's defaults there (docs/decisions.md)."""
 LUNAR_TD3 = {
     "algo": "td3",
@@ -232,7 +256,13 @@ def _build_lunar_lander() -> dict[str, ExperimentConfig]:
 
 LUNAR_LANDER_EXPERIMENTS: dict[str, ExperimentConfig] = _build_lunar_lander()
 """The lunar lander in wind (five arms) and in calm air (three): the ``lunar_*`` profiles."""
-ALL_EXPERIMENTS: dict[str, ExperimentConfig] = {**EXPERIMENTS, **PEER_EXPERIMENTS, **OWN_SYSTEM_EXPERIMENTS, **LUNAR_LANDER_EXPERIMENTS}
+ALL_EXPERIMENTS: dict[str, ExperimentConfig] = {
+    **EXPERIMENTS,
+    **PEER_EXPERIMENTS,
+    **OWN_SYSTEM_EXPERIMENTS,
+    **LUNAR_LANDER_EXPERIMENTS,
+    **MOUNTAIN_CAR_EXPERIMENTS,
+}
 
 FIGURES: dict[str, tuple[str, ...]] = {
     "fig2_agent_only": tuple(n for n in EXPERIMENTS if n.startswith("agent_only_")),
