@@ -43,7 +43,7 @@ episode_reset_seed = 2000000
 from IPython.display import Markdown, display
 
 from shadowrl.notebooks import prepare
-from shadowrl.report import lunar_lander
+from shadowrl.report import lunar_lander, lunar_plots
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers)
 result = lunar_lander.report(data_dir, figures_dir)
@@ -57,7 +57,7 @@ Markdown(lunar_lander.section(data_dir, figures_dir, result))
 
 # %%
 for shown in (lunar_lander.WIND_PROFILE, lunar_lander.CALM_PROFILE, lunar_lander.CHOICE_PROFILE, lunar_lander.FIX_PROFILE):
-    fig = lunar_lander.learning_curves(shown, data_dir, figures_dir)
+    fig = lunar_plots.learning_curves(shown, data_dir, figures_dir)
     display(fig if fig is not None else Markdown(f"`{shown}`: no run has landed yet."))
 
 # %% [markdown]
@@ -74,7 +74,7 @@ Markdown(result["phases"].to_markdown(index=False)) if len(result["phases"]) els
 
 # %%
 for shown, runs in ((lunar_lander.WIND_PROFILE, result["wind"]), (lunar_lander.CALM_PROFILE, result["calm"])):
-    fig = lunar_lander.deployed(runs, shown, figures_dir)
+    fig = lunar_plots.deployed(runs, shown, figures_dir)
     display(fig if fig is not None else Markdown(f"`{shown}`: no run has landed yet."))
 
 # %% [markdown]
@@ -86,7 +86,7 @@ for shown, runs in ((lunar_lander.WIND_PROFILE, result["wind"]), (lunar_lander.C
 # the claims keep the rules written before them.
 
 # %%
-fig = lunar_lander.paired_plot(result, figures_dir)
+fig = lunar_plots.paired_plot(result, figures_dir)
 fig if fig is not None else Markdown("No shadow-arm run has landed yet.")
 
 # %% [markdown]
@@ -97,5 +97,5 @@ fig if fig is not None else Markdown("No shadow-arm run has landed yet.")
 # the agent's action ran; blue: the pilot's.
 
 # %%
-fig = lunar_lander.episode_strip(data_dir, figures_dir, experiments=episode_experiments, reset_seed=episode_reset_seed)
+fig = lunar_plots.episode_strip(data_dir, figures_dir, experiments=episode_experiments, reset_seed=episode_reset_seed)
 fig if fig is not None else Markdown(f"No saved model of {', '.join(f'`{e}`' for e in episode_experiments)} yet.")

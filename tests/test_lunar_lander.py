@@ -304,9 +304,10 @@ def test_the_deployed_plot_keeps_seeds_with_equal_values_apart(tmp_path):
     import pandas as pd
 
     from shadowrl.report import lunar_lander as report
+    from shadowrl.report import lunar_plots as plots
 
     runs = pd.concat([_runs(experiment="lunar_q_switch"), _runs(experiment="lunar_agent_only", crash=[0.2, 0.2, 0.3, 0.2, 0.4])], ignore_index=True)
-    fig = report.deployed(runs, report.WIND_PROFILE, str(tmp_path))
+    fig = plots.deployed(runs, report.WIND_PROFILE, str(tmp_path))
     left, right = fig.axes
     for ax, column in ((left, "return"), (right, "crash")):
         for dots in ax.collections[:2]:  # the two arms' rows; every seed's value is equal in one of them
@@ -324,6 +325,7 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
 
     from shadowrl.experiments.sweep import sweep
     from shadowrl.report import lunar_lander as report
+    from shadowrl.report import lunar_plots as plots
 
     tiny = {"total_steps": 300, "eval_every": 300, "test_episodes": 1, "seeds": [5], "learning_starts": 100, "batch_size": 16, "net_arch": [8]}
     path = tmp_path / "lunar_tiny.yaml"
@@ -340,10 +342,10 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     assert share[report.label("lunar_agent_only", str(path))] == "—"
     q_share = runs.set_index("experiment").agent_share["lunar_q_switch"]
     assert 0.0 <= q_share <= 1.0 and share[report.label("lunar_q_switch", str(path))] == f"{q_share:.2f}"
-    assert report.learning_curves(str(path), data, figures) is not None and report.deployed(runs, str(path), figures) is not None
+    assert plots.learning_curves(str(path), data, figures) is not None and plots.deployed(runs, str(path), figures) is not None
     status = report.counterfactual_status(report.records(data))  # runs of the mended logger say so themselves
     assert len(status) == 2 and status["in episode noise"].all() and not status["measured again"].any()
-    strip = report.episode_strip(data, figures, frames=3)  # π^b, then the one shadow arm the tiny profile runs
+    strip = plots.episode_strip(data, figures, frames=3)  # π^b, then the one shadow arm the tiny profile runs
     assert [sub.get_suptitle().split(":")[0] for sub in strip.subfigs] == ["π^b alone", f"π^c, {report.label('lunar_q_switch', str(path))}"]
     for bad, field in (
         ({"experiments": ["lunar_agent_only"]}, "experiments"),
@@ -352,7 +354,7 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
         ({"frames": 0}, "frames"),
     ):
         with pytest.raises(ValueError, match=field):
-            report.episode_strip(data, figures, **bad)
+            plots.episode_strip(data, figures, **bad)
     phases = report.phase_table(str(path), data)  # every training episode, each in one phase
     assert set(phases.phase) <= set(report.PHASES) and phases.episodes.sum() == sum(
         len(pd.read_csv(os.path.join(data, "lunar_tiny", e, "seed_5", "train.csv"))) for e in ("lunar_q_switch", "lunar_agent_only")
@@ -363,7 +365,7 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     assert paired.baseline_return.iloc[0] == final.return_mean["baseline"]
     assert os.path.exists(os.path.join(data, "lunar_tiny", "lunar_q_switch", "seed_5", "evaluations", "paired_test.csv"))
     pd.testing.assert_frame_equal(report.paired_runs(runs, str(path), data), paired)  # read back as stored
-    assert report.paired_plot({"lunar_lander_paired": paired}, figures) is not None
+    assert plots.paired_plot({"lunar_lander_paired": paired}, figures) is not None
     for name in ("lunar_tiny_curves", "lunar_tiny_deployed", "lunar_lander_episode", "lunar_lander_paired"):
         assert os.path.getsize(os.path.join(figures, f"{name}.png")) > 1000
 

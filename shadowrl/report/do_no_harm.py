@@ -158,7 +158,7 @@ def section(data_dir: str, figures_dir: str) -> str:
         before = (
             "**Today's shadow arms on every task** (table `figures/tables/do_no_harm.md`). Regret is in return units "
             "(negative: the system earned more than π^b would have from the same starts); a failure is a collision on "
-            'reach-avoid and a crash on the lander, and Pendulum has none. "—": the runs predate the column.\n\n'
+            'reach-avoid and a crash on the lander; Pendulum and Mountain Car have none. "—": the runs predate the column.\n\n'
             + today.to_markdown(index=False)
             + "\n\n**The candidates on the lander's choice seeds.** "
         )
@@ -190,6 +190,8 @@ TODAYS_DEFAULTS = (
     ("reach-avoid, dense ε=0.2", "agent decision, default form", "ad_confirm", "agent_decision_dense_eps02-twin_min_invert_linear"),
     ("Pendulum + PD", "Q switch, default rule", "own_system", "pendulum_q_switch"),
     ("Pendulum + PD", "agent decision, default form", "own_system", "pendulum_agent_decision_ddpg_twin"),
+    ("Mountain Car + energy pumping", "Q switch, default rule", "mountain_car", "mountain_car_q_switch"),
+    ("Mountain Car + energy pumping", "agent decision, default form", "mountain_car", "mountain_car_agent_decision"),
     ("lunar lander, calm air", "Q switch, default rule with the chosen margin", "lunar_lander_calm", "lunar_calm_q_switch"),
     ("lunar lander, calm air", "agent decision (AgentDecisionTD3)", "lunar_lander_calm", "lunar_calm_agent_decision"),
     ("lunar lander, wind", "Q switch, default rule with the chosen margin", "lunar_lander", "lunar_q_switch"),
