@@ -8,9 +8,13 @@
 3. ``fragile``: the training start that crashed candidates 6 and 7 (calm seed 0, episode 127) and its neighbours,
    flown by π^b with N(0, sigma) noise on every action, 20 times per sigma: does noise alone crash it?
 
+4. ``floor``: candidate 5's saved critics flown as π^b on the first 30 choice test starts: how low ``Q(s, aᵇ)`` goes
+   in episodes that land and in episodes that crash (candidate 8 opens only below zero).
+
     python scripts/harm_design_checks.py critic
     python scripts/harm_design_checks.py offsets --alpha 0.1
     python scripts/harm_design_checks.py fragile
+    python scripts/harm_design_checks.py floor
 """
 
 from __future__ import annotations
@@ -109,9 +113,40 @@ def fragile(episodes: int) -> None:
             print(f"training episode {episode}, sigma {sigma}: crashes {crashes}/{episodes}")
 
 
+def floor(episodes: int) -> None:
+    import torch as th
+
+    from shadowrl.report.models import load_model
+
+    th.set_num_threads(1)
+    for exp, seed in [("lunar_calm_harm_calibrated", 0), ("lunar_calm_harm_calibrated", 1), ("lunar_harm_calibrated", 0)]:
+        model, config = load_model(PROFILE, exp, seed, "data")
+        env = env_factory(config)()
+        lowest, below, crashed = [], [], []
+        for i in range(episodes):
+            obs, _ = env.reset(seed=TEST_OFFSET + i)
+            values, done, info = [], False, {}
+            while not done:
+                ob = obs[None].astype(np.float32)
+                baseline = model.baseline_action(ob)
+                values.append(float(model.q_values(ob, model.policy.scale_action(baseline), side="baseline")[0]))
+                obs, _, terminated, truncated, info = env.step(baseline[0])
+                done = terminated or truncated
+            lowest.append(min(values))
+            below.append(float(np.mean(np.array(values) < 0)))
+            crashed.append(bool(info["crashed"]))
+        for name, mask in (("landed or timed out", ~np.array(crashed)), ("crashed", np.array(crashed))):
+            if mask.any():
+                print(
+                    f"{exp} seed {seed}, {int(mask.sum())} {name}: lowest Q(s,a^b) per episode from "
+                    f"{np.min(np.array(lowest)[mask]):.1f} to {np.max(np.array(lowest)[mask]):.1f}, steps below zero "
+                    f"{np.mean(np.array(below)[mask]):.2f} on average"
+                )
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("check", choices=("critic", "offsets", "fragile"))
+    parser.add_argument("check", choices=("critic", "offsets", "fragile", "floor"))
     parser.add_argument("--alpha", type=float, default=0.1)
     parser.add_argument("--episodes", type=int, default=None, help="test starts (critic: 20, offsets: 30), or flights per start (fragile: 20)")
     args = parser.parse_args()
@@ -119,5 +154,7 @@ if __name__ == "__main__":
         critic(args.episodes or 20)
     elif args.check == "offsets":
         offsets(args.alpha, args.episodes or 30)
-    else:
+    elif args.check == "fragile":
         fragile(args.episodes or 20)
+    else:
+        floor(args.episodes or 30)

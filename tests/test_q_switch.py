@@ -69,6 +69,24 @@ def test_buffer_stores_the_executed_action(w, agent_should_act):
     np.testing.assert_allclose(model.replay_buffer.actions[model.replay_buffer.pos - 1, 0], expected, atol=1e-6)
 
 
+def test_the_floor_opens_only_where_the_critic_is_sure_the_baseline_is_headed_below_it():
+    """``q_floor``: the agent's better proposal runs only where ``Q(s, a^b) + 2 * error < q_floor``; before the critic
+    has been checked the error is infinite and nothing is handed over. The TD target reads the same gate."""
+    env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
+    model = ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, q_floor=0.0, **small())
+    model.critic = HandSetCritic([0.0, 1.0], n_critics=2)  # prefers the agent's (0, 1): Q = 1 against the baseline's 0
+    obs = np.array([[1, 1, 8, 1, 0, 0, 0, 0, 0]] * 2, dtype=np.float32)
+    agent, baseline = np.array([[0.0, 1.0], [0.0, 1.0]]), np.array([[1.0, 0.0], [1.0, -3.0]])  # Q(s, a^b) = 0 and -3
+    assert model.calibration is not None and model.calibration.value == float("inf")
+    assert model.decide(obs, agent, baseline)[0].tolist() == [False, False]  # unchecked critic: closed
+    model.calibration.value = 1.0  # open only where Q(s, a^b) + 2 < 0
+    acted, q_agent, q_baseline = model.decide(obs, agent, baseline)
+    assert acted.tolist() == [False, True] and q_baseline.tolist() == [0.0, -3.0]
+    assert model.floor_open(th.tensor([[0.0], [-3.0]])).flatten().tolist() == [False, True]  # the target's branch, as tensors
+    model.q_floor = None
+    assert model.decide(obs, agent, baseline)[0].tolist() == [True, True]
+
+
 def test_margin_gives_ties_to_the_baseline():
     env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
     model = ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, q_margin=0.5, **small())
@@ -136,6 +154,7 @@ def test_save_and_load_keep_the_switch(tmp_path):
         ({"residual": 0.0}, "residual"),
         ({"q_bc": -2.5}, "q_bc"),
         ({"q_calibrated": float("nan")}, "q_calibrated"),
+        ({"q_floor": float("inf")}, "q_floor"),
         ({"warmup": "never"}, "warmup"),
         ({"q_bootstrap": "mean"}, "q_bootstrap"),
         ({"q_reduction": "max"}, "q_reduction"),

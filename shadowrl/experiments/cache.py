@@ -48,6 +48,7 @@ HASH_OMITTED_AT_DEFAULT = {
     "q_residual": None,
     "q_bc": None,
     "q_calibrated": None,
+    "q_floor": None,
 }
 """Fields added after runs were shipped, left out of the hash at their default: a run made before the
 field existed behaves exactly as one with the default, so its cache entry stays valid."""

@@ -128,6 +128,8 @@ class ExperimentConfig:
     """Q switch (DDPG/TD3): TD3+BC's weight alpha on the actor's pull towards π^b's action; ``None``: SB3's actor loss."""
     q_calibrated: Optional[float] = None
     """Q switch: the agent must also beat π^b by this many times the critic's error on what ran (``None``: only ``q_margin``)."""
+    q_floor: Optional[float] = None
+    """Q switch: the agent may act only where ``Q(s, a^b)`` plus twice the critic's error on what ran is below this (return units); ``None``: everywhere."""
     q_residual: Optional[float] = None
     """Q switch (DDPG/TD3): the agent proposes ``clip(a^b + q_residual * mu(s))``, a residual that starts at zero; ``None``: its own action."""
     learning_rate: float = 1e-3
@@ -252,6 +254,8 @@ class ExperimentConfig:
                 _fail(name, "None or a number > 0", value)
             if value is not None and (self.switch != "q" or self.algo not in algos):
                 _fail(name, f"None unless switch='q' with algo in {algos}", value)
+        if self.q_floor is not None and not (_is_num(self.q_floor) and self.switch == "q" and self.algo in OFF_POLICY):
+            _fail("q_floor", f"None, or a finite number with switch='q' and algo in {OFF_POLICY}", self.q_floor)
         if not (_is_num(self.learning_rate) and self.learning_rate > 0):
             _fail("learning_rate", "a number > 0", self.learning_rate)
         if not (_is_num(self.gamma) and 0 < self.gamma <= 1):

@@ -144,6 +144,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
             residual=config.q_residual,
             q_bc=config.q_bc,
             q_calibrated=config.q_calibrated,
+            q_floor=config.q_floor,
             store_prefix=config.store_prefix,
             warmup=config.warmup,
             **kwargs,

@@ -25,6 +25,9 @@ tests (see ``docs/q_switch.md``), so the classes default to ``preset="default"``
 - ``residual=alpha`` (DDPG, TD3): the agent proposes ``clip(a^b(s) + alpha * mu(s))``, a bounded change of the
   baseline's action that starts at zero, and the switch chooses between that and ``a^b``
   (:class:`BaselineResidualActor`). The agent's proposals then start where the critic has data.
+- ``q_floor=v``: the agent may act only where the critic is sure that π^b is headed below ``v`` (in return units):
+  ``Q(s, a^b) + 2 * error < v``, the error measured on what ran (:mod:`shadowrl.shadow.calibration`). Where π^b is
+  doing well the switch never hands over, whatever the critics think of the agent's proposal.
 """
 
 from __future__ import annotations
@@ -52,6 +55,8 @@ WARMUPS = ("switch", "baseline")
 """Who acts during SB3's random warm-up (``learning_starts``): ``switch``, the switch decides as on any step (an
 untrained switch hands the system random actions); ``baseline``, π^b acts until learning starts."""
 Q_WARMUPS = WARMUPS + ("learned",)
+FLOOR_ERRORS = 2.0
+"""``q_floor``'s gate opens where ``Q(s, a^b)`` lies this many measured errors below the floor (the 2 of every paired reading here)."""
 """The Q switch also offers ``learned``: π^b acts until learning starts *and* the learner has made its first update, so
 no decision is read off a critic that has never been trained (with ``train_freq`` in episodes, one more episode)."""
 
@@ -132,7 +137,10 @@ def combined_target_values(algo: "QSwitchMixin", critic_target: th.nn.Module, ne
     n = next_obs.shape[0]
     both = critic_target(th.cat([next_obs, next_obs]), th.cat([next_actions, baseline]))
     q_agent, q_baseline = tuple(q[:n] for q in both), tuple(q[n:] for q in both)
-    agent = rule.agent_acts(rule.target_reduce(q_agent, "agent"), rule.target_reduce(q_baseline, "baseline"), algo.margin())
+    baseline_value = rule.target_reduce(q_baseline, "baseline")
+    agent = rule.agent_acts(rule.target_reduce(q_agent, "agent"), baseline_value, algo.margin())
+    if algo.q_floor is not None:
+        agent = agent & algo.floor_open(baseline_value)
     algo._target_agent_share.append(float(agent.float().mean()))
     return tuple(th.where(agent, qa, qb) for qa, qb in zip(q_agent, q_baseline))
 
@@ -238,6 +246,7 @@ class QSwitchMixin:
         residual: Optional[float] = None,
         q_bc: Optional[float] = None,
         q_calibrated: Optional[float] = None,
+        q_floor: Optional[float] = None,
         store_prefix: bool = False,
         preset: str = "default",
         warmup: str = "switch",
@@ -275,12 +284,15 @@ class QSwitchMixin:
         ):
             raise ValueError(f"q_calibrated must be None or a finite number > 0, got {q_calibrated!r}")
         self.q_calibrated = None if q_calibrated is None else float(q_calibrated)
+        if q_floor is not None and not (isinstance(q_floor, (int, float)) and not isinstance(q_floor, bool) and np.isfinite(q_floor)):
+            raise ValueError(f"q_floor must be None or a finite number (in return units), got {q_floor!r}")
+        self.q_floor = None if q_floor is None else float(q_floor)
         self.calibration: Optional[CriticCalibration] = None
         self.store_prefix = bool(store_prefix)
         self.last_agent_acted: Optional[np.ndarray] = None
         self._target_agent_share: list[float] = []
         super().__init__(policy, env, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
-        if self.q_calibrated is not None:
+        if self.q_calibrated is not None or self.q_floor is not None:
             self.calibration = CriticCalibration(self.gamma, max(1_000, int(self.learning_starts)))  # type: ignore[attr-defined]
         if _init_setup_model and not isinstance(self.action_space, spaces.Box):
             raise ValueError(f"the Q switch needs a Box action space, got {self.action_space}")
@@ -350,11 +362,20 @@ class QSwitchMixin:
             return self.q_rule.margin
         return max(self.q_rule.margin, self.q_calibrated * self.calibration.value)
 
+    def floor_open(self, q_baseline: Any) -> Any:
+        """Where ``q_floor`` lets the agent act at all: only where the critic is sure that π^b's continuation ends below
+        the floor, ``Q(s, a^b) + 2 * error < q_floor`` (the error as :meth:`margin` measures it; infinite before the
+        first check, so the gate starts closed). Rows of numpy arrays or tensors alike."""
+        assert self.q_floor is not None and self.calibration is not None, "no q_floor set"
+        return q_baseline + FLOOR_ERRORS * self.calibration.value < self.q_floor
+
     def decide(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The switch: ``(acted, q_agent, q_baseline)`` per row, ``acted`` where ``Q(s, a^a) > Q(s, a^b) + margin``, each value
-        reduced over the critics as its side's (``q_reduction``). ``obs`` as the policy sees it, actions scaled."""
+        """The switch: ``(acted, q_agent, q_baseline)`` per row, ``acted`` where ``Q(s, a^a) > Q(s, a^b) + margin`` (and the
+        floor is open, :meth:`floor_open`), each value reduced over the critics as its side's (``q_reduction``). ``obs``
+        as the policy sees it, actions scaled."""
         q_agent, q_baseline = self.q_pair(obs, agent_scaled, baseline_scaled)
-        return self.q_rule.agent_acts(q_agent, q_baseline, self.margin()), q_agent, q_baseline
+        acted = self.q_rule.agent_acts(q_agent, q_baseline, self.margin())
+        return (acted & self.floor_open(q_baseline) if self.q_floor is not None else acted), q_agent, q_baseline
 
     # -------------------------------------------------------------- SB3 hooks
     def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
