@@ -15,13 +15,6 @@ from shadowrl.report import analysis, lunar_lander, plots
 from shadowrl.report.lunar_lander import PAIRED_SE, SHADOW_ARMS, deployed_policy, done_frames, label, seeds_in
 
 
-def _panels(names: list[str], height: float = 2.8):
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, max(1, len(names)), figsize=(3.0 * max(1, len(names)), height), sharey=True, squeeze=False)
-    return fig, axes[0]
-
-
 def learning_curves(profile: str, data_dir: str, figures_dir: str):
     """Per arm, each seed's deployed test return against learner steps (thin lines), with π^b's (dashed);
     below, the share of training episodes that crashed (per 10 % of the run) with π^b's from the same starts."""
