@@ -179,12 +179,22 @@ def harm_block(tables_dir: str) -> str:
         return "No calm-air lander run has landed yet."
     calm = pd.read_csv(path)
     table = calm[["arm", "deployed return", "π^b return", "training crashes (π^b on the same starts)", "agent's share of π^c's test steps"]]
-    return (
+    text = (
         lunar_finding(tables_dir)
         + "\n\n"
         + table.to_markdown(index=False)
         + "\n\nPer seed; the detail, and the wind where π^b fails: [reproduction/lunar_lander.md](../reproduction/lunar_lander.md)."
     )
+    every = os.path.join(tables_dir, "do_no_harm.csv")
+    if os.path.exists(every):
+        today = pd.read_csv(every)[["task", "arm", "π^c worse than π^b", "π^c better", "regret per training episode"]]
+        text += (
+            "\n\n**Today's defaults on every task** (held-out seeds; π^c against π^b at 2 standard errors, paired on the lander; "
+            "regret in return units, negative where the system earned more than π^b would have):\n\n"
+            + today.to_markdown(index=False)
+            + "\n\nWith training failures and the agent's share: [reproduction/do_no_harm.md](../reproduction/do_no_harm.md)."
+        )
+    return text
 
 
 def update_using(tables_dir: str, path: str = USING) -> str:
