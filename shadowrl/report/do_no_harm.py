@@ -125,7 +125,7 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
         harm = mine[~(mine.no_paired_loss.astype(bool) & mine.training_within_tolerance.astype(bool))]
         if len(failed_early) or len(harm):
             where = [
-                f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crash{"" if r.train_crashes == 1 else "es"} against π^b's {r.baseline_train_crashes})"
+                f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crash{'' if r.train_crashes == 1 else 'es'} against π^b's {r.baseline_train_crashes})"
                 for r in failed_early.itertuples()
             ]
             where += [f"{r.air} seed {r.seed}" for r in harm.itertuples()]
