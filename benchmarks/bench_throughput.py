@@ -47,7 +47,8 @@ def _steps_per_s(make_model, steps: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, float]:
+def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, list[float]]:
+    """Per variant, its learner steps/s in each repeat (the variants interleaved within a repeat)."""
     env_id = shadowrl.ENV_ID
     variants = {
         "plain DDPG": lambda: DDPG("MlpPolicy", DummyVecEnv([lambda: gym.make(env_id, epsilon=0.02)]), **_kwargs(net, 2)),
@@ -84,7 +85,7 @@ def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, float]:
     for _ in range(repeats):
         for name, make in variants.items():  # interleaved, so drift hits every variant alike
             rates[name].append(_steps_per_s(make, steps))
-    return {k: float(np.median(v)) for k, v in rates.items()}
+    return rates
 
 
 def sweep_scaling(steps: int) -> tuple[float, float]:
@@ -121,9 +122,14 @@ def main() -> None:
     torch.set_num_threads(1)
     print(f"host: {platform.node()} {platform.machine()} {os.cpu_count()} cores, torch {torch.__version__}, 1 thread, net {a.net}")
     rates = overhead(a.steps, a.repeats, a.net)
-    base = rates["plain DDPG"]
+    base = np.array(rates["plain DDPG"])
+    print(f"ratios to plain DDPG, paired within each of {a.repeats} repeats: median [min, max]")
     for name, r in rates.items():
-        print(f"{name:40s} {r:7.1f} steps/s   ratio to plain DDPG {r / base:.3f}")
+        ratio = np.array(r) / base  # the same repeat's plain DDPG, so drift between repeats cancels
+        print(
+            f"{name:40s} {np.median(r):7.1f} steps/s   ratio {np.median(ratio):.3f} [{ratio.min():.3f}, {ratio.max():.3f}]"
+            f"   per repeat {', '.join(f'{x:.3f}' for x in ratio)}"
+        )
     if not a.skip_sweep:
         single, double = sweep_scaling(a.sweep_steps)
         print(f"sweep, 1 worker: {single:.1f} steps/s (wall, incl. start-up and evaluation); 2 workers: {double:.1f} steps/s")
