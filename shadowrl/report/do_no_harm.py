@@ -113,6 +113,15 @@ def table(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
     return out.sort_values(["candidate", "air", "seed"], key=lambda c: c.map(order.index) if c.name == "candidate" else c).reset_index(drop=True)
 
 
+def _harm_reason(run) -> str:
+    """Which condition of the rule a finished choice run broke, first the deployed one."""
+    if not run.no_paired_loss:
+        return "a paired loss"
+    if run.train_crashes > run.baseline_train_crashes:
+        return f"{run.train_crashes} training crashes against π^b's {run.baseline_train_crashes}"
+    return f"regret over {CALM_REGRET_SHARE:.0%} of π^b's return"
+
+
 def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
     """One line per candidate, in the rule's order: out (and why), chosen, safe but without the gain, or still open."""
     seeds = profiles.load(PROFILE).config(profiles.load(PROFILE).names()[0]).seeds
@@ -128,7 +137,7 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
                 f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crash{'' if r.train_crashes == 1 else 'es'} against π^b's {r.baseline_train_crashes})"
                 for r in failed_early.itertuples()
             ]
-            where += [f"{r.air} seed {r.seed}" for r in harm.itertuples()]
+            where += [f"{r.air} seed {r.seed} ({_harm_reason(r)})" for r in harm.itertuples()]
             lines.append(f"`{name}`: out, it did harm in {', '.join(where)}.")
             continue
         complete = {(a, s) for a, s in zip(mine.air, mine.seed)} == {(a, s) for a in ("calm", "wind") for s in seeds}
