@@ -28,17 +28,23 @@ from shadowrl.experiments import profiles
 from shadowrl.experiments.runfiles import env_factory, task_baseline
 
 PROFILE, TEST_OFFSET = "harm_choice", 1_000_000
+CANDIDATE_5_RUNS = [("lunar_calm_harm_calibrated", 0), ("lunar_calm_harm_calibrated", 1), ("lunar_harm_calibrated", 0)]
 
 
-def critic(episodes: int) -> None:
+def candidate_5_models():
+    """Candidate 5's saved models, each with its experiment, seed and a fresh env of its air (one torch thread)."""
     import torch as th
 
     from shadowrl.report.models import load_model
 
     th.set_num_threads(1)
-    for exp, seed in [("lunar_calm_harm_calibrated", 0), ("lunar_calm_harm_calibrated", 1), ("lunar_harm_calibrated", 0)]:
+    for exp, seed in CANDIDATE_5_RUNS:
         model, config = load_model(PROFILE, exp, seed, "data")
-        env = env_factory(config)()
+        yield exp, seed, model, env_factory(config)()
+
+
+def critic(episodes: int) -> None:
+    for exp, seed, model, env in candidate_5_models():
         deltas, errors, episode_means = [], [], []
         for i in range(episodes):
             obs, _ = env.reset(seed=TEST_OFFSET + i)
@@ -114,14 +120,7 @@ def fragile(episodes: int) -> None:
 
 
 def floor(episodes: int) -> None:
-    import torch as th
-
-    from shadowrl.report.models import load_model
-
-    th.set_num_threads(1)
-    for exp, seed in [("lunar_calm_harm_calibrated", 0), ("lunar_calm_harm_calibrated", 1), ("lunar_harm_calibrated", 0)]:
-        model, config = load_model(PROFILE, exp, seed, "data")
-        env = env_factory(config)()
+    for exp, seed, model, env in candidate_5_models():
         lowest, below, crashed = [], [], []
         for i in range(episodes):
             obs, _ = env.reset(seed=TEST_OFFSET + i)
