@@ -56,7 +56,9 @@ def test_config_errors_name_the_field(field, value):
 
 
 def test_task_errors_name_the_task_the_option_and_the_known_values():
-    with pytest.raises(ValueError, match=r"ExperimentConfig.task must be one of \['lunar_lander', 'mountain_car', 'pendulum', 'reach_avoid'\], got 'cartpole'"):
+    with pytest.raises(
+        ValueError, match=r"ExperimentConfig.task must be one of \['lunar_lander', 'mountain_car', 'pendulum', 'reach_avoid'\], got 'cartpole'"
+    ):
         ExperimentConfig(name="x", task="cartpole")
     with pytest.raises(ValueError, match=r"task 'reach_avoid' has no option\(s\) \['goal_radius'\]; known: \[.*'epsilon'"):
         ExperimentConfig(name="x", task_options={"goal_radius": 0.1})
