@@ -69,7 +69,7 @@ def verdict_block(tables_dir: str, profile: str) -> str:
 
 
 def findings_block(tables_dir: str) -> str:
-    """Five findings, each with its number, read from the generated tables."""
+    """The findings, each with its number, read from the generated tables."""
     perf = _read(tables_dir, "final_performance").set_index(["experiment", "policy"])
     q, base = perf.loc[("q_switch_sparse_eps002", "combined")], perf.loc[("q_switch_sparse_eps002", "baseline")]
     plain = perf.loc[("q_switch_plain_sparse_eps002", "combined")]
@@ -102,7 +102,21 @@ def findings_block(tables_dir: str) -> str:
         "against a stronger agent-only run than the paper's.",
         lunar_finding(tables_dir),
     ]
+    findings += [mountain_car_finding(tables_dir)] if os.path.exists(os.path.join(tables_dir, "do_no_harm.csv")) else []
     return "\n".join(f"{i}. {text}" for i, text in enumerate(findings, 1))
+
+
+def mountain_car_finding(tables_dir: str) -> str:
+    """The further system's finding (issue 39), from the do-no-harm table: today's defaults where π^b is near-optimal
+    and the reward comes late."""
+    table = _read(tables_dir, "do_no_harm").set_index(["task", "arm"])
+    row = table.loc[("Mountain Car + energy pumping", "Q switch, default rule")]
+    return (
+        "**The same holds on a system nobody here tuned for.** On Mountain Car with the energy-pumping controller, the "
+        f"default Q switch's π^c is worse than π^b in {row['π^c worse than π^b'].split(' (')[0]} held-out seeds and better in "
+        f"{row['π^c better']}. A switch that does no harm by design and still gains is not found yet "
+        "([do_no_harm](reproduction/do_no_harm.md))."
+    )
 
 
 HARM_TITLE = "Where π^b is already good, shadow mode as written does harm"
