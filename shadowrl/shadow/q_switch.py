@@ -55,10 +55,10 @@ WARMUPS = ("switch", "baseline")
 """Who acts during SB3's random warm-up (``learning_starts``): ``switch``, the switch decides as on any step (an
 untrained switch hands the system random actions); ``baseline``, π^b acts until learning starts."""
 Q_WARMUPS = WARMUPS + ("learned",)
-FLOOR_ERRORS = 2.0
-"""``q_floor``'s gate opens where ``Q(s, a^b)`` lies this many measured errors below the floor (the 2 of every paired reading here)."""
 """The Q switch also offers ``learned``: π^b acts until learning starts *and* the learner has made its first update, so
 no decision is read off a critic that has never been trained (with ``train_freq`` in episodes, one more episode)."""
+FLOOR_ERRORS = 2.0
+"""``q_floor``'s gate opens where ``Q(s, a^b)`` lies this many measured errors below the floor (the 2 of every paired reading here)."""
 
 
 @dataclass(frozen=True)
