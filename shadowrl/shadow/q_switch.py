@@ -137,10 +137,7 @@ def combined_target_values(algo: "QSwitchMixin", critic_target: th.nn.Module, ne
     n = next_obs.shape[0]
     both = critic_target(th.cat([next_obs, next_obs]), th.cat([next_actions, baseline]))
     q_agent, q_baseline = tuple(q[:n] for q in both), tuple(q[n:] for q in both)
-    baseline_value = rule.target_reduce(q_baseline, "baseline")
-    agent = rule.agent_acts(rule.target_reduce(q_agent, "agent"), baseline_value, algo.margin())
-    if algo.q_floor is not None:
-        agent = agent & algo.floor_open(baseline_value)
+    agent = algo.agent_runs(rule.target_reduce(q_agent, "agent"), rule.target_reduce(q_baseline, "baseline"))
     algo._target_agent_share.append(float(agent.float().mean()))
     return tuple(th.where(agent, qa, qb) for qa, qb in zip(q_agent, q_baseline))
 
@@ -369,13 +366,18 @@ class QSwitchMixin:
         assert self.q_floor is not None and self.calibration is not None, "no q_floor set"
         return q_baseline + FLOOR_ERRORS * self.calibration.value < self.q_floor
 
+    def agent_runs(self, q_agent: Any, q_baseline: Any) -> Any:
+        """The rule on reduced values, for the rollout and the TD target alike: ``Q(s, a^a) > Q(s, a^b) + margin``, and
+        with ``q_floor`` only where the floor is open (:meth:`floor_open`). Rows of numpy arrays or tensors."""
+        acted = self.q_rule.agent_acts(q_agent, q_baseline, self.margin())
+        return acted & self.floor_open(q_baseline) if self.q_floor is not None else acted
+
     def decide(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The switch: ``(acted, q_agent, q_baseline)`` per row, ``acted`` where ``Q(s, a^a) > Q(s, a^b) + margin`` (and the
         floor is open, :meth:`floor_open`), each value reduced over the critics as its side's (``q_reduction``). ``obs``
         as the policy sees it, actions scaled."""
         q_agent, q_baseline = self.q_pair(obs, agent_scaled, baseline_scaled)
-        acted = self.q_rule.agent_acts(q_agent, q_baseline, self.margin())
-        return (acted & self.floor_open(q_baseline) if self.q_floor is not None else acted), q_agent, q_baseline
+        return self.agent_runs(q_agent, q_baseline), q_agent, q_baseline
 
     # -------------------------------------------------------------- SB3 hooks
     def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
