@@ -10,11 +10,16 @@
 
 4. ``floor``: candidate 5's saved critics flown as π^b on the first 30 choice test starts: how low ``Q(s, aᵇ)`` goes
    in episodes that land and in episodes that crash (candidate 8 opens only below zero).
+5. ``floor_error``: candidate 8's saved critics flown as π^b on the first 30 choice test starts: the error its gate
+   uses (the root mean square of ``Q − G`` over steps) against the error of the critic's mean over an episode (the root
+   mean square of each episode's mean ``Q − G``), and the share of steps where the floor would open with each; the
+   premise of candidate 9 (``floor_mean``).
 
     python scripts/harm_design_checks.py critic
     python scripts/harm_design_checks.py offsets --alpha 0.1
     python scripts/harm_design_checks.py fragile
     python scripts/harm_design_checks.py floor
+    python scripts/harm_design_checks.py floor_error
 """
 
 from __future__ import annotations
@@ -29,18 +34,27 @@ from shadowrl.experiments.runfiles import env_factory, task_baseline
 
 PROFILE, TEST_OFFSET = "harm_choice", 1_000_000
 CANDIDATE_5_RUNS = [("lunar_calm_harm_calibrated", 0), ("lunar_calm_harm_calibrated", 1), ("lunar_harm_calibrated", 0)]
+CANDIDATE_8_RUNS = [("lunar_calm_harm_floor", 0), ("lunar_calm_harm_floor", 1), ("lunar_harm_floor", 0), ("lunar_harm_floor", 1)]
 
 
-def candidate_5_models():
-    """Candidate 5's saved models, each with its experiment, seed and a fresh env of its air (one torch thread)."""
+def candidate_5_models(runs=CANDIDATE_5_RUNS):
+    """Candidate 5's saved models (or ``runs``'), each with its experiment, seed and a fresh env of its air (one torch thread)."""
     import torch as th
 
     from shadowrl.report.models import load_model
 
     th.set_num_threads(1)
-    for exp, seed in CANDIDATE_5_RUNS:
+    for exp, seed in runs:
         model, config = load_model(PROFILE, exp, seed, "data")
         yield exp, seed, model, env_factory(config)()
+
+
+def returns_to_go(rewards: list, gamma: float) -> np.ndarray:
+    returns, running = np.zeros(len(rewards)), 0.0
+    for t in range(len(rewards) - 1, -1, -1):
+        running = rewards[t] + gamma * running
+        returns[t] = running
+    return returns
 
 
 def critic(episodes: int) -> None:
@@ -60,10 +74,7 @@ def critic(episodes: int) -> None:
                 obs, reward, terminated, truncated, _ = env.step(baseline[0])
                 rewards.append(reward)
                 done = terminated or truncated
-            returns, running = np.zeros(len(rewards)), 0.0
-            for t in range(len(rewards) - 1, -1, -1):
-                running = rewards[t] + model.gamma * running
-                returns[t] = running
+            returns = returns_to_go(rewards, model.gamma)
             error = model.q_values(np.stack(seen), np.stack(actions), side="baseline") - returns
             errors.append(error)
             episode_means.append(error.mean())
@@ -143,9 +154,36 @@ def floor(episodes: int) -> None:
                 )
 
 
+def floor_error(episodes: int) -> None:
+    for exp, seed, model, env in candidate_5_models(CANDIDATE_8_RUNS):
+        values, errors, episode_means = [], [], []
+        for i in range(episodes):
+            obs, _ = env.reset(seed=TEST_OFFSET + i)
+            seen, rewards, done, terminated = [], [], False, False
+            while not done:
+                ob = obs[None].astype(np.float32)
+                seen.append(float(model.q_values(ob, model.policy.scale_action(model.baseline_action(ob)), side="baseline")[0]))
+                obs, reward, terminated, truncated, _ = env.step(model.baseline_action(ob)[0])
+                rewards.append(reward)
+                done = terminated or truncated
+            values.append(np.array(seen))
+            if terminated:
+                error = np.array(seen) - returns_to_go(rewards, model.gamma)
+                errors.append(error)
+                episode_means.append(error.mean())
+        q, e, m = np.concatenate(values), np.concatenate(errors), np.array(episode_means)
+        per_step, per_episode = float(np.sqrt((e**2).mean())), float(np.sqrt((m**2).mean()))
+        print(
+            f"{exp} seed {seed}: saved gate error {model.calibration.value:.1f}; here RMS over steps {per_step:.1f}, "
+            f"RMS of episode means {per_episode:.1f}; floor open (Q(s,a^b) + 2 error < 0) in "
+            f"{(q + 2 * model.calibration.value < 0).mean():.3f} of steps with the saved error, "
+            f"{(q + 2 * per_episode < 0).mean():.3f} with the episode-mean error, {(q < 0).mean():.3f} with none"
+        )
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("check", choices=("critic", "offsets", "fragile", "floor"))
+    parser.add_argument("check", choices=("critic", "offsets", "fragile", "floor", "floor_error"))
     parser.add_argument("--alpha", type=float, default=0.1)
     parser.add_argument("--episodes", type=int, default=None, help="test starts (critic: 20, offsets: 30), or flights per start (fragile: 20)")
     args = parser.parse_args()
@@ -155,5 +193,7 @@ if __name__ == "__main__":
         offsets(args.alpha, args.episodes or 30)
     elif args.check == "fragile":
         fragile(args.episodes or 20)
-    else:
+    elif args.check == "floor":
         floor(args.episodes or 30)
+    else:
+        floor_error(args.episodes or 30)

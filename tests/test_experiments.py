@@ -598,11 +598,12 @@ def test_the_runner_and_the_library_build_the_same_learner_for_each_preset(prese
     if switch == "q":
         library = {"ddpg": ShadowDDPG, "td3": ShadowTD3}[algo]("MlpPolicy", env, baseline=controller, preset=preset)
         assert runner.q_rule == library.q_rule and runner.warmup == library.warmup
-        assert (runner.residual, runner.q_bc, runner.q_calibrated, runner.q_floor, runner.store_prefix) == (
+        assert (runner.residual, runner.q_bc, runner.q_calibrated, runner.q_floor, runner.q_floor_error, runner.store_prefix) == (
             library.residual,
             library.q_bc,
             library.q_calibrated,
             library.q_floor,
+            library.q_floor_error,
             library.store_prefix,
         )
     else:
@@ -631,6 +632,8 @@ def test_a_preset_that_does_not_apply_is_an_error_that_names_the_field():
         ({"q_calibrated": 0.0}, "q_calibrated"),
         ({"q_floor": float("nan"), "switch": "q"}, "q_floor"),
         ({"q_floor": 0.0, "switch": "agent"}, "q_floor"),
+        ({"q_floor_error": "episode", "switch": "q"}, "q_floor_error"),
+        ({"q_floor": 0.0, "q_floor_error": "batch", "switch": "q"}, "q_floor_error"),
         ({"q_k": 2.0}, "q_k"),
         ({"warmup": "learned", "switch": "agent"}, "warmup"),
     ],

@@ -87,6 +87,34 @@ def test_the_floor_opens_only_where_the_critic_is_sure_the_baseline_is_headed_be
     assert model.decide(obs, agent, baseline)[0].tolist() == [True, True]
 
 
+def test_the_episode_error_is_the_error_of_the_critics_mean_over_each_episode():
+    """``per="episode"`` (candidate 9's gate): the root mean square of each episode's mean ``Q - G``, so errors that
+    cancel within an episode do not count; ``per="step"`` counts every step's. Truncated episodes are not checked."""
+    from shadowrl.shadow.calibration import CriticCalibration
+
+    steps, episodes = CriticCalibration(gamma=1.0, window=100), CriticCalibration(gamma=1.0, window=100, per="episode")
+    for calibration in (steps, episodes):
+        for reward, end in ((0.0, False), (1.0, True), (0.0, False), (0.0, True), (5.0, False)):
+            calibration.record(np.zeros(1), np.zeros(1), reward, terminated=end, truncated=False)
+        calibration.record(np.zeros(1), np.zeros(1), 0.0, terminated=False, truncated=True)  # dropped: cut short
+    # returns-to-go: episode 1 (1, 1), episode 2 (0, 0); the critic predicts (2, 0) and (1, -1)
+    predictions = iter([np.array([2.0, 0.0, 1.0, -1.0])] * 2)
+    assert steps.update(lambda obs, actions: next(predictions)) == 1.0  # errors (1, -1, 1, -1)
+    assert episodes.update(lambda obs, actions: next(predictions)) == 0.0  # episode means (0, 0)
+    with pytest.raises(ValueError, match="per"):
+        CriticCalibration(gamma=1.0, window=100, per="batch")
+
+
+def test_the_floors_error_measure_is_checked_and_needs_a_floor():
+    env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
+    model = ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, q_floor=0.0, q_floor_error="episode", **small())
+    assert model.calibration is not None and model.calibration.per == "episode"
+    with pytest.raises(ValueError, match="q_floor_error"):
+        ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, q_floor=0.0, q_floor_error="batch", **small())
+    with pytest.raises(ValueError, match="q_floor_error"):
+        ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, q_floor_error="episode", **small())
+
+
 def test_margin_gives_ties_to_the_baseline():
     env = DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID)])
     model = ShadowDDPG("MlpPolicy", env, baseline=go_to_goal, q_margin=0.5, **small())

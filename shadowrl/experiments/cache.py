@@ -49,6 +49,7 @@ HASH_OMITTED_AT_DEFAULT = {
     "q_bc": None,
     "q_calibrated": None,
     "q_floor": None,
+    "q_floor_error": "step",
 }
 """Fields added after runs were shipped, left out of the hash at their default: a run made before the
 field existed behaves exactly as one with the default, so its cache entry stays valid."""

@@ -13,6 +13,7 @@ from shadowrl.shadow.agent_switch import (
     DECISION_MAPS,
     DECISION_RULES,
 )
+from shadowrl.shadow.calibration import ERROR_MEASURES
 from shadowrl.shadow.prefix import TTrain
 from shadowrl.shadow.q_switch import (
     BOOTSTRAPS,
@@ -130,6 +131,8 @@ class ExperimentConfig:
     """Q switch: the agent must also beat π^b by this many times the critic's error on what ran (``None``: only ``q_margin``)."""
     q_floor: Optional[float] = None
     """Q switch: the agent may act only where ``Q(s, a^b)`` plus twice the critic's error on what ran is below this (return units); ``None``: everywhere."""
+    q_floor_error: str = "step"
+    """Q switch with ``q_floor``: the error its gate adds, of single steps (``step``) or of the critic's mean over an episode (``episode``)."""
     q_residual: Optional[float] = None
     """Q switch (DDPG/TD3): the agent proposes ``clip(a^b + q_residual * mu(s))``, a residual that starts at zero; ``None``: its own action."""
     learning_rate: float = 1e-3
@@ -256,6 +259,8 @@ class ExperimentConfig:
                 _fail(name, f"None unless switch='q' with algo in {algos}", value)
         if self.q_floor is not None and not (_is_num(self.q_floor) and self.switch == "q" and self.algo in OFF_POLICY):
             _fail("q_floor", f"None, or a finite number with switch='q' and algo in {OFF_POLICY}", self.q_floor)
+        if self.q_floor_error not in ERROR_MEASURES or (self.q_floor_error != "step" and self.q_floor is None):
+            _fail("q_floor_error", f"one of {ERROR_MEASURES}, and 'step' unless q_floor is set", self.q_floor_error)
         if not (_is_num(self.learning_rate) and self.learning_rate > 0):
             _fail("learning_rate", "a number > 0", self.learning_rate)
         if not (_is_num(self.gamma) and 0 < self.gamma <= 1):

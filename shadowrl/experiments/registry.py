@@ -213,6 +213,10 @@ DO_NO_HARM_CANDIDATES: dict[str, tuple[dict[str, Any], str]] = {
     "capped": ({"q_residual": 0.1}, "the agent proposes π^b's action moved by at most the exploration noise (0.1), the default Q rule chooses"),
     "capped_agree": ({"q_residual": 0.1, "q_reduction": "agree"}, "the capped proposal, handed over only where both critics prefer it"),
     "floor": ({"q_floor": 0.0}, "the agent may act only where the critic is sure, by twice its error, that π^b's continuation loses"),
+    "floor_mean": (
+        {"q_floor": 0.0, "q_floor_error": "episode"},
+        "the floor's gate with the error of the critic's mean over an episode, not of single steps",
+    ),
 }
 """The do-no-harm candidates of issue 39, in the order docs/decisions.md ("Do no harm by design") wrote them before
 their runs: per candidate, its change to the lander's default-rule Q-switch arm (margin 0, π^b in the warm-up) and

@@ -145,6 +145,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
             q_bc=config.q_bc,
             q_calibrated=config.q_calibrated,
             q_floor=config.q_floor,
+            q_floor_error=config.q_floor_error,
             store_prefix=config.store_prefix,
             warmup=config.warmup,
             **kwargs,

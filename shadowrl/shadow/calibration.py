@@ -3,8 +3,9 @@
 With ``q_bootstrap="switch"`` the critic estimates the value of an action followed by the combined policy, so on every
 executed step its prediction ``Q(s_t, a_t)`` has a sample to be checked against: the discounted return that followed,
 ``G_t``. The calibration error is the root mean square of ``Q(s_t, a_t) - G_t`` over the most recent executed steps
-of terminated episodes, with the critic as it is now. Before the critic has been checked at all it is infinite, so an
-untrained critic hands nothing over.
+of terminated episodes, with the critic as it is now (``per="step"``), or the root mean square of each checked episode's
+mean ``Q(s_t, a_t) - G_t`` (``per="episode"``): the error of the critic's mean, without most of the single returns'
+own spread. Before the critic has been checked at all it is infinite, so an untrained critic hands nothing over.
 """
 
 from __future__ import annotations
@@ -14,16 +15,22 @@ from typing import Callable
 
 import numpy as np
 
+ERROR_MEASURES = ("step", "episode")
+"""What :meth:`CriticCalibration.update` averages: single steps' errors, or each episode's mean error."""
+
 
 class CriticCalibration:
     """Recent executed steps and their returns-to-go; :meth:`error` re-reads them with the current critic.
 
     :param gamma: the learner's discount
     :param window: how many of the latest executed steps are checked (whole episodes; the oldest drop out)
+    :param per: ``"step"``, the root mean square of ``Q - G`` over steps, or ``"episode"``, over episodes' mean ``Q - G``
     """
 
-    def __init__(self, gamma: float, window: int) -> None:
-        self.gamma, self.window = float(gamma), int(window)
+    def __init__(self, gamma: float, window: int, per: str = "step") -> None:
+        if per not in ERROR_MEASURES:
+            raise ValueError(f"per must be one of {ERROR_MEASURES}, got {per!r}")
+        self.gamma, self.window, self.per = float(gamma), int(window), per
         self._episodes: deque[tuple[np.ndarray, np.ndarray, np.ndarray]] = deque()
         self._steps = 0
         self._current: list[tuple[np.ndarray, np.ndarray, float]] = []
@@ -57,7 +64,11 @@ class CriticCalibration:
         obs = np.concatenate([e[0] for e in self._episodes])
         actions = np.concatenate([e[1] for e in self._episodes])
         returns = np.concatenate([e[2] for e in self._episodes])
-        self.value = float(np.sqrt(np.mean((predict(obs, actions) - returns) ** 2)))
+        error = predict(obs, actions) - returns
+        if self.per == "episode":
+            ends = np.cumsum([len(e[2]) for e in self._episodes])[:-1]
+            error = np.array([part.mean() for part in np.split(error, ends)])
+        self.value = float(np.sqrt(np.mean(error**2)))
         return self.value
 
     def __getstate__(self) -> dict:

@@ -27,7 +27,8 @@ tests (see ``docs/q_switch.md``), so the classes default to ``preset="default"``
   (:class:`BaselineResidualActor`). The agent's proposals then start where the critic has data.
 - ``q_floor=v``: the agent may act only where the critic is sure that π^b is headed below ``v`` (in return units):
   ``Q(s, a^b) + 2 * error < v``, the error measured on what ran (:mod:`shadowrl.shadow.calibration`). Where π^b is
-  doing well the switch never hands over, whatever the critics think of the agent's proposal.
+  doing well the switch never hands over, whatever the critics think of the agent's proposal. ``q_floor_error="episode"``
+  measures the error of the critic's mean over an episode instead of single steps' (the gate asks about an expectation).
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ from torch.nn import functional as F
 
 from shadowrl.controllers import ControllerLike, act
 from shadowrl.shadow.agent_switch import check_choice
-from shadowrl.shadow.calibration import CriticCalibration
+from shadowrl.shadow.calibration import ERROR_MEASURES, CriticCalibration
 from shadowrl.shadow.prefix import store_prefix_transitions
 
 BOOTSTRAPS = ("actor", "switch")
@@ -244,6 +245,7 @@ class QSwitchMixin:
         q_bc: Optional[float] = None,
         q_calibrated: Optional[float] = None,
         q_floor: Optional[float] = None,
+        q_floor_error: str = "step",
         store_prefix: bool = False,
         preset: str = "default",
         warmup: str = "switch",
@@ -284,13 +286,17 @@ class QSwitchMixin:
         if q_floor is not None and not (isinstance(q_floor, (int, float)) and not isinstance(q_floor, bool) and np.isfinite(q_floor)):
             raise ValueError(f"q_floor must be None or a finite number (in return units), got {q_floor!r}")
         self.q_floor = None if q_floor is None else float(q_floor)
+        self.q_floor_error = check_choice("q_floor_error", q_floor_error, ERROR_MEASURES)
+        if self.q_floor_error != "step" and self.q_floor is None:
+            raise ValueError(f"q_floor_error={q_floor_error!r} needs a q_floor, got q_floor=None")
         self.calibration: Optional[CriticCalibration] = None
         self.store_prefix = bool(store_prefix)
         self.last_agent_acted: Optional[np.ndarray] = None
         self._target_agent_share: list[float] = []
         super().__init__(policy, env, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
         if self.q_calibrated is not None or self.q_floor is not None:
-            self.calibration = CriticCalibration(self.gamma, max(1_000, int(self.learning_starts)))  # type: ignore[attr-defined]
+            window = max(1_000, int(self.learning_starts))  # type: ignore[attr-defined]
+            self.calibration = CriticCalibration(self.gamma, window, per=self.q_floor_error)  # type: ignore[attr-defined]
         if _init_setup_model and not isinstance(self.action_space, spaces.Box):
             raise ValueError(f"the Q switch needs a Box action space, got {self.action_space}")
         if _init_setup_model and self.q_rule.reduction in ("agree", "lcb") and getattr(self.critic, "n_critics", 1) < 2:  # type: ignore[attr-defined]

@@ -8,7 +8,7 @@ experiments: [lunar_calm_harm_residual, lunar_harm_residual, lunar_calm_harm_lcb
               lunar_calm_harm_residual_lcb, lunar_harm_residual_lcb, lunar_calm_harm_bc, lunar_harm_bc,
               lunar_calm_harm_calibrated, lunar_harm_calibrated,
               lunar_calm_harm_capped, lunar_harm_capped, lunar_calm_harm_capped_agree, lunar_harm_capped_agree,
-              lunar_calm_harm_floor, lunar_harm_floor]
+              lunar_calm_harm_floor, lunar_harm_floor, lunar_calm_harm_floor_mean, lunar_harm_floor_mean]
 defaults:
   total_steps: 100000
   eval_every: 10000
