@@ -13,7 +13,8 @@ import pandas as pd
 
 from shadowrl.experiments import cache, profiles, registry
 from shadowrl.experiments.plan import plan
-from shadowrl.report.study import sweep_command
+from shadowrl.report.study import done_runs as done_runs
+from shadowrl.report.study import run_file, sweep_command
 
 
 class MissingResultsError(RuntimeError):
@@ -49,20 +50,15 @@ def _runs(profile: str, experiments: Iterable[str], data_dir: str, seeds: Option
             yield name, seed, path
 
 
-def done_runs(profile: profiles.Profile, data_dir: str) -> list[tuple[str, int, str]]:
-    """``(experiment, seed, run folder)`` of every done run of a profile, in the profile's order."""
-    return [(run.key.experiment, run.key.seed, cache.run_dir(data_dir, run.key)) for run, state in plan(profile, None, data_dir) if state == "done"]
-
-
 def load_eval(profile: str, experiments: Iterable[str], data_dir: str = "data", seeds: Optional[Iterable[int]] = None) -> pd.DataFrame:
     """All ``eval.csv`` rows of the runs (or of ``seeds`` only), with ``experiment`` and ``seed`` columns added."""
-    frames = [pd.read_csv(os.path.join(p, "eval.csv")).assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir, seeds)]
+    frames = [run_file(p, "eval.csv").assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir, seeds)]
     return pd.concat(frames, ignore_index=True)
 
 
 def load_train(profile: str, experiments: Iterable[str], data_dir: str = "data", seeds: Optional[Iterable[int]] = None) -> pd.DataFrame:
     """All ``train.csv`` rows of the runs (or of ``seeds`` only), with ``experiment`` and ``seed`` columns added."""
-    frames = [pd.read_csv(os.path.join(p, "train.csv")).assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir, seeds)]
+    frames = [run_file(p, "train.csv").assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir, seeds)]
     return pd.concat(frames, ignore_index=True)
 
 

@@ -15,6 +15,7 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis
 from shadowrl.report import paper as paper_curves
+from shadowrl.report.study import run_file
 
 PROFILE = "calibration"
 GRID = (60_000, 120_000, 180_000, 240_000, 300_000)
@@ -44,7 +45,7 @@ def calibration_table(data_dir: str, curves: Optional[pd.DataFrame] = None) -> p
     curves = paper_curves.load_curves(data_dir) if curves is None else curves
     rows = []
     for experiment, seed, path in done:
-        ev = pd.read_csv(f"{path}/eval.csv")
+        ev = run_file(path, "eval.csv")
         ours = ev[ev.policy == POLICY[experiment]].set_index("timesteps").goal_rate
         for step in GRID:
             mean, std, paper_step = paper_curves.paper_value(curves, experiment, POLICY[experiment], "goal_rate", step)
@@ -200,7 +201,7 @@ def per_seed_curves(data_dir: str) -> pd.DataFrame:
     done = analysis.done_runs(prof, data_dir)
     if not done:
         return pd.DataFrame()
-    frames = [pd.read_csv(f"{p}/eval.csv").assign(experiment=e, seed=s) for e, s, p in done]
+    frames = [run_file(p, "eval.csv").assign(experiment=e, seed=s) for e, s, p in done]
     df = pd.concat(frames, ignore_index=True)
     return df[[POLICY[e] == p for e, p in zip(df.experiment, df.policy)]]
 

@@ -12,14 +12,12 @@ from __future__ import annotations
 
 import os
 
-import numpy as np
 import pandas as pd
 
-from shadowrl.columns import worse_than_baseline
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis
 from shadowrl.report.lunar_lander import CALM_REGRET_SHARE, PAIRED_SE, STOPPED_DIR, paired_runs, per_seed
-from shadowrl.report.study import sweep_command
+from shadowrl.report.study import final_rows, mean_gap, sweep_command
 
 PROFILE = "harm_choice"
 GAIN_SEEDS = 2
@@ -141,11 +139,19 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
             lines.append(f"`{name}`: out, it did harm in {', '.join(where)}.")
             continue
         complete = {(a, s) for a, s in zip(mine.air, mine.seed)} == {(a, s) for a in ("calm", "wind") for s in seeds}
-        if not complete:
-            lines.append(f"`{name}`: open, {len(mine)} of {2 * len(seeds)} choice runs done, no harm so far.")
-            continue
         wind = mine[mine.air == "wind"]
         gains = int(wind.gain.sum())
+        gain_possible = gains + len(seeds) - len(wind) >= GAIN_SEEDS and bool(wind.fewer_crashes.all())
+        if not complete:
+            so_far = f"{len(mine)} of {2 * len(seeds)} choice runs done, no harm so far"
+            if gain_possible:
+                lines.append(f"`{name}`: open, {so_far}.")
+            else:
+                lines.append(
+                    f"`{name}`: open for the safe rule only, {so_far}; it can no longer pass the gain (wind: a paired gain in "
+                    f"{gains} of {len(wind)} seed{'' if len(wind) == 1 else 's'}, crash rate below π^b's in {int(wind.fewer_crashes.sum())})."
+                )
+            continue
         if gains >= GAIN_SEEDS and bool(wind.fewer_crashes.all()):
             lines.append(f"`{name}`: passes, no harm in {len(mine)} of {len(mine)} runs, a paired gain in wind in {gains} of {len(wind)} seeds.")
         else:
@@ -209,33 +215,6 @@ TODAYS_DEFAULTS = (
 """Today's shadow arms on every task, where they ran on held-out seeds (the dense Q switch ran on seeds 0-4 only)."""
 
 
-def _seed_rows(profile: str, experiment: str, data_dir: str) -> pd.DataFrame:
-    """Per done seed: π^c and π^b at the final evaluation, and the training record against π^b's counterfactual."""
-    prof = profiles.load(profile)
-    rows = []
-    for seed in prof.config(experiment).seeds:
-        path = os.path.join(data_dir, prof.name, experiment, f"seed_{seed}")
-        if not os.path.exists(os.path.join(path, "DONE")):
-            continue
-        ev, tr = pd.read_csv(os.path.join(path, "eval.csv")), pd.read_csv(os.path.join(path, "train.csv"))
-        final = ev[ev.timesteps == ev.timesteps.max()].set_index("policy")
-        c, b = final.loc["combined"], final.loc["baseline"]
-        se = float(np.sqrt((c.return_std**2 + b.return_std**2) / c.episodes))
-        rows.append(
-            {
-                "seed": seed,
-                "gap": float(c.return_mean - b.return_mean),
-                "se": se,
-                "agent_share": float(c.agent_share),
-                "worse": float(worse_than_baseline(tr.regret, tr.baseline_return).mean()),
-                "regret": float(tr.regret.mean()),
-                "failures": int((tr.collisions > 0).sum()),
-                "baseline_failures": int((tr.baseline_collisions > 0).sum()) if "baseline_collisions" in tr else None,
-            }
-        )
-    return pd.DataFrame(rows)
-
-
 def defaults_table(data_dir: str) -> pd.DataFrame:
     """One row per task and arm of today's defaults: seeds where π^c is worse or better than π^b, and the training
     record against π^b from the same starts. The lander reads its stored paired tests; the other tasks, which store no
@@ -243,7 +222,7 @@ def defaults_table(data_dir: str) -> pd.DataFrame:
     rows = []
     paired_by_profile: dict[str, pd.DataFrame] = {}  # one paired reading per lander profile, for both of its arms
     for task, label, profile, experiment in TODAYS_DEFAULTS:
-        g = _seed_rows(profile, experiment, data_dir)
+        g = final_rows(profile, data_dir, lambda _: "combined", [experiment])
         if g.empty:
             continue
         if profile.startswith("lunar"):
@@ -252,8 +231,13 @@ def defaults_table(data_dir: str) -> pd.DataFrame:
             paired = paired_by_profile[profile][paired_by_profile[profile].experiment == experiment]
             worse, better, how = int((paired.reading == "loss").sum()), int((paired.reading == "gain").sum()), "paired"
         else:
-            worse, better, how = int((g.gap < -PAIRED_SE * g.se).sum()), int((g.gap > PAIRED_SE * g.se).sum()), "means"
-        failures = "—" if g.baseline_failures.isna().any() else ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(g.failures, g.baseline_failures))
+            gap, se = mean_gap(g)
+            worse, better, how = int((gap < -PAIRED_SE * se).sum()), int((gap > PAIRED_SE * se).sum()), "means"
+        failures = (
+            "—"
+            if g.baseline_train_failures.isna().any()
+            else ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(g.train_failures, g.baseline_train_failures))
+        )
         rows.append(
             {
                 "task": task,
@@ -261,8 +245,8 @@ def defaults_table(data_dir: str) -> pd.DataFrame:
                 "seeds": f"{profiles.load(profile).name} {', '.join(str(s) for s in g.seed)}",
                 "π^c worse than π^b": f"{worse} of {len(g)} ({how})",
                 "π^c better": f"{better} of {len(g)}",
-                "training episodes worse than π^b": analysis.format_spread(g.worse),
-                "regret per training episode": analysis.format_spread(g.regret, 1),
+                "training episodes worse than π^b": analysis.format_spread(g.worse_than_baseline),
+                "regret per training episode": analysis.format_spread(g.regret_per_episode, 1),
                 "training episodes with a failure (π^b's from the same starts)": failures,
                 "agent share, deployed": analysis.format_spread(g.agent_share),
             }

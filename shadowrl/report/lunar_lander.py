@@ -18,12 +18,11 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-from shadowrl.columns import worse_than_baseline
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis
 from shadowrl.report.common import tables_dir
 from shadowrl.report.reproduction import Claim
-from shadowrl.report.study import sweep_command
+from shadowrl.report.study import final_rows, run_file, sweep_command
 
 WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE = "lunar_lander", "lunar_lander_calm", "lunar_choice", "lunar_fix"
 SHADOW_ARMS = {"lunar_q_switch": "Q switch (default rule)", "lunar_agent_decision": "agent decision (AgentDecisionTD3)"}
@@ -103,44 +102,26 @@ def hours_per_run(lander_records: list[tuple[str, dict]]) -> Optional[float]:
 
 
 def per_seed(profile: str, data_dir: str) -> pd.DataFrame:
-    """One row per done run: the deployed policy's and π^b's final test numbers, and the training record."""
-    prof = profiles.load(profile)
-    rows = []
-    for experiment, seed, path in analysis.done_runs(prof, data_dir):
-        ev = pd.read_csv(os.path.join(path, "eval.csv"))
-        tr = pd.read_csv(os.path.join(path, "train.csv"))
-        final = ev[ev.timesteps == ev.timesteps.max()].set_index("policy")
-        mine, base = final.loc[deployed_policy(experiment)], final.loc["baseline"]
-        n = float(mine.episodes)
-        crashes = int((tr.collisions > 0).sum())
-        base_crashes = int((tr.baseline_collisions > 0).sum()) if "baseline_collisions" in tr else -1
-        rows.append(
-            {
-                "experiment": experiment,
-                "arm": arm(experiment),
-                "seed": seed,
-                "timesteps": int(final.timesteps.iloc[0]),
-                "episodes": n,
-                "return": float(mine.return_mean),
-                "return_std": float(mine.return_std),
-                "landing": float(mine.goal_rate),
-                "crash": float(mine.collision_rate),
-                "time_out": max(0.0, round(float(1.0 - mine.goal_rate - mine.collision_rate), 12)),  # the rest, without a float's -0
-                "agent_share": float(mine.agent_share),
-                "baseline_return": float(base.return_mean),
-                "baseline_return_std": float(base.return_std),
-                "baseline_landing": float(base.goal_rate),
-                "baseline_crash": float(base.collision_rate),
-                "train_episodes": len(tr),
-                "train_crashes": crashes,
-                "baseline_train_crashes": base_crashes,
-                "cumulative_regret": float(tr.cumulative_regret.iloc[-1]) if len(tr) else float("nan"),
-                "regret_per_episode": float(tr.regret.mean()) if len(tr) else float("nan"),
-                "worse_than_baseline": float(worse_than_baseline(tr.regret, tr.baseline_return).mean()) if len(tr) else float("nan"),
-                "baseline_counterfactual_return": float(tr.baseline_return.mean()) if len(tr) else float("nan"),
-            }
-        )
-    return pd.DataFrame(rows)
+    """One row per done run: the deployed policy's and π^b's final test numbers, and the training record
+    (:func:`shadowrl.report.study.final_rows`, in the lander's words: landings, crashes and time-outs)."""
+    rows = final_rows(profile, data_dir, deployed_policy)
+    if rows.empty:
+        return rows
+    rows.insert(1, "arm", rows.experiment.map(arm))
+    rows["landing"], rows["crash"] = rows.success_rate, rows.failure_rate
+    rows["time_out"] = [max(0.0, round(1.0 - g - c, 12)) for g, c in zip(rows.landing, rows.crash)]  # the rest, without a float's -0
+    rows["baseline_landing"], rows["baseline_crash"] = rows.baseline_success_rate, rows.baseline_failure_rate
+    rows["train_crashes"] = rows.train_failures
+    rows["baseline_train_crashes"] = rows.baseline_train_failures.fillna(-1).astype(int)
+    return rows[LANDER_COLUMNS]
+
+
+LANDER_COLUMNS = [
+    "experiment", "arm", "seed", "timesteps", "episodes", "return", "return_std", "landing", "crash", "time_out", "agent_share",
+    "baseline_return", "baseline_return_std", "baseline_landing", "baseline_crash", "train_episodes", "train_crashes",
+    "baseline_train_crashes", "cumulative_regret", "regret_per_episode", "worse_than_baseline", "baseline_counterfactual_return",
+]  # fmt: skip
+""":func:`per_seed`'s columns, in the order its tables were built from before the lander's evaluation was the task's."""
 
 
 def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
@@ -852,7 +833,5 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
 
 def done_frames(profile: str, data_dir: str, file: str) -> pd.DataFrame:
     """``file`` (``eval.csv`` or ``train.csv``) of every done run of the profile, with ``experiment`` and ``seed``."""
-    frames = [
-        pd.read_csv(os.path.join(path, file)).assign(experiment=e, seed=s) for e, s, path in analysis.done_runs(profiles.load(profile), data_dir)
-    ]
+    frames = [run_file(path, file).assign(experiment=e, seed=s) for e, s, path in analysis.done_runs(profiles.load(profile), data_dir)]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()

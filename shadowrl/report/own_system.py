@@ -14,7 +14,7 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
-from shadowrl.report.study import frozen_at, quorum
+from shadowrl.report.study import frozen_at, quorum, run_file
 
 PROFILE = "own_system"
 ARMS = {
@@ -32,7 +32,7 @@ def per_seed(data_dir: str) -> pd.DataFrame:
     prof = profiles.load(PROFILE)
     rows = []
     for experiment, seed, path in analysis.done_runs(prof, data_dir):
-        ev = pd.read_csv(f"{path}/eval.csv")
+        ev = run_file(path, "eval.csv")
         deployed = "agent" if experiment == "pendulum_agent_only" else "combined"
         mine = ev[ev.policy == deployed].sort_values("timesteps")
         base = ev[ev.policy == "baseline"].sort_values("timesteps")

@@ -11,7 +11,6 @@ reads files and never trains.
 
 from __future__ import annotations
 
-import os
 from typing import Callable, Optional
 
 import numpy as np
@@ -20,7 +19,7 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis
 from shadowrl.report.reproduction import NO_RUNS_YET, NOT_IN_SCOPE, claims
-from shadowrl.report.study import frozen_at, sweep_command
+from shadowrl.report.study import frozen_at, run_file, sweep_command
 
 SCREEN_PROFILE = "ad_screen"
 CONTROL = "control (reduced, same seeds and step)"
@@ -40,7 +39,7 @@ def load_variants(prof: profiles.Profile, data_dir: str) -> pd.DataFrame:
     frames = []
     for name, seed, path in analysis.done_runs(prof, data_dir):
         exp, variant = prof.split(name)
-        frames.append(pd.read_csv(os.path.join(path, "eval.csv")).assign(variant=variant, experiment=exp, seed=seed))
+        frames.append(run_file(path, "eval.csv").assign(variant=variant, experiment=exp, seed=seed))
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 

@@ -1,12 +1,20 @@
-"""What every study of the report shares: its progress and the command for what is missing, the k-of-n quorum,
-and when a switch counts as frozen. One place, so that a study's document and its tests read the same rule."""
+"""What every study of the report shares: its done runs and their files, one row per seed at the final evaluation,
+its progress and the command for what is missing, the k-of-n quorum, and when a switch counts as frozen. One place,
+so that a study's document and its tests read the same rule."""
 
 from __future__ import annotations
 
+import functools
 import math
-from typing import Iterable, Optional
+import os
+from typing import Callable, Iterable, Optional
 
+import numpy as np
 import pandas as pd
+
+from shadowrl.columns import worse_than_baseline
+from shadowrl.experiments import cache, profiles
+from shadowrl.experiments.plan import plan
 
 SEED_QUORUM = 0.8
 """A claim holds (or its opposite does) in at least this share of its seeds: 4 of 5 (``reproduction.Claim``)."""
@@ -44,3 +52,67 @@ def sweep_command(profile: str, experiments: Iterable[str] = (), seeds: Iterable
 def make_the_rest(profile: str, done: int, total: int, experiments: Iterable[str] = ()) -> str:
     """``""`` when every run is done, else "; make the rest with `COMMAND`" (a document's progress sentence ends on it)."""
     return "" if done == total else f"; make the rest with `{sweep_command(profile, experiments)}`"
+
+
+def done_runs(profile: profiles.Profile, data_dir: str) -> list[tuple[str, int, str]]:
+    """``(experiment, seed, run folder)`` of every done run of a profile, in the profile's order."""
+    return [(run.key.experiment, run.key.seed, cache.run_dir(data_dir, run.key)) for run, state in plan(profile, None, data_dir) if state == "done"]
+
+
+@functools.lru_cache(maxsize=None)
+def _read(path: str, modified: float) -> pd.DataFrame:
+    return pd.read_csv(path)
+
+
+def run_file(run_dir: str, name: str) -> pd.DataFrame:
+    """A done run's ``eval.csv`` or ``train.csv``, read once per process however many studies ask (a copy: callers may
+    change it). A done run's files do not change; the modification time keys the cache all the same."""
+    path = os.path.join(run_dir, name)
+    return _read(path, os.path.getmtime(path)).copy()
+
+
+def final_rows(profile: str, data_dir: str, deployed: Callable[[str], str], experiments: Optional[Iterable[str]] = None) -> pd.DataFrame:
+    """One row per done run (of ``experiments`` only, if given): the deployed policy's (``deployed(experiment)``:
+    ``"combined"`` or ``"agent"``) and π^b's numbers at the final test-set evaluation, and the training record against
+    π^b from the same starts. Success and failure are the task's own (``goal_rate``, ``collision_rate`` in the files);
+    ``baseline_train_failures`` is None where the runs predate π^b's counterfactual failures."""
+    wanted = None if experiments is None else set(experiments)
+    rows = []
+    for experiment, seed, path in done_runs(profiles.load(profile), data_dir):
+        if wanted is not None and experiment not in wanted:
+            continue
+        ev, tr = run_file(path, "eval.csv"), run_file(path, "train.csv")
+        final = ev[ev.timesteps == ev.timesteps.max()].set_index("policy")
+        mine, base = final.loc[deployed(experiment)], final.loc["baseline"]
+        rows.append(
+            {
+                "experiment": experiment,
+                "seed": seed,
+                "timesteps": int(final.timesteps.iloc[0]),
+                "episodes": float(mine.episodes),
+                "return": float(mine.return_mean),
+                "return_std": float(mine.return_std),
+                "success_rate": float(mine.goal_rate),
+                "failure_rate": float(mine.collision_rate),
+                "agent_share": float(mine.agent_share),
+                "baseline_return": float(base.return_mean),
+                "baseline_return_std": float(base.return_std),
+                "baseline_success_rate": float(base.goal_rate),
+                "baseline_failure_rate": float(base.collision_rate),
+                "train_episodes": len(tr),
+                "train_failures": int((tr.collisions > 0).sum()),
+                "baseline_train_failures": int((tr.baseline_collisions > 0).sum()) if "baseline_collisions" in tr else None,
+                "cumulative_regret": float(tr.cumulative_regret.iloc[-1]) if len(tr) else float("nan"),
+                "regret_per_episode": float(tr.regret.mean()) if len(tr) else float("nan"),
+                "worse_than_baseline": float(worse_than_baseline(tr.regret, tr.baseline_return).mean()) if len(tr) else float("nan"),
+                "baseline_counterfactual_return": float(tr.baseline_return.mean()) if len(tr) else float("nan"),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def mean_gap(rows: pd.DataFrame) -> tuple[pd.Series, pd.Series]:
+    """:func:`final_rows`' π^c − π^b at the final evaluation and its standard error from the two means' spreads (for
+    tasks whose runs store no per-episode outcomes to pair)."""
+    gap = rows["return"] - rows.baseline_return
+    return gap, np.sqrt((rows.return_std**2 + rows.baseline_return_std**2) / rows.episodes)

@@ -1,0 +1,55 @@
+"""The do-no-harm choice rule (docs/decisions.md, "Do no harm by design"), read by report.do_no_harm.status from
+synthetic per-seed rows: the verdict each candidate gets is the one the rule written before the runs gives."""
+
+import pandas as pd
+
+from shadowrl.report import do_no_harm
+
+
+def _run(name, air, seed, reading="within noise", train_crashes=0, baseline_train_crashes=0, crash=0.3, baseline_crash=0.4):
+    return {
+        "candidate": name,
+        "air": air,
+        "seed": seed,
+        "no_paired_loss": reading != "loss",
+        "training_within_tolerance": train_crashes <= baseline_train_crashes,
+        "gain": reading == "gain",
+        "fewer_crashes": crash < baseline_crash,
+        "train_crashes": train_crashes,
+        "baseline_train_crashes": baseline_train_crashes,
+    }
+
+
+def _status(rows, halted=()):
+    done = pd.DataFrame(rows)
+    halted = pd.DataFrame(list(halted), columns=["candidate", "air", "seed", "timesteps", "train_crashes", "baseline_train_crashes", "failed"])
+    return {line.split("`")[1]: line for line in do_no_harm.status(done, halted)}
+
+
+def test_a_candidate_that_gains_in_two_wind_seeds_and_harms_nowhere_passes():
+    calm = [_run("floor", "calm", s) for s in (0, 1, 2)]
+    wind = [_run("floor", "wind", 0, "gain"), _run("floor", "wind", 1, "gain"), _run("floor", "wind", 2)]
+    assert _status(calm + wind)["floor"].startswith("`floor`: passes, no harm in 6 of 6 runs, a paired gain in wind in 2 of 3")
+
+
+def test_without_the_gain_a_harmless_candidate_is_the_safe_rule_and_says_why_it_cannot_pass():
+    calm = [_run("floor", "calm", s) for s in (0, 1, 2)]
+    wind = [_run("floor", "wind", s) for s in (0, 1, 2)]
+    assert "safe without the gain" in _status(calm + wind)["floor"]
+    # two wind seeds within noise: the third cannot bring the gain to 2 of 3, so it is open for the safe rule only
+    line = _status(calm[:2] + wind[:2])["floor"]
+    assert "open for the safe rule only, 4 of 6" in line and "a paired gain in 0 of 2 seeds" in line
+    # one wind seed with π^b's crash rate: the crash condition (3 of 3) is already lost
+    line = _status([_run("calibrated", "wind", 0, crash=0.4)])["calibrated"]
+    assert "open for the safe rule only" in line and "crash rate below π^b's in 0" in line
+    # one wind seed within noise, two to go: still open for everything
+    assert _status([_run("floor", "wind", 0)])["floor"] == "`floor`: open, 1 of 6 choice runs done, no harm so far."
+
+
+def test_harm_in_any_run_or_a_calm_seed_stopped_early_puts_a_candidate_out():
+    line = _status([_run("floor", "calm", 0, reading="loss")])["floor"]
+    assert line.startswith("`floor`: out") and "a paired loss" in line
+    line = _status([_run("floor", "wind", 0, train_crashes=85, baseline_train_crashes=79)])["floor"]
+    assert "85 training crashes against π^b's 79" in line
+    line = _status([], halted=[("capped", "calm", 0, 34422, 1, 0, True)])["capped"]
+    assert line == "`capped`: out, it did harm in calm seed 0 (stopped early: 1 training crash against π^b's 0)."
