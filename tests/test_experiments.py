@@ -635,9 +635,15 @@ def test_a_preset_that_does_not_apply_is_an_error_that_names_the_field():
         ({"q_floor_error": "episode", "switch": "q"}, "q_floor_error"),
         ({"q_floor": 0.0, "q_floor_error": "batch", "switch": "q"}, "q_floor_error"),
         ({"q_k": 2.0}, "q_k"),
+        ({"q_margin": 1.0, "switch": "agent"}, "q_margin"),
+        ({"q_reduction": "min", "switch": "none"}, "q_reduction"),
+        ({"lam": 2.0, "switch": "q"}, "lam"),
+        ({"eta": 0.7, "switch": "none"}, "eta"),
+        ({"jsrl_stages": 5, "switch": "none", "peer": "residual"}, "jsrl_stages"),
+        ({"residual_scale": 0.5, "switch": "none", "peer": "jsrl_random"}, "residual_scale"),
         ({"warmup": "learned", "switch": "agent"}, "warmup"),
     ],
 )
-def test_a_do_no_harm_setting_that_does_not_apply_is_an_error_that_names_it(fields, named):
+def test_a_setting_that_does_not_apply_is_an_error_that_names_it(fields, named):
     with pytest.raises(ValueError, match=f"ExperimentConfig.{named}"):
         ExperimentConfig(name="x", **fields)

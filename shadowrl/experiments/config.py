@@ -43,6 +43,19 @@ def _is_num(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool) and v == v and abs(v) != float("inf")
 
 
+FIELD_GROUPS: dict[str, tuple[Any, tuple[str, ...]]] = {
+    "switch='agent'": (lambda c: c.switch == "agent", ("lam", "eta")),
+    "switch='q'": (lambda c: c.switch == "q", ("q_margin", "q_bootstrap", "q_reduction", "q_critic", "q_k")),
+    "peer is 'jsrl_curriculum' or 'jsrl_random'": (
+        lambda c: (c.peer or "").startswith("jsrl"),
+        ("jsrl_max_horizon", "jsrl_stages", "jsrl_tolerance"),
+    ),
+    "peer='residual'": (lambda c: c.peer == "residual", ("residual_scale",)),
+}
+"""The flat fields that belong to one switch or one peer, and when that switch or peer runs: the Q rule's own fields
+(``QSwitchRule``), the agent switch's, and each peer's. The do-no-harm and decision settings check themselves above."""
+
+
 @dataclass(frozen=True)
 class ExperimentConfig:
     """A training run on one task, minus the seed. Validated on construction."""
@@ -300,10 +313,22 @@ class ExperimentConfig:
             _fail("store_prefix", "true or false (true only with switch='q' or 'agent')", self.store_prefix)
         if self.store_prefix and self.switch == "agent" and self.algo not in OFF_POLICY:
             _fail("store_prefix", f"false unless algo is one of {OFF_POLICY} (a replay buffer)", self.store_prefix)
+        self._check_what_applies()
         if not isinstance(self.obs_rescale, bool):
             _fail("obs_rescale", "true or false", self.obs_rescale)
         if not isinstance(self.save_model, bool):
             _fail("save_model", "true or false", self.save_model)
+
+    def _check_what_applies(self) -> None:
+        """A setting of a switch or a peer that this config does not run is an error that names it, not a silent no-op:
+        each group's fields may leave their defaults only where the group applies (:data:`FIELD_GROUPS`)."""
+        defaults = {f.name: f.default for f in dataclasses.fields(self)}
+        for group, (applies, fields) in FIELD_GROUPS.items():
+            if applies(self):
+                continue
+            for name in fields:
+                if getattr(self, name) != defaults[name]:
+                    _fail(name, f"{defaults[name]!r} (its default) unless {group}", getattr(self, name))
 
     def _resolve_preset(self) -> None:
         """Fill the switch's fields still at their defaults from the library's preset (the one source of the presets)."""
