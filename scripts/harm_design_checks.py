@@ -13,7 +13,7 @@
 5. ``floor_error``: candidate 8's saved critics flown as π^b on the first 30 choice test starts: the error its gate
    uses (the root mean square of ``Q − G`` over steps) against the error of the critic's mean over an episode (the root
    mean square of each episode's mean ``Q − G``), and the share of steps where the floor would open with each; the
-   premise of candidate 9 (``floor_mean``).
+   premise of candidate 9 (``floor_mean``); also on candidate 9's critics, with the critic's mean offset (bias) at 2 s.e.
 
     python scripts/harm_design_checks.py critic
     python scripts/harm_design_checks.py offsets --alpha 0.1
@@ -35,6 +35,7 @@ from shadowrl.experiments.runfiles import env_factory, task_baseline
 PROFILE, TEST_OFFSET = "harm_choice", 1_000_000
 CANDIDATE_5_RUNS = [("lunar_calm_harm_calibrated", 0), ("lunar_calm_harm_calibrated", 1), ("lunar_harm_calibrated", 0)]
 CANDIDATE_8_RUNS = [("lunar_calm_harm_floor", 0), ("lunar_calm_harm_floor", 1), ("lunar_harm_floor", 0), ("lunar_harm_floor", 1)]
+CANDIDATE_9_RUNS = [("lunar_calm_harm_floor_mean", 0), ("lunar_harm_floor_mean", 0)]
 
 
 def candidate_5_models(runs=CANDIDATE_5_RUNS):
@@ -155,7 +156,7 @@ def floor(episodes: int) -> None:
 
 
 def floor_error(episodes: int) -> None:
-    for exp, seed, model, env in candidate_5_models(CANDIDATE_8_RUNS):
+    for exp, seed, model, env in candidate_5_models(CANDIDATE_8_RUNS + CANDIDATE_9_RUNS):
         values, errors, episode_means = [], [], []
         for i in range(episodes):
             obs, _ = env.reset(seed=TEST_OFFSET + i)
@@ -173,6 +174,11 @@ def floor_error(episodes: int) -> None:
                 episode_means.append(error.mean())
         q, e, m = np.concatenate(values), np.concatenate(errors), np.array(episode_means)
         per_step, per_episode = float(np.sqrt((e**2).mean())), float(np.sqrt((m**2).mean()))
+        bias = float(abs(e.mean()) + 2 * m.std(ddof=1) / np.sqrt(len(m)))  # the critic's mean offset, at 2 s.e. over episodes
+        print(
+            f"  mean(Q-G) {e.mean():.1f}, s.e. over episodes {m.std(ddof=1) / np.sqrt(len(m)):.1f}: bias bound {bias:.1f}; "
+            f"floor open with 2 x bias bound in {(q + 2 * bias < 0).mean():.3f} of steps; lowest Q(s,a^b) {q.min():.1f}"
+        )
         print(
             f"{exp} seed {seed}: saved gate error {model.calibration.value:.1f}; here RMS over steps {per_step:.1f}, "
             f"RMS of episode means {per_episode:.1f}; floor open (Q(s,a^b) + 2 error < 0) in "
