@@ -318,3 +318,16 @@ def test_a_default_column_never_reads_a_paper_reading_arm():
     assert claim.verdict() == "reproduced" and "agent decision 470.0" in claim.measured
     with pytest.raises(ValueError, match="not the package's default"):
         reproduction.defaults_reach_claim(df.replace(default_ad.name, paper_ad.name), default_q, paper_ad)
+
+
+def test_the_stored_constant_action_signatures_are_what_the_env_flies_today(tmp_path):
+    """The corner actions' signatures are read from ``data/baseline_evaluations/reach_avoid.csv`` (each costs 20,000 env
+    steps); the stored rows must still be what the env gives, and computing them into an empty folder stores them once."""
+    from shadowrl.report import tables
+    from shadowrl.report.models import BASELINE_EVALUATIONS
+
+    shipped = tables.constant_action_signatures(100, [0.02], "data")
+    fresh = tables.constant_action_signatures(100, [0.02], str(tmp_path))  # an empty data folder: computed now
+    pd.testing.assert_frame_equal(fresh, shipped)
+    stored = pd.read_csv(tmp_path / BASELINE_EVALUATIONS / "reach_avoid.csv")
+    assert len(stored) == 4 and stored.key.is_unique

@@ -79,7 +79,8 @@ def per_seed_final(profile: str, data_dir: str, figures_dir: str, eval_df: Optio
     exps = list(CLAIM_EXPERIMENTS)
     ev = analysis.load_eval(profile, exps, data_dir) if eval_df is None else eval_df
     prof = profiles.load(profile)
-    signature_table = constant_action_signatures(prof.config(exps[0]).test_episodes, sorted({prof.config(e).option("epsilon") for e in exps}))
+    epsilons = sorted({prof.config(e).option("epsilon") for e in exps})
+    signature_table = constant_action_signatures(prof.config(exps[0]).test_episodes, epsilons, data_dir)
     # the signatures are of the default obstacle placement; an experiment with its own gets no match column
     signatures = {e: signature_table[signature_table.epsilon == prof.config(e).option("epsilon")] for e in exps if _default_placement(prof.config(e))}
     per_seed = per_seed_table(ev, signatures)
@@ -95,32 +96,34 @@ def per_seed_final(profile: str, data_dir: str, figures_dir: str, eval_df: Optio
 SATURATED_ACTIONS = ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0))
 
 
-def constant_action_signatures(test_episodes: int, epsilons: Sequence[float]) -> pd.DataFrame:
+def constant_action_signatures(test_episodes: int, epsilons: Sequence[float], data_dir: Optional[str] = None) -> pd.DataFrame:
     """Mean final distance and collision rate of each constant corner action on the test set, per ε.
 
-    A trained pi^a that ends with the same two numbers has, in effect, stopped looking at its input.
+    A trained pi^a that ends with the same two numbers has, in effect, stopped looking at its input. With ``data_dir``
+    each row is computed once and kept as data beside π^b's evaluations (:func:`models.stored_baseline_evaluation`):
+    each costs 20,000 env steps, and they depend on nothing but the env and its test set.
     """
-    return _signatures(int(test_episodes), tuple(float(e) for e in epsilons)).copy()
+    return _signatures(int(test_episodes), tuple(float(e) for e in epsilons), data_dir).copy()
 
 
 @functools.lru_cache(maxsize=8)
-def _signatures(test_episodes: int, epsilons: tuple[float, ...]) -> pd.DataFrame:
-    """Memoised: the report asks for the same signatures twice per kernel, and each costs 160,000 env steps."""
+def _signatures(test_episodes: int, epsilons: tuple[float, ...], data_dir: Optional[str]) -> pd.DataFrame:
+    """Memoised: the report asks for the same signatures twice per kernel."""
+    from shadowrl.report.models import stored_baseline_evaluation
+
     rows = []
     for eps in epsilons:
-        evaluator = ScenarioEvaluator(reach_avoid_env(eps), make_test_set(reach_avoid_env(eps), test_episodes))
         for a in SATURATED_ACTIONS:
-            action = np.asarray(a)
-            s = evaluator.run(lambda obs, action=action: (np.tile(action, (len(obs), 1)), np.ones(len(obs), dtype=bool))).summary()
-            rows.append(
-                {
-                    "epsilon": eps,
-                    "action": f"({a[0]:+g}, {a[1]:+g})",
-                    "final_distance": s["final_distance"],
-                    "collision_rate": s["collision_rate"],
-                    "goal_rate": s["goal_rate"],
-                }
-            )
+
+            def fly(eps: float = eps, action: np.ndarray = np.asarray(a)) -> dict[str, float]:
+                evaluator = ScenarioEvaluator(reach_avoid_env(eps), make_test_set(reach_avoid_env(eps), test_episodes))
+                s = evaluator.run(lambda obs: (np.tile(action, (len(obs), 1)), np.ones(len(obs), dtype=bool))).summary()
+                return {k: float(s[k]) for k in ("final_distance", "collision_rate", "goal_rate")}
+
+            label = f"({a[0]:+g}, {a[1]:+g})"
+            arguments = {"epsilon": eps, "episodes": test_episodes}
+            s = fly() if data_dir is None else stored_baseline_evaluation("reach_avoid", f"constant action {label}", arguments, fly, data_dir)
+            rows.append({"epsilon": eps, "action": label, **{k: s[k] for k in ("final_distance", "collision_rate", "goal_rate")}})
     return pd.DataFrame(rows)
 
 
