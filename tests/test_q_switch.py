@@ -356,3 +356,27 @@ def test_agree_with_one_critic_is_an_error_that_names_the_field():
             seed=0,
             device="cpu",
         )
+
+
+def test_shadow_sacs_update_is_sb3s_line_for_line_and_checks_its_calibration():
+    """ShadowSAC writes SAC's update out, with :func:`q_switch.td_target` in view (no stand-in for the target critics):
+    with SB3's actor target it must give SB3's SAC update to the bit, from the same model, buffer and random state. And
+    like DDPG and TD3 it re-checks the critic's calibration after each update, which ``q_floor`` reads."""
+    import copy
+
+    from stable_baselines3 import SAC
+
+    model = ShadowSAC("MlpPolicy", vec_env(), baseline=go_to_goal, q_bootstrap="actor", **small())
+    model.learn(60)
+    twin = copy.deepcopy(model)
+    th.manual_seed(7), np.random.seed(7)  # the actor's samples, and the buffer's draws
+    model.train(gradient_steps=5, batch_size=16)
+    th.manual_seed(7), np.random.seed(7)
+    SAC.train(twin, gradient_steps=5, batch_size=16)
+    for mine, sb3 in zip(model.policy.parameters(), twin.policy.parameters()):
+        assert th.equal(mine, sb3)
+    assert th.equal(model.log_ent_coef, twin.log_ent_coef)
+
+    floored = ShadowSAC("MlpPolicy", vec_env(), baseline=go_to_goal, q_floor=0.0, **small())
+    floored.learn(400)  # episodes end within 400 steps of the reach-avoid task, so some have been checked
+    assert floored.calibration is not None and np.isfinite(floored.calibration.value)

@@ -143,14 +143,26 @@ def combined_target_values(algo: "QSwitchMixin", critic_target: th.nn.Module, ne
     return tuple(th.where(agent, qa, qb) for qa, qb in zip(q_agent, q_baseline))
 
 
-def td_target(algo: "QSwitchMixin", rewards: th.Tensor, dones: th.Tensor, discounts: Any, next_obs: th.Tensor, next_actions: th.Tensor) -> th.Tensor:
-    """The critic's TD target, ``y = r + (1 - d) * gamma * min_i Q'_i(s', a')``: with ``bootstrap="actor"`` ``a'`` is the
-    target actor's (SB3's, the paper's), with ``"switch"`` the combined policy's (:func:`combined_target_values`)."""
+def td_target(
+    algo: "QSwitchMixin",
+    rewards: th.Tensor,
+    dones: th.Tensor,
+    discounts: Any,
+    next_obs: th.Tensor,
+    next_actions: th.Tensor,
+    entropy: Optional[th.Tensor] = None,
+) -> th.Tensor:
+    """The critic's TD target, ``y = r + (1 - d) * gamma * (min_i Q'_i(s', a') - entropy)``: with ``bootstrap="actor"``
+    ``a'`` is the target actor's (SB3's, the paper's), with ``"switch"`` the combined policy's
+    (:func:`combined_target_values`). ``entropy`` is SAC's ``alpha * log pi(a'|s')`` (the actor's, also where π^b's
+    action is valued: an approximation); DDPG and TD3 have none."""
     if algo.q_rule.bootstrap == "switch":
         values = combined_target_values(algo, algo.critic_target, next_obs, next_actions)  # type: ignore[attr-defined]
     else:
         values = algo.critic_target(next_obs, next_actions)  # type: ignore[attr-defined]
     next_q, _ = th.min(th.cat(values, dim=1), dim=1, keepdim=True)
+    if entropy is not None:
+        next_q = next_q - entropy
     return rewards + (1 - dones) * discounts * next_q
 
 
@@ -164,21 +176,6 @@ def actor_objective(algo: "QSwitchMixin", obs: th.Tensor) -> th.Tensor:
         return -q.mean()
     weight = algo.q_bc / q.abs().mean().detach()
     return -weight * q.mean() + F.mse_loss(action, algo._baseline_scaled_tensor(obs))
-
-
-class _CombinedPolicyCriticTarget:
-    """ShadowSAC only: SAC's own ``train()`` calls ``critic_target(s', a')``; this stands in for it and returns
-    :func:`combined_target_values`. DDPG and TD3 call :func:`td_target` from an explicit ``train()`` instead."""
-
-    def __init__(self, algo: "QSwitchMixin", critic_target: th.nn.Module) -> None:
-        self._algo = algo
-        self._critic_target = critic_target
-
-    def __call__(self, next_obs: th.Tensor, next_actions: th.Tensor) -> tuple[th.Tensor, ...]:
-        return combined_target_values(self._algo, self._critic_target, next_obs, next_actions)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._critic_target, name)
 
 
 class BaselineResidualActor(th.nn.Module):
@@ -479,19 +476,61 @@ class ShadowSAC(QSwitchMixin, SAC):
     """
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        """SAC's own update; with ``bootstrap="switch"`` its target critics answer :func:`combined_target_values`."""
-        if self.q_rule.bootstrap == "actor":
-            SAC.train(self, gradient_steps, batch_size)
-            return
-        real_target = self.critic_target
-        self.critic_target = _CombinedPolicyCriticTarget(self, real_target)  # type: ignore[assignment]
+        """SB3's SAC update, line for line, with the TD target of :func:`td_target`."""
         self._target_agent_share = []
-        try:
-            SAC.train(self, gradient_steps, batch_size)
-        finally:
-            self.critic_target = real_target
+        self.policy.set_training_mode(True)
+        optimizers = [self.actor.optimizer, self.critic.optimizer] + ([self.ent_coef_optimizer] if self.ent_coef_optimizer is not None else [])
+        self._update_learning_rate(optimizers)
+        ent_coef_losses, ent_coefs, actor_losses, critic_losses = [], [], [], []
+        for gradient_step in range(gradient_steps):
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            discounts = data.discounts if data.discounts is not None else self.gamma
+            if self.use_sde:
+                self.actor.reset_noise()
+            actions_pi, log_prob = self.actor.action_log_prob(data.observations)
+            log_prob = log_prob.reshape(-1, 1)
+            ent_coef_loss = None
+            if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
+                ent_coef = th.exp(self.log_ent_coef.detach())
+                ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
+                ent_coef_losses.append(ent_coef_loss.item())
+            else:
+                ent_coef = self.ent_coef_tensor
+            ent_coefs.append(ent_coef.item())
+            if ent_coef_loss is not None and self.ent_coef_optimizer is not None:
+                self.ent_coef_optimizer.zero_grad()
+                ent_coef_loss.backward()
+                self.ent_coef_optimizer.step()
+            with th.no_grad():
+                next_actions, next_log_prob = self.actor.action_log_prob(data.next_observations)
+                entropy = ent_coef * next_log_prob.reshape(-1, 1)
+                target = td_target(self, data.rewards, data.dones, discounts, data.next_observations, next_actions, entropy)
+            critic_loss = 0.5 * sum(F.mse_loss(q, target) for q in self.critic(data.observations, data.actions))
+            critic_losses.append(critic_loss.item())  # type: ignore[union-attr]
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()  # type: ignore[union-attr]
+            self.critic.optimizer.step()
+            min_qf_pi, _ = th.min(th.cat(self.critic(data.observations, actions_pi), dim=1), dim=1, keepdim=True)
+            actor_loss = (ent_coef * log_prob - min_qf_pi).mean()
+            actor_losses.append(actor_loss.item())
+            self.actor.optimizer.zero_grad()
+            actor_loss.backward()
+            self.actor.optimizer.step()
+            if gradient_step % self.target_update_interval == 0:
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/ent_coef", np.mean(ent_coefs))
+        self.logger.record("train/actor_loss", np.mean(actor_losses))
+        self.logger.record("train/critic_loss", np.mean(critic_losses))
+        if ent_coef_losses:
+            self.logger.record("train/ent_coef_loss", np.mean(ent_coef_losses))
         if self._target_agent_share:
             self.logger.record("train/target_agent_share", float(np.mean(self._target_agent_share)))
+        if self.calibration is not None:
+            error = self.calibration.update(lambda obs, actions: self.q_values(obs, actions, side="baseline"))
+            self.logger.record("train/critic_calibration_error", error)
 
 
 SHADOW_ALGOS = {"ddpg": ShadowDDPG, "td3": ShadowTD3, "sac": ShadowSAC}
