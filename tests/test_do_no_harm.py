@@ -53,3 +53,25 @@ def test_harm_in_any_run_or_a_calm_seed_stopped_early_puts_a_candidate_out():
     assert "85 training crashes against π^b's 79" in line
     line = _status([], halted=[("capped", "calm", 0, 34422, 1, 0, True)])["capped"]
     assert line == "`capped`: out, it did harm in calm seed 0 (stopped early: 1 training crash against π^b's 0)."
+
+
+def _verdicts(**by_candidate):
+    return pd.DataFrame(
+        [
+            {"candidate": c, "verdict": v, "runs": 6, "wind seeds": 3, "wind seeds with a paired gain": g, "wind seeds with fewer crashes": 3}
+            for c, (v, g) in by_candidate.items()
+        ]
+    )
+
+
+def test_the_outcome_is_read_in_the_rules_order():
+    """The first candidate that passes is chosen, unless an earlier one is still open; once none can pass, the first
+    harmless one is the safe rule, and until its runs are all in, the rule waits for it."""
+    chosen = do_no_harm.outcome(_verdicts(a=("out", 0), b=("passes", 2), c=("passes", 3)))
+    assert chosen.startswith("The rule chooses `b`")
+    assert "waits for `a`" in do_no_harm.outcome(_verdicts(a=("open", 0), b=("passes", 2)))
+    safe = do_no_harm.outcome(_verdicts(a=("out", 0), b=("safe without the gain", 1), c=("safe without the gain", 0)))
+    assert "The safe rule is `b`" in safe and "a paired gain in 1 of 3 wind seeds" in safe
+    waiting = do_no_harm.outcome(_verdicts(a=("open for the safe rule only", 0), b=("safe without the gain", 1)))
+    assert "waits for `a`'s last choice runs" in waiting
+    assert "negative result" in do_no_harm.outcome(_verdicts(a=("out", 0), b=("out", 0)))

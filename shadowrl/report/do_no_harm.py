@@ -120,46 +120,92 @@ def _harm_reason(run) -> str:
     return f"regret over {CALM_REGRET_SHARE:.0%} of π^b's return"
 
 
-def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
-    """One line per candidate, in the rule's order: out (and why), chosen, safe but without the gain, or still open."""
+VERDICTS = ("out", "open", "open for the safe rule only", "passes", "safe without the gain")
+"""What the rule says of a candidate: did harm; still open; open, but the gain can no longer pass; passes everything;
+did no harm in every choice run but without the gain."""
+
+
+def verdicts(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
+    """One row per candidate, in the rule's order: its verdict (:data:`VERDICTS`), where it did harm, its runs, and
+    its wind seeds with a paired gain and with fewer deployed crashes than π^b. Numbers stay numbers."""
     seeds = profiles.load(PROFILE).config(profiles.load(PROFILE).names()[0]).seeds
-    lines = []
     if done.empty:
         done = pd.DataFrame(columns=["candidate", "air", "seed", "no_paired_loss", "training_within_tolerance", "gain", "fewer_crashes"])
+    rows = []
     for name in registry.DO_NO_HARM_CANDIDATES:
         failed_early = halted[(halted.candidate == name) & halted.failed]
         mine = done[done.candidate == name]
         harm = mine[~(mine.no_paired_loss.astype(bool) & mine.training_within_tolerance.astype(bool))]
-        if len(failed_early) or len(harm):
-            where = [
-                f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crash{'' if r.train_crashes == 1 else 'es'} against π^b's {r.baseline_train_crashes})"
-                for r in failed_early.itertuples()
-            ]
-            where += [f"{r.air} seed {r.seed} ({_harm_reason(r)})" for r in harm.itertuples()]
-            lines.append(f"`{name}`: out, it did harm in {', '.join(where)}.")
-            continue
-        complete = {(a, s) for a, s in zip(mine.air, mine.seed)} == {(a, s) for a in ("calm", "wind") for s in seeds}
+        where = [
+            f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crash{'' if r.train_crashes == 1 else 'es'} against π^b's {r.baseline_train_crashes})"
+            for r in failed_early.itertuples()
+        ] + [f"{r.air} seed {r.seed} ({_harm_reason(r)})" for r in harm.itertuples()]
         wind = mine[mine.air == "wind"]
-        gains = int(wind.gain.sum())
-        gain_possible = gains + len(seeds) - len(wind) >= GAIN_SEEDS and bool(wind.fewer_crashes.all())
-        if not complete:
-            so_far = f"{len(mine)} of {2 * len(seeds)} choice runs done, no harm so far"
-            if gain_possible:
-                lines.append(f"`{name}`: open, {so_far}.")
-            else:
-                lines.append(
-                    f"`{name}`: open for the safe rule only, {so_far}; it can no longer pass the gain (wind: a paired gain in "
-                    f"{gains} of {len(wind)} seed{'' if len(wind) == 1 else 's'}, crash rate below π^b's in {int(wind.fewer_crashes.sum())})."
-                )
-            continue
-        if gains >= GAIN_SEEDS and bool(wind.fewer_crashes.all()):
-            lines.append(f"`{name}`: passes, no harm in {len(mine)} of {len(mine)} runs, a paired gain in wind in {gains} of {len(wind)} seeds.")
+        gains, fewer = int(wind.gain.sum()), int(wind.fewer_crashes.sum())
+        complete = {(a, s) for a, s in zip(mine.air, mine.seed)} == {(a, s) for a in ("calm", "wind") for s in seeds}
+        gain_possible = gains + len(seeds) - len(wind) >= GAIN_SEEDS and fewer == len(wind)
+        if where:
+            verdict = "out"
+        elif not complete:
+            verdict = "open" if gain_possible else "open for the safe rule only"
         else:
-            lines.append(
-                f"`{name}`: safe without the gain, no harm in {len(mine)} of {len(mine)} runs; wind: a paired gain in {gains} of "
-                f"{len(wind)} seeds, crash rate below π^b's in {int(wind.fewer_crashes.sum())}."
-            )
+            verdict = "passes" if gains >= GAIN_SEEDS and fewer == len(wind) else "safe without the gain"
+        rows.append(
+            {
+                "candidate": name,
+                "verdict": verdict,
+                "harm": ", ".join(where),
+                "runs": len(mine),
+                "planned": 2 * len(seeds),
+                "wind seeds": len(wind),
+                "wind seeds with a paired gain": gains,
+                "wind seeds with fewer crashes": fewer,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
+    """One line per candidate, in the rule's order: out (and why), chosen, safe but without the gain, or still open."""
+    lines = []
+    for r in verdicts(done, halted).to_dict("records"):
+        name, gains, wind, fewer = r["candidate"], r["wind seeds with a paired gain"], r["wind seeds"], r["wind seeds with fewer crashes"]
+        so_far = f"{r['runs']} of {r['planned']} choice runs done, no harm so far"
+        lines.append(
+            {
+                "out": f"`{name}`: out, it did harm in {r['harm']}.",
+                "open": f"`{name}`: open, {so_far}.",
+                "open for the safe rule only": f"`{name}`: open for the safe rule only, {so_far}; it can no longer pass the gain (wind: a paired "
+                f"gain in {gains} of {wind} seed{'' if wind == 1 else 's'}, crash rate below π^b's in {fewer}).",
+                "passes": f"`{name}`: passes, no harm in {r['runs']} of {r['runs']} runs, a paired gain in wind in {gains} of {wind} seeds.",
+                "safe without the gain": f"`{name}`: safe without the gain, no harm in {r['runs']} of {r['runs']} runs; wind: a paired gain in "
+                f"{gains} of {wind} seeds, crash rate below π^b's in {fewer}.",
+            }[r["verdict"]]
+        )
     return lines
+
+
+def outcome(table: pd.DataFrame) -> str:
+    """What the rule picks, read in its order from :func:`verdicts`: the first candidate that passes, else (once no
+    candidate can pass) the first safe one, the safe rule; or what it still waits for."""
+    waiting = []
+    for r in table.itertuples():
+        if r.verdict == "passes" and not waiting:
+            return f"The rule chooses `{r.candidate}`: it did no harm in any choice run and gained in wind; it is confirmed next on held-out seeds."
+        if r.verdict == "open":
+            waiting.append(r.candidate)
+    if waiting:
+        return f"No candidate is chosen yet: the rule waits for {', '.join(f'`{c}`' for c in waiting)}."
+    safe_or_open = table[table.verdict.isin(["open for the safe rule only", "safe without the gain"])]
+    if safe_or_open.empty:
+        return "No candidate passes and none is safe: the negative result ships with today's defaults."
+    first = safe_or_open.iloc[0]
+    if first.verdict != "safe without the gain":
+        return f"No candidate can pass the gain. The safe rule waits for `{first.candidate}`'s last choice runs."
+    return (
+        f"No candidate passes the gain. The safe rule is `{first.candidate}`, the first in the rule's order that did no harm in all "
+        f"{first.runs} choice runs, with a paired gain in {first['wind seeds with a paired gain']} of {first['wind seeds']} wind seeds."
+    )
 
 
 def section(data_dir: str, figures_dir: str) -> str:
@@ -191,7 +237,9 @@ def section(data_dir: str, figures_dir: str) -> str:
         return head + "\n\nNo choice run has landed yet.\n"
 
     analysis.write_table(shown, "harm_choice", tables_dir(figures_dir), caption="Do-no-harm candidates on the lander's choice seeds (issue 39).")
-    lines = "\n".join(f"- {line}" for line in status(done, halted))
+    judged = verdicts(done, halted)
+    analysis.write_table(judged, "harm_verdicts", tables_dir(figures_dir), caption="The do-no-harm rule's verdict on each candidate (issue 39).")
+    lines = "\n".join(f"- {line}" for line in status(done, halted)) + f"\n\n**{outcome(judged)}**"
     rendered = shown.astype(object)
     for column in shown.select_dtypes("float").columns:  # a stopped seed has no deployed numbers
         rendered[column] = [f"{v:.2f}" if pd.notna(v) else "—" for v in shown[column]]

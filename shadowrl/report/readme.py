@@ -103,6 +103,7 @@ def findings_block(tables_dir: str) -> str:
         lunar_finding(tables_dir),
     ]
     findings += [mountain_car_finding(tables_dir)] if os.path.exists(os.path.join(tables_dir, "do_no_harm.csv")) else []
+    findings += [do_no_harm_finding(tables_dir)] if os.path.exists(os.path.join(tables_dir, "harm_verdicts.csv")) else []
     return "\n".join(f"{i}. {text}" for i, text in enumerate(findings, 1))
 
 
@@ -114,7 +115,22 @@ def mountain_car_finding(tables_dir: str) -> str:
     return (
         "**The same holds on a system nobody here tuned for.** On Mountain Car with the energy-pumping controller, the "
         f"default Q switch's π^c is worse than π^b in {row['π^c worse than π^b'].split(' (')[0]} held-out seeds and better in "
-        f"{row['π^c better']}. A switch that does no harm by design and still gains is not found yet "
+        f"{row['π^c better']} ([do_no_harm](reproduction/do_no_harm.md))."
+    )
+
+
+def do_no_harm_finding(tables_dir: str) -> str:
+    """Issue 39's search for a switch that does no harm by design and still gains, from the rule's verdicts
+    (``harm_verdicts``, :func:`shadowrl.report.do_no_harm.verdicts`)."""
+    from shadowrl.report.do_no_harm import outcome
+
+    table = _read(tables_dir, "harm_verdicts")
+    harmless = table[table.verdict != "out"]
+    return (
+        f"**No switch yet does no harm by design and still gains.** Of {len(table)} candidates screened on the lander's choice "
+        f"seeds, {int((table.verdict == 'out').sum())} did harm; the {len(harmless)} that did none so far gained at 2 standard errors "
+        f"in {int(harmless['wind seeds with a paired gain'].sum())} of their {int(harmless['wind seeds'].sum())} wind seeds between "
+        f"them: the rules that stayed harmless in calm air handed over too little in wind. {outcome(table)} "
         "([do_no_harm](reproduction/do_no_harm.md))."
     )
 
