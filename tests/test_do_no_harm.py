@@ -75,3 +75,14 @@ def test_the_outcome_is_read_in_the_rules_order():
     waiting = do_no_harm.outcome(_verdicts(a=("open for the safe rule only", 0), b=("safe without the gain", 1)))
     assert "waits for `a`'s last choice runs" in waiting
     assert "negative result" in do_no_harm.outcome(_verdicts(a=("out", 0), b=("out", 0)))
+
+
+def test_the_runs_the_rule_still_needs_are_only_those_that_can_change_its_outcome():
+    assert do_no_harm.still_needed(_verdicts(a=("out", 0), b=("open", 0), c=("open for the safe rule only", 0))) == ["b", "c"]
+    # the safe rule is the first harmless candidate: one after it cannot change it
+    assert do_no_harm.still_needed(
+        _verdicts(a=("open for the safe rule only", 0), b=("safe without the gain", 0), c=("open for the safe rule only", 0))
+    ) == ["a"]
+    assert do_no_harm.still_needed(_verdicts(a=("safe without the gain", 0), b=("open for the safe rule only", 0))) == []
+    # one passes: only the open candidates before it can still take its place
+    assert do_no_harm.still_needed(_verdicts(a=("open", 0), b=("passes", 2), c=("open", 0))) == ["a"]

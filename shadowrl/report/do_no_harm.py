@@ -208,6 +208,25 @@ def outcome(table: pd.DataFrame) -> str:
     )
 
 
+def still_needed(table: pd.DataFrame) -> list[str]:
+    """The candidates whose missing choice runs the rule still needs, in its order: while none passes, every open one
+    and those open for the safe rule only that come before the first safe one (the safe rule is the first harmless
+    candidate); once one passes, the open ones before it. Runs of candidates it has ruled out or passed over are not."""
+    needed = []
+    for r in table.itertuples():
+        if r.verdict == "passes":
+            return needed
+        if r.verdict == "open":
+            needed.append(r.candidate)
+    for r in table.itertuples():
+        if r.verdict == "safe without the gain":
+            break
+        if r.verdict == "open for the safe rule only":
+            needed.append(r.candidate)
+    order = list(table.candidate)
+    return sorted(set(needed), key=order.index)
+
+
 def section(data_dir: str, figures_dir: str) -> str:
     """The study file's text (``reproduction/do_no_harm.md``), writing ``tables/do_no_harm`` and ``tables/harm_choice``."""
     from shadowrl.report.common import tables_dir
@@ -225,19 +244,24 @@ def section(data_dir: str, figures_dir: str) -> str:
         )
     prof = profiles.load(PROFILE)
     done, halted = runs(data_dir), stopped(data_dir)
-    shown = table(done, halted)
+    shown, judged = table(done, halted), verdicts(done, halted)
+    needed = still_needed(judged)
+    experiments = [f"lunar_{air}harm_{name}" for name in needed for air in ("calm_", "")]
+    progress = (
+        f"the rule still needs those of {', '.join(f'`{n}`' for n in needed)}: `{sweep_command(prof.name, experiments)}`"
+        if needed
+        else "the rule needs no more of them (the rest are of candidates it has ruled out or passed over)"
+    )
     head = (
         f'The rule, written before the runs: docs/decisions.md, "Do no harm by design". Profile `{prof.name}`: '
-        f"{len(analysis.done_runs(prof, data_dir))} of {prof.planned_runs()} choice runs done, {len(halted)} stopped early "
-        f"(make the rest with `{sweep_command(prof.name)}`). A paired difference of at least {PAIRED_SE:g} "
-        "standard errors reads as a gain or a loss."
+        f"{len(analysis.done_runs(prof, data_dir))} of {prof.planned_runs()} choice runs done, {len(halted)} stopped early; "
+        f"{progress}. A paired difference of at least {PAIRED_SE:g} standard errors reads as a gain or a loss."
     )
     head = before + head
     if shown.empty:
         return head + "\n\nNo choice run has landed yet.\n"
 
     analysis.write_table(shown, "harm_choice", tables_dir(figures_dir), caption="Do-no-harm candidates on the lander's choice seeds (issue 39).")
-    judged = verdicts(done, halted)
     analysis.write_table(judged, "harm_verdicts", tables_dir(figures_dir), caption="The do-no-harm rule's verdict on each candidate (issue 39).")
     lines = "\n".join(f"- {line}" for line in status(done, halted)) + f"\n\n**{outcome(judged)}**"
     rendered = shown.astype(object)
