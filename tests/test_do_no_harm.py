@@ -86,3 +86,8 @@ def test_the_runs_the_rule_still_needs_are_only_those_that_can_change_its_outcom
     assert do_no_harm.still_needed(_verdicts(a=("safe without the gain", 0), b=("open for the safe rule only", 0))) == []
     # one passes: only the open candidates before it can still take its place
     assert do_no_harm.still_needed(_verdicts(a=("open", 0), b=("passes", 2), c=("open", 0))) == ["a"]
+
+
+def test_the_briefed_outcome_names_the_safe_rule():
+    table = _verdicts(a=("out", 0), b=("safe without the gain", 1))
+    assert do_no_harm.outcome(table, brief=True) == "The safe rule, `b`, did no harm in 6 of 6 runs."

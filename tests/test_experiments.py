@@ -639,8 +639,6 @@ def test_a_preset_that_does_not_apply_is_an_error_that_names_the_field():
         ({"q_reduction": "min", "switch": "none"}, "q_reduction"),
         ({"lam": 2.0, "switch": "q"}, "lam"),
         ({"eta": 0.7, "switch": "none"}, "eta"),
-        ({"jsrl_stages": 5, "switch": "none", "peer": "residual"}, "jsrl_stages"),
-        ({"residual_scale": 0.5, "switch": "none", "peer": "jsrl_random"}, "residual_scale"),
         ({"warmup": "learned", "switch": "agent"}, "warmup"),
     ],
 )

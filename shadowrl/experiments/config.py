@@ -46,14 +46,10 @@ def _is_num(v: Any) -> bool:
 FIELD_GROUPS: dict[str, tuple[Any, tuple[str, ...]]] = {
     "switch='agent'": (lambda c: c.switch == "agent", ("lam", "eta")),
     "switch='q'": (lambda c: c.switch == "q", ("q_margin", "q_bootstrap", "q_reduction", "q_critic", "q_k")),
-    "peer is 'jsrl_curriculum' or 'jsrl_random'": (
-        lambda c: (c.peer or "").startswith("jsrl"),
-        ("jsrl_max_horizon", "jsrl_stages", "jsrl_tolerance"),
-    ),
-    "peer='residual'": (lambda c: c.peer == "residual", ("residual_scale",)),
 }
-"""The flat fields that belong to one switch or one peer, and when that switch or peer runs: the Q rule's own fields
-(``QSwitchRule``), the agent switch's, and each peer's. The do-no-harm and decision settings check themselves above."""
+"""The flat fields that belong to one switch, and when that switch runs: the Q rule's own fields (``QSwitchRule``) and the
+agent switch's. The do-no-harm and decision settings check themselves above. The peers' settings (``jsrl_*``,
+``residual_scale``) are not here: a profile's ``defaults`` set them for every experiment, peers and switches alike."""
 
 
 @dataclass(frozen=True)

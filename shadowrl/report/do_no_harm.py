@@ -185,9 +185,10 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
     return lines
 
 
-def outcome(table: pd.DataFrame) -> str:
+def outcome(table: pd.DataFrame, brief: bool = False) -> str:
     """What the rule picks, read in its order from :func:`verdicts`: the first candidate that passes, else (once no
-    candidate can pass) the first safe one, the safe rule; or what it still waits for."""
+    candidate can pass) the first safe one, the safe rule; or what it still waits for. ``brief``: the safe rule in one
+    short sentence, for the README."""
     waiting = []
     for r in table.itertuples():
         if r.verdict == "passes" and not waiting:
@@ -202,6 +203,8 @@ def outcome(table: pd.DataFrame) -> str:
     first = safe_or_open.iloc[0]
     if first.verdict != "safe without the gain":
         return f"No candidate can pass the gain. The safe rule waits for `{first.candidate}`'s last choice runs."
+    if brief:
+        return f"The safe rule, `{first.candidate}`, did no harm in {first.runs} of {first.runs} runs."
     return (
         f"No candidate passes the gain. The safe rule is `{first.candidate}`, the first in the rule's order that did no harm in all "
         f"{first.runs} choice runs, with a paired gain in {first['wind seeds with a paired gain']} of {first['wind seeds']} wind seeds."

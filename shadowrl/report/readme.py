@@ -127,11 +127,10 @@ def do_no_harm_finding(tables_dir: str) -> str:
     table = _read(tables_dir, "harm_verdicts")
     harmless = table[table.verdict != "out"]
     return (
-        f"**No switch yet does no harm by design and still gains.** Of {len(table)} candidates screened on the lander's choice "
-        f"seeds, {int((table.verdict == 'out').sum())} did harm; the {len(harmless)} that did none so far gained at 2 standard errors "
-        f"in {int(harmless['wind seeds with a paired gain'].sum())} of their {int(harmless['wind seeds'].sum())} wind seeds between "
-        f"them: the rules that stayed harmless in calm air handed over too little in wind. {outcome(table)} "
-        "([do_no_harm](reproduction/do_no_harm.md))."
+        f"**No switch yet does no harm and gains.** {int((table.verdict == 'out').sum())} of {len(table)} candidates did harm on the "
+        f"lander; the other {len(harmless)} gained at 2 s.e. in {int(harmless['wind seeds with a paired gain'].sum())} of "
+        f"{int(harmless['wind seeds'].sum())} wind seeds. "
+        f"{outcome(table, brief=True)} ([do_no_harm](reproduction/do_no_harm.md))"
     )
 
 
