@@ -316,8 +316,8 @@ class ExperimentConfig:
             _fail("save_model", "true or false", self.save_model)
 
     def _check_what_applies(self) -> None:
-        """A setting of a switch or a peer that this config does not run is an error that names it, not a silent no-op:
-        each group's fields may leave their defaults only where the group applies (:data:`FIELD_GROUPS`)."""
+        """A setting of a switch that this config does not run is an error that names it, not a silent no-op: each
+        group's fields may leave their defaults only where the group applies (:data:`FIELD_GROUPS`)."""
         defaults = {f.name: f.default for f in dataclasses.fields(self)}
         for group, (applies, fields) in FIELD_GROUPS.items():
             if applies(self):

@@ -189,14 +189,11 @@ def outcome(table: pd.DataFrame, brief: bool = False) -> str:
     """What the rule picks, read in its order from :func:`verdicts`: the first candidate that passes, else (once no
     candidate can pass) the first safe one, the safe rule; or what it still waits for. ``brief``: the safe rule in one
     short sentence, for the README."""
-    waiting = []
-    for r in table.itertuples():
-        if r.verdict == "passes" and not waiting:
-            return f"The rule chooses `{r.candidate}`: it did no harm in any choice run and gained in wind; it is confirmed next on held-out seeds."
-        if r.verdict == "open":
-            waiting.append(r.candidate)
-    if waiting:
-        return f"No candidate is chosen yet: the rule waits for {', '.join(f'`{c}`' for c in waiting)}."
+    needed, passing = still_needed(table), table[table.verdict == "passes"]
+    if len(passing) and not needed:
+        return f"The rule chooses `{passing.candidate.iloc[0]}`: it did no harm in any choice run and gained in wind; it is confirmed next on held-out seeds."
+    if len(passing) or (table.verdict == "open").any():
+        return f"No candidate is chosen yet: the rule waits for {', '.join(f'`{c}`' for c in needed)}."
     safe_or_open = table[table.verdict.isin(["open for the safe rule only", "safe without the gain"])]
     if safe_or_open.empty:
         return "No candidate passes and none is safe: the negative result ships with today's defaults."

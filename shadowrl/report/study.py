@@ -54,9 +54,10 @@ def make_the_rest(profile: str, done: int, total: int, experiments: Iterable[str
     return "" if done == total else f"; make the rest with `{sweep_command(profile, experiments)}`"
 
 
-def done_runs(profile: profiles.Profile, data_dir: str) -> list[tuple[str, int, str]]:
-    """``(experiment, seed, run folder)`` of every done run of a profile, in the profile's order."""
-    return [(run.key.experiment, run.key.seed, cache.run_dir(data_dir, run.key)) for run, state in plan(profile, None, data_dir) if state == "done"]
+def done_runs(profile: profiles.Profile, data_dir: str, experiments: Optional[list[str]] = None) -> list[tuple[str, int, str]]:
+    """``(experiment, seed, run folder)`` of every done run of a profile (or of ``experiments`` only), in the profile's order."""
+    runs = plan(profile, experiments, data_dir)
+    return [(run.key.experiment, run.key.seed, cache.run_dir(data_dir, run.key)) for run, state in runs if state == "done"]
 
 
 @functools.lru_cache(maxsize=None)
@@ -76,11 +77,8 @@ def final_rows(profile: str, data_dir: str, deployed: Callable[[str], str], expe
     ``"combined"`` or ``"agent"``) and π^b's numbers at the final test-set evaluation, and the training record against
     π^b from the same starts. Success and failure are the task's own (``goal_rate``, ``collision_rate`` in the files);
     ``baseline_train_failures`` is None where the runs predate π^b's counterfactual failures."""
-    wanted = None if experiments is None else set(experiments)
     rows = []
-    for experiment, seed, path in done_runs(profiles.load(profile), data_dir):
-        if wanted is not None and experiment not in wanted:
-            continue
+    for experiment, seed, path in done_runs(profiles.load(profile), data_dir, None if experiments is None else list(experiments)):
         ev, tr = run_file(path, "eval.csv"), run_file(path, "train.csv")
         final = ev[ev.timesteps == ev.timesteps.max()].set_index("policy")
         mine, base = final.loc[deployed(experiment)], final.loc["baseline"]

@@ -94,6 +94,8 @@ def per_seed_final(profile: str, data_dir: str, figures_dir: str, eval_df: Optio
 
 
 SATURATED_ACTIONS = ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0))
+SIGNATURE_FIELDS = ("final_distance", "collision_rate", "goal_rate")
+"""What a constant action's signature keeps of its test-set summary."""
 
 
 def constant_action_signatures(test_episodes: int, epsilons: Sequence[float], data_dir: Optional[str] = None) -> pd.DataFrame:
@@ -118,12 +120,12 @@ def _signatures(test_episodes: int, epsilons: tuple[float, ...], data_dir: Optio
             def fly(eps: float = eps, action: np.ndarray = np.asarray(a)) -> dict[str, float]:
                 evaluator = ScenarioEvaluator(reach_avoid_env(eps), make_test_set(reach_avoid_env(eps), test_episodes))
                 s = evaluator.run(lambda obs: (np.tile(action, (len(obs), 1)), np.ones(len(obs), dtype=bool))).summary()
-                return {k: float(s[k]) for k in ("final_distance", "collision_rate", "goal_rate")}
+                return {k: float(s[k]) for k in SIGNATURE_FIELDS}
 
             label = f"({a[0]:+g}, {a[1]:+g})"
             arguments = {"epsilon": eps, "episodes": test_episodes}
             s = fly() if data_dir is None else stored_baseline_evaluation("reach_avoid", f"constant action {label}", arguments, fly, data_dir)
-            rows.append({"epsilon": eps, "action": label, **{k: s[k] for k in ("final_distance", "collision_rate", "goal_rate")}})
+            rows.append({"epsilon": eps, "action": label, **{k: s[k] for k in SIGNATURE_FIELDS}})
     return pd.DataFrame(rows)
 
 

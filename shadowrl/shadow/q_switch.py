@@ -444,6 +444,11 @@ class QSwitchMixin:
         if actor_losses:
             self.logger.record("train/actor_loss", np.mean(actor_losses))  # type: ignore[attr-defined]
         self.logger.record("train/critic_loss", np.mean(critic_losses))  # type: ignore[attr-defined]
+        self._record_switch_update()
+
+    def _record_switch_update(self) -> None:
+        """After each update, DDPG's, TD3's and SAC's alike: the TD target's agent share, and the critic's calibration
+        re-checked with the updated critic (``q_floor`` and ``q_calibrated`` read it)."""
         if self._target_agent_share:
             self.logger.record("train/target_agent_share", float(np.mean(self._target_agent_share)))  # type: ignore[attr-defined]
         if self.calibration is not None:
@@ -526,11 +531,7 @@ class ShadowSAC(QSwitchMixin, SAC):
         self.logger.record("train/critic_loss", np.mean(critic_losses))
         if ent_coef_losses:
             self.logger.record("train/ent_coef_loss", np.mean(ent_coef_losses))
-        if self._target_agent_share:
-            self.logger.record("train/target_agent_share", float(np.mean(self._target_agent_share)))
-        if self.calibration is not None:
-            error = self.calibration.update(lambda obs, actions: self.q_values(obs, actions, side="baseline"))
-            self.logger.record("train/critic_calibration_error", error)
+        self._record_switch_update()
 
 
 SHADOW_ALGOS = {"ddpg": ShadowDDPG, "td3": ShadowTD3, "sac": ShadowSAC}
