@@ -15,6 +15,7 @@ import platform
 import shutil
 import tempfile
 import time
+from typing import Any, Callable
 
 import gymnasium as gym
 import numpy as np
@@ -47,43 +48,33 @@ def _steps_per_s(make_model, steps: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, list[float]]:
-    """Per variant, its learner steps/s in each repeat (the variants interleaved within a repeat)."""
-    env_id = shadowrl.ENV_ID
-    variants = {
-        "plain DDPG": lambda: DDPG("MlpPolicy", DummyVecEnv([lambda: gym.make(env_id, epsilon=0.02)]), **_kwargs(net, 2)),
-        "agent switch (wrapper + DDPG)": lambda: DDPG(
-            "MlpPolicy",
-            DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "agent", TTrain("none"))]),
-            **_kwargs(net, 3),
-        ),
-        "Q switch, plain rule": lambda: ShadowDDPG(
-            "MlpPolicy",
-            DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
-            baseline=go_to_goal,
-            **_kwargs(net, 2),
-        ),
+def _shadow_env(switch: str) -> DummyVecEnv:
+    return DummyVecEnv([lambda: make_shadow_env(gym.make(shadowrl.ENV_ID, epsilon=0.02), go_to_goal, switch, TTrain("none"))])
+
+
+def variants(net: list[int]) -> dict[str, Callable[[], Any]]:
+    """The learners compared, each built as its name says. The Q switch's preset is named in every row: the classes
+    default to ``preset="default"`` (two critics, the switch target), so a row that left it out would not be the plain
+    rule (until 2026-12-22 the "plain rule" row measured the default rule's cost, 0.57-0.89 of plain DDPG)."""
+    return {
+        "plain DDPG": lambda: DDPG("MlpPolicy", DummyVecEnv([lambda: gym.make(shadowrl.ENV_ID, epsilon=0.02)]), **_kwargs(net, 2)),
+        "agent switch (wrapper + DDPG)": lambda: DDPG("MlpPolicy", _shadow_env("agent"), **_kwargs(net, 3)),
+        # The same networks and updates as plain DDPG: its extra cost is the switch's own per-step work.
+        "Q switch, plain rule": lambda: ShadowDDPG("MlpPolicy", _shadow_env("q"), baseline=go_to_goal, preset="paper", **_kwargs(net, 2)),
         "Q switch, switch target + margin": lambda: ShadowDDPG(
-            "MlpPolicy",
-            DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
-            baseline=go_to_goal,
-            q_bootstrap="switch",
-            q_margin=10.0,
-            **_kwargs(net, 2),
+            "MlpPolicy", _shadow_env("q"), baseline=go_to_goal, preset="paper", q_bootstrap="switch", q_margin=10.0, **_kwargs(net, 2)
         ),
         # The default rule: one more critic, so not the same config as plain DDPG (reported for its cost).
-        "Q switch, default (twin min, 2 critics)": lambda: ShadowDDPG(
-            "MlpPolicy",
-            DummyVecEnv([lambda: make_shadow_env(gym.make(env_id, epsilon=0.02), go_to_goal, "q", TTrain("none"))]),
-            baseline=go_to_goal,
-            q_bootstrap="switch",
-            q_reduction="min",
-            **{**_kwargs(net, 2), "policy_kwargs": {"net_arch": net, "n_critics": 2}},
-        ),
+        "Q switch, default (twin min, 2 critics)": lambda: ShadowDDPG("MlpPolicy", _shadow_env("q"), baseline=go_to_goal, **_kwargs(net, 2)),
     }
-    rates: dict[str, list[float]] = {k: [] for k in variants}
+
+
+def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, list[float]]:
+    """Per variant, its learner steps/s in each repeat (the variants interleaved within a repeat)."""
+    variants_ = variants(net)
+    rates: dict[str, list[float]] = {k: [] for k in variants_}
     for _ in range(repeats):
-        for name, make in variants.items():  # interleaved, so drift hits every variant alike
+        for name, make in variants_.items():  # interleaved, so drift hits every variant alike
             rates[name].append(_steps_per_s(make, steps))
     return rates
 
@@ -111,6 +102,37 @@ def sweep_scaling(steps: int) -> tuple[float, float]:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+def _append(path: str, rates: dict[str, list[float]], a: argparse.Namespace) -> None:
+    """One row per variant and repeat, with the paired ratio and where it was measured."""
+    import csv
+    import datetime
+    import subprocess
+
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    new = not os.path.exists(path)
+    with open(path, "a", newline="") as f:
+        w = csv.writer(f)
+        if new:
+            w.writerow(["variant", "repeat", "steps_per_s", "ratio_to_plain_ddpg", "steps", "net", "machine", "commit", "date"])
+        for name, r in rates.items():
+            for i, x in enumerate(r):
+                ratio = x / rates["plain DDPG"][i]
+                net = "x".join(map(str, a.net))
+                w.writerow(
+                    [
+                        name,
+                        i,
+                        f"{x:.2f}",
+                        f"{ratio:.4f}",
+                        a.steps,
+                        net,
+                        f"{platform.machine()}, {os.cpu_count()} cores",
+                        commit,
+                        datetime.date.today(),
+                    ]
+                )
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--steps", type=int, default=3000, help="timed learner steps per measurement")
@@ -118,6 +140,7 @@ def main() -> None:
     p.add_argument("--net", type=int, nargs="+", default=[256, 256])
     p.add_argument("--sweep-steps", type=int, default=6000)
     p.add_argument("--skip-sweep", action="store_true")
+    p.add_argument("--out", default=None, help="append each repeat's rates and ratios to this CSV (e.g. benchmarks/results/throughput.csv)")
     a = p.parse_args()
     torch.set_num_threads(1)
     print(f"host: {platform.node()} {platform.machine()} {os.cpu_count()} cores, torch {torch.__version__}, 1 thread, net {a.net}")
@@ -130,6 +153,8 @@ def main() -> None:
             f"{name:40s} {np.median(r):7.1f} steps/s   ratio {np.median(ratio):.3f} [{ratio.min():.3f}, {ratio.max():.3f}]"
             f"   per repeat {', '.join(f'{x:.3f}' for x in ratio)}"
         )
+    if a.out:
+        _append(a.out, rates, a)
     if not a.skip_sweep:
         single, double = sweep_scaling(a.sweep_steps)
         print(f"sweep, 1 worker: {single:.1f} steps/s (wall, incl. start-up and evaluation); 2 workers: {double:.1f} steps/s")
