@@ -106,6 +106,14 @@ def default_figures_dir(profile: str) -> str:
     return os.path.join("figures") if name == profiles.SHIPPED_PROFILE else os.path.join("figures", name)
 
 
+def kernel_cwd(folder: str) -> dict[str, Any]:
+    """papermill's keyword that starts the kernel in ``folder`` (nbclient's ``resources["metadata"]["path"]``).
+
+    Not papermill's ``cwd=``: that one ``chdir``s the calling process, which the side-by-side threads share, so two
+    notebooks run at once left the process in ``notebooks/`` and a later relative path (``data``) wrote below it."""
+    return {"resources": {"metadata": {"path": folder}}}
+
+
 def preflight(profile: str, data_dir: str) -> list[str]:
     """Every run the notebooks need that is not done, as ``"PROFILE/EXPERIMENT/seed_N (state)"``."""
     from shadowrl.experiments.plan import plan
@@ -176,7 +184,13 @@ def regenerate(
         console.log(f"executing {os.path.relpath(src, ROOT)} (profile {params['profile']}, kernel {kernel})")
         try:
             pm.execute_notebook(
-                src, out, parameters=params, cwd=os.path.dirname(src), log_output=False, report_mode=False, **papermill_options(timeout, kernel)
+                src,
+                out,
+                parameters=params,
+                log_output=False,
+                report_mode=False,
+                **kernel_cwd(os.path.dirname(src)),
+                **papermill_options(timeout, kernel),
             )
         except pm.PapermillExecutionError as exc:
             console.log(

@@ -225,6 +225,42 @@ def test_regeneration_waits_for_a_slow_cells_output(tmp_path, monkeypatch):
     assert code == 0 and seen["iopub_timeout"] == notebooks.IOPUB_TIMEOUT_S >= 60
 
 
+def test_notebooks_run_side_by_side_leave_the_process_where_it_was(tmp_path, monkeypatch):
+    """Two notebooks run at once (one thread each) start their kernels in notebooks/ without moving the process there.
+
+    papermill's ``cwd=`` chdirs the whole process: with two threads the second saved the first's notebooks/ as the
+    folder to return to, and a later relative path wrote below notebooks/ (a stray notebooks/data/ in a fresh clone)."""
+    import threading
+
+    import papermill as pm
+    from papermill.utils import chdir
+
+    from shadowrl import notebooks
+
+    kernel_dirs, first_in, second_in, first_out = [], threading.Event(), threading.Event(), threading.Event()
+    first = os.path.basename(NOTEBOOKS[1])
+
+    def execute(src, out, cwd=None, resources=None, **kw):  # papermill's own order: chdir, run, chdir back
+        kernel_dirs.append((resources or {}).get("metadata", {}).get("path") or cwd)
+        is_first = src.endswith(first)
+        if not is_first:
+            first_in.wait(30)  # the order that moved the process: first in, second in, first out, second out
+        with chdir(cwd):
+            (first_in if is_first else second_in).set()
+            (second_in if is_first else first_out).wait(30)
+        if is_first:
+            first_out.set()
+
+    monkeypatch.setattr(pm, "execute_notebook", execute)
+    before = os.getcwd()
+    names = [os.path.basename(NOTEBOOKS[i])[:2] for i in (1, 2)]
+    code = notebooks.regenerate(
+        notebooks=names, data_dir=str(tmp_path), build_dir=str(tmp_path / "build"), figures_dir=str(tmp_path / "fig"), workers=2
+    )
+    assert code == 0 and os.getcwd() == before
+    assert kernel_dirs == [NOTEBOOK_DIR, NOTEBOOK_DIR]
+
+
 def test_shipping_an_executed_notebook_twice_writes_the_same_bytes(tmp_path):
     """The executed copies carry no per-run metadata, so a second `make figures` leaves git status clean (issue 40):
     scrubbing a shipped copy again changes no byte, and no shipped copy names this checkout's absolute path."""
