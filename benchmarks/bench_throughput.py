@@ -1,10 +1,11 @@
 """Throughput benchmark, measured side by side in one run (not a timed test: machines are noisy).
 
-1. Shadow-mode overhead: learner steps/s of each switch ÷ plain SB3 DDPG on the same config
-   (network, batch, steps), all with one torch thread, repeats interleaved. Target >= 0.97.
+1. Shadow-mode overhead: learner steps per CPU second of each switch ÷ plain SB3 DDPG's on the same config
+   (network, batch), all with one torch thread, in short repeats interleaved variant by variant: each ratio is a
+   median over repeats, with its quartiles. Target for the plain rule >= 0.97.
 2. Sweep scaling: aggregate steps/s of a 2-worker local sweep ÷ (2 × a 1-worker sweep). Target >= 0.9.
 
-    python benchmarks/bench_throughput.py [--steps 3000] [--repeats 3] [--net 256 256]
+    python benchmarks/bench_throughput.py [--steps 300] [--repeats 20] [--net 256 256] [--out benchmarks/results/throughput.csv]
 """
 
 from __future__ import annotations
@@ -40,12 +41,11 @@ def _kwargs(net: list[int], n_actions: int) -> dict:
     }
 
 
-def _steps_per_s(make_model, steps: int) -> float:
-    model = make_model()
-    model.learn(total_timesteps=500)  # warm-up phase (no gradient steps) excluded from the timing
-    start = time.perf_counter()
+def _steps_per_cpu_s(model: Any, steps: int) -> float:
+    """Learner steps per second of this process's CPU time: another process's load, or the VM's, does not count."""
+    start = time.process_time()
     model.learn(total_timesteps=steps, reset_num_timesteps=False)
-    return steps / (time.perf_counter() - start)
+    return steps / (time.process_time() - start)
 
 
 def _shadow_env(switch: str) -> DummyVecEnv:
@@ -70,12 +70,16 @@ def variants(net: list[int]) -> dict[str, Callable[[], Any]]:
 
 
 def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, list[float]]:
-    """Per variant, its learner steps/s in each repeat (the variants interleaved within a repeat)."""
-    variants_ = variants(net)
-    rates: dict[str, list[float]] = {k: [] for k in variants_}
+    """Per variant, its learner steps per CPU second in each repeat. Every learner is built and warmed up once (SB3's
+    random warm-up, no gradient step, is not timed); a repeat then runs ``steps`` more steps of each in turn, so the
+    variants of one repeat run seconds apart and a drift of the machine's speed between repeats cancels in the ratio."""
+    models = {name: make() for name, make in variants(net).items()}
+    for model in models.values():
+        model.learn(total_timesteps=500)
+    rates: dict[str, list[float]] = {k: [] for k in models}
     for _ in range(repeats):
-        for name, make in variants_.items():  # interleaved, so drift hits every variant alike
-            rates[name].append(_steps_per_s(make, steps))
+        for name, model in models.items():
+            rates[name].append(_steps_per_cpu_s(model, steps))
     return rates
 
 
@@ -113,7 +117,7 @@ def _append(path: str, rates: dict[str, list[float]], a: argparse.Namespace) -> 
     with open(path, "a", newline="") as f:
         w = csv.writer(f)
         if new:
-            w.writerow(["variant", "repeat", "steps_per_s", "ratio_to_plain_ddpg", "steps", "net", "machine", "commit", "date"])
+            w.writerow(["variant", "repeat", "steps_per_cpu_s", "ratio_to_plain_ddpg", "steps", "net", "machine", "commit", "date"])
         for name, r in rates.items():
             for i, x in enumerate(r):
                 ratio = x / rates["plain DDPG"][i]
@@ -135,8 +139,8 @@ def _append(path: str, rates: dict[str, list[float]], a: argparse.Namespace) -> 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--steps", type=int, default=3000, help="timed learner steps per measurement")
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--steps", type=int, default=300, help="timed learner steps of each variant per repeat")
+    p.add_argument("--repeats", type=int, default=20)
     p.add_argument("--net", type=int, nargs="+", default=[256, 256])
     p.add_argument("--sweep-steps", type=int, default=6000)
     p.add_argument("--skip-sweep", action="store_true")
@@ -146,12 +150,12 @@ def main() -> None:
     print(f"host: {platform.node()} {platform.machine()} {os.cpu_count()} cores, torch {torch.__version__}, 1 thread, net {a.net}")
     rates = overhead(a.steps, a.repeats, a.net)
     base = np.array(rates["plain DDPG"])
-    print(f"ratios to plain DDPG, paired within each of {a.repeats} repeats: median [min, max]")
+    print(f"ratios to plain DDPG, paired within each of {a.repeats} repeats of {a.steps} steps: median [quartiles] (min, max)")
     for name, r in rates.items():
         ratio = np.array(r) / base  # the same repeat's plain DDPG, so drift between repeats cancels
+        q1, q3 = np.percentile(ratio, [25, 75])
         print(
-            f"{name:40s} {np.median(r):7.1f} steps/s   ratio {np.median(ratio):.3f} [{ratio.min():.3f}, {ratio.max():.3f}]"
-            f"   per repeat {', '.join(f'{x:.3f}' for x in ratio)}"
+            f"{name:40s} {np.median(r):7.1f} steps/CPU s   ratio {np.median(ratio):.3f} [{q1:.3f}, {q3:.3f}] ({ratio.min():.3f}, {ratio.max():.3f})"
         )
     if a.out:
         _append(a.out, rates, a)

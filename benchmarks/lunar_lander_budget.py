@@ -61,7 +61,7 @@ make_env = env_factory(config)
 model = build_model(config, 0, training_env(config))
 evaluator = ScenarioEvaluator(make_env, make_test_set(make_env, episodes, seed_offset=config.test_seed_offset), config.task_spec.outcomes)
 cpu, wall = time.process_time(), time.perf_counter()
-for label, policy in policies_for(model, config.switch, task_baseline(config), eta=config.eta, decision_map=config.decision_map).items():
+for label, policy in policies_for(model, config.switch, task_baseline(config), **config.decision_options()).items():
     evaluator.run(policy)
 print(json.dumps({"cpu_s": time.process_time() - cpu, "wall_s": time.perf_counter() - wall}))
 """

@@ -101,7 +101,7 @@ Image(filename=f"{figures_dir}/screening_{study}.png") if len(table) else note
 from shadowrl.report import diagnostics  # noqa: E402
 
 probe_table, probe_note = diagnostics.probe_report(data_dir, figures_dir)
-probe_table if len(probe_table) else probe_note
+diagnostics.render_probe(probe_table) if len(probe_table) else probe_note
 
 # %%
 Image(filename=f"{figures_dir}/decision_probe.png") if len(probe_table) else probe_note

@@ -15,7 +15,6 @@ and meta.json; notebook 09 draws them. Trains; never run by `make figures`.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import shutil
@@ -70,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         config = prof.config(name)
         if config.switch != "agent":
             parser.error(f"--experiments: {name} is not an agent-decision experiment")
-        short = dataclasses.replace(config, total_steps=args.steps)
+        short = config.replace(total_steps=args.steps)
         states = probe_states(config)  # the same states for every seed of this experiment
         for seed in args.seeds:
             final = os.path.join(OUT, prof.name, name, f"seed_{seed}")
@@ -81,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
                 short,
                 seed,
                 out,
-                callback=DecisionProbe(states, os.path.join(out, "probe.csv"), every=args.every, eta=config.eta, decision_map=config.decision_map),
+                callback=DecisionProbe(states, os.path.join(out, "probe.csv"), every=args.every, **config.decision_options()),
             )
             same = None
             key = RunKey(prof.name, name, seed)

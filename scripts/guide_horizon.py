@@ -72,7 +72,7 @@ def main() -> None:
         )
     guide_alone = jump_start_return(StandStill(), go_to_goal, make_env, curriculum_set, 10**6)
     print(f"jump-start return on the curriculum scenarios, guide alone: {guide_alone:.2f}")
-    for h in horizons(config.jsrl_max_horizon, config.jsrl_stages):
+    for h in horizons(config.peer.jsrl_max_horizon, config.peer.jsrl_stages):
         ret = jump_start_return(StandStill(), go_to_goal, make_env, curriculum_set, h)
         print(f"  h = {h:3d}, then an agent that stands still: {ret:8.2f}" + ("  (= the guide alone)" if ret == guide_alone else ""))
 

@@ -105,9 +105,9 @@ def diagnose(seed: int, learner_steps: int) -> pd.DataFrame:
     shipped = os.path.join(ROOT, "data", PROFILE, EXPERIMENT, f"seed_{seed}")
     baseline_return = pd.read_csv(os.path.join(shipped, "eval.csv")).query("policy == 'baseline'").return_mean.iloc[0]
     margin = MARGIN_SHARE * baseline_return
-    steps = config.learning_starts + learner_steps
+    steps = config.sb3.learning_starts + learner_steps
     run = config.replace(total_steps=steps, eval_every=steps, save_model=False)
-    recorder = DecisionRecorder(config.learning_starts, learner_steps)
+    recorder = DecisionRecorder(config.sb3.learning_starts, learner_steps)
     with tempfile.TemporaryDirectory() as out:
         train_run(run, seed, out, callback=recorder)
         buffer = recorder.model.replay_buffer
@@ -119,7 +119,7 @@ def diagnose(seed: int, learner_steps: int) -> pd.DataFrame:
     rows = pd.DataFrame(recorder.rows)
     obs, agent, base = np.stack(rows.obs), np.stack(rows.agent), np.stack(rows.baseline)
     q_a, q_b = np.stack(rows.q_agent), np.stack(rows.q_baseline)
-    scale = buffer_obs[: config.learning_starts].std(0) + 1e-6
+    scale = buffer_obs[: config.sb3.learning_starts].std(0) + 1e-6
     limits = rows.buffer_pos.to_numpy()
     table = pd.DataFrame(
         {

@@ -33,8 +33,8 @@ def main() -> None:
         for name in names:
             config = registry.get(name)
             config = config.replace(
-                total_steps=config.learning_starts,
-                eval_every=config.learning_starts,
+                total_steps=config.sb3.learning_starts,
+                eval_every=config.sb3.learning_starts,
                 test_episodes=5,
                 seeds=(seed,),
                 net_arch=(256, 256),

@@ -40,13 +40,15 @@ def _run(variant: str, seed: int, steps: int, out: str) -> str:
     from shadowrl.experiments.config import ExperimentConfig
     from shadowrl.experiments.train import train_run
 
-    cfg = ExperimentConfig(
-        name=f"qstudy_{variant}",
-        switch="q",
-        task_options={"reward": "sparse", "epsilon": 0.02},
-        total_steps=steps,
-        eval_every=5000,
-        **VARIANTS[variant],
+    cfg = ExperimentConfig.from_dict(
+        dict(
+            name=f"qstudy_{variant}",
+            switch="q",
+            task_options={"reward": "sparse", "epsilon": 0.02},
+            total_steps=steps,
+            eval_every=5000,
+            **VARIANTS[variant],
+        )
     )
     final = os.path.join(out, variant, f"seed_{seed}")
     tmp = final + ".tmp"

@@ -152,9 +152,9 @@ def _run(args: argparse.Namespace) -> int:
             table.add_column(col)
         for c in registry.ALL_EXPERIMENTS.values():
             extra = {
-                "agent": f"lambda={c.lam:g}",
-                "q": f"{c.q_bootstrap} target, {c.q_reduction}, margin {c.q_margin:g}",
-                "none": f"peer: {c.peer}" if c.peer else "",
+                "agent": f"lambda={c.agent.lam:g}" if c.agent else "",
+                "q": f"{c.q.bootstrap} target, {c.q.reduction}, margin {c.q.margin:g}" if c.q else "",
+                "none": f"peer: {c.peer.kind}" if c.peer else "",
             }[c.switch]
             defaults = c.task_spec.defaults
             changed = ", ".join(

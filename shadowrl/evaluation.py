@@ -143,8 +143,3 @@ def episode_outcome(
         collisions += int(bool(info.get(outcomes.failure, False)))
         done = terminated or truncated
     return {"return": total, "goal_reached": int(bool(info.get(outcomes.success, False))), "collisions": collisions}
-
-
-def episode_return(env: gym.Env, policy: PolicyFn, options: Optional[dict[str, Any]] = None) -> float:
-    """Return of one episode of ``policy`` from the scenario ``options``."""
-    return episode_outcome(env, policy, options)["return"]

@@ -322,8 +322,8 @@ def check_tutorial_parameters(
     train_log: Any = "train.csv",
 ) -> None:
     """The tutorial's parameters, each checked with an error that names it."""
-    from shadowrl.experiments.config import _is_int as _int
-    from shadowrl.experiments.config import _is_num as _num
+    from shadowrl.experiments.settings import is_int as _int
+    from shadowrl.experiments.settings import is_num as _num
 
     if switch not in TUTORIAL_SWITCHES:
         raise ValueError(f"tutorial parameter 'switch' must be one of {TUTORIAL_SWITCHES}, got {switch!r}")

@@ -331,3 +331,40 @@ def test_the_stored_constant_action_signatures_are_what_the_env_flies_today(tmp_
     pd.testing.assert_frame_equal(fresh, shipped)
     stored = pd.read_csv(tmp_path / BASELINE_EVALUATIONS / "reach_avoid.csv")
     assert len(stored) == 4 and stored.key.is_unique
+
+
+def test_a_rendered_table_keeps_its_numbers_in_the_csv(tmp_path):
+    """Tables stay numeric until rendered: the CSV, which later code reads, holds the numbers; the Markdown and LaTeX
+    hold the cells as a reader sees them ("mean ± std", one seed's value alone)."""
+    numbers = pd.DataFrame({"arm": ["a", "b"], **analysis.spread_cells("return", pd.Series([1.0, 3.0])), "seeds": [2, 1]}).assign(
+        **{"return": [2.0, 5.0], "return std": [1.0, float("nan")]}
+    )
+    analysis.write_table(numbers, "t", str(tmp_path), render=lambda df: analysis.render_spreads(df, {"return": 1}))
+    back = pd.read_csv(tmp_path / "t.csv")
+    assert back["return"].tolist() == [2.0, 5.0] and back["return std"].iloc[0] == 1.0 and pd.isna(back["return std"].iloc[1])
+    markdown = (tmp_path / "t.md").read_text()
+    assert "2.0 ± 1.0" in markdown and "| 5.0 " in markdown and "std" not in markdown
+    assert analysis.format_spread(pd.Series([0.5])) == "0.50" and analysis.format_spread(pd.Series([1.0, 3.0]), 1) == "2.0 ± 1.0"
+
+
+def test_the_tables_the_readme_reads_hold_numbers_not_text():
+    """The README's findings read numbers from these tables, never a number parsed back out of a rendered cell."""
+    import os
+
+    from shadowrl.report.readme import VERDICTS
+    from shadowrl.report.reproduction import READINGS
+
+    tables = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "figures", "tables")
+    read = lambda name: pd.read_csv(os.path.join(tables, f"{name}.csv"))  # noqa: E731
+    perf = read("final_performance")
+    assert all(pd.api.types.is_float_dtype(perf[c]) for c in ("goal rate", "goal rate std", "return", "agent share"))
+    harm = read("do_no_harm")
+    assert all(pd.api.types.is_integer_dtype(harm[c]) for c in ("π^c worse than π^b", "π^c better", "seeds compared"))
+    calm = read("lunar_lander_calm")
+    assert pd.api.types.is_float_dtype(calm["deployed return"]) and pd.api.types.is_float_dtype(calm["π^b return"])
+    assert pd.api.types.is_numeric_dtype(read("lunar_lander_calm_paired").episodes_agent_acted)
+    summary = read("reproduction_summary")
+    for reading in READINGS:
+        assert set(summary[f"verdict, {reading}"]) <= set(VERDICTS) | {"—"}
+    probe = read("decision_probe")
+    assert all(pd.api.types.is_float_dtype(probe[c]) for c in ("saturated at the end", "critic prefers acting"))

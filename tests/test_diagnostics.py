@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pandas as pd
 
@@ -15,13 +13,13 @@ from shadowrl.report import diagnostics
 
 def _tiny():
     config = profiles.load("smoke").config("agent_decision_dense_eps02")
-    return dataclasses.replace(config, total_steps=400, eval_every=200, test_episodes=3, learning_starts=100)
+    return config.replace(total_steps=400, eval_every=200, test_episodes=3, learning_starts=100)
 
 
 def test_probe_records_the_decision_and_leaves_the_run_unchanged(tmp_path):
     config = _tiny()
     states = np.random.default_rng(0).uniform(0, 10, size=(16, 9)).astype(np.float32)
-    probe = probes.DecisionProbe(states, str(tmp_path / "probed" / "probe.csv"), every=100, eta=config.eta)
+    probe = probes.DecisionProbe(states, str(tmp_path / "probed" / "probe.csv"), every=100, **config.decision_options())
     train_run(config, 0, str(tmp_path / "probed"), callback=probe)
     train_run(config, 0, str(tmp_path / "plain"))
     probed, plain = (pd.read_csv(tmp_path / d / "eval.csv") for d in ("probed", "plain"))
@@ -48,9 +46,12 @@ def test_probe_summary_names_when_the_decision_saturated():
             "q_act_preferred_share": [1.0, 0.2, 0.9],
         }
     )
-    row = diagnostics.probe_summary(probes).iloc[0]
+    table = diagnostics.probe_summary(probes)
+    row = table.iloc[0]
     assert row["first saturated at step"] == "250" and row["left saturation at step"] == "never" and row["max |pre-tanh|"] == 15.0
-    assert row["agent acts (probe states)"] == "0%" and row["critic prefers acting"] == "90%"
+    assert row["agent acts (probe states)"] == 0.0 and row["critic prefers acting"] == 0.9  # numbers, shown as percentages
+    shown = diagnostics.render_probe(table).iloc[0]
+    assert shown["agent acts (probe states)"] == "0%" and shown["critic prefers acting"] == "90%"
     assert row["same run as the cached one"] == "yes"
 
 
@@ -66,16 +67,16 @@ def test_probe_findings_count_the_runs_held_against_the_critic():
     }
     table = pd.DataFrame(
         [
-            {**base, "run": "a", "seed": 0, "saturated at the end": "100%", "agent acts (probe states)": "0%", "critic prefers acting": "97%"},
-            {**base, "run": "a", "seed": 1, "saturated at the end": "100%", "agent acts (probe states)": "0%", "critic prefers acting": "10%"},
+            {**base, "run": "a", "seed": 0, "saturated at the end": 1.0, "agent acts (probe states)": 0.0, "critic prefers acting": 0.97},
+            {**base, "run": "a", "seed": 1, "saturated at the end": 1.0, "agent acts (probe states)": 0.0, "critic prefers acting": 0.10},
             {
                 **base,
                 "run": "b",
                 "seed": 0,
                 "left saturation at step": "4,000",
-                "saturated at the end": "20%",
-                "agent acts (probe states)": "40%",
-                "critic prefers acting": "50%",
+                "saturated at the end": 0.2,
+                "agent acts (probe states)": 0.4,
+                "critic prefers acting": 0.5,
                 "same run as the cached one": "no cached run",
             },
         ]

@@ -31,6 +31,10 @@ TWO = ["agent_only_sparse_eps002", "q_switch_sparse_eps002"]
         ("task_options", {"goal_radius": 0.1}),
         ("lam", -1),
         ("eta", 2),
+        ("jsrl_stages", 0),
+        ("residual_scale", -1.0),
+        ("batch_size", 0),
+        ("n_critics", 0),
         ("net_arch", [0]),
         ("total_steps", 0),
         ("eval_every", 1.5),
@@ -51,8 +55,41 @@ TWO = ["agent_only_sparse_eps002", "q_switch_sparse_eps002"]
     ],
 )
 def test_config_errors_name_the_field(field, value):
+    """By the flat name a profile, the CLI and ``meta.json`` use (each setting checked where it applies)."""
+    where = {"lam": {"switch": "agent"}, "eta": {"switch": "agent"}, "jsrl_stages": {"switch": "none", "peer": "jsrl_curriculum"}}
+    where["residual_scale"] = {"switch": "none", "peer": "residual"}
     with pytest.raises(ValueError, match=f"ExperimentConfig.{field}"):
-        ExperimentConfig(**{"name": "x", field: value})
+        ExperimentConfig.from_dict({"name": "x", **where.get(field, {}), field: value})
+
+
+def test_a_config_holds_the_settings_of_what_it_runs_only():
+    """Grouped settings (issue 41): SB3's own, the Q switch's, the agent switch's, the peer's. A switch's group is filled
+    with its defaults where that switch runs and cannot be set where it does not; flat names build the same config."""
+    from shadowrl.experiments.settings import AgentSwitchSettings, PeerSettings, QSwitchSettings, SB3Settings
+
+    q = ExperimentConfig(name="x", switch="q", q=QSwitchSettings(margin=3.0), sb3=SB3Settings(batch_size=64))
+    assert q == ExperimentConfig.from_dict({"name": "x", "switch": "q", "q_margin": 3.0, "batch_size": 64})
+    assert q.agent is None and q.peer is None and q.q_rule.margin == 3.0
+    assert ExperimentConfig(name="x", switch="agent").agent == AgentSwitchSettings() and ExperimentConfig(name="x", switch="agent").q is None
+    with pytest.raises(ValueError, match=r"ExperimentConfig.q must be None unless switch='q'"):
+        ExperimentConfig(name="x", switch="agent", q=QSwitchSettings())
+    with pytest.raises(ValueError, match=r"ExperimentConfig.agent must be None unless switch='agent'"):
+        ExperimentConfig(name="x", switch="none", agent=AgentSwitchSettings(lam=1.0))
+    with pytest.raises(ValueError, match=r"ExperimentConfig.peer must be None unless switch='none'"):
+        ExperimentConfig(name="x", switch="q", peer=PeerSettings("residual"))
+    with pytest.raises(ValueError, match=r"ExperimentConfig.jsrl_max_horizon must be 50 \(its default\) unless a peer is set"):
+        ExperimentConfig.from_dict({"name": "x", "switch": "none", "jsrl_max_horizon": 10})
+    assert q.replace(q_margin=1.0).q.margin == 1.0 and q.replace(q=QSwitchSettings(reduction="min")).q.reduction == "min"
+
+
+def test_the_flat_form_lists_every_setting_once_in_its_order():
+    """``to_dict`` (meta.json, the hash, ``show``) keeps the order and names of the fields before they were grouped."""
+    from shadowrl.experiments.config import FLAT_ORDER, TOP_LEVEL
+    from shadowrl.experiments.settings import FLAT
+
+    assert len(FLAT_ORDER) == len(set(FLAT_ORDER)) and set(FLAT_ORDER) == set(TOP_LEVEL) | set(FLAT)
+    for config in registry.ALL_EXPERIMENTS.values():
+        assert list(config.to_dict()) == list(FLAT_ORDER) and ExperimentConfig.from_dict(config.to_dict()) == config
 
 
 def test_task_errors_name_the_task_the_option_and_the_known_values():
@@ -88,7 +125,11 @@ def test_ppo_is_not_allowed_with_q_switch():
 def test_every_field_is_documented():
     import dataclasses
 
-    assert set(field_docs()) == {f.name for f in dataclasses.fields(ExperimentConfig)}
+    from shadowrl.experiments.config import FLAT_ORDER
+
+    docs = field_docs()
+    assert list(docs) == list(FLAT_ORDER) and all(docs.values())
+    assert "returns" not in docs and {f.name for f in dataclasses.fields(ExperimentConfig)} - {"sb3", "q", "agent", "peer"} <= set(docs)
 
 
 def test_config_roundtrip_and_replace():
@@ -617,11 +658,11 @@ def test_a_preset_that_does_not_apply_is_an_error_that_names_the_field():
         ExperimentConfig(name="x", switch="none", preset="default")
     with pytest.raises(ValueError, match="ExperimentConfig.preset"):
         ExperimentConfig(name="x", switch="q", preset="best")
-    explicit = ExperimentConfig(name="x", switch="q", q_bootstrap="switch", q_reduction="min", n_critics=2)
+    explicit = ExperimentConfig.from_dict({"name": "x", "switch": "q", "q_bootstrap": "switch", "q_reduction": "min", "n_critics": 2})
     from shadowrl.experiments.cache import config_hash
 
     assert config_hash(ExperimentConfig(name="x", switch="q", preset="default")) == config_hash(explicit)
-    assert ExperimentConfig(name="x", switch="q", preset="default", q_margin=3.0).q_margin == 3.0  # a field set by hand wins
+    assert ExperimentConfig.from_dict({"name": "x", "switch": "q", "preset": "default", "q_margin": 3.0}).q.margin == 3.0  # set by hand wins
 
 
 @pytest.mark.parametrize(
@@ -644,4 +685,4 @@ def test_a_preset_that_does_not_apply_is_an_error_that_names_the_field():
 )
 def test_a_setting_that_does_not_apply_is_an_error_that_names_it(fields, named):
     with pytest.raises(ValueError, match=f"ExperimentConfig.{named}"):
-        ExperimentConfig(name="x", **fields)
+        ExperimentConfig.from_dict({"name": "x", **fields})

@@ -11,6 +11,7 @@ import pytest
 from shadowrl.columns import worse_than_baseline
 from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.experiments.settings import QSwitchSettings, SB3Settings
 from shadowrl.shadow.combined import baseline_policy
 from shadowrl.tasks import lunar_lander
 
@@ -140,14 +141,11 @@ def test_a_tiny_shadow_run_on_the_lander_writes_its_logs(tmp_path):
         name="lander_q",
         task="lunar_lander",
         switch="q",
-        q_bootstrap="switch",
-        q_reduction="min",
-        n_critics=2,
+        q=QSwitchSettings(bootstrap="switch", reduction="min"),
+        sb3=SB3Settings(n_critics=2, learning_starts=100, batch_size=32),
         total_steps=300,
         eval_every=300,
         test_episodes=2,
-        learning_starts=100,
-        batch_size=32,
         net_arch=(16, 16),
     )
     train_run(config, 0, str(tmp_path))
@@ -168,10 +166,11 @@ def test_every_arm_of_the_study_trains_with_its_own_settings(tmp_path, name):
     from shadowrl.experiments.runfiles import MODEL_FILE
     from shadowrl.experiments.train import train_run
 
+    guide = {"jsrl_max_horizon": 20, "jsrl_stages": 2} if registry.get(name).peer_kind == "jsrl_curriculum" else {}
     config = registry.get(name).replace(
-        total_steps=400, eval_every=400, test_episodes=1, learning_starts=100, batch_size=32, net_arch=(16, 16), jsrl_max_horizon=20, jsrl_stages=2
+        total_steps=400, eval_every=400, test_episodes=1, learning_starts=100, batch_size=32, net_arch=(16, 16), **guide
     )
-    assert config.algo == "td3" and config.train_freq_unit == "episode" and config.gradient_steps == -1
+    assert config.algo == "td3" and config.sb3.train_freq_unit == "episode" and config.sb3.gradient_steps == -1
     train_run(config, 0, str(tmp_path))
     ev = pd.read_csv(tmp_path / "eval.csv")
     assert ev.timesteps.max() >= 400 and "baseline" in set(ev.policy)

@@ -63,7 +63,9 @@ def test_networks_see_rescaled_input_and_the_baseline_the_raw_one(switch):
         seen.append(np.array(obs, copy=True))
         return go_to_goal(obs)
 
-    cfg = ExperimentConfig(name="x", switch=switch, obs_rescale=True, total_steps=200, learning_starts=50, batch_size=32, net_arch=(16,))
+    cfg = ExperimentConfig.from_dict(
+        dict(name="x", switch=switch, obs_rescale=True, total_steps=200, learning_starts=50, batch_size=32, net_arch=(16,))
+    )
     env = training_env(cfg, recording_baseline)
     model = build_model(cfg, 0, env, baseline=recording_baseline)
     assert isinstance(model.actor.features_extractor, BoxRescaleExtractor)
@@ -157,16 +159,16 @@ def test_the_learner_classes_train_exactly_as_the_shipped_runs_were_built(algo, 
     old_kwargs = {
         "seed": 3,
         "device": "cpu",
-        "learning_rate": config.learning_rate,
-        "gamma": config.gamma,
+        "learning_rate": config.sb3.learning_rate,
+        "gamma": config.sb3.gamma,
         "batch_size": 16,
         "buffer_size": 300,
         "learning_starts": 50,
-        "tau": config.tau,
+        "tau": config.sb3.tau,
         "train_freq": (1, "step"),
         "gradient_steps": 1,
         "policy_kwargs": {"net_arch": [16, 16], **({"n_critics": critics} if critics else {})},
-        "action_noise": new.action_noise.__class__(np.zeros(3), np.full(3, config.action_noise)),
+        "action_noise": new.action_noise.__class__(np.zeros(3), np.full(3, config.sb3.action_noise)),
     }
     old = {"td3": TD3, "ddpg": DDPG}[algo]("MlpPolicy", training_env(config), **old_kwargs)
     invert_decision_gradients(old, "inverting_linear")

@@ -76,12 +76,12 @@ def test_the_untrained_residual_agent_runs_the_baseline():
 
 def test_residual_init_is_checked():
     with pytest.raises(ValueError, match="residual_init"):
-        ExperimentConfig(name="x", switch="none", peer="residual", residual_init="ones")
+        ExperimentConfig.from_dict(dict(name="x", switch="none", peer="residual", residual_init="ones"))
     with pytest.raises(ValueError, match="residual_init"):
-        ExperimentConfig(name="x", switch="agent", residual_init="default")  # only the residual peer has one
+        ExperimentConfig.from_dict(dict(name="x", switch="agent", residual_init="default"))  # only the residual peer has one
     with pytest.raises(ValueError, match="residual_init"):
-        ExperimentConfig(name="x", switch="none", peer="residual", algo="sac")  # zero needs a deterministic actor
-    ExperimentConfig(name="x", switch="none", peer="residual", algo="sac", residual_init="default")
+        ExperimentConfig.from_dict(dict(name="x", switch="none", peer="residual", algo="sac"))  # zero needs a deterministic actor
+    ExperimentConfig.from_dict(dict(name="x", switch="none", peer="residual", algo="sac", residual_init="default"))
 
 
 @pytest.mark.parametrize("algo, cls", [("ddpg", JumpStartDDPG), ("td3", JumpStartTD3)])
@@ -130,11 +130,11 @@ def test_horizons_and_bad_settings():
     with pytest.raises(ValueError, match="max_horizon"):
         horizons(0, 3)
     with pytest.raises(ValueError, match="peer"):
-        ExperimentConfig(name="x", switch="q", peer="residual")
+        ExperimentConfig.from_dict(dict(name="x", switch="q", peer="residual"))
     with pytest.raises(ValueError, match="peer"):
-        ExperimentConfig(name="x", switch="none", peer="imitation")
+        ExperimentConfig.from_dict(dict(name="x", switch="none", peer="imitation"))
     with pytest.raises(ValueError, match="jsrl_tolerance"):
-        ExperimentConfig(name="x", switch="none", peer="jsrl_curriculum", jsrl_tolerance=2)
+        ExperimentConfig.from_dict(dict(name="x", switch="none", peer="jsrl_curriculum", jsrl_tolerance=2))
 
 
 @pytest.mark.parametrize("peer", ["jsrl_curriculum", "jsrl_random", "residual"])
@@ -350,7 +350,7 @@ def test_the_agent_decision_variant_arm_has_its_own_runs_at_the_peers_budget():
         assert config.switch == "agent" and config.total_steps == 100_000 and list(config.seeds) == [0, 1, 2, 3, 4]
         assert config.test_seed_offset == profiles.load("peers").config("peer_residual_dense_eps02").test_seed_offset  # the same test set
         screened = profiles.load("ad_screen").config(arm.experiment)  # the variant is the one the screen ran
-        assert (config.algo, config.decision_gradient) == (screened.algo, screened.decision_gradient)
+        assert (config.algo, config.agent.decision_gradient) == (screened.algo, screened.agent.decision_gradient)
 
 
 def test_interim_table_holds_the_seed_set_fixed_across_arms(monkeypatch):

@@ -190,7 +190,7 @@ def test_confirm_profile_is_a_valid_profile_over_every_agent_decision_experiment
     agent = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
     assert len(agent) == 6 and prof.names() == [f"{e}-twin_min" for e in agent]
     cfg = prof.config(f"{DENSE}-twin_min")
-    assert cfg.n_critics == 2 and list(cfg.seeds) == [5, 6, 7, 8, 9]
+    assert cfg.sb3.n_critics == 2 and list(cfg.seeds) == [5, 6, 7, 8, 9]
     assert cfg.total_steps == 100_000 and cfg.test_seed_offset == 2_000_000
     with pytest.raises(ValueError, match=r"variants: \['nope'\] not in study"):
         variant_confirmation.confirm_profile("ad_screen", ["nope"])

@@ -24,16 +24,18 @@ def env_fn():
 
 
 def tiny(switch, **kw):
-    return ExperimentConfig(
-        name=f"t_{switch}",
-        switch=switch,
-        total_steps=400,
-        eval_every=200,
-        test_episodes=6,
-        learning_starts=50,
-        batch_size=16,
-        net_arch=(16, 16),
-        **kw,
+    return ExperimentConfig.from_dict(
+        dict(
+            name=f"t_{switch}",
+            switch=switch,
+            total_steps=400,
+            eval_every=200,
+            test_episodes=6,
+            learning_starts=50,
+            batch_size=16,
+            net_arch=(16, 16),
+            **kw,
+        )
     )
 
 

@@ -7,54 +7,45 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from shadowrl import tasks
-from shadowrl.shadow.agent_decision import AGENT_DECISION_PRESETS, DECISION_INITS, PRESETS
-from shadowrl.shadow.agent_switch import (
-    DECISION_GRADIENTS,
-    DECISION_MAPS,
-    DECISION_RULES,
+from shadowrl.experiments.settings import (
+    FLAT,
+    GROUPS,
+    AgentSwitchSettings,
+    PeerSettings,
+    QSwitchSettings,
+    SB3Settings,
+    fail,
+    flat_defaults,
+    flatten,
+    is_int,
 )
-from shadowrl.shadow.calibration import ERROR_MEASURES
+from shadowrl.shadow.agent_decision import AGENT_DECISION_PRESETS, PRESETS
 from shadowrl.shadow.prefix import TTrain
-from shadowrl.shadow.q_switch import (
-    BOOTSTRAPS,
-    DECISION_CRITICS,
-    Q_SWITCH_PRESETS,
-    Q_WARMUPS,
-    REDUCTIONS,
-    QSwitchRule,
-)
+from shadowrl.shadow.q_switch import Q_SWITCH_PRESETS, Q_WARMUPS, QSwitchRule
 from shadowrl.shadow.wrap import SWITCH_TYPES
 
 ALGOS = ("ddpg", "td3", "sac", "ppo")
-PEERS = ("jsrl_curriculum", "jsrl_random", "residual")
-RESIDUAL_INITS = ("zero", "default")
 OFF_POLICY = ("ddpg", "td3", "sac")
+DETERMINISTIC = ("ddpg", "td3")
+"""The algorithms with a deterministic tanh actor and action noise."""
 
-
-def _fail(name: str, allowed: str, value: Any) -> None:
-    raise ValueError(f"ExperimentConfig.{name} must be {allowed}, got {value!r}")
-
-
-def _is_int(v: Any) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_num(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and v == v and abs(v) != float("inf")
-
-
-FIELD_GROUPS: dict[str, tuple[Any, tuple[str, ...]]] = {
-    "switch='agent'": (lambda c: c.switch == "agent", ("lam", "eta")),
-    "switch='q'": (lambda c: c.switch == "q", ("q_margin", "q_bootstrap", "q_reduction", "q_critic", "q_k")),
+GROUP_RUNS: dict[str, str] = {
+    "q": "switch='q'",
+    "agent": "switch='agent'",
+    "peer": "a peer is set (peer: jsrl_curriculum, jsrl_random or residual)",
 }
-"""The flat fields that belong to one switch, and when that switch runs: the Q rule's own fields (``QSwitchRule``) and the
-agent switch's. The do-no-harm and decision settings check themselves above. The peers' settings (``jsrl_*``,
-``residual_scale``) are not here: a profile's ``defaults`` set them for every experiment, peers and switches alike."""
+"""Where each switch's (or the peer's) group runs (:func:`group_runs`); the config holds it there only, ``None`` elsewhere."""
 
 
 @dataclass(frozen=True)
 class ExperimentConfig:
-    """A training run on one task, minus the seed. Validated on construction."""
+    """A training run on one task, minus the seed. Validated on construction.
+
+    SB3's own arguments are one group (``sb3``); a switch's settings are the group of that switch (``q``, ``agent``)
+    and a peer's are ``peer``, each held only where it runs, so a setting that does not apply cannot be set. Profiles,
+    ``meta.json`` and the hash use the flat names (``q_margin``, ``lam``, ``learning_rate``): :meth:`from_dict`,
+    :meth:`replace` and :meth:`to_dict` read and write them (:data:`shadowrl.experiments.settings.FLAT`).
+    """
 
     name: str
     """Experiment name; also the results directory name."""
@@ -66,42 +57,13 @@ class ExperimentConfig:
     switch: str = "q"
     """Who decides who acts: ``none`` (plain RL), ``agent`` (extra action) or ``q`` (critic)."""
     preset: Optional[str] = None
-    """Shadow arms: ``default`` or ``paper`` fills the switch's settings left at their field defaults from the library's own
+    """Shadow arms: ``default`` or ``paper`` fills the switch's settings left at their defaults from the library's own
     presets (``Q_SWITCH_PRESETS``, ``AGENT_DECISION_PRESETS``), so a run trains the learner ``ShadowDDPG(preset=...)`` or
-    ``AgentDecisionDDPG(preset=...)`` builds; resolved into those fields before hashing. ``None``: the fields as given."""
+    ``AgentDecisionDDPG(preset=...)`` builds; resolved into those settings before hashing. ``None``: the settings as given."""
     algo: str = "ddpg"
     """SB3 algorithm: ``ddpg``, ``td3``, ``sac`` (any switch) or ``ppo`` (``none``/``agent`` only)."""
-    lam: float = 0.0
-    """Regularisation strength lambda >= 0 of ``-lam * ||a^a - a^b||`` (agent switch only)."""
-    eta: float = 0.5
-    """Threshold in [0, 1] on ``a_decision`` (agent switch only)."""
-    decision_rule: str = "threshold"
-    """Agent switch in training: ``threshold`` (a^a runs if a_decision > eta) or ``bernoulli`` (with probability a_decision); evaluation always thresholds."""
-    decision_map: str = "linear"
-    """Agent switch: raw decision output in [-1, 1] to a_decision by ``linear`` ((raw+1)/2) or ``clip`` (clip(raw, 0, 1))."""
-    decision_gradient: str = "plain"
-    """Agent switch (DDPG/TD3): ``plain``; ``inverting`` gradients after the decision's tanh; or ``inverting_linear``,
-    Hausknecht & Stone's (2016) form: no tanh on the decision entry, inverted gradients bound it (``shadowrl.networks``)."""
-    decision_noise: Optional[float] = None
-    """Agent switch: std of the exploration noise on the decision entry (DDPG/TD3); ``None`` uses ``action_noise``."""
-    decision_init: str = "random"
-    """Agent switch (DDPG/TD3, ``decision_gradient="inverting_linear"``): ``random`` (SB3's initialisation) or ``baseline``,
-    the untrained decision says "the baseline acts" everywhere (:func:`shadowrl.shadow.agent_decision.start_on_baseline`)."""
     t_train: dict = field(default_factory=lambda: {"dist": "uniform", "low": 0, "high": 20})
     """Prefix length distribution, keys of :class:`shadowrl.TTrain` (dist, low, high, p)."""
-    peer: Optional[str] = None
-    """A peer of shadow mode instead (switch ``none``): ``jsrl_curriculum``, ``jsrl_random`` (jump-start RL) or ``residual``."""
-    jsrl_max_horizon: int = 50
-    """Jump-start RL: the guide's longest horizon H (steps), >= 1."""
-    jsrl_stages: int = 10
-    """Jump-start RL, curriculum: stages from H down to 0, >= 1."""
-    jsrl_tolerance: float = 0.05
-    """Jump-start RL, curriculum: move a stage down when the evaluation return is within this (relative) of the best, in [0, 1]."""
-    residual_scale: float = 1.0
-    """Residual RL: the executed action is clip(a^b + residual_scale * a^r), > 0."""
-    residual_init: str = "zero"
-    """Residual RL: ``zero`` starts the residual at 0 (Silver et al. 2018; the first policy is the baseline),
-    ``default`` keeps SB3's initialisation of the actor's last layer."""
     warmup: str = "switch"
     """Shadow arms (DDPG/TD3): who acts during the ``learning_starts`` random warm-up: ``switch`` (the switch decides,
     as on any step, and an untrained one hands the system random actions), ``baseline`` (π^b acts) or, for the Q switch,
@@ -122,245 +84,151 @@ class ExperimentConfig:
     """Test scenario i is ``reset(seed=test_seed_offset + i)``; another value gives a test set a choice never saw."""
     seeds: tuple = (0, 1, 2, 3, 4)
     """Training seeds, distinct integers in [0, 999999]."""
-    n_critics: Optional[int] = None
-    """Critics of DDPG/TD3/SAC (>= 1); ``None`` keeps SB3's default (DDPG 1, TD3 and SAC 2)."""
-    q_margin: float = 0.0
-    """Q switch: the agent acts if ``Q(s,a^a) > Q(s,a^b) + q_margin``; >= 0."""
-    q_bootstrap: str = "actor"
-    """Q switch critic target: ``actor`` (SB3/paper) or ``switch`` (combined policy)."""
-    q_reduction: str = "q1"
-    """Q switch with twin critics: ``q1``, ``min``, ``mean``, ``agree`` or ``lcb`` (ensemble mean minus ``q_k`` std)."""
-    q_critic: str = "online"
-    """Q switch: ``online`` or ``target`` critic decides."""
-    q_k: float = 1.0
-    """Q switch, ``q_reduction="lcb"``: the agent's ensemble mean must clear the baseline's by ``q_k`` standard deviations; >= 0."""
-    q_bc: Optional[float] = None
-    """Q switch (DDPG/TD3): TD3+BC's weight alpha on the actor's pull towards π^b's action; ``None``: SB3's actor loss."""
-    q_calibrated: Optional[float] = None
-    """Q switch: the agent must also beat π^b by this many times the critic's error on what ran (``None``: only ``q_margin``)."""
-    q_floor: Optional[float] = None
-    """Q switch: the agent may act only where ``Q(s, a^b)`` plus twice the critic's error on what ran is below this (return units); ``None``: everywhere."""
-    q_floor_error: str = "step"
-    """Q switch with ``q_floor``: the error its gate adds, of single steps (``step``) or of the critic's mean over an episode (``episode``)."""
-    q_residual: Optional[float] = None
-    """Q switch (DDPG/TD3): the agent proposes ``clip(a^b + q_residual * mu(s))``, a residual that starts at zero; ``None``: its own action."""
-    learning_rate: float = 1e-3
-    """Adam learning rate, > 0."""
-    batch_size: int = 256
-    """Minibatch size, >= 1."""
-    buffer_size: int = 1_000_000
-    """Replay buffer size, >= 1."""
-    learning_starts: int = 1_000
-    """Random-action warm-up steps before learning, >= 0."""
-    train_freq: int = 1
-    """Update the model every ``train_freq`` units of ``train_freq_unit`` (off-policy), >= 1."""
-    train_freq_unit: str = "step"
-    """``step`` or ``episode`` (SB3 before 2.3 defaulted DDPG/TD3 to one episode)."""
-    gradient_steps: int = 1
-    """Gradient steps per update, >= 1, or -1 for as many as environment steps collected."""
-    gamma: float = 0.99
-    """Discount factor in (0, 1]."""
-    tau: float = 0.005
-    """Polyak coefficient in (0, 1]."""
-    action_noise: float = 0.1
-    """Std of Gaussian exploration noise on scaled actions (DDPG/TD3), >= 0."""
     save_model: bool = False
     """Keep the final model in the results directory (only where a notebook needs it)."""
     description: str = ""
     """One line for tables and figure legends."""
+    sb3: SB3Settings = field(default_factory=SB3Settings)
+    """SB3's keyword arguments (:class:`~shadowrl.experiments.settings.SB3Settings`), passed through."""
+    q: Optional[QSwitchSettings] = None
+    """The Q switch's settings (:class:`~shadowrl.experiments.settings.QSwitchSettings`); filled with its defaults
+    where ``switch="q"``, and ``None`` elsewhere."""
+    agent: Optional[AgentSwitchSettings] = None
+    """The agent switch's settings (:class:`~shadowrl.experiments.settings.AgentSwitchSettings`); filled with its
+    defaults where ``switch="agent"``, and ``None`` elsewhere."""
+    peer: Optional[PeerSettings] = None
+    """A peer of shadow mode instead of the switch (``switch="none"``), :class:`~shadowrl.experiments.settings.PeerSettings`;
+    ``None``: no peer."""
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name and all(c.isalnum() or c in "-_" for c in self.name)):
-            _fail("name", "a non-empty string of letters, digits, '-' and '_'", self.name)
+            fail("name", "a non-empty string of letters, digits, '-' and '_'", self.name)
         if self.switch not in SWITCH_TYPES:
-            _fail("switch", f"one of {SWITCH_TYPES}", self.switch)
+            fail("switch", f"one of {SWITCH_TYPES}", self.switch)
         if self.algo not in ALGOS:
-            _fail("algo", f"one of {ALGOS}", self.algo)
+            fail("algo", f"one of {ALGOS}", self.algo)
         if self.switch == "q" and self.algo not in OFF_POLICY:
-            _fail("algo", f"one of {OFF_POLICY} for switch='q'", self.algo)
+            fail("algo", f"one of {OFF_POLICY} for switch='q'", self.algo)
+        for group, cls in GROUPS.items():
+            value = getattr(self, group)
+            if value is not None and not isinstance(value, cls):
+                fail(group, f"None or a {cls.__name__}", value)
+        for group, where in GROUP_RUNS.items():
+            if getattr(self, group) is not None and not group_runs(group, self.switch, self.peer_kind):
+                fail(group, f"None unless {where} (the settings of what this config does not run)", getattr(self, group))
+        if self.switch == "q" and self.q is None:
+            object.__setattr__(self, "q", QSwitchSettings())
+        if self.switch == "agent" and self.agent is None:
+            object.__setattr__(self, "agent", AgentSwitchSettings())
         self._resolve_preset()
         task = tasks.get(self.task)
         object.__setattr__(self, "task_options", task.options(self.task_options, where="ExperimentConfig.task_options"))
-        if not (_is_num(self.lam) and self.lam >= 0):
-            _fail("lam", "a number >= 0", self.lam)
-        if not (_is_num(self.eta) and 0 <= self.eta <= 1):
-            _fail("eta", "a number in [0, 1]", self.eta)
-        if self.decision_rule not in DECISION_RULES:
-            _fail("decision_rule", f"one of {DECISION_RULES}", self.decision_rule)
-        if self.decision_map not in DECISION_MAPS:
-            _fail("decision_map", f"one of {DECISION_MAPS}", self.decision_map)
-        if self.decision_noise is not None and not (_is_num(self.decision_noise) and self.decision_noise >= 0):
-            _fail("decision_noise", "None or a number >= 0", self.decision_noise)
-        if self.decision_gradient not in DECISION_GRADIENTS:
-            _fail("decision_gradient", f"one of {DECISION_GRADIENTS}", self.decision_gradient)
-        if self.decision_gradient != "plain" and self.algo not in ("ddpg", "td3"):
-            _fail("decision_gradient", "'plain' unless algo is ddpg or td3 (a deterministic tanh actor)", self.decision_gradient)
-        if self.decision_init not in DECISION_INITS:
-            _fail("decision_init", f"one of {DECISION_INITS}", self.decision_init)
-        if self.decision_init == "baseline" and self.decision_gradient != "inverting_linear":
-            _fail("decision_init", "'random' unless decision_gradient='inverting_linear' (the decision entry without tanh)", self.decision_init)
-        agent_only_fields = {
-            "decision_rule": "threshold",
-            "decision_map": "linear",
-            "decision_noise": None,
-            "decision_gradient": "plain",
-            "decision_init": "random",
-        }
-        for name, default in agent_only_fields.items():
-            if self.switch != "agent" and getattr(self, name) != default:
-                _fail(name, f"{default!r} unless switch='agent'", getattr(self, name))
-        if self.decision_noise is not None and self.algo not in ("ddpg", "td3"):
-            _fail("decision_noise", "None unless algo is ddpg or td3 (the algorithms with action noise)", self.decision_noise)
+        self._check_algo()
         if not isinstance(self.t_train, dict):
-            _fail("t_train", "a mapping with keys dist, low, high, p", self.t_train)
+            fail("t_train", "a mapping with keys dist, low, high, p", self.t_train)
         unknown = set(self.t_train) - {f.name for f in dataclasses.fields(TTrain)}
         if unknown:
-            _fail("t_train", f"a mapping with keys among dist, low, high, p (unknown: {sorted(unknown)})", self.t_train)
+            fail("t_train", f"a mapping with keys among dist, low, high, p (unknown: {sorted(unknown)})", self.t_train)
         try:
             TTrain(**self.t_train)
         except ValueError as exc:
             raise ValueError(f"ExperimentConfig.{exc}") from None
         object.__setattr__(self, "net_arch", tuple(self.net_arch) if isinstance(self.net_arch, (list, tuple)) else self.net_arch)
-        if not (isinstance(self.net_arch, tuple) and self.net_arch and all(_is_int(n) and n >= 1 for n in self.net_arch)):
-            _fail("net_arch", "a non-empty list of integers >= 1", self.net_arch)
-        for name in ("total_steps", "eval_every", "test_episodes", "batch_size", "buffer_size"):
+        if not (isinstance(self.net_arch, tuple) and self.net_arch and all(is_int(n) and n >= 1 for n in self.net_arch)):
+            fail("net_arch", "a non-empty list of integers >= 1", self.net_arch)
+        for name in ("total_steps", "eval_every", "test_episodes"):
             value = getattr(self, name)
-            if not (_is_int(value) and value >= 1):
-                _fail(name, "an integer >= 1", value)
-        if not (_is_int(self.learning_starts) and self.learning_starts >= 0):
-            _fail("learning_starts", "an integer >= 0", self.learning_starts)
-        if not (_is_int(self.train_freq) and self.train_freq >= 1):
-            _fail("train_freq", "an integer >= 1", self.train_freq)
-        if self.train_freq_unit not in ("step", "episode"):
-            _fail("train_freq_unit", "'step' or 'episode'", self.train_freq_unit)
-        if not (_is_int(self.gradient_steps) and (self.gradient_steps >= 1 or self.gradient_steps == -1)):
-            _fail("gradient_steps", "an integer >= 1, or -1", self.gradient_steps)
-        if not (_is_int(self.test_seed_offset) and self.test_seed_offset >= 1_000_000):
-            _fail("test_seed_offset", "an integer >= 1000000 (training seeds stay below)", self.test_seed_offset)
+            if not (is_int(value) and value >= 1):
+                fail(name, "an integer >= 1", value)
+        if not (is_int(self.test_seed_offset) and self.test_seed_offset >= 1_000_000):
+            fail("test_seed_offset", "an integer >= 1000000 (training seeds stay below)", self.test_seed_offset)
         object.__setattr__(self, "seeds", tuple(self.seeds) if isinstance(self.seeds, (list, tuple)) else self.seeds)
         if not (
             isinstance(self.seeds, tuple)
             and self.seeds
-            and all(_is_int(s) and 0 <= s < 1_000_000 for s in self.seeds)
+            and all(is_int(s) and 0 <= s < 1_000_000 for s in self.seeds)
             and len(set(self.seeds)) == len(self.seeds)
         ):
-            _fail("seeds", "a non-empty list of distinct integers in [0, 999999]", self.seeds)
-        if self.n_critics is not None and not (_is_int(self.n_critics) and self.n_critics >= 1 and self.algo in OFF_POLICY):
-            _fail("n_critics", f"None or an integer >= 1 (with algo in {OFF_POLICY})", self.n_critics)
-        if not (_is_num(self.q_margin) and self.q_margin >= 0):
-            _fail("q_margin", "a number >= 0", self.q_margin)
-        if self.q_bootstrap not in BOOTSTRAPS:
-            _fail("q_bootstrap", f"one of {BOOTSTRAPS}", self.q_bootstrap)
-        if self.q_reduction not in REDUCTIONS:
-            _fail("q_reduction", f"one of {REDUCTIONS}", self.q_reduction)
-        if self.q_critic not in DECISION_CRITICS:
-            _fail("q_critic", f"one of {DECISION_CRITICS}", self.q_critic)
-        if not (_is_num(self.q_k) and self.q_k >= 0):
-            _fail("q_k", "a number >= 0", self.q_k)
-        if self.q_k != 1.0 and self.q_reduction != "lcb":
-            _fail("q_k", "1.0 (its default) unless q_reduction='lcb'", self.q_k)
-        # the do-no-harm candidates' settings: off (None), or a positive number on the Q switch they belong to
-        for name, algos in (("q_bc", ("ddpg", "td3")), ("q_residual", ("ddpg", "td3")), ("q_calibrated", OFF_POLICY)):
-            value = getattr(self, name)
-            if value is not None and not (_is_num(value) and value > 0):
-                _fail(name, "None or a number > 0", value)
-            if value is not None and (self.switch != "q" or self.algo not in algos):
-                _fail(name, f"None unless switch='q' with algo in {algos}", value)
-        if self.q_floor is not None and not (_is_num(self.q_floor) and self.switch == "q" and self.algo in OFF_POLICY):
-            _fail("q_floor", f"None, or a finite number with switch='q' and algo in {OFF_POLICY}", self.q_floor)
-        if self.q_floor_error not in ERROR_MEASURES or (self.q_floor_error != "step" and self.q_floor is None):
-            _fail("q_floor_error", f"one of {ERROR_MEASURES}, and 'step' unless q_floor is set", self.q_floor_error)
-        if not (_is_num(self.learning_rate) and self.learning_rate > 0):
-            _fail("learning_rate", "a number > 0", self.learning_rate)
-        if not (_is_num(self.gamma) and 0 < self.gamma <= 1):
-            _fail("gamma", "a number in (0, 1]", self.gamma)
-        if not (_is_num(self.tau) and 0 < self.tau <= 1):
-            _fail("tau", "a number in (0, 1]", self.tau)
-        if not (_is_num(self.action_noise) and self.action_noise >= 0):
-            _fail("action_noise", "a number >= 0", self.action_noise)
-        if self.peer is not None:
-            if self.peer not in PEERS:
-                _fail("peer", f"None or one of {PEERS}", self.peer)
-            if self.switch != "none":
-                _fail("peer", "None unless switch='none' (a peer replaces the switch)", self.peer)
-            if self.peer.startswith("jsrl") and self.algo not in ("ddpg", "td3"):
-                _fail("algo", "'ddpg' or 'td3' for the jump-start peers (JumpStartDDPG, JumpStartTD3)", self.algo)
-        if not (_is_int(self.jsrl_max_horizon) and self.jsrl_max_horizon >= 1):
-            _fail("jsrl_max_horizon", "an integer >= 1", self.jsrl_max_horizon)
-        if not (_is_int(self.jsrl_stages) and self.jsrl_stages >= 1):
-            _fail("jsrl_stages", "an integer >= 1", self.jsrl_stages)
-        if not (_is_num(self.jsrl_tolerance) and 0 <= self.jsrl_tolerance <= 1):
-            _fail("jsrl_tolerance", "a number in [0, 1]", self.jsrl_tolerance)
-        if not (_is_num(self.residual_scale) and self.residual_scale > 0):
-            _fail("residual_scale", "a number > 0", self.residual_scale)
-        if self.residual_init not in RESIDUAL_INITS:
-            _fail("residual_init", f"one of {RESIDUAL_INITS}", self.residual_init)
-        if self.residual_init != "zero" and self.peer != "residual":
-            _fail("residual_init", "'zero' (its default) unless peer='residual'", self.residual_init)
-        if self.peer == "residual" and self.residual_init == "zero" and self.algo not in ("ddpg", "td3"):
-            _fail("residual_init", "'default' unless algo is 'ddpg' or 'td3' (zero starts a deterministic actor)", self.residual_init)
+            fail("seeds", "a non-empty list of distinct integers in [0, 999999]", self.seeds)
         if self.warmup not in Q_WARMUPS:
-            _fail("warmup", f"one of {Q_WARMUPS}", self.warmup)
+            fail("warmup", f"one of {Q_WARMUPS}", self.warmup)
         if self.warmup == "learned" and self.switch != "q":
-            _fail("warmup", "'switch' or 'baseline' unless switch='q' ('learned' waits for the Q switch's first update)", self.warmup)
-        if self.warmup == "baseline" and not (self.switch in ("q", "agent") and self.algo in ("ddpg", "td3")):
-            _fail("warmup", "'switch' unless switch is 'q' or 'agent' with algo 'ddpg' or 'td3'", self.warmup)
+            fail("warmup", "'switch' or 'baseline' unless switch='q' ('learned' waits for the Q switch's first update)", self.warmup)
+        if self.warmup == "baseline" and not (self.switch in ("q", "agent") and self.algo in DETERMINISTIC):
+            fail("warmup", "'switch' unless switch is 'q' or 'agent' with algo 'ddpg' or 'td3'", self.warmup)
         if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch not in ("q", "agent")):
-            _fail("store_prefix", "true or false (true only with switch='q' or 'agent')", self.store_prefix)
+            fail("store_prefix", "true or false (true only with switch='q' or 'agent')", self.store_prefix)
         if self.store_prefix and self.switch == "agent" and self.algo not in OFF_POLICY:
-            _fail("store_prefix", f"false unless algo is one of {OFF_POLICY} (a replay buffer)", self.store_prefix)
-        self._check_what_applies()
+            fail("store_prefix", f"false unless algo is one of {OFF_POLICY} (a replay buffer)", self.store_prefix)
         if not isinstance(self.obs_rescale, bool):
-            _fail("obs_rescale", "true or false", self.obs_rescale)
+            fail("obs_rescale", "true or false", self.obs_rescale)
         if not isinstance(self.save_model, bool):
-            _fail("save_model", "true or false", self.save_model)
+            fail("save_model", "true or false", self.save_model)
 
-    def _check_what_applies(self) -> None:
-        """A setting of a switch that this config does not run is an error that names it, not a silent no-op: each
-        group's fields may leave their defaults only where the group applies (:data:`FIELD_GROUPS`)."""
-        defaults = {f.name: f.default for f in dataclasses.fields(self)}
-        for group, (applies, fields) in FIELD_GROUPS.items():
-            if applies(self):
-                continue
-            for name in fields:
-                if getattr(self, name) != defaults[name]:
-                    _fail(name, f"{defaults[name]!r} (its default) unless {group}", getattr(self, name))
+    def _check_algo(self) -> None:
+        """The settings that hold only with some algorithms (each group checks its own values)."""
+        if self.sb3.n_critics is not None and self.algo not in OFF_POLICY:
+            fail("n_critics", f"None unless algo is one of {OFF_POLICY}", self.sb3.n_critics)
+        if self.agent is not None and self.agent.decision_gradient != "plain" and self.algo not in DETERMINISTIC:
+            fail("decision_gradient", "'plain' unless algo is ddpg or td3 (a deterministic tanh actor)", self.agent.decision_gradient)
+        if self.agent is not None and self.agent.decision_noise is not None and self.algo not in DETERMINISTIC:
+            fail("decision_noise", "None unless algo is ddpg or td3 (the algorithms with action noise)", self.agent.decision_noise)
+        if self.q is not None:
+            for name in ("bc", "residual"):
+                if getattr(self.q, name) is not None and self.algo not in DETERMINISTIC:
+                    fail(f"q_{name}", f"None unless switch='q' with algo in {DETERMINISTIC}", getattr(self.q, name))
+        if self.peer is not None:
+            if self.switch != "none":
+                fail("peer", "None unless switch='none' (a peer replaces the switch)", self.peer.kind)
+            if self.peer.jump_start and self.algo not in DETERMINISTIC:
+                fail("algo", "'ddpg' or 'td3' for the jump-start peers (JumpStartDDPG, JumpStartTD3)", self.algo)
+            if self.peer.kind == "residual" and self.peer.residual_init == "zero" and self.algo not in DETERMINISTIC:
+                fail("residual_init", "'default' unless algo is 'ddpg' or 'td3' (zero starts a deterministic actor)", self.peer.residual_init)
 
     def _resolve_preset(self) -> None:
-        """Fill the switch's fields still at their defaults from the library's preset (the one source of the presets)."""
+        """Fill the switch's settings still at their defaults from the library's preset (the one source of the presets)."""
         if self.preset is None:
             return
         if self.preset not in PRESETS:
-            _fail("preset", f"None or one of {PRESETS}", self.preset)
-        defaults = {f.name: f.default for f in dataclasses.fields(self)}
+            fail("preset", f"None or one of {PRESETS}", self.preset)
         if self.switch == "q":
-            settings = {k: v for k, v in Q_SWITCH_PRESETS[self.preset].items()}
-        elif self.switch == "agent" and self.algo in ("ddpg", "td3"):
+            settings = dict(Q_SWITCH_PRESETS[self.preset])
+        elif self.switch == "agent" and self.algo in DETERMINISTIC:
             settings = dict(AGENT_DECISION_PRESETS[self.preset])
             if self.algo == "td3":
                 settings.pop("n_critics")  # TD3 keeps its own twin critics, as AgentDecisionTD3 does
         else:
-            _fail("preset", "None unless switch is 'q', or 'agent' with algo 'ddpg' or 'td3' (the learners with presets)", self.preset)
-        for name, value in settings.items():
-            if getattr(self, name) == defaults[name] and value is not None:
-                object.__setattr__(self, name, value)
+            fail("preset", "None unless switch is 'q', or 'agent' with algo 'ddpg' or 'td3' (the learners with presets)", self.preset)
+        defaults = flat_defaults()
+        for flat, value in settings.items():
+            group, name = FLAT[flat]
+            current = getattr(self, group)
+            if getattr(current, name) == defaults[flat] and value is not None:
+                object.__setattr__(self, group, dataclasses.replace(current, **{name: value}))
 
     # ------------------------------------------------------------------ helpers
     @property
     def t_train_dist(self) -> TTrain:
         """The prefix: the config's ``t_train``, or the jump-start guide's horizon for the JSRL peers
         (random: U{0..H}; curriculum: H, then shortened by its callback)."""
-        if self.peer == "jsrl_random":
-            return TTrain("uniform", 0, self.jsrl_max_horizon)
-        if self.peer == "jsrl_curriculum":
-            return TTrain("uniform", self.jsrl_max_horizon, self.jsrl_max_horizon)
+        if self.peer is not None and self.peer.kind == "jsrl_random":
+            return TTrain("uniform", 0, self.peer.jsrl_max_horizon)
+        if self.peer is not None and self.peer.kind == "jsrl_curriculum":
+            return TTrain("uniform", self.peer.jsrl_max_horizon, self.peer.jsrl_max_horizon)
         return TTrain(**self.t_train)
 
     @property
     def q_rule(self) -> QSwitchRule:
-        return QSwitchRule(
-            margin=float(self.q_margin), bootstrap=self.q_bootstrap, reduction=self.q_reduction, critic=self.q_critic, k=float(self.q_k)
-        )
+        """The Q switch's rule (the paper's plain rule where the config runs no Q switch)."""
+        return self.q.rule if self.q is not None else QSwitchRule()
+
+    @property
+    def peer_kind(self) -> Optional[str]:
+        return None if self.peer is None else self.peer.kind
+
+    def decision_options(self) -> dict[str, Any]:
+        """What a deployed policy needs of the agent switch (``eta``, ``decision_map``); none for the other switches."""
+        return {} if self.agent is None else {"eta": self.agent.eta, "decision_map": self.agent.decision_map}
 
     @property
     def task_spec(self) -> "tasks.Task":
@@ -373,37 +241,143 @@ class ExperimentConfig:
         return self.task_options[name]
 
     def replace(self, **changes: Any) -> "ExperimentConfig":
-        """A copy with some fields changed (validated again). Unknown fields raise ``ValueError``.
+        """A copy with some settings changed, by their flat names (``q_margin=3``) or as whole groups (``q=...``),
+        validated again. Unknown names raise ``ValueError``.
 
         ``task_options`` are merged into the current ones, so ``replace(task_options={"epsilon": 0.2})`` keeps
         the other options; a change of ``task`` starts from the new task's defaults."""
         changes = _legacy_to_task_options(changes, self.task_options if changes.get("task", self.task) == self.task else {})
-        known = {f.name for f in dataclasses.fields(self)}
-        unknown = set(changes) - known
+        unknown = set(changes) - set(FLAT) - TOP_LEVEL - set(GROUPS)
         if unknown:
-            raise ValueError(f"unknown ExperimentConfig field(s) {sorted(unknown)}; known: {sorted(known)}")
+            raise ValueError(f"unknown ExperimentConfig field(s) {sorted(unknown)}; known: {sorted(TOP_LEVEL | set(FLAT))}")
         if changes.get("task", self.task) != self.task:
             changes.setdefault("task_options", {})
         elif "task_options" in changes and isinstance(changes["task_options"], dict):
             changes["task_options"] = {**self.task_options, **changes["task_options"]}
-        return dataclasses.replace(self, **changes)
+        data = self.to_dict()
+        for group in [g for g in changes if g in GROUPS]:
+            data.update(_flat_group(group, changes.pop(group)))
+        return ExperimentConfig.from_dict({**data, **changes})
 
     def to_dict(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        d["net_arch"] = list(self.net_arch)
-        d["seeds"] = list(self.seeds)
-        return d
+        """The flat form: every setting by its flat name (a group that does not run gives its defaults), as
+        ``meta.json`` stores it and the hash reads it."""
+        flat: dict[str, Any] = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in GROUPS}
+        for group in GROUPS:
+            flat.update(flatten(group, getattr(self, group)))
+        flat["net_arch"] = list(self.net_arch)
+        flat["seeds"] = list(self.seeds)
+        flat["task_options"] = dict(self.task_options)
+        flat["t_train"] = dict(self.t_train)
+        return {name: flat[name] for name in FLAT_ORDER}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "ExperimentConfig":
-        """From :meth:`to_dict`, or from the ``meta.json`` of a run made before tasks existed (``reward``,
-        ``epsilon`` and ``env_kwargs`` fields: the reach-avoid task's options)."""
+        """From the flat form (:meth:`to_dict`, a profile's YAML), or from the ``meta.json`` of a run made before tasks
+        existed (``reward``, ``epsilon`` and ``env_kwargs`` fields: the reach-avoid task's options).
+
+        A group's setting left at its default is dropped where the group does not run (the flat form lists them all);
+        one set to anything else there is an error that names it."""
         data = _legacy_to_task_options(dict(data), {})
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = set(data) - known
+        unknown = set(data) - set(FLAT) - TOP_LEVEL
         if unknown:
-            raise ValueError(f"unknown ExperimentConfig field(s) {sorted(unknown)}; known: {sorted(known)}")
-        return cls(**data)
+            raise ValueError(f"unknown ExperimentConfig field(s) {sorted(unknown)}; known: {sorted(TOP_LEVEL | set(FLAT))}")
+        top = {k: v for k, v in data.items() if k in TOP_LEVEL}
+        switch, peer = top.get("switch", DEFAULT_SWITCH), data.get("peer")
+        defaults = flat_defaults()
+        values: dict[str, dict[str, Any]] = {g: {} for g in GROUPS}
+        for flat in sorted(set(data) & set(FLAT), key=FLAT_ORDER.index):
+            group, name = FLAT[flat]
+            if group_runs(group, switch, peer):
+                values[group][name] = data[flat]
+            elif not is_default(data[flat], defaults[flat]):
+                fail(flat, f"{defaults[flat]!r} (its default) unless {GROUP_RUNS[group]}", data[flat])
+        return cls(**top, **{g: GROUPS[g](**v) for g, v in values.items() if group_runs(g, switch, peer)})
+
+
+TOP_LEVEL = frozenset(f.name for f in dataclasses.fields(ExperimentConfig) if f.name not in GROUPS)
+"""The settings of every config, outside the groups."""
+
+FLAT_ORDER = (
+    "name",
+    "task",
+    "task_options",
+    "switch",
+    "preset",
+    "algo",
+    "lam",
+    "eta",
+    "decision_rule",
+    "decision_map",
+    "decision_gradient",
+    "decision_noise",
+    "decision_init",
+    "t_train",
+    "peer",
+    "jsrl_max_horizon",
+    "jsrl_stages",
+    "jsrl_tolerance",
+    "residual_scale",
+    "residual_init",
+    "warmup",
+    "store_prefix",
+    "net_arch",
+    "obs_rescale",
+    "total_steps",
+    "eval_every",
+    "test_episodes",
+    "test_seed_offset",
+    "seeds",
+    "n_critics",
+    "q_margin",
+    "q_bootstrap",
+    "q_reduction",
+    "q_critic",
+    "q_k",
+    "q_bc",
+    "q_calibrated",
+    "q_floor",
+    "q_floor_error",
+    "q_residual",
+    "learning_rate",
+    "batch_size",
+    "buffer_size",
+    "learning_starts",
+    "train_freq",
+    "train_freq_unit",
+    "gradient_steps",
+    "gamma",
+    "tau",
+    "action_noise",
+    "save_model",
+    "description",
+)
+"""The flat form's order, the order of the fields before they were grouped (``show`` prints it)."""
+
+
+DEFAULT_SWITCH = next(f.default for f in dataclasses.fields(ExperimentConfig) if f.name == "switch")
+
+
+def group_runs(group: str, switch: str, peer: Optional[str]) -> bool:
+    """Whether a config with this ``switch`` and ``peer`` holds ``group`` (SB3's always)."""
+    return {"sb3": True, "q": switch == "q", "agent": switch == "agent", "peer": peer is not None}[group]
+
+
+def applies(flat: str, switch: str, peer: Optional[str]) -> bool:
+    """Whether the setting of this flat name applies to a config with this ``switch`` and ``peer``."""
+    return flat not in FLAT or group_runs(FLAT[flat][0], switch, peer)
+
+
+def is_default(value: Any, default: Any) -> bool:
+    """``value`` is the setting's default (0 and 0.0 alike, a bool never a number)."""
+    return value == default and isinstance(value, bool) == isinstance(default, bool)
+
+
+def _flat_group(group: str, settings: Any) -> dict[str, Any]:
+    """A group passed to :meth:`ExperimentConfig.replace`, as flat names."""
+    if settings is not None and not isinstance(settings, GROUPS[group]):
+        fail(group, f"None or a {GROUPS[group].__name__}", settings)
+    return flatten(group, settings)
 
 
 LEGACY_REACH_AVOID_FIELDS = ("reward", "epsilon", "env_kwargs")
@@ -422,7 +396,7 @@ def _legacy_to_task_options(data: dict[str, Any], base: dict[str, Any]) -> dict[
     options = {**base, **dict(data.get("task_options") or {})}
     extra = data.pop("env_kwargs", None) or {}
     if not isinstance(extra, dict):
-        _fail("env_kwargs", "a mapping", extra)
+        fail("env_kwargs", "a mapping", extra)
     options.update(extra)
     for key in ("reward", "epsilon"):
         if key in data:
@@ -432,14 +406,21 @@ def _legacy_to_task_options(data: dict[str, Any], base: dict[str, Any]) -> dict[
 
 
 def field_docs() -> dict[str, str]:
-    """Field name -> docstring, read from this module's source (for ``--help`` and the docs)."""
+    """Flat name -> docstring, read from the sources of the config and its groups (for ``--help`` and the docs)."""
     import ast
     import inspect
 
-    tree = ast.parse(inspect.getsource(ExperimentConfig))
-    docs: dict[str, str] = {}
-    body = tree.body[0].body  # type: ignore[attr-defined]
-    for node, nxt in zip(body, body[1:]):
-        if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(getattr(nxt, "value", None), ast.Constant):
-            docs[node.target.id] = str(nxt.value.value)  # type: ignore[attr-defined]
-    return docs
+    from shadowrl.experiments import settings
+
+    def attribute_docs(cls: type) -> dict[str, str]:
+        body = ast.parse(inspect.getsource(cls)).body[0].body  # type: ignore[attr-defined]
+        return {
+            node.target.id: str(nxt.value.value)  # type: ignore[attr-defined]
+            for node, nxt in zip(body, body[1:])
+            if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(getattr(nxt, "value", None), ast.Constant)
+        }
+
+    docs = {k: v for k, v in attribute_docs(ExperimentConfig).items() if k not in GROUPS}
+    for flat, (group, name) in settings.FLAT.items():
+        docs[flat] = attribute_docs(GROUPS[group])[name]
+    return {name: docs[name] for name in FLAT_ORDER}

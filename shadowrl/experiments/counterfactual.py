@@ -79,7 +79,7 @@ def record_meta(path: str) -> dict[str, Any]:
 def _prefix_distribution(config: ExperimentConfig, episode: int, t_train: int) -> TTrain:
     """The prefix distribution in force at an episode's reset. Jump-start RL's curriculum sets a fixed ``h`` from
     its training start on, which comes after the first reset (SB3 resets in ``_setup_learn``)."""
-    if config.peer == "jsrl_curriculum" and episode > 1:
+    if config.peer_kind == "jsrl_curriculum" and episode > 1:
         return TTrain("uniform", t_train, t_train)
     return config.t_train_dist
 
@@ -136,7 +136,7 @@ def remeasure(
                 )
             changed += 1
         ret = float(row["return"])
-        if int(row["agent_steps"]) == 0 and config.peer != "residual":
+        if int(row["agent_steps"]) == 0 and config.peer_kind != "residual":
             flew += 1
             if abs(new["return"] - ret) > SAME_STEPS_ATOL:
                 raise ValueError(f"{path}: episode {row['episode']}: π^b flew throughout ({ret!r}) but its counterfactual is {new['return']!r}")

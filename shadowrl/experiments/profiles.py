@@ -1,7 +1,8 @@
 """Profiles: YAML files that scale budgets (steps, seeds, evaluation) without touching experiments.
 
-A profile file holds ``name``, ``description``, ``defaults`` (config fields applied to every
-experiment) and optionally ``overrides`` (``{experiment: {field: value}}``), ``experiments`` (the
+A profile file holds ``name``, ``description``, ``defaults`` (config settings, by their flat names, applied to
+every experiment where the setting applies: ``jsrl_max_horizon`` to the jump-start arms, ``q_margin`` to the Q
+switches) and optionally ``overrides`` (``{experiment: {field: value}}``), ``experiments`` (the
 registry experiments it covers; default: all), ``variants`` (``{variant: {field: value}}``) and
 ``variant_experiments`` (``{variant: [experiment, ...]}``: a variant that covers only some of them) and
 ``closed`` (why a study's remaining runs will not be made).
@@ -21,7 +22,7 @@ from typing import Any, Optional
 import yaml
 
 from shadowrl.experiments import registry
-from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.experiments.config import ExperimentConfig, applies
 
 PROFILE_DIR = os.path.join(os.path.dirname(__file__), "profiles")
 PROFILE_KEYS = {"name", "description", "defaults", "overrides", "experiments", "variants", "variant_experiments", "closed"}
@@ -73,7 +74,11 @@ class Profile:
         """The experiment's (or ``EXPERIMENT-VARIANT``'s) config at this profile's budget."""
         exp, variant = self.split(experiment)
         base = registry.get(exp)
-        changes = {**self.defaults, **self.overrides.get(exp, {})}
+        own = {**self.overrides.get(exp, {}), **(self.variants[variant] if variant is not None else {})}
+        switch = own.get("switch", self.defaults.get("switch", base.switch))
+        peer = own.get("peer", self.defaults.get("peer", base.peer_kind))
+        # a default applies where its setting does: jsrl_max_horizon to the jump-start arms, q_margin to the Q switches
+        changes = {**{k: v for k, v in self.defaults.items() if applies(k, switch, peer)}, **self.overrides.get(exp, {})}
         if variant is not None:
             changes.update(self.variants[variant], name=experiment)
             changes["description"] = f"{base.description} [{variant}]"

@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from shadowrl.experiments.config import ExperimentConfig
+from shadowrl.experiments.settings import AgentSwitchSettings, PeerSettings
 
 # The Q switch's rules come from the library's presets (shadowrl.shadow.q_switch.Q_SWITCH_PRESETS; docs/q_switch.md).
 DEFAULT_Q_SWITCH = {"preset": "default"}
@@ -15,6 +16,11 @@ PAPER_Q_SWITCH = {"preset": "paper"}
 LAMBDA_SWEEP = (0.0, 0.5, 1.0, 2.0, 4.0)
 HEATMAP_EXPERIMENT = "q_switch_sparse_eps002"
 """The run whose saved models feed the decision heatmap (Fig. 5)."""
+
+
+def _flat(**settings: Any) -> ExperimentConfig:
+    """A config from flat settings (``q_margin``, ``learning_rate``), as a profile writes them."""
+    return ExperimentConfig.from_dict(settings)
 
 
 def _lam_name(lam: float) -> str:
@@ -49,7 +55,7 @@ def _build() -> dict[str, ExperimentConfig]:
                 name=_lam_name(lam),
                 switch="agent",
                 task_options={"reward": "sparse", "epsilon": 0.02},
-                lam=lam,
+                agent=AgentSwitchSettings(lam=lam),
                 description=f"agent decision, sparse, eps=0.02, lambda={lam:g}",
             )
         )
@@ -95,7 +101,7 @@ def _build_peers() -> dict[str, ExperimentConfig]:
                 ExperimentConfig(
                     name=f"peer_{peer}_{tag}",
                     switch="none",
-                    peer=peer,
+                    peer=PeerSettings(peer),
                     task_options={"reward": reward, "epsilon": eps},
                     description=f"{label}, {reward}, eps={eps:g}",
                 )
@@ -142,7 +148,7 @@ def _build_own_system() -> dict[str, ExperimentConfig]:
         ("agent_only", "none", {}, "pi^a only (same prefix)"),
     )
     return {
-        f"pendulum_{tag}": ExperimentConfig(name=f"pendulum_{tag}", task="pendulum", switch=switch, description=f"{label}, Pendulum + PD", **fields)
+        f"pendulum_{tag}": _flat(name=f"pendulum_{tag}", task="pendulum", switch=switch, description=f"{label}, Pendulum + PD", **fields)
         for tag, switch, fields, label in arms
     }
 
@@ -164,7 +170,7 @@ def _build_mountain_car() -> dict[str, ExperimentConfig]:
         ("agent_only", "none", {}, "pi^a only (same prefix)"),
     )
     return {
-        f"mountain_car_{tag}": ExperimentConfig(
+        f"mountain_car_{tag}": _flat(
             name=f"mountain_car_{tag}", task="mountain_car", switch=switch, description=f"{label}, Mountain Car + energy pumping", **fields
         )
         for tag, switch, fields, label in arms
@@ -244,10 +250,10 @@ def _build_lunar_lander() -> dict[str, ExperimentConfig]:
     exps = {}
     for tag, fields, label in arms:
         name = f"lunar_{tag}"
-        exps[name] = ExperimentConfig(name=name, task="lunar_lander", description=f"{label}, lunar lander in wind", **LUNAR_TD3, **fields)
+        exps[name] = _flat(name=name, task="lunar_lander", description=f"{label}, lunar lander in wind", **LUNAR_TD3, **fields)
         if tag in ("agent_only", "q_switch", "agent_decision"):
             calm = f"lunar_calm_{tag}"
-            exps[calm] = ExperimentConfig(
+            exps[calm] = _flat(
                 name=calm, task="lunar_lander", task_options=LUNAR_CALM, description=f"{label}, lunar lander in calm air", **LUNAR_TD3, **fields
             )
     for name, (parent, fields, label) in LUNAR_FIX_CANDIDATES.items():

@@ -62,48 +62,47 @@ def training_env(config: ExperimentConfig, baseline: Optional[ControllerLike] = 
 
     make_env = env_factory(config)
     baseline = baseline if baseline is not None else task_baseline(config)
-    if config.peer == "residual":
-        return DummyVecEnv(
-            [lambda: Monitor(ResidualWrapper(BaselinePrefix(make_env(), baseline, config.t_train_dist), baseline, config.residual_scale))]
-        )
+    if config.peer_kind == "residual":
+        scale = config.peer.residual_scale  # type: ignore[union-attr]
+        return DummyVecEnv([lambda: Monitor(ResidualWrapper(BaselinePrefix(make_env(), baseline, config.t_train_dist), baseline, scale))])
     record = stores_prefix(config)
+    agent = config.agent
     agent_options = (
-        {"eta": config.eta, "lam": config.lam, "decision_rule": config.decision_rule, "decision_map": config.decision_map}
-        if config.switch == "agent"
-        else {}
+        {"eta": agent.eta, "lam": agent.lam, "decision_rule": agent.decision_rule, "decision_map": agent.decision_map} if agent is not None else {}
     )
     return DummyVecEnv([lambda: make_shadow_env(make_env(), baseline, config.switch, config.t_train_dist, record_prefix=record, **agent_options)])
 
 
 def exploration_sigma(config: ExperimentConfig, n_actions: int) -> np.ndarray:
     """Per-entry std of the Gaussian exploration noise; the agent switch's decision entry may have its own."""
-    sigma = np.full(n_actions, float(config.action_noise))
-    if config.switch == "agent" and config.decision_noise is not None:
-        sigma[-1] = float(config.decision_noise)
+    sigma = np.full(n_actions, float(config.sb3.action_noise))
+    if config.agent is not None and config.agent.decision_noise is not None:
+        sigma[-1] = float(config.agent.decision_noise)
     return sigma
 
 
 def stores_prefix(config: ExperimentConfig) -> bool:
     """Does the learner put the baseline-prefix (guide) transitions into its replay buffer?"""
-    return config.store_prefix or (config.peer or "").startswith("jsrl")
+    return config.store_prefix or (config.peer is not None and config.peer.jump_start)
 
 
 def resolved_critics(config: ExperimentConfig) -> int:
     """The config's critics for DDPG/TD3, with SB3's defaults (DDPG 1, TD3 2) spelled out: the package's
     learners default to twin critics, and a config that names none ran with SB3's."""
-    if config.n_critics is not None:
-        return int(config.n_critics)
+    if config.sb3.n_critics is not None:
+        return int(config.sb3.n_critics)
     return 1 if config.algo == "ddpg" else 2
 
 
 def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optional[ControllerLike] = None, verbose: int = 0) -> BaseAlgorithm:
     """The SB3 model a config describes, on an already wrapped training env."""
     baseline = baseline if baseline is not None else task_baseline(config)
-    kwargs: dict[str, Any] = {"seed": seed, "verbose": verbose, "device": "cpu", "learning_rate": config.learning_rate, "gamma": config.gamma}
+    sb3 = config.sb3
+    kwargs: dict[str, Any] = {"seed": seed, "verbose": verbose, "device": "cpu", "learning_rate": sb3.learning_rate, "gamma": sb3.gamma}
     extractor = {"features_extractor_class": BoxRescaleExtractor} if config.obs_rescale else {}
     if config.algo == "ppo":
         kwargs["policy_kwargs"] = {"net_arch": {"pi": list(config.net_arch), "vf": list(config.net_arch)}, **extractor}
-        kwargs["batch_size"] = min(config.batch_size, 2048)
+        kwargs["batch_size"] = min(sb3.batch_size, 2048)
     else:
         kwargs.update(
             policy_kwargs={
@@ -112,26 +111,26 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
                     {"n_critics": resolved_critics(config)}
                     if config.algo in ("ddpg", "td3")
                     else {}
-                    if config.n_critics is None
-                    else {"n_critics": config.n_critics}
+                    if sb3.n_critics is None
+                    else {"n_critics": sb3.n_critics}
                 ),
                 **extractor,
             },
-            batch_size=config.batch_size,
+            batch_size=sb3.batch_size,
             # room for every learner step, and for the prefix transitions where they are stored too (at most one
             # per learner step while the prefix is at most half the horizon)
-            buffer_size=min(config.buffer_size, config.total_steps * (2 if stores_prefix(config) else 1)),
-            learning_starts=config.learning_starts,
-            tau=config.tau,
-            train_freq=(config.train_freq, config.train_freq_unit),
-            gradient_steps=config.gradient_steps,
+            buffer_size=min(sb3.buffer_size, config.total_steps * (2 if stores_prefix(config) else 1)),
+            learning_starts=sb3.learning_starts,
+            tau=sb3.tau,
+            train_freq=(sb3.train_freq, sb3.train_freq_unit),
+            gradient_steps=sb3.gradient_steps,
         )
         if config.algo in ("ddpg", "td3"):
             sigma = exploration_sigma(config, env.action_space.shape[0])
             if np.any(sigma > 0):
                 kwargs["action_noise"] = NormalActionNoise(np.zeros_like(sigma), sigma)
-    if config.switch == "q":
-        rule = config.q_rule
+    if config.q is not None:
+        q, rule = config.q, config.q.rule
         return SHADOW_ALGOS[config.algo](
             "MlpPolicy",
             env,
@@ -141,34 +140,34 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
             q_reduction=rule.reduction,
             q_critic=rule.critic,
             q_k=rule.k,
-            residual=config.q_residual,
-            q_bc=config.q_bc,
-            q_calibrated=config.q_calibrated,
-            q_floor=config.q_floor,
-            q_floor_error=config.q_floor_error,
+            residual=q.residual,
+            q_bc=q.bc,
+            q_calibrated=q.calibrated,
+            q_floor=q.floor,
+            q_floor_error=q.floor_error,
             store_prefix=config.store_prefix,
             warmup=config.warmup,
             **kwargs,
         )
-    if config.switch == "agent":
+    if config.agent is not None:
         from shadowrl.shadow.agent_decision import AGENT_DECISION_ALGOS
         from shadowrl.shadow.agent_switch import labelled_baseline_learner
 
         if config.algo in AGENT_DECISION_ALGOS:
-            kwargs["decision_gradient"] = config.decision_gradient
+            kwargs["decision_gradient"] = config.agent.decision_gradient
             kwargs["warmup"] = config.warmup
-            kwargs["decision_init"] = config.decision_init
+            kwargs["decision_init"] = config.agent.decision_init
             base = AGENT_DECISION_ALGOS[config.algo]
         else:
             base = PLAIN_ALGOS[config.algo]
         cls = labelled_baseline_learner(base) if config.store_prefix else base
         return cls("MlpPolicy", env, **kwargs)
-    if (config.peer or "").startswith("jsrl"):
+    if config.peer is not None and config.peer.jump_start:
         from shadowrl.peers.jump_start import JUMP_START_ALGOS
 
         return JUMP_START_ALGOS[config.algo]("MlpPolicy", env, **kwargs)
     model = PLAIN_ALGOS[config.algo]("MlpPolicy", env, **kwargs)
-    if config.peer == "residual" and config.residual_init == "zero":
+    if config.peer is not None and config.peer.kind == "residual" and config.peer.residual_init == "zero":
         from shadowrl.peers.residual import zero_residual
 
         zero_residual(model)
@@ -203,13 +202,12 @@ def train_run(
             config.switch,
             config.eval_every,
             os.path.join(out_dir, EVAL_CSV),
-            eta=config.eta,
-            decision_map=config.decision_map,
-            residual_scale=config.residual_scale if config.peer == "residual" else None,
+            **config.decision_options(),
+            residual_scale=config.peer.residual_scale if config.peer_kind == "residual" else None,  # type: ignore[union-attr]
             outcomes=config.task_spec.outcomes,
         ),
     ]
-    if config.peer == "jsrl_curriculum":
+    if config.peer is not None and config.peer.kind == "jsrl_curriculum":
         from shadowrl.peers.jump_start import JumpStartCurriculum
 
         # the curriculum decides on its own scenarios, never on the test set
@@ -219,9 +217,9 @@ def train_run(
                 make_env,
                 curriculum_set,
                 baseline,
-                config.jsrl_max_horizon,
-                config.jsrl_stages,
-                config.jsrl_tolerance,
+                config.peer.jsrl_max_horizon,
+                config.peer.jsrl_stages,
+                config.peer.jsrl_tolerance,
                 config.eval_every,
                 os.path.join(out_dir, JSRL_CSV),
             )

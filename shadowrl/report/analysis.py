@@ -6,7 +6,7 @@ Everything a notebook shows is computed here, so the tests cover it; notebooks o
 from __future__ import annotations
 
 import os
-from typing import Iterable, Optional, Sequence
+from typing import Callable, Iterable, Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -267,22 +267,56 @@ def format_mean_std(mean: float, std: float, digits: int = 2) -> str:
 def format_spread(values: pd.Series, digits: int = 2) -> str:
     """Mean ± population std over seeds; a single seed is its value alone (a "± 0.00" would claim a spread
     that was never measured)."""
-    if len(values) == 1:
-        return f"{float(values.iloc[0]):.{digits}f}"
-    return format_mean_std(float(values.mean()), float(values.std(ddof=0)), digits)
+    mean, std = spread(values)
+    return spread_text(mean, std, digits)
 
 
-def write_table(df: pd.DataFrame, name: str, tables_dir: str, caption: str = "") -> list[str]:
-    """Write ``df`` as CSV, Markdown and LaTeX (``name.csv``, ``.md``, ``.tex``); returns the paths."""
+STD = " std"
+"""A numeric table's column ``X std`` holds the population std over seeds of column ``X``'s mean (empty for one seed);
+rendering joins the two as ``X``'s "mean ± std" cell (:func:`render_spreads`)."""
+
+
+def spread(values: pd.Series) -> tuple[float, float]:
+    """Mean and population std over seeds; the std is NaN for a single seed (no spread was measured)."""
+    return float(values.mean()), (float("nan") if len(values) == 1 else float(values.std(ddof=0)))
+
+
+def spread_cells(column: str, values: pd.Series) -> dict[str, float]:
+    """A numeric table's two cells for ``column``: the mean over seeds and its ``std`` (:func:`spread`)."""
+    mean, std = spread(values)
+    return {column: mean, column + STD: std}
+
+
+def spread_text(mean: float, std: float, digits: int = 2) -> str:
+    """One "mean ± std" cell; a NaN std (one seed) renders the value alone."""
+    return f"{mean:.{digits}f}" if pd.isna(std) else format_mean_std(mean, std, digits)
+
+
+def render_spreads(numbers: pd.DataFrame, digits: dict[str, int]) -> pd.DataFrame:
+    """The table as read: each column ``X`` of ``digits`` with its ``X std`` as one "mean ± std" cell, the std columns dropped."""
+    shown = numbers.copy()
+    for column, d in digits.items():
+        shown[column] = [spread_text(m, s, d) for m, s in zip(numbers[column], numbers[column + STD])]
+    return shown.drop(columns=[c + STD for c in digits])
+
+
+def write_table(
+    df: pd.DataFrame, name: str, tables_dir: str, caption: str = "", render: Optional[Callable[[pd.DataFrame], pd.DataFrame]] = None
+) -> list[str]:
+    """Write ``df`` as CSV, Markdown and LaTeX (``name.csv``, ``.md``, ``.tex``); returns the paths.
+
+    With ``render``, ``df`` holds numbers: the CSV keeps them, for the code that reads the table back, and the
+    Markdown and LaTeX show ``render(df)``, the table as a reader sees it."""
     os.makedirs(tables_dir, exist_ok=True)
     paths = [os.path.join(tables_dir, f"{name}.{ext}") for ext in ("csv", "md", "tex")]
     df.to_csv(paths[0], index=False)
+    shown = df if render is None else render(df)
     with open(paths[1], "w") as f:
         if caption:
             f.write(f"{caption}\n\n")
-        f.write(df.to_markdown(index=False) + "\n")
+        f.write(shown.to_markdown(index=False) + "\n")
     with open(paths[2], "w") as f:
-        f.write(df.to_latex(index=False, caption=caption or None, label=f"tab:{name}", escape=True))
+        f.write(shown.to_latex(index=False, caption=caption or None, label=f"tab:{name}", escape=True))
     return paths
 
 

@@ -43,7 +43,7 @@ AD_VARIANT_PROFILE = "peers_ad"
 
 def _ad_detail(experiment: str) -> str:
     """The agent decision's λ where it is not 0 (the paper's sparse setting runs at λ=2), as the shipped profile runs it."""
-    lam = profiles.load("reduced").config(experiment).lam
+    lam = profiles.load("reduced").config(experiment).agent.lam  # type: ignore[union-attr]
     return f"λ={lam:g}" if lam else ""
 
 
@@ -134,7 +134,7 @@ HORIZON_COLUMNS = ("arm", "setting", "seed", "timesteps", "h", "next_h", "total_
 
 
 def _is_curriculum(arm: Arm) -> bool:
-    return profiles.load(arm.profile).config(arm.experiment).peer == CURRICULUM
+    return profiles.load(arm.profile).config(arm.experiment).peer_kind == CURRICULUM
 
 
 def curriculum_horizons(data_dir: str, arms: Optional[list[Arm]] = None) -> pd.DataFrame:
@@ -417,7 +417,7 @@ def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
     rows, lines = [], []
     for name in prof.names():
         base = next(a for a in ARMS if a.experiment == prof.split(name)[0])
-        horizon = prof.config(name).jsrl_max_horizon
+        horizon = prof.config(name).peer.jsrl_max_horizon  # type: ignore[union-attr]
         follow = dataclasses.replace(base, label=f"{base.label}, H = {horizon}", profile=prof.name, experiment=name)
         done, total = done_seeds(follow, data_dir), len(prof.config(name).seeds)
         common = sorted(set(done) & set(done_seeds(base, data_dir)))
@@ -426,7 +426,7 @@ def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
             continue
         old, new = per_seed(base, data_dir, common), per_seed(follow, data_dir, common)
         final_h = {label: _arm_horizons(arm, data_dir, common).groupby("seed").next_h.last() for label, arm in (("old", base), ("new", follow))}
-        base_h = profiles.load(base.profile).config(base.experiment).jsrl_max_horizon
+        base_h = profiles.load(base.profile).config(base.experiment).peer.jsrl_max_horizon  # type: ignore[union-attr]
         for i, seed in enumerate(common):
             rows.append(
                 {

@@ -76,18 +76,31 @@ def probe_summary(probes):
                 "first saturated at step": f"{int(g.timesteps[sat[0]]):,}" if len(sat) else "never",
                 "max |pre-tanh|": round(float(g.pre_tanh_abs_mean.max()), 1),
                 "left saturation at step": f"{int(g.timesteps[left[0]]):,}" if len(left) else "never",
-                "saturated at the end": f"{last.saturated_share:.0%}",
+                "saturated at the end": float(last.saturated_share),
                 "pre-tanh at the end": round(float(last.pre_tanh_mean), 1),
-                "agent acts (probe states)": f"{last.agent_share:.0%}",
-                "critic prefers acting": f"{last.q_act_preferred_share:.0%}",
+                "agent acts (probe states)": float(last.agent_share),
+                "critic prefers acting": float(last.q_act_preferred_share),
                 "same run as the cached one": _same(g.same_as_cached_run.iloc[0]),
             }
         )
     return pd.DataFrame(rows)
 
 
+PROBE_SHARES = ("saturated at the end", "agent acts (probe states)", "critic prefers acting")
+"""The probe table's shares of the probe states (numbers in the CSV, percentages as read)."""
+
+
+def render_probe(table):
+    """The probe table as read: its shares as whole percentages."""
+    shown = table.copy()
+    for column in PROBE_SHARES:
+        shown[column] = [f"{v:.0%}" for v in table[column]]
+    return shown
+
+
 def probe_report(data_dir: str, figures_dir: str):
-    """The probe's table and figure (``decision_probe``), or ``(empty, note)`` when no probe has run."""
+    """The probe's table (numbers: :func:`render_probe` shows it) and figure (``decision_probe``), or ``(empty, note)``
+    when no probe has run."""
     import pandas as pd
 
     from shadowrl.report import plots
@@ -105,6 +118,7 @@ def probe_report(data_dir: str, figures_dir: str):
         "decision_probe",
         os.path.join(figures_dir, "tables"),
         caption=f"The decision entry while it trains (scripts/diagnose_decision.py; saturated: |pre-tanh| > {SATURATED:g}).",
+        render=render_probe,
     )
     fig = plots.decision_probe(probes, f"Agent decision while it trains: the decision entry on {PROBE_STATES_NOTE}", SATURATED)
     plots.save_figure(fig, "decision_probe", figures_dir)

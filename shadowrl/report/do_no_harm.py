@@ -234,12 +234,14 @@ def section(data_dir: str, figures_dir: str) -> str:
     today = defaults_table(data_dir)
     before = ""
     if not today.empty:
-        analysis.write_table(today, "do_no_harm", tables_dir(figures_dir), caption="Do no harm: today's shadow arms on every task (issue 39).")
+        analysis.write_table(
+            today, "do_no_harm", tables_dir(figures_dir), caption="Do no harm: today's shadow arms on every task (issue 39).", render=render_defaults
+        )
         before = (
             "**Today's shadow arms on every task** (table `figures/tables/do_no_harm.md`). Regret is in return units "
             "(negative: the system earned more than π^b would have from the same starts); a failure is a collision on "
             'reach-avoid and a crash on the lander; Pendulum and Mountain Car have none. "—": the runs predate the column.\n\n'
-            + today.to_markdown(index=False)
+            + render_defaults(today).to_markdown(index=False)
             + "\n\n**The candidates on the lander's choice seeds.** "
         )
     prof = profiles.load(PROFILE)
@@ -287,6 +289,16 @@ TODAYS_DEFAULTS = (
 """Today's shadow arms on every task, where they ran on held-out seeds (the dense Q switch ran on seeds 0-4 only)."""
 
 
+def render_defaults(numbers: pd.DataFrame) -> pd.DataFrame:
+    """``do_no_harm`` as read: seed counts as "k of n", spreads as "mean ± std" (one seed: its value alone)."""
+    shown = numbers.copy()
+    n = numbers["seeds compared"]
+    shown["π^c worse than π^b"] = [f"{k} of {m} ({how})" for k, m, how in zip(numbers["π^c worse than π^b"], n, numbers["compared by"])]
+    shown["π^c better"] = [f"{k} of {m}" for k, m in zip(numbers["π^c better"], n)]
+    spreads = {"training episodes worse than π^b": 2, "regret per training episode": 1, "agent share, deployed": 2}
+    return analysis.render_spreads(shown.drop(columns=["seeds compared", "compared by"]), spreads)
+
+
 def defaults_table(data_dir: str) -> pd.DataFrame:
     """One row per task and arm of today's defaults: seeds where π^c is worse or better than π^b, and the training
     record against π^b from the same starts. The lander reads its stored paired tests; the other tasks, which store no
@@ -315,12 +327,14 @@ def defaults_table(data_dir: str) -> pd.DataFrame:
                 "task": task,
                 "arm": label,
                 "seeds": f"{profiles.load(profile).name} {', '.join(str(s) for s in g.seed)}",
-                "π^c worse than π^b": f"{worse} of {len(g)} ({how})",
-                "π^c better": f"{better} of {len(g)}",
-                "training episodes worse than π^b": analysis.format_spread(g.worse_than_baseline),
-                "regret per training episode": analysis.format_spread(g.regret_per_episode, 1),
+                "π^c worse than π^b": worse,
+                "π^c better": better,
+                "seeds compared": len(g),
+                "compared by": how,
+                **analysis.spread_cells("training episodes worse than π^b", g.worse_than_baseline),
+                **analysis.spread_cells("regret per training episode", g.regret_per_episode),
                 "training episodes with a failure (π^b's from the same starts)": failures,
-                "agent share, deployed": analysis.format_spread(g.agent_share),
+                **analysis.spread_cells("agent share, deployed", g.agent_share),
             }
         )
     return pd.DataFrame(rows)

@@ -281,7 +281,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
             tradeoff_table=tsum.to_markdown(index=False),
         )
     from shadowrl.report import own_system, variant_confirmation
-    from shadowrl.report.reproduction import summary_table
+    from shadowrl.report.reproduction import render_summary, summary_table
 
     confirm_table, confirm_verdicts, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
     confirm_counts = variant_confirmation.seed_counts(confirm_runs)
@@ -299,6 +299,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         "reproduction_summary",
         tables_dir(figures_dir),
         caption="The paper's claims: the paper's number, ours with its literal reading and with the package's default.",
+        render=render_summary,
     )
     agent_decision = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n" + machines_section(data_dir, figures_dir)
     own_system_text = own_system_section(data_dir, figures_dir, confirm_counts)
@@ -328,7 +329,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         share_table=share.to_markdown(index=False),
         heldout=heldout,
         baseline_goal=baseline_goal,
-        narrow=narrow_claims(summary).to_markdown(index=False),
+        narrow=narrow_claims(render_summary(summary)).to_markdown(index=False),
         default_variant=default_variant,
         calibration=calibration_text,
         own_system=own_system_text,

@@ -165,15 +165,13 @@ def probe_findings(table: pd.DataFrame) -> Any:
         return _md("**Decision probe**: no probe runs yet.")
     first = table[table["first saturated at step"] != "never"]
     left = first[first["left saturation at step"] != "never"]
-    frozen = table[table["saturated at the end"] == "100%"]
-    against = frozen[
-        [
-            (a == "0%" and int(c.rstrip("%")) >= 50) or (a == "100%" and int(c.rstrip("%")) < 50)
-            for a, c in zip(frozen["agent acts (probe states)"], frozen["critic prefers acting"])
-        ]
-    ]
+    percent = {c: table[c].mul(100).round() for c in ("saturated at the end", "agent acts (probe states)", "critic prefers acting")}
+    acts, prefers, saturated = percent["agent acts (probe states)"], percent["critic prefers acting"], percent["saturated at the end"] == 100
+    frozen = table[saturated]
+    against = table[saturated & (((acts == 0) & (prefers >= 50)) | ((acts == 100) & (prefers < 50)))]
     cases = [
-        f"{r.run} seed {r.seed}: agent acts in {r['agent acts (probe states)']} of the states, critic prefers acting in {r['critic prefers acting']}"
+        f"{r.run} seed {r.seed}: agent acts in {r['agent acts (probe states)']:.0%} of the states, critic prefers acting in "
+        f"{r['critic prefers acting']:.0%}"
         for _, r in against.iterrows()
     ]
     steps = ", ".join(sorted(set(first["first saturated at step"])))

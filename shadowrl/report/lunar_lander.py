@@ -124,9 +124,22 @@ LANDER_COLUMNS = [
 """:func:`per_seed`'s columns, in the order its tables were built from before the lander's evaluation was the task's."""
 
 
-def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
-    """Per arm: seeds, deployed return and crash rate (mean ± std, per seed), the agent's share of π^c (per seed, shadow
-    arms only), and the training record."""
+ARM_SPREADS = {
+    "deployed return": ("return", 0),
+    "π^b return": ("baseline_return", 0),
+    "landing": ("landing", 2),
+    "crash": ("crash", 2),
+    "π^b crash": ("baseline_crash", 2),
+    "time-out": ("time_out", 2),
+    "cumulative regret": ("cumulative_regret", 0),
+    "training episodes worse than π^b": ("worse_than_baseline", 2),
+}
+"""The arm table's "mean ± std" columns: the per-seed column each summarises, and its digits."""
+
+
+def arm_numbers(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
+    """Per arm: seeds, deployed return and crash rate (mean and std over seeds, per seed), the agent's share of π^c
+    (per seed, shadow arms only), and the training record; numbers, as the CSV keeps them (:func:`render_arms`)."""
     if runs.empty:
         return runs
     prof = profiles.load(profile)
@@ -135,28 +148,35 @@ def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
         g = runs[runs.experiment == experiment].sort_values("seed")
         if g.empty:
             continue
+        spreads = {name: analysis.spread_cells(name, g[column]) for name, (column, _) in ARM_SPREADS.items()}
         rows.append(
             {
                 "arm": label(experiment, prof),
                 "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
-                "deployed return": analysis.format_spread(g["return"], 0),
+                **spreads["deployed return"],
                 "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
-                "π^b return": analysis.format_spread(g["baseline_return"], 0),
-                "landing": analysis.format_spread(g["landing"]),
-                "crash": analysis.format_spread(g["crash"]),
-                "π^b crash": analysis.format_spread(g["baseline_crash"]),
-                "time-out": analysis.format_spread(g["time_out"]),
+                **{k: v for name in ("π^b return", "landing", "crash", "π^b crash", "time-out") for k, v in spreads[name].items()},
                 # how much of π^c is the agent: a shadow arm that beats π^b while the agent acts in 2 % of the steps differs
                 # from one where it acts in 40 %; the other arms deploy the agent alone
                 "agent's share of π^c's test steps": (
                     ", ".join(f"{v:.2f}" for v in g["agent_share"]) if deployed_policy(experiment) == "combined" else "—"
                 ),
                 "training crashes (π^b on the same starts)": ", ".join(f"{a} ({b})" for a, b in zip(g.train_crashes, g.baseline_train_crashes)),
-                "cumulative regret": analysis.format_spread(g["cumulative_regret"], 0),
-                "training episodes worse than π^b": analysis.format_spread(g["worse_than_baseline"]),
+                **spreads["cumulative regret"],
+                **spreads["training episodes worse than π^b"],
             }
         )
     return pd.DataFrame(rows)
+
+
+def render_arms(numbers: pd.DataFrame) -> pd.DataFrame:
+    """The arm table as read: each spread as "mean ± std" (one seed: its value alone)."""
+    return analysis.render_spreads(numbers, {name: digits for name, (_, digits) in ARM_SPREADS.items()}) if len(numbers) else numbers
+
+
+def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
+    """:func:`arm_numbers` for reading."""
+    return render_arms(arm_numbers(runs, profile))
 
 
 PAIRED_SE = 2.0
@@ -509,8 +529,8 @@ def phase_table(profile: str, data_dir: str) -> pd.DataFrame:
         if t.empty:
             continue
         config = prof.config(experiment)
-        first_end = min(config.learning_starts + 10_000, config.total_steps)
-        starts = np.array([config.learning_starts, first_end, max(first_end, config.total_steps - 30_000)])
+        first_end = min(config.sb3.learning_starts + 10_000, config.total_steps)
+        starts = np.array([config.sb3.learning_starts, first_end, max(first_end, config.total_steps - 30_000)])
         # an episode counts in the phase where it ends; a run too short for a phase leaves it empty
         phase = (t.timesteps.to_numpy()[:, None] > starts[None, :]).sum(axis=1)
         for index, g in t.groupby(phase):
@@ -713,15 +733,25 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
         ("lunar_lander_calm", calm, CALM_PROFILE),
         ("lunar_choice", choice, CHOICE_PROFILE),
     ):
-        table = arm_table(runs, profile)
-        out[name] = table
-        if len(table):
-            analysis.write_table(table, name, tables, caption=f"Lunar lander, profile {profile}: deployed policy per arm, final test-set evaluation.")
+        numbers = arm_numbers(runs, profile)
+        out[name] = render_arms(numbers)
+        if len(numbers):
+            analysis.write_table(
+                numbers,
+                name,
+                tables,
+                caption=f"Lunar lander, profile {profile}: deployed policy per arm, final test-set evaluation.",
+                render=render_arms,
+            )
     for name, runs, profile in (("lunar_lander_paired", wind, WIND_PROFILE), ("lunar_lander_calm_paired", calm, CALM_PROFILE)):
         out[name] = paired = paired_runs(runs, profile, data_dir)
         if len(paired):
             analysis.write_table(
-                paired_table(paired), name, tables, caption=f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts."
+                paired,
+                name,
+                tables,
+                caption=f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts.",
+                render=paired_table,
             )
     out["phases"] = pd.concat([phase_table(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE)], ignore_index=True)
     if len(out["phases"]):  # type: ignore[arg-type]

@@ -218,9 +218,7 @@ def episode_strip(
     rows = []
     for experiment in shown:
         model, config = load_model(prof, experiment, seed, data_dir)
-        policy = CombinedPolicy(
-            model, baseline=task.HeuristicPilot(), switch=config.switch, eta=config.eta, deterministic=True, decision_map=config.decision_map
-        )
+        policy = CombinedPolicy(model, baseline=task.HeuristicPilot(), switch=config.switch, deterministic=True, **config.decision_options())
         if not rows:  # π^b from the same start, clipped to the same action bounds
             rows.append(("π^b alone", *_fly(policy.baseline_policy(), config, reset_seed)))
         rows.append((f"π^c, {label(experiment, prof)}", *_fly(policy, config, reset_seed)))

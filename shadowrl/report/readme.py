@@ -13,6 +13,7 @@ import re
 
 import pandas as pd
 
+from shadowrl.report import analysis
 from shadowrl.report.paths import REPO_ROOT as ROOT
 
 README = os.path.join(ROOT, "README.md")
@@ -47,8 +48,13 @@ PAPER_STEPS = 800_000
 """The paper's budget per run (its figures' last evaluation is at 7.8·10⁵ steps)."""
 
 
+def _spread(row: pd.Series, column: str, digits: int = 2) -> str:
+    """A numeric table's "mean ± std" cell, as its Markdown shows it (:data:`shadowrl.report.analysis.STD`)."""
+    return analysis.spread_text(row[column], row[column + analysis.STD], digits)
+
+
 def _counts(column: pd.Series) -> dict[str, int]:
-    words = column[column != "—"].str.split(":").str[0]
+    words = column[column != "—"]
     return {v: int((words == v).sum()) for v in VERDICTS} | {"of": int(len(words))}
 
 
@@ -74,6 +80,7 @@ def findings_block(tables_dir: str) -> str:
     q, base = perf.loc[("q_switch_sparse_eps002", "combined")], perf.loc[("q_switch_sparse_eps002", "baseline")]
     plain = perf.loc[("q_switch_plain_sparse_eps002", "combined")]
     ad_paper = perf.loc[("agent_decision_sparse_eps002_lam2", "combined")]
+    base_rate = f"{base['goal rate']:.2f}"
     peers = _read(tables_dir, "peers").set_index(["setting", "arm"])
     q_seeds = peers.loc[("sparse ε=0.02", "shadow mode, Q switch (default rule)"), "seeds above π^b"]
     confirm = _read(tables_dir, "confirmation_ad_confirm")
@@ -90,13 +97,13 @@ def findings_block(tables_dir: str) -> str:
     calib = _read(tables_dir, "calibration_verdicts").set_index("experiment")
     agent_only = calib.loc["agent_only_dense_eps02", "verdict"] if "agent_only_dense_eps02" in calib.index else "not calibrated yet"
     findings = [
-        f"**The paper's literal readings fail at our budget.** The plain Q rule's π^c reaches the goal in {plain['goal rate']} of test "
-        f"episodes and the tanh agent decision's (λ = 2) in {ad_paper['goal rate']}, against π^b's {base['goal rate'].split(' ')[0]} "
+        f"**The paper's literal readings fail at our budget.** The plain Q rule's π^c reaches the goal in {_spread(plain, 'goal rate')} of test "
+        f"episodes and the tanh agent decision's (λ = 2) in {_spread(ad_paper, 'goal rate')}, against π^b's {base_rate} "
         "(sparse reward, ε = 0.02).",
         f"**Two fixes make both switches beat π^b.** The Q switch whose critic values the combined policy, with twin critics, "
-        f"reaches the goal in {q['goal rate']} of test episodes against π^b's {base['goal rate'].split(' ')[0]} ({q_seeds} seeds above "
+        f"reaches the goal in {_spread(q, 'goal rate')} of test episodes against π^b's {base_rate} ({q_seeds} seeds above "
         f"π^b); {ad_text}.",
-        f'**"Over 90 % baseline steps" is not reached.** The default Q switch hands the agent {q["agent share"]} of π^c\'s test steps '
+        f'**"Over 90 % baseline steps" is not reached.** The default Q switch hands the agent {_spread(q, "agent share")} of π^c\'s test steps '
         "(the paper: under 0.1).",
         f"**Our agent alone learns faster than the paper's** (calibration to 3·10⁵ steps: {agent_only}), so every verdict compares "
         "against a stronger agent-only run than the paper's.",
@@ -114,8 +121,8 @@ def mountain_car_finding(tables_dir: str) -> str:
     row = table.loc[("Mountain Car + energy pumping", "Q switch, default rule")]
     return (
         "**The same holds on a system nobody here tuned for.** On Mountain Car with the energy-pumping controller, the "
-        f"default Q switch's π^c is worse than π^b in {row['π^c worse than π^b'].split(' (')[0]} held-out seeds and better in "
-        f"{row['π^c better']} ([do_no_harm](reproduction/do_no_harm.md))."
+        f"default Q switch's π^c is worse than π^b in {row['π^c worse than π^b']} of {row['seeds compared']} held-out seeds and better "
+        f"in {row['π^c better']} of {row['seeds compared']} ([do_no_harm](reproduction/do_no_harm.md))."
     )
 
 
@@ -154,10 +161,10 @@ def lunar_evidence(tables_dir: str) -> str:
     ad_paired = paired[paired.arm == ad_arm]
     losses = int((ad_paired.reading == "loss").sum())
     crashes = calm.loc[ad_arm, "training crashes (π^b on the same starts)"]
-    acted = paired[paired.arm == q_arm]["episodes the agent acted in"].str.split(" of ").str[0].astype(int)
+    acted = paired[paired.arm == q_arm].episodes_agent_acted
     return (
         f"(the lunar lander in calm air). Agent decision "
-        f"deploys {calm.loc[ad_arm, 'deployed return'].split(' ')[0]} against π^b's {calm.loc[ad_arm, 'π^b return'].split(' ')[0]}, "
+        f"deploys {calm.loc[ad_arm, 'deployed return']:.0f} against π^b's {calm.loc[ad_arm, 'π^b return']:.0f}, "
         f"a paired loss in {losses} of {len(ad_paired)} seeds, with training crashes {crashes} (π^b's from the same starts in brackets). "
         f"The Q switch with a margin does no harm because it hands over almost nothing: the agent acted in at most "
         f"{int(acted.max())} of 50 test episodes of any seed."
@@ -167,9 +174,10 @@ def lunar_evidence(tables_dir: str) -> str:
 def claims_block(tables_dir: str) -> str:
     """The narrow claims table (:func:`shadowrl.report.document.narrow_claims`)."""
     from shadowrl.report.document import narrow_claims
+    from shadowrl.report.reproduction import render_summary
 
     return (
-        narrow_claims(_read(tables_dir, "reproduction_summary")).to_markdown(index=False)
+        narrow_claims(render_summary(_read(tables_dir, "reproduction_summary"))).to_markdown(index=False)
         + "\n\nOurs: the verdict and the seeds where the claim holds (the opposite in brackets), at 10⁵ steps; the numbers "
         "behind each cell: [REPRODUCTION.md](REPRODUCTION.md)."
     )
@@ -206,7 +214,9 @@ def harm_block(tables_dir: str) -> str:
     path = os.path.join(tables_dir, "lunar_lander_calm.csv")
     if not os.path.exists(path):
         return "No calm-air lander run has landed yet."
-    calm = pd.read_csv(path)
+    from shadowrl.report.lunar_lander import render_arms
+
+    calm = render_arms(pd.read_csv(path))
     table = calm[["arm", "deployed return", "π^b return", "training crashes (π^b on the same starts)", "agent's share of π^c's test steps"]]
     text = (
         lunar_finding(tables_dir)
@@ -216,7 +226,9 @@ def harm_block(tables_dir: str) -> str:
     )
     every = os.path.join(tables_dir, "do_no_harm.csv")
     if os.path.exists(every):
-        today = pd.read_csv(every)[["task", "arm", "π^c worse than π^b", "π^c better", "regret per training episode"]]
+        from shadowrl.report.do_no_harm import render_defaults
+
+        today = render_defaults(pd.read_csv(every))[["task", "arm", "π^c worse than π^b", "π^c better", "regret per training episode"]]
         text += (
             "\n\n**Today's defaults on every task** (held-out seeds; π^c against π^b at 2 standard errors, paired on the lander; "
             "regret in return units, negative where the system earned more than π^b would have):\n\n"
@@ -260,9 +272,8 @@ And where π^b is already good, shadow mode as written does harm {findings}
 
 
 def _claims_with(summary: pd.DataFrame, column: str, verdicts: tuple[str, ...]) -> str:
-    words = summary[column].str.split(":").str[0]
-    chosen = summary[words.isin(verdicts)]
-    return "; ".join(f"{c.rstrip('.')} ({v.split(':')[0]})" for c, v in zip(chosen.claim, chosen[column])) + "." if len(chosen) else "none."
+    chosen = summary[summary[column].isin(verdicts)]
+    return "; ".join(f"{c.rstrip('.')} ({v})" for c, v in zip(chosen.claim, chosen[column])) + "." if len(chosen) else "none."
 
 
 def summary_block(tables_dir: str, profile: str) -> str:

@@ -538,10 +538,10 @@ def check_default_arm(config: "ExperimentConfig") -> None:  # type: ignore[name-
     """Raise unless ``config`` trains the package's default learner of its switch (a "default" column must never read a
     paper-reading arm): the Q switch with the combined-policy target and the twin minimum; agent decision with the bounded
     decision (``decision_gradient="inverting_linear"``)."""
-    if config.switch == "q":
-        ok = config.q_bootstrap == "switch" and config.q_reduction == "min"
-    elif config.switch == "agent":
-        ok = config.decision_gradient == "inverting_linear"
+    if config.q is not None:
+        ok = config.q.bootstrap == "switch" and config.q.reduction == "min"
+    elif config.agent is not None:
+        ok = config.agent.decision_gradient == "inverting_linear"
     else:
         ok = False
     if not ok:
@@ -586,7 +586,7 @@ def summary_table(
         base, reading = _base_claim(r.claim)
         row = rows.setdefault(base, {"claim": base, "paper (final, 7.8·10⁵ steps)": r._4})
         row[f"ours, {reading}"] = r.measured
-        row[f"verdict, {reading}"] = f"{r.verdict}: {r._2}"
+        row[f"verdict, {reading}"], row[f"seeds, {reading}"] = r.verdict, r._2
     variant_rows = confirm[confirm.variant == default_variant] if len(confirm) else confirm
     verdicts = confirm_verdicts[confirm_verdicts.variant == default_variant] if len(confirm_verdicts) else confirm_verdicts
     for base, experiment in AD_CLAIM_EXPERIMENT.items():
@@ -600,24 +600,51 @@ def summary_table(
             rows[base]["ours, default"] = f"not run with `{default_variant}` (its confirmation covers the two experiments of Fig. 3)"
         if base in verdicts.columns and "(" in str(verdicts[base].iloc[0]) and str(verdicts[base].iloc[0]) not in (NOT_IN_SCOPE, NO_RUNS_YET):
             word, counts = str(verdicts[base].iloc[0]).split(" (", 1)
-            rows[base]["verdict, default"] = f"{word}: {counts[:-1]}, held-out seeds"
+            rows[base]["verdict, default"], rows[base]["seeds, default"] = word, f"{counts[:-1]}, held-out seeds"
     if REACH_CLAIM in rows:
         row = rows[REACH_CLAIM]
-        row["ours, default"], row["verdict, default"] = (
-            ("—", "—")
+        row["ours, default"], row["verdict, default"], row["seeds, default"] = (
+            ("—", "—", "—")
             if defaults_reach is None
-            else (defaults_reach.measured, f"{defaults_reach.verdict()}: {defaults_reach.row()['seeds where it holds']}, held-out seeds")
+            else (defaults_reach.measured, defaults_reach.verdict(), f"{defaults_reach.row()['seeds where it holds']}, held-out seeds")
         )
     for row in rows.values():
         if row["claim"].startswith("Agent-only"):
-            row["ours, default"], row["verdict, default"] = "the same runs (no switch)", row["verdict, paper"]
-    columns = ["claim", "paper (final, 7.8·10⁵ steps)", "ours, paper", "verdict, paper", "ours, default", "verdict, default"]
+            row["ours, default"], row["verdict, default"], row["seeds, default"] = (
+                "the same runs (no switch)",
+                row["verdict, paper"],
+                row["seeds, paper"],
+            )
+    columns = [
+        "claim",
+        "paper (final, 7.8·10⁵ steps)",
+        "ours, paper",
+        "verdict, paper",
+        "seeds, paper",
+        "ours, default",
+        "verdict, default",
+        "seeds, default",
+    ]
     out = pd.DataFrame(list(rows.values())).reindex(columns=columns).fillna("—")
     return out.rename(
         columns={
             "ours, paper": "ours, the paper's reading",
             "verdict, paper": "verdict, the paper's reading",
+            "seeds, paper": "seeds, the paper's reading",
             "ours, default": "ours, the package's default",
             "verdict, default": "verdict, the package's default",
+            "seeds, default": "seeds, the package's default",
         }
     )
+
+
+READINGS = ("the paper's reading", "the package's default")
+"""The summary's two readings: each has a ``verdict, R`` column (the word) and a ``seeds, R`` column (where it holds)."""
+
+
+def render_summary(summary: pd.DataFrame) -> pd.DataFrame:
+    """:func:`summary_table` as read: each reading's verdict and seeds in one cell, "verdict: seeds" ("—" where none)."""
+    shown = summary.copy()
+    for reading in READINGS:
+        shown[f"verdict, {reading}"] = [w if d == "—" else f"{w}: {d}" for w, d in zip(summary[f"verdict, {reading}"], summary[f"seeds, {reading}"])]
+    return shown.drop(columns=[f"seeds, {reading}" for reading in READINGS])

@@ -21,28 +21,40 @@ from shadowrl.report.reproduction import (
     trend_table,
 )
 
+FINAL_PERFORMANCE_METRICS = {"return": "return_mean", "goal rate": "goal_rate", "agent share": "agent_share"}
+"""``final_performance``'s columns and the evaluation metrics they hold (each a mean over seeds, with its ``std``)."""
+
+
+def render_final_performance(numbers: pd.DataFrame) -> pd.DataFrame:
+    """``final_performance`` as read: "mean ± std" cells, the return to one decimal."""
+    return analysis.render_spreads(numbers, {"return": 1, "goal rate": 2, "agent share": 2})
+
 
 def summary_tables(profile: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame]:
     exps = list(registry.EXPERIMENTS)
     ev = analysis.load_eval(profile, exps, data_dir)
     summary = analysis.summary_table(ev)
-    pretty = pd.DataFrame(
+    numbers = pd.DataFrame(
         {
             "experiment": summary.experiment,
             "policy": summary.policy,
             "seeds": summary.seeds,
             "steps": summary.timesteps,
-            "return": [analysis.format_mean_std(m, s, 1) for m, s in zip(summary.return_mean_mean, summary.return_mean_std.fillna(0))],
-            "goal rate": [analysis.format_mean_std(m, s) for m, s in zip(summary.goal_rate_mean, summary.goal_rate_std.fillna(0))],
-            "agent share": [analysis.format_mean_std(m, s) for m, s in zip(summary.agent_share_mean, summary.agent_share_std.fillna(0))],
+            **{
+                column + suffix: summary[f"{metric}_{stat}"].fillna(0) if stat == "std" else summary[f"{metric}_{stat}"]
+                for column, metric in FINAL_PERFORMANCE_METRICS.items()
+                for suffix, stat in (("", "mean"), (analysis.STD, "std"))
+            },
         }
     )
     analysis.write_table(
-        pretty,
+        numbers,
         "final_performance",
         tables_dir(figures_dir),
         caption=f"Final test-set performance, mean ± std over seeds; {analysis.run_facts(profile, exps, data_dir)}.",
+        render=render_final_performance,
     )
+    pretty = render_final_performance(numbers)
     iqm = analysis.iqm_table(ev, "goal_rate").round(3)
     analysis.write_table(
         iqm, "final_goal_rate_iqm", tables_dir(figures_dir), caption="Final goal rate: IQM over seeds with 95 % stratified bootstrap CI (rliable)."
