@@ -2,7 +2,8 @@
 
 1. Shadow-mode overhead: learner steps per CPU second of each switch ÷ plain SB3 DDPG's on the same config
    (network, batch), all with one torch thread, in short repeats interleaved variant by variant: each ratio is a
-   median over repeats, with its quartiles. Target for the plain rule >= 0.97.
+   median over repeats, with its quartiles. Target for the plain rule >= 0.97. Then the switch's own per-step work
+   (π^b's action and one critic call) against a whole DDPG step, measured back to back: the ratio it implies.
 2. Sweep scaling: aggregate steps/s of a 2-worker local sweep ÷ (2 × a 1-worker sweep). Target >= 0.9.
 
     python benchmarks/bench_throughput.py [--steps 300] [--repeats 20] [--net 256 256] [--out benchmarks/results/throughput.csv]
@@ -83,6 +84,30 @@ def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, list[float]]
     return rates
 
 
+def switch_work(repeats: int, net: list[int], calls: int = 500) -> tuple[list[float], list[float]]:
+    """The Q switch's own work per step (π^b's action, its scaling, and ``decide``: one critic call on the stacked
+    pair), against a whole learner step of plain DDPG, both in CPU microseconds, measured back to back in each repeat.
+    Their ratio does not move with the machine's speed, which the throughput ratios above do."""
+    variants_ = variants(net)
+    ddpg, q = variants_["plain DDPG"](), variants_["Q switch, plain rule"]()
+    for model in (ddpg, q):
+        model.learn(total_timesteps=600)
+    obs, agent = q._last_obs, np.zeros((1, 2), dtype=np.float32)
+
+    def the_switch() -> None:
+        baseline = q.policy.scale_action(q.baseline_action(q._raw_obs(obs)))
+        q.decide(obs, agent, baseline)
+
+    step_us, switch_us = [], []
+    for _ in range(repeats):
+        step_us.append(1e6 / _steps_per_cpu_s(ddpg, 100))
+        start = time.process_time()
+        for _ in range(calls):
+            the_switch()
+        switch_us.append(1e6 * (time.process_time() - start) / calls)
+    return step_us, switch_us
+
+
 def sweep_scaling(steps: int) -> tuple[float, float]:
     from shadowrl.experiments.sweep import sweep
 
@@ -159,6 +184,13 @@ def main() -> None:
         )
     if a.out:
         _append(a.out, rates, a)
+    step_us, switch_us = switch_work(a.repeats, a.net)
+    implied = np.array(step_us) / (np.array(step_us) + np.array(switch_us))
+    q1, q3 = np.percentile(implied, [25, 75])
+    print(
+        f"the Q switch's own work per step: {np.median(switch_us):.0f} µs against a plain DDPG step's {np.median(step_us):.0f} µs"
+        f" (CPU, medians of {a.repeats}): the plain rule at {np.median(implied):.3f} [{q1:.3f}, {q3:.3f}] of plain DDPG from it alone"
+    )
     if not a.skip_sweep:
         single, double = sweep_scaling(a.sweep_steps)
         print(f"sweep, 1 worker: {single:.1f} steps/s (wall, incl. start-up and evaluation); 2 workers: {double:.1f} steps/s")
