@@ -283,7 +283,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     from shadowrl.report import own_system, variant_confirmation
     from shadowrl.report.reproduction import render_summary, summary_table
 
-    confirm_table, confirm_verdicts, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
+    confirm_table, _, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
     confirm_counts = variant_confirmation.seed_counts(confirm_runs)
     # the agent-decision form the library defaults to, by the rule of docs/decisions.md ("The library's defaults")
     default_variant = own_system.chosen_variant(data_dir, confirm_counts)
@@ -293,7 +293,9 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         tables_dir(figures_dir),
         caption='The agent-decision form the library defaults to, by the rule of docs/decisions.md ("The library\'s defaults").',
     )
-    summary = summary_table(table, confirm_table, confirm_verdicts, default_variant, defaults_reach(data_dir, default_variant))
+    from shadowrl.report.screening import claim_verdict_rows
+
+    summary = summary_table(table, confirm_table, claim_verdict_rows(confirm_runs), default_variant, defaults_reach(data_dir, default_variant))
     analysis.write_table(
         summary,
         "reproduction_summary",

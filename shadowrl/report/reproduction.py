@@ -571,12 +571,13 @@ def defaults_reach_claim(eval_df: pd.DataFrame, q_config: "ExperimentConfig", ad
 
 
 def summary_table(
-    claims: pd.DataFrame, confirm: pd.DataFrame, confirm_verdicts: pd.DataFrame, default_variant: str, defaults_reach: Optional[Claim] = None
+    claims: pd.DataFrame, confirm: pd.DataFrame, confirm_claims: pd.DataFrame, default_variant: str, defaults_reach: Optional[Claim] = None
 ) -> pd.DataFrame:
     """One row per claim: the paper's number, ours with the paper's reading and with the package's default, a verdict each.
 
     ``claims``: the reproduction table (seeds 0-4 at the shipped budget; a Q-switch claim appears once per rule).
-    ``confirm`` and ``confirm_verdicts``: the agent-decision confirmation (held-out seeds 5-9), whose
+    ``confirm`` and ``confirm_claims``: the agent-decision confirmation (held-out seeds 5-9) and its claims' verdicts
+    (:func:`shadowrl.report.screening.claim_verdict_rows`), whose
     ``default_variant`` is the learner the library defaults to. A claim with no switch to choose (agent only)
     has the same run under both headings. ``defaults_reach``: :func:`defaults_reach_claim`, the default column of
     the claim that compares the two switches (without it, that cell is "—": never the paper-reading arm).
@@ -588,7 +589,7 @@ def summary_table(
         row[f"ours, {reading}"] = r.measured
         row[f"verdict, {reading}"], row[f"seeds, {reading}"] = r.verdict, r._2
     variant_rows = confirm[confirm.variant == default_variant] if len(confirm) else confirm
-    verdicts = confirm_verdicts[confirm_verdicts.variant == default_variant] if len(confirm_verdicts) else confirm_verdicts
+    verdicts = confirm_claims[confirm_claims.variant == default_variant].set_index("claim")
     for base, experiment in AD_CLAIM_EXPERIMENT.items():
         if base not in rows or variant_rows.empty:
             continue
@@ -598,9 +599,8 @@ def summary_table(
             rows[base]["ours, default"] = f"π^c goal rate {g['π^c goal rate']} vs π^b {g['π^b goal rate']} (held-out seeds; {default_variant})"
         else:
             rows[base]["ours, default"] = f"not run with `{default_variant}` (its confirmation covers the two experiments of Fig. 3)"
-        if base in verdicts.columns and "(" in str(verdicts[base].iloc[0]) and str(verdicts[base].iloc[0]) not in (NOT_IN_SCOPE, NO_RUNS_YET):
-            word, counts = str(verdicts[base].iloc[0]).split(" (", 1)
-            rows[base]["verdict, default"], rows[base]["seeds, default"] = word, f"{counts[:-1]}, held-out seeds"
+        if base in verdicts.index:
+            rows[base]["verdict, default"], rows[base]["seeds, default"] = verdicts.verdict[base], f"{verdicts.seeds[base]}, held-out seeds"
     if REACH_CLAIM in rows:
         row = rows[REACH_CLAIM]
         row["ours, default"], row["verdict, default"], row["seeds, default"] = (

@@ -256,23 +256,29 @@ def run_table(study_df: pd.DataFrame) -> pd.DataFrame:
     return runs[["variant", "experiment", "seed", "step", "goal_rate", "delta", "agent_share", "frozen_at", "frozen_since"]]
 
 
+def claim_verdict_rows(study_df: pd.DataFrame) -> pd.DataFrame:
+    """Per variant and agent-decision claim judged on its runs: the verdict and the seeds where it holds (k of n)."""
+    rows = []
+    for variant, g in study_df.groupby("variant", sort=False) if len(study_df) else ():
+        table = pd.DataFrame([c.row() for c in claims(g.drop(columns="variant"), pd.DataFrame(columns=["experiment"]))])
+        for start in AD_CLAIMS if len(table) else ():
+            hit = table[table.claim.str.contains(start, regex=False)]
+            if len(hit):
+                rows.append(
+                    {"variant": variant, "claim": hit.claim.iloc[0], "verdict": hit.verdict.iloc[0], "seeds": hit["seeds where it holds"].iloc[0]}
+                )
+    return pd.DataFrame(rows, columns=["variant", "claim", "verdict", "seeds"])
+
+
 def claim_verdicts(study_df: pd.DataFrame, complete: frozenset = frozenset()) -> pd.DataFrame:
-    """Per variant, the three agent-decision claims judged per seed at the study's budget (k of n seeds).
+    """Per variant, the three agent-decision claims judged per seed at the study's budget, as read: "verdict (k of n)".
 
     A claim whose experiments a variant has no run of reads "no runs yet", or, for a variant in ``complete``
     (every run it plans is done), "not in its runs (scope)": it was never planned for them."""
-    rows = []
-    for variant, g in study_df.groupby("variant", sort=False):
-        table = pd.DataFrame([c.row() for c in claims(g.drop(columns="variant"), pd.DataFrame(columns=["experiment"]))])
-        if table.empty:
-            continue
-        row = {"variant": variant}
-        for start in AD_CLAIMS:
-            hit = table[table.claim.str.contains(start, regex=False)]
-            if len(hit):
-                row[hit.claim.iloc[0]] = f"{hit.verdict.iloc[0]} ({hit['seeds where it holds'].iloc[0]})"
-        rows.append(row)
-    table = pd.DataFrame(rows)
+    rows: dict[str, dict[str, str]] = {}
+    for r in claim_verdict_rows(study_df).itertuples(index=False):
+        rows.setdefault(r.variant, {"variant": r.variant})[r.claim] = f"{r.verdict} ({r.seeds})"
+    table = pd.DataFrame(list(rows.values()))
     if table.empty:
         return table
     done = table.variant.isin(complete)
