@@ -24,6 +24,7 @@ import numpy as np
 import torch
 import yaml
 from stable_baselines3 import DDPG
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -40,6 +41,12 @@ def _kwargs(net: list[int], n_actions: int) -> dict:
         "device": "cpu",
         "action_noise": NormalActionNoise(np.zeros(n_actions), 0.1 * np.ones(n_actions)),
     }
+
+
+def _silent(model: Any) -> Any:
+    """No SB3 log folder: SB3's default logger makes an empty ``SB3-<date>`` folder in the temp dir per learner."""
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
 
 
 def _steps_per_cpu_s(model: Any, steps: int) -> float:
@@ -74,7 +81,7 @@ def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, list[float]]
     """Per variant, its learner steps per CPU second in each repeat. Every learner is built and warmed up once (SB3's
     random warm-up, no gradient step, is not timed); a repeat then runs ``steps`` more steps of each in turn, so the
     variants of one repeat run seconds apart and a drift of the machine's speed between repeats cancels in the ratio."""
-    models = {name: make() for name, make in variants(net).items()}
+    models = {name: _silent(make()) for name, make in variants(net).items()}
     for model in models.values():
         model.learn(total_timesteps=500)
     rates: dict[str, list[float]] = {k: [] for k in models}
@@ -89,7 +96,7 @@ def switch_work(repeats: int, net: list[int], calls: int = 500) -> tuple[list[fl
     pair), against a whole learner step of plain DDPG, both in CPU microseconds, measured back to back in each repeat.
     Their ratio does not move with the machine's speed, which the throughput ratios above do."""
     variants_ = variants(net)
-    ddpg, q = variants_["plain DDPG"](), variants_["Q switch, plain rule"]()
+    ddpg, q = _silent(variants_["plain DDPG"]()), _silent(variants_["Q switch, plain rule"]())
     for model in (ddpg, q):
         model.learn(total_timesteps=600)
     obs, agent = q._last_obs, np.zeros((1, 2), dtype=np.float32)
