@@ -185,3 +185,17 @@ def test_every_script_is_named_by_the_section_it_feeds():
                 headings = [line.lstrip("#").strip() for line in f if line.startswith("#")]
             assert any(h.startswith(section) for h in headings), f"{script}: {doc} has no section {section!r}"
         assert "docs/" in feeds or "data/" in feeds or feeds.startswith("no document"), script
+
+
+def test_every_report_template_is_a_shipped_file():
+    """The documents' fixed text lives in ``shadowrl/report/templates/*.md`` (package data): each one the code loads exists."""
+    import glob
+    import re
+
+    names = set()
+    for path in glob.glob(os.path.join(ROOT, "shadowrl", "report", "*.py")):
+        names |= set(re.findall(r'template\("([a-z_]+)"\)', open(path).read()))
+    assert names, "no template loaded"
+    for name in names:
+        assert os.path.exists(os.path.join(ROOT, "shadowrl", "report", "templates", f"{name}.md")), name
+    assert '"shadowrl.report" = ["templates/*.md"]' in open(os.path.join(ROOT, "pyproject.toml")).read()

@@ -7,3 +7,11 @@ REPO_FIGURES = os.path.join(REPO_ROOT, "figures")
 """Generated figures and tables of the shipped profile (outputs)."""
 PAPER_INPUTS = os.path.join(REPO_ROOT, "data", "paper")
 """What was read off the paper's PDF (inputs): its curves, axis maps and the Fig. 5 image."""
+
+
+def template(name: str) -> str:
+    """The Markdown of a generated document's fixed text, ``templates/NAME.md``, with ``str.format`` fields for its
+    numbers: the prose is edited as Markdown, the numbers come from the code."""
+    from importlib.resources import files
+
+    return (files("shadowrl.report") / "templates" / f"{name}.md").read_text(encoding="utf-8")

@@ -15,6 +15,7 @@ import pandas as pd
 
 from shadowrl.report import analysis
 from shadowrl.report.paths import REPO_ROOT as ROOT
+from shadowrl.report.paths import template
 
 README = os.path.join(ROOT, "README.md")
 
@@ -247,28 +248,7 @@ def update_using(tables_dir: str, path: str = USING) -> str:
     return text
 
 
-SUMMARY_TEMPLATE = """## Summary
-
-{verdict}
-
-**Scope.** The {claims} claims of the paper's results section, on its 2-D reach-avoid demo (sparse and dense reward,
-ε = 0.02 and 0.2), each judged seed by seed; then the library's defaults on Pendulum with a PD controller and shadow
-mode on Gymnasium's lunar lander, systems nobody here designed (one file each, below).
-
-**What reproduced** (with the package's defaults): {reproduced}
-
-**What did not** (with the paper's literal reading, not reproduced or contradicted): {failed}
-
-**Deviations from the paper, and why.** The budget is 1/8 of the paper's, for compute. Two fixes are the package's
-defaults, each chosen on some seeds and confirmed on others: the Q switch's critic values the combined policy and
-twin critics decide by their minimum (the plain rule lets the agent take over), and agent decision bounds its
-decision by inverted gradients (the paper's tanh decision freezes). The paper leaves out the obstacle placement,
-the prefix, the DDPG settings and η; each was filled by a controlled comparison (docs/decisions.md).
-
-**What was hard.** The paper never plots π^b, so its "beats π^b" claims can be checked only against our π^b.
-Our agent alone learns faster than the paper's, so each comparison with it is against a stronger run.
-And where π^b is already good, shadow mode as written does harm {findings}
-"""
+SUMMARY_TEMPLATE = template("summary")
 
 
 def _claims_with(summary: pd.DataFrame, column: str, verdicts: tuple[str, ...]) -> str:
