@@ -364,7 +364,7 @@ def test_the_tables_the_readme_reads_hold_numbers_not_text():
     assert pd.api.types.is_float_dtype(calm["deployed return"]) and pd.api.types.is_float_dtype(calm["π^b return"])
     assert pd.api.types.is_numeric_dtype(read("lunar_lander_calm_paired").episodes_agent_acted)
     summary = read("reproduction_summary")
-    for reading in READINGS:
+    for reading in READINGS.values():
         assert set(summary[f"verdict, {reading}"]) <= set(VERDICTS) | {"—"}
     probe = read("decision_probe")
     assert all(pd.api.types.is_float_dtype(probe[c]) for c in ("saturated at the end", "critic prefers acting"))

@@ -9,13 +9,13 @@ from typing import Any, Optional
 from shadowrl import tasks
 from shadowrl.experiments.settings import (
     FLAT,
+    FLAT_DEFAULTS,
     GROUPS,
     AgentSwitchSettings,
     PeerSettings,
     QSwitchSettings,
     SB3Settings,
     fail,
-    flat_defaults,
     flatten,
     is_int,
 )
@@ -113,9 +113,9 @@ class ExperimentConfig:
             value = getattr(self, group)
             if value is not None and not isinstance(value, cls):
                 fail(group, f"None or a {cls.__name__}", value)
-        for group, where in GROUP_RUNS.items():
+        for group in ("q", "agent"):  # a peer's group runs wherever it is set; _check_algo holds it to switch='none'
             if getattr(self, group) is not None and not group_runs(group, self.switch, self.peer_kind):
-                fail(group, f"None unless {where} (the settings of what this config does not run)", getattr(self, group))
+                fail(group, f"None unless {GROUP_RUNS[group]} (the settings of what this config does not run)", getattr(self, group))
         if self.switch == "q" and self.q is None:
             object.__setattr__(self, "q", QSwitchSettings())
         if self.switch == "agent" and self.agent is None:
@@ -199,11 +199,10 @@ class ExperimentConfig:
                 settings.pop("n_critics")  # TD3 keeps its own twin critics, as AgentDecisionTD3 does
         else:
             fail("preset", "None unless switch is 'q', or 'agent' with algo 'ddpg' or 'td3' (the learners with presets)", self.preset)
-        defaults = flat_defaults()
         for flat, value in settings.items():
             group, name = FLAT[flat]
             current = getattr(self, group)
-            if getattr(current, name) == defaults[flat] and value is not None:
+            if getattr(current, name) == FLAT_DEFAULTS[flat] and value is not None:
                 object.__setattr__(self, group, dataclasses.replace(current, **{name: value}))
 
     # ------------------------------------------------------------------ helpers
@@ -284,14 +283,13 @@ class ExperimentConfig:
             raise ValueError(f"unknown ExperimentConfig field(s) {sorted(unknown)}; known: {sorted(TOP_LEVEL | set(FLAT))}")
         top = {k: v for k, v in data.items() if k in TOP_LEVEL}
         switch, peer = top.get("switch", DEFAULT_SWITCH), data.get("peer")
-        defaults = flat_defaults()
         values: dict[str, dict[str, Any]] = {g: {} for g in GROUPS}
         for flat in sorted(set(data) & set(FLAT), key=FLAT_ORDER.index):
             group, name = FLAT[flat]
             if group_runs(group, switch, peer):
                 values[group][name] = data[flat]
-            elif not is_default(data[flat], defaults[flat]):
-                fail(flat, f"{defaults[flat]!r} (its default) unless {GROUP_RUNS[group]}", data[flat])
+            elif not is_default(data[flat], FLAT_DEFAULTS[flat]):
+                fail(flat, f"{FLAT_DEFAULTS[flat]!r} (its default) unless {GROUP_RUNS[group]}", data[flat])
         return cls(**top, **{g: GROUPS[g](**v) for g, v in values.items() if group_runs(g, switch, peer)})
 
 

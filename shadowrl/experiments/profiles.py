@@ -78,10 +78,9 @@ class Profile:
         switch = own.get("switch", self.defaults.get("switch", base.switch))
         peer = own.get("peer", self.defaults.get("peer", base.peer_kind))
         # a default applies where its setting does: jsrl_max_horizon to the jump-start arms, q_margin to the Q switches
-        changes = {**{k: v for k, v in self.defaults.items() if applies(k, switch, peer)}, **self.overrides.get(exp, {})}
+        changes = {**{k: v for k, v in self.defaults.items() if applies(k, switch, peer)}, **own}
         if variant is not None:
-            changes.update(self.variants[variant], name=experiment)
-            changes["description"] = f"{base.description} [{variant}]"
+            changes.update(name=experiment, description=f"{base.description} [{variant}]")
         try:
             return base.replace(**changes)
         except ValueError as exc:

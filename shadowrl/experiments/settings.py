@@ -212,36 +212,24 @@ GROUPS: dict[str, type] = {"sb3": SB3Settings, "q": QSwitchSettings, "agent": Ag
 """The config's group fields and their classes."""
 
 
-def _flat_names(group: str, cls: type) -> dict[str, tuple[str, str]]:
-    names = {}
-    for f in dataclasses.fields(cls):
-        if group == "q":
-            flat = f"q_{f.name}"
-        elif group == "peer" and f.name == "kind":
-            flat = "peer"
-        else:
-            flat = f.name
-        names[flat] = (group, f.name)
-    return names
+def _flat_name(group: str, field: str) -> str:
+    if group == "q":
+        return f"q_{field}"
+    return "peer" if (group, field) == ("peer", "kind") else field
 
 
-FLAT: dict[str, tuple[str, str]] = {k: v for group, cls in GROUPS.items() for k, v in _flat_names(group, cls).items()}
+FLAT: dict[str, tuple[str, str]] = {_flat_name(g, f.name): (g, f.name) for g, cls in GROUPS.items() for f in dataclasses.fields(cls)}
 """Flat name -> (group, field): ``q_margin`` -> ``("q", "margin")``, ``peer`` -> ``("peer", "kind")``."""
 
-
-def flat_defaults() -> dict[str, Any]:
-    """Every flat setting's default (a peer's ``kind``: None, no peer)."""
-    out: dict[str, Any] = {}
-    for flat, (group, name) in FLAT.items():
-        f = next(f for f in dataclasses.fields(GROUPS[group]) if f.name == name)
-        out[flat] = None if f.default is dataclasses.MISSING else f.default
-    return out
+FLAT_DEFAULTS: dict[str, Any] = {
+    _flat_name(g, f.name): None if f.default is dataclasses.MISSING else f.default for g, cls in GROUPS.items() for f in dataclasses.fields(cls)
+}
+"""Every flat setting's default (a peer's ``kind``: None, no peer)."""
 
 
 def flatten(group: str, settings: Any) -> dict[str, Any]:
     """A group's settings under their flat names; ``None`` (the group does not run) gives its defaults."""
-    defaults = flat_defaults()
     names = {flat: field for flat, (g, field) in FLAT.items() if g == group}
     if settings is None:
-        return {flat: defaults[flat] for flat in names}
+        return {flat: FLAT_DEFAULTS[flat] for flat in names}
     return {flat: getattr(settings, field) for flat, field in names.items()}

@@ -155,7 +155,11 @@ def arm_numbers(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
                 "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
                 **spreads["deployed return"],
                 "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
-                **{k: v for name in ("π^b return", "landing", "crash", "π^b crash", "time-out") for k, v in spreads[name].items()},
+                **spreads["π^b return"],
+                **spreads["landing"],
+                **spreads["crash"],
+                **spreads["π^b crash"],
+                **spreads["time-out"],
                 # how much of π^c is the agent: a shadow arm that beats π^b while the agent acts in 2 % of the steps differs
                 # from one where it acts in 40 %; the other arms deploy the agent alone
                 "agent's share of π^c's test steps": (

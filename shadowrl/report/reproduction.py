@@ -627,24 +627,18 @@ def summary_table(
     ]
     out = pd.DataFrame(list(rows.values())).reindex(columns=columns).fillna("—")
     return out.rename(
-        columns={
-            "ours, paper": "ours, the paper's reading",
-            "verdict, paper": "verdict, the paper's reading",
-            "seeds, paper": "seeds, the paper's reading",
-            "ours, default": "ours, the package's default",
-            "verdict, default": "verdict, the package's default",
-            "seeds, default": "seeds, the package's default",
-        }
+        columns={f"{kind}, {short}": f"{kind}, {reading}" for short, reading in READINGS.items() for kind in ("ours", "verdict", "seeds")}
     )
 
 
-READINGS = ("the paper's reading", "the package's default")
-"""The summary's two readings: each has a ``verdict, R`` column (the word) and a ``seeds, R`` column (where it holds)."""
+READINGS = {"paper": "the paper's reading", "default": "the package's default"}
+"""The summary's two readings (their short keys inside :func:`summary_table`): each has an ``ours, R`` column, a
+``verdict, R`` column (the word) and a ``seeds, R`` column (where it holds)."""
 
 
 def render_summary(summary: pd.DataFrame) -> pd.DataFrame:
     """:func:`summary_table` as read: each reading's verdict and seeds in one cell, "verdict: seeds" ("—" where none)."""
     shown = summary.copy()
-    for reading in READINGS:
+    for reading in READINGS.values():
         shown[f"verdict, {reading}"] = [w if d == "—" else f"{w}: {d}" for w, d in zip(summary[f"verdict, {reading}"], summary[f"seeds, {reading}"])]
-    return shown.drop(columns=[f"seeds, {reading}" for reading in READINGS])
+    return shown.drop(columns=[f"seeds, {reading}" for reading in READINGS.values()])

@@ -21,32 +21,23 @@ from shadowrl.report.reproduction import (
     trend_table,
 )
 
-FINAL_PERFORMANCE_METRICS = {"return": "return_mean", "goal rate": "goal_rate", "agent share": "agent_share"}
-"""``final_performance``'s columns and the evaluation metrics they hold (each a mean over seeds, with its ``std``)."""
+FINAL_PERFORMANCE_METRICS = {"return": ("return_mean", 1), "goal rate": ("goal_rate", 2), "agent share": ("agent_share", 2)}
+"""``final_performance``'s columns: the evaluation metric each holds (a mean over seeds, with its ``std``), and its digits."""
 
 
 def render_final_performance(numbers: pd.DataFrame) -> pd.DataFrame:
-    """``final_performance`` as read: "mean ± std" cells, the return to one decimal."""
-    return analysis.render_spreads(numbers, {"return": 1, "goal rate": 2, "agent share": 2})
+    """``final_performance`` as read: "mean ± std" cells."""
+    return analysis.render_spreads(numbers, {column: digits for column, (_, digits) in FINAL_PERFORMANCE_METRICS.items()})
 
 
 def summary_tables(profile: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame]:
     exps = list(registry.EXPERIMENTS)
     ev = analysis.load_eval(profile, exps, data_dir)
     summary = analysis.summary_table(ev)
-    numbers = pd.DataFrame(
-        {
-            "experiment": summary.experiment,
-            "policy": summary.policy,
-            "seeds": summary.seeds,
-            "steps": summary.timesteps,
-            **{
-                column + suffix: summary[f"{metric}_{stat}"].fillna(0) if stat == "std" else summary[f"{metric}_{stat}"]
-                for column, metric in FINAL_PERFORMANCE_METRICS.items()
-                for suffix, stat in (("", "mean"), (analysis.STD, "std"))
-            },
-        }
-    )
+    numbers = pd.DataFrame({"experiment": summary.experiment, "policy": summary.policy, "seeds": summary.seeds, "steps": summary.timesteps})
+    for column, (metric, _) in FINAL_PERFORMANCE_METRICS.items():
+        numbers[column] = summary[f"{metric}_mean"]
+        numbers[column + analysis.STD] = summary[f"{metric}_std"].fillna(0)  # one seed: "± 0.00", as this table always showed
     analysis.write_table(
         numbers,
         "final_performance",
