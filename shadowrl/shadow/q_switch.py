@@ -40,6 +40,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3 import DDPG, SAC, TD3
+from stable_baselines3.common.preprocessing import is_image_space
 from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
@@ -51,6 +52,8 @@ from shadowrl.shadow.prefix import store_prefix_transitions
 BOOTSTRAPS = ("actor", "switch")
 REDUCTIONS = ("q1", "min", "mean", "agree", "lcb")
 SIDES = ("agent", "baseline")
+SIDE_FREE_REDUCTIONS = ("q1", "min", "mean")
+"""The reductions that read the agent's and the baseline's action alike (row by row, so one call covers both)."""
 DECISION_CRITICS = ("online", "target")
 WARMUPS = ("switch", "baseline")
 """Who acts during SB3's random warm-up (``learning_starts``): ``switch``, the switch decides as on any step (an
@@ -92,9 +95,9 @@ class QSwitchRule:
 
     def reduce(self, q_values: tuple[th.Tensor, ...], side: str = "agent") -> th.Tensor:
         """One value per row from the critics' values of the ``side``'s action (``"agent"`` or ``"baseline"``)."""
-        stacked = th.cat(q_values, dim=1)
         if self.reduction == "q1":
-            return stacked[:, :1]
+            return q_values[0]
+        stacked = th.cat(q_values, dim=1)
         if self.reduction == "min" or (self.reduction == "agree" and check_side(side) == "agent"):
             return stacked.min(dim=1, keepdim=True).values
         if self.reduction == "agree":
@@ -325,7 +328,7 @@ class QSwitchMixin:
         """The baseline's action for raw (batched) observations, clipped to the action bounds."""
         assert self.baseline is not None, "no baseline controller set"
         space = self.action_space  # type: ignore[attr-defined]
-        return np.clip(act(self.baseline, raw_obs), space.low, space.high)
+        return np.minimum(np.maximum(act(self.baseline, raw_obs), space.low), space.high)  # np.clip's value, a third of its cost
 
     def _baseline_scaled_tensor(self, obs: th.Tensor) -> th.Tensor:
         raw = self._raw_obs(obs.detach().cpu().numpy())
@@ -339,20 +342,31 @@ class QSwitchMixin:
         """Every critic's value of (batched) observations and scaled actions, one ``(n, 1)`` tensor per critic."""
         critic = self._decision_critic() if which == "decision" else getattr(self, which)
         with th.no_grad():
-            obs_t, _ = self.policy.obs_to_tensor(obs)  # type: ignore[attr-defined]
-            act_t = th.as_tensor(np.asarray(scaled_actions), dtype=th.float32, device=self.device)  # type: ignore[attr-defined]
-            return tuple(critic(obs_t, act_t))
+            return tuple(critic(self._obs_tensor(obs), th.as_tensor(np.asarray(scaled_actions), dtype=th.float32, device=self.device)))  # type: ignore[attr-defined]
+
+    def _obs_tensor(self, obs: np.ndarray) -> th.Tensor:
+        """SB3's ``obs_to_tensor`` without its per-call checks where the observations are a plain batched ``Box`` array
+        (the rollout's every step); images and dicts go through SB3's, which transposes and copies them."""
+        space = self.observation_space  # type: ignore[attr-defined]
+        if isinstance(obs, np.ndarray) and isinstance(space, spaces.Box) and not is_image_space(space) and obs.shape[1:] == space.shape:
+            return th.as_tensor(obs, device=self.device)  # type: ignore[attr-defined]
+        return self.policy.obs_to_tensor(obs)[0]  # type: ignore[attr-defined]
 
     def q_values(self, obs: np.ndarray, scaled_actions: np.ndarray, which: str = "decision", side: str = "agent") -> np.ndarray:
         """Reduced Q-values (per ``q_reduction``, read as the ``side``'s action) of (batched) observations and scaled actions."""
         return self.q_rule.reduce(self.critic_values(obs, scaled_actions, which), side).cpu().numpy()[:, 0]
 
     def q_pair(self, obs: np.ndarray, agent_scaled: np.ndarray, baseline_scaled: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(Q(s, a^a), Q(s, a^b))`` per row, each reduced as its side's, from one critic call on the stacked batch."""
-        obs_b = obs if np.asarray(obs).ndim > 1 else np.asarray(obs)[None]
+        """``(Q(s, a^a), Q(s, a^b))`` per row, each reduced as its side's, from one critic call on the stacked batch (and,
+        where the reduction reads both sides alike, one reduction and one copy out of torch)."""
+        obs_b = np.asarray(obs)
+        obs_b = obs_b if obs_b.ndim > 1 else obs_b[None]
         n = len(obs_b)
         q = self.critic_values(np.concatenate([obs_b, obs_b]), np.concatenate([np.atleast_2d(agent_scaled), np.atleast_2d(baseline_scaled)]))
         reduce = self.q_rule.reduce
+        if self.q_rule.reduction in SIDE_FREE_REDUCTIONS:
+            both = reduce(q).cpu().numpy()[:, 0]
+            return both[:n], both[n:]
         return reduce(tuple(v[:n] for v in q), "agent").cpu().numpy()[:, 0], reduce(tuple(v[n:] for v in q), "baseline").cpu().numpy()[:, 0]
 
     def margin(self) -> float:
