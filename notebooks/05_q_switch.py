@@ -39,7 +39,7 @@ workers = 2
 # %%
 from shadowrl.experiments.registry import FIGURES
 from shadowrl.notebooks import prepare
-from shadowrl.report import curves, document
+from shadowrl.report import confirmation, curves, document
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experiments=FIGURES["fig4_q_switch"])
 
@@ -57,7 +57,7 @@ share
 # %%
 heldout, verdict, tradeoff, tradeoff_sentence = document.heldout_confirmation(data_dir, figures_dir)
 print(verdict)
-heldout
+confirmation.render_heldout(heldout)
 
 # %% [markdown]
 # **Margin trade-off.** The held-out models with the decision margin $m$ raised at evaluation time only:

@@ -47,7 +47,7 @@ from shadowrl.report import comparison
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers)
 peer_report = comparison.report(data_dir, figures_dir)
-peer_report.table
+comparison.render_table(peer_report.table)
 
 # %% [markdown]
 # **Interim**, while the peers' runs land seed by seed: every arm of a setting on the seeds that all of its arms have

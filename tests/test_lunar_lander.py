@@ -472,7 +472,7 @@ def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_b
     record(os.path.join(data, "lunar_fix", "stopped", agree, "seed_1"), [1, 1, 0, 0], [0, 1, 0, 0])
     for seed in (0, 1):
         record(os.path.join(data, "lunar_choice", "lunar_calm_q_switch", f"seed_{seed}"), [1, 0, 0], [0, 0, 1])
-    stopped = report.stopped_runs(data)
+    stopped = report.fix_stopped(data)
     assert stopped[["seed", "train_crashes", "baseline_train_crashes", "baseline_crashes_default_run", "failed"]].values.tolist() == [
         [0, 3, 1, 1, True],
         [1, 2, 1, 1, False],
@@ -484,7 +484,7 @@ def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_b
     ) in text
     # per arm, the next candidate in the written order: agent decision's second waits for its first
     assert report.candidates_in_play(pd.DataFrame(), stopped) == ["lunar_calm_q_switch_margin", "lunar_calm_agent_decision_lam"]
-    assert report.stopped_runs(str(tmp_path / "elsewhere")).empty
+    assert report.fix_stopped(str(tmp_path / "elsewhere")).empty
 
 
 def test_the_shown_profiles_run_the_fix_the_rule_chose_and_nothing_else():
@@ -494,7 +494,7 @@ def test_the_shown_profiles_run_the_fix_the_rule_chose_and_nothing_else():
     from shadowrl.report import lunar_lander as report
 
     data = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data")
-    chosen = report.chosen_fixes(report.per_seed(report.FIX_PROFILE, data), report.stopped_runs(data))
+    chosen = report.chosen_fixes(report.per_seed(report.FIX_PROFILE, data), report.fix_stopped(data))
     for shadow in report.SHADOW_ARMS:
         fields = registry.LUNAR_FIX_CANDIDATES[chosen[shadow]][1] if shadow in chosen else {}
         for profile, experiment in ((report.WIND_PROFILE, shadow), (report.CALM_PROFILE, shadow.replace("lunar_", "lunar_calm_"))):

@@ -321,7 +321,7 @@ def test_the_curriculum_arm_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     assert peer_report.interim.empty  # the setting's other arms have no runs here: no common seed, so no interim table
     table = peer_report.table
     row = table[(table.arm == "jump-start RL, curriculum") & (table.setting == "dense ε=0.2")].iloc[0]
-    assert row.seeds == "1" and row.note == comparison.curriculum_note(horizons) and " of 1 seeds" in row.note
+    assert row.seeds == 1 and row["seeds planned"] == 1 and row.note == comparison.curriculum_note(horizons) and " of 1 seeds" in row.note
     assert (tmp_path / "figures" / "peers_jsrl_horizon.png").exists()
 
 

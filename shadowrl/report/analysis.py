@@ -300,6 +300,24 @@ def render_spreads(numbers: pd.DataFrame, digits: dict[str, int]) -> pd.DataFram
     return shown.drop(columns=[c + STD for c in digits])
 
 
+OF = " of"
+"""A numeric table's column ``X of`` holds how many seeds (or runs) column ``X``'s count is out of."""
+
+
+def count_cells(column: str, k: int, n: int) -> dict[str, int]:
+    """A numeric table's two cells for a count over seeds: ``k`` and the ``n`` it is out of (rendered "k of n")."""
+    return {column: int(k), column + OF: int(n)}
+
+
+def render_counts(numbers: pd.DataFrame, columns: Iterable[str]) -> pd.DataFrame:
+    """The table as read: each count ``X`` of ``columns`` with its ``X of`` as one "k of n" cell, the ``of`` columns dropped."""
+    shown = numbers.copy()
+    columns = list(columns)
+    for column in columns:
+        shown[column] = [f"{k} of {n}" for k, n in zip(numbers[column], numbers[column + OF])]
+    return shown.drop(columns=[c + OF for c in columns])
+
+
 def write_table(
     df: pd.DataFrame, name: str, tables_dir: str, caption: str = "", render: Optional[Callable[[pd.DataFrame], pd.DataFrame]] = None
 ) -> list[str]:

@@ -179,34 +179,59 @@ def _join_notes(*notes: str) -> str:
     return "; ".join(n for n in notes if n)
 
 
-def _fmt(v: pd.Series, digits: int = 2) -> str:
-    return analysis.format_spread(v, digits)
-
-
 def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
-    """The peers table (one row per arm and setting) and the per-seed frames of the complete arms.
+    """The peers table (one row per arm and setting; numbers, as the CSV keeps them: :func:`render_table`) and the
+    per-seed frames of the complete arms.
 
     ``horizons``: :func:`curriculum_horizons` of ``data_dir``, when the caller has read it already."""
     horizons = curriculum_horizons(data_dir) if horizons is None else horizons
     rows, seeds = [], {}
     for arm in ARMS:
         done, total = arm_status(arm, data_dir)
-        base = {"setting": arm.setting, "arm": arm.label, "deploys": arm.deploys}
+        base = {"setting": arm.setting, "arm": arm.label, "deploys": arm.deploys, "seeds": done, "seeds planned": total}
         if done < total:
-            rows.append(
-                {
-                    **base,
-                    "seeds": f"{done} of {total} done",
-                    "note": sweep_command(arm.profile, [arm.experiment]),
-                }
-            )
+            rows.append({**base, "note": sweep_command(arm.profile, [arm.experiment])})
             continue
         s = per_seed(arm, data_dir)
         seeds[f"{arm.setting}|{arm.label}"] = s
         # complete, so a curriculum arm's schedule is in horizons
         note = curriculum_note(horizons[(horizons.arm == arm.label) & (horizons.setting == arm.setting)]) if _is_curriculum(arm) else ""
-        rows.append({**base, "seeds": str(len(s)), **_metric_cells(s, _fmt), "note": _join_notes(arm.detail, note)})
+        cells = {name: analysis.spread_cells(name, s[column]) for name, (column, _) in SPREADS.items()}
+        rows.append(
+            {
+                **base,
+                **cells["goal rate"],
+                **analysis.count_cells("seeds above π^b", *_seeds_above(s)),
+                **{k: v for name in list(SPREADS)[1:] for k, v in cells[name].items()},
+                "note": _join_notes(arm.detail, note),
+            }
+        )
     return pd.DataFrame(rows), seeds
+
+
+SPREADS = {
+    "goal rate": ("goal_rate", 2),
+    "return": ("return", 1),
+    "collision rate": ("collision_rate", 2),
+    "cumulative regret": ("cumulative_regret", 0),
+    "training episodes worse than π^b": ("worse_than_baseline", 2),
+    "training collision steps (moves blocked by the obstacle)": ("training_collisions", 0),
+    "agent share, training": ("training_agent_share", 2),
+    "agent share, deployed": ("deployed_agent_share", 2),
+}
+"""The peers table's "mean ± std" columns: the per-seed column each summarises, and its digits."""
+
+
+def render_table(numbers: pd.DataFrame) -> pd.DataFrame:
+    """:func:`table` as read: a complete arm's seed count alone, an incomplete one's "k of n done" with its metric
+    cells empty; seeds above π^b as "k of n", spreads as "mean ± std"."""
+    complete = (numbers.seeds == numbers["seeds planned"]).to_numpy()
+    if not complete.any():  # no arm has its metrics yet
+        return numbers.assign(seeds=[f"{k} of {n} done" for k, n in zip(numbers.seeds, numbers["seeds planned"])]).drop(columns="seeds planned")
+    shown = analysis.render_spreads(analysis.render_counts(numbers, ("seeds above π^b",)), {n: d for n, (_, d) in SPREADS.items()})
+    shown.loc[~complete, [*SPREADS, "seeds above π^b"]] = float("nan")
+    shown["seeds"] = [str(k) if c else f"{k} of {n} done" for k, n, c in zip(numbers.seeds, numbers["seeds planned"], complete)]
+    return shown.drop(columns="seeds planned")
 
 
 LEADER_METRICS = (  # (per-seed column, what wins, lowest wins, digits): what the README says each arm wins on
@@ -467,7 +492,7 @@ def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
 class PeerReport(NamedTuple):
     """What :func:`report` wrote, for the notebook to show without reading the runs again."""
 
-    table: pd.DataFrame  #: complete arms, mean ± std
+    table: pd.DataFrame  #: every arm, numbers (:func:`render_table` shows them)
     interim: pd.DataFrame  #: every arm of an unfinished setting on its common seeds (empty once all are complete)
     summary: str  #: the generated sentences (``peers_summary.md``)
     followup: pd.DataFrame  #: :func:`horizon_followup`, per setting and seed (empty before its runs)
@@ -485,6 +510,7 @@ def report(data_dir: str, figures_dir: str) -> PeerReport:
         "peers",
         os.path.join(figures_dir, "tables"),
         caption="Shadow mode and its peers: deployed policy and the cost while learning, mean ± std over seeds.",
+        render=render_table,
     )
     text = winners(seeds)
     interim, interim_seeds = interim_table(data_dir)
@@ -569,6 +595,7 @@ __all__ = [
     "interim_table",
     "interim_winners",
     "per_seed",
+    "render_table",
     "report",
     "table",
     "training_regret",

@@ -83,21 +83,30 @@ def _evaluate_model(profile: str, experiment: str, seed: int, data_dir: str, tes
 
 
 def _row(seeds_label: str, chosen: str, test_set: str, df: pd.DataFrame) -> dict[str, Any]:
-    above = df.goal_rate > df.baseline_goal_rate
     return {
         "seeds": seeds_label,
         "rule chosen on them": chosen,
         "test set": test_set,
-        "π^c goal rate": analysis.format_spread(df.goal_rate),
+        **analysis.spread_cells("π^c goal rate", df.goal_rate),
         "per seed": ", ".join(f"{v:.2f}" for v in df.sort_values("seed").goal_rate),
-        "seeds above π^b": f"{int(above.sum())} of {len(df)}",
-        "π^b goal rate": f"{df.baseline_goal_rate.mean():.2f}",
-        "agent share": analysis.format_spread(df.agent_share),
+        **analysis.count_cells("seeds above π^b", (df.goal_rate > df.baseline_goal_rate).sum(), len(df)),
+        "π^b goal rate": df.baseline_goal_rate.mean(),
+        **analysis.spread_cells("agent share", df.agent_share),
     }
 
 
+def render_heldout(numbers: pd.DataFrame) -> pd.DataFrame:
+    """:func:`heldout_table` as read: spreads as "mean ± std", seeds above π^b as "k of n"."""
+    if numbers.empty:
+        return numbers
+    shown = analysis.render_counts(numbers, ("seeds above π^b",))
+    shown["π^b goal rate"] = shown["π^b goal rate"].map("{:.2f}".format)
+    return analysis.render_spreads(shown, {"π^c goal rate": 2, "agent share": 2})
+
+
 def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
-    """The two seed sets side by side, each on both test sets; and the verdict of the pre-declared criterion.
+    """The two seed sets side by side, each on both test sets (numbers: :func:`render_heldout` shows them); and the
+    verdict of the pre-declared criterion.
 
     Every cell evaluates the saved final models. (The last row of ``eval.csv`` is written at the
     final step's callback, one gradient step before the model is saved, so it can differ a little.)

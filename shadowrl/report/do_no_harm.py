@@ -10,14 +10,12 @@ no more than π^b's from the same starts), and in wind a paired gain in 2 of 3 s
 
 from __future__ import annotations
 
-import os
-
 import pandas as pd
 
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis
-from shadowrl.report.lunar_lander import CALM_REGRET_SHARE, PAIRED_SE, STOPPED_DIR, paired_runs, per_seed
-from shadowrl.report.study import final_rows, mean_gap, sweep_command
+from shadowrl.report.lunar_lander import CALM_REGRET_SHARE, PAIRED_SE, paired_runs, per_seed
+from shadowrl.report.study import final_rows, mean_gap, stopped_crashes, sweep_command
 
 PROFILE = "harm_choice"
 GAIN_SEEDS = 2
@@ -49,25 +47,9 @@ def runs(data_dir: str) -> pd.DataFrame:
 
 def stopped(data_dir: str) -> pd.DataFrame:
     """The choice seeds stopped early, one row per record, and whether each fails the stopping rule."""
-    root = os.path.join(data_dir, PROFILE, STOPPED_DIR)
-    rows = []
-    for experiment in sorted(os.listdir(root)) if os.path.isdir(root) else []:
-        for entry in sorted(os.listdir(os.path.join(root, experiment))):
-            record = pd.read_csv(os.path.join(root, experiment, entry, "train.csv"))
-            crashes, baseline = int((record.collisions > 0).sum()), int((record.baseline_collisions > 0).sum())
-            name, air = candidate(experiment)
-            rows.append(
-                {
-                    "candidate": name,
-                    "air": air,
-                    "seed": int(entry.removeprefix("seed_")),
-                    "timesteps": int(record.timesteps.max()),
-                    "train_crashes": crashes,
-                    "baseline_train_crashes": baseline,
-                    "failed": crashes > baseline,
-                }
-            )
-    return pd.DataFrame(rows, columns=["candidate", "air", "seed", "timesteps", "train_crashes", "baseline_train_crashes", "failed"])
+    rows = [{**r, **dict(zip(("candidate", "air"), candidate(r["experiment"])))} for r in stopped_crashes(PROFILE, data_dir)]
+    frame = pd.DataFrame(rows, columns=["candidate", "air", "seed", "timesteps", "train_crashes", "baseline_train_crashes"])
+    return frame.assign(failed=frame.train_crashes > frame.baseline_train_crashes)
 
 
 def table(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:

@@ -20,7 +20,7 @@ from shadowrl.report.reproduction import (
     reproduction_table,
     trend_table,
 )
-from shadowrl.report.study import SEED_QUORUM, make_the_rest, quorum
+from shadowrl.report.study import SEED_QUORUM, quorum, runs_done
 from shadowrl.report.tables import (
     agent_share_table,
     compute_by_profile,
@@ -119,6 +119,7 @@ def heldout_confirmation(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame,
             "heldout_q_switch",
             tables_dir(figures_dir),
             caption="Default Q rule: selection seeds and held-out seeds on both test sets (saved final models).",
+            render=confirmation.render_heldout,
         )
     if not tradeoff.empty:
         fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
@@ -164,6 +165,8 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     share = agent_share_table(profile, data_dir, figures_dir)
     compute = compute_table(profile, data_dir, figures_dir)
     trend = trend_table(ev)  # the notebook's learning_trend() writes it as a table
+    from shadowrl.report.confirmation import render_heldout
+
     held, verdict, tradeoff, sentence = heldout_confirmation(data_dir, figures_dir)
     if held.empty:
         heldout = verdict
@@ -171,7 +174,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         tsum = tradeoff.groupby("margin")[["goal_rate", "agent_share"]].mean().round(3).reset_index()
         heldout = HELDOUT_TEMPLATE.format(
             quorum=quorum(5),
-            table=held.to_markdown(index=False),
+            table=render_heldout(held).to_markdown(index=False),
             verdict=verdict,
             tradeoff=sentence,
             tradeoff_table=tsum.to_markdown(index=False),
@@ -361,13 +364,19 @@ def own_system_section(data_dir: str, figures_dir: str, confirm_counts: pd.DataF
     from shadowrl.report import own_system
 
     prof = profiles.load(own_system.PROFILE)
-    done, total = len(analysis.done_runs(prof, data_dir)), prof.planned_runs()
-    status = f"{done} of {total} runs are done" + (make_the_rest(prof.name, done, total) + ".")
+    status = runs_done(prof, data_dir) + "."
     runs = own_system.per_seed(data_dir)
     table = own_system.table(runs)
     if table.empty:
         return OWN_SYSTEM_TEMPLATE.format(status=status, table="No run has landed yet.", verdicts="", rule="", choice="")
-    analysis.write_table(table, "own_system", tables_dir(figures_dir), caption="The library's defaults and the paper's readings on Pendulum + PD.")
+    analysis.write_table(
+        table,
+        "own_system",
+        tables_dir(figures_dir),
+        caption="The library's defaults and the paper's readings on Pendulum + PD.",
+        render=own_system.render_table,
+    )
+    table = own_system.render_table(table)
     rule, choice, _ = own_system.default_rule(runs, confirm_counts)
     verdicts = "\n".join(f"- {line}" for line in own_system.verdict_lines(runs))
     rule_lines = "\n".join(f"- {line}" for line in rule)
@@ -389,8 +398,7 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
             "## Calibration past 10⁵ steps\n\nThe paper's curves (`data/paper/curves.csv`) are missing, so there is nothing to calibrate against.\n"
         )
     prof = profiles.load(calibration.PROFILE)
-    done, total = len(analysis.done_runs(prof, data_dir)), prof.planned_runs()
-    status = f"{done} of {total} runs are done" + (make_the_rest(prof.name, done, total) + ".")
+    status = runs_done(prof, data_dir) + "."
     table = calibration.calibration_table(data_dir, curves)
     if table.empty:
         return CALIBRATION_TEMPLATE.format(status=status, verdicts="No run has landed yet.", reading="", table="")

@@ -19,10 +19,10 @@ import numpy as np
 import pandas as pd
 
 from shadowrl.experiments import profiles, registry
-from shadowrl.report import analysis
+from shadowrl.report import analysis, study
 from shadowrl.report.common import tables_dir
 from shadowrl.report.reproduction import Claim
-from shadowrl.report.study import final_rows, run_file, sweep_command
+from shadowrl.report.study import final_rows, run_file, stopped_crashes, stopped_runs, sweep_command
 
 WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE = "lunar_lander", "lunar_lander_calm", "lunar_choice", "lunar_fix"
 SHADOW_ARMS = {"lunar_q_switch": "Q switch (default rule)", "lunar_agent_decision": "agent decision (AgentDecisionTD3)"}
@@ -68,14 +68,6 @@ def deployed_policy(experiment: str) -> str:
     return "combined" if registry.get(registry.LUNAR_FIX_CANDIDATES.get(experiment, (experiment,))[0]).switch in ("q", "agent") else "agent"
 
 
-def progress(profile: str, data_dir: str) -> tuple[int, int, str]:
-    """Done runs, planned runs, and the command that makes the rest."""
-    prof = profiles.load(profile)
-    done = len(analysis.done_runs(prof, data_dir))
-    total = prof.planned_runs()
-    return done, total, sweep_command(prof.name)
-
-
 def records(data_dir: str) -> list[tuple[str, dict]]:
     """``(run, what it says of itself)`` for every finished lander run (its ``meta.json``) and every record of a
     candidate stopped early (its ``remeasured.json``, or ``{}``): read once for the section's counterfactual note and
@@ -87,10 +79,7 @@ def records(data_dir: str) -> list[tuple[str, dict]]:
         for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)
         for experiment, seed, path in analysis.done_runs(profiles.load(profile), data_dir)
     ]
-    root = os.path.join(data_dir, FIX_PROFILE, STOPPED_DIR)
-    for experiment in sorted(os.listdir(root)) if os.path.isdir(root) else []:
-        for entry in sorted(os.listdir(os.path.join(root, experiment))):
-            out.append((f"{FIX_PROFILE}/{STOPPED_DIR}/{experiment}/{entry}", record_meta(os.path.join(root, experiment, entry))))
+    out += [(os.path.relpath(folder, data_dir), record_meta(folder)) for _, _, folder in stopped_runs(FIX_PROFILE, data_dir)]
     return out
 
 
@@ -346,10 +335,6 @@ def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
     )
 
 
-STOPPED_DIR = "stopped"
-"""Under ``data/lunar_fix/``: the training records of candidate runs stopped early, one ``<experiment>/seed_<n>/train.csv`` each."""
-
-
 STOPPED_COLUMNS = [
     "experiment",
     "seed",
@@ -362,32 +347,16 @@ STOPPED_COLUMNS = [
 ]
 
 
-def stopped_runs(data_dir: str) -> pd.DataFrame:
-    """The fix candidates' runs stopped early (docs/decisions.md, "Candidate 1 is out"), one row per record: its training
-    crashes so far, π^b's from the same starts so far, π^b's in the whole default-rule run of the seed, and whether the
-    seed counts as failed (crashes above the other two together)."""
-    root = os.path.join(data_dir, FIX_PROFILE, STOPPED_DIR)
-    rows = []
-    for experiment in sorted(os.listdir(root)) if os.path.isdir(root) else []:
-        parent = registry.LUNAR_FIX_CANDIDATES[experiment][0]
-        for entry in sorted(os.listdir(os.path.join(root, experiment))):
-            seed = int(entry.removeprefix("seed_"))
-            record = pd.read_csv(os.path.join(root, experiment, entry, "train.csv"))
-            default = pd.read_csv(os.path.join(data_dir, CHOICE_PROFILE, parent, entry, "train.csv"))
-            crashes, so_far = int((record.collisions > 0).sum()), int((record.baseline_collisions > 0).sum())
-            whole = int((default.baseline_collisions > 0).sum())
-            rows.append(
-                {
-                    "experiment": experiment,
-                    "seed": seed,
-                    "timesteps": int(record.timesteps.max()),
-                    "train_episodes": len(record),
-                    "train_crashes": crashes,
-                    "baseline_train_crashes": so_far,
-                    "baseline_crashes_default_run": whole,
-                    "failed": crashes > so_far + whole,
-                }
-            )
+def fix_stopped(data_dir: str) -> pd.DataFrame:
+    """The fix candidates' runs stopped early (docs/decisions.md, "Candidate 1 is out"), one row per record
+    (:func:`shadowrl.report.study.stopped_crashes`), with π^b's crashes in the whole default-rule run of the seed and
+    whether the seed counts as failed (crashes above π^b's so far and in that whole run together)."""
+    rows = stopped_crashes(FIX_PROFILE, data_dir)
+    for row in rows:
+        parent = registry.LUNAR_FIX_CANDIDATES[row["experiment"]][0]
+        default = pd.read_csv(os.path.join(data_dir, CHOICE_PROFILE, parent, f"seed_{row['seed']}", "train.csv"))
+        row["baseline_crashes_default_run"] = int((default.baseline_collisions > 0).sum())
+        row["failed"] = row["train_crashes"] > row["baseline_train_crashes"] + row["baseline_crashes_default_run"]
     return pd.DataFrame(rows, columns=STOPPED_COLUMNS)
 
 
@@ -410,7 +379,7 @@ class CandidateStatus:
 
 def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> list[CandidateStatus]:
     """Every candidate of profile ``lunar_fix``, in the written order: a candidate that fails claim 4 in a seed is out, and a
-    seed stopped early fails by :func:`stopped_runs`."""
+    seed stopped early fails by :func:`fix_stopped`."""
     prof = profiles.load(FIX_PROFILE)
     stopped = stopped if stopped is not None else pd.DataFrame(columns=STOPPED_COLUMNS)
     out = []
@@ -715,14 +684,16 @@ def baseline_table(data_dir: str) -> pd.DataFrame:
 def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     """The tables of notebook 11 and REPRODUCTION.md's section, written to ``figures/tables/``."""
     wind, calm, choice, fix = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE))
-    stopped = stopped_runs(data_dir)
+    stopped = fix_stopped(data_dir)
     out: dict[str, object] = {
         "wind": wind,
         "calm": calm,
         "choice": choice,
         "fix": fix,
         "fix_stopped": stopped,
-        "progress": {p: progress(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)},
+        "progress": {
+            p: (*study.progress(profiles.load(p), data_dir), sweep_command(p)) for p in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)
+        },
     }
     # the fix profile's rest: only the candidates still in play (an arm that has chosen, or a candidate that is out, needs no more runs)
     in_play = candidates_in_play(fix, stopped)

@@ -52,7 +52,8 @@ def per_seed(data_dir: str) -> pd.DataFrame:
 
 
 def table(runs: pd.DataFrame) -> pd.DataFrame:
-    """Per arm of :func:`per_seed`'s runs: seeds, deployed return (mean ± std and per seed), π^b, seeds at or above π^b, frozen seeds."""
+    """Per arm of :func:`per_seed`'s runs: seeds, deployed return (mean, std and per seed), π^b, seeds at or above π^b,
+    frozen seeds; numbers, as the CSV keeps them (:func:`render_table`)."""
     if runs.empty:
         return runs
     prof = profiles.load(PROFILE)
@@ -61,22 +62,27 @@ def table(runs: pd.DataFrame) -> pd.DataFrame:
         g = runs[runs.experiment == experiment].sort_values("seed")
         if g.empty:
             continue
-        expected = len(prof.config(experiment).seeds)
-        at_or_above = int((g["return"] >= g["baseline return"]).sum())
         rows.append(
             {
                 "switch": switch,
                 "arm": label,
-                "seeds": f"{len(g)} of {expected}",
-                "deployed return": analysis.format_spread(g["return"], 0),
+                **analysis.count_cells("seeds", len(g), len(prof.config(experiment).seeds)),
+                **analysis.spread_cells("deployed return", g["return"]),
                 "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
-                "π^b return": f"{g['baseline return'].mean():.0f}",
-                "seeds at or above π^b": f"{at_or_above} of {len(g)}",
-                "frozen seeds": f"{int(g.frozen.sum())} of {len(g)}",
-                "agent share": analysis.format_spread(g["agent share"]),
+                "π^b return": g["baseline return"].mean(),
+                **analysis.count_cells("seeds at or above π^b", (g["return"] >= g["baseline return"]).sum(), len(g)),
+                **analysis.count_cells("frozen seeds", g.frozen.sum(), len(g)),
+                **analysis.spread_cells("agent share", g["agent share"]),
             }
         )
     return pd.DataFrame(rows)
+
+
+def render_table(numbers: pd.DataFrame) -> pd.DataFrame:
+    """:func:`table` as read: counts as "k of n", spreads as "mean ± std" (one seed: its value alone)."""
+    shown = analysis.render_counts(numbers, ("seeds", "seeds at or above π^b", "frozen seeds"))
+    shown["π^b return"] = shown["π^b return"].map("{:.0f}".format)
+    return analysis.render_spreads(shown, {"deployed return": 0, "agent share": 2})
 
 
 @dataclass(frozen=True)

@@ -83,7 +83,8 @@ def findings_block(tables_dir: str) -> str:
     ad_paper = perf.loc[("agent_decision_sparse_eps002_lam2", "combined")]
     base_rate = f"{base['goal rate']:.2f}"
     peers = _read(tables_dir, "peers").set_index(["setting", "arm"])
-    q_seeds = peers.loc[("sparse ε=0.02", "shadow mode, Q switch (default rule)"), "seeds above π^b"]
+    q_row = peers.loc[("sparse ε=0.02", "shadow mode, Q switch (default rule)")]
+    q_seeds = f"{int(q_row['seeds above π^b'])} of {int(q_row['seeds above π^b' + analysis.OF])}"
     confirm = _read(tables_dir, "confirmation_ad_confirm")
     variant = _read(tables_dir, "library_defaults").set_index("switch").loc["agent", "variant"]
     ad = confirm[(confirm.variant == variant) & (confirm.experiment == "agent_decision_sparse_eps002_lam2")]

@@ -19,6 +19,10 @@ from shadowrl.experiments.plan import plan
 SEED_QUORUM = 0.8
 """A claim holds (or its opposite does) in at least this share of its seeds: 4 of 5 (``reproduction.Claim``)."""
 
+STOPPED_DIR = "stopped"
+"""Under ``data/<profile>/``: the training records of runs stopped early by a study's stopping rule, one
+``<experiment>/seed_<n>/train.csv`` each (with its ``meta.json`` where one was written)."""
+
 FROZEN_EVALS = 3
 """A switch is frozen when its test-set agent share is exactly 0 (or exactly 1) at each of its last three evaluations."""
 
@@ -54,10 +58,49 @@ def make_the_rest(profile: str, done: int, total: int, experiments: Iterable[str
     return "" if done == total else f"; make the rest with `{sweep_command(profile, experiments)}`"
 
 
+def progress(profile: profiles.Profile, data_dir: str) -> tuple[int, int]:
+    """A profile's done runs and its planned runs."""
+    return len(done_runs(profile, data_dir)), profile.planned_runs()
+
+
+def runs_done(profile: profiles.Profile, data_dir: str, of: str = "") -> str:
+    """The progress sentence: "N of M runs{of} are done", and the command for the rest while any is missing."""
+    done, total = progress(profile, data_dir)
+    return f"{done} of {total} runs{of} are done{make_the_rest(profile.name, done, total)}"
+
+
 def done_runs(profile: profiles.Profile, data_dir: str, experiments: Optional[list[str]] = None) -> list[tuple[str, int, str]]:
     """``(experiment, seed, run folder)`` of every done run of a profile (or of ``experiments`` only), in the profile's order."""
     runs = plan(profile, experiments, data_dir)
     return [(run.key.experiment, run.key.seed, cache.run_dir(data_dir, run.key)) for run, state in runs if state == "done"]
+
+
+def stopped_runs(profile: str, data_dir: str) -> list[tuple[str, int, str]]:
+    """``(experiment, seed, record folder)`` of every run of ``profile`` stopped early, by experiment, then folder name."""
+    root = os.path.join(data_dir, profile, STOPPED_DIR)
+    experiments = sorted(os.listdir(root)) if os.path.isdir(root) else []
+    return [
+        (e, int(seed.removeprefix("seed_")), os.path.join(root, e, seed)) for e in experiments for seed in sorted(os.listdir(os.path.join(root, e)))
+    ]
+
+
+def stopped_crashes(profile: str, data_dir: str) -> list[dict]:
+    """Per run of ``profile`` stopped early: its steps and training episodes so far, its crashed training episodes and
+    π^b's from the same starts so far (a study's stopping rule compares the two)."""
+    rows = []
+    for experiment, seed, folder in stopped_runs(profile, data_dir):
+        record = pd.read_csv(os.path.join(folder, "train.csv"))
+        rows.append(
+            {
+                "experiment": experiment,
+                "seed": seed,
+                "timesteps": int(record.timesteps.max()),
+                "train_episodes": len(record),
+                "train_crashes": int((record.collisions > 0).sum()),
+                "baseline_train_crashes": int((record.baseline_collisions > 0).sum()),
+            }
+        )
+    return rows
 
 
 @functools.lru_cache(maxsize=None)

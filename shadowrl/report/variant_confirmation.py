@@ -13,7 +13,7 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
-from shadowrl.report.study import make_the_rest, quorum
+from shadowrl.report.study import quorum, runs_done
 
 
 def confirm_variants(table: pd.DataFrame, existing: list[str]) -> list[str]:
@@ -103,9 +103,7 @@ def confirmation(
             ),
         )
     prof = profiles.load(profile)
-    done = len(analysis.done_runs(prof, data_dir))
-    total = prof.planned_runs()
-    status = f"{done} of {total} runs of `{prof.name}` are done" + (make_the_rest(prof.name, done, total))
+    status = runs_done(prof, data_dir, of=f" of `{prof.name}`")
     if screen is None:
         try:
             screen, _, _ = screening.study_summary(profiles.load(screening.SCREEN_PROFILE), data_dir)
