@@ -1,12 +1,12 @@
 """Throughput benchmark, measured side by side in one run (not a timed test: machines are noisy).
 
 1. Shadow-mode overhead: learner steps per CPU second of each switch ÷ plain SB3 DDPG's on the same config
-   (network, batch), all with one torch thread, in short repeats interleaved variant by variant: each ratio is a
-   median over repeats, with its quartiles. Target for the plain rule >= 0.97. Then the switch's own per-step work
+   (network, batch), all with one torch thread, each variant timed against plain DDPG in the order plain, variant,
+   variant, plain within each repeat: each ratio is a median over repeats, with its quartiles. Target for the plain rule >= 0.97. Then the switch's own per-step work
    (π^b's action and one critic call) against a whole DDPG step, measured back to back: the ratio it implies.
 2. Sweep scaling: aggregate steps/s of a 2-worker local sweep ÷ (2 × a 1-worker sweep). Target >= 0.9.
 
-    python benchmarks/bench_throughput.py [--steps 300] [--repeats 20] [--net 256 256] [--out benchmarks/results/throughput.csv]
+    python benchmarks/bench_throughput.py [--steps 200] [--repeats 20] [--net 256 256] [--out benchmarks/results/throughput.csv]
 """
 
 from __future__ import annotations
@@ -77,18 +77,29 @@ def variants(net: list[int]) -> dict[str, Callable[[], Any]]:
     }
 
 
-def overhead(steps: int, repeats: int, net: list[int]) -> dict[str, list[float]]:
-    """Per variant, its learner steps per CPU second in each repeat. Every learner is built and warmed up once (SB3's
-    random warm-up, no gradient step, is not timed); a repeat then runs ``steps`` more steps of each in turn, so the
-    variants of one repeat run seconds apart and a drift of the machine's speed between repeats cancels in the ratio."""
+def overhead(steps: int, repeats: int, net: list[int]) -> tuple[dict[str, list[float]], dict[str, list[float]]]:
+    """Per variant and repeat, its learner steps per CPU second and its ratio to plain DDPG's. Every learner is built
+    and warmed up once (SB3's random warm-up, no gradient step, is not timed). A repeat then times each variant against
+    plain DDPG in the order plain, variant, variant, plain (``steps // 2`` steps each): a drift of the machine's speed
+    that is linear over those seconds cancels in the ratio, which a variant timed once beside one plain run keeps."""
     models = {name: _silent(make()) for name, make in variants(net).items()}
     for model in models.values():
         model.learn(total_timesteps=500)
+    plain, half = models["plain DDPG"], max(1, steps // 2)
     rates: dict[str, list[float]] = {k: [] for k in models}
+    ratios: dict[str, list[float]] = {k: [] for k in models}
     for _ in range(repeats):
         for name, model in models.items():
-            rates[name].append(_steps_per_cpu_s(model, steps))
-    return rates
+            if model is plain:
+                continue
+            seconds = {"plain": 0.0, "variant": 0.0}
+            for who, m in (("plain", plain), ("variant", model), ("variant", model), ("plain", plain)):
+                seconds[who] += half / _steps_per_cpu_s(m, half)
+            rates[name].append(2 * half / seconds["variant"])
+            ratios[name].append(seconds["plain"] / seconds["variant"])
+            rates["plain DDPG"].append(2 * half / seconds["plain"])
+            ratios["plain DDPG"].append(1.0)
+    return rates, ratios
 
 
 def switch_work(repeats: int, net: list[int], calls: int = 500) -> tuple[list[float], list[float]]:
@@ -138,8 +149,9 @@ def sweep_scaling(steps: int) -> tuple[float, float]:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _append(path: str, rates: dict[str, list[float]], a: argparse.Namespace) -> None:
-    """One row per variant and repeat, with the paired ratio and where it was measured."""
+def _append(path: str, rates: dict[str, list[float]], ratios: dict[str, list[float]], a: argparse.Namespace) -> None:
+    """One row per variant and timed group (plain DDPG's rows: its own rate in each group), with the paired ratio
+    and where it was measured."""
     import csv
     import datetime
     import subprocess
@@ -150,28 +162,15 @@ def _append(path: str, rates: dict[str, list[float]], a: argparse.Namespace) -> 
         w = csv.writer(f)
         if new:
             w.writerow(["variant", "repeat", "steps_per_cpu_s", "ratio_to_plain_ddpg", "steps", "net", "machine", "commit", "date"])
-        for name, r in rates.items():
-            for i, x in enumerate(r):
-                ratio = x / rates["plain DDPG"][i]
-                net = "x".join(map(str, a.net))
-                w.writerow(
-                    [
-                        name,
-                        i,
-                        f"{x:.2f}",
-                        f"{ratio:.4f}",
-                        a.steps,
-                        net,
-                        f"{platform.machine()}, {os.cpu_count()} cores",
-                        commit,
-                        datetime.date.today(),
-                    ]
-                )
+        machine, net = f"{platform.machine()}, {os.cpu_count()} cores", "x".join(map(str, a.net))
+        for name in rates:
+            for i, (x, ratio) in enumerate(zip(rates[name], ratios[name])):
+                w.writerow([name, i, f"{x:.2f}", f"{ratio:.4f}", a.steps, net, machine, commit, datetime.date.today()])
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--steps", type=int, default=300, help="timed learner steps of each variant per repeat")
+    p.add_argument("--steps", type=int, default=200, help="timed learner steps of each variant per repeat (in two halves)")
     p.add_argument("--repeats", type=int, default=20)
     p.add_argument("--net", type=int, nargs="+", default=[256, 256])
     p.add_argument("--sweep-steps", type=int, default=6000)
@@ -180,17 +179,18 @@ def main() -> None:
     a = p.parse_args()
     torch.set_num_threads(1)
     print(f"host: {platform.node()} {platform.machine()} {os.cpu_count()} cores, torch {torch.__version__}, 1 thread, net {a.net}")
-    rates = overhead(a.steps, a.repeats, a.net)
-    base = np.array(rates["plain DDPG"])
-    print(f"ratios to plain DDPG, paired within each of {a.repeats} repeats of {a.steps} steps: median [quartiles] (min, max)")
+    rates, ratios = overhead(a.steps, a.repeats, a.net)
+    print(
+        f"ratios to plain DDPG, each timed plain, variant, variant, plain ({a.steps // 2} steps each) in {a.repeats} repeats: median [quartiles] (min, max)"
+    )
     for name, r in rates.items():
-        ratio = np.array(r) / base  # the same repeat's plain DDPG, so drift between repeats cancels
+        ratio = np.array(ratios[name])
         q1, q3 = np.percentile(ratio, [25, 75])
         print(
             f"{name:40s} {np.median(r):7.1f} steps/CPU s   ratio {np.median(ratio):.3f} [{q1:.3f}, {q3:.3f}] ({ratio.min():.3f}, {ratio.max():.3f})"
         )
     if a.out:
-        _append(a.out, rates, a)
+        _append(a.out, rates, ratios, a)
     step_us, switch_us = switch_work(a.repeats, a.net)
     implied = np.array(step_us) / (np.array(step_us) + np.array(switch_us))
     q1, q3 = np.percentile(implied, [25, 75])
