@@ -335,7 +335,7 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     runs = report.per_seed(str(path), data)
     assert sorted(runs.experiment) == ["lunar_agent_only", "lunar_q_switch"] and (runs.train_crashes >= 0).all()
     assert (runs.landing + runs.crash + runs.time_out).round(9).eq(1.0).all()
-    table = report.arm_table(runs, str(path))
+    table = report.render_arms(report.arm_numbers(runs, str(path)))
     assert list(table.seeds) == ["1 of 1", "1 of 1"]
     share = dict(zip(table.arm, table["agent's share of π^c's test steps"]))  # π^c's own number; plain RL has no π^c
     assert share[report.label("lunar_agent_only", str(path))] == "—"

@@ -167,11 +167,6 @@ def render_arms(numbers: pd.DataFrame) -> pd.DataFrame:
     return analysis.render_spreads(numbers, {name: digits for name, (_, digits) in ARM_SPREADS.items()}) if len(numbers) else numbers
 
 
-def arm_table(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
-    """:func:`arm_numbers` for reading."""
-    return render_arms(arm_numbers(runs, profile))
-
-
 PAIRED_SE = 2.0
 """A paired return difference counts as a gain (or a loss) in the paired reading where it is this many standard errors
 from zero. The reading was added after the runs, to read claim 1; the claims keep the rules written before them."""
