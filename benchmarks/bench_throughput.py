@@ -2,12 +2,16 @@
 
 1. Shadow-mode overhead: learner steps per CPU second of each switch ÷ plain SB3 DDPG's on the same config
    (network, batch), all with one torch thread, each variant timed against plain DDPG in the order plain, variant,
-   variant, plain within each repeat: each ratio is a median over repeats, with its quartiles. Target for the plain rule >= 0.97. Then the switch's own per-step work
-   (π^b's action and one critic call) against a whole DDPG step, measured back to back: the ratio it implies.
+   variant, plain within each repeat: each ratio is a median over repeats, with its quartiles. Target for the plain
+   rule >= 0.97. Then the switch's own per-step work (π^b's action and one critic call) against a whole DDPG step,
+   measured back to back: the ratio it implies.
 2. Sweep scaling: aggregate steps/s of a 2-worker local sweep ÷ (2 × a 1-worker sweep). Target >= 0.9.
 
     python benchmarks/bench_throughput.py [--steps 200] [--repeats 20] [--net 256 256] [--out benchmarks/results/throughput.csv]
-"""
+
+With ``--out``, each measurement is appended with its machine, commit (``+dirty`` where the tracked tree had
+changes) and date: the ratios to that CSV, the switch's own work to ``switch_work.csv`` and the sweep scaling to
+``sweep_scaling.csv`` in its folder."""
 
 from __future__ import annotations
 
@@ -149,23 +153,26 @@ def sweep_scaling(steps: int) -> tuple[float, float]:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _append(path: str, rates: dict[str, list[float]], ratios: dict[str, list[float]], a: argparse.Namespace) -> None:
-    """One row per variant and timed group (plain DDPG's rows: its own rate in each group), with the paired ratio
-    and where it was measured."""
+def _append(path: str, header: list[str], rows: list[list[Any]]) -> None:
+    """Append ``rows`` to the CSV at ``path`` (its header first if it is new), each with where and when it was measured."""
     import csv
     import datetime
     import subprocess
 
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True).stdout.strip()
+    where = [f"{platform.machine()}, {os.cpu_count()} cores", commit + ("+dirty" if dirty else ""), datetime.date.today()]
     new = not os.path.exists(path)
     with open(path, "a", newline="") as f:
         w = csv.writer(f)
         if new:
-            w.writerow(["variant", "repeat", "steps_per_cpu_s", "ratio_to_plain_ddpg", "steps", "net", "machine", "commit", "date"])
-        machine, net = f"{platform.machine()}, {os.cpu_count()} cores", "x".join(map(str, a.net))
-        for name in rates:
-            for i, (x, ratio) in enumerate(zip(rates[name], ratios[name])):
-                w.writerow([name, i, f"{x:.2f}", f"{ratio:.4f}", a.steps, net, machine, commit, datetime.date.today()])
+            w.writerow([*header, "machine", "commit", "date"])
+        w.writerows([*row, *where] for row in rows)
+
+
+def _beside(out: str, name: str) -> str:
+    """The CSV called ``name`` in ``out``'s folder (the switch's own work and the sweep scaling have their own columns)."""
+    return os.path.join(os.path.dirname(out), name)
 
 
 def main() -> None:
@@ -174,23 +181,31 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=20)
     p.add_argument("--net", type=int, nargs="+", default=[256, 256])
     p.add_argument("--sweep-steps", type=int, default=6000)
+    p.add_argument("--skip-overhead", action="store_true", help="skip the side-by-side ratios (the switch's own work and the sweep still run)")
     p.add_argument("--skip-sweep", action="store_true")
-    p.add_argument("--out", default=None, help="append each repeat's rates and ratios to this CSV (e.g. benchmarks/results/throughput.csv)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="append each repeat's rates and ratios to this CSV (e.g. benchmarks/results/throughput.csv), the switch's own work to switch_work.csv and the sweep scaling to sweep_scaling.csv beside it",
+    )
     a = p.parse_args()
     torch.set_num_threads(1)
     print(f"host: {platform.node()} {platform.machine()} {os.cpu_count()} cores, torch {torch.__version__}, 1 thread, net {a.net}")
-    rates, ratios = overhead(a.steps, a.repeats, a.net)
-    print(
-        f"ratios to plain DDPG, each timed plain, variant, variant, plain ({a.steps // 2} steps each) in {a.repeats} repeats: median [quartiles] (min, max)"
-    )
-    for name, r in rates.items():
-        ratio = np.array(ratios[name])
-        q1, q3 = np.percentile(ratio, [25, 75])
+    if not a.skip_overhead:
+        rates, ratios = overhead(a.steps, a.repeats, a.net)
         print(
-            f"{name:40s} {np.median(r):7.1f} steps/CPU s   ratio {np.median(ratio):.3f} [{q1:.3f}, {q3:.3f}] ({ratio.min():.3f}, {ratio.max():.3f})"
+            f"ratios to plain DDPG, each timed plain, variant, variant, plain ({a.steps // 2} steps each) in {a.repeats} repeats: median [quartiles] (min, max)"
         )
-    if a.out:
-        _append(a.out, rates, ratios, a)
+        for name, r in rates.items():
+            ratio = np.array(ratios[name])
+            q1, q3 = np.percentile(ratio, [25, 75])
+            print(
+                f"{name:40s} {np.median(r):7.1f} steps/CPU s   ratio {np.median(ratio):.3f} [{q1:.3f}, {q3:.3f}] ({ratio.min():.3f}, {ratio.max():.3f})"
+            )
+        if a.out:
+            net = "x".join(map(str, a.net))
+            rows = [[name, i, f"{x:.2f}", f"{q:.4f}", a.steps, net] for name in rates for i, (x, q) in enumerate(zip(rates[name], ratios[name]))]
+            _append(a.out, ["variant", "repeat", "steps_per_cpu_s", "ratio_to_plain_ddpg", "steps", "net"], rows)
     step_us, switch_us = switch_work(a.repeats, a.net)
     implied = np.array(step_us) / (np.array(step_us) + np.array(switch_us))
     q1, q3 = np.percentile(implied, [25, 75])
@@ -198,10 +213,16 @@ def main() -> None:
         f"the Q switch's own work per step: {np.median(switch_us):.0f} µs against a plain DDPG step's {np.median(step_us):.0f} µs"
         f" (CPU, medians of {a.repeats}): the plain rule at {np.median(implied):.3f} [{q1:.3f}, {q3:.3f}] of plain DDPG from it alone"
     )
+    if a.out:
+        rows = [[i, f"{w:.1f}", f"{t:.1f}", f"{r:.4f}", "x".join(map(str, a.net))] for i, (w, t, r) in enumerate(zip(switch_us, step_us, implied))]
+        _append(_beside(a.out, "switch_work.csv"), ["repeat", "switch_us", "plain_ddpg_step_us", "implied_ratio", "net"], rows)
     if not a.skip_sweep:
         single, double = sweep_scaling(a.sweep_steps)
         print(f"sweep, 1 worker: {single:.1f} steps/s (wall, incl. start-up and evaluation); 2 workers: {double:.1f} steps/s")
         print(f"sweep scaling ratio (2 workers / 2 x 1 worker): {double / (2 * single):.3f}")
+        if a.out:
+            header = ["one_worker_steps_per_s", "two_workers_steps_per_s", "scaling_ratio", "sweep_steps"]
+            _append(_beside(a.out, "sweep_scaling.csv"), header, [[f"{single:.2f}", f"{double:.2f}", f"{double / (2 * single):.4f}", a.sweep_steps]])
 
 
 if __name__ == "__main__":

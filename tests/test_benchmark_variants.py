@@ -36,3 +36,15 @@ def test_plain_rule_row_has_plain_ddpg_networks_and_the_paper_rule():
     )
     margin = built["Q switch, switch target + margin"]
     assert (margin.q_rule.bootstrap, margin.q_rule.margin, margin.critic.n_critics) == ("switch", 10.0, 1)
+
+
+def test_results_are_appended_under_one_header_with_where_they_were_measured(tmp_path):
+    import pandas as pd
+
+    bench, out = _bench(), str(tmp_path / "sweep_scaling.csv")
+    bench._append(out, ["one_worker_steps_per_s", "scaling_ratio"], [["75.10", "0.9420"]])
+    bench._append(out, ["one_worker_steps_per_s", "scaling_ratio"], [["70.00", "0.9100"], ["71.00", "0.9200"]])
+    table = pd.read_csv(out)
+    assert list(table.columns) == ["one_worker_steps_per_s", "scaling_ratio", "machine", "commit", "date"]
+    assert list(table.scaling_ratio) == [0.942, 0.91, 0.92] and table.commit.notna().all()
+    assert bench._beside("benchmarks/results/throughput.csv", "switch_work.csv") == "benchmarks/results/switch_work.csv"
