@@ -139,7 +139,7 @@ findings.confirmation_findings(confirm_table, confirm_note)
 # %%
 from IPython.display import display  # noqa: E402
 
-for shown in (confirm_table, confirm_verdicts):
+for shown in (variant_confirmation.render_confirmation(confirm_table), confirm_verdicts):
     if len(shown):
         display(shown)
 Image(filename=f"{figures_dir}/confirmation_{variant_confirmation.CONFIRM_PROFILE}.png") if len(confirm_table) else None

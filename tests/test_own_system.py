@@ -189,7 +189,7 @@ def test_the_reproduction_summary_reads_the_default_the_rule_chose():
     variant = own_system.chosen_variant(data_dir, counts)
     _, _, cls = own_system.default_rule(own_system.per_seed(data_dir), counts)
     # the numbers the rule reads are the table's "k of n"
-    assert [f"{a} of {n}" for a, n in zip(counts.above, counts.seeds)] == list(confirm["seeds above π^b"])
+    assert list(zip(counts.above, counts.seeds)) == list(zip(confirm["seeds above π^b"], confirm["seeds above π^b of"]))
     assert variant == own_system.CANDIDATES[cls][0]
     text = open(os.path.join(ROOT, "REPRODUCTION.md")).read()
     assert f"for\nagent decision, `{variant}` on held-out seeds 5-9" in text

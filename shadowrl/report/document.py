@@ -332,7 +332,11 @@ def agent_decision_section(data_dir: str) -> str:
     shipped = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
     shipped_runs = screening.per_run(analysis.load_eval(profiles.SHIPPED_PROFILE, shipped, data_dir).assign(variant="shipped"))
     confirm_table, verdicts, _, confirm_note = variant_confirmation.confirmation(data_dir, screen=table)
-    confirm_tables = "" if confirm_table.empty else confirm_table.to_markdown(index=False) + "\n\n" + verdicts.to_markdown(index=False)
+    confirm_tables = (
+        ""
+        if confirm_table.empty
+        else variant_confirmation.render_confirmation(confirm_table).to_markdown(index=False) + "\n\n" + verdicts.to_markdown(index=False)
+    )
     return (
         AGENT_DECISION_TEMPLATE.format(
             frozen=int(shipped_runs.frozen.sum()),

@@ -88,10 +88,12 @@ def findings_block(tables_dir: str) -> str:
     confirm = _read(tables_dir, "confirmation_ad_confirm")
     variant = _read(tables_dir, "library_defaults").set_index("switch").loc["agent", "variant"]
     ad = confirm[(confirm.variant == variant) & (confirm.experiment == "agent_decision_sparse_eps002_lam2")]
+    a = ad.iloc[0] if len(ad) else None
     ad_text = (
         (
-            f"agent decision's default form (`{variant}`) {ad.iloc[0]['π^c goal rate']} against π^b's {ad.iloc[0]['π^b goal rate']:.2f} "
-            f"on held-out seeds ({ad.iloc[0]['seeds above π^b']} seeds above π^b)"
+            f"agent decision's default form (`{variant}`) {analysis.spread_text(a['π^c goal rate'], a['π^c goal rate' + analysis.STD])} "
+            f"against π^b's {a['π^b goal rate']:.2f} on held-out seeds ({a['seeds above π^b']} of {a['seeds above π^b' + analysis.OF]} "
+            "seeds above π^b)"
         )
         if len(ad)
         else "agent decision's default: no held-out runs yet"

@@ -596,7 +596,8 @@ def summary_table(
         got = variant_rows[variant_rows.experiment == experiment]
         if len(got):
             g = got.iloc[0]
-            rows[base]["ours, default"] = f"π^c goal rate {g['π^c goal rate']} vs π^b {g['π^b goal rate']} (held-out seeds; {default_variant})"
+            goal = analysis.spread_text(g["π^c goal rate"], g["π^c goal rate" + analysis.STD])
+            rows[base]["ours, default"] = f"π^c goal rate {goal} vs π^b {g['π^b goal rate']:.2f} (held-out seeds; {default_variant})"
         else:
             rows[base]["ours, default"] = f"not run with `{default_variant}` (its confirmation covers the two experiments of Fig. 3)"
         if base in verdicts.index:

@@ -87,7 +87,8 @@ def confirmation(
     ``screen`` is the screen's summary (:func:`screening.study_summary`), which names each variant's role; a caller
     that already holds it passes it, and it is loaded otherwise.
 
-    ``per_experiment``: one row per (variant, experiment) with the seed counts behind the criterion;
+    ``per_experiment``: one row per (variant, experiment) with the seed counts behind the criterion, in numbers
+    (:func:`render_confirmation` shows them);
     ``verdicts``: the three agent-decision claims per variant, judged per seed; ``note``: the verdict of
     the criterion per variant, or what is missing (no profile yet: the screen has not chosen; or runs to make).
     """
@@ -121,12 +122,12 @@ def confirmation(
                 "variant": variant,
                 "experiment": exp,
                 "seeds": len(g),
-                "π^c goal rate": analysis.format_spread(g.goal_rate),
+                **analysis.spread_cells("π^c goal rate", g.goal_rate),
                 "per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed").goal_rate),
-                "π^b goal rate": f"{g.baseline_goal_rate.mean():.2f}",
-                "seeds above π^b": f"{int(above.sum())} of {len(g)}",
-                "frozen seeds": f"{int(g.frozen.sum())} of {len(g)}",
-                "agent share": analysis.format_spread(g.agent_share),
+                "π^b goal rate": g.baseline_goal_rate.mean(),
+                **analysis.count_cells("seeds above π^b", above.sum(), len(g)),
+                **analysis.count_cells("frozen seeds", g.frozen.sum(), len(g)),
+                **analysis.spread_cells("agent share", g.agent_share),
             }
         )
     table = pd.DataFrame(rows)
@@ -151,6 +152,15 @@ def confirmation(
             + f" (criterion: at least {CONFIRM_QUORUM} of 5 in both)."
         )
     return table, screening.claim_verdicts(df, complete), df, " ".join(lines)
+
+
+def render_confirmation(numbers: pd.DataFrame) -> pd.DataFrame:
+    """:func:`confirmation`'s per-experiment table as read: counts as "k of n", spreads as "mean ± std"."""
+    if numbers.empty:
+        return numbers
+    shown = analysis.render_counts(numbers, ("seeds above π^b", "frozen seeds"))
+    shown["π^b goal rate"] = shown["π^b goal rate"].map("{:.2f}".format)
+    return analysis.render_spreads(shown, {"π^c goal rate": 2, "agent share": 2})
 
 
 def seed_counts(study_df: pd.DataFrame) -> pd.DataFrame:
@@ -210,6 +220,7 @@ def confirmation_report(
         f"confirmation_{prof.name}",
         tables,
         caption=f"Agent decision on held-out seeds (the screen's choice, or its leader confirmed early): {note}",
+        render=render_confirmation,
     )
     write_table(verdicts, f"confirmation_{prof.name}_claims", tables, caption="Agent-decision claims of the confirmed variant(s), judged per seed.")
     budget = max(prof.config(n).total_steps for n in prof.names())
