@@ -141,7 +141,7 @@ def arm_numbers(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
         rows.append(
             {
                 "arm": label(experiment, prof),
-                "seeds": f"{len(g)} of {len(prof.config(experiment).seeds)}",
+                **analysis.count_cells("seeds", len(g), len(prof.config(experiment).seeds)),
                 **spreads["deployed return"],
                 "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
                 **spreads["π^b return"],
@@ -163,8 +163,10 @@ def arm_numbers(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
 
 
 def render_arms(numbers: pd.DataFrame) -> pd.DataFrame:
-    """The arm table as read: each spread as "mean ± std" (one seed: its value alone)."""
-    return analysis.render_spreads(numbers, {name: digits for name, (_, digits) in ARM_SPREADS.items()}) if len(numbers) else numbers
+    """The arm table as read: seeds as "k of n", each spread as "mean ± std" (one seed: its value alone)."""
+    if numbers.empty:
+        return numbers
+    return analysis.render_spreads(analysis.render_counts(numbers, ("seeds",)), {name: digits for name, (_, digits) in ARM_SPREADS.items()})
 
 
 PAIRED_SE = 2.0
