@@ -368,3 +368,15 @@ def test_the_tables_the_readme_reads_hold_numbers_not_text():
         assert set(summary[f"verdict, {reading}"]) <= set(VERDICTS) | {"—"}
     probe = read("decision_probe")
     assert all(pd.api.types.is_float_dtype(probe[c]) for c in ("saturated at the end", "critic prefers acting"))
+
+
+def test_counts_render_as_whole_numbers_beside_a_row_still_running():
+    """An arm still running has no count, which makes the column float; the others still read "5 of 5", not "5.0 of 5.0"."""
+    numbers = pd.DataFrame([analysis.count_cells("seeds above π^b", 5, 5), {}])
+    shown = analysis.render_counts(numbers, ("seeds above π^b",))
+    assert shown["seeds above π^b"].iloc[0] == "5 of 5" and pd.isna(shown["seeds above π^b"].iloc[1])
+    assert list(shown.columns) == ["seeds above π^b"]
+    table = pd.DataFrame([{"arm": "a", **analysis.spread_cells("return", pd.Series([1.0, 3.0])), "π^b": 0.5, **analysis.count_cells("k", 1, 2)}])
+    shown = analysis.render_numbers(table, {"return": 1}, ("k",), {"π^b": 2})
+    assert shown.iloc[0].to_dict() == {"arm": "a", "return": "2.0 ± 1.0", "π^b": "0.50", "k": "1 of 2"}
+    assert analysis.render_numbers(table.iloc[:0], {"return": 1}).empty

@@ -309,13 +309,33 @@ def count_cells(column: str, k: int, n: int) -> dict[str, int]:
     return {column: int(k), column + OF: int(n)}
 
 
+def count_text(k: int, n: int) -> str:
+    """One "k of n" cell."""
+    return f"{int(k)} of {int(n)}"
+
+
 def render_counts(numbers: pd.DataFrame, columns: Iterable[str]) -> pd.DataFrame:
-    """The table as read: each count ``X`` of ``columns`` with its ``X of`` as one "k of n" cell, the ``of`` columns dropped."""
+    """The table as read: each count ``X`` of ``columns`` with its ``X of`` as one "k of n" cell, the ``of`` columns dropped.
+    A row without the count (an arm still running) keeps an empty cell; the others read as whole numbers, though the
+    empty cell has made the column a float one."""
     shown = numbers.copy()
     columns = list(columns)
     for column in columns:
-        shown[column] = [f"{k} of {n}" for k, n in zip(numbers[column], numbers[column + OF])]
+        shown[column] = [count_text(k, n) if pd.notna(k) else float("nan") for k, n in zip(numbers[column], numbers[column + OF])]
     return shown.drop(columns=[c + OF for c in columns])
+
+
+def render_numbers(
+    numbers: pd.DataFrame, spreads: dict[str, int], counts: Iterable[str] = (), fixed: Optional[dict[str, int]] = None
+) -> pd.DataFrame:
+    """A numeric table as read: each count of ``counts`` as "k of n", each column of ``fixed`` at its digits, each spread
+    of ``spreads`` as "mean ± std" at its digits (one seed: its value alone); an empty table as it is."""
+    if numbers.empty:
+        return numbers
+    shown = render_counts(numbers, counts)
+    for column, digits in (fixed or {}).items():
+        shown[column] = shown[column].map(f"{{:.{digits}f}}".format)
+    return render_spreads(shown, spreads)
 
 
 def write_table(

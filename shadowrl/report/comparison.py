@@ -228,7 +228,7 @@ def render_table(numbers: pd.DataFrame) -> pd.DataFrame:
     complete = (numbers.seeds == numbers["seeds planned"]).to_numpy()
     if not complete.any():  # no arm has its metrics yet
         return numbers.assign(seeds=[f"{k} of {n} done" for k, n in zip(numbers.seeds, numbers["seeds planned"])]).drop(columns="seeds planned")
-    shown = analysis.render_spreads(analysis.render_counts(numbers, ("seeds above π^b",)), {n: d for n, (_, d) in SPREADS.items()})
+    shown = analysis.render_numbers(numbers, {n: d for n, (_, d) in SPREADS.items()}, ("seeds above π^b",))
     shown.loc[~complete, [*SPREADS, "seeds above π^b"]] = float("nan")
     shown["seeds"] = [str(k) if c else f"{k} of {n} done" for k, n, c in zip(numbers.seeds, numbers["seeds planned"], complete)]
     return shown.drop(columns="seeds planned")

@@ -97,11 +97,7 @@ def _row(seeds_label: str, chosen: str, test_set: str, df: pd.DataFrame) -> dict
 
 def render_heldout(numbers: pd.DataFrame) -> pd.DataFrame:
     """:func:`heldout_table` as read: spreads as "mean ± std", seeds above π^b as "k of n"."""
-    if numbers.empty:
-        return numbers
-    shown = analysis.render_counts(numbers, ("seeds above π^b",))
-    shown["π^b goal rate"] = shown["π^b goal rate"].map("{:.2f}".format)
-    return analysis.render_spreads(shown, {"π^c goal rate": 2, "agent share": 2})
+    return analysis.render_numbers(numbers, {"π^c goal rate": 2, "agent share": 2}, ("seeds above π^b",), {"π^b goal rate": 2})
 
 
 def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:

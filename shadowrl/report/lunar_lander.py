@@ -164,9 +164,7 @@ def arm_numbers(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
 
 def render_arms(numbers: pd.DataFrame) -> pd.DataFrame:
     """The arm table as read: seeds as "k of n", each spread as "mean ± std" (one seed: its value alone)."""
-    if numbers.empty:
-        return numbers
-    return analysis.render_spreads(analysis.render_counts(numbers, ("seeds",)), {name: digits for name, (_, digits) in ARM_SPREADS.items()})
+    return analysis.render_numbers(numbers, {name: digits for name, (_, digits) in ARM_SPREADS.items()}, ("seeds",))
 
 
 PAIRED_SE = 2.0
@@ -351,7 +349,7 @@ def fix_stopped(data_dir: str) -> pd.DataFrame:
     rows = stopped_crashes(FIX_PROFILE, data_dir)
     for row in rows:
         parent = registry.LUNAR_FIX_CANDIDATES[row["experiment"]][0]
-        default = pd.read_csv(os.path.join(data_dir, CHOICE_PROFILE, parent, f"seed_{row['seed']}", "train.csv"))
+        default = run_file(os.path.join(data_dir, CHOICE_PROFILE, parent, f"seed_{row['seed']}"), "train.csv")
         row["baseline_crashes_default_run"] = int((default.baseline_collisions > 0).sum())
         row["failed"] = row["train_crashes"] > row["baseline_train_crashes"] + row["baseline_crashes_default_run"]
     return pd.DataFrame(rows, columns=STOPPED_COLUMNS)

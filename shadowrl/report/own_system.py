@@ -80,9 +80,8 @@ def table(runs: pd.DataFrame) -> pd.DataFrame:
 
 def render_table(numbers: pd.DataFrame) -> pd.DataFrame:
     """:func:`table` as read: counts as "k of n", spreads as "mean ± std" (one seed: its value alone)."""
-    shown = analysis.render_counts(numbers, ("seeds", "seeds at or above π^b", "frozen seeds"))
-    shown["π^b return"] = shown["π^b return"].map("{:.0f}".format)
-    return analysis.render_spreads(shown, {"deployed return": 0, "agent share": 2})
+    counts = ("seeds", "seeds at or above π^b", "frozen seeds")
+    return analysis.render_numbers(numbers, {"deployed return": 0, "agent share": 2}, counts, {"π^b return": 0})
 
 
 @dataclass(frozen=True)

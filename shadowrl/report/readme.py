@@ -84,7 +84,7 @@ def findings_block(tables_dir: str) -> str:
     base_rate = f"{base['goal rate']:.2f}"
     peers = _read(tables_dir, "peers").set_index(["setting", "arm"])
     q_row = peers.loc[("sparse ε=0.02", "shadow mode, Q switch (default rule)")]
-    q_seeds = f"{int(q_row['seeds above π^b'])} of {int(q_row['seeds above π^b' + analysis.OF])}"
+    q_seeds = analysis.count_text(q_row["seeds above π^b"], q_row["seeds above π^b" + analysis.OF])
     confirm = _read(tables_dir, "confirmation_ad_confirm")
     variant = _read(tables_dir, "library_defaults").set_index("switch").loc["agent", "variant"]
     ad = confirm[(confirm.variant == variant) & (confirm.experiment == "agent_decision_sparse_eps002_lam2")]
@@ -92,7 +92,7 @@ def findings_block(tables_dir: str) -> str:
     ad_text = (
         (
             f"agent decision's default form (`{variant}`) {analysis.spread_text(a['π^c goal rate'], a['π^c goal rate' + analysis.STD])} "
-            f"against π^b's {a['π^b goal rate']:.2f} on held-out seeds ({a['seeds above π^b']} of {a['seeds above π^b' + analysis.OF]} "
+            f"against π^b's {a['π^b goal rate']:.2f} on held-out seeds ({analysis.count_text(a['seeds above π^b'], a['seeds above π^b' + analysis.OF])} "
             "seeds above π^b)"
         )
         if len(ad)

@@ -156,11 +156,7 @@ def confirmation(
 
 def render_confirmation(numbers: pd.DataFrame) -> pd.DataFrame:
     """:func:`confirmation`'s per-experiment table as read: counts as "k of n", spreads as "mean ± std"."""
-    if numbers.empty:
-        return numbers
-    shown = analysis.render_counts(numbers, ("seeds above π^b", "frozen seeds"))
-    shown["π^b goal rate"] = shown["π^b goal rate"].map("{:.2f}".format)
-    return analysis.render_spreads(shown, {"π^c goal rate": 2, "agent share": 2})
+    return analysis.render_numbers(numbers, {"π^c goal rate": 2, "agent share": 2}, ("seeds above π^b", "frozen seeds"), {"π^b goal rate": 2})
 
 
 def seed_counts(study_df: pd.DataFrame) -> pd.DataFrame:
