@@ -1,5 +1,7 @@
 """The numbers behind figures and the reproduction table, on synthetic results with known answers."""
 
+import os
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -380,3 +382,14 @@ def test_counts_render_as_whole_numbers_beside_a_row_still_running():
     shown = analysis.render_numbers(table, {"return": 1}, ("k",), {"π^b": 2})
     assert shown.iloc[0].to_dict() == {"arm": "a", "return": "2.0 ± 1.0", "π^b": "0.50", "k": "1 of 2"}
     assert analysis.render_numbers(table.iloc[:0], {"return": 1}).empty
+
+
+def test_pi_b_renders_in_brackets_beside_its_number_and_the_csv_keeps_both():
+    """The lander's tables read "ours (π^b's)"; the numbers stay two columns until rendered, in the first one's place."""
+    numbers = pd.DataFrame({"arm": ["a"], "return": [283.4], "π^b return": [97.6], "crashes": [3], "π^b crashes": [0], "seed": [5]})
+    shown = analysis.render_beside(numbers, {"return (π^b)": ("return", "π^b return", ".0f"), "crashes (π^b)": ("crashes", "π^b crashes", "")})
+    assert shown.iloc[0].to_dict() == {"arm": "a", "return (π^b)": "283 (98)", "crashes (π^b)": "3 (0)", "seed": 5}
+    tables = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "figures", "tables")
+    for name, columns in (("lunar_fix", ("return", "π^b crash", "training crashes")), ("lunar_phases", ("crashed", "π^b return"))):
+        shipped = pd.read_csv(os.path.join(tables, f"{name}.csv"))
+        assert all(pd.api.types.is_numeric_dtype(shipped[c]) for c in columns), name

@@ -325,6 +325,16 @@ def render_counts(numbers: pd.DataFrame, columns: Iterable[str]) -> pd.DataFrame
     return shown.drop(columns=[c + OF for c in columns])
 
 
+def render_beside(numbers: pd.DataFrame, pairs: dict[str, tuple[str, str, str]]) -> pd.DataFrame:
+    """The table as read: each ``shown: (ours, theirs, spec)`` of ``pairs`` as one "ours (theirs)" cell, both formatted by
+    ``spec``, in the place of ``ours``; the two number columns dropped (the lander's tables put π^b's number in brackets)."""
+    shown = numbers.copy()
+    for name, (ours, theirs, spec) in pairs.items():
+        shown.insert(shown.columns.get_loc(ours), name, [f"{a:{spec}} ({b:{spec}})" for a, b in zip(numbers[ours], numbers[theirs])])
+        shown = shown.drop(columns=[ours, theirs])
+    return shown
+
+
 def render_numbers(
     numbers: pd.DataFrame, spreads: dict[str, int], counts: Iterable[str] = (), fixed: Optional[dict[str, int]] = None
 ) -> pd.DataFrame:

@@ -306,28 +306,49 @@ def choice_rule(choice: pd.DataFrame) -> str:
     return f"The choice rule holds in all {total} choice runs, so the shown runs use the settings as written (docs/decisions.md)."
 
 
+REGRET_SHARE = "regret per training episode, share of π^b's return"
+
+
 def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
-    """Per fix-candidate run (profile ``lunar_fix``): claim 4's four conditions as measured, and whether it holds."""
+    """Per fix-candidate run (profile ``lunar_fix``): claim 4's four conditions as measured, and whether it holds (numbers
+    as numbers; :func:`render_fix` shows them)."""
     if fix.empty:
         return fix
     order = {name: i for i, name in enumerate(registry.LUNAR_FIX_CANDIDATES)}
     runs = fix.assign(order=fix.experiment.map(order)).sort_values(["order", "seed"]).reset_index(drop=True)
     conds, _ = calm_conditions(runs)
-    held = np.logical_and.reduce(conds)
     return pd.DataFrame(
         {
             "candidate": runs.experiment.map(label),
             "seed": runs.seed,
-            "return (π^b)": [f"{a:.0f} ({b:.0f})" for a, b in zip(runs["return"], runs.baseline_return)],
-            "crash (π^b)": [f"{a:.2f} ({b:.2f})" for a, b in zip(runs.crash, runs.baseline_crash)],
-            "regret per training episode, share of π^b's return": (runs.regret_per_episode / runs.baseline_counterfactual_return.abs()).map(
-                "{:.1%}".format
-            ),
-            "training crashes (π^b)": [f"{a} ({b})" for a, b in zip(runs.train_crashes, runs.baseline_train_crashes)],
-            "agent share, deployed": runs.agent_share.map("{:.2f}".format),
-            "claim 4": np.where(held, "holds", "fails"),
+            "return": runs["return"],
+            "π^b return": runs.baseline_return,
+            "crash": runs.crash,
+            "π^b crash": runs.baseline_crash,
+            REGRET_SHARE: runs.regret_per_episode / runs.baseline_counterfactual_return.abs(),
+            "training crashes": runs.train_crashes,
+            "π^b training crashes": runs.baseline_train_crashes,
+            "agent share, deployed": runs.agent_share,
+            "claim 4": np.where(np.logical_and.reduce(conds), "holds", "fails"),
         }
     )
+
+
+FIX_BESIDE = {
+    "return (π^b)": ("return", "π^b return", ".0f"),
+    "crash (π^b)": ("crash", "π^b crash", ".2f"),
+    "training crashes (π^b)": ("training crashes", "π^b training crashes", ""),
+}
+
+
+def render_fix(numbers: pd.DataFrame) -> pd.DataFrame:
+    """:func:`fix_table` as read: π^b's number in brackets beside the candidate's, the regret as a percentage."""
+    if numbers.empty:
+        return numbers
+    shown = analysis.render_beside(numbers, FIX_BESIDE)
+    shown[REGRET_SHARE] = numbers[REGRET_SHARE].map("{:.1%}".format)
+    shown["agent share, deployed"] = numbers["agent share, deployed"].map("{:.2f}".format)
+    return shown
 
 
 STOPPED_COLUMNS = [
@@ -487,7 +508,8 @@ steps after it, the rest up to the last 3·10⁴ steps, and those."""
 def phase_table(profile: str, data_dir: str) -> pd.DataFrame:
     """Per experiment of ``profile`` and phase of its runs (:data:`PHASES`, each run cut at its own config's steps): the
     training episodes (pooled over the done seeds), the share of steps the agent ran, the share of episodes that crashed
-    beside π^b's from the same starts, and the mean return beside π^b's counterfactual. Where the harm starts.
+    and π^b's from the same starts, and the mean return and π^b's counterfactual (numbers as numbers; :func:`render_phases`
+    shows them). Where the harm starts.
     An episode counts in the phase in which it ends."""
     prof = profiles.load(profile)
     tr = done_frames(profile, data_dir, "train.csv")
@@ -509,11 +531,21 @@ def phase_table(profile: str, data_dir: str) -> pd.DataFrame:
                     "seeds": g.seed.nunique(),
                     "episodes": len(g),
                     "agent share of steps": round(float(g.agent_steps.sum() / g.length.sum()), 3),
-                    "crashed (π^b, same starts)": f"{(g.collisions > 0).mean():.2f} ({(g.baseline_collisions > 0).mean():.2f})",
-                    "return (π^b)": f"{g['return'].mean():.0f} ({g.baseline_return.mean():.0f})",
+                    "crashed": (g.collisions > 0).mean(),
+                    "π^b crashed": (g.baseline_collisions > 0).mean(),
+                    "return": g["return"].mean(),
+                    "π^b return": g.baseline_return.mean(),
                 }
             )
     return pd.DataFrame(rows)
+
+
+PHASE_BESIDE = {"crashed (π^b, same starts)": ("crashed", "π^b crashed", ".2f"), "return (π^b)": ("return", "π^b return", ".0f")}
+
+
+def render_phases(numbers: pd.DataFrame) -> pd.DataFrame:
+    """:func:`phase_table` as read: π^b's number in brackets beside the run's."""
+    return numbers if numbers.empty else analysis.render_beside(numbers, PHASE_BESIDE)
 
 
 def _claim_label(shadow: str) -> str:
@@ -723,14 +755,16 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
                 caption=f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts.",
                 render=paired_table,
             )
-    out["phases"] = pd.concat([phase_table(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE)], ignore_index=True)
-    if len(out["phases"]):  # type: ignore[arg-type]
-        analysis.write_table(out["phases"], "lunar_phases", tables, caption="Lunar lander, calm choice and fix runs: training by phase of the run.")  # type: ignore[arg-type]
-    out["lunar_fix"] = fix_table(fix)
+    phases = pd.concat([phase_table(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE)], ignore_index=True)
+    out["phases"] = render_phases(phases)
+    if len(phases):
+        caption = "Lunar lander, calm choice and fix runs: training by phase of the run."
+        analysis.write_table(phases, "lunar_phases", tables, caption=caption, render=render_phases)
+    candidates = fix_table(fix)
+    out["lunar_fix"] = render_fix(candidates)
     if len(fix):
-        analysis.write_table(
-            out["lunar_fix"], "lunar_fix", tables, caption="Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run."
-        )
+        caption = "Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run."
+        analysis.write_table(candidates, "lunar_fix", tables, caption=caption, render=render_fix)
     lander_records = records(data_dir)
     out["counterfactual"] = counterfactual_status(lander_records)
     out["hours_per_run"] = hours_per_run(lander_records)
