@@ -393,3 +393,18 @@ def test_pi_b_renders_in_brackets_beside_its_number_and_the_csv_keeps_both():
     for name, columns in (("lunar_fix", ("return", "π^b crash", "training crashes")), ("lunar_phases", ("crashed", "π^b return"))):
         shipped = pd.read_csv(os.path.join(tables, f"{name}.csv"))
         assert all(pd.api.types.is_numeric_dtype(shipped[c]) for c in columns), name
+
+
+def test_the_share_definitions_and_the_calibration_hold_numbers_and_render_as_before():
+    from shadowrl.report.reproduction import BELOW_TENTH, render_share_definitions
+
+    definition = "test (pi^c, final)"
+    numbers = pd.DataFrame(
+        [{"experiment": "e", **analysis.spread_cells(definition, pd.Series([0.0, 0.2])), **analysis.count_cells(definition + BELOW_TENTH, 1, 2)}]
+    )
+    assert render_share_definitions(numbers).iloc[0].to_dict() == {"experiment": "e", definition: "0.10 ± 0.10 (1 of 2 < 0.1)"}
+    tables = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "figures", "tables")
+    shares = pd.read_csv(os.path.join(tables, "agent_share_definitions.csv"))
+    assert pd.api.types.is_float_dtype(shares[definition]) and pd.api.types.is_integer_dtype(shares[definition + BELOW_TENTH])
+    calibration = pd.read_csv(os.path.join(tables, "calibration.csv"))
+    assert all(pd.api.types.is_numeric_dtype(calibration[c]) for c in ("step", "paper mean", "band low", "seeds in", "seeds"))

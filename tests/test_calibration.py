@@ -68,8 +68,12 @@ def test_two_seeds_can_decide_the_verdict_before_the_third_lands():
 
 
 def test_summary_lists_every_seed_and_the_band():
-    row = calibration.summary(_table({JUDGED[0]: (0.3, 0.0, 0.9)})).iloc[0]
+    numbers = calibration.summary(_table({JUDGED[0]: (0.3, 0.0, 0.9)}))
+    first = numbers.iloc[0]
+    assert first["band low"] == pytest.approx(0.1) and (first["seeds in"], first["seeds below"], first["seeds above"], first.seeds) == (1, 1, 1, 3)
+    row = calibration.render_summary(numbers).iloc[0]
     assert (row["band"], row["ours per seed"], row["seeds in / below / above"]) == ("0.10-0.50", "0.30, 0.00, 0.90", "1 / 1 / 1 of 3")
+    assert (row.step, row.judged) == (f"{JUDGED[0]:,}", "yes")
 
 
 def _both(agent_values, q_values):

@@ -120,7 +120,8 @@ def verdict(table: pd.DataFrame, experiment: str, seeds_expected: int = 3) -> st
 
 
 def summary(table: pd.DataFrame) -> pd.DataFrame:
-    """Per experiment and grid step: the paper's mean ± std, its band, our seeds' values, and how many lie in it."""
+    """Per experiment and grid step: the paper's mean and std, its band, our seeds' values, and how many lie in, below
+    and above it (numbers as numbers; :func:`render_summary` shows them)."""
     if table.empty:
         return table
     rows = []
@@ -129,16 +130,34 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
         rows.append(
             {
                 "experiment": experiment,
-                "step": f"{step:,}",
-                "judged": "yes" if r.judged else "no",
-                "paper": f"{r['paper mean']:.2f} ± {r['paper std']:.2f}",
-                "band": f"{r['band low']:.2f}-{r['band high']:.2f}",
+                "step": int(step),
+                "judged": bool(r.judged),
+                **{column: r[column] for column in ("paper mean", "paper std", "band low", "band high")},
                 "ours per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed")["goal rate"]),
-                "seeds in / below / above": f"{int((g.position == 'in').sum())} / {int((g.position == 'below').sum())} / "
-                f"{int((g.position == 'above').sum())} of {len(g)}",
+                **{f"seeds {p}": int((g.position == p).sum()) for p in POSITIONS},
+                "seeds": len(g),
             }
         )
     return pd.DataFrame(rows)
+
+
+def render_summary(numbers: pd.DataFrame) -> pd.DataFrame:
+    """:func:`summary` as read: the paper's "mean ± std", its band "low-high", the seeds "in / below / above of n"."""
+    if numbers.empty:
+        return numbers
+    n = numbers
+    counts = [" / ".join(str(int(r[f"seeds {p}"])) for p in POSITIONS) + f" of {int(r.seeds)}" for _, r in n.iterrows()]
+    return pd.DataFrame(
+        {
+            "experiment": n.experiment,
+            "step": n.step.map("{:,}".format),
+            "judged": n.judged.map({True: "yes", False: "no"}),
+            "paper": [analysis.format_mean_std(m, s) for m, s in zip(n["paper mean"], n["paper std"])],
+            "band": [f"{lo:.2f}-{hi:.2f}" for lo, hi in zip(n["band low"], n["band high"])],
+            "ours per seed": n["ours per seed"],
+            "seeds in / below / above": counts,
+        }
+    )
 
 
 CURVES = {"agent": "Fig. 2 π^a, dense ε = 0.2", "combined": "Fig. 4 π^c, plain Q rule"}
@@ -214,6 +233,7 @@ __all__ = [
     "per_seed_curves",
     "possible_verdicts",
     "reading",
+    "render_summary",
     "summary",
     "verdict",
     "verdict_lines",

@@ -407,9 +407,8 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
     if table.empty:
         return CALIBRATION_TEMPLATE.format(status=status, verdicts="No run has landed yet.", reading="", table="")
     summary = calibration.summary(table)
-    analysis.write_table(
-        summary, "calibration", tables_dir(figures_dir), caption="Our seeds against the paper's mean ± 2 std on its grid (issue 25)."
-    )
+    caption = "Our seeds against the paper's mean ± 2 std on its grid (issue 25)."
+    analysis.write_table(summary, "calibration", tables_dir(figures_dir), caption=caption, render=calibration.render_summary)
     analysis.write_table(
         calibration.verdict_table(table),
         "calibration_verdicts",
@@ -428,6 +427,6 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
         status=status,
         verdicts="\n".join(f"- {line}" for line in calibration.verdict_lines(table)),
         reading=calibration.reading(table),
-        table="\n" + summary.to_markdown(index=False) + "\n\nFigure `figures/calibration.png`: every seed's "
+        table="\n" + calibration.render_summary(summary).to_markdown(index=False) + "\n\nFigure `figures/calibration.png`: every seed's "
         "curve beside the paper's mean, its ± 1 std and the ± 2 std band.\n",
     )

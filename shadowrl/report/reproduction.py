@@ -474,8 +474,9 @@ def agent_share_definitions(eval_df: pd.DataFrame, train_df: pd.DataFrame, last_
     - ``test``: steps of pi^c on the test set at the final evaluation (deployment);
     - ``training, with prefix``: all training steps, baseline-prefix steps included;
     - ``training, without prefix``: learner steps only (where the switch decides);
-    each over the whole run and over its last ``last_fraction``. Each cell: mean ± std, and
-    k of n seeds below 0.1 (the claim holds under that definition in k seeds).
+    each over the whole run and over its last ``last_fraction``. Per definition ``D``: its mean and std over seeds, and
+    the seeds below 0.1 (the claim holds under that definition in k of n seeds), as numbers (columns ``D``, ``D std``,
+    ``D below 0.1``, ``D below 0.1 of``); :func:`render_share_definitions` shows each as one cell.
     """
     final = analysis.final_evals(eval_df)
     rows = []
@@ -484,7 +485,7 @@ def agent_share_definitions(eval_df: pd.DataFrame, train_df: pd.DataFrame, last_
         tr = train_df[train_df.experiment == exp]
         if f.empty or tr.empty:
             continue
-        row: dict[str, str] = {"experiment": exp}
+        row: dict[str, object] = {"experiment": exp}
         vals: dict[str, list[float]] = {"test (pi^c, final)": list(f.agent_share)}
         for window, label in ((0.0, "whole run"), (1 - last_fraction, f"last {last_fraction:.0%}")):
             with_p, without_p = [], []
@@ -495,10 +496,29 @@ def agent_share_definitions(eval_df: pd.DataFrame, train_df: pd.DataFrame, last_
             vals[f"training with prefix, {label}"] = with_p
             vals[f"training without prefix, {label}"] = without_p
         for name, v in vals.items():
-            arr = np.asarray(v, dtype=float)
-            row[name] = f"{analysis.format_mean_std(arr.mean(), arr.std())} ({int((arr < 1 - BASELINE_STEPS).sum())} of {len(arr)} < 0.1)"
+            arr = pd.Series(v, dtype=float)
+            row.update(analysis.spread_cells(name, arr))
+            row.update(analysis.count_cells(name + BELOW_TENTH, (arr < 1 - BASELINE_STEPS).sum(), len(arr)))
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+BELOW_TENTH = " below 0.1"
+"""The suffix of :func:`agent_share_definitions`' count columns: seeds whose share is below 0.1 under that definition."""
+
+
+def render_share_definitions(numbers: pd.DataFrame) -> pd.DataFrame:
+    """:func:`agent_share_definitions` as read: each definition as one "mean ± std (k of n < 0.1)" cell."""
+    if numbers.empty:
+        return numbers
+    shown = numbers[["experiment"]].copy()
+    for name in [c for c in numbers.columns[1:] if not c.endswith((analysis.STD, BELOW_TENTH, BELOW_TENTH + analysis.OF))]:
+        count = name + BELOW_TENTH
+        shown[name] = [
+            f"{analysis.spread_text(m, s)} ({analysis.count_text(k, n)} < 0.1)"
+            for m, s, k, n in zip(numbers[name], numbers[name + analysis.STD], numbers[count], numbers[count + analysis.OF])
+        ]
+    return shown
 
 
 PAPER_RULE = " (the paper's plain rule)"

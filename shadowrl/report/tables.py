@@ -18,6 +18,7 @@ from shadowrl.report.reproduction import (
     TREND_WINDOW,
     agent_share_definitions,
     per_seed_table,
+    render_share_definitions,
     trend_table,
 )
 
@@ -60,14 +61,10 @@ def agent_share_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataF
     from shadowrl.report.reproduction import SHARE_CLAIMS
 
     exps = list(SHARE_CLAIMS)
-    table = agent_share_definitions(analysis.load_eval(profile, exps, data_dir), analysis.load_train(profile, exps, data_dir))
-    analysis.write_table(
-        table,
-        "agent_share_definitions",
-        tables_dir(figures_dir),
-        caption=f"Agent share by definition; {analysis.run_facts(profile, exps, data_dir)}.",
-    )
-    return table
+    numbers = agent_share_definitions(analysis.load_eval(profile, exps, data_dir), analysis.load_train(profile, exps, data_dir))
+    caption = f"Agent share by definition; {analysis.run_facts(profile, exps, data_dir)}."
+    analysis.write_table(numbers, "agent_share_definitions", tables_dir(figures_dir), caption=caption, render=render_share_definitions)
+    return render_share_definitions(numbers)
 
 
 def _default_placement(config) -> bool:
