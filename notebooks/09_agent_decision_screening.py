@@ -58,7 +58,7 @@ print(note)
 # in the staged screen. "qualifies" needs a complete variant, $k \ge 3$ of 6 and more than the control.
 
 # %%
-table
+screening.render_summary(table)
 
 # %% [markdown]
 # The eight readings, each with the variants that carry it (a variant may carry several) and whether

@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
             print(command)
         return 0
     print(note)
-    print(table[screening.SUMMARY_COLUMNS].to_markdown(index=False))
+    print(screening.render_summary(table)[screening.SUMMARY_COLUMNS].to_markdown(index=False))
     path = os.path.join(profiles.PROFILE_DIR, f"{variant_confirmation.CONFIRM_PROFILE}.yaml")
     existing = list(profiles.load(path).variants) if os.path.exists(path) else []
     if args.write_leader:

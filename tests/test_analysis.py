@@ -395,7 +395,7 @@ def test_pi_b_renders_in_brackets_beside_its_number_and_the_csv_keeps_both():
         assert all(pd.api.types.is_numeric_dtype(shipped[c]) for c in columns), name
 
 
-def test_the_share_definitions_and_the_calibration_hold_numbers_and_render_as_before():
+def test_the_share_definitions_the_calibration_and_the_screen_hold_numbers():
     from shadowrl.report.reproduction import BELOW_TENTH, render_share_definitions
 
     definition = "test (pi^c, final)"
@@ -408,3 +408,6 @@ def test_the_share_definitions_and_the_calibration_hold_numbers_and_render_as_be
     assert pd.api.types.is_float_dtype(shares[definition]) and pd.api.types.is_integer_dtype(shares[definition + BELOW_TENTH])
     calibration = pd.read_csv(os.path.join(tables, "calibration.csv"))
     assert all(pd.api.types.is_numeric_dtype(calibration[c]) for c in ("step", "paper mean", "band low", "seeds in", "seeds"))
+    screen = pd.read_csv(os.path.join(tables, "screening_ad_screen.csv"))
+    counts = ("k (ranked runs above π^b)", "frozen runs of", "frozen at π^b", "agent share (all runs)", "agent share (all runs) std")
+    assert all(pd.api.types.is_numeric_dtype(screen[c]) for c in counts)

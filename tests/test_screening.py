@@ -50,8 +50,11 @@ def test_summary_qualification_needs_complete_k3_and_beating_the_control():
         + _full("two", {(DENSE, 0), (LAM2, 0)})
         + _variant("partial", {(DENSE, 0): 0.9, (DENSE, 1): 0.9, (DENSE, 2): 0.9})
     )
-    table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["winner", "two", "partial", "unstarted"]).set_index("variant")
+    numbers = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["winner", "two", "partial", "unstarted"])
+    assert (numbers.set_index("variant").loc["winner", ["k (ranked runs above π^b)", "k (ranked runs above π^b) of"]] == [3, 6]).all()
+    table = screening.render_summary(numbers).set_index("variant")  # the table as read: counts "k of n", "–" where not started
     assert bool(table.loc["winner", "qualifies"]) and table.loc["winner", "k (ranked runs above π^b)"] == "3 of 6"
+    assert table.loc["unstarted", ["k (ranked runs above π^b)", "frozen runs", "agent share (all runs)"]].tolist() == ["–"] * 3
     assert not table.loc["two", "qualifies"]  # k = 2 < 3
     assert not table.loc["partial", "qualifies"]  # 3 of 3 ranked runs above, but not complete
     assert not table.loc[CONTROL, "qualifies"]
@@ -158,24 +161,24 @@ def test_confirmation_says_when_no_variant_is_chosen(tmp_path):
     assert table.empty and "has not finished choosing" in note
 
 
-def _table(stages_k_q: list[tuple[str, str, str, bool]]) -> pd.DataFrame:
+def _table(stages_k_q: list[tuple[str, str, int, bool]]) -> pd.DataFrame:
     return pd.DataFrame([{"variant": v, "stage": st, "k (ranked runs above π^b)": k, "qualifies": q} for v, st, k, q in stages_k_q])
 
 
 def test_choose_applies_the_declared_rule():
-    ctrl = (CONTROL, "control", "0 of 6", False)
+    ctrl = (CONTROL, "control", 0, False)
     with pytest.raises(ValueError, match="not finished.*still open: b"):
-        screening.choose(_table([("a", "complete", "3 of 6", True), ctrl, ("b", "passed the probe (1 of 2); stage 2: 2 of 9 runs", "1 of 2", False)]))
+        screening.choose(_table([("a", "complete", 3, True), ctrl, ("b", "passed the probe (1 of 2); stage 2: 2 of 9 runs", 1, False)]))
     finished = [
-        ("a", "complete", "4 of 6", True),
-        ("b", "complete", "3 of 6", True),
+        ("a", "complete", 4, True),
+        ("b", "complete", 3, True),
         ctrl,
-        ("c", "dropped at the probe (0 of 2 above π^b)", "0 of 2", False),
+        ("c", "dropped at the probe (0 of 2 above π^b)", 0, False),
     ]
     assert screening.choose(_table(finished)) == ["a"]  # the second has a lower k
-    tie = [("a", "complete", "4 of 6", True), ("b", "complete", "4 of 6", True), ctrl]
+    tie = [("a", "complete", 4, True), ("b", "complete", 4, True), ctrl]
     assert screening.choose(_table(tie)) == ["a", "b"]
-    assert screening.choose(_table([("a", "complete", "2 of 6", False), ctrl])) == []
+    assert screening.choose(_table([("a", "complete", 2, False), ctrl])) == []
 
 
 def test_confirm_profile_is_a_valid_profile_over_every_agent_decision_experiment(tmp_path):

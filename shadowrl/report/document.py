@@ -277,7 +277,7 @@ def _screen_table(table: pd.DataFrame) -> str:
 
     if not len(table):
         return ""
-    compact, reasons = screening.compact_stages(table[screening.SUMMARY_COLUMNS])
+    compact, reasons = screening.compact_stages(screening.render_summary(table)[screening.SUMMARY_COLUMNS])
     return compact.to_markdown(index=False) + ("\n\nWhy each stage:\n\n" + reasons if reasons else "")
 
 

@@ -121,8 +121,8 @@ def screening_findings(table: pd.DataFrame, note: str) -> Any:
     if len(complete):
         lead = complete.iloc[0]
         parts.append(
-            f"leading complete variant by the criterion: `{lead.variant}` with {lead['k (ranked runs above π^b)']} ranked runs "
-            f"above π^b and {lead['frozen runs']} frozen runs over {int(lead.runs)} runs."
+            f"leading complete variant by the criterion: `{lead.variant}` with {screening.k_text(lead)} ranked runs above π^b "
+            f"and {analysis.count_text(lead[screening.FROZEN], lead[screening.FROZEN + analysis.OF])} frozen runs over {int(lead.runs)} runs."
         )
     parts.append(
         f"Qualified for confirmation: {', '.join(f'`{v}`' for v in qualified)}."

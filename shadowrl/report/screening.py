@@ -102,7 +102,7 @@ SUMMARY_COLUMNS = [
     "mean Δ goal rate (ranked)",
     "qualifies",
 ]
-"""The summary's columns that REPRODUCTION.md and scripts/choose_ad_variants.py show (the notebook shows all)."""
+"""The columns of :func:`render_summary` that REPRODUCTION.md and scripts/choose_ad_variants.py show (the notebook shows all)."""
 
 
 def compact_stages(table: pd.DataFrame) -> tuple[pd.DataFrame, str]:
@@ -131,8 +131,13 @@ def stage(runs: pd.DataFrame, expected_runs: int) -> str:
     return f"passed the probe ({passed} of {len(RANKED)}); stage 2: {len(runs)} of {expected_runs} runs"
 
 
+K, FROZEN, SHARE = "k (ranked runs above π^b)", "frozen runs", "agent share (all runs)"
+"""The summary's counts (``K``, ``FROZEN``, each with its ``of`` column) and spread (``SHARE``, with its ``std``)."""
+
+
 def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variants: Optional[list[str]] = None) -> pd.DataFrame:
-    """One row per variant: stage, runs done, k (ranked runs with delta > 0), frozen runs, mean delta, qualifies.
+    """One row per variant: stage, runs done, k (ranked runs with delta > 0), frozen runs, mean delta, qualifies, as
+    numbers (:func:`render_summary` shows them; a variant not started has none).
 
     Ranked by the pre-declared criterion: k, then fewer frozen runs, then mean delta over the ranked runs;
     only a complete variant can qualify. ``variants`` (the profile's) adds a "not started" row for each
@@ -149,14 +154,15 @@ def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variant
                 "variant": variant,
                 "stage": "control" if variant == CONTROL else stage(g, expected),
                 "runs": len(g),
-                "k (ranked runs above π^b)": f"{k} of {len(ranked)}",
+                **analysis.count_cells(K, k, len(ranked)),
                 "_k": k,
-                "frozen runs": f"{int(g.frozen.sum())} of {len(g)}",
+                **analysis.count_cells(FROZEN, g.frozen.sum(), len(g)),
                 "_frozen": int(g.frozen.sum()),
                 # the two failure modes apart: deferring for good (share 0) and taking over for good (share 1)
-                "frozen at π^b / agent": f"{int((g.frozen_at == 'π^b').sum())} / {int((g.frozen_at == 'agent').sum())}",
+                "frozen at π^b": int((g.frozen_at == "π^b").sum()),
+                "frozen at agent": int((g.frozen_at == "agent").sum()),
                 "mean Δ goal rate (ranked)": round(float(ranked.delta.mean()), 3) if len(ranked) else float("nan"),
-                "agent share (all runs)": analysis.format_spread(g.agent_share),
+                **analysis.spread_cells(SHARE, g.agent_share),
                 "per run Δ (dense | sparse λ=0 | sparse λ=2)": " | ".join(
                     ", ".join(f"{d:+.2f}" for d in g[g.experiment == e].sort_values("seed").delta)
                     for e in ("agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2")
@@ -171,13 +177,9 @@ def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variant
                     "variant": variant,
                     "stage": "not started",
                     "runs": 0,
-                    "k (ranked runs above π^b)": "–",
                     "_k": -1,
-                    "frozen runs": "–",
                     "_frozen": 0,
-                    "frozen at π^b / agent": "–",
                     "mean Δ goal rate (ranked)": float("nan"),
-                    "agent share (all runs)": "–",
                     "per run Δ (dense | sparse λ=0 | sparse λ=2)": "",
                 }
             )
@@ -192,6 +194,26 @@ def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variant
     df["_group"] = [0 if c and v != CONTROL else 1 if v == CONTROL else 2 for c, v in zip(complete, df.variant)]
     df = df.sort_values(["_group", "_k", "_frozen", "mean Δ goal rate (ranked)"], ascending=[True, False, True, False], kind="stable")
     return df.drop(columns=["_k", "_frozen", "_group"]).reset_index(drop=True)
+
+
+def k_text(row: "pd.Series") -> str:
+    """A summary row's k as read: "k of n", or "–" for a variant not started."""
+    return analysis.count_text(row[K], row[K + analysis.OF]) if pd.notna(row[K]) else "–"
+
+
+def render_summary(numbers: pd.DataFrame) -> pd.DataFrame:
+    """:func:`summary` as read: "k of n" counts, frozen runs at π^b / at the agent, the agent share "mean ± std"; "–"
+    where a variant has not started."""
+    if numbers.empty:
+        return numbers
+    shown = numbers.copy()
+    started = numbers[K].notna()
+    shown[K] = [k_text(r) for _, r in numbers.iterrows()]
+    shown[FROZEN] = [analysis.count_text(k, n) if s else "–" for k, n, s in zip(numbers[FROZEN], numbers[FROZEN + analysis.OF], started)]
+    frozen_at = [f"{int(a)} / {int(b)}" if s else "–" for a, b, s in zip(numbers["frozen at π^b"], numbers["frozen at agent"], started)]
+    shown.insert(shown.columns.get_loc("frozen at π^b"), "frozen at π^b / agent", frozen_at)
+    shown[SHARE] = [analysis.spread_text(m, sd) if s else "–" for m, sd, s in zip(numbers[SHARE], numbers[SHARE + analysis.STD], started)]
+    return shown.drop(columns=[K + analysis.OF, FROZEN + analysis.OF, "frozen at π^b", "frozen at agent", SHARE + analysis.STD])
 
 
 def _ranked_above(variant_runs: pd.DataFrame) -> int:
@@ -333,7 +355,9 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     verdicts, runs = claim_verdicts(df), run_table(df)
     tables = f"{figures_dir}/tables"
     write_table(runs, f"screening_{prof.name}_runs", tables, caption=f"Screening {prof.name}, run by run ({note}).")
-    write_table(table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.")
+    write_table(
+        table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.", render=render_summary
+    )
     write_table(verdicts, f"screening_{prof.name}_claims", tables, caption=f"Agent-decision claims per variant, judged per seed ({note}).")
     write_table(
         readings_table(prof, table),
@@ -347,7 +371,7 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
         list(prof.experiments),
         f"Screening {prof.name} ({budget:,} steps): π^c per run\n{note}",
         CONTROL,
-        stages={v: short_stage(st, k) for v, st, k in zip(table.variant, table.stage, table["k (ranked runs above π^b)"])},
+        stages={r.variant: short_stage(r.stage, k_text(r)) for _, r in table.iterrows()},
     )
     plots.save_figure(fig, f"screening_{prof.name}", figures_dir)
     return table, verdicts, runs, note
@@ -372,7 +396,7 @@ def readings_table(study: "str | profiles.Profile", table: pd.DataFrame) -> pd.D
     (measured), or out of reach (excluded, its bound the reason). ``study``: the study profile or its name."""
     prof = study if isinstance(study, profiles.Profile) else profiles.load(study)
     stages = dict(zip(table.variant, table.stage)) if len(table) else {}
-    ks = dict(zip(table.variant, table["k (ranked runs above π^b)"])) if len(table) else {}
+    ks = {r.variant: k_text(r) for _, r in table.iterrows()} if len(table) else {}
     rows = []
     for reading, carries in READINGS:
         variants = [v for v, fields in prof.variants.items() if carries(fields)]
@@ -524,7 +548,7 @@ def choose(table: pd.DataFrame) -> list[str]:
     qualified = table[table.qualifies]
     if qualified.empty:
         return []
-    k = qualified["k (ranked runs above π^b)"]
+    k = qualified[K]
     return list(qualified.variant.iloc[:2]) if len(qualified) > 1 and k.iloc[0] == k.iloc[1] else [qualified.variant.iloc[0]]
 
 
