@@ -206,14 +206,12 @@ def render_summary(numbers: pd.DataFrame) -> pd.DataFrame:
     where a variant has not started."""
     if numbers.empty:
         return numbers
-    shown = numbers.copy()
     started = numbers[K].notna()
-    shown[K] = [k_text(r) for _, r in numbers.iterrows()]
-    shown[FROZEN] = [analysis.count_text(k, n) if s else "–" for k, n, s in zip(numbers[FROZEN], numbers[FROZEN + analysis.OF], started)]
+    shown = analysis.render_numbers(numbers, {SHARE: 2}, (K, FROZEN))
     frozen_at = [f"{int(a)} / {int(b)}" if s else "–" for a, b, s in zip(numbers["frozen at π^b"], numbers["frozen at agent"], started)]
     shown.insert(shown.columns.get_loc("frozen at π^b"), "frozen at π^b / agent", frozen_at)
-    shown[SHARE] = [analysis.spread_text(m, sd) if s else "–" for m, sd, s in zip(numbers[SHARE], numbers[SHARE + analysis.STD], started)]
-    return shown.drop(columns=[K + analysis.OF, FROZEN + analysis.OF, "frozen at π^b", "frozen at agent", SHARE + analysis.STD])
+    shown[[K, FROZEN, SHARE]] = shown[[K, FROZEN, SHARE]].where(started, "–")
+    return shown.drop(columns=["frozen at π^b", "frozen at agent"])
 
 
 def _ranked_above(variant_runs: pd.DataFrame) -> int:
