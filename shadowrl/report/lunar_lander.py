@@ -345,9 +345,8 @@ def render_fix(numbers: pd.DataFrame) -> pd.DataFrame:
     """:func:`fix_table` as read: π^b's number in brackets beside the candidate's, the regret as a percentage."""
     if numbers.empty:
         return numbers
-    shown = analysis.render_beside(numbers, FIX_BESIDE)
+    shown = analysis.render_numbers(analysis.render_beside(numbers, FIX_BESIDE), {}, fixed={"agent share, deployed": 2})
     shown[REGRET_SHARE] = numbers[REGRET_SHARE].map("{:.1%}".format)
-    shown["agent share, deployed"] = numbers["agent share, deployed"].map("{:.2f}".format)
     return shown
 
 
