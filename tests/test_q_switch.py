@@ -20,8 +20,10 @@ from shadowrl.shadow.q_switch import combined_target_values
 
 
 def small(**overrides):
-    """Fresh tiny-model kwargs each time (SB3's SAC writes into policy_kwargs)."""
+    """Fresh tiny-model kwargs each time (SB3's SAC writes into policy_kwargs). These tests read the per-step switch
+    itself, so without the episode gate that keeps π^b flying until the learner has earned control (test_earned.py)."""
     return {
+        "gate": None,
         "policy_kwargs": {"net_arch": [16, 16]},
         "learning_starts": 20,
         "batch_size": 16,
@@ -30,6 +32,13 @@ def small(**overrides):
         "device": "cpu",
         **overrides,
     }
+
+
+def sb3_small(**overrides):
+    """:func:`small` for SB3's own classes, which have no gate."""
+    kwargs = small(**overrides)
+    kwargs.pop("gate")
+    return kwargs
 
 
 def vec_env(switch="q", t_train=TTrain("none")):
@@ -204,7 +213,7 @@ def test_the_q_switch_has_no_switch_keyword():
 
 def test_agent_switch_with_plain_sb3_and_combined_policy():
     env = vec_env(switch="agent")
-    model = DDPG("MlpPolicy", env, **small())
+    model = DDPG("MlpPolicy", env, **sb3_small())
     model.learn(total_timesteps=60)
     pi_c = CombinedPolicy(model, baseline=go_to_goal, switch="agent", eta=0.5)
     d = pi_c.decision(np.full(9, 2.0, dtype=np.float32))
@@ -241,7 +250,7 @@ def test_agent_switch_wrapper_works_with_plain_sb3(algo):
     if algo == "ppo":
         model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, policy_kwargs={"net_arch": [16]}, seed=0, device="cpu")
     else:
-        model = {"td3": TD3, "sac": SAC}[algo]("MlpPolicy", env, **small())
+        model = {"td3": TD3, "sac": SAC}[algo]("MlpPolicy", env, **sb3_small())
     model.learn(total_timesteps=128)
     action, acted = CombinedPolicy(model, baseline=go_to_goal, switch="agent").predict(np.full((3, 9), 4.0, dtype=np.float32))
     assert action.shape == (3, 2) and acted.shape == (3,)

@@ -27,6 +27,7 @@ REQUIRED = ("eval.csv", "train.csv", META)
 
 
 HASH_OMITTED_AT_DEFAULT = {
+    "gate": None,
     "obs_rescale": False,
     "decision_rule": "threshold",
     "decision_map": "linear",

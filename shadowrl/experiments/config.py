@@ -68,6 +68,11 @@ class ExperimentConfig:
     """Shadow arms (DDPG/TD3): who acts during the ``learning_starts`` random warm-up: ``switch`` (the switch decides,
     as on any step, and an untrained one hands the system random actions), ``baseline`` (π^b acts) or, for the Q switch,
     ``learned`` (π^b acts until the learner's first update too)."""
+    gate: Optional[str] = None
+    """Shadow arms (DDPG/TD3/SAC Q switch; DDPG/TD3 agent decision): ``episode``, the conservative episode gate
+    (:mod:`shadowrl.shadow.earned`: π^b flies whole episodes until the learner has earned control from returns and
+    failures actually flown; the task's failure signal feeds its failure budget); ``None``: no gate, as every run
+    before issue 49."""
     store_prefix: bool = False
     """Also put the baseline-prefix transitions into the replay buffer (Q switch; agent switch: labelled as the baseline's decision)."""
     net_arch: tuple = (256, 256)
@@ -156,6 +161,8 @@ class ExperimentConfig:
             fail("warmup", "'switch' or 'baseline' unless switch='q' ('learned' waits for the Q switch's first update)", self.warmup)
         if self.warmup == "baseline" and not (self.switch in ("q", "agent") and self.algo in DETERMINISTIC):
             fail("warmup", "'switch' unless switch is 'q' or 'agent' with algo 'ddpg' or 'td3'", self.warmup)
+        if self.gate is not None and not (self.gate == "episode" and (self.switch == "q" or (self.switch == "agent" and self.algo in DETERMINISTIC))):
+            fail("gate", "None, or 'episode' with switch='q', or switch='agent' with algo 'ddpg' or 'td3'", self.gate)
         if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch not in ("q", "agent")):
             fail("store_prefix", "true or false (true only with switch='q' or 'agent')", self.store_prefix)
         if self.store_prefix and self.switch == "agent" and self.algo not in OFF_POLICY:
@@ -199,6 +206,9 @@ class ExperimentConfig:
                 settings.pop("n_critics")  # TD3 keeps its own twin critics, as AgentDecisionTD3 does
         else:
             fail("preset", "None unless switch is 'q', or 'agent' with algo 'ddpg' or 'td3' (the learners with presets)", self.preset)
+        # the gate stays the config's own field: a preset resolves the switch's rule only, so the shipped runs that name
+        # a preset keep their hashes (docs/using.md's defaults table: the learners' presets also set the gate)
+        settings.pop("gate", None)
         for flat, value in settings.items():
             group, name = FLAT[flat]
             current = getattr(self, group)
@@ -318,6 +328,7 @@ FLAT_ORDER = (
     "residual_scale",
     "residual_init",
     "warmup",
+    "gate",
     "store_prefix",
     "net_arch",
     "obs_rescale",

@@ -30,6 +30,7 @@ from shadowrl.experiments.runfiles import (
     task_baseline,
 )
 from shadowrl.networks import BoxRescaleExtractor
+from shadowrl.shadow.earned import EpisodeGate
 from shadowrl.shadow.q_switch import SHADOW_ALGOS
 from shadowrl.shadow.wrap import make_shadow_env
 
@@ -94,6 +95,14 @@ def resolved_critics(config: ExperimentConfig) -> int:
     return 1 if config.algo == "ddpg" else 2
 
 
+def run_gate(config: ExperimentConfig) -> Optional[EpisodeGate]:
+    """The config's episode gate, reading failures off the task's failure signal; ``None`` where the config has none
+    (every run before issue 49, and what their hashes say)."""
+    if config.gate is None:
+        return None
+    return EpisodeGate(failure=config.task_spec.outcomes.failure)
+
+
 def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optional[ControllerLike] = None, verbose: int = 0) -> BaseAlgorithm:
     """The SB3 model a config describes, on an already wrapped training env."""
     baseline = baseline if baseline is not None else task_baseline(config)
@@ -147,6 +156,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
             q_floor_error=q.floor_error,
             store_prefix=config.store_prefix,
             warmup=config.warmup,
+            gate=run_gate(config),
             **kwargs,
         )
     if config.agent is not None:
@@ -157,6 +167,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
             kwargs["decision_gradient"] = config.agent.decision_gradient
             kwargs["warmup"] = config.warmup
             kwargs["decision_init"] = config.agent.decision_init
+            kwargs["gate"] = run_gate(config)
             base = AGENT_DECISION_ALGOS[config.algo]
         else:
             base = PLAIN_ALGOS[config.algo]

@@ -21,7 +21,7 @@ from stable_baselines3 import DDPG, TD3
 from stable_baselines3.common.env_util import unwrap_wrapper
 from stable_baselines3.td3.policies import Actor, TD3Policy
 
-from shadowrl.controllers import ControllerLike
+from shadowrl.controllers import ControllerLike, act
 from shadowrl.networks import FINAL_LAYERS, InvertingLinear
 from shadowrl.shadow.agent_switch import (
     BASELINE_DECISION,
@@ -29,6 +29,7 @@ from shadowrl.shadow.agent_switch import (
     AgentDecisionWrapper,
     check_choice,
 )
+from shadowrl.shadow.earned import EarnedControlMixin, check_same_controller
 from shadowrl.shadow.q_switch import WARMUPS
 
 DECISION_INITS = ("random", "baseline")
@@ -39,10 +40,11 @@ PRESETS = ("default", "paper")
 """Named settings of the shadow-mode learners: the package's confirmed default, and the paper's literal reading."""
 
 AGENT_DECISION_PRESETS: dict[str, dict[str, Any]] = {
-    "default": {"decision_gradient": "inverting_linear", "n_critics": 2},
-    "paper": {"decision_gradient": "plain", "n_critics": 1},
+    "default": {"decision_gradient": "inverting_linear", "n_critics": 2, "gate": "episode"},
+    "paper": {"decision_gradient": "plain", "n_critics": 1, "gate": None},
 }
-"""Per preset, the decision entry's final layer and the critics (TD3 always keeps its two)."""
+"""Per preset, the decision entry's final layer, the critics (TD3 always keeps its two) and the episode gate
+(:mod:`shadowrl.shadow.earned`; ``None``: the paper's behaviour, no gate)."""
 
 
 def check_preset(preset: str) -> str:
@@ -86,6 +88,7 @@ class AgentDecisionMixin:
     """
 
     policy_aliases = {"MlpPolicy": AgentDecisionPolicy}
+    switch_kind = "agent"
     _preset_critics: bool = True
 
     def __init__(
@@ -99,11 +102,13 @@ class AgentDecisionMixin:
         decision_map: Optional[str] = None,
         warmup: str = "switch",
         decision_init: str = "random",
+        gate: Any = "preset",
         policy_kwargs: Optional[dict[str, Any]] = None,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
         self.preset = check_preset(preset)
+        self._init_gate(AGENT_DECISION_PRESETS[self.preset]["gate"] if isinstance(gate, str) and gate == "preset" else gate)
         self.warmup = check_choice("warmup", warmup, WARMUPS)
         self.decision_init = check_choice("decision_init", decision_init, DECISION_INITS)
         settings = AGENT_DECISION_PRESETS[self.preset]
@@ -123,6 +128,7 @@ class AgentDecisionMixin:
                     "make_shadow_env(env, controller, switch='agent') (or pass baseline= and eta= for a vectorised env it cannot look into)"
                 )
             self.baseline = baseline if baseline is not None else wrapper.controller  # type: ignore[union-attr]
+            check_same_controller(env, self.baseline, type(self).__name__)
             self.eta = float(eta if eta is not None else wrapper.eta)  # type: ignore[union-attr]
             self.decision_map = decision_map or (wrapper.mapping if wrapper is not None else "linear")
         super().__init__(policy, env, policy_kwargs=policy_kwargs, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
@@ -144,12 +150,25 @@ class AgentDecisionMixin:
         return action, buffer_action
 
 
-class AgentDecisionDDPG(AgentDecisionMixin, DDPG):
+    # the gate's hooks (shadowrl.shadow.earned)
+    def _baseline_rollout_action(self, raw_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """π^b flies: its action with the decision "the baseline acts" (raw -1), as the buffer stores it."""
+        space = self.action_space  # type: ignore[attr-defined]
+        baseline = np.clip(act(self.baseline, raw_obs), space.low[:-1], space.high[:-1])
+        action = np.concatenate([baseline, np.full((len(baseline), 1), BASELINE_DECISION)], axis=1).astype(np.float32)
+        return action, self.policy.scale_action(action).astype(np.float32)  # type: ignore[attr-defined]
+
+    def _mark_baseline_rows(self, rows: np.ndarray) -> None:
+        """Nothing to mark: the env's agent switch reports who acted (``info["agent_acted"]``)."""
+
+
+
+class AgentDecisionDDPG(EarnedControlMixin, AgentDecisionMixin, DDPG):
     """DDPG for the agent switch. ``preset="default"``: the decision bounded by inverted gradients and twin
     critics with SB3's min target (the DDPG form of the fix); ``preset="paper"``: tanh and one critic."""
 
 
-class AgentDecisionTD3(AgentDecisionMixin, TD3):
+class AgentDecisionTD3(EarnedControlMixin, AgentDecisionMixin, TD3):
     """TD3 for the agent switch (target smoothing, delayed actor updates, twin critics), with the decision
     bounded by inverted gradients (``preset="default"``) or tanh (``preset="paper"``)."""
 

@@ -70,9 +70,13 @@ class CombinedPolicy:
     def _baseline(self, obs: np.ndarray) -> np.ndarray:
         return np.clip(act(self.baseline, obs), self._low, self._high)
 
+    def _agent_predict(self, obs: np.ndarray) -> tuple[np.ndarray, Any]:
+        """The learner's own output: ``predict_agent`` where the learner's ``predict`` is π^c (the package's learners)."""
+        return getattr(self.model, "predict_agent", self.model.predict)(obs, deterministic=self.deterministic)
+
     def agent_action(self, obs: np.ndarray) -> np.ndarray:
         """pi^a(obs): the agent's own action (without the decision entry for ``switch="agent"``)."""
-        action, _ = self.model.predict(obs, deterministic=self.deterministic)
+        action, _ = self._agent_predict(obs)
         action = np.asarray(action, dtype=np.float64)
         return action[..., :-1] if self.switch == "agent" else action
 
@@ -83,7 +87,7 @@ class CombinedPolicy:
         """
         obs = np.asarray(obs, dtype=np.float32)
         batched = obs if obs.ndim > 1 else obs[None]
-        raw, _ = self.model.predict(batched, deterministic=self.deterministic)
+        raw, _ = self._agent_predict(batched)
         raw = np.asarray(raw, dtype=np.float64)
         baseline = self._baseline(batched)
         out: dict[str, np.ndarray] = {"baseline_action": baseline}

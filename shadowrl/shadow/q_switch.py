@@ -47,6 +47,7 @@ from torch.nn import functional as F
 from shadowrl.controllers import ControllerLike, act
 from shadowrl.shadow.agent_switch import check_choice
 from shadowrl.shadow.calibration import ERROR_MEASURES, CriticCalibration
+from shadowrl.shadow.earned import EarnedControlMixin, check_same_controller
 from shadowrl.shadow.prefix import store_prefix_transitions
 
 BOOTSTRAPS = ("actor", "switch")
@@ -213,12 +214,13 @@ def zero_last_layer(actor: th.nn.Module) -> None:
 
 
 Q_SWITCH_PRESETS: dict[str, dict[str, Any]] = {
-    "default": {"q_margin": 0.0, "q_bootstrap": "switch", "q_reduction": "min", "q_critic": "online", "n_critics": 2},
-    "paper": {"q_margin": 0.0, "q_bootstrap": "actor", "q_reduction": "q1", "q_critic": "online", "n_critics": None},
+    "default": {"q_margin": 0.0, "q_bootstrap": "switch", "q_reduction": "min", "q_critic": "online", "n_critics": 2, "gate": "episode"},
+    "paper": {"q_margin": 0.0, "q_bootstrap": "actor", "q_reduction": "q1", "q_critic": "online", "n_critics": None, "gate": None},
 }
 """The rule each preset names. ``default``: the critic values the combined policy and twin critics decide by
-their minimum (docs/q_switch.md: chosen on seeds 0-1, confirmed on held-out seeds 5-9); ``paper``: the
-paper's plain rule with the algorithm's own critics (``None``: SB3's default, one for DDPG)."""
+their minimum (docs/q_switch.md: chosen on seeds 0-1, confirmed on held-out seeds 5-9), under the episode gate, so no
+action the learner has not earned reaches the system (:mod:`shadowrl.shadow.earned`); ``paper``: the
+paper's plain rule with the algorithm's own critics (``None``: SB3's default, one for DDPG) and no gate."""
 
 
 class QSwitchMixin:
@@ -230,6 +232,7 @@ class QSwitchMixin:
 
     q_rule: QSwitchRule
     baseline: Optional[ControllerLike]
+    switch_kind = "q"
 
     def __init__(
         self,
@@ -249,6 +252,7 @@ class QSwitchMixin:
         store_prefix: bool = False,
         preset: str = "default",
         warmup: str = "switch",
+        gate: Any = "preset",
         policy_kwargs: Optional[dict[str, Any]] = None,
         _init_setup_model: bool = True,
         **kwargs: Any,
@@ -258,6 +262,8 @@ class QSwitchMixin:
             raise ValueError(f"preset must be one of {tuple(Q_SWITCH_PRESETS)}, got {preset!r}")
         settings = Q_SWITCH_PRESETS[preset]
         self.preset = preset
+        # safe by construction unless the paper's reading is asked for: the episode gate (shadowrl.shadow.earned)
+        self._init_gate(settings["gate"] if isinstance(gate, str) and gate == "preset" else gate)
         q_margin = settings["q_margin"] if q_margin is None else q_margin
         q_bootstrap = q_bootstrap or settings["q_bootstrap"]
         q_reduction = q_reduction or settings["q_reduction"]
@@ -278,6 +284,8 @@ class QSwitchMixin:
         if q_bc is not None and not (isinstance(q_bc, (int, float)) and not isinstance(q_bc, bool) and np.isfinite(q_bc) and q_bc > 0):
             raise ValueError(f"q_bc must be None or a finite number > 0, got {q_bc!r}")
         self.q_bc = None if q_bc is None else float(q_bc)
+        if self.q_bc is not None and isinstance(self, SAC):
+            raise ValueError("q_bc is TD3+BC's actor loss, for ShadowDDPG and ShadowTD3; ShadowSAC trains SAC's own actor and would ignore it")
         if q_calibrated is not None and not (
             isinstance(q_calibrated, (int, float)) and not isinstance(q_calibrated, bool) and np.isfinite(q_calibrated) and q_calibrated > 0
         ):
@@ -297,6 +305,8 @@ class QSwitchMixin:
         if self.q_calibrated is not None or self.q_floor is not None:
             window = max(1_000, int(self.learning_starts))  # type: ignore[attr-defined]
             self.calibration = CriticCalibration(self.gamma, window, per=self.q_floor_error)  # type: ignore[attr-defined]
+        if _init_setup_model:
+            check_same_controller(self.env, self.baseline, type(self).__name__)  # type: ignore[attr-defined]
         if _init_setup_model and not isinstance(self.action_space, spaces.Box):
             raise ValueError(f"the Q switch needs a Box action space, got {self.action_space}")
         if _init_setup_model and self.q_rule.reduction in ("agree", "lcb") and getattr(self.critic, "n_critics", 1) < 2:  # type: ignore[attr-defined]
@@ -318,12 +328,6 @@ class QSwitchMixin:
         self._create_aliases()  # type: ignore[attr-defined]
 
     # -------------------------------------------------------------- helpers
-    def _raw_obs(self, obs: np.ndarray) -> np.ndarray:
-        """Undo VecNormalize, since the baseline works on the system's own observation."""
-        if self._vec_normalize_env is not None:  # type: ignore[attr-defined]
-            return self._vec_normalize_env.unnormalize_obs(obs)  # type: ignore[attr-defined]
-        return obs
-
     def baseline_action(self, raw_obs: np.ndarray) -> np.ndarray:
         """The baseline's action for raw (batched) observations, clipped to the action bounds."""
         assert self.baseline is not None, "no baseline controller set"
@@ -472,21 +476,35 @@ class QSwitchMixin:
     def _excluded_save_params(self) -> list[str]:
         return super()._excluded_save_params() + ["last_agent_acted", "_target_agent_share"]  # type: ignore[misc]
 
+    # -------------------------------------------------------------- the gate's two hooks (shadowrl.shadow.earned)
+    def _baseline_rollout_action(self, raw_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """π^b flies: its action, and the same scaled for the buffer."""
+        baseline = self.baseline_action(raw_obs)
+        return baseline.astype(np.float32), self.policy.scale_action(baseline).astype(np.float32)  # type: ignore[attr-defined]
 
-class ShadowDDPG(QSwitchMixin, DDPG):
+    def _mark_baseline_rows(self, rows: np.ndarray) -> None:
+        acted = self.last_agent_acted
+        acted = acted if acted is not None and len(acted) == len(rows) and not rows.all() else np.zeros(len(rows), dtype=bool)
+        self.last_agent_acted = acted & ~rows
+
+
+
+class ShadowDDPG(EarnedControlMixin, QSwitchMixin, DDPG):
     """DDPG in shadow mode with control authority by Q-value.
 
     ``ShadowDDPG("MlpPolicy", env, baseline=controller)`` uses the package's default rule: the critic's
-    target values the combined policy, and two critics decide by their minimum (``docs/q_switch.md``).
-    ``preset="paper"`` is the paper's plain rule (one critic, SB3's actor target). All other arguments are DDPG's.
+    target values the combined policy, and two critics decide by their minimum (``docs/q_switch.md``), under the
+    episode gate (``gate="episode"``, :mod:`shadowrl.shadow.earned`): π^b flies every episode until the learner has
+    earned control from returns actually flown, and ``predict()`` is π^c. ``preset="paper"`` is the paper's plain rule
+    (one critic, SB3's actor target, no gate). All other arguments are DDPG's.
     """
 
 
-class ShadowTD3(QSwitchMixin, TD3):
+class ShadowTD3(EarnedControlMixin, QSwitchMixin, TD3):
     """TD3 in shadow mode with control authority by Q-value. ``q_reduction`` picks Q1 or the twin min."""
 
 
-class ShadowSAC(QSwitchMixin, SAC):
+class ShadowSAC(EarnedControlMixin, QSwitchMixin, SAC):
     """SAC in shadow mode with control authority by Q-value.
 
     The agent's action is SAC's sample during training and its mean (``deterministic=True``) in

@@ -1,0 +1,228 @@
+"""Safe by construction: the episode gate (shadowrl.shadow.earned) and the learners' π^c ``predict()``.
+
+The toy system is a 1-D double integrator with a saturated PD controller (the recipe of docs/using.md): its answer is
+known, π^b brings the mass to rest and is deterministic, so "the executed action is π^b's" is an exact check.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium import spaces
+from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+from stable_baselines3.common.evaluation import evaluate_policy
+
+from shadowrl import AgentDecisionDDPG, AgentDecisionTD3, ShadowDDPG, ShadowSAC, ShadowTD3, TTrain, make_shadow_env
+from shadowrl.shadow.earned import BASELINE, LEARNER, EpisodeGate, check_gate
+
+
+class DoubleIntegrator(gym.Env):
+    """Position and velocity of a unit mass; the action is a force in [-1, 1]; reward -|x| - 0.1|v| per step, 50 steps."""
+
+    observation_space = spaces.Box(-10.0, 10.0, (2,), np.float32)
+    action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.state = self.np_random.uniform(-1.0, 1.0, 2)
+        self.t = 0
+        return self.state.astype(np.float32), {}
+
+    def step(self, action):
+        x, v = self.state
+        v = v + 0.1 * float(np.clip(action[0], -1, 1))
+        x = x + 0.1 * v
+        self.state = np.clip(np.array([x, v]), -10, 10)
+        self.t += 1
+        return self.state.astype(np.float32), -abs(x) - 0.1 * abs(v), False, self.t >= 50, {"crashed": abs(x) > 5}
+
+
+def pd(obs):
+    """The saturated PD controller: batched (n, 2) -> (n, 1)."""
+    return np.clip(-1.0 * obs[:, :1] - 1.5 * obs[:, 1:2], -1.0, 1.0)
+
+
+class ExecutedActions(BaseCallback):
+    """Every executed action (what reached the system) and π^b's action at the same state, per learner step."""
+
+    def __init__(self):
+        super().__init__()
+        self.executed, self.baseline = [], []
+
+    def _on_step(self) -> bool:
+        info = self.locals["infos"][0]
+        obs = self.model._last_obs  # before the step: SB3 updates it after the callback
+        executed = info.get("executed_action", self.locals["actions"][0][:1])
+        self.executed.append(np.asarray(executed, dtype=np.float64).ravel()[:1])
+        self.baseline.append(np.clip(pd(np.asarray(obs, dtype=np.float64)), -1, 1)[0])
+        return True
+
+
+SMALL = {"learning_starts": 100, "batch_size": 32, "policy_kwargs": {"net_arch": [16, 16]}, "seed": 0, "device": "cpu"}
+LEARNERS = [(ShadowDDPG, "q"), (ShadowTD3, "q"), (ShadowSAC, "q"), (AgentDecisionDDPG, "agent"), (AgentDecisionTD3, "agent")]
+
+
+def build(cls, switch, gate="preset", **overrides):
+    env = make_shadow_env(DoubleIntegrator(), pd, switch=switch, t_train=TTrain("none"))
+    kwargs = {**SMALL, "policy_kwargs": dict(SMALL["policy_kwargs"]), **overrides}
+    if switch == "q":
+        kwargs["baseline"] = pd
+    return cls("MlpPolicy", env, gate=gate, **kwargs)
+
+
+@pytest.mark.parametrize("cls, switch", LEARNERS, ids=[c.__name__ for c, _ in LEARNERS])
+def test_every_default_learner_hands_the_system_only_pi_b_until_earned(cls, switch):
+    """The library's default learners, a tiny budget: every executed action is π^b's, in the random warm-up and in the
+    steps just after learning starts, because no episode has earned the learner control."""
+    model = build(cls, switch)
+    assert isinstance(model.gate, EpisodeGate)
+    seen = ExecutedActions()
+    model.learn(400, callback=seen)
+    executed, baseline = np.array(seen.executed), np.array(seen.baseline)
+    assert len(executed) == 400 and model.gate.learner_returns == []
+    np.testing.assert_allclose(executed, baseline, atol=1e-6)
+
+
+@pytest.mark.parametrize("cls, switch", [(ShadowDDPG, "q"), (AgentDecisionDDPG, "agent")])
+def test_the_paper_preset_has_no_gate_and_hands_the_warm_up_to_random_actions(cls, switch):
+    """``preset="paper"`` keeps the paper's literal behaviour, one named option away: no gate."""
+    model = build(cls, switch, preset="paper")
+    assert model.gate is None
+    seen = ExecutedActions()
+    model.learn(100, callback=seen)
+    assert not np.allclose(np.array(seen.executed), np.array(seen.baseline), atol=1e-6)
+
+
+@pytest.mark.parametrize("cls, switch", [(ShadowDDPG, "q"), (AgentDecisionTD3, "agent")])
+def test_a_learner_that_earned_control_flies_whole_episodes_from_its_frozen_snapshot(cls, switch):
+    """A generous gate (α = 1) lets the learner fly once π^b has flown its episodes and learning has started: then whole
+    episodes are the learner's; every step before the first of them is π^b's."""
+    gate = EpisodeGate(alpha=1.0, min_baseline_episodes=2, worst_return=-5.0)
+    model = build(cls, switch, gate=gate)
+    seen = ExecutedActions()
+    model.learn(600, callback=seen)
+    assert len(model.gate.learner_returns) >= 1, model.gate.summary()
+    executed, baseline = np.array(seen.executed), np.array(seen.baseline)
+    first = int(np.flatnonzero(np.abs(executed - baseline).max(axis=1) > 1e-6)[0])
+    assert first >= 100 and first % 50 == 0  # the first deviation opens an episode, after the warm-up
+    assert model._snapshot is None or model._snapshot is not model.policy
+
+
+def test_the_gate_grants_flights_only_within_its_budget_on_a_system_whose_answer_is_known():
+    """One-step episodes: π^b returns N(1, 0.1); a worse learner returns N(0.5, 0.1), a better one N(2, 0.1). The worse
+    learner's flights keep the paired budget S_k >= P_k - α|P_k| at every episode (π^b's counterfactual from the same
+    draw) and stop; the better one is promoted and flies almost every episode."""
+    for learner_mean, promoted in ((0.5, False), (2.0, True)):
+        rng = np.random.default_rng(0)
+        gate, flown, counterfactual, low = EpisodeGate(worst_return=0.0), 0.0, 0.0, math.inf
+        for _ in range(2000):
+            baseline_return = rng.normal(1.0, 0.1)
+            pilot = gate.next_pilot()
+            g = rng.normal(learner_mean, 0.1) if pilot == LEARNER else baseline_return
+            gate.record(pilot, g, failed=False)
+            flown, counterfactual = flown + g, counterfactual + baseline_return
+            low = min(low, flown - counterfactual + gate.alpha * abs(counterfactual))
+        assert gate.promoted == promoted
+        if promoted:
+            assert len(gate.learner_returns) > 1500 and flown > counterfactual
+        else:
+            assert 0 < len(gate.learner_returns) < 200 and low >= 0.0, (len(gate.learner_returns), low)
+
+
+def test_the_failure_budget_forgives_c0_failures_where_pi_b_never_fails():
+    """π^b never fails; a learner that always fails gets c₀ = 1 failure and is then grounded for good."""
+    gate = EpisodeGate(failure="crashed", worst_return=-1.0, alpha=1.0)
+    for _ in range(300):
+        pilot = gate.next_pilot()
+        gate.record(pilot, 1.0, failed=pilot == LEARNER)
+    assert gate.learner_failures == 1 and gate.baseline_failures == 0
+
+
+def test_bad_gate_settings_name_the_field():
+    with pytest.raises(ValueError, match="alpha"):
+        EpisodeGate(alpha=-0.1)
+    with pytest.raises(ValueError, match="delta"):
+        EpisodeGate(delta=0.0)
+    with pytest.raises(ValueError, match="c0"):
+        EpisodeGate(c0=1.5)
+    with pytest.raises(ValueError, match="refresh"):
+        EpisodeGate(refresh=0)
+    with pytest.raises(ValueError, match="failure"):
+        EpisodeGate(failure=3)
+    with pytest.raises(ValueError, match="gate must be"):
+        check_gate("sometimes")
+    assert EpisodeGate().next_pilot() == BASELINE
+
+
+@pytest.mark.parametrize("cls, switch", [(ShadowDDPG, "q"), (AgentDecisionDDPG, "agent")])
+def test_predict_is_pi_c_and_sb3s_evaluation_tools_run_on_the_learner(cls, switch):
+    """``predict()`` is π^c in SB3's signature: π^b until a snapshot is promoted, then the snapshot under the switch;
+    ``predict_agent()`` is the agent alone. ``evaluate_policy`` and ``EvalCallback`` take the learner directly."""
+    model = build(cls, switch).learn(200)
+    obs = np.array([[0.5, -0.2], [-1.0, 0.3]], dtype=np.float32)
+    action, state = model.predict(obs, state=None, episode_start=np.array([True, True]), deterministic=True)
+    assert state is None
+    np.testing.assert_allclose(action, pd(obs), atol=1e-6)
+    np.testing.assert_allclose(model.predict(obs[0], deterministic=True)[0], pd(obs[:1])[0], atol=1e-6)
+    agent, _ = model.predict_agent(obs, deterministic=True)
+    assert agent.shape[-1] == (1 if switch == "q" else 2)
+    model._deployed = model._copy_policy()  # as if promoted
+    combined, acted = model.combined(obs)
+    chosen = np.where(acted[:, None], np.clip(agent[:, :1], -1, 1), pd(obs))
+    np.testing.assert_allclose(combined, chosen, atol=1e-5)
+    mean, _ = evaluate_policy(model, DoubleIntegrator(), n_eval_episodes=2, deterministic=True, warn=False)
+    assert np.isfinite(mean)
+    model.learn(100, callback=EvalCallback(DoubleIntegrator(), n_eval_episodes=1, eval_freq=50, verbose=0), reset_num_timesteps=False)
+
+
+def test_the_promoted_snapshot_is_saved_and_a_loaded_model_earns_training_control_anew(tmp_path):
+    model = build(ShadowDDPG, "q").learn(200)
+    model._deployed = model._copy_policy()
+    model.gate.baseline_returns = [1.0] * 20
+    obs = np.array([[0.5, -0.2]], dtype=np.float32)
+    model.save(tmp_path / "m")
+    loaded = ShadowDDPG.load(tmp_path / "m", env=model.get_env())
+    np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0], atol=1e-6)
+    assert loaded.gate.episodes == 0 and loaded.gate.next_pilot() == BASELINE
+
+
+class HardwareController:
+    """A controller holding a handle that cannot be pickled (a lock stands in for a device)."""
+
+    def __init__(self):
+        self.handle = threading.Lock()
+
+    def __call__(self, obs):
+        return pd(obs)
+
+
+def test_a_controller_that_cannot_be_pickled_is_a_clear_error_with_the_way_out(tmp_path):
+    ctrl = HardwareController()
+    env = make_shadow_env(DoubleIntegrator(), ctrl, switch="q", t_train=TTrain("none"))
+    model = ShadowDDPG("MlpPolicy", env, baseline=ctrl, **{**SMALL, "policy_kwargs": {"net_arch": [8]}})
+    with pytest.raises(TypeError, match=r"exclude=\['baseline'\]"):
+        model.save(tmp_path / "m")
+    model.save(tmp_path / "m", exclude=["baseline"])
+    loaded = ShadowDDPG.load(tmp_path / "m", baseline=ctrl)
+    assert loaded.baseline is ctrl
+
+
+def test_the_env_and_the_learner_must_run_one_controller():
+    env = make_shadow_env(DoubleIntegrator(), pd, switch="q", t_train=TTrain("none"))
+    with pytest.raises(ValueError, match="not the controller the env runs"):
+        ShadowDDPG("MlpPolicy", env, baseline=lambda obs: np.zeros((len(obs), 1)), **SMALL)
+    agent_env = make_shadow_env(DoubleIntegrator(), pd, switch="agent", t_train=TTrain("none"))
+    with pytest.raises(ValueError, match="not the controller the env runs"):
+        AgentDecisionDDPG("MlpPolicy", agent_env, baseline=lambda obs: np.zeros((len(obs), 1)), eta=0.5, **SMALL)
+
+
+def test_an_option_shadowsac_would_ignore_is_an_error_that_names_it():
+    env = make_shadow_env(DoubleIntegrator(), pd, switch="q", t_train=TTrain("none"))
+    with pytest.raises(ValueError, match="q_bc"):
+        ShadowSAC("MlpPolicy", env, baseline=pd, q_bc=2.5, **SMALL)
+    with pytest.raises(ValueError, match="residual"):
+        ShadowSAC("MlpPolicy", env, baseline=pd, residual=1.0, **SMALL)
