@@ -60,7 +60,9 @@ def policies_for(
             "baseline": baseline_policy(baseline, space.low.astype(np.float64), space.high.astype(np.float64)),
         }
     combined = CombinedPolicy(model, baseline=baseline, switch=switch, eta=eta, deterministic=True, decision_map=decision_map)
-    return {"agent": combined.agent_policy(), "baseline": combined.baseline_policy(), "combined": combined.predict}
+    # a gated learner deploys what it has earned (its promoted snapshot, else π^b): its own combined(), not the live switch
+    deployed = model.combined if getattr(model, "gate", None) is not None else combined.predict
+    return {"agent": combined.agent_policy(), "baseline": combined.baseline_policy(), "combined": deployed}
 
 
 class ShadowEvalCallback(BaseCallback):

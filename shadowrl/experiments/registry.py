@@ -229,6 +229,14 @@ their runs: per candidate, its change to the lander's default-rule Q-switch arm 
 what it is called. Profile ``harm_choice`` runs them in both airs on the choice seeds 0-2."""
 
 
+EARNED_CANDIDATES: dict[str, tuple[dict[str, Any], str]] = {
+    "episode_gate": ({"gate": "episode"}, "candidate A: the conservative episode gate over the default Q rule"),
+}
+"""The earned-control candidates of issue 49, in the order docs/decisions.md ("Control earned from returns actually
+flown") wrote them before their runs: per candidate, its change to the lander's default-rule Q-switch arm. Profile
+``earned_choice`` runs them in both airs on the choice seeds 0-2. B and C follow when implemented."""
+
+
 def _build_lunar_lander() -> dict[str, ExperimentConfig]:
     """Gymnasium's lunar lander in wind, flown by Gymnasium's heuristic pilot (issue 27): every arm on TD3, and the
     calm-air setting for plain RL and the two shadow arms. The shadow arms keep their final model."""
@@ -262,6 +270,10 @@ def _build_lunar_lander() -> dict[str, ExperimentConfig]:
         for air, parent in (("", "lunar_q_switch"), ("calm_", "lunar_calm_q_switch")):
             name = f"lunar_{air}harm_{tag}"
             exps[name] = exps[parent].replace(name=name, description=f"{exps[parent].description} [do-no-harm candidate: {label}]", **fields)
+    for tag, (fields, label) in EARNED_CANDIDATES.items():
+        for air, parent in (("", "lunar_q_switch"), ("calm_", "lunar_calm_q_switch")):
+            name = f"lunar_{air}earned_{tag}"
+            exps[name] = exps[parent].replace(name=name, description=f"{exps[parent].description} [earned control, {label}]", **fields)
     return exps
 
 
