@@ -37,7 +37,7 @@ def csv_logger(path: str, columns: Sequence[str]) -> Logger:
 
 def _write_row(logger: Logger, row: dict[str, Any], columns: Sequence[str], step: int) -> None:
     for key in columns:
-        logger.record(key, row[key])
+        logger.record(key, row.get(key, float("nan")))  # a task without a success signal has no goal rate: empty
     logger.dump(step)
 
 
@@ -122,7 +122,8 @@ class ShadowEvalCallback(BaseCallback):
             results[name] = summary
             _write_row(self._csv, {"timesteps": step, "policy": name, **summary}, EVAL_COLUMNS, step)
             self.logger.record(f"eval/{name}_return", summary["return_mean"])
-            self.logger.record(f"eval/{name}_goal_rate", summary["goal_rate"])
+            if "goal_rate" in summary:
+                self.logger.record(f"eval/{name}_goal_rate", summary["goal_rate"])
         if "combined" in results:
             self.logger.record("eval/combined_agent_share", results["combined"]["agent_share"])
         self.last_results = results

@@ -47,8 +47,11 @@ class Outcomes:
     (``goal_rate``, ``collision_rate``, :mod:`shadowrl.columns`), so every shipped CSV stays readable; what each
     means on a task is the task's ``metrics``."""
 
-    success: str = "is_success"
-    failure: str = "collision"
+    success: Optional[str] = "is_success"
+    """``None``: the system has no success signal, and the evaluation reports return and failures only, no goal rate
+    (an episode that merely ended is not a success)."""
+    failure: Optional[str] = "collision"
+    """``None``: no failure signal (the failure counts stay 0)."""
     distance: str = "distance"
 
 
@@ -63,13 +66,16 @@ class EpisodeResults:
     agent_steps: np.ndarray
     start_distance: np.ndarray
     final_distance: np.ndarray
+    has_success: bool = True
+    """False where the task has no success signal: :meth:`summary` then has no ``goal_rate``."""
 
     def summary(self) -> dict[str, float]:
-        """The numbers written to ``eval.csv`` (see :mod:`shadowrl.columns`)."""
+        """The numbers written to ``eval.csv`` (see :mod:`shadowrl.columns`); no ``goal_rate`` without a success signal."""
+        goal = {"goal_rate": float(np.mean(self.goal_reached))} if self.has_success else {}
         return {
             "return_mean": float(np.mean(self.returns)),
             "return_std": float(np.std(self.returns)),
-            "goal_rate": float(np.mean(self.goal_reached)),
+            **goal,
             "collision_rate": float(np.mean(self.collisions > 0)),
             "agent_share": float(np.sum(self.agent_steps) / max(1, np.sum(self.lengths))),
             "start_distance": float(np.mean(self.start_distance)),
@@ -106,12 +112,12 @@ class ScenarioEvaluator:
                 returns[i] += r
                 lengths[i] += 1
                 agent_steps[i] += int(bool(acted[j]))
-                collisions[i] += int(bool(info.get(keys.failure, False)))
+                collisions[i] += int(keys.failure is not None and bool(info.get(keys.failure, False)))
                 final_distance[i] = float(info.get(keys.distance, np.nan))
                 if terminated or truncated:
-                    goal[i] = bool(info.get(keys.success, terminated))
+                    goal[i] = keys.success is not None and bool(info.get(keys.success, False))
                     active[i] = False
-        return EpisodeResults(returns, lengths, goal, collisions, agent_steps, start_distance, final_distance)
+        return EpisodeResults(returns, lengths, goal, collisions, agent_steps, start_distance, final_distance, has_success=keys.success is not None)
 
     def close(self) -> None:
         for env in self.envs:
@@ -140,6 +146,6 @@ def episode_outcome(
         action, _ = policy(obs[None])
         obs, r, terminated, truncated, info = env.step(action[0])
         total += float(r)
-        collisions += int(bool(info.get(outcomes.failure, False)))
+        collisions += int(outcomes.failure is not None and bool(info.get(outcomes.failure, False)))
         done = terminated or truncated
-    return {"return": total, "goal_reached": int(bool(info.get(outcomes.success, False))), "collisions": collisions}
+    return {"return": total, "goal_reached": int(outcomes.success is not None and bool(info.get(outcomes.success, False))), "collisions": collisions}

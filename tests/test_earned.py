@@ -226,3 +226,47 @@ def test_an_option_shadowsac_would_ignore_is_an_error_that_names_it():
         ShadowSAC("MlpPolicy", env, baseline=pd, q_bc=2.5, **SMALL)
     with pytest.raises(ValueError, match="residual"):
         ShadowSAC("MlpPolicy", env, baseline=pd, residual=1.0, **SMALL)
+
+
+class Terminating(DoubleIntegrator):
+    """Ends (terminates) when |x| > 0.8 with ``crashed`` set: a termination that is a failure, not a goal."""
+
+    def step(self, action):
+        obs, reward, _, truncated, info = super().step(action)
+        crashed = abs(float(obs[0])) > 0.8
+        return obs, reward, crashed, truncated, {**info, "crashed": crashed}
+
+
+def test_the_evaluator_takes_success_and_failure_from_the_task_and_reports_no_goal_rate_without_one():
+    from shadowrl.evaluation import Outcomes, ScenarioEvaluator, make_test_set
+    from shadowrl.scenarios import SeededReset
+
+    def make_env():
+        return SeededReset(Terminating())
+
+    push = lambda obs: (np.ones((len(obs), 1)), np.zeros(len(obs), dtype=bool))  # noqa: E731  (drives every start off the edge)
+    scenarios = make_test_set(make_env, 5)
+    no_success = ScenarioEvaluator(make_env, scenarios, Outcomes(success=None, failure="crashed")).run(push).summary()
+    assert "goal_rate" not in no_success and no_success["collision_rate"] == 1.0
+    with_key = ScenarioEvaluator(make_env, scenarios, Outcomes(success="is_success", failure="crashed")).run(push).summary()
+    assert with_key["goal_rate"] == 0.0  # every episode terminated in a crash: none is a success
+
+
+def test_a_pid_carries_its_integral_in_the_observation_so_it_is_a_pure_batched_function():
+    from shadowrl.controllers import PID, PIDObservation
+
+    env = PIDObservation(DoubleIntegrator(), error=lambda obs: -float(obs[0]), dt=0.1, integral_limit=5.0)
+    pid = PID(kp=1.0, ki=0.2, kd=0.5, dt=0.1, low=-1.0, high=1.0)
+    obs, _ = env.reset(seed=0)
+    seen = [obs]
+    for _ in range(20):
+        obs, *_ = env.step(pid(obs[None])[0])
+        seen.append(obs)
+    batch = np.array(seen)
+    np.testing.assert_allclose(pid(batch), np.concatenate([pid(o[None]) for o in seen]))  # batched = one by one
+    np.testing.assert_allclose(pid(batch[::-1]), pid(batch)[::-1])  # no state: the order of calls does not matter
+    assert batch[-1, -2] != 0.0 and abs(batch[-1, -2]) <= 5.0  # the integral advanced and stays within its limit
+    expected = 1.0 * batch[-1, -3] + 0.2 * batch[-1, -2] + 0.5 * (batch[-1, -3] - batch[-1, -1]) / 0.1
+    assert pid(batch[-1:])[0, 0] == pytest.approx(np.clip(expected, -1, 1))
+    with pytest.raises(ValueError, match="dt"):
+        PIDObservation(DoubleIntegrator(), error=lambda obs: 0.0, dt=0)

@@ -8,7 +8,7 @@ the task's metric names to label what it shows.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Optional
 
 import gymnasium as gym
 
@@ -27,8 +27,9 @@ class Task:
         returning ``reset`` options that replay the episode start (the test set and regret need it)
     :param make_baseline: options -> the batched baseline controller
     :param check: options -> None, raising ``ValueError`` that names the option (cheap: no env is built)
-    :param success: the ``info`` key that marks a successful end (``goal_rate`` in the logs)
-    :param failure: the ``info`` key that marks a failed step (``collisions``, ``collision_rate`` in the logs)
+    :param success: the ``info`` key that marks a successful end (``goal_rate`` in the logs); ``None``: the task has
+        no success signal, and its evaluation reports no goal rate
+    :param failure: the ``info`` key that marks a failed step (``collisions``, ``collision_rate`` in the logs); ``None``: none
     :param metrics: what the task's columns mean, for tables: column -> definition
     """
 
@@ -38,8 +39,8 @@ class Task:
     make_env: Callable[[Mapping[str, Any]], gym.Env]
     make_baseline: Callable[[Mapping[str, Any]], ControllerLike]
     check: Callable[[Mapping[str, Any]], None] = lambda options: None
-    success: str = "is_success"
-    failure: str = "collision"
+    success: Optional[str] = "is_success"
+    failure: Optional[str] = "collision"
     metrics: Mapping[str, str] = field(default_factory=dict)
 
     @property

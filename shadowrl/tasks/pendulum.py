@@ -58,5 +58,7 @@ TASK = Task(
     make_env=make_env,
     make_baseline=lambda options: PendulumPD(options["k_p"], options["k_d"]),
     check=_check,
+    success=None,  # Pendulum has no goal: its evaluation reports return only, never a goal rate
+    failure=None,
     metrics={"return_mean": "mean return over the test episodes (200 steps each; 0 is the best)"},
 )
