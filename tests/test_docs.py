@@ -113,15 +113,27 @@ def test_every_default_in_using_md_is_the_code_s():
     q = shadowrl.ShadowDDPG("MlpPolicy", shadowrl.make_shadow_env(gym.make("Pendulum-v1"), controller), baseline=controller)
     ad_env = shadowrl.make_shadow_env(gym.make("Pendulum-v1"), controller, switch="agent")
     ad = shadowrl.AgentDecisionDDPG("MlpPolicy", ad_env)
+    def sigma(model):
+        return None if model.action_noise is None else float(model.action_noise._sigma[0])
+
     built = {
         "q": {
+            "gate": "episode" if q.gate is not None else None,
+            "learning_starts": q.learning_starts,
+            "action_noise": sigma(q),
             "q_bootstrap": q.q_rule.bootstrap,
             "q_reduction": q.q_rule.reduction,
             "q_margin": q.q_rule.margin,
             "q_critic": q.q_rule.critic,
             'policy_kwargs["n_critics"]': q.critic.n_critics,
         },
-        "agent": {"decision_gradient": ad.decision_gradient, 'policy_kwargs["n_critics"]': ad.critic.n_critics},
+        "agent": {
+            "decision_gradient": ad.decision_gradient,
+            'policy_kwargs["n_critics"]': ad.critic.n_critics,
+            "gate": "episode" if ad.gate is not None else None,
+            "learning_starts": ad.learning_starts,
+            "action_noise": sigma(ad),
+        },
     }
     for row in rows:
         names = re.findall(r"`(\w+)`", row["class or function"])

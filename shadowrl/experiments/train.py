@@ -136,8 +136,8 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
         )
         if config.algo in ("ddpg", "td3"):
             sigma = exploration_sigma(config, env.action_space.shape[0])
-            if np.any(sigma > 0):
-                kwargs["action_noise"] = NormalActionNoise(np.zeros_like(sigma), sigma)
+            # always explicit: the package's learners fill a missing action_noise from their preset
+            kwargs["action_noise"] = NormalActionNoise(np.zeros_like(sigma), sigma) if np.any(sigma > 0) else None
     if config.q is not None:
         q, rule = config.q, config.q.rule
         return SHADOW_ALGOS[config.algo](

@@ -29,7 +29,7 @@ from shadowrl.shadow.agent_switch import (
     AgentDecisionWrapper,
     check_choice,
 )
-from shadowrl.shadow.earned import EarnedControlMixin, check_same_controller
+from shadowrl.shadow.earned import EarnedControlMixin, check_same_controller, library_sb3_kwargs
 from shadowrl.shadow.q_switch import WARMUPS
 
 DECISION_INITS = ("random", "baseline")
@@ -103,11 +103,14 @@ class AgentDecisionMixin:
         warmup: str = "switch",
         decision_init: str = "random",
         gate: Any = "preset",
+        learning_starts: Optional[int] = None,
+        action_noise: Any = "preset",
         policy_kwargs: Optional[dict[str, Any]] = None,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
         self.preset = check_preset(preset)
+        kwargs.update(library_sb3_kwargs(self.preset, env, learning_starts, action_noise, deterministic=True))
         self._init_gate(AGENT_DECISION_PRESETS[self.preset]["gate"] if isinstance(gate, str) and gate == "preset" else gate)
         self.warmup = check_choice("warmup", warmup, WARMUPS)
         self.decision_init = check_choice("decision_init", decision_init, DECISION_INITS)

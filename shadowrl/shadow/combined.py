@@ -19,9 +19,14 @@ from shadowrl.shadow.agent_switch import (
     check_eta,
     decision_probability,
 )
-from shadowrl.shadow.q_switch import QSwitchMixin
 
 PolicyFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def is_q_switch(model: Any) -> bool:
+    """A Q-switch learner (``ShadowDDPG``, ``ShadowTD3``, ``ShadowSAC``): it carries the rule and decides itself. Read off
+    the model, not its class, so this module needs nothing of ``q_switch`` (which builds on it)."""
+    return hasattr(model, "q_rule") and callable(getattr(model, "decide", None))
 
 
 class CombinedPolicy:
@@ -48,10 +53,10 @@ class CombinedPolicy:
         decision_map: Optional[str] = None,
     ) -> None:
         if switch is None:
-            switch = "q" if isinstance(model, QSwitchMixin) else "agent"
+            switch = "q" if is_q_switch(model) else "agent"
         if switch not in ("q", "agent"):
             raise ValueError(f"switch must be 'q' or 'agent', got {switch!r}")
-        if switch == "q" and not isinstance(model, QSwitchMixin):
+        if switch == "q" and not is_q_switch(model):
             raise ValueError("switch='q' needs a Q-switch model (ShadowDDPG, ShadowTD3 or ShadowSAC)")
         if baseline is None:
             baseline = getattr(model, "baseline", None)

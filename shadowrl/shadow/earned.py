@@ -425,3 +425,29 @@ def check_same_controller(env: Any, baseline: Any, learner: str) -> None:
                 f"{learner}: baseline= ({type(baseline).__name__}) is not the controller the env runs ({type(controller).__name__}, "
                 "in its BaselinePrefix or AgentDecisionWrapper); pass the same controller to make_shadow_env and to the learner"
             )
+
+
+LIBRARY_LEARNING_STARTS = 1_000
+"""The warm-up the evidence used (the runner's ``learning_starts``): the default preset's, where SB3's is 100."""
+LIBRARY_NOISE = 0.1
+"""The exploration noise the evidence used on DDPG and TD3 (N(0, 0.1) on scaled actions): the default preset's, where
+SB3 adds none."""
+
+
+def library_sb3_kwargs(preset: str, env: Any, learning_starts: Optional[int], action_noise: Any, deterministic: bool) -> dict[str, Any]:
+    """SB3's ``learning_starts`` and ``action_noise`` for a shadow learner: what the caller gave, else the settings the
+    evidence here used (``preset="default"``) or SB3's own (``preset="paper"``). ``action_noise="preset"`` asks for the
+    preset's; ``None`` is no noise."""
+    out: dict[str, Any] = {}
+    if learning_starts is not None:
+        out["learning_starts"] = learning_starts
+    elif preset == "default":
+        out["learning_starts"] = LIBRARY_LEARNING_STARTS
+    if not (isinstance(action_noise, str) and action_noise == "preset"):
+        out["action_noise"] = action_noise
+    elif preset == "default" and deterministic and env is not None:
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        n = int(np.prod(env.action_space.shape))
+        out["action_noise"] = NormalActionNoise(np.zeros(n), np.full(n, LIBRARY_NOISE))
+    return out

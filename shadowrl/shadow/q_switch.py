@@ -47,7 +47,7 @@ from torch.nn import functional as F
 from shadowrl.controllers import ControllerLike, act
 from shadowrl.shadow.agent_switch import check_choice
 from shadowrl.shadow.calibration import ERROR_MEASURES, CriticCalibration
-from shadowrl.shadow.earned import EarnedControlMixin, check_same_controller
+from shadowrl.shadow.earned import EarnedControlMixin, check_same_controller, library_sb3_kwargs
 from shadowrl.shadow.prefix import store_prefix_transitions
 
 BOOTSTRAPS = ("actor", "switch")
@@ -253,11 +253,14 @@ class QSwitchMixin:
         preset: str = "default",
         warmup: str = "switch",
         gate: Any = "preset",
+        learning_starts: Optional[int] = None,
+        action_noise: Any = "preset",
         policy_kwargs: Optional[dict[str, Any]] = None,
         _init_setup_model: bool = True,
         **kwargs: Any,
     ) -> None:
         self.warmup = check_choice("warmup", warmup, Q_WARMUPS)
+        kwargs.update(library_sb3_kwargs(preset, env, learning_starts, action_noise, deterministic=not issubclass(type(self), SAC)))
         if preset not in Q_SWITCH_PRESETS:
             raise ValueError(f"preset must be one of {tuple(Q_SWITCH_PRESETS)}, got {preset!r}")
         settings = Q_SWITCH_PRESETS[preset]
