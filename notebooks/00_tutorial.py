@@ -42,6 +42,7 @@ seed = 0
 agent_critics = 1
 decision_gradient = "plain"
 agent_algo = "ddpg"
+gate = None  # the switch alone, as the paper trains it; "episode": the library's default, π^b flies until control is earned
 train_log = "../build/tutorial_train.csv"  # one row per training episode: return, regret against the baseline
 
 # %%
@@ -115,7 +116,7 @@ a_b = go_to_goal(state[None])[0]
 q_model = ShadowDDPG("MlpPolicy", gym.make(shadowrl.ENV_ID), baseline=go_to_goal, q_margin=q_margin, seed=seed, device="cpu",
                      policy_kwargs={"net_arch": net_arch})
 print(q_model.q_rule, "| critics:", q_model.critic.n_critics)
-a_a = q_model.predict(state, deterministic=True)[0]
+a_a = q_model.predict_agent(state, deterministic=True)[0]  # the agent alone (q_model.predict is π^c as deployed)
 with th.no_grad():
     s = th.as_tensor(state[None])
     # the critic takes scaled actions in [-1, 1] and returns one value per twin critic; the rule takes their minimum
@@ -219,7 +220,7 @@ n_actions = train_env.action_space.shape[0]
 common = {"seed": seed, "device": "cpu", "learning_starts": 500, "batch_size": 128, "buffer_size": max(train_steps, 1000),
           "action_noise": NormalActionNoise(np.zeros(n_actions), np.full(n_actions, 0.1))}
 if switch == "q":  # the library's default rule, as in section 2
-    model = ShadowDDPG("MlpPolicy", train_env, baseline=go_to_goal, q_margin=q_margin, policy_kwargs={"net_arch": net_arch}, **common)
+    model = ShadowDDPG("MlpPolicy", train_env, baseline=go_to_goal, q_margin=q_margin, gate=gate, policy_kwargs={"net_arch": net_arch}, **common)
 elif switch == "residual":
     model = DDPG("MlpPolicy", train_env, policy_kwargs={"net_arch": net_arch}, **common)
     zero_residual(model)  # the last actor layer at zero: before any update the system runs the baseline exactly
@@ -229,7 +230,7 @@ else:
     # the paper's reading, with the fixes as arguments: agent_critics = 2, two critics and the minimum in the target
     # (exercise 7); decision_gradient, the decision entry's final layer without tanh (exercise 8); agent_algo = "td3" (10)
     algo = {"ddpg": AgentDecisionDDPG, "td3": AgentDecisionTD3}[agent_algo]
-    model = algo("MlpPolicy", train_env, preset="paper", decision_gradient=decision_gradient,
+    model = algo("MlpPolicy", train_env, preset="paper", decision_gradient=decision_gradient, gate=gate,
                  policy_kwargs={"net_arch": net_arch, "n_critics": agent_critics}, **common)
 regret = TrainingEpisodeLogger(lambda: gym.make(shadowrl.ENV_ID, epsilon=0.2), go_to_goal, train_log)
 model.learn(train_steps, callback=[regret, Watch(regret, every=min(1000, train_steps))], progress_bar=True);
@@ -247,6 +248,8 @@ elif switch == "jsrl":  # what jump-start RL deploys: the agent alone, from the 
         return np.clip(model.predict(obs, deterministic=True)[0], -1, 1), np.ones(len(obs), dtype=bool)
 
     name = "jump-start RL"
+elif gate is not None:  # what the gate has earned: its promoted snapshot, or π^b until one is promoted
+    deployed, name = model.combined, "pi^c (gated)"
 else:
     deployed, name = CombinedPolicy(model, baseline=go_to_goal, switch=switch, eta=eta).predict, "pi^c"
 obs, _ = env.reset(options=stuck)
@@ -333,3 +336,10 @@ draw(stuck, path, acted, title=f"{name} after {train_steps:,} steps" + (f" ({swi
 #    and the deployed path (all orange: the agent acts at every step).
 #
 #    <details><summary>What to expect</summary>The agent acts after the prefix in every episode and is deployed alone, so its regret is closer to plain RL's than to the Q switch's, and at this budget the agent alone rarely gets around the wall.</details>
+# 13. **Control earned, not granted.** Set `gate = "episode"`, the library's default (`shadowrl.shadow.earned`): at
+#    each episode's start a gate decides who flies all of it, from the returns actually flown, and π^c may fly only
+#    while its losses against π^b stay within 2 % of π^b's value. *Predict:* in 10,000 steps, does the agent fly at
+#    all? What does the deployed path look like? *Look at:* the agent share in the training log, `model.gate.summary()`,
+#    and the deployed path. Then set `train_steps = 60_000` and look again.
+#
+#    <details><summary>What to expect</summary>On this task π^b's returns straddle zero, so 2 % of its value is almost nothing to spend: the gate keeps π^b flying, the agent share stays 0 and π^c deploys as π^b. Safe by construction, and the price of a budget relative to π^b's return (docs/using.md, "Control earned from returns actually flown").</details>

@@ -132,7 +132,8 @@ def test_warmup_baseline_keeps_the_random_warm_up_actions_off_the_system(switch)
         env = make_shadow_env(gym.make("Pendulum-v1"), controller, switch=switch)
         cls = ShadowDDPG if switch == "q" else AgentDecisionDDPG
         extra = {"baseline": controller} if switch == "q" else {}
-        model = cls("MlpPolicy", env, learning_starts=300, warmup=warmup, seed=0, device="cpu", policy_kwargs={"net_arch": [16]}, **extra)
+        # without the episode gate, whose default keeps π^b flying in any case (tests/test_earned.py)
+        model = cls("MlpPolicy", env, learning_starts=300, warmup=warmup, gate=None, seed=0, device="cpu", policy_kwargs={"net_arch": [16]}, **extra)
         who = _WhoActed()
         model.learn(400, callback=who)
         counts[warmup] = (sum(who.acted[:300]), sum(who.acted[300:]))
