@@ -33,6 +33,10 @@ workers = 2
 heatmap_grid_size = 41
 
 # %%
+import os
+
+from IPython.display import Image, display
+
 from shadowrl.experiments.registry import EXPERIMENTS
 from shadowrl.notebooks import prepare
 from shadowrl.report import document, heatmap, tables
@@ -41,6 +45,7 @@ prof = prepare(profile, data_dir, figures_dir, train_missing, workers, experimen
 
 # %%
 final, iqm = tables.summary_tables(prof, data_dir, figures_dir)
+display(Image(filename=os.path.join(figures_dir, "final_goal_rates.png")))
 final
 
 # %%

@@ -64,8 +64,9 @@ peer_report.interim
 # on this task").
 
 # %%
-[Image(filename=os.path.join(figures_dir, f"{name}.png")) for name in ("peers_regret", "peers_tradeoff", "peers_jsrl_horizon")
- if os.path.exists(os.path.join(figures_dir, f"{name}.png"))]
+for name in ("peers_regret", "peers_tradeoff", "peers_jsrl_horizon"):  # one display each: a list of images prints as text
+    if os.path.exists(os.path.join(figures_dir, f"{name}.png")):
+        display(Image(filename=os.path.join(figures_dir, f"{name}.png")))
 
 # %% [markdown]
 # **What we found**, generated from the table:

@@ -113,6 +113,7 @@ def test_every_default_in_using_md_is_the_code_s():
     q = shadowrl.ShadowDDPG("MlpPolicy", shadowrl.make_shadow_env(gym.make("Pendulum-v1"), controller), baseline=controller)
     ad_env = shadowrl.make_shadow_env(gym.make("Pendulum-v1"), controller, switch="agent")
     ad = shadowrl.AgentDecisionDDPG("MlpPolicy", ad_env)
+
     def sigma(model):
         return None if model.action_noise is None else float(model.action_noise._sigma[0])
 

@@ -270,3 +270,12 @@ def test_a_pid_carries_its_integral_in_the_observation_so_it_is_a_pure_batched_f
     assert pid(batch[-1:])[0, 0] == pytest.approx(np.clip(expected, -1, 1))
     with pytest.raises(ValueError, match="dt"):
         PIDObservation(DoubleIntegrator(), error=lambda obs: 0.0, dt=0)
+
+
+def test_the_gates_t_quantile_is_students_where_the_gate_reads_it():
+    stats = pytest.importorskip("scipy.stats")
+    from shadowrl.shadow.earned import t_quantile
+
+    for p, dofs in ((0.9, (4, 5, 9, 20, 100)), (0.95, (4, 5, 9, 20, 100)), (0.99, (9, 20, 100))):
+        for dof in dofs:
+            assert t_quantile(p, dof) == pytest.approx(stats.t.ppf(p, dof), rel=2e-3), (p, dof)

@@ -35,16 +35,18 @@ def _position(value: float, low: float, high: float) -> str:
     return "below" if value < low else "above" if value > high else "in"
 
 
-def calibration_table(data_dir: str, curves: Optional[pd.DataFrame] = None) -> pd.DataFrame:
+def calibration_table(data_dir: str, curves: Optional[pd.DataFrame] = None, profile: str = PROFILE) -> pd.DataFrame:
     """One row per (experiment, grid step, seed that has reached it): our goal rate, the paper's mean and std,
-    the band, and where the seed lies. Empty while no calibration run is done."""
-    prof = profiles.load(PROFILE)
+    the band, and where the seed lies. Empty while no calibration run is done. ``profile``: the calibration's, or
+    another with the same experiments as variants (``paper_ddpg``); ``experiment`` is then the variant's experiment."""
+    prof = profiles.load(profile)
     done = analysis.done_runs(prof, data_dir)
     if not done:
         return pd.DataFrame()
     curves = paper_curves.load_curves(data_dir) if curves is None else curves
     rows = []
-    for experiment, seed, path in done:
+    for name, seed, path in done:
+        experiment = prof.split(name)[0]
         ev = run_file(path, "eval.csv")
         ours = ev[ev.policy == POLICY[experiment]].set_index("timesteps").goal_rate
         for step in GRID:
@@ -214,18 +216,153 @@ def reading(table: pd.DataFrame) -> str:
     )
 
 
-def per_seed_curves(data_dir: str) -> pd.DataFrame:
+def per_seed_curves(data_dir: str, profile: str = PROFILE) -> pd.DataFrame:
     """Every evaluation row of the done calibration runs (for the figure), with ``experiment`` and ``seed``."""
-    prof = profiles.load(PROFILE)
+    prof = profiles.load(profile)
     done = analysis.done_runs(prof, data_dir)
     if not done:
         return pd.DataFrame()
-    frames = [run_file(p, "eval.csv").assign(experiment=e, seed=s) for e, s, p in done]
+    frames = [run_file(p, "eval.csv").assign(experiment=prof.split(e)[0], seed=s) for e, s, p in done]
     df = pd.concat(frames, ignore_index=True)
     return df[[POLICY[e] == p for e, p in zip(df.experiment, df.policy)]]
 
 
+# ---------------------------------------------------------------------- the paper's DDPG reading (issue 50)
+PAPER_DDPG = "paper_ddpg"
+"""The profile that runs both calibration curves under SB3 2.2.1's own DDPG defaults (docs/decisions.md, "The paper's
+DDPG reading"); its controls are the calibration runs above (the package's settings, the same seeds)."""
+FLAT_AT_MOST = 0.05
+"""A seed is *flat* where its goal rate is at most this at every judged step (the clipped band counts it as in)."""
+FLAT_QUORUM = 2
+"""A "tracks the paper" with this many flat seeds (of 3) reads "flat, below the paper's mean"."""
+FLAT = "flat, below the paper's mean"
+DDPG_READINGS = {
+    (AGENT, "tracks the paper"): "the DDPG settings explain the gap: the literal column runs under the paper's reading, "
+    "and the package's settings are a deviation that makes the agent alone stronger than the paper's",
+    (AGENT, "above the paper"): "the settings are not the main cause: what is left is the task (obstacle placement, "
+    "starts) or the evaluation, and nothing more is searched",
+    (AGENT, "below the paper"): "the paper's agent lies between the two readings: the settings are a main cause, but "
+    "neither reading matches; the literal column still runs under the paper's reading, and every literal agent-only "
+    "verdict says that its agent alone is weaker than the paper's",
+    (Q_SWITCH, "tracks the paper"): "the shipped calibration's miss came from the settings",
+    (Q_SWITCH, "below the paper"): "the plain rule as implemented is weaker than the paper's, whatever DDPG's settings",
+}
+"""What each outcome says, as docs/decisions.md ("The paper's DDPG reading") wrote it before the runs; *flat* reads
+as *below*; an outcome without a line is reported as it is."""
+
+
+def flat_seeds(table: pd.DataFrame, experiment: str) -> list[int]:
+    """The seeds whose goal rate is at most :data:`FLAT_AT_MOST` at every judged step (all of them reached)."""
+    g = table[(table.experiment == experiment) & table.judged] if len(table) else table
+    return sorted(int(seed) for seed, r in g.groupby("seed") if len(r) == len(JUDGED) and (r["goal rate"] <= FLAT_AT_MOST).all())
+
+
+def ddpg_verdict(table: pd.DataFrame, experiment: str) -> str:
+    """The calibration rule on the paper's reading, with the flat count: "tracks" on mostly flat seeds is no match."""
+    v = verdict(table, experiment)
+    return FLAT if v == "tracks the paper" and len(flat_seeds(table, experiment)) >= FLAT_QUORUM else v
+
+
+def ddpg_reading(experiment: str, verdict_text: str) -> str:
+    """The pre-written line the verdict selects; a verdict still open, or without a line, says so."""
+    key = "below the paper" if verdict_text == FLAT else verdict_text
+    if (experiment, key) in DDPG_READINGS:
+        return DDPG_READINGS[(experiment, key)]
+    if verdict_text.startswith("interim"):
+        return "read once the verdict is final"
+    return "no reading was written for this outcome; reported as it is"
+
+
+def constant_from(curves: pd.DataFrame, experiment: str, seed: int) -> Optional[int]:
+    """The first evaluation step from which the seed's deployed return never changes again (a constant action, as a
+    saturated actor gives), if that is before its last evaluation; else None."""
+    g = curves[(curves.experiment == experiment) & (curves.seed == seed)].sort_values("timesteps")
+    values = g.return_mean.to_numpy()
+    if len(values) < 3:
+        return None
+    same = values == values[-1]
+    first = len(same) - int(pd.Series(same[::-1]).cummin().sum())
+    return int(g.timesteps.iloc[first]) if first < len(values) - 1 else None
+
+
+def ddpg_comparison(data_dir: str, curves: pd.DataFrame) -> pd.DataFrame:
+    """Per experiment and grid step: the paper's mean and std, the band, our seeds under the paper's reading and under
+    the package's settings (the calibration runs, the same seeds), numbers as numbers."""
+    ours = calibration_table(data_dir, curves, PAPER_DDPG)
+    control = calibration_table(data_dir, curves)
+    if ours.empty:
+        return ours
+    rows = []
+    for (experiment, step), g in ours.groupby(["experiment", "step"], sort=True):
+        c = control[(control.experiment == experiment) & (control.step == step)] if len(control) else control
+        r = g.iloc[0]
+        rows.append(
+            {
+                "experiment": experiment,
+                "step": int(step),
+                "judged": bool(r.judged),
+                "paper mean": r["paper mean"],
+                "paper std": r["paper std"],
+                "band low": r["band low"],
+                "band high": r["band high"],
+                "paper's reading per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed")["goal rate"]),
+                "package's settings per seed": ", ".join(f"{v:.2f}" for v in c.sort_values("seed")["goal rate"]) if len(c) else "–",
+                "seeds in": int((g.position == "in").sum()),
+                "seeds": len(g),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def render_ddpg_comparison(numbers: pd.DataFrame) -> pd.DataFrame:
+    if numbers.empty:
+        return numbers
+    n = numbers
+    return pd.DataFrame(
+        {
+            "experiment": n.experiment,
+            "step": n.step.map("{:,}".format),
+            "judged": n.judged.map({True: "yes", False: "no"}),
+            "paper": [analysis.format_mean_std(m, sd) for m, sd in zip(n["paper mean"], n["paper std"])],
+            "band": [f"{lo:.2f}-{hi:.2f}" for lo, hi in zip(n["band low"], n["band high"])],
+            "paper's reading (SB3 2.2.1), per seed": n["paper's reading per seed"],
+            "package's settings, per seed": n["package's settings per seed"],
+            "in the band": [f"{i} of {k}" for i, k in zip(n["seeds in"], n.seeds)],
+        }
+    )
+
+
+def ddpg_verdict_lines(data_dir: str, curves: pd.DataFrame) -> list[str]:
+    """Per experiment with runs: the verdict, its flat seeds, any seed frozen at a constant action, and its reading."""
+    table = calibration_table(data_dir, curves, PAPER_DDPG)
+    if table.empty:
+        return []
+    per_seed = per_seed_curves(data_dir, PAPER_DDPG)
+    lines = []
+    for experiment in POLICY:
+        if not (table.experiment == experiment).any():
+            continue
+        v = ddpg_verdict(table, experiment)
+        flat = flat_seeds(table, experiment)
+        seeds = sorted(set(table[table.experiment == experiment].seed))
+        frozen = {s: constant_from(per_seed, experiment, s) for s in seeds}
+        frozen_text = "; ".join(f"seed {s} deploys one constant return from {step:,} steps on" for s, step in frozen.items() if step is not None)
+        lines.append(
+            f"`{experiment}` (the paper's {CURVES[POLICY[experiment]]}), under the paper's reading: **{v}**; flat seeds "
+            f"{analysis.count_text(len(flat), len(seeds))}{' (' + frozen_text + ')' if frozen_text else ''}. "
+            f"What it says, as written before the runs: {ddpg_reading(experiment, v)}."
+        )
+    return lines
+
+
 __all__ = [
+    "FLAT",
+    "PAPER_DDPG",
+    "ddpg_comparison",
+    "ddpg_verdict",
+    "ddpg_verdict_lines",
+    "flat_seeds",
+    "render_ddpg_comparison",
     "GRID",
     "JUDGED",
     "READINGS",

@@ -429,4 +429,45 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
         reading=calibration.reading(table),
         table="\n" + calibration.render_summary(summary).to_markdown(index=False) + "\n\nFigure `figures/calibration.png`: every seed's "
         "curve beside the paper's mean, its ± 1 std and the ± 2 std band.\n",
+    ) + paper_ddpg_section(data_dir, figures_dir, curves)
+
+
+def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) -> str:
+    """The calibration's two curves under the paper's reading of DDPG (issue 50; docs/decisions.md, "The paper's DDPG
+    reading"), beside the package's settings on the same seeds; empty until a run has landed."""
+    from shadowrl.report import calibration
+
+    numbers = calibration.ddpg_comparison(data_dir, curves)
+    if numbers.empty:
+        return ""
+    prof = profiles.load(calibration.PAPER_DDPG)
+    analysis.write_table(
+        numbers,
+        "paper_ddpg",
+        tables_dir(figures_dir),
+        caption="The calibration curves under the paper's reading of DDPG (SB3 2.2.1's defaults) and under the package's settings, same seeds (issue 50).",
+        render=calibration.render_ddpg_comparison,
+    )
+    fig = plots.calibration(
+        calibration.per_seed_curves(data_dir, calibration.PAPER_DDPG),
+        calibration.calibration_table(data_dir, curves, calibration.PAPER_DDPG),
+        curves,
+        {e: p for e, p in calibration.POLICY.items() if (numbers.experiment == e).any()},
+        f"The paper's DDPG reading: {analysis.run_facts(calibration.PAPER_DDPG, prof.names(), data_dir)}",
+        label="paper's reading",
+        control=calibration.per_seed_curves(data_dir),
+        control_label="package's settings (calibration runs)",
+    )
+    plots.save_figure(fig, "paper_ddpg", figures_dir)
+    lines = "\n".join(f"- {line}" for line in calibration.ddpg_verdict_lines(data_dir, curves))
+    return (
+        "\n### The paper's DDPG reading\n\n"
+        "The same curves under SB3 2.2.1's own DDPG defaults, the release before the paper's figures were drawn (no action "
+        "noise, 100 warm-up steps, one update per episode with as many gradient steps as steps, batch 100, [400, 300]); the "
+        "agent alone without the π^b prefix (profile `paper_ddpg`, " + runs_done(prof, data_dir) + "). The rule is the one above, with "
+        'one more count written before the runs (docs/decisions.md, "The paper\'s DDPG reading"): a seed at most '
+        f'{calibration.FLAT_AT_MOST} at every judged step is *flat*, and "tracks" on {calibration.FLAT_QUORUM} or more flat seeds reads '
+        f'"{calibration.FLAT}", since the band is clipped at 0.\n\n{lines}\n\n'
+        + calibration.render_ddpg_comparison(numbers).to_markdown(index=False)
+        + "\n\n![The paper's DDPG reading per seed, the package's settings dotted, beside the paper's band](../figures/paper_ddpg.png)\n"
     )

@@ -13,6 +13,7 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
+from shadowrl.report.reproduction import VERDICT_ORDER
 
 POLICY_NAME = {"agent": "π^a", "combined": "π^c", "baseline": "π^b"}
 
@@ -87,9 +88,7 @@ def verdict_findings(table: pd.DataFrame) -> Any:
     """Notebook 8: how many claims got each verdict, and which reproduced or were contradicted."""
     counts = table.verdict.value_counts()
     lines = [
-        "**What we found** (generated): "
-        + ", ".join(f"{counts.get(v, 0)} {v}" for v in ("reproduced", "partly", "not reproduced", "contradicted"))
-        + f" of {len(table)} rows.",
+        "**What we found** (generated): " + ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICT_ORDER) + f" of {len(table)} rows.",
         "",
     ]
     for v in ("reproduced", "contradicted"):

@@ -597,9 +597,19 @@ def beside_paper(grid: DecisionGrid, epsilon: float, paper_png: str, title: str)
     return fig
 
 
-def calibration(per_seed: pd.DataFrame, table: pd.DataFrame, curves: pd.DataFrame, policies: dict[str, str], title: str) -> plt.Figure:
+def calibration(
+    per_seed: pd.DataFrame,
+    table: pd.DataFrame,
+    curves: pd.DataFrame,
+    policies: dict[str, str],
+    title: str,
+    label: str = "ours",
+    control: Optional[pd.DataFrame] = None,
+    control_label: str = "",
+) -> plt.Figure:
     """Our seeds (thin lines, every evaluation) beside the paper's curve (mean, ± 1 std shaded, the ± 2 std band of the
-    criterion dashed) on its grid, one panel per calibration experiment; the judged grid steps marked."""
+    criterion dashed) on its grid, one panel per calibration experiment; the judged grid steps marked. ``control``:
+    the same seeds under other settings, drawn grey and dotted."""
     style()
     experiments = list(policies)
     fig, axes = plt.subplots(1, len(experiments), figsize=(5.5 * len(experiments), 3.6), squeeze=False)
@@ -607,7 +617,11 @@ def calibration(per_seed: pd.DataFrame, table: pd.DataFrame, curves: pd.DataFram
         ours = per_seed[per_seed.experiment == exp] if len(per_seed) else per_seed
         for seed, g in ours.groupby("seed") if len(ours) else []:
             g = g.sort_values("timesteps")
-            ax.plot(g.timesteps, g.goal_rate, linewidth=1.0, alpha=0.85, label=f"ours, seed {seed}")
+            ax.plot(g.timesteps, g.goal_rate, linewidth=1.0, alpha=0.85, label=f"{label}, seed {seed}")
+        theirs = control[control.experiment == exp] if control is not None and len(control) else None
+        for i, (seed, g) in enumerate(theirs.groupby("seed") if theirs is not None else []):
+            g = g.sort_values("timesteps")
+            ax.plot(g.timesteps, g.goal_rate, ":", color="grey", linewidth=1.0, label=control_label if i == 0 else None)
         paper = curves[(curves.experiment == exp) & (curves.policy == policies[exp]) & (curves.panel == "goal_rate")]
         paper = paper[paper.figure == sorted(paper.figure)[0]].sort_values("step") if len(paper) else paper
         paper = paper[paper.step <= 300_000]

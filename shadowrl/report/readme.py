@@ -24,7 +24,7 @@ def _read(tables_dir: str, name: str) -> pd.DataFrame:
     return pd.read_csv(os.path.join(tables_dir, f"{name}.csv"))
 
 
-VERDICTS = ("reproduced", "partly", "not reproduced", "contradicted")
+VERDICTS = ("reproduced", "partly", "not reproduced", "contradicted", "not testable at this budget")
 
 
 def peers_block(tables_dir: str) -> str:
@@ -59,6 +59,27 @@ def _counts(column: pd.Series) -> dict[str, int]:
     return {v: int((words == v).sum()) for v in VERDICTS} | {"of": int(len(words))}
 
 
+STUDY_CLAIM_TABLES = {
+    "reproduction": "the claim-by-claim detail",
+    "confirmation_ad_confirm_claims": "the agent-decision confirmation",
+    "lunar_lander_claims": "the lander",
+    "screening_ad_screen_claims": "the agent-decision screen",
+}
+"""The other tables that give verdicts on the paper's claims (table -> what it is), whose contradicted verdicts the
+README's verdict line counts beside the claims table's own."""
+
+
+def contradicted_elsewhere(tables_dir: str) -> dict[str, int]:
+    """Per study claims table (:data:`STUDY_CLAIM_TABLES`), how many of its verdict cells read "contradicted"."""
+    counts = {}
+    for name, label in STUDY_CLAIM_TABLES.items():
+        table = _read(tables_dir, name)
+        columns = ["verdict"] if "verdict" in table.columns else [c for c in table.columns if c != "variant"]
+        cells = table[columns].astype(str).to_numpy().ravel()
+        counts[label] = int(sum(c.startswith("contradicted") for c in cells))
+    return counts
+
+
 def verdict_block(tables_dir: str, profile: str) -> str:
     """The README's one-line verdict: how many claims each reading reproduces, at which fraction of the paper's budget."""
     summary = _read(tables_dir, "reproduction_summary")
@@ -68,11 +89,22 @@ def verdict_block(tables_dir: str, profile: str) -> str:
     word = "Reproduced" if literal["reproduced"] == literal["of"] else "Partly reproduced" if held else "Not reproduced"
     fraction = PAPER_STEPS // int(total.steps_per_run)
     return (
-        f"**{word}, at 1/{fraction} of the paper's budget.** The paper's literal reading reproduces {literal['reproduced']} of the "
-        f"{literal['of']} claims it can be judged on ({literal['partly']} partly, {literal['contradicted']} contradicted); the package's "
-        f"defaults reproduce {default['reproduced']} of {default['of']} ({default['partly']} partly, {default['contradicted']} contradicted). "
-        f"Profile `{profile}`: {int(total.runs)} runs of {int(total.steps_per_run):,} steps."
+        f"**{word}, at 1/{fraction} of the paper's budget.** Of the claims each can be judged on, the paper's literal reading "
+        f"reproduces {literal['reproduced']} of {literal['of']} ({_rest(literal)}); the package's defaults {default['reproduced']} of "
+        f"{default['of']} ({_rest(default)}){_elsewhere_text(contradicted_elsewhere(tables_dir))}. Profile `{profile}`: "
+        f"{int(total.runs)} runs of {int(total.steps_per_run):,} steps."
     )
+
+
+def _rest(counts: dict[str, int]) -> str:
+    """ "k partly, k contradicted[, k not testable at this budget]": the verdicts besides "reproduced" that occur, or 0."""
+    shown = [v for v in ("partly", "contradicted") if v in counts] + [v for v in ("not testable at this budget",) if counts.get(v)]
+    return ", ".join(f"{counts[v]} {v}" for v in shown)
+
+
+def _elsewhere_text(counts: dict[str, int]) -> str:
+    named = [f"{label} {n}" for label, n in counts.items() if n]
+    return f"; contradicted elsewhere: {', '.join(named)}" if named else ""
 
 
 def findings_block(tables_dir: str) -> str:
@@ -167,7 +199,7 @@ def lunar_evidence(tables_dir: str) -> str:
     crashes = calm.loc[ad_arm, "training crashes (π^b on the same starts)"]
     acted = paired[paired.arm == q_arm].episodes_agent_acted
     return (
-        f"(the lunar lander in calm air). Agent decision "
+        f"(the lunar lander in calm air). Agent decision (TD3) "
         f"deploys {calm.loc[ad_arm, 'deployed return']:.0f} against π^b's {calm.loc[ad_arm, 'π^b return']:.0f}, "
         f"a paired loss in {losses} of {len(ad_paired)} seeds, with training crashes {crashes} (π^b's from the same starts in brackets). "
         f"The Q switch with a margin does no harm because it hands over almost nothing: the agent acted in at most "

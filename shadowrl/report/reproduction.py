@@ -44,7 +44,10 @@ BASELINE_STEPS = 0.9
 MATCH = 0.05
 """Goal rates within this of each other "match" (collapse to pi^b)."""
 """Fraction of seeds in which a claim (or its opposite) must hold: 4 of 5."""
-VERDICT_ORDER = ("reproduced", "partly", "not reproduced", "contradicted")
+NOT_TESTABLE = "not testable at this budget"
+"""The verdict where the paper's own curve does not yet satisfy the claim at our step: not reproducing it there says
+nothing against the paper (issue 50)."""
+VERDICT_ORDER = ("reproduced", "partly", "not reproduced", "contradicted", NOT_TESTABLE)
 HEATMAP_MARGIN = 0.1
 """Heatmap claim, per seed: agent share where the baseline is stuck minus elsewhere must exceed this."""
 EARLY_FRACTION = 0.2
@@ -141,6 +144,9 @@ class Claim:
     seeds: list[int] = field(default_factory=list)
     planned: Optional[int] = None
     """The seeds the claim is planned on; None: the seeds in hand are all there will be."""
+    paper_holds: Optional[bool] = None
+    """Whether the paper's own curve satisfies the claim at our step (its evaluation nearest it, set against our π^b's
+    mean where the claim needs π^b, which the paper never plots); None: the paper does not plot what the claim needs."""
 
     @property
     def n(self) -> int:
@@ -160,6 +166,8 @@ class Claim:
         quorum = study.quorum(self.n)
         if self.holds.sum() >= quorum and self.across_seeds is not False:
             return "reproduced"
+        if self.paper_holds is False:
+            return NOT_TESTABLE
         if self.opposite.sum() >= quorum:
             return "contradicted"
         if self.holds.sum() >= 1 or any(c.sum() >= quorum for c in self.conditions) or self.across_seeds:
@@ -266,6 +274,16 @@ def claims(
     def paper(parts: list[tuple[str, str, str, str]], exp_for_step: str) -> tuple[str, str]:
         return _paper_text(curves, parts, F.steps.get(exp_for_step)), _paper_text(curves, parts, None)
 
+    def at_budget(exp: str, pol: str, metric: str, exp_for_step: str) -> float:
+        """The paper's mean at its evaluation nearest our final step (NaN where it has no such curve)."""
+        if curves is None:
+            return float("nan")
+        return paper_curves.paper_value(curves, exp, pol, metric, F.steps.get(exp_for_step))[0]
+
+    def paper_holds(*values: float, test: bool) -> Optional[bool]:
+        """The claim's test on the paper's own numbers; None where one of them is missing."""
+        return None if any(np.isnan(v) for v in values) else bool(test)
+
     # 1. agent-only sparse fails at both epsilon.
     e1, e2 = "agent_only_sparse_eps002", "agent_only_sparse_eps02"
     if F.has(e1, e2):
@@ -281,6 +299,11 @@ def claims(
                 [g1 <= FAIL_GOAL_RATE, g2 <= FAIL_GOAL_RATE],
                 (g1 >= b1) | (g2 >= b2),
                 "pi^a reaches pi^b's goal rate at some ε",
+                paper_holds=paper_holds(
+                    p1 := at_budget(e1, "agent", "goal_rate", e1),
+                    p2 := at_budget(e2, "agent", "goal_rate", e1),
+                    test=p1 <= FAIL_GOAL_RATE and p2 <= FAIL_GOAL_RATE,
+                ),
                 paper_budget=pb,
                 paper_final=pf,
                 seeds=sd,
@@ -305,6 +328,9 @@ def claims(
                 [(d1 < start) & (d2 < start), (g1 < b) & (g2 < b), g1 < g2],
                 (d1 >= start) & (d2 >= start),
                 "pi^a ends no nearer the goal than it starts, at both ε",
+                paper_holds=paper_holds(
+                    p1 := at_budget(e1, "agent", "goal_rate", e1), p2 := at_budget(e2, "agent", "goal_rate", e1), test=p1 < p2 and p2 < np.nanmean(b)
+                ),
                 paper_budget=pb,
                 paper_final=pf,
                 seeds=sd,
@@ -344,6 +370,7 @@ def claims(
                 [r > rb, share < 1 - BASELINE_STEPS],
                 r < rb,
                 "pi^c return below pi^b's",
+                paper_holds=paper_holds(p := at_budget(e, "combined", "return", e), test=p > np.nanmean(rb)),
                 paper_budget=pb,
                 paper_final=pf,
                 seeds=sd,
@@ -367,6 +394,7 @@ def claims(
                 g2 < b,
                 "pi^c_reg below pi^b",
                 across_seeds=s2 < s0,
+                paper_holds=paper_holds(p := at_budget(e2, "combined", "goal_rate", e2), test=p > np.nanmean(b)),
                 paper_budget=pb,
                 paper_final=pf,
                 seeds=sd,
@@ -392,6 +420,7 @@ def claims(
                 [g > b, share < 1 - BASELINE_STEPS],
                 g < b,
                 "pi^c goal rate below pi^b's",
+                paper_holds=paper_holds(p := at_budget("q_switch_plain_sparse_eps002", "combined", "goal_rate", e), test=p > np.nanmean(b)),
                 paper_budget=pb,
                 paper_final=pf,
                 seeds=sd,
@@ -429,6 +458,11 @@ def claims(
                 [rq < ra, rq > rb],
                 rq > ra,
                 "Q-switch return above agent decision's",
+                paper_holds=paper_holds(
+                    pq := at_budget("q_switch_plain_sparse_eps002", "combined", "return", e),
+                    pa := at_budget(ad, "combined", "return", e),
+                    test=pq < pa and pq > np.nanmean(rb),
+                ),
                 paper_budget=pb,
                 paper_final=pf,
                 seeds=sd,

@@ -152,7 +152,6 @@ class AgentDecisionMixin:
             buffer_action[:, -1] = -1.0
         return action, buffer_action
 
-
     # the gate's hooks (shadowrl.shadow.earned)
     def _baseline_rollout_action(self, raw_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """π^b flies: its action with the decision "the baseline acts" (raw -1), as the buffer stores it."""
@@ -163,7 +162,6 @@ class AgentDecisionMixin:
 
     def _mark_baseline_rows(self, rows: np.ndarray) -> None:
         """Nothing to mark: the env's agent switch reports who acted (``info["agent_acted"]``)."""
-
 
 
 class AgentDecisionDDPG(EarnedControlMixin, AgentDecisionMixin, DDPG):

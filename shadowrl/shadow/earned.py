@@ -25,12 +25,10 @@ import copy
 import math
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from statistics import NormalDist
 from typing import Any, Callable, Iterator, Optional, Union
 
 import numpy as np
-from scipy import stats
-
-from shadowrl.controllers import act
 
 BASELINE, LEARNER = "baseline", "learner"
 COUNTERFACTUAL_SPREADS = 2.0
@@ -55,13 +53,23 @@ def _count(name: str, value: Any, low: int) -> int:
     return int(value)
 
 
+def t_quantile(p: float, dof: int) -> float:
+    """Student's t quantile by the Cornish-Fisher expansion around the normal's (Abramowitz & Stegun 26.7.5), so the
+    library needs no scipy: for 1 - delta up to 0.95, within 0.1 % of the exact value from 4 degrees of freedom on,
+    which is where the gate reads it (a promotion needs 5 episodes); below that, and for smaller delta, it is too small.
+    """
+    z = NormalDist().inv_cdf(p)
+    v = float(dof)
+    return z + (z**3 + z) / (4 * v) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * v**2) + (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / (384 * v**3)
+
+
 def mean_bounds(values: list[float], delta: float) -> tuple[float, float]:
     """One-sided (1 - delta) Student-t bounds on the mean of ``values``: (lower, upper); infinite with fewer than 2."""
     n = len(values)
     if n < 2:
         return -math.inf, math.inf
     mean, sd = float(np.mean(values)), float(np.std(values, ddof=1))
-    width = float(stats.t.ppf(1.0 - delta, n - 1)) * sd / math.sqrt(n)
+    width = t_quantile(1.0 - delta, n - 1) * sd / math.sqrt(n)
     return mean - width, mean + width
 
 
@@ -303,7 +311,9 @@ class EarnedControlMixin:
         finally:
             self._rollout = False
 
-    def _store_transition(self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list) -> None:
+    def _store_transition(
+        self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list
+    ) -> None:
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[misc]
         if self.gate is None or self._pilots is None:
             return

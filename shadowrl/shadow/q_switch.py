@@ -491,7 +491,6 @@ class QSwitchMixin:
         self.last_agent_acted = acted & ~rows
 
 
-
 class ShadowDDPG(EarnedControlMixin, QSwitchMixin, DDPG):
     """DDPG in shadow mode with control authority by Q-value.
 

@@ -1,0 +1,97 @@
+"""One story across the documents (issue 50): every count the README's verdict line states is the claims tables' own,
+and no document calls an arm "the default" unless it is the library's default.
+
+The counts are recounted here from the shipped CSVs with a parser of this file's own, not the report's, and a mutation
+check flips one verdict in a copy of the tables to show that the check fails when the tables and the text part.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+
+import pandas as pd
+import pytest
+
+from shadowrl.report import readme
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TABLES = os.path.join(ROOT, "figures", "tables")
+
+
+def _verdict_line() -> str:
+    text = open(os.path.join(ROOT, "README.md")).read()
+    return text.split("<!-- BEGIN generated: verdict -->", 1)[1].split("<!-- END generated: verdict -->", 1)[0]
+
+
+def _stated(line: str) -> dict[str, int]:
+    """The counts a verdict line states, by what they count."""
+    readings = re.search(r"literal reading reproduces (\d+) of (\d+) \(([^)]*)\); the package's defaults (\d+) of (\d+) \(([^)]*)\)", line)
+    assert readings, line
+    stated = {}
+    for reading, (k, n, rest) in (("literal", readings.groups()[:3]), ("default", readings.groups()[3:])):
+        stated[f"{reading} reproduced"], stated[f"{reading} of"] = int(k), int(n)
+        for part in rest.split(", "):
+            count, verdict = part.split(" ", 1)
+            stated[f"{reading} {verdict}"] = int(count)
+    elsewhere = re.search(r"contradicted elsewhere: ([^.]*)\.", line)
+    for part in elsewhere.group(1).split(", ") if elsewhere else []:
+        label, n = part.rsplit(" ", 1)
+        stated[f"elsewhere: {label}"] = int(n)
+    return stated
+
+
+def _recount(tables_dir: str) -> dict[str, int]:
+    """The same counts, read from the tables by this test's own reading of them."""
+    summary = pd.read_csv(os.path.join(tables_dir, "reproduction_summary.csv"))
+    counts = {}
+    for reading, column in (("literal", "verdict, the paper's reading"), ("default", "verdict, the package's default")):
+        judged = summary[column][summary[column] != "—"]
+        counts[f"{reading} of"] = len(judged)
+        for verdict in ("reproduced", "partly", "contradicted", "not testable at this budget"):
+            if verdict != "not testable at this budget" or (judged == verdict).any():
+                counts[f"{reading} {verdict}"] = int((judged == verdict).sum())
+    for name, label in readme.STUDY_CLAIM_TABLES.items():
+        text = open(os.path.join(tables_dir, f"{name}.csv")).read()
+        n = len(re.findall(r"(^|,)\"?contradicted", text, re.M))
+        if n:
+            counts[f"elsewhere: {label}"] = n
+    return counts
+
+
+def test_every_count_in_the_readme_verdict_is_the_tables_own():
+    assert _stated(_verdict_line()) == _recount(TABLES)
+
+
+def test_the_check_fails_when_one_verdict_is_flipped(tmp_path):
+    """Mutation: one "partly" of the claims table becomes "contradicted" in a copy; the shipped line no longer matches
+    the copy, and the line written from the copy states the new count."""
+    shutil.copytree(TABLES, tmp_path / "tables")
+    path = tmp_path / "tables" / "reproduction_summary.csv"
+    summary = pd.read_csv(path)
+    column = "verdict, the package's default"
+    row = summary.index[summary[column] == "partly"][0]
+    summary.loc[row, column] = "contradicted"
+    summary.to_csv(path, index=False)
+    assert _stated(_verdict_line()) != _recount(str(tmp_path / "tables"))
+    rewritten = readme.verdict_block(str(tmp_path / "tables"), "reduced")
+    assert _stated(rewritten) == _recount(str(tmp_path / "tables"))
+    assert _stated(rewritten)["default contradicted"] == _stated(_verdict_line())["default contradicted"] + 1
+
+
+TD3_ARMS = re.compile(r"td3_invert_linear|AgentDecisionTD3|TD3 form|\bTD3\b")
+
+
+def clauses(text: str) -> list[str]:
+    """Sentences cut at punctuation, table cells and "and": the span within which a word names one arm."""
+    return [c for c in re.split(r"[.;:,|()\n]| and ", text) if c.strip()]
+
+
+@pytest.mark.parametrize("document", ["README.md", "REPRODUCTION.md", "docs/using.md"])
+def test_no_document_calls_a_non_default_arm_the_default(document):
+    """ "Default" means the library's default class and settings (``AgentDecisionDDPG``, the default Q rule); no clause
+    that says "default" names a TD3 arm (issue 50 found agent decision's TD3 form called the package's defaults)."""
+    text = open(os.path.join(ROOT, document)).read()
+    wrong = [c.strip() for c in clauses(text) if re.search(r"\bdefaults?\b", c, re.I) and TD3_ARMS.search(c) and "not the default" not in c]
+    assert not wrong, (document, wrong[:3])
