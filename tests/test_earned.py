@@ -7,6 +7,7 @@ known, π^b brings the mass to rest and is deterministic, so "the executed actio
 from __future__ import annotations
 
 import math
+import os
 import threading
 
 import gymnasium as gym
@@ -279,3 +280,14 @@ def test_the_gates_t_quantile_is_students_where_the_gate_reads_it():
     for p, dofs in ((0.9, (4, 5, 9, 20, 100)), (0.95, (4, 5, 9, 20, 100)), (0.99, (9, 20, 100))):
         for dof in dofs:
             assert t_quantile(p, dof) == pytest.approx(stats.t.ppf(p, dof), rel=2e-3), (p, dof)
+
+
+def test_a_model_saved_before_the_gate_loads_without_one_and_predicts_its_live_pi_c():
+    """The shipped models trained without a gate: loaded, they keep none, and ``predict()`` is their live switch."""
+    from shadowrl import CombinedPolicy
+    from shadowrl.report.models import load_model
+
+    model, _ = load_model("lunar_lander", "lunar_q_switch", 5, os.path.join(os.path.dirname(os.path.dirname(__file__)), "data"))
+    assert model.gate is None
+    obs = np.stack([model.observation_space.sample() for _ in range(4)])
+    np.testing.assert_allclose(model.predict(obs, deterministic=True)[0], CombinedPolicy(model).predict(obs)[0], atol=1e-6)

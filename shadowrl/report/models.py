@@ -86,7 +86,9 @@ def evaluate_combined_episodes(
     try:
         model, _ = load_model(profile, experiment, seed, data_dir)
         policy = policy_of(model)
-        return model, evaluator.run(policy.predict), evaluator.run(policy.baseline_policy())
+        # a gated learner deploys what it earned (its promoted snapshot, else π^b), not its live switch
+        deployed = model.combined if policy_of is CombinedPolicy and getattr(model, "gate", None) is not None else policy.predict
+        return model, evaluator.run(deployed), evaluator.run(policy.baseline_policy())
     finally:
         evaluator.close()
 

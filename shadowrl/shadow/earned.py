@@ -207,6 +207,11 @@ GATE_SETTINGS = ("alpha", "delta", "c0", "refresh", "min_baseline_episodes", "mi
 """The gate's settings; the rest of its fields are its record."""
 
 
+LOADING = "loading"
+"""The gate of a learner SB3 is loading: the saved one replaces it, and a model saved before the gate existed (which
+trained without one, so its π^c is its live switch) keeps none."""
+
+
 def check_gate(gate: Any) -> Optional[EpisodeGate]:
     """``"episode"`` (the default gate), an :class:`EpisodeGate` (copied, with an empty record) or ``None`` (no gate)."""
     if gate is None:
@@ -232,8 +237,8 @@ class EarnedControlMixin:
     switch_kind: str
     """``"q"`` or ``"agent"``: which switch the learner's π^c uses (:class:`~shadowrl.shadow.combined.CombinedPolicy`)."""
 
-    def _init_gate(self, gate: Any) -> None:
-        self.gate = check_gate(gate)
+    def _init_gate(self, gate: Any, loading: bool = False) -> None:
+        self.gate = LOADING if loading else check_gate(gate)  # type: ignore[assignment]
         self._rollout = False
         self._pilots: Optional[np.ndarray] = None
         self._episode_returns: Optional[np.ndarray] = None
@@ -252,8 +257,10 @@ class EarnedControlMixin:
         """A model built or loaded afresh flies π^b until it has earned control on this system again; a promoted
         snapshot it saved stays what ``predict()`` deploys."""
         super()._setup_model()  # type: ignore[misc]
-        if getattr(self, "gate", None) is not None:
-            self.gate.reset()  # type: ignore[union-attr]
+        if isinstance(getattr(self, "gate", None), str):  # loaded from a model saved without a gate
+            self.gate = None
+        if self.gate is not None:
+            self.gate.reset()
         self._pilots = None
 
     # ------------------------------------------------------------------ who flies
