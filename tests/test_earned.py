@@ -291,3 +291,17 @@ def test_a_model_saved_before_the_gate_loads_without_one_and_predicts_its_live_p
     assert model.gate is None
     obs = np.stack([model.observation_space.sample() for _ in range(4)])
     np.testing.assert_allclose(model.predict(obs, deterministic=True)[0], CombinedPolicy(model).predict(obs)[0], atol=1e-6)
+
+
+def test_the_harm_budget_reads_the_training_log_as_the_rule_says():
+    import pandas as pd
+
+    from shadowrl.report import earned
+
+    train = pd.DataFrame({"episode": [1, 2, 3], "return": [100.0, 90.0, 110.0], "baseline_return": [100.0, 100.0, 100.0]})
+    trace = earned.budget_trace(train)
+    np.testing.assert_allclose(trace.gap, [0.0, -10.0, 0.0])
+    np.testing.assert_allclose(trace.line, [-2.0, -4.0, -6.0])  # alpha = 0.02 of |π^b's cumulative return|
+    assert ((trace.gap - trace.line) < 0).tolist() == [False, True, False]  # episode 2 breaches: 10 lost against 4 allowed
+    assert not earned.failure_harm(1, 0) and earned.failure_harm(2, 0)  # c0 = 1 where π^b never fails
+    assert not earned.failure_harm(84, 83) and earned.failure_harm(110, 83)  # 2 sqrt(83) + 1 = 19.2

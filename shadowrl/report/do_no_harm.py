@@ -251,7 +251,9 @@ def section(data_dir: str, figures_dir: str) -> str:
     rendered = shown.astype(object)
     for column in shown.select_dtypes("float").columns:  # a stopped seed has no deployed numbers
         rendered[column] = [f"{v:.2f}" if pd.notna(v) else "—" for v in shown[column]]
-    return f"{head}\n\n{lines}\n\n{rendered.where(rendered.notna(), '—').to_markdown(index=False)}\n"
+    from shadowrl.report import earned
+
+    return f"{head}\n\n{lines}\n\n{rendered.where(rendered.notna(), '—').to_markdown(index=False)}\n" + earned.section(data_dir, figures_dir)
 
 
 TODAYS_DEFAULTS = (

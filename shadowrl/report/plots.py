@@ -647,3 +647,23 @@ def calibration(
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def budget_traces(traces: pd.DataFrame, alpha: float) -> plt.Figure:
+    """The harm budget per seed (issue 49): the cumulative training return as flown minus π^b's from the same starts
+    (solid), against the budget line ``-alpha·|π^b's|`` (dashed, the seed's colour), one panel per air."""
+    style()
+    airs = sorted(traces["air"].unique())
+    fig, axes = plt.subplots(1, len(airs), figsize=(5.5 * len(airs), 3.6), squeeze=False)
+    for ax, where in zip(axes[0], airs):
+        for i, (seed, g) in enumerate(traces[traces["air"] == where].groupby("seed")):
+            colour = f"C{i}"
+            ax.plot(g.episode, g.gap, color=colour, linewidth=1.0, label=f"seed {seed}")
+            ax.plot(g.episode, g.line, "--", color=colour, linewidth=0.8)
+        ax.axhline(0, color="grey", linewidth=0.6)
+        ax.set_xlabel("training episode")
+        ax.set_ylabel("cumulative return minus π^b's")
+        ax.set_title(f"{where} (dashed: the budget line, -{alpha:g}·|π^b's|)", fontsize=9)
+        ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,146 @@
+"""Control earned from returns actually flown (issue 49): the harm budget and its paired tests, seed by seed.
+
+The rule was written before the runs (docs/decisions.md, "Control earned from returns actually flown"): the cumulative
+training return as flown stays at or above π^b's from the same starts less ``alpha·|π^b's|`` at every episode; training
+failures exceed π^b's by at most ``c0`` plus two Poisson standard deviations of π^b's count; the saved π^c shows no
+paired loss at 2 standard errors. Everything is read from the runs' ``train.csv`` and their saved models.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+
+from shadowrl.experiments import profiles
+from shadowrl.report import analysis, models, plots
+from shadowrl.report.study import run_file, runs_done
+from shadowrl.shadow.earned import EpisodeGate
+
+PROFILE = "earned_choice"
+ALPHA, C0 = EpisodeGate().alpha, EpisodeGate().c0
+"""The harm budget's α and c₀: the gate's own defaults, which the runs used."""
+FAILURE_SDS, PAIRED_SE = 2.0, 2.0
+
+
+def budget_trace(train: pd.DataFrame) -> pd.DataFrame:
+    """Per training episode: the cumulative return as flown minus π^b's from the same starts (``gap``), and the budget
+    line ``-alpha·|π^b's cumulative return|`` it must stay above."""
+    flown, baseline = train["return"].cumsum(), train["baseline_return"].cumsum()
+    return pd.DataFrame({"episode": train.episode.to_numpy(), "gap": (flown - baseline).to_numpy(), "line": (-ALPHA * baseline.abs()).to_numpy()})
+
+
+def failure_harm(failures: int, baseline_failures: int) -> bool:
+    """Training does harm if its failures exceed π^b's from the same starts by more than ``c0 + 2·sqrt(F_b)``."""
+    return failures - baseline_failures > C0 + FAILURE_SDS * math.sqrt(baseline_failures)
+
+
+def seed_row(profile: str, experiment: str, seed: int, path: str, data_dir: str) -> dict:
+    """One seed: the training budget and failures, the saved π^c's paired reading, the agent's share."""
+    train = run_file(path, "train.csv")
+    trace = budget_trace(train)
+    margin = trace.gap - trace.line
+    failures, baseline_failures = int((train.collisions > 0).sum()), int((train.baseline_collisions > 0).sum())
+    paired = models.paired_test(profile, experiment, seed, data_dir)
+    diff, se = paired["return_difference"], paired["return_difference_se"]
+    return {
+        "experiment": experiment,
+        "seed": seed,
+        "episodes": len(train),
+        "lowest margin": float(margin.min()),
+        "at episode": int(trace.episode.iloc[int(margin.to_numpy().argmin())]),
+        "budget held": bool((margin >= 0).all()),
+        "training failures": failures,
+        "π^b's failures": baseline_failures,
+        "failure harm": failure_harm(failures, baseline_failures),
+        "paired gain": diff,
+        "paired gain se": se,
+        "deployed": "loss" if diff < -PAIRED_SE * se else "gain" if diff > PAIRED_SE * se else "within noise",
+        "fewer deployed crashes": bool(paired["crashes_avoided"] > paired["crashes_added"]),
+        "agent share (training)": float(train.agent_steps.sum() / max(1, train.length.sum())),
+        "test episodes": int(paired["episodes"]),
+    }
+
+
+def table(data_dir: str, profile: str = PROFILE) -> pd.DataFrame:
+    prof = profiles.load(profile)
+    done = analysis.done_runs(prof, data_dir)
+    return pd.DataFrame([seed_row(prof.name, e, s, p, data_dir) for e, s, p in done])
+
+
+def air(experiment: str) -> str:
+    return "calm air" if "_calm_" in experiment else "wind"
+
+
+def passes(rows: pd.DataFrame) -> dict[str, bool]:
+    """The choice rule per air, on complete seeds: calm, every seed without a paired loss, with the budget held and no
+    failure harm; wind, no loss and no failure harm in every seed, a paired gain in 2 of 3 and fewer deployed crashes
+    than π^b in 3 of 3."""
+    out = {}
+    for where, g in rows.groupby(rows.experiment.map(air)):
+        safe = (g.deployed != "loss") & ~g["failure harm"]
+        if where == "calm air":
+            out[where] = bool((safe & g["budget held"]).all())
+        else:
+            out[where] = bool(safe.all() and (g.deployed == "gain").sum() >= 2 and g["fewer deployed crashes"].all())
+    return out
+
+
+def render(rows: pd.DataFrame) -> pd.DataFrame:
+    shown = rows.assign(
+        air=rows.experiment.map(air),
+        budget=[
+            f"{'held' if h else 'breached'} (lowest {m:+.0f}, episode {e})"
+            for h, m, e in zip(rows["budget held"], rows["lowest margin"], rows["at episode"])
+        ],
+        failures=[f"{f} ({b}){' harm' if h else ''}" for f, b, h in zip(rows["training failures"], rows["π^b's failures"], rows["failure harm"])],
+        deployed_gain=[f"{d:+.1f} ± {s:.1f}: {r}" for d, s, r in zip(rows["paired gain"], rows["paired gain se"], rows.deployed)],
+    )
+    return pd.DataFrame(
+        {
+            "air": shown.air,
+            "seed": shown.seed,
+            "training budget": shown.budget,
+            "training failures (π^b's)": shown.failures,
+            "deployed, paired gain ± s.e.": shown.deployed_gain,
+            "fewer deployed crashes": shown["fewer deployed crashes"].map({True: "yes", False: "no"}),
+            "agent share in training": shown["agent share (training)"].map("{:.2f}".format),
+        }
+    )
+
+
+def budget_figure(data_dir: str, profile: str = PROFILE):
+    """Per seed, the cumulative training return as flown minus π^b's, against the budget line, one panel per air."""
+    prof = profiles.load(profile)
+    traces = [budget_trace(run_file(p, "train.csv")).assign(experiment=e, seed=s) for e, s, p in analysis.done_runs(prof, data_dir)]
+    return plots.budget_traces(pd.concat(traces, ignore_index=True).assign(air=lambda d: d.experiment.map(air)), ALPHA)
+
+
+def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
+    """The candidates' choice runs: the table, the figure and the rule's reading; empty until a run has landed."""
+    from shadowrl.report.common import tables_dir
+
+    rows = table(data_dir, profile)
+    if rows.empty:
+        return ""
+    prof = profiles.load(profile)
+    analysis.write_table(
+        rows, profile, tables_dir(figures_dir), caption="Earned-control candidates on the lander's choice seeds (issue 49).", render=render
+    )
+    plots.save_figure(budget_figure(data_dir, profile), f"{profile}_budget", figures_dir)
+    verdict = passes(rows) if len(analysis.done_runs(prof, data_dir)) == prof.planned_runs() else {}
+    reading = (
+        "; ".join(f"{where}: {'passes' if ok else 'fails'}" for where, ok in verdict.items())
+        if verdict
+        else f"the rule is read once every choice run is in ({runs_done(prof, data_dir)}; `python -m shadowrl sweep --profile {profile}` resumes)"
+    )
+    return (
+        "\n## Control earned from returns actually flown: the choice runs\n\n"
+        f'The rule, written before the runs: docs/decisions.md, "Control earned from returns actually flown" (α = {ALPHA}, c₀ = {C0}). '
+        f"Candidate A, the episode gate over the default Q rule (profile `{profile}`). By the rule: {reading}.\n\n"
+        + render(rows).to_markdown(index=False)
+        + f"\n\n![Per seed, the cumulative training return minus π^b's from the same starts, against the budget line](../figures/{profile}_budget.png)\n"
+    )
+
+
+__all__ = ["budget_trace", "failure_harm", "passes", "section", "table"]
