@@ -259,13 +259,16 @@ def flat_seeds(table: pd.DataFrame, experiment: str) -> list[int]:
 
 def ddpg_verdict(table: pd.DataFrame, experiment: str) -> str:
     """The calibration rule on the paper's reading, with the flat count: "tracks" on mostly flat seeds is no match."""
-    v = verdict(table, experiment)
-    return FLAT if v == "tracks the paper" and len(flat_seeds(table, experiment)) >= FLAT_QUORUM else v
+    v = verdict(table, experiment)  # "tracks the paper", or "tracks the paper, decided early: ..." before every seed is in
+    if v.startswith("tracks the paper") and len(flat_seeds(table, experiment)) >= FLAT_QUORUM:
+        return FLAT + v[len("tracks the paper") :]
+    return v
 
 
 def ddpg_reading(experiment: str, verdict_text: str) -> str:
     """The pre-written line the verdict selects; a verdict still open, or without a line, says so."""
-    key = "below the paper" if verdict_text == FLAT else verdict_text
+    final = verdict_text.split(", decided early")[0]
+    key = "below the paper" if final == FLAT else final
     if (experiment, key) in DDPG_READINGS:
         return DDPG_READINGS[(experiment, key)]
     if verdict_text.startswith("interim"):

@@ -207,13 +207,20 @@ def lunar_evidence(tables_dir: str) -> str:
     )
 
 
+def compact_markdown(table: pd.DataFrame) -> str:
+    """A pipe table without the padding that aligns its columns in the source: the same table on GitHub, in fewer
+    bytes (the README's first screen has a budget of 8,000)."""
+    rows = [list(map(str, table.columns)), [":--"] * len(table.columns)] + [[str(v) for v in r] for r in table.itertuples(index=False)]
+    return "\n".join("| " + " | ".join(r) + " |" for r in rows)
+
+
 def claims_block(tables_dir: str) -> str:
     """The narrow claims table (:func:`shadowrl.report.document.narrow_claims`)."""
     from shadowrl.report.document import narrow_claims
     from shadowrl.report.reproduction import render_summary
 
     return (
-        narrow_claims(render_summary(_read(tables_dir, "reproduction_summary"))).to_markdown(index=False)
+        compact_markdown(narrow_claims(render_summary(_read(tables_dir, "reproduction_summary"))))
         + "\n\nOurs: the verdict and the seeds where the claim holds (the opposite in brackets), at 10⁵ steps; the numbers "
         "behind each cell: [REPRODUCTION.md](REPRODUCTION.md)."
     )
