@@ -141,13 +141,29 @@ def findings_block(tables_dir: str) -> str:
         f"π^b); {ad_text}.",
         f'**"Over 90 % baseline steps" is not reached.** The default Q switch hands the agent {_spread(q, "agent share")} of π^c\'s test steps '
         "(the paper: under 0.1).",
-        f"**Our agent alone learns faster than the paper's** (calibration to 3·10⁵ steps: {agent_only}), so every verdict compares "
-        "against a stronger agent-only run than the paper's.",
+        agent_only_finding(tables_dir, perf, agent_only),
         lunar_finding(tables_dir),
     ]
     findings += [mountain_car_finding(tables_dir)] if os.path.exists(os.path.join(tables_dir, "do_no_harm.csv")) else []
     findings += [do_no_harm_finding(tables_dir)] if os.path.exists(os.path.join(tables_dir, "harm_verdicts.csv")) else []
     return "\n".join(f"{i}. {text}" for i, text in enumerate(findings, 1))
+
+
+def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> str:
+    """Where our agent alone stands against the paper's: at our budget, past it, and under the paper's DDPG reading."""
+    ours = perf.loc[("agent_only_dense_eps02", "agent")]
+    head = f"**Our agent alone matches the paper's at 10⁵ steps; past it, DDPG's settings decide.** Dense ε = 0.2: {_spread(ours, 'goal rate')}"
+    path = os.path.join(tables_dir, "paper_ddpg.csv")
+    if not os.path.exists(path):
+        return f"{head}; past 1.8·10⁵ steps {calibrated} ([calibration](reproduction/calibration.md))."
+    ddpg = _read(tables_dir, "paper_ddpg").set_index(["experiment", "step"])
+    at_budget, last = ddpg.loc[("agent_only_dense_eps02", 120_000)], ddpg.loc[("agent_only_dense_eps02", 300_000)]
+    package, paper_reading = last["package's settings per seed"], last["paper's reading per seed"]
+    return (
+        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵). At 3·10⁵ the package's settings reach {package}, "
+        f"the paper's reading of DDPG (SB3 2.2.1's defaults) {paper_reading}, the paper {last['paper mean']:.2f} "
+        "([calibration](reproduction/calibration.md))."
+    )
 
 
 def mountain_car_finding(tables_dir: str) -> str:
