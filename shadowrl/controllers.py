@@ -118,3 +118,15 @@ class PID:
         e, integral, previous = obs[:, -3], obs[:, -2], obs[:, -1]
         u = self.kp * e + self.ki * integral + self.kd * (e - previous) / self.dt + self.bias
         return np.clip(u, self.low, self.high)[:, None]
+
+
+class ValueEquality:
+    """Controllers that are equal when they are of one class with equal settings: the learner's check that the env and
+    the learner run one controller (:func:`shadowrl.shadow.earned.check_same_controller`) then accepts two instances
+    built from the same options, as the runner builds them."""
+
+    def __eq__(self, other: object) -> bool:
+        return type(self) is type(other) and vars(self) == vars(other)
+
+    def __hash__(self) -> int:
+        return hash((type(self).__name__, repr(sorted(vars(self).items()))))

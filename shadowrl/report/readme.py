@@ -73,6 +73,8 @@ def contradicted_elsewhere(tables_dir: str) -> dict[str, int]:
     """Per study claims table (:data:`STUDY_CLAIM_TABLES`), how many of its verdict cells read "contradicted"."""
     counts = {}
     for name, label in STUDY_CLAIM_TABLES.items():
+        if not os.path.exists(os.path.join(tables_dir, f"{name}.csv")):  # a profile without that study (a smoke run)
+            continue
         table = _read(tables_dir, name)
         columns = ["verdict"] if "verdict" in table.columns else [c for c in table.columns if c != "variant"]
         cells = table[columns].astype(str).to_numpy().ravel()

@@ -26,6 +26,7 @@ from typing import Any, Mapping, Optional
 import gymnasium as gym
 import numpy as np
 
+from shadowrl.controllers import ValueEquality
 from shadowrl.scenarios import SeededReset
 from shadowrl.tasks.base import Task
 
@@ -38,7 +39,7 @@ GRAVITY_RANGE = (-12.0, 0.0)
 """Gymnasium's bound on gravity, both ends open."""
 
 
-class HeuristicPilot:
+class HeuristicPilot(ValueEquality):
     """Gymnasium's heuristic lander pilot as a batched controller ``(n, 8) -> (n, 2)``.
 
     ``batched=True`` (the default) runs the heuristic's own arithmetic on all rows at once, in float32 as

@@ -17,6 +17,7 @@ from typing import Any, Mapping
 import gymnasium as gym
 import numpy as np
 
+from shadowrl.controllers import ValueEquality
 from shadowrl.scenarios import SeededReset
 from shadowrl.tasks.base import Task
 
@@ -24,7 +25,7 @@ OPTIONS: dict[str, Any] = {"force": 1.0}
 """The controller's push, a share of Gymnasium's maximum force (1.0: the full push)."""
 
 
-class EnergyPumping:
+class EnergyPumping(ValueEquality):
     """``u = force * sign(v)``, ``+force`` at rest, from Mountain Car's observation ``(position, velocity)``, batched."""
 
     def __init__(self, force: float = 1.0) -> None:

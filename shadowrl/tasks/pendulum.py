@@ -13,6 +13,7 @@ from typing import Any, Mapping
 import gymnasium as gym
 import numpy as np
 
+from shadowrl.controllers import ValueEquality
 from shadowrl.scenarios import SeededReset
 from shadowrl.tasks.base import Task
 
@@ -21,7 +22,7 @@ OPTIONS: dict[str, Any] = {"g": 10.0, "k_p": 2.0, "k_d": 0.5}
 """Gravity (Gymnasium's default) and the PD gains."""
 
 
-class PendulumPD:
+class PendulumPD(ValueEquality):
     """``u = clip(-k_p * θ - k_d * θ̇, -2, 2)`` from Pendulum's observation ``(cos θ, sin θ, θ̇)``, batched."""
 
     def __init__(self, k_p: float = 2.0, k_d: float = 0.5) -> None:

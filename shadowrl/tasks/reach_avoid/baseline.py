@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from shadowrl.controllers import ValueEquality
 
-class GoToGoal:
+
+class GoToGoal(ValueEquality):
     """Step straight at the goal with the largest step per coordinate that does not overshoot.
 
     ``a_b = clip(goal - pos, -max_step, max_step)``. Optimal without an obstacle; it gets stuck
