@@ -13,7 +13,17 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "data")
 COMPLETE = ("reduced", "quick", "q_heldout", "peers", "peers_ad", "peers_jsrl_h10", "own_system", "calibration", "mountain_car")
 """Profiles that ship every run; the others (studies, follow-ups in progress) ship the runs that landed."""
-IN_PROGRESS = ("ad_confirm", "harm_choice", "lunar_choice", "lunar_fix", "lunar_lander", "lunar_lander_calm", "paper_ddpg", "earned_choice", "paper_literal")
+IN_PROGRESS = (
+    "ad_confirm",
+    "harm_choice",
+    "lunar_choice",
+    "lunar_fix",
+    "lunar_lander",
+    "lunar_lander_calm",
+    "paper_ddpg",
+    "earned_choice",
+    "paper_literal",
+)
 """Studies whose remaining runs are planned (each says so in REPRODUCTION.md, with the command that makes them)."""
 
 
