@@ -126,8 +126,8 @@ def findings_block(tables_dir: str) -> str:
     ad_text = (
         (
             f"agent decision's default form (`{variant}`) {analysis.spread_text(a['π^c goal rate'], a['π^c goal rate' + analysis.STD])} "
-            f"against π^b's {a['π^b goal rate']:.2f} on held-out seeds ({analysis.count_text(a['seeds above π^b'], a['seeds above π^b' + analysis.OF])} "
-            "seeds above π^b)"
+            f"against π^b's {a['π^b goal rate']:.2f} ({analysis.count_text(a['seeds above π^b'], a['seeds above π^b' + analysis.OF])} "
+            "seeds above π^b; `ad_confirm`, held-out seeds 5-9 and test set, sparse ε = 0.02, λ = 2)"
         )
         if len(ad)
         else "agent decision's default: no held-out runs yet"
@@ -137,18 +137,34 @@ def findings_block(tables_dir: str) -> str:
     findings = [
         f"**The paper's literal readings fail at our budget.** The plain Q rule's π^c reaches the goal in {_spread(plain, 'goal rate')} of test "
         f"episodes and the tanh agent decision's (λ = 2) in {_spread(ad_paper, 'goal rate')}, against π^b's {base_rate} "
-        "(sparse reward, ε = 0.02).",
+        "(sparse reward, ε = 0.02; `reduced`, seeds 0-4).",
         f"**Two fixes make both switches beat π^b.** The Q switch whose critic values the combined policy, with twin critics, "
-        f"reaches the goal in {_spread(q, 'goal rate')} of test episodes against π^b's {base_rate} ({q_seeds} seeds above "
-        f"π^b); {ad_text}.",
+        f"reaches the goal in {q_heldout_text(tables_dir, q_seeds, q, base_rate)}; {ad_text}.",
         f'**"Over 90 % baseline steps" is not reached.** The default Q switch hands the agent {_spread(q, "agent share")} of π^c\'s test steps '
-        "(the paper: under 0.1).",
+        "(`reduced`, seeds 0-4; the paper: under 0.1).",
         agent_only_finding(tables_dir, perf, agent_only),
         lunar_finding(tables_dir),
     ]
     findings += [mountain_car_finding(tables_dir)] if os.path.exists(os.path.join(tables_dir, "do_no_harm.csv")) else []
     findings += [do_no_harm_finding(tables_dir)] if os.path.exists(os.path.join(tables_dir, "harm_verdicts.csv")) else []
     return "\n".join(f"{i}. {text}" for i, text in enumerate(findings, 1))
+
+
+def q_heldout_text(tables_dir: str, in_sample_seeds: str, in_sample: pd.Series, base_rate: str) -> str:
+    """The default Q rule's headline number: held-out seeds 5-9 on the held-out test set (the saved models' evaluation),
+    tagged with its experiment; the in-sample number where the held-out study is missing."""
+    path = os.path.join(tables_dir, "heldout_q_switch.csv")
+    held = _read(tables_dir, "heldout_q_switch") if os.path.exists(path) else pd.DataFrame()
+    row = held[(held.seeds == "5-9") & held["test set"].str.startswith("held out")] if len(held) else held
+    if not len(row):
+        return (
+            f"{_spread(in_sample, 'goal rate')} of test episodes against π^b's {base_rate} ({in_sample_seeds} seeds above π^b; seeds 0-4, in-sample)"
+        )
+    r = row.iloc[0]
+    return (
+        f"{analysis.spread_text(r['π^c goal rate'], r['π^c goal rate' + analysis.STD])} of test episodes against π^b's {r['π^b goal rate']:.2f} "
+        f"({analysis.count_text(r['seeds above π^b'], r['seeds above π^b' + analysis.OF])} seeds above π^b; `q_heldout`, held-out seeds 5-9 and test set)"
+    )
 
 
 def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> str:
@@ -325,7 +341,26 @@ def summary_block(tables_dir: str, profile: str) -> str:
         reproduced=_claims_with(summary, "verdict, the package's default", ("reproduced",)),
         failed=_claims_with(summary, "verdict, the paper's reading", ("not reproduced", "contradicted")),
         findings=lunar_evidence(tables_dir),
+        determinism=determinism_text(tables_dir),
     ).rstrip()
+
+
+def determinism_text(tables_dir: str) -> str:
+    """What retraining on another machine did (the previous-machines table): determinism holds on one machine only."""
+    if not os.path.exists(os.path.join(tables_dir, "previous_machines.csv")):
+        return "The same seed gives the same numbers on one machine; across machines, rounding can flip a near-tie."
+    runs = _read(tables_dir, "previous_machines")
+    flipped = runs[runs["above π^b before"] != runs["above π^b now"]]
+    named = "; ".join(
+        f"`{r.run}` from {r['π^c goal rate before']:.2f} to {r['π^c goal rate now']:.2f} against π^b's {r['π^b goal rate']:.2f}"
+        for _, r in flipped.iterrows()
+    )
+    return (
+        f"The same seed gives the same numbers on one machine only: of {len(runs)} shipped runs retrained on a fresh machine, "
+        f"{int((~runs['eval.csv identical']).sum())} differ, and {len(flipped)} flipped a seed's verdict against π^b"
+        + (f" ({named})" if named else "")
+        + "."
+    )
 
 
 def fill_reproduction(tables_dir: str, profile: str, report: str) -> None:
