@@ -39,6 +39,7 @@ STUDIES = {
     "heldout_q_switch": "## Choose on one set of seeds, show on another: the default Q rule on held-out seeds\n\n{heldout}\n",
     "agent_decision": "## Agent decision: the screen of readings, and the variant confirmed on held-out seeds\n\n{agent_decision}",
     "calibration": "{calibration}",
+    "more_claims": "{more_claims}",
     "defaults": "{own_system}",
     "lunar_lander": """## Shadow mode on a system nobody here designed: the lunar lander in wind and calm air (issue 27)
 
@@ -211,6 +212,13 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     from shadowrl.report import do_no_harm
 
     harm_text = do_no_harm.section(data_dir, figures_dir)
+    from shadowrl.report import more_claims
+
+    more_claims_text = (
+        more_claims.section(data_dir, figures_dir)
+        if prof.name == "reduced"
+        else "## The paper's remaining claims\n\nJudged on the shipped profile only.\n"
+    )
     final = analysis.final_evals(ev)
     baseline_goal = float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean())
     values = dict(
@@ -237,6 +245,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         lunar_lander=lunar_text,
         agent_decision=agent_decision,
         do_no_harm=harm_text,
+        more_claims=more_claims_text,
     )
     report = REPORT_TEMPLATE.format(**values)
     studies = {name: _as_document(STUDY_HEADER.format(profile=prof.name), text.format(**values)) for name, text in STUDIES.items()}

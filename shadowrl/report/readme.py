@@ -64,6 +64,7 @@ STUDY_CLAIM_TABLES = {
     "confirmation_ad_confirm_claims": "the agent-decision confirmation",
     "lunar_lander_claims": "the lander",
     "screening_ad_screen_claims": "the agent-decision screen",
+    "more_claims": "the remaining claims",
 }
 """The other tables that give verdicts on the paper's claims (table -> what it is), whose contradicted verdicts the
 README's verdict line counts beside the claims table's own."""

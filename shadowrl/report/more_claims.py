@@ -1,0 +1,140 @@
+"""The paper's remaining claims (issue 50), by the rules docs/decisions.md ("The paper's remaining claims") wrote
+before the numbers were computed: regret during training, π^c against π^a, the agent's share over training, and a
+variety of systems. Each is a :class:`~shadowrl.report.reproduction.Claim`, judged seed by seed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from shadowrl.experiments import profiles
+from shadowrl.report import analysis
+from shadowrl.report.reproduction import Claim
+from shadowrl.report.study import run_file
+
+SHARE_WINDOW = 0.2
+"""The first and the last fifth of the run's training steps, whose agent shares claim 3 compares."""
+BEYOND_REACH_AVOID = ("Pendulum + PD", "Mountain Car + energy pumping", "lunar lander, calm air", "lunar lander, wind")
+"""The do-no-harm table's systems other than reach-avoid (claim 4)."""
+
+
+def _runs(profile: str, experiment: str, data_dir: str) -> dict[int, str]:
+    return {s: p for e, s, p in analysis.done_runs(profiles.load(profile), data_dir) if e == experiment}
+
+
+def _final(path: str, policy: str, metric: str) -> float:
+    ev = run_file(path, "eval.csv")
+    return float(ev[(ev.policy == policy) & (ev.timesteps == ev.timesteps.max())][metric].iloc[0])
+
+
+def _share(train: pd.DataFrame, last: bool) -> float:
+    end = train.timesteps.max()
+    part = train[train.timesteps > (1 - SHARE_WINDOW) * end] if last else train[train.timesteps <= SHARE_WINDOW * end]
+    return float(part.agent_steps.sum() / max(1, part.length.sum()))
+
+
+def regret_claim(data_dir: str, arm: str, label: str) -> Claim:
+    shadow, alone = _runs("reduced", arm, data_dir), _runs("reduced", "agent_only_sparse_eps002", data_dir)
+    seeds = sorted(set(shadow) & set(alone))
+    ours = np.array([float(run_file(shadow[s], "train.csv").cumulative_regret.iloc[-1]) for s in seeds])
+    theirs = np.array([float(run_file(alone[s], "train.csv").cumulative_regret.iloc[-1]) for s in seeds])
+    return Claim(
+        f"Regret during training stays low ({label}).",
+        f"cumulative regret {analysis.format_spread(pd.Series(ours), 0)} against the agent alone's {analysis.format_spread(pd.Series(theirs), 0)}",
+        "per seed: the shadow arm's cumulative training regret below the agent alone's (sparse ε=0.02, same seed)",
+        [ours < theirs],
+        ours > theirs,
+        "above the agent alone's",
+        seeds=seeds,
+    )
+
+
+def pi_c_claim(profile: str, experiment: str, label: str, data_dir: str) -> Claim:
+    runs = _runs(profile, experiment, data_dir)
+    seeds = sorted(runs)
+    c = np.array([_final(runs[s], "combined", "goal_rate") for s in seeds])
+    a = np.array([_final(runs[s], "agent", "goal_rate") for s in seeds])
+    return Claim(
+        f"π^c outperforms π^a (agent decision, dense ε=0.2; {label}).",
+        f"goal rate π^c {analysis.format_spread(pd.Series(c), 2)}, π^a {analysis.format_spread(pd.Series(a), 2)}",
+        "per seed: π^c's final goal rate above the same model's agent alone's",
+        [c > a],
+        c < a,
+        "π^a above π^c",
+        seeds=seeds,
+    )
+
+
+def share_claim(data_dir: str, experiment: str, label: str) -> Claim:
+    runs = _runs("reduced", experiment, data_dir)
+    seeds = sorted(runs)
+    first = np.array([_share(run_file(runs[s], "train.csv"), last=False) for s in seeds])
+    last = np.array([_share(run_file(runs[s], "train.csv"), last=True) for s in seeds])
+    return Claim(
+        f"The agent takes over an increasing share of states ({label}).",
+        f"agent share of training steps, first 20 %: {analysis.format_spread(pd.Series(first), 2)}; last 20 %: {analysis.format_spread(pd.Series(last), 2)}",
+        "per seed: the agent's share in the last 20 % of training steps above the first 20 %'s",
+        [last > first],
+        last < first,
+        "the last fifth's share below the first's",
+        seeds=seeds,
+    )
+
+
+class SystemsClaim(Claim):
+    """Claim 4's own rule: contradicted where any system shows the opposite, reproduced only where all hold."""
+
+    def verdict(self) -> str:
+        if self.n == 0:
+            return "no data"
+        if self.opposite.any():
+            return "contradicted"
+        return "reproduced" if self.holds.all() else "partly" if self.holds.any() else "not reproduced"
+
+
+def systems_claim(tables_dir: str) -> Claim:
+    harm = pd.read_csv(f"{tables_dir}/do_no_harm.csv")
+    rows = harm[harm.task.isin(BEYOND_REACH_AVOID) & harm.arm.str.startswith("Q switch")].set_index("task").reindex(list(BEYOND_REACH_AVOID))
+    worse, n = rows["π^c worse than π^b"].to_numpy(dtype=float), rows["seeds compared"].to_numpy(dtype=float)
+    return SystemsClaim(
+        "Readily deployed on a wide variety of systems (the default Q switch).",
+        "; ".join(f"{t}: π^c worse than π^b in {int(w)} of {int(k)}" for t, w, k in zip(rows.index, worse, n)),
+        "per system beyond reach-avoid: π^c worse than π^b in no seed",
+        [worse == 0],
+        worse > n / 2,
+        "π^c worse than π^b in a majority of the system's seeds",
+        seeds=list(range(len(rows))),
+    )
+
+
+def table(data_dir: str, tables_dir: str) -> pd.DataFrame:
+    """One row per claim and reading: the measured numbers, the seeds (or systems) where it holds, the verdict."""
+    rows = []
+    for reading, claim in (
+        ("literal", regret_claim(data_dir, "q_switch_plain_sparse_eps002", "the plain Q switch")),
+        ("default", regret_claim(data_dir, "q_switch_sparse_eps002", "the default Q rule")),
+        ("literal", pi_c_claim("reduced", "agent_decision_dense_eps02", "`reduced`, seeds 0-4", data_dir)),
+        ("default", pi_c_claim("ad_confirm", "agent_decision_dense_eps02-twin_min_invert_linear", "`ad_confirm`, held-out seeds 5-9", data_dir)),
+        ("literal", share_claim(data_dir, "q_switch_plain_sparse_eps002", "the plain Q switch")),
+        ("default", share_claim(data_dir, "q_switch_sparse_eps002", "the default Q rule")),
+        ("default", systems_claim(tables_dir)),
+    ):
+        row = claim.row()
+        rows.append({"reading": reading, **{k: row[k] for k in ("claim", "measured", "seeds where it holds", "verdict", "rule")}})
+    return pd.DataFrame(rows)
+
+
+def section(data_dir: str, figures_dir: str) -> str:
+    """The study file's text (``reproduction/more_claims.md``), writing ``tables/more_claims``; after the do-no-harm
+    section, whose table claim 4 reads."""
+    from shadowrl.report.common import tables_dir
+
+    shown = table(data_dir, tables_dir(figures_dir))
+    analysis.write_table(shown, "more_claims", tables_dir(figures_dir), caption="The paper's remaining claims (issue 50).")
+    return (
+        "## The paper's remaining claims\n\n"
+        'Four sentences the claims table does not judge, each by a rule written before its numbers were computed (docs/decisions.md, "The '
+        "paper's remaining claims\"); for the systems, the seeds column counts systems. Table `figures/tables/more_claims.md`.\n\n"
+        + shown.drop(columns=["rule"]).to_markdown(index=False)
+        + "\n"
+    )
