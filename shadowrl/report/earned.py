@@ -86,6 +86,18 @@ def passes(rows: pd.DataFrame) -> dict[str, bool]:
     return out
 
 
+def calm_failures(rows: pd.DataFrame) -> str:
+    """The calm-air seeds that already fail the rule (a breached budget, failure harm or a paired loss), as words."""
+    calm = rows[rows.experiment.map(air) == "calm air"]
+    why = []
+    for _, r in calm.iterrows():
+        reasons = [("the budget breached", not r["budget held"]), ("failure harm", r["failure harm"]), ("a paired loss", r.deployed == "loss")]
+        named = [text for text, bad in reasons if bad]
+        if named:
+            why.append(f"calm seed {r.seed} shows {' and '.join(named)}")
+    return "; ".join(why)
+
+
 def render(rows: pd.DataFrame) -> pd.DataFrame:
     shown = rows.assign(
         air=rows.experiment.map(air),
@@ -129,11 +141,16 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
     )
     plots.save_figure(budget_figure(data_dir, profile), f"{profile}_budget", figures_dir)
     verdict = passes(rows) if len(analysis.done_runs(prof, data_dir)) == prof.planned_runs() else {}
-    reading = (
-        "; ".join(f"{where}: {'passes' if ok else 'fails'}" for where, ok in verdict.items())
-        if verdict
-        else f"the rule is read once every choice run is in ({runs_done(prof, data_dir)}; `python -m shadowrl sweep --profile {profile}` resumes)"
-    )
+    failed = calm_failures(rows)
+    if verdict:
+        reading = "; ".join(f"{where}: {'passes' if ok else 'fails'}" for where, ok in verdict.items())
+    elif failed:
+        reading = (
+            f"**fails** already, since every calm seed must pass and {failed}; so its other runs are not made "
+            '(docs/decisions.md, "Candidate A is out after its first choice run")'
+        )
+    else:
+        reading = f"the rule is read once every choice run is in ({runs_done(prof, data_dir)})"
     return (
         "\n## Control earned from returns actually flown: the choice runs\n\n"
         f'The rule, written before the runs: docs/decisions.md, "Control earned from returns actually flown" (α = {ALPHA}, c₀ = {C0}). '

@@ -171,7 +171,7 @@ def q_heldout_text(tables_dir: str, in_sample_seeds: str, in_sample: pd.Series, 
 def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> str:
     """Where our agent alone stands against the paper's: at our budget, past it, and under the paper's DDPG reading."""
     ours = perf.loc[("agent_only_dense_eps02", "agent")]
-    head = f"**Our agent alone matches the paper's at 10⁵ steps; past it, DDPG's settings decide.** Dense ε = 0.2: {_spread(ours, 'goal rate')}"
+    head = f"**Our agent alone matches the paper's at 10⁵ steps; DDPG's settings decide past it.** Dense ε = 0.2: {_spread(ours, 'goal rate')}"
     path = os.path.join(tables_dir, "paper_ddpg.csv")
     if not os.path.exists(path):
         return f"{head}; past 1.8·10⁵ steps {calibrated} ([calibration](reproduction/calibration.md))."
@@ -179,9 +179,8 @@ def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> 
     at_budget, last = ddpg.loc[("agent_only_dense_eps02", 120_000)], ddpg.loc[("agent_only_dense_eps02", 300_000)]
     package, paper_reading = last["package's settings per seed"], last["paper's reading per seed"]
     return (
-        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵). At 3·10⁵ the package's settings reach {package}, "
-        f"the paper's reading of DDPG (SB3 2.2.1's defaults) {paper_reading}, the paper {last['paper mean']:.2f} "
-        "([calibration](reproduction/calibration.md))."
+        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵); at 3·10⁵ ours {package}, SB3 2.2.1's DDPG "
+        f"(the paper's reading) {paper_reading}, the paper {last['paper mean']:.2f} ([calibration](reproduction/calibration.md))."
     )
 
 
@@ -208,7 +207,21 @@ def do_no_harm_finding(tables_dir: str) -> str:
         f"**No switch yet does no harm and gains.** {int((table.verdict == 'out').sum())} of {len(table)} candidates did harm on the "
         f"lander; the other {len(harmless)} gained at 2 s.e. in {int(harmless['wind seeds with a paired gain'].sum())} of "
         f"{int(harmless['wind seeds'].sum())} wind seeds. "
-        f"{outcome(table, brief=True)} ([do_no_harm](reproduction/do_no_harm.md))"
+        f"{outcome(table, brief=True)}{earned_text(tables_dir)} ([do_no_harm](reproduction/do_no_harm.md))"
+    )
+
+
+def earned_text(tables_dir: str) -> str:
+    """Issue 49's candidates so far, from their choice table: the default gate's first calm-air runs."""
+    if not os.path.exists(os.path.join(tables_dir, "earned_choice.csv")):
+        return ""
+    rows = _read(tables_dir, "earned_choice")
+    calm = rows[rows.experiment.str.contains("_calm_")]
+    breached = calm[~calm["budget held"]]
+    return (
+        f" The episode gate (the new default) held its budget in {len(calm) - len(breached)} of {len(calm)} calm-air choice runs"
+        + (f": π^c's first flight crashed (lowest margin {breached['lowest margin'].min():.0f})" if len(breached) else "")
+        + "."
     )
 
 
