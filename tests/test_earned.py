@@ -305,3 +305,67 @@ def test_the_harm_budget_reads_the_training_log_as_the_rule_says():
     assert ((trace.gap - trace.line) < 0).tolist() == [False, True, False]  # episode 2 breaches: 10 lost against 4 allowed
     assert not earned.failure_harm(1, 0) and earned.failure_harm(2, 0)  # c0 = 1 where π^b never fails
     assert not earned.failure_harm(84, 83) and earned.failure_harm(110, 83)  # 2 sqrt(83) + 1 = 19.2
+
+
+def test_the_risk_ensemble_learns_where_pi_b_fails_from_pi_b_flights_alone():
+    """Candidate B's classifiers on labelled stretches: π^b fails from x > 0.5 and never elsewhere; the ensemble's
+    minimum hands over there and nowhere else, and not before π^b's data holds ``min_failures`` failures."""
+    from shadowrl.shadow.risk import RiskHandover
+
+    rng = np.random.default_rng(0)
+    handover = RiskHandover(min_failures=20, retrain_every=10, steps=300)
+    for _ in range(80):
+        x0 = rng.uniform(-1, 1)
+        stretch = [np.array([x0 + 0.01 * t, 0.0], dtype=np.float32) for t in range(10)]
+        handover.add_stretch(stretch, failed=x0 > 0.5)
+        if handover.failures < 20:
+            assert not handover.enabled and not handover.hands_over(np.array([[0.9, 0.0]])).any()
+    assert handover.enabled
+    over = handover.hands_over(np.array([[0.9, 0.0], [0.8, 0.0], [-0.5, 0.0], [0.0, 0.0]], dtype=np.float32))
+    assert over.tolist() == [True, True, False, False]
+    with pytest.raises(ValueError, match="threshold"):
+        RiskHandover(threshold=1.5)
+
+
+class FailsFromTheRight(DoubleIntegrator):
+    """π^b below pushes right from x > 0.3 and crashes past x = 1; elsewhere it settles."""
+
+    def step(self, action):
+        obs, reward, _, truncated, info = super().step(action)
+        crashed = float(obs[0]) > 1.0
+        return obs, reward - (10.0 if crashed else 0.0), crashed, truncated, {**info, "crashed": crashed}
+
+
+def push_right(obs):
+    return np.where(obs[:, :1] > 0.3, 1.0, pd(obs))
+
+
+class WhoFlew(BaseCallback):
+    """Per learner step: the observation, the executed action and whether the agent acted (the Q switch's record)."""
+
+    def __init__(self):
+        super().__init__()
+        self.obs, self.executed, self.acted = [], [], []
+
+    def _on_step(self) -> bool:
+        self.obs.append(np.array(self.model._last_obs[0]))
+        self.executed.append(np.array(self.locals["actions"][0], dtype=np.float64))
+        self.acted.append(bool(self.model.last_agent_acted[0]))
+        return True
+
+
+def test_a_learner_with_the_handover_flies_pi_b_until_pi_b_is_about_to_fail():
+    """Candidate B on the learner: π^b flies every step until the ensemble, trained on π^b's own crashes, is enabled;
+    afterwards the agent takes over only in states from which π^b is heading for its crash (x > 0.3 pushes right)."""
+    from shadowrl.shadow.risk import RiskHandover
+
+    env = make_shadow_env(FailsFromTheRight(), push_right, switch="q", t_train=TTrain("none"))
+    handover = RiskHandover(min_failures=3, retrain_every=2, steps=200, failure="crashed")
+    model = ShadowDDPG("MlpPolicy", env, baseline=push_right, gate=None, handover=handover, **{**SMALL, "learning_starts": 50})
+    seen = WhoFlew()
+    model.learn(1500, callback=seen)
+    obs, executed, acted = np.array(seen.obs), np.array(seen.executed), np.array(seen.acted)
+    assert model.handover.enabled and acted.any(), (model.handover.failures, model.handover.stretches)
+    first = int(np.flatnonzero(acted)[0])
+    np.testing.assert_allclose(executed[:first], push_right(obs[:first]), atol=1e-6)  # π^b's, every step before
+    assert obs[first, 0] > 0.3  # the first handover: where π^b pushes towards its crash

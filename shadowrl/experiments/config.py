@@ -25,6 +25,8 @@ from shadowrl.shadow.q_switch import Q_SWITCH_PRESETS, Q_WARMUPS, QSwitchRule
 from shadowrl.shadow.wrap import SWITCH_TYPES
 
 ALGOS = ("ddpg", "td3", "sac", "ppo")
+GATES = ("episode", "risk", "episode_risk")
+"""The earned-control candidates a config can name (issue 49): A, B and C of docs/decisions.md."""
 OFF_POLICY = ("ddpg", "td3", "sac")
 DETERMINISTIC = ("ddpg", "td3")
 """The algorithms with a deterministic tanh actor and action noise."""
@@ -71,8 +73,9 @@ class ExperimentConfig:
     gate: Optional[str] = None
     """Shadow arms (DDPG/TD3/SAC Q switch; DDPG/TD3 agent decision): ``episode``, the conservative episode gate
     (:mod:`shadowrl.shadow.earned`: π^b flies whole episodes until the learner has earned control from returns and
-    failures actually flown; the task's failure signal feeds its failure budget); ``None``: no gate, as every run
-    before issue 49."""
+    failures actually flown; the task's failure signal feeds its failure budget); ``risk``, the risk-triggered handover
+    (:mod:`shadowrl.shadow.risk`: π^b flies until an ensemble trained on its own flights says it is about to fail);
+    ``episode_risk``, both; ``None``: neither, as every run before issue 49."""
     store_prefix: bool = False
     """Also put the baseline-prefix transitions into the replay buffer (Q switch; agent switch: labelled as the baseline's decision)."""
     net_arch: tuple = (256, 256)
@@ -161,8 +164,8 @@ class ExperimentConfig:
             fail("warmup", "'switch' or 'baseline' unless switch='q' ('learned' waits for the Q switch's first update)", self.warmup)
         if self.warmup == "baseline" and not (self.switch in ("q", "agent") and self.algo in DETERMINISTIC):
             fail("warmup", "'switch' unless switch is 'q' or 'agent' with algo 'ddpg' or 'td3'", self.warmup)
-        if self.gate is not None and not (self.gate == "episode" and (self.switch == "q" or (self.switch == "agent" and self.algo in DETERMINISTIC))):
-            fail("gate", "None, or 'episode' with switch='q', or switch='agent' with algo 'ddpg' or 'td3'", self.gate)
+        if self.gate is not None and not (self.gate in GATES and (self.switch == "q" or (self.switch == "agent" and self.algo in DETERMINISTIC))):
+            fail("gate", f"None, or one of {GATES} with switch='q', or switch='agent' with algo 'ddpg' or 'td3'", self.gate)
         if not isinstance(self.store_prefix, bool) or (self.store_prefix and self.switch not in ("q", "agent")):
             fail("store_prefix", "true or false (true only with switch='q' or 'agent')", self.store_prefix)
         if self.store_prefix and self.switch == "agent" and self.algo not in OFF_POLICY:

@@ -231,6 +231,8 @@ what it is called. Profile ``harm_choice`` runs them in both airs on the choice 
 
 EARNED_CANDIDATES: dict[str, tuple[dict[str, Any], str]] = {
     "episode_gate": ({"gate": "episode"}, "candidate A: the conservative episode gate over the default Q rule"),
+    "risk_handover": ({"gate": "risk"}, "candidate B: the risk-triggered handover over the default Q rule"),
+    "gate_risk": ({"gate": "episode_risk"}, "candidate C: the episode gate and the risk-triggered handover"),
 }
 """The earned-control candidates of issue 49, in the order docs/decisions.md ("Control earned from returns actually
 flown") wrote them before their runs: per candidate, its change to the lander's default-rule Q-switch arm. Profile

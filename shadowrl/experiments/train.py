@@ -32,6 +32,7 @@ from shadowrl.experiments.runfiles import (
 from shadowrl.networks import BoxRescaleExtractor
 from shadowrl.shadow.earned import EpisodeGate
 from shadowrl.shadow.q_switch import SHADOW_ALGOS
+from shadowrl.shadow.risk import RiskHandover
 from shadowrl.shadow.wrap import make_shadow_env
 
 __all__ = [
@@ -95,12 +96,13 @@ def resolved_critics(config: ExperimentConfig) -> int:
     return 1 if config.algo == "ddpg" else 2
 
 
-def run_gate(config: ExperimentConfig) -> Optional[EpisodeGate]:
-    """The config's episode gate, reading failures off the task's failure signal; ``None`` where the config has none
-    (every run before issue 49, and what their hashes say)."""
-    if config.gate is None:
-        return None
-    return EpisodeGate(failure=config.task_spec.outcomes.failure)
+def run_gate(config: ExperimentConfig) -> dict[str, Any]:
+    """The config's earned-control candidate as the learner's ``gate`` and ``handover``, each reading failures off the
+    task's failure signal; neither where the config names none (every run before issue 49, and what their hashes say)."""
+    failure = config.task_spec.outcomes.failure
+    gate = EpisodeGate(failure=failure) if config.gate in ("episode", "episode_risk") else None
+    handover = RiskHandover(failure=failure) if config.gate in ("risk", "episode_risk") else None
+    return {"gate": gate, "handover": handover}
 
 
 def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optional[ControllerLike] = None, verbose: int = 0) -> BaseAlgorithm:
@@ -156,7 +158,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
             q_floor_error=q.floor_error,
             store_prefix=config.store_prefix,
             warmup=config.warmup,
-            gate=run_gate(config),
+            **run_gate(config),
             **kwargs,
         )
     if config.agent is not None:
@@ -167,7 +169,7 @@ def build_model(config: ExperimentConfig, seed: int, env: Any, baseline: Optiona
             kwargs["decision_gradient"] = config.agent.decision_gradient
             kwargs["warmup"] = config.warmup
             kwargs["decision_init"] = config.agent.decision_init
-            kwargs["gate"] = run_gate(config)
+            kwargs.update(run_gate(config))
             base = AGENT_DECISION_ALGOS[config.algo]
         else:
             base = PLAIN_ALGOS[config.algo]

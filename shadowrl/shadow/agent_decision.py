@@ -103,6 +103,7 @@ class AgentDecisionMixin:
         warmup: str = "switch",
         decision_init: str = "random",
         gate: Any = "preset",
+        handover: Any = None,
         learning_starts: Optional[int] = None,
         action_noise: Any = "preset",
         policy_kwargs: Optional[dict[str, Any]] = None,
@@ -112,7 +113,9 @@ class AgentDecisionMixin:
         self.preset = check_preset(preset)
         kwargs.update(library_sb3_kwargs(self.preset, env, learning_starts, action_noise, deterministic=True))
         self._init_gate(
-            AGENT_DECISION_PRESETS[self.preset]["gate"] if isinstance(gate, str) and gate == "preset" else gate, loading=not _init_setup_model
+            AGENT_DECISION_PRESETS[self.preset]["gate"] if isinstance(gate, str) and gate == "preset" else gate,
+            loading=not _init_setup_model,
+            handover=handover,
         )
         self.warmup = check_choice("warmup", warmup, WARMUPS)
         self.decision_init = check_choice("decision_init", decision_init, DECISION_INITS)

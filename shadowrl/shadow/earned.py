@@ -38,6 +38,24 @@ FailureSignal = Union[str, Callable[[dict], bool], None]
 callable ``info -> bool``, or ``None`` (the system has no failure signal: returns only)."""
 
 
+def failed(signal: FailureSignal, info: dict) -> bool:
+    """Does this step's ``info`` say the system failed, by the failure signal (:data:`FailureSignal`)?"""
+    if signal is None:
+        return False
+    return bool(signal(info)) if callable(signal) else bool(info.get(signal, False))
+
+
+def check_handover(handover: Any) -> Any:
+    """``None`` (no handover) or a :class:`~shadowrl.shadow.risk.RiskHandover` (copied, with no data)."""
+    from shadowrl.shadow.risk import RISK_SETTINGS, RiskHandover
+
+    if handover is None:
+        return None
+    if isinstance(handover, RiskHandover):
+        return RiskHandover(**{k: getattr(handover, k) for k in RISK_SETTINGS})
+    raise ValueError(f"handover must be None or a RiskHandover (shadowrl.shadow.risk), got {handover!r}")
+
+
 def _finite(name: str, value: Any, low: float, high: float = math.inf, low_open: bool = False) -> float:
     ok = isinstance(value, (int, float, np.floating)) and not isinstance(value, bool) and math.isfinite(float(value))
     ok = ok and (float(value) > low if low_open else float(value) >= low) and float(value) <= high
@@ -162,9 +180,7 @@ class EpisodeGate:
 
     # ------------------------------------------------------------------ what happened
     def failed(self, info: dict) -> bool:
-        if self.failure is None:
-            return False
-        return bool(self.failure(info)) if callable(self.failure) else bool(info.get(self.failure, False))
+        return failed(self.failure, info)
 
     def record(self, pilot: str, episode_return: float, failed: bool) -> bool:
         """Log one finished episode; returns True when π^c's snapshot is due for a refresh (its ``refresh`` episodes)."""
@@ -237,8 +253,11 @@ class EarnedControlMixin:
     switch_kind: str
     """``"q"`` or ``"agent"``: which switch the learner's π^c uses (:class:`~shadowrl.shadow.combined.CombinedPolicy`)."""
 
-    def _init_gate(self, gate: Any, loading: bool = False) -> None:
+    def _init_gate(self, gate: Any, loading: bool = False, handover: Any = None) -> None:
         self.gate = LOADING if loading else check_gate(gate)  # type: ignore[assignment]
+        self.handover = check_handover(handover)
+        self._handed: Optional[np.ndarray] = None
+        self._stretch: list = []
         self._rollout = False
         self._pilots: Optional[np.ndarray] = None
         self._episode_returns: Optional[np.ndarray] = None
@@ -273,11 +292,17 @@ class EarnedControlMixin:
             self._pilots = np.zeros(n_envs, dtype=bool)
             self._episode_returns = np.zeros(n_envs)
             self._episode_failed = np.zeros(n_envs, dtype=bool)
+            self._handed = np.zeros(n_envs, dtype=bool)
+            self._stretch = [[] for _ in range(n_envs)]
         return self._pilots
 
     def _next_pilot(self) -> bool:
-        assert self.gate is not None
-        return self._learner_ready() and self.gate.next_pilot() == LEARNER
+        """May the learner fly (with a handover: take over) in the next episode?"""
+        return self._learner_ready() and (self.gate is None or self.gate.next_pilot() == LEARNER)
+
+    def _failed(self, info: dict) -> bool:
+        signal = self.gate.failure if self.gate is not None else self.handover.failure if self.handover is not None else None
+        return failed(signal, info)
 
     @contextmanager
     def _flying(self, policy: Any) -> Iterator[None]:
@@ -301,15 +326,21 @@ class EarnedControlMixin:
     def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
         self._rollout = True
         try:
-            if self.gate is None:
+            if self.gate is None and self.handover is None:
                 return super()._sample_action(learning_starts, action_noise, n_envs)  # type: ignore[misc]
-            learner = self._choose_pilots(n_envs)
+            learner = self._choose_pilots(n_envs).copy()
             raw_obs = self._raw_obs(self._last_obs)  # type: ignore[attr-defined]
             action, buffer_action = self._baseline_rollout_action(raw_obs)
+            if self.handover is not None:  # π^b flies a permitted episode until the ensemble says it is about to fail
+                assert self._handed is not None
+                self._handed |= learner & self.handover.hands_over(raw_obs)
+                learner = self._handed.copy()
+                for i in np.flatnonzero(~learner):
+                    self._stretch[i].append(np.array(raw_obs[i], dtype=np.float32))
             if learner.any():
-                if self._snapshot is None:
+                if self._snapshot is None and self.gate is not None:
                     self._snapshot = self._copy_policy()
-                with self._flying(self._snapshot):
+                with self._flying(self._snapshot if self.gate is not None else None):
                     flown, flown_buffer = super()._sample_action(learning_starts, action_noise, n_envs)  # type: ignore[misc]
                 action = np.where(learner[:, None], flown, action).astype(flown.dtype)
                 buffer_action = np.where(learner[:, None], flown_buffer, buffer_action).astype(flown_buffer.dtype)
@@ -322,28 +353,32 @@ class EarnedControlMixin:
         self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list
     ) -> None:
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[misc]
-        if self.gate is None or self._pilots is None:
+        if (self.gate is None and self.handover is None) or self._pilots is None:
             return
-        assert self._episode_returns is not None and self._episode_failed is not None
+        assert self._episode_returns is not None and self._episode_failed is not None and self._handed is not None
         for i, info in enumerate(infos):
             self._episode_returns[i] += float(info.get("env_reward", reward[i]))
-            self._episode_failed[i] |= self.gate.failed(info)
+            self._episode_failed[i] |= self._failed(info)
             if not dones[i]:
                 continue
-            pilot = LEARNER if self._pilots[i] else BASELINE
-            due = self.gate.record(pilot, float(self._episode_returns[i]), bool(self._episode_failed[i]))
-            if pilot == LEARNER and self.gate.promoted:
-                self._deployed, self._deployed_state = self._snapshot, None
-            if due:
-                self._snapshot = None
-                self.gate.new_snapshot()
-            self._episode_returns[i], self._episode_failed[i] = 0.0, False
+            flew = bool(self._handed[i]) if self.handover is not None else bool(self._pilots[i])
+            if self.handover is not None and not flew:  # π^b flew it to the end: its states, labelled, teach the ensemble
+                self.handover.add_stretch(self._stretch[i], bool(self._episode_failed[i]))
+            if self.gate is not None:
+                pilot = LEARNER if flew else BASELINE
+                due = self.gate.record(pilot, float(self._episode_returns[i]), bool(self._episode_failed[i]))
+                if pilot == LEARNER and self.gate.promoted:
+                    self._deployed, self._deployed_state = self._snapshot, None
+                if due:
+                    self._snapshot = None
+                    self.gate.new_snapshot()
+            self._episode_returns[i], self._episode_failed[i], self._handed[i], self._stretch[i] = 0.0, False, False, []
             self._pilots[i] = self._next_pilot()
 
     # ------------------------------------------------------------------ deployment
     def deployed_policy(self) -> Any:
         """The policy ``predict()`` flies under the switch: the live learner without a gate, else the latest promoted
-        snapshot (``None``: nothing promoted, so π^b flies)."""
+        snapshot (``None``: nothing promoted, so π^b flies). A handover then hands over only where π^b is failing."""
         if self.gate is None:
             return self.policy  # type: ignore[has-type]
         if self._deployed is None and self._deployed_state is not None:
@@ -357,16 +392,25 @@ class EarnedControlMixin:
 
     def combined(self, observation: Any, deterministic: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """π^c as deployed, ``(action, agent_acted)`` for one observation or a batch (the evaluation's policy interface):
-        the promoted snapshot under the switch, π^b where none was promoted, the live learner without a gate."""
+        the promoted snapshot under the switch, π^b where none was promoted, the live learner without a gate; with a
+        handover, π^b wherever the ensemble does not say π^b is failing (asked at every step: no memory of the episode)."""
         from shadowrl.shadow.combined import CombinedPolicy
 
+        obs = np.asarray(observation)
+        batch = obs[None] if obs.ndim == 1 else obs
         policy = self.deployed_policy()
         pi_c = CombinedPolicy(self, switch=self.switch_kind, deterministic=deterministic)
+        baseline, none = pi_c.baseline_policy()(batch)
         if policy is None:
-            return pi_c.baseline_policy()(np.asarray(observation))
-        with self._flying(policy):
-            action, acted = pi_c.predict(observation)
-        return np.asarray(action, dtype=np.float32), acted
+            action, acted = baseline, none
+        else:
+            with self._flying(policy):
+                action, acted = pi_c.predict(batch)
+            if self.handover is not None:
+                over = self.handover.hands_over(batch)
+                action, acted = np.where(over[:, None], action, baseline), np.asarray(acted) & over
+        action = np.asarray(action, dtype=np.float32)
+        return (action[0], np.asarray(acted)[0]) if obs.ndim == 1 else (action, np.asarray(acted))
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = False) -> tuple[np.ndarray, Any]:
         """π^c's action for the system (:meth:`combined`), in SB3's signature, so ``evaluate_policy(model, env)`` and
@@ -379,7 +423,16 @@ class EarnedControlMixin:
 
     # ------------------------------------------------------------------ save and load
     def _excluded_save_params(self) -> list[str]:
-        return super()._excluded_save_params() + ["_snapshot", "_deployed", "_rollout", "_pilots", "_episode_returns", "_episode_failed"]  # type: ignore[misc]
+        return super()._excluded_save_params() + [  # type: ignore[misc]
+            "_snapshot",
+            "_deployed",
+            "_rollout",
+            "_pilots",
+            "_episode_returns",
+            "_episode_failed",
+            "_handed",
+            "_stretch",
+        ]
 
     def save(self, path: Any, exclude: Optional[list] = None, include: Optional[list] = None) -> None:
         """SB3's ``save``; the promoted snapshot goes with the model as arrays, and a controller that cannot be pickled

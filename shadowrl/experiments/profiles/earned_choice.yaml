@@ -5,7 +5,8 @@ description: >-
   1,000,000+), 250 test starts so that a +20 paired gain is visible at 2 s.e. The first candidate that passes, by the
   rule docs/decisions.md ("Control earned from returns actually flown") wrote before these runs, is confirmed on
   seeds 5-9.
-experiments: [lunar_calm_earned_episode_gate, lunar_earned_episode_gate]
+experiments: [lunar_calm_earned_episode_gate, lunar_earned_episode_gate, lunar_calm_earned_risk_handover, lunar_earned_risk_handover,
+              lunar_calm_earned_gate_risk, lunar_earned_gate_risk]
 defaults:
   total_steps: 100000
   eval_every: 20000
