@@ -7,7 +7,7 @@ Feeds data/paper/, the input of every paper column in REPRODUCTION.md and the fi
 Writes ``data/paper/curves.csv`` (figure, panel, curve, step, mean, error; curve = the legend
 label), ``data/paper/axes.json`` (every axis map with its tick pairs and residual, and the PDF's
 SHA-256) and ``data/paper/fig5_heatmap.png`` (inputs, apart from the generated ``figures/``). Needs PyMuPDF (in the ``test`` extra). The
-method is in :mod:`shadowrl.report.paper`; ``tests/test_paper.py`` checks it against the rendered page.
+method is in ``scripts/paper_pdf.py``; ``tests/test_paper.py`` checks it against the rendered page.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
+from scripts import paper_pdf  # noqa: E402
 from shadowrl.report import paper  # noqa: E402
 
 
@@ -32,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     pdf = paper.pdf_path(args.pdf)
     if not os.path.exists(pdf):
         parser.error(f"--pdf: no such file {pdf}")
-    curves, maps = paper.extract_curves(pdf)
+    curves, maps = paper_pdf.extract_curves(pdf)
     out = os.path.join(args.data_dir, paper.CURVES_CSV)
     os.makedirs(os.path.dirname(out), exist_ok=True)
     curves.to_csv(out, index=False, lineterminator="\n")
@@ -46,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     with open(os.path.join(os.path.dirname(out), "axes.json"), "w") as f:
         json.dump(axes, f, indent=1)
         f.write("\n")
-    image = paper.extract_heatmap_image(os.path.join(args.data_dir, paper.FIG5_PNG), pdf)
+    image = paper_pdf.extract_heatmap_image(os.path.join(args.data_dir, paper.FIG5_PNG), pdf)
     print(f"{len(curves)} points in {curves.groupby(['figure', 'panel', 'curve']).ngroups} curves -> {out}; Fig. 5 -> {image}")
     return 0
 

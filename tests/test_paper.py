@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from scripts import paper_pdf
 from shadowrl.report import paper
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -22,7 +23,7 @@ def _pdf_or_skip() -> str:
 
 @pytest.fixture(scope="module")
 def extracted():
-    return paper.extract_curves(_pdf_or_skip())
+    return paper_pdf.extract_curves(_pdf_or_skip())
 
 
 def test_tick_mapping_is_exact(extracted):
