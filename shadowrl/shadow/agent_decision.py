@@ -29,8 +29,8 @@ from shadowrl.shadow.agent_switch import (
     AgentDecisionWrapper,
     check_choice,
 )
+from shadowrl.shadow.choices import WARMUPS
 from shadowrl.shadow.earned import EarnedControlMixin, check_same_controller, library_sb3_kwargs
-from shadowrl.shadow.q_switch import WARMUPS
 
 DECISION_INITS = ("random", "baseline")
 """How the actor's decision entry starts: ``random``, SB3's initialisation (the untrained decision hands some states to the

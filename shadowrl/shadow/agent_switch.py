@@ -12,6 +12,7 @@ import numpy as np
 from gymnasium import spaces
 
 from shadowrl.controllers import ControllerLike, act
+from shadowrl.shadow.choices import check_choice
 
 
 def check_eta(eta: float) -> float:
@@ -33,12 +34,6 @@ DECISION_MAPS = ("linear", "clip")
 DECISION_GRADIENTS = ("plain", "inverting", "inverting_linear")
 """The decision entry's final layer (DDPG/TD3): tanh; tanh with inverted gradients after it
 (``shadowrl.networks.InvertingTanh``); or no tanh, bounded by inverted gradients (``InvertingLinear``, the paper's form)."""
-
-
-def check_choice(name: str, value: str, allowed: tuple[str, ...]) -> str:
-    if value not in allowed:
-        raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
-    return value
 
 
 def decision_probability(raw: np.ndarray, mapping: str = "linear") -> np.ndarray:

@@ -45,8 +45,8 @@ from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
 from shadowrl.controllers import ControllerLike, act
-from shadowrl.shadow.agent_switch import check_choice
 from shadowrl.shadow.calibration import ERROR_MEASURES, CriticCalibration
+from shadowrl.shadow.choices import WARMUPS, check_choice
 from shadowrl.shadow.earned import EarnedControlMixin, check_same_controller, library_sb3_kwargs
 from shadowrl.shadow.prefix import store_prefix_transitions
 
@@ -56,9 +56,6 @@ SIDES = ("agent", "baseline")
 SIDE_FREE_REDUCTIONS = ("q1", "min", "mean")
 """The reductions that read the agent's and the baseline's action alike (row by row, so one call covers both)."""
 DECISION_CRITICS = ("online", "target")
-WARMUPS = ("switch", "baseline")
-"""Who acts during SB3's random warm-up (``learning_starts``): ``switch``, the switch decides as on any step (an
-untrained switch hands the system random actions); ``baseline``, π^b acts until learning starts."""
 Q_WARMUPS = WARMUPS + ("learned",)
 """The Q switch also offers ``learned``: π^b acts until learning starts *and* the learner has made its first update, so
 no decision is read off a critic that has never been trained (with ``train_freq`` in episodes, one more episode)."""
