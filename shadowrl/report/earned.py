@@ -72,6 +72,14 @@ def air(experiment: str) -> str:
     return "calm air" if "_calm_" in experiment else "wind"
 
 
+def candidate(experiment: str) -> str:
+    """``lunar_calm_earned_risk_handover`` -> ``risk_handover``."""
+    return experiment.split("earned_", 1)[1]
+
+
+CANDIDATES = {"episode_gate": "A, the episode gate", "risk_handover": "B, the risk-triggered handover", "gate_risk": "C, both"}
+
+
 def passes(rows: pd.DataFrame) -> dict[str, bool]:
     """The choice rule per air, on complete seeds: calm, every seed without a paired loss, with the budget held and no
     failure harm; wind, no loss and no failure harm in every seed, a paired gain in 2 of 3 and fewer deployed crashes
@@ -110,6 +118,7 @@ def render(rows: pd.DataFrame) -> pd.DataFrame:
     )
     return pd.DataFrame(
         {
+            "candidate": rows.experiment.map(lambda e: CANDIDATES[candidate(e)].split(",")[0]),
             "air": shown.air,
             "seed": shown.seed,
             "training budget": shown.budget,
@@ -125,7 +134,9 @@ def budget_figure(data_dir: str, profile: str = PROFILE):
     """Per seed, the cumulative training return as flown minus π^b's, against the budget line, one panel per air."""
     prof = profiles.load(profile)
     traces = [budget_trace(run_file(p, "train.csv")).assign(experiment=e, seed=s) for e, s, p in analysis.done_runs(prof, data_dir)]
-    return plots.budget_traces(pd.concat(traces, ignore_index=True).assign(air=lambda d: d.experiment.map(air)), ALPHA)
+    frame = pd.concat(traces, ignore_index=True)
+    panel = [f"{CANDIDATES[candidate(e)].split(',')[0]}, {air(e)}" for e in frame.experiment]
+    return plots.budget_traces(frame.assign(air=panel), ALPHA)
 
 
 def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
@@ -140,21 +151,26 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
         rows, profile, tables_dir(figures_dir), caption="Earned-control candidates on the lander's choice seeds (issue 49).", render=render
     )
     plots.save_figure(budget_figure(data_dir, profile), f"{profile}_budget", figures_dir)
-    verdict = passes(rows) if len(analysis.done_runs(prof, data_dir)) == prof.planned_runs() else {}
-    failed = calm_failures(rows)
-    if verdict:
-        reading = "; ".join(f"{where}: {'passes' if ok else 'fails'}" for where, ok in verdict.items())
-    elif failed:
-        reading = (
-            f"**fails** already, since every calm seed must pass and {failed}; so its other runs are not made "
-            '(docs/decisions.md, "Candidate A is out after its first choice run")'
-        )
-    else:
-        reading = f"the rule is read once every choice run is in ({runs_done(prof, data_dir)})"
+    lines = []
+    for name, label in CANDIDATES.items():
+        mine = rows[rows.experiment.map(candidate) == name]
+        if mine.empty:
+            continue
+        planned = sum(len(prof.config(e).seeds) for e in prof.names() if candidate(e) == name)
+        failed = calm_failures(mine)
+        if len(mine) == planned:
+            reading = "; ".join(f"{where}: {'passes' if ok else 'fails'}" for where, ok in passes(mine).items())
+        elif failed:
+            reading = f"**fails** already, since every calm seed must pass and {failed}"
+        else:
+            reading = f"read once its {planned} runs are in ({len(mine)} of {planned} done)"
+        lines.append(f"- {label}: {reading}.")
+    reading = "\n".join(lines)
     return (
         "\n## Control earned from returns actually flown: the choice runs\n\n"
         f'The rule, written before the runs: docs/decisions.md, "Control earned from returns actually flown" (α = {ALPHA}, c₀ = {C0}). '
-        f"Candidate A, the episode gate over the default Q rule (profile `{profile}`). By the rule: {reading}.\n\n"
+        f"Each candidate over the default Q rule (profile `{profile}`; `python -m shadowrl sweep --profile {profile}` resumes), by the rule:\n\n{reading}\n\n"
+        'Candidate A\'s other runs are not made (docs/decisions.md, "Candidate A is out after its first choice run").\n\n'
         + render(rows).to_markdown(index=False)
         + f"\n\n![Per seed, the cumulative training return minus π^b's from the same starts, against the budget line](../figures/{profile}_budget.png)\n"
     )
