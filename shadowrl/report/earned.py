@@ -14,7 +14,7 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, models, plots
-from shadowrl.report.study import run_file, runs_done
+from shadowrl.report.study import run_file
 from shadowrl.shadow.earned import EpisodeGate
 
 PROFILE = "earned_choice"
