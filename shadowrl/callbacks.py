@@ -18,6 +18,7 @@ from shadowrl.shadow.combined import (
     agent_only_policy,
     baseline_policy,
 )
+from shadowrl.shadow.earned import deploys_earned
 
 
 def csv_logger(path: str, columns: Sequence[str]) -> Logger:
@@ -60,8 +61,8 @@ def policies_for(
             "baseline": baseline_policy(baseline, space.low.astype(np.float64), space.high.astype(np.float64)),
         }
     combined = CombinedPolicy(model, baseline=baseline, switch=switch, eta=eta, deterministic=True, decision_map=decision_map)
-    # a gated learner deploys what it has earned (its promoted snapshot, else π^b): its own combined(), not the live switch
-    deployed = model.combined if getattr(model, "gate", None) is not None else combined.predict
+    # a gated learner deploys what it has earned (its promoted snapshot, else π^b; a handover only where π^b is failing)
+    deployed = model.combined if deploys_earned(model) else combined.predict
     return {"agent": combined.agent_policy(), "baseline": combined.baseline_policy(), "combined": deployed}
 
 

@@ -369,3 +369,18 @@ def test_a_learner_with_the_handover_flies_pi_b_until_pi_b_is_about_to_fail():
     first = int(np.flatnonzero(acted)[0])
     np.testing.assert_allclose(executed[:first], push_right(obs[:first]), atol=1e-6)  # π^b's, every step before
     assert obs[first, 0] > 0.3  # the first handover: where π^b pushes towards its crash
+
+
+def test_a_learner_with_only_a_handover_deploys_pi_b_until_its_ensemble_is_enabled():
+    """The evaluations deploy ``model.combined`` for any learner that earns control (a gate or a handover): with no gate
+    and a handover that has not seen π^b fail, π^c is π^b, not the live switch."""
+    from shadowrl.callbacks import policies_for
+    from shadowrl.shadow.earned import deploys_earned
+    from shadowrl.shadow.risk import RiskHandover
+
+    model = build(ShadowDDPG, "q", gate=None, handover=RiskHandover(failure="crashed")).learn(200)
+    assert deploys_earned(model) and not model.handover.enabled
+    obs = np.array([[0.5, -0.2], [-1.0, 0.3]], dtype=np.float32)
+    np.testing.assert_allclose(model.combined(obs)[0], pd(obs), atol=1e-6)
+    deployed = policies_for(model, "q", pd)["combined"]
+    np.testing.assert_allclose(deployed(obs)[0], pd(obs), atol=1e-6)

@@ -28,6 +28,7 @@ from shadowrl.experiments import profiles
 from shadowrl.experiments.cache import RunKey, config_hash, run_dir
 from shadowrl.experiments.runfiles import MODEL_FILE, env_factory, model_class, task_baseline
 from shadowrl.shadow.combined import CombinedPolicy
+from shadowrl.shadow.earned import deploys_earned
 
 EVALUATIONS_DIR = "evaluations"
 EVALUATION_VERSION = 2
@@ -87,7 +88,7 @@ def evaluate_combined_episodes(
         model, _ = load_model(profile, experiment, seed, data_dir)
         policy = policy_of(model)
         # a gated learner deploys what it earned (its promoted snapshot, else π^b), not its live switch
-        deployed = model.combined if policy_of is CombinedPolicy and getattr(model, "gate", None) is not None else policy.predict
+        deployed = model.combined if policy_of is CombinedPolicy and deploys_earned(model) else policy.predict
         return model, evaluator.run(deployed), evaluator.run(policy.baseline_policy())
     finally:
         evaluator.close()

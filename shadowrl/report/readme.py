@@ -216,7 +216,7 @@ def earned_text(tables_dir: str) -> str:
     if not os.path.exists(os.path.join(tables_dir, "earned_choice.csv")):
         return ""
     rows = _read(tables_dir, "earned_choice")
-    calm = rows[rows.experiment.str.contains("_calm_")]
+    calm = rows[rows.experiment.str.contains("_calm_") & rows.experiment.str.endswith("earned_episode_gate")]
     breached = calm[~calm["budget held"]]
     return (
         f" The episode gate (the new default) held its budget in {len(calm) - len(breached)} of {len(calm)} calm-air choice runs"

@@ -223,6 +223,12 @@ GATE_SETTINGS = ("alpha", "delta", "c0", "refresh", "min_baseline_episodes", "mi
 """The gate's settings; the rest of its fields are its record."""
 
 
+def deploys_earned(model: Any) -> bool:
+    """Does this learner deploy what it earned (a gate, a handover), so that its π^c is ``model.combined`` and not its
+    live switch?"""
+    return getattr(model, "gate", None) is not None or getattr(model, "handover", None) is not None
+
+
 LOADING = "loading"
 """The gate of a learner SB3 is loading: the saved one replaces it, and a model saved before the gate existed (which
 trained without one, so its π^c is its live switch) keeps none."""
