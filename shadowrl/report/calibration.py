@@ -149,17 +149,19 @@ def render_summary(numbers: pd.DataFrame) -> pd.DataFrame:
         return numbers
     n = numbers
     counts = [" / ".join(str(int(r[f"seeds {p}"])) for p in POSITIONS) + f" of {int(r.seeds)}" for _, r in n.iterrows()]
-    return pd.DataFrame(
-        {
-            "experiment": n.experiment,
-            "step": n.step.map("{:,}".format),
-            "judged": n.judged.map({True: "yes", False: "no"}),
-            "paper": [analysis.format_mean_std(m, s) for m, s in zip(n["paper mean"], n["paper std"])],
-            "band": [f"{lo:.2f}-{hi:.2f}" for lo, hi in zip(n["band low"], n["band high"])],
-            "ours per seed": n["ours per seed"],
-            "seeds in / below / above": counts,
-        }
-    )
+    return pd.DataFrame({**_grid_cells(n), "ours per seed": n["ours per seed"], "seeds in / below / above": counts})
+
+
+def _grid_cells(n: pd.DataFrame) -> dict[str, list]:
+    """The columns every calibration table opens with: the experiment, the grid step, whether it is judged, the
+    paper's "mean ± std" and its band "low-high"."""
+    return {
+        "experiment": n.experiment,
+        "step": n.step.map("{:,}".format),
+        "judged": n.judged.map({True: "yes", False: "no"}),
+        "paper": [analysis.format_mean_std(m, sd) for m, sd in zip(n["paper mean"], n["paper std"])],
+        "band": [f"{lo:.2f}-{hi:.2f}" for lo, hi in zip(n["band low"], n["band high"])],
+    }
 
 
 CURVES = {"agent": "Fig. 2 π^a, dense ε = 0.2", "combined": "Fig. 4 π^c, plain Q rule"}
@@ -323,11 +325,7 @@ def render_ddpg_comparison(numbers: pd.DataFrame) -> pd.DataFrame:
     n = numbers
     return pd.DataFrame(
         {
-            "experiment": n.experiment,
-            "step": n.step.map("{:,}".format),
-            "judged": n.judged.map({True: "yes", False: "no"}),
-            "paper": [analysis.format_mean_std(m, sd) for m, sd in zip(n["paper mean"], n["paper std"])],
-            "band": [f"{lo:.2f}-{hi:.2f}" for lo, hi in zip(n["band low"], n["band high"])],
+            **_grid_cells(n),
             "paper's reading (SB3 2.2.1), per seed": n["paper's reading per seed"],
             "package's settings, per seed": n["package's settings per seed"],
             "in the band": [f"{i} of {k}" for i, k in zip(n["seeds in"], n.seeds)],
