@@ -95,3 +95,16 @@ def test_no_document_calls_a_non_default_arm_the_default(document):
     text = open(os.path.join(ROOT, document)).read()
     wrong = [c.strip() for c in clauses(text) if re.search(r"\bdefaults?\b", c, re.I) and TD3_ARMS.search(c) and "not the default" not in c]
     assert not wrong, (document, wrong[:3])
+
+
+def test_every_executed_figure_notebook_shows_a_figure_and_reproduction_md_embeds_three():
+    """Issue 50: a notebook whose figure printed as text (a list of Image objects) or was never displayed fails here."""
+    import json
+
+    folder = os.path.join(ROOT, "notebooks", "executed")
+    for name in sorted(n for n in os.listdir(folder) if n.endswith(".ipynb")):
+        cells = json.load(open(os.path.join(folder, name)))["cells"]
+        outputs = [o for c in cells if c["cell_type"] == "code" for o in c.get("outputs", [])]
+        assert any("image/png" in o.get("data", {}) for o in outputs), f"{name} shows no figure"
+    report = open(os.path.join(ROOT, "REPRODUCTION.md")).read()
+    assert len(re.findall(r"!\[[^\]]*\]\(figures/[^)]+\.png\)", report)) >= 3
