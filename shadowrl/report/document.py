@@ -48,6 +48,10 @@ heuristic pilot, unchanged; calm air is the second setting. Every arm is TD3 wit
 the settings, the budget rule and the claims were written before the runs (docs/decisions.md, "The lunar
 lander"). Figures and per-seed curves: `notebooks/11_lunar_lander.ipynb`.
 
+![The lander in wind: each arm's deployed return per seed](../figures/lunar_lander_deployed.png)
+![The lander in calm air: each arm's deployed return per seed](../figures/lunar_lander_calm_deployed.png)
+![Paired against π^b from the same starts, per seed](../figures/lunar_lander_paired.png)
+
 {lunar_lander}
 """,
     "do_no_harm": """## Do no harm by design: the candidate switches on the lander's choice seeds (issue 39)
@@ -437,7 +441,8 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
         verdicts="\n".join(f"- {line}" for line in calibration.verdict_lines(table)),
         reading=calibration.reading(table),
         table="\n" + calibration.render_summary(summary).to_markdown(index=False) + "\n\nFigure `figures/calibration.png`: every seed's "
-        "curve beside the paper's mean, its ± 1 std and the ± 2 std band.\n",
+        "curve beside the paper's mean, its ± 1 std and the ± 2 std band.\n\n"
+        "![Every calibration seed beside the paper's curve and its band](../figures/calibration.png)\n",
     ) + paper_ddpg_section(data_dir, figures_dir, curves)
 
 

@@ -390,7 +390,13 @@ def fill_reproduction(tables_dir: str, profile: str, report: str) -> None:
 
         write_study_files(
             os.path.join(os.path.dirname(report), STUDY_DIR),
-            {"peers": "# Shadow mode and its peers\n\n" + STUDY_HEADER.format(profile=profile) + peers_block(tables_dir)},
+            {
+                "peers": "# Shadow mode and its peers\n\n"
+                + STUDY_HEADER.format(profile=profile)
+                + peers_block(tables_dir)
+                + "\n\n![Deployed goal rate against the regret while learning, one point per seed](../figures/peers_tradeoff.png)\n"
+                "![Regret over training, per seed](../figures/peers_regret.png)"
+            },
         )
     with open(report, "w") as f:
         f.write(text)
