@@ -49,8 +49,8 @@ def _recount(tables_dir: str) -> dict[str, int]:
     for reading, column in (("literal", "verdict, the paper's reading"), ("default", "verdict, the package's default")):
         judged = summary[column][summary[column] != "—"]
         counts[f"{reading} of"] = len(judged)
-        for verdict in ("reproduced", "partly", "contradicted", "not testable at this budget"):
-            if verdict != "not testable at this budget" or (judged == verdict).any():
+        for verdict in ("reproduced", "partly", "contradicted", "not reproduced", "not testable at this budget"):
+            if verdict in ("reproduced", "partly", "contradicted") or (judged == verdict).any():
                 counts[f"{reading} {verdict}"] = int((judged == verdict).sum())
     for name, label in readme.STUDY_CLAIM_TABLES.items():
         text = open(os.path.join(tables_dir, f"{name}.csv")).read()

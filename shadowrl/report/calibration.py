@@ -328,7 +328,7 @@ def render_ddpg_comparison(numbers: pd.DataFrame) -> pd.DataFrame:
             **_grid_cells(n),
             "paper's reading (SB3 2.2.1), per seed": n["paper's reading per seed"],
             "package's settings, per seed": n["package's settings per seed"],
-            "in the band": [f"{i} of {k}" for i, k in zip(n["seeds in"], n.seeds)],
+            "paper's reading in the band": [f"{i} of {k}" for i, k in zip(n["seeds in"], n.seeds)],
         }
     )
 

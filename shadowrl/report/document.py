@@ -482,6 +482,10 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) ->
         'one more count written before the runs (docs/decisions.md, "The paper\'s DDPG reading"): a seed at most '
         f'{calibration.FLAT_AT_MOST} at every judged step is *flat*, and "tracks" on {calibration.FLAT_QUORUM} or more flat seeds reads '
         f'"{calibration.FLAT}", since the band is clipped at 0.\n\n{lines}\n\n'
+        'This qualifies the reading of "above the paper" above: the same task and evaluation give an agent alone that never '
+        "learns under the paper's reading of DDPG, so the task is not simply easier; the DDPG settings are a main cause. "
+        "The literal column does not run under the paper's reading yet: its four agent-only arms are profile `paper_literal` "
+        f"({runs_done(profiles.load('paper_literal'), data_dir)}).\n\n"
         + calibration.render_ddpg_comparison(numbers).to_markdown(index=False)
         + "\n\n![The paper's DDPG reading per seed, the package's settings dotted, beside the paper's band](../figures/paper_ddpg.png)\n"
     )

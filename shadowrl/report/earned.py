@@ -110,11 +110,14 @@ def render(rows: pd.DataFrame) -> pd.DataFrame:
     shown = rows.assign(
         air=rows.experiment.map(air),
         budget=[
-            f"{'held' if h else 'breached'} (lowest {m:+.0f}, episode {e})"
-            for h, m, e in zip(rows["budget held"], rows["lowest margin"], rows["at episode"])
+            f"{'held' if h else 'breached'} (lowest {m:+.0f}, episode {e}){'' if s > 0 else '; π^c never flew'}"
+            for h, m, e, s in zip(rows["budget held"], rows["lowest margin"], rows["at episode"], rows["agent share (training)"])
         ],
         failures=[f"{f} ({b}){' harm' if h else ''}" for f, b, h in zip(rows["training failures"], rows["π^b's failures"], rows["failure harm"])],
-        deployed_gain=[f"{d:+.1f} ± {s:.1f}: {r}" for d, s, r in zip(rows["paired gain"], rows["paired gain se"], rows.deployed)],
+        deployed_gain=[
+            "identical to π^b" if d == 0 and s == 0 else f"{d:+.1f} ± {s:.1f}: {r}"
+            for d, s, r in zip(rows["paired gain"], rows["paired gain se"], rows.deployed)
+        ],
     )
     return pd.DataFrame(
         {
@@ -125,7 +128,7 @@ def render(rows: pd.DataFrame) -> pd.DataFrame:
             "training failures (π^b's)": shown.failures,
             "deployed, paired gain ± s.e.": shown.deployed_gain,
             "fewer deployed crashes": shown["fewer deployed crashes"].map({True: "yes", False: "no"}),
-            "agent share in training": shown["agent share (training)"].map("{:.2f}".format),
+            "agent share in training": shown["agent share (training)"].map(lambda v: f"{v:.4f}" if 0 < v < 0.01 else f"{v:.2f}"),
         }
     )
 
@@ -170,7 +173,9 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
         "\n## Control earned from returns actually flown: the choice runs\n\n"
         f'The rule, written before the runs: docs/decisions.md, "Control earned from returns actually flown" (α = {ALPHA}, c₀ = {C0}). '
         f"Each candidate over the default Q rule (profile `{profile}`; `python -m shadowrl sweep --profile {profile}` resumes), by the rule:\n\n{reading}\n\n"
-        'Candidate A\'s other runs are not made (docs/decisions.md, "Candidate A is out after its first choice run").\n\n'
+        'Candidate A\'s other runs are not made (docs/decisions.md, "Candidate A is out after its first choice run"). These runs are '
+        "judged by issue 49's harm budget (failures within c₀ plus chance); the candidates of issue 39 above by its stricter rule "
+        "(any excess training crash).\n\n"
         + render(rows).to_markdown(index=False)
         + f"\n\n![Per seed, the cumulative training return minus π^b's from the same starts, against the budget line](../figures/{profile}_budget.png)\n"
     )

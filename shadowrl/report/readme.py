@@ -100,8 +100,9 @@ def verdict_block(tables_dir: str, profile: str) -> str:
 
 
 def _rest(counts: dict[str, int]) -> str:
-    """ "k partly, k contradicted[, k not testable at this budget]": the verdicts besides "reproduced" that occur, or 0."""
-    shown = [v for v in ("partly", "contradicted") if v in counts] + [v for v in ("not testable at this budget",) if counts.get(v)]
+    """ "k partly, k contradicted[, k not reproduced][, k not testable at this budget]": the verdicts besides "reproduced"
+    (the last two only where they occur)."""
+    shown = [v for v in ("partly", "contradicted") if v in counts] + [v for v in ("not reproduced", "not testable at this budget") if counts.get(v)]
     return ", ".join(f"{counts[v]} {v}" for v in shown)
 
 
@@ -171,7 +172,7 @@ def q_heldout_text(tables_dir: str, in_sample_seeds: str, in_sample: pd.Series, 
 def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> str:
     """Where our agent alone stands against the paper's: at our budget, past it, and under the paper's DDPG reading."""
     ours = perf.loc[("agent_only_dense_eps02", "agent")]
-    head = f"**Our agent alone matches the paper's at 10⁵ steps; DDPG's settings decide past it.** Dense ε = 0.2: {_spread(ours, 'goal rate')}"
+    head = f"**DDPG's settings decide how fast our agent alone learns.** Dense ε = 0.2 at 10⁵ (seeds 0-4): {_spread(ours, 'goal rate')}"
     path = os.path.join(tables_dir, "paper_ddpg.csv")
     if not os.path.exists(path):
         return f"{head}; past 1.8·10⁵ steps {calibrated} ([calibration](reproduction/calibration.md))."
@@ -179,8 +180,8 @@ def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> 
     at_budget, last = ddpg.loc[("agent_only_dense_eps02", 120_000)], ddpg.loc[("agent_only_dense_eps02", 300_000)]
     package, paper_reading = last["package's settings per seed"], last["paper's reading per seed"]
     return (
-        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵); at 3·10⁵ ours {package}, SB3 2.2.1's DDPG "
-        f"(the paper's reading) {paper_reading}, the paper {last['paper mean']:.2f} ([calibration](reproduction/calibration.md))."
+        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵); at 3·10⁵ (seeds 5-7) ours {package}, SB3 2.2.1's "
+        f"DDPG (the paper's reading) {paper_reading}, the paper {last['paper mean']:.2f} ([calibration](reproduction/calibration.md))."
     )
 
 
