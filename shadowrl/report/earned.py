@@ -21,6 +21,8 @@ PROFILE = "earned_choice"
 ALPHA, C0 = EpisodeGate().alpha, EpisodeGate().c0
 """The harm budget's α and c₀: the gate's own defaults, which the runs used."""
 FAILURE_SDS, PAIRED_SE = 2.0, 2.0
+WIND_SEEDS, WIND_GAINS = 3, 2
+"""The choice seeds in wind, and how many must show a paired gain."""
 
 
 def budget_trace(train: pd.DataFrame) -> pd.DataFrame:
@@ -95,9 +97,13 @@ def passes(rows: pd.DataFrame) -> dict[str, bool]:
 
 
 def calm_failures(rows: pd.DataFrame) -> str:
-    """The calm-air seeds that already fail the rule (a breached budget, failure harm or a paired loss), as words."""
+    """What already fails the rule, as words: wind seeds without a gain beyond what the rule can spare, and calm-air seeds
+    with a breached budget, failure harm or a paired loss (every calm seed must pass)."""
     calm = rows[rows.experiment.map(air) == "calm air"]
+    wind = rows[rows.experiment.map(air) == "wind"]
     why = []
+    if (wind.deployed != "gain").sum() > WIND_SEEDS - WIND_GAINS:
+        why.append(f"{int((wind.deployed != 'gain').sum())} wind seeds show no paired gain, where the rule needs {WIND_GAINS} of {WIND_SEEDS}")
     for _, r in calm.iterrows():
         reasons = [("the budget breached", not r["budget held"]), ("failure harm", r["failure harm"]), ("a paired loss", r.deployed == "loss")]
         named = [text for text, bad in reasons if bad]
@@ -164,7 +170,7 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
         if len(mine) == planned:
             reading = "; ".join(f"{where}: {'passes' if ok else 'fails'}" for where, ok in passes(mine).items())
         elif failed:
-            reading = f"**fails** already, since every calm seed must pass and {failed}"
+            reading = f"**fails** already: {failed}"
         else:
             reading = f"read once its {planned} runs are in ({len(mine)} of {planned} done)"
         lines.append(f"- {label}: {reading}.")
