@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 from typing import Optional
 
+import numpy as np
 import pandas as pd
 
 from shadowrl.experiments import profiles
@@ -128,19 +129,31 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
         return table
     rows = []
     for (experiment, step), g in table.groupby(["experiment", "step"], sort=True):
-        r = g.iloc[0]
         rows.append(
             {
-                "experiment": experiment,
-                "step": int(step),
-                "judged": bool(r.judged),
-                **{column: r[column] for column in ("paper mean", "paper std", "band low", "band high")},
-                "ours per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed")["goal rate"]),
+                **_grid_row(experiment, step, g),
+                "ours per seed": _per_seed(g),
                 **{f"seeds {p}": int((g.position == p).sum()) for p in POSITIONS},
                 "seeds": len(g),
             }
         )
     return pd.DataFrame(rows)
+
+
+def _grid_row(experiment: str, step: int, g: pd.DataFrame) -> dict:
+    """What every calibration table's row holds first: the experiment and grid step, and the paper's number and band
+    there (the same on each of the group's rows)."""
+    r = g.iloc[0]
+    return {
+        "experiment": experiment,
+        "step": int(step),
+        "judged": bool(r.judged),
+        **{column: r[column] for column in ("paper mean", "paper std", "band low", "band high")},
+    }
+
+
+def _per_seed(g: pd.DataFrame) -> str:
+    return ", ".join(f"{v:.2f}" for v in g.sort_values("seed")["goal rate"])
 
 
 def render_summary(numbers: pd.DataFrame) -> pd.DataFrame:
@@ -285,8 +298,8 @@ def constant_from(curves: pd.DataFrame, experiment: str, seed: int) -> Optional[
     values = g.return_mean.to_numpy()
     if len(values) < 3:
         return None
-    same = values == values[-1]
-    first = len(same) - int(pd.Series(same[::-1]).cummin().sum())
+    differs = np.flatnonzero(values != values[-1])
+    first = int(differs[-1]) + 1 if len(differs) else 0
     return int(g.timesteps.iloc[first]) if first < len(values) - 1 else None
 
 
@@ -300,18 +313,11 @@ def ddpg_comparison(data_dir: str, curves: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (experiment, step), g in ours.groupby(["experiment", "step"], sort=True):
         c = control[(control.experiment == experiment) & (control.step == step)] if len(control) else control
-        r = g.iloc[0]
         rows.append(
             {
-                "experiment": experiment,
-                "step": int(step),
-                "judged": bool(r.judged),
-                "paper mean": r["paper mean"],
-                "paper std": r["paper std"],
-                "band low": r["band low"],
-                "band high": r["band high"],
-                "paper's reading per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed")["goal rate"]),
-                "package's settings per seed": ", ".join(f"{v:.2f}" for v in c.sort_values("seed")["goal rate"]) if len(c) else "–",
+                **_grid_row(experiment, step, g),
+                "paper's reading per seed": _per_seed(g),
+                "package's settings per seed": _per_seed(c) if len(c) else "–",
                 "seeds in": int((g.position == "in").sum()),
                 "seeds": len(g),
             }

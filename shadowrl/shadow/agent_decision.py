@@ -112,11 +112,7 @@ class AgentDecisionMixin:
     ) -> None:
         self.preset = check_preset(preset)
         kwargs.update(library_sb3_kwargs(self.preset, env, learning_starts, action_noise, deterministic=True))
-        self._init_gate(
-            AGENT_DECISION_PRESETS[self.preset]["gate"] if isinstance(gate, str) and gate == "preset" else gate,
-            loading=not _init_setup_model,
-            handover=handover,
-        )
+        self._init_gate(gate, AGENT_DECISION_PRESETS[self.preset]["gate"], loading=not _init_setup_model, handover=handover)
         self.warmup = check_choice("warmup", warmup, WARMUPS)
         self.decision_init = check_choice("decision_init", decision_init, DECISION_INITS)
         settings = AGENT_DECISION_PRESETS[self.preset]

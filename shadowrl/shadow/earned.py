@@ -179,9 +179,6 @@ class EpisodeGate:
         return LEARNER if self.budget(more=1) + (self.worst() - high) >= 0.0 else BASELINE
 
     # ------------------------------------------------------------------ what happened
-    def failed(self, info: dict) -> bool:
-        return failed(self.failure, info)
-
     def record(self, pilot: str, episode_return: float, failed: bool) -> bool:
         """Log one finished episode; returns True when π^c's snapshot is due for a refresh (its ``refresh`` episodes)."""
         self.lowest_return = min(self.lowest_return, float(episode_return))
@@ -259,7 +256,9 @@ class EarnedControlMixin:
     switch_kind: str
     """``"q"`` or ``"agent"``: which switch the learner's π^c uses (:class:`~shadowrl.shadow.combined.CombinedPolicy`)."""
 
-    def _init_gate(self, gate: Any, loading: bool = False, handover: Any = None) -> None:
+    def _init_gate(self, gate: Any, preset_gate: Optional[str], loading: bool = False, handover: Any = None) -> None:
+        """``gate="preset"`` takes the preset's (``preset_gate``); SB3's load replaces it with the saved one."""
+        gate = preset_gate if isinstance(gate, str) and gate == "preset" else gate
         self.gate = LOADING if loading else check_gate(gate)  # type: ignore[assignment]
         self.handover = check_handover(handover)
         self._handed: Optional[np.ndarray] = None
@@ -332,14 +331,16 @@ class EarnedControlMixin:
     def _sample_action(self, learning_starts: int, action_noise: Any = None, n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
         self._rollout = True
         try:
-            if self.gate is None and self.handover is None:
+            if not deploys_earned(self):
                 return super()._sample_action(learning_starts, action_noise, n_envs)  # type: ignore[misc]
             learner = self._choose_pilots(n_envs).copy()
             raw_obs = self._raw_obs(self._last_obs)  # type: ignore[attr-defined]
             action, buffer_action = self._baseline_rollout_action(raw_obs)
             if self.handover is not None:  # π^b flies a permitted episode until the ensemble says it is about to fail
                 assert self._handed is not None
-                self._handed |= learner & self.handover.hands_over(raw_obs)
+                ask = learner & ~self._handed  # the ensemble is asked only where a handover can still happen
+                if ask.any():
+                    self._handed[ask] = self.handover.hands_over(raw_obs[ask])
                 learner = self._handed.copy()
                 for i in np.flatnonzero(~learner):
                     self._stretch[i].append(np.array(raw_obs[i], dtype=np.float32))
@@ -359,7 +360,7 @@ class EarnedControlMixin:
         self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list
     ) -> None:
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[misc]
-        if (self.gate is None and self.handover is None) or self._pilots is None:
+        if not deploys_earned(self) or self._pilots is None:
             return
         assert self._episode_returns is not None and self._episode_failed is not None and self._handed is not None
         for i, info in enumerate(infos):
@@ -406,15 +407,14 @@ class EarnedControlMixin:
         batch = obs[None] if obs.ndim == 1 else obs
         policy = self.deployed_policy()
         pi_c = CombinedPolicy(self, switch=self.switch_kind, deterministic=deterministic)
-        baseline, none = pi_c.baseline_policy()(batch)
         if policy is None:
-            action, acted = baseline, none
+            action, acted = pi_c.baseline_policy()(batch)
         else:
             with self._flying(policy):
                 action, acted = pi_c.predict(batch)
             if self.handover is not None:
                 over = self.handover.hands_over(batch)
-                action, acted = np.where(over[:, None], action, baseline), np.asarray(acted) & over
+                action, acted = np.where(over[:, None], action, pi_c.baseline_policy()(batch)[0]), np.asarray(acted) & over
         action = np.asarray(action, dtype=np.float32)
         return (action[0], np.asarray(acted)[0]) if obs.ndim == 1 else (action, np.asarray(acted))
 

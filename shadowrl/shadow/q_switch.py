@@ -264,7 +264,7 @@ class QSwitchMixin:
         settings = Q_SWITCH_PRESETS[preset]
         self.preset = preset
         # safe by construction unless the paper's reading is asked for: the episode gate (shadowrl.shadow.earned)
-        self._init_gate(settings["gate"] if isinstance(gate, str) and gate == "preset" else gate, loading=not _init_setup_model, handover=handover)
+        self._init_gate(gate, settings["gate"], loading=not _init_setup_model, handover=handover)
         q_margin = settings["q_margin"] if q_margin is None else q_margin
         q_bootstrap = q_bootstrap or settings["q_bootstrap"]
         q_reduction = q_reduction or settings["q_reduction"]
