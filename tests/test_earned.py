@@ -18,7 +18,7 @@ from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 
 from shadowrl import AgentDecisionDDPG, AgentDecisionTD3, ShadowDDPG, ShadowSAC, ShadowTD3, TTrain, make_shadow_env
-from shadowrl.shadow.earned import BASELINE, LEARNER, EpisodeGate, check_gate
+from shadowrl.shadow.earned import BASELINE, LEARNER, MEASURED, EpisodeGate, check_gate
 
 
 class DoubleIntegrator(gym.Env):
@@ -141,6 +141,26 @@ def test_the_failure_budget_forgives_c0_failures_where_pi_b_never_fails():
         pilot = gate.next_pilot()
         gate.record(pilot, 1.0, failed=pilot == LEARNER)
     assert gate.learner_failures == 1 and gate.baseline_failures == 0
+
+
+def test_without_a_declared_worst_case_no_unproven_learner_flies_and_measured_is_candidate_a():
+    """The default ``worst_return=None`` charges an unknown worst case that no budget pays, so π^b flies every
+    episode however good its record; ``"measured"`` (candidate A as run) lets the same record pay for a flight, and a
+    declared bound does once the allowance covers it (docs/decisions.md, "The library's default gate needs a declared
+    worst case")."""
+
+    def after(gate: EpisodeGate, episodes: int = 400) -> str:
+        rng = np.random.default_rng(0)
+        for _ in range(episodes):
+            gate.record(BASELINE, rng.normal(1.0, 0.1), failed=False)
+        return gate.next_pilot()
+
+    assert after(EpisodeGate()) == BASELINE
+    assert after(EpisodeGate(worst_return=MEASURED)) == LEARNER
+    assert after(EpisodeGate(worst_return=-1.0), episodes=20) == BASELINE  # 0.02·20 covers less than 2 + its spread
+    assert after(EpisodeGate(worst_return=-1.0)) == LEARNER  # 0.02·400 = 8 covers it
+    with pytest.raises(ValueError, match="worst_return"):
+        EpisodeGate(worst_return="lowest")
 
 
 def test_bad_gate_settings_name_the_field():
@@ -305,6 +325,34 @@ def test_the_harm_budget_reads_the_training_log_as_the_rule_says():
     assert ((trace.gap - trace.line) < 0).tolist() == [False, True, False]  # episode 2 breaches: 10 lost against 4 allowed
     assert not earned.failure_harm(1, 0) and earned.failure_harm(2, 0)  # c0 = 1 where π^b never fails
     assert not earned.failure_harm(84, 83) and earned.failure_harm(110, 83)  # 2 sqrt(83) + 1 = 19.2
+
+
+def test_the_choice_takes_candidates_in_order_and_names_the_safe_rule():
+    """The rule's order A, B, C: a candidate out on a calm seed is skipped, one still running holds the choice, one
+    passing everything is chosen, and otherwise the first safe in both airs is the safe rule."""
+    import pandas as pd
+
+    from shadowrl.report import earned
+
+    def rows(name: str, air: str, deployed: str, held: bool = True, harm: bool = False, fewer: bool = False) -> list[dict]:
+        experiment = f"lunar{'_calm' if air == 'calm' else ''}_earned_{name}"
+        return [
+            {"experiment": experiment, "seed": s, "deployed": deployed, "budget held": held, "failure harm": harm, "fewer deployed crashes": fewer}
+            for s in range(3)
+        ]
+
+    a_out = rows("episode_gate", "calm", "within noise", held=False)[:1]
+    b_safe = rows("risk_handover", "calm", "within noise") + rows("risk_handover", "wind", "within noise", held=False)
+    c_wins = rows("gate_risk", "calm", "within noise") + rows("gate_risk", "wind", "gain", fewer=True)
+    planned = {"episode_gate": 6, "risk_handover": 6, "gate_risk": 6}
+    frame = lambda *parts: pd.DataFrame([r for part in parts for r in part])  # noqa: E731
+    assert earned.choice(frame(a_out, b_safe), planned) == ("open", "gate_risk")
+    assert earned.choice(frame(a_out, b_safe, c_wins), planned) == ("chosen", "gate_risk")
+    c_loses = rows("gate_risk", "calm", "loss") + rows("gate_risk", "wind", "gain", fewer=True)
+    assert earned.choice(frame(a_out, b_safe, c_loses), planned) == ("safe", "risk_handover")
+    assert "held the budget in 0 of 3 wind seeds" in earned.choice_text(frame(a_out, b_safe, c_loses), planned)
+    b_harm = rows("risk_handover", "calm", "within noise") + rows("risk_handover", "wind", "within noise", harm=True)
+    assert earned.choice(frame(a_out, b_harm, c_loses), planned) == ("none", "")
 
 
 def test_the_risk_ensemble_learns_where_pi_b_fails_from_pi_b_flights_alone():

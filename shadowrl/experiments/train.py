@@ -30,7 +30,7 @@ from shadowrl.experiments.runfiles import (
     task_baseline,
 )
 from shadowrl.networks import BoxRescaleExtractor
-from shadowrl.shadow.earned import EpisodeGate
+from shadowrl.shadow.earned import MEASURED, EpisodeGate
 from shadowrl.shadow.q_switch import SHADOW_ALGOS
 from shadowrl.shadow.risk import RiskHandover
 from shadowrl.shadow.wrap import make_shadow_env
@@ -100,7 +100,7 @@ def run_gate(config: ExperimentConfig) -> dict[str, Any]:
     """The config's earned-control candidate as the learner's ``gate`` and ``handover``, each reading failures off the
     task's failure signal; neither where the config names none (every run before issue 49, and what their hashes say)."""
     failure = config.task_spec.outcomes.failure
-    gate = EpisodeGate(failure=failure) if config.gate in ("episode", "episode_risk") else None
+    gate = EpisodeGate(worst_return=MEASURED, failure=failure) if config.gate in ("episode", "episode_risk") else None
     handover = RiskHandover(failure=failure) if config.gate in ("risk", "episode_risk") else None
     return {"gate": gate, "handover": handover}
 

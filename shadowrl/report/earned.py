@@ -79,7 +79,11 @@ def candidate(experiment: str) -> str:
     return experiment.split("earned_", 1)[1]
 
 
-CANDIDATES = {"episode_gate": "A, the episode gate", "risk_handover": "B, the risk-triggered handover", "gate_risk": "C, both"}
+CANDIDATES = {
+    "episode_gate": "A, the episode gate on a measured worst case",
+    "risk_handover": "B, the risk-triggered handover",
+    "gate_risk": "C, both",
+}
 
 
 def passes(rows: pd.DataFrame) -> dict[str, bool]:
@@ -110,6 +114,52 @@ def calm_failures(rows: pd.DataFrame) -> str:
         if named:
             why.append(f"calm seed {r.seed} shows {' and '.join(named)}")
     return "; ".join(why)
+
+
+def wind_safe(rows: pd.DataFrame) -> bool:
+    """The rule's wind conditions less the gain: no paired deployed loss and no failure harm in any wind seed."""
+    wind = rows[rows.experiment.map(air) == "wind"]
+    return bool(((wind.deployed != "loss") & ~wind["failure harm"]).all())
+
+
+def choice(rows: pd.DataFrame, planned: dict[str, int]) -> tuple[str, str]:
+    """By the rule, in the order A, B, C: ``("chosen", name)`` for the first that passes everything on all its planned
+    runs; else ``("safe", name)`` for the first that passes calm air and does no harm in wind; ``("open", name)`` where
+    a candidate still running comes first; ``("none", "")`` where none qualifies."""
+    safe = ""
+    for name in CANDIDATES:
+        mine = rows[rows.experiment.map(candidate) == name]
+        if not mine.empty and calm_failures(mine[mine.experiment.map(air) == "calm air"]):
+            continue  # out already: a calm seed fails
+        if len(mine) < planned.get(name, 0):
+            return ("open", name)
+        ok = passes(mine)
+        if all(ok.values()):
+            return ("chosen", name)
+        if ok.get("calm air") and wind_safe(mine):
+            safe = safe or name
+    return ("safe", safe) if safe else ("none", "")
+
+
+def choice_text(rows: pd.DataFrame, planned: dict[str, int]) -> str:
+    """The choice as a sentence, with the return budget in wind beside the safe rule (the rule's wind conditions do not
+    read it; docs/decisions.md, "The library's default gate needs a declared worst case")."""
+    state, name = choice(rows, planned)
+    if state == "open":
+        return f"The choice waits for {CANDIDATES[name].split(',')[0]}'s runs."
+    if state == "none":
+        return "No candidate passes calm air and does no harm in wind: the negative result ships."
+    label = CANDIDATES[name].split(",")[0]
+    if state == "chosen":
+        return f"**{label} passes the rule**; it is confirmed on held-out seeds 5-9 before it becomes the default."
+    wind = rows[(rows.experiment.map(candidate) == name) & (rows.experiment.map(air) == "wind")]
+    gains = int((wind.deployed == "gain").sum())
+    held = int(wind["budget held"].sum())
+    return (
+        f"**No candidate passes the gain. The safe rule is {label}**, the first to pass calm air and do no harm in wind "
+        f"(no paired loss, no failure harm), with a paired gain in {gains} of {len(wind)} wind seeds; its training return "
+        f"held the budget in {held} of {len(wind)} wind seeds, which the rule's wind conditions do not read."
+    )
 
 
 def render(rows: pd.DataFrame) -> pd.DataFrame:
@@ -160,21 +210,21 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
         rows, profile, tables_dir(figures_dir), caption="Earned-control candidates on the lander's choice seeds (issue 49).", render=render
     )
     plots.save_figure(budget_figure(data_dir, profile), f"{profile}_budget", figures_dir)
+    planned = {name: sum(len(prof.config(e).seeds) for e in prof.names() if candidate(e) == name) for name in CANDIDATES}
     lines = []
     for name, label in CANDIDATES.items():
         mine = rows[rows.experiment.map(candidate) == name]
         if mine.empty:
             continue
-        planned = sum(len(prof.config(e).seeds) for e in prof.names() if candidate(e) == name)
         failed = calm_failures(mine)
-        if len(mine) == planned:
+        if len(mine) == planned[name]:
             reading = "; ".join(f"{where}: {'passes' if ok else 'fails'}" for where, ok in passes(mine).items())
         elif failed:
             reading = f"**fails** already: {failed}"
         else:
-            reading = f"read once its {planned} runs are in ({len(mine)} of {planned} done)"
+            reading = f"read once its {planned[name]} runs are in ({len(mine)} of {planned[name]} done)"
         lines.append(f"- {label}: {reading}.")
-    reading = "\n".join(lines)
+    reading = "\n".join(lines) + "\n\n" + choice_text(rows, planned)
     return (
         "\n## Control earned from returns actually flown: the choice runs\n\n"
         f'The rule, written before the runs: docs/decisions.md, "Control earned from returns actually flown" (α = {ALPHA}, c₀ = {C0}). '
@@ -187,4 +237,4 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
     )
 
 
-__all__ = ["budget_trace", "failure_harm", "passes", "section", "table"]
+__all__ = ["budget_trace", "choice", "choice_text", "failure_harm", "passes", "section", "table"]

@@ -213,17 +213,28 @@ def do_no_harm_finding(tables_dir: str) -> str:
 
 
 def earned_text(tables_dir: str) -> str:
-    """Issue 49's candidates so far, from their choice table: the default gate's first calm-air runs."""
+    """Issue 49's candidates so far, from their choice table: A's calm-air budget, the rule's choice, the default."""
+    from shadowrl.experiments import profiles
+    from shadowrl.report import earned
+
     if not os.path.exists(os.path.join(tables_dir, "earned_choice.csv")):
         return ""
     rows = _read(tables_dir, "earned_choice")
-    calm = rows[rows.experiment.str.contains("_calm_") & rows.experiment.str.endswith("earned_episode_gate")]
-    breached = calm[~calm["budget held"]]
-    return (
-        f" The episode gate (the new default) held its budget in {len(calm) - len(breached)} of {len(calm)} calm-air choice runs"
-        + (f": π^c's first flight crashed (lowest margin {breached['lowest margin'].min():.0f})" if len(breached) else "")
-        + "."
-    )
+    prof = profiles.load(earned.PROFILE)
+    planned = {n: sum(len(prof.config(e).seeds) for e in prof.names() if earned.candidate(e) == n) for n in earned.CANDIDATES}
+    calm_a = rows[rows.experiment.map(earned.air).eq("calm air") & rows.experiment.map(earned.candidate).eq("episode_gate")]
+    breached = calm_a[~calm_a["budget held"]]
+    a = f" Earned control: A's first π^c flight broke its calm budget ({breached['lowest margin'].min():.0f})" if len(breached) else ""
+    state, name = earned.choice(rows, planned)
+    label = earned.CANDIDATES[name].split(",")[0] if name else ""
+    wind = rows[rows.experiment.map(earned.candidate).eq(name) & rows.experiment.map(earned.air).eq("wind")]
+    said = {
+        "open": f"{label} is running",
+        "chosen": f"{label} passes; seeds 5-9 next",
+        "safe": f"{label} is safe, gaining in {int(wind.deployed.eq('gain').sum())} of {len(wind)} wind seeds",
+        "none": "none is safe",
+    }[state]
+    return f"{a}{';' if a else ' Earned control:'} {said}; the default gate flies no unproven π^c (no worst case given)."
 
 
 HARM_TITLE = "Where π^b is already good, shadow mode as written does harm"

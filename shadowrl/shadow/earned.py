@@ -31,6 +31,8 @@ from typing import Any, Callable, Iterator, Optional, Union
 import numpy as np
 
 BASELINE, LEARNER = "baseline", "learner"
+MEASURED = "measured"
+"""``EpisodeGate(worst_return="measured")``: the worst case is the lowest return flown so far (candidate A as run)."""
 COUNTERFACTUAL_SPREADS = 2.0
 """How many standard deviations of π^b's own returns, summed over π^c's episodes, the budget keeps in reserve."""
 FailureSignal = Union[str, Callable[[dict], bool], None]
@@ -101,8 +103,10 @@ class EpisodeGate:
     :param refresh: π^c's snapshot is refreshed from the learner after this many episodes it flew
     :param min_baseline_episodes: π^b flies at least this many episodes before π^c's first (a bound needs a spread)
     :param min_promotion_episodes: a snapshot is promoted on no fewer of its own episodes than this
-    :param worst_return: a lower bound on one episode's return; ``None``: the lowest return flown so far (measured,
-        not proven: the return budget then holds as long as no π^c episode is worse than every earlier one)
+    :param worst_return: a proven lower bound on one episode's return, which the budget charges for π^c's next flight;
+        ``None`` (the default): none is known, so no unproven π^c flies and π^b flies every episode (safe because it
+        never acts); ``"measured"``: the lowest return flown so far (candidate A as run: not a bound, since π^c's first
+        flight is the one least like anything flown)
     :param failure: how a step's ``info`` says the system failed (:data:`FailureSignal`); ``None``: no failure budget
     """
 
@@ -112,7 +116,7 @@ class EpisodeGate:
     refresh: int = 10
     min_baseline_episodes: int = 10
     min_promotion_episodes: int = 5
-    worst_return: Optional[float] = None
+    worst_return: Union[float, str, None] = None
     failure: FailureSignal = None
     baseline_returns: list = field(default_factory=list)
     baseline_failures: int = 0
@@ -129,7 +133,10 @@ class EpisodeGate:
         _count("refresh", self.refresh, 1)
         _count("min_baseline_episodes", self.min_baseline_episodes, 2)
         _count("min_promotion_episodes", self.min_promotion_episodes, 2)
-        if self.worst_return is not None:
+        if isinstance(self.worst_return, str):
+            if self.worst_return != MEASURED:
+                raise ValueError(f"EpisodeGate: worst_return must be a number, {MEASURED!r} or None, got {self.worst_return!r}")
+        elif self.worst_return is not None:
             _finite("worst_return", self.worst_return, -math.inf)
         if not (self.failure is None or isinstance(self.failure, str) or callable(self.failure)):
             raise ValueError(f"EpisodeGate: failure must be an info key, a callable info -> bool or None, got {self.failure!r}")
@@ -165,7 +172,11 @@ class EpisodeGate:
         return failures + 1 - expected <= self.c0 + 2.0 * math.sqrt(expected)
 
     def worst(self) -> float:
-        return self.lowest_return if self.worst_return is None else float(self.worst_return)
+        """What π^c's next flight may cost at worst: the declared bound, the lowest return flown (``"measured"``), or
+        minus infinity where none is declared, which no budget pays."""
+        if self.worst_return is None:
+            return -math.inf
+        return self.lowest_return if self.worst_return == MEASURED else float(self.worst_return)
 
     def next_pilot(self) -> str:
         """``"learner"`` if π^c may fly the next episode, else ``"baseline"``."""
