@@ -129,7 +129,7 @@ def test_every_field_is_documented():
 
     docs = field_docs()
     assert list(docs) == list(FLAT_ORDER) and all(docs.values())
-    assert "returns" not in docs and {f.name for f in dataclasses.fields(ExperimentConfig)} - {"sb3", "q", "agent", "peer"} <= set(docs)
+    assert "returns" not in docs and {f.name for f in dataclasses.fields(ExperimentConfig)} - {"sb3", "q", "agent", "peer", "explicit"} <= set(docs)
 
 
 def test_config_roundtrip_and_replace():
@@ -665,6 +665,29 @@ def test_a_preset_that_does_not_apply_is_an_error_that_names_the_field():
     assert ExperimentConfig.from_dict({"name": "x", "switch": "q", "preset": "default", "q_margin": 3.0}).q.margin == 3.0  # set by hand wins
 
 
+def test_a_value_set_by_hand_wins_over_the_preset_even_where_it_equals_the_default():
+    """Issue 51's trap: ``preset="default"`` with ``q_bootstrap="actor"`` (the paper's value, also the field's default)
+    set by hand stays ``"actor"``, in the runner (YAML's flat form and ``replace``) as in the library's class; the
+    preset fills only what was not set, and a changed preset refills it."""
+    from shadowrl import ShadowDDPG, make_shadow_env
+    from shadowrl.tasks import pendulum
+
+    by_hand = ExperimentConfig.from_dict({"name": "x", "switch": "q", "preset": "default", "q_bootstrap": "actor"})
+    assert by_hand.q.bootstrap == "actor" and by_hand.q.reduction == "min"  # the rest is the preset's
+    base = ExperimentConfig(name="x", switch="q", preset="default")
+    assert base.q.bootstrap == "switch"
+    assert base.replace(q_bootstrap="actor").q.bootstrap == "actor"
+    assert base.replace(q_bootstrap="actor").replace(q_margin=1.0).q.bootstrap == "actor"  # explicitness survives replace
+    paper = base.replace(preset="paper")
+    assert (paper.q.bootstrap, paper.q.reduction) == ("actor", "q1")  # what the old preset filled, the new one refills
+    assert ExperimentConfig.from_dict(by_hand.to_dict()).q == by_hand.q  # meta.json's round trip keeps every value
+    import gymnasium as gym
+
+    controller = pendulum.TASK.make_baseline(pendulum.TASK.options({}))
+    env = make_shadow_env(gym.make("Pendulum-v1"), controller, switch="q")
+    assert ShadowDDPG("MlpPolicy", env, baseline=controller, preset="default", q_bootstrap="actor").q_rule.bootstrap == "actor"
+
+
 @pytest.mark.parametrize(
     "fields, named",
     [
@@ -686,3 +709,16 @@ def test_a_preset_that_does_not_apply_is_an_error_that_names_the_field():
 def test_a_setting_that_does_not_apply_is_an_error_that_names_it(fields, named):
     with pytest.raises(ValueError, match=f"ExperimentConfig.{named}"):
         ExperimentConfig.from_dict({"name": "x", **fields})
+
+
+def test_a_profile_is_parsed_once_per_process_until_its_file_changes(tmp_path):
+    """Issue 51: one CLI call or ``make figures`` parses each profile once, however many studies read it."""
+    from shadowrl.experiments import profiles
+
+    assert profiles.load("smoke") is profiles.load("smoke")
+    path = tmp_path / "mine.yaml"
+    path.write_text("name: mine\ndefaults: {total_steps: 100}\n")
+    first = profiles.load(str(path))
+    assert profiles.load(str(path)) is first
+    path.write_text("name: mine\ndefaults: {total_steps: 200}\n")
+    assert profiles.load(str(path)).defaults["total_steps"] == 200

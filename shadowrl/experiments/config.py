@@ -59,7 +59,7 @@ class ExperimentConfig:
     switch: str = "q"
     """Who decides who acts: ``none`` (plain RL), ``agent`` (extra action) or ``q`` (critic)."""
     preset: Optional[str] = None
-    """Shadow arms: ``default`` or ``paper`` fills the switch's settings left at their defaults from the library's own
+    """Shadow arms: ``default`` or ``paper`` fills the switch's settings not set by hand (``explicit``) from the library's own
     presets (``Q_SWITCH_PRESETS``, ``AGENT_DECISION_PRESETS``), so a run trains the learner ``ShadowDDPG(preset=...)`` or
     ``AgentDecisionDDPG(preset=...)`` builds; resolved into those settings before hashing. ``None``: the settings as given."""
     algo: str = "ddpg"
@@ -107,6 +107,10 @@ class ExperimentConfig:
     peer: Optional[PeerSettings] = None
     """A peer of shadow mode instead of the switch (``switch="none"``), :class:`~shadowrl.experiments.settings.PeerSettings`;
     ``None``: no peer."""
+    explicit: Optional[frozenset] = field(default=None, compare=False, repr=False)
+    """The flat names set by hand, which a preset never overrides; ``None``: those whose values differ from their
+    defaults (all a config built from groups can tell). :meth:`from_dict` and :meth:`replace` pass the names they were
+    given. Not a setting: it is neither hashed nor stored."""
 
     def __post_init__(self) -> None:
         if not (isinstance(self.name, str) and self.name and all(c.isalnum() or c in "-_" for c in self.name)):
@@ -128,6 +132,11 @@ class ExperimentConfig:
             object.__setattr__(self, "q", QSwitchSettings())
         if self.switch == "agent" and self.agent is None:
             object.__setattr__(self, "agent", AgentSwitchSettings())
+        if self.explicit is None:
+            given = {flat: value for group in GROUPS for flat, value in flatten(group, getattr(self, group)).items()}
+            object.__setattr__(self, "explicit", frozenset(f for f, v in given.items() if not is_default(v, FLAT_DEFAULTS[f])))
+        else:
+            object.__setattr__(self, "explicit", frozenset(self.explicit))
         self._resolve_preset()
         task = tasks.get(self.task)
         object.__setattr__(self, "task_options", task.options(self.task_options, where="ExperimentConfig.task_options"))
@@ -196,7 +205,8 @@ class ExperimentConfig:
                 fail("residual_init", "'default' unless algo is 'ddpg' or 'td3' (zero starts a deterministic actor)", self.peer.residual_init)
 
     def _resolve_preset(self) -> None:
-        """Fill the switch's settings still at their defaults from the library's preset (the one source of the presets)."""
+        """Fill the switch's settings not set by hand (``explicit``) from the library's preset (the one source of the
+        presets): a value set by hand wins, even where it equals the setting's default, as in the library's classes."""
         if self.preset is None:
             return
         if self.preset not in PRESETS:
@@ -215,7 +225,7 @@ class ExperimentConfig:
         for flat, value in settings.items():
             group, name = FLAT[flat]
             current = getattr(self, group)
-            if getattr(current, name) == FLAT_DEFAULTS[flat] and value is not None:
+            if flat not in self.explicit and value is not None:
                 object.__setattr__(self, group, dataclasses.replace(current, **{name: value}))
 
     # ------------------------------------------------------------------ helpers
@@ -266,10 +276,13 @@ class ExperimentConfig:
             changes.setdefault("task_options", {})
         elif "task_options" in changes and isinstance(changes["task_options"], dict):
             changes["task_options"] = {**self.task_options, **changes["task_options"]}
-        data = self.to_dict()
+        data = {name: value for name, value in self.to_dict().items() if name in TOP_LEVEL or name in self.explicit}
+        explicit = set(self.explicit)
         for group in [g for g in changes if g in GROUPS]:
-            data.update(_flat_group(group, changes.pop(group)))
-        return ExperimentConfig.from_dict({**data, **changes})
+            flat = _flat_group(group, changes.pop(group))
+            explicit -= set(flat)  # a whole group replaces its settings: those at their defaults are the preset's to fill
+            data.update({f: v for f, v in flat.items() if not is_default(v, FLAT_DEFAULTS[f])})
+        return ExperimentConfig.from_dict({**data, **changes}, explicit=explicit | (set(changes) & set(FLAT)) | (set(data) & set(FLAT)))
 
     def to_dict(self) -> dict[str, Any]:
         """The flat form: every setting by its flat name (a group that does not run gives its defaults), as
@@ -284,12 +297,13 @@ class ExperimentConfig:
         return {name: flat[name] for name in FLAT_ORDER}
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "ExperimentConfig":
+    def from_dict(cls, data: dict[str, Any], explicit: Optional[set] = None) -> "ExperimentConfig":
         """From the flat form (:meth:`to_dict`, a profile's YAML), or from the ``meta.json`` of a run made before tasks
         existed (``reward``, ``epsilon`` and ``env_kwargs`` fields: the reach-avoid task's options).
 
         A group's setting left at its default is dropped where the group does not run (the flat form lists them all);
-        one set to anything else there is an error that names it."""
+        one set to anything else there is an error that names it. Every setting named in ``data`` is set by hand
+        (``explicit``), so a preset fills only the names ``data`` leaves out."""
         data = _legacy_to_task_options(dict(data), {})
         unknown = set(data) - set(FLAT) - TOP_LEVEL
         if unknown:
@@ -303,10 +317,11 @@ class ExperimentConfig:
                 values[group][name] = data[flat]
             elif not is_default(data[flat], FLAT_DEFAULTS[flat]):
                 fail(flat, f"{FLAT_DEFAULTS[flat]!r} (its default) unless {GROUP_RUNS[group]}", data[flat])
-        return cls(**top, **{g: GROUPS[g](**v) for g, v in values.items() if group_runs(g, switch, peer)})
+        named = set(data) & set(FLAT) if explicit is None else set(explicit)
+        return cls(**top, **{g: GROUPS[g](**v) for g, v in values.items() if group_runs(g, switch, peer)}, explicit=frozenset(named))
 
 
-TOP_LEVEL = frozenset(f.name for f in dataclasses.fields(ExperimentConfig) if f.name not in GROUPS)
+TOP_LEVEL = frozenset(f.name for f in dataclasses.fields(ExperimentConfig) if f.name not in GROUPS and f.name != "explicit")
 """The settings of every config, outside the groups."""
 
 FLAT_ORDER = (

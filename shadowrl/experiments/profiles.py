@@ -112,6 +112,20 @@ def load(name_or_path: "str | Profile") -> Profile:
     path = name_or_path if name_or_path.endswith((".yaml", ".yml")) else os.path.join(PROFILE_DIR, f"{name_or_path}.yaml")
     if not os.path.exists(path):
         raise ValueError(f"unknown profile {name_or_path!r}; available: {', '.join(available())} (or a path to a .yaml file)")
+    stat = os.stat(path)
+    key = (os.path.abspath(path), stat.st_mtime_ns, stat.st_size)
+    if key not in _LOADED:
+        _LOADED[key] = _parse(path)
+    return _LOADED[key]
+
+
+_LOADED: dict[tuple[str, int, int], Profile] = {}
+"""Profiles parsed in this process, by file and version: one ``make figures`` or CLI call parses each profile once,
+however many studies read it (an edited file is parsed again)."""
+
+
+def _parse(path: str) -> Profile:
+    """The profile a YAML file declares, validated (every experiment's config built, with the field named)."""
     with open(path) as f:
         try:
             data = yaml.safe_load(f)
