@@ -33,3 +33,34 @@ def test_neither_switch_module_imports_the_other():
     assert not imports("q_switch") & agent
     for module in ("agent_switch", "agent_decision"):
         assert "shadowrl.shadow.q_switch" not in imports(module), module
+
+
+def test_the_q_switch_reads_in_one_screen():
+    """Issue 51: ``decide()`` is at most 30 lines, and from SB3's ``_sample_action`` to the comparison the rollout goes
+    through at most 4 package calls (decide -> q_pair -> critic_values -> _obs_tensor, and decide -> agent_runs ->
+    agent_acts); the do-no-harm gates' code lives in shadowrl.shadow.harm_gates, not in the switch's module."""
+    import ast
+    import inspect
+
+    from shadowrl.shadow import harm_gates, q_switch
+
+    assert len(inspect.getsource(q_switch.QSwitchMixin.decide).splitlines()) <= 30
+    methods = {
+        n.name: n
+        for cls in (q_switch.QSwitchMixin, q_switch.QSwitchRule, harm_gates.HarmGatesMixin)
+        for n in ast.walk(ast.parse(inspect.getsource(cls)))
+        if isinstance(n, ast.FunctionDef)
+    }
+
+    def calls(name: str) -> set[str]:
+        found = {c.func.attr for c in ast.walk(methods[name]) if isinstance(c, ast.Call) and isinstance(c.func, ast.Attribute)}
+        return {f for f in found if f in methods and f != name and not f.startswith("__")}
+
+    def depth(name: str, seen: frozenset = frozenset()) -> int:
+        below = calls(name) - seen
+        return 1 + max((depth(f, seen | {name}) for f in below), default=0)
+
+    assert 3 <= depth("decide") <= 4, {f: depth(f) for f in calls("decide")}  # 3: the walk finds the chain at all
+    assert "decide" in calls("_sample_action")
+    owned = {n.name for n in ast.walk(ast.parse(inspect.getsource(q_switch))) if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    assert not owned & {"floor_open", "margin", "BaselineResidualActor", "actor_objective", "zero_last_layer"}

@@ -22,13 +22,10 @@ tests (see ``docs/q_switch.md``), so the classes default to ``preset="default"``
   control; the TD target then values the combined policy by the same choice. ``"lcb"``: an uncertainty gate over an
   ensemble of critics (TS2C, Xue et al. 2023): the agent acts only where ``mean_i Q_i(s, a^a) - k * std_i Q_i(s, a^a)
   > mean_i Q_i(s, a^b) + margin``; ``k`` is its one setting.
-- ``residual=alpha`` (DDPG, TD3): the agent proposes ``clip(a^b(s) + alpha * mu(s))``, a bounded change of the
-  baseline's action that starts at zero, and the switch chooses between that and ``a^b``
-  (:class:`BaselineResidualActor`). The agent's proposals then start where the critic has data.
-- ``q_floor=v``: the agent may act only where the critic is sure that π^b is headed below ``v`` (in return units):
-  ``Q(s, a^b) + 2 * error < v``, the error measured on what ran (:mod:`shadowrl.shadow.calibration`). Where π^b is
-  doing well the switch never hands over, whatever the critics think of the agent's proposal. ``q_floor_error="episode"``
-  measures the error of the critic's mean over an episode instead of single steps' (the gate asks about an expectation).
+
+The do-no-harm gates (``q_calibrated``, ``q_floor``, ``residual``, ``q_bc``) live in :mod:`shadowrl.shadow.harm_gates`;
+the episode gate and the handover over the whole switch in :mod:`shadowrl.shadow.earned`. The switch itself is
+:meth:`QSwitchMixin.decide` and :meth:`QSwitchMixin._sample_action`; its TD target is :func:`td_target`.
 """
 
 from __future__ import annotations
@@ -45,9 +42,9 @@ from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
 from shadowrl.controllers import ControllerLike, act
-from shadowrl.shadow.calibration import ERROR_MEASURES, CriticCalibration
 from shadowrl.shadow.choices import WARMUPS, check_choice
 from shadowrl.shadow.earned import EarnedControlMixin, check_same_controller, library_sb3_kwargs
+from shadowrl.shadow.harm_gates import HarmGatesMixin, actor_objective
 from shadowrl.shadow.prefix import store_prefix_transitions
 
 BOOTSTRAPS = ("actor", "switch")
@@ -59,8 +56,6 @@ DECISION_CRITICS = ("online", "target")
 Q_WARMUPS = WARMUPS + ("learned",)
 """The Q switch also offers ``learned``: π^b acts until learning starts *and* the learner has made its first update, so
 no decision is read off a critic that has never been trained (with ``train_freq`` in episodes, one more episode)."""
-FLOOR_ERRORS = 2.0
-"""``q_floor``'s gate opens where ``Q(s, a^b)`` lies this many measured errors below the floor (the 2 of every paired reading here)."""
 
 
 @dataclass(frozen=True)
@@ -167,49 +162,6 @@ def td_target(
     return rewards + (1 - dones) * discounts * next_q
 
 
-def actor_objective(algo: "QSwitchMixin", obs: th.Tensor) -> th.Tensor:
-    """The actor's loss: SB3's ``-Q1(s, mu(s))``; with ``q_bc=alpha``, TD3+BC's (Fujimoto & Gu 2021) towards the
-    *baseline's* action, ``-alpha / mean|Q1| * Q1(s, mu(s)) + (mu(s) - a^b(s))^2``, so the agent's proposals leave
-    π^b's only as far as the critic's gain outweighs the distance."""
-    action = algo.actor(obs)  # type: ignore[attr-defined]
-    q = algo.critic.q1_forward(obs, action)  # type: ignore[attr-defined]
-    if algo.q_bc is None:
-        return -q.mean()
-    weight = algo.q_bc / q.abs().mean().detach()
-    return -weight * q.mean() + F.mse_loss(action, algo._baseline_scaled_tensor(obs))
-
-
-class BaselineResidualActor(th.nn.Module):
-    """The agent's proposal as a bounded change of the baseline's: ``clip(a^b(s) + scale * mu(s), -1, 1)`` on scaled
-    actions, with ``mu`` a DDPG/TD3 actor whose last layer starts at zero (so the first proposal is ``a^b``).
-
-    It stands where SB3 puts the actor (``policy.actor`` and ``policy.actor_target``), so SB3's own ``train()``
-    learns ``mu`` through the critic of the *executed* action, and ``predict`` gives the proposal.
-    """
-
-    def __init__(self, actor: th.nn.Module, baseline_scaled: Any, scale: float) -> None:
-        super().__init__()
-        self.actor = actor
-        self.optimizer = getattr(actor, "optimizer", None)
-        self._baseline_scaled = baseline_scaled
-        self.scale = float(scale)
-
-    def forward(self, obs: th.Tensor) -> th.Tensor:
-        return (self._baseline_scaled(obs) + self.scale * self.actor(obs)).clamp(-1.0, 1.0)
-
-    def set_training_mode(self, mode: bool) -> None:
-        self.actor.set_training_mode(mode)
-        self.train(mode)
-
-
-def zero_last_layer(actor: th.nn.Module) -> None:
-    """Zero the last linear layer of a DDPG/TD3 actor's ``mu``: its output starts at 0, its gradient does not."""
-    last = [m for m in actor.mu.modules() if isinstance(m, th.nn.Linear)][-1]  # type: ignore[union-attr]
-    with th.no_grad():
-        last.weight.zero_()
-        last.bias.zero_()
-
-
 Q_SWITCH_PRESETS: dict[str, dict[str, Any]] = {
     "default": {"q_margin": 0.0, "q_bootstrap": "switch", "q_reduction": "min", "q_critic": "online", "n_critics": 2, "gate": "episode"},
     "paper": {"q_margin": 0.0, "q_bootstrap": "actor", "q_reduction": "q1", "q_critic": "online", "n_critics": None, "gate": None},
@@ -220,7 +172,7 @@ action the learner has not earned reaches the system (:mod:`shadowrl.shadow.earn
 paper's plain rule with the algorithm's own critics (``None``: SB3's default, one for DDPG) and no gate."""
 
 
-class QSwitchMixin:
+class QSwitchMixin(HarmGatesMixin):
     """Adds the Q switch to an SB3 off-policy algorithm with a continuous critic (DDPG, TD3, SAC).
 
     ``preset`` fills every rule argument left as ``None`` (and ``n_critics`` where ``policy_kwargs`` lacks it):
@@ -277,35 +229,12 @@ class QSwitchMixin:
             raise ValueError("baseline (a batched controller obs -> action) is required")
         self.baseline = baseline
         self.q_rule = QSwitchRule(margin=float(q_margin), bootstrap=q_bootstrap, reduction=q_reduction, critic=q_critic, k=q_k)
-        if residual is not None and not (
-            isinstance(residual, (int, float)) and not isinstance(residual, bool) and np.isfinite(residual) and residual > 0
-        ):
-            raise ValueError(f"residual must be None or a finite number > 0, got {residual!r}")
-        self.residual = None if residual is None else float(residual)
-        if q_bc is not None and not (isinstance(q_bc, (int, float)) and not isinstance(q_bc, bool) and np.isfinite(q_bc) and q_bc > 0):
-            raise ValueError(f"q_bc must be None or a finite number > 0, got {q_bc!r}")
-        self.q_bc = None if q_bc is None else float(q_bc)
-        if self.q_bc is not None and isinstance(self, SAC):
-            raise ValueError("q_bc is TD3+BC's actor loss, for ShadowDDPG and ShadowTD3; ShadowSAC trains SAC's own actor and would ignore it")
-        if q_calibrated is not None and not (
-            isinstance(q_calibrated, (int, float)) and not isinstance(q_calibrated, bool) and np.isfinite(q_calibrated) and q_calibrated > 0
-        ):
-            raise ValueError(f"q_calibrated must be None or a finite number > 0, got {q_calibrated!r}")
-        self.q_calibrated = None if q_calibrated is None else float(q_calibrated)
-        if q_floor is not None and not (isinstance(q_floor, (int, float)) and not isinstance(q_floor, bool) and np.isfinite(q_floor)):
-            raise ValueError(f"q_floor must be None or a finite number (in return units), got {q_floor!r}")
-        self.q_floor = None if q_floor is None else float(q_floor)
-        self.q_floor_error = check_choice("q_floor_error", q_floor_error, ERROR_MEASURES)
-        if self.q_floor_error != "step" and self.q_floor is None:
-            raise ValueError(f"q_floor_error={q_floor_error!r} needs a q_floor, got q_floor=None")
-        self.calibration: Optional[CriticCalibration] = None
+        self._init_harm_gates(residual, q_bc, q_calibrated, q_floor, q_floor_error)
         self.store_prefix = bool(store_prefix)
         self.last_agent_acted: Optional[np.ndarray] = None
         self._target_agent_share: list[float] = []
         super().__init__(policy, env, _init_setup_model=_init_setup_model, **kwargs)  # type: ignore[call-arg]
-        if self.q_calibrated is not None or self.q_floor is not None:
-            window = max(1_000, int(self.learning_starts))  # type: ignore[attr-defined]
-            self.calibration = CriticCalibration(self.gamma, window, per=self.q_floor_error)  # type: ignore[attr-defined]
+        self._init_calibration()
         if _init_setup_model:
             check_same_controller(self.env, self.baseline, type(self).__name__)  # type: ignore[attr-defined]
         if _init_setup_model and not isinstance(self.action_space, spaces.Box):
@@ -318,15 +247,7 @@ class QSwitchMixin:
 
     def _setup_model(self) -> None:
         super()._setup_model()  # type: ignore[misc]
-        if getattr(self, "residual", None) is None:
-            return
-        policy = self.policy  # type: ignore[attr-defined]
-        if not hasattr(policy, "actor_target"):
-            raise ValueError(f"residual needs a DDPG or TD3 actor (with a target), got {type(self).__name__}")
-        for name in ("actor", "actor_target"):
-            zero_last_layer(getattr(policy, name))
-            setattr(policy, name, BaselineResidualActor(getattr(policy, name), self._baseline_scaled_tensor, self.residual))
-        self._create_aliases()  # type: ignore[attr-defined]
+        self._setup_residual()
 
     # -------------------------------------------------------------- helpers
     def baseline_action(self, raw_obs: np.ndarray) -> np.ndarray:
@@ -374,20 +295,6 @@ class QSwitchMixin:
             return both[:n], both[n:]
         return reduce(tuple(v[:n] for v in q), "agent").cpu().numpy()[:, 0], reduce(tuple(v[n:] for v in q), "baseline").cpu().numpy()[:, 0]
 
-    def margin(self) -> float:
-        """What the agent must beat π^b by: the rule's ``q_margin``, or with ``q_calibrated=k`` at least ``k`` times the
-        critic's error on what actually ran (:class:`~shadowrl.shadow.calibration.CriticCalibration`)."""
-        if self.q_calibrated is None or self.calibration is None:
-            return self.q_rule.margin
-        return max(self.q_rule.margin, self.q_calibrated * self.calibration.value)
-
-    def floor_open(self, q_baseline: Any) -> Any:
-        """Where ``q_floor`` lets the agent act at all: only where the critic is sure that π^b's continuation ends below
-        the floor, ``Q(s, a^b) + 2 * error < q_floor`` (the error as :meth:`margin` measures it; infinite before the
-        first check, so the gate starts closed). Rows of numpy arrays or tensors alike."""
-        assert self.q_floor is not None and self.calibration is not None, "no q_floor set"
-        return q_baseline + FLOOR_ERRORS * self.calibration.value < self.q_floor
-
     def agent_runs(self, q_agent: Any, q_baseline: Any) -> Any:
         """The rule on reduced values, for the rollout and the TD target alike: ``Q(s, a^a) > Q(s, a^b) + margin``, and
         with ``q_floor`` only where the floor is open (:meth:`floor_open`). Rows of numpy arrays or tensors."""
@@ -420,10 +327,7 @@ class QSwitchMixin:
     def _store_transition(
         self, replay_buffer: Any, buffer_action: np.ndarray, new_obs: Any, reward: np.ndarray, dones: np.ndarray, infos: list
     ) -> None:
-        if self.calibration is not None:
-            for i, info in enumerate(infos):
-                truncated = bool(info.get("TimeLimit.truncated", False))
-                self.calibration.record(self._last_obs[i], buffer_action[i], float(reward[i]), bool(dones[i]) and not truncated, truncated)  # type: ignore[attr-defined]
+        self._record_calibration(self._last_obs, buffer_action, reward, dones, infos)  # type: ignore[attr-defined]
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)  # type: ignore[misc]
         if self.store_prefix:
             store_prefix_transitions(self, replay_buffer, dones)
@@ -470,9 +374,7 @@ class QSwitchMixin:
         re-checked with the updated critic (``q_floor`` and ``q_calibrated`` read it)."""
         if self._target_agent_share:
             self.logger.record("train/target_agent_share", float(np.mean(self._target_agent_share)))  # type: ignore[attr-defined]
-        if self.calibration is not None:
-            error = self.calibration.update(lambda obs, actions: self.q_values(obs, actions, side="baseline"))
-            self.logger.record("train/critic_calibration_error", error)  # type: ignore[attr-defined]
+        self._recheck_calibration()
 
     def _excluded_save_params(self) -> list[str]:
         return super()._excluded_save_params() + ["last_agent_acted", "_target_agent_share"]  # type: ignore[misc]
