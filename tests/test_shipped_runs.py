@@ -73,3 +73,26 @@ def test_status_all_lists_every_profile_with_runs_and_finds_nothing_stale(capsys
     assert main(["status", "--all", "--data-dir", DATA]) == 0
     out = capsys.readouterr().out
     assert "nothing stale or corrupt" in out and "reduced" in out and "complete" in out
+
+
+def test_every_shipped_profiles_saved_models_still_load_and_predict():
+    """Issue 51: code moved between modules (the switch's gates, the earned-control mixin) must not orphan a saved
+    model: one saved model of every experiment of every shipped profile loads and gives a finite action of the system's width."""
+    import glob
+
+    import numpy as np
+
+    from shadowrl.report.models import load_model
+
+    root = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+    first: dict[tuple[str, str], int] = {}
+    for path in sorted(glob.glob(os.path.join(root, "*", "*", "seed_*", "model.zip"))):
+        profile, experiment, seed = path.split(os.sep)[-4:-1]
+        if os.path.exists(os.path.join(os.path.dirname(__file__), "..", "shadowrl", "experiments", "profiles", f"{profile}.yaml")):
+            first.setdefault((profile, experiment), int(seed.split("_")[1]))
+    assert len(first) >= 20, first
+    for (profile, experiment), seed in first.items():
+        model, _ = load_model(profile, experiment, seed, root)
+        action, _ = model.predict(model.observation_space.sample()[None], deterministic=True)
+        width = model.action_space.shape[0]  # agent decision's π^c drops the decision: the system's width
+        assert action.shape[0] == 1 and action.shape[-1] in (width, width - 1) and np.all(np.isfinite(action)), (profile, experiment, action)
