@@ -129,8 +129,9 @@ def heldout_confirmation(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame,
     if not tradeoff.empty:
         fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
         plots.save_figure(fig, "margin_tradeoff", figures_dir)
-        summary = tradeoff.groupby("margin")[["goal_rate", "agent_share", "baseline_goal_rate"]].agg(["mean", "std"]).round(3)
-        summary.columns = [f"{a}_{b}" for a, b in summary.columns]
+        by_margin = tradeoff.groupby("margin")[["goal_rate", "agent_share", "baseline_goal_rate"]]
+        summary = pd.concat([by_margin.mean().add_suffix("_mean"), by_margin.std(ddof=0).add_suffix("_std")], axis=1).round(3)  # population std, as every table
+        summary = summary[[f"{c}_{s}" for c in ("goal_rate", "agent_share", "baseline_goal_rate") for s in ("mean", "std")]]
         analysis.write_table(
             summary.reset_index(), "margin_tradeoff", tables_dir(figures_dir), caption="pi^c against the decision margin (evaluation only)."
         )
@@ -484,7 +485,8 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) ->
         f'"{calibration.FLAT}", since the band is clipped at 0.\n\n{lines}\n\n'
         'This qualifies the reading of "above the paper" above: the same task and evaluation give an agent alone that never '
         "learns under the paper's reading of DDPG, so the task is not simply easier; the DDPG settings are a main cause. "
-        "The literal column does not run under the paper's reading yet: its four agent-only arms are profile `paper_literal` "
+        "That consequence is not carried out yet: until its runs are in, the literal column reads the agent alone under the "
+        "package's settings (with the π^b prefix); its four agent-only arms under the paper's reading are profile `paper_literal` "
         f"({runs_done(profiles.load('paper_literal'), data_dir)}).\n\n"
         + calibration.render_ddpg_comparison(numbers).to_markdown(index=False)
         + "\n\n![The paper's DDPG reading per seed, the package's settings dotted, beside the paper's band](../figures/paper_ddpg.png)\n"

@@ -127,9 +127,9 @@ def findings_block(tables_dir: str) -> str:
     a = ad.iloc[0] if len(ad) else None
     ad_text = (
         (
-            f"agent decision's default form (`{variant}`) {analysis.spread_text(a['π^c goal rate'], a['π^c goal rate' + analysis.STD])} "
-            f"against π^b's {a['π^b goal rate']:.2f} ({analysis.count_text(a['seeds above π^b'], a['seeds above π^b' + analysis.OF])} "
-            "seeds above π^b; `ad_confirm`, held-out seeds 5-9 and test set, sparse ε = 0.02, λ = 2)"
+            f"agent decision's default form (`{variant}`, λ = 2) {analysis.spread_text(a['π^c goal rate'], a['π^c goal rate' + analysis.STD])} "
+            f"against {a['π^b goal rate']:.2f} ({analysis.count_text(a['seeds above π^b'], a['seeds above π^b' + analysis.OF])}; "
+            "`ad_confirm`, sparse ε = 0.02); both on held-out seeds 5-9 and test set"
         )
         if len(ad)
         else "agent decision's default: no held-out runs yet"
@@ -142,14 +142,35 @@ def findings_block(tables_dir: str) -> str:
         "(sparse reward, ε = 0.02; `reduced`, seeds 0-4).",
         f"**Two fixes make both switches beat π^b.** The Q switch whose critic values the combined policy, with twin critics, "
         f"reaches the goal in {q_heldout_text(tables_dir, q_seeds, q, base_rate)}; {ad_text}.",
-        f'**"Over 90 % baseline steps" is not reached.** The default Q switch hands the agent {_spread(q, "agent share")} of π^c\'s test steps '
-        "(`reduced`, seeds 0-4; the paper: under 0.1).",
+        over_ninety_finding(tables_dir, q),
         agent_only_finding(tables_dir, perf, agent_only),
         lunar_finding(tables_dir),
     ]
     findings += [mountain_car_finding(tables_dir)] if os.path.exists(os.path.join(tables_dir, "do_no_harm.csv")) else []
     findings += [do_no_harm_finding(tables_dir)] if os.path.exists(os.path.join(tables_dir, "harm_verdicts.csv")) else []
     return "\n".join(f"{i}. {text}" for i, text in enumerate(findings, 1))
+
+
+def over_ninety_finding(tables_dir: str, in_sample: pd.Series) -> str:
+    """Finding 3, from the held-out models (the same source as finding 2): the agent's share at the default margin, and the
+    margin that brings it under 10 % with its goal rate; the in-sample share where the held-out study is missing."""
+    head = '**"Over 90 % baseline steps" needs a margin.**'
+    path = os.path.join(tables_dir, "margin_tradeoff.csv")
+    if not os.path.exists(path):
+        return f"{head} The default Q switch hands the agent {_spread(in_sample, 'agent share')} of π^c's test steps (`reduced`, seeds 0-4, in-sample)."
+    g = _read(tables_dir, "margin_tradeoff")
+    zero, under = g.iloc[0], g[g.agent_share_mean < 0.1]
+    text = (
+        f"{head} At its default margin {zero.margin:g} the Q switch hands the agent {analysis.spread_text(zero.agent_share_mean, zero.agent_share_std)} "
+        "of π^c's test steps (the paper: under 0.1)"
+    )
+    if under.empty:
+        return f"{text}; no margin tried brings it under 0.1 (`q_heldout`, held-out seeds 5-9 and test set)."
+    best = under.loc[under.goal_rate_mean.idxmax()]
+    return (
+        f"{text}; margin {best.margin:g}, set at evaluation on the same seeds, gives {best.agent_share_mean:.2f} at goal rate {best.goal_rate_mean:.2f} "
+        f"(π^b: {best.baseline_goal_rate_mean:.2f}; `q_heldout`, as in 2)."
+    )
 
 
 def q_heldout_text(tables_dir: str, in_sample_seeds: str, in_sample: pd.Series, base_rate: str) -> str:
@@ -165,7 +186,7 @@ def q_heldout_text(tables_dir: str, in_sample_seeds: str, in_sample: pd.Series, 
     r = row.iloc[0]
     return (
         f"{analysis.spread_text(r['π^c goal rate'], r['π^c goal rate' + analysis.STD])} of test episodes against π^b's {r['π^b goal rate']:.2f} "
-        f"({analysis.count_text(r['seeds above π^b'], r['seeds above π^b' + analysis.OF])} seeds above π^b; `q_heldout`, held-out seeds 5-9 and test set)"
+        f"({analysis.count_text(r['seeds above π^b'], r['seeds above π^b' + analysis.OF])} seeds above π^b; `q_heldout`)"
     )
 
 
@@ -237,7 +258,7 @@ def earned_text(tables_dir: str) -> str:
     return f"{a}{';' if a else ' Earned control:'} {said}; the default gate flies no unproven π^c (no worst case given)."
 
 
-HARM_TITLE = "Where π^b is already good, shadow mode as written does harm"
+HARM_TITLE = "Where π^b is already good, shadow mode can do harm"
 
 
 def lunar_finding(tables_dir: str) -> str:
@@ -259,7 +280,7 @@ def lunar_evidence(tables_dir: str) -> str:
     crashes = calm.loc[ad_arm, "training crashes (π^b on the same starts)"]
     acted = paired[paired.arm == q_arm].episodes_agent_acted
     return (
-        f"(the lunar lander in calm air). Agent decision (TD3) "
+        f"(the lunar lander in calm air). Agent decision (`AgentDecisionTD3`, bounded decision) "
         f"deploys {calm.loc[ad_arm, 'deployed return']:.0f} against π^b's {calm.loc[ad_arm, 'π^b return']:.0f}, "
         f"a paired loss in {losses} of {len(ad_paired)} seeds, with training crashes {crashes} (π^b's from the same starts in brackets). "
         f"The Q switch with a margin does no harm because it hands over almost nothing: the agent acted in at most "
