@@ -9,20 +9,16 @@ from shadowrl.report import eta_tradeoff
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def test_the_shipped_tradeoff_counts_its_models():
-    """Read from the stored evaluations beside the shipped models: one row per model and η, and the text says
-    how many of the 10 planned models it rests on."""
+def test_the_shipped_tradeoff_reads_every_model():
+    """Read from the stored evaluations beside the shipped models: one row per model and η, all 10 of them (5 seeds of
+    each Fig. 3 experiment); without the runs, the text is their progress line."""
     data = os.path.join(ROOT, "data")
     table = eta_tradeoff.tradeoff(data)
-    have, total = eta_tradeoff.models_present(data)
-    assert total == 10 and len(table) == have * len(eta_tradeoff.ETAS)
+    assert len(table) == 10 * len(eta_tradeoff.ETAS) and table.groupby("experiment").seed.nunique().tolist() == [5, 5]
     text = eta_tradeoff.summary(table, data)
-    if have == 0:
-        assert "0 of 10 are there" in text
-    elif have < total:
-        assert text.startswith(f"**Interim, {have} of 10 saved models**")
-    else:
-        assert "Interim" not in text
+    assert all(f"{e}: " in text for e in eta_tradeoff.RANKED) and "Interim" not in text
+    empty = eta_tradeoff.tradeoff(os.path.join(ROOT, "no_such_folder"))
+    assert empty.empty and eta_tradeoff.summary(empty, "no_such_folder").startswith("`ad_confirm`: 0 of 40 runs done; ")
 
 
 def test_a_raised_threshold_hands_the_agent_a_subset_of_any_states(tmp_path, monkeypatch):
@@ -51,13 +47,6 @@ def test_a_raised_threshold_hands_the_agent_a_subset_of_any_states(tmp_path, mon
     data = str(tmp_path / "data")
     monkeypatch.setattr(eta_tradeoff, "PROFILE", str(path))
     assert sweep(str(path), workers=1, data_dir=data).ok
-    assert eta_tradeoff.models_present(data) == (2, 2)
-    # one model gone: the trade-off rests on the other and says it is interim
-    os.remove(os.path.join(data, "ad_tiny", f"{eta_tradeoff.RANKED[1]}-twin_min_invert_linear", "seed_5", "model.zip"))
-    partial = eta_tradeoff.tradeoff(data, etas=(0.5,))
-    assert list(partial.experiment) == [eta_tradeoff.RANKED[0]]
-    assert eta_tradeoff.summary(partial, data).startswith("**Interim, 1 of 2 saved models**")
-    assert sweep(str(path), workers=1, data_dir=data).ok  # the run without its model is trained again
     table = eta_tradeoff.tradeoff(data, etas=(0.0, 0.5, 0.9, 1.0))
     assert len(table) == 8
     for _, g in table.groupby("experiment"):

@@ -109,14 +109,12 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     monkeypatch.setattr(profiles, "PROFILE_DIR", str(profile_dir))
     data, figures_dir = str(tmp_path / "data"), str(tmp_path / "figures")
     table, verdicts, note = variant_confirmation.confirmation_report(data, figures_dir)
-    assert table.empty and note.startswith("0 of 2 runs of `ad_confirm` are done; make the rest with")
+    assert table.empty and note == "`ad_confirm`: 0 of 2 runs done; `python -m shadowrl sweep --profile ad_confirm` resumes."
     assert variant_confirmation.confirmed_variants(data) == []
 
     assert sweep("ad_confirm", [f"{DENSE}-twin_min"], workers=1, data_dir=data).ok
     table, verdicts, note = variant_confirmation.confirmation_report(data, figures_dir)
-    assert list(table.experiment) == [DENSE] and table.seeds.iloc[0] == 1
-    assert "`twin_min`: not judged yet (1 of 2 runs" in note  # one ranked experiment is missing
-    assert screening.NOT_IN_SCOPE not in set(verdicts.iloc[0].values)  # its λ=2 run is still to come
+    assert table.empty and note.startswith("`ad_confirm`: 1 of 2 runs done; ")  # read once its runs are in
     assert variant_confirmation.confirmed_variants(data) == []
 
     assert sweep("ad_confirm", None, workers=1, data_dir=data).ok
@@ -156,11 +154,6 @@ def test_a_claim_outside_a_complete_variants_runs_reads_as_scope_not_as_waiting(
     assert done.loc["two", lam0] == screening.NOT_IN_SCOPE and done.loc["all", lam0] == waiting.loc["all", lam0]
 
 
-def test_confirmation_says_when_no_variant_is_chosen(tmp_path):
-    table, verdicts, df, note = variant_confirmation.confirmation(str(tmp_path), profile="no_such_confirm_profile")
-    assert table.empty and "has not finished choosing" in note
-
-
 def _table(stages_k_q: list[tuple[str, str, int, bool]]) -> pd.DataFrame:
     return pd.DataFrame([{"variant": v, "stage": st, "k (ranked runs above π^b)": k, "qualifies": q} for v, st, k, q in stages_k_q])
 
@@ -179,81 +172,6 @@ def test_choose_applies_the_declared_rule():
     tie = [("a", "complete", 4, True), ("b", "complete", 4, True), ctrl]
     assert screening.choose(_table(tie)) == ["a", "b"]
     assert screening.choose(_table([("a", "complete", 2, False), ctrl])) == []
-
-
-def test_confirm_profile_is_a_valid_profile_over_every_agent_decision_experiment(tmp_path):
-    import yaml
-
-    from shadowrl.experiments import profiles, registry
-
-    spec = variant_confirmation.confirm_profile("ad_screen", ["twin_min"])
-    path = tmp_path / "ad_confirm.yaml"
-    path.write_text(yaml.safe_dump(spec))
-    prof = profiles.load(str(path))
-    agent = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
-    assert len(agent) == 6 and prof.names() == [f"{e}-twin_min" for e in agent]
-    cfg = prof.config(f"{DENSE}-twin_min")
-    assert cfg.sb3.n_critics == 2 and list(cfg.seeds) == [5, 6, 7, 8, 9]
-    assert cfg.total_steps == 100_000 and cfg.test_seed_offset == 2_000_000
-    with pytest.raises(ValueError, match=r"variants: \['nope'\] not in study"):
-        variant_confirmation.confirm_profile("ad_screen", ["nope"])
-
-
-def test_stage2_runs_the_variants_that_passed_the_probe_best_first():
-    rows = (
-        _variant("weak", {(DENSE, 0): 0.6, (LAM2, 0): 0.5})
-        + _variant("strong", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
-        + _variant("dropped", {(DENSE, 0): 0.5, (LAM2, 0): 0.0})
-        + _variant("running", {(DENSE, 0): 0.9})
-        + _full("complete", {(DENSE, 0)})
-        + _full(CONTROL, set())
-    )
-    assert screening.stage2_order(screening.per_run(pd.DataFrame(rows)), expected_runs=9) == ["strong", "weak"]
-
-
-def test_next_command_follows_the_declared_order(tmp_path):
-    """Stage 2 of the variants that passed both probes, then the open probes, then the rest of stage 2; ranked runs first."""
-    import yaml
-
-    from shadowrl.experiments import profiles
-
-    path = tmp_path / "screen.yaml"
-    path.write_text(
-        yaml.safe_dump(
-            {
-                "name": "screen",
-                "experiments": [DENSE, SPARSE, LAM2],
-                "defaults": {"seeds": [0, 1, 2]},
-                "variants": {"strong": {"n_critics": 2}, "weak": {"algo": "td3"}, "fresh": {"eta": 0.25}},
-            }
-        )
-    )
-    prof = profiles.load(str(path))
-    stage2 = "python -m shadowrl sweep --profile screen --experiments "
-    weak = _variant("weak", {(DENSE, 0): 0.6, (LAM2, 0): 0.5})  # passes one probe of two
-    rows = _variant("strong", {(DENSE, 0): 0.9, (LAM2, 0): 0.9}) + weak
-    df = pd.DataFrame(rows)
-    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
-    # ranked runs first: the unranked (lambda=0 sparse) runs wait until no listed variant misses a ranked run
-    ranked_seed = "python -m shadowrl sweep --profile screen --seeds {} --experiments "
-    assert screening.next_command(prof, table, df) == ranked_seed.format(1) + f"{DENSE}-strong {LAM2}-strong"
-    seed1 = _variant("strong", {(e, s): 0.9 for e in (DENSE, LAM2) for s in (0, 1)}) + weak
-    df = pd.DataFrame(seed1)
-    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
-    assert screening.next_command(prof, table, df) == ranked_seed.format(2) + f"{DENSE}-strong {LAM2}-strong"
-    ranked_done = _variant("strong", {(e, s): 0.9 for e in (DENSE, LAM2) for s in (0, 1, 2)}) + weak
-    df = pd.DataFrame(ranked_done)
-    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
-    assert screening.next_command(prof, table, df) == stage2 + " ".join(f"{e}-strong" for e in (DENSE, SPARSE, LAM2))
-    df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}))
-    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
-    assert screening.next_command(prof, table, df) == f"python -m shadowrl sweep --profile screen --seeds 0 --experiments {DENSE}-fresh"
-    df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}) + _variant("fresh", {(DENSE, 0): 0.9}))  # the probe's second run next
-    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
-    assert screening.next_command(prof, table, df) == f"python -m shadowrl sweep --profile screen --seeds 0 --experiments {LAM2}-fresh"
-    df = pd.DataFrame(weak + _full("strong", {(DENSE, 0)}) + _variant("fresh", {(DENSE, 0): 0.5, (LAM2, 0): 0.5}))
-    table = screening.summary(df, expected_runs=9, variants=list(prof.variants))
-    assert screening.next_command(prof, table, df) == ranked_seed.format(1) + f"{DENSE}-weak {LAM2}-weak"
 
 
 def test_a_variant_that_cannot_reach_the_complete_leaders_k_is_out_of_reach():
@@ -310,7 +228,7 @@ def test_findings_name_the_stages():
     table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "one_of_two", "fresh"])
     text = findings.screening_findings(table, "note").data
     assert "Qualified for confirmation: `leader`." in text
-    assert "Out of reach" in text and "`one_of_two`" in text and "Not started: `fresh`." in text
+    assert "Out of reach" in text and "`one_of_two`" in text
     assert "The screen is finished" not in text  # `fresh` is still open
     finished = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "one_of_two"])
     assert "The screen is finished; its rule chose `leader` for confirmation" in findings.screening_findings(finished, "note").data
@@ -354,90 +272,30 @@ def test_short_stage_words_for_the_figure():
     assert screening.short_stage("out of reach (at most k = 5 of 6, below the complete leader's 6); not run further", "1 of 2") == "out of reach"
 
 
-def test_remaining_runs_bounds_what_the_screen_still_needs():
-    ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
-    rows = (
-        _full("leader", ranked)
-        + _variant("stage2", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
-        + _variant("half_probe", {(DENSE, 0): 0.9})
-        + _variant("reach", {(DENSE, 0): 0.9, (LAM2, 0): 0.5})
-        + _full(CONTROL, set())
-    )
-    table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "stage2", "half_probe", "reach", "fresh"])
-    # at most: stage2 7 runs; half_probe its other 8; reach: out of reach, none; fresh: 9.
-    # At least: against the leader's k = 6, one ranked run at or below pi^b puts stage2, half_probe or fresh out of reach.
-    assert screening.remaining_runs(table, screening.per_run(pd.DataFrame(rows)), 9, 6) == (1 + 1 + 1, 7 + 8 + 9)
-    # without a qualifying complete leader: stage2 needs all 7, an open probe its probe runs (half_probe 1, fresh 2)
-    table = table[table.variant != "leader"].assign(stage=lambda t: t.stage.str.replace(r"^out of reach.*", "passed the probe (1 of 2)", regex=True))
-    assert screening.remaining_runs(table, screening.per_run(pd.DataFrame(rows)), 9, 6) == (7 + 1 + 7 + 2, 7 + 8 + 7 + 9)
-
-
-def test_core_hours_note_counts_the_runs_left_from_the_study_rows(tmp_path):
-    from shadowrl.experiments import profiles
-
-    ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
-    rows = pd.DataFrame(_full("leader", ranked) + _variant("stage2", {(DENSE, 0): 0.9, (LAM2, 0): 0.9}) + _full(CONTROL, set()))
-    table = screening.summary(rows, expected_runs=9, variants=["leader", "stage2"])
-    prof = profiles.load("ad_screen")
-    # no finished run under tmp_path, so no wall times: the note gives the run bounds alone (stage2: 1 at least, 7 at most)
-    assert screening.core_hours_note(prof, str(tmp_path), table, rows) == "the screen needs 1-7 more runs"
-
-
-def _screen(finished: bool) -> pd.DataFrame:
+def test_the_role_of_each_confirmed_variant_is_read_from_the_finished_screen():
     ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
     rows = _full("leader", ranked) + _full("runner_up", ranked - {(LAM2, 2)}) + _full(CONTROL, set())
-    if not finished:
-        rows += _variant("open", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
-    return screening.summary(pd.DataFrame(rows), expected_runs=9)
-
-
-def test_leader_role_and_the_variants_the_confirmation_holds():
-    open_screen, finished = _screen(False), _screen(True)
-    assert screening.leader(open_screen) == "leader" and screening.leader(pd.DataFrame()) is None
+    finished = screening.summary(pd.DataFrame(rows), expected_runs=9)
     assert variant_confirmation.confirmation_role("leader", pd.DataFrame()) == ""  # no screen runs: nothing to say
-    assert variant_confirmation.confirmation_role("leader", open_screen).startswith("the screen's leader so far, confirmed early")
-    assert variant_confirmation.confirmation_role("leader", finished) == "the screen's choice"
-    assert variant_confirmation.confirm_variants(finished, []) == ["leader"]  # the runner-up's k (5) is below the leader's (6)
-    assert variant_confirmation.confirm_variants(finished, ["leader"]) == ["leader"]
-    assert variant_confirmation.confirm_variants(finished, ["early"]) == ["leader", "early"]  # a leader confirmed early stays listed
+    assert variant_confirmation.confirmation_role("leader", finished) == "the screen's choice"  # the runner-up's k (5) is below (6)
     assert variant_confirmation.confirmation_role("early", finished).startswith("confirmed early as the leader; not the screen's final choice")
 
 
-def test_chooser_writes_the_leader_early_and_then_the_choice(tmp_path, monkeypatch, capsys):
+def test_the_chooser_prints_the_screens_choice_which_is_the_confirmation_profile(capsys):
+    """scripts/choose_ad_variants.py on the shipped screen: the rule's choice is what ``ad_confirm`` confirms."""
     import importlib.util
     import os
-
-    import yaml
 
     from shadowrl.experiments import profiles
 
     spec = importlib.util.spec_from_file_location("choose", os.path.join(os.path.dirname(__file__), "..", "scripts", "choose_ad_variants.py"))
     choose = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(choose)
-    screen_path = os.path.join(profiles.PROFILE_DIR, "ad_screen.yaml")
-    tables = iter([_screen(False), _screen(False), _screen(True)])
-    monkeypatch.setattr(screening, "study_summary", lambda prof, data_dir: (next(tables), "note", pd.DataFrame()))
-    monkeypatch.setattr(screening, "next_command", lambda *a: None)
-    monkeypatch.setattr(screening, "core_hours_note", lambda *a: "")
-    monkeypatch.setattr(
-        screening,
-        "choose",
-        lambda table: ["td3_invert_linear"] if screening.screen_finished(table) else (_ for _ in ()).throw(ValueError("the screen is not finished")),
-    )
-    monkeypatch.setattr(screening, "leader", lambda table: "td3_invert_linear")
-    monkeypatch.setattr(profiles, "PROFILE_DIR", str(tmp_path))
-    assert choose.main(["--study", screen_path, "--write"]) == 1  # nothing is chosen while the screen is open
-    assert not (tmp_path / "ad_confirm.yaml").exists()
-    assert choose.main(["--study", screen_path, "--write-leader"]) == 0
-    written = yaml.safe_load((tmp_path / "ad_confirm.yaml").read_text())
-    assert list(written["variants"]) == ["td3_invert_linear"] and written["defaults"]["seeds"] == [5, 6, 7, 8, 9]
-    assert choose.main(["--study", screen_path, "--write"]) == 0
-    assert "already holds td3_invert_linear; nothing to write" in capsys.readouterr().out
-    # --next prints the next command alone (what scripts/run_staged_screen.sh runs), and nothing once finished
-    tables = iter([_screen(False), _screen(True)])
-    monkeypatch.setattr(screening, "next_command", lambda prof, table, df: None if screening.screen_finished(table) else "python -m shadowrl sweep X")
-    assert choose.main(["--study", screen_path, "--next"]) == 0 and capsys.readouterr().out == "python -m shadowrl sweep X\n"
-    assert choose.main(["--study", screen_path, "--next"]) == 0 and capsys.readouterr().out == ""
+    data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+    assert choose.main(["--data-dir", data]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("73 of 198 runs of study 'ad_screen' are done; the staged screen is finished")
+    assert out.rstrip().endswith(f"chosen for confirmation: {', '.join(profiles.load('ad_confirm').variants)}")
 
 
 def test_study_summary_note_says_the_shipped_screen_is_finished():

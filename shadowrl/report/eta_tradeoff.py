@@ -23,7 +23,7 @@ from shadowrl.experiments.runfiles import MODEL_FILE
 from shadowrl.report import analysis
 from shadowrl.report.models import evaluate_combined, stored_evaluation
 from shadowrl.report.screening import RANKED
-from shadowrl.report.study import sweep_command
+from shadowrl.report.study import waiting
 from shadowrl.shadow.combined import CombinedPolicy
 
 PROFILE = "ad_confirm"
@@ -45,18 +45,13 @@ def _planned(variant: str = VARIANT) -> list[tuple[str, str, int]]:
 
 
 def _saved(data_dir: str, variant: str = VARIANT) -> list[tuple[str, str, int]]:
-    """The planned runs that are done and kept their model."""
+    """The planned runs that are done and kept their model (all of them, once ``ad_confirm``'s runs are in)."""
     done = {(e, s): path for e, s, path in analysis.done_runs(profiles.load(PROFILE), data_dir)}
     return [
         (e, name, seed)
         for e, name, seed in _planned(variant)
         if (name, seed) in done and os.path.exists(os.path.join(done[(name, seed)], MODEL_FILE))
     ]
-
-
-def models_present(data_dir: str, variant: str = VARIANT) -> tuple[int, int]:
-    """(runs of the Fig. 3 experiments with a saved model, runs planned)."""
-    return len(_saved(data_dir, variant)), len(_planned(variant))
 
 
 def _evaluate(name: str, seed: int, data_dir: str, eta: float) -> dict[str, Any]:
@@ -72,8 +67,7 @@ def _evaluate(name: str, seed: int, data_dir: str, eta: float) -> dict[str, Any]
 
 
 def tradeoff(data_dir: str, etas: Sequence[float] = ETAS, variant: str = VARIANT) -> pd.DataFrame:
-    """One row per (experiment, seed, η) for every saved model there is (:func:`summary` says how many of the
-    planned ones); empty without any."""
+    """One row per (experiment, seed, η) for every saved model; empty without the runs in ``data_dir``."""
     prof = profiles.load(PROFILE)
     rows = []
     for experiment, name, seed in _saved(data_dir, variant):
@@ -99,17 +93,10 @@ def tradeoff(data_dir: str, etas: Sequence[float] = ETAS, variant: str = VARIANT
 
 
 def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
-    """Per experiment: the lowest η whose mean agent share is under 10 %, the goal rate π^c keeps there, and π^b's."""
-    have, total = models_present(data_dir, variant)
+    """Per experiment: the lowest η whose mean agent share is under 10 %, the goal rate π^c keeps there, and π^b's
+    (without the runs in ``data_dir``, their progress line)."""
     if table.empty:
-        prof = profiles.load(PROFILE)
-        keeps = all(prof.config(_experiment(e, variant)).save_model for e in RANKED)
-        how = (
-            f"make them with `{sweep_command(prof.name)}`"
-            if keeps
-            else f"the profile `{prof.name}` does not keep this variant's models yet: its `save_model` is false"
-        )
-        return f"The η trade-off needs the saved models of `{variant}` on the two Fig. 3 experiments: {have} of {total} are there ({how})."
+        return waiting(data_dir, PROFILE)
     parts = []
     for experiment, g in table.groupby("experiment", sort=False):
         mean = g.groupby("eta")[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().reset_index()
@@ -129,11 +116,7 @@ def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
             f"{experiment}: from η = {first.eta:g} the mean agent share is {first.agent_share:.1%}, and π^c keeps a goal rate of "
             f"{first.goal_rate:.2f} (π^b: {base:.2f}; above π^b in {above} of {len(per_seed)} seeds)"
         )
-    text = "; ".join(parts) + "."
-    if have < total:
-        per = ", ".join(f"{e}: {n} seed{'s' if n != 1 else ''}" for e, n in table.groupby("experiment", sort=False).seed.nunique().items())
-        text = f"**Interim, {have} of {total} saved models** ({per}; make the rest with `{sweep_command(profiles.load(PROFILE).name)}`). " + text
-    return text
+    return "; ".join(parts) + "."
 
 
 def figure(table: pd.DataFrame, figures_dir: Optional[str]):
@@ -144,8 +127,6 @@ def figure(table: pd.DataFrame, figures_dir: Optional[str]):
 
     from shadowrl.report import plots
 
-    if table.empty:
-        return None
     experiments = list(dict.fromkeys(table.experiment))
     fig, axes = plt.subplots(1, len(experiments), figsize=(4.5 * len(experiments), 3.4), squeeze=False)
     for ax, experiment in zip(axes[0], experiments):
@@ -163,12 +144,7 @@ def figure(table: pd.DataFrame, figures_dir: Optional[str]):
         ax.set_title(experiment, fontsize=9)
         ax.legend(fontsize=7, loc="lower right")  # per panel: the panels need not hold the same seeds
     axes[0][0].set_ylabel("π^c goal rate")
-    models, planned = len(table[["experiment", "seed"]].drop_duplicates()), len(_planned())
-    fig.suptitle(
-        f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment,\nno retraining"
-        + ("" if models == planned else f" (interim: {models} of {planned} models)"),
-        fontsize=10,
-    )
+    fig.suptitle(f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment,\nno retraining", fontsize=10)
     fig.tight_layout()
     if figures_dir is not None:
         plots.save_figure(fig, "eta_tradeoff", figures_dir)

@@ -138,14 +138,11 @@ def screening_findings(table: pd.DataFrame, note: str) -> Any:
         )
     if "stage" in table:
         for label, start in (
-            ("Passed the probe, stage 2 to run", "passed the probe"),
             (
                 "Dropped at the probe (Δ ≤ 0 in both probe runs; not screened further, which is not the same as 'does not work')",
                 "dropped at the probe",
             ),
             ("Out of reach (cannot reach the complete leader's k whatever its missing runs show; not run further)", "out of reach"),
-            ("Probe not finished", "probe running"),
-            ("Not started", "not started"),
         ):
             names = list(table[table.stage.str.startswith(start)].variant)
             if names:

@@ -19,7 +19,7 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis
 from shadowrl.report.reproduction import NO_RUNS_YET, NOT_IN_SCOPE, claims
-from shadowrl.report.study import frozen_at, run_file, sweep_command
+from shadowrl.report.study import frozen_at, resumes, run_file, waiting
 
 SCREEN_PROFILE = "ad_screen"
 CONTROL = "control (reduced, same seeds and step)"
@@ -312,20 +312,18 @@ def expected_runs(prof: profiles.Profile) -> int:
 
 
 def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, str, pd.DataFrame]:
-    """``(summary, note, study rows)`` of a study profile; the summary is empty while no study run is done.
+    """``(summary, note, study rows)`` of a study profile whose runs are in (all of them, or, closed, those it made); for
+    a study still running, an empty summary and its one progress line (:func:`shadowrl.report.study.resumes`).
 
     Raises :class:`shadowrl.report.analysis.MissingResultsError` if the control runs are missing.
     """
     df = load_study(prof.path, data_dir)
     done = len(analysis.done_runs(prof, data_dir))
     total = prof.planned_runs()
-    table = summary(df, expected_runs=expected_runs(prof), variants=list(prof.variants)) if done else pd.DataFrame()
-    if done == total:
-        rest = ""
-    elif done and screen_finished(table):  # the missing runs are the ones that cannot change the choice
-        rest = "; the staged screen is finished (the rest are skipped)"
-    else:
-        rest = "; `python scripts/choose_ad_variants.py` prints the staged screen's next runs"
+    if waiting(data_dir, prof.path):  # a study still running (or not in data_dir): its one line
+        return pd.DataFrame(), resumes(prof, data_dir), df
+    table = summary(df, expected_runs=expected_runs(prof), variants=list(prof.variants))
+    rest = "" if done == total else "; the staged screen is finished (the rest are skipped)"  # closed: the rest cannot change the choice
     return table, f"{done} of {total} runs of study {prof.name!r} are done{rest}", df
 
 
@@ -430,109 +428,10 @@ def short_stage(stage: str, k: str) -> str:
     return stage
 
 
-def remaining_runs(table: pd.DataFrame, runs: pd.DataFrame, expected: int, ranked_expected: int) -> tuple[int, int]:
-    """``(at least, at most)`` runs the staged screen still needs (``table``: :func:`summary`; ``runs``: its
-    :func:`per_run` rows; ``expected``/``ranked_expected``: runs, and ranked runs, of a complete variant).
-
-    At most: every missing run of a variant in stage 2; an open probe's probe runs, and its other runs if it
-    passes. At least: with ranked runs first (docs/decisions.md), once a complete variant qualifies with k = L,
-    an open variant with k < L is out of reach after its next ``bound - L + 1`` ranked runs at or below pi^b;
-    otherwise a stage-2 variant needs all its missing runs and an open probe its probe runs.
-    """
-    of_variant = {v: runs[runs.variant == v] if len(runs) else runs for v in table.variant}
-    above_of = {v: _ranked_above(r) for v, r in of_variant.items()}
-    complete = table[(table.stage == "complete") & table.qualifies.astype(bool)]
-    leader_k = max((above_of[v] for v in complete.variant), default=None)
-    low = high = 0
-    for variant, stage_now, n_runs in zip(table.variant, table.stage, table.runs):
-        bound = _max_k(of_variant[variant], ranked_expected)
-        above = above_of[variant]
-        to_out_of_reach = bound - leader_k + 1 if leader_k is not None and above < leader_k else None
-        if stage_now.startswith("passed the probe"):
-            low += to_out_of_reach if to_out_of_reach is not None else expected - n_runs
-            high += expected - n_runs
-        elif stage_now.startswith(("probe running", "not started")):
-            probe = len(RANKED) - n_runs
-            low += min(probe, to_out_of_reach) if to_out_of_reach is not None else probe
-            high += expected - n_runs
-    return low, high
-
-
-def core_hours_note(prof: profiles.Profile, data_dir: str, table: pd.DataFrame, study_df: pd.DataFrame) -> str:
-    """How much of the screen is left, in runs and in core-hours at the measured mean wall time of its runs
-    (``table``, ``study_df``: the summary and the rows of :func:`study_summary`)."""
-    done = analysis.done_runs(prof, data_dir)
-    runs = per_run(study_df)
-    low, high = remaining_runs(table, runs, expected_runs(prof), len(RANKED) * len(prof.config(prof.names()[0]).seeds))
-    if not done or not high:
-        return f"the screen needs {low}-{high} more runs"
-    walls = [float(analysis.run_meta(path)["wall_time_s"]) for _, _, path in done]
-    hours = float(np.mean(walls)) / 3600
-    return (
-        f"the screen needs {low}-{high} more runs, {low * hours:.1f}-{high * hours:.1f} core-hours at the measured "
-        f"{hours * 60:.0f} min per run (mean over its {len(walls)} done runs, one core each)"
-    )
-
-
 def screen_finished(table: pd.DataFrame) -> bool:
     """Every variant of the staged screen is complete, dropped at the probe or out of reach (the table of :func:`summary`)."""
     variants = table[table.stage != "control"]
     return bool(len(variants)) and bool(variants.stage.map(lambda s: s == "complete" or s.startswith(FINISHED_STAGES)).all())
-
-
-def stage2_order(runs: pd.DataFrame, expected_runs: int) -> list[str]:
-    """The variants that passed the probe and still miss runs, in the declared order of stage 2 (probe mean delta,
-    best first; ties in the profile's order). ``runs``: the :func:`per_run` rows of the study."""
-    out = []
-    for variant, g in runs[runs.variant != CONTROL].groupby("variant", sort=False):
-        if stage(g, expected_runs).startswith("passed the probe"):
-            probe = g[g.experiment.isin(RANKED) & (g.seed == PROBE_SEED)]
-            out.append((float(probe.delta.mean()), variant))
-    return [v for _, v in sorted(out, key=lambda t: -t[0])]
-
-
-def _run_keys(runs: pd.DataFrame) -> set[tuple[str, str, int]]:
-    """``(variant, experiment, seed)`` of every finished run in :func:`per_run` rows."""
-    return {(v, e, int(s)) for v, e, s in zip(runs.variant, runs.experiment, runs.seed)}
-
-
-def _stage2_command(prof: profiles.Profile, variants: list[str], done: set[tuple[str, str, int]]) -> str:
-    """The sweep command of stage 2 for ``variants``, ranked runs first (docs/decisions.md, "Ranked runs first"):
-    while any of them misses a ranked run, only the ranked runs of the first seed with one missing are listed,
-    so that a ranked run at or below pi^b can put its variant out of reach before its other runs are made.
-    ``done``: the finished runs (:func:`_run_keys`)."""
-    seeds = list(prof.config(prof.names()[0]).seeds)
-    ranked = [e for e in prof.experiments if e in RANKED]
-    missing = [s for s in seeds if any((v, e, s) not in done for v in variants for e in ranked)]
-    experiments = ranked if missing else list(prof.experiments)
-    return sweep_command(prof.name, [f"{e}{profiles.VARIANT_SEP}{v}" for v in variants for e in experiments], missing[:1])
-
-
-def next_command(prof: profiles.Profile, table: pd.DataFrame, study_df: pd.DataFrame) -> Optional[str]:
-    """The sweep command for the staged screen's next runs, in the declared order (docs/decisions.md, "Order
-    amended"): stage 2 of the variants that passed *both* probes, then the unfinished probes (seed 0 of the
-    ranked experiments, one experiment at a time, variants in the profile's order), then the rest of stage 2
-    (:func:`stage2_order`); within stage 2 the ranked runs first, a seed at a time (:func:`_stage2_command`).
-    None once the screen is finished."""
-    stages = dict(zip(table.variant, table.stage)) if len(table) else {}
-    runs = per_run(study_df)
-    done = _run_keys(runs)
-    order = [v for v in stage2_order(runs, expected_runs(prof)) if not stages.get(v, "").startswith("out of reach")]
-    passed_all = f"passed the probe ({len(RANKED)} of {len(RANKED)})"
-    both = [v for v in order if stages.get(v, "").startswith(passed_all)]
-    if both:
-        return _stage2_command(prof, both, done)
-    open_probes = [v for v in prof.variants if stages.get(v, "not started") == "not started" or stages[v].startswith("probe running")]
-    if open_probes:
-        # one ranked experiment at a time, so a probe run at or below pi^b can put its variant out of reach
-        # (or, with the other one, drop it) before the second probe run is made
-        for experiment in RANKED:
-            missing = [v for v in open_probes if (v, experiment, PROBE_SEED) not in done]
-            if missing:
-                return sweep_command(prof.name, [f"{experiment}{profiles.VARIANT_SEP}{v}" for v in missing], [PROBE_SEED])
-    if order:
-        return _stage2_command(prof, order, done)
-    return None
 
 
 def choose(table: pd.DataFrame) -> list[str]:
@@ -553,9 +452,3 @@ def choose(table: pd.DataFrame) -> list[str]:
 def final_choice(table: pd.DataFrame) -> Optional[list[str]]:
     """:func:`choose` once the screen is finished (``[]``: nothing qualifies); None while it is still open."""
     return choose(table) if screen_finished(table) else None
-
-
-def leader(table: pd.DataFrame) -> Optional[str]:
-    """The complete qualifying variant ranked first by the criterion (the summary is ranked), or None."""
-    qualified = table[table.qualifies] if len(table) else table
-    return None if qualified.empty else str(qualified.variant.iloc[0])

@@ -63,6 +63,25 @@ def progress(profile: profiles.Profile, data_dir: str) -> tuple[int, int]:
     return len(done_runs(profile, data_dir)), profile.planned_runs()
 
 
+def resumes(profile: profiles.Profile, data_dir: str) -> str:
+    """The one progress line of a study still running (or not in ``data_dir``): "k of n runs done; `COMMAND` resumes"."""
+    done, total = progress(profile, data_dir)
+    return f"{done} of {total} runs done; `{sweep_command(profile.name)}` resumes"
+
+
+def waiting(data_dir: str, *names: str, some: bool = False) -> str:
+    """``""`` where each of the profiles ``names`` has its runs in ``data_dir``: every planned run, or, with ``some`` (a
+    study that ended short of its plan by its own rule) or for a closed profile, any; a finished study's report reads
+    them as they are. Else one paragraph per profile whose runs are not in: "`P`: :func:`resumes`."."""
+    lines = []
+    for name in names:
+        prof = profiles.load(name)
+        done, total = progress(prof, data_dir)
+        if done < total and not (done and (some or prof.closed)):
+            lines.append(f"`{prof.name}`: {resumes(prof, data_dir)}.")
+    return "\n\n".join(lines)
+
+
 def runs_done(profile: profiles.Profile, data_dir: str, of: str = "") -> str:
     """The progress sentence: "N of M runs{of} are done", and the command for the rest while any is missing."""
     done, total = progress(profile, data_dir)

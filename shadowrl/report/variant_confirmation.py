@@ -1,8 +1,8 @@
 """Confirming the screen's choice on held-out seeds (issue 12): the ``ad_confirm`` profile, its criterion, its tables.
 
-The screen (:mod:`shadowrl.report.screening`) ranks the readings of agent decision on seeds 0-2; this module
-writes the confirmation profile for its choice and judges the chosen variant(s) on seeds 5-9 and a held-out
-test set, by the criterion in docs/decisions.md ("Confirming the chosen variant").
+The screen (:mod:`shadowrl.report.screening`) ranked the readings of agent decision on seeds 0-2; this module judges
+the variant(s) it chose (profile ``ad_confirm``) on seeds 5-9 and a held-out test set, by the criterion in
+docs/decisions.md ("Confirming the chosen variant").
 """
 
 from __future__ import annotations
@@ -13,24 +13,15 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
-from shadowrl.report.study import quorum, runs_done
-
-
-def confirm_variants(table: pd.DataFrame, existing: list[str]) -> list[str]:
-    """The variants the confirmation profile should hold once the screen has chosen: the choice first, then any
-    variant already there (confirmed early as the leader), so its runs stay listed."""
-    chosen = screening.choose(table)
-    return chosen + [v for v in existing if v not in chosen]
+from shadowrl.report.study import quorum, runs_done, waiting
 
 
 def confirmation_role(variant: str, table: pd.DataFrame) -> str:
-    """What a variant of the confirmation profile stands for, against the screen (docs/decisions.md, "The
+    """What a variant of the confirmation profile stands for, against the finished screen (docs/decisions.md, "The
     leader's confirmation may start early"); empty without screen runs to judge it by."""
     if table.empty:
         return ""
-    if screening.screen_finished(table):
-        return "the screen's choice" if variant in screening.choose(table) else "confirmed early as the leader; not the screen's final choice"
-    return "the screen's leader so far, confirmed early; the screen is still open"
+    return "the screen's choice" if variant in screening.choose(table) else "confirmed early as the leader; not the screen's final choice"
 
 
 def _role(variant: str, screen: pd.DataFrame) -> str:
@@ -38,45 +29,10 @@ def _role(variant: str, screen: pd.DataFrame) -> str:
     return f" ({role})" if role else ""
 
 
-def confirm_profile(
-    study: str, variants: list[str], seeds: tuple[int, ...] = (5, 6, 7, 8, 9), total_steps: int = 100_000, test_seed_offset: int = 2_000_000
-) -> dict:
-    """The ``ad_confirm`` profile for ``variants`` of ``study``: every agent-decision experiment, fresh seeds, held-out test set."""
-    from shadowrl.experiments import registry
-
-    prof = profiles.load(study)
-    unknown = [v for v in variants if v not in prof.variants]
-    if unknown:
-        raise ValueError(f"variants: {unknown} not in study {prof.name!r} (known: {', '.join(prof.variants)})")
-    experiments = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
-    return {
-        "name": CONFIRM_PROFILE,
-        "description": (
-            f"Confirmation of the agent-decision variant(s) {', '.join(variants)} from the {prof.name} screen (its "
-            "choice, or its leader confirmed early; the header says which, the rules are in docs/decisions.md): every "
-            "agent-decision experiment, fresh seeds, a test set the screen never saw."
-        ),
-        "experiments": experiments,
-        "defaults": {
-            "total_steps": total_steps,
-            "eval_every": 5000,
-            "test_episodes": 100,
-            "seeds": list(seeds),
-            "test_seed_offset": test_seed_offset,
-        },
-        "variants": {v: dict(prof.variants[v]) for v in variants},
-    }
-
-
 CONFIRM_PROFILE = "ad_confirm"
 """The chosen variant(s) on seeds 5-9, the held-out test set, every agent-decision experiment (docs/decisions.md)."""
 CONFIRM_QUORUM = quorum(5)
 """Confirmed with pi^c above pi^b in at least 4 of 5 seeds in both ranked experiments."""
-
-
-def _profile_exists(profile: str) -> bool:
-    """A YAML path, or a named profile that has been written (``ad_confirm`` exists only once the screen has chosen)."""
-    return profile.endswith((".yaml", ".yml")) or profile in profiles.available()
 
 
 def confirmation(
@@ -90,29 +46,17 @@ def confirmation(
     ``per_experiment``: one row per (variant, experiment) with the seed counts behind the criterion, in numbers
     (:func:`render_confirmation` shows them);
     ``verdicts``: the three agent-decision claims per variant, judged per seed; ``note``: the verdict of
-    the criterion per variant, or what is missing (no profile yet: the screen has not chosen; or runs to make).
+    the criterion per variant (without the runs in ``data_dir``: empty tables, and its one progress line).
     """
-    empty = pd.DataFrame()
-    if not _profile_exists(profile):
-        return (
-            empty,
-            empty,
-            empty,
-            (
-                "No variant is being confirmed yet: the screen (above) has not finished choosing; the chosen "
-                f"variant(s) go into the study profile `{profile}` (docs/decisions.md)."
-            ),
-        )
+    if wait := waiting(data_dir, profile):
+        return pd.DataFrame(), pd.DataFrame(), pd.DataFrame(), wait
     prof = profiles.load(profile)
-    status = runs_done(prof, data_dir, of=f" of `{prof.name}`")
+    df = screening.load_variants(prof, data_dir)
     if screen is None:
         try:
             screen, _, _ = screening.study_summary(profiles.load(screening.SCREEN_PROFILE), data_dir)
         except analysis.MissingResultsError:
             screen = pd.DataFrame()
-    df = screening.load_variants(prof, data_dir)
-    if df.empty:
-        return empty, empty, empty, status + ". " + " ".join(f"`{v}`{_role(v, screen)}: no runs yet." for v in prof.variants)
     runs = screening.per_run(df)
     rows = []
     for (variant, exp), g in runs.groupby(["variant", "experiment"], sort=False):
@@ -131,20 +75,13 @@ def confirmation(
             }
         )
     table = pd.DataFrame(rows)
-    lines = [status + "."]
+    lines = [runs_done(prof, data_dir, of=f" of `{prof.name}`") + "."]
     planned = {v: prof.planned_runs(v) for v in prof.variants}
     complete = frozenset(v for v in prof.variants if int((runs.variant == v).sum()) == planned[v])
     for variant in prof.variants:
         r = runs[(runs.variant == variant) & runs.experiment.isin(screening.RANKED)]
         counts = {e: int((r[r.experiment == e].delta > 0).sum()) for e in screening.RANKED}
         n = {e: int((r.experiment == e).sum()) for e in screening.RANKED}
-        n_expected = {e: len(prof.config(f"{e}{profiles.VARIANT_SEP}{variant}").seeds) for e in screening.RANKED}
-        if n != n_expected:
-            lines.append(
-                f"`{variant}`{_role(variant, screen)}: not judged yet ({sum(n.values())} of "
-                f"{sum(n_expected.values())} runs of the two ranked experiments)."
-            )
-            continue
         ok = all(counts[e] >= CONFIRM_QUORUM for e in screening.RANKED)
         lines.append(
             f"`{variant}`{_role(variant, screen)}: **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in "
@@ -175,9 +112,7 @@ def seed_counts(study_df: pd.DataFrame) -> pd.DataFrame:
 
 def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[str]:
     """The variants of the confirmation profile with every experiment's runs done, the ones whose figures (Fig. 3, the λ sweep) can
-    be drawn in full; a variant narrowed by ``variant_experiments`` is not among them (none while the profile does not exist)."""
-    if not _profile_exists(profile):
-        return []
+    be drawn in full; a variant narrowed by ``variant_experiments`` is not among them."""
     prof = profiles.load(profile)
     done = {(n, s) for n, s, _ in analysis.done_runs(prof, data_dir)}
     return [

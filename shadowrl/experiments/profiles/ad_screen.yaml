@@ -3,7 +3,7 @@ description: >-
   Screening of agent-decision readings (issue 12, docs/decisions.md "Agent decision: screening"):
   3 experiments x seeds 0-2 x 5e4 steps per variant. The control is the reduced profile's run of the
   same experiment and seed read at 5e4 steps (deterministic, so exact). The screen is staged (a probe of
-  seed 0 first) and runs in the order below: python scripts/choose_ad_variants.py prints the next command.
+  seed 0 first) and ran in the order below; python scripts/choose_ad_variants.py prints its ranking and choice.
 experiments: [agent_decision_dense_eps02, agent_decision_sparse_eps002, agent_decision_sparse_eps002_lam2]
 defaults:
   total_steps: 50000
