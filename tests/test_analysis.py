@@ -280,19 +280,19 @@ def test_interquartile_mean_is_rliables():
     assert analysis.interquartile_mean(np.array([1.0, 2.0, 3.0, 100.0])) == 2.5  # the two middle values of four
 
 
-def test_a_claim_on_fewer_seeds_than_planned_waits_unless_the_rest_cannot_change_it():
-    from shadowrl.report.reproduction import Claim
+def test_a_study_is_read_once_its_runs_are_in_and_is_one_line_before():
+    """study.waiting: a finished study's runs are in (every planned run; or, for one that ended short of its plan by its
+    own rule or a closed profile, some); a study still running, or not in the data folder, is its one progress line."""
+    from shadowrl.report import study
 
-    def claim(holds, planned, across=None):
-        holds = np.array(holds, bool)
-        return Claim("c", "m", "r", [holds], np.zeros(len(holds), bool), "o", across_seeds=across, seeds=list(range(len(holds))), planned=planned)
-
-    assert claim([True] * 3, 5).possible_verdicts() == {"reproduced", "partly"}
-    assert claim([True] * 3, 5).status() == "interim (3 of 5 seeds); still open: reproduced or partly"
-    assert claim([True] * 4, 5).status() == "reproduced, decided early (4 of 5 seeds: the rest cannot change it)"
-    assert claim([True] * 4, 5, across=True).possible_verdicts() == {"reproduced", "partly"}  # the condition across seeds may yet fail
-    assert claim([True] * 5, 5).status() == claim([True] * 5, None).status() == "reproduced"
-    assert claim([False, False], 5).possible_verdicts() == {"partly", "not reproduced"}  # 3 seeds to come cannot make 4 of 5
+    data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+    assert study.waiting(data, "own_system", "lunar_lander", "ad_screen") == ""  # complete, complete, closed
+    assert study.waiting(data, "harm_choice", some=True) == ""  # 16 of 54: the rule decided on them
+    assert study.waiting(data, "harm_choice").startswith("`harm_choice`: 16 of 54 runs done; ")
+    assert study.waiting("no_such_folder", "own_system", "ad_screen") == (
+        "`own_system`: 0 of 30 runs done; `python -m shadowrl sweep --profile own_system` resumes.\n\n"
+        "`ad_screen`: 0 of 198 runs done; `python -m shadowrl sweep --profile ad_screen` resumes."
+    )
 
 
 def test_a_default_column_never_reads_a_paper_reading_arm():

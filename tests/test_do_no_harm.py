@@ -6,6 +6,13 @@ import pandas as pd
 from shadowrl.report import do_no_harm
 
 
+def test_without_the_choice_runs_the_section_is_their_progress_line(tmp_path):
+    """A data folder without the study (a smoke regeneration): one line, nothing read, no table written."""
+    text = do_no_harm.section(str(tmp_path / "data"), str(tmp_path / "figures"))
+    assert text.endswith("`harm_choice`: 0 of 54 runs done; `python -m shadowrl sweep --profile harm_choice` resumes.\n")
+    assert not (tmp_path / "figures" / "tables" / "harm_choice.csv").exists()
+
+
 def _run(name, air, seed, reading="within noise", train_crashes=0, baseline_train_crashes=0, crash=0.3, baseline_crash=0.4):
     return {
         "candidate": name,
@@ -21,7 +28,7 @@ def _run(name, air, seed, reading="within noise", train_crashes=0, baseline_trai
 
 
 def _status(rows, halted=()):
-    done = pd.DataFrame(rows)
+    done = pd.DataFrame(rows, columns=list(_run("", "", 0)))
     halted = pd.DataFrame(list(halted), columns=["candidate", "air", "seed", "timesteps", "train_crashes", "baseline_train_crashes", "failed"])
     return {line.split("`")[1]: line for line in do_no_harm.status(done, halted)}
 
@@ -65,27 +72,15 @@ def _verdicts(**by_candidate):
 
 
 def test_the_outcome_is_read_in_the_rules_order():
-    """The first candidate that passes is chosen, unless an earlier one is still open; once none can pass, the first
-    harmless one is the safe rule, and until its runs are all in, the rule waits for it."""
+    """The first candidate that passes is chosen; else the first harmless one is the safe rule (the shipped choice runs:
+    `floor`, before `floor_mean`, whose other runs the rule therefore never needed)."""
     chosen = do_no_harm.outcome(_verdicts(a=("out", 0), b=("passes", 2), c=("passes", 3)))
     assert chosen.startswith("The rule chooses `b`")
-    assert "waits for `a`" in do_no_harm.outcome(_verdicts(a=("open", 0), b=("passes", 2)))
     safe = do_no_harm.outcome(_verdicts(a=("out", 0), b=("safe without the gain", 1), c=("safe without the gain", 0)))
     assert "The safe rule is `b`" in safe and "a paired gain in 1 of 3 wind seeds" in safe
-    waiting = do_no_harm.outcome(_verdicts(a=("open for the safe rule only", 0), b=("safe without the gain", 1)))
-    assert "waits for `a`'s last choice runs" in waiting
+    passed_over = do_no_harm.outcome(_verdicts(a=("out", 0), b=("safe without the gain", 0), c=("open for the safe rule only", 0)))
+    assert "The safe rule is `b`" in passed_over
     assert "negative result" in do_no_harm.outcome(_verdicts(a=("out", 0), b=("out", 0)))
-
-
-def test_the_runs_the_rule_still_needs_are_only_those_that_can_change_its_outcome():
-    assert do_no_harm.still_needed(_verdicts(a=("out", 0), b=("open", 0), c=("open for the safe rule only", 0))) == ["b", "c"]
-    # the safe rule is the first harmless candidate: one after it cannot change it
-    assert do_no_harm.still_needed(
-        _verdicts(a=("open for the safe rule only", 0), b=("safe without the gain", 0), c=("open for the safe rule only", 0))
-    ) == ["a"]
-    assert do_no_harm.still_needed(_verdicts(a=("safe without the gain", 0), b=("open for the safe rule only", 0))) == []
-    # one passes: only the open candidates before it can still take its place
-    assert do_no_harm.still_needed(_verdicts(a=("open", 0), b=("passes", 2), c=("open", 0))) == ["a"]
 
 
 def test_the_briefed_outcome_names_the_safe_rule():

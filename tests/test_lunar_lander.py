@@ -247,22 +247,6 @@ def test_the_claims_follow_the_rules_written_before_the_runs():
     assert calm_q["seeds where it holds"] == "4 of 5 (opposite: 1)" and calm_q.verdict == "reproduced"
     # agent decision crashes 5 times in calm training where π^b never does: the opposite in every seed
     assert table.loc[f"{ad}: calm air, no worse than π^b in deployment and in training", "verdict"] == "contradicted"
-    empty = report.claims_table(pd.DataFrame(), pd.DataFrame())
-    assert set(empty.verdict) == {"no data"}
-    # before every planned seed is in, a verdict is given only where the missing seeds cannot change it
-    early = report.claims_table(wind[wind.seed < 9], calm[calm.seed < 9]).set_index("claim")
-    assert (
-        early.loc[f"{q}: π^c beats π^b in wind (return and crash rate)", "verdict"]
-        == "reproduced, decided early (4 of 5 seeds: the rest cannot change it)"
-    )
-    # regret holds in 3 of 4 (seed 8 the opposite): seed 9 decides between reproduced and partly
-    assert early.loc[f"{q}: lower regret than every peer", "verdict"] == "interim (4 of 5 seeds); still open: reproduced or partly"
-    # agent decision's calm claim fails in seeds 5 and 6: at most 3 of 5 can hold, so it can no longer be reproduced
-    two = report.claims_table(wind[wind.seed < 7], calm[calm.seed < 7]).set_index("claim")
-    assert (
-        two.loc[f"{ad}: calm air, no worse than π^b in deployment and in training", "verdict"]
-        == "interim (2 of 5 seeds); still open: partly or not reproduced or contradicted"
-    )
 
 
 def test_the_choice_rule_names_each_choice_run_where_claim_4_fails():
@@ -285,9 +269,6 @@ def test_the_choice_rule_names_each_choice_run_where_claim_4_fails():
         )
         return _runs(**{**harmless, **columns}).assign(experiment=experiment)
 
-    assert "0 of 6 so far" in report.choice_rule(pd.DataFrame())
-    two = calm("lunar_calm_q_switch").iloc[:2]
-    assert report.choice_rule(two) == "The choice rule (claim 4 in every choice run) holds in 2 of 2 runs so far; 4 to come."
     every = pd.concat([calm("lunar_calm_q_switch"), calm("lunar_calm_agent_decision")], ignore_index=True)
     assert report.choice_rule(every).startswith("The choice rule holds in all 6 choice runs")
     crashing = pd.concat([calm("lunar_calm_q_switch", train_crashes=[0, 3, 0]), calm("lunar_calm_agent_decision")], ignore_index=True)
@@ -416,7 +397,6 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
         "**Q switch: chosen, candidate 3: a second candidate**, the first candidate in the written order to pass; "
         "it is confirmed on seeds 5-9 before it ships."
     )  # the tmp profile has no agent-decision candidate
-    assert report.candidates_in_play(both) == []  # the arm has chosen: nothing more to run
     assert report.chosen_fixes(both) == {"lunar_q_switch": second}
     none = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second, crash=[0.0, 0.0, 0.2])], ignore_index=True)
     assert "**Q switch: no candidate passes.** The lowest mean regret per training episode is " + report.label(
@@ -482,8 +462,6 @@ def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_b
         f"- {report.label(agree)}: **out**, claim 4 fails in seed 0 (stopped at 800 steps with 3 training crashes, where π^b "
         "crashed once from the same starts so far and once in the whole default-rule run) (0 of 3 seeds run to the end)."
     ) in text
-    # per arm, the next candidate in the written order: agent decision's second waits for its first
-    assert report.candidates_in_play(pd.DataFrame(), stopped) == ["lunar_calm_q_switch_margin", "lunar_calm_agent_decision_lam"]
     assert report.fix_stopped(str(tmp_path / "elsewhere")).empty
 
 
@@ -648,12 +626,24 @@ def test_remeasuring_an_old_counterfactual_gives_the_new_logger_s_file(tmp_path,
         remeasure(str(tmp_path / "new"), config, 5)
 
 
+def test_without_the_studys_runs_the_section_is_their_progress_lines(tmp_path):
+    """A data folder without the lander's runs (a smoke regeneration): no table, one line per profile, and the frames
+    notebook 11 reads are empty."""
+    from shadowrl.report import lunar_lander as report
+
+    figures = tmp_path / "figures"
+    (figures / "tables").mkdir(parents=True)
+    result = report.report(str(tmp_path / "data"), str(figures))
+    assert result["wind"].empty and result["calm"].empty and result["phases"].empty
+    text = report.section(str(tmp_path / "data"), str(figures), result)
+    assert [line.split("`")[1] for line in text.split("\n\n")] == ["lunar_choice", "lunar_lander", "lunar_lander_calm", "lunar_fix"]
+    assert text.startswith("`lunar_choice`: 0 of 6 runs done; `python -m shadowrl sweep --profile lunar_choice` resumes.")
+    assert os.listdir(figures / "tables") == ["lunar_lander_summary.md"]
+
+
 def test_the_section_says_which_records_still_carry_the_old_counterfactual(tmp_path):
     from shadowrl.report import lunar_lander as report
 
-    assert report.counterfactual_note(report.counterfactual_status(report.records(str(tmp_path)))).startswith(
-        "No lander run has landed yet"
-    )  # no data at all
     record = tmp_path / "lunar_fix" / "stopped" / "lunar_calm_q_switch_agree" / "seed_0"
     record.mkdir(parents=True)
     (record / "train.csv").write_text("episode\n1\n")

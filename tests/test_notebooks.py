@@ -38,7 +38,6 @@ EXPECTED_TABLES = [
     "compute",
     "agent_share_definitions",
     "per_seed_final",
-    "lunar_lander_claims",
 ]
 
 

@@ -15,7 +15,7 @@ import pandas as pd
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis
 from shadowrl.report.lunar_lander import CALM_REGRET_SHARE, PAIRED_SE, paired_runs, per_seed
-from shadowrl.report.study import final_rows, mean_gap, stopped_crashes, sweep_command
+from shadowrl.report.study import final_rows, mean_gap, stopped_crashes, waiting
 
 PROFILE = "harm_choice"
 GAIN_SEEDS = 2
@@ -32,8 +32,6 @@ def runs(data_dir: str) -> pd.DataFrame:
     """One row per done choice run: :func:`shadowrl.report.lunar_lander.per_seed` with its paired reading and the rule's
     per-seed conditions."""
     done = per_seed(PROFILE, data_dir)
-    if done.empty:
-        return done
     paired = paired_runs(done, PROFILE, data_dir)[["experiment", "seed", "return_difference", "return_difference_se", "reading"]]
     out = done.merge(paired, on=["experiment", "seed"], how="left")
     out["candidate"], out["air"] = zip(*out.experiment.map(candidate))
@@ -87,10 +85,11 @@ def table(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
             }
         )
     order = list(registry.DO_NO_HARM_CANDIDATES)
-    out = pd.DataFrame(rows)
-    if out.empty:
-        return out
-    return out.sort_values(["candidate", "air", "seed"], key=lambda c: c.map(order.index) if c.name == "candidate" else c).reset_index(drop=True)
+    return (
+        pd.DataFrame(rows)
+        .sort_values(["candidate", "air", "seed"], key=lambda c: c.map(order.index) if c.name == "candidate" else c)
+        .reset_index(drop=True)
+    )
 
 
 def _harm_reason(run) -> str:
@@ -111,8 +110,6 @@ def verdicts(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
     """One row per candidate, in the rule's order: its verdict (:data:`VERDICTS`), where it did harm, its runs, and
     its wind seeds with a paired gain and with fewer deployed crashes than π^b. Numbers stay numbers."""
     seeds = profiles.load(PROFILE).config(profiles.load(PROFILE).names()[0]).seeds
-    if done.empty:
-        done = pd.DataFrame(columns=["candidate", "air", "seed", "no_paired_loss", "training_within_tolerance", "gain", "fewer_crashes"])
     rows = []
     for name in registry.DO_NO_HARM_CANDIDATES:
         failed_early = halted[(halted.candidate == name) & halted.failed]
@@ -168,20 +165,14 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
 
 
 def outcome(table: pd.DataFrame, brief: bool = False) -> str:
-    """What the rule picks, read in its order from :func:`verdicts`: the first candidate that passes, else (once no
-    candidate can pass) the first safe one, the safe rule; or what it still waits for. ``brief``: the safe rule in one
-    short sentence, for the README."""
-    needed, passing = still_needed(table), table[table.verdict == "passes"]
-    if len(passing) and not needed:
+    """What the rule picked, read in its order from :func:`verdicts`: the first candidate that passes, else the first safe
+    one, the safe rule. ``brief``: the safe rule in one short sentence, for the README."""
+    passing, safe = table[table.verdict == "passes"], table[table.verdict == "safe without the gain"]
+    if len(passing):
         return f"The rule chooses `{passing.candidate.iloc[0]}`: it did no harm in any choice run and gained in wind; it is confirmed next on held-out seeds."
-    if len(passing) or (table.verdict == "open").any():
-        return f"No candidate is chosen yet: the rule waits for {', '.join(f'`{c}`' for c in needed)}."
-    safe_or_open = table[table.verdict.isin(["open for the safe rule only", "safe without the gain"])]
-    if safe_or_open.empty:
+    if safe.empty:
         return "No candidate passes and none is safe: the negative result ships with today's defaults."
-    first = safe_or_open.iloc[0]
-    if first.verdict != "safe without the gain":
-        return f"No candidate can pass the gain. The safe rule waits for `{first.candidate}`'s last choice runs."
+    first = safe.iloc[0]
     if brief:
         return f"The safe rule, `{first.candidate}`, did no harm in {first.runs} of {first.runs} runs."
     return (
@@ -190,27 +181,9 @@ def outcome(table: pd.DataFrame, brief: bool = False) -> str:
     )
 
 
-def still_needed(table: pd.DataFrame) -> list[str]:
-    """The candidates whose missing choice runs the rule still needs, in its order: while none passes, every open one
-    and those open for the safe rule only that come before the first safe one (the safe rule is the first harmless
-    candidate); once one passes, the open ones before it. Runs of candidates it has ruled out or passed over are not."""
-    needed = []
-    for r in table.itertuples():
-        if r.verdict == "passes":
-            return needed
-        if r.verdict == "open":
-            needed.append(r.candidate)
-    for r in table.itertuples():
-        if r.verdict == "safe without the gain":
-            break
-        if r.verdict == "open for the safe rule only":
-            needed.append(r.candidate)
-    order = list(table.candidate)
-    return sorted(set(needed), key=order.index)
-
-
 def section(data_dir: str, figures_dir: str) -> str:
     """The study file's text (``reproduction/do_no_harm.md``), writing ``tables/do_no_harm`` and ``tables/harm_choice``."""
+    from shadowrl.report import earned
     from shadowrl.report.common import tables_dir
 
     today = defaults_table(data_dir)
@@ -227,23 +200,17 @@ def section(data_dir: str, figures_dir: str) -> str:
             + "\n\n**The candidates on the lander's choice seeds.** "
         )
     prof = profiles.load(PROFILE)
+    if wait := waiting(data_dir, PROFILE, some=True):  # the rule decided on the runs made
+        return before + wait + "\n"
     done, halted = runs(data_dir), stopped(data_dir)
     shown, judged = table(done, halted), verdicts(done, halted)
-    needed = still_needed(judged)
-    experiments = [f"lunar_{air}harm_{name}" for name in needed for air in ("calm_", "")]
-    progress = (
-        f"the rule still needs those of {', '.join(f'`{n}`' for n in needed)}: `{sweep_command(prof.name, experiments)}`"
-        if needed
-        else "the rule needs no more of them (the rest are of candidates it has ruled out or passed over)"
-    )
     head = (
         f'The rule, written before the runs: docs/decisions.md, "Do no harm by design". Profile `{prof.name}`: '
         f"{len(analysis.done_runs(prof, data_dir))} of {prof.planned_runs()} choice runs done, {len(halted)} stopped early; "
-        f"{progress}. A paired difference of at least {PAIRED_SE:g} standard errors reads as a gain or a loss."
+        "the rule needs no more of them (the rest are of candidates it has ruled out or passed over). "
+        f"A paired difference of at least {PAIRED_SE:g} standard errors reads as a gain or a loss."
     )
     head = before + head
-    if shown.empty:
-        return head + "\n\nNo choice run has landed yet.\n"
 
     analysis.write_table(shown, "harm_choice", tables_dir(figures_dir), caption="Do-no-harm candidates on the lander's choice seeds (issue 39).")
     analysis.write_table(judged, "harm_verdicts", tables_dir(figures_dir), caption="The do-no-harm rule's verdict on each candidate (issue 39).")
@@ -251,8 +218,6 @@ def section(data_dir: str, figures_dir: str) -> str:
     rendered = shown.astype(object)
     for column in shown.select_dtypes("float").columns:  # a stopped seed has no deployed numbers
         rendered[column] = [f"{v:.2f}" if pd.notna(v) else "—" for v in shown[column]]
-    from shadowrl.report import earned
-
     return f"{head}\n\n{lines}\n\n{rendered.where(rendered.notna(), '—').to_markdown(index=False)}\n" + earned.section(data_dir, figures_dir)
 
 

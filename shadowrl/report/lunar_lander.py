@@ -22,7 +22,7 @@ from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis, study
 from shadowrl.report.common import tables_dir
 from shadowrl.report.reproduction import Claim
-from shadowrl.report.study import final_rows, run_file, stopped_crashes, stopped_runs, sweep_command
+from shadowrl.report.study import final_rows, run_file, stopped_crashes, stopped_runs, sweep_command, waiting
 
 WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE = "lunar_lander", "lunar_lander_calm", "lunar_choice", "lunar_fix"
 SHADOW_ARMS = {"lunar_q_switch": "Q switch (default rule)", "lunar_agent_decision": "agent decision (AgentDecisionTD3)"}
@@ -70,8 +70,7 @@ def deployed_policy(experiment: str) -> str:
 
 def records(data_dir: str) -> list[tuple[str, dict]]:
     """``(run, what it says of itself)`` for every finished lander run (its ``meta.json``) and every record of a
-    candidate stopped early (its ``remeasured.json``, or ``{}``): read once for the section's counterfactual note and
-    its cost estimate."""
+    candidate stopped early (its ``remeasured.json``, or ``{}``): read once for the section's counterfactual note."""
     from shadowrl.experiments.counterfactual import record_meta
 
     out = [
@@ -83,19 +82,10 @@ def records(data_dir: str) -> list[tuple[str, dict]]:
     return out
 
 
-def hours_per_run(lander_records: list[tuple[str, dict]]) -> Optional[float]:
-    """Mean wall-clock hours of the lander's finished runs (one core each, ``meta.json``), to size what is left;
-    None before any run."""
-    hours = [float(meta["wall_time_s"]) / 3600 for _, meta in lander_records if "wall_time_s" in meta]
-    return float(np.mean(hours)) if hours else None
-
-
 def per_seed(profile: str, data_dir: str) -> pd.DataFrame:
     """One row per done run: the deployed policy's and π^b's final test numbers, and the training record
     (:func:`shadowrl.report.study.final_rows`, in the lander's words: landings, crashes and time-outs)."""
     rows = final_rows(profile, data_dir, deployed_policy)
-    if rows.empty:
-        return rows
     rows.insert(1, "arm", rows.experiment.map(arm))
     rows["landing"], rows["crash"] = rows.success_rate, rows.failure_rate
     rows["time_out"] = [max(0.0, round(1.0 - g - c, 12)) for g, c in zip(rows.landing, rows.crash)]  # the rest, without a float's -0
@@ -129,14 +119,10 @@ ARM_SPREADS = {
 def arm_numbers(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
     """Per arm: seeds, deployed return and crash rate (mean and std over seeds, per seed), the agent's share of π^c
     (per seed, shadow arms only), and the training record; numbers, as the CSV keeps them (:func:`render_arms`)."""
-    if runs.empty:
-        return runs
     prof = profiles.load(profile)
     rows = []
     for experiment in prof.names():
         g = runs[runs.experiment == experiment].sort_values("seed")
-        if g.empty:
-            continue
         spreads = {name: analysis.spread_cells(name, g[column]) for name, (column, _) in ARM_SPREADS.items()}
         rows.append(
             {
@@ -179,8 +165,6 @@ def paired_runs(runs: pd.DataFrame, profile: str, data_dir: str) -> pd.DataFrame
     from shadowrl.report.models import PAIRED_COLUMNS, paired_test
 
     columns = ["experiment", "arm", "seed", *PAIRED_COLUMNS, "reading"]
-    if runs.empty:  # no run has landed: no row (and no column to read)
-        return pd.DataFrame(columns=columns)
     prof = profiles.load(profile)
     rows = []
     for experiment in prof.names():
@@ -229,8 +213,6 @@ def paired_table(paired: pd.DataFrame) -> pd.DataFrame:
 
 def paired_note(table: pd.DataFrame, air: str) -> str:
     """One sentence per arm: in how many seeds the paired difference is a gain, a loss, within noise, or none at all."""
-    if table.empty:
-        return ""
     parts = []
     for name, g in table.groupby("arm", sort=False):
         counts = g.reading.value_counts()
@@ -283,11 +265,7 @@ def calm_conditions(c: pd.DataFrame) -> tuple[list[np.ndarray], np.ndarray]:
 
 def choice_rule(choice: pd.DataFrame) -> str:
     """The choice runs' rule (docs/decisions.md): claim 4 must hold in every seed 0-2 of both shadow arms in calm air,
-    or the cause is diagnosed and a fix chosen on these seeds before any shown run. Says where it stands, run by run."""
-    prof = profiles.load(CHOICE_PROFILE)
-    total = prof.planned_runs()
-    if choice.empty:
-        return f"The choice rule (claim 4 in every choice run) is judged as its runs land: 0 of {total} so far."
+    or the cause is diagnosed and a fix chosen on these seeds before any shown run. Says how it ended, run by run."""
     failing = []
     ordered = choice.sort_values(["experiment", "seed"]).reset_index(drop=True)
     conds, _ = calm_conditions(ordered)
@@ -301,9 +279,7 @@ def choice_rule(choice: pd.DataFrame) -> str:
             f"**The choice rule fails** in {len(failing)} of {done} choice runs so far: " + ", ".join(failing) + ". By the rule, its cause "
             'is diagnosed and a fix chosen on seeds 0-2 before any shown run (docs/decisions.md, "The lunar lander").'
         )
-    if done < total:
-        return f"The choice rule (claim 4 in every choice run) holds in {done} of {done} runs so far; {total - done} to come."
-    return f"The choice rule holds in all {total} choice runs, so the shown runs use the settings as written (docs/decisions.md)."
+    return f"The choice rule holds in all {done} choice runs, so the shown runs use the settings as written (docs/decisions.md)."
 
 
 REGRET_SHARE = "regret per training episode, share of π^b's return"
@@ -312,8 +288,6 @@ REGRET_SHARE = "regret per training episode, share of π^b's return"
 def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
     """Per fix-candidate run (profile ``lunar_fix``): claim 4's four conditions as measured, and whether it holds (numbers
     as numbers; :func:`render_fix` shows them)."""
-    if fix.empty:
-        return fix
     order = {name: i for i, name in enumerate(registry.LUNAR_FIX_CANDIDATES)}
     runs = fix.assign(order=fix.experiment.map(order)).sort_values(["order", "seed"]).reset_index(drop=True)
     conds, _ = calm_conditions(runs)
@@ -343,8 +317,6 @@ FIX_BESIDE = {
 
 def render_fix(numbers: pd.DataFrame) -> pd.DataFrame:
     """:func:`fix_table` as read: π^b's number in brackets beside the candidate's, the regret as a percentage."""
-    if numbers.empty:
-        return numbers
     shown = analysis.render_numbers(analysis.render_beside(numbers, FIX_BESIDE), {}, fixed={"agent share, deployed": 2})
     shown[REGRET_SHARE] = numbers[REGRET_SHARE].map("{:.1%}".format)
     return shown
@@ -436,18 +408,6 @@ def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> lis
         else:
             out.append(CandidateStatus(name, "passes", f"claim 4 holds in {planned} of {planned} seeds.", planned, planned))
     return out
-
-
-def candidates_in_play(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> list[str]:
-    """The candidates whose runs are to be made next: per arm that has not chosen yet, the first candidate in the written
-    order that is not out (the later ones run only if it fails)."""
-    statuses = fix_status(fix, stopped)
-    decided = {arm(s.experiment) for s in statuses if s.state == "passes"}
-    nxt: dict[str, str] = {}
-    for s in statuses:
-        if s.state in ("not run", "open") and arm(s.experiment) not in decided:
-            nxt.setdefault(arm(s.experiment), s.experiment)
-    return list(nxt.values())
 
 
 def chosen_fixes(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> dict[str, str]:
@@ -544,7 +504,7 @@ PHASE_BESIDE = {"crashed (π^b, same starts)": ("crashed", "π^b crashed", ".2f"
 
 def render_phases(numbers: pd.DataFrame) -> pd.DataFrame:
     """:func:`phase_table` as read: π^b's number in brackets beside the run's."""
-    return numbers if numbers.empty else analysis.render_beside(numbers, PHASE_BESIDE)
+    return analysis.render_beside(numbers, PHASE_BESIDE)
 
 
 def _claim_label(shadow: str) -> str:
@@ -553,91 +513,67 @@ def _claim_label(shadow: str) -> str:
 
 
 def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
-    """The four claims of docs/decisions.md for each shadow arm; a claim without runs says "no data"."""
+    """The four claims of docs/decisions.md for each shadow arm, each on its seeds."""
     out: list[Claim] = []
-    wind_prof, calm_prof = profiles.load(WIND_PROFILE), profiles.load(CALM_PROFILE)
     for shadow in SHADOW_ARMS:
         label = _claim_label(shadow)
-        planned_wind = len(wind_prof.config(shadow).seeds)
         calm_exp = shadow.replace("lunar_", "lunar_calm_")
-        planned_calm = len(calm_prof.config(calm_exp).seeds)
-        seeds = seeds_in(wind, shadow) if len(wind) else []
-        w = _vectors(wind, shadow, seeds) if seeds else None
-        if w is None:
-            ret_c = ret_b = crash_c = crash_b = np.zeros(0)
-        else:
-            ret_c, ret_b, crash_c, crash_b = (w[c].to_numpy(float) for c in ("return", "baseline_return", "crash", "baseline_crash"))
+        seeds = seeds_in(wind, shadow)
+        w = _vectors(wind, shadow, seeds)
+        ret_c, ret_b, crash_c, crash_b = (w[c].to_numpy(float) for c in ("return", "baseline_return", "crash", "baseline_crash"))
         out.append(
             Claim(
                 claim=f"{label}: π^c beats π^b in wind (return and crash rate)",
                 measured=(
                     f"return {_spread(w['return'])} vs π^b {_spread(w['baseline_return'])}; crash {_spread(w['crash'], 2)} vs "
                     f"{_spread(w['baseline_crash'], 2)}"
-                )
-                if w is not None
-                else "no runs",
+                ),
                 rule="π^c's mean test return above π^b's and its crash rate not above π^b's",
                 conditions=[ret_c > ret_b, crash_c <= crash_b],
                 opposite=(ret_c < ret_b) & (crash_c > crash_b),
                 opposite_rule="return below and crash rate above",
                 seeds=seeds,
-                planned=planned_wind,
             )
         )
-        tc = w["train_crashes"].to_numpy(float) if w is not None else np.zeros(0)
-        bc = w["baseline_train_crashes"].to_numpy(float) if w is not None else np.zeros(0)
+        tc, bc = w["train_crashes"].to_numpy(float), w["baseline_train_crashes"].to_numpy(float)
         out.append(
             Claim(
                 claim=f"{label}: while learning, crashes no more than π^b alone",
-                measured=("training crashes " + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(tc, bc)) + " (π^b from the same starts)")
-                if w is not None
-                else "no runs",
+                measured="training crashes " + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(tc, bc)) + " (π^b from the same starts)",
                 rule="crashed training episodes at most π^b's from the same reset seeds",
                 conditions=[tc <= bc],
                 opposite=tc > bc,
                 opposite_rule="more",
                 seeds=seeds,
-                planned=planned_wind,
             )
         )
-        peer_seeds = seeds_in(wind, shadow, *PEER_ARMS) if len(wind) else []
-        if peer_seeds:
-            mine = _vectors(wind, shadow, peer_seeds).cumulative_regret.to_numpy(float)
-            peers = np.stack([_vectors(wind, p, peer_seeds).cumulative_regret.to_numpy(float) for p in PEER_ARMS])
-            measured = f"cumulative regret {_spread(pd.Series(mine))}; peers " + "; ".join(
-                f"{PEER_ARMS[p]} {_spread(pd.Series(r))}" for p, r in zip(PEER_ARMS, peers)
-            )
-            below, above = mine < peers.min(axis=0), mine > peers.max(axis=0)
-        else:
-            measured, below, above = "no runs of every arm on a common seed", np.zeros(0, bool), np.zeros(0, bool)
+        peer_seeds = seeds_in(wind, shadow, *PEER_ARMS)
+        mine = _vectors(wind, shadow, peer_seeds).cumulative_regret.to_numpy(float)
+        peers = np.stack([_vectors(wind, p, peer_seeds).cumulative_regret.to_numpy(float) for p in PEER_ARMS])
         out.append(
             Claim(
                 claim=f"{label}: lower regret than every peer",
-                measured=measured,
+                measured=f"cumulative regret {_spread(pd.Series(mine))}; peers "
+                + "; ".join(f"{PEER_ARMS[p]} {_spread(pd.Series(r))}" for p, r in zip(PEER_ARMS, peers)),
                 rule="cumulative regret at the last learner step below plain RL's, residual RL's and jump-start RL's of the same seed",
-                conditions=[below],
-                opposite=above,
+                conditions=[mine < peers.min(axis=0)],
+                opposite=mine > peers.max(axis=0),
                 opposite_rule="above all three",
                 seeds=peer_seeds,
-                planned=planned_wind,
             )
         )
-        cseeds = seeds_in(calm, calm_exp) if len(calm) else []
-        if cseeds:
-            c = _vectors(calm, calm_exp, cseeds)
-            conds, opposite = calm_conditions(c)
-            measured = (
-                f"return {_spread(c['return'])} vs π^b {_spread(c['baseline_return'])}; crash {_spread(c['crash'], 2)} vs "
-                f"{_spread(c['baseline_crash'], 2)}; regret per training episode {_spread(c['regret_per_episode'], 1)} "
-                f"(π^b's counterfactual {_spread(c['baseline_counterfactual_return'])}); training crashes "
-                + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(c.train_crashes, c.baseline_train_crashes))
-            )
-        else:
-            conds, opposite, measured = [np.zeros(0, bool)], np.zeros(0, bool), "no runs"
+        cseeds = seeds_in(calm, calm_exp)
+        c = _vectors(calm, calm_exp, cseeds)
+        conds, opposite = calm_conditions(c)
         out.append(
             Claim(
                 claim=f"{label}: calm air, no worse than π^b in deployment and in training",
-                measured=measured,
+                measured=(
+                    f"return {_spread(c['return'])} vs π^b {_spread(c['baseline_return'])}; crash {_spread(c['crash'], 2)} vs "
+                    f"{_spread(c['baseline_crash'], 2)}; regret per training episode {_spread(c['regret_per_episode'], 1)} "
+                    f"(π^b's counterfactual {_spread(c['baseline_counterfactual_return'])}); training crashes "
+                    + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(c.train_crashes, c.baseline_train_crashes))
+                ),
                 rule=(
                     f"return at least π^b's minus {CALM_MARGIN_SE:g} standard errors, crash rate at most π^b's plus one test episode, "
                     f"regret per training episode at most {CALM_REGRET_SHARE:.0%} of π^b's return, training crashes at most π^b's"
@@ -646,14 +582,13 @@ def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
                 opposite=opposite,
                 opposite_rule="any of these misses by twice its margin",
                 seeds=cseeds,
-                planned=planned_calm,
             )
         )
     return out
 
 
 def claims_table(wind: pd.DataFrame, calm: pd.DataFrame) -> pd.DataFrame:
-    """The claims, one row each, each judged on its planned seeds (:meth:`Claim.status`)."""
+    """The claims, one row each, each judged on its seeds (:meth:`Claim.verdict`)."""
     return pd.DataFrame([{k: v for k, v in c.row().items() if not k.startswith("paper")} for c in claims(wind, calm)])
 
 
@@ -707,8 +642,16 @@ def baseline_table(data_dir: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+PROFILES = (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)
+"""The study's profiles, in the order its section lists them."""
+
+
 def report(data_dir: str, figures_dir: str) -> dict[str, object]:
-    """The tables of notebook 11 and REPRODUCTION.md's section, written to ``figures/tables/``."""
+    """The tables of notebook 11 and REPRODUCTION.md's section, written to ``figures/tables/``. Without the study's runs
+    in ``data_dir``: empty frames, and under ``"waiting"`` their progress lines (:func:`shadowrl.report.study.waiting`)."""
+    wait = "\n\n".join(w for w in (waiting(data_dir, CHOICE_PROFILE, WIND_PROFILE, CALM_PROFILE), waiting(data_dir, FIX_PROFILE, some=True)) if w)
+    if wait:  # lunar_fix ended short of its plan: both arms' fix rules decided on the runs made
+        return {"waiting": wait, "wind": pd.DataFrame(), "calm": pd.DataFrame(), "phases": pd.DataFrame()}
     wind, calm, choice, fix = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE))
     stopped = fix_stopped(data_dir)
     out: dict[str, object] = {
@@ -717,14 +660,8 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
         "choice": choice,
         "fix": fix,
         "fix_stopped": stopped,
-        "progress": {
-            p: (*study.progress(profiles.load(p), data_dir), sweep_command(p)) for p in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)
-        },
+        "progress": {p: study.progress(profiles.load(p), data_dir) for p in PROFILES},
     }
-    # the fix profile's rest: only the candidates still in play (an arm that has chosen, or a candidate that is out, needs no more runs)
-    in_play = candidates_in_play(fix, stopped)
-    done, total, command = out["progress"][FIX_PROFILE]  # type: ignore[index]
-    out["progress"][FIX_PROFILE] = (done, total, f"{command} --experiments {' '.join(in_play)}" if in_play else "")  # type: ignore[index]
     tables = tables_dir(figures_dir)
     baseline = baseline_table(data_dir)
     out["baseline"] = baseline
@@ -736,37 +673,22 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     ):
         numbers = arm_numbers(runs, profile)
         out[name] = render_arms(numbers)
-        if len(numbers):
-            analysis.write_table(
-                numbers,
-                name,
-                tables,
-                caption=f"Lunar lander, profile {profile}: deployed policy per arm, final test-set evaluation.",
-                render=render_arms,
-            )
+        analysis.write_table(
+            numbers, name, tables, caption=f"Lunar lander, profile {profile}: deployed policy per arm, final test-set evaluation.", render=render_arms
+        )
     for name, runs, profile in (("lunar_lander_paired", wind, WIND_PROFILE), ("lunar_lander_calm_paired", calm, CALM_PROFILE)):
         out[name] = paired = paired_runs(runs, profile, data_dir)
-        if len(paired):
-            analysis.write_table(
-                paired,
-                name,
-                tables,
-                caption=f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts.",
-                render=paired_table,
-            )
+        caption = f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts."
+        analysis.write_table(paired, name, tables, caption=caption, render=paired_table)
     phases = pd.concat([phase_table(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE)], ignore_index=True)
     out["phases"] = render_phases(phases)
-    if len(phases):
-        caption = "Lunar lander, calm choice and fix runs: training by phase of the run."
-        analysis.write_table(phases, "lunar_phases", tables, caption=caption, render=render_phases)
+    caption = "Lunar lander, calm choice and fix runs: training by phase of the run."
+    analysis.write_table(phases, "lunar_phases", tables, caption=caption, render=render_phases)
     candidates = fix_table(fix)
     out["lunar_fix"] = render_fix(candidates)
-    if len(fix):
-        caption = "Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run."
-        analysis.write_table(candidates, "lunar_fix", tables, caption=caption, render=render_fix)
-    lander_records = records(data_dir)
-    out["counterfactual"] = counterfactual_status(lander_records)
-    out["hours_per_run"] = hours_per_run(lander_records)
+    caption = "Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run."
+    analysis.write_table(candidates, "lunar_fix", tables, caption=caption, render=render_fix)
+    out["counterfactual"] = counterfactual_status(records(data_dir))
     verdicts = claims_table(wind, calm)
     out["claims"] = verdicts
     analysis.write_table(verdicts, "lunar_lander_claims", tables, caption="Lunar lander: the claims of docs/decisions.md, per seed.")
@@ -796,10 +718,6 @@ def counterfactual_status(lander_records: list[tuple[str, dict]]) -> pd.DataFram
 def counterfactual_note(status: pd.DataFrame) -> str:
     """The section's sentence on the training counterfactual, from :func:`counterfactual_status`."""
     defect = 'docs/decisions.md, "Known defect, found 2026-12-18"'
-    if status.empty:
-        return (
-            f"No lander run has landed yet; each will log π^b's training counterfactual in the episode's own engine noise ({defect}, and its mend)."
-        )
     again = status[status["measured again"]]
     if status["in episode noise"].all():
         return (
@@ -819,12 +737,25 @@ def counterfactual_note(status: pd.DataFrame) -> str:
 def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> str:
     """REPRODUCTION.md's lunar-lander section, also the README's block (``tables/lunar_lander_summary.md``)."""
     result = result or report(data_dir, figures_dir)
-    lines = []
-    hours = result.get("hours_per_run")
-    for profile, (done, total, command) in result["progress"].items():  # type: ignore[union-attr]
-        cost = f"; about {(total - done) * hours:.0f} core-hours at the {hours:.2f} h per run measured so far" if hours else ""
-        rest = f" (make the rest with `{command}`{cost})" if command else " (no candidate is in play; the rest run only if the fallback needs them)"
-        lines.append(f"- `{profile}`: {done} of {total} runs done" + ("" if done == total else rest))
+    if "waiting" in result:
+        text = str(result["waiting"])
+    else:
+        text = "\n\n".join(_section_parts(result))
+    with open(os.path.join(tables_dir(figures_dir), "lunar_lander_summary.md"), "w") as f:
+        f.write(text + "\n")
+    return text
+
+
+FIX_REST = " (no candidate is in play; the rest run only if the fallback needs them)"
+"""Why ``lunar_fix`` ended short of its planned runs: both arms' fix rules decided on the runs made (docs/decisions.md)."""
+
+
+def _section_parts(result: dict) -> list[str]:
+    """The section's paragraphs, from :func:`report`'s result."""
+    lines = [
+        f"- `{profile}`: {done} of {total} runs done" + ("" if done == total else FIX_REST)
+        for profile, (done, total) in result["progress"].items()  # type: ignore[union-attr]
+    ]
     parts = [
         "Gymnasium's heuristic pilot alone (π^b) on the study's test sets:\n\n" + result["baseline"].to_markdown(index=False),
         "Runs:\n\n" + "\n".join(lines),
@@ -834,34 +765,21 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
         ("lunar_lander", "Wind (seeds 5-9, held-out test set)"),
         ("lunar_lander_calm", "Calm air (seeds 5-9, held-out test set)"),
     ):
-        table = result[name]
-        if len(table):  # type: ignore[arg-type]
-            parts.append(f"{title}:\n\n{table.to_markdown(index=False)}")  # type: ignore[union-attr]
+        parts.append(f"{title}:\n\n{result[name].to_markdown(index=False)}")  # type: ignore[union-attr]
         paired = result.get(f"{name}_paired")
-        if paired is not None and len(paired):  # type: ignore[arg-type]
+        if paired is not None:
             air = "Wind" if name == "lunar_lander" else "Calm air"
             parts.append(paired_note(paired, air) + "\n\n" + paired_table(paired).to_markdown(index=False))  # type: ignore[arg-type, union-attr]
         if name == "lunar_choice":
             parts.append(choice_rule(result["choice"]))  # type: ignore[arg-type]
-            if len(result["lunar_fix"]):  # type: ignore[arg-type]
-                parts.append("Calm air, the fix candidates (profile `lunar_fix`, seeds 0-2):\n\n" + result["lunar_fix"].to_markdown(index=False))  # type: ignore[union-attr]
+            parts.append("Calm air, the fix candidates (profile `lunar_fix`, seeds 0-2):\n\n" + result["lunar_fix"].to_markdown(index=False))  # type: ignore[union-attr]
             parts.append(fix_rule(result["fix"], result["fix_stopped"]))  # type: ignore[arg-type]
     parts.append(counterfactual_note(result["counterfactual"]))  # type: ignore[arg-type]
-    verdicts = result["claims"]
-    if (verdicts.verdict == "no data").all():  # type: ignore[union-attr]
-        parts.append(
-            f'The {len(verdicts)} claims (four per shadow arm; rules in docs/decisions.md, "The lunar lander") are judged as '  # type: ignore[arg-type]
-            "the runs land (table `figures/tables/lunar_lander_claims.md`)."
-        )
-    else:
-        parts.append(
-            'The claims (rules in docs/decisions.md, "The lunar lander"):\n\n'
-            + verdicts[["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False)
-        )  # type: ignore[index]
-    text = "\n\n".join(parts)
-    with open(os.path.join(tables_dir(figures_dir), "lunar_lander_summary.md"), "w") as f:
-        f.write(text + "\n")
-    return text
+    parts.append(
+        'The claims (rules in docs/decisions.md, "The lunar lander"):\n\n'
+        + result["claims"][["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False)  # type: ignore[index]
+    )
+    return parts
 
 
 def done_frames(profile: str, data_dir: str, file: str) -> pd.DataFrame:

@@ -16,8 +16,7 @@ beside each mean. Numbers are final test-set evaluations, mean ± std over seeds
 
 from __future__ import annotations
 
-import itertools
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
@@ -142,8 +141,6 @@ class Claim:
     paper_budget: str = "not plotted"
     paper_final: str = "not plotted"
     seeds: list[int] = field(default_factory=list)
-    planned: Optional[int] = None
-    """The seeds the claim is planned on; None: the seeds in hand are all there will be."""
     paper_holds: Optional[bool] = None
     """Whether the paper's own curve satisfies the claim at our step (its evaluation nearest it, set against our π^b's
     mean where the claim needs π^b, which the paper never plots); None: the paper does not plot what the claim needs."""
@@ -151,10 +148,6 @@ class Claim:
     @property
     def n(self) -> int:
         return len(self.seeds)
-
-    @property
-    def missing(self) -> int:
-        return max(0, (self.planned or 0) - self.n)
 
     @property
     def holds(self) -> np.ndarray:
@@ -174,40 +167,6 @@ class Claim:
             return "partly"
         return "not reproduced"
 
-    def possible_verdicts(self) -> set[str]:
-        """The verdicts :meth:`verdict` can still give once all ``planned`` seeds are in, whatever the missing seeds
-        show. The verdict reads only counts over seeds (seeds that hold, that show the opposite, and that meet each
-        condition), so each missing seed is one of a few outcomes: every condition met; none met, the opposite; none
-        met, not the opposite; or exactly one condition met. Every mix of those is tried (and a condition across seeds
-        either way)."""
-        if self.missing == 0:
-            return {self.verdict()}
-        k = len(self.conditions)
-        outcomes = [((True,) * k, False), ((False,) * k, True), ((False,) * k, False)]
-        outcomes += [(tuple(j == i for j in range(k)), False) for i in range(k)] if k > 1 else []
-        across = [None] if self.across_seeds is None else [True, False]
-        verdicts = set()
-        for extra in itertools.combinations_with_replacement(outcomes, self.missing):
-            conds = [np.concatenate([np.asarray(c, bool), np.array([o[0][i] for o in extra])]) for i, c in enumerate(self.conditions)]
-            opposite = np.concatenate([np.asarray(self.opposite, bool), np.array([o[1] for o in extra])])
-            for a in across:
-                verdicts.add(
-                    replace(
-                        self, conditions=conds, opposite=opposite, across_seeds=a, seeds=list(self.seeds) + [-1] * self.missing, planned=None
-                    ).verdict()
-                )
-        return verdicts
-
-    def status(self) -> str:
-        """:meth:`verdict` once all ``planned`` seeds are in; before, the verdict if the seeds in hand already fix it,
-        else "interim" with the verdicts still open (a verdict on 1 of 5 seeds is not the study's)."""
-        if self.n == 0 or self.missing == 0:
-            return self.verdict()
-        still = self.possible_verdicts()
-        if len(still) == 1:
-            return f"{next(iter(still))}, decided early ({self.n} of {self.planned} seeds: the rest cannot change it)"
-        return f"interim ({self.n} of {self.planned} seeds); still open: {' or '.join(v for v in VERDICT_ORDER if v in still)}"
-
     def row(self) -> dict[str, str]:
         seeds_txt = f"{int(self.holds.sum())} of {self.n}" + (f" (opposite: {int(self.opposite.sum())})" if self.opposite.any() else "")
         return {
@@ -216,7 +175,7 @@ class Claim:
             "seeds where it holds": seeds_txt,
             "paper at our budget": self.paper_budget,
             "paper final": self.paper_final,
-            "verdict": self.status(),
+            "verdict": self.verdict(),
             "rule": f"{self.rule}; opposite: {self.opposite_rule}",
         }
 
