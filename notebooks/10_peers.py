@@ -27,8 +27,8 @@
 # setting both agent-decision arms run at the paper's λ=2 (the table's note), so each method keeps one colour in both panels.
 #
 # **What to look for:** arms that end above $\pi^b$ (k of n seeds) *and* kept the cumulative regret low while
-# learning; the fraction of training episodes that went worse than the baseline would have. Arms whose runs are
-# missing are listed with the command that makes them; this notebook never trains.
+# learning; the fraction of training episodes that went worse than the baseline would have. Until every arm's runs
+# are in, it says how far they are; this notebook never trains.
 
 # %% tags=["parameters"]
 profile = "reduced"
@@ -48,13 +48,6 @@ from shadowrl.report import comparison
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers)
 peer_report = comparison.report(data_dir, figures_dir)
 comparison.render_table(peer_report.table)
-
-# %% [markdown]
-# **Interim**, while the peers' runs land seed by seed: every arm of a setting on the seeds that all of its arms have
-# done, one value per seed (no mean over one or two seeds). Empty once every arm is complete.
-
-# %%
-peer_report.interim
 
 # %% [markdown]
 # Regret over training (thin: seeds) and the final deployed goal rate against the cost of learning; then the

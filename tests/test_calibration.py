@@ -110,10 +110,3 @@ def test_the_reading_is_the_one_written_before_the_runs_for_those_verdicts(agent
         assert part in text
     for part in not_says:
         assert part not in text
-
-
-def test_the_reading_waits_while_a_verdict_is_open():
-    table = _both(ABOVE, {JUDGED[0]: (0.0, 0.0, 0.3), JUDGED[1]: (0.3, 0.0, 0.3), JUDGED[2]: (0.3, 0.0, 0.3)})
-    open_table = table[~((table.experiment == calibration.Q_SWITCH) & (table.seed == 7))]
-    assert calibration.possible_verdicts(open_table, calibration.Q_SWITCH) == {"below the paper", "partly"}
-    assert calibration.reading(open_table).startswith("What the verdicts say is read once both are final")

@@ -165,8 +165,9 @@ def test_the_default_rule_says_whether_the_fix_needs_td3():
     assert cls == "AgentDecisionDDPG" and "does not need TD3" in sentence
     _, sentence, cls = own_system.default_rule(*_rule_inputs([5, 3]))
     assert cls == "AgentDecisionTD3" and "needs TD3" in sentence and "reach-avoid" in sentence and "does not need" not in sentence
-    _, sentence, cls = own_system.default_rule(*_rule_inputs([2, 1], ddpg_seeds=2))
-    assert cls == own_system.INTERIM_DEFAULT and "cannot choose yet" in sentence
+    # without the runs (a data folder without the studies), no form serves, and the rule keeps AgentDecisionTD3
+    empty = own_system.per_seed("no_such_folder"), pd.DataFrame(columns=["variant", "experiment", "seeds", "above"])
+    assert own_system.default_rule(*empty)[2] == "AgentDecisionTD3"
 
 
 def test_readme_example_uses_the_form_the_rule_chose():

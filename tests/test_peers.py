@@ -180,18 +180,21 @@ def test_peers_profile_covers_the_peer_set():
     assert set(profiles.load("reduced").names()) == set(registry.EXPERIMENTS)  # the shipped profile is unchanged
 
 
-def test_peer_table_lists_missing_arms_with_their_command(tmp_path):
-    """The peers notebook never trains: an arm without runs is a row naming the command that makes it."""
+def test_without_every_arms_runs_the_peers_report_is_their_progress_lines(tmp_path):
+    """The peers notebook never trains: before every arm's runs are in, the report writes nothing and says how far each
+    profile is, with the command that resumes it."""
     from shadowrl.report import comparison
 
-    table, seeds = comparison.table(str(tmp_path))
-    assert len(table) == len(comparison.ARMS) and not seeds
-    assert table.note.str.contains("python -m shadowrl sweep --profile").all()
-    assert "no arm is complete" in comparison.winners(seeds)
+    peer_report = comparison.report(str(tmp_path / "data"), str(tmp_path / "figures"))
+    assert peer_report.table.empty and comparison.render_table(peer_report.table).empty and peer_report.followup.empty
+    lines = peer_report.summary.split("\n\n")
+    assert [line.split("`")[1] for line in lines] == [*comparison.PROFILES, comparison.HORIZON_FOLLOWUP_PROFILE]
+    assert lines[0] == "`reduced`: 0 of 60 runs done; `python -m shadowrl sweep --profile reduced` resumes."
+    assert not (tmp_path / "figures").exists()
 
 
-def test_winners_sentence_counts_seeds_and_lists_missing_arms():
-    """The README sentence: the best arm with its seed count against pi^b, and the missing arms split by ';' (labels hold commas)."""
+def test_winners_sentence_counts_seeds_and_names_tied_arms():
+    """The README sentence: the best arm with its seed count against pi^b; tied arms joined by "and" (labels hold commas)."""
     from shadowrl.report import comparison
 
     setting = comparison.ARMS[0].setting
@@ -221,8 +224,7 @@ def test_winners_sentence_counts_seeds_and_lists_missing_arms():
     assert f"lowest cumulative regret while learning: {labels[1]} (-5)" in line
     assert f"fewest training episodes worse than π^b: {labels[0]} (0.20)" in line
     assert f"fewest training collision steps: {labels[0]} and {labels[1]} (20)" in line  # a tie names both
-    assert line.startswith(f"- {setting}, among the 2 of {len(labels)} arms complete so far: ")
-    assert line.endswith(f"not complete yet ({len(labels) - 2} arms): {'; '.join(labels[2:])}.")
+    assert line.startswith(f"- {setting}: ")
     # A tie on goal rate gives each leader its own count of seeds above pi^b, in the order they are named.
     seeds[f"{setting}|{labels[1]}"] = seeds[f"{setting}|{labels[1]}"].assign(goal_rate=[0.6, 0.6, 0.6])
     assert (
@@ -297,7 +299,7 @@ def test_curriculum_note_and_figure_say_whether_the_guide_horizon_reached_zero(t
 
 
 def test_the_curriculum_arm_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
-    """A tiny peers profile: a swept curriculum arm's schedule is read back from its run folders into the table and figure."""
+    """A tiny peers profile: a swept curriculum arm's schedule is read back from its run folders, and its per-seed numbers."""
     import shutil
 
     import yaml
@@ -311,18 +313,15 @@ def test_the_curriculum_arm_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     spec["defaults"] = {**{k: list(v) if isinstance(v, tuple) else v for k, v in TINY.items()}, "jsrl_max_horizon": 3, "jsrl_stages": 1}
     (profile_dir / "peers.yaml").write_text(yaml.safe_dump(spec))
     monkeypatch.setattr(profiles, "PROFILE_DIR", str(profile_dir))
-    data, figures_dir = str(tmp_path / "data"), str(tmp_path / "figures")
+    data = str(tmp_path / "data")
     assert sweep("peers", ["peer_jsrl_curriculum_dense_eps02"], workers=1, data_dir=data).ok
 
     horizons = comparison.curriculum_horizons(data)
     assert set(horizons.arm) == {"jump-start RL, curriculum"} and set(horizons.setting) == {"dense ε=0.2"} and set(horizons.seed) == {0}
     assert (horizons.total_steps == TINY["total_steps"]).all() and set(horizons.h) <= {3, 0}
-    peer_report = comparison.report(data, figures_dir)
-    assert peer_report.interim.empty  # the setting's other arms have no runs here: no common seed, so no interim table
-    table = peer_report.table
-    row = table[(table.arm == "jump-start RL, curriculum") & (table.setting == "dense ε=0.2")].iloc[0]
-    assert row.seeds == 1 and row["seeds planned"] == 1 and row.note == comparison.curriculum_note(horizons) and " of 1 seeds" in row.note
-    assert (tmp_path / "figures" / "peers_jsrl_horizon.png").exists()
+    assert comparison.curriculum_note(horizons).startswith("guide horizon reached 0 in ") and " of 1 seeds" in comparison.curriculum_note(horizons)
+    arm = next(a for a in comparison.ARMS if a.experiment == "peer_jsrl_curriculum_dense_eps02")
+    assert comparison.per_seed(arm, data).seed.tolist() == [0]
 
 
 def test_peer_table_numbers_on_the_shipped_arms():
@@ -353,72 +352,16 @@ def test_the_agent_decision_variant_arm_has_its_own_runs_at_the_peers_budget():
         assert (config.algo, config.agent.decision_gradient) == (screened.algo, screened.agent.decision_gradient)
 
 
-def test_interim_table_holds_the_seed_set_fixed_across_arms(monkeypatch):
-    """While the peers land seed by seed: each arm is read on the seeds every arm of its setting has done,
-    one value per seed; a setting whose arms are all complete, or that has no common seed, is left out."""
-    from shadowrl.report import comparison
-
-    sparse, dense = comparison._settings()
-    first = {a.label: a for a in comparison.ARMS if a.setting == sparse}
-    odd = next(a.label for a in first.values() if a.profile != "reduced")
-    done = {(a.setting, a.label): [0, 1, 2, 3, 4] if a.profile == "reduced" else ([1, 2] if a.label == odd else [0, 1]) for a in comparison.ARMS}
-    done.update({(a.setting, a.label): [0, 1, 2, 3, 4] if a.profile == "reduced" else [3] for a in comparison.ARMS if a.setting == dense})
-    done[(dense, next(a.label for a in comparison.ARMS if a.setting == dense and a.profile != "reduced"))] = []  # no common seed
-    goal = {label: 0.5 + 0.05 * i for i, label in enumerate(first)}
-    goal[list(first)[1]] = goal[list(first)[-1]]  # a tie for the best goal rate
-
-    def fake_per_seed(arm, data_dir, seeds=None):
-        assert seeds is not None
-        return pd.DataFrame(
-            {
-                "seed": list(seeds),
-                "goal_rate": [goal[arm.label]] * len(seeds),
-                "baseline_goal_rate": [0.55] * len(seeds),
-                "return": 1.0,
-                "collision_rate": 0.0,
-                "cumulative_regret": [-float(s) for s in seeds],
-                "worse_than_baseline": 0.1,
-                "training_collisions": 3,
-                "training_agent_share": 0.5,
-                "deployed_agent_share": 0.4,
-            }
-        )
-
-    monkeypatch.setattr(comparison, "done_seeds", lambda arm, data_dir: done[(arm.setting, arm.label)])
-    monkeypatch.setattr(comparison, "per_seed", fake_per_seed)
-    monkeypatch.setattr(
-        comparison, "_arm_horizons", lambda arm, data_dir, seeds=None: pd.DataFrame({"seed": list(seeds), "timesteps": 5000, "h": 5, "next_h": 0})
-    )
-    table, frames = comparison.interim_table("unused")
-    assert set(table.setting) == {sparse} and len(table) == len(first)
-    assert (table.seeds == "1").all() and set(len(f) for f in frames.values()) == {1}  # only seed 1 is done by every arm
-    row = table[table.arm == list(first)[2]].iloc[0]
-    assert row["goal rate"] == "0.60" and row["seeds above π^b"] == "1 of 1" and row["arm's runs done"] == "2 of 5"
-    assert table[table.arm == "plain RL (same prefix)"].iloc[0]["arm's runs done"] == "5 of 5"
-    assert table[table.arm == "jump-start RL, curriculum"].iloc[0].note == "guide horizon reached 0 in 1 of 1 seeds (at 5,000 steps)"
-    line = comparison.interim_winners(frames)
-    best = [label for label in first if round(goal[label], 2) == round(max(goal.values()), 2)]
-    assert len(best) == 2 and f"highest deployed goal rate: {' and '.join(best)} ({max(goal.values()):.2f})" in line
-    assert line.startswith(f"- {sparse}, interim on seed 1 only") and "\n" not in line
-    complete = {f"{a.setting}|{a.label}": pd.DataFrame({"seed": [0, 1, 2, 3, 4]}) for a in comparison.ARMS if a.profile == "reduced"}
-    shown = comparison.figure_frames(complete, frames)  # the interim setting is drawn from its common seeds alone
-    assert {k for k in shown if k.startswith(sparse)} == set(frames) and all(len(shown[k]) == 1 for k in frames)
-    assert {k for k in shown if k.startswith(dense)} == {k for k in complete if k.startswith(dense)}
-    assert comparison.common_seeds(frames) == {sparse: [1]}
-
-
 def test_horizon_followup_is_judged_seed_by_seed_against_the_shipped_curriculum(monkeypatch):
-    """The pre-registered follow-up (H = 10 against H = 50): paired per seed on the seeds both arms have done,
-    interim until all 5 are in, then the majority rule; a setting with no common seed names its command."""
+    """The pre-registered follow-up (H = 10 against H = 50): paired per seed, then the majority rule (4 of 5)."""
     from shadowrl.report import comparison
 
-    sparse, dense = comparison._settings()
+    sparse, dense = dict.fromkeys(a.setting for a in comparison.ARMS)
     goal = {("peers", 0): 0.0, ("peers", 1): 0.1, ("peers", 2): 0.2, ("peers", 3): 0.3, ("peers", 4): 0.4}
     goal.update({("peers_jsrl_h10", s): g + (0.5 if s != 2 else -0.1) for (_, s), g in list(goal.items())})
-    followup_done = {sparse: [0, 1, 2, 3, 4], dense: []}
 
     def fake_done(arm, data_dir):
-        return followup_done[arm.setting] if arm.profile == comparison.HORIZON_FOLLOWUP_PROFILE else [0, 1, 2, 3, 4]
+        return [0, 1, 2, 3, 4]
 
     def fake_per_seed(arm, data_dir, seeds=None):
         return pd.DataFrame(
@@ -433,18 +376,15 @@ def test_horizon_followup_is_judged_seed_by_seed_against_the_shipped_curriculum(
     monkeypatch.setattr(comparison, "per_seed", fake_per_seed)
     monkeypatch.setattr(comparison, "_arm_horizons", fake_horizons)
     table, text = comparison.horizon_followup("unused")
-    assert list(table.setting) == [sparse] * 5 and list(table.seed) == [0, 1, 2, 3, 4]
-    assert table["goal rate, H = 10"].tolist() == pytest.approx([0.5, 0.6, 0.1, 0.8, 0.9])
+    assert list(table.setting) == [sparse] * 5 + [dense] * 5 and list(table.seed) == [0, 1, 2, 3, 4] * 2
+    assert table["goal rate, H = 10"].tolist()[:5] == pytest.approx([0.5, 0.6, 0.1, 0.8, 0.9])
     assert (table["final guide horizon, H = 10"] == 0).all() and (table["final guide horizon, H = 50"] == 5).all()
     first, second = text.splitlines()
+    assert first.startswith(f"- {sparse}, seeds 0, 1, 2, 3, 4: ") and second.startswith(f"- {dense}, seeds 0, 1, 2, 3, 4: ")
     assert "higher goal rate in 4 of 5 (lower in 1), a lower cumulative regret in 4 of 5" in first
     assert "reached 0 in 5 of 5 (H = 50: 0 of 5). Verdict: H = 10 better." in first
-    assert second.startswith(f"- {dense}: not run yet (0 of 5 runs): `python -m shadowrl sweep --profile peers_jsrl_h10")
-    followup_done[sparse] = [0, 1, 2]  # three seeds in: never judged early
-    assert "Verdict: interim (3 of 5 seeds; judged at 5)." in comparison.horizon_followup("unused")[1]
     goal.update({("peers_jsrl_h10", s): goal[("peers", s)] + (0.5 if s < 2 else -0.1) for s in range(5)})
-    followup_done[sparse] = [0, 1, 2, 3, 4]  # higher in 2, lower in 3: neither reaches 4 of 5
-    assert "Verdict: no difference shown." in comparison.horizon_followup("unused")[1]
+    assert "Verdict: no difference shown." in comparison.horizon_followup("unused")[1]  # higher in 2, lower in 3: neither 4 of 5
 
 
 def test_arm_styles_tell_every_arm_apart_and_shadow_mode_from_its_peers():

@@ -203,13 +203,8 @@ READINGS = {
 
 
 def reading(table: pd.DataFrame) -> str:
-    """The pre-written reading that the two verdicts select (:data:`READINGS`); says so while a verdict is still open."""
-    final = {e: possible_verdicts(table, e) for e in POLICY}
-    if any(len(v) != 1 for v in final.values()):
-        return (
-            'What the verdicts say is read once both are final (docs/decisions.md, "Calibration past 10⁵ steps", its bullet "What a miss would say").'
-        )
-    verdicts = {e: next(iter(v)) for e, v in final.items()}
+    """The pre-written reading that the two verdicts select (:data:`READINGS`)."""
+    verdicts = {e: verdict(table, e) for e in POLICY}
     below = [e for e in POLICY if verdicts[e] == "below the paper"]
     lines = []
     if len(below) == 2:

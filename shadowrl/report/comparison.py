@@ -3,15 +3,15 @@
 Every arm is one (profile, experiment) with the policy it deploys: the agent alone for plain RL and
 jump-start RL, ``clip(a^b + a^r)`` for residual RL (written to ``eval.csv`` as the "agent" policy),
 pi^c for shadow mode. Costs while learning come from ``train.csv``, against the baseline's
-counterfactual on the same scenario. Arms whose runs are not all done are listed as such: this
-module reads files and never trains.
+counterfactual on the same scenario. The report reads the runs once every arm's are in (before, it says how far
+they are: :func:`shadowrl.report.study.waiting`); this module reads files and never trains.
 """
 
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Callable, NamedTuple, Optional, Sequence
+from typing import NamedTuple, Optional, Sequence
 
 import pandas as pd
 
@@ -19,7 +19,7 @@ from shadowrl.columns import worse_than_baseline
 from shadowrl.experiments import cache, profiles
 from shadowrl.experiments.cache import RunKey
 from shadowrl.report import analysis
-from shadowrl.report.study import sweep_command
+from shadowrl.report.study import waiting
 
 
 @dataclass(frozen=True)
@@ -98,6 +98,10 @@ def arm_status(arm: Arm, data_dir: str) -> tuple[int, int]:
 def _is_complete(arm: Arm, data_dir: str) -> bool:
     done, total = arm_status(arm, data_dir)
     return done == total
+
+
+PROFILES = tuple(dict.fromkeys(a.profile for a in ARMS))
+"""The profiles the peers' arms run in (the follow-up's is :data:`HORIZON_FOLLOWUP_PROFILE`)."""
 
 
 def per_seed(arm: Arm, data_dir: str, seeds: Optional[Sequence[int]] = None) -> pd.DataFrame:
@@ -181,7 +185,7 @@ def _join_notes(*notes: str) -> str:
 
 def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
     """The peers table (one row per arm and setting; numbers, as the CSV keeps them: :func:`render_table`) and the
-    per-seed frames of the complete arms.
+    per-seed frames of the arms.
 
     ``horizons``: :func:`curriculum_horizons` of ``data_dir``, when the caller has read it already."""
     horizons = curriculum_horizons(data_dir) if horizons is None else horizons
@@ -189,12 +193,8 @@ def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tu
     for arm in ARMS:
         done, total = arm_status(arm, data_dir)
         base = {"setting": arm.setting, "arm": arm.label, "deploys": arm.deploys, "seeds": done, "seeds planned": total}
-        if done < total:
-            rows.append({**base, "note": sweep_command(arm.profile, [arm.experiment])})
-            continue
         s = per_seed(arm, data_dir)
         seeds[f"{arm.setting}|{arm.label}"] = s
-        # complete, so a curriculum arm's schedule is in horizons
         note = curriculum_note(horizons[(horizons.arm == arm.label) & (horizons.setting == arm.setting)]) if _is_curriculum(arm) else ""
         cells = {name: analysis.spread_cells(name, s[column]) for name, (column, _) in SPREADS.items()}
         rows.append(
@@ -223,14 +223,12 @@ SPREADS = {
 
 
 def render_table(numbers: pd.DataFrame) -> pd.DataFrame:
-    """:func:`table` as read: a complete arm's seed count alone, an incomplete one's "k of n done" with its metric
-    cells empty; seeds above π^b as "k of n", spreads as "mean ± std"."""
-    complete = (numbers.seeds == numbers["seeds planned"]).to_numpy()
-    if not complete.any():  # no arm has its metrics yet
-        return numbers.assign(seeds=[f"{k} of {n} done" for k, n in zip(numbers.seeds, numbers["seeds planned"])]).drop(columns="seeds planned")
+    """:func:`table` as read: each arm's seed count, seeds above π^b as "k of n", spreads as "mean ± std" (empty where
+    the runs are not in, :func:`report`)."""
+    if numbers.empty:
+        return numbers
     shown = analysis.render_numbers(numbers, {n: d for n, (_, d) in SPREADS.items()}, ("seeds above π^b",))
-    shown.loc[~complete, [*SPREADS, "seeds above π^b"]] = float("nan")
-    shown["seeds"] = [str(k) if c else f"{k} of {n} done" for k, n, c in zip(numbers.seeds, numbers["seeds planned"], complete)]
+    shown["seeds"] = numbers.seeds.map(str)
     return shown.drop(columns="seeds planned")
 
 
@@ -280,21 +278,12 @@ def _leaders(here: dict[str, pd.DataFrame], seed_counts: bool) -> str:
 
 
 def winners(seeds: dict[str, pd.DataFrame]) -> str:
-    """Generated sentences: per setting, which complete arm wins on each of :data:`LEADER_METRICS`."""
+    """Generated sentences: per setting, which arm wins on each of :data:`LEADER_METRICS`."""
     out = []
-    for setting in dict.fromkeys(a.setting for a in ARMS):
+    for setting in dict.fromkeys(k.split("|", 1)[0] for k in seeds):
         here = {k.split("|", 1)[1]: v for k, v in seeds.items() if k.startswith(setting + "|")}
-        missing = [a.label for a in ARMS if a.setting == setting and a.label not in here]
-        if not here:
-            out.append(f"- {setting}: no arm is complete yet.")
-            continue
-        # while arms are missing, the leaders are only among the complete ones, and the sentence says so
-        scope = f", among the {len(here)} of {len(here) + len(missing)} arms complete so far" if missing else ""
         # arm labels hold commas, so the lists are split by semicolons
-        out.append(
-            f"- {setting}{scope}: {_leaders(here, seed_counts=True)}"
-            + (f"; not complete yet ({len(missing)} arm{'s' if len(missing) != 1 else ''}): {'; '.join(missing)}." if missing else ".")
-        )
+        out.append(f"- {setting}: {_leaders(here, seed_counts=True)}.")
         out += _seed_count_lines(here)
     return "\n".join(out)
 
@@ -321,105 +310,13 @@ def _seed_count_lines(here: dict[str, pd.DataFrame]) -> list[str]:
     return lines
 
 
-def _metric_cells(s: pd.DataFrame, fmt: Callable[[pd.Series, int], str], baseline: bool = False) -> dict[str, str]:
-    """The metric columns of a peers table from :func:`per_seed` rows, each written by ``fmt(values, digits)``
-    (mean ± std in the complete-arms table, one value per seed in the interim one)."""
-    above, n = _seeds_above(s)
-    cells = {"goal rate": fmt(s.goal_rate, 2), "seeds above π^b": f"{above} of {n}"}
-    if baseline:
-        cells["π^b goal rate"] = fmt(s.baseline_goal_rate, 2)
-    return {
-        **cells,
-        "return": fmt(s["return"], 1),
-        "collision rate": fmt(s.collision_rate, 2),
-        "cumulative regret": fmt(s.cumulative_regret, 0),
-        "training episodes worse than π^b": fmt(s.worse_than_baseline, 2),
-        "training collision steps (moves blocked by the obstacle)": fmt(s.training_collisions, 0),
-        "agent share, training": fmt(s.training_agent_share, 2),
-        "agent share, deployed": fmt(s.deployed_agent_share, 2),
-    }
-
-
-def _settings() -> list[str]:
-    return list(dict.fromkeys(a.setting for a in ARMS))
-
-
-def _per_seed_values(v: pd.Series, digits: int = 2) -> str:
-    return ", ".join(f"{x:,.{digits}f}" for x in v)
-
-
-def interim_table(data_dir: str = "data") -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
-    """While a setting's arms are not all complete: every arm of it on the seeds that *all* of them have done.
-
-    A resumable sweep runs the peers seed by seed, so at any stop every arm can be compared on the same
-    seeds. The complete-arms table would compare 5 seeds of one arm with none of another; this one
-    holds the seed set fixed and shows each seed's value, not a mean over one or two seeds. Returns the
-    table and the per-seed frames (keyed ``"setting|arm"``, as :func:`table`).
-    """
-    rows, frames = [], {}
-    for setting in _settings():
-        arms = [a for a in ARMS if a.setting == setting]
-        done = {a.label: done_seeds(a, data_dir) for a in arms}
-        total = {a.label: len(profiles.load(a.profile).config(a.experiment).seeds) for a in arms}
-        if all(len(done[label]) == total[label] for label in done):
-            continue  # the complete-arms table covers it
-        common = sorted(set.intersection(*(set(d) for d in done.values())))
-        if not common:
-            continue
-        for arm in arms:
-            s = frames[f"{setting}|{arm.label}"] = per_seed(arm, data_dir, common)
-            note = curriculum_note(_arm_horizons(arm, data_dir, common)) if _is_curriculum(arm) else ""
-            rows.append(
-                {
-                    "setting": setting,
-                    "arm": arm.label,
-                    "deploys": arm.deploys,
-                    "seeds": ", ".join(map(str, common)),
-                    "arm's runs done": f"{len(done[arm.label])} of {total[arm.label]}",
-                    **_metric_cells(s, _per_seed_values, baseline=True),
-                    "note": _join_notes(arm.detail, note),
-                }
-            )
-    return pd.DataFrame(rows), frames
-
-
-def interim_winners(frames: dict[str, pd.DataFrame]) -> str:
-    """Generated sentences for the interim table: per setting, on its common seeds only, and said to be interim."""
-    out = []
-    for setting, common in common_seeds(frames).items():
-        here = {k.split("|", 1)[1]: v for k, v in frames.items() if k.startswith(setting + "|")}
-        out.append(
-            f"- {setting}, interim on seed{'s' if len(common) > 1 else ''} {', '.join(map(str, common))} only (the seeds every "
-            f"arm has done; table `peers_interim`): {_leaders(here, seed_counts=len(common) > 1)}."
-        )
-    return "\n".join(out)
-
-
-def training_regret(data_dir: str, arms: Optional[list[Arm]] = None, seeds: Optional[dict[str, Sequence[int]]] = None) -> pd.DataFrame:
-    """Cumulative regret over training steps for every complete arm: columns arm, setting, seed, timesteps, cumulative_regret.
-
-    ``seeds``: per ``"setting|arm"`` key, the seeds to read instead (each done), as for the interim table;
-    an arm with a key is read on those seeds whether or not it is complete."""
+def training_regret(data_dir: str) -> pd.DataFrame:
+    """Cumulative regret over training steps for every arm: columns arm, setting, seed, timesteps, cumulative_regret."""
     frames = []
-    for arm in ARMS if arms is None else arms:
-        only = (seeds or {}).get(f"{arm.setting}|{arm.label}")
-        if only is None and not _is_complete(arm, data_dir):
-            continue
-        tr = analysis.load_train(arm.profile, [arm.experiment], data_dir, only)
+    for arm in ARMS:
+        tr = analysis.load_train(arm.profile, [arm.experiment], data_dir)
         frames.append(tr[["seed", "timesteps", "cumulative_regret"]].assign(arm=arm.label, setting=arm.setting))
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["arm", "setting", "seed", "timesteps", "cumulative_regret"])
-
-
-def common_seeds(interim: dict[str, pd.DataFrame]) -> dict[str, list[int]]:
-    """Per setting of the interim frames, the seeds its arms are read on (the same for every arm)."""
-    return {key.split("|", 1)[0]: sorted(int(x) for x in frame.seed) for key, frame in interim.items()}
-
-
-def figure_frames(complete: dict[str, pd.DataFrame], interim: dict[str, pd.DataFrame]) -> dict[str, pd.DataFrame]:
-    """The per-seed frames the figures draw: a setting with an interim table is drawn from it alone (every
-    arm on the same seeds), the other settings from their complete arms."""
-    interim_settings = {k.split("|", 1)[0] for k in interim}
-    return {**{k: v for k, v in complete.items() if k.split("|", 1)[0] not in interim_settings}, **interim}
+    return pd.concat(frames, ignore_index=True)
 
 
 HORIZON_FOLLOWUP_PROFILE = "peers_jsrl_h10"
@@ -431,11 +328,10 @@ is higher in at least this many of the 5 seeds, worse where it is lower in as ma
 
 
 def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
-    """The curriculum at H = 10 against the shipped H = 50 arm, seed by seed, on the seeds both have done.
+    """The curriculum at H = 10 against the shipped H = 50 arm, seed by seed.
 
     Returns one row per setting and seed (goal rate, cumulative regret and the final guide horizon of each)
-    and generated sentences: k of n seeds per metric and the verdict of :data:`FOLLOWUP_MAJORITY`, or, for a
-    setting with no common seed, how many runs exist and the command that makes them."""
+    and generated sentences: k of n seeds per metric and the verdict of :data:`FOLLOWUP_MAJORITY`."""
     import dataclasses
 
     prof = profiles.load(HORIZON_FOLLOWUP_PROFILE)
@@ -444,11 +340,7 @@ def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
         base = next(a for a in ARMS if a.experiment == prof.split(name)[0])
         horizon = prof.config(name).peer.jsrl_max_horizon  # type: ignore[union-attr]
         follow = dataclasses.replace(base, label=f"{base.label}, H = {horizon}", profile=prof.name, experiment=name)
-        done, total = done_seeds(follow, data_dir), len(prof.config(name).seeds)
-        common = sorted(set(done) & set(done_seeds(base, data_dir)))
-        if not common:
-            lines.append(f"- {base.setting}: not run yet ({len(done)} of {total} runs): `{sweep_command(prof.name, [name])}`.")
-            continue
+        common = sorted(set(done_seeds(follow, data_dir)) & set(done_seeds(base, data_dir)))
         old, new = per_seed(base, data_dir, common), per_seed(follow, data_dir, common)
         final_h = {label: _arm_horizons(arm, data_dir, common).groupby("seed").next_h.last() for label, arm in (("old", base), ("new", follow))}
         base_h = profiles.load(base.profile).config(base.experiment).peer.jsrl_max_horizon  # type: ignore[union-attr]
@@ -470,16 +362,13 @@ def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
         higher = int((new.goal_rate.to_numpy() > old.goal_rate.to_numpy()).sum())
         lower = int((new.goal_rate.to_numpy() < old.goal_rate.to_numpy()).sum())
         cheaper = int((new.cumulative_regret.to_numpy() < old.cumulative_regret.to_numpy()).sum())
-        if n < total:
-            verdict = f"interim ({n} of {total} seeds; judged at {total})"
-        else:
-            verdict = (
-                f"H = {horizon} better"
-                if higher >= FOLLOWUP_MAJORITY
-                else f"H = {horizon} worse"
-                if lower >= FOLLOWUP_MAJORITY
-                else "no difference shown"
-            )
+        verdict = (
+            f"H = {horizon} better"
+            if higher >= FOLLOWUP_MAJORITY
+            else f"H = {horizon} worse"
+            if lower >= FOLLOWUP_MAJORITY
+            else "no difference shown"
+        )
         lines.append(
             f"- {base.setting}, seed{'s' if n > 1 else ''} {', '.join(map(str, common))}: H = {horizon} deploys a higher goal "
             f"rate in {higher} of {n} (lower in {lower}), a lower cumulative regret in {cheaper} of {n}; the guide horizon "
@@ -492,17 +381,19 @@ def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
 class PeerReport(NamedTuple):
     """What :func:`report` wrote, for the notebook to show without reading the runs again."""
 
-    table: pd.DataFrame  #: every arm, numbers (:func:`render_table` shows them)
-    interim: pd.DataFrame  #: every arm of an unfinished setting on its common seeds (empty once all are complete)
-    summary: str  #: the generated sentences (``peers_summary.md``)
-    followup: pd.DataFrame  #: :func:`horizon_followup`, per setting and seed (empty before its runs)
-    followup_summary: str  #: its sentences (``peers_jsrl_h10_summary.md``): k of n seeds and the verdict, or the command that makes the runs
+    table: pd.DataFrame  #: every arm, numbers (:func:`render_table` shows them; empty where the runs are not in)
+    summary: str  #: the generated sentences (``peers_summary.md``), or the progress lines of the runs not in
+    followup: pd.DataFrame  #: :func:`horizon_followup`, per setting and seed
+    followup_summary: str  #: its sentences (``peers_jsrl_h10_summary.md``): k of n seeds and the verdict
 
 
 def report(data_dir: str, figures_dir: str) -> PeerReport:
-    """Write the peers tables and figures (regret over training; final goal rate against regret; the JSRL horizon)."""
+    """Write the peers tables and figures (regret over training; final goal rate against regret; the JSRL horizon); without
+    every arm's runs in ``data_dir``, their progress lines as the summary and nothing written."""
     from shadowrl.report import plots
 
+    if wait := waiting(data_dir, *PROFILES, HORIZON_FOLLOWUP_PROFILE):
+        return PeerReport(pd.DataFrame(), wait, pd.DataFrame(), "")
     horizons = curriculum_horizons(data_dir)
     tab, seeds = table(data_dir, horizons)
     analysis.write_table(
@@ -513,70 +404,32 @@ def report(data_dir: str, figures_dir: str) -> PeerReport:
         render=render_table,
     )
     text = winners(seeds)
-    interim, interim_seeds = interim_table(data_dir)
-    _write_or_remove(
-        interim,
-        "peers_interim",
-        figures_dir,
-        "Interim, while the peers' runs land: every arm of a setting on the seeds all of its arms have done; one value per seed.",
-    )
-    if len(interim):
-        text += "\n" + interim_winners(interim_seeds)
     followup, followup_text = horizon_followup(data_dir)
-    _write_or_remove(
+    analysis.write_table(
         followup,
         HORIZON_FOLLOWUP_PROFILE,
-        figures_dir,
-        "Follow-up: the jump-start curriculum at H = 10 against H = 50, seed by seed (docs/decisions.md).",
+        os.path.join(figures_dir, "tables"),
+        caption="Follow-up: the jump-start curriculum at H = 10 against H = 50, seed by seed (docs/decisions.md).",
     )
     with open(os.path.join(figures_dir, "tables", "peers_summary.md"), "w") as f:
         f.write(text + "\n")
     with open(os.path.join(figures_dir, "tables", f"{HORIZON_FOLLOWUP_PROFILE}_summary.md"), "w") as f:
         f.write(followup_text + "\n")
-    shown = figure_frames(seeds, interim_seeds)
-    regret = training_regret(
-        data_dir, [a for a in ARMS if f"{a.setting}|{a.label}" in shown], seeds={k: sorted(v.seed) for k, v in interim_seeds.items()}
+    shadow = {a.label for a in ARMS if a.method == "shadow mode"}
+    plots.save_figure(
+        plots.peer_regret(training_regret(data_dir), "Cumulative regret against the baseline while learning (thin: seeds; dashed: peers)", shadow),
+        "peers_regret",
+        figures_dir,
     )
-    common = common_seeds(interim_seeds)
-    interim_note = ("; interim: " + ", ".join(f"{st} on seed {', '.join(map(str, v))}" for st, v in common.items())) if common else ""
-    if len(regret):
-        shadow = {a.label for a in ARMS if a.method == "shadow mode"}
-        plots.save_figure(
-            plots.peer_regret(regret, f"Cumulative regret against the baseline while learning (thin: seeds; dashed: peers){interim_note}", shadow),
-            "peers_regret",
-            figures_dir,
-        )
-        plots.save_figure(
-            plots.peer_tradeoff(
-                shown, f"Deployed goal rate against the regret while learning (one point per seed; squares: peers){interim_note}", shadow
-            ),
-            "peers_tradeoff",
-            figures_dir,
-        )
-    interim_horizons = [
-        _arm_horizons(a, data_dir, sorted(interim_seeds[f"{a.setting}|{a.label}"].seed))
-        for a in ARMS
-        if _is_curriculum(a) and f"{a.setting}|{a.label}" in interim_seeds
-    ]
-    horizons = pd.concat([horizons[~horizons.setting.isin(common)], *interim_horizons], ignore_index=True)
-    if len(horizons):
-        plots.save_figure(
-            plots.jsrl_horizons(horizons, f"Jump-start RL curriculum: the guide horizon over training, per seed{interim_note}"),
-            "peers_jsrl_horizon",
-            figures_dir,
-        )
-    return PeerReport(tab, interim, text, followup, followup_text)
-
-
-def _write_or_remove(table: pd.DataFrame, name: str, figures_dir: str, caption: str) -> None:
-    """Write a table that has rows; remove one that has none now, so no file is left over from an earlier state."""
-    tables = os.path.join(figures_dir, "tables")
-    if len(table):
-        analysis.write_table(table, name, tables, caption=caption)
-        return
-    for ext in (".csv", ".md", ".tex"):
-        if os.path.exists(os.path.join(tables, name + ext)):
-            os.remove(os.path.join(tables, name + ext))
+    plots.save_figure(
+        plots.peer_tradeoff(seeds, "Deployed goal rate against the regret while learning (one point per seed; squares: peers)", shadow),
+        "peers_tradeoff",
+        figures_dir,
+    )
+    plots.save_figure(
+        plots.jsrl_horizons(horizons, "Jump-start RL curriculum: the guide horizon over training, per seed"), "peers_jsrl_horizon", figures_dir
+    )
+    return PeerReport(tab, text, followup, followup_text)
 
 
 __all__ = [
@@ -589,11 +442,7 @@ __all__ = [
     "arm_status",
     "curriculum_horizons",
     "curriculum_note",
-    "common_seeds",
     "done_seeds",
-    "figure_frames",
-    "interim_table",
-    "interim_winners",
     "per_seed",
     "render_table",
     "report",

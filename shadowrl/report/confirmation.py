@@ -16,10 +16,9 @@ import pandas as pd
 
 from shadowrl.evaluation import TEST_SEED_OFFSET
 from shadowrl.experiments import profiles
-from shadowrl.experiments.plan import plan
 from shadowrl.report import analysis
 from shadowrl.report.models import evaluate_combined, stored_evaluation
-from shadowrl.report.study import quorum, sweep_command
+from shadowrl.report.study import quorum, waiting
 from shadowrl.shadow.combined import CombinedPolicy
 
 EXPERIMENT = "q_switch_sparse_eps002"
@@ -30,12 +29,6 @@ HELDOUT_PROFILE = "q_heldout"
 
 MARGINS = (0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0)
 """Decision margins (return units) for the evaluation-time trade-off."""
-
-
-def heldout_status(data_dir: str, profile: str = HELDOUT_PROFILE, experiment: str = EXPERIMENT) -> tuple[int, int]:
-    """(done, total) runs of the held-out profile."""
-    states = [state for _, state in plan(profiles.load(profile), [experiment], data_dir)]
-    return sum(s == "done" for s in states), len(states)
 
 
 def evaluate_models(
@@ -105,11 +98,11 @@ def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
     verdict of the pre-declared criterion.
 
     Every cell evaluates the saved final models. (The last row of ``eval.csv`` is written at the
-    final step's callback, one gradient step before the model is saved, so it can differ a little.)
+    final step's callback, one gradient step before the model is saved, so it can differ a little.) Without the
+    held-out runs in ``data_dir``: an empty table, and their one progress line.
     """
-    done, total = heldout_status(data_dir)
-    if done < total:
-        return pd.DataFrame(), (f"not yet run: {done} of {total} held-out runs are done; make them with `{sweep_command(HELDOUT_PROFILE)}`")
+    if wait := waiting(data_dir, HELDOUT_PROFILE):
+        return pd.DataFrame(), wait
     sel_cfg = profiles.load(SELECTION_PROFILE).config(EXPERIMENT)
     held_cfg = profiles.load(HELDOUT_PROFILE).config(EXPERIMENT)
     default_ts, held_ts = f"default (seeds {TEST_SEED_OFFSET:,}+)", f"held out (seeds {held_cfg.test_seed_offset:,}+)"
@@ -142,17 +135,12 @@ def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
 
 def margin_tradeoff(data_dir: str, margins: Sequence[float] = MARGINS) -> pd.DataFrame:
     """Held-out models on the held-out test set with the decision margin raised at evaluation time only."""
-    done, total = heldout_status(data_dir)
-    if done < total:
-        return pd.DataFrame()
     cfg = profiles.load(HELDOUT_PROFILE).config(EXPERIMENT)
     return pd.concat([evaluate_models(HELDOUT_PROFILE, cfg.seeds, data_dir, cfg.test_seed_offset, margin=m) for m in margins], ignore_index=True)
 
 
 def tradeoff_summary(tradeoff: pd.DataFrame, share_target: float = 0.1) -> str:
     """One generated sentence: the best mean goal rate among margins whose mean agent share is below the target."""
-    if tradeoff.empty:
-        return "The margin trade-off needs the held-out runs."
     g = tradeoff.groupby("margin")[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().reset_index()
     base = float(g.baseline_goal_rate.iloc[0])
     zero = g.iloc[0]

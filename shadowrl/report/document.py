@@ -20,7 +20,7 @@ from shadowrl.report.reproduction import (
     reproduction_table,
     trend_table,
 )
-from shadowrl.report.study import SEED_QUORUM, quorum, runs_done
+from shadowrl.report.study import SEED_QUORUM, quorum, runs_done, waiting
 from shadowrl.report.tables import (
     agent_share_table,
     compute_by_profile,
@@ -111,29 +111,30 @@ def write_study_files(folder: str, studies: dict[str, str]) -> None:
 def heldout_confirmation(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str, pd.DataFrame, str]:
     """The held-out check of the default Q rule and its margin trade-off (table, verdict, trade-off, sentence).
 
-    Writes ``tables/heldout_q_switch`` and, once the held-out runs exist, ``margin_tradeoff`` (figure and table).
+    Writes ``tables/heldout_q_switch`` and ``margin_tradeoff`` (figure and table); without the held-out runs in
+    ``data_dir``, empty tables and their one progress line as the verdict.
     """
     from shadowrl.report import confirmation
 
     table, verdict = confirmation.heldout_table(data_dir)
+    if table.empty:
+        return table, verdict, table, ""
     tradeoff = confirmation.margin_tradeoff(data_dir)
     sentence = confirmation.tradeoff_summary(tradeoff)
-    if not table.empty:
-        analysis.write_table(
-            table,
-            "heldout_q_switch",
-            tables_dir(figures_dir),
-            caption="Default Q rule: selection seeds and held-out seeds on both test sets (saved final models).",
-            render=confirmation.render_heldout,
-        )
-    if not tradeoff.empty:
-        fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
-        plots.save_figure(fig, "margin_tradeoff", figures_dir)
-        summary = tradeoff.groupby("margin")[["goal_rate", "agent_share", "baseline_goal_rate"]].agg(["mean", "std"]).round(3)
-        summary.columns = [f"{a}_{b}" for a, b in summary.columns]
-        analysis.write_table(
-            summary.reset_index(), "margin_tradeoff", tables_dir(figures_dir), caption="pi^c against the decision margin (evaluation only)."
-        )
+    analysis.write_table(
+        table,
+        "heldout_q_switch",
+        tables_dir(figures_dir),
+        caption="Default Q rule: selection seeds and held-out seeds on both test sets (saved final models).",
+        render=confirmation.render_heldout,
+    )
+    fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
+    plots.save_figure(fig, "margin_tradeoff", figures_dir)
+    summary = tradeoff.groupby("margin")[["goal_rate", "agent_share", "baseline_goal_rate"]].agg(["mean", "std"]).round(3)
+    summary.columns = [f"{a}_{b}" for a, b in summary.columns]
+    analysis.write_table(
+        summary.reset_index(), "margin_tradeoff", tables_dir(figures_dir), caption="pi^c against the decision margin (evaluation only)."
+    )
     return table, verdict, tradeoff, sentence
 
 
@@ -372,6 +373,11 @@ def agent_decision_section(data_dir: str) -> str:
 CALIBRATION_TEMPLATE = template("calibration")
 
 
+def _title(section_template: str) -> str:
+    """A section template's ``##`` title line, with the blank line after it: what a study not in ``data_dir`` keeps."""
+    return section_template.split("\n", 1)[0] + "\n\n"
+
+
 OWN_SYSTEM_TEMPLATE = template("own_system")
 
 
@@ -380,12 +386,11 @@ def own_system_section(data_dir: str, figures_dir: str, confirm_counts: pd.DataF
     README's block (``tables/own_system_summary.md``)."""
     from shadowrl.report import own_system
 
-    prof = profiles.load(own_system.PROFILE)
-    status = runs_done(prof, data_dir) + "."
+    if wait := waiting(data_dir, own_system.PROFILE):
+        return _title(OWN_SYSTEM_TEMPLATE) + wait + "\n"
+    status = runs_done(profiles.load(own_system.PROFILE), data_dir) + "."
     runs = own_system.per_seed(data_dir)
     table = own_system.table(runs)
-    if table.empty:
-        return OWN_SYSTEM_TEMPLATE.format(status=status, table="No run has landed yet.", verdicts="", rule="", choice="")
     analysis.write_table(
         table,
         "own_system",
@@ -414,11 +419,10 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
         return (
             "## Calibration past 10⁵ steps\n\nThe paper's curves (`data/paper/curves.csv`) are missing, so there is nothing to calibrate against.\n"
         )
-    prof = profiles.load(calibration.PROFILE)
-    status = runs_done(prof, data_dir) + "."
+    if wait := waiting(data_dir, calibration.PROFILE):
+        return _title(CALIBRATION_TEMPLATE) + wait + "\n"
+    status = runs_done(profiles.load(calibration.PROFILE), data_dir) + "."
     table = calibration.calibration_table(data_dir, curves)
-    if table.empty:
-        return CALIBRATION_TEMPLATE.format(status=status, verdicts="No run has landed yet.", reading="", table="")
     summary = calibration.summary(table)
     caption = "Our seeds against the paper's mean ± 2 std on its grid (issue 25)."
     analysis.write_table(summary, "calibration", tables_dir(figures_dir), caption=caption, render=calibration.render_summary)

@@ -48,20 +48,16 @@ def per_seed(data_dir: str) -> pd.DataFrame:
                 "frozen": frozen,
             }
         )
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows, columns=["experiment", "seed", "return", "baseline return", "agent share", "frozen"])
 
 
 def table(runs: pd.DataFrame) -> pd.DataFrame:
     """Per arm of :func:`per_seed`'s runs: seeds, deployed return (mean, std and per seed), π^b, seeds at or above π^b,
     frozen seeds; numbers, as the CSV keeps them (:func:`render_table`)."""
-    if runs.empty:
-        return runs
     prof = profiles.load(PROFILE)
     rows = []
     for experiment, (switch, label) in ARMS.items():
         g = runs[runs.experiment == experiment].sort_values("seed")
-        if g.empty:
-            continue
         rows.append(
             {
                 "switch": switch,
@@ -86,15 +82,11 @@ def render_table(numbers: pd.DataFrame) -> pd.DataFrame:
 
 @dataclass(frozen=True)
 class Judgement:
-    """One form on one system, by the pre-declared rule: ``state`` is ``serves``, ``does not serve`` or
-    ``not judged yet``; ``detail`` says the counts behind it. The rule reads ``state``; the documents print it whole."""
+    """One form on one system, by the pre-declared rule: ``state`` is ``serves`` or ``does not serve``; ``detail`` says
+    the counts behind it. The rule reads ``state``; the documents print it whole."""
 
     state: str
     detail: str
-
-    @property
-    def judged(self) -> bool:
-        return self.state != NOT_JUDGED
 
     @property
     def served(self) -> bool:
@@ -104,21 +96,19 @@ class Judgement:
         return f"{self.state} ({self.detail})"
 
 
-SERVES, DOES_NOT_SERVE, NOT_JUDGED = "serves", "does not serve", "not judged yet"
+SERVES, DOES_NOT_SERVE = "serves", "does not serve"
 
 
 def judge(runs: pd.DataFrame, experiment: str) -> Judgement:
     """One arm of :func:`per_seed`'s runs on Pendulum + PD, by the pre-declared rule."""
-    g = runs[runs.experiment == experiment] if len(runs) else runs
+    g = runs[runs.experiment == experiment]
     expected = len(profiles.load(PROFILE).config(experiment).seeds)
-    if len(g) < expected:
-        return Judgement(NOT_JUDGED, f"{len(g)} of {expected} runs")
     k = int((g["return"] >= g["baseline return"]).sum())
     return Judgement(SERVES if k >= quorum(expected) else DOES_NOT_SERVE, f"{k} of {expected} seeds at or above π^b")
 
 
 def serves(runs: pd.DataFrame, experiment: str) -> str:
-    """``serves``, ``does not serve`` or ``not judged yet (k of n runs)`` for one arm of :func:`per_seed`'s runs, by the pre-declared rule."""
+    """``serves`` or ``does not serve`` (with its counts) for one arm of :func:`per_seed`'s runs, by the pre-declared rule."""
     return str(judge(runs, experiment))
 
 
@@ -138,48 +128,27 @@ FIG3 = screening.RANKED
 def judge_reach_avoid(counts: pd.DataFrame, variant: str) -> Judgement:
     """One ``ad_confirm`` variant on reach-avoid: it serves if it serves both Fig. 3 experiments (``counts``: per variant
     and experiment, the seeds done and above π^b, :func:`shadowrl.report.variant_confirmation.seed_counts`)."""
-    rows = counts[counts.variant == variant] if len(counts) else counts
-    parts, ok, complete = [], True, True
+    rows = counts[counts.variant == variant]
+    parts, ok = [], True
     for experiment in FIG3:
-        g = rows[rows.experiment == experiment] if len(rows) else rows
-        done = 0 if g.empty else int(g.seeds.iloc[0])
-        if done < 5:
-            complete = False
-            parts.append(f"{experiment}: {done} of 5 runs")
-            continue
-        k = int(g.above.iloc[0])
+        k = int(rows[rows.experiment == experiment].above.sum())
         ok &= k >= quorum(5)
         parts.append(f"{experiment}: {k} of 5")
-    state = (SERVES if ok else DOES_NOT_SERVE) if complete else NOT_JUDGED
-    return Judgement(state, "; ".join(parts))
-
-
-INTERIM_DEFAULT = "AgentDecisionTD3"
-"""What the README shows while the rule cannot choose: the form confirmed in 30 of 30 held-out reach-avoid runs."""
+    return Judgement(SERVES if ok else DOES_NOT_SERVE, "; ".join(parts))
 
 
 def default_rule(runs: pd.DataFrame, counts: pd.DataFrame) -> tuple[list[str], str, str]:
-    """Per candidate, whether it serves each system judged so far (``runs``: :func:`per_seed`; ``counts``: the
+    """Per candidate, whether it serves each system (``runs``: :func:`per_seed`; ``counts``: the
     ``ad_confirm`` seed counts, :func:`shadowrl.report.variant_confirmation.seed_counts`); the rule's sentence (which also says whether the fix needs TD3, issue 25), and the class
     the README's example must use."""
-    lines, served, judged, failures = [], {}, True, {}
+    lines, served, failures = [], {}, {}
     for name, (variant, experiment) in CANDIDATES.items():
         ra, pend = judge_reach_avoid(counts, variant), judge(runs, experiment)
         lines.append(f"`{name}`: reach-avoid (held-out, Fig. 3 experiments) {ra}; Pendulum + PD {pend}")
-        judged &= ra.judged and pend.judged
         served[name] = ra.served and pend.served
         failures[name] = [
             f"{system} ({verdict.detail})" for system, verdict in (("reach-avoid", ra), ("Pendulum + PD", pend)) if verdict.state == DOES_NOT_SERVE
         ]
-    if not judged:
-        return (
-            lines,
-            (
-                f"The rule cannot choose yet; until it can, the README shows `{INTERIM_DEFAULT}`, the form confirmed in 30 of 30 "
-                "held-out reach-avoid runs (the lunar lander, the third system, comes with issue 27)."
-            ),
-            INTERIM_DEFAULT,
-        )
     if served["AgentDecisionDDPG"]:
         return (
             lines,
@@ -202,7 +171,7 @@ def default_rule(runs: pd.DataFrame, counts: pd.DataFrame) -> tuple[list[str], s
 
 
 def chosen_variant(data_dir: str, counts: pd.DataFrame) -> str:
-    """The ``ad_confirm`` variant of the class :func:`default_rule` makes the default (while it cannot choose, the
-    interim default's): the form the reports call "the package's default"."""
+    """The ``ad_confirm`` variant of the class :func:`default_rule` makes the default: the form the reports call "the
+    package's default" (without the runs in ``data_dir``, no form serves, and the rule keeps `AgentDecisionTD3`)."""
     _, _, cls = default_rule(per_seed(data_dir), counts)
     return CANDIDATES[cls][0]
