@@ -10,7 +10,7 @@ beside them, with the load the machine had (a sweep beside it stretches wall tim
     python benchmarks/lunar_lander_budget.py [--steps 5000] [--test-episodes 50] [--out benchmarks/results/lunar_lander_budget.csv]
 
 The study's budget follows from the CSV: ``python benchmarks/lunar_lander_budget.py --plan`` prints the core-hours
-of the whole study at a few budgets (docs/decisions.md, "The lunar lander").
+of the whole study at a few budgets (decision 0021 (docs/decisions/0021-lunar-lander.md)).
 """
 
 from __future__ import annotations

@@ -26,7 +26,7 @@
 # **What to look for:** variants whose $\pi^c$ ends above $\pi^b$ (positive $\Delta$) in the dense and the $\lambda=2$
 # experiments, without *frozen* runs (agent share stuck at exactly 0 or 1); and, in the curves, seeds that still
 # move at $5\cdot10^4$ steps. The study is resumable and may be incomplete: the note says how many runs are done.
-# The screen is staged (docs/decisions.md, "Staged screening"): each variant first runs two *probe* runs (dense and
+# The screen is staged (decision 0010 (docs/decisions/0010-staged-screening-probe-first.md)): each variant first runs two *probe* runs (dense and
 # $\lambda=2$, seed 0); a variant below $\pi^b$ in both stops there, the others run all nine. Once a complete
 # variant qualifies with some $k$, a variant that can no longer reach that $k$ (its $k$ so far plus its missing
 # ranked runs) is *out of reach*: no result of its missing runs could change the choice, so they are skipped.

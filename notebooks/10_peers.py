@@ -53,7 +53,7 @@ comparison.render_table(peer_report.table)
 # Regret over training (thin: seeds) and the final deployed goal rate against the cost of learning; then the
 # jump-start curriculum's guide horizon over training. JSRL deploys the agent alone, which is what the
 # curriculum trains towards only where $h$ reached 0; the table's note counts those seeds. The guide's successful
-# episodes here are short, so even an agent that stands still passes the early stages (docs/decisions.md, "What H = 50 means
+# episodes here are short, so even an agent that stands still passes the early stages (decision 0015 (docs/decisions/0015-jump-start-rl.md), "What H = 50 means
 # on this task").
 
 # %%
@@ -69,7 +69,7 @@ Markdown(peer_report.summary)
 
 # %% [markdown]
 # **Follow-up: the curriculum's $H$** (profile `peers_jsrl_h10`; the reason and the rule, written before its runs, are in
-# docs/decisions.md, "What H = 50 means on this task"). The same curriculum with $H = 10$, the baseline's longest
+# decision 0015 (docs/decisions/0015-jump-start-rl.md), "What H = 50 means on this task"). The same curriculum with $H = 10$, the baseline's longest
 # successful episode here, against the shipped $H = 50$, seed by seed.
 
 # %%

@@ -27,7 +27,7 @@
 # **What to look for:** whether $\pi^c$ ends above $\pi^b$ in return *and* crashes less (k of 5 seeds); whether
 # training crashed more often than $\pi^b$ would have from the same starts; the cumulative regret against the
 # peers; and in calm air, whether anything got worse. The claims and their rules were written before the runs
-# (docs/decisions.md, "The lunar lander"). This notebook never trains: missing runs are listed with the command
+# (decision 0021 (docs/decisions/0021-lunar-lander.md)). This notebook never trains: missing runs are listed with the command
 # that makes them.
 
 # %% tags=["parameters"]

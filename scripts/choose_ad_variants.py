@@ -1,6 +1,6 @@
 """Apply the screen's pre-declared rule: its ranking and the variant(s) it chose (issue 12; docs/decisions.md).
 
-Feeds docs/decisions.md ("Agent decision: screening the readings"). The screen is finished (profile `ad_screen`
+Feeds decision 0009 (docs/decisions/0009-agent-decision-screening.md). The screen is finished (profile `ad_screen`
 is closed) and its choice is the `ad_confirm` profile, written by this script's earlier versions from the same rule.
 
 Usage: python scripts/choose_ad_variants.py [--data-dir data]

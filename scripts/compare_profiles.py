@@ -1,6 +1,6 @@
 """Compare two profiles' runs of the same experiments at one training step, seed by seed.
 
-Feeds docs/decisions.md ("Observations are not rescaled").
+Feeds decision 0006 (docs/decisions/0006-observations-not-rescaled.md).
 
     python scripts/compare_profiles.py --profiles reduced obs_rescale --step 50000 \
         --experiments agent_decision_dense_eps02

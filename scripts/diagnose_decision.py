@@ -1,6 +1,6 @@
 """Why does the agent-decision entry freeze? Train runs with a DecisionProbe attached (issue 12).
 
-Feeds docs/decisions.md ("Why the decision freezes") and notebook 09's probe table (data/diagnostics/).
+Feeds decision 0011 (docs/decisions/0011-why-the-decision-freezes.md) and notebook 09's probe table (data/diagnostics/).
 
     python scripts/diagnose_decision.py --profile reduced --experiments agent_decision_dense_eps02 \
         --seeds 0 1 --steps 10000

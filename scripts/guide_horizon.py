@@ -1,6 +1,6 @@
 """How long the guide's episodes are, and which jump-start horizons the agent can matter at (issue 14).
 
-Feeds docs/decisions.md ("What H = 50 means on this task").
+Feeds decision 0015 (docs/decisions/0015-jump-start-rl.md) ("What H = 50 means on this task").
 
     python scripts/guide_horizon.py [--experiment peer_jsrl_curriculum_sparse_eps002] [--episodes 500]
 
@@ -10,7 +10,7 @@ Prints, for the experiment's env:
 - the jump-start return on the curriculum's scenarios at every curriculum horizon ``h``, with an agent
   that never moves: where it equals the guide's own return, the stage is decided before any training.
 
-Reads no runs and trains nothing; the numbers are quoted in docs/decisions.md ("Jump-start RL").
+Reads no runs and trains nothing; the numbers are quoted in decision 0015 (docs/decisions/0015-jump-start-rl.md).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The checks docs/decisions.md ("Do no harm by design") ran before choosing candidate 6, on the choice test starts.
+"""The checks decision 0031 (docs/decisions/0031-do-no-harm-by-design.md) ran before choosing candidate 6, on the choice test starts.
 
 1. ``critic``: candidate 5's saved models flown as π^b; per step the critic's preference for the agent's proposal,
    ``Q(s, aᵃ) − Q(s, aᵇ)``, against the calibrated margin, and the error of the critic's mean on what ran.

@@ -1,6 +1,6 @@
 """Why the Q switch hands control to an untrained agent in calm air (issue 27; the diagnostic written before the fix runs).
 
-The hypothesis (docs/decisions.md, "The choice runs so far"): after a warm-up of π^b's actions only, the critics have
+The hypothesis (decision 0024 (docs/decisions/0024-lander-choice-runs-and-fix-rule.md)): after a warm-up of π^b's actions only, the critics have
 never seen an action like the agent's, so ``Q(s, a^a)`` is an extrapolation and the default rule's comparison with
 ``Q(s, a^b)`` is close to a coin toss. This trains a choice run of ``lunar_choice`` again from the start to the first
 ``--learner-steps`` learner steps (runs repeat exactly on one machine: the script checks its training episodes against

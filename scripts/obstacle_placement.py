@@ -1,6 +1,6 @@
 """How often the go-to-goal baseline reaches the goal under different obstacle placements.
 
-Feeds docs/decisions.md ("Obstacle placement").
+Feeds decision 0001 (docs/decisions/0001-obstacle-placement.md).
 
     python scripts/obstacle_placement.py [--scenarios 300]
 

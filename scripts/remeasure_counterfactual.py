@@ -1,5 +1,5 @@
-"""Measure the training counterfactual of the shipped lander runs again, without training (docs/decisions.md,
-"Known defect, found 2026-12-18"; :mod:`shadowrl.experiments.counterfactual` says how and what it checks).
+"""Measure the training counterfactual of the shipped lander runs again, without training (decision 0028
+(docs/decisions/0028-lander-counterfactual-noise-defect.md); :mod:`shadowrl.experiments.counterfactual` says how and what it checks).
 
 Every finished run of the lander's profiles, and the records of candidates stopped early (``data/lunar_fix/stopped``),
 get the counterfactual columns of ``train.csv`` measured again, with the provenance in ``meta.json``. A record that

@@ -224,7 +224,10 @@ def regenerate(
 
         readme.update(os.path.join(params["figures_dir"], "tables"), profile.name)
         readme.update_using(os.path.join(params["figures_dir"], "tables"))
-        console.log("README.md and docs/using.md: generated numbers rewritten from figures/tables/")
+        from shadowrl.report import decisions
+
+        decisions.write_index(os.path.dirname(readme.USING))
+        console.log("README.md and docs/using.md: generated numbers rewritten from figures/tables/; docs/decisions.md from the records")
         ship_executed(out_dir, EXECUTED_DIR, {params["data_dir"]: "../data", params["figures_dir"]: "../figures"})
         console.log(f"executed copies with their outputs: {os.path.relpath(EXECUTED_DIR, os.getcwd())}")
     console.log(f"all {len(paths)} notebooks done; figures in {params['figures_dir']}")

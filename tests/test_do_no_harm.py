@@ -1,4 +1,4 @@
-"""The do-no-harm choice rule (docs/decisions.md, "Do no harm by design"), read by report.do_no_harm.status from
+"""The do-no-harm choice rule (decision 0031 (docs/decisions/0031-do-no-harm-by-design.md)), read by report.do_no_harm.status from
 synthetic per-seed rows: the verdict each candidate gets is the one the rule written before the runs gives."""
 
 import pandas as pd

@@ -82,7 +82,7 @@ def test_obs_rescale_doc_table_is_the_comparison_output(monkeypatch):
         "agent_decision_dense_eps02",
         "agent_only_dense_eps002",
     )
-    _check("docs/decisions.md", out, key_cells=2, minimum=4)
+    _check("docs/decisions/0006-observations-not-rescaled.md", out, key_cells=2, minimum=4)
 
 
 def _defaults_table() -> list[dict[str, str]]:
@@ -160,28 +160,6 @@ def test_every_default_in_using_md_is_the_code_s():
                     assert built[switch][argument] == ast.literal_eval(literals[1]), (name, argument, built[switch][argument])
 
 
-def _anchor(heading: str) -> str:
-    """GitHub's anchor for a Markdown heading: lower case, punctuation dropped, spaces as hyphens."""
-    import re
-
-    text = heading.strip().lower()
-    text = re.sub(r"[^\w\- ]", "", text)
-    return text.replace(" ", "-")
-
-
-def test_the_decisions_table_of_contents_names_every_decision():
-    """docs/decisions.md opens with one line per decision (issue 40): every section is in it, and every link lands."""
-    import re
-
-    text = open(os.path.join(ROOT, "docs", "decisions.md")).read()
-    headings = [h for h in re.findall(r"^## (.+)$", text, re.M) if h != "Where each decision stands now"]
-    anchors = {_anchor(h) for h in headings}
-    table = text.split("## Where each decision stands now", 1)[1].split("\n## ", 1)[0]
-    links = re.findall(r"\]\(#([^)]+)\)", table)
-    assert len(links) == len(headings) >= 18, (len(links), len(headings))
-    assert set(links) == anchors, sorted(set(links) ^ anchors)
-
-
 def test_every_script_is_named_by_the_section_it_feeds():
     """scripts/README.md lists every script with the document section it feeds; each named section is a heading of
     that document, so a script whose section was removed or renamed shows up here."""
@@ -197,6 +175,8 @@ def test_every_script_is_named_by_the_section_it_feeds():
             with open(os.path.join(root, doc)) as f:
                 headings = [line.lstrip("#").strip() for line in f if line.startswith("#")]
             assert any(h.startswith(section) for h in headings), f"{script}: {doc} has no section {section!r}"
+        for record in re.findall(r"\]\(\.\./(docs/decisions/\d{4}-[\w-]+\.md)\)", feeds):  # a decision record it feeds
+            assert os.path.exists(os.path.join(root, record)), f"{script}: no record {record}"
         assert "docs/" in feeds or "data/" in feeds or feeds.startswith("no document"), script
 
 

@@ -146,8 +146,8 @@ def test_the_failure_budget_forgives_c0_failures_where_pi_b_never_fails():
 def test_without_a_declared_worst_case_no_unproven_learner_flies_and_measured_is_candidate_a():
     """The default ``worst_return=None`` charges an unknown worst case that no budget pays, so π^b flies every
     episode however good its record; ``"measured"`` (candidate A as run) lets the same record pay for a flight, and a
-    declared bound does once the allowance covers it (docs/decisions.md, "The library's default gate needs a declared
-    worst case")."""
+    declared bound does once the allowance covers it (decision 0043
+    (docs/decisions/0043-default-gate-declared-worst-case.md))."""
 
     def after(gate: EpisodeGate, episodes: int = 400) -> str:
         rng = np.random.default_rng(0)

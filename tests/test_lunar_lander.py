@@ -433,7 +433,7 @@ def test_the_candidates_numbers_are_the_shipped_evaluations_written_in_the_rule(
 
 
 def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_baselines(tmp_path):
-    """docs/decisions.md, "Candidate 1 is out": a stopped seed fails when its training crashes so far exceed π^b's from the
+    """decision 0026 (docs/decisions/0026-lander-failed-candidate-out.md), "Candidate 1 is out": a stopped seed fails when its training crashes so far exceed π^b's from the
     same starts so far plus π^b's in the whole default-rule run of that seed."""
     import pandas as pd
 

@@ -1,5 +1,5 @@
-"""Measure a finished run's training counterfactual again, without training (docs/decisions.md, "Known defect,
-found 2026-12-18").
+"""Measure a finished run's training counterfactual again, without training (decision 0028
+(docs/decisions/0028-lander-counterfactual-noise-defect.md)).
 
 Until that day the training logger flew π^b's counterfactual from the episode's reset seed but not in the episode's
 own noise: :class:`~shadowrl.shadow.prefix.BaselinePrefix` draws ``t_train`` from the env's ``np_random``, and an

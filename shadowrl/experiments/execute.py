@@ -100,7 +100,7 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
 def _cpu_kernels() -> dict[str, str]:
     """The CPU model and the vector kernels torch picked on it. Float rounding follows them: the same seed and
     code gave the same numbers on one machine, and differed from the 10th digit of the first evaluation on a
-    machine whose kernels differ (docs/decisions.md, "Confirming the chosen variant", 2026-12-18)."""
+    machine whose kernels differ (decision 0012 (docs/decisions/0012-confirming-the-chosen-variant.md), 2026-12-18)."""
     import torch
 
     return {"cpu_model": cpu_model(), "cpu_capability": torch.backends.cpu.get_cpu_capability()}

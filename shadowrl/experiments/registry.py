@@ -192,7 +192,7 @@ LUNAR_TD3 = {
 }
 """TD3 as rl-baselines3-zoo tunes it for LunarLanderContinuous (hyperparams/td3.yml): settings chosen outside this
 package, so none is picked on the seeds that are shown. The networks and the budget come from the profile
-(docs/decisions.md, "The lunar lander")."""
+(decision 0021 (docs/decisions/0021-lunar-lander.md))."""
 LUNAR_CALM = {"enable_wind": False}
 
 
@@ -202,7 +202,7 @@ LUNAR_FIX_CANDIDATES: dict[str, tuple[str, dict[str, Any], str]] = {
     "lunar_calm_agent_decision_lam": ("lunar_calm_agent_decision", {"lam": 2.79}, "λ = 2.79, reach-avoid's λ = 2 in units of π^b's return"),
     "lunar_calm_agent_decision_start_baseline": ("lunar_calm_agent_decision", {"decision_init": "baseline"}, "the decision starts on the baseline"),
 }
-"""The fix candidates of the calm choice runs, in the order docs/decisions.md ("The choice runs so far") wrote them
+"""The fix candidates of the calm choice runs, in the order decision 0024 (docs/decisions/0024-lander-choice-runs-and-fix-rule.md) wrote them
 before their runs: per candidate, the choice experiment it changes, its one change, and what it is called. Profile
 ``lunar_fix`` runs them on the choice seeds 0-2. The margin, 14.16, is 5 % of π^b's mean return on the choice test set
 (283.1, read from the choice runs' ``eval.csv``); λ = 2.79 is reach-avoid's confirmed λ = 2 times 283.1 / 203.3, π^b's
@@ -224,7 +224,7 @@ DO_NO_HARM_CANDIDATES: dict[str, tuple[dict[str, Any], str]] = {
         "the floor's gate with the error of the critic's mean over an episode, not of single steps",
     ),
 }
-"""The do-no-harm candidates of issue 39, in the order docs/decisions.md ("Do no harm by design") wrote them before
+"""The do-no-harm candidates of issue 39, in the order decision 0031 (docs/decisions/0031-do-no-harm-by-design.md) wrote them before
 their runs: per candidate, its change to the lander's default-rule Q-switch arm (margin 0, π^b in the warm-up) and
 what it is called. Profile ``harm_choice`` runs them in both airs on the choice seeds 0-2."""
 
@@ -234,8 +234,8 @@ EARNED_CANDIDATES: dict[str, tuple[dict[str, Any], str]] = {
     "risk_handover": ({"gate": "risk"}, "candidate B: the risk-triggered handover over the default Q rule"),
     "gate_risk": ({"gate": "episode_risk"}, "candidate C: the episode gate and the risk-triggered handover"),
 }
-"""The earned-control candidates of issue 49, in the order docs/decisions.md ("Control earned from returns actually
-flown") wrote them before their runs: per candidate, its change to the lander's default-rule Q-switch arm. Profile
+"""The earned-control candidates of issue 49, in the order decision 0037
+(docs/decisions/0037-control-earned-from-returns.md) wrote them before their runs: per candidate, its change to the lander's default-rule Q-switch arm. Profile
 ``earned_choice`` runs them in both airs on the choice seeds 0-2. B and C follow when implemented."""
 
 
@@ -254,7 +254,7 @@ def _build_lunar_lander() -> dict[str, ExperimentConfig]:
         ),
         ("residual", {"switch": "none", "peer": "residual"}, "residual RL"),
         # H = 100: the guide hands over before the end in 90 % of its episodes in wind (on training resets 0-99
-        # its 10th-percentile episode is 181 steps, its shortest 77); docs/decisions.md, "The lunar lander"
+        # its 10th-percentile episode is 181 steps, its shortest 77); decision 0021 (docs/decisions/0021-lunar-lander.md)
         ("jsrl_curriculum", {"switch": "none", "peer": "jsrl_curriculum", "jsrl_max_horizon": 100}, "jump-start RL, curriculum (H = 100)"),
     )
     exps = {}

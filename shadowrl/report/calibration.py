@@ -1,6 +1,6 @@
 """Calibration against the paper past 10⁵ steps (issue 25): our seeds beside the paper's curve on its grid.
 
-The criterion was written before the runs (docs/decisions.md, "Calibration past 10⁵ steps"): at each judged
+The criterion was written before the runs (decision 0017 (docs/decisions/0017-calibration-past-1e5-steps.md)): at each judged
 grid step, one of our seeds is *in*, *below* or *above* the band of the paper's mean ± 2 standard deviations
 (its error bars are the std over its 5 seeds), read from that seed's ``eval.csv`` row at exactly that step.
 """
@@ -199,7 +199,7 @@ READINGS = {
     "reward, not DDPG in general",
     "above": "above the paper: our task is easier than the paper's (obstacle placement, start distribution), or our evaluation more lenient",
 }
-"""What a miss would say, as docs/decisions.md ("Calibration past 10⁵ steps") wrote it before the runs."""
+"""What a miss would say, as decision 0017 (docs/decisions/0017-calibration-past-1e5-steps.md) wrote it before the runs."""
 
 
 def reading(table: pd.DataFrame) -> str:
@@ -220,7 +220,7 @@ def reading(table: pd.DataFrame) -> str:
         elif verdicts[e] == "partly":
             lines.append(f"`{e}` partly: the rule finds neither a match nor a miss, and no reading was written for that")
     return (
-        'What the verdicts say, by the readings written before the runs (docs/decisions.md, "Calibration past 10⁵ steps", its bullet "What a miss would say"): '
+        'What the verdicts say, by the readings written before the runs (decision 0017 (docs/decisions/0017-calibration-past-1e5-steps.md), its bullet "What a miss would say"): '
         + "; ".join(lines)
         + "."
     )
@@ -239,8 +239,8 @@ def per_seed_curves(data_dir: str, profile: str = PROFILE) -> pd.DataFrame:
 
 # ---------------------------------------------------------------------- the paper's DDPG reading (issue 50)
 PAPER_DDPG = "paper_ddpg"
-"""The profile that runs both calibration curves under SB3 2.2.1's own DDPG defaults (docs/decisions.md, "The paper's
-DDPG reading"); its controls are the calibration runs above (the package's settings, the same seeds)."""
+"""The profile that runs both calibration curves under SB3 2.2.1's own DDPG defaults (decision 0036
+(docs/decisions/0036-paper-ddpg-reading.md)); its controls are the calibration runs above (the package's settings, the same seeds)."""
 FLAT_AT_MOST = 0.05
 """A seed is *flat* where its goal rate is at most this at every judged step (the clipped band counts it as in)."""
 FLAT_QUORUM = 2
@@ -257,7 +257,7 @@ DDPG_READINGS = {
     (Q_SWITCH, "tracks the paper"): "the shipped calibration's miss came from the settings",
     (Q_SWITCH, "below the paper"): "the plain rule as implemented is weaker than the paper's, whatever DDPG's settings",
 }
-"""What each outcome says, as docs/decisions.md ("The paper's DDPG reading") wrote it before the runs; *flat* reads
+"""What each outcome says, as decision 0036 (docs/decisions/0036-paper-ddpg-reading.md) wrote it before the runs; *flat* reads
 as *below*; an outcome without a line is reported as it is."""
 
 

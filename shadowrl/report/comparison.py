@@ -320,7 +320,7 @@ def training_regret(data_dir: str) -> pd.DataFrame:
 
 
 HORIZON_FOLLOWUP_PROFILE = "peers_jsrl_h10"
-"""The jump-start curriculum at H = 10 against the peers' H = 50 (docs/decisions.md, "What H = 50 means on this task")."""
+"""The jump-start curriculum at H = 10 against the peers' H = 50 (decision 0015 (docs/decisions/0015-jump-start-rl.md), "What H = 50 means on this task")."""
 
 FOLLOWUP_MAJORITY = 4
 """The follow-up's rule, written before its runs: H = 10 is called better in a setting where its deployed goal rate

@@ -2,7 +2,7 @@
 
 Reads profile ``harm_choice`` (each candidate on the lunar lander in calm air and in wind, choice seeds 0-2) and the
 records of its seeds stopped early (``data/harm_choice/stopped/<experiment>/seed_<n>/train.csv``). The rule is
-docs/decisions.md's "Do no harm by design": per seed, no paired loss at 2 standard errors in either air, claim 4's
+decision 0031 (docs/decisions/0031-do-no-harm-by-design.md): per seed, no paired loss at 2 standard errors in either air, claim 4's
 training tolerances in either air (regret per episode at most 5 % of π^b's counterfactual return, training crashes
 no more than π^b's from the same starts), and in wind a paired gain in 2 of 3 seeds with a crash rate below π^b's in
 3 of 3. A calm seed stopped early fails when its crashes so far exceed π^b's from the same starts so far.
@@ -205,7 +205,7 @@ def section(data_dir: str, figures_dir: str) -> str:
     done, halted = runs(data_dir), stopped(data_dir)
     shown, judged = table(done, halted), verdicts(done, halted)
     head = (
-        f'The rule, written before the runs: docs/decisions.md, "Do no harm by design". Profile `{prof.name}`: '
+        f"The rule, written before the runs: decision 0031 (docs/decisions/0031-do-no-harm-by-design.md). Profile `{prof.name}`: "
         f"{len(analysis.done_runs(prof, data_dir))} of {prof.planned_runs()} choice runs done, {len(halted)} stopped early; "
         "the rule needs no more of them (the rest are of candidates it has ruled out or passed over). "
         f"A paired difference of at least {PAIRED_SE:g} standard errors reads as a gain or a loss."

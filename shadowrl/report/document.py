@@ -45,8 +45,8 @@ STUDIES = {
 
 Gymnasium's `LunarLanderContinuous-v3`, unchanged, in wind at its documented maximum, flown by Gymnasium's
 heuristic pilot, unchanged; calm air is the second setting. Every arm is TD3 with rl-baselines3-zoo's settings;
-the settings, the budget rule and the claims were written before the runs (docs/decisions.md, "The lunar
-lander"). Figures and per-seed curves: `notebooks/11_lunar_lander.ipynb`.
+the settings, the budget rule and the claims were written before the runs (decision 0021
+(docs/decisions/0021-lunar-lander.md)). Figures and per-seed curves: `notebooks/11_lunar_lander.ipynb`.
 
 ![The lander in wind: each arm's deployed return per seed](../figures/lunar_lander_deployed.png)
 ![The lander in calm air: each arm's deployed return per seed](../figures/lunar_lander_calm_deployed.png)
@@ -131,7 +131,9 @@ def heldout_confirmation(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame,
     fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
     plots.save_figure(fig, "margin_tradeoff", figures_dir)
     by_margin = tradeoff.groupby("margin")[["goal_rate", "agent_share", "baseline_goal_rate"]]
-    summary = pd.concat([by_margin.mean().add_suffix("_mean"), by_margin.std(ddof=0).add_suffix("_std")], axis=1).round(3)  # population std, as every table
+    summary = pd.concat([by_margin.mean().add_suffix("_mean"), by_margin.std(ddof=0).add_suffix("_std")], axis=1).round(
+        3
+    )  # population std, as every table
     summary = summary[[f"{c}_{s}" for c in ("goal_rate", "agent_share", "baseline_goal_rate") for s in ("mean", "std")]]
     analysis.write_table(
         summary.reset_index(), "margin_tradeoff", tables_dir(figures_dir), caption="pi^c against the decision margin (evaluation only)."
@@ -191,13 +193,13 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
 
     confirm_table, _, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
     confirm_counts = variant_confirmation.seed_counts(confirm_runs)
-    # the agent-decision form the library defaults to, by the rule of docs/decisions.md ("The library's defaults")
+    # the agent-decision form the library defaults to, by the rule of decision 0018 (docs/decisions/0018-library-defaults-rule.md)
     default_variant = own_system.chosen_variant(data_dir, confirm_counts)
     analysis.write_table(
         pd.DataFrame([{"switch": "agent", "variant": default_variant}]),
         "library_defaults",
         tables_dir(figures_dir),
-        caption='The agent-decision form the library defaults to, by the rule of docs/decisions.md ("The library\'s defaults").',
+        caption="The agent-decision form the library defaults to, by the rule of decision 0018 (docs/decisions/0018-library-defaults-rule.md).",
     )
     from shadowrl.report.screening import claim_verdict_rows
 
@@ -452,8 +454,8 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
 
 
 def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) -> str:
-    """The calibration's two curves under the paper's reading of DDPG (issue 50; docs/decisions.md, "The paper's DDPG
-    reading"), beside the package's settings on the same seeds; empty until a run has landed."""
+    """The calibration's two curves under the paper's reading of DDPG (issue 50; decision 0036
+    (docs/decisions/0036-paper-ddpg-reading.md)), beside the package's settings on the same seeds; empty until a run has landed."""
     from shadowrl.report import calibration
 
     numbers = calibration.ddpg_comparison(data_dir, curves)
@@ -484,7 +486,7 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) ->
         "The same curves under SB3 2.2.1's own DDPG defaults, the release before the paper's figures were drawn (no action "
         "noise, 100 warm-up steps, one update per episode with as many gradient steps as steps, batch 100, [400, 300]); the "
         "agent alone without the π^b prefix (profile `paper_ddpg`, " + runs_done(prof, data_dir) + "). The rule is the one above, with "
-        'one more count written before the runs (docs/decisions.md, "The paper\'s DDPG reading"): a seed at most '
+        "one more count written before the runs (decision 0036 (docs/decisions/0036-paper-ddpg-reading.md)): a seed at most "
         f'{calibration.FLAT_AT_MOST} at every judged step is *flat*, and "tracks" on {calibration.FLAT_QUORUM} or more flat seeds reads '
         f'"{calibration.FLAT}", since the band is clipped at 0.\n\n{lines}\n\n'
         'This qualifies the reading of "above the paper" above: the same task and evaluation give an agent alone that never '

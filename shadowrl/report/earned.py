@@ -1,6 +1,6 @@
 """Control earned from returns actually flown (issue 49): the harm budget and its paired tests, seed by seed.
 
-The rule was written before the runs (docs/decisions.md, "Control earned from returns actually flown"): the cumulative
+The rule was written before the runs (decision 0037 (docs/decisions/0037-control-earned-from-returns.md)): the cumulative
 training return as flown stays at or above π^b's from the same starts less ``alpha·|π^b's|`` at every episode; training
 failures exceed π^b's by at most ``c0`` plus two Poisson standard deviations of π^b's count; the saved π^c shows no
 paired loss at 2 standard errors. Everything is read from the runs' ``train.csv`` and their saved models.
@@ -143,7 +143,7 @@ def choice(rows: pd.DataFrame, planned: dict[str, int]) -> tuple[str, str]:
 
 def choice_text(rows: pd.DataFrame, planned: dict[str, int]) -> str:
     """The choice as a sentence, with the return budget in wind beside the safe rule (the rule's wind conditions do not
-    read it; docs/decisions.md, "The library's default gate needs a declared worst case")."""
+    read it; decision 0043 (docs/decisions/0043-default-gate-declared-worst-case.md))."""
     state, name = choice(rows, planned)
     if state == "open":
         return f"The choice waits for {CANDIDATES[name].split(',')[0]}'s runs."
@@ -227,9 +227,9 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
     reading = "\n".join(lines) + "\n\n" + choice_text(rows, planned)
     return (
         "\n## Control earned from returns actually flown: the choice runs\n\n"
-        f'The rule, written before the runs: docs/decisions.md, "Control earned from returns actually flown" (α = {ALPHA}, c₀ = {C0}). '
+        f"The rule, written before the runs: decision 0037 (docs/decisions/0037-control-earned-from-returns.md) (α = {ALPHA}, c₀ = {C0}). "
         f"Each candidate over the default Q rule (profile `{profile}`; `python -m shadowrl sweep --profile {profile}` resumes), by the rule:\n\n{reading}\n\n"
-        'Candidate A\'s other runs are not made (docs/decisions.md, "Candidate A is out after its first choice run"). These runs are '
+        "Candidate A's other runs are not made (decision 0040 (docs/decisions/0040-candidate-a-out.md)). These runs are "
         "judged by issue 49's harm budget (failures within c₀ plus chance); the candidates of issue 39 above by its stricter rule "
         "(any excess training crash).\n\n"
         + render(rows).to_markdown(index=False)

@@ -3,7 +3,7 @@
 Reads the profiles ``lunar_lander`` (wind: five arms), ``lunar_lander_calm`` (calm air: plain RL and the two
 shadow arms), ``lunar_choice`` (seeds 0-2, the calm runs that decide whether the shown runs need a fix) and
 ``lunar_fix`` (the fix candidates on those seeds).
-The claims and their rules are docs/decisions.md's "The lunar lander", written before the runs; verdicts use
+The claims and their rules are decision 0021 (docs/decisions/0021-lunar-lander.md), written before the runs; verdicts use
 :class:`shadowrl.report.reproduction.Claim` (reproduced, contradicted, partly, not reproduced; 4 of 5 seeds).
 Every number is read from the runs' ``eval.csv`` (final test-set evaluation) and ``train.csv`` (training
 episodes, each with π^b's counterfactual from the same reset).
@@ -277,7 +277,7 @@ def choice_rule(choice: pd.DataFrame) -> str:
     if failing:
         return (
             f"**The choice rule fails** in {len(failing)} of {done} choice runs so far: " + ", ".join(failing) + ". By the rule, its cause "
-            'is diagnosed and a fix chosen on seeds 0-2 before any shown run (docs/decisions.md, "The lunar lander").'
+            "is diagnosed and a fix chosen on seeds 0-2 before any shown run (decision 0021 (docs/decisions/0021-lunar-lander.md))."
         )
     return f"The choice rule holds in all {done} choice runs, so the shown runs use the settings as written (docs/decisions.md)."
 
@@ -335,7 +335,7 @@ STOPPED_COLUMNS = [
 
 
 def fix_stopped(data_dir: str) -> pd.DataFrame:
-    """The fix candidates' runs stopped early (docs/decisions.md, "Candidate 1 is out"), one row per record
+    """The fix candidates' runs stopped early (decision 0026 (docs/decisions/0026-lander-failed-candidate-out.md), "Candidate 1 is out"), one row per record
     (:func:`shadowrl.report.study.stopped_crashes`), with π^b's crashes in the whole default-rule run of the seed and
     whether the seed counts as failed (crashes above π^b's so far and in that whole run together)."""
     rows = stopped_crashes(FIX_PROFILE, data_dir)
@@ -425,7 +425,7 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
     candidate that passes claim 4 in every choice seed is chosen; if every candidate of the arm is out with all its seeds
     run, the lowest mean regret per training episode is reported and the shown runs keep the default."""
     statuses = fix_status(fix, stopped)
-    parts = ['The fix rule (docs/decisions.md, "The choice runs so far"), candidate by candidate:']
+    parts = ["The fix rule (decision 0024 (docs/decisions/0024-lander-choice-runs-and-fix-rule.md)), candidate by candidate:"]
     for shadow in SHADOW_ARMS:
         mine = [s for s in statuses if arm(s.experiment) == shadow]
         if not mine:
@@ -697,7 +697,7 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
 
 def counterfactual_status(lander_records: list[tuple[str, dict]]) -> pd.DataFrame:
     """Per lander run (and record of a candidate stopped early, :func:`records`): whether its training counterfactual
-    flies in the episode's own noise (docs/decisions.md, "Known defect, found 2026-12-18"), and, for one measured again
+    flies in the episode's own noise (decision 0028 (docs/decisions/0028-lander-counterfactual-noise-defect.md)), and, for one measured again
     without training, how many of its episodes π^b flew throughout (each checked to repeat its own return)."""
     from shadowrl.experiments.counterfactual import PROVENANCE_KEY, in_episode_noise
 
@@ -717,7 +717,7 @@ def counterfactual_status(lander_records: list[tuple[str, dict]]) -> pd.DataFram
 
 def counterfactual_note(status: pd.DataFrame) -> str:
     """The section's sentence on the training counterfactual, from :func:`counterfactual_status`."""
-    defect = 'docs/decisions.md, "Known defect, found 2026-12-18"'
+    defect = "decision 0028 (docs/decisions/0028-lander-counterfactual-noise-defect.md)"
     again = status[status["measured again"]]
     if status["in episode noise"].all():
         return (
@@ -776,7 +776,7 @@ def _section_parts(result: dict) -> list[str]:
             parts.append(fix_rule(result["fix"], result["fix_stopped"]))  # type: ignore[arg-type]
     parts.append(counterfactual_note(result["counterfactual"]))  # type: ignore[arg-type]
     parts.append(
-        'The claims (rules in docs/decisions.md, "The lunar lander"):\n\n'
+        "The claims (rules in decision 0021 (docs/decisions/0021-lunar-lander.md)):\n\n"
         + result["claims"][["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False)  # type: ignore[index]
     )
     return parts

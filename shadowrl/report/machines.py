@@ -92,7 +92,7 @@ def summary(table: pd.DataFrame) -> str:
         text += (
             f" In {at_zero} of the {len(table) - identical} that differ, the difference is there at step 0, before any gradient step. "
             "`python scripts/rerun_probe.py` trains the first steps with the old code and with today's on one machine, which tells "
-            "the code's part from the machine's (its results: docs/decisions.md, \"Confirming the chosen variant\", 2026-12-18)."
+            "the code's part from the machine's (its results: decision 0012 (docs/decisions/0012-confirming-the-chosen-variant.md), 2026-12-18)."
         )
     if len(flipped):
         text += f" Above or below π^b changed in {len(flipped)} of {len(table)}: " + ", ".join(flipped.run) + "."

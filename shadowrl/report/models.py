@@ -2,7 +2,7 @@
 
 Evaluating a saved model runs its networks on a test set. Where the critic's two Q-values nearly tie, a
 different CPU, thread count or batch shape can round the comparison the other way, so the same model gave
-0.545 on one machine and 0.546 on another (docs/decisions.md, "Evaluations of saved models are data").
+0.545 on one machine and 0.546 on another (decision 0020 (docs/decisions/0020-saved-model-evaluations-are-data.md)).
 So each evaluation is computed once, with one torch thread, and kept in the run's folder
 (``data/PROFILE/EXPERIMENT/seed_N/evaluations/KIND.csv``), one row per key. The key is everything its
 numbers depend on: the model file's bytes, the run's config hash, the evaluation's own arguments, and

@@ -1,4 +1,4 @@
-"""The paper's remaining claims (issue 50), by the rules docs/decisions.md ("The paper's remaining claims") wrote
+"""The paper's remaining claims (issue 50), by the rules decision 0039 (docs/decisions/0039-paper-remaining-claims.md) wrote
 before the numbers were computed: regret during training, π^c against π^a, the agent's share over training, and a
 variety of systems. Each is a :class:`~shadowrl.report.reproduction.Claim`, judged seed by seed."""
 
@@ -133,8 +133,8 @@ def section(data_dir: str, figures_dir: str) -> str:
     analysis.write_table(shown, "more_claims", tables_dir(figures_dir), caption="The paper's remaining claims (issue 50).")
     return (
         "## The paper's remaining claims\n\n"
-        'Four sentences the claims table does not judge, each by a rule written before its numbers were computed (docs/decisions.md, "The '
-        "paper's remaining claims\"); for the systems, the seeds column counts systems. Table `figures/tables/more_claims.md`.\n\n"
+        "Four sentences the claims table does not judge, each by a rule written before its numbers were computed (decision 0039 "
+        "(docs/decisions/0039-paper-remaining-claims.md)); for the systems, the seeds column counts systems. Table `figures/tables/more_claims.md`.\n\n"
         + shown.drop(columns=["rule"]).to_markdown(index=False)
         + "\n"
     )

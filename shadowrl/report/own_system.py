@@ -1,6 +1,6 @@
 """The library's defaults on a system this package did not design: profile ``own_system`` (Pendulum + a PD controller).
 
-Reads the runs and applies the rule written before them (docs/decisions.md, "The library's defaults"): a form
+Reads the runs and applies the rule written before them (decision 0018 (docs/decisions/0018-library-defaults-rule.md)): a form
 *serves* a system when its π^c ends at or above π^b in at least 4 of 5 seeds (here: mean test return, the last
 ``eval.csv`` row). Also says, per arm, whether its decision froze (test-set agent share 0 or 1 at each of the
 last three evaluations), the failure the paper's reading shows on reach-avoid.

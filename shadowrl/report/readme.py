@@ -40,7 +40,7 @@ def peers_block(tables_dir: str) -> str:
         "(`notebooks/10_peers.ipynb`, table `figures/tables/peers.md`):\n\n"
         + summary
         + "\n\nFollow-up: the jump-start curriculum with a guide horizon of at most H = 10, the baseline's longest "
-        "successful episode here, against the shipped H = 50 (rule written before its runs: docs/decisions.md, "
+        "successful episode here, against the shipped H = 50 (rule written before its runs: decision 0015 (docs/decisions/0015-jump-start-rl.md), "
         f'"What H = 50 means on this task"; table `figures/tables/{HORIZON_FOLLOWUP_PROFILE}.md`):\n\n' + followup
     )
 
@@ -157,7 +157,9 @@ def over_ninety_finding(tables_dir: str, in_sample: pd.Series) -> str:
     head = '**"Over 90 % baseline steps" needs a margin.**'
     path = os.path.join(tables_dir, "margin_tradeoff.csv")
     if not os.path.exists(path):
-        return f"{head} The default Q switch hands the agent {_spread(in_sample, 'agent share')} of π^c's test steps (`reduced`, seeds 0-4, in-sample)."
+        return (
+            f"{head} The default Q switch hands the agent {_spread(in_sample, 'agent share')} of π^c's test steps (`reduced`, seeds 0-4, in-sample)."
+        )
     g = _read(tables_dir, "margin_tradeoff")
     zero, under = g.iloc[0], g[g.agent_share_mean < 0.1]
     text = (
@@ -406,7 +408,8 @@ def determinism_text(tables_dir: str) -> str:
         f"The same seed gives the same numbers on one machine only: of {len(runs)} shipped runs retrained on a fresh machine, "
         f"{int((~runs['eval.csv identical']).sum())} differ, and {len(flipped)} flipped a seed's verdict against π^b"
         + (f" ({named})" if named else "")
-        + "."
+        + "; the code that made them, run again on the new machine, gave the new numbers to the last digit (`scripts/rerun_probe.py`, "
+        "[decision 0012](docs/decisions/0012-confirming-the-chosen-variant.md)), so the machine made the difference."
     )
 
 

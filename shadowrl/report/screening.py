@@ -5,7 +5,7 @@ A study profile with ``variants`` (``ad_screen``) trains each covered experiment
 named ``EXPERIMENT-VARIANT``. The control of a run is the shipped ``reduced`` run of the same
 experiment and seed, truncated at the study's budget: DDPG on CPU is deterministic, so that is
 exactly the run the study would have made without the variant. The criterion is fixed in
-``docs/decisions.md`` ("Agent decision: screening the readings") and implemented here; the analysis
+decision 0009 (docs/decisions/0009-agent-decision-screening.md) and implemented here; the analysis
 reads files and never trains.
 """
 
@@ -29,7 +29,7 @@ RANKED = ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2")
 QUALIFY_K = 3
 """A variant qualifies for confirmation with k >= 3 of the 6 ranked runs (and k above the control's)."""
 PROBE_SEED = 0
-"""Stage 1 of the staged screen: each variant's ranked runs of seed 0 (docs/decisions.md, "Staged screening")."""
+"""Stage 1 of the staged screen: each variant's ranked runs of seed 0 (decision 0010 (docs/decisions/0010-staged-screening-probe-first.md))."""
 AD_CLAIMS = ("collapses to π^b", "π^c beats π^b with over 90 %", "λ=2 makes sparse")
 """Start of the claim texts of the three agent-decision claims (see :mod:`shadowrl.report.reproduction`)."""
 
@@ -228,7 +228,7 @@ def _max_k(variant_runs: pd.DataFrame, ranked_expected: int) -> int:
 
 
 def _out_of_reach(df: pd.DataFrame, runs: pd.DataFrame, expected: int, n_experiments: int) -> list[str]:
-    """The stage column with the exact skip applied (docs/decisions.md, "Runs that cannot change the choice").
+    """The stage column with the exact skip applied (decision 0010 (docs/decisions/0010-staged-screening-probe-first.md), "Runs that cannot change the choice").
 
     Once a complete variant qualifies with k = L, an open variant that can at most reach k < L can be neither
     the choice nor a tied second, so its missing runs are skipped; its stage names the bound. And once two

@@ -2,7 +2,7 @@
 
 The screen (:mod:`shadowrl.report.screening`) ranked the readings of agent decision on seeds 0-2; this module judges
 the variant(s) it chose (profile ``ad_confirm``) on seeds 5-9 and a held-out test set, by the criterion in
-docs/decisions.md ("Confirming the chosen variant").
+decision 0012 (docs/decisions/0012-confirming-the-chosen-variant.md).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from shadowrl.report.study import quorum, runs_done, waiting
 
 
 def confirmation_role(variant: str, table: pd.DataFrame) -> str:
-    """What a variant of the confirmation profile stands for, against the finished screen (docs/decisions.md, "The
+    """What a variant of the confirmation profile stands for, against the finished screen (decision 0012 (docs/decisions/0012-confirming-the-chosen-variant.md), "The
     leader's confirmation may start early"); empty without screen runs to judge it by."""
     if table.empty:
         return ""

@@ -3,7 +3,7 @@
 The agent switch itself is an env wrapper (:class:`~shadowrl.shadow.agent_switch.AgentDecisionWrapper`), so
 any SB3 algorithm can train on it. With plain DDPG the decision entry ends in ``tanh``; the critic pushes it
 to a bound, tanh saturates, its gradient vanishes and the decision freezes (21 of the 30 shipped reach-avoid
-runs; docs/decisions.md, "Why the decision freezes"). These classes build the actor with the decision entry
+runs; decision 0011 (docs/decisions/0011-why-the-decision-freezes.md)). These classes build the actor with the decision entry
 linear and bounded by Hausknecht & Stone's inverted gradients instead (:class:`shadowrl.networks.InvertingLinear`),
 as a policy class, so ``save``/``load`` keep the layer and training resumes with it.
 

@@ -1,12 +1,12 @@
 """Control earned from returns actually flown: a conservative episode gate over any per-step switch.
 
 Shadow mode's switches decide from the critics' comparison, and a buffer of π^b's own flights holds no failure to warn
-a critic (docs/decisions.md, "Do no harm by design"). The gate decides *who flies the next whole episode* from the
+a critic (decision 0031 (docs/decisions/0031-do-no-harm-by-design.md)). The gate decides *who flies the next whole episode* from the
 returns and failures of episodes actually flown, with no critic: π^b alone, or π^c (the learner's per-step switch,
 frozen as a snapshot). It is the conservative condition of conservative bandits and conservative exploration (Wu et al.
 2016; Garcelon et al. 2020) with π^b's unknown value replaced by confidence bounds, and high-confidence policy
 improvement's test (Thomas et al. 2015) for promotion and deployment. The rule and why each part is as it is:
-docs/decisions.md, "Control earned from returns actually flown".
+decision 0037 (docs/decisions/0037-control-earned-from-returns.md).
 
 The budget after k episodes, of which the set C was flown by π^c::
 

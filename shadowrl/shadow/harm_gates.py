@@ -1,6 +1,6 @@
 """The do-no-harm gates of the Q switch: options that narrow where the agent may act or what it may propose.
 
-Issue 39's candidates (docs/decisions.md, "Do no harm by design"): each keeps the switch's comparison and adds a
+Issue 39's candidates (decision 0031 (docs/decisions/0031-do-no-harm-by-design.md)): each keeps the switch's comparison and adds a
 condition, and none did both no harm and gain on the lander. They stay options, off by default:
 
 - ``q_calibrated=k``: the margin is at least ``k`` times the critic's error measured on what actually ran

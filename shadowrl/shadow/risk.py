@@ -1,6 +1,6 @@
 """A risk-triggered handover: π^b flies until an ensemble trained on π^b's own flights says it is about to fail.
 
-Candidate B of docs/decisions.md ("Control earned from returns actually flown"). The classifiers learn "π^b's episode
+Candidate B of decision 0037 (docs/decisions/0037-control-earned-from-returns.md). The classifiers learn "π^b's episode
 fails from this state on" from stretches π^b flew to their end, with Monte Carlo labels (each state of such a stretch
 is labelled by whether it ended in a failure), so nothing is extrapolated across actions: no critic is asked what an
 unseen action would do. The learner takes over only where the ensemble's *minimum* (every member agrees) exceeds the

@@ -30,9 +30,9 @@ variants:
     decision_gradient: inverting_linear
     # Added 2026-12-18 (issue 25, section 3): the eta trade-off needs these models. The two runs done before this
     # line were rerun with it; their eval.csv did not come out identical, because this machine rounds differently
-    # (docs/decisions.md, "Confirming the chosen variant"; the replaced runs are in data/previous_machines/).
+    # (decision 0012 (docs/decisions/0012-confirming-the-chosen-variant.md); the replaced runs are in data/previous_machines/).
     save_model: true
 variant_experiments:
-  # Narrowed 2026-12-17, before its remaining runs (docs/decisions.md, "Confirming the chosen variant"): the DDPG form
+  # Narrowed 2026-12-17, before its remaining runs (decision 0012 (docs/decisions/0012-confirming-the-chosen-variant.md)): the DDPG form
   # is judged on the two experiments the paper plots in Fig. 3 (issue 25).
   twin_min_invert_linear: [agent_decision_dense_eps02, agent_decision_sparse_eps002_lam2]

@@ -1,6 +1,6 @@
 name: ad_screen
 description: >-
-  Screening of agent-decision readings (issue 12, docs/decisions.md "Agent decision: screening"):
+  Screening of agent-decision readings (issue 12, decision 0009 (docs/decisions/0009-agent-decision-screening.md)):
   3 experiments x seeds 0-2 x 5e4 steps per variant. The control is the reduced profile's run of the
   same experiment and seed read at 5e4 steps (deterministic, so exact). The screen is staged (a probe of
   seed 0 first) and ran in the order below; python scripts/choose_ad_variants.py prints its ranking and choice.
@@ -23,7 +23,7 @@ variants:
   td3_invert: {algo: td3, decision_gradient: inverting}
   td3_dnoise04: {algo: td3, decision_noise: 0.4}
   # 7 alone (twin_min) with 8, 3 and 6: added 2026-12-16 before their runs, since twin_min rather than
-  # full TD3 is the part of reading 7 that qualified (docs/decisions.md, "Staged screening")
+  # full TD3 is the part of reading 7 that qualified (decision 0010 (docs/decisions/0010-staged-screening-probe-first.md))
   twin_min_rescale: {n_critics: 2, obs_rescale: true}
   twin_min_dnoise04: {n_critics: 2, decision_noise: 0.4}
   twin_min_invert: {n_critics: 2, decision_gradient: inverting}
@@ -47,4 +47,4 @@ variants:
   invert: {decision_gradient: inverting}
   bernoulli: {decision_rule: bernoulli}
   dnoise04: {decision_noise: 0.4}
-closed: 'the staged screen finished; the runs left cannot change its choice (docs/decisions.md, "Staged screening")'
+closed: 'the staged screen finished; the runs left cannot change its choice (decision 0010 (docs/decisions/0010-staged-screening-probe-first.md))'

@@ -3,7 +3,7 @@ description: >-
   The earned-control choice runs (issue 49): each candidate on the lunar lander in calm air (π^b near-optimal) and in
   wind (π^b crashes about 40 % of its episodes), on the choice seeds 0-2 and the choice test set (reset seeds
   1,000,000+), 250 test starts so that a +20 paired gain is visible at 2 s.e. The first candidate that passes, by the
-  rule docs/decisions.md ("Control earned from returns actually flown") wrote before these runs, is confirmed on
+  rule decision 0037 (docs/decisions/0037-control-earned-from-returns.md) wrote before these runs, is confirmed on
   seeds 5-9.
 experiments: [lunar_calm_earned_episode_gate, lunar_earned_episode_gate, lunar_calm_earned_risk_handover, lunar_earned_risk_handover,
               lunar_calm_earned_gate_risk, lunar_earned_gate_risk]

@@ -3,7 +3,7 @@ description: >-
   The do-no-harm choice runs (issue 39): each candidate switch on the lunar lander in calm air (π^b near-optimal,
   where shadow mode as written did harm) and in wind (π^b crashes a third of its episodes), on the choice seeds 0-2
   and the choice test set (reset seeds 1,000,000+). The first candidate, in the order and by the rule that
-  docs/decisions.md ("Do no harm by design") wrote before these runs, that passes is confirmed on seeds 5-9.
+  decision 0031 (docs/decisions/0031-do-no-harm-by-design.md) wrote before these runs, that passes is confirmed on seeds 5-9.
 experiments: [lunar_calm_harm_residual, lunar_harm_residual, lunar_calm_harm_lcb, lunar_harm_lcb,
               lunar_calm_harm_residual_lcb, lunar_harm_residual_lcb, lunar_calm_harm_bc, lunar_harm_bc,
               lunar_calm_harm_calibrated, lunar_harm_calibrated,

@@ -1,6 +1,6 @@
 name: paper_ddpg
 description: >-
-  The paper's DDPG as the paper ran it (issue 50, docs/decisions.md "The paper's DDPG reading", written before
+  The paper's DDPG as the paper ran it (issue 50, decision 0036 (docs/decisions/0036-paper-ddpg-reading.md), written before
   these runs): SB3 2.2.1's own DDPG defaults (the last release before the paper's figures were drawn, 2023-12-11):
   no action noise, 100 warm-up steps, one update per episode with as many gradient steps as steps collected,
   batch 100 and [400, 300]. The agent alone flies without the baseline prefix ("DDPG without shadow mode"); the

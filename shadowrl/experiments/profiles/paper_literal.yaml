@@ -1,7 +1,7 @@
 name: paper_literal
 description: >-
-  The four agent-only arms of the paper's Fig. 2 in its literal reading (issue 50; docs/decisions.md, "The paper's DDPG
-  reading", "What follows"): DDPG without shadow mode, so no baseline prefix, under SB3 2.2.1's own DDPG defaults (no
+  The four agent-only arms of the paper's Fig. 2 in its literal reading (issue 50; decision 0036
+  (docs/decisions/0036-paper-ddpg-reading.md), "What follows"): DDPG without shadow mode, so no baseline prefix, under SB3 2.2.1's own DDPG defaults (no
   action noise, 100 warm-up steps, one update per episode with as many gradient steps as steps, batch 100, [400, 300]),
   at the shipped budget (1e5 steps, seeds 0-4, the reduced profile's test set). The literal column's agent-only
   verdicts read these runs once they are in.

@@ -1,6 +1,6 @@
 name: peers_jsrl_h10
 description: >-
-  Follow-up to the peers (issue 14; criterion in docs/decisions.md, "What H = 50 means on this task",
+  Follow-up to the peers (issue 14; criterion in decision 0015 (docs/decisions/0015-jump-start-rl.md), "What H = 50 means on this task",
   written before any of these runs): the jump-start curriculum with H = 10, the baseline's longest
   successful episode on this task, in 10 stages (10, 9, ..., 0), against the peers profile's H = 50.
   Same budget, seeds and test set as the peers profile.

@@ -22,8 +22,8 @@ SAME_ACTION_TOL = 1e-3
 [-1, 1]) run the same action whoever acts, and are counted as neither. There ``Q(s,a^a)`` and
 ``Q(s,a^b)`` differ only by float32 rounding (|ΔQ| <= 0.015 on the shipped Q-switch models, where
 the colour scale of ΔQ spans about ±15), so the switch's choice is noise: one `make figures` whose
-matmuls rounded differently moved about 100 of seed 0's 6,561 positions (docs/decisions.md,
-"Decision map: positions with the same action")."""
+matmuls rounded differently moved about 100 of seed 0's 6,561 positions (decision 0016
+(docs/decisions/0016-decision-map-same-action.md))."""
 
 
 @dataclass
