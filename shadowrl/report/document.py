@@ -166,6 +166,14 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     tr = analysis.load_train(profile, exps, data_dir)
     curves = paper_curves_or_none(data_dir)
     table = reproduction_table(ev, tr, heatmap_seed_stats, curves)
+    from shadowrl.report import own_system, variant_confirmation
+
+    confirm_table, _, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
+    confirm_counts = variant_confirmation.seed_counts(confirm_runs)
+    # the agent-decision form the library defaults to, by the rule of decision 0018 (docs/decisions/0018-library-defaults-rule.md)
+    default_variant = own_system.chosen_variant(data_dir, confirm_counts)
+    reach = defaults_reach(data_dir, default_variant)
+    table = with_defaults_reach(table, reach)
     prof = profiles.load(profile)
     facts = analysis.run_facts(profile, exps, data_dir)
     analysis.write_table(table, "reproduction", tables_dir(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
@@ -188,13 +196,8 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
             tradeoff=sentence,
             tradeoff_table=tsum.to_markdown(index=False),
         )
-    from shadowrl.report import own_system, variant_confirmation
     from shadowrl.report.reproduction import render_summary, summary_table
 
-    confirm_table, _, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
-    confirm_counts = variant_confirmation.seed_counts(confirm_runs)
-    # the agent-decision form the library defaults to, by the rule of decision 0018 (docs/decisions/0018-library-defaults-rule.md)
-    default_variant = own_system.chosen_variant(data_dir, confirm_counts)
     analysis.write_table(
         pd.DataFrame([{"switch": "agent", "variant": default_variant}]),
         "library_defaults",
@@ -203,7 +206,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     )
     from shadowrl.report.screening import claim_verdict_rows
 
-    summary = summary_table(table, confirm_table, claim_verdict_rows(confirm_runs), default_variant, defaults_reach(data_dir, default_variant))
+    summary = summary_table(table, confirm_table, claim_verdict_rows(confirm_runs), default_variant, reach)
     analysis.write_table(
         summary,
         "reproduction_summary",
@@ -268,6 +271,23 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     with open(path, "w") as f:
         f.write(report)
     return table
+
+
+def with_defaults_reach(table: pd.DataFrame, reach: "Optional[Claim]") -> pd.DataFrame:
+    """The detail table with the default rule's "does not quite reach agent decision" read as the summary reads it:
+    between the two defaults on held-out seeds (the in-profile row set the default Q rule against the paper's tanh
+    agent decision, a comparison of two readings). The paper's columns are the claim's."""
+    from shadowrl.report.reproduction import DEFAULT_RULE_PREFIX, REACH_CLAIM
+
+    rows = table.claim.str.contains(DEFAULT_RULE_PREFIX, regex=False) & table.claim.str.endswith(REACH_CLAIM.split("Q switch", 1)[1])
+    if reach is None or not rows.any():
+        return table
+    i = table.index[rows][0]
+    out = table.copy()
+    row = reach.row()
+    for column in ("measured", "seeds where it holds", "verdict", "rule"):
+        out.at[i, column] = row[column]
+    return out
 
 
 def defaults_reach(data_dir: str, default_variant: str) -> "Optional[Claim]":

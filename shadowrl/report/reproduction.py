@@ -395,7 +395,7 @@ def claims(
             Claim(
                 f"The Q switch ({label.split(':')[0]}) uses more agent actions early in training than agent decision.",
                 f"agent share of the first {EARLY_FRACTION:.0%} of training steps: Q switch {analysis.format_mean_std(np.nanmean(eq), np.nanstd(eq))}, "
-                f"agent decision (λ=2) {analysis.format_mean_std(np.nanmean(ea), np.nanstd(ea))}",
+                f"agent decision (the paper's tanh reading, λ=2) {analysis.format_mean_std(np.nanmean(ea), np.nanstd(ea))}",
                 "per seed: early training agent share, Q switch > agent decision (sparse, eps=0.02, lambda=2)",
                 [eq > ea],
                 eq < ea,
