@@ -230,9 +230,9 @@ TODAYS_DEFAULTS = (
     ("Pendulum + PD", "agent decision, default form", "own_system", "pendulum_agent_decision_ddpg_twin"),
     ("Mountain Car + energy pumping", "Q switch, default rule", "mountain_car", "mountain_car_q_switch"),
     ("Mountain Car + energy pumping", "agent decision, default form", "mountain_car", "mountain_car_agent_decision"),
-    ("lunar lander, calm air", "Q switch, default rule with the chosen margin", "lunar_lander_calm", "lunar_calm_q_switch"),
+    ("lunar lander, calm air", "Q switch with a margin (TD3)", "lunar_lander_calm", "lunar_calm_q_switch"),
     ("lunar lander, calm air", "agent decision (AgentDecisionTD3)", "lunar_lander_calm", "lunar_calm_agent_decision"),
-    ("lunar lander, wind", "Q switch, default rule with the chosen margin", "lunar_lander", "lunar_q_switch"),
+    ("lunar lander, wind", "Q switch with a margin (TD3)", "lunar_lander", "lunar_q_switch"),
     ("lunar lander, wind", "agent decision (AgentDecisionTD3)", "lunar_lander", "lunar_agent_decision"),
 )
 """Today's shadow arms on every task, where they ran on held-out seeds (the dense Q switch ran on seeds 0-4 only)."""

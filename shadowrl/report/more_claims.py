@@ -97,7 +97,7 @@ def systems_claim(tables_dir: str) -> Claim:
     rows = harm[harm.task.isin(BEYOND_REACH_AVOID) & harm.arm.str.startswith("Q switch")].set_index("task").reindex(list(BEYOND_REACH_AVOID))
     worse, n = rows["π^c worse than π^b"].to_numpy(dtype=float), rows["seeds compared"].to_numpy(dtype=float)
     return SystemsClaim(
-        "Readily deployed on a wide variety of systems (the default Q switch).",
+        "Readily deployed on a wide variety of systems (the default Q rule; on the lander on TD3 with a margin).",
         "; ".join(f"{t}: π^c worse than π^b in {int(w)} of {int(k)}" for t, w, k in zip(rows.index, worse, n)),
         "per system beyond reach-avoid: π^c worse than π^b in no seed",
         [worse == 0],
@@ -136,5 +136,10 @@ def section(data_dir: str, figures_dir: str) -> str:
         "Four sentences the claims table does not judge, each by a rule written before its numbers were computed (decision 0039 "
         "(docs/decisions/0039-paper-remaining-claims.md)); for the systems, the seeds column counts systems. Table `figures/tables/more_claims.md`.\n\n"
         + shown.drop(columns=["rule"]).to_markdown(index=False)
+        + "\n\n**The rules** (the table's `rule` column): per seed, the claim and its opposite; *reproduced* where the claim holds in "
+        "4 of 5 seeds, *contradicted* where the opposite does, *partly* where the claim holds in at least one. The systems' claim "
+        "counts systems instead: *reproduced* where π^c is worse than π^b in no seed of any system, *contradicted* where it is worse "
+        "in a majority of some system's seeds, *partly* otherwise.\n\n"
+        + "\n".join(f"- {claim}: {rule}." for claim, rule in dict(zip(shown.claim, shown.rule)).items())
         + "\n"
     )

@@ -21,7 +21,10 @@ def confirmation_role(variant: str, table: pd.DataFrame) -> str:
     leader's confirmation may start early"); empty without screen runs to judge it by."""
     if table.empty:
         return ""
-    return "the screen's choice" if variant in screening.choose(table) else "confirmed early as the leader; not the screen's final choice"
+    chosen = screening.choose(table)
+    if variant not in chosen:
+        return "confirmed early as the leader; not the screen's final choice"
+    return "the screen's choice" if len(chosen) == 1 else f"one of the screen's {len(chosen)} choices, tied on k"
 
 
 def _role(variant: str, screen: pd.DataFrame) -> str:
