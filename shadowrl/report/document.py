@@ -500,6 +500,23 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) ->
         control_label="package's settings (calibration runs)",
     )
     plots.save_figure(fig, "paper_ddpg", figures_dir)
+    table = calibration.calibration_table(data_dir, curves, calibration.PAPER_DDPG)
+    verdicts = [
+        {
+            "experiment": e,
+            "verdict": calibration.ddpg_verdict(table, e),
+            "seeds": int(table[table.experiment == e].seed.nunique()),
+            "planned": len(prof.config(f"{e}{profiles.VARIANT_SEP}{next(iter(prof.variants))}").seeds),
+        }
+        for e in calibration.POLICY
+        if (table.experiment == e).any()
+    ]
+    analysis.write_table(
+        pd.DataFrame(verdicts),
+        "paper_ddpg_verdicts",
+        tables_dir(figures_dir),
+        caption="The calibration rule on the paper's reading of DDPG (issue 50).",
+    )
     lines = "\n".join(f"- {line}" for line in calibration.ddpg_verdict_lines(data_dir, curves))
     return (
         "\n### The paper's DDPG reading\n\n"

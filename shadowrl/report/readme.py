@@ -140,7 +140,7 @@ def findings_block(tables_dir: str) -> str:
         f"**The paper's literal readings fail at our budget.** The plain Q rule's π^c reaches the goal in {_spread(plain, 'goal rate')} of test "
         f"episodes and the tanh agent decision's (λ = 2) in {_spread(ad_paper, 'goal rate')}, against π^b's {base_rate} "
         "(sparse reward, ε = 0.02; `reduced`, seeds 0-4).",
-        f"**Two fixes make both switches beat π^b.** The Q switch whose critic values the combined policy, with twin critics, "
+        f"**Two fixes make both switches beat π^b.** The Q switch valuing the combined policy, with twin critics, "
         f"reaches the goal in {q_heldout_text(tables_dir, q_seeds, q, base_rate)}; {ad_text}.",
         over_ninety_finding(tables_dir, q),
         agent_only_finding(tables_dir, perf, agent_only),
@@ -202,9 +202,18 @@ def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> 
     ddpg = _read(tables_dir, "paper_ddpg").set_index(["experiment", "step"])
     at_budget, last = ddpg.loc[("agent_only_dense_eps02", 120_000)], ddpg.loc[("agent_only_dense_eps02", 300_000)]
     package, paper_reading = last["package's settings per seed"], last["paper's reading per seed"]
+    verdicts = (
+        _read(tables_dir, "paper_ddpg_verdicts").set_index("experiment")
+        if os.path.exists(os.path.join(tables_dir, "paper_ddpg_verdicts.csv"))
+        else None
+    )
+    q = ""
+    if verdicts is not None and "q_switch_plain_sparse_eps002" in verdicts.index:
+        v = verdicts.loc["q_switch_plain_sparse_eps002"]
+        q = f"; under it the plain Q switch {v.verdict.split(':')[0]} ({v.seeds} of {v.planned} seeds)"
     return (
-        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵); at 3·10⁵ (seeds 5-7) ours {package}, SB3 2.2.1's "
-        f"DDPG (the paper's reading) {paper_reading}, the paper {last['paper mean']:.2f} ([calibration](reproduction/calibration.md))."
+        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵); at 3·10⁵ (seeds 5-7) ours {package}, the paper's "
+        f"reading (SB3 2.2.1) {paper_reading}, the paper {last['paper mean']:.2f}{q} ([calibration](reproduction/calibration.md))."
     )
 
 
@@ -257,7 +266,7 @@ def earned_text(tables_dir: str) -> str:
         "safe": f"{label} is safe, gaining in {int(wind.deployed.eq('gain').sum())} of {len(wind)} wind seeds",
         "none": "none is safe",
     }[state]
-    return f"{a}{';' if a else ' Earned control:'} {said}; the default gate flies no unproven π^c (no worst case given)."
+    return f"{a}{';' if a else ' Earned control:'} {said}; by default no unproven π^c flies."
 
 
 HARM_TITLE = "Where π^b is already good, shadow mode can do harm"
@@ -284,7 +293,7 @@ def lunar_evidence(tables_dir: str) -> str:
     return (
         f"(the lunar lander in calm air). Agent decision (`AgentDecisionTD3`, bounded decision) "
         f"deploys {calm.loc[ad_arm, 'deployed return']:.0f} against π^b's {calm.loc[ad_arm, 'π^b return']:.0f}, "
-        f"a paired loss in {losses} of {len(ad_paired)} seeds, with training crashes {crashes} (π^b's from the same starts in brackets). "
+        f"a paired loss in {losses} of {len(ad_paired)} seeds, with training crashes {crashes} (π^b's, same starts, in brackets). "
         f"The Q switch with a margin does no harm because it hands over almost nothing: the agent acted in at most "
         f"{int(acted.max())} of 50 test episodes of any seed."
     )
