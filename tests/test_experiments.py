@@ -722,3 +722,10 @@ def test_a_profile_is_parsed_once_per_process_until_its_file_changes(tmp_path):
     assert profiles.load(str(path)) is first
     path.write_text("name: mine\ndefaults: {total_steps: 200}\n")
     assert profiles.load(str(path)).defaults["total_steps"] == 200
+
+
+def test_an_experiment_named_without_its_variant_gets_an_error_that_names_the_variants():
+    from shadowrl.experiments import profiles
+
+    with pytest.raises(ValueError, match=r"its variants here: q_switch_plain_sparse_eps002-sb3_2_2"):
+        profiles.load("paper_ddpg").split("q_switch_plain_sparse_eps002")

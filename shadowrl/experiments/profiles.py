@@ -66,7 +66,9 @@ class Profile:
     def split(self, name: str) -> tuple[str, Optional[str]]:
         """``EXPERIMENT-VARIANT`` -> (experiment, variant); a plain experiment name -> (name, None)."""
         if name not in self.names():
-            raise ValueError(f"profile {self.name!r} has no experiment {name!r}; it has: {', '.join(self.names())}")
+            variants = [n for n in self.names() if n.startswith(f"{name}{VARIANT_SEP}")]
+            hint = f" (its variants here: {', '.join(variants)})" if variants else ""
+            raise ValueError(f"profile {self.name!r} has no experiment {name!r}{hint}; it has: {', '.join(self.names())}")
         exp, _, variant = name.partition(VARIANT_SEP)
         return exp, (variant or None)
 
