@@ -347,6 +347,8 @@ def test_the_choice_takes_candidates_in_order_and_names_the_safe_rule():
     planned = {"episode_gate": 6, "risk_handover": 6, "gate_risk": 6}
     frame = lambda *parts: pd.DataFrame([r for part in parts for r in part])  # noqa: E731
     assert earned.choice(frame(a_out, b_safe), planned) == ("open", "gate_risk")
+    c_out_in_wind = rows("gate_risk", "calm", "within noise") + rows("gate_risk", "wind", "within noise")[:2]  # 2 of 3 without a gain
+    assert earned.choice(frame(a_out, b_safe, c_out_in_wind), planned) == ("safe", "risk_handover")  # C can no longer pass
     assert earned.choice(frame(a_out, b_safe, c_wins), planned) == ("chosen", "gate_risk")
     c_loses = rows("gate_risk", "calm", "loss") + rows("gate_risk", "wind", "gain", fewer=True)
     assert earned.choice(frame(a_out, b_safe, c_loses), planned) == ("safe", "risk_handover")

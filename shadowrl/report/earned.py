@@ -124,21 +124,27 @@ def wind_safe(rows: pd.DataFrame) -> bool:
 
 def choice(rows: pd.DataFrame, planned: dict[str, int]) -> tuple[str, str]:
     """By the rule, in the order A, B, C: ``("chosen", name)`` for the first that passes everything on all its planned
-    runs; else ``("safe", name)`` for the first that passes calm air and does no harm in wind; ``("open", name)`` where
-    a candidate still running comes first; ``("none", "")`` where none qualifies."""
-    safe = ""
+    runs; where none can, ``("safe", name)`` for the first that passes calm air and does no harm in wind; ``("open",
+    name)`` where the answer waits for a candidate still running that could still be it; ``("none", "")`` otherwise."""
+    state = {}
     for name in CANDIDATES:
         mine = rows[rows.experiment.map(candidate) == name]
-        if not mine.empty and calm_failures(mine[mine.experiment.map(air) == "calm air"]):
-            continue  # out already: a calm seed fails
-        if len(mine) < planned.get(name, 0):
+        complete = len(mine) >= planned.get(name, 0)
+        calm_bad = bool(calm_failures(mine[mine.experiment.map(air) == "calm air"]))
+        could_pass = not calm_failures(mine)  # a calm seed failed, or too many wind seeds lack a gain: out for good
+        ok = passes(mine) if complete and len(mine) else {}
+        state[name] = (complete, could_pass, not calm_bad and wind_safe(mine), ok)
+    for name, (complete, could_pass, _, ok) in state.items():
+        if could_pass and not complete:
             return ("open", name)
-        ok = passes(mine)
-        if all(ok.values()):
+        if could_pass and all(ok.values()):
             return ("chosen", name)
-        if ok.get("calm air") and wind_safe(mine):
-            safe = safe or name
-    return ("safe", safe) if safe else ("none", "")
+    for name, (complete, _, could_be_safe, ok) in state.items():
+        if could_be_safe and not complete:
+            return ("open", name)
+        if could_be_safe and ok.get("calm air"):
+            return ("safe", name)
+    return ("none", "")
 
 
 def choice_text(rows: pd.DataFrame, planned: dict[str, int]) -> str:

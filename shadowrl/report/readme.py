@@ -256,14 +256,14 @@ def earned_text(tables_dir: str) -> str:
     planned = {n: sum(len(prof.config(e).seeds) for e in prof.names() if earned.candidate(e) == n) for n in earned.CANDIDATES}
     calm_a = rows[rows.experiment.map(earned.air).eq("calm air") & rows.experiment.map(earned.candidate).eq("episode_gate")]
     breached = calm_a[~calm_a["budget held"]]
-    a = f" Earned control: A's first π^c flight broke its calm budget ({breached['lowest margin'].min():.0f})" if len(breached) else ""
+    a = " Earned control: A's first π^c flight broke its calm budget" if len(breached) else ""
     state, name = earned.choice(rows, planned)
     label = earned.CANDIDATES[name].split(",")[0] if name else ""
     wind = rows[rows.experiment.map(earned.candidate).eq(name) & rows.experiment.map(earned.air).eq("wind")]
     said = {
         "open": f"{label} is running",
         "chosen": f"{label} passes; seeds 5-9 next",
-        "safe": f"{label} is safe, gaining in {int(wind.deployed.eq('gain').sum())} of {len(wind)} wind seeds",
+        "safe": f"{label} passes calm air, gains in {int(wind.deployed.eq('gain').sum())} of {len(wind)} wind seeds",
         "none": "none is safe",
     }[state]
     return f"{a}{';' if a else ' Earned control:'} {said}; by default no unproven π^c flies."
