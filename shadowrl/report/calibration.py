@@ -16,7 +16,7 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis
 from shadowrl.report import paper as paper_curves
-from shadowrl.report.study import run_file
+from shadowrl.report.study import done_runs, run_file
 
 PROFILE = "calibration"
 GRID = (60_000, 120_000, 180_000, 240_000, 300_000)
@@ -334,6 +334,23 @@ def render_ddpg_comparison(numbers: pd.DataFrame) -> pd.DataFrame:
     )
 
 
+def deploys_baseline(data_dir: str, experiment: str, share: float = 0.01) -> list[int]:
+    """The seeds of the paper's-reading run of ``experiment`` whose final π^c is π^b: the same test return as π^b's,
+    with the agent acting on under ``share`` of the steps (a seed "in the band" that way learned nothing of its own)."""
+    prof = profiles.load(PAPER_DDPG)
+    out = []
+    for name, seed, path in done_runs(prof, data_dir, [n for n in prof.names() if prof.split(n)[0] == experiment]):
+        final = pd.read_csv(f"{path}/eval.csv")
+        final = final[final.timesteps == final.timesteps.max()].set_index("policy")
+        if (
+            "combined" in final.index
+            and np.isclose(final.return_mean["combined"], final.return_mean["baseline"])
+            and final.agent_share["combined"] < share
+        ):
+            out.append(int(seed))
+    return out
+
+
 def ddpg_verdict_lines(data_dir: str, curves: pd.DataFrame) -> list[str]:
     """Per experiment with runs: the verdict, its flat seeds, any seed frozen at a constant action, and its reading."""
     table = calibration_table(data_dir, curves, PAPER_DDPG)
@@ -348,7 +365,12 @@ def ddpg_verdict_lines(data_dir: str, curves: pd.DataFrame) -> list[str]:
         flat = flat_seeds(table, experiment)
         seeds = sorted(set(table[table.experiment == experiment].seed))
         frozen = {s: constant_from(per_seed, experiment, s) for s in seeds}
-        frozen_text = "; ".join(f"seed {s} deploys one constant return from {step:,} steps on" for s, step in frozen.items() if step is not None)
+        as_baseline = set(deploys_baseline(data_dir, experiment))
+        frozen_text = "; ".join(
+            f"seed {s} deploys one constant return from {step:,} steps on{', π^b' + chr(39) + 's (the agent acts on under 1 % of the steps)' if s in as_baseline else ''}"
+            for s, step in frozen.items()
+            if step is not None
+        )
         lines.append(
             f"`{experiment}` (the paper's {CURVES[POLICY[experiment]]}), under the paper's reading: **{v}**; flat seeds "
             f"{analysis.count_text(len(flat), len(seeds))}{' (' + frozen_text + ')' if frozen_text else ''}. "

@@ -507,6 +507,7 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) ->
             "verdict": calibration.ddpg_verdict(table, e),
             "seeds": int(table[table.experiment == e].seed.nunique()),
             "planned": len(prof.config(f"{e}{profiles.VARIANT_SEP}{next(iter(prof.variants))}").seeds),
+            "seeds deploying π^b": ", ".join(str(seed) for seed in calibration.deploys_baseline(data_dir, e)),
         }
         for e in calibration.POLICY
         if (table.experiment == e).any()

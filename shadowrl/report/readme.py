@@ -210,10 +210,14 @@ def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> 
     q = ""
     if verdicts is not None and "q_switch_plain_sparse_eps002" in verdicts.index:
         v = verdicts.loc["q_switch_plain_sparse_eps002"]
-        q = f"; under it the plain Q switch {v.verdict.split(':')[0]} ({v.seeds} of {v.planned} seeds)"
+        seeds = v["seeds deploying π^b"]  # "7", "5, 7" or empty; one seed reads back from the CSV as a number
+        as_baseline = "" if pd.isna(seeds) else str(int(seeds)) if isinstance(seeds, float) else str(seeds)
+        q = f"; under it the plain Q switch {v.verdict.split(':')[0]} ({v.seeds} of {v.planned}" + (
+            f"; seed {as_baseline} as π^b)" if as_baseline else ")"
+        )
     return (
-        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵); at 3·10⁵ (seeds 5-7) ours {package}, the paper's "
-        f"reading (SB3 2.2.1) {paper_reading}, the paper {last['paper mean']:.2f}{q} ([calibration](reproduction/calibration.md))."
+        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵); at 3·10⁵ (seeds 5-7) ours {package}, "
+        f"SB3 2.2.1's {paper_reading}, the paper {last['paper mean']:.2f}{q} ([calibration](reproduction/calibration.md))."
     )
 
 
