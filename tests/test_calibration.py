@@ -110,3 +110,15 @@ def test_the_reading_is_the_one_written_before_the_runs_for_those_verdicts(agent
         assert part in text
     for part in not_says:
         assert part not in text
+
+
+def test_a_seed_in_the_band_by_deploying_pi_b_is_named():
+    """paper_ddpg's plain Q switch, seed 7: its π^c's final test return is π^b's, with the agent on under 1 % of the
+    steps, so 'in the band' there is π^b's goal rate; the report names it, and names no agent-only seed."""
+    import os
+
+    from shadowrl.report import calibration
+
+    data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+    assert calibration.deploys_baseline(data, "q_switch_plain_sparse_eps002") == [7]
+    assert calibration.deploys_baseline(data, "agent_only_dense_eps02") == []
