@@ -6,7 +6,7 @@ Everything a notebook shows is computed here, so the tests cover it; notebooks o
 from __future__ import annotations
 
 import os
-from typing import Callable, Iterable, Optional, Sequence
+from typing import Any, Callable, Iterable, Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -106,14 +106,18 @@ def per_seed_values(eval_df: pd.DataFrame, experiment: str, policy: str, metric:
     return ", ".join(f"{v:.{digits}f}" for v in f[metric])
 
 
+def mean_std(grouped: Any) -> pd.DataFrame:
+    """Each column's mean and population std (ddof=0, as every table here) per group: ``C_mean`` and ``C_std``."""
+    return pd.concat([grouped.mean().add_suffix("_mean"), grouped.std(ddof=0).add_suffix("_std")], axis=1)
+
+
 def summary_table(eval_df: pd.DataFrame, metrics: Sequence[str] = METRICS) -> pd.DataFrame:
     """Final performance per experiment and policy: mean and std over seeds of each metric.
 
     The std is the population std over seeds (ddof=0), as everywhere in this package's tables.
     """
     final = final_evals(eval_df)
-    by_run = final.groupby(["experiment", "policy"])[list(metrics)]
-    agg = pd.concat([by_run.mean().add_suffix("_mean"), by_run.std(ddof=0).add_suffix("_std")], axis=1)
+    agg = mean_std(final.groupby(["experiment", "policy"])[list(metrics)])
     agg["seeds"] = final.groupby(["experiment", "policy"]).seed.nunique()
     agg["timesteps"] = final.groupby(["experiment", "policy"]).timesteps.max()
     return agg.reset_index()

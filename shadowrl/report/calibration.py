@@ -298,10 +298,10 @@ def constant_from(curves: pd.DataFrame, experiment: str, seed: int) -> Optional[
     return int(g.timesteps.iloc[first]) if first < len(values) - 1 else None
 
 
-def ddpg_comparison(data_dir: str, curves: pd.DataFrame) -> pd.DataFrame:
-    """Per experiment and grid step: the paper's mean and std, the band, our seeds under the paper's reading and under
-    the package's settings (the calibration runs, the same seeds), numbers as numbers."""
-    ours = calibration_table(data_dir, curves, PAPER_DDPG)
+def ddpg_comparison(data_dir: str, curves: pd.DataFrame, ours: pd.DataFrame) -> pd.DataFrame:
+    """Per experiment and grid step: the paper's mean and std, the band, our seeds under the paper's reading (``ours``,
+    :func:`calibration_table` of :data:`PAPER_DDPG`) and under the package's settings (the calibration runs, the same
+    seeds), numbers as numbers."""
     control = calibration_table(data_dir, curves)
     if ours.empty:
         return ours
@@ -351,9 +351,31 @@ def deploys_baseline(data_dir: str, experiment: str, share: float = 0.01) -> lis
     return out
 
 
-def ddpg_verdict_lines(data_dir: str, curves: pd.DataFrame) -> list[str]:
-    """Per experiment with runs: the verdict, its flat seeds, any seed frozen at a constant action, and its reading."""
-    table = calibration_table(data_dir, curves, PAPER_DDPG)
+def ddpg_verdicts(table: pd.DataFrame, as_baseline: dict[str, list[int]]) -> pd.DataFrame:
+    """Per experiment with runs (``table``: :func:`calibration_table` of :data:`PAPER_DDPG`): the verdict, the seeds run
+    and planned, and the seeds whose π^c is π^b (``as_baseline``, :func:`deploys_baseline`; "none" where none is)."""
+    prof = profiles.load(PAPER_DDPG)
+    rows = []
+    for experiment in POLICY:
+        mine = table[table.experiment == experiment]
+        if mine.empty:
+            continue
+        names = [n for n in prof.names() if prof.split(n)[0] == experiment]
+        rows.append(
+            {
+                "experiment": experiment,
+                "verdict": ddpg_verdict(table, experiment),
+                "seeds": int(mine.seed.nunique()),
+                "planned": sum(len(prof.config(n).seeds) for n in names),
+                "seeds deploying π^b": ", ".join(str(seed) for seed in as_baseline[experiment]) or "none",
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def ddpg_verdict_lines(data_dir: str, table: pd.DataFrame, as_baseline: dict[str, list[int]]) -> list[str]:
+    """Per experiment with runs: the verdict, its flat seeds, any seed frozen at a constant action (and whether that is
+    π^b's, ``as_baseline``), and its reading."""
     if table.empty:
         return []
     per_seed = per_seed_curves(data_dir, PAPER_DDPG)
@@ -365,9 +387,9 @@ def ddpg_verdict_lines(data_dir: str, curves: pd.DataFrame) -> list[str]:
         flat = flat_seeds(table, experiment)
         seeds = sorted(set(table[table.experiment == experiment].seed))
         frozen = {s: constant_from(per_seed, experiment, s) for s in seeds}
-        as_baseline = set(deploys_baseline(data_dir, experiment))
+        baseline_text = ", π^b's (the agent acts on under 1 % of the steps)"
         frozen_text = "; ".join(
-            f"seed {s} deploys one constant return from {step:,} steps on{', π^b' + chr(39) + 's (the agent acts on under 1 % of the steps)' if s in as_baseline else ''}"
+            f"seed {s} deploys one constant return from {step:,} steps on{baseline_text if s in as_baseline[experiment] else ''}"
             for s, step in frozen.items()
             if step is not None
         )
@@ -385,6 +407,8 @@ __all__ = [
     "ddpg_comparison",
     "ddpg_verdict",
     "ddpg_verdict_lines",
+    "ddpg_verdicts",
+    "deploys_baseline",
     "flat_seeds",
     "render_ddpg_comparison",
     "GRID",

@@ -130,11 +130,8 @@ def heldout_confirmation(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame,
     )
     fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
     plots.save_figure(fig, "margin_tradeoff", figures_dir)
-    by_margin = tradeoff.groupby("margin")[["goal_rate", "agent_share", "baseline_goal_rate"]]
-    summary = pd.concat([by_margin.mean().add_suffix("_mean"), by_margin.std(ddof=0).add_suffix("_std")], axis=1).round(
-        3
-    )  # population std, as every table
-    summary = summary[[f"{c}_{s}" for c in ("goal_rate", "agent_share", "baseline_goal_rate") for s in ("mean", "std")]]
+    columns = ["goal_rate", "agent_share", "baseline_goal_rate"]
+    summary = analysis.mean_std(tradeoff.groupby("margin")[columns]).round(3)[[f"{c}_{s}" for c in columns for s in ("mean", "std")]]
     analysis.write_table(
         summary.reset_index(), "margin_tradeoff", tables_dir(figures_dir), caption="pi^c against the decision margin (evaluation only)."
     )
@@ -478,9 +475,10 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) ->
     (docs/decisions/0036-paper-ddpg-reading.md)), beside the package's settings on the same seeds; empty until a run has landed."""
     from shadowrl.report import calibration
 
-    numbers = calibration.ddpg_comparison(data_dir, curves)
-    if numbers.empty:
+    table = calibration.calibration_table(data_dir, curves, calibration.PAPER_DDPG)
+    if table.empty:
         return ""
+    numbers = calibration.ddpg_comparison(data_dir, curves, table)
     prof = profiles.load(calibration.PAPER_DDPG)
     analysis.write_table(
         numbers,
@@ -491,7 +489,7 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) ->
     )
     fig = plots.calibration(
         calibration.per_seed_curves(data_dir, calibration.PAPER_DDPG),
-        calibration.calibration_table(data_dir, curves, calibration.PAPER_DDPG),
+        table,
         curves,
         {e: p for e, p in calibration.POLICY.items() if (numbers.experiment == e).any()},
         f"The paper's DDPG reading: {analysis.run_facts(calibration.PAPER_DDPG, prof.names(), data_dir)}",
@@ -500,25 +498,14 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) ->
         control_label="package's settings (calibration runs)",
     )
     plots.save_figure(fig, "paper_ddpg", figures_dir)
-    table = calibration.calibration_table(data_dir, curves, calibration.PAPER_DDPG)
-    verdicts = [
-        {
-            "experiment": e,
-            "verdict": calibration.ddpg_verdict(table, e),
-            "seeds": int(table[table.experiment == e].seed.nunique()),
-            "planned": len(prof.config(f"{e}{profiles.VARIANT_SEP}{next(iter(prof.variants))}").seeds),
-            "seeds deploying π^b": ", ".join(str(seed) for seed in calibration.deploys_baseline(data_dir, e)),
-        }
-        for e in calibration.POLICY
-        if (table.experiment == e).any()
-    ]
+    as_baseline = {e: calibration.deploys_baseline(data_dir, e) for e in calibration.POLICY}
     analysis.write_table(
-        pd.DataFrame(verdicts),
+        calibration.ddpg_verdicts(table, as_baseline),
         "paper_ddpg_verdicts",
         tables_dir(figures_dir),
         caption="The calibration rule on the paper's reading of DDPG (issue 50).",
     )
-    lines = "\n".join(f"- {line}" for line in calibration.ddpg_verdict_lines(data_dir, curves))
+    lines = "\n".join(f"- {line}" for line in calibration.ddpg_verdict_lines(data_dir, table, as_baseline))
     return (
         "\n### The paper's DDPG reading\n\n"
         "The same curves under SB3 2.2.1's own DDPG defaults, the release before the paper's figures were drawn (no action "

@@ -86,6 +86,11 @@ CANDIDATES = {
 }
 
 
+def planned_runs(prof: profiles.Profile) -> dict[str, int]:
+    """Per candidate, the choice runs its profile plans (both airs, every seed)."""
+    return {name: sum(len(prof.config(e).seeds) for e in prof.names() if candidate(e) == name) for name in CANDIDATES}
+
+
 def passes(rows: pd.DataFrame) -> dict[str, bool]:
     """The choice rule per air, on complete seeds: calm, every seed without a paired loss, with the budget held and no
     failure harm; wind, no loss and no failure harm in every seed, a paired gain in 2 of 3 and fewer deployed crashes
@@ -216,7 +221,7 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
         rows, profile, tables_dir(figures_dir), caption="Earned-control candidates on the lander's choice seeds (issue 49).", render=render
     )
     plots.save_figure(budget_figure(data_dir, profile), f"{profile}_budget", figures_dir)
-    planned = {name: sum(len(prof.config(e).seeds) for e in prof.names() if candidate(e) == name) for name in CANDIDATES}
+    planned = planned_runs(prof)
     lines = []
     for name, label in CANDIDATES.items():
         mine = rows[rows.experiment.map(candidate) == name]
@@ -243,4 +248,4 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
     )
 
 
-__all__ = ["budget_trace", "choice", "choice_text", "failure_harm", "passes", "section", "table"]
+__all__ = ["budget_trace", "choice", "choice_text", "failure_harm", "passes", "planned_runs", "section", "table"]

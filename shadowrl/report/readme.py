@@ -210,8 +210,7 @@ def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> 
     q = ""
     if verdicts is not None and "q_switch_plain_sparse_eps002" in verdicts.index:
         v = verdicts.loc["q_switch_plain_sparse_eps002"]
-        seeds = v["seeds deploying π^b"]  # "7", "5, 7" or empty; one seed reads back from the CSV as a number
-        as_baseline = "" if pd.isna(seeds) else str(int(seeds)) if isinstance(seeds, float) else str(seeds)
+        as_baseline = "" if v["seeds deploying π^b"] == "none" else v["seeds deploying π^b"]
         q = f"; under it the plain Q switch {v.verdict.split(':')[0]} ({v.seeds} of {v.planned}" + (
             f"; seed {as_baseline} as π^b)" if as_baseline else ")"
         )
@@ -256,8 +255,7 @@ def earned_text(tables_dir: str) -> str:
     if not os.path.exists(os.path.join(tables_dir, "earned_choice.csv")):
         return ""
     rows = _read(tables_dir, "earned_choice")
-    prof = profiles.load(earned.PROFILE)
-    planned = {n: sum(len(prof.config(e).seeds) for e in prof.names() if earned.candidate(e) == n) for n in earned.CANDIDATES}
+    planned = earned.planned_runs(profiles.load(earned.PROFILE))
     calm_a = rows[rows.experiment.map(earned.air).eq("calm air") & rows.experiment.map(earned.candidate).eq("episode_gate")]
     breached = calm_a[~calm_a["budget held"]]
     a = " Earned control: A's first π^c flight broke its calm budget" if len(breached) else ""
