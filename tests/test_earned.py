@@ -355,6 +355,12 @@ def test_the_choice_takes_candidates_in_order_and_names_the_safe_rule():
     assert "held the budget in 0 of 3 wind seeds" in earned.choice_text(frame(a_out, b_safe, c_loses), planned)
     b_harm = rows("risk_handover", "calm", "within noise") + rows("risk_handover", "wind", "within noise", harm=True)
     assert earned.choice(frame(a_out, b_harm, c_loses), planned) == ("none", "")
+    # decision 0044's D and E after C: a planned candidate with no run yet holds the choice open, beside the safe rule so far
+    later = {**planned, "risk_residual": 6, "evidence_residual": 6}
+    assert earned.choice(frame(a_out, b_safe, c_out_in_wind), later) == ("open", "risk_residual")
+    assert earned.choice_text(frame(a_out, b_safe, c_out_in_wind), later) == "The choice waits for D's runs; until then the safe rule is B."
+    d_wins = rows("risk_residual", "calm", "within noise") + rows("risk_residual", "wind", "gain", fewer=True)
+    assert earned.choice(frame(a_out, b_safe, c_out_in_wind, d_wins), later) == ("chosen", "risk_residual")  # the first to pass; E is not waited for
 
 
 def test_the_risk_ensemble_learns_where_pi_b_fails_from_pi_b_flights_alone():
@@ -375,6 +381,21 @@ def test_the_risk_ensemble_learns_where_pi_b_fails_from_pi_b_flights_alone():
     assert over.tolist() == [True, True, False, False]
     with pytest.raises(ValueError, match="threshold"):
         RiskHandover(threshold=1.5)
+
+
+def test_the_evidence_handover_hands_over_everywhere_once_pi_b_has_failed_enough():
+    """Candidate E (decision 0044): no handover anywhere before π^b's ``min_failures``-th failure, every state after,
+    with no classifier trained; a wrong flag names its field."""
+    from shadowrl.shadow.risk import RiskHandover
+
+    handover = RiskHandover(min_failures=3, every_state=True)
+    states = np.array([[0.9, 0.0], [-0.5, 0.0]], dtype=np.float32)
+    for i in range(5):
+        handover.add_stretch([states[0]], failed=i % 2 == 0)
+        assert handover.hands_over(states).tolist() == [handover.failures >= 3] * 2
+    assert handover.enabled and handover.failures == 3 and not handover._models
+    with pytest.raises(ValueError, match="every_state"):
+        RiskHandover(every_state="yes")
 
 
 class FailsFromTheRight(DoubleIntegrator):

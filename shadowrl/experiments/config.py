@@ -25,7 +25,7 @@ from shadowrl.shadow.q_switch import Q_SWITCH_PRESETS, Q_WARMUPS, QSwitchRule
 from shadowrl.shadow.wrap import SWITCH_TYPES
 
 ALGOS = ("ddpg", "td3", "sac", "ppo")
-GATES = ("episode", "risk", "episode_risk")
+GATES = ("episode", "risk", "episode_risk", "evidence")
 """The earned-control candidates a config can name (issue 49): A, B and C of docs/decisions.md."""
 OFF_POLICY = ("ddpg", "td3", "sac")
 DETERMINISTIC = ("ddpg", "td3")
@@ -75,7 +75,8 @@ class ExperimentConfig:
     (:mod:`shadowrl.shadow.earned`: π^b flies whole episodes until the learner has earned control from returns and
     failures actually flown; the task's failure signal feeds its failure budget); ``risk``, the risk-triggered handover
     (:mod:`shadowrl.shadow.risk`: π^b flies until an ensemble trained on its own flights says it is about to fail);
-    ``episode_risk``, both; ``None``: neither, as every run before issue 49."""
+    ``episode_risk``, both; ``evidence``, the handover at every state once π^b's own flights hold enough failures
+    (``RiskHandover(every_state=True)``, decision 0044); ``None``: none, as every run before issue 49."""
     store_prefix: bool = False
     """Also put the baseline-prefix transitions into the replay buffer (Q switch; agent switch: labelled as the baseline's decision)."""
     net_arch: tuple = (256, 256)

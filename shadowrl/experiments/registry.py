@@ -233,10 +233,13 @@ EARNED_CANDIDATES: dict[str, tuple[dict[str, Any], str]] = {
     "episode_gate": ({"gate": "episode"}, "candidate A: the conservative episode gate over the default Q rule"),
     "risk_handover": ({"gate": "risk"}, "candidate B: the risk-triggered handover over the default Q rule"),
     "gate_risk": ({"gate": "episode_risk"}, "candidate C: the episode gate and the risk-triggered handover"),
+    "risk_residual": ({"gate": "risk", "q_residual": 1.0}, "candidate D: the risk-triggered handover over the residual proposal"),
+    "evidence_residual": ({"gate": "evidence", "q_residual": 1.0}, "candidate E: the residual proposal once π^b's own flights hold 20 failures"),
 }
 """The earned-control candidates of issue 49, in the order decision 0037
-(docs/decisions/0037-control-earned-from-returns.md) wrote them before their runs: per candidate, its change to the lander's default-rule Q-switch arm. Profile
-``earned_choice`` runs them in both airs on the choice seeds 0-2. B and C follow when implemented."""
+(docs/decisions/0037-control-earned-from-returns.md) and decision 0044 (docs/decisions/0044-residual-earned-candidates.md)
+wrote them before their runs: per candidate, its change to the lander's default-rule Q-switch arm. Profile
+``earned_choice`` runs them in both airs on the choice seeds 0-2."""
 
 
 def _build_lunar_lander() -> dict[str, ExperimentConfig]:

@@ -101,7 +101,7 @@ def run_gate(config: ExperimentConfig) -> dict[str, Any]:
     task's failure signal; neither where the config names none (every run before issue 49, and what their hashes say)."""
     failure = config.task_spec.outcomes.failure
     gate = EpisodeGate(worst_return=MEASURED, failure=failure) if config.gate in ("episode", "episode_risk") else None
-    handover = RiskHandover(failure=failure) if config.gate in ("risk", "episode_risk") else None
+    handover = RiskHandover(failure=failure, every_state=config.gate == "evidence") if config.gate in ("risk", "episode_risk", "evidence") else None
     return {"gate": gate, "handover": handover}
 
 

@@ -9,6 +9,7 @@ paired loss at 2 standard errors. Everything is read from the runs' ``train.csv`
 from __future__ import annotations
 
 import math
+from typing import Optional
 
 import pandas as pd
 
@@ -83,7 +84,11 @@ CANDIDATES = {
     "episode_gate": "A, the episode gate on a measured worst case",
     "risk_handover": "B, the risk-triggered handover",
     "gate_risk": "C, both",
+    "risk_residual": "D, the risk-triggered handover over the residual proposal",
+    "evidence_residual": "E, the residual proposal once π^b has failed 20 times",
 }
+"""The candidates in the rule's order: A-C of decision 0037, D and E of decision 0044
+(docs/decisions/0044-residual-earned-candidates.md)."""
 
 
 def planned_runs(prof: profiles.Profile) -> dict[str, int]:
@@ -127,12 +132,12 @@ def wind_safe(rows: pd.DataFrame) -> bool:
     return bool(((wind.deployed != "loss") & ~wind["failure harm"]).all())
 
 
-def choice(rows: pd.DataFrame, planned: dict[str, int]) -> tuple[str, str]:
-    """By the rule, in the order A, B, C: ``("chosen", name)`` for the first that passes everything on all its planned
+def choice(rows: pd.DataFrame, planned: dict[str, int], names: Optional[list[str]] = None) -> tuple[str, str]:
+    """By the rule, in the order A-E (or of ``names``): ``("chosen", name)`` for the first that passes everything on all its planned
     runs; where none can, ``("safe", name)`` for the first that passes calm air and does no harm in wind; ``("open",
     name)`` where the answer waits for a candidate still running that could still be it; ``("none", "")`` otherwise."""
     state = {}
-    for name in CANDIDATES:
+    for name in names if names is not None else CANDIDATES:
         mine = rows[rows.experiment.map(candidate) == name]
         complete = len(mine) >= planned.get(name, 0)
         calm_bad = bool(calm_failures(mine[mine.experiment.map(air) == "calm air"]))
@@ -142,7 +147,7 @@ def choice(rows: pd.DataFrame, planned: dict[str, int]) -> tuple[str, str]:
     for name, (complete, could_pass, _, ok) in state.items():
         if could_pass and not complete:
             return ("open", name)
-        if could_pass and all(ok.values()):
+        if could_pass and ok and all(ok.values()):
             return ("chosen", name)
     for name, (complete, _, could_be_safe, ok) in state.items():
         if could_be_safe and not complete:
@@ -157,7 +162,10 @@ def choice_text(rows: pd.DataFrame, planned: dict[str, int]) -> str:
     read it; decision 0043 (docs/decisions/0043-default-gate-declared-worst-case.md))."""
     state, name = choice(rows, planned)
     if state == "open":
-        return f"The choice waits for {CANDIDATES[name].split(',')[0]}'s runs."
+        waits = f"The choice waits for {CANDIDATES[name].split(',')[0]}'s runs"
+        before = list(CANDIDATES)[: list(CANDIDATES).index(name)]
+        safe_state, safe = choice(rows, planned, before)
+        return f"{waits}; until then the safe rule is {CANDIDATES[safe].split(',')[0]}." if safe_state == "safe" else f"{waits}."
     if state == "none":
         return "No candidate passes calm air and does no harm in wind: the negative result ships."
     label = CANDIDATES[name].split(",")[0]

@@ -34,6 +34,8 @@ class RiskHandover:
     :param steps: gradient steps per member and retraining (Adam, batch 256)
     :param max_states: the data keeps the latest this many states
     :param seed: the ensemble's initialisation and bootstraps
+    :param every_state: hand over at every state once enabled, with no classifier asked (candidate E of decision 0044
+        (docs/decisions/0044-residual-earned-candidates.md)): the learner may act wherever π^b has been seen to fail
     """
 
     threshold: float = 0.5
@@ -44,6 +46,7 @@ class RiskHandover:
     steps: int = 200
     max_states: int = 50_000
     seed: int = 0
+    every_state: bool = False
     failure: Any = None
     """How a step's ``info`` says the system failed (an ``info`` key or a callable; ``shadowrl.shadow.earned``)."""
     states: list = field(default_factory=list, repr=False)
@@ -59,10 +62,12 @@ class RiskHandover:
         for name in ("min_failures", "members", "retrain_every", "steps", "max_states"):
             _positive_int(name, getattr(self, name))
         self.hidden = tuple(_positive_int("hidden", h) for h in self.hidden)
+        if not isinstance(self.every_state, (bool, np.bool_)):
+            raise ValueError(f"RiskHandover: every_state must be True or False, got {self.every_state!r}")
 
     @property
     def enabled(self) -> bool:
-        return self.failures >= self.min_failures and bool(self._models)
+        return self.failures >= self.min_failures and (self.every_state or bool(self._models))
 
     def add_stretch(self, observations: list, failed: bool) -> None:
         """One stretch π^b flew to its end: every state labelled by whether it ended in a failure."""
@@ -74,7 +79,7 @@ class RiskHandover:
         self.failures += int(failed)
         self.stretches += 1
         self._since += 1
-        if self.failures >= self.min_failures and (self._since >= self.retrain_every or not self._models):
+        if not self.every_state and self.failures >= self.min_failures and (self._since >= self.retrain_every or not self._models):
             self.train()
 
     def train(self) -> None:
@@ -113,8 +118,10 @@ class RiskHandover:
         return p.min(dim=0).values.numpy()
 
     def hands_over(self, observations: np.ndarray) -> np.ndarray:
+        if self.every_state:
+            return np.full(len(np.atleast_2d(observations)), self.enabled)
         return self.risk(observations) > self.threshold
 
 
-RISK_SETTINGS = ("threshold", "min_failures", "members", "hidden", "retrain_every", "steps", "max_states", "seed", "failure")
+RISK_SETTINGS = ("threshold", "min_failures", "members", "hidden", "retrain_every", "steps", "max_states", "seed", "every_state", "failure")
 """The handover's settings; the rest of its fields are its data and its ensemble."""

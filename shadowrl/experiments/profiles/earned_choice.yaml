@@ -6,7 +6,8 @@ description: >-
   rule decision 0037 (docs/decisions/0037-control-earned-from-returns.md) wrote before these runs, is confirmed on
   seeds 5-9.
 experiments: [lunar_calm_earned_episode_gate, lunar_earned_episode_gate, lunar_calm_earned_risk_handover, lunar_earned_risk_handover,
-              lunar_calm_earned_gate_risk, lunar_earned_gate_risk]
+              lunar_calm_earned_gate_risk, lunar_earned_gate_risk,
+              lunar_earned_risk_residual, lunar_earned_evidence_residual, lunar_calm_earned_risk_residual, lunar_calm_earned_evidence_residual]
 defaults:
   total_steps: 100000
   eval_every: 20000
