@@ -122,3 +122,24 @@ def test_a_seed_in_the_band_by_deploying_pi_b_is_named():
     data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
     assert calibration.deploys_baseline(data, "q_switch_plain_sparse_eps002") == [7]
     assert calibration.deploys_baseline(data, "agent_only_dense_eps02") == []
+
+
+def test_the_literal_column_reads_the_papers_ddpg_once_a_pair_of_agent_only_arms_is_in():
+    """Issue 50: an agent-only claim found in the literal runs' claims reads them in the paper's column, with their own
+    verdict and seeds; the package's runs move to the default column; the other claims keep their columns."""
+    from shadowrl.report import reproduction
+
+    claims = pd.read_csv("figures/tables/reproduction.csv")
+    empty = pd.DataFrame(columns=["variant", "experiment"])
+    before = reproduction.summary_table(claims, empty, pd.DataFrame(columns=["variant", "claim", "verdict", "seeds"]), "v")
+    sparse = next(c for c in claims.claim if c.startswith("Agent-only") and "sparse" in c)
+    literal = claims[claims.claim == sparse].assign(measured="π^a goal rate 0.00", verdict="reproduced")
+    literal.iloc[0, 2] = "5 of 5"
+    after = reproduction.summary_table(claims, empty, pd.DataFrame(columns=["variant", "claim", "verdict", "seeds"]), "v", literal=literal)
+    old, new = before.set_index("claim").loc[sparse], after.set_index("claim").loc[sparse]
+    assert new["ours, the paper's reading"] == f"π^a goal rate 0.00 ({reproduction.LITERAL_AGENT_ONLY})"
+    assert (new["verdict, the paper's reading"], new["seeds, the paper's reading"]) == ("reproduced", "5 of 5")
+    assert new["ours, the package's default"] == old["ours, the paper's reading"]
+    assert new["verdict, the package's default"] == old["verdict, the paper's reading"]
+    untouched = after.claim != sparse
+    pd.testing.assert_frame_equal(after[untouched].reset_index(drop=True), before[untouched].reset_index(drop=True))

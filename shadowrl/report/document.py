@@ -152,6 +152,25 @@ def writes_readme(profile: str, figures_dir: str) -> bool:
     return profiles.load(profile).name == profiles.SHIPPED_PROFILE and os.path.abspath(figures_dir) == REPO_FIGURES
 
 
+def literal_sentence(data_dir: str) -> str:
+    """Which agent-only claims the literal column reads under the paper's DDPG, and the runs still missing."""
+    from shadowrl.report.reproduction import literal_agent_only
+
+    literal = literal_agent_only(data_dir)
+    read = [] if literal is None else [c for c in literal.claim if c.startswith("Agent-only")]
+    progress = runs_done(profiles.load("paper_literal"), data_dir)
+    if not read:
+        return (
+            "The literal column reads the agent alone under the package's settings (with the π^b prefix) until a pair of "
+            f"its arms under the paper's reading is in: profile `paper_literal` ({progress})."
+        )
+    named = "; ".join(f'"{c}"' for c in read)
+    return (
+        f"The literal column reads the paper's DDPG, without the prefix, for {named}; the package's settings move to the "
+        f"default column (profile `paper_literal`: {progress})."
+    )
+
+
 def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_stats: Optional[pd.DataFrame] = None) -> pd.DataFrame:
     """The reproduction table, and the report at :func:`report_path` (the root ``REPRODUCTION.md`` for the shipped
     profile). The README's generated numbers follow once every notebook has run (``notebooks.regenerate``).
@@ -193,7 +212,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
             tradeoff=sentence,
             tradeoff_table=tsum.to_markdown(index=False),
         )
-    from shadowrl.report.reproduction import render_summary, summary_table
+    from shadowrl.report.reproduction import literal_agent_only, render_summary, summary_table
 
     analysis.write_table(
         pd.DataFrame([{"switch": "agent", "variant": default_variant}]),
@@ -203,7 +222,8 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     )
     from shadowrl.report.screening import claim_verdict_rows
 
-    summary = summary_table(table, confirm_table, claim_verdict_rows(confirm_runs), default_variant, reach)
+    literal = literal_agent_only(data_dir, curves)
+    summary = summary_table(table, confirm_table, claim_verdict_rows(confirm_runs), default_variant, reach, literal)
     analysis.write_table(
         summary,
         "reproduction_summary",
@@ -516,9 +536,8 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) ->
         f'"{calibration.FLAT}", since the band is clipped at 0.\n\n{lines}\n\n'
         'This qualifies the reading of "above the paper" above: the same task and evaluation give an agent alone that never '
         "learns under the paper's reading of DDPG, so the task is not simply easier; the DDPG settings are a main cause. "
-        "That consequence is not carried out yet: until its runs are in, the literal column reads the agent alone under the "
-        "package's settings (with the π^b prefix); its four agent-only arms under the paper's reading are profile `paper_literal` "
-        f"({runs_done(profiles.load('paper_literal'), data_dir)}).\n\n"
+        + literal_sentence(data_dir)
+        + "\n\n"
         + calibration.render_ddpg_comparison(numbers).to_markdown(index=False)
         + "\n\n![The paper's DDPG reading per seed, the package's settings dotted, beside the paper's band](../figures/paper_ddpg.png)\n"
     )

@@ -22,6 +22,7 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
+from shadowrl.experiments import profiles
 from shadowrl.report import analysis, study
 from shadowrl.report import paper as paper_curves
 
@@ -584,7 +585,12 @@ def defaults_reach_claim(eval_df: pd.DataFrame, q_config: "ExperimentConfig", ad
 
 
 def summary_table(
-    claims: pd.DataFrame, confirm: pd.DataFrame, confirm_claims: pd.DataFrame, default_variant: str, defaults_reach: Optional[Claim] = None
+    claims: pd.DataFrame,
+    confirm: pd.DataFrame,
+    confirm_claims: pd.DataFrame,
+    default_variant: str,
+    defaults_reach: Optional[Claim] = None,
+    literal: Optional[pd.DataFrame] = None,
 ) -> pd.DataFrame:
     """One row per claim: the paper's number, ours with the paper's reading and with the package's default, a verdict each.
 
@@ -594,6 +600,8 @@ def summary_table(
     ``default_variant`` is the learner the library defaults to. A claim with no switch to choose (agent only)
     has the same run under both headings. ``defaults_reach``: :func:`defaults_reach_claim`, the default column of
     the claim that compares the two switches (without it, that cell is "—": never the paper-reading arm).
+    ``literal``: :func:`literal_agent_only`, the agent-only claims under the paper's reading of DDPG; a claim found
+    there reads it in the paper's column and the package's runs in the default column.
     """
     rows: dict[str, dict[str, str]] = {}
     for r in claims.itertuples(index=False):
@@ -622,13 +630,20 @@ def summary_table(
             if defaults_reach is None
             else (defaults_reach.measured, defaults_reach.verdict(), f"{defaults_reach.row()['seeds where it holds']}, held-out seeds")
         )
+    literal_rows = {} if literal is None else {r.claim: r for r in literal.itertuples(index=False)}
     for row in rows.values():
         if row["claim"].startswith("Agent-only"):
-            row["ours, default"], row["verdict, default"], row["seeds, default"] = (
-                "the same runs (no switch)",
-                row["verdict, paper"],
-                row["seeds, paper"],
-            )
+            if row["claim"] in literal_rows:  # the paper's reading ran: the package's settings move to the default column
+                lit = literal_rows[row["claim"]]
+                row["ours, default"], row["verdict, default"], row["seeds, default"] = row["ours, paper"], row["verdict, paper"], row["seeds, paper"]
+                row["ours, paper"] = f"{lit.measured} ({LITERAL_AGENT_ONLY})"
+                row["verdict, paper"], row["seeds, paper"] = lit.verdict, lit._2
+            else:
+                row["ours, default"], row["verdict, default"], row["seeds, default"] = (
+                    "the same runs (no switch)",
+                    row["verdict, paper"],
+                    row["seeds, paper"],
+                )
     columns = [
         "claim",
         "paper (final, 7.8·10⁵ steps)",
@@ -643,6 +658,26 @@ def summary_table(
     return out.rename(
         columns={f"{kind}, {short}": f"{kind}, {reading}" for short, reading in READINGS.items() for kind in ("ours", "verdict", "seeds")}
     )
+
+
+LITERAL_PROFILE = "paper_literal"
+LITERAL_AGENT_ONLY = "SB3 2.2.1's DDPG, no π^b prefix; profile `paper_literal`"
+AGENT_ONLY_PAIRS = (("agent_only_sparse_eps002", "agent_only_sparse_eps02"), ("agent_only_dense_eps002", "agent_only_dense_eps02"))
+"""The agent-only claims' experiment pairs: a claim reads the paper's reading once both of its experiments are in."""
+
+
+def literal_agent_only(data_dir: str, curves: Optional[pd.DataFrame] = None) -> Optional[pd.DataFrame]:
+    """The agent-only claims on profile ``paper_literal`` (issue 50: DDPG as the paper ran it, without shadow mode), for
+    each pair of experiments whose every seed is in; ``None`` while no pair is complete."""
+    prof = profiles.load(LITERAL_PROFILE)
+    done = {(e, s) for e, s, _ in analysis.done_runs(prof, data_dir)}
+    plain = {name.split("-", 1)[0]: name for name in prof.names()}
+    complete = [e for pair in AGENT_ONLY_PAIRS if all((plain[e], s) in done for e in pair for s in prof.config(plain[e]).seeds) for e in pair]
+    if not complete:
+        return None
+    frames = [analysis.load_eval(LITERAL_PROFILE, [plain[e]], data_dir).assign(experiment=e) for e in complete]
+    train = [analysis.load_train(LITERAL_PROFILE, [plain[e]], data_dir).assign(experiment=e) for e in complete]
+    return reproduction_table(pd.concat(frames, ignore_index=True), pd.concat(train, ignore_index=True), None, curves)
 
 
 READINGS = {"paper": "the paper's reading", "default": "the package's default"}
