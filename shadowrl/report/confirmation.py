@@ -16,8 +16,8 @@ import pandas as pd
 
 from shadowrl.evaluation import TEST_SEED_OFFSET
 from shadowrl.experiments import profiles
-from shadowrl.report import analysis
 from shadowrl.report.models import evaluate_combined, stored_evaluation
+from shadowrl.report.spec import Count, PerSeed, Spread, Table, Value
 from shadowrl.report.study import quorum, waiting
 from shadowrl.shadow.combined import CombinedPolicy
 
@@ -75,22 +75,26 @@ def _evaluate_model(profile: str, experiment: str, seed: int, data_dir: str, tes
     }
 
 
+HELDOUT = Table(
+    "heldout_q_switch",
+    "Default Q rule: selection seeds and held-out seeds on both test sets (saved final models).",
+    (
+        Spread("π^c goal rate", "goal_rate"),
+        PerSeed("goal_rate"),
+        Count("seeds above π^b", lambda g: (g.goal_rate > g.baseline_goal_rate).sum()),
+        Value("π^b goal rate", lambda g: g.baseline_goal_rate.mean(), 2),
+        Spread("agent share", "agent_share"),
+    ),
+)
+"""Per seed set and test set: π^c's goal rate (mean, std and per seed), seeds above π^b, π^b's, the agent's share."""
+
+
 def _row(seeds_label: str, chosen: str, test_set: str, df: pd.DataFrame) -> dict[str, Any]:
-    return {
-        "seeds": seeds_label,
-        "rule chosen on them": chosen,
-        "test set": test_set,
-        **analysis.spread_cells("π^c goal rate", df.goal_rate),
-        "per seed": ", ".join(f"{v:.2f}" for v in df.sort_values("seed").goal_rate),
-        **analysis.count_cells("seeds above π^b", (df.goal_rate > df.baseline_goal_rate).sum(), len(df)),
-        "π^b goal rate": df.baseline_goal_rate.mean(),
-        **analysis.spread_cells("agent share", df.agent_share),
-    }
+    return HELDOUT.row({"seeds": seeds_label, "rule chosen on them": chosen, "test set": test_set}, df)
 
 
-def render_heldout(numbers: pd.DataFrame) -> pd.DataFrame:
-    """:func:`heldout_table` as read: spreads as "mean ± std", seeds above π^b as "k of n"."""
-    return analysis.render_numbers(numbers, {"π^c goal rate": 2, "agent share": 2}, ("seeds above π^b",), {"π^b goal rate": 2})
+render_heldout = HELDOUT.render
+""":func:`heldout_table` as read: spreads as "mean ± std", seeds above π^b as "k of n"."""
 
 
 def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:

@@ -195,7 +195,10 @@ def section(data_dir: str, figures_dir: str) -> str:
         before = (
             "**Today's shadow arms on every task** (table `figures/tables/do_no_harm.md`). Regret is in return units "
             "(negative: the system earned more than π^b would have from the same starts); a failure is a collision on "
-            'reach-avoid and a crash on the lander; Pendulum and Mountain Car have none. "—": the runs predate the column.\n\n'
+            'reach-avoid and a crash on the lander; Pendulum and Mountain Car have none. "—": the runs predate the column. '
+            "Deployed numbers are each run's last evaluation in `eval.csv`, written one gradient step before the model is "
+            "saved; where a study evaluates the saved models (the held-out Q switch, [heldout_q_switch](heldout_q_switch.md)), "
+            "its numbers differ a little.\n\n"
             + render_defaults(today).to_markdown(index=False)
             + "\n\n**The candidates on the lander's choice seeds.** "
         )

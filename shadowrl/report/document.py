@@ -20,6 +20,7 @@ from shadowrl.report.reproduction import (
     reproduction_table,
     trend_table,
 )
+from shadowrl.report.spec import write_study
 from shadowrl.report.study import SEED_QUORUM, quorum, runs_done, waiting
 from shadowrl.report.tables import (
     agent_share_table,
@@ -121,13 +122,7 @@ def heldout_confirmation(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame,
         return table, verdict, table, ""
     tradeoff = confirmation.margin_tradeoff(data_dir)
     sentence = confirmation.tradeoff_summary(tradeoff)
-    analysis.write_table(
-        table,
-        "heldout_q_switch",
-        tables_dir(figures_dir),
-        caption="Default Q rule: selection seeds and held-out seeds on both test sets (saved final models).",
-        render=confirmation.render_heldout,
-    )
+    confirmation.HELDOUT.write(table, figures_dir)
     fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
     plots.save_figure(fig, "margin_tradeoff", figures_dir)
     columns = ["goal_rate", "agent_share", "baseline_goal_rate"]
@@ -181,7 +176,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     ev = analysis.load_eval(profile, exps, data_dir)
     tr = analysis.load_train(profile, exps, data_dir)
     curves = paper_curves_or_none(data_dir)
-    table = reproduction_table(ev, tr, heatmap_seed_stats, curves)
     from shadowrl.report import own_system, variant_confirmation
 
     confirm_table, _, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
@@ -189,7 +183,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     # the agent-decision form the library defaults to, by the rule of decision 0018 (docs/decisions/0018-library-defaults-rule.md)
     default_variant = own_system.chosen_variant(data_dir, confirm_counts)
     reach = defaults_reach(data_dir, default_variant)
-    table = with_defaults_reach(table, reach)
+    table = reproduction_table(ev, tr, heatmap_seed_stats, curves, reach)
     prof = profiles.load(profile)
     facts = analysis.run_facts(profile, exps, data_dir)
     analysis.write_table(table, "reproduction", tables_dir(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
@@ -288,23 +282,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     with open(path, "w") as f:
         f.write(report)
     return table
-
-
-def with_defaults_reach(table: pd.DataFrame, reach: "Optional[Claim]") -> pd.DataFrame:
-    """The detail table with the default rule's "does not quite reach agent decision" read as the summary reads it:
-    between the two defaults on held-out seeds (the in-profile row set the default Q rule against the paper's tanh
-    agent decision, a comparison of two readings). The paper's columns are the claim's."""
-    from shadowrl.report.reproduction import DEFAULT_RULE_PREFIX, REACH_CLAIM
-
-    rows = table.claim.str.contains(DEFAULT_RULE_PREFIX, regex=False) & table.claim.str.endswith(REACH_CLAIM.split("Q switch", 1)[1])
-    if reach is None or not rows.any():
-        return table
-    i = table.index[rows][0]
-    out = table.copy()
-    row = reach.row()
-    for column in ("measured", "seeds where it holds", "verdict", "rule"):
-        out.at[i, column] = row[column]
-    return out
 
 
 def defaults_reach(data_dir: str, default_variant: str) -> "Optional[Claim]":
@@ -418,37 +395,11 @@ def _title(section_template: str) -> str:
     return section_template.split("\n", 1)[0] + "\n\n"
 
 
-OWN_SYSTEM_TEMPLATE = template("own_system")
-
-
 def own_system_section(data_dir: str, figures_dir: str, confirm_counts: pd.DataFrame) -> str:
-    """REPRODUCTION.md's section on the library's defaults beside the paper's readings on Pendulum + PD, and the
-    README's block (``tables/own_system_summary.md``)."""
+    """REPRODUCTION.md's section on Pendulum + PD (:data:`shadowrl.report.own_system.STUDY`)."""
     from shadowrl.report import own_system
 
-    if wait := waiting(data_dir, own_system.PROFILE):
-        return _title(OWN_SYSTEM_TEMPLATE) + wait + "\n"
-    status = runs_done(profiles.load(own_system.PROFILE), data_dir) + "."
-    runs = own_system.per_seed(data_dir)
-    table = own_system.table(runs)
-    analysis.write_table(
-        table,
-        "own_system",
-        tables_dir(figures_dir),
-        caption="The library's defaults and the paper's readings on Pendulum + PD.",
-        render=own_system.render_table,
-    )
-    table = own_system.render_table(table)
-    rule, choice, _ = own_system.default_rule(runs, confirm_counts)
-    verdicts = "\n".join(f"- {line}" for line in own_system.verdict_lines(runs))
-    rule_lines = "\n".join(f"- {line}" for line in rule)
-    summary = (
-        f"On Pendulum with the PD controller (profile `own_system`, {status.split(';')[0].rstrip('.')}; table "
-        f"`figures/tables/own_system.md`):\n\n{table.to_markdown(index=False)}\n\n{verdicts}\n\n{choice}"
-    )
-    with open(os.path.join(tables_dir(figures_dir), "own_system_summary.md"), "w") as f:
-        f.write(summary + "\n")
-    return OWN_SYSTEM_TEMPLATE.format(status=status, table=table.to_markdown(index=False), verdicts=verdicts, rule=rule_lines, choice=choice)
+    return write_study(own_system.STUDY, data_dir, figures_dir, confirm_counts=confirm_counts)
 
 
 def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.DataFrame]) -> str:

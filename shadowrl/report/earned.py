@@ -157,15 +157,15 @@ def choice(rows: pd.DataFrame, planned: dict[str, int], names: Optional[list[str
     return ("none", "")
 
 
-def choice_text(rows: pd.DataFrame, planned: dict[str, int]) -> str:
+def choice_text(rows: pd.DataFrame, planned: dict[str, int], names: Optional[list[str]] = None) -> str:
     """The choice as a sentence, with the return budget in wind beside the safe rule (the rule's wind conditions do not
-    read it; decision 0043 (docs/decisions/0043-default-gate-declared-worst-case.md))."""
-    state, name = choice(rows, planned)
+    read it; decision 0043 (docs/decisions/0043-default-gate-declared-worst-case.md)); while a candidate still runs,
+    the choice among those before it, as it stands."""
+    state, name = choice(rows, planned, names)
     if state == "open":
-        waits = f"The choice waits for {CANDIDATES[name].split(',')[0]}'s runs"
+        waits = f"The choice waits for {CANDIDATES[name].split(',')[0]}'s runs."
         before = list(CANDIDATES)[: list(CANDIDATES).index(name)]
-        safe_state, safe = choice(rows, planned, before)
-        return f"{waits}; until then the safe rule is {CANDIDATES[safe].split(',')[0]}." if safe_state == "safe" else f"{waits}."
+        return f"{waits} Until then: {choice_text(rows, planned, before)}" if choice(rows, planned, before)[0] == "safe" else waits
     if state == "none":
         return "No candidate passes calm air and does no harm in wind: the negative result ships."
     label = CANDIDATES[name].split(",")[0]
@@ -234,6 +234,8 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
     for name, label in CANDIDATES.items():
         mine = rows[rows.experiment.map(candidate) == name]
         if mine.empty:
+            if planned[name]:
+                lines.append(f"- {label}: none of its {planned[name]} runs is in yet.")
             continue
         failed = calm_failures(mine)
         if len(mine) == planned[name]:
@@ -246,7 +248,8 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
     reading = "\n".join(lines) + "\n\n" + choice_text(rows, planned)
     return (
         "\n## Control earned from returns actually flown: the choice runs\n\n"
-        f"The rule, written before the runs: decision 0037 (docs/decisions/0037-control-earned-from-returns.md) (α = {ALPHA}, c₀ = {C0}). "
+        f"The rule, written before the runs: decision 0037 (docs/decisions/0037-control-earned-from-returns.md) (α = {ALPHA}, c₀ = {C0}); "
+        "candidates D and E, written before theirs after A-C were read: decision 0044 (docs/decisions/0044-residual-earned-candidates.md). "
         f"Each candidate over the default Q rule (profile `{profile}`; `python -m shadowrl sweep --profile {profile}` resumes), by the rule:\n\n{reading}\n\n"
         "Candidate A's other runs are not made (decision 0040 (docs/decisions/0040-candidate-a-out.md)). These runs are "
         "judged by issue 49's harm budget (failures within c₀ plus chance); the candidates of issue 39 above by its stricter rule "

@@ -8,13 +8,16 @@ last three evaluations), the failure the paper's reading shows on reach-avoid.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
-from shadowrl.report.study import frozen_at, quorum, run_file
+from shadowrl.report.common import tables_dir
+from shadowrl.report.spec import Count, PerSeed, Spread, Study, Table, Value
+from shadowrl.report.study import frozen_at, quorum, run_file, runs_done
 
 PROFILE = "own_system"
 ARMS = {
@@ -51,33 +54,30 @@ def per_seed(data_dir: str) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["experiment", "seed", "return", "baseline return", "agent share", "frozen"])
 
 
+TABLE = Table(
+    "own_system",
+    "The library's defaults and the paper's readings on Pendulum + PD.",
+    (
+        Spread("deployed return", "return", 0),
+        PerSeed("return", ".0f"),
+        Value("π^b return", lambda g: g["baseline return"].mean(), 0),
+        Count("seeds at or above π^b", lambda g: (g["return"] >= g["baseline return"]).sum()),
+        Count("frozen seeds", lambda g: g.frozen.sum()),
+        Spread("agent share", "agent share"),
+    ),
+    counted=("seeds",),
+)
+"""Per arm: deployed return (mean, std and per seed), π^b, seeds at or above π^b, frozen seeds, the agent's share."""
+
+
 def table(runs: pd.DataFrame) -> pd.DataFrame:
-    """Per arm of :func:`per_seed`'s runs: seeds, deployed return (mean, std and per seed), π^b, seeds at or above π^b,
-    frozen seeds; numbers, as the CSV keeps them (:func:`render_table`)."""
+    """:data:`TABLE`'s numbers for :func:`per_seed`'s runs, one row per arm after its seeds done of planned."""
     prof = profiles.load(PROFILE)
-    rows = []
+    groups = []
     for experiment, (switch, label) in ARMS.items():
         g = runs[runs.experiment == experiment].sort_values("seed")
-        rows.append(
-            {
-                "switch": switch,
-                "arm": label,
-                **analysis.count_cells("seeds", len(g), len(prof.config(experiment).seeds)),
-                **analysis.spread_cells("deployed return", g["return"]),
-                "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
-                "π^b return": g["baseline return"].mean(),
-                **analysis.count_cells("seeds at or above π^b", (g["return"] >= g["baseline return"]).sum(), len(g)),
-                **analysis.count_cells("frozen seeds", g.frozen.sum(), len(g)),
-                **analysis.spread_cells("agent share", g["agent share"]),
-            }
-        )
-    return pd.DataFrame(rows)
-
-
-def render_table(numbers: pd.DataFrame) -> pd.DataFrame:
-    """:func:`table` as read: counts as "k of n", spreads as "mean ± std" (one seed: its value alone)."""
-    counts = ("seeds", "seeds at or above π^b", "frozen seeds")
-    return analysis.render_numbers(numbers, {"deployed return": 0, "agent share": 2}, counts, {"π^b return": 0})
+        groups.append(({"switch": switch, "arm": label, **analysis.count_cells("seeds", len(g), len(prof.config(experiment).seeds))}, g))
+    return TABLE.numbers(groups)
 
 
 @dataclass(frozen=True)
@@ -168,6 +168,24 @@ def default_rule(runs: pd.DataFrame, counts: pd.DataFrame) -> tuple[list[str], s
             "AgentDecisionTD3",
         )
     return lines, "Neither form serves every system judged; the rule keeps `AgentDecisionTD3`.", "AgentDecisionTD3"
+
+
+def fill(data_dir: str, figures_dir: str, confirm_counts: pd.DataFrame) -> dict[str, str]:
+    """The template's values, with the table and the README's block (``tables/own_system_summary.md``) written;
+    ``confirm_counts``: the ``ad_confirm`` seed counts the default rule also reads."""
+    status = runs_done(profiles.load(PROFILE), data_dir) + "."
+    runs = per_seed(data_dir)
+    shown = TABLE.write(table(runs), figures_dir).to_markdown(index=False)
+    rule, choice, _ = default_rule(runs, confirm_counts)
+    verdicts = "\n".join(f"- {line}" for line in verdict_lines(runs))
+    summary = f"On Pendulum with the PD controller (profile `own_system`, {status.split(';')[0].rstrip('.')}; table `figures/tables/own_system.md`):"
+    with open(os.path.join(tables_dir(figures_dir), "own_system_summary.md"), "w") as f:
+        f.write(f"{summary}\n\n{shown}\n\n{verdicts}\n\n{choice}\n")
+    return {"status": status, "table": shown, "verdicts": verdicts, "rule": "\n".join(f"- {line}" for line in rule), "choice": choice}
+
+
+STUDY = Study("own_system", (PROFILE,), fill, (TABLE,))
+"""REPRODUCTION.md's section on the library's defaults beside the paper's readings on Pendulum + PD."""
 
 
 def chosen_variant(data_dir: str, counts: pd.DataFrame) -> str:

@@ -16,6 +16,7 @@ beside each mean. Numbers are final test-set evaluations, mean ± std over seeds
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -220,13 +221,19 @@ def _paper_text(curves: Optional[pd.DataFrame], parts: list[tuple[str, str, str,
 
 
 def claims(
-    eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Optional[pd.DataFrame] = None, curves: Optional[pd.DataFrame] = None
+    eval_df: pd.DataFrame,
+    train_df: pd.DataFrame,
+    heatmap_seed_stats: Optional[pd.DataFrame] = None,
+    curves: Optional[pd.DataFrame] = None,
+    defaults_reach: Optional[Claim] = None,
 ) -> list[Claim]:
     """Every claim of the results section, judged per seed (see the module docstring).
 
     ``heatmap_seed_stats`` has one row per seed with ``agent_share_blocked`` and ``agent_share_free``
     (averaged over the heatmap scenarios); ``curves`` are the paper's extracted curves
-    (:func:`shadowrl.report.paper.load_curves`) for the two paper columns.
+    (:func:`shadowrl.report.paper.load_curves`) for the two paper columns. ``defaults_reach``
+    (:func:`defaults_reach_claim`): the default rule's "does not quite reach agent decision" then compares the two
+    defaults on held-out seeds, not the default Q rule with the paper's tanh agent decision (two readings).
     """
     F = _Finals(eval_df)
     out: list[Claim] = []
@@ -410,6 +417,11 @@ def claims(
         sd = F.seeds(e, ad)
         rq, ra, rb = F.vec(e, "combined", "return_mean", sd), F.vec(ad, "combined", "return_mean", sd), F.vec(e, "baseline", "return_mean", sd)
         pb, pf = paper([("return Q switch", "q_switch_plain_sparse_eps002", "combined", "return"), ("agent decision", ad, "combined", "return")], e)
+        if defaults_reach is not None and e == DEFAULTS_PROFILES["q"][1]:
+            # the default rule's row reads the two defaults on held-out seeds, as the summary does; the paper's columns stay the claim's
+            name = f"The Q switch ({label.split(':')[0]}) does not quite reach agent decision."
+            out.append(dataclasses.replace(defaults_reach, claim=name, paper_budget=pb, paper_final=pf))
+            continue
         out.append(
             Claim(
                 f"The Q switch ({label.split(':')[0]}) does not quite reach agent decision.",
@@ -452,10 +464,14 @@ def claims(
 
 
 def reproduction_table(
-    eval_df: pd.DataFrame, train_df: pd.DataFrame, heatmap_seed_stats: Optional[pd.DataFrame] = None, curves: Optional[pd.DataFrame] = None
+    eval_df: pd.DataFrame,
+    train_df: pd.DataFrame,
+    heatmap_seed_stats: Optional[pd.DataFrame] = None,
+    curves: Optional[pd.DataFrame] = None,
+    defaults_reach: Optional[Claim] = None,
 ) -> pd.DataFrame:
     """One row per claim: measured, k of n seeds, the paper at our budget and at its end, verdict, rule."""
-    return pd.DataFrame([c.row() for c in claims(eval_df, train_df, heatmap_seed_stats, curves)])
+    return pd.DataFrame([c.row() for c in claims(eval_df, train_df, heatmap_seed_stats, curves, defaults_reach)])
 
 
 SHARE_CLAIMS = ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2", "q_switch_plain_sparse_eps002", "q_switch_sparse_eps002")

@@ -13,6 +13,7 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
+from shadowrl.report.spec import Count, PerSeed, Spread, Table, Value
 from shadowrl.report.study import quorum, runs_done, waiting
 
 
@@ -38,6 +39,21 @@ CONFIRM_QUORUM = quorum(5)
 """Confirmed with pi^c above pi^b in at least 4 of 5 seeds in both ranked experiments."""
 
 
+CONFIRMATION = Table(
+    "confirmation_PROFILE",  # written under its profile's name, with a caption naming the variants (confirmation_tables)
+    "",
+    (
+        Spread("π^c goal rate", "goal_rate"),
+        PerSeed("goal_rate"),
+        Value("π^b goal rate", lambda g: g.baseline_goal_rate.mean(), 2),
+        Count("seeds above π^b", lambda g: (g.delta > 0).sum()),  # as seed_counts counts them
+        Count("frozen seeds", lambda g: g.frozen.sum()),
+        Spread("agent share", "agent_share"),
+    ),
+)
+"""Per variant and experiment: π^c's goal rate (mean, std and per seed), π^b's, seeds above it, frozen seeds, the share."""
+
+
 def confirmation(
     data_dir: str, profile: str = CONFIRM_PROFILE, screen: Optional[pd.DataFrame] = None
 ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
@@ -61,23 +77,8 @@ def confirmation(
         except analysis.MissingResultsError:
             screen = pd.DataFrame()
     runs = screening.per_run(df)
-    rows = []
-    for (variant, exp), g in runs.groupby(["variant", "experiment"], sort=False):
-        above = g.delta > 0  # as seed_counts counts them
-        rows.append(
-            {
-                "variant": variant,
-                "experiment": exp,
-                "seeds": len(g),
-                **analysis.spread_cells("π^c goal rate", g.goal_rate),
-                "per seed": ", ".join(f"{v:.2f}" for v in g.sort_values("seed").goal_rate),
-                "π^b goal rate": g.baseline_goal_rate.mean(),
-                **analysis.count_cells("seeds above π^b", above.sum(), len(g)),
-                **analysis.count_cells("frozen seeds", g.frozen.sum(), len(g)),
-                **analysis.spread_cells("agent share", g.agent_share),
-            }
-        )
-    table = pd.DataFrame(rows)
+    groups = runs.groupby(["variant", "experiment"], sort=False)
+    table = CONFIRMATION.numbers(({"variant": v, "experiment": e, "seeds": len(g)}, g) for (v, e), g in groups)
     lines = [runs_done(prof, data_dir, of=f" of `{prof.name}`") + "."]
     planned = {v: prof.planned_runs(v) for v in prof.variants}
     complete = frozenset(v for v in prof.variants if int((runs.variant == v).sum()) == planned[v])
@@ -94,9 +95,8 @@ def confirmation(
     return table, screening.claim_verdicts(df, complete), df, " ".join(lines)
 
 
-def render_confirmation(numbers: pd.DataFrame) -> pd.DataFrame:
-    """:func:`confirmation`'s per-experiment table as read: counts as "k of n", spreads as "mean ± std"."""
-    return analysis.render_numbers(numbers, {"π^c goal rate": 2, "agent share": 2}, ("seeds above π^b", "frozen seeds"), {"π^b goal rate": 2})
+render_confirmation = CONFIRMATION.render
+""":func:`confirmation`'s per-experiment table as read: counts as "k of n", spreads as "mean ± std"."""
 
 
 def seed_counts(study_df: pd.DataFrame) -> pd.DataFrame:

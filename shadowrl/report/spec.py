@@ -1,0 +1,133 @@
+"""A study declared once: its tables' columns, its template and what fills it; :func:`write_study` writes it.
+
+A table column says two things in one place: how a group of per-seed rows becomes the numeric cells the CSV keeps
+(for the code that reads the table back), and how a reader sees them in the Markdown and LaTeX ("k of n", "mean ± std",
+fixed digits). Declaring both together is what lets a study drop its hand-written table builder and renderer.
+docs/architecture.md shows one study (``shadowrl.report.own_system``) as the example.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterable, Optional, Union
+
+import pandas as pd
+
+from shadowrl.report import analysis
+from shadowrl.report.common import tables_dir
+from shadowrl.report.paths import template
+from shadowrl.report.study import waiting
+
+Rows = pd.DataFrame
+"""One study's per-seed rows of one group (an arm, a variant and experiment, a seed set)."""
+
+
+@dataclass(frozen=True)
+class Value:
+    """One cell per group: a number or a text; ``digits`` shows a number at fixed digits."""
+
+    name: str
+    of: Callable[[Rows], Any]
+    digits: Optional[int] = None
+
+    def cells(self, g: Rows) -> dict[str, Any]:
+        return {self.name: self.of(g)}
+
+
+@dataclass(frozen=True)
+class Spread:
+    """The mean over seeds of ``column`` and its population std (two cells, "X" and "X std"), shown "mean ± std"."""
+
+    name: str
+    column: str
+    digits: int = 2
+
+    def cells(self, g: Rows) -> dict[str, Any]:
+        return analysis.spread_cells(self.name, g[self.column])
+
+
+@dataclass(frozen=True)
+class Count:
+    """How many seeds pass ``k``, out of ``n`` (two cells, "X" and "X of"), shown "k of n"."""
+
+    name: str
+    k: Callable[[Rows], int]
+    n: Callable[[Rows], int] = len
+
+    def cells(self, g: Rows) -> dict[str, Any]:
+        return analysis.count_cells(self.name, self.k(g), self.n(g))
+
+
+@dataclass(frozen=True)
+class PerSeed:
+    """Each seed's value of ``column`` in seed order, one text cell."""
+
+    column: str
+    spec: str = ".2f"
+    name: str = "per seed"
+
+    def cells(self, g: Rows) -> dict[str, Any]:
+        return {self.name: ", ".join(f"{v:{self.spec}}" for v in g.sort_values("seed")[self.column])}
+
+
+Column = Union[Value, Spread, Count, PerSeed]
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table of one row per group: the group's keys first, then each column's cells. ``counted``: keys given as count
+    cells (:func:`shadowrl.report.analysis.count_cells`, such as the seeds done of those planned), shown "k of n"."""
+
+    name: str
+    caption: str
+    columns: tuple[Column, ...]
+    counted: tuple[str, ...] = ()
+
+    def row(self, keys: dict[str, Any], g: Rows) -> dict[str, Any]:
+        out = dict(keys)
+        for column in self.columns:
+            out.update(column.cells(g))
+        return out
+
+    def numbers(self, groups: Iterable[tuple[dict[str, Any], Rows]]) -> pd.DataFrame:
+        """The numeric table (the CSV): one :meth:`row` per ``(keys, rows)`` group."""
+        return pd.DataFrame([self.row(keys, g) for keys, g in groups])
+
+    def render(self, numbers: pd.DataFrame) -> pd.DataFrame:
+        """The table as read: counts as "k of n", fixed digits, spreads as "mean ± std" (one seed: its value alone)."""
+        spreads = {c.name: c.digits for c in self.columns if isinstance(c, Spread)}
+        counts = [*self.counted, *(c.name for c in self.columns if isinstance(c, Count))]
+        fixed = {c.name: c.digits for c in self.columns if isinstance(c, Value) and c.digits is not None}
+        return analysis.render_numbers(numbers, spreads, counts, fixed)
+
+    def write(self, numbers: pd.DataFrame, figures_dir: str) -> pd.DataFrame:
+        """CSV, Markdown and LaTeX under ``figures_dir``'s tables; returns the table as read."""
+        analysis.write_table(numbers, self.name, tables_dir(figures_dir), caption=self.caption, render=self.render)
+        return self.render(numbers)
+
+
+@dataclass(frozen=True)
+class Study:
+    """A study: the profiles whose runs it reads, its template (``templates/NAME.md``, a title line first) and ``fill``,
+    which writes its tables and figures and returns the template's values. Until its runs are in, the study is its
+    title and one progress line per profile."""
+
+    name: str
+    profiles: tuple[str, ...]
+    fill: Callable[..., dict[str, str]]
+    tables: tuple[Table, ...] = field(default=())
+
+    @property
+    def template(self) -> str:
+        return template(self.name)
+
+
+def write_study(study: Study, data_dir: str, figures_dir: str, **context: Any) -> str:
+    """The study's text, its tables and figures written on the way (``context``: what other studies computed)."""
+    template = study.template
+    if wait := waiting(data_dir, *study.profiles):
+        return template.split("\n", 1)[0] + "\n\n" + wait + "\n"
+    return template.format(**study.fill(data_dir, figures_dir, **context))
+
+
+__all__ = ["Count", "PerSeed", "Spread", "Study", "Table", "Value", "write_study"]
