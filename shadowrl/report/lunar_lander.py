@@ -22,6 +22,7 @@ from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis, study
 from shadowrl.report.common import tables_dir
 from shadowrl.report.reproduction import Claim
+from shadowrl.report.spec import PerSeed, Spread, Table, Value
 from shadowrl.report.study import final_rows, run_file, stopped_crashes, stopped_runs, sweep_command, waiting
 
 WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE = "lunar_lander", "lunar_lander_calm", "lunar_choice", "lunar_fix"
@@ -103,54 +104,50 @@ LANDER_COLUMNS = [
 """:func:`per_seed`'s columns, in the order its tables were built from before the lander's evaluation was the task's."""
 
 
-ARM_SPREADS = {
-    "deployed return": ("return", 0),
-    "π^b return": ("baseline_return", 0),
-    "landing": ("landing", 2),
-    "crash": ("crash", 2),
-    "π^b crash": ("baseline_crash", 2),
-    "time-out": ("time_out", 2),
-    "cumulative regret": ("cumulative_regret", 0),
-    "training episodes worse than π^b": ("worse_than_baseline", 2),
-}
-"""The arm table's "mean ± std" columns: the per-seed column each summarises, and its digits."""
+def _agent_shares(g: pd.DataFrame) -> str:
+    # how much of π^c is the agent: a shadow arm that beats π^b while the agent acts in 2 % of the steps differs from one
+    # where it acts in 40 %; the other arms deploy the agent alone
+    if len(g) and deployed_policy(g.experiment.iloc[0]) != "combined":
+        return "—"
+    return ", ".join(f"{v:.2f}" for v in g["agent_share"])
+
+
+ARMS_TABLE = Table(
+    "lunar_lander",
+    "",
+    (
+        Spread("deployed return", "return", 0),
+        PerSeed("return", ".0f"),
+        Spread("π^b return", "baseline_return", 0),
+        Spread("landing", "landing"),
+        Spread("crash", "crash"),
+        Spread("π^b crash", "baseline_crash"),
+        Spread("time-out", "time_out"),
+        Value("agent's share of π^c's test steps", _agent_shares),
+        Value(
+            "training crashes (π^b on the same starts)", lambda g: ", ".join(f"{a} ({b})" for a, b in zip(g.train_crashes, g.baseline_train_crashes))
+        ),
+        Spread("cumulative regret", "cumulative_regret", 0),
+        Spread("training episodes worse than π^b", "worse_than_baseline"),
+    ),
+    counted=("seeds",),
+)
+"""Per arm: seeds, deployed return (mean and std over seeds, per seed), π^b's, the outcome rates, the agent's share of
+π^c (per seed, shadow arms only), and the training record; each profile writes it under its own name."""
 
 
 def arm_numbers(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
-    """Per arm: seeds, deployed return and crash rate (mean and std over seeds, per seed), the agent's share of π^c
-    (per seed, shadow arms only), and the training record; numbers, as the CSV keeps them (:func:`render_arms`)."""
+    """:data:`ARMS_TABLE`'s numbers: one row per arm of the profile (:func:`render_arms` shows them)."""
     prof = profiles.load(profile)
-    rows = []
+    groups = []
     for experiment in prof.names():
         g = runs[runs.experiment == experiment].sort_values("seed")
-        spreads = {name: analysis.spread_cells(name, g[column]) for name, (column, _) in ARM_SPREADS.items()}
-        rows.append(
-            {
-                "arm": label(experiment, prof),
-                **analysis.count_cells("seeds", len(g), len(prof.config(experiment).seeds)),
-                **spreads["deployed return"],
-                "per seed": ", ".join(f"{v:.0f}" for v in g["return"]),
-                **spreads["π^b return"],
-                **spreads["landing"],
-                **spreads["crash"],
-                **spreads["π^b crash"],
-                **spreads["time-out"],
-                # how much of π^c is the agent: a shadow arm that beats π^b while the agent acts in 2 % of the steps differs
-                # from one where it acts in 40 %; the other arms deploy the agent alone
-                "agent's share of π^c's test steps": (
-                    ", ".join(f"{v:.2f}" for v in g["agent_share"]) if deployed_policy(experiment) == "combined" else "—"
-                ),
-                "training crashes (π^b on the same starts)": ", ".join(f"{a} ({b})" for a, b in zip(g.train_crashes, g.baseline_train_crashes)),
-                **spreads["cumulative regret"],
-                **spreads["training episodes worse than π^b"],
-            }
-        )
-    return pd.DataFrame(rows)
+        groups.append(({"arm": label(experiment, prof), **analysis.count_cells("seeds", len(g), len(prof.config(experiment).seeds))}, g))
+    return ARMS_TABLE.numbers(groups)
 
 
-def render_arms(numbers: pd.DataFrame) -> pd.DataFrame:
-    """The arm table as read: seeds as "k of n", each spread as "mean ± std" (one seed: its value alone)."""
-    return analysis.render_numbers(numbers, {name: digits for name, (_, digits) in ARM_SPREADS.items()}, ("seeds",))
+render_arms = ARMS_TABLE.render
+"""The arm table as read: seeds as "k of n", each spread as "mean ± std" (one seed: its value alone)."""
 
 
 PAIRED_SE = 2.0
