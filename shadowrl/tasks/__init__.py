@@ -6,10 +6,10 @@ The method (``shadowrl.shadow``, ``peers``, controllers, evaluation) knows no ta
 
 from __future__ import annotations
 
-from shadowrl.tasks import lunar_lander, mountain_car, pendulum, reach_avoid
+from shadowrl.tasks import cstr, lunar_lander, mountain_car, pendulum, reach_avoid
 from shadowrl.tasks.base import Task
 
-TASKS: dict[str, Task] = {task.name: task for task in (reach_avoid.TASK, pendulum.TASK, lunar_lander.TASK, mountain_car.TASK)}
+TASKS: dict[str, Task] = {task.name: task for task in (reach_avoid.TASK, pendulum.TASK, lunar_lander.TASK, mountain_car.TASK, cstr.TASK)}
 DEFAULT_TASK = reach_avoid.TASK.name
 
 
