@@ -42,29 +42,12 @@ def test_verdict_follows_the_declared_rule(values, expected):
     assert calibration.verdict(_table(values), "agent_only_dense_eps02") == expected
 
 
-def test_an_incomplete_calibration_says_interim_and_counts_what_it_has():
-    table = _table({JUDGED[0]: (0.3, 0.3, 0.3)})
-    table = table[table.seed != 7]
-    assert calibration.verdict(table, "agent_only_dense_eps02") == (
-        f"interim: 2 of 3 seeds have reached the judged steps (2 at {JUDGED[0]:,}, "
-        f"0 at {JUDGED[1]:,}, 0 at {JUDGED[2]:,}); still open: tracks the paper or below "
-        "the paper or above the paper or partly"
-    )
-    assert calibration.verdict(pd.DataFrame(), "q_switch_plain_sparse_eps002").startswith("interim: 0 of 3")
-
-
-def test_two_seeds_can_decide_the_verdict_before_the_third_lands():
-    """Two of three seeds above the band at every judged step: the rule says "above" whatever the third gives."""
+def test_an_incomplete_calibration_is_interim_until_every_seed_reached_every_judged_step():
+    """No verdict before the runs are in (the study's progress line says what to run), however the seeds in hand lie."""
     above = _table({s: (0.9, 0.9, 0.3) for s in JUDGED})
-    two = above[above.seed != 7]
-    assert calibration.possible_verdicts(two, "agent_only_dense_eps02") == {"above the paper"}
-    assert calibration.verdict(two, "agent_only_dense_eps02").startswith("above the paper, decided early: 2 of 3 seeds")
+    assert calibration.verdict(above[above.seed != 7], "agent_only_dense_eps02") == "interim: 2 of 3 seeds have reached every judged step"
     assert calibration.verdict(above, "agent_only_dense_eps02") == "above the paper"
-    # 2 below at the first step, 1 in and 1 below at the others: the third seed decides between "below" and "partly"
-    split = _table({JUDGED[0]: (0.0, 0.0, 0.3), JUDGED[1]: (0.3, 0.0, 0.3), JUDGED[2]: (0.3, 0.0, 0.3)})
-    split = split[split.seed != 7]
-    assert calibration.possible_verdicts(split, "agent_only_dense_eps02") == {"below the paper", "partly"}
-    assert calibration.verdict(split, "agent_only_dense_eps02").endswith("still open: below the paper or partly")
+    assert calibration.verdict(pd.DataFrame(), "q_switch_plain_sparse_eps002").startswith("interim: 0 of 3")
 
 
 def test_summary_lists_every_seed_and_the_band():

@@ -358,7 +358,9 @@ def test_the_choice_takes_candidates_in_order_and_names_the_safe_rule():
     # decision 0044's D and E after C: a planned candidate with no run yet holds the choice open, beside the safe rule so far
     later = {**planned, "risk_residual": 6, "evidence_residual": 6}
     assert earned.choice(frame(a_out, b_safe, c_out_in_wind), later) == ("open", "risk_residual")
-    assert earned.choice_text(frame(a_out, b_safe, c_out_in_wind), later).startswith("The choice waits for D's runs. Until then: **No candidate passes the gain. The safe rule is B**")
+    assert earned.choice_text(frame(a_out, b_safe, c_out_in_wind), later).startswith(
+        "The choice waits for D's runs. Until then: **No candidate passes the gain. The safe rule is B**"
+    )
     d_wins = rows("risk_residual", "calm", "within noise") + rows("risk_residual", "wind", "gain", fewer=True)
     assert earned.choice(frame(a_out, b_safe, c_out_in_wind, d_wins), later) == ("chosen", "risk_residual")  # the first to pass; E is not waited for
 

@@ -7,7 +7,6 @@ grid step, one of our seeds is *in*, *below* or *above* the band of the paper's 
 
 from __future__ import annotations
 
-import itertools
 from typing import Optional
 
 import numpy as np
@@ -86,40 +85,14 @@ def _rule(counts: dict[int, dict[str, int]]) -> str:
     return "partly"
 
 
-def _completions(missing: int) -> list[dict[str, int]]:
-    """Every way ``missing`` seeds can fall in, below or above the band at one step (as counts)."""
-    return [{"in": i, "below": b, "above": missing - i - b} for i in range(missing + 1) for b in range(missing + 1 - i)]
-
-
-def possible_verdicts(table: pd.DataFrame, experiment: str, seeds_expected: int = 3) -> set[str]:
-    """The verdicts the rule can still give, over every position the seeds not yet at a judged step may take there."""
-    g = table[(table.experiment == experiment) & table.judged] if len(table) else table
-    have = {s: (g[g.step == s].position.value_counts().to_dict() if len(g) else {}) for s in JUDGED}
-    outcomes = {
-        s: [{p: have[s].get(p, 0) + extra[p] for p in POSITIONS} for extra in _completions(seeds_expected - sum(have[s].values()))] for s in JUDGED
-    }
-    verdicts: set[str] = set()
-    for combo in itertools.product(*(outcomes[s] for s in JUDGED)):
-        verdicts.add(_rule(dict(zip(JUDGED, combo))))
-    return verdicts
-
-
 def verdict(table: pd.DataFrame, experiment: str, seeds_expected: int = 3) -> str:
-    """The pre-declared verdict for one experiment: tracks / below / above the paper / partly; before every seed
-    is in, the verdict if the seeds in hand already fix it (whatever the rest give), else interim with what is open."""
+    """The pre-declared verdict for one experiment (tracks / below / above the paper / partly), once every seed has
+    reached every judged step; before that, only how many have (its study's progress line says what to run)."""
     g = table[(table.experiment == experiment) & table.judged] if len(table) else table
-    seeds = sorted(set(g.seed)) if len(g) else []
-    complete = len(seeds) == seeds_expected and all((g.step == s).sum() == seeds_expected for s in JUDGED)
-    still = possible_verdicts(table, experiment, seeds_expected)  # one verdict when every seed is in
-    if complete:
-        return next(iter(still))
-    reached = f"{len(seeds)} of {seeds_expected} seeds have reached the judged steps" + (
-        f" ({', '.join(f'{int((g.step == s).sum())} at {s:,}' for s in JUDGED)})" if len(g) else ""
-    )
-    if len(still) == 1:
-        return f"{next(iter(still))}, decided early: {reached}, and no position of the rest can change the verdict"
-    order = ["tracks the paper", "below the paper", "above the paper", "partly"]
-    return f"interim: {reached}; still open: {' or '.join(v for v in order if v in still)}"
+    reached = [int((g.step == s).sum()) if len(g) else 0 for s in JUDGED]
+    if reached != [seeds_expected] * len(JUDGED):
+        return f"interim: {min(reached)} of {seeds_expected} seeds have reached every judged step"
+    return _rule({s: g[g.step == s].position.value_counts().to_dict() for s in JUDGED})
 
 
 def summary(table: pd.DataFrame) -> pd.DataFrame:
@@ -269,16 +242,13 @@ def flat_seeds(table: pd.DataFrame, experiment: str) -> list[int]:
 
 def ddpg_verdict(table: pd.DataFrame, experiment: str) -> str:
     """The calibration rule on the paper's reading, with the flat count: "tracks" on mostly flat seeds is no match."""
-    v = verdict(table, experiment)  # "tracks the paper", or "tracks the paper, decided early: ..." before every seed is in
-    if v.startswith("tracks the paper") and len(flat_seeds(table, experiment)) >= FLAT_QUORUM:
-        return FLAT + v[len("tracks the paper") :]
-    return v
+    v = verdict(table, experiment)
+    return FLAT if v == "tracks the paper" and len(flat_seeds(table, experiment)) >= FLAT_QUORUM else v
 
 
 def ddpg_reading(experiment: str, verdict_text: str) -> str:
     """The pre-written line the verdict selects; a verdict still open, or without a line, says so."""
-    final = verdict_text.split(", decided early")[0]
-    key = "below the paper" if final == FLAT else final
+    key = "below the paper" if verdict_text == FLAT else verdict_text
     if (experiment, key) in DDPG_READINGS:
         return DDPG_READINGS[(experiment, key)]
     if verdict_text.startswith("interim"):
@@ -416,7 +386,6 @@ __all__ = [
     "READINGS",
     "calibration_table",
     "per_seed_curves",
-    "possible_verdicts",
     "reading",
     "render_summary",
     "summary",
