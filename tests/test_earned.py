@@ -359,7 +359,7 @@ def test_the_choice_takes_candidates_in_order_and_names_the_safe_rule():
     later = {**planned, "risk_residual": 6, "evidence_residual": 6}
     assert earned.choice(frame(a_out, b_safe, c_out_in_wind), later) == ("open", "risk_residual")
     assert earned.choice_text(frame(a_out, b_safe, c_out_in_wind), later).startswith(
-        "The choice waits for D's runs. Until then: **No candidate passes the gain. The safe rule is B**"
+        "The choice waits for D's runs (then E's, if it does not pass). Until then: **No candidate passes the gain. The safe rule is B**"
     )
     d_wins = rows("risk_residual", "calm", "within noise") + rows("risk_residual", "wind", "gain", fewer=True)
     assert earned.choice(frame(a_out, b_safe, c_out_in_wind, d_wins), later) == ("chosen", "risk_residual")  # the first to pass; E is not waited for

@@ -156,8 +156,8 @@ def literal_sentence(data_dir: str) -> str:
     progress = runs_done(profiles.load("paper_literal"), data_dir)
     if not read:
         return (
-            "The literal column reads the agent alone under the package's settings (with the π^b prefix) until a pair of "
-            f"its arms under the paper's reading is in: profile `paper_literal` ({progress})."
+            "So the literal column moves to the paper's reading: each agent-only claim reads profile `paper_literal` "
+            f"once both of its arms are in ({progress}); until then it reads the package's settings (with the π^b prefix)."
         )
     named = "; ".join(f'"{c}"' for c in read)
     return (

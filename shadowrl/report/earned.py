@@ -163,7 +163,10 @@ def choice_text(rows: pd.DataFrame, planned: dict[str, int], names: Optional[lis
     the choice among those before it, as it stands."""
     state, name = choice(rows, planned, names)
     if state == "open":
-        waits = f"The choice waits for {CANDIDATES[name].split(',')[0]}'s runs."
+        later = [CANDIDATES[n].split(",")[0] for n in list(CANDIDATES)[list(CANDIDATES).index(name) + 1 :] if planned.get(n)]
+        waits = f"The choice waits for {CANDIDATES[name].split(',')[0]}'s runs" + (
+            f" (then {' and '.join(later)}'s, if it does not pass)." if later else "."
+        )
         before = list(CANDIDATES)[: list(CANDIDATES).index(name)]
         return f"{waits} Until then: {choice_text(rows, planned, before)}" if choice(rows, planned, before)[0] == "safe" else waits
     if state == "none":
@@ -251,6 +254,10 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
         f"The rule, written before the runs: decision 0037 (docs/decisions/0037-control-earned-from-returns.md) (α = {ALPHA}, c₀ = {C0}); "
         "candidates D and E, written before theirs after A-C were read: decision 0044 (docs/decisions/0044-residual-earned-candidates.md). "
         f"Each candidate over the default Q rule (profile `{profile}`; `python -m shadowrl sweep --profile {profile}` resumes), by the rule:\n\n{reading}\n\n"
+        "*Training budget*: the lowest, over training episodes k, of `S_k − P_k + α·|P_k|`, with `S_k` the cumulative return "
+        "as flown and `P_k` π^b's from the same starts; it holds where that never falls below 0. *Training failures*: "
+        'crashes as flown, π^b\'s from the same starts in brackets. A candidate that "fails" in wind can still do no harm '
+        "there: the wind conditions include the gain.\n\n"
         "Candidate A's other runs are not made (decision 0040 (docs/decisions/0040-candidate-a-out.md)). These runs are "
         "judged by issue 49's harm budget (failures within c₀ plus chance); the candidates of issue 39 above by its stricter rule "
         "(any excess training crash).\n\n"

@@ -11,10 +11,9 @@ What this package adds, nothing about the plant:
 
 - **Starts** drawn from the episode seed (``self.np_random``): ``Ca₀`` uniform in [0.75, 0.85] and ``T₀`` in [320, 330]
   K (pc-gym's quick start starts every episode at 0.8 and 330, so a test set would be one start repeated).
-- **No failure signal.** Within the coolant's range the reactor cannot run away: held at 302 K, the hottest input, it
-  stays at or below 330.1 K from the corners of the starts here and settles at 328.7 K (``scripts/cstr_step_test.py``),
-  below the 332 K of pc-gym's constraints guide, so that constraint could never fire. Harm is read on the return
-  alone, as on Mountain Car.
+- **No failure signal.** Held at 302 K, the hottest input, the reactor stays at or below 330.1 K from the corners of the
+  starts here and settles at 328.7 K (``scripts/cstr_step_test.py``), below the 332 K of pc-gym's constraints guide, so
+  that constraint would not fire; harm is read on the return alone, as on Mountain Car (``info["temperature"]`` is T).
 - **The time limit as a truncation**: pc-gym ends its episode with ``terminated`` at its last step; it is a time
   limit, so the learner bootstraps through it.
 - **The controller**, a PI on the concentration error tuned by Skogestad's SIMC rule from a step test, written down
@@ -122,12 +121,14 @@ def _check(options: Mapping[str, Any]) -> None:
     for name, sign in (("kc", -1), ("tau_i", 1)):
         value = options[name]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or value * sign <= 0:
-            raise ValueError(f"option {name!r} must be a finite number {'< 0 (reverse acting)' if sign < 0 else '> 0'}, got {value!r}")
+            raise ValueError(
+                f"option {name!r} must be a finite number {'< 0 (direct acting: the plant gain is negative)' if sign < 0 else '> 0'}, got {value!r}"
+            )
 
 
 def make_env(options: Mapping[str, Any]) -> gym.Env:
-    # anti-windup: the integral term alone may span the actuator's range, no more
-    limit = (TC_HIGH - TC_LOW) * options["tau_i"] / abs(options["kc"])
+    # anti-windup: the integral term alone stays within half the coolant's range either side of the bias
+    limit = (TC_HIGH - TC_LOW) / 2.0 * options["tau_i"] / abs(options["kc"])
     return SeededReset(PIDObservation(PcGymCSTR(), concentration_error, DT, integral_limit=limit))
 
 
