@@ -654,8 +654,12 @@ def budget_traces(traces: pd.DataFrame, alpha: float) -> plt.Figure:
     (solid), against the budget line ``-alpha·|π^b's|`` (dashed, the seed's colour), one panel per air."""
     style()
     airs = sorted(traces["air"].unique())
-    fig, axes = plt.subplots(1, len(airs), figsize=(5.5 * len(airs), 3.6), squeeze=False)
-    for ax, where in zip(axes[0], airs):
+    columns = min(len(airs), 4)  # a grid of panels, four to a row, so each stays readable as candidates are added
+    rows = -(-len(airs) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(4.6 * columns, 3.4 * rows), squeeze=False)
+    for ax in axes.flat[len(airs) :]:
+        ax.set_visible(False)
+    for ax, where in zip(axes.flat, airs):
         for i, (seed, g) in enumerate(traces[traces["air"] == where].groupby("seed")):
             colour = f"C{i}"
             ax.plot(g.episode, g.gap, color=colour, linewidth=1.0, label=f"seed {seed}")
@@ -663,7 +667,8 @@ def budget_traces(traces: pd.DataFrame, alpha: float) -> plt.Figure:
         ax.axhline(0, color="grey", linewidth=0.6)
         ax.set_xlabel("training episode")
         ax.set_ylabel("cumulative return minus π^b's")
-        ax.set_title(f"{where} (dashed: the budget line, -{alpha:g}·|π^b's|)", fontsize=9)
+        ax.set_title(where, fontsize=10)
         ax.legend(fontsize=7, loc="lower left")
+    fig.suptitle(f"Cumulative training return minus π^b's from the same starts, per seed; dashed: the budget line -{alpha:g}·|π^b's|", fontsize=10)
     fig.tight_layout()
     return fig
