@@ -481,7 +481,9 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) ->
         "\n### The paper's DDPG reading\n\n"
         "The same curves under SB3 2.2.1's own DDPG defaults, the release before the paper's figures were drawn (no action "
         "noise, 100 warm-up steps, one update per episode with as many gradient steps as steps, batch 100, [400, 300]); the "
-        "agent alone without the π^b prefix (profile `paper_ddpg`, " + runs_done(prof, data_dir) + "). The rule is the one above, with "
+        "agent alone without the π^b prefix (profile `paper_ddpg`, " + runs_done(prof, data_dir) + "). Two things change for the agent "
+        "alone, the settings and the prefix; issue 50's two-seed probe without the prefix, under the package's settings, found the "
+        "prefix is not what makes the package's agent alone learn fast (decision 0036). The rule is the one above, with "
         "one more count written before the runs (decision 0036 (docs/decisions/0036-paper-ddpg-reading.md)): a seed at most "
         f'{calibration.FLAT_AT_MOST} at every judged step is *flat*, and "tracks" on {calibration.FLAT_QUORUM} or more flat seeds reads '
         f'"{calibration.FLAT}", since the band is clipped at 0.\n\n{lines}\n\n'

@@ -15,6 +15,7 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, models, plots
+from shadowrl.report.paths import template
 from shadowrl.report.study import run_file
 from shadowrl.shadow.earned import EpisodeGate
 
@@ -249,21 +250,7 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
             reading = f"read once its {planned[name]} runs are in ({len(mine)} of {planned[name]} done)"
         lines.append(f"- {label}: {reading}.")
     reading = "\n".join(lines) + "\n\n" + choice_text(rows, planned)
-    return (
-        "\n## Control earned from returns actually flown: the choice runs\n\n"
-        f"The rule, written before the runs: decision 0037 (docs/decisions/0037-control-earned-from-returns.md) (α = {ALPHA}, c₀ = {C0}); "
-        "candidates D and E, written before theirs after A-C were read: decision 0044 (docs/decisions/0044-residual-earned-candidates.md). "
-        f"Each candidate over the default Q rule (profile `{profile}`; `python -m shadowrl sweep --profile {profile}` resumes), by the rule:\n\n{reading}\n\n"
-        "*Training budget*: the lowest, over training episodes k, of `S_k − P_k + α·|P_k|`, with `S_k` the cumulative return "
-        "as flown and `P_k` π^b's from the same starts; it holds where that never falls below 0. *Training failures*: "
-        'crashes as flown, π^b\'s from the same starts in brackets. A candidate that "fails" in wind can still do no harm '
-        "there: the wind conditions include the gain.\n\n"
-        "Candidate A's other runs are not made (decision 0040 (docs/decisions/0040-candidate-a-out.md)). These runs are "
-        "judged by issue 49's harm budget (failures within c₀ plus chance); the candidates of issue 39 above by its stricter rule "
-        "(any excess training crash).\n\n"
-        + render(rows).to_markdown(index=False)
-        + f"\n\n![Per seed, the cumulative training return minus π^b's from the same starts, against the budget line](../figures/{profile}_budget.png)\n"
-    )
+    return "\n" + template(PROFILE).format(alpha=ALPHA, c0=C0, profile=profile, reading=reading, table=render(rows).to_markdown(index=False))
 
 
 __all__ = ["budget_trace", "choice", "choice_text", "failure_harm", "passes", "planned_runs", "section", "table"]
