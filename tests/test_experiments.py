@@ -94,7 +94,8 @@ def test_the_flat_form_lists_every_setting_once_in_its_order():
 
 def test_task_errors_name_the_task_the_option_and_the_known_values():
     with pytest.raises(
-        ValueError, match=r"ExperimentConfig.task must be one of \['cstr', 'lunar_lander', 'mountain_car', 'pendulum', 'reach_avoid'\], got 'cartpole'"
+        ValueError,
+        match=r"ExperimentConfig.task must be one of \['cstr', 'lunar_lander', 'mountain_car', 'pendulum', 'reach_avoid'\], got 'cartpole'",
     ):
         ExperimentConfig(name="x", task="cartpole")
     with pytest.raises(ValueError, match=r"task 'reach_avoid' has no option\(s\) \['goal_radius'\]; known: \[.*'epsilon'"):

@@ -173,11 +173,14 @@ def choice_text(rows: pd.DataFrame, planned: dict[str, int], names: Optional[lis
     if state == "none":
         return "No candidate passes calm air and does no harm in wind: the negative result ships."
     label = CANDIDATES[name].split(",")[0]
-    if state == "chosen":
-        return f"**{label} passes the rule**; it is confirmed on held-out seeds 5-9 before it becomes the default."
     wind = rows[(rows.experiment.map(candidate) == name) & (rows.experiment.map(air) == "wind")]
     gains = int((wind.deployed == "gain").sum())
     held = int(wind["budget held"].sum())
+    if state == "chosen":
+        return (
+            f"**{label} passes the rule**; it is confirmed on held-out seeds 5-9 before it becomes the default. Its training "
+            f"return held the budget in {held} of {len(wind)} wind seeds, which the rule's wind conditions do not read."
+        )
     return (
         f"**No candidate passes the gain. The safe rule is {label}**, the first to pass calm air and do no harm in wind "
         f"(no paired loss, no failure harm), with a paired gain in {gains} of {len(wind)} wind seeds; its training return "
