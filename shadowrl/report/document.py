@@ -37,38 +37,14 @@ Back to the [reproduction report](../REPRODUCTION.md).
 """
 
 STUDIES = {
-    "heldout_q_switch": "## Choose on one set of seeds, show on another: the default Q rule on held-out seeds\n\n{heldout}\n",
-    "agent_decision": "## Agent decision: the screen of readings, and the variant confirmed on held-out seeds\n\n{agent_decision}",
+    "heldout_q_switch": template("study_heldout_q_switch"),
+    "agent_decision": template("study_agent_decision"),
     "calibration": "{calibration}",
     "more_claims": "{more_claims}",
     "defaults": "{own_system}",
-    "lunar_lander": """## Shadow mode on a system nobody here designed: the lunar lander in wind and calm air (issue 27)
-
-Gymnasium's `LunarLanderContinuous-v3`, unchanged, in wind at its documented maximum, flown by Gymnasium's
-heuristic pilot, unchanged; calm air is the second setting. Every arm is TD3 with rl-baselines3-zoo's settings;
-the settings, the budget rule and the claims were written before the runs (decision 0021
-(docs/decisions/0021-lunar-lander.md)). Figures and per-seed curves: `notebooks/11_lunar_lander.ipynb`.
-
-![The lander in wind: each arm's deployed return per seed](../figures/lunar_lander_deployed.png)
-![The lander in calm air: each arm's deployed return per seed](../figures/lunar_lander_calm_deployed.png)
-![Paired against π^b from the same starts, per seed](../figures/lunar_lander_paired.png)
-
-{lunar_lander}
-""",
-    "do_no_harm": """## Do no harm by design: the candidate switches on the lander's choice seeds (issue 39)
-
-{do_no_harm}
-""",
-    "compute": """## Compute
-
-One core per run, from every run's `meta.json`:
-
-{compute}
-
-Every profile with runs in `data/` (the studies, confirmations and peers besides the shipped one):
-
-{compute_profiles}
-""",
+    "lunar_lander": template("study_lunar_lander"),
+    "do_no_harm": template("study_do_no_harm"),
+    "compute": template("study_compute"),
 }
 """The studies REPRODUCTION.md links to: one generated file each under ``reproduction/`` beside it."""
 
