@@ -241,8 +241,9 @@ def do_no_harm_finding(tables_dir: str) -> str:
     harmless = table[table.verdict != "out"]
     return (
         f"**No switch yet does no harm and gains.** {int((table.verdict == 'out').sum())} of {len(table)} candidates did harm on the "
-        f"lander; the other {len(harmless)} gained at 2 s.e. in {int(harmless['wind seeds with a paired gain'].sum())} of "
-        f"{int(harmless['wind seeds'].sum())} wind seeds. "
+        f"lander; the other {len(harmless)} gained at 2 s.e. in "
+        + ", ".join(f"{int(r['wind seeds with a paired gain'])} of {int(r['wind seeds'])} ({r.candidate})" for _, r in harmless.iterrows())
+        + " wind seeds. "
         f"{outcome(table, brief=True)}{earned_text(tables_dir)} ([do_no_harm](reproduction/do_no_harm.md))"
     )
 
@@ -258,7 +259,7 @@ def earned_text(tables_dir: str) -> str:
     planned = earned.planned_runs(profiles.load(earned.PROFILE))
     calm_a = rows[rows.experiment.map(earned.air).eq("calm air") & rows.experiment.map(earned.candidate).eq("episode_gate")]
     breached = calm_a[~calm_a["budget held"]]
-    a = " Earned control: A's first π^c flight broke its calm budget" if len(breached) else ""
+    a = " Earned control: A's first flight broke its calm budget" if len(breached) else ""
     state, name = earned.choice(rows, planned)
     label = earned.CANDIDATES[name].split(",")[0] if name else ""
     wind = rows[rows.experiment.map(earned.candidate).eq(name) & rows.experiment.map(earned.air).eq("wind")]
@@ -271,7 +272,7 @@ def earned_text(tables_dir: str) -> str:
         "safe": f"{label} passes calm air, gains in {int(wind.deployed.eq('gain').sum())} of {len(wind)} wind seeds",
         "none": "none is safe",
     }[state]
-    return f"{a}{';' if a else ' Earned control:'} {said}; by default no unproven π^c flies."
+    return f"{a}{';' if a else ' Earned control:'} {said}; by default no unproven π^c acts."
 
 
 HARM_TITLE = "Where π^b is already good, shadow mode can do harm"
