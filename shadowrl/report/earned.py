@@ -250,7 +250,9 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
         elif failed:
             reading = f"**fails** already: {failed}"
         else:
-            reading = f"read once its {planned[name]} runs are in ({len(mine)} of {planned[name]} done)"
+            wind = mine[mine.experiment.map(air) == "wind"]
+            so_far = f"; so far a paired gain in {int((wind.deployed == 'gain').sum())} of {len(wind)} wind seeds" if len(wind) else ""
+            reading = f"read once its {planned[name]} runs are in ({len(mine)} of {planned[name]} done{so_far})"
         lines.append(f"- {label}: {reading}.")
     reading = "\n".join(lines) + "\n\n" + choice_text(rows, planned)
     return "\n" + template(PROFILE).format(alpha=ALPHA, c0=C0, profile=profile, reading=reading, table=render(rows).to_markdown(index=False))
