@@ -1,0 +1,37 @@
+"""The study spec (issue 51): one declaration gives the CSV's numbers and the reader's table, and a declared study's
+tables read back from the shipped CSVs render as the shipped Markdown."""
+
+import os
+
+import pandas as pd
+
+from shadowrl.report import own_system
+from shadowrl.report.spec import Count, PerSeed, Spread, Table, Value
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def test_a_column_declares_its_cells_and_how_they_read():
+    table = Table(
+        "toy",
+        "",
+        (
+            Spread("return", "r", 1),
+            PerSeed("r", ".0f"),
+            Count("above π^b", lambda g: (g.r > g.b).sum()),
+            Value("π^b", lambda g: g.b.mean(), 1),
+        ),
+        counted=("seeds",),
+    )
+    runs = pd.DataFrame({"seed": [2, 0, 1], "r": [3.0, 1.0, 2.0], "b": [1.5, 1.5, 1.5]})
+    numbers = table.numbers([({"arm": "x", "seeds": 3, "seeds of": 5}, runs)])
+    assert list(numbers.columns) == ["arm", "seeds", "seeds of", "return", "return std", "per seed", "above π^b", "above π^b of", "π^b"]
+    shown = table.render(numbers).iloc[0].to_dict()
+    assert shown == {"arm": "x", "seeds": "3 of 5", "return": "2.0 ± 0.8", "per seed": "1, 2, 3", "above π^b": "2 of 3", "π^b": "1.5"}
+
+
+def test_a_declared_studys_tables_render_from_their_shipped_numbers():
+    for table in own_system.STUDY.tables:
+        numbers = pd.read_csv(os.path.join(ROOT, "figures", "tables", f"{table.name}.csv"))
+        with open(os.path.join(ROOT, "figures", "tables", f"{table.name}.md")) as f:
+            assert table.render(numbers).to_markdown(index=False) in f.read()
