@@ -26,7 +26,8 @@ from shadowrl.shadow.wrap import SWITCH_TYPES
 
 ALGOS = ("ddpg", "td3", "sac", "ppo")
 GATES = ("episode", "risk", "episode_risk", "evidence")
-"""The earned-control candidates a config can name (issue 49): A, B and C of docs/decisions.md."""
+"""The earned-control mechanisms a config can name (issue 49): the gate, the handover, both, and the handover at every
+state (``evidence``), as candidates A-E use them (decisions 0037 and 0044)."""
 OFF_POLICY = ("ddpg", "td3", "sac")
 DETERMINISTIC = ("ddpg", "td3")
 """The algorithms with a deterministic tanh actor and action noise."""

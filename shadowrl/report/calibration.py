@@ -268,11 +268,10 @@ def constant_from(curves: pd.DataFrame, experiment: str, seed: int) -> Optional[
     return int(g.timesteps.iloc[first]) if first < len(values) - 1 else None
 
 
-def ddpg_comparison(data_dir: str, curves: pd.DataFrame, ours: pd.DataFrame) -> pd.DataFrame:
+def ddpg_comparison(ours: pd.DataFrame, control: pd.DataFrame) -> pd.DataFrame:
     """Per experiment and grid step: the paper's mean and std, the band, our seeds under the paper's reading (``ours``,
-    :func:`calibration_table` of :data:`PAPER_DDPG`) and under the package's settings (the calibration runs, the same
-    seeds), numbers as numbers."""
-    control = calibration_table(data_dir, curves)
+    :func:`calibration_table` of :data:`PAPER_DDPG`) and under the package's settings (``control``, the calibration
+    runs' own :func:`calibration_table`, the same seeds), numbers as numbers."""
     if ours.empty:
         return ours
     rows = []
@@ -310,7 +309,7 @@ def deploys_baseline(data_dir: str, experiment: str, share: float = 0.01) -> lis
     prof = profiles.load(PAPER_DDPG)
     out = []
     for name, seed, path in done_runs(prof, data_dir, [n for n in prof.names() if prof.split(n)[0] == experiment]):
-        final = pd.read_csv(f"{path}/eval.csv")
+        final = run_file(path, "eval.csv")
         final = final[final.timesteps == final.timesteps.max()].set_index("policy")
         if (
             "combined" in final.index

@@ -123,11 +123,9 @@ def writes_readme(profile: str, figures_dir: str) -> bool:
     return profiles.load(profile).name == profiles.SHIPPED_PROFILE and os.path.abspath(figures_dir) == REPO_FIGURES
 
 
-def literal_sentence(data_dir: str) -> str:
-    """Which agent-only claims the literal column reads under the paper's DDPG, and the runs still missing."""
-    from shadowrl.report.reproduction import literal_agent_only
-
-    literal = literal_agent_only(data_dir)
+def literal_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
+    """Which agent-only claims the literal column reads under the paper's DDPG (``literal``:
+    :func:`reproduction.literal_agent_only`, as the summary read it), and the runs still missing."""
     read = [] if literal is None else [c for c in literal.claim if c.startswith("Agent-only")]
     progress = runs_done(profiles.load("paper_literal"), data_dir)
     if not read:
@@ -203,7 +201,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     )
     agent_decision = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n" + machines_section(data_dir, figures_dir)
     own_system_text = own_system_section(data_dir, figures_dir, confirm_counts)
-    calibration_text = calibration_section(data_dir, figures_dir, curves)
+    calibration_text = calibration_section(data_dir, figures_dir, curves, literal)
     from shadowrl.report import lunar_lander
 
     lunar_text = lunar_lander.section(data_dir, figures_dir)
@@ -378,8 +376,9 @@ def own_system_section(data_dir: str, figures_dir: str, confirm_counts: pd.DataF
     return write_study(own_system.STUDY, data_dir, figures_dir, confirm_counts=confirm_counts)
 
 
-def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.DataFrame]) -> str:
-    """REPRODUCTION.md's calibration section (issue 25): table, figure and the pre-declared verdict, from the runs there are."""
+def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.DataFrame], literal: Optional[pd.DataFrame] = None) -> str:
+    """REPRODUCTION.md's calibration section (issue 25): table, figure and the pre-declared verdict, from the runs there are;
+    ``literal``: the agent-only claims the literal column reads (:func:`reproduction.literal_agent_only`)."""
     from shadowrl.report import calibration
 
     if curves is None:
@@ -414,18 +413,19 @@ def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.Dat
         table="\n" + calibration.render_summary(summary).to_markdown(index=False) + "\n\nFigure `figures/calibration.png`: every seed's "
         "curve beside the paper's mean, its ± 1 std and the ± 2 std band.\n\n"
         "![Every calibration seed beside the paper's curve and its band](../figures/calibration.png)\n",
-    ) + paper_ddpg_section(data_dir, figures_dir, curves)
+    ) + paper_ddpg_section(data_dir, figures_dir, curves, table, literal)
 
 
-def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) -> str:
+def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, control: pd.DataFrame, literal: Optional[pd.DataFrame] = None) -> str:
     """The calibration's two curves under the paper's reading of DDPG (issue 50; decision 0036
-    (docs/decisions/0036-paper-ddpg-reading.md)), beside the package's settings on the same seeds; empty until a run has landed."""
+    (docs/decisions/0036-paper-ddpg-reading.md)), beside the package's settings on the same seeds (``control``, the
+    calibration runs' table, as the calibration section read it); empty until a run has landed."""
     from shadowrl.report import calibration
 
     table = calibration.calibration_table(data_dir, curves, calibration.PAPER_DDPG)
     if table.empty:
         return ""
-    numbers = calibration.ddpg_comparison(data_dir, curves, table)
+    numbers = calibration.ddpg_comparison(table, control)
     prof = profiles.load(calibration.PAPER_DDPG)
     analysis.write_table(
         numbers,
@@ -465,7 +465,7 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame) ->
         f'"{calibration.FLAT}", since the band is clipped at 0.\n\n{lines}\n\n'
         'This qualifies the reading of "above the paper" above: the same task and evaluation give an agent alone that never '
         "learns under the paper's reading of DDPG, so the task is not simply easier; the DDPG settings are a main cause. "
-        + literal_sentence(data_dir)
+        + literal_sentence(data_dir, literal)
         + "\n\n"
         + calibration.render_ddpg_comparison(numbers).to_markdown(index=False)
         + "\n\n![The paper's DDPG reading per seed, the package's settings dotted, beside the paper's band](../figures/paper_ddpg.png)\n"

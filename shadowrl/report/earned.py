@@ -158,6 +158,11 @@ def choice(rows: pd.DataFrame, planned: dict[str, int], names: Optional[list[str
     return ("none", "")
 
 
+def choice_before(rows: pd.DataFrame, planned: dict[str, int], name: str) -> tuple[str, str]:
+    """:func:`choice` among the candidates before ``name`` in the rule's order: the choice as it stands while ``name`` runs."""
+    return choice(rows, planned, list(CANDIDATES)[: list(CANDIDATES).index(name)])
+
+
 def choice_text(rows: pd.DataFrame, planned: dict[str, int], names: Optional[list[str]] = None) -> str:
     """The choice as a sentence, with the return budget in wind beside the safe rule (the rule's wind conditions do not
     read it; decision 0043 (docs/decisions/0043-default-gate-declared-worst-case.md)); while a candidate still runs,
@@ -169,7 +174,7 @@ def choice_text(rows: pd.DataFrame, planned: dict[str, int], names: Optional[lis
             f" (then {' and '.join(later)}'s, if it does not pass)." if later else "."
         )
         before = list(CANDIDATES)[: list(CANDIDATES).index(name)]
-        return f"{waits} Until then: {choice_text(rows, planned, before)}" if choice(rows, planned, before)[0] == "safe" else waits
+        return f"{waits} Until then: {choice_text(rows, planned, before)}" if choice_before(rows, planned, name)[0] == "safe" else waits
     if state == "none":
         return "No candidate passes calm air and does no harm in wind: the negative result ships."
     label = CANDIDATES[name].split(",")[0]
@@ -258,4 +263,4 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
     return "\n" + template(PROFILE).format(alpha=ALPHA, c0=C0, profile=profile, reading=reading, table=render(rows).to_markdown(index=False))
 
 
-__all__ = ["budget_trace", "choice", "choice_text", "failure_harm", "passes", "planned_runs", "section", "table"]
+__all__ = ["budget_trace", "choice", "choice_before", "choice_text", "failure_harm", "passes", "planned_runs", "section", "table"]

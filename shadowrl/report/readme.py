@@ -263,8 +263,7 @@ def earned_text(tables_dir: str) -> str:
     state, name = earned.choice(rows, planned)
     label = earned.CANDIDATES[name].split(",")[0] if name else ""
     wind = rows[rows.experiment.map(earned.candidate).eq(name) & rows.experiment.map(earned.air).eq("wind")]
-    before = list(earned.CANDIDATES)[: list(earned.CANDIDATES).index(name)] if state == "open" else []
-    safe_state, safe = earned.choice(rows, planned, before) if state == "open" else ("", "")
+    safe_state, safe = earned.choice_before(rows, planned, name) if state == "open" else ("", "")
     safe_so_far = f" ({earned.CANDIDATES[safe].split(',')[0]} safe so far, by issue 49's budget)" if safe_state == "safe" else ""
     said = {
         "open": f"{label} is running{safe_so_far}",
