@@ -178,7 +178,24 @@ def _build_mountain_car() -> dict[str, ExperimentConfig]:
 
 
 MOUNTAIN_CAR_EXPERIMENTS: dict[str, ExperimentConfig] = _build_mountain_car()
-"""Pendulum with a PD controller: the ``own_system`` profile judges the library's defaults there (docs/decisions.md)."""
+"""Mountain Car with the energy-pumping controller: the ``mountain_car`` profile feeds the do-no-harm table."""
+
+
+def _build_cstr() -> dict[str, ExperimentConfig]:
+    """pc-gym's CSTR with decision 0046's PI (``shadowrl.tasks.cstr``, the optional extra ``shadowrl[cstr]``): the
+    default Q rule, the arm the earned-control candidates change."""
+    return {
+        "cstr_q_switch": _flat(
+            name="cstr_q_switch",
+            task="cstr",
+            switch="q",
+            save_model=True,
+            description="Q switch, the package's default rule, CSTR + PI",
+            **DEFAULT_Q_SWITCH,
+        )
+    }
+
+
 LUNAR_TD3 = {
     "algo": "td3",
     "gamma": 0.98,
@@ -284,12 +301,43 @@ def _build_lunar_lander() -> dict[str, ExperimentConfig]:
 
 LUNAR_LANDER_EXPERIMENTS: dict[str, ExperimentConfig] = _build_lunar_lander()
 """The lunar lander in wind (five arms) and in calm air (three): the ``lunar_*`` profiles."""
+
+EARNED_CONFIRM_SYSTEMS: dict[str, str] = {
+    "reach": "q_switch_sparse_eps002",
+    "pendulum": "pendulum_q_switch",
+    "mountain_car": "mountain_car_q_switch",
+    "cstr": "cstr_q_switch",
+}
+"""The systems beyond the lander on which decision 0047 (docs/decisions/0047-candidate-e-confirmation.md) confirms
+candidate E, each by the default-rule Q-switch arm that E changes, as on the lander."""
+
+
+def _build_earned_confirm(parents: dict[str, ExperimentConfig]) -> dict[str, ExperimentConfig]:
+    fields, label = EARNED_CANDIDATES["evidence_residual"]
+    return {
+        f"{system}_earned_evidence_residual": parents[parent].replace(
+            name=f"{system}_earned_evidence_residual",
+            description=f"{parents[parent].description} [earned control, {label}]",
+            save_model=True,
+            **fields,
+        )
+        for system, parent in EARNED_CONFIRM_SYSTEMS.items()
+    }
+
+
+CSTR_EXPERIMENTS: dict[str, ExperimentConfig] = _build_cstr()
+EARNED_CONFIRM_EXPERIMENTS: dict[str, ExperimentConfig] = _build_earned_confirm(
+    {**EXPERIMENTS, **OWN_SYSTEM_EXPERIMENTS, **MOUNTAIN_CAR_EXPERIMENTS, **CSTR_EXPERIMENTS}
+)
+"""Candidate E on reach-avoid, Pendulum, Mountain Car and the CSTR: profile ``earned_confirm`` with the lander's."""
 ALL_EXPERIMENTS: dict[str, ExperimentConfig] = {
     **EXPERIMENTS,
     **PEER_EXPERIMENTS,
     **OWN_SYSTEM_EXPERIMENTS,
     **LUNAR_LANDER_EXPERIMENTS,
     **MOUNTAIN_CAR_EXPERIMENTS,
+    **CSTR_EXPERIMENTS,
+    **EARNED_CONFIRM_EXPERIMENTS,
 }
 
 FIGURES: dict[str, tuple[str, ...]] = {
