@@ -6,8 +6,8 @@ description: >-
   calm air at the choice runs' budget (10^5 steps, 250 paired starts), reach-avoid (sparse, ε = 0.02) at the reduced
   budget, and Pendulum + PD, Mountain Car + energy pumping and pc-gym's CSTR + PI at the further systems' budget
   (10^4 steps, [64, 64] networks), 100 paired starts each.
-experiments: [lunar_earned_evidence_residual, lunar_calm_earned_evidence_residual, pendulum_earned_evidence_residual,
-              mountain_car_earned_evidence_residual, cstr_earned_evidence_residual, reach_earned_evidence_residual]
+experiments: [pendulum_earned_evidence_residual, mountain_car_earned_evidence_residual, cstr_earned_evidence_residual,
+              lunar_earned_evidence_residual, lunar_calm_earned_evidence_residual, reach_earned_evidence_residual]
 defaults:
   total_steps: 100000
   eval_every: 20000
