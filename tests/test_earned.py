@@ -460,3 +460,28 @@ def test_a_learner_with_only_a_handover_deploys_pi_b_until_its_ensemble_is_enabl
     np.testing.assert_allclose(model.combined(obs)[0], pd(obs), atol=1e-6)
     deployed = policies_for(model, "q", pd)["combined"]
     np.testing.assert_allclose(deployed(obs)[0], pd(obs), atol=1e-6)
+
+
+def test_the_confirmation_reads_decision_0047s_goals_seed_by_seed():
+    import pandas as pd
+
+    from shadowrl.experiments import profiles
+    from shadowrl.report import earned_confirm as ec
+
+    def seeds(deployed: list[str], fewer: bool = True, held: bool = True, harm: bool = False) -> pd.DataFrame:
+        return pd.DataFrame(
+            {"deployed": deployed, "fewer deployed crashes": fewer, "budget held": held, "failure harm": harm, "seed": range(5, 5 + len(deployed))}
+        )
+
+    wind, calm = ec.WIND, "lunar_calm_earned_evidence_residual"
+    assert ec.meets(wind, seeds(["gain"] * 4 + ["within noise"]), 5) == "yes"
+    assert ec.meets(wind, seeds(["gain"] * 3 + ["within noise"] * 2), 5) == "no"  # 4 of 5 gains needed
+    assert ec.meets(wind, seeds(["gain"] * 5, fewer=False), 5) == "no"  # fewer crashes in 5 of 5
+    assert ec.meets(wind, seeds(["gain", "within noise"]), 5) == "open (2 of 5 runs)"  # 3 left can still make 4 gains
+    assert ec.meets(wind, seeds(["within noise"] * 2), 5) == "no"  # 3 left: at most 3 gains
+    assert ec.meets(calm, seeds(["within noise"] * 5), 5) == "yes"
+    assert ec.meets(calm, seeds(["within noise"] * 4 + ["loss"]), 5) == "no"
+    assert ec.meets(calm, seeds(["within noise"] * 3, held=False), 5) == "no"  # the budget at every episode
+    assert ec.meets(calm, seeds(["within noise"] * 3, harm=True), 5) == "no"
+    assert [ec.has_failures(e) for e in ec.SYSTEMS] == [True, True, True, False, False, False]
+    assert set(ec.SYSTEMS) == set(profiles.load(ec.PROFILE).names())

@@ -9,7 +9,7 @@ paired loss at 2 standard errors. Everything is read from the runs' ``train.csv`
 from __future__ import annotations
 
 import math
-from typing import Optional
+from typing import Callable, Optional
 
 import pandas as pd
 
@@ -61,6 +61,7 @@ def seed_row(profile: str, experiment: str, seed: int, path: str, data_dir: str)
         "paired gain se": se,
         "deployed": "loss" if diff < -PAIRED_SE * se else "gain" if diff > PAIRED_SE * se else "within noise",
         "fewer deployed crashes": bool(paired["crashes_avoided"] > paired["crashes_added"]),
+        "test episodes the agent acted": int(paired["episodes_agent_acted"]),
         "agent share (training)": float(train.agent_steps.sum() / max(1, train.length.sum())),
         "test episodes": int(paired["episodes"]),
     }
@@ -202,8 +203,8 @@ def render(rows: pd.DataFrame) -> pd.DataFrame:
         ],
         failures=[f"{f} ({b}){' harm' if h else ''}" for f, b, h in zip(rows["training failures"], rows["π^b's failures"], rows["failure harm"])],
         deployed_gain=[
-            "identical to π^b" if d == 0 and s == 0 else f"{d:+.1f} ± {s:.1f}: {r}"
-            for d, s, r in zip(rows["paired gain"], rows["paired gain se"], rows.deployed)
+            "identical to π^b" if d == 0 and s == 0 else f"{d:+.1f} ± {s:.1f}: {r}" + ("; π^c never acted (rounding)" if not acted else "")
+            for d, s, r, acted in zip(rows["paired gain"], rows["paired gain se"], rows.deployed, rows["test episodes the agent acted"])
         ],
     )
     return pd.DataFrame(
@@ -220,13 +221,14 @@ def render(rows: pd.DataFrame) -> pd.DataFrame:
     )
 
 
-def budget_figure(data_dir: str, profile: str = PROFILE):
-    """Per seed, the cumulative training return as flown minus π^b's, against the budget line, one panel per air."""
+def budget_figure(data_dir: str, profile: str = PROFILE, panel: Optional[Callable[[str], str]] = None):
+    """Per seed, the cumulative training return as flown minus π^b's, against the budget line, one panel per
+    ``panel(experiment)`` (default: candidate and air)."""
     prof = profiles.load(profile)
     traces = [budget_trace(run_file(p, "train.csv")).assign(experiment=e, seed=s) for e, s, p in analysis.done_runs(prof, data_dir)]
     frame = pd.concat(traces, ignore_index=True)
-    panel = [f"{CANDIDATES[candidate(e)].split(',')[0]}, {air(e)}" for e in frame.experiment]
-    return plots.budget_traces(frame.assign(air=panel), ALPHA)
+    panel = panel or (lambda e: f"{CANDIDATES[candidate(e)].split(',')[0]}, {air(e)}")
+    return plots.budget_traces(frame.assign(air=frame.experiment.map(panel)), ALPHA)
 
 
 def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:

@@ -110,12 +110,13 @@ class Table:
 class Study:
     """A study: the profiles whose runs it reads, its template (``templates/NAME.md``, a title line first) and ``fill``,
     which writes its tables and figures and returns the template's values. Until its runs are in, the study is its
-    title and one progress line per profile."""
+    title and one progress line per profile; with ``partial``, until its first run is in (its rule reads seeds as they land)."""
 
     name: str
     profiles: tuple[str, ...]
     fill: Callable[..., dict[str, str]]
     tables: tuple[Table, ...] = field(default=())
+    partial: bool = False
 
     @property
     def template(self) -> str:
@@ -125,7 +126,7 @@ class Study:
 def write_study(study: Study, data_dir: str, figures_dir: str, **context: Any) -> str:
     """The study's text, its tables and figures written on the way (``context``: what other studies computed)."""
     template = study.template
-    if wait := waiting(data_dir, *study.profiles):
+    if wait := waiting(data_dir, *study.profiles, some=study.partial):
         return template.split("\n", 1)[0] + "\n\n" + wait + "\n"
     return template.format(**study.fill(data_dir, figures_dir, **context))
 

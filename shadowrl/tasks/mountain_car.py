@@ -64,6 +64,7 @@ TASK = Task(
     make_env=make_env,
     make_baseline=lambda options: EnergyPumping(options["force"]),
     check=_check,
+    failure=None,
     metrics={
         "return_mean": "mean test return (100 at the flag, minus 0.1 u² per step)",
         "goal_rate": "share of test episodes that reach the flag within 999 steps",

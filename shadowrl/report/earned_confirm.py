@@ -1,0 +1,118 @@
+"""Candidate E on held-out seeds (issue 49): profile ``earned_confirm``, judged by decision 0047's goals.
+
+Decision 0047 (docs/decisions/0047-candidate-e-confirmation.md) wrote the systems, budgets and goals before the runs:
+per seed, the harm budget of decision 0037 (:mod:`shadowrl.report.earned`: training return within α of π^b's, failures
+within c₀ plus chance, no paired deployed loss); in wind, a paired gain in 4 of 5 seeds and fewer deployed crashes
+than π^b in 5 of 5; everywhere else, no harm in 5 of 5.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from shadowrl.experiments import profiles
+from shadowrl.report import analysis, earned, plots
+from shadowrl.report.common import tables_dir
+from shadowrl.report.spec import Count, Spread, Study, Table, Value
+from shadowrl.report.study import runs_done
+
+PROFILE = "earned_confirm"
+SYSTEMS = {
+    "lunar_earned_evidence_residual": "lander, wind",
+    "lunar_calm_earned_evidence_residual": "lander, calm air",
+    "reach_earned_evidence_residual": "reach-avoid, sparse ε=0.02",
+    "pendulum_earned_evidence_residual": "Pendulum + PD",
+    "mountain_car_earned_evidence_residual": "Mountain Car + energy pumping",
+    "cstr_earned_evidence_residual": "CSTR + PI",
+}
+"""Each experiment's system, in the order of decision 0047's table."""
+WIND, WIND_GAINS = "lunar_earned_evidence_residual", 4
+"""The one system with a gain to show, and the seeds of 5 that must show it."""
+
+
+def has_failures(experiment: str) -> bool:
+    """Whether the experiment's task has a failure signal (Pendulum, Mountain Car and the CSTR have none)."""
+    return profiles.load(PROFILE).config(experiment).task_spec.outcomes.failure is not None
+
+
+def fewer_crashes(g: pd.DataFrame) -> str:
+    return f"{int(g['fewer deployed crashes'].sum())} of {len(g)}" if has_failures(g.experiment.iloc[0]) else "— (no failure signal)"
+
+
+def no_harm(rows: pd.DataFrame) -> pd.Series:
+    """Per seed: no paired deployed loss, the training budget held at every episode, and no failure harm."""
+    return (rows.deployed != "loss") & rows["budget held"] & ~rows["failure harm"]
+
+
+def meets(experiment: str, rows: pd.DataFrame, planned: int) -> str:
+    """Decision 0047's goal for one system: ``yes``, ``no``, or how many runs are still out."""
+    if experiment == WIND:
+        gains, fewer = int((rows.deployed == "gain").sum()), int(rows["fewer deployed crashes"].sum())
+        if planned - len(rows) + gains < WIND_GAINS or fewer < len(rows):
+            return "no"
+        return "yes" if len(rows) == planned else f"open ({len(rows)} of {planned} runs)"
+    if not no_harm(rows).all():
+        return "no"
+    return "yes" if len(rows) == planned else f"open ({len(rows)} of {planned} runs)"
+
+
+def goal(experiment: str) -> str:
+    return f"a paired gain in {WIND_GAINS} of 5, fewer crashes in 5 of 5" if experiment == WIND else "no harm in 5 of 5"
+
+
+TABLE = Table(
+    "earned_confirm",
+    "Candidate E on held-out seeds 5-9, every system of decision 0047.",
+    (
+        Value("goal", lambda g: goal(g.experiment.iloc[0])),
+        Value("goal met", lambda g: g["goal met"].iloc[0]),
+        Count("no harm", lambda g: int(no_harm(g).sum())),
+        Count("paired gain at 2 s.e.", lambda g: int((g.deployed == "gain").sum())),
+        Count("budget held", lambda g: int(g["budget held"].sum())),
+        Value("fewer deployed crashes", fewer_crashes),
+        Spread("mean paired gain", "paired gain", 1),
+        Spread("agent share in training", "agent share (training)", 3),
+    ),
+    counted=("seeds",),
+)
+"""Per system: its goal and whether it is met, then the seeds counted by each of the harm budget's conditions."""
+
+
+def summary(rows: pd.DataFrame, prof: profiles.Profile) -> pd.DataFrame:
+    groups = []
+    for experiment, system in SYSTEMS.items():
+        g = rows[rows.experiment == experiment].sort_values("seed")
+        if g.empty:
+            continue
+        planned = len(prof.config(experiment).seeds)
+        keys = {"system": system, **analysis.count_cells("seeds", len(g), planned)}
+        groups.append((keys, g.assign(**{"goal met": meets(experiment, g, planned)})))
+    return TABLE.numbers(groups)
+
+
+def per_seed(rows: pd.DataFrame) -> pd.DataFrame:
+    """The per-seed table of the choice runs (:func:`shadowrl.report.earned.render`), with the system for the air."""
+    shown = earned.render(rows).drop(columns=["candidate", "air"])
+    silent = ~rows.experiment.map(has_failures).to_numpy()
+    shown.loc[silent, ["training failures (π^b's)", "fewer deployed crashes"]] = "—"
+    return shown.assign(system=rows.experiment.map(SYSTEMS).to_numpy())[["system", *shown.columns]]
+
+
+def fill(data_dir: str, figures_dir: str) -> dict[str, str]:
+    prof = profiles.load(PROFILE)
+    rows = earned.table(data_dir, PROFILE)
+    rows = rows.iloc[rows.experiment.map(list(SYSTEMS).index).argsort(kind="stable")].reset_index(drop=True)
+    shown = TABLE.write(summary(rows, prof), figures_dir)
+    analysis.write_table(
+        rows, "do_no_harm_earned", tables_dir(figures_dir), caption="Candidate E per seed on every system (issue 49).", render=per_seed
+    )
+    plots.save_figure(earned.budget_figure(data_dir, PROFILE, panel=SYSTEMS.get), f"{PROFILE}_budget", figures_dir)
+    return {
+        "profile": PROFILE,
+        "progress": runs_done(prof, data_dir),
+        "summary": shown.to_markdown(index=False),
+        "per_seed": per_seed(rows).to_markdown(index=False),
+    }
+
+
+STUDY = Study("study_earned_confirm", (PROFILE,), fill, partial=True)
