@@ -239,12 +239,37 @@ def do_no_harm_finding(tables_dir: str) -> str:
 
     table = _read(tables_dir, "harm_verdicts")
     harmless = table[table.verdict != "out"]
+    if chosen := earned_chosen(tables_dir):
+        return f"{chosen} {int((table.verdict == 'out').sum())} of {len(table)} switches that trust the critics did harm. ([do_no_harm](reproduction/do_no_harm.md))"
     return (
         f"**No switch yet does no harm and gains.** {int((table.verdict == 'out').sum())} of {len(table)} candidates did harm on the "
         f"lander; the other {len(harmless)} gained at 2 s.e. in "
         + ", ".join(f"{int(r['wind seeds with a paired gain'])} of {int(r['wind seeds'])} ({r.candidate})" for _, r in harmless.iterrows())
         + " wind seeds. "
         f"{outcome(table, brief=True)}{earned_text(tables_dir)} ([do_no_harm](reproduction/do_no_harm.md))"
+    )
+
+
+def earned_chosen(tables_dir: str) -> str:
+    """Finding 7's lead once issue 49's rule has chosen a candidate on the choice seeds: its wind gains, what it did in
+    calm air and its wind training budget, from the choice table; ``""`` before."""
+    from shadowrl.experiments import profiles
+    from shadowrl.report import earned
+
+    if not os.path.exists(os.path.join(tables_dir, "earned_choice.csv")):
+        return ""
+    rows = _read(tables_dir, "earned_choice")
+    state, name = earned.choice(rows, earned.planned_runs(profiles.load(earned.PROFILE)))
+    if state != "chosen":
+        return ""
+    mine = rows[rows.experiment.map(earned.candidate).eq(name)]
+    wind, calm = (mine[mine.experiment.map(earned.air).eq(where)] for where in ("wind", "calm air"))
+    acted = "never acted" if calm["agent share (training)"].eq(0).all() else f"acted in {int(calm['agent share (training)'].gt(0).sum())} of {len(calm)} seeds"
+    label, what = earned.CANDIDATES[name].split(", ", 1)
+    return (
+        f"**Earned control gains in wind on its choice seeds, at an early training cost.** {label} ({what}) gained in "
+        f"{int(wind.deployed.eq('gain').sum())} of {len(wind)} wind seeds; in calm air it {acted}; its wind training broke "
+        f"the budget early in {int((~wind['budget held']).sum())} of {len(wind)}. Seeds 5-9 next;"
     )
 
 
