@@ -203,8 +203,8 @@ def render(rows: pd.DataFrame) -> pd.DataFrame:
         ],
         failures=[f"{f} ({b}){' harm' if h else ''}" for f, b, h in zip(rows["training failures"], rows["π^b's failures"], rows["failure harm"])],
         deployed_gain=[
-            "identical to π^b" if d == 0 and s == 0 else f"{d:+.1f} ± {s:.1f}: {r}" + ("; π^c never acted (rounding)" if not acted else "")
-            for d, s, r, acted in zip(rows["paired gain"], rows["paired gain se"], rows.deployed, rows["test episodes the agent acted"])
+            "identical to π^b" if d == 0 and s == 0 else f"{d:+.1f} ± {s:.1f}: {r}"
+            for d, s, r in zip(rows["paired gain"], rows["paired gain se"], rows.deployed)
         ],
     )
     return pd.DataFrame(

@@ -70,7 +70,7 @@ TABLE = Table(
         Count("paired gain at 2 s.e.", lambda g: int((g.deployed == "gain").sum())),
         Count("budget held", lambda g: int(g["budget held"].sum())),
         Value("fewer deployed crashes", fewer_crashes),
-        Spread("mean paired gain", "paired gain", 1),
+        Value("mean paired gain", lambda g: f"{g['paired gain'].mean():+.3g} ± {g['paired gain'].std(ddof=0):.2g}"),
         Spread("agent share in training", "agent share (training)", 3),
     ),
     counted=("seeds",),
@@ -93,6 +93,20 @@ def summary(rows: pd.DataFrame, prof: profiles.Profile) -> pd.DataFrame:
 def per_seed(rows: pd.DataFrame) -> pd.DataFrame:
     """The per-seed table of the choice runs (:func:`shadowrl.report.earned.render`), with the system for the air."""
     shown = earned.render(rows).drop(columns=["candidate", "air"])
+    # the systems' returns differ in scale by 10⁴ (the CSTR's episode returns are about -0.02): three significant digits;
+    # where π^c never acted it ran π^b on the observation as float32 (CombinedPolicy.decision), π^b alone on float64
+    shown["training budget"] = [
+        f"{'held' if h else 'breached'} (lowest {m:+.3g}, episode {e}){'' if a > 0 else '; π^c never flew'}"
+        for h, m, e, a in zip(rows["budget held"], rows["lowest margin"], rows["at episode"], rows["agent share (training)"])
+    ]
+    shown["deployed, paired gain ± s.e."] = [
+        "identical to π^b"
+        if d == 0 and se == 0
+        else f"{d:+.3g} ± {se:.2g}: {r}"
+        if acted
+        else f"π^c never acted: π^b's actions on float32 observations ({d:+.1e})"
+        for d, se, r, acted in zip(rows["paired gain"], rows["paired gain se"], rows.deployed, rows["test episodes the agent acted"])
+    ]
     silent = ~rows.experiment.map(has_failures).to_numpy()
     shown.loc[silent, ["training failures (π^b's)", "fewer deployed crashes"]] = "—"
     return shown.assign(system=rows.experiment.map(SYSTEMS).to_numpy())[["system", *shown.columns]]
