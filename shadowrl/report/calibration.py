@@ -140,13 +140,14 @@ def render_summary(numbers: pd.DataFrame) -> pd.DataFrame:
 
 def _grid_cells(n: pd.DataFrame) -> dict[str, list]:
     """The columns every calibration table opens with: the experiment, the grid step, whether it is judged, the
-    paper's "mean ± std" and its band "low-high"."""
+    paper's "mean ± std" and its band "low-high", at three decimals: goal rates on 100 test starts are whole hundredths, so
+    a seed on the band's printed edge reads in or out as the table says."""
     return {
         "experiment": n.experiment,
         "step": n.step.map("{:,}".format),
         "judged": n.judged.map({True: "yes", False: "no"}),
         "paper": [analysis.format_mean_std(m, sd) for m, sd in zip(n["paper mean"], n["paper std"])],
-        "band": [f"{lo:.2f}-{hi:.2f}" for lo, hi in zip(n["band low"], n["band high"])],
+        "band": [f"{lo:.3f}-{hi:.3f}" for lo, hi in zip(n["band low"], n["band high"])],
     }
 
 

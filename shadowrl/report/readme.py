@@ -216,7 +216,7 @@ def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> 
         )
     return (
         f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵); at 3·10⁵ (seeds 5-7) ours {package}, "
-        f"SB3 2.2.1's {paper_reading}, the paper {last['paper mean']:.2f}{q} ([calibration](reproduction/calibration.md))."
+        f"SB3 2.2.1's (no π^b prefix) {paper_reading}, the paper {last['paper mean']:.2f}{q} ([calibration](reproduction/calibration.md))."
     )
 
 
@@ -267,9 +267,9 @@ def earned_chosen(tables_dir: str) -> str:
     acted = "never acted" if calm["agent share (training)"].eq(0).all() else f"acted in {int(calm['agent share (training)'].gt(0).sum())} of {len(calm)} seeds"
     label, what = earned.CANDIDATES[name].split(", ", 1)
     return (
-        f"**Earned control gains in wind on its choice seeds, at an early training cost.** {label} ({what}) gained in "
+        f"**Earned control gains in wind on its choice seeds, at a training cost.** {label} ({what}) gained in "
         f"{int(wind.deployed.eq('gain').sum())} of {len(wind)} wind seeds; in calm air it {acted}; its wind training broke "
-        f"the budget early in {int((~wind['budget held']).sum())} of {len(wind)}. Seeds 5-9 next;"
+        f"the return budget in {int((~wind['budget held']).sum())} of {len(wind)}. Seeds 5-9 next;"
     )
 
 
