@@ -328,8 +328,8 @@ def test_the_harm_budget_reads_the_training_log_as_the_rule_says():
 
 
 def test_the_choice_takes_candidates_in_order_and_names_the_safe_rule():
-    """The rule's order A, B, C: a candidate out on a calm seed is skipped, one still running holds the choice, one
-    passing everything is chosen, and otherwise the first safe in both airs is the safe rule."""
+    """The rule's order A-E on the runs made: a candidate out on a calm seed is skipped, the first passing both airs is
+    chosen, and otherwise the first safe in both airs is the safe rule."""
     import pandas as pd
 
     from shadowrl.report import earned
@@ -344,28 +344,21 @@ def test_the_choice_takes_candidates_in_order_and_names_the_safe_rule():
     a_out = rows("episode_gate", "calm", "within noise", held=False)[:1]
     b_safe = rows("risk_handover", "calm", "within noise") + rows("risk_handover", "wind", "within noise", held=False)
     c_wins = rows("gate_risk", "calm", "within noise") + rows("gate_risk", "wind", "gain", fewer=True)
-    planned = {"episode_gate": 6, "risk_handover": 6, "gate_risk": 6}
     frame = lambda *parts: pd.DataFrame([r for part in parts for r in part])  # noqa: E731
-    assert earned.choice(frame(a_out, b_safe), planned) == ("open", "gate_risk")
     c_out_in_wind = rows("gate_risk", "calm", "within noise") + rows("gate_risk", "wind", "within noise")[:2]  # 2 of 3 without a gain
-    assert earned.choice(frame(a_out, b_safe, c_out_in_wind), planned) == ("safe", "risk_handover")  # C can no longer pass
-    assert earned.choice(frame(a_out, b_safe, c_wins), planned) == ("chosen", "gate_risk")
-    assert earned.choice_text(frame(a_out, b_safe, c_wins), planned).endswith(
-        "held the budget in 3 of 3 wind seeds, which the rule's wind conditions do not read."
-    )
+    assert earned.choice(frame(a_out, b_safe, c_out_in_wind)) == ("safe", "risk_handover")
+    assert earned.choice(frame(a_out, b_safe, c_wins)) == ("chosen", "gate_risk")
+    assert earned.choice_text(frame(a_out, b_safe, c_wins)).endswith("held the budget in 3 of 3 wind seeds, which the rule's wind conditions do not read.")
     c_loses = rows("gate_risk", "calm", "loss") + rows("gate_risk", "wind", "gain", fewer=True)
-    assert earned.choice(frame(a_out, b_safe, c_loses), planned) == ("safe", "risk_handover")
-    assert "held the budget in 0 of 3 wind seeds" in earned.choice_text(frame(a_out, b_safe, c_loses), planned)
+    assert earned.choice(frame(a_out, b_safe, c_loses)) == ("safe", "risk_handover")
+    assert "held the budget in 0 of 3 wind seeds" in earned.choice_text(frame(a_out, b_safe, c_loses))
     b_harm = rows("risk_handover", "calm", "within noise") + rows("risk_handover", "wind", "within noise", harm=True)
-    assert earned.choice(frame(a_out, b_harm, c_loses), planned) == ("none", "")
-    # decision 0044's D and E after C: a planned candidate with no run yet holds the choice open, beside the safe rule so far
-    later = {**planned, "risk_residual": 6, "evidence_residual": 6}
-    assert earned.choice(frame(a_out, b_safe, c_out_in_wind), later) == ("open", "risk_residual")
-    assert earned.choice_text(frame(a_out, b_safe, c_out_in_wind), later).startswith(
-        "The choice waits for D's runs (then E's, if it does not pass). Until then: **No candidate passes the gain. The safe rule is B**"
-    )
-    d_wins = rows("risk_residual", "calm", "within noise") + rows("risk_residual", "wind", "gain", fewer=True)
-    assert earned.choice(frame(a_out, b_safe, c_out_in_wind, d_wins), later) == ("chosen", "risk_residual")  # the first to pass; E is not waited for
+    assert earned.choice(frame(a_out, b_harm, c_loses)) == ("none", "")
+    # decision 0044's D and E after C: D out in wind on two seeds, E passing both airs is chosen
+    d_out = rows("risk_residual", "wind", "within noise")[:2]
+    e_wins = rows("evidence_residual", "calm", "within noise") + rows("evidence_residual", "wind", "gain", fewer=True)
+    assert earned.choice(frame(a_out, b_safe, c_out_in_wind, d_out, e_wins)) == ("chosen", "evidence_residual")
+    assert earned.choice(frame(a_out, b_safe, c_wins, d_out, e_wins)) == ("chosen", "gate_risk")  # the first to pass
 
 
 def test_the_risk_ensemble_learns_where_pi_b_fails_from_pi_b_flights_alone():

@@ -134,48 +134,26 @@ def wind_safe(rows: pd.DataFrame) -> bool:
     return bool(((wind.deployed != "loss") & ~wind["failure harm"]).all())
 
 
-def choice(rows: pd.DataFrame, planned: dict[str, int], names: Optional[list[str]] = None) -> tuple[str, str]:
-    """By the rule, in the order A-E (or of ``names``): ``("chosen", name)`` for the first that passes everything on all its planned
-    runs; where none can, ``("safe", name)`` for the first that passes calm air and does no harm in wind; ``("open",
-    name)`` where the answer waits for a candidate still running that could still be it; ``("none", "")`` otherwise."""
-    state = {}
-    for name in names if names is not None else CANDIDATES:
-        mine = rows[rows.experiment.map(candidate) == name]
-        complete = len(mine) >= planned.get(name, 0)
-        calm_bad = bool(calm_failures(mine[mine.experiment.map(air) == "calm air"]))
-        could_pass = not calm_failures(mine)  # a calm seed failed, or too many wind seeds lack a gain: out for good
-        ok = passes(mine) if complete and len(mine) else {}
-        state[name] = (complete, could_pass, not calm_bad and wind_safe(mine), ok)
-    for name, (complete, could_pass, _, ok) in state.items():
-        if could_pass and not complete:
-            return ("open", name)
-        if could_pass and ok and all(ok.values()):
+def choice(rows: pd.DataFrame) -> tuple[str, str]:
+    """By the rule, in the order A-E, on the runs made (a candidate the rule put out ran no more): ``("chosen", name)``
+    for the first that passes both airs; else ``("safe", name)`` for the first that passes calm air and does no harm in
+    wind; ``("none", "")`` otherwise."""
+    mine = {name: rows[rows.experiment.map(candidate) == name] for name in CANDIDATES}
+    for name, runs in mine.items():
+        ok = passes(runs)
+        if not calm_failures(runs) and ok.get("calm air") and ok.get("wind"):
             return ("chosen", name)
-    for name, (complete, _, could_be_safe, ok) in state.items():
-        if could_be_safe and not complete:
-            return ("open", name)
-        if could_be_safe and ok.get("calm air"):
+    for name, runs in mine.items():
+        calm = runs[runs.experiment.map(air) == "calm air"]
+        if len(calm) and not calm_failures(calm) and wind_safe(runs) and passes(runs).get("calm air"):
             return ("safe", name)
     return ("none", "")
 
 
-def choice_before(rows: pd.DataFrame, planned: dict[str, int], name: str) -> tuple[str, str]:
-    """:func:`choice` among the candidates before ``name`` in the rule's order: the choice as it stands while ``name`` runs."""
-    return choice(rows, planned, list(CANDIDATES)[: list(CANDIDATES).index(name)])
-
-
-def choice_text(rows: pd.DataFrame, planned: dict[str, int], names: Optional[list[str]] = None) -> str:
-    """The choice as a sentence, with the return budget in wind beside the safe rule (the rule's wind conditions do not
-    read it; decision 0043 (docs/decisions/0043-default-gate-declared-worst-case.md)); while a candidate still runs,
-    the choice among those before it, as it stands."""
-    state, name = choice(rows, planned, names)
-    if state == "open":
-        later = [CANDIDATES[n].split(",")[0] for n in list(CANDIDATES)[list(CANDIDATES).index(name) + 1 :] if planned.get(n)]
-        waits = f"The choice waits for {CANDIDATES[name].split(',')[0]}'s runs" + (
-            f" (then {' and '.join(later)}'s, if it does not pass)." if later else "."
-        )
-        before = list(CANDIDATES)[: list(CANDIDATES).index(name)]
-        return f"{waits} Until then: {choice_text(rows, planned, before)}" if choice_before(rows, planned, name)[0] == "safe" else waits
+def choice_text(rows: pd.DataFrame) -> str:
+    """The choice as a sentence, with the return budget in wind beside it (the rule's wind conditions do not read it;
+    decision 0043 (docs/decisions/0043-default-gate-declared-worst-case.md))."""
+    state, name = choice(rows)
     if state == "none":
         return "No candidate passes calm air and does no harm in wind: the negative result ships."
     label = CANDIDATES[name].split(",")[0]
@@ -247,22 +225,13 @@ def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
     lines = []
     for name, label in CANDIDATES.items():
         mine = rows[rows.experiment.map(candidate) == name]
-        if mine.empty:
-            if planned[name]:
-                lines.append(f"- {label}: none of its {planned[name]} runs is in yet.")
-            continue
-        failed = calm_failures(mine)
         if len(mine) == planned[name]:
             reading = "; ".join(f"{where}: {'passes' if ok else 'fails'}" for where, ok in passes(mine).items())
-        elif failed:
-            reading = f"**fails** already: {failed}"
-        else:
-            wind = mine[mine.experiment.map(air) == "wind"]
-            so_far = f"; so far a paired gain in {int((wind.deployed == 'gain').sum())} of {len(wind)} wind seeds" if len(wind) else ""
-            reading = f"read once its {planned[name]} runs are in ({len(mine)} of {planned[name]} done{so_far})"
+        else:  # the rule put it out before its last runs
+            reading = f"**fails** already: {calm_failures(mine)}"
         lines.append(f"- {label}: {reading}.")
-    reading = "\n".join(lines) + "\n\n" + choice_text(rows, planned)
+    reading = "\n".join(lines) + "\n\n" + choice_text(rows)
     return "\n" + template(PROFILE).format(alpha=ALPHA, c0=C0, profile=profile, reading=reading, table=render(rows).to_markdown(index=False))
 
 
-__all__ = ["budget_trace", "choice", "choice_before", "choice_text", "failure_harm", "passes", "planned_runs", "section", "table"]
+__all__ = ["budget_trace", "choice", "choice_text", "failure_harm", "passes", "planned_runs", "section", "table"]

@@ -246,57 +246,34 @@ def do_no_harm_finding(tables_dir: str) -> str:
         f"lander; the other {len(harmless)} gained at 2 s.e. in "
         + ", ".join(f"{int(r['wind seeds with a paired gain'])} of {int(r['wind seeds'])} ({r.candidate})" for _, r in harmless.iterrows())
         + " wind seeds. "
-        f"{outcome(table, brief=True)}{earned_text(tables_dir)} ([do_no_harm](reproduction/do_no_harm.md))"
+        f"{outcome(table, brief=True)} ([do_no_harm](reproduction/do_no_harm.md))"
     )
 
 
 def earned_chosen(tables_dir: str) -> str:
     """Finding 7's lead once issue 49's rule has chosen a candidate on the choice seeds: its wind gains, what it did in
     calm air and its wind training budget, from the choice table; ``""`` before."""
-    from shadowrl.experiments import profiles
     from shadowrl.report import earned
 
     if not os.path.exists(os.path.join(tables_dir, "earned_choice.csv")):
         return ""
     rows = _read(tables_dir, "earned_choice")
-    state, name = earned.choice(rows, earned.planned_runs(profiles.load(earned.PROFILE)))
+    state, name = earned.choice(rows)
     if state != "chosen":
         return ""
     mine = rows[rows.experiment.map(earned.candidate).eq(name)]
     wind, calm = (mine[mine.experiment.map(earned.air).eq(where)] for where in ("wind", "calm air"))
-    acted = "never acted" if calm["agent share (training)"].eq(0).all() else f"acted in {int(calm['agent share (training)'].gt(0).sum())} of {len(calm)} seeds"
+    acted = (
+        "never acted"
+        if calm["agent share (training)"].eq(0).all()
+        else f"acted in {int(calm['agent share (training)'].gt(0).sum())} of {len(calm)} seeds"
+    )
     label, what = earned.CANDIDATES[name].split(", ", 1)
     return (
         f"**Earned control gains in wind on its choice seeds, at a training cost.** {label} ({what}) gained in "
         f"{int(wind.deployed.eq('gain').sum())} of {len(wind)} wind seeds; in calm air it {acted}; its wind training broke "
         f"the return budget in {int((~wind['budget held']).sum())} of {len(wind)}. Seeds 5-9 next;"
     )
-
-
-def earned_text(tables_dir: str) -> str:
-    """Issue 49's candidates so far, from their choice table: A's calm-air budget, the rule's choice, the default."""
-    from shadowrl.experiments import profiles
-    from shadowrl.report import earned
-
-    if not os.path.exists(os.path.join(tables_dir, "earned_choice.csv")):
-        return ""
-    rows = _read(tables_dir, "earned_choice")
-    planned = earned.planned_runs(profiles.load(earned.PROFILE))
-    calm_a = rows[rows.experiment.map(earned.air).eq("calm air") & rows.experiment.map(earned.candidate).eq("episode_gate")]
-    breached = calm_a[~calm_a["budget held"]]
-    a = " Earned control: A's first flight broke its calm budget" if len(breached) else ""
-    state, name = earned.choice(rows, planned)
-    label = earned.CANDIDATES[name].split(",")[0] if name else ""
-    wind = rows[rows.experiment.map(earned.candidate).eq(name) & rows.experiment.map(earned.air).eq("wind")]
-    safe_state, safe = earned.choice_before(rows, planned, name) if state == "open" else ("", "")
-    safe_so_far = f" ({earned.CANDIDATES[safe].split(',')[0]} safe so far, by issue 49's budget)" if safe_state == "safe" else ""
-    said = {
-        "open": f"{label} is running{safe_so_far}",
-        "chosen": f"{label} passes; seeds 5-9 next",
-        "safe": f"{label} passes calm air, gains in {int(wind.deployed.eq('gain').sum())} of {len(wind)} wind seeds",
-        "none": "none is safe",
-    }[state]
-    return f"{a}{';' if a else ' Earned control:'} {said}; by default no unproven π^c acts."
 
 
 HARM_TITLE = "Where π^b is already good, shadow mode can do harm"

@@ -14,3 +14,4 @@ defaults:
   test_episodes: 250
   seeds: [0, 1, 2]
   net_arch: [256, 256]
+closed: 'the rule chose E on the runs made; the runs left are of A and D, which it put out before them (decisions 0040 and 0044)'
