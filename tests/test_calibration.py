@@ -126,3 +126,45 @@ def test_the_literal_column_reads_the_papers_ddpg_once_a_pair_of_agent_only_arms
     assert new["verdict, the package's default"] == old["verdict, the paper's reading"]
     untouched = after.claim != sparse
     pd.testing.assert_frame_equal(after[untouched].reset_index(drop=True), before[untouched].reset_index(drop=True))
+
+
+def test_a_shadow_claim_under_the_papers_ddpg_changes_the_papers_column_only():
+    """Issue 50 (decision 0048): a shadow-mode claim found in the literal runs reads them in the paper's column; its
+    default column stays the library default's own runs."""
+    from shadowrl.report import reproduction
+
+    claims = pd.read_csv("figures/tables/reproduction.csv")
+    empty = pd.DataFrame(columns=["variant", "experiment"])
+    none = pd.DataFrame(columns=["variant", "claim", "verdict", "seeds"])
+    before = reproduction.summary_table(claims, empty, none, "v")
+    plain = next(c for c in claims.claim if c.startswith("Q switch, sparse") and "plain rule" in c)
+    literal = claims[claims.claim == plain].assign(measured="π^c goal rate 0.12", verdict="not reproduced")
+    after = reproduction.summary_table(claims, empty, none, "v", literal=literal)
+    q = next(c for c in before.claim if c.startswith("Q switch, sparse"))
+    old, new = before.set_index("claim").loc[q], after.set_index("claim").loc[q]
+    assert new["ours, the paper's reading"] == f"π^c goal rate 0.12 ({reproduction.LITERAL_SHADOW})"
+    assert new["verdict, the paper's reading"] == "not reproduced"
+    assert (new["ours, the package's default"], new["verdict, the package's default"]) == (
+        old["ours, the package's default"],
+        old["verdict, the package's default"],
+    )
+    assert new["ours, the paper's reading"] != old["ours, the paper's reading"]
+
+
+def test_the_literal_claims_read_only_complete_experiments_of_both_literal_profiles():
+    """An experiment of ``paper_literal`` or ``paper_literal_shadow`` counts once every seed is in: the shipped data's
+    complete sparse pair gives its claim, and the dense pair, still training, gives none."""
+    import os
+
+    from shadowrl.report import reproduction
+
+    data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+    literal = reproduction.literal_claims(data)
+    assert literal is not None
+    assert any(c.startswith("Agent-only (no shadow mode) with a sparse") for c in literal.claim)
+    dense_done = all(
+        os.path.exists(os.path.join(data, "paper_literal", f"agent_only_dense_{e}-sb3_2_2", f"seed_{s}", "DONE"))
+        for e in ("eps002", "eps02")
+        for s in range(5)
+    )
+    assert any(c.startswith("Agent-only with a dense") for c in literal.claim) == dense_done

@@ -125,7 +125,7 @@ def writes_readme(profile: str, figures_dir: str) -> bool:
 
 def literal_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
     """Which agent-only claims the literal column reads under the paper's DDPG (``literal``:
-    :func:`reproduction.literal_agent_only`, as the summary read it), and the runs still missing."""
+    :func:`reproduction.literal_claims`, as the summary read it), and the runs still missing."""
     read = [] if literal is None else [c for c in literal.claim if c.startswith("Agent-only")]
     progress = runs_done(profiles.load("paper_literal"), data_dir)
     if not read:
@@ -180,7 +180,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
             tradeoff=sentence,
             tradeoff_table=tsum.to_markdown(index=False),
         )
-    from shadowrl.report.reproduction import literal_agent_only, render_summary, summary_table
+    from shadowrl.report.reproduction import literal_claims, render_summary, summary_table
 
     analysis.write_table(
         pd.DataFrame([{"switch": "agent", "variant": default_variant}]),
@@ -190,7 +190,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     )
     from shadowrl.report.screening import claim_verdict_rows
 
-    literal = literal_agent_only(data_dir, curves)
+    literal = literal_claims(data_dir, curves)
     summary = summary_table(table, confirm_table, claim_verdict_rows(confirm_runs), default_variant, reach, literal)
     analysis.write_table(
         summary,
@@ -378,7 +378,7 @@ def own_system_section(data_dir: str, figures_dir: str, confirm_counts: pd.DataF
 
 def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.DataFrame], literal: Optional[pd.DataFrame] = None) -> str:
     """REPRODUCTION.md's calibration section (issue 25): table, figure and the pre-declared verdict, from the runs there are;
-    ``literal``: the agent-only claims the literal column reads (:func:`reproduction.literal_agent_only`)."""
+    ``literal``: the agent-only claims the literal column reads (:func:`reproduction.literal_claims`)."""
     from shadowrl.report import calibration
 
     if curves is None:

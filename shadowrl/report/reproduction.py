@@ -616,8 +616,8 @@ def summary_table(
     ``default_variant`` is the learner the library defaults to. A claim with no switch to choose (agent only)
     has the same run under both headings. ``defaults_reach``: :func:`defaults_reach_claim`, the default column of
     the claim that compares the two switches (without it, that cell is "—": never the paper-reading arm).
-    ``literal``: :func:`literal_agent_only`, the agent-only claims under the paper's reading of DDPG; a claim found
-    there reads it in the paper's column and the package's runs in the default column.
+    ``literal``: :func:`literal_claims`, the claims under the paper's reading of DDPG; a claim found there reads it in
+    the paper's column, and an agent-only claim moves the package's runs to the default column.
     """
     rows: dict[str, dict[str, str]] = {}
     for r in claims.itertuples(index=False):
@@ -646,20 +646,21 @@ def summary_table(
             if defaults_reach is None
             else (defaults_reach.measured, defaults_reach.verdict(), f"{defaults_reach.row()['seeds where it holds']}, held-out seeds")
         )
-    literal_rows = {} if literal is None else {r.claim: r for r in literal.itertuples(index=False)}
+    read = [] if literal is None else [(_base_claim(r.claim), r) for r in literal.itertuples(index=False)]
+    literal_rows = {base: r for (base, reading), r in read if reading == "paper"}
     for row in rows.values():
-        if row["claim"].startswith("Agent-only"):
-            if row["claim"] in literal_rows:  # the paper's reading ran: the package's settings move to the default column
-                lit = literal_rows[row["claim"]]
-                row["ours, default"], row["verdict, default"], row["seeds, default"] = row["ours, paper"], row["verdict, paper"], row["seeds, paper"]
-                row["ours, paper"] = f"{lit.measured} ({LITERAL_AGENT_ONLY})"
-                row["verdict, paper"], row["seeds, paper"] = lit.verdict, lit._2
-            else:
-                row["ours, default"], row["verdict, default"], row["seeds, default"] = (
-                    "the same runs (no switch)",
-                    row["verdict, paper"],
-                    row["seeds, paper"],
-                )
+        agent_only, lit = row["claim"].startswith("Agent-only"), literal_rows.get(row["claim"])
+        if agent_only and lit is not None:  # the paper's reading ran: the package's settings move to the default column
+            row["ours, default"], row["verdict, default"], row["seeds, default"] = row["ours, paper"], row["verdict, paper"], row["seeds, paper"]
+        elif agent_only:
+            row["ours, default"], row["verdict, default"], row["seeds, default"] = (
+                "the same runs (no switch)",
+                row["verdict, paper"],
+                row["seeds, paper"],
+            )
+        if lit is not None:  # a shadow arm's default column is the library default's own runs, kept
+            row["ours, paper"] = f"{lit.measured} ({LITERAL_AGENT_ONLY if agent_only else LITERAL_SHADOW})"
+            row["verdict, paper"], row["seeds, paper"] = lit.verdict, lit._2
     columns = [
         "claim",
         "paper (final, 7.8·10⁵ steps)",
@@ -676,24 +677,29 @@ def summary_table(
     )
 
 
-LITERAL_PROFILE = "paper_literal"
+LITERAL_PROFILES = ("paper_literal", "paper_literal_shadow")
+"""The literal column's runs under the paper's reading of DDPG: the agent alone (decision 0036) and the shadow arms
+(decision 0048 (docs/decisions/0048-literal-shadow-arms.md))."""
 LITERAL_AGENT_ONLY = "SB3 2.2.1's DDPG, no π^b prefix; profile `paper_literal`"
-AGENT_ONLY_PAIRS = (("agent_only_sparse_eps002", "agent_only_sparse_eps02"), ("agent_only_dense_eps002", "agent_only_dense_eps02"))
-"""The agent-only claims' experiment pairs: a claim reads the paper's reading once both of its experiments are in."""
+LITERAL_SHADOW = "SB3 2.2.1's DDPG; profile `paper_literal_shadow`"
 
 
-def literal_agent_only(data_dir: str, curves: Optional[pd.DataFrame] = None) -> Optional[pd.DataFrame]:
-    """The agent-only claims on profile ``paper_literal`` (issue 50: DDPG as the paper ran it, without shadow mode), for
-    each pair of experiments whose every seed is in; ``None`` while no pair is complete."""
-    prof = profiles.load(LITERAL_PROFILE)
-    done = {(e, s) for e, s, _ in analysis.done_runs(prof, data_dir)}
-    plain = {name.split("-", 1)[0]: name for name in prof.names()}
-    complete = [e for pair in AGENT_ONLY_PAIRS if all((plain[e], s) in done for e in pair for s in prof.config(plain[e]).seeds) for e in pair]
-    if not complete:
+def literal_claims(data_dir: str, curves: Optional[pd.DataFrame] = None) -> Optional[pd.DataFrame]:
+    """The claims under the paper's reading of DDPG (issue 50), from the experiments of :data:`LITERAL_PROFILES` whose
+    every seed is in: a claim appears once all of its experiments are (``claims`` builds only those it has); ``None``
+    while no experiment is complete."""
+    evals, trains = [], []
+    for name in LITERAL_PROFILES:
+        prof = profiles.load(name)
+        done = {(e, s) for e, s, _ in analysis.done_runs(prof, data_dir)}
+        for group in prof.names():
+            if all((group, s) in done for s in prof.config(group).seeds):
+                plain = prof.split(group)[0]
+                evals.append(analysis.load_eval(name, [group], data_dir).assign(experiment=plain))
+                trains.append(analysis.load_train(name, [group], data_dir).assign(experiment=plain))
+    if not evals:
         return None
-    frames = [analysis.load_eval(LITERAL_PROFILE, [plain[e]], data_dir).assign(experiment=e) for e in complete]
-    train = [analysis.load_train(LITERAL_PROFILE, [plain[e]], data_dir).assign(experiment=e) for e in complete]
-    return reproduction_table(pd.concat(frames, ignore_index=True), pd.concat(train, ignore_index=True), None, curves)
+    return reproduction_table(pd.concat(evals, ignore_index=True), pd.concat(trains, ignore_index=True), None, curves)
 
 
 READINGS = {"paper": "the paper's reading", "default": "the package's default"}
