@@ -348,7 +348,9 @@ def test_the_choice_takes_candidates_in_order_and_names_the_safe_rule():
     c_out_in_wind = rows("gate_risk", "calm", "within noise") + rows("gate_risk", "wind", "within noise")[:2]  # 2 of 3 without a gain
     assert earned.choice(frame(a_out, b_safe, c_out_in_wind)) == ("safe", "risk_handover")
     assert earned.choice(frame(a_out, b_safe, c_wins)) == ("chosen", "gate_risk")
-    assert earned.choice_text(frame(a_out, b_safe, c_wins)).endswith("held the budget in 3 of 3 wind seeds, which the rule's wind conditions do not read.")
+    assert earned.choice_text(frame(a_out, b_safe, c_wins)).endswith(
+        "held the budget in 3 of 3 wind seeds, which the rule's wind conditions do not read."
+    )
     c_loses = rows("gate_risk", "calm", "loss") + rows("gate_risk", "wind", "gain", fewer=True)
     assert earned.choice(frame(a_out, b_safe, c_loses)) == ("safe", "risk_handover")
     assert "held the budget in 0 of 3 wind seeds" in earned.choice_text(frame(a_out, b_safe, c_loses))

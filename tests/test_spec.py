@@ -4,6 +4,7 @@ tables read back from the shipped CSVs render as the shipped Markdown."""
 import os
 
 import pandas as pd
+import pytest
 
 from shadowrl.report import own_system
 from shadowrl.report.spec import Count, PerSeed, Spread, Table, Value
@@ -35,3 +36,21 @@ def test_a_declared_studys_tables_render_from_their_shipped_numbers():
         numbers = pd.read_csv(os.path.join(ROOT, "figures", "tables", f"{table.name}.csv"))
         with open(os.path.join(ROOT, "figures", "tables", f"{table.name}.md")) as f:
             assert table.render(numbers).to_markdown(index=False) in f.read()
+
+
+def test_a_declared_study_is_found_and_listed_after_the_study_it_names():
+    from shadowrl.report import document, spec
+
+    declared = {study.document: study for study in spec.declared()}
+    assert {"defaults", "earned_confirm"} <= set(declared)
+    lines = document.contents(list(declared.values())).splitlines()
+    links = [line.split("(reproduction/")[1].split(".md")[0] for line in lines]
+    fixed = [name for name, _ in document.CONTENTS]
+    assert [name for name in links if name not in declared] == fixed
+    for study in declared.values():
+        assert links.index(study.after) < links.index(study.document)
+        following = fixed[fixed.index(study.after) + 1] if study.after in fixed else None
+        assert following is None or links.index(study.document) < links.index(following)
+    lost = spec.Study("lost", (), lambda *a, **k: {}, document="lost", link="x", after="no_such_study")
+    with pytest.raises(ValueError, match="after='no_such_study'"):
+        document.contents([lost])

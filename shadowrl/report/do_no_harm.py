@@ -183,9 +183,8 @@ def outcome(table: pd.DataFrame, brief: bool = False) -> str:
 
 def section(data_dir: str, figures_dir: str) -> str:
     """The study file's text (``reproduction/do_no_harm.md``), writing ``tables/do_no_harm`` and ``tables/harm_choice``."""
-    from shadowrl.report import earned, earned_confirm
+    from shadowrl.report import earned
     from shadowrl.report.common import tables_dir
-    from shadowrl.report.spec import write_study
 
     today = defaults_table(data_dir)
     before = ""
@@ -222,10 +221,7 @@ def section(data_dir: str, figures_dir: str) -> str:
     rendered = shown.astype(object)
     for column in shown.select_dtypes("float").columns:  # a stopped seed has no deployed numbers
         rendered[column] = [f"{v:.2f}" if pd.notna(v) else "—" for v in shown[column]]
-    confirm = "\n" + write_study(earned_confirm.STUDY, data_dir, figures_dir)
-    return (
-        f"{head}\n\n{lines}\n\n{rendered.where(rendered.notna(), '—').to_markdown(index=False)}\n" + earned.section(data_dir, figures_dir) + confirm
-    )
+    return f"{head}\n\n{lines}\n\n{rendered.where(rendered.notna(), '—').to_markdown(index=False)}\n" + earned.section(data_dir, figures_dir)
 
 
 TODAYS_DEFAULTS = (

@@ -9,7 +9,7 @@ from typing import Optional
 import pandas as pd
 
 from shadowrl.experiments import profiles, registry
-from shadowrl.report import analysis, plots
+from shadowrl.report import analysis, plots, spec
 from shadowrl.report.common import paper_curves_or_none, tables_dir
 from shadowrl.report.paths import REPO_FIGURES, template
 from shadowrl.report.reproduction import (
@@ -41,12 +41,35 @@ STUDIES = {
     "agent_decision": template("study_agent_decision"),
     "calibration": "{calibration}",
     "more_claims": "{more_claims}",
-    "defaults": "{own_system}",
     "lunar_lander": template("study_lunar_lander"),
     "do_no_harm": template("study_do_no_harm"),
     "compute": template("study_compute"),
 }
-"""The studies REPRODUCTION.md links to: one generated file each under ``reproduction/`` beside it."""
+"""The studies this module writes from its own sections, one generated file each under ``reproduction/``; the declared
+studies (:func:`shadowrl.report.spec.declared`) write theirs."""
+
+CONTENTS = (
+    ("heldout_q_switch", "the default Q rule on held-out seeds"),
+    ("agent_decision", "the agent-decision screen and its confirmation"),
+    ("calibration", "the calibration past 10⁵ steps and the paper's DDPG reading"),
+    ("more_claims", "the paper's remaining claims"),
+    ("peers", "shadow mode and its peers"),
+    ("lunar_lander", "the lunar lander in wind and calm air"),
+    ("do_no_harm", "do no harm by design: the candidate switches"),
+    ("compute", "compute"),
+)
+"""REPRODUCTION.md's list of study files (``peers`` is notebook 10's): each declared study goes after its ``after``."""
+
+
+def contents(declared: list) -> str:
+    """The study files' links, one a line, each declared study after the one it names."""
+    entries = list(CONTENTS)
+    for study in declared:
+        names = [name for name, _ in entries]
+        if study.after not in names:
+            raise ValueError(f"Study {study.name!r}: after={study.after!r} names no study file; one of {names}")
+        entries.insert(names.index(study.after) + 1, (study.document, study.link))
+    return ",\n".join(f"  [{link}](reproduction/{name}.md)" for name, link in entries)
 
 
 def narrow_claims(summary: pd.DataFrame) -> pd.DataFrame:
@@ -200,7 +223,8 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         render=render_summary,
     )
     agent_decision = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n" + machines_section(data_dir, figures_dir)
-    own_system_text = own_system_section(data_dir, figures_dir, confirm_counts)
+    declared = spec.declared()
+    declared_texts = {study.document: write_study(study, data_dir, figures_dir, confirm_counts=confirm_counts) for study in declared}
     calibration_text = calibration_section(data_dir, figures_dir, curves, literal)
     from shadowrl.report import lunar_lander
 
@@ -237,14 +261,16 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         narrow=narrow_claims(render_summary(summary)).to_markdown(index=False),
         default_variant=default_variant,
         calibration=calibration_text,
-        own_system=own_system_text,
+        contents=contents(declared),
         lunar_lander=lunar_text,
         agent_decision=agent_decision,
         do_no_harm=harm_text,
         more_claims=more_claims_text,
     )
     report = REPORT_TEMPLATE.format(**values)
-    studies = {name: _as_document(STUDY_HEADER.format(profile=prof.name), text.format(**values)) for name, text in STUDIES.items()}
+    header = STUDY_HEADER.format(profile=prof.name)
+    studies = {name: _as_document(header, text.format(**values)) for name, text in STUDIES.items()}
+    studies.update({name: _as_document(header, text) for name, text in declared_texts.items()})
     path = report_path(profile, figures_dir)
     old = open(path).read() if os.path.exists(path) else ""
     # the summary block is filled at the end of the main job (fill_summary), from every notebook's tables: keep it
@@ -367,13 +393,6 @@ CALIBRATION_TEMPLATE = template("calibration")
 def _title(section_template: str) -> str:
     """A section template's ``##`` title line, with the blank line after it: what a study not in ``data_dir`` keeps."""
     return section_template.split("\n", 1)[0] + "\n\n"
-
-
-def own_system_section(data_dir: str, figures_dir: str, confirm_counts: pd.DataFrame) -> str:
-    """REPRODUCTION.md's section on Pendulum + PD (:data:`shadowrl.report.own_system.STUDY`)."""
-    from shadowrl.report import own_system
-
-    return write_study(own_system.STUDY, data_dir, figures_dir, confirm_counts=confirm_counts)
 
 
 def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.DataFrame], literal: Optional[pd.DataFrame] = None) -> str:

@@ -112,7 +112,7 @@ def per_seed(rows: pd.DataFrame) -> pd.DataFrame:
     return shown.assign(system=rows.experiment.map(SYSTEMS).to_numpy())[["system", *shown.columns]]
 
 
-def fill(data_dir: str, figures_dir: str) -> dict[str, str]:
+def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     prof = profiles.load(PROFILE)
     rows = earned.table(data_dir, PROFILE)
     rows = rows.iloc[rows.experiment.map(list(SYSTEMS).index).argsort(kind="stable")].reset_index(drop=True)
@@ -129,4 +129,12 @@ def fill(data_dir: str, figures_dir: str) -> dict[str, str]:
     }
 
 
-STUDY = Study("study_earned_confirm", (PROFILE,), fill, partial=True)
+STUDY = Study(
+    "study_earned_confirm",
+    (PROFILE,),
+    fill,
+    partial=True,
+    document="earned_confirm",
+    link="earned control confirmed on held-out seeds",
+    after="do_no_harm",
+)

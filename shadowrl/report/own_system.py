@@ -170,7 +170,7 @@ def default_rule(runs: pd.DataFrame, counts: pd.DataFrame) -> tuple[list[str], s
     return lines, "Neither form serves every system judged; the rule keeps `AgentDecisionTD3`.", "AgentDecisionTD3"
 
 
-def fill(data_dir: str, figures_dir: str, confirm_counts: pd.DataFrame) -> dict[str, str]:
+def fill(data_dir: str, figures_dir: str, confirm_counts: pd.DataFrame, **_: object) -> dict[str, str]:
     """The template's values, with the table and the README's block (``tables/own_system_summary.md``) written;
     ``confirm_counts``: the ``ad_confirm`` seed counts the default rule also reads."""
     status = runs_done(profiles.load(PROFILE), data_dir) + "."
@@ -184,7 +184,7 @@ def fill(data_dir: str, figures_dir: str, confirm_counts: pd.DataFrame) -> dict[
     return {"status": status, "table": shown, "verdicts": verdicts, "rule": "\n".join(f"- {line}" for line in rule), "choice": choice}
 
 
-STUDY = Study("own_system", (PROFILE,), fill, (TABLE,))
+STUDY = Study("own_system", (PROFILE,), fill, (TABLE,), document="defaults", link="the library's defaults on Pendulum", after="more_claims")
 """REPRODUCTION.md's section on the library's defaults beside the paper's readings on Pendulum + PD."""
 
 

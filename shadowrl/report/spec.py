@@ -110,17 +110,35 @@ class Table:
 class Study:
     """A study: the profiles whose runs it reads, its template (``templates/NAME.md``, a title line first) and ``fill``,
     which writes its tables and figures and returns the template's values. Until its runs are in, the study is its
-    title and one progress line per profile; with ``partial``, until its first run is in (its rule reads seeds as they land)."""
+    title and one progress line per profile; with ``partial``, until its first run is in (its rule reads seeds as they land).
+
+    A module's ``STUDY`` with a ``document`` is found by :func:`declared`: ``make figures`` writes it as
+    ``reproduction/DOCUMENT.md`` and lists it in REPRODUCTION.md's contents as ``link``, after the study ``after``."""
 
     name: str
     profiles: tuple[str, ...]
     fill: Callable[..., dict[str, str]]
     tables: tuple[Table, ...] = field(default=())
     partial: bool = False
+    document: str = ""
+    link: str = ""
+    after: str = ""
 
     @property
     def template(self) -> str:
         return template(self.name)
+
+
+def declared() -> list[Study]:
+    """Every report module's ``STUDY`` that names its ``document``, in module order: a new study needs its module, its
+    template and its notebook, and no line elsewhere."""
+    import importlib
+    import pkgutil
+
+    import shadowrl.report as package
+
+    found = (getattr(importlib.import_module(f"{package.__name__}.{m.name}"), "STUDY", None) for m in pkgutil.iter_modules(package.__path__))
+    return [study for study in found if isinstance(study, Study) and study.document]
 
 
 def write_study(study: Study, data_dir: str, figures_dir: str, **context: Any) -> str:
@@ -131,4 +149,4 @@ def write_study(study: Study, data_dir: str, figures_dir: str, **context: Any) -
     return template.format(**study.fill(data_dir, figures_dir, **context))
 
 
-__all__ = ["Count", "PerSeed", "Spread", "Study", "Table", "Value", "write_study"]
+__all__ = ["Count", "PerSeed", "Spread", "Study", "Table", "Value", "declared", "write_study"]
