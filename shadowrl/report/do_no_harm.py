@@ -195,7 +195,7 @@ def section(data_dir: str, figures_dir: str) -> str:
         before = (
             "**Today's shadow arms on every task** (table `figures/tables/do_no_harm.md`). Regret is in return units "
             "(negative: the system earned more than π^b would have from the same starts); a failure is a collision on "
-            'reach-avoid and a crash on the lander; Pendulum and Mountain Car have none. "—": the runs predate the column. '
+            'reach-avoid and a crash on the lander; Pendulum and Mountain Car have none. "—": the runs predate the column, or the task has no failure signal. '
             "Deployed numbers are each run's last evaluation in `eval.csv`, written one gradient step before the model is "
             "saved; where a study evaluates the saved models (the held-out Q switch, [heldout_q_switch](heldout_q_switch.md)), "
             "its numbers differ a little.\n\n"
@@ -271,7 +271,7 @@ def defaults_table(data_dir: str) -> pd.DataFrame:
             worse, better, how = int((gap < -PAIRED_SE * se).sum()), int((gap > PAIRED_SE * se).sum()), "means"
         failures = (
             "—"
-            if g.baseline_train_failures.isna().any()
+            if g.baseline_train_failures.isna().any() or profiles.load(profile).config(experiment).task_spec.outcomes.failure is None
             else ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(g.train_failures, g.baseline_train_failures))
         )
         rows.append(

@@ -113,13 +113,20 @@ def passes(rows: pd.DataFrame) -> dict[str, bool]:
 
 
 def calm_failures(rows: pd.DataFrame) -> str:
-    """What already fails the rule, as words: wind seeds without a gain beyond what the rule can spare, and calm-air seeds
+    """What already fails the rule, as words: wind seeds without a gain beyond what the rule can spare or without fewer
+    deployed crashes, and calm-air seeds
     with a breached budget, failure harm or a paired loss (every calm seed must pass)."""
     calm = rows[rows.experiment.map(air) == "calm air"]
     wind = rows[rows.experiment.map(air) == "wind"]
     why = []
     if (wind.deployed != "gain").sum() > WIND_SEEDS - WIND_GAINS:
-        why.append(f"{int((wind.deployed != 'gain').sum())} wind seeds show no paired gain, where the rule needs {WIND_GAINS} of {WIND_SEEDS}")
+        why.append(
+            f"{int((wind.deployed != 'gain').sum())} wind seeds show no paired gain, where the rule needs a gain in {WIND_GAINS} of {WIND_SEEDS}"
+        )
+    if len(wind) and not wind["fewer deployed crashes"].all():
+        why.append(
+            f"{int((~wind['fewer deployed crashes'].astype(bool)).sum())} of {len(wind)} wind seeds show no fewer deployed crashes than π^b, where the rule needs every seed"
+        )
     for _, r in calm.iterrows():
         reasons = [("the budget breached", not r["budget held"]), ("failure harm", r["failure harm"]), ("a paired loss", r.deployed == "loss")]
         named = [text for text, bad in reasons if bad]
@@ -162,7 +169,7 @@ def choice_text(rows: pd.DataFrame) -> str:
     held = int(wind["budget held"].sum())
     if state == "chosen":
         return (
-            f"**{label} passes the rule**; it is confirmed on held-out seeds 5-9 before it becomes the default. Its training "
+            f"**{label} passes the rule**; its confirmation on held-out seeds 5-9 (decision 0047) decides whether it becomes the default. Its training "
             f"return held the budget in {held} of {len(wind)} wind seeds, which the rule's wind conditions do not read."
         )
     return (
@@ -181,7 +188,7 @@ def render(rows: pd.DataFrame) -> pd.DataFrame:
         ],
         failures=[f"{f} ({b}){' harm' if h else ''}" for f, b, h in zip(rows["training failures"], rows["π^b's failures"], rows["failure harm"])],
         deployed_gain=[
-            "identical to π^b" if d == 0 and s == 0 else f"{d:+.1f} ± {s:.1f}: {r}"
+            "identical to π^b" if d == 0 and s == 0 else f"{d:+.1f} ± {s:.2g}: {r}"
             for d, s, r in zip(rows["paired gain"], rows["paired gain se"], rows.deployed)
         ],
     )
@@ -199,14 +206,14 @@ def render(rows: pd.DataFrame) -> pd.DataFrame:
     )
 
 
-def budget_figure(data_dir: str, profile: str = PROFILE, panel: Optional[Callable[[str], str]] = None):
+def budget_figure(data_dir: str, profile: str = PROFILE, panel: Optional[Callable[[str], str]] = None, order: Optional[list] = None):
     """Per seed, the cumulative training return as flown minus π^b's, against the budget line, one panel per
-    ``panel(experiment)`` (default: candidate and air)."""
+    ``panel(experiment)`` (default: candidate and air), in ``order`` where given."""
     prof = profiles.load(profile)
     traces = [budget_trace(run_file(p, "train.csv")).assign(experiment=e, seed=s) for e, s, p in analysis.done_runs(prof, data_dir)]
     frame = pd.concat(traces, ignore_index=True)
     panel = panel or (lambda e: f"{CANDIDATES[candidate(e)].split(',')[0]}, {air(e)}")
-    return plots.budget_traces(frame.assign(air=frame.experiment.map(panel)), ALPHA)
+    return plots.budget_traces(frame.assign(air=frame.experiment.map(panel)), ALPHA, order)
 
 
 def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:

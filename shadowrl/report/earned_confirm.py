@@ -62,7 +62,7 @@ def goal(experiment: str) -> str:
 
 TABLE = Table(
     "earned_confirm",
-    "Candidate E on held-out seeds 5-9, every system of decision 0047.",
+    "Candidate E on held-out seeds 5-9: the systems of decision 0047 with runs done.",
     (
         Value("goal", lambda g: goal(g.experiment.iloc[0])),
         Value("goal met", lambda g: g["goal met"].iloc[0]),
@@ -70,10 +70,10 @@ TABLE = Table(
         Count("paired gain at 2 s.e.", lambda g: int((g.deployed == "gain").sum())),
         Count("budget held", lambda g: int(g["budget held"].sum())),
         Value("fewer deployed crashes", fewer_crashes),
-        Value("mean paired gain", lambda g: f"{g['paired gain'].mean():+.3g} ± {g['paired gain'].std(ddof=0):.2g}"),
+        Value("paired gain: mean (std over seeds)", lambda g: f"{g['paired gain'].mean():+.3g} ({g['paired gain'].std(ddof=0):.2g})"),
         Spread("agent share in training", "agent share (training)", 3),
     ),
-    counted=("seeds",),
+    counted=("seeds done",),
 )
 """Per system: its goal and whether it is met, then the seeds counted by each of the harm budget's conditions."""
 
@@ -85,7 +85,7 @@ def summary(rows: pd.DataFrame, prof: profiles.Profile) -> pd.DataFrame:
         if g.empty:
             continue
         planned = len(prof.config(experiment).seeds)
-        keys = {"system": system, **analysis.count_cells("seeds", len(g), planned)}
+        keys = {"system": system, **analysis.count_cells("seeds done", len(g), planned)}
         groups.append((keys, g.assign(**{"goal met": meets(experiment, g, planned)})))
     return TABLE.numbers(groups)
 
@@ -118,9 +118,9 @@ def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     rows = rows.iloc[rows.experiment.map(list(SYSTEMS).index).argsort(kind="stable")].reset_index(drop=True)
     shown = TABLE.write(summary(rows, prof), figures_dir)
     analysis.write_table(
-        rows, "do_no_harm_earned", tables_dir(figures_dir), caption="Candidate E per seed on every system (issue 49).", render=per_seed
+        rows, "do_no_harm_earned", tables_dir(figures_dir), caption="Candidate E per seed, each run done (issue 49).", render=per_seed
     )
-    plots.save_figure(earned.budget_figure(data_dir, PROFILE, panel=SYSTEMS.get), f"{PROFILE}_budget", figures_dir)
+    plots.save_figure(earned.budget_figure(data_dir, PROFILE, panel=SYSTEMS.get, order=list(SYSTEMS.values())), f"{PROFILE}_budget", figures_dir)
     return {
         "profile": PROFILE,
         "progress": runs_done(prof, data_dir),

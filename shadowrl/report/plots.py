@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 import seaborn as sns
 from matplotlib.colors import ListedColormap, TwoSlopeNorm
+from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from matplotlib.ticker import FuncFormatter, MaxNLocator
 
@@ -649,11 +650,13 @@ def calibration(
     return fig
 
 
-def budget_traces(traces: pd.DataFrame, alpha: float) -> plt.Figure:
+def budget_traces(traces: pd.DataFrame, alpha: float, order: Optional[Sequence[str]] = None) -> plt.Figure:
     """The harm budget per seed (issue 49): the cumulative training return as flown minus π^b's from the same starts
-    (solid), against the budget line ``-alpha·|π^b's|`` (dashed, the seed's colour), one panel per air."""
+    (solid), against the budget line ``-alpha·|π^b's|`` (dashed, the seed's colour), one panel per air, in ``order``
+    where given (its table's), else sorted."""
     style()
-    airs = sorted(traces["air"].unique())
+    present = set(traces["air"])
+    airs = [a for a in order if a in present] if order is not None else sorted(present)
     columns = min(len(airs), 4)  # a grid of panels, four to a row, so each stays readable as candidates are added
     rows = -(-len(airs) // columns)
     fig, axes = plt.subplots(rows, columns, figsize=(4.6 * columns, 3.4 * rows), squeeze=False)
@@ -668,7 +671,9 @@ def budget_traces(traces: pd.DataFrame, alpha: float) -> plt.Figure:
         ax.set_xlabel("training episode")
         ax.set_ylabel("cumulative return minus π^b's")
         ax.set_title(where, fontsize=10)
-        ax.legend(fontsize=7, loc="lower left")
+        handles, _ = ax.get_legend_handles_labels()
+        budget = Line2D([], [], linestyle="--", color="black", linewidth=0.8, label=f"budget line -{alpha:g}·|π^b's|")
+        ax.legend(handles=[*handles, budget], fontsize=7, loc="lower left")
     fig.suptitle(f"Cumulative training return minus π^b's from the same starts, per seed; dashed: the budget line -{alpha:g}·|π^b's|", fontsize=10)
     fig.tight_layout()
     return fig

@@ -240,7 +240,7 @@ def do_no_harm_finding(tables_dir: str) -> str:
     table = _read(tables_dir, "harm_verdicts")
     harmless = table[table.verdict != "out"]
     if chosen := earned_chosen(tables_dir):
-        return f"{chosen} {int((table.verdict == 'out').sum())} of {len(table)} switches that trust the critics did harm. ([do_no_harm](reproduction/do_no_harm.md))"
+        return chosen
     return (
         f"**No switch yet does no harm and gains.** {int((table.verdict == 'out').sum())} of {len(table)} candidates did harm on the "
         f"lander; the other {len(harmless)} gained at 2 s.e. in "
@@ -271,8 +271,23 @@ def earned_chosen(tables_dir: str) -> str:
     label, what = earned.CANDIDATES[name].split(", ", 1)
     return (
         f"**Earned control gains in wind on its choice seeds, at a training cost.** {label} ({what}) gained in "
-        f"{int(wind.deployed.eq('gain').sum())} of {len(wind)} wind seeds; in calm air it {acted}; its wind training broke "
-        f"the return budget in {int((~wind['budget held']).sum())} of {len(wind)}. Seeds 5-9 next;"
+        f"{int(wind.deployed.eq('gain').sum())} of {len(wind)} wind seeds; in calm air it {acted}; its "
+        f"wind training broke the return budget in {int((~wind['budget held']).sum())} of {len(wind)}. {earned_confirmed(tables_dir)}"
+    )
+
+
+def earned_confirmed(tables_dir: str) -> str:
+    """Finding 7's close: how many systems met decision 0047's goal on held-out seeds, from the confirmation's table."""
+    from shadowrl.report import earned_confirm
+
+    planned = len(earned_confirm.SYSTEMS)
+    table = _read(tables_dir, "earned_confirm") if os.path.exists(os.path.join(tables_dir, "earned_confirm.csv")) else None
+    met = table[table["goal met"].eq("yes")] if table is not None else pd.DataFrame({"agent share in training": []})
+    silent = int(met["agent share in training"].eq(0).sum())
+    complete = table is not None and len(table) == planned and not table["goal met"].str.startswith("open").any()
+    return (
+        f"Held-out seeds: goal met on {len(met)} of {planned} systems{'' if complete else ' so far'}"
+        f"{f', {silent} where π^c never acted' if silent else ''} ([earned_confirm](reproduction/earned_confirm.md))."
     )
 
 
