@@ -480,3 +480,21 @@ def test_the_confirmation_reads_decision_0047s_goals_seed_by_seed():
     assert ec.meets(calm, seeds(["within noise"] * 3, harm=True), 5) == "no"
     assert [ec.has_failures(e) for e in ec.SYSTEMS] == [True, True, True, False, False, False]
     assert set(ec.SYSTEMS) == set(profiles.load(ec.PROFILE).names())
+
+
+def test_the_confirmations_aim_reads_residual_rls_return_from_its_runs():
+    """Decision 0047's aim (wind return past residual RL's) names both numbers from the package's own tables, never typed."""
+    import pandas as pd
+
+    from shadowrl.report import earned_confirm as ec
+    from shadowrl.report import lunar_lander
+
+    data_dir = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+    peers = lunar_lander.per_seed(lunar_lander.WIND_PROFILE, data_dir)
+    residual = peers[peers.experiment == "lunar_residual"]["return"].mean()
+    none = pd.DataFrame({"experiment": [], "deployed return": [], "seed": []})
+    assert f"residual RL's {residual:.0f} ±" in ec.aim(none, data_dir) and "no wind run is in yet" in ec.aim(none, data_dir)
+    one = pd.DataFrame({"experiment": [ec.WIND], "deployed return": [123.4], "seed": [5]})
+    assert "π^c's deployed return 123 in seed 5" in ec.aim(one, data_dir)
+    two = pd.DataFrame({"experiment": [ec.WIND] * 2, "deployed return": [100.0, 140.0], "seed": [5, 6]})
+    assert "π^c's deployed return 120 ± 20 over 2 seeds" in ec.aim(two, data_dir)

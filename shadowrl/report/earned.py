@@ -57,6 +57,8 @@ def seed_row(profile: str, experiment: str, seed: int, path: str, data_dir: str)
         "training failures": failures,
         "π^b's failures": baseline_failures,
         "failure harm": failure_harm(failures, baseline_failures),
+        "deployed return": paired["combined_return"],
+        "π^b return": paired["baseline_return"],
         "paired gain": diff,
         "paired gain se": se,
         "deployed": "loss" if diff < -PAIRED_SE * se else "gain" if diff > PAIRED_SE * se else "within noise",

@@ -112,6 +112,26 @@ def per_seed(rows: pd.DataFrame) -> pd.DataFrame:
     return shown.assign(system=rows.experiment.map(SYSTEMS).to_numpy())[["system", *shown.columns]]
 
 
+def aim(rows: pd.DataFrame, data_dir: str) -> str:
+    """Decision 0047's aim, not a goal: π^c's deployed return in wind against residual RL's, each from its own source."""
+    from shadowrl.report import lunar_lander
+
+    wind = rows[rows.experiment == WIND]
+    peers = lunar_lander.per_seed(lunar_lander.WIND_PROFILE, data_dir)
+    residual = peers[peers.experiment == "lunar_residual"]
+    theirs = f"residual RL's {residual['return'].mean():.0f} ± {residual['return'].std(ddof=0):.0f} (profile `{lunar_lander.WIND_PROFILE}`, seeds {', '.join(map(str, residual.seed))}, each run's last evaluation on its own test set)"
+    if wind.empty:
+        return f"The aim in wind, not a goal: past {theirs}; no wind run is in yet."
+    returns = wind["deployed return"]
+    spread = (
+        f"{returns.mean():.0f} ± {returns.std(ddof=0):.0f} over {len(wind)} seeds"
+        if len(wind) > 1
+        else f"{returns.iloc[0]:.0f} in seed {wind.seed.iloc[0]}"
+    )
+    ours = f"{spread} (saved models, this test set)"
+    return f"The aim in wind, not a goal: π^c's deployed return {ours}, against {theirs}."
+
+
 def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     prof = profiles.load(PROFILE)
     rows = earned.table(data_dir, PROFILE)
@@ -125,6 +145,7 @@ def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
         "profile": PROFILE,
         "progress": runs_done(prof, data_dir),
         "summary": shown.to_markdown(index=False),
+        "aim": aim(rows, data_dir),
         "per_seed": per_seed(rows).to_markdown(index=False),
     }
 
