@@ -63,6 +63,8 @@ def seed_row(profile: str, experiment: str, seed: int, path: str, data_dir: str)
         "paired gain se": se,
         "deployed": "loss" if diff < -PAIRED_SE * se else "gain" if diff > PAIRED_SE * se else "within noise",
         "fewer deployed crashes": bool(paired["crashes_avoided"] > paired["crashes_added"]),
+        "crashes avoided": int(paired["crashes_avoided"]),
+        "crashes added": int(paired["crashes_added"]),
         "test episodes the agent acted": int(paired["episodes_agent_acted"]),
         "agent share (training)": float(train.agent_steps.sum() / max(1, train.length.sum())),
         "test episodes": int(paired["episodes"]),
@@ -202,7 +204,10 @@ def render(rows: pd.DataFrame) -> pd.DataFrame:
             "training budget": shown.budget,
             "training failures (π^b's)": shown.failures,
             "deployed, paired gain ± s.e.": shown.deployed_gain,
-            "fewer deployed crashes": shown["fewer deployed crashes"].map({True: "yes", False: "no"}),
+            "fewer deployed crashes (avoided, added)": [
+                f"{'yes' if f else 'no'} ({a}, {b})"
+                for f, a, b in zip(shown["fewer deployed crashes"], shown["crashes avoided"], shown["crashes added"])
+            ],
             "agent share in training": shown["agent share (training)"].map(lambda v: f"{v:.4f}" if 0 < v < 0.01 else f"{v:.2f}"),
         }
     )

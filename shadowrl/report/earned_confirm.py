@@ -70,8 +70,15 @@ TABLE = Table(
         Count("paired gain at 2 s.e.", lambda g: int((g.deployed == "gain").sum())),
         Count("budget held", lambda g: int(g["budget held"].sum())),
         Value("fewer deployed crashes", fewer_crashes),
-        Value("paired gain: mean (std over seeds)", lambda g: f"{g['paired gain'].mean():+.3g} ({g['paired gain'].std(ddof=0):.2g})"),
-        Spread("agent share in training", "agent share (training)", 3),
+        Value(
+            "paired gain: mean (std over seeds)",
+            lambda g: (
+                f"{g['paired gain'].mean():+.3g} ({g['paired gain'].std(ddof=0):.2g})"
+                if len(g) > 1
+                else f"{g['paired gain'].iloc[0]:+.3g} (one seed)"
+            ),
+        ),
+        Spread("agent share in training (mean ± std)", "agent share (training)", 3),
     ),
     counted=("seeds done",),
 )
@@ -108,7 +115,7 @@ def per_seed(rows: pd.DataFrame) -> pd.DataFrame:
         for d, se, r, acted in zip(rows["paired gain"], rows["paired gain se"], rows.deployed, rows["test episodes the agent acted"])
     ]
     silent = ~rows.experiment.map(has_failures).to_numpy()
-    shown.loc[silent, ["training failures (π^b's)", "fewer deployed crashes"]] = "—"
+    shown.loc[silent, ["training failures (π^b's)", "fewer deployed crashes (avoided, added)"]] = "—"
     return shown.assign(system=rows.experiment.map(SYSTEMS).to_numpy())[["system", *shown.columns]]
 
 
@@ -120,16 +127,23 @@ def aim(rows: pd.DataFrame, data_dir: str) -> str:
     peers = lunar_lander.per_seed(lunar_lander.WIND_PROFILE, data_dir)
     residual = peers[peers.experiment == "lunar_residual"]
     theirs = f"residual RL's {residual['return'].mean():.0f} ± {residual['return'].std(ddof=0):.0f} (profile `{lunar_lander.WIND_PROFILE}`, seeds {', '.join(map(str, residual.seed))}, each run's last evaluation on its own test set)"
+    theirs += f", where π^b's is {residual['baseline_return'].mean():.0f}"
     if wind.empty:
         return f"The aim in wind, not a goal: past {theirs}; no wind run is in yet."
-    returns = wind["deployed return"]
-    spread = (
-        f"{returns.mean():.0f} ± {returns.std(ddof=0):.0f} over {len(wind)} seeds"
-        if len(wind) > 1
-        else f"{returns.iloc[0]:.0f} in seed {wind.seed.iloc[0]}"
-    )
-    ours = f"{spread} (saved models, this test set)"
-    return f"The aim in wind, not a goal: π^c's deployed return {ours}, against {theirs}."
+
+    def spread(column: str) -> str:
+        values = wind[column]
+        return f"{values.mean():.0f} ± {values.std(ddof=0):.0f}" if len(wind) > 1 else f"{values.iloc[0]:.0f}"
+
+    seeds = f"over {len(wind)} seeds" if len(wind) > 1 else f"in seed {wind.seed.iloc[0]}"
+    ours = f"{spread('deployed return')} {seeds} (saved models, this test set, where π^b's is {spread('π^b return')})"
+    return f"The aim in wind, not a goal: π^c's deployed return {ours}, against {theirs}. Returns on two test sets compare through π^b's on each."
+
+
+def waiting(rows: pd.DataFrame, prof: profiles.Profile) -> str:
+    """The systems with no run in yet, as a line under the table (its rows are the systems with runs)."""
+    missing = [f"{system} (0 of {len(prof.config(e).seeds)})" for e, system in SYSTEMS.items() if not (rows.experiment == e).any()]
+    return f"No run in yet: {', '.join(missing)}." if missing else ""
 
 
 def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
@@ -146,6 +160,9 @@ def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
         "progress": runs_done(prof, data_dir),
         "summary": shown.to_markdown(index=False),
         "aim": aim(rows, data_dir),
+        "waiting": waiting(rows, prof),
+        "c0": str(earned.C0),
+        "sds": f"{earned.FAILURE_SDS:g}",
         "per_seed": per_seed(rows).to_markdown(index=False),
     }
 

@@ -195,7 +195,7 @@ def q_heldout_text(tables_dir: str, in_sample_seeds: str, in_sample: pd.Series, 
 def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> str:
     """Where our agent alone stands against the paper's: at our budget, past it, and under the paper's DDPG reading."""
     ours = perf.loc[("agent_only_dense_eps02", "agent")]
-    head = f"**DDPG's settings decide how fast our agent alone learns.** Dense ε = 0.2 at 10⁵ (seeds 0-4): {_spread(ours, 'goal rate')}"
+    head = f"**DDPG's settings decide how fast our agent alone learns.** Dense ε = 0.2, goal rate at 10⁵ (seeds 0-4): {_spread(ours, 'goal rate')}"
     path = os.path.join(tables_dir, "paper_ddpg.csv")
     if not os.path.exists(path):
         return f"{head}; past 1.8·10⁵ steps {calibrated} ([calibration](reproduction/calibration.md))."
@@ -211,12 +211,12 @@ def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> 
     if verdicts is not None and "q_switch_plain_sparse_eps002" in verdicts.index:
         v = verdicts.loc["q_switch_plain_sparse_eps002"]
         as_baseline = "" if v["seeds deploying π^b"] == "none" else v["seeds deploying π^b"]
-        q = f"; under it the plain Q switch {v.verdict.split(':')[0]} ({v.seeds} of {v.planned}" + (
+        q = f". Under them the plain Q switch {v.verdict.split(':')[0]} ({v.seeds} of {v.planned}" + (
             f"; seed {as_baseline} as π^b)" if as_baseline else ")"
         )
     return (
-        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵); at 3·10⁵ (seeds 5-7) ours {package}, "
-        f"SB3 2.2.1's (no π^b prefix) {paper_reading}, the paper {last['paper mean']:.2f}{q} ([calibration](reproduction/calibration.md))."
+        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵). At 3·10⁵ (seeds 5-7): ours {package}; under SB3 2.2.1's "
+        f"defaults (no π^b prefix) {paper_reading}; the paper {last['paper mean']:.2f}{q} ([calibration](reproduction/calibration.md))."
     )
 
 
@@ -277,18 +277,26 @@ def earned_chosen(tables_dir: str) -> str:
 
 
 def earned_confirmed(tables_dir: str) -> str:
-    """Finding 7's close: how many systems met decision 0047's goal on held-out seeds, from the confirmation's table."""
+    """Finding 7's close: the confirmation's runs so far, the lander in wind and the systems where π^c never acted, from
+    the confirmation's table."""
+    from shadowrl.experiments import profiles
     from shadowrl.report import earned_confirm
 
-    planned = len(earned_confirm.SYSTEMS)
-    table = _read(tables_dir, "earned_confirm") if os.path.exists(os.path.join(tables_dir, "earned_confirm.csv")) else None
-    met = table[table["goal met"].eq("yes")] if table is not None else pd.DataFrame({"agent share in training": []})
-    silent = int(met["agent share in training"].eq(0).sum())
-    complete = table is not None and len(table) == planned and not table["goal met"].str.startswith("open").any()
-    return (
-        f"Held-out seeds: goal met on {len(met)} of {planned} systems{'' if complete else ' so far'}"
-        f"{f', {silent} where π^c never acted' if silent else ''} ([earned_confirm](reproduction/earned_confirm.md))."
-    )
+    prof = profiles.load(earned_confirm.PROFILE)
+    planned = sum(len(prof.config(e).seeds) for e in earned_confirm.SYSTEMS)
+    path = os.path.join(tables_dir, "earned_confirm.csv")
+    table = _read(tables_dir, "earned_confirm").set_index("system") if os.path.exists(path) else pd.DataFrame()
+    done = int(table["seeds done"].sum()) if len(table) else 0
+    wind_name = earned_confirm.SYSTEMS[earned_confirm.WIND]
+    if wind_name in table.index:
+        w = table.loc[wind_name]
+        n = int(w["seeds done"])
+        wind = f"wind gain {int(w['paired gain at 2 s.e.'])} of {n}, budget broken {n - int(w['budget held'])} of {n}"
+    else:
+        wind = "no wind run yet"
+    silent = int((table["agent share in training (mean ± std)"] == 0).sum()) if len(table) else 0
+    never = f"; π^c never acted in {silent} of {len(table)} systems" if silent else ""
+    return f"Held out ({done} of {planned} runs): {wind}{never} ([earned_confirm](reproduction/earned_confirm.md))."
 
 
 HARM_TITLE = "Where π^b is already good, shadow mode can do harm"
