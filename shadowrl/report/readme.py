@@ -202,6 +202,7 @@ def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> 
     ddpg = _read(tables_dir, "paper_ddpg").set_index(["experiment", "step"])
     at_budget, last = ddpg.loc[("agent_only_dense_eps02", 120_000)], ddpg.loc[("agent_only_dense_eps02", 300_000)]
     package, paper_reading = last["package's settings per seed"], last["paper's reading per seed"]
+    early = at_budget["package's settings per seed"]
     verdicts = (
         _read(tables_dir, "paper_ddpg_verdicts").set_index("experiment")
         if os.path.exists(os.path.join(tables_dir, "paper_ddpg_verdicts.csv"))
@@ -212,10 +213,10 @@ def agent_only_finding(tables_dir: str, perf: pd.DataFrame, calibrated: str) -> 
         v = verdicts.loc["q_switch_plain_sparse_eps002"]
         as_baseline = "" if v["seeds deploying π^b"] == "none" else v["seeds deploying π^b"]
         q = f". Under them the plain Q switch {v.verdict.split(':')[0]} ({v.seeds} of {v.planned}" + (
-            f"; seed {as_baseline} as π^b)" if as_baseline else ")"
+            f"; seed {as_baseline} deploying π^b)" if as_baseline else ")"
         )
     return (
-        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵). At 3·10⁵ (seeds 5-7): ours {package}; under SB3 2.2.1's "
+        f"{head} (the paper: {at_budget['paper mean']:.2f} at 1.2·10⁵; seeds 5-7 there: {early}). At 3·10⁵: ours {package}; under SB3 2.2.1's "
         f"defaults (no π^b prefix) {paper_reading}; the paper {last['paper mean']:.2f}{q} ([calibration](reproduction/calibration.md))."
     )
 
@@ -291,11 +292,13 @@ def earned_confirmed(tables_dir: str) -> str:
     if wind_name in table.index:
         w = table.loc[wind_name]
         n = int(w["seeds done"])
-        wind = f"wind gain {int(w['paired gain at 2 s.e.'])} of {n}, budget broken {n - int(w['budget held'])} of {n}"
+        goal = f"{earned_confirm.WIND_GAINS} of {len(prof.config(earned_confirm.WIND).seeds)}"
+        wind = f"wind gain {int(w['paired gain at 2 s.e.'])} of {n} (goal: {goal}), budget broken {n - int(w['budget held'])} of {n}"
     else:
         wind = "no wind run yet"
-    silent = int((table["agent share in training (mean ± std)"] == 0).sum()) if len(table) else 0
-    never = f"; π^c never acted in {silent} of {len(table)} systems" if silent else ""
+    signal = {earned_confirm.SYSTEMS[e]: earned_confirm.has_failures(e) for e in earned_confirm.SYSTEMS}
+    silent = [s for s in table.index if not signal[s] and table.loc[s, "agent share in training (mean ± std)"] == 0] if len(table) else []
+    never = f"; π^c never acted in the {len(silent)} systems without a failure signal" if silent else ""
     return f"Held out ({done} of {planned} runs): {wind}{never} ([earned_confirm](reproduction/earned_confirm.md))."
 
 
@@ -319,13 +322,14 @@ def lunar_evidence(tables_dir: str) -> str:
     ad_paired = paired[paired.arm == ad_arm]
     losses = int((ad_paired.reading == "loss").sum())
     crashes = calm.loc[ad_arm, "training crashes (π^b on the same starts)"]
-    acted = paired[paired.arm == q_arm].episodes_agent_acted
+    ours, theirs = (sum(int(n) for n in re.findall(pattern, crashes)) for pattern in (r"(\d+) \(", r"\((\d+)\)"))
+    q_paired = paired[paired.arm == q_arm]
     return (
         f"(the lunar lander in calm air). Agent decision (`AgentDecisionTD3`, bounded decision) "
         f"deploys {calm.loc[ad_arm, 'deployed return']:.0f} against π^b's {calm.loc[ad_arm, 'π^b return']:.0f}, "
-        f"a paired loss in {losses} of {len(ad_paired)} seeds, with training crashes {crashes} (π^b's, same starts, in brackets). "
-        f"The Q switch with a margin does no harm because it hands over almost nothing: the agent acted in at most "
-        f"{int(acted.max())} of 50 test episodes of any seed."
+        f"a paired loss in {losses} of {len(ad_paired)} seeds, with {ours} crashed training episodes to π^b's {theirs} (same starts). "
+        f"The Q switch with a margin does no harm by handing over almost nothing: the agent acted in at most "
+        f"{int(q_paired.episodes_agent_acted.max())} of {int(q_paired.episodes.max())} test episodes per seed."
     )
 
 
@@ -341,10 +345,13 @@ def claims_block(tables_dir: str) -> str:
     from shadowrl.report.document import narrow_claims
     from shadowrl.report.reproduction import render_summary
 
+    summary = _read(tables_dir, "reproduction_summary")
+    literal = int(summary["ours, the paper's reading"].astype(str).str.contains("SB3 2.2.1").sum())
     return (
-        compact_markdown(narrow_claims(render_summary(_read(tables_dir, "reproduction_summary"))))
-        + "\n\nOurs: the verdict and the seeds where the claim holds (the opposite in brackets), at 10⁵ steps; the numbers "
-        "behind each cell: [REPRODUCTION.md](REPRODUCTION.md)."
+        compact_markdown(narrow_claims(render_summary(summary)))
+        + '\n\nOurs: the verdict and the seeds where the claim holds (the opposite in brackets), at 10⁵ steps; "—": no verdict. '
+        f"Literal: {literal} of {len(summary)} claims on SB3 2.2.1's DDPG defaults (no π^b prefix; decision 0048), the rest on "
+        "ours. The numbers behind each cell: [REPRODUCTION.md](REPRODUCTION.md)."
     )
 
 
