@@ -471,21 +471,12 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, co
         tables_dir(figures_dir),
         caption="The calibration rule on the paper's reading of DDPG (issue 50).",
     )
-    lines = "\n".join(f"- {line}" for line in calibration.ddpg_verdict_lines(data_dir, table, as_baseline))
-    return (
-        "\n### The paper's DDPG reading\n\n"
-        "The same curves under SB3 2.2.1's own DDPG defaults, the release before the paper's figures were drawn (no action "
-        "noise, 100 warm-up steps, one update per episode with as many gradient steps as steps, batch 100, [400, 300]); the "
-        "agent alone without the π^b prefix (profile `paper_ddpg`, " + runs_done(prof, data_dir) + "). Two things change for the agent "
-        "alone, the settings and the prefix; issue 50's two-seed probe without the prefix, under the package's settings, found the "
-        "prefix is not what makes the package's agent alone learn fast (decision 0036). The rule is the one above, with "
-        "one more count written before the runs (decision 0036 (docs/decisions/0036-paper-ddpg-reading.md)): a seed at most "
-        f'{calibration.FLAT_AT_MOST} at every judged step is *flat*, and "tracks" on {calibration.FLAT_QUORUM} or more flat seeds reads '
-        f'"{calibration.FLAT}", since the band is clipped at 0.\n\n{lines}\n\n'
-        'This qualifies the reading of "above the paper" above: the same task and evaluation give an agent alone that never '
-        "learns under the paper's reading of DDPG, so the task is not simply easier; the DDPG settings are a main cause. "
-        + literal_sentence(data_dir, literal)
-        + "\n\n"
-        + calibration.render_ddpg_comparison(numbers).to_markdown(index=False)
-        + "\n\n![The paper's DDPG reading per seed, the package's settings dotted, beside the paper's band](../figures/paper_ddpg.png)\n"
+    return "\n" + template("paper_ddpg").format(
+        progress=runs_done(prof, data_dir),
+        flat_at_most=calibration.FLAT_AT_MOST,
+        flat_quorum=calibration.FLAT_QUORUM,
+        flat=calibration.FLAT,
+        lines="\n".join(f"- {line}" for line in calibration.ddpg_verdict_lines(data_dir, table, as_baseline)),
+        literal=literal_sentence(data_dir, literal),
+        table=calibration.render_ddpg_comparison(numbers).to_markdown(index=False),
     )
