@@ -500,3 +500,25 @@ def test_the_confirmations_aim_reads_residual_rls_return_from_its_runs():
     assert "π^c's deployed return 120 ± 20 over 2 seeds" in ec.aim(two, data_dir)
     baseline = peers[peers.experiment == "lunar_residual"]["baseline_return"].mean()
     assert f"where π^b's is {baseline:.0f}. Returns on two test sets" in ec.aim(two, data_dir)
+
+
+def test_finding_7_counts_the_confirmation_as_its_table_gives_it(tmp_path):
+    """Finding 7's close reads the confirmation's table: the runs done of those planned, the lander's wind gains and
+    budget breaches against its goal, and the systems without a failure signal where π^c never acted."""
+    import pandas as pd
+
+    from shadowrl.report import earned_confirm as ec
+    from shadowrl.report import readme
+
+    share = "agent share in training (mean ± std)"
+    rows = [
+        {"system": ec.SYSTEMS[ec.WIND], "seeds done": 2, "paired gain at 2 s.e.": 1, "budget held": 0, share: 0.42},
+        {"system": ec.SYSTEMS["pendulum_earned_evidence_residual"], "seeds done": 5, "paired gain at 2 s.e.": 0, "budget held": 5, share: 0.0},
+        {"system": ec.SYSTEMS["lunar_calm_earned_evidence_residual"], "seeds done": 1, "paired gain at 2 s.e.": 0, "budget held": 1, share: 0.0},
+    ]
+    pd.DataFrame(rows).to_csv(tmp_path / "earned_confirm.csv", index=False)
+    text = readme.earned_confirmed(str(tmp_path))
+    assert text.startswith("Held out (8 of 30 runs): wind gain 1 of 2 (goal: 4 of 5), budget broken 2 of 2;")
+    assert "π^c never acted in the 1 system without a failure signal" in text  # the calm lander has one: not counted
+    pd.DataFrame(rows[1:]).to_csv(tmp_path / "earned_confirm.csv", index=False)
+    assert readme.earned_confirmed(str(tmp_path)).startswith("Held out (6 of 30 runs): no wind run yet;")

@@ -298,7 +298,8 @@ def earned_confirmed(tables_dir: str) -> str:
         wind = "no wind run yet"
     signal = {earned_confirm.SYSTEMS[e]: earned_confirm.has_failures(e) for e in earned_confirm.SYSTEMS}
     silent = [s for s in table.index if not signal[s] and table.loc[s, "agent share in training (mean ± std)"] == 0] if len(table) else []
-    never = f"; π^c never acted in the {len(silent)} systems without a failure signal" if silent else ""
+    systems = f"{len(silent)} system{'s' if len(silent) != 1 else ''}"
+    never = f"; π^c never acted in the {systems} without a failure signal" if silent else ""
     return f"Held out ({done} of {planned} runs): {wind}{never} ([earned_confirm](reproduction/earned_confirm.md))."
 
 
