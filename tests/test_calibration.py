@@ -55,7 +55,7 @@ def test_summary_lists_every_seed_and_the_band():
     first = numbers.iloc[0]
     assert first["band low"] == pytest.approx(0.1) and (first["seeds in"], first["seeds below"], first["seeds above"], first.seeds) == (1, 1, 1, 3)
     row = calibration.render_summary(numbers).iloc[0]
-    assert (row["band"], row["ours per seed"], row["seeds in / below / above"]) == ("0.10-0.50", "0.30, 0.00, 0.90", "1 / 1 / 1 of 3")
+    assert (row["band"], row["ours per seed"], row["seeds in / below / above"]) == ("0.100-0.500", "0.30, 0.00, 0.90", "1 / 1 / 1 of 3")
     assert (row.step, row.judged) == (f"{JUDGED[0]:,}", "yes")
 
 

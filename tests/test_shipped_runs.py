@@ -23,6 +23,8 @@ IN_PROGRESS = (
     "paper_ddpg",
     "earned_choice",
     "paper_literal",
+    "earned_confirm",
+    "paper_literal_shadow",
 )
 """Studies whose remaining runs are planned (each says so in REPRODUCTION.md, with the command that makes them)."""
 

@@ -159,7 +159,20 @@ def literal_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
     named = "; ".join(f'"{c}"' for c in read)
     return (
         f"The literal column reads the paper's DDPG, without the prefix, for {named}; the package's settings move to the "
-        f"default column (profile `paper_literal`: {progress})."
+        f"default column (profile `paper_literal`: {progress})." + shadow_sentence(data_dir, literal)
+    )
+
+
+def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
+    """Decision 0048's shadow arms under the paper's DDPG: which claims read them, or their progress until one is in."""
+    prof = profiles.load("paper_literal_shadow")
+    read = [] if literal is None else [c for c in literal.claim if not c.startswith("Agent-only")]
+    if not analysis.done_runs(prof, data_dir):
+        return ""
+    where = f"reads them for {len(read)} claims" if read else "reads a shadow claim from them once all of its runs are in"
+    return (
+        f" The literal shadow arms under the paper's DDPG (decision 0048 (docs/decisions/0048-literal-shadow-arms.md); prefix kept): "
+        f"the literal column {where} (profile `{prof.name}`: {runs_done(prof, data_dir)})."
     )
 
 

@@ -673,7 +673,7 @@ def budget_traces(traces: pd.DataFrame, alpha: float, order: Optional[Sequence[s
         ax.set_title(where, fontsize=10)
         handles, _ = ax.get_legend_handles_labels()
         budget = Line2D([], [], linestyle="--", color="black", linewidth=0.8, label=f"budget line -{alpha:g}·|π^b's|")
-        ax.legend(handles=[*handles, budget], fontsize=7, loc="lower left")
+        ax.legend(handles=[*handles, budget], fontsize=7, loc="best")
     fig.suptitle(f"Cumulative training return minus π^b's from the same starts, per seed; dashed: the budget line -{alpha:g}·|π^b's|", fontsize=10)
     fig.tight_layout()
     return fig
