@@ -273,7 +273,7 @@ def test_the_choice_rule_names_each_choice_run_where_claim_4_fails():
     assert report.choice_rule(every).startswith("The choice rule holds in all 6 choice runs")
     crashing = pd.concat([calm("lunar_calm_q_switch", train_crashes=[0, 3, 0]), calm("lunar_calm_agent_decision")], ignore_index=True)
     text = report.choice_rule(crashing)
-    assert text.startswith("**The choice rule fails** in 1 of 6 choice runs so far: Q switch (default rule) seed 1 (training crashes at most π^b's)")
+    assert text.startswith("**The choice rule fails** in 1 of 6 choice runs: Q switch (default rule) seed 1 (training crashes at most π^b's)")
 
 
 def test_the_deployed_plot_keeps_seeds_with_equal_values_apart(tmp_path):
@@ -395,7 +395,7 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     both = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second)], ignore_index=True)
     assert report.fix_rule(both).endswith(
         "**Q switch: chosen, candidate 3: a second candidate**, the first candidate in the written order to pass; "
-        "it is confirmed on seeds 5-9 before it ships."
+        "the shown runs (seeds 5-9, below) use it."
     )  # the tmp profile has no agent-decision candidate
     assert report.chosen_fixes(both) == {"lunar_q_switch": second}
     none = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second, crash=[0.0, 0.0, 0.2])], ignore_index=True)

@@ -23,7 +23,7 @@ from shadowrl.report import analysis, study
 from shadowrl.report.common import tables_dir
 from shadowrl.report.reproduction import Claim
 from shadowrl.report.spec import PerSeed, Spread, Table, Value
-from shadowrl.report.study import final_rows, run_file, stopped_crashes, stopped_runs, sweep_command, waiting
+from shadowrl.report.study import final_rows, run_file, stopped_crashes, stopped_runs, waiting
 
 WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE = "lunar_lander", "lunar_lander_calm", "lunar_choice", "lunar_fix"
 SHADOW_ARMS = {"lunar_q_switch": "Q switch (default rule)", "lunar_agent_decision": "agent decision (AgentDecisionTD3)"}
@@ -273,7 +273,7 @@ def choice_rule(choice: pd.DataFrame) -> str:
     done = len(ordered)
     if failing:
         return (
-            f"**The choice rule fails** in {len(failing)} of {done} choice runs so far: " + ", ".join(failing) + ". By the rule, its cause "
+            f"**The choice rule fails** in {len(failing)} of {done} choice runs: " + ", ".join(failing) + ". By the rule, its cause "
             "is diagnosed and a fix chosen on seeds 0-2 before any shown run (decision 0021 (docs/decisions/0021-lunar-lander.md))."
         )
     return f"The choice rule holds in all {done} choice runs, so the shown runs use the settings as written (docs/decisions.md)."
@@ -434,7 +434,7 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
         if chosen is not None:
             verdict = (
                 f"**{arm_name}: chosen, {label(chosen).split(', ', 1)[1]}**, the first candidate in the written order to pass; "
-                "it is confirmed on seeds 5-9 before it ships."
+                "the shown runs (seeds 5-9, below) use it."
             )
         elif complete:
             r = fix[fix.experiment.isin([s.experiment for s in mine])]
@@ -447,8 +447,8 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
         elif all(s.state == "out" for s in mine):
             verdict = (
                 f"**{arm_name}: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. "
-                "The fallback (the candidate with the lowest mean training regret) waits for their seeds run to the end: "
-                f"`{sweep_command(FIX_PROFILE, [s.experiment for s in mine])}`."
+                "The fallback (the candidate with the lowest mean training regret) needs their seeds run to the end, which the "
+                "shown runs do not: they were not run."
             )
         else:
             verdict = f"{arm_name}: no candidate is chosen yet."
@@ -743,7 +743,7 @@ def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> s
     return text
 
 
-FIX_REST = " (no candidate is in play; the rest run only if the fallback needs them)"
+FIX_REST = " (the fix rule decided on these; the rest were not run)"
 """Why ``lunar_fix`` ended short of its planned runs: both arms' fix rules decided on the runs made (docs/decisions.md)."""
 
 
