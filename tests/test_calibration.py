@@ -168,3 +168,18 @@ def test_the_literal_claims_read_only_complete_experiments_of_both_literal_profi
         for s in range(5)
     )
     assert any(c.startswith("Agent-only with a dense") for c in literal.claim) == dense_done
+
+
+def test_the_literal_shadow_arms_progress_is_said_once_a_run_is_in(monkeypatch, tmp_path):
+    """Decision 0048's shadow arms: no sentence before their first run; then their progress, and which claims read them."""
+    import pandas as pd
+
+    from shadowrl.report import document
+
+    assert document.shadow_sentence(str(tmp_path), None) == ""  # no run in: nothing said
+    monkeypatch.setattr(document.analysis, "done_runs", lambda prof, data_dir: [("x", 0, "somewhere")])
+    monkeypatch.setattr(document, "runs_done", lambda prof, data_dir: "1 of 20 runs are done")
+    text = document.shadow_sentence("data", None)
+    assert "reads a shadow claim from them once all of its runs are in (profile `paper_literal_shadow`: 1 of 20 runs are done)." in text
+    one = pd.DataFrame({"claim": ["Agent-only x", "Q switch, sparse ε=0.02 (the paper's plain rule): y"]})
+    assert "the literal column reads them for 1 claim (" in document.shadow_sentence("data", one)

@@ -169,7 +169,9 @@ def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
     read = [] if literal is None else [c for c in literal.claim if not c.startswith("Agent-only")]
     if not analysis.done_runs(prof, data_dir):
         return ""
-    where = f"reads them for {len(read)} claims" if read else "reads a shadow claim from them once all of its runs are in"
+    where = (
+        f"reads them for {len(read)} claim{'s' if len(read) != 1 else ''}" if read else "reads a shadow claim from them once all of its runs are in"
+    )
     return (
         f" The literal shadow arms under the paper's DDPG (decision 0048 (docs/decisions/0048-literal-shadow-arms.md); prefix kept): "
         f"the literal column {where} (profile `{prof.name}`: {runs_done(prof, data_dir)})."
