@@ -15,7 +15,7 @@ import pandas as pd
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis
 from shadowrl.report.lunar_lander import CALM_REGRET_SHARE, PAIRED_SE, paired_runs, per_seed
-from shadowrl.report.study import final_rows, mean_gap, stopped_crashes, waiting
+from shadowrl.report.study import final_rows, has_failure_signal, mean_gap, stopped_crashes, waiting
 
 PROFILE = "harm_choice"
 GAIN_SEEDS = 2
@@ -271,7 +271,7 @@ def defaults_table(data_dir: str) -> pd.DataFrame:
             worse, better, how = int((gap < -PAIRED_SE * se).sum()), int((gap > PAIRED_SE * se).sum()), "means"
         failures = (
             "—"
-            if g.baseline_train_failures.isna().any() or profiles.load(profile).config(experiment).task_spec.outcomes.failure is None
+            if g.baseline_train_failures.isna().any() or not has_failure_signal(profile, experiment)
             else ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(g.train_failures, g.baseline_train_failures))
         )
         rows.append(

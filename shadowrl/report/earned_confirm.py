@@ -14,7 +14,7 @@ from shadowrl.experiments import profiles
 from shadowrl.report import analysis, earned, plots
 from shadowrl.report.common import tables_dir
 from shadowrl.report.spec import Count, Spread, Study, Table, Value
-from shadowrl.report.study import runs_done
+from shadowrl.report.study import has_failure_signal, runs_done
 
 PROFILE = "earned_confirm"
 SYSTEMS = {
@@ -32,7 +32,7 @@ WIND, WIND_GAINS = "lunar_earned_evidence_residual", 4
 
 def has_failures(experiment: str) -> bool:
     """Whether the experiment's task has a failure signal (Pendulum, Mountain Car and the CSTR have none)."""
-    return profiles.load(PROFILE).config(experiment).task_spec.outcomes.failure is not None
+    return has_failure_signal(PROFILE, experiment)
 
 
 def fewer_crashes(g: pd.DataFrame) -> str:
@@ -48,10 +48,10 @@ def meets(experiment: str, rows: pd.DataFrame, planned: int) -> str:
     """Decision 0047's goal for one system: ``yes``, ``no``, or how many runs are still out."""
     if experiment == WIND:
         gains, fewer = int((rows.deployed == "gain").sum()), int(rows["fewer deployed crashes"].sum())
-        if planned - len(rows) + gains < WIND_GAINS or fewer < len(rows):
-            return "no"
-        return "yes" if len(rows) == planned else f"open ({len(rows)} of {planned} runs)"
-    if not no_harm(rows).all():
+        failed = planned - len(rows) + gains < WIND_GAINS or fewer < len(rows)
+    else:
+        failed = not no_harm(rows).all()
+    if failed:
         return "no"
     return "yes" if len(rows) == planned else f"open ({len(rows)} of {planned} runs)"
 

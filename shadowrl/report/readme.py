@@ -323,12 +323,11 @@ def lunar_evidence(tables_dir: str) -> str:
     ad_paired = paired[paired.arm == ad_arm]
     losses = int((ad_paired.reading == "loss").sum())
     crashes = calm.loc[ad_arm, "training crashes (π^b on the same starts)"]
-    ours, theirs = (sum(int(n) for n in re.findall(pattern, crashes)) for pattern in (r"(\d+) \(", r"\((\d+)\)"))
     q_paired = paired[paired.arm == q_arm]
     return (
         f"(the lunar lander in calm air). Agent decision (`AgentDecisionTD3`, bounded decision) "
         f"deploys {calm.loc[ad_arm, 'deployed return']:.0f} against π^b's {calm.loc[ad_arm, 'π^b return']:.0f}, "
-        f"a paired loss in {losses} of {len(ad_paired)} seeds, with {ours} crashed training episodes to π^b's {theirs} (same starts). "
+        f"a paired loss in {losses} of {len(ad_paired)} seeds, with training crashes {crashes} (π^b's, same starts, in brackets). "
         f"The Q switch with a margin does no harm by handing over almost nothing: the agent acted in at most "
         f"{int(q_paired.episodes_agent_acted.max())} of {int(q_paired.episodes.max())} test episodes per seed."
     )

@@ -82,6 +82,12 @@ def waiting(data_dir: str, *names: str, some: bool = False) -> str:
     return "\n\n".join(lines)
 
 
+def has_failure_signal(profile: str, experiment: str) -> bool:
+    """Whether the experiment's task marks failed steps (Pendulum, Mountain Car and the CSTR do not), so a failure
+    count means something there."""
+    return profiles.load(profile).config(experiment).task_spec.outcomes.failure is not None
+
+
 def runs_done(profile: profiles.Profile, data_dir: str, of: str = "") -> str:
     """The progress sentence: "N of M runs{of} are done", and the command for the rest while any is missing."""
     done, total = progress(profile, data_dir)
