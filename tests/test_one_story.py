@@ -108,3 +108,24 @@ def test_every_executed_figure_notebook_shows_a_figure_and_reproduction_md_embed
         assert any("image/png" in o.get("data", {}) for o in outputs), f"{name} shows no figure"
     report = open(os.path.join(ROOT, "REPRODUCTION.md")).read()
     assert len(re.findall(r"!\[[^\]]*\]\(figures/[^)]+\.png\)", report)) >= 3
+
+
+def test_the_claims_note_counts_the_literal_claims_per_ddpg_reading(tmp_path):
+    """The README's claims note counts, from the summary table, the literal claims run under SB3 2.2.1's DDPG without the
+    prefix (decision 0036) and with it (the shadow arms, decision 0048)."""
+    import pandas as pd
+
+    from shadowrl.report import readme
+    from shadowrl.report.reproduction import LITERAL_AGENT_ONLY, LITERAL_SHADOW
+
+    summary = pd.read_csv(os.path.join(ROOT, "figures", "tables", "reproduction_summary.csv"))
+    column = "ours, the paper's reading"
+    agent_only = int(summary[column].astype(str).str.contains(LITERAL_AGENT_ONLY, regex=False).sum())
+    assert (
+        f"Literal: {agent_only} of {len(summary)} claims on SB3 2.2.1's DDPG defaults (no π^b prefix; decision 0036), the rest"
+        in readme.claims_block(os.path.join(ROOT, "figures", "tables"))
+    )
+    q = summary.claim.str.startswith("Q switch").idxmax()
+    summary.loc[q, column] = f"π^c goal rate 0.10 ({LITERAL_SHADOW})"
+    summary.to_csv(tmp_path / "reproduction_summary.csv", index=False)
+    assert f"(no π^b prefix; decision 0036), 1 with the prefix (0048), the rest on ours." in readme.claims_block(str(tmp_path))

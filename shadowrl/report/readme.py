@@ -343,15 +343,17 @@ def compact_markdown(table: pd.DataFrame) -> str:
 def claims_block(tables_dir: str) -> str:
     """The narrow claims table (:func:`shadowrl.report.document.narrow_claims`)."""
     from shadowrl.report.document import narrow_claims
-    from shadowrl.report.reproduction import render_summary
+    from shadowrl.report.reproduction import LITERAL_AGENT_ONLY, LITERAL_SHADOW, render_summary
 
     summary = _read(tables_dir, "reproduction_summary")
-    literal = int(summary["ours, the paper's reading"].astype(str).str.contains("SB3 2.2.1").sum())
+    cells = summary["ours, the paper's reading"].astype(str)
+    agent_only, shadow = (int(cells.str.contains(marker, regex=False).sum()) for marker in (LITERAL_AGENT_ONLY, LITERAL_SHADOW))
+    shadow_text = f", {shadow} with the prefix (0048)" if shadow else ""
     return (
         compact_markdown(narrow_claims(render_summary(summary)))
         + '\n\nOurs: the verdict and the seeds where the claim holds (the opposite in brackets), at 10⁵ steps; "—": no verdict. '
-        f"Literal: {literal} of {len(summary)} claims on SB3 2.2.1's DDPG defaults (no π^b prefix; decision 0048), the rest on "
-        "ours. The numbers behind each cell: [REPRODUCTION.md](REPRODUCTION.md)."
+        f"Literal: {agent_only} of {len(summary)} claims on SB3 2.2.1's DDPG defaults (no π^b prefix; decision 0036){shadow_text}, "
+        "the rest on ours. The numbers behind each cell: [REPRODUCTION.md](REPRODUCTION.md)."
     )
 
 
