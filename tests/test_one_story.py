@@ -128,4 +128,4 @@ def test_the_claims_note_counts_the_literal_claims_per_ddpg_reading(tmp_path):
     q = summary.claim.str.startswith("Q switch").idxmax()
     summary.loc[q, column] = f"π^c goal rate 0.10 ({LITERAL_SHADOW})"
     summary.to_csv(tmp_path / "reproduction_summary.csv", index=False)
-    assert f"(no π^b prefix; decision 0036), 1 with the prefix (0048), the rest on ours." in readme.claims_block(str(tmp_path))
+    assert "(no π^b prefix; decision 0036), 1 with the prefix (0048), the rest on ours." in readme.claims_block(str(tmp_path))
