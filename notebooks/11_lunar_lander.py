@@ -47,7 +47,7 @@ from shadowrl.report import lunar_lander, lunar_plots
 
 prof = prepare(profile, data_dir, figures_dir, train_missing, workers)
 result = lunar_lander.report(data_dir, figures_dir)
-Markdown(lunar_lander.section(data_dir, figures_dir, result))
+Markdown(lunar_lander.section(profile, data_dir, figures_dir, result))
 
 # %% [markdown]
 # ## Learning curves, seed by seed, and crashes while learning

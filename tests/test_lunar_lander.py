@@ -635,10 +635,11 @@ def test_without_the_studys_runs_the_section_is_their_progress_lines(tmp_path):
     (figures / "tables").mkdir(parents=True)
     result = report.report(str(tmp_path / "data"), str(figures))
     assert result["wind"].empty and result["calm"].empty and result["phases"].empty
-    text = report.section(str(tmp_path / "data"), str(figures), result)
+    text = report.section("reduced", str(tmp_path / "data"), str(figures), result)
     assert [line.split("`")[1] for line in text.split("\n\n")] == ["lunar_choice", "lunar_lander", "lunar_lander_calm", "lunar_fix"]
     assert text.startswith("`lunar_choice`: 0 of 6 runs done; `python -m shadowrl sweep --profile lunar_choice` resumes.")
     assert os.listdir(figures / "tables") == ["lunar_lander_summary.md"]
+    assert os.listdir(tmp_path / "reproduction") == ["lunar_lander.md"]
 
 
 def test_the_section_says_which_records_still_carry_the_old_counterfactual(tmp_path):

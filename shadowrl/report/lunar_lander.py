@@ -21,6 +21,7 @@ import pandas as pd
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis, study
 from shadowrl.report.common import tables_dir
+from shadowrl.report.paths import template
 from shadowrl.report.reproduction import Claim
 from shadowrl.report.spec import PerSeed, Spread, Table, Value
 from shadowrl.report.study import final_rows, run_file, stopped_crashes, stopped_runs, waiting
@@ -731,15 +732,14 @@ def counterfactual_note(status: pd.DataFrame) -> str:
     )
 
 
-def section(data_dir: str, figures_dir: str, result: Optional[dict] = None) -> str:
-    """REPRODUCTION.md's lunar-lander section, also the README's block (``tables/lunar_lander_summary.md``)."""
+def section(profile: str, data_dir: str, figures_dir: str, result: Optional[dict] = None) -> str:
+    """The lander's study, written by notebook 11 alone: ``reproduction/lunar_lander.md`` (the template
+    ``study_lunar_lander``) and the README's block (``tables/lunar_lander_summary.md``); returns the block."""
     result = result or report(data_dir, figures_dir)
-    if "waiting" in result:
-        text = str(result["waiting"])
-    else:
-        text = "\n\n".join(_section_parts(result))
+    text = str(result["waiting"]) if "waiting" in result else "\n\n".join(_section_parts(result))
     with open(os.path.join(tables_dir(figures_dir), "lunar_lander_summary.md"), "w") as f:
         f.write(text + "\n")
+    study.write_study_file(profile, figures_dir, "lunar_lander", template("study_lunar_lander").format(lunar_lander=text))
     return text
 
 

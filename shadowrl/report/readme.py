@@ -470,7 +470,7 @@ def fill_reproduction(tables_dir: str, profile: str, report: str) -> None:
         text = render(f.read(), {"summary": summary_block(tables_dir, profile)})
     peers = os.path.join(tables_dir, "peers_summary.md")
     if os.path.exists(peers):
-        from shadowrl.report.document import STUDY_DIR, STUDY_HEADER, write_study_files
+        from shadowrl.report.study import STUDY_DIR, STUDY_HEADER, write_study_files
 
         write_study_files(
             os.path.join(os.path.dirname(report), STUDY_DIR),
