@@ -316,20 +316,20 @@ def test_a_model_saved_before_the_gate_loads_without_one_and_predicts_its_live_p
 def test_the_harm_budget_reads_the_training_log_as_the_rule_says():
     import pandas as pd
 
-    from shadowrl.report import earned
+    from shadowrl.report import harm_budget
 
     train = pd.DataFrame({"episode": [1, 2, 3], "return": [100.0, 90.0, 110.0], "baseline_return": [100.0, 100.0, 100.0]})
-    trace = earned.budget_trace(train)
+    trace = harm_budget.budget_trace(train)
     np.testing.assert_allclose(trace.gap, [0.0, -10.0, 0.0])
     np.testing.assert_allclose(trace.line, [-2.0, -4.0, -6.0])  # alpha = 0.02 of |π^b's cumulative return|
     assert ((trace.gap - trace.line) < 0).tolist() == [False, True, False]  # episode 2 breaches: 10 lost against 4 allowed
-    assert not earned.failure_harm(1, 0) and earned.failure_harm(2, 0)  # c0 = 1 where π^b never fails
-    assert not earned.failure_harm(84, 83) and earned.failure_harm(110, 83)  # 2 sqrt(83) + 1 = 19.2
+    assert not harm_budget.failure_harm(1, 0) and harm_budget.failure_harm(2, 0)  # c0 = 1 where π^b never fails
+    assert not harm_budget.failure_harm(84, 83) and harm_budget.failure_harm(110, 83)  # 2 sqrt(83) + 1 = 19.2
 
 
-def test_the_choice_takes_candidates_in_order_and_names_the_safe_rule():
-    """The rule's order A-E on the runs made: a candidate out on a calm seed is skipped, the first passing both airs is
-    chosen, and otherwise the first safe in both airs is the safe rule."""
+def test_the_choice_takes_candidates_in_order_and_chooses_the_first_to_pass_both_airs():
+    """The rule's order A-E on the runs made: a candidate out on a calm seed, or short of the wind gain, is skipped; the
+    first passing both airs is chosen; the closed study chose one, so a table where none passes is an error."""
     import pandas as pd
 
     from shadowrl.report import earned
@@ -346,21 +346,18 @@ def test_the_choice_takes_candidates_in_order_and_names_the_safe_rule():
     c_wins = rows("gate_risk", "calm", "within noise") + rows("gate_risk", "wind", "gain", fewer=True)
     frame = lambda *parts: pd.DataFrame([r for part in parts for r in part])  # noqa: E731
     c_out_in_wind = rows("gate_risk", "calm", "within noise") + rows("gate_risk", "wind", "within noise")[:2]  # 2 of 3 without a gain
-    assert earned.choice(frame(a_out, b_safe, c_out_in_wind)) == ("safe", "risk_handover")
-    assert earned.choice(frame(a_out, b_safe, c_wins)) == ("chosen", "gate_risk")
+    assert earned.choice(frame(a_out, b_safe, c_wins)) == "gate_risk"
     assert earned.choice_text(frame(a_out, b_safe, c_wins)).endswith(
         "held the budget in 3 of 3 wind seeds, which the rule's wind conditions do not read."
     )
     c_loses = rows("gate_risk", "calm", "loss") + rows("gate_risk", "wind", "gain", fewer=True)
-    assert earned.choice(frame(a_out, b_safe, c_loses)) == ("safe", "risk_handover")
-    assert "held the budget in 0 of 3 wind seeds" in earned.choice_text(frame(a_out, b_safe, c_loses))
-    b_harm = rows("risk_handover", "calm", "within noise") + rows("risk_handover", "wind", "within noise", harm=True)
-    assert earned.choice(frame(a_out, b_harm, c_loses)) == ("none", "")
+    with pytest.raises(ValueError, match="no candidate passes both airs"):
+        earned.choice(frame(a_out, b_safe, c_loses))  # B is safe but gains nowhere, C lost in calm air
     # decision 0044's D and E after C: D out in wind on two seeds, E passing both airs is chosen
     d_out = rows("risk_residual", "wind", "within noise")[:2]
     e_wins = rows("evidence_residual", "calm", "within noise") + rows("evidence_residual", "wind", "gain", fewer=True)
-    assert earned.choice(frame(a_out, b_safe, c_out_in_wind, d_out, e_wins)) == ("chosen", "evidence_residual")
-    assert earned.choice(frame(a_out, b_safe, c_wins, d_out, e_wins)) == ("chosen", "gate_risk")  # the first to pass
+    assert earned.choice(frame(a_out, b_safe, c_out_in_wind, d_out, e_wins)) == "evidence_residual"
+    assert earned.choice(frame(a_out, b_safe, c_wins, d_out, e_wins)) == "gate_risk"  # the first to pass
 
 
 def test_the_risk_ensemble_learns_where_pi_b_fails_from_pi_b_flights_alone():
@@ -478,7 +475,9 @@ def test_the_confirmation_reads_decision_0047s_goals_seed_by_seed():
     assert ec.meets(calm, seeds(["within noise"] * 4 + ["loss"]), 5) == "no"
     assert ec.meets(calm, seeds(["within noise"] * 3, held=False), 5) == "no"  # the budget at every episode
     assert ec.meets(calm, seeds(["within noise"] * 3, harm=True), 5) == "no"
-    assert [ec.has_failures(e) for e in ec.SYSTEMS] == [True, True, True, False, False, False]
+    from shadowrl.report.study import has_failure_signal
+
+    assert [has_failure_signal(ec.PROFILE, e) for e in ec.SYSTEMS] == [True, True, True, False, False, False]
     assert set(ec.SYSTEMS) == set(profiles.load(ec.PROFILE).names())
 
 
@@ -492,12 +491,11 @@ def test_the_confirmations_aim_reads_residual_rls_return_from_its_runs():
     data_dir = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
     peers = lunar_lander.per_seed(lunar_lander.WIND_PROFILE, data_dir)
     residual = peers[peers.experiment == "lunar_residual"]["return"].mean()
-    none = pd.DataFrame({"experiment": [], "deployed return": [], "seed": []})
-    assert f"residual RL's {residual:.0f} ±" in ec.aim(none, data_dir) and "no wind run is in yet" in ec.aim(none, data_dir)
-    one = pd.DataFrame({"experiment": [ec.WIND], "deployed return": [123.4], "π^b return": [101.0], "seed": [5]})
-    assert "π^c's deployed return 123 in seed 5 (saved models, this test set, where π^b's is 101)" in ec.aim(one, data_dir)
     two = pd.DataFrame({"experiment": [ec.WIND] * 2, "deployed return": [100.0, 140.0], "π^b return": [90.0, 90.0], "seed": [5, 6]})
-    assert "π^c's deployed return 120 ± 20 over 2 seeds" in ec.aim(two, data_dir)
+    assert (
+        f"π^c's deployed return 120 ± 20 over 2 seeds (saved models, this test set, where π^b's is 90 ± 0), against residual RL's {residual:.0f} ±"
+        in ec.aim(two, data_dir)
+    )
     baseline = peers[peers.experiment == "lunar_residual"]["baseline_return"].mean()
     assert f"where π^b's is {baseline:.0f}. Returns on two test sets" in ec.aim(two, data_dir)
 
@@ -520,5 +518,3 @@ def test_finding_7_counts_the_confirmation_as_its_table_gives_it(tmp_path):
     text = readme.earned_confirmed(str(tmp_path))
     assert text.startswith("Held out (8 of 30 runs): wind gain 1 of 2 (goal: 4 of 5), budget broken 2 of 2;")
     assert "π^c never acted in the 1 system without a failure signal" in text  # the calm lander has one: not counted
-    pd.DataFrame(rows[1:]).to_csv(tmp_path / "earned_confirm.csv", index=False)
-    assert readme.earned_confirmed(str(tmp_path)).startswith("Held out (6 of 30 runs): no wind run yet;")

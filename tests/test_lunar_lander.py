@@ -352,7 +352,7 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
 
 def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_choice_seed(tmp_path, monkeypatch):
     """docs/decisions.md: a candidate that fails in a seed is out; the first (in the written order) to pass in all is chosen;
-    if none does, the lowest mean regret over all seeds is reported."""
+    if none does, the shown runs keep the default."""
     import pandas as pd
     import yaml
 
@@ -375,17 +375,12 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
         return _runs(**{**harmless, **columns}).iloc[: len(seeds)].assign(experiment=experiment)
 
     agree = "lunar_calm_q_switch_agree"
-    empty = report.fix_rule(pd.DataFrame())
-    assert f"- {report.label(agree)}: no run yet (0 of 3).\n" in empty and "\n\nQ switch: no candidate is chosen yet." in empty
-    assert f"{report.label(agree)}: claim 4 holds in 2 of 2 seeds so far; 1 to come." in report.fix_rule(calm(agree, seeds=(0, 1)))
-    out = report.fix_rule(calm(agree, seeds=(0, 1), train_crashes=[0, 4]))
-    assert f"{report.label(agree)}: **out**, claim 4 fails in seed 1 (training crashes at most π^b's) (2 of 3 seeds run to the end)." in out
-    assert "Q switch: no candidate is chosen yet." in out
+    with pytest.raises(ValueError, match="candidate lunar_calm_q_switch_agree holds in 2 of 3 seeds and is not out; the study is closed"):
+        report.fix_rule(calm(agree, seeds=(0, 1)))  # the study is closed: a candidate still open is an error, not a line
     stopped_both = pd.concat([calm(agree, seeds=(0, 1), train_crashes=[0, 4]), calm("lunar_calm_q_switch_margin", seeds=(0,), crash=[0.3])])
-    assert (
-        "**Q switch: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. The fallback"
-        in report.fix_rule(stopped_both)
-    )
+    out = report.fix_rule(stopped_both)
+    assert f"{report.label(agree)}: **out**, claim 4 fails in seed 1 (training crashes at most π^b's) (2 of 3 seeds run to the end)." in out
+    assert "**Q switch: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. The fallback" in out
     # a second candidate after it (here the plain choice arm stands in for one): the first to pass in every seed is chosen
     second = "lunar_calm_q_switch"
     monkeypatch.setitem(registry.LUNAR_FIX_CANDIDATES, second, ("lunar_calm_q_switch", {}, "a second candidate"))
@@ -399,9 +394,7 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     )  # the tmp profile has no agent-decision candidate
     assert report.chosen_fixes(both) == {"lunar_q_switch": second}
     none = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second, crash=[0.0, 0.0, 0.2])], ignore_index=True)
-    assert "**Q switch: no candidate passes.** The lowest mean regret per training episode is " + report.label(
-        second
-    ) + "'s (0.4% of π^b's return)" in report.fix_rule(none)
+    assert "**Q switch: every candidate is out**" in report.fix_rule(none) and report.chosen_fixes(none) == {}
     table = report.fix_table(none)
     assert list(table["claim 4"]) == ["fails", "fails", "fails", "holds", "holds", "fails"]  # regret 30 of 280 misses 5 % in every seed
     assert list(table.candidate[:3]) == [report.label(agree)] * 3

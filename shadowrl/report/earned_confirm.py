@@ -1,9 +1,8 @@
 """Candidate E on held-out seeds (issue 49): profile ``earned_confirm``, judged by decision 0047's goals.
 
-Decision 0047 (docs/decisions/0047-candidate-e-confirmation.md) wrote the systems, budgets and goals before the runs:
-per seed, the harm budget of decision 0037 (:mod:`shadowrl.report.earned`: training return within α of π^b's, failures
-within c₀ plus chance, no paired deployed loss); in wind, a paired gain in 4 of 5 seeds and fewer deployed crashes
-than π^b in 5 of 5; everywhere else, no harm in 5 of 5.
+Decision 0047 (docs/decisions/0047-candidate-e-confirmation.md) wrote the systems, budgets and goals before the runs: per
+seed, decision 0037's harm budget (:mod:`shadowrl.report.harm_budget`); in wind, a paired gain in 4 of 5 seeds and fewer
+deployed crashes than π^b in 5 of 5; everywhere else, no harm in 5 of 5.
 """
 
 from __future__ import annotations
@@ -11,7 +10,7 @@ from __future__ import annotations
 import pandas as pd
 
 from shadowrl.experiments import profiles
-from shadowrl.report import analysis, earned, plots
+from shadowrl.report import analysis, harm_budget, plots
 from shadowrl.report.common import tables_dir
 from shadowrl.report.spec import Count, Spread, Study, Table, Value
 from shadowrl.report.study import has_failure_signal, runs_done
@@ -28,15 +27,7 @@ SYSTEMS = {
 """Each experiment's system, in the order of decision 0047's table."""
 WIND, WIND_GAINS = "lunar_earned_evidence_residual", 4
 """The one system with a gain to show, and the seeds of 5 that must show it."""
-
-
-def has_failures(experiment: str) -> bool:
-    """Whether the experiment's task has a failure signal (Pendulum, Mountain Car and the CSTR have none)."""
-    return has_failure_signal(PROFILE, experiment)
-
-
-def fewer_crashes(g: pd.DataFrame) -> str:
-    return f"{int(g['fewer deployed crashes'].sum())} of {len(g)}" if has_failures(g.experiment.iloc[0]) else "— (no failure signal)"
+WIND_GOAL = f"a paired gain in {WIND_GAINS} of 5, fewer crashes in 5 of 5"
 
 
 def no_harm(rows: pd.DataFrame) -> pd.Series:
@@ -56,28 +47,25 @@ def meets(experiment: str, rows: pd.DataFrame, planned: int) -> str:
     return "yes" if len(rows) == planned else f"open ({len(rows)} of {planned} runs)"
 
 
-def goal(experiment: str) -> str:
-    return f"a paired gain in {WIND_GAINS} of 5, fewer crashes in 5 of 5" if experiment == WIND else "no harm in 5 of 5"
+def _fewer(g: pd.DataFrame) -> str:
+    return f"{int(g['fewer deployed crashes'].sum())} of {len(g)}" if has_failure_signal(PROFILE, g.experiment.iloc[0]) else "— (no failure signal)"
+
+
+def _gain(g: pd.DataFrame) -> str:
+    return f"{g['paired gain'].mean():+.3g} ({g['paired gain'].std(ddof=0):.2g})" if len(g) > 1 else f"{g['paired gain'].iloc[0]:+.3g} (one seed)"
 
 
 TABLE = Table(
     "earned_confirm",
     "Candidate E on held-out seeds 5-9: the systems of decision 0047 with runs done.",
     (
-        Value("goal", lambda g: goal(g.experiment.iloc[0])),
+        Value("goal", lambda g: WIND_GOAL if g.experiment.iloc[0] == WIND else "no harm in 5 of 5"),
         Value("goal met", lambda g: g["goal met"].iloc[0]),
         Count("no harm", lambda g: int(no_harm(g).sum())),
         Count("paired gain at 2 s.e.", lambda g: int((g.deployed == "gain").sum())),
         Count("budget held", lambda g: int(g["budget held"].sum())),
-        Value("fewer deployed crashes", fewer_crashes),
-        Value(
-            "paired gain: mean (std over seeds)",
-            lambda g: (
-                f"{g['paired gain'].mean():+.3g} ({g['paired gain'].std(ddof=0):.2g})"
-                if len(g) > 1
-                else f"{g['paired gain'].iloc[0]:+.3g} (one seed)"
-            ),
-        ),
+        Value("fewer deployed crashes", _fewer),
+        Value("paired gain: mean (std over seeds)", _gain),
         Spread("agent share in training (mean ± std)", "agent share (training)", 3),
     ),
     counted=("seeds done",),
@@ -98,14 +86,10 @@ def summary(rows: pd.DataFrame, prof: profiles.Profile) -> pd.DataFrame:
 
 
 def per_seed(rows: pd.DataFrame) -> pd.DataFrame:
-    """The per-seed table of the choice runs (:func:`shadowrl.report.earned.render`), with the system for the air."""
-    shown = earned.render(rows).drop(columns=["candidate", "air"])
+    """The per-seed table (:func:`shadowrl.report.harm_budget.render`), with the system first."""
+    shown = harm_budget.render(rows, margin="+.3g")
     # the systems' returns differ in scale by 10⁴ (the CSTR's episode returns are about -0.02): three significant digits;
     # where π^c never acted it ran π^b on the observation as float32 (CombinedPolicy.decision), π^b alone on float64
-    shown["training budget"] = [
-        f"{'held' if h else 'breached'} (lowest {m:+.3g}, episode {e}){'' if a > 0 else '; π^c never flew'}"
-        for h, m, e, a in zip(rows["budget held"], rows["lowest margin"], rows["at episode"], rows["agent share (training)"])
-    ]
     shown["deployed, paired gain ± s.e."] = [
         "identical to π^b"
         if d == 0 and se == 0
@@ -114,7 +98,7 @@ def per_seed(rows: pd.DataFrame) -> pd.DataFrame:
         else f"π^c never acted: π^b's actions on float32 observations ({d:+.1e})"
         for d, se, r, acted in zip(rows["paired gain"], rows["paired gain se"], rows.deployed, rows["test episodes the agent acted"])
     ]
-    silent = ~rows.experiment.map(has_failures).to_numpy()
+    silent = ~rows.experiment.map(lambda e: has_failure_signal(PROFILE, e)).to_numpy()  # Pendulum, Mountain Car, the CSTR
     shown.loc[silent, ["training failures (π^b's)", "fewer deployed crashes (avoided, added)"]] = "—"
     return shown.assign(system=rows.experiment.map(SYSTEMS).to_numpy())[["system", *shown.columns]]
 
@@ -126,17 +110,12 @@ def aim(rows: pd.DataFrame, data_dir: str) -> str:
     wind = rows[rows.experiment == WIND]
     peers = lunar_lander.per_seed(lunar_lander.WIND_PROFILE, data_dir)
     residual = peers[peers.experiment == "lunar_residual"]
-    theirs = f"residual RL's {residual['return'].mean():.0f} ± {residual['return'].std(ddof=0):.0f} (profile `{lunar_lander.WIND_PROFILE}`, seeds {', '.join(map(str, residual.seed))}, each run's last evaluation on its own test set)"
-    theirs += f", where π^b's is {residual['baseline_return'].mean():.0f}"
-    if wind.empty:
-        return f"The aim in wind, not a goal: past {theirs}; no wind run is in yet."
-
-    def spread(column: str) -> str:
-        values = wind[column]
-        return f"{values.mean():.0f} ± {values.std(ddof=0):.0f}" if len(wind) > 1 else f"{values.iloc[0]:.0f}"
-
-    seeds = f"over {len(wind)} seeds" if len(wind) > 1 else f"in seed {wind.seed.iloc[0]}"
-    ours = f"{spread('deployed return')} {seeds} (saved models, this test set, where π^b's is {spread('π^b return')})"
+    theirs = (
+        f"residual RL's {residual['return'].mean():.0f} ± {residual['return'].std(ddof=0):.0f} (profile `{lunar_lander.WIND_PROFILE}`, seeds "
+        f"{', '.join(map(str, residual.seed))}, each run's last evaluation on its own test set), where π^b's is {residual['baseline_return'].mean():.0f}"
+    )
+    spread = {c: f"{wind[c].mean():.0f} ± {wind[c].std(ddof=0):.0f}" for c in ("deployed return", "π^b return")}  # the 5 wind seeds are in
+    ours = f"{spread['deployed return']} over {len(wind)} seeds (saved models, this test set, where π^b's is {spread['π^b return']})"
     return f"The aim in wind, not a goal: π^c's deployed return {ours}, against {theirs}. Returns on two test sets compare through π^b's on each."
 
 
@@ -148,31 +127,24 @@ def waiting(rows: pd.DataFrame, prof: profiles.Profile) -> str:
 
 def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     prof = profiles.load(PROFILE)
-    rows = earned.table(data_dir, PROFILE)
+    rows = harm_budget.table(data_dir, PROFILE)
     rows = rows.iloc[rows.experiment.map(list(SYSTEMS).index).argsort(kind="stable")].reset_index(drop=True)
     shown = TABLE.write(summary(rows, prof), figures_dir)
     analysis.write_table(
         rows, "do_no_harm_earned", tables_dir(figures_dir), caption="Candidate E per seed, each run done (issue 49).", render=per_seed
     )
-    plots.save_figure(earned.budget_figure(data_dir, PROFILE, panel=SYSTEMS.get, order=list(SYSTEMS.values())), f"{PROFILE}_budget", figures_dir)
+    plots.save_figure(harm_budget.budget_figure(data_dir, PROFILE, panel=SYSTEMS.get, order=list(SYSTEMS.values())), f"{PROFILE}_budget", figures_dir)
     return {
         "profile": PROFILE,
         "progress": runs_done(prof, data_dir),
         "summary": shown.to_markdown(index=False),
         "aim": aim(rows, data_dir),
         "waiting": waiting(rows, prof),
-        "c0": str(earned.C0),
-        "sds": f"{earned.FAILURE_SDS:g}",
+        "c0": str(harm_budget.C0),
+        "sds": f"{harm_budget.FAILURE_SDS:g}",
         "per_seed": per_seed(rows).to_markdown(index=False),
     }
 
 
-STUDY = Study(
-    "study_earned_confirm",
-    (PROFILE,),
-    fill,
-    partial=True,
-    document="earned_confirm",
-    link="earned control confirmed on held-out seeds",
-    after="do_no_harm",
-)
+STUDY = Study("study_earned_confirm", (PROFILE,), fill, partial=True, document="earned_confirm", after="do_no_harm",
+              link="earned control confirmed on held-out seeds")  # fmt: skip

@@ -351,20 +351,17 @@ def _times(n: int) -> str:
 
 @dataclass(frozen=True)
 class CandidateStatus:
-    """Where one fix candidate stands under the fix rule: ``state`` is ``"not run"``, ``"out"``, ``"open"`` (holds so
-    far, seeds to come) or ``"passes"`` (holds in every choice seed); ``text`` says why, seed by seed."""
+    """Where one fix candidate ended under the fix rule: ``state`` is ``"out"`` or ``"passes"`` (claim 4 in every choice
+    seed); ``text`` says why, seed by seed. The study is closed, so no candidate is still open."""
 
     experiment: str
     state: str
     text: str
-    finished: int = 0
-    """Seeds run to the end."""
-    planned: int = 0
 
 
 def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> list[CandidateStatus]:
-    """Every candidate of profile ``lunar_fix``, in the written order: a candidate that fails claim 4 in a seed is out, and a
-    seed stopped early fails by :func:`fix_stopped`."""
+    """Every candidate of profile ``lunar_fix`` that ran, in the written order: a candidate that fails claim 4 in a seed is
+    out, and a seed stopped early fails by :func:`fix_stopped`."""
     prof = profiles.load(FIX_PROFILE)
     stopped = stopped if stopped is not None else pd.DataFrame(columns=STOPPED_COLUMNS)
     out = []
@@ -385,26 +382,15 @@ def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> lis
                 for i, row in runs.iterrows()
                 if not all(held[i] for held in conds)
             ] + failed
+        if runs.empty and not (stopped.experiment == name).any():
+            continue  # never run: the rule decided before it (the fix profile ended short of its plan)
         if failed:
-            out.append(
-                CandidateStatus(
-                    name,
-                    "out",
-                    "**out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end).",
-                    len(runs),
-                    planned,
-                )
-            )
-        elif runs.empty:
-            out.append(CandidateStatus(name, "not run", f"no run yet (0 of {planned}).", 0, planned))
-        elif len(runs) < planned:
-            out.append(
-                CandidateStatus(
-                    name, "open", f"claim 4 holds in {len(runs)} of {len(runs)} seeds so far; {planned - len(runs)} to come.", len(runs), planned
-                )
-            )
+            text = "**out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end)."
+            out.append(CandidateStatus(name, "out", text))
+        elif len(runs) == planned:
+            out.append(CandidateStatus(name, "passes", f"claim 4 holds in {planned} of {planned} seeds."))
         else:
-            out.append(CandidateStatus(name, "passes", f"claim 4 holds in {planned} of {planned} seeds.", planned, planned))
+            raise ValueError(f"profile {FIX_PROFILE}: candidate {name} holds in {len(runs)} of {planned} seeds and is not out; the study is closed")
     return out
 
 
@@ -420,40 +406,28 @@ def chosen_fixes(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> d
 
 def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
     """The fix rule of docs/decisions.md, per shadow arm and candidate by candidate in their written order: the first
-    candidate that passes claim 4 in every choice seed is chosen; if every candidate of the arm is out with all its seeds
-    run, the lowest mean regret per training episode is reported and the shown runs keep the default."""
+    candidate that passes claim 4 in every choice seed is chosen; where every candidate is out, the shown runs keep the
+    default (the rule's fallback, the lowest mean regret, needs every seed run to the end, which no arm did)."""
     statuses = fix_status(fix, stopped)
+    chosen = chosen_fixes(fix, stopped)
     parts = ["The fix rule (decision 0024 (docs/decisions/0024-lander-choice-runs-and-fix-rule.md)), candidate by candidate:"]
     for shadow in SHADOW_ARMS:
         mine = [s for s in statuses if arm(s.experiment) == shadow]
         if not mine:
             continue
-        lines = [f"- {label(s.experiment)}: {s.text}" for s in mine]
-        chosen = next((s.experiment for s in mine if s.state == "passes"), None)
         arm_name = ARMS[shadow].split(" (")[0]
-        complete = all(s.state == "out" and s.finished == s.planned for s in mine)
-        if chosen is not None:
+        if shadow in chosen:
             verdict = (
-                f"**{arm_name}: chosen, {label(chosen).split(', ', 1)[1]}**, the first candidate in the written order to pass; "
+                f"**{arm_name}: chosen, {label(chosen[shadow]).split(', ', 1)[1]}**, the first candidate in the written order to pass; "
                 "the shown runs (seeds 5-9, below) use it."
             )
-        elif complete:
-            r = fix[fix.experiment.isin([s.experiment for s in mine])]
-            regret = (r.regret_per_episode / r.baseline_counterfactual_return.abs()).groupby(r.experiment).mean()
-            best = regret.idxmin()
-            verdict = (
-                f"**{arm_name}: no candidate passes.** The lowest mean regret per training episode is {label(best)}'s "
-                f"({regret[best]:.1%} of π^b's return); by the rule the shown runs keep the default, with the failure said."
-            )
-        elif all(s.state == "out" for s in mine):
+        else:
             verdict = (
                 f"**{arm_name}: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. "
                 "The fallback (the candidate with the lowest mean training regret) needs their seeds run to the end, which the "
                 "shown runs do not: they were not run."
             )
-        else:
-            verdict = f"{arm_name}: no candidate is chosen yet."
-        parts.append("\n".join(lines + ["", verdict]))
+        parts.append("\n".join([f"- {label(s.experiment)}: {s.text}" for s in mine] + ["", verdict]))
     return "\n\n".join(parts)
 
 

@@ -252,16 +252,14 @@ def do_no_harm_finding(tables_dir: str) -> str:
 
 
 def earned_chosen(tables_dir: str) -> str:
-    """Finding 7's lead once issue 49's rule has chosen a candidate on the choice seeds: its wind gains, what it did in
-    calm air and its wind training budget, from the choice table; ``""`` before."""
+    """Finding 7's lead: the candidate issue 49's rule chose on the choice seeds, its wind gains, what it did in calm air
+    and its wind training budget, from the choice table (``""`` without it: a smoke profile)."""
     from shadowrl.report import earned
 
     if not os.path.exists(os.path.join(tables_dir, "earned_choice.csv")):
         return ""
     rows = _read(tables_dir, "earned_choice")
-    state, name = earned.choice(rows)
-    if state != "chosen":
-        return ""
+    name = earned.choice(rows)
     mine = rows[rows.experiment.map(earned.candidate).eq(name)]
     wind, calm = (mine[mine.experiment.map(earned.air).eq(where)] for where in ("wind", "calm air"))
     acted = (
@@ -282,21 +280,17 @@ def earned_confirmed(tables_dir: str) -> str:
     the confirmation's table."""
     from shadowrl.experiments import profiles
     from shadowrl.report import earned_confirm
+    from shadowrl.report.study import has_failure_signal
 
     prof = profiles.load(earned_confirm.PROFILE)
     planned = sum(len(prof.config(e).seeds) for e in earned_confirm.SYSTEMS)
     path = os.path.join(tables_dir, "earned_confirm.csv")
     table = _read(tables_dir, "earned_confirm").set_index("system") if os.path.exists(path) else pd.DataFrame()
     done = int(table["seeds done"].sum()) if len(table) else 0
-    wind_name = earned_confirm.SYSTEMS[earned_confirm.WIND]
-    if wind_name in table.index:
-        w = table.loc[wind_name]
-        n = int(w["seeds done"])
-        goal = f"{earned_confirm.WIND_GAINS} of {len(prof.config(earned_confirm.WIND).seeds)}"
-        wind = f"wind gain {int(w['paired gain at 2 s.e.'])} of {n} (goal: {goal}), budget broken {n - int(w['budget held'])} of {n}"
-    else:
-        wind = "no wind run yet"
-    signal = {earned_confirm.SYSTEMS[e]: earned_confirm.has_failures(e) for e in earned_confirm.SYSTEMS}
+    w = table.loc[earned_confirm.SYSTEMS[earned_confirm.WIND]]  # the wind runs are in
+    n, goal = int(w["seeds done"]), f"{earned_confirm.WIND_GAINS} of {len(prof.config(earned_confirm.WIND).seeds)}"
+    wind = f"wind gain {int(w['paired gain at 2 s.e.'])} of {n} (goal: {goal}), budget broken {n - int(w['budget held'])} of {n}"
+    signal = {earned_confirm.SYSTEMS[e]: has_failure_signal(earned_confirm.PROFILE, e) for e in earned_confirm.SYSTEMS}
     silent = [s for s in table.index if not signal[s] and table.loc[s, "agent share in training (mean ± std)"] == 0] if len(table) else []
     systems = f"{len(silent)} system{'s' if len(silent) != 1 else ''}"
     never = f"; π^c never acted in the {systems} without a failure signal" if silent else ""

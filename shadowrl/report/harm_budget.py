@@ -1,0 +1,109 @@
+"""The harm budget of issue 49 and its paired tests, seed by seed: the rule both earned-control studies read.
+
+The rule was written before the runs (decision 0037 (docs/decisions/0037-control-earned-from-returns.md)): the cumulative
+training return as flown stays at or above π^b's from the same starts less ``alpha·|π^b's|`` at every episode; training
+failures exceed π^b's by at most ``c0`` plus two Poisson standard deviations of π^b's count; the saved π^c shows no
+paired loss at 2 standard errors. Everything is read from the runs' ``train.csv`` and their saved models. The choice
+runs (:mod:`shadowrl.report.earned`) and the held-out confirmation (:mod:`shadowrl.report.earned_confirm`) read it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import pandas as pd
+
+from shadowrl.experiments import profiles
+from shadowrl.report import analysis, models, plots
+from shadowrl.report.study import run_file
+from shadowrl.shadow.earned import EpisodeGate
+
+ALPHA, C0 = EpisodeGate().alpha, EpisodeGate().c0
+"""The harm budget's α and c₀: the gate's own defaults, which the runs used."""
+FAILURE_SDS, PAIRED_SE = 2.0, 2.0
+
+
+def budget_trace(train: pd.DataFrame) -> pd.DataFrame:
+    """Per training episode: the cumulative return as flown minus π^b's from the same starts (``gap``), and the budget
+    line ``-alpha·|π^b's cumulative return|`` it must stay above."""
+    flown, baseline = train["return"].cumsum(), train["baseline_return"].cumsum()
+    return pd.DataFrame({"episode": train.episode.to_numpy(), "gap": (flown - baseline).to_numpy(), "line": (-ALPHA * baseline.abs()).to_numpy()})
+
+
+def failure_harm(failures: int, baseline_failures: int) -> bool:
+    """Training does harm if its failures exceed π^b's from the same starts by more than ``c0 + 2·sqrt(F_b)``."""
+    return failures - baseline_failures > C0 + FAILURE_SDS * math.sqrt(baseline_failures)
+
+
+def seed_row(profile: str, experiment: str, seed: int, path: str, data_dir: str) -> dict:
+    """One seed: the training budget and failures, the saved π^c's paired reading, the agent's share."""
+    train = run_file(path, "train.csv")
+    trace = budget_trace(train)
+    margin = trace.gap - trace.line
+    failures, baseline_failures = int((train.collisions > 0).sum()), int((train.baseline_collisions > 0).sum())
+    paired = models.paired_test(profile, experiment, seed, data_dir)
+    diff, se = paired["return_difference"], paired["return_difference_se"]
+    return {
+        "experiment": experiment,
+        "seed": seed,
+        "episodes": len(train),
+        "lowest margin": float(margin.min()),
+        "at episode": int(trace.episode.iloc[int(margin.to_numpy().argmin())]),
+        "budget held": bool((margin >= 0).all()),
+        "training failures": failures,
+        "π^b's failures": baseline_failures,
+        "failure harm": failure_harm(failures, baseline_failures),
+        "deployed return": paired["combined_return"],
+        "π^b return": paired["baseline_return"],
+        "paired gain": diff,
+        "paired gain se": se,
+        "deployed": "loss" if diff < -PAIRED_SE * se else "gain" if diff > PAIRED_SE * se else "within noise",
+        "fewer deployed crashes": bool(paired["crashes_avoided"] > paired["crashes_added"]),
+        "crashes avoided": int(paired["crashes_avoided"]),
+        "crashes added": int(paired["crashes_added"]),
+        "test episodes the agent acted": int(paired["episodes_agent_acted"]),
+        "agent share (training)": float(train.agent_steps.sum() / max(1, train.length.sum())),
+        "test episodes": int(paired["episodes"]),
+    }
+
+
+def table(data_dir: str, profile: str) -> pd.DataFrame:
+    """One :func:`seed_row` per done run of ``profile``."""
+    prof = profiles.load(profile)
+    done = analysis.done_runs(prof, data_dir)
+    return pd.DataFrame([seed_row(prof.name, e, s, p, data_dir) for e, s, p in done])
+
+
+def render(rows: pd.DataFrame, margin: str = "+.0f") -> pd.DataFrame:
+    """The per-seed rows as read, the lowest budget margin at ``margin``'s digits."""
+    return pd.DataFrame(
+        {
+            "seed": rows.seed,
+            "training budget": [
+                f"{'held' if h else 'breached'} (lowest {m:{margin}}, episode {e}){'' if s > 0 else '; π^c never flew'}"
+                for h, m, e, s in zip(rows["budget held"], rows["lowest margin"], rows["at episode"], rows["agent share (training)"])
+            ],
+            "training failures (π^b's)": [
+                f"{f} ({b}){' harm' if h else ''}" for f, b, h in zip(rows["training failures"], rows["π^b's failures"], rows["failure harm"])
+            ],
+            "deployed, paired gain ± s.e.": [
+                "identical to π^b" if d == 0 and s == 0 else f"{d:+.1f} ± {s:.2g}: {r}"
+                for d, s, r in zip(rows["paired gain"], rows["paired gain se"], rows.deployed)
+            ],
+            "fewer deployed crashes (avoided, added)": [
+                f"{'yes' if f else 'no'} ({a}, {b})"
+                for f, a, b in zip(rows["fewer deployed crashes"], rows["crashes avoided"], rows["crashes added"])
+            ],
+            "agent share in training": rows["agent share (training)"].map(lambda v: f"{v:.4f}" if 0 < v < 0.01 else f"{v:.2f}"),
+        }
+    )
+
+
+def budget_figure(data_dir: str, profile: str, panel: Callable[[str], str], order=None):
+    """Per seed, the cumulative training return as flown minus π^b's, against the budget line, one panel per
+    ``panel(experiment)``, in ``order`` where given."""
+    prof = profiles.load(profile)
+    traces = [budget_trace(run_file(p, "train.csv")).assign(experiment=e, seed=s) for e, s, p in analysis.done_runs(prof, data_dir)]
+    frame = pd.concat(traces, ignore_index=True)
+    return plots.budget_traces(frame.assign(air=frame.experiment.map(panel)), ALPHA, order)
