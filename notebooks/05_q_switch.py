@@ -55,7 +55,7 @@ share
 # the default and the held-out test set; the criterion was written down before the held-out runs.
 
 # %%
-heldout, verdict, tradeoff, tradeoff_sentence = document.heldout_confirmation(data_dir, figures_dir)
+heldout, verdict, tradeoff, tradeoff_sentence = document.heldout_confirmation(data_dir, figures_dir, profile)
 print(verdict)
 confirmation.render_heldout(heldout)
 

@@ -9,7 +9,7 @@ from typing import Optional
 import pandas as pd
 
 from shadowrl.experiments import profiles, registry
-from shadowrl.report import analysis, plots, spec
+from shadowrl.report import analysis, plots, spec, study
 from shadowrl.report.common import paper_curves_or_none, tables_dir
 from shadowrl.report.paths import REPO_FIGURES, template
 from shadowrl.report.reproduction import (
@@ -21,7 +21,7 @@ from shadowrl.report.reproduction import (
     trend_table,
 )
 from shadowrl.report.spec import write_study
-from shadowrl.report.study import SEED_QUORUM, STUDY_DIR, STUDY_HEADER, as_document, quorum, report_path, runs_done, waiting, write_study_files
+from shadowrl.report.study import quorum, report_path, runs_done, waiting
 from shadowrl.report.tables import (
     agent_share_table,
     compute_by_profile,
@@ -32,7 +32,6 @@ from shadowrl.report.tables import (
 REPORT_TEMPLATE = template("reproduction")
 
 STUDIES = {
-    "heldout_q_switch": template("study_heldout_q_switch"),
     "agent_decision": template("study_agent_decision"),
     "calibration": "{calibration}",
     "more_claims": "{more_claims}",
@@ -40,7 +39,8 @@ STUDIES = {
     "compute": template("study_compute"),
 }
 """The studies this module writes from its own sections, one generated file each under ``reproduction/``; the declared
-studies (:func:`shadowrl.report.spec.declared`) write theirs, and notebook 11 the lander's (:func:`lunar_lander.section`)."""
+studies (:func:`shadowrl.report.spec.declared`) write theirs, notebook 05 the held-out Q switch's (:func:`heldout_confirmation`)
+and notebook 11 the lander's (:func:`lunar_lander.section`)."""
 
 CONTENTS = (
     ("heldout_q_switch", "the default Q rule on held-out seeds"),
@@ -58,11 +58,11 @@ CONTENTS = (
 def contents(declared: list) -> str:
     """The study files' links, one a line, each declared study after the one it names."""
     entries = list(CONTENTS)
-    for study in declared:
+    for declared_study in declared:
         names = [name for name, _ in entries]
-        if study.after not in names:
-            raise ValueError(f"Study {study.name!r}: after={study.after!r} names no study file; one of {names}")
-        entries.insert(names.index(study.after) + 1, (study.document, study.link))
+        if declared_study.after not in names:
+            raise ValueError(f"Study {declared_study.name!r}: after={declared_study.after!r} names no study file; one of {names}")
+        entries.insert(names.index(declared_study.after) + 1, (declared_study.document, declared_study.link))
     return ",\n".join(f"  [{link}](reproduction/{name}.md)" for name, link in entries)
 
 
@@ -82,27 +82,37 @@ def narrow_claims(summary: pd.DataFrame) -> pd.DataFrame:
 HELDOUT_TEMPLATE = template("heldout_q_switch")
 
 
-def heldout_confirmation(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str, pd.DataFrame, str]:
+def heldout_confirmation(data_dir: str, figures_dir: str, profile: Optional[str] = None) -> tuple[pd.DataFrame, str, pd.DataFrame, str]:
     """The held-out check of the default Q rule and its margin trade-off (table, verdict, trade-off, sentence).
 
-    Writes ``tables/heldout_q_switch`` and ``margin_tradeoff`` (figure and table); without the held-out runs in
-    ``data_dir``, empty tables and their one progress line as the verdict.
+    Writes ``tables/heldout_q_switch`` and ``margin_tradeoff`` (figure and table), and with ``profile`` (notebook 05, its
+    one writer) the study file ``reproduction/heldout_q_switch.md``; without the held-out runs in ``data_dir``, empty
+    tables and their one progress line as the verdict.
     """
     from shadowrl.report import confirmation
 
     table, verdict = confirmation.heldout_table(data_dir)
-    if table.empty:
-        return table, verdict, table, ""
-    tradeoff = confirmation.margin_tradeoff(data_dir)
-    sentence = confirmation.tradeoff_summary(tradeoff)
-    confirmation.HELDOUT.write(table, figures_dir)
-    fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
-    plots.save_figure(fig, "margin_tradeoff", figures_dir)
-    columns = ["goal_rate", "agent_share", "baseline_goal_rate"]
-    summary = analysis.mean_std(tradeoff.groupby("margin")[columns]).round(3)[[f"{c}_{s}" for c in columns for s in ("mean", "std")]]
-    analysis.write_table(
-        summary.reset_index(), "margin_tradeoff", tables_dir(figures_dir), caption="pi^c against the decision margin (evaluation only)."
-    )
+    tradeoff, sentence, text = table, "", verdict
+    if not table.empty:
+        tradeoff = confirmation.margin_tradeoff(data_dir)
+        sentence = confirmation.tradeoff_summary(tradeoff)
+        confirmation.HELDOUT.write(table, figures_dir)
+        fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
+        plots.save_figure(fig, "margin_tradeoff", figures_dir)
+        columns = ["goal_rate", "agent_share", "baseline_goal_rate"]
+        summary = analysis.mean_std(tradeoff.groupby("margin")[columns]).round(3)[[f"{c}_{s}" for c in columns for s in ("mean", "std")]]
+        analysis.write_table(
+            summary.reset_index(), "margin_tradeoff", tables_dir(figures_dir), caption="pi^c against the decision margin (evaluation only)."
+        )
+        text = HELDOUT_TEMPLATE.format(
+            quorum=quorum(5),
+            table=confirmation.render_heldout(table).to_markdown(index=False),
+            verdict=verdict,
+            tradeoff=sentence,
+            tradeoff_table=tradeoff.groupby("margin")[["goal_rate", "agent_share"]].mean().round(3).reset_index().to_markdown(index=False),
+        )
+    if profile is not None:
+        study.write_study_file(profile, figures_dir, "heldout_q_switch", template("study_heldout_q_switch").format(heldout=text))
     return table, verdict, tradeoff, sentence
 
 
@@ -169,20 +179,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     share = agent_share_table(profile, data_dir, figures_dir)
     compute = compute_table(profile, data_dir, figures_dir)
     trend = trend_table(ev)  # the notebook's learning_trend() writes it as a table
-    from shadowrl.report.confirmation import render_heldout
-
-    held, verdict, tradeoff, sentence = heldout_confirmation(data_dir, figures_dir)
-    if held.empty:
-        heldout = verdict
-    else:
-        tsum = tradeoff.groupby("margin")[["goal_rate", "agent_share"]].mean().round(3).reset_index()
-        heldout = HELDOUT_TEMPLATE.format(
-            quorum=quorum(5),
-            table=render_heldout(held).to_markdown(index=False),
-            verdict=verdict,
-            tradeoff=sentence,
-            tradeoff_table=tsum.to_markdown(index=False),
-        )
     from shadowrl.report.reproduction import literal_claims, render_summary, summary_table
 
     analysis.write_table(
@@ -204,7 +200,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     )
     agent_decision = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n" + machines_section(data_dir, figures_dir)
     declared = spec.declared()
-    declared_texts = {study.document: write_study(study, data_dir, figures_dir, confirm_counts=confirm_counts) for study in declared}
+    declared_texts = {d.document: write_study(d, data_dir, figures_dir, confirm_counts=confirm_counts) for d in declared}
     calibration_text = calibration_section(data_dir, figures_dir, curves, literal)
     from shadowrl.report import do_no_harm
 
@@ -229,11 +225,10 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         per_seed=per_seed.to_markdown(index=False),
         tolerance=SIGNATURE_TOLERANCE,
         signatures=signature_table.round(3).to_markdown(index=False),
-        quorum_pct=f"{SEED_QUORUM:.0%}",
+        quorum_pct=f"{study.SEED_QUORUM:.0%}",
         window_pct=f"{TREND_WINDOW:.0%}",
         rising=analysis.RISING,
         share_table=share.to_markdown(index=False),
-        heldout=heldout,
         baseline_goal=baseline_goal,
         narrow=narrow_claims(render_summary(summary)).to_markdown(index=False),
         default_variant=default_variant,
@@ -244,9 +239,9 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         more_claims=more_claims_text,
     )
     report = REPORT_TEMPLATE.format(**values)
-    header = STUDY_HEADER.format(profile=prof.name)
-    studies = {name: as_document(header, text.format(**values)) for name, text in STUDIES.items()}
-    studies.update({name: as_document(header, text) for name, text in declared_texts.items()})
+    header = study.STUDY_HEADER.format(profile=prof.name)
+    studies = {name: study.as_document(header, text.format(**values)) for name, text in STUDIES.items()}
+    studies.update({name: study.as_document(header, text) for name, text in declared_texts.items()})
     path = report_path(profile, figures_dir)
     old = open(path).read() if os.path.exists(path) else ""
     # the summary block is filled at the end of the main job (fill_summary), from every notebook's tables: keep it
@@ -254,7 +249,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     if kept:
         report = report.replace("<!-- BEGIN generated: summary -->\n<!-- END generated: summary -->", kept.group(0))
     # the whole text first, then the writes: a failure above leaves the old report in place
-    write_study_files(os.path.join(os.path.dirname(path), STUDY_DIR), studies)
+    study.write_study_files(os.path.join(os.path.dirname(path), study.STUDY_DIR), studies)
     with open(path, "w") as f:
         f.write(report)
     return table
