@@ -153,8 +153,9 @@ Image(filename=f"{figures_dir}/confirmation_{variant_confirmation.CONFIRM_PROFIL
 # Each number is a stored evaluation beside its model, so this cell reads, and computes only what is missing.
 
 # %%
-from shadowrl.report import eta_tradeoff  # noqa: E402
+from shadowrl.report import document, eta_tradeoff  # noqa: E402
 
+document.write_agent_decision(profile, data_dir, figures_dir)  # reproduction/agent_decision.md: this notebook is its one writer
 eta_table = eta_tradeoff.tradeoff(data_dir)
 print(eta_tradeoff.summary(eta_table, data_dir))
 eta_tradeoff.figure(eta_table, None) if len(eta_table) else None

@@ -32,14 +32,14 @@ from shadowrl.report.tables import (
 REPORT_TEMPLATE = template("reproduction")
 
 STUDIES = {
-    "agent_decision": template("study_agent_decision"),
     "calibration": "{calibration}",
     "more_claims": "{more_claims}",
     "do_no_harm": template("study_do_no_harm"),
     "compute": template("study_compute"),
 }
 """The studies this module writes from its own sections, one generated file each under ``reproduction/``; the declared
-studies (:func:`shadowrl.report.spec.declared`) write theirs, notebook 05 the held-out Q switch's (:func:`heldout_confirmation`)
+studies (:func:`shadowrl.report.spec.declared`) write theirs, notebook 05 the held-out Q switch's (:func:`heldout_confirmation`),
+notebook 09 the agent-decision screen's (:func:`write_agent_decision`)
 and notebook 11 the lander's (:func:`lunar_lander.section`)."""
 
 CONTENTS = (
@@ -198,7 +198,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         caption="The paper's claims: the paper's number, ours with its literal reading and with the package's default.",
         render=render_summary,
     )
-    agent_decision = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n" + machines_section(data_dir, figures_dir)
     declared = spec.declared()
     declared_texts = {d.document: write_study(d, data_dir, figures_dir, confirm_counts=confirm_counts) for d in declared}
     calibration_text = calibration_section(data_dir, figures_dir, curves, literal)
@@ -234,7 +233,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         default_variant=default_variant,
         calibration=calibration_text,
         contents=contents(declared),
-        agent_decision=agent_decision,
         do_no_harm=harm_text,
         more_claims=more_claims_text,
     )
@@ -281,6 +279,13 @@ def _screen_table(table: pd.DataFrame) -> str:
         return ""
     compact, reasons = screening.compact_stages(screening.render_summary(table)[screening.SUMMARY_COLUMNS])
     return compact.to_markdown(index=False) + ("\n\nWhy each stage:\n\n" + reasons if reasons else "")
+
+
+def write_agent_decision(profile: str, data_dir: str, figures_dir: str) -> None:
+    """``reproduction/agent_decision.md``: the screen and its confirmation, the η trade-off and the two machines, written
+    by notebook 09, which computes them (writes ``tables/eta_tradeoff``, ``previous_machines`` and the η figure)."""
+    text = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n" + machines_section(data_dir, figures_dir)
+    study.write_study_file(profile, figures_dir, "agent_decision", template("study_agent_decision").format(agent_decision=text))
 
 
 def eta_section(data_dir: str, figures_dir: str) -> str:
