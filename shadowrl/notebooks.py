@@ -213,15 +213,12 @@ def regenerate(
     if failures:
         console.log(f"[red]{len(failures)} notebook(s) failed: {', '.join(failures)}[/red]")
         return 1
+    from shadowrl.report import readme
     from shadowrl.report.document import report_path, writes_readme
 
-    if not notebooks:
-        from shadowrl.report import readme
-
-        readme.fill_reproduction(os.path.join(params["figures_dir"], "tables"), profile.name, report_path(profile.reference, params["figures_dir"]))
+    # every run of the job, a subset too: REPRODUCTION.md is written here only, from what the notebooks wrote
+    readme.fill_reproduction(os.path.join(params["figures_dir"], "tables"), profile.name, report_path(profile.reference, params["figures_dir"]))
     if not notebooks and writes_readme(profile, params["figures_dir"]):
-        from shadowrl.report import readme
-
         readme.update(os.path.join(params["figures_dir"], "tables"), profile.name)
         readme.update_using(os.path.join(params["figures_dir"], "tables"))
         from shadowrl.report import decisions

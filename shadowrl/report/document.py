@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import re
 from typing import Optional
 
 import pandas as pd
@@ -241,14 +240,10 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     studies = {name: study.as_document(header, text.format(**values)) for name, text in STUDIES.items()}
     studies.update({name: study.as_document(header, text) for name, text in declared_texts.items()})
     path = report_path(profile, figures_dir)
-    old = open(path).read() if os.path.exists(path) else ""
-    # the summary block is filled at the end of the main job (fill_summary), from every notebook's tables: keep it
-    kept = re.search(r"<!-- BEGIN generated: summary -->.*?<!-- END generated: summary -->", old, re.S)
-    if kept:
-        report = report.replace("<!-- BEGIN generated: summary -->\n<!-- END generated: summary -->", kept.group(0))
-    # the whole text first, then the writes: a failure above leaves the old report in place
+    # the whole text first, then the writes: a failure above leaves the old files in place. REPRODUCTION.md itself is
+    # written once, at the end of the main job, from this body and every notebook's tables (readme.fill_reproduction)
     study.write_study_files(os.path.join(os.path.dirname(path), study.STUDY_DIR), studies)
-    with open(path, "w") as f:
+    with open(os.path.join(tables_dir(figures_dir), study.REPORT_BODY), "w") as f:
         f.write(report)
     return table
 

@@ -16,6 +16,7 @@ import pandas as pd
 from shadowrl.report import analysis
 from shadowrl.report.paths import REPO_ROOT as ROOT
 from shadowrl.report.paths import template
+from shadowrl.report.study import REPORT_BODY, STUDY_DIR, STUDY_HEADER, write_study_files
 
 README = os.path.join(ROOT, "README.md")
 
@@ -456,25 +457,28 @@ def determinism_text(tables_dir: str) -> str:
 
 
 def fill_reproduction(tables_dir: str, profile: str, report: str) -> None:
-    """The main job's last step for a report: its summary block, and the peers study beside it (``reproduction/peers.md``),
-    both from every notebook's tables. A profile without the shipped tables (a smoke run) gets neither."""
-    if not os.path.exists(os.path.join(tables_dir, "reproduction_summary.csv")) or not os.path.exists(report):
+    """The report's one writer, the main job's last step: REPRODUCTION.md from notebook 08's body
+    (:data:`~shadowrl.report.study.REPORT_BODY`), its summary block and the peers study beside it
+    (``reproduction/peers.md``) from every notebook's tables. A profile without the shipped tables (a smoke run) gets
+    neither block; without the body (notebook 08 never ran), nothing is written."""
+    body = os.path.join(tables_dir, REPORT_BODY)
+    if not os.path.exists(body):
         return
-    with open(report) as f:
-        text = render(f.read(), {"summary": summary_block(tables_dir, profile)})
+    with open(body) as f:
+        text = f.read()
     peers = os.path.join(tables_dir, "peers_summary.md")
-    if os.path.exists(peers):
-        from shadowrl.report.study import STUDY_DIR, STUDY_HEADER, write_study_files
-
-        write_study_files(
-            os.path.join(os.path.dirname(report), STUDY_DIR),
-            {
-                "peers": "# Shadow mode and its peers\n\n"
-                + STUDY_HEADER.format(profile=profile)
-                + peers_block(tables_dir)
-                + "\n\n![Deployed goal rate against the regret while learning, one point per seed](../figures/peers_tradeoff.png)\n"
-                "![Regret over training, per seed](../figures/peers_regret.png)"
-            },
-        )
+    if os.path.exists(os.path.join(tables_dir, "reproduction_summary.csv")):
+        text = render(text, {"summary": summary_block(tables_dir, profile)})
+        if os.path.exists(peers):
+            write_study_files(
+                os.path.join(os.path.dirname(report), STUDY_DIR),
+                {
+                    "peers": "# Shadow mode and its peers\n\n"
+                    + STUDY_HEADER.format(profile=profile)
+                    + peers_block(tables_dir)
+                    + "\n\n![Deployed goal rate against the regret while learning, one point per seed](../figures/peers_tradeoff.png)\n"
+                    "![Regret over training, per seed](../figures/peers_regret.png)"
+                },
+            )
     with open(report, "w") as f:
         f.write(text)
