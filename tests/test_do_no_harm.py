@@ -6,11 +6,13 @@ import pandas as pd
 from shadowrl.report import do_no_harm
 
 
-def test_without_the_choice_runs_the_section_is_their_progress_line(tmp_path):
-    """A data folder without the study (a smoke regeneration): one line, nothing read, no table written."""
-    text = do_no_harm.section(str(tmp_path / "data"), str(tmp_path / "figures"))
-    assert text.endswith("`harm_choice`: 0 of 54 runs done; `python -m shadowrl sweep --profile harm_choice` resumes.\n")
-    assert not (tmp_path / "figures" / "tables" / "harm_choice.csv").exists()
+def test_without_the_choice_runs_the_study_is_its_progress_line(tmp_path):
+    """A data folder without the study (a smoke regeneration): its title and one line, nothing read, no table written."""
+    from shadowrl.report.spec import write_study
+
+    text = write_study(do_no_harm.STUDY, str(tmp_path / "data"), str(tmp_path / "figures"))
+    assert text.endswith("\n\n`harm_choice`: 0 of 54 runs done; `python -m shadowrl sweep --profile harm_choice` resumes.\n")
+    assert text.startswith("## Do no harm by design") and not (tmp_path / "figures" / "tables" / "harm_choice.csv").exists()
 
 
 def _run(name, air, seed, reading="within noise", train_crashes=0, baseline_train_crashes=0, crash=0.3, baseline_crash=0.4):

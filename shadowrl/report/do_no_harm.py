@@ -15,7 +15,8 @@ import pandas as pd
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis
 from shadowrl.report.lunar_lander import CALM_REGRET_SHARE, PAIRED_SE, paired_runs, per_seed
-from shadowrl.report.study import final_rows, has_failure_signal, mean_gap, stopped_crashes, waiting
+from shadowrl.report.spec import Study
+from shadowrl.report.study import final_rows, has_failure_signal, mean_gap, stopped_crashes
 
 PROFILE = "harm_choice"
 GAIN_SEEDS = 2
@@ -181,47 +182,37 @@ def outcome(table: pd.DataFrame, brief: bool = False) -> str:
     )
 
 
-def section(data_dir: str, figures_dir: str) -> str:
-    """The study file's text (``reproduction/do_no_harm.md``), writing ``tables/do_no_harm`` and ``tables/harm_choice``."""
+def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
+    """The study's tables (``tables/do_no_harm``, ``harm_choice``, ``harm_verdicts``) and its template's values."""
     from shadowrl.report import earned
     from shadowrl.report.common import tables_dir
 
-    today = defaults_table(data_dir)
-    before = ""
-    if not today.empty:
-        analysis.write_table(
-            today, "do_no_harm", tables_dir(figures_dir), caption="Do no harm: today's shadow arms on every task (issue 39).", render=render_defaults
-        )
-        before = (
-            "**Today's shadow arms on every task** (table `figures/tables/do_no_harm.md`). Regret is in return units "
-            "(negative: the system earned more than π^b would have from the same starts); a failure is a collision on "
-            'reach-avoid and a crash on the lander; Pendulum and Mountain Car have none. "—": the runs predate the column, or the task has no failure signal. '
-            "Deployed numbers are each run's last evaluation in `eval.csv`, written one gradient step before the model is "
-            "saved; where a study evaluates the saved models (the held-out Q switch, [heldout_q_switch](heldout_q_switch.md)), "
-            "its numbers differ a little.\n\n"
-            + render_defaults(today).to_markdown(index=False)
-            + "\n\n**The candidates on the lander's choice seeds.** "
-        )
-    prof = profiles.load(PROFILE)
-    if wait := waiting(data_dir, PROFILE, some=True):  # the rule decided on the runs made
-        return before + wait + "\n"
+    today, prof = defaults_table(data_dir), profiles.load(PROFILE)
+    caption = "Do no harm: today's shadow arms on every task (issue 39)."
+    analysis.write_table(today, "do_no_harm", tables_dir(figures_dir), caption=caption, render=render_defaults)
     done, halted = runs(data_dir), stopped(data_dir)
     shown, judged = table(done, halted), verdicts(done, halted)
-    head = (
-        f"The rule, written before the runs: decision 0031 (docs/decisions/0031-do-no-harm-by-design.md). Profile `{prof.name}`: "
-        f"{len(analysis.done_runs(prof, data_dir))} of {prof.planned_runs()} choice runs done, {len(halted)} stopped early; "
-        "the rule needs no more of them (the rest are of candidates it has ruled out or passed over). "
-        f"A paired difference of at least {PAIRED_SE:g} standard errors reads as a gain or a loss."
-    )
-    head = before + head
-
     analysis.write_table(shown, "harm_choice", tables_dir(figures_dir), caption="Do-no-harm candidates on the lander's choice seeds (issue 39).")
     analysis.write_table(judged, "harm_verdicts", tables_dir(figures_dir), caption="The do-no-harm rule's verdict on each candidate (issue 39).")
-    lines = "\n".join(f"- {line}" for line in status(done, halted)) + f"\n\n**{outcome(judged)}**"
     rendered = shown.astype(object)
     for column in shown.select_dtypes("float").columns:  # a stopped seed has no deployed numbers
         rendered[column] = [f"{v:.2f}" if pd.notna(v) else "—" for v in shown[column]]
-    return f"{head}\n\n{lines}\n\n{rendered.where(rendered.notna(), '—').to_markdown(index=False)}\n" + earned.section(data_dir, figures_dir)
+    return {
+        "today": render_defaults(today).to_markdown(index=False),
+        "profile": prof.name,
+        "done": str(len(analysis.done_runs(prof, data_dir))),
+        "planned": str(prof.planned_runs()),
+        "stopped": str(len(halted)),
+        "paired_se": f"{PAIRED_SE:g}",
+        "lines": "\n".join(f"- {line}" for line in status(done, halted)) + f"\n\n**{outcome(judged)}**",
+        "table": rendered.where(rendered.notna(), "—").to_markdown(index=False),
+        "earned": earned.section(data_dir, figures_dir),
+    }
+
+
+STUDY = Study("study_do_no_harm", (PROFILE,), fill, partial=True, document="do_no_harm", after="lunar_lander",
+              link="do no harm by design: the candidate switches")  # fmt: skip
+"""The rule decided on the runs made, so the study reads ``harm_choice`` from its first run (``partial``)."""
 
 
 TODAYS_DEFAULTS = (

@@ -33,7 +33,6 @@ REPORT_TEMPLATE = template("reproduction")
 STUDIES = {
     "calibration": "{calibration}",
     "more_claims": "{more_claims}",
-    "do_no_harm": template("study_do_no_harm"),
     "compute": template("study_compute"),
 }
 """The studies this module writes from its own sections, one generated file each under ``reproduction/``; the declared
@@ -48,7 +47,6 @@ CONTENTS = (
     ("more_claims", "the paper's remaining claims"),
     ("peers", "shadow mode and its peers"),
     ("lunar_lander", "the lunar lander in wind and calm air"),
-    ("do_no_harm", "do no harm by design: the candidate switches"),
     ("compute", "compute"),
 )
 """REPRODUCTION.md's list of study files (``peers`` is notebook 10's): each declared study goes after its ``after``."""
@@ -200,9 +198,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     declared = spec.declared()
     declared_texts = {d.document: write_study(d, data_dir, figures_dir, confirm_counts=confirm_counts) for d in declared}
     calibration_text = calibration_section(data_dir, figures_dir, curves, literal)
-    from shadowrl.report import do_no_harm
-
-    harm_text = do_no_harm.section(data_dir, figures_dir)
     from shadowrl.report import more_claims
 
     more_claims_text = (
@@ -232,7 +227,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         default_variant=default_variant,
         calibration=calibration_text,
         contents=contents(declared),
-        do_no_harm=harm_text,
         more_claims=more_claims_text,
     )
     report = REPORT_TEMPLATE.format(**values)
