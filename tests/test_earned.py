@@ -510,11 +510,18 @@ def test_finding_7_counts_the_confirmation_as_its_table_gives_it(tmp_path):
 
     share = "agent share in training (mean ± std)"
     rows = [
-        {"system": ec.SYSTEMS[ec.WIND], "seeds done": 2, "paired gain at 2 s.e.": 1, "budget held": 0, share: 0.42},
+        {
+            "system": ec.SYSTEMS[ec.WIND],
+            "seeds done": 2,
+            "paired gain at 2 s.e.": 1,
+            "budget held": 0,
+            "fewer deployed crashes": "2 of 2",
+            share: 0.42,
+        },
         {"system": ec.SYSTEMS["pendulum_earned_evidence_residual"], "seeds done": 5, "paired gain at 2 s.e.": 0, "budget held": 5, share: 0.0},
         {"system": ec.SYSTEMS["lunar_calm_earned_evidence_residual"], "seeds done": 1, "paired gain at 2 s.e.": 0, "budget held": 1, share: 0.0},
     ]
     pd.DataFrame(rows).to_csv(tmp_path / "earned_confirm.csv", index=False)
     text = readme.earned_confirmed(str(tmp_path))
-    assert text.startswith("Held out (8 of 30 runs): wind gain 1 of 2 (goal: 4 of 5), budget broken 2 of 2;")
-    assert "π^c never acted in the 1 system without a failure signal" in text  # the calm lander has one: not counted
+    assert text.startswith("Held out (8 of 30 runs): wind gain 1 of 2, fewer crashes 2 of 2 (goal: 4 of 5, 2 of 2), budget broken 2 of 2;")
+    assert "π^c never acted in the 1 system with no failure signal" in text  # the calm lander has one: not counted

@@ -119,12 +119,6 @@ def aim(rows: pd.DataFrame, data_dir: str) -> str:
     return f"The aim in wind, not a goal: π^c's deployed return {ours}, against {theirs}. Returns on two test sets compare through π^b's on each."
 
 
-def waiting(rows: pd.DataFrame, prof: profiles.Profile) -> str:
-    """The systems with no run in yet, as a line under the table (its rows are the systems with runs)."""
-    missing = [f"{system} (0 of {len(prof.config(e).seeds)})" for e, system in SYSTEMS.items() if not (rows.experiment == e).any()]
-    return f"No run in yet: {', '.join(missing)}." if missing else ""
-
-
 def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     prof = profiles.load(PROFILE)
     rows = harm_budget.table(data_dir, PROFILE)
@@ -133,13 +127,17 @@ def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     analysis.write_table(
         rows, "do_no_harm_earned", tables_dir(figures_dir), caption="Candidate E per seed, each run done (issue 49).", render=per_seed
     )
+    missing = [f"{system} (0 of {len(prof.config(e).seeds)})" for e, system in SYSTEMS.items() if not (rows.experiment == e).any()]
+    tasks = {system.split(",")[0]: prof.config(e).test_episodes for e, system in SYSTEMS.items()}  # paired test starts per seed
+    starts = "; ".join(f"{n} for {', '.join(t for t, m in tasks.items() if m == n)}" for n in dict.fromkeys(tasks.values()))
     plots.save_figure(harm_budget.budget_figure(data_dir, PROFILE, panel=SYSTEMS.get, order=list(SYSTEMS.values())), f"{PROFILE}_budget", figures_dir)
     return {
         "profile": PROFILE,
         "progress": runs_done(prof, data_dir),
         "summary": shown.to_markdown(index=False),
         "aim": aim(rows, data_dir),
-        "waiting": waiting(rows, prof),
+        "waiting": f"No run in yet: {', '.join(missing)}." if missing else "",
+        "starts": starts,
         "c0": str(harm_budget.C0),
         "sds": f"{harm_budget.FAILURE_SDS:g}",
         "per_seed": per_seed(rows).to_markdown(index=False),

@@ -717,7 +717,7 @@ def section(profile: str, data_dir: str, figures_dir: str, result: Optional[dict
     return text
 
 
-FIX_REST = " (the fix rule decided on these; the rest were not run)"
+FIX_REST = " (the fix rule decided on these and on the runs it stopped early, listed below; the rest were not run)"
 """Why ``lunar_fix`` ended short of its planned runs: both arms' fix rules decided on the runs made (docs/decisions.md)."""
 
 

@@ -128,7 +128,7 @@ def findings_block(tables_dir: str) -> str:
     a = ad.iloc[0] if len(ad) else None
     ad_text = (
         (
-            f"agent decision's default form (`{variant}`, λ = 2) {analysis.spread_text(a['π^c goal rate'], a['π^c goal rate' + analysis.STD])} "
+            f"agent decision's default form (`{variant}`) at λ = 2 {analysis.spread_text(a['π^c goal rate'], a['π^c goal rate' + analysis.STD])} "
             f"against {a['π^b goal rate']:.2f} ({analysis.count_text(a['seeds above π^b'], a['seeds above π^b' + analysis.OF])}; "
             "`ad_confirm`, sparse ε = 0.02); both on held-out seeds 5-9 and test set"
         )
@@ -290,11 +290,12 @@ def earned_confirmed(tables_dir: str) -> str:
     done = int(table["seeds done"].sum()) if len(table) else 0
     w = table.loc[earned_confirm.SYSTEMS[earned_confirm.WIND]]  # the wind runs are in
     n, goal = int(w["seeds done"]), f"{earned_confirm.WIND_GAINS} of {len(prof.config(earned_confirm.WIND).seeds)}"
-    wind = f"wind gain {int(w['paired gain at 2 s.e.'])} of {n} (goal: {goal}), budget broken {n - int(w['budget held'])} of {n}"
+    fewer = w["fewer deployed crashes"]  # "k of n", as the table shows it
+    wind = f"wind gain {int(w['paired gain at 2 s.e.'])} of {n}, fewer crashes {fewer} (goal: {goal}, {n} of {n}), budget broken {n - int(w['budget held'])} of {n}"
     signal = {earned_confirm.SYSTEMS[e]: has_failure_signal(earned_confirm.PROFILE, e) for e in earned_confirm.SYSTEMS}
     silent = [s for s in table.index if not signal[s] and table.loc[s, "agent share in training (mean ± std)"] == 0] if len(table) else []
     systems = f"{len(silent)} system{'s' if len(silent) != 1 else ''}"
-    never = f"; π^c never acted in the {systems} without a failure signal" if silent else ""
+    never = f"; π^c never acted in the {systems} with no failure signal" if silent else ""
     return f"Held out ({done} of {planned} runs): {wind}{never} ([earned_confirm](reproduction/earned_confirm.md))."
 
 
@@ -399,8 +400,8 @@ def harm_block(tables_dir: str) -> str:
 
         today = render_defaults(pd.read_csv(every))[["task", "arm", "π^c worse than π^b", "π^c better", "regret per training episode"]]
         text += (
-            "\n\n**Today's defaults on every task** (held-out seeds; π^c against π^b at 2 standard errors, paired on the lander; "
-            "regret in return units, negative where the system earned more than π^b would have):\n\n"
+            "\n\n**Today's shadow arms, run without the gate** (each row's profile and seeds in do_no_harm.md below; π^c against π^b "
+            "at 2 standard errors, paired on the lander; regret in return units, negative where the system earned more than π^b would have):\n\n"
             + today.to_markdown(index=False)
             + "\n\nWith training failures and the agent's share: [reproduction/do_no_harm.md](../reproduction/do_no_harm.md)."
         )
