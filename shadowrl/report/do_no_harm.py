@@ -217,7 +217,12 @@ STUDY = Study("study_do_no_harm", (PROFILE,), fill, partial=True, document="do_n
 
 TODAYS_DEFAULTS = (
     ("reach-avoid, sparse ε=0.02", "Q switch, default rule", "q_heldout", "q_switch_sparse_eps002"),
-    ("reach-avoid, sparse ε=0.02", "agent decision, default form, at λ = 2", "ad_confirm", "agent_decision_sparse_eps002_lam2-twin_min_invert_linear"),
+    (
+        "reach-avoid, sparse ε=0.02",
+        "agent decision, default form, at λ = 2",
+        "ad_confirm",
+        "agent_decision_sparse_eps002_lam2-twin_min_invert_linear",
+    ),
     ("reach-avoid, dense ε=0.2", "Q switch, default rule", "peers", "q_switch_dense_eps02"),
     ("reach-avoid, dense ε=0.2", "agent decision, default form", "ad_confirm", "agent_decision_dense_eps02-twin_min_invert_linear"),
     ("Pendulum + PD", "Q switch, default rule", "own_system", "pendulum_q_switch"),

@@ -710,7 +710,7 @@ def section(profile: str, data_dir: str, figures_dir: str, result: Optional[dict
     """The lander's study, written by notebook 11 alone: ``reproduction/lunar_lander.md`` (the template
     ``study_lunar_lander``) and the README's block (``tables/lunar_lander_summary.md``); returns the block."""
     result = result or report(data_dir, figures_dir)
-    text = str(result["waiting"]) if "waiting" in result else "\n\n".join(_section_parts(result))
+    text = str(result["waiting"]) if "waiting" in result else template("lunar_lander_section").format(**_section_values(result)).rstrip("\n")
     with open(os.path.join(tables_dir(figures_dir), "lunar_lander_summary.md"), "w") as f:
         f.write(text + "\n")
     study.write_study_file(profile, figures_dir, "lunar_lander", template("study_lunar_lander").format(lunar_lander=text))
@@ -721,36 +721,21 @@ FIX_REST = " (the fix rule decided on these and on the runs it stopped early, li
 """Why ``lunar_fix`` ended short of its planned runs: both arms' fix rules decided on the runs made (docs/decisions.md)."""
 
 
-def _section_parts(result: dict) -> list[str]:
-    """The section's paragraphs, from :func:`report`'s result."""
-    lines = [
-        f"- `{profile}`: {done} of {total} runs done" + ("" if done == total else FIX_REST)
-        for profile, (done, total) in result["progress"].items()  # type: ignore[union-attr]
-    ]
-    parts = [
-        "Gymnasium's heuristic pilot alone (π^b) on the study's test sets:\n\n" + result["baseline"].to_markdown(index=False),
-        "Runs:\n\n" + "\n".join(lines),
-    ]  # type: ignore[union-attr]
-    for name, title in (
-        ("lunar_choice", "Calm air, the choice runs (seeds 0-2)"),
-        ("lunar_lander", "Wind (seeds 5-9, held-out test set)"),
-        ("lunar_lander_calm", "Calm air (seeds 5-9, held-out test set)"),
-    ):
-        parts.append(f"{title}:\n\n{result[name].to_markdown(index=False)}")  # type: ignore[union-attr]
-        paired = result.get(f"{name}_paired")
-        if paired is not None:
-            air = "Wind" if name == "lunar_lander" else "Calm air"
-            parts.append(paired_note(paired, air) + "\n\n" + paired_table(paired).to_markdown(index=False))  # type: ignore[arg-type, union-attr]
-        if name == "lunar_choice":
-            parts.append(choice_rule(result["choice"]))  # type: ignore[arg-type]
-            parts.append("Calm air, the fix candidates (profile `lunar_fix`, seeds 0-2):\n\n" + result["lunar_fix"].to_markdown(index=False))  # type: ignore[union-attr]
-            parts.append(fix_rule(result["fix"], result["fix_stopped"]))  # type: ignore[arg-type]
-    parts.append(counterfactual_note(result["counterfactual"]))  # type: ignore[arg-type]
-    parts.append(
-        "The claims (rules in decision 0021 (docs/decisions/0021-lunar-lander.md)):\n\n"
-        + result["claims"][["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False)  # type: ignore[index]
-    )
-    return parts
+def _section_values(result: dict) -> dict[str, str]:
+    """The values of the section's template (``lunar_lander_section``), from :func:`report`'s result."""
+    md = {name: result[name].to_markdown(index=False) for name in ("baseline", "lunar_choice", "lunar_fix", "lunar_lander", "lunar_lander_calm")}
+    runs = [f"- `{p}`: {done} of {total} runs done" + ("" if done == total else FIX_REST) for p, (done, total) in result["progress"].items()]
+    paired = {f"{name}_paired": paired_note(result[f"{name}_paired"], air) + "\n\n" + paired_table(result[f"{name}_paired"]).to_markdown(index=False)
+              for name, air in (("lunar_lander", "Wind"), ("lunar_lander_calm", "Calm air"))}  # fmt: skip
+    return {
+        **md,
+        **paired,
+        "runs": "\n".join(runs),
+        "choice_rule": choice_rule(result["choice"]),
+        "fix_rule": fix_rule(result["fix"], result["fix_stopped"]),
+        "counterfactual": counterfactual_note(result["counterfactual"]),
+        "claims": result["claims"][["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False),
+    }
 
 
 def done_frames(profile: str, data_dir: str, file: str) -> pd.DataFrame:
