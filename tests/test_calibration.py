@@ -174,12 +174,10 @@ def test_the_literal_shadow_arms_progress_is_said_once_a_run_is_in(monkeypatch, 
     """Decision 0048's shadow arms: no sentence before their first run; then their progress, and which claims read them."""
     import pandas as pd
 
-    from shadowrl.report import document
-
-    assert document.shadow_sentence(str(tmp_path), None) == ""  # no run in: nothing said
-    monkeypatch.setattr(document.analysis, "done_runs", lambda prof, data_dir: [("x", 0, "somewhere")])
-    monkeypatch.setattr(document, "runs_done", lambda prof, data_dir: "1 of 20 runs are done")
-    text = document.shadow_sentence("data", None)
+    assert calibration.shadow_sentence(str(tmp_path), None) == ""  # no run in: nothing said
+    monkeypatch.setattr(calibration.analysis, "done_runs", lambda prof, data_dir: [("x", 0, "somewhere")])
+    monkeypatch.setattr(calibration, "runs_done", lambda prof, data_dir: "1 of 20 runs are done")
+    text = calibration.shadow_sentence("data", None)
     assert "reads a shadow claim from them once all of its runs are in (profile `paper_literal_shadow`: 1 of 20 runs are done)." in text
     one = pd.DataFrame({"claim": ["Agent-only x", "Q switch, sparse ε=0.02 (the paper's plain rule): y"]})
-    assert "the literal column reads them for 1 claim (" in document.shadow_sentence("data", one)
+    assert "the literal column reads them for 1 claim (" in calibration.shadow_sentence("data", one)

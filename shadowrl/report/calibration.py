@@ -13,9 +13,12 @@ import numpy as np
 import pandas as pd
 
 from shadowrl.experiments import profiles
-from shadowrl.report import analysis
+from shadowrl.report import analysis, plots
 from shadowrl.report import paper as paper_curves
-from shadowrl.report.study import done_runs, run_file
+from shadowrl.report.common import tables_dir
+from shadowrl.report.paths import template
+from shadowrl.report.spec import Study
+from shadowrl.report.study import done_runs, run_file, runs_done
 
 PROFILE = "calibration"
 GRID = (60_000, 120_000, 180_000, 240_000, 300_000)
@@ -393,3 +396,109 @@ __all__ = [
     "verdict_lines",
     "verdict_table",
 ]
+
+
+def literal_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
+    """Which agent-only claims the literal column reads under the paper's DDPG (``literal``:
+    :func:`reproduction.literal_claims`, as the summary read it), and the runs still missing."""
+    read = [] if literal is None else [c for c in literal.claim if c.startswith("Agent-only")]
+    progress = runs_done(profiles.load("paper_literal"), data_dir)
+    if not read:
+        return (
+            "So the literal column moves to the paper's reading: each agent-only claim reads profile `paper_literal` "
+            f"once both of its arms are in ({progress}); until then it reads the package's settings (with the π^b prefix)."
+        )
+    named = "; ".join(f'"{c}"' for c in read)
+    return (
+        f"The literal column reads the paper's DDPG, without the prefix, for {named}; the package's settings move to the "
+        f"default column (profile `paper_literal`: {progress})." + shadow_sentence(data_dir, literal)
+    )
+
+
+def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
+    """Decision 0048's shadow arms under the paper's DDPG: which claims read them, or their progress until one is in."""
+    prof = profiles.load("paper_literal_shadow")
+    read = [] if literal is None else [c for c in literal.claim if not c.startswith("Agent-only")]
+    if not analysis.done_runs(prof, data_dir):
+        return ""
+    where = (
+        f"reads them for {len(read)} claim{'s' if len(read) != 1 else ''}" if read else "reads a shadow claim from them once all of its runs are in"
+    )
+    return (
+        f" The literal shadow arms under the paper's DDPG (decision 0048 (docs/decisions/0048-literal-shadow-arms.md); prefix kept): "
+        f"the literal column {where} (profile `{prof.name}`: {runs_done(prof, data_dir)})."
+    )
+
+
+def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, control: pd.DataFrame, literal: Optional[pd.DataFrame] = None) -> str:
+    """The calibration's two curves under the paper's reading of DDPG (issue 50; decision 0036
+    (docs/decisions/0036-paper-ddpg-reading.md)), beside the package's settings on the same seeds (``control``, the
+    calibration runs' table, as the calibration section read it); empty until a run has landed."""
+    table = calibration_table(data_dir, curves, PAPER_DDPG)
+    if table.empty:
+        return ""
+    numbers = ddpg_comparison(table, control)
+    prof = profiles.load(PAPER_DDPG)
+    analysis.write_table(
+        numbers,
+        "paper_ddpg",
+        tables_dir(figures_dir),
+        caption="The calibration curves under the paper's reading of DDPG (SB3 2.2.1's defaults) and under the package's settings, same seeds (issue 50).",
+        render=render_ddpg_comparison,
+    )
+    fig = plots.calibration(
+        per_seed_curves(data_dir, PAPER_DDPG),
+        table,
+        curves,
+        {e: p for e, p in POLICY.items() if (numbers.experiment == e).any()},
+        f"The paper's DDPG reading: {analysis.run_facts(PAPER_DDPG, prof.names(), data_dir)}",
+        label="paper's reading",
+        control=per_seed_curves(data_dir),
+        control_label="package's settings (calibration runs)",
+    )
+    plots.save_figure(fig, "paper_ddpg", figures_dir)
+    as_baseline = {e: deploys_baseline(data_dir, e) for e in POLICY}
+    analysis.write_table(
+        ddpg_verdicts(table, as_baseline),
+        "paper_ddpg_verdicts",
+        tables_dir(figures_dir),
+        caption="The calibration rule on the paper's reading of DDPG (issue 50).",
+    )
+    return "\n" + template("paper_ddpg").format(
+        progress=runs_done(prof, data_dir),
+        flat_at_most=FLAT_AT_MOST,
+        flat_quorum=FLAT_QUORUM,
+        flat=FLAT,
+        lines="\n".join(f"- {line}" for line in ddpg_verdict_lines(data_dir, table, as_baseline)),
+        literal=literal_sentence(data_dir, literal),
+        table=render_ddpg_comparison(numbers).to_markdown(index=False),
+    )
+
+
+def fill(
+    data_dir: str, figures_dir: str, curves: Optional[pd.DataFrame] = None, literal: Optional[pd.DataFrame] = None, **_: object
+) -> dict[str, str]:
+    """The calibration's tables and figure, the paper's DDPG reading beside it, and the template's values (``curves``:
+    the paper's, :func:`shadowrl.report.paper.load_curves`; ``literal``: the claims the literal column reads,
+    :func:`shadowrl.report.reproduction.literal_claims`, as the summary read them)."""
+    if curves is None:
+        raise ValueError("data/paper/curves.csv is missing: the calibration compares our seeds with the paper's curves")
+    table = calibration_table(data_dir, curves)
+    numbers = summary(table)
+    caption = "Our seeds against the paper's mean ± 2 std on its grid (issue 25)."
+    analysis.write_table(numbers, "calibration", tables_dir(figures_dir), caption=caption, render=render_summary)
+    caption = "Calibration past 10⁵ steps: the verdict per experiment, by the rule of docs/decisions.md (issue 25)."
+    analysis.write_table(verdict_table(table), "calibration_verdicts", tables_dir(figures_dir), caption=caption)
+    title = f"Calibration: {analysis.run_facts(PROFILE, list(POLICY), data_dir)}"
+    plots.save_figure(plots.calibration(per_seed_curves(data_dir), table, curves, POLICY, title), "calibration", figures_dir)
+    return {
+        "status": runs_done(profiles.load(PROFILE), data_dir) + ".",
+        "verdicts": "\n".join(f"- {line}" for line in verdict_lines(table)),
+        "reading": reading(table),
+        "table": "\n" + render_summary(numbers).to_markdown(index=False),
+        "paper_ddpg": paper_ddpg_section(data_dir, figures_dir, curves, table, literal),
+    }
+
+
+STUDY = Study("calibration", (PROFILE,), fill, document="calibration", after="agent_decision",
+              link="the calibration past 10⁵ steps and the paper's DDPG reading")  # fmt: skip

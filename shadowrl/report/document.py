@@ -20,7 +20,7 @@ from shadowrl.report.reproduction import (
     trend_table,
 )
 from shadowrl.report.spec import write_study
-from shadowrl.report.study import quorum, report_path, runs_done, waiting
+from shadowrl.report.study import quorum, report_path
 from shadowrl.report.tables import (
     agent_share_table,
     compute_by_profile,
@@ -31,7 +31,6 @@ from shadowrl.report.tables import (
 REPORT_TEMPLATE = template("reproduction")
 
 STUDIES = {
-    "calibration": "{calibration}",
     "more_claims": "{more_claims}",
     "compute": template("study_compute"),
 }
@@ -43,7 +42,6 @@ and notebook 11 the lander's (:func:`lunar_lander.section`)."""
 CONTENTS = (
     ("heldout_q_switch", "the default Q rule on held-out seeds"),
     ("agent_decision", "the agent-decision screen and its confirmation"),
-    ("calibration", "the calibration past 10⁵ steps and the paper's DDPG reading"),
     ("more_claims", "the paper's remaining claims"),
     ("peers", "shadow mode and its peers"),
     ("lunar_lander", "the lunar lander in wind and calm air"),
@@ -118,38 +116,6 @@ def writes_readme(profile: str, figures_dir: str) -> bool:
     return profiles.load(profile).name == profiles.SHIPPED_PROFILE and os.path.abspath(figures_dir) == REPO_FIGURES
 
 
-def literal_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
-    """Which agent-only claims the literal column reads under the paper's DDPG (``literal``:
-    :func:`reproduction.literal_claims`, as the summary read it), and the runs still missing."""
-    read = [] if literal is None else [c for c in literal.claim if c.startswith("Agent-only")]
-    progress = runs_done(profiles.load("paper_literal"), data_dir)
-    if not read:
-        return (
-            "So the literal column moves to the paper's reading: each agent-only claim reads profile `paper_literal` "
-            f"once both of its arms are in ({progress}); until then it reads the package's settings (with the π^b prefix)."
-        )
-    named = "; ".join(f'"{c}"' for c in read)
-    return (
-        f"The literal column reads the paper's DDPG, without the prefix, for {named}; the package's settings move to the "
-        f"default column (profile `paper_literal`: {progress})." + shadow_sentence(data_dir, literal)
-    )
-
-
-def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
-    """Decision 0048's shadow arms under the paper's DDPG: which claims read them, or their progress until one is in."""
-    prof = profiles.load("paper_literal_shadow")
-    read = [] if literal is None else [c for c in literal.claim if not c.startswith("Agent-only")]
-    if not analysis.done_runs(prof, data_dir):
-        return ""
-    where = (
-        f"reads them for {len(read)} claim{'s' if len(read) != 1 else ''}" if read else "reads a shadow claim from them once all of its runs are in"
-    )
-    return (
-        f" The literal shadow arms under the paper's DDPG (decision 0048 (docs/decisions/0048-literal-shadow-arms.md); prefix kept): "
-        f"the literal column {where} (profile `{prof.name}`: {runs_done(prof, data_dir)})."
-    )
-
-
 def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_stats: Optional[pd.DataFrame] = None) -> pd.DataFrame:
     """The reproduction table, and the report at :func:`report_path` (the root ``REPRODUCTION.md`` for the shipped
     profile). The README's generated numbers follow once every notebook has run (``notebooks.regenerate``).
@@ -196,8 +162,8 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         render=render_summary,
     )
     declared = spec.declared()
-    declared_texts = {d.document: write_study(d, data_dir, figures_dir, confirm_counts=confirm_counts) for d in declared}
-    calibration_text = calibration_section(data_dir, figures_dir, curves, literal)
+    context = dict(confirm_counts=confirm_counts, curves=curves, literal=literal)
+    declared_texts = {d.document: write_study(d, data_dir, figures_dir, **context) for d in declared}
     from shadowrl.report import more_claims
 
     more_claims_text = (
@@ -225,7 +191,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         baseline_goal=baseline_goal,
         narrow=narrow_claims(render_summary(summary)).to_markdown(index=False),
         default_variant=default_variant,
-        calibration=calibration_text,
         contents=contents(declared),
         more_claims=more_claims_text,
     )
@@ -349,99 +314,4 @@ def agent_decision_section(data_dir: str) -> str:
             confirm_tables=confirm_tables,
         ).rstrip()
         + "\n"
-    )
-
-
-CALIBRATION_TEMPLATE = template("calibration")
-
-
-def _title(section_template: str) -> str:
-    """A section template's ``##`` title line, with the blank line after it: what a study not in ``data_dir`` keeps."""
-    return section_template.split("\n", 1)[0] + "\n\n"
-
-
-def calibration_section(data_dir: str, figures_dir: str, curves: Optional[pd.DataFrame], literal: Optional[pd.DataFrame] = None) -> str:
-    """REPRODUCTION.md's calibration section (issue 25): table, figure and the pre-declared verdict, from the runs there are;
-    ``literal``: the agent-only claims the literal column reads (:func:`reproduction.literal_claims`)."""
-    from shadowrl.report import calibration
-
-    if curves is None:
-        return (
-            "## Calibration past 10⁵ steps\n\nThe paper's curves (`data/paper/curves.csv`) are missing, so there is nothing to calibrate against.\n"
-        )
-    if wait := waiting(data_dir, calibration.PROFILE):
-        return _title(CALIBRATION_TEMPLATE) + wait + "\n"
-    status = runs_done(profiles.load(calibration.PROFILE), data_dir) + "."
-    table = calibration.calibration_table(data_dir, curves)
-    summary = calibration.summary(table)
-    caption = "Our seeds against the paper's mean ± 2 std on its grid (issue 25)."
-    analysis.write_table(summary, "calibration", tables_dir(figures_dir), caption=caption, render=calibration.render_summary)
-    analysis.write_table(
-        calibration.verdict_table(table),
-        "calibration_verdicts",
-        tables_dir(figures_dir),
-        caption="Calibration past 10⁵ steps: the verdict per experiment, by the rule of docs/decisions.md (issue 25).",
-    )
-    fig = plots.calibration(
-        calibration.per_seed_curves(data_dir),
-        table,
-        curves,
-        calibration.POLICY,
-        f"Calibration: {analysis.run_facts(calibration.PROFILE, list(calibration.POLICY), data_dir)}",
-    )
-    plots.save_figure(fig, "calibration", figures_dir)
-    return CALIBRATION_TEMPLATE.format(
-        status=status,
-        verdicts="\n".join(f"- {line}" for line in calibration.verdict_lines(table)),
-        reading=calibration.reading(table),
-        table="\n" + calibration.render_summary(summary).to_markdown(index=False) + "\n\nFigure `figures/calibration.png`: every seed's "
-        "curve beside the paper's mean, its ± 1 std and the ± 2 std band.\n\n"
-        "![Every calibration seed beside the paper's curve and its band](../figures/calibration.png)\n",
-    ) + paper_ddpg_section(data_dir, figures_dir, curves, table, literal)
-
-
-def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, control: pd.DataFrame, literal: Optional[pd.DataFrame] = None) -> str:
-    """The calibration's two curves under the paper's reading of DDPG (issue 50; decision 0036
-    (docs/decisions/0036-paper-ddpg-reading.md)), beside the package's settings on the same seeds (``control``, the
-    calibration runs' table, as the calibration section read it); empty until a run has landed."""
-    from shadowrl.report import calibration
-
-    table = calibration.calibration_table(data_dir, curves, calibration.PAPER_DDPG)
-    if table.empty:
-        return ""
-    numbers = calibration.ddpg_comparison(table, control)
-    prof = profiles.load(calibration.PAPER_DDPG)
-    analysis.write_table(
-        numbers,
-        "paper_ddpg",
-        tables_dir(figures_dir),
-        caption="The calibration curves under the paper's reading of DDPG (SB3 2.2.1's defaults) and under the package's settings, same seeds (issue 50).",
-        render=calibration.render_ddpg_comparison,
-    )
-    fig = plots.calibration(
-        calibration.per_seed_curves(data_dir, calibration.PAPER_DDPG),
-        table,
-        curves,
-        {e: p for e, p in calibration.POLICY.items() if (numbers.experiment == e).any()},
-        f"The paper's DDPG reading: {analysis.run_facts(calibration.PAPER_DDPG, prof.names(), data_dir)}",
-        label="paper's reading",
-        control=calibration.per_seed_curves(data_dir),
-        control_label="package's settings (calibration runs)",
-    )
-    plots.save_figure(fig, "paper_ddpg", figures_dir)
-    as_baseline = {e: calibration.deploys_baseline(data_dir, e) for e in calibration.POLICY}
-    analysis.write_table(
-        calibration.ddpg_verdicts(table, as_baseline),
-        "paper_ddpg_verdicts",
-        tables_dir(figures_dir),
-        caption="The calibration rule on the paper's reading of DDPG (issue 50).",
-    )
-    return "\n" + template("paper_ddpg").format(
-        progress=runs_done(prof, data_dir),
-        flat_at_most=calibration.FLAT_AT_MOST,
-        flat_quorum=calibration.FLAT_QUORUM,
-        flat=calibration.FLAT,
-        lines="\n".join(f"- {line}" for line in calibration.ddpg_verdict_lines(data_dir, table, as_baseline)),
-        literal=literal_sentence(data_dir, literal),
-        table=calibration.render_ddpg_comparison(numbers).to_markdown(index=False),
     )
