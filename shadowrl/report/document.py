@@ -31,7 +31,6 @@ from shadowrl.report.tables import (
 REPORT_TEMPLATE = template("reproduction")
 
 STUDIES = {
-    "more_claims": "{more_claims}",
     "compute": template("study_compute"),
 }
 """The studies this module writes from its own sections, one generated file each under ``reproduction/``; the declared
@@ -42,7 +41,6 @@ and notebook 11 the lander's (:func:`lunar_lander.section`)."""
 CONTENTS = (
     ("heldout_q_switch", "the default Q rule on held-out seeds"),
     ("agent_decision", "the agent-decision screen and its confirmation"),
-    ("more_claims", "the paper's remaining claims"),
     ("peers", "shadow mode and its peers"),
     ("lunar_lander", "the lunar lander in wind and calm air"),
     ("compute", "compute"),
@@ -162,15 +160,8 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         render=render_summary,
     )
     declared = spec.declared()
-    context = dict(confirm_counts=confirm_counts, curves=curves, literal=literal)
+    context = dict(confirm_counts=confirm_counts, curves=curves, literal=literal, profile=prof.name)
     declared_texts = {d.document: write_study(d, data_dir, figures_dir, **context) for d in declared}
-    from shadowrl.report import more_claims
-
-    more_claims_text = (
-        more_claims.section(data_dir, figures_dir)
-        if prof.name == "reduced"
-        else "## The paper's remaining claims\n\nJudged on the shipped profile only.\n"
-    )
     final = analysis.final_evals(ev)
     baseline_goal = float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean())
     values = dict(
@@ -192,7 +183,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         narrow=narrow_claims(render_summary(summary)).to_markdown(index=False),
         default_variant=default_variant,
         contents=contents(declared),
-        more_claims=more_claims_text,
     )
     report = REPORT_TEMPLATE.format(**values)
     header = study.STUDY_HEADER.format(profile=prof.name)

@@ -10,6 +10,7 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis
 from shadowrl.report.reproduction import Claim
+from shadowrl.report.spec import Study
 from shadowrl.report.study import run_file
 
 SHARE_WINDOW = 0.2
@@ -124,22 +125,14 @@ def table(data_dir: str, tables_dir: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def section(data_dir: str, figures_dir: str) -> str:
-    """The study file's text (``reproduction/more_claims.md``), writing ``tables/more_claims``; after the do-no-harm
-    section, whose table claim 4 reads."""
+def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
+    """``tables/more_claims`` and the template's values; after the do-no-harm study, whose table the systems' claim reads."""
     from shadowrl.report.common import tables_dir
 
     shown = table(data_dir, tables_dir(figures_dir))
     analysis.write_table(shown, "more_claims", tables_dir(figures_dir), caption="The paper's remaining claims (issue 50).")
-    return (
-        "## The paper's remaining claims\n\n"
-        "Four sentences the claims table does not judge, each by a rule written before its numbers were computed (decision 0039 "
-        "(docs/decisions/0039-paper-remaining-claims.md)); for the systems, the seeds column counts systems. Table `figures/tables/more_claims.md`.\n\n"
-        + shown.drop(columns=["rule"]).to_markdown(index=False)
-        + "\n\n**The rules** (the table's `rule` column): per seed, the claim and its opposite; *reproduced* where the claim holds in "
-        "4 of 5 seeds, *contradicted* where the opposite does, *partly* where the claim holds in at least one. The systems' claim "
-        "counts systems instead: *reproduced* where π^c is worse than π^b in no seed of any system, *contradicted* where it is worse "
-        "in a majority of some system's seeds, *partly* otherwise.\n\n"
-        + "\n".join(f"- {claim}: {rule}." for claim, rule in dict(zip(shown.claim, shown.rule)).items())
-        + "\n"
-    )
+    rules = "\n".join(f"- {claim}: {rule}." for claim, rule in dict(zip(shown.claim, shown.rule)).items())
+    return {"table": shown.drop(columns=["rule"]).to_markdown(index=False), "rules": rules}
+
+
+STUDY = Study("more_claims", (), fill, shipped_only=True, document="more_claims", after="calibration", link="the paper's remaining claims")

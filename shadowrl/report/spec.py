@@ -13,6 +13,7 @@ from typing import Any, Callable, Iterable, Optional, Union
 
 import pandas as pd
 
+from shadowrl.experiments import profiles
 from shadowrl.report import analysis
 from shadowrl.report.common import tables_dir
 from shadowrl.report.paths import template
@@ -120,6 +121,8 @@ class Study:
     fill: Callable[..., dict[str, str]]
     tables: tuple[Table, ...] = field(default=())
     partial: bool = False
+    shipped_only: bool = False
+    """Judged on the shipped profile's runs alone: another profile's report says so in one line."""
     document: str = ""
     link: str = ""
     after: str = ""
@@ -144,6 +147,8 @@ def declared() -> list[Study]:
 def write_study(study: Study, data_dir: str, figures_dir: str, **context: Any) -> str:
     """The study's text, its tables and figures written on the way (``context``: what other studies computed)."""
     template = study.template
+    if study.shipped_only and context.get("profile") != profiles.SHIPPED_PROFILE:
+        return template.split("\n", 1)[0] + "\n\nJudged on the shipped profile only.\n"
     if wait := waiting(data_dir, *study.profiles, some=study.partial):
         return template.split("\n", 1)[0] + "\n\n" + wait + "\n"
     return template.format(**study.fill(data_dir, figures_dir, **context))
