@@ -23,27 +23,16 @@ from shadowrl.report.spec import write_study
 from shadowrl.report.study import quorum, report_path
 from shadowrl.report.tables import (
     agent_share_table,
-    compute_by_profile,
-    compute_table,
     per_seed_final,
 )
 
 REPORT_TEMPLATE = template("reproduction")
-
-STUDIES = {
-    "compute": template("study_compute"),
-}
-"""The studies this module writes from its own sections, one generated file each under ``reproduction/``; the declared
-studies (:func:`shadowrl.report.spec.declared`) write theirs, notebook 05 the held-out Q switch's (:func:`heldout_confirmation`),
-notebook 09 the agent-decision screen's (:func:`write_agent_decision`)
-and notebook 11 the lander's (:func:`lunar_lander.section`)."""
 
 CONTENTS = (
     ("heldout_q_switch", "the default Q rule on held-out seeds"),
     ("agent_decision", "the agent-decision screen and its confirmation"),
     ("peers", "shadow mode and its peers"),
     ("lunar_lander", "the lunar lander in wind and calm air"),
-    ("compute", "compute"),
 )
 """REPRODUCTION.md's list of study files (``peers`` is notebook 10's): each declared study goes after its ``after``."""
 
@@ -138,7 +127,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     test_episodes = prof.config(exps[0]).test_episodes
     per_seed, signature_table = per_seed_final(profile, data_dir, figures_dir, ev)
     share = agent_share_table(profile, data_dir, figures_dir)
-    compute = compute_table(profile, data_dir, figures_dir)
     trend = trend_table(ev)  # the notebook's learning_trend() writes it as a table
     from shadowrl.report.reproduction import literal_claims, render_summary, summary_table
 
@@ -160,7 +148,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         render=render_summary,
     )
     declared = spec.declared()
-    context = dict(confirm_counts=confirm_counts, curves=curves, literal=literal, profile=prof.name)
+    context = dict(confirm_counts=confirm_counts, curves=curves, literal=literal, profile=prof.name, prof=prof)
     declared_texts = {d.document: write_study(d, data_dir, figures_dir, **context) for d in declared}
     final = analysis.final_evals(ev)
     baseline_goal = float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean())
@@ -169,8 +157,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         facts=facts,
         table=table.to_markdown(index=False),
         test_episodes=test_episodes,
-        compute=compute.to_markdown(index=False),
-        compute_profiles=compute_by_profile(data_dir, figures_dir).to_markdown(index=False),
         trend=trend.to_markdown(index=False),
         per_seed=per_seed.to_markdown(index=False),
         tolerance=SIGNATURE_TOLERANCE,
@@ -186,8 +172,8 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     )
     report = REPORT_TEMPLATE.format(**values)
     header = study.STUDY_HEADER.format(profile=prof.name)
-    studies = {name: study.as_document(header, text.format(**values)) for name, text in STUDIES.items()}
-    studies.update({name: study.as_document(header, text) for name, text in declared_texts.items()})
+    # the declared studies' files; notebooks 05, 09 and 11 write the studies they compute, fill_reproduction the peers'
+    studies = {name: study.as_document(header, text) for name, text in declared_texts.items()}
     path = report_path(profile, figures_dir)
     # the whole text first, then the writes: a failure above leaves the old files in place. REPRODUCTION.md itself is
     # written once, at the end of the main job, from this body and every notebook's tables (readme.fill_reproduction)

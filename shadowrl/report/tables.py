@@ -21,6 +21,7 @@ from shadowrl.report.reproduction import (
     render_share_definitions,
     trend_table,
 )
+from shadowrl.report.spec import Study
 
 FINAL_PERFORMANCE_METRICS = {"return": ("return_mean", 1), "goal rate": ("goal_rate", 2), "agent share": ("agent_share", 2)}
 """``final_performance``'s columns: the evaluation metric each holds (a mean over seeds, with its ``std``), and its digits."""
@@ -229,3 +230,14 @@ def compute_by_profile(data_dir: str, figures_dir: str) -> pd.DataFrame:
 def reproduction_table_from_file(figures_dir: str) -> pd.DataFrame:
     """The reproduction table that :func:`reproduction` wrote into ``figures_dir/tables``."""
     return pd.read_csv(os.path.join(tables_dir(figures_dir), "reproduction.csv"))
+
+
+def fill_compute(data_dir: str, figures_dir: str, prof: Optional[profiles.Profile] = None, **_: object) -> dict[str, str]:
+    """The compute study's tables (``tables/compute``, ``compute_by_profile``) as its template shows them."""
+    return {
+        "compute": compute_table(prof, data_dir, figures_dir).to_markdown(index=False),
+        "compute_profiles": compute_by_profile(data_dir, figures_dir).to_markdown(index=False),
+    }
+
+
+STUDY = Study("study_compute", (), fill_compute, document="compute", after="earned_confirm", link="compute")
