@@ -49,7 +49,7 @@ def test_a_declared_study_is_found_and_listed_after_the_study_it_names():
     assert [name for name in links if name not in declared] == fixed
     for study in declared.values():
         assert links.index(study.after) < links.index(study.document)
-        following = fixed[fixed.index(study.after) + 1] if study.after in fixed else None
+        following = fixed[fixed.index(study.after) + 1] if study.after in fixed[:-1] else None  # the next fixed file, if any
         assert following is None or links.index(study.document) < links.index(following)
     lost = spec.Study("lost", (), lambda *a, **k: {}, document="lost", link="x", after="no_such_study")
     with pytest.raises(ValueError, match="after='no_such_study'"):
