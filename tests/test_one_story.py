@@ -120,12 +120,16 @@ def test_the_claims_note_counts_the_literal_claims_per_ddpg_reading(tmp_path):
 
     summary = pd.read_csv(os.path.join(ROOT, "figures", "tables", "reproduction_summary.csv"))
     column = "ours, the paper's reading"
-    agent_only = int(summary[column].astype(str).str.contains(LITERAL_AGENT_ONLY, regex=False).sum())
-    assert (
-        f"Literal: {agent_only} of {len(summary)} claims on SB3 2.2.1's DDPG defaults (no π^b prefix; decision 0036), the rest"
-        in readme.claims_block(os.path.join(ROOT, "figures", "tables"))
-    )
-    q = summary.claim.str.startswith("Q switch").idxmax()
-    summary.loc[q, column] = f"π^c goal rate 0.10 ({LITERAL_SHADOW})"
+
+    def count(marker: str) -> int:
+        return int(summary[column].astype(str).str.contains(marker, regex=False).sum())
+
+    def note(shadow: int) -> str:
+        prefix = f", {shadow} with the prefix (0048)" if shadow else ""
+        return f"Literal: {count(LITERAL_AGENT_ONLY)} of {len(summary)} claims on SB3 2.2.1's DDPG defaults (no π^b prefix; decision 0036){prefix}, the rest on ours."
+
+    assert note(count(LITERAL_SHADOW)) in readme.claims_block(os.path.join(ROOT, "figures", "tables"))
+    q = summary.index[summary.claim.str.startswith("Q switch") & ~summary[column].astype(str).str.contains(LITERAL_SHADOW, regex=False)][0]
+    summary.loc[q, column] = f"π^c goal rate 0.10 ({LITERAL_SHADOW})"  # one more claim read from the shadow arms
     summary.to_csv(tmp_path / "reproduction_summary.csv", index=False)
-    assert "(no π^b prefix; decision 0036), 1 with the prefix (0048), the rest on ours." in readme.claims_block(str(tmp_path))
+    assert note(count(LITERAL_SHADOW)) in readme.claims_block(str(tmp_path)) and count(LITERAL_SHADOW) >= 1
