@@ -148,7 +148,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         render=render_summary,
     )
     declared = spec.declared()
-    context = dict(confirm_counts=confirm_counts, curves=curves, literal=literal, profile=prof.name, prof=prof)
+    context = dict(confirm_counts=confirm_counts, curves=curves, literal=literal, prof=prof)
     declared_texts = {d.document: write_study(d, data_dir, figures_dir, **context) for d in declared}
     final = analysis.final_evals(ev)
     baseline_goal = float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean())

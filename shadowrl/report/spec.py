@@ -147,7 +147,7 @@ def declared() -> list[Study]:
 def write_study(study: Study, data_dir: str, figures_dir: str, **context: Any) -> str:
     """The study's text, its tables and figures written on the way (``context``: what other studies computed)."""
     template = study.template
-    if study.shipped_only and context.get("profile") != profiles.SHIPPED_PROFILE:
+    if study.shipped_only and getattr(context.get("prof"), "name", None) != profiles.SHIPPED_PROFILE:
         return template.split("\n", 1)[0] + "\n\nJudged on the shipped profile only.\n"
     if wait := waiting(data_dir, *study.profiles, some=study.partial):
         return template.split("\n", 1)[0] + "\n\n" + wait + "\n"
