@@ -456,6 +456,10 @@ def test_kill_9_never_leaves_a_done_but_incomplete_run(tmp_path):
         os.killpg(proc.pid, signal.SIGKILL)
     finally:
         proc.wait(timeout=30)
+    # SIGKILL is delivered at once but a worker freeing torch's memory can take a moment to exit; the resumed
+    # sweep rightly leaves a live process's directory alone, so wait until every killed worker is gone.
+    tmp_pids = [int(d.rpartition("-")[2]) for d in os.listdir(os.path.dirname(first)) if ".tmp-" in d]
+    assert _wait_for(lambda: not any(cache._alive(pid) for pid in tmp_pids), 60), "a killed worker never exited"
     config = profiles.load(str(prof)).config(exps[0])
     states = {seed: cache.status(data, cache.RunKey("killtest", exps[0], seed), config) for seed in (0, 1)}
     assert states[0] == "done" and states[1] in ("missing", "done")
