@@ -52,7 +52,9 @@ def _fewer(g: pd.DataFrame) -> str:
 
 
 def _gain(g: pd.DataFrame) -> str:
-    return f"{g['paired gain'].mean():+.3g} ({g['paired gain'].std(ddof=0):.2g})" if len(g) > 1 else f"{g['paired gain'].iloc[0]:+.3g} (one seed)"
+    # one decimal on every system (a return's scale), so a gain of 2e-05 reads +0.0, not in scientific notation
+    mean = round(float(g["paired gain"].mean()), 1) + 0.0  # + 0.0: no "-0.0"
+    return f"{mean:+.1f} ({g['paired gain'].std(ddof=0):.1f})" if len(g) > 1 else f"{mean:+.1f} (one seed)"
 
 
 TABLE = Table(
