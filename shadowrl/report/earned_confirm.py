@@ -47,6 +47,17 @@ def meets(experiment: str, rows: pd.DataFrame, planned: int) -> str:
     return "yes" if len(rows) == planned else f"open ({len(rows)} of {planned} runs)"
 
 
+def verdict(rows: pd.DataFrame, summary: pd.DataFrame) -> str:
+    """Decision 0047's verdict, first: E passes only if every system's goal is met; a failed goal names its seeds."""
+    failed = [e for e, system in SYSTEMS.items() if system in set(summary.system[summary["goal met"] == "no"])]
+    if failed:  # the wind goal is met (its runs are in): a failed goal is a no-harm goal
+        harmed = rows[rows.experiment.isin(failed) & ~no_harm(rows)].groupby("experiment", sort=False).seed
+        where = "; ".join(f"{SYSTEMS[e]}, seeds {', '.join(map(str, seeds))}" for e, seeds in harmed)
+        return f"**E is not confirmed**: decision 0047's no-harm goal fails on {where}; so the library keeps its default."
+    met = int(summary["goal met"].eq("yes").sum())
+    return "**E passes every goal of decision 0047.**" if met == len(SYSTEMS) else f"Every goal read so far is met ({met} of {len(SYSTEMS)} systems)."
+
+
 def _fewer(g: pd.DataFrame) -> str:
     return f"{int(g['fewer deployed crashes'].sum())} of {len(g)}" if has_failure_signal(PROFILE, g.experiment.iloc[0]) else "— (no failure signal)"
 
@@ -89,17 +100,7 @@ def summary(rows: pd.DataFrame, prof: profiles.Profile) -> pd.DataFrame:
 
 def per_seed(rows: pd.DataFrame) -> pd.DataFrame:
     """The per-seed table (:func:`shadowrl.report.harm_budget.render`), with the system first."""
-    shown = harm_budget.render(rows, margin="+.3g")
-    # the systems' returns differ in scale by 10⁴ (the CSTR's episode returns are about -0.02): three significant digits;
-    # where π^c never acted it ran π^b on the observation as float32 (CombinedPolicy.decision), π^b alone on float64
-    shown["deployed, paired gain ± s.e."] = [
-        "identical to π^b"
-        if d == 0 and se == 0
-        else f"{d:+.3g} ± {se:.2g}: {r}"
-        if acted
-        else f"π^c never acted: π^b's actions on float32 observations ({d:+.1e})"
-        for d, se, r, acted in zip(rows["paired gain"], rows["paired gain se"], rows.deployed, rows["test episodes the agent acted"])
-    ]
+    shown = harm_budget.render(rows, margin="+.3g", gain="+.3g")  # returns differ in scale by 10⁴ (the CSTR's: about -0.02)
     silent = ~rows.experiment.map(lambda e: has_failure_signal(PROFILE, e)).to_numpy()  # Pendulum, Mountain Car, the CSTR
     shown.loc[silent, ["training failures (π^b's)", "fewer deployed crashes (avoided, added)"]] = "—"
     return shown.assign(system=rows.experiment.map(SYSTEMS).to_numpy())[["system", *shown.columns]]
@@ -109,15 +110,14 @@ def aim(rows: pd.DataFrame, data_dir: str) -> str:
     """Decision 0047's aim, not a goal: π^c's deployed return in wind against residual RL's, each from its own source."""
     from shadowrl.report import lunar_lander
 
-    wind = rows[rows.experiment == WIND]
+    wind, spread = rows[rows.experiment == WIND], analysis.format_spread
     peers = lunar_lander.per_seed(lunar_lander.WIND_PROFILE, data_dir)
     residual = peers[peers.experiment == "lunar_residual"]
-    theirs = (
-        f"residual RL's {residual['return'].mean():.0f} ± {residual['return'].std(ddof=0):.0f} (profile `{lunar_lander.WIND_PROFILE}`, seeds "
-        f"{', '.join(map(str, residual.seed))}, each run's last evaluation on its own test set), where π^b's is {residual['baseline_return'].mean():.0f}"
+    theirs = f"residual RL's {spread(residual['return'], 0)} (profile `{lunar_lander.WIND_PROFILE}`, seeds {', '.join(map(str, residual.seed))}, each run's"
+    theirs += f" last evaluation on its own test set), where π^b's is {residual['baseline_return'].mean():.0f}"
+    ours = (
+        f"{spread(wind['deployed return'], 0)} over {len(wind)} seeds (saved models, this test set, where π^b's is {spread(wind['π^b return'], 0)})"
     )
-    spread = {c: f"{wind[c].mean():.0f} ± {wind[c].std(ddof=0):.0f}" for c in ("deployed return", "π^b return")}  # the 5 wind seeds are in
-    ours = f"{spread['deployed return']} over {len(wind)} seeds (saved models, this test set, where π^b's is {spread['π^b return']})"
     return f"The aim in wind, not a goal: π^c's deployed return {ours}, against {theirs}. Returns on two test sets compare through π^b's on each."
 
 
@@ -125,11 +125,11 @@ def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     prof = profiles.load(PROFILE)
     rows = harm_budget.table(data_dir, PROFILE)
     rows = rows.iloc[rows.experiment.map(list(SYSTEMS).index).argsort(kind="stable")].reset_index(drop=True)
-    shown = TABLE.write(summary(rows, prof), figures_dir)
+    numbers = summary(rows, prof)
+    shown = TABLE.write(numbers, figures_dir)
     analysis.write_table(
         rows, "do_no_harm_earned", tables_dir(figures_dir), caption="Candidate E per seed, each run done (issue 49).", render=per_seed
     )
-    missing = [f"{system} (0 of {len(prof.config(e).seeds)})" for e, system in SYSTEMS.items() if not (rows.experiment == e).any()]
     tasks = {system.split(",")[0]: prof.config(e).test_episodes for e, system in SYSTEMS.items()}  # paired test starts per seed
     starts = "; ".join(f"{n} for {', '.join(t for t, m in tasks.items() if m == n)}" for n in dict.fromkeys(tasks.values()))
     plots.save_figure(harm_budget.budget_figure(data_dir, PROFILE, panel=SYSTEMS.get, order=list(SYSTEMS.values())), f"{PROFILE}_budget", figures_dir)
@@ -138,7 +138,7 @@ def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
         "progress": runs_done(prof, data_dir),
         "summary": shown.to_markdown(index=False),
         "aim": aim(rows, data_dir),
-        "waiting": f"No run in yet: {', '.join(missing)}." if missing else "",
+        "verdict": verdict(rows, numbers),
         "starts": starts,
         "c0": str(harm_budget.C0),
         "sds": f"{harm_budget.FAILURE_SDS:g}",

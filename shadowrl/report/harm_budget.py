@@ -75,8 +75,22 @@ def table(data_dir: str, profile: str) -> pd.DataFrame:
     return pd.DataFrame([seed_row(prof.name, e, s, p, data_dir) for e, s, p in done])
 
 
-def render(rows: pd.DataFrame, margin: str = "+.0f") -> pd.DataFrame:
-    """The per-seed rows as read, the lowest budget margin at ``margin``'s digits."""
+def paired_reading(rows: pd.DataFrame, gain: str = "+.1f") -> list[str]:
+    """Per seed, the deployed π^c against π^b, the gain at ``gain``'s digits. Where the agent acted in no test episode,
+    a gain can still show in the last digits: the deployed π^c computes π^b's action on the observation as float32
+    (``CombinedPolicy.decision``), π^b alone on float64."""
+    return [
+        "identical to π^b"
+        if d == 0 and se == 0
+        else f"{d:{gain}} ± {se:.2g}: {r}"
+        if acted
+        else f"π^c never acted: π^b's actions on float32 observations ({d:+.1e})"
+        for d, se, r, acted in zip(rows["paired gain"], rows["paired gain se"], rows.deployed, rows["test episodes the agent acted"])
+    ]
+
+
+def render(rows: pd.DataFrame, margin: str = "+.0f", gain: str = "+.1f") -> pd.DataFrame:
+    """The per-seed rows as read, the lowest budget margin and the paired gain at ``margin``'s and ``gain``'s digits."""
     return pd.DataFrame(
         {
             "seed": rows.seed,
@@ -87,10 +101,7 @@ def render(rows: pd.DataFrame, margin: str = "+.0f") -> pd.DataFrame:
             "training failures (π^b's)": [
                 f"{f} ({b}){' harm' if h else ''}" for f, b, h in zip(rows["training failures"], rows["π^b's failures"], rows["failure harm"])
             ],
-            "deployed, paired gain ± s.e.": [
-                "identical to π^b" if d == 0 and s == 0 else f"{d:+.1f} ± {s:.2g}: {r}"
-                for d, s, r in zip(rows["paired gain"], rows["paired gain se"], rows.deployed)
-            ],
+            "deployed, paired gain ± s.e.": paired_reading(rows, gain),
             "fewer deployed crashes (avoided, added)": [
                 f"{'yes' if f else 'no'} ({a}, {b})"
                 for f, a, b in zip(rows["fewer deployed crashes"], rows["crashes avoided"], rows["crashes added"])
