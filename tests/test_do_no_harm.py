@@ -2,6 +2,7 @@
 synthetic per-seed rows: the verdict each candidate gets is the one the rule written before the runs gives."""
 
 import pandas as pd
+import pytest
 
 from shadowrl.report import do_no_harm
 
@@ -45,14 +46,13 @@ def test_without_the_gain_a_harmless_candidate_is_the_safe_rule_and_says_why_it_
     calm = [_run("floor", "calm", s) for s in (0, 1, 2)]
     wind = [_run("floor", "wind", s) for s in (0, 1, 2)]
     assert "safe without the gain" in _status(calm + wind)["floor"]
-    # two wind seeds within noise: the third cannot bring the gain to 2 of 3, so it is open for the safe rule only
-    line = _status(calm[:2] + wind[:2])["floor"]
-    assert "open for the safe rule only, 4 of 6" in line and "a paired gain in 0 of 2 seeds" in line
-    # one wind seed with π^b's crash rate: the crash condition (3 of 3) is already lost
-    line = _status([_run("calibrated", "wind", 0, crash=0.4)])["calibrated"]
-    assert "open for the safe rule only" in line and "crash rate below π^b's in 0" in line
-    # one wind seed within noise, two to go: still open for everything
-    assert _status([_run("floor", "wind", 0)])["floor"] == "`floor`: open, 1 of 6 choice runs done, no harm so far."
+    # the study is closed: a harmless candidate with runs missing was passed over, after a safe one in the rule's order
+    lines = _status(calm + wind + [_run("floor_mean", "calm", 0), _run("floor_mean", "wind", 0)])
+    assert lines["floor_mean"].startswith("`floor_mean`: passed over, no harm in the 2 of its 6 choice runs made; the rule had chosen")
+    assert "a paired gain in 0 of 1 seed, crash rate below π^b's in 1" in lines["floor_mean"]
+    # with nothing chosen before it, missing runs are a state the closed study never reached: an error, not a sentence
+    with pytest.raises(ValueError, match="harm_choice is closed"):
+        _status(calm[:2] + wind[:2])
 
 
 def test_harm_in_any_run_or_a_calm_seed_stopped_early_puts_a_candidate_out():
@@ -74,15 +74,15 @@ def _verdicts(**by_candidate):
 
 
 def test_the_outcome_is_read_in_the_rules_order():
-    """The first candidate that passes is chosen; else the first harmless one is the safe rule (the shipped choice runs:
-    `floor`, before `floor_mean`, whose other runs the rule therefore never needed)."""
-    chosen = do_no_harm.outcome(_verdicts(a=("out", 0), b=("passes", 2), c=("passes", 3)))
-    assert chosen.startswith("The rule chooses `b`")
+    """The first harmless candidate is the safe rule (the shipped choice runs: `floor`, before `floor_mean`, whose other
+    runs the rule therefore never needed); the study is closed, so a table where one passes, or none is safe, is an error."""
     safe = do_no_harm.outcome(_verdicts(a=("out", 0), b=("safe without the gain", 1), c=("safe without the gain", 0)))
     assert "The safe rule is `b`" in safe and "a paired gain in 1 of 3 wind seeds" in safe
-    passed_over = do_no_harm.outcome(_verdicts(a=("out", 0), b=("safe without the gain", 0), c=("open for the safe rule only", 0)))
+    passed_over = do_no_harm.outcome(_verdicts(a=("out", 0), b=("safe without the gain", 0), c=("passed over", 0)))
     assert "The safe rule is `b`" in passed_over
-    assert "negative result" in do_no_harm.outcome(_verdicts(a=("out", 0), b=("out", 0)))
+    for table in (_verdicts(a=("out", 0), b=("passes", 2)), _verdicts(a=("out", 0), b=("out", 0))):
+        with pytest.raises(ValueError, match="harm_choice is closed"):
+            do_no_harm.outcome(table)
 
 
 def test_the_briefed_outcome_names_the_safe_rule():

@@ -102,19 +102,22 @@ def _harm_reason(run) -> str:
     return f"regret over {CALM_REGRET_SHARE:.0%} of π^b's return"
 
 
-VERDICTS = ("out", "open", "open for the safe rule only", "passes", "safe without the gain")
-"""What the rule says of a candidate: did harm; still open; open, but the gain can no longer pass; passes everything;
-did no harm in every choice run but without the gain."""
+VERDICTS = ("out", "passed over", "passes", "safe without the gain")
+"""What the rule says of a candidate: did harm; harmless in the runs made, passed over since the rule chose before its
+other runs (the study is closed: profile ``harm_choice``); passes everything; did no harm in every choice run but
+without the gain."""
 
 
 def verdicts(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
-    """One row per candidate, in the rule's order: its verdict (:data:`VERDICTS`), where it did harm, its runs, and
+    """One row per candidate that ran, in the rule's order: its verdict (:data:`VERDICTS`), where it did harm, its runs, and
     its wind seeds with a paired gain and with fewer deployed crashes than π^b. Numbers stay numbers."""
     seeds = profiles.load(PROFILE).config(profiles.load(PROFILE).names()[0]).seeds
     rows = []
     for name in registry.DO_NO_HARM_CANDIDATES:
         failed_early = halted[(halted.candidate == name) & halted.failed]
         mine = done[done.candidate == name]
+        if mine.empty and not (halted.candidate == name).any():  # never run (every shipped candidate ran)
+            continue
         harm = mine[~(mine.no_paired_loss.astype(bool) & mine.training_within_tolerance.astype(bool))]
         where = [
             f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crash{'' if r.train_crashes == 1 else 'es'} against π^b's {r.baseline_train_crashes})"
@@ -123,11 +126,13 @@ def verdicts(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
         wind = mine[mine.air == "wind"]
         gains, fewer = int(wind.gain.sum()), int(wind.fewer_crashes.sum())
         complete = {(a, s) for a, s in zip(mine.air, mine.seed)} == {(a, s) for a in ("calm", "wind") for s in seeds}
-        gain_possible = gains + len(seeds) - len(wind) >= GAIN_SEEDS and fewer == len(wind)
         if where:
             verdict = "out"
         elif not complete:
-            verdict = "open" if gain_possible else "open for the safe rule only"
+            chosen = [r["candidate"] for r in rows if r["verdict"] in ("passes", "safe without the gain")]
+            if not chosen:
+                raise ValueError(f"{PROFILE} is closed: `{name}` misses runs, but the rule chose no candidate before it in its order")
+            verdict = "passed over"
         else:
             verdict = "passes" if gains >= GAIN_SEEDS and fewer == len(wind) else "safe without the gain"
         rows.append(
@@ -150,13 +155,11 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
     lines = []
     for r in verdicts(done, halted).to_dict("records"):
         name, gains, wind, fewer = r["candidate"], r["wind seeds with a paired gain"], r["wind seeds"], r["wind seeds with fewer crashes"]
-        so_far = f"{r['runs']} of {r['planned']} choice runs done, no harm so far"
         lines.append(
             {
                 "out": f"`{name}`: out, it did harm in {r['harm']}.",
-                "open": f"`{name}`: open, {so_far}.",
-                "open for the safe rule only": f"`{name}`: open for the safe rule only, {so_far}; it can no longer pass the gain (wind: a paired "
-                f"gain in {gains} of {wind} seed{'' if wind == 1 else 's'}, crash rate below π^b's in {fewer}).",
+                "passed over": f"`{name}`: passed over, no harm in the {r['runs']} of its {r['planned']} choice runs made; the rule had chosen "
+                f"before its other runs (wind: a paired gain in {gains} of {wind} seed{'' if wind == 1 else 's'}, crash rate below π^b's in {fewer}).",
                 "passes": f"`{name}`: passes, no harm in {r['runs']} of {r['runs']} runs, a paired gain in wind in {gains} of {wind} seeds.",
                 "safe without the gain": f"`{name}`: safe without the gain, no harm in {r['runs']} of {r['runs']} runs; wind: a paired gain in "
                 f"{gains} of {wind} seeds, crash rate below π^b's in {fewer}.",
@@ -168,11 +171,9 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
 def outcome(table: pd.DataFrame, brief: bool = False) -> str:
     """What the rule picked, read in its order from :func:`verdicts`: the first candidate that passes, else the first safe
     one, the safe rule. ``brief``: the safe rule in one short sentence, for the README."""
-    passing, safe = table[table.verdict == "passes"], table[table.verdict == "safe without the gain"]
-    if len(passing):
-        return f"The rule chooses `{passing.candidate.iloc[0]}`: it did no harm in any choice run and gained in wind; it is confirmed next on held-out seeds."
-    if safe.empty:
-        return "No candidate passes and none is safe: the negative result ships with today's defaults."
+    safe = table[table.verdict == "safe without the gain"]
+    if (table.verdict == "passes").any() or safe.empty:  # the study is closed: its runs have neither
+        raise ValueError(f"{PROFILE} is closed: in its runs no candidate passes the gain and one is safe; this table is not theirs")
     first = safe.iloc[0]
     if brief:
         return f"The safe rule, `{first.candidate}`, did no harm in {first.runs} of {first.runs} runs."
