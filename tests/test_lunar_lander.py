@@ -572,8 +572,8 @@ def test_the_paired_reading_needs_two_standard_errors_and_says_when_the_agent_ne
     runs = pd.DataFrame({"experiment": "lunar_q_switch", "seed": list(numbers)})
     paired = report.paired_runs(runs, report.WIND_PROFILE, "unused")
     assert paired.reading.tolist() == ["gain", "loss", "within noise", "identical"]
-    note = report.paired_note(paired, "Wind")
-    assert "a gain in 1 of 4 seeds, a loss in 1, within noise in 1, identical (the agent never acted) in 1" in note
+    q = report.label("lunar_q_switch", report.WIND_PROFILE)  # the paired sentence around these counts is the section template's
+    assert report.paired_counts(paired) == f"{q}: a gain in 1 of 4 seeds, a loss in 1, within noise in 1, identical (the agent never acted) in 1"
     assert report.paired_table(paired)["π^c − π^b, return (± s.e.)"].tolist() == ["+30.0 ± 10.0", "-30.0 ± 10.0", "+19.0 ± 10.0", "+0.0 ± 0.0"]
 
 
@@ -650,10 +650,12 @@ def test_the_section_says_which_records_still_carry_the_old_counterfactual(tmp_p
             "episodes flown by π^b, checked": 0,
         }
     ]
-    assert report.counterfactual_note(status).startswith("**1 of 1 lander records still carry the defective training counterfactual**")
+    # the study is closed and every shipped record was mended: one that is not is an error that names it
+    with pytest.raises(ValueError, match="1 of 1 lander records still carry the defective training counterfactual .*: lunar_fix/stopped/"):
+        report.counterfactual_values(status)
     (record / "remeasured.json").write_text(json.dumps({"counterfactual_remeasured": {"baseline_flew_throughout": 12}}))
-    note = report.counterfactual_note(report.counterfactual_status(report.records(str(tmp_path))))
-    assert "in all 1 lander records" in note and "each of their 12 episodes flown by π^b throughout" in note
+    values = report.counterfactual_values(report.counterfactual_status(report.records(str(tmp_path))))
+    assert values == {"records": "1", "measured_again": "1", "episodes_checked": "12"}
 
 
 def test_only_a_task_whose_starts_are_reset_seeds_can_be_measured_again(tmp_path):

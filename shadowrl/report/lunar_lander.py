@@ -12,8 +12,8 @@ episodes, each with π^b's counterfactual from the same reset).
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
-from typing import Optional
+from dataclasses import replace
+from typing import Any, Callable, Optional
 
 import numpy as np
 import pandas as pd
@@ -23,7 +23,7 @@ from shadowrl.report import analysis, study
 from shadowrl.report.common import tables_dir
 from shadowrl.report.paths import template
 from shadowrl.report.reproduction import Claim
-from shadowrl.report.spec import PerSeed, Spread, Table, Value
+from shadowrl.report.spec import Beside, PerSeed, Rows, Spread, Table, Value
 from shadowrl.report.study import final_rows, run_file, stopped_crashes, stopped_runs, waiting
 
 WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE = "lunar_lander", "lunar_lander_calm", "lunar_choice", "lunar_fix"
@@ -105,6 +105,11 @@ LANDER_COLUMNS = [
 """:func:`per_seed`'s columns, in the order its tables were built from before the lander's evaluation was the task's."""
 
 
+def _training_crashes(runs: pd.DataFrame) -> str:
+    """Each seed's crashed training episodes with π^b's from the same starts in brackets: "83 (79), 89 (97)"."""
+    return ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(runs.train_crashes, runs.baseline_train_crashes))
+
+
 def _agent_shares(g: pd.DataFrame) -> str:
     # how much of π^c is the agent: a shadow arm that beats π^b while the agent acts in 2 % of the steps differs from one
     # where it acts in 40 %; the other arms deploy the agent alone
@@ -115,7 +120,7 @@ def _agent_shares(g: pd.DataFrame) -> str:
 
 ARMS_TABLE = Table(
     "lunar_lander",
-    "",
+    "Lunar lander, profile {profile}: deployed policy per arm, final test-set evaluation.",
     (
         Spread("deployed return", "return", 0),
         PerSeed("return", ".0f"),
@@ -125,16 +130,14 @@ ARMS_TABLE = Table(
         Spread("π^b crash", "baseline_crash"),
         Spread("time-out", "time_out"),
         Value("agent's share of π^c's test steps", _agent_shares),
-        Value(
-            "training crashes (π^b on the same starts)", lambda g: ", ".join(f"{a} ({b})" for a, b in zip(g.train_crashes, g.baseline_train_crashes))
-        ),
+        Value("training crashes (π^b on the same starts)", _training_crashes),
         Spread("cumulative regret", "cumulative_regret", 0),
         Spread("training episodes worse than π^b", "worse_than_baseline"),
     ),
     counted=("seeds",),
 )
 """Per arm: seeds, deployed return (mean and std over seeds, per seed), π^b's, the outcome rates, the agent's share of
-π^c (per seed, shadow arms only), and the training record; each profile writes it under its own name."""
+π^c (per seed, shadow arms only), and the training record; each profile writes it under its own name and caption."""
 
 
 def arm_numbers(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
@@ -171,22 +174,10 @@ def paired_runs(runs: pd.DataFrame, profile: str, data_dir: str) -> pd.DataFrame
         for seed in sorted(runs[runs.experiment == experiment].seed):
             t = paired_test(profile, experiment, int(seed), data_dir)
             gap = t["return_difference"] / t["return_difference_se"] if t["return_difference_se"] > 0 else 0.0
+            reading = "gain" if gap >= PAIRED_SE else "loss" if gap <= -PAIRED_SE else "within noise"
+            identical = t["episodes_agent_acted"] == 0
             rows.append(
-                {
-                    "experiment": experiment,
-                    "arm": label(experiment, prof),
-                    "seed": int(seed),
-                    **t,
-                    "reading": (
-                        "identical"
-                        if t["episodes_agent_acted"] == 0
-                        else "gain"
-                        if gap >= PAIRED_SE
-                        else "loss"
-                        if gap <= -PAIRED_SE
-                        else "within noise"
-                    ),
-                }
+                {"experiment": experiment, "arm": label(experiment, prof), "seed": int(seed), **t, "reading": "identical" if identical else reading}
             )
     return pd.DataFrame(rows, columns=columns)
 
@@ -209,8 +200,9 @@ def paired_table(paired: pd.DataFrame) -> pd.DataFrame:
     )
 
 
-def paired_note(table: pd.DataFrame, air: str) -> str:
-    """One sentence per arm: in how many seeds the paired difference is a gain, a loss, within noise, or none at all."""
+def paired_counts(table: pd.DataFrame) -> str:
+    """Per arm, in how many seeds the paired difference is a gain, a loss, within noise, or none at all (the section's
+    sentence on the paired reading is its template's)."""
     parts = []
     for name, g in table.groupby("arm", sort=False):
         counts = g.reading.value_counts()
@@ -219,10 +211,7 @@ def paired_note(table: pd.DataFrame, air: str) -> str:
             f"{name}: a gain in {counts.get('gain', 0)} of {len(g)} seeds, a loss in {counts.get('loss', 0)}, "
             f"within noise in {counts.get('within noise', 0)}{identical}"
         )
-    return (
-        f"{air}, π^c against π^b start by start on the same test starts (a reading added after the runs: a difference "
-        f"of at least {PAIRED_SE:g} paired standard errors is a gain or a loss; the claims keep their written rules): " + "; ".join(parts) + "."
-    )
+    return "; ".join(parts)
 
 
 def _vectors(runs: pd.DataFrame, experiment: str, seeds: list[int]) -> pd.DataFrame:
@@ -261,16 +250,20 @@ def calm_conditions(c: pd.DataFrame) -> tuple[list[np.ndarray], np.ndarray]:
     return conds, opposite
 
 
+def missed_conditions(runs: pd.DataFrame) -> list[str]:
+    """Per row of :func:`per_seed`'s runs, the conditions of claim 4 it misses (:data:`CALM_CONDITIONS`), joined by "; "
+    (empty where claim 4 holds)."""
+    if runs.empty:
+        return []
+    conds, _ = calm_conditions(runs)
+    return ["; ".join(name for name, held in zip(CALM_CONDITIONS, conds) if not held[i]) for i in range(len(runs))]
+
+
 def choice_rule(choice: pd.DataFrame) -> str:
     """The choice runs' rule (docs/decisions.md): claim 4 must hold in every seed 0-2 of both shadow arms in calm air,
     or the cause is diagnosed and a fix chosen on these seeds before any shown run. Says how it ended, run by run."""
-    failing = []
-    ordered = choice.sort_values(["experiment", "seed"]).reset_index(drop=True)
-    conds, _ = calm_conditions(ordered)
-    for i, row in ordered.iterrows():
-        missed = [name for name, held in zip(CALM_CONDITIONS, conds) if not held[i]]
-        if missed:
-            failing.append(f"{label(row.experiment)} seed {row.seed} ({'; '.join(missed)})")
+    ordered = choice.sort_values(["experiment", "seed"])
+    failing = [f"{label(r.experiment)} seed {r.seed} ({missed})" for r, missed in zip(ordered.itertuples(), missed_conditions(ordered)) if missed]
     done = len(ordered)
     if failing:
         return (
@@ -283,41 +276,34 @@ def choice_rule(choice: pd.DataFrame) -> str:
 REGRET_SHARE = "regret per training episode, share of π^b's return"
 
 
+def _run(column: str) -> Callable[[Rows], Any]:
+    """A per-run table's cell: ``column`` of the run's one row."""
+    return lambda g: g[column].iloc[0]
+
+
+FIX_TABLE = Table(
+    "lunar_fix",
+    "Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run.",
+    (
+        Beside("return (π^b)", Value("return", _run("return")), Value("π^b return", _run("baseline_return")), ".0f"),
+        Beside("crash (π^b)", Value("crash", _run("crash")), Value("π^b crash", _run("baseline_crash")), ".2f"),
+        Value(REGRET_SHARE, lambda g: (g.regret_per_episode / g.baseline_counterfactual_return.abs()).iloc[0], spec=".1%"),
+        Beside(
+            "training crashes (π^b)", Value("training crashes", _run("train_crashes")), Value("π^b training crashes", _run("baseline_train_crashes"))
+        ),
+        Value("agent share, deployed", _run("agent_share"), 2),
+        Value("claim 4", lambda g: "fails" if missed_conditions(g)[0] else "holds"),
+    ),
+)
+"""Per fix-candidate run (profile ``lunar_fix``): claim 4's four conditions as measured, π^b's number beside the run's,
+and whether claim 4 holds."""
+
+
 def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
-    """Per fix-candidate run (profile ``lunar_fix``): claim 4's four conditions as measured, and whether it holds (numbers
-    as numbers; :func:`render_fix` shows them)."""
+    """:data:`FIX_TABLE`'s numbers, the candidates in their written order, each by seed."""
     order = {name: i for i, name in enumerate(registry.LUNAR_FIX_CANDIDATES)}
-    runs = fix.assign(order=fix.experiment.map(order)).sort_values(["order", "seed"]).reset_index(drop=True)
-    conds, _ = calm_conditions(runs)
-    return pd.DataFrame(
-        {
-            "candidate": runs.experiment.map(label),
-            "seed": runs.seed,
-            "return": runs["return"],
-            "π^b return": runs.baseline_return,
-            "crash": runs.crash,
-            "π^b crash": runs.baseline_crash,
-            REGRET_SHARE: runs.regret_per_episode / runs.baseline_counterfactual_return.abs(),
-            "training crashes": runs.train_crashes,
-            "π^b training crashes": runs.baseline_train_crashes,
-            "agent share, deployed": runs.agent_share,
-            "claim 4": np.where(np.logical_and.reduce(conds), "holds", "fails"),
-        }
-    )
-
-
-FIX_BESIDE = {
-    "return (π^b)": ("return", "π^b return", ".0f"),
-    "crash (π^b)": ("crash", "π^b crash", ".2f"),
-    "training crashes (π^b)": ("training crashes", "π^b training crashes", ""),
-}
-
-
-def render_fix(numbers: pd.DataFrame) -> pd.DataFrame:
-    """:func:`fix_table` as read: π^b's number in brackets beside the candidate's, the regret as a percentage."""
-    shown = analysis.render_numbers(analysis.render_beside(numbers, FIX_BESIDE), {}, fixed={"agent share, deployed": 2})
-    shown[REGRET_SHARE] = numbers[REGRET_SHARE].map("{:.1%}".format)
-    return shown
+    runs = fix.assign(order=fix.experiment.map(order)).sort_values(["order", "seed"])
+    return FIX_TABLE.numbers(({"candidate": label(r.experiment), "seed": r.seed}, runs.iloc[[i]]) for i, r in enumerate(runs.itertuples()))
 
 
 STOPPED_COLUMNS = [
@@ -349,46 +335,30 @@ def _times(n: int) -> str:
     return "once" if n == 1 else f"{n} times"
 
 
-@dataclass(frozen=True)
-class CandidateStatus:
-    """Where one fix candidate ended under the fix rule: ``state`` is ``"out"`` or ``"passes"`` (claim 4 in every choice
-    seed); ``text`` says why, seed by seed. The study is closed, so no candidate is still open."""
-
-    experiment: str
-    state: str
-    text: str
-
-
-def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> list[CandidateStatus]:
-    """Every candidate of profile ``lunar_fix`` that ran, in the written order: a candidate that fails claim 4 in a seed is
-    out, and a seed stopped early fails by :func:`fix_stopped`."""
+def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> dict[str, tuple[bool, str]]:
+    """Every candidate of profile ``lunar_fix`` that ran, in the written order: whether it passes claim 4 in every choice
+    seed, and why, seed by seed (a seed stopped early fails by :func:`fix_stopped`). The study is closed: a candidate
+    neither out nor run in every seed is an error."""
     prof = profiles.load(FIX_PROFILE)
     stopped = stopped if stopped is not None else pd.DataFrame(columns=STOPPED_COLUMNS)
-    out = []
+    out = {}
     for name in (n for n in registry.LUNAR_FIX_CANDIDATES if n in prof.names()):
-        runs = fix[fix.experiment == name].sort_values("seed").reset_index(drop=True) if len(fix) else fix
-        planned = len(prof.config(name).seeds)
+        runs = fix[fix.experiment == name].sort_values("seed") if len(fix) else fix
+        if runs.empty and not (stopped.experiment == name).any():
+            continue  # never run: the rule decided before it (the fix profile ended short of its plan)
+        failed = [f"seed {r.seed} ({missed})" for r, missed in zip(runs.itertuples(), missed_conditions(runs)) if missed]
         early = stopped[(stopped.experiment == name) & stopped.failed & ~stopped.seed.isin(runs.seed if len(runs) else [])]
-        failed = [
+        failed += [
             f"seed {r.seed} (stopped at {r.timesteps:,} steps with {r.train_crashes} training crashes, where π^b crashed "
             f"{_times(r.baseline_train_crashes)} from the same starts so far and {_times(r.baseline_crashes_default_run)} in the "
             "whole default-rule run)"
             for r in early.itertuples()
         ]
-        if len(runs):
-            conds, _ = calm_conditions(runs)
-            failed = [
-                f"seed {row.seed} ({'; '.join(c for c, held in zip(CALM_CONDITIONS, conds) if not held[i])})"
-                for i, row in runs.iterrows()
-                if not all(held[i] for held in conds)
-            ] + failed
-        if runs.empty and not (stopped.experiment == name).any():
-            continue  # never run: the rule decided before it (the fix profile ended short of its plan)
+        planned = len(prof.config(name).seeds)
         if failed:
-            text = "**out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end)."
-            out.append(CandidateStatus(name, "out", text))
+            out[name] = (False, "**out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end).")
         elif len(runs) == planned:
-            out.append(CandidateStatus(name, "passes", f"claim 4 holds in {planned} of {planned} seeds."))
+            out[name] = (True, f"claim 4 holds in {planned} of {planned} seeds.")
         else:
             raise ValueError(f"profile {FIX_PROFILE}: candidate {name} holds in {len(runs)} of {planned} seeds and is not out; the study is closed")
     return out
@@ -398,9 +368,9 @@ def chosen_fixes(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> d
     """Per shadow arm (``lunar_q_switch``, ``lunar_agent_decision``) that has chosen, the candidate the fix rule chose:
     the first in the written order that passes claim 4 in every choice seed. The shown profiles must run it."""
     chosen: dict[str, str] = {}
-    for s in fix_status(fix, stopped):
-        if s.state == "passes":
-            chosen.setdefault(arm(s.experiment), s.experiment)
+    for name, (passes, _) in fix_status(fix, stopped).items():
+        if passes:
+            chosen.setdefault(arm(name), name)
     return chosen
 
 
@@ -408,11 +378,11 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
     """The fix rule of docs/decisions.md, per shadow arm and candidate by candidate in their written order: the first
     candidate that passes claim 4 in every choice seed is chosen; where every candidate is out, the shown runs keep the
     default (the rule's fallback, the lowest mean regret, needs every seed run to the end, which no arm did)."""
-    statuses = fix_status(fix, stopped)
+    status = fix_status(fix, stopped)
     chosen = chosen_fixes(fix, stopped)
-    parts = ["The fix rule (decision 0024 (docs/decisions/0024-lander-choice-runs-and-fix-rule.md)), candidate by candidate:"]
+    parts = []
     for shadow in SHADOW_ARMS:
-        mine = [s for s in statuses if arm(s.experiment) == shadow]
+        mine = [f"- {label(name)}: {why}" for name, (_, why) in status.items() if arm(name) == shadow]
         if not mine:
             continue
         arm_name = ARMS[shadow].split(" (")[0]
@@ -427,7 +397,7 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
                 "The fallback (the candidate with the lowest mean training regret) needs their seeds run to the end, which the "
                 "shown runs do not: they were not run."
             )
-        parts.append("\n".join([f"- {label(s.experiment)}: {s.text}" for s in mine] + ["", verdict]))
+        parts.append("\n".join([*mine, "", verdict]))
     return "\n\n".join(parts)
 
 
@@ -436,15 +406,33 @@ PHASES = ("warm-up", "first 10⁴ learner steps", "middle", "last 3·10⁴ steps
 steps after it, the rest up to the last 3·10⁴ steps, and those."""
 
 
+PHASE_TABLE = Table(
+    "lunar_phases",
+    "Lunar lander, calm choice and fix runs: training by phase of the run.",
+    (
+        Value("seeds", lambda g: g.seed.nunique()),
+        Value("episodes", len),
+        Value("agent share of steps", lambda g: round(float(g.agent_steps.sum() / g.length.sum()), 3)),
+        Beside(
+            "crashed (π^b, same starts)",
+            Value("crashed", lambda g: (g.collisions > 0).mean()),
+            Value("π^b crashed", lambda g: (g.baseline_collisions > 0).mean()),
+            ".2f",
+        ),
+        Beside("return (π^b)", Value("return", lambda g: g["return"].mean()), Value("π^b return", lambda g: g.baseline_return.mean()), ".0f"),
+    ),
+)
+"""Per experiment and phase of its runs, pooled over the done seeds: the training episodes, the share of steps the agent
+ran, the share of episodes that crashed and π^b's from the same starts, and the mean return and π^b's counterfactual.
+Where the harm starts."""
+
+
 def phase_table(profile: str, data_dir: str) -> pd.DataFrame:
-    """Per experiment of ``profile`` and phase of its runs (:data:`PHASES`, each run cut at its own config's steps): the
-    training episodes (pooled over the done seeds), the share of steps the agent ran, the share of episodes that crashed
-    and π^b's from the same starts, and the mean return and π^b's counterfactual (numbers as numbers; :func:`render_phases`
-    shows them). Where the harm starts.
-    An episode counts in the phase in which it ends."""
+    """:data:`PHASE_TABLE`'s numbers for ``profile``, each run cut at its own config's steps (:data:`PHASES`); an episode
+    counts in the phase in which it ends."""
     prof = profiles.load(profile)
     tr = done_frames(profile, data_dir, "train.csv")
-    rows = []
+    groups = []
     for experiment in prof.names():
         t = tr[tr.experiment == experiment] if len(tr) else tr
         if t.empty:
@@ -454,48 +442,22 @@ def phase_table(profile: str, data_dir: str) -> pd.DataFrame:
         starts = np.array([config.sb3.learning_starts, first_end, max(first_end, config.total_steps - 30_000)])
         # an episode counts in the phase where it ends; a run too short for a phase leaves it empty
         phase = (t.timesteps.to_numpy()[:, None] > starts[None, :]).sum(axis=1)
-        for index, g in t.groupby(phase):
-            rows.append(
-                {
-                    "experiment": label(experiment),
-                    "phase": PHASES[index],
-                    "seeds": g.seed.nunique(),
-                    "episodes": len(g),
-                    "agent share of steps": round(float(g.agent_steps.sum() / g.length.sum()), 3),
-                    "crashed": (g.collisions > 0).mean(),
-                    "π^b crashed": (g.baseline_collisions > 0).mean(),
-                    "return": g["return"].mean(),
-                    "π^b return": g.baseline_return.mean(),
-                }
-            )
-    return pd.DataFrame(rows)
-
-
-PHASE_BESIDE = {"crashed (π^b, same starts)": ("crashed", "π^b crashed", ".2f"), "return (π^b)": ("return", "π^b return", ".0f")}
-
-
-def render_phases(numbers: pd.DataFrame) -> pd.DataFrame:
-    """:func:`phase_table` as read: π^b's number in brackets beside the run's."""
-    return analysis.render_beside(numbers, PHASE_BESIDE)
-
-
-def _claim_label(shadow: str) -> str:
-    """A shadow arm as the claims name it: as the wind profile runs it (with the chosen fix, where it applies one)."""
-    return label(shadow, WIND_PROFILE)
+        groups += [({"experiment": label(experiment), "phase": PHASES[index]}, g) for index, g in t.groupby(phase)]
+    return PHASE_TABLE.numbers(groups)
 
 
 def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
     """The four claims of docs/decisions.md for each shadow arm, each on its seeds."""
     out: list[Claim] = []
     for shadow in SHADOW_ARMS:
-        label = _claim_label(shadow)
+        name = label(shadow, WIND_PROFILE)  # as the wind profile runs it (with the chosen fix, where it applies one)
         calm_exp = shadow.replace("lunar_", "lunar_calm_")
         seeds = seeds_in(wind, shadow)
         w = _vectors(wind, shadow, seeds)
         ret_c, ret_b, crash_c, crash_b = (w[c].to_numpy(float) for c in ("return", "baseline_return", "crash", "baseline_crash"))
         out.append(
             Claim(
-                claim=f"{label}: π^c beats π^b in wind (return and crash rate)",
+                claim=f"{name}: π^c beats π^b in wind (return and crash rate)",
                 measured=(
                     f"return {_spread(w['return'])} vs π^b {_spread(w['baseline_return'])}; crash {_spread(w['crash'], 2)} vs "
                     f"{_spread(w['baseline_crash'], 2)}"
@@ -510,8 +472,8 @@ def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
         tc, bc = w["train_crashes"].to_numpy(float), w["baseline_train_crashes"].to_numpy(float)
         out.append(
             Claim(
-                claim=f"{label}: while learning, crashes no more than π^b alone",
-                measured="training crashes " + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(tc, bc)) + " (π^b from the same starts)",
+                claim=f"{name}: while learning, crashes no more than π^b alone",
+                measured=f"training crashes {_training_crashes(w)} (π^b from the same starts)",
                 rule="crashed training episodes at most π^b's from the same reset seeds",
                 conditions=[tc <= bc],
                 opposite=tc > bc,
@@ -524,7 +486,7 @@ def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
         peers = np.stack([_vectors(wind, p, peer_seeds).cumulative_regret.to_numpy(float) for p in PEER_ARMS])
         out.append(
             Claim(
-                claim=f"{label}: lower regret than every peer",
+                claim=f"{name}: lower regret than every peer",
                 measured=f"cumulative regret {_spread(pd.Series(mine))}; peers "
                 + "; ".join(f"{PEER_ARMS[p]} {_spread(pd.Series(r))}" for p, r in zip(PEER_ARMS, peers)),
                 rule="cumulative regret at the last learner step below plain RL's, residual RL's and jump-start RL's of the same seed",
@@ -539,12 +501,11 @@ def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
         conds, opposite = calm_conditions(c)
         out.append(
             Claim(
-                claim=f"{label}: calm air, no worse than π^b in deployment and in training",
+                claim=f"{name}: calm air, no worse than π^b in deployment and in training",
                 measured=(
                     f"return {_spread(c['return'])} vs π^b {_spread(c['baseline_return'])}; crash {_spread(c['crash'], 2)} vs "
                     f"{_spread(c['baseline_crash'], 2)}; regret per training episode {_spread(c['regret_per_episode'], 1)} "
-                    f"(π^b's counterfactual {_spread(c['baseline_counterfactual_return'])}); training crashes "
-                    + ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(c.train_crashes, c.baseline_train_crashes))
+                    f"(π^b's counterfactual {_spread(c['baseline_counterfactual_return'])}); training crashes {_training_crashes(c)}"
                 ),
                 rule=(
                     f"return at least π^b's minus {CALM_MARGIN_SE:g} standard errors, crash rate at most π^b's plus one test episode, "
@@ -625,45 +586,33 @@ def report(data_dir: str, figures_dir: str) -> dict[str, object]:
     if wait:  # lunar_fix ended short of its plan: both arms' fix rules decided on the runs made
         return {"waiting": wait, "wind": pd.DataFrame(), "calm": pd.DataFrame(), "phases": pd.DataFrame()}
     wind, calm, choice, fix = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE))
-    stopped = fix_stopped(data_dir)
     out: dict[str, object] = {
         "wind": wind,
         "calm": calm,
         "choice": choice,
         "fix": fix,
-        "fix_stopped": stopped,
+        "fix_stopped": fix_stopped(data_dir),
         "progress": {p: study.progress(profiles.load(p), data_dir) for p in PROFILES},
+        "baseline": baseline_table(data_dir),
+        "counterfactual": counterfactual_status(records(data_dir)),
+        "claims": claims_table(wind, calm),
     }
     tables = tables_dir(figures_dir)
-    baseline = baseline_table(data_dir)
-    out["baseline"] = baseline
-    analysis.write_table(baseline, "lunar_lander_baseline", tables, caption="Gymnasium's heuristic pilot alone on the lunar-lander test sets.")
+    analysis.write_table(out["baseline"], "lunar_lander_baseline", tables, caption="Gymnasium's heuristic pilot alone on the lunar-lander test sets.")
     for name, runs, profile in (
         ("lunar_lander", wind, WIND_PROFILE),
         ("lunar_lander_calm", calm, CALM_PROFILE),
         ("lunar_choice", choice, CHOICE_PROFILE),
     ):
-        numbers = arm_numbers(runs, profile)
-        out[name] = render_arms(numbers)
-        analysis.write_table(
-            numbers, name, tables, caption=f"Lunar lander, profile {profile}: deployed policy per arm, final test-set evaluation.", render=render_arms
-        )
+        arms = replace(ARMS_TABLE, name=name, caption=ARMS_TABLE.caption.format(profile=profile))
+        out[name] = arms.write(arm_numbers(runs, profile), figures_dir)
     for name, runs, profile in (("lunar_lander_paired", wind, WIND_PROFILE), ("lunar_lander_calm_paired", calm, CALM_PROFILE)):
         out[name] = paired = paired_runs(runs, profile, data_dir)
         caption = f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts."
         analysis.write_table(paired, name, tables, caption=caption, render=paired_table)
-    phases = pd.concat([phase_table(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE)], ignore_index=True)
-    out["phases"] = render_phases(phases)
-    caption = "Lunar lander, calm choice and fix runs: training by phase of the run."
-    analysis.write_table(phases, "lunar_phases", tables, caption=caption, render=render_phases)
-    candidates = fix_table(fix)
-    out["lunar_fix"] = render_fix(candidates)
-    caption = "Lunar lander, profile lunar_fix: claim 4 (calm air, do no harm) per fix-candidate run."
-    analysis.write_table(candidates, "lunar_fix", tables, caption=caption, render=render_fix)
-    out["counterfactual"] = counterfactual_status(records(data_dir))
-    verdicts = claims_table(wind, calm)
-    out["claims"] = verdicts
-    analysis.write_table(verdicts, "lunar_lander_claims", tables, caption="Lunar lander: the claims of docs/decisions.md, per seed.")
+    out["phases"] = PHASE_TABLE.write(pd.concat([phase_table(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE)], ignore_index=True), figures_dir)
+    out["lunar_fix"] = FIX_TABLE.write(fix_table(fix), figures_dir)
+    analysis.write_table(out["claims"], "lunar_lander_claims", tables, caption="Lunar lander: the claims of docs/decisions.md, per seed.")
     return out
 
 
@@ -687,23 +636,22 @@ def counterfactual_status(lander_records: list[tuple[str, dict]]) -> pd.DataFram
     )
 
 
-def counterfactual_note(status: pd.DataFrame) -> str:
-    """The section's sentence on the training counterfactual, from :func:`counterfactual_status`."""
-    defect = "decision 0028 (docs/decisions/0028-lander-counterfactual-noise-defect.md)"
-    again = status[status["measured again"]]
-    if status["in episode noise"].all():
-        return (
-            f"π^b's training counterfactual (regret, π^b's crashes from the same starts) flies in each episode's own engine "
-            f"noise in all {len(status)} lander records ({defect}, and its mend): {len(again)} made before the mend were "
-            f"measured again without training (`python scripts/remeasure_counterfactual.py`), which checked that each of their "
-            f"{int(again['episodes flown by π^b, checked'].sum()):,} episodes flown by π^b throughout repeats its own return."
-        )
+def counterfactual_values(status: pd.DataFrame) -> dict[str, str]:
+    """The section's numbers on the training counterfactual, from :func:`counterfactual_status`: the records, those
+    measured again and their episodes checked. The study is closed and every record was mended: a record still carrying
+    the defective counterfactual is an error that names it."""
     stale = status[~status["in episode noise"]]
-    return (
-        f"**{len(stale)} of {len(status)} lander records still carry the defective training counterfactual** ({defect}): "
-        f"{', '.join(f'`{r}`' for r in stale.run)}. Their regret and π^b's crashes from the same starts fly in other engine "
-        "noise than the episode did; measure them again with `python scripts/remeasure_counterfactual.py` (no training)."
-    )
+    if len(stale):
+        raise ValueError(
+            f"{len(stale)} of {len(status)} lander records still carry the defective training counterfactual (decision 0028): "
+            f"{', '.join(stale.run)}; measure them again with `python scripts/remeasure_counterfactual.py` (no training); the study is closed"
+        )
+    again = status[status["measured again"]]
+    return {
+        "records": str(len(status)),
+        "measured_again": str(len(again)),
+        "episodes_checked": f"{int(again['episodes flown by π^b, checked'].sum()):,}",
+    }
 
 
 def section(profile: str, data_dir: str, figures_dir: str, result: Optional[dict] = None) -> str:
@@ -717,23 +665,19 @@ def section(profile: str, data_dir: str, figures_dir: str, result: Optional[dict
     return text
 
 
-FIX_REST = " (the fix rule decided on these and on the runs it stopped early, listed below; the rest were not run)"
-"""Why ``lunar_fix`` ended short of its planned runs: both arms' fix rules decided on the runs made (docs/decisions.md)."""
-
-
 def _section_values(result: dict) -> dict[str, str]:
     """The values of the section's template (``lunar_lander_section``), from :func:`report`'s result."""
     md = {name: result[name].to_markdown(index=False) for name in ("baseline", "lunar_choice", "lunar_fix", "lunar_lander", "lunar_lander_calm")}
-    runs = [f"- `{p}`: {done} of {total} runs done" + ("" if done == total else FIX_REST) for p, (done, total) in result["progress"].items()]
-    paired = {f"{name}_paired": paired_note(result[f"{name}_paired"], air) + "\n\n" + paired_table(result[f"{name}_paired"]).to_markdown(index=False)
-              for name, air in (("lunar_lander", "Wind"), ("lunar_lander_calm", "Calm air"))}  # fmt: skip
+    paired = {name: result[name] for name in ("lunar_lander_paired", "lunar_lander_calm_paired")}
     return {
         **md,
-        **paired,
-        "runs": "\n".join(runs),
+        **{name: paired_table(p).to_markdown(index=False) for name, p in paired.items()},
+        **{f"{name}_counts": paired_counts(p) for name, p in paired.items()},
+        **{f"{p}_runs": f"{done} of {total}" for p, (done, total) in result["progress"].items()},
+        **counterfactual_values(result["counterfactual"]),
+        "paired_se": f"{PAIRED_SE:g}",
         "choice_rule": choice_rule(result["choice"]),
         "fix_rule": fix_rule(result["fix"], result["fix_stopped"]),
-        "counterfactual": counterfactual_note(result["counterfactual"]),
         "claims": result["claims"][["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False),
     }
 

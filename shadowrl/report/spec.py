@@ -30,6 +30,8 @@ class Value:
     name: str
     of: Callable[[Rows], Any]
     digits: Optional[int] = None
+    spec: str = ""
+    """A format spec where fixed digits do not say it (``.1%``: a share as a percentage)."""
 
     def cells(self, g: Rows) -> dict[str, Any]:
         return {self.name: self.of(g)}
@@ -71,7 +73,21 @@ class PerSeed:
         return {self.name: ", ".join(f"{v:{self.spec}}" for v in g.sort_values("seed")[self.column])}
 
 
-Column = Union[Value, Spread, Count, PerSeed]
+@dataclass(frozen=True)
+class Beside:
+    """Two numbers, ours and another's (π^b's), kept as their two cells and shown as one "ours (theirs)" cell named
+    ``name``, in ours's place, both formatted by ``spec``."""
+
+    name: str
+    ours: Value
+    theirs: Value
+    spec: str = ""
+
+    def cells(self, g: Rows) -> dict[str, Any]:
+        return {**self.ours.cells(g), **self.theirs.cells(g)}
+
+
+Column = Union[Value, Spread, Count, PerSeed, Beside]
 
 
 @dataclass(frozen=True)
@@ -95,11 +111,19 @@ class Table:
         return pd.DataFrame([self.row(keys, g) for keys, g in groups])
 
     def render(self, numbers: pd.DataFrame) -> pd.DataFrame:
-        """The table as read: counts as "k of n", fixed digits, spreads as "mean ± std" (one seed: its value alone)."""
+        """The table as read: counts as "k of n", fixed digits, spreads as "mean ± std" (one seed: its value alone), two
+        numbers side by side as "ours (theirs)"."""
         spreads = {c.name: c.digits for c in self.columns if isinstance(c, Spread)}
         counts = [*self.counted, *(c.name for c in self.columns if isinstance(c, Count))]
         fixed = {c.name: c.digits for c in self.columns if isinstance(c, Value) and c.digits is not None}
-        return analysis.render_numbers(numbers, spreads, counts, fixed)
+        shown = analysis.render_numbers(numbers, spreads, counts, fixed)
+        if numbers.empty:
+            return shown
+        for column in self.columns:
+            if isinstance(column, Value) and column.spec:
+                shown[column.name] = numbers[column.name].map(f"{{:{column.spec}}}".format)
+        beside = {c.name: (c.ours.name, c.theirs.name, c.spec) for c in self.columns if isinstance(c, Beside)}
+        return analysis.render_beside(shown, beside)
 
     def write(self, numbers: pd.DataFrame, figures_dir: str) -> pd.DataFrame:
         """CSV, Markdown and LaTeX under ``figures_dir``'s tables; returns the table as read."""
@@ -154,4 +178,4 @@ def write_study(study: Study, data_dir: str, figures_dir: str, **context: Any) -
     return template.format(**study.fill(data_dir, figures_dir, **context))
 
 
-__all__ = ["Count", "PerSeed", "Spread", "Study", "Table", "Value", "declared", "write_study"]
+__all__ = ["Beside", "Count", "PerSeed", "Spread", "Study", "Table", "Value", "declared", "write_study"]
