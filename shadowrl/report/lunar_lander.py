@@ -27,6 +27,8 @@ from shadowrl.report.spec import Beside, PerSeed, Rows, Spread, Table, Value
 from shadowrl.report.study import final_rows, run_file, stopped_crashes, stopped_runs, waiting
 
 WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE = "lunar_lander", "lunar_lander_calm", "lunar_choice", "lunar_fix"
+PROFILES = (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)
+"""The study's profiles, in the order its section lists them."""
 SHADOW_ARMS = {"lunar_q_switch": "Q switch (default rule)", "lunar_agent_decision": "agent decision (AgentDecisionTD3)"}
 PEER_ARMS = {"lunar_agent_only": "plain RL (same prefix)", "lunar_residual": "residual RL", "lunar_jsrl_curriculum": "jump-start RL (curriculum)"}
 ARMS = {**SHADOW_ARMS, **PEER_ARMS}
@@ -77,7 +79,7 @@ def records(data_dir: str) -> list[tuple[str, dict]]:
 
     out = [
         (f"{profile}/{experiment}/seed_{seed}", record_meta(path))
-        for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)
+        for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)  # read at call time: a test points one at a tiny profile
         for experiment, seed, path in analysis.done_runs(profiles.load(profile), data_dir)
     ]
     out += [(os.path.relpath(folder, data_dir), record_meta(folder)) for _, _, folder in stopped_runs(FIX_PROFILE, data_dir)]
@@ -307,15 +309,9 @@ def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
 
 
 STOPPED_COLUMNS = [
-    "experiment",
-    "seed",
-    "timesteps",
-    "train_episodes",
-    "train_crashes",
-    "baseline_train_crashes",
-    "baseline_crashes_default_run",
-    "failed",
-]
+    "experiment", "seed", "timesteps", "train_episodes", "train_crashes", "baseline_train_crashes", "baseline_crashes_default_run", "failed",
+]  # fmt: skip
+""":func:`fix_stopped`'s columns: :func:`shadowrl.report.study.stopped_crashes`'s, and the two the fix rule adds."""
 
 
 def fix_stopped(data_dir: str) -> pd.DataFrame:
@@ -573,10 +569,6 @@ def baseline_table(data_dir: str) -> pd.DataFrame:
             }
         )
     return pd.DataFrame(rows)
-
-
-PROFILES = (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)
-"""The study's profiles, in the order its section lists them."""
 
 
 def report(data_dir: str, figures_dir: str) -> dict[str, object]:

@@ -7,8 +7,10 @@ from __future__ import annotations
 import textwrap
 from typing import Optional, Sequence
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+from matplotlib.lines import Line2D
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, lunar_lander, plots
@@ -18,8 +20,6 @@ from shadowrl.report.lunar_lander import PAIRED_SE, SHADOW_ARMS, deployed_policy
 def learning_curves(profile: str, data_dir: str, figures_dir: str):
     """Per arm, each seed's deployed test return against learner steps (thin lines), with π^b's (dashed);
     below, the share of training episodes that crashed (per 10 % of the run) with π^b's from the same starts."""
-    import matplotlib.pyplot as plt
-
     prof = profiles.load(profile)
     ev, tr = done_frames(profile, data_dir, "eval.csv"), done_frames(profile, data_dir, "train.csv")
     names = [e for e in prof.names() if len(ev) and (ev.experiment == e).any()]
@@ -51,12 +51,8 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
         plots.steps_axis(bottom, "learner steps")
     axes[0][0].set_ylabel("test return (deployed)")
     axes[1][0].set_ylabel("crashed training episodes\n(dotted: π^b, same starts)")
-    from matplotlib.lines import Line2D
-
-    handles = [Line2D([], [], color=c, lw=1, label=f"seed {seed}") for seed, c in colour.items()] + [
-        Line2D([], [], color="k", ls="--", lw=1, label="π^b")
-    ]
-    axes[0][-1].legend(handles=handles, fontsize=7)
+    handles = [Line2D([], [], color=c, lw=1, label=f"seed {seed}") for seed, c in colour.items()]
+    axes[0][-1].legend(handles=[*handles, Line2D([], [], color="k", ls="--", lw=1, label="π^b")], fontsize=7)
     done = len(ev[["experiment", "seed"]].drop_duplicates())  # the done runs, already read above
     total = prof.planned_runs()
     fig.suptitle(
@@ -74,17 +70,12 @@ def _seed_rows(seeds: list[int]) -> dict[int, float]:
 
 def _seed_legend(ax, seeds: list[int], **where) -> None:
     """A legend of the seeds' colours (``C0``, ``C1``, ... in seed order, as the dots are drawn)."""
-    from matplotlib.lines import Line2D
-
-    ax.legend(
-        handles=[Line2D([], [], ls="", marker="o", ms=4, color=f"C{j}", label=f"seed {seed}") for j, seed in enumerate(seeds)], fontsize=7, **where
-    )
+    handles = [Line2D([], [], ls="", marker="o", ms=4, color=f"C{j}", label=f"seed {seed}") for j, seed in enumerate(seeds)]
+    ax.legend(handles=handles, fontsize=7, **where)
 
 
 def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
     """Each seed's final deployed return and crash rate per arm, beside π^b's (one dot per seed, coloured by seed)."""
-    import matplotlib.pyplot as plt
-
     if runs.empty:
         return None
     prof = profiles.load(profile)
@@ -120,8 +111,6 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
 def paired_plot(result: dict, figures_dir: str):
     """Each shadow-arm seed's paired return difference π^c − π^b with ± ``PAIRED_SE`` standard errors, wind and calm
     side by side (:func:`paired_runs`, as :func:`shadowrl.report.lunar_lander.report` keeps them): where the bar crosses zero, π^c and π^b are not told apart."""
-    import matplotlib.pyplot as plt
-
     panels = [(air, result.get(name)) for air, name in (("wind", "lunar_lander_paired"), ("calm air", "lunar_lander_calm_paired"))]
     panels = [(air, t) for air, t in panels if t is not None and len(t)]
     if not panels:
@@ -132,17 +121,8 @@ def paired_plot(result: dict, figures_dir: str):
     offset = _seed_rows(seeds)
     for ax, (air, t) in zip(axes[0], panels):
         for row in t.itertuples():
-            y = arms.index(row.arm) + offset[int(row.seed)]
-            ax.errorbar(
-                row.return_difference,
-                y,
-                xerr=PAIRED_SE * row.return_difference_se,
-                fmt="o",
-                ms=4,
-                lw=1,
-                capsize=2,
-                color=f"C{seeds.index(int(row.seed))}",
-            )
+            y, colour = arms.index(row.arm) + offset[int(row.seed)], f"C{seeds.index(int(row.seed))}"
+            ax.errorbar(row.return_difference, y, xerr=PAIRED_SE * row.return_difference_se, fmt="o", ms=4, lw=1, capsize=2, color=colour)
         ax.axvline(0.0, color="k", ls=":", lw=0.8)
         ax.set_yticks(range(len(arms)), [textwrap.fill(a, 34) for a in arms], fontsize=8)
         ax.set_ylim(len(arms) - 0.5, -0.5)
@@ -188,8 +168,6 @@ def episode_strip(
     ``experiments`` that has a saved model. Rendered by the env itself (``rgb_array``), ``frames`` frames per row, each
     framed in the colour of who acted at that step (orange: the agent, blue: π^b). All rows read one seed, the first
     that every arm with a model has run (or ``seed``), so the agents compared were trained alike."""
-    import matplotlib.pyplot as plt
-
     from shadowrl.report.models import load_model
     from shadowrl.shadow.combined import CombinedPolicy
     from shadowrl.tasks import lunar_lander as task
