@@ -316,11 +316,11 @@ def test_the_curriculum_arm_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     data = str(tmp_path / "data")
     assert sweep("peers", ["peer_jsrl_curriculum_dense_eps02"], workers=1, data_dir=data).ok
 
-    horizons = comparison.curriculum_horizons(data)
+    arm = next(a for a in comparison.ARMS if a.experiment == "peer_jsrl_curriculum_dense_eps02")
+    horizons = comparison.curriculum_horizons(data, [arm])  # the one arm swept: a finished study reads every arm's
     assert set(horizons.arm) == {"jump-start RL, curriculum"} and set(horizons.setting) == {"dense ε=0.2"} and set(horizons.seed) == {0}
     assert (horizons.total_steps == TINY["total_steps"]).all() and set(horizons.h) <= {3, 0}
     assert comparison.curriculum_note(horizons).startswith("guide horizon reached 0 in ") and " of 1 seeds" in comparison.curriculum_note(horizons)
-    arm = next(a for a in comparison.ARMS if a.experiment == "peer_jsrl_curriculum_dense_eps02")
     assert comparison.per_seed(arm, data).seed.tolist() == [0]
 
 

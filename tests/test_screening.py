@@ -50,16 +50,20 @@ def test_summary_qualification_needs_complete_k3_and_beating_the_control():
         + _full("two", {(DENSE, 0), (LAM2, 0)})
         + _variant("partial", {(DENSE, 0): 0.9, (DENSE, 1): 0.9, (DENSE, 2): 0.9})
     )
-    numbers = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["winner", "two", "partial", "unstarted"])
+    numbers = screening.summary(pd.DataFrame(rows), expected_runs=9)
     assert (numbers.set_index("variant").loc["winner", ["k (ranked runs above π^b)", "k (ranked runs above π^b) of"]] == [3, 6]).all()
-    table = screening.render_summary(numbers).set_index("variant")  # the table as read: counts "k of n", "–" where not started
+    table = screening.render_summary(numbers).set_index("variant")  # the table as read: counts "k of n"
     assert bool(table.loc["winner", "qualifies"]) and table.loc["winner", "k (ranked runs above π^b)"] == "3 of 6"
-    assert table.loc["unstarted", ["k (ranked runs above π^b)", "frozen runs", "agent share (all runs)"]].tolist() == ["–"] * 3
+    assert table.loc["partial", ["k (ranked runs above π^b)", "frozen runs", "agent share (all runs)"]].tolist() == [
+        "3 of 3",
+        "0 of 3",
+        "0.10 ± 0.00",
+    ]
     assert not table.loc["two", "qualifies"]  # k = 2 < 3
     assert not table.loc["partial", "qualifies"]  # 3 of 3 ranked runs above, but not complete
     assert not table.loc[CONTROL, "qualifies"]
     assert table.loc[CONTROL, "frozen runs"] == "9 of 9" and table.loc[CONTROL, "frozen at π^b / agent"] == "9 / 0"
-    assert table.loc["unstarted", "stage"] == "not started" and table.loc["unstarted", "runs"] == 0
+    assert set(table.index) == {CONTROL, "winner", "two", "partial"}  # a row per variant with runs: the closed screen has no other
     assert list(table.index[:2]) == ["winner", "two"]  # complete variants first, by k
 
 
@@ -118,7 +122,10 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     assert variant_confirmation.confirmed_variants(data) == []
 
     assert sweep("ad_confirm", None, workers=1, data_dir=data).ok
-    table, verdicts, note = variant_confirmation.confirmation_report(data, figures_dir)
+    # a caller that holds the screen's summary passes it, and the note names the variant's role from it
+    ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
+    held = screening.summary(pd.DataFrame(_full("twin_min", ranked) + _full(CONTROL, set())), expected_runs=9)
+    table, verdicts, note = variant_confirmation.confirmation_report(data, figures_dir, screen=held)
     assert set(table.experiment) == {DENSE, LAM2} and "twin_min" in set(verdicts.variant)
     runs = screening.per_run(screening.load_variants(profiles.load("ad_confirm"), data))
     k = {e: int((runs[runs.experiment == e].delta > 0).sum()) for e in (DENSE, LAM2)}
@@ -127,11 +134,9 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     assert (tmp_path / "figures" / "confirmation_ad_confirm.png").exists()
     assert (tmp_path / "figures" / "tables" / "confirmation_ad_confirm.md").exists()
 
-    # a caller that holds the screen's summary passes it, and the note names the variant's role from it
-    ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
-    held = screening.summary(pd.DataFrame(_full("twin_min", ranked) + _full(CONTROL, set())), expected_runs=9)
-    assert "`twin_min` (the screen's choice): **not confirmed**" in variant_confirmation.confirmation(data, screen=held)[3]
-    assert "`twin_min` (the screen's choice)" not in note  # without it, the (absent) ad_screen runs are read
+    assert "`twin_min` (the screen's choice): **not confirmed**" in note
+    with pytest.raises(analysis.MissingResultsError):  # without it, the closed screen's runs are read: absent here, an error
+        variant_confirmation.confirmation(data)
 
     assert variant_confirmation.confirmed_variants(data) == ["twin_min"]
     df, facts = variant_confirmation.variant_eval(data, "twin_min")
@@ -180,11 +185,10 @@ def test_a_variant_that_cannot_reach_the_complete_leaders_k_is_out_of_reach():
     one_of_two = _variant("one_of_two", {(DENSE, 0): 0.9, (LAM2, 0): 0.5})
     two_of_two = _variant("two_of_two", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})
     rows = _full("leader", ranked) + one_of_two + two_of_two + _full(CONTROL, set())
-    table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "one_of_two", "two_of_two", "fresh"]).set_index("variant")
+    table = screening.summary(pd.DataFrame(rows), expected_runs=9).set_index("variant")
     assert table.loc["one_of_two", "stage"].startswith("out of reach (at most k = 5 of 6, below the complete leader's 6)")
     assert table.loc["two_of_two", "stage"].startswith("passed the probe (2 of 2)")  # can still tie at 6
-    assert table.loc["fresh", "stage"] == "not started"
-    with pytest.raises(ValueError, match="still open: two_of_two, fresh"):
+    with pytest.raises(ValueError, match=r"still open: two_of_two\)"):
         screening.choose(table.reset_index())
     # A leader at k = 5 leaves the one-of-two variant in reach (it can tie), and a tie is the second choice.
     weaker = _full("leader", ranked - {(LAM2, 2)}) + one_of_two + _full(CONTROL, set())
@@ -225,12 +229,13 @@ def test_findings_name_the_stages():
 
     ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
     rows = _full("leader", ranked) + _variant("one_of_two", {(DENSE, 0): 0.9, (LAM2, 0): 0.5}) + _full(CONTROL, set())
-    table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "one_of_two", "fresh"])
+    two_of_two = _variant("two_of_two", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})  # can still tie the leader: open
+    table = screening.summary(pd.DataFrame(rows + two_of_two), expected_runs=9)
     text = findings.screening_findings(table, "note").data
     assert "Qualified for confirmation: `leader`." in text
     assert "Out of reach" in text and "`one_of_two`" in text
-    assert "The screen is finished" not in text  # `fresh` is still open
-    finished = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "one_of_two"])
+    assert "The screen is finished" not in text  # `two_of_two` is still open
+    finished = screening.summary(pd.DataFrame(rows), expected_runs=9)
     assert "The screen is finished; its rule chose `leader` for confirmation" in findings.screening_findings(finished, "note").data
 
 
@@ -248,27 +253,34 @@ def test_readings_table_names_each_reading_and_whether_it_is_finished(tmp_path):
                     "leader": {"algo": "td3", "decision_gradient": "inverting_linear"},
                     "bern": {"decision_rule": "bernoulli"},
                     "eta": {"eta": 0.25},
+                    "rest": {"store_prefix": True, "decision_noise": 0.4, "train_freq_unit": "episode", "obs_rescale": True},
                 },
             }
         )
     )
     ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
-    rows = _full("leader", ranked) + _variant("bern", {(DENSE, 0): 0.5, (LAM2, 0): 0.5}) + _full(CONTROL, set())
-    table = screening.summary(pd.DataFrame(rows), expected_runs=9, variants=["leader", "bern", "eta"])
-    readings = screening.readings_table(str(path), table).set_index("reading")
+    dropped = {(DENSE, 0): 0.5, (LAM2, 0): 0.5}  # below π^b in both probe runs
+    rows = _full("leader", ranked) + _variant("bern", dropped) + _variant("rest", dropped) + _full(CONTROL, set())
+    # the closed screen finished every reading: one whose only variant has no runs (here `eta`) is an error
+    with pytest.raises(ValueError, match="the screen is closed, yet no variant carrying reading '4 "):
+        screening.readings_table(str(path), screening.summary(pd.DataFrame(rows), expected_runs=9))
+    rows += _variant("eta", {(DENSE, 0): 0.9, (LAM2, 0): 0.5})  # passed the probe, at most k = 5 of 6: out of reach
+    readings = screening.readings_table(str(path), screening.summary(pd.DataFrame(rows), expected_runs=9)).set_index("reading")
     assert len(readings) == 8
     done = "finished (measured, or excluded with its reason)"
     row = lambda n: readings.loc[next(r for r in readings.index if r.startswith(f"{n} "))]  # noqa: E731
     assert row(1)["variants (stage)"] == "bern (dropped at the probe)" and row(1)[done] == "yes: 1 of 1 variants"
-    assert row(4)["variants (stage)"] == "eta (not started)" and row(4)[done] == "not yet: 0 of 1 variants"
+    assert row(4)["variants (stage)"] == "eta (out of reach)" and row(4)[done] == "yes: 1 of 1 variants"
     assert row(6)["variants (stage)"] == row(7)["variants (stage)"] == "leader (complete, k = 6 of 6)"
-    assert row(5)["variants (stage)"] == "" and row(5)[done] == "not yet: 0 of 0 variants"
+    assert row(5)["variants (stage)"] == "rest (dropped at the probe)" and row(5)[done] == "yes: 1 of 1 variants"
 
 
 def test_short_stage_words_for_the_figure():
     assert screening.short_stage("complete", "6 of 6") == "complete, k = 6 of 6"
     assert screening.short_stage("dropped at the probe (0 of 2 above π^b)", "0 of 2") == "dropped at the probe"
-    assert screening.short_stage("passed the probe (2 of 2); stage 2: 4 of 9 runs", "4 of 4") == "stage 2, k = 4 of 4 so far"
+    assert screening.short_stage("control", "0 of 6") == "control"
+    with pytest.raises(ValueError, match="the screen is closed"):  # no variant of the closed screen is left open
+        screening.short_stage("passed the probe (2 of 2); stage 2: 4 of 9 runs", "4 of 4")
     assert screening.short_stage("out of reach (at most k = 5 of 6, below the complete leader's 6); not run further", "1 of 2") == "out of reach"
 
 
@@ -276,7 +288,10 @@ def test_the_role_of_each_confirmed_variant_is_read_from_the_finished_screen():
     ranked = {(e, s) for e in (DENSE, LAM2) for s in (0, 1, 2)}
     rows = _full("leader", ranked) + _full("runner_up", ranked - {(LAM2, 2)}) + _full(CONTROL, set())
     finished = screening.summary(pd.DataFrame(rows), expected_runs=9)
-    assert variant_confirmation.confirmation_role("leader", pd.DataFrame()) == ""  # no screen runs: nothing to say
+    with pytest.raises(ValueError, match="not finished"):  # an open screen gives no role: the confirmation reads the finished one
+        variant_confirmation.confirmation_role(
+            "leader", screening.summary(pd.DataFrame(rows + _variant("open", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})), 9)
+        )
     assert variant_confirmation.confirmation_role("leader", finished) == "the screen's choice"  # the runner-up's k (5) is below (6)
     assert variant_confirmation.confirmation_role("early", finished).startswith("confirmed early as the leader; not the screen's final choice")
 

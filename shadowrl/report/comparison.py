@@ -15,11 +15,12 @@ from typing import NamedTuple, Optional, Sequence
 
 import pandas as pd
 
-from shadowrl.columns import worse_than_baseline
 from shadowrl.experiments import cache, profiles
 from shadowrl.experiments.cache import RunKey
 from shadowrl.report import analysis
-from shadowrl.report.study import waiting
+from shadowrl.report.common import tables_dir
+from shadowrl.report.spec import Count, Spread, Table, Value
+from shadowrl.report.study import done_runs, final_rows, run_file, waiting
 
 
 @dataclass(frozen=True)
@@ -86,48 +87,33 @@ ARMS: tuple[Arm, ...] = tuple(_arms())
 
 def done_seeds(arm: Arm, data_dir: str) -> list[int]:
     """The seeds of the arm whose runs are done, in the profile's order."""
-    prof = profiles.load(arm.profile)
-    config = prof.config(arm.experiment)
-    return [s for s in config.seeds if cache.status(data_dir, RunKey(prof.name, arm.experiment, s), config) == "done"]
-
-
-def arm_status(arm: Arm, data_dir: str) -> tuple[int, int]:
-    return len(done_seeds(arm, data_dir)), len(profiles.load(arm.profile).config(arm.experiment).seeds)
-
-
-def _is_complete(arm: Arm, data_dir: str) -> bool:
-    done, total = arm_status(arm, data_dir)
-    return done == total
+    return [seed for _, seed, _ in done_runs(profiles.load(arm.profile), data_dir, [arm.experiment])]
 
 
 PROFILES = tuple(dict.fromkeys(a.profile for a in ARMS))
 """The profiles the peers' arms run in (the follow-up's is :data:`HORIZON_FOLLOWUP_PROFILE`)."""
 
+PEER_NAMES = {
+    "success_rate": "goal_rate",
+    "failure_rate": "collision_rate",
+    "baseline_success_rate": "baseline_goal_rate",
+    "agent_share": "deployed_agent_share",
+}
+""":func:`shadowrl.report.study.final_rows`' columns under the names the peers' per-seed frames and the README read."""
+
 
 def per_seed(arm: Arm, data_dir: str, seeds: Optional[Sequence[int]] = None) -> pd.DataFrame:
-    """One row per seed of a complete arm (or per seed of ``seeds``, each done): the deployed policy's final
-    numbers and the costs while learning."""
-    ev = analysis.final_evals(analysis.load_eval(arm.profile, [arm.experiment], data_dir, seeds))
-    tr = analysis.load_train(arm.profile, [arm.experiment], data_dir, seeds)
-    rows = []
-    for seed, g in tr.groupby("seed"):
-        d = ev[(ev.seed == seed) & (ev.policy == arm.policy)].iloc[0]
-        b = ev[(ev.seed == seed) & (ev.policy == "baseline")].iloc[0]
-        rows.append(
-            {
-                "seed": int(seed),
-                "goal_rate": d.goal_rate,
-                "return": d.return_mean,
-                "collision_rate": d.collision_rate,
-                "baseline_goal_rate": b.goal_rate,
-                "deployed_agent_share": d.agent_share,
-                "cumulative_regret": float(g.sort_values("episode").cumulative_regret.iloc[-1]),
-                "worse_than_baseline": float(worse_than_baseline(g.regret, g.baseline_return).mean()),
-                "training_collisions": int(g.collisions.sum()),
-                "training_agent_share": float(g.agent_steps.sum() / max(1, g.length.sum())),
-            }
-        )
-    return pd.DataFrame(rows)
+    """One row per done seed of the arm (or of ``seeds`` only): the deployed policy's final numbers and the costs while
+    learning (:func:`shadowrl.report.study.final_rows`), with two costs it leaves out: the training collision steps
+    (not episodes) and the agent's share of the training steps."""
+    rows = final_rows(arm.profile, data_dir, lambda _: arm.policy, [arm.experiment])
+    rows = rows[rows.seed.isin(rows.seed if seeds is None else seeds)].reset_index(drop=True)
+    prof = profiles.load(arm.profile)
+    train = [run_file(cache.run_dir(data_dir, RunKey(prof.name, arm.experiment, seed)), "train.csv") for seed in rows.seed]
+    return rows.rename(columns=PEER_NAMES).assign(
+        training_collisions=[int(t.collisions.sum()) for t in train],
+        training_agent_share=[float(t.agent_steps.sum() / max(1, t.length.sum())) for t in train],
+    )
 
 
 CURRICULUM = "jsrl_curriculum"
@@ -142,9 +128,9 @@ def _is_curriculum(arm: Arm) -> bool:
 
 
 def curriculum_horizons(data_dir: str, arms: Optional[list[Arm]] = None) -> pd.DataFrame:
-    """The guide horizon over training of every complete curriculum arm, from each run's ``jsrl.csv``:
-    :data:`HORIZON_COLUMNS`, with h the horizon evaluated and next_h the one used from then on."""
-    frames = [_arm_horizons(arm, data_dir) for arm in arms or ARMS if _is_curriculum(arm) and _is_complete(arm, data_dir)]
+    """The guide horizon over training of every curriculum arm (of ``arms`` only, if given), from each run's
+    ``jsrl.csv``: :data:`HORIZON_COLUMNS`, with h the horizon evaluated and next_h the one used from then on."""
+    frames = [_arm_horizons(arm, data_dir) for arm in arms or ARMS if _is_curriculum(arm)]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(HORIZON_COLUMNS))
 
 
@@ -179,57 +165,45 @@ def curriculum_note(horizons: pd.DataFrame) -> str:
     return text
 
 
-def _join_notes(*notes: str) -> str:
-    return "; ".join(n for n in notes if n)
+PEERS = Table(
+    "peers",
+    "Shadow mode and its peers: deployed policy and the cost while learning, mean ± std over seeds.",
+    (
+        Spread("goal rate", "goal_rate", 2),
+        Count("seeds above π^b", lambda g: (g.goal_rate > g.baseline_goal_rate).sum()),
+        Spread("return", "return", 1),
+        Spread("collision rate", "collision_rate", 2),
+        Spread("cumulative regret", "cumulative_regret", 0),
+        Spread("training episodes worse than π^b", "worse_than_baseline", 2),
+        Spread("training collision steps (moves blocked by the obstacle)", "training_collisions", 0),
+        Spread("agent share, training", "training_agent_share", 2),
+        Spread("agent share, deployed", "deployed_agent_share", 2),
+        Value("note", lambda g: g.note.iloc[0]),
+    ),
+)
+"""One row per arm and setting, keyed by the setting, the arm, what it deploys and its seeds done of those planned;
+``note`` (the arm's, carried on each of its seed rows): its setting the others lack, and where the curriculum ended."""
 
 
 def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
-    """The peers table (one row per arm and setting; numbers, as the CSV keeps them: :func:`render_table`) and the
-    per-seed frames of the arms.
-
-    ``horizons``: :func:`curriculum_horizons` of ``data_dir``, when the caller has read it already."""
+    """The peers table (numbers, as the CSV keeps them: :func:`render_table` shows them) and the per-seed frames of the
+    arms. ``horizons``: :func:`curriculum_horizons` of ``data_dir``, when the caller has read it already."""
     horizons = curriculum_horizons(data_dir) if horizons is None else horizons
-    rows, seeds = [], {}
+    groups, seeds = [], {}
     for arm in ARMS:
-        done, total = arm_status(arm, data_dir)
-        base = {"setting": arm.setting, "arm": arm.label, "deploys": arm.deploys, "seeds": done, "seeds planned": total}
-        s = per_seed(arm, data_dir)
-        seeds[f"{arm.setting}|{arm.label}"] = s
-        note = curriculum_note(horizons[(horizons.arm == arm.label) & (horizons.setting == arm.setting)]) if _is_curriculum(arm) else ""
-        cells = {name: analysis.spread_cells(name, s[column]) for name, (column, _) in SPREADS.items()}
-        rows.append(
-            {
-                **base,
-                **cells["goal rate"],
-                **analysis.count_cells("seeds above π^b", *_seeds_above(s)),
-                **{k: v for name in list(SPREADS)[1:] for k, v in cells[name].items()},
-                "note": _join_notes(arm.detail, note),
-            }
-        )
-    return pd.DataFrame(rows), seeds
-
-
-SPREADS = {
-    "goal rate": ("goal_rate", 2),
-    "return": ("return", 1),
-    "collision rate": ("collision_rate", 2),
-    "cumulative regret": ("cumulative_regret", 0),
-    "training episodes worse than π^b": ("worse_than_baseline", 2),
-    "training collision steps (moves blocked by the obstacle)": ("training_collisions", 0),
-    "agent share, training": ("training_agent_share", 2),
-    "agent share, deployed": ("deployed_agent_share", 2),
-}
-"""The peers table's "mean ± std" columns: the per-seed column each summarises, and its digits."""
+        s = seeds[f"{arm.setting}|{arm.label}"] = per_seed(arm, data_dir)
+        curriculum = curriculum_note(horizons[(horizons.arm == arm.label) & (horizons.setting == arm.setting)]) if _is_curriculum(arm) else ""
+        planned = len(profiles.load(arm.profile).config(arm.experiment).seeds)
+        keys = {"setting": arm.setting, "arm": arm.label, "deploys": arm.deploys, "seeds": len(s), "seeds planned": planned}
+        groups.append((keys, s.assign(note="; ".join(n for n in (arm.detail, curriculum) if n))))
+    return PEERS.numbers(groups), seeds
 
 
 def render_table(numbers: pd.DataFrame) -> pd.DataFrame:
-    """:func:`table` as read: each arm's seed count, seeds above π^b as "k of n", spreads as "mean ± std" (empty where
-    the runs are not in, :func:`report`)."""
+    """:func:`table` as read (:data:`PEERS`), each arm's seeds done alone (empty where the runs are not in, :func:`report`)."""
     if numbers.empty:
         return numbers
-    shown = analysis.render_numbers(numbers, {n: d for n, (_, d) in SPREADS.items()}, ("seeds above π^b",))
-    shown["seeds"] = numbers.seeds.map(str)
-    return shown.drop(columns="seeds planned")
+    return PEERS.render(numbers).assign(seeds=numbers.seeds.map(str)).drop(columns="seeds planned")
 
 
 LEADER_METRICS = (  # (per-seed column, what wins, lowest wins, digits): what the README says each arm wins on
@@ -260,18 +234,18 @@ def _above_baseline(frames: list[pd.DataFrame]) -> str:
     return f"above π^b in {' and '.join(counts)} seeds, in that order"
 
 
-def _leaders(here: dict[str, pd.DataFrame], seed_counts: bool) -> str:
+def _leaders(here: dict[str, pd.DataFrame]) -> str:
     """'; '-joined clauses, one per :data:`LEADER_METRICS` entry: the arm(s) with the best mean over seeds.
 
     Means are rounded as printed before they are compared, so arms that print the same value are all named
-    (joined by "and": arm labels hold commas). ``seed_counts``: add in how many seeds each goal-rate leader
-    beat π^b (k of n, :func:`_above_baseline`)."""
+    (joined by "and": arm labels hold commas); the goal-rate leaders with how many seeds each beat π^b in (k of n,
+    :func:`_above_baseline`)."""
     clauses = []
     for column, what, lowest, digits in LEADER_METRICS:
         means = {k: round(float(v[column].mean()), digits) for k, v in here.items()}
         lead = _best(means, lowest)
         value = f"{means[lead[0]]:,.{digits}f}"
-        if column == "goal_rate" and seed_counts:
+        if column == "goal_rate":
             value += ", " + _above_baseline([here[k] for k in lead])
         clauses.append(f"{what}: {' and '.join(lead)} ({value})")
     return "; ".join(clauses)
@@ -283,7 +257,7 @@ def winners(seeds: dict[str, pd.DataFrame]) -> str:
     for setting in dict.fromkeys(k.split("|", 1)[0] for k in seeds):
         here = {k.split("|", 1)[1]: v for k, v in seeds.items() if k.startswith(setting + "|")}
         # arm labels hold commas, so the lists are split by semicolons
-        out.append(f"- {setting}: {_leaders(here, seed_counts=True)}.")
+        out.append(f"- {setting}: {_leaders(here)}.")
         out += _seed_count_lines(here)
     return "\n".join(out)
 
@@ -396,19 +370,13 @@ def report(data_dir: str, figures_dir: str) -> PeerReport:
         return PeerReport(pd.DataFrame(), wait, pd.DataFrame(), "")
     horizons = curriculum_horizons(data_dir)
     tab, seeds = table(data_dir, horizons)
-    analysis.write_table(
-        tab,
-        "peers",
-        os.path.join(figures_dir, "tables"),
-        caption="Shadow mode and its peers: deployed policy and the cost while learning, mean ± std over seeds.",
-        render=render_table,
-    )
+    analysis.write_table(tab, PEERS.name, tables_dir(figures_dir), caption=PEERS.caption, render=render_table)
     text = winners(seeds)
     followup, followup_text = horizon_followup(data_dir)
     analysis.write_table(
         followup,
         HORIZON_FOLLOWUP_PROFILE,
-        os.path.join(figures_dir, "tables"),
+        tables_dir(figures_dir),
         caption="Follow-up: the jump-start curriculum at H = 10 against H = 50, seed by seed (docs/decisions.md).",
     )
     with open(os.path.join(figures_dir, "tables", "peers_summary.md"), "w") as f:
@@ -430,23 +398,3 @@ def report(data_dir: str, figures_dir: str) -> PeerReport:
         plots.jsrl_horizons(horizons, "Jump-start RL curriculum: the guide horizon over training, per seed"), "peers_jsrl_horizon", figures_dir
     )
     return PeerReport(tab, text, followup, followup_text)
-
-
-__all__ = [
-    "ARMS",
-    "Arm",
-    "FOLLOWUP_MAJORITY",
-    "HORIZON_FOLLOWUP_PROFILE",
-    "PeerReport",
-    "horizon_followup",
-    "arm_status",
-    "curriculum_horizons",
-    "curriculum_note",
-    "done_seeds",
-    "per_seed",
-    "render_table",
-    "report",
-    "table",
-    "training_regret",
-    "winners",
-]

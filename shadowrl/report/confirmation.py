@@ -89,10 +89,6 @@ HELDOUT = Table(
 """Per seed set and test set: π^c's goal rate (mean, std and per seed), seeds above π^b, π^b's, the agent's share."""
 
 
-def _row(seeds_label: str, chosen: str, test_set: str, df: pd.DataFrame) -> dict[str, Any]:
-    return HELDOUT.row({"seeds": seeds_label, "rule chosen on them": chosen, "test set": test_set}, df)
-
-
 render_heldout = HELDOUT.render
 """:func:`heldout_table` as read: spreads as "mean ± std", seeds above π^b as "k of n"."""
 
@@ -107,23 +103,17 @@ def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
     """
     if wait := waiting(data_dir, HELDOUT_PROFILE):
         return pd.DataFrame(), wait
-    sel_cfg = profiles.load(SELECTION_PROFILE).config(EXPERIMENT)
-    held_cfg = profiles.load(HELDOUT_PROFILE).config(EXPERIMENT)
-    default_ts, held_ts = f"default (seeds {TEST_SEED_OFFSET:,}+)", f"held out (seeds {held_cfg.test_seed_offset:,}+)"
-    sel_default = evaluate_models(SELECTION_PROFILE, sel_cfg.seeds, data_dir, TEST_SEED_OFFSET)
-    sel_held = evaluate_models(SELECTION_PROFILE, sel_cfg.seeds, data_dir, held_cfg.test_seed_offset)
-    held_held = evaluate_models(HELDOUT_PROFILE, held_cfg.seeds, data_dir, held_cfg.test_seed_offset)
-    held_default = evaluate_models(HELDOUT_PROFILE, held_cfg.seeds, data_dir, TEST_SEED_OFFSET)
-    sel_seeds = f"{min(sel_cfg.seeds)}-{max(sel_cfg.seeds)}"
-    held_seeds = f"{min(held_cfg.seeds)}-{max(held_cfg.seeds)}"
-    table = pd.DataFrame(
-        [
-            _row(sel_seeds, "on seeds 0-1 of these", default_ts, sel_default),
-            _row(sel_seeds, "on seeds 0-1 of these", held_ts, sel_held),
-            _row(held_seeds, "no", held_ts, held_held),
-            _row(held_seeds, "no", default_ts, held_default),
-        ]
-    )
+    sel, held = (profiles.load(p).config(EXPERIMENT) for p in (SELECTION_PROFILE, HELDOUT_PROFILE))
+    sel_seeds, held_seeds = (f"{min(c.seeds)}-{max(c.seeds)}" for c in (sel, held))
+    default_ts, held_ts = f"default (seeds {TEST_SEED_OFFSET:,}+)", f"held out (seeds {held.test_seed_offset:,}+)"
+    cells = [  # (seeds, rule chosen on them, test set) and the saved models' evaluations there
+        ((sel_seeds, "on seeds 0-1 of these", default_ts), evaluate_models(SELECTION_PROFILE, sel.seeds, data_dir, TEST_SEED_OFFSET)),
+        ((sel_seeds, "on seeds 0-1 of these", held_ts), evaluate_models(SELECTION_PROFILE, sel.seeds, data_dir, held.test_seed_offset)),
+        ((held_seeds, "no", held_ts), evaluate_models(HELDOUT_PROFILE, held.seeds, data_dir, held.test_seed_offset)),
+        ((held_seeds, "no", default_ts), evaluate_models(HELDOUT_PROFILE, held.seeds, data_dir, TEST_SEED_OFFSET)),
+    ]
+    table = HELDOUT.numbers((dict(zip(("seeds", "rule chosen on them", "test set"), keys)), df) for keys, df in cells)
+    sel_default, held_held = cells[0][1], cells[2][1]
     k = int((held_held.goal_rate > held_held.baseline_goal_rate).sum())
     need = quorum(len(held_held))  # confirmed if pi^c beats pi^b on the held-out test set in 4 of 5 held-out seeds
     lo, hi = sel_default.goal_rate.min(), sel_default.goal_rate.max()
@@ -148,12 +138,7 @@ def tradeoff_summary(tradeoff: pd.DataFrame, share_target: float = 0.1) -> str:
     g = tradeoff.groupby("margin")[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().reset_index()
     base = float(g.baseline_goal_rate.iloc[0])
     zero = g.iloc[0]
-    under = g[g.agent_share < share_target]
-    if under.empty:
-        return (
-            f"At margin {zero.margin:g} π^c reaches {zero.goal_rate:.2f} with agent share {zero.agent_share:.2f}; no margin up to "
-            f"{g.margin.max():g} brings the mean agent share under {share_target:.0%} (π^b: {base:.2f})."
-        )
+    under = g[g.agent_share < share_target]  # some margin does, on the closed study's models
     best = under.loc[under.goal_rate.idxmax()]
     return (
         f"At margin {zero.margin:g} π^c reaches {zero.goal_rate:.2f} with agent share {zero.agent_share:.2f}. The best margin with a mean "

@@ -13,13 +13,12 @@ with every step of η, because a changed decision changes where the closed loop 
 
 from __future__ import annotations
 
-import os
+from functools import partial
 from typing import Any, Optional, Sequence
 
 import pandas as pd
 
 from shadowrl.experiments import profiles
-from shadowrl.experiments.runfiles import MODEL_FILE
 from shadowrl.report import analysis
 from shadowrl.report.models import evaluate_combined, stored_evaluation
 from shadowrl.report.screening import RANKED
@@ -34,65 +33,28 @@ SHARE_TARGET = 0.1
 """The paper's "over 90 % baseline steps": a mean agent share under this."""
 
 
-def _experiment(experiment: str, variant: str) -> str:
-    return f"{experiment}{profiles.VARIANT_SEP}{variant}"
-
-
-def _planned(variant: str = VARIANT) -> list[tuple[str, str, int]]:
-    """``(experiment, variant's experiment name, seed)`` of every run the trade-off is drawn from."""
+def tradeoff(data_dir: str, etas: Sequence[float] = ETAS, variant: str = VARIANT) -> pd.DataFrame:
+    """One row per (experiment, seed, η) for every saved model of the Fig. 3 experiments; empty without the runs in ``data_dir``."""
     prof = profiles.load(PROFILE)
-    return [(e, _experiment(e, variant), seed) for e in RANKED for seed in prof.config(_experiment(e, variant)).seeds]
+    rows = []
+    for name, seed, _ in analysis.done_runs(prof, data_dir, [f"{e}{profiles.VARIANT_SEP}{variant}" for e in RANKED]):
+        for eta in etas:
+            row = stored_evaluation(prof, name, seed, data_dir, "eta_tradeoff", {"eta": float(eta)}, partial(_evaluate, name, seed, data_dir, eta))
+            rows.append({"experiment": prof.split(name)[0], "seed": seed, "eta": float(eta), **{k: float(row[k]) for k in COLUMNS}})
+    return pd.DataFrame(rows)
 
 
-def _saved(data_dir: str, variant: str = VARIANT) -> list[tuple[str, str, int]]:
-    """The planned runs that are done and kept their model (all of them, once ``ad_confirm``'s runs are in)."""
-    done = {(e, s): path for e, s, path in analysis.done_runs(profiles.load(PROFILE), data_dir)}
-    return [
-        (e, name, seed)
-        for e, name, seed in _planned(variant)
-        if (name, seed) in done and os.path.exists(os.path.join(done[(name, seed)], MODEL_FILE))
-    ]
+COLUMNS = ("goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return")
+"""What each stored evaluation keeps: π^c's goal rate, return and agent share at that η, and π^b's."""
 
 
 def _evaluate(name: str, seed: int, data_dir: str, eta: float) -> dict[str, Any]:
     config = profiles.load(PROFILE).config(name)
     _, c, b = evaluate_combined(PROFILE, name, seed, data_dir, config.test_seed_offset, lambda model: CombinedPolicy(model, eta=float(eta)))
-    return {
-        "goal_rate": c["goal_rate"],
-        "return_mean": c["return_mean"],
-        "agent_share": c["agent_share"],
-        "baseline_goal_rate": b["goal_rate"],
-        "baseline_return": b["return_mean"],
-    }
+    return {**{k: c[k] for k in COLUMNS[:3]}, "baseline_goal_rate": b["goal_rate"], "baseline_return": b["return_mean"]}
 
 
-def tradeoff(data_dir: str, etas: Sequence[float] = ETAS, variant: str = VARIANT) -> pd.DataFrame:
-    """One row per (experiment, seed, η) for every saved model; empty without the runs in ``data_dir``."""
-    prof = profiles.load(PROFILE)
-    rows = []
-    for experiment, name, seed in _saved(data_dir, variant):
-        for eta in etas:
-            row = stored_evaluation(
-                prof,
-                name,
-                seed,
-                data_dir,
-                "eta_tradeoff",
-                {"eta": float(eta)},
-                lambda name=name, seed=seed, eta=eta: _evaluate(name, seed, data_dir, eta),
-            )
-            rows.append(
-                {
-                    "experiment": experiment,
-                    "seed": seed,
-                    "eta": float(eta),
-                    **{k: float(row[k]) for k in ("goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return")},
-                }
-            )
-    return pd.DataFrame(rows)
-
-
-def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
+def summary(table: pd.DataFrame, data_dir: str) -> str:
     """Per experiment: the lowest η whose mean agent share is under 10 %, the goal rate π^c keeps there, and π^b's
     (without the runs in ``data_dir``, their progress line)."""
     if table.empty:
@@ -101,14 +63,7 @@ def summary(table: pd.DataFrame, data_dir: str, variant: str = VARIANT) -> str:
     for experiment, g in table.groupby("experiment", sort=False):
         mean = g.groupby("eta")[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().reset_index()
         base = float(mean.baseline_goal_rate.iloc[0])
-        under = mean[mean.agent_share < SHARE_TARGET]
-        at_half = mean.iloc[0]
-        if under.empty:
-            parts.append(
-                f"{experiment}: at η = {at_half.eta:g} π^c reaches {at_half.goal_rate:.2f} with agent share {at_half.agent_share:.2f}; "
-                f"no η up to {mean.eta.max():g} brings the mean agent share under {SHARE_TARGET:.0%} (π^b: {base:.2f})"
-            )
-            continue
+        under = mean[mean.agent_share < SHARE_TARGET]  # some η does, in both experiments of the closed study
         first = under.iloc[0]
         per_seed = g[g.eta == first.eta]
         above = int((per_seed.goal_rate > per_seed.baseline_goal_rate).sum())

@@ -18,14 +18,15 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis
+from shadowrl.report.common import tables_dir
 from shadowrl.report.reproduction import NO_RUNS_YET, NOT_IN_SCOPE, claims
-from shadowrl.report.study import frozen_at, resumes, run_file, waiting
+from shadowrl.report.spec import Count, Spread, Table, Value
+from shadowrl.report.study import frozen_at, progress, run_file
 
 SCREEN_PROFILE = "ad_screen"
 CONTROL = "control (reduced, same seeds and step)"
 RANKED = ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2")
 """The experiments in which the paper's pi^c learns; the criterion's k counts runs of these."""
-"""A run is frozen if its test-set agent share is exactly 0 or 1 at each of its last three evaluations."""
 QUALIFY_K = 3
 """A variant qualifies for confirmation with k >= 3 of the 6 ranked runs (and k above the control's)."""
 PROBE_SEED = 0
@@ -40,7 +41,7 @@ def load_variants(prof: profiles.Profile, data_dir: str) -> pd.DataFrame:
     for name, seed, path in analysis.done_runs(prof, data_dir):
         exp, variant = prof.split(name)
         frames.append(run_file(path, "eval.csv").assign(variant=variant, experiment=exp, seed=seed))
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    return pd.concat(frames, ignore_index=True)
 
 
 def load_study(study: str = "ad_screen", data_dir: str = "data", control: str = "reduced") -> pd.DataFrame:
@@ -50,13 +51,11 @@ def load_study(study: str = "ad_screen", data_dir: str = "data", control: str = 
     study's step budget.
     """
     prof = profiles.load(study)
-    frames = [load_variants(prof, data_dir)]
     budget = max(prof.config(n).total_steps for n in prof.names())
-    base = list(prof.experiments)
     seeds = sorted({s for n in prof.names() for s in prof.config(n).seeds})
-    ctrl = analysis.load_eval(control, base, data_dir)
+    ctrl = analysis.load_eval(control, list(prof.experiments), data_dir)
     ctrl = ctrl[ctrl.seed.isin(seeds) & (ctrl.timesteps <= budget)].assign(variant=CONTROL)
-    return pd.concat([ctrl] + frames, ignore_index=True)
+    return pd.concat([ctrl, load_variants(prof, data_dir)], ignore_index=True)
 
 
 def per_run(study_df: pd.DataFrame) -> pd.DataFrame:
@@ -65,8 +64,6 @@ def per_run(study_df: pd.DataFrame) -> pd.DataFrame:
     for (variant, exp, seed), g in study_df.groupby(["variant", "experiment", "seed"], sort=False):
         c = g[g.policy == "combined"].sort_values("timesteps")
         b = g[g.policy == "baseline"].sort_values("timesteps")
-        if c.empty:
-            continue
         last = c.iloc[-1]
         at = frozen_at(c.agent_share)
         at_baseline, taken_over = at == 0.0, at == 1.0
@@ -92,19 +89,6 @@ def per_run(study_df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-SUMMARY_COLUMNS = [
-    "variant",
-    "stage",
-    "runs",
-    "k (ranked runs above π^b)",
-    "frozen runs",
-    "frozen at π^b / agent",
-    "mean Δ goal rate (ranked)",
-    "qualifies",
-]
-"""The columns of :func:`render_summary` that REPRODUCTION.md and scripts/choose_ad_variants.py show (the notebook shows all)."""
-
-
 def compact_stages(table: pd.DataFrame) -> tuple[pd.DataFrame, str]:
     """The summary with each stage cut to its name ("out of reach", ...), and the reasons it held in
     brackets as a list, one line per distinct reason with the variants it applies to: the full stage
@@ -119,7 +103,8 @@ def compact_stages(table: pd.DataFrame) -> tuple[pd.DataFrame, str]:
 
 
 def stage(runs: pd.DataFrame, expected_runs: int) -> str:
-    """Where a variant stands in the staged screen, from its per-run rows (:func:`per_run`)."""
+    """Where a variant stands in the staged screen, from its per-run rows (:func:`per_run`), before the skips of
+    :func:`_out_of_reach`."""
     if len(runs) >= expected_runs:
         return "complete"
     probe = runs[runs.experiment.isin(RANKED) & (runs.seed == PROBE_SEED)]
@@ -131,100 +116,70 @@ def stage(runs: pd.DataFrame, expected_runs: int) -> str:
     return f"passed the probe ({passed} of {len(RANKED)}); stage 2: {len(runs)} of {expected_runs} runs"
 
 
-K, FROZEN, SHARE = "k (ranked runs above π^b)", "frozen runs", "agent share (all runs)"
-"""The summary's counts (``K``, ``FROZEN``, each with its ``of`` column) and spread (``SHARE``, with its ``std``)."""
+K, FROZEN, SHARE, MEAN_DELTA = "k (ranked runs above π^b)", "frozen runs", "agent share (all runs)", "mean Δ goal rate (ranked)"
+"""The summary's counts (``K``, ``FROZEN``, each with its ``of`` column), spread (``SHARE``, with its ``std``) and the
+criterion's last tie-break (``MEAN_DELTA``)."""
+SUMMARY_COLUMNS = ["variant", "stage", "runs", K, FROZEN, "frozen at π^b / agent", MEAN_DELTA, "qualifies"]
+"""The columns of :func:`render_summary` that REPRODUCTION.md and scripts/choose_ad_variants.py show (the notebook shows all)."""
 
 
-def summary(study_df: pd.DataFrame, expected_runs: Optional[int] = None, variants: Optional[list[str]] = None) -> pd.DataFrame:
-    """One row per variant: stage, runs done, k (ranked runs with delta > 0), frozen runs, mean delta, qualifies, as
-    numbers (:func:`render_summary` shows them; a variant not started has none).
+def _ranked(g: pd.DataFrame) -> pd.DataFrame:
+    return g[g.experiment.isin(RANKED)]
+
+
+SUMMARY = Table(
+    "screening_PROFILE",  # written under the study's name, with a caption carrying its progress note (report)
+    "",
+    (
+        Count(K, lambda g: (_ranked(g).delta > 0).sum(), lambda g: len(_ranked(g))),
+        Count(FROZEN, lambda g: g.frozen.sum()),
+        # the two failure modes apart: deferring for good (share 0) and taking over for good (share 1), shown "a / b"
+        Value("frozen at π^b", lambda g: int((g.frozen_at == "π^b").sum())),
+        Value("frozen at agent", lambda g: int((g.frozen_at == "agent").sum())),
+        Value(MEAN_DELTA, lambda g: round(float(_ranked(g).delta.mean()), 3)),
+        Spread(SHARE, "agent_share"),
+        Value(
+            "per run Δ (dense | sparse λ=0 | sparse λ=2)",
+            lambda g: " | ".join(
+                ", ".join(f"{d:+.2f}" for d in g[g.experiment == e].sort_values("seed").delta)
+                for e in ("agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2")
+            ),
+        ),
+    ),
+)
+"""One row per variant of the screen (and its control), keyed by the variant, its stage and its runs done."""
+
+
+def summary(study_df: pd.DataFrame, expected_runs: int) -> pd.DataFrame:
+    """One row per variant (:data:`SUMMARY`, with ``qualifies``) as numbers; :func:`render_summary` shows them.
 
     Ranked by the pre-declared criterion: k, then fewer frozen runs, then mean delta over the ranked runs;
-    only a complete variant can qualify. ``variants`` (the profile's) adds a "not started" row for each
-    variant without a finished run, so the table shows what is missing.
+    only a complete variant (``expected_runs`` runs) can qualify. Every variant of the closed screen has runs.
     """
     runs = per_run(study_df)
-    expected = expected_runs or (int(runs.groupby("variant").size().max()) if len(runs) else 0)
-    rows = []
-    for variant, g in runs.groupby("variant", sort=False):
-        ranked = g[g.experiment.isin(RANKED)]
-        k = _ranked_above(g)
-        rows.append(
-            {
-                "variant": variant,
-                "stage": "control" if variant == CONTROL else stage(g, expected),
-                "runs": len(g),
-                **analysis.count_cells(K, k, len(ranked)),
-                "_k": k,
-                **analysis.count_cells(FROZEN, g.frozen.sum(), len(g)),
-                "_frozen": int(g.frozen.sum()),
-                # the two failure modes apart: deferring for good (share 0) and taking over for good (share 1)
-                "frozen at π^b": int((g.frozen_at == "π^b").sum()),
-                "frozen at agent": int((g.frozen_at == "agent").sum()),
-                "mean Δ goal rate (ranked)": round(float(ranked.delta.mean()), 3) if len(ranked) else float("nan"),
-                **analysis.spread_cells(SHARE, g.agent_share),
-                "per run Δ (dense | sparse λ=0 | sparse λ=2)": " | ".join(
-                    ", ".join(f"{d:+.2f}" for d in g[g.experiment == e].sort_values("seed").delta)
-                    for e in ("agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2")
-                ),
-            }
-        )
-    seen = {r["variant"] for r in rows}
-    for variant in variants or []:
-        if variant not in seen:
-            rows.append(
-                {
-                    "variant": variant,
-                    "stage": "not started",
-                    "runs": 0,
-                    "_k": -1,
-                    "_frozen": 0,
-                    "mean Δ goal rate (ranked)": float("nan"),
-                    "per run Δ (dense | sparse λ=0 | sparse λ=2)": "",
-                }
-            )
-    df = pd.DataFrame(rows)
-    if df.empty:
-        return df
-    control_k = int(df.loc[df.variant == CONTROL, "_k"].iloc[0]) if (df.variant == CONTROL).any() else 0
-    complete = df.runs == expected
-    df["qualifies"] = [bool(c and k >= QUALIFY_K and k > control_k and v != CONTROL) for c, k, v in zip(complete, df._k, df.variant)]
-    df["stage"] = _out_of_reach(df, runs, expected, study_df.experiment.nunique())
+    groups = runs.groupby("variant", sort=False)
+    df = SUMMARY.numbers(({"variant": v, "stage": "control" if v == CONTROL else stage(g, expected_runs), "runs": len(g)}, g) for v, g in groups)
+    control_k = int(df.loc[df.variant == CONTROL, K].iloc[0]) if (df.variant == CONTROL).any() else 0
+    complete = df.runs == expected_runs
+    df["qualifies"] = [bool(c and k >= QUALIFY_K and k > control_k and v != CONTROL) for c, k, v in zip(complete, df[K], df.variant)]
+    df["stage"] = _out_of_reach(df, runs, expected_runs, study_df.experiment.nunique())
     # Complete variants first (only they are ranked by the criterion), then the control, then the rest.
-    df["_group"] = [0 if c and v != CONTROL else 1 if v == CONTROL else 2 for c, v in zip(complete, df.variant)]
-    df = df.sort_values(["_group", "_k", "_frozen", "mean Δ goal rate (ranked)"], ascending=[True, False, True, False], kind="stable")
-    return df.drop(columns=["_k", "_frozen", "_group"]).reset_index(drop=True)
+    order = [0 if c and v != CONTROL else 1 if v == CONTROL else 2 for c, v in zip(complete, df.variant)]
+    df = df.assign(_group=order).sort_values(["_group", K, FROZEN, MEAN_DELTA], ascending=[True, False, True, False], kind="stable")
+    return df.drop(columns="_group").reset_index(drop=True)
 
 
 def k_text(row: "pd.Series") -> str:
-    """A summary row's k as read: "k of n", or "–" for a variant not started."""
-    return analysis.count_text(row[K], row[K + analysis.OF]) if pd.notna(row[K]) else "–"
+    """A summary row's k as read: "k of n"."""
+    return analysis.count_text(row[K], row[K + analysis.OF])
 
 
 def render_summary(numbers: pd.DataFrame) -> pd.DataFrame:
-    """:func:`summary` as read: "k of n" counts, frozen runs at π^b / at the agent, the agent share "mean ± std"; "–"
-    where a variant has not started."""
-    if numbers.empty:
-        return numbers
-    started = numbers[K].notna()
-    shown = analysis.render_numbers(numbers, {SHARE: 2}, (K, FROZEN))
-    frozen_at = [f"{int(a)} / {int(b)}" if s else "–" for a, b, s in zip(numbers["frozen at π^b"], numbers["frozen at agent"], started)]
+    """:func:`summary` as read (:data:`SUMMARY`), the frozen runs at π^b and at the agent as one "a / b" cell."""
+    shown = SUMMARY.render(numbers)
+    frozen_at = [f"{int(a)} / {int(b)}" for a, b in zip(numbers["frozen at π^b"], numbers["frozen at agent"])]
     shown.insert(shown.columns.get_loc("frozen at π^b"), "frozen at π^b / agent", frozen_at)
-    shown[[K, FROZEN, SHARE]] = shown[[K, FROZEN, SHARE]].where(started, "–")
     return shown.drop(columns=["frozen at π^b", "frozen at agent"])
-
-
-def _ranked_above(variant_runs: pd.DataFrame) -> int:
-    """A variant's k: its ranked runs above pi^b (``variant_runs``: its :func:`per_run` rows)."""
-    if variant_runs.empty:
-        return 0
-    return int((variant_runs[variant_runs.experiment.isin(RANKED)].delta > 0).sum())
-
-
-def _max_k(variant_runs: pd.DataFrame, ranked_expected: int) -> int:
-    """The highest k a variant can still reach: its ranked runs above pi^b plus its ranked runs still missing."""
-    done = int(variant_runs.experiment.isin(RANKED).sum()) if len(variant_runs) else 0
-    return _ranked_above(variant_runs) + ranked_expected - done
 
 
 def _out_of_reach(df: pd.DataFrame, runs: pd.DataFrame, expected: int, n_experiments: int) -> list[str]:
@@ -238,28 +193,22 @@ def _out_of_reach(df: pd.DataFrame, runs: pd.DataFrame, expected: int, n_experim
     """
     if not df.qualifies.any():
         return list(df.stage)
-    leader_k = int(df.loc[df.qualifies, "_k"].max())
+    leader_k = int(df.loc[df.qualifies, K].max())
     ranked_expected = expected * len(RANKED) // max(n_experiments, 1)
-    mean_delta = "mean Δ goal rate (ranked)"
-    tied = df[df.qualifies & (df._k == leader_k)].sort_values(["_frozen", mean_delta], ascending=[True, False], kind="stable")
+    tied = df[df.qualifies & (df[K] == leader_k)].sort_values([FROZEN, MEAN_DELTA], ascending=[True, False], kind="stable")
     second = tied.iloc[1] if len(tied) >= 2 else None
     out = []
-    for variant, stage_now, frozen, delta in zip(df.variant, df.stage, df._frozen, df[mean_delta]):
-        open_ = stage_now.startswith(("passed the probe", "probe running", "not started"))
-        variant_runs = runs[runs.variant == variant]
-        bound = _max_k(variant_runs, ranked_expected) if open_ else None
-        if bound is not None and bound < leader_k:
+    for variant, stage_now, k, frozen, delta in zip(df.variant, df.stage, df[K], df[FROZEN], df[MEAN_DELTA]):
+        open_ = stage_now.startswith(("passed the probe", "probe running"))
+        ranked_done = len(_ranked(runs[runs.variant == variant]))
+        bound = k + ranked_expected - ranked_done  # the highest k it can still reach: every missing ranked run above π^b
+        if open_ and bound < leader_k:
             stage_now = f"out of reach (at most k = {bound} of {ranked_expected}, below the complete leader's {leader_k}); not run further"
-        elif (
-            bound is not None
-            and second is not None
-            and int(variant_runs.experiment.isin(RANKED).sum()) == ranked_expected
-            and (frozen, -delta) > (second._frozen, -second[mean_delta])
-        ):
+        elif open_ and second is not None and ranked_done == ranked_expected and (frozen, -delta) > (second[FROZEN], -second[MEAN_DELTA]):
             stage_now = (
                 f"out of reach (k = {bound} of {ranked_expected} and a final mean Δ of {delta:.3f}, below "
-                f"`{second.variant}`, the second complete variant at that k: {second[mean_delta]:.3f} with "
-                f"{second._frozen} frozen runs); not run further"
+                f"`{second.variant}`, the second complete variant at that k: {second[MEAN_DELTA]:.3f} with "
+                f"{second[FROZEN]} frozen runs); not run further"
             )
         out.append(stage_now)
     return out
@@ -279,9 +228,9 @@ def run_table(study_df: pd.DataFrame) -> pd.DataFrame:
 def claim_verdict_rows(study_df: pd.DataFrame) -> pd.DataFrame:
     """Per variant and agent-decision claim judged on its runs: the verdict and the seeds where it holds (k of n)."""
     rows = []
-    for variant, g in study_df.groupby("variant", sort=False) if len(study_df) else ():
+    for variant, g in study_df.groupby("variant", sort=False):
         table = pd.DataFrame([c.row() for c in claims(g.drop(columns="variant"), pd.DataFrame(columns=["experiment"]))])
-        for start in AD_CLAIMS if len(table) else ():
+        for start in AD_CLAIMS:
             hit = table[table.claim.str.contains(start, regex=False)]
             if len(hit):
                 rows.append(
@@ -299,57 +248,34 @@ def claim_verdicts(study_df: pd.DataFrame, complete: frozenset = frozenset()) ->
     for r in claim_verdict_rows(study_df).itertuples(index=False):
         rows.setdefault(r.variant, {"variant": r.variant})[r.claim] = f"{r.verdict} ({r.seeds})"
     table = pd.DataFrame(list(rows.values()))
-    if table.empty:
-        return table
     done = table.variant.isin(complete)
     table.loc[done] = table.loc[done].fillna(NOT_IN_SCOPE)
     return table.fillna(NO_RUNS_YET)
 
 
-def expected_runs(prof: profiles.Profile) -> int:
-    """Runs per complete variant: every covered experiment at every seed."""
-    return len(prof.experiments) * len(prof.config(prof.names()[0]).seeds)
-
-
 def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, str, pd.DataFrame]:
-    """``(summary, note, study rows)`` of a study profile whose runs are in (all of them, or, closed, those it made); for
-    a study still running, an empty summary and its one progress line (:func:`shadowrl.report.study.resumes`).
+    """``(summary, note, study rows)`` of the closed screen: the runs it made (the rest cannot change its choice).
 
     Raises :class:`shadowrl.report.analysis.MissingResultsError` if the control runs are missing.
     """
     df = load_study(prof.path, data_dir)
-    done = len(analysis.done_runs(prof, data_dir))
-    total = prof.planned_runs()
-    if waiting(data_dir, prof.path):  # a study still running (or not in data_dir): its one line
-        return pd.DataFrame(), resumes(prof, data_dir), df
-    table = summary(df, expected_runs=expected_runs(prof), variants=list(prof.variants))
-    rest = "" if done == total else "; the staged screen is finished (the rest are skipped)"  # closed: the rest cannot change the choice
-    return table, f"{done} of {total} runs of study {prof.name!r} are done{rest}", df
+    table = summary(df, expected_runs=len(prof.experiments) * len(prof.config(prof.names()[0]).seeds))
+    done, total = progress(prof, data_dir)
+    return table, f"{done} of {total} runs of study {prof.name!r} are done; the staged screen is finished (the rest are skipped)", df
 
 
 def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
     """The screening's summary, claim verdicts and run-by-run table, written as tables, and a figure of per-seed curves.
 
-    Returns ``(summary, verdicts, runs, note)``; with no finished study run (or no control) the tables are
-    empty and ``note`` says what is missing.
+    Returns ``(summary, verdicts, runs, note)``.
     """
     from shadowrl.report import plots
-    from shadowrl.report.analysis import MissingResultsError, write_table
+    from shadowrl.report.analysis import write_table
 
-    try:
-        prof = profiles.load(study)
-    except ValueError as exc:
-        raise ValueError(f"notebook parameter 'study': {exc}") from None
-    if not prof.variants:
-        raise ValueError(f"notebook parameter 'study': profile {prof.name!r} has no variants (a study profile has)")
-    try:
-        table, note, df = study_summary(prof, data_dir)
-    except MissingResultsError as exc:
-        return pd.DataFrame(), pd.DataFrame(), pd.DataFrame(), f"no control runs: {exc}"
-    if table.empty:
-        return pd.DataFrame(), pd.DataFrame(), pd.DataFrame(), note
+    prof = profiles.load(study)
+    table, note, df = study_summary(prof, data_dir)
     verdicts, runs = claim_verdicts(df), run_table(df)
-    tables = f"{figures_dir}/tables"
+    tables = tables_dir(figures_dir)
     write_table(runs, f"screening_{prof.name}_runs", tables, caption=f"Screening {prof.name}, run by run ({note}).")
     write_table(
         table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.", render=render_summary
@@ -387,23 +313,22 @@ READINGS: tuple[tuple[str, Callable[[dict], bool]], ...] = (
 
 
 def readings_table(study: "str | profiles.Profile", table: pd.DataFrame) -> pd.DataFrame:
-    """One row per reading of the issue: the variants that carry it, where each stands in the staged screen,
-    and whether the reading is finished: some variant carrying it is complete or dropped at the probe
-    (measured), or out of reach (excluded, its bound the reason). ``study``: the study profile or its name."""
+    """One row per reading of the issue: the variants that carry it and where each ended in the staged screen; a
+    reading is finished where some variant carrying it is complete or dropped at the probe (measured), or out of
+    reach (excluded, its bound the reason): each is, in the closed screen. ``study``: the study profile or its name."""
     prof = study if isinstance(study, profiles.Profile) else profiles.load(study)
-    stages = dict(zip(table.variant, table.stage)) if len(table) else {}
-    ks = {r.variant: k_text(r) for _, r in table.iterrows()} if len(table) else {}
+    stages = {r.variant: (r.stage, short_stage(r.stage, k_text(r))) for _, r in table.iterrows()}
     rows = []
     for reading, carries in READINGS:
         variants = [v for v, fields in prof.variants.items() if carries(fields)]
-        finished = [v for v in variants if stages.get(v, "") == "complete" or stages.get(v, "").startswith(FINISHED_STAGES)]
+        finished = [v for v in variants if v in stages and (stages[v][0] == "complete" or stages[v][0].startswith(FINISHED_STAGES))]
+        if not finished:
+            raise ValueError(f"the screen is closed, yet no variant carrying reading {reading!r} is finished: {', '.join(variants) or 'none'}")
         rows.append(
             {
                 "reading": reading,
-                "variants (stage)": "; ".join(f"{v} ({short_stage(stages.get(v, 'not started'), ks.get(v, '–'))})" for v in variants),
-                "finished (measured, or excluded with its reason)": f"yes: {len(finished)} of {len(variants)} variants"
-                if finished
-                else f"not yet: 0 of {len(variants)} variants",
+                "variants (stage)": "; ".join(f"{v} ({stages[v][1]})" for v in variants),
+                "finished (measured, or excluded with its reason)": f"yes: {len(finished)} of {len(variants)} variants",
             }
         )
     return pd.DataFrame(rows)
@@ -414,18 +339,13 @@ FINISHED_STAGES = ("dropped", "out of reach")
 
 
 def short_stage(stage: str, k: str) -> str:
-    """A few words for a figure: where a variant stands in the staged screen (``stage`` and ``k`` from :func:`summary`)."""
+    """A few words for a figure: where a variant ended in the closed screen (``stage`` and ``k`` from :func:`summary`)."""
     if stage == "complete":
         return f"complete, k = {k}"
-    for start, words in (
-        ("dropped", "dropped at the probe"),
-        ("out of reach", "out of reach"),
-        ("passed the probe", f"stage 2, k = {k} so far"),
-        ("probe running", "probe running"),
-    ):
+    for start in ("control", "dropped at the probe", "out of reach"):
         if stage.startswith(start):
-            return words
-    return stage
+            return start
+    raise ValueError(f"the screen is closed: no variant ends at stage {stage!r}")
 
 
 def screen_finished(table: pd.DataFrame) -> bool:

@@ -12,25 +12,18 @@ from typing import Optional
 import pandas as pd
 
 from shadowrl.experiments import profiles
-from shadowrl.report import analysis, screening
+from shadowrl.report import screening
 from shadowrl.report.spec import Count, PerSeed, Spread, Table, Value
 from shadowrl.report.study import quorum, runs_done, waiting
 
 
 def confirmation_role(variant: str, table: pd.DataFrame) -> str:
-    """What a variant of the confirmation profile stands for, against the finished screen (decision 0012 (docs/decisions/0012-confirming-the-chosen-variant.md), "The
-    leader's confirmation may start early"); empty without screen runs to judge it by."""
-    if table.empty:
-        return ""
+    """What a variant of the confirmation profile stands for, against the finished screen's summary ``table`` (decision
+    0012 (docs/decisions/0012-confirming-the-chosen-variant.md), "The leader's confirmation may start early")."""
     chosen = screening.choose(table)
     if variant not in chosen:
         return "confirmed early as the leader; not the screen's final choice"
     return "the screen's choice" if len(chosen) == 1 else f"one of the screen's {len(chosen)} choices, tied on k"
-
-
-def _role(variant: str, screen: pd.DataFrame) -> str:
-    role = confirmation_role(variant, screen)
-    return f" ({role})" if role else ""
 
 
 CONFIRM_PROFILE = "ad_confirm"
@@ -72,27 +65,23 @@ def confirmation(
     prof = profiles.load(profile)
     df = screening.load_variants(prof, data_dir)
     if screen is None:
-        try:
-            screen, _, _ = screening.study_summary(profiles.load(screening.SCREEN_PROFILE), data_dir)
-        except analysis.MissingResultsError:
-            screen = pd.DataFrame()
+        screen, _, _ = screening.study_summary(profiles.load(screening.SCREEN_PROFILE), data_dir)
     runs = screening.per_run(df)
     groups = runs.groupby(["variant", "experiment"], sort=False)
     table = CONFIRMATION.numbers(({"variant": v, "experiment": e, "seeds": len(g)}, g) for (v, e), g in groups)
     lines = [runs_done(prof, data_dir, of=f" of `{prof.name}`") + "."]
-    planned = {v: prof.planned_runs(v) for v in prof.variants}
-    complete = frozenset(v for v in prof.variants if int((runs.variant == v).sum()) == planned[v])
     for variant in prof.variants:
         r = runs[(runs.variant == variant) & runs.experiment.isin(screening.RANKED)]
         counts = {e: int((r[r.experiment == e].delta > 0).sum()) for e in screening.RANKED}
         n = {e: int((r.experiment == e).sum()) for e in screening.RANKED}
         ok = all(counts[e] >= CONFIRM_QUORUM for e in screening.RANKED)
         lines.append(
-            f"`{variant}`{_role(variant, screen)}: **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in "
+            f"`{variant}` ({confirmation_role(variant, screen)}): **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in "
             + " and ".join(f"{counts[e]} of {n[e]} seeds ({e})" for e in screening.RANKED)
             + f" (criterion: at least {CONFIRM_QUORUM} of 5 in both)."
         )
-    return table, screening.claim_verdicts(df, complete), df, " ".join(lines)
+    # past ``waiting`` every planned run is in (the profile is not closed): a claim outside a variant's runs is out of its scope
+    return table, screening.claim_verdicts(df, frozenset(prof.variants)), df, " ".join(lines)
 
 
 render_confirmation = CONFIRMATION.render
@@ -102,8 +91,6 @@ render_confirmation = CONFIRMATION.render
 def seed_counts(study_df: pd.DataFrame) -> pd.DataFrame:
     """Per (variant, experiment) of the confirmation's runs (:func:`confirmation`'s third value): ``seeds`` done and
     ``above``, the seeds whose π^c ends above π^b. The numbers behind the table's "k of n" column, for rules that read them."""
-    if study_df.empty:
-        return pd.DataFrame(columns=["variant", "experiment", "seeds", "above"])
     runs = screening.per_run(study_df)
     return (
         runs.assign(above=runs.delta > 0)
@@ -114,16 +101,10 @@ def seed_counts(study_df: pd.DataFrame) -> pd.DataFrame:
 
 
 def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[str]:
-    """The variants of the confirmation profile with every experiment's runs done, the ones whose figures (Fig. 3, the λ sweep) can
-    be drawn in full; a variant narrowed by ``variant_experiments`` is not among them."""
+    """The variants of the confirmation profile whose figures (Fig. 3, the λ sweep) can be drawn in full once its runs
+    are in: those that run every experiment (a variant narrowed by ``variant_experiments`` does not)."""
     prof = profiles.load(profile)
-    done = {(n, s) for n, s, _ in analysis.done_runs(prof, data_dir)}
-    return [
-        v
-        for v in prof.variants
-        if v not in prof.variant_experiments
-        and all((f"{e}{profiles.VARIANT_SEP}{v}", s) in done for e in prof.experiments for s in prof.config(f"{e}{profiles.VARIANT_SEP}{v}").seeds)
-    ]
+    return [] if waiting(data_dir, profile) else [v for v in prof.variants if v not in prof.variant_experiments]
 
 
 def variant_eval(data_dir: str, variant: str, profile: str = CONFIRM_PROFILE) -> tuple[pd.DataFrame, str]:
