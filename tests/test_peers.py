@@ -360,19 +360,17 @@ def test_horizon_followup_is_judged_seed_by_seed_against_the_shipped_curriculum(
     goal = {("peers", 0): 0.0, ("peers", 1): 0.1, ("peers", 2): 0.2, ("peers", 3): 0.3, ("peers", 4): 0.4}
     goal.update({("peers_jsrl_h10", s): g + (0.5 if s != 2 else -0.1) for (_, s), g in list(goal.items())})
 
-    def fake_done(arm, data_dir):
-        return [0, 1, 2, 3, 4]
+    seeds = [0, 1, 2, 3, 4]  # both profiles' seeds, each run done (the follow-up is finished)
 
-    def fake_per_seed(arm, data_dir, seeds=None):
+    def fake_per_seed(arm, data_dir):
         return pd.DataFrame(
-            {"seed": list(seeds), "goal_rate": [goal[(arm.profile, s)] for s in seeds], "cumulative_regret": [-goal[(arm.profile, s)] for s in seeds]}
+            {"seed": seeds, "goal_rate": [goal[(arm.profile, s)] for s in seeds], "cumulative_regret": [-goal[(arm.profile, s)] for s in seeds]}
         )
 
-    def fake_horizons(arm, data_dir, seeds=None):
+    def fake_horizons(arm, data_dir):
         end = 0 if arm.profile == comparison.HORIZON_FOLLOWUP_PROFILE else 5
-        return pd.DataFrame({"seed": list(seeds), "timesteps": 5000, "h": 10, "next_h": end})
+        return pd.DataFrame({"seed": seeds, "timesteps": 5000, "h": 10, "next_h": end})
 
-    monkeypatch.setattr(comparison, "done_seeds", fake_done)
     monkeypatch.setattr(comparison, "per_seed", fake_per_seed)
     monkeypatch.setattr(comparison, "_arm_horizons", fake_horizons)
     table, text = comparison.horizon_followup("unused")

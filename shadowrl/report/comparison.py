@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import NamedTuple, Optional, Sequence
+from typing import NamedTuple, Optional
 
 import pandas as pd
 
@@ -20,7 +20,7 @@ from shadowrl.experiments.cache import RunKey
 from shadowrl.report import analysis
 from shadowrl.report.common import tables_dir
 from shadowrl.report.spec import Count, Spread, Table, Value
-from shadowrl.report.study import done_runs, final_rows, run_file, waiting
+from shadowrl.report.study import final_rows, run_file, waiting
 
 
 @dataclass(frozen=True)
@@ -85,11 +85,6 @@ def _arms() -> list[Arm]:
 ARMS: tuple[Arm, ...] = tuple(_arms())
 
 
-def done_seeds(arm: Arm, data_dir: str) -> list[int]:
-    """The seeds of the arm whose runs are done, in the profile's order."""
-    return [seed for _, seed, _ in done_runs(profiles.load(arm.profile), data_dir, [arm.experiment])]
-
-
 PROFILES = tuple(dict.fromkeys(a.profile for a in ARMS))
 """The profiles the peers' arms run in (the follow-up's is :data:`HORIZON_FOLLOWUP_PROFILE`)."""
 
@@ -102,12 +97,11 @@ PEER_NAMES = {
 """:func:`shadowrl.report.study.final_rows`' columns under the names the peers' per-seed frames and the README read."""
 
 
-def per_seed(arm: Arm, data_dir: str, seeds: Optional[Sequence[int]] = None) -> pd.DataFrame:
-    """One row per done seed of the arm (or of ``seeds`` only): the deployed policy's final numbers and the costs while
-    learning (:func:`shadowrl.report.study.final_rows`), with two costs it leaves out: the training collision steps
-    (not episodes) and the agent's share of the training steps."""
+def per_seed(arm: Arm, data_dir: str) -> pd.DataFrame:
+    """One row per done seed of the arm: the deployed policy's final numbers and the costs while learning
+    (:func:`shadowrl.report.study.final_rows`), with two costs it leaves out: the training collision steps (not
+    episodes) and the agent's share of the training steps."""
     rows = final_rows(arm.profile, data_dir, lambda _: arm.policy, [arm.experiment])
-    rows = rows[rows.seed.isin(rows.seed if seeds is None else seeds)].reset_index(drop=True)
     prof = profiles.load(arm.profile)
     train = [run_file(cache.run_dir(data_dir, RunKey(prof.name, arm.experiment, seed)), "train.csv") for seed in rows.seed]
     return rows.rename(columns=PEER_NAMES).assign(
@@ -134,8 +128,8 @@ def curriculum_horizons(data_dir: str, arms: Optional[list[Arm]] = None) -> pd.D
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(HORIZON_COLUMNS))
 
 
-def _arm_horizons(arm: Arm, data_dir: str, seeds: Optional[Sequence[int]] = None) -> pd.DataFrame:
-    """The ``jsrl.csv`` rows of every seed (or of ``seeds``) of a curriculum arm; the caller has checked they are done."""
+def _arm_horizons(arm: Arm, data_dir: str) -> pd.DataFrame:
+    """The ``jsrl.csv`` rows of every seed of a curriculum arm."""
     from shadowrl.experiments.runfiles import JSRL_CSV
 
     prof = profiles.load(arm.profile)
@@ -145,7 +139,7 @@ def _arm_horizons(arm: Arm, data_dir: str, seeds: Optional[Sequence[int]] = None
             pd.read_csv(os.path.join(cache.run_dir(data_dir, RunKey(prof.name, arm.experiment, seed)), JSRL_CSV))[
                 ["timesteps", "h", "next_h"]
             ].assign(arm=arm.label, setting=arm.setting, seed=seed, total_steps=config.total_steps)
-            for seed in (config.seeds if seeds is None else seeds)
+            for seed in config.seeds
         ],
         ignore_index=True,
     )
@@ -314,9 +308,9 @@ def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
         base = next(a for a in ARMS if a.experiment == prof.split(name)[0])
         horizon = prof.config(name).peer.jsrl_max_horizon  # type: ignore[union-attr]
         follow = dataclasses.replace(base, label=f"{base.label}, H = {horizon}", profile=prof.name, experiment=name)
-        common = sorted(set(done_seeds(follow, data_dir)) & set(done_seeds(base, data_dir)))
-        old, new = per_seed(base, data_dir, common), per_seed(follow, data_dir, common)
-        final_h = {label: _arm_horizons(arm, data_dir, common).groupby("seed").next_h.last() for label, arm in (("old", base), ("new", follow))}
+        common = list(prof.config(name).seeds)  # the shipped arm's seeds too: seed by seed, the two runs pair
+        old, new = per_seed(base, data_dir), per_seed(follow, data_dir)
+        final_h = {label: _arm_horizons(arm, data_dir).groupby("seed").next_h.last() for label, arm in (("old", base), ("new", follow))}
         base_h = profiles.load(base.profile).config(base.experiment).peer.jsrl_max_horizon  # type: ignore[union-attr]
         for i, seed in enumerate(common):
             rows.append(
@@ -379,10 +373,9 @@ def report(data_dir: str, figures_dir: str) -> PeerReport:
         tables_dir(figures_dir),
         caption="Follow-up: the jump-start curriculum at H = 10 against H = 50, seed by seed (docs/decisions.md).",
     )
-    with open(os.path.join(figures_dir, "tables", "peers_summary.md"), "w") as f:
-        f.write(text + "\n")
-    with open(os.path.join(figures_dir, "tables", f"{HORIZON_FOLLOWUP_PROFILE}_summary.md"), "w") as f:
-        f.write(followup_text + "\n")
+    for name, sentences in (("peers_summary", text), (f"{HORIZON_FOLLOWUP_PROFILE}_summary", followup_text)):  # what the README's block reads
+        with open(os.path.join(tables_dir(figures_dir), f"{name}.md"), "w") as f:
+            f.write(sentences + "\n")
     shadow = {a.label for a in ARMS if a.method == "shadow mode"}
     plots.save_figure(
         plots.peer_regret(training_regret(data_dir), "Cumulative regret against the baseline while learning (thin: seeds; dashed: peers)", shadow),

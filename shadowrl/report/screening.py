@@ -270,23 +270,17 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     Returns ``(summary, verdicts, runs, note)``.
     """
     from shadowrl.report import plots
-    from shadowrl.report.analysis import write_table
 
     prof = profiles.load(study)
     table, note, df = study_summary(prof, data_dir)
     verdicts, runs = claim_verdicts(df), run_table(df)
-    tables = tables_dir(figures_dir)
-    write_table(runs, f"screening_{prof.name}_runs", tables, caption=f"Screening {prof.name}, run by run ({note}).")
-    write_table(
-        table, f"screening_{prof.name}", tables, caption=f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.", render=render_summary
-    )
-    write_table(verdicts, f"screening_{prof.name}_claims", tables, caption=f"Agent-decision claims per variant, judged per seed ({note}).")
-    write_table(
-        readings_table(prof, table),
-        f"screening_{prof.name}_readings",
-        tables,
-        caption=f"The issue's readings: the variants that carry each, and whether it is finished ({note}).",
-    )
+    for suffix, shown, caption, render in (
+        ("_runs", runs, f"Screening {prof.name}, run by run ({note}).", None),
+        ("", table, f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.", render_summary),
+        ("_claims", verdicts, f"Agent-decision claims per variant, judged per seed ({note}).", None),
+        ("_readings", readings_table(prof, table), f"The issue's readings: the variants that carry each, and whether it is finished ({note}).", None),
+    ):
+        analysis.write_table(shown, f"screening_{prof.name}{suffix}", tables_dir(figures_dir), caption=caption, render=render)
     budget = max(prof.config(n).total_steps for n in prof.names())
     fig = plots.variant_grid(
         df,
