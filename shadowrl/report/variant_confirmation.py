@@ -70,14 +70,13 @@ def confirmation(
     groups = runs.groupby(["variant", "experiment"], sort=False)
     table = CONFIRMATION.numbers(({"variant": v, "experiment": e, "seeds": len(g)}, g) for (v, e), g in groups)
     lines = [runs_done(prof, data_dir, of=f" of `{prof.name}`") + "."]
+    counts = seed_counts(df).set_index(["variant", "experiment"])
     for variant in prof.variants:
-        r = runs[(runs.variant == variant) & runs.experiment.isin(screening.RANKED)]
-        counts = {e: int((r[r.experiment == e].delta > 0).sum()) for e in screening.RANKED}
-        n = {e: int((r.experiment == e).sum()) for e in screening.RANKED}
-        ok = all(counts[e] >= CONFIRM_QUORUM for e in screening.RANKED)
+        ranked = {e: counts.loc[(variant, e)] for e in screening.RANKED}  # every variant confirms the two ranked experiments
+        ok = all(c.above >= CONFIRM_QUORUM for c in ranked.values())
         lines.append(
             f"`{variant}` ({confirmation_role(variant, screen)}): **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in "
-            + " and ".join(f"{counts[e]} of {n[e]} seeds ({e})" for e in screening.RANKED)
+            + " and ".join(f"{c.above} of {c.seeds} seeds ({e})" for e, c in ranked.items())
             + f" (criterion: at least {CONFIRM_QUORUM} of 5 in both)."
         )
     # past ``waiting`` every planned run is in (the profile is not closed): a claim outside a variant's runs is out of its scope
