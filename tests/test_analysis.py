@@ -175,10 +175,7 @@ def test_per_seed_table_lists_each_seed_in_order():
 
 
 def test_constant_action_matches_need_distance_and_collisions_to_agree():
-    from shadowrl.report.reproduction import (
-        constant_action_matches,
-        constant_action_per_seed,
-    )
+    from shadowrl.report.reproduction import constant_action_per_seed
 
     signatures = pd.DataFrame({"action": ["(+1, +1)", "(-1, +1)"], "final_distance": [5.80, 9.34], "collision_rate": [0.24, 0.0]})
     rows = []
@@ -186,7 +183,7 @@ def test_constant_action_matches_need_distance_and_collisions_to_agree():
         rows += [{**r, "collision_rate": coll} for r in eval_rows("x", seed, "agent", 0.0, -100.0, 1.0, final=final)]
     # seed 1 matches the distance of (+1, +1) but not its collisions; seed 3 matches nothing
     assert constant_action_per_seed(pd.DataFrame(rows), "x", signatures) == ["(-1, +1)", "-", "(+1, +1)", "-"]
-    assert constant_action_matches(pd.DataFrame(rows), "x", signatures) == "(-1, +1), -, (+1, +1), -"
+    assert ", ".join(constant_action_per_seed(pd.DataFrame(rows), "x", signatures)) == "(-1, +1), -, (+1, +1), -"
 
 
 def test_format_spread_shows_no_spread_for_one_seed():

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Callable, Optional, Union
 
 import numpy as np
 import pandas as pd
@@ -76,14 +76,6 @@ SIGNATURE_TOLERANCE = 0.01
 """A policy "matches" a constant action when its final distance and collision rate are both this close."""
 
 
-def constant_action_matches(eval_df: pd.DataFrame, experiment: str, signatures: pd.DataFrame) -> str:
-    """Per seed, the constant action pi^a's final evaluation matches, or "-", as one string in seed order.
-
-    See :func:`constant_action_per_seed`.
-    """
-    return ", ".join(constant_action_per_seed(eval_df, experiment, signatures))
-
-
 def constant_action_per_seed(eval_df: pd.DataFrame, experiment: str, signatures: pd.DataFrame) -> list[str]:
     """Per seed, the constant action whose test-set signature pi^a's final evaluation matches, or "-".
 
@@ -108,7 +100,7 @@ def per_seed_table(eval_df: pd.DataFrame, signatures: Optional[dict[str, pd.Data
     """For each claim's experiment and headline policy: every seed's final goal rate, return, distance, agent share.
 
     With ``signatures`` (experiment -> constant-action signatures on its test set), a last column
-    names, per seed, the constant action pi^a's final evaluation matches (see ``constant_action_matches``).
+    names, per seed, the constant action pi^a's final evaluation matches (see ``constant_action_per_seed``).
     """
     final = analysis.final_evals(eval_df)  # once here; the helpers' own final_evals keeps these rows as they are
     rows = []
@@ -122,7 +114,7 @@ def per_seed_table(eval_df: pd.DataFrame, signatures: Optional[dict[str, pd.Data
             **{m: analysis.per_seed_values(final, exp, pol, m, 1 if m == "return_mean" else 2) for m in PER_SEED_METRICS},
         }
         if signatures is not None and exp in signatures:
-            row["pi^a constant action"] = constant_action_matches(final, exp, signatures[exp])
+            row["pi^a constant action"] = ", ".join(constant_action_per_seed(final, exp, signatures[exp]))
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -182,30 +174,67 @@ class Claim:
         }
 
 
-class _Finals:
-    """Final evaluations as per-seed vectors on the seeds common to the experiments a claim uses."""
+@dataclass(frozen=True)
+class Cell:
+    """A per-seed vector as a measured sentence shows it: ``{cell}`` is its spread, ``{cell.mean:.2f}`` and
+    ``{cell.std:.1f}`` its mean and std on the claim's seeds."""
 
-    def __init__(self, eval_df: pd.DataFrame) -> None:
-        self.final = analysis.final_evals(eval_df)
-        self.steps = self.final.groupby("experiment").timesteps.max().to_dict()
+    vector: np.ndarray
+    spread: str
 
-    def has(self, *exps: str) -> bool:
-        return all(e in self.steps for e in exps)
+    @property
+    def mean(self) -> float:
+        return float(np.nanmean(self.vector))
 
-    def seeds(self, *exps: str) -> list[int]:
-        sets = [set(self.final[self.final.experiment == e].seed) for e in exps]
-        return sorted(set.intersection(*sets)) if sets else []
+    @property
+    def std(self) -> float:
+        return float(np.nanstd(self.vector))
 
-    def vec(self, exp: str, pol: str, metric: str, seeds: list[int]) -> np.ndarray:
-        f = self.final[(self.final.experiment == exp) & (self.final.policy == pol)].set_index("seed")[metric]
-        return f.reindex(seeds).to_numpy(dtype=float)
-
-    def fmt(self, exp: str, pol: str, metric: str, digits: int = 2) -> str:
-        v = self.final[(self.final.experiment == exp) & (self.final.policy == pol)][metric]
-        return analysis.format_spread(v, digits) if len(v) else "n/a"
+    def __format__(self, spec: str) -> str:
+        return format(self.spread, spec)
 
 
-def _paper_text(curves: Optional[pd.DataFrame], parts: list[tuple[str, str, str, str]], step: Optional[int]) -> str:
+class _Metrics:
+    """One policy of an :class:`Arm`: ``metrics.goal_rate`` is ``arm.metric(policy, "goal_rate")``."""
+
+    def __init__(self, arm: Arm, policy: str) -> None:
+        self.arm, self.policy = arm, policy
+
+    def __getattr__(self, metric: str) -> Union[np.ndarray, Cell]:
+        if metric.startswith("_"):
+            raise AttributeError(metric)
+        return self.arm.metric(self.policy, metric)
+
+
+class Arm:
+    """One experiment of a claim, on the seeds its experiments share: ``arm.combined.goal_rate`` is the final evaluation's
+    per-seed vector (NaN where a seed has none), ``arm.early_share`` the agent share of the first :data:`EARLY_FRACTION`
+    of training. With ``text``, each is a :class:`Cell`, whose spread is "mean ± std" over the experiment's seeds."""
+
+    POLICIES = ("agent", "combined", "baseline")
+
+    def __init__(self, final: pd.DataFrame, experiment: str, seeds: list[int], train: pd.DataFrame, text: bool = False) -> None:
+        self.rows, self.experiment, self.seeds, self.train, self.text = final[final.experiment == experiment], experiment, seeds, train, text
+
+    def __getattr__(self, policy: str) -> _Metrics:
+        if policy not in Arm.POLICIES:
+            raise AttributeError(policy)
+        return _Metrics(self, policy)
+
+    def metric(self, policy: str, metric: str) -> Union[np.ndarray, Cell]:
+        values = self.rows[self.rows.policy == policy].set_index("seed")[metric]
+        vector = values.reindex(self.seeds).to_numpy(dtype=float)
+        if not self.text:
+            return vector
+        return Cell(vector, analysis.format_spread(values, 1 if metric == "return_mean" else 2) if len(values) else "n/a")
+
+    @property
+    def early_share(self) -> Union[np.ndarray, Cell]:
+        vector = analysis.early_agent_share(self.train, self.experiment, self.seeds, EARLY_FRACTION)
+        return Cell(vector, analysis.format_mean_std(np.nanmean(vector), np.nanstd(vector))) if self.text else vector
+
+
+def _paper_text(curves: Optional[pd.DataFrame], parts: tuple[tuple[str, str, str, str], ...], step: Optional[int]) -> str:
     """The paper's value(s) at ``step`` (nearest evaluation) or its last evaluation, ``label mean ± error (at step)``."""
     if curves is None:
         return "not extracted"
@@ -220,6 +249,194 @@ def _paper_text(curves: Optional[pd.DataFrame], parts: list[tuple[str, str, str,
     return "; ".join(out)
 
 
+@dataclass(frozen=True)
+class ClaimSpec:
+    """One claim of the results section, declared; :func:`claims` judges it on the seeds its ``experiments`` share.
+
+    ``conditions``, ``opposite`` and ``across_seeds`` are functions of one :class:`Arm` per experiment (``a``, ``b``);
+    ``measured`` is a template of the same arms as text (``{a.combined.goal_rate}``); ``paper`` names the paper's curves
+    its two paper columns show, ``(label, experiment, policy, metric)``, and ``paper_test`` is the claim's test on their
+    means at our step (then the arms): the paper's own curve must satisfy the claim there for a miss to count."""
+
+    claim: str
+    experiments: tuple[str, ...]
+    measured: str
+    rule: str
+    conditions: Callable[..., list[np.ndarray]]
+    opposite: Callable[..., np.ndarray]
+    opposite_rule: str
+    paper: tuple[tuple[str, str, str, str], ...] = ()
+    paper_test: Optional[Callable[..., bool]] = None
+    across_seeds: Optional[Callable[..., bool]] = None
+    early: bool = False
+    """Reads the training log (``arm.early_share``): judged only where the log has every experiment."""
+    held_out_defaults: bool = False
+    """The default rule's "does not quite reach": with :func:`defaults_reach_claim` given, it reads the two defaults on
+    held-out seeds, as the summary does; the paper's columns stay the claim's."""
+
+    def judge(self, final: pd.DataFrame, train: pd.DataFrame, curves: Optional[pd.DataFrame] = None) -> Claim:
+        """The claim on ``final`` (:func:`shadowrl.report.analysis.final_evals`), at its first experiment's last step."""
+        seeds = sorted(set.intersection(*(set(final[final.experiment == e].seed) for e in self.experiments)))
+        arms = [Arm(final, e, seeds, train) for e in self.experiments]
+        texts = dict(zip("ab", (Arm(final, e, seeds, train, text=True) for e in self.experiments)))
+        step = final[final.experiment == self.experiments[0]].timesteps.max()
+        paper: dict[str, object] = {}
+        if self.paper:
+            paper = {"paper_budget": _paper_text(curves, self.paper, step), "paper_final": _paper_text(curves, self.paper, None)}
+        if self.paper_test is not None and curves is not None:
+            means = [paper_curves.paper_value(curves, e, p, m, step)[0] for _, e, p, m in self.paper]
+            paper["paper_holds"] = None if np.isnan(means).any() else bool(self.paper_test(means, *arms))
+        return Claim(
+            self.claim,
+            self.measured.format(**texts),
+            self.rule,
+            self.conditions(*arms),
+            self.opposite(*arms),
+            self.opposite_rule,
+            across_seeds=None if self.across_seeds is None else bool(self.across_seeds(*arms)),
+            seeds=seeds,
+            **paper,
+        )
+
+
+SHARE = f"agent share < {1 - BASELINE_STEPS:.1f}"
+"""The rule's words for "over 90 % baseline steps"."""
+PLAIN_Q, AD_LAM2 = "q_switch_plain_sparse_eps002", "agent_decision_sparse_eps002_lam2"
+Q_RULES = (
+    (PLAIN_Q, "the paper's plain rule"),
+    ("q_switch_sparse_eps002", "this package's default rule: DDPG with two critics, twin-minimum, critic target on the combined policy"),
+)
+"""The Q switch's claims, each judged twice: the paper's plain rule first, then this package's default rule as its own rows."""
+
+CLAIMS = (
+    ClaimSpec(
+        "Agent-only (no shadow mode) with a sparse reward fails at both ε.",
+        ("agent_only_sparse_eps002", "agent_only_sparse_eps02"),
+        "π^a goal rate ε=0.02: {a.agent.goal_rate}; ε=0.2: {b.agent.goal_rate}",
+        f"per seed: goal rate of pi^a <= {FAIL_GOAL_RATE} at each ε",
+        lambda a, b: [a.agent.goal_rate <= FAIL_GOAL_RATE, b.agent.goal_rate <= FAIL_GOAL_RATE],
+        lambda a, b: (a.agent.goal_rate >= a.baseline.goal_rate) | (b.agent.goal_rate >= b.baseline.goal_rate),
+        "pi^a reaches pi^b's goal rate at some ε",
+        paper=(("ε=0.02:", "agent_only_sparse_eps002", "agent", "goal_rate"), ("ε=0.2:", "agent_only_sparse_eps02", "agent", "goal_rate")),
+        paper_test=lambda p, a, b: p[0] <= FAIL_GOAL_RATE and p[1] <= FAIL_GOAL_RATE,
+    ),
+    ClaimSpec(
+        "Agent-only with a dense reward moves toward the goal but misses it, worse at ε=0.02.",
+        ("agent_only_dense_eps002", "agent_only_dense_eps02"),
+        "final distance ε=0.02: {a.agent.final_distance}, ε=0.2: {b.agent.final_distance} (start {a.agent.start_distance.mean:.2f}); "
+        "goal rate ε=0.02: {a.agent.goal_rate}, ε=0.2: {b.agent.goal_rate}",
+        "per seed: final < start distance at both ε; goal rate below pi^b at both; ε=0.02 below ε=0.2",
+        lambda a, b: [
+            (a.agent.final_distance < a.agent.start_distance) & (b.agent.final_distance < a.agent.start_distance),
+            (a.agent.goal_rate < a.baseline.goal_rate) & (b.agent.goal_rate < a.baseline.goal_rate),
+            a.agent.goal_rate < b.agent.goal_rate,
+        ],
+        lambda a, b: (a.agent.final_distance >= a.agent.start_distance) & (b.agent.final_distance >= a.agent.start_distance),
+        "pi^a ends no nearer the goal than it starts, at both ε",
+        paper=(("goal rate ε=0.02:", "agent_only_dense_eps002", "agent", "goal_rate"), ("ε=0.2:", "agent_only_dense_eps02", "agent", "goal_rate")),
+        paper_test=lambda p, a, b: p[0] < p[1] and p[1] < np.nanmean(a.baseline.goal_rate),
+    ),
+    ClaimSpec(
+        "Agent decision with a sparse reward (λ=0) collapses to π^b.",
+        ("agent_decision_sparse_eps002",),
+        "π^c goal rate {a.combined.goal_rate} vs π^b {a.baseline.goal_rate.mean:.2f}; agent share {a.combined.agent_share}",
+        f"per seed: abs(goal rate - pi^b) <= {MATCH}; {SHARE}",
+        lambda a: [np.abs(a.combined.goal_rate - a.baseline.goal_rate) <= MATCH, a.combined.agent_share < 1 - BASELINE_STEPS],
+        lambda a: a.combined.goal_rate > a.baseline.goal_rate + MATCH,
+        f"pi^c beats pi^b by more than {MATCH}",
+    ),
+    ClaimSpec(
+        "Agent decision, dense reward, ε=0.2: π^c beats π^b with over 90 % baseline steps.",
+        ("agent_decision_dense_eps02",),
+        "π^c return {a.combined.return_mean} vs π^b {a.baseline.return_mean.mean:.1f} (dense reward); goal rate {a.combined.goal_rate} "
+        "vs {a.baseline.goal_rate.mean:.2f}; agent share {a.combined.agent_share}",
+        f"per seed: pi^c return > pi^b return; {SHARE}",
+        lambda a: [a.combined.return_mean > a.baseline.return_mean, a.combined.agent_share < 1 - BASELINE_STEPS],
+        lambda a: a.combined.return_mean < a.baseline.return_mean,
+        "pi^c return below pi^b's",
+        paper=(("return", "agent_decision_dense_eps02", "combined", "return"), ("goal rate", "agent_decision_dense_eps02", "combined", "goal_rate")),
+        paper_test=lambda p, a: p[0] > np.nanmean(a.baseline.return_mean),
+    ),
+    ClaimSpec(
+        "λ=2 makes sparse ε=0.02 trainable (π^c above π^b) and lowers the variance.",
+        (AD_LAM2, "agent_decision_sparse_eps002"),
+        "π^c goal rate λ=2: {a.combined.goal_rate}, λ=0: {b.combined.goal_rate}, π^b {a.baseline.goal_rate.mean:.2f}; "
+        "return std over seeds λ=2: {a.combined.return_mean.std:.1f}, λ=0: {b.combined.return_mean.std:.1f}",
+        "per seed: goal rate > pi^b and > the same seed's lambda=0; across seeds: return std below lambda=0's",
+        lambda a, b: [a.combined.goal_rate > a.baseline.goal_rate, a.combined.goal_rate > b.combined.goal_rate],
+        lambda a, b: a.combined.goal_rate < a.baseline.goal_rate,
+        "pi^c_reg below pi^b",
+        across_seeds=lambda a, b: np.nanstd(a.combined.return_mean) < np.nanstd(b.combined.return_mean),
+        paper=(("goal rate", AD_LAM2, "combined", "goal_rate"),),
+        paper_test=lambda p, a, b: p[0] > np.nanmean(a.baseline.goal_rate),
+    ),
+    *(
+        ClaimSpec(
+            f"Q switch, sparse ε=0.02 ({label}): π^c beats π^b with over 90 % baseline steps.",
+            (e,),
+            "π^c goal rate {a.combined.goal_rate} vs π^b {a.baseline.goal_rate.mean:.2f}; agent share {a.combined.agent_share}",
+            f"per seed: goal rate > pi^b; {SHARE}",
+            lambda a: [a.combined.goal_rate > a.baseline.goal_rate, a.combined.agent_share < 1 - BASELINE_STEPS],
+            lambda a: a.combined.goal_rate < a.baseline.goal_rate,
+            "pi^c goal rate below pi^b's",
+            paper=(("goal rate (plain rule)", PLAIN_Q, "combined", "goal_rate"),),
+            paper_test=lambda p, a: p[0] > np.nanmean(a.baseline.goal_rate),
+        )
+        for e, label in Q_RULES
+    ),
+    *(
+        ClaimSpec(
+            f"The Q switch ({label.split(':')[0]}) uses more agent actions early in training than agent decision.",
+            (e, AD_LAM2),
+            f"agent share of the first {EARLY_FRACTION:.0%} of training steps: Q switch {{a.early_share}}, "
+            "agent decision (the paper's tanh reading, λ=2) {b.early_share}",
+            "per seed: early training agent share, Q switch > agent decision (sparse, eps=0.02, lambda=2)",
+            lambda a, b: [a.early_share > b.early_share],
+            lambda a, b: a.early_share < b.early_share,
+            "Q switch's early share below agent decision's",
+            early=True,
+        )
+        for e, label in Q_RULES
+    ),
+    *(
+        ClaimSpec(
+            f"The Q switch ({label.split(':')[0]}) does not quite reach agent decision.",
+            (e, AD_LAM2),
+            "π^c return Q switch {a.combined.return_mean}; agent decision λ=2 {b.combined.return_mean}",
+            "per seed: Q-switch return < agent decision's, and above pi^b's (a viable option)",
+            lambda a, b: [a.combined.return_mean < b.combined.return_mean, a.combined.return_mean > a.baseline.return_mean],
+            lambda a, b: a.combined.return_mean > b.combined.return_mean,
+            "Q-switch return above agent decision's",
+            paper=(("return Q switch", PLAIN_Q, "combined", "return"), ("agent decision", AD_LAM2, "combined", "return")),
+            paper_test=lambda p, a, b: p[0] < p[1] and p[0] > np.nanmean(a.baseline.return_mean),
+            held_out_defaults=e == "q_switch_sparse_eps002",
+        )
+        for e, label in Q_RULES
+    ),
+)
+"""The results section's claims but the heatmap's, in the table's order."""
+
+
+def heatmap_claim(heatmap_seed_stats: pd.DataFrame) -> Claim:
+    """The agent acts behind the obstacle, the baseline elsewhere: from the decision heatmap's per-seed shares (one row
+    per seed with ``agent_share_blocked`` and ``agent_share_free``, averaged over its scenarios)."""
+    hs = heatmap_seed_stats.sort_values("seed")
+    margin = (hs.agent_share_blocked - hs.agent_share_free).to_numpy(dtype=float)
+    scen = int(hs["scenarios"].iloc[0]) if "scenarios" in hs else 1
+    return Claim(
+        "In the decision heatmap the agent acts behind the obstacle, the baseline elsewhere.",
+        f"agent acts on {hs.agent_share_blocked.mean():.0%} of positions where the baseline gets stuck, {hs.agent_share_free.mean():.0%} "
+        f"elsewhere, of the positions where the two actions differ (mean over {scen} scenario(s)); margin per seed {', '.join(f'{m:+.2f}' for m in margin)}",
+        f"per seed: agent share where the baseline is stuck minus elsewhere > {HEATMAP_MARGIN}",
+        [margin > HEATMAP_MARGIN],
+        margin < -HEATMAP_MARGIN,
+        f"margin below -{HEATMAP_MARGIN}",
+        paper_budget="image only (Fig. 5)",
+        paper_final="image only (Fig. 5)",
+        seeds=[int(s) for s in hs.seed],
+    )
+
+
 def claims(
     eval_df: pd.DataFrame,
     train_df: pd.DataFrame,
@@ -227,239 +444,20 @@ def claims(
     curves: Optional[pd.DataFrame] = None,
     defaults_reach: Optional[Claim] = None,
 ) -> list[Claim]:
-    """Every claim of the results section, judged per seed (see the module docstring).
-
-    ``heatmap_seed_stats`` has one row per seed with ``agent_share_blocked`` and ``agent_share_free``
-    (averaged over the heatmap scenarios); ``curves`` are the paper's extracted curves
-    (:func:`shadowrl.report.paper.load_curves`) for the two paper columns. ``defaults_reach``
-    (:func:`defaults_reach_claim`): the default rule's "does not quite reach agent decision" then compares the two
-    defaults on held-out seeds, not the default Q rule with the paper's tanh agent decision (two readings).
-    """
-    F = _Finals(eval_df)
-    out: list[Claim] = []
-
-    def paper(parts: list[tuple[str, str, str, str]], exp_for_step: str) -> tuple[str, str]:
-        return _paper_text(curves, parts, F.steps.get(exp_for_step)), _paper_text(curves, parts, None)
-
-    def at_budget(exp: str, pol: str, metric: str, exp_for_step: str) -> float:
-        """The paper's mean at its evaluation nearest our final step (NaN where it has no such curve)."""
-        if curves is None:
-            return float("nan")
-        return paper_curves.paper_value(curves, exp, pol, metric, F.steps.get(exp_for_step))[0]
-
-    def paper_holds(*values: float, test: bool) -> Optional[bool]:
-        """The claim's test on the paper's own numbers; None where one of them is missing."""
-        return None if any(np.isnan(v) for v in values) else bool(test)
-
-    # 1. agent-only sparse fails at both epsilon.
-    e1, e2 = "agent_only_sparse_eps002", "agent_only_sparse_eps02"
-    if F.has(e1, e2):
-        sd = F.seeds(e1, e2)
-        g1, g2 = F.vec(e1, "agent", "goal_rate", sd), F.vec(e2, "agent", "goal_rate", sd)
-        b1, b2 = F.vec(e1, "baseline", "goal_rate", sd), F.vec(e2, "baseline", "goal_rate", sd)
-        pb, pf = paper([("ε=0.02:", e1, "agent", "goal_rate"), ("ε=0.2:", e2, "agent", "goal_rate")], e1)
-        out.append(
-            Claim(
-                "Agent-only (no shadow mode) with a sparse reward fails at both ε.",
-                f"π^a goal rate ε=0.02: {F.fmt(e1, 'agent', 'goal_rate')}; ε=0.2: {F.fmt(e2, 'agent', 'goal_rate')}",
-                f"per seed: goal rate of pi^a <= {FAIL_GOAL_RATE} at each ε",
-                [g1 <= FAIL_GOAL_RATE, g2 <= FAIL_GOAL_RATE],
-                (g1 >= b1) | (g2 >= b2),
-                "pi^a reaches pi^b's goal rate at some ε",
-                paper_holds=paper_holds(
-                    p1 := at_budget(e1, "agent", "goal_rate", e1),
-                    p2 := at_budget(e2, "agent", "goal_rate", e1),
-                    test=p1 <= FAIL_GOAL_RATE and p2 <= FAIL_GOAL_RATE,
-                ),
-                paper_budget=pb,
-                paper_final=pf,
-                seeds=sd,
-            )
-        )
-
-    # 2. agent-only dense moves toward the goal but misses it, worse at 0.02.
-    e1, e2 = "agent_only_dense_eps002", "agent_only_dense_eps02"
-    if F.has(e1, e2):
-        sd = F.seeds(e1, e2)
-        start = F.vec(e1, "agent", "start_distance", sd)
-        d1, d2 = F.vec(e1, "agent", "final_distance", sd), F.vec(e2, "agent", "final_distance", sd)
-        g1, g2 = F.vec(e1, "agent", "goal_rate", sd), F.vec(e2, "agent", "goal_rate", sd)
-        b = F.vec(e1, "baseline", "goal_rate", sd)
-        pb, pf = paper([("goal rate ε=0.02:", e1, "agent", "goal_rate"), ("ε=0.2:", e2, "agent", "goal_rate")], e1)
-        out.append(
-            Claim(
-                "Agent-only with a dense reward moves toward the goal but misses it, worse at ε=0.02.",
-                f"final distance ε=0.02: {F.fmt(e1, 'agent', 'final_distance')}, ε=0.2: {F.fmt(e2, 'agent', 'final_distance')} "
-                f"(start {np.nanmean(start):.2f}); goal rate ε=0.02: {F.fmt(e1, 'agent', 'goal_rate')}, ε=0.2: {F.fmt(e2, 'agent', 'goal_rate')}",
-                "per seed: final < start distance at both ε; goal rate below pi^b at both; ε=0.02 below ε=0.2",
-                [(d1 < start) & (d2 < start), (g1 < b) & (g2 < b), g1 < g2],
-                (d1 >= start) & (d2 >= start),
-                "pi^a ends no nearer the goal than it starts, at both ε",
-                paper_holds=paper_holds(
-                    p1 := at_budget(e1, "agent", "goal_rate", e1), p2 := at_budget(e2, "agent", "goal_rate", e1), test=p1 < p2 and p2 < np.nanmean(b)
-                ),
-                paper_budget=pb,
-                paper_final=pf,
-                seeds=sd,
-            )
-        )
-
-    # 3. agent decision, sparse, lambda 0: collapses to pi^b.
-    e = "agent_decision_sparse_eps002"
-    if F.has(e):
-        sd = F.seeds(e)
-        g, b, share = F.vec(e, "combined", "goal_rate", sd), F.vec(e, "baseline", "goal_rate", sd), F.vec(e, "combined", "agent_share", sd)
-        out.append(
-            Claim(
-                "Agent decision with a sparse reward (λ=0) collapses to π^b.",
-                f"π^c goal rate {F.fmt(e, 'combined', 'goal_rate')} vs π^b {np.nanmean(b):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
-                f"per seed: abs(goal rate - pi^b) <= {MATCH}; agent share < {1 - BASELINE_STEPS:.1f}",
-                [np.abs(g - b) <= MATCH, share < 1 - BASELINE_STEPS],
-                g > b + MATCH,
-                f"pi^c beats pi^b by more than {MATCH}",
-                seeds=sd,
-            )
-        )
-
-    # 4. agent decision, dense, eps 0.2: beats pi^b with > 90 % baseline steps.
-    e = "agent_decision_dense_eps02"
-    if F.has(e):
-        sd = F.seeds(e)
-        r, rb = F.vec(e, "combined", "return_mean", sd), F.vec(e, "baseline", "return_mean", sd)
-        share = F.vec(e, "combined", "agent_share", sd)
-        pb, pf = paper([("return", e, "combined", "return"), ("goal rate", e, "combined", "goal_rate")], e)
-        out.append(
-            Claim(
-                "Agent decision, dense reward, ε=0.2: π^c beats π^b with over 90 % baseline steps.",
-                f"π^c return {F.fmt(e, 'combined', 'return_mean', 1)} vs π^b {np.nanmean(rb):.1f} (dense reward); goal rate "
-                f"{F.fmt(e, 'combined', 'goal_rate')} vs {np.nanmean(F.vec(e, 'baseline', 'goal_rate', sd)):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
-                f"per seed: pi^c return > pi^b return; agent share < {1 - BASELINE_STEPS:.1f}",
-                [r > rb, share < 1 - BASELINE_STEPS],
-                r < rb,
-                "pi^c return below pi^b's",
-                paper_holds=paper_holds(p := at_budget(e, "combined", "return", e), test=p > np.nanmean(rb)),
-                paper_budget=pb,
-                paper_final=pf,
-                seeds=sd,
-            )
-        )
-
-    # 5. lambda = 2 makes sparse eps 0.02 trainable and lowers the variance.
-    e2, e0 = "agent_decision_sparse_eps002_lam2", "agent_decision_sparse_eps002"
-    if F.has(e2, e0):
-        sd = F.seeds(e2, e0)
-        g2, g0, b = F.vec(e2, "combined", "goal_rate", sd), F.vec(e0, "combined", "goal_rate", sd), F.vec(e2, "baseline", "goal_rate", sd)
-        s2, s0 = float(np.nanstd(F.vec(e2, "combined", "return_mean", sd))), float(np.nanstd(F.vec(e0, "combined", "return_mean", sd)))
-        pb, pf = paper([("goal rate", e2, "combined", "goal_rate")], e2)
-        out.append(
-            Claim(
-                "λ=2 makes sparse ε=0.02 trainable (π^c above π^b) and lowers the variance.",
-                f"π^c goal rate λ=2: {F.fmt(e2, 'combined', 'goal_rate')}, λ=0: {F.fmt(e0, 'combined', 'goal_rate')}, π^b {np.nanmean(b):.2f}; "
-                f"return std over seeds λ=2: {s2:.1f}, λ=0: {s0:.1f}",
-                "per seed: goal rate > pi^b and > the same seed's lambda=0; across seeds: return std below lambda=0's",
-                [g2 > b, g2 > g0],
-                g2 < b,
-                "pi^c_reg below pi^b",
-                across_seeds=s2 < s0,
-                paper_holds=paper_holds(p := at_budget(e2, "combined", "goal_rate", e2), test=p > np.nanmean(b)),
-                paper_budget=pb,
-                paper_final=pf,
-                seeds=sd,
-            )
-        )
-
-    # 6-8. Q switch: the paper's plain rule first, then this package's default rule as its own rows.
-    q_rules = (
-        ("q_switch_plain_sparse_eps002", "the paper's plain rule"),
-        ("q_switch_sparse_eps002", "this package's default rule: DDPG with two critics, twin-minimum, critic target on the combined policy"),
-    )
-    for e, label in q_rules:
-        if not F.has(e):
+    """Every claim of the results section whose experiments have run (:data:`CLAIMS`, then the heatmap's), judged per seed
+    (see the module docstring). ``curves``: the paper's extracted curves (:func:`shadowrl.report.paper.load_curves`);
+    ``defaults_reach`` (:func:`defaults_reach_claim`): the default rule's "does not quite reach agent decision" then
+    compares the two defaults on held-out seeds, not the default Q rule with the paper's tanh agent decision."""
+    final, out = analysis.final_evals(eval_df), []
+    for spec in CLAIMS:
+        if not set(spec.experiments) <= set(final.experiment) or (spec.early and not set(spec.experiments) <= set(train_df.experiment)):
             continue
-        sd = F.seeds(e)
-        g, b, share = F.vec(e, "combined", "goal_rate", sd), F.vec(e, "baseline", "goal_rate", sd), F.vec(e, "combined", "agent_share", sd)
-        pb, pf = paper([("goal rate (plain rule)", "q_switch_plain_sparse_eps002", "combined", "goal_rate")], e)
-        out.append(
-            Claim(
-                f"Q switch, sparse ε=0.02 ({label}): π^c beats π^b with over 90 % baseline steps.",
-                f"π^c goal rate {F.fmt(e, 'combined', 'goal_rate')} vs π^b {np.nanmean(b):.2f}; agent share {F.fmt(e, 'combined', 'agent_share')}",
-                f"per seed: goal rate > pi^b; agent share < {1 - BASELINE_STEPS:.1f}",
-                [g > b, share < 1 - BASELINE_STEPS],
-                g < b,
-                "pi^c goal rate below pi^b's",
-                paper_holds=paper_holds(p := at_budget("q_switch_plain_sparse_eps002", "combined", "goal_rate", e), test=p > np.nanmean(b)),
-                paper_budget=pb,
-                paper_final=pf,
-                seeds=sd,
-            )
-        )
-    ad = "agent_decision_sparse_eps002_lam2"
-    for e, label in q_rules:
-        if not F.has(e, ad) or not {e, ad} <= set(train_df.experiment):
-            continue
-        sd = F.seeds(e, ad)
-        eq, ea = analysis.early_agent_share(train_df, e, sd, EARLY_FRACTION), analysis.early_agent_share(train_df, ad, sd, EARLY_FRACTION)
-        out.append(
-            Claim(
-                f"The Q switch ({label.split(':')[0]}) uses more agent actions early in training than agent decision.",
-                f"agent share of the first {EARLY_FRACTION:.0%} of training steps: Q switch {analysis.format_mean_std(np.nanmean(eq), np.nanstd(eq))}, "
-                f"agent decision (the paper's tanh reading, λ=2) {analysis.format_mean_std(np.nanmean(ea), np.nanstd(ea))}",
-                "per seed: early training agent share, Q switch > agent decision (sparse, eps=0.02, lambda=2)",
-                [eq > ea],
-                eq < ea,
-                "Q switch's early share below agent decision's",
-                seeds=sd,
-            )
-        )
-    for e, label in q_rules:
-        if not F.has(e, ad):
-            continue
-        sd = F.seeds(e, ad)
-        rq, ra, rb = F.vec(e, "combined", "return_mean", sd), F.vec(ad, "combined", "return_mean", sd), F.vec(e, "baseline", "return_mean", sd)
-        pb, pf = paper([("return Q switch", "q_switch_plain_sparse_eps002", "combined", "return"), ("agent decision", ad, "combined", "return")], e)
-        if defaults_reach is not None and e == DEFAULTS_PROFILES["q"][1]:
-            # the default rule's row reads the two defaults on held-out seeds, as the summary does; the paper's columns stay the claim's
-            name = f"The Q switch ({label.split(':')[0]}) does not quite reach agent decision."
-            out.append(dataclasses.replace(defaults_reach, claim=name, paper_budget=pb, paper_final=pf))
-            continue
-        out.append(
-            Claim(
-                f"The Q switch ({label.split(':')[0]}) does not quite reach agent decision.",
-                f"π^c return Q switch {F.fmt(e, 'combined', 'return_mean', 1)}; agent decision λ=2 {F.fmt(ad, 'combined', 'return_mean', 1)}",
-                "per seed: Q-switch return < agent decision's, and above pi^b's (a viable option)",
-                [rq < ra, rq > rb],
-                rq > ra,
-                "Q-switch return above agent decision's",
-                paper_holds=paper_holds(
-                    pq := at_budget("q_switch_plain_sparse_eps002", "combined", "return", e),
-                    pa := at_budget(ad, "combined", "return", e),
-                    test=pq < pa and pq > np.nanmean(rb),
-                ),
-                paper_budget=pb,
-                paper_final=pf,
-                seeds=sd,
-            )
-        )
-
-    # 9. Heatmap: the agent acts behind the obstacle, the baseline elsewhere.
+        claim = spec.judge(final, train_df, curves)
+        if spec.held_out_defaults and defaults_reach is not None:
+            claim = dataclasses.replace(defaults_reach, claim=claim.claim, paper_budget=claim.paper_budget, paper_final=claim.paper_final)
+        out.append(claim)
     if heatmap_seed_stats is not None and len(heatmap_seed_stats):
-        hs = heatmap_seed_stats.sort_values("seed")
-        margin = (hs.agent_share_blocked - hs.agent_share_free).to_numpy(dtype=float)
-        scen = int(hs["scenarios"].iloc[0]) if "scenarios" in hs else 1
-        out.append(
-            Claim(
-                "In the decision heatmap the agent acts behind the obstacle, the baseline elsewhere.",
-                f"agent acts on {hs.agent_share_blocked.mean():.0%} of positions where the baseline gets stuck, {hs.agent_share_free.mean():.0%} "
-                f"elsewhere, of the positions where the two actions differ (mean over {scen} scenario(s)); margin per seed {', '.join(f'{m:+.2f}' for m in margin)}",
-                f"per seed: agent share where the baseline is stuck minus elsewhere > {HEATMAP_MARGIN}",
-                [margin > HEATMAP_MARGIN],
-                margin < -HEATMAP_MARGIN,
-                f"margin below -{HEATMAP_MARGIN}",
-                paper_budget="image only (Fig. 5)",
-                paper_final="image only (Fig. 5)",
-                seeds=[int(s) for s in hs.seed],
-            )
-        )
+        out.append(heatmap_claim(heatmap_seed_stats))
     return out
 
 
@@ -581,23 +579,14 @@ def check_default_arm(config: "ExperimentConfig") -> None:  # type: ignore[name-
 def defaults_reach_claim(eval_df: pd.DataFrame, q_config: "ExperimentConfig", ad_config: "ExperimentConfig") -> Claim:  # type: ignore[name-defined]  # noqa: F821
     """ "The Q switch does not quite reach agent decision", judged between the two defaults on the seeds both ran.
 
-    ``eval_df``: the ``eval.csv`` rows of both runs, with ``experiment`` named as the configs are."""
+    ``eval_df``: the ``eval.csv`` rows of both runs, with ``experiment`` named as the configs are; the rule is the claim's
+    own (:data:`CLAIMS`)."""
     for config in (q_config, ad_config):
         check_default_arm(config)
-    F = _Finals(eval_df)
-    q, ad = q_config.name, ad_config.name
-    sd = F.seeds(q, ad)
-    rq, ra, rb = F.vec(q, "combined", "return_mean", sd), F.vec(ad, "combined", "return_mean", sd), F.vec(q, "baseline", "return_mean", sd)
-    return Claim(
-        REACH_CLAIM,
-        f"π^c return Q switch {F.fmt(q, 'combined', 'return_mean', 1)}; agent decision {F.fmt(ad, 'combined', 'return_mean', 1)} "
-        "(both defaults, held-out seeds)",
-        "per seed: Q-switch return < agent decision's, and above pi^b's (a viable option)",
-        [rq < ra, rq > rb],
-        rq > ra,
-        "Q-switch return above agent decision's",
-        seeds=sd,
-    )
+    reach = next(spec for spec in CLAIMS if spec.held_out_defaults)
+    measured = "π^c return Q switch {a.combined.return_mean}; agent decision {b.combined.return_mean} (both defaults, held-out seeds)"
+    spec = dataclasses.replace(reach, claim=REACH_CLAIM, experiments=(q_config.name, ad_config.name), measured=measured, paper=(), paper_test=None)
+    return spec.judge(analysis.final_evals(eval_df), pd.DataFrame(columns=["experiment"]))
 
 
 def summary_table(
