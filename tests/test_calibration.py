@@ -42,12 +42,15 @@ def test_verdict_follows_the_declared_rule(values, expected):
     assert calibration.verdict(_table(values), "agent_only_dense_eps02") == expected
 
 
-def test_an_incomplete_calibration_is_interim_until_every_seed_reached_every_judged_step():
-    """No verdict before the runs are in (the study's progress line says what to run), however the seeds in hand lie."""
+def test_an_incomplete_calibration_gets_no_verdict():
+    """No verdict before every seed reached every judged step, however the seeds in hand lie: the study is closed with all
+    of them there (before, it was its progress line), so fewer is an error."""
     above = _table({s: (0.9, 0.9, 0.3) for s in JUDGED})
-    assert calibration.verdict(above[above.seed != 7], "agent_only_dense_eps02") == "interim: 2 of 3 seeds have reached every judged step"
+    with pytest.raises(ValueError, match="2 of 3 seeds have reached every judged step; the calibration is closed"):
+        calibration.verdict(above[above.seed != 7], "agent_only_dense_eps02")
     assert calibration.verdict(above, "agent_only_dense_eps02") == "above the paper"
-    assert calibration.verdict(pd.DataFrame(), "q_switch_plain_sparse_eps002").startswith("interim: 0 of 3")
+    with pytest.raises(ValueError, match="0 of 3 seeds"):
+        calibration.verdict(pd.DataFrame(), "q_switch_plain_sparse_eps002")
 
 
 def test_summary_lists_every_seed_and_the_band():

@@ -7,7 +7,7 @@ grid step, one of our seeds is *in*, *below* or *above* the band of the paper's 
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 import pandas as pd
@@ -40,15 +40,12 @@ def _position(value: float, low: float, high: float) -> str:
 
 def calibration_table(data_dir: str, curves: Optional[pd.DataFrame] = None, profile: str = PROFILE) -> pd.DataFrame:
     """One row per (experiment, grid step, seed that has reached it): our goal rate, the paper's mean and std,
-    the band, and where the seed lies. Empty while no calibration run is done. ``profile``: the calibration's, or
-    another with the same experiments as variants (``paper_ddpg``); ``experiment`` is then the variant's experiment."""
+    the band, and where the seed lies. ``profile``: the calibration's, or another with the same experiments as variants
+    (``paper_ddpg``); ``experiment`` is then the variant's experiment."""
     prof = profiles.load(profile)
-    done = analysis.done_runs(prof, data_dir)
-    if not done:
-        return pd.DataFrame()
     curves = paper_curves.load_curves(data_dir) if curves is None else curves
     rows = []
-    for name, seed, path in done:
+    for name, seed, path in analysis.done_runs(prof, data_dir):
         experiment = prof.split(name)[0]
         ev = run_file(path, "eval.csv")
         ours = ev[ev.policy == POLICY[experiment]].set_index("timesteps").goal_rate
@@ -89,43 +86,36 @@ def _rule(counts: dict[int, dict[str, int]]) -> str:
 
 
 def verdict(table: pd.DataFrame, experiment: str, seeds_expected: int = 3) -> str:
-    """The pre-declared verdict for one experiment (tracks / below / above the paper / partly), once every seed has
-    reached every judged step; before that, only how many have (its study's progress line says what to run)."""
+    """The pre-declared verdict for one experiment (tracks / below / above the paper / partly), which needs every seed at
+    every judged step: the calibration and the paper's DDPG reading are closed with all of them there (before, their
+    study was its progress line), so a table with fewer is an error, not an interim verdict."""
     g = table[(table.experiment == experiment) & table.judged] if len(table) else table
     reached = [int((g.step == s).sum()) if len(g) else 0 for s in JUDGED]
     if reached != [seeds_expected] * len(JUDGED):
-        return f"interim: {min(reached)} of {seeds_expected} seeds have reached every judged step"
+        raise ValueError(f"{experiment}: {min(reached)} of {seeds_expected} seeds have reached every judged step; the calibration is closed with all")
     return _rule({s: g[g.step == s].position.value_counts().to_dict() for s in JUDGED})
+
+
+def _grid(table: pd.DataFrame, cells: Callable[[str, int, pd.DataFrame], dict]) -> pd.DataFrame:
+    """One row per experiment and grid step of ``table`` (:func:`calibration_table`): what every calibration table opens
+    with, the experiment, the step, whether it is judged and the paper's number and band there (the same on each of the
+    group's rows), then ``cells(experiment, step, rows)``."""
+    rows = []
+    for (experiment, step), g in table.groupby(["experiment", "step"], sort=True):
+        r = g.iloc[0]
+        paper = {column: r[column] for column in ("paper mean", "paper std", "band low", "band high")}
+        rows.append({"experiment": experiment, "step": int(step), "judged": bool(r.judged), **paper, **cells(experiment, step, g)})
+    return pd.DataFrame(rows)
 
 
 def summary(table: pd.DataFrame) -> pd.DataFrame:
     """Per experiment and grid step: the paper's mean and std, its band, our seeds' values, and how many lie in, below
     and above it (numbers as numbers; :func:`render_summary` shows them)."""
-    if table.empty:
-        return table
-    rows = []
-    for (experiment, step), g in table.groupby(["experiment", "step"], sort=True):
-        rows.append(
-            {
-                **_grid_row(experiment, step, g),
-                "ours per seed": _per_seed(g),
-                **{f"seeds {p}": int((g.position == p).sum()) for p in POSITIONS},
-                "seeds": len(g),
-            }
-        )
-    return pd.DataFrame(rows)
 
+    def cells(experiment: str, step: int, g: pd.DataFrame) -> dict:
+        return {"ours per seed": _per_seed(g), **{f"seeds {p}": int((g.position == p).sum()) for p in POSITIONS}, "seeds": len(g)}
 
-def _grid_row(experiment: str, step: int, g: pd.DataFrame) -> dict:
-    """What every calibration table's row holds first: the experiment and grid step, and the paper's number and band
-    there (the same on each of the group's rows)."""
-    r = g.iloc[0]
-    return {
-        "experiment": experiment,
-        "step": int(step),
-        "judged": bool(r.judged),
-        **{column: r[column] for column in ("paper mean", "paper std", "band low", "band high")},
-    }
+    return _grid(table, cells)
 
 
 def _per_seed(g: pd.DataFrame) -> str:
@@ -134,8 +124,6 @@ def _per_seed(g: pd.DataFrame) -> str:
 
 def render_summary(numbers: pd.DataFrame) -> pd.DataFrame:
     """:func:`summary` as read: the paper's "mean ± std", its band "low-high", the seeds "in / below / above of n"."""
-    if numbers.empty:
-        return numbers
     n = numbers
     counts = [" / ".join(str(int(r[f"seeds {p}"])) for p in POSITIONS) + f" of {int(r.seeds)}" for _, r in n.iterrows()]
     return pd.DataFrame({**_grid_cells(n), "ours per seed": n["ours per seed"], "seeds in / below / above": counts})
@@ -206,10 +194,7 @@ def reading(table: pd.DataFrame) -> str:
 def per_seed_curves(data_dir: str, profile: str = PROFILE) -> pd.DataFrame:
     """Every evaluation row of the done calibration runs (for the figure), with ``experiment`` and ``seed``."""
     prof = profiles.load(profile)
-    done = analysis.done_runs(prof, data_dir)
-    if not done:
-        return pd.DataFrame()
-    frames = [run_file(p, "eval.csv").assign(experiment=prof.split(e)[0], seed=s) for e, s, p in done]
+    frames = [run_file(p, "eval.csv").assign(experiment=prof.split(e)[0], seed=s) for e, s, p in analysis.done_runs(prof, data_dir)]
     df = pd.concat(frames, ignore_index=True)
     return df[[POLICY[e] == p for e, p in zip(df.experiment, df.policy)]]
 
@@ -240,7 +225,7 @@ as *below*; an outcome without a line is reported as it is."""
 
 def flat_seeds(table: pd.DataFrame, experiment: str) -> list[int]:
     """The seeds whose goal rate is at most :data:`FLAT_AT_MOST` at every judged step (all of them reached)."""
-    g = table[(table.experiment == experiment) & table.judged] if len(table) else table
+    g = table[(table.experiment == experiment) & table.judged]
     return sorted(int(seed) for seed, r in g.groupby("seed") if len(r) == len(JUDGED) and (r["goal rate"] <= FLAT_AT_MOST).all())
 
 
@@ -251,13 +236,9 @@ def ddpg_verdict(table: pd.DataFrame, experiment: str) -> str:
 
 
 def ddpg_reading(experiment: str, verdict_text: str) -> str:
-    """The pre-written line the verdict selects; a verdict still open, or without a line, says so."""
+    """The pre-written line the verdict selects; a verdict without a line says so."""
     key = "below the paper" if verdict_text == FLAT else verdict_text
-    if (experiment, key) in DDPG_READINGS:
-        return DDPG_READINGS[(experiment, key)]
-    if verdict_text.startswith("interim"):
-        return "read once the verdict is final"
-    return "no reading was written for this outcome; reported as it is"
+    return DDPG_READINGS.get((experiment, key), "no reading was written for this outcome; reported as it is")
 
 
 def constant_from(curves: pd.DataFrame, experiment: str, seed: int) -> Optional[int]:
@@ -276,26 +257,20 @@ def ddpg_comparison(ours: pd.DataFrame, control: pd.DataFrame) -> pd.DataFrame:
     """Per experiment and grid step: the paper's mean and std, the band, our seeds under the paper's reading (``ours``,
     :func:`calibration_table` of :data:`PAPER_DDPG`) and under the package's settings (``control``, the calibration
     runs' own :func:`calibration_table`, the same seeds), numbers as numbers."""
-    if ours.empty:
-        return ours
-    rows = []
-    for (experiment, step), g in ours.groupby(["experiment", "step"], sort=True):
-        c = control[(control.experiment == experiment) & (control.step == step)] if len(control) else control
-        rows.append(
-            {
-                **_grid_row(experiment, step, g),
-                "paper's reading per seed": _per_seed(g),
-                "package's settings per seed": _per_seed(c) if len(c) else "–",
-                "seeds in": int((g.position == "in").sum()),
-                "seeds": len(g),
-            }
-        )
-    return pd.DataFrame(rows)
+
+    def cells(experiment: str, step: int, g: pd.DataFrame) -> dict:
+        return {
+            "paper's reading per seed": _per_seed(g),
+            "package's settings per seed": _per_seed(control[(control.experiment == experiment) & (control.step == step)]),
+            "seeds in": int((g.position == "in").sum()),
+            "seeds": len(g),
+        }
+
+    return _grid(ours, cells)
 
 
 def render_ddpg_comparison(numbers: pd.DataFrame) -> pd.DataFrame:
-    if numbers.empty:
-        return numbers
+    """:func:`ddpg_comparison` as read, its grid columns as :func:`render_summary` shows them."""
     n = numbers
     return pd.DataFrame(
         {
@@ -325,14 +300,12 @@ def deploys_baseline(data_dir: str, experiment: str, share: float = 0.01) -> lis
 
 
 def ddpg_verdicts(table: pd.DataFrame, as_baseline: dict[str, list[int]]) -> pd.DataFrame:
-    """Per experiment with runs (``table``: :func:`calibration_table` of :data:`PAPER_DDPG`): the verdict, the seeds run
+    """Per experiment (``table``: :func:`calibration_table` of :data:`PAPER_DDPG`): the verdict, the seeds run
     and planned, and the seeds whose π^c is π^b (``as_baseline``, :func:`deploys_baseline`; "none" where none is)."""
     prof = profiles.load(PAPER_DDPG)
     rows = []
     for experiment in POLICY:
         mine = table[table.experiment == experiment]
-        if mine.empty:
-            continue
         names = [n for n in prof.names() if prof.split(n)[0] == experiment]
         rows.append(
             {
@@ -347,15 +320,11 @@ def ddpg_verdicts(table: pd.DataFrame, as_baseline: dict[str, list[int]]) -> pd.
 
 
 def ddpg_verdict_lines(data_dir: str, table: pd.DataFrame, as_baseline: dict[str, list[int]]) -> list[str]:
-    """Per experiment with runs: the verdict, its flat seeds, any seed frozen at a constant action (and whether that is
-    π^b's, ``as_baseline``), and its reading."""
-    if table.empty:
-        return []
+    """Per experiment: the verdict, its flat seeds, any seed frozen at a constant action (and whether that is π^b's,
+    ``as_baseline``), and its reading."""
     per_seed = per_seed_curves(data_dir, PAPER_DDPG)
     lines = []
     for experiment in POLICY:
-        if not (table.experiment == experiment).any():
-            continue
         v = ddpg_verdict(table, experiment)
         flat = flat_seeds(table, experiment)
         seeds = sorted(set(table[table.experiment == experiment].seed))
@@ -374,44 +343,14 @@ def ddpg_verdict_lines(data_dir: str, table: pd.DataFrame, as_baseline: dict[str
     return lines
 
 
-__all__ = [
-    "FLAT",
-    "PAPER_DDPG",
-    "ddpg_comparison",
-    "ddpg_verdict",
-    "ddpg_verdict_lines",
-    "ddpg_verdicts",
-    "deploys_baseline",
-    "flat_seeds",
-    "render_ddpg_comparison",
-    "GRID",
-    "JUDGED",
-    "READINGS",
-    "calibration_table",
-    "per_seed_curves",
-    "reading",
-    "render_summary",
-    "summary",
-    "verdict",
-    "verdict_lines",
-    "verdict_table",
-]
-
-
-def literal_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
+def literal_sentence(data_dir: str, literal: pd.DataFrame) -> str:
     """Which agent-only claims the literal column reads under the paper's DDPG (``literal``:
-    :func:`reproduction.literal_claims`, as the summary read it), and the runs still missing."""
-    read = [] if literal is None else [c for c in literal.claim if c.startswith("Agent-only")]
-    progress = runs_done(profiles.load("paper_literal"), data_dir)
-    if not read:
-        return (
-            "So the literal column moves to the paper's reading: each agent-only claim reads profile `paper_literal` "
-            f"once both of its arms are in ({progress}); until then it reads the package's settings (with the π^b prefix)."
-        )
-    named = "; ".join(f'"{c}"' for c in read)
+    :func:`reproduction.literal_claims`, as the summary read it; profile ``paper_literal`` is closed, every claim of
+    its runs in), then decision 0048's shadow arms."""
+    named = "; ".join(f'"{c}"' for c in literal.claim if c.startswith("Agent-only"))
     return (
         f"The literal column reads the paper's DDPG, without the prefix, for {named}; the package's settings move to the "
-        f"default column (profile `paper_literal`: {progress})." + shadow_sentence(data_dir, literal)
+        f"default column (profile `paper_literal`: {runs_done(profiles.load('paper_literal'), data_dir)})." + shadow_sentence(data_dir, literal)
     )
 
 
@@ -430,13 +369,11 @@ def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
     )
 
 
-def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, control: pd.DataFrame, literal: Optional[pd.DataFrame] = None) -> str:
+def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, control: pd.DataFrame, literal: pd.DataFrame) -> str:
     """The calibration's two curves under the paper's reading of DDPG (issue 50; decision 0036
     (docs/decisions/0036-paper-ddpg-reading.md)), beside the package's settings on the same seeds (``control``, the
-    calibration runs' table, as the calibration section read it); empty until a run has landed."""
+    calibration runs' table, as the calibration section read it)."""
     table = calibration_table(data_dir, curves, PAPER_DDPG)
-    if table.empty:
-        return ""
     numbers = ddpg_comparison(table, control)
     prof = profiles.load(PAPER_DDPG)
     analysis.write_table(
@@ -450,7 +387,7 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, co
         per_seed_curves(data_dir, PAPER_DDPG),
         table,
         curves,
-        {e: p for e, p in POLICY.items() if (numbers.experiment == e).any()},
+        POLICY,
         f"The paper's DDPG reading: {analysis.run_facts(PAPER_DDPG, prof.names(), data_dir)}",
         label="paper's reading",
         control=per_seed_curves(data_dir),
