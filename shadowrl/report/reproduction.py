@@ -44,7 +44,6 @@ BASELINE_STEPS = 0.9
 """The paper's "over 90 % baseline steps": agent share below 0.1."""
 MATCH = 0.05
 """Goal rates within this of each other "match" (collapse to pi^b)."""
-"""Fraction of seeds in which a claim (or its opposite) must hold: 4 of 5."""
 NOT_TESTABLE = "not testable at this budget"
 """The verdict where the paper's own curve does not yet satisfy the claim at our step: not reproducing it there says
 nothing against the paper (issue 50)."""
@@ -529,19 +528,15 @@ def render_share_definitions(numbers: pd.DataFrame) -> pd.DataFrame:
     return shown
 
 
-PAPER_RULE = " (the paper's plain rule)"
-DEFAULT_RULE_PREFIX = " (this package's default rule"
+PAPER_RULE, DEFAULT_RULE_PREFIX = f" ({Q_RULES[0][1]})", f" ({Q_RULES[1][1].split(':')[0]}"
+"""How a Q-switch claim's text names its reading: the paper's plain rule, or (the start of) the package's default rule."""
 DEFAULT_MODEL_CLAIMS = ("In the decision heatmap",)
 """Claims judged on the default rule's saved models only (the plain-rule runs keep none)."""
 NO_RUNS_YET = "no runs yet"
 NOT_IN_SCOPE = "not in its runs (scope)"
 """A claim's cell for a variant with no run of its experiments: still to come, or never planned (every run it plans is done)."""
 
-AD_CLAIM_EXPERIMENT = {
-    "Agent decision with a sparse reward (λ=0) collapses to π^b.": "agent_decision_sparse_eps002",
-    "Agent decision, dense reward, ε=0.2: π^c beats π^b with over 90 % baseline steps.": "agent_decision_dense_eps02",
-    "λ=2 makes sparse ε=0.02 trainable (π^c above π^b) and lowers the variance.": "agent_decision_sparse_eps002_lam2",
-}
+AD_CLAIM_EXPERIMENT = {spec.claim: spec.experiments[0] for spec in CLAIMS if spec.experiments[0].startswith("agent_decision")}
 """The agent-decision claims, each with the confirmation experiment whose π^c it reads."""
 
 
@@ -611,9 +606,7 @@ def summary_table(
     rows: dict[str, dict[str, str]] = {}
     for r in claims.itertuples(index=False):
         base, reading = _base_claim(r.claim)
-        row = rows.setdefault(base, {"claim": base, "paper (final, 7.8·10⁵ steps)": r._4})
-        row[f"ours, {reading}"] = r.measured
-        row[f"verdict, {reading}"], row[f"seeds, {reading}"] = r.verdict, r._2
+        rows.setdefault(base, {"claim": base, "paper (final, 7.8·10⁵ steps)": r._4}).update(_reading(reading, r.measured, r.verdict, r._2))
     variant_rows = confirm[confirm.variant == default_variant] if len(confirm) else confirm
     verdicts = confirm_claims[confirm_claims.variant == default_variant].set_index("claim")
     for base, experiment in AD_CLAIM_EXPERIMENT.items():
@@ -629,41 +622,30 @@ def summary_table(
         if base in verdicts.index:
             rows[base]["verdict, default"], rows[base]["seeds, default"] = verdicts.verdict[base], f"{verdicts.seeds[base]}, held-out seeds"
     if REACH_CLAIM in rows:
-        row = rows[REACH_CLAIM]
-        row["ours, default"], row["verdict, default"], row["seeds, default"] = (
-            ("—", "—", "—")
-            if defaults_reach is None
-            else (defaults_reach.measured, defaults_reach.verdict(), f"{defaults_reach.row()['seeds where it holds']}, held-out seeds")
+        reach = defaults_reach
+        seeds = "—" if reach is None else f"{reach.row()['seeds where it holds']}, held-out seeds"
+        rows[REACH_CLAIM].update(
+            _reading("default", "—", "—", seeds) if reach is None else _reading("default", reach.measured, reach.verdict(), seeds)
         )
     read = [] if literal is None else [(_base_claim(r.claim), r) for r in literal.itertuples(index=False)]
     literal_rows = {base: r for (base, reading), r in read if reading == "paper"}
     for row in rows.values():
         agent_only, lit = row["claim"].startswith("Agent-only"), literal_rows.get(row["claim"])
-        if agent_only and lit is not None:  # the paper's reading ran: the package's settings move to the default column
-            row["ours, default"], row["verdict, default"], row["seeds, default"] = row["ours, paper"], row["verdict, paper"], row["seeds, paper"]
-        elif agent_only:
-            row["ours, default"], row["verdict, default"], row["seeds, default"] = (
-                "the same runs (no switch)",
-                row["verdict, paper"],
-                row["seeds, paper"],
-            )
+        if agent_only:  # no switch: the same runs under both headings, or the package's settings where the paper's reading ran
+            ours = row["ours, paper"] if lit is not None else "the same runs (no switch)"
+            row.update(_reading("default", ours, row["verdict, paper"], row["seeds, paper"]))
         if lit is not None:  # a shadow arm's default column is the library default's own runs, kept
-            row["ours, paper"] = f"{lit.measured} ({LITERAL_AGENT_ONLY if agent_only else LITERAL_SHADOW})"
-            row["verdict, paper"], row["seeds, paper"] = lit.verdict, lit._2
-    columns = [
-        "claim",
-        "paper (final, 7.8·10⁵ steps)",
-        "ours, paper",
-        "verdict, paper",
-        "seeds, paper",
-        "ours, default",
-        "verdict, default",
-        "seeds, default",
-    ]
+            row.update(_reading("paper", f"{lit.measured} ({LITERAL_AGENT_ONLY if agent_only else LITERAL_SHADOW})", lit.verdict, lit._2))
+    columns = ["claim", "paper (final, 7.8·10⁵ steps)", *(f"{kind}, {short}" for short in READINGS for kind in ("ours", "verdict", "seeds"))]
     out = pd.DataFrame(list(rows.values())).reindex(columns=columns).fillna("—")
     return out.rename(
         columns={f"{kind}, {short}": f"{kind}, {reading}" for short, reading in READINGS.items() for kind in ("ours", "verdict", "seeds")}
     )
+
+
+def _reading(short: str, ours: str, verdict: str, seeds: str) -> dict[str, str]:
+    """One reading's three cells of a :func:`summary_table` row (``short``: its key in :data:`READINGS`)."""
+    return {f"ours, {short}": ours, f"verdict, {short}": verdict, f"seeds, {short}": seeds}
 
 
 LITERAL_PROFILES = ("paper_literal", "paper_literal_shadow")
