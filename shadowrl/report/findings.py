@@ -114,7 +114,7 @@ def screening_findings(table: pd.DataFrame, note: str) -> Any:
     """Notebook 9: the leading variant by the pre-declared criterion, whether any qualifies yet, and the staged screen."""
     if table.empty:
         return _md(f"**What we found**: nothing yet ({note}).")
-    complete = table[table.stage == "complete"] if "stage" in table else table
+    complete = table[table.stage == "complete"]  # screening.summary gives every row its stage
     qualified = list(table[table.qualifies].variant)
     parts = [f"**What we found** (generated; {note}):"]
     if len(complete):
@@ -128,7 +128,7 @@ def screening_findings(table: pd.DataFrame, note: str) -> Any:
         if qualified
         else "No variant qualifies yet (a complete variant with k >= 3 of 6, above the control's)."
     )
-    chosen = screening.final_choice(table) if "stage" in table else None
+    chosen = screening.final_choice(table)
     if chosen is not None:
         parts.append(
             f"The screen is finished; its rule chose {' and '.join(f'`{v}`' for v in chosen)} for confirmation "
@@ -136,17 +136,13 @@ def screening_findings(table: pd.DataFrame, note: str) -> Any:
             if chosen
             else "The screen is finished and no variant qualifies: nothing to confirm."
         )
-    if "stage" in table:
-        for label, start in (
-            (
-                "Dropped at the probe (Δ ≤ 0 in both probe runs; not screened further, which is not the same as 'does not work')",
-                "dropped at the probe",
-            ),
-            ("Out of reach (cannot reach the complete leader's k whatever its missing runs show; not run further)", "out of reach"),
-        ):
-            names = list(table[table.stage.str.startswith(start)].variant)
-            if names:
-                parts.append(f"{label}: {', '.join(f'`{v}`' for v in names)}.")
+    for label, start in (
+        ("Dropped at the probe (Δ ≤ 0 in both probe runs; not screened further, which is not the same as 'does not work')", "dropped at the probe"),
+        ("Out of reach (cannot reach the complete leader's k whatever its missing runs show; not run further)", "out of reach"),
+    ):
+        names = list(table[table.stage.str.startswith(start)].variant)
+        if names:
+            parts.append(f"{label}: {', '.join(f'`{v}`' for v in names)}.")
     return _md(" ".join(parts))
 
 

@@ -16,6 +16,7 @@ import pandas as pd
 from shadowrl.report import analysis
 from shadowrl.report.paths import REPO_ROOT as ROOT
 from shadowrl.report.paths import template
+from shadowrl.report.reproduction import VERDICT_ORDER
 from shadowrl.report.study import REPORT_BODY, STUDY_DIR, STUDY_HEADER, write_study_files
 
 README = os.path.join(ROOT, "README.md")
@@ -25,7 +26,8 @@ def _read(tables_dir: str, name: str) -> pd.DataFrame:
     return pd.read_csv(os.path.join(tables_dir, f"{name}.csv"))
 
 
-VERDICTS = ("reproduced", "partly", "not reproduced", "contradicted", "not testable at this budget")
+VERDICTS = VERDICT_ORDER
+"""Every verdict a claims table gives (:mod:`shadowrl.report.reproduction`'s rules)."""
 
 
 def peers_block(tables_dir: str) -> str:
