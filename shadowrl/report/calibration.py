@@ -151,10 +151,6 @@ def verdict_table(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame([{"experiment": e, "paper curve": CURVES[POLICY[e]], "verdict": verdict(table, e)} for e in POLICY])
 
 
-def verdict_lines(table: pd.DataFrame) -> list[str]:
-    return [f"`{r.experiment}` (the paper's {r['paper curve']}): **{r.verdict}**" for _, r in verdict_table(table).iterrows()]
-
-
 READINGS = {
     "both below": "both below the paper: a part they share, DDPG's settings (learning rate, noise, update cadence) or the "
     "evaluation (test-set draw, goal detection), is harder or weaker than the paper's",
@@ -425,12 +421,13 @@ def fill(
     caption = "Our seeds against the paper's mean ± 2 std on its grid (issue 25)."
     analysis.write_table(numbers, "calibration", tables_dir(figures_dir), caption=caption, render=render_summary)
     caption = "Calibration past 10⁵ steps: the verdict per experiment, by the rule of docs/decisions.md (issue 25)."
-    analysis.write_table(verdict_table(table), "calibration_verdicts", tables_dir(figures_dir), caption=caption)
+    verdicts = verdict_table(table)
+    analysis.write_table(verdicts, "calibration_verdicts", tables_dir(figures_dir), caption=caption)
     title = f"Calibration: {analysis.run_facts(PROFILE, list(POLICY), data_dir)}"
     plots.save_figure(plots.calibration(per_seed_curves(data_dir), table, curves, POLICY, title), "calibration", figures_dir)
     return {
         "status": runs_done(profiles.load(PROFILE), data_dir) + ".",
-        "verdicts": "\n".join(f"- {line}" for line in verdict_lines(table)),
+        "verdicts": "\n".join(f"- `{r.experiment}` (the paper's {r['paper curve']}): **{r.verdict}**" for _, r in verdicts.iterrows()),
         "reading": reading(table),
         "table": "\n" + render_summary(numbers).to_markdown(index=False),
         "paper_ddpg": paper_ddpg_section(data_dir, figures_dir, curves, table, literal),

@@ -13,7 +13,7 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
-from shadowrl.report.reproduction import VERDICT_ORDER
+from shadowrl.report.reproduction import VERDICT_ORDER, headline_policy
 
 POLICY_NAME = {"agent": "π^a", "combined": "π^c", "baseline": "π^b"}
 
@@ -27,13 +27,9 @@ def _md(text: str) -> Any:
         return text
 
 
-def _policy(exp: str) -> str:
-    return "agent" if exp.startswith("agent_only") else "combined"
-
-
 def experiment_sentence(final: pd.DataFrame, exp: str) -> str:
     """One experiment: the headline policy's final goal rate, seeds above pi^b, agent share, frozen seeds."""
-    pol = _policy(exp)
+    pol = headline_policy(exp)
     f = final[(final.experiment == exp) & (final.policy == pol)].sort_values("seed")
     b = final[(final.experiment == exp) & (final.policy == "baseline")].set_index("seed").goal_rate.reindex(f.seed)
     if f.empty:

@@ -26,6 +26,12 @@ def _read(tables_dir: str, name: str) -> pd.DataFrame:
     return pd.read_csv(os.path.join(tables_dir, f"{name}.csv"))
 
 
+def _filled(text: str, **fields: object) -> str:
+    """A template (:func:`~shadowrl.report.paths.template`) filled in, without the newline its file ends with: the blocks
+    are set into running text."""
+    return text.format(**fields).rstrip("\n")
+
+
 VERDICTS = VERDICT_ORDER
 """Every verdict a claims table gives (:mod:`shadowrl.report.reproduction`'s rules)."""
 
@@ -38,7 +44,7 @@ def peers_block(tables_dir: str) -> str:
         summary = f.read().strip()
     with open(os.path.join(tables_dir, f"{HORIZON_FOLLOWUP_PROFILE}_summary.md")) as f:
         followup = f.read().strip()
-    return template("peers_block").format(summary=summary, followup=followup, followup_profile=HORIZON_FOLLOWUP_PROFILE).rstrip("\n")
+    return _filled(template("peers_block"), summary=summary, followup=followup, followup_profile=HORIZON_FOLLOWUP_PROFILE)
 
 
 PAPER_STEPS = 800_000
@@ -98,21 +104,18 @@ def verdict_block(tables_dir: str, profile: str) -> str:
     literal, default = _counts(summary["verdict, the paper's reading"]), _counts(summary["verdict, the package's default"])
     held = literal["reproduced"] + literal["partly"] + default["reproduced"] + default["partly"]
     elsewhere = [f"{label} {n}" for label, n in contradicted_elsewhere(tables_dir).items() if n]
-    return (
-        template("readme_verdict")
-        .format(
-            word="Reproduced" if literal["reproduced"] == literal["of"] else "Partly reproduced" if held else "Not reproduced",
-            fraction=PAPER_STEPS // int(total.steps_per_run),
-            literal=literal,
-            literal_rest=_rest(literal),
-            default=default,
-            default_rest=_rest(default),
-            elsewhere=f"; contradicted elsewhere: {', '.join(elsewhere)}" if elsewhere else "",
-            profile=profile,
-            runs=int(total.runs),
-            steps=int(total.steps_per_run),
-        )
-        .rstrip("\n")
+    return _filled(
+        template("readme_verdict"),
+        word="Reproduced" if literal["reproduced"] == literal["of"] else "Partly reproduced" if held else "Not reproduced",
+        fraction=PAPER_STEPS // int(total.steps_per_run),
+        literal=literal,
+        literal_rest=_rest(literal),
+        default=default,
+        default_rest=_rest(default),
+        elsewhere=f"; contradicted elsewhere: {', '.join(elsewhere)}" if elsewhere else "",
+        profile=profile,
+        runs=int(total.runs),
+        steps=int(total.steps_per_run),
     )
 
 
@@ -137,38 +140,35 @@ def findings_block(tables_dir: str) -> str:
     wind, calm = (mine[mine.experiment.map(earned.air).eq(where)] for where in ("wind", "calm air"))
     acted = calm["agent share (training)"].gt(0)
     label, what = earned.CANDIDATES[name].split(", ", 1)
-    return (
-        template("readme_findings")
-        .format(
-            plain=_spread(perf.loc[("q_switch_plain_sparse_eps002", "combined")], "goal rate"),
-            ad_paper=_spread(perf.loc[("agent_decision_sparse_eps002_lam2", "combined")], "goal rate"),
-            base_rate=f"{perf.loc[('q_switch_sparse_eps002', 'baseline'), 'goal rate']:.2f}",
-            q_goal=_spread(q, "π^c goal rate"),
-            q_base=q["π^b goal rate"],
-            q_seeds=_count(q, "seeds above π^b"),
-            variant=variant,
-            ad_goal=_spread(ad, "π^c goal rate"),
-            ad_base=ad["π^b goal rate"],
-            ad_seeds=_count(ad, "seeds above π^b"),
-            zero=zero,
-            zero_share=analysis.spread_text(zero.agent_share_mean, zero.agent_share_std),
-            best=under.loc[under.goal_rate_mean.idxmax()],
-            agent_only=_spread(perf.loc[("agent_only_dense_eps02", "agent")], "goal rate"),
-            at_budget=ddpg.loc[("agent_only_dense_eps02", 120_000)],
-            last=ddpg.loc[("agent_only_dense_eps02", 300_000)],
-            q_verdict=plain_ddpg.verdict.split(":")[0],
-            plain_ddpg=plain_ddpg,
-            lunar=lunar_finding(tables_dir),
-            car=_read(tables_dir, "do_no_harm").set_index(["task", "arm"]).loc[("Mountain Car + energy pumping", "Q switch, default rule")],
-            label=label,
-            what=what,
-            wind=len(wind),
-            wind_gains=int(wind.deployed.eq("gain").sum()),
-            wind_broken=int((~wind["budget held"]).sum()),
-            calm_acted=f"acted in {int(acted.sum())} of {len(calm)} seeds" if acted.any() else "never acted",
-            confirmed=earned_confirmed(tables_dir),
-        )
-        .rstrip("\n")
+    return _filled(
+        template("readme_findings"),
+        plain=_spread(perf.loc[("q_switch_plain_sparse_eps002", "combined")], "goal rate"),
+        ad_paper=_spread(perf.loc[("agent_decision_sparse_eps002_lam2", "combined")], "goal rate"),
+        base_rate=f"{perf.loc[('q_switch_sparse_eps002', 'baseline'), 'goal rate']:.2f}",
+        q_goal=_spread(q, "π^c goal rate"),
+        q_base=q["π^b goal rate"],
+        q_seeds=_count(q, "seeds above π^b"),
+        variant=variant,
+        ad_goal=_spread(ad, "π^c goal rate"),
+        ad_base=ad["π^b goal rate"],
+        ad_seeds=_count(ad, "seeds above π^b"),
+        zero=zero,
+        zero_share=analysis.spread_text(zero.agent_share_mean, zero.agent_share_std),
+        best=under.loc[under.goal_rate_mean.idxmax()],
+        agent_only=_spread(perf.loc[("agent_only_dense_eps02", "agent")], "goal rate"),
+        at_budget=ddpg.loc[("agent_only_dense_eps02", 120_000)],
+        last=ddpg.loc[("agent_only_dense_eps02", 300_000)],
+        q_verdict=plain_ddpg.verdict.split(":")[0],
+        plain_ddpg=plain_ddpg,
+        lunar=lunar_finding(tables_dir),
+        car=_read(tables_dir, "do_no_harm").set_index(["task", "arm"]).loc[("Mountain Car + energy pumping", "Q switch, default rule")],
+        label=label,
+        what=what,
+        wind=len(wind),
+        wind_gains=int(wind.deployed.eq("gain").sum()),
+        wind_broken=int((~wind["budget held"]).sum()),
+        calm_acted=f"acted in {int(acted.sum())} of {len(calm)} seeds" if acted.any() else "never acted",
+        confirmed=earned_confirmed(tables_dir),
     )
 
 
@@ -211,16 +211,13 @@ def lunar_evidence(tables_dir: str) -> str:
     ad_arm = next(a for a in calm.index if a.startswith("agent decision"))
     q_arm = next(a for a in calm.index if a.startswith("Q switch"))
     ad_paired, q_paired = paired[paired.arm == ad_arm], paired[paired.arm == q_arm]
-    return (
-        template("readme_lunar")
-        .format(
-            calm=calm.loc[ad_arm],
-            losses=int((ad_paired.reading == "loss").sum()),
-            seeds=len(ad_paired),
-            acted=int(q_paired.episodes_agent_acted.max()),
-            episodes=int(q_paired.episodes.max()),
-        )
-        .rstrip("\n")
+    return _filled(
+        template("readme_lunar"),
+        calm=calm.loc[ad_arm],
+        losses=int((ad_paired.reading == "loss").sum()),
+        seeds=len(ad_paired),
+        acted=int(q_paired.episodes_agent_acted.max()),
+        episodes=int(q_paired.episodes.max()),
     )
 
 
@@ -239,15 +236,12 @@ def claims_block(tables_dir: str) -> str:
     summary = _read(tables_dir, "reproduction_summary")
     cells = summary["ours, the paper's reading"].astype(str)
     agent_only, shadow = (int(cells.str.contains(marker, regex=False).sum()) for marker in (LITERAL_AGENT_ONLY, LITERAL_SHADOW))
-    return (
-        template("readme_claims")
-        .format(
-            table=compact_markdown(narrow_claims(render_summary(summary))),
-            agent_only=agent_only,
-            claims=len(summary),
-            shadow=f", {shadow} with the prefix (0048)" if shadow else "",
-        )
-        .rstrip("\n")
+    return _filled(
+        template("readme_claims"),
+        table=compact_markdown(narrow_claims(render_summary(summary))),
+        agent_only=agent_only,
+        claims=len(summary),
+        shadow=f", {shadow} with the prefix (0048)" if shadow else "",
     )
 
 
@@ -285,16 +279,13 @@ def harm_block(tables_dir: str) -> str:
 
     calm = render_arms(_read(tables_dir, "lunar_lander_calm"))
     today = render_defaults(_read(tables_dir, "do_no_harm"))
-    return (
-        template("using_harm")
-        .format(
-            finding=lunar_finding(tables_dir),
-            lander=calm[
-                ["arm", "deployed return", "π^b return", "training crashes (π^b on the same starts)", "agent's share of π^c's test steps"]
-            ].to_markdown(index=False),
-            today=today[["task", "arm", "π^c worse than π^b", "π^c better", "regret per training episode"]].to_markdown(index=False),
-        )
-        .rstrip("\n")
+    return _filled(
+        template("using_harm"),
+        finding=lunar_finding(tables_dir),
+        lander=calm[
+            ["arm", "deployed return", "π^b return", "training crashes (π^b on the same starts)", "agent's share of π^c's test steps"]
+        ].to_markdown(index=False),
+        today=today[["task", "arm", "π^c worse than π^b", "π^c better", "regret per training episode"]].to_markdown(index=False),
     )
 
 
@@ -338,11 +329,8 @@ def determinism_text(tables_dir: str) -> str:
         f"`{r.run}` from {r['π^c goal rate before']:.2f} to {r['π^c goal rate now']:.2f} against π^b's {r['π^b goal rate']:.2f}"
         for _, r in flipped.iterrows()
     )
-    return (
-        template("determinism")
-        .format(runs=len(runs), differ=int((~runs["eval.csv identical"]).sum()), flipped=len(flipped), named=f" ({named})" if named else "")
-        .rstrip("\n")
-    )
+    flips = f" ({named})" if named else ""
+    return _filled(template("determinism"), runs=len(runs), differ=int((~runs["eval.csv identical"]).sum()), flipped=len(flipped), named=flips)
 
 
 def fill_reproduction(tables_dir: str, profile: str, report: str) -> None:
@@ -359,7 +347,7 @@ def fill_reproduction(tables_dir: str, profile: str, report: str) -> None:
     if os.path.exists(os.path.join(tables_dir, "reproduction_summary.csv")):
         text = render(text, {"summary": summary_block(tables_dir, profile)})
         if os.path.exists(peers):
-            block = template("peers").format(header=STUDY_HEADER.format(profile=profile), block=peers_block(tables_dir))
-            write_study_files(os.path.join(os.path.dirname(report), STUDY_DIR), {"peers": block.rstrip("\n")})
+            block = _filled(template("peers"), header=STUDY_HEADER.format(profile=profile), block=peers_block(tables_dir))
+            write_study_files(os.path.join(os.path.dirname(report), STUDY_DIR), {"peers": block})
     with open(report, "w") as f:
         f.write(text)

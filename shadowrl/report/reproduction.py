@@ -54,8 +54,12 @@ EARLY_FRACTION = 0.2
 """"Early in training": the first 20 % of learner steps."""
 
 
-TREND_POLICY = {e: ("agent" if e.startswith("agent_only") else "combined") for e in CLAIM_EXPERIMENTS}
-"""The policy each claim is about: pi^a for agent-only runs, pi^c for the shadow-mode runs."""
+def headline_policy(experiment: str) -> str:
+    """The policy a claim (or a notebook's finding) is about: pi^a for agent-only runs, pi^c for the shadow-mode runs."""
+    return "agent" if experiment.startswith("agent_only") else "combined"
+
+
+TREND_POLICY = {e: headline_policy(e) for e in CLAIM_EXPERIMENTS}
 TREND_WINDOW = 0.2
 """Fraction of training in each of the two windows the learning trend compares."""
 
