@@ -285,7 +285,7 @@ def test_a_study_is_read_once_its_runs_are_in_and_is_one_line_before():
     data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
     assert study.waiting(data, "own_system", "lunar_lander", "ad_screen") == ""  # complete, complete, closed
     assert study.waiting(data, "harm_choice", some=True) == ""  # 16 of 54: the rule decided on them
-    assert study.waiting(data, "harm_choice").startswith("`harm_choice`: 16 of 54 runs done; ")
+    assert study.waiting(data, "harm_choice") == ""  # and its profile is closed
     assert study.waiting("no_such_folder", "own_system", "ad_screen") == (
         "`own_system`: 0 of 30 runs done; `python -m shadowrl sweep --profile own_system` resumes.\n\n"
         "`ad_screen`: 0 of 198 runs done; `python -m shadowrl sweep --profile ad_screen` resumes."

@@ -47,13 +47,17 @@ def meets(experiment: str, rows: pd.DataFrame, planned: int) -> str:
     return "yes" if len(rows) == planned else f"open ({len(rows)} of {planned} runs)"
 
 
+def harmed(rows: pd.DataFrame, summary: pd.DataFrame) -> dict[str, list[int]]:
+    """Per system whose goal failed, the seeds that did harm (the wind goal is met, its runs in: a failed goal is no harm's)."""
+    failed = [e for e, system in SYSTEMS.items() if system in set(summary.system[summary["goal met"] == "no"])]
+    return {SYSTEMS[e]: list(g.seed) for e, g in rows[rows.experiment.isin(failed) & ~no_harm(rows)].groupby("experiment", sort=False)}
+
+
 def verdict(rows: pd.DataFrame, summary: pd.DataFrame) -> str:
     """Decision 0047's verdict, first: E passes only if every system's goal is met; a failed goal names its seeds."""
-    failed = [e for e, system in SYSTEMS.items() if system in set(summary.system[summary["goal met"] == "no"])]
-    if failed:  # the wind goal is met (its runs are in): a failed goal is a no-harm goal
-        harmed = rows[rows.experiment.isin(failed) & ~no_harm(rows)].groupby("experiment", sort=False).seed
-        where = "; ".join(f"{SYSTEMS[e]}, seeds {', '.join(map(str, seeds))}" for e, seeds in harmed)
-        return f"**E is not confirmed**: decision 0047's no-harm goal fails on {where}; so the library keeps its default."
+    if where := harmed(rows, summary):
+        seeds = "; ".join(f"{system}, seeds {', '.join(map(str, s))}" for system, s in where.items())
+        return f"**E is not confirmed**: decision 0047's no-harm goal fails on {seeds}; so the library keeps its default."
     met = int(summary["goal met"].eq("yes").sum())
     return "**E passes every goal of decision 0047.**" if met == len(SYSTEMS) else f"Every goal read so far is met ({met} of {len(SYSTEMS)} systems)."
 

@@ -169,7 +169,37 @@ def findings_block(tables_dir: str) -> str:
         wind_broken=int((~wind["budget held"]).sum()),
         calm_acted=f"acted in {int(acted.sum())} of {len(calm)} seeds" if acted.any() else "never acted",
         confirmed=earned_confirmed(tables_dir),
+        earned_title=EARNED_TITLES[earned_state(tables_dir)],
     )
+
+
+EARNED_TITLES = {
+    "not confirmed": "Earned control gains in wind at a training cost, and is not confirmed.",
+    "confirmed": "Earned control gains in wind at a training cost, and is confirmed.",
+    "open": "Earned control gains in wind on its choice seeds, at a training cost.",
+}
+"""Finding 7's title per state of E's held-out confirmation (:func:`earned_state`)."""
+
+
+def earned_state(tables_dir: str) -> str:
+    """Decision 0047's verdict on E as far as its table goes: ``not confirmed`` (a goal failed), ``confirmed`` (every
+    system's goal met) or ``open``."""
+    from shadowrl.report import earned_confirm
+
+    met = _read(tables_dir, "earned_confirm")["goal met"]
+    return "not confirmed" if met.eq("no").any() else "confirmed" if met.eq("yes").sum() == len(earned_confirm.SYSTEMS) else "open"
+
+
+def earned_verdict(tables_dir: str, brief: bool = False) -> str:
+    """:func:`shadowrl.report.earned_confirm.verdict`, read back from the confirmation's two tables; ``brief``: only
+    where a goal failed, for finding 7, whose title gives the verdict."""
+    from shadowrl.report import earned_confirm
+
+    rows, summary = _read(tables_dir, "do_no_harm_earned"), _read(tables_dir, "earned_confirm")
+    if not brief:
+        return earned_confirm.verdict(rows, summary)
+    where = "; ".join(f"{system.split(',')[0]}, seeds {', '.join(map(str, s))}" for system, s in earned_confirm.harmed(rows, summary).items())
+    return f"; no harm fails on {where}, so the library keeps its gate" if where else ""
 
 
 def earned_confirmed(tables_dir: str) -> str:
@@ -190,7 +220,8 @@ def earned_confirmed(tables_dir: str) -> str:
     silent = [s for s in table.index if not signal[s] and table.loc[s, "agent share in training (mean ± std)"] == 0]
     systems = f"{len(silent)} system{'s' if len(silent) != 1 else ''}"
     never = f"; π^c never acted in the {systems} with no failure signal" if silent else ""
-    return f"Held out ({int(table['seeds done'].sum())} of {planned} runs): {wind}{never} ([earned_confirm](reproduction/earned_confirm.md))."
+    done = f"Held out ({int(table['seeds done'].sum())} of {planned} runs): {wind}{never}"
+    return f"{done}{earned_verdict(tables_dir, brief=True)} ([earned_confirm](reproduction/earned_confirm.md))."
 
 
 HARM_TITLE = "Where π^b is already good, shadow mode can do harm"
@@ -292,7 +323,7 @@ def harm_block(tables_dir: str) -> str:
 def update_using(tables_dir: str, path: str = USING) -> str:
     """Rewrite docs/using.md's generated block from ``tables_dir``; returns the new text."""
     with open(path) as f:
-        text = render(f.read(), {"harm": harm_block(tables_dir)})
+        text = render(f.read(), {"harm": harm_block(tables_dir), "earned": earned_verdict(tables_dir)})
     with open(path, "w") as f:
         f.write(text)
     return text
