@@ -1,4 +1,9 @@
-"""Figures: seaborn-styled, every figure titled with its profile and seeds, saved as PDF and PNG."""
+"""Figures: seaborn-styled, every figure titled with its profile and seeds, saved as PDF and PNG.
+
+The figures share their styling through a few helpers (:func:`_seed_lines`, :func:`_mean_band`, :func:`_titled`,
+:func:`_legend_below`, ...), each making the same drawing calls in the same order wherever it is used, so that a
+figure's bytes depend on what it draws, not on which function drew it.
+"""
 
 from __future__ import annotations
 
@@ -34,9 +39,14 @@ def style() -> None:
     sns.set_theme(context="notebook", style="whitegrid", palette="colorblind")
 
 
+def _thousands(x: float, spec: str = "g") -> str:
+    """A tick label in thousands ("20k"; zero as "0"), so long numbers never run into each other."""
+    return f"{x / 1000:{spec}}k" if x else "0"
+
+
 def steps_axis(ax: plt.Axes, label: Optional[str] = "training steps") -> None:
     """Training steps in thousands, so tick labels never run into each other (``label=None`` keeps the axis's own)."""
-    ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k" if x else "0"))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: _thousands(x)))
     if label is not None:
         ax.set_xlabel(label)
 
@@ -54,8 +64,71 @@ def save_figure(fig: plt.Figure, name: str, figures_dir: str) -> list[str]:
     return paths
 
 
+def _titled(fig: plt.Figure, title: str, ax: Optional[plt.Axes] = None, fontsize: int = 11, rect: Optional[tuple] = None) -> plt.Figure:
+    """``title`` over the figure (over ``ax`` at 10 pt, for a figure of one panel), the panels then laid out tight
+    (within ``rect`` where a legend below needs room); returns the figure."""
+    if ax is None:
+        fig.suptitle(title, fontsize=fontsize)
+    else:
+        ax.set_title(title, fontsize=10)
+    fig.tight_layout(rect=rect)
+    return fig
+
+
+def _legend_below(
+    fig: plt.Figure, handles: list, labels: list[str], title: str, ncol: int, bottom: float = 0.0, per_row: float = 0.0, **legend: Any
+) -> plt.Figure:
+    """The figure's legend under its panels, ``ncol`` entries to a row, and its title: the panels keep ``bottom`` plus
+    ``per_row`` for each row of the legend free of the figure's height. ``legend``: ``bbox_to_anchor``, ``fontsize``."""
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, frameon=False, **legend)
+    return _titled(fig, title, rect=(0, bottom + per_row * -(-len(labels) // ncol), 1, 1))
+
+
+def _shared_legend(fig: plt.Figure, axes: Sequence[plt.Axes], title: str) -> plt.Figure:
+    """One legend right of the panels, with every label of every panel once, and the title."""
+    seen: dict[str, Any] = {}
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            seen.setdefault(lab, h)
+    axes[-1].legend(list(seen.values()), list(seen), fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    return _titled(fig, title)
+
+
+def _grid(n: int, ncols: int, width: float, height: float, extra_height: float = 0.0, **subplots: Any) -> tuple[plt.Figure, np.ndarray]:
+    """A figure of panels for ``n`` plots, at most ``ncols`` to a row, each ``width`` × ``height`` inches, and
+    ``extra_height`` for the title and legend; the panels past ``n`` are the caller's to hide."""
+    ncols = max(1, min(ncols, n))
+    nrows = max(1, -(-n // ncols))
+    return plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows + extra_height), squeeze=False, **subplots)
+
+
+def _seed_lines(
+    ax: plt.Axes, rows: pd.DataFrame, y: str, *fmt: str, label: Optional[str] = None, seed_label: Optional[str] = None, **line: Any
+) -> None:
+    """One line of ``y`` over training per seed of ``rows``, in seed order: the thin lines under a mean, so that a split
+    between seeds shows instead of hiding in a band. ``label`` names the first line only (one legend entry for them
+    all), ``seed_label`` every line, followed by its seed."""
+    for i, (seed, g) in enumerate(rows.groupby("seed")):
+        g = g.sort_values("timesteps")
+        name = f"{seed_label}{seed}" if seed_label is not None else (label if i == 0 else None)
+        ax.plot(g.timesteps, g[y], *fmt, label=name, **line)
+
+
+def _mean_band(ax: plt.Axes, curve: pd.DataFrame, band_alpha: float, **line: Any) -> None:
+    """A curve's mean over seeds (:func:`shadowrl.report.analysis.curve`) as a line, its ± std as a band of its colour."""
+    ax.plot(curve.timesteps, curve["mean"], **line)
+    ax.fill_between(curve.timesteps, curve["mean"] - curve["std"], curve["mean"] + curve["std"], color=line["color"], alpha=band_alpha)
+
+
 PAPER_PANEL = {"return_mean": "return", "goal_rate": "goal_rate"}
 """Our metric -> the panel of the paper's figures that plots it."""
+
+
+def _paper_curve(curves: pd.DataFrame, experiment: str, policy: str, panel: str) -> pd.DataFrame:
+    """The paper's curve of ``policy`` in ``experiment`` on ``panel`` (:func:`shadowrl.report.paper.load_curves`), from
+    the first of its figures that plots it, by step; empty where none does."""
+    c = curves[(curves.experiment == experiment) & (curves.policy == policy) & (curves.panel == panel)]
+    return c[c.figure == sorted(c.figure)[0]].sort_values("step") if len(c) else c
 
 
 def learning_curves(
@@ -85,64 +158,40 @@ def learning_curves(
     our_end = float(eval_df.timesteps.max()) if len(eval_df) else 1.0
     paper_edge = 1.4 * our_end  # where the paper's last evaluation is marked, past a separator
     for ax, metric in zip(axes[0], metrics):
+        with_paper = paper is not None and metric in PAPER_PANEL
         for (exp, pol, label), color in zip(curves, colors):
-            c = analysis.curve(eval_df, exp, pol, metric)
             if per_seed:
-                d = eval_df[(eval_df.experiment == exp) & (eval_df.policy == pol)]
-                for _, g in d.groupby("seed"):
-                    g = g.sort_values("timesteps")
-                    ax.plot(g.timesteps, g[metric], color=color, linewidth=0.7, alpha=0.45)
-            ax.plot(c.timesteps, c["mean"], marker="o", markersize=3, color=color, linewidth=2.0, label=label)
-            ax.fill_between(c.timesteps, c["mean"] - c["std"], c["mean"] + c["std"], color=color, alpha=0.08)
-            if paper is not None and metric in PAPER_PANEL:
-                pc = paper[(paper.experiment == exp) & (paper.policy == pol) & (paper.panel == PAPER_PANEL[metric])]
-                if not pc.empty:
-                    pc = pc[pc.figure == sorted(pc.figure)[0]].sort_values("step")
-                    near = pc[pc.step <= 1.25 * our_end]
-                    ax.errorbar(
-                        near.step,
-                        near["mean"],
-                        yerr=near["error"],
-                        color=color,
-                        linestyle=":",
-                        marker="x",
-                        markersize=5,
-                        capsize=2,
-                        linewidth=1.2,
-                        label=f"{label} (paper)",
-                    )
-                    last = pc.iloc[-1]
-                    ax.errorbar([paper_edge], [last["mean"]], yerr=[last["error"]], color=color, marker="D", markersize=5, capsize=2)
-        if baseline_from:
-            for (exp, label), dash in zip(baseline_from, ("--", "-.", ":")):
-                c = analysis.curve(eval_df, exp, "baseline", metric)
-                ax.plot(c.timesteps, c["mean"], dash, color="black", linewidth=1.2, label=label)
-        if paper is not None and metric in PAPER_PANEL:
+                _seed_lines(ax, eval_df[(eval_df.experiment == exp) & (eval_df.policy == pol)], metric, color=color, linewidth=0.7, alpha=0.45)
+            _mean_band(ax, analysis.curve(eval_df, exp, pol, metric), 0.08, marker="o", markersize=3, color=color, linewidth=2.0, label=label)
+            if with_paper and not (pc := _paper_curve(paper, exp, pol, PAPER_PANEL[metric])).empty:
+                near = pc[pc.step <= 1.25 * our_end]
+                paper_line = {"color": color, "markersize": 5, "capsize": 2}
+                ax.errorbar(
+                    near.step, near["mean"], yerr=near["error"], linestyle=":", marker="x", linewidth=1.2, label=f"{label} (paper)", **paper_line
+                )
+                last = pc.iloc[-1]
+                ax.errorbar([paper_edge], [last["mean"]], yerr=[last["error"]], marker="D", **paper_line)
+        for (exp, label), dash in zip(baseline_from or (), ("--", "-.", ":")):
+            c = analysis.curve(eval_df, exp, "baseline", metric)
+            ax.plot(c.timesteps, c["mean"], dash, color="black", linewidth=1.2, label=label)
+        if with_paper:
             ax.axvline(our_end * 1.31, color="grey", linewidth=0.6)
             ax.text(paper_edge, 1.0, "paper\nend", transform=ax.get_xaxis_transform(), ha="center", va="top", fontsize=7, color="grey")
         steps_axis(ax)
-        if paper is not None and metric in PAPER_PANEL:
+        if with_paper:
             # our steps up to the separator, then one tick for the paper's last evaluation
-            last_step = int(paper.step.max())
             ticks = [t for t in ax.get_xticks() if 0 <= t <= 1.15 * our_end]
             ax.set_xticks(ticks + [paper_edge])
-            ax.set_xticklabels([f"{t / 1000:g}k" if t else "0" for t in ticks] + [f"{last_step / 1000:g}k"])
+            ax.set_xticklabels([_thousands(t) for t in ticks] + [_thousands(int(paper.step.max()))])
             ax.set_xlim(-0.04 * paper_edge, 1.05 * paper_edge)
         ax.set_ylabel(METRIC_LABEL.get(metric, metric))
         if metric in ("goal_rate", "agent_share"):
             ax.set_ylim(-0.05, 1.05)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     if paper is not None:
-        from matplotlib.lines import Line2D
-
         handles.append(Line2D([], [], color="grey", marker="D", linestyle="none"))
         labels.append("paper's last evaluation (7.8·10⁵ steps)")
-    ncol = min(3, len(labels))
-    fig.legend(handles, labels, loc="lower center", ncol=ncol, bbox_to_anchor=(0.5, -0.02), frameon=False, fontsize=9)
-    fig.suptitle(title, fontsize=11)
-    legend_rows = -(-len(labels) // ncol)
-    fig.tight_layout(rect=(0, 0.03 + 0.06 * legend_rows, 1, 1))  # room for the legend below the x labels
-    return fig
+    return _legend_below(fig, handles, labels, title, min(3, len(labels)), bottom=0.03, per_row=0.06, bbox_to_anchor=(0.5, -0.02), fontsize=9)
 
 
 def training_curves(
@@ -153,8 +202,7 @@ def training_curves(
     fig, ax = plt.subplots(figsize=(9.0, 4.2))
     for (exp, label), color in zip(experiments, sns.color_palette("colorblind", len(experiments))):
         c = analysis.rolling_share(train_df, exp) if share_window else analysis.training_curve(train_df, exp, column)
-        ax.plot(c.timesteps, c["mean"], color=color, label=label)
-        ax.fill_between(c.timesteps, c["mean"] - c["std"], c["mean"] + c["std"], color=color, alpha=0.2)
+        _mean_band(ax, c, 0.2, color=color, label=label)
     steps_axis(ax)
     ax.set_ylabel(METRIC_LABEL.get(column, column) + (" (training, windowed)" if share_window else ""))
     if column == "cumulative_regret":
@@ -162,9 +210,7 @@ def training_curves(
     if share_window:
         ax.set_ylim(-0.05, 1.05)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    return fig
+    return _titled(fig, title, ax=ax)
 
 
 def lambda_sweep(table: pd.DataFrame, title: str) -> plt.Figure:
@@ -177,9 +223,7 @@ def lambda_sweep(table: pd.DataFrame, title: str) -> plt.Figure:
         ax.set_ylabel(METRIC_LABEL[metric] + r" of $\pi^c$")
         if metric != "return_mean":
             ax.set_ylim(-0.05, 1.05)
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    return fig
+    return _titled(fig, title)
 
 
 def _decorate_scenario(ax: plt.Axes, scenario: dict[str, Any], epsilon: float) -> None:
@@ -218,15 +262,9 @@ def decision_heatmap(grid: DecisionGrid, epsilon: float, title: str) -> plt.Figu
     axes[2].set_title("who acts (dashed: baseline gets stuck inside)")
     for ax in axes:
         _decorate_scenario(ax, grid.scenario, epsilon)
-        ax.set_xlabel("agent x")
-        ax.set_ylabel("agent y")
-        ax.set_xlim(0, 10)
-        ax.set_ylim(0, 10)
+        ax.set(xlabel="agent x", ylabel="agent y", xlim=(0, 10), ylim=(0, 10))
     handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=2, frameon=False)
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
-    return fig
+    return _legend_below(fig, handles, labels, title, 2, bottom=0.06)
 
 
 def scenarios_grid(
@@ -235,20 +273,14 @@ def scenarios_grid(
     """Small multiples of scenarios with the baseline's path and its outcome."""
     style()
     sns.set_style("white")
-    n = len(scenarios)
-    cols = min(4, n)
-    rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 3.3 * rows), squeeze=False)
+    fig, axes = _grid(len(scenarios), 4, 3.2, 3.3)
     for ax, sc, path, outcome in zip(axes.ravel(), scenarios, paths, outcomes):
         draw_scenario(ax, sc, epsilon=epsilon, path=path)
         ax.set_title(outcome, fontsize=9)
-    for ax in axes.ravel()[n:]:
+    for ax in axes.ravel()[len(scenarios) :]:
         ax.axis("off")
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=3, frameon=False)
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
-    return fig
+    return _legend_below(fig, handles, labels, title, 3, bottom=0.05)
 
 
 def episode_arrows(scenario: dict[str, Any], steps: Sequence[dict[str, Any]], epsilon: float, title: str) -> plt.Figure:
@@ -260,10 +292,8 @@ def episode_arrows(scenario: dict[str, Any], steps: Sequence[dict[str, Any]], ep
     colors = {"agent": "#e66101", "baseline": "#5e3c99"}
     for st in steps:
         x, y = st["position"]
-        who = "agent" if st["agent_acted"] else "baseline"
-        chosen = st["agent_action"] if st["agent_acted"] else st["baseline_action"]
-        other = st["baseline_action"] if st["agent_acted"] else st["agent_action"]
-        other_who = "baseline" if st["agent_acted"] else "agent"
+        who, other_who = ("agent", "baseline") if st["agent_acted"] else ("baseline", "agent")
+        chosen, other = st[f"{who}_action"], st[f"{other_who}_action"]
         ax.annotate(
             "",
             xy=(x + other[0], y + other[1]),
@@ -284,9 +314,7 @@ def episode_arrows(scenario: dict[str, Any], steps: Sequence[dict[str, Any]], ep
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     ax.legend(fontsize=8, loc="upper left")
-    ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    return fig
+    return _titled(fig, title, ax=ax)
 
 
 def bar_summary(summary: pd.DataFrame, metric: str, title: str) -> plt.Figure:
@@ -304,9 +332,7 @@ def bar_summary(summary: pd.DataFrame, metric: str, title: str) -> plt.Figure:
     ax.invert_yaxis()
     ax.set_xlabel(METRIC_LABEL.get(metric, metric) + " (final)")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)  # outside: bars can reach 1.0
-    ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    return fig
+    return _titled(fig, title, ax=ax)
 
 
 def margin_tradeoff(tradeoff: pd.DataFrame, title: str, share_target: float = 0.1) -> plt.Figure:
@@ -331,9 +357,7 @@ def margin_tradeoff(tradeoff: pd.DataFrame, title: str, share_target: float = 0.
     ax.set_xlim(-0.02, max(0.8, float(tradeoff.agent_share.max()) + 0.05))
     ax.set_ylim(-0.02, 1.02)
     ax.legend(fontsize=8, loc="lower right", frameon=True, ncol=2)
-    ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    return fig
+    return _titled(fig, title, ax=ax)
 
 
 def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str) -> plt.Figure:
@@ -347,18 +371,9 @@ def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: st
         d = study_df[(study_df.experiment == exp)]
         for ax, metric in zip(row, ("goal_rate", "agent_share")):
             for variant in variants:
-                v = d[(d.variant == variant) & (d.policy == "combined")]
-                for i, (_, g) in enumerate(v.groupby("seed")):
-                    g = g.sort_values("timesteps")
-                    ax.plot(
-                        g.timesteps,
-                        g[metric],
-                        color=colors[variant],
-                        linewidth=1.0 if variant != control else 1.4,
-                        linestyle="--" if variant == control else "-",
-                        alpha=0.8,
-                        label=variant if i == 0 else None,
-                    )
+                runs = d[(d.variant == variant) & (d.policy == "combined")]
+                line = {"linewidth": 1.4, "linestyle": "--"} if variant == control else {"linewidth": 1.0, "linestyle": "-"}
+                _seed_lines(ax, runs, metric, color=colors[variant], alpha=0.8, label=variant, **line)
             if metric == "goal_rate":
                 b = d[d.policy == "baseline"].groupby("timesteps").goal_rate.mean()
                 ax.plot(b.index, b.values, ":", color="black", linewidth=1.2, label=r"$\pi^b$")
@@ -369,10 +384,7 @@ def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: st
     for ax in axes[:-1].ravel():
         ax.set_xlabel("")
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), bbox_to_anchor=(0.5, -0.01), frameon=False, fontsize=8)
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout(rect=(0, 0.03 + 0.03 * -(-len(labels) // 4), 1, 1))
-    return fig
+    return _legend_below(fig, handles, labels, title, min(4, len(labels)), bottom=0.03, per_row=0.03, bbox_to_anchor=(0.5, -0.01), fontsize=8)
 
 
 def variant_grid(
@@ -385,20 +397,15 @@ def variant_grid(
     style()
     variants = [v for v in dict.fromkeys(study_df.variant) if v != control]
     colors = dict(zip(experiments, sns.color_palette("colorblind", len(experiments))))
-    ncols = max(1, min(ncols, len(variants)))
-    nrows = max(1, -(-len(variants) // ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.3 * ncols, (2.75 if stages else 2.5) * nrows + 0.8), squeeze=False, sharex=True, sharey=True)
+    fig, axes = _grid(len(variants), ncols, 3.3, 2.75 if stages else 2.5, 0.8, sharex=True, sharey=True)
+    nrows, ncols = axes.shape
     ctrl = study_df[(study_df.variant == control) & (study_df.policy == "combined")]
     base = study_df[study_df.policy == "baseline"].groupby("timesteps").goal_rate.mean()
     for ax, variant in zip(axes.ravel(), variants):
         d = study_df[(study_df.variant == variant) & (study_df.policy == "combined")]
         for exp in experiments:
-            for i, (_, g) in enumerate(ctrl[ctrl.experiment == exp].groupby("seed")):
-                g = g.sort_values("timesteps")
-                ax.plot(g.timesteps, g.goal_rate, "--", color=colors[exp], linewidth=0.8, alpha=0.35)
-            for i, (_, g) in enumerate(d[d.experiment == exp].groupby("seed")):
-                g = g.sort_values("timesteps")
-                ax.plot(g.timesteps, g.goal_rate, color=colors[exp], linewidth=1.2, alpha=0.9)
+            _seed_lines(ax, ctrl[ctrl.experiment == exp], "goal_rate", "--", color=colors[exp], linewidth=0.8, alpha=0.35)
+            _seed_lines(ax, d[d.experiment == exp], "goal_rate", color=colors[exp], linewidth=1.2, alpha=0.9)
         ax.plot(base.index, base.values, ":", color="black", linewidth=1.0)
         n = d.groupby(["experiment", "seed"]).ngroups
         runs = f"{n} run{'s' if n != 1 else ''}"
@@ -412,15 +419,13 @@ def variant_grid(
         ax.set_xlabel("training steps" if i + ncols >= len(variants) else "")
         ax.set_ylabel(r"goal rate of $\pi^c$" if i % ncols == 0 else "")
         ax.xaxis.set_tick_params(labelbottom=i + ncols >= len(variants))
-    handles = [plt.Line2D([], [], color=colors[e], linewidth=1.5, label=e) for e in experiments]
+    handles = [Line2D([], [], color=colors[e], linewidth=1.5, label=e) for e in experiments]
     handles += [
-        plt.Line2D([], [], color="grey", linestyle="--", alpha=0.6, label=control),
-        plt.Line2D([], [], color="black", linestyle=":", label=r"$\pi^b$"),
+        Line2D([], [], color="grey", linestyle="--", alpha=0.6, label=control),
+        Line2D([], [], color="black", linestyle=":", label=r"$\pi^b$"),
     ]
-    fig.legend(handles=handles, loc="lower center", ncol=3, bbox_to_anchor=(0.5, 0.0), frameon=False, fontsize=8)
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout(rect=(0, 0.07 if nrows > 1 else 0.14, 1, 1))
-    return fig
+    labels = [h.get_label() for h in handles]
+    return _legend_below(fig, handles, labels, title, 3, bottom=0.07 if nrows > 1 else 0.14, bbox_to_anchor=(0.5, 0.0), fontsize=8)
 
 
 def decision_probe(probes: pd.DataFrame, title: str, saturated: float) -> plt.Figure:
@@ -449,10 +454,7 @@ def decision_probe(probes: pd.DataFrame, title: str, saturated: float) -> plt.Fi
         ax.set_ylabel(label)
         steps_axis(ax)
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), bbox_to_anchor=(0.5, -0.02), frameon=False, fontsize=8)
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout(rect=(0, 0.04 + 0.045 * -(-len(labels) // 4), 1, 1))
-    return fig
+    return _legend_below(fig, handles, labels, title, min(4, len(labels)), bottom=0.04, per_row=0.045, bbox_to_anchor=(0.5, -0.02), fontsize=8)
 
 
 def _run_label(run: str) -> str:
@@ -491,30 +493,26 @@ def peer_regret(regret: pd.DataFrame, title: str, shadow: Collection[str] = ()) 
     (:func:`arm_styles`: shadow-mode arms solid, the peers dashed)."""
     style()
     settings = list(dict.fromkeys(regret.setting))
-    arms = list(dict.fromkeys(regret.arm))
-    styles = arm_styles(arms, shadow)
+    styles = arm_styles(list(dict.fromkeys(regret.arm)), shadow)
     fig, axes = plt.subplots(1, len(settings), figsize=(6.2 * len(settings), 4.2), squeeze=False)
     for ax, setting in zip(axes[0], settings):
-        d = regret[regret.setting == setting]
-        for arm, g in d.groupby("arm", sort=False):
+        for arm, g in regret[regret.setting == setting].groupby("arm", sort=False):
+            line = {"color": styles[arm]["color"], "linestyle": styles[arm]["linestyle"]}
             grid = np.linspace(0, g.timesteps.max(), 60)
             series = []
             for _, s in g.groupby("seed"):
                 s = s.sort_values("timesteps")
                 idx = np.searchsorted(s.timesteps.to_numpy(), grid, side="right") - 1
                 vals = np.where(idx >= 0, s.cumulative_regret.to_numpy()[np.clip(idx, 0, None)], 0.0)
-                ax.plot(grid, vals, color=styles[arm]["color"], linestyle=styles[arm]["linestyle"], linewidth=0.6, alpha=0.4)
+                ax.plot(grid, vals, **line, linewidth=0.6, alpha=0.4)
                 series.append(vals)
-            ax.plot(grid, np.mean(series, axis=0), color=styles[arm]["color"], linestyle=styles[arm]["linestyle"], linewidth=2, label=arm)
+            ax.plot(grid, np.mean(series, axis=0), **line, linewidth=2, label=arm)
         ax.axhline(0, color="black", linewidth=0.8)
         ax.set_title(setting, fontsize=10)
         ax.set_ylabel("cumulative regret vs. baseline")
-        ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y / 1000:,.0f}k" if y else "0"))
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: _thousands(y, ",.0f")))
         steps_axis(ax)
-    _shared_legend(fig, axes[0])
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    return fig
+    return _shared_legend(fig, axes[0], title)
 
 
 def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str, shadow: Collection[str] = ()) -> plt.Figure:
@@ -522,8 +520,7 @@ def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str, shadow: Collection
     shadow mode, squares for its peers), the mean of each arm a black-edged X."""
     style()
     settings = list(dict.fromkeys(k.split("|", 1)[0] for k in seeds))
-    arms = list(dict.fromkeys(k.split("|", 1)[1] for k in seeds))
-    styles = arm_styles(arms, shadow)
+    styles = arm_styles(list(dict.fromkeys(k.split("|", 1)[1] for k in seeds)), shadow)
     fig, axes = plt.subplots(1, max(1, len(settings)), figsize=(6.2 * max(1, len(settings)), 4.2), squeeze=False)
     for ax, setting in zip(axes[0], settings):
         for key, s in seeds.items():
@@ -536,12 +533,9 @@ def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str, shadow: Collection
         ax.axhline(base, color="black", linestyle="--", linewidth=1, label=r"$\pi^b$")
         ax.axvline(0, color="grey", linewidth=0.8)
         ax.set(xlabel="cumulative regret while learning (lower is better)", ylabel="deployed goal rate", ylim=(-0.03, 1.03), title=setting)
-        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:,.0f}k" if x else "0"))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: _thousands(x, ",.0f")))
         ax.xaxis.set_major_locator(MaxNLocator(5))  # wide regret ranges: fewer ticks, so labels never touch
-    _shared_legend(fig, axes[0])
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    return fig
+    return _shared_legend(fig, axes[0], title)
 
 
 def jsrl_horizons(horizons: pd.DataFrame, title: str) -> plt.Figure:
@@ -564,19 +558,7 @@ def jsrl_horizons(horizons: pd.DataFrame, title: str) -> plt.Figure:
             ax.step(xs, ys + offset, where="post", color=colors[seed], linewidth=1.4, alpha=0.85, label=f"seed {seed}")
         ax.set(ylabel="guide horizon h (steps)", title=setting, ylim=(-1, None))
         steps_axis(ax)
-    _shared_legend(fig, axes[0])
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    return fig
-
-
-def _shared_legend(fig: plt.Figure, axes: Sequence[plt.Axes]) -> None:
-    """One legend right of the panels, with every label of every panel once."""
-    seen: dict[str, Any] = {}
-    for ax in axes:
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            seen.setdefault(lab, h)
-    axes[-1].legend(list(seen.values()), list(seen), fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    return _shared_legend(fig, axes[0], title)
 
 
 def beside_paper(grid: DecisionGrid, epsilon: float, paper_png: str, title: str) -> plt.Figure:
@@ -593,9 +575,7 @@ def beside_paper(grid: DecisionGrid, epsilon: float, paper_png: str, title: str)
     axes[1].contour(grid.xs, grid.ys, grid.agent_acts.astype(float), levels=[0.5], colors="white", linewidths=1.0)
     _decorate_scenario(axes[1], grid.scenario, epsilon)
     axes[1].set(xlim=(0, 10), ylim=(0, 10), xlabel="X", ylabel="Y", title="ours (white line: where the switch changes hands)")
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    return fig
+    return _titled(fig, title)
 
 
 def calibration(
@@ -615,26 +595,15 @@ def calibration(
     experiments = list(policies)
     fig, axes = plt.subplots(1, len(experiments), figsize=(5.5 * len(experiments), 3.6), squeeze=False)
     for ax, exp in zip(axes[0], experiments):
-        ours = per_seed[per_seed.experiment == exp] if len(per_seed) else per_seed
-        for seed, g in ours.groupby("seed") if len(ours) else []:
-            g = g.sort_values("timesteps")
-            ax.plot(g.timesteps, g.goal_rate, linewidth=1.0, alpha=0.85, label=f"{label}, seed {seed}")
-        theirs = control[control.experiment == exp] if control is not None and len(control) else None
-        for i, (seed, g) in enumerate(theirs.groupby("seed") if theirs is not None else []):
-            g = g.sort_values("timesteps")
-            ax.plot(g.timesteps, g.goal_rate, ":", color="grey", linewidth=1.0, label=control_label if i == 0 else None)
-        paper = curves[(curves.experiment == exp) & (curves.policy == policies[exp]) & (curves.panel == "goal_rate")]
-        paper = paper[paper.figure == sorted(paper.figure)[0]].sort_values("step") if len(paper) else paper
+        if len(per_seed):
+            _seed_lines(ax, per_seed[per_seed.experiment == exp], "goal_rate", seed_label=f"{label}, seed ", linewidth=1.0, alpha=0.85)
+        if control is not None and len(control):
+            _seed_lines(ax, control[control.experiment == exp], "goal_rate", ":", color="grey", linewidth=1.0, label=control_label)
+        paper = _paper_curve(curves, exp, policies[exp], "goal_rate")
         paper = paper[paper.step <= 300_000]
         ax.plot(paper.step, paper["mean"], "o-", color="black", linewidth=1.6, label="paper (mean)")
-        ax.fill_between(
-            paper.step,
-            (paper["mean"] - paper.error).clip(0),
-            (paper["mean"] + paper.error).clip(upper=1),
-            color="black",
-            alpha=0.12,
-            label="paper ± 1 std",
-        )
+        low, high = (paper["mean"] - paper.error).clip(0), (paper["mean"] + paper.error).clip(upper=1)
+        ax.fill_between(paper.step, low, high, color="black", alpha=0.12, label="paper ± 1 std")
         ax.plot(paper.step, (paper["mean"] - 2 * paper.error).clip(0), "--", color="black", linewidth=0.8, label="band: ± 2 std")
         ax.plot(paper.step, (paper["mean"] + 2 * paper.error).clip(upper=1), "--", color="black", linewidth=0.8)
         judged = table[(table.experiment == exp) & table.judged].step.unique() if len(table) else []
@@ -645,9 +614,7 @@ def calibration(
         ax.set_title(f"{exp} ({'π^a' if policies[exp] == 'agent' else 'π^c'})", fontsize=9)
         steps_axis(ax)
         ax.legend(fontsize=7, loc="upper left")
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    return fig
+    return _titled(fig, title, fontsize=9)
 
 
 def budget_traces(traces: pd.DataFrame, alpha: float, order: Optional[Sequence[str]] = None) -> plt.Figure:
@@ -657,9 +624,7 @@ def budget_traces(traces: pd.DataFrame, alpha: float, order: Optional[Sequence[s
     style()
     present = set(traces["air"])
     airs = [a for a in order if a in present] if order is not None else sorted(present)
-    columns = min(len(airs), 4)  # a grid of panels, four to a row, so each stays readable as candidates are added
-    rows = -(-len(airs) // columns)
-    fig, axes = plt.subplots(rows, columns, figsize=(4.6 * columns, 3.4 * rows), squeeze=False)
+    fig, axes = _grid(len(airs), 4, 4.6, 3.4)  # four to a row, so each stays readable as candidates are added
     for ax in axes.flat[len(airs) :]:
         ax.set_visible(False)
     for ax, where in zip(axes.flat, airs):
@@ -674,6 +639,5 @@ def budget_traces(traces: pd.DataFrame, alpha: float, order: Optional[Sequence[s
         handles, _ = ax.get_legend_handles_labels()
         budget = Line2D([], [], linestyle="--", color="black", linewidth=0.8, label=f"budget line -{alpha:g}·|π^b's|")
         ax.legend(handles=[*handles, budget], fontsize=7, loc="best")
-    fig.suptitle(f"Cumulative training return minus π^b's from the same starts, per seed; dashed: the budget line -{alpha:g}·|π^b's|", fontsize=10)
-    fig.tight_layout()
-    return fig
+    title = f"Cumulative training return minus π^b's from the same starts, per seed; dashed: the budget line -{alpha:g}·|π^b's|"
+    return _titled(fig, title, fontsize=10)
