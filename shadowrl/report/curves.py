@@ -4,9 +4,22 @@ from __future__ import annotations
 
 from typing import Optional
 
+import pandas as pd
+
 from shadowrl.experiments import registry
 from shadowrl.report import analysis, plots
 from shadowrl.report.common import paper_curves_or_none, tables_dir
+
+
+def _evaluations(profile: str, exps: list[str], data_dir: str, name: str, variant: Optional[str]) -> tuple[pd.DataFrame, str, str]:
+    """The evaluations of ``exps`` in ``profile``, their run facts and the figure's ``name``; with ``variant``, those of
+    that confirmed agent-decision variant (the ``ad_confirm`` profile: its runs only), the name followed by it."""
+    if variant is None:
+        return analysis.load_eval(profile, exps, data_dir), analysis.run_facts(profile, exps, data_dir), name
+    from shadowrl.report import variant_confirmation
+
+    df, facts = variant_confirmation.variant_eval(data_dir, variant)
+    return df, facts, f"{name}_{variant}"
 
 
 def fig2_agent_only(profile: str, data_dir: str, figures_dir: str):
@@ -35,16 +48,10 @@ def fig3_agent_decision(profile: str, data_dir: str, figures_dir: str, variant: 
         ("agent_decision_sparse_eps002", "combined", r"$\pi^c$, sparse, ε=0.02, λ=0"),
         ("agent_only_dense_eps02", "agent", r"$\pi^a$ (no shadow mode), dense, ε=0.2"),
     ]
-    if variant is None:
-        df, facts, name = analysis.load_eval(profile, exps, data_dir), analysis.run_facts(profile, exps, data_dir), "fig3_agent_decision"
-    else:
-        from shadowrl.report import variant_confirmation
-
-        df, facts = variant_confirmation.variant_eval(data_dir, variant)
-        curves, name = [c for c in curves if c[0] in set(df.experiment)], f"fig3_agent_decision_{variant}"
+    df, facts, name = _evaluations(profile, exps, data_dir, "fig3_agent_decision", variant)
     fig = plots.learning_curves(
         df,
-        curves,
+        [c for c in curves if c[0] in set(df.experiment)],
         f"Fig. 3: control authority by agent: mean (bold), seeds (thin); {facts}",
         metrics=("return_mean", "goal_rate", "agent_share"),
         paper=paper_curves_or_none(data_dir),
@@ -60,14 +67,8 @@ def fig3_agent_decision(profile: str, data_dir: str, figures_dir: str, variant: 
 def lambda_sweep(profile: str, data_dir: str, figures_dir: str, variant: Optional[str] = None):
     """The λ sweep from ``profile``; with ``variant``, from that confirmed agent-decision variant (``ad_confirm``)."""
     exps = list(registry.FIGURES["lambda_sweep"])
-    if variant is None:
-        df, facts, name = analysis.load_eval(profile, exps, data_dir), analysis.run_facts(profile, exps, data_dir), "lambda_sweep"
-    else:
-        from shadowrl.report import variant_confirmation
-
-        df, facts = variant_confirmation.variant_eval(data_dir, variant)
-        df, name = df[df.experiment.isin(exps)], f"lambda_sweep_{variant}"
-    table = analysis.lambda_sweep_table(df)
+    df, facts, name = _evaluations(profile, exps, data_dir, "lambda_sweep", variant)
+    table = analysis.lambda_sweep_table(df[df.experiment.isin(exps)])
     fig = plots.lambda_sweep(table, f"Regularisation sweep, agent decision, sparse ε=0.02 (final, mean ± std); {facts}")
     plots.save_figure(fig, name, figures_dir)
     analysis.write_table(table.round(3), name, tables_dir(figures_dir), caption=f"Final pi^c against lambda; {facts}.")

@@ -28,16 +28,9 @@ def baseline_goal_rates(figures_dir: str, test_episodes: int = 100, epsilons: Se
     for eps in epsilons:
         scenarios = make_test_set(reach_avoid_env(eps), test_episodes)
         s = ScenarioEvaluator(reach_avoid_env(eps), scenarios).run(unit_policy()).summary()
+        summary = {k: s[k] for k in ("goal_rate", "return_mean", "return_std", "collision_rate")}
         rows.append(
-            {
-                "epsilon": eps,
-                "test_episodes": test_episodes,
-                "goal_rate": s["goal_rate"],
-                "return_mean": s["return_mean"],
-                "return_std": s["return_std"],
-                "collision_rate": s["collision_rate"],
-                "obstacle_scenarios": sum(sc["obstacle"] is not None for sc in scenarios),
-            }
+            {"epsilon": eps, "test_episodes": test_episodes, **summary, "obstacle_scenarios": sum(sc["obstacle"] is not None for sc in scenarios)}
         )
     df = pd.DataFrame(rows)
     analysis.write_table(df, "baseline_goal_rates", tables_dir(figures_dir), caption="Go-to-goal baseline on the fixed test set (sparse reward).")

@@ -20,7 +20,7 @@ from shadowrl.report.common import (
 from shadowrl.report.models import load_model, stored_evaluation
 from shadowrl.shadow.combined import CombinedPolicy
 from shadowrl.tasks.reach_avoid.baseline import go_to_goal
-from shadowrl.tasks.reach_avoid.decision_map import SAME_ACTION_TOL, decision_grid
+from shadowrl.tasks.reach_avoid.decision_map import SAME_ACTION_TOL, baseline_blocked, decision_grid
 
 HEATMAP_GRID = 81
 """Grid points per axis of the decision map; notebooks 06 and 08 share it so their numbers agree."""
@@ -69,8 +69,6 @@ HEATMAP_SCENARIOS = 5
 
 def blocked_test_scenarios(epsilon: float, n: int = HEATMAP_SCENARIOS, seed_offset: int = 1_000_000, search: int = 100) -> list[dict]:
     """The first ``n`` test scenarios whose obstacle stops the baseline from its start position."""
-    from shadowrl.tasks.reach_avoid.decision_map import baseline_blocked
-
     out = []
     for sc in make_test_set(reach_avoid_env(epsilon), search, seed_offset=seed_offset):
         if sc["obstacle"] is None:
@@ -143,11 +141,9 @@ def ratio_reading_sentence(stats: pd.DataFrame) -> str:
 def fig5_beside_paper(profile: str, data_dir: str, figures_dir: str, seed: int = 0, grid_size: int = HEATMAP_GRID):
     """The paper's Fig. 5 beside our Q-switch ratio map of ``seed`` on the paper's layout (``PAPER_FIG5_SCENARIO``)."""
     exp = registry.HEATMAP_EXPERIMENT
-    config = profiles.load(profile).config(exp)
-    grid = decision_grid(CombinedPolicy(load_model(profile, exp, seed, data_dir)[0]), PAPER_FIG5_SCENARIO, config.option("epsilon"), n=grid_size)
-    paper_png = paper_curves.fig5_image(data_dir)
-    fig = plots.beside_paper(
-        grid, config.option("epsilon"), paper_png, f"Fig. 5 beside ours ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}"
-    )
+    epsilon = profiles.load(profile).config(exp).option("epsilon")
+    grid = _decision_grid(profile, data_dir, seed, PAPER_FIG5_SCENARIO, grid_size)
+    title = f"Fig. 5 beside ours ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}"
+    fig = plots.beside_paper(grid, epsilon, paper_curves.fig5_image(data_dir), title)
     plots.save_figure(fig, "fig5_beside_paper", figures_dir)
     return fig

@@ -15,6 +15,7 @@ from shadowrl.report import analysis, plots
 from shadowrl.report.common import reach_avoid_env, tables_dir
 from shadowrl.report.reproduction import (
     CLAIM_EXPERIMENTS,
+    SHARE_CLAIMS,
     TREND_WINDOW,
     agent_share_definitions,
     per_seed_table,
@@ -59,8 +60,6 @@ def summary_tables(profile: str, data_dir: str, figures_dir: str) -> tuple[pd.Da
 
 def agent_share_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:
     """The agent share under each reading of "over 90 % baseline steps" (see ``agent_share_definitions``)."""
-    from shadowrl.report.reproduction import SHARE_CLAIMS
-
     exps = list(SHARE_CLAIMS)
     numbers = agent_share_definitions(analysis.load_eval(profile, exps, data_dir), analysis.load_train(profile, exps, data_dir))
     caption = f"Agent share by definition; {analysis.run_facts(profile, exps, data_dir)}."
@@ -147,38 +146,24 @@ def _short_commits(commits: pd.Series) -> str:
     return ", ".join(sorted({str(c)[:7] for c in commits}))
 
 
+COMPUTE_COLUMNS = {
+    "runs": ("seed", "count"),
+    "steps_per_run": ("steps", "mean"),
+    "steps_total": ("steps", "sum"),
+    "wall_time_s_mean": ("wall_time_s", "mean"),
+    "core_hours": ("wall_time_s", lambda s: s.sum() / 3600),
+    "steps_per_s_mean": ("steps_per_s", "mean"),
+    "commits": ("git_commit", _short_commits),
+}
+"""``compute``'s columns, each aggregated over the runs of an experiment, and over all runs for the TOTAL row: a mean
+where the column is per run, a sum where it is a total."""
+
+
 def compute_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:
-    """Core-hours and wall time per experiment, read from every run's meta.json."""
+    """Core-hours and wall time per experiment, read from every run's meta.json, and a TOTAL row over all runs."""
     meta = analysis.load_meta(profile, list(registry.EXPERIMENTS), data_dir)
-    table = (
-        meta.groupby("experiment")
-        .agg(
-            runs=("seed", "count"),
-            steps_per_run=("steps", "mean"),
-            steps_total=("steps", "sum"),
-            wall_time_s_mean=("wall_time_s", "mean"),
-            core_hours=("wall_time_s", lambda s: s.sum() / 3600),
-            steps_per_s_mean=("steps_per_s", "mean"),
-            commits=("git_commit", _short_commits),
-        )
-        .reset_index()
-    )
-    # The TOTAL row averages over all runs where the column is per run, and sums where it is a total.
-    total = pd.DataFrame(
-        [
-            {
-                "experiment": "TOTAL",
-                "runs": table.runs.sum(),
-                "steps_per_run": meta.steps.mean(),
-                "steps_total": meta.steps.sum(),
-                "wall_time_s_mean": meta.wall_time_s.mean(),
-                "core_hours": table.core_hours.sum(),
-                "steps_per_s_mean": meta.steps_per_s.mean(),
-                "commits": _short_commits(meta.git_commit),
-            }
-        ]
-    )
-    table = pd.concat([table, total], ignore_index=True).round(2)
+    groups = (meta.groupby("experiment"), meta.assign(experiment="TOTAL").groupby("experiment"))
+    table = pd.concat([g.agg(**COMPUTE_COLUMNS).reset_index() for g in groups], ignore_index=True).round(2)
     analysis.write_table(table, "compute", tables_dir(figures_dir), caption="Compute per experiment (one core per run), from meta.json.")
     return table
 
@@ -204,23 +189,8 @@ def compute_by_profile(data_dir: str, figures_dir: str) -> pd.DataFrame:
         )
     table = pd.DataFrame(rows)
     if len(table):
-        table = pd.concat(
-            [
-                table,
-                pd.DataFrame(
-                    [
-                        {
-                            "profile": "TOTAL",
-                            "runs done": table["runs done"].sum(),
-                            "runs in profile": table["runs in profile"].sum(),
-                            "steps_total": table.steps_total.sum(),
-                            "core_hours": table.core_hours.sum(),
-                        }
-                    ]
-                ),
-            ],
-            ignore_index=True,
-        ).round(2)
+        total = {"profile": "TOTAL", **{column: table[column].sum() for column in table.columns[1:]}}
+        table = pd.concat([table, pd.DataFrame([total])], ignore_index=True).round(2)
     analysis.write_table(
         table, "compute_by_profile", tables_dir(figures_dir), caption="Compute per profile (one core per run), from the meta.json of every done run."
     )
