@@ -18,6 +18,7 @@ from shadowrl.report.common import (
     tables_dir,
 )
 from shadowrl.report.models import load_model, stored_evaluation
+from shadowrl.report.paths import template
 from shadowrl.shadow.combined import CombinedPolicy
 from shadowrl.tasks.reach_avoid.baseline import go_to_goal
 from shadowrl.tasks.reach_avoid.decision_map import SAME_ACTION_TOL, baseline_blocked, decision_grid
@@ -129,13 +130,11 @@ def fig5_heatmap(profile: str, data_dir: str, figures_dir: str, seed: int = 0, s
 
 
 def ratio_reading_sentence(stats: pd.DataFrame) -> str:
-    """A generated sentence on the paper's ratio reading of Fig. 5 against the switch's real rule, per seed."""
+    """A generated sentence on the paper's ratio reading of Fig. 5 against the switch's real rule, per seed (its text:
+    ``templates/ratio_reading.md``)."""
     agree = ", ".join(f"{v:.0%}" for v in stats.ratio_reading_agrees)
     neg = ", ".join(f"{v:.0%}" for v in stats.q_baseline_negative)
-    return (
-        f"Q(s,a^b) < 0 at {neg} of the grid positions (seeds {', '.join(map(str, stats.seed))}); the ratio reading "
-        f"'agent acts where Q(s,a^a)/Q(s,a^b) > 1' agrees with the switch's decision at {agree} of them."
-    )
+    return template("ratio_reading").rstrip("\n").format(negative=neg, seeds=", ".join(map(str, stats.seed)), agrees=agree)
 
 
 def fig5_beside_paper(profile: str, data_dir: str, figures_dir: str, seed: int = 0, grid_size: int = HEATMAP_GRID):

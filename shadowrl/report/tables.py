@@ -41,21 +41,15 @@ def summary_tables(profile: str, data_dir: str, figures_dir: str) -> tuple[pd.Da
     for column, (metric, _) in FINAL_PERFORMANCE_METRICS.items():
         numbers[column] = summary[f"{metric}_mean"]
         numbers[column + analysis.STD] = summary[f"{metric}_std"].fillna(0)  # one seed: "± 0.00", as this table always showed
-    analysis.write_table(
-        numbers,
-        "final_performance",
-        tables_dir(figures_dir),
-        caption=f"Final test-set performance, mean ± std over seeds; {analysis.run_facts(profile, exps, data_dir)}.",
-        render=render_final_performance,
-    )
-    pretty = render_final_performance(numbers)
+    facts = analysis.run_facts(profile, exps, data_dir)
+    caption = f"Final test-set performance, mean ± std over seeds; {facts}."
+    analysis.write_table(numbers, "final_performance", tables_dir(figures_dir), caption=caption, render=render_final_performance)
     iqm = analysis.iqm_table(ev, "goal_rate").round(3)
     analysis.write_table(
         iqm, "final_goal_rate_iqm", tables_dir(figures_dir), caption="Final goal rate: IQM over seeds with 95 % stratified bootstrap CI (rliable)."
     )
-    fig = plots.bar_summary(summary, "goal_rate", f"Final goal rate per experiment; {analysis.run_facts(profile, exps, data_dir)}")
-    plots.save_figure(fig, "final_goal_rates", figures_dir)
-    return pretty, iqm
+    plots.save_figure(plots.bar_summary(summary, "goal_rate", f"Final goal rate per experiment; {facts}"), "final_goal_rates", figures_dir)
+    return render_final_performance(numbers), iqm
 
 
 def agent_share_table(profile: str, data_dir: str, figures_dir: str) -> pd.DataFrame:
