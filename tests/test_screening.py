@@ -157,6 +157,9 @@ def test_a_claim_outside_a_complete_variants_runs_reads_as_scope_not_as_waiting(
     assert waiting.loc["two", lam0] == screening.NO_RUNS_YET and waiting.loc["all", lam0] not in (screening.NO_RUNS_YET, screening.NOT_IN_SCOPE)
     done = screening.claim_verdicts(df, complete=frozenset({"all", "two"})).set_index("variant")
     assert done.loc["two", lam0] == screening.NOT_IN_SCOPE and done.loc["all", lam0] == waiting.loc["all", lam0]
+    # in the closed screen a variant the staged rule stopped has no run there because it was run no further
+    stopped = screening.claim_verdicts(df, stopped=frozenset({"two"})).set_index("variant")
+    assert stopped.loc["two", lam0] == screening.STOPPED and stopped.loc["all", lam0] == waiting.loc["all", lam0]
 
 
 def _table(stages_k_q: list[tuple[str, str, int, bool]]) -> pd.DataFrame:

@@ -16,9 +16,12 @@ import pandas as pd
 
 from shadowrl.evaluation import TEST_SEED_OFFSET
 from shadowrl.experiments import profiles
+from shadowrl.report import analysis
+from shadowrl.report.common import tables_dir
 from shadowrl.report.models import evaluate_combined, stored_evaluation
+from shadowrl.report.paths import template
 from shadowrl.report.spec import Count, PerSeed, Spread, Table, Value
-from shadowrl.report.study import quorum, waiting
+from shadowrl.report.study import quorum, waiting, write_study_file
 from shadowrl.shadow.combined import CombinedPolicy
 
 EXPERIMENT = "q_switch_sparse_eps002"
@@ -146,3 +149,36 @@ def tradeoff_summary(tradeoff: pd.DataFrame, share_target: float = 0.1) -> str:
         f'(π^b: {base:.2f}), so the paper\'s "over 90 % baseline steps" {"comes" if best.goal_rate > base else "does not come"} '
         f"with a goal rate above π^b's."
     )
+
+
+def heldout_confirmation(data_dir: str, figures_dir: str, profile: str) -> tuple[pd.DataFrame, str, pd.DataFrame, str]:
+    """The held-out check of the default Q rule and its margin trade-off (table, verdict, trade-off, sentence).
+
+    Writes ``tables/heldout_q_switch`` and ``margin_tradeoff`` (figure and table), and the study file
+    ``reproduction/heldout_q_switch.md``: notebook 05 computes it, so it is the file's one writer. Without the
+    held-out runs in ``data_dir``: empty tables, and their one progress line as the verdict and the study's text.
+    """
+    from shadowrl.report import plots
+
+    table, verdict = heldout_table(data_dir)
+    tradeoff, sentence, text = table, "", verdict
+    if not table.empty:
+        tradeoff = margin_tradeoff(data_dir)
+        sentence = tradeoff_summary(tradeoff)
+        HELDOUT.write(table, figures_dir)
+        fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
+        plots.save_figure(fig, "margin_tradeoff", figures_dir)
+        columns = ["goal_rate", "agent_share", "baseline_goal_rate"]
+        summary = analysis.mean_std(tradeoff.groupby("margin")[columns]).round(3)[[f"{c}_{s}" for c in columns for s in ("mean", "std")]]
+        analysis.write_table(
+            summary.reset_index(), "margin_tradeoff", tables_dir(figures_dir), caption="pi^c against the decision margin (evaluation only)."
+        )
+        text = template("heldout_q_switch").format(
+            quorum=quorum(5),
+            table=render_heldout(table).to_markdown(index=False),
+            verdict=verdict,
+            tradeoff=sentence,
+            tradeoff_table=tradeoff.groupby("margin")[["goal_rate", "agent_share"]].mean().round(3).reset_index().to_markdown(index=False),
+        )
+    write_study_file(profile, figures_dir, "heldout_q_switch", template("study_heldout_q_switch").format(heldout=text))
+    return table, verdict, tradeoff, sentence

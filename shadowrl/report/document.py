@@ -1,4 +1,8 @@
-"""REPRODUCTION.md: the claims in short and in detail, the held-out confirmations, the calibration."""
+"""REPRODUCTION.md: the claims in short and in detail, and the declared studies' files (``spec.declared``).
+
+Notebooks 05 and 09 write the study files they compute through the two writers it names, whose studies' modules hold
+them: :func:`~shadowrl.report.confirmation.heldout_confirmation` and
+:func:`~shadowrl.report.variant_confirmation.write_agent_decision`."""
 
 from __future__ import annotations
 
@@ -7,24 +11,29 @@ from typing import Optional
 
 import pandas as pd
 
-from shadowrl.experiments import profiles, registry
-from shadowrl.report import analysis, plots, spec, study
+from shadowrl.experiments import profiles
+from shadowrl.report import analysis, own_system, spec, study, variant_confirmation
 from shadowrl.report.common import paper_curves_or_none, tables_dir
+from shadowrl.report.confirmation import heldout_confirmation as heldout_confirmation
 from shadowrl.report.paths import REPO_FIGURES, template
 from shadowrl.report.reproduction import (
     CLAIM_EXPERIMENTS,
+    DEFAULTS_PROFILES,
     SIGNATURE_TOLERANCE,
     TREND_WINDOW,
     Claim,
+    defaults_reach_claim,
+    literal_claims,
+    render_summary,
     reproduction_table,
+    summary_table,
     trend_table,
 )
+from shadowrl.report.screening import claim_verdict_rows
 from shadowrl.report.spec import write_study
-from shadowrl.report.study import quorum, report_path
-from shadowrl.report.tables import (
-    agent_share_table,
-    per_seed_final,
-)
+from shadowrl.report.study import report_path
+from shadowrl.report.tables import agent_share_table, per_seed_final
+from shadowrl.report.variant_confirmation import write_agent_decision as write_agent_decision
 
 REPORT_TEMPLATE = template("reproduction")
 
@@ -61,43 +70,6 @@ def narrow_claims(summary: pd.DataFrame) -> pd.DataFrame:
     )
 
 
-HELDOUT_TEMPLATE = template("heldout_q_switch")
-
-
-def heldout_confirmation(data_dir: str, figures_dir: str, profile: Optional[str] = None) -> tuple[pd.DataFrame, str, pd.DataFrame, str]:
-    """The held-out check of the default Q rule and its margin trade-off (table, verdict, trade-off, sentence).
-
-    Writes ``tables/heldout_q_switch`` and ``margin_tradeoff`` (figure and table), and with ``profile`` (notebook 05, its
-    one writer) the study file ``reproduction/heldout_q_switch.md``; without the held-out runs in ``data_dir``, empty
-    tables and their one progress line as the verdict.
-    """
-    from shadowrl.report import confirmation
-
-    table, verdict = confirmation.heldout_table(data_dir)
-    tradeoff, sentence, text = table, "", verdict
-    if not table.empty:
-        tradeoff = confirmation.margin_tradeoff(data_dir)
-        sentence = confirmation.tradeoff_summary(tradeoff)
-        confirmation.HELDOUT.write(table, figures_dir)
-        fig = plots.margin_tradeoff(tradeoff, "Held-out Q-switch models (seeds 5-9, held-out test set): decision margin raised at evaluation time")
-        plots.save_figure(fig, "margin_tradeoff", figures_dir)
-        columns = ["goal_rate", "agent_share", "baseline_goal_rate"]
-        summary = analysis.mean_std(tradeoff.groupby("margin")[columns]).round(3)[[f"{c}_{s}" for c in columns for s in ("mean", "std")]]
-        analysis.write_table(
-            summary.reset_index(), "margin_tradeoff", tables_dir(figures_dir), caption="pi^c against the decision margin (evaluation only)."
-        )
-        text = HELDOUT_TEMPLATE.format(
-            quorum=quorum(5),
-            table=confirmation.render_heldout(table).to_markdown(index=False),
-            verdict=verdict,
-            tradeoff=sentence,
-            tradeoff_table=tradeoff.groupby("margin")[["goal_rate", "agent_share"]].mean().round(3).reset_index().to_markdown(index=False),
-        )
-    if profile is not None:
-        study.write_study_file(profile, figures_dir, "heldout_q_switch", template("study_heldout_q_switch").format(heldout=text))
-    return table, verdict, tradeoff, sentence
-
-
 def writes_readme(profile: str, figures_dir: str) -> bool:
     """Only the shipped profile, regenerated into the repository's own figures/, rewrites the README's numbers."""
     return profiles.load(profile).name == profiles.SHIPPED_PROFILE and os.path.abspath(figures_dir) == REPO_FIGURES
@@ -113,8 +85,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     ev = analysis.load_eval(profile, exps, data_dir)
     tr = analysis.load_train(profile, exps, data_dir)
     curves = paper_curves_or_none(data_dir)
-    from shadowrl.report import own_system, variant_confirmation
-
     confirm_table, _, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
     confirm_counts = variant_confirmation.seed_counts(confirm_runs)
     # the agent-decision form the library defaults to, by the rule of decision 0018 (docs/decisions/0018-library-defaults-rule.md)
@@ -128,16 +98,12 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     per_seed, signature_table = per_seed_final(profile, data_dir, figures_dir, ev)
     share = agent_share_table(profile, data_dir, figures_dir)
     trend = trend_table(ev)  # the notebook's learning_trend() writes it as a table
-    from shadowrl.report.reproduction import literal_claims, render_summary, summary_table
-
     analysis.write_table(
         pd.DataFrame([{"switch": "agent", "variant": default_variant}]),
         "library_defaults",
         tables_dir(figures_dir),
         caption="The agent-decision form the library defaults to, by the rule of decision 0018 (docs/decisions/0018-library-defaults-rule.md).",
     )
-    from shadowrl.report.screening import claim_verdict_rows
-
     literal = literal_claims(data_dir, curves)
     summary = summary_table(table, confirm_table, claim_verdict_rows(confirm_runs), default_variant, reach, literal)
     analysis.write_table(
@@ -185,8 +151,6 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
 
 def defaults_reach(data_dir: str, default_variant: str) -> "Optional[Claim]":
     """The two defaults compared on held-out seeds (:func:`reproduction.defaults_reach_claim`), or None before their runs."""
-    from shadowrl.report.reproduction import DEFAULTS_PROFILES, defaults_reach_claim
-
     (q_profile, q_exp), (ad_profile, ad_exp) = DEFAULTS_PROFILES["q"], DEFAULTS_PROFILES["agent"]
     ad_exp = f"{ad_exp}{profiles.VARIANT_SEP}{default_variant}"
     try:
@@ -195,99 +159,4 @@ def defaults_reach(data_dir: str, default_variant: str) -> "Optional[Claim]":
         return None
     return defaults_reach_claim(
         pd.concat(frames, ignore_index=True), profiles.load(q_profile).config(q_exp), profiles.load(ad_profile).config(ad_exp)
-    )
-
-
-AGENT_DECISION_TEMPLATE = template("agent_decision")
-
-
-def _screen_table(table: pd.DataFrame) -> str:
-    """The screen's summary for the report: short stages, and the reasons below the table."""
-    from shadowrl.report import screening
-
-    if not len(table):
-        return ""
-    compact, reasons = screening.compact_stages(screening.render_summary(table)[screening.SUMMARY_COLUMNS])
-    return compact.to_markdown(index=False) + ("\n\nWhy each stage:\n\n" + reasons if reasons else "")
-
-
-def write_agent_decision(profile: str, data_dir: str, figures_dir: str) -> None:
-    """``reproduction/agent_decision.md``: the screen and its confirmation, the η trade-off and the two machines, written
-    by notebook 09, which computes them (writes ``tables/eta_tradeoff``, ``previous_machines`` and the η figure)."""
-    text = agent_decision_section(data_dir) + "\n" + eta_section(data_dir, figures_dir) + "\n" + machines_section(data_dir, figures_dir)
-    study.write_study_file(profile, figures_dir, "agent_decision", template("study_agent_decision").format(agent_decision=text))
-
-
-def eta_section(data_dir: str, figures_dir: str) -> str:
-    """How far agent decision goes towards "over 90 % baseline steps": the η trade-off of saved models (issue 25)."""
-    from shadowrl.report import eta_tradeoff
-
-    table = eta_tradeoff.tradeoff(data_dir)
-    text = (
-        '**How far agent decision goes towards "over 90 % baseline steps"** (issue 25; evaluation of saved models at '
-        f"raised η, no retraining, `shadowrl/report/eta_tradeoff.py`): {eta_tradeoff.summary(table, data_dir)}"
-    )
-    if table.empty:
-        return text
-    mean = table.groupby(["experiment", "eta"])[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().round(3).reset_index()
-    seeds = "; ".join(f"{e}: seeds {', '.join(str(v) for v in sorted(g.seed.unique()))}" for e, g in table.groupby("experiment", sort=False))
-    analysis.write_table(
-        mean, "eta_tradeoff", tables_dir(figures_dir), caption=f"π^c against the deployment threshold η (mean over the saved models: {seeds})."
-    )
-    eta_tradeoff.figure(table, figures_dir)
-    return text + "\n\n" + mean.to_markdown(index=False) + "\n\nPer seed: `figures/eta_tradeoff.png`."
-
-
-def machines_section(data_dir: str, figures_dir: str) -> str:
-    """The same runs on two machines: shipped runs retrained in a later session against the copies kept from before."""
-    from shadowrl.report import machines
-
-    table = machines.compare(data_dir)
-    if table.empty:
-        return ""
-    analysis.write_table(
-        table,
-        "previous_machines",
-        tables_dir(figures_dir),
-        caption="Shipped runs retrained on a fresh machine, against the runs they replaced (data/previous_machines/).",
-    )
-    return (
-        "\n**The same run on two machines** (the determinism check of issue 25; `shadowrl/report/machines.py`): "
-        f"{machines.summary(table)}\n\n{table.to_markdown(index=False)}\n"
-    )
-
-
-def agent_decision_section(data_dir: str) -> str:
-    """The REPRODUCTION.md section on the agent-decision screen and confirmation, generated from the study runs."""
-    from shadowrl.report import screening, variant_confirmation
-
-    prof = profiles.load(screening.SCREEN_PROFILE)
-    try:
-        table, note, _ = screening.study_summary(prof, data_dir)
-    except analysis.MissingResultsError as exc:
-        return f"The screen needs the `{profiles.SHIPPED_PROFILE}` runs as its control: {exc}"
-    shipped = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
-    shipped_runs = screening.per_run(analysis.load_eval(profiles.SHIPPED_PROFILE, shipped, data_dir).assign(variant="shipped"))
-    confirm_table, verdicts, _, confirm_note = variant_confirmation.confirmation(data_dir, screen=table)
-    confirm_tables = (
-        ""
-        if confirm_table.empty
-        else variant_confirmation.render_confirmation(confirm_table).to_markdown(index=False) + "\n\n" + verdicts.to_markdown(index=False)
-    )
-    return (
-        AGENT_DECISION_TEMPLATE.format(
-            frozen=int(shipped_runs.frozen.sum()),
-            runs=len(shipped_runs),
-            at_baseline=int((shipped_runs.frozen_at == "π^b").sum()),
-            taken_over=int((shipped_runs.frozen_at == "agent").sum()),
-            study=prof.name,
-            screen_steps=max(prof.config(n).total_steps for n in prof.names()),
-            shipped=profiles.SHIPPED_PROFILE,
-            screen_note=note[0].upper() + note[1:],
-            screen_table=_screen_table(table),
-            confirm=variant_confirmation.CONFIRM_PROFILE,
-            confirm_note=confirm_note,
-            confirm_tables=confirm_tables,
-        ).rstrip()
-        + "\n"
     )

@@ -20,6 +20,7 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis
+from shadowrl.report.common import tables_dir
 from shadowrl.report.models import evaluate_combined, stored_evaluation
 from shadowrl.report.screening import RANKED
 from shadowrl.report.study import waiting
@@ -106,3 +107,22 @@ def figure(table: pd.DataFrame, figures_dir: Optional[str]):
     else:
         plt.close(fig)  # shown once, as the returned object (as save_figure does)
     return fig
+
+
+def section(data_dir: str, figures_dir: str) -> str:
+    """The agent-decision study's paragraph on the trade-off (issue 25), with ``tables/eta_tradeoff`` and the η figure
+    written (notebook 09, which computes them, writes the study's file)."""
+    table = tradeoff(data_dir)
+    text = (
+        '**How far agent decision goes towards "over 90 % baseline steps"** (issue 25; evaluation of saved models at '
+        f"raised η, no retraining, `shadowrl/report/eta_tradeoff.py`): {summary(table, data_dir)}"
+    )
+    if table.empty:
+        return text
+    mean = table.groupby(["experiment", "eta"])[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().round(3).reset_index()
+    seeds = "; ".join(f"{e}: seeds {', '.join(str(v) for v in sorted(g.seed.unique()))}" for e, g in table.groupby("experiment", sort=False))
+    analysis.write_table(
+        mean, "eta_tradeoff", tables_dir(figures_dir), caption=f"π^c against the deployment threshold η (mean over the saved models: {seeds})."
+    )
+    figure(table, figures_dir)
+    return text + "\n\n" + mean.to_markdown(index=False) + "\n\nPer seed: `figures/eta_tradeoff.png`."

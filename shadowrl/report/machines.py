@@ -17,6 +17,8 @@ import os
 import pandas as pd
 
 from shadowrl.experiments.cache import DONE, RunKey, run_dir
+from shadowrl.report import analysis
+from shadowrl.report.common import tables_dir
 
 PREVIOUS_DIR = "previous_machines"
 NUMBERS = ["return_mean", "return_std", "goal_rate", "collision_rate", "agent_share"]
@@ -99,3 +101,21 @@ def summary(table: pd.DataFrame) -> str:
     else:
         text += " None changed side of π^b."
     return text
+
+
+def section(data_dir: str, figures_dir: str) -> str:
+    """The agent-decision study's paragraph on the determinism check of issue 25, with ``tables/previous_machines``
+    written; empty without retrained runs in ``data_dir``."""
+    table = compare(data_dir)
+    if table.empty:
+        return ""
+    analysis.write_table(
+        table,
+        "previous_machines",
+        tables_dir(figures_dir),
+        caption="Shipped runs retrained on a fresh machine, against the runs they replaced (data/previous_machines/).",
+    )
+    return (
+        "\n**The same run on two machines** (the determinism check of issue 25; `shadowrl/report/machines.py`): "
+        f"{summary(table)}\n\n{table.to_markdown(index=False)}\n"
+    )

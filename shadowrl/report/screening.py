@@ -239,17 +239,24 @@ def claim_verdict_rows(study_df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["variant", "claim", "verdict", "seeds"])
 
 
-def claim_verdicts(study_df: pd.DataFrame, complete: frozenset = frozenset()) -> pd.DataFrame:
+STOPPED = "not run (the staged screen stopped this variant earlier)"
+"""A claim of the closed screen whose experiments a variant has no run of: the staged rule stopped the variant before
+them (dropped at the probe, or out of reach: its runs could not change the choice)."""
+
+
+def claim_verdicts(study_df: pd.DataFrame, complete: frozenset = frozenset(), stopped: frozenset = frozenset()) -> pd.DataFrame:
     """Per variant, the three agent-decision claims judged per seed at the study's budget, as read: "verdict (k of n)".
 
-    A claim whose experiments a variant has no run of reads "no runs yet", or, for a variant in ``complete``
-    (every run it plans is done), "not in its runs (scope)": it was never planned for them."""
+    A claim whose experiments a variant has no run of reads "no runs yet"; for a variant in ``complete`` (every run it
+    plans is done) "not in its runs (scope)": it was never planned for them; for a variant in ``stopped`` (the staged
+    screen ran it no further) :data:`STOPPED`."""
     rows: dict[str, dict[str, str]] = {}
     for r in claim_verdict_rows(study_df).itertuples(index=False):
         rows.setdefault(r.variant, {"variant": r.variant})[r.claim] = f"{r.verdict} ({r.seeds})"
     table = pd.DataFrame(list(rows.values()))
-    done = table.variant.isin(complete)
-    table.loc[done] = table.loc[done].fillna(NOT_IN_SCOPE)
+    for variants, missing in ((complete, NOT_IN_SCOPE), (stopped, STOPPED)):
+        done = table.variant.isin(variants)
+        table.loc[done] = table.loc[done].fillna(missing)
     return table.fillna(NO_RUNS_YET)
 
 
@@ -273,7 +280,9 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
 
     prof = profiles.load(study)
     table, note, df = study_summary(prof, data_dir)
-    verdicts, runs = claim_verdicts(df), run_table(df)
+    # the screen is closed: a variant short of a claim's runs was stopped by the staged rule, not still waiting for them
+    verdicts = claim_verdicts(df, stopped=frozenset(table.variant[table.stage.str.startswith(FINISHED_STAGES)]))
+    runs = run_table(df)
     for suffix, shown, caption, render in (
         ("_runs", runs, f"Screening {prof.name}, run by run ({note}).", None),
         ("", table, f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.", render_summary),

@@ -11,10 +11,11 @@ from typing import Optional
 
 import pandas as pd
 
-from shadowrl.experiments import profiles
-from shadowrl.report import screening
+from shadowrl.experiments import profiles, registry
+from shadowrl.report import analysis, eta_tradeoff, machines, screening
+from shadowrl.report.paths import template
 from shadowrl.report.spec import Count, PerSeed, Spread, Table, Value
-from shadowrl.report.study import quorum, runs_done, waiting
+from shadowrl.report.study import quorum, runs_done, waiting, write_study_file
 
 
 def confirmation_role(variant: str, table: pd.DataFrame) -> str:
@@ -146,3 +147,41 @@ def confirmation_report(
     )
     plots.save_figure(fig, f"confirmation_{prof.name}", figures_dir)
     return table, verdicts, note
+
+
+def section(data_dir: str) -> str:
+    """The agent-decision study's screen and confirmation, generated from their runs (the shipped agent-decision runs'
+    frozen counts first, which the screen set out to mend)."""
+    prof = profiles.load(screening.SCREEN_PROFILE)
+    try:
+        table, note, _ = screening.study_summary(prof, data_dir)
+    except analysis.MissingResultsError as exc:
+        return f"The screen needs the `{profiles.SHIPPED_PROFILE}` runs as its control: {exc}"
+    shipped = [n for n, c in registry.EXPERIMENTS.items() if c.switch == "agent"]
+    shipped_runs = screening.per_run(analysis.load_eval(profiles.SHIPPED_PROFILE, shipped, data_dir).assign(variant="shipped"))
+    # the report's summary: short stages, and the reasons below the table
+    compact, reasons = screening.compact_stages(screening.render_summary(table)[screening.SUMMARY_COLUMNS])
+    confirm_table, verdicts, _, confirm_note = confirmation(data_dir, screen=table)
+    confirm_tables = [] if confirm_table.empty else [render_confirmation(confirm_table), verdicts]
+    text = template("agent_decision").format(
+        frozen=int(shipped_runs.frozen.sum()),
+        runs=len(shipped_runs),
+        at_baseline=int((shipped_runs.frozen_at == "π^b").sum()),
+        taken_over=int((shipped_runs.frozen_at == "agent").sum()),
+        study=prof.name,
+        screen_steps=max(prof.config(n).total_steps for n in prof.names()),
+        shipped=profiles.SHIPPED_PROFILE,
+        screen_note=note[0].upper() + note[1:],
+        screen_table=compact.to_markdown(index=False) + ("\n\nWhy each stage:\n\n" + reasons if reasons else ""),
+        confirm=CONFIRM_PROFILE,
+        confirm_note=confirm_note,
+        confirm_tables="\n\n".join(shown.to_markdown(index=False) for shown in confirm_tables),
+    )
+    return text.rstrip() + "\n"
+
+
+def write_agent_decision(profile: str, data_dir: str, figures_dir: str) -> None:
+    """``reproduction/agent_decision.md``: the screen and its confirmation, the η trade-off and the two machines, written
+    by notebook 09, which computes them (writes ``tables/eta_tradeoff``, ``previous_machines`` and the η figure)."""
+    text = section(data_dir) + "\n" + eta_tradeoff.section(data_dir, figures_dir) + "\n" + machines.section(data_dir, figures_dir)
+    write_study_file(profile, figures_dir, "agent_decision", template("study_agent_decision").format(agent_decision=text))
