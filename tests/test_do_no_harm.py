@@ -36,10 +36,15 @@ def _status(rows, halted=()):
     return {line.split("`")[1]: line for line in do_no_harm.status(done, halted)}
 
 
-def test_a_candidate_that_gains_in_two_wind_seeds_and_harms_nowhere_passes():
+def test_a_candidate_that_gains_in_two_wind_seeds_and_harms_nowhere_would_pass_which_the_closed_study_never_saw():
+    """The rule's pass (a paired gain in 2 of 3 wind seeds, fewer crashes in 3 of 3, harm nowhere) is recognised; in the
+    closed study's runs no candidate passes, so rows where one does are not its runs: an error, not a sentence."""
     calm = [_run("floor", "calm", s) for s in (0, 1, 2)]
     wind = [_run("floor", "wind", 0, "gain"), _run("floor", "wind", 1, "gain"), _run("floor", "wind", 2)]
-    assert _status(calm + wind)["floor"].startswith("`floor`: passes, no harm in 6 of 6 runs, a paired gain in wind in 2 of 3")
+    with pytest.raises(ValueError, match="harm_choice is closed: in its runs no candidate passes, yet `floor` does"):
+        _status(calm + wind)
+    # one gain short of the rule's two, the same candidate is the safe rule
+    assert _status(calm + wind[:1] + [_run("floor", "wind", s) for s in (1, 2)])["floor"].startswith("`floor`: safe without the gain")
 
 
 def test_without_the_gain_a_harmless_candidate_is_the_safe_rule_and_says_why_it_cannot_pass():

@@ -158,13 +158,14 @@ def _rule_inputs(ddpg_reach_avoid: list[int], ddpg_seeds: int = 5):
     return runs, pd.DataFrame(rows)
 
 
-def test_the_default_rule_says_whether_the_fix_needs_td3():
+def test_the_default_rule_says_the_fix_does_not_need_td3():
     from shadowrl.report import own_system
 
     _, sentence, cls = own_system.default_rule(*_rule_inputs([5, 4]))
     assert cls == "AgentDecisionDDPG" and "does not need TD3" in sentence
-    _, sentence, cls = own_system.default_rule(*_rule_inputs([5, 3]))
-    assert cls == "AgentDecisionTD3" and "needs TD3" in sentence and "reach-avoid" in sentence and "does not need" not in sentence
+    # only the TD3 form serving is a state the closed studies' runs never reached (the DDPG form serves in them): an error
+    with pytest.raises(ValueError, match="own_system and ad_confirm are closed"):
+        own_system.default_rule(*_rule_inputs([5, 3]))
     # without the runs (a data folder without the studies), no form serves, and the rule keeps AgentDecisionTD3
     empty = own_system.per_seed("no_such_folder"), pd.DataFrame(columns=["variant", "experiment", "seeds", "above"])
     assert own_system.default_rule(*empty)[2] == "AgentDecisionTD3"

@@ -6,7 +6,7 @@ import os
 import pandas as pd
 import pytest
 
-from shadowrl.report import own_system
+from shadowrl.report import do_no_harm, own_system
 from shadowrl.report.spec import Count, PerSeed, Spread, Table, Value
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -31,8 +31,24 @@ def test_a_column_declares_its_cells_and_how_they_read():
     assert shown == {"arm": "x", "seeds": "3 of 5", "return": "2.0 ± 0.8", "per seed": "1, 2, 3", "above π^b": "2 of 3", "π^b": "1.5"}
 
 
+def test_a_cell_can_read_its_rows_other_cells_which_the_csv_keeps_and_the_reader_sees_through_it():
+    table = Table(
+        "toy",
+        "",
+        (
+            Value("worse", lambda g: int((g.r < g.b).sum()), shown=lambda row: f"{row['worse']} of {row['compared']} ({row['by']})"),
+            Value("compared", len),
+            Value("by", lambda g: "means"),
+        ),
+        hidden=("compared", "by"),
+    )
+    numbers = table.numbers([({"arm": "x"}, pd.DataFrame({"r": [1.0, 3.0], "b": [2.0, 2.0]}))])
+    assert list(numbers.columns) == ["arm", "worse", "compared", "by"]
+    assert table.render(numbers).iloc[0].to_dict() == {"arm": "x", "worse": "1 of 2 (means)"}
+
+
 def test_a_declared_studys_tables_render_from_their_shipped_numbers():
-    for table in own_system.STUDY.tables:
+    for table in (*own_system.STUDY.tables, do_no_harm.TODAY):
         numbers = pd.read_csv(os.path.join(ROOT, "figures", "tables", f"{table.name}.csv"))
         with open(os.path.join(ROOT, "figures", "tables", f"{table.name}.md")) as f:
             assert table.render(numbers).to_markdown(index=False) in f.read()

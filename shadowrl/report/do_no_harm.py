@@ -10,12 +10,15 @@ no more than π^b's from the same starts), and in wind a paired gain in 2 of 3 s
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis
+from shadowrl.report.common import tables_dir
 from shadowrl.report.lunar_lander import CALM_REGRET_SHARE, PAIRED_SE, paired_runs, per_seed
-from shadowrl.report.spec import Study
+from shadowrl.report.paths import template
+from shadowrl.report.spec import Spread, Study, Table, Value
 from shadowrl.report.study import final_rows, has_failure_signal, mean_gap, stopped_crashes
 
 PROFILE = "harm_choice"
@@ -36,9 +39,9 @@ def runs(data_dir: str) -> pd.DataFrame:
     paired = paired_runs(done, PROFILE, data_dir)[["experiment", "seed", "return_difference", "return_difference_se", "reading"]]
     out = done.merge(paired, on=["experiment", "seed"], how="left")
     out["candidate"], out["air"] = zip(*out.experiment.map(candidate))
-    regret_share = out.regret_per_episode / out.baseline_counterfactual_return.abs()
+    out["regret_share"] = out.regret_per_episode / out.baseline_counterfactual_return.abs()
     out["no_paired_loss"] = out.reading != "loss"
-    out["training_within_tolerance"] = (regret_share <= CALM_REGRET_SHARE) & (out.train_crashes <= out.baseline_train_crashes)
+    out["training_within_tolerance"] = (out.regret_share <= CALM_REGRET_SHARE) & (out.train_crashes <= out.baseline_train_crashes)
     out["gain"] = out.reading == "gain"
     out["fewer_crashes"] = out.crash < out.baseline_crash
     return out
@@ -51,46 +54,30 @@ def stopped(data_dir: str) -> pd.DataFrame:
     return frame.assign(failed=frame.train_crashes > frame.baseline_train_crashes)
 
 
+CHOICE_COLUMNS = {
+    "timesteps": "learner steps",
+    "return_difference": "π^c − π^b",
+    "return_difference_se": "± s.e.",
+    "reading": "paired reading",
+    "crash": "deployed crash rate",
+    "baseline_crash": "π^b crash rate",
+    "agent_share": "agent share",
+    "train_crashes": "training crashes",
+    "baseline_train_crashes": "π^b's",
+    "regret_share": "regret per episode, share of π^b's return",
+}
+"""The choice runs' table (``harm_choice``): each column of :func:`runs` it shows, and its name there. One row per run,
+so nothing is aggregated; a seed stopped early has only its steps and training crashes."""
+
+
 def table(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
     """Per candidate, air and seed: what the rule reads (numbers as numbers; the Markdown renders them)."""
-    rows = []
-    for r in done.itertuples():
-        rows.append(
-            {
-                "candidate": r.candidate,
-                "air": r.air,
-                "seed": int(r.seed),
-                "state": "done",
-                "learner steps": int(r.timesteps),
-                "π^c − π^b": r.return_difference,
-                "± s.e.": r.return_difference_se,
-                "paired reading": r.reading,
-                "deployed crash rate": r.crash,
-                "π^b crash rate": r.baseline_crash,
-                "agent share": r.agent_share,
-                "training crashes": int(r.train_crashes),
-                "π^b's": int(r.baseline_train_crashes),
-                "regret per episode, share of π^b's return": r.regret_per_episode / abs(r.baseline_counterfactual_return),
-            }
-        )
-    for r in halted.itertuples():
-        rows.append(
-            {
-                "candidate": r.candidate,
-                "air": r.air,
-                "seed": int(r.seed),
-                "state": "stopped early" + (", failed" if r.failed else ""),
-                "learner steps": int(r.timesteps),
-                "training crashes": int(r.train_crashes),
-                "π^b's": int(r.baseline_train_crashes),
-            }
-        )
+    states = ["stopped early" + (", failed" if failed else "") for failed in halted.failed]
+    rows = pd.concat([done.assign(state="done"), halted.assign(state=states)], ignore_index=True)
+    shown = rows[["candidate", "air", "seed", "state", *CHOICE_COLUMNS]].rename(columns=CHOICE_COLUMNS)
+    shown = shown.astype({column: int for column in ("seed", "learner steps", "training crashes", "π^b's")})
     order = list(registry.DO_NO_HARM_CANDIDATES)
-    return (
-        pd.DataFrame(rows)
-        .sort_values(["candidate", "air", "seed"], key=lambda c: c.map(order.index) if c.name == "candidate" else c)
-        .reset_index(drop=True)
-    )
+    return shown.sort_values(["candidate", "air", "seed"], key=lambda c: c.map(order.index) if c.name == "candidate" else c).reset_index(drop=True)
 
 
 def _harm_reason(run) -> str:
@@ -102,23 +89,24 @@ def _harm_reason(run) -> str:
     return f"regret over {CALM_REGRET_SHARE:.0%} of π^b's return"
 
 
-VERDICTS = ("out", "passed over", "passes", "safe without the gain")
+VERDICTS = ("out", "passed over", "safe without the gain")
 """What the rule says of a candidate: did harm; harmless in the runs made, passed over since the rule chose before its
-other runs (the study is closed: profile ``harm_choice``); passes everything; did no harm in every choice run but
-without the gain."""
+other runs; did no harm in every choice run but without the gain. The study is closed (profile ``harm_choice``): no
+candidate passes in its runs, so a candidate that would is an error."""
 
 
 def verdicts(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
-    """One row per candidate that ran, in the rule's order: its verdict (:data:`VERDICTS`), where it did harm, its runs, and
-    its wind seeds with a paired gain and with fewer deployed crashes than π^b. Numbers stay numbers."""
-    seeds = profiles.load(PROFILE).config(profiles.load(PROFILE).names()[0]).seeds
+    """One row per candidate that ran, in the rule's order: its verdict (:data:`VERDICTS`), where it did harm, its runs, and its
+    wind seeds with a paired gain and with fewer deployed crashes than π^b. Numbers stay numbers."""
+    prof = profiles.load(PROFILE)
+    seeds = prof.config(prof.names()[0]).seeds
     rows = []
     for name in registry.DO_NO_HARM_CANDIDATES:
         failed_early = halted[(halted.candidate == name) & halted.failed]
         mine = done[done.candidate == name]
         if mine.empty and not (halted.candidate == name).any():  # never run (every shipped candidate ran)
             continue
-        harm = mine[~(mine.no_paired_loss.astype(bool) & mine.training_within_tolerance.astype(bool))]
+        harm = mine[~(mine.no_paired_loss & mine.training_within_tolerance)]
         where = [
             f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crash{'' if r.train_crashes == 1 else 'es'} against π^b's {r.baseline_train_crashes})"
             for r in failed_early.itertuples()
@@ -129,12 +117,13 @@ def verdicts(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
         if where:
             verdict = "out"
         elif not complete:
-            chosen = [r["candidate"] for r in rows if r["verdict"] in ("passes", "safe without the gain")]
-            if not chosen:
+            if not any(r["verdict"] == "safe without the gain" for r in rows):
                 raise ValueError(f"{PROFILE} is closed: `{name}` misses runs, but the rule chose no candidate before it in its order")
             verdict = "passed over"
+        elif gains >= GAIN_SEEDS and fewer == len(wind):
+            raise ValueError(f"{PROFILE} is closed: in its runs no candidate passes, yet `{name}` does; these are not its runs")
         else:
-            verdict = "passes" if gains >= GAIN_SEEDS and fewer == len(wind) else "safe without the gain"
+            verdict = "safe without the gain"
         rows.append(
             {
                 "candidate": name,
@@ -151,21 +140,10 @@ def verdicts(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
 
 
 def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
-    """One line per candidate, in the rule's order: out (and why), chosen, safe but without the gain, or still open."""
-    lines = []
-    for r in verdicts(done, halted).to_dict("records"):
-        name, gains, wind, fewer = r["candidate"], r["wind seeds with a paired gain"], r["wind seeds"], r["wind seeds with fewer crashes"]
-        lines.append(
-            {
-                "out": f"`{name}`: out, it did harm in {r['harm']}.",
-                "passed over": f"`{name}`: passed over, no harm in the {r['runs']} of its {r['planned']} choice runs made; the rule had chosen "
-                f"before its other runs (wind: a paired gain in {gains} of {wind} seed{'' if wind == 1 else 's'}, crash rate below π^b's in {fewer}).",
-                "passes": f"`{name}`: passes, no harm in {r['runs']} of {r['runs']} runs, a paired gain in wind in {gains} of {wind} seeds.",
-                "safe without the gain": f"`{name}`: safe without the gain, no harm in {r['runs']} of {r['runs']} runs; wind: a paired gain in "
-                f"{gains} of {wind} seeds, crash rate below π^b's in {fewer}.",
-            }[r["verdict"]]
-        )
-    return lines
+    """One line per candidate, in the rule's order: its verdict's line of ``templates/harm_status.md`` (out and why, passed
+    over, or safe but without the gain), whose fields are :func:`verdicts`' columns."""
+    lines = dict(line.split(": ", 1) for line in template("harm_status").splitlines())
+    return [lines[r["verdict"]].format(**r, s="" if r["wind seeds"] == 1 else "s") for r in verdicts(done, halted).to_dict("records")]
 
 
 def outcome(table: pd.DataFrame, brief: bool = False) -> str:
@@ -186,27 +164,24 @@ def outcome(table: pd.DataFrame, brief: bool = False) -> str:
 def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     """The study's tables (``tables/do_no_harm``, ``harm_choice``, ``harm_verdicts``) and its template's values."""
     from shadowrl.report import earned
-    from shadowrl.report.common import tables_dir
 
-    today, prof = defaults_table(data_dir), profiles.load(PROFILE)
-    caption = "Do no harm: today's shadow arms on every task (issue 39)."
-    analysis.write_table(today, "do_no_harm", tables_dir(figures_dir), caption=caption, render=render_defaults)
+    prof = profiles.load(PROFILE)
+    today = TODAY.write(defaults_table(data_dir), figures_dir)
     done, halted = runs(data_dir), stopped(data_dir)
     shown, judged = table(done, halted), verdicts(done, halted)
     analysis.write_table(shown, "harm_choice", tables_dir(figures_dir), caption="Do-no-harm candidates on the lander's choice seeds (issue 39).")
     analysis.write_table(judged, "harm_verdicts", tables_dir(figures_dir), caption="The do-no-harm rule's verdict on each candidate (issue 39).")
-    rendered = shown.astype(object)
-    for column in shown.select_dtypes("float").columns:  # a stopped seed has no deployed numbers
-        rendered[column] = [f"{v:.2f}" if pd.notna(v) else "—" for v in shown[column]]
+    floats = shown.select_dtypes("float").columns
+    rendered = shown.astype(object).assign(**{c: shown[c].map("{:.2f}".format) for c in floats})  # a stopped seed has no deployed numbers: "—"
     return {
-        "today": render_defaults(today).to_markdown(index=False),
+        "today": today.to_markdown(index=False),
         "profile": prof.name,
         "done": str(len(analysis.done_runs(prof, data_dir))),
         "planned": str(prof.planned_runs()),
         "stopped": str(len(halted)),
         "paired_se": f"{PAIRED_SE:g}",
         "lines": "\n".join(f"- {line}" for line in status(done, halted)) + f"\n\n**{outcome(judged)}**",
-        "table": rendered.where(rendered.notna(), "—").to_markdown(index=False),
+        "table": rendered.where(shown.notna(), "—").to_markdown(index=False),
         "earned": earned.section(data_dir, figures_dir),
     }
 
@@ -238,52 +213,55 @@ TODAYS_DEFAULTS = (
 """Today's shadow arms on every task, where they ran on held-out seeds (the dense Q switch ran on seeds 0-4 only)."""
 
 
-def render_defaults(numbers: pd.DataFrame) -> pd.DataFrame:
-    """``do_no_harm`` as read: seed counts as "k of n", spreads as "mean ± std" (one seed: its value alone)."""
-    shown = numbers.copy()
-    n = numbers["seeds compared"]
-    shown["π^c worse than π^b"] = [f"{k} of {m} ({how})" for k, m, how in zip(numbers["π^c worse than π^b"], n, numbers["compared by"])]
-    shown["π^c better"] = [f"{k} of {m}" for k, m in zip(numbers["π^c better"], n)]
-    spreads = {"training episodes worse than π^b": 2, "regret per training episode": 1, "agent share, deployed": 2}
-    return analysis.render_spreads(shown.drop(columns=["seeds compared", "compared by"]), spreads)
+TODAY = Table(
+    "do_no_harm",
+    "Do no harm: today's shadow arms on every task (issue 39).",
+    (
+        Value(
+            "π^c worse than π^b",
+            lambda g: int((g.reading == "loss").sum()),
+            shown=lambda r: f"{analysis.count_text(r['π^c worse than π^b'], r['seeds compared'])} ({r['compared by']})",
+        ),
+        Value("π^c better", lambda g: int((g.reading == "gain").sum()), shown=lambda r: analysis.count_text(r["π^c better"], r["seeds compared"])),
+        Value("seeds compared", len),
+        Value("compared by", lambda g: g["compared by"].iloc[0]),
+        Spread("training episodes worse than π^b", "worse_than_baseline"),
+        Spread("regret per training episode", "regret_per_episode", 1),
+        Value(
+            "training episodes with a failure (π^b's from the same starts)",
+            lambda g: (
+                "—"
+                if g.baseline_train_failures.isna().any() or not g.failure_signal.iloc[0]
+                else ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(g.train_failures, g.baseline_train_failures))
+            ),
+        ),
+        Spread("agent share, deployed", "agent_share"),
+    ),
+    hidden=("seeds compared", "compared by"),
+)
+"""Per task and arm of :data:`TODAYS_DEFAULTS`: seeds where π^c is worse or better than π^b ("k of n", the first with how
+they were compared), and the training record against π^b from the same starts."""
+
+render_defaults = TODAY.render
+""":data:`TODAY` as read (the README's harm block reads the CSV back through it)."""
 
 
 def defaults_table(data_dir: str) -> pd.DataFrame:
-    """One row per task and arm of today's defaults: seeds where π^c is worse or better than π^b, and the training
-    record against π^b from the same starts. The lander reads its stored paired tests; the other tasks, which store no
-    per-episode outcomes, compare the final evaluations' means at 2 standard errors (claim 4's deployed test)."""
-    rows = []
-    paired_by_profile: dict[str, pd.DataFrame] = {}  # one paired reading per lander profile, for both of its arms
+    """:data:`TODAY`'s numbers. The lander reads its stored paired tests; the other tasks, which store no per-episode
+    outcomes, compare the final evaluations' means at 2 standard errors (claim 4's deployed test)."""
+    lander = {profile for _, _, profile, _ in TODAYS_DEFAULTS if profile.startswith("lunar")}
+    paired = {profile: paired_runs(per_seed(profile, data_dir), profile, data_dir) for profile in lander}  # one for both of its arms
+    groups = []
     for task, label, profile, experiment in TODAYS_DEFAULTS:
         g = final_rows(profile, data_dir, lambda _: "combined", [experiment])
-        if g.empty:
-            continue
-        if profile.startswith("lunar"):
-            if profile not in paired_by_profile:
-                paired_by_profile[profile] = paired_runs(per_seed(profile, data_dir), profile, data_dir)
-            paired = paired_by_profile[profile][paired_by_profile[profile].experiment == experiment]
-            worse, better, how = int((paired.reading == "loss").sum()), int((paired.reading == "gain").sum()), "paired"
+        if profile in paired:
+            readings = paired[profile].loc[paired[profile].experiment == experiment, ["seed", "reading"]]
+            g = g.merge(readings, on="seed", how="left").assign(**{"compared by": "paired"})
         else:
             gap, se = mean_gap(g)
-            worse, better, how = int((gap < -PAIRED_SE * se).sum()), int((gap > PAIRED_SE * se).sum()), "means"
-        failures = (
-            "—"
-            if g.baseline_train_failures.isna().any() or not has_failure_signal(profile, experiment)
-            else ", ".join(f"{int(a)} ({int(b)})" for a, b in zip(g.train_failures, g.baseline_train_failures))
-        )
-        rows.append(
-            {
-                "task": task,
-                "arm": label,
-                "seeds": f"{profiles.load(profile).name} {', '.join(str(s) for s in g.seed)}",
-                "π^c worse than π^b": worse,
-                "π^c better": better,
-                "seeds compared": len(g),
-                "compared by": how,
-                **analysis.spread_cells("training episodes worse than π^b", g.worse_than_baseline),
-                **analysis.spread_cells("regret per training episode", g.regret_per_episode),
-                "training episodes with a failure (π^b's from the same starts)": failures,
-                **analysis.spread_cells("agent share, deployed", g.agent_share),
-            }
-        )
-    return pd.DataFrame(rows)
+            g = g.assign(
+                reading=np.select([gap < -PAIRED_SE * se, gap > PAIRED_SE * se], ["loss", "gain"], "within noise"), **{"compared by": "means"}
+            )
+        seeds = f"{profiles.load(profile).name} {', '.join(str(s) for s in g.seed)}"
+        groups.append(({"task": task, "arm": label, "seeds": seeds}, g.assign(failure_signal=has_failure_signal(profile, experiment))))
+    return TODAY.numbers(groups)

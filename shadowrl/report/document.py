@@ -94,10 +94,8 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     prof = profiles.load(profile)
     facts = analysis.run_facts(profile, exps, data_dir)
     analysis.write_table(table, "reproduction", tables_dir(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
-    test_episodes = prof.config(exps[0]).test_episodes
     per_seed, signature_table = per_seed_final(profile, data_dir, figures_dir, ev)
     share = agent_share_table(profile, data_dir, figures_dir)
-    trend = trend_table(ev)  # the notebook's learning_trend() writes it as a table
     analysis.write_table(
         pd.DataFrame([{"switch": "agent", "variant": default_variant}]),
         "library_defaults",
@@ -117,13 +115,12 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     context = dict(confirm_counts=confirm_counts, curves=curves, literal=literal, prof=prof)
     declared_texts = {d.document: write_study(d, data_dir, figures_dir, **context) for d in declared}
     final = analysis.final_evals(ev)
-    baseline_goal = float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean())
-    values = dict(
+    report = REPORT_TEMPLATE.format(
         profile=prof.name,
         facts=facts,
         table=table.to_markdown(index=False),
-        test_episodes=test_episodes,
-        trend=trend.to_markdown(index=False),
+        test_episodes=prof.config(exps[0]).test_episodes,
+        trend=trend_table(ev).to_markdown(index=False),  # the notebook's learning_trend() writes it as a table
         per_seed=per_seed.to_markdown(index=False),
         tolerance=SIGNATURE_TOLERANCE,
         signatures=signature_table.round(3).to_markdown(index=False),
@@ -131,12 +128,11 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         window_pct=f"{TREND_WINDOW:.0%}",
         rising=analysis.RISING,
         share_table=share.to_markdown(index=False),
-        baseline_goal=baseline_goal,
+        baseline_goal=float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean()),
         narrow=narrow_claims(render_summary(summary)).to_markdown(index=False),
         default_variant=default_variant,
         contents=contents(declared),
     )
-    report = REPORT_TEMPLATE.format(**values)
     header = study.STUDY_HEADER.format(profile=prof.name)
     # the declared studies' files; notebooks 05, 09 and 11 write the studies they compute, fill_reproduction the peers'
     studies = {name: study.as_document(header, text) for name, text in declared_texts.items()}

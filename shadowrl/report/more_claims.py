@@ -86,8 +86,6 @@ class SystemsClaim(Claim):
     """Claim 4's own rule: contradicted where any system shows the opposite, reproduced only where all hold."""
 
     def verdict(self) -> str:
-        if self.n == 0:
-            return "no data"
         if self.opposite.any():
             return "contradicted"
         return "reproduced" if self.holds.all() else "partly" if self.holds.any() else "not reproduced"
@@ -110,8 +108,7 @@ def systems_claim(tables_dir: str) -> Claim:
 
 def table(data_dir: str, tables_dir: str) -> pd.DataFrame:
     """One row per claim and reading: the measured numbers, the seeds (or systems) where it holds, the verdict."""
-    rows = []
-    for reading, claim in (
+    claims = (
         ("literal", regret_claim(data_dir, "q_switch_plain_sparse_eps002", "the plain Q switch")),
         ("default", regret_claim(data_dir, "q_switch_sparse_eps002", "the default Q rule")),
         ("literal", pi_c_claim("reduced", "agent_decision_dense_eps02", "`reduced`, seeds 0-4", data_dir)),
@@ -119,10 +116,9 @@ def table(data_dir: str, tables_dir: str) -> pd.DataFrame:
         ("literal", share_claim(data_dir, "q_switch_plain_sparse_eps002", "the plain Q switch")),
         ("default", share_claim(data_dir, "q_switch_sparse_eps002", "the default Q rule")),
         ("default", systems_claim(tables_dir)),
-    ):
-        row = claim.row()
-        rows.append({"reading": reading, **{k: row[k] for k in ("claim", "measured", "seeds where it holds", "verdict", "rule")}})
-    return pd.DataFrame(rows)
+    )
+    rows = pd.DataFrame([{"reading": reading, **claim.row()} for reading, claim in claims])
+    return rows[["reading", "claim", "measured", "seeds where it holds", "verdict", "rule"]]
 
 
 def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:

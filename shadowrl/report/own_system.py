@@ -16,6 +16,7 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
 from shadowrl.report.common import tables_dir
+from shadowrl.report.paths import template
 from shadowrl.report.spec import Count, PerSeed, Spread, Study, Table, Value
 from shadowrl.report.study import frozen_at, quorum, run_file, runs_done
 
@@ -82,21 +83,14 @@ def table(runs: pd.DataFrame) -> pd.DataFrame:
 
 @dataclass(frozen=True)
 class Judgement:
-    """One form on one system, by the pre-declared rule: ``state`` is ``serves`` or ``does not serve``; ``detail`` says
-    the counts behind it. The rule reads ``state``; the documents print it whole."""
+    """One form on one system, by the pre-declared rule: whether it ``served``, and the counts behind it. The rule reads
+    ``served``; the documents print it whole: "serves (5 of 5 seeds at or above π^b)"."""
 
-    state: str
+    served: bool
     detail: str
 
-    @property
-    def served(self) -> bool:
-        return self.state == SERVES
-
     def __str__(self) -> str:
-        return f"{self.state} ({self.detail})"
-
-
-SERVES, DOES_NOT_SERVE = "serves", "does not serve"
+        return f"{'serves' if self.served else 'does not serve'} ({self.detail})"
 
 
 def judge(runs: pd.DataFrame, experiment: str) -> Judgement:
@@ -104,16 +98,7 @@ def judge(runs: pd.DataFrame, experiment: str) -> Judgement:
     g = runs[runs.experiment == experiment]
     expected = len(profiles.load(PROFILE).config(experiment).seeds)
     k = int((g["return"] >= g["baseline return"]).sum())
-    return Judgement(SERVES if k >= quorum(expected) else DOES_NOT_SERVE, f"{k} of {expected} seeds at or above π^b")
-
-
-def serves(runs: pd.DataFrame, experiment: str) -> str:
-    """``serves`` or ``does not serve`` (with its counts) for one arm of :func:`per_seed`'s runs, by the pre-declared rule."""
-    return str(judge(runs, experiment))
-
-
-def verdict_lines(runs: pd.DataFrame) -> list[str]:
-    return [f"{ARMS[e][1]}: {serves(runs, e)}" for e in ARMS if e != "pendulum_agent_only"]
+    return Judgement(k >= quorum(expected), f"{k} of {expected} seeds at or above π^b")
 
 
 CANDIDATES = {
@@ -129,59 +114,42 @@ def judge_reach_avoid(counts: pd.DataFrame, variant: str) -> Judgement:
     """One ``ad_confirm`` variant on reach-avoid: it serves if it serves both Fig. 3 experiments (``counts``: per variant
     and experiment, the seeds done and above π^b, :func:`shadowrl.report.variant_confirmation.seed_counts`)."""
     rows = counts[counts.variant == variant]
-    parts, ok = [], True
-    for experiment in FIG3:
-        k = int(rows[rows.experiment == experiment].above.sum())
-        ok &= k >= quorum(5)
-        parts.append(f"{experiment}: {k} of 5")
-    return Judgement(SERVES if ok else DOES_NOT_SERVE, "; ".join(parts))
+    above = {experiment: int(rows[rows.experiment == experiment].above.sum()) for experiment in FIG3}
+    return Judgement(all(k >= quorum(5) for k in above.values()), "; ".join(f"{e}: {k} of 5" for e, k in above.items()))
 
 
 def default_rule(runs: pd.DataFrame, counts: pd.DataFrame) -> tuple[list[str], str, str]:
-    """Per candidate, whether it serves each system (``runs``: :func:`per_seed`; ``counts``: the
-    ``ad_confirm`` seed counts, :func:`shadowrl.report.variant_confirmation.seed_counts`); the rule's sentence (which also says whether the fix needs TD3, issue 25), and the class
-    the README's example must use."""
-    lines, served, failures = [], {}, {}
+    """Per candidate, whether it serves each system (``runs``: :func:`per_seed`; ``counts``: the ``ad_confirm`` seed
+    counts, :func:`shadowrl.report.variant_confirmation.seed_counts`); the rule's sentence, which says that the fix does
+    not need TD3 (issue 25); and the class the README's example must use. Without the runs (a data folder without the
+    studies) no form serves, and the rule keeps ``AgentDecisionTD3``."""
+    lines, served = [], {}
     for name, (variant, experiment) in CANDIDATES.items():
-        ra, pend = judge_reach_avoid(counts, variant), judge(runs, experiment)
-        lines.append(f"`{name}`: reach-avoid (held-out, Fig. 3 experiments) {ra}; Pendulum + PD {pend}")
-        served[name] = ra.served and pend.served
-        failures[name] = [
-            f"{system} ({verdict.detail})" for system, verdict in (("reach-avoid", ra), ("Pendulum + PD", pend)) if verdict.state == DOES_NOT_SERVE
-        ]
+        reach_avoid, pendulum = judge_reach_avoid(counts, variant), judge(runs, experiment)
+        lines.append(f"`{name}`: reach-avoid (held-out, Fig. 3 experiments) {reach_avoid}; Pendulum + PD {pendulum}")
+        served[name] = reach_avoid.served and pendulum.served
     if served["AgentDecisionDDPG"]:
-        return (
-            lines,
-            (
-                "**The fix does not need TD3**: DDPG with two critics (their minimum in the target) and the bounded decision "
-                "serves every system judged. By the rule, the default is the simpler form, `AgentDecisionDDPG`."
-            ),
-            "AgentDecisionDDPG",
+        sentence = (
+            "**The fix does not need TD3**: DDPG with two critics (their minimum in the target) and the bounded decision "
+            "serves every system judged. By the rule, the default is the simpler form, `AgentDecisionDDPG`."
         )
-    if served["AgentDecisionTD3"]:
-        return (
-            lines,
-            (
-                "**On the systems judged, the fix needs TD3**: `AgentDecisionDDPG` does not serve "
-                f"{' or '.join(failures['AgentDecisionDDPG'])}. By the rule, the default is `AgentDecisionTD3`."
-            ),
-            "AgentDecisionTD3",
-        )
+        return lines, sentence, "AgentDecisionDDPG"
+    if served["AgentDecisionTD3"]:  # the studies are closed: in their runs the DDPG form serves both systems
+        raise ValueError(f"{PROFILE} and ad_confirm are closed: in their runs AgentDecisionDDPG serves every system judged; these are not their runs")
     return lines, "Neither form serves every system judged; the rule keeps `AgentDecisionTD3`.", "AgentDecisionTD3"
 
 
 def fill(data_dir: str, figures_dir: str, confirm_counts: pd.DataFrame, **_: object) -> dict[str, str]:
     """The template's values, with the table and the README's block (``tables/own_system_summary.md``) written;
     ``confirm_counts``: the ``ad_confirm`` seed counts the default rule also reads."""
-    status = runs_done(profiles.load(PROFILE), data_dir) + "."
+    status = runs_done(profiles.load(PROFILE), data_dir)  # every run is in: the study waits for them (``write_study``)
     runs = per_seed(data_dir)
     shown = TABLE.write(table(runs), figures_dir).to_markdown(index=False)
     rule, choice, _ = default_rule(runs, confirm_counts)
-    verdicts = "\n".join(f"- {line}" for line in verdict_lines(runs))
-    summary = f"On Pendulum with the PD controller (profile `own_system`, {status.split(';')[0].rstrip('.')}; table `figures/tables/own_system.md`):"
+    verdicts = "\n".join(f"- {label}: {judge(runs, experiment)}" for experiment, (_, label) in ARMS.items() if experiment != "pendulum_agent_only")
     with open(os.path.join(tables_dir(figures_dir), "own_system_summary.md"), "w") as f:
-        f.write(f"{summary}\n\n{shown}\n\n{verdicts}\n\n{choice}\n")
-    return {"status": status, "table": shown, "verdicts": verdicts, "rule": "\n".join(f"- {line}" for line in rule), "choice": choice}
+        f.write(template("own_system_summary").format(status=status, table=shown, verdicts=verdicts, choice=choice))
+    return {"status": status + ".", "table": shown, "verdicts": verdicts, "rule": "\n".join(f"- {line}" for line in rule), "choice": choice}
 
 
 STUDY = Study("own_system", (PROFILE,), fill, (TABLE,), document="defaults", link="the library's defaults on Pendulum", after="more_claims")

@@ -32,6 +32,8 @@ class Value:
     digits: Optional[int] = None
     spec: str = ""
     """A format spec where fixed digits do not say it (``.1%``: a share as a percentage)."""
+    shown: Optional[Callable[[pd.Series], str]] = None
+    """How the cell reads where it reads other cells of its row too (the numbers' row in, "k of n (how)" out)."""
 
     def cells(self, g: Rows) -> dict[str, Any]:
         return {self.name: self.of(g)}
@@ -99,6 +101,8 @@ class Table:
     caption: str
     columns: tuple[Column, ...]
     counted: tuple[str, ...] = ()
+    hidden: tuple[str, ...] = ()
+    """Cells the CSV keeps for its readers that the table as read shows only through another column's ``shown``."""
 
     def row(self, keys: dict[str, Any], g: Rows) -> dict[str, Any]:
         out = dict(keys)
@@ -122,8 +126,10 @@ class Table:
         for column in self.columns:
             if isinstance(column, Value) and column.spec:
                 shown[column.name] = numbers[column.name].map(f"{{:{column.spec}}}".format)
+            if isinstance(column, Value) and column.shown:
+                shown[column.name] = [column.shown(row) for _, row in numbers.iterrows()]
         beside = {c.name: (c.ours.name, c.theirs.name, c.spec) for c in self.columns if isinstance(c, Beside)}
-        return analysis.render_beside(shown, beside)
+        return analysis.render_beside(shown, beside).drop(columns=list(self.hidden))
 
     def write(self, numbers: pd.DataFrame, figures_dir: str) -> pd.DataFrame:
         """CSV, Markdown and LaTeX under ``figures_dir``'s tables; returns the table as read."""
