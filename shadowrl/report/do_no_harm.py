@@ -147,8 +147,8 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
 
 
 def outcome(table: pd.DataFrame, brief: bool = False) -> str:
-    """What the rule picked, read in its order from :func:`verdicts`: the first candidate that passes, else the first safe
-    one, the safe rule. ``brief``: the safe rule in one short sentence, for the README."""
+    """What the rule picked, read in its order from :func:`verdicts`: the first safe candidate, the safe rule (in the closed
+    study's runs none passes). ``brief``: the safe rule in one short sentence, for the README."""
     safe = table[table.verdict == "safe without the gain"]
     if (table.verdict == "passes").any() or safe.empty:  # the study is closed: its runs have neither
         raise ValueError(f"{PROFILE} is closed: in its runs no candidate passes the gain and one is safe; this table is not theirs")

@@ -7,25 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from shadowrl.experiments import profiles
 from shadowrl.report import analysis
 from shadowrl.report.reproduction import Claim
 from shadowrl.report.spec import Study
-from shadowrl.report.study import run_file
 
 SHARE_WINDOW = 0.2
 """The first and the last fifth of the run's training steps, whose agent shares claim 3 compares."""
 BEYOND_REACH_AVOID = ("Pendulum + PD", "Mountain Car + energy pumping", "lunar lander, calm air", "lunar lander, wind")
 """The do-no-harm table's systems other than reach-avoid (claim 4)."""
-
-
-def _runs(profile: str, experiment: str, data_dir: str) -> dict[int, str]:
-    return {s: p for e, s, p in analysis.done_runs(profiles.load(profile), data_dir) if e == experiment}
-
-
-def _final(path: str, policy: str, metric: str) -> float:
-    ev = run_file(path, "eval.csv")
-    return float(ev[(ev.policy == policy) & (ev.timesteps == ev.timesteps.max())][metric].iloc[0])
 
 
 def _share(train: pd.DataFrame, last: bool) -> float:
@@ -35,10 +24,9 @@ def _share(train: pd.DataFrame, last: bool) -> float:
 
 
 def regret_claim(data_dir: str, arm: str, label: str) -> Claim:
-    shadow, alone = _runs("reduced", arm, data_dir), _runs("reduced", "agent_only_sparse_eps002", data_dir)
-    seeds = sorted(set(shadow) & set(alone))
-    ours = np.array([float(run_file(shadow[s], "train.csv").cumulative_regret.iloc[-1]) for s in seeds])
-    theirs = np.array([float(run_file(alone[s], "train.csv").cumulative_regret.iloc[-1]) for s in seeds])
+    train = analysis.load_train("reduced", [arm, "agent_only_sparse_eps002"], data_dir)
+    regret = train.groupby(["seed", "experiment"]).cumulative_regret.last().unstack()  # each run's final cumulative regret
+    seeds, ours, theirs = list(regret.index), regret[arm].to_numpy(), regret["agent_only_sparse_eps002"].to_numpy()
     return Claim(
         f"Regret during training stays low ({label}).",
         f"cumulative regret {analysis.format_spread(pd.Series(ours), 0)} against the agent alone's {analysis.format_spread(pd.Series(theirs), 0)}",
@@ -51,10 +39,8 @@ def regret_claim(data_dir: str, arm: str, label: str) -> Claim:
 
 
 def pi_c_claim(profile: str, experiment: str, label: str, data_dir: str) -> Claim:
-    runs = _runs(profile, experiment, data_dir)
-    seeds = sorted(runs)
-    c = np.array([_final(runs[s], "combined", "goal_rate") for s in seeds])
-    a = np.array([_final(runs[s], "agent", "goal_rate") for s in seeds])
+    final = analysis.final_evals(analysis.load_eval(profile, [experiment], data_dir)).pivot(index="seed", columns="policy", values="goal_rate")
+    seeds, c, a = list(final.index), final["combined"].to_numpy(), final["agent"].to_numpy()
     return Claim(
         f"π^c outperforms π^a (agent decision, dense ε=0.2; {label}).",
         f"goal rate π^c {analysis.format_spread(pd.Series(c), 2)}, π^a {analysis.format_spread(pd.Series(a), 2)}",
@@ -67,10 +53,9 @@ def pi_c_claim(profile: str, experiment: str, label: str, data_dir: str) -> Clai
 
 
 def share_claim(data_dir: str, experiment: str, label: str) -> Claim:
-    runs = _runs("reduced", experiment, data_dir)
+    runs = dict(list(analysis.load_train("reduced", [experiment], data_dir).groupby("seed")))
     seeds = sorted(runs)
-    first = np.array([_share(run_file(runs[s], "train.csv"), last=False) for s in seeds])
-    last = np.array([_share(run_file(runs[s], "train.csv"), last=True) for s in seeds])
+    first, last = (np.array([_share(runs[s], last=window) for s in seeds]) for window in (False, True))
     return Claim(
         f"The agent takes over an increasing share of states ({label}).",
         f"agent share of training steps, first 20 %: {analysis.format_spread(pd.Series(first), 2)}; last 20 %: {analysis.format_spread(pd.Series(last), 2)}",

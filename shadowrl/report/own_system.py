@@ -42,16 +42,7 @@ def per_seed(data_dir: str) -> pd.DataFrame:
         base = ev[ev.policy == "baseline"].sort_values("timesteps")
         last = mine.iloc[-1]
         frozen = deployed == "combined" and frozen_at(mine.agent_share) is not None
-        rows.append(
-            {
-                "experiment": experiment,
-                "seed": seed,
-                "return": float(last.return_mean),
-                "baseline return": float(base.iloc[-1].return_mean),
-                "agent share": float(last.agent_share),
-                "frozen": frozen,
-            }
-        )
+        rows.append((experiment, seed, float(last.return_mean), float(base.iloc[-1].return_mean), float(last.agent_share), frozen))
     return pd.DataFrame(rows, columns=["experiment", "seed", "return", "baseline return", "agent share", "frozen"])
 
 
