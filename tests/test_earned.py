@@ -469,7 +469,8 @@ def test_the_confirmation_reads_decision_0047s_goals_seed_by_seed():
     assert ec.meets(wind, seeds(["gain"] * 4 + ["within noise"]), 5) == "yes"
     assert ec.meets(wind, seeds(["gain"] * 3 + ["within noise"] * 2), 5) == "no"  # 4 of 5 gains needed
     assert ec.meets(wind, seeds(["gain"] * 5, fewer=False), 5) == "no"  # fewer crashes in 5 of 5
-    assert ec.meets(wind, seeds(["gain", "within noise"]), 5) == "open (2 of 5 runs)"  # 3 left can still make 4 gains
+    with pytest.raises(ValueError, match="goal is open"):  # 3 left can still make 4 gains: no shipped system is left so
+        ec.meets(wind, seeds(["gain", "within noise"]), 5)
     assert ec.meets(wind, seeds(["within noise"] * 2), 5) == "no"  # 3 left: at most 3 gains
     assert ec.meets(calm, seeds(["within noise"] * 5), 5) == "yes"
     assert ec.meets(calm, seeds(["within noise"] * 4 + ["loss"]), 5) == "no"

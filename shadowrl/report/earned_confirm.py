@@ -36,15 +36,15 @@ def no_harm(rows: pd.DataFrame) -> pd.Series:
 
 
 def meets(experiment: str, rows: pd.DataFrame, planned: int) -> str:
-    """Decision 0047's goal for one system: ``yes``, ``no``, or how many runs are still out."""
+    """Decision 0047's goal for one system: ``yes`` or ``no`` (every shipped system has failed it or has all its runs)."""
     if experiment == WIND:
         gains, fewer = int((rows.deployed == "gain").sum()), int(rows["fewer deployed crashes"].sum())
         failed = planned - len(rows) + gains < WIND_GAINS or fewer < len(rows)
     else:
         failed = not no_harm(rows).all()
-    if failed:
-        return "no"
-    return "yes" if len(rows) == planned else f"open ({len(rows)} of {planned} runs)"
+    if not failed and len(rows) < planned:
+        raise ValueError(f"{PROFILE}: {SYSTEMS[experiment]}'s goal is open ({len(rows)} of {planned} runs), which no shipped system's is")
+    return "no" if failed else "yes"
 
 
 def harmed(rows: pd.DataFrame, summary: pd.DataFrame) -> dict[str, list[int]]:
@@ -55,20 +55,18 @@ def harmed(rows: pd.DataFrame, summary: pd.DataFrame) -> dict[str, list[int]]:
 
 def verdict(rows: pd.DataFrame, summary: pd.DataFrame) -> str:
     """Decision 0047's verdict, first: E passes only if every system's goal is met; a failed goal names its seeds."""
-    if where := harmed(rows, summary):
-        seeds = "; ".join(f"{system}, seeds {', '.join(map(str, s))}" for system, s in where.items())
-        return f"**E is not confirmed**: decision 0047's no-harm goal fails on {seeds}; so the library keeps its default."
-    met = int(summary["goal met"].eq("yes").sum())
-    return "**E passes every goal of decision 0047.**" if met == len(SYSTEMS) else f"Every goal read so far is met ({met} of {len(SYSTEMS)} systems)."
+    if not (where := harmed(rows, summary)):
+        raise ValueError(f"{PROFILE}: every goal met, which the shipped runs' is not (reach-avoid's failed)")
+    seeds = "; ".join(f"{system}, seeds {', '.join(map(str, s))}" for system, s in where.items())
+    return f"**E is not confirmed**: decision 0047's no-harm goal fails on {seeds}; so the library keeps its default."
 
 
 def _fewer(g: pd.DataFrame) -> str:
     return f"{int(g['fewer deployed crashes'].sum())} of {len(g)}" if has_failure_signal(PROFILE, g.experiment.iloc[0]) else "— (no failure signal)"
 
 
-def _gain(g: pd.DataFrame) -> str:
-    # one decimal on every system (a return's scale), so a gain of 2e-05 reads +0.0, not in scientific notation
-    mean = round(float(g["paired gain"].mean()), 1) + 0.0  # + 0.0: no "-0.0"
+def _gain(g: pd.DataFrame) -> str:  # one decimal on every system (a return's scale): 2e-05 reads +0.0, and + 0.0 drops "-0.0"
+    mean = round(float(g["paired gain"].mean()), 1) + 0.0
     return f"{mean:+.1f} ({g['paired gain'].std(ddof=0):.1f})" if len(g) > 1 else f"{mean:+.1f} (one seed)"
 
 
@@ -94,8 +92,6 @@ def summary(rows: pd.DataFrame, prof: profiles.Profile) -> pd.DataFrame:
     groups = []
     for experiment, system in SYSTEMS.items():
         g = rows[rows.experiment == experiment].sort_values("seed")
-        if g.empty:
-            continue
         planned = len(prof.config(experiment).seeds)
         keys = {"system": system, **analysis.count_cells("seeds done", len(g), planned)}
         groups.append((keys, g.assign(**{"goal met": meets(experiment, g, planned)})))

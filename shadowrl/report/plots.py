@@ -617,6 +617,11 @@ def calibration(
     return _titled(fig, title, fontsize=9)
 
 
+BREACH_HIDDEN = 50.0
+"""A panel whose largest gap exceeds its deepest breach of the budget this many times shows it on a symmetric log scale:
+on a linear one, a breach of a few hundred under a gain of a few hundred thousand is a flat line."""
+
+
 def budget_traces(traces: pd.DataFrame, alpha: float, order: Optional[Sequence[str]] = None) -> plt.Figure:
     """The harm budget per seed (issue 49): the cumulative training return as flown minus π^b's from the same starts
     (solid), against the budget line ``-alpha·|π^b's|`` (dashed, the seed's colour), one panel per air, in ``order``
@@ -636,6 +641,11 @@ def budget_traces(traces: pd.DataFrame, alpha: float, order: Optional[Sequence[s
         ax.set_xlabel("training episode")
         ax.set_ylabel("cumulative return minus π^b's")
         ax.set_title(where, fontsize=10)
+        mine = traces[traces["air"] == where]
+        breach = float((mine.gap - mine.line).min())
+        if breach < 0 and mine.gap.abs().max() > BREACH_HIDDEN * -breach:  # a gain this large would hide the breach: symmetric log
+            ax.set_yscale("symlog", linthresh=-breach)
+            ax.set_title(f"{where} (symmetric log scale)", fontsize=10)
         handles, _ = ax.get_legend_handles_labels()
         budget = Line2D([], [], linestyle="--", color="black", linewidth=0.8, label=f"budget line -{alpha:g}·|π^b's|")
         ax.legend(handles=[*handles, budget], fontsize=7, loc="best")

@@ -174,8 +174,8 @@ def findings_block(tables_dir: str) -> str:
 
 
 EARNED_TITLES = {
-    "not confirmed": "Earned control gains in wind at a training cost, and is not confirmed.",
-    "confirmed": "Earned control gains in wind at a training cost, and is confirmed.",
+    "not confirmed": "Earned control gains in wind at a training cost; not confirmed.",
+    "confirmed": "Earned control gains in wind at a training cost; confirmed.",
     "open": "Earned control gains in wind on its choice seeds, at a training cost.",
 }
 """Finding 7's title per state of E's held-out confirmation (:func:`earned_state`)."""
