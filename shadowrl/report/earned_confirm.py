@@ -12,6 +12,7 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, harm_budget, plots
 from shadowrl.report.common import tables_dir
+from shadowrl.report.harm_budget import HARMS, no_harm
 from shadowrl.report.spec import Count, Spread, Study, Table, Value
 from shadowrl.report.study import has_failure_signal, runs_done
 
@@ -30,11 +31,6 @@ WIND, WIND_GAINS = "lunar_earned_evidence_residual", 4
 WIND_GOAL = f"a paired gain in {WIND_GAINS} of 5, fewer crashes in 5 of 5"
 
 
-def no_harm(rows: pd.DataFrame) -> pd.Series:
-    """Per seed: no paired deployed loss, the training budget held at every episode, and no failure harm."""
-    return (rows.deployed != "loss") & rows["budget held"] & ~rows["failure harm"]
-
-
 def meets(experiment: str, rows: pd.DataFrame, planned: int) -> str:
     """Decision 0047's goal for one system: ``yes`` or ``no`` (every shipped system has failed it or has all its runs)."""
     if experiment == WIND:
@@ -47,18 +43,20 @@ def meets(experiment: str, rows: pd.DataFrame, planned: int) -> str:
     return "no" if failed else "yes"
 
 
-def harmed(rows: pd.DataFrame, summary: pd.DataFrame) -> dict[str, list[int]]:
-    """Per system whose goal failed, the seeds that did harm (the wind goal is met, its runs in: a failed goal is no harm's)."""
-    failed = [e for e, system in SYSTEMS.items() if system in set(summary.system[summary["goal met"] == "no"])]
-    return {SYSTEMS[e]: list(g.seed) for e, g in rows[rows.experiment.isin(failed) & ~no_harm(rows)].groupby("experiment", sort=False)}
+def harmed(rows: pd.DataFrame, summary: pd.DataFrame) -> dict[str, str]:
+    """Per system whose goal failed, which seeds did which harm (the wind goal is met: a failed goal is no harm's)."""
+    out = {}
+    for e, g in rows[rows.experiment.map(SYSTEMS).isin(set(summary.system[summary["goal met"] == "no"]))].groupby("experiment", sort=False):
+        out[SYSTEMS[e]] = "; ".join(f"{h} in seeds {', '.join(map(str, g.seed[did(g)]))}" for h, did in HARMS.items() if did(g).any())
+    return out
 
 
 def verdict(rows: pd.DataFrame, summary: pd.DataFrame) -> str:
     """Decision 0047's verdict, first: E passes only if every system's goal is met; a failed goal names its seeds."""
     if not (where := harmed(rows, summary)):
         raise ValueError(f"{PROFILE}: every goal met, which the shipped runs' is not (reach-avoid's failed)")
-    seeds = "; ".join(f"{system}, seeds {', '.join(map(str, s))}" for system, s in where.items())
-    return f"**E is not confirmed**: decision 0047's no-harm goal fails on {seeds}; so the library keeps its default."
+    failed = "; ".join(f"{system}: {harm}" for system, harm in where.items())
+    return f"**E is not confirmed**: decision 0047's no-harm goal fails on {failed}. The library keeps its default, the episode gate."
 
 
 def _fewer(g: pd.DataFrame) -> str:

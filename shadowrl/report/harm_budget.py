@@ -36,6 +36,19 @@ def failure_harm(failures: int, baseline_failures: int) -> bool:
     return failures - baseline_failures > C0 + FAILURE_SDS * math.sqrt(baseline_failures)
 
 
+HARMS = {
+    "the training budget broke": lambda r: ~r["budget held"].astype(bool),
+    "a paired deployed loss": lambda r: r.deployed == "loss",
+    "failure harm": lambda r: r["failure harm"].astype(bool),
+}
+"""The budget's three conditions on a seed (:func:`seed_row`'s columns), each named as the harm a seed did where it fails."""
+
+
+def no_harm(rows: pd.DataFrame) -> pd.Series:
+    """Per seed: none of :data:`HARMS` (the budget held at every episode, no paired deployed loss, no failure harm)."""
+    return ~pd.concat([did(rows) for did in HARMS.values()], axis=1).any(axis=1)
+
+
 def seed_row(profile: str, experiment: str, seed: int, path: str, data_dir: str) -> dict:
     """One seed: the training budget and failures, the saved π^c's paired reading, the agent's share."""
     train = run_file(path, "train.csv")

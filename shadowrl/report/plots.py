@@ -647,7 +647,7 @@ def budget_traces(traces: pd.DataFrame, alpha: float, order: Optional[Sequence[s
             ax.set_yscale("symlog", linthresh=-breach)
             ax.set_title(f"{where} (symmetric log scale)", fontsize=10)
         handles, _ = ax.get_legend_handles_labels()
-        budget = Line2D([], [], linestyle="--", color="black", linewidth=0.8, label=f"budget line -{alpha:g}·|π^b's|")
+        budget = Line2D([], [], linestyle="--", color="grey", linewidth=0.8, label=f"budget line -{alpha:g}·|π^b's| (each seed's colour)")
         ax.legend(handles=[*handles, budget], fontsize=7, loc="best")
     title = f"Cumulative training return minus π^b's from the same starts, per seed; dashed: the budget line -{alpha:g}·|π^b's|"
     return _titled(fig, title, fontsize=10)

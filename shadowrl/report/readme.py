@@ -166,7 +166,6 @@ def findings_block(tables_dir: str) -> str:
         what=what,
         wind=len(wind),
         wind_gains=int(wind.deployed.eq("gain").sum()),
-        wind_broken=int((~wind["budget held"]).sum()),
         calm_acted=f"acted in {int(acted.sum())} of {len(calm)} seeds" if acted.any() else "never acted",
         confirmed=earned_confirmed(tables_dir),
         earned_title=EARNED_TITLES[earned_state(tables_dir)],
@@ -198,29 +197,34 @@ def earned_verdict(tables_dir: str, brief: bool = False) -> str:
     rows, summary = _read(tables_dir, "do_no_harm_earned"), _read(tables_dir, "earned_confirm")
     if not brief:
         return earned_confirm.verdict(rows, summary)
-    where = "; ".join(f"{system.split(',')[0]}, seeds {', '.join(map(str, s))}" for system, s in earned_confirm.harmed(rows, summary).items())
-    return f"; no harm fails on {where}, so the library keeps its gate" if where else ""
+    where = "; ".join(f"on {system.split(',')[0]} {harm}" for system, harm in earned_confirm.harmed(rows, summary).items())
+    return f"; {where}, so the library keeps its gate" if where else ""
+
+
+def earned_runs(tables_dir: str) -> str:
+    """ "k of n": the confirmation's runs done, of those planned."""
+    from shadowrl.experiments import profiles
+    from shadowrl.report import earned_confirm
+
+    planned = sum(len(profiles.load(earned_confirm.PROFILE).config(e).seeds) for e in earned_confirm.SYSTEMS)
+    return f"{int(_read(tables_dir, 'earned_confirm')['seeds done'].sum())} of {planned}"
 
 
 def earned_confirmed(tables_dir: str) -> str:
     """Finding 7's close: the confirmation's runs so far, the lander in wind and the systems where π^c never acted, from
     the confirmation's table."""
-    from shadowrl.experiments import profiles
     from shadowrl.report import earned_confirm
     from shadowrl.report.study import has_failure_signal
 
-    prof = profiles.load(earned_confirm.PROFILE)
-    planned = sum(len(prof.config(e).seeds) for e in earned_confirm.SYSTEMS)
     table = _read(tables_dir, "earned_confirm").set_index("system")
     w = table.loc[earned_confirm.SYSTEMS[earned_confirm.WIND]]  # the wind runs are in
-    n, goal = int(w["seeds done"]), f"{earned_confirm.WIND_GAINS} of {len(prof.config(earned_confirm.WIND).seeds)}"
-    fewer = w["fewer deployed crashes"]  # "k of n", as the table shows it
-    wind = f"wind gain {int(w['paired gain at 2 s.e.'])} of {n}, fewer crashes {fewer} (goal: {goal}, {n} of {n}), budget broken {n - int(w['budget held'])} of {n}"
+    n, fewer = int(w["seeds done"]), w["fewer deployed crashes"]  # "k of n", as the table shows it
+    wind = f"wind gain {int(w['paired gain at 2 s.e.'])} of {n}, fewer deployed crashes {fewer} (goal {'met' if w['goal met'] == 'yes' else 'missed'}), budget broken {n - int(w['budget held'])} of {n}"
     signal = {earned_confirm.SYSTEMS[e]: has_failure_signal(earned_confirm.PROFILE, e) for e in earned_confirm.SYSTEMS}
     silent = [s for s in table.index if not signal[s] and table.loc[s, "agent share in training (mean ± std)"] == 0]
     systems = f"{len(silent)} system{'s' if len(silent) != 1 else ''}"
     never = f"; π^c never acted in the {systems} with no failure signal" if silent else ""
-    done = f"Held out ({int(table['seeds done'].sum())} of {planned} runs): {wind}{never}"
+    done = f"Held out ({earned_runs(tables_dir)} runs): {wind}{never}"
     return f"{done}{earned_verdict(tables_dir, brief=True)} ([earned_confirm](reproduction/earned_confirm.md))."
 
 
@@ -323,7 +327,7 @@ def harm_block(tables_dir: str) -> str:
 def update_using(tables_dir: str, path: str = USING) -> str:
     """Rewrite docs/using.md's generated block from ``tables_dir``; returns the new text."""
     with open(path) as f:
-        text = render(f.read(), {"harm": harm_block(tables_dir), "earned": earned_verdict(tables_dir)})
+        text = render(f.read(), {"harm": harm_block(tables_dir), "earned": f"{earned_verdict(tables_dir)} {earned_runs(tables_dir)} runs are in."})
     with open(path, "w") as f:
         f.write(text)
     return text
