@@ -1,7 +1,8 @@
 """The "what we found" cells of the notebooks: sentences generated from the results, never typed.
 
-Each function returns Markdown (an ``IPython.display.Markdown`` when IPython is there), so a
-notebook ends with what its data say at whatever profile it ran, and a number never goes stale.
+Each function returns Markdown (an ``IPython.display.Markdown`` when IPython is there), so a notebook ends with what
+its data say at whatever profile it ran, and a number never goes stale. A finding's text is a template
+(``templates/findings_NAME.md``); the code counts what fills it.
 """
 
 from __future__ import annotations
@@ -13,12 +14,15 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
+from shadowrl.report.paths import template
 from shadowrl.report.reproduction import VERDICT_ORDER, headline_policy
 
 POLICY_NAME = {"agent": "π^a", "combined": "π^c", "baseline": "π^b"}
 
 
-def _md(text: str) -> Any:
+def _found(name: str, **fields: Any) -> Any:
+    """``templates/findings_NAME.md`` filled with ``fields``, less the file's last newline, as Markdown."""
+    text = template(f"findings_{name}").removesuffix("\n").format(**fields)
     try:
         from IPython.display import Markdown
 
@@ -32,8 +36,6 @@ def experiment_sentence(final: pd.DataFrame, exp: str) -> str:
     pol = headline_policy(exp)
     f = final[(final.experiment == exp) & (final.policy == pol)].sort_values("seed")
     b = final[(final.experiment == exp) & (final.policy == "baseline")].set_index("seed").goal_rate.reindex(f.seed)
-    if f.empty:
-        return f"- `{exp}`: no results."
     above = int((f.goal_rate.to_numpy() > b.to_numpy()).sum())
     text = (
         f"- `{exp}`: {POLICY_NAME[pol]} goal rate {analysis.format_spread(f.goal_rate)} "
@@ -50,10 +52,8 @@ def experiment_sentence(final: pd.DataFrame, exp: str) -> str:
 def final_results(profile: str, data_dir: str, experiments: Sequence[str]) -> Any:
     """Bullet list: per experiment, what its final test-set evaluation says, seed by seed."""
     final = analysis.final_evals(analysis.load_eval(profile, list(experiments), data_dir))
-    steps = int(final.timesteps.max())
-    lines = [f"**What we found** (profile `{profiles.load(profile).name}`, final evaluation at {steps:,} steps, generated from `data/`):", ""]
-    lines += [experiment_sentence(final, e) for e in experiments]
-    return _md("\n".join(lines))
+    lines = "\n".join(experiment_sentence(final, e) for e in experiments)
+    return _found("final", profile=profiles.load(profile).name, steps=int(final.timesteps.max()), experiments=lines)
 
 
 def baseline_findings(table: pd.DataFrame) -> Any:
@@ -63,70 +63,54 @@ def baseline_findings(table: pd.DataFrame) -> Any:
         f"(mean return {r.return_mean:.1f}); {int(r.obstacle_scenarios)} scenarios have an obstacle."
         for r in table.itertuples()
     ]
-    return _md("\n".join(["**What we found** (generated):", ""] + rows))
+    return _found("baseline", epsilons="\n".join(rows))
 
 
 def regret_findings(table: pd.DataFrame, train_df: pd.DataFrame) -> Any:
     """Notebook 7: per experiment, the sign of the final cumulative regret, seed by seed."""
     final = train_df.sort_values("episode").groupby(["experiment", "seed"]).tail(1)
     lines = [
-        "**What we found** (generated): cumulative regret at the end of training; negative means the system earned "
-        "*more* than the baseline would have on the same scenarios.",
-        "",
+        f"- `{exp}`: {g.cumulative_regret.mean():,.0f} on average; below zero in {int((g.cumulative_regret < 0).sum())} of {len(g)} seeds."
+        for exp, g in final.groupby("experiment", sort=False)
     ]
-    for exp, g in final.groupby("experiment", sort=False):
-        neg = int((g.cumulative_regret < 0).sum())
-        lines.append(f"- `{exp}`: {g.cumulative_regret.mean():,.0f} on average; below zero in {neg} of {len(g)} seeds.")
-    return _md("\n".join(lines))
+    return _found("regret", experiments="\n".join(lines))
 
 
 def verdict_findings(table: pd.DataFrame) -> Any:
     """Notebook 8: how many claims got each verdict, and which reproduced or were contradicted."""
     counts = table.verdict.value_counts()
-    lines = [
-        "**What we found** (generated): " + ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICT_ORDER) + f" of {len(table)} rows.",
-        "",
-    ]
-    for v in ("reproduced", "contradicted"):
-        for claim in table[table.verdict == v].claim:
-            lines.append(f"- *{v}*: {claim}")
-    return _md("\n".join(lines))
+    claims = [f"- *{v}*: {claim}" for v in ("reproduced", "contradicted") for claim in table[table.verdict == v].claim]
+    return _found("verdicts", counts=", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICT_ORDER), rows=len(table), claims="\n".join(claims))
 
 
 def heatmap_findings(seed_stats: pd.DataFrame, margin: float) -> Any:
     """Notebook 6: per seed, the agent's share where the baseline is stuck against elsewhere, over several scenarios."""
     m = (seed_stats.agent_share_blocked - seed_stats.agent_share_free).to_numpy()
-    lines = [
-        f"**What we found** (generated, over {int(seed_stats.scenarios.iloc[0])} test scenarios in which the baseline gets stuck): "
-        f"the agent acts on {seed_stats.agent_share_blocked.mean():.0%} of the positions where the baseline is stuck and "
-        f"{seed_stats.agent_share_free.mean():.0%} elsewhere (of the positions where its action and the baseline's differ; "
-        f"where they agree, who acts changes nothing); the margin exceeds {margin:g} in {int((m > margin).sum())} of {len(m)} seeds "
-        f"({', '.join(f'{v:+.2f}' for v in m)})."
-    ]
-    return _md("\n".join(lines))
+    return _found(
+        "heatmap",
+        scenarios=int(seed_stats.scenarios.iloc[0]),
+        blocked=seed_stats.agent_share_blocked.mean(),
+        free=seed_stats.agent_share_free.mean(),
+        margin=margin,
+        above=int((m > margin).sum()),
+        seeds=len(m),
+        margins=", ".join(f"{v:+.2f}" for v in m),
+    )
 
 
 def screening_findings(table: pd.DataFrame, note: str) -> Any:
-    """Notebook 9: the leading variant by the pre-declared criterion, whether any qualifies yet, and the staged screen."""
-    if table.empty:
-        return _md(f"**What we found**: nothing yet ({note}).")
-    complete = table[table.stage == "complete"]  # screening.summary gives every row its stage
+    """Notebook 9: the leading variant by the pre-declared criterion, whether any qualifies yet, and the staged screen.
+    The screen is closed: it has a complete variant to lead."""
+    lead = table[table.stage == "complete"].iloc[0]  # screening.summary gives every row its stage, complete ones first
     qualified = list(table[table.qualifies].variant)
-    parts = [f"**What we found** (generated; {note}):"]
-    if len(complete):
-        lead = complete.iloc[0]
-        parts.append(
-            f"leading complete variant by the criterion: `{lead.variant}` with {screening.k_text(lead)} ranked runs above π^b "
-            f"and {analysis.count_text(lead[screening.FROZEN], lead[screening.FROZEN + analysis.OF])} frozen runs over {int(lead.runs)} runs."
-        )
-    parts.append(
+    rest = [
         f"Qualified for confirmation: {', '.join(f'`{v}`' for v in qualified)}."
         if qualified
         else "No variant qualifies yet (a complete variant with k >= 3 of 6, above the control's)."
-    )
+    ]
     chosen = screening.final_choice(table)
     if chosen is not None:
-        parts.append(
+        rest.append(
             f"The screen is finished; its rule chose {' and '.join(f'`{v}`' for v in chosen)} for confirmation "
             "(the best qualifying variant, and the second only at the same k)."
             if chosen
@@ -138,42 +122,38 @@ def screening_findings(table: pd.DataFrame, note: str) -> Any:
     ):
         names = list(table[table.stage.str.startswith(start)].variant)
         if names:
-            parts.append(f"{label}: {', '.join(f'`{v}`' for v in names)}.")
-    return _md(" ".join(parts))
+            rest.append(f"{label}: {', '.join(f'`{v}`' for v in names)}.")
+    frozen = analysis.count_text(lead[screening.FROZEN], lead[screening.FROZEN + analysis.OF])
+    return _found("screening", note=note, lead=lead.variant, k=screening.k_text(lead), frozen=frozen, runs=int(lead.runs), rest=" ".join(rest))
 
 
 def confirmation_findings(table: pd.DataFrame, note: str) -> Any:
     """Notebook 9: the confirmation's verdict per variant (the note carries it)."""
-    return _md(f"**Confirmation** (generated): {note}")
+    return _found("confirmation", note=note)
 
 
 def probe_findings(table: pd.DataFrame) -> Any:
-    """Notebook 9: what the decision probe shows, run by run (generated from its table)."""
-    if table.empty:
-        return _md("**Decision probe**: no probe runs yet.")
+    """Notebook 9: what the decision probe shows, run by run (generated from its table; the shipped probes are in)."""
     first = table[table["first saturated at step"] != "never"]
-    left = first[first["left saturation at step"] != "never"]
     percent = {c: table[c].mul(100).round() for c in ("saturated at the end", "agent acts (probe states)", "critic prefers acting")}
     acts, prefers, saturated = percent["agent acts (probe states)"], percent["critic prefers acting"], percent["saturated at the end"] == 100
-    frozen = table[saturated]
     against = table[saturated & (((acts == 0) & (prefers >= 50)) | ((acts == 100) & (prefers < 50)))]
     cases = [
         f"{r.run} seed {r.seed}: agent acts in {r['agent acts (probe states)']:.0%} of the states, critic prefers acting in "
         f"{r['critic prefers acting']:.0%}"
         for _, r in against.iterrows()
     ]
-    steps = ", ".join(sorted(set(first["first saturated at step"])))
-    lines = [
-        f"**Decision probe** (generated): the decision entry saturates (|pre-tanh| > 3 on at least 90 % of the states) in "
-        f"{len(first)} of {len(table)} probed runs" + (f", first at step {steps}" if len(first) else "") + "; "
-        f"{len(left)} of those leave saturation again within the probe. At the end {len(frozen)} are saturated on every "
-        f"state, and in {len(against)} of those the critic prefers the side the saturated decision cannot reach"
-        + (f" ({'; '.join(cases)})" if cases else "")
-        + "."
-    ]
     same = table["same run as the cached one"].value_counts()
-    lines.append(
-        f"Probed runs equal to their cached runs at every compared evaluation: {same.get('yes', 0)} of {len(table)}"
-        + (f" ({same.get('no cached run', 0)} without a cached run to compare)." if same.get("no cached run", 0) else ".")
+    uncached = same.get("no cached run", 0)
+    return _found(
+        "probe",
+        saturated=len(first),
+        runs=len(table),
+        first=f", first at step {', '.join(sorted(set(first['first saturated at step'])))}" if len(first) else "",
+        left=int((first["left saturation at step"] != "never").sum()),
+        frozen=int(saturated.sum()),
+        against=len(against),
+        cases=f" ({'; '.join(cases)})" if cases else "",
+        same=same.get("yes", 0),
+        uncached=f" ({uncached} without a cached run to compare)" if uncached else "",
     )
-    return _md(" ".join(lines))
