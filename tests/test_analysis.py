@@ -372,7 +372,7 @@ def test_the_tables_the_readme_reads_hold_numbers_not_text():
 def test_counts_render_as_whole_numbers_beside_a_row_still_running():
     """An arm still running has no count, which makes the column float; the others still read "5 of 5", not "5.0 of 5.0"."""
     numbers = pd.DataFrame([analysis.count_cells("seeds above π^b", 5, 5), {}])
-    shown = analysis.render_counts(numbers, ("seeds above π^b",))
+    shown = analysis.render_numbers(numbers, {}, ("seeds above π^b",))
     assert shown["seeds above π^b"].iloc[0] == "5 of 5" and pd.isna(shown["seeds above π^b"].iloc[1])
     assert list(shown.columns) == ["seeds above π^b"]
     table = pd.DataFrame([{"arm": "a", **analysis.spread_cells("return", pd.Series([1.0, 3.0])), "π^b": 0.5, **analysis.count_cells("k", 1, 2)}])

@@ -62,16 +62,11 @@ def load_train(profile: str, experiments: Iterable[str], data_dir: str = "data",
     return pd.concat(frames, ignore_index=True)
 
 
-def run_meta(run_dir: str) -> dict:
-    """A finished run's ``meta.json``; callers that already know the run is done (a study's done runs) read it here."""
-    return cache.read_meta(run_dir)
-
-
 def load_meta(profile: str, experiments: Iterable[str], data_dir: str = "data") -> pd.DataFrame:
     """One row per run from ``meta.json``: wall time, steps/s, commit, host."""
     rows = []
     for name, seed, path in _runs(profile, experiments, data_dir):
-        m = run_meta(path)
+        m = cache.read_meta(path)
         rows.append(
             {
                 "experiment": name,
@@ -92,9 +87,6 @@ def final_evals(eval_df: pd.DataFrame) -> pd.DataFrame:
     return eval_df[eval_df.timesteps == last].reset_index(drop=True)
 
 
-METRICS = ("return_mean", "goal_rate", "agent_share", "collision_rate", "final_distance")
-
-
 def per_seed_values(eval_df: pd.DataFrame, experiment: str, policy: str, metric: str, digits: int = 2) -> str:
     """A run's final ``metric`` for each seed, in seed order ("0.90, 0.89, ..."), to show spread a mean hides.
 
@@ -111,7 +103,9 @@ def mean_std(grouped: Any) -> pd.DataFrame:
     return pd.concat([grouped.mean().add_suffix("_mean"), grouped.std(ddof=0).add_suffix("_std")], axis=1)
 
 
-def summary_table(eval_df: pd.DataFrame, metrics: Sequence[str] = METRICS) -> pd.DataFrame:
+def summary_table(
+    eval_df: pd.DataFrame, metrics: Sequence[str] = ("return_mean", "goal_rate", "agent_share", "collision_rate", "final_distance")
+) -> pd.DataFrame:
     """Final performance per experiment and policy: mean and std over seeds of each metric.
 
     The std is the population std over seeds (ddof=0), as everywhere in this package's tables.
@@ -247,20 +241,10 @@ def lambda_sweep_table(eval_df: pd.DataFrame) -> pd.DataFrame:
     for lam in registry.LAMBDA_SWEEP:
         name = registry.lambda_experiment(lam)
         f = final[(final.experiment == name) & (final.policy == "combined")]
-        if f.empty:
-            continue
-        rows.append(
-            {
-                "lambda": lam,
-                "experiment": name,
-                "seeds": f.seed.nunique(),
-                **{
-                    f"{m}_{s}": (f[m].mean() if s == "mean" else f[m].std(ddof=0))
-                    for m in ("return_mean", "goal_rate", "agent_share")
-                    for s in ("mean", "std")
-                },
-            }
-        )
+        if len(f):
+            metrics = ("return_mean", "goal_rate", "agent_share")
+            spreads = {f"{m}_{s}": f[m].mean() if s == "mean" else f[m].std(ddof=0) for m in metrics for s in ("mean", "std")}
+            rows.append({"lambda": lam, "experiment": name, "seeds": f.seed.nunique(), **spreads})
     return pd.DataFrame(rows)
 
 
@@ -318,17 +302,6 @@ def count_text(k: int, n: int) -> str:
     return f"{int(k)} of {int(n)}"
 
 
-def render_counts(numbers: pd.DataFrame, columns: Iterable[str]) -> pd.DataFrame:
-    """The table as read: each count ``X`` of ``columns`` with its ``X of`` as one "k of n" cell, the ``of`` columns dropped.
-    A row without the count (an arm still running) keeps an empty cell; the others read as whole numbers, though the
-    empty cell has made the column a float one."""
-    shown = numbers.copy()
-    columns = list(columns)
-    for column in columns:
-        shown[column] = [count_text(k, n) if pd.notna(k) else float("nan") for k, n in zip(numbers[column], numbers[column + OF])]
-    return shown.drop(columns=[c + OF for c in columns])
-
-
 def render_beside(numbers: pd.DataFrame, pairs: dict[str, tuple[str, str, str]]) -> pd.DataFrame:
     """The table as read: each ``shown: (ours, theirs, spec)`` of ``pairs`` as one "ours (theirs)" cell, both formatted by
     ``spec``, in the place of ``ours``; the two number columns dropped (the lander's tables put π^b's number in brackets)."""
@@ -340,13 +313,18 @@ def render_beside(numbers: pd.DataFrame, pairs: dict[str, tuple[str, str, str]])
 
 
 def render_numbers(
-    numbers: pd.DataFrame, spreads: dict[str, int], counts: Iterable[str] = (), fixed: Optional[dict[str, int]] = None
+    numbers: pd.DataFrame, spreads: dict[str, int], counts: Sequence[str] = (), fixed: Optional[dict[str, int]] = None
 ) -> pd.DataFrame:
-    """A numeric table as read: each count of ``counts`` as "k of n", each column of ``fixed`` at its digits, each spread
-    of ``spreads`` as "mean ± std" at its digits (one seed: its value alone); an empty table as it is."""
+    """A numeric table as read: each count ``X`` of ``counts`` with its ``X of`` as one "k of n" cell, each column of
+    ``fixed`` at its digits, each spread of ``spreads`` as "mean ± std" at its digits (one seed: its value alone); an
+    empty table as it is. A row without the count (an arm still running) keeps an empty cell; the others read as whole
+    numbers, though the empty cell has made the column a float one."""
     if numbers.empty:
         return numbers
-    shown = render_counts(numbers, counts)
+    shown = numbers.copy()
+    for column in counts:
+        shown[column] = [count_text(k, n) if pd.notna(k) else float("nan") for k, n in zip(numbers[column], numbers[column + OF])]
+    shown = shown.drop(columns=[c + OF for c in counts])
     for column, digits in (fixed or {}).items():
         shown[column] = shown[column].map(f"{{:.{digits}f}}".format)
     return render_spreads(shown, spreads)

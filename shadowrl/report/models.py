@@ -56,27 +56,15 @@ def evaluate_combined(
     test_seed_offset: int,
     policy_of: Callable[[Any], CombinedPolicy] = CombinedPolicy,
     episodes: Optional[int] = None,
-) -> tuple[Any, dict[str, float], dict[str, float]]:
-    """π^c and π^b of a run's saved model on the test set drawn from ``test_seed_offset``: ``(model, π^c summary, π^b summary)``.
+    by_episode: bool = False,
+) -> tuple[Any, Any, Any]:
+    """π^c and π^b of a run's saved model on the test set drawn from ``test_seed_offset``: ``(model, π^c summary, π^b summary)``,
+    or with ``by_episode`` each policy's :class:`EpisodeResults`, in the test set's order (π^c's i-th episode and π^b's
+    start from the same reset).
 
     ``policy_of(model)`` builds the deployed policy, where an evaluation-time change (a margin, a threshold η) goes.
     ``episodes``: the test set's size (default: the run's own, ``test_episodes``), so any shipped π^c can be judged
     again on any test set without training."""
-    model, combined, baseline = evaluate_combined_episodes(profile, experiment, seed, data_dir, test_seed_offset, policy_of, episodes)
-    return model, combined.summary(), baseline.summary()
-
-
-def evaluate_combined_episodes(
-    profile: str,
-    experiment: str,
-    seed: int,
-    data_dir: str,
-    test_seed_offset: int,
-    policy_of: Callable[[Any], CombinedPolicy] = CombinedPolicy,
-    episodes: Optional[int] = None,
-) -> tuple[Any, EpisodeResults, EpisodeResults]:
-    """As :func:`evaluate_combined`, with each policy's results episode by episode, in the test set's order (so
-    π^c's i-th episode and π^b's start from the same reset)."""
     config = profiles.load(profile).config(experiment)
     if episodes is None:
         episodes = config.test_episodes
@@ -89,9 +77,10 @@ def evaluate_combined_episodes(
         policy = policy_of(model)
         # a gated learner deploys what it earned (its promoted snapshot, else π^b), not its live switch
         deployed = model.combined if policy_of is CombinedPolicy and deploys_earned(model) else policy.predict
-        return model, evaluator.run(deployed), evaluator.run(policy.baseline_policy())
+        combined, baseline = evaluator.run(deployed), evaluator.run(policy.baseline_policy())
     finally:
         evaluator.close()
+    return (model, combined, baseline) if by_episode else (model, combined.summary(), baseline.summary())
 
 
 PAIRED_COLUMNS = (
@@ -145,7 +134,7 @@ def paired_test(profile: str, experiment: str, seed: int, data_dir: str) -> dict
     arguments = {"test_seed_offset": int(config.test_seed_offset), "episodes": int(config.test_episodes)}
 
     def compute() -> dict[str, float]:
-        _, combined, baseline = evaluate_combined_episodes(profile, experiment, seed, data_dir, config.test_seed_offset)
+        _, combined, baseline = evaluate_combined(profile, experiment, seed, data_dir, config.test_seed_offset, by_episode=True)
         return paired_numbers(combined, baseline)
 
     row = stored_evaluation(profile, experiment, seed, data_dir, "paired_test", arguments, compute)
@@ -228,10 +217,10 @@ def _stored_row(path: str, kind: str, identity: dict[str, str], arguments: dict[
     if len(stored) and (stored.key == key).any():
         return stored[stored.key == key].iloc[0].to_dict()
     folder = os.path.dirname(path)
+    numbers = _one_thread(compute)
     if _read_only(folder):
         warnings.warn(f"{path}: no stored evaluation {kind} {arguments}; computed here and not stored ({READ_ONLY_ENV} covers {folder})")
-        return {"key": key, **arguments, **_one_thread(compute)}
-    numbers = _one_thread(compute)
+        return {"key": key, **arguments, **numbers}
     row = {
         "key": key,
         **{k: json.dumps(v) if isinstance(v, (list, dict, tuple)) else v for k, v in arguments.items()},

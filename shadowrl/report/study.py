@@ -53,32 +53,21 @@ def sweep_command(profile: str, experiments: Iterable[str] = (), seeds: Iterable
     )
 
 
-def make_the_rest(profile: str, done: int, total: int, experiments: Iterable[str] = ()) -> str:
-    """``""`` when every run is done, else "; make the rest with `COMMAND`" (a document's progress sentence ends on it)."""
-    return "" if done == total else f"; make the rest with `{sweep_command(profile, experiments)}`"
-
-
 def progress(profile: profiles.Profile, data_dir: str) -> tuple[int, int]:
     """A profile's done runs and its planned runs."""
     return len(done_runs(profile, data_dir)), profile.planned_runs()
 
 
-def resumes(profile: profiles.Profile, data_dir: str) -> str:
-    """The one progress line of a study still running (or not in ``data_dir``): "k of n runs done; `COMMAND` resumes"."""
-    done, total = progress(profile, data_dir)
-    return f"{done} of {total} runs done; `{sweep_command(profile.name)}` resumes"
-
-
 def waiting(data_dir: str, *names: str, some: bool = False) -> str:
     """``""`` where each of the profiles ``names`` has its runs in ``data_dir``: every planned run, or, with ``some`` (a
     study that ended short of its plan by its own rule) or for a closed profile, any; a finished study's report reads
-    them as they are. Else one paragraph per profile whose runs are not in: "`P`: :func:`resumes`."."""
+    them as they are. Else one paragraph per profile whose runs are not in: "`P`: k of n runs done; `COMMAND` resumes."."""
     lines = []
     for name in names:
         prof = profiles.load(name)
         done, total = progress(prof, data_dir)
         if done < total and not (done and (some or prof.closed)):
-            lines.append(f"`{prof.name}`: {resumes(prof, data_dir)}.")
+            lines.append(f"`{prof.name}`: {done} of {total} runs done; `{sweep_command(prof.name)}` resumes.")
     return "\n\n".join(lines)
 
 
@@ -89,9 +78,9 @@ def has_failure_signal(profile: str, experiment: str) -> bool:
 
 
 def runs_done(profile: profiles.Profile, data_dir: str, of: str = "") -> str:
-    """The progress sentence: "N of M runs{of} are done", and the command for the rest while any is missing."""
+    """The progress sentence: "N of M runs{of} are done", and "; make the rest with `COMMAND`" while any is missing."""
     done, total = progress(profile, data_dir)
-    return f"{done} of {total} runs{of} are done{make_the_rest(profile.name, done, total)}"
+    return f"{done} of {total} runs{of} are done" + ("" if done == total else f"; make the rest with `{sweep_command(profile.name)}`")
 
 
 def done_runs(profile: profiles.Profile, data_dir: str, experiments: Optional[list[str]] = None) -> list[tuple[str, int, str]]:

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from shadowrl.evaluation import ScenarioEvaluator, make_test_set
-from shadowrl.experiments import profiles, registry
+from shadowrl.experiments import cache, profiles, registry
 from shadowrl.report import analysis, plots
 from shadowrl.report.common import reach_avoid_env, tables_dir
 from shadowrl.report.reproduction import (
@@ -171,7 +171,7 @@ def compute_by_profile(data_dir: str, figures_dir: str) -> pd.DataFrame:
         done = analysis.done_runs(prof, data_dir)
         if not done:
             continue
-        metas = [analysis.run_meta(path) for _, _, path in done]
+        metas = [cache.read_meta(path) for _, _, path in done]
         rows.append(
             {
                 "profile": prof.name,
