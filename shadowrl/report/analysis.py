@@ -21,63 +21,44 @@ class MissingResultsError(RuntimeError):
     """Raised when runs a notebook needs are not in the cache and training was not allowed."""
 
 
-def check_results(profile: str, experiments: Sequence[str], data_dir: str) -> None:
-    """Raise :class:`MissingResultsError` unless every run of ``experiments`` at ``profile`` is done.
+def check_results(profile: str, experiments: Sequence[str], data_dir: str) -> list[tuple[str, int, str]]:
+    """``(experiment, seed, run folder)`` of every run of ``experiments`` at ``profile``, in their order; raises
+    :class:`MissingResultsError` unless each is done.
 
     The report reads files and never trains: the error names each missing run and the commands that make
     them (training when asked is the runner's job: ``make sweep``, or ``make figures TRAIN=1``).
     """
     prof = profiles.load(profile)
-    missing = [f"{run.key} ({state})" for run, state in plan(prof, list(experiments), data_dir) if state != "done"]
+    runs = plan(prof, list(experiments), data_dir)
+    missing = [f"{run.key} ({state})" for run, state in runs if state != "done"]
     if missing:
-        cmd = sweep_command(profile, experiments, data_dir=data_dir)
+        cmd = sweep_command(prof.name, experiments, data_dir=data_dir)
         raise MissingResultsError(
-            f"{len(missing)} run(s) not done for profile {profile!r}: {', '.join(missing)}. Nothing was trained. "
+            f"{len(missing)} run(s) not done for profile {prof.name!r}: {', '.join(missing)}. Nothing was trained. "
             f"Make them with:\n  {cmd}\nor regenerate with training: make figures PROFILE={prof.name} TRAIN=1"
         )
+    return [(run.key.experiment, run.key.seed, cache.run_dir(data_dir, run.key)) for run, _ in runs]
 
 
-def _runs(profile: str, experiments: Iterable[str], data_dir: str, seeds: Optional[Iterable[int]] = None) -> Iterable[tuple[str, int, str]]:
-    """Every run of the experiments (or only ``seeds`` of each); each must be done."""
-    seeds = None if seeds is None else list(seeds)  # read once per experiment
-    prof = profiles.load(profile)
-    for name in experiments:
-        config = prof.config(name)
-        for seed in config.seeds if seeds is None else seeds:
-            path = cache.run_dir(data_dir, cache.RunKey(prof.name, name, seed))
-            if cache.status(data_dir, cache.RunKey(prof.name, name, seed), config) != "done":
-                raise MissingResultsError(f"run {prof.name}/{name}/seed_{seed} is not done; run check_results first")
-            yield name, seed, path
-
-
-def load_eval(profile: str, experiments: Iterable[str], data_dir: str = "data", seeds: Optional[Iterable[int]] = None) -> pd.DataFrame:
-    """All ``eval.csv`` rows of the runs (or of ``seeds`` only), with ``experiment`` and ``seed`` columns added."""
-    frames = [run_file(p, "eval.csv").assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir, seeds)]
+def load_eval(profile: str, experiments: Iterable[str], data_dir: str = "data") -> pd.DataFrame:
+    """All ``eval.csv`` rows of the runs, each of which must be done, with ``experiment`` and ``seed`` columns added."""
+    frames = [run_file(p, "eval.csv").assign(experiment=n, seed=s) for n, s, p in check_results(profile, list(experiments), data_dir)]
     return pd.concat(frames, ignore_index=True)
 
 
-def load_train(profile: str, experiments: Iterable[str], data_dir: str = "data", seeds: Optional[Iterable[int]] = None) -> pd.DataFrame:
-    """All ``train.csv`` rows of the runs (or of ``seeds`` only), with ``experiment`` and ``seed`` columns added."""
-    frames = [run_file(p, "train.csv").assign(experiment=n, seed=s) for n, s, p in _runs(profile, experiments, data_dir, seeds)]
+def load_train(profile: str, experiments: Iterable[str], data_dir: str = "data") -> pd.DataFrame:
+    """All ``train.csv`` rows of the runs, each of which must be done, with ``experiment`` and ``seed`` columns added."""
+    frames = [run_file(p, "train.csv").assign(experiment=n, seed=s) for n, s, p in check_results(profile, list(experiments), data_dir)]
     return pd.concat(frames, ignore_index=True)
 
 
 def load_meta(profile: str, experiments: Iterable[str], data_dir: str = "data") -> pd.DataFrame:
     """One row per run from ``meta.json``: wall time, steps/s, commit, host."""
     rows = []
-    for name, seed, path in _runs(profile, experiments, data_dir):
+    for name, seed, path in check_results(profile, list(experiments), data_dir):
         m = cache.read_meta(path)
-        rows.append(
-            {
-                "experiment": name,
-                "seed": seed,
-                "wall_time_s": m["wall_time_s"],
-                "steps": m["steps"],
-                "steps_per_s": m["steps_per_s"],
-                "git_commit": m.get("git_commit"),
-                "host": m.get("host"),
-            }
-        )
+        numbers = {k: m[k] for k in ("wall_time_s", "steps", "steps_per_s")}
+        rows.append({"experiment": name, "seed": seed, **numbers, "git_commit": m.get("git_commit"), "host": m.get("host")})
     return pd.DataFrame(rows)
 
 
@@ -248,15 +229,10 @@ def lambda_sweep_table(eval_df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def format_mean_std(mean: float, std: float, digits: int = 2) -> str:
-    return f"{mean:.{digits}f} ± {std:.{digits}f}"
-
-
 def format_spread(values: pd.Series, digits: int = 2) -> str:
     """Mean ± population std over seeds; a single seed is its value alone (a "± 0.00" would claim a spread
     that was never measured)."""
-    mean, std = spread(values)
-    return spread_text(mean, std, digits)
+    return spread_text(*spread(values), digits)
 
 
 STD = " std"
@@ -277,7 +253,7 @@ def spread_cells(column: str, values: pd.Series) -> dict[str, float]:
 
 def spread_text(mean: float, std: float, digits: int = 2) -> str:
     """One "mean ± std" cell; a NaN std (one seed) renders the value alone."""
-    return f"{mean:.{digits}f}" if pd.isna(std) else format_mean_std(mean, std, digits)
+    return f"{mean:.{digits}f}" if pd.isna(std) else f"{mean:.{digits}f} ± {std:.{digits}f}"
 
 
 def render_spreads(numbers: pd.DataFrame, digits: dict[str, int]) -> pd.DataFrame:

@@ -137,7 +137,7 @@ def _grid_cells(n: pd.DataFrame) -> dict[str, list]:
         "experiment": n.experiment,
         "step": n.step.map("{:,}".format),
         "judged": n.judged.map({True: "yes", False: "no"}),
-        "paper": [analysis.format_mean_std(m, sd) for m, sd in zip(n["paper mean"], n["paper std"])],
+        "paper": [analysis.spread_text(m, sd) for m, sd in zip(n["paper mean"], n["paper std"])],
         "band": [f"{lo:.3f}-{hi:.3f}" for lo, hi in zip(n["band low"], n["band high"])],
     }
 

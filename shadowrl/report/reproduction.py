@@ -234,7 +234,7 @@ class Arm:
     @property
     def early_share(self) -> Union[np.ndarray, Cell]:
         vector = analysis.early_agent_share(self.train, self.experiment, self.seeds, EARLY_FRACTION)
-        return Cell(vector, analysis.format_mean_std(np.nanmean(vector), np.nanstd(vector))) if self.text else vector
+        return Cell(vector, analysis.spread_text(np.nanmean(vector), np.nanstd(vector))) if self.text else vector
 
 
 def _paper_text(curves: Optional[pd.DataFrame], parts: tuple[tuple[str, str, str, str], ...], step: Optional[int]) -> str:
