@@ -84,17 +84,9 @@ def evaluate_combined(
 
 
 PAIRED_COLUMNS = (
-    "episodes",
-    "combined_return",
-    "baseline_return",
-    "return_difference",
-    "return_difference_se",
-    "episodes_agent_acted",
-    "episodes_better",
-    "episodes_worse",
-    "crashes_avoided",
-    "crashes_added",
-)
+    "episodes", "combined_return", "baseline_return", "return_difference", "return_difference_se", "episodes_agent_acted",
+    "episodes_better", "episodes_worse", "crashes_avoided", "crashes_added",
+)  # fmt: skip
 """The numbers of a paired test (:func:`paired_numbers`)."""
 
 

@@ -129,6 +129,10 @@ def run_file(run_dir: str, name: str) -> pd.DataFrame:
     return _read(path, os.path.getmtime(path)).copy()
 
 
+FINAL_NUMBERS = {"return": "return_mean", "return_std": "return_std", "success_rate": "goal_rate", "failure_rate": "collision_rate"}
+"""What :func:`final_rows` reads of both the deployed policy and π^b at the final evaluation: its name there, the column of ``eval.csv``."""
+
+
 def final_rows(profile: str, data_dir: str, deployed: Callable[[str], str], experiments: Optional[Iterable[str]] = None) -> pd.DataFrame:
     """One row per done run (of ``experiments`` only, if given): the deployed policy's (``deployed(experiment)``:
     ``"combined"`` or ``"agent"``) and π^b's numbers at the final test-set evaluation, and the training record against
@@ -145,15 +149,9 @@ def final_rows(profile: str, data_dir: str, deployed: Callable[[str], str], expe
                 "seed": seed,
                 "timesteps": int(final.timesteps.iloc[0]),
                 "episodes": float(mine.episodes),
-                "return": float(mine.return_mean),
-                "return_std": float(mine.return_std),
-                "success_rate": float(mine.goal_rate),
-                "failure_rate": float(mine.collision_rate),
+                **{name: float(mine[column]) for name, column in FINAL_NUMBERS.items()},
                 "agent_share": float(mine.agent_share),
-                "baseline_return": float(base.return_mean),
-                "baseline_return_std": float(base.return_std),
-                "baseline_success_rate": float(base.goal_rate),
-                "baseline_failure_rate": float(base.collision_rate),
+                **{f"baseline_{name}": float(base[column]) for name, column in FINAL_NUMBERS.items()},
                 "train_episodes": len(tr),
                 "train_failures": int((tr.collisions > 0).sum()),
                 "baseline_train_failures": int((tr.baseline_collisions > 0).sum()) if "baseline_collisions" in tr else None,
