@@ -141,11 +141,8 @@ def _sha256(path: str) -> str:
 
 @functools.lru_cache(maxsize=1024)
 def _sha256_of(path: str, size: int, mtime_ns: int) -> str:
-    h = hashlib.sha256()
     with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+        return hashlib.file_digest(f, "sha256").hexdigest()
 
 
 READ_ONLY_ENV = "SHADOWRL_READONLY_DATA"
@@ -173,12 +170,9 @@ def _one_thread(compute: Callable[[], dict[str, Any]]) -> dict[str, Any]:
 def stored_evaluation(
     profile: str, experiment: str, seed: int, data_dir: str, kind: str, arguments: dict[str, Any], compute: Callable[[], dict[str, Any]]
 ) -> dict[str, Any]:
-    """One evaluation of the run's saved model: the stored row if its key is there, else ``compute()``'s, stored.
-
-    ``arguments`` are the evaluation's own inputs (test set, margin, grid...), JSON values; with the model's
-    bytes, the config hash and :data:`EVALUATION_VERSION` they make the key. ``compute`` runs with one torch
-    thread, as the sweeps train, and returns the row's numbers.
-    """
+    """One evaluation of the run's saved model: the stored row if its key is there, else ``compute()``'s row of numbers,
+    stored. ``arguments`` are the evaluation's own inputs (test set, margin, grid...), JSON values, and make the key
+    with the model's bytes, the config hash and :data:`EVALUATION_VERSION`."""
     prof = profiles.load(profile)
     config = prof.config(experiment)
     folder = run_dir(data_dir, RunKey(prof.name, experiment, seed))
