@@ -87,10 +87,7 @@ def mean_std(grouped: Any) -> pd.DataFrame:
 def summary_table(
     eval_df: pd.DataFrame, metrics: Sequence[str] = ("return_mean", "goal_rate", "agent_share", "collision_rate", "final_distance")
 ) -> pd.DataFrame:
-    """Final performance per experiment and policy: mean and std over seeds of each metric.
-
-    The std is the population std over seeds (ddof=0), as everywhere in this package's tables.
-    """
+    """Final performance per experiment and policy: mean and population std over seeds of each metric (:func:`mean_std`)."""
     final = final_evals(eval_df)
     agg = mean_std(final.groupby(["experiment", "policy"])[list(metrics)])
     agg["seeds"] = final.groupby(["experiment", "policy"]).seed.nunique()
@@ -115,20 +112,11 @@ def iqm_table(eval_df: pd.DataFrame, metric: str = "goal_rate", reps: int = 2000
     from rliable import library as rly
 
     final = final_evals(eval_df)
-    scores = {f"{e}|{p}": g.sort_values("seed")[metric].to_numpy()[:, None] for (e, p), g in final.groupby(["experiment", "policy"])}
+    scores = {(e, p): g.sort_values("seed")[metric].to_numpy()[:, None] for (e, p), g in final.groupby(["experiment", "policy"])}
     np.random.seed(seed)  # rliable's bootstrap draws from NumPy's global generator
     point, ci = rly.get_interval_estimates(scores, lambda x: np.array([interquartile_mean(x)]), reps=reps)
-    rows = [
-        {
-            "experiment": k.split("|")[0],
-            "policy": k.split("|")[1],
-            f"{metric}_iqm": float(point[k][0]),
-            f"{metric}_ci_low": float(ci[k][0, 0]),
-            f"{metric}_ci_high": float(ci[k][1, 0]),
-        }
-        for k in scores
-    ]
-    return pd.DataFrame(rows)
+    columns = ["experiment", "policy", f"{metric}_iqm", f"{metric}_ci_low", f"{metric}_ci_high"]
+    return pd.DataFrame([(e, p, float(point[e, p][0]), float(ci[e, p][0, 0]), float(ci[e, p][1, 0])) for e, p in scores], columns=columns)
 
 
 def curve(eval_df: pd.DataFrame, experiment: str, policy: str, metric: str) -> pd.DataFrame:
