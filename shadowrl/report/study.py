@@ -35,20 +35,16 @@ def quorum(n: int) -> int:
 def frozen_at(agent_share: pd.Series) -> Optional[float]:
     """0 or 1 where the last :data:`FROZEN_EVALS` evaluations' agent shares (in time order) are all that value, else ``None``."""
     tail = agent_share.iloc[-FROZEN_EVALS:]
-    if len(tail) == FROZEN_EVALS:
-        for value in (0.0, 1.0):
-            if bool((tail == value).all()):
-                return value
-    return None
+    frozen = len(tail) == FROZEN_EVALS and tail.iloc[0] in (0.0, 1.0) and bool((tail == tail.iloc[0]).all())
+    return float(tail.iloc[0]) if frozen else None
 
 
-def sweep_command(profile: str, experiments: Iterable[str] = (), seeds: Iterable[int] = (), data_dir: Optional[str] = None) -> str:
+def sweep_command(profile: str, experiments: Iterable[str] = (), data_dir: Optional[str] = None) -> str:
     """The runner's command that makes a profile's missing runs (the report never trains)."""
-    seeds, experiments = list(seeds), list(experiments)
+    experiments = list(experiments)
     return (
         f"python -m shadowrl sweep --profile {profile}"
         + (f" --data-dir {data_dir}" if data_dir else "")
-        + (f" --seeds {' '.join(map(str, seeds))}" if seeds else "")
         + (f" --experiments {' '.join(experiments)}" if experiments else "")
     )
 
