@@ -36,7 +36,7 @@ def load_probes(data_dir: str) -> pd.DataFrame:
                 run=f"{meta['profile']}/{meta['experiment']}", seed=meta["seed"], same_as_cached_run=meta["same_as_cached_run"]
             )
         )
-    return pd.concat(frames, ignore_index=True)
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
 def probe_summary(probes: pd.DataFrame) -> pd.DataFrame:
@@ -80,6 +80,11 @@ def probe_report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
     """The probe's table (numbers: :func:`render_probe` shows it) and figure (``decision_probe``); the note is empty
     (the shipped probes are in, and no more are made)."""
     probes = load_probes(data_dir)
+    if probes.empty:  # a data folder without the probes (a smoke regeneration)
+        return (
+            pd.DataFrame(),
+            f"no probe runs in {data_dir}: `python scripts/diagnose_decision.py --profile reduced --experiments agent_decision_dense_eps02 --seeds 0 1 --steps 10000`",
+        )
     table = probe_summary(probes)
     write_table(
         table,

@@ -22,7 +22,10 @@ POLICY_NAME = {"agent": "π^a", "combined": "π^c", "baseline": "π^b"}
 
 def _found(name: str, **fields: Any) -> Any:
     """``templates/findings_NAME.md`` filled with ``fields``, less the file's last newline, as Markdown."""
-    text = template(f"findings_{name}").removesuffix("\n").format(**fields)
+    return _markdown(template(f"findings_{name}").removesuffix("\n").format(**fields))
+
+
+def _markdown(text: str) -> Any:
     try:
         from IPython.display import Markdown
 
@@ -100,7 +103,9 @@ def heatmap_findings(seed_stats: pd.DataFrame, margin: float) -> Any:
 
 def screening_findings(table: pd.DataFrame, note: str) -> Any:
     """Notebook 9: the leading variant by the pre-declared criterion, whether any qualifies yet, and the staged screen.
-    The screen is closed: it has a complete variant to lead."""
+    The screen is closed: it has a complete variant to lead (none without its runs: a smoke regeneration)."""
+    if table.empty:
+        return _markdown(f"**What we found**: nothing in this data folder ({note}).")
     lead = table[table.stage == "complete"].iloc[0]  # screening.summary gives every row its stage, complete ones first
     qualified = list(table[table.qualifies].variant)
     rest = [
@@ -133,7 +138,10 @@ def confirmation_findings(table: pd.DataFrame, note: str) -> Any:
 
 
 def probe_findings(table: pd.DataFrame) -> Any:
-    """Notebook 9: what the decision probe shows, run by run (generated from its table; the shipped probes are in)."""
+    """Notebook 9: what the decision probe shows, run by run (generated from its table; none without the probes: a smoke
+    regeneration)."""
+    if table.empty:
+        return _markdown("**Decision probe**: no probe runs in this data folder.")
     first = table[table["first saturated at step"] != "never"]
     percent = {c: table[c].mul(100).round() for c in ("saturated at the end", "agent acts (probe states)", "critic prefers acting")}
     acts, prefers, saturated = percent["agent acts (probe states)"], percent["critic prefers acting"], percent["saturated at the end"] == 100

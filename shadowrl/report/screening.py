@@ -21,7 +21,7 @@ from shadowrl.report import analysis
 from shadowrl.report.common import tables_dir
 from shadowrl.report.reproduction import NO_RUNS_YET, NOT_IN_SCOPE, claims
 from shadowrl.report.spec import Count, Spread, Table, Value
-from shadowrl.report.study import frozen_at, progress, run_file
+from shadowrl.report.study import frozen_at, progress, run_file, waiting
 
 SCREEN_PROFILE = "ad_screen"
 CONTROL = "control (reduced, same seeds and step)"
@@ -176,6 +176,8 @@ def k_text(row: "pd.Series") -> str:
 
 def render_summary(numbers: pd.DataFrame) -> pd.DataFrame:
     """:func:`summary` as read (:data:`SUMMARY`), the frozen runs at π^b and at the agent as one "a / b" cell."""
+    if numbers.empty:  # the screen is not in the data folder (a smoke regeneration)
+        return numbers
     shown = SUMMARY.render(numbers)
     frozen_at = [f"{int(a)} / {int(b)}" for a, b in zip(numbers["frozen at π^b"], numbers["frozen at agent"])]
     shown.insert(shown.columns.get_loc("frozen at π^b"), "frozen at π^b / agent", frozen_at)
@@ -228,7 +230,7 @@ def run_table(study_df: pd.DataFrame) -> pd.DataFrame:
 def claim_verdict_rows(study_df: pd.DataFrame) -> pd.DataFrame:
     """Per variant and agent-decision claim judged on its runs: the verdict and the seeds where it holds (k of n)."""
     rows = []
-    for variant, g in study_df.groupby("variant", sort=False):
+    for variant, g in study_df.groupby("variant", sort=False) if len(study_df) else ():  # none without the runs (a smoke regeneration)
         table = pd.DataFrame([c.row() for c in claims(g.drop(columns="variant"), pd.DataFrame(columns=["experiment"]))])
         for start in AD_CLAIMS:
             hit = table[table.claim.str.contains(start, regex=False)]
@@ -279,6 +281,8 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     from shadowrl.report import plots
 
     prof = profiles.load(study)
+    if wait := waiting(data_dir, prof.name):  # the screen is not in this data folder (a smoke regeneration): its one line
+        return pd.DataFrame(), pd.DataFrame(), pd.DataFrame(), wait
     table, note, df = study_summary(prof, data_dir)
     # the screen is closed: a variant short of a claim's runs was stopped by the staged rule, not still waiting for them
     verdicts = claim_verdicts(df, stopped=frozenset(table.variant[table.stage.str.startswith(FINISHED_STAGES)]))
@@ -320,6 +324,8 @@ def readings_table(study: "str | profiles.Profile", table: pd.DataFrame) -> pd.D
     reading is finished where some variant carrying it is complete or dropped at the probe (measured), or out of
     reach (excluded, its bound the reason): each is, in the closed screen. ``study``: the study profile or its name."""
     prof = study if isinstance(study, profiles.Profile) else profiles.load(study)
+    if table.empty:  # the screen is not in the data folder (a smoke regeneration)
+        return pd.DataFrame()
     stages = {r.variant: (r.stage, short_stage(r.stage, k_text(r))) for _, r in table.iterrows()}
     rows = []
     for reading, carries in READINGS:

@@ -90,7 +90,10 @@ render_confirmation = CONFIRMATION.render
 
 def seed_counts(study_df: pd.DataFrame) -> pd.DataFrame:
     """Per (variant, experiment) of the confirmation's runs (:func:`confirmation`'s third value): ``seeds`` done and
-    ``above``, the seeds whose π^c ends above π^b. The numbers behind the table's "k of n" column, for rules that read them."""
+    ``above``, the seeds whose π^c ends above π^b. The numbers behind the table's "k of n" column, for rules that read them;
+    none where the confirmation is not in the data folder (a smoke regeneration)."""
+    if study_df.empty:
+        return pd.DataFrame(columns=["variant", "experiment", "seeds", "above"])
     runs = screening.per_run(study_df)
     return (
         runs.assign(above=runs.delta > 0)
