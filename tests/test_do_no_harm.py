@@ -90,6 +90,9 @@ def test_the_outcome_is_read_in_the_rules_order():
             do_no_harm.outcome(table)
 
 
-def test_the_briefed_outcome_names_the_safe_rule():
+def test_the_outcome_names_the_safe_rule_and_its_wind_gains():
     table = _verdicts(a=("out", 0), b=("safe without the gain", 1))
-    assert do_no_harm.outcome(table, brief=True) == "The safe rule, `b`, did no harm in 6 of 6 runs."
+    assert do_no_harm.outcome(table) == (
+        "No candidate passes the gain. The safe rule is `b`, the first in the rule's order that did no harm in all 6 choice runs, "
+        "with a paired gain in 1 of 3 wind seeds."
+    )

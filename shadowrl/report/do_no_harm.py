@@ -146,15 +146,13 @@ def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
     return [lines[r["verdict"]].format(**r, s="" if r["wind seeds"] == 1 else "s") for r in verdicts(done, halted).to_dict("records")]
 
 
-def outcome(table: pd.DataFrame, brief: bool = False) -> str:
+def outcome(table: pd.DataFrame) -> str:
     """What the rule picked, read in its order from :func:`verdicts`: the first safe candidate, the safe rule (in the closed
-    study's runs none passes). ``brief``: the safe rule in one short sentence, for the README."""
+    study's runs none passes)."""
     safe = table[table.verdict == "safe without the gain"]
     if (table.verdict == "passes").any() or safe.empty:  # the study is closed: its runs have neither
         raise ValueError(f"{PROFILE} is closed: in its runs no candidate passes the gain and one is safe; this table is not theirs")
     first = safe.iloc[0]
-    if brief:
-        return f"The safe rule, `{first.candidate}`, did no harm in {first.runs} of {first.runs} runs."
     return (
         f"No candidate passes the gain. The safe rule is `{first.candidate}`, the first in the rule's order that did no harm in all "
         f"{first.runs} choice runs, with a paired gain in {first['wind seeds with a paired gain']} of {first['wind seeds']} wind seeds."
