@@ -11,7 +11,7 @@ from shadowrl.experiments.plan import plan
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "data")
-COMPLETE = ("reduced", "quick", "q_heldout", "peers", "peers_ad", "peers_jsrl_h10", "own_system", "calibration", "mountain_car")
+COMPLETE = ("reduced", "quick", "q_heldout", "peers", "peers_ad", "peers_jsrl_h10", "own_system", "calibration", "mountain_car", "earned_confirm")
 """Profiles that ship every run; the others (studies, follow-ups in progress) ship the runs that landed."""
 IN_PROGRESS = (
     "ad_confirm",
@@ -23,7 +23,6 @@ IN_PROGRESS = (
     "paper_ddpg",
     "earned_choice",
     "paper_literal",
-    "earned_confirm",
     "paper_literal_shadow",
 )
 """Studies whose remaining runs are planned (each says so in REPRODUCTION.md, with the command that makes them)."""
