@@ -633,19 +633,19 @@ def budget_traces(traces: pd.DataFrame, alpha: float, order: Optional[Sequence[s
     for ax in axes.flat[len(airs) :]:
         ax.set_visible(False)
     for ax, where in zip(axes.flat, airs):
-        for i, (seed, g) in enumerate(traces[traces["air"] == where].groupby("seed")):
+        mine = traces[traces["air"] == where]
+        for i, (seed, g) in enumerate(mine.groupby("seed")):
             colour = f"C{i}"
             ax.plot(g.episode, g.gap, color=colour, linewidth=1.0, label=f"seed {seed}")
             ax.plot(g.episode, g.line, "--", color=colour, linewidth=0.8)
         ax.axhline(0, color="grey", linewidth=0.6)
         ax.set_xlabel("training episode")
         ax.set_ylabel("cumulative return minus π^b's")
-        ax.set_title(where, fontsize=10)
-        mine = traces[traces["air"] == where]
         breach = float((mine.gap - mine.line).min())
-        if breach < 0 and mine.gap.abs().max() > BREACH_HIDDEN * -breach:  # a gain this large would hide the breach: symmetric log
+        hidden = breach < 0 and mine.gap.abs().max() > BREACH_HIDDEN * -breach  # a gain this large would hide the breach
+        if hidden:
             ax.set_yscale("symlog", linthresh=-breach)
-            ax.set_title(f"{where} (symmetric log scale)", fontsize=10)
+        ax.set_title(f"{where} (symmetric log scale)" if hidden else where, fontsize=10)
         handles, _ = ax.get_legend_handles_labels()
         budget = Line2D([], [], linestyle="--", color="grey", linewidth=0.8, label=f"budget line -{alpha:g}·|π^b's| (each seed's colour)")
         ax.legend(handles=[*handles, budget], fontsize=7, loc="best")

@@ -201,13 +201,13 @@ def earned_verdict(tables_dir: str, brief: bool = False) -> str:
     return f"; {where}, so the library keeps its gate" if where else ""
 
 
-def earned_runs(tables_dir: str) -> str:
-    """ "k of n": the confirmation's runs done, of those planned."""
+def earned_runs(table: pd.DataFrame) -> str:
+    """ "k of n": the confirmation's runs done (its table's), of those its profile plans."""
     from shadowrl.experiments import profiles
     from shadowrl.report import earned_confirm
 
     planned = sum(len(profiles.load(earned_confirm.PROFILE).config(e).seeds) for e in earned_confirm.SYSTEMS)
-    return f"{int(_read(tables_dir, 'earned_confirm')['seeds done'].sum())} of {planned}"
+    return f"{int(table['seeds done'].sum())} of {planned}"
 
 
 def earned_confirmed(tables_dir: str) -> str:
@@ -224,7 +224,7 @@ def earned_confirmed(tables_dir: str) -> str:
     silent = [s for s in table.index if not signal[s] and table.loc[s, "agent share in training (mean ± std)"] == 0]
     systems = f"{len(silent)} system{'s' if len(silent) != 1 else ''}"
     never = f"; π^c never acted in the {systems} with no failure signal" if silent else ""
-    done = f"Held out ({earned_runs(tables_dir)} runs): {wind}{never}"
+    done = f"Held out ({earned_runs(table)} runs): {wind}{never}"
     return f"{done}{earned_verdict(tables_dir, brief=True)} ([earned_confirm](reproduction/earned_confirm.md))."
 
 
@@ -327,7 +327,13 @@ def harm_block(tables_dir: str) -> str:
 def update_using(tables_dir: str, path: str = USING) -> str:
     """Rewrite docs/using.md's generated block from ``tables_dir``; returns the new text."""
     with open(path) as f:
-        text = render(f.read(), {"harm": harm_block(tables_dir), "earned": f"{earned_verdict(tables_dir)} {earned_runs(tables_dir)} runs are in."})
+        text = render(
+            f.read(),
+            {
+                "harm": harm_block(tables_dir),
+                "earned": f"{earned_verdict(tables_dir)} {earned_runs(_read(tables_dir, 'earned_confirm'))} runs are in.",
+            },
+        )
     with open(path, "w") as f:
         f.write(text)
     return text
