@@ -49,10 +49,10 @@ def passes(rows: pd.DataFrame) -> dict[str, bool]:
     than π^b in 3 of 3."""
     out = {}
     for where, g in rows.groupby(rows.experiment.map(air)):
-        safe = (g.deployed != "loss") & ~g["failure harm"]
         if where == "calm air":
-            out[where] = bool((safe & g["budget held"]).all())
+            out[where] = bool(harm_budget.no_harm(g).all())
         else:
+            safe = (g.deployed != "loss") & ~g["failure harm"]  # the budget is not read in wind
             out[where] = bool(safe.all() and (g.deployed == "gain").sum() >= 2 and g["fewer deployed crashes"].all())
     return out
 
