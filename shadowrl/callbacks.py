@@ -21,18 +21,23 @@ from shadowrl.shadow.combined import (
 from shadowrl.shadow.earned import deploys_earned
 
 
-def csv_logger(path: str, columns: Sequence[str]) -> Logger:
+def csv_logger(path: str, columns: Sequence[str], append: bool = False) -> Logger:
     """An SB3 ``Logger`` that writes only the CSV file ``path``, with ``columns`` in this order.
 
     SB3's ``CSVOutputFormat`` adds new keys through a set difference, so on its own the column order
     would follow Python's per-process string hashing; the header is written up front instead, so the
-    same seed gives byte-identical files.
+    same seed gives byte-identical files. ``append``: a resumed run's file, header and rows already there.
     """
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    fmt = CSVOutputFormat(path)
-    fmt.keys = list(columns)
-    fmt.file.write(fmt.separator.join(columns) + "\n")
-    fmt.file.flush()
+    if append:
+        fmt = CSVOutputFormat.__new__(CSVOutputFormat)
+        fmt.file, fmt.separator, fmt.quotechar = open(path, "a+t"), ",", '"'
+        fmt.keys = list(columns)
+    else:
+        fmt = CSVOutputFormat(path)
+        fmt.keys = list(columns)
+        fmt.file.write(fmt.separator.join(columns) + "\n")
+        fmt.file.flush()
     return Logger(folder=os.path.dirname(os.path.abspath(path)), output_formats=[fmt])
 
 
@@ -72,6 +77,10 @@ class ShadowEvalCallback(BaseCallback):
     pi^b does not learn, so it is evaluated once and its row repeated. Rows go to ``csv_path``.
     """
 
+    checkpoint_transient = ("_csv",)
+    """Left out of a run's checkpoint (:mod:`shadowrl.experiments.checkpoint`), which sets ``resumed`` on the copy it loads."""
+    resumed = False
+
     def __init__(
         self,
         env_fn: EnvFactory,
@@ -103,8 +112,9 @@ class ShadowEvalCallback(BaseCallback):
         self.last_results: dict[str, dict[str, float]] = {}
 
     def _on_training_start(self) -> None:
-        self._csv = csv_logger(self.csv_path, EVAL_COLUMNS)
-        self.evaluate()
+        self._csv = csv_logger(self.csv_path, EVAL_COLUMNS, append=self.resumed)
+        if not self.resumed:  # a resumed run's evaluations so far are in its file
+            self.evaluate()
 
     def evaluate(self) -> dict[str, dict[str, float]]:
         assert self._csv is not None
@@ -154,6 +164,9 @@ class TrainingEpisodeLogger(BaseCallback):
     measured on the system's own reward.
     """
 
+    checkpoint_transient = ("_csv",)
+    resumed = False
+
     def __init__(self, env_fn: EnvFactory, baseline: ControllerLike, csv_path: str, verbose: int = 0, outcomes: Outcomes = Outcomes()) -> None:
         super().__init__(verbose)
         self.outcomes = outcomes
@@ -166,7 +179,9 @@ class TrainingEpisodeLogger(BaseCallback):
         self.env_steps = 0
 
     def _on_training_start(self) -> None:
-        self._csv = csv_logger(self.csv_path, TRAIN_COLUMNS)
+        self._csv = csv_logger(self.csv_path, TRAIN_COLUMNS, append=self.resumed)
+        if self.resumed:  # mid-episode sums and the counterfactuals flown so far come with the checkpoint
+            return
         n = self.training_env.num_envs
         self._ret = np.zeros(n)
         self._len = np.zeros(n, dtype=int)

@@ -104,6 +104,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="start only runs expected to finish within MINUTES of the sweep's start (from the profile's done runs, those made on this machine's CPU model where there are any); "
         "runs in flight always finish, the rest are left for the next sweep (local backend)",
     )
+    p.add_argument(
+        "--stop-after",
+        type=_positive_minutes,
+        default=None,
+        metavar="MINUTES",
+        help="MINUTES after the sweep's start, the runs in flight save their training state and stop, and no run starts; "
+        "the same command resumes each where it stopped, with the same numbers (local backend)",
+    )
 
     p = sub.add_parser(
         "figures",
@@ -230,6 +238,7 @@ def _run(args: argparse.Namespace) -> int:
             args.ray_address,
             seeds=args.seeds,
             time_limit_s=None if args.time_limit is None else 60 * args.time_limit,
+            stop_after_s=None if args.stop_after is None else 60 * args.stop_after,
         )
         return 0 if result.ok else 1
     if args.command == "figures":

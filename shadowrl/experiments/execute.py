@@ -53,12 +53,18 @@ def _versions() -> dict[str, str]:
     return versions
 
 
-def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any = None, commit: Optional[str] = None) -> dict[str, Any]:
+def execute(
+    data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any = None, commit: Optional[str] = None, stop_at: Optional[float] = None
+) -> dict[str, Any]:
     """Train one run into a temporary directory, then move it into place atomically. Returns meta.
 
     ``commit`` is the git commit of the code that runs; a sweep passes the one it started from, since
-    its workers keep the code they imported even if the checkout moves on.
+    its workers keep the code they imported even if the checkout moves on. The run saves its training state every
+    few minutes beside its folder and resumes from it (:mod:`shadowrl.experiments.checkpoint`), so a killed or
+    paused run loses at most that much; at ``stop_at`` (epoch seconds) it pauses: ``{"paused": message}`` comes
+    back and nothing lands.
     """
+    from shadowrl.experiments.checkpoint import RunPaused, resume_dir
     from shadowrl.experiments.train import train_run
 
     final = run_dir(data_dir, key)
@@ -68,7 +74,11 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
     shutil.rmtree(tmp, ignore_errors=True)
     started = time.time()
     commit = commit or _git_commit()
-    timing = train_run(config, key.seed, tmp, callback=progress)
+    try:
+        timing = train_run(config, key.seed, tmp, callback=progress, checkpoint_dir=resume_dir(final), stop_at=stop_at)
+    except RunPaused as paused:
+        shutil.rmtree(tmp, ignore_errors=True)
+        return {"paused": str(paused)}
     meta = {
         "run": str(key),
         "profile": key.profile,
@@ -84,7 +94,8 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
         **_cpu_kernels(),
         "torch_threads": _torch_threads(),
         METHOD_KEY: METHOD,
-        "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
+        # a resumed run started with its first part (its parts: ``segments``, from the timing)
+        "started_utc": timing["segments"][0]["started_utc"] if "segments" in timing else time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
         **timing,
     }
     atomic_write_json(os.path.join(tmp, META), meta)
@@ -94,6 +105,7 @@ def execute(data_dir: str, key: RunKey, config: ExperimentConfig, progress: Any 
     if os.path.exists(final):
         shutil.rmtree(final)
     os.replace(tmp, final)
+    shutil.rmtree(resume_dir(final), ignore_errors=True)
     return meta
 
 

@@ -26,7 +26,7 @@ from rich.progress import (
 )
 from stable_baselines3.common.callbacks import BaseCallback
 
-from shadowrl.experiments import cache, profiles
+from shadowrl.experiments import cache, checkpoint, profiles
 from shadowrl.experiments.cache import RunKey
 from shadowrl.experiments.config import ExperimentConfig
 from shadowrl.experiments.execute import _git_commit, execute
@@ -44,6 +44,8 @@ class SweepResult:
     failed: dict[str, str] = field(default_factory=dict)
     deferred: list[str] = field(default_factory=list)
     """Runs not started because they were expected to end past the time limit; the same command resumes them."""
+    paused: list[str] = field(default_factory=list)
+    """Runs stopped at the stop time after saving their training state; the same command resumes each from there."""
     steps: int = 0
     wall_time_s: float = 0.0
 
@@ -78,13 +80,20 @@ class _Reporter(BaseCallback):
         return True
 
 
-def _execute(data_dir: str, key: RunKey, config_dict: dict[str, Any], put: Optional[Callable[[Any], None]], commit: Optional[str]) -> dict[str, Any]:
+def _execute(
+    data_dir: str,
+    key: RunKey,
+    config_dict: dict[str, Any],
+    put: Optional[Callable[[Any], None]],
+    commit: Optional[str],
+    stop_at: Optional[float] = None,
+) -> dict[str, Any]:
     import torch
 
     torch.set_num_threads(1)
     config = ExperimentConfig.from_dict(config_dict)
     reporter = _Reporter(str(key), put) if put is not None else None
-    return execute(data_dir, key, config, progress=reporter, commit=commit)
+    return execute(data_dir, key, config, progress=reporter, commit=commit, stop_at=stop_at)
 
 
 _PROGRESS: Any = None
@@ -113,10 +122,12 @@ def _worker_init(queue: Any = None) -> None:
             pass
 
 
-def _worker(data_dir: str, key: RunKey, config_dict: dict[str, Any], queue: Any, commit: Optional[str]) -> dict[str, Any]:
+def _worker(
+    data_dir: str, key: RunKey, config_dict: dict[str, Any], queue: Any, commit: Optional[str], stop_at: Optional[float] = None
+) -> dict[str, Any]:
     """One run in a worker process (local) or Ray task; ``queue`` (or the worker's own) receives progress reports."""
     queue = queue if queue is not None else _PROGRESS
-    return _execute(data_dir, key, config_dict, queue.put_nowait if queue is not None else None, commit)
+    return _execute(data_dir, key, config_dict, queue.put_nowait if queue is not None else None, commit, stop_at)
 
 
 class _Display:
@@ -135,7 +146,7 @@ class _Display:
         self.finished_runs: set[str] = set()
         self.start = time.time()
         self._last_log = self.start
-        self.counts = {"done": 0, "running": 0, "failed": 0, "deferred": 0, "left": len(runs)}
+        self.counts = {"done": 0, "running": 0, "failed": 0, "deferred": 0, "paused": 0, "left": len(runs)}
 
     def __enter__(self) -> "_Display":
         self.progress.__enter__()
@@ -160,15 +171,18 @@ class _Display:
             self._refresh()
 
     def finished(self, run: str, ok: Optional[bool]) -> None:
-        """``ok`` None: deferred by the time limit, never started (its steps leave the total)."""
+        """``ok`` None: deferred by the time limit, never started, or paused at the stop time (its steps leave the total)."""
         self.finished_runs.add(run)
         if run in self.tasks:
             self.counts["running"] -= 1
         else:
             self.counts["left"] -= 1
         if ok is None:
-            self.counts["deferred"] += 1
+            self.counts["paused" if run in self.tasks else "deferred"] += 1
             self.total_steps -= self.steps_of[run]
+            self.done_steps.pop(run, None)
+            if run in self.tasks:
+                self.progress.remove_task(self.tasks.pop(run))
             self.progress.update(self.overall, total=self.total_steps)
             self._refresh()
             return
@@ -186,6 +200,7 @@ class _Display:
         eta_txt = time.strftime("%H:%M:%S", time.gmtime(eta)) if eta == eta else "--:--:--"
         c = self.counts
         deferred = f" · deferred {c['deferred']}" if c["deferred"] else ""
+        deferred += f" · paused {c['paused']}" if c["paused"] else ""
         text = f"done {c['done']} · running {c['running']} · failed {c['failed']}{deferred} · left {c['left']} · {rate:,.0f} steps/s · ETA {eta_txt}"
         self.progress.update(self.overall, completed=steps, description=text)
         # Not a terminal (a log file, CI, a cluster job): no live bars, so a status line every minute.
@@ -204,8 +219,14 @@ def sweep(
     console: Optional[Console] = None,
     seeds: Optional[list[int]] = None,
     time_limit_s: Optional[float] = None,
+    stop_after_s: Optional[float] = None,
 ) -> SweepResult:
     """Train every missing run of ``experiments`` (default: all) and ``seeds`` (default: the profile's) at ``profile``.
+
+    ``stop_after_s``: this many seconds after the sweep's start, the runs in flight save their training state and stop,
+    and no run starts; the same command resumes each where it stopped (:mod:`shadowrl.experiments.checkpoint`), so a
+    run longer than a session is made over several. Every run saves its state every few minutes anyway, so a killed
+    sweep loses at most that much of each run.
 
     ``time_limit_s``: start a run only if it is expected to end within this many seconds of the sweep's start
     (:func:`expected_wall_times`; a run with no estimate, which only happens when ``data_dir`` has no finished
@@ -219,6 +240,11 @@ def sweep(
             raise ValueError(f"time_limit_s must be a number of seconds > 0, got {time_limit_s!r}")
         if backend != "local":
             raise ValueError("time_limit_s: only the local backend starts runs one by one (Ray gets every run at once)")
+    if stop_after_s is not None:
+        if isinstance(stop_after_s, bool) or not isinstance(stop_after_s, (int, float)) or not stop_after_s > 0:
+            raise ValueError(f"stop_after_s must be a number of seconds > 0, got {stop_after_s!r}")
+        if backend != "local":
+            raise ValueError("stop_after_s: only the local backend stops its runs (Ray gets every run at once)")
     workers = (os.cpu_count() or 1) if workers is None else workers
     if not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
@@ -233,7 +259,7 @@ def sweep(
             result.skipped.append(str(run.key))
             console.log(f"skip {run.key} (done)")
         else:
-            console.log(f"run  {run.key} ({state})")
+            console.log(f"run  {run.key} ({state}{_resume_note(run, data_dir)})")
             todo.append(run)
     expected = expected_wall_times(prof, data_dir) if todo else {}
     todo = longest_first(todo, expected)
@@ -241,13 +267,17 @@ def sweep(
     if todo:
         if backend == "local":
             deadline = None if time_limit_s is None else start + time_limit_s
-            _run_local(todo, workers, data_dir, console, result, expected, deadline, refresh=lambda: expected_wall_times(prof, data_dir))
+            stop_at = None if stop_after_s is None else start + stop_after_s
+            _run_local(
+                todo, workers, data_dir, console, result, expected, deadline, refresh=lambda: expected_wall_times(prof, data_dir), stop_at=stop_at
+            )
         else:
             _run_ray(todo, workers, data_dir, ray_address, console, result)
     result.wall_time_s = time.time() - start
     console.log(
         f"sweep {prof.name}: {len(result.finished)} trained, {len(result.skipped)} skipped, {len(result.failed)} failed "
         + (f", {len(result.deferred)} deferred past the time limit (rerun the same command to resume) " if result.deferred else "")
+        + (f", {len(result.paused)} paused at the stop time (rerun the same command to resume them) " if result.paused else "")
         + f"in {result.wall_time_s:.0f} s"
     )
     for run, tb in result.failed.items():
@@ -255,8 +285,25 @@ def sweep(
     return result
 
 
+def _resume_note(run: Run, data_dir: str) -> str:
+    """What a run's checkpoint, if it has one, will do: resume the run, or nothing (written under another config, code,
+    CPU or packages: the run starts again)."""
+    folder = checkpoint.resume_dir(cache.run_dir(data_dir, run.key))
+    info = checkpoint.read_info(cache.run_dir(data_dir, run.key))
+    if info is None:
+        return ""
+    if checkpoint.matches(folder, checkpoint.fingerprint(run.config)):
+        return f"; resumes from its checkpoint at step {info['steps']:,}"
+    return f"; its checkpoint at step {info['steps']:,} was written under another config, code, CPU or packages: it starts again"
+
+
 def _record(result: SweepResult, display: _Display, console: Console, run: Run, meta: Optional[dict], error: Optional[BaseException]) -> None:
     name = str(run.key)
+    if error is None and meta is not None and "paused" in meta:
+        result.paused.append(name)
+        console.log(f"pause {name}: {meta['paused']}")
+        display.finished(name, None)
+        return
     if error is None:
         assert meta is not None
         result.finished.append(name)
@@ -279,13 +326,17 @@ def _run_local(
     expected_s: dict[str, float],
     deadline: Optional[float] = None,
     refresh: Optional[Callable[[], dict[str, float]]] = None,
+    stop_at: Optional[float] = None,
 ) -> None:
     """Run ``todo`` in order on ``workers`` processes; with a ``deadline`` (epoch seconds), start only the runs
     that ``expected_s`` says end by it (a run with no estimate starts). ``refresh()`` gives the estimates again
     after each run that lands: the sweep's own runs are the best measure of this machine (an experiment with no
-    done run at the start borrows the profile's mean, which may come from a faster machine)."""
+    done run at the start borrows the profile's mean, which may come from a faster machine). At ``stop_at`` the
+    runs in flight pause (:func:`shadowrl.experiments.execute.execute`) and none starts."""
 
     def fits(run: Run) -> bool:
+        if stop_at is not None and time.time() >= stop_at:
+            return False
         expected = expected_s.get(run.key.experiment)
         return deadline is None or expected is None or time.time() + expected <= deadline
 
@@ -300,15 +351,18 @@ def _run_local(
             def submit_next() -> None:
                 for run in queue_iter:  # the first run that fits the time budget; a longer one left over may not
                     if not fits(run):
-                        assert deadline is not None
                         result.deferred.append(str(run.key))
-                        left = max(0.0, deadline - time.time())
-                        console.log(
-                            f"defer {run.key}: expected {expected_s[run.key.experiment] / 60:.0f} min, {left / 60:.0f} min left of the time limit"
-                        )
+                        if stop_at is not None and time.time() >= stop_at:
+                            console.log(f"defer {run.key}: the stop time has passed")
+                        else:
+                            assert deadline is not None
+                            left = max(0.0, deadline - time.time())
+                            console.log(
+                                f"defer {run.key}: expected {expected_s[run.key.experiment] / 60:.0f} min, {left / 60:.0f} min left of the time limit"
+                            )
                         display.finished(str(run.key), None)
                         continue
-                    pending[pool.submit(_worker, data_dir, run.key, run.config.to_dict(), None, commit)] = run
+                    pending[pool.submit(_worker, data_dir, run.key, run.config.to_dict(), None, commit, stop_at)] = run
                     expected = expected_s.get(run.key.experiment)
                     console.log(f"start {run.key}" + (f" (expected {expected / 60:.0f} min)" if expected is not None else ""))
                     display.started(str(run.key))

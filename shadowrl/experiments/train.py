@@ -17,6 +17,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from shadowrl.callbacks import ShadowEvalCallback, TrainingEpisodeLogger
 from shadowrl.controllers import ControllerLike
 from shadowrl.evaluation import make_test_set
+from shadowrl.experiments import checkpoint
 from shadowrl.experiments.config import ExperimentConfig
 from shadowrl.experiments.runfiles import (
     EVAL_CSV,
@@ -34,6 +35,9 @@ from shadowrl.shadow.earned import MEASURED, EpisodeGate
 from shadowrl.shadow.q_switch import SHADOW_ALGOS
 from shadowrl.shadow.risk import RiskHandover
 from shadowrl.shadow.wrap import make_shadow_env
+
+RUN_CSVS = (EVAL_CSV, TRAIN_CSV, JSRL_CSV)
+"""The files a run writes while it trains; a checkpoint keeps each as far as it was written."""
 
 __all__ = [
     "EVAL_CSV",
@@ -195,12 +199,24 @@ def train_run(
     progress_bar: bool = False,
     callback: Optional[BaseCallback] = None,
     verbose: int = 0,
+    checkpoint_dir: Optional[str] = None,
+    stop_at: Optional[float] = None,
+    checkpoint_every_s: float = checkpoint.EVERY_S,
 ) -> dict[str, Any]:
     """Train ``config`` with ``seed``, writing ``eval.csv``, ``train.csv`` (and ``model.zip``) to ``out_dir``.
 
     Returns timing facts for ``meta.json``. The caller owns atomicity (see :mod:`shadowrl.experiments.cache`).
+    ``checkpoint_dir``: save the training state there every ``checkpoint_every_s`` and resume from a checkpoint
+    found there that this code, config and machine wrote (:mod:`shadowrl.experiments.checkpoint`); at ``stop_at``
+    (epoch seconds) save and raise :class:`~shadowrl.experiments.checkpoint.RunPaused`.
     """
     os.makedirs(out_dir, exist_ok=True)
+    fingerprint = checkpoint.fingerprint(config)
+    resumable = checkpoint_dir is not None and checkpoint.matches(checkpoint_dir, fingerprint)
+    if resumable:
+        assert checkpoint_dir is not None
+        model, owned, info = checkpoint.load(checkpoint_dir, out_dir)
+        return _learn(config, out_dir, model, owned, callback, verbose, checkpoint_dir, stop_at, checkpoint_every_s, info, resumed=True)
     baseline = baseline if baseline is not None else task_baseline(config)
     make_env = env_factory(config)
     train_env = training_env(config, baseline)
@@ -237,15 +253,52 @@ def train_run(
                 os.path.join(out_dir, JSRL_CSV),
             )
         )
-    if callback is not None:
-        callbacks.append(callback)
+    info: dict[str, Any] = {"fingerprint": fingerprint, "segments": []}
+    return _learn(config, out_dir, model, callbacks, callback, verbose, checkpoint_dir, stop_at, checkpoint_every_s, info, progress_bar)
+
+
+def _learn(
+    config: ExperimentConfig,
+    out_dir: str,
+    model: BaseAlgorithm,
+    owned: list[BaseCallback],
+    callback: Optional[BaseCallback],
+    verbose: int,
+    checkpoint_dir: Optional[str],
+    stop_at: Optional[float],
+    checkpoint_every_s: float,
+    info: dict[str, Any],
+    progress_bar: bool = False,
+    resumed: bool = False,
+) -> dict[str, Any]:
+    """SB3's ``learn`` from wherever ``model`` stands (step 0, or a checkpoint's when ``resumed``) to the config's total
+    steps, with the run's own callbacks ``owned`` (the ones a checkpoint keeps), the caller's ``callback``, and the
+    checkpointer. A resumed ``learn`` keeps SB3's counters and its last observation (``reset_num_timesteps=False``)."""
+    callbacks = owned + ([callback] if callback is not None else [])
+    segment = {"from_step": int(model.num_timesteps), "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **checkpoint.machine()}
+    if checkpoint_dir is not None:
+        callbacks.append(
+            checkpoint.Checkpointer(
+                checkpoint_dir, owned, out_dir, RUN_CSVS, info["fingerprint"], info["segments"], segment, checkpoint_every_s, stop_at
+            )
+        )
     # SB3's own logger would make an empty tempdir/SB3-<date> folder per run (logger.configure); this one writes nothing
     # but the console at verbose >= 1, and the run's own files are its CSVs
     model.set_logger(Logger(folder=None, output_formats=[HumanOutputFormat(sys.stdout)] if verbose else []))
     start = time.time()
-    model.learn(total_timesteps=config.total_steps, callback=CallbackList(callbacks), progress_bar=progress_bar)
+    model.learn(
+        total_timesteps=config.total_steps - model.num_timesteps,
+        callback=CallbackList(callbacks),
+        progress_bar=progress_bar,
+        reset_num_timesteps=not resumed,
+    )
     wall = time.time() - start
     if config.save_model:
         model.save(os.path.join(out_dir, MODEL_FILE))
-    train_env.close()
-    return {"wall_time_s": wall, "steps": int(model.num_timesteps), "steps_per_s": model.num_timesteps / max(wall, 1e-9)}
+    model.get_env().close()
+    earlier = list(info["segments"])
+    total_wall = wall + sum(s["wall_time_s"] for s in earlier)
+    timing = {"wall_time_s": total_wall, "steps": int(model.num_timesteps), "steps_per_s": model.num_timesteps / max(total_wall, 1e-9)}
+    if resumed:  # where each part of the run trained, in order (a run that ran through has no such record)
+        timing["segments"] = earlier + [{**segment, "wall_time_s": wall}]
+    return timing

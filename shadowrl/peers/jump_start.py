@@ -123,9 +123,12 @@ class JumpStartCurriculum(BaseCallback):
     def _set_h(self) -> None:
         self.training_env.env_method("set_t_train", TTrain("uniform", self.h, self.h))
 
+    resumed = False
+    """Set on the copy a run's checkpoint loads (:mod:`shadowrl.experiments.checkpoint`): its file has its rows."""
+
     def _on_training_start(self) -> None:
         self._set_h()
-        if self.csv_path:
+        if self.csv_path and not self.resumed:
             os.makedirs(os.path.dirname(os.path.abspath(self.csv_path)), exist_ok=True)
             with open(self.csv_path, "w") as f:
                 f.write("timesteps,h,return,best,next_h\n")
