@@ -54,10 +54,10 @@ def test_an_incomplete_calibration_gets_no_verdict():
 
 
 def test_summary_lists_every_seed_and_the_band():
-    numbers = calibration.summary(_table({JUDGED[0]: (0.3, 0.0, 0.9)}))
+    numbers = calibration.SUMMARY.numbers(calibration.by_step(_table({JUDGED[0]: (0.3, 0.0, 0.9)})))
     first = numbers.iloc[0]
     assert first["band low"] == pytest.approx(0.1) and (first["seeds in"], first["seeds below"], first["seeds above"], first.seeds) == (1, 1, 1, 3)
-    row = calibration.render_summary(numbers).iloc[0]
+    row = calibration.SUMMARY.render(numbers).iloc[0]
     assert (row["band"], row["ours per seed"], row["seeds in / below / above"]) == ("0.100-0.500", "0.30, 0.00, 0.90", "1 / 1 / 1 of 3")
     assert (row.step, row.judged) == (f"{JUDGED[0]:,}", "yes")
 
@@ -82,7 +82,7 @@ ABOVE, BELOW, IN, PARTLY = (
         (
             ABOVE,
             BELOW,
-            [calibration.READINGS[calibration.Q_SWITCH + " below"], f"`{calibration.AGENT}` " + calibration.READINGS["above"]],
+            [calibration.READINGS[calibration.Q_SWITCH + " below"], f"`{calibration.AGENT}` " + calibration.READINGS["above the paper"]],
             ["both below", "only the agent"],
         ),
         (ABOVE, PARTLY, [f"`{calibration.AGENT}` above", f"`{calibration.Q_SWITCH}` partly"], ["below"]),

@@ -103,6 +103,8 @@ class Table:
     counted: tuple[str, ...] = ()
     hidden: tuple[str, ...] = ()
     """Cells the CSV keeps for its readers that the table as read shows only through another column's ``shown``."""
+    labels: tuple[tuple[str, str], ...] = ()
+    """``(CSV name, name as read)`` of the columns whose cell as read says more than its CSV name (with ``shown``)."""
 
     def row(self, keys: dict[str, Any], g: Rows) -> dict[str, Any]:
         out = dict(keys)
@@ -129,7 +131,7 @@ class Table:
             if isinstance(column, Value) and column.shown:
                 shown[column.name] = [column.shown(row) for _, row in numbers.iterrows()]
         beside = {c.name: (c.ours.name, c.theirs.name, c.spec) for c in self.columns if isinstance(c, Beside)}
-        return analysis.render_beside(shown, beside).drop(columns=list(self.hidden))
+        return analysis.render_beside(shown, beside).drop(columns=list(self.hidden)).rename(columns=dict(self.labels))
 
     def write(self, numbers: pd.DataFrame, figures_dir: str) -> pd.DataFrame:
         """CSV, Markdown and LaTeX under ``figures_dir``'s tables; returns the table as read."""

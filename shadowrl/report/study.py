@@ -125,6 +125,16 @@ def run_file(run_dir: str, name: str) -> pd.DataFrame:
     return _read(path, os.path.getmtime(path)).copy()
 
 
+def eval_rows(profile: profiles.Profile, data_dir: str, experiments: Optional[list[str]] = None) -> pd.DataFrame:
+    """Every ``eval.csv`` row of a profile's done runs (of ``experiments`` only, if given), with ``variant`` (None for a
+    plain experiment), ``experiment`` (a variant's run under its experiment's name) and ``seed`` added; one at least."""
+    frames = []
+    for name, seed, path in done_runs(profile, data_dir, experiments):
+        experiment, variant = profile.split(name)
+        frames.append(run_file(path, "eval.csv").assign(variant=variant, experiment=experiment, seed=seed))
+    return pd.concat(frames, ignore_index=True)
+
+
 FINAL_NUMBERS = {"return": "return_mean", "return_std": "return_std", "success_rate": "goal_rate", "failure_rate": "collision_rate"}
 """What :func:`final_rows` reads of both the deployed policy and π^b at the final evaluation: its name there, the column of ``eval.csv``."""
 
