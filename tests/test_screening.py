@@ -5,7 +5,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from shadowrl.report import analysis, screening, variant_confirmation
+from shadowrl.report import analysis, screening, study, variant_confirmation
 from shadowrl.report.screening import CONTROL
 
 DENSE, SPARSE, LAM2 = "agent_decision_dense_eps02", "agent_decision_sparse_eps002", "agent_decision_sparse_eps002_lam2"
@@ -127,7 +127,7 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
     held = screening.summary(pd.DataFrame(_full("twin_min", ranked) + _full(CONTROL, set())), expected_runs=9)
     table, verdicts, note = variant_confirmation.confirmation_report(data, figures_dir, screen=held)
     assert set(table.experiment) == {DENSE, LAM2} and "twin_min" in set(verdicts.variant)
-    runs = screening.per_run(screening.load_variants(profiles.load("ad_confirm"), data))
+    runs = screening.per_run(study.eval_rows(profiles.load("ad_confirm"), data))
     k = {e: int((runs[runs.experiment == e].delta > 0).sum()) for e in (DENSE, LAM2)}
     # 1 seed can never reach the 4-of-5 quorum, so the verdict must say "not confirmed" with the counts
     assert f"**not confirmed**: π^c above π^b in {k[DENSE]} of 1 seeds ({DENSE}) and {k[LAM2]} of 1 seeds ({LAM2})" in note
@@ -149,17 +149,17 @@ def test_confirmation_end_to_end_at_a_tiny_budget(tmp_path, monkeypatch):
 
 def test_a_claim_outside_a_complete_variants_runs_reads_as_scope_not_as_waiting():
     """A variant confirmed on two experiments only (the DDPG form in ``ad_confirm``) has no sparse λ=0 run, ever."""
+    from shadowrl.report.reproduction import NOT_IN_SCOPE
+
     everywhere = {(e, s) for e in (DENSE, SPARSE, LAM2) for s in (0, 1, 2)}
     two = _variant("two", {(e, s): 0.9 for e in (DENSE, LAM2) for s in (0, 1, 2)})
     df = pd.DataFrame(_full("all", everywhere) + two).assign(return_mean=lambda d: 100 * d.goal_rate, final_distance=1.0, collision_rate=0.0)
-    lam0 = next(c for c in screening.claim_verdicts(df).columns if "(λ=0)" in c)
-    waiting = screening.claim_verdicts(df).set_index("variant")
-    assert waiting.loc["two", lam0] == screening.NO_RUNS_YET and waiting.loc["all", lam0] not in (screening.NO_RUNS_YET, screening.NOT_IN_SCOPE)
-    done = screening.claim_verdicts(df, complete=frozenset({"all", "two"})).set_index("variant")
-    assert done.loc["two", lam0] == screening.NOT_IN_SCOPE and done.loc["all", lam0] == waiting.loc["all", lam0]
+    done = screening.claim_verdicts(df, NOT_IN_SCOPE).set_index("variant")
+    lam0 = next(c for c in done.columns if "(λ=0)" in c)
+    assert done.loc["two", lam0] == NOT_IN_SCOPE and done.loc["all", lam0] not in (NOT_IN_SCOPE, screening.STOPPED)
     # in the closed screen a variant the staged rule stopped has no run there because it was run no further
-    stopped = screening.claim_verdicts(df, stopped=frozenset({"two"})).set_index("variant")
-    assert stopped.loc["two", lam0] == screening.STOPPED and stopped.loc["all", lam0] == waiting.loc["all", lam0]
+    stopped = screening.claim_verdicts(df, screening.STOPPED).set_index("variant")
+    assert stopped.loc["two", lam0] == screening.STOPPED and stopped.loc["all", lam0] == done.loc["all", lam0]
 
 
 def _table(stages_k_q: list[tuple[str, str, int, bool]]) -> pd.DataFrame:

@@ -19,9 +19,9 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis
 from shadowrl.report.common import tables_dir
-from shadowrl.report.reproduction import NO_RUNS_YET, NOT_IN_SCOPE, claims
+from shadowrl.report.reproduction import claims
 from shadowrl.report.spec import Count, Spread, Table, Value
-from shadowrl.report.study import frozen_at, progress, run_file, waiting
+from shadowrl.report.study import eval_rows, frozen_at, progress, waiting
 
 SCREEN_PROFILE = "ad_screen"
 CONTROL = "control (reduced, same seeds and step)"
@@ -35,27 +35,15 @@ AD_CLAIMS = ("collapses to π^b", "π^c beats π^b with over 90 %", "λ=2 makes 
 """Start of the claim texts of the three agent-decision claims (see :mod:`shadowrl.report.reproduction`)."""
 
 
-def load_variants(prof: profiles.Profile, data_dir: str) -> pd.DataFrame:
-    """Eval rows of every finished run of a study profile, columns ``variant``, ``experiment``, ``seed`` added."""
-    frames = []
-    for name, seed, path in analysis.done_runs(prof, data_dir):
-        exp, variant = prof.split(name)
-        frames.append(run_file(path, "eval.csv").assign(variant=variant, experiment=exp, seed=seed))
-    return pd.concat(frames, ignore_index=True)
-
-
 def load_study(study: str = "ad_screen", data_dir: str = "data", control: str = "reduced") -> pd.DataFrame:
-    """Eval rows of every finished study run and of its control, columns ``variant``, ``experiment``, ``seed``.
-
-    The control rows are the ``control`` profile's runs of the same experiments and seeds, up to the
-    study's step budget.
-    """
+    """Eval rows of every finished study run (:func:`shadowrl.report.study.eval_rows`) and of its control: the
+    ``control`` profile's runs of the same experiments and seeds, up to the study's step budget."""
     prof = profiles.load(study)
     budget = max(prof.config(n).total_steps for n in prof.names())
     seeds = sorted({s for n in prof.names() for s in prof.config(n).seeds})
     ctrl = analysis.load_eval(control, list(prof.experiments), data_dir)
     ctrl = ctrl[ctrl.seed.isin(seeds) & (ctrl.timesteps <= budget)].assign(variant=CONTROL)
-    return pd.concat([ctrl, load_variants(prof, data_dir)], ignore_index=True)
+    return pd.concat([ctrl, eval_rows(prof, data_dir)], ignore_index=True)
 
 
 def per_run(study_df: pd.DataFrame) -> pd.DataFrame:
@@ -117,8 +105,7 @@ def stage(runs: pd.DataFrame, expected_runs: int) -> str:
 
 
 K, FROZEN, SHARE, MEAN_DELTA = "k (ranked runs above π^b)", "frozen runs", "agent share (all runs)", "mean Δ goal rate (ranked)"
-"""The summary's counts (``K``, ``FROZEN``, each with its ``of`` column), spread (``SHARE``, with its ``std``) and the
-criterion's last tie-break (``MEAN_DELTA``)."""
+"""The summary's counts (each with its ``of`` column), spread (with its ``std``) and the criterion's last tie-break."""
 SUMMARY_COLUMNS = ["variant", "stage", "runs", K, FROZEN, "frozen at π^b / agent", MEAN_DELTA, "qualifies"]
 """The columns of :func:`render_summary` that REPRODUCTION.md and scripts/choose_ad_variants.py show (the notebook shows all)."""
 
@@ -134,7 +121,9 @@ SUMMARY = Table(
         Count(K, lambda g: (_ranked(g).delta > 0).sum(), lambda g: len(_ranked(g))),
         Count(FROZEN, lambda g: g.frozen.sum()),
         # the two failure modes apart: deferring for good (share 0) and taking over for good (share 1), shown "a / b"
-        Value("frozen at π^b", lambda g: int((g.frozen_at == "π^b").sum())),
+        Value(
+            "frozen at π^b", lambda g: int((g.frozen_at == "π^b").sum()), shown=lambda r: f"{int(r['frozen at π^b'])} / {int(r['frozen at agent'])}"
+        ),
         Value("frozen at agent", lambda g: int((g.frozen_at == "agent").sum())),
         Value(MEAN_DELTA, lambda g: round(float(_ranked(g).delta.mean()), 3)),
         Spread(SHARE, "agent_share"),
@@ -146,12 +135,14 @@ SUMMARY = Table(
             ),
         ),
     ),
+    hidden=("frozen at agent",),
+    labels=(("frozen at π^b", "frozen at π^b / agent"),),
 )
 """One row per variant of the screen (and its control), keyed by the variant, its stage and its runs done."""
 
 
 def summary(study_df: pd.DataFrame, expected_runs: int) -> pd.DataFrame:
-    """One row per variant (:data:`SUMMARY`, with ``qualifies``) as numbers; :func:`render_summary` shows them.
+    """One row per variant (:data:`SUMMARY`, with ``qualifies``) as numbers.
 
     Ranked by the pre-declared criterion: k, then fewer frozen runs, then mean delta over the ranked runs;
     only a complete variant (``expected_runs`` runs) can qualify. Every variant of the closed screen has runs.
@@ -174,14 +165,8 @@ def k_text(row: "pd.Series") -> str:
     return analysis.count_text(row[K], row[K + analysis.OF])
 
 
-def render_summary(numbers: pd.DataFrame) -> pd.DataFrame:
-    """:func:`summary` as read (:data:`SUMMARY`), the frozen runs at π^b and at the agent as one "a / b" cell."""
-    if numbers.empty:  # the screen is not in the data folder (a smoke regeneration)
-        return numbers
-    shown = SUMMARY.render(numbers)
-    frozen_at = [f"{int(a)} / {int(b)}" for a, b in zip(numbers["frozen at π^b"], numbers["frozen at agent"])]
-    shown.insert(shown.columns.get_loc("frozen at π^b"), "frozen at π^b / agent", frozen_at)
-    return shown.drop(columns=["frozen at π^b", "frozen at agent"])
+render_summary = SUMMARY.render
+""":func:`summary` as read (notebook 09, scripts/choose_ad_variants.py)."""
 
 
 def _out_of_reach(df: pd.DataFrame, runs: pd.DataFrame, expected: int, n_experiments: int) -> list[str]:
@@ -246,20 +231,16 @@ STOPPED = "not run (the staged screen stopped this variant earlier)"
 them (dropped at the probe, or out of reach: its runs could not change the choice)."""
 
 
-def claim_verdicts(study_df: pd.DataFrame, complete: frozenset = frozenset(), stopped: frozenset = frozenset()) -> pd.DataFrame:
+def claim_verdicts(study_df: pd.DataFrame, missing: str) -> pd.DataFrame:
     """Per variant, the three agent-decision claims judged per seed at the study's budget, as read: "verdict (k of n)".
 
-    A claim whose experiments a variant has no run of reads "no runs yet"; for a variant in ``complete`` (every run it
-    plans is done) "not in its runs (scope)": it was never planned for them; for a variant in ``stopped`` (the staged
-    screen ran it no further) :data:`STOPPED`."""
+    Both studies are closed, so a claim whose experiments a variant has no run of says why: ``missing`` is
+    :data:`STOPPED` in the screen, :data:`~shadowrl.report.reproduction.NOT_IN_SCOPE` in the confirmation (every run its
+    variants plan is done: a variant never planned for that claim's runs)."""
     rows: dict[str, dict[str, str]] = {}
     for r in claim_verdict_rows(study_df).itertuples(index=False):
         rows.setdefault(r.variant, {"variant": r.variant})[r.claim] = f"{r.verdict} ({r.seeds})"
-    table = pd.DataFrame(list(rows.values()))
-    for variants, missing in ((complete, NOT_IN_SCOPE), (stopped, STOPPED)):
-        done = table.variant.isin(variants)
-        table.loc[done] = table.loc[done].fillna(missing)
-    return table.fillna(NO_RUNS_YET)
+    return pd.DataFrame(list(rows.values())).fillna(missing)
 
 
 def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, str, pd.DataFrame]:
@@ -284,14 +265,17 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
     if wait := waiting(data_dir, prof.name):  # the screen is not in this data folder (a smoke regeneration): its one line
         return pd.DataFrame(), pd.DataFrame(), pd.DataFrame(), wait
     table, note, df = study_summary(prof, data_dir)
-    # the screen is closed: a variant short of a claim's runs was stopped by the staged rule, not still waiting for them
-    verdicts = claim_verdicts(df, stopped=frozenset(table.variant[table.stage.str.startswith(FINISHED_STAGES)]))
-    runs = run_table(df)
+    verdicts, runs = claim_verdicts(df, STOPPED), run_table(df)
     for suffix, shown, caption, render in (
         ("_runs", runs, f"Screening {prof.name}, run by run ({note}).", None),
         ("", table, f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.", render_summary),
         ("_claims", verdicts, f"Agent-decision claims per variant, judged per seed ({note}).", None),
-        ("_readings", readings_table(prof, table), f"The issue's readings: the variants that carry each, and whether it is finished ({note}).", None),
+        (
+            "_readings",
+            readings_table(study, table),
+            f"The issue's readings: the variants that carry each, and whether it is finished ({note}).",
+            None,
+        ),
     ):
         analysis.write_table(shown, f"screening_{prof.name}{suffix}", tables_dir(figures_dir), caption=caption, render=render)
     budget = max(prof.config(n).total_steps for n in prof.names())
@@ -319,18 +303,17 @@ READINGS: tuple[tuple[str, Callable[[dict], bool]], ...] = (
 """The issue's eight readings, each recognised from a variant's fields (a variant may carry several)."""
 
 
-def readings_table(study: "str | profiles.Profile", table: pd.DataFrame) -> pd.DataFrame:
+def readings_table(study: str, table: pd.DataFrame) -> pd.DataFrame:
     """One row per reading of the issue: the variants that carry it and where each ended in the staged screen; a
     reading is finished where some variant carrying it is complete or dropped at the probe (measured), or out of
-    reach (excluded, its bound the reason): each is, in the closed screen. ``study``: the study profile or its name."""
-    prof = study if isinstance(study, profiles.Profile) else profiles.load(study)
+    reach (excluded, its bound the reason): each is, in the closed screen."""
     if table.empty:  # the screen is not in the data folder (a smoke regeneration)
         return pd.DataFrame()
     stages = {r.variant: (r.stage, short_stage(r.stage, k_text(r))) for _, r in table.iterrows()}
     rows = []
     for reading, carries in READINGS:
-        variants = [v for v, fields in prof.variants.items() if carries(fields)]
-        finished = [v for v in variants if v in stages and (stages[v][0] == "complete" or stages[v][0].startswith(FINISHED_STAGES))]
+        variants = [v for v, fields in profiles.load(study).variants.items() if carries(fields)]
+        finished = [v for v in variants if v in stages and stages[v][0].startswith(FINISHED_STAGES)]
         if not finished:
             raise ValueError(f"the screen is closed, yet no variant carrying reading {reading!r} is finished: {', '.join(variants) or 'none'}")
         rows.append(
@@ -343,8 +326,8 @@ def readings_table(study: "str | profiles.Profile", table: pd.DataFrame) -> pd.D
     return pd.DataFrame(rows)
 
 
-FINISHED_STAGES = ("dropped", "out of reach")
-"""Stages, besides "complete", in which a variant needs no more runs."""
+FINISHED_STAGES = ("complete", "dropped", "out of reach")
+"""The stages in which a variant needs no more runs."""
 
 
 def short_stage(stage: str, k: str) -> str:
@@ -360,7 +343,7 @@ def short_stage(stage: str, k: str) -> str:
 def screen_finished(table: pd.DataFrame) -> bool:
     """Every variant of the staged screen is complete, dropped at the probe or out of reach (the table of :func:`summary`)."""
     variants = table[table.stage != "control"]
-    return bool(len(variants)) and bool(variants.stage.map(lambda s: s == "complete" or s.startswith(FINISHED_STAGES)).all())
+    return bool(len(variants)) and bool(variants.stage.str.startswith(FINISHED_STAGES).all())
 
 
 def choose(table: pd.DataFrame) -> list[str]:
@@ -369,7 +352,7 @@ def choose(table: pd.DataFrame) -> list[str]:
     if not screen_finished(table):
         raise ValueError(
             "the screen is not finished: every variant must be complete, dropped at the probe or out of reach "
-            f"(still open: {', '.join(table[~table.stage.isin(['control', 'complete']) & ~table.stage.str.startswith(FINISHED_STAGES)].variant)})"
+            f"(still open: {', '.join(table[~table.stage.str.startswith(('control', *FINISHED_STAGES))].variant)})"
         )
     qualified = table[table.qualifies]
     if qualified.empty:

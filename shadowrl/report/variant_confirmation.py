@@ -7,15 +7,24 @@ decision 0012 (docs/decisions/0012-confirming-the-chosen-variant.md).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Optional
 
 import pandas as pd
 
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis, eta_tradeoff, machines, screening
+from shadowrl.report.common import tables_dir
 from shadowrl.report.paths import template
+from shadowrl.report.reproduction import NOT_IN_SCOPE
 from shadowrl.report.spec import Count, PerSeed, Spread, Table, Value
-from shadowrl.report.study import quorum, runs_done, waiting, write_study_file
+from shadowrl.report.study import eval_rows, quorum, runs_done, waiting, write_study_file
+
+CONFIRM_PROFILE = "ad_confirm"
+"""The chosen variant(s) on seeds 5-9, the held-out test set, every agent-decision experiment (docs/decisions.md)."""
+CONFIRM_QUORUM = quorum(5)
+"""Confirmed with pi^c above pi^b in at least 4 of 5 seeds in both ranked experiments."""
+ABOVE = "seeds above π^b"
 
 
 def confirmation_role(variant: str, table: pd.DataFrame) -> str:
@@ -27,25 +36,21 @@ def confirmation_role(variant: str, table: pd.DataFrame) -> str:
     return "the screen's choice" if len(chosen) == 1 else f"one of the screen's {len(chosen)} choices, tied on k"
 
 
-CONFIRM_PROFILE = "ad_confirm"
-"""The chosen variant(s) on seeds 5-9, the held-out test set, every agent-decision experiment (docs/decisions.md)."""
-CONFIRM_QUORUM = quorum(5)
-"""Confirmed with pi^c above pi^b in at least 4 of 5 seeds in both ranked experiments."""
-
-
 CONFIRMATION = Table(
-    "confirmation_PROFILE",  # written under its profile's name, with a caption naming the variants (confirmation_tables)
+    "confirmation_PROFILE",  # written under its profile's name, with a caption naming the variants (confirmation_report)
     "",
     (
         Spread("π^c goal rate", "goal_rate"),
         PerSeed("goal_rate"),
         Value("π^b goal rate", lambda g: g.baseline_goal_rate.mean(), 2),
-        Count("seeds above π^b", lambda g: (g.delta > 0).sum()),  # as seed_counts counts them
+        Count(ABOVE, lambda g: (g.delta > 0).sum()),  # as seed_counts counts them
         Count("frozen seeds", lambda g: g.frozen.sum()),
         Spread("agent share", "agent_share"),
     ),
 )
-"""Per variant and experiment: π^c's goal rate (mean, std and per seed), π^b's, seeds above it, frozen seeds, the share."""
+"""Per variant and experiment (and its seeds): π^c's goal rate (mean, std and per seed), π^b's, seeds above it, frozen
+seeds, the share."""
+render_confirmation = CONFIRMATION.render
 
 
 def confirmation(
@@ -53,54 +58,40 @@ def confirmation(
 ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
     """The confirmation of the screen's choice: ``(per_experiment, verdicts, eval_rows, note)``.
 
-    ``screen`` is the screen's summary (:func:`screening.study_summary`), which names each variant's role; a caller
-    that already holds it passes it, and it is loaded otherwise.
-
-    ``per_experiment``: one row per (variant, experiment) with the seed counts behind the criterion, in numbers
-    (:func:`render_confirmation` shows them);
-    ``verdicts``: the three agent-decision claims per variant, judged per seed; ``note``: the verdict of
-    the criterion per variant (without the runs in ``data_dir``: empty tables, and its one progress line).
-    """
+    ``per_experiment``: :data:`CONFIRMATION`'s numbers; ``verdicts``: the three agent-decision claims per variant, judged
+    per seed; ``note``: the criterion's verdict per variant, whose role is read from the screen's summary ``screen``
+    (:func:`screening.study_summary`, loaded where the caller does not hold it). Without the runs in ``data_dir``:
+    empty tables, and its one progress line."""
     if wait := waiting(data_dir, profile):
         return pd.DataFrame(), pd.DataFrame(), pd.DataFrame(), wait
     prof = profiles.load(profile)
-    df = screening.load_variants(prof, data_dir)
+    df = eval_rows(prof, data_dir)
     if screen is None:
         screen, _, _ = screening.study_summary(profiles.load(screening.SCREEN_PROFILE), data_dir)
-    runs = screening.per_run(df)
-    groups = runs.groupby(["variant", "experiment"], sort=False)
+    groups = screening.per_run(df).groupby(["variant", "experiment"], sort=False)
     table = CONFIRMATION.numbers(({"variant": v, "experiment": e, "seeds": len(g)}, g) for (v, e), g in groups)
+    counts = table.set_index(["variant", "experiment"])
     lines = [runs_done(prof, data_dir, of=f" of `{prof.name}`") + "."]
-    counts = seed_counts(df).set_index(["variant", "experiment"])
     for variant in prof.variants:
         ranked = {e: counts.loc[(variant, e)] for e in screening.RANKED}  # every variant confirms the two ranked experiments
-        ok = all(c.above >= CONFIRM_QUORUM for c in ranked.values())
+        ok = all(c[ABOVE] >= CONFIRM_QUORUM for c in ranked.values())
         lines.append(
             f"`{variant}` ({confirmation_role(variant, screen)}): **{'confirmed' if ok else 'not confirmed'}**: π^c above π^b in "
-            + " and ".join(f"{c.above} of {c.seeds} seeds ({e})" for e, c in ranked.items())
+            + " and ".join(f"{c[ABOVE]} of {c.seeds} seeds ({e})" for e, c in ranked.items())
             + f" (criterion: at least {CONFIRM_QUORUM} of 5 in both)."
         )
     # past ``waiting`` every planned run is in (the profile is not closed): a claim outside a variant's runs is out of its scope
-    return table, screening.claim_verdicts(df, frozenset(prof.variants)), df, " ".join(lines)
-
-
-render_confirmation = CONFIRMATION.render
-""":func:`confirmation`'s per-experiment table as read: counts as "k of n", spreads as "mean ± std"."""
+    return table, screening.claim_verdicts(df, NOT_IN_SCOPE), df, " ".join(lines)
 
 
 def seed_counts(study_df: pd.DataFrame) -> pd.DataFrame:
     """Per (variant, experiment) of the confirmation's runs (:func:`confirmation`'s third value): ``seeds`` done and
-    ``above``, the seeds whose π^c ends above π^b. The numbers behind the table's "k of n" column, for rules that read them;
-    none where the confirmation is not in the data folder (a smoke regeneration)."""
+    ``above``, the seeds whose π^c ends above π^b, for rules that read them; none where the confirmation is not in the
+    data folder (a smoke regeneration)."""
     if study_df.empty:
         return pd.DataFrame(columns=["variant", "experiment", "seeds", "above"])
-    runs = screening.per_run(study_df)
-    return (
-        runs.assign(above=runs.delta > 0)
-        .groupby(["variant", "experiment"], sort=False)
-        .agg(seeds=("seed", "size"), above=("above", "sum"))
-        .reset_index()
-    )
+    runs = screening.per_run(study_df).assign(above=lambda r: r.delta > 0)
+    return runs.groupby(["variant", "experiment"], sort=False).agg(seeds=("seed", "size"), above=("above", "sum")).reset_index()
 
 
 def confirmed_variants(data_dir: str, profile: str = CONFIRM_PROFILE) -> list[str]:
@@ -114,11 +105,10 @@ def variant_eval(data_dir: str, variant: str, profile: str = CONFIRM_PROFILE) ->
     """A confirmed variant's eval rows under the registry's experiment names (so the paper-set figures draw
     them), and the facts for a title."""
     prof = profiles.load(profile)
-    df = screening.load_variants(prof, data_dir)
-    df = df[df.variant == variant].drop(columns="variant")
+    df = eval_rows(prof, data_dir)
     cfg = prof.config(f"{prof.experiments[0]}{profiles.VARIANT_SEP}{variant}")
     facts = f"profile {prof.name}, variant {variant}: seeds {min(cfg.seeds)}-{max(cfg.seeds)}, held-out test set, {cfg.total_steps:,} steps"
-    return df, facts
+    return df[df.variant == variant].drop(columns="variant"), facts
 
 
 def confirmation_report(
@@ -126,28 +116,18 @@ def confirmation_report(
 ) -> tuple[pd.DataFrame, pd.DataFrame, str]:
     """:func:`confirmation` (``screen`` as there), written as tables and a per-seed curve figure once there are runs."""
     from shadowrl.report import plots
-    from shadowrl.report.analysis import write_table
 
     table, verdicts, df, note = confirmation(data_dir, profile, screen)
     if table.empty:
         return table, verdicts, note
     prof = profiles.load(profile)
-    tables = f"{figures_dir}/tables"
-    write_table(
-        table,
-        f"confirmation_{prof.name}",
-        tables,
-        caption=f"Agent decision on held-out seeds (the screen's choice, or its leader confirmed early): {note}",
-        render=render_confirmation,
-    )
-    write_table(verdicts, f"confirmation_{prof.name}_claims", tables, caption="Agent-decision claims of the confirmed variant(s), judged per seed.")
+    caption = f"Agent decision on held-out seeds (the screen's choice, or its leader confirmed early): {note}"
+    dataclasses.replace(CONFIRMATION, name=f"confirmation_{prof.name}", caption=caption).write(table, figures_dir)
+    caption = "Agent-decision claims of the confirmed variant(s), judged per seed."
+    analysis.write_table(verdicts, f"confirmation_{prof.name}_claims", tables_dir(figures_dir), caption=caption)
     budget = max(prof.config(n).total_steps for n in prof.names())
-    fig = plots.variant_curves(
-        df,
-        [e for e in prof.experiments if (df.experiment == e).any()],
-        f"Confirmation {prof.name} ({budget:,} steps, held-out seeds and test set): π^c per seed",
-        control="",
-    )
+    title = f"Confirmation {prof.name} ({budget:,} steps, held-out seeds and test set): π^c per seed"
+    fig = plots.variant_curves(df, [e for e in prof.experiments if (df.experiment == e).any()], title, control="")
     plots.save_figure(fig, f"confirmation_{prof.name}", figures_dir)
     return table, verdicts, note
 
