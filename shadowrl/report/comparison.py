@@ -9,9 +9,10 @@ they are: :func:`shadowrl.report.study.waiting`); this module reads files and ne
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass
-from typing import NamedTuple, Optional
+from typing import Iterator, NamedTuple, Optional
 
 import pandas as pd
 
@@ -40,51 +41,37 @@ class Arm:
 
 AD_VARIANT_PROFILE = "peers_ad"
 """The agent-decision arm with the best screened variant known when the peers ran (``peers_ad.yaml``)."""
+SETTINGS = (
+    ("sparse ε=0.02", "sparse_eps002", "agent_decision_sparse_eps002_lam2", "reduced"),
+    ("dense ε=0.2", "dense_eps02", "agent_decision_dense_eps02", "peers"),
+)
+"""Per setting: its name, its experiments' tag, its agent-decision experiment and the profile of its Q-switch arms."""
+KINDS = (  # label, method, profile, experiment, deployed policy, what it deploys; {q}, {tag}, {ad}: the setting's
+    ("plain RL (same prefix)", "plain RL", "reduced", "agent_only_{tag}", "agent", "π^a"),
+    ("jump-start RL, curriculum", "jump-start RL", "peers", "peer_jsrl_curriculum_{tag}", "agent", "π^a (guide horizon 0)"),
+    ("jump-start RL, random", "jump-start RL", "peers", "peer_jsrl_random_{tag}", "agent", "π^a (guide horizon 0)"),
+    ("residual RL", "residual RL", "peers", "peer_residual_{tag}", "agent", "clip(a^b + a^r)"),
+    ("shadow mode, Q switch (plain rule)", "shadow mode", "{q}", "q_switch_plain_{tag}", "combined", "π^c"),
+    ("shadow mode, Q switch (default rule)", "shadow mode", "{q}", "q_switch_{tag}", "combined", "π^c"),
+    # the shipped reading, and beside it the best screened variants known (issue 12) in their own profile
+    ("shadow mode, agent decision (shipped reading)", "shadow mode", "reduced", "{ad}", "combined", "π^c"),
+    *(
+        (f"shadow mode, agent decision ({v})", "shadow mode", AD_VARIANT_PROFILE, f"{{ad}}{profiles.VARIANT_SEP}{v}", "combined", "π^c")
+        for v in profiles.load(AD_VARIANT_PROFILE).variants
+    ),
+)
 
 
-def _ad_detail(experiment: str) -> str:
-    """The agent decision's λ where it is not 0 (the paper's sparse setting runs at λ=2), as the shipped profile runs it."""
-    lam = profiles.load("reduced").config(experiment).agent.lam  # type: ignore[union-attr]
-    return f"λ={lam:g}" if lam else ""
-
-
-def _arms() -> list[Arm]:
-    arms = []
-    for setting, tag, ad in (
-        ("sparse ε=0.02", "sparse_eps002", "agent_decision_sparse_eps002_lam2"),
-        ("dense ε=0.2", "dense_eps02", "agent_decision_dense_eps02"),
-    ):
-        q_profile = "reduced" if tag == "sparse_eps002" else "peers"
-        arms += [
-            Arm("plain RL (same prefix)", "plain RL", setting, "reduced", f"agent_only_{tag}", "agent", "π^a"),
-            Arm("jump-start RL, curriculum", "jump-start RL", setting, "peers", f"peer_jsrl_curriculum_{tag}", "agent", "π^a (guide horizon 0)"),
-            Arm("jump-start RL, random", "jump-start RL", setting, "peers", f"peer_jsrl_random_{tag}", "agent", "π^a (guide horizon 0)"),
-            Arm("residual RL", "residual RL", setting, "peers", f"peer_residual_{tag}", "agent", "clip(a^b + a^r)"),
-            Arm("shadow mode, Q switch (plain rule)", "shadow mode", setting, q_profile, f"q_switch_plain_{tag}", "combined", "π^c"),
-            Arm("shadow mode, Q switch (default rule)", "shadow mode", setting, q_profile, f"q_switch_{tag}", "combined", "π^c"),
-            # the shipped reading, and beside it the best screened variant known (issue 12) in its own profile
-            Arm("shadow mode, agent decision (shipped reading)", "shadow mode", setting, "reduced", ad, "combined", "π^c", _ad_detail(ad)),
-        ]
-        variant_profile = profiles.load(AD_VARIANT_PROFILE)
-        arms += [
-            Arm(
-                f"shadow mode, agent decision ({variant})",
-                "shadow mode",
-                setting,
-                variant_profile.name,
-                f"{ad}{profiles.VARIANT_SEP}{variant}",
-                "combined",
-                "π^c",
-                _ad_detail(ad),
-            )
-            for variant in variant_profile.variants
-        ]
-    return arms
+def _arms() -> Iterator[Arm]:
+    for setting, tag, ad, q in SETTINGS:
+        lam = profiles.load("reduced").config(ad).agent.lam  # type: ignore[union-attr]
+        for label, method, profile, experiment, policy, deploys in KINDS:
+            # the agent decision's λ where it is not 0 (the paper's sparse setting runs at λ=2), as the shipped profile runs it
+            detail = f"λ={lam:g}" if lam and experiment.startswith("{ad}") else ""
+            yield Arm(label, method, setting, profile.format(q=q), experiment.format(tag=tag, ad=ad), policy, deploys, detail)
 
 
 ARMS: tuple[Arm, ...] = tuple(_arms())
-
-
 PROFILES = tuple(dict.fromkeys(a.profile for a in ARMS))
 """The profiles the peers' arms run in (the follow-up's is :data:`HORIZON_FOLLOWUP_PROFILE`)."""
 
@@ -110,15 +97,11 @@ def per_seed(arm: Arm, data_dir: str) -> pd.DataFrame:
     )
 
 
-CURRICULUM = "jsrl_curriculum"
-"""The ``peer`` value of the jump-start arms whose guide horizon follows the curriculum."""
-
-
 HORIZON_COLUMNS = ("arm", "setting", "seed", "timesteps", "h", "next_h", "total_steps")
 
 
 def _is_curriculum(arm: Arm) -> bool:
-    return profiles.load(arm.profile).config(arm.experiment).peer_kind == CURRICULUM
+    return profiles.load(arm.profile).config(arm.experiment).peer_kind == "jsrl_curriculum"
 
 
 def curriculum_horizons(data_dir: str, arms: Optional[list[Arm]] = None) -> pd.DataFrame:
@@ -134,15 +117,10 @@ def _arm_horizons(arm: Arm, data_dir: str) -> pd.DataFrame:
 
     prof = profiles.load(arm.profile)
     config = prof.config(arm.experiment)
-    return pd.concat(
-        [
-            pd.read_csv(os.path.join(cache.run_dir(data_dir, RunKey(prof.name, arm.experiment, seed)), JSRL_CSV))[
-                ["timesteps", "h", "next_h"]
-            ].assign(arm=arm.label, setting=arm.setting, seed=seed, total_steps=config.total_steps)
-            for seed in config.seeds
-        ],
-        ignore_index=True,
-    )
+    folders = {seed: cache.run_dir(data_dir, RunKey(prof.name, arm.experiment, seed)) for seed in config.seeds}
+    extra = {"arm": arm.label, "setting": arm.setting, "total_steps": config.total_steps}
+    frames = [pd.read_csv(os.path.join(f, JSRL_CSV))[["timesteps", "h", "next_h"]].assign(seed=s, **extra) for s, f in folders.items()]
+    return pd.concat(frames, ignore_index=True)[list(HORIZON_COLUMNS)]
 
 
 def curriculum_note(horizons: pd.DataFrame) -> str:
@@ -163,6 +141,8 @@ PEERS = Table(
     "peers",
     "Shadow mode and its peers: deployed policy and the cost while learning, mean ± std over seeds.",
     (
+        Value("seeds", len, shown=lambda r: str(int(r.seeds))),
+        Value("seeds planned", lambda g: g.planned.iloc[0]),
         Spread("goal rate", "goal_rate", 2),
         Count("seeds above π^b", lambda g: (g.goal_rate > g.baseline_goal_rate).sum()),
         Spread("return", "return", 1),
@@ -174,30 +154,26 @@ PEERS = Table(
         Spread("agent share, deployed", "deployed_agent_share", 2),
         Value("note", lambda g: g.note.iloc[0]),
     ),
+    hidden=("seeds planned",),
 )
-"""One row per arm and setting, keyed by the setting, the arm, what it deploys and its seeds done of those planned;
-``note`` (the arm's, carried on each of its seed rows): its setting the others lack, and where the curriculum ended."""
+"""One row per arm and setting, keyed by the setting, the arm and what it deploys; ``planned`` and ``note`` (the arm's,
+carried on each of its seed rows): the seeds its profile plans, its setting the others lack and where the curriculum
+ended. The seeds done stand alone as read (empty where the runs are not in)."""
+render_table = PEERS.render
 
 
 def table(data_dir: str = "data", horizons: Optional[pd.DataFrame] = None) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
-    """The peers table (numbers, as the CSV keeps them: :func:`render_table` shows them) and the per-seed frames of the
-    arms. ``horizons``: :func:`curriculum_horizons` of ``data_dir``, when the caller has read it already."""
+    """The peers table (numbers, as the CSV keeps them) and the per-seed frames of the arms, by "setting|label".
+    ``horizons``: :func:`curriculum_horizons` of ``data_dir``, when the caller has read it already."""
     horizons = curriculum_horizons(data_dir) if horizons is None else horizons
     groups, seeds = [], {}
     for arm in ARMS:
         s = seeds[f"{arm.setting}|{arm.label}"] = per_seed(arm, data_dir)
         curriculum = curriculum_note(horizons[(horizons.arm == arm.label) & (horizons.setting == arm.setting)]) if _is_curriculum(arm) else ""
         planned = len(profiles.load(arm.profile).config(arm.experiment).seeds)
-        keys = {"setting": arm.setting, "arm": arm.label, "deploys": arm.deploys, "seeds": len(s), "seeds planned": planned}
-        groups.append((keys, s.assign(note="; ".join(n for n in (arm.detail, curriculum) if n))))
+        note = "; ".join(n for n in (arm.detail, curriculum) if n)
+        groups.append(({"setting": arm.setting, "arm": arm.label, "deploys": arm.deploys}, s.assign(planned=planned, note=note)))
     return PEERS.numbers(groups), seeds
-
-
-def render_table(numbers: pd.DataFrame) -> pd.DataFrame:
-    """:func:`table` as read (:data:`PEERS`), each arm's seeds done alone (empty where the runs are not in, :func:`report`)."""
-    if numbers.empty:
-        return numbers
-    return PEERS.render(numbers).assign(seeds=numbers.seeds.map(str)).drop(columns="seeds planned")
 
 
 LEADER_METRICS = (  # (per-seed column, what wins, lowest wins, digits): what the README says each arm wins on
@@ -228,63 +204,40 @@ def _above_baseline(frames: list[pd.DataFrame]) -> str:
     return f"above π^b in {' and '.join(counts)} seeds, in that order"
 
 
-def _leaders(here: dict[str, pd.DataFrame]) -> str:
-    """'; '-joined clauses, one per :data:`LEADER_METRICS` entry: the arm(s) with the best mean over seeds.
-
-    Means are rounded as printed before they are compared, so arms that print the same value are all named
-    (joined by "and": arm labels hold commas); the goal-rate leaders with how many seeds each beat π^b in (k of n,
-    :func:`_above_baseline`)."""
-    clauses = []
-    for column, what, lowest, digits in LEADER_METRICS:
-        means = {k: round(float(v[column].mean()), digits) for k, v in here.items()}
-        lead = _best(means, lowest)
-        value = f"{means[lead[0]]:,.{digits}f}"
-        if column == "goal_rate":
-            value += ", " + _above_baseline([here[k] for k in lead])
-        clauses.append(f"{what}: {' and '.join(lead)} ({value})")
-    return "; ".join(clauses)
-
-
 def winners(seeds: dict[str, pd.DataFrame]) -> str:
-    """Generated sentences: per setting, which arm wins on each of :data:`LEADER_METRICS`."""
-    out = []
-    for setting in dict.fromkeys(k.split("|", 1)[0] for k in seeds):
-        here = {k.split("|", 1)[1]: v for k, v in seeds.items() if k.startswith(setting + "|")}
-        # arm labels hold commas, so the lists are split by semicolons
-        out.append(f"- {setting}: {_leaders(here)}.")
-        out += _seed_count_lines(here)
-    return "\n".join(out)
-
-
-def _seed_count_lines(here: dict[str, pd.DataFrame]) -> list[str]:
-    """Sub-bullets under a setting's line: every arm by its count of seeds above π^b (most first), then the best peer.
+    """Generated sentences, per setting: the arm(s) with the best mean over seeds on each of :data:`LEADER_METRICS`
+    (means rounded as printed before they are compared, so arms that print the same value are all named, joined by
+    "and": arm labels hold commas, so lists are split by semicolons), the goal-rate leaders with their seeds above π^b;
+    then every arm by its count of seeds above π^b (most first), and the best peer.
 
     The leaders alone hide the runner-up: two shadow-mode arms can both beat π^b in every seed while only one
     is named, and a reader asks first whether shadow mode beats its *peers*, so the best of those is named too."""
-    counts = {label: _seeds_above(s) for label, s in here.items()}
-    groups: dict[tuple[int, int], list[str]] = {}
-    for label, count in sorted(counts.items(), key=lambda kv: (-kv[1][0] / kv[1][1], -here[kv[0]].goal_rate.mean())):
-        groups.setdefault(count, []).append(label)
-    lines = [f"  - above π^b in {k} of {n} seeds: {'; '.join(labels)}." for (k, n), labels in groups.items()]
     method = {a.label: a.method for a in ARMS}
-    peers = {label: round(float(s.goal_rate.mean()), 2) for label, s in here.items() if method[label] != "shadow mode"}
-    if peers:
-        best = _best(peers)
-        where = _above_baseline([here[b] for b in best])
-        # "in that order" needs the names; a tie of every peer on one count needs none
-        one_count = len({counts[b] for b in best}) == 1
-        who = f"all {len(best)} peers tie" if len(best) == len(peers) > 1 and one_count else " and ".join(best)
-        lines.append(f"  - best peer (not shadow mode) by deployed goal rate: {who} ({peers[best[0]]:.2f}, {where}).")
-    return lines
-
-
-def training_regret(data_dir: str) -> pd.DataFrame:
-    """Cumulative regret over training steps for every arm: columns arm, setting, seed, timesteps, cumulative_regret."""
-    frames = []
-    for arm in ARMS:
-        tr = analysis.load_train(arm.profile, [arm.experiment], data_dir)
-        frames.append(tr[["seed", "timesteps", "cumulative_regret"]].assign(arm=arm.label, setting=arm.setting))
-    return pd.concat(frames, ignore_index=True)
+    out = []
+    for setting in dict.fromkeys(k.split("|", 1)[0] for k in seeds):
+        here = {k.split("|", 1)[1]: v for k, v in seeds.items() if k.startswith(setting + "|")}
+        clauses = []
+        for column, what, lowest, digits in LEADER_METRICS:
+            means = {k: round(float(v[column].mean()), digits) for k, v in here.items()}
+            lead = _best(means, lowest)
+            value = f"{means[lead[0]]:,.{digits}f}" + (", " + _above_baseline([here[k] for k in lead]) if column == "goal_rate" else "")
+            clauses.append(f"{what}: {' and '.join(lead)} ({value})")
+        out.append(f"- {setting}: {'; '.join(clauses)}.")
+        counts = {label: _seeds_above(s) for label, s in here.items()}
+        groups: dict[tuple[int, int], list[str]] = {}
+        for label, count in sorted(counts.items(), key=lambda kv: (-kv[1][0] / kv[1][1], -here[kv[0]].goal_rate.mean())):
+            groups.setdefault(count, []).append(label)
+        out += [f"  - above π^b in {k} of {n} seeds: {'; '.join(labels)}." for (k, n), labels in groups.items()]
+        peers = {label: round(float(s.goal_rate.mean()), 2) for label, s in here.items() if method[label] != "shadow mode"}
+        if peers:
+            best = _best(peers)
+            # "in that order" needs the names; a tie of every peer on one count needs none
+            one_count = len({counts[b] for b in best}) == 1
+            who = f"all {len(best)} peers tie" if len(best) == len(peers) > 1 and one_count else " and ".join(best)
+            out.append(
+                f"  - best peer (not shadow mode) by deployed goal rate: {who} ({peers[best[0]]:.2f}, {_above_baseline([here[b] for b in best])})."
+            )
+    return "\n".join(out)
 
 
 HORIZON_FOLLOWUP_PROFILE = "peers_jsrl_h10"
@@ -296,54 +249,40 @@ is higher in at least this many of the 5 seeds, worse where it is lower in as ma
 
 
 def horizon_followup(data_dir: str = "data") -> tuple[pd.DataFrame, str]:
-    """The curriculum at H = 10 against the shipped H = 50 arm, seed by seed.
-
-    Returns one row per setting and seed (goal rate, cumulative regret and the final guide horizon of each)
-    and generated sentences: k of n seeds per metric and the verdict of :data:`FOLLOWUP_MAJORITY`."""
-    import dataclasses
-
+    """The curriculum at H = 10 against the shipped H = 50 arm, seed by seed (both profiles' seeds, so the runs pair):
+    one row per setting and seed (goal rate, cumulative regret and the final guide horizon of each), and generated
+    sentences: k of n seeds per metric and the verdict of :data:`FOLLOWUP_MAJORITY`."""
     prof = profiles.load(HORIZON_FOLLOWUP_PROFILE)
-    rows, lines = [], []
+    frames, lines = [], []
     for name in prof.names():
         base = next(a for a in ARMS if a.experiment == prof.split(name)[0])
-        horizon = prof.config(name).peer.jsrl_max_horizon  # type: ignore[union-attr]
-        follow = dataclasses.replace(base, label=f"{base.label}, H = {horizon}", profile=prof.name, experiment=name)
-        common = list(prof.config(name).seeds)  # the shipped arm's seeds too: seed by seed, the two runs pair
+        new_h, old_h = (profiles.load(p).config(e).peer.jsrl_max_horizon for p, e in ((prof.name, name), (base.profile, base.experiment)))  # type: ignore[union-attr]
+        follow = dataclasses.replace(base, label=f"{base.label}, H = {new_h}", profile=prof.name, experiment=name)
+        seeds = list(prof.config(name).seeds)
         old, new = per_seed(base, data_dir), per_seed(follow, data_dir)
-        final_h = {label: _arm_horizons(arm, data_dir).groupby("seed").next_h.last() for label, arm in (("old", base), ("new", follow))}
-        base_h = profiles.load(base.profile).config(base.experiment).peer.jsrl_max_horizon  # type: ignore[union-attr]
-        for i, seed in enumerate(common):
-            rows.append(
-                {
-                    "setting": base.setting,
-                    "seed": seed,
-                    f"goal rate, H = {base_h}": old.goal_rate.iloc[i],
-                    f"goal rate, H = {horizon}": new.goal_rate.iloc[i],
-                    # whole units, as in the peers table (a float column would print -67390.5 beside -149193)
-                    f"cumulative regret, H = {base_h}": round(float(old.cumulative_regret.iloc[i])),
-                    f"cumulative regret, H = {horizon}": round(float(new.cumulative_regret.iloc[i])),
-                    f"final guide horizon, H = {base_h}": int(final_h["old"][seed]),
-                    f"final guide horizon, H = {horizon}": int(final_h["new"][seed]),
-                }
-            )
-        n = len(common)
-        higher = int((new.goal_rate.to_numpy() > old.goal_rate.to_numpy()).sum())
-        lower = int((new.goal_rate.to_numpy() < old.goal_rate.to_numpy()).sum())
-        cheaper = int((new.cumulative_regret.to_numpy() < old.cumulative_regret.to_numpy()).sum())
+        final_h = {arm.profile: _arm_horizons(arm, data_dir).groupby("seed").next_h.last()[seeds] for arm in (base, follow)}
+        pairs = {  # whole units of regret, as in the peers table (a float column would print -67390.5 beside -149193)
+            "goal rate": (old.goal_rate.to_numpy(), new.goal_rate.to_numpy()),
+            "cumulative regret": (old.cumulative_regret.round().to_numpy().astype(int), new.cumulative_regret.round().to_numpy().astype(int)),
+            "final guide horizon": (final_h[base.profile].to_numpy().astype(int), final_h[prof.name].to_numpy().astype(int)),
+        }
+        columns = {f"{what}, H = {h}": values for what, pair in pairs.items() for h, values in zip((old_h, new_h), pair)}
+        frames.append(pd.DataFrame({"setting": base.setting, "seed": seeds, **columns}))
+        higher, lower = (
+            int((new.goal_rate.to_numpy() > old.goal_rate.to_numpy()).sum()),
+            int((new.goal_rate.to_numpy() < old.goal_rate.to_numpy()).sum()),
+        )
+        cheaper, n = int((new.cumulative_regret.to_numpy() < old.cumulative_regret.to_numpy()).sum()), len(seeds)
         verdict = (
-            f"H = {horizon} better"
-            if higher >= FOLLOWUP_MAJORITY
-            else f"H = {horizon} worse"
-            if lower >= FOLLOWUP_MAJORITY
-            else "no difference shown"
+            f"H = {new_h} better" if higher >= FOLLOWUP_MAJORITY else f"H = {new_h} worse" if lower >= FOLLOWUP_MAJORITY else "no difference shown"
         )
         lines.append(
-            f"- {base.setting}, seed{'s' if n > 1 else ''} {', '.join(map(str, common))}: H = {horizon} deploys a higher goal "
+            f"- {base.setting}, seed{'s' if n > 1 else ''} {', '.join(map(str, seeds))}: H = {new_h} deploys a higher goal "
             f"rate in {higher} of {n} (lower in {lower}), a lower cumulative regret in {cheaper} of {n}; the guide horizon "
-            f"reached 0 in {int((final_h['new'] == 0).sum())} of {n} (H = {base_h}: {int((final_h['old'] == 0).sum())} of {n}). "
+            f"reached 0 in {int((final_h[prof.name] == 0).sum())} of {n} (H = {old_h}: {int((final_h[base.profile] == 0).sum())} of {n}). "
             f"Verdict: {verdict}."
         )
-    return pd.DataFrame(rows), "\n".join(lines)
+    return pd.concat(frames, ignore_index=True), "\n".join(lines)
 
 
 class PeerReport(NamedTuple):
@@ -364,30 +303,31 @@ def report(data_dir: str, figures_dir: str) -> PeerReport:
         return PeerReport(pd.DataFrame(), wait, pd.DataFrame(), "")
     horizons = curriculum_horizons(data_dir)
     tab, seeds = table(data_dir, horizons)
-    analysis.write_table(tab, PEERS.name, tables_dir(figures_dir), caption=PEERS.caption, render=render_table)
+    PEERS.write(tab, figures_dir)
     text = winners(seeds)
     followup, followup_text = horizon_followup(data_dir)
-    analysis.write_table(
-        followup,
-        HORIZON_FOLLOWUP_PROFILE,
-        tables_dir(figures_dir),
-        caption="Follow-up: the jump-start curriculum at H = 10 against H = 50, seed by seed (docs/decisions.md).",
-    )
+    caption = "Follow-up: the jump-start curriculum at H = 10 against H = 50, seed by seed (docs/decisions.md)."
+    analysis.write_table(followup, HORIZON_FOLLOWUP_PROFILE, tables_dir(figures_dir), caption=caption)
     for name, sentences in (("peers_summary", text), (f"{HORIZON_FOLLOWUP_PROFILE}_summary", followup_text)):  # what the README's block reads
         with open(os.path.join(tables_dir(figures_dir), f"{name}.md"), "w") as f:
             f.write(sentences + "\n")
     shadow = {a.label for a in ARMS if a.method == "shadow mode"}
-    plots.save_figure(
-        plots.peer_regret(training_regret(data_dir), "Cumulative regret against the baseline while learning (thin: seeds; dashed: peers)", shadow),
-        "peers_regret",
-        figures_dir,
+    regret = pd.concat(
+        [
+            analysis.load_train(a.profile, [a.experiment], data_dir)[["seed", "timesteps", "cumulative_regret"]].assign(
+                arm=a.label, setting=a.setting
+            )
+            for a in ARMS
+        ],
+        ignore_index=True,
     )
-    plots.save_figure(
-        plots.peer_tradeoff(seeds, "Deployed goal rate against the regret while learning (one point per seed; squares: peers)", shadow),
-        "peers_tradeoff",
-        figures_dir,
-    )
-    plots.save_figure(
-        plots.jsrl_horizons(horizons, "Jump-start RL curriculum: the guide horizon over training, per seed"), "peers_jsrl_horizon", figures_dir
-    )
+    figures = {
+        "peers_regret": plots.peer_regret(regret, "Cumulative regret against the baseline while learning (thin: seeds; dashed: peers)", shadow),
+        "peers_tradeoff": plots.peer_tradeoff(
+            seeds, "Deployed goal rate against the regret while learning (one point per seed; squares: peers)", shadow
+        ),
+        "peers_jsrl_horizon": plots.jsrl_horizons(horizons, "Jump-start RL curriculum: the guide horizon over training, per seed"),
+    }
+    for name, fig in figures.items():
+        plots.save_figure(fig, name, figures_dir)
     return PeerReport(tab, text, followup, followup_text)
