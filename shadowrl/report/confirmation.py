@@ -10,6 +10,7 @@ only (no retraining). It reads files and evaluates saved models; it never trains
 from __future__ import annotations
 
 import dataclasses
+from functools import partial
 from typing import Any, Optional, Sequence
 
 import pandas as pd
@@ -42,23 +43,23 @@ def evaluate_models(
     ``margin`` replaces the rule's decision margin for this evaluation only. Each row is a stored evaluation
     (:func:`shadowrl.report.models.stored_evaluation`), shipped in the run's folder.
     """
+    arguments = {"test_seed_offset": int(test_seed_offset), "margin": None if margin is None else float(margin)}
     rows = []
     for seed in seeds:
-        arguments = {"test_seed_offset": int(test_seed_offset), "margin": None if margin is None else float(margin)}
-        row = stored_evaluation(
-            profile,
-            experiment,
-            seed,
-            data_dir,
-            "combined_policy",
-            arguments,
-            lambda seed=seed: _evaluate_model(profile, experiment, seed, data_dir, test_seed_offset, margin),
-        )
-        rows.append({"seed": seed, "margin": float(row["margin_used"]), **{k: float(row[k]) for k in EVALUATION_COLUMNS[1:]}})
+        evaluate = partial(_evaluate_model, profile, experiment, seed, data_dir, test_seed_offset, margin)
+        row = stored_evaluation(profile, experiment, seed, data_dir, "combined_policy", arguments, evaluate)
+        rows.append({"seed": seed, "margin": float(row["margin_used"]), **{k: float(row[k]) for k in EVALUATED}})
     return pd.DataFrame(rows)
 
 
-EVALUATION_COLUMNS = ("margin_used", "goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return")
+EVALUATED = ("goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return")
+"""What a stored evaluation of π^c keeps (here beside the margin used; the η trade-off's beside its η): its goal rate,
+return and agent share, and π^b's on the same starts."""
+
+
+def evaluated(c: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
+    """:data:`EVALUATED` of π^c's and π^b's numbers (:func:`shadowrl.report.models.evaluate_combined`)."""
+    return {**{k: c[k] for k in EVALUATED[:3]}, "baseline_goal_rate": b["goal_rate"], "baseline_return": b["return_mean"]}
 
 
 def _evaluate_model(profile: str, experiment: str, seed: int, data_dir: str, test_seed_offset: int, margin: Optional[float]) -> dict[str, Any]:
@@ -68,14 +69,7 @@ def _evaluate_model(profile: str, experiment: str, seed: int, data_dir: str, tes
         return CombinedPolicy(model)
 
     model, c, b = evaluate_combined(profile, experiment, seed, data_dir, test_seed_offset, with_margin)
-    return {
-        "margin_used": float(model.q_rule.margin),
-        "goal_rate": c["goal_rate"],
-        "return_mean": c["return_mean"],
-        "agent_share": c["agent_share"],
-        "baseline_goal_rate": b["goal_rate"],
-        "baseline_return": b["return_mean"],
-    }
+    return {"margin_used": float(model.q_rule.margin), **evaluated(c, b)}
 
 
 HELDOUT = Table(
@@ -90,15 +84,12 @@ HELDOUT = Table(
     ),
 )
 """Per seed set and test set: π^c's goal rate (mean, std and per seed), seeds above π^b, π^b's, the agent's share."""
-
-
 render_heldout = HELDOUT.render
-""":func:`heldout_table` as read: spreads as "mean ± std", seeds above π^b as "k of n"."""
 
 
 def heldout_table(data_dir: str) -> tuple[pd.DataFrame, str]:
-    """The two seed sets side by side, each on both test sets (numbers: :func:`render_heldout` shows them); and the
-    verdict of the pre-declared criterion.
+    """The two seed sets side by side, each on both test sets (:data:`HELDOUT`'s numbers), and the verdict of the
+    pre-declared criterion.
 
     Every cell evaluates the saved final models. (The last row of ``eval.csv`` is written at the
     final step's callback, one gradient step before the model is saved, so it can differ a little.) Without the

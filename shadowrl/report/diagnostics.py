@@ -18,8 +18,7 @@ import pandas as pd
 
 from shadowrl.probes import PROBE_COLUMNS, SATURATED, DecisionProbe  # noqa: F401  (the probe the report reads)
 from shadowrl.report import plots
-from shadowrl.report.analysis import write_table
-from shadowrl.report.common import tables_dir
+from shadowrl.report.spec import Table, Value
 
 PROBE_DIR = os.path.join("diagnostics", "decision_probe")
 """Where scripts/diagnose_decision.py writes, below the data directory: PROFILE/NAME/seed_N/probe.csv."""
@@ -39,41 +38,46 @@ def load_probes(data_dir: str) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
+def _first_at(g: pd.DataFrame, rows: pd.Series) -> str:
+    return f"{int(g.timesteps[rows].iloc[0]):,}" if rows.any() else "never"
+
+
+def _same_run(same: object) -> str:
+    return "no cached run" if same is None or pd.isna(same) else "yes" if bool(same) else "no"
+
+
+SATURATED_SHARE, LEFT_SHARE = 0.9, 0.1
+"""The decision is saturated where this share of the probe states is past |pre-tanh| = :data:`SATURATED`, and has left
+saturation again where under the second."""
+PROBE = Table(
+    "decision_probe",
+    f"The decision entry while it trains (scripts/diagnose_decision.py; saturated: |pre-tanh| > {SATURATED:g}).",
+    (
+        Value("steps", lambda g: int(g.timesteps.iloc[-1])),
+        Value("first saturated at step", lambda g: _first_at(g, g.saturated_share >= SATURATED_SHARE)),
+        Value("max |pre-tanh|", lambda g: round(float(g.pre_tanh_abs_mean.max()), 1)),
+        # past the first saturated evaluation (strictly), the first under the second share
+        Value(
+            "left saturation at step",
+            lambda g: _first_at(g, (g.saturated_share >= SATURATED_SHARE).cummax().shift(fill_value=False) & (g.saturated_share < LEFT_SHARE)),
+        ),
+        Value("saturated at the end", lambda g: float(g.saturated_share.iloc[-1]), spec=".0%"),
+        Value("pre-tanh at the end", lambda g: round(float(g.pre_tanh_mean.iloc[-1]), 1)),
+        Value("agent acts (probe states)", lambda g: float(g.agent_share.iloc[-1]), spec=".0%"),
+        Value("critic prefers acting", lambda g: float(g.q_act_preferred_share.iloc[-1]), spec=".0%"),
+        Value("same run as the cached one", lambda g: _same_run(g.same_as_cached_run.iloc[0])),
+    ),
+)
+"""One row per probed run and seed: when the decision first saturated, whether it left saturation again, and at the
+end what the actor does and what the critic prefers (shares of the probe states, as whole percentages): the evidence
+for (or against) 'frozen by saturation'."""
+render_probe = PROBE.render
+
+
 def probe_summary(probes: pd.DataFrame) -> pd.DataFrame:
-    """One row per probed run and seed: when the decision first saturated (>= 90 % of the states past
-    |pre-tanh| = 3), whether it left saturation again (< 10 %), and at the end what the actor does and
-    what the critic prefers: the evidence for (or against) 'frozen by saturation'."""
-    rows = []
-    for (run, seed), g in probes.groupby(["run", "seed"], sort=False):
-        g = g.sort_values("timesteps").reset_index(drop=True)
-        sat = g.index[g.saturated_share >= 0.9]
-        left = g.index[(g.index > sat[0]) & (g.saturated_share < 0.1)] if len(sat) else []
-        last, same = g.iloc[-1], g.same_as_cached_run.iloc[0]
-        rows.append(
-            {
-                "run": run,
-                "seed": int(seed),
-                "steps": int(last.timesteps),
-                "first saturated at step": f"{int(g.timesteps[sat[0]]):,}" if len(sat) else "never",
-                "max |pre-tanh|": round(float(g.pre_tanh_abs_mean.max()), 1),
-                "left saturation at step": f"{int(g.timesteps[left[0]]):,}" if len(left) else "never",
-                "saturated at the end": float(last.saturated_share),
-                "pre-tanh at the end": round(float(last.pre_tanh_mean), 1),
-                "agent acts (probe states)": float(last.agent_share),
-                "critic prefers acting": float(last.q_act_preferred_share),
-                "same run as the cached one": "no cached run" if same is None or pd.isna(same) else "yes" if bool(same) else "no",
-            }
-        )
-    return pd.DataFrame(rows)
-
-
-PROBE_SHARES = ("saturated at the end", "agent acts (probe states)", "critic prefers acting")
-"""The probe table's shares of the probe states (numbers in the CSV, percentages as read)."""
-
-
-def render_probe(table: pd.DataFrame) -> pd.DataFrame:
-    """The probe table as read: its shares as whole percentages."""
-    return table.assign(**{column: [f"{v:.0%}" for v in table[column]] for column in PROBE_SHARES})
+    """:data:`PROBE`'s numbers, each run's probe rows in time order."""
+    groups = probes.groupby(["run", "seed"], sort=False)
+    return PROBE.numbers(({"run": run, "seed": int(seed)}, g.sort_values("timesteps").reset_index(drop=True)) for (run, seed), g in groups)
 
 
 def probe_report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
@@ -86,13 +90,7 @@ def probe_report(data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, str]:
             f"no probe runs in {data_dir}: `python scripts/diagnose_decision.py --profile reduced --experiments agent_decision_dense_eps02 --seeds 0 1 --steps 10000`",
         )
     table = probe_summary(probes)
-    write_table(
-        table,
-        "decision_probe",
-        tables_dir(figures_dir),
-        caption=f"The decision entry while it trains (scripts/diagnose_decision.py; saturated: |pre-tanh| > {SATURATED:g}).",
-        render=render_probe,
-    )
+    PROBE.write(table, figures_dir)
     title = "Agent decision while it trains: the decision entry on 512 states of the baseline's own trajectories"
     plots.save_figure(plots.decision_probe(probes, title, SATURATED), "decision_probe", figures_dir)
     return table, ""

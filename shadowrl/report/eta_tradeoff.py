@@ -21,6 +21,7 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis
 from shadowrl.report.common import tables_dir
+from shadowrl.report.confirmation import EVALUATED, evaluated
 from shadowrl.report.models import evaluate_combined, stored_evaluation
 from shadowrl.report.screening import RANKED
 from shadowrl.report.study import waiting
@@ -41,18 +42,14 @@ def tradeoff(data_dir: str, etas: Sequence[float] = ETAS, variant: str = VARIANT
     for name, seed, _ in analysis.done_runs(prof, data_dir, [f"{e}{profiles.VARIANT_SEP}{variant}" for e in RANKED]):
         for eta in etas:
             row = stored_evaluation(prof, name, seed, data_dir, "eta_tradeoff", {"eta": float(eta)}, partial(_evaluate, name, seed, data_dir, eta))
-            rows.append({"experiment": prof.split(name)[0], "seed": seed, "eta": float(eta), **{k: float(row[k]) for k in COLUMNS}})
+            rows.append({"experiment": prof.split(name)[0], "seed": seed, "eta": float(eta), **{k: float(row[k]) for k in EVALUATED}})
     return pd.DataFrame(rows)
-
-
-COLUMNS = ("goal_rate", "return_mean", "agent_share", "baseline_goal_rate", "baseline_return")
-"""What each stored evaluation keeps: π^c's goal rate, return and agent share at that η, and π^b's."""
 
 
 def _evaluate(name: str, seed: int, data_dir: str, eta: float) -> dict[str, Any]:
     config = profiles.load(PROFILE).config(name)
     _, c, b = evaluate_combined(PROFILE, name, seed, data_dir, config.test_seed_offset, lambda model: CombinedPolicy(model, eta=float(eta)))
-    return {**{k: c[k] for k in COLUMNS[:3]}, "baseline_goal_rate": b["goal_rate"], "baseline_return": b["return_mean"]}
+    return evaluated(c, b)
 
 
 def summary(table: pd.DataFrame, data_dir: str) -> str:
@@ -64,8 +61,7 @@ def summary(table: pd.DataFrame, data_dir: str) -> str:
     for experiment, g in table.groupby("experiment", sort=False):
         mean = g.groupby("eta")[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().reset_index()
         base = float(mean.baseline_goal_rate.iloc[0])
-        under = mean[mean.agent_share < SHARE_TARGET]  # some η does, in both experiments of the closed study
-        first = under.iloc[0]
+        first = mean[mean.agent_share < SHARE_TARGET].iloc[0]  # some η does, in both experiments of the closed study
         per_seed = g[g.eta == first.eta]
         above = int((per_seed.goal_rate > per_seed.baseline_goal_rate).sum())
         parts.append(
