@@ -281,17 +281,6 @@ def ddpg_verdicts(data_dir: str, table: pd.DataFrame) -> tuple[pd.DataFrame, lis
     return pd.DataFrame(rows), lines
 
 
-def literal_sentence(data_dir: str, literal: pd.DataFrame) -> str:
-    """Which agent-only claims the literal column reads under the paper's DDPG (``literal``:
-    :func:`reproduction.literal_claims`, as the summary read it; profile ``paper_literal`` is closed, every claim of
-    its runs in), then decision 0048's shadow arms."""
-    named = "; ".join(f'"{c}"' for c in literal.claim if c.startswith("Agent-only"))
-    return (
-        f"The literal column reads the paper's DDPG, without the prefix, for {named}; the package's settings move to the "
-        f"default column (profile `paper_literal`: {runs_done(profiles.load('paper_literal'), data_dir)})." + shadow_sentence(data_dir, literal)
-    )
-
-
 def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
     """Decision 0048's shadow arms under the paper's DDPG: which claims read them, or their progress until one is in."""
     prof = profiles.load("paper_literal_shadow")
@@ -310,7 +299,9 @@ def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
 def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, control: pd.DataFrame, literal: pd.DataFrame) -> str:
     """The calibration's two curves under the paper's reading of DDPG (issue 50; decision 0036
     (docs/decisions/0036-paper-ddpg-reading.md)), beside the package's settings on the same seeds (``control``, the
-    calibration runs' table, as the calibration section read it)."""
+    calibration runs' table, as the calibration section read it); ``literal``: the claims the literal column reads
+    (:func:`reproduction.literal_claims`, as the summary read it; profile ``paper_literal`` is closed, every claim of its
+    runs in)."""
     prof = profiles.load(PAPER_DDPG)
     table = calibration_table(data_dir, curves, PAPER_DDPG)
     shown = DDPG_TABLE.write(DDPG_TABLE.numbers(by_step(table, control)), figures_dir)
@@ -327,7 +318,9 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, co
         flat_quorum=FLAT_QUORUM,
         flat=FLAT,
         lines="\n".join(f"- {line}" for line in lines),
-        literal=literal_sentence(data_dir, literal),
+        agent_only="; ".join(f'"{c}"' for c in literal.claim if c.startswith("Agent-only")),
+        literal_progress=runs_done(profiles.load("paper_literal"), data_dir),
+        shadow=shadow_sentence(data_dir, literal),
         table=shown.to_markdown(index=False),
     )
 

@@ -1,5 +1,4 @@
-"""The agent-decision screening (issue 12): each variant against the shipped runs read at the same step;
-then the confirmation of the chosen variant on fresh seeds and a held-out test set.
+"""The agent-decision screening (issue 12): each variant against the shipped runs read at the same step.
 
 A study profile with ``variants`` (``ad_screen``) trains each covered experiment once per variant,
 named ``EXPERIMENT-VARIANT``. The control of a run is the shipped ``reduced`` run of the same
@@ -244,10 +243,8 @@ def claim_verdicts(study_df: pd.DataFrame, missing: str) -> pd.DataFrame:
 
 
 def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, str, pd.DataFrame]:
-    """``(summary, note, study rows)`` of the closed screen: the runs it made (the rest cannot change its choice).
-
-    Raises :class:`shadowrl.report.analysis.MissingResultsError` if the control runs are missing.
-    """
+    """``(summary, note, study rows)`` of the closed screen: the runs it made (the rest cannot change its choice); a
+    :class:`shadowrl.report.analysis.MissingResultsError` without the control runs."""
     df = load_study(prof.path, data_dir)
     table = summary(df, expected_runs=len(prof.experiments) * len(prof.config(prof.names()[0]).seeds))
     done, total = progress(prof, data_dir)
@@ -255,10 +252,7 @@ def study_summary(prof: profiles.Profile, data_dir: str) -> tuple[pd.DataFrame, 
 
 
 def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str]:
-    """The screening's summary, claim verdicts and run-by-run table, written as tables, and a figure of per-seed curves.
-
-    Returns ``(summary, verdicts, runs, note)``.
-    """
+    """``(summary, verdicts, runs, note)`` of the screen, written as tables with its readings, and a figure of per-seed curves."""
     from shadowrl.report import plots
 
     prof = profiles.load(study)
@@ -266,27 +260,17 @@ def report(study: str, data_dir: str, figures_dir: str) -> tuple[pd.DataFrame, p
         return pd.DataFrame(), pd.DataFrame(), pd.DataFrame(), wait
     table, note, df = study_summary(prof, data_dir)
     verdicts, runs = claim_verdicts(df, STOPPED), run_table(df)
+    readings = readings_table(study, table)
     for suffix, shown, caption, render in (
         ("_runs", runs, f"Screening {prof.name}, run by run ({note}).", None),
         ("", table, f"Screening {prof.name}: {note}. Criterion in docs/decisions.md.", render_summary),
         ("_claims", verdicts, f"Agent-decision claims per variant, judged per seed ({note}).", None),
-        (
-            "_readings",
-            readings_table(study, table),
-            f"The issue's readings: the variants that carry each, and whether it is finished ({note}).",
-            None,
-        ),
+        ("_readings", readings, f"The issue's readings: the variants that carry each, and whether it is finished ({note}).", None),
     ):
         analysis.write_table(shown, f"screening_{prof.name}{suffix}", tables_dir(figures_dir), caption=caption, render=render)
-    budget = max(prof.config(n).total_steps for n in prof.names())
-    fig = plots.variant_grid(
-        df,
-        list(prof.experiments),
-        f"Screening {prof.name} ({budget:,} steps): π^c per run\n{note}",
-        CONTROL,
-        stages={r.variant: short_stage(r.stage, k_text(r)) for _, r in table.iterrows()},
-    )
-    plots.save_figure(fig, f"screening_{prof.name}", figures_dir)
+    title = f"Screening {prof.name} ({max(prof.config(n).total_steps for n in prof.names()):,} steps): π^c per run\n{note}"
+    stages = {r.variant: short_stage(r.stage, k_text(r)) for _, r in table.iterrows()}
+    plots.save_figure(plots.variant_grid(df, list(prof.experiments), title, CONTROL, stages=stages), f"screening_{prof.name}", figures_dir)
     return table, verdicts, runs, note
 
 
