@@ -5,7 +5,8 @@ records of its seeds stopped early (``data/harm_choice/stopped/<experiment>/seed
 decision 0031 (docs/decisions/0031-do-no-harm-by-design.md): per seed, no paired loss at 2 standard errors in either air, claim 4's
 training tolerances in either air (regret per episode at most 5 % of π^b's counterfactual return, training crashes
 no more than π^b's from the same starts), and in wind a paired gain in 2 of 3 seeds with a crash rate below π^b's in
-3 of 3. A calm seed stopped early fails when its crashes so far exceed π^b's from the same starts so far.
+3 of 3. A calm seed stopped early fails when its crashes so far exceed π^b's from the same starts so far. The study is
+closed (its profile says why): a state its rule could reach only with other runs is an error.
 """
 
 from __future__ import annotations
@@ -28,13 +29,11 @@ GAIN_SEEDS = 2
 
 def candidate(experiment: str) -> tuple[str, str]:
     """``lunar_calm_harm_lcb`` -> ``("lcb", "calm")``."""
-    air = "calm" if experiment.startswith("lunar_calm_") else "wind"
-    return experiment.split("harm_", 1)[1], air
+    return experiment.split("harm_", 1)[1], "calm" if experiment.startswith("lunar_calm_") else "wind"
 
 
 def runs(data_dir: str) -> pd.DataFrame:
-    """One row per done choice run: :func:`shadowrl.report.lunar_lander.per_seed` with its paired reading and the rule's
-    per-seed conditions."""
+    """One row per done choice run: the lander's per-seed row with its paired reading and the rule's conditions."""
     done = per_seed(PROFILE, data_dir)
     paired = paired_runs(done, PROFILE, data_dir)[["experiment", "seed", "return_difference", "return_difference_se", "reading"]]
     out = done.merge(paired, on=["experiment", "seed"], how="left")
@@ -66,12 +65,12 @@ CHOICE_COLUMNS = {
     "baseline_train_crashes": "π^b's",
     "regret_share": "regret per episode, share of π^b's return",
 }
-"""The choice runs' table (``harm_choice``): each column of :func:`runs` it shows, and its name there. One row per run,
-so nothing is aggregated; a seed stopped early has only its steps and training crashes."""
+"""The choice runs' table (``harm_choice``), one row per run: each column of :func:`runs` it shows, and its name there.
+A seed stopped early has only its steps and training crashes."""
 
 
 def table(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
-    """Per candidate, air and seed: what the rule reads (numbers as numbers; the Markdown renders them)."""
+    """Per candidate (in the rule's order), air and seed: what the rule reads, numbers as numbers."""
     states = ["stopped early" + (", failed" if failed else "") for failed in halted.failed]
     rows = pd.concat([done.assign(state="done"), halted.assign(state=states)], ignore_index=True)
     shown = rows[["candidate", "air", "seed", "state", *CHOICE_COLUMNS]].rename(columns=CHOICE_COLUMNS)
@@ -89,34 +88,26 @@ def _harm_reason(run) -> str:
     return f"regret over {CALM_REGRET_SHARE:.0%} of π^b's return"
 
 
-VERDICTS = ("out", "passed over", "safe without the gain")
-"""What the rule says of a candidate: did harm; harmless in the runs made, passed over since the rule chose before its
-other runs; did no harm in every choice run but without the gain. The study is closed (profile ``harm_choice``): no
-candidate passes in its runs, so a candidate that would is an error."""
-
-
 def verdicts(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
-    """One row per candidate that ran, in the rule's order: its verdict (:data:`VERDICTS`), where it did harm, its runs, and its
-    wind seeds with a paired gain and with fewer deployed crashes than π^b. Numbers stay numbers."""
+    """One row per candidate that ran, in the rule's order: its verdict ("out": it did harm; "passed over": harmless in the
+    runs made, the rule having chosen before its other runs; "safe without the gain"), where it did harm, its runs, and
+    its wind seeds with a paired gain and with fewer deployed crashes than π^b. In the closed study's runs no candidate
+    passes, and the one passed over comes after a safe one: any other state is an error."""
     prof = profiles.load(PROFILE)
     seeds = prof.config(prof.names()[0]).seeds
     rows = []
-    for name in registry.DO_NO_HARM_CANDIDATES:
-        failed_early = halted[(halted.candidate == name) & halted.failed]
+    for name in [c for c in registry.DO_NO_HARM_CANDIDATES if c in {*done.candidate, *halted.candidate}]:
         mine = done[done.candidate == name]
-        if mine.empty and not (halted.candidate == name).any():  # never run (every shipped candidate ran)
-            continue
         harm = mine[~(mine.no_paired_loss & mine.training_within_tolerance)]
         where = [
             f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crash{'' if r.train_crashes == 1 else 'es'} against π^b's {r.baseline_train_crashes})"
-            for r in failed_early.itertuples()
+            for r in halted[(halted.candidate == name) & halted.failed].itertuples()
         ] + [f"{r.air} seed {r.seed} ({_harm_reason(r)})" for r in harm.itertuples()]
         wind = mine[mine.air == "wind"]
         gains, fewer = int(wind.gain.sum()), int(wind.fewer_crashes.sum())
-        complete = {(a, s) for a, s in zip(mine.air, mine.seed)} == {(a, s) for a in ("calm", "wind") for s in seeds}
         if where:
             verdict = "out"
-        elif not complete:
+        elif set(zip(mine.air, mine.seed)) != {(a, s) for a in ("calm", "wind") for s in seeds}:
             if not any(r["verdict"] == "safe without the gain" for r in rows):
                 raise ValueError(f"{PROFILE} is closed: `{name}` misses runs, but the rule chose no candidate before it in its order")
             verdict = "passed over"
@@ -124,39 +115,27 @@ def verdicts(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
             raise ValueError(f"{PROFILE} is closed: in its runs no candidate passes, yet `{name}` does; these are not its runs")
         else:
             verdict = "safe without the gain"
-        rows.append(
-            {
-                "candidate": name,
-                "verdict": verdict,
-                "harm": ", ".join(where),
-                "runs": len(mine),
-                "planned": 2 * len(seeds),
-                "wind seeds": len(wind),
-                "wind seeds with a paired gain": gains,
-                "wind seeds with fewer crashes": fewer,
-            }
-        )
+        counts = {"runs": len(mine), "planned": 2 * len(seeds), "wind seeds": len(wind), "wind seeds with a paired gain": gains}
+        rows.append({"candidate": name, "verdict": verdict, "harm": ", ".join(where), **counts, "wind seeds with fewer crashes": fewer})
     return pd.DataFrame(rows)
 
 
+def _lines() -> dict[str, str]:
+    """``templates/harm_status.md``: a line per verdict (:func:`verdicts`' columns its fields), and the outcome's."""
+    return dict(line.split(": ", 1) for line in template("harm_status").splitlines())
+
+
 def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
-    """One line per candidate, in the rule's order: its verdict's line of ``templates/harm_status.md`` (out and why, passed
-    over, or safe but without the gain), whose fields are :func:`verdicts`' columns."""
-    lines = dict(line.split(": ", 1) for line in template("harm_status").splitlines())
-    return [lines[r["verdict"]].format(**r, s="" if r["wind seeds"] == 1 else "s") for r in verdicts(done, halted).to_dict("records")]
+    """One line per candidate, in the rule's order: its verdict's line."""
+    return [_lines()[r["verdict"]].format(**r, s="" if r["wind seeds"] == 1 else "s") for r in verdicts(done, halted).to_dict("records")]
 
 
 def outcome(table: pd.DataFrame) -> str:
-    """What the rule picked, read in its order from :func:`verdicts`: the first safe candidate, the safe rule (in the closed
-    study's runs none passes)."""
+    """What the rule picked, read in its order from :func:`verdicts`: the first safe candidate (none passes)."""
     safe = table[table.verdict == "safe without the gain"]
-    if (table.verdict == "passes").any() or safe.empty:  # the study is closed: its runs have neither
+    if safe.empty:
         raise ValueError(f"{PROFILE} is closed: in its runs no candidate passes the gain and one is safe; this table is not theirs")
-    first = safe.iloc[0]
-    return (
-        f"No candidate passes the gain. The safe rule is `{first.candidate}`, the first in the rule's order that did no harm in all "
-        f"{first.runs} choice runs, with a paired gain in {first['wind seeds with a paired gain']} of {first['wind seeds']} wind seeds."
-    )
+    return _lines()["outcome"].format(**safe.iloc[0])
 
 
 def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
@@ -174,7 +153,7 @@ def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     return {
         "today": today.to_markdown(index=False),
         "profile": prof.name,
-        "done": str(len(analysis.done_runs(prof, data_dir))),
+        "done": str(len(done)),
         "planned": str(prof.planned_runs()),
         "stopped": str(len(halted)),
         "paired_se": f"{PAIRED_SE:g}",
@@ -184,10 +163,7 @@ def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     }
 
 
-STUDY = Study("study_do_no_harm", (PROFILE,), fill, partial=True, document="do_no_harm", after="lunar_lander",
-              link="do no harm by design: the candidate switches")  # fmt: skip
-"""The rule decided on the runs made, so the study reads ``harm_choice`` from its first run (``partial``)."""
-
+STUDY = Study("study_do_no_harm", (PROFILE,), fill, document="do_no_harm", after="lunar_lander", link="do no harm by design: the candidate switches")
 
 TODAYS_DEFAULTS = (
     ("reach-avoid, sparse ε=0.02", "Q switch, default rule", "q_heldout", "q_switch_sparse_eps002"),
@@ -208,7 +184,8 @@ TODAYS_DEFAULTS = (
     ("lunar lander, wind", "Q switch with a margin (TD3)", "lunar_lander", "lunar_q_switch"),
     ("lunar lander, wind", "agent decision (AgentDecisionTD3)", "lunar_lander", "lunar_agent_decision"),
 )
-"""Today's shadow arms on every task, where they ran on held-out seeds (the dense Q switch ran on seeds 0-4 only)."""
+"""Today's shadow arms on every task (task, arm, profile, experiment), where they ran on held-out seeds (the dense Q
+switch ran on seeds 0-4 only)."""
 
 
 TODAY = Table(

@@ -11,11 +11,15 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, harm_budget, plots
+from shadowrl.report.common import tables_dir
+from shadowrl.report.harm_budget import HARMS, Goal
 from shadowrl.report.paths import template
 
 PROFILE = "earned_choice"
-WIND_SEEDS, WIND_GAINS = 3, 2
-"""The choice seeds in wind, and how many must show a paired gain."""
+WIND_SEEDS = 3
+GOALS = {"calm air": Goal(), "wind": Goal(("a paired deployed loss", "failure harm"), gains=2)}
+"""The choice rule per air: calm, no harm in every seed; wind, no paired loss and no failure harm in every seed (the
+budget is not read there), a paired gain in 2 of the 3 seeds and fewer deployed crashes than π^b in each."""
 
 
 def air(experiment: str) -> str:
@@ -38,45 +42,24 @@ CANDIDATES = {
 (docs/decisions/0044-residual-earned-candidates.md)."""
 
 
-def planned_runs(prof: profiles.Profile) -> dict[str, int]:
-    """Per candidate, the choice runs its profile plans (both airs, every seed)."""
-    return {name: sum(len(prof.config(e).seeds) for e in prof.names() if candidate(e) == name) for name in CANDIDATES}
-
-
 def passes(rows: pd.DataFrame) -> dict[str, bool]:
-    """The choice rule per air, on complete seeds: calm, every seed without a paired loss, with the budget held and no
-    failure harm; wind, no loss and no failure harm in every seed, a paired gain in 2 of 3 and fewer deployed crashes
-    than π^b in 3 of 3."""
-    out = {}
-    for where, g in rows.groupby(rows.experiment.map(air)):
-        if where == "calm air":
-            out[where] = bool(harm_budget.no_harm(g).all())
-        else:
-            safe = (g.deployed != "loss") & ~g["failure harm"]  # the budget is not read in wind
-            out[where] = bool(safe.all() and (g.deployed == "gain").sum() >= 2 and g["fewer deployed crashes"].all())
-    return out
+    """:data:`GOALS` per air, on complete seeds."""
+    return {where: not GOALS[where].failed(g, len(g)) for where, g in rows.groupby(rows.experiment.map(air))}
 
 
 def calm_failures(rows: pd.DataFrame) -> str:
     """What already fails the rule, as words: wind seeds without a gain beyond what the rule can spare or without fewer
-    deployed crashes, and calm-air seeds
-    with a breached budget, failure harm or a paired loss (every calm seed must pass)."""
-    calm = rows[rows.experiment.map(air) == "calm air"]
-    wind = rows[rows.experiment.map(air) == "wind"]
-    why = []
-    if (wind.deployed != "gain").sum() > WIND_SEEDS - WIND_GAINS:
-        why.append(
-            f"{int((wind.deployed != 'gain').sum())} wind seeds show no paired gain, where the rule needs a gain in {WIND_GAINS} of {WIND_SEEDS}"
-        )
+    deployed crashes, and calm-air seeds with a breached budget, failure harm or a paired loss (every calm seed must pass)."""
+    calm, wind = (rows[rows.experiment.map(air) == where] for where in ("calm air", "wind"))
+    why, gains = [], GOALS["wind"].gains
+    if (wind.deployed != "gain").sum() > WIND_SEEDS - gains:
+        why.append(f"{int((wind.deployed != 'gain').sum())} wind seeds show no paired gain, where the rule needs a gain in {gains} of {WIND_SEEDS}")
     if len(wind) and not wind["fewer deployed crashes"].all():
-        why.append(
-            f"{int((~wind['fewer deployed crashes'].astype(bool)).sum())} of {len(wind)} wind seeds show no fewer deployed crashes than π^b, where the rule needs every seed"
-        )
-    for _, r in calm.iterrows():
-        reasons = [("the budget breached", not r["budget held"]), ("failure harm", r["failure harm"]), ("a paired loss", r.deployed == "loss")]
-        named = [text for text, bad in reasons if bad]
-        if named:
-            why.append(f"calm seed {r.seed} shows {' and '.join(named)}")
+        missed = int((~wind["fewer deployed crashes"].astype(bool)).sum())
+        why.append(f"{missed} of {len(wind)} wind seeds show no fewer deployed crashes than π^b, where the rule needs every seed")
+    words = {"the training budget broke": "the budget breached", "failure harm": "failure harm", "a paired deployed loss": "a paired loss"}
+    did = pd.DataFrame({said: HARMS[harm](calm).to_numpy(bool) for harm, said in words.items()})
+    why += [f"calm seed {seed} shows {' and '.join(did.columns[bad])}" for seed, bad in zip(calm.seed, did.to_numpy()) if bad.any()]
     return "; ".join(why)
 
 
@@ -85,9 +68,8 @@ def choice(rows: pd.DataFrame) -> str:
     that passes both airs. The study is closed and chose one; the rule's fallbacks (the first safe candidate, else the
     negative result) were never reached, so a table where nothing passes is an error."""
     for name in CANDIDATES:
-        runs = rows[rows.experiment.map(candidate) == name]
-        ok = passes(runs)
-        if not calm_failures(runs) and ok.get("calm air") and ok.get("wind"):
+        ok = passes(rows[rows.experiment.map(candidate) == name])
+        if ok.get("calm air") and ok.get("wind"):
             return name
     raise ValueError(f"profile {PROFILE}: no candidate passes both airs, but the closed study chose one; is the table its own?")
 
@@ -112,30 +94,27 @@ def render(rows: pd.DataFrame) -> pd.DataFrame:
     return shown
 
 
-def section(data_dir: str, figures_dir: str, profile: str = PROFILE) -> str:
+def section(data_dir: str, figures_dir: str) -> str:
     """The candidates' choice runs: the table, the figure and the rule's reading."""
-    from shadowrl.report.common import tables_dir
-
-    rows = harm_budget.table(data_dir, profile)
-    prof = profiles.load(profile)
+    rows = harm_budget.table(data_dir, PROFILE)
+    prof = profiles.load(PROFILE)
     analysis.write_table(
-        rows, profile, tables_dir(figures_dir), caption="Earned-control candidates on the lander's choice seeds (issue 49).", render=render
+        rows, PROFILE, tables_dir(figures_dir), caption="Earned-control candidates on the lander's choice seeds (issue 49).", render=render
     )
     panel = lambda e: f"{CANDIDATES[candidate(e)].split(',')[0]}, {air(e)}"  # noqa: E731
-    plots.save_figure(harm_budget.budget_figure(data_dir, profile, panel), f"{profile}_budget", figures_dir)
-    planned = planned_runs(prof)
+    plots.save_figure(harm_budget.budget_figure(data_dir, PROFILE, panel), f"{PROFILE}_budget", figures_dir)
     lines = []
     for name, label in CANDIDATES.items():
         mine = rows[rows.experiment.map(candidate) == name]
-        if len(mine) == planned[name]:
+        if len(mine) == sum(len(prof.config(e).seeds) for e in prof.names() if candidate(e) == name):  # both airs, every seed
             reading = "; ".join(f"{where}: {'passes' if ok else 'fails'}" for where, ok in passes(mine).items())
         else:  # the rule put it out before its last runs
             reading = f"**fails** already: {calm_failures(mine)}"
         lines.append(f"- {label}: {reading}.")
     reading = "\n".join(lines) + "\n\n" + choice_text(rows)
     return "\n" + template(PROFILE).format(
-        alpha=harm_budget.ALPHA, c0=harm_budget.C0, profile=profile, reading=reading, table=render(rows).to_markdown(index=False)
+        alpha=harm_budget.ALPHA, c0=harm_budget.C0, profile=PROFILE, reading=reading, table=render(rows).to_markdown(index=False)
     )
 
 
-__all__ = ["choice", "choice_text", "passes", "planned_runs", "render", "section"]
+__all__ = ["choice", "choice_text", "passes", "render", "section"]

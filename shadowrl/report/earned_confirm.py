@@ -12,7 +12,7 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, harm_budget, plots
 from shadowrl.report.common import tables_dir
-from shadowrl.report.harm_budget import HARMS, no_harm
+from shadowrl.report.harm_budget import HARMS, Goal, no_harm
 from shadowrl.report.spec import Count, Spread, Study, Table, Value
 from shadowrl.report.study import has_failure_signal, runs_done
 
@@ -26,18 +26,16 @@ SYSTEMS = {
     "cstr_earned_evidence_residual": "CSTR + PI",
 }
 """Each experiment's system, in the order of decision 0047's table."""
-WIND, WIND_GAINS = "lunar_earned_evidence_residual", 4
-"""The one system with a gain to show, and the seeds of 5 that must show it."""
-WIND_GOAL = f"a paired gain in {WIND_GAINS} of 5, fewer crashes in 5 of 5"
+WIND = "lunar_earned_evidence_residual"
+"""The one system with a gain to show."""
+GOALS = {WIND: Goal(harms=(), gains=4)}
+"""Decision 0047's goals: in wind, a paired gain in 4 of 5 seeds and fewer deployed crashes in 5 of 5; every other
+system, no harm in 5 of 5 (:class:`Goal`'s default)."""
 
 
 def meets(experiment: str, rows: pd.DataFrame, planned: int) -> str:
     """Decision 0047's goal for one system: ``yes`` or ``no`` (every shipped system has failed it or has all its runs)."""
-    if experiment == WIND:
-        gains, fewer = int((rows.deployed == "gain").sum()), int(rows["fewer deployed crashes"].sum())
-        failed = planned - len(rows) + gains < WIND_GAINS or fewer < len(rows)
-    else:
-        failed = not no_harm(rows).all()
+    failed = GOALS.get(experiment, Goal()).failed(rows, planned)
     if not failed and len(rows) < planned:
         raise ValueError(f"{PROFILE}: {SYSTEMS[experiment]}'s goal is open ({len(rows)} of {planned} runs), which no shipped system's is")
     return "no" if failed else "yes"
@@ -72,7 +70,10 @@ TABLE = Table(
     "earned_confirm",
     "Candidate E on held-out seeds 5-9: the systems of decision 0047 with runs done.",
     (
-        Value("goal", lambda g: WIND_GOAL if g.experiment.iloc[0] == WIND else "no harm in 5 of 5"),
+        Value(
+            "goal",
+            lambda g: f"a paired gain in {GOALS[WIND].gains} of 5, fewer crashes in 5 of 5" if g.experiment.iloc[0] == WIND else "no harm in 5 of 5",
+        ),
         Value("goal met", lambda g: g["goal met"].iloc[0]),
         Count("no harm", lambda g: int(no_harm(g).sum())),
         Count("paired gain at 2 s.e.", lambda g: int((g.deployed == "gain").sum())),
@@ -84,16 +85,6 @@ TABLE = Table(
     counted=("seeds done",),
 )
 """Per system: its goal and whether it is met, then the seeds counted by each of the harm budget's conditions."""
-
-
-def summary(rows: pd.DataFrame, prof: profiles.Profile) -> pd.DataFrame:
-    groups = []
-    for experiment, system in SYSTEMS.items():
-        g = rows[rows.experiment == experiment].sort_values("seed")
-        planned = len(prof.config(experiment).seeds)
-        keys = {"system": system, **analysis.count_cells("seeds done", len(g), planned)}
-        groups.append((keys, g.assign(**{"goal met": meets(experiment, g, planned)})))
-    return TABLE.numbers(groups)
 
 
 def per_seed(rows: pd.DataFrame) -> pd.DataFrame:
@@ -123,7 +114,13 @@ def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     prof = profiles.load(PROFILE)
     rows = harm_budget.table(data_dir, PROFILE)
     rows = rows.iloc[rows.experiment.map(list(SYSTEMS).index).argsort(kind="stable")].reset_index(drop=True)
-    numbers = summary(rows, prof)
+    groups = []
+    for experiment, system in SYSTEMS.items():
+        g, planned = rows[rows.experiment == experiment], len(prof.config(experiment).seeds)
+        groups.append(
+            ({"system": system, **analysis.count_cells("seeds done", len(g), planned)}, g.assign(**{"goal met": meets(experiment, g, planned)}))
+        )
+    numbers = TABLE.numbers(groups)
     shown = TABLE.write(numbers, figures_dir)
     analysis.write_table(
         rows, "do_no_harm_earned", tables_dir(figures_dir), caption="Candidate E per seed, each run done (issue 49).", render=per_seed

@@ -10,6 +10,7 @@ runs (:mod:`shadowrl.report.earned`) and the held-out confirmation (:mod:`shadow
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Callable
 
 import pandas as pd
@@ -45,8 +46,24 @@ HARMS = {
 
 
 def no_harm(rows: pd.DataFrame) -> pd.Series:
-    """Per seed: none of :data:`HARMS` (the budget held at every episode, no paired deployed loss, no failure harm)."""
+    """Per seed: none of :data:`HARMS`."""
     return ~pd.concat([did(rows) for did in HARMS.values()], axis=1).any(axis=1)
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A study's goal for one system, declared before its runs: no seed does any of ``harms`` (names in :data:`HARMS`),
+    and, where ``gains`` is set, that many seeds show a paired gain and every one fewer deployed crashes than π^b."""
+
+    harms: tuple[str, ...] = tuple(HARMS)
+    gains: int = 0
+
+    def failed(self, rows: pd.DataFrame, planned: int) -> bool:
+        """Whether ``rows``, seeds of the ``planned``, already miss the goal: a harm, a seed without fewer crashes, or
+        too few seeds left to show the gains."""
+        harm = any(HARMS[name](rows).any() for name in self.harms)
+        gains = int((rows.deployed == "gain").sum())
+        return bool(harm or self.gains and (planned - len(rows) + gains < self.gains or not rows["fewer deployed crashes"].all()))
 
 
 def seed_row(profile: str, experiment: str, seed: int, path: str, data_dir: str) -> dict:
@@ -88,22 +105,11 @@ def table(data_dir: str, profile: str) -> pd.DataFrame:
     return pd.DataFrame([seed_row(prof.name, e, s, p, data_dir) for e, s, p in done])
 
 
-def paired_reading(rows: pd.DataFrame, gain: str = "+.1f") -> list[str]:
-    """Per seed, the deployed π^c against π^b, the gain at ``gain``'s digits. Where the agent acted in no test episode,
-    a gain can still show in the last digits: the deployed π^c computes π^b's action on the observation as float32
-    (``CombinedPolicy.decision``), π^b alone on float64."""
-    return [
-        "identical to π^b"
-        if d == 0 and se == 0
-        else f"{d:{gain}} ± {se:.2g}: {r}"
-        if acted
-        else f"π^c never acted: π^b's actions on float32 observations ({d:+.1e})"
-        for d, se, r, acted in zip(rows["paired gain"], rows["paired gain se"], rows.deployed, rows["test episodes the agent acted"])
-    ]
-
-
 def render(rows: pd.DataFrame, margin: str = "+.0f", gain: str = "+.1f") -> pd.DataFrame:
-    """The per-seed rows as read, the lowest budget margin and the paired gain at ``margin``'s and ``gain``'s digits."""
+    """The per-seed rows as read, the lowest budget margin and the paired gain at ``margin``'s and ``gain``'s digits.
+    Where the agent acted in no test episode, a gain can still show in the last digits: the deployed π^c computes π^b's
+    action on the observation as float32 (``CombinedPolicy.decision``), π^b alone on float64."""
+    paired = zip(rows["paired gain"], rows["paired gain se"], rows.deployed, rows["test episodes the agent acted"])
     return pd.DataFrame(
         {
             "seed": rows.seed,
@@ -114,7 +120,14 @@ def render(rows: pd.DataFrame, margin: str = "+.0f", gain: str = "+.1f") -> pd.D
             "training failures (π^b's)": [
                 f"{f} ({b}){' harm' if h else ''}" for f, b, h in zip(rows["training failures"], rows["π^b's failures"], rows["failure harm"])
             ],
-            "deployed, paired gain ± s.e.": paired_reading(rows, gain),
+            "deployed, paired gain ± s.e.": [
+                "identical to π^b"
+                if d == 0 and se == 0
+                else f"{d:{gain}} ± {se:.2g}: {r}"
+                if acted
+                else f"π^c never acted: π^b's actions on float32 observations ({d:+.1e})"
+                for d, se, r, acted in paired
+            ],
             "fewer deployed crashes (avoided, added)": [
                 f"{'yes' if f else 'no'} ({a}, {b})"
                 for f, a, b in zip(rows["fewer deployed crashes"], rows["crashes avoided"], rows["crashes added"])
