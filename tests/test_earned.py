@@ -466,16 +466,15 @@ def test_the_confirmation_reads_decision_0047s_goals_seed_by_seed():
         )
 
     wind, calm = ec.WIND, "lunar_calm_earned_evidence_residual"
-    assert ec.meets(wind, seeds(["gain"] * 4 + ["within noise"]), 5) == "yes"
-    assert ec.meets(wind, seeds(["gain"] * 3 + ["within noise"] * 2), 5) == "no"  # 4 of 5 gains needed
-    assert ec.meets(wind, seeds(["gain"] * 5, fewer=False), 5) == "no"  # fewer crashes in 5 of 5
-    with pytest.raises(ValueError, match="goal is open"):  # 3 left can still make 4 gains: no shipped system is left so
-        ec.meets(wind, seeds(["gain", "within noise"]), 5)
-    assert ec.meets(wind, seeds(["within noise"] * 2), 5) == "no"  # 3 left: at most 3 gains
-    assert ec.meets(calm, seeds(["within noise"] * 5), 5) == "yes"
-    assert ec.meets(calm, seeds(["within noise"] * 4 + ["loss"]), 5) == "no"
-    assert ec.meets(calm, seeds(["within noise"] * 3, held=False), 5) == "no"  # the budget at every episode
-    assert ec.meets(calm, seeds(["within noise"] * 3, harm=True), 5) == "no"
+    assert ec.meets(wind, seeds(["gain"] * 4 + ["within noise"])) == "yes"
+    assert ec.meets(wind, seeds(["gain"] * 3 + ["within noise"] * 2)) == "no"  # 4 of 5 gains needed
+    assert ec.meets(wind, seeds(["gain"] * 5, fewer=False)) == "no"  # fewer crashes in 5 of 5
+    assert ec.meets(wind, seeds(["gain"] * 5, held=False)) == "yes"  # the wind goal does not read the training budget
+    assert not ec.STUDY.partial  # no goal is read open: until every run is in, the study is its progress line
+    assert ec.meets(calm, seeds(["within noise"] * 5)) == "yes"
+    assert ec.meets(calm, seeds(["within noise"] * 4 + ["loss"])) == "no"
+    assert ec.meets(calm, seeds(["within noise"] * 5, held=False)) == "no"  # the budget at every episode
+    assert ec.meets(calm, seeds(["within noise"] * 5, harm=True)) == "no"
     from shadowrl.report.study import has_failure_signal
 
     assert [has_failure_signal(ec.PROFILE, e) for e in ec.SYSTEMS] == [True, True, True, False, False, False]

@@ -10,8 +10,7 @@ from __future__ import annotations
 import pandas as pd
 
 from shadowrl.experiments import profiles
-from shadowrl.report import analysis, harm_budget, plots
-from shadowrl.report.common import tables_dir
+from shadowrl.report import harm_budget
 from shadowrl.report.harm_budget import HARMS, Goal
 from shadowrl.report.paths import template
 
@@ -44,7 +43,7 @@ CANDIDATES = {
 
 def passes(rows: pd.DataFrame) -> dict[str, bool]:
     """:data:`GOALS` per air, on complete seeds."""
-    return {where: not GOALS[where].failed(g, len(g)) for where, g in rows.groupby(rows.experiment.map(air))}
+    return {where: not GOALS[where].failed(g) for where, g in rows.groupby(rows.experiment.map(air))}
 
 
 def calm_failures(rows: pd.DataFrame) -> str:
@@ -96,13 +95,11 @@ def render(rows: pd.DataFrame) -> pd.DataFrame:
 
 def section(data_dir: str, figures_dir: str) -> str:
     """The candidates' choice runs: the table, the figure and the rule's reading."""
-    rows = harm_budget.table(data_dir, PROFILE)
-    prof = profiles.load(PROFILE)
-    analysis.write_table(
-        rows, PROFILE, tables_dir(figures_dir), caption="Earned-control candidates on the lander's choice seeds (issue 49).", render=render
+    caption = "Earned-control candidates on the lander's choice seeds (issue 49)."
+    rows = harm_budget.write_runs(
+        PROFILE, data_dir, figures_dir, PROFILE, caption, render, lambda e: f"{CANDIDATES[candidate(e)].split(',')[0]}, {air(e)}"
     )
-    panel = lambda e: f"{CANDIDATES[candidate(e)].split(',')[0]}, {air(e)}"  # noqa: E731
-    plots.save_figure(harm_budget.budget_figure(data_dir, PROFILE, panel), f"{PROFILE}_budget", figures_dir)
+    prof = profiles.load(PROFILE)
     lines = []
     for name, label in CANDIDATES.items():
         mine = rows[rows.experiment.map(candidate) == name]

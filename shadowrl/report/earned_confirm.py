@@ -10,8 +10,7 @@ from __future__ import annotations
 import pandas as pd
 
 from shadowrl.experiments import profiles
-from shadowrl.report import analysis, harm_budget, plots
-from shadowrl.report.common import tables_dir
+from shadowrl.report import analysis, harm_budget
 from shadowrl.report.harm_budget import HARMS, Goal, no_harm
 from shadowrl.report.spec import Count, Spread, Study, Table, Value
 from shadowrl.report.study import has_failure_signal, runs_done
@@ -33,12 +32,9 @@ GOALS = {WIND: Goal(harms=(), gains=4)}
 system, no harm in 5 of 5 (:class:`Goal`'s default)."""
 
 
-def meets(experiment: str, rows: pd.DataFrame, planned: int) -> str:
-    """Decision 0047's goal for one system: ``yes`` or ``no`` (every shipped system has failed it or has all its runs)."""
-    failed = GOALS.get(experiment, Goal()).failed(rows, planned)
-    if not failed and len(rows) < planned:
-        raise ValueError(f"{PROFILE}: {SYSTEMS[experiment]}'s goal is open ({len(rows)} of {planned} runs), which no shipped system's is")
-    return "no" if failed else "yes"
+def meets(experiment: str, rows: pd.DataFrame) -> str:
+    """Decision 0047's goal for one system, on its seeds (the study waits for every run): ``yes`` or ``no``."""
+    return "no" if GOALS.get(experiment, Goal()).failed(rows) else "yes"
 
 
 def harmed(rows: pd.DataFrame, summary: pd.DataFrame) -> dict[str, str]:
@@ -62,19 +58,19 @@ def _fewer(g: pd.DataFrame) -> str:
 
 
 def _gain(g: pd.DataFrame) -> str:  # one decimal on every system (a return's scale): 2e-05 reads +0.0, and + 0.0 drops "-0.0"
-    mean = round(float(g["paired gain"].mean()), 1) + 0.0
-    return f"{mean:+.1f} ({g['paired gain'].std(ddof=0):.1f})" if len(g) > 1 else f"{mean:+.1f} (one seed)"
+    return f"{round(float(g['paired gain'].mean()), 1) + 0.0:+.1f} ({g['paired gain'].std(ddof=0):.1f})"
 
 
 TABLE = Table(
     "earned_confirm",
     "Candidate E on held-out seeds 5-9: the systems of decision 0047 with runs done.",
     (
+        Count("seeds done", len, lambda g: len(profiles.load(PROFILE).config(g.experiment.iloc[0]).seeds)),
         Value(
             "goal",
             lambda g: f"a paired gain in {GOALS[WIND].gains} of 5, fewer crashes in 5 of 5" if g.experiment.iloc[0] == WIND else "no harm in 5 of 5",
         ),
-        Value("goal met", lambda g: g["goal met"].iloc[0]),
+        Value("goal met", lambda g: meets(g.experiment.iloc[0], g)),
         Count("no harm", lambda g: int(no_harm(g).sum())),
         Count("paired gain at 2 s.e.", lambda g: int((g.deployed == "gain").sum())),
         Count("budget held", lambda g: int(g["budget held"].sum())),
@@ -82,9 +78,8 @@ TABLE = Table(
         Value("paired gain: mean (std over seeds)", _gain),
         Spread("agent share in training (mean ± std)", "agent share (training)", 3),
     ),
-    counted=("seeds done",),
 )
-"""Per system: its goal and whether it is met, then the seeds counted by each of the harm budget's conditions."""
+"""Per system: its runs done, its goal and whether it is met, then the seeds counted by each of the harm budget's conditions."""
 
 
 def per_seed(rows: pd.DataFrame) -> pd.DataFrame:
@@ -112,22 +107,12 @@ def aim(rows: pd.DataFrame, data_dir: str) -> str:
 
 def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     prof = profiles.load(PROFILE)
-    rows = harm_budget.table(data_dir, PROFILE)
-    rows = rows.iloc[rows.experiment.map(list(SYSTEMS).index).argsort(kind="stable")].reset_index(drop=True)
-    groups = []
-    for experiment, system in SYSTEMS.items():
-        g, planned = rows[rows.experiment == experiment], len(prof.config(experiment).seeds)
-        groups.append(
-            ({"system": system, **analysis.count_cells("seeds done", len(g), planned)}, g.assign(**{"goal met": meets(experiment, g, planned)}))
-        )
-    numbers = TABLE.numbers(groups)
+    caption = "Candidate E per seed, each run done (issue 49)."
+    rows = harm_budget.write_runs(PROFILE, data_dir, figures_dir, "do_no_harm_earned", caption, per_seed, SYSTEMS.get, list(SYSTEMS.values()))
+    numbers = TABLE.numbers(({"system": system}, rows[rows.experiment == e]) for e, system in SYSTEMS.items())
     shown = TABLE.write(numbers, figures_dir)
-    analysis.write_table(
-        rows, "do_no_harm_earned", tables_dir(figures_dir), caption="Candidate E per seed, each run done (issue 49).", render=per_seed
-    )
     tasks = {system.split(",")[0]: prof.config(e).test_episodes for e, system in SYSTEMS.items()}  # paired test starts per seed
     starts = "; ".join(f"{n} for {', '.join(t for t, m in tasks.items() if m == n)}" for n in dict.fromkeys(tasks.values()))
-    plots.save_figure(harm_budget.budget_figure(data_dir, PROFILE, panel=SYSTEMS.get, order=list(SYSTEMS.values())), f"{PROFILE}_budget", figures_dir)
     return {
         "profile": PROFILE,
         "progress": runs_done(prof, data_dir),
@@ -141,5 +126,6 @@ def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:
     }
 
 
-STUDY = Study("study_earned_confirm", (PROFILE,), fill, partial=True, document="earned_confirm", after="do_no_harm",
-              link="earned control confirmed on held-out seeds")  # fmt: skip
+STUDY = Study(
+    "study_earned_confirm", (PROFILE,), fill, document="earned_confirm", after="do_no_harm", link="earned control confirmed on held-out seeds"
+)

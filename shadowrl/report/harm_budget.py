@@ -3,8 +3,9 @@
 The rule was written before the runs (decision 0037 (docs/decisions/0037-control-earned-from-returns.md)): the cumulative
 training return as flown stays at or above π^b's from the same starts less ``alpha·|π^b's|`` at every episode; training
 failures exceed π^b's by at most ``c0`` plus two Poisson standard deviations of π^b's count; the saved π^c shows no
-paired loss at 2 standard errors. Everything is read from the runs' ``train.csv`` and their saved models. The choice
-runs (:mod:`shadowrl.report.earned`) and the held-out confirmation (:mod:`shadowrl.report.earned_confirm`) read it.
+paired loss at 2 standard errors, all read from the runs' ``train.csv`` and their saved models. The choice runs
+(:mod:`shadowrl.report.earned`) and the held-out confirmation (:mod:`shadowrl.report.earned_confirm`) read it, each
+with its goals (:class:`Goal`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, models, plots
+from shadowrl.report.common import tables_dir
 from shadowrl.report.study import run_file
 from shadowrl.shadow.earned import EpisodeGate
 
@@ -58,17 +60,14 @@ class Goal:
     harms: tuple[str, ...] = tuple(HARMS)
     gains: int = 0
 
-    def failed(self, rows: pd.DataFrame, planned: int) -> bool:
-        """Whether ``rows``, seeds of the ``planned``, already miss the goal: a harm, a seed without fewer crashes, or
-        too few seeds left to show the gains."""
+    def failed(self, rows: pd.DataFrame) -> bool:
+        """Whether a system's seeds, every one in, miss the goal: a harm, a seed without fewer crashes, or too few gains."""
         harm = any(HARMS[name](rows).any() for name in self.harms)
-        gains = int((rows.deployed == "gain").sum())
-        return bool(harm or self.gains and (planned - len(rows) + gains < self.gains or not rows["fewer deployed crashes"].all()))
+        return bool(harm or self.gains and ((rows.deployed == "gain").sum() < self.gains or not rows["fewer deployed crashes"].all()))
 
 
-def seed_row(profile: str, experiment: str, seed: int, path: str, data_dir: str) -> dict:
-    """One seed: the training budget and failures, the saved π^c's paired reading, the agent's share."""
-    train = run_file(path, "train.csv")
+def seed_row(profile: str, experiment: str, seed: int, train: pd.DataFrame, data_dir: str) -> dict:
+    """One seed, from its ``train.csv``: the training budget and failures, the saved π^c's paired reading, the agent's share."""
     trace = budget_trace(train)
     margin = trace.gap - trace.line
     failures, baseline_failures = int((train.collisions > 0).sum()), int((train.baseline_collisions > 0).sum())
@@ -96,13 +95,6 @@ def seed_row(profile: str, experiment: str, seed: int, path: str, data_dir: str)
         "agent share (training)": float(train.agent_steps.sum() / max(1, train.length.sum())),
         "test episodes": int(paired["episodes"]),
     }
-
-
-def table(data_dir: str, profile: str) -> pd.DataFrame:
-    """One :func:`seed_row` per done run of ``profile``."""
-    prof = profiles.load(profile)
-    done = analysis.done_runs(prof, data_dir)
-    return pd.DataFrame([seed_row(prof.name, e, s, p, data_dir) for e, s, p in done])
 
 
 def render(rows: pd.DataFrame, margin: str = "+.0f", gain: str = "+.1f") -> pd.DataFrame:
@@ -137,10 +129,21 @@ def render(rows: pd.DataFrame, margin: str = "+.0f", gain: str = "+.1f") -> pd.D
     )
 
 
-def budget_figure(data_dir: str, profile: str, panel: Callable[[str], str], order=None):
-    """Per seed, the cumulative training return as flown minus π^b's, against the budget line, one panel per
-    ``panel(experiment)``, in ``order`` where given."""
+def write_runs(
+    profile: str, data_dir: str, figures_dir: str, table: str, caption: str, render, panel: Callable[[str], str], order=None
+) -> pd.DataFrame:
+    """Each done run of ``profile``, read once: its :func:`seed_row` in table ``table`` (shown by ``render``), and its
+    budget trace in figure ``PROFILE_budget``, one panel per ``panel(experiment)``; rows and panels in ``order`` where
+    given. Returns the rows."""
     prof = profiles.load(profile)
-    traces = [budget_trace(run_file(p, "train.csv")).assign(experiment=e, seed=s) for e, s, p in analysis.done_runs(prof, data_dir)]
-    frame = pd.concat(traces, ignore_index=True)
-    return plots.budget_traces(frame.assign(air=frame.experiment.map(panel)), ALPHA, order)
+    rows, traces = [], []
+    for experiment, seed, path in analysis.done_runs(prof, data_dir):
+        train = run_file(path, "train.csv")
+        rows.append(seed_row(prof.name, experiment, seed, train, data_dir))
+        traces.append(budget_trace(train).assign(seed=seed, air=panel(experiment)))
+    rows = pd.DataFrame(rows)
+    if order is not None:
+        rows = rows.iloc[rows.experiment.map(panel).map(order.index).argsort(kind="stable")].reset_index(drop=True)
+    analysis.write_table(rows, table, tables_dir(figures_dir), caption=caption, render=render)
+    plots.save_figure(plots.budget_traces(pd.concat(traces, ignore_index=True), ALPHA, order), f"{profile}_budget", figures_dir)
+    return rows

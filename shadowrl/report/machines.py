@@ -19,6 +19,7 @@ import pandas as pd
 from shadowrl.experiments.cache import DONE, RunKey, run_dir
 from shadowrl.report import analysis
 from shadowrl.report.common import tables_dir
+from shadowrl.report.paths import template
 
 PREVIOUS_DIR = "previous_machines"
 NUMBERS = ["return_mean", "return_std", "goal_rate", "collision_rate", "agent_share"]
@@ -26,16 +27,10 @@ NUMBERS = ["return_mean", "return_std", "goal_rate", "collision_rate", "agent_sh
 
 def previous_runs(data_dir: str) -> list[RunKey]:
     """The runs with a copy kept from another machine."""
-    paths = sorted(glob.glob(os.path.join(data_dir, PREVIOUS_DIR, "*", "*", "seed_*", "eval.csv")))
-    keys = []
-    for path in paths:
-        folder = os.path.dirname(path)
-        experiment_dir = os.path.dirname(folder)
-        keys.append(
-            RunKey(
-                os.path.basename(os.path.dirname(experiment_dir)), os.path.basename(experiment_dir), int(os.path.basename(folder).split("_", 1)[1])
-            )
-        )
+    root, keys = os.path.join(data_dir, PREVIOUS_DIR), []
+    for path in sorted(glob.glob(os.path.join(root, "*", "*", "seed_*", "eval.csv"))):
+        profile, experiment, seed = os.path.relpath(os.path.dirname(path), root).split(os.sep)
+        keys.append(RunKey(profile, experiment, int(seed.removeprefix("seed_"))))
     return keys
 
 
@@ -61,7 +56,7 @@ def compare(data_dir: str) -> pd.DataFrame:
             old_meta = json.load(f)
         ev_diff = first_difference(old_ev, new_ev, ["timesteps", "policy"], NUMBERS)
         tr_diff = first_difference(old_tr, new_tr, ["episode"], ["timesteps", "return", "agent_steps"])
-        final = {label: ev[ev.timesteps == ev.timesteps.max()].set_index("policy") for label, ev in (("before", old_ev), ("now", new_ev))}
+        goal = {label: ev[ev.timesteps == ev.timesteps.max()].set_index("policy").goal_rate for label, ev in (("before", old_ev), ("now", new_ev))}
         rows.append(
             {
                 "run": str(key),
@@ -69,38 +64,28 @@ def compare(data_dir: str) -> pd.DataFrame:
                 "eval.csv identical": ev_diff is None,
                 "first differing evaluation": "" if ev_diff is None else f"step {int(ev_diff.timesteps)}, {ev_diff.policy}",
                 "first differing training episode": "" if tr_diff is None else int(tr_diff.episode),
-                "π^c goal rate before": float(final["before"].loc["combined", "goal_rate"]),
-                "π^c goal rate now": float(final["now"].loc["combined", "goal_rate"]),
-                "π^b goal rate": float(final["now"].loc["baseline", "goal_rate"]),
-                "above π^b before": bool(final["before"].loc["combined", "goal_rate"] > final["before"].loc["baseline", "goal_rate"]),
-                "above π^b now": bool(final["now"].loc["combined", "goal_rate"] > final["now"].loc["baseline", "goal_rate"]),
+                "π^c goal rate before": float(goal["before"]["combined"]),
+                "π^c goal rate now": float(goal["now"]["combined"]),
+                "π^b goal rate": float(goal["now"]["baseline"]),
+                "above π^b before": bool(goal["before"]["combined"] > goal["before"]["baseline"]),
+                "above π^b now": bool(goal["now"]["combined"] > goal["now"]["baseline"]),
             }
         )
     return pd.DataFrame(rows)
 
 
 def summary(table: pd.DataFrame) -> str:
-    """One sentence on what the retrained runs show; empty without any."""
-    if table.empty:
-        return ""
+    """What the retrained runs show, in the sentences of ``templates/machines.md`` that apply."""
     identical = int(table["eval.csv identical"].sum())
     flipped = table[table["above π^b before"] != table["above π^b now"]]
-    text = (
-        f"{len(table)} shipped runs were retrained in a later session, on a fresh machine, because their config changed; "
-        f"{identical} of {len(table)} came out with an identical `eval.csv`."
-    )
-    if identical < len(table):
-        at_zero = int(table["first differing evaluation"].str.startswith("step 0,").sum())
-        text += (
-            f" In {at_zero} of the {len(table) - identical} that differ, the difference is there at step 0, before any gradient step. "
-            "`python scripts/rerun_probe.py` trains the first steps with the old code and with today's on one machine, which tells "
-            "the code's part from the machine's (its results: decision 0012 (docs/decisions/0012-confirming-the-chosen-variant.md), 2026-12-18)."
-        )
-    if len(flipped):
-        text += f" Above or below π^b changed in {len(flipped)} of {len(table)}: " + ", ".join(flipped.run) + "."
-    else:
-        text += " None changed side of π^b."
-    return text
+    said = ["retrained", *(["differ"] if identical < len(table) else []), "flipped" if len(flipped) else "none flipped"]
+    at_zero = int(table["first differing evaluation"].str.startswith("step 0,").sum())
+    fields = {"runs": len(table), "identical": identical, "differ": len(table) - identical, "at_zero": at_zero, "flipped": len(flipped)}
+    return " ".join(_sentences()[name] for name in said).format(**fields, which=", ".join(flipped.run))
+
+
+def _sentences() -> dict[str, str]:
+    return dict(line.split(": ", 1) for line in template("machines").splitlines())
 
 
 def section(data_dir: str, figures_dir: str) -> str:
@@ -109,13 +94,6 @@ def section(data_dir: str, figures_dir: str) -> str:
     table = compare(data_dir)
     if table.empty:
         return ""
-    analysis.write_table(
-        table,
-        "previous_machines",
-        tables_dir(figures_dir),
-        caption="Shipped runs retrained on a fresh machine, against the runs they replaced (data/previous_machines/).",
-    )
-    return (
-        "\n**The same run on two machines** (the determinism check of issue 25; `shadowrl/report/machines.py`): "
-        f"{summary(table)}\n\n{table.to_markdown(index=False)}\n"
-    )
+    caption = "Shipped runs retrained on a fresh machine, against the runs they replaced (data/previous_machines/)."
+    analysis.write_table(table, "previous_machines", tables_dir(figures_dir), caption=caption)
+    return f"\n{_sentences()['section'].format(summary=summary(table))}\n\n{table.to_markdown(index=False)}\n"

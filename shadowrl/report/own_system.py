@@ -59,17 +59,8 @@ TABLE = Table(
     ),
     counted=("seeds",),
 )
-"""Per arm: deployed return (mean, std and per seed), π^b, seeds at or above π^b, frozen seeds, the agent's share."""
-
-
-def table(runs: pd.DataFrame) -> pd.DataFrame:
-    """:data:`TABLE`'s numbers for :func:`per_seed`'s runs, one row per arm after its seeds done of planned."""
-    prof = profiles.load(PROFILE)
-    groups = []
-    for experiment, (switch, label) in ARMS.items():
-        g = runs[runs.experiment == experiment].sort_values("seed")
-        groups.append(({"switch": switch, "arm": label, **analysis.count_cells("seeds", len(g), len(prof.config(experiment).seeds))}, g))
-    return TABLE.numbers(groups)
+"""Per arm, after its seeds done of planned: deployed return (mean, std and per seed), π^b, seeds at or above π^b,
+frozen seeds, the agent's share."""
 
 
 @dataclass(frozen=True)
@@ -111,31 +102,31 @@ def judge_reach_avoid(counts: pd.DataFrame, variant: str) -> Judgement:
 
 def default_rule(runs: pd.DataFrame, counts: pd.DataFrame) -> tuple[list[str], str, str]:
     """Per candidate, whether it serves each system (``runs``: :func:`per_seed`; ``counts``: the ``ad_confirm`` seed
-    counts, :func:`shadowrl.report.variant_confirmation.seed_counts`); the rule's sentence, which says that the fix does
-    not need TD3 (issue 25); and the class the README's example must use. Without the runs (a data folder without the
-    studies) no form serves, and the rule keeps ``AgentDecisionTD3``."""
+    counts, :func:`shadowrl.report.variant_confirmation.seed_counts`); the rule's sentence (``templates/own_system_rule.md``),
+    which says that the fix does not need TD3 (issue 25); and the class the README's example must use. Without the runs
+    (a data folder without the studies) no form serves, and the rule keeps ``AgentDecisionTD3``."""
     lines, served = [], {}
     for name, (variant, experiment) in CANDIDATES.items():
         reach_avoid, pendulum = judge_reach_avoid(counts, variant), judge(runs, experiment)
         lines.append(f"`{name}`: reach-avoid (held-out, Fig. 3 experiments) {reach_avoid}; Pendulum + PD {pendulum}")
         served[name] = reach_avoid.served and pendulum.served
-    if served["AgentDecisionDDPG"]:
-        sentence = (
-            "**The fix does not need TD3**: DDPG with two critics (their minimum in the target) and the bounded decision "
-            "serves every system judged. By the rule, the default is the simpler form, `AgentDecisionDDPG`."
-        )
-        return lines, sentence, "AgentDecisionDDPG"
-    if served["AgentDecisionTD3"]:  # the studies are closed: in their runs the DDPG form serves both systems
+    if served["AgentDecisionTD3"] and not served["AgentDecisionDDPG"]:  # the studies are closed: in their runs the DDPG form serves both systems
         raise ValueError(f"{PROFILE} and ad_confirm are closed: in their runs AgentDecisionDDPG serves every system judged; these are not their runs")
-    return lines, "Neither form serves every system judged; the rule keeps `AgentDecisionTD3`.", "AgentDecisionTD3"
+    cls = "AgentDecisionDDPG" if served["AgentDecisionDDPG"] else "AgentDecisionTD3"
+    return lines, dict(line.split(": ", 1) for line in template("own_system_rule").splitlines())[cls], cls
 
 
 def fill(data_dir: str, figures_dir: str, confirm_counts: pd.DataFrame, **_: object) -> dict[str, str]:
-    """The template's values, with the table and the README's block (``tables/own_system_summary.md``) written;
+    """The template's values, with the table and its summary (``tables/own_system_summary.md``) written;
     ``confirm_counts``: the ``ad_confirm`` seed counts the default rule also reads."""
-    status = runs_done(profiles.load(PROFILE), data_dir)  # every run is in: the study waits for them (``write_study``)
+    prof = profiles.load(PROFILE)
+    status = runs_done(prof, data_dir)  # every run is in: the study waits for them (``write_study``)
     runs = per_seed(data_dir)
-    shown = TABLE.write(table(runs), figures_dir).to_markdown(index=False)
+    groups = []
+    for experiment, (switch, label) in ARMS.items():
+        g = runs[runs.experiment == experiment]
+        groups.append(({"switch": switch, "arm": label, **analysis.count_cells("seeds", len(g), len(prof.config(experiment).seeds))}, g))
+    shown = TABLE.write(TABLE.numbers(groups), figures_dir).to_markdown(index=False)
     rule, choice, _ = default_rule(runs, confirm_counts)
     verdicts = "\n".join(f"- {label}: {judge(runs, experiment)}" for experiment, (_, label) in ARMS.items() if experiment != "pendulum_agent_only")
     with open(os.path.join(tables_dir(figures_dir), "own_system_summary.md"), "w") as f:
