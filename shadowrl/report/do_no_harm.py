@@ -18,7 +18,7 @@ from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis
 from shadowrl.report.common import tables_dir
 from shadowrl.report.lunar_lander import CALM_REGRET_SHARE, PAIRED_SE, paired_runs, per_seed
-from shadowrl.report.paths import template
+from shadowrl.report.paths import sentences
 from shadowrl.report.spec import Spread, Study, Table, Value
 from shadowrl.report.study import final_rows, has_failure_signal, mean_gap, stopped_crashes
 
@@ -120,14 +120,12 @@ def verdicts(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _lines() -> dict[str, str]:
-    """``templates/harm_status.md``: a line per verdict (:func:`verdicts`' columns its fields), and the outcome's."""
-    return dict(line.split(": ", 1) for line in template("harm_status").splitlines())
-
-
 def status(done: pd.DataFrame, halted: pd.DataFrame) -> list[str]:
-    """One line per candidate, in the rule's order: its verdict's line."""
-    return [_lines()[r["verdict"]].format(**r, s="" if r["wind seeds"] == 1 else "s") for r in verdicts(done, halted).to_dict("records")]
+    """One line per candidate, in the rule's order: its verdict's line of ``templates/harm_status.md``, whose fields are
+    :func:`verdicts`' columns."""
+    return [
+        sentences("harm_status")[r["verdict"]].format(**r, s="" if r["wind seeds"] == 1 else "s") for r in verdicts(done, halted).to_dict("records")
+    ]
 
 
 def outcome(table: pd.DataFrame) -> str:
@@ -135,7 +133,7 @@ def outcome(table: pd.DataFrame) -> str:
     safe = table[table.verdict == "safe without the gain"]
     if safe.empty:
         raise ValueError(f"{PROFILE} is closed: in its runs no candidate passes the gain and one is safe; this table is not theirs")
-    return _lines()["outcome"].format(**safe.iloc[0])
+    return sentences("harm_status")["outcome"].format(**safe.iloc[0])
 
 
 def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:

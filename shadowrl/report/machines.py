@@ -19,7 +19,7 @@ import pandas as pd
 from shadowrl.experiments.cache import DONE, RunKey, run_dir
 from shadowrl.report import analysis
 from shadowrl.report.common import tables_dir
-from shadowrl.report.paths import template
+from shadowrl.report.paths import sentences
 
 PREVIOUS_DIR = "previous_machines"
 NUMBERS = ["return_mean", "return_std", "goal_rate", "collision_rate", "agent_share"]
@@ -37,8 +37,6 @@ def previous_runs(data_dir: str) -> list[RunKey]:
 def first_difference(before: pd.DataFrame, now: pd.DataFrame, keys: list[str], columns: list[str]) -> pd.Series | None:
     """The first row (in ``keys`` order) of ``before`` whose ``columns`` differ at all in ``now``; None if none do."""
     merged = before.merge(now, on=keys, suffixes=("_before", "_now"))
-    if merged.empty:
-        return None
     differs = pd.concat([merged[f"{c}_before"] != merged[f"{c}_now"] for c in columns], axis=1).any(axis=1)
     return merged[differs].iloc[0] if differs.any() else None
 
@@ -81,11 +79,7 @@ def summary(table: pd.DataFrame) -> str:
     said = ["retrained", *(["differ"] if identical < len(table) else []), "flipped" if len(flipped) else "none flipped"]
     at_zero = int(table["first differing evaluation"].str.startswith("step 0,").sum())
     fields = {"runs": len(table), "identical": identical, "differ": len(table) - identical, "at_zero": at_zero, "flipped": len(flipped)}
-    return " ".join(_sentences()[name] for name in said).format(**fields, which=", ".join(flipped.run))
-
-
-def _sentences() -> dict[str, str]:
-    return dict(line.split(": ", 1) for line in template("machines").splitlines())
+    return " ".join(sentences("machines")[name] for name in said).format(**fields, which=", ".join(flipped.run))
 
 
 def section(data_dir: str, figures_dir: str) -> str:
@@ -96,4 +90,4 @@ def section(data_dir: str, figures_dir: str) -> str:
         return ""
     caption = "Shipped runs retrained on a fresh machine, against the runs they replaced (data/previous_machines/)."
     analysis.write_table(table, "previous_machines", tables_dir(figures_dir), caption=caption)
-    return f"\n{_sentences()['section'].format(summary=summary(table))}\n\n{table.to_markdown(index=False)}\n"
+    return f"\n{sentences('machines')['section'].format(summary=summary(table))}\n\n{table.to_markdown(index=False)}\n"

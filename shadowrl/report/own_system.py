@@ -16,7 +16,7 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
 from shadowrl.report.common import tables_dir
-from shadowrl.report.paths import template
+from shadowrl.report.paths import sentences, template
 from shadowrl.report.spec import Count, PerSeed, Spread, Study, Table, Value
 from shadowrl.report.study import frozen_at, quorum, run_file, runs_done
 
@@ -113,7 +113,7 @@ def default_rule(runs: pd.DataFrame, counts: pd.DataFrame) -> tuple[list[str], s
     if served["AgentDecisionTD3"] and not served["AgentDecisionDDPG"]:  # the studies are closed: in their runs the DDPG form serves both systems
         raise ValueError(f"{PROFILE} and ad_confirm are closed: in their runs AgentDecisionDDPG serves every system judged; these are not their runs")
     cls = "AgentDecisionDDPG" if served["AgentDecisionDDPG"] else "AgentDecisionTD3"
-    return lines, dict(line.split(": ", 1) for line in template("own_system_rule").splitlines())[cls], cls
+    return lines, sentences("own_system_rule")[cls], cls
 
 
 def fill(data_dir: str, figures_dir: str, confirm_counts: pd.DataFrame, **_: object) -> dict[str, str]:

@@ -15,3 +15,9 @@ def template(name: str) -> str:
     from importlib.resources import files
 
     return (files("shadowrl.report") / "templates" / f"{name}.md").read_text(encoding="utf-8")
+
+
+def sentences(name: str) -> dict[str, str]:
+    """A template of one sentence per line, each after its key and ": " (``templates/NAME.md``): the sentences a rule
+    picks from by its outcome (a verdict, a chosen class)."""
+    return dict(line.split(": ", 1) for line in template(name).splitlines())
