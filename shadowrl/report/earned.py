@@ -15,7 +15,7 @@ from shadowrl.report.harm_budget import HARMS, Goal
 from shadowrl.report.paths import template
 
 PROFILE = "earned_choice"
-WIND_SEEDS = 3
+WIND_SEEDS = 3  # the choice seeds in wind
 GOALS = {"calm air": Goal(), "wind": Goal(("a paired deployed loss", "failure harm"), gains=2)}
 """The choice rule per air: calm, no harm in every seed; wind, no paired loss and no failure harm in every seed (the
 budget is not read there), a paired gain in 2 of the 3 seeds and fewer deployed crashes than π^b in each."""
