@@ -350,8 +350,7 @@ def test_the_tables_the_readme_reads_hold_numbers_not_text():
     """The README's findings read numbers from these tables, never a number parsed back out of a rendered cell."""
     import os
 
-    from shadowrl.report.readme import VERDICTS
-    from shadowrl.report.reproduction import READINGS
+    from shadowrl.report.reproduction import READINGS, VERDICT_ORDER
 
     tables = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "figures", "tables")
     read = lambda name: pd.read_csv(os.path.join(tables, f"{name}.csv"))  # noqa: E731
@@ -364,7 +363,7 @@ def test_the_tables_the_readme_reads_hold_numbers_not_text():
     assert pd.api.types.is_numeric_dtype(read("lunar_lander_calm_paired").episodes_agent_acted)
     summary = read("reproduction_summary")
     for reading in READINGS.values():
-        assert set(summary[f"verdict, {reading}"]) <= set(VERDICTS) | {"—"}
+        assert set(summary[f"verdict, {reading}"]) <= set(VERDICT_ORDER) | {"—"}
     probe = read("decision_probe")
     assert all(pd.api.types.is_float_dtype(probe[c]) for c in ("saturated at the end", "critic prefers acting"))
 

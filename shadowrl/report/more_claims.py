@@ -1,70 +1,68 @@
 """The paper's remaining claims (issue 50), by the rules decision 0039 (docs/decisions/0039-paper-remaining-claims.md) wrote
 before the numbers were computed: regret during training, π^c against π^a, the agent's share over training, and a
-variety of systems. Each is a :class:`~shadowrl.report.reproduction.Claim`, judged seed by seed."""
+variety of systems. The first three are declared as the results section's claims are (a
+:class:`~shadowrl.report.reproduction.ClaimSpec` on one profile's runs) and judged seed by seed by the same rules."""
 
 from __future__ import annotations
 
-import numpy as np
 import pandas as pd
 
 from shadowrl.report import analysis
-from shadowrl.report.reproduction import Claim
+from shadowrl.report.reproduction import Claim, ClaimSpec
 from shadowrl.report.spec import Study
 
-SHARE_WINDOW = 0.2
-"""The first and the last fifth of the run's training steps, whose agent shares claim 3 compares."""
 BEYOND_REACH_AVOID = ("Pendulum + PD", "Mountain Car + energy pumping", "lunar lander, calm air", "lunar lander, wind")
 """The do-no-harm table's systems other than reach-avoid (claim 4)."""
+AGENT_ALONE = "agent_only_sparse_eps002"
+Q_READINGS = (("literal", "q_switch_plain_sparse_eps002", "the plain Q switch"), ("default", "q_switch_sparse_eps002", "the default Q rule"))
+PI_C_READINGS = (
+    ("literal", "reduced", "agent_decision_dense_eps02", "`reduced`, seeds 0-4"),
+    ("default", "ad_confirm", "agent_decision_dense_eps02-twin_min_invert_linear", "`ad_confirm`, held-out seeds 5-9"),
+)
 
-
-def _share(train: pd.DataFrame, last: bool) -> float:
-    end = train.timesteps.max()
-    part = train[train.timesteps > (1 - SHARE_WINDOW) * end] if last else train[train.timesteps <= SHARE_WINDOW * end]
-    return float(part.agent_steps.sum() / max(1, part.length.sum()))
-
-
-def regret_claim(data_dir: str, arm: str, label: str) -> Claim:
-    train = analysis.load_train("reduced", [arm, "agent_only_sparse_eps002"], data_dir)
-    regret = train.groupby(["seed", "experiment"]).cumulative_regret.last().unstack()  # each run's final cumulative regret
-    seeds, ours, theirs = list(regret.index), regret[arm].to_numpy(), regret["agent_only_sparse_eps002"].to_numpy()
-    return Claim(
-        f"Regret during training stays low ({label}).",
-        f"cumulative regret {analysis.format_spread(pd.Series(ours), 0)} against the agent alone's {analysis.format_spread(pd.Series(theirs), 0)}",
-        "per seed: the shadow arm's cumulative training regret below the agent alone's (sparse ε=0.02, same seed)",
-        [ours < theirs],
-        ours > theirs,
-        "above the agent alone's",
-        seeds=seeds,
-    )
-
-
-def pi_c_claim(profile: str, experiment: str, label: str, data_dir: str) -> Claim:
-    final = analysis.final_evals(analysis.load_eval(profile, [experiment], data_dir)).pivot(index="seed", columns="policy", values="goal_rate")
-    seeds, c, a = list(final.index), final["combined"].to_numpy(), final["agent"].to_numpy()
-    return Claim(
-        f"π^c outperforms π^a (agent decision, dense ε=0.2; {label}).",
-        f"goal rate π^c {analysis.format_spread(pd.Series(c), 2)}, π^a {analysis.format_spread(pd.Series(a), 2)}",
-        "per seed: π^c's final goal rate above the same model's agent alone's",
-        [c > a],
-        c < a,
-        "π^a above π^c",
-        seeds=seeds,
-    )
-
-
-def share_claim(data_dir: str, experiment: str, label: str) -> Claim:
-    runs = dict(list(analysis.load_train("reduced", [experiment], data_dir).groupby("seed")))
-    seeds = sorted(runs)
-    first, last = (np.array([_share(runs[s], last=window) for s in seeds]) for window in (False, True))
-    return Claim(
-        f"The agent takes over an increasing share of states ({label}).",
-        f"agent share of training steps, first 20 %: {analysis.format_spread(pd.Series(first), 2)}; last 20 %: {analysis.format_spread(pd.Series(last), 2)}",
-        "per seed: the agent's share in the last 20 % of training steps above the first 20 %'s",
-        [last > first],
-        last < first,
-        "the last fifth's share below the first's",
-        seeds=seeds,
-    )
+CLAIMS = (
+    *(
+        ClaimSpec(
+            f"Regret during training stays low ({label}).",
+            (arm, AGENT_ALONE),
+            "cumulative regret {a.regret} against the agent alone's {b.regret}",
+            "per seed: the shadow arm's cumulative training regret below the agent alone's (sparse ε=0.02, same seed)",
+            lambda a, b: [a.regret < b.regret],
+            lambda a, b: a.regret > b.regret,
+            "above the agent alone's",
+            reading=reading,
+        )
+        for reading, arm, label in Q_READINGS
+    ),
+    *(
+        ClaimSpec(
+            f"π^c outperforms π^a (agent decision, dense ε=0.2; {label}).",
+            (experiment,),
+            "goal rate π^c {a.combined.goal_rate}, π^a {a.agent.goal_rate}",
+            "per seed: π^c's final goal rate above the same model's agent alone's",
+            lambda a: [a.combined.goal_rate > a.agent.goal_rate],
+            lambda a: a.combined.goal_rate < a.agent.goal_rate,
+            "π^a above π^c",
+            reading=reading,
+            profile=profile,
+        )
+        for reading, profile, experiment, label in PI_C_READINGS
+    ),
+    *(
+        ClaimSpec(
+            f"The agent takes over an increasing share of states ({label}).",
+            (arm,),
+            "agent share of training steps, first 20 %: {a.early_share}; last 20 %: {a.late_share}",
+            "per seed: the agent's share in the last 20 % of training steps above the first 20 %'s",
+            lambda a: [a.late_share > a.early_share],
+            lambda a: a.late_share < a.early_share,
+            "the last fifth's share below the first's",
+            reading=reading,
+        )
+        for reading, arm, label in Q_READINGS
+    ),
+)
+"""The remaining claims judged on runs, in the table's order."""
 
 
 class SystemsClaim(Claim):
@@ -93,17 +91,12 @@ def systems_claim(tables_dir: str) -> Claim:
 
 def table(data_dir: str, tables_dir: str) -> pd.DataFrame:
     """One row per claim and reading: the measured numbers, the seeds (or systems) where it holds, the verdict."""
-    claims = (
-        ("literal", regret_claim(data_dir, "q_switch_plain_sparse_eps002", "the plain Q switch")),
-        ("default", regret_claim(data_dir, "q_switch_sparse_eps002", "the default Q rule")),
-        ("literal", pi_c_claim("reduced", "agent_decision_dense_eps02", "`reduced`, seeds 0-4", data_dir)),
-        ("default", pi_c_claim("ad_confirm", "agent_decision_dense_eps02-twin_min_invert_linear", "`ad_confirm`, held-out seeds 5-9", data_dir)),
-        ("literal", share_claim(data_dir, "q_switch_plain_sparse_eps002", "the plain Q switch")),
-        ("default", share_claim(data_dir, "q_switch_sparse_eps002", "the default Q rule")),
-        ("default", systems_claim(tables_dir)),
-    )
-    rows = pd.DataFrame([{"reading": reading, **claim.row()} for reading, claim in claims])
-    return rows[["reading", "claim", "measured", "seeds where it holds", "verdict", "rule"]]
+    rows = []
+    for claim in CLAIMS:
+        evals, train = (load(claim.profile, claim.experiments, data_dir) for load in (analysis.load_eval, analysis.load_train))
+        rows.append({"reading": claim.reading, **claim.judge(analysis.final_evals(evals), train).row()})
+    rows.append({"reading": "default", **systems_claim(tables_dir).row()})
+    return pd.DataFrame(rows)[["reading", "claim", "measured", "seeds where it holds", "verdict", "rule"]]
 
 
 def fill(data_dir: str, figures_dir: str, **_: object) -> dict[str, str]:

@@ -13,13 +13,17 @@ import re
 
 import pandas as pd
 
-from shadowrl.report import analysis
+from shadowrl.experiments import profiles
+from shadowrl.report import analysis, do_no_harm, earned, earned_confirm, lunar_lander
+from shadowrl.report.comparison import HORIZON_FOLLOWUP_PROFILE
+from shadowrl.report.document import narrow_claims
 from shadowrl.report.paths import REPO_ROOT as ROOT
 from shadowrl.report.paths import template
-from shadowrl.report.reproduction import VERDICT_ORDER
-from shadowrl.report.study import REPORT_BODY, STUDY_DIR, STUDY_HEADER, write_study_files
+from shadowrl.report.reproduction import LITERAL_AGENT_ONLY, LITERAL_SHADOW, VERDICT_ORDER, render_summary
+from shadowrl.report.study import REPORT_BODY, STUDY_DIR, STUDY_HEADER, has_failure_signal, write_study_files
 
 README = os.path.join(ROOT, "README.md")
+USING = os.path.join(ROOT, "docs", "using.md")
 
 
 def _read(tables_dir: str, name: str) -> pd.DataFrame:
@@ -32,14 +36,8 @@ def _filled(text: str, **fields: object) -> str:
     return text.format(**fields).rstrip("\n")
 
 
-VERDICTS = VERDICT_ORDER
-"""Every verdict a claims table gives (:mod:`shadowrl.report.reproduction`'s rules)."""
-
-
 def peers_block(tables_dir: str) -> str:
     """Which method wins on what, from the peers notebook's generated summary and its horizon follow-up's."""
-    from shadowrl.report.comparison import HORIZON_FOLLOWUP_PROFILE
-
     with open(os.path.join(tables_dir, "peers_summary.md")) as f:
         summary = f.read().strip()
     with open(os.path.join(tables_dir, f"{HORIZON_FOLLOWUP_PROFILE}_summary.md")) as f:
@@ -63,7 +61,7 @@ def _count(row: pd.Series, column: str) -> str:
 
 def _counts(column: pd.Series) -> dict[str, int]:
     words = column[column != "—"]
-    return {v: int((words == v).sum()) for v in VERDICTS} | {"of": int(len(words))}
+    return {v: int((words == v).sum()) for v in VERDICT_ORDER} | {"of": int(len(words))}
 
 
 STUDY_CLAIM_TABLES = {
@@ -121,8 +119,6 @@ def verdict_block(tables_dir: str, profile: str) -> str:
 
 def findings_block(tables_dir: str) -> str:
     """The findings, each with its number, read from the shipped profile's tables (the README is the shipped profile's)."""
-    from shadowrl.report import earned
-
     perf = _read(tables_dir, "final_performance").set_index(["experiment", "policy"])
     held = _read(tables_dir, "heldout_q_switch")
     q = held[(held.seeds == "5-9") & held["test set"].str.startswith("held out")].iloc[0]
@@ -183,8 +179,6 @@ EARNED_TITLES = {
 def earned_state(tables_dir: str) -> str:
     """Decision 0047's verdict on E as far as its table goes: ``not confirmed`` (a goal failed), ``confirmed`` (every
     system's goal met) or ``open``."""
-    from shadowrl.report import earned_confirm
-
     met = _read(tables_dir, "earned_confirm")["goal met"]
     return "not confirmed" if met.eq("no").any() else "confirmed" if met.eq("yes").sum() == len(earned_confirm.SYSTEMS) else "open"
 
@@ -192,8 +186,6 @@ def earned_state(tables_dir: str) -> str:
 def earned_verdict(tables_dir: str, brief: bool = False) -> str:
     """:func:`shadowrl.report.earned_confirm.verdict`, read back from the confirmation's two tables; ``brief``: only
     where a goal failed, for finding 7, whose title gives the verdict."""
-    from shadowrl.report import earned_confirm
-
     rows, summary = _read(tables_dir, "do_no_harm_earned"), _read(tables_dir, "earned_confirm")
     if not brief:
         return earned_confirm.verdict(rows, summary)
@@ -203,9 +195,6 @@ def earned_verdict(tables_dir: str, brief: bool = False) -> str:
 
 def earned_runs(table: pd.DataFrame) -> str:
     """ "k of n": the confirmation's runs done (its table's), of those its profile plans."""
-    from shadowrl.experiments import profiles
-    from shadowrl.report import earned_confirm
-
     planned = sum(len(profiles.load(earned_confirm.PROFILE).config(e).seeds) for e in earned_confirm.SYSTEMS)
     return f"{int(table['seeds done'].sum())} of {planned}"
 
@@ -213,9 +202,6 @@ def earned_runs(table: pd.DataFrame) -> str:
 def earned_confirmed(tables_dir: str) -> str:
     """Finding 7's close: the confirmation's runs so far, the lander in wind and the systems where π^c never acted, from
     the confirmation's table."""
-    from shadowrl.report import earned_confirm
-    from shadowrl.report.study import has_failure_signal
-
     table = _read(tables_dir, "earned_confirm").set_index("system")
     w = table.loc[earned_confirm.SYSTEMS[earned_confirm.WIND]]  # the wind runs are in
     n, fewer = int(w["seeds done"]), w["fewer deployed crashes"]  # "k of n", as the table shows it
@@ -228,12 +214,9 @@ def earned_confirmed(tables_dir: str) -> str:
     return f"{done}{earned_verdict(tables_dir, brief=True)} ([earned_confirm](reproduction/earned_confirm.md))."
 
 
-HARM_TITLE = "Where π^b is already good, shadow mode can do harm"
-
-
 def lunar_finding(tables_dir: str) -> str:
     """Finding 5: shadow mode where π^b is already good (the lunar lander in calm air), from its tables."""
-    return f"**{HARM_TITLE}** {lunar_evidence(tables_dir)}"
+    return f"**Where π^b is already good, shadow mode can do harm** {lunar_evidence(tables_dir)}"
 
 
 def lunar_evidence(tables_dir: str) -> str:
@@ -265,9 +248,6 @@ def compact_markdown(table: pd.DataFrame) -> str:
 
 def claims_block(tables_dir: str) -> str:
     """The narrow claims table (:func:`shadowrl.report.document.narrow_claims`) and how many claims read SB3 2.2.1's DDPG."""
-    from shadowrl.report.document import narrow_claims
-    from shadowrl.report.reproduction import LITERAL_AGENT_ONLY, LITERAL_SHADOW, render_summary
-
     summary = _read(tables_dir, "reproduction_summary")
     cells = summary["ours, the paper's reading"].astype(str)
     agent_only, shadow = (int(cells.str.contains(marker, regex=False).sum()) for marker in (LITERAL_AGENT_ONLY, LITERAL_SHADOW))
@@ -294,26 +274,31 @@ def render(text: str, generated: dict[str, str]) -> str:
     return text
 
 
-def update(tables_dir: str, profile: str, path: str = README) -> str:
-    """Rewrite the README's generated blocks from ``tables_dir``; returns the new text."""
+def rewrite(path: str, generated: dict[str, str]) -> str:
+    """Rewrite the file's generated blocks (:func:`render`); returns the new text."""
     with open(path) as f:
-        text = render(f.read(), blocks(tables_dir, profile))
+        text = render(f.read(), generated)
     with open(path, "w") as f:
         f.write(text)
     return text
 
 
-USING = os.path.join(ROOT, "docs", "using.md")
+def update(tables_dir: str, profile: str, path: str = README) -> str:
+    """Rewrite the README's generated blocks from ``tables_dir``."""
+    return rewrite(path, blocks(tables_dir, profile))
+
+
+def update_using(tables_dir: str, path: str = USING) -> str:
+    """Rewrite docs/using.md's generated blocks from ``tables_dir``."""
+    earned_line = f"{earned_verdict(tables_dir)} {earned_runs(_read(tables_dir, 'earned_confirm'))} runs are in."
+    return rewrite(path, {"harm": harm_block(tables_dir), "earned": earned_line})
 
 
 def harm_block(tables_dir: str) -> str:
     """docs/using.md's "what is not guaranteed": the lander in calm air, per arm, and today's shadow arms on every
     system, from the shipped profile's tables."""
-    from shadowrl.report.do_no_harm import render_defaults
-    from shadowrl.report.lunar_lander import render_arms
-
-    calm = render_arms(_read(tables_dir, "lunar_lander_calm"))
-    today = render_defaults(_read(tables_dir, "do_no_harm"))
+    calm = lunar_lander.ARMS_TABLE.render(_read(tables_dir, "lunar_lander_calm"))
+    today = do_no_harm.TODAY.render(_read(tables_dir, "do_no_harm"))
     return _filled(
         template("using_harm"),
         finding=lunar_finding(tables_dir),
@@ -324,24 +309,6 @@ def harm_block(tables_dir: str) -> str:
     )
 
 
-def update_using(tables_dir: str, path: str = USING) -> str:
-    """Rewrite docs/using.md's generated block from ``tables_dir``; returns the new text."""
-    with open(path) as f:
-        text = render(
-            f.read(),
-            {
-                "harm": harm_block(tables_dir),
-                "earned": f"{earned_verdict(tables_dir)} {earned_runs(_read(tables_dir, 'earned_confirm'))} runs are in.",
-            },
-        )
-    with open(path, "w") as f:
-        f.write(text)
-    return text
-
-
-SUMMARY_TEMPLATE = template("summary")
-
-
 def _claims_with(summary: pd.DataFrame, column: str, verdicts: tuple[str, ...]) -> str:
     chosen = summary[summary[column].isin(verdicts)]
     return "; ".join(f"{c.rstrip('.')} ({v})" for c, v in zip(chosen.claim, chosen[column])) + "." if len(chosen) else "none."
@@ -350,14 +317,15 @@ def _claims_with(summary: pd.DataFrame, column: str, verdicts: tuple[str, ...]) 
 def summary_block(tables_dir: str, profile: str) -> str:
     """REPRODUCTION.md's summary, in the shape of a replication report, from the generated tables."""
     summary = _read(tables_dir, "reproduction_summary")
-    return SUMMARY_TEMPLATE.format(
+    return _filled(
+        template("summary"),
         verdict=verdict_block(tables_dir, profile),
         claims=len(summary),
         reproduced=_claims_with(summary, "verdict, the package's default", ("reproduced",)),
         failed=_claims_with(summary, "verdict, the paper's reading", ("not reproduced", "contradicted")),
         findings=lunar_evidence(tables_dir),
         determinism=determinism_text(tables_dir),
-    ).rstrip()
+    )
 
 
 def determinism_text(tables_dir: str) -> str:

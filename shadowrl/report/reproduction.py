@@ -59,14 +59,13 @@ def headline_policy(experiment: str) -> str:
     return "agent" if experiment.startswith("agent_only") else "combined"
 
 
-TREND_POLICY = {e: headline_policy(e) for e in CLAIM_EXPERIMENTS}
 TREND_WINDOW = 0.2
 """Fraction of training in each of the two windows the learning trend compares."""
 
 
 def trend_table(eval_df: pd.DataFrame, window: float = TREND_WINDOW) -> pd.DataFrame:
     """For each claim's experiment: is its headline policy's goal rate still rising at the end of training?"""
-    rows = [analysis.learning_trend(eval_df, e, TREND_POLICY[e], window) for e in CLAIM_EXPERIMENTS]
+    rows = [analysis.learning_trend(eval_df, e, headline_policy(e), window) for e in CLAIM_EXPERIMENTS]
     df = pd.DataFrame([r for r in rows if r.get("seeds")])
     return df.round({f"{m}_{k}": d for m, d in (("goal_rate", 3), ("return_mean", 1)) for k in ("before", "last", "change")})
 
@@ -80,13 +79,9 @@ SIGNATURE_TOLERANCE = 0.01
 
 
 def constant_action_per_seed(eval_df: pd.DataFrame, experiment: str, signatures: pd.DataFrame) -> list[str]:
-    """Per seed, the constant action whose test-set signature pi^a's final evaluation matches, or "-".
-
-    ``signatures`` has one row per constant action (columns ``action``, ``final_distance``,
-    ``collision_rate``), measured on the same test scenarios. A match on both the mean final distance
-    and the collision rate over the whole test set is what a policy that ignores its observation
-    and outputs that action looks like; it is evidence of a saturated actor, not proof.
-    """
+    """Per seed, the constant action (a row of ``signatures``: ``action``, ``final_distance``, ``collision_rate`` on the
+    same test scenarios) that pi^a's final evaluation matches, or "-": what a policy that ignores its observation looks
+    like, evidence of a saturated actor, not proof."""
     final = analysis.final_evals(eval_df)
     agent = final[(final.experiment == experiment) & (final.policy == "agent")].sort_values("seed")
     out = []
@@ -100,15 +95,12 @@ def constant_action_per_seed(eval_df: pd.DataFrame, experiment: str, signatures:
 
 
 def per_seed_table(eval_df: pd.DataFrame, signatures: Optional[dict[str, pd.DataFrame]] = None) -> pd.DataFrame:
-    """For each claim's experiment and headline policy: every seed's final goal rate, return, distance, agent share.
-
-    With ``signatures`` (experiment -> constant-action signatures on its test set), a last column
-    names, per seed, the constant action pi^a's final evaluation matches (see ``constant_action_per_seed``).
-    """
+    """For each claim's experiment and headline policy: every seed's final goal rate, return, distance, agent share; with
+    ``signatures`` (experiment -> its constant actions' signatures), the constant action pi^a matches per seed."""
     final = analysis.final_evals(eval_df)  # once here; the helpers' own final_evals keeps these rows as they are
     rows = []
     for exp in CLAIM_EXPERIMENTS:
-        pol = TREND_POLICY[exp]
+        pol = headline_policy(exp)
         if final[(final.experiment == exp) & (final.policy == pol)].empty:
             continue
         row = {
@@ -231,10 +223,25 @@ class Arm:
             return vector
         return Cell(vector, analysis.format_spread(values, 1 if metric == "return_mean" else 2) if len(values) else "n/a")
 
+    def _training(self, per_seed: pd.Series, digits: int = 2) -> Union[np.ndarray, Cell]:
+        """A per-seed reading of the training log, on the arm's seeds."""
+        vector = per_seed.reindex(self.seeds).to_numpy(dtype=float)
+        return Cell(vector, analysis.format_spread(pd.Series(vector), digits)) if self.text else vector
+
     @property
     def early_share(self) -> Union[np.ndarray, Cell]:
-        vector = analysis.early_agent_share(self.train, self.experiment, self.seeds, EARLY_FRACTION)
-        return Cell(vector, analysis.spread_text(np.nanmean(vector), np.nanstd(vector))) if self.text else vector
+        return self._training(pd.Series(analysis.early_agent_share(self.train, self.experiment, self.seeds, EARLY_FRACTION), self.seeds))
+
+    @property
+    def late_share(self) -> Union[np.ndarray, Cell]:
+        """The agent share of the last :data:`EARLY_FRACTION` of training steps."""
+        runs = self.train[self.train.experiment == self.experiment].groupby("seed")
+        return self._training(pd.Series({seed: share_after(g, 1 - EARLY_FRACTION) for seed, g in runs}, dtype=float))
+
+    @property
+    def regret(self) -> Union[np.ndarray, Cell]:
+        """Each run's cumulative regret at its last training episode."""
+        return self._training(self.train[self.train.experiment == self.experiment].groupby("seed").cumulative_regret.last(), 0)
 
 
 def _paper_text(curves: Optional[pd.DataFrame], parts: tuple[tuple[str, str, str, str], ...], step: Optional[int]) -> str:
@@ -276,6 +283,9 @@ class ClaimSpec:
     held_out_defaults: bool = False
     """The default rule's "does not quite reach": with :func:`defaults_reach_claim` given, it reads the two defaults on
     held-out seeds, as the summary does; the paper's columns stay the claim's."""
+    reading: str = ""
+    profile: str = "reduced"
+    """Where a claim is judged on its own profile's runs (:mod:`shadowrl.report.more_claims`): its reading and that profile."""
 
     def judge(self, final: pd.DataFrame, train: pd.DataFrame, curves: Optional[pd.DataFrame] = None) -> Claim:
         """The claim on ``final`` (:func:`shadowrl.report.analysis.final_evals`), at its first experiment's last step."""
@@ -447,10 +457,9 @@ def claims(
     curves: Optional[pd.DataFrame] = None,
     defaults_reach: Optional[Claim] = None,
 ) -> list[Claim]:
-    """Every claim of the results section whose experiments have run (:data:`CLAIMS`, then the heatmap's), judged per seed
-    (see the module docstring). ``curves``: the paper's extracted curves (:func:`shadowrl.report.paper.load_curves`);
-    ``defaults_reach`` (:func:`defaults_reach_claim`): the default rule's "does not quite reach agent decision" then
-    compares the two defaults on held-out seeds, not the default Q rule with the paper's tanh agent decision."""
+    """Every claim of the results section whose experiments have run (:data:`CLAIMS`, then the heatmap's). ``curves``: the
+    paper's (:func:`shadowrl.report.paper.load_curves`); ``defaults_reach`` (:func:`defaults_reach_claim`): the default
+    rule's "does not quite reach agent decision" then compares the two defaults on held-out seeds."""
     final, out = analysis.final_evals(eval_df), []
     for spec in CLAIMS:
         if not set(spec.experiments) <= set(final.experiment) or (spec.early and not set(spec.experiments) <= set(train_df.experiment)):
@@ -475,20 +484,23 @@ def reproduction_table(
     return pd.DataFrame([c.row() for c in claims(eval_df, train_df, heatmap_seed_stats, curves, defaults_reach)])
 
 
+def share_after(run: pd.DataFrame, fraction: float, learner_only: bool = False) -> float:
+    """The agent's share of one run's training steps after the first ``fraction`` of them; ``learner_only``: of the
+    steps where the switch decides (the baseline prefix's left out)."""
+    run = run[run.timesteps > fraction * run.timesteps.max()]
+    steps = run.length - run.prefix_length if learner_only else run.length
+    return run.agent_steps.sum() / max(1, steps.sum())
+
+
 SHARE_CLAIMS = ("agent_decision_dense_eps02", "agent_decision_sparse_eps002_lam2", "q_switch_plain_sparse_eps002", "q_switch_sparse_eps002")
 """The experiments behind "over 90 % baseline steps"."""
 
 
 def agent_share_definitions(eval_df: pd.DataFrame, train_df: pd.DataFrame, last_fraction: float = 0.2) -> pd.DataFrame:
-    """The agent share behind "over 90 % baseline steps" under every definition the paper's words admit.
-
-    - ``test``: steps of pi^c on the test set at the final evaluation (deployment);
-    - ``training, with prefix``: all training steps, baseline-prefix steps included;
-    - ``training, without prefix``: learner steps only (where the switch decides);
-    each over the whole run and over its last ``last_fraction``. Per definition ``D``: its mean and std over seeds, and
-    the seeds below 0.1 (the claim holds under that definition in k of n seeds), as numbers (columns ``D``, ``D std``,
-    ``D below 0.1``, ``D below 0.1 of``); :func:`render_share_definitions` shows each as one cell.
-    """
+    """The agent share behind "over 90 % baseline steps" under every definition the paper's words admit: pi^c's test
+    steps at the final evaluation (deployment), and its training steps with and without the baseline prefix, over the
+    whole run and its last ``last_fraction``. Per definition ``D``: its mean and std over seeds and the seeds below 0.1
+    (columns ``D``, ``D std``, ``D below 0.1``, ``D below 0.1 of``)."""
     final = analysis.final_evals(eval_df)
     rows = []
     for exp in SHARE_CLAIMS:
@@ -501,9 +513,8 @@ def agent_share_definitions(eval_df: pd.DataFrame, train_df: pd.DataFrame, last_
         for window, label in ((0.0, "whole run"), (1 - last_fraction, f"last {last_fraction:.0%}")):
             with_p, without_p = [], []
             for _, g in tr.groupby("seed"):
-                g = g[g.timesteps > window * g.timesteps.max()]
-                with_p.append(g.agent_steps.sum() / max(1, g.length.sum()))
-                without_p.append(g.agent_steps.sum() / max(1, (g.length - g.prefix_length).sum()))
+                with_p.append(share_after(g, window))
+                without_p.append(share_after(g, window, learner_only=True))
             vals[f"training with prefix, {label}"] = with_p
             vals[f"training without prefix, {label}"] = without_p
         for name, v in vals.items():
@@ -565,13 +576,8 @@ def check_default_arm(config: "ExperimentConfig") -> None:  # type: ignore[name-
     """Raise unless ``config`` trains the package's default learner of its switch (a "default" column must never read a
     paper-reading arm): the Q switch with the combined-policy target and the twin minimum; agent decision with the bounded
     decision (``decision_gradient="inverting_linear"``)."""
-    if config.q is not None:
-        ok = config.q.bootstrap == "switch" and config.q.reduction == "min"
-    elif config.agent is not None:
-        ok = config.agent.decision_gradient == "inverting_linear"
-    else:
-        ok = False
-    if not ok:
+    default_q = config.q is not None and config.q.bootstrap == "switch" and config.q.reduction == "min"
+    if not (default_q or (config.agent is not None and config.agent.decision_gradient == "inverting_linear")):
         raise ValueError(f"a default column reads {config.name!r}, which is not the package's default {config.switch!r} learner")
 
 
@@ -598,15 +604,12 @@ def summary_table(
 ) -> pd.DataFrame:
     """One row per claim: the paper's number, ours with the paper's reading and with the package's default, a verdict each.
 
-    ``claims``: the reproduction table (seeds 0-4 at the shipped budget; a Q-switch claim appears once per rule).
-    ``confirm`` and ``confirm_claims``: the agent-decision confirmation (held-out seeds 5-9) and its claims' verdicts
-    (:func:`shadowrl.report.screening.claim_verdict_rows`), whose
-    ``default_variant`` is the learner the library defaults to. A claim with no switch to choose (agent only)
-    has the same run under both headings. ``defaults_reach``: :func:`defaults_reach_claim`, the default column of
-    the claim that compares the two switches (without it, that cell is "—": never the paper-reading arm).
-    ``literal``: :func:`literal_claims`, the claims under the paper's reading of DDPG; a claim found there reads it in
-    the paper's column, and an agent-only claim moves the package's runs to the default column.
-    """
+    ``claims``: the reproduction table (a Q-switch claim once per rule). ``confirm``, ``confirm_claims``: the agent-decision
+    confirmation on held-out seeds and its claims' verdicts (:func:`shadowrl.report.screening.claim_verdict_rows`), read
+    for ``default_variant``. An agent-only claim (no switch) has the same runs under both headings. ``defaults_reach``:
+    the default column of the claim that compares the two switches ("—" without it: never the paper-reading arm).
+    ``literal``: :func:`literal_claims`; a claim found there reads it in the paper's column (an agent-only claim moves the
+    package's runs to the default column)."""
     rows: dict[str, dict[str, str]] = {}
     for r in claims.itertuples(index=False):
         base, reading = _base_claim(r.claim)
