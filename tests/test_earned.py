@@ -507,6 +507,7 @@ def test_finding_7_counts_the_confirmation_as_its_table_gives_it(tmp_path):
 
     from shadowrl.report import earned_confirm as ec
     from shadowrl.report import readme
+    from shadowrl.report.paths import template
 
     share = "agent share in training (mean ± std)"
     rows = [
@@ -531,7 +532,9 @@ def test_finding_7_counts_the_confirmation_as_its_table_gives_it(tmp_path):
     text = readme.earned_confirmed(str(tmp_path))
     assert text.startswith("Held out (8 of 30 runs): wind gain 1 of 2, fewer deployed crashes 2 of 2 (goal missed), budget broken 2 of 2;")
     assert "π^c never acted in the 1 system with no failure signal" in text  # the calm lander has one: not counted
-    assert "training budget broke" not in text and readme.earned_state(str(tmp_path)) == "open"
+    assert "training budget broke" not in text
+    with pytest.raises(ValueError, match="closed and not confirmed"):  # no goal failed: not the closed study's table
+        readme.check_earned_closed(str(tmp_path))
     # a no-harm goal failed: the verdict names the system and its seeds that did harm, and finding 7's title says so
     reach = {"system": ec.SYSTEMS["reach_earned_evidence_residual"], "seeds done": 2, "paired gain at 2 s.e.": 2, "budget held": 1, share: 0.3}
     pd.DataFrame([*rows, reach]).assign(**{"goal met": ["open (2 of 5 runs)", "yes", "open (1 of 5 runs)", "no"]}).to_csv(
@@ -541,7 +544,8 @@ def test_finding_7_counts_the_confirmation_as_its_table_gives_it(tmp_path):
     pd.concat([seeds, harmed.assign(**{"failure harm": False})]).to_csv(tmp_path / "do_no_harm_earned.csv", index=False)
     text = readme.earned_confirmed(str(tmp_path))
     assert "; on reach-avoid the training budget broke in seeds 5, so the library keeps its gate ([earned_confirm]" in text
-    assert readme.earned_state(str(tmp_path)) == "not confirmed" and "not confirmed" in readme.EARNED_TITLES["not confirmed"]
+    readme.check_earned_closed(str(tmp_path))  # the closed study's state, which finding 7's title states
+    assert "cost; not confirmed.**" in template("readme_findings")
     assert readme.earned_verdict(str(tmp_path)).startswith(
         "**E is not confirmed**: decision 0047's no-harm goal fails on reach-avoid, sparse ε=0.02: the training budget broke in seeds 5."
     )

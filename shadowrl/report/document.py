@@ -76,14 +76,13 @@ def writes_readme(profile: str, figures_dir: str) -> bool:
 
 
 def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_stats: Optional[pd.DataFrame] = None) -> pd.DataFrame:
-    """The reproduction table, and the report at :func:`report_path` (the root ``REPRODUCTION.md`` for the shipped
-    profile). The README's generated numbers follow once every notebook has run (``notebooks.regenerate``).
+    """The reproduction table; its report's body and the declared studies' files beside the report (:func:`report_path`).
+    REPRODUCTION.md itself and the README's numbers follow once every notebook has run (``notebooks.regenerate``).
 
     ``heatmap_seed_stats``: :func:`heatmap_seed_stats` (one row per seed, over several scenarios).
     """
-    exps = list(CLAIM_EXPERIMENTS)
-    ev = analysis.load_eval(profile, exps, data_dir)
-    tr = analysis.load_train(profile, exps, data_dir)
+    exps, prof, tables = list(CLAIM_EXPERIMENTS), profiles.load(profile), tables_dir(figures_dir)
+    ev, tr = analysis.load_eval(profile, exps, data_dir), analysis.load_train(profile, exps, data_dir)
     curves = paper_curves_or_none(data_dir)
     confirm_table, _, confirm_runs, _ = variant_confirmation.confirmation(data_dir)
     confirm_counts = variant_confirmation.seed_counts(confirm_runs)
@@ -91,29 +90,20 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     default_variant = own_system.chosen_variant(data_dir, confirm_counts)
     reach = defaults_reach(data_dir, default_variant)
     table = reproduction_table(ev, tr, heatmap_seed_stats, curves, reach)
-    prof = profiles.load(profile)
     facts = analysis.run_facts(profile, exps, data_dir)
-    analysis.write_table(table, "reproduction", tables_dir(figures_dir), caption=f"Claims of the paper's results section at {facts}.")
+    analysis.write_table(table, "reproduction", tables, caption=f"Claims of the paper's results section at {facts}.")
     per_seed, signature_table = per_seed_final(profile, data_dir, figures_dir, ev)
     share = agent_share_table(profile, data_dir, figures_dir)
-    analysis.write_table(
-        pd.DataFrame([{"switch": "agent", "variant": default_variant}]),
-        "library_defaults",
-        tables_dir(figures_dir),
-        caption="The agent-decision form the library defaults to, by the rule of decision 0018 (docs/decisions/0018-library-defaults-rule.md).",
-    )
+    rule = "The agent-decision form the library defaults to, by the rule of decision 0018 (docs/decisions/0018-library-defaults-rule.md)."
+    analysis.write_table(pd.DataFrame([{"switch": "agent", "variant": default_variant}]), "library_defaults", tables, caption=rule)
     literal = literal_claims(data_dir, curves)
     summary = summary_table(table, confirm_table, claim_verdict_rows(confirm_runs), default_variant, reach, literal)
-    analysis.write_table(
-        summary,
-        "reproduction_summary",
-        tables_dir(figures_dir),
-        caption="The paper's claims: the paper's number, ours with its literal reading and with the package's default.",
-        render=render_summary,
-    )
-    declared = spec.declared()
+    caption = "The paper's claims: the paper's number, ours with its literal reading and with the package's default."
+    analysis.write_table(summary, "reproduction_summary", tables, caption=caption, render=render_summary)
+    declared, header = spec.declared(), study.STUDY_HEADER.format(profile=prof.name)
     context = dict(confirm_counts=confirm_counts, curves=curves, literal=literal, prof=prof)
-    declared_texts = {d.document: write_study(d, data_dir, figures_dir, **context) for d in declared}
+    # notebooks 05, 09 and 11 write the studies they compute, readme.fill_reproduction the peers'
+    studies = {d.document: study.as_document(header, write_study(d, data_dir, figures_dir, **context)) for d in declared}
     final = analysis.final_evals(ev)
     report = REPORT_TEMPLATE.format(
         profile=prof.name,
@@ -133,19 +123,15 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
         default_variant=default_variant,
         contents=contents(declared),
     )
-    header = study.STUDY_HEADER.format(profile=prof.name)
-    # the declared studies' files; notebooks 05, 09 and 11 write the studies they compute, fill_reproduction the peers'
-    studies = {name: study.as_document(header, text) for name, text in declared_texts.items()}
-    path = report_path(profile, figures_dir)
     # the whole text first, then the writes: a failure above leaves the old files in place. REPRODUCTION.md itself is
     # written once, at the end of the main job, from this body and every notebook's tables (readme.fill_reproduction)
-    study.write_study_files(os.path.join(os.path.dirname(path), study.STUDY_DIR), studies)
-    with open(os.path.join(tables_dir(figures_dir), study.REPORT_BODY), "w") as f:
+    study.write_study_files(os.path.join(os.path.dirname(report_path(profile, figures_dir)), study.STUDY_DIR), studies)
+    with open(os.path.join(tables, study.REPORT_BODY), "w") as f:
         f.write(report)
     return table
 
 
-def defaults_reach(data_dir: str, default_variant: str) -> "Optional[Claim]":
+def defaults_reach(data_dir: str, default_variant: str) -> Optional[Claim]:
     """The two defaults compared on held-out seeds (:func:`reproduction.defaults_reach_claim`), or None before their runs."""
     (q_profile, q_exp), (ad_profile, ad_exp) = DEFAULTS_PROFILES["q"], DEFAULTS_PROFILES["agent"]
     ad_exp = f"{ad_exp}{profiles.VARIANT_SEP}{default_variant}"

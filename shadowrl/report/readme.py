@@ -136,6 +136,7 @@ def findings_block(tables_dir: str) -> str:
     wind, calm = (mine[mine.experiment.map(earned.air).eq(where)] for where in ("wind", "calm air"))
     acted = calm["agent share (training)"].gt(0)
     label, what = earned.CANDIDATES[name].split(", ", 1)
+    check_earned_closed(tables_dir)
     return _filled(
         template("readme_findings"),
         plain=_spread(perf.loc[("q_switch_plain_sparse_eps002", "combined")], "goal rate"),
@@ -164,23 +165,14 @@ def findings_block(tables_dir: str) -> str:
         wind_gains=int(wind.deployed.eq("gain").sum()),
         calm_acted=f"acted in {int(acted.sum())} of {len(calm)} seeds" if acted.any() else "never acted",
         confirmed=earned_confirmed(tables_dir),
-        earned_title=EARNED_TITLES[earned_state(tables_dir)],
     )
 
 
-EARNED_TITLES = {
-    "not confirmed": "Earned control gains in wind at a training cost; not confirmed.",
-    "confirmed": "Earned control gains in wind at a training cost; confirmed.",
-    "open": "Earned control gains in wind on its choice seeds, at a training cost.",
-}
-"""Finding 7's title per state of E's held-out confirmation (:func:`earned_state`)."""
-
-
-def earned_state(tables_dir: str) -> str:
-    """Decision 0047's verdict on E as far as its table goes: ``not confirmed`` (a goal failed), ``confirmed`` (every
-    system's goal met) or ``open``."""
-    met = _read(tables_dir, "earned_confirm")["goal met"]
-    return "not confirmed" if met.eq("no").any() else "confirmed" if met.eq("yes").sum() == len(earned_confirm.SYSTEMS) else "open"
+def check_earned_closed(tables_dir: str) -> None:
+    """E's held-out confirmation is closed and not confirmed (decision 0047: a goal failed), as finding 7's title says; a
+    table where no goal failed is not its runs'."""
+    if not _read(tables_dir, "earned_confirm")["goal met"].eq("no").any():
+        raise ValueError("E's held-out confirmation is closed and not confirmed, yet this table has no failed goal")
 
 
 def earned_verdict(tables_dir: str, brief: bool = False) -> str:
