@@ -22,46 +22,54 @@ def _evaluations(profile: str, exps: list[str], data_dir: str, name: str, varian
     return df, facts, f"{name}_{variant}"
 
 
-def fig2_agent_only(profile: str, data_dir: str, figures_dir: str):
-    exps = list(registry.FIGURES["fig2_agent_only"])
-    df = analysis.load_eval(profile, exps, data_dir)
-    curves = [(e, "agent", e.replace("agent_only_", "").replace("_eps002", ", ε=0.02").replace("_eps02", ", ε=0.2")) for e in exps]
+def _learning(
+    name: str,
+    title: str,
+    metrics: tuple[str, ...],
+    curves: list,
+    baselines: list,
+    profile: str,
+    data_dir: str,
+    figures_dir: str,
+    variant: Optional[str] = None,
+):
+    """The paper's figure ``name`` (its experiments: ``registry.FIGURES[name]``) as learning curves
+    (:func:`shadowrl.report.plots.learning_curves`), the curves of experiments without runs left out."""
+    df, facts, file_name = _evaluations(profile, list(registry.FIGURES[name]), data_dir, name, variant)
     fig = plots.learning_curves(
         df,
-        curves,
-        f"Fig. 2: DDPG without shadow mode ($\\pi^a$): mean (bold), seeds (thin); {analysis.run_facts(profile, exps, data_dir)}",
-        metrics=("return_mean", "goal_rate", "final_distance"),
+        [c for c in curves if c[0] in set(df.experiment)],
+        f"{title}: mean (bold), seeds (thin); {facts}",
+        metrics=metrics,
         paper=paper_curves_or_none(data_dir),
-        baseline_from=[("agent_only_sparse_eps002", r"$\pi^b$, sparse reward"), ("agent_only_dense_eps002", r"$\pi^b$, dense reward")],
+        baseline_from=baselines,
     )
-    plots.save_figure(fig, "fig2_agent_only", figures_dir)
-    return fig
+    return plots.save_figure(fig, file_name, figures_dir)
+
+
+def fig2_agent_only(profile: str, data_dir: str, figures_dir: str):
+    exps = registry.FIGURES["fig2_agent_only"]
+    curves = [(e, "agent", e.replace("agent_only_", "").replace("_eps002", ", ε=0.02").replace("_eps02", ", ε=0.2")) for e in exps]
+    baselines = [("agent_only_sparse_eps002", r"$\pi^b$, sparse reward"), ("agent_only_dense_eps002", r"$\pi^b$, dense reward")]
+    metrics = ("return_mean", "goal_rate", "final_distance")
+    return _learning("fig2_agent_only", "Fig. 2: DDPG without shadow mode ($\\pi^a$)", metrics, curves, baselines, profile, data_dir, figures_dir)
 
 
 def fig3_agent_decision(profile: str, data_dir: str, figures_dir: str, variant: Optional[str] = None):
     """Fig. 3 from ``profile``; with ``variant``, from that confirmed agent-decision variant (the ``ad_confirm``
     profile: no agent-only curve there, since its runs are the agent-decision experiments only)."""
-    exps = list(registry.FIGURES["fig3_agent_decision"])
     curves = [
         ("agent_decision_dense_eps02", "combined", r"$\pi^c$, dense, ε=0.2"),
         ("agent_decision_sparse_eps002_lam2", "combined", r"$\pi^c_{reg}$, sparse, ε=0.02, λ=2"),
         ("agent_decision_sparse_eps002", "combined", r"$\pi^c$, sparse, ε=0.02, λ=0"),
         ("agent_only_dense_eps02", "agent", r"$\pi^a$ (no shadow mode), dense, ε=0.2"),
     ]
-    df, facts, name = _evaluations(profile, exps, data_dir, "fig3_agent_decision", variant)
-    fig = plots.learning_curves(
-        df,
-        [c for c in curves if c[0] in set(df.experiment)],
-        f"Fig. 3: control authority by agent: mean (bold), seeds (thin); {facts}",
-        metrics=("return_mean", "goal_rate", "agent_share"),
-        paper=paper_curves_or_none(data_dir),
-        baseline_from=[
-            ("agent_decision_dense_eps02", r"$\pi^b$, dense reward (ε=0.2)"),
-            ("agent_decision_sparse_eps002", r"$\pi^b$, sparse reward (ε=0.02)"),
-        ],
-    )
-    plots.save_figure(fig, name, figures_dir)
-    return fig
+    baselines = [
+        ("agent_decision_dense_eps02", r"$\pi^b$, dense reward (ε=0.2)"),
+        ("agent_decision_sparse_eps002", r"$\pi^b$, sparse reward (ε=0.02)"),
+    ]
+    metrics = ("return_mean", "goal_rate", "agent_share")
+    return _learning("fig3_agent_decision", "Fig. 3: control authority by agent", metrics, curves, baselines, profile, data_dir, figures_dir, variant)
 
 
 def lambda_sweep(profile: str, data_dir: str, figures_dir: str, variant: Optional[str] = None):
@@ -76,25 +84,18 @@ def lambda_sweep(profile: str, data_dir: str, figures_dir: str, variant: Optiona
 
 
 def fig4_q_switch(profile: str, data_dir: str, figures_dir: str):
-    exps = list(registry.FIGURES["fig4_q_switch"])
-    df = analysis.load_eval(profile, exps, data_dir)
+    """Fig. 4, and the agent share of training steps of both Q switches beside the agent decision's."""
     curves = [
         ("q_switch_sparse_eps002", "combined", r"$\pi^c$ Q switch (our default rule)"),
         ("q_switch_plain_sparse_eps002", "combined", r"$\pi^c$ Q switch (paper's plain rule)"),
         ("agent_only_sparse_eps002", "agent", r"$\pi^a$ (no shadow mode)"),
     ]
-    fig = plots.learning_curves(
-        df,
-        curves,
-        f"Fig. 4: control authority by Q-value, sparse ε=0.02: mean (bold), seeds (thin); {analysis.run_facts(profile, exps, data_dir)}",
-        metrics=("return_mean", "goal_rate", "agent_share"),
-        baseline_from="q_switch_sparse_eps002",
-        paper=paper_curves_or_none(data_dir),
-    )
-    plots.save_figure(fig, "fig4_q_switch", figures_dir)
-    tr = analysis.load_train(profile, exps, data_dir)
+    baselines = [("q_switch_sparse_eps002", r"$\pi^b$ (baseline)")]
+    title = "Fig. 4: control authority by Q-value, sparse ε=0.02"
+    fig = _learning("fig4_q_switch", title, ("return_mean", "goal_rate", "agent_share"), curves, baselines, profile, data_dir, figures_dir)
+    exps = list(registry.FIGURES["fig4_q_switch"])
     share = plots.training_curves(
-        tr,
+        analysis.load_train(profile, exps, data_dir),
         [
             ("q_switch_sparse_eps002", "Q switch (default rule)"),
             ("q_switch_plain_sparse_eps002", "Q switch (plain rule)"),
@@ -104,8 +105,7 @@ def fig4_q_switch(profile: str, data_dir: str, figures_dir: str):
         f"Agent share of training steps, sparse ε=0.02; {analysis.run_facts(profile, exps, data_dir)}",
         share_window=True,
     )
-    plots.save_figure(share, "fig4_agent_share_training", figures_dir)
-    return fig, share
+    return fig, plots.save_figure(share, "fig4_agent_share_training", figures_dir)
 
 
 def regret(profile: str, data_dir: str, figures_dir: str):

@@ -11,12 +11,7 @@ import shadowrl
 from shadowrl.evaluation import ScenarioEvaluator, make_test_set
 from shadowrl.experiments import registry
 from shadowrl.report import analysis, plots
-from shadowrl.report.common import (
-    DEFAULT_HEATMAP_SCENARIO,
-    reach_avoid_env,
-    tables_dir,
-    unit_policy,
-)
+from shadowrl.report.common import DEFAULT_HEATMAP_SCENARIO, reach_avoid_env, tables_dir, unit_policy
 from shadowrl.report.models import load_model
 from shadowrl.shadow.combined import CombinedPolicy
 from shadowrl.tasks.reach_avoid.baseline import go_to_goal
@@ -53,8 +48,7 @@ def scenario_gallery(figures_dir: str, n: int = 8, epsilon: float = 0.02, seed_o
             "baseline reaches goal" if info.get("is_goal_reached") else "baseline stuck at obstacle" if scenarios[-1]["obstacle"] else "no obstacle"
         )
     fig = plots.scenarios_grid(scenarios, paths, outcomes, epsilon, f"Test scenarios 0-{n - 1} with the go-to-goal baseline's path (ε={epsilon:g})")
-    plots.save_figure(fig, "env_scenarios", figures_dir)
-    return fig
+    return plots.save_figure(fig, "env_scenarios", figures_dir)
 
 
 def reward_examples(figures_dir: str) -> pd.DataFrame:
@@ -104,6 +98,4 @@ def combined_episode(
         f"One episode of $\\pi^c$ ({experiment}, seed {seed}): {outcome} in {len(steps)} steps, agent acts in {share:.0%}\n"
         f"{analysis.run_facts(profile, [experiment], data_dir)}"
     )
-    fig = plots.episode_arrows(scenario, steps, config.option("epsilon"), title)
-    plots.save_figure(fig, "fig1b_combined_episode", figures_dir)
-    return fig
+    return plots.save_figure(plots.episode_arrows(scenario, steps, config.option("epsilon"), title), "fig1b_combined_episode", figures_dir)

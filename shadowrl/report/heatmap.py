@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 import pandas as pd
@@ -11,12 +11,7 @@ from shadowrl.evaluation import make_test_set
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis, plots
 from shadowrl.report import paper as paper_curves
-from shadowrl.report.common import (
-    DEFAULT_HEATMAP_SCENARIO,
-    PAPER_FIG5_SCENARIO,
-    reach_avoid_env,
-    tables_dir,
-)
+from shadowrl.report.common import DEFAULT_HEATMAP_SCENARIO, PAPER_FIG5_SCENARIO, reach_avoid_env, tables_dir
 from shadowrl.report.models import load_model, stored_evaluation
 from shadowrl.report.paths import template
 from shadowrl.shadow.combined import CombinedPolicy
@@ -33,23 +28,24 @@ def _decision_grid(profile: str, data_dir: str, seed: int, scenario: Optional[di
     return decision_grid(CombinedPolicy(model), scenario or DEFAULT_HEATMAP_SCENARIO, config.option("epsilon"), n=grid_size)
 
 
+def _per_seed(
+    profile: str, experiment: str, data_dir: str, kind: str, arguments: dict[str, Any], compute: Callable[[int], dict]
+) -> list[tuple[int, dict[str, Any]]]:
+    """Each seed's evaluation ``kind`` of its saved model, ``compute(seed)`` once and stored after
+    (:func:`shadowrl.report.models.stored_evaluation`)."""
+    seeds = profiles.load(profile).config(experiment).seeds
+    return [(seed, stored_evaluation(profile, experiment, seed, data_dir, kind, arguments, lambda seed=seed: compute(seed))) for seed in seeds]
+
+
 def heatmap_stats(profile: str, data_dir: str, scenario: Optional[dict] = None, grid_size: int = HEATMAP_GRID) -> pd.DataFrame:
-    """Decision-map statistics per seed on one scenario (as in ``fig5_heatmap``), each a stored evaluation."""
-    exp = registry.HEATMAP_EXPERIMENT
-    rows = []
-    for seed in profiles.load(profile).config(exp).seeds:
-        arguments = {"scenario": scenario or DEFAULT_HEATMAP_SCENARIO, "grid_size": int(grid_size), "same_action_tol": SAME_ACTION_TOL}
-        row = stored_evaluation(
-            profile,
-            exp,
-            seed,
-            data_dir,
-            "decision_map_scenario",
-            arguments,
-            lambda seed=seed: _decision_grid(profile, data_dir, seed, scenario, grid_size).stats(),
-        )
-        rows.append({"seed": seed, **{k: float(row[k]) for k in GRID_STATS}})
-    return pd.DataFrame(rows)
+    """Decision-map statistics per seed on one scenario (as in ``fig5_heatmap``)."""
+    arguments = {"scenario": scenario or DEFAULT_HEATMAP_SCENARIO, "grid_size": int(grid_size), "same_action_tol": SAME_ACTION_TOL}
+
+    def compute(seed: int) -> dict[str, float]:
+        return _decision_grid(profile, data_dir, seed, scenario, grid_size).stats()
+
+    rows = _per_seed(profile, registry.HEATMAP_EXPERIMENT, data_dir, "decision_map_scenario", arguments, compute)
+    return pd.DataFrame([{"seed": seed, **{k: float(row[k]) for k in GRID_STATS}} for seed, row in rows])
 
 
 GRID_STATS = (
@@ -85,8 +81,7 @@ def heatmap_seed_stats(
     profile: str, data_dir: str, n_scenarios: int = HEATMAP_SCENARIOS, grid_size: int = 41, experiment: str = registry.HEATMAP_EXPERIMENT
 ) -> pd.DataFrame:
     """Per seed, the decision map's agent share where the baseline is stuck and elsewhere, averaged over
-    ``n_scenarios`` test scenarios in which the baseline gets stuck (not one picked scenario). Each seed's row
-    is a stored evaluation of its saved model (:func:`shadowrl.report.models.stored_evaluation`)."""
+    ``n_scenarios`` test scenarios in which the baseline gets stuck (not one picked scenario)."""
     config = profiles.load(profile).config(experiment)
     epsilon = config.option("epsilon")
 
@@ -97,9 +92,8 @@ def heatmap_seed_stats(
         return {"agent_share_blocked": st.agent_share_blocked.mean(), "agent_share_free": st.agent_share_free.mean(), "scenarios": len(scenarios)}
 
     rows = []
-    for seed in config.seeds:
-        arguments = {"n_scenarios": int(n_scenarios), "grid_size": int(grid_size), "same_action_tol": SAME_ACTION_TOL}
-        row = stored_evaluation(profile, experiment, seed, data_dir, "decision_map", arguments, lambda seed=seed: compute(seed))
+    arguments = {"n_scenarios": int(n_scenarios), "grid_size": int(grid_size), "same_action_tol": SAME_ACTION_TOL}
+    for seed, row in _per_seed(profile, experiment, data_dir, "decision_map", arguments, compute):
         blocked, free = float(row["agent_share_blocked"]), float(row["agent_share_free"])
         rows.append(
             {"seed": seed, "agent_share_blocked": blocked, "agent_share_free": free, "margin": blocked - free, "scenarios": int(row["scenarios"])}
@@ -119,14 +113,13 @@ def fig5_heatmap(profile: str, data_dir: str, figures_dir: str, seed: int = 0, s
         config.option("epsilon"),
         f"Fig. 5: Q-switch decision over agent positions ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}",
     )
-    plots.save_figure(fig, "fig5_decision_heatmap", figures_dir)
     analysis.write_table(
         stats.round(3),
         "heatmap_stats",
         tables_dir(figures_dir),
         caption=f"Decision map statistics per seed ({grid_size}×{grid_size} grid); the agent shares leave out the positions where both actions agree within {SAME_ACTION_TOL:g} (same_action_fraction).",
     )
-    return fig, stats
+    return plots.save_figure(fig, "fig5_decision_heatmap", figures_dir), stats
 
 
 def ratio_reading_sentence(stats: pd.DataFrame) -> str:
@@ -143,6 +136,4 @@ def fig5_beside_paper(profile: str, data_dir: str, figures_dir: str, seed: int =
     epsilon = profiles.load(profile).config(exp).option("epsilon")
     grid = _decision_grid(profile, data_dir, seed, PAPER_FIG5_SCENARIO, grid_size)
     title = f"Fig. 5 beside ours ({exp}, seed {seed}); {analysis.run_facts(profile, [exp], data_dir)}"
-    fig = plots.beside_paper(grid, epsilon, paper_curves.fig5_image(data_dir), title)
-    plots.save_figure(fig, "fig5_beside_paper", figures_dir)
-    return fig
+    return plots.save_figure(plots.beside_paper(grid, epsilon, paper_curves.fig5_image(data_dir), title), "fig5_beside_paper", figures_dir)

@@ -5,7 +5,7 @@ draws what it computes (or the run files it reads)."""
 from __future__ import annotations
 
 import textwrap
-from typing import Optional, Sequence
+from typing import Sequence
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -53,14 +53,9 @@ def learning_curves(profile: str, data_dir: str, figures_dir: str):
     axes[1][0].set_ylabel("crashed training episodes\n(dotted: π^b, same starts)")
     handles = [Line2D([], [], color=c, lw=1, label=f"seed {seed}") for seed, c in colour.items()]
     axes[0][-1].legend(handles=[*handles, Line2D([], [], color="k", ls="--", lw=1, label="π^b")], fontsize=7)
-    done = len(ev[["experiment", "seed"]].drop_duplicates())  # the done runs, already read above
-    total = prof.planned_runs()
-    fig.suptitle(
-        f"Lunar lander: {analysis.run_facts(prof, names, data_dir)}" + ("" if done == total else f"; {done} of {total} runs landed"), fontsize=10
-    )
-    fig.tight_layout()
-    plots.save_figure(fig, f"{prof.name}_curves", figures_dir)
-    return fig
+    done, total = len(ev[["experiment", "seed"]].drop_duplicates()), prof.planned_runs()  # the done runs, already read above
+    title = f"Lunar lander: {analysis.run_facts(prof, names, data_dir)}" + ("" if done == total else f"; {done} of {total} runs landed")
+    return plots.save_figure(plots.titled(fig, title, fontsize=10), f"{prof.name}_curves", figures_dir)
 
 
 def _seed_rows(seeds: list[int]) -> dict[int, float]:
@@ -80,10 +75,9 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
         return None
     prof = profiles.load(profile)
     names = [e for e in prof.names() if (runs.experiment == e).any()]
-    # arms down the side, so a long name (an arm with its chosen fix) stays readable
+    # arms down the side, so a long name (an arm with its chosen fix) stays readable; each seed in its colour (as in
+    # the learning curves) and at its offset in the arm's row (:func:`_seed_rows`: crash rates over 50 episodes tie often)
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 1.2 + 0.55 * (len(names) + 1)), sharey=True)
-    # each seed has its colour (as in the learning curves) and its own small offset within the arm's row, so seeds
-    # with equal crash rates (a rate over 50 episodes ties often) stay apart instead of hiding one another
     seeds = sorted(set(runs.seed))
     offset = _seed_rows(seeds)
     for i, experiment in enumerate(names):
@@ -102,10 +96,9 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
     left.invert_yaxis()  # the axes share y: once, for both
     left.set_xlabel("final test return")
     right.set_xlabel("final test crash rate")
-    fig.suptitle(f"Lunar lander, profile {prof.name}: the deployed policy of each seed", fontsize=10)
-    fig.tight_layout()
-    plots.save_figure(fig, f"{prof.name}_deployed", figures_dir)
-    return fig
+    return plots.save_figure(
+        plots.titled(fig, f"Lunar lander, profile {prof.name}: the deployed policy of each seed", fontsize=10), f"{prof.name}_deployed", figures_dir
+    )
 
 
 def paired_plot(result: dict, figures_dir: str):
@@ -132,10 +125,8 @@ def paired_plot(result: dict, figures_dir: str):
     for ax in axes[0][1:]:
         ax.set_yticklabels([])
     _seed_legend(axes[0][-1], seeds, loc="center left", bbox_to_anchor=(1.0, 0.5))  # outside: no bar hides behind it
-    fig.suptitle("Lunar lander: the saved π^c against π^b, start by start on the held-out test set", fontsize=10)
-    fig.tight_layout()
-    plots.save_figure(fig, "lunar_lander_paired", figures_dir)
-    return fig
+    title = "Lunar lander: the saved π^c against π^b, start by start on the held-out test set"
+    return plots.save_figure(plots.titled(fig, title, fontsize=10), "lunar_lander_paired", figures_dir)
 
 
 def _fly(policy, config, reset_seed: int) -> tuple[list[np.ndarray], list[bool], str]:
@@ -160,14 +151,13 @@ def episode_strip(
     data_dir: str,
     figures_dir: str,
     experiments: Sequence[str] = tuple(SHADOW_ARMS),
-    seed: Optional[int] = None,
     reset_seed: int = 2_000_000,
     frames: int = 8,
 ):
     """One episode in wind from the same start (``reset_seed``), one row each: π^b alone, then π^c of each of
     ``experiments`` that has a saved model. Rendered by the env itself (``rgb_array``), ``frames`` frames per row, each
     framed in the colour of who acted at that step (orange: the agent, blue: π^b). All rows read one seed, the first
-    that every arm with a model has run (or ``seed``), so the agents compared were trained alike."""
+    that every arm with a model has run, so the agents compared were trained alike."""
     from shadowrl.report.models import load_model
     from shadowrl.shadow.combined import CombinedPolicy
     from shadowrl.tasks import lunar_lander as task
@@ -178,21 +168,16 @@ def episode_strip(
             f"experiments (episode_experiments in notebook 11): must be a list of shadow arms, the arms with a π^c "
             f"({', '.join(SHADOW_ARMS)}); got {experiments!r}"
         )
-    if isinstance(reset_seed, bool) or not isinstance(reset_seed, (int, np.integer)) or reset_seed < 0:
-        raise ValueError(f"reset_seed (episode_reset_seed in notebook 11): must be an integer >= 0, got {reset_seed!r}")
-    if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 1:
-        raise ValueError(f"frames: must be an integer >= 1, got {frames!r}")
+    for name, value, least in (("reset_seed (episode_reset_seed in notebook 11)", reset_seed, 0), ("frames", frames, 1)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
+            raise ValueError(f"{name}: must be an integer >= {least}, got {value!r}")
     done = pd.DataFrame(analysis.done_runs(prof, data_dir), columns=["experiment", "seed", "path"])
     shown = [e for e in experiments if (done.experiment == e).any()]
     if not shown:
         return None
-    if seed is None:
-        common = seeds_in(done, *shown)
-        shown = shown if common else shown[:1]
-        seed = common[0] if common else seeds_in(done, shown[0])[0]
-    shown = [e for e in shown if seed in seeds_in(done, e)]
-    if not shown:
-        return None
+    common = seeds_in(done, *shown)  # where the arms share no seed, the first arm alone
+    shown = shown if common else shown[:1]
+    seed = common[0] if common else seeds_in(done, shown[0])[0]
     rows = []
     for experiment in shown:
         model, config = load_model(prof, experiment, seed, data_dir)
@@ -211,13 +196,11 @@ def episode_strip(
             for spine in ax.spines.values():
                 spine.set_edgecolor(colour)
                 spine.set_linewidth(4)
-            ax.set_xticks([])
-            ax.set_yticks([])
+            ax.set(xticks=[], yticks=[])
             ax.set_title(f"step {i}: {'agent' if acted[i] else 'π^b'}", fontsize=8, color=colour)
     fig.suptitle(
         f"Lunar lander in wind, one episode from reset seed {reset_seed:,} (the first of the held-out test set), models of "
         f"seed {seed}. Frames: orange where the agent's action ran, blue where the pilot's did",
         fontsize=10,
     )
-    plots.save_figure(fig, "lunar_lander_episode", figures_dir)
-    return fig
+    return plots.save_figure(fig, "lunar_lander_episode", figures_dir)

@@ -1,9 +1,6 @@
-"""Figures: seaborn-styled, every figure titled with its profile and seeds, saved as PDF and PNG.
-
-The figures share their styling through a few helpers (:func:`_seed_lines`, :func:`_mean_band`, :func:`_titled`,
-:func:`_legend_below`, ...), each making the same drawing calls in the same order wherever it is used, so that a
-figure's bytes depend on what it draws, not on which function drew it.
-"""
+"""Figures: seaborn-styled, titled with their profile and seeds, saved as PDF and PNG. They share their scaffolding
+(:func:`_figure`, :func:`_seed_lines`, :func:`_mean_band`, :func:`_legend_below`, ...), each helper making the same
+calls in the same order wherever it is used, so a figure's bytes depend on what it draws, not on which function drew it."""
 
 from __future__ import annotations
 
@@ -51,22 +48,21 @@ def steps_axis(ax: plt.Axes, label: Optional[str] = "training steps") -> None:
         ax.set_xlabel(label)
 
 
-def save_figure(fig: plt.Figure, name: str, figures_dir: str) -> list[str]:
-    """Save ``fig`` as ``figures_dir/name.pdf`` and ``.png``; returns the paths."""
+def save_figure(fig: plt.Figure, name: str, figures_dir: str) -> plt.Figure:
+    """Save ``fig`` as ``figures_dir/name.pdf`` and ``.png`` and close it, so that a notebook shows it once (as the
+    figure returned here, for a figure function to return), not again from the inline backend."""
     os.makedirs(figures_dir, exist_ok=True)
-    paths = [os.path.join(figures_dir, f"{name}.{ext}") for ext in ("pdf", "png")]
-    for path in paths:
+    for ext in ("pdf", "png"):
         # No creation date in the PDF, so regenerating an unchanged figure leaves the file unchanged.
-        metadata = {"CreationDate": None} if path.endswith(".pdf") else None
-        fig.savefig(path, bbox_inches="tight", dpi=150, metadata=metadata)
-    # Closed, so a notebook shows it once (as the returned object), not again from the inline backend.
+        metadata = {"CreationDate": None} if ext == "pdf" else None
+        fig.savefig(os.path.join(figures_dir, f"{name}.{ext}"), bbox_inches="tight", dpi=150, metadata=metadata)
     plt.close(fig)
-    return paths
+    return fig
 
 
-def _titled(fig: plt.Figure, title: str, ax: Optional[plt.Axes] = None, fontsize: int = 11, rect: Optional[tuple] = None) -> plt.Figure:
+def titled(fig: plt.Figure, title: str, ax: Optional[plt.Axes] = None, fontsize: int = 11, rect: Optional[tuple] = None) -> plt.Figure:
     """``title`` over the figure (over ``ax`` at 10 pt, for a figure of one panel), the panels then laid out tight
-    (within ``rect`` where a legend below needs room); returns the figure."""
+    (within ``rect`` where a legend below needs room)."""
     if ax is None:
         fig.suptitle(title, fontsize=fontsize)
     else:
@@ -81,7 +77,7 @@ def _legend_below(
     """The figure's legend under its panels, ``ncol`` entries to a row, and its title: the panels keep ``bottom`` plus
     ``per_row`` for each row of the legend free of the figure's height. ``legend``: ``bbox_to_anchor``, ``fontsize``."""
     fig.legend(handles, labels, loc="lower center", ncol=ncol, frameon=False, **legend)
-    return _titled(fig, title, rect=(0, bottom + per_row * -(-len(labels) // ncol), 1, 1))
+    return titled(fig, title, rect=(0, bottom + per_row * -(-len(labels) // ncol), 1, 1))
 
 
 def _shared_legend(fig: plt.Figure, axes: Sequence[plt.Axes], title: str) -> plt.Figure:
@@ -91,23 +87,30 @@ def _shared_legend(fig: plt.Figure, axes: Sequence[plt.Axes], title: str) -> plt
         for h, lab in zip(*ax.get_legend_handles_labels()):
             seen.setdefault(lab, h)
     axes[-1].legend(list(seen.values()), list(seen), fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    return _titled(fig, title)
+    return titled(fig, title)
 
 
-def _grid(n: int, ncols: int, width: float, height: float, extra_height: float = 0.0, **subplots: Any) -> tuple[plt.Figure, np.ndarray]:
-    """A figure of panels for ``n`` plots, at most ``ncols`` to a row, each ``width`` × ``height`` inches, and
+def _figure(nrows: int, ncols: int, figsize: tuple[float, float], white: bool = False, **subplots: Any) -> tuple[plt.Figure, np.ndarray]:
+    """A new figure in the package's style (``white``: no grid lines, for maps), its panels always a 2-D array."""
+    style()
+    if white:
+        sns.set_style("white")
+    return plt.subplots(nrows, ncols, figsize=figsize, squeeze=False, **subplots)
+
+
+def _grid(n: int, ncols: int, width: float, height: float, extra_height: float = 0.0, **figure: Any) -> tuple[plt.Figure, np.ndarray]:
+    """:func:`_figure` with panels for ``n`` plots, at most ``ncols`` to a row, each ``width`` × ``height`` inches, and
     ``extra_height`` for the title and legend; the panels past ``n`` are the caller's to hide."""
     ncols = max(1, min(ncols, n))
     nrows = max(1, -(-n // ncols))
-    return plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows + extra_height), squeeze=False, **subplots)
+    return _figure(nrows, ncols, (width * ncols, height * nrows + extra_height), **figure)
 
 
 def _seed_lines(
     ax: plt.Axes, rows: pd.DataFrame, y: str, *fmt: str, label: Optional[str] = None, seed_label: Optional[str] = None, **line: Any
 ) -> None:
-    """One line of ``y`` over training per seed of ``rows``, in seed order: the thin lines under a mean, so that a split
-    between seeds shows instead of hiding in a band. ``label`` names the first line only (one legend entry for them
-    all), ``seed_label`` every line, followed by its seed."""
+    """One line of ``y`` over training per seed of ``rows``, in seed order. ``label`` names the first line only (one
+    legend entry for them all), ``seed_label`` every line, followed by its seed."""
     for i, (seed, g) in enumerate(rows.groupby("seed")):
         g = g.sort_values("timesteps")
         name = f"{seed_label}{seed}" if seed_label is not None else (label if i == 0 else None)
@@ -125,8 +128,7 @@ PAPER_PANEL = {"return_mean": "return", "goal_rate": "goal_rate"}
 
 
 def _paper_curve(curves: pd.DataFrame, experiment: str, policy: str, panel: str) -> pd.DataFrame:
-    """The paper's curve of ``policy`` in ``experiment`` on ``panel`` (:func:`shadowrl.report.paper.load_curves`), from
-    the first of its figures that plots it, by step; empty where none does."""
+    """The paper's curve of ``policy`` in ``experiment`` on ``panel``, from the first of its figures that plots it."""
     c = curves[(curves.experiment == experiment) & (curves.policy == policy) & (curves.panel == panel)]
     return c[c.figure == sorted(c.figure)[0]].sort_values("step") if len(c) else c
 
@@ -136,32 +138,22 @@ def learning_curves(
     curves: Sequence[tuple[str, str, str]],
     title: str,
     metrics: Sequence[str] = ("return_mean", "goal_rate"),
-    baseline_from: Optional[str | Sequence[tuple[str, str]]] = None,
-    per_seed: bool = True,
+    baseline_from: Sequence[tuple[str, str]] = (),
     paper: Optional[pd.DataFrame] = None,
 ) -> plt.Figure:
-    """One panel per metric; each curve is ``(experiment, policy, label)``: the mean over seeds (bold),
-    every seed as a thin line (``per_seed``; a split between seeds shows instead of hiding in a band),
-    and a faint ± std band.
-
-    ``baseline_from`` adds pi^b as dashed reference lines: an experiment name, or ``(experiment,
-    label)`` pairs, one per reward the curves use, so each curve has pi^b under its own reward.
-    ``paper`` (:func:`shadowrl.report.paper.load_curves`) adds the paper's curve for each (experiment,
-    policy) it plots, dotted with crosses and labelled "paper", up to a little past our budget; a
-    diamond at the right edge marks where the paper's curve ends (its last evaluation, 7.8·10⁵ steps).
-    """
-    style()
-    fig, axes = plt.subplots(1, len(metrics), figsize=(5.2 * len(metrics), 3.9), squeeze=False)
+    """One panel per metric; each curve ``(experiment, policy, label)`` is its mean over seeds (bold), every seed thin
+    (a split between seeds shows instead of hiding in a band) and a faint ± std band. ``baseline_from``: π^b dashed,
+    one ``(experiment, label)`` per reward the curves use, so each curve has π^b under its own reward. ``paper``
+    (:func:`shadowrl.report.paper.load_curves`) adds the paper's curve of each (experiment, policy) it plots, dotted
+    with crosses, up to a little past our budget, and a diamond at the right edge where it ends (7.8·10⁵ steps)."""
+    fig, axes = _grid(len(metrics), len(metrics), 5.2, 3.9)
     colors = sns.color_palette("colorblind", len(curves))
-    if isinstance(baseline_from, str):
-        baseline_from = [(baseline_from, r"$\pi^b$ (baseline)")]
     our_end = float(eval_df.timesteps.max()) if len(eval_df) else 1.0
     paper_edge = 1.4 * our_end  # where the paper's last evaluation is marked, past a separator
     for ax, metric in zip(axes[0], metrics):
         with_paper = paper is not None and metric in PAPER_PANEL
         for (exp, pol, label), color in zip(curves, colors):
-            if per_seed:
-                _seed_lines(ax, eval_df[(eval_df.experiment == exp) & (eval_df.policy == pol)], metric, color=color, linewidth=0.7, alpha=0.45)
+            _seed_lines(ax, eval_df[(eval_df.experiment == exp) & (eval_df.policy == pol)], metric, color=color, linewidth=0.7, alpha=0.45)
             _mean_band(ax, analysis.curve(eval_df, exp, pol, metric), 0.08, marker="o", markersize=3, color=color, linewidth=2.0, label=label)
             if with_paper and not (pc := _paper_curve(paper, exp, pol, PAPER_PANEL[metric])).empty:
                 near = pc[pc.step <= 1.25 * our_end]
@@ -171,14 +163,13 @@ def learning_curves(
                 )
                 last = pc.iloc[-1]
                 ax.errorbar([paper_edge], [last["mean"]], yerr=[last["error"]], marker="D", **paper_line)
-        for (exp, label), dash in zip(baseline_from or (), ("--", "-.", ":")):
+        for (exp, label), dash in zip(baseline_from, ("--", "-.", ":")):
             c = analysis.curve(eval_df, exp, "baseline", metric)
             ax.plot(c.timesteps, c["mean"], dash, color="black", linewidth=1.2, label=label)
+        steps_axis(ax)
         if with_paper:
             ax.axvline(our_end * 1.31, color="grey", linewidth=0.6)
             ax.text(paper_edge, 1.0, "paper\nend", transform=ax.get_xaxis_transform(), ha="center", va="top", fontsize=7, color="grey")
-        steps_axis(ax)
-        if with_paper:
             # our steps up to the separator, then one tick for the paper's last evaluation
             ticks = [t for t in ax.get_xticks() if 0 <= t <= 1.15 * our_end]
             ax.set_xticks(ticks + [paper_edge])
@@ -198,8 +189,7 @@ def training_curves(
     train_df: pd.DataFrame, experiments: Sequence[tuple[str, str]], column: str, title: str, share_window: bool = False
 ) -> plt.Figure:
     """A training-time quantity (e.g. cumulative regret, agent share) per experiment, mean ± std."""
-    style()
-    fig, ax = plt.subplots(figsize=(9.0, 4.2))
+    fig, [[ax]] = _figure(1, 1, (9.0, 4.2))
     for (exp, label), color in zip(experiments, sns.color_palette("colorblind", len(experiments))):
         c = analysis.rolling_share(train_df, exp) if share_window else analysis.training_curve(train_df, exp, column)
         _mean_band(ax, c, 0.2, color=color, label=label)
@@ -210,20 +200,19 @@ def training_curves(
     if share_window:
         ax.set_ylim(-0.05, 1.05)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    return _titled(fig, title, ax=ax)
+    return titled(fig, title, ax=ax)
 
 
 def lambda_sweep(table: pd.DataFrame, title: str) -> plt.Figure:
     """Final return, goal rate and agent share of pi^c against lambda, error bars = std over seeds."""
-    style()
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
-    for ax, metric in zip(axes, ("return_mean", "goal_rate", "agent_share")):
+    fig, axes = _figure(1, 3, (13, 3.6))
+    for ax, metric in zip(axes[0], ("return_mean", "goal_rate", "agent_share")):
         ax.errorbar(table["lambda"], table[f"{metric}_mean"], yerr=table[f"{metric}_std"], marker="o", capsize=4)
         ax.set_xlabel(r"regularisation strength $\lambda$")
         ax.set_ylabel(METRIC_LABEL[metric] + r" of $\pi^c$")
         if metric != "return_mean":
             ax.set_ylim(-0.05, 1.05)
-    return _titled(fig, title)
+    return titled(fig, title)
 
 
 def _decorate_scenario(ax: plt.Axes, scenario: dict[str, Any], epsilon: float) -> None:
@@ -236,30 +225,30 @@ def _decorate_scenario(ax: plt.Axes, scenario: dict[str, Any], epsilon: float) -
     ax.plot([gx], [gy], "o", color="green", markersize=6, label=rf"goal ($\epsilon$={epsilon:g}; circle for visibility)")
 
 
+def _map(fig: plt.Figure, ax: plt.Axes, grid: DecisionGrid, values: np.ndarray, title: str, colorbar: dict[str, Any], **image: Any) -> Any:
+    """``values`` over the grid's positions under ``title``, its colour bar (``colorbar``: its options) beside it."""
+    im = ax.imshow(values, origin="lower", extent=(grid.xs[0], grid.xs[-1], grid.ys[0], grid.ys[-1]), **image)
+    ax.set_title(title)
+    return fig.colorbar(im, ax=ax, fraction=0.046, **colorbar)
+
+
 def decision_heatmap(grid: DecisionGrid, epsilon: float, title: str) -> plt.Figure:
     """Three panels: the paper's ratio, the difference the switch compares, and who acts."""
-    style()
-    sns.set_style("white")
-    fig, axes = plt.subplots(1, 3, figsize=(16, 5.0))
-    extent = (grid.xs[0], grid.xs[-1], grid.ys[0], grid.ys[-1])
+    fig, [axes] = _figure(1, 3, (16, 5.0), white=True)
     # Colour range around 1 from the data (98th percentile of |ratio - 1|, at most 1), so small ratios show.
     spread = float(np.clip(np.nanpercentile(np.abs(grid.ratio - 1.0), 98), 1e-3, 1.0))
-    ratio = np.clip(grid.ratio, 1.0 - spread, 1.0 + spread)
-    im = axes[0].imshow(ratio, origin="lower", extent=extent, cmap="RdBu_r", norm=TwoSlopeNorm(vcenter=1.0, vmin=1.0 - spread, vmax=1.0 + spread))
-    fig.colorbar(im, ax=axes[0], fraction=0.046, label=rf"$Q(s,a^a)/Q(s,a^b)$ (clipped to 1 ± {spread:.2g})")
-    axes[0].set_title("paper's criterion: ratio")
-    diff = grid.difference
-    lim = float(np.nanpercentile(np.abs(diff), 98)) or 1.0
-    im = axes[1].imshow(diff, origin="lower", extent=extent, cmap="RdBu_r", norm=TwoSlopeNorm(vcenter=0.0, vmin=-lim, vmax=lim))
-    fig.colorbar(im, ax=axes[1], fraction=0.046, label=r"$Q(s,a^a)-Q(s,a^b)$")
-    axes[1].set_title(f"difference (switch: agent if > margin {grid.margin:g})")
+    ratio, norm = np.clip(grid.ratio, 1.0 - spread, 1.0 + spread), TwoSlopeNorm(vcenter=1.0, vmin=1.0 - spread, vmax=1.0 + spread)
+    ratio_bar = {"label": rf"$Q(s,a^a)/Q(s,a^b)$ (clipped to 1 ± {spread:.2g})"}
+    _map(fig, axes[0], grid, ratio, "paper's criterion: ratio", ratio_bar, cmap="RdBu_r", norm=norm)
+    lim = float(np.nanpercentile(np.abs(grid.difference), 98)) or 1.0
+    title_1, norm = f"difference (switch: agent if > margin {grid.margin:g})", TwoSlopeNorm(vcenter=0.0, vmin=-lim, vmax=lim)
+    _map(fig, axes[1], grid, grid.difference, title_1, {"label": r"$Q(s,a^a)-Q(s,a^b)$"}, cmap="RdBu_r", norm=norm)
     # 0 baseline, 1 agent, 2 the same action either way (who acts is rounding noise there)
     who = np.where(grid.same_action, 2.0, grid.agent_acts.astype(float))
-    im = axes[2].imshow(who, origin="lower", extent=extent, cmap=ListedColormap(["#d9d9d9", "#e66101", "#ffffff"]), vmin=0, vmax=2)
-    cbar = fig.colorbar(im, ax=axes[2], fraction=0.046, ticks=[1 / 3, 1, 5 / 3])
+    colours = ListedColormap(["#d9d9d9", "#e66101", "#ffffff"])
+    cbar = _map(fig, axes[2], grid, who, "who acts (dashed: baseline gets stuck inside)", {"ticks": [1 / 3, 1, 5 / 3]}, cmap=colours, vmin=0, vmax=2)
     cbar.ax.set_yticklabels(["baseline", "agent", "same action"])
     axes[2].contour(grid.xs, grid.ys, grid.baseline_blocked.astype(float), levels=[0.5], colors="black", linestyles="--", linewidths=1.2)
-    axes[2].set_title("who acts (dashed: baseline gets stuck inside)")
     for ax in axes:
         _decorate_scenario(ax, grid.scenario, epsilon)
         ax.set(xlabel="agent x", ylabel="agent y", xlim=(0, 10), ylim=(0, 10))
@@ -271,9 +260,7 @@ def scenarios_grid(
     scenarios: Sequence[dict[str, Any]], paths: Sequence[np.ndarray], outcomes: Sequence[str], epsilon: float, title: str
 ) -> plt.Figure:
     """Small multiples of scenarios with the baseline's path and its outcome."""
-    style()
-    sns.set_style("white")
-    fig, axes = _grid(len(scenarios), 4, 3.2, 3.3)
+    fig, axes = _grid(len(scenarios), 4, 3.2, 3.3, white=True)
     for ax, sc, path, outcome in zip(axes.ravel(), scenarios, paths, outcomes):
         draw_scenario(ax, sc, epsilon=epsilon, path=path)
         ax.set_title(outcome, fontsize=9)
@@ -285,9 +272,7 @@ def scenarios_grid(
 
 def episode_arrows(scenario: dict[str, Any], steps: Sequence[dict[str, Any]], epsilon: float, title: str) -> plt.Figure:
     """Paper Fig. 1b: one episode of pi^c; executed actions solid, the alternatives dashed, colour = who acted."""
-    style()
-    sns.set_style("white")
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig, [[ax]] = _figure(1, 1, (6, 6), white=True)
     _decorate_scenario(ax, scenario, epsilon)
     colors = {"agent": "#e66101", "baseline": "#5e3c99"}
     for st in steps:
@@ -301,26 +286,20 @@ def episode_arrows(scenario: dict[str, Any], steps: Sequence[dict[str, Any]], ep
             arrowprops={"arrowstyle": "->", "linestyle": "--", "color": colors[other_who], "alpha": 0.6, "linewidth": 1.0},
         )
         ax.annotate("", xy=(x + chosen[0], y + chosen[1]), xytext=(x, y), arrowprops={"arrowstyle": "-|>", "color": colors[who], "linewidth": 1.8})
-    pos = np.array([s["position"] for s in steps] + [steps[-1]["next_position"]]) if steps else np.empty((0, 2))
-    if len(pos):
-        ax.plot(pos[:, 0], pos[:, 1], "o", color="black", markersize=3)
-        ax.plot([pos[0, 0]], [pos[0, 1]], "s", color="black", markersize=7, label="start")
+    pos = np.array([s["position"] for s in steps] + [steps[-1]["next_position"]])  # an episode has a step at least
+    ax.plot(pos[:, 0], pos[:, 1], "o", color="black", markersize=3)
+    ax.plot([pos[0, 0]], [pos[0, 1]], "s", color="black", markersize=7, label="start")
     for who, color in colors.items():
         ax.plot([], [], "-", color=color, linewidth=2, label=f"{who}'s action, ran")
         ax.plot([], [], "--", color=color, linewidth=1, label=f"{who}'s proposal, not run")
-    ax.set_xlim(0, 10)
-    ax.set_ylim(0, 10)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
+    ax.set(xlim=(0, 10), ylim=(0, 10), aspect="equal", xlabel="x", ylabel="y")
     ax.legend(fontsize=8, loc="upper left")
-    return _titled(fig, title, ax=ax)
+    return titled(fig, title, ax=ax)
 
 
 def bar_summary(summary: pd.DataFrame, metric: str, title: str) -> plt.Figure:
     """Final ``metric`` per experiment and policy, mean ± std over seeds."""
-    style()
-    fig, ax = plt.subplots(figsize=(10, 0.45 * summary.experiment.nunique() + 1.5))
+    fig, [[ax]] = _figure(1, 1, (10, 0.45 * summary.experiment.nunique() + 1.5))
     exps = list(dict.fromkeys(summary.experiment))
     pols = [p for p in ("agent", "baseline", "combined") if p in set(summary.policy)]
     h = 0.8 / len(pols)
@@ -332,17 +311,13 @@ def bar_summary(summary: pd.DataFrame, metric: str, title: str) -> plt.Figure:
     ax.invert_yaxis()
     ax.set_xlabel(METRIC_LABEL.get(metric, metric) + " (final)")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)  # outside: bars can reach 1.0
-    return _titled(fig, title, ax=ax)
+    return titled(fig, title, ax=ax)
 
 
 def margin_tradeoff(tradeoff: pd.DataFrame, title: str, share_target: float = 0.1) -> plt.Figure:
-    """pi^c goal rate against agent share as the decision margin grows: one thin line per seed, the mean bold.
-
-    Margins are labelled on the mean line; pi^b's goal rate is the dashed line, the paper's
-    "over 90 % baseline steps" the shaded strip left of ``share_target``.
-    """
-    style()
-    fig, ax = plt.subplots(figsize=(8.0, 5.2))
+    """π^c's goal rate against its agent share as the decision margin grows: a thin line per seed, the mean bold and
+    labelled with the margins; π^b's goal rate dashed, the paper's "over 90 % baseline steps" shaded."""
+    fig, [[ax]] = _figure(1, 1, (8.0, 5.2))
     ax.axvspan(0, share_target, color="grey", alpha=0.12, label=f"agent share < {share_target:.0%}\n(paper: over 90 % baseline steps)")
     for seed, g in tradeoff.groupby("seed"):
         g = g.sort_values("margin")
@@ -357,16 +332,15 @@ def margin_tradeoff(tradeoff: pd.DataFrame, title: str, share_target: float = 0.
     ax.set_xlim(-0.02, max(0.8, float(tradeoff.agent_share.max()) + 0.05))
     ax.set_ylim(-0.02, 1.02)
     ax.legend(fontsize=8, loc="lower right", frameon=True, ncol=2)
-    return _titled(fig, title, ax=ax)
+    return titled(fig, title, ax=ax)
 
 
 def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str) -> plt.Figure:
-    """Per-seed learning curves of pi^c for every variant of a study: rows = experiments, columns = goal rate
-    and agent share; each seed a thin line in its variant's colour, the control dashed, pi^b dotted."""
-    style()
+    """π^c's learning curves of every variant of a study, a row per experiment, goal rate and agent share: each seed a
+    thin line in its variant's colour, the control dashed, π^b dotted."""
+    fig, axes = _figure(len(experiments), 2, (11, 2.8 * len(experiments)), sharex=True)
     variants = list(dict.fromkeys(study_df.variant))
     colors = dict(zip(variants, sns.color_palette("colorblind", len(variants))))
-    fig, axes = plt.subplots(len(experiments), 2, figsize=(11, 2.8 * len(experiments)), squeeze=False, sharex=True)
     for row, exp in zip(axes, experiments):
         d = study_df[(study_df.experiment == exp)]
         for ax, metric in zip(row, ("goal_rate", "agent_share")):
@@ -390,11 +364,9 @@ def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: st
 def variant_grid(
     study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str, ncols: int = 4, stages: Optional[dict[str, str]] = None
 ) -> plt.Figure:
-    """One panel per variant of a screen: pi^c goal rate of each run (colour = experiment, one thin line per
-    seed), the control's runs of the same seeds dashed and faint, pi^b dotted. A panel per variant stays
-    readable with many variants, where one panel with every variant does not. ``stages`` (variant -> a few
-    words) goes under each panel's name, so the figure says where each variant stands."""
-    style()
+    """A panel per variant of a screen (readable with many variants, where one panel with all is not): π^c's goal rate
+    of each run (colour: experiment), the control's runs of the same seeds dashed and faint, π^b dotted; ``stages``
+    (variant -> a few words) under each panel's name says where the variant stands."""
     variants = [v for v in dict.fromkeys(study_df.variant) if v != control]
     colors = dict(zip(experiments, sns.color_palette("colorblind", len(experiments))))
     fig, axes = _grid(len(variants), ncols, 3.3, 2.75 if stages else 2.5, 0.8, sharex=True, sharey=True)
@@ -429,9 +401,8 @@ def variant_grid(
 
 
 def decision_probe(probes: pd.DataFrame, title: str, saturated: float) -> plt.Figure:
-    """The decision entry while it trains, per run and seed: its pre-tanh value (dotted lines: the saturation
-    bounds), the share of probe states where the agent would act, and which side the critic prefers."""
-    style()
+    """The decision entry while it trains, per run and seed: its pre-tanh value (dotted: the saturation bounds), the
+    share of probe states where the agent would act, and which side the critic prefers."""
     runs = list(dict.fromkeys(probes.run))
     colors = dict(zip(runs, sns.color_palette("colorblind", len(runs))))
     styles = ("-", "--", ":", "-.")
@@ -440,7 +411,7 @@ def decision_probe(probes: pd.DataFrame, title: str, saturated: float) -> plt.Fi
         ("agent_share", "states where the agent acts"),
         ("q_act_preferred_share", "states where the critic\nprefers acting (Q(+1) > Q(-1))"),
     )
-    fig, axes = plt.subplots(1, len(panels), figsize=(15, 4.4), squeeze=False)
+    fig, axes = _figure(1, len(panels), (15, 4.4))
     for ax, (col, label) in zip(axes[0], panels):
         for run in runs:
             for i, (seed, g) in enumerate(probes[probes.run == run].groupby("seed")):
@@ -474,9 +445,8 @@ pale on white."""
 
 
 def arm_styles(arms: Sequence[str], shadow: Collection[str] = ()) -> dict[str, dict[str, Any]]:
-    """Per arm label: ``color``, ``linestyle`` and ``marker``. Arms in ``shadow`` (shadow mode) get solid lines and
-    circles, the others (its peers) dashed lines and squares, each family its own colours, so the three orange-ish
-    colours of the palette never meet within a family and two arms are told apart by style where colours are close."""
+    """Per arm: ``color``, ``linestyle`` and ``marker``; shadow-mode arms (``shadow``) solid with circles, the peers
+    dashed with squares, each family its own colours, so that two arms are told apart by style where colours are close."""
     palette = sns.color_palette("colorblind", 10)
     spare = [i for i in range(10) if i not in sum(_FAMILY_COLOURS, ())]
     out, used = {}, [0, 0]
@@ -489,12 +459,10 @@ def arm_styles(arms: Sequence[str], shadow: Collection[str] = ()) -> dict[str, d
 
 
 def peer_regret(regret: pd.DataFrame, title: str, shadow: Collection[str] = ()) -> plt.Figure:
-    """Cumulative regret over training per arm, one panel per setting: the mean bold, each seed thin
-    (:func:`arm_styles`: shadow-mode arms solid, the peers dashed)."""
-    style()
+    """Cumulative regret over training per arm (:func:`arm_styles`), a panel per setting: the mean bold, each seed thin."""
     settings = list(dict.fromkeys(regret.setting))
+    fig, axes = _grid(len(settings), len(settings), 6.2, 4.2)
     styles = arm_styles(list(dict.fromkeys(regret.arm)), shadow)
-    fig, axes = plt.subplots(1, len(settings), figsize=(6.2 * len(settings), 4.2), squeeze=False)
     for ax, setting in zip(axes[0], settings):
         for arm, g in regret[regret.setting == setting].groupby("arm", sort=False):
             line = {"color": styles[arm]["color"], "linestyle": styles[arm]["linestyle"]}
@@ -516,12 +484,11 @@ def peer_regret(regret: pd.DataFrame, title: str, shadow: Collection[str] = ()) 
 
 
 def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str, shadow: Collection[str] = ()) -> plt.Figure:
-    """Final deployed goal rate against cumulative regret, one point per seed (:func:`arm_styles`: circles for
-    shadow mode, squares for its peers), the mean of each arm a black-edged X."""
-    style()
+    """Final deployed goal rate against cumulative regret, a point per seed (:func:`arm_styles`), each arm's mean a
+    black-edged X."""
     settings = list(dict.fromkeys(k.split("|", 1)[0] for k in seeds))
+    fig, axes = _grid(len(settings), len(settings), 6.2, 4.2)
     styles = arm_styles(list(dict.fromkeys(k.split("|", 1)[1] for k in seeds)), shadow)
-    fig, axes = plt.subplots(1, max(1, len(settings)), figsize=(6.2 * max(1, len(settings)), 4.2), squeeze=False)
     for ax, setting in zip(axes[0], settings):
         for key, s in seeds.items():
             st, arm = key.split("|", 1)
@@ -539,12 +506,10 @@ def peer_tradeoff(seeds: dict[str, pd.DataFrame], title: str, shadow: Collection
 
 
 def jsrl_horizons(horizons: pd.DataFrame, title: str) -> plt.Figure:
-    """The jump-start curriculum's guide horizon over training, one step line per seed, one panel per setting:
-    whether and when it reached 0 (the agent alone, which JSRL deploys). Seeds often share a schedule, so each
-    line is offset by a fraction of a step (at most ±0.8), which keeps every seed visible."""
-    style()
+    """The jump-start curriculum's guide horizon over training per seed, a panel per setting: whether and when it
+    reached 0 (the agent alone, which JSRL deploys). Seeds often share a schedule: each line is offset by at most ±0.8."""
     settings = list(dict.fromkeys(horizons.setting))
-    fig, axes = plt.subplots(1, len(settings), figsize=(6.2 * len(settings), 3.6), squeeze=False)
+    fig, axes = _grid(len(settings), len(settings), 6.2, 3.6)
     for ax, setting in zip(axes[0], settings):
         d = horizons[horizons.setting == setting]
         seeds = sorted(d.seed.unique())
@@ -563,19 +528,15 @@ def jsrl_horizons(horizons: pd.DataFrame, title: str) -> plt.Figure:
 
 def beside_paper(grid: DecisionGrid, epsilon: float, paper_png: str, title: str) -> plt.Figure:
     """The paper's Fig. 5 (left, as rendered from its PDF) beside our ratio map on the same layout (right), both viridis."""
-    style()
-    sns.set_style("white")
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5.0), gridspec_kw={"width_ratios": [1.15, 1]})
+    fig, [axes] = _figure(1, 2, (13, 5.0), white=True, gridspec_kw={"width_ratios": [1.15, 1]})
     axes[0].imshow(plt.imread(paper_png))
     axes[0].axis("off")
     axes[0].set_title("paper, Fig. 5 (rendered from its PDF)")
-    extent = (grid.xs[0], grid.xs[-1], grid.ys[0], grid.ys[-1])
-    im = axes[1].imshow(grid.ratio, origin="lower", extent=extent, cmap="viridis")
-    fig.colorbar(im, ax=axes[1], fraction=0.046, label=r"$Q(s,a^a)/Q(s,a^b)$")
+    _map(fig, axes[1], grid, grid.ratio, "ours (white line: where the switch changes hands)", {"label": r"$Q(s,a^a)/Q(s,a^b)$"}, cmap="viridis")
     axes[1].contour(grid.xs, grid.ys, grid.agent_acts.astype(float), levels=[0.5], colors="white", linewidths=1.0)
     _decorate_scenario(axes[1], grid.scenario, epsilon)
-    axes[1].set(xlim=(0, 10), ylim=(0, 10), xlabel="X", ylabel="Y", title="ours (white line: where the switch changes hands)")
-    return _titled(fig, title)
+    axes[1].set(xlim=(0, 10), ylim=(0, 10), xlabel="X", ylabel="Y")
+    return titled(fig, title)
 
 
 def calibration(
@@ -588,12 +549,10 @@ def calibration(
     control: Optional[pd.DataFrame] = None,
     control_label: str = "",
 ) -> plt.Figure:
-    """Our seeds (thin lines, every evaluation) beside the paper's curve (mean, ± 1 std shaded, the ± 2 std band of the
-    criterion dashed) on its grid, one panel per calibration experiment; the judged grid steps marked. ``control``:
-    the same seeds under other settings, drawn grey and dotted."""
-    style()
+    """Our seeds beside the paper's curve (mean, ± 1 std shaded, the criterion's ± 2 std band dashed), a panel per
+    calibration experiment, the judged steps marked; ``control``: the same seeds under other settings, grey and dotted."""
     experiments = list(policies)
-    fig, axes = plt.subplots(1, len(experiments), figsize=(5.5 * len(experiments), 3.6), squeeze=False)
+    fig, axes = _grid(len(experiments), len(experiments), 5.5, 3.6)
     for ax, exp in zip(axes[0], experiments):
         if len(per_seed):
             _seed_lines(ax, per_seed[per_seed.experiment == exp], "goal_rate", seed_label=f"{label}, seed ", linewidth=1.0, alpha=0.85)
@@ -614,7 +573,7 @@ def calibration(
         ax.set_title(f"{exp} ({'π^a' if policies[exp] == 'agent' else 'π^c'})", fontsize=9)
         steps_axis(ax)
         ax.legend(fontsize=7, loc="upper left")
-    return _titled(fig, title, fontsize=9)
+    return titled(fig, title, fontsize=9)
 
 
 BREACH_HIDDEN = 50.0
@@ -623,10 +582,8 @@ on a linear one, a breach of a few hundred under a gain of a few hundred thousan
 
 
 def budget_traces(traces: pd.DataFrame, alpha: float, order: Optional[Sequence[str]] = None) -> plt.Figure:
-    """The harm budget per seed (issue 49): the cumulative training return as flown minus π^b's from the same starts
-    (solid), against the budget line ``-alpha·|π^b's|`` (dashed, the seed's colour), one panel per air, in ``order``
-    where given (its table's), else sorted."""
-    style()
+    """The harm budget per seed (issue 49): the cumulative training return minus π^b's from the same starts (solid),
+    against the budget line ``-alpha·|π^b's|`` (dashed), a panel per air, in ``order`` (its table's) or sorted."""
     present = set(traces["air"])
     airs = [a for a in order if a in present] if order is not None else sorted(present)
     fig, axes = _grid(len(airs), 4, 4.6, 3.4)  # four to a row, so each stays readable as candidates are added
@@ -650,4 +607,4 @@ def budget_traces(traces: pd.DataFrame, alpha: float, order: Optional[Sequence[s
         budget = Line2D([], [], linestyle="--", color="grey", linewidth=0.8, label=f"budget line -{alpha:g}·|π^b's| (each seed's colour)")
         ax.legend(handles=[*handles, budget], fontsize=7, loc="best")
     title = f"Cumulative training return minus π^b's from the same starts, per seed; dashed: the budget line -{alpha:g}·|π^b's|"
-    return _titled(fig, title, fontsize=10)
+    return titled(fig, title, fontsize=10)
