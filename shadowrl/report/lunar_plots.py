@@ -96,14 +96,14 @@ def deployed(runs: pd.DataFrame, profile: str, figures_dir: str):
     left.invert_yaxis()  # the axes share y: once, for both
     left.set_xlabel("final test return")
     right.set_xlabel("final test crash rate")
-    return plots.save_figure(
-        plots.titled(fig, f"Lunar lander, profile {prof.name}: the deployed policy of each seed", fontsize=10), f"{prof.name}_deployed", figures_dir
-    )
+    title = f"Lunar lander, profile {prof.name}: the deployed policy of each seed"
+    return plots.save_figure(plots.titled(fig, title, fontsize=10), f"{prof.name}_deployed", figures_dir)
 
 
 def paired_plot(result: dict, figures_dir: str):
-    """Each shadow-arm seed's paired return difference π^c − π^b with ± ``PAIRED_SE`` standard errors, wind and calm
-    side by side (:func:`paired_runs`, as :func:`shadowrl.report.lunar_lander.report` keeps them): where the bar crosses zero, π^c and π^b are not told apart."""
+    """Each shadow-arm seed's paired return difference π^c − π^b (``result``'s, from
+    :func:`shadowrl.report.lunar_lander.report`) with ± ``PAIRED_SE`` standard errors, wind and calm side by side: where
+    the bar crosses zero, π^c and π^b are not told apart."""
     panels = [(air, result.get(name)) for air, name in (("wind", "lunar_lander_paired"), ("calm air", "lunar_lander_calm_paired"))]
     panels = [(air, t) for air, t in panels if t is not None and len(t)]
     if not panels:
@@ -194,8 +194,7 @@ def episode_strip(
             ax.imshow(images[i])
             colour = "tab:orange" if acted[i] else "tab:blue"
             for spine in ax.spines.values():
-                spine.set_edgecolor(colour)
-                spine.set_linewidth(4)
+                spine.set(edgecolor=colour, linewidth=4)
             ax.set(xticks=[], yticks=[])
             ax.set_title(f"step {i}: {'agent' if acted[i] else 'π^b'}", fontsize=8, color=colour)
     fig.suptitle(
