@@ -270,10 +270,14 @@ def test_the_choice_rule_names_each_choice_run_where_claim_4_fails():
         return _runs(**{**harmless, **columns}).assign(experiment=experiment)
 
     every = pd.concat([calm("lunar_calm_q_switch"), calm("lunar_calm_agent_decision")], ignore_index=True)
-    assert report.choice_rule(every).startswith("The choice rule holds in all 6 choice runs")
+    with pytest.raises(ValueError, match="the choice rule holds in all 6 choice runs, .*; the study is closed"):
+        report.choice_rule(every)  # the shipped choice runs failed it and the fix rule took over: holding is no state of the study
     crashing = pd.concat([calm("lunar_calm_q_switch", train_crashes=[0, 3, 0]), calm("lunar_calm_agent_decision")], ignore_index=True)
-    text = report.choice_rule(crashing)
-    assert text.startswith("**The choice rule fails** in 1 of 6 choice runs: Q switch (default rule) seed 1 (training crashes at most π^b's)")
+    assert report.choice_rule(crashing) == {  # the section's template says "**The choice rule fails** in 1 of 6 choice runs: ..."
+        "choice_failing": "1",
+        "choice_runs": "6",
+        "choice_failures": "Q switch (default rule) seed 1 (training crashes at most π^b's)",
+    }
 
 
 def test_the_deployed_plot_keeps_seeds_with_equal_values_apart(tmp_path):
@@ -323,8 +327,8 @@ def test_the_report_reads_real_runs_and_draws_them(tmp_path, monkeypatch):
     q_share = runs.set_index("experiment").agent_share["lunar_q_switch"]
     assert 0.0 <= q_share <= 1.0 and share[report.label("lunar_q_switch", str(path))] == f"{q_share:.2f}"
     assert plots.learning_curves(str(path), data, figures) is not None and plots.deployed(runs, str(path), figures) is not None
-    status = report.counterfactual_status(report.records(data))  # runs of the mended logger say so themselves
-    assert len(status) == 2 and status["in episode noise"].all() and not status["measured again"].any()
+    # runs of the mended logger say so themselves: both in the episode's noise (else an error), neither measured again
+    assert report.counterfactual_values(data) == {"records": "2", "measured_again": "0", "episodes_checked": "0"}
     strip = plots.episode_strip(data, figures, frames=3)  # π^b, then the one shadow arm the tiny profile runs
     assert [sub.get_suptitle().split(":")[0] for sub in strip.subfigs] == ["π^b alone", f"π^c, {report.label('lunar_q_switch', str(path))}"]
     for bad, field in (
@@ -377,10 +381,17 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
     agree = "lunar_calm_q_switch_agree"
     with pytest.raises(ValueError, match="candidate lunar_calm_q_switch_agree holds in 2 of 3 seeds and is not out; the study is closed"):
         report.fix_rule(calm(agree, seeds=(0, 1)))  # the study is closed: a candidate still open is an error, not a line
-    stopped_both = pd.concat([calm(agree, seeds=(0, 1), train_crashes=[0, 4]), calm("lunar_calm_q_switch_margin", seeds=(0,), crash=[0.3])])
-    out = report.fix_rule(stopped_both)
+    stopped_all = pd.concat(
+        [calm(agree, seeds=(0, 1), train_crashes=[0, 4])]
+        + [
+            calm(name, seeds=(0,), crash=[0.3])
+            for name in ("lunar_calm_q_switch_margin", "lunar_calm_agent_decision_lam", "lunar_calm_agent_decision_start_baseline")
+        ]
+    )  # every candidate of the closed profile ran
+    out = report.fix_rule(stopped_all)
     assert f"{report.label(agree)}: **out**, claim 4 fails in seed 1 (training crashes at most π^b's) (2 of 3 seeds run to the end)." in out
     assert "**Q switch: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. The fallback" in out
+    assert "**agent decision: every candidate is out**" in out
     # a second candidate after it (here the plain choice arm stands in for one): the first to pass in every seed is chosen
     second = "lunar_calm_q_switch"
     monkeypatch.setitem(registry.LUNAR_FIX_CANDIDATES, second, ("lunar_calm_q_switch", {}, "a second candidate"))
@@ -425,10 +436,11 @@ def test_the_candidates_numbers_are_the_shipped_evaluations_written_in_the_rule(
     assert fields["lam"] == round(2.0 * lander / 203.3, 2)
 
 
-def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_baselines(tmp_path):
+def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_baselines(tmp_path, monkeypatch):
     """decision 0026 (docs/decisions/0026-lander-failed-candidate-out.md), "Candidate 1 is out": a stopped seed fails when its training crashes so far exceed π^b's from the
     same starts so far plus π^b's in the whole default-rule run of that seed."""
     import pandas as pd
+    import yaml
 
     from shadowrl.report import lunar_lander as report
 
@@ -450,11 +462,15 @@ def test_a_candidate_seed_stopped_early_fails_only_when_its_crashes_outrun_the_b
         [0, 3, 1, 1, True],
         [1, 2, 1, 1, False],
     ]
+    only_agree = tmp_path / "fix.yaml"  # the closed profile's other candidates ran: here they did not
+    only_agree.write_text(yaml.safe_dump({"name": "fix", "experiments": [agree], "defaults": {"seeds": [0, 1, 2]}}))
+    monkeypatch.setattr(report, "FIX_PROFILE", str(only_agree))
     text = report.fix_rule(pd.DataFrame(), stopped)
     assert (
         f"- {report.label(agree)}: **out**, claim 4 fails in seed 0 (stopped at 800 steps with 3 training crashes, where π^b "
         "crashed once from the same starts so far and once in the whole default-rule run) (0 of 3 seeds run to the end)."
     ) in text
+    monkeypatch.undo()
     assert report.fix_stopped(str(tmp_path / "elsewhere")).empty
 
 
@@ -641,21 +657,12 @@ def test_the_section_says_which_records_still_carry_the_old_counterfactual(tmp_p
     record = tmp_path / "lunar_fix" / "stopped" / "lunar_calm_q_switch_agree" / "seed_0"
     record.mkdir(parents=True)
     (record / "train.csv").write_text("episode\n1\n")
-    status = report.counterfactual_status(report.records(str(tmp_path)))
-    assert status.to_dict("records") == [
-        {
-            "run": "lunar_fix/stopped/lunar_calm_q_switch_agree/seed_0",
-            "in episode noise": False,
-            "measured again": False,
-            "episodes flown by π^b, checked": 0,
-        }
-    ]
     # the study is closed and every shipped record was mended: one that is not is an error that names it
-    with pytest.raises(ValueError, match="1 of 1 lander records still carry the defective training counterfactual .*: lunar_fix/stopped/"):
-        report.counterfactual_values(status)
+    stale = "1 of 1 lander records still carry the defective training counterfactual .*: lunar_fix/stopped/lunar_calm_q_switch_agree/seed_0;"
+    with pytest.raises(ValueError, match=stale):
+        report.counterfactual_values(str(tmp_path))
     (record / "remeasured.json").write_text(json.dumps({"counterfactual_remeasured": {"baseline_flew_throughout": 12}}))
-    values = report.counterfactual_values(report.counterfactual_status(report.records(str(tmp_path))))
-    assert values == {"records": "1", "measured_again": "1", "episodes_checked": "12"}
+    assert report.counterfactual_values(str(tmp_path)) == {"records": "1", "measured_again": "1", "episodes_checked": "12"}
 
 
 def test_only_a_task_whose_starts_are_reset_seeds_can_be_measured_again(tmp_path):

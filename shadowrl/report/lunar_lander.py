@@ -1,18 +1,18 @@
 """Notebook 11: shadow mode on Gymnasium's lunar lander, flown by Gymnasium's heuristic pilot (issue 27).
 
-Reads the profiles ``lunar_lander`` (wind: five arms), ``lunar_lander_calm`` (calm air: plain RL and the two
-shadow arms), ``lunar_choice`` (seeds 0-2, the calm runs that decide whether the shown runs need a fix) and
-``lunar_fix`` (the fix candidates on those seeds).
-The claims and their rules are decision 0021 (docs/decisions/0021-lunar-lander.md), written before the runs; verdicts use
-:class:`shadowrl.report.reproduction.Claim` (reproduced, contradicted, partly, not reproduced; 4 of 5 seeds).
-Every number is read from the runs' ``eval.csv`` (final test-set evaluation) and ``train.csv`` (training
-episodes, each with π^b's counterfactual from the same reset).
+Reads the profiles ``lunar_lander`` (wind: five arms), ``lunar_lander_calm`` (calm air: plain RL and the two shadow
+arms), ``lunar_choice`` (seeds 0-2, the calm runs that decide whether the shown runs need a fix) and ``lunar_fix`` (the
+fix candidates on those seeds). The study is closed: a state only other runs could reach (the choice rule holding, a
+candidate neither out nor passing, a record with the old counterfactual) is an error that says so. The claims and their
+rules are decision 0021 (docs/decisions/0021-lunar-lander.md), written before the runs; verdicts use
+:class:`shadowrl.report.reproduction.Claim` (4 of 5 seeds). Every number is read from the runs' ``eval.csv`` (final
+test-set evaluation) and ``train.csv`` (training episodes, each with π^b's counterfactual from the same reset).
 """
 
 from __future__ import annotations
 
 import os
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Optional
 
 import numpy as np
@@ -36,6 +36,9 @@ CALM_MARGIN_SE = 2.0
 """Calm air: π^c's return may be this many standard errors below π^b's (docs/decisions.md)."""
 CALM_REGRET_SHARE = 0.05
 """Calm air: mean regret per training episode at most this share of π^b's mean counterfactual return."""
+PAIRED_SE = 2.0
+"""A paired return difference counts as a gain (or a loss) in the paired reading where it is this many standard errors
+from zero. The reading was added after the runs, to read claim 1; the claims keep the rules written before them."""
 
 
 def arm(experiment: str) -> str:
@@ -68,43 +71,30 @@ def label(experiment: str, profile: "str | profiles.Profile | None" = None) -> s
 
 
 def deployed_policy(experiment: str) -> str:
-    """π^c for a shadow arm (a switch), π^a for the peers and plain RL."""
-    return "combined" if registry.get(registry.LUNAR_FIX_CANDIDATES.get(experiment, (experiment,))[0]).switch in ("q", "agent") else "agent"
+    """π^c for a shadow arm (a switch; a fix candidate keeps its arm's), π^a for the peers and plain RL."""
+    return "combined" if registry.get(experiment).switch in ("q", "agent") else "agent"
 
 
-def records(data_dir: str) -> list[tuple[str, dict]]:
-    """``(run, what it says of itself)`` for every finished lander run (its ``meta.json``) and every record of a
-    candidate stopped early (its ``remeasured.json``, or ``{}``): read once for the section's counterfactual note."""
-    from shadowrl.experiments.counterfactual import record_meta
-
-    out = [
-        (f"{profile}/{experiment}/seed_{seed}", record_meta(path))
-        for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)  # read at call time: a test points one at a tiny profile
-        for experiment, seed, path in analysis.done_runs(profiles.load(profile), data_dir)
-    ]
-    out += [(os.path.relpath(folder, data_dir), record_meta(folder)) for _, _, folder in stopped_runs(FIX_PROFILE, data_dir)]
-    return out
-
-
-def per_seed(profile: str, data_dir: str) -> pd.DataFrame:
-    """One row per done run: the deployed policy's and π^b's final test numbers, and the training record
-    (:func:`shadowrl.report.study.final_rows`, in the lander's words: landings, crashes and time-outs)."""
-    rows = final_rows(profile, data_dir, deployed_policy)
-    rows.insert(1, "arm", rows.experiment.map(arm))
-    rows["landing"], rows["crash"] = rows.success_rate, rows.failure_rate
-    rows["time_out"] = [max(0.0, round(1.0 - g - c, 12)) for g, c in zip(rows.landing, rows.crash)]  # the rest, without a float's -0
-    rows["baseline_landing"], rows["baseline_crash"] = rows.baseline_success_rate, rows.baseline_failure_rate
-    rows["train_crashes"] = rows.train_failures
-    rows["baseline_train_crashes"] = rows.baseline_train_failures.fillna(-1).astype(int)
-    return rows[LANDER_COLUMNS]
-
-
+LANDER_NAMES = {
+    "success_rate": "landing", "failure_rate": "crash", "baseline_success_rate": "baseline_landing", "baseline_failure_rate": "baseline_crash",
+    "train_failures": "train_crashes", "baseline_train_failures": "baseline_train_crashes",
+}  # fmt: skip
+""":func:`shadowrl.report.study.final_rows`' outcomes in the lander's words: landings and crashes."""
 LANDER_COLUMNS = [
     "experiment", "arm", "seed", "timesteps", "episodes", "return", "return_std", "landing", "crash", "time_out", "agent_share",
     "baseline_return", "baseline_return_std", "baseline_landing", "baseline_crash", "train_episodes", "train_crashes",
     "baseline_train_crashes", "cumulative_regret", "regret_per_episode", "worse_than_baseline", "baseline_counterfactual_return",
 ]  # fmt: skip
 """:func:`per_seed`'s columns, in the order its tables were built from before the lander's evaluation was the task's."""
+
+
+def per_seed(profile: str, data_dir: str) -> pd.DataFrame:
+    """One row per done run: the deployed policy's and π^b's final test numbers, and the training record."""
+    rows = final_rows(profile, data_dir, deployed_policy).rename(columns=LANDER_NAMES)
+    rows.insert(1, "arm", rows.experiment.map(arm))
+    rows["time_out"] = [max(0.0, round(1.0 - g - c, 12)) for g, c in zip(rows.landing, rows.crash)]  # the rest, without a float's -0
+    rows["baseline_train_crashes"] = rows.baseline_train_crashes.fillna(-1).astype(int)
+    return rows[LANDER_COLUMNS]
 
 
 def _training_crashes(runs: pd.DataFrame) -> str:
@@ -115,9 +105,7 @@ def _training_crashes(runs: pd.DataFrame) -> str:
 def _agent_shares(g: pd.DataFrame) -> str:
     # how much of π^c is the agent: a shadow arm that beats π^b while the agent acts in 2 % of the steps differs from one
     # where it acts in 40 %; the other arms deploy the agent alone
-    if len(g) and deployed_policy(g.experiment.iloc[0]) != "combined":
-        return "—"
-    return ", ".join(f"{v:.2f}" for v in g["agent_share"])
+    return ", ".join(f"{v:.2f}" for v in g["agent_share"]) if deployed_policy(g.experiment.iloc[0]) == "combined" else "—"
 
 
 ARMS_TABLE = Table(
@@ -138,12 +126,10 @@ ARMS_TABLE = Table(
     ),
     counted=("seeds",),
 )
-"""Per arm: seeds, deployed return (mean and std over seeds, per seed), π^b's, the outcome rates, the agent's share of
-π^c (per seed, shadow arms only), and the training record; each profile writes it under its own name and caption."""
+"""Per arm of a profile, the seeds done of those planned first; each profile writes it under its own name and caption."""
 
 
 def arm_numbers(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
-    """:data:`ARMS_TABLE`'s numbers: one row per arm of the profile (:func:`render_arms` shows them)."""
     prof = profiles.load(profile)
     groups = []
     for experiment in prof.names():
@@ -153,12 +139,6 @@ def arm_numbers(runs: pd.DataFrame, profile: str) -> pd.DataFrame:
 
 
 render_arms = ARMS_TABLE.render
-"""The arm table as read: seeds as "k of n", each spread as "mean ± std" (one seed: its value alone)."""
-
-
-PAIRED_SE = 2.0
-"""A paired return difference counts as a gain (or a loss) in the paired reading where it is this many standard errors
-from zero. The reading was added after the runs, to read claim 1; the claims keep the rules written before them."""
 
 
 def paired_runs(runs: pd.DataFrame, profile: str, data_dir: str) -> pd.DataFrame:
@@ -167,46 +147,37 @@ def paired_runs(runs: pd.DataFrame, profile: str, data_dir: str) -> pd.DataFrame
     identical where the agent acted in no test episode (π^c flew π^b's episodes)."""
     from shadowrl.report.models import PAIRED_COLUMNS, paired_test
 
-    columns = ["experiment", "arm", "seed", *PAIRED_COLUMNS, "reading"]
     prof = profiles.load(profile)
     rows = []
-    for experiment in prof.names():
-        if deployed_policy(experiment) != "combined":
-            continue
+    for experiment in (e for e in prof.names() if deployed_policy(e) == "combined"):
         for seed in sorted(runs[runs.experiment == experiment].seed):
             t = paired_test(profile, experiment, int(seed), data_dir)
             gap = t["return_difference"] / t["return_difference_se"] if t["return_difference_se"] > 0 else 0.0
             reading = "gain" if gap >= PAIRED_SE else "loss" if gap <= -PAIRED_SE else "within noise"
-            identical = t["episodes_agent_acted"] == 0
-            rows.append(
-                {"experiment": experiment, "arm": label(experiment, prof), "seed": int(seed), **t, "reading": "identical" if identical else reading}
-            )
-    return pd.DataFrame(rows, columns=columns)
+            reading = "identical" if t["episodes_agent_acted"] == 0 else reading
+            rows.append({"experiment": experiment, "arm": label(experiment, prof), "seed": int(seed), **t, "reading": reading})
+    return pd.DataFrame(rows, columns=["experiment", "arm", "seed", *PAIRED_COLUMNS, "reading"])
+
+
+PAIRED_SHOWN = {
+    "π^c − π^b, return (± s.e.)": "{return_difference:+.1f} ± {return_difference_se:.1f}",
+    "reading": "{reading}",
+    "episodes the agent acted in": "{episodes_agent_acted:.0f} of {episodes:.0f}",
+    "better / worse episodes": "{episodes_better:.0f} / {episodes_worse:.0f}",
+    "crashes avoided / added": "{crashes_avoided:.0f} / {crashes_added:.0f}",
+}
+"""The paired table as read: after the arm and the seed, each cell a template of a row of :func:`paired_runs`."""
 
 
 def paired_table(paired: pd.DataFrame) -> pd.DataFrame:
-    """:func:`paired_runs` for reading: one row per seed."""
-    return pd.DataFrame(
-        [
-            {
-                "arm": r.arm,
-                "seed": int(r.seed),
-                "π^c − π^b, return (± s.e.)": f"{r.return_difference:+.1f} ± {r.return_difference_se:.1f}",
-                "reading": r.reading,
-                "episodes the agent acted in": f"{int(r.episodes_agent_acted)} of {int(r.episodes)}",
-                "better / worse episodes": f"{int(r.episodes_better)} / {int(r.episodes_worse)}",
-                "crashes avoided / added": f"{int(r.crashes_avoided)} / {int(r.crashes_added)}",
-            }
-            for r in paired.itertuples()
-        ]
-    )
+    rows = paired.to_dict("records")
+    return pd.DataFrame([{"arm": r["arm"], "seed": int(r["seed"]), **{k: shown.format(**r) for k, shown in PAIRED_SHOWN.items()}} for r in rows])
 
 
-def paired_counts(table: pd.DataFrame) -> str:
-    """Per arm, in how many seeds the paired difference is a gain, a loss, within noise, or none at all (the section's
-    sentence on the paired reading is its template's)."""
+def paired_counts(paired: pd.DataFrame) -> str:
+    """Per arm, in how many seeds the paired difference is a gain, a loss, within noise, or none at all."""
     parts = []
-    for name, g in table.groupby("arm", sort=False):
+    for name, g in paired.groupby("arm", sort=False):
         counts = g.reading.value_counts()
         identical = f", identical (the agent never acted) in {counts['identical']}" if counts.get("identical", 0) else ""
         parts.append(
@@ -223,10 +194,6 @@ def _vectors(runs: pd.DataFrame, experiment: str, seeds: list[int]) -> pd.DataFr
 def seeds_in(runs: pd.DataFrame, *experiments: str) -> list[int]:
     sets = [set(runs[runs.experiment == e].seed) for e in experiments]
     return sorted(set.intersection(*sets)) if sets and all(sets) else []
-
-
-def _spread(values: pd.Series, digits: int = 0) -> str:
-    return analysis.format_spread(values, digits)
 
 
 CALM_CONDITIONS = (
@@ -253,29 +220,107 @@ def calm_conditions(c: pd.DataFrame) -> tuple[list[np.ndarray], np.ndarray]:
 
 
 def missed_conditions(runs: pd.DataFrame) -> list[str]:
-    """Per row of :func:`per_seed`'s runs, the conditions of claim 4 it misses (:data:`CALM_CONDITIONS`), joined by "; "
-    (empty where claim 4 holds)."""
+    """Per row of :func:`per_seed`'s runs, the conditions of claim 4 it misses, joined by "; " (empty where it holds)."""
     if runs.empty:
         return []
     conds, _ = calm_conditions(runs)
     return ["; ".join(name for name, held in zip(CALM_CONDITIONS, conds) if not held[i]) for i in range(len(runs))]
 
 
-def choice_rule(choice: pd.DataFrame) -> str:
+@dataclass(frozen=True)
+class LanderClaim:
+    """A claim of decision 0021, made for each shadow arm. ``measured`` is a template of the arm's columns on the claim's
+    seeds (each "mean ± std" at :data:`MEASURED_DIGITS`), its ``training_crashes`` and the ``peers``' regret; ``test``
+    gives the per-seed conditions and opposite from the arm's rows and the peers' regret (one column per peer)."""
+
+    claim: str
+    measured: str
+    rule: str
+    opposite_rule: str
+    test: Callable[[pd.DataFrame, pd.DataFrame], tuple[list[Any], Any]]
+    calm: bool = False
+    """Judged on the calm profile's runs, not the wind's."""
+    peers: bool = False
+    """Judged on the seeds every peer shares."""
+
+
+MEASURED_DIGITS = {
+    "return": 0, "baseline_return": 0, "crash": 2, "baseline_crash": 2, "regret_per_episode": 1, "baseline_counterfactual_return": 0,
+    "cumulative_regret": 0,
+}  # fmt: skip
+DEPLOYED = "return {return} vs π^b {baseline_return}; crash {crash} vs {baseline_crash}"
+
+CLAIMS = (
+    LanderClaim(
+        "π^c beats π^b in wind (return and crash rate)",
+        DEPLOYED,
+        "π^c's mean test return above π^b's and its crash rate not above π^b's",
+        "return below and crash rate above",
+        lambda w, _: (
+            [w["return"] > w.baseline_return, w.crash <= w.baseline_crash],
+            (w["return"] < w.baseline_return) & (w.crash > w.baseline_crash),
+        ),
+    ),
+    LanderClaim(
+        "while learning, crashes no more than π^b alone",
+        "training crashes {training_crashes} (π^b from the same starts)",
+        "crashed training episodes at most π^b's from the same reset seeds",
+        "more",
+        lambda w, _: ([w.train_crashes <= w.baseline_train_crashes], w.train_crashes > w.baseline_train_crashes),
+    ),
+    LanderClaim(
+        "lower regret than every peer",
+        "cumulative regret {cumulative_regret}; peers {peers}",
+        "cumulative regret at the last learner step below plain RL's, residual RL's and jump-start RL's of the same seed",
+        "above all three",
+        lambda w, peers: ([w.cumulative_regret < peers.min(axis=1)], w.cumulative_regret > peers.max(axis=1)),
+        peers=True,
+    ),
+    LanderClaim(
+        "calm air, no worse than π^b in deployment and in training",
+        DEPLOYED + "; regret per training episode {regret_per_episode} (π^b's counterfactual {baseline_counterfactual_return}); "
+        "training crashes {training_crashes}",
+        f"return at least π^b's minus {CALM_MARGIN_SE:g} standard errors, crash rate at most π^b's plus one test episode, "
+        f"regret per training episode at most {CALM_REGRET_SHARE:.0%} of π^b's return, training crashes at most π^b's",
+        "any of these misses by twice its margin",
+        lambda c, _: calm_conditions(c),
+        calm=True,
+    ),
+)
+"""The four claims of docs/decisions.md, in the order the claims table lists them for each shadow arm."""
+
+
+def claims_table(wind: pd.DataFrame, calm: pd.DataFrame) -> pd.DataFrame:
+    """:data:`CLAIMS` for each shadow arm, one row each, judged on its seeds (:meth:`Claim.verdict`); the arm is named as
+    the wind profile runs it (with the chosen fix, where it applies one)."""
+    rows = []
+    for shadow in SHADOW_ARMS:
+        for spec in CLAIMS:
+            runs, experiment = (calm, shadow.replace("lunar_", "lunar_calm_")) if spec.calm else (wind, shadow)
+            seeds = seeds_in(runs, experiment, *(PEER_ARMS if spec.peers else ()))
+            w = _vectors(runs, experiment, seeds)
+            peers = pd.DataFrame({p: _vectors(runs, p, seeds).cumulative_regret for p in PEER_ARMS if spec.peers})
+            conditions, opposite = spec.test(w, peers)
+            measured = spec.measured.format(
+                **{column: analysis.format_spread(w[column], digits) for column, digits in MEASURED_DIGITS.items()},
+                training_crashes=_training_crashes(w),
+                peers="; ".join(f"{PEER_ARMS[p]} {analysis.format_spread(r, 0)}" for p, r in peers.items()),
+            )
+            name, conditions = f"{label(shadow, WIND_PROFILE)}: {spec.claim}", [np.asarray(c, bool) for c in conditions]
+            claim = Claim(name, measured, spec.rule, conditions, np.asarray(opposite, bool), spec.opposite_rule, seeds=seeds)
+            rows.append({k: v for k, v in claim.row().items() if not k.startswith("paper")})
+    return pd.DataFrame(rows)
+
+
+def choice_rule(choice: pd.DataFrame) -> dict[str, str]:
     """The choice runs' rule (docs/decisions.md): claim 4 must hold in every seed 0-2 of both shadow arms in calm air,
-    or the cause is diagnosed and a fix chosen on these seeds before any shown run. Says how it ended, run by run."""
+    or the cause is diagnosed and a fix chosen on these seeds before any shown run. The section's fields: the runs where
+    it failed and what each missed. The study is closed on its failing (the fix rule took over): holding is an error."""
     ordered = choice.sort_values(["experiment", "seed"])
     failing = [f"{label(r.experiment)} seed {r.seed} ({missed})" for r, missed in zip(ordered.itertuples(), missed_conditions(ordered)) if missed]
-    done = len(ordered)
-    if failing:
-        return (
-            f"**The choice rule fails** in {len(failing)} of {done} choice runs: " + ", ".join(failing) + ". By the rule, its cause "
-            "is diagnosed and a fix chosen on seeds 0-2 before any shown run (decision 0021 (docs/decisions/0021-lunar-lander.md))."
-        )
-    return f"The choice rule holds in all {done} choice runs, so the shown runs use the settings as written (docs/decisions.md)."
-
-
-REGRET_SHARE = "regret per training episode, share of π^b's return"
+    if not failing:
+        raise ValueError(f"the choice rule holds in all {len(ordered)} choice runs, where the shipped runs failed it; the study is closed")
+    return {"choice_failing": str(len(failing)), "choice_runs": str(len(ordered)), "choice_failures": ", ".join(failing)}
 
 
 def _run(column: str) -> Callable[[Rows], Any]:
@@ -289,7 +334,11 @@ FIX_TABLE = Table(
     (
         Beside("return (π^b)", Value("return", _run("return")), Value("π^b return", _run("baseline_return")), ".0f"),
         Beside("crash (π^b)", Value("crash", _run("crash")), Value("π^b crash", _run("baseline_crash")), ".2f"),
-        Value(REGRET_SHARE, lambda g: (g.regret_per_episode / g.baseline_counterfactual_return.abs()).iloc[0], spec=".1%"),
+        Value(
+            "regret per training episode, share of π^b's return",
+            lambda g: (g.regret_per_episode / g.baseline_counterfactual_return.abs()).iloc[0],
+            spec=".1%",
+        ),
         Beside(
             "training crashes (π^b)", Value("training crashes", _run("train_crashes")), Value("π^b training crashes", _run("baseline_train_crashes"))
         ),
@@ -297,12 +346,11 @@ FIX_TABLE = Table(
         Value("claim 4", lambda g: "fails" if missed_conditions(g)[0] else "holds"),
     ),
 )
-"""Per fix-candidate run (profile ``lunar_fix``): claim 4's four conditions as measured, π^b's number beside the run's,
-and whether claim 4 holds."""
+"""Per fix-candidate run, the candidates in their written order: claim 4's conditions as measured, π^b's number beside
+the run's, and whether it holds."""
 
 
 def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
-    """:data:`FIX_TABLE`'s numbers, the candidates in their written order, each by seed."""
     order = {name: i for i, name in enumerate(registry.LUNAR_FIX_CANDIDATES)}
     runs = fix.assign(order=fix.experiment.map(order)).sort_values(["order", "seed"])
     return FIX_TABLE.numbers(({"candidate": label(r.experiment), "seed": r.seed}, runs.iloc[[i]]) for i, r in enumerate(runs.itertuples()))
@@ -315,9 +363,9 @@ STOPPED_COLUMNS = [
 
 
 def fix_stopped(data_dir: str) -> pd.DataFrame:
-    """The fix candidates' runs stopped early (decision 0026 (docs/decisions/0026-lander-failed-candidate-out.md), "Candidate 1 is out"), one row per record
-    (:func:`shadowrl.report.study.stopped_crashes`), with π^b's crashes in the whole default-rule run of the seed and
-    whether the seed counts as failed (crashes above π^b's so far and in that whole run together)."""
+    """The fix candidates' runs stopped early (decision 0026 (docs/decisions/0026-lander-failed-candidate-out.md), "Candidate 1 is out"), one row per record,
+    with π^b's crashes in the whole default-rule run of the seed and whether the seed counts as failed (crashes above
+    π^b's so far and in that whole run together)."""
     rows = stopped_crashes(FIX_PROFILE, data_dir)
     for row in rows:
         parent = registry.LUNAR_FIX_CANDIDATES[row["experiment"]][0]
@@ -327,42 +375,44 @@ def fix_stopped(data_dir: str) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=STOPPED_COLUMNS)
 
 
+FIX_SENTENCES = dict(line.split(": ", 1) for line in template("lunar_fix_rule").splitlines())
+"""The fix rule's sentences, one ``key: sentence`` a line of the template ``lunar_fix_rule``."""
+
+
 def _times(n: int) -> str:
     return "once" if n == 1 else f"{n} times"
 
 
 def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> dict[str, tuple[bool, str]]:
-    """Every candidate of profile ``lunar_fix`` that ran, in the written order: whether it passes claim 4 in every choice
-    seed, and why, seed by seed (a seed stopped early fails by :func:`fix_stopped`). The study is closed: a candidate
-    neither out nor run in every seed is an error."""
+    """Every candidate of profile ``lunar_fix``, in the written order: whether it passes claim 4 in every choice seed,
+    and why, seed by seed (a seed stopped early fails by :func:`fix_stopped`). The study is closed: a candidate neither
+    out nor run in every seed is an error."""
     prof = profiles.load(FIX_PROFILE)
     stopped = stopped if stopped is not None else pd.DataFrame(columns=STOPPED_COLUMNS)
     out = {}
     for name in (n for n in registry.LUNAR_FIX_CANDIDATES if n in prof.names()):
         runs = fix[fix.experiment == name].sort_values("seed") if len(fix) else fix
-        if runs.empty and not (stopped.experiment == name).any():
-            continue  # never run: the rule decided before it (the fix profile ended short of its plan)
         failed = [f"seed {r.seed} ({missed})" for r, missed in zip(runs.itertuples(), missed_conditions(runs)) if missed]
         early = stopped[(stopped.experiment == name) & stopped.failed & ~stopped.seed.isin(runs.seed if len(runs) else [])]
         failed += [
-            f"seed {r.seed} (stopped at {r.timesteps:,} steps with {r.train_crashes} training crashes, where π^b crashed "
-            f"{_times(r.baseline_train_crashes)} from the same starts so far and {_times(r.baseline_crashes_default_run)} in the "
-            "whole default-rule run)"
+            FIX_SENTENCES["stopped"].format(
+                **r._asdict(), so_far=_times(r.baseline_train_crashes), default_run=_times(r.baseline_crashes_default_run)
+            )
             for r in early.itertuples()
         ]
         planned = len(prof.config(name).seeds)
         if failed:
-            out[name] = (False, "**out**, claim 4 fails in " + ", ".join(failed) + f" ({len(runs)} of {planned} seeds run to the end).")
+            out[name] = (False, FIX_SENTENCES["out"].format(seeds=", ".join(failed), run=len(runs), planned=planned))
         elif len(runs) == planned:
-            out[name] = (True, f"claim 4 holds in {planned} of {planned} seeds.")
+            out[name] = (True, FIX_SENTENCES["holds"].format(planned=planned))
         else:
             raise ValueError(f"profile {FIX_PROFILE}: candidate {name} holds in {len(runs)} of {planned} seeds and is not out; the study is closed")
     return out
 
 
 def chosen_fixes(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> dict[str, str]:
-    """Per shadow arm (``lunar_q_switch``, ``lunar_agent_decision``) that has chosen, the candidate the fix rule chose:
-    the first in the written order that passes claim 4 in every choice seed. The shown profiles must run it."""
+    """Per shadow arm that has chosen, the candidate the fix rule chose: the first in the written order that passes
+    claim 4 in every choice seed. The shown profiles must run it."""
     chosen: dict[str, str] = {}
     for name, (passes, _) in fix_status(fix, stopped).items():
         if passes:
@@ -371,36 +421,22 @@ def chosen_fixes(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> d
 
 
 def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
-    """The fix rule of docs/decisions.md, per shadow arm and candidate by candidate in their written order: the first
-    candidate that passes claim 4 in every choice seed is chosen; where every candidate is out, the shown runs keep the
-    default (the rule's fallback, the lowest mean regret, needs every seed run to the end, which no arm did)."""
-    status = fix_status(fix, stopped)
-    chosen = chosen_fixes(fix, stopped)
+    """The fix rule of docs/decisions.md, per shadow arm, candidate by candidate: where every candidate is out, the shown
+    runs keep the default (the rule's fallback, the lowest mean regret, needs every seed run to the end, which no arm did)."""
+    status, chosen = fix_status(fix, stopped), chosen_fixes(fix, stopped)
     parts = []
-    for shadow in SHADOW_ARMS:
-        mine = [f"- {label(name)}: {why}" for name, (_, why) in status.items() if arm(name) == shadow]
-        if not mine:
-            continue
+    for shadow in dict.fromkeys(arm(name) for name in status):  # the arms with candidates, in the written order
         arm_name = ARMS[shadow].split(" (")[0]
         if shadow in chosen:
-            verdict = (
-                f"**{arm_name}: chosen, {label(chosen[shadow]).split(', ', 1)[1]}**, the first candidate in the written order to pass; "
-                "the shown runs (seeds 5-9, below) use it."
-            )
+            verdict = FIX_SENTENCES["chosen"].format(arm=arm_name, change=label(chosen[shadow]).split(", ", 1)[1])
         else:
-            verdict = (
-                f"**{arm_name}: every candidate is out**, so by the rule the shown runs keep the default, with the failure said. "
-                "The fallback (the candidate with the lowest mean training regret) needs their seeds run to the end, which the "
-                "shown runs do not: they were not run."
-            )
-        parts.append("\n".join([*mine, "", verdict]))
+            verdict = FIX_SENTENCES["every candidate out"].format(arm=arm_name)
+        parts.append("\n".join([*(f"- {label(name)}: {why}" for name, (_, why) in status.items() if arm(name) == shadow), "", verdict]))
     return "\n\n".join(parts)
 
 
 PHASES = ("warm-up", "first 10⁴ learner steps", "middle", "last 3·10⁴ steps")
-"""The phases of a run that :func:`phase_table` reads: the random warm-up (``learning_starts``), the first 10⁴ learner
-steps after it, the rest up to the last 3·10⁴ steps, and those."""
-
+"""The random warm-up (``learning_starts``), the first 10⁴ learner steps after it, the rest up to the last 3·10⁴ steps."""
 
 PHASE_TABLE = Table(
     "lunar_phases",
@@ -418,14 +454,12 @@ PHASE_TABLE = Table(
         Beside("return (π^b)", Value("return", lambda g: g["return"].mean()), Value("π^b return", lambda g: g.baseline_return.mean()), ".0f"),
     ),
 )
-"""Per experiment and phase of its runs, pooled over the done seeds: the training episodes, the share of steps the agent
-ran, the share of episodes that crashed and π^b's from the same starts, and the mean return and π^b's counterfactual.
-Where the harm starts."""
+"""Per experiment and phase of its runs, pooled over the done seeds: where the harm starts."""
 
 
 def phase_table(profile: str, data_dir: str) -> pd.DataFrame:
-    """:data:`PHASE_TABLE`'s numbers for ``profile``, each run cut at its own config's steps (:data:`PHASES`); an episode
-    counts in the phase in which it ends."""
+    """:data:`PHASE_TABLE`'s numbers, each run cut at its own config's steps; an episode counts in the phase in which it
+    ends, and a run too short for a phase leaves it empty."""
     prof = profiles.load(profile)
     tr = done_frames(profile, data_dir, "train.csv")
     groups = []
@@ -436,96 +470,14 @@ def phase_table(profile: str, data_dir: str) -> pd.DataFrame:
         config = prof.config(experiment)
         first_end = min(config.sb3.learning_starts + 10_000, config.total_steps)
         starts = np.array([config.sb3.learning_starts, first_end, max(first_end, config.total_steps - 30_000)])
-        # an episode counts in the phase where it ends; a run too short for a phase leaves it empty
         phase = (t.timesteps.to_numpy()[:, None] > starts[None, :]).sum(axis=1)
         groups += [({"experiment": label(experiment), "phase": PHASES[index]}, g) for index, g in t.groupby(phase)]
     return PHASE_TABLE.numbers(groups)
 
 
-def claims(wind: pd.DataFrame, calm: pd.DataFrame) -> list[Claim]:
-    """The four claims of docs/decisions.md for each shadow arm, each on its seeds."""
-    out: list[Claim] = []
-    for shadow in SHADOW_ARMS:
-        name = label(shadow, WIND_PROFILE)  # as the wind profile runs it (with the chosen fix, where it applies one)
-        calm_exp = shadow.replace("lunar_", "lunar_calm_")
-        seeds = seeds_in(wind, shadow)
-        w = _vectors(wind, shadow, seeds)
-        ret_c, ret_b, crash_c, crash_b = (w[c].to_numpy(float) for c in ("return", "baseline_return", "crash", "baseline_crash"))
-        out.append(
-            Claim(
-                claim=f"{name}: π^c beats π^b in wind (return and crash rate)",
-                measured=(
-                    f"return {_spread(w['return'])} vs π^b {_spread(w['baseline_return'])}; crash {_spread(w['crash'], 2)} vs "
-                    f"{_spread(w['baseline_crash'], 2)}"
-                ),
-                rule="π^c's mean test return above π^b's and its crash rate not above π^b's",
-                conditions=[ret_c > ret_b, crash_c <= crash_b],
-                opposite=(ret_c < ret_b) & (crash_c > crash_b),
-                opposite_rule="return below and crash rate above",
-                seeds=seeds,
-            )
-        )
-        tc, bc = w["train_crashes"].to_numpy(float), w["baseline_train_crashes"].to_numpy(float)
-        out.append(
-            Claim(
-                claim=f"{name}: while learning, crashes no more than π^b alone",
-                measured=f"training crashes {_training_crashes(w)} (π^b from the same starts)",
-                rule="crashed training episodes at most π^b's from the same reset seeds",
-                conditions=[tc <= bc],
-                opposite=tc > bc,
-                opposite_rule="more",
-                seeds=seeds,
-            )
-        )
-        peer_seeds = seeds_in(wind, shadow, *PEER_ARMS)
-        mine = _vectors(wind, shadow, peer_seeds).cumulative_regret.to_numpy(float)
-        peers = np.stack([_vectors(wind, p, peer_seeds).cumulative_regret.to_numpy(float) for p in PEER_ARMS])
-        out.append(
-            Claim(
-                claim=f"{name}: lower regret than every peer",
-                measured=f"cumulative regret {_spread(pd.Series(mine))}; peers "
-                + "; ".join(f"{PEER_ARMS[p]} {_spread(pd.Series(r))}" for p, r in zip(PEER_ARMS, peers)),
-                rule="cumulative regret at the last learner step below plain RL's, residual RL's and jump-start RL's of the same seed",
-                conditions=[mine < peers.min(axis=0)],
-                opposite=mine > peers.max(axis=0),
-                opposite_rule="above all three",
-                seeds=peer_seeds,
-            )
-        )
-        cseeds = seeds_in(calm, calm_exp)
-        c = _vectors(calm, calm_exp, cseeds)
-        conds, opposite = calm_conditions(c)
-        out.append(
-            Claim(
-                claim=f"{name}: calm air, no worse than π^b in deployment and in training",
-                measured=(
-                    f"return {_spread(c['return'])} vs π^b {_spread(c['baseline_return'])}; crash {_spread(c['crash'], 2)} vs "
-                    f"{_spread(c['baseline_crash'], 2)}; regret per training episode {_spread(c['regret_per_episode'], 1)} "
-                    f"(π^b's counterfactual {_spread(c['baseline_counterfactual_return'])}); training crashes {_training_crashes(c)}"
-                ),
-                rule=(
-                    f"return at least π^b's minus {CALM_MARGIN_SE:g} standard errors, crash rate at most π^b's plus one test episode, "
-                    f"regret per training episode at most {CALM_REGRET_SHARE:.0%} of π^b's return, training crashes at most π^b's"
-                ),
-                conditions=conds,
-                opposite=opposite,
-                opposite_rule="any of these misses by twice its margin",
-                seeds=cseeds,
-            )
-        )
-    return out
-
-
-def claims_table(wind: pd.DataFrame, calm: pd.DataFrame) -> pd.DataFrame:
-    """The claims, one row each, each judged on its seeds (:meth:`Claim.verdict`)."""
-    return pd.DataFrame([{k: v for k, v in c.row().items() if not k.startswith("paper")} for c in claims(wind, calm)])
-
-
 def baseline_table(data_dir: str) -> pd.DataFrame:
-    """π^b alone on the test sets of the study (wind and calm, shown and choice), from the env's own signals.
-
-    Evaluation only: Gymnasium's heuristic pilot on the profiles' test sets (reset seeds ``test_seed_offset + i``),
-    each computed once and kept in ``data/baseline_evaluations/lunar_lander.csv`` (:func:`models.stored_baseline_evaluation`)."""
+    """π^b alone on the test sets of the study (wind and calm, shown and choice), from the env's own signals: evaluation
+    only, each computed once and kept in ``data/baseline_evaluations/lunar_lander.csv`` (:func:`models.stored_baseline_evaluation`)."""
     from shadowrl.evaluation import ScenarioEvaluator, make_test_set
     from shadowrl.experiments.runfiles import env_factory, task_baseline
     from shadowrl.report.models import stored_baseline_evaluation
@@ -538,14 +490,12 @@ def baseline_table(data_dir: str) -> pd.DataFrame:
 
         def compute(config=config) -> dict[str, float]:
             make_env = env_factory(config)
-            probe = make_env()
-            low, high = probe.action_space.low.astype(np.float64), probe.action_space.high.astype(np.float64)
-            probe.close()
             evaluator = ScenarioEvaluator(
                 make_env, make_test_set(make_env, config.test_episodes, seed_offset=config.test_seed_offset), config.task_spec.outcomes
             )
             try:
-                summary = evaluator.run(baseline_policy(task_baseline(config), low, high)).summary()
+                space = evaluator.envs[0].action_space
+                summary = evaluator.run(baseline_policy(task_baseline(config), space.low.astype(np.float64), space.high.astype(np.float64))).summary()
             finally:
                 evaluator.close()
             return {k: float(summary[k]) for k in ("return_mean", "return_std", "goal_rate", "collision_rate")}
@@ -555,123 +505,98 @@ def baseline_table(data_dir: str) -> pd.DataFrame:
             "test_seed_offset": int(config.test_seed_offset),
             "episodes": int(config.test_episodes),
         }
-        summary = stored_baseline_evaluation(config.task, repr(task_baseline(config)), arguments, compute, data_dir)
+        s = stored_baseline_evaluation(config.task, repr(task_baseline(config)), arguments, compute, data_dir)
         rows.append(
             {
                 "profile": prof.name,
                 "air": "wind" if config.task_options["enable_wind"] else "calm",
                 "test set": f"reset seeds {config.test_seed_offset:,} + 0..{config.test_episodes - 1}",
-                "return": round(float(summary["return_mean"]), 1),
-                "return std": round(float(summary["return_std"]), 1),
-                "landing": float(summary["goal_rate"]),
-                "crash": float(summary["collision_rate"]),
-                "time-out": round(1.0 - float(summary["goal_rate"]) - float(summary["collision_rate"]), 4),
+                "return": round(float(s["return_mean"]), 1),
+                "return std": round(float(s["return_std"]), 1),
+                "landing": float(s["goal_rate"]),
+                "crash": float(s["collision_rate"]),
+                "time-out": round(1.0 - float(s["goal_rate"]) - float(s["collision_rate"]), 4),
             }
         )
     return pd.DataFrame(rows)
 
 
-def report(data_dir: str, figures_dir: str) -> dict[str, object]:
-    """The tables of notebook 11 and REPRODUCTION.md's section, written to ``figures/tables/``. Without the study's runs
-    in ``data_dir``: empty frames, and under ``"waiting"`` their progress lines (:func:`shadowrl.report.study.waiting`)."""
+def counterfactual_values(data_dir: str) -> dict[str, str]:
+    """The section's numbers on π^b's training counterfactual (decision 0028 (docs/decisions/0028-lander-counterfactual-noise-defect.md)):
+    every finished lander run and every record of a candidate stopped early says whether it flies in the episode's own
+    noise, and one measured again without training how many of its episodes π^b flew throughout (each checked to repeat
+    its own return). Every shipped record was mended: one still carrying the defective counterfactual is an error."""
+    from shadowrl.experiments.counterfactual import PROVENANCE_KEY, in_episode_noise, record_meta
+
+    folders = [
+        (f"{profile}/{experiment}/seed_{seed}", path)
+        for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)  # read at call time: a test points one at a tiny profile
+        for experiment, seed, path in analysis.done_runs(profiles.load(profile), data_dir)
+    ]
+    folders += [(os.path.relpath(folder, data_dir), folder) for _, _, folder in stopped_runs(FIX_PROFILE, data_dir)]
+    records = [(run, record_meta(folder)) for run, folder in folders]
+    if stale := [run for run, meta in records if not in_episode_noise(meta)]:
+        raise ValueError(
+            f"{len(stale)} of {len(records)} lander records still carry the defective training counterfactual (decision 0028): "
+            f"{', '.join(stale)}; measure them again with `python scripts/remeasure_counterfactual.py` (no training); the study is closed"
+        )
+    again = [meta[PROVENANCE_KEY] for _, meta in records if PROVENANCE_KEY in meta]
+    checked = sum(int(provenance.get("baseline_flew_throughout", 0)) for provenance in again)
+    return {"records": str(len(records)), "measured_again": str(len(again)), "episodes_checked": f"{checked:,}"}
+
+
+def report(data_dir: str, figures_dir: str) -> dict[str, Any]:
+    """Notebook 11's tables, written to ``figures/tables/``, and under ``"section"`` the values of REPRODUCTION.md's
+    section (the template ``lunar_lander_section``). Without the study's runs: empty frames, and under ``"waiting"``
+    their progress lines (:func:`shadowrl.report.study.waiting`)."""
     wait = "\n\n".join(w for w in (waiting(data_dir, CHOICE_PROFILE, WIND_PROFILE, CALM_PROFILE), waiting(data_dir, FIX_PROFILE, some=True)) if w)
     if wait:  # lunar_fix ended short of its plan: both arms' fix rules decided on the runs made
         return {"waiting": wait, "wind": pd.DataFrame(), "calm": pd.DataFrame(), "phases": pd.DataFrame()}
     wind, calm, choice, fix = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE))
-    out: dict[str, object] = {
-        "wind": wind,
-        "calm": calm,
-        "choice": choice,
-        "fix": fix,
-        "fix_stopped": fix_stopped(data_dir),
-        "progress": {p: study.progress(profiles.load(p), data_dir) for p in PROFILES},
-        "baseline": baseline_table(data_dir),
-        "counterfactual": counterfactual_status(records(data_dir)),
-        "claims": claims_table(wind, calm),
-    }
     tables = tables_dir(figures_dir)
-    analysis.write_table(out["baseline"], "lunar_lander_baseline", tables, caption="Gymnasium's heuristic pilot alone on the lunar-lander test sets.")
+    shown: dict[str, Any] = {"baseline": baseline_table(data_dir)}  # the section's tables as read, and its sentences
+    analysis.write_table(
+        shown["baseline"], "lunar_lander_baseline", tables, caption="Gymnasium's heuristic pilot alone on the lunar-lander test sets."
+    )
     for name, runs, profile in (
         ("lunar_lander", wind, WIND_PROFILE),
         ("lunar_lander_calm", calm, CALM_PROFILE),
         ("lunar_choice", choice, CHOICE_PROFILE),
     ):
-        arms = replace(ARMS_TABLE, name=name, caption=ARMS_TABLE.caption.format(profile=profile))
-        out[name] = arms.write(arm_numbers(runs, profile), figures_dir)
+        shown[name] = replace(ARMS_TABLE, name=name, caption=ARMS_TABLE.caption.format(profile=profile)).write(
+            arm_numbers(runs, profile), figures_dir
+        )
+    out: dict[str, Any] = {"wind": wind, "calm": calm}
     for name, runs, profile in (("lunar_lander_paired", wind, WIND_PROFILE), ("lunar_lander_calm_paired", calm, CALM_PROFILE)):
         out[name] = paired = paired_runs(runs, profile, data_dir)
         caption = f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts."
         analysis.write_table(paired, name, tables, caption=caption, render=paired_table)
+        shown[name], shown[f"{name}_counts"] = paired_table(paired), paired_counts(paired)
     out["phases"] = PHASE_TABLE.write(pd.concat([phase_table(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE)], ignore_index=True), figures_dir)
-    out["lunar_fix"] = FIX_TABLE.write(fix_table(fix), figures_dir)
-    analysis.write_table(out["claims"], "lunar_lander_claims", tables, caption="Lunar lander: the claims of docs/decisions.md, per seed.")
-    return out
-
-
-def counterfactual_status(lander_records: list[tuple[str, dict]]) -> pd.DataFrame:
-    """Per lander run (and record of a candidate stopped early, :func:`records`): whether its training counterfactual
-    flies in the episode's own noise (decision 0028 (docs/decisions/0028-lander-counterfactual-noise-defect.md)), and, for one measured again
-    without training, how many of its episodes π^b flew throughout (each checked to repeat its own return)."""
-    from shadowrl.experiments.counterfactual import PROVENANCE_KEY, in_episode_noise
-
-    rows = [
-        {
-            "run": run,
-            "in episode noise": in_episode_noise(meta),
-            "measured again": PROVENANCE_KEY in meta,
-            "episodes flown by π^b, checked": int(meta.get(PROVENANCE_KEY, {}).get("baseline_flew_throughout", 0)),
-        }
-        for run, meta in lander_records
-    ]
-    return pd.DataFrame(rows, columns=["run", "in episode noise", "measured again", "episodes flown by π^b, checked"]).astype(
-        {"in episode noise": bool, "measured again": bool, "episodes flown by π^b, checked": int}
-    )
-
-
-def counterfactual_values(status: pd.DataFrame) -> dict[str, str]:
-    """The section's numbers on the training counterfactual, from :func:`counterfactual_status`: the records, those
-    measured again and their episodes checked. The study is closed and every record was mended: a record still carrying
-    the defective counterfactual is an error that names it."""
-    stale = status[~status["in episode noise"]]
-    if len(stale):
-        raise ValueError(
-            f"{len(stale)} of {len(status)} lander records still carry the defective training counterfactual (decision 0028): "
-            f"{', '.join(stale.run)}; measure them again with `python scripts/remeasure_counterfactual.py` (no training); the study is closed"
-        )
-    again = status[status["measured again"]]
-    return {
-        "records": str(len(status)),
-        "measured_again": str(len(again)),
-        "episodes_checked": f"{int(again['episodes flown by π^b, checked'].sum()):,}",
+    shown["lunar_fix"] = FIX_TABLE.write(fix_table(fix), figures_dir)
+    claims = claims_table(wind, calm)
+    analysis.write_table(claims, "lunar_lander_claims", tables, caption="Lunar lander: the claims of docs/decisions.md, per seed.")
+    shown["claims"] = claims[["claim", "measured", "seeds where it holds", "verdict"]]
+    out["section"] = {
+        **{name: t if isinstance(t, str) else t.to_markdown(index=False) for name, t in shown.items()},
+        **{f"{p}_runs": "{} of {}".format(*study.progress(profiles.load(p), data_dir)) for p in PROFILES},
+        **counterfactual_values(data_dir),
+        **choice_rule(choice),
+        "paired_se": f"{PAIRED_SE:g}",
+        "fix_rule": fix_rule(fix, fix_stopped(data_dir)),
     }
+    return out
 
 
 def section(profile: str, data_dir: str, figures_dir: str, result: Optional[dict] = None) -> str:
     """The lander's study, written by notebook 11 alone: ``reproduction/lunar_lander.md`` (the template
     ``study_lunar_lander``) and the README's block (``tables/lunar_lander_summary.md``); returns the block."""
     result = result or report(data_dir, figures_dir)
-    text = str(result["waiting"]) if "waiting" in result else template("lunar_lander_section").format(**_section_values(result)).rstrip("\n")
+    text = str(result["waiting"]) if "waiting" in result else template("lunar_lander_section").format(**result["section"]).rstrip("\n")
     with open(os.path.join(tables_dir(figures_dir), "lunar_lander_summary.md"), "w") as f:
         f.write(text + "\n")
     study.write_study_file(profile, figures_dir, "lunar_lander", template("study_lunar_lander").format(lunar_lander=text))
     return text
-
-
-def _section_values(result: dict) -> dict[str, str]:
-    """The values of the section's template (``lunar_lander_section``), from :func:`report`'s result."""
-    md = {name: result[name].to_markdown(index=False) for name in ("baseline", "lunar_choice", "lunar_fix", "lunar_lander", "lunar_lander_calm")}
-    paired = {name: result[name] for name in ("lunar_lander_paired", "lunar_lander_calm_paired")}
-    return {
-        **md,
-        **{name: paired_table(p).to_markdown(index=False) for name, p in paired.items()},
-        **{f"{name}_counts": paired_counts(p) for name, p in paired.items()},
-        **{f"{p}_runs": f"{done} of {total}" for p, (done, total) in result["progress"].items()},
-        **counterfactual_values(result["counterfactual"]),
-        "paired_se": f"{PAIRED_SE:g}",
-        "choice_rule": choice_rule(result["choice"]),
-        "fix_rule": fix_rule(result["fix"], result["fix_stopped"]),
-        "claims": result["claims"][["claim", "measured", "seeds where it holds", "verdict"]].to_markdown(index=False),
-    }
 
 
 def done_frames(profile: str, data_dir: str, file: str) -> pd.DataFrame:
