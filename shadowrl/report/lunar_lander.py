@@ -21,7 +21,7 @@ import pandas as pd
 from shadowrl.experiments import profiles, registry
 from shadowrl.report import analysis, study
 from shadowrl.report.common import tables_dir
-from shadowrl.report.paths import template
+from shadowrl.report.paths import sentences, template
 from shadowrl.report.reproduction import Claim
 from shadowrl.report.spec import Beside, PerSeed, Rows, Spread, Table, Value
 from shadowrl.report.study import final_rows, run_file, stopped_crashes, stopped_runs, waiting
@@ -36,6 +36,8 @@ CALM_MARGIN_SE = 2.0
 """Calm air: π^c's return may be this many standard errors below π^b's (docs/decisions.md)."""
 CALM_REGRET_SHARE = 0.05
 """Calm air: mean regret per training episode at most this share of π^b's mean counterfactual return."""
+SENTENCES = sentences("lunar_sentences")
+"""The study's sentences where its rules pick one of several: the paired reading's counts and the fix rule's."""
 PAIRED_SE = 2.0
 """A paired return difference counts as a gain (or a loss) in the paired reading where it is this many standard errors
 from zero. The reading was added after the runs, to read claim 1; the claims keep the rules written before them."""
@@ -75,26 +77,20 @@ def deployed_policy(experiment: str) -> str:
     return "combined" if registry.get(experiment).switch in ("q", "agent") else "agent"
 
 
-LANDER_NAMES = {
+LANDER_WORDS = {
     "success_rate": "landing", "failure_rate": "crash", "baseline_success_rate": "baseline_landing", "baseline_failure_rate": "baseline_crash",
     "train_failures": "train_crashes", "baseline_train_failures": "baseline_train_crashes",
 }  # fmt: skip
-""":func:`shadowrl.report.study.final_rows`' outcomes in the lander's words: landings and crashes."""
-LANDER_COLUMNS = [
-    "experiment", "arm", "seed", "timesteps", "episodes", "return", "return_std", "landing", "crash", "time_out", "agent_share",
-    "baseline_return", "baseline_return_std", "baseline_landing", "baseline_crash", "train_episodes", "train_crashes",
-    "baseline_train_crashes", "cumulative_regret", "regret_per_episode", "worse_than_baseline", "baseline_counterfactual_return",
-]  # fmt: skip
-""":func:`per_seed`'s columns, in the order its tables were built from before the lander's evaluation was the task's."""
+"""The outcomes of :func:`shadowrl.report.study.final_rows` in the lander's words: landings and crashes."""
 
 
 def per_seed(profile: str, data_dir: str) -> pd.DataFrame:
-    """One row per done run: the deployed policy's and π^b's final test numbers, and the training record."""
-    rows = final_rows(profile, data_dir, deployed_policy).rename(columns=LANDER_NAMES)
+    """One row per done run, its arm beside it: the deployed policy's and π^b's final test numbers (the rest of the
+    episodes time out), and the training record."""
+    rows = final_rows(profile, data_dir, deployed_policy).rename(columns=LANDER_WORDS)
     rows.insert(1, "arm", rows.experiment.map(arm))
-    rows["time_out"] = [max(0.0, round(1.0 - g - c, 12)) for g, c in zip(rows.landing, rows.crash)]  # the rest, without a float's -0
-    rows["baseline_train_crashes"] = rows.baseline_train_crashes.fillna(-1).astype(int)
-    return rows[LANDER_COLUMNS]
+    rows["time_out"] = [max(0.0, round(1.0 - g - c, 12)) for g, c in zip(rows.landing, rows.crash)]  # without a float's -0
+    return rows
 
 
 def _training_crashes(runs: pd.DataFrame) -> str:
@@ -178,12 +174,8 @@ def paired_counts(paired: pd.DataFrame) -> str:
     """Per arm, in how many seeds the paired difference is a gain, a loss, within noise, or none at all."""
     parts = []
     for name, g in paired.groupby("arm", sort=False):
-        counts = g.reading.value_counts()
-        identical = f", identical (the agent never acted) in {counts['identical']}" if counts.get("identical", 0) else ""
-        parts.append(
-            f"{name}: a gain in {counts.get('gain', 0)} of {len(g)} seeds, a loss in {counts.get('loss', 0)}, "
-            f"within noise in {counts.get('within noise', 0)}{identical}"
-        )
+        counts = {reading: int((g.reading == reading).sum()) for reading in ("gain", "loss", "within noise", "identical")}
+        parts.append(SENTENCES["paired identical" if counts["identical"] else "paired"].format(arm=name, seeds=len(g), **counts))
     return "; ".join(parts)
 
 
@@ -229,70 +221,38 @@ def missed_conditions(runs: pd.DataFrame) -> list[str]:
 
 @dataclass(frozen=True)
 class LanderClaim:
-    """A claim of decision 0021, made for each shadow arm. ``measured`` is a template of the arm's columns on the claim's
-    seeds (each "mean ± std" at :data:`MEASURED_DIGITS`), its ``training_crashes`` and the ``peers``' regret; ``test``
-    gives the per-seed conditions and opposite from the arm's rows and the peers' regret (one column per peer)."""
+    """A claim of decision 0021, made for each shadow arm: its sentences are the template ``lunar_claims``'s lines ``KEY``,
+    ``KEY measured`` (fields: the arm's columns, "mean ± std" at :data:`MEASURED_DIGITS`), ``KEY rule`` and ``KEY opposite``;
+    ``test`` gives the per-seed conditions and opposite from the arm's rows and the peers' regret (a column per peer).
+    ``calm``: on the calm profile's runs; ``peers``: on the seeds every peer shares."""
 
-    claim: str
-    measured: str
-    rule: str
-    opposite_rule: str
+    key: str
     test: Callable[[pd.DataFrame, pd.DataFrame], tuple[list[Any], Any]]
     calm: bool = False
-    """Judged on the calm profile's runs, not the wind's."""
     peers: bool = False
-    """Judged on the seeds every peer shares."""
 
 
+def _beats(w: pd.DataFrame, _: pd.DataFrame) -> tuple[list[pd.Series], pd.Series]:
+    return [w["return"] > w.baseline_return, w.crash <= w.baseline_crash], (w["return"] < w.baseline_return) & (w.crash > w.baseline_crash)
+
+
+CLAIMS = (
+    LanderClaim("wind", _beats),
+    LanderClaim("training", lambda w, _: ([w.train_crashes <= w.baseline_train_crashes], w.train_crashes > w.baseline_train_crashes)),
+    LanderClaim("regret", lambda w, peers: ([w.cumulative_regret < peers.min(axis=1)], w.cumulative_regret > peers.max(axis=1)), peers=True),
+    LanderClaim("calm", lambda c, _: calm_conditions(c), calm=True),
+)
+"""The four claims of docs/decisions.md, in the order the claims table lists them for each shadow arm."""
 MEASURED_DIGITS = {
     "return": 0, "baseline_return": 0, "crash": 2, "baseline_crash": 2, "regret_per_episode": 1, "baseline_counterfactual_return": 0,
     "cumulative_regret": 0,
 }  # fmt: skip
-DEPLOYED = "return {return} vs π^b {baseline_return}; crash {crash} vs {baseline_crash}"
-
-CLAIMS = (
-    LanderClaim(
-        "π^c beats π^b in wind (return and crash rate)",
-        DEPLOYED,
-        "π^c's mean test return above π^b's and its crash rate not above π^b's",
-        "return below and crash rate above",
-        lambda w, _: (
-            [w["return"] > w.baseline_return, w.crash <= w.baseline_crash],
-            (w["return"] < w.baseline_return) & (w.crash > w.baseline_crash),
-        ),
-    ),
-    LanderClaim(
-        "while learning, crashes no more than π^b alone",
-        "training crashes {training_crashes} (π^b from the same starts)",
-        "crashed training episodes at most π^b's from the same reset seeds",
-        "more",
-        lambda w, _: ([w.train_crashes <= w.baseline_train_crashes], w.train_crashes > w.baseline_train_crashes),
-    ),
-    LanderClaim(
-        "lower regret than every peer",
-        "cumulative regret {cumulative_regret}; peers {peers}",
-        "cumulative regret at the last learner step below plain RL's, residual RL's and jump-start RL's of the same seed",
-        "above all three",
-        lambda w, peers: ([w.cumulative_regret < peers.min(axis=1)], w.cumulative_regret > peers.max(axis=1)),
-        peers=True,
-    ),
-    LanderClaim(
-        "calm air, no worse than π^b in deployment and in training",
-        DEPLOYED + "; regret per training episode {regret_per_episode} (π^b's counterfactual {baseline_counterfactual_return}); "
-        "training crashes {training_crashes}",
-        f"return at least π^b's minus {CALM_MARGIN_SE:g} standard errors, crash rate at most π^b's plus one test episode, "
-        f"regret per training episode at most {CALM_REGRET_SHARE:.0%} of π^b's return, training crashes at most π^b's",
-        "any of these misses by twice its margin",
-        lambda c, _: calm_conditions(c),
-        calm=True,
-    ),
-)
-"""The four claims of docs/decisions.md, in the order the claims table lists them for each shadow arm."""
 
 
 def claims_table(wind: pd.DataFrame, calm: pd.DataFrame) -> pd.DataFrame:
     """:data:`CLAIMS` for each shadow arm, one row each, judged on its seeds (:meth:`Claim.verdict`); the arm is named as
     the wind profile runs it (with the chosen fix, where it applies one)."""
+    says = sentences("lunar_claims")
     rows = []
     for shadow in SHADOW_ARMS:
         for spec in CLAIMS:
@@ -301,13 +261,14 @@ def claims_table(wind: pd.DataFrame, calm: pd.DataFrame) -> pd.DataFrame:
             w = _vectors(runs, experiment, seeds)
             peers = pd.DataFrame({p: _vectors(runs, p, seeds).cumulative_regret for p in PEER_ARMS if spec.peers})
             conditions, opposite = spec.test(w, peers)
-            measured = spec.measured.format(
+            measured = says[f"{spec.key} measured"].format(
                 **{column: analysis.format_spread(w[column], digits) for column, digits in MEASURED_DIGITS.items()},
                 training_crashes=_training_crashes(w),
                 peers="; ".join(f"{PEER_ARMS[p]} {analysis.format_spread(r, 0)}" for p, r in peers.items()),
             )
-            name, conditions = f"{label(shadow, WIND_PROFILE)}: {spec.claim}", [np.asarray(c, bool) for c in conditions]
-            claim = Claim(name, measured, spec.rule, conditions, np.asarray(opposite, bool), spec.opposite_rule, seeds=seeds)
+            rule = says[f"{spec.key} rule"].format(margin_se=CALM_MARGIN_SE, regret_share=CALM_REGRET_SHARE)
+            name, conditions = f"{label(shadow, WIND_PROFILE)}: {says[spec.key]}", [np.asarray(c, bool) for c in conditions]
+            claim = Claim(name, measured, rule, conditions, np.asarray(opposite, bool), says[f"{spec.key} opposite"], seeds=seeds)
             rows.append({k: v for k, v in claim.row().items() if not k.startswith("paper")})
     return pd.DataFrame(rows)
 
@@ -358,29 +319,28 @@ def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
 
 STOPPED_COLUMNS = [
     "experiment", "seed", "timesteps", "train_episodes", "train_crashes", "baseline_train_crashes", "baseline_crashes_default_run", "failed",
+    "why",
 ]  # fmt: skip
-""":func:`fix_stopped`'s columns: :func:`shadowrl.report.study.stopped_crashes`'s, and the two the fix rule adds."""
+""":func:`fix_stopped`'s columns: :func:`shadowrl.report.study.stopped_crashes`'s, and the three the fix rule adds."""
+
+
+def _times(n: int) -> str:
+    return "once" if n == 1 else f"{n} times"
 
 
 def fix_stopped(data_dir: str) -> pd.DataFrame:
     """The fix candidates' runs stopped early (decision 0026 (docs/decisions/0026-lander-failed-candidate-out.md), "Candidate 1 is out"), one row per record,
-    with π^b's crashes in the whole default-rule run of the seed and whether the seed counts as failed (crashes above
-    π^b's so far and in that whole run together)."""
+    with π^b's crashes in the whole default-rule run of the seed, whether the seed counts as failed (crashes above π^b's
+    so far and in that whole run together), and the fix rule's sentence on it."""
     rows = stopped_crashes(FIX_PROFILE, data_dir)
     for row in rows:
         parent = registry.LUNAR_FIX_CANDIDATES[row["experiment"]][0]
         default = run_file(os.path.join(data_dir, CHOICE_PROFILE, parent, f"seed_{row['seed']}"), "train.csv")
         row["baseline_crashes_default_run"] = int((default.baseline_collisions > 0).sum())
         row["failed"] = row["train_crashes"] > row["baseline_train_crashes"] + row["baseline_crashes_default_run"]
+        times = {"so_far": _times(row["baseline_train_crashes"]), "default_run": _times(row["baseline_crashes_default_run"])}
+        row["why"] = SENTENCES["stopped"].format(**row, **times)
     return pd.DataFrame(rows, columns=STOPPED_COLUMNS)
-
-
-FIX_SENTENCES = dict(line.split(": ", 1) for line in template("lunar_fix_rule").splitlines())
-"""The fix rule's sentences, one ``key: sentence`` a line of the template ``lunar_fix_rule``."""
-
-
-def _times(n: int) -> str:
-    return "once" if n == 1 else f"{n} times"
 
 
 def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> dict[str, tuple[bool, str]]:
@@ -394,17 +354,12 @@ def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> dic
         runs = fix[fix.experiment == name].sort_values("seed") if len(fix) else fix
         failed = [f"seed {r.seed} ({missed})" for r, missed in zip(runs.itertuples(), missed_conditions(runs)) if missed]
         early = stopped[(stopped.experiment == name) & stopped.failed & ~stopped.seed.isin(runs.seed if len(runs) else [])]
-        failed += [
-            FIX_SENTENCES["stopped"].format(
-                **r._asdict(), so_far=_times(r.baseline_train_crashes), default_run=_times(r.baseline_crashes_default_run)
-            )
-            for r in early.itertuples()
-        ]
+        failed += list(early.why)
         planned = len(prof.config(name).seeds)
         if failed:
-            out[name] = (False, FIX_SENTENCES["out"].format(seeds=", ".join(failed), run=len(runs), planned=planned))
+            out[name] = (False, SENTENCES["out"].format(seeds=", ".join(failed), run=len(runs), planned=planned))
         elif len(runs) == planned:
-            out[name] = (True, FIX_SENTENCES["holds"].format(planned=planned))
+            out[name] = (True, SENTENCES["holds"].format(planned=planned))
         else:
             raise ValueError(f"profile {FIX_PROFILE}: candidate {name} holds in {len(runs)} of {planned} seeds and is not out; the study is closed")
     return out
@@ -428,9 +383,9 @@ def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
     for shadow in dict.fromkeys(arm(name) for name in status):  # the arms with candidates, in the written order
         arm_name = ARMS[shadow].split(" (")[0]
         if shadow in chosen:
-            verdict = FIX_SENTENCES["chosen"].format(arm=arm_name, change=label(chosen[shadow]).split(", ", 1)[1])
+            verdict = SENTENCES["chosen"].format(arm=arm_name, change=label(chosen[shadow]).split(", ", 1)[1])
         else:
-            verdict = FIX_SENTENCES["every candidate out"].format(arm=arm_name)
+            verdict = SENTENCES["every candidate out"].format(arm=arm_name)
         parts.append("\n".join([*(f"- {label(name)}: {why}" for name, (_, why) in status.items() if arm(name) == shadow), "", verdict]))
     return "\n\n".join(parts)
 
@@ -464,8 +419,8 @@ def phase_table(profile: str, data_dir: str) -> pd.DataFrame:
     tr = done_frames(profile, data_dir, "train.csv")
     groups = []
     for experiment in prof.names():
-        t = tr[tr.experiment == experiment] if len(tr) else tr
-        if t.empty:
+        t = tr[tr.experiment == experiment]
+        if t.empty:  # a candidate stopped in every seed
             continue
         config = prof.config(experiment)
         first_end = min(config.sb3.learning_starts + 10_000, config.total_steps)
@@ -558,20 +513,15 @@ def report(data_dir: str, figures_dir: str) -> dict[str, Any]:
     analysis.write_table(
         shown["baseline"], "lunar_lander_baseline", tables, caption="Gymnasium's heuristic pilot alone on the lunar-lander test sets."
     )
-    for name, runs, profile in (
-        ("lunar_lander", wind, WIND_PROFILE),
-        ("lunar_lander_calm", calm, CALM_PROFILE),
-        ("lunar_choice", choice, CHOICE_PROFILE),
-    ):
-        shown[name] = replace(ARMS_TABLE, name=name, caption=ARMS_TABLE.caption.format(profile=profile)).write(
-            arm_numbers(runs, profile), figures_dir
-        )
     out: dict[str, Any] = {"wind": wind, "calm": calm}
-    for name, runs, profile in (("lunar_lander_paired", wind, WIND_PROFILE), ("lunar_lander_calm_paired", calm, CALM_PROFILE)):
-        out[name] = paired = paired_runs(runs, profile, data_dir)
-        caption = f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts."
-        analysis.write_table(paired, name, tables, caption=caption, render=paired_table)
-        shown[name], shown[f"{name}_counts"] = paired_table(paired), paired_counts(paired)
+    for profile, runs in ((WIND_PROFILE, wind), (CALM_PROFILE, calm), (CHOICE_PROFILE, choice)):  # each profile's tables under its name
+        arms = replace(ARMS_TABLE, name=profile, caption=ARMS_TABLE.caption.format(profile=profile))
+        shown[profile] = arms.write(arm_numbers(runs, profile), figures_dir)
+        if profile != CHOICE_PROFILE:  # the shown runs' π^c against π^b
+            out[f"{profile}_paired"] = paired = paired_runs(runs, profile, data_dir)
+            caption = f"Lunar lander, profile {profile}: the saved π^c against π^b on the same test starts."
+            analysis.write_table(paired, f"{profile}_paired", tables, caption=caption, render=paired_table)
+            shown[f"{profile}_paired"], shown[f"{profile}_paired_counts"] = paired_table(paired), paired_counts(paired)
     out["phases"] = PHASE_TABLE.write(pd.concat([phase_table(p, data_dir) for p in (CHOICE_PROFILE, FIX_PROFILE)], ignore_index=True), figures_dir)
     shown["lunar_fix"] = FIX_TABLE.write(fix_table(fix), figures_dir)
     claims = claims_table(wind, calm)
