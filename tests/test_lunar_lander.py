@@ -403,9 +403,9 @@ def test_the_fix_rule_takes_the_first_candidate_that_passes_claim_4_in_every_cho
         "**Q switch: chosen, candidate 3: a second candidate**, the first candidate in the written order to pass; "
         "the shown runs (seeds 5-9, below) use it."
     )  # the tmp profile has no agent-decision candidate
-    assert report.chosen_fixes(both) == {"lunar_q_switch": second}
+    assert report.fix_decision(both)[1] == {"lunar_q_switch": second}
     none = pd.concat([calm(agree, train_crashes=[0, 4, 0], regret_per_episode=30.0), calm(second, crash=[0.0, 0.0, 0.2])], ignore_index=True)
-    assert "**Q switch: every candidate is out**" in report.fix_rule(none) and report.chosen_fixes(none) == {}
+    assert "**Q switch: every candidate is out**" in report.fix_rule(none) and report.fix_decision(none)[1] == {}
     table = report.fix_table(none)
     assert list(table["claim 4"]) == ["fails", "fails", "fails", "holds", "holds", "fails"]  # regret 30 of 280 misses 5 % in every seed
     assert list(table.candidate[:3]) == [report.label(agree)] * 3
@@ -481,7 +481,7 @@ def test_the_shown_profiles_run_the_fix_the_rule_chose_and_nothing_else():
     from shadowrl.report import lunar_lander as report
 
     data = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data")
-    chosen = report.chosen_fixes(report.per_seed(report.FIX_PROFILE, data), report.fix_stopped(data))
+    _, chosen = report.fix_decision(report.per_seed(report.FIX_PROFILE, data), report.fix_stopped(data))
     for shadow in report.SHADOW_ARMS:
         fields = registry.LUNAR_FIX_CANDIDATES[chosen[shadow]][1] if shadow in chosen else {}
         for profile, experiment in ((report.WIND_PROFILE, shadow), (report.CALM_PROFILE, shadow.replace("lunar_", "lunar_calm_"))):

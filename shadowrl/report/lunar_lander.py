@@ -37,7 +37,7 @@ CALM_MARGIN_SE = 2.0
 CALM_REGRET_SHARE = 0.05
 """Calm air: mean regret per training episode at most this share of π^b's mean counterfactual return."""
 SENTENCES = sentences("lunar_sentences")
-"""The study's sentences where its rules pick one of several: the paired reading's counts and the fix rule's."""
+"""The sentences the fix rule and the paired counts pick from, one ``key: sentence`` a line of the template."""
 PAIRED_SE = 2.0
 """A paired return difference counts as a gain (or a loss) in the paired reading where it is this many standard errors
 from zero. The reading was added after the runs, to read claim 1; the claims keep the rules written before them."""
@@ -307,8 +307,7 @@ FIX_TABLE = Table(
         Value("claim 4", lambda g: "fails" if missed_conditions(g)[0] else "holds"),
     ),
 )
-"""Per fix-candidate run, the candidates in their written order: claim 4's conditions as measured, π^b's number beside
-the run's, and whether it holds."""
+"""Per fix-candidate run, in the written order: claim 4's conditions as measured, π^b's number beside the run's."""
 
 
 def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
@@ -317,21 +316,15 @@ def fix_table(fix: pd.DataFrame) -> pd.DataFrame:
     return FIX_TABLE.numbers(({"candidate": label(r.experiment), "seed": r.seed}, runs.iloc[[i]]) for i, r in enumerate(runs.itertuples()))
 
 
-STOPPED_COLUMNS = [
-    "experiment", "seed", "timesteps", "train_episodes", "train_crashes", "baseline_train_crashes", "baseline_crashes_default_run", "failed",
-    "why",
-]  # fmt: skip
-""":func:`fix_stopped`'s columns: :func:`shadowrl.report.study.stopped_crashes`'s, and the three the fix rule adds."""
-
-
 def _times(n: int) -> str:
     return "once" if n == 1 else f"{n} times"
 
 
 def fix_stopped(data_dir: str) -> pd.DataFrame:
-    """The fix candidates' runs stopped early (decision 0026 (docs/decisions/0026-lander-failed-candidate-out.md), "Candidate 1 is out"), one row per record,
-    with π^b's crashes in the whole default-rule run of the seed, whether the seed counts as failed (crashes above π^b's
-    so far and in that whole run together), and the fix rule's sentence on it."""
+    """The fix candidates' runs stopped early (decision 0026 (docs/decisions/0026-lander-failed-candidate-out.md), "Candidate 1 is out"):
+    :func:`shadowrl.report.study.stopped_crashes`'s rows, with π^b's crashes in the whole default-rule run of the seed,
+    whether the seed counts as failed (crashes above π^b's so far and in that whole run together), and the fix rule's
+    sentence on it."""
     rows = stopped_crashes(FIX_PROFILE, data_dir)
     for row in rows:
         parent = registry.LUNAR_FIX_CANDIDATES[row["experiment"]][0]
@@ -340,53 +333,45 @@ def fix_stopped(data_dir: str) -> pd.DataFrame:
         row["failed"] = row["train_crashes"] > row["baseline_train_crashes"] + row["baseline_crashes_default_run"]
         times = {"so_far": _times(row["baseline_train_crashes"]), "default_run": _times(row["baseline_crashes_default_run"])}
         row["why"] = SENTENCES["stopped"].format(**row, **times)
-    return pd.DataFrame(rows, columns=STOPPED_COLUMNS)
+    return pd.DataFrame(rows)
 
 
-def fix_status(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> dict[str, tuple[bool, str]]:
-    """Every candidate of profile ``lunar_fix``, in the written order: whether it passes claim 4 in every choice seed,
-    and why, seed by seed (a seed stopped early fails by :func:`fix_stopped`). The study is closed: a candidate neither
-    out nor run in every seed is an error."""
+def fix_decision(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> tuple[dict[str, str], dict[str, str]]:
+    """What the fix rule decided on profile ``lunar_fix``: per candidate, in the written order, why it passes claim 4 in
+    every choice seed or is out, seed by seed (a seed stopped early fails by :func:`fix_stopped`); and per shadow arm
+    that chose, the first candidate to pass, which the shown profiles must run. The study is closed: a candidate
+    neither out nor run in every seed is an error."""
     prof = profiles.load(FIX_PROFILE)
-    stopped = stopped if stopped is not None else pd.DataFrame(columns=STOPPED_COLUMNS)
-    out = {}
+    why: dict[str, str] = {}
+    chosen: dict[str, str] = {}
     for name in (n for n in registry.LUNAR_FIX_CANDIDATES if n in prof.names()):
         runs = fix[fix.experiment == name].sort_values("seed") if len(fix) else fix
         failed = [f"seed {r.seed} ({missed})" for r, missed in zip(runs.itertuples(), missed_conditions(runs)) if missed]
-        early = stopped[(stopped.experiment == name) & stopped.failed & ~stopped.seed.isin(runs.seed if len(runs) else [])]
-        failed += list(early.why)
+        if stopped is not None:  # its seeds stopped early that failed (and were not run to the end after all)
+            failed += list(stopped.why[(stopped.experiment == name) & stopped.failed & ~stopped.seed.isin(runs.seed if len(runs) else [])])
         planned = len(prof.config(name).seeds)
         if failed:
-            out[name] = (False, SENTENCES["out"].format(seeds=", ".join(failed), run=len(runs), planned=planned))
+            why[name] = SENTENCES["out"].format(seeds=", ".join(failed), run=len(runs), planned=planned)
         elif len(runs) == planned:
-            out[name] = (True, SENTENCES["holds"].format(planned=planned))
+            why[name] = SENTENCES["holds"].format(planned=planned)
+            chosen.setdefault(arm(name), name)
         else:
             raise ValueError(f"profile {FIX_PROFILE}: candidate {name} holds in {len(runs)} of {planned} seeds and is not out; the study is closed")
-    return out
-
-
-def chosen_fixes(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> dict[str, str]:
-    """Per shadow arm that has chosen, the candidate the fix rule chose: the first in the written order that passes
-    claim 4 in every choice seed. The shown profiles must run it."""
-    chosen: dict[str, str] = {}
-    for name, (passes, _) in fix_status(fix, stopped).items():
-        if passes:
-            chosen.setdefault(arm(name), name)
-    return chosen
+    return why, chosen
 
 
 def fix_rule(fix: pd.DataFrame, stopped: Optional[pd.DataFrame] = None) -> str:
     """The fix rule of docs/decisions.md, per shadow arm, candidate by candidate: where every candidate is out, the shown
     runs keep the default (the rule's fallback, the lowest mean regret, needs every seed run to the end, which no arm did)."""
-    status, chosen = fix_status(fix, stopped), chosen_fixes(fix, stopped)
+    why, chosen = fix_decision(fix, stopped)
     parts = []
-    for shadow in dict.fromkeys(arm(name) for name in status):  # the arms with candidates, in the written order
+    for shadow in dict.fromkeys(arm(name) for name in why):  # the arms with candidates, in the written order
         arm_name = ARMS[shadow].split(" (")[0]
         if shadow in chosen:
             verdict = SENTENCES["chosen"].format(arm=arm_name, change=label(chosen[shadow]).split(", ", 1)[1])
         else:
             verdict = SENTENCES["every candidate out"].format(arm=arm_name)
-        parts.append("\n".join([*(f"- {label(name)}: {why}" for name, (_, why) in status.items() if arm(name) == shadow), "", verdict]))
+        parts.append("\n".join([*(f"- {label(name)}: {text}" for name, text in why.items() if arm(name) == shadow), "", verdict]))
     return "\n\n".join(parts)
 
 
@@ -483,13 +468,10 @@ def counterfactual_values(data_dir: str) -> dict[str, str]:
     its own return). Every shipped record was mended: one still carrying the defective counterfactual is an error."""
     from shadowrl.experiments.counterfactual import PROVENANCE_KEY, in_episode_noise, record_meta
 
-    folders = [
-        (f"{profile}/{experiment}/seed_{seed}", path)
-        for profile in (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)  # read at call time: a test points one at a tiny profile
-        for experiment, seed, path in analysis.done_runs(profiles.load(profile), data_dir)
-    ]
-    folders += [(os.path.relpath(folder, data_dir), folder) for _, _, folder in stopped_runs(FIX_PROFILE, data_dir)]
-    records = [(run, record_meta(folder)) for run, folder in folders]
+    names = (CHOICE_PROFILE, FIX_PROFILE, WIND_PROFILE, CALM_PROFILE)  # read at call time: a test points one at a tiny profile
+    folders = [path for profile in names for _, _, path in analysis.done_runs(profiles.load(profile), data_dir)]
+    folders += [folder for _, _, folder in stopped_runs(FIX_PROFILE, data_dir)]
+    records = [(os.path.relpath(folder, data_dir), record_meta(folder)) for folder in folders]
     if stale := [run for run, meta in records if not in_episode_noise(meta)]:
         raise ValueError(
             f"{len(stale)} of {len(records)} lander records still carry the defective training counterfactual (decision 0028): "
@@ -509,10 +491,9 @@ def report(data_dir: str, figures_dir: str) -> dict[str, Any]:
         return {"waiting": wait, "wind": pd.DataFrame(), "calm": pd.DataFrame(), "phases": pd.DataFrame()}
     wind, calm, choice, fix = (per_seed(p, data_dir) for p in (WIND_PROFILE, CALM_PROFILE, CHOICE_PROFILE, FIX_PROFILE))
     tables = tables_dir(figures_dir)
-    shown: dict[str, Any] = {"baseline": baseline_table(data_dir)}  # the section's tables as read, and its sentences
-    analysis.write_table(
-        shown["baseline"], "lunar_lander_baseline", tables, caption="Gymnasium's heuristic pilot alone on the lunar-lander test sets."
-    )
+    baseline = baseline_table(data_dir)
+    analysis.write_table(baseline, "lunar_lander_baseline", tables, caption="Gymnasium's heuristic pilot alone on the lunar-lander test sets.")
+    shown: dict[str, Any] = {"baseline": baseline}  # the section's tables as read, and its sentences
     out: dict[str, Any] = {"wind": wind, "calm": calm}
     for profile, runs in ((WIND_PROFILE, wind), (CALM_PROFILE, calm), (CHOICE_PROFILE, choice)):  # each profile's tables under its name
         arms = replace(ARMS_TABLE, name=profile, caption=ARMS_TABLE.caption.format(profile=profile))
