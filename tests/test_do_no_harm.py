@@ -61,8 +61,9 @@ def test_without_the_gain_a_harmless_candidate_is_the_safe_rule_and_says_why_it_
 
 
 def test_harm_in_any_run_or_a_calm_seed_stopped_early_puts_a_candidate_out():
-    line = _status([_run("floor", "calm", 0, reading="loss")])["floor"]
-    assert line.startswith("`floor`: out") and "a paired loss" in line
+    # a paired loss (or regret over the tolerance) is a harm no finished run of the closed study did: an error, not a sentence
+    with pytest.raises(ValueError, match="harm_choice is closed: its finished runs did harm by training crashes only, yet `floor` did otherwise"):
+        _status([_run("floor", "calm", 0, reading="loss")])
     line = _status([_run("floor", "wind", 0, train_crashes=85, baseline_train_crashes=79)])["floor"]
     assert "85 training crashes against π^b's 79" in line
     line = _status([], halted=[("capped", "calm", 0, 34422, 1, 0, True)])["capped"]

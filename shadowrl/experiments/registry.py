@@ -351,6 +351,15 @@ FIGURES: dict[str, tuple[str, ...]] = {
     "lambda_sweep": tuple(_lam_name(lam) for lam in LAMBDA_SWEEP),
     "fig4_q_switch": ("q_switch_sparse_eps002", "q_switch_plain_sparse_eps002", "agent_only_sparse_eps002", "agent_decision_sparse_eps002_lam2"),
     "fig5_heatmap": (HEATMAP_EXPERIMENT,),
+    "regret": (
+        "q_switch_sparse_eps002",
+        "q_switch_plain_sparse_eps002",
+        "agent_decision_sparse_eps002_lam2",
+        "agent_decision_sparse_eps002",
+        "agent_decision_dense_eps02",
+        "agent_only_sparse_eps002",
+        "agent_only_dense_eps02",
+    ),
 }
 """Which experiments each figure needs."""
 

@@ -16,7 +16,7 @@ from shadowrl.experiments import profiles
 from shadowrl.report import analysis, plots
 from shadowrl.report import paper as paper_curves
 from shadowrl.report.common import tables_dir
-from shadowrl.report.paths import template
+from shadowrl.report.paths import sentences, template
 from shadowrl.report.spec import PerSeed, Rows, Study, Table, Value
 from shadowrl.report.study import done_runs, eval_rows, run_file, runs_done
 
@@ -154,19 +154,10 @@ def verdict(table: pd.DataFrame, experiment: str, seeds_expected: int = 3) -> st
     return "partly"
 
 
-READINGS = {
-    "both below": "both below the paper: a part they share, DDPG's settings (learning rate, noise, update cadence) or the "
-    "evaluation (test-set draw, goal detection), is harder or weaker than the paper's",
-    AGENT + " below": "only the agent alone below: the dense reward's shaping or the ε = 0.2 goal, since the Q-switch run shares "
-    "the learner and the evaluation",
-    Q_SWITCH + " below": "only the Q switch below: the plain Q rule as implemented (actor bootstrap, one critic) or the sparse "
-    "reward, not DDPG in general",
-    "above the paper": "above the paper: our task is easier than the paper's (obstacle placement, start distribution), or our evaluation more lenient",
-    "tracks the paper": "tracks the paper: no miss to read",
-    "partly": "partly: the rule finds neither a match nor a miss, and no reading was written for that",
-}
-"""What a miss would say, as decision 0017 (docs/decisions/0017-calibration-past-1e5-steps.md) wrote it before the runs: a
-miss below by the experiments below (both, or which one), any other verdict by itself, named per experiment."""
+READINGS = sentences("calibration_readings")
+"""What a miss would say, as decision 0017 (docs/decisions/0017-calibration-past-1e5-steps.md) wrote it before the runs
+(``templates/calibration_readings.md``): a miss below by the experiments below (both, or which one), any other verdict
+by itself, named per experiment; and the paragraph they make (``reading``)."""
 
 
 def reading(table: pd.DataFrame) -> str:
@@ -175,11 +166,7 @@ def reading(table: pd.DataFrame) -> str:
     below = [e for e, v in verdicts.items() if v == "below the paper"]
     lines = [READINGS["both below"]] if len(below) == 2 else [READINGS[e + " below"] for e in below]
     lines += [f"`{e}` {READINGS[v]}" for e, v in verdicts.items() if v != "below the paper"]
-    return (
-        'What the verdicts say, by the readings written before the runs (decision 0017 (docs/decisions/0017-calibration-past-1e5-steps.md), its bullet "What a miss would say"): '
-        + "; ".join(lines)
-        + "."
-    )
+    return READINGS["reading"].format(lines="; ".join(lines))
 
 
 # ---------------------------------------------------------------------- the paper's DDPG reading (issue 50)
@@ -191,19 +178,10 @@ FLAT_AT_MOST = 0.05
 FLAT_QUORUM = 2
 """A "tracks the paper" with this many flat seeds (of 3) reads "flat, below the paper's mean"."""
 FLAT = "flat, below the paper's mean"
-DDPG_READINGS = {
-    (AGENT, "tracks the paper"): "the DDPG settings explain the gap: the literal column runs under the paper's reading, "
-    "and the package's settings are a deviation that makes the agent alone stronger than the paper's",
-    (AGENT, "above the paper"): "the settings are not the main cause: what is left is the task (obstacle placement, "
-    "starts) or the evaluation, and nothing more is searched",
-    (AGENT, "below the paper"): "the paper's agent lies between the two readings: the settings are a main cause, but "
-    "neither reading matches; the literal column still runs under the paper's reading, and every literal agent-only "
-    "verdict says that its agent alone is weaker than the paper's",
-    (Q_SWITCH, "tracks the paper"): "the shipped calibration's miss came from the settings",
-    (Q_SWITCH, "below the paper"): "the plain rule as implemented is weaker than the paper's, whatever DDPG's settings",
-}
-"""What each outcome says, as decision 0036 (docs/decisions/0036-paper-ddpg-reading.md) wrote it before the runs; *flat* reads
-as *below*; an outcome without a line is reported as it is."""
+DDPG_READINGS = sentences("paper_ddpg_readings")
+"""What each outcome says, keyed "experiment verdict", as decision 0036 (docs/decisions/0036-paper-ddpg-reading.md) wrote it
+before the runs (``templates/paper_ddpg_readings.md``); *flat* reads as *below*; an outcome without a line is reported
+as it is (``no reading``); ``line`` is the sentence per experiment that says it."""
 
 
 def flat_seeds(table: pd.DataFrame, experiment: str) -> list[int]:
@@ -272,12 +250,10 @@ def ddpg_verdicts(data_dir: str, table: pd.DataFrame) -> tuple[pd.DataFrame, lis
             for s in seeds
             if (step := constant_from(per_seed, experiment, s)) is not None
         )
-        says = DDPG_READINGS.get((experiment, "below the paper" if v == FLAT else v), "no reading was written for this outcome; reported as it is")
-        lines.append(
-            f"`{experiment}` (the paper's {CURVES[POLICY[experiment]]}), under the paper's reading: **{v}**; flat seeds "
-            f"{analysis.count_text(len(flat_seeds(table, experiment)), len(seeds))}{' (' + frozen + ')' if frozen else ''}. "
-            f"What it says, as written before the runs: {says}."
-        )
+        says = DDPG_READINGS.get(f"{experiment} {'below the paper' if v == FLAT else v}", DDPG_READINGS["no reading"])
+        flat = analysis.count_text(len(flat_seeds(table, experiment)), len(seeds))
+        fields = {"experiment": experiment, "curve": CURVES[POLICY[experiment]], "verdict": v, "flat": flat, "says": says}
+        lines.append(DDPG_READINGS["line"].format(**fields, frozen=f" ({frozen})" if frozen else ""))
     return pd.DataFrame(rows), lines
 
 

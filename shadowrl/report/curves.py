@@ -109,15 +109,8 @@ def fig4_q_switch(profile: str, data_dir: str, figures_dir: str):
 
 
 def regret(profile: str, data_dir: str, figures_dir: str):
-    exps = [
-        "q_switch_sparse_eps002",
-        "q_switch_plain_sparse_eps002",
-        "agent_decision_sparse_eps002_lam2",
-        "agent_decision_sparse_eps002",
-        "agent_decision_dense_eps02",
-        "agent_only_sparse_eps002",
-        "agent_only_dense_eps02",
-    ]
+    """The training-time regret of the experiments of ``registry.FIGURES["regret"]``, as curves and a table of its final values."""
+    exps = list(registry.FIGURES["regret"])
     tr = analysis.load_train(profile, exps, data_dir)
     fig = plots.training_curves(
         tr,

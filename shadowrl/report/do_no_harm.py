@@ -79,30 +79,26 @@ def table(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
     return shown.sort_values(["candidate", "air", "seed"], key=lambda c: c.map(order.index) if c.name == "candidate" else c).reset_index(drop=True)
 
 
-def _harm_reason(run) -> str:
-    """Which condition of the rule a finished choice run broke, first the deployed one."""
-    if not run.no_paired_loss:
-        return "a paired loss"
-    if run.train_crashes > run.baseline_train_crashes:
-        return f"{run.train_crashes} training crashes against π^b's {run.baseline_train_crashes}"
-    return f"regret over {CALM_REGRET_SHARE:.0%} of π^b's return"
-
-
 def verdicts(done: pd.DataFrame, halted: pd.DataFrame) -> pd.DataFrame:
     """One row per candidate that ran, in the rule's order: its verdict ("out": it did harm; "passed over": harmless in the
     runs made, the rule having chosen before its other runs; "safe without the gain"), where it did harm, its runs, and
     its wind seeds with a paired gain and with fewer deployed crashes than π^b. In the closed study's runs no candidate
-    passes, and the one passed over comes after a safe one: any other state is an error."""
+    passes, the one passed over comes after a safe one, and a finished run did harm by its training crashes only (no
+    paired loss, no regret over the tolerance): any other state is an error."""
     prof = profiles.load(PROFILE)
     seeds = prof.config(prof.names()[0]).seeds
     rows = []
     for name in [c for c in registry.DO_NO_HARM_CANDIDATES if c in {*done.candidate, *halted.candidate}]:
         mine = done[done.candidate == name]
         harm = mine[~(mine.no_paired_loss & mine.training_within_tolerance)]
+        if not (harm.no_paired_loss & (harm.train_crashes > harm.baseline_train_crashes)).all():
+            raise ValueError(
+                f"{PROFILE} is closed: its finished runs did harm by training crashes only, yet `{name}` did otherwise; these are not its runs"
+            )
         where = [
             f"{r.air} seed {r.seed} (stopped early: {r.train_crashes} training crash{'' if r.train_crashes == 1 else 'es'} against π^b's {r.baseline_train_crashes})"
             for r in halted[(halted.candidate == name) & halted.failed].itertuples()
-        ] + [f"{r.air} seed {r.seed} ({_harm_reason(r)})" for r in harm.itertuples()]
+        ] + [f"{r.air} seed {r.seed} ({r.train_crashes} training crashes against π^b's {r.baseline_train_crashes})" for r in harm.itertuples()]
         wind = mine[mine.air == "wind"]
         gains, fewer = int(wind.gain.sum()), int(wind.fewer_crashes.sum())
         if where:

@@ -23,6 +23,7 @@ from shadowrl.report import analysis
 from shadowrl.report.common import tables_dir
 from shadowrl.report.confirmation import EVALUATED, evaluated
 from shadowrl.report.models import evaluate_combined, stored_evaluation
+from shadowrl.report.paths import sentences
 from shadowrl.report.screening import RANKED
 from shadowrl.report.study import waiting
 from shadowrl.shadow.combined import CombinedPolicy
@@ -60,59 +61,35 @@ def summary(table: pd.DataFrame, data_dir: str) -> str:
     parts = []
     for experiment, g in table.groupby("experiment", sort=False):
         mean = g.groupby("eta")[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().reset_index()
-        base = float(mean.baseline_goal_rate.iloc[0])
         first = mean[mean.agent_share < SHARE_TARGET].iloc[0]  # some η does, in both experiments of the closed study
         per_seed = g[g.eta == first.eta]
         above = int((per_seed.goal_rate > per_seed.baseline_goal_rate).sum())
-        parts.append(
-            f"{experiment}: from η = {first.eta:g} the mean agent share is {first.agent_share:.1%}, and π^c keeps a goal rate of "
-            f"{first.goal_rate:.2f} (π^b: {base:.2f}; above π^b in {above} of {len(per_seed)} seeds)"
-        )
+        fields = {**first, "baseline_goal_rate": float(mean.baseline_goal_rate.iloc[0])}
+        parts.append(sentences("eta_tradeoff")["experiment"].format(**fields, experiment=experiment, above=above, seeds=len(per_seed)))
     return "; ".join(parts) + "."
 
 
 def figure(table: pd.DataFrame, figures_dir: Optional[str]):
-    """π^c's goal rate against its agent share as η rises, one line per seed, per experiment; saved as
-    ``figures_dir/eta_tradeoff.*`` (REPRODUCTION.md's writer does), or only returned with ``figures_dir=None``
-    (notebook 09 shows it: two notebooks running side by side never write one file)."""
+    """:func:`shadowrl.report.plots.eta_tradeoff` of ``table``, saved as ``figures_dir/eta_tradeoff.*`` (REPRODUCTION.md's
+    writer does), or only returned with ``figures_dir=None`` (notebook 09 shows it: two notebooks running side by side
+    never write one file)."""
     import matplotlib.pyplot as plt
 
     from shadowrl.report import plots
 
-    experiments = list(dict.fromkeys(table.experiment))
-    fig, axes = plt.subplots(1, len(experiments), figsize=(4.5 * len(experiments), 3.4), squeeze=False)
-    for ax, experiment in zip(axes[0], experiments):
-        g = table[table.experiment == experiment]
-        for seed, s in g.groupby("seed"):
-            s = s.sort_values("eta")
-            (line,) = ax.plot(s.agent_share, s.goal_rate, marker=".", lw=1, label=f"seed {seed}")
-            for end in (s.iloc[0], s.iloc[-1]):  # which way η rises along the line
-                ax.annotate(
-                    f"η={end.eta:g}", (end.agent_share, end.goal_rate), fontsize=6, color=line.get_color(), xytext=(3, 3), textcoords="offset points"
-                )
-        ax.axhline(float(g.baseline_goal_rate.mean()), color="k", ls="--", lw=1, label="π^b")
-        ax.axvline(SHARE_TARGET, color="grey", ls=":", lw=1)
-        ax.set_xlabel(f"agent share (test set; dotted: {SHARE_TARGET:.0%})")
-        ax.set_title(experiment, fontsize=9)
-        ax.legend(fontsize=7, loc="lower right")  # per panel: the panels need not hold the same seeds
-    axes[0][0].set_ylabel("π^c goal rate")
-    fig.suptitle(f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment,\nno retraining", fontsize=10)
-    fig.tight_layout()
-    if figures_dir is not None:
-        plots.save_figure(fig, "eta_tradeoff", figures_dir)
-    else:
+    title = f"Agent decision ({VARIANT}): η from {min(table.eta):g} to {max(table.eta):g} at deployment,\nno retraining"
+    fig = plots.eta_tradeoff(table, title, SHARE_TARGET)
+    if figures_dir is None:
         plt.close(fig)  # shown once, as the returned object (as save_figure does)
-    return fig
+        return fig
+    return plots.save_figure(fig, "eta_tradeoff", figures_dir)
 
 
 def section(data_dir: str, figures_dir: str) -> str:
     """The agent-decision study's paragraph on the trade-off (issue 25), with ``tables/eta_tradeoff`` and the η figure
     written (notebook 09, which computes them, writes the study's file)."""
     table = tradeoff(data_dir)
-    text = (
-        '**How far agent decision goes towards "over 90 % baseline steps"** (issue 25; evaluation of saved models at '
-        f"raised η, no retraining, `shadowrl/report/eta_tradeoff.py`): {summary(table, data_dir)}"
-    )
+    text = sentences("eta_tradeoff")["section"].format(summary=summary(table, data_dir))
     if table.empty:
         return text
     mean = table.groupby(["experiment", "eta"])[["goal_rate", "agent_share", "baseline_goal_rate"]].mean().round(3).reset_index()

@@ -335,9 +335,32 @@ def margin_tradeoff(tradeoff: pd.DataFrame, title: str, share_target: float = 0.
     return titled(fig, title, ax=ax)
 
 
-def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str) -> plt.Figure:
+def eta_tradeoff(table: pd.DataFrame, title: str, share_target: float) -> plt.Figure:
+    """π^c's goal rate against its agent share as the deployment threshold η rises (:mod:`shadowrl.report.eta_tradeoff`),
+    one line per seed, a panel per experiment; π^b's goal rate dashed, ``share_target`` dotted."""
+    experiments = list(dict.fromkeys(table.experiment))
+    fig, axes = _figure(1, len(experiments), (4.5 * len(experiments), 3.4))
+    for ax, experiment in zip(axes[0], experiments):
+        g = table[table.experiment == experiment]
+        for seed, s in g.groupby("seed"):
+            s = s.sort_values("eta")
+            (line,) = ax.plot(s.agent_share, s.goal_rate, marker=".", lw=1, label=f"seed {seed}")
+            for end in (s.iloc[0], s.iloc[-1]):  # which way η rises along the line
+                ax.annotate(
+                    f"η={end.eta:g}", (end.agent_share, end.goal_rate), fontsize=6, color=line.get_color(), xytext=(3, 3), textcoords="offset points"
+                )
+        ax.axhline(float(g.baseline_goal_rate.mean()), color="k", ls="--", lw=1, label="π^b")
+        ax.axvline(share_target, color="grey", ls=":", lw=1)
+        ax.set_xlabel(f"agent share (test set; dotted: {share_target:.0%})")
+        ax.set_title(experiment, fontsize=9)
+        ax.legend(fontsize=7, loc="lower right")  # per panel: the panels need not hold the same seeds
+    axes[0][0].set_ylabel("π^c goal rate")
+    return titled(fig, title, fontsize=10)
+
+
+def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: str) -> plt.Figure:
     """π^c's learning curves of every variant of a study, a row per experiment, goal rate and agent share: each seed a
-    thin line in its variant's colour, the control dashed, π^b dotted."""
+    thin line in its variant's colour, π^b dotted."""
     fig, axes = _figure(len(experiments), 2, (11, 2.8 * len(experiments)), sharex=True)
     variants = list(dict.fromkeys(study_df.variant))
     colors = dict(zip(variants, sns.color_palette("colorblind", len(variants))))
@@ -346,8 +369,7 @@ def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: st
         for ax, metric in zip(row, ("goal_rate", "agent_share")):
             for variant in variants:
                 runs = d[(d.variant == variant) & (d.policy == "combined")]
-                line = {"linewidth": 1.4, "linestyle": "--"} if variant == control else {"linewidth": 1.0, "linestyle": "-"}
-                _seed_lines(ax, runs, metric, color=colors[variant], alpha=0.8, label=variant, **line)
+                _seed_lines(ax, runs, metric, color=colors[variant], alpha=0.8, label=variant, linewidth=1.0)
             if metric == "goal_rate":
                 b = d[d.policy == "baseline"].groupby("timesteps").goal_rate.mean()
                 ax.plot(b.index, b.values, ":", color="black", linewidth=1.2, label=r"$\pi^b$")
@@ -361,15 +383,13 @@ def variant_curves(study_df: pd.DataFrame, experiments: Sequence[str], title: st
     return _legend_below(fig, handles, labels, title, min(4, len(labels)), bottom=0.03, per_row=0.03, bbox_to_anchor=(0.5, -0.01), fontsize=8)
 
 
-def variant_grid(
-    study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str, ncols: int = 4, stages: Optional[dict[str, str]] = None
-) -> plt.Figure:
+def variant_grid(study_df: pd.DataFrame, experiments: Sequence[str], title: str, control: str, stages: dict[str, str], ncols: int = 4) -> plt.Figure:
     """A panel per variant of a screen (readable with many variants, where one panel with all is not): π^c's goal rate
     of each run (colour: experiment), the control's runs of the same seeds dashed and faint, π^b dotted; ``stages``
     (variant -> a few words) under each panel's name says where the variant stands."""
     variants = [v for v in dict.fromkeys(study_df.variant) if v != control]
     colors = dict(zip(experiments, sns.color_palette("colorblind", len(experiments))))
-    fig, axes = _grid(len(variants), ncols, 3.3, 2.75 if stages else 2.5, 0.8, sharex=True, sharey=True)
+    fig, axes = _grid(len(variants), ncols, 3.3, 2.75, 0.8, sharex=True, sharey=True)
     nrows, ncols = axes.shape
     ctrl = study_df[(study_df.variant == control) & (study_df.policy == "combined")]
     base = study_df[study_df.policy == "baseline"].groupby("timesteps").goal_rate.mean()
@@ -381,7 +401,7 @@ def variant_grid(
         ax.plot(base.index, base.values, ":", color="black", linewidth=1.0)
         n = d.groupby(["experiment", "seed"]).ngroups
         runs = f"{n} run{'s' if n != 1 else ''}"
-        ax.set_title(f"{variant}\n{runs} · {stages[variant]}" if stages and variant in stages else f"{variant} ({runs})", fontsize=9)
+        ax.set_title(f"{variant}\n{runs} · {stages[variant]}", fontsize=9)
         ax.set_ylim(-0.05, 1.05)
         steps_axis(ax)
     for ax in axes.ravel()[len(variants) :]:

@@ -127,7 +127,7 @@ def confirmation_report(
     analysis.write_table(verdicts, f"confirmation_{prof.name}_claims", tables_dir(figures_dir), caption=caption)
     budget = max(prof.config(n).total_steps for n in prof.names())
     title = f"Confirmation {prof.name} ({budget:,} steps, held-out seeds and test set): π^c per seed"
-    fig = plots.variant_curves(df, [e for e in prof.experiments if (df.experiment == e).any()], title, control="")
+    fig = plots.variant_curves(df, [e for e in prof.experiments if (df.experiment == e).any()], title)
     plots.save_figure(fig, f"confirmation_{prof.name}", figures_dir)
     return table, verdicts, note
 
