@@ -283,9 +283,13 @@ class ClaimSpec:
     held_out_defaults: bool = False
     """The default rule's "does not quite reach": with :func:`defaults_reach_claim` given, it reads the two defaults on
     held-out seeds, as the summary does; the paper's columns stay the claim's."""
-    reading: str = ""
+    reading: str = "literal"
+    """Which reading of the paper the claim judges: ``literal`` (the paper's) or ``default`` (this package's default rule);
+    the summary shows each in its own columns."""
+    base: str = ""
+    """The claim as the summary names it, one row for both readings (a claim judged once per reading); else the claim."""
     profile: str = "reduced"
-    """Where a claim is judged on its own profile's runs (:mod:`shadowrl.report.more_claims`): its reading and that profile."""
+    """Where a claim is judged on its own profile's runs (:mod:`shadowrl.report.more_claims`)."""
 
     def judge(self, final: pd.DataFrame, train: pd.DataFrame, curves: Optional[pd.DataFrame] = None) -> Claim:
         """The claim on ``final`` (:func:`shadowrl.report.analysis.final_evals`), at its first experiment's last step."""
@@ -316,10 +320,12 @@ SHARE = f"agent share < {1 - BASELINE_STEPS:.1f}"
 """The rule's words for "over 90 % baseline steps"."""
 PLAIN_Q, AD_LAM2 = "q_switch_plain_sparse_eps002", "agent_decision_sparse_eps002_lam2"
 Q_RULES = (
-    (PLAIN_Q, "the paper's plain rule"),
-    ("q_switch_sparse_eps002", "this package's default rule: DDPG with two critics, twin-minimum, critic target on the combined policy"),
+    (PLAIN_Q, "literal", "the paper's plain rule"),
+    ("q_switch_sparse_eps002", "default", "this package's default rule: DDPG with two critics, twin-minimum, critic target on the combined policy"),
 )
 """The Q switch's claims, each judged twice: the paper's plain rule first, then this package's default rule as its own rows."""
+REACH_CLAIM = "The Q switch does not quite reach agent decision."
+"""The claim whose default column compares two learners, so it reads both defaults, on the same seeds."""
 
 CLAIMS = (
     ClaimSpec(
@@ -394,8 +400,10 @@ CLAIMS = (
             "pi^c goal rate below pi^b's",
             paper=(("goal rate (plain rule)", PLAIN_Q, "combined", "goal_rate"),),
             paper_test=lambda p, a: p[0] > np.nanmean(a.baseline.goal_rate),
+            reading=reading,
+            base="Q switch, sparse ε=0.02: π^c beats π^b with over 90 % baseline steps.",
         )
-        for e, label in Q_RULES
+        for e, reading, label in Q_RULES
     ),
     *(
         ClaimSpec(
@@ -408,8 +416,10 @@ CLAIMS = (
             lambda a, b: a.early_share < b.early_share,
             "Q switch's early share below agent decision's",
             early=True,
+            reading=reading,
+            base="The Q switch uses more agent actions early in training than agent decision.",
         )
-        for e, label in Q_RULES
+        for e, reading, label in Q_RULES
     ),
     *(
         ClaimSpec(
@@ -422,12 +432,18 @@ CLAIMS = (
             "Q-switch return above agent decision's",
             paper=(("return Q switch", PLAIN_Q, "combined", "return"), ("agent decision", AD_LAM2, "combined", "return")),
             paper_test=lambda p, a, b: p[0] < p[1] and p[0] > np.nanmean(a.baseline.return_mean),
-            held_out_defaults=e == "q_switch_sparse_eps002",
+            held_out_defaults=reading == "default",
+            reading=reading,
+            base=REACH_CLAIM,
         )
-        for e, label in Q_RULES
+        for e, reading, label in Q_RULES
     ),
 )
 """The results section's claims but the heatmap's, in the table's order."""
+HEATMAP_CLAIM = "In the decision heatmap the agent acts behind the obstacle, the baseline elsewhere."
+SUMMARY_ROWS = {spec.claim: (spec.base or spec.claim, spec.reading) for spec in CLAIMS} | {HEATMAP_CLAIM: (HEATMAP_CLAIM, "default")}
+"""Each claim's row of the summary and the reading it fills there; the heatmap's reads the default rule's saved models
+(the plain-rule runs keep none)."""
 
 
 def heatmap_claim(heatmap_seed_stats: pd.DataFrame) -> Claim:
@@ -437,7 +453,7 @@ def heatmap_claim(heatmap_seed_stats: pd.DataFrame) -> Claim:
     margin = (hs.agent_share_blocked - hs.agent_share_free).to_numpy(dtype=float)
     scen = int(hs["scenarios"].iloc[0]) if "scenarios" in hs else 1
     return Claim(
-        "In the decision heatmap the agent acts behind the obstacle, the baseline elsewhere.",
+        HEATMAP_CLAIM,
         f"agent acts on {hs.agent_share_blocked.mean():.0%} of positions where the baseline gets stuck, {hs.agent_share_free.mean():.0%} "
         f"elsewhere, of the positions where the two actions differ (mean over {scen} scenario(s)); margin per seed {', '.join(f'{m:+.2f}' for m in margin)}",
         f"per seed: agent share where the baseline is stuck minus elsewhere > {HEATMAP_MARGIN}",
@@ -543,10 +559,6 @@ def render_share_definitions(numbers: pd.DataFrame) -> pd.DataFrame:
     return shown
 
 
-PAPER_RULE, DEFAULT_RULE_PREFIX = f" ({Q_RULES[0][1]})", f" ({Q_RULES[1][1].split(':')[0]}"
-"""How a Q-switch claim's text names its reading: the paper's plain rule, or (the start of) the package's default rule."""
-DEFAULT_MODEL_CLAIMS = ("In the decision heatmap",)
-"""Claims judged on the default rule's saved models only (the plain-rule runs keep none)."""
 NO_RUNS_YET = "no runs yet"
 NOT_IN_SCOPE = "not in its runs (scope)"
 """A claim's cell for a variant with no run of its experiments: still to come, or never planned (every run it plans is done)."""
@@ -555,18 +567,6 @@ AD_CLAIM_EXPERIMENT = {spec.claim: spec.experiments[0] for spec in CLAIMS if spe
 """The agent-decision claims, each with the confirmation experiment whose π^c it reads."""
 
 
-def _base_claim(claim: str) -> tuple[str, str]:
-    """(the claim without its reading, ``paper`` or ``default``)."""
-    if PAPER_RULE in claim:
-        return claim.replace(PAPER_RULE, ""), "paper"
-    if DEFAULT_RULE_PREFIX in claim:
-        start = claim.index(DEFAULT_RULE_PREFIX)
-        return claim[:start] + claim[claim.index(")", start) + 1 :], "default"
-    return claim, ("default" if claim.startswith(DEFAULT_MODEL_CLAIMS) else "paper")
-
-
-REACH_CLAIM = "The Q switch does not quite reach agent decision."
-"""The claim whose default column compares two learners, so it reads both defaults, on the same seeds."""
 DEFAULTS_PROFILES = {"q": ("q_heldout", "q_switch_sparse_eps002"), "agent": ("ad_confirm", "agent_decision_sparse_eps002_lam2")}
 """Where the two defaults ran side by side: held-out seeds 5-9 and the held-out test set, sparse ε = 0.02 (agent decision
 with λ = 2, the experiment of the paper's comparison; the variant is the library's default form)."""
@@ -612,7 +612,7 @@ def summary_table(
     package's runs to the default column)."""
     rows: dict[str, dict[str, str]] = {}
     for r in claims.itertuples(index=False):
-        base, reading = _base_claim(r.claim)
+        base, reading = SUMMARY_ROWS[r.claim]
         rows.setdefault(base, {"claim": base, "paper (final, 7.8·10⁵ steps)": r._4}).update(_reading(reading, r.measured, r.verdict, r._2))
     variant_rows = confirm[confirm.variant == default_variant] if len(confirm) else confirm
     verdicts = confirm_claims[confirm_claims.variant == default_variant].set_index("claim")
@@ -634,15 +634,15 @@ def summary_table(
         rows[REACH_CLAIM].update(
             _reading("default", "—", "—", seeds) if reach is None else _reading("default", reach.measured, reach.verdict(), seeds)
         )
-    read = [] if literal is None else [(_base_claim(r.claim), r) for r in literal.itertuples(index=False)]
-    literal_rows = {base: r for (base, reading), r in read if reading == "paper"}
+    read = [] if literal is None else [(SUMMARY_ROWS[r.claim], r) for r in literal.itertuples(index=False)]
+    literal_rows = {base: r for (base, reading), r in read if reading == "literal"}
     for row in rows.values():
         agent_only, lit = row["claim"].startswith("Agent-only"), literal_rows.get(row["claim"])
         if agent_only:  # no switch: the same runs under both headings, or the package's settings where the paper's reading ran
-            ours = row["ours, paper"] if lit is not None else "the same runs (no switch)"
-            row.update(_reading("default", ours, row["verdict, paper"], row["seeds, paper"]))
+            ours = row["ours, literal"] if lit is not None else "the same runs (no switch)"
+            row.update(_reading("default", ours, row["verdict, literal"], row["seeds, literal"]))
         if lit is not None:  # a shadow arm's default column is the library default's own runs, kept
-            row.update(_reading("paper", f"{lit.measured} ({LITERAL_AGENT_ONLY if agent_only else LITERAL_SHADOW})", lit.verdict, lit._2))
+            row.update(_reading("literal", f"{lit.measured} ({LITERAL_AGENT_ONLY if agent_only else LITERAL_SHADOW})", lit.verdict, lit._2))
     columns = ["claim", "paper (final, 7.8·10⁵ steps)", *(f"{kind}, {short}" for short in READINGS for kind in ("ours", "verdict", "seeds"))]
     out = pd.DataFrame(list(rows.values())).reindex(columns=columns).fillna("—")
     return out.rename(
@@ -680,7 +680,7 @@ def literal_claims(data_dir: str, curves: Optional[pd.DataFrame] = None) -> Opti
     return reproduction_table(pd.concat(evals, ignore_index=True), pd.concat(trains, ignore_index=True), None, curves)
 
 
-READINGS = {"paper": "the paper's reading", "default": "the package's default"}
+READINGS = {"literal": "the paper's reading", "default": "the package's default"}
 """The summary's two readings (their short keys inside :func:`summary_table`): each has an ``ours, R`` column, a
 ``verdict, R`` column (the word) and a ``seeds, R`` column (where it holds)."""
 
