@@ -26,6 +26,7 @@ import pandas as pd
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, study
 from shadowrl.report import paper as paper_curves
+from shadowrl.report.spec import PerSeed, Table
 
 CLAIM_EXPERIMENTS = (
     "agent_only_sparse_eps002",
@@ -70,8 +71,12 @@ def trend_table(eval_df: pd.DataFrame, window: float = TREND_WINDOW) -> pd.DataF
     return df.round({f"{m}_{k}": d for m, d in (("goal_rate", 3), ("return_mean", 1)) for k in ("before", "last", "change")})
 
 
-PER_SEED_METRICS = ("goal_rate", "return_mean", "final_distance", "agent_share")
-"""The final metrics listed seed by seed in the report."""
+PER_SEED = Table(
+    "per_seed_final",
+    "Final evaluation of each claim's policy, seed by seed (:func:`shadowrl.report.tables.per_seed_final` writes it, with its runs' facts).",
+    tuple(PerSeed(m, ".1f" if m == "return_mean" else ".2f", m) for m in ("goal_rate", "return_mean", "final_distance", "agent_share")),
+)
+"""The final metrics listed seed by seed in the report, one row per claim's experiment and headline policy."""
 
 
 SIGNATURE_TOLERANCE = 0.01
@@ -95,23 +100,20 @@ def constant_action_per_seed(eval_df: pd.DataFrame, experiment: str, signatures:
 
 
 def per_seed_table(eval_df: pd.DataFrame, signatures: Optional[dict[str, pd.DataFrame]] = None) -> pd.DataFrame:
-    """For each claim's experiment and headline policy: every seed's final goal rate, return, distance, agent share; with
-    ``signatures`` (experiment -> its constant actions' signatures), the constant action pi^a matches per seed."""
-    final = analysis.final_evals(eval_df)  # once here; the helpers' own final_evals keeps these rows as they are
-    rows = []
+    """:data:`PER_SEED` for each claim's experiment that has run; with ``signatures`` (experiment -> its constant actions'
+    signatures), the constant action pi^a matches per seed."""
+    final = analysis.final_evals(eval_df)  # once here; constant_action_per_seed's own final_evals keeps these rows as they are
+    groups = []
     for exp in CLAIM_EXPERIMENTS:
-        pol = headline_policy(exp)
-        if final[(final.experiment == exp) & (final.policy == pol)].empty:
-            continue
-        row = {
-            "experiment": exp,
-            "policy": pol,
-            **{m: analysis.per_seed_values(final, exp, pol, m, 1 if m == "return_mean" else 2) for m in PER_SEED_METRICS},
-        }
-        if signatures is not None and exp in signatures:
-            row["pi^a constant action"] = ", ".join(constant_action_per_seed(final, exp, signatures[exp]))
-        rows.append(row)
-    return pd.DataFrame(rows)
+        rows = final[(final.experiment == exp) & (final.policy == headline_policy(exp))]
+        if len(rows):
+            groups.append(({"experiment": exp, "policy": headline_policy(exp)}, rows))
+    table = PER_SEED.numbers(groups)
+    shown = {keys["experiment"] for keys, _ in groups}
+    matched = {e: ", ".join(constant_action_per_seed(final, e, s)) for e, s in (signatures or {}).items() if e in shown}
+    if matched:
+        table["pi^a constant action"] = table.experiment.map(matched)
+    return table
 
 
 @dataclass
@@ -189,39 +191,31 @@ class Cell:
         return format(self.spread, spec)
 
 
-class _Metrics:
-    """One policy of an :class:`Arm`: ``metrics.goal_rate`` is ``arm.metric(policy, "goal_rate")``."""
-
-    def __init__(self, arm: Arm, policy: str) -> None:
-        self.arm, self.policy = arm, policy
-
-    def __getattr__(self, metric: str) -> Union[np.ndarray, Cell]:
-        if metric.startswith("_"):
-            raise AttributeError(metric)
-        return self.arm.metric(self.policy, metric)
-
-
 class Arm:
-    """One experiment of a claim, on the seeds its experiments share: ``arm.combined.goal_rate`` is the final evaluation's
-    per-seed vector (NaN where a seed has none), ``arm.early_share`` the agent share of the first :data:`EARLY_FRACTION`
-    of training. With ``text``, each is a :class:`Cell`, whose spread is "mean ± std" over the experiment's seeds."""
+    """One experiment of a claim, on the seeds its experiments share: ``arm.combined`` is the arm read for one of
+    :data:`POLICIES`, ``arm.combined.goal_rate`` that policy's final evaluation as a per-seed vector (NaN where a seed has
+    none), ``arm.early_share`` the agent share of the first :data:`EARLY_FRACTION` of training. With ``text``, each is a
+    :class:`Cell`, whose spread is "mean ± std" over the experiment's seeds."""
 
     POLICIES = ("agent", "combined", "baseline")
 
-    def __init__(self, final: pd.DataFrame, experiment: str, seeds: list[int], train: pd.DataFrame, text: bool = False) -> None:
+    def __init__(
+        self, final: pd.DataFrame, experiment: str, seeds: list[int], train: pd.DataFrame, text: bool = False, policy: Optional[str] = None
+    ) -> None:
         self.rows, self.experiment, self.seeds, self.train, self.text = final[final.experiment == experiment], experiment, seeds, train, text
+        self.policy = policy
 
-    def __getattr__(self, policy: str) -> _Metrics:
-        if policy not in Arm.POLICIES:
-            raise AttributeError(policy)
-        return _Metrics(self, policy)
-
-    def metric(self, policy: str, metric: str) -> Union[np.ndarray, Cell]:
-        values = self.rows[self.rows.policy == policy].set_index("seed")[metric]
+    def __getattr__(self, name: str) -> Union[Arm, np.ndarray, Cell]:
+        policy = vars(self).get("policy")  # vars: no recursion before __init__ has set it
+        if policy is None and name in Arm.POLICIES:
+            return Arm(self.rows, self.experiment, self.seeds, self.train, self.text, name)
+        if policy is None or name.startswith("_"):
+            raise AttributeError(name)
+        values = self.rows[self.rows.policy == policy].set_index("seed")[name]
         vector = values.reindex(self.seeds).to_numpy(dtype=float)
         if not self.text:
             return vector
-        return Cell(vector, analysis.format_spread(values, 1 if metric == "return_mean" else 2) if len(values) else "n/a")
+        return Cell(vector, analysis.format_spread(values, 1 if name == "return_mean" else 2) if len(values) else "n/a")
 
     def _training(self, per_seed: pd.Series, digits: int = 2) -> Union[np.ndarray, Cell]:
         """A per-seed reading of the training log, on the arm's seeds."""
@@ -669,12 +663,10 @@ def literal_claims(data_dir: str, curves: Optional[pd.DataFrame] = None) -> Opti
     evals, trains = [], []
     for name in LITERAL_PROFILES:
         prof = profiles.load(name)
-        done = {(e, s) for e, s, _ in analysis.done_runs(prof, data_dir)}
-        for group in prof.names():
-            if all((group, s) in done for s in prof.config(group).seeds):
-                plain = prof.split(group)[0]
-                evals.append(analysis.load_eval(name, [group], data_dir).assign(experiment=plain))
-                trains.append(analysis.load_train(name, [group], data_dir).assign(experiment=plain))
+        for group in study.complete_experiments(prof, data_dir):
+            plain = prof.split(group)[0]
+            evals.append(analysis.load_eval(name, [group], data_dir).assign(experiment=plain))
+            trains.append(analysis.load_train(name, [group], data_dir).assign(experiment=plain))
     if not evals:
         return None
     return reproduction_table(pd.concat(evals, ignore_index=True), pd.concat(trains, ignore_index=True), None, curves)

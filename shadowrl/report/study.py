@@ -85,6 +85,13 @@ def done_runs(profile: profiles.Profile, data_dir: str, experiments: Optional[li
     return [(run.key.experiment, run.key.seed, cache.run_dir(data_dir, run.key)) for run, state in runs if state == "done"]
 
 
+def complete_experiments(profile: profiles.Profile, data_dir: str) -> list[str]:
+    """The profile's experiments (variant runs by their full names) whose every planned seed is done, in its order: a
+    study that reads an experiment only once all of it is in."""
+    done = {(e, s) for e, s, _ in done_runs(profile, data_dir)}
+    return [name for name in profile.names() if all((name, s) in done for s in profile.config(name).seeds)]
+
+
 def stopped_runs(profile: str, data_dir: str) -> list[tuple[str, int, str]]:
     """``(experiment, seed, record folder)`` of every run of ``profile`` stopped early, by experiment, then folder name."""
     root = os.path.join(data_dir, profile, STOPPED_DIR)
