@@ -234,12 +234,12 @@ def test_findings_name_the_stages():
     rows = _full("leader", ranked) + _variant("one_of_two", {(DENSE, 0): 0.9, (LAM2, 0): 0.5}) + _full(CONTROL, set())
     two_of_two = _variant("two_of_two", {(DENSE, 0): 0.9, (LAM2, 0): 0.9})  # can still tie the leader: open
     table = screening.summary(pd.DataFrame(rows + two_of_two), expected_runs=9)
-    text = findings.screening_findings(table, "note").data
+    with pytest.raises(ValueError, match=f"the screen '{screening.SCREEN_PROFILE}' is closed"):  # `two_of_two` is still open
+        findings.screening_findings(table, "note")
+    text = findings.screening_findings(screening.summary(pd.DataFrame(rows), expected_runs=9), "note").data
     assert "Qualified for confirmation: `leader`." in text
     assert "Out of reach" in text and "`one_of_two`" in text
-    assert "The screen is finished" not in text  # `two_of_two` is still open
-    finished = screening.summary(pd.DataFrame(rows), expected_runs=9)
-    assert "The screen is finished; its rule chose `leader` for confirmation" in findings.screening_findings(finished, "note").data
+    assert "The screen is finished; its rule chose `leader` for confirmation" in text
 
 
 def test_readings_table_names_each_reading_and_whether_it_is_finished(tmp_path):

@@ -7,21 +7,25 @@ its data say at whatever profile it ran, and a number never goes stale. A findin
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 import pandas as pd
 
 from shadowrl.experiments import profiles
 from shadowrl.report import analysis, screening
-from shadowrl.report.paths import template
+from shadowrl.report.paths import sentences, template
 from shadowrl.report.reproduction import VERDICT_ORDER, headline_policy
 
 POLICY_NAME = {"agent": "π^a", "combined": "π^c", "baseline": "π^b"}
 
 
-def _found(name: str, **fields: Any) -> Any:
-    """``templates/findings_NAME.md`` filled with ``fields``, less the file's last newline, as Markdown."""
+def _found(name: str, rows: Optional[Sequence[dict]] = None, **fields: Any) -> Any:
+    """``templates/findings_NAME.md`` filled with ``fields``, less the file's last newline, as Markdown. ``rows``: one
+    bullet per row, its fields filled into the sentence ``NAME`` of ``templates/findings_rows.md`` (the template's ``{rows}``)."""
+    if rows is not None:
+        line = sentences("findings_rows")[name]
+        fields["rows"] = "\n".join(line.format(**row) for row in rows)
     return _markdown(template(f"findings_{name}").removesuffix("\n").format(**fields))
 
 
@@ -34,56 +38,50 @@ def _markdown(text: str) -> Any:
         return text
 
 
-def experiment_sentence(final: pd.DataFrame, exp: str) -> str:
-    """One experiment: the headline policy's final goal rate, seeds above pi^b, agent share, frozen seeds."""
+def experiment_row(final: pd.DataFrame, exp: str) -> dict[str, Any]:
+    """One experiment's fields of its ``final`` sentence: the headline policy's final goal rate, seeds above pi^b, and
+    for π^c the agent share and the seeds that end as π^b exactly."""
     pol = headline_policy(exp)
     f = final[(final.experiment == exp) & (final.policy == pol)].sort_values("seed")
     b = final[(final.experiment == exp) & (final.policy == "baseline")].set_index("seed").goal_rate.reindex(f.seed)
-    above = int((f.goal_rate.to_numpy() > b.to_numpy()).sum())
-    text = (
-        f"- `{exp}`: {POLICY_NAME[pol]} goal rate {analysis.format_spread(f.goal_rate)} "
-        f"(seeds: {', '.join(f'{v:.2f}' for v in f.goal_rate)}) against π^b {b.mean():.2f}; above π^b in {above} of {len(f)} seeds"
-    )
-    if pol == "combined":
-        exact = int(((f.agent_share == 0) & np.isclose(f.goal_rate.to_numpy(), b.to_numpy())).sum())
-        text += f"; agent share {analysis.format_spread(f.agent_share)}"
-        if exact:
-            text += f"; {exact} seed(s) end as π^b exactly (agent share 0)"
-    return text + "."
+    exact = int(((f.agent_share == 0) & np.isclose(f.goal_rate.to_numpy(), b.to_numpy())).sum())
+    return {
+        "experiment": exp,
+        "policy": POLICY_NAME[pol],
+        "goal": analysis.format_spread(f.goal_rate),
+        "per_seed": ", ".join(f"{v:.2f}" for v in f.goal_rate),
+        "baseline": b.mean(),
+        "above": int((f.goal_rate.to_numpy() > b.to_numpy()).sum()),
+        "seeds": len(f),
+        "share": f"; agent share {analysis.format_spread(f.agent_share)}" if pol == "combined" else "",
+        "exact": f"; {exact} seed(s) end as π^b exactly (agent share 0)" if pol == "combined" and exact else "",
+    }
 
 
 def final_results(profile: str, data_dir: str, experiments: Sequence[str]) -> Any:
     """Bullet list: per experiment, what its final test-set evaluation says, seed by seed."""
     final = analysis.final_evals(analysis.load_eval(profile, list(experiments), data_dir))
-    lines = "\n".join(experiment_sentence(final, e) for e in experiments)
-    return _found("final", profile=profiles.load(profile).name, steps=int(final.timesteps.max()), experiments=lines)
+    rows = [experiment_row(final, e) for e in experiments]
+    return _found("final", rows, profile=profiles.load(profile).name, steps=int(final.timesteps.max()))
 
 
 def baseline_findings(table: pd.DataFrame) -> Any:
     """Notebook 1: the baseline's goal rate per epsilon and the share of scenarios that block it."""
-    rows = [
-        f"- ε = {r.epsilon:g}: π^b reaches the goal in {r.goal_rate:.0%} of the {int(r.test_episodes)} test scenarios "
-        f"(mean return {r.return_mean:.1f}); {int(r.obstacle_scenarios)} scenarios have an obstacle."
-        for r in table.itertuples()
-    ]
-    return _found("baseline", epsilons="\n".join(rows))
+    return _found("baseline", table.to_dict("records"))
 
 
 def regret_findings(table: pd.DataFrame, train_df: pd.DataFrame) -> Any:
     """Notebook 7: per experiment, the sign of the final cumulative regret, seed by seed."""
     final = train_df.sort_values("episode").groupby(["experiment", "seed"]).tail(1)
-    lines = [
-        f"- `{exp}`: {g.cumulative_regret.mean():,.0f} on average; below zero in {int((g.cumulative_regret < 0).sum())} of {len(g)} seeds."
-        for exp, g in final.groupby("experiment", sort=False)
-    ]
-    return _found("regret", experiments="\n".join(lines))
+    per_experiment = final.groupby("experiment", sort=False).cumulative_regret.agg(mean="mean", below=lambda r: int((r < 0).sum()), seeds="size")
+    return _found("regret", per_experiment.reset_index().to_dict("records"))
 
 
 def verdict_findings(table: pd.DataFrame) -> Any:
     """Notebook 8: how many claims got each verdict, and which reproduced or were contradicted."""
     counts = table.verdict.value_counts()
-    claims = [f"- *{v}*: {claim}" for v in ("reproduced", "contradicted") for claim in table[table.verdict == v].claim]
-    return _found("verdicts", counts=", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICT_ORDER), rows=len(table), claims="\n".join(claims))
+    rows = [{"verdict": v, "claim": claim} for v in ("reproduced", "contradicted") for claim in table[table.verdict == v].claim]
+    return _found("verdicts", rows, counts=", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICT_ORDER), total=len(table))
 
 
 def heatmap_findings(seed_stats: pd.DataFrame, margin: float) -> Any:
@@ -102,34 +100,32 @@ def heatmap_findings(seed_stats: pd.DataFrame, margin: float) -> Any:
 
 
 def screening_findings(table: pd.DataFrame, note: str) -> Any:
-    """Notebook 9: the leading variant by the pre-declared criterion, whether any qualifies yet, and the staged screen.
-    The screen is closed: it has a complete variant to lead (none without its runs: a smoke regeneration)."""
+    """Notebook 9: the leading variant by the pre-declared criterion, those that qualify, the rule's choice and the staged
+    screen. The screen is closed with its choice made: a table still open, or choosing none, is an error (an empty one is
+    a smoke regeneration without its runs)."""
     if table.empty:
         return _markdown(f"**What we found**: nothing in this data folder ({note}).")
-    lead = table[table.stage == "complete"].iloc[0]  # screening.summary gives every row its stage, complete ones first
-    qualified = list(table[table.qualifies].variant)
-    rest = [
-        f"Qualified for confirmation: {', '.join(f'`{v}`' for v in qualified)}."
-        if qualified
-        else "No variant qualifies yet (a complete variant with k >= 3 of 6, above the control's)."
-    ]
     chosen = screening.final_choice(table)
-    if chosen is not None:
-        rest.append(
-            f"The screen is finished; its rule chose {' and '.join(f'`{v}`' for v in chosen)} for confirmation "
-            "(the best qualifying variant, and the second only at the same k)."
-            if chosen
-            else "The screen is finished and no variant qualifies: nothing to confirm."
-        )
-    for label, start in (
-        ("Dropped at the probe (Δ ≤ 0 in both probe runs; not screened further, which is not the same as 'does not work')", "dropped at the probe"),
-        ("Out of reach (cannot reach the complete leader's k whatever its missing runs show; not run further)", "out of reach"),
-    ):
-        names = list(table[table.stage.str.startswith(start)].variant)
-        if names:
-            rest.append(f"{label}: {', '.join(f'`{v}`' for v in names)}.")
-    frozen = analysis.count_text(lead[screening.FROZEN], lead[screening.FROZEN + analysis.OF])
-    return _found("screening", note=note, lead=lead.variant, k=screening.k_text(lead), frozen=frozen, runs=int(lead.runs), rest=" ".join(rest))
+    if not chosen:
+        raise ValueError(f"the screen {screening.SCREEN_PROFILE!r} is closed and chose its variants; this table is still open or chooses none")
+    lead = table[table.stage == "complete"].iloc[0]  # screening.summary gives every row its stage, complete ones first
+    # the staged screen's stopped variants, each stage's label (templates/findings_stages.md) keyed by its stage's start
+    stopped = {label: list(table[table.stage.str.startswith(start)].variant) for start, label in sentences("findings_stages").items()}
+    return _found(
+        "screening",
+        note=note,
+        lead=lead.variant,
+        k=screening.k_text(lead),
+        frozen=analysis.count_text(lead[screening.FROZEN], lead[screening.FROZEN + analysis.OF]),
+        runs=int(lead.runs),
+        qualified=_names(table[table.qualifies].variant),
+        chosen=" and ".join(f"`{v}`" for v in chosen),
+        stages="".join(f" {label}: {_names(names)}." for label, names in stopped.items() if names),
+    )
+
+
+def _names(variants: Sequence[str]) -> str:
+    return ", ".join(f"`{v}`" for v in variants)
 
 
 def confirmation_findings(table: pd.DataFrame, note: str) -> Any:
