@@ -45,7 +45,7 @@ tutorial: venv
 	$(PY) -m shadowrl figures --profile $(PROFILE) --notebooks 00_tutorial --build-dir build/notebooks
 
 sweep: venv
-	$(PY) -m shadowrl sweep --profile $(PROFILE) --workers $(WORKERS) $(if $(EXPERIMENTS),--experiments $(EXPERIMENTS)) $(if $(TIME_LIMIT),--time-limit $(TIME_LIMIT))
+	$(PY) -m shadowrl sweep --profile $(PROFILE) --workers $(WORKERS) $(if $(EXPERIMENTS),--experiments $(EXPERIMENTS)) $(if $(TIME_LIMIT),--time-limit $(TIME_LIMIT)) $(if $(STOP_AFTER),--stop-after $(STOP_AFTER))
 
 lab: venv
 	$(VENV)/bin/jupyter lab notebooks/00_tutorial.ipynb $(if $(filter 0,$(shell id -u)),--allow-root)
