@@ -8,6 +8,7 @@ import os
 
 import pytest
 from stable_baselines3.common.callbacks import BaseCallback
+from test_training_logs import tiny as training_logs_tiny
 
 from shadowrl.experiments import checkpoint
 from shadowrl.experiments.cache import DONE, RunKey, run_dir
@@ -19,20 +20,8 @@ FILES = ("eval.csv", "train.csv")
 
 
 def tiny(switch: str, **kw) -> ExperimentConfig:
-    """400 steps in episodes of 100, an evaluation every 100: a pause falls between evaluations and mid-episode."""
-    return ExperimentConfig.from_dict(
-        dict(
-            name=f"t_{switch}",
-            switch=switch,
-            total_steps=400,
-            eval_every=100,
-            test_episodes=2,
-            learning_starts=50,
-            batch_size=16,
-            net_arch=(16, 16),
-            **kw,
-        )
-    )
+    """test_training_logs' 400-step run, evaluated every 100 steps: a pause falls between evaluations and mid-episode."""
+    return ExperimentConfig.from_dict({**training_logs_tiny(switch, **kw).to_dict(), "eval_every": 100, "test_episodes": 2})
 
 
 EPISODES = {"train_freq": 1, "train_freq_unit": "episode", "gradient_steps": -1}
