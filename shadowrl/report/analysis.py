@@ -68,17 +68,6 @@ def final_evals(eval_df: pd.DataFrame) -> pd.DataFrame:
     return eval_df[eval_df.timesteps == last].reset_index(drop=True)
 
 
-def per_seed_values(eval_df: pd.DataFrame, experiment: str, policy: str, metric: str, digits: int = 2) -> str:
-    """A run's final ``metric`` for each seed, in seed order ("0.90, 0.89, ..."), to show spread a mean hides.
-
-    Five seeds that split into "works" and "collapses" have the same mean and std as five mediocre
-    ones; the list tells them apart.
-    """
-    final = final_evals(eval_df)
-    f = final[(final.experiment == experiment) & (final.policy == policy)].sort_values("seed")
-    return ", ".join(f"{v:.{digits}f}" for v in f[metric])
-
-
 def mean_std(grouped: Any) -> pd.DataFrame:
     """Each column's mean and population std (ddof=0, as every table here) per group: ``C_mean`` and ``C_std``."""
     return pd.concat([grouped.mean().add_suffix("_mean"), grouped.std(ddof=0).add_suffix("_std")], axis=1)
