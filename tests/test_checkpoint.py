@@ -136,3 +136,30 @@ def test_the_code_hash_ignores_docstrings_and_the_report_but_not_code(tmp_path):
     assert checkpoint.code_hash(str(package)) == before
     module.write_text(source + "\nCHANGED = 1\n")
     assert checkpoint.code_hash(str(package)) != before
+
+
+@pytest.mark.parametrize("written, full", [(37, False), (50, True)])
+def test_the_replay_buffer_is_saved_as_far_as_it_is_filled_and_rebuilt_bit_for_bit(written, full):
+    """A paused checkpoint is committed (decision 0049), so it keeps only the rows written and the next observations
+    that are not the next row's observation (an episode's end), and rebuilds SB3's arrays exactly, wrap-around included."""
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3.common.buffers import ReplayBuffer
+
+    buffer = ReplayBuffer(50, gym.spaces.Box(-1, 1, (3,)), gym.spaces.Box(-1, 1, (2,)), device="cpu")
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(1, 3)).astype(np.float32)
+    for step in range(written + (20 if full else 0)):
+        end = step % 7 == 6
+        nxt = rng.normal(size=(1, 3)).astype(np.float32)
+        buffer.add(obs, nxt, rng.uniform(-1, 1, (1, 2)), np.array([1.0]), np.array([end]), [{}])
+        obs = rng.normal(size=(1, 3)).astype(np.float32) if end else nxt
+    assert buffer.full == full
+    before = {k: v.copy() for k, v in vars(buffer).items() if isinstance(v, np.ndarray)}
+    kept, record = checkpoint._compact(buffer)
+    assert buffer.next_observations is None and len(buffer.observations) == (50 if full else written)
+    assert 0 < len(record["next"][0]) < len(buffer.observations)  # episode ends (and the wrap) only
+    checkpoint._expand(buffer, record)
+    for name, array in before.items():
+        assert getattr(buffer, name).dtype == array.dtype and getattr(buffer, name).tobytes() == array.tobytes(), name
+    assert set(kept) == set(before)

@@ -8,14 +8,18 @@ of each CSV written so far, and where the run's code and machine came from. It i
 after the previous update: the point where SB3's ``learn`` loop begins an iteration, so a resumed ``learn`` continues
 the same loop. Rows written after the last checkpoint are cut off on resume and written again, identically.
 
-A checkpoint lives beside the run's folder (``data/<profile>/<experiment>/.seed_<n>.resume/``), outside git, and is
-removed when the run lands. One written by other code, another config, another CPU model or other package versions
+A checkpoint lives beside the run's folder (``data/<profile>/<experiment>/.seed_<n>.resume/``) and is removed when
+the run lands. Git ignores the saves made while a run trains; the one a run pauses at, at the end of a session, is
+committed (``scripts/commit_runs.sh --checkpoints``), since a later session starts from a fresh checkout (decision 0049).
+So it is kept small: the replay buffer is saved only as far as it is filled, its next observations only where they
+are not the following row's observation (an episode's end), and the whole gzip-compressed. One written by other code, another config, another CPU model or other package versions
 is not resumed: its run starts again (rounding differs across machines, decision 0012).
 """
 
 from __future__ import annotations
 
 import ast
+import gzip
 import hashlib
 import json
 import os
@@ -35,7 +39,7 @@ from shadowrl.experiments.cache import atomic_write_json, config_hash
 from shadowrl.experiments.config import ExperimentConfig
 from shadowrl.experiments.machine import cpu_model
 
-STATE_FILE, INFO_FILE = "checkpoint.pkl", "checkpoint.json"
+STATE_FILE, INFO_FILE = "checkpoint.pkl.gz", "checkpoint.json"
 RESUME_SUFFIX = ".resume"
 EVERY_S = 600.0
 """Save at most this often (a kill loses at most this much training); a save takes a few seconds at 10⁶ transitions."""
@@ -77,6 +81,39 @@ def _transient(callback: BaseCallback) -> tuple[str, ...]:
     return SB3_REFERENCES + tuple(getattr(callback, "checkpoint_transient", ()))
 
 
+def _compact(buffer: Any) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Replace the replay buffer's full-size arrays by the rows written, and its next observations by the rows where
+    they are not the next row's observation. Returns the full arrays (to put back after the save) and the record
+    :func:`_expand` rebuilds them from, bit for bit."""
+    size = int(buffer.buffer_size)
+    rows = size if buffer.full else int(buffer.pos)
+    full = {k: v for k, v in vars(buffer).items() if isinstance(v, np.ndarray) and v.ndim >= 1 and v.shape[0] == size}
+    record: dict[str, Any] = {"size": size, "rows": rows, "dtypes": {k: (v.dtype, v.shape) for k, v in full.items()}, "next": None}
+    nxt, obs = full.get("next_observations"), full.get("observations")
+    if nxt is not None and obs is not None and nxt.dtype == obs.dtype and nxt.dtype.itemsize in (4, 8):
+        bits = np.dtype(f"u{nxt.dtype.itemsize}")
+        following = np.roll(obs, -1, axis=0)[:rows]
+        differs = (nxt[:rows].view(bits) != following.view(bits)).reshape(rows, -1).any(axis=1)
+        record["next"] = (np.flatnonzero(differs), nxt[:rows][differs])
+    for name, array in full.items():
+        setattr(buffer, name, None if name == "next_observations" and record["next"] is not None else array[:rows])
+    return full, record
+
+
+def _expand(buffer: Any, record: dict[str, Any]) -> None:
+    """The inverse of :func:`_compact`: full-size arrays, zeros past the rows written, as SB3 allocates them."""
+    rows = record["rows"]
+    for name, (dtype, shape) in record["dtypes"].items():
+        full = np.zeros(shape, dtype=dtype)
+        if name == "next_observations" and record["next"] is not None:
+            full[:rows] = np.roll(buffer.observations, -1, axis=0)[:rows]
+            where, values = record["next"]
+            full[where] = values
+        else:
+            full[:rows] = getattr(buffer, name)
+        setattr(buffer, name, full)
+
+
 def save(
     directory: str,
     model: BaseAlgorithm,
@@ -99,12 +136,17 @@ def save(
     held = [{k: cb.__dict__.pop(k) for k in _transient(cb) if k in cb.__dict__} for cb in callbacks]
     logger = model.__dict__.pop("_logger", None)
     state_file = f"{step}-{STATE_FILE}"
+    buffer = getattr(model, "replay_buffer", None)
+    full, record = _compact(buffer) if buffer is not None else ({}, None)
     try:
-        with open(os.path.join(directory, state_file), "wb") as f:
-            cloudpickle.dump({"model": model, "callbacks": list(callbacks), "random": _random_state()}, f)
-            f.flush()
-            os.fsync(f.fileno())
+        with open(os.path.join(directory, state_file), "wb") as raw, gzip.GzipFile(fileobj=raw, mode="wb", compresslevel=6, mtime=0) as f:
+            cloudpickle.dump({"model": model, "callbacks": list(callbacks), "random": _random_state(), "buffer": record}, f)
+            f.close()
+            raw.flush()
+            os.fsync(raw.fileno())
     finally:
+        for name, array in full.items():
+            setattr(buffer, name, array)
         model.__dict__["_logger"] = logger
         for cb, attrs in zip(callbacks, held):
             cb.__dict__.update(attrs)
@@ -121,8 +163,10 @@ def load(directory: str, csv_dir: str) -> tuple[BaseAlgorithm, list[BaseCallback
     generators set as they were."""
     with open(os.path.join(directory, INFO_FILE)) as f:
         info = json.load(f)
-    with open(os.path.join(directory, info["state"]), "rb") as f:
+    with gzip.open(os.path.join(directory, info["state"]), "rb") as f:
         state = cloudpickle.load(f)
+    if state["buffer"] is not None:
+        _expand(state["model"].replay_buffer, state["buffer"])
     os.makedirs(csv_dir, exist_ok=True)
     for name, (copy, length) in info["csv"].items():
         if os.path.getsize(os.path.join(directory, copy)) != length:
