@@ -129,7 +129,8 @@ def test_the_claims_note_counts_the_literal_claims_per_ddpg_reading(tmp_path):
         return f"Literal: {count(LITERAL_AGENT_ONLY)} of {len(summary)} claims on SB3 2.2.1's DDPG defaults (no π^b prefix; decision 0036){prefix}, the rest on ours."
 
     assert note(count(LITERAL_SHADOW)) in readme.claims_block(os.path.join(ROOT, "figures", "tables"))
-    q = summary.index[summary.claim.str.startswith("Q switch") & ~summary[column].astype(str).str.contains(LITERAL_SHADOW, regex=False)][0]
-    summary.loc[q, column] = f"π^c goal rate 0.10 ({LITERAL_SHADOW})"  # one more claim read from the shadow arms
+    other = summary.index[~summary[column].astype(str).str.contains(LITERAL_SHADOW, regex=False)][0]
+    shadow = count(LITERAL_SHADOW)
+    summary.loc[other, column] = f"π^c goal rate 0.10 ({LITERAL_SHADOW})"  # one more claim read from the shadow arms
     summary.to_csv(tmp_path / "reproduction_summary.csv", index=False)
-    assert note(count(LITERAL_SHADOW)) in readme.claims_block(str(tmp_path)) and count(LITERAL_SHADOW) >= 1
+    assert note(count(LITERAL_SHADOW)) in readme.claims_block(str(tmp_path)) and count(LITERAL_SHADOW) == shadow + 1
