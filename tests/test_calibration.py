@@ -180,7 +180,26 @@ def test_the_literal_shadow_arms_progress_is_said_once_a_run_is_in(monkeypatch, 
     assert calibration.shadow_sentence(str(tmp_path), None) == ""  # no run in: nothing said
     monkeypatch.setattr(calibration.analysis, "done_runs", lambda prof, data_dir: [("x", 0, "somewhere")])
     monkeypatch.setattr(calibration, "runs_done", lambda prof, data_dir: "1 of 20 runs are done")
+    monkeypatch.setattr(calibration.study, "progress", lambda prof, data_dir: (1, 20))  # the settings table waits for all 20
     text = calibration.shadow_sentence("data", None)
     assert "reads a shadow claim from them once all of its runs are in (profile `paper_literal_shadow`: 1 of 20 runs are done)." in text
     one = pd.DataFrame({"claim": ["Agent-only x", "Q switch, sparse ε=0.02 (the paper's plain rule): y"]})
     assert "the literal column reads them for 1 claim (" in calibration.shadow_sentence("data", one)
+
+
+def test_each_literal_shadow_claim_says_whether_the_ddpg_settings_decide_it():
+    """Decision 0048's outcomes, written before the runs: a literal shadow claim whose verdict stays under the paper's
+    DDPG says the settings do not decide it at 10⁵; one that changes says they do."""
+    import os
+
+    from shadowrl.report import calibration, reproduction
+    from shadowrl.report.common import paper_curves_or_none
+
+    data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+    curves = paper_curves_or_none(data)
+    table = calibration.shadow_settings(data, reproduction.literal_claims(data, curves), curves)
+    assert len(table) == 6 and not table.claim.str.startswith("Agent-only").any()
+    for row in table.itertuples(index=False):
+        stays = row[1].split(":")[0] == row[2].split(":")[0]
+        assert row[3] == calibration.DDPG_READINGS["shadow stays" if stays else "shadow changes"], row
+    assert table["what it says"].nunique() == 2  # the shipped runs hold both outcomes

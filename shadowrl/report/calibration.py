@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from shadowrl.experiments import profiles
-from shadowrl.report import analysis, plots
+from shadowrl.report import analysis, plots, reproduction, study
 from shadowrl.report import paper as paper_curves
 from shadowrl.report.common import tables_dir
 from shadowrl.report.paths import sentences, template
@@ -257,8 +257,9 @@ def ddpg_verdicts(data_dir: str, table: pd.DataFrame) -> tuple[pd.DataFrame, lis
     return pd.DataFrame(rows), lines
 
 
-def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
-    """Decision 0048's shadow arms under the paper's DDPG: which claims read them, or their progress until one is in."""
+def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame], curves: Optional[pd.DataFrame] = None) -> str:
+    """Decision 0048's shadow arms under the paper's DDPG: which claims read them, or their progress until one is in;
+    once every run is in, each claim's verdict under both DDPG settings and what the two say (:func:`shadow_settings`)."""
     prof = profiles.load("paper_literal_shadow")
     read = [] if literal is None else [c for c in literal.claim if not c.startswith("Agent-only")]
     if not analysis.done_runs(prof, data_dir):
@@ -266,10 +267,29 @@ def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame]) -> str:
     where = (
         f"reads them for {len(read)} claim{'s' if len(read) != 1 else ''}" if read else "reads a shadow claim from them once all of its runs are in"
     )
+    done, total = study.progress(prof, data_dir)
+    lead = " Each claim under both settings, on the same seeds and prefix, and what that says, as decision 0048 wrote it before the runs:\n\n"
+    table = "" if done < total or literal is None else lead + shadow_settings(data_dir, literal, curves).to_markdown(index=False)
     return (
         f" The literal shadow arms under the paper's DDPG (decision 0048 (docs/decisions/0048-literal-shadow-arms.md); prefix kept): "
-        f"the literal column {where} (profile `{prof.name}`: {runs_done(prof, data_dir)})."
+        f"the literal column {where} (profile `{prof.name}`: {runs_done(prof, data_dir)}).{table}"
     )
+
+
+def shadow_settings(data_dir: str, literal: pd.DataFrame, curves: Optional[pd.DataFrame]) -> pd.DataFrame:
+    """Each literal shadow claim's verdict under the package's DDPG settings (the shipped runs, the same seeds and
+    prefix) and under the paper's (``literal``), and what that says, as decision 0048 wrote it before the runs: a
+    verdict that stays says the settings do not decide the claim at 10⁵, one that changes says they do."""
+    ev, tr = (load(profiles.SHIPPED_PROFILE, reproduction.CLAIM_EXPERIMENTS, data_dir) for load in (analysis.load_eval, analysis.load_train))
+    ours = reproduction.reproduction_table(ev, tr, None, curves).set_index("claim")
+    rows = []
+    for r in literal[~literal.claim.str.startswith("Agent-only")].itertuples(index=False):
+        before, seeds = ours.verdict[r.claim], ours.loc[r.claim, "seeds where it holds"]
+        says = DDPG_READINGS["shadow stays" if before == r.verdict else "shadow changes"]
+        rows.append(
+            {"claim": r.claim, "package's DDPG settings": f"{before}: {seeds}", "the paper's DDPG": f"{r.verdict}: {r._2}", "what it says": says}
+        )
+    return pd.DataFrame(rows)
 
 
 def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, control: pd.DataFrame, literal: pd.DataFrame) -> str:
@@ -296,7 +316,7 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, co
         lines="\n".join(f"- {line}" for line in lines),
         agent_only="; ".join(f'"{c}"' for c in literal.claim if c.startswith("Agent-only")),
         literal_progress=runs_done(profiles.load("paper_literal"), data_dir),
-        shadow=shadow_sentence(data_dir, literal),
+        shadow=shadow_sentence(data_dir, literal, curves),
         table=shown.to_markdown(index=False),
     )
 
