@@ -189,7 +189,8 @@ def test_the_literal_shadow_arms_progress_is_said_once_a_run_is_in(monkeypatch, 
 
 def test_each_literal_shadow_claim_says_whether_the_ddpg_settings_decide_it():
     """Decision 0048's outcomes, written before the runs: a literal shadow claim whose verdict stays under the paper's
-    DDPG says the settings do not decide it at 10⁵; one that changes says they do."""
+    DDPG says the settings do not decide it at 10⁵; one that changes says they do; one the paper's curve fixes (not
+    testable at this budget under both) is neither."""
     import os
 
     from shadowrl.report import calibration, reproduction
@@ -200,6 +201,7 @@ def test_each_literal_shadow_claim_says_whether_the_ddpg_settings_decide_it():
     table = calibration.shadow_settings(data, reproduction.literal_claims(data, curves), curves)
     assert len(table) == 6 and not table.claim.str.startswith("Agent-only").any()
     for row in table.itertuples(index=False):
-        stays = row[1].split(":")[0] == row[2].split(":")[0]
-        assert row[3] == calibration.DDPG_READINGS["shadow stays" if stays else "shadow changes"], row
-    assert table["what it says"].nunique() == 2  # the shipped runs hold both outcomes
+        before, after = row[1].split(":")[0], row[2].split(":")[0]
+        key = "shadow fixed" if before == after == reproduction.NOT_TESTABLE else "shadow stays" if before == after else "shadow changes"
+        assert row[3] == calibration.DDPG_READINGS[key], row
+    assert table["what it says"].nunique() == 3  # the shipped runs hold both outcomes, and verdicts the paper's curve fixes

@@ -126,7 +126,11 @@ def test_the_claims_note_counts_the_literal_claims_per_ddpg_reading(tmp_path):
 
     def note(shadow: int) -> str:
         prefix = f", {shadow} with the prefix (0048)" if shadow else ""
-        return f"Literal: {count(LITERAL_AGENT_ONLY)} of {len(summary)} claims on SB3 2.2.1's DDPG defaults (no π^b prefix; decision 0036){prefix}, the rest on ours."
+        cells = summary[column].astype(str)
+        rest = summary[~cells.str.contains(LITERAL_AGENT_ONLY, regex=False) & ~cells.str.contains(LITERAL_SHADOW, regex=False)]
+        none = int((rest["verdict, the paper's reading"] == "—").sum())
+        tail = (f", {len(rest) - none} on ours" if len(rest) > none else "") + (f", {none} with none" if none else "")
+        return f"Literal: {count(LITERAL_AGENT_ONLY)} of {len(summary)} claims on SB3 2.2.1's DDPG defaults (no π^b prefix; decision 0036){prefix}{tail}."
 
     assert note(count(LITERAL_SHADOW)) in readme.claims_block(os.path.join(ROOT, "figures", "tables"))
     other = summary.index[~summary[column].astype(str).str.contains(LITERAL_SHADOW, regex=False)][0]

@@ -17,9 +17,10 @@ PROFILE_EXPERIMENTS = set(paper_budget.profiles.load(paper_budget.PROFILE).exper
 LITERAL = [s for s in CLAIMS if s.reading == "literal" and set(s.experiments) <= PROFILE_EXPERIMENTS]
 
 
-def test_until_its_runs_are_in_the_study_is_its_progress_and_the_command_that_resumes_it(tmp_path):
+def test_before_its_runs_are_in_the_study_states_its_rules_its_progress_and_the_command_that_resumes_it(tmp_path):
     text = spec.write_study(paper_budget.STUDY, str(tmp_path / "data"), str(tmp_path / "figures"), prof=paper_budget.profiles.load("reduced"))
     assert "`paper_budget`: 0 of 15 runs done; `python -m shadowrl sweep --profile paper_budget` resumes." in text
+    assert "with 3 of 3 seeds to hold" in text and "No claim has all its experiments in yet." in text
 
 
 def test_each_literal_claim_of_claims_3_to_8_is_judged_on_three_seeds_once_its_experiments_are_in(tmp_path, monkeypatch):

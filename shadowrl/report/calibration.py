@@ -260,7 +260,7 @@ def ddpg_verdicts(data_dir: str, table: pd.DataFrame) -> tuple[pd.DataFrame, lis
 def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame], curves: Optional[pd.DataFrame] = None) -> str:
     """Decision 0048's shadow arms under the paper's DDPG: which claims read them, or their progress until one is in;
     once every run is in, each claim's verdict under both DDPG settings and what the two say (:func:`shadow_settings`)."""
-    prof = profiles.load("paper_literal_shadow")
+    prof = profiles.load(SHADOW_PROFILE)
     read = [] if literal is None else [c for c in literal.claim if not c.startswith("Agent-only")]
     if not analysis.done_runs(prof, data_dir):
         return ""
@@ -268,7 +268,10 @@ def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame], curves: Opti
         f"reads them for {len(read)} claim{'s' if len(read) != 1 else ''}" if read else "reads a shadow claim from them once all of its runs are in"
     )
     done, total = study.progress(prof, data_dir)
-    lead = " Each claim under both settings, on the same seeds and prefix, and what that says, as decision 0048 wrote it before the runs:\n\n"
+    lead = (
+        " Each claim under both settings, on seeds 0-4 at 10⁵ steps with the π^b prefix, and what that says, as decision 0048"
+        " wrote it before the runs (a verdict read from the paper's curve alone is neither outcome):\n\n"
+    )
     table = "" if done < total or literal is None else lead + shadow_settings(data_dir, literal, curves).to_markdown(index=False)
     return (
         f" The literal shadow arms under the paper's DDPG (decision 0048 (docs/decisions/0048-literal-shadow-arms.md); prefix kept): "
@@ -279,17 +282,38 @@ def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame], curves: Opti
 def shadow_settings(data_dir: str, literal: pd.DataFrame, curves: Optional[pd.DataFrame]) -> pd.DataFrame:
     """Each literal shadow claim's verdict under the package's DDPG settings (the shipped runs, the same seeds and
     prefix) and under the paper's (``literal``), and what that says, as decision 0048 wrote it before the runs: a
-    verdict that stays says the settings do not decide the claim at 10⁵, one that changes says they do."""
+    verdict that stays says the settings do not decide the claim at 10⁵, one that changes says they do. A claim *not
+    testable at this budget* under both is read from the paper's curve before any seed, so neither outcome applies."""
     ev, tr = (load(profiles.SHIPPED_PROFILE, reproduction.CLAIM_EXPERIMENTS, data_dir) for load in (analysis.load_eval, analysis.load_train))
     ours = reproduction.reproduction_table(ev, tr, None, curves).set_index("claim")
     rows = []
     for r in literal[~literal.claim.str.startswith("Agent-only")].itertuples(index=False):
         before, seeds = ours.verdict[r.claim], ours.loc[r.claim, "seeds where it holds"]
-        says = DDPG_READINGS["shadow stays" if before == r.verdict else "shadow changes"]
+        fixed = before == r.verdict == reproduction.NOT_TESTABLE  # read from the paper's curve first: no run can move it
+        says = DDPG_READINGS["shadow fixed" if fixed else "shadow stays" if before == r.verdict else "shadow changes"]
         rows.append(
             {"claim": r.claim, "package's DDPG settings": f"{before}: {seeds}", "the paper's DDPG": f"{r.verdict}: {r._2}", "what it says": says}
         )
     return pd.DataFrame(rows)
+
+
+SHADOW_PROFILE = "paper_literal_shadow"
+LITERAL_FINAL = {"goal rate": "goal_rate", "agent share": "agent_share"}
+"""``tables/literal_final_performance``'s metrics: the literal shadow arms' final test-set means, each with its std."""
+
+
+def literal_final(data_dir: str, figures_dir: str) -> None:
+    """``tables/literal_final_performance``: the literal shadow arms' final test-set performance under the paper's DDPG,
+    by plain experiment (the README's first finding reads it)."""
+    prof = profiles.load(SHADOW_PROFILE)
+    ev = pd.concat([analysis.load_eval(prof.name, [g], data_dir).assign(experiment=prof.split(g)[0]) for g in prof.names()], ignore_index=True)
+    summary = analysis.summary_table(ev, tuple(LITERAL_FINAL.values()))
+    numbers = pd.DataFrame({"experiment": summary.experiment, "policy": summary.policy, "seeds": summary.seeds, "steps": summary.timesteps})
+    for column, metric in LITERAL_FINAL.items():
+        numbers[column], numbers[column + analysis.STD] = summary[f"{metric}_mean"], summary[f"{metric}_std"]
+    caption = f"The literal shadow arms' final test-set performance under SB3 2.2.1's DDPG, mean ± std over seeds; {analysis.run_facts(prof.name, prof.names(), data_dir)}."
+    render = lambda n: analysis.render_spreads(n, dict.fromkeys(LITERAL_FINAL, 2))  # noqa: E731
+    analysis.write_table(numbers, "literal_final_performance", tables_dir(figures_dir), caption=caption, render=render)
 
 
 def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, control: pd.DataFrame, literal: pd.DataFrame) -> str:
@@ -306,6 +330,9 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, co
     fig = plots.calibration(per_seed_curves(data_dir, PAPER_DDPG), table, curves, POLICY, title, label="paper's reading", **control_curves)
     plots.save_figure(fig, "paper_ddpg", figures_dir)
     verdicts, lines = ddpg_verdicts(data_dir, table)
+    shadow = profiles.load(SHADOW_PROFILE)
+    if study.progress(shadow, data_dir)[0] == shadow.planned_runs():
+        literal_final(data_dir, figures_dir)
     caption = "The calibration rule on the paper's reading of DDPG (issue 50)."
     analysis.write_table(verdicts, "paper_ddpg_verdicts", tables_dir(figures_dir), caption=caption)
     return "\n" + template("paper_ddpg").format(

@@ -1,8 +1,10 @@
 """The paper's readings at the paper's own budget (issue 50, item 4): the literal arms of claims 3-8 and the agent alone
 under the paper's reading of DDPG, to 7.8·10⁵ steps on held-out seeds 5-7, by the rules decision 0045
 (docs/decisions/0045-paper-budget-runs.md) wrote before the runs: each claim's own rule on the runs' final evaluation
-(3 of 3 seeds), and the agent alone against the paper's band at 7.8·10⁵. A claim is judged once all its experiments
-are in; until then the study says how many runs are done and which command resumes them."""
+(3 of 3 seeds); and the agent alone against the paper's band at 7.8·10⁵ by the calibration's band rule (decision
+0017), as issue 50 asks ("judge a reading also ... at 7.8·10⁵, where the band excludes 0"), written here before its
+runs landed. A claim is judged once all its experiments are in; until then the study says how many runs are done and which
+command resumes them (a paused run resumes from its committed checkpoint, decision 0049)."""
 
 from __future__ import annotations
 
@@ -86,9 +88,8 @@ def fill(data_dir: str, figures_dir: str, curves: Optional[pd.DataFrame] = None,
 
 STUDY = Study(
     "study_paper_budget",
-    (PROFILE,),
+    (),  # the study renders its rules and progress before its first run: fill reads what is in
     fill,
-    partial=True,
     shipped_only=True,
     document="paper_budget",
     after="more_claims",

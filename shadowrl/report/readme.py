@@ -120,6 +120,7 @@ def verdict_block(tables_dir: str, profile: str) -> str:
 def findings_block(tables_dir: str) -> str:
     """The findings, each with its number, read from the shipped profile's tables (the README is the shipped profile's)."""
     perf = _read(tables_dir, "final_performance").set_index(["experiment", "policy"])
+    literal = _read(tables_dir, "literal_final_performance").set_index(["experiment", "policy"])  # the literal column's runs
     held = _read(tables_dir, "heldout_q_switch")
     q = held[(held.seeds == "5-9") & held["test set"].str.startswith("held out")].iloc[0]
     variant = _read(tables_dir, "library_defaults").set_index("switch").loc["agent", "variant"]
@@ -139,9 +140,9 @@ def findings_block(tables_dir: str) -> str:
     check_earned_closed(tables_dir)
     return _filled(
         template("readme_findings"),
-        plain=_spread(perf.loc[("q_switch_plain_sparse_eps002", "combined")], "goal rate"),
-        ad_paper=_spread(perf.loc[("agent_decision_sparse_eps002_lam2", "combined")], "goal rate"),
-        base_rate=f"{perf.loc[('q_switch_sparse_eps002', 'baseline'), 'goal rate']:.2f}",
+        plain=_spread(literal.loc[("q_switch_plain_sparse_eps002", "combined")], "goal rate"),
+        ad_paper=_spread(literal.loc[("agent_decision_sparse_eps002_lam2", "combined")], "goal rate"),
+        base_rate=f"{literal.loc[('q_switch_plain_sparse_eps002', 'baseline'), 'goal rate']:.2f}",
         q_goal=_spread(q, "π^c goal rate"),
         q_base=q["π^b goal rate"],
         q_seeds=_count(q, "seeds above π^b"),
@@ -242,13 +243,16 @@ def claims_block(tables_dir: str) -> str:
     """The narrow claims table (:func:`shadowrl.report.document.narrow_claims`) and how many claims read SB3 2.2.1's DDPG."""
     summary = _read(tables_dir, "reproduction_summary")
     cells = summary["ours, the paper's reading"].astype(str)
-    agent_only, shadow = (int(cells.str.contains(marker, regex=False).sum()) for marker in (LITERAL_AGENT_ONLY, LITERAL_SHADOW))
+    marked = [cells.str.contains(marker, regex=False) for marker in (LITERAL_AGENT_ONLY, LITERAL_SHADOW)]
+    rest = summary[~(marked[0] | marked[1])]["verdict, the paper's reading"].eq("—")
+    ours, none = int((~rest).sum()), int(rest.sum())
     return _filled(
         template("readme_claims"),
         table=compact_markdown(narrow_claims(render_summary(summary))),
-        agent_only=agent_only,
+        agent_only=int(marked[0].sum()),
         claims=len(summary),
-        shadow=f", {shadow} with the prefix (0048)" if shadow else "",
+        shadow=f", {int(marked[1].sum())} with the prefix (0048)" if marked[1].any() else "",
+        rest="".join(part for part in (f", {ours} on ours" if ours else "", f", {none} with none" if none else "")),
     )
 
 
