@@ -7,18 +7,19 @@ import os
 
 import pandas as pd
 
+from shadowrl.experiments import profiles
 from shadowrl.report import analysis, paper_budget, spec
 from shadowrl.report.common import paper_curves_or_none
 from shadowrl.report.reproduction import CLAIMS
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "data")
-PROFILE_EXPERIMENTS = set(paper_budget.profiles.load(paper_budget.PROFILE).experiments)
+PROFILE_EXPERIMENTS = set(profiles.load(paper_budget.PROFILE).experiments)
 LITERAL = [s for s in CLAIMS if s.reading == "literal" and set(s.experiments) <= PROFILE_EXPERIMENTS]
 
 
 def test_before_its_runs_are_in_the_study_states_its_rules_its_progress_and_the_command_that_resumes_it(tmp_path):
-    text = spec.write_study(paper_budget.STUDY, str(tmp_path / "data"), str(tmp_path / "figures"), prof=paper_budget.profiles.load("reduced"))
+    text = spec.write_study(paper_budget.STUDY, str(tmp_path / "data"), str(tmp_path / "figures"), prof=profiles.load("reduced"))
     assert "`paper_budget`: 0 of 15 runs done; `python -m shadowrl sweep --profile paper_budget` resumes." in text
     assert "with 3 of 3 seeds to hold" in text and "No claim has all its experiments in yet." in text
 

@@ -12,7 +12,6 @@ from typing import Optional
 
 import pandas as pd
 
-from shadowrl.experiments import profiles
 from shadowrl.report import analysis, calibration, study
 from shadowrl.report import paper as paper_curves
 from shadowrl.report.common import tables_dir
@@ -26,13 +25,7 @@ AGENT_ALONE = "agent_only_dense_eps02"
 
 def runs(data_dir: str) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Eval and training rows of every experiment whose seeds are all in, named by its plain experiment."""
-    prof, evals, trains = profiles.load(PROFILE), [], []
-    for group in study.complete_experiments(prof, data_dir):
-        plain = prof.split(group)[0]
-        evals.append(analysis.load_eval(PROFILE, [group], data_dir).assign(experiment=plain))
-        trains.append(analysis.load_train(PROFILE, [group], data_dir).assign(experiment=plain))
-    empty = pd.DataFrame(columns=["experiment", "seed", "timesteps", "policy"])
-    return (pd.concat(evals, ignore_index=True), pd.concat(trains, ignore_index=True)) if evals else (empty, empty)
+    return study.complete_rows(PROFILE, data_dir)
 
 
 def claims_table(eval_df: pd.DataFrame, train_df: pd.DataFrame, curves: Optional[pd.DataFrame]) -> pd.DataFrame:

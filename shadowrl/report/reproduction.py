@@ -23,7 +23,6 @@ from typing import Callable, Optional, Union
 import numpy as np
 import pandas as pd
 
-from shadowrl.experiments import profiles
 from shadowrl.report import analysis, study
 from shadowrl.report import paper as paper_curves
 from shadowrl.report.spec import PerSeed, Table
@@ -660,14 +659,8 @@ def literal_claims(data_dir: str, curves: Optional[pd.DataFrame] = None) -> Opti
     """The claims under the paper's reading of DDPG (issue 50), from the experiments of :data:`LITERAL_PROFILES` whose
     every seed is in: a claim appears once all of its experiments are (``claims`` builds only those it has); ``None``
     while no experiment is complete."""
-    evals, trains = [], []
-    for name in LITERAL_PROFILES:
-        prof = profiles.load(name)
-        for group in study.complete_experiments(prof, data_dir):
-            plain = prof.split(group)[0]
-            evals.append(analysis.load_eval(name, [group], data_dir).assign(experiment=plain))
-            trains.append(analysis.load_train(name, [group], data_dir).assign(experiment=plain))
-    if not evals:
+    evals, trains = zip(*(study.complete_rows(name, data_dir) for name in LITERAL_PROFILES))
+    if not any(len(e) for e in evals):
         return None
     return reproduction_table(pd.concat(evals, ignore_index=True), pd.concat(trains, ignore_index=True), None, curves)
 
