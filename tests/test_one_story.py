@@ -35,6 +35,12 @@ def _stated(line: str) -> dict[str, int]:
         for part in rest.split(", "):
             count, verdict = part.split(" ", 1)
             stated[f"{reading} {verdict}"] = int(count)
+    budget = re.search(r"At the paper's budget [^)]*\)\), the literal reading reproduces (\d+) of (\d+) \(([^)]*)\)", line)
+    if budget:
+        stated["paper's budget reproduced"], stated["paper's budget of"] = int(budget.group(1)), int(budget.group(2))
+        for part in budget.group(3).split(", "):
+            count, verdict = part.split(" ", 1)
+            stated[f"paper's budget {verdict}"] = int(count)
     elsewhere = re.search(r"contradicted elsewhere: ([^.]*)\.", line)
     for part in elsewhere.group(1).split(", ") if elsewhere else []:
         label, n = part.rsplit(" ", 1)
@@ -52,6 +58,12 @@ def _recount(tables_dir: str) -> dict[str, int]:
         for verdict in ("reproduced", "partly", "contradicted", "not reproduced", "not testable at this budget"):
             if verdict in ("reproduced", "partly", "contradicted") or (judged == verdict).any():
                 counts[f"{reading} {verdict}"] = int((judged == verdict).sum())
+    budget = pd.read_csv(os.path.join(tables_dir, "paper_budget_claims.csv")).verdict
+    if len(budget):
+        counts["paper's budget of"] = len(budget)
+        for verdict in ("reproduced", "partly", "contradicted", "not reproduced", "not testable at this budget"):
+            if verdict in ("reproduced", "partly", "contradicted") or (budget == verdict).any():
+                counts[f"paper's budget {verdict}"] = int((budget == verdict).sum())
     for name, label in readme.STUDY_CLAIM_TABLES.items():
         text = open(os.path.join(tables_dir, f"{name}.csv")).read()
         n = len(re.findall(r"(^|,)\"?contradicted", text, re.M))
@@ -78,6 +90,20 @@ def test_the_check_fails_when_one_verdict_is_flipped(tmp_path):
     rewritten = readme.verdict_block(str(tmp_path / "tables"), "reduced")
     assert _stated(rewritten) == _recount(str(tmp_path / "tables"))
     assert _stated(rewritten)["default contradicted"] == _stated(_verdict_line())["default contradicted"] + 1
+
+
+def test_the_verdict_line_counts_the_paper_budget_verdicts_once_any_is_in(tmp_path):
+    """Issue 50, item 4: once a claim is judged at 7.8·10⁵ the verdict line says so, with the counts of that table; the
+    shipped table may still be empty (no claim has all its runs in), and then the line says nothing of that budget."""
+    shutil.copytree(TABLES, tmp_path / "tables")
+    shipped = pd.read_csv(tmp_path / "tables" / "paper_budget_claims.csv")
+    assert ("At the paper's budget" in _verdict_line()) == bool(len(shipped))
+    rows = ["reproduced", "not testable at this budget", "partly"]
+    pd.DataFrame({"claim": [f"claim {i}" for i in range(3)], "verdict": rows}).to_csv(tmp_path / "tables" / "paper_budget_claims.csv", index=False)
+    rewritten = readme.verdict_block(str(tmp_path / "tables"), "reduced")
+    assert "At the paper's budget (7.8·10⁵ steps, seeds 5-7;" in rewritten
+    assert _stated(rewritten) == _recount(str(tmp_path / "tables"))
+    assert _stated(rewritten)["paper's budget reproduced"] == 1 and _stated(rewritten)["paper's budget of"] == 3
 
 
 TD3_ARMS = re.compile(r"td3_invert_linear|AgentDecisionTD3|TD3 form|\bTD3\b")

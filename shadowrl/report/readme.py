@@ -111,10 +111,22 @@ def verdict_block(tables_dir: str, profile: str) -> str:
         default=default,
         default_rest=_rest(default),
         elsewhere=f"; contradicted elsewhere: {', '.join(elsewhere)}" if elsewhere else "",
+        paper_budget=paper_budget_clause(tables_dir),
         profile=profile,
         runs=int(total.runs),
         steps=int(total.steps_per_run),
     )
+
+
+def paper_budget_clause(tables_dir: str) -> str:
+    """The verdict line's second budget (issue 50, item 4): the literal claims judged at 7.8·10⁵ so far
+    (``tables/paper_budget_claims``), or nothing before the first."""
+    path = os.path.join(tables_dir, "paper_budget_claims.csv")
+    counts = _counts(pd.read_csv(path).verdict) if os.path.exists(path) else {"of": 0}
+    if not counts["of"]:
+        return ""
+    link = "[paper_budget](reproduction/paper_budget.md)"
+    return f" At the paper's budget (7.8·10⁵ steps, seeds 5-7; {link}), the literal reading reproduces {counts['reproduced']} of {counts['of']} ({_rest(counts)})."
 
 
 def findings_block(tables_dir: str) -> str:
