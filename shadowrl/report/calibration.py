@@ -283,7 +283,8 @@ def shadow_settings(data_dir: str, literal: pd.DataFrame, curves: Optional[pd.Da
     """Each literal shadow claim's verdict under the package's DDPG settings (the shipped runs, the same seeds and
     prefix) and under the paper's (``literal``), and what that says, as decision 0048 wrote it before the runs: a
     verdict that stays says the settings do not decide the claim at 10⁵, one that changes says they do. A claim *not
-    testable at this budget* under both is read from the paper's curve before any seed, so neither outcome applies."""
+    testable at this budget* under both is read from the paper's curve before any seed, so neither outcome applies
+    (decision 0050 (docs/decisions/0050-literal-shadow-settings-shown-beside.md), amending 0048)."""
     ev, tr = (load(profiles.SHIPPED_PROFILE, reproduction.CLAIM_EXPERIMENTS, data_dir) for load in (analysis.load_eval, analysis.load_train))
     ours = reproduction.reproduction_table(ev, tr, None, curves).set_index("claim")
     rows = []
