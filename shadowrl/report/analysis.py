@@ -13,8 +13,8 @@ import pandas as pd
 
 from shadowrl.experiments import cache, profiles, registry
 from shadowrl.experiments.plan import plan
+from shadowrl.report.study import complete_experiments, run_file, sweep_command
 from shadowrl.report.study import done_runs as done_runs
-from shadowrl.report.study import run_file, sweep_command
 
 
 class MissingResultsError(RuntimeError):
@@ -310,3 +310,16 @@ def run_facts(profile: str, experiments: Sequence[str], data_dir: str) -> str:
     seeds = sorted({len(c.seeds) for c in cfgs})
     steps = sorted({c.total_steps for c in cfgs})
     return f"profile {prof.name}, {'/'.join(map(str, seeds))} seeds, {'/'.join(f'{s:,}' for s in steps)} steps"
+
+
+def complete_rows(name: str, data_dir: str) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The ``eval.csv`` and ``train.csv`` rows of a profile's experiments whose every seed is in
+    (:func:`shadowrl.report.study.complete_experiments`), each named by its plain experiment (a variant's suffix
+    dropped); empty frames while none is complete."""
+    prof, evals, trains = profiles.load(name), [], []
+    for group in complete_experiments(prof, data_dir):
+        plain = prof.split(group)[0]
+        evals.append(load_eval(name, [group], data_dir).assign(experiment=plain))
+        trains.append(load_train(name, [group], data_dir).assign(experiment=plain))
+    empty = pd.DataFrame(columns=["experiment", "seed", "timesteps", "policy"])
+    return (pd.concat(evals, ignore_index=True), pd.concat(trains, ignore_index=True)) if evals else (empty, empty)

@@ -25,7 +25,7 @@ AGENT_ALONE = "agent_only_dense_eps02"
 
 def runs(data_dir: str) -> tuple[pd.DataFrame, pd.DataFrame]:
     """Eval and training rows of every experiment whose seeds are all in, named by its plain experiment."""
-    return study.complete_rows(PROFILE, data_dir)
+    return analysis.complete_rows(PROFILE, data_dir)
 
 
 def claims_table(eval_df: pd.DataFrame, train_df: pd.DataFrame, curves: Optional[pd.DataFrame]) -> pd.DataFrame:

@@ -659,7 +659,7 @@ def literal_claims(data_dir: str, curves: Optional[pd.DataFrame] = None) -> Opti
     """The claims under the paper's reading of DDPG (issue 50), from the experiments of :data:`LITERAL_PROFILES` whose
     every seed is in: a claim appears once all of its experiments are (``claims`` builds only those it has); ``None``
     while no experiment is complete."""
-    evals, trains = zip(*(study.complete_rows(name, data_dir) for name in LITERAL_PROFILES))
+    evals, trains = zip(*(analysis.complete_rows(name, data_dir) for name in LITERAL_PROFILES))
     if not any(len(e) for e in evals):
         return None
     return reproduction_table(pd.concat(evals, ignore_index=True), pd.concat(trains, ignore_index=True), None, curves)

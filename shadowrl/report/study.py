@@ -92,21 +92,6 @@ def complete_experiments(profile: profiles.Profile, data_dir: str) -> list[str]:
     return [name for name in profile.names() if all((name, s) in done for s in profile.config(name).seeds)]
 
 
-def complete_rows(name: str, data_dir: str) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The ``eval.csv`` and ``train.csv`` rows of a profile's experiments whose every seed is in
-    (:func:`complete_experiments`), each named by its plain experiment (a variant's suffix dropped); empty frames
-    while none is complete."""
-    from shadowrl.report import analysis
-
-    prof, evals, trains = profiles.load(name), [], []
-    for group in complete_experiments(prof, data_dir):
-        plain = prof.split(group)[0]
-        evals.append(analysis.load_eval(name, [group], data_dir).assign(experiment=plain))
-        trains.append(analysis.load_train(name, [group], data_dir).assign(experiment=plain))
-    empty = pd.DataFrame(columns=["experiment", "seed", "timesteps", "policy"])
-    return (pd.concat(evals, ignore_index=True), pd.concat(trains, ignore_index=True)) if evals else (empty, empty)
-
-
 def stopped_runs(profile: str, data_dir: str) -> list[tuple[str, int, str]]:
     """``(experiment, seed, record folder)`` of every run of ``profile`` stopped early, by experiment, then folder name."""
     root = os.path.join(data_dir, profile, STOPPED_DIR)
