@@ -195,7 +195,7 @@ def test_the_reproduction_summary_reads_the_default_the_rule_chose():
     assert list(zip(counts.above, counts.seeds)) == list(zip(confirm["seeds above π^b"], confirm["seeds above π^b of"]))
     assert variant == own_system.CANDIDATES[cls][0]
     text = open(os.path.join(ROOT, "REPRODUCTION.md")).read()
-    assert f"for\nagent decision, `{variant}` on held-out seeds 5-9" in text
+    assert f"for agent decision, `{variant}` on held-out seeds 5-9" in " ".join(text.split())  # whatever the line wrap
     summary = pd.read_csv(os.path.join(ROOT, "figures", "tables", "reproduction_summary.csv"))
     ad = summary[summary.claim.str.startswith(("Agent decision", "λ=2"))]
     assert len(ad) == 3 and all(variant in cell for cell in ad["ours, the package's default"])
