@@ -198,7 +198,8 @@ def test_each_literal_shadow_claim_says_whether_the_ddpg_settings_decide_it():
 
     data = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
     curves = paper_curves_or_none(data)
-    table = calibration.shadow_settings(data, reproduction.literal_claims(data, curves), curves)
+    shipped = pd.read_csv(os.path.join(os.path.dirname(data), "figures", "tables", "reproduction.csv"))  # as REPRODUCTION.md shows it
+    table = calibration.shadow_settings(shipped, reproduction.literal_claims(data, curves))
     assert len(table) == 6 and not table.claim.str.startswith("Agent-only").any()
     for row in table.itertuples(index=False):
         before, after = row[1].split(":")[0], row[2].split(":")[0]

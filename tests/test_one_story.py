@@ -48,22 +48,24 @@ def _stated(line: str) -> dict[str, int]:
     return stated
 
 
+def _tally(reading: str, judged: pd.Series) -> dict[str, int]:
+    """One reading's counts as the line states them: how many are judged, and each verdict (the last two only where they occur)."""
+    counts = {f"{reading} of": len(judged)}
+    for verdict in ("reproduced", "partly", "contradicted", "not reproduced", "not testable at this budget"):
+        if verdict in ("reproduced", "partly", "contradicted") or (judged == verdict).any():
+            counts[f"{reading} {verdict}"] = int((judged == verdict).sum())
+    return counts
+
+
 def _recount(tables_dir: str) -> dict[str, int]:
     """The same counts, read from the tables by this test's own reading of them."""
     summary = pd.read_csv(os.path.join(tables_dir, "reproduction_summary.csv"))
     counts = {}
     for reading, column in (("literal", "verdict, the paper's reading"), ("default", "verdict, the package's default")):
-        judged = summary[column][summary[column] != "—"]
-        counts[f"{reading} of"] = len(judged)
-        for verdict in ("reproduced", "partly", "contradicted", "not reproduced", "not testable at this budget"):
-            if verdict in ("reproduced", "partly", "contradicted") or (judged == verdict).any():
-                counts[f"{reading} {verdict}"] = int((judged == verdict).sum())
+        counts.update(_tally(reading, summary[column][summary[column] != "—"]))
     budget = pd.read_csv(os.path.join(tables_dir, "paper_budget_claims.csv")).verdict
     if len(budget):
-        counts["paper's budget of"] = len(budget)
-        for verdict in ("reproduced", "partly", "contradicted", "not reproduced", "not testable at this budget"):
-            if verdict in ("reproduced", "partly", "contradicted") or (budget == verdict).any():
-                counts[f"paper's budget {verdict}"] = int((budget == verdict).sum())
+        counts.update(_tally("paper's budget", budget))
     for name, label in readme.STUDY_CLAIM_TABLES.items():
         text = open(os.path.join(tables_dir, f"{name}.csv")).read()
         n = len(re.findall(r"(^|,)\"?contradicted", text, re.M))

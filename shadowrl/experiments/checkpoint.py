@@ -12,8 +12,9 @@ A checkpoint lives beside the run's folder (``data/<profile>/<experiment>/.seed_
 the run lands. Git ignores the saves made while a run trains; the one a run pauses at, at the end of a session, is
 committed (``scripts/commit_runs.sh --checkpoints``), since a later session starts from a fresh checkout (decision 0049).
 So it is kept small: the replay buffer is saved only as far as it is filled, its next observations only where they
-are not the following row's observation (an episode's end), and the whole gzip-compressed. One written by other code, another config, another CPU model or other package versions
-is not resumed: its run starts again (rounding differs across machines, decision 0012).
+are not the following row's observation (an episode's end), and the whole gzip-compressed. One written by other code,
+another config, another CPU model or other package versions is not resumed: its run starts again (rounding differs
+across machines, decision 0012).
 """
 
 from __future__ import annotations

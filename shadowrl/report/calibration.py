@@ -257,9 +257,10 @@ def ddpg_verdicts(data_dir: str, table: pd.DataFrame) -> tuple[pd.DataFrame, lis
     return pd.DataFrame(rows), lines
 
 
-def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame], curves: Optional[pd.DataFrame] = None) -> str:
+def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame], claims: Optional[pd.DataFrame] = None) -> str:
     """Decision 0048's shadow arms under the paper's DDPG: which claims read them, or their progress until one is in;
-    once every run is in, each claim's verdict under both DDPG settings and what the two say (:func:`shadow_settings`)."""
+    once every run is in and ``claims`` (the shipped runs' claims table) is given, each claim's verdict under both DDPG
+    settings and what the two say (:func:`shadow_settings`)."""
     prof = profiles.load(SHADOW_PROFILE)
     read = [] if literal is None else [c for c in literal.claim if not c.startswith("Agent-only")]
     if not analysis.done_runs(prof, data_dir):
@@ -272,21 +273,21 @@ def shadow_sentence(data_dir: str, literal: Optional[pd.DataFrame], curves: Opti
         " Each claim under both settings, on seeds 0-4 at 10⁵ steps with the π^b prefix, and what that says, as decision 0048"
         " wrote it before the runs (a verdict read from the paper's curve alone is neither outcome):\n\n"
     )
-    table = "" if done < total or literal is None else lead + shadow_settings(data_dir, literal, curves).to_markdown(index=False)
+    table = "" if done < total or literal is None or claims is None else lead + shadow_settings(claims, literal).to_markdown(index=False)
     return (
         f" The literal shadow arms under the paper's DDPG (decision 0048 (docs/decisions/0048-literal-shadow-arms.md); prefix kept): "
         f"the literal column {where} (profile `{prof.name}`: {runs_done(prof, data_dir)}).{table}"
     )
 
 
-def shadow_settings(data_dir: str, literal: pd.DataFrame, curves: Optional[pd.DataFrame]) -> pd.DataFrame:
-    """Each literal shadow claim's verdict under the package's DDPG settings (the shipped runs, the same seeds and
-    prefix) and under the paper's (``literal``), and what that says, as decision 0048 wrote it before the runs: a
+def shadow_settings(claims: pd.DataFrame, literal: pd.DataFrame) -> pd.DataFrame:
+    """Each literal shadow claim's verdict under the package's DDPG settings (``claims``: the shipped runs' claims
+    table, :func:`reproduction.reproduction_table`, as REPRODUCTION.md shows it; the same seeds and prefix) and under the
+    paper's (``literal``), and what that says, as decision 0048 wrote it before the runs: a
     verdict that stays says the settings do not decide the claim at 10⁵, one that changes says they do. A claim *not
     testable at this budget* under both is read from the paper's curve before any seed, so neither outcome applies
     (decision 0050 (docs/decisions/0050-literal-shadow-settings-shown-beside.md), amending 0048)."""
-    ev, tr = (load(profiles.SHIPPED_PROFILE, reproduction.CLAIM_EXPERIMENTS, data_dir) for load in (analysis.load_eval, analysis.load_train))
-    ours = reproduction.reproduction_table(ev, tr, None, curves).set_index("claim")
+    ours = claims.set_index("claim")
     rows = []
     for r in literal[~literal.claim.str.startswith("Agent-only")].itertuples(index=False):
         before, seeds = ours.verdict[r.claim], ours.loc[r.claim, "seeds where it holds"]
@@ -307,8 +308,7 @@ def literal_final(data_dir: str, figures_dir: str) -> None:
     """``tables/literal_final_performance``: the literal shadow arms' final test-set performance under the paper's DDPG,
     by plain experiment (the README's first finding reads it)."""
     prof = profiles.load(SHADOW_PROFILE)
-    ev = pd.concat([analysis.load_eval(prof.name, [g], data_dir).assign(experiment=prof.split(g)[0]) for g in prof.names()], ignore_index=True)
-    summary = analysis.summary_table(ev, tuple(LITERAL_FINAL.values()))
+    summary = analysis.summary_table(analysis.complete_rows(prof.name, data_dir)[0], tuple(LITERAL_FINAL.values()))
     numbers = pd.DataFrame({"experiment": summary.experiment, "policy": summary.policy, "seeds": summary.seeds, "steps": summary.timesteps})
     for column, metric in LITERAL_FINAL.items():
         numbers[column], numbers[column + analysis.STD] = summary[f"{metric}_mean"], summary[f"{metric}_std"]
@@ -317,7 +317,9 @@ def literal_final(data_dir: str, figures_dir: str) -> None:
     analysis.write_table(numbers, "literal_final_performance", tables_dir(figures_dir), caption=caption, render=render)
 
 
-def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, control: pd.DataFrame, literal: pd.DataFrame) -> str:
+def paper_ddpg_section(
+    data_dir: str, figures_dir: str, curves: pd.DataFrame, control: pd.DataFrame, literal: pd.DataFrame, claims: Optional[pd.DataFrame] = None
+) -> str:
     """The calibration's two curves under the paper's reading of DDPG (issue 50; decision 0036
     (docs/decisions/0036-paper-ddpg-reading.md)), beside the package's settings on the same seeds (``control``, the
     calibration runs' table, as the calibration section read it); ``literal``: the claims the literal column reads
@@ -344,17 +346,23 @@ def paper_ddpg_section(data_dir: str, figures_dir: str, curves: pd.DataFrame, co
         lines="\n".join(f"- {line}" for line in lines),
         agent_only="; ".join(f'"{c}"' for c in literal.claim if c.startswith("Agent-only")),
         literal_progress=runs_done(profiles.load("paper_literal"), data_dir),
-        shadow=shadow_sentence(data_dir, literal, curves),
+        shadow=shadow_sentence(data_dir, literal, claims),
         table=shown.to_markdown(index=False),
     )
 
 
 def fill(
-    data_dir: str, figures_dir: str, curves: Optional[pd.DataFrame] = None, literal: Optional[pd.DataFrame] = None, **_: object
+    data_dir: str,
+    figures_dir: str,
+    curves: Optional[pd.DataFrame] = None,
+    literal: Optional[pd.DataFrame] = None,
+    claims: Optional[pd.DataFrame] = None,
+    **_: object,
 ) -> dict[str, str]:
     """The calibration's tables and figure, the paper's DDPG reading beside it, and the template's values (``curves``:
     the paper's, :func:`shadowrl.report.paper.load_curves`; ``literal``: the claims the literal column reads,
-    :func:`shadowrl.report.reproduction.literal_claims`, as the summary read them)."""
+    :func:`shadowrl.report.reproduction.literal_claims`, as the summary read them; ``claims``: the shipped runs' claims
+    table, as REPRODUCTION.md shows it)."""
     if curves is None:
         raise ValueError("data/paper/curves.csv is missing: the calibration compares our seeds with the paper's curves")
     table = calibration_table(data_dir, curves)
@@ -369,7 +377,7 @@ def fill(
         "verdicts": "\n".join(f"- `{r.experiment}` (the paper's {r['paper curve']}): **{r.verdict}**" for _, r in verdicts.iterrows()),
         "reading": reading(table),
         "table": "\n" + shown.to_markdown(index=False),
-        "paper_ddpg": paper_ddpg_section(data_dir, figures_dir, curves, table, literal),
+        "paper_ddpg": paper_ddpg_section(data_dir, figures_dir, curves, table, literal, claims),
     }
 
 

@@ -101,7 +101,7 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     caption = "The paper's claims: the paper's number, ours with its literal reading and with the package's default."
     analysis.write_table(summary, "reproduction_summary", tables, caption=caption, render=render_summary)
     declared, header = spec.declared(), study.STUDY_HEADER.format(profile=prof.name)
-    context = dict(confirm_counts=confirm_counts, curves=curves, literal=literal, prof=prof)
+    context = dict(confirm_counts=confirm_counts, curves=curves, literal=literal, prof=prof, claims=table)
     # notebooks 05, 09 and 11 write the studies they compute, readme.fill_reproduction the peers'
     studies = {d.document: study.as_document(header, write_study(d, data_dir, figures_dir, **context)) for d in declared}
     final = analysis.final_evals(ev)

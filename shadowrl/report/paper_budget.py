@@ -28,10 +28,9 @@ def runs(data_dir: str) -> tuple[pd.DataFrame, pd.DataFrame]:
     return analysis.complete_rows(PROFILE, data_dir)
 
 
-def claims_table(eval_df: pd.DataFrame, train_df: pd.DataFrame, curves: Optional[pd.DataFrame]) -> pd.DataFrame:
-    """One row per literal claim whose experiments are all in: measured, seeds where it holds, the paper at 7.8·10⁵,
-    the verdict and the rule."""
-    final = analysis.final_evals(eval_df) if len(eval_df) else eval_df
+def claims_table(final: pd.DataFrame, train_df: pd.DataFrame, curves: Optional[pd.DataFrame]) -> pd.DataFrame:
+    """One row per literal claim whose experiments are all in (``final``: their final evaluations): measured, seeds
+    where it holds, the paper at 7.8·10⁵, the verdict and the rule."""
     rows = []
     for spec in CLAIMS:
         if spec.reading == "literal" and set(spec.experiments) <= set(final.experiment) and set(spec.experiments) <= set(train_df.experiment):
@@ -40,10 +39,14 @@ def claims_table(eval_df: pd.DataFrame, train_df: pd.DataFrame, curves: Optional
     return pd.DataFrame(rows, columns=["claim", "measured", "seeds where it holds", "paper at our budget", "verdict", "rule"])
 
 
-def agent_alone_band(eval_df: pd.DataFrame, curves: pd.DataFrame) -> pd.DataFrame:
-    """The agent alone's goal rate per seed at its last evaluation against the paper's band there (mean ± 2 std, the
-    calibration's band rule), with where it lies."""
-    final = analysis.final_evals(eval_df) if len(eval_df) else eval_df
+BAND_COLUMNS = ["seed", "step", "goal rate", "paper", "band", "position"]
+
+
+def agent_alone_band(final: pd.DataFrame, curves: Optional[pd.DataFrame]) -> pd.DataFrame:
+    """The agent alone's goal rate per seed at its last evaluation (``final``) against the paper's band there (mean ± 2
+    std, the calibration's band rule), with where it lies; no rows without the paper's curves."""
+    if curves is None:
+        return pd.DataFrame(columns=BAND_COLUMNS)
     rows = []
     for r in final[(final.experiment == AGENT_ALONE) & (final.policy == "agent")].sort_values("seed").itertuples():
         mean, std, at = paper_curves.paper_value(curves, AGENT_ALONE, "agent", "goal_rate", int(r.timesteps))
@@ -59,14 +62,14 @@ def agent_alone_band(eval_df: pd.DataFrame, curves: pd.DataFrame) -> pd.DataFram
                 "position": position,
             }
         )
-    return pd.DataFrame(rows, columns=["seed", "step", "goal rate", "paper", "band", "position"])
+    return pd.DataFrame(rows, columns=BAND_COLUMNS)
 
 
 def fill(data_dir: str, figures_dir: str, curves: Optional[pd.DataFrame] = None, **_: object) -> dict[str, str]:
     """``tables/paper_budget_claims`` and ``tables/paper_budget_agent_alone``, and the template's values."""
     eval_df, train_df = runs(data_dir)
-    claims = claims_table(eval_df, train_df, curves)
-    band = agent_alone_band(eval_df, curves) if curves is not None else agent_alone_band(eval_df.iloc[:0], pd.DataFrame())
+    final = analysis.final_evals(eval_df) if len(eval_df) else eval_df
+    claims, band = claims_table(final, train_df, curves), agent_alone_band(final, curves)
     tables = tables_dir(figures_dir)
     analysis.write_table(claims, "paper_budget_claims", tables, caption="The literal claims at the paper's budget (7.8·10⁵ steps, seeds 5-7).")
     analysis.write_table(band, "paper_budget_agent_alone", tables, caption="The agent alone at 7.8·10⁵ against the paper's band.")
