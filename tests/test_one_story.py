@@ -41,11 +41,16 @@ def _stated(line: str) -> dict[str, int]:
         for part in budget.group(3).split(", "):
             count, verdict = part.split(" ", 1)
             stated[f"paper's budget {verdict}"] = int(count)
-    elsewhere = re.search(r"contradicted elsewhere: ([^.]*)\.", line)
-    for part in elsewhere.group(1).split(", ") if elsewhere else []:
-        label, n = part.rsplit(" ", 1)
-        stated[f"elsewhere: {label}"] = int(n)
+    elsewhere = re.search(r"; other studies: \[(\d+) contradicted\]", line)
+    assert elsewhere, line
+    stated["elsewhere"] = int(elsewhere.group(1))
     return stated
+
+
+def _stated_per_study() -> dict[str, int]:
+    """The contradicted verdicts REPRODUCTION.md's table of the other studies states, by study."""
+    text = open(os.path.join(ROOT, "REPRODUCTION.md")).read().split("## The other studies' verdicts", 1)[1]
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^\| \[([^\]]+)\]\([^)]*\) \| [^|]* \| \d+ \| (\d+) \|$", text, re.M)}
 
 
 def _tally(reading: str, judged: pd.Series) -> dict[str, int]:
@@ -66,16 +71,25 @@ def _recount(tables_dir: str) -> dict[str, int]:
     budget = pd.read_csv(os.path.join(tables_dir, "paper_budget_claims.csv")).verdict
     if len(budget):
         counts.update(_tally("paper's budget", budget))
-    for name, label in readme.STUDY_CLAIM_TABLES.items():
+    counts["elsewhere"] = sum(_recount_per_study(tables_dir).values())
+    return counts
+
+
+def _recount_per_study(tables_dir: str) -> dict[str, int]:
+    counts = {}
+    for name, (label, _, _) in readme.STUDY_CLAIM_TABLES.items():
         text = open(os.path.join(tables_dir, f"{name}.csv")).read()
-        n = len(re.findall(r"(^|,)\"?contradicted", text, re.M))
-        if n:
-            counts[f"elsewhere: {label}"] = n
+        counts[label] = len(re.findall(r"(^|,)\"?contradicted", text, re.M))
     return counts
 
 
 def test_every_count_in_the_readme_verdict_is_the_tables_own():
     assert _stated(_verdict_line()) == _recount(TABLES)
+
+
+def test_every_study_count_in_reproduction_is_the_tables_own():
+    """The other studies' contradicted verdicts, which the verdict line sums, each as REPRODUCTION.md states it."""
+    assert _stated_per_study() == _recount_per_study(TABLES)
 
 
 def test_the_check_fails_when_one_verdict_is_flipped(tmp_path):
@@ -103,10 +117,22 @@ def test_the_verdict_line_counts_the_paper_budget_verdicts_once_any_is_in(tmp_pa
     rows = ["reproduced", "not testable at this budget", "partly"]
     pd.DataFrame({"claim": [f"claim {i}" for i in range(3)], "verdict": rows}).to_csv(tmp_path / "tables" / "paper_budget_claims.csv", index=False)
     rewritten = readme.verdict_block(str(tmp_path / "tables"), "reduced")
-    assert "At the paper's budget (7.8·10⁵ steps, seeds 5-7;" in rewritten
+    assert "At the paper's budget (seeds 5-7, [paper_budget](reproduction/paper_budget.md))" in rewritten
     assert _stated(rewritten) == _recount(str(tmp_path / "tables"))
     assert _stated(rewritten)["paper's budget reproduced"] == 1 and _stated(rewritten)["paper's budget of"] == 3
 
+
+
+def test_the_readme_has_room_for_the_paper_budget_clause(tmp_path):
+    """The README's budget (8,000 bytes) holds the verdict line's paper-budget clause at its longest, every verdict kind
+    among the 6 claims it judges, before its first claim lands (a later session's make test would fail otherwise)."""
+    shutil.copytree(TABLES, tmp_path / "tables")
+    verdicts = ["reproduced", "partly", "contradicted", "not reproduced", "not testable at this budget", "partly"]
+    pd.DataFrame({"claim": [f"claim {i}" for i in range(6)], "verdict": verdicts}).to_csv(tmp_path / "tables" / "paper_budget_claims.csv", index=False)
+    longest = readme.verdict_block(str(tmp_path / "tables"), "reduced")
+    shipped = readme.verdict_block(TABLES, "reduced")
+    size = len(open(os.path.join(ROOT, "README.md")).read().encode())
+    assert size - len(shipped.encode()) + len(longest.encode()) <= 8_000
 
 TD3_ARMS = re.compile(r"td3_invert_linear|AgentDecisionTD3|TD3 form|\bTD3\b")
 

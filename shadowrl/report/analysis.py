@@ -283,6 +283,21 @@ def render_numbers(
     return render_spreads(shown, spreads)
 
 
+def compact_markdown(table: pd.DataFrame, **to_markdown: object) -> str:
+    """``table.to_markdown(index=False)`` without the padding that aligns its columns in the source: the same table on
+    GitHub, with the same cells, in fewer bytes (the README and REPRODUCTION.md have byte budgets, issue 50)."""
+    align = {(True, False): ":--", (False, True): "--:", (True, True): ":-:", (False, False): "---"}
+    lines = []
+    for i, line in enumerate(table.to_markdown(index=False, **to_markdown).split("\n")):
+        cells = [c.strip() for c in line.strip()[1:-1].split("|")]
+        if len(cells) != len(table.columns):
+            raise ValueError(f"compact_markdown: a cell of line {i} holds '|': {line!r}")
+        if i == 1:
+            cells = [align[(c.startswith(":"), c.endswith(":"))] for c in cells]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def write_table(
     df: pd.DataFrame, name: str, tables_dir: str, caption: str = "", render: Optional[Callable[[pd.DataFrame], pd.DataFrame]] = None
 ) -> list[str]:

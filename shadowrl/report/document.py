@@ -108,18 +108,18 @@ def reproduction(profile: str, data_dir: str, figures_dir: str, heatmap_seed_sta
     report = REPORT_TEMPLATE.format(
         profile=prof.name,
         facts=facts,
-        table=table.to_markdown(index=False),
+        table=analysis.compact_markdown(table),
         test_episodes=prof.config(exps[0]).test_episodes,
-        trend=trend_table(ev).to_markdown(index=False),  # the notebook's learning_trend() writes it as a table
-        per_seed=per_seed.to_markdown(index=False),
+        trend=analysis.compact_markdown(trend_table(ev)),  # the notebook's learning_trend() writes it as a table
+        per_seed=analysis.compact_markdown(per_seed),
         tolerance=SIGNATURE_TOLERANCE,
-        signatures=signature_table.round(3).to_markdown(index=False),
+        signatures=analysis.compact_markdown(signature_table.round(3)),
         quorum_pct=f"{study.SEED_QUORUM:.0%}",
         window_pct=f"{TREND_WINDOW:.0%}",
         rising=analysis.RISING,
-        share_table=share.to_markdown(index=False),
+        share_table=analysis.compact_markdown(share),
         baseline_goal=float(final[(final.experiment == "agent_only_sparse_eps002") & (final.policy == "baseline")].goal_rate.mean()),
-        narrow=narrow_claims(render_summary(summary)).to_markdown(index=False),
+        narrow=analysis.compact_markdown(narrow_claims(render_summary(summary))),
         default_variant=default_variant,
         contents=contents(declared),
     )

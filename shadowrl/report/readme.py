@@ -14,7 +14,7 @@ import re
 import pandas as pd
 
 from shadowrl.experiments import profiles
-from shadowrl.report import analysis, do_no_harm, earned, earned_confirm, lunar_lander
+from shadowrl.report import analysis, calibration, do_no_harm, earned, earned_confirm, lunar_lander
 from shadowrl.report.comparison import HORIZON_FOLLOWUP_PROFILE
 from shadowrl.report.document import narrow_claims
 from shadowrl.report.paths import REPO_ROOT as ROOT
@@ -65,27 +65,43 @@ def _counts(column: pd.Series) -> dict[str, int]:
 
 
 STUDY_CLAIM_TABLES = {
-    "reproduction": "the claim-by-claim detail",
-    "confirmation_ad_confirm_claims": "the agent-decision confirmation",
-    "lunar_lander_claims": "the lander",
-    "screening_ad_screen_claims": "the agent-decision screen",
-    "more_claims": "the remaining claims",
+    "reproduction": ("the claims in full", "#the-claims", "each claim on the shipped runs, under the package's DDPG settings"),
+    "confirmation_ad_confirm_claims": (
+        "the agent-decision confirmation",
+        "reproduction/agent_decision.md",
+        "claims 3-5 for the confirmed agent-decision variants, on held-out seeds",
+    ),
+    "screening_ad_screen_claims": (
+        "the agent-decision screen",
+        "reproduction/agent_decision.md",
+        "claims 3-5 for each variant of a staged screen, which drops a variant on its first seeds (decision 0010)",
+    ),
+    "lunar_lander_claims": ("the lander", "reproduction/lunar_lander.md", "the paper's claims carried to the lander (decision 0021), per switch, in wind and calm air"),
+    "more_claims": ("the paper's remaining claims", "reproduction/more_claims.md", "regret, π^c against π^a, the agent's share, the other systems"),
 }
-"""The other tables that give verdicts on the paper's claims (table -> what it is), whose contradicted verdicts the
-README's verdict line counts beside the claims table's own."""
+"""The other tables that give verdicts on the paper's claims (table -> the study's name, its file, what it judges),
+whose contradicted verdicts the README's verdict line counts beside the claims table's own."""
 
 
-def contradicted_elsewhere(tables_dir: str) -> dict[str, int]:
-    """Per study claims table (:data:`STUDY_CLAIM_TABLES`), how many of its verdict cells read "contradicted"."""
-    counts = {}
-    for name, label in STUDY_CLAIM_TABLES.items():
+def study_verdicts(tables_dir: str) -> pd.DataFrame:
+    """Per study claims table (:data:`STUDY_CLAIM_TABLES`): its verdict cells and how many read "contradicted"."""
+    rows = []
+    for name, (label, link, judges) in STUDY_CLAIM_TABLES.items():
         if not os.path.exists(os.path.join(tables_dir, f"{name}.csv")):  # a profile without that study (a smoke run)
             continue
         table = _read(tables_dir, name)
         columns = ["verdict"] if "verdict" in table.columns else [c for c in table.columns if c != "variant"]
         cells = table[columns].astype(str).to_numpy().ravel()
-        counts[label] = int(sum(c.startswith("contradicted") for c in cells))
-    return counts
+        judged = [c for c in cells if c.startswith(VERDICT_ORDER)]
+        rows.append(
+            {
+                "study": f"[{label}]({link})",
+                "what it judges": judges,
+                "verdicts": len(judged),
+                "contradicted": sum(c.startswith("contradicted") for c in judged),
+            }
+        )
+    return pd.DataFrame(rows, columns=["study", "what it judges", "verdicts", "contradicted"])
 
 
 def _rest(counts: dict[str, int]) -> str:
@@ -101,7 +117,7 @@ def verdict_block(tables_dir: str, profile: str) -> str:
     total = _read(tables_dir, "compute").query("experiment == 'TOTAL'").iloc[0]
     literal, default = _counts(summary["verdict, the paper's reading"]), _counts(summary["verdict, the package's default"])
     held = literal["reproduced"] + literal["partly"] + default["reproduced"] + default["partly"]
-    elsewhere = [f"{label} {n}" for label, n in contradicted_elsewhere(tables_dir).items() if n]
+    elsewhere = int(study_verdicts(tables_dir).contradicted.sum())
     return _filled(
         template("readme_verdict"),
         word="Reproduced" if literal["reproduced"] == literal["of"] else "Partly reproduced" if held else "Not reproduced",
@@ -110,7 +126,7 @@ def verdict_block(tables_dir: str, profile: str) -> str:
         literal_rest=_rest(literal),
         default=default,
         default_rest=_rest(default),
-        elsewhere=f"; contradicted elsewhere: {', '.join(elsewhere)}" if elsewhere else "",
+        elsewhere=f"; other studies: [{elsewhere} contradicted](REPRODUCTION.md#the-other-studies-verdicts)",
         paper_budget=paper_budget_clause(tables_dir),
         profile=profile,
         runs=int(total.runs),
@@ -126,7 +142,7 @@ def paper_budget_clause(tables_dir: str) -> str:
     if not counts["of"]:
         return ""
     link = "[paper_budget](reproduction/paper_budget.md)"
-    return f" At the paper's budget (7.8·10⁵ steps, seeds 5-7; {link}), the literal reading reproduces {counts['reproduced']} of {counts['of']} ({_rest(counts)})."
+    return f" At the paper's budget (seeds 5-7, {link}), the literal reading reproduces {counts['reproduced']} of {counts['of']} ({_rest(counts)})."
 
 
 def findings_block(tables_dir: str) -> str:
@@ -145,9 +161,6 @@ def findings_block(tables_dir: str) -> str:
     plain_ddpg = _read(tables_dir, "paper_ddpg_verdicts").set_index("experiment").loc["q_switch_plain_sparse_eps002"]
     choice = _read(tables_dir, "earned_choice")
     name = earned.choice(choice)
-    mine = choice[choice.experiment.map(earned.candidate).eq(name)]
-    wind, calm = (mine[mine.experiment.map(earned.air).eq(where)] for where in ("wind", "calm air"))
-    acted = calm["agent share (training)"].gt(0)
     label, what = earned.CANDIDATES[name].split(", ", 1)
     check_earned_closed(tables_dir)
     return _filled(
@@ -170,13 +183,11 @@ def findings_block(tables_dir: str) -> str:
         last=ddpg.loc[("agent_only_dense_eps02", 300_000)],
         q_verdict=plain_ddpg.verdict.split(":")[0],
         plain_ddpg=plain_ddpg,
+        quorum=calibration.QUORUM,
         lunar=lunar_finding(tables_dir),
         car=_read(tables_dir, "do_no_harm").set_index(["task", "arm"]).loc[("Mountain Car + energy pumping", "Q switch, default rule")],
         label=label,
         what=what,
-        wind=len(wind),
-        wind_gains=int(wind.deployed.eq("gain").sum()),
-        calm_acted=f"acted in {int(acted.sum())} of {len(calm)} seeds" if acted.any() else "never acted",
         confirmed=earned_confirmed(tables_dir),
     )
 
@@ -244,13 +255,6 @@ def lunar_evidence(tables_dir: str) -> str:
     )
 
 
-def compact_markdown(table: pd.DataFrame) -> str:
-    """A pipe table without the padding that aligns its columns in the source: the same table on GitHub, in fewer
-    bytes (the README's first screen has a budget of 8,000)."""
-    rows = [list(map(str, table.columns)), [":--"] * len(table.columns)] + [[str(v) for v in r] for r in table.itertuples(index=False)]
-    return "\n".join("| " + " | ".join(r) + " |" for r in rows)
-
-
 def claims_block(tables_dir: str) -> str:
     """The narrow claims table (:func:`shadowrl.report.document.narrow_claims`) and how many claims read SB3 2.2.1's DDPG."""
     summary = _read(tables_dir, "reproduction_summary")
@@ -260,11 +264,11 @@ def claims_block(tables_dir: str) -> str:
     ours, none = int((~rest).sum()), int(rest.sum())
     return _filled(
         template("readme_claims"),
-        table=compact_markdown(narrow_claims(render_summary(summary))),
+        table=analysis.compact_markdown(narrow_claims(render_summary(summary))),
         agent_only=int(marked[0].sum()),
         claims=len(summary),
         shadow=f", {int(marked[1].sum())} with the prefix (0048)" if marked[1].any() else "",
-        rest="".join(part for part in (f", {ours} on ours" if ours else "", f", {none} with none" if none else "")),
+        rest="".join(part for part in (f", {ours} on ours" if ours else "", f", {none} with no literal run" if none else "")),
     )
 
 
@@ -362,7 +366,8 @@ def fill_reproduction(tables_dir: str, profile: str, report: str) -> None:
         text = f.read()
     peers = os.path.join(tables_dir, "peers_summary.md")
     if os.path.exists(os.path.join(tables_dir, "reproduction_summary.csv")):
-        text = render(text, {"summary": summary_block(tables_dir, profile)})
+        other_studies = analysis.compact_markdown(study_verdicts(tables_dir))
+        text = render(text, {"summary": summary_block(tables_dir, profile), "other_studies": other_studies})
         if os.path.exists(peers):
             block = _filled(template("peers"), header=STUDY_HEADER.format(profile=profile), block=peers_block(tables_dir))
             write_study_files(os.path.join(os.path.dirname(report), STUDY_DIR), {"peers": block})
