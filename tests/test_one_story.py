@@ -77,7 +77,8 @@ def _recount(tables_dir: str) -> dict[str, int]:
 
 def _recount_per_study(tables_dir: str) -> dict[str, int]:
     counts = {}
-    for name, (label, _, _) in readme.STUDY_CLAIM_TABLES.items():
+    for name, (study, _) in readme.STUDY_CLAIM_TABLES.items():
+        label = re.match(r"\[([^\]]+)\]", study).group(1)
         text = open(os.path.join(tables_dir, f"{name}.csv")).read()
         counts[label] = len(re.findall(r"(^|,)\"?contradicted", text, re.M))
     return counts
@@ -122,17 +123,19 @@ def test_the_verdict_line_counts_the_paper_budget_verdicts_once_any_is_in(tmp_pa
     assert _stated(rewritten)["paper's budget reproduced"] == 1 and _stated(rewritten)["paper's budget of"] == 3
 
 
-
 def test_the_readme_has_room_for_the_paper_budget_clause(tmp_path):
     """The README's budget (8,000 bytes) holds the verdict line's paper-budget clause at its longest, every verdict kind
     among the 6 claims it judges, before its first claim lands (a later session's make test would fail otherwise)."""
     shutil.copytree(TABLES, tmp_path / "tables")
     verdicts = ["reproduced", "partly", "contradicted", "not reproduced", "not testable at this budget", "partly"]
-    pd.DataFrame({"claim": [f"claim {i}" for i in range(6)], "verdict": verdicts}).to_csv(tmp_path / "tables" / "paper_budget_claims.csv", index=False)
+    pd.DataFrame({"claim": [f"claim {i}" for i in range(6)], "verdict": verdicts}).to_csv(
+        tmp_path / "tables" / "paper_budget_claims.csv", index=False
+    )
     longest = readme.verdict_block(str(tmp_path / "tables"), "reduced")
     shipped = readme.verdict_block(TABLES, "reduced")
     size = len(open(os.path.join(ROOT, "README.md")).read().encode())
     assert size - len(shipped.encode()) + len(longest.encode()) <= 8_000
+
 
 TD3_ARMS = re.compile(r"td3_invert_linear|AgentDecisionTD3|TD3 form|\bTD3\b")
 
@@ -183,7 +186,7 @@ def test_the_claims_note_counts_the_literal_claims_per_ddpg_reading(tmp_path):
         cells = summary[column].astype(str)
         rest = summary[~cells.str.contains(LITERAL_AGENT_ONLY, regex=False) & ~cells.str.contains(LITERAL_SHADOW, regex=False)]
         none = int((rest["verdict, the paper's reading"] == "—").sum())
-        tail = (f", {len(rest) - none} on ours" if len(rest) > none else "") + (f", {none} with none" if none else "")
+        tail = (f", {len(rest) - none} on ours" if len(rest) > none else "") + (f", {none} with no literal run" if none else "")
         return f"Literal: {count(LITERAL_AGENT_ONLY)} of {len(summary)} claims on SB3 2.2.1's DDPG defaults (no π^b prefix; decision 0036){prefix}{tail}."
 
     assert note(count(LITERAL_SHADOW)) in readme.claims_block(os.path.join(ROOT, "figures", "tables"))

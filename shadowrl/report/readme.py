@@ -18,7 +18,7 @@ from shadowrl.report import analysis, calibration, do_no_harm, earned, earned_co
 from shadowrl.report.comparison import HORIZON_FOLLOWUP_PROFILE
 from shadowrl.report.document import narrow_claims
 from shadowrl.report.paths import REPO_ROOT as ROOT
-from shadowrl.report.paths import template
+from shadowrl.report.paths import sentences, template
 from shadowrl.report.reproduction import LITERAL_AGENT_ONLY, LITERAL_SHADOW, VERDICT_ORDER, render_summary
 from shadowrl.report.study import REPORT_BODY, STUDY_DIR, STUDY_HEADER, has_failure_signal, write_study_files
 
@@ -64,43 +64,21 @@ def _counts(column: pd.Series) -> dict[str, int]:
     return {v: int((words == v).sum()) for v in VERDICT_ORDER} | {"of": int(len(words))}
 
 
-STUDY_CLAIM_TABLES = {
-    "reproduction": ("the claims in full", "#the-claims", "each claim on the shipped runs, under the package's DDPG settings"),
-    "confirmation_ad_confirm_claims": (
-        "the agent-decision confirmation",
-        "reproduction/agent_decision.md",
-        "claims 3-5 for the confirmed agent-decision variants, on held-out seeds",
-    ),
-    "screening_ad_screen_claims": (
-        "the agent-decision screen",
-        "reproduction/agent_decision.md",
-        "claims 3-5 for each variant of a staged screen, which drops a variant on its first seeds (decision 0010)",
-    ),
-    "lunar_lander_claims": ("the lander", "reproduction/lunar_lander.md", "the paper's claims carried to the lander (decision 0021), per switch, in wind and calm air"),
-    "more_claims": ("the paper's remaining claims", "reproduction/more_claims.md", "regret, π^c against π^a, the agent's share, the other systems"),
-}
-"""The other tables that give verdicts on the paper's claims (table -> the study's name, its file, what it judges),
-whose contradicted verdicts the README's verdict line counts beside the claims table's own."""
+STUDY_CLAIM_TABLES = {table: row.split(" | ") for table, row in sentences("other_studies").items()}
+"""The other tables that give verdicts on the paper's claims (table -> the study as a link to its file, what it
+judges), whose contradicted verdicts the README's verdict line counts beside the claims table's own."""
 
 
 def study_verdicts(tables_dir: str) -> pd.DataFrame:
     """Per study claims table (:data:`STUDY_CLAIM_TABLES`): its verdict cells and how many read "contradicted"."""
     rows = []
-    for name, (label, link, judges) in STUDY_CLAIM_TABLES.items():
+    for name, (study, judges) in STUDY_CLAIM_TABLES.items():
         if not os.path.exists(os.path.join(tables_dir, f"{name}.csv")):  # a profile without that study (a smoke run)
             continue
         table = _read(tables_dir, name)
         columns = ["verdict"] if "verdict" in table.columns else [c for c in table.columns if c != "variant"]
-        cells = table[columns].astype(str).to_numpy().ravel()
-        judged = [c for c in cells if c.startswith(VERDICT_ORDER)]
-        rows.append(
-            {
-                "study": f"[{label}]({link})",
-                "what it judges": judges,
-                "verdicts": len(judged),
-                "contradicted": sum(c.startswith("contradicted") for c in judged),
-            }
-        )
+        judged = [c for c in table[columns].astype(str).to_numpy().ravel() if c.startswith(VERDICT_ORDER)]
+        rows.append((study, judges, len(judged), sum(c.startswith("contradicted") for c in judged)))
     return pd.DataFrame(rows, columns=["study", "what it judges", "verdicts", "contradicted"])
 
 
