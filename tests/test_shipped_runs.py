@@ -24,6 +24,7 @@ IN_PROGRESS = (
     "earned_choice",
     "paper_literal",
     "paper_literal_shadow",
+    "paper_budget",
 )
 """Studies whose remaining runs are planned (each says so in REPRODUCTION.md, with the command that makes them)."""
 
